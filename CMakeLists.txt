@@ -1,0 +1,41 @@
+# hv: out-of-core 3D video editing (GPL-3.0-or-later). See README.md and docs/.
+cmake_minimum_required(VERSION 3.22)
+project(hv VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(HV_BUILD_TESTS "Build the tests in tests/" ON)
+option(HV_BUILD_BENCH "Build the benchmarks in bench/" ON)
+
+find_program(HV_CCACHE ccache)
+if(HV_CCACHE)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${HV_CCACHE})
+endif()
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(hv_dependencies)
+
+# Warning bundle shared by every hv target.
+add_library(hv_warnings INTERFACE)
+target_compile_options(hv_warnings INTERFACE -Wall -Wextra -Wpedantic)
+
+# One library per stage; data flows ingest -> store -> ops -> render, jobs/ orchestrates.
+add_subdirectory(store)
+add_subdirectory(ingest)
+add_subdirectory(ops)
+add_subdirectory(render)
+add_subdirectory(jobs)
+
+if(HV_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(HV_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,15 @@
+# ingest/: captures in (manifest, MSR import, synthetic footage), hypersurfels out.
+add_library(hv_ingest
+  src/camera.cpp
+  src/capture.cpp
+  src/frame_images.cpp
+  src/backproject.cpp
+  src/cleanup.cpp
+  src/msr_import.cpp
+  src/ingest_pipeline.cpp
+  synth/synth.cpp)
+target_include_directories(hv_ingest PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(hv_ingest
+  PUBLIC hv_store hv_warnings Eigen3::Eigen
+  PRIVATE OpenImageIO::OpenImageIO TBB::tbb tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
+          nanoflann::nanoflann)

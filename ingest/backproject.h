@@ -1,0 +1,44 @@
+#pragma once
+// Back-projection of one camera's depth + colour frame into hypersurfels (paper Sect. 2,
+// Eq. 1-2). Pure function of its inputs; thread-safe.
+//
+// Pixel rule (docs/ingest.md): a neighbour is "continuous" if it has depth and
+// |d(neighbour) - d| <= discontinuity * d. d_u is the central difference when both u
+// neighbours are continuous, else the one-sided difference to the continuous one;
+// likewise d_v. A pixel with no continuous
+// neighbour along u or along v lies on a sliver or a depth edge and is rejected. A pixel
+// whose surface is seen at more than max_grazing_deg from its viewing ray is rejected.
+// A kept pixel with a hole or a discontinuity among its four neighbours is flagged
+// kFlagBoundary (used by boundary matting when rendering).
+
+#include <cstdint>
+#include <vector>
+
+#include "ingest/camera.h"
+#include "ingest/frame_images.h"
+#include "store/hypersurfel.h"
+
+namespace hv {
+
+struct BackprojectOptions {
+  double discontinuity = 0.05;   // relative depth jump that separates two surfaces
+  double max_grazing_deg = 80.0; // steeper surfaces are rejected
+};
+
+struct BackprojectStats {
+  uint64_t pixels = 0;
+  uint64_t holes = 0;                   // no depth
+  uint64_t rejected_discontinuity = 0;  // no continuous neighbour in u or v
+  uint64_t rejected_grazing = 0;
+  uint64_t boundary = 0;                // kept, flagged kFlagBoundary
+  uint64_t surfels = 0;                 // kept
+  void add(const BackprojectStats& o);
+};
+
+// Appends the hypersurfels of one view to *out, in row-major pixel order.
+// world_z: the depth map holds world z (MSR) instead of the camera's own z.
+void backproject_view(const Camera& camera, uint16_t camera_index, const FrameImages& images,
+                      bool world_z, float time, const BackprojectOptions& options,
+                      std::vector<Hypersurfel>* out, BackprojectStats* stats);
+
+}  // namespace hv

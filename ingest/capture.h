@@ -1,0 +1,60 @@
+#pragma once
+// Capture manifest: what footage to ingest and how to read it. The TOML schema is
+// specified in docs/format/capture.md; load_capture() validates all of it (unknown or
+// misspelt keys included) and names file:line:col in every error.
+// Plain values; thread-safe to share once loaded.
+
+#include <string>
+#include <vector>
+
+#include "ingest/camera.h"
+#include "store/status.h"
+
+namespace hv {
+
+struct DepthEncoding {
+  enum class Kind {
+    kExrMetres,   // float EXR, metres; 0 = no depth
+    kPng16,       // 16-bit PNG/PGM, `scale` levels per metre; 0 = no depth
+    kMsrInverse8, // MSR 3D video 8-bit inverse depth between min_z and max_z (scene units)
+  };
+  Kind kind = Kind::kExrMetres;
+  double scale = 1000.0;
+  double min_z = 0.0, max_z = 0.0;
+  bool world_z = false;  // depth is the world z coordinate, not the camera's own z
+  const char* kind_name() const;
+};
+
+struct CaptureCamera {
+  Camera camera;
+  std::string colour;  // file patterns relative to the manifest's folder; {frame} or {frame:04}
+  std::string depth;
+  std::string ids;     // optional per-pixel object ids (ground truth); empty if none
+  DepthEncoding encoding;
+};
+
+struct Capture {
+  std::string path;  // manifest file; "" if built in memory
+  std::string dir;   // folder the patterns are relative to
+  std::string name;
+  double fps = 25.0;
+  int first_frame = 0;
+  int last_frame = 0;
+  double units_per_metre = 1.0;
+  std::vector<CaptureCamera> cameras;
+
+  int frame_count() const { return last_frame - first_frame + 1; }
+  std::string resolve(const std::string& pattern, int frame) const;
+  // A stable digest of everything that decides the ingested result.
+  std::string fingerprint() const;
+  std::string to_string() const;
+};
+
+Status load_capture(const std::string& path, Capture* out);
+std::string capture_to_toml(const Capture& capture);
+Status save_capture(const Capture& capture, const std::string& path);
+
+// Expands {frame} / {frame:0N} in a file pattern.
+std::string expand_frame_pattern(const std::string& pattern, int frame);
+
+}  // namespace hv

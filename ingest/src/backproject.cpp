@@ -1,0 +1,123 @@
+#include "ingest/backproject.h"
+
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <cmath>
+
+namespace hv {
+
+void BackprojectStats::add(const BackprojectStats& o) {
+  pixels += o.pixels;
+  holes += o.holes;
+  rejected_discontinuity += o.rejected_discontinuity;
+  rejected_grazing += o.rejected_grazing;
+  boundary += o.boundary;
+  surfels += o.surfels;
+}
+
+void backproject_view(const Camera& cam, uint16_t camera_index, const FrameImages& img,
+                      bool world_z, float time, const BackprojectOptions& opt,
+                      std::vector<Hypersurfel>* out, BackprojectStats* stats) {
+  const int w = img.width, h = img.height;
+  const Eigen::Vector3d c = cam.centre();
+  const bool distorted = cam.k1 != 0.0 || cam.k2 != 0.0;
+  const Eigen::Matrix3d c_inv = cam.R.transpose() * cam.K.inverse();  // C^-1 with C = K R
+  auto ray = [&](double u, double v) -> Eigen::Vector3d {
+    return distorted ? cam.ray(u, v) : Eigen::Vector3d(c_inv * Eigen::Vector3d(u, v, 1.0));
+  };
+
+  // d: the scale along r(u, v) = C^-1 (u, v, 1)^T so that x = d r + c. For camera-z depth
+  // that is the depth itself; for world-z depth Z it is (Z - c_z) / r_z.
+  std::vector<float> d(img.depth.size(), 0.0f);
+  for (int row = 0; row < h; ++row) {
+    for (int u = 0; u < w; ++u) {
+      const size_t i = static_cast<size_t>(row) * w + u;
+      const float z = img.depth[i];
+      if (!(z > 0)) continue;
+      if (!world_z) {
+        d[i] = z;
+      } else {
+        const double rz = ray(u, cam.v_of_row(row)).z();
+        const double s = std::abs(rz) > 1e-12 ? (z - c.z()) / rz : -1.0;
+        d[i] = s > 0 ? static_cast<float>(s) : 0.0f;
+      }
+    }
+  }
+
+  const double cos_grazing = std::cos(opt.max_grazing_deg * M_PI / 180.0);
+  // +v in calibration coordinates is one row down for top-left images, one row up for
+  // bottom-left ones.
+  const int row_step_v = cam.bottom_left_origin ? -1 : 1;
+  BackprojectStats s;
+  s.pixels = static_cast<uint64_t>(w) * h;
+  auto depth_at = [&](int u, int row) -> float {
+    if (u < 0 || u >= w || row < 0 || row >= h) return 0.0f;
+    return d[static_cast<size_t>(row) * w + u];
+  };
+  auto continuous = [&](float a, float b) { return b > 0 && std::abs(b - a) <= opt.discontinuity * a; };
+
+  for (int row = 0; row < h; ++row) {
+    for (int u = 0; u < w; ++u) {
+      const size_t i = static_cast<size_t>(row) * w + u;
+      const float di = d[i];
+      if (!(di > 0)) {
+        ++s.holes;
+        continue;
+      }
+      const float up = depth_at(u + 1, row), um = depth_at(u - 1, row);
+      const float vp = depth_at(u, row + row_step_v), vm = depth_at(u, row - row_step_v);
+      const bool cup = continuous(di, up), cum = continuous(di, um);
+      const bool cvp = continuous(di, vp), cvm = continuous(di, vm);
+      if ((!cup && !cum) || (!cvp && !cvm)) {
+        ++s.rejected_discontinuity;
+        continue;
+      }
+      // Directional derivatives of the depth map: central where both sides are the same
+      // surface (halves the effect of depth noise), one-sided at an edge.
+      const double du = cup && cum ? 0.5 * (up - um) : cup ? up - di : di - um;
+      const double dv = cvp && cvm ? 0.5 * (vp - vm) : cvp ? vp - di : di - vm;
+      const double v = cam.v_of_row(row);
+      const Eigen::Vector3d r0 = ray(u, v);
+      const Eigen::Vector3d x = di * r0 + c;                        // x = C^-1 d (u,v,1)^T + c
+      const Eigen::Vector3d t1 = (di + du) * ray(u + 1, v) - di * r0;  // Eq. (1)
+      const Eigen::Vector3d t2 = (di + dv) * ray(u, v + 1) - di * r0;  // Eq. (2)
+      Eigen::Vector3d n = t1.cross(t2);
+      const double nn = n.norm();
+      if (!(nn > 0)) {
+        ++s.rejected_grazing;
+        continue;
+      }
+      n /= nn;
+      const Eigen::Vector3d view = (c - x).normalized();
+      double facing = n.dot(view);
+      if (facing < 0) {
+        n = -n;
+        facing = -facing;
+      }
+      if (facing < cos_grazing) {
+        ++s.rejected_grazing;
+        continue;
+      }
+      Hypersurfel hs{};
+      for (int k = 0; k < 3; ++k) {
+        hs.position[k] = static_cast<float>(x[k]);
+        hs.t1[k] = static_cast<float>(t1[k]);
+        hs.t2[k] = static_cast<float>(t2[k]);
+        hs.normal[k] = static_cast<float>(n[k]);
+        hs.colour[k] = img.rgb[3 * i + k];
+      }
+      hs.t = time;
+      hs.camera = camera_index;
+      hs.label = img.ids.empty() ? 0 : img.ids[i];
+      if (!(cup && cum && cvp && cvm)) {
+        hs.flags |= kFlagBoundary;
+        ++s.boundary;
+      }
+      out->push_back(hs);
+      ++s.surfels;
+    }
+  }
+  stats->add(s);
+}
+
+}  // namespace hv

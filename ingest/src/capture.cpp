@@ -1,0 +1,411 @@
+// Capture manifest reading and writing (docs/format/capture.md).
+#include "ingest/capture.h"
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <set>
+#include <sstream>
+#include <toml++/toml.h>
+
+namespace hv {
+namespace {
+
+std::string loc(const std::string& file, const toml::source_region& r) {
+  return file + ":" + std::to_string(r.begin.line) + ":" + std::to_string(r.begin.column);
+}
+
+size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<size_t> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    size_t prev = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      size_t cur = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, prev + (a[i - 1] != b[j - 1])});
+      prev = cur;
+    }
+  }
+  return row[b.size()];
+}
+
+// Every key of `table` must be in `allowed`; a misspelt one is named with a suggestion.
+Status check_keys(const std::string& file, const toml::table& table, const std::string& where,
+                  const std::set<std::string>& allowed) {
+  for (const auto& [k, v] : table) {
+    const std::string key(k.str());
+    if (allowed.count(key)) continue;
+    std::string best;
+    size_t best_d = 3;
+    for (const std::string& a : allowed) {
+      size_t d = edit_distance(key, a);
+      if (d < best_d) {
+        best_d = d;
+        best = a;
+      }
+    }
+    std::string msg = loc(file, k.source()) + ": unknown key '" + where + key + "'";
+    if (!best.empty()) msg += " (did you mean '" + where + best + "'?)";
+    return Status::invalid_argument(msg);
+  }
+  return Status::ok();
+}
+
+// Typed access with located errors.
+class Reader {
+ public:
+  Reader(std::string file, const toml::table& t, std::string where)
+      : file_(std::move(file)), t_(t), where_(std::move(where)) {}
+
+  const toml::node* node(const std::string& key) const { return t_.get(key); }
+  std::string at(const std::string& key) const {
+    const toml::node* n = node(key);
+    return n ? loc(file_, n->source()) : loc(file_, t_.source());
+  }
+  std::string name(const std::string& key) const { return where_ + key; }
+
+  Status number(const std::string& key, double* out, bool required) const {
+    const toml::node* n = node(key);
+    if (!n) {
+      if (!required) return Status::ok();
+      return Status::invalid_argument(at(key) + ": missing key '" + name(key) + "'");
+    }
+    if (auto v = n->value<double>()) {
+      *out = *v;
+      if (!std::isfinite(*out)) return Status::invalid_argument(at(key) + ": '" + name(key) + "' is not finite");
+      return Status::ok();
+    }
+    return Status::invalid_argument(at(key) + ": '" + name(key) + "' must be a number");
+  }
+  Status integer(const std::string& key, int* out, bool required) const {
+    const toml::node* n = node(key);
+    if (!n) {
+      if (!required) return Status::ok();
+      return Status::invalid_argument(at(key) + ": missing key '" + name(key) + "'");
+    }
+    if (auto v = n->value_exact<int64_t>()) {
+      *out = static_cast<int>(*v);
+      return Status::ok();
+    }
+    return Status::invalid_argument(at(key) + ": '" + name(key) + "' must be an integer");
+  }
+  Status string(const std::string& key, std::string* out, bool required) const {
+    const toml::node* n = node(key);
+    if (!n) {
+      if (!required) return Status::ok();
+      return Status::invalid_argument(at(key) + ": missing key '" + name(key) + "'");
+    }
+    if (auto v = n->value_exact<std::string>()) {
+      *out = *v;
+      return Status::ok();
+    }
+    return Status::invalid_argument(at(key) + ": '" + name(key) + "' must be a string");
+  }
+  // A rows x cols array of numbers (rows == 1: a flat array of cols numbers).
+  Status matrix(const std::string& key, int rows, int cols, std::vector<double>* out) const {
+    const toml::node* n = node(key);
+    const std::string shape = rows == 1 ? std::to_string(cols) + " numbers"
+                                        : std::to_string(rows) + " rows of " + std::to_string(cols) + " numbers";
+    auto bad = [&] {
+      return Status::invalid_argument(at(key) + ": '" + name(key) + "' must be an array of " + shape);
+    };
+    if (!n) return Status::invalid_argument(at(key) + ": missing key '" + name(key) + "'");
+    const toml::array* a = n->as_array();
+    if (!a) return bad();
+    out->clear();
+    auto take_row = [&](const toml::array& row) {
+      if (static_cast<int>(row.size()) != cols) return false;
+      for (const toml::node& e : row) {
+        auto v = e.value<double>();
+        if (!v || !std::isfinite(*v)) return false;
+        out->push_back(*v);
+      }
+      return true;
+    };
+    if (rows == 1) return take_row(*a) ? Status::ok() : bad();
+    if (static_cast<int>(a->size()) != rows) return bad();
+    for (const toml::node& r : *a) {
+      if (!r.as_array() || !take_row(*r.as_array())) return bad();
+    }
+    return Status::ok();
+  }
+
+ private:
+  std::string file_;
+  const toml::table& t_;
+  std::string where_;
+};
+
+Status parse_encoding(const std::string& file, const toml::table& t, const std::string& where,
+                      DepthEncoding* e) {
+  HV_RETURN_IF_ERROR(check_keys(file, t, where, {"kind", "scale", "min_z", "max_z", "z"}));
+  Reader r(file, t, where);
+  std::string kind;
+  HV_RETURN_IF_ERROR(r.string("kind", &kind, true));
+  if (kind == "exr-metres") {
+    e->kind = DepthEncoding::Kind::kExrMetres;
+  } else if (kind == "png16") {
+    e->kind = DepthEncoding::Kind::kPng16;
+    HV_RETURN_IF_ERROR(r.number("scale", &e->scale, true));
+    if (!(e->scale > 0)) return Status::invalid_argument(r.at("scale") + ": '" + r.name("scale") + "' must be > 0");
+  } else if (kind == "msr-inverse8") {
+    e->kind = DepthEncoding::Kind::kMsrInverse8;
+    HV_RETURN_IF_ERROR(r.number("min_z", &e->min_z, true));
+    HV_RETURN_IF_ERROR(r.number("max_z", &e->max_z, true));
+    if (!(e->min_z > 0) || !(e->max_z > e->min_z)) {
+      return Status::invalid_argument(r.at("min_z") + ": need 0 < '" + r.name("min_z") + "' < '" +
+                                      r.name("max_z") + "'");
+    }
+  } else {
+    return Status::invalid_argument(r.at("kind") + ": unknown depth encoding '" + kind + "' in '" +
+                                    r.name("kind") + "' (known: exr-metres, png16, msr-inverse8)");
+  }
+  std::string z = "camera";
+  HV_RETURN_IF_ERROR(r.string("z", &z, false));
+  if (z != "camera" && z != "world") {
+    return Status::invalid_argument(r.at("z") + ": '" + r.name("z") + "' must be \"camera\" or \"world\"");
+  }
+  e->world_z = z == "world";
+  return Status::ok();
+}
+
+Status parse_camera(const std::string& file, const toml::table& t, int index, CaptureCamera* cc) {
+  const std::string where = "camera[" + std::to_string(index) + "].";
+  HV_RETURN_IF_ERROR(check_keys(file, t, where,
+                                {"name", "width", "height", "K", "distortion", "world_to_camera",
+                                 "position", "orientation", "origin", "colour", "depth", "ids",
+                                 "depth_encoding"}));
+  Reader r(file, t, where);
+  Camera& cam = cc->camera;
+  cam.name = "cam" + std::to_string(index);
+  HV_RETURN_IF_ERROR(r.string("name", &cam.name, false));
+  HV_RETURN_IF_ERROR(r.integer("width", &cam.width, true));
+  HV_RETURN_IF_ERROR(r.integer("height", &cam.height, true));
+  std::vector<double> m;
+  HV_RETURN_IF_ERROR(r.matrix("K", 3, 3, &m));
+  cam.K = Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(m.data());
+  if (r.node("distortion")) {
+    HV_RETURN_IF_ERROR(r.matrix("distortion", 1, 2, &m));
+    cam.k1 = m[0];
+    cam.k2 = m[1];
+  }
+  const bool has_rt = r.node("world_to_camera") != nullptr;
+  const bool has_pose = r.node("position") || r.node("orientation");
+  if (has_rt == has_pose) {
+    return Status::invalid_argument(r.at("name") + ": " + where +
+                                    " give exactly one pose: world_to_camera, or position + orientation");
+  }
+  if (has_rt) {
+    HV_RETURN_IF_ERROR(r.matrix("world_to_camera", 3, 4, &m));
+    Eigen::Map<Eigen::Matrix<double, 3, 4, Eigen::RowMajor>> rt(m.data());
+    cam.R = rt.leftCols<3>();
+    cam.t = rt.col(3);
+  } else {
+    std::vector<double> p, q;
+    HV_RETURN_IF_ERROR(r.matrix("position", 1, 3, &p));
+    HV_RETURN_IF_ERROR(r.matrix("orientation", 1, 4, &q));
+    const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    if (std::abs(norm - 1.0) > 1e-3) {
+      return Status::invalid_argument(r.at("orientation") + ": '" + where +
+                                      "orientation' is not a unit quaternion [w, x, y, z] (norm " +
+                                      std::to_string(norm) + ")");
+    }
+    const Eigen::Quaterniond cam_to_world(q[0], q[1], q[2], q[3]);
+    cam.R = cam_to_world.normalized().toRotationMatrix().transpose();
+    cam.t = -cam.R * Eigen::Vector3d(p[0], p[1], p[2]);
+  }
+  std::string origin = "top-left";
+  HV_RETURN_IF_ERROR(r.string("origin", &origin, false));
+  if (origin != "top-left" && origin != "bottom-left") {
+    return Status::invalid_argument(r.at("origin") + ": '" + where +
+                                    "origin' must be \"top-left\" or \"bottom-left\"");
+  }
+  cam.bottom_left_origin = origin == "bottom-left";
+  HV_RETURN_IF_ERROR(cam.validate(r.at("K") + ": " + where.substr(0, where.size() - 1)));
+  HV_RETURN_IF_ERROR(r.string("colour", &cc->colour, true));
+  HV_RETURN_IF_ERROR(r.string("depth", &cc->depth, true));
+  HV_RETURN_IF_ERROR(r.string("ids", &cc->ids, false));
+  const toml::node* enc = r.node("depth_encoding");
+  if (!enc || !enc->as_table()) {
+    return Status::invalid_argument(r.at("depth_encoding") + ": missing table '" + where + "depth_encoding'");
+  }
+  return parse_encoding(file, *enc->as_table(), where + "depth_encoding.", &cc->encoding);
+}
+
+std::string fmt_double(double v) {
+  char b[40];
+  std::snprintf(b, sizeof(b), "%.17g", v);
+  std::string s = b;
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";  // stay a TOML float
+  return s;
+}
+
+}  // namespace
+
+const char* DepthEncoding::kind_name() const {
+  switch (kind) {
+    case Kind::kExrMetres: return "exr-metres";
+    case Kind::kPng16: return "png16";
+    case Kind::kMsrInverse8: return "msr-inverse8";
+  }
+  return "?";
+}
+
+std::string expand_frame_pattern(const std::string& pattern, int frame) {
+  std::string out;
+  size_t i = 0;
+  while (i < pattern.size()) {
+    if (pattern.compare(i, 6, "{frame") == 0) {
+      size_t close = pattern.find('}', i);
+      if (close != std::string::npos) {
+        const std::string spec = pattern.substr(i + 6, close - i - 6);  // "" or ":04"
+        int width = 0;
+        if (spec.size() > 1 && spec[0] == ':') width = std::atoi(spec.c_str() + 1);
+        char b[32];
+        std::snprintf(b, sizeof(b), "%0*d", width, frame);
+        out += b;
+        i = close + 1;
+        continue;
+      }
+    }
+    out += pattern[i++];
+  }
+  return out;
+}
+
+std::string Capture::resolve(const std::string& pattern, int frame) const {
+  std::string p = expand_frame_pattern(pattern, frame);
+  if (!p.empty() && p[0] == '/') return p;
+  return dir.empty() ? p : dir + "/" + p;
+}
+
+std::string Capture::fingerprint() const {
+  // FNV-1a over the canonical TOML form plus the folder the files are read from.
+  const std::string text = capture_to_toml(*this) + "\n#dir=" + dir;
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : text) h = (h ^ c) * 1099511628211ull;
+  char b[24];
+  std::snprintf(b, sizeof(b), "%016llx", static_cast<unsigned long long>(h));
+  return b;
+}
+
+std::string Capture::to_string() const {
+  std::ostringstream o;
+  o << "Capture{" << name << " " << cameras.size() << " cameras, frames " << first_frame << ".."
+    << last_frame << " at " << fps << " fps}";
+  return o.str();
+}
+
+Status load_capture(const std::string& path, Capture* out) {
+  toml::table root;
+  try {
+    root = toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    std::ifstream probe(path);
+    if (!probe) return Status::not_found(path + ": cannot open capture manifest");
+    return Status::invalid_argument(loc(path, e.source()) + ": " + std::string(e.description()));
+  }
+  Capture c;
+  c.path = path;
+  const size_t slash = path.find_last_of('/');
+  c.dir = slash == std::string::npos ? "." : path.substr(0, slash);
+  HV_RETURN_IF_ERROR(check_keys(path, root, "",
+                                {"format", "name", "fps", "frames", "units_per_metre", "camera"}));
+  Reader r(path, root, "");
+  int format = 1;
+  HV_RETURN_IF_ERROR(r.integer("format", &format, false));
+  if (format != 1) {
+    return Status::invalid_argument(r.at("format") + ": capture format " + std::to_string(format) +
+                                    " is not supported (this hv reads format 1)");
+  }
+  HV_RETURN_IF_ERROR(r.string("name", &c.name, false));
+  HV_RETURN_IF_ERROR(r.number("fps", &c.fps, true));
+  if (!(c.fps > 0)) return Status::invalid_argument(r.at("fps") + ": 'fps' must be > 0");
+  std::vector<double> fr;
+  HV_RETURN_IF_ERROR(r.matrix("frames", 1, 2, &fr));
+  c.first_frame = static_cast<int>(fr[0]);
+  c.last_frame = static_cast<int>(fr[1]);
+  if (fr[0] != c.first_frame || fr[1] != c.last_frame || c.first_frame < 0 ||
+      c.last_frame < c.first_frame) {
+    return Status::invalid_argument(r.at("frames") +
+                                    ": 'frames' must be [first, last] integers with 0 <= first <= last");
+  }
+  HV_RETURN_IF_ERROR(r.number("units_per_metre", &c.units_per_metre, false));
+  if (!(c.units_per_metre > 0)) {
+    return Status::invalid_argument(r.at("units_per_metre") + ": 'units_per_metre' must be > 0");
+  }
+  const toml::array* cams = root["camera"].as_array();
+  if (!cams || cams->empty()) {
+    return Status::invalid_argument(path + ": no [[camera]] tables");
+  }
+  int index = 0;
+  for (const toml::node& n : *cams) {
+    if (!n.as_table()) return Status::invalid_argument(loc(path, n.source()) + ": camera must be a table");
+    CaptureCamera cc;
+    HV_RETURN_IF_ERROR(parse_camera(path, *n.as_table(), index, &cc));
+    c.cameras.push_back(std::move(cc));
+    ++index;
+  }
+  *out = std::move(c);
+  return Status::ok();
+}
+
+std::string capture_to_toml(const Capture& c) {
+  std::ostringstream o;
+  o << "# hv capture manifest (docs/format/capture.md)\n"
+    << "format = 1\n"
+    << "name = \"" << c.name << "\"\n"
+    << "fps = " << fmt_double(c.fps) << "\n"
+    << "frames = [" << c.first_frame << ", " << c.last_frame << "]\n"
+    << "units_per_metre = " << fmt_double(c.units_per_metre) << "\n";
+  for (const CaptureCamera& cc : c.cameras) {
+    const Camera& cam = cc.camera;
+    o << "\n[[camera]]\n"
+      << "name = \"" << cam.name << "\"\n"
+      << "width = " << cam.width << "\nheight = " << cam.height << "\n"
+      << "K = [";
+    for (int i = 0; i < 3; ++i) {
+      o << (i ? ", [" : "[") << fmt_double(cam.K(i, 0)) << ", " << fmt_double(cam.K(i, 1)) << ", "
+        << fmt_double(cam.K(i, 2)) << "]";
+    }
+    o << "]\n";
+    if (cam.k1 != 0.0 || cam.k2 != 0.0) {
+      o << "distortion = [" << fmt_double(cam.k1) << ", " << fmt_double(cam.k2) << "]\n";
+    }
+    o << "world_to_camera = [";
+    for (int i = 0; i < 3; ++i) {
+      o << (i ? ", [" : "[") << fmt_double(cam.R(i, 0)) << ", " << fmt_double(cam.R(i, 1)) << ", "
+        << fmt_double(cam.R(i, 2)) << ", " << fmt_double(cam.t(i)) << "]";
+    }
+    o << "]\n"
+      << "origin = \"" << (cam.bottom_left_origin ? "bottom-left" : "top-left") << "\"\n"
+      << "colour = \"" << cc.colour << "\"\n"
+      << "depth = \"" << cc.depth << "\"\n";
+    if (!cc.ids.empty()) o << "ids = \"" << cc.ids << "\"\n";
+    o << "depth_encoding = { kind = \"" << cc.encoding.kind_name() << "\"";
+    if (cc.encoding.kind == DepthEncoding::Kind::kPng16) o << ", scale = " << fmt_double(cc.encoding.scale);
+    if (cc.encoding.kind == DepthEncoding::Kind::kMsrInverse8) {
+      o << ", min_z = " << fmt_double(cc.encoding.min_z) << ", max_z = " << fmt_double(cc.encoding.max_z);
+    }
+    o << ", z = \"" << (cc.encoding.world_z ? "world" : "camera") << "\" }\n";
+  }
+  return o.str();
+}
+
+Status save_capture(const Capture& capture, const std::string& path) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) return Status::io_error(path + ": cannot write capture manifest");
+    f << capture_to_toml(capture);
+    if (!f) return Status::io_error(path + ": write failed");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) return Status::io_error(path + ": rename failed");
+  return Status::ok();
+}
+
+}  // namespace hv

@@ -1,0 +1,168 @@
+// Decoding of capture images with OpenImageIO, with errors that name the file.
+#include "ingest/frame_images.h"
+
+#include <OpenImageIO/imageio.h>
+
+#include <cmath>
+
+namespace hv {
+namespace {
+
+namespace OIIO = OIIO_NAMESPACE;
+
+Status open_image(const std::string& path, std::unique_ptr<OIIO::ImageInput>* in) {
+  auto img = OIIO::ImageInput::open(path);
+  if (!img) {
+    std::string err = OIIO::geterror();
+    FILE* f = std::fopen(path.c_str(), "rb");
+    if (!f) return Status::not_found(path + ": frame file is missing");
+    std::fclose(f);
+    return Status::invalid_argument(path + ": cannot decode image (" + err + ")");
+  }
+  *in = std::move(img);
+  return Status::ok();
+}
+
+Status check_size(const std::string& path, const OIIO::ImageSpec& spec, const Camera& cam) {
+  if (spec.width != cam.width || spec.height != cam.height) {
+    return Status::invalid_argument(path + ": image is " + std::to_string(spec.width) + "x" +
+                                    std::to_string(spec.height) + ", camera '" + cam.name +
+                                    "' is calibrated for " + std::to_string(cam.width) + "x" +
+                                    std::to_string(cam.height));
+  }
+  return Status::ok();
+}
+
+Status check_depth_format(const std::string& path, const OIIO::ImageSpec& spec,
+                          const DepthEncoding& enc) {
+  const OIIO::TypeDesc f = spec.format;
+  switch (enc.kind) {
+    case DepthEncoding::Kind::kExrMetres:
+      if (f != OIIO::TypeDesc::FLOAT && f != OIIO::TypeDesc::HALF) {
+        return Status::invalid_argument(path + ": depth encoding exr-metres needs a float or half "
+                                        "image, this one is " + std::string(f.c_str()));
+      }
+      break;
+    case DepthEncoding::Kind::kPng16:
+      if (f != OIIO::TypeDesc::UINT16) {
+        return Status::invalid_argument(path + ": depth encoding png16 needs a 16-bit image, this "
+                                        "one is " + std::string(f.c_str()) +
+                                        " (wrong bit depth)");
+      }
+      break;
+    case DepthEncoding::Kind::kMsrInverse8:
+      if (f != OIIO::TypeDesc::UINT8) {
+        return Status::invalid_argument(path + ": depth encoding msr-inverse8 needs an 8-bit image, "
+                                        "this one is " + std::string(f.c_str()) +
+                                        " (wrong bit depth)");
+      }
+      break;
+  }
+  return Status::ok();
+}
+
+Status read_pixels(OIIO::ImageInput& in, const std::string& path, int nchannels,
+                   OIIO::TypeDesc type, void* data) {
+  if (!in.read_image(0, 0, 0, nchannels, type, data)) {
+    return Status::invalid_argument(path + ": image is truncated or corrupt (" + in.geterror() + ")");
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
+Status load_camera_frame(const Capture& capture, int cam_index, int frame, FrameImages* out) {
+  const CaptureCamera& cc = capture.cameras[cam_index];
+  const Camera& cam = cc.camera;
+  const size_t n = static_cast<size_t>(cam.width) * cam.height;
+  out->width = cam.width;
+  out->height = cam.height;
+
+  // Colour: any bit depth, converted to 8 bits; grey images are replicated to RGB.
+  const std::string cpath = capture.resolve(cc.colour, frame);
+  std::unique_ptr<OIIO::ImageInput> in;
+  HV_RETURN_IF_ERROR(open_image(cpath, &in));
+  HV_RETURN_IF_ERROR(check_size(cpath, in->spec(), cam));
+  const int cch = in->spec().nchannels;
+  out->rgb.resize(n * 3);
+  if (cch >= 3) {
+    HV_RETURN_IF_ERROR(read_pixels(*in, cpath, 3, OIIO::TypeDesc::UINT8, out->rgb.data()));
+  } else {
+    std::vector<uint8_t> grey(n);
+    HV_RETURN_IF_ERROR(read_pixels(*in, cpath, 1, OIIO::TypeDesc::UINT8, grey.data()));
+    for (size_t i = 0; i < n; ++i) out->rgb[3 * i] = out->rgb[3 * i + 1] = out->rgb[3 * i + 2] = grey[i];
+  }
+  in->close();
+
+  // Depth: one channel (the first), decoded per the encoding into scene units.
+  const std::string dpath = capture.resolve(cc.depth, frame);
+  HV_RETURN_IF_ERROR(open_image(dpath, &in));
+  HV_RETURN_IF_ERROR(check_size(dpath, in->spec(), cam));
+  HV_RETURN_IF_ERROR(check_depth_format(dpath, in->spec(), cc.encoding));
+  out->depth.resize(n);
+  const DepthEncoding& enc = cc.encoding;
+  const double upm = capture.units_per_metre;
+  if (enc.kind == DepthEncoding::Kind::kExrMetres) {
+    HV_RETURN_IF_ERROR(read_pixels(*in, dpath, 1, OIIO::TypeDesc::FLOAT, out->depth.data()));
+    for (size_t i = 0; i < n; ++i) {
+      const float d = out->depth[i];
+      if (!std::isfinite(d) || d < 0) {
+        return Status::invalid_argument(dpath + ": depth at pixel (" + std::to_string(i % cam.width) +
+                                        ", " + std::to_string(i / cam.width) + ") is " +
+                                        std::to_string(d) + "; depth must be finite and >= 0 "
+                                        "(0 marks a hole)");
+      }
+      out->depth[i] = static_cast<float>(d * upm);
+    }
+  } else if (enc.kind == DepthEncoding::Kind::kPng16) {
+    std::vector<uint16_t> raw(n);
+    HV_RETURN_IF_ERROR(read_pixels(*in, dpath, 1, OIIO::TypeDesc::UINT16, raw.data()));
+    for (size_t i = 0; i < n; ++i) out->depth[i] = static_cast<float>(raw[i] / enc.scale * upm);
+  } else {
+    std::vector<uint8_t> raw(n);
+    HV_RETURN_IF_ERROR(read_pixels(*in, dpath, 1, OIIO::TypeDesc::UINT8, raw.data()));
+    // MSR DepthLevelToZ: Z = 1 / ((d/255)(1/MinZ - 1/MaxZ) + 1/MaxZ), already scene units.
+    const double a = 1.0 / enc.min_z - 1.0 / enc.max_z, b = 1.0 / enc.max_z;
+    for (size_t i = 0; i < n; ++i) out->depth[i] = static_cast<float>(1.0 / (raw[i] / 255.0 * a + b));
+  }
+  in->close();
+
+  out->ids.clear();
+  if (!cc.ids.empty()) {
+    const std::string ipath = capture.resolve(cc.ids, frame);
+    HV_RETURN_IF_ERROR(open_image(ipath, &in));
+    HV_RETURN_IF_ERROR(check_size(ipath, in->spec(), cam));
+    out->ids.resize(n);
+    HV_RETURN_IF_ERROR(read_pixels(*in, ipath, 1, OIIO::TypeDesc::UINT32, out->ids.data()));
+    // OIIO normalises integer images to the full range of the requested type; undo it.
+    const OIIO::TypeDesc f = in->spec().format;
+    const uint32_t div = f == OIIO::TypeDesc::UINT8 ? 0x01010101u : f == OIIO::TypeDesc::UINT16 ? 0x00010001u : 1u;
+    for (uint32_t& v : out->ids) v /= div;
+    in->close();
+  }
+  return Status::ok();
+}
+
+Status check_capture_files(const Capture& capture, int first_frame, int last_frame) {
+  for (int f = first_frame; f <= last_frame; ++f) {
+    for (size_t c = 0; c < capture.cameras.size(); ++c) {
+      const CaptureCamera& cc = capture.cameras[c];
+      std::unique_ptr<OIIO::ImageInput> in;
+      const std::string cpath = capture.resolve(cc.colour, f);
+      HV_RETURN_IF_ERROR(open_image(cpath, &in));
+      HV_RETURN_IF_ERROR(check_size(cpath, in->spec(), cc.camera));
+      const std::string dpath = capture.resolve(cc.depth, f);
+      HV_RETURN_IF_ERROR(open_image(dpath, &in));
+      HV_RETURN_IF_ERROR(check_size(dpath, in->spec(), cc.camera));
+      HV_RETURN_IF_ERROR(check_depth_format(dpath, in->spec(), cc.encoding));
+      if (!cc.ids.empty()) {
+        const std::string ipath = capture.resolve(cc.ids, f);
+        HV_RETURN_IF_ERROR(open_image(ipath, &in));
+        HV_RETURN_IF_ERROR(check_size(ipath, in->spec(), cc.camera));
+      }
+    }
+  }
+  return Status::ok();
+}
+
+}  // namespace hv

@@ -1,0 +1,266 @@
+// The streaming ingest pipeline: serial frame source -> parallel per-frame work ->
+// serial, in-order store writer (oneTBB parallel_pipeline, after examples/
+// parallel_pipeline/square). A failing frame records the first error and stops the
+// source; no exception leaves a stage.
+#include <oneapi/tbb/parallel_pipeline.h>
+#include <oneapi/tbb/task_arena.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <numeric>
+
+#include "ingest/ingest.h"
+
+namespace hv {
+namespace {
+
+using json = nlohmann::json;
+
+// Bytes per pixel of one frame in flight: images (3 + 4 + 4), the ray-scale depth copy
+// (4), the back-projected samples and their tile-sorted copy (2 x 68), sort keys (16)
+// and the encoded output (~30), rounded up for allocator slack.
+constexpr size_t kBytesPerPixelInFlight = 224;
+
+struct FrameWork {
+  int frame = 0;
+  Status status;
+  std::vector<EncodedBlock> blocks;
+  BackprojectStats bp;
+  CleanupStats cleanup;
+  uint64_t surfels = 0;
+};
+
+void process_frame(const Capture& capture, const Store& store, const IngestOptions& opt,
+                   FrameWork* work) {
+  const int frame = work->frame;
+  const float time = static_cast<float>(frame / capture.fps);
+  std::vector<Hypersurfel> samples;
+  for (size_t c = 0; c < capture.cameras.size(); ++c) {
+    const CaptureCamera& cc = capture.cameras[c];
+    FrameImages images;
+    work->status = load_camera_frame(capture, static_cast<int>(c), frame, &images);
+    if (!work->status.is_ok()) return;
+    samples.reserve(samples.size() + images.depth.size());
+    backproject_view(cc.camera, static_cast<uint16_t>(c), images, cc.encoding.world_z, time,
+                     opt.backproject, &samples, &work->bp);
+  }
+  const double upm = capture.units_per_metre;
+  reduce_redundancy(&samples, opt.merge_voxel_m * upm, opt.merge_normal_deg, &work->cleanup);
+  remove_outliers(&samples, opt.outlier_radius_m * upm, opt.outlier_min_neighbours, &work->cleanup);
+  work->surfels = samples.size();
+
+  // Bin into tiles: stable sort by key keeps pixel order inside each tile (deterministic).
+  const Grid& grid = store.options().grid;
+  std::vector<std::pair<TileKey, uint32_t>> order(samples.size());
+  for (uint32_t i = 0; i < samples.size(); ++i) {
+    order[i] = {grid.key_of(samples[i].position, samples[i].t), i};
+  }
+  std::stable_sort(order.begin(), order.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<Hypersurfel> sorted(samples.size());
+  for (size_t i = 0; i < order.size(); ++i) sorted[i] = samples[order[i].second];
+  std::vector<Hypersurfel>().swap(samples);
+  for (size_t a = 0; a < order.size();) {
+    size_t b = a;
+    while (b < order.size() && order[b].first == order[a].first) ++b;
+    work->blocks.push_back(encode_tile_block(grid, store.options().codec, store.options().zstd_level,
+                                             order[a].first, sorted.data() + a, b - a));
+    a = b;
+  }
+}
+
+std::string options_digest(const IngestOptions& o) {
+  json j = {{"discontinuity", o.backproject.discontinuity},
+            {"max_grazing_deg", o.backproject.max_grazing_deg},
+            {"merge_voxel_m", o.merge_voxel_m},
+            {"merge_normal_deg", o.merge_normal_deg},
+            {"outlier_radius_m", o.outlier_radius_m},
+            {"outlier_min_neighbours", o.outlier_min_neighbours}};
+  return j.dump();
+}
+
+}  // namespace
+
+size_t frame_working_set_bytes(const Capture& capture) {
+  size_t pixels = 0;
+  for (const CaptureCamera& cc : capture.cameras) {
+    pixels += static_cast<size_t>(cc.camera.width) * cc.camera.height;
+  }
+  return pixels * kBytesPerPixelInFlight;
+}
+
+std::string IngestReport::to_json() const {
+  json j = {{"frames_total", frames_total},
+            {"frames_resumed", frames_resumed},
+            {"frames_ingested", frames_ingested},
+            {"frames_in_flight", frames_in_flight},
+            {"frame_working_set_bytes", frame_bytes},
+            {"pixels", backproject.pixels},
+            {"holes", backproject.holes},
+            {"rejected_discontinuity", backproject.rejected_discontinuity},
+            {"rejected_grazing", backproject.rejected_grazing},
+            {"boundary", backproject.boundary},
+            {"backprojected", backproject.surfels},
+            {"merged_away", cleanup.merged_away},
+            {"outliers_removed", cleanup.outliers_removed},
+            {"surfels_written", surfels_written},
+            {"blocks_written", blocks_written},
+            {"bytes_written", bytes_written},
+            {"seconds", seconds},
+            {"pixels_per_second", seconds > 0 ? backproject.pixels / seconds : 0.0}};
+  return j.dump(2);
+}
+
+Status ingest_capture(const Capture& capture, Store* store, const IngestOptions& opt,
+                      IngestReport* report) {
+  const auto start = std::chrono::steady_clock::now();
+  *report = IngestReport{};
+  report->frames_total = capture.frame_count();
+  if (opt.checkpoint_frames <= 0) {
+    return Status::invalid_argument("--checkpoint-frames must be > 0");
+  }
+  if (std::abs(store->options().grid.fps - capture.fps) > 1e-9) {
+    return Status::invalid_argument(capture.path + ": capture is " + std::to_string(capture.fps) +
+                                    " fps but store " + store->path() + " is " +
+                                    std::to_string(store->options().grid.fps) + " fps");
+  }
+
+  // Which frames to do.
+  // Resume must continue with the same input and the same options, or the result would mix.
+  const std::string fingerprint = capture.fingerprint() + "/" + options_digest(opt);
+  std::vector<int> todo;
+  const PendingTxn* pending = store->pending_txn();
+  std::set<int32_t> done;
+  if (opt.resume) {
+    if (!pending) {
+      return Status::invalid_argument(store->path() + ": --resume given, but the store has no "
+                                      "unfinished ingest");
+    }
+    json meta = json::parse(pending->meta, nullptr, false);
+    if (pending->kind != "ingest" || meta.is_discarded() ||
+        meta.value("fingerprint", std::string()) != fingerprint) {
+      return Status::invalid_argument(store->path() + ": the unfinished ingest is of another capture "
+                                      "or other options (" + pending->meta + "); resume it with the "
+                                      "same manifest, or run 'hv ingest --discard-pending'");
+    }
+    done = pending->frames_done;
+  } else if (pending) {
+    return Status::busy(store->path() + ": the store has an unfinished '" + pending->kind +
+                        "' (" + std::to_string(pending->frames_done.size()) +
+                        " frames done); pass --resume to continue it or --discard-pending to drop it");
+  }
+  const StoreSummary before = store->summary();
+  for (int f = capture.first_frame; f <= capture.last_frame; ++f) {
+    if (before.frames.count(f)) {
+      return Status::invalid_argument(store->path() + ": already holds frame " + std::to_string(f) +
+                                      " (ingesting it again would duplicate its samples)");
+    }
+    if (!done.count(f)) todo.push_back(f);
+  }
+  report->frames_resumed = static_cast<int>(done.size());
+
+  // Memory budget -> frames in flight.
+  const size_t per_frame = frame_working_set_bytes(capture);
+  report->frame_bytes = per_frame;
+  if (opt.mem_bytes < per_frame) {
+    return Status::invalid_argument("--mem " + std::to_string(opt.mem_bytes) + " bytes is below one "
+                                    "frame's working set of " + std::to_string(per_frame) +
+                                    " bytes (" + std::to_string(capture.cameras.size()) +
+                                    " cameras); raise --mem");
+  }
+  const int threads = opt.threads > 0 ? opt.threads : tbb::this_task_arena::max_concurrency();
+  const size_t tokens = std::max<size_t>(1, std::min<size_t>(opt.mem_bytes / per_frame, 2 * threads));
+  report->frames_in_flight = static_cast<int>(tokens);
+
+  // Bad input is reported before any work: every file present, right size and bit depth.
+  for (int f : todo) HV_RETURN_IF_ERROR(check_capture_files(capture, f, f));
+
+  if (!opt.resume) {
+    json meta = {{"fingerprint", fingerprint}, {"capture", capture.path},
+                 {"frames", {capture.first_frame, capture.last_frame}}};
+    HV_RETURN_IF_ERROR(store->begin_txn("ingest", meta.dump()));
+  }
+
+  std::atomic<bool> failed{false};
+  Status first_error;
+  size_t next = 0;
+  std::vector<int32_t> batch;
+  IngestProgress progress;
+  progress.frames_total = static_cast<int>(todo.size());
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+
+  tbb::task_arena arena(threads);
+  arena.execute([&] {
+    tbb::parallel_pipeline(
+        tokens,
+        tbb::make_filter<void, std::shared_ptr<FrameWork>>(
+            tbb::filter_mode::serial_in_order,
+            [&](tbb::flow_control& fc) -> std::shared_ptr<FrameWork> {
+              if (next >= todo.size() || failed.load()) {
+                fc.stop();
+                return nullptr;
+              }
+              auto w = std::make_shared<FrameWork>();
+              w->frame = todo[next++];
+              return w;
+            }) &
+            tbb::make_filter<std::shared_ptr<FrameWork>, std::shared_ptr<FrameWork>>(
+                tbb::filter_mode::parallel,
+                [&](std::shared_ptr<FrameWork> w) {
+                  if (!failed.load()) {
+                    try {
+                      process_frame(capture, *store, opt, w.get());
+                    } catch (const std::exception& e) {
+                      w->status = Status::io_error("frame " + std::to_string(w->frame) + ": " + e.what());
+                    }
+                  }
+                  return w;
+                }) &
+            tbb::make_filter<std::shared_ptr<FrameWork>, void>(
+                tbb::filter_mode::serial_in_order, [&](std::shared_ptr<FrameWork> w) {
+                  if (failed.load()) return;
+                  Status s = w->status;
+                  for (size_t i = 0; s.is_ok() && i < w->blocks.size(); ++i) {
+                    s = store->append_block(w->blocks[i]);
+                    report->bytes_written += w->blocks[i].bytes.size();
+                  }
+                  if (s.is_ok()) {
+                    report->backproject.add(w->bp);
+                    report->cleanup.add(w->cleanup);
+                    report->surfels_written += w->surfels;
+                    report->blocks_written += w->blocks.size();
+                    ++report->frames_ingested;
+                    batch.push_back(w->frame);
+                    const bool batch_end = (w->frame - capture.first_frame + 1) % opt.checkpoint_frames == 0 ||
+                                           w->frame == todo.back();
+                    if (batch_end) {
+                      json p = {{"frames_done", done.size() + report->frames_ingested},
+                                {"last_frame", w->frame}};
+                      s = store->checkpoint(batch, p.dump());
+                      batch.clear();
+                    }
+                  }
+                  if (!s.is_ok()) {
+                    first_error = s;
+                    failed.store(true);
+                    return;
+                  }
+                  progress.frames_done = report->frames_ingested;
+                  progress.surfels = report->surfels_written;
+                  progress.seconds = elapsed();
+                  if (opt.on_progress) opt.on_progress(progress);
+                }));
+  });
+  report->seconds = elapsed();
+  if (failed.load()) return first_error;
+  HV_RETURN_IF_ERROR(store->commit_txn());
+  report->seconds = elapsed();
+  return Status::ok();
+}
+
+}  // namespace hv

@@ -1,0 +1,423 @@
+// The synthetic capture: a small ray caster over analytic primitives.
+#include "ingest/synth/synth.h"
+
+#include <OpenImageIO/imageio.h>
+#include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/task_arena.h>
+#include <sys/stat.h>
+
+#include <Eigen/Geometry>
+#include <atomic>
+#include <cmath>
+#include <mutex>
+
+namespace hv {
+namespace {
+
+namespace OIIO = OIIO_NAMESPACE;
+using Eigen::Vector3d;
+
+// Shared palette: figure and room draw from the same colours (linear RGB albedo).
+const Vector3d kBeige(0.62, 0.48, 0.33);
+const Vector3d kBlueGrey(0.30, 0.34, 0.42);
+const Vector3d kBrown(0.34, 0.21, 0.12);
+const Vector3d kPale(0.70, 0.68, 0.62);
+const Vector3d kDark(0.12, 0.12, 0.14);
+
+uint64_t mix(uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+double uniform(uint64_t h) { return (h >> 11) * (1.0 / 9007199254740992.0); }
+// Standard normal from two hashes (Box-Muller).
+double gaussian(uint64_t h) {
+  const double u1 = std::max(uniform(mix(h)), 1e-300), u2 = uniform(mix(h ^ 0xABCDEFull));
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+}
+// Smooth value noise in [0,1] for grain.
+double grain(double x, double y, uint64_t salt) {
+  const double fx = std::floor(x), fy = std::floor(y);
+  auto v = [&](double a, double b) {
+    return uniform(mix(static_cast<uint64_t>(static_cast<int64_t>(a) * 73856093) ^
+                       static_cast<uint64_t>(static_cast<int64_t>(b) * 19349663) ^ salt));
+  };
+  const double tx = x - fx, ty = y - fy;
+  const double sx = tx * tx * (3 - 2 * tx), sy = ty * ty * (3 - 2 * ty);
+  return (v(fx, fy) * (1 - sx) + v(fx + 1, fy) * sx) * (1 - sy) +
+         (v(fx, fy + 1) * (1 - sx) + v(fx + 1, fy + 1) * sx) * sy;
+}
+
+struct Hit {
+  double t = INFINITY;
+  Vector3d n;
+  Vector3d albedo;
+  uint32_t id = kSynthNone;
+};
+
+bool sphere(const Vector3d& o, const Vector3d& d, const Vector3d& c, double r, double* t) {
+  const Vector3d oc = o - c;
+  const double b = oc.dot(d), cc = oc.squaredNorm() - r * r, h = b * b - cc;
+  if (h < 0) return false;
+  const double s = -b - std::sqrt(h);
+  if (s <= 1e-6) return false;
+  *t = s;
+  return true;
+}
+
+// Capsule a-b of radius r (ray-capsule after I. Quilez).
+bool capsule(const Vector3d& o, const Vector3d& d, const Vector3d& a, const Vector3d& b, double r,
+             double* t) {
+  const Vector3d ba = b - a, oa = o - a;
+  const double baba = ba.dot(ba), bard = ba.dot(d), baoa = ba.dot(oa), rdoa = d.dot(oa),
+               oaoa = oa.dot(oa);
+  const double A = baba - bard * bard, B = baba * rdoa - baoa * bard,
+               C = baba * oaoa - baoa * baoa - r * r * baba;
+  double h = B * B - A * C;
+  if (h >= 0 && A > 1e-12) {
+    const double s = (-B - std::sqrt(h)) / A;
+    const double y = baoa + s * bard;
+    if (y > 0 && y < baba && s > 1e-6) {
+      *t = s;
+      return true;
+    }
+    const Vector3d oc = y <= 0 ? oa : Vector3d(o - b);
+    const double b2 = d.dot(oc), c2 = oc.dot(oc) - r * r;
+    h = b2 * b2 - c2;
+    if (h > 0) {
+      const double s2 = -b2 - std::sqrt(h);
+      if (s2 > 1e-6) {
+        *t = s2;
+        return true;
+      }
+    }
+  }
+  return false;
+}
+
+bool box(const Vector3d& o, const Vector3d& d, const Vector3d& lo, const Vector3d& hi, double* t,
+         Vector3d* n) {
+  double t0 = -INFINITY, t1 = INFINITY;
+  int axis = 0;
+  double sign = 1;
+  for (int i = 0; i < 3; ++i) {
+    if (std::abs(d[i]) < 1e-15) {
+      if (o[i] < lo[i] || o[i] > hi[i]) return false;
+      continue;
+    }
+    double a = (lo[i] - o[i]) / d[i], b = (hi[i] - o[i]) / d[i];
+    double s = -1;
+    if (a > b) {
+      std::swap(a, b);
+      s = 1;
+    }
+    if (a > t0) {
+      t0 = a;
+      axis = i;
+      sign = s;
+    }
+    t1 = std::min(t1, b);
+  }
+  if (t0 > t1 || t0 <= 1e-6) return false;
+  *t = t0;
+  *n = Vector3d::Zero();
+  (*n)[axis] = sign;
+  return true;
+}
+
+// The figure's pose at time t: 10 capsules (torso, arms, legs) and a head sphere.
+struct Figure {
+  Vector3d a[10], b[10];
+  double r[10];
+  Vector3d head;
+  double head_r;
+  Vector3d root;
+};
+
+Figure figure_at(double time) {
+  Figure f;
+  const double w = 2.0 * M_PI * 0.9;  // stride frequency, Hz
+  const double ph = w * time;
+  // Walks left to right across the room, swaying.
+  f.root = Vector3d(-1.1 + 0.55 * time, 0.0, -0.6 + 0.15 * std::sin(0.7 * time));
+  const Vector3d hip = f.root + Vector3d(0, 0.92 + 0.03 * std::sin(2 * ph), 0);
+  const Vector3d neck = hip + Vector3d(0.04 * std::sin(ph), 0.55, 0);
+  int k = 0;
+  f.a[k] = hip; f.b[k] = neck; f.r[k] = 0.16; ++k;  // torso
+  for (int side = -1; side <= 1; side += 2) {
+    const double swing = 0.55 * std::sin(ph + (side > 0 ? 0 : M_PI));
+    const Vector3d shoulder = neck + Vector3d(0.2 * side, -0.05, 0);
+    const Vector3d elbow = shoulder + Vector3d(0.03 * side, -0.3 * std::cos(swing), 0.3 * std::sin(swing));
+    const double bend = 0.4 + 0.35 * std::sin(ph + 1.0 + (side > 0 ? 0 : M_PI));
+    const Vector3d wrist = elbow + Vector3d(0.0, -0.27 * std::cos(swing + bend), 0.27 * std::sin(swing + bend));
+    f.a[k] = shoulder; f.b[k] = elbow; f.r[k] = 0.055; ++k;
+    f.a[k] = elbow; f.b[k] = wrist; f.r[k] = 0.045; ++k;
+    const double leg = 0.45 * std::sin(ph + (side > 0 ? M_PI : 0));
+    const Vector3d h2 = hip + Vector3d(0.1 * side, 0, 0);
+    const Vector3d knee = h2 + Vector3d(0, -0.45 * std::cos(leg), 0.45 * std::sin(leg));
+    const double kb = std::max(0.0, 0.6 * std::sin(ph + 0.8 + (side > 0 ? M_PI : 0)));
+    const Vector3d ankle = knee + Vector3d(0, -0.42 * std::cos(leg - kb), 0.42 * std::sin(leg - kb));
+    f.a[k] = h2; f.b[k] = knee; f.r[k] = 0.075; ++k;
+    f.a[k] = knee; f.b[k] = ankle; f.r[k] = 0.06; ++k;
+  }
+  f.a[k] = neck; f.b[k] = neck + Vector3d(0, 0.06, 0); f.r[k] = 0.05; ++k;  // neck
+  f.head = neck + Vector3d(0, 0.2, 0);
+  f.head_r = 0.12;
+  return f;
+}
+
+Vector3d figure_albedo(int part, const Vector3d& p, const Figure& f) {
+  if (part < 0) return kBeige * (0.9 + 0.1 * grain(p.x() * 40, p.y() * 40, 7));  // head
+  const Vector3d ba = f.b[part] - f.a[part];
+  const double h = std::clamp((p - f.a[part]).dot(ba) / ba.squaredNorm(), 0.0, 1.0);
+  if (part == 0) {  // shirt: horizontal stripes in the wall's colours
+    return (static_cast<int>(std::floor(p.y() * 14)) % 2) ? kBlueGrey : kPale;
+  }
+  if (part == 1 || part == 2 || part == 5 || part == 6) {  // arms: sleeves then skin
+    return (part == 1 || part == 5) ? kBlueGrey : (h > 0.75 ? kBeige : kBlueGrey);
+  }
+  if (part == 9) return kBeige;
+  // legs: trousers in the floor's browns, with a seam stripe
+  return (std::fmod(h * 5.0, 1.0) < 0.12) ? kBeige : kBrown;
+}
+
+void trace(double time, const Vector3d& o, const Vector3d& d, Hit* hit) {
+  double t;
+  Vector3d n;
+  // Floor y = 0: planks along x in the palette's browns and beiges.
+  if (d.y() < -1e-9) {
+    t = -o.y() / d.y();
+    const Vector3d p = o + t * d;
+    if (t > 1e-6 && t < hit->t && std::abs(p.x()) <= 3.5 && p.z() >= -3.0 && p.z() <= 6.0) {
+      hit->t = t;
+      hit->n = Vector3d(0, 1, 0);
+      const int plank = static_cast<int>(std::floor(p.z() / 0.22));
+      const Vector3d base = (plank % 3 == 0) ? kBrown : (plank % 3 == 1 ? kBeige : Vector3d(0.5 * (kBeige + kBrown)));
+      hit->albedo = base * (0.8 + 0.35 * grain(p.x() * 6, p.z() * 30, 11));
+      hit->id = kSynthFloor;
+    }
+  }
+  // Walls: back z = -3, sides x = +-3.5, height 3 m; blue-grey with pale stripes.
+  struct Wall {
+    int axis;
+    double at;
+  } walls[] = {{2, -3.0}, {0, -3.5}, {0, 3.5}};
+  for (const Wall& w : walls) {
+    if (std::abs(d[w.axis]) < 1e-9) continue;
+    t = (w.at - o[w.axis]) / d[w.axis];
+    if (t <= 1e-6 || t >= hit->t) continue;
+    const Vector3d p = o + t * d;
+    if (p.y() < 0 || p.y() > 3.0) continue;
+    if (w.axis == 2 && std::abs(p.x()) > 3.5) continue;
+    if (w.axis == 0 && (p.z() < -3.0 || p.z() > 6.0)) continue;
+    hit->t = t;
+    hit->n = Vector3d::Zero();
+    hit->n[w.axis] = d[w.axis] > 0 ? -1 : 1;
+    const double s = w.axis == 2 ? p.x() : p.z();
+    const bool stripe = std::fmod(std::abs(s) + 10.0, 0.6) < 0.12;
+    hit->albedo = (stripe ? kPale : kBlueGrey) * (0.9 + 0.2 * grain(s * 10, p.y() * 10, 13));
+    hit->id = kSynthWalls;
+  }
+  // Table: top slab and four legs, brown wood.
+  const Vector3d tlo(-2.3, 0.70, -2.4), thi(-1.1, 0.76, -1.6);
+  if (box(o, d, tlo, thi, &t, &n) && t < hit->t) {
+    hit->t = t;
+    hit->n = n;
+    hit->albedo = kBrown * (0.85 + 0.3 * grain(o.x() + t * d.x() * 20, o.z() + t * d.z() * 3, 17));
+    hit->id = kSynthTable;
+  }
+  for (int i = 0; i < 4; ++i) {
+    const double x = i % 2 ? -1.2 : -2.2, z = i / 2 ? -1.7 : -2.3;
+    if (box(o, d, Vector3d(x - 0.04, 0, z - 0.04), Vector3d(x + 0.04, 0.7, z + 0.04), &t, &n) && t < hit->t) {
+      hit->t = t;
+      hit->n = n;
+      hit->albedo = kBrown;
+      hit->id = kSynthTable;
+    }
+  }
+  // Ball resting on the floor: beige and dark halves.
+  const Vector3d bc(1.5, 0.35, -1.4);
+  if (sphere(o, d, bc, 0.35, &t) && t < hit->t) {
+    const Vector3d p = o + t * d;
+    hit->t = t;
+    hit->n = (p - bc).normalized();
+    hit->albedo = (p.x() - bc.x()) * 0.7 + (p.y() - bc.y()) > 0 ? kBeige : kDark;
+    hit->id = kSynthBall;
+  }
+  // The figure.
+  const Figure f = figure_at(time);
+  int part = -2;
+  for (int i = 0; i < 10; ++i) {
+    if (capsule(o, d, f.a[i], f.b[i], f.r[i], &t) && t < hit->t) {
+      hit->t = t;
+      part = i;
+    }
+  }
+  if (sphere(o, d, f.head, f.head_r, &t) && t < hit->t) {
+    hit->t = t;
+    part = -1;
+  }
+  if (part != -2) {
+    const Vector3d p = o + hit->t * d;
+    if (part == -1) {
+      hit->n = (p - f.head).normalized();
+    } else {
+      const Vector3d ba = f.b[part] - f.a[part];
+      const double h = std::clamp((p - f.a[part]).dot(ba) / ba.squaredNorm(), 0.0, 1.0);
+      hit->n = (p - (f.a[part] + h * ba)).normalized();
+    }
+    hit->albedo = figure_albedo(part, p, f);
+    hit->id = kSynthFigure;
+  }
+}
+
+uint8_t to_srgb8(double linear) {
+  const double v = std::clamp(linear, 0.0, 1.0);
+  const double s = v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1.0 / 2.4) - 0.055;
+  return static_cast<uint8_t>(std::lround(s * 255.0));
+}
+
+Camera make_camera(const SynthOptions& o, int index) {
+  Camera cam;
+  cam.name = "cam" + std::to_string(index);
+  cam.width = o.width;
+  cam.height = o.height;
+  const double f = 0.9 * o.width;
+  cam.K << f, 0, (o.width - 1) / 2.0, 0, f, (o.height - 1) / 2.0, 0, 0, 1;
+  const double a = o.cameras == 1 ? 0.0
+                                  : (-o.arc_deg / 2 + o.arc_deg * index / (o.cameras - 1)) * M_PI / 180.0;
+  const Vector3d target(0.0, 0.9, -0.9);
+  const Vector3d centre = target + Vector3d(3.6 * std::sin(a), 0.8, 3.6 * std::cos(a));
+  const Vector3d fwd = (target - centre).normalized();
+  const Vector3d right = fwd.cross(Vector3d(0, 1, 0)).normalized();
+  const Vector3d down = fwd.cross(right);
+  cam.R.row(0) = right;
+  cam.R.row(1) = down;
+  cam.R.row(2) = fwd;
+  cam.t = -cam.R * centre;
+  return cam;
+}
+
+Status write_image(const std::string& path, int w, int h, int ch, OIIO::TypeDesc type,
+                   const void* data, const char* channel_name) {
+  auto out = OIIO::ImageOutput::create(path);
+  if (!out) return Status::io_error(path + ": no image writer (" + OIIO::geterror() + ")");
+  OIIO::ImageSpec spec(w, h, ch, type);
+  if (channel_name) spec.channelnames = {channel_name};
+  if (type == OIIO::TypeDesc::FLOAT) spec.attribute("compression", "zip");
+  if (!out->open(path, spec) || !out->write_image(type, data) || !out->close()) {
+    return Status::io_error(path + ": cannot write image (" + out->geterror() + ")");
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
+uint32_t synth_trace(double time, const double origin[3], const double dir[3], double* dist,
+                     double normal[3], double albedo[3]) {
+  Hit hit;
+  trace(time, Vector3d(origin[0], origin[1], origin[2]), Vector3d(dir[0], dir[1], dir[2]).normalized(), &hit);
+  if (hit.id == kSynthNone) return kSynthNone;
+  *dist = hit.t;
+  for (int i = 0; i < 3; ++i) {
+    normal[i] = hit.n[i];
+    albedo[i] = hit.albedo[i];
+  }
+  return hit.id;
+}
+
+Status synthesise(const SynthOptions& o, const std::string& out_dir, Capture* capture) {
+  if (o.cameras < 1 || o.width < 8 || o.height < 8 || o.frames < 1 || !(o.fps > 0)) {
+    return Status::invalid_argument("synth: need cameras >= 1, width/height >= 8, frames >= 1, fps > 0");
+  }
+  Capture c;
+  c.name = "synth-seed" + std::to_string(o.seed);
+  c.path = out_dir + "/capture.toml";
+  c.dir = out_dir;
+  c.fps = o.fps;
+  c.first_frame = 0;
+  c.last_frame = o.frames - 1;
+  c.units_per_metre = 1.0;
+  ::mkdir(out_dir.c_str(), 0755);
+  for (int i = 0; i < o.cameras; ++i) {
+    CaptureCamera cc;
+    cc.camera = make_camera(o, i);
+    cc.colour = cc.camera.name + "/colour-{frame:04}.png";
+    cc.depth = cc.camera.name + "/depth-{frame:04}.exr";
+    cc.ids = cc.camera.name + "/ids-{frame:04}.png";
+    cc.encoding.kind = DepthEncoding::Kind::kExrMetres;
+    const std::string d = out_dir + "/" + cc.camera.name;
+    if (::mkdir(d.c_str(), 0755) != 0 && errno != EEXIST) {
+      return Status::io_error(d + ": cannot create folder");
+    }
+    c.cameras.push_back(cc);
+  }
+
+  const Vector3d light = Vector3d(0.4, 1.0, 0.6).normalized();
+  std::mutex err_mu;
+  Status first_error;
+  std::atomic<bool> failed{false};
+  const int jobs = o.cameras * o.frames;
+  tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(0, jobs, [&](int job) {
+      if (failed.load()) return;
+      const int cam_i = job % o.cameras, frame = job / o.cameras;
+      const Camera& cam = c.cameras[cam_i].camera;
+      const double time = frame / o.fps;
+      const Vector3d centre = cam.centre();
+      const Eigen::Matrix3d c_inv = cam.R.transpose() * cam.K.inverse();
+      const size_t n = static_cast<size_t>(o.width) * o.height;
+      std::vector<uint8_t> rgb(n * 3), ids(n);
+      std::vector<float> depth(n);
+      for (int row = 0; row < o.height; ++row) {
+        for (int u = 0; u < o.width; ++u) {
+          const size_t i = static_cast<size_t>(row) * o.width + u;
+          const uint64_t h = mix(o.seed ^ mix(static_cast<uint64_t>(cam_i) << 40 ^
+                                              static_cast<uint64_t>(frame) << 24 ^ i));
+          const Vector3d dir = (c_inv * Vector3d(u, row, 1.0)).normalized();
+          Hit hit;
+          trace(time, centre, dir, &hit);
+          if (hit.id == kSynthNone) {
+            depth[i] = 0;
+            continue;
+          }
+          const double shade = 0.35 + 0.65 * std::max(0.0, hit.n.dot(light));
+          for (int k = 0; k < 3; ++k) {
+            const double noise = o.colour_noise * gaussian(h + 1 + k) / 255.0;
+            rgb[3 * i + k] = to_srgb8(hit.albedo[k] * shade + noise);
+          }
+          ids[i] = static_cast<uint8_t>(hit.id);
+          double z = hit.t * dir.dot(cam.R.row(2).transpose());  // camera z
+          z += o.depth_noise * z * z * gaussian(h + 7);
+          const bool hole = uniform(mix(h + 11)) < o.hole_fraction;
+          depth[i] = hole || !(z > 0) ? 0.0f : static_cast<float>(z);
+        }
+      }
+      const std::string base = out_dir + "/" + cam.name;
+      char name[64];
+      std::snprintf(name, sizeof(name), "%04d", frame);
+      Status s = write_image(base + "/colour-" + name + ".png", o.width, o.height, 3,
+                             OIIO::TypeDesc::UINT8, rgb.data(), nullptr);
+      if (s.is_ok()) {
+        s = write_image(base + "/depth-" + name + ".exr", o.width, o.height, 1,
+                        OIIO::TypeDesc::FLOAT, depth.data(), "Z");
+      }
+      if (s.is_ok()) {
+        s = write_image(base + "/ids-" + name + ".png", o.width, o.height, 1, OIIO::TypeDesc::UINT8,
+                        ids.data(), nullptr);
+      }
+      if (!s.is_ok()) {
+        std::lock_guard<std::mutex> l(err_mu);
+        if (!failed.exchange(true)) first_error = s;
+      }
+    });
+  });
+  if (failed.load()) return first_error;
+  HV_RETURN_IF_ERROR(save_capture(c, c.path));
+  *capture = std::move(c);
+  return Status::ok();
+}
+
+}  // namespace hv

@@ -1,0 +1,49 @@
+#pragma once
+// hv synth: deterministic synthetic capture of a procedural room (floor, walls, a table,
+// a ball) with a walking, textured figure whose limbs swing non-rigidly, seen by N
+// calibrated cameras on an arc. Ray-cast into depth EXR (metres, camera z), colour PNG
+// and a ground-truth object-id PNG per camera and frame, plus capture.toml.
+// The palette is shared between figure and room, so colour alone does not separate them.
+// Output depends only on the options (any thread count gives identical files).
+
+#include <cstdint>
+#include <string>
+
+#include "ingest/capture.h"
+#include "store/status.h"
+
+namespace hv {
+
+// Object ids written to the id images (0 = nothing hit).
+enum SynthObject : uint32_t {
+  kSynthNone = 0,
+  kSynthFloor = 1,
+  kSynthWalls = 2,
+  kSynthTable = 3,
+  kSynthBall = 4,
+  kSynthFigure = 5,
+};
+
+struct SynthOptions {
+  uint64_t seed = 1;
+  int cameras = 4;
+  int width = 320;
+  int height = 240;
+  int frames = 24;
+  double fps = 25.0;
+  double arc_deg = 100.0;       // cameras spread over this arc, facing the room
+  double depth_noise = 0.0005;   // sigma of depth noise in metres at 1 m (grows with z^2)
+  double colour_noise = 2.0;    // sigma of colour noise, 8-bit levels
+  double hole_fraction = 0.002; // share of pixels with no depth
+  int threads = 0;              // 0: all cores
+};
+
+// Writes the capture into out_dir (created if needed) and returns its manifest.
+Status synthesise(const SynthOptions& options, const std::string& out_dir, Capture* capture);
+
+// Ray-casts the scene at `time` seconds: returns the object id hit (0 if none), and fills
+// distance along the unit ray, unit normal and linear albedo. Exposed for tests.
+uint32_t synth_trace(double time, const double origin[3], const double dir[3], double* dist,
+                     double normal[3], double albedo[3]);
+
+}  // namespace hv

@@ -1,0 +1,16 @@
+# jobs/: orchestration (job runner to come) and the hv command line.
+add_library(hv_jobs
+  src/resources.cpp
+  src/progress.cpp)
+target_include_directories(hv_jobs PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(hv_jobs PUBLIC hv_store hv_warnings)
+
+add_executable(hv
+  cli/main.cpp
+  cli/cmd_synth.cpp
+  cli/cmd_capture.cpp
+  cli/cmd_ingest.cpp
+  cli/cmd_info.cpp
+  cli/cmd_demo.cpp)
+target_link_libraries(hv PRIVATE hv_jobs hv_ingest hv_render CLI11::CLI11 nlohmann_json::nlohmann_json)
+set_target_properties(hv PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,0 +1,120 @@
+// hv ingest: capture manifest -> spacetime tile store.
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "jobs/cli/commands.h"
+#include "jobs/progress.h"
+#include "jobs/resources.h"
+
+namespace hv::cli {
+
+int run_ingest(const IngestArgs& a) {
+  const char* cmd = "ingest";
+  IngestOptions opt = a.options;
+  Status s = parse_bytes(a.mem, &opt.mem_bytes);
+  if (!s.is_ok()) return report_error(cmd, s.with_context("--mem"));
+  Capture capture;
+  s = load_capture(a.manifest, &capture);
+  if (!s.is_ok()) return report_error(cmd, s);
+
+  Env* env = Env::posix();
+  std::unique_ptr<Store> store;
+  // The ingest itself does not read tiles back, so the store's cache gets a token share.
+  const size_t cache_bytes = 1 << 20;
+  if (Store::exists(env, a.store)) {
+    s = Store::open(env, a.store, OpenMode::kWriter, cache_bytes, &store);
+    if (!s.is_ok()) return report_error(cmd, s);
+    if (a.discard_pending && store->pending_txn()) {
+      s = store->abort_txn();
+      if (!s.is_ok()) return report_error(cmd, s);
+      std::fprintf(stderr, "hv ingest: discarded the unfinished transaction of %s\n", a.store.c_str());
+    }
+  } else {
+    if (opt.resume) {
+      return report_error(cmd, Status::not_found(a.store + ": --resume given, but there is no store here"));
+    }
+    // Report bad input before anything is created on disk.
+    s = check_capture_files(capture, capture.first_frame, capture.last_frame);
+    if (!s.is_ok()) return report_error(cmd, s);
+    StoreOptions so;
+    so.grid.cell_size = a.cell_m * capture.units_per_metre;
+    so.grid.cell_frames = a.cell_frames;
+    so.grid.fps = capture.fps;
+    so.units_per_metre = capture.units_per_metre;
+    if (!parse_codec(a.codec, &so.codec)) {
+      return report_error(cmd, Status::invalid_argument("--codec '" + a.codec + "' (known: zstd, zstd-q16)"));
+    }
+    s = Store::create(env, a.store, so, cache_bytes, &store);
+    if (!s.is_ok()) return report_error(cmd, s);
+  }
+
+  Progress bar("ingest", a.quiet);
+  opt.on_progress = [&](const IngestProgress& p) {
+    char detail[96];
+    std::snprintf(detail, sizeof(detail), "frames, %.1fM surfels, %.1f s", p.surfels / 1e6, p.seconds);
+    bar.update(p.frames_done, p.frames_total, detail);
+  };
+  IngestReport report;
+  s = ingest_capture(capture, store.get(), opt, &report);
+  if (!s.is_ok()) {
+    const int rc = report_error(cmd, s);
+    if (store->pending_txn()) {
+      std::fprintf(stderr,
+                   "hv ingest: the store still reads as before this run; %zu frames are "
+                   "checkpointed, fix the input and rerun with --resume to continue\n",
+                   store->pending_txn()->frames_done.size());
+    }
+    return rc;
+  }
+  const StoreSummary sum = store->summary();
+  char detail[160];
+  std::snprintf(detail, sizeof(detail), "%d frames (%d resumed), %llu surfels, %.2f s, %.1f Mpx/s",
+                report.frames_ingested, report.frames_resumed,
+                static_cast<unsigned long long>(report.surfels_written), report.seconds,
+                report.seconds > 0 ? report.backproject.pixels / report.seconds / 1e6 : 0.0);
+  bar.finish(detail);
+  if (!a.summary.empty()) {
+    nlohmann::json j = nlohmann::json::parse(report.to_json());
+    j["peak_rss_bytes"] = peak_rss_bytes();
+    j["mem_bytes"] = opt.mem_bytes;
+    j["store"] = nlohmann::json::parse(summary_json(sum));
+    std::ofstream f(a.summary);
+    f << j.dump(2) << "\n";
+    if (!f) return report_error(cmd, Status::io_error(a.summary + ": cannot write summary"));
+  }
+  return 0;
+}
+
+void add_ingest(CLI::App& app, int* rc) {
+  auto* cmd = app.add_subcommand("ingest", "Back-project a capture into hypersurfels in a tile store");
+  auto a = std::make_shared<IngestArgs>();
+  cmd->add_option("MANIFEST", a->manifest, "Capture manifest (docs/format/capture.md)")->required();
+  cmd->add_option("STORE", a->store, "Store folder (created if absent)")->required();
+  cmd->add_option("--mem", a->mem, "Memory budget for frames in flight (e.g. 512M, 2G)")->capture_default_str();
+  cmd->add_option("--threads", a->options.threads, "Worker threads (0: all cores)")->capture_default_str();
+  cmd->add_flag("--resume", a->options.resume, "Continue the store's unfinished ingest of this capture");
+  cmd->add_flag("--discard-pending", a->discard_pending, "Drop the store's unfinished transaction first");
+  cmd->add_option("--cell-size", a->cell_m, "New store: tile edge in metres")->capture_default_str();
+  cmd->add_option("--cell-frames", a->cell_frames, "New store: frames per tile")->capture_default_str();
+  cmd->add_option("--codec", a->codec, "New store: tile codec, zstd (lossless) or zstd-q16")->capture_default_str();
+  cmd->add_option("--checkpoint-frames", a->options.checkpoint_frames, "Make progress durable every N frames")
+      ->capture_default_str();
+  cmd->add_option("--discontinuity", a->options.backproject.discontinuity,
+                  "Relative depth jump that separates surfaces")->capture_default_str();
+  cmd->add_option("--max-grazing", a->options.backproject.max_grazing_deg,
+                  "Reject surfaces seen at more than this angle, degrees")->capture_default_str();
+  cmd->add_option("--merge-voxel", a->options.merge_voxel_m,
+                  "Cross-camera redundancy reduction voxel, metres (0: off)")->capture_default_str();
+  cmd->add_option("--merge-normal", a->options.merge_normal_deg, "Normal tolerance of a merge cluster, degrees")
+      ->capture_default_str();
+  cmd->add_option("--outlier-radius", a->options.outlier_radius_m, "Outlier removal radius, metres (0: off)")
+      ->capture_default_str();
+  cmd->add_option("--outlier-min", a->options.outlier_min_neighbours, "Neighbours needed within the radius")
+      ->capture_default_str();
+  cmd->add_option("--summary", a->summary, "Write a JSON summary (counts, timings, peak RSS) to this file");
+  cmd->add_flag("-q,--quiet", a->quiet, "No progress output");
+  cmd->callback([=] { *rc = run_ingest(*a); });
+}
+
+}  // namespace hv::cli

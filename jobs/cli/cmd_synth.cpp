@@ -1,0 +1,38 @@
+// hv synth: write a deterministic synthetic capture.
+#include <cstdio>
+
+#include "ingest/synth/synth.h"
+#include "jobs/cli/commands.h"
+
+namespace hv::cli {
+
+void add_synth(CLI::App& app, int* rc) {
+  auto* cmd = app.add_subcommand("synth", "Synthesise a calibrated multi-camera capture (ground truth included)");
+  auto opt = std::make_shared<SynthOptions>();
+  auto out = std::make_shared<std::string>();
+  cmd->add_option("OUT_DIR", *out, "Folder to write capture.toml and camN/ images into")->required();
+  cmd->add_option("--seed", opt->seed, "Random seed (same seed, same files)")->capture_default_str();
+  cmd->add_option("--cameras", opt->cameras, "Number of cameras on the arc")->capture_default_str();
+  cmd->add_option("--width", opt->width, "Image width in pixels")->capture_default_str();
+  cmd->add_option("--height", opt->height, "Image height in pixels")->capture_default_str();
+  cmd->add_option("--frames", opt->frames, "Number of frames")->capture_default_str();
+  cmd->add_option("--fps", opt->fps, "Frames per second")->capture_default_str();
+  cmd->add_option("--arc", opt->arc_deg, "Arc the cameras span, degrees")->capture_default_str();
+  cmd->add_option("--depth-noise", opt->depth_noise, "Depth noise sigma at 1 m, metres (grows with z^2)")
+      ->capture_default_str();
+  cmd->add_option("--colour-noise", opt->colour_noise, "Colour noise sigma, 8-bit levels")->capture_default_str();
+  cmd->add_option("--holes", opt->hole_fraction, "Fraction of pixels without depth")->capture_default_str();
+  cmd->add_option("--threads", opt->threads, "Worker threads (0: all cores)")->capture_default_str();
+  cmd->callback([=] {
+    Capture capture;
+    Status s = synthesise(*opt, *out, &capture);
+    if (!s.is_ok()) {
+      *rc = report_error("synth", s);
+      return;
+    }
+    std::printf("wrote %s: %d cameras, %d frames of %dx%d\n", capture.path.c_str(), opt->cameras,
+                opt->frames, opt->width, opt->height);
+  });
+}
+
+}  // namespace hv::cli

@@ -1,0 +1,49 @@
+#pragma once
+// The hv command line: one registration function per subcommand. Each subcommand is a
+// thin front over a stage's public header; all real work lives in the stages.
+
+#include <CLI/CLI.hpp>
+#include <string>
+
+#include "store/status.h"
+
+namespace hv::cli {
+
+// Exit codes (docs/cli.md): 0 ok, 1 bad input or data, 2 usage, 3 I/O error, 4 store busy.
+int exit_code(const Status& s);
+// Prints "hv <command>: error: <message>" to stderr and returns exit_code(s).
+int report_error(const std::string& command, const Status& s);
+
+// Each adds its subcommand to `app`; the callback stores its exit code in *rc.
+void add_synth(CLI::App& app, int* rc);
+void add_capture(CLI::App& app, int* rc);
+void add_ingest(CLI::App& app, int* rc);
+void add_info(CLI::App& app, int* rc);
+void add_demo(CLI::App& app, int* rc);
+
+}  // namespace hv::cli
+
+#include "ingest/ingest.h"
+
+namespace hv::cli {
+
+struct IngestArgs {
+  std::string manifest;
+  std::string store;
+  std::string mem = "1G";
+  bool discard_pending = false;
+  double cell_m = 0.5;
+  int cell_frames = 8;
+  std::string codec = "zstd";
+  std::string summary;  // JSON file to write, "" = none
+  bool quiet = false;
+  IngestOptions options;
+};
+// The body of 'hv ingest', shared with 'hv demo'. Returns the exit code.
+int run_ingest(const IngestArgs& args);
+// Prints the store summary (text or JSON) of an existing store. Returns the exit code.
+int print_info(const std::string& store, bool as_json);
+// The store summary as JSON text.
+std::string summary_json(const StoreSummary& s);
+
+}  // namespace hv::cli

@@ -1,0 +1,25 @@
+#pragma once
+// Progress: a one-line progress bar on a terminal, plain periodic lines otherwise
+// (logs, CI). Writes to stderr. Not thread-safe: call from one thread (the writer stage).
+
+#include <chrono>
+#include <string>
+
+namespace hv {
+
+class Progress {
+ public:
+  Progress(std::string label, bool quiet);
+  // Reports `done` of `total` units; `detail` is appended (e.g. throughput).
+  void update(long done, long total, const std::string& detail);
+  void finish(const std::string& detail);
+
+ private:
+  std::string label_;
+  bool quiet_;
+  bool tty_;
+  std::chrono::steady_clock::time_point last_;
+  int last_percent_ = -1;
+};
+
+}  // namespace hv

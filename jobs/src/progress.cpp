@@ -1,0 +1,39 @@
+#include "jobs/progress.h"
+
+#include <unistd.h>
+
+#include <cstdio>
+
+namespace hv {
+
+Progress::Progress(std::string label, bool quiet)
+    : label_(std::move(label)), quiet_(quiet), tty_(::isatty(STDERR_FILENO) != 0),
+      last_(std::chrono::steady_clock::now()) {}
+
+void Progress::update(long done, long total, const std::string& detail) {
+  if (quiet_ || total <= 0) return;
+  const int percent = static_cast<int>(100 * done / total);
+  const auto now = std::chrono::steady_clock::now();
+  if (tty_) {
+    constexpr int kWidth = 30;
+    const int fill = kWidth * percent / 100;
+    std::fprintf(stderr, "\r%s [%.*s%*s] %3d%% %ld/%ld %s\x1b[K", label_.c_str(), fill,
+                 "##############################", kWidth - fill, "", percent, done, total,
+                 detail.c_str());
+    std::fflush(stderr);
+  } else if (done == total || percent / 10 != last_percent_ / 10 ||
+             now - last_ > std::chrono::seconds(10)) {
+    // Plain lines for logs: every 10 % or 10 s.
+    std::fprintf(stderr, "%s: %ld/%ld (%d%%) %s\n", label_.c_str(), done, total, percent, detail.c_str());
+    last_ = now;
+  }
+  last_percent_ = percent;
+}
+
+void Progress::finish(const std::string& detail) {
+  if (quiet_) return;
+  if (tty_) std::fprintf(stderr, "\n");
+  std::fprintf(stderr, "%s: done %s\n", label_.c_str(), detail.c_str());
+}
+
+}  // namespace hv

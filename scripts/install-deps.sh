@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Installs everything hv needs to build, test and run, from Debian 12 packages only.
+# Idempotent: packages already present are skipped by apt, and nothing is installed
+# when every package is already there (no network needed then).
+set -euo pipefail
+
+PACKAGES=(
+  cmake ninja-build g++ pkg-config ccache
+  libopenvdb-dev libboost-iostreams-dev libdraco-dev libopenexr-dev libopenimageio-dev
+  libtbb-dev libcgal-dev libeigen3-dev
+  nlohmann-json3-dev libtomlplusplus-dev libcli11-dev libspdlog-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  libmaxflow-dev libnanoflann-dev libzstd-dev zlib1g-dev
+  openimageio-tools
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#PACKAGES[@]} packages present"
+  exit 0
+fi
+
+echo "install-deps: installing ${#missing[@]} packages: ${missing[*]}"
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO="sudo"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -q
+# --no-install-recommends: recommends would add ~42 desktop packages (GL, GTK, Qt) we never use.
+$SUDO apt-get -o DPkg::Lock::Timeout=600 install -y -q --no-install-recommends "${missing[@]}"

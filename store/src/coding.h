@@ -1,0 +1,30 @@
+#pragma once
+// Little-endian fixed-width integer coding for the on-disk formats (docs/format/store.md).
+#include <cstdint>
+#include <cstring>
+#include <string>
+
+namespace hv {
+
+inline void encode_fixed32(char* dst, uint32_t v) {
+  for (int i = 0; i < 4; ++i) dst[i] = static_cast<char>((v >> (8 * i)) & 0xff);
+}
+inline uint32_t decode_fixed32(const char* p) {
+  uint32_t v = 0;
+  for (int i = 0; i < 4; ++i) v |= static_cast<uint32_t>(static_cast<uint8_t>(p[i])) << (8 * i);
+  return v;
+}
+inline uint16_t decode_fixed16(const char* p) {
+  return static_cast<uint16_t>(static_cast<uint8_t>(p[0]) | (static_cast<uint8_t>(p[1]) << 8));
+}
+inline void put_fixed32(std::string* dst, uint32_t v) {
+  char b[4];
+  encode_fixed32(b, v);
+  dst->append(b, 4);
+}
+inline void put_fixed16(std::string* dst, uint16_t v) {
+  dst->push_back(static_cast<char>(v & 0xff));
+  dst->push_back(static_cast<char>(v >> 8));
+}
+
+}  // namespace hv

@@ -1,0 +1,123 @@
+// TileCache: byte-charged LRU with pinning (after LevelDB util/cache.cc).
+#include "store/tile_cache.h"
+
+namespace hv {
+
+TileCache::Handle& TileCache::Handle::operator=(Handle&& o) noexcept {
+  if (this != &o) {
+    reset();
+    cache_ = o.cache_;
+    entry_ = o.entry_;
+    o.cache_ = nullptr;
+  }
+  return *this;
+}
+
+void TileCache::Handle::reset() {
+  if (cache_) cache_->unpin(static_cast<Entry*>(entry_));
+  cache_ = nullptr;
+  entry_ = nullptr;
+}
+
+const Tile& TileCache::Handle::tile() const { return *static_cast<Entry*>(entry_)->tile; }
+
+TileCache::~TileCache() {
+  for (auto& [k, e] : table_) delete e;
+}
+
+TileCache::Handle TileCache::lookup(const TileKey& key) {
+  std::lock_guard<std::mutex> l(mu_);
+  auto it = table_.find(key);
+  if (it == table_.end()) {
+    ++misses_;
+    return Handle();
+  }
+  ++hits_;
+  Entry* e = it->second;
+  if (e->pins++ == 0) {
+    lru_.erase(e->lru_pos);
+    pinned_ += e->charge;
+  }
+  return Handle(this, e);
+}
+
+TileCache::Handle TileCache::insert(std::shared_ptr<const Tile> tile) {
+  std::lock_guard<std::mutex> l(mu_);
+  auto* e = new Entry;
+  e->charge = tile->charge();
+  e->tile = std::move(tile);
+  e->pins = 1;
+  auto it = table_.find(e->tile->key);
+  if (it != table_.end()) {
+    Entry* old = it->second;
+    old->in_cache = false;
+    if (old->pins == 0) {
+      lru_.erase(old->lru_pos);
+      drop_locked(old);
+    }
+    table_.erase(it);
+  }
+  table_[e->tile->key] = e;
+  usage_ += e->charge;
+  pinned_ += e->charge;
+  evict_locked();
+  return Handle(this, e);
+}
+
+void TileCache::erase(const TileKey& key) {
+  std::lock_guard<std::mutex> l(mu_);
+  auto it = table_.find(key);
+  if (it == table_.end()) return;
+  Entry* e = it->second;
+  table_.erase(it);
+  e->in_cache = false;
+  if (e->pins == 0) {
+    lru_.erase(e->lru_pos);
+    drop_locked(e);
+  }
+}
+
+void TileCache::unpin(Entry* e) {
+  std::lock_guard<std::mutex> l(mu_);
+  if (--e->pins > 0) return;
+  pinned_ -= e->charge;
+  if (!e->in_cache) {
+    drop_locked(e);
+    return;
+  }
+  e->lru_pos = lru_.insert(lru_.end(), e);
+  evict_locked();
+}
+
+void TileCache::drop_locked(Entry* e) {
+  usage_ -= e->charge;
+  delete e;
+}
+
+void TileCache::evict_locked() {
+  while (usage_ > capacity_ && !lru_.empty()) {
+    Entry* victim = lru_.front();
+    lru_.pop_front();
+    table_.erase(victim->tile->key);
+    drop_locked(victim);
+  }
+}
+
+size_t TileCache::usage() const {
+  std::lock_guard<std::mutex> l(mu_);
+  return usage_;
+}
+size_t TileCache::pinned_usage() const {
+  std::lock_guard<std::mutex> l(mu_);
+  return pinned_;
+}
+size_t TileCache::hits() const {
+  std::lock_guard<std::mutex> l(mu_);
+  return hits_;
+}
+size_t TileCache::misses() const {
+  std::lock_guard<std::mutex> l(mu_);
+  return misses_;
+}
+
+}  // namespace hv

@@ -1,0 +1,223 @@
+// Tile block encoding: docs/format/store.md, section "Tile block".
+#include "store/tile_codec.h"
+
+#include <zlib.h>
+#include <zstd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstring>
+
+#include "store/src/coding.h"
+
+namespace hv {
+namespace {
+
+constexpr uint32_t kBlockMagic = 0x31545648;  // "HVT1"
+constexpr uint16_t kBlockVersion = 1;
+
+// One attribute column: where it lives in Hypersurfel, its size and lane width.
+struct Column {
+  uint8_t id;
+  size_t offset;
+  size_t size;   // bytes per surfel in memory
+  size_t width;  // bytes per scalar lane (shuffle granularity)
+};
+
+const Column kColumns[] = {
+    {0, offsetof(Hypersurfel, position), 12, 4}, {1, offsetof(Hypersurfel, t), 4, 4},
+    {2, offsetof(Hypersurfel, t1), 12, 4},       {3, offsetof(Hypersurfel, t2), 12, 4},
+    {4, offsetof(Hypersurfel, normal), 12, 4},   {5, offsetof(Hypersurfel, colour), 3, 1},
+    {6, offsetof(Hypersurfel, flags), 1, 1},     {7, offsetof(Hypersurfel, camera), 2, 2},
+    {8, offsetof(Hypersurfel, label), 4, 4},     {9, offsetof(Hypersurfel, selection), 4, 4},
+};
+constexpr size_t kNumColumns = sizeof(kColumns) / sizeof(kColumns[0]);
+
+// Gathers one column of n surfels into raw bytes, lanes shuffled so that byte k of
+// every scalar lies together (exponents with exponents): zstd then finds the runs.
+std::string gather_shuffled(const Hypersurfel* s, size_t n, const Column& c) {
+  const size_t lanes = c.size / c.width;
+  const size_t stride = n * lanes;  // scalars in the column
+  std::string out(stride * c.width, '\0');
+  for (size_t i = 0; i < n; ++i) {
+    const auto* src = reinterpret_cast<const uint8_t*>(&s[i]) + c.offset;
+    for (size_t l = 0; l < lanes; ++l) {
+      const size_t scalar = l * n + i;  // lane-major: all x, then all y, ...
+      for (size_t b = 0; b < c.width; ++b) {
+        out[b * stride + scalar] = static_cast<char>(src[l * c.width + b]);
+      }
+    }
+  }
+  return out;
+}
+
+void scatter_shuffled(const std::string& in, size_t n, const Column& c, Hypersurfel* s) {
+  const size_t lanes = c.size / c.width;
+  const size_t stride = n * lanes;
+  for (size_t i = 0; i < n; ++i) {
+    auto* dst = reinterpret_cast<uint8_t*>(&s[i]) + c.offset;
+    for (size_t l = 0; l < lanes; ++l) {
+      const size_t scalar = l * n + i;
+      for (size_t b = 0; b < c.width; ++b) {
+        dst[l * c.width + b] = static_cast<uint8_t>(in[b * stride + scalar]);
+      }
+    }
+  }
+}
+
+// Positions as tile-local 16-bit fixed point: q = round((p - origin) / cell * 65535).
+std::string gather_q16(const Hypersurfel* s, size_t n, const Grid& g, const TileKey& k) {
+  double origin[3];
+  g.tile_origin(k, origin);
+  std::string raw(n * 6, '\0');
+  for (int a = 0; a < 3; ++a) {
+    for (size_t i = 0; i < n; ++i) {
+      double f = (s[i].position[a] - origin[a]) / g.cell_size;
+      long q = std::lround(std::clamp(f, 0.0, 1.0) * 65535.0);
+      uint16_t v = static_cast<uint16_t>(q);
+      const size_t scalar = a * n + i;
+      raw[scalar] = static_cast<char>(v & 0xff);
+      raw[3 * n + scalar] = static_cast<char>(v >> 8);  // high bytes after all lows
+    }
+  }
+  return raw;
+}
+
+void scatter_q16(const std::string& raw, size_t n, const Grid& g, const TileKey& k,
+                 Hypersurfel* s) {
+  double origin[3];
+  g.tile_origin(k, origin);
+  for (int a = 0; a < 3; ++a) {
+    for (size_t i = 0; i < n; ++i) {
+      const size_t scalar = a * n + i;
+      uint16_t v = static_cast<uint16_t>(static_cast<uint8_t>(raw[scalar]) |
+                                         (static_cast<uint8_t>(raw[3 * n + scalar]) << 8));
+      s[i].position[a] = static_cast<float>(origin[a] + v / 65535.0 * g.cell_size);
+    }
+  }
+}
+
+}  // namespace
+
+const char* codec_name(TileCodec c) {
+  switch (c) {
+    case TileCodec::kZstd: return "zstd";
+    case TileCodec::kZstdQ16: return "zstd-q16";
+  }
+  return "unknown";
+}
+
+bool parse_codec(const std::string& name, TileCodec* out) {
+  if (name == "zstd") {
+    *out = TileCodec::kZstd;
+  } else if (name == "zstd-q16") {
+    *out = TileCodec::kZstdQ16;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+double codec_position_error(const Grid& grid, TileCodec codec) {
+  if (codec == TileCodec::kZstdQ16) return 0.5 * grid.cell_size / 65535.0;
+  return 0.0;
+}
+
+EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, const TileKey& key,
+                               const Hypersurfel* surfels, size_t n) {
+  EncodedBlock b;
+  b.key = key;
+  b.count = static_cast<uint32_t>(n);
+  for (size_t i = 0; i < n; ++i) {
+    const float p[4] = {surfels[i].position[0], surfels[i].position[1], surfels[i].position[2],
+                        surfels[i].t};
+    b.bounds.extend(p);
+  }
+  std::string& out = b.bytes;
+  put_fixed32(&out, kBlockMagic);
+  put_fixed16(&out, kBlockVersion);
+  out.push_back(static_cast<char>(codec));
+  out.push_back(static_cast<char>(kNumColumns));
+  put_fixed32(&out, static_cast<uint32_t>(key.x));
+  put_fixed32(&out, static_cast<uint32_t>(key.y));
+  put_fixed32(&out, static_cast<uint32_t>(key.z));
+  put_fixed32(&out, static_cast<uint32_t>(key.t));
+  put_fixed32(&out, b.count);
+
+  std::string payloads;
+  const size_t dir_pos = out.size();
+  out.resize(out.size() + kNumColumns * 12);
+  for (size_t ci = 0; ci < kNumColumns; ++ci) {
+    const Column& c = kColumns[ci];
+    std::string raw = (c.id == 0 && codec == TileCodec::kZstdQ16)
+                          ? gather_q16(surfels, n, grid, key)
+                          : gather_shuffled(surfels, n, c);
+    std::string comp(ZSTD_compressBound(raw.size()), '\0');
+    size_t z = ZSTD_compress(comp.data(), comp.size(), raw.data(), raw.size(), level);
+    comp.resize(ZSTD_isError(z) ? 0 : z);
+    char* d = &out[dir_pos + ci * 12];
+    d[0] = static_cast<char>(c.id);
+    d[1] = d[2] = d[3] = 0;
+    encode_fixed32(d + 4, static_cast<uint32_t>(raw.size()));
+    encode_fixed32(d + 8, static_cast<uint32_t>(comp.size()));
+    payloads += comp;
+  }
+  out += payloads;
+  put_fixed32(&out, static_cast<uint32_t>(crc32(0L, reinterpret_cast<const Bytef*>(out.data()),
+                                                static_cast<uInt>(out.size()))));
+  return b;
+}
+
+Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey& expected_key,
+                         const std::string& where, std::vector<Hypersurfel>* out) {
+  auto bad = [&](const std::string& why) { return Status::corruption(where + ": " + why); };
+  constexpr size_t kHeader = 4 + 2 + 1 + 1 + 16 + 4;
+  if (bytes.size() < kHeader + 4) return bad("tile block too short");
+  const uint32_t stored_crc = decode_fixed32(bytes.data() + bytes.size() - 4);
+  const uint32_t crc = static_cast<uint32_t>(crc32(
+      0L, reinterpret_cast<const Bytef*>(bytes.data()), static_cast<uInt>(bytes.size() - 4)));
+  if (crc != stored_crc) return bad("tile block checksum mismatch");
+  const char* p = bytes.data();
+  if (decode_fixed32(p) != kBlockMagic) return bad("bad tile block magic");
+  if (decode_fixed16(p + 4) != kBlockVersion) return bad("unsupported tile block version");
+  const auto codec = static_cast<TileCodec>(static_cast<uint8_t>(p[6]));
+  if (codec != TileCodec::kZstd && codec != TileCodec::kZstdQ16) return bad("unknown codec");
+  const size_t ncol = static_cast<uint8_t>(p[7]);
+  TileKey key{static_cast<int32_t>(decode_fixed32(p + 8)), static_cast<int32_t>(decode_fixed32(p + 12)),
+              static_cast<int32_t>(decode_fixed32(p + 16)), static_cast<int32_t>(decode_fixed32(p + 20))};
+  if (key != expected_key) {
+    return bad("tile block holds " + key.to_string() + ", manifest says " + expected_key.to_string());
+  }
+  const size_t n = decode_fixed32(p + 24);
+  if (ncol != kNumColumns) return bad("unexpected column count");
+  if (bytes.size() < kHeader + ncol * 12 + 4) return bad("tile block directory truncated");
+  const size_t base = out->size();
+  out->resize(base + n);
+  Hypersurfel* s = out->data() + base;
+  std::memset(static_cast<void*>(s), 0, n * sizeof(Hypersurfel));
+  size_t pos = kHeader + ncol * 12;
+  for (size_t ci = 0; ci < ncol; ++ci) {
+    const char* d = p + kHeader + ci * 12;
+    const Column& c = kColumns[ci];
+    if (static_cast<uint8_t>(d[0]) != c.id) return bad("unexpected column id");
+    const size_t raw_size = decode_fixed32(d + 4);
+    const size_t comp_size = decode_fixed32(d + 8);
+    const size_t want = (c.id == 0 && codec == TileCodec::kZstdQ16) ? n * 6 : n * c.size;
+    if (raw_size != want) return bad("column size does not match surfel count");
+    if (pos + comp_size > bytes.size() - 4) return bad("column payload truncated");
+    std::string raw(raw_size, '\0');
+    size_t z = ZSTD_decompress(raw.data(), raw.size(), p + pos, comp_size);
+    if (ZSTD_isError(z) || z != raw_size) return bad("column does not decompress");
+    if (c.id == 0 && codec == TileCodec::kZstdQ16) {
+      scatter_q16(raw, n, grid, key, s);
+    } else {
+      scatter_shuffled(raw, n, c, s);
+    }
+    pos += comp_size;
+  }
+  if (pos != bytes.size() - 4) return bad("trailing bytes in tile block");
+  return Status::ok();
+}
+
+}  // namespace hv

@@ -1,0 +1,174 @@
+#pragma once
+// Store: the on-disk spacetime tile store of hypersurfels (the public face of store/).
+// Format: docs/format/store.md (version kStoreFormatVersion).
+//
+// A store is a directory of immutable segment files holding tile blocks, a manifest log
+// naming which blocks exist, and CURRENT naming the live manifest. Writes happen inside a
+// transaction (txn): blocks are appended to segments, checkpoint() makes them durable and
+// records progress (so a killed writer can resume), and only commit_txn() makes them
+// visible to readers. A store that a failed or killed job wrote to therefore reads
+// exactly as it did before the job.
+//
+// Thread-safety: read_tile(), summary() and the other const readers may be called from
+// many threads at once. Writing (append_block, checkpoint, commit_txn, abort_txn) is for
+// one thread at a time. One writer per store across processes, enforced by a file lock.
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "store/env.h"
+#include "store/grid.h"
+#include "store/hypersurfel.h"
+#include "store/status.h"
+#include "store/tile_cache.h"
+#include "store/tile_codec.h"
+
+namespace hv {
+
+constexpr int kStoreFormatVersion = 1;
+
+struct StoreOptions {
+  Grid grid;
+  double units_per_metre = 1.0;  // scene units in one metre (1 for metric captures)
+  TileCodec codec = TileCodec::kZstd;
+  int zstd_level = 3;
+};
+
+enum class OpenMode { kReadOnly, kWriter };
+
+// Where one block of a tile lives. A tile's surfels are its blocks concatenated in
+// (segment, offset) order.
+struct BlockRef {
+  TileKey key;
+  uint64_t segment = 0;
+  uint64_t offset = 0;
+  uint32_t size = 0;
+  uint32_t count = 0;
+  Bounds4 bounds;
+};
+
+struct TileMeta {
+  std::vector<BlockRef> blocks;
+  uint64_t count = 0;
+  uint64_t bytes = 0;
+  Bounds4 bounds;
+};
+
+// The unfinished transaction a writer left behind (killed, or failed on bad input).
+struct PendingTxn {
+  uint64_t id = 0;
+  std::string kind;   // e.g. "ingest"
+  std::string meta;   // JSON text chosen by the writer (ingest: capture fingerprint)
+  std::set<int32_t> frames_done;
+  std::string progress;  // JSON text of the last checkpoint
+  uint64_t blocks = 0;
+};
+
+struct StoreSummary {
+  int format_version = kStoreFormatVersion;
+  StoreOptions options;
+  std::set<int32_t> frames;
+  Bounds4 bounds;
+  uint64_t tiles = 0;
+  uint64_t blocks = 0;
+  uint64_t hypersurfels = 0;
+  uint64_t bytes_on_disk = 0;  // segments referenced by the visible version + manifest
+  uint64_t segments = 0;
+  bool has_pending = false;
+  PendingTxn pending;
+  double bytes_per_hypersurfel() const {
+    return hypersurfels ? static_cast<double>(bytes_on_disk) / hypersurfels : 0.0;
+  }
+  std::string to_string() const;
+};
+
+class Store {
+ public:
+  ~Store();
+  Store(const Store&) = delete;
+  Store& operator=(const Store&) = delete;
+
+  // True if `path` holds a store (a CURRENT file).
+  static bool exists(Env* env, const std::string& path);
+  // Creates a new, empty store and opens it as writer. InvalidArgument if one exists.
+  static Status create(Env* env, const std::string& path, const StoreOptions& options,
+                       size_t cache_bytes, std::unique_ptr<Store>* out);
+  // Opens an existing store. A writer takes the lock, rewrites the manifest as a compact
+  // snapshot and removes files no manifest names (left by a killed writer).
+  static Status open(Env* env, const std::string& path, OpenMode mode, size_t cache_bytes,
+                     std::unique_ptr<Store>* out);
+
+  const std::string& path() const { return path_; }
+  const StoreOptions& options() const { return options_; }
+  StoreSummary summary() const;
+
+  // --- reading the visible version ---
+  std::vector<TileKey> tile_keys() const;  // sorted
+  const TileMeta* tile_meta(const TileKey& key) const;
+  // Reads a whole tile (through the cache) and returns it pinned.
+  Status read_tile(const TileKey& key, TileCache::Handle* out) const;
+  TileCache& cache() const { return *cache_; }
+
+  // --- writing (writer only) ---
+  const PendingTxn* pending_txn() const { return pending_ ? &*pending_ : nullptr; }
+  // Starts a transaction. Busy if one is pending (resume or abort it first).
+  Status begin_txn(const std::string& kind, const std::string& meta);
+  // Appends an encoded block to the current segment; not durable until checkpoint().
+  Status append_block(const EncodedBlock& block);
+  // Makes everything appended so far durable, and records `frames` as done and the
+  // JSON text `progress`. Still invisible to readers.
+  Status checkpoint(const std::vector<int32_t>& frames, const std::string& progress);
+  // Checkpoints, then makes the transaction's blocks visible. Atomic.
+  Status commit_txn();
+  // Forgets the pending transaction; its segments are removed.
+  Status abort_txn();
+
+ private:
+  Store(Env* env, std::string path, OpenMode mode, size_t cache_bytes);
+  Status load();
+  Status rewrite_manifest();
+  Status append_record(const std::string& json);
+  Status close_segment();
+  Status remove_unreferenced_files();
+  std::string segment_path(uint64_t id) const;
+  std::string manifest_path(uint64_t id) const;
+  Status open_segment_for_read(uint64_t id, const RandomAccessFile** out) const;
+
+  Env* env_;
+  std::string path_;
+  OpenMode mode_;
+  StoreOptions options_;
+  std::unique_ptr<FileLock> lock_;
+  std::unique_ptr<TileCache> cache_;
+
+  // Visible version.
+  std::unordered_map<TileKey, TileMeta, TileKeyHash> tiles_;
+  std::set<int32_t> frames_;
+  std::set<uint64_t> live_segments_;
+
+  // Pending transaction, with the blocks it wrote so far (durable or not).
+  std::unique_ptr<PendingTxn> pending_;
+  std::vector<BlockRef> pending_blocks_;       // checkpointed
+  std::vector<BlockRef> unsynced_blocks_;      // appended since the last checkpoint
+  std::set<uint64_t> pending_segments_;
+
+  uint64_t next_segment_ = 1;
+  uint64_t next_txn_ = 1;
+  uint64_t manifest_id_ = 0;
+  std::unique_ptr<WritableFile> manifest_;
+  std::unique_ptr<WritableFile> segment_;
+  uint64_t segment_id_ = 0;
+  uint64_t segment_size_ = 0;
+  Status sticky_error_;  // first write failure; every later write returns it
+
+  mutable std::mutex files_mu_;
+  mutable std::map<uint64_t, std::unique_ptr<RandomAccessFile>> open_segments_;
+};
+
+}  // namespace hv

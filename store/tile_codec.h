@@ -1,0 +1,44 @@
+#pragma once
+// Encoding of one tile fragment ("block") as a compressed, checksummed columnar record.
+// The byte layout is specified in docs/format/store.md ("Tile block"); pure functions,
+// safe to call from any number of threads at once.
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "store/grid.h"
+#include "store/hypersurfel.h"
+#include "store/status.h"
+
+namespace hv {
+
+enum class TileCodec : uint8_t {
+  kZstd = 0,     // every attribute lossless: byte-shuffled columns, zstd
+  kZstdQ16 = 1,  // as kZstd, but positions quantised to 16 bits per axis inside the tile
+};
+
+const char* codec_name(TileCodec c);
+bool parse_codec(const std::string& name, TileCodec* out);
+
+struct EncodedBlock {
+  TileKey key;
+  uint32_t count = 0;
+  Bounds4 bounds;
+  std::string bytes;
+};
+
+// Encodes surfels[0..n) (all inside tile `key` of `grid`) at zstd level `level`.
+EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, const TileKey& key,
+                               const Hypersurfel* surfels, size_t n);
+
+// Decodes a block, checking magic, checksum, key and sizes, and appends to *out.
+// `where` names the block's origin (file and offset) in error messages.
+Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey& expected_key,
+                         const std::string& where, std::vector<Hypersurfel>* out);
+
+// Largest position error (scene units, per axis) the codec introduces on this grid.
+double codec_position_error(const Grid& grid, TileCodec codec);
+
+}  // namespace hv
