@@ -1,1 +1,39 @@
-# tests
+# Tests, one binary per stage. OIIO-linked binaries start slowly (~0.5 s a process,
+# shared/docs/toolchain.md), so their tests are discovered but kept few and coarse.
+include(GoogleTest)
+
+add_library(hv_test_support STATIC support/test_support.cpp)
+target_include_directories(hv_test_support PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(hv_test_support PUBLIC hv_store GTest::gtest)
+target_compile_definitions(hv_test_support PUBLIC
+  HV_BINARY="$<TARGET_FILE:hv>"
+  HV_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+
+add_executable(hv_store_tests
+  store/env_test.cpp
+  store/tile_codec_test.cpp
+  store/tile_cache_test.cpp
+  store/store_test.cpp
+  store/fault_injection_test.cpp
+  store/corruption_test.cpp)
+target_link_libraries(hv_store_tests PRIVATE hv_test_support hv_warnings GTest::gtest_main)
+gtest_discover_tests(hv_store_tests DISCOVERY_TIMEOUT 60)
+
+add_executable(hv_ingest_tests
+  ingest/backproject_test.cpp
+  ingest/capture_test.cpp
+  ingest/msr_reprojection_test.cpp
+  ingest/synth_test.cpp
+  ingest/ingest_test.cpp)
+target_link_libraries(hv_ingest_tests PRIVATE hv_test_support hv_ingest hv_warnings
+  OpenImageIO::OpenImageIO GTest::gtest_main)
+gtest_discover_tests(hv_ingest_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+add_executable(hv_cli_tests
+  cli/bad_input_test.cpp
+  cli/resume_test.cpp
+  cli/memory_test.cpp)
+target_link_libraries(hv_cli_tests PRIVATE hv_test_support hv_ingest hv_jobs hv_warnings
+  OpenImageIO::OpenImageIO GTest::gtest_main)
+add_dependencies(hv_cli_tests hv)
+gtest_discover_tests(hv_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)

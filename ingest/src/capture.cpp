@@ -2,6 +2,7 @@
 #include "ingest/capture.h"
 
 #include <Eigen/Geometry>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -238,8 +239,8 @@ Status parse_camera(const std::string& file, const toml::table& t, int index, Ca
 
 std::string fmt_double(double v) {
   char b[40];
-  std::snprintf(b, sizeof(b), "%.17g", v);
-  std::string s = b;
+  auto r = std::to_chars(b, b + sizeof(b), v);  // shortest text that reads back exactly
+  std::string s(b, r.ptr);
   if (s.find_first_of(".eEn") == std::string::npos) s += ".0";  // stay a TOML float
   return s;
 }

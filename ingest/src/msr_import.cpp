@@ -88,8 +88,9 @@ Status import_msr(const MsrImportOptions& opt, Capture* out) {
     }
     cam.bottom_left_origin = true;
     const std::string idx = std::to_string(index);
-    cc.colour = replace_all(opt.colour_pattern, "{cam}", idx);
-    cc.depth = replace_all(opt.depth_pattern, "{cam}", idx);
+    // Absolute patterns: the manifest may be written anywhere.
+    cc.colour = root + "/" + replace_all(opt.colour_pattern, "{cam}", idx);
+    cc.depth = root + "/" + replace_all(opt.depth_pattern, "{cam}", idx);
     cc.encoding.kind = DepthEncoding::Kind::kMsrInverse8;
     cc.encoding.min_z = opt.min_z;
     cc.encoding.max_z = opt.max_z;

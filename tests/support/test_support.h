@@ -1,0 +1,40 @@
+#pragma once
+// Helpers shared by hv's tests: scratch folders, running the hv binary, store digests.
+
+#include <string>
+#include <vector>
+
+#include "store/store.h"
+
+namespace hv::test {
+
+// A fresh, empty folder under $TMPDIR (or /tmp), removed when the object dies.
+class ScratchDir {
+ public:
+  explicit ScratchDir(const std::string& tag);
+  ~ScratchDir();
+  const std::string& path() const { return path_; }
+  std::string operator/(const std::string& name) const { return path_ + "/" + name; }
+
+ private:
+  std::string path_;
+};
+
+struct RunResult {
+  int exit_code = -1;  // -signal if killed
+  std::string output;  // stdout + stderr
+};
+// Runs the hv binary with `args` (shell-quoted by the caller) and waits.
+RunResult run_hv(const std::string& args);
+
+// A digest of every visible tile's decoded content, in key order: equal digests mean
+// bit-identical stores (whatever the segment layout).
+std::string store_digest(const std::string& path);
+// Tiles and hypersurfels visible in a store, via the library.
+uint64_t store_hypersurfels(const std::string& path);
+
+std::string read_text(const std::string& path);
+void write_text(const std::string& path, const std::string& text);
+std::string shared_data();  // ../shared/data of the checkout
+
+}  // namespace hv::test
