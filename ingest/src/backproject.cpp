@@ -109,7 +109,12 @@ void backproject_view(const Camera& cam, uint16_t camera_index, const FrameImage
       hs.t = time;
       hs.camera = camera_index;
       hs.label = img.ids.empty() ? 0 : img.ids[i];
-      if (!(cup && cum && cvp && cvm)) {
+      // Boundary: a hole or a different surface next to the pixel (the image border is
+      // neither, so it does not count).
+      const bool edge_u = (!cup && u + 1 < w) || (!cum && u > 0);
+      const bool edge_v = (!cvp && row + row_step_v >= 0 && row + row_step_v < h) ||
+                          (!cvm && row - row_step_v >= 0 && row - row_step_v < h);
+      if (edge_u || edge_v) {
         hs.flags |= kFlagBoundary;
         ++s.boundary;
       }
