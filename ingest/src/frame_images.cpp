@@ -10,6 +10,13 @@ namespace {
 
 namespace OIIO = OIIO_NAMESPACE;
 
+// OIIO error texts may span lines; keep every message on one.
+std::string one_line(std::string s) {
+  while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
+  for (size_t p = s.find('\n'); p != std::string::npos; p = s.find('\n', p)) s.replace(p, 1, "; ");
+  return s;
+}
+
 Status open_image(const std::string& path, std::unique_ptr<OIIO::ImageInput>* in) {
   auto img = OIIO::ImageInput::open(path);
   if (!img) {
@@ -17,7 +24,7 @@ Status open_image(const std::string& path, std::unique_ptr<OIIO::ImageInput>* in
     FILE* f = std::fopen(path.c_str(), "rb");
     if (!f) return Status::not_found(path + ": frame file is missing");
     std::fclose(f);
-    return Status::invalid_argument(path + ": cannot decode image (" + err + ")");
+    return Status::invalid_argument(path + ": cannot decode image (" + one_line(err) + ")");
   }
   *in = std::move(img);
   return Status::ok();
@@ -64,7 +71,7 @@ Status check_depth_format(const std::string& path, const OIIO::ImageSpec& spec,
 Status read_pixels(OIIO::ImageInput& in, const std::string& path, int nchannels,
                    OIIO::TypeDesc type, void* data) {
   if (!in.read_image(0, 0, 0, nchannels, type, data)) {
-    return Status::invalid_argument(path + ": image is truncated or corrupt (" + in.geterror() + ")");
+    return Status::invalid_argument(path + ": image is truncated or corrupt (" + one_line(in.geterror()) + ")");
   }
   return Status::ok();
 }

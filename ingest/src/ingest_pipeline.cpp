@@ -19,10 +19,10 @@ namespace {
 
 using json = nlohmann::json;
 
-// Bytes per pixel of one frame in flight: images (3 + 4 + 4), the ray-scale depth copy
-// (4), the back-projected samples and their tile-sorted copy (2 x 68), sort keys (16)
-// and the encoded output (~30), rounded up for allocator slack.
-constexpr size_t kBytesPerPixelInFlight = 224;
+// Bytes per pixel of one frame in flight, measured (docs/PERFORMANCE.md "Memory"):
+// the back-projected samples (68), their sort keys (20), the encoded tiles (~45), one
+// camera's decoded images (11, plus the decoder's own buffers) and allocator slack.
+constexpr size_t kBytesPerPixelInFlight = 256;
 
 struct FrameWork {
   int frame = 0;
@@ -37,13 +37,17 @@ void process_frame(const Capture& capture, const Store& store, const IngestOptio
                    FrameWork* work) {
   const int frame = work->frame;
   const float time = static_cast<float>(frame / capture.fps);
+  size_t pixels = 0;
+  for (const CaptureCamera& cc : capture.cameras) {
+    pixels += static_cast<size_t>(cc.camera.width) * cc.camera.height;
+  }
   std::vector<Hypersurfel> samples;
+  samples.reserve(pixels);  // one allocation: growing would briefly hold two copies
   for (size_t c = 0; c < capture.cameras.size(); ++c) {
     const CaptureCamera& cc = capture.cameras[c];
     FrameImages images;
     work->status = load_camera_frame(capture, static_cast<int>(c), frame, &images);
     if (!work->status.is_ok()) return;
-    samples.reserve(samples.size() + images.depth.size());
     backproject_view(cc.camera, static_cast<uint16_t>(c), images, cc.encoding.world_z, time,
                      opt.backproject, &samples, &work->bp);
   }
@@ -52,7 +56,9 @@ void process_frame(const Capture& capture, const Store& store, const IngestOptio
   remove_outliers(&samples, opt.outlier_radius_m * upm, opt.outlier_min_neighbours, &work->cleanup);
   work->surfels = samples.size();
 
-  // Bin into tiles: stable sort by key keeps pixel order inside each tile (deterministic).
+  // Bin into tiles: stable sort of (key, index) keeps pixel order inside each tile
+  // (deterministic); each tile is gathered into a small buffer and encoded, so the frame
+  // is never held twice.
   const Grid& grid = store.options().grid;
   std::vector<std::pair<TileKey, uint32_t>> order(samples.size());
   for (uint32_t i = 0; i < samples.size(); ++i) {
@@ -60,14 +66,13 @@ void process_frame(const Capture& capture, const Store& store, const IngestOptio
   }
   std::stable_sort(order.begin(), order.end(),
                    [](const auto& a, const auto& b) { return a.first < b.first; });
-  std::vector<Hypersurfel> sorted(samples.size());
-  for (size_t i = 0; i < order.size(); ++i) sorted[i] = samples[order[i].second];
-  std::vector<Hypersurfel>().swap(samples);
+  std::vector<Hypersurfel> tile;
   for (size_t a = 0; a < order.size();) {
     size_t b = a;
-    while (b < order.size() && order[b].first == order[a].first) ++b;
+    tile.clear();
+    while (b < order.size() && order[b].first == order[a].first) tile.push_back(samples[order[b++].second]);
     work->blocks.push_back(encode_tile_block(grid, store.options().codec, store.options().zstd_level,
-                                             order[a].first, sorted.data() + a, b - a));
+                                             order[a].first, tile.data(), tile.size()));
     a = b;
   }
 }

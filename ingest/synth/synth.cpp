@@ -8,6 +8,7 @@
 
 #include <Eigen/Geometry>
 #include <atomic>
+#include <filesystem>
 #include <cmath>
 #include <mutex>
 
@@ -339,7 +340,9 @@ Status synthesise(const SynthOptions& o, const std::string& out_dir, Capture* ca
   c.first_frame = 0;
   c.last_frame = o.frames - 1;
   c.units_per_metre = 1.0;
-  ::mkdir(out_dir.c_str(), 0755);
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec) return Status::io_error(out_dir + ": cannot create folder: " + ec.message());
   for (int i = 0; i < o.cameras; ++i) {
     CaptureCamera cc;
     cc.camera = make_camera(o, i);

@@ -18,6 +18,10 @@ int run_ingest(const IngestArgs& a) {
   s = load_capture(a.manifest, &capture);
   if (!s.is_ok()) return report_error(cmd, s);
 
+  // Report bad input before the store is touched: every file present, right size and depth.
+  s = check_capture_files(capture, capture.first_frame, capture.last_frame);
+  if (!s.is_ok()) return report_error(cmd, s);
+
   Env* env = Env::posix();
   std::unique_ptr<Store> store;
   // The ingest itself does not read tiles back, so the store's cache gets a token share.
@@ -34,9 +38,6 @@ int run_ingest(const IngestArgs& a) {
     if (opt.resume) {
       return report_error(cmd, Status::not_found(a.store + ": --resume given, but there is no store here"));
     }
-    // Report bad input before anything is created on disk.
-    s = check_capture_files(capture, capture.first_frame, capture.last_frame);
-    if (!s.is_ok()) return report_error(cmd, s);
     StoreOptions so;
     so.grid.cell_size = a.cell_m * capture.units_per_metre;
     so.grid.cell_frames = a.cell_frames;

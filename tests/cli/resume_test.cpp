@@ -1,1 +1,89 @@
+// kill -9 during ingest, then --resume: the result is bit-identical to an uninterrupted
+// ingest, and the store read as before while the killed job was unfinished.
 #include <gtest/gtest.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <thread>
+
+#include "ingest/synth/synth.h"
+#include "tests/support/test_support.h"
+
+extern char** environ;
+
+namespace hv {
+namespace {
+
+pid_t spawn_hv(const std::vector<std::string>& args) {
+  std::vector<char*> argv;
+  std::string bin = HV_BINARY;
+  argv.push_back(bin.data());
+  std::vector<std::string> copy = args;
+  for (std::string& a : copy) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
+  pid_t pid = -1;
+  posix_spawn(&pid, bin.c_str(), &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  return pid;
+}
+
+// Frames checkpointed by the store's unfinished transaction (-1: none / unreadable).
+long checkpointed(const std::string& store) {
+  std::unique_ptr<Store> s;
+  if (!Store::exists(Env::posix(), store)) return -1;
+  if (!Store::open(Env::posix(), store, OpenMode::kReadOnly, 1 << 20, &s).is_ok()) return -1;
+  const StoreSummary sum = s->summary();
+  return sum.has_pending ? static_cast<long>(sum.pending.frames_done.size()) : -1;
+}
+
+TEST(Resume, KillNineThenResumeIsBitIdenticalToAnUninterruptedIngest) {
+  test::ScratchDir d("resume");
+  SynthOptions o;
+  o.cameras = 2;
+  o.width = 320;
+  o.height = 240;
+  o.frames = 40;
+  Capture cap;
+  ASSERT_TRUE(synthesise(o, d / "cap", &cap).is_ok());
+
+  test::RunResult r = test::run_hv("ingest -q --threads 2 " + cap.path + " " + d / "clean");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string clean = test::store_digest(d / "clean");
+
+  // Single-threaded with frequent checkpoints so that the kill lands mid-sequence.
+  const pid_t pid = spawn_hv({"ingest", "-q", "--threads", "1", "--checkpoint-frames", "4", cap.path, d / "killed"});
+  ASSERT_GT(pid, 0);
+  long seen = -1;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while ((seen = checkpointed(d / "killed")) < 8 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "the ingest finished before it could be killed";
+  ASSERT_GE(seen, 8);
+  const long at_kill = checkpointed(d / "killed");
+  std::printf("[ figures  ] killed with %ld of 40 frames checkpointed\n", at_kill);
+  EXPECT_LT(at_kill, 40);
+  EXPECT_EQ(test::store_hypersurfels(d / "killed"), 0u) << "a killed ingest is invisible";
+
+  r = test::run_hv("ingest -q " + cap.path + " " + d / "killed");
+  EXPECT_EQ(r.exit_code, 4) << "without --resume the unfinished ingest is refused: " << r.output;
+  EXPECT_NE(r.output.find("--resume"), std::string::npos) << r.output;
+
+  r = test::run_hv("ingest --resume --threads 2 --summary " + d / "sum.json" + " " + cap.path + " " + d / "killed");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(test::read_text(d / "sum.json").find("\"frames_resumed\": " + std::to_string(at_kill)), std::string::npos);
+  EXPECT_EQ(test::store_digest(d / "killed"), clean);
+}
+
+}  // namespace
+}  // namespace hv
