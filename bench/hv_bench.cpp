@@ -1,0 +1,278 @@
+// hv_bench: named workloads over hv's stages, printing figures (after LevelDB's
+// db_bench). Each workload prints "name  metric  value  unit" lines; --json writes all.
+//
+//   ingest          synthesise a capture once, ingest it at 1 and 2 threads:
+//                   pixels/s, surfels/s, MB/s written, bytes per hypersurfel
+//   seq_write       a plain sequential write + fsync of the same bytes (the peer figure)
+//   tile_read_cold  read every tile with the OS page cache dropped for the segments,
+//                   against a plain read of the same block bytes
+//   tile_read_hot   read every tile twice with a cache that holds them all; times pass 2
+//   codec           bytes per hypersurfel and position error: zstd, zstd-q16, Draco q14/q16
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "bench/draco_codec.h"
+#include "ingest/ingest.h"
+#include "ingest/synth/synth.h"
+#include "jobs/resources.h"
+
+namespace hv::bench {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+struct Bench {
+  std::string dir = "/tmp/hv-bench";
+  SynthOptions synth;
+  std::vector<int> threads = {1, 2};
+  nlohmann::json results = nlohmann::json::object();
+  double ingest_bytes_per_s = 0;
+  uint64_t ingest_bytes = 0;
+
+  void report(const std::string& workload, const std::string& metric, double value, const std::string& unit) {
+    std::printf("%-16s %-34s %14.3f %s\n", workload.c_str(), metric.c_str(), value, unit.c_str());
+    std::fflush(stdout);
+    results[workload][metric] = value;
+  }
+  std::string capture_path() const { return dir + "/capture/capture.toml"; }
+  std::string store_path() const { return dir + "/store"; }
+
+  Status ensure_capture(Capture* cap) {
+    if (std::filesystem::exists(capture_path())) return load_capture(capture_path(), cap);
+    return synthesise(synth, dir + "/capture", cap);
+  }
+
+  Status ingest() {
+    Capture cap;
+    HV_RETURN_IF_ERROR(ensure_capture(&cap));
+    for (int t : threads) {
+      std::filesystem::remove_all(store_path());
+      std::unique_ptr<Store> store;
+      StoreOptions so;
+      so.grid.fps = cap.fps;
+      HV_RETURN_IF_ERROR(Store::create(Env::posix(), store_path(), so, 1 << 20, &store));
+      IngestOptions opt;
+      opt.threads = t;
+      IngestReport r;
+      HV_RETURN_IF_ERROR(ingest_capture(cap, store.get(), opt, &r));
+      const StoreSummary sum = store->summary();
+      const std::string w = "ingest/t" + std::to_string(t);
+      report(w, "seconds", r.seconds, "s");
+      report(w, "pixels_per_s", r.backproject.pixels / r.seconds / 1e6, "Mpx/s");
+      report(w, "surfels_per_s", r.surfels_written / r.seconds / 1e6, "M/s");
+      report(w, "written_MB_per_s", r.bytes_written / r.seconds / 1e6, "MB/s");
+      report(w, "bytes_per_hypersurfel", sum.bytes_per_hypersurfel(), "B");
+      report(w, "frames_in_flight", r.frames_in_flight, "");
+      ingest_bytes_per_s = r.bytes_written / r.seconds;
+      ingest_bytes = r.bytes_written;
+    }
+    return Status::ok();
+  }
+
+  Status seq_write() {
+    if (ingest_bytes == 0) HV_RETURN_IF_ERROR(ingest());
+    const std::string path = dir + "/seq_write.bin";
+    std::unique_ptr<WritableFile> f;
+    HV_RETURN_IF_ERROR(Env::posix()->new_writable_file(path, false, &f));
+    std::string chunk(1 << 20, 'x');
+    for (size_t i = 0; i < chunk.size(); ++i) chunk[i] = static_cast<char>(i * 2654435761u >> 13);
+    const auto t0 = Clock::now();
+    for (uint64_t done = 0; done < ingest_bytes; done += chunk.size()) {
+      HV_RETURN_IF_ERROR(f->append(std::string_view(chunk).substr(0, std::min<uint64_t>(chunk.size(), ingest_bytes - done))));
+    }
+    HV_RETURN_IF_ERROR(f->sync());
+    const double s = since(t0);
+    f->close();
+    std::filesystem::remove(path);
+    report("seq_write", "MB_per_s", ingest_bytes / s / 1e6, "MB/s");
+    report("seq_write", "ingest_over_seq_write", ingest_bytes_per_s / (ingest_bytes / s), "x");
+    return Status::ok();
+  }
+
+  Status open_store(size_t cache, std::unique_ptr<Store>* s) {
+    if (!Store::exists(Env::posix(), store_path())) HV_RETURN_IF_ERROR(ingest());
+    return Store::open(Env::posix(), store_path(), OpenMode::kReadOnly, cache, s);
+  }
+
+  void drop_page_cache() {
+    for (const auto& e : std::filesystem::directory_iterator(store_path())) {
+      const int fd = ::open(e.path().c_str(), O_RDONLY);
+      if (fd < 0) continue;
+      ::fdatasync(fd);
+      ::posix_fadvise(fd, 0, 0, POSIX_FADV_DONTNEED);
+      ::close(fd);
+    }
+  }
+
+  Status tile_read_cold() {
+    std::unique_ptr<Store> s;
+    HV_RETURN_IF_ERROR(open_store(16 << 20, &s));
+    const auto keys = s->tile_keys();
+    // Peer: the same block bytes read plainly, page cache dropped the same way.
+    drop_page_cache();
+    uint64_t bytes = 0;
+    auto t0 = Clock::now();
+    std::map<uint64_t, std::unique_ptr<RandomAccessFile>> files;
+    std::string buf;
+    for (const TileKey& k : keys) {
+      for (const BlockRef& b : s->tile_meta(k)->blocks) {
+        auto& f = files[b.segment];
+        if (!f) {
+          char name[32];
+          std::snprintf(name, sizeof(name), "/%06llu.hvseg", static_cast<unsigned long long>(b.segment));
+          HV_RETURN_IF_ERROR(Env::posix()->new_random_access_file(store_path() + name, &f));
+        }
+        HV_RETURN_IF_ERROR(f->read(b.offset, b.size, &buf));
+        bytes += b.size;
+      }
+    }
+    const double plain = since(t0);
+    drop_page_cache();
+    uint64_t surfels = 0;
+    t0 = Clock::now();
+    for (const TileKey& k : keys) {
+      TileCache::Handle h;
+      HV_RETURN_IF_ERROR(s->read_tile(k, &h));
+      surfels += h.tile().surfels.size();
+    }
+    const double cold = since(t0);
+    report("tile_read_cold", "surfels_per_s", surfels / cold / 1e6, "M/s");
+    report("tile_read_cold", "tiles_per_s", keys.size() / cold, "tiles/s");
+    report("tile_read_cold", "MB_per_s_compressed", bytes / cold / 1e6, "MB/s");
+    report("tile_read_cold", "plain_read_MB_per_s", bytes / plain / 1e6, "MB/s");
+    report("tile_read_cold", "plain_read_over_tile_read", cold / plain, "x");
+    return Status::ok();
+  }
+
+  Status tile_read_hot() {
+    std::unique_ptr<Store> s;
+    HV_RETURN_IF_ERROR(open_store(size_t{8} << 30, &s));
+    const auto keys = s->tile_keys();
+    uint64_t surfels = 0;
+    for (const TileKey& k : keys) {
+      TileCache::Handle h;
+      HV_RETURN_IF_ERROR(s->read_tile(k, &h));
+    }
+    const auto t0 = Clock::now();
+    for (const TileKey& k : keys) {
+      TileCache::Handle h;
+      HV_RETURN_IF_ERROR(s->read_tile(k, &h));
+      surfels += h.tile().surfels.size();
+    }
+    const double hot = since(t0);
+    report("tile_read_hot", "surfels_per_s", surfels / hot / 1e6, "M/s");
+    report("tile_read_hot", "tiles_per_s", keys.size() / hot, "tiles/s");
+    report("tile_read_hot", "cache_MiB", s->cache().usage() / 1048576.0, "MiB");
+    return Status::ok();
+  }
+
+  Status codec() {
+    std::unique_ptr<Store> s;
+    HV_RETURN_IF_ERROR(open_store(16 << 20, &s));
+    const Grid& g = s->options().grid;
+    struct Acc {
+      double bytes = 0, err = 0, enc = 0, dec = 0;
+    };
+    std::map<std::string, Acc> acc;
+    uint64_t n = 0;
+    int tiles = 0;
+    for (const TileKey& k : s->tile_keys()) {
+      if (tiles++ % 4) continue;  // a quarter of the tiles is plenty
+      TileCache::Handle h;
+      HV_RETURN_IF_ERROR(s->read_tile(k, &h));
+      const auto& all = h.tile().surfels;
+      n += all.size();
+      // Same attribute set for every codec: position, normal, colour (others zeroed).
+      std::vector<Hypersurfel> pnc(all.size());
+      for (size_t i = 0; i < all.size(); ++i) {
+        pnc[i] = Hypersurfel{};
+        std::copy(all[i].position, all[i].position + 3, pnc[i].position);
+        std::copy(all[i].normal, all[i].normal + 3, pnc[i].normal);
+        std::copy(all[i].colour, all[i].colour + 3, pnc[i].colour);
+      }
+      for (TileCodec c : {TileCodec::kZstd, TileCodec::kZstdQ16}) {
+        for (int subset = 0; subset < 2; ++subset) {
+          const auto& in = subset ? pnc : all;
+          const std::string name = std::string(codec_name(c)) + (subset ? "/pos+normal+colour" : "/all");
+          auto t0 = Clock::now();
+          const EncodedBlock b = encode_tile_block(g, c, 3, k, in.data(), in.size());
+          acc[name].enc += since(t0);
+          std::vector<Hypersurfel> out;
+          t0 = Clock::now();
+          HV_RETURN_IF_ERROR(decode_tile_block(b.bytes, g, k, "bench", &out));
+          acc[name].dec += since(t0);
+          acc[name].bytes += b.bytes.size();
+          for (size_t i = 0; i < in.size(); ++i) {
+            for (int a = 0; a < 3; ++a) acc[name].err = std::max(acc[name].err, std::abs(double(out[i].position[a]) - in[i].position[a]));
+          }
+        }
+      }
+      for (int bits : {14, 16}) {
+        const DracoResult r = draco_encode(pnc, bits, 10);
+        Acc& a = acc["draco-q" + std::to_string(bits) + "/pos+normal+colour"];
+        a.bytes += r.bytes;
+        a.err = std::max(a.err, r.max_pos_error);
+        a.enc += r.encode_seconds;
+        a.dec += r.decode_seconds;
+      }
+    }
+    for (const auto& [name, a] : acc) {
+      report("codec/" + name, "bytes_per_hypersurfel", a.bytes / n, "B");
+      report("codec/" + name, "max_position_error_mm", a.err / s->options().units_per_metre * 1e3, "mm");
+      report("codec/" + name, "encode_M_per_s", n / a.enc / 1e6, "M/s");
+      report("codec/" + name, "decode_M_per_s", n / a.dec / 1e6, "M/s");
+    }
+    return Status::ok();
+  }
+};
+
+}  // namespace
+}  // namespace hv::bench
+
+int main(int argc, char** argv) {
+  hv::bench::Bench b;
+  std::string workloads = "ingest,seq_write,tile_read_cold,tile_read_hot,codec";
+  std::string json;
+  CLI::App app{"hv_bench: named workloads over hv's stages (docs/PERFORMANCE.md)"};
+  app.add_option("--workloads", workloads, "Comma list: ingest, seq_write, tile_read_cold, tile_read_hot, codec")
+      ->capture_default_str();
+  app.add_option("--dir", b.dir, "Scratch folder (the capture is kept and reused)")->capture_default_str();
+  app.add_option("--cameras", b.synth.cameras, "Synthetic capture: cameras")->capture_default_str();
+  app.add_option("--width", b.synth.width, "Synthetic capture: width")->capture_default_str();
+  app.add_option("--height", b.synth.height, "Synthetic capture: height")->capture_default_str();
+  app.add_option("--frames", b.synth.frames, "Synthetic capture: frames")->capture_default_str();
+  app.add_option("--threads", b.threads, "Thread counts for ingest")->delimiter(',');
+  app.add_option("--json", json, "Also write every figure to this JSON file");
+  CLI11_PARSE(app, argc, argv);
+  std::filesystem::create_directories(b.dir);
+  std::stringstream ss(workloads);
+  std::string w;
+  while (std::getline(ss, w, ',')) {
+    hv::Status s;
+    if (w == "ingest") s = b.ingest();
+    else if (w == "seq_write") s = b.seq_write();
+    else if (w == "tile_read_cold") s = b.tile_read_cold();
+    else if (w == "tile_read_hot") s = b.tile_read_hot();
+    else if (w == "codec") s = b.codec();
+    else s = hv::Status::invalid_argument("unknown workload '" + w + "'");
+    if (!s.is_ok()) {
+      std::fprintf(stderr, "hv_bench %s: %s\n", w.c_str(), s.to_string().c_str());
+      return 1;
+    }
+  }
+  std::printf("%-16s %-34s %14.1f %s\n", "process", "peak_rss", hv::peak_rss_bytes() / 1048576.0, "MiB");
+  if (!json.empty()) {
+    std::ofstream f(json);
+    f << b.results.dump(2) << "\n";
+  }
+  return 0;
+}
