@@ -37,7 +37,7 @@ struct StoreOptions {
   Grid grid;
   double units_per_metre = 1.0;  // scene units in one metre (1 for metric captures)
   TileCodec codec = TileCodec::kZstd;
-  int zstd_level = 3;
+  int zstd_level = 1;  // size barely changes with the level on float columns (PERFORMANCE.md)
 };
 
 enum class OpenMode { kReadOnly, kWriter };

@@ -35,6 +35,7 @@ struct IngestArgs {
   double cell_m = 0.5;
   int cell_frames = 8;
   std::string codec = "zstd";
+  int zstd_level = 1;
   std::string summary;  // JSON file to write, "" = none
   bool quiet = false;
   IngestOptions options;
