@@ -22,6 +22,7 @@ std::vector<Hypersurfel> surfels(size_t n) {
       h.normal[a] = u(rng);
       h.colour[a] = static_cast<uint8_t>(rng());
     }
+    derive_normal(&h);
   }
   return s;
 }

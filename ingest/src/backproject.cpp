@@ -81,30 +81,31 @@ void backproject_view(const Camera& cam, uint16_t camera_index, const FrameImage
       const Eigen::Vector3d x = di * r0 + c;                        // x = C^-1 d (u,v,1)^T + c
       const Eigen::Vector3d t1 = (di + du) * ray(u + 1, v) - di * r0;  // Eq. (1)
       const Eigen::Vector3d t2 = (di + dv) * ray(u, v + 1) - di * r0;  // Eq. (2)
-      Eigen::Vector3d n = t1.cross(t2);
-      const double nn = n.norm();
-      if (!(nn > 0)) {
-        ++s.rejected_grazing;
-        continue;
-      }
-      n /= nn;
-      const Eigen::Vector3d view = (c - x).normalized();
-      double facing = n.dot(view);
-      if (facing < 0) {
-        n = -n;
-        facing = -facing;
-      }
-      if (facing < cos_grazing) {
-        ++s.rejected_grazing;
-        continue;
-      }
       Hypersurfel hs{};
       for (int k = 0; k < 3; ++k) {
         hs.position[k] = static_cast<float>(x[k]);
         hs.t1[k] = static_cast<float>(t1[k]);
         hs.t2[k] = static_cast<float>(t2[k]);
-        hs.normal[k] = static_cast<float>(n[k]);
         hs.colour[k] = img.rgb[3 * i + k];
+      }
+      // Normal = normalise(t1 x t2) from the stored float tangents, turned to face the
+      // camera (the flip is a flag, so the store can derive it again on decode).
+      derive_normal(&hs);
+      const Eigen::Vector3d n(hs.normal[0], hs.normal[1], hs.normal[2]);
+      if (!(n.squaredNorm() > 0)) {
+        ++s.rejected_grazing;
+        continue;
+      }
+      const Eigen::Vector3d view = (c - x).normalized();
+      double facing = n.dot(view);
+      if (facing < 0) {
+        hs.flags |= kFlagNormalFlip;
+        derive_normal(&hs);
+        facing = -facing;
+      }
+      if (facing < cos_grazing) {
+        ++s.rejected_grazing;
+        continue;
       }
       hs.t = time;
       hs.camera = camera_index;

@@ -15,7 +15,7 @@ namespace hv {
 namespace {
 
 constexpr uint32_t kBlockMagic = 0x31545648;  // "HVT1"
-constexpr uint16_t kBlockVersion = 1;
+constexpr uint16_t kBlockVersion = 1;  // normals derived, not stored (column 4 unused)
 
 // One attribute column: where it lives in Hypersurfel, its size and lane width.
 struct Column {
@@ -28,7 +28,7 @@ struct Column {
 const Column kColumns[] = {
     {0, offsetof(Hypersurfel, position), 12, 4}, {1, offsetof(Hypersurfel, t), 4, 4},
     {2, offsetof(Hypersurfel, t1), 12, 4},       {3, offsetof(Hypersurfel, t2), 12, 4},
-    {4, offsetof(Hypersurfel, normal), 12, 4},   {5, offsetof(Hypersurfel, colour), 3, 1},
+    {5, offsetof(Hypersurfel, colour), 3, 1},
     {6, offsetof(Hypersurfel, flags), 1, 1},     {7, offsetof(Hypersurfel, camera), 2, 2},
     {8, offsetof(Hypersurfel, label), 4, 4},     {9, offsetof(Hypersurfel, selection), 4, 4},
 };
@@ -217,6 +217,7 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
     pos += comp_size;
   }
   if (pos != bytes.size() - 4) return bad("trailing bytes in tile block");
+  for (size_t i = 0; i < n; ++i) derive_normal(&s[i]);  // not stored: see hypersurfel.h
   return Status::ok();
 }
 

@@ -27,7 +27,8 @@ inline std::vector<Hypersurfel> random_surfels(const Grid& grid, const TileKey& 
     }
     const int frame = key.t * grid.cell_frames + static_cast<int>(rng() % grid.cell_frames);
     s.t = static_cast<float>(frame / grid.fps);
-    s.flags = static_cast<uint8_t>(rng() & 3);
+    s.flags = static_cast<uint8_t>(rng() & 7);
+    derive_normal(&s);  // normals are a function of the tangents (hypersurfel.h)
     s.camera = static_cast<uint16_t>(rng() % 8);
     s.label = rng() % 6;
     s.selection = rng();
