@@ -40,13 +40,13 @@ std::string gather_shuffled(const Hypersurfel* s, size_t n, const Column& c) {
   const size_t lanes = c.size / c.width;
   const size_t stride = n * lanes;  // scalars in the column
   std::string out(stride * c.width, '\0');
-  for (size_t i = 0; i < n; ++i) {
-    const auto* src = reinterpret_cast<const uint8_t*>(&s[i]) + c.offset;
-    for (size_t l = 0; l < lanes; ++l) {
-      const size_t scalar = l * n + i;  // lane-major: all x, then all y, ...
-      for (size_t b = 0; b < c.width; ++b) {
-        out[b * stride + scalar] = static_cast<char>(src[l * c.width + b]);
-      }
+  // Lane-major (all x, then all y, ...), byte plane by byte plane. The inner loop walks
+  // the surfels in order and writes sequentially, which keeps both sides in cache.
+  for (size_t l = 0; l < lanes; ++l) {
+    for (size_t b = 0; b < c.width; ++b) {
+      char* dst = &out[b * stride + l * n];
+      const auto* src = reinterpret_cast<const char*>(s) + c.offset + l * c.width + b;
+      for (size_t i = 0; i < n; ++i) dst[i] = src[i * sizeof(Hypersurfel)];
     }
   }
   return out;
@@ -55,13 +55,11 @@ std::string gather_shuffled(const Hypersurfel* s, size_t n, const Column& c) {
 void scatter_shuffled(const std::string& in, size_t n, const Column& c, Hypersurfel* s) {
   const size_t lanes = c.size / c.width;
   const size_t stride = n * lanes;
-  for (size_t i = 0; i < n; ++i) {
-    auto* dst = reinterpret_cast<uint8_t*>(&s[i]) + c.offset;
-    for (size_t l = 0; l < lanes; ++l) {
-      const size_t scalar = l * n + i;
-      for (size_t b = 0; b < c.width; ++b) {
-        dst[l * c.width + b] = static_cast<uint8_t>(in[b * stride + scalar]);
-      }
+  for (size_t l = 0; l < lanes; ++l) {
+    for (size_t b = 0; b < c.width; ++b) {
+      const char* src = &in[b * stride + l * n];
+      auto* dst = reinterpret_cast<char*>(s) + c.offset + l * c.width + b;
+      for (size_t i = 0; i < n; ++i) dst[i * sizeof(Hypersurfel)] = src[i];
     }
   }
 }
