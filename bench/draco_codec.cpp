@@ -10,16 +10,16 @@
 namespace hv::bench {
 namespace {
 
-std::unique_ptr<draco::PointCloud> build(const std::vector<Hypersurfel>& s) {
+std::unique_ptr<draco::PointCloud> build(const std::vector<Hypersurfel>& s, bool normals) {
   draco::PointCloudBuilder b;
   b.Start(static_cast<draco::PointIndex::ValueType>(s.size()));
   const int pos = b.AddAttribute(draco::GeometryAttribute::POSITION, 3, draco::DT_FLOAT32);
-  const int nrm = b.AddAttribute(draco::GeometryAttribute::NORMAL, 3, draco::DT_FLOAT32);
+  const int nrm = normals ? b.AddAttribute(draco::GeometryAttribute::NORMAL, 3, draco::DT_FLOAT32) : -1;
   const int col = b.AddAttribute(draco::GeometryAttribute::COLOR, 3, draco::DT_UINT8);
   for (size_t i = 0; i < s.size(); ++i) {
     const draco::PointIndex p(static_cast<uint32_t>(i));
     b.SetAttributeValueForPoint(pos, p, s[i].position);
-    b.SetAttributeValueForPoint(nrm, p, s[i].normal);
+    if (normals) b.SetAttributeValueForPoint(nrm, p, s[i].normal);
     b.SetAttributeValueForPoint(col, p, s[i].colour);
   }
   return b.Finalize(false);
@@ -34,10 +34,10 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
 DracoResult draco_encode(const std::vector<Hypersurfel>& s, int position_bits, int normal_bits) {
   DracoResult r;
   if (s.empty()) return r;
-  auto pc = build(s);
+  auto pc = build(s, normal_bits > 0);
   draco::Encoder enc;
   enc.SetAttributeQuantization(draco::GeometryAttribute::POSITION, position_bits);
-  enc.SetAttributeQuantization(draco::GeometryAttribute::NORMAL, normal_bits);
+  if (normal_bits > 0) enc.SetAttributeQuantization(draco::GeometryAttribute::NORMAL, normal_bits);
   enc.SetSpeedOptions(5, 5);
   enc.SetEncodingMethod(draco::POINT_CLOUD_KD_TREE_ENCODING);
   draco::EncoderBuffer buf;

@@ -1,5 +1,5 @@
 #pragma once
-// Draco as a peer codec for tile blocks (bench only): positions, normals and colours of
+// Draco as a peer codec for tile blocks (bench only): positions, colours (and normals) of
 // a tile as a Draco point cloud at a given position quantisation.
 #include <cstddef>
 #include <vector>
@@ -15,6 +15,7 @@ struct DracoResult {
   double decode_seconds = 0;   // kd-tree decode time
 };
 
+// normal_bits == 0: no normal attribute.
 DracoResult draco_encode(const std::vector<Hypersurfel>& surfels, int position_bits, int normal_bits);
 
 }  // namespace hv::bench

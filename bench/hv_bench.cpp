@@ -191,18 +191,18 @@ struct Bench {
       HV_RETURN_IF_ERROR(s->read_tile(k, &h));
       const auto& all = h.tile().surfels;
       n += all.size();
-      // Same attribute set for every codec: position, normal, colour (others zeroed).
-      std::vector<Hypersurfel> pnc(all.size());
+      // Same attribute set for every codec: position and colour (others zeroed; the
+      // normal, derived from the zero tangents, is zero too).
+      std::vector<Hypersurfel> pc(all.size());
       for (size_t i = 0; i < all.size(); ++i) {
-        pnc[i] = Hypersurfel{};
-        std::copy(all[i].position, all[i].position + 3, pnc[i].position);
-        std::copy(all[i].normal, all[i].normal + 3, pnc[i].normal);
-        std::copy(all[i].colour, all[i].colour + 3, pnc[i].colour);
+        pc[i] = Hypersurfel{};
+        std::copy(all[i].position, all[i].position + 3, pc[i].position);
+        std::copy(all[i].colour, all[i].colour + 3, pc[i].colour);
       }
       for (TileCodec c : {TileCodec::kZstd, TileCodec::kZstdQ16}) {
         for (int subset = 0; subset < 2; ++subset) {
-          const auto& in = subset ? pnc : all;
-          const std::string name = std::string(codec_name(c)) + (subset ? "/pos+normal+colour" : "/all");
+          const auto& in = subset ? pc : all;
+          const std::string name = std::string(codec_name(c)) + (subset ? "/pos+colour" : "/all");
           auto t0 = Clock::now();
           const EncodedBlock b = encode_tile_block(g, c, 3, k, in.data(), in.size());
           acc[name].enc += since(t0);
@@ -217,12 +217,14 @@ struct Bench {
         }
       }
       for (int bits : {14, 16}) {
-        const DracoResult r = draco_encode(pnc, bits, 10);
-        Acc& a = acc["draco-q" + std::to_string(bits) + "/pos+normal+colour"];
-        a.bytes += r.bytes;
-        a.err = std::max(a.err, r.max_pos_error);
-        a.enc += r.encode_seconds;
-        a.dec += r.decode_seconds;
+        for (int with_normals = 0; with_normals < 2; ++with_normals) {
+          const DracoResult r = draco_encode(with_normals ? all : pc, bits, with_normals ? 10 : 0);
+          Acc& a = acc["draco-q" + std::to_string(bits) + (with_normals ? "/pos+normal(q10)+colour" : "/pos+colour")];
+          a.bytes += r.bytes;
+          a.err = std::max(a.err, r.max_pos_error);
+          a.enc += r.encode_seconds;
+          a.dec += r.decode_seconds;
+        }
       }
     }
     for (const auto& [name, a] : acc) {

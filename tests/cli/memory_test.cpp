@@ -21,7 +21,7 @@ TEST(Memory, IngestOfAStoreTenTimesTheBudgetStaysUnderIt) {
   o.cameras = 2;
   o.width = 320;
   o.height = 240;
-  o.frames = 80;
+  o.frames = 100;
   Capture cap;
   ASSERT_TRUE(synthesise(o, d / "cap", &cap).is_ok());
   SynthOptions tiny = o;
