@@ -1,6 +1,5 @@
 # ingest/: captures in (manifest, MSR import, synthetic footage), hypersurfels out.
 add_library(hv_ingest
-  src/camera.cpp
   src/capture.cpp
   src/frame_images.cpp
   src/backproject.cpp

@@ -8,13 +8,14 @@
 // likewise d_v. A pixel with no continuous
 // neighbour along u or along v lies on a sliver or a depth edge and is rejected. A pixel
 // whose surface is seen at more than max_grazing_deg from its viewing ray is rejected.
-// A kept pixel with a hole or a discontinuity among its four neighbours is flagged
-// kFlagBoundary (used by boundary matting when rendering).
+// A kept pixel with a farther surface, or a hole wider than one pixel, among its four
+// neighbours (inside the image) lies on the near side of a silhouette and is flagged
+// kFlagBoundary: boundary matting renders those samples semi-transparent.
 
 #include <cstdint>
 #include <vector>
 
-#include "ingest/camera.h"
+#include "store/camera.h"
 #include "ingest/frame_images.h"
 #include "store/hypersurfel.h"
 

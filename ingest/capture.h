@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "ingest/camera.h"
+#include "store/camera.h"
 #include "store/status.h"
 
 namespace hv {

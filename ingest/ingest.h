@@ -14,7 +14,7 @@
 #include <string>
 
 #include "ingest/backproject.h"
-#include "ingest/camera.h"
+#include "store/camera.h"
 #include "ingest/capture.h"
 #include "ingest/cleanup.h"
 #include "ingest/frame_images.h"

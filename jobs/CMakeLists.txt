@@ -1,9 +1,14 @@
 # jobs/: orchestration (job runner to come) and the hv command line.
 add_library(hv_jobs
   src/resources.cpp
-  src/progress.cpp)
+  src/progress.cpp
+  src/registry.cpp
+  src/job_parser.cpp
+  src/runner.cpp)
 target_include_directories(hv_jobs PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(hv_jobs PUBLIC hv_store hv_warnings)
+target_link_libraries(hv_jobs
+  PUBLIC hv_store hv_warnings
+  PRIVATE hv_ingest hv_ops hv_render TBB::tbb tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
 
 add_executable(hv
   cli/main.cpp
@@ -11,6 +16,7 @@ add_executable(hv
   cli/cmd_capture.cpp
   cli/cmd_ingest.cpp
   cli/cmd_info.cpp
-  cli/cmd_demo.cpp)
+  cli/cmd_demo.cpp
+  cli/cmd_run.cpp)
 target_link_libraries(hv PRIVATE hv_jobs hv_ingest hv_render CLI11::CLI11 nlohmann_json::nlohmann_json)
 set_target_properties(hv PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

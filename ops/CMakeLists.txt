@@ -1,3 +1,6 @@
-# ops/: slicing, selection and editing (empty for now; see README.md).
-add_library(hv_ops INTERFACE)
-target_link_libraries(hv_ops INTERFACE hv_store)
+# ops/: slicing now; selection and editing to come.
+add_library(hv_ops
+  src/slice.cpp
+  src/slice_reader.cpp)
+target_include_directories(hv_ops PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(hv_ops PUBLIC hv_store hv_warnings)

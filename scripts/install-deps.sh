@@ -12,6 +12,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libmaxflow-dev libnanoflann-dev libzstd-dev zlib1g-dev
   openimageio-tools
+  ffmpeg                       # MP4s of rendered sequences (optional at run time)
 )
 
 missing=()

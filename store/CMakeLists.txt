@@ -7,8 +7,9 @@ add_library(hv_store
   src/tile_codec.cpp
   src/tile_cache.cpp
   src/store.cpp
-  src/values.cpp)
+  src/values.cpp
+  src/camera.cpp)
 target_include_directories(hv_store PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hv_store
-  PUBLIC hv_warnings
+  PUBLIC hv_warnings Eigen3::Eigen
   PRIVATE zstd::libzstd_shared ZLIB::ZLIB nlohmann_json::nlohmann_json)

@@ -110,12 +110,19 @@ void backproject_view(const Camera& cam, uint16_t camera_index, const FrameImage
       hs.t = time;
       hs.camera = camera_index;
       hs.label = img.ids.empty() ? 0 : img.ids[i];
-      // Boundary: a hole or a different surface next to the pixel (the image border is
-      // neither, so it does not count).
-      const bool edge_u = (!cup && u + 1 < w) || (!cum && u > 0);
-      const bool edge_v = (!cvp && row + row_step_v >= 0 && row + row_step_v < h) ||
-                          (!cvm && row - row_step_v >= 0 && row - row_step_v < h);
-      if (edge_u || edge_v) {
+      // Boundary (for matting): the pixel is on the near side of a silhouette, i.e. a
+      // neighbour inside the image is a farther surface, or a hole that continues past it
+      // (a one-pixel dropout inside a surface is not a silhouette). The far side of a
+      // depth edge is not a boundary: it is occluded, not mixed, there.
+      auto silhouette = [&](bool cont, int du_, int dr_) {
+        const int nu = u + du_, nrow = row + dr_;
+        if (cont || nu < 0 || nu >= w || nrow < 0 || nrow >= h) return false;
+        const float nd = d[static_cast<size_t>(nrow) * w + nu];
+        if (nd > 0) return nd > di;
+        return !(depth_at(nu + du_, nrow + dr_) > 0);
+      };
+      if (silhouette(cup, 1, 0) || silhouette(cum, -1, 0) || silhouette(cvp, 0, row_step_v) ||
+          silhouette(cvm, 0, -row_step_v)) {
         hs.flags |= kFlagBoundary;
         ++s.boundary;
       }

@@ -20,6 +20,7 @@ void add_capture(CLI::App& app, int* rc);
 void add_ingest(CLI::App& app, int* rc);
 void add_info(CLI::App& app, int* rc);
 void add_demo(CLI::App& app, int* rc);
+void add_run(CLI::App& app, int* rc);  // hv run and hv ops
 
 }  // namespace hv::cli
 
@@ -46,5 +47,22 @@ int run_ingest(const IngestArgs& args);
 int print_info(const std::string& store, bool as_json);
 // The store summary as JSON text.
 std::string summary_json(const StoreSummary& s);
+
+}  // namespace hv::cli
+
+namespace hv::cli {
+
+struct RunArgs {
+  std::string job;
+  std::vector<std::string> set;
+  std::string mem = "1G";
+  int threads = 0;
+  bool resume = false;
+  std::string shard;
+  std::string journal;
+  std::string summary;
+  bool quiet = false;
+};
+int run_job_command(const RunArgs& args);
 
 }  // namespace hv::cli

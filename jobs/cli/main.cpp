@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   hv::cli::add_ingest(app, &rc);
   hv::cli::add_info(app, &rc);
   hv::cli::add_demo(app, &rc);
+  hv::cli::add_run(app, &rc);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -180,8 +180,14 @@ TEST(Backproject, EdgesAreFlaggedSliversAndGrazingSurfacesRejected) {
   backproject_view(cam, 0, img, false, 0.0f, BackprojectOptions{}, &out, &stats);
   EXPECT_EQ(stats.holes, 1u);
   EXPECT_EQ(stats.rejected_discontinuity, 1u) << "only the island lacks continuous neighbours";
-  // Boundary: both columns at the step, the hole's 4 neighbours, the island's 4 neighbours.
-  EXPECT_EQ(stats.boundary, static_cast<uint64_t>(2 * cam.height + 4 + 4));
+  // Boundary: the near (2 m) column at the step and the far island's 4 neighbours; the
+  // far side of the step is not a silhouette, nor is a one-pixel hole.
+  EXPECT_EQ(stats.boundary, static_cast<uint64_t>(cam.height + 4));
+  for (int i = 0; i < 3; ++i) img.depth[40 * cam.width + 10 + i] = 0.0f;  // a 3-pixel gap
+  std::vector<Hypersurfel> out3;
+  BackprojectStats st3;
+  backproject_view(cam, 0, img, false, 0.0f, BackprojectOptions{}, &out3, &st3);
+  EXPECT_EQ(st3.boundary, stats.boundary + 2) << "a wider hole is a silhouette on both sides";
   for (const Hypersurfel& s : out) EXPECT_EQ(s.colour[0], 200);
 
   // A plane seen almost edge-on: pixels whose view ray meets it at more than the default

@@ -1,4 +1,4 @@
-#include "ingest/camera.h"
+#include "store/camera.h"
 
 #include <Eigen/LU>
 #include <cmath>

@@ -1,5 +1,6 @@
 #pragma once
-// Camera: a calibrated pinhole camera with optional radial distortion.
+// Camera: a calibrated pinhole camera with optional radial distortion. A value type of
+// the data model shared by every stage (captures, virtual render cameras).
 // Pose is world -> camera: X_cam = R * X_world + t. Pixel (u, v) is column u and image
 // row v counted in the calibration's convention; `bottom_left_origin` says whether v
 // counts rows from the bottom (MSR 3D video) or from the top (everything else).

@@ -1,0 +1,91 @@
+#pragma once
+// Job files: a list of steps, each naming a registered operator with its options
+// (docs/format/job.md). parse_job() reads the TOML, substitutes ${variables}, checks
+// every step against the operator registry (unknown operators, misspelt or mistyped
+// options, missing required ones) and names file:line:col in every error, all before
+// any tile is read. Plain values.
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "store/status.h"
+
+namespace hv {
+
+struct FileLoc {
+  std::string file;
+  int line = 0, column = 0;
+  std::string to_string() const;  // "file:line:col"
+};
+
+enum class OptionType { kBool, kInt, kDouble, kString, kVector, kKeyframes };
+
+// A keyframe of a camera path in a job file.
+struct JobKeyframe {
+  double frame = 0;
+  std::vector<double> position, look_at;
+};
+
+struct OptionValue {
+  OptionType type = OptionType::kString;
+  bool set = false;  // given in the job file (else the declared default)
+  bool b = false;
+  int64_t i = 0;
+  double d = 0;
+  std::string s;
+  std::vector<double> v;
+  std::vector<JobKeyframe> keys;
+  FileLoc loc;
+};
+
+struct OptionSpec {
+  std::string name;
+  OptionType type;
+  std::string default_text;  // "" with required = true: must be given
+  std::string help;
+  bool required = false;
+  size_t vector_size = 0;    // kVector: exact length, 0 = any
+};
+
+struct OperatorSpec {
+  std::string name;  // dotted: ops.slice, render.splat, export.points
+  std::string help;
+  std::vector<OptionSpec> options;
+};
+
+// The operators hv knows, with their options (jobs/src/registry.cpp).
+const std::vector<OperatorSpec>& operator_registry();
+const OperatorSpec* find_operator(const std::string& name);
+std::string option_type_name(OptionType t);
+
+struct JobStep {
+  std::string op;
+  FileLoc loc;
+  std::map<std::string, OptionValue> options;  // every declared option, defaults filled
+  const OptionValue& at(const std::string& name) const { return options.at(name); }
+  double number(const std::string& name) const;
+  int64_t integer(const std::string& name) const { return at(name).i; }
+  const std::string& text(const std::string& name) const { return at(name).s; }
+  bool flag(const std::string& name) const { return at(name).b; }
+  const std::vector<double>& vec(const std::string& name) const { return at(name).v; }
+  // "file:line:col: step N (op) option 'name'" for messages.
+  std::string where(const std::string& option) const;
+  int index = 0;
+};
+
+struct Job {
+  std::string path;
+  std::string store;
+  std::string capture;       // optional: cameras referred to by name
+  int first_frame = -1;      // -1: the store's frames
+  int last_frame = -1;
+  std::vector<JobStep> steps;
+  std::string text;          // the job file after substitution (for fingerprints)
+};
+
+// vars: command-line variables (--set name=value); they override the file's [vars].
+Status parse_job(const std::string& path, const std::map<std::string, std::string>& vars, Job* out);
+
+}  // namespace hv

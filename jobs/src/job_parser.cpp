@@ -1,0 +1,348 @@
+// Job file parsing and validation (docs/format/job.md). Every user error names
+// file:line:col (after pbrt-v4's FileLoc / ReportUnused).
+#include <algorithm>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "jobs/job.h"
+
+namespace hv {
+namespace {
+
+FileLoc loc_of(const std::string& file, const toml::source_region& r) {
+  return FileLoc{file, static_cast<int>(r.begin.line), static_cast<int>(r.begin.column)};
+}
+
+size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<size_t> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    size_t prev = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const size_t cur = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, prev + (a[i - 1] != b[j - 1])});
+      prev = cur;
+    }
+  }
+  return row[b.size()];
+}
+
+std::string suggest(const std::string& key, const std::vector<std::string>& known) {
+  std::string best;
+  size_t best_d = 3;
+  for (const std::string& k : known) {
+    const size_t d = edit_distance(key, k);
+    if (d < best_d) {
+      best_d = d;
+      best = k;
+    }
+  }
+  return best.empty() ? "" : " (did you mean '" + best + "'?)";
+}
+
+Status error(const FileLoc& at, const std::string& msg) {
+  return Status::invalid_argument(at.to_string() + ": " + msg);
+}
+
+// ${name} substitution over the raw text; unknown names are errors with their position.
+Status substitute(const std::string& file, const std::string& text,
+                  const std::map<std::string, std::string>& vars, std::string* out) {
+  out->clear();
+  int line = 1, col = 1;
+  for (size_t i = 0; i < text.size();) {
+    if (text.compare(i, 2, "${") == 0) {
+      const size_t close = text.find('}', i);
+      const std::string name = close == std::string::npos ? "" : text.substr(i + 2, close - i - 2);
+      auto it = vars.find(name);
+      if (close == std::string::npos || it == vars.end()) {
+        std::vector<std::string> known;
+        for (const auto& [k, v] : vars) known.push_back(k);
+        return error(FileLoc{file, line, col}, "unknown variable '${" + name + "}'" + suggest(name, known) +
+                                                   "; set it with --set " + name + "=VALUE or in [vars]");
+      }
+      *out += it->second;
+      col += static_cast<int>(close + 1 - i);
+      i = close + 1;
+      continue;
+    }
+    if (text[i] == '\n') {
+      ++line;
+      col = 1;
+    } else {
+      ++col;
+    }
+    *out += text[i++];
+  }
+  return Status::ok();
+}
+
+Status parse_toml(const std::string& file, const std::string& text, toml::table* out) {
+  try {
+    *out = toml::parse(text, file);
+  } catch (const toml::parse_error& e) {
+    return error(loc_of(file, e.source()), std::string(e.description()));
+  }
+  return Status::ok();
+}
+
+Status convert(const std::string& file, const OptionSpec& spec, const toml::node& n, const std::string& what,
+               OptionValue* v) {
+  const FileLoc at = loc_of(file, n.source());
+  v->loc = at;
+  v->set = true;
+  auto bad = [&](const std::string& need) { return error(at, what + " must be " + need); };
+  switch (spec.type) {
+    case OptionType::kBool:
+      if (auto b = n.value_exact<bool>()) {
+        v->b = *b;
+        return Status::ok();
+      }
+      return bad("true or false");
+    case OptionType::kInt:
+      if (auto i = n.value_exact<int64_t>()) {
+        v->i = *i;
+        v->d = static_cast<double>(*i);
+        return Status::ok();
+      }
+      return bad("an integer");
+    case OptionType::kDouble:
+      if (auto d = n.value<double>()) {
+        v->d = *d;
+        return Status::ok();
+      }
+      return bad("a number");
+    case OptionType::kString:
+      if (auto s = n.value_exact<std::string>()) {
+        v->s = *s;
+        return Status::ok();
+      }
+      return bad("a string");
+    case OptionType::kVector: {
+      const toml::array* a = n.as_array();
+      const std::string need = spec.vector_size ? "an array of " + std::to_string(spec.vector_size) + " numbers"
+                                                : "an array of numbers";
+      if (!a || (spec.vector_size && a->size() != spec.vector_size)) return bad(need);
+      v->v.clear();
+      for (const toml::node& e : *a) {
+        auto d = e.value<double>();
+        if (!d) return bad(need);
+        v->v.push_back(*d);
+      }
+      return Status::ok();
+    }
+    case OptionType::kKeyframes: {
+      const toml::array* a = n.as_array();
+      if (!a) return bad("an array of {frame, position, look_at} tables");
+      v->keys.clear();
+      for (const toml::node& e : *a) {
+        const toml::table* t = e.as_table();
+        const FileLoc kat = loc_of(file, e.source());
+        if (!t) return error(kat, what + ": each keyframe must be a table {frame, position, look_at}");
+        JobKeyframe k;
+        for (const auto& [key, val] : *t) {
+          const std::string name(key.str());
+          if (name == "frame") {
+            auto f = val.value<double>();
+            if (!f) return error(loc_of(file, val.source()), what + ".frame must be a number");
+            k.frame = *f;
+          } else if (name == "position" || name == "look_at") {
+            const toml::array* p = val.as_array();
+            std::vector<double>& dst = name == "position" ? k.position : k.look_at;
+            if (!p || p->size() != 3) return error(loc_of(file, val.source()), what + "." + name + " must be [x, y, z]");
+            for (const toml::node& c : *p) {
+              auto d = c.value<double>();
+              if (!d) return error(loc_of(file, c.source()), what + "." + name + " must be [x, y, z]");
+              dst.push_back(*d);
+            }
+          } else {
+            return error(loc_of(file, key.source()), "unknown key '" + name + "' in a keyframe" +
+                                                         suggest(name, {"frame", "position", "look_at"}));
+          }
+        }
+        if (k.position.empty() || k.look_at.empty()) return error(kat, what + ": a keyframe needs position and look_at");
+        v->keys.push_back(k);
+      }
+      std::sort(v->keys.begin(), v->keys.end(), [](const auto& a, const auto& b) { return a.frame < b.frame; });
+      return Status::ok();
+    }
+  }
+  return Status::ok();
+}
+
+// Parses a declared default (it is TOML too).
+OptionValue default_value(const OptionSpec& spec) {
+  OptionValue v;
+  v.type = spec.type;
+  if (spec.default_text.empty()) return v;
+  toml::table t;
+  const std::string text = "v = " + (spec.type == OptionType::kString ? "\"" + spec.default_text + "\"" : spec.default_text);
+  try {
+    t = toml::parse(text);
+    convert("<default>", spec, *t.get("v"), spec.name, &v);
+  } catch (...) {
+  }
+  v.set = false;
+  return v;
+}
+
+}  // namespace
+
+std::string FileLoc::to_string() const {
+  return file + ":" + std::to_string(line) + ":" + std::to_string(column);
+}
+
+double JobStep::number(const std::string& name) const {
+  const OptionValue& v = at(name);
+  return v.type == OptionType::kInt ? static_cast<double>(v.i) : v.d;
+}
+
+std::string JobStep::where(const std::string& option) const {
+  auto it = options.find(option);
+  const FileLoc& l = (it != options.end() && it->second.set) ? it->second.loc : loc;
+  return l.to_string() + ": step " + std::to_string(index + 1) + " (" + op + ") option '" + option + "'";
+}
+
+Status parse_job(const std::string& path, const std::map<std::string, std::string>& cli_vars, Job* out) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) return Status::not_found(path + ": cannot open job file");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  const std::string raw = ss.str();
+
+  // Pass 1: the [vars] table (it may not use variables itself), then substitute.
+  std::map<std::string, std::string> vars;
+  {
+    std::string no_refs = raw;  // variables are not substituted yet: blank them to parse
+    for (size_t p = no_refs.find("${"); p != std::string::npos; p = no_refs.find("${", p)) {
+      const size_t e = no_refs.find('}', p);
+      if (e == std::string::npos) break;
+      no_refs.replace(p, e - p + 1, std::string(e - p + 1, 'x'));
+    }
+    toml::table t;
+    HV_RETURN_IF_ERROR(parse_toml(path, no_refs, &t));
+    if (const toml::table* vt = t["vars"].as_table()) {
+      for (const auto& [k, v] : *vt) {
+        auto s = v.value_exact<std::string>();
+        if (!s) return error(loc_of(path, v.source()), "[vars] values must be strings");
+        vars[std::string(k.str())] = *s;
+      }
+    }
+  }
+  for (const auto& [k, v] : cli_vars) vars[k] = v;
+  Job job;
+  job.path = path;
+  HV_RETURN_IF_ERROR(substitute(path, raw, vars, &job.text));
+  toml::table root;
+  HV_RETURN_IF_ERROR(parse_toml(path, job.text, &root));
+
+  for (const auto& [k, v] : root) {
+    const std::string key(k.str());
+    if (key != "job" && key != "vars" && key != "step") {
+      return error(loc_of(path, k.source()), "unknown table '" + key + "'" + suggest(key, {"job", "vars", "step"}));
+    }
+  }
+  const toml::table* jt = root["job"].as_table();
+  if (!jt) return error(FileLoc{path, 1, 1}, "missing [job] table (with store = \"...\")");
+  for (const auto& [k, v] : *jt) {
+    const std::string key(k.str());
+    const FileLoc at = loc_of(path, v.source());
+    if (key == "store" || key == "capture") {
+      auto s = v.value_exact<std::string>();
+      if (!s) return error(at, "job." + key + " must be a string");
+      (key == "store" ? job.store : job.capture) = *s;
+    } else if (key == "frames") {
+      const toml::array* a = v.as_array();
+      auto fa = a && a->size() == 2 ? (*a)[0].value_exact<int64_t>() : std::optional<int64_t>();
+      auto fb = a && a->size() == 2 ? (*a)[1].value_exact<int64_t>() : std::optional<int64_t>();
+      if (!fa || !fb || *fa < 0 || *fb < *fa) return error(at, "job.frames must be [first, last] with 0 <= first <= last");
+      job.first_frame = static_cast<int>(*fa);
+      job.last_frame = static_cast<int>(*fb);
+    } else {
+      return error(loc_of(path, k.source()), "unknown key 'job." + key + "'" + suggest(key, {"store", "capture", "frames"}));
+    }
+  }
+  if (job.store.empty()) return error(loc_of(path, jt->source()), "job.store is required");
+
+  const toml::array* steps = root["step"].as_array();
+  if (!steps || steps->empty()) return error(FileLoc{path, 1, 1}, "no [[step]] tables: a job needs at least one step");
+  bool have_slice = false;
+  for (const toml::node& sn : *steps) {
+    const toml::table* st = sn.as_table();
+    JobStep step;
+    step.index = static_cast<int>(job.steps.size());
+    step.loc = loc_of(path, sn.source());
+    if (!st) return error(step.loc, "each [[step]] must be a table");
+    const toml::node* opn = st->get("op");
+    auto opname = opn ? opn->value_exact<std::string>() : std::optional<std::string>();
+    if (!opname) return error(step.loc, "step " + std::to_string(step.index + 1) + " needs op = \"<operator>\"");
+    const OperatorSpec* spec = find_operator(*opname);
+    if (!spec) {
+      std::vector<std::string> names;
+      for (const OperatorSpec& o : operator_registry()) names.push_back(o.name);
+      return error(loc_of(path, opn->source()), "unknown operator '" + *opname + "'" + suggest(*opname, names) +
+                                                    " (hv ops lists them)");
+    }
+    step.op = spec->name;
+    for (const OptionSpec& o : spec->options) step.options[o.name] = default_value(o);
+    std::vector<std::string> names;
+    for (const OptionSpec& o : spec->options) names.push_back(o.name);
+    for (const auto& [k, v] : *st) {
+      const std::string key(k.str());
+      if (key == "op") continue;
+      auto it = std::find_if(spec->options.begin(), spec->options.end(), [&](const OptionSpec& o) { return o.name == key; });
+      if (it == spec->options.end()) {
+        return error(loc_of(path, k.source()), "step " + std::to_string(step.index + 1) + " (" + step.op +
+                                                   "): unknown option '" + key + "'" + suggest(key, names));
+      }
+      HV_RETURN_IF_ERROR(convert(path, *it, v, "step " + std::to_string(step.index + 1) + " (" + step.op +
+                                                   ") option '" + key + "'", &step.options[key]));
+    }
+    for (const OptionSpec& o : spec->options) {
+      if (o.required && !step.options[o.name].set) {
+        return error(step.loc, "step " + std::to_string(step.index + 1) + " (" + step.op + ") needs option '" + o.name + "'");
+      }
+    }
+    // Step-level semantics that need no store.
+    if (step.op == "ops.slice") {
+      have_slice = true;
+      const std::string& kind = step.text("kind");
+      if (kind != "time" && kind != "hyperplane" && kind != "line") {
+        return error(step.at("kind").loc, "step " + std::to_string(step.index + 1) +
+                                              " (ops.slice) option 'kind' must be time, hyperplane or line, not '" + kind + "'");
+      }
+      if (step.integer("out") < step.integer("in")) return Status::invalid_argument(step.where("out") + ": out must be >= in");
+      if (step.number("thickness") < 0) return Status::invalid_argument(step.where("thickness") + ": must be >= 0");
+      if (kind == "line" && step.text("camera").empty()) {
+        return Status::invalid_argument(step.where("camera") + ": a line slice needs the camera it is drawn in");
+      }
+    } else {
+      if (!have_slice) {
+        return error(step.loc, "step " + std::to_string(step.index + 1) + " (" + step.op +
+                                   ") has no slice to work on: put an ops.slice step before it");
+      }
+      if (step.op == "export.points") {
+        const std::string& fmt = step.text("format");
+        if (fmt != "ply" && fmt != "drc" && fmt != "vdb") {
+          return Status::invalid_argument(step.where("format") + ": must be ply, drc or vdb, not '" + fmt + "'");
+        }
+      }
+      if (step.op == "render.splat") {
+        const std::string& cam = step.text("camera");
+        if (cam == "path" && step.at("keyframes").keys.size() < 1) {
+          return Status::invalid_argument(step.where("keyframes") + ": camera = \"path\" needs keyframes");
+        }
+        if (!step.flag("exr") && !step.flag("png")) {
+          return Status::invalid_argument(step.where("exr") + ": nothing to write (exr and png are both false)");
+        }
+      }
+    }
+    job.steps.push_back(std::move(step));
+  }
+  *out = std::move(job);
+  return Status::ok();
+}
+
+}  // namespace hv

@@ -1,0 +1,77 @@
+// The operator registry: every operator a job can name, with its options declared once
+// (type, default, help). `hv ops` prints it and docs/format/job.md is generated from it.
+#include "jobs/job.h"
+
+namespace hv {
+
+std::string option_type_name(OptionType t) {
+  switch (t) {
+    case OptionType::kBool: return "bool";
+    case OptionType::kInt: return "int";
+    case OptionType::kDouble: return "number";
+    case OptionType::kString: return "string";
+    case OptionType::kVector: return "array";
+    case OptionType::kKeyframes: return "keyframes";
+  }
+  return "?";
+}
+
+const std::vector<OperatorSpec>& operator_registry() {
+  using T = OptionType;
+  static const std::vector<OperatorSpec> ops = {
+      {"ops.slice",
+       "Set the current hyperslice (paper Sect. 3.1, Eq. 3). Later render and export steps use it.",
+       {
+           {"kind", T::kString, "time", "time: one slice per output frame; hyperplane: n.p = d; line: the "
+                                         "oblique slice of a line drawn in a camera's view (Sect. 3.2)"},
+           {"in", T::kInt, "0", "time: first frame of the slice, relative to the output frame (in point)"},
+           {"out", T::kInt, "0", "time: last frame of the slice, relative to the output frame (out point)"},
+           {"normal", T::kVector, "[0, 0, 0, 1]", "hyperplane: 4D normal n over (x, y, z, s t)", false, 4},
+           {"offset", T::kDouble, "0", "hyperplane: offset d"},
+           {"thickness", T::kDouble, "0.02", "hyperplane/line: half-thickness dd of the slab, scene units"},
+           {"time_scale", T::kDouble, "1", "hyperplane/line: s, scene units per second of time"},
+           {"camera", T::kString, "", "line: capture camera whose view the line is drawn in"},
+           {"from", T::kVector, "[0, 0]", "line: first screen point (column, row)", false, 2},
+           {"to", T::kVector, "[0, 0]", "line: second screen point (column, row)", false, 2},
+       }},
+      {"render.splat",
+       "Render the current slice with EWA splatting and boundary matting (Sect. 6) to EXR/PNG frames.",
+       {
+           {"output", T::kString, "", "output path without extension; {frame} / {frame:04} expand", true},
+           {"camera", T::kString, "cam0", "a capture camera's name, 'orbit', 'path' (keyframes) or 'auto' "
+                                           "(frames the slice's bounds)"},
+           {"width", T::kInt, "0", "image width (0: the capture camera's, else 640)"},
+           {"height", T::kInt, "0", "image height (0: the capture camera's, else 480)"},
+           {"fov", T::kDouble, "60", "horizontal field of view of virtual cameras, degrees"},
+           {"orbit_centre", T::kVector, "[0, 1, -1]", "orbit: point looked at", false, 3},
+           {"orbit_radius", T::kDouble, "3.5", "orbit: distance from the centre"},
+           {"orbit_height", T::kDouble, "0.8", "orbit: height above the centre"},
+           {"orbit_degrees", T::kVector, "[-60, 60]", "orbit: start and end angle (0 = +z)", false, 2},
+           {"keyframes", T::kKeyframes, "[]", "path: [{frame, position = [x,y,z], look_at = [x,y,z]}, ...]"},
+           {"exr", T::kBool, "true", "write OUTPUT.exr (R, G, B, A, Z, id)"},
+           {"png", T::kBool, "true", "write OUTPUT.png (8-bit sRGB + alpha)"},
+           {"video", T::kBool, "false", "after the last frame, encode the PNGs to an MP4 with ffmpeg, if installed"},
+           {"splat_scale", T::kDouble, "0.7", "Gaussian std-dev per unit of a sample's tangents"},
+           {"lowpass", T::kDouble, "0.3", "EWA low-pass filter variance, px^2"},
+           {"depth_tolerance", T::kDouble, "0.03", "relative depth window of the visible surface"},
+           {"boundary_alpha", T::kDouble, "0.5", "alpha of silhouette samples (boundary matting; 1 = off)"},
+       }},
+      {"export.points",
+       "Write the current slice as a point cloud: PLY (Blender, CloudCompare), Draco or OpenVDB points (Houdini).",
+       {
+           {"output", T::kString, "", "output path with extension; {frame} / {frame:04} expand", true},
+           {"format", T::kString, "ply", "ply, drc or vdb"},
+           {"draco_bits", T::kInt, "16", "drc: position quantisation bits"},
+       }},
+  };
+  return ops;
+}
+
+const OperatorSpec* find_operator(const std::string& name) {
+  for (const OperatorSpec& o : operator_registry()) {
+    if (o.name == name) return &o;
+  }
+  return nullptr;
+}
+
+}  // namespace hv

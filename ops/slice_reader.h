@@ -1,0 +1,32 @@
+#pragma once
+// Reading a hyperslice out of the tile store: only tiles whose 4D bounds meet the slab
+// are read (through the store's byte-charged cache), and only samples satisfying Eq. (3)
+// are kept. Samples come out in tile-key order, then stored order: deterministic.
+// Thread-safe (the store's readers are).
+
+#include <cstdint>
+#include <vector>
+
+#include "ops/slice.h"
+#include "store/store.h"
+
+namespace hv {
+
+struct SliceStats {
+  uint64_t tiles_total = 0;
+  uint64_t tiles_read = 0;     // after culling by bounds
+  uint64_t samples_scanned = 0;
+  uint64_t samples_kept = 0;
+  uint64_t bytes_read = 0;     // compressed bytes of the tiles read
+  void add(const SliceStats& o);
+};
+
+// The raw hypersurfels of the slice (unprojected), appended to *out.
+Status read_slice_surfels(const Store& store, const Hyperslice& slice, std::vector<Hypersurfel>* out,
+                          SliceStats* stats);
+// The slice projected to 3D splats (p' = P R p, V' = P R V R^T P^T), appended to *out.
+// selection_mask != 0 keeps only samples with (selection & mask) != 0.
+Status read_slice(const Store& store, const Hyperslice& slice, uint32_t selection_mask,
+                  std::vector<SliceSample>* out, SliceStats* stats);
+
+}  // namespace hv

@@ -1,0 +1,54 @@
+#include "ops/slice_reader.h"
+
+namespace hv {
+namespace {
+
+template <class Fn>
+Status for_each_in_slice(const Store& store, const Hyperslice& slice, SliceStats* stats, Fn&& fn) {
+  SliceStats st;
+  for (const TileKey& k : store.tile_keys()) {
+    ++st.tiles_total;
+    const TileMeta* meta = store.tile_meta(k);
+    if (!slice.intersects(meta->bounds)) continue;  // tile culling by 4D bounds
+    TileCache::Handle h;
+    HV_RETURN_IF_ERROR(store.read_tile(k, &h));
+    ++st.tiles_read;
+    st.bytes_read += meta->bytes;
+    for (const Hypersurfel& s : h.tile().surfels) {
+      ++st.samples_scanned;
+      if (!slice.contains(s)) continue;
+      ++st.samples_kept;
+      fn(s);
+    }
+  }
+  if (stats) stats->add(st);
+  return Status::ok();
+}
+
+}  // namespace
+
+void SliceStats::add(const SliceStats& o) {
+  tiles_total += o.tiles_total;
+  tiles_read += o.tiles_read;
+  samples_scanned += o.samples_scanned;
+  samples_kept += o.samples_kept;
+  bytes_read += o.bytes_read;
+}
+
+Status read_slice_surfels(const Store& store, const Hyperslice& slice, std::vector<Hypersurfel>* out,
+                          SliceStats* stats) {
+  return for_each_in_slice(store, slice, stats, [&](const Hypersurfel& s) { out->push_back(s); });
+}
+
+Status read_slice(const Store& store, const Hyperslice& slice, uint32_t selection_mask,
+                  std::vector<SliceSample>* out, SliceStats* stats) {
+  const double dt = 1.0 / store.options().grid.fps;
+  return for_each_in_slice(store, slice, stats, [&](const Hypersurfel& s) {
+    if (selection_mask != 0 && (s.selection & selection_mask) == 0) return;
+    SliceSample p;
+    slice.project(s, dt, &p);
+    out->push_back(p);
+  });
+}
+
+}  // namespace hv

@@ -1,0 +1,31 @@
+#pragma once
+// A rendered frame: premultiplied linear RGBA, camera depth Z (0 where nothing was hit)
+// and the object id (label) of the nearest surface. Writers: EXR with the channels Nuke
+// expects (R, G, B, A, Z, id), PNG (straight sRGB RGBA, 8-bit). Plain value.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "store/status.h"
+
+namespace hv {
+
+struct Image {
+  int width = 0, height = 0;
+  std::vector<float> rgba;     // 4 per pixel, linear, premultiplied by alpha
+  std::vector<float> z;        // camera-space depth of the front surface; 0 = empty
+  std::vector<uint32_t> id;    // label of the front surface; 0 = empty
+  void resize(int w, int h);
+  // 8-bit straight (un-premultiplied) sRGB of pixel i, channel c (0..2).
+  uint8_t srgb8(size_t i, int c) const;
+};
+
+float srgb_to_linear(uint8_t v);
+uint8_t linear_to_srgb8(float v);
+
+// Atomic writes (temp file + rename): a killed job never leaves a torn frame.
+Status write_exr(const Image& image, const std::string& path);
+Status write_png(const Image& image, const std::string& path);
+
+}  // namespace hv

@@ -1,0 +1,51 @@
+#pragma once
+// EWA surface splatting on the CPU (paper Sect. 6, after Zwicker et al. 2001).
+//
+// Each slice sample is a 3D Gaussian (p', V'). Through the pinhole camera its screen
+// covariance is S = h^2 J V' J^T + l I, with J the Jacobian of the projection at p', h
+// the splat scale and l the low-pass filter variance (px^2). Pixels within `cutoff`
+// standard deviations get weight w = exp(-r^2 / 2), r^2 = d^T S^-1 d.
+//
+// Visibility: per pixel, the nearest depth among splats whose core (r <= 1) covers it;
+// splats within depth_tolerance of it form the front layer, the rest the back layer.
+// Each layer's colour is its weighted mean. Boundary matting: samples flagged
+// kFlagBoundary carry alpha `boundary_alpha`, so the front layer's alpha falls at
+// silhouettes and it is composited over the back layer (front over back), then over
+// transparent black. A layer's coverage ramps alpha to 0 where its weights fade out.
+//
+// Work is split into screen tiles rendered in parallel (TBB); each tile visits its
+// splats in input order, so the result is the same at any thread count.
+
+#include <cstdint>
+#include <vector>
+
+#include "ops/slice.h"
+#include "render/image.h"
+#include "store/camera.h"
+
+namespace hv {
+
+struct SplatOptions {
+  double splat_scale = 0.7;       // h: Gaussian std-dev per unit of the sample's tangents
+  double lowpass = 0.3;           // l: low-pass filter variance, px^2
+  double cutoff = 3.0;            // splat extent in standard deviations
+  double depth_tolerance = 0.03;  // front layer: z <= z_min (1 + tolerance)
+  double boundary_alpha = 0.5;    // alpha of kFlagBoundary samples (1 disables matting)
+  double coverage_weight = 0.5;   // weight sum at which a layer is fully opaque
+  double max_radius_px = 64;      // larger splats are clamped (near-camera samples)
+  int tile_px = 32;
+  int threads = 0;                // 0: all cores
+};
+
+struct SplatStats {
+  uint64_t splats = 0;
+  uint64_t culled = 0;        // behind the camera or outside the image
+  uint64_t fragments = 0;     // splat-pixel evaluations
+  double seconds = 0;
+};
+
+// Renders `samples` (positions in the camera's world) into `out` (resized to the camera).
+void splat_render(const std::vector<SliceSample>& samples, const Camera& camera,
+                  const SplatOptions& options, Image* out, SplatStats* stats);
+
+}  // namespace hv

@@ -1,0 +1,41 @@
+#include <draco/compression/encode.h>
+#include <draco/point_cloud/point_cloud_builder.h>
+
+#include <cstdio>
+#include <fstream>
+
+#include "render/point_export.h"
+
+namespace hv {
+
+Status write_draco(const std::vector<SliceSample>& samples, const std::string& path, int position_bits) {
+  draco::PointCloudBuilder b;
+  b.Start(static_cast<draco::PointIndex::ValueType>(samples.size()));
+  const int pos = b.AddAttribute(draco::GeometryAttribute::POSITION, 3, draco::DT_FLOAT32);
+  const int nrm = b.AddAttribute(draco::GeometryAttribute::NORMAL, 3, draco::DT_FLOAT32);
+  const int col = b.AddAttribute(draco::GeometryAttribute::COLOR, 3, draco::DT_UINT8);
+  for (size_t i = 0; i < samples.size(); ++i) {
+    const draco::PointIndex p(static_cast<uint32_t>(i));
+    b.SetAttributeValueForPoint(pos, p, samples[i].position);
+    b.SetAttributeValueForPoint(nrm, p, samples[i].normal);
+    b.SetAttributeValueForPoint(col, p, samples[i].colour);
+  }
+  std::unique_ptr<draco::PointCloud> pc = b.Finalize(false);
+  draco::Encoder enc;
+  enc.SetAttributeQuantization(draco::GeometryAttribute::POSITION, position_bits);
+  enc.SetAttributeQuantization(draco::GeometryAttribute::NORMAL, 10);
+  enc.SetEncodingMethod(draco::POINT_CLOUD_SEQUENTIAL_ENCODING);  // keeps sample order
+  draco::EncoderBuffer buf;
+  const draco::Status st = enc.EncodePointCloudToBuffer(*pc, &buf);
+  if (!st.ok()) return Status::io_error(path + ": Draco encode failed: " + st.error_msg_string());
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    f.write(buf.data(), static_cast<std::streamsize>(buf.size()));
+    if (!f) return Status::io_error(path + ": cannot write");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) return Status::io_error(path + ": rename failed");
+  return Status::ok();
+}
+
+}  // namespace hv

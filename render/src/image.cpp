@@ -1,0 +1,97 @@
+// Frame writers: OpenEXR directly (named channels, zip), PNG through OpenImageIO.
+#include "render/image.h"
+
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfOutputFile.h>
+#include <OpenImageIO/imageio.h>
+
+#include <cmath>
+#include <cstdio>
+
+namespace hv {
+
+void Image::resize(int w, int h) {
+  width = w;
+  height = h;
+  const size_t n = static_cast<size_t>(w) * h;
+  rgba.assign(4 * n, 0.0f);
+  z.assign(n, 0.0f);
+  id.assign(n, 0);
+}
+
+float srgb_to_linear(uint8_t v) {
+  const float s = v / 255.0f;
+  return s <= 0.04045f ? s / 12.92f : std::pow((s + 0.055f) / 1.055f, 2.4f);
+}
+
+uint8_t linear_to_srgb8(float v) {
+  v = std::fmin(std::fmax(v, 0.0f), 1.0f);
+  const float s = v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
+  return static_cast<uint8_t>(std::lround(s * 255.0f));
+}
+
+uint8_t Image::srgb8(size_t i, int c) const {
+  const float a = rgba[4 * i + 3];
+  return a > 0 ? linear_to_srgb8(rgba[4 * i + c] / a) : 0;
+}
+
+namespace {
+
+Status commit(const std::string& tmp, const std::string& path) {
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    return Status::io_error(path + ": cannot rename the finished frame into place");
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
+Status write_exr(const Image& img, const std::string& path) {
+  const std::string tmp = path + ".tmp";
+  try {
+    Imf::Header header(img.width, img.height);
+    header.compression() = Imf::ZIP_COMPRESSION;
+    for (const char* c : {"R", "G", "B", "A", "Z", "id"}) header.channels().insert(c, Imf::Channel(Imf::FLOAT));
+    std::vector<float> ids(img.id.begin(), img.id.end());  // Nuke reads float id channels
+    Imf::FrameBuffer fb;
+    const size_t px = sizeof(float) * 4, row = px * img.width;
+    char* base = const_cast<char*>(reinterpret_cast<const char*>(img.rgba.data()));
+    fb.insert("R", Imf::Slice(Imf::FLOAT, base + 0, px, row));
+    fb.insert("G", Imf::Slice(Imf::FLOAT, base + 4, px, row));
+    fb.insert("B", Imf::Slice(Imf::FLOAT, base + 8, px, row));
+    fb.insert("A", Imf::Slice(Imf::FLOAT, base + 12, px, row));
+    fb.insert("Z", Imf::Slice(Imf::FLOAT, const_cast<char*>(reinterpret_cast<const char*>(img.z.data())),
+                              sizeof(float), sizeof(float) * img.width));
+    fb.insert("id", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(ids.data()), sizeof(float),
+                               sizeof(float) * img.width));
+    Imf::OutputFile file(tmp.c_str(), header);
+    file.setFrameBuffer(fb);
+    file.writePixels(img.height);
+  } catch (const std::exception& e) {
+    std::remove(tmp.c_str());
+    return Status::io_error(path + ": cannot write EXR (" + e.what() + ")");
+  }
+  return commit(tmp, path);
+}
+
+Status write_png(const Image& img, const std::string& path) {
+  const size_t n = static_cast<size_t>(img.width) * img.height;
+  std::vector<uint8_t> px(4 * n);
+  for (size_t i = 0; i < n; ++i) {
+    for (int c = 0; c < 3; ++c) px[4 * i + c] = img.srgb8(i, c);
+    px[4 * i + 3] = static_cast<uint8_t>(std::lround(std::fmin(std::fmax(img.rgba[4 * i + 3], 0.0f), 1.0f) * 255));
+  }
+  const std::string tmp = path + ".tmp";
+  auto out = OIIO::ImageOutput::create("png");
+  OIIO::ImageSpec spec(img.width, img.height, 4, OIIO::TypeDesc::UINT8);
+  if (!out || !out->open(tmp, spec) || !out->write_image(OIIO::TypeDesc::UINT8, px.data()) || !out->close()) {
+    std::remove(tmp.c_str());
+    return Status::io_error(path + ": cannot write PNG (" + (out ? out->geterror() : OIIO::geterror()) + ")");
+  }
+  return commit(tmp, path);
+}
+
+}  // namespace hv

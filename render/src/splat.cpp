@@ -1,0 +1,206 @@
+#include "render/splat.h"
+
+#include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/task_arena.h>
+
+#include <Eigen/Core>
+#include <Eigen/LU>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+namespace hv {
+namespace {
+
+// A splat after projection: screen centre, inverse screen covariance (conic), depth.
+struct Projected {
+  float u, v;         // pixel coordinates (column, row from the top)
+  float a, b, c;      // conic: r^2 = a du^2 + 2 b du dv + c dv^2
+  float z;
+  int x0, y0, x1, y1; // pixel bounding box, inclusive
+  uint32_t index;     // into the samples
+};
+
+bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, Projected* p) {
+  const Eigen::Vector3d x(s.position[0], s.position[1], s.position[2]);
+  const Eigen::Vector3d q = cam.R * x + cam.t;
+  if (q.z() <= 1e-6) return false;
+  const double fx = cam.K(0, 0), sk = cam.K(0, 1), fy = cam.K(1, 1);
+  const double iz = 1.0 / q.z();
+  const double u = cam.K(0, 0) * q.x() * iz + sk * q.y() * iz + cam.K(0, 2);
+  double v = fy * q.y() * iz + cam.K(1, 2);
+  // Jacobian of (u, v) with respect to the world point: J_cam R.
+  Eigen::Matrix<double, 2, 3> jc;
+  jc << fx * iz, sk * iz, -(fx * q.x() + sk * q.y()) * iz * iz, 0, fy * iz, -fy * q.y() * iz * iz;
+  if (cam.bottom_left_origin) {  // rows count from the top in the image
+    v = cam.height - 1 - v;
+    jc.row(1) *= -1;
+  }
+  const Eigen::Matrix<double, 2, 3> J = jc * cam.R;
+  Eigen::Matrix3d V;
+  V << s.cov[0], s.cov[1], s.cov[2], s.cov[1], s.cov[3], s.cov[4], s.cov[2], s.cov[4], s.cov[5];
+  Eigen::Matrix2d S = o.splat_scale * o.splat_scale * (J * V * J.transpose());
+  S(0, 0) += o.lowpass;
+  S(1, 1) += o.lowpass;
+  // Clamp huge footprints (samples grazing the camera) to max_radius.
+  const double tr = S.trace(), det = S.determinant();
+  const double lmax = 0.5 * tr + std::sqrt(std::max(0.0, 0.25 * tr * tr - det));
+  const double rmax = o.max_radius_px / o.cutoff;
+  if (lmax > rmax * rmax) S *= (rmax * rmax) / lmax;
+  const double d = S.determinant();
+  if (!(d > 0)) return false;
+  const double radius = o.cutoff * std::sqrt(std::min(lmax, rmax * rmax));
+  p->u = static_cast<float>(u);
+  p->v = static_cast<float>(v);
+  p->a = static_cast<float>(S(1, 1) / d);
+  p->b = static_cast<float>(-S(0, 1) / d);
+  p->c = static_cast<float>(S(0, 0) / d);
+  p->z = static_cast<float>(q.z());
+  p->x0 = std::max(0, static_cast<int>(std::ceil(u - radius)));
+  p->x1 = std::min(cam.width - 1, static_cast<int>(std::floor(u + radius)));
+  p->y0 = std::max(0, static_cast<int>(std::ceil(v - radius)));
+  p->y1 = std::min(cam.height - 1, static_cast<int>(std::floor(v + radius)));
+  return p->x0 <= p->x1 && p->y0 <= p->y1;
+}
+
+struct Layer {
+  float rgb[3] = {0, 0, 0};
+  float w = 0, wa = 0, wz = 0;
+  float best_w = 0;
+  uint32_t id = 0;
+  void add(const float c[3], float w_, float alpha, float z, uint32_t label) {
+    for (int k = 0; k < 3; ++k) rgb[k] += w_ * c[k];
+    w += w_;
+    wa += w_ * alpha;
+    wz += w_ * z;
+    if (w_ > best_w) {
+      best_w = w_;
+      id = label;
+    }
+  }
+};
+
+}  // namespace
+
+void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
+                  const SplatOptions& o, Image* out, SplatStats* stats) {
+  const auto start = std::chrono::steady_clock::now();
+  out->resize(cam.width, cam.height);
+  const int tpx = std::max(8, o.tile_px);
+  const int tiles_x = (cam.width + tpx - 1) / tpx, tiles_y = (cam.height + tpx - 1) / tpx;
+  tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
+
+  // 1. Project (parallel, order kept by index).
+  std::vector<Projected> proj(samples.size());
+  std::vector<uint8_t> ok(samples.size(), 0);
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, samples.size(), 4096), [&](const auto& r) {
+      for (size_t i = r.begin(); i != r.end(); ++i) {
+        ok[i] = project(samples[i], cam, o, &proj[i]) ? 1 : 0;
+        proj[i].index = static_cast<uint32_t>(i);
+      }
+    });
+  });
+  // 2. Bin into screen tiles in input order (deterministic).
+  std::vector<std::vector<uint32_t>> bins(static_cast<size_t>(tiles_x) * tiles_y);
+  uint64_t culled = 0;
+  for (size_t i = 0; i < proj.size(); ++i) {
+    if (!ok[i]) {
+      ++culled;
+      continue;
+    }
+    const Projected& p = proj[i];
+    for (int ty = p.y0 / tpx; ty <= p.y1 / tpx; ++ty) {
+      for (int tx = p.x0 / tpx; tx <= p.x1 / tpx; ++tx) bins[static_cast<size_t>(ty) * tiles_x + tx].push_back(static_cast<uint32_t>(i));
+    }
+  }
+  // Linear colour of every sample, once.
+  std::vector<float> lin(3 * samples.size());
+  for (size_t i = 0; i < samples.size(); ++i) {
+    for (int k = 0; k < 3; ++k) lin[3 * i + k] = srgb_to_linear(samples[i].colour[k]);
+  }
+
+  // 3. Each tile: depth pass, then accumulation into front and back layers.
+  const float core2 = 1.0f, cut2 = static_cast<float>(o.cutoff * o.cutoff);
+  std::atomic<uint64_t> fragments{0};
+  arena.execute([&] {
+    tbb::parallel_for(size_t{0}, bins.size(), [&](size_t t) {
+      const int tx = static_cast<int>(t % tiles_x), ty = static_cast<int>(t / tiles_x);
+      const int x0 = tx * tpx, y0 = ty * tpx;
+      const int x1 = std::min(cam.width, x0 + tpx), y1 = std::min(cam.height, y0 + tpx);
+      const int tw = x1 - x0;
+      std::vector<float> zmin(static_cast<size_t>(tw) * (y1 - y0), std::numeric_limits<float>::infinity());
+      std::vector<Layer> front(zmin.size()), back(zmin.size());
+      uint64_t frags = 0;
+      auto visit = [&](const Projected& p, auto&& fn) {
+        const int ya = std::max(p.y0, y0), yb = std::min(p.y1, y1 - 1);
+        const int xa = std::max(p.x0, x0), xb = std::min(p.x1, x1 - 1);
+        for (int y = ya; y <= yb; ++y) {
+          const float dy = y - p.v;
+          for (int x = xa; x <= xb; ++x) {
+            const float dx = x - p.u;
+            const float r2 = p.a * dx * dx + 2 * p.b * dx * dy + p.c * dy * dy;
+            fn(static_cast<size_t>(y - y0) * tw + (x - x0), r2);
+          }
+        }
+      };
+      for (uint32_t i : bins[t]) {
+        const Projected& p = proj[i];
+        visit(p, [&](size_t px, float r2) {
+          if (r2 <= core2) zmin[px] = std::min(zmin[px], p.z);
+        });
+      }
+      for (uint32_t i : bins[t]) {
+        const Projected& p = proj[i];
+        const SliceSample& s = samples[p.index];
+        const float alpha = (s.flags & kFlagBoundary) ? static_cast<float>(o.boundary_alpha) : 1.0f;
+        visit(p, [&](size_t px, float r2) {
+          if (r2 > cut2) return;
+          ++frags;
+          const float w = std::exp(-0.5f * r2);
+          const bool in_front = p.z <= zmin[px] * (1.0f + static_cast<float>(o.depth_tolerance));
+          (in_front ? front[px] : back[px]).add(&lin[3 * p.index], w, alpha, p.z, s.label);
+        });
+      }
+      // Resolve: front over back, premultiplied.
+      for (int y = y0; y < y1; ++y) {
+        for (int x = x0; x < x1; ++x) {
+          const size_t lp = static_cast<size_t>(y - y0) * tw + (x - x0);
+          const size_t ip = static_cast<size_t>(y) * cam.width + x;
+          float* dst = &out->rgba[4 * ip];
+          const Layer& f = front[lp];
+          const Layer& b = back[lp];
+          auto coverage = [&](const Layer& l) {
+            return static_cast<float>(std::min(1.0, l.w / o.coverage_weight));
+          };
+          float af = 0, ab = 0;
+          if (f.w > 0) af = (f.wa / f.w) * coverage(f);
+          if (b.w > 0) ab = (b.wa / b.w) * coverage(b);
+          const float a = af + (1 - af) * ab;
+          for (int k = 0; k < 3; ++k) {
+            const float cf = f.w > 0 ? f.rgb[k] / f.w : 0, cb = b.w > 0 ? b.rgb[k] / b.w : 0;
+            dst[k] = af * cf + (1 - af) * ab * cb;
+          }
+          dst[3] = a;
+          if (f.w > 0) {
+            out->z[ip] = f.wz / f.w;
+            out->id[ip] = f.id;
+          } else if (b.w > 0) {
+            out->z[ip] = b.wz / b.w;
+            out->id[ip] = b.id;
+          }
+        }
+      }
+      fragments += frags;
+    });
+  });
+  if (stats) {
+    stats->splats += samples.size();
+    stats->culled += culled;
+    stats->fragments += fragments.load();
+    stats->seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+}
+
+}  // namespace hv
