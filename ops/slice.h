@@ -30,6 +30,7 @@ struct SliceSample {
   float normal[3];     // spatial normal rotated by R (meaningful for time slices)
   uint8_t colour[3];
   uint8_t flags;
+  uint16_t camera;     // capture camera of the sample (view-dependent texturing)
   uint32_t label;
   uint32_t selection;
   float time;          // the sample's t, seconds

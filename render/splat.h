@@ -13,9 +13,15 @@
 // silhouettes and it is composited over the back layer (front over back), then over
 // transparent black. A layer's coverage ramps alpha to 0 where its weights fade out.
 //
+// View-dependent texturing (in the spirit of unstructured lumigraph rendering [4]): when
+// the capture cameras' centres are given, a sample's colour weight falls off as
+// exp(-a^2 / 2 sigma^2) with the angle a, seen from the sample, between its capture
+// camera and the virtual camera. Coverage and alpha use the geometric weights alone.
+//
 // Work is split into screen tiles rendered in parallel (TBB); each tile visits its
 // splats in input order, so the result is the same at any thread count.
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
 
@@ -26,14 +32,16 @@
 namespace hv {
 
 struct SplatOptions {
-  double splat_scale = 0.7;       // h: Gaussian std-dev per unit of the sample's tangents
-  double lowpass = 0.3;           // l: low-pass filter variance, px^2
+  double splat_scale = 0.35;      // h: Gaussian std-dev per unit of the sample's tangents
+  double lowpass = 0.1;           // l: low-pass filter variance, px^2
   double cutoff = 3.0;            // splat extent in standard deviations
   double depth_tolerance = 0.03;  // front layer: z <= z_min (1 + tolerance)
-  double boundary_alpha = 0.5;    // alpha of kFlagBoundary samples (1 disables matting)
+  double boundary_alpha = 0.75;   // alpha of kFlagBoundary samples (1 disables matting)
   double coverage_weight = 0.5;   // weight sum at which a layer is fully opaque
   double max_radius_px = 64;      // larger splats are clamped (near-camera samples)
   int tile_px = 32;
+  std::vector<Eigen::Vector3d> camera_centres;  // capture cameras by index; empty: no view weighting
+  double view_sigma_deg = 10.0;
   int threads = 0;                // 0: all cores
 };
 

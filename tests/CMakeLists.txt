@@ -37,3 +37,14 @@ target_link_libraries(hv_cli_tests PRIVATE hv_test_support hv_ingest hv_jobs hv_
   OpenImageIO::OpenImageIO GTest::gtest_main)
 add_dependencies(hv_cli_tests hv)
 gtest_discover_tests(hv_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+
+add_executable(hv_render_tests
+  ops/slice_test.cpp
+  render/splat_test.cpp
+  render/export_test.cpp
+  jobs/job_parse_test.cpp
+  jobs/job_run_test.cpp)
+target_link_libraries(hv_render_tests PRIVATE hv_test_support hv_ingest hv_ops hv_render hv_jobs hv_warnings
+  OpenImageIO::OpenImageIO OpenVDB::openvdb draco::draco nlohmann_json::nlohmann_json GTest::gtest_main)
+add_dependencies(hv_render_tests hv)
+gtest_discover_tests(hv_render_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -315,6 +315,10 @@ class Runner {
       so.depth_tolerance = step.number("depth_tolerance");
       so.boundary_alpha = step.number("boundary_alpha");
       so.threads = 1;  // units run in parallel already; one thread each keeps them apart
+      if (step.flag("view_dependent") && have_capture_ && job_.steps[u->slice].text("kind") == "time") {
+        for (const CaptureCamera& cc : capture_.cameras) so.camera_centres.push_back(cc.camera.centre());
+        so.view_sigma_deg = step.number("view_sigma");
+      }
       Image img;
       SplatStats st;
       splat_render(samples, render_camera(step, job_.steps[u->slice], u->frame, samples), so, &img, &st);

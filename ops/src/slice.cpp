@@ -116,6 +116,7 @@ void Hyperslice::project(const Hypersurfel& s, double dt, SliceSample* out) cons
   out->cov[4] = static_cast<float>(V(1, 2));
   out->cov[5] = static_cast<float>(V(2, 2));
   out->flags = s.flags;
+  out->camera = s.camera;
   out->label = s.label;
   out->selection = s.selection;
   out->time = s.t;

@@ -20,6 +20,7 @@ struct Projected {
   float z;
   int x0, y0, x1, y1; // pixel bounding box, inclusive
   uint32_t index;     // into the samples
+  float view_w;       // view-dependent colour weight
 };
 
 bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, Projected* p) {
@@ -61,16 +62,25 @@ bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, Pro
   p->x1 = std::min(cam.width - 1, static_cast<int>(std::floor(u + radius)));
   p->y0 = std::max(0, static_cast<int>(std::ceil(v - radius)));
   p->y1 = std::min(cam.height - 1, static_cast<int>(std::floor(v + radius)));
+  p->view_w = 1.0f;
+  if (!o.camera_centres.empty() && s.camera < o.camera_centres.size()) {
+    const Eigen::Vector3d to_view = (cam.centre() - x).normalized();
+    const Eigen::Vector3d to_capture = (o.camera_centres[s.camera] - x).normalized();
+    const double a = std::acos(std::clamp(to_view.dot(to_capture), -1.0, 1.0)) * 180.0 / M_PI;
+    p->view_w = static_cast<float>(std::exp(-0.5 * a * a / (o.view_sigma_deg * o.view_sigma_deg)) + 1e-4);
+  }
   return p->x0 <= p->x1 && p->y0 <= p->y1;
 }
 
 struct Layer {
   float rgb[3] = {0, 0, 0};
-  float w = 0, wa = 0, wz = 0;
+  float w = 0, wc = 0, wa = 0, wz = 0;  // geometric, colour (view-weighted), alpha, depth
   float best_w = 0;
   uint32_t id = 0;
-  void add(const float c[3], float w_, float alpha, float z, uint32_t label) {
-    for (int k = 0; k < 3; ++k) rgb[k] += w_ * c[k];
+  void add(const float c[3], float w_, float view_w, float alpha, float z, uint32_t label) {
+    const float cw = w_ * view_w;
+    for (int k = 0; k < 3; ++k) rgb[k] += cw * c[k];
+    wc += cw;
     w += w_;
     wa += w_ * alpha;
     wz += w_ * z;
@@ -160,7 +170,7 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
           ++frags;
           const float w = std::exp(-0.5f * r2);
           const bool in_front = p.z <= zmin[px] * (1.0f + static_cast<float>(o.depth_tolerance));
-          (in_front ? front[px] : back[px]).add(&lin[3 * p.index], w, alpha, p.z, s.label);
+          (in_front ? front[px] : back[px]).add(&lin[3 * p.index], w, p.view_w, alpha, p.z, s.label);
         });
       }
       // Resolve: front over back, premultiplied.
@@ -179,7 +189,7 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
           if (b.w > 0) ab = (b.wa / b.w) * coverage(b);
           const float a = af + (1 - af) * ab;
           for (int k = 0; k < 3; ++k) {
-            const float cf = f.w > 0 ? f.rgb[k] / f.w : 0, cb = b.w > 0 ? b.rgb[k] / b.w : 0;
+            const float cf = f.wc > 0 ? f.rgb[k] / f.wc : 0, cb = b.wc > 0 ? b.rgb[k] / b.wc : 0;
             dst[k] = af * cf + (1 - af) * ab * cb;
           }
           dst[3] = a;

@@ -1,0 +1,183 @@
+// Hyperslicing (Sect. 3.1): time slices, thick slices, oblique x-t slices, covariances.
+#include "ops/ops.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <random>
+
+#include "tests/support/store_builder.h"
+#include "tests/support/synth_store.h"
+
+namespace hv {
+namespace {
+
+test::SynthStore& synth() {
+  static test::SynthStore* s = new test::SynthStore(test::small_synth(6));
+  return *s;
+}
+
+std::unique_ptr<Store> open_store(const std::string& path) {
+  std::unique_ptr<Store> s;
+  EXPECT_TRUE(Store::open(Env::posix(), path, OpenMode::kReadOnly, 256 << 20, &s).is_ok());
+  return s;
+}
+
+std::vector<Hypersurfel> frames_of(const Store& s, int first, int last) {
+  std::vector<Hypersurfel> out;
+  const double fps = s.options().grid.fps;
+  for (const Hypersurfel& h : test::all_surfels(s)) {
+    const int f = static_cast<int>(std::lround(h.t * fps));
+    if (f >= first && f <= last) out.push_back(h);
+  }
+  return out;
+}
+
+TEST(Slice, TimeSliceAtFrameReturnsExactlyThatFramesSamples) {
+  auto store = open_store(synth().store);
+  for (int f : {0, 3, 5}) {
+    std::vector<Hypersurfel> got;
+    SliceStats st;
+    ASSERT_TRUE(read_slice_surfels(*store, Hyperslice::time_range(f, f, store->options().grid.fps), &got, &st).is_ok());
+    const auto want = frames_of(*store, f, f);
+    ASSERT_GT(want.size(), 1000u);
+    ASSERT_EQ(got.size(), want.size()) << "frame " << f;
+    for (size_t i = 0; i < got.size(); ++i) ASSERT_EQ(got[i], want[i]) << i;
+  }
+}
+
+TEST(Slice, ThickSliceIsTheUnionOfItsFrames) {
+  auto store = open_store(synth().store);
+  std::vector<Hypersurfel> got;
+  ASSERT_TRUE(read_slice_surfels(*store, Hyperslice::time_range(1, 3, store->options().grid.fps), &got, nullptr).is_ok());
+  size_t sum = 0;
+  for (int f = 1; f <= 3; ++f) sum += frames_of(*store, f, f).size();
+  EXPECT_EQ(got.size(), sum);
+  EXPECT_EQ(got.size(), frames_of(*store, 1, 3).size());
+}
+
+TEST(Slice, OnlyTilesMeetingTheSlabAreRead) {
+  auto store = open_store(synth().store);
+  // A thin spatial slab x = 0.25 +- 0.01 at all times meets few tiles.
+  auto slab = Hyperslice::hyperplane(Eigen::Vector4d(1, 0, 0, 0), 0.25, 0.01, 1.0);
+  ASSERT_TRUE(slab.is_ok());
+  std::vector<Hypersurfel> got;
+  SliceStats st;
+  ASSERT_TRUE(read_slice_surfels(*store, slab.value(), &got, &st).is_ok());
+  EXPECT_LT(st.tiles_read * 4, st.tiles_total) << st.tiles_read << " of " << st.tiles_total;
+  size_t want = 0;
+  for (const Hypersurfel& h : test::all_surfels(*store)) want += std::abs(h.position[0] - 0.25f) <= 0.01f;
+  EXPECT_EQ(got.size(), want) << "culling must not lose samples";
+  EXPECT_GT(want, 0u);
+}
+
+// A point moving at constant velocity through the plane z = 0 traces a line in the
+// x-t slice: p' = (x, y, s t), and x - v t is constant along it.
+TEST(Slice, ObliqueXtSliceShowsAMovingObjectsTrajectory) {
+  auto env = new_mem_env();
+  std::unique_ptr<Store> s;
+  StoreOptions so = test::small_options();
+  ASSERT_TRUE(Store::create(env.get(), "/xt", so, 8 << 20, &s).is_ok());
+  ASSERT_TRUE(s->begin_txn("test", "{}").is_ok());
+  const double v = 0.8, x0 = -0.4, fps = so.grid.fps;
+  for (int f = 0; f < 20; ++f) {
+    std::vector<Hypersurfel> pts;
+    for (int k = 0; k < 50; ++k) {  // a small blob on the trajectory, and a static wall
+      Hypersurfel h{};
+      h.position[0] = static_cast<float>(x0 + v * f / fps + 0.001 * (k % 5));
+      h.position[1] = static_cast<float>(0.01 * (k / 5));
+      h.position[2] = 0.0f;
+      h.t = static_cast<float>(f / fps);
+      h.t1[0] = 0.002f;
+      h.t2[1] = 0.002f;
+      derive_normal(&h);
+      pts.push_back(h);
+      Hypersurfel w = h;
+      w.position[0] = 1.2f;
+      w.position[2] = static_cast<float>(0.3 + 0.001 * k);  // off the slice plane
+      pts.push_back(w);
+    }
+    std::map<TileKey, std::vector<Hypersurfel>> bins;
+    for (const Hypersurfel& h : pts) bins[s->options().grid.key_of(h.position, h.t)].push_back(h);
+    for (auto& [k, b] : bins) ASSERT_TRUE(s->append_block(encode_tile_block(s->options().grid, TileCodec::kZstd, 1, k, b.data(), b.size())).is_ok());
+    ASSERT_TRUE(s->checkpoint({f}, "{}").is_ok());
+  }
+  ASSERT_TRUE(s->commit_txn().is_ok());
+  const double time_scale = 2.0;
+  auto xt = Hyperslice::hyperplane(Eigen::Vector4d(0, 0, 1, 0), 0.0, 0.01, time_scale);
+  ASSERT_TRUE(xt.is_ok());
+  std::vector<SliceSample> got;
+  ASSERT_TRUE(read_slice(*s, xt.value(), 0, &got, nullptr).is_ok());
+  ASSERT_EQ(got.size(), 20u * 50) << "the wall lies off the plane";
+  double worst = 0;
+  for (const SliceSample& p : got) {
+    // p' = (x, y, s t): the trajectory x = x0 + v t.
+    const double t = p.position[2] / time_scale;
+    EXPECT_NEAR(t, p.time, 1e-5);
+    worst = std::max(worst, std::abs(p.position[0] - (x0 + v * t)));
+  }
+  EXPECT_LT(worst, 0.005) << "all samples lie on the line x = x0 + v t";
+}
+
+TEST(Slice, ScreenLineSliceContainsTheCameraAndBothRays) {
+  Camera cam;
+  cam.width = 320;
+  cam.height = 240;
+  cam.K << 300, 0, 159.5, 0, 300, 119.5, 0, 0, 1;
+  cam.R = Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  cam.t = Eigen::Vector3d(0.2, -1.0, 3.0);
+  const Eigen::Vector2d a(20, 100), b(300, 140);
+  auto h = Hyperslice::from_screen_line(cam, a, b, 0.02, 1.0);
+  ASSERT_TRUE(h.is_ok());
+  const Hyperslice& s = h.value();
+  const Eigen::Vector3d n = s.n.head<3>();
+  EXPECT_NEAR(s.n[3], 0.0, 1e-12) << "t1 lies in the image plane: a spatial normal";
+  for (const Eigen::Vector2d& q : {a, b, Eigen::Vector2d(0.5 * (a + b))}) {
+    const Eigen::Vector3d x = cam.centre() + 4.0 * cam.ray(q.x(), q.y());
+    EXPECT_NEAR(n.dot(x), s.d, 1e-9) << "points on the drawn line's rays lie in the slice";
+  }
+  EXPECT_LT((s.R * s.R.transpose() - Eigen::Matrix4d::Identity()).norm(), 1e-9) << "R is a rotation";
+  EXPECT_EQ(s.R.row(2), Eigen::RowVector4d(0, 0, 0, 1)) << "t4: time is the third slice axis";
+  EXPECT_FALSE(Hyperslice::from_screen_line(cam, a, a, 0.02, 1.0).is_ok());
+}
+
+// V' = P R V R^T P^T against the covariance of Monte-Carlo samples of the 4D Gaussian.
+TEST(Slice, CovarianceProjectionMatchesMonteCarlo) {
+  Hypersurfel h{};
+  const float t1[3] = {0.03f, 0.01f, -0.02f}, t2[3] = {-0.01f, 0.025f, 0.005f};
+  std::copy(t1, t1 + 3, h.t1);
+  std::copy(t2, t2 + 3, h.t2);
+  h.position[0] = 0.3f;
+  h.t = 0.5f;
+  const double dt = 1.0 / 25, s = 0.7;
+  auto slice = Hyperslice::hyperplane(Eigen::Vector4d(0.3, -0.5, 0.2, 0.8), 0.1, 1.0, s);
+  ASSERT_TRUE(slice.is_ok());
+  SliceSample out;
+  slice.value().project(h, dt, &out);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> g;
+  const int n = 400000;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  std::vector<Eigen::Vector3d> pts(n);
+  for (int i = 0; i < n; ++i) {
+    const double a = g(rng), b = g(rng), c = g(rng);
+    Hypersurfel x = h;
+    for (int k = 0; k < 3; ++k) x.position[k] = static_cast<float>(h.position[k] + a * t1[k] + b * t2[k]);
+    x.t = static_cast<float>(h.t + c * dt);
+    SliceSample p;
+    slice.value().project(x, dt, &p);
+    pts[i] = Eigen::Vector3d(p.position[0], p.position[1], p.position[2]);
+    mean += pts[i];
+  }
+  mean /= n;
+  for (const auto& p : pts) cov += (p - mean) * (p - mean).transpose();
+  cov /= n - 1;
+  Eigen::Matrix3d v;
+  v << out.cov[0], out.cov[1], out.cov[2], out.cov[1], out.cov[3], out.cov[4], out.cov[2], out.cov[4], out.cov[5];
+  EXPECT_LT((cov - v).norm() / v.norm(), 0.02) << "analytic\n" << v << "\nMonte Carlo\n" << cov;
+  EXPECT_LT((mean - Eigen::Vector3d(out.position[0], out.position[1], out.position[2])).norm(), 1e-3);
+}
+
+}  // namespace
+}  // namespace hv
