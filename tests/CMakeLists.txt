@@ -7,7 +7,8 @@ target_include_directories(hv_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hv_test_support PUBLIC hv_store GTest::gtest)
 target_compile_definitions(hv_test_support PUBLIC
   HV_BINARY="$<TARGET_FILE:hv>"
-  HV_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+  HV_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
+  HV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(hv_store_tests
   store/env_test.cpp

@@ -1,1 +1,115 @@
+// Job files: every user error names file:line:col, misspelt keys are errors, variables.
+#include "jobs/job.h"
+
 #include <gtest/gtest.h>
+
+#include "tests/support/test_support.h"
+
+namespace hv {
+namespace {
+
+const char* kJob = R"([vars]
+out = "renders"
+
+[job]
+store = "${store}"
+frames = [0, 9]
+
+[[step]]
+op = "ops.slice"
+kind = "time"
+in = -1
+out = 1
+
+[[step]]
+op = "render.splat"
+camera = "orbit"
+output = "${out}/frame-{frame:04}"
+fov = 50
+)";
+
+class JobParseTest : public ::testing::Test {
+ protected:
+  Status parse(const std::string& text, Job* job, std::map<std::string, std::string> vars = {{"store", "/s"}}) {
+    test::write_text(path_, text);
+    return parse_job(path_, vars, job);
+  }
+  void expect_error(const std::string& from, const std::string& to, const std::vector<std::string>& needles) {
+    std::string t = kJob;
+    const size_t p = t.find(from);
+    ASSERT_NE(p, std::string::npos) << from;
+    t.replace(p, from.size(), to);
+    Job job;
+    Status s = parse(t, &job);
+    ASSERT_FALSE(s.is_ok()) << "accepted: " << to;
+    for (const std::string& n : needles) EXPECT_NE(s.message().find(n), std::string::npos) << "'" << n << "' not in " << s.message();
+  }
+  test::ScratchDir dir_{"jobparse"};
+  const std::string path_ = dir_ / "job.toml";
+};
+
+TEST_F(JobParseTest, ValidJobHasDefaultsAndVariables) {
+  Job job;
+  Status s = parse(kJob, &job, {{"store", "/data/s"}, {"out", "/tmp/o"}});
+  ASSERT_TRUE(s.is_ok()) << s.to_string();
+  EXPECT_EQ(job.store, "/data/s");
+  EXPECT_EQ(job.first_frame, 0);
+  EXPECT_EQ(job.last_frame, 9);
+  ASSERT_EQ(job.steps.size(), 2u);
+  EXPECT_EQ(job.steps[0].integer("in"), -1);
+  EXPECT_EQ(job.steps[1].text("output"), "/tmp/o/frame-{frame:04}") << "--set overrides [vars]";
+  EXPECT_EQ(job.steps[1].number("fov"), 50.0);
+  EXPECT_EQ(job.steps[1].number("splat_scale"), 0.35) << "declared default";
+  EXPECT_TRUE(job.steps[1].flag("png"));
+  EXPECT_EQ(job.steps[1].vec("orbit_degrees"), (std::vector<double>{-60, 60}));
+  Job defaults;
+  ASSERT_TRUE(parse(kJob, &defaults).is_ok());
+  EXPECT_EQ(defaults.steps[1].text("output"), "renders/frame-{frame:04}") << "[vars] default";
+}
+
+TEST_F(JobParseTest, UnknownOperatorIsNamedWithItsPosition) {
+  expect_error("op = \"render.splat\"", "op = \"render.splot\"",
+               {"job.toml:15:6", "unknown operator 'render.splot'", "did you mean 'render.splat'"});
+}
+
+TEST_F(JobParseTest, MisspeltOptionIsAnError) {
+  expect_error("fov = 50", "fvo = 50", {"job.toml:18:1", "unknown option 'fvo'", "did you mean 'fov'"});
+  expect_error("[job]", "[jbo]", {"job.toml:4:", "unknown table 'jbo'"});
+  expect_error("frames = [0, 9]", "frame = [0, 9]", {"job.toml:6:1", "unknown key 'job.frame'", "did you mean 'frames'"});
+}
+
+TEST_F(JobParseTest, WrongTypesAndMissingOptionsAreNamed) {
+  expect_error("fov = 50", "fov = \"wide\"", {"job.toml:18:7", "option 'fov' must be a number"});
+  expect_error("in = -1", "in = 0.5", {"job.toml:11:6", "option 'in' must be an integer"});
+  expect_error("output = \"${out}/frame-{frame:04}\"\n", "", {"job.toml:14:", "needs option 'output'"});
+  expect_error("kind = \"time\"", "kind = \"diagonal\"", {"job.toml:10:8", "must be time, hyperplane or line"});
+  expect_error("in = -1\nout = 1", "in = 1\nout = -1", {"job.toml:12:", "out must be >= in"});
+}
+
+TEST_F(JobParseTest, UnknownVariableAndMissingSliceAreNamed) {
+  expect_error("\"${out}/frame", "\"${outdir}/frame", {"job.toml:17:11", "unknown variable '${outdir}'", "--set outdir="});
+  expect_error("op = \"ops.slice\"\nkind = \"time\"\nin = -1\nout = 1", "op = \"export.points\"\noutput = \"x.ply\"",
+               {"job.toml:8:", "no slice to work on"});
+  Job job;
+  EXPECT_TRUE(parse_job(dir_ / "missing.toml", {}, &job).is_not_found());
+}
+
+TEST_F(JobParseTest, RegistryListsEveryOperatorWithHelp) {
+  for (const char* name : {"ops.slice", "render.splat", "export.points"}) {
+    const OperatorSpec* op = find_operator(name);
+    ASSERT_NE(op, nullptr) << name;
+    EXPECT_FALSE(op->help.empty());
+    for (const OptionSpec& o : op->options) EXPECT_FALSE(o.help.empty()) << name << "." << o.name;
+  }
+}
+
+// docs/format/operators.md is generated from the registry and must not drift from it.
+TEST_F(JobParseTest, OperatorDocsAreUpToDate) {
+  const test::RunResult r = test::run_hv("ops --markdown");
+  ASSERT_EQ(r.exit_code, 0);
+  EXPECT_EQ(r.output, test::read_text(std::string(HV_SOURCE_DIR) + "/docs/format/operators.md"))
+      << "regenerate with: build/hv ops --markdown > docs/format/operators.md";
+}
+
+}  // namespace
+}  // namespace hv

@@ -1,1 +1,193 @@
+// hv run end to end: kill -9 + --resume and sharded runs give bit-identical outputs;
+// golden images; the memory budget is honoured or refused clearly.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <algorithm>
+#include <filesystem>
+#include <map>
+#include <thread>
+
+#include <OpenImageIO/imageio.h>
+
+#include "tests/support/synth_store.h"
+
+extern char** environ;
+
+namespace hv {
+namespace {
+
+namespace fs = std::filesystem;
+
+test::SynthStore& synth() {
+  static test::SynthStore* s = [] {
+    SynthOptions o = test::small_synth(12);
+    o.width = 96;
+    o.height = 72;
+    return new test::SynthStore(o);
+  }();
+  return *s;
+}
+
+std::string write_job(const std::string& dir) {
+  const std::string job = dir + "/job.toml";
+  test::write_text(job, R"([job]
+store = ")" + synth().store + R"("
+capture = ")" + synth().capture.path + R"("
+
+[[step]]
+op = "ops.slice"
+kind = "time"
+
+[[step]]
+op = "render.splat"
+camera = "cam1"
+width = 192
+height = 144
+output = "${out}/cam1/f-{frame:03}"
+
+[[step]]
+op = "render.splat"
+camera = "orbit"
+width = 128
+height = 96
+output = "${out}/orbit/f-{frame:03}"
+
+[[step]]
+op = "export.points"
+output = "${out}/pts/f-{frame:03}.ply"
+
+[[step]]
+op = "ops.slice"
+kind = "line"
+camera = "cam0"
+from = [5, 40]
+to = [90, 40]
+thickness = 0.03
+
+[[step]]
+op = "render.splat"
+camera = "auto"
+output = "${out}/xt"
+)");
+  return job;
+}
+
+// Every file under root (relative path -> bytes).
+std::map<std::string, std::string> tree(const std::string& root) {
+  std::map<std::string, std::string> out;
+  for (const auto& e : fs::recursive_directory_iterator(root)) {
+    if (e.is_regular_file()) out[fs::relative(e.path(), root).string()] = test::read_text(e.path().string());
+  }
+  return out;
+}
+
+TEST(JobRun, ShardedRunsTogetherEqualAnUnshardedRun) {
+  test::ScratchDir d("shards");
+  const std::string job = write_job(d.path());
+  test::RunResult r = test::run_hv("run -q " + job + " --set out=" + d / "whole" + " --summary " + d / "sum.json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto whole = tree(d / "whole");
+  EXPECT_EQ(whole.size(), 12u * 2 + 12u * 2 + 12u + 2) << "cam1 + orbit (exr, png) + ply per frame, xt (exr, png)";
+  for (int i = 0; i < 3; ++i) {
+    r = test::run_hv("run -q " + job + " --shard " + std::to_string(i) + "/3 --set out=" + d / "sharded");
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  EXPECT_EQ(tree(d / "sharded"), whole);
+}
+
+TEST(JobRun, KillNineThenResumeRedoesOnlyTheRestBitIdentically) {
+  test::ScratchDir d("jobresume");
+  const std::string job = write_job(d.path());
+  test::RunResult r = test::run_hv("run -q " + job + " --set out=" + d / "clean" + " --journal " + d / "clean.journal");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto clean = tree(d / "clean");
+
+  std::string bin = HV_BINARY;
+  std::vector<std::string> args = {bin, "run", "-q", "--threads", "1", job, "--set", "out=" + d / "killed"};
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
+  pid_t pid = -1;
+  ASSERT_EQ(posix_spawn(&pid, bin.c_str(), &fa, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&fa);
+  const std::string journal = job + ".journal";
+  auto lines = [&] {
+    const std::string t = test::read_text(journal);
+    return static_cast<long>(std::count(t.begin(), t.end(), '\n')) - 1;  // minus the header
+  };
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (lines() < 10 && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "the job finished before it could be killed";
+  const long done = lines();
+  std::printf("[ figures  ] killed after %ld of 37 outputs\n", done);
+  ASSERT_LT(done, 37);
+  r = test::run_hv("run " + job + " --resume --set out=" + d / "killed" + " --summary " + d / "sum.json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string sum = test::read_text(d / "sum.json");
+  EXPECT_NE(sum.find("\"units_skipped\": " + std::to_string(done)), std::string::npos) << sum;
+  auto got = tree(d / "killed");
+  for (auto it = got.begin(); it != got.end();) {  // a temp file a killed writer left is not an output
+    it = it->first.find(".tmp") != std::string::npos ? got.erase(it) : std::next(it);
+  }
+  EXPECT_EQ(got, clean);
+}
+
+// Golden images: a fixed job on fixed synthetic footage, compared with the references in
+// tests/render/ref/ (mean absolute difference per channel, tolerance 1 level).
+TEST(JobRun, GoldenImagesMatchTheReferences) {
+  test::ScratchDir d("golden");
+  const std::string job = write_job(d.path());
+  test::RunResult r = test::run_hv("run -q " + job + " --set out=" + d / "out");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string ref = std::string(HV_SOURCE_DIR) + "/tests/render/ref";
+  for (const char* name : {"cam1/f-004.png", "orbit/f-011.png", "xt.png"}) {
+    const std::string got = d / ("out/" + std::string(name));
+    std::string flat = name;
+    std::replace(flat.begin(), flat.end(), '/', '-');
+    const std::string want = ref + "/" + flat;
+    if (std::getenv("HV_UPDATE_GOLDEN")) fs::copy_file(got, want, fs::copy_options::overwrite_existing);
+    auto a = OIIO::ImageInput::open(got), b = OIIO::ImageInput::open(want);
+    ASSERT_TRUE(a && b) << want << " (regenerate with HV_UPDATE_GOLDEN=1 after checking the image)";
+    ASSERT_EQ(a->spec().width, b->spec().width);
+    ASSERT_EQ(a->spec().height, b->spec().height);
+    std::vector<uint8_t> pa(a->spec().image_pixels() * 4), pb(pa.size());
+    ASSERT_TRUE(a->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, pa.data()));
+    ASSERT_TRUE(b->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, pb.data()));
+    double sum = 0;
+    for (size_t i = 0; i < pa.size(); ++i) sum += std::abs(int(pa[i]) - int(pb[i]));
+    EXPECT_LE(sum / pa.size(), 1.0) << name;
+  }
+}
+
+TEST(JobRun, BadJobsAndSmallBudgetsFailClearly) {
+  test::ScratchDir d("jobbad");
+  const std::string job = write_job(d.path());
+  test::RunResult r = test::run_hv("run -q " + job + " --mem 1M --set out=" + d / "o");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("raise --mem"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(d / "o/cam1")) << "refused before any output";
+  r = test::run_hv("run -q " + job);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("unknown variable '${out}'"), std::string::npos) << r.output;
+  std::string text = test::read_text(job);
+  text.replace(text.find("camera = \"cam1\""), 15, "camera = \"cam9\"");
+  test::write_text(job, text);
+  r = test::run_hv("run -q " + job + " --set out=" + d / "o");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("job.toml:11:10"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("no camera 'cam9'"), std::string::npos) << r.output;
+}
+
+}  // namespace
+}  // namespace hv

@@ -1,1 +1,123 @@
+// Point exports read back with each format's own library: PLY (parsed per its header),
+// Draco (draco::Decoder), OpenVDB points (openvdb::io::File).
 #include <gtest/gtest.h>
+
+#include <draco/compression/decode.h>
+#include <openvdb/openvdb.h>
+#include <openvdb/points/PointCount.h>
+#include <openvdb/points/PointDataGrid.h>
+
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "render/render.h"
+#include "tests/support/test_support.h"
+
+namespace hv {
+namespace {
+
+std::vector<SliceSample> samples(size_t n) {
+  std::vector<SliceSample> s(n);
+  for (size_t i = 0; i < n; ++i) {
+    s[i] = SliceSample{};
+    s[i].position[0] = 0.01f * (i % 37);
+    s[i].position[1] = 0.02f * (i % 11);
+    s[i].position[2] = 1.0f + 0.001f * i;
+    s[i].normal[2] = 1.0f;
+    s[i].colour[0] = static_cast<uint8_t>(i);
+    s[i].colour[1] = 100;
+    s[i].colour[2] = 200;
+    s[i].label = static_cast<uint32_t>(i % 5);
+    s[i].time = 0.5f;
+  }
+  return s;
+}
+
+TEST(Export, PlyIsBinaryWithTheDeclaredVerticesAndProperties) {
+  test::ScratchDir d("ply");
+  const auto s = samples(123);
+  ASSERT_TRUE(write_ply(s, d / "a.ply").is_ok());
+  std::ifstream f(d / "a.ply", std::ios::binary);
+  std::string line, header;
+  size_t count = 0;
+  while (std::getline(f, line) && line != "end_header") {
+    header += line + "\n";
+    if (line.rfind("element vertex ", 0) == 0) count = std::stoul(line.substr(15));
+  }
+  EXPECT_NE(header.find("format binary_little_endian 1.0"), std::string::npos);
+  EXPECT_NE(header.find("property uchar red"), std::string::npos);
+  EXPECT_NE(header.find("property float nx"), std::string::npos);
+  ASSERT_EQ(count, 123u);
+  std::vector<char> rec(35);
+  for (size_t i = 0; i < count; ++i) {
+    ASSERT_TRUE(f.read(rec.data(), 35)) << i;
+    float p[3];
+    std::memcpy(p, rec.data(), 12);
+    ASSERT_EQ(p[2], s[i].position[2]);
+    ASSERT_EQ(static_cast<uint8_t>(rec[24]), s[i].colour[0]);
+  }
+  EXPECT_FALSE(f.read(rec.data(), 1)) << "no trailing bytes";
+}
+
+TEST(Export, DracoDecodesToTheSamePoints) {
+  test::ScratchDir d("drc");
+  const auto s = samples(500);
+  ASSERT_TRUE(write_draco(s, d / "a.drc", 16).is_ok());
+  const std::string bytes = test::read_text(d / "a.drc");
+  draco::DecoderBuffer buf;
+  buf.Init(bytes.data(), bytes.size());
+  draco::Decoder dec;
+  auto pc = dec.DecodePointCloudFromBuffer(&buf);
+  ASSERT_TRUE(pc.ok()) << pc.status().error_msg_string();
+  ASSERT_EQ(pc.value()->num_points(), 500u);
+  const draco::PointAttribute* pos = pc.value()->GetNamedAttribute(draco::GeometryAttribute::POSITION);
+  const draco::PointAttribute* col = pc.value()->GetNamedAttribute(draco::GeometryAttribute::COLOR);
+  ASSERT_TRUE(pos && col);
+  for (uint32_t i = 0; i < 500; ++i) {
+    float p[3];
+    uint8_t c[3];
+    pos->GetMappedValue(draco::PointIndex(i), p);
+    col->GetMappedValue(draco::PointIndex(i), c);
+    for (int a = 0; a < 3; ++a) EXPECT_NEAR(p[a], s[i].position[a], 1e-4);  // 16-bit quantisation
+    EXPECT_EQ(c[0], s[i].colour[0]);
+  }
+}
+
+TEST(Export, OpenVdbPointsCarryPositionsColoursAndLabels) {
+  test::ScratchDir d("vdb");
+  const auto s = samples(777);
+  ASSERT_TRUE(write_vdb_points(s, d / "a.vdb").is_ok());
+  openvdb::initialize();
+  openvdb::io::File file(d / "a.vdb");
+  file.open();
+  openvdb::GridBase::Ptr base = file.readGrid("points");
+  file.close();
+  auto grid = openvdb::gridPtrCast<openvdb::points::PointDataGrid>(base);
+  ASSERT_TRUE(grid);
+  EXPECT_EQ(openvdb::points::pointCount(grid->tree()), 777u);
+  auto leaf = grid->tree().cbeginLeaf();
+  ASSERT_TRUE(leaf);
+  const auto& desc = leaf->attributeSet().descriptor();
+  for (const char* a : {"P", "Cd", "N", "time", "label"}) EXPECT_NE(desc.find(a), openvdb::points::AttributeSet::INVALID_POS) << a;
+  // Every exported position is found again (world space = voxel + index offset).
+  double max_err = 0;
+  size_t seen = 0;
+  for (; leaf; ++leaf) {
+    openvdb::points::AttributeHandle<openvdb::Vec3f> ph(leaf->constAttributeArray("P"));
+    for (auto idx = leaf->beginIndexOn(); idx; ++idx) {
+      const openvdb::Vec3d w = grid->transform().indexToWorld(ph.get(*idx) + idx.getCoord().asVec3d());
+      double best = 1e9;
+      for (const SliceSample& x : s) {
+        best = std::min(best, (w - openvdb::Vec3d(x.position[0], x.position[1], x.position[2])).length());
+      }
+      max_err = std::max(max_err, best);
+      ++seen;
+    }
+  }
+  EXPECT_EQ(seen, 777u);
+  EXPECT_LT(max_err, 1e-5);
+}
+
+}  // namespace
+}  // namespace hv
