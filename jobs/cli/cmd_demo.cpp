@@ -1,14 +1,69 @@
 // hv demo: the main job on its embedded default footage (synthesise, ingest, summarise).
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 
 #include "ingest/synth/synth.h"
 #include "jobs/cli/commands.h"
 
 namespace hv::cli {
+namespace {
+
+// The demo's job: a camera flying around the room over the whole sequence (frames, MP4),
+// the first frame as a point cloud, and one oblique space-time slice (Sect. 3.2): a line
+// drawn across cam1's view, which shows the walking figure's trajectory over time.
+std::string demo_job(int width, int height) {
+  return R"(# hv demo job (written by 'hv demo'; run it again with: hv run demo-job.toml)
+[vars]
+root = "."
+
+[job]
+store = "${root}/store"
+capture = "${root}/capture/capture.toml"
+
+[[step]]
+op = "ops.slice"
+kind = "time"
+
+[[step]]
+op = "render.splat"
+camera = "orbit"
+orbit_centre = [0.0, 1.0, -1.0]
+orbit_radius = 3.6
+orbit_height = 0.8
+orbit_degrees = [-70, 70]
+width = 640
+height = 480
+output = "${root}/renders/flyaround/frame-{frame:04}"
+video = true
+
+[[step]]
+op = "export.points"
+format = "ply"
+output = "${root}/renders/points/frame-{frame:04}.ply"
+
+[[step]]
+op = "ops.slice"
+kind = "line"
+camera = "cam1"
+from = [4, )" + std::to_string(height * 11 / 20) + R"(]
+to = [)" + std::to_string(width - 5) + ", " + std::to_string(height * 11 / 20) + R"(]
+thickness = 0.03
+time_scale = 2.0
+
+[[step]]
+op = "render.splat"
+camera = "auto"
+width = 800
+height = 600
+output = "${root}/renders/spacetime-slice"
+)";
+}
+
+}  // namespace
 
 void add_demo(CLI::App& app, int* rc) {
-  auto* cmd = app.add_subcommand("demo", "End-to-end run on synthetic footage: synth -> ingest -> info");
+  auto* cmd = app.add_subcommand("demo", "End-to-end run on synthetic footage: synth -> ingest -> info -> render job");
   auto dir = std::make_shared<std::string>("hv-demo");
   auto synth = std::make_shared<SynthOptions>();
   auto ingest = std::make_shared<IngestArgs>();
@@ -26,7 +81,7 @@ void add_demo(CLI::App& app, int* rc) {
     std::error_code ec;
     std::filesystem::create_directories(*dir, ec);
     std::filesystem::remove_all(store_dir, ec);  // the demo always starts from scratch
-    std::fprintf(stderr, "hv demo: 1/3 synthesising %d cameras x %d frames into %s\n", synth->cameras,
+    std::fprintf(stderr, "hv demo: 1/4 synthesising %d cameras x %d frames into %s\n", synth->cameras,
                  synth->frames, cap_dir.c_str());
     Capture capture;
     Status s = synthesise(*synth, cap_dir, &capture);
@@ -34,16 +89,38 @@ void add_demo(CLI::App& app, int* rc) {
       *rc = report_error("demo", s);
       return;
     }
-    std::fprintf(stderr, "hv demo: 2/3 ingesting into %s\n", store_dir.c_str());
+    std::fprintf(stderr, "hv demo: 2/4 ingesting into %s\n", store_dir.c_str());
     IngestArgs a = *ingest;
     a.manifest = capture.path;
     a.store = store_dir;
     a.summary = *dir + "/ingest-summary.json";
     *rc = run_ingest(a);
     if (*rc != 0) return;
-    std::fprintf(stderr, "hv demo: 3/3 store summary (also: hv info %s --json)\n", store_dir.c_str());
+    std::fprintf(stderr, "hv demo: 3/4 store summary (also: hv info %s --json)\n", store_dir.c_str());
     *rc = print_info(store_dir, false);
-    std::printf("capture:         %s\nsummary:         %s\n", capture.path.c_str(), a.summary.c_str());
+    if (*rc != 0) return;
+    const std::string job = *dir + "/demo-job.toml";
+    {
+      std::ofstream f(job);
+      f << demo_job(synth->width, synth->height);
+    }
+    std::fprintf(stderr, "hv demo: 4/4 running %s: fly-around, point clouds, space-time slice\n", job.c_str());
+    RunArgs r;
+    r.job = job;
+    r.set = {"root=" + *dir};
+    r.mem = ingest->mem;
+    r.summary = *dir + "/job-summary.json";
+    *rc = run_job_command(r);
+    if (*rc != 0) return;
+    std::printf("\ncapture:         %s\n", capture.path.c_str());
+    std::printf("store:           %s\n", store_dir.c_str());
+    std::printf("fly-around:      %s/renders/flyaround/frame-####.exr|png\n", dir->c_str());
+    if (std::filesystem::exists(*dir + "/renders/flyaround/frame.mp4")) {
+      std::printf("video:           %s/renders/flyaround/frame.mp4\n", dir->c_str());
+    }
+    std::printf("point clouds:    %s/renders/points/frame-####.ply\n", dir->c_str());
+    std::printf("space-time:      %s/renders/spacetime-slice.exr|png\n", dir->c_str());
+    std::printf("summaries:       %s, %s\n", a.summary.c_str(), r.summary.c_str());
   });
 }
 
