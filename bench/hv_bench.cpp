@@ -8,6 +8,12 @@
 //                   against a plain read of the same block bytes
 //   tile_read_hot   read every tile twice with a cache that holds them all; times pass 2
 //   codec           bytes per hypersurfel and position error: zstd, zstd-q16, Draco q14/q16
+//   slice_cold      every frame's time slice, page cache dropped, small tile cache:
+//                   samples/s, and the ratio to a plain read of the same tile bytes
+//   slice_warm      the same with every tile in the cache (second pass)
+//   splat           EWA splatting at 1024x768 of 1M and 10M splats, 1 and 2 threads
+//   render_sequence hv run of a fly-around over a sequence >= 10x --mem (run it alone:
+//                   it reports the process's peak RSS)
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -23,6 +29,9 @@
 #include "ingest/ingest.h"
 #include "ingest/synth/synth.h"
 #include "jobs/resources.h"
+#include "jobs/runner.h"
+#include "ops/ops.h"
+#include "render/render.h"
 
 namespace hv::bench {
 namespace {
@@ -175,6 +184,135 @@ struct Bench {
     return Status::ok();
   }
 
+  Status slices(bool warm) {
+    std::unique_ptr<Store> s;
+    HV_RETURN_IF_ERROR(open_store(warm ? size_t{8} << 30 : size_t{32} << 20, &s));
+    const StoreSummary sum = s->summary();
+    const double fps = s->options().grid.fps;
+    auto pass = [&](uint64_t* samples, SliceStats* st) -> Status {
+      for (int f : sum.frames) {
+        std::vector<SliceSample> out;
+        HV_RETURN_IF_ERROR(read_slice(*s, Hyperslice::time_range(f, f, fps), 0, &out, st));
+        *samples += out.size();
+      }
+      return Status::ok();
+    };
+    uint64_t samples = 0;
+    SliceStats st;
+    if (warm) HV_RETURN_IF_ERROR(pass(&samples, &st));
+    else drop_page_cache();
+    samples = 0;
+    st = SliceStats{};
+    const auto t0 = Clock::now();
+    HV_RETURN_IF_ERROR(pass(&samples, &st));
+    const double secs = since(t0);
+    const std::string w = warm ? "slice_warm" : "slice_cold";
+    report(w, "frames", sum.frames.size(), "");
+    report(w, "samples_per_s", samples / secs / 1e6, "M/s");
+    report(w, "tiles_read_per_frame", double(st.tiles_read) / sum.frames.size(), "");
+    report(w, "tile_MB_read_per_s", st.bytes_read / secs / 1e6, "MB/s");
+    if (!warm) {
+      // Peer: a plain read of the same tile bytes, page cache dropped the same way.
+      drop_page_cache();
+      std::map<uint64_t, std::unique_ptr<RandomAccessFile>> files;
+      std::string buf;
+      const auto t1 = Clock::now();
+      for (int f : sum.frames) {
+        const Hyperslice h = Hyperslice::time_range(f, f, fps);
+        for (const TileKey& k : s->tile_keys()) {
+          if (!h.intersects(s->tile_meta(k)->bounds)) continue;
+          for (const BlockRef& b : s->tile_meta(k)->blocks) {
+            auto& fh = files[b.segment];
+            if (!fh) {
+              char name[32];
+              std::snprintf(name, sizeof(name), "/%06llu.hvseg", static_cast<unsigned long long>(b.segment));
+              HV_RETURN_IF_ERROR(Env::posix()->new_random_access_file(store_path() + name, &fh));
+            }
+            HV_RETURN_IF_ERROR(fh->read(b.offset, b.size, &buf));
+          }
+        }
+      }
+      const double plain = since(t1);
+      report(w, "plain_read_same_bytes_MB_per_s", st.bytes_read / plain / 1e6, "MB/s");
+      report(w, "slice_time_over_plain_read_time", secs / plain, "x");
+    }
+    return Status::ok();
+  }
+
+  Status splat() {
+    std::unique_ptr<Store> s;
+    HV_RETURN_IF_ERROR(open_store(size_t{1} << 30, &s));
+    std::vector<SliceSample> all;
+    const StoreSummary sum = s->summary();
+    HV_RETURN_IF_ERROR(read_slice(*s, Hyperslice::time_range(*sum.frames.begin(), *sum.frames.rbegin(),
+                                                            s->options().grid.fps), 0, &all, nullptr));
+    const Camera cam = pinhole(1024, 768, 60, look_at(0, Eigen::Vector3d(1.5, 1.8, 2.2), Eigen::Vector3d(0, 1, -1),
+                                                      Eigen::Vector3d(0, 1, 0)));
+    for (size_t n : {size_t{1000000}, size_t{10000000}}) {
+      std::vector<SliceSample> in(n);
+      for (size_t i = 0; i < n; ++i) {
+        in[i] = all[i % all.size()];
+        in[i].position[0] += 0.0007f * static_cast<float>(i / all.size());  // copies side by side
+      }
+      for (int t : threads) {
+        SplatOptions so;
+        so.threads = t;
+        Image img;
+        SplatStats st;
+        splat_render(in, cam, so, &img, &st);
+        const std::string w = "splat/" + std::to_string(n / 1000000) + "M/t" + std::to_string(t);
+        report(w, "seconds", st.seconds, "s");
+        report(w, "splats_per_s", n / st.seconds / 1e6, "M/s");
+        report(w, "fragments_per_splat", double(st.fragments) / n, "");
+      }
+    }
+    return Status::ok();
+  }
+
+  Status render_sequence() {
+    SynthOptions o;
+    o.cameras = 2;
+    o.frames = 120;
+    Capture cap;
+    const std::string cdir = dir + "/seq-capture";
+    if (std::filesystem::exists(cdir + "/capture.toml")) {
+      HV_RETURN_IF_ERROR(load_capture(cdir + "/capture.toml", &cap));
+    } else {
+      HV_RETURN_IF_ERROR(synthesise(o, cdir, &cap));
+    }
+    const std::string sdir = dir + "/seq-store";
+    if (!Store::exists(Env::posix(), sdir)) {
+      std::unique_ptr<Store> st;
+      StoreOptions so;
+      so.grid.fps = cap.fps;
+      HV_RETURN_IF_ERROR(Store::create(Env::posix(), sdir, so, 1 << 20, &st));
+      IngestReport r;
+      HV_RETURN_IF_ERROR(ingest_capture(cap, st.get(), IngestOptions{}, &r));
+    }
+    const std::string job = dir + "/seq-job.toml";
+    {
+      std::ofstream f(job);
+      f << "[job]\nstore = \"" << sdir << "\"\n\n[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\n"
+        << "camera = \"orbit\"\nwidth = 320\nheight = 240\nexr = false\noutput = \"" << dir << "/seq-out/f-{frame:04}\"\n";
+    }
+    Job j;
+    HV_RETURN_IF_ERROR(parse_job(job, {}, &j));
+    RunOptions ro;
+    ro.mem_bytes = size_t{48} << 20;
+    ro.journal = dir + "/seq-job.journal";
+    RunReport rr;
+    HV_RETURN_IF_ERROR(run_job(j, ro, &rr));
+    std::unique_ptr<Store> st;
+    HV_RETURN_IF_ERROR(Store::open(Env::posix(), sdir, OpenMode::kReadOnly, 1 << 20, &st));
+    report("render_sequence", "frames", rr.units_done, "");
+    report("render_sequence", "frames_per_s", rr.units_done / rr.seconds, "fps");
+    report("render_sequence", "mem_MiB", ro.mem_bytes / 1048576.0, "MiB");
+    report("render_sequence", "store_MiB", st->summary().bytes_on_disk / 1048576.0, "MiB");
+    report("render_sequence", "units_in_flight", rr.units_in_flight, "");
+    report("render_sequence", "peak_rss_MiB", rr.peak_rss_bytes / 1048576.0, "MiB");
+    return Status::ok();
+  }
+
   Status codec() {
     std::unique_ptr<Store> s;
     HV_RETURN_IF_ERROR(open_store(16 << 20, &s));
@@ -242,10 +380,10 @@ struct Bench {
 
 int main(int argc, char** argv) {
   hv::bench::Bench b;
-  std::string workloads = "ingest,seq_write,tile_read_cold,tile_read_hot,codec";
+  std::string workloads = "ingest,seq_write,tile_read_cold,tile_read_hot,codec,slice_cold,slice_warm,splat";
   std::string json;
   CLI::App app{"hv_bench: named workloads over hv's stages (docs/PERFORMANCE.md)"};
-  app.add_option("--workloads", workloads, "Comma list: ingest, seq_write, tile_read_cold, tile_read_hot, codec")
+  app.add_option("--workloads", workloads, "Comma list: ingest, seq_write, tile_read_cold, tile_read_hot, codec, slice_cold, slice_warm, splat, render_sequence")
       ->capture_default_str();
   app.add_option("--dir", b.dir, "Scratch folder (the capture is kept and reused)")->capture_default_str();
   app.add_option("--cameras", b.synth.cameras, "Synthetic capture: cameras")->capture_default_str();
@@ -265,6 +403,10 @@ int main(int argc, char** argv) {
     else if (w == "tile_read_cold") s = b.tile_read_cold();
     else if (w == "tile_read_hot") s = b.tile_read_hot();
     else if (w == "codec") s = b.codec();
+    else if (w == "slice_cold") s = b.slices(false);
+    else if (w == "slice_warm") s = b.slices(true);
+    else if (w == "splat") s = b.splat();
+    else if (w == "render_sequence") s = b.render_sequence();
     else s = hv::Status::invalid_argument("unknown workload '" + w + "'");
     if (!s.is_ok()) {
       std::fprintf(stderr, "hv_bench %s: %s\n", w.c_str(), s.to_string().c_str());

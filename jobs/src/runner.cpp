@@ -25,8 +25,10 @@ namespace {
 using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
-constexpr size_t kBytesPerSliceSample = sizeof(SliceSample) + 64;  // + projection, bins, colour
-constexpr size_t kBytesPerPixel = 4 * 4 + 4 + 4 + 2 * 40;          // image + per-tile layers
+// Working set of a unit: per slice sample the sample, its projection (~48 B), its linear
+// colour and bin entries; per output pixel the image (RGBA, Z, id) and the writers' rows.
+constexpr size_t kBytesPerSliceSample = sizeof(SliceSample) + 72;
+constexpr size_t kBytesPerPixel = 4 * 4 + 4 + 4 + 24;
 
 struct Unit {
   int step = 0;   // index into job.steps
@@ -343,13 +345,19 @@ class Runner {
     u->seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   }
 
-  // Upper bound of one unit's memory: samples of the tiles its slice meets, plus images.
+  // Upper bound of one unit's memory: the samples of the blocks its slice meets (a block
+  // is one frame of one tile for ingested footage), the decoded tiles pinned while they
+  // are read, and the image.
   size_t unit_bytes(const Unit& u) const {
     const Hyperslice slice = slice_for(job_.steps[u.slice], u.frame);
-    uint64_t samples = 0;
+    uint64_t samples = 0, largest_tile = 0;
     for (const TileKey& k : store_->tile_keys()) {
       const TileMeta* m = store_->tile_meta(k);
-      if (slice.intersects(m->bounds)) samples += m->count;
+      if (!slice.intersects(m->bounds)) continue;
+      largest_tile = std::max<uint64_t>(largest_tile, m->count);
+      for (const BlockRef& b : m->blocks) {
+        if (slice.intersects(b.bounds)) samples += b.count;
+      }
     }
     const JobStep& step = job_.steps[u.step];
     size_t pixels = 0;
@@ -359,7 +367,7 @@ class Runner {
       const int h = step.integer("height") > 0 ? static_cast<int>(step.integer("height")) : (c ? c->height : 480);
       pixels = static_cast<size_t>(w) * h;
     }
-    return samples * kBytesPerSliceSample + pixels * kBytesPerPixel;
+    return samples * kBytesPerSliceSample + largest_tile * sizeof(Hypersurfel) + pixels * kBytesPerPixel;
   }
 
   Status execute() {
