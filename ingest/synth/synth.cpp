@@ -307,6 +307,9 @@ Status write_image(const std::string& path, int w, int h, int ch, OIIO::TypeDesc
   OIIO::ImageSpec spec(w, h, ch, type);
   if (channel_name) spec.channelnames = {channel_name};
   if (type == OIIO::TypeDesc::FLOAT) spec.attribute("compression", "zip");
+  // A fixed capture date: otherwise the EXR writer stamps the wall clock into the header
+  // and the same seed would not give the same bytes.
+  spec.attribute("DateTime", "2000:01:01 00:00:00");
   if (!out->open(path, spec) || !out->write_image(type, data) || !out->close()) {
     return Status::io_error(path + ": cannot write image (" + out->geterror() + ")");
   }
