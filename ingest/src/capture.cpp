@@ -12,26 +12,13 @@
 #include <sstream>
 #include <toml++/toml.h>
 
+#include "store/did_you_mean.h"
+
 namespace hv {
 namespace {
 
 std::string loc(const std::string& file, const toml::source_region& r) {
   return file + ":" + std::to_string(r.begin.line) + ":" + std::to_string(r.begin.column);
-}
-
-size_t edit_distance(const std::string& a, const std::string& b) {
-  std::vector<size_t> row(b.size() + 1);
-  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (size_t i = 1; i <= a.size(); ++i) {
-    size_t prev = row[0];
-    row[0] = i;
-    for (size_t j = 1; j <= b.size(); ++j) {
-      size_t cur = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, prev + (a[i - 1] != b[j - 1])});
-      prev = cur;
-    }
-  }
-  return row[b.size()];
 }
 
 // Every key of `table` must be in `allowed`; a misspelt one is named with a suggestion.
@@ -40,15 +27,7 @@ Status check_keys(const std::string& file, const toml::table& table, const std::
   for (const auto& [k, v] : table) {
     const std::string key(k.str());
     if (allowed.count(key)) continue;
-    std::string best;
-    size_t best_d = 3;
-    for (const std::string& a : allowed) {
-      size_t d = edit_distance(key, a);
-      if (d < best_d) {
-        best_d = d;
-        best = a;
-      }
-    }
+    const std::string best = closest_name(key, allowed);
     std::string msg = loc(file, k.source()) + ": unknown key '" + where + key + "'";
     if (!best.empty()) msg += " (did you mean '" + where + best + "'?)";
     return Status::invalid_argument(msg);

@@ -7,6 +7,7 @@
 #include <toml++/toml.h>
 
 #include "jobs/job.h"
+#include "store/did_you_mean.h"
 
 namespace hv {
 namespace {
@@ -15,31 +16,8 @@ FileLoc loc_of(const std::string& file, const toml::source_region& r) {
   return FileLoc{file, static_cast<int>(r.begin.line), static_cast<int>(r.begin.column)};
 }
 
-size_t edit_distance(const std::string& a, const std::string& b) {
-  std::vector<size_t> row(b.size() + 1);
-  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (size_t i = 1; i <= a.size(); ++i) {
-    size_t prev = row[0];
-    row[0] = i;
-    for (size_t j = 1; j <= b.size(); ++j) {
-      const size_t cur = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, prev + (a[i - 1] != b[j - 1])});
-      prev = cur;
-    }
-  }
-  return row[b.size()];
-}
-
 std::string suggest(const std::string& key, const std::vector<std::string>& known) {
-  std::string best;
-  size_t best_d = 3;
-  for (const std::string& k : known) {
-    const size_t d = edit_distance(key, k);
-    if (d < best_d) {
-      best_d = d;
-      best = k;
-    }
-  }
+  const std::string best = closest_name(key, known);
   return best.empty() ? "" : " (did you mean '" + best + "'?)";
 }
 

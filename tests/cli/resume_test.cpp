@@ -1,9 +1,7 @@
 // kill -9 during ingest, then --resume: the result is bit-identical to an uninterrupted
 // ingest, and the store read as before while the killed job was unfinished.
 #include <gtest/gtest.h>
-#include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 
 #include <chrono>
@@ -12,27 +10,8 @@
 #include "ingest/synth/synth.h"
 #include "tests/support/test_support.h"
 
-extern char** environ;
-
 namespace hv {
 namespace {
-
-pid_t spawn_hv(const std::vector<std::string>& args) {
-  std::vector<char*> argv;
-  std::string bin = HV_BINARY;
-  argv.push_back(bin.data());
-  std::vector<std::string> copy = args;
-  for (std::string& a : copy) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
-  posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
-  pid_t pid = -1;
-  posix_spawn(&pid, bin.c_str(), &fa, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  return pid;
-}
 
 // Frames checkpointed by the store's unfinished transaction (-1: none / unreadable).
 long checkpointed(const std::string& store) {
@@ -58,7 +37,7 @@ TEST(Resume, KillNineThenResumeIsBitIdenticalToAnUninterruptedIngest) {
   const std::string clean = test::store_digest(d / "clean");
 
   // Single-threaded with frequent checkpoints so that the kill lands mid-sequence.
-  const pid_t pid = spawn_hv({"ingest", "-q", "--threads", "1", "--checkpoint-frames", "4", cap.path, d / "killed"});
+  const pid_t pid = test::spawn_hv({"ingest", "-q", "--threads", "1", "--checkpoint-frames", "4", cap.path, d / "killed"});
   ASSERT_GT(pid, 0);
   long seen = -1;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);

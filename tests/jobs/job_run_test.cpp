@@ -1,9 +1,7 @@
 // hv run end to end: kill -9 + --resume and sharded runs give bit-identical outputs;
 // golden images; the memory budget is honoured or refused clearly.
-#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 
 #include <chrono>
@@ -15,8 +13,6 @@
 #include <OpenImageIO/imageio.h>
 
 #include "tests/support/synth_store.h"
-
-extern char** environ;
 
 namespace hv {
 namespace {
@@ -107,17 +103,8 @@ TEST(JobRun, KillNineThenResumeRedoesOnlyTheRestBitIdentically) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto clean = tree(d / "clean");
 
-  std::string bin = HV_BINARY;
-  std::vector<std::string> args = {bin, "run", "-q", "--threads", "1", job, "--set", "out=" + d / "killed"};
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
-  pid_t pid = -1;
-  ASSERT_EQ(posix_spawn(&pid, bin.c_str(), &fa, nullptr, argv.data(), environ), 0);
-  posix_spawn_file_actions_destroy(&fa);
+  const pid_t pid = test::spawn_hv({"run", "-q", "--threads", "1", job, "--set", "out=" + d / "killed"});
+  ASSERT_GT(pid, 0);
   const std::string journal = job + ".journal";
   auto lines = [&] {
     const std::string t = test::read_text(journal);

@@ -26,6 +26,9 @@ struct RunResult {
 };
 // Runs the hv binary with `args` (shell-quoted by the caller) and waits.
 RunResult run_hv(const std::string& args);
+// Starts the hv binary with `args` in the background (stdout and stderr to /dev/null);
+// returns its pid (wait for it with waitpid).
+int spawn_hv(const std::vector<std::string>& args);
 
 // A digest of every visible tile's decoded content, in key order: equal digests mean
 // bit-identical stores (whatever the segment layout).
