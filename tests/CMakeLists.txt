@@ -43,6 +43,7 @@ add_executable(hv_render_tests
   ops/slice_test.cpp
   render/splat_test.cpp
   render/export_test.cpp
+  render/camera_path_test.cpp
   jobs/job_parse_test.cpp
   jobs/job_run_test.cpp)
 target_link_libraries(hv_render_tests PRIVATE hv_test_support hv_ingest hv_ops hv_render hv_jobs hv_warnings

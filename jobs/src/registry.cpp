@@ -38,8 +38,11 @@ const std::vector<OperatorSpec>& operator_registry() {
        "Render the current slice with EWA splatting and boundary matting (Sect. 6) to EXR/PNG frames.",
        {
            {"output", T::kString, "", "output path without extension; {frame} / {frame:04} expand", true},
-           {"camera", T::kString, "cam0", "a capture camera's name, 'orbit', 'path' (keyframes) or 'auto' "
-                                           "(frames the slice's bounds)"},
+           {"camera", T::kString, "cam0", "a capture camera's name, 'orbit', 'path' (keyframes), 'matrix' "
+                                           "(K and world_to_camera below) or 'auto' (frames the slice's bounds)"},
+           {"K", T::kVector, "[500, 0, 319.5, 0, 500, 239.5, 0, 0, 1]", "matrix: intrinsics, row-major 3x3, pixels", false, 9},
+           {"world_to_camera", T::kVector, "[1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0]",
+            "matrix: pose [R|t], row-major 3x4 (x right, y down, z forward)", false, 12},
            {"width", T::kInt, "0", "image width (0: the capture camera's, else 640)"},
            {"height", T::kInt, "0", "image height (0: the capture camera's, else 480)"},
            {"fov", T::kDouble, "60", "horizontal field of view of virtual cameras, degrees"},

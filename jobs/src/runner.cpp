@@ -141,7 +141,13 @@ class Runner {
       if (step.op == "ops.slice" && step.text("kind") == "line") HV_RETURN_IF_ERROR(need_camera(step, "camera"));
       if (step.op == "render.splat") {
         const std::string& cam = step.text("camera");
-        if (cam != "orbit" && cam != "path" && cam != "auto") HV_RETURN_IF_ERROR(need_camera(step, "camera"));
+        if (cam == "matrix") {
+          Camera c = matrix_camera(step);
+          Status v = c.validate(step.where("K"));
+          if (!v.is_ok()) return v;
+        } else if (cam != "orbit" && cam != "path" && cam != "auto") {
+          HV_RETURN_IF_ERROR(need_camera(step, "camera"));
+        }
       }
     }
     return Status::ok();
@@ -251,9 +257,28 @@ class Runner {
     return Status::ok();
   }
 
+  static Camera matrix_camera(const JobStep& s) {
+    const auto& k = s.vec("K");
+    const auto& p = s.vec("world_to_camera");
+    Camera c;
+    c.name = "matrix";
+    c.width = s.integer("width") > 0 ? static_cast<int>(s.integer("width")) : 640;
+    c.height = s.integer("height") > 0 ? static_cast<int>(s.integer("height")) : 480;
+    for (int i = 0; i < 9; ++i) c.K(i / 3, i % 3) = k[i];
+    for (int i = 0; i < 12; ++i) {
+      if (i % 4 == 3) {
+        c.t(i / 4) = p[i];
+      } else {
+        c.R(i / 4, i % 4) = p[i];
+      }
+    }
+    return c;
+  }
+
   Camera render_camera(const JobStep& s, const JobStep& slice, int frame,
                        const std::vector<SliceSample>& samples) const {
     const std::string& name = s.text("camera");
+    if (name == "matrix") return matrix_camera(s);
     int w = static_cast<int>(s.integer("width")), h = static_cast<int>(s.integer("height"));
     if (const Camera* cc = (name == "orbit" || name == "path" || name == "auto") ? nullptr : capture_camera(name)) {
       Camera c = *cc;

@@ -174,6 +174,38 @@ TEST(JobRun, BadJobsAndSmallBudgetsFailClearly) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("job.toml:11:10"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("no camera 'cam9'"), std::string::npos) << r.output;
+  text.replace(text.find("camera = \"cam9\""), 15, "camera = \"matrix\"\nK = [0, 0, 0, 0, 0, 0, 0, 0, 1]");
+  test::write_text(job, text);
+  r = test::run_hv("run -q " + job + " --set out=" + d / "o");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("option 'K'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("singular"), std::string::npos) << r.output;
+}
+
+TEST(JobRun, AMatrixCameraEqualsTheCaptureCameraItCopies) {
+  test::ScratchDir d("jobmatrix");
+  const Camera& c = synth().capture.cameras[2].camera;
+  std::string k, p;
+  for (int i = 0; i < 9; ++i) k += (i ? ", " : "") + std::to_string(c.K(i / 3, i % 3));
+  for (int i = 0; i < 12; ++i) p += (i ? ", " : "") + std::to_string(i % 4 == 3 ? c.t(i / 4) : c.R(i / 4, i % 4));
+  const std::string job = d / "m.toml";
+  test::write_text(job, "[job]\nstore = \"" + synth().store + "\"\ncapture = \"" + synth().capture.path +
+                            "\"\nframes = [3, 3]\n\n[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\n"
+                            "camera = \"cam2\"\nexr = false\noutput = \"" + d / "a" + "\"\n\n[[step]]\nop = \"render.splat\"\n"
+                            "camera = \"matrix\"\nwidth = " + std::to_string(c.width) + "\nheight = " + std::to_string(c.height) +
+                            "\nK = [" + k + "]\nworld_to_camera = [" + p + "]\nexr = false\nview_dependent = false\noutput = \"" +
+                            d / "b" + "\"\n");
+  test::RunResult r = test::run_hv("run -q " + job);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  // The only differences: view-dependent weights (on for cam2) and printing K to 6 digits.
+  auto a = OIIO::ImageInput::open(d / "a.png"), b = OIIO::ImageInput::open(d / "b.png");
+  ASSERT_TRUE(a && b);
+  std::vector<uint8_t> pa(a->spec().image_pixels() * 4), pb(pa.size());
+  ASSERT_TRUE(a->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, pa.data()));
+  ASSERT_TRUE(b->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, pb.data()));
+  double sum = 0;
+  for (size_t i = 0; i < pa.size(); ++i) sum += std::abs(int(pa[i]) - int(pb[i]));
+  EXPECT_LT(sum / pa.size(), 3.0);
 }
 
 }  // namespace
