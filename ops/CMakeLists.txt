@@ -1,6 +1,7 @@
 # ops/: slicing now; selection and editing to come.
 add_library(hv_ops
   src/slice.cpp
-  src/slice_reader.cpp)
+  src/slice_reader.cpp
+  src/select.cpp)
 target_include_directories(hv_ops PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(hv_ops PUBLIC hv_store hv_warnings)
+target_link_libraries(hv_ops PUBLIC hv_store hv_warnings PRIVATE nanoflann::nanoflann)

@@ -70,6 +70,13 @@ struct PendingTxn {
   uint64_t blocks = 0;
 };
 
+// A named selection (paper Sect. 4): one bit of Hypersurfel::selection, with the number
+// of samples that have it set.
+struct SelectionInfo {
+  int bit = 0;
+  uint64_t count = 0;
+};
+
 struct StoreSummary {
   int format_version = kStoreFormatVersion;
   StoreOptions options;
@@ -82,6 +89,7 @@ struct StoreSummary {
   uint64_t segments = 0;
   bool has_pending = false;
   PendingTxn pending;
+  std::map<std::string, SelectionInfo> selections;
   double bytes_per_hypersurfel() const {
     return hypersurfels ? static_cast<double>(bytes_on_disk) / hypersurfels : 0.0;
   }
@@ -128,6 +136,12 @@ class Store {
   Status commit_txn();
   // Forgets the pending transaction; its segments are removed.
   Status abort_txn();
+  // At commit, tile `key` consists only of the blocks this transaction wrote for it (an
+  // edit rewrites whole tiles: its old blocks are dropped).
+  Status replace_tile(const TileKey& key);
+  // At commit, the store's named selections become `selections`.
+  Status set_selections(const std::map<std::string, SelectionInfo>& selections);
+  const std::map<std::string, SelectionInfo>& selections() const { return selections_; }
 
  private:
   Store(Env* env, std::string path, OpenMode mode, size_t cache_bytes);
@@ -157,6 +171,11 @@ class Store {
   std::vector<BlockRef> pending_blocks_;       // checkpointed
   std::vector<BlockRef> unsynced_blocks_;      // appended since the last checkpoint
   std::set<uint64_t> pending_segments_;
+  std::set<TileKey> replaced_;               // checkpointed replace_tile() keys
+  std::set<TileKey> unsynced_replaced_;
+  bool pending_has_selections_ = false;
+  std::map<std::string, SelectionInfo> pending_selections_;
+  std::map<std::string, SelectionInfo> selections_;
 
   uint64_t next_segment_ = 1;
   uint64_t next_txn_ = 1;

@@ -29,6 +29,8 @@ std::string summary_json(const StoreSummary& s) {
   j["hypersurfels"] = s.hypersurfels;
   j["bytes_on_disk"] = s.bytes_on_disk;
   j["bytes_per_hypersurfel"] = s.bytes_per_hypersurfel();
+  j["selections"] = nlohmann::json::object();
+  for (const auto& [name, info] : s.selections) j["selections"][name] = {{"bit", info.bit}, {"count", info.count}};
   if (s.has_pending) {
     j["pending"] = {{"kind", s.pending.kind}, {"frames_checkpointed", s.pending.frames_done.size()},
                     {"blocks", s.pending.blocks}};

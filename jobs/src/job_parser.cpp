@@ -7,6 +7,7 @@
 #include <toml++/toml.h>
 
 #include "jobs/job.h"
+#include "ops/select.h"
 #include "store/did_you_mean.h"
 
 namespace hv {
@@ -284,6 +285,38 @@ Status parse_job(const std::string& path, const std::map<std::string, std::strin
       }
     }
     // Step-level semantics that need no store.
+    if (step.op == "ops.select") {
+      SelectMode mode;
+      if (!parse_select_mode(step.text("mode"), &mode)) {
+        return Status::invalid_argument(step.where("mode") + ": must be replace, add, difference or intersection");
+      }
+      const std::string& tool = step.text("tool");
+      auto need = [&](const std::string& opt, bool ok, const std::string& what) {
+        return ok ? Status::ok() : Status::invalid_argument(step.where(opt) + ": " + what);
+      };
+      if (tool == "marquee") {
+        const auto& r = step.vec("rect");
+        HV_RETURN_IF_ERROR(need("rect", r[2] > r[0] && r[3] > r[1], "a marquee needs rect = [x0, y0, x1, y1] with x1 > x0, y1 > y0"));
+      } else if (tool == "lasso") {
+        const auto& p = step.vec("polygon");
+        HV_RETURN_IF_ERROR(need("polygon", p.size() >= 6 && p.size() % 2 == 0, "a lasso needs at least 3 points [x0, y0, x1, y1, x2, y2, ...]"));
+      } else if (tool == "brush") {
+        const auto& p = step.vec("stroke");
+        HV_RETURN_IF_ERROR(need("stroke", p.size() >= 2 && p.size() % 2 == 0, "a brush needs stroke = [x0, y0, ...] (pairs)"));
+        HV_RETURN_IF_ERROR(need("depth", step.text("depth") == "nearest" || step.text("depth") == "median", "must be nearest or median"));
+      } else if (tool == "spheres") {
+        const auto& p = step.vec("spheres");
+        HV_RETURN_IF_ERROR(need("spheres", !p.empty() && p.size() % 4 == 0, "spheres = [x, y, z, frame, ...] (groups of 4)"));
+      } else {
+        return Status::invalid_argument(step.where("tool") + ": must be marquee, lasso, brush or spheres, not '" + tool + "'");
+      }
+      if (tool != "spheres" && step.text("camera").empty()) {
+        return Status::invalid_argument(step.where("camera") + ": a " + tool + " is drawn in a capture camera's view");
+      }
+      HV_RETURN_IF_ERROR(need("radius", step.number("radius") > 0, "must be > 0"));
+      job.steps.push_back(std::move(step));
+      continue;
+    }
     if (step.op == "ops.slice") {
       have_slice = true;
       const std::string& kind = step.text("kind");

@@ -34,6 +34,24 @@ const std::vector<OperatorSpec>& operator_registry() {
            {"from", T::kVector, "[0, 0]", "line: first screen point (column, row)", false, 2},
            {"to", T::kVector, "[0, 0]", "line: second screen point (column, row)", false, 2},
        }},
+      {"ops.select",
+       "Set or combine a named selection with a basic tool (Sect. 4.1): marquee or lasso in a camera's view "
+       "(extruded through the scene, hidden surfaces included), the 3D paintbrush (sphere centres from the "
+       "rendered z-buffer) or explicit spheres. Changes the store; selection steps run first, in order.",
+       {
+           {"name", T::kString, "", "the selection to create or change", true},
+           {"mode", T::kString, "replace", "replace, add, difference or intersection"},
+           {"tool", T::kString, "marquee", "marquee, lasso, brush or spheres"},
+           {"camera", T::kString, "", "marquee/lasso/brush: the capture camera the region is drawn in"},
+           {"frames", T::kVector, "[-1, -1]", "marquee/lasso: first and last frame (-1: the job's)", false, 2},
+           {"rect", T::kVector, "[0, 0, 0, 0]", "marquee: x0, y0, x1, y1 in pixels", false, 4},
+           {"polygon", T::kVector, "[]", "lasso: x0, y0, x1, y1, ... (at least 3 points)"},
+           {"stroke", T::kVector, "[]", "brush: screen points x0, y0, x1, y1, ..."},
+           {"frame", T::kInt, "-1", "brush: the frame the stroke is painted on (-1: the job's first)"},
+           {"radius", T::kDouble, "0.05", "brush/spheres: sphere radius, metres"},
+           {"depth", T::kString, "nearest", "brush: sphere depth from the z-buffer: nearest or median over the footprint"},
+           {"spheres", T::kVector, "[]", "spheres: x, y, z, frame, ... (scene units)"},
+       }},
       {"render.splat",
        "Render the current slice with EWA splatting and boundary matting (Sect. 6) to EXR/PNG frames.",
        {
@@ -61,6 +79,7 @@ const std::vector<OperatorSpec>& operator_registry() {
            {"view_dependent", T::kBool, "true", "time slices with job.capture: weight colours by capture camera "
                                                  "angle (view-dependent texturing)"},
            {"view_sigma", T::kDouble, "10", "view-dependent texturing falloff, degrees"},
+           {"selection", T::kString, "", "render only the samples of this named selection (a cutout)"},
        }},
       {"export.points",
        "Write the current slice as a point cloud: PLY (Blender, CloudCompare), Draco or OpenVDB points (Houdini).",
@@ -68,6 +87,7 @@ const std::vector<OperatorSpec>& operator_registry() {
            {"output", T::kString, "", "output path with extension; {frame} / {frame:04} expand", true},
            {"format", T::kString, "ply", "ply, drc or vdb"},
            {"draco_bits", T::kInt, "16", "drc: position quantisation bits"},
+           {"selection", T::kString, "", "export only the samples of this named selection"},
        }},
   };
   return ops;

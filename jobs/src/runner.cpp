@@ -86,6 +86,7 @@ class Runner {
     const auto start = Clock::now();
     HV_RETURN_IF_ERROR(open_inputs());
     HV_RETURN_IF_ERROR(validate_against_inputs());
+    HV_RETURN_IF_ERROR(run_selections());
     HV_RETURN_IF_ERROR(plan());
     HV_RETURN_IF_ERROR(open_journal());
     HV_RETURN_IF_ERROR(execute());
@@ -137,7 +138,35 @@ class Runner {
   }
 
   Status validate_against_inputs() {
+    std::set<std::string> selections;
+    for (const auto& [name, info] : store_->selections()) selections.insert(name);
     for (const JobStep& step : job_.steps) {
+      if (step.op == "ops.select") {
+        selections.insert(step.text("name"));
+        if (opt_.shards > 1) {
+          return Status::invalid_argument(step.where("name") + ": selection steps change the store, so a sharded "
+                                          "run cannot hold them; run them once unsharded, then shard the rendering");
+        }
+        if (step.text("tool") != "spheres") {
+          HV_RETURN_IF_ERROR(need_camera(step, "camera"));
+          const Camera* c = capture_camera(step.text("camera"));
+          const std::string opt = step.text("tool") == "brush" ? "stroke" : step.text("tool") == "lasso" ? "polygon" : "rect";
+          const auto& pts = step.vec(opt);
+          for (size_t i = 0; i + 1 < pts.size(); i += 2) {
+            if (pts[i] < 0 || pts[i] > c->width - 1 || pts[i + 1] < 0 || pts[i + 1] > c->height - 1) {
+              return Status::invalid_argument(step.where(opt) + ": point (" + std::to_string(pts[i]) + ", " +
+                                              std::to_string(pts[i + 1]) + ") is outside " + c->name + "'s " +
+                                              std::to_string(c->width) + "x" + std::to_string(c->height) + " image");
+            }
+          }
+        }
+        continue;
+      }
+      if ((step.op == "render.splat" || step.op == "export.points") && !step.text("selection").empty() &&
+          !selections.count(step.text("selection"))) {
+        return Status::invalid_argument(step.where("selection") + ": no selection '" + step.text("selection") +
+                                        "' in the store or made by an earlier step");
+      }
       if (step.op == "ops.slice" && step.text("kind") == "line") HV_RETURN_IF_ERROR(need_camera(step, "camera"));
       if (step.op == "render.splat") {
         const std::string& cam = step.text("camera");
@@ -163,6 +192,7 @@ class Runner {
         slice = step.index;
         continue;
       }
+      if (step.op == "ops.select") continue;  // already run
       StepReport sr;
       sr.index = step.index;
       sr.op = step.op;
@@ -217,6 +247,111 @@ class Runner {
     HV_RETURN_IF_ERROR(env->new_writable_file(path, false, &journal_));
     HV_RETURN_IF_ERROR(journal_->append(header + "\n"));
     return journal_->sync();
+  }
+
+  // The 3D paintbrush (Sect. 4.1): each stroke point's sphere centre is the front surface
+  // under it, from the z-buffer of a render of the frame: the nearest depth, or the median,
+  // over the pixels the projected sphere covers.
+  Status brush_dabs(const JobStep& s, std::vector<BrushDab>* dabs) const {
+    const Camera& cam = *capture_camera(s.text("camera"));
+    const int frame = s.integer("frame") >= 0 ? static_cast<int>(s.integer("frame")) : first_;
+    if (!store_->summary().frames.count(frame)) {
+      return Status::invalid_argument(s.where("frame") + ": frame " + std::to_string(frame) + " is not in the store");
+    }
+    std::vector<SliceSample> samples;
+    HV_RETURN_IF_ERROR(read_slice(*store_, Hyperslice::time_range(frame, frame, fps_), 0, &samples, nullptr));
+    Image z;
+    splat_render(samples, cam, SplatOptions{}, &z, nullptr);
+    const double radius = s.number("radius") * store_->options().units_per_metre;
+    const auto& pts = s.vec("stroke");
+    for (size_t i = 0; i + 1 < pts.size(); i += 2) {
+      const int u = static_cast<int>(std::lround(pts[i])), row = static_cast<int>(std::lround(pts[i + 1]));
+      const size_t pix = static_cast<size_t>(row) * cam.width + u;
+      const float z0 = z.z[pix];
+      if (!(z0 > 0) || z.rgba[4 * pix + 3] < 0.5f) {
+        return Status::invalid_argument(s.where("stroke") + ": point (" + std::to_string(u) + ", " +
+                                        std::to_string(row) + ") hits no surface in " + cam.name + " at frame " +
+                                        std::to_string(frame));
+      }
+      const int r_px = std::max(1, static_cast<int>(std::ceil(cam.K(0, 0) * radius / z0)));
+      std::vector<float> zs;
+      for (int y = std::max(0, row - r_px); y <= std::min(cam.height - 1, row + r_px); ++y) {
+        for (int x = std::max(0, u - r_px); x <= std::min(cam.width - 1, u + r_px); ++x) {
+          const float v = z.z[static_cast<size_t>(y) * cam.width + x];
+          if (v > 0 && (x - u) * (x - u) + (y - row) * (y - row) <= r_px * r_px) zs.push_back(v);
+        }
+      }
+      float depth = *std::min_element(zs.begin(), zs.end());
+      if (s.text("depth") == "median") {
+        std::nth_element(zs.begin(), zs.begin() + zs.size() / 2, zs.end());
+        depth = zs[zs.size() / 2];
+      }
+      // The pixel's ray has camera z = 1, so depth z is the point z * ray + c.
+      const Eigen::Vector3d centre = cam.centre() + depth * cam.ray(u, cam.v_of_row(row));
+      dabs->push_back(BrushDab{centre, frame});
+    }
+    return Status::ok();
+  }
+
+  Status run_selections() {
+    bool any = false;
+    for (const JobStep& s : job_.steps) any |= s.op == "ops.select";
+    if (!any) return Status::ok();
+    for (const JobStep& s : job_.steps) {
+      if (s.op != "ops.select") continue;
+      const std::string& tool = s.text("tool");
+      std::unique_ptr<Region> region;
+      if (tool == "marquee" || tool == "lasso") {
+        const Camera& cam = *capture_camera(s.text("camera"));
+        const auto& fr = s.vec("frames");
+        const int a = fr[0] >= 0 ? static_cast<int>(fr[0]) : first_, b = fr[1] >= 0 ? static_cast<int>(fr[1]) : last_;
+        std::vector<Eigen::Vector2d> poly;
+        if (tool == "marquee") {
+          const auto& r = s.vec("rect");
+          poly = {{r[0], r[1]}, {r[2], r[1]}, {r[2], r[3]}, {r[0], r[3]}};
+        } else {
+          const auto& p = s.vec("polygon");
+          for (size_t i = 0; i + 1 < p.size(); i += 2) poly.emplace_back(p[i], p[i + 1]);
+        }
+        region = std::make_unique<ScreenRegion>(cam, poly, a, b, fps_);
+      } else {
+        std::vector<BrushDab> dabs;
+        if (tool == "brush") {
+          HV_RETURN_IF_ERROR(brush_dabs(s, &dabs));
+        } else {
+          const auto& p = s.vec("spheres");
+          for (size_t i = 0; i + 3 < p.size(); i += 4) {
+            dabs.push_back(BrushDab{Eigen::Vector3d(p[i], p[i + 1], p[i + 2]), static_cast<int>(std::lround(p[i + 3]))});
+          }
+        }
+        region = std::make_unique<SphereRegion>(dabs, s.number("radius") * store_->options().units_per_metre, fps_);
+      }
+      SelectMode mode;
+      parse_select_mode(s.text("mode"), &mode);
+      // The store is reopened as its writer for the edit, then read-only again.
+      store_.reset();
+      std::unique_ptr<Store> writer;
+      Status st = Store::open(Env::posix(), job_.store, OpenMode::kWriter, cache_bytes_, &writer);
+      SelectStats stats;
+      if (st.is_ok()) st = apply_selection(writer.get(), s.text("name"), *region, mode, &stats);
+      writer.reset();
+      HV_RETURN_IF_ERROR(Store::open(Env::posix(), job_.store, OpenMode::kReadOnly, cache_bytes_, &store_));
+      if (!st.is_ok()) return st.with_context(s.where("name"));
+      StepReport sr;
+      sr.index = s.index;
+      sr.op = s.op;
+      sr.units = 1;
+      sr.samples = stats.selected;
+      sr.tiles_read = stats.tiles_visited;
+      report_->steps.push_back(sr);
+    }
+    return Status::ok();
+  }
+
+  uint32_t mask_of(const JobStep& s) const {
+    uint32_t mask = 0;
+    if (!s.text("selection").empty()) selection_mask(*store_, s.text("selection"), &mask);
+    return mask;
   }
 
   Hyperslice slice_for(const JobStep& s, int frame) const {
@@ -329,7 +464,7 @@ class Runner {
     const Hyperslice slice = slice_for(job_.steps[u->slice], u->frame);
     std::vector<SliceSample> samples;
     SliceStats ss;
-    u->status = read_slice(*store_, slice, 0, &samples, &ss);
+    u->status = read_slice(*store_, slice, mask_of(step), &samples, &ss);
     if (!u->status.is_ok()) return;
     u->samples = samples.size();
     u->tiles_read = ss.tiles_read;
@@ -500,7 +635,7 @@ class Runner {
     return Status::ok();
   }
 
-  int slice_of(int step) const {
+  int slice_of(int step) const {  // the ops.slice step in force at `step`
     int slice = 0;
     for (const JobStep& s : job_.steps) {
       if (s.index >= step) break;

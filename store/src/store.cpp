@@ -51,6 +51,26 @@ BlockRef block_from_json(const json& j) {
   return b;
 }
 
+json selections_to_json(const std::map<std::string, SelectionInfo>& m) {
+  json j = json::object();
+  for (const auto& [name, info] : m) j[name] = json::array({info.bit, info.count});
+  return j;
+}
+
+std::map<std::string, SelectionInfo> selections_from_json(const json& j) {
+  std::map<std::string, SelectionInfo> m;
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    m[it.key()] = SelectionInfo{it.value().at(0).get<int>(), it.value().at(1).get<uint64_t>()};
+  }
+  return m;
+}
+
+json keys_to_json(const std::set<TileKey>& keys) {
+  json j = json::array();
+  for (const TileKey& k : keys) j.push_back(json::array({k.x, k.y, k.z, k.t}));
+  return j;
+}
+
 bool block_order(const BlockRef& a, const BlockRef& b) {
   return a.segment != b.segment ? a.segment < b.segment : a.offset < b.offset;
 }
@@ -144,6 +164,9 @@ Status Store::load() {
   struct OpenTxn {
     PendingTxn info;
     std::vector<BlockRef> blocks;
+    std::set<TileKey> replaced;
+    bool has_selections = false;
+    std::map<std::string, SelectionInfo> selections;
   };
   std::map<uint64_t, OpenTxn> open;
   bool have_header = false;
@@ -202,9 +225,21 @@ Status Store::load() {
         }
         for (const json& f : rec.at("frames")) it->second.info.frames_done.insert(f.get<int32_t>());
         it->second.info.progress = rec.at("progress").get<std::string>();
+        if (rec.contains("replaced")) {
+          for (const json& k : rec.at("replaced")) {
+            it->second.replaced.insert(TileKey{k.at(0).get<int32_t>(), k.at(1).get<int32_t>(),
+                                               k.at(2).get<int32_t>(), k.at(3).get<int32_t>()});
+          }
+        }
+        if (rec.contains("selections")) {
+          it->second.has_selections = true;
+          it->second.selections = selections_from_json(rec.at("selections"));
+        }
       } else if (type == "txn_commit") {
         auto it = open.find(rec.at("txn").get<uint64_t>());
         if (it == open.end()) return Status::corruption(mpath + ": commit of unknown txn");
+        for (const TileKey& k : it->second.replaced) tiles_.erase(k);
+        if (it->second.has_selections) selections_ = it->second.selections;
         for (const BlockRef& b : it->second.blocks) {
           TileMeta& m = tiles_[b.key];
           m.blocks.push_back(b);
@@ -235,6 +270,9 @@ Status Store::load() {
     pending_->blocks = t.blocks.size();
     pending_blocks_ = std::move(t.blocks);
     for (const BlockRef& b : pending_blocks_) pending_segments_.insert(b.segment);
+    replaced_ = t.replaced;
+    pending_has_selections_ = t.has_selections;
+    pending_selections_ = t.selections;
   }
   return Status::ok();
 }
@@ -261,7 +299,7 @@ Status Store::rewrite_manifest() {
                  {"zstd_level", options_.zstd_level},
                  {"next_segment", next_segment_}};
   data += frame_record(header.dump());
-  if (!tiles_.empty() || !frames_.empty()) {
+  if (!tiles_.empty() || !frames_.empty() || !selections_.empty()) {
     std::vector<BlockRef> all;
     for (const auto& [key, meta] : tiles_) all.insert(all.end(), meta.blocks.begin(), meta.blocks.end());
     std::sort(all.begin(), all.end(), block_order);
@@ -269,7 +307,8 @@ Status Store::rewrite_manifest() {
     for (const BlockRef& b : all) blocks.push_back(block_to_json(b));
     data += frame_record(json{{"type", "txn_begin"}, {"txn", 0}, {"kind", "snapshot"}, {"meta", ""}}.dump());
     data += frame_record(json{{"type", "checkpoint"}, {"txn", 0}, {"blocks", blocks},
-                              {"frames", frames_}, {"progress", ""}}.dump());
+                              {"frames", frames_}, {"progress", ""},
+                              {"selections", selections_to_json(selections_)}}.dump());
     data += frame_record(json{{"type", "txn_commit"}, {"txn", 0}}.dump());
   }
   if (pending_) {
@@ -277,8 +316,11 @@ Status Store::rewrite_manifest() {
     for (const BlockRef& b : pending_blocks_) blocks.push_back(block_to_json(b));
     data += frame_record(json{{"type", "txn_begin"}, {"txn", pending_->id}, {"kind", pending_->kind},
                               {"meta", pending_->meta}}.dump());
-    data += frame_record(json{{"type", "checkpoint"}, {"txn", pending_->id}, {"blocks", blocks},
-                              {"frames", pending_->frames_done}, {"progress", pending_->progress}}.dump());
+    json cp = {{"type", "checkpoint"}, {"txn", pending_->id}, {"blocks", blocks},
+               {"frames", pending_->frames_done}, {"progress", pending_->progress},
+               {"replaced", keys_to_json(replaced_)}};
+    if (pending_has_selections_) cp["selections"] = selections_to_json(pending_selections_);
+    data += frame_record(cp.dump());
   }
   const std::string mpath = manifest_path(new_id);
   std::unique_ptr<WritableFile> f;
@@ -298,6 +340,11 @@ Status Store::rewrite_manifest() {
 }
 
 Status Store::remove_unreferenced_files() {
+  // Segments whose every block was replaced by a later edit are no longer live.
+  live_segments_.clear();
+  for (const auto& [k, m] : tiles_) {
+    for (const BlockRef& b : m.blocks) live_segments_.insert(b.segment);
+  }
   std::vector<std::string> names;
   HV_RETURN_IF_ERROR(env_->list_dir(path_, &names));
   for (const std::string& n : names) {
@@ -385,9 +432,13 @@ Status Store::checkpoint(const std::vector<int32_t>& frames, const std::string& 
   HV_RETURN_IF_ERROR(close_segment());
   json blocks = json::array();
   for (const BlockRef& b : unsynced_blocks_) blocks.push_back(block_to_json(b));
-  HV_RETURN_IF_ERROR(append_record(json{{"type", "checkpoint"}, {"txn", pending_->id},
-                                        {"blocks", blocks}, {"frames", frames},
-                                        {"progress", progress}}.dump()));
+  json cp = {{"type", "checkpoint"}, {"txn", pending_->id}, {"blocks", blocks}, {"frames", frames},
+             {"progress", progress}};
+  if (!unsynced_replaced_.empty()) cp["replaced"] = keys_to_json(unsynced_replaced_);
+  if (pending_has_selections_) cp["selections"] = selections_to_json(pending_selections_);
+  HV_RETURN_IF_ERROR(append_record(cp.dump()));
+  replaced_.insert(unsynced_replaced_.begin(), unsynced_replaced_.end());
+  unsynced_replaced_.clear();
   pending_blocks_.insert(pending_blocks_.end(), unsynced_blocks_.begin(), unsynced_blocks_.end());
   pending_->blocks += unsynced_blocks_.size();
   unsynced_blocks_.clear();
@@ -398,8 +449,15 @@ Status Store::checkpoint(const std::vector<int32_t>& frames, const std::string& 
 
 Status Store::commit_txn() {
   if (!pending_) return Status::invalid_argument(path_ + ": commit outside a transaction");
-  if (segment_ || !unsynced_blocks_.empty()) HV_RETURN_IF_ERROR(checkpoint({}, pending_->progress));
+  if (segment_ || !unsynced_blocks_.empty() || !unsynced_replaced_.empty() || pending_has_selections_) {
+    HV_RETURN_IF_ERROR(checkpoint({}, pending_->progress));
+  }
   HV_RETURN_IF_ERROR(append_record(json{{"type", "txn_commit"}, {"txn", pending_->id}}.dump()));
+  for (const TileKey& k : replaced_) {
+    tiles_.erase(k);
+    cache_->erase(k);
+  }
+  if (pending_has_selections_) selections_ = pending_selections_;
   for (const BlockRef& b : pending_blocks_) {
     TileMeta& m = tiles_[b.key];
     m.blocks.push_back(b);
@@ -414,6 +472,22 @@ Status Store::commit_txn() {
   pending_.reset();
   pending_blocks_.clear();
   pending_segments_.clear();
+  replaced_.clear();
+  pending_has_selections_ = false;
+  pending_selections_.clear();
+  return Status::ok();
+}
+
+Status Store::replace_tile(const TileKey& key) {
+  if (!pending_) return Status::invalid_argument(path_ + ": replace_tile outside a transaction");
+  if (!replaced_.count(key)) unsynced_replaced_.insert(key);
+  return Status::ok();
+}
+
+Status Store::set_selections(const std::map<std::string, SelectionInfo>& selections) {
+  if (!pending_) return Status::invalid_argument(path_ + ": set_selections outside a transaction");
+  pending_has_selections_ = true;
+  pending_selections_ = selections;
   return Status::ok();
 }
 
@@ -429,6 +503,10 @@ Status Store::abort_txn() {
   pending_blocks_.clear();
   unsynced_blocks_.clear();
   pending_segments_.clear();
+  replaced_.clear();
+  unsynced_replaced_.clear();
+  pending_has_selections_ = false;
+  pending_selections_.clear();
   return Status::ok();
 }
 
@@ -501,6 +579,7 @@ StoreSummary Store::summary() const {
     s.has_pending = true;
     s.pending = *pending_;
   }
+  s.selections = selections_;
   return s;
 }
 

@@ -68,6 +68,9 @@ std::string StoreSummary::to_string() const {
     << "hypersurfels:    " << hypersurfels << "\n"
     << "bytes on disk:   " << bytes_on_disk << "\n"
     << "bytes/surfel:    " << bytes_per_hypersurfel() << "\n";
+  for (const auto& [name, info] : selections) {
+    o << "selection:       " << name << " (bit " << info.bit << "): " << info.count << " hypersurfels\n";
+  }
   if (has_pending) {
     o << "pending:         unfinished '" << pending.kind << "' (" << pending.frames_done.size()
       << " frames checkpointed, invisible until finished; resume with --resume)\n";

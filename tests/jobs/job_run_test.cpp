@@ -12,6 +12,7 @@
 
 #include <OpenImageIO/imageio.h>
 
+#include "ops/ops.h"
 #include "tests/support/synth_store.h"
 
 namespace hv {
@@ -206,6 +207,107 @@ TEST(JobRun, AMatrixCameraEqualsTheCaptureCameraItCopies) {
   double sum = 0;
   for (size_t i = 0; i < pa.size(); ++i) sum += std::abs(int(pa[i]) - int(pb[i]));
   EXPECT_LT(sum / pa.size(), 3.0);
+}
+
+}  // namespace
+}  // namespace hv
+
+namespace hv {
+namespace {
+
+// The 3D paintbrush through a job: the sphere centre comes from the rendered z-buffer
+// under the stroke, so brushing the figure selects (almost only) the figure; a cutout
+// render then shows nothing else.
+TEST(JobSelect, BrushOnTheFigureSelectsTheFigureAndTheCutoutShowsOnlyIt) {
+  test::ScratchDir d("jobbrush");
+  fs::copy(synth().store, d / "store", fs::copy_options::recursive);
+  // A pixel of cam0 at frame 4 that sees the figure's middle (from the ground-truth ids).
+  FrameImages img;
+  ASSERT_TRUE(load_camera_frame(synth().capture, 0, 4, &img).is_ok());
+  double su = 0, sv = 0;
+  size_t n = 0;
+  for (size_t i = 0; i < img.ids.size(); ++i) {
+    if (img.ids[i] == kSynthFigure) {
+      su += i % img.width;
+      sv += i / img.width;
+      ++n;
+    }
+  }
+  ASSERT_GT(n, 20u);
+  const int u = static_cast<int>(su / n), v = static_cast<int>(sv / n);
+  ASSERT_EQ(img.ids[static_cast<size_t>(v) * img.width + u], kSynthFigure) << "the blob's centre is on the figure";
+  for (const char* depth : {"nearest", "median"}) {
+    const std::string job = d / (std::string(depth) + ".toml");
+    test::write_text(job, "[job]\nstore = \"" + d / "store" + "\"\ncapture = \"" + synth().capture.path +
+                              "\"\nframes = [4, 4]\n\n[[step]]\nop = \"ops.select\"\nname = \"fig\"\ntool = \"brush\"\n"
+                              "camera = \"cam0\"\nframe = 4\nradius = 0.15\ndepth = \"" + depth + "\"\nstroke = [" +
+                              std::to_string(u) + ", " + std::to_string(v) + "]\n\n[[step]]\nop = \"ops.slice\"\n\n"
+                              "[[step]]\nop = \"render.splat\"\ncamera = \"cam0\"\nselection = \"fig\"\nexr = false\n"
+                              "output = \"" + d / ("cut-" + std::string(depth)) + "\"\n");
+    test::RunResult r = test::run_hv("run -q " + job);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    std::unique_ptr<Store> s;
+    ASSERT_TRUE(Store::open(Env::posix(), d / "store", OpenMode::kReadOnly, 64 << 20, &s).is_ok());
+    uint32_t mask = 0;
+    ASSERT_TRUE(selection_mask(*s, "fig", &mask).is_ok());
+    std::vector<Hypersurfel> f4;
+    ASSERT_TRUE(read_slice_surfels(*s, Hyperslice::time_range(4, 4, 25), &f4, nullptr).is_ok());
+    size_t sel = 0, fig = 0;
+    for (const Hypersurfel& h : f4) {
+      if (!(h.selection & mask)) continue;
+      ++sel;
+      fig += h.label == kSynthFigure;
+    }
+    std::printf("[ figures  ] brush (%s depth): %zu samples selected, %.1f%% on the figure\n", depth, sel, 100.0 * fig / sel);
+    EXPECT_GT(sel, 30u);
+    EXPECT_GT(double(fig) / sel, 0.9);
+    auto in = OIIO::ImageInput::open(d / ("cut-" + std::string(depth) + ".png"));
+    ASSERT_TRUE(in);
+    std::vector<uint8_t> px(in->spec().image_pixels() * 4);
+    ASSERT_TRUE(in->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, px.data()));
+    size_t opaque = 0;
+    for (size_t i = 0; i < px.size() / 4; ++i) opaque += px[4 * i + 3] > 128;
+    EXPECT_GT(opaque, 10u) << "the cutout shows the brushed part";
+    EXPECT_LT(opaque, n) << "and not more than the figure covers";
+  }
+}
+
+TEST(JobSelect, BadStrokesAndSelectionsAreNamed) {
+  test::ScratchDir d("jobselbad");
+  fs::copy(synth().store, d / "store", fs::copy_options::recursive);
+  const std::string job = d / "j.toml";
+  // A copy of the capture whose cam0 looks straight up from 10 m: its strokes hit nothing.
+  std::string cap = test::read_text(synth().capture.path);
+  const size_t w2c = cap.find("world_to_camera = ");
+  cap.replace(w2c, cap.find('\n', w2c) - w2c,
+              "world_to_camera = [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0], [0.0, 1.0, 0.0, -10.0]]");
+  test::write_text(d / "sky.toml", cap);
+  auto run = [&](const std::string& select, const std::string& render_sel, std::string capture = "") {
+    if (capture.empty()) capture = synth().capture.path;
+    test::write_text(job, "[job]\nstore = \"" + d / "store" + "\"\ncapture = \"" + capture +
+                              "\"\n\n" + select + "\n[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\n"
+                              "camera = \"cam0\"\n" + render_sel + "output = \"" + d / "o-{frame}" + "\"\n");
+    return test::run_hv("run -q " + job);
+  };
+  auto r = run("[[step]]\nop = \"ops.select\"\nname = \"a\"\ntool = \"brush\"\ncamera = \"cam0\"\nstroke = [500, 10]\n", "");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("option 'stroke': point (500.000000, 10.000000) is outside cam0"), std::string::npos) << r.output;
+  r = run("[[step]]\nop = \"ops.select\"\nname = \"a\"\ntool = \"brush\"\ncamera = \"cam0\"\nframe = 0\nstroke = [40, 30]\n", "",
+          d / "sky.toml");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("hits no surface"), std::string::npos) << r.output;
+  r = run("[[step]]\nop = \"ops.select\"\nname = \"a\"\ntool = \"brush\"\ncamera = \"cam0\"\nframe = 50\nstroke = [5, 5]\n", "");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("option 'frame': frame 50 is not in the store"), std::string::npos) << r.output;
+  r = run("[[step]]\nop = \"ops.select\"\nname = \"a\"\ntool = \"lasso\"\ncamera = \"cam0\"\npolygon = [1, 1, 5, 5]\n", "");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("at least 3 points"), std::string::npos) << r.output;
+  r = run("", "selection = \"ghost\"\n");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("no selection 'ghost'"), std::string::npos) << r.output;
+  std::unique_ptr<Store> s;
+  ASSERT_TRUE(Store::open(Env::posix(), d / "store", OpenMode::kReadOnly, 1 << 20, &s).is_ok());
+  EXPECT_TRUE(s->selections().empty()) << "failed selection steps leave no selection behind";
 }
 
 }  // namespace

@@ -1,0 +1,82 @@
+#pragma once
+// Selection (paper Sect. 4.1): named selections stored with the hypervolume as one bit of
+// Hypersurfel::selection each, changed by region tools and combined with modes.
+//
+// Tools are predicates over samples: a screen region (marquee rectangle or lasso polygon)
+// of a camera extruded through the slice, hidden surfaces included; or spheres (the 3D
+// paintbrush, with centres already resolved to 3D; jobs/ resolves screen strokes through a
+// rendered z-buffer). apply_selection() rewrites, inside one store transaction, every tile
+// whose bits change: a failed or killed run leaves the selection as it was.
+// Thread-safety: apply_selection() needs the store's single writer.
+
+#include <Eigen/Core>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "store/camera.h"
+#include "store/store.h"
+
+namespace hv {
+
+enum class SelectMode { kReplace, kAdd, kDifference, kIntersection };
+bool parse_select_mode(const std::string& name, SelectMode* out);
+
+// Which samples a tool marks (before the mode combines them with the old selection).
+class Region {
+ public:
+  virtual ~Region() = default;
+  virtual bool contains(const Hypersurfel& s) const = 0;
+  virtual bool may_touch(const Bounds4& b) const = 0;  // conservative tile culling
+};
+
+// A marquee (4 corners) or lasso (any simple polygon) in the image of `camera`, in pixel
+// coordinates (column, row from the top), for samples with frame in [first, last].
+class ScreenRegion : public Region {
+ public:
+  ScreenRegion(Camera camera, std::vector<Eigen::Vector2d> polygon, int first_frame, int last_frame, double fps);
+  static ScreenRegion marquee(const Camera& camera, double x0, double y0, double x1, double y1, int first,
+                              int last, double fps);
+  bool contains(const Hypersurfel& s) const override;
+  bool may_touch(const Bounds4& b) const override;
+
+ private:
+  Camera camera_;
+  std::vector<Eigen::Vector2d> polygon_;
+  double t0_, t1_;
+};
+
+// 3D paintbrush: spheres of a radius around centres at given frames.
+struct BrushDab {
+  Eigen::Vector3d centre;
+  int frame = 0;
+};
+class SphereRegion : public Region {
+ public:
+  SphereRegion(std::vector<BrushDab> dabs, double radius, double fps);
+  bool contains(const Hypersurfel& s) const override;
+  bool may_touch(const Bounds4& b) const override;
+  const std::vector<BrushDab>& dabs() const { return dabs_; }
+  double radius() const { return radius_; }
+
+ private:
+  std::vector<BrushDab> dabs_;
+  double radius_, fps_;
+};
+
+struct SelectStats {
+  uint64_t tiles_visited = 0;
+  uint64_t tiles_rewritten = 0;
+  uint64_t samples_in_region = 0;
+  uint64_t selected = 0;  // samples with the bit set afterwards
+};
+
+// Sets or combines the named selection (created with the next free bit if new; at most
+// 32). Kd-tree range queries (nanoflann) find the samples of each brush dab in a tile.
+Status apply_selection(Store* store, const std::string& name, const Region& region, SelectMode mode,
+                       SelectStats* stats);
+
+// The bit mask of a named selection; InvalidArgument naming the known ones if absent.
+Status selection_mask(const Store& store, const std::string& name, uint32_t* mask);
+
+}  // namespace hv

@@ -1,0 +1,185 @@
+#include "ops/select.h"
+
+#include <algorithm>
+#include <cmath>
+#include <nanoflann.hpp>
+
+namespace hv {
+namespace {
+
+// Even-odd rule point-in-polygon.
+bool inside(const std::vector<Eigen::Vector2d>& poly, double x, double y) {
+  bool in = false;
+  for (size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
+    const Eigen::Vector2d& a = poly[i];
+    const Eigen::Vector2d& b = poly[j];
+    if ((a.y() > y) != (b.y() > y) && x < (b.x() - a.x()) * (y - a.y()) / (b.y() - a.y()) + a.x()) in = !in;
+  }
+  return in;
+}
+
+struct TileCloud {
+  const std::vector<Hypersurfel>& s;
+  size_t kdtree_get_point_count() const { return s.size(); }
+  float kdtree_get_pt(size_t i, size_t d) const { return s[i].position[d]; }
+  template <class B>
+  bool kdtree_get_bbox(B&) const { return false; }
+};
+using TileTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, TileCloud>, TileCloud, 3, uint32_t>;
+
+}  // namespace
+
+bool parse_select_mode(const std::string& name, SelectMode* out) {
+  if (name == "replace") *out = SelectMode::kReplace;
+  else if (name == "add") *out = SelectMode::kAdd;
+  else if (name == "difference") *out = SelectMode::kDifference;
+  else if (name == "intersection") *out = SelectMode::kIntersection;
+  else return false;
+  return true;
+}
+
+ScreenRegion::ScreenRegion(Camera camera, std::vector<Eigen::Vector2d> polygon, int first, int last, double fps)
+    : camera_(std::move(camera)), polygon_(std::move(polygon)), t0_((first - 0.5) / fps), t1_((last + 0.5) / fps) {}
+
+ScreenRegion ScreenRegion::marquee(const Camera& camera, double x0, double y0, double x1, double y1, int first,
+                                   int last, double fps) {
+  return ScreenRegion(camera, {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}}, first, last, fps);
+}
+
+bool ScreenRegion::contains(const Hypersurfel& s) const {
+  if (s.t < t0_ || s.t > t1_) return false;
+  double u, v, z;
+  // Extruded through the camera: every depth along the region's rays, hidden ones too.
+  if (!camera_.project(Eigen::Vector3d(s.position[0], s.position[1], s.position[2]), &u, &v, &z)) return false;
+  return inside(polygon_, u, camera_.row_of_v(v));
+}
+
+bool ScreenRegion::may_touch(const Bounds4& b) const { return !(b.hi[3] < t0_ || b.lo[3] > t1_); }
+
+SphereRegion::SphereRegion(std::vector<BrushDab> dabs, double radius, double fps)
+    : dabs_(std::move(dabs)), radius_(radius), fps_(fps) {}
+
+bool SphereRegion::contains(const Hypersurfel& s) const {
+  const int frame = static_cast<int>(std::lround(s.t * fps_));
+  const Eigen::Vector3d p(s.position[0], s.position[1], s.position[2]);
+  for (const BrushDab& d : dabs_) {
+    if (d.frame == frame && (p - d.centre).squaredNorm() <= radius_ * radius_) return true;
+  }
+  return false;
+}
+
+bool SphereRegion::may_touch(const Bounds4& b) const {
+  for (const BrushDab& d : dabs_) {
+    const double t = d.frame / fps_;
+    if (t < b.lo[3] - 0.5 / fps_ || t > b.hi[3] + 0.5 / fps_) continue;
+    double dist2 = 0;  // sphere-box distance
+    for (int i = 0; i < 3; ++i) {
+      const double c = std::clamp(d.centre[i], static_cast<double>(b.lo[i]), static_cast<double>(b.hi[i]));
+      dist2 += (c - d.centre[i]) * (c - d.centre[i]);
+    }
+    if (dist2 <= radius_ * radius_) return true;
+  }
+  return false;
+}
+
+Status selection_mask(const Store& store, const std::string& name, uint32_t* mask) {
+  auto it = store.selections().find(name);
+  if (it == store.selections().end()) {
+    std::string known;
+    for (const auto& [n, info] : store.selections()) known += (known.empty() ? "" : ", ") + n;
+    return Status::invalid_argument("no selection '" + name + "' in " + store.path() +
+                                    (known.empty() ? " (it has none)" : " (it has " + known + ")"));
+  }
+  *mask = 1u << it->second.bit;
+  return Status::ok();
+}
+
+Status apply_selection(Store* store, const std::string& name, const Region& region, SelectMode mode,
+                       SelectStats* stats) {
+  std::map<std::string, SelectionInfo> sel = store->selections();
+  if (!sel.count(name)) {
+    uint32_t used = 0;
+    for (const auto& [n, info] : sel) used |= 1u << info.bit;
+    int bit = 0;
+    while (bit < 32 && (used >> bit & 1u)) ++bit;
+    if (bit == 32) return Status::invalid_argument("selection '" + name + "': all 32 selection bits are in use");
+    sel[name] = SelectionInfo{bit, 0};
+  }
+  const uint32_t mask = 1u << sel[name].bit;
+  const SphereRegion* spheres = dynamic_cast<const SphereRegion*>(&region);
+  HV_RETURN_IF_ERROR(store->begin_txn("select", "{\"selection\":\"" + name + "\"}"));
+  SelectStats st;
+  int64_t delta = 0;
+  const bool touches_outside = mode == SelectMode::kReplace || mode == SelectMode::kIntersection;
+  for (const TileKey& k : store->tile_keys()) {
+    const TileMeta* meta = store->tile_meta(k);
+    if (!touches_outside && !region.may_touch(meta->bounds)) continue;
+    TileCache::Handle h;
+    HV_RETURN_IF_ERROR(store->read_tile(k, &h));
+    ++st.tiles_visited;
+    const std::vector<Hypersurfel>& in = h.tile().surfels;
+    std::vector<uint8_t> hit(in.size(), 0);
+    if (region.may_touch(meta->bounds)) {
+      if (spheres) {
+        // The brush: kd-tree radius queries around every dab centre (Sect. 4.1, 6).
+        TileCloud cloud{in};
+        TileTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+        tree.buildIndex();
+        std::vector<std::pair<uint32_t, float>> found;
+        nanoflann::SearchParams params;
+        params.sorted = false;
+        const double fps = store->options().grid.fps;
+        const float r2 = static_cast<float>(spheres->radius() * spheres->radius());
+        for (const BrushDab& d : spheres->dabs()) {
+          const float c[3] = {static_cast<float>(d.centre.x()), static_cast<float>(d.centre.y()),
+                              static_cast<float>(d.centre.z())};
+          found.clear();
+          tree.radiusSearch(c, r2, found, params);
+          for (const auto& [i, dist2] : found) {
+            if (std::lround(in[i].t * fps) == d.frame) hit[i] = 1;
+          }
+        }
+      } else {
+        for (size_t i = 0; i < in.size(); ++i) hit[i] = region.contains(in[i]) ? 1 : 0;
+      }
+    }
+    std::vector<Hypersurfel> out(in);
+    bool changed = false;
+    for (size_t i = 0; i < out.size(); ++i) {
+      const bool was = (out[i].selection & mask) != 0;
+      bool now = was;
+      switch (mode) {
+        case SelectMode::kReplace: now = hit[i]; break;
+        case SelectMode::kAdd: now = was || hit[i]; break;
+        case SelectMode::kDifference: now = was && !hit[i]; break;
+        case SelectMode::kIntersection: now = was && hit[i]; break;
+      }
+      st.samples_in_region += hit[i];
+      if (now != was) {
+        changed = true;
+        out[i].selection ^= mask;
+        delta += now ? 1 : -1;
+      }
+    }
+    if (!changed) continue;
+    // Rewrite the tile as one block per frame, as ingest lays it out.
+    HV_RETURN_IF_ERROR(store->replace_tile(k));
+    const Grid& g = store->options().grid;
+    for (size_t a = 0; a < out.size();) {
+      size_t b = a;
+      while (b < out.size() && out[b].t == out[a].t) ++b;
+      HV_RETURN_IF_ERROR(store->append_block(
+          encode_tile_block(g, store->options().codec, store->options().zstd_level, k, out.data() + a, b - a)));
+      a = b;
+    }
+    ++st.tiles_rewritten;
+  }
+  sel[name].count = static_cast<uint64_t>(static_cast<int64_t>(sel[name].count) + delta);
+  st.selected = sel[name].count;
+  HV_RETURN_IF_ERROR(store->set_selections(sel));
+  HV_RETURN_IF_ERROR(store->commit_txn());
+  if (stats) *stats = st;
+  return Status::ok();
+}
+
+}  // namespace hv
