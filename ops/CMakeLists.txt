@@ -2,6 +2,8 @@
 add_library(hv_ops
   src/slice.cpp
   src/slice_reader.cpp
-  src/select.cpp)
+  src/select.cpp
+  src/gmm.cpp
+  src/graphcut.cpp)
 target_include_directories(hv_ops PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(hv_ops PUBLIC hv_store hv_warnings PRIVATE nanoflann::nanoflann)
+target_link_libraries(hv_ops PUBLIC hv_store hv_warnings PRIVATE nanoflann::nanoflann PkgConfig::MAXFLOW)

@@ -2,6 +2,7 @@
 // ops/: operators over the video hypervolume. The stage's public header.
 // Slicing (Sect. 3) and the basic selection tools (Sect. 4.1) now; graph-cut object
 // selection (Sect. 4.2-4.4) and editing (Sect. 5) to come.
+#include "ops/graphcut.h"
 #include "ops/select.h"
 #include "ops/slice.h"
 #include "ops/slice_reader.h"

@@ -46,6 +46,30 @@ class ScreenRegion : public Region {
   double t0_, t1_;
 };
 
+// An axis-aligned box of space over a frame range (a region of interest).
+class BoxRegion : public Region {
+ public:
+  BoxRegion(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, int first_frame, int last_frame, double fps)
+      : lo_(lo), hi_(hi), t0_((first_frame - 0.5) / fps), t1_((last_frame + 0.5) / fps) {}
+  bool contains(const Hypersurfel& s) const override {
+    if (s.t < t0_ || s.t > t1_) return false;
+    for (int i = 0; i < 3; ++i) {
+      if (s.position[i] < lo_[i] || s.position[i] > hi_[i]) return false;
+    }
+    return true;
+  }
+  bool may_touch(const Bounds4& b) const override {
+    for (int i = 0; i < 3; ++i) {
+      if (b.hi[i] < lo_[i] || b.lo[i] > hi_[i]) return false;
+    }
+    return !(b.hi[3] < t0_ || b.lo[3] > t1_);
+  }
+
+ private:
+  Eigen::Vector3d lo_, hi_;
+  double t0_, t1_;
+};
+
 // 3D paintbrush: spheres of a radius around centres at given frames.
 struct BrushDab {
   Eigen::Vector3d centre;

@@ -42,6 +42,7 @@ gtest_discover_tests(hv_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 add_executable(hv_render_tests
   ops/slice_test.cpp
   ops/select_test.cpp
+  ops/graphcut_test.cpp
   render/splat_test.cpp
   render/export_test.cpp
   render/camera_path_test.cpp

@@ -1,0 +1,73 @@
+#pragma once
+// 4D graph-cut object selection (paper Sect. 4.2-4.4).
+//
+// Nodes are the samples inside a region of interest (green paint) over a frame range.
+// Samples inside the object strokes (S, red) or background strokes (N, blue) are hard
+// constraints. Intra-frame arcs join each node to its k nearest neighbours within r_I in
+// the same frame; inter-frame arcs to its k/2 nearest within r_T in the next frame; a pair
+// whose colour or normal difference exceeds the threshold gets no arc. The energy is
+// Eq. (4): data terms from two K-component colour GMMs fitted to the S and N samples
+// (Eq. 5, normalised as in the table of Sect. 4.4) plus lambda_I / lambda_T times the
+// smoothness term of Eq. (6) on the arcs. It is minimised exactly with Boykov-Kolmogorov
+// max-flow (libmaxflow).
+//
+// The colour difference of two samples is the mean absolute difference of their RGB in
+// [0, 1]; the normal difference (1 - n_i . n_j) / 2: both in [0, 1] (0.1 is about 37
+// degrees between normals).
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "ops/select.h"
+#include "store/store.h"
+
+namespace hv {
+
+struct GraphCutOptions {
+  double r_intra = 0.02;  // metres (scaled by the store's units_per_metre)
+  double r_inter = 0.04;
+  int k = 8;
+  double max_colour_diff = 0.1;
+  double max_normal_diff = 0.1;
+  double eta_c = 0.08;
+  double eta_n = 0.12;
+  double lambda_intra = 1.0;
+  double lambda_inter = 1.0;
+  int gmm_components = 5;
+  int first_frame = 0, last_frame = 0;
+};
+
+struct GraphCutStats {
+  uint64_t nodes = 0, object_seeds = 0, background_seeds = 0;
+  uint64_t intra_arcs = 0, inter_arcs = 0;
+  uint64_t selected = 0;
+  double flow = 0;
+  double build_seconds = 0, solve_seconds = 0;
+};
+
+// A sample's identity across reads (position, time and camera bits).
+uint64_t sample_id(const Hypersurfel& s);
+
+// Computes the object labels; *selected receives the ids of the samples labelled S.
+// Errors (no S or no N sample, an empty ROI, fewer samples than GMM components) name the
+// option at fault: "roi", "object", "background".
+Status graphcut_select(const Store& store, const Region& roi, const Region& object, const Region& background,
+                       const GraphCutOptions& options, std::vector<uint64_t>* selected, GraphCutStats* stats);
+
+// A region holding exactly the samples whose ids are listed (to write a cut back).
+class IdRegion : public Region {
+ public:
+  explicit IdRegion(std::vector<uint64_t> ids);
+  bool contains(const Hypersurfel& s) const override;
+  bool may_touch(const Bounds4&) const override { return true; }
+
+ private:
+  std::vector<uint64_t> ids_;  // sorted
+};
+
+// Colour-only baseline (no graph): each ROI sample goes to the GMM it is likelier under.
+Status gmm_only_select(const Store& store, const Region& roi, const Region& object, const Region& background,
+                       const GraphCutOptions& options, std::vector<uint64_t>* selected);
+
+}  // namespace hv

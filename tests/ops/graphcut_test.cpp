@@ -1,0 +1,171 @@
+// 4D graph-cut object selection against ground truth (Sect. 4.2-4.4): IoU of the figure
+// from four strokes on noisy synthetic footage, beside a colour-only GMM baseline.
+#include "ops/ops.h"
+
+#include <gtest/gtest.h>
+
+#include <map>
+#include <unordered_set>
+
+#include "tests/support/synth_store.h"
+
+namespace hv {
+namespace {
+
+test::SynthStore& scene() {
+  static test::SynthStore* s = [] {
+    SynthOptions o;  // default noise: depth, colour and holes
+    o.cameras = 4;
+    o.width = 320;
+    o.height = 240;
+    o.frames = 4;
+    return new test::SynthStore(o);
+  }();
+  return *s;
+}
+
+struct Strokes {
+  std::unique_ptr<ScreenRegion> roi;
+  std::unique_ptr<BoxRegion> roi_box;
+  const Region& region() const { return roi_box ? static_cast<const Region&>(*roi_box) : *roi; }
+  std::unique_ptr<SphereRegion> object, background;
+  GraphCutOptions options;
+};
+
+// ROI (green): a box around the figure's path over frames 0-3, grown by 15 cm (a marquee
+// extruded through a camera would also take in the wall and the table behind it, which
+// four strokes cannot all paint). Four strokes, placed from ground truth where a user
+// would paint them (see below). `roi` (the marquee) is kept for the error tests.
+Strokes make_strokes(const Store& store) {
+  const Capture& cap = scene().capture;
+  Strokes s;
+  double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
+  for (int f = 0; f < 4; ++f) {
+    FrameImages img;
+    EXPECT_TRUE(load_camera_frame(cap, 1, f, &img).is_ok());
+    for (size_t i = 0; i < img.ids.size(); ++i) {
+      if (img.ids[i] != kSynthFigure) continue;
+      x0 = std::min<double>(x0, i % img.width);
+      x1 = std::max<double>(x1, i % img.width);
+      y0 = std::min<double>(y0, i / img.width);
+      y1 = std::max<double>(y1, i / img.width);
+    }
+  }
+  s.roi = std::make_unique<ScreenRegion>(ScreenRegion::marquee(cap.cameras[1].camera, x0 - 12, y0 - 12, x1 + 12,
+                                                               y1 + 12, 0, 3, cap.fps));
+  {
+    Eigen::Vector3d lo(1e9, 1e9, 1e9), hi(-1e9, -1e9, -1e9);
+    for (int f = 0; f < 4; ++f) {
+      std::vector<Hypersurfel> fs;
+      EXPECT_TRUE(read_slice_surfels(store, Hyperslice::time_range(f, f, cap.fps), &fs, nullptr).is_ok());
+      for (const Hypersurfel& h : fs) {
+        if (h.label != kSynthFigure) continue;
+        for (int a = 0; a < 3; ++a) {
+          lo[a] = std::min<double>(lo[a], h.position[a]);
+          hi[a] = std::max<double>(hi[a], h.position[a]);
+        }
+      }
+    }
+    lo -= Eigen::Vector3d::Constant(0.15);
+    hi += Eigen::Vector3d::Constant(0.15);
+    s.roi_box = std::make_unique<BoxRegion>(lo, hi, 0, 3, cap.fps);
+  }
+  // A stroke as a user paints it: dabs every 10 cm along `axis` over the samples of
+  // `label` (within [lo, hi] on `cut_axis`) that the ROI holds at `frame`.
+  auto stroke = [&](int frame, uint32_t label, int axis, int cut_axis, double lo, double hi) {
+    std::vector<Hypersurfel> fs;
+    EXPECT_TRUE(read_slice_surfels(store, Hyperslice::time_range(frame, frame, cap.fps), &fs, nullptr).is_ok());
+    std::map<int, std::pair<Eigen::Vector3d, int>> bins;
+    for (const Hypersurfel& h : fs) {
+      if (h.label != label || h.position[cut_axis] < lo || h.position[cut_axis] > hi || !s.roi->contains(h)) continue;
+      auto& b = bins[static_cast<int>(std::floor(h.position[axis] / 0.1))];
+      b.first += Eigen::Vector3d(h.position[0], h.position[1], h.position[2]);
+      ++b.second;
+    }
+    std::vector<BrushDab> dabs;
+    for (const auto& [k, b] : bins) {
+      if (b.second >= 20) dabs.push_back(BrushDab{b.first / b.second, frame});
+    }
+    return dabs;
+  };
+  auto join = [](std::vector<BrushDab> a, const std::vector<BrushDab>& b) {
+    a.insert(a.end(), b.begin(), b.end());
+    return a;
+  };
+  // Object: head to feet at frame 0 and at frame 3. Background: along and across the
+  // floor's planks around the feet at frames 1 and 2.
+  s.object = std::make_unique<SphereRegion>(
+      join(stroke(0, kSynthFigure, 1, 0, -10, 10), stroke(3, kSynthFigure, 1, 0, -10, 10)), 0.06, cap.fps);
+  s.background = std::make_unique<SphereRegion>(
+      join(stroke(1, kSynthFloor, 0, 1, -1, 0.05), stroke(2, kSynthFloor, 2, 1, -1, 0.05)), 0.08, cap.fps);
+  s.options.first_frame = 0;
+  s.options.last_frame = 3;
+  return s;
+}
+
+double iou(const Store& store, const Region& roi, const std::vector<uint64_t>& sel, size_t* nodes) {
+  std::unordered_set<uint64_t> chosen(sel.begin(), sel.end());
+  size_t inter = 0, uni = 0;
+  *nodes = 0;
+  for (int f = 0; f < 4; ++f) {
+    std::vector<Hypersurfel> fs;
+    EXPECT_TRUE(read_slice_surfels(store, Hyperslice::time_range(f, f, 25), &fs, nullptr).is_ok());
+    for (const Hypersurfel& h : fs) {
+      if (!roi.contains(h)) continue;
+      ++*nodes;
+      const bool truth = h.label == kSynthFigure, got = chosen.count(sample_id(h)) > 0;
+      inter += truth && got;
+      uni += truth || got;
+    }
+  }
+  return uni ? double(inter) / uni : 0;
+}
+
+TEST(GraphCut, FourStrokesSelectTheFigureBetterThanColourAlone) {
+  std::unique_ptr<Store> store;
+  ASSERT_TRUE(Store::open(Env::posix(), scene().store, OpenMode::kReadOnly, 256 << 20, &store).is_ok());
+  Strokes s = make_strokes(*store);
+  std::vector<uint64_t> cut, gmm;
+  GraphCutStats st;
+  Status r = graphcut_select(*store, s.region(), *s.object, *s.background, s.options, &cut, &st);
+  ASSERT_TRUE(r.is_ok()) << r.to_string();
+  ASSERT_TRUE(gmm_only_select(*store, s.region(), *s.object, *s.background, s.options, &gmm).is_ok());
+  size_t nodes = 0;
+  const double cut_iou = iou(*store, s.region(), cut, &nodes), gmm_iou = iou(*store, s.region(), gmm, &nodes);
+  std::printf("[ figures  ] graph cut: IoU %.4f (%llu nodes, %llu + %llu seeds, %llu intra + %llu inter arcs, "
+              "build %.2f s, solve %.2f s); colour-only GMM: IoU %.4f\n",
+              cut_iou, (unsigned long long)st.nodes, (unsigned long long)st.object_seeds,
+              (unsigned long long)st.background_seeds, (unsigned long long)st.intra_arcs,
+              (unsigned long long)st.inter_arcs, st.build_seconds, st.solve_seconds, gmm_iou);
+  EXPECT_GE(cut_iou, 0.97);
+  EXPECT_GT(cut_iou, gmm_iou + 0.05) << "the graph must beat colour alone clearly";
+}
+
+TEST(GraphCut, MissingStrokesAreNamed) {
+  std::unique_ptr<Store> store;
+  ASSERT_TRUE(Store::open(Env::posix(), scene().store, OpenMode::kReadOnly, 256 << 20, &store).is_ok());
+  Strokes s = make_strokes(*store);
+  std::vector<uint64_t> out;
+  const SphereRegion nowhere(std::vector<BrushDab>{BrushDab{Eigen::Vector3d(50, 50, 50), 0}}, 0.1, 25);
+  Status r = graphcut_select(*store, *s.roi, nowhere, *s.background, s.options, &out, nullptr);
+  EXPECT_NE(r.message().find("object: no object stroke"), std::string::npos) << r.to_string();
+  r = graphcut_select(*store, *s.roi, *s.object, nowhere, s.options, &out, nullptr);
+  EXPECT_NE(r.message().find("background: no background stroke"), std::string::npos) << r.to_string();
+  const ScreenRegion empty = ScreenRegion::marquee(scene().capture.cameras[1].camera, 0, 0, 10, 10, 90, 99, 25);
+  r = graphcut_select(*store, empty, *s.object, *s.background, s.options, &out, nullptr);
+  EXPECT_NE(r.message().find("roi:"), std::string::npos) << r.to_string();
+  std::vector<Hypersurfel> f0;
+  ASSERT_TRUE(read_slice_surfels(*store, Hyperslice::time_range(0, 0, 25), &f0, nullptr).is_ok());
+  const Hypersurfel* one = nullptr;
+  for (const Hypersurfel& h : f0) {
+    if (h.label == kSynthFigure && s.roi->contains(h)) one = &h;
+  }
+  ASSERT_NE(one, nullptr);
+  const SphereRegion tiny(std::vector<BrushDab>{BrushDab{Eigen::Vector3d(one->position[0], one->position[1], one->position[2]), 0}},
+                          1e-5, 25);
+  r = graphcut_select(*store, *s.roi, tiny, *s.background, s.options, &out, nullptr);
+  EXPECT_NE(r.message().find("fewer than the 5 GMM components"), std::string::npos) << r.to_string();
+}
+
+}  // namespace
+}  // namespace hv
