@@ -285,6 +285,27 @@ Status parse_job(const std::string& path, const std::map<std::string, std::strin
       }
     }
     // Step-level semantics that need no store.
+    if (step.op == "ops.select.graphcut") {
+      SelectMode mode;
+      if (!parse_select_mode(step.text("mode"), &mode)) {
+        return Status::invalid_argument(step.where("mode") + ": must be replace, add, difference or intersection");
+      }
+      for (const char* opt : {"object", "background"}) {
+        const auto& v = step.vec(opt);
+        if (v.empty() || v.size() % 4 != 0) {
+          return Status::invalid_argument(step.where(opt) + ": strokes are x, y, z, frame, ... (groups of 4)");
+        }
+      }
+      const auto& r = step.vec("roi");
+      if (!(r[3] > r[0] && r[4] > r[1] && r[5] > r[2])) {
+        return Status::invalid_argument(step.where("roi") + ": the box needs x1 > x0, y1 > y0, z1 > z0");
+      }
+      if (step.integer("components") < 1 || step.integer("k") < 1) {
+        return Status::invalid_argument(step.where("components") + ": components and k must be >= 1");
+      }
+      job.steps.push_back(std::move(step));
+      continue;
+    }
     if (step.op == "ops.select") {
       SelectMode mode;
       if (!parse_select_mode(step.text("mode"), &mode)) {

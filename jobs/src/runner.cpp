@@ -141,8 +141,15 @@ class Runner {
     std::set<std::string> selections;
     for (const auto& [name, info] : store_->selections()) selections.insert(name);
     for (const JobStep& step : job_.steps) {
-      if (step.op == "ops.select") {
+      if (step.op == "ops.select.graphcut") {
         selections.insert(step.text("name"));
+        if (opt_.shards > 1) {
+          return Status::invalid_argument(step.where("name") + ": selection steps change the store, so a sharded "
+                                          "run cannot hold them; run them once unsharded, then shard the rendering");
+        }
+        continue;
+      }
+      if (step.op == "ops.select") {
         if (opt_.shards > 1) {
           return Status::invalid_argument(step.where("name") + ": selection steps change the store, so a sharded "
                                           "run cannot hold them; run them once unsharded, then shard the rendering");
@@ -192,7 +199,7 @@ class Runner {
         slice = step.index;
         continue;
       }
-      if (step.op == "ops.select") continue;  // already run
+      if (step.op == "ops.select" || step.op == "ops.select.graphcut") continue;  // already run
       StepReport sr;
       sr.index = step.index;
       sr.op = step.op;
@@ -295,9 +302,13 @@ class Runner {
 
   Status run_selections() {
     bool any = false;
-    for (const JobStep& s : job_.steps) any |= s.op == "ops.select";
+    for (const JobStep& s : job_.steps) any |= s.op == "ops.select" || s.op == "ops.select.graphcut";
     if (!any) return Status::ok();
     for (const JobStep& s : job_.steps) {
+      if (s.op == "ops.select.graphcut") {
+        HV_RETURN_IF_ERROR(run_graphcut(s));
+        continue;
+      }
       if (s.op != "ops.select") continue;
       const std::string& tool = s.text("tool");
       std::unique_ptr<Region> region;
@@ -345,6 +356,66 @@ class Runner {
       sr.tiles_read = stats.tiles_visited;
       report_->steps.push_back(sr);
     }
+    return Status::ok();
+  }
+
+  Status run_graphcut(const JobStep& s) {
+    const double upm = store_->options().units_per_metre;
+    auto dabs = [&](const std::string& opt) {
+      std::vector<BrushDab> d;
+      const auto& v = s.vec(opt);
+      for (size_t i = 0; i + 3 < v.size(); i += 4) {
+        d.push_back(BrushDab{Eigen::Vector3d(v[i], v[i + 1], v[i + 2]), static_cast<int>(std::lround(v[i + 3]))});
+      }
+      return d;
+    };
+    const auto& r = s.vec("roi");
+    const auto& fr = s.vec("frames");
+    GraphCutOptions o;
+    o.first_frame = fr[0] >= 0 ? static_cast<int>(fr[0]) : first_;
+    o.last_frame = fr[1] >= 0 ? static_cast<int>(fr[1]) : last_;
+    o.r_intra = s.number("r_intra");
+    o.r_inter = s.number("r_inter");
+    o.k = static_cast<int>(s.integer("k"));
+    o.max_colour_diff = s.number("max_colour_diff");
+    o.max_normal_diff = s.number("max_normal_diff");
+    o.eta_c = s.number("eta_c");
+    o.eta_n = s.number("eta_n");
+    o.lambda_intra = s.number("lambda_intra");
+    o.lambda_inter = s.number("lambda_inter");
+    o.gmm_components = static_cast<int>(s.integer("components"));
+    const BoxRegion roi(Eigen::Vector3d(r[0], r[1], r[2]), Eigen::Vector3d(r[3], r[4], r[5]), o.first_frame,
+                        o.last_frame, fps_);
+    const SphereRegion object(dabs("object"), s.number("radius") * upm, fps_);
+    const SphereRegion background(dabs("background"), s.number("radius") * upm, fps_);
+    std::vector<uint64_t> ids;
+    GraphCutStats gs;
+    Status st = graphcut_select(*store_, roi, object, background, o, &ids, &gs);
+    if (!st.is_ok()) {
+      // The message starts with the option at fault ("object: ...").
+      const std::string& m = st.message();
+      const std::string opt = m.compare(0, 7, "object:") == 0 ? "object"
+                              : m.compare(0, 11, "background:") == 0 ? "background" : "roi";
+      return Status::invalid_argument(s.where(opt) + ": " + m.substr(m.find(':') + 2));
+    }
+    SelectMode mode;
+    parse_select_mode(s.text("mode"), &mode);
+    store_.reset();
+    std::unique_ptr<Store> writer;
+    st = Store::open(Env::posix(), job_.store, OpenMode::kWriter, cache_bytes_, &writer);
+    SelectStats stats;
+    // The selection becomes (replace) or is combined with the samples the cut labels S.
+    if (st.is_ok()) st = apply_selection(writer.get(), s.text("name"), IdRegion(ids), mode, &stats);
+    writer.reset();
+    HV_RETURN_IF_ERROR(Store::open(Env::posix(), job_.store, OpenMode::kReadOnly, cache_bytes_, &store_));
+    if (!st.is_ok()) return st.with_context(s.where("name"));
+    StepReport sr;
+    sr.index = s.index;
+    sr.op = s.op;
+    sr.units = 1;
+    sr.samples = gs.selected;
+    sr.seconds = gs.build_seconds + gs.solve_seconds;
+    report_->steps.push_back(sr);
     return Status::ok();
   }
 

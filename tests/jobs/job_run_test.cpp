@@ -312,3 +312,79 @@ TEST(JobSelect, BadStrokesAndSelectionsAreNamed) {
 
 }  // namespace
 }  // namespace hv
+
+namespace hv {
+namespace {
+
+TEST(JobSelect, GraphCutStepWritesTheObjectSelection) {
+  test::ScratchDir d("jobgc");
+  fs::copy(synth().store, d / "store", fs::copy_options::recursive);
+  std::unique_ptr<Store> s;
+  ASSERT_TRUE(Store::open(Env::posix(), d / "store", OpenMode::kReadOnly, 64 << 20, &s).is_ok());
+  // Strokes from ground truth: the figure's centroid at frames 2 and 5, the floor beside it.
+  Eigen::Vector3d lo(1e9, 1e9, 1e9), hi(-1e9, -1e9, -1e9);
+  std::string object, background;
+  for (int f : {2, 5}) {
+    std::vector<Hypersurfel> fs;
+    ASSERT_TRUE(read_slice_surfels(*s, Hyperslice::time_range(f, f, 25), &fs, nullptr).is_ok());
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    int n = 0;
+    for (const Hypersurfel& h : fs) {
+      if (h.label != kSynthFigure) continue;
+      const Eigen::Vector3d p(h.position[0], h.position[1], h.position[2]);
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+      c += p;
+      ++n;
+    }
+    c /= n;
+    object += (object.empty() ? "" : ", ") + std::to_string(c.x()) + ", " + std::to_string(c.y()) + ", " +
+              std::to_string(c.z()) + ", " + std::to_string(f);
+    background += (background.empty() ? "" : ", ") + std::to_string(c.x() + 0.25) + ", 0.0, " + std::to_string(c.z()) +
+                  ", " + std::to_string(f);
+  }
+  s.reset();
+  lo -= Eigen::Vector3d::Constant(0.3);
+  hi += Eigen::Vector3d::Constant(0.3);
+  const std::string job = d / "gc.toml";
+  test::write_text(job, "[job]\nstore = \"" + d / "store" + "\"\nframes = [0, 7]\n\n[[step]]\nop = \"ops.select.graphcut\"\n"
+                            "name = \"figure\"\nradius = 0.12\nr_intra = 0.06\nr_inter = 0.1\nroi = [" +
+                            std::to_string(lo.x()) + ", " + std::to_string(lo.y()) + ", " + std::to_string(lo.z()) + ", " +
+                            std::to_string(hi.x()) + ", " + std::to_string(hi.y()) + ", " + std::to_string(hi.z()) +
+                            "]\nobject = [" + object + "]\nbackground = [" + background + "]\n");
+  test::RunResult r = test::run_hv("run -q " + job);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  ASSERT_TRUE(Store::open(Env::posix(), d / "store", OpenMode::kReadOnly, 64 << 20, &s).is_ok());
+  uint32_t mask = 0;
+  ASSERT_TRUE(selection_mask(*s, "figure", &mask).is_ok());
+  size_t sel = 0, fig_sel = 0, fig = 0;
+  for (int f = 0; f <= 7; ++f) {
+    std::vector<Hypersurfel> fs;
+    ASSERT_TRUE(read_slice_surfels(*s, Hyperslice::time_range(f, f, 25), &fs, nullptr).is_ok());
+    for (const Hypersurfel& h : fs) {
+      const bool in = (h.selection & mask) != 0, truth = h.label == kSynthFigure;
+      sel += in;
+      fig_sel += in && truth;
+      fig += truth;
+    }
+  }
+  std::printf("[ figures  ] graph-cut job on 96x72 footage: precision %.3f, recall %.3f\n", double(fig_sel) / sel,
+              double(fig_sel) / fig);
+  EXPECT_GT(double(fig_sel) / sel, 0.9);
+  // The quality figure is tests/ops/graphcut_test.cpp's (320x240); this footage is 96x72
+  // and the strokes are two dabs, so only the wiring and a sane result are checked here.
+  EXPECT_GT(double(fig_sel) / fig, 0.5);
+  // Bad strokes name the step's option.
+  std::string text = test::read_text(job);
+  text.replace(text.find("object = ["), 10, "object = [50, 50, 50, 0, ");
+  text.replace(text.find("object = [50, 50, 50, 0, "), std::string("object = [50, 50, 50, 0, ").size(), "object = [50, 50, 50, 0]\nxobject = [");
+  const size_t x = text.find("xobject");
+  text.erase(x, text.find('\n', x) - x + 1);
+  test::write_text(job, text);
+  r = test::run_hv("run -q " + job);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("option 'object': no object stroke touches a sample"), std::string::npos) << r.output;
+}
+
+}  // namespace
+}  // namespace hv
