@@ -150,6 +150,7 @@ class Runner {
         continue;
       }
       if (step.op == "ops.select") {
+        selections.insert(step.text("name"));
         if (opt_.shards > 1) {
           return Status::invalid_argument(step.where("name") + ": selection steps change the store, so a sharded "
                                           "run cannot hold them; run them once unsharded, then shard the rendering");
