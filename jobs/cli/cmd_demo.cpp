@@ -1,6 +1,7 @@
 // hv demo: the main job on its embedded default footage (synthesise, ingest, summarise).
 #include <cstdio>
 #include <filesystem>
+#include <cmath>
 #include <fstream>
 
 #include "ingest/synth/synth.h"
@@ -9,10 +10,22 @@
 namespace hv::cli {
 namespace {
 
-// The demo's job: a camera flying around the room over the whole sequence (frames, MP4),
-// the first frame as a point cloud, and one oblique space-time slice (Sect. 3.2): a line
-// drawn across cam1's view, which shows the walking figure's trajectory over time.
-std::string demo_job(int width, int height) {
+// The demo's job: the walking figure selected by graph cut and rendered as a cutout, a
+// camera flying around the room over the whole sequence (frames, MP4), point clouds, and
+// one oblique space-time slice (Sect. 3.2): a line drawn across cam1's view, which shows
+// the walking figure's trajectory over time.
+std::string demo_job(int width, int height, int frames, double fps) {
+  // The synthetic figure walks from x = -1.1 at 0.55 m/s (ingest/synth/synth.cpp); the
+  // strokes below sit on it and on the floor beside it, the way a user would paint them.
+  auto figure_x = [&](int f) { return -1.1 + 0.55 * f / fps; };
+  const int mid = frames / 2, last = frames - 1;
+  auto num = [](double v) { return std::to_string(v); };
+  const std::string object = num(figure_x(0)) + ", 1.25, -0.6, 0, " + num(figure_x(0)) + ", 0.7, -0.6, 0, " +
+                             num(figure_x(last)) + ", 1.25, " + num(-0.6 + 0.15 * std::sin(0.7 * last / fps)) + ", " +
+                             std::to_string(last);
+  const std::string background = num(figure_x(mid) + 0.5) + ", 0.0, -0.6, " + std::to_string(mid) + ", " +
+                                 num(figure_x(mid) - 0.5) + ", 0.0, -0.3, " + std::to_string(mid);
+  const std::string roi = num(figure_x(0) - 0.5) + ", -0.1, -1.2, " + num(figure_x(last) + 0.5) + ", 2.0, 0.0";
   return R"(# hv demo job (written by 'hv demo'; run it again with: hv run demo-job.toml)
 [vars]
 root = "."
@@ -21,9 +34,24 @@ root = "."
 store = "${root}/store"
 capture = "${root}/capture/capture.toml"
 
+# The walking figure, cut out by 4D graph-cut object selection (Sect. 4.2-4.4).
+[[step]]
+op = "ops.select.graphcut"
+name = "figure"
+roi = [)" + roi + R"(]
+object = [)" + object + R"(]
+background = [)" + background + R"(]
+radius = 0.08
+
 [[step]]
 op = "ops.slice"
 kind = "time"
+
+[[step]]
+op = "render.splat"
+camera = "cam1"
+selection = "figure"
+output = "${root}/renders/cutout/frame-{frame:04}"
 
 [[step]]
 op = "render.splat"
@@ -102,7 +130,7 @@ void add_demo(CLI::App& app, int* rc) {
     const std::string job = *dir + "/demo-job.toml";
     {
       std::ofstream f(job);
-      f << demo_job(synth->width, synth->height);
+      f << demo_job(synth->width, synth->height, synth->frames, synth->fps);
     }
     std::fprintf(stderr, "hv demo: 4/4 running %s: fly-around, point clouds, space-time slice\n", job.c_str());
     RunArgs r;
@@ -119,6 +147,7 @@ void add_demo(CLI::App& app, int* rc) {
       std::printf("video:           %s/renders/flyaround/frame.mp4\n", dir->c_str());
     }
     std::printf("point clouds:    %s/renders/points/frame-####.ply\n", dir->c_str());
+    std::printf("cutout:          %s/renders/cutout/frame-####.exr|png (graph-cut selection 'figure')\n", dir->c_str());
     std::printf("space-time:      %s/renders/spacetime-slice.exr|png\n", dir->c_str());
     std::printf("summaries:       %s, %s\n", a.summary.c_str(), r.summary.c_str());
   });
