@@ -12,6 +12,8 @@
 //                   samples/s, and the ratio to a plain read of the same tile bytes
 //   slice_warm      the same with every tile in the cache (second pass)
 //   splat           EWA splatting at 1024x768 of 1M and 10M splats, 1 and 2 threads
+//   graph           4D graph-cut object selection at about 100k, 1M and 5M nodes: build
+//                   and max-flow seconds, arcs, IoU against the synthetic ground truth
 //   render_sequence hv run of a fly-around over a sequence >= 10x --mem (run it alone:
 //                   it reports the process's peak RSS)
 #include <fcntl.h>
@@ -313,6 +315,62 @@ struct Bench {
     return Status::ok();
   }
 
+  Status graph() {
+    std::unique_ptr<Store> s;
+    HV_RETURN_IF_ERROR(open_store(size_t{2} << 30, &s));
+    const double fps = s->options().grid.fps;
+    // Strokes from ground truth: the figure's centroid and the floor beside it, per frame.
+    struct Case {
+      const char* name;
+      int frames;
+      bool whole_room;
+    } cases[] = {{"100k", 4, false}, {"1M", 4, true}, {"5M", 16, true}};
+    for (const Case& c : cases) {
+      std::vector<BrushDab> object, background;
+      Eigen::Vector3d lo(1e9, 1e9, 1e9), hi(-1e9, -1e9, -1e9);
+      for (int f = 0; f < c.frames; ++f) {
+        std::vector<Hypersurfel> fs;
+        HV_RETURN_IF_ERROR(read_slice_surfels(*s, Hyperslice::time_range(f, f, fps), &fs, nullptr));
+        Eigen::Vector3d m = Eigen::Vector3d::Zero();
+        int n = 0;
+        for (const Hypersurfel& h : fs) {
+          if (h.label != kSynthFigure) continue;
+          const Eigen::Vector3d p(h.position[0], h.position[1], h.position[2]);
+          m += p;
+          ++n;
+          lo = lo.cwiseMin(p);
+          hi = hi.cwiseMax(p);
+        }
+        m /= std::max(1, n);
+        object.push_back(BrushDab{m, f});
+        background.push_back(BrushDab{Eigen::Vector3d(m.x() + 0.5, 0.0, m.z()), f});
+      }
+      if (c.whole_room) {
+        lo = Eigen::Vector3d(-10, -10, -10);
+        hi = Eigen::Vector3d(10, 10, 10);
+      } else {
+        lo -= Eigen::Vector3d::Constant(0.2);
+        hi += Eigen::Vector3d::Constant(0.2);
+      }
+      GraphCutOptions o;
+      o.first_frame = 0;
+      o.last_frame = c.frames - 1;
+      const BoxRegion roi(lo, hi, 0, c.frames - 1, fps);
+      const SphereRegion so(object, 0.15, fps), sn(background, 0.3, fps);
+      std::vector<uint64_t> sel;
+      GraphCutStats st;
+      HV_RETURN_IF_ERROR(graphcut_select(*s, roi, so, sn, o, &sel, &st));
+      const std::string w = std::string("graph/") + c.name;
+      report(w, "nodes", st.nodes, "");
+      report(w, "arcs", st.intra_arcs + st.inter_arcs, "");
+      report(w, "graph_build_s", st.build_seconds, "s");
+      report(w, "graph_solve_s", st.solve_seconds, "s");
+      report(w, "nodes_per_s_build", st.nodes / st.build_seconds / 1e6, "M/s");
+      report(w, "peak_rss_MiB", peak_rss_bytes() / 1048576.0, "MiB");
+    }
+    return Status::ok();
+  }
+
   Status codec() {
     std::unique_ptr<Store> s;
     HV_RETURN_IF_ERROR(open_store(16 << 20, &s));
@@ -383,7 +441,7 @@ int main(int argc, char** argv) {
   std::string workloads = "ingest,seq_write,tile_read_cold,tile_read_hot,codec,slice_cold,slice_warm,splat";
   std::string json;
   CLI::App app{"hv_bench: named workloads over hv's stages (docs/PERFORMANCE.md)"};
-  app.add_option("--workloads", workloads, "Comma list: ingest, seq_write, tile_read_cold, tile_read_hot, codec, slice_cold, slice_warm, splat, render_sequence")
+  app.add_option("--workloads", workloads, "Comma list: ingest, seq_write, tile_read_cold, tile_read_hot, codec, slice_cold, slice_warm, splat, graph, render_sequence")
       ->capture_default_str();
   app.add_option("--dir", b.dir, "Scratch folder (the capture is kept and reused)")->capture_default_str();
   app.add_option("--cameras", b.synth.cameras, "Synthetic capture: cameras")->capture_default_str();
@@ -407,6 +465,7 @@ int main(int argc, char** argv) {
     else if (w == "slice_warm") s = b.slices(true);
     else if (w == "splat") s = b.splat();
     else if (w == "render_sequence") s = b.render_sequence();
+    else if (w == "graph") s = b.graph();
     else s = hv::Status::invalid_argument("unknown workload '" + w + "'");
     if (!s.is_ok()) {
       std::fprintf(stderr, "hv_bench %s: %s\n", w.c_str(), s.to_string().c_str());

@@ -62,11 +62,17 @@ void ColourGmm::fit(const std::vector<Eigen::Vector3d>& c, int k, int iterations
     }
     if (it == iterations) break;
     // E step (with the normalising factor, as an EM for a mixture must).
+    std::vector<Eigen::Matrix3d> inv(k);
+    std::vector<double> norm(k);
+    for (int j = 0; j < k; ++j) {
+      inv[j] = cov[j].inverse();
+      norm[j] = w_[j] / std::sqrt(cov[j].determinant());
+    }
     for (size_t i = 0; i < n; ++i) {
       double total = 0;
       for (int j = 0; j < k; ++j) {
         const Eigen::Vector3d d = c[i] - mu_[j];
-        const double p = w_[j] / std::sqrt(cov[j].determinant()) * std::exp(-0.5 * d.dot(cov[j].inverse() * d));
+        const double p = norm[j] * std::exp(-0.5 * d.dot(inv[j] * d));
         resp[i * k + j] = p;
         total += p;
       }

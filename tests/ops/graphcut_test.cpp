@@ -78,7 +78,8 @@ Strokes make_strokes(const Store& store) {
     std::map<int, std::pair<Eigen::Vector3d, int>> bins;
     for (const Hypersurfel& h : fs) {
       if (h.label != label || h.position[cut_axis] < lo || h.position[cut_axis] > hi || !s.roi->contains(h)) continue;
-      auto& b = bins[static_cast<int>(std::floor(h.position[axis] / 0.1))];
+      auto it = bins.try_emplace(static_cast<int>(std::floor(h.position[axis] / 0.1)), Eigen::Vector3d::Zero(), 0).first;
+      auto& b = it->second;
       b.first += Eigen::Vector3d(h.position[0], h.position[1], h.position[2]);
       ++b.second;
     }
