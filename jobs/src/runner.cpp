@@ -338,17 +338,8 @@ class Runner {
         }
         region = std::make_unique<SphereRegion>(dabs, s.number("radius") * store_->options().units_per_metre, fps_);
       }
-      SelectMode mode;
-      parse_select_mode(s.text("mode"), &mode);
-      // The store is reopened as its writer for the edit, then read-only again.
-      store_.reset();
-      std::unique_ptr<Store> writer;
-      Status st = Store::open(Env::posix(), job_.store, OpenMode::kWriter, cache_bytes_, &writer);
       SelectStats stats;
-      if (st.is_ok()) st = apply_selection(writer.get(), s.text("name"), *region, mode, &stats);
-      writer.reset();
-      HV_RETURN_IF_ERROR(Store::open(Env::posix(), job_.store, OpenMode::kReadOnly, cache_bytes_, &store_));
-      if (!st.is_ok()) return st.with_context(s.where("name"));
+      HV_RETURN_IF_ERROR(write_selection(s, *region, &stats));
       StepReport sr;
       sr.index = s.index;
       sr.op = s.op;
@@ -358,6 +349,20 @@ class Runner {
       report_->steps.push_back(sr);
     }
     return Status::ok();
+  }
+
+  // Applies `region` to the step's named selection with the step's mode: the store is
+  // reopened as its writer for the edit, then read-only again.
+  Status write_selection(const JobStep& s, const Region& region, SelectStats* stats) {
+    SelectMode mode;
+    parse_select_mode(s.text("mode"), &mode);
+    store_.reset();
+    std::unique_ptr<Store> writer;
+    Status st = Store::open(Env::posix(), job_.store, OpenMode::kWriter, cache_bytes_, &writer);
+    if (st.is_ok()) st = apply_selection(writer.get(), s.text("name"), region, mode, stats);
+    writer.reset();
+    HV_RETURN_IF_ERROR(Store::open(Env::posix(), job_.store, OpenMode::kReadOnly, cache_bytes_, &store_));
+    return st.is_ok() ? st : st.with_context(s.where("name"));
   }
 
   Status run_graphcut(const JobStep& s) {
@@ -399,17 +404,9 @@ class Runner {
                               : m.compare(0, 11, "background:") == 0 ? "background" : "roi";
       return Status::invalid_argument(s.where(opt) + ": " + m.substr(m.find(':') + 2));
     }
-    SelectMode mode;
-    parse_select_mode(s.text("mode"), &mode);
-    store_.reset();
-    std::unique_ptr<Store> writer;
-    st = Store::open(Env::posix(), job_.store, OpenMode::kWriter, cache_bytes_, &writer);
-    SelectStats stats;
     // The selection becomes (replace) or is combined with the samples the cut labels S.
-    if (st.is_ok()) st = apply_selection(writer.get(), s.text("name"), IdRegion(ids), mode, &stats);
-    writer.reset();
-    HV_RETURN_IF_ERROR(Store::open(Env::posix(), job_.store, OpenMode::kReadOnly, cache_bytes_, &store_));
-    if (!st.is_ok()) return st.with_context(s.where("name"));
+    SelectStats stats;
+    HV_RETURN_IF_ERROR(write_selection(s, IdRegion(ids), &stats));
     StepReport sr;
     sr.index = s.index;
     sr.op = s.op;
