@@ -352,8 +352,16 @@ TEST(JobSelect, GraphCutStepWritesTheObjectSelection) {
                             std::to_string(lo.x()) + ", " + std::to_string(lo.y()) + ", " + std::to_string(lo.z()) + ", " +
                             std::to_string(hi.x()) + ", " + std::to_string(hi.y()) + ", " + std::to_string(hi.z()) +
                             "]\nobject = [" + object + "]\nbackground = [" + background + "]\n");
-  test::RunResult r = test::run_hv("run -q " + job);
+  // Replayed from the job file, at 1 and at 2 threads, on two copies: bit-identical.
+  fs::copy(d / "store", d / "store2", fs::copy_options::recursive);
+  test::RunResult r = test::run_hv("run -q --threads 1 " + job);
   ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::string text2 = test::read_text(job);
+  text2.replace(text2.find(d / "store"), (d / "store").size(), d / "store2");
+  test::write_text(d / "gc2.toml", text2);
+  r = test::run_hv("run -q --threads 2 " + d / "gc2.toml");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(test::store_digest(d / "store"), test::store_digest(d / "store2"));
   ASSERT_TRUE(Store::open(Env::posix(), d / "store", OpenMode::kReadOnly, 64 << 20, &s).is_ok());
   uint32_t mask = 0;
   ASSERT_TRUE(selection_mask(*s, "figure", &mask).is_ok());
