@@ -28,6 +28,9 @@ class Region {
   virtual ~Region() = default;
   virtual bool contains(const Hypersurfel& s) const = 0;
   virtual bool may_touch(const Bounds4& b) const = 0;  // conservative tile culling
+  // Sets hit[i] for the samples of one tile inside the region (hit is zeroed, sized
+  // like tile). The default asks contains() of every sample.
+  virtual void mark(const std::vector<Hypersurfel>& tile, double fps, std::vector<uint8_t>* hit) const;
 };
 
 // A marquee (4 corners) or lasso (any simple polygon) in the image of `camera`, in pixel
@@ -80,6 +83,8 @@ class SphereRegion : public Region {
   SphereRegion(std::vector<BrushDab> dabs, double radius, double fps);
   bool contains(const Hypersurfel& s) const override;
   bool may_touch(const Bounds4& b) const override;
+  // kd-tree (nanoflann) radius queries around every dab centre.
+  void mark(const std::vector<Hypersurfel>& tile, double fps, std::vector<uint8_t>* hit) const override;
   const std::vector<BrushDab>& dabs() const { return dabs_; }
   double radius() const { return radius_; }
 

@@ -164,7 +164,6 @@ class Store {
   // Visible version.
   std::unordered_map<TileKey, TileMeta, TileKeyHash> tiles_;
   std::set<int32_t> frames_;
-  std::set<uint64_t> live_segments_;
 
   // Pending transaction, with the blocks it wrote so far (durable or not).
   std::unique_ptr<PendingTxn> pending_;

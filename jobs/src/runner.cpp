@@ -31,6 +31,7 @@ constexpr size_t kBytesPerSliceSample = sizeof(SliceSample) + 72;
 constexpr size_t kBytesPerPixel = 4 * 4 + 4 + 4 + 24;
 
 struct Unit {
+  Unit(int step_, int slice_, int frame_) : step(step_), slice(slice_), frame(frame_) {}
   int step = 0;   // index into job.steps
   int slice = 0;  // index of the ops.slice step in force
   int frame = 0;

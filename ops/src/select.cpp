@@ -68,6 +68,30 @@ bool SphereRegion::contains(const Hypersurfel& s) const {
   return false;
 }
 
+void Region::mark(const std::vector<Hypersurfel>& tile, double, std::vector<uint8_t>* hit) const {
+  for (size_t i = 0; i < tile.size(); ++i) (*hit)[i] = contains(tile[i]) ? 1 : 0;
+}
+
+void SphereRegion::mark(const std::vector<Hypersurfel>& tile, double fps, std::vector<uint8_t>* hit) const {
+  // The brush: kd-tree radius queries around every dab centre (Sect. 4.1, 6).
+  TileCloud cloud{tile};
+  TileTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+  tree.buildIndex();
+  std::vector<std::pair<uint32_t, float>> found;
+  nanoflann::SearchParams params;
+  params.sorted = false;
+  const float r2 = static_cast<float>(radius_ * radius_);
+  for (const BrushDab& d : dabs_) {
+    const float c[3] = {static_cast<float>(d.centre.x()), static_cast<float>(d.centre.y()),
+                        static_cast<float>(d.centre.z())};
+    found.clear();
+    tree.radiusSearch(c, r2, found, params);
+    for (const auto& [i, dist2] : found) {
+      if (std::lround(tile[i].t * fps) == d.frame) (*hit)[i] = 1;
+    }
+  }
+}
+
 bool SphereRegion::may_touch(const Bounds4& b) const {
   for (const BrushDab& d : dabs_) {
     const double t = d.frame / fps_;
@@ -106,7 +130,6 @@ Status apply_selection(Store* store, const std::string& name, const Region& regi
     sel[name] = SelectionInfo{bit, 0};
   }
   const uint32_t mask = 1u << sel[name].bit;
-  const SphereRegion* spheres = dynamic_cast<const SphereRegion*>(&region);
   HV_RETURN_IF_ERROR(store->begin_txn("select", "{\"selection\":\"" + name + "\"}"));
   SelectStats st;
   int64_t delta = 0;
@@ -120,28 +143,7 @@ Status apply_selection(Store* store, const std::string& name, const Region& regi
     const std::vector<Hypersurfel>& in = h.tile().surfels;
     std::vector<uint8_t> hit(in.size(), 0);
     if (region.may_touch(meta->bounds)) {
-      if (spheres) {
-        // The brush: kd-tree radius queries around every dab centre (Sect. 4.1, 6).
-        TileCloud cloud{in};
-        TileTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
-        tree.buildIndex();
-        std::vector<std::pair<uint32_t, float>> found;
-        nanoflann::SearchParams params;
-        params.sorted = false;
-        const double fps = store->options().grid.fps;
-        const float r2 = static_cast<float>(spheres->radius() * spheres->radius());
-        for (const BrushDab& d : spheres->dabs()) {
-          const float c[3] = {static_cast<float>(d.centre.x()), static_cast<float>(d.centre.y()),
-                              static_cast<float>(d.centre.z())};
-          found.clear();
-          tree.radiusSearch(c, r2, found, params);
-          for (const auto& [i, dist2] : found) {
-            if (std::lround(in[i].t * fps) == d.frame) hit[i] = 1;
-          }
-        }
-      } else {
-        for (size_t i = 0; i < in.size(); ++i) hit[i] = region.contains(in[i]) ? 1 : 0;
-      }
+      region.mark(in, store->options().grid.fps, &hit);
     }
     std::vector<Hypersurfel> out(in);
     bool changed = false;

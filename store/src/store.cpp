@@ -246,7 +246,6 @@ Status Store::load() {
           m.count += b.count;
           m.bytes += b.size;
           m.bounds.extend(b.bounds);
-          live_segments_.insert(b.segment);
         }
         frames_.insert(it->second.info.frames_done.begin(), it->second.info.frames_done.end());
         open.erase(it);
@@ -340,10 +339,11 @@ Status Store::rewrite_manifest() {
 }
 
 Status Store::remove_unreferenced_files() {
-  // Segments whose every block was replaced by a later edit are no longer live.
-  live_segments_.clear();
+  // Live segments are those the visible tiles name (a segment whose every block a later
+  // edit replaced is not) plus the pending transaction's.
+  std::set<uint64_t> live = pending_segments_;
   for (const auto& [k, m] : tiles_) {
-    for (const BlockRef& b : m.blocks) live_segments_.insert(b.segment);
+    for (const BlockRef& b : m.blocks) live.insert(b.segment);
   }
   std::vector<std::string> names;
   HV_RETURN_IF_ERROR(env_->list_dir(path_, &names));
@@ -351,7 +351,7 @@ Status Store::remove_unreferenced_files() {
     uint64_t id = 0;
     bool drop = false;
     if (parse_numbered(n, "", ".hvseg", &id)) {
-      drop = !live_segments_.count(id) && !pending_segments_.count(id);
+      drop = !live.count(id);
     } else if (parse_numbered(n, "MANIFEST-", "", &id)) {
       drop = id != manifest_id_;
     } else if (n.size() > 4 && n.compare(n.size() - 4, 4, ".tmp") == 0) {
@@ -467,7 +467,6 @@ Status Store::commit_txn() {
     m.bounds.extend(b.bounds);
     cache_->erase(b.key);
   }
-  live_segments_.insert(pending_segments_.begin(), pending_segments_.end());
   frames_.insert(pending_->frames_done.begin(), pending_->frames_done.end());
   pending_.reset();
   pending_blocks_.clear();
