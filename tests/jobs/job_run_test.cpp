@@ -74,6 +74,22 @@ output = "${out}/xt"
   return job;
 }
 
+// The pixels of an image file as 8-bit RGBA (empty if unreadable).
+std::vector<uint8_t> rgba8(const std::string& path, int* width = nullptr) {
+  auto in = OIIO::ImageInput::open(path);
+  if (!in) return {};
+  std::vector<uint8_t> px(in->spec().image_pixels() * 4);
+  if (!in->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, px.data())) return {};
+  if (width) *width = in->spec().width;
+  return px;
+}
+
+double mean_abs_diff(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b) {
+  double sum = 0;
+  for (size_t i = 0; i < a.size(); ++i) sum += std::abs(int(a[i]) - int(b[i]));
+  return a.empty() ? 1e9 : sum / a.size();
+}
+
 // Every file under root (relative path -> bytes).
 std::map<std::string, std::string> tree(const std::string& root) {
   std::map<std::string, std::string> out;
@@ -145,16 +161,12 @@ TEST(JobRun, GoldenImagesMatchTheReferences) {
     std::replace(flat.begin(), flat.end(), '/', '-');
     const std::string want = ref + "/" + flat;
     if (std::getenv("HV_UPDATE_GOLDEN")) fs::copy_file(got, want, fs::copy_options::overwrite_existing);
-    auto a = OIIO::ImageInput::open(got), b = OIIO::ImageInput::open(want);
-    ASSERT_TRUE(a && b) << want << " (regenerate with HV_UPDATE_GOLDEN=1 after checking the image)";
-    ASSERT_EQ(a->spec().width, b->spec().width);
-    ASSERT_EQ(a->spec().height, b->spec().height);
-    std::vector<uint8_t> pa(a->spec().image_pixels() * 4), pb(pa.size());
-    ASSERT_TRUE(a->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, pa.data()));
-    ASSERT_TRUE(b->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, pb.data()));
-    double sum = 0;
-    for (size_t i = 0; i < pa.size(); ++i) sum += std::abs(int(pa[i]) - int(pb[i]));
-    EXPECT_LE(sum / pa.size(), 1.0) << name;
+    int wa = 0, wb = 0;
+    const auto pa = rgba8(got, &wa), pb = rgba8(want, &wb);
+    ASSERT_FALSE(pb.empty()) << want << " (regenerate with HV_UPDATE_GOLDEN=1 after checking the image)";
+    ASSERT_EQ(wa, wb);
+    ASSERT_EQ(pa.size(), pb.size());
+    EXPECT_LE(mean_abs_diff(pa, pb), 1.0) << name;
   }
 }
 
@@ -199,14 +211,10 @@ TEST(JobRun, AMatrixCameraEqualsTheCaptureCameraItCopies) {
   test::RunResult r = test::run_hv("run -q " + job);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   // The only differences: view-dependent weights (on for cam2) and printing K to 6 digits.
-  auto a = OIIO::ImageInput::open(d / "a.png"), b = OIIO::ImageInput::open(d / "b.png");
-  ASSERT_TRUE(a && b);
-  std::vector<uint8_t> pa(a->spec().image_pixels() * 4), pb(pa.size());
-  ASSERT_TRUE(a->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, pa.data()));
-  ASSERT_TRUE(b->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, pb.data()));
-  double sum = 0;
-  for (size_t i = 0; i < pa.size(); ++i) sum += std::abs(int(pa[i]) - int(pb[i]));
-  EXPECT_LT(sum / pa.size(), 3.0);
+  const auto pa = rgba8(d / "a.png"), pb = rgba8(d / "b.png");
+  ASSERT_FALSE(pa.empty());
+  ASSERT_EQ(pa.size(), pb.size());
+  EXPECT_LT(mean_abs_diff(pa, pb), 3.0);
 }
 
 }  // namespace
@@ -261,10 +269,8 @@ TEST(JobSelect, BrushOnTheFigureSelectsTheFigureAndTheCutoutShowsOnlyIt) {
     std::printf("[ figures  ] brush (%s depth): %zu samples selected, %.1f%% on the figure\n", depth, sel, 100.0 * fig / sel);
     EXPECT_GT(sel, 30u);
     EXPECT_GT(double(fig) / sel, 0.9);
-    auto in = OIIO::ImageInput::open(d / ("cut-" + std::string(depth) + ".png"));
-    ASSERT_TRUE(in);
-    std::vector<uint8_t> px(in->spec().image_pixels() * 4);
-    ASSERT_TRUE(in->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, px.data()));
+    const auto px = rgba8(d / ("cut-" + std::string(depth) + ".png"));
+    ASSERT_FALSE(px.empty());
     size_t opaque = 0;
     for (size_t i = 0; i < px.size() / 4; ++i) opaque += px[4 * i + 3] > 128;
     EXPECT_GT(opaque, 10u) << "the cutout shows the brushed part";

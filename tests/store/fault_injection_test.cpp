@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "tests/support/store_builder.h"
+#include "tests/support/test_support.h"
 
 namespace hv {
 namespace {
@@ -14,17 +15,7 @@ using test::all_surfels;
 using test::small_options;
 using test::write_frame;
 
-std::string digest(Env* env, const std::string& path) {
-  std::unique_ptr<Store> s;
-  Status st = Store::open(env, path, OpenMode::kReadOnly, 8 << 20, &s);
-  if (!st.is_ok()) return "open failed: " + st.to_string();
-  uint64_t h = 1469598103934665603ull;
-  for (const Hypersurfel& x : all_surfels(*s)) {
-    const auto* b = reinterpret_cast<const unsigned char*>(&x);
-    for (size_t i = 0; i < sizeof(x); ++i) h = (h ^ b[i]) * 1099511628211ull;
-  }
-  return std::to_string(h) + "/" + std::to_string(s->summary().frames.size());
-}
+std::string digest(Env* env, const std::string& path) { return test::store_digest(path, env); }
 
 class FaultInjectionTest : public ::testing::Test {
  protected:

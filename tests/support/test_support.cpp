@@ -64,9 +64,9 @@ int spawn_hv(const std::vector<std::string>& args) {
   return pid;
 }
 
-std::string store_digest(const std::string& path) {
+std::string store_digest(const std::string& path, Env* env) {
   std::unique_ptr<Store> store;
-  Status s = Store::open(Env::posix(), path, OpenMode::kReadOnly, 64 << 20, &store);
+  Status s = Store::open(env, path, OpenMode::kReadOnly, 64 << 20, &store);
   if (!s.is_ok()) return "error: " + s.to_string();
   uint64_t h = 1469598103934665603ull;
   auto eat = [&](const void* p, size_t n) {

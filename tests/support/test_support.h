@@ -32,7 +32,7 @@ int spawn_hv(const std::vector<std::string>& args);
 
 // A digest of every visible tile's decoded content, in key order: equal digests mean
 // bit-identical stores (whatever the segment layout).
-std::string store_digest(const std::string& path);
+std::string store_digest(const std::string& path, Env* env = Env::posix());
 // Tiles and hypersurfels visible in a store, via the library.
 uint64_t store_hypersurfels(const std::string& path);
 
