@@ -490,9 +490,11 @@ class Runner {
       if ((w > 0 && w != c.width) || (h > 0 && h != c.height)) {  // rescale the intrinsics
         const double sx = (w > 0 ? w : c.width) / static_cast<double>(c.width);
         const double sy = (h > 0 ? h : c.height) / static_cast<double>(c.height);
+        // Pixel centres sit at integers, so pixel edges at -0.5: x' = (x + 0.5) s - 0.5.
         c.K.row(0) *= sx;
         c.K.row(1) *= sy;
-        c.K(0, 2) = (c.K(0, 2) + 0.5) - 0.5;  // pixel centres stay on the grid
+        c.K(0, 2) += 0.5 * sx - 0.5;
+        c.K(1, 2) += 0.5 * sy - 0.5;
         c.width = w > 0 ? w : c.width;
         c.height = h > 0 ? h : c.height;
       }
