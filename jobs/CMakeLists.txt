@@ -1,9 +1,10 @@
-# jobs/: orchestration (job runner to come) and the hv command line.
+# jobs/: job files, the job runner, and the hv command line.
 add_library(hv_jobs
   src/resources.cpp
   src/progress.cpp
   src/registry.cpp
   src/job_parser.cpp
+  src/selection_steps.cpp
   src/runner.cpp)
 target_include_directories(hv_jobs PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hv_jobs

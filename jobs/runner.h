@@ -37,6 +37,7 @@ struct StepReport {
   uint64_t tiles_read = 0;
   uint64_t fragments = 0; // splat-pixel evaluations
   double seconds = 0;     // summed over units (parallel units overlap)
+  int windows = 0;        // ops.select.graphcut: temporal windows the cut took
   std::vector<std::string> outputs;  // files written by this run
 };
 

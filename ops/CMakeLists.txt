@@ -1,9 +1,10 @@
-# ops/: slicing now; selection and editing to come.
+# ops/: slicing, selection and graph-cut selection; editing to come.
 add_library(hv_ops
   src/slice.cpp
   src/slice_reader.cpp
   src/select.cpp
   src/gmm.cpp
+  src/cut_graph.cpp
   src/graphcut.cpp)
 target_include_directories(hv_ops PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(hv_ops PUBLIC hv_store hv_warnings PRIVATE nanoflann::nanoflann PkgConfig::MAXFLOW)
+target_link_libraries(hv_ops PUBLIC hv_store hv_warnings PRIVATE nanoflann::nanoflann PkgConfig::MAXFLOW TBB::tbb)

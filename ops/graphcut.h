@@ -14,8 +14,23 @@
 // The colour difference of two samples is the mean absolute difference of their RGB in
 // [0, 1]; the normal difference (1 - n_i . n_j) / 2: both in [0, 1] (0.1 is about 37
 // degrees between normals).
+//
+// Longer than memory: when the ROI's graph would exceed max_graph_bytes, the frames are cut
+// in overlapping temporal windows, in order. Each window but the first starts with the
+// last frame the previous one committed (its seam), whose labels enter as hard
+// constraints; the window_overlap frames after a window's committed part are solved again
+// by the next, with more of the future in view. The GMMs are fitted once, on the strokes
+// of the whole ROI, so a ROI that fits is one window and its cut is the whole-graph cut.
+//
+// Refinement (Fig. 6): a GraphCutSession keeps its graph; more strokes change only
+// t-links, and max-flow restarts from the previous search trees.
+//
+// Threads: neighbour search and data terms run under TBB; the result does not depend on
+// the thread count.
 
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -36,15 +51,23 @@ struct GraphCutOptions {
   double lambda_inter = 1.0;
   int gmm_components = 5;
   int first_frame = 0, last_frame = 0;
+  size_t max_graph_bytes = 0;  // a window's graph at most (0: no limit, one window)
+  int window_overlap = 2;      // frames re-solved after each seam
 };
 
 struct GraphCutStats {
   uint64_t nodes = 0, object_seeds = 0, background_seeds = 0;
   uint64_t intra_arcs = 0, inter_arcs = 0;
   uint64_t selected = 0;
-  double flow = 0;
+  double flow = 0;  // summed over windows
   double build_seconds = 0, solve_seconds = 0;
+  int windows = 0;
+  uint64_t max_window_nodes = 0;
+  size_t max_window_bytes = 0;  // what the largest window held (nodes, arcs, t-links)
 };
+
+// The planning bound on a window's bytes per node (GraphCutOptions::max_graph_bytes).
+size_t graphcut_bytes_per_node(const GraphCutOptions& options);
 
 // A sample's identity across reads (position, time and camera bits).
 uint64_t sample_id(const Hypersurfel& s);
@@ -54,6 +77,35 @@ uint64_t sample_id(const Hypersurfel& s);
 // option at fault: "roi", "object", "background".
 Status graphcut_select(const Store& store, const Region& roi, const Region& object, const Region& background,
                        const GraphCutOptions& options, std::vector<uint64_t>* selected, GraphCutStats* stats);
+
+// The same, out of core: the labels go to `sink` frame by frame, in increasing frame
+// order, as the windows commit them (the ids of the frame's samples labelled S). An
+// error from the sink stops the cut and is returned.
+using CutFrameSink = std::function<Status(int frame, const std::vector<uint64_t>& object_ids)>;
+Status graphcut_select(const Store& store, const Region& roi, const Region& object, const Region& background,
+                       const GraphCutOptions& options, const CutFrameSink& sink, GraphCutStats* stats);
+
+// Interactive refinement over one window held in memory (the ROI must fit
+// max_graph_bytes).
+class CutGraph;
+class GraphCutSession {
+ public:
+  // Builds the graph and solves it once.
+  static Status start(const Store& store, const Region& roi, const Region& object, const Region& background,
+                      const GraphCutOptions& options, std::unique_ptr<GraphCutSession>* out);
+  ~GraphCutSession();
+  // Adds strokes (samples they touch become hard constraints), refits both GMMs on all
+  // strokes so far and solves again, reusing the graph and the search trees.
+  Status refine(const Region& object, const Region& background);
+  void selected(std::vector<uint64_t>* ids) const;
+  const GraphCutStats& stats() const { return stats_; }  // solve_seconds: the last solve
+
+ private:
+  GraphCutSession() = default;
+  std::unique_ptr<CutGraph> graph_;
+  GraphCutOptions options_;
+  GraphCutStats stats_;
+};
 
 // A region holding exactly the samples whose ids are listed (to write a cut back).
 class IdRegion : public Region {

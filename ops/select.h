@@ -10,7 +10,10 @@
 // Thread-safety: apply_selection() needs the store's single writer.
 
 #include <Eigen/Core>
+#include <functional>
 #include <map>
+#include <memory>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -104,6 +107,40 @@ struct SelectStats {
 // 32). Kd-tree range queries (nanoflann) find the samples of each brush dab in a tile.
 Status apply_selection(Store* store, const std::string& name, const Region& region, SelectMode mode,
                        SelectStats* stats);
+
+// The same change written in parts, for regions known a piece at a time (a windowed graph
+// cut): apply() each region to the tiles it alone may touch, then commit(). All parts go
+// into one store transaction: the change is all or nothing. Destroying an edit that was
+// not committed aborts it. A "select" transaction left pending by a killed run is aborted
+// by begin(); any other pending transaction is reported (Busy).
+class SelectionEdit {
+ public:
+  static Status begin(Store* store, const std::string& name, SelectMode mode, std::unique_ptr<SelectionEdit>* out);
+  ~SelectionEdit();
+  SelectionEdit(const SelectionEdit&) = delete;
+  SelectionEdit& operator=(const SelectionEdit&) = delete;
+
+  // Applies `region` to the tiles for which `which(key)` holds, each tile at most once per
+  // edit (a tile already applied is skipped).
+  Status apply(const Region& region, const std::function<bool(const TileKey&)>& which);
+  // The tiles never applied see an empty region (which matters for replace and
+  // intersection); then the selection table is set and the transaction commits.
+  Status commit(SelectStats* stats);
+
+ private:
+  SelectionEdit(Store* store, std::map<std::string, SelectionInfo> table, std::string name, SelectMode mode);
+  Status apply_tile(const TileKey& key, const Region* region);
+
+  Store* store_;
+  std::map<std::string, SelectionInfo> table_;
+  std::string name_;
+  SelectMode mode_;
+  uint32_t mask_;
+  std::set<TileKey> done_;
+  int64_t delta_ = 0;
+  SelectStats stats_;
+  bool open_ = true;
+};
 
 // The bit mask of a named selection; InvalidArgument naming the known ones if absent.
 Status selection_mask(const Store& store, const std::string& name, uint32_t* mask);

@@ -290,15 +290,41 @@ Status parse_job(const std::string& path, const std::map<std::string, std::strin
       if (!parse_select_mode(step.text("mode"), &mode)) {
         return Status::invalid_argument(step.where("mode") + ": must be replace, add, difference or intersection");
       }
-      for (const char* opt : {"object", "background"}) {
+      auto groups = [&](const char* opt, size_t n, const char* what) {
         const auto& v = step.vec(opt);
-        if (v.empty() || v.size() % 4 != 0) {
-          return Status::invalid_argument(step.where(opt) + ": strokes are x, y, z, frame, ... (groups of 4)");
+        return v.size() % n == 0 ? Status::ok()
+                                 : Status::invalid_argument(step.where(opt) + ": strokes are " + what + " (groups of " +
+                                                            std::to_string(n) + ")");
+      };
+      for (const char* opt : {"object", "background"}) HV_RETURN_IF_ERROR(groups(opt, 4, "x, y, z, frame, ..."));
+      for (const char* opt : {"object_stroke", "background_stroke"}) HV_RETURN_IF_ERROR(groups(opt, 3, "x, y, frame, ..."));
+      for (const std::string side : {"object", "background"}) {
+        if (step.vec(side).empty() && step.vec(side + "_stroke").empty()) {
+          return Status::invalid_argument(step.where(side) + ": the cut needs " + side + " strokes: " + side +
+                                          " = [x, y, z, frame, ...] or " + side + "_stroke = [x, y, frame, ...] with camera");
         }
       }
       const auto& r = step.vec("roi");
-      if (!(r[3] > r[0] && r[4] > r[1] && r[5] > r[2])) {
-        return Status::invalid_argument(step.where("roi") + ": the box needs x1 > x0, y1 > y0, z1 > z0");
+      const auto& q = step.vec("roi_rect");
+      if (r.empty() == q.empty()) {
+        return Status::invalid_argument(step.where("roi") + ": give the region of interest once: roi = [x0, y0, z0, x1, "
+                                        "y1, z1] or roi_rect = [x0, y0, x1, y1] with camera");
+      }
+      if (!r.empty() && (r.size() != 6 || !(r[3] > r[0] && r[4] > r[1] && r[5] > r[2]))) {
+        return Status::invalid_argument(step.where("roi") + ": the box is [x0, y0, z0, x1, y1, z1] with x1 > x0, y1 > y0, z1 > z0");
+      }
+      if (!q.empty() && (q.size() != 4 || !(q[2] > q[0] && q[3] > q[1]))) {
+        return Status::invalid_argument(step.where("roi_rect") + ": the marquee is [x0, y0, x1, y1] with x1 > x0, y1 > y0");
+      }
+      if ((!q.empty() || !step.vec("object_stroke").empty() || !step.vec("background_stroke").empty()) &&
+          step.text("camera").empty()) {
+        return Status::invalid_argument(step.where("camera") + ": roi_rect and screen strokes need camera = \"<capture camera>\"");
+      }
+      if (step.text("depth") != "nearest" && step.text("depth") != "median") {
+        return Status::invalid_argument(step.where("depth") + ": must be nearest or median");
+      }
+      if (step.integer("window_overlap") < 0) {
+        return Status::invalid_argument(step.where("window_overlap") + ": must be >= 0");
       }
       if (step.integer("components") < 1 || step.integer("k") < 1) {
         return Status::invalid_argument(step.where("components") + ": components and k must be >= 1");

@@ -53,15 +53,24 @@ const std::vector<OperatorSpec>& operator_registry() {
            {"spheres", T::kVector, "[]", "spheres: x, y, z, frame, ... (scene units)"},
        }},
       {"ops.select.graphcut",
-       "4D graph-cut object selection (Sect. 4.2-4.4): object (red) and background (blue) strokes as spheres, "
-       "a region of interest (green) as a box over a frame range; the labels go to a named selection.",
+       "4D graph-cut object selection (Sect. 4.2-4.4): object (red) and background (blue) strokes, as sphere "
+       "centres or as screen points painted in a capture camera, and a region of interest (green) as a box or a "
+       "marquee over a frame range; the labels go to a named selection. A ROI too big for --mem is cut in "
+       "overlapping temporal windows.",
        {
            {"name", T::kString, "", "the selection to write", true},
            {"mode", T::kString, "replace", "replace, add, difference or intersection"},
-           {"roi", T::kVector, "", "region of interest: x0, y0, z0, x1, y1, z1 (scene units)", true, 6},
+           {"roi", T::kVector, "[]", "region of interest as a box: x0, y0, z0, x1, y1, z1 (scene units)"},
+           {"roi_rect", T::kVector, "[]", "region of interest as a marquee in camera: x0, y0, x1, y1 in pixels, "
+                                          "extruded through the scene"},
            {"frames", T::kVector, "[-1, -1]", "first and last frame of the region of interest (-1: the job's)", false, 2},
-           {"object", T::kVector, "", "object strokes: x, y, z, frame, ... (sphere centres)", true},
-           {"background", T::kVector, "", "background strokes: x, y, z, frame, ...", true},
+           {"camera", T::kString, "", "the capture camera of roi_rect, object_stroke and background_stroke"},
+           {"object", T::kVector, "[]", "object strokes as sphere centres: x, y, z, frame, ... (scene units)"},
+           {"background", T::kVector, "[]", "background strokes as sphere centres: x, y, z, frame, ..."},
+           {"object_stroke", T::kVector, "[]", "object strokes painted in camera: x, y, frame, ... (pixels); each "
+                                               "point's sphere sits on the surface under it"},
+           {"background_stroke", T::kVector, "[]", "background strokes painted in camera: x, y, frame, ... (pixels)"},
+           {"depth", T::kString, "nearest", "screen strokes: sphere depth from the z-buffer: nearest or median"},
            {"radius", T::kDouble, "0.05", "stroke sphere radius, metres"},
            {"r_intra", T::kDouble, "0.02", "intra-frame arc radius r_I, metres"},
            {"r_inter", T::kDouble, "0.04", "inter-frame arc radius r_T, metres"},
@@ -73,6 +82,7 @@ const std::vector<OperatorSpec>& operator_registry() {
            {"lambda_intra", T::kDouble, "1", "weight of intra-frame arcs (lambda_I, Eq. 4)"},
            {"lambda_inter", T::kDouble, "1", "weight of inter-frame arcs (lambda_T, Eq. 4)"},
            {"components", T::kInt, "5", "Gaussians per colour model (K)"},
+           {"window_overlap", T::kInt, "2", "out of core: frames each temporal window re-solves past its seam"},
        }},
       {"render.splat",
        "Render the current slice with EWA splatting and boundary matting (Sect. 6) to EXR/PNG frames.",

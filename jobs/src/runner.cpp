@@ -15,6 +15,7 @@
 
 #include "ingest/capture.h"
 #include "jobs/resources.h"
+#include "jobs/src/selection_steps.h"
 #include "ops/ops.h"
 #include "render/render.h"
 #include "store/store.h"
@@ -142,33 +143,13 @@ class Runner {
     std::set<std::string> selections;
     for (const auto& [name, info] : store_->selections()) selections.insert(name);
     for (const JobStep& step : job_.steps) {
-      if (step.op == "ops.select.graphcut") {
+      if (step.op == "ops.select.graphcut" || step.op == "ops.select") {
         selections.insert(step.text("name"));
         if (opt_.shards > 1) {
           return Status::invalid_argument(step.where("name") + ": selection steps change the store, so a sharded "
                                           "run cannot hold them; run them once unsharded, then shard the rendering");
         }
-        continue;
-      }
-      if (step.op == "ops.select") {
-        selections.insert(step.text("name"));
-        if (opt_.shards > 1) {
-          return Status::invalid_argument(step.where("name") + ": selection steps change the store, so a sharded "
-                                          "run cannot hold them; run them once unsharded, then shard the rendering");
-        }
-        if (step.text("tool") != "spheres") {
-          HV_RETURN_IF_ERROR(need_camera(step, "camera"));
-          const Camera* c = capture_camera(step.text("camera"));
-          const std::string opt = step.text("tool") == "brush" ? "stroke" : step.text("tool") == "lasso" ? "polygon" : "rect";
-          const auto& pts = step.vec(opt);
-          for (size_t i = 0; i + 1 < pts.size(); i += 2) {
-            if (pts[i] < 0 || pts[i] > c->width - 1 || pts[i + 1] < 0 || pts[i + 1] > c->height - 1) {
-              return Status::invalid_argument(step.where(opt) + ": point (" + std::to_string(pts[i]) + ", " +
-                                              std::to_string(pts[i + 1]) + ") is outside " + c->name + "'s " +
-                                              std::to_string(c->width) + "x" + std::to_string(c->height) + " image");
-            }
-          }
-        }
+        HV_RETURN_IF_ERROR(validate_selection_step(step, have_capture_ ? &capture_ : nullptr));
         continue;
       }
       if ((step.op == "render.splat" || step.op == "export.points") && !step.text("selection").empty() &&
@@ -258,163 +239,35 @@ class Runner {
     return journal_->sync();
   }
 
-  // The 3D paintbrush (Sect. 4.1): each stroke point's sphere centre is the front surface
-  // under it, from the z-buffer of a render of the frame: the nearest depth, or the median,
-  // over the pixels the projected sphere covers.
-  Status brush_dabs(const JobStep& s, std::vector<BrushDab>* dabs) const {
-    const Camera& cam = *capture_camera(s.text("camera"));
-    const int frame = s.integer("frame") >= 0 ? static_cast<int>(s.integer("frame")) : first_;
-    if (!store_->summary().frames.count(frame)) {
-      return Status::invalid_argument(s.where("frame") + ": frame " + std::to_string(frame) + " is not in the store");
-    }
-    std::vector<SliceSample> samples;
-    HV_RETURN_IF_ERROR(read_slice(*store_, Hyperslice::time_range(frame, frame, fps_), 0, &samples, nullptr));
-    Image z;
-    splat_render(samples, cam, SplatOptions{}, &z, nullptr);
-    const double radius = s.number("radius") * store_->options().units_per_metre;
-    const auto& pts = s.vec("stroke");
-    for (size_t i = 0; i + 1 < pts.size(); i += 2) {
-      const int u = static_cast<int>(std::lround(pts[i])), row = static_cast<int>(std::lround(pts[i + 1]));
-      const size_t pix = static_cast<size_t>(row) * cam.width + u;
-      const float z0 = z.z[pix];
-      if (!(z0 > 0) || z.rgba[4 * pix + 3] < 0.5f) {
-        return Status::invalid_argument(s.where("stroke") + ": point (" + std::to_string(u) + ", " +
-                                        std::to_string(row) + ") hits no surface in " + cam.name + " at frame " +
-                                        std::to_string(frame));
-      }
-      const int r_px = std::max(1, static_cast<int>(std::ceil(cam.K(0, 0) * radius / z0)));
-      std::vector<float> zs;
-      for (int y = std::max(0, row - r_px); y <= std::min(cam.height - 1, row + r_px); ++y) {
-        for (int x = std::max(0, u - r_px); x <= std::min(cam.width - 1, u + r_px); ++x) {
-          const float v = z.z[static_cast<size_t>(y) * cam.width + x];
-          if (v > 0 && (x - u) * (x - u) + (y - row) * (y - row) <= r_px * r_px) zs.push_back(v);
-        }
-      }
-      float depth = *std::min_element(zs.begin(), zs.end());
-      if (s.text("depth") == "median") {
-        std::nth_element(zs.begin(), zs.begin() + zs.size() / 2, zs.end());
-        depth = zs[zs.size() / 2];
-      }
-      // The pixel's ray has camera z = 1, so depth z is the point z * ray + c.
-      const Eigen::Vector3d centre = cam.centre() + depth * cam.ray(u, cam.v_of_row(row));
-      dabs->push_back(BrushDab{centre, frame});
-    }
-    return Status::ok();
-  }
-
+  // Selection steps run first, in order, each as the store's writer; the read-only store
+  // is reopened after them.
   Status run_selections() {
-    bool any = false;
-    for (const JobStep& s : job_.steps) any |= s.op == "ops.select" || s.op == "ops.select.graphcut";
-    if (!any) return Status::ok();
+    SelectionContext ctx;
+    ctx.store = job_.store;
+    ctx.cache_bytes = cache_bytes_;
+    ctx.mem_bytes = opt_.mem_bytes;
+    ctx.capture = have_capture_ ? &capture_ : nullptr;
+    ctx.first = first_;
+    ctx.last = last_;
+    bool ran = false;
     for (const JobStep& s : job_.steps) {
-      if (s.op == "ops.select.graphcut") {
-        HV_RETURN_IF_ERROR(run_graphcut(s));
-        continue;
-      }
-      if (s.op != "ops.select") continue;
-      const std::string& tool = s.text("tool");
-      std::unique_ptr<Region> region;
-      if (tool == "marquee" || tool == "lasso") {
-        const Camera& cam = *capture_camera(s.text("camera"));
-        const auto& fr = s.vec("frames");
-        const int a = fr[0] >= 0 ? static_cast<int>(fr[0]) : first_, b = fr[1] >= 0 ? static_cast<int>(fr[1]) : last_;
-        std::vector<Eigen::Vector2d> poly;
-        if (tool == "marquee") {
-          const auto& r = s.vec("rect");
-          poly = {{r[0], r[1]}, {r[2], r[1]}, {r[2], r[3]}, {r[0], r[3]}};
-        } else {
-          const auto& p = s.vec("polygon");
-          for (size_t i = 0; i + 1 < p.size(); i += 2) poly.emplace_back(p[i], p[i + 1]);
-        }
-        region = std::make_unique<ScreenRegion>(cam, poly, a, b, fps_);
-      } else {
-        std::vector<BrushDab> dabs;
-        if (tool == "brush") {
-          HV_RETURN_IF_ERROR(brush_dabs(s, &dabs));
-        } else {
-          const auto& p = s.vec("spheres");
-          for (size_t i = 0; i + 3 < p.size(); i += 4) {
-            dabs.push_back(BrushDab{Eigen::Vector3d(p[i], p[i + 1], p[i + 2]), static_cast<int>(std::lround(p[i + 3]))});
-          }
-        }
-        region = std::make_unique<SphereRegion>(dabs, s.number("radius") * store_->options().units_per_metre, fps_);
-      }
-      SelectStats stats;
-      HV_RETURN_IF_ERROR(write_selection(s, *region, &stats));
+      if (s.op != "ops.select" && s.op != "ops.select.graphcut") continue;
+      if (!ran) store_.reset();
+      ran = true;
+      SelectionStepResult r;
+      Status st = s.op == "ops.select" ? run_select_step(ctx, s, &r) : run_graphcut_step(ctx, s, &r);
+      if (!st.is_ok()) return st;
       StepReport sr;
       sr.index = s.index;
       sr.op = s.op;
       sr.units = 1;
-      sr.samples = stats.selected;
-      sr.tiles_read = stats.tiles_visited;
+      sr.samples = r.select.selected;
+      sr.tiles_read = r.select.tiles_visited;
+      sr.seconds = r.cut.build_seconds + r.cut.solve_seconds;
+      sr.windows = r.cut.windows;
       report_->steps.push_back(sr);
     }
-    return Status::ok();
-  }
-
-  // Applies `region` to the step's named selection with the step's mode: the store is
-  // reopened as its writer for the edit, then read-only again.
-  Status write_selection(const JobStep& s, const Region& region, SelectStats* stats) {
-    SelectMode mode;
-    parse_select_mode(s.text("mode"), &mode);
-    store_.reset();
-    std::unique_ptr<Store> writer;
-    Status st = Store::open(Env::posix(), job_.store, OpenMode::kWriter, cache_bytes_, &writer);
-    if (st.is_ok()) st = apply_selection(writer.get(), s.text("name"), region, mode, stats);
-    writer.reset();
-    HV_RETURN_IF_ERROR(Store::open(Env::posix(), job_.store, OpenMode::kReadOnly, cache_bytes_, &store_));
-    return st.is_ok() ? st : st.with_context(s.where("name"));
-  }
-
-  Status run_graphcut(const JobStep& s) {
-    const double upm = store_->options().units_per_metre;
-    auto dabs = [&](const std::string& opt) {
-      std::vector<BrushDab> d;
-      const auto& v = s.vec(opt);
-      for (size_t i = 0; i + 3 < v.size(); i += 4) {
-        d.push_back(BrushDab{Eigen::Vector3d(v[i], v[i + 1], v[i + 2]), static_cast<int>(std::lround(v[i + 3]))});
-      }
-      return d;
-    };
-    const auto& r = s.vec("roi");
-    const auto& fr = s.vec("frames");
-    GraphCutOptions o;
-    o.first_frame = fr[0] >= 0 ? static_cast<int>(fr[0]) : first_;
-    o.last_frame = fr[1] >= 0 ? static_cast<int>(fr[1]) : last_;
-    o.r_intra = s.number("r_intra");
-    o.r_inter = s.number("r_inter");
-    o.k = static_cast<int>(s.integer("k"));
-    o.max_colour_diff = s.number("max_colour_diff");
-    o.max_normal_diff = s.number("max_normal_diff");
-    o.eta_c = s.number("eta_c");
-    o.eta_n = s.number("eta_n");
-    o.lambda_intra = s.number("lambda_intra");
-    o.lambda_inter = s.number("lambda_inter");
-    o.gmm_components = static_cast<int>(s.integer("components"));
-    const BoxRegion roi(Eigen::Vector3d(r[0], r[1], r[2]), Eigen::Vector3d(r[3], r[4], r[5]), o.first_frame,
-                        o.last_frame, fps_);
-    const SphereRegion object(dabs("object"), s.number("radius") * upm, fps_);
-    const SphereRegion background(dabs("background"), s.number("radius") * upm, fps_);
-    std::vector<uint64_t> ids;
-    GraphCutStats gs;
-    Status st = graphcut_select(*store_, roi, object, background, o, &ids, &gs);
-    if (!st.is_ok()) {
-      // The message starts with the option at fault ("object: ...").
-      const std::string& m = st.message();
-      const std::string opt = m.compare(0, 7, "object:") == 0 ? "object"
-                              : m.compare(0, 11, "background:") == 0 ? "background" : "roi";
-      return Status::invalid_argument(s.where(opt) + ": " + m.substr(m.find(':') + 2));
-    }
-    // The selection becomes (replace) or is combined with the samples the cut labels S.
-    SelectStats stats;
-    HV_RETURN_IF_ERROR(write_selection(s, IdRegion(ids), &stats));
-    StepReport sr;
-    sr.index = s.index;
-    sr.op = s.op;
-    sr.units = 1;
-    sr.samples = gs.selected;
-    sr.seconds = gs.build_seconds + gs.solve_seconds;
-    report_->steps.push_back(sr);
+    if (ran) HV_RETURN_IF_ERROR(Store::open(Env::posix(), job_.store, OpenMode::kReadOnly, cache_bytes_, &store_));
     return Status::ok();
   }
 
@@ -746,6 +599,7 @@ std::string RunReport::to_json() const {
     j["steps"].push_back({{"step", s.index + 1}, {"op", s.op}, {"units", s.units}, {"skipped", s.skipped},
                           {"samples", s.samples}, {"tiles_read", s.tiles_read}, {"fragments", s.fragments},
                           {"seconds", s.seconds}, {"outputs", s.outputs.size()}});
+    if (s.windows > 0) j["steps"].back()["windows"] = s.windows;
   }
   return j.dump(2);
 }

@@ -1,76 +1,75 @@
-// 4D graph-cut object selection (Sect. 4.2-4.4); see ops/graphcut.h.
+// 4D graph-cut object selection (Sect. 4.2-4.4): reading the ROI, the GMMs, planning
+// temporal windows and committing their labels; see ops/graphcut.h. One window's graph is
+// ops/src/cut_graph.cpp.
 #include "ops/graphcut.h"
-
-#include <maxflow.h>
 
 #include <algorithm>
 #include <chrono>
-#include <cmath>
-#include <cstring>
-#include <nanoflann.hpp>
-#include <unordered_set>
+#include <limits>
 
 #include "ops/slice.h"
 #include "ops/slice_reader.h"
+#include "ops/src/cut_graph.h"
 #include "ops/src/gmm.h"
 
 namespace hv {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-struct Node {
-  float p[3];
-  Eigen::Vector3d c;  // colour in [0,1]
-  Eigen::Vector3d n;
-  int frame;
-  int8_t gamma;  // +1 object (S), -1 background (N), 0 unlabelled
-  uint64_t id;
-};
-
-// nanoflann over the nodes of one frame: indices [begin, end).
-struct FrameCloud {
-  const std::vector<Node>& nodes;
-  size_t begin, end;
-  size_t kdtree_get_point_count() const { return end - begin; }
-  float kdtree_get_pt(size_t i, size_t d) const { return nodes[begin + i].p[d]; }
-  template <class B>
-  bool kdtree_get_bbox(B&) const { return false; }
-};
-using FrameTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, FrameCloud>, FrameCloud, 3, uint32_t>;
-
-struct Collected {
-  std::vector<Node> nodes;
-  std::vector<size_t> frame_begin;  // per frame in [first, last], plus the end
-  uint64_t seeds_s = 0, seeds_n = 0;
-};
-
-Status collect(const Store& store, const Region& roi, const Region& object, const Region& background,
-               const GraphCutOptions& o, Collected* out) {
-  const double fps = store.options().grid.fps;
-  for (int f = o.first_frame; f <= o.last_frame; ++f) {
-    out->frame_begin.push_back(out->nodes.size());
-    std::vector<Hypersurfel> s;
-    HV_RETURN_IF_ERROR(read_slice_surfels(store, Hyperslice::time_range(f, f, fps), &s, nullptr));
-    for (const Hypersurfel& h : s) {
-      if (!roi.contains(h)) continue;
-      Node n;
-      std::copy(h.position, h.position + 3, n.p);
-      n.c = Eigen::Vector3d(h.colour[0], h.colour[1], h.colour[2]) / 255.0;
-      n.n = Eigen::Vector3d(h.normal[0], h.normal[1], h.normal[2]);
-      n.frame = f;
-      n.gamma = object.contains(h) ? 1 : background.contains(h) ? -1 : 0;  // object paint wins a tie
-      n.id = sample_id(h);
-      out->seeds_s += n.gamma == 1;
-      out->seeds_n += n.gamma == -1;
-      out->nodes.push_back(n);
-    }
+// The colours the GMMs are fitted to: every stroke sample, or every m-th once there are
+// more than kMax (m doubling), in reading order; so a whole and a windowed cut fit the same.
+class SeedColours {
+ public:
+  void add(const Eigen::Vector3d& c) {
+    if (seen_++ % stride_ != 0) return;
+    colours_.push_back(c);
+    if (colours_.size() < kMax) return;
+    size_t w = 0;
+    for (size_t r = 0; r < colours_.size(); r += 2) colours_[w++] = colours_[r];
+    colours_.resize(w);
+    stride_ *= 2;
   }
-  out->frame_begin.push_back(out->nodes.size());
-  if (out->nodes.empty()) return Status::invalid_argument("roi: the region of interest holds no samples");
-  if (out->seeds_s == 0) return Status::invalid_argument("object: no object stroke touches a sample in the region of interest");
-  if (out->seeds_n == 0) return Status::invalid_argument("background: no background stroke touches a sample in the region of interest");
-  for (auto [count, which] : {std::pair<uint64_t, const char*>{out->seeds_s, "object"}, {out->seeds_n, "background"}}) {
+  uint64_t count() const { return seen_; }
+  const std::vector<Eigen::Vector3d>& colours() const { return colours_; }
+
+ private:
+  static constexpr size_t kMax = size_t{1} << 20;
+  std::vector<Eigen::Vector3d> colours_;
+  uint64_t seen_ = 0, stride_ = 1;
+};
+
+// Hard-constraint paint of a sample: object paint wins a tie.
+int8_t paint(const Hypersurfel& h, const Region& object, const Region& background) {
+  return object.contains(h) ? 1 : background.contains(h) ? -1 : 0;
+}
+
+// Appends the ROI's samples of `frame` as nodes.
+Status read_frame(const Store& store, const Region& roi, const Region& object, const Region& background, int frame,
+                  std::vector<CutNode>* out) {
+  std::vector<Hypersurfel> s;
+  HV_RETURN_IF_ERROR(read_slice_surfels(store, Hyperslice::time_range(frame, frame, store.options().grid.fps), &s, nullptr));
+  for (const Hypersurfel& h : s) {
+    if (!roi.contains(h)) continue;
+    CutNode n;
+    std::copy(h.position, h.position + 3, n.p);
+    n.t = h.t;
+    n.c = Eigen::Vector3d(h.colour[0], h.colour[1], h.colour[2]) / 255.0;
+    n.n = Eigen::Vector3d(h.normal[0], h.normal[1], h.normal[2]);
+    n.frame = frame;
+    n.gamma = paint(h, object, background);
+    n.id = sample_id(h);
+    out->push_back(n);
+  }
+  return Status::ok();
+}
+
+Status check_seeds(const SeedColours& s, const SeedColours& n, uint64_t nodes, const GraphCutOptions& o) {
+  if (nodes == 0) return Status::invalid_argument("roi: the region of interest holds no samples");
+  if (s.count() == 0) return Status::invalid_argument("object: no object stroke touches a sample in the region of interest");
+  if (n.count() == 0) return Status::invalid_argument("background: no background stroke touches a sample in the region of interest");
+  for (auto [count, which] : {std::pair<uint64_t, const char*>{s.count(), "object"}, {n.count(), "background"}}) {
     if (count < static_cast<uint64_t>(o.gmm_components)) {
       return Status::invalid_argument(std::string(which) + ": the strokes cover " + std::to_string(count) +
                                       " samples, fewer than the " + std::to_string(o.gmm_components) +
@@ -80,17 +79,80 @@ Status collect(const Store& store, const Region& roi, const Region& object, cons
   return Status::ok();
 }
 
-void fit_gmms(const Collected& c, const GraphCutOptions& o, ColourGmm* s, ColourGmm* n) {
-  std::vector<Eigen::Vector3d> cs, cn;
-  for (const Node& x : c.nodes) {
-    if (x.gamma > 0) cs.push_back(x.c);
-    if (x.gamma < 0) cn.push_back(x.c);
+// The first pass over the ROI: nodes per frame and the stroke colours; the nodes
+// themselves too, while they fit one window.
+struct Survey {
+  std::vector<uint64_t> per_frame;
+  SeedColours object, background;
+  bool whole = true;
+  std::vector<CutNode> nodes;
+  std::vector<size_t> frame_begin;
+};
+
+Status survey(const Store& store, const Region& roi, const Region& object, const Region& background,
+              const GraphCutOptions& o, uint64_t max_nodes, Survey* out) {
+  std::vector<CutNode> frame;
+  uint64_t total = 0;
+  for (int f = o.first_frame; f <= o.last_frame; ++f) {
+    frame.clear();
+    HV_RETURN_IF_ERROR(read_frame(store, roi, object, background, f, &frame));
+    out->per_frame.push_back(frame.size());
+    total += frame.size();
+    for (const CutNode& n : frame) {
+      if (n.gamma > 0) out->object.add(n.c);
+      if (n.gamma < 0) out->background.add(n.c);
+    }
+    if (out->whole && total > max_nodes) {
+      out->whole = false;
+      std::vector<CutNode>().swap(out->nodes);
+      out->frame_begin.clear();
+    }
+    if (out->whole) {
+      out->frame_begin.push_back(out->nodes.size());
+      out->nodes.insert(out->nodes.end(), frame.begin(), frame.end());
+    }
   }
-  s->fit(cs, o.gmm_components);
-  n->fit(cn, o.gmm_components);
+  if (out->whole) out->frame_begin.push_back(out->nodes.size());
+  return check_seeds(out->object, out->background, total, o);
+}
+
+uint64_t max_nodes_of(const GraphCutOptions& o) {
+  return o.max_graph_bytes == 0 ? std::numeric_limits<uint64_t>::max() : o.max_graph_bytes / graphcut_bytes_per_node(o);
+}
+
+// Builds and solves one window, adding to `st`.
+void solve_window(CutGraph* g, const ColourGmm& gs, const ColourGmm& gn, const GraphCutOptions& o, double upm,
+                  GraphCutStats* st) {
+  const auto t0 = Clock::now();
+  g->build(o, upm, st);
+  g->set_data_terms(gs, gn);
+  const auto t1 = Clock::now();
+  st->flow += g->solve(false);
+  st->build_seconds += std::chrono::duration<double>(t1 - t0).count();
+  st->solve_seconds += since(t1);
+  ++st->windows;
+  st->nodes += g->nodes().size();
+  st->max_window_nodes = std::max<uint64_t>(st->max_window_nodes, g->nodes().size());
+  st->max_window_bytes = std::max(st->max_window_bytes, g->bytes());
+}
+
+// Sends the labels of window frames [a, b] to `sink`, which takes window frame indices.
+Status emit(const CutGraph& g, int a, int b, const CutFrameSink& sink, GraphCutStats* st) {
+  std::vector<uint64_t> ids;
+  for (int f = a; f <= b; ++f) {
+    ids.clear();
+    for (size_t i = g.frame_begin()[f]; i < g.frame_begin()[f + 1]; ++i) {
+      if (g.is_object(i)) ids.push_back(g.nodes()[i].id);
+    }
+    st->selected += ids.size();
+    HV_RETURN_IF_ERROR(sink(f, ids));
+  }
+  return Status::ok();
 }
 
 }  // namespace
+
+size_t graphcut_bytes_per_node(const GraphCutOptions& o) { return cut_bytes_per_node(o); }
 
 uint64_t sample_id(const Hypersurfel& s) {
   uint64_t h = 1469598103934665603ull;
@@ -111,112 +173,158 @@ bool IdRegion::contains(const Hypersurfel& s) const {
 }
 
 Status graphcut_select(const Store& store, const Region& roi, const Region& object, const Region& background,
-                       const GraphCutOptions& o, std::vector<uint64_t>* selected, GraphCutStats* stats) {
-  const auto t0 = Clock::now();
-  Collected c;
-  HV_RETURN_IF_ERROR(collect(store, roi, object, background, o, &c));
-  ColourGmm gs, gn;
-  fit_gmms(c, o, &gs, &gn);
-  const size_t n = c.nodes.size();
-  const double upm = store.options().units_per_metre;
-  const float r_i2 = static_cast<float>(std::pow(o.r_intra * upm, 2));
-  const float r_t2 = static_cast<float>(std::pow(o.r_inter * upm, 2));
-  using Graph = maxflow::Graph_DDD;
-  Graph g(static_cast<int>(n), static_cast<int>(n * (o.k + o.k / 2)));
-  g.add_node(static_cast<int>(n));
-  constexpr double kInf = 1e9;
-  // Data terms: the table of Sect. 4.4. The source is S: a node left on the sink side pays
-  // its source capacity E_D(N)... read the other way: cap_source = E_D(p = N), cap_sink = E_D(p = S).
-  for (size_t i = 0; i < n; ++i) {
-    const Node& x = c.nodes[i];
-    if (x.gamma > 0) {
-      g.add_tweights(static_cast<int>(i), kInf, 0);
-    } else if (x.gamma < 0) {
-      g.add_tweights(static_cast<int>(i), 0, kInf);
-    } else {
-      const double ds = gs.neg_log_likelihood(x.c), dn = gn.neg_log_likelihood(x.c);
-      const double sum = ds + dn > 0 ? ds + dn : 1.0;
-      g.add_tweights(static_cast<int>(i), dn / sum, ds / sum);
-    }
-  }
-  // Arcs, Eq. (6) weighted by lambda_I and lambda_T.
-  auto smooth = [&](const Node& a, const Node& b, double* w) {
-    const double dc = (a.c - b.c).cwiseAbs().mean(), dnrm = 0.5 * (1.0 - a.n.dot(b.n));
-    if (dc > o.max_colour_diff || dnrm > o.max_normal_diff) return false;  // evidently unrelated
-    *w = std::exp(-dc * dc / (2 * o.eta_c * o.eta_c)) + std::exp(-dnrm * dnrm / (2 * o.eta_n * o.eta_n));
-    return true;
-  };
+                       const GraphCutOptions& o, const CutFrameSink& sink, GraphCutStats* stats) {
   GraphCutStats st;
+  const auto t0 = Clock::now();
+  const uint64_t max_nodes = max_nodes_of(o);
+  Survey sv;
+  HV_RETURN_IF_ERROR(survey(store, roi, object, background, o, max_nodes, &sv));
+  st.object_seeds = sv.object.count();
+  st.background_seeds = sv.background.count();
+  ColourGmm gs, gn;
+  gs.fit(sv.object.colours(), o.gmm_components);
+  gn.fit(sv.background.colours(), o.gmm_components);
+  st.build_seconds += since(t0);
+  const double upm = store.options().units_per_metre;
   const int frames = o.last_frame - o.first_frame + 1;
-  std::vector<std::unique_ptr<FrameCloud>> clouds(frames);
-  std::vector<std::unique_ptr<FrameTree>> trees(frames);
-  for (int f = 0; f < frames; ++f) {
-    clouds[f] = std::make_unique<FrameCloud>(FrameCloud{c.nodes, c.frame_begin[f], c.frame_begin[f + 1]});
-    trees[f] = std::make_unique<FrameTree>(3, *clouds[f], nanoflann::KDTreeSingleIndexAdaptorParams(16));
-    trees[f]->buildIndex();
+  if (sv.whole) {
+    // Frame f of the window is frame first + f of the ROI.
+    auto g = std::make_unique<CutGraph>(std::move(sv.nodes), std::move(sv.frame_begin));
+    solve_window(g.get(), gs, gn, o, upm, &st);
+    HV_RETURN_IF_ERROR(emit(*g, 0, frames - 1, [&](int f, const std::vector<uint64_t>& ids) {
+      return sink(o.first_frame + f, ids);
+    }, &st));
+    if (stats) *stats = st;
+    return Status::ok();
   }
-  std::unordered_set<uint64_t> seen;
-  std::vector<uint32_t> idx(o.k + 1);
-  std::vector<float> d2(o.k + 1);
-  for (int f = 0; f < frames; ++f) {
-    for (size_t i = c.frame_begin[f]; i < c.frame_begin[f + 1]; ++i) {
-      const Node& a = c.nodes[i];
-      // Intra-frame: the k nearest within r_I.
-      if (clouds[f]->kdtree_get_point_count() > 1) {
-        const size_t want = std::min<size_t>(o.k + 1, clouds[f]->kdtree_get_point_count());
-        const size_t got = trees[f]->knnSearch(a.p, want, idx.data(), d2.data());
-        for (size_t q = 0; q < got; ++q) {
-          const size_t j = c.frame_begin[f] + idx[q];
-          if (j == i || d2[q] > r_i2) continue;
-          const uint64_t key = std::min(i, j) * n + std::max(i, j);
-          if (!seen.insert(key).second) continue;
-          double w;
-          if (!smooth(a, c.nodes[j], &w)) continue;
-          g.add_edge(static_cast<int>(i), static_cast<int>(j), o.lambda_intra * w, o.lambda_intra * w);
-          ++st.intra_arcs;
-        }
-      }
-      // Inter-frame: the k/2 nearest within r_T in frame t+1 (t-1 is the other side of the
-      // same arcs).
-      if (f + 1 < frames && clouds[f + 1]->kdtree_get_point_count() > 0) {
-        const size_t want = std::min<size_t>(std::max(1, o.k / 2), clouds[f + 1]->kdtree_get_point_count());
-        const size_t got = trees[f + 1]->knnSearch(a.p, want, idx.data(), d2.data());
-        for (size_t q = 0; q < got; ++q) {
-          if (d2[q] > r_t2) continue;
-          const size_t j = c.frame_begin[f + 1] + idx[q];
-          double w;
-          if (!smooth(a, c.nodes[j], &w)) continue;
-          g.add_edge(static_cast<int>(i), static_cast<int>(j), o.lambda_inter * w, o.lambda_inter * w);
-          ++st.inter_arcs;
-        }
-      }
+  // Windows [a, b] in ROI frame indices; the first commits [a, b - overlap], the others
+  // (a being the previous seam) [a + 1, b - overlap], the last through b.
+  std::vector<int8_t> seam;  // labels of frame a's nodes, in reading order
+  for (int a = 0; a < frames;) {
+    int b = a;
+    uint64_t sum = sv.per_frame[a];
+    while (b + 1 < frames && sum + sv.per_frame[b + 1] <= max_nodes) sum += sv.per_frame[++b];
+    const bool last = b == frames - 1;
+    const int commit_to = last ? b : b - o.window_overlap;
+    const int commit_from = a == 0 ? 0 : a + 1;
+    if (commit_to < commit_from) {
+      uint64_t need = 0;
+      for (int f = a; f <= std::min(frames - 1, commit_from + o.window_overlap); ++f) need += sv.per_frame[f];
+      return Status::invalid_argument("roi: a graph-cut window may hold " + std::to_string(max_nodes) + " nodes (" +
+                                      std::to_string(o.max_graph_bytes >> 20) + " MiB), but frames " +
+                                      std::to_string(o.first_frame + a) + "-" +
+                                      std::to_string(o.first_frame + std::min(frames - 1, commit_from + o.window_overlap)) +
+                                      " need " + std::to_string(need) + "; give the job more --mem");
     }
+    std::vector<CutNode> nodes;
+    std::vector<size_t> begin;
+    nodes.reserve(sum);
+    for (int f = a; f <= b; ++f) {
+      begin.push_back(nodes.size());
+      HV_RETURN_IF_ERROR(read_frame(store, roi, object, background, o.first_frame + f, &nodes));
+    }
+    begin.push_back(nodes.size());
+    if (a > 0) {
+      // The seam: the previous window's labels, as hard constraints.
+      if (begin[1] - begin[0] != seam.size()) {
+        return Status::corruption("roi: frame " + std::to_string(o.first_frame + a) + " read differently twice");
+      }
+      for (size_t i = 0; i < seam.size(); ++i) nodes[i].gamma = seam[i];
+    }
+    CutGraph g(std::move(nodes), std::move(begin));
+    solve_window(&g, gs, gn, o, upm, &st);
+    HV_RETURN_IF_ERROR(emit(g, commit_from - a, commit_to - a, [&](int f, const std::vector<uint64_t>& ids) {
+      return sink(o.first_frame + a + f, ids);
+    }, &st));
+    if (last) break;
+    seam.clear();
+    const int s = commit_to - a;
+    for (size_t i = g.frame_begin()[s]; i < g.frame_begin()[s + 1]; ++i) seam.push_back(g.is_object(i) ? 1 : -1);
+    a = commit_to;
   }
-  const auto t1 = Clock::now();
-  st.flow = g.maxflow();  // Boykov-Kolmogorov
-  const auto t2 = Clock::now();
-  selected->clear();
-  for (size_t i = 0; i < n; ++i) {
-    if (g.what_segment(static_cast<int>(i)) == Graph::SOURCE) selected->push_back(c.nodes[i].id);
-  }
-  st.nodes = n;
-  st.object_seeds = c.seeds_s;
-  st.background_seeds = c.seeds_n;
-  st.selected = selected->size();
-  st.build_seconds = std::chrono::duration<double>(t1 - t0).count();
-  st.solve_seconds = std::chrono::duration<double>(t2 - t1).count();
+  st.nodes = 0;
+  for (uint64_t c : sv.per_frame) st.nodes += c;
   if (stats) *stats = st;
   return Status::ok();
 }
 
+Status graphcut_select(const Store& store, const Region& roi, const Region& object, const Region& background,
+                       const GraphCutOptions& o, std::vector<uint64_t>* selected, GraphCutStats* stats) {
+  selected->clear();
+  return graphcut_select(store, roi, object, background, o, [&](int, const std::vector<uint64_t>& ids) {
+    selected->insert(selected->end(), ids.begin(), ids.end());
+    return Status::ok();
+  }, stats);
+}
+
+Status GraphCutSession::start(const Store& store, const Region& roi, const Region& object, const Region& background,
+                              const GraphCutOptions& o, std::unique_ptr<GraphCutSession>* out) {
+  const auto t0 = Clock::now();
+  Survey sv;
+  HV_RETURN_IF_ERROR(survey(store, roi, object, background, o, max_nodes_of(o), &sv));
+  if (!sv.whole) {
+    return Status::invalid_argument("roi: the region of interest does not fit one graph-cut window of " +
+                                    std::to_string(o.max_graph_bytes >> 20) + " MiB");
+  }
+  std::unique_ptr<GraphCutSession> s(new GraphCutSession());
+  s->options_ = o;
+  s->stats_.object_seeds = sv.object.count();
+  s->stats_.background_seeds = sv.background.count();
+  ColourGmm gs, gn;
+  gs.fit(sv.object.colours(), o.gmm_components);
+  gn.fit(sv.background.colours(), o.gmm_components);
+  s->stats_.build_seconds += since(t0);
+  s->graph_ = std::make_unique<CutGraph>(std::move(sv.nodes), std::move(sv.frame_begin));
+  solve_window(s->graph_.get(), gs, gn, o, store.options().units_per_metre, &s->stats_);
+  *out = std::move(s);
+  return Status::ok();
+}
+
+GraphCutSession::~GraphCutSession() = default;
+
+Status GraphCutSession::refine(const Region& object, const Region& background) {
+  const auto t0 = Clock::now();
+  SeedColours cs, cn;
+  for (CutNode& n : graph_->nodes()) {
+    Hypersurfel h{};
+    std::copy(n.p, n.p + 3, h.position);
+    h.t = n.t;
+    if (n.gamma == 0) n.gamma = paint(h, object, background);  // earlier paint stays
+    if (n.gamma > 0) cs.add(n.c);
+    if (n.gamma < 0) cn.add(n.c);
+  }
+  HV_RETURN_IF_ERROR(check_seeds(cs, cn, graph_->nodes().size(), options_));
+  ColourGmm gs, gn;
+  gs.fit(cs.colours(), options_.gmm_components);
+  gn.fit(cn.colours(), options_.gmm_components);
+  graph_->set_data_terms(gs, gn);
+  const auto t1 = Clock::now();
+  stats_.flow = graph_->solve(true);
+  stats_.build_seconds = std::chrono::duration<double>(t1 - t0).count();
+  stats_.solve_seconds = since(t1);
+  stats_.object_seeds = cs.count();
+  stats_.background_seeds = cn.count();
+  return Status::ok();
+}
+
+void GraphCutSession::selected(std::vector<uint64_t>* ids) const {
+  ids->clear();
+  for (size_t i = 0; i < graph_->nodes().size(); ++i) {
+    if (graph_->is_object(i)) ids->push_back(graph_->nodes()[i].id);
+  }
+}
+
 Status gmm_only_select(const Store& store, const Region& roi, const Region& object, const Region& background,
                        const GraphCutOptions& o, std::vector<uint64_t>* selected) {
-  Collected c;
-  HV_RETURN_IF_ERROR(collect(store, roi, object, background, o, &c));
+  GraphCutOptions whole = o;
+  whole.max_graph_bytes = 0;
+  Survey sv;
+  HV_RETURN_IF_ERROR(survey(store, roi, object, background, whole, std::numeric_limits<uint64_t>::max(), &sv));
   ColourGmm gs, gn;
-  fit_gmms(c, o, &gs, &gn);
+  gs.fit(sv.object.colours(), o.gmm_components);
+  gn.fit(sv.background.colours(), o.gmm_components);
   selected->clear();
-  for (const Node& x : c.nodes) {
+  for (const CutNode& x : sv.nodes) {
     const bool s = x.gamma > 0 || (x.gamma == 0 && gs.neg_log_likelihood(x.c) < gn.neg_log_likelihood(x.c));
     if (s) selected->push_back(x.id);
   }

@@ -120,6 +120,22 @@ Status selection_mask(const Store& store, const std::string& name, uint32_t* mas
 
 Status apply_selection(Store* store, const std::string& name, const Region& region, SelectMode mode,
                        SelectStats* stats) {
+  std::unique_ptr<SelectionEdit> edit;
+  HV_RETURN_IF_ERROR(SelectionEdit::begin(store, name, mode, &edit));
+  HV_RETURN_IF_ERROR(edit->apply(region, [](const TileKey&) { return true; }));
+  return edit->commit(stats);
+}
+
+SelectionEdit::SelectionEdit(Store* store, std::map<std::string, SelectionInfo> table, std::string name,
+                             SelectMode mode)
+    : store_(store), table_(std::move(table)), name_(std::move(name)), mode_(mode), mask_(1u << table_[name_].bit) {}
+
+SelectionEdit::~SelectionEdit() {
+  if (open_) store_->abort_txn();
+}
+
+Status SelectionEdit::begin(Store* store, const std::string& name, SelectMode mode,
+                            std::unique_ptr<SelectionEdit>* out) {
   std::map<std::string, SelectionInfo> sel = store->selections();
   if (!sel.count(name)) {
     uint32_t used = 0;
@@ -129,58 +145,78 @@ Status apply_selection(Store* store, const std::string& name, const Region& regi
     if (bit == 32) return Status::invalid_argument("selection '" + name + "': all 32 selection bits are in use");
     sel[name] = SelectionInfo{bit, 0};
   }
-  const uint32_t mask = 1u << sel[name].bit;
+  // A selection killed half-way left its transaction pending: it is forgotten, not resumed
+  // (the job recomputes the whole selection).
+  if (store->pending_txn() && store->pending_txn()->kind == "select") HV_RETURN_IF_ERROR(store->abort_txn());
   HV_RETURN_IF_ERROR(store->begin_txn("select", "{\"selection\":\"" + name + "\"}"));
-  SelectStats st;
-  int64_t delta = 0;
-  const bool touches_outside = mode == SelectMode::kReplace || mode == SelectMode::kIntersection;
-  for (const TileKey& k : store->tile_keys()) {
-    const TileMeta* meta = store->tile_meta(k);
-    if (!touches_outside && !region.may_touch(meta->bounds)) continue;
-    TileCache::Handle h;
-    HV_RETURN_IF_ERROR(store->read_tile(k, &h));
-    ++st.tiles_visited;
-    const std::vector<Hypersurfel>& in = h.tile().surfels;
-    std::vector<uint8_t> hit(in.size(), 0);
-    if (region.may_touch(meta->bounds)) {
-      region.mark(in, store->options().grid.fps, &hit);
-    }
-    std::vector<Hypersurfel> out(in);
-    bool changed = false;
-    for (size_t i = 0; i < out.size(); ++i) {
-      const bool was = (out[i].selection & mask) != 0;
-      bool now = was;
-      switch (mode) {
-        case SelectMode::kReplace: now = hit[i]; break;
-        case SelectMode::kAdd: now = was || hit[i]; break;
-        case SelectMode::kDifference: now = was && !hit[i]; break;
-        case SelectMode::kIntersection: now = was && hit[i]; break;
-      }
-      st.samples_in_region += hit[i];
-      if (now != was) {
-        changed = true;
-        out[i].selection ^= mask;
-        delta += now ? 1 : -1;
-      }
-    }
-    if (!changed) continue;
-    // Rewrite the tile as one block per frame, as ingest lays it out.
-    HV_RETURN_IF_ERROR(store->replace_tile(k));
-    const Grid& g = store->options().grid;
-    for (size_t a = 0; a < out.size();) {
-      size_t b = a;
-      while (b < out.size() && out[b].t == out[a].t) ++b;
-      HV_RETURN_IF_ERROR(store->append_block(
-          encode_tile_block(g, store->options().codec, store->options().zstd_level, k, out.data() + a, b - a)));
-      a = b;
-    }
-    ++st.tiles_rewritten;
+  out->reset(new SelectionEdit(store, std::move(sel), name, mode));
+  return Status::ok();
+}
+
+Status SelectionEdit::apply(const Region& region, const std::function<bool(const TileKey&)>& which) {
+  const bool touches_outside = mode_ == SelectMode::kReplace || mode_ == SelectMode::kIntersection;
+  for (const TileKey& k : store_->tile_keys()) {
+    if (done_.count(k) || !which(k)) continue;
+    done_.insert(k);
+    const bool touched = region.may_touch(store_->tile_meta(k)->bounds);
+    if (!touched && !touches_outside) continue;
+    HV_RETURN_IF_ERROR(apply_tile(k, touched ? &region : nullptr));
   }
-  sel[name].count = static_cast<uint64_t>(static_cast<int64_t>(sel[name].count) + delta);
-  st.selected = sel[name].count;
-  HV_RETURN_IF_ERROR(store->set_selections(sel));
-  HV_RETURN_IF_ERROR(store->commit_txn());
-  if (stats) *stats = st;
+  return Status::ok();
+}
+
+Status SelectionEdit::apply_tile(const TileKey& k, const Region* region) {
+  TileCache::Handle h;
+  HV_RETURN_IF_ERROR(store_->read_tile(k, &h));
+  ++stats_.tiles_visited;
+  const std::vector<Hypersurfel>& in = h.tile().surfels;
+  std::vector<uint8_t> hit(in.size(), 0);
+  if (region) region->mark(in, store_->options().grid.fps, &hit);
+  std::vector<Hypersurfel> out(in);
+  bool changed = false;
+  for (size_t i = 0; i < out.size(); ++i) {
+    const bool was = (out[i].selection & mask_) != 0;
+    bool now = was;
+    switch (mode_) {
+      case SelectMode::kReplace: now = hit[i]; break;
+      case SelectMode::kAdd: now = was || hit[i]; break;
+      case SelectMode::kDifference: now = was && !hit[i]; break;
+      case SelectMode::kIntersection: now = was && hit[i]; break;
+    }
+    stats_.samples_in_region += hit[i];
+    if (now != was) {
+      changed = true;
+      out[i].selection ^= mask_;
+      delta_ += now ? 1 : -1;
+    }
+  }
+  if (!changed) return Status::ok();
+  // Rewrite the tile as one block per frame, as ingest lays it out.
+  HV_RETURN_IF_ERROR(store_->replace_tile(k));
+  const StoreOptions& so = store_->options();
+  for (size_t a = 0; a < out.size();) {
+    size_t b = a;
+    while (b < out.size() && out[b].t == out[a].t) ++b;
+    HV_RETURN_IF_ERROR(store_->append_block(encode_tile_block(so.grid, so.codec, so.zstd_level, k, out.data() + a, b - a)));
+    a = b;
+  }
+  ++stats_.tiles_rewritten;
+  return Status::ok();
+}
+
+Status SelectionEdit::commit(SelectStats* stats) {
+  if (mode_ == SelectMode::kReplace || mode_ == SelectMode::kIntersection) {
+    for (const TileKey& k : store_->tile_keys()) {
+      if (done_.insert(k).second) HV_RETURN_IF_ERROR(apply_tile(k, nullptr));
+    }
+  }
+  SelectionInfo& info = table_[name_];
+  info.count = static_cast<uint64_t>(static_cast<int64_t>(info.count) + delta_);
+  stats_.selected = info.count;
+  HV_RETURN_IF_ERROR(store_->set_selections(table_));
+  HV_RETURN_IF_ERROR(store_->commit_txn());
+  open_ = false;
+  if (stats) *stats = stats_;
   return Status::ok();
 }
 
