@@ -81,7 +81,7 @@ void add_run(CLI::App& app, int* rc) {
   auto a = std::make_shared<RunArgs>();
   cmd->add_option("JOB", a->job, "Job file (TOML)")->required();
   cmd->add_option("--set", a->set, "Set a job variable: NAME=VALUE (repeatable)");
-  cmd->add_option("--mem", a->mem, "Memory budget (tile cache + outputs in flight)")->capture_default_str();
+  cmd->add_option("--mem", a->mem, "Memory budget (tile cache + outputs in flight; a graph cut takes half for its windows)")->capture_default_str();
   cmd->add_option("--threads", a->threads, "Worker threads (0: all cores)")->capture_default_str();
   cmd->add_flag("--resume", a->resume, "Skip outputs the journal records as finished");
   cmd->add_option("--shard", a->shard, "Run part i of N (by frame range), e.g. 0/4");

@@ -200,13 +200,14 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
   // Windows [a, b] in ROI frame indices; the first commits [a, b - overlap], the others
   // (a being the previous seam) [a + 1, b - overlap], the last through b.
   std::vector<int8_t> seam;  // labels of frame a's nodes, in reading order
+  bool has_seam = false;     // every window but the first
   for (int a = 0; a < frames;) {
     int b = a;
     uint64_t sum = sv.per_frame[a];
     while (b + 1 < frames && sum + sv.per_frame[b + 1] <= max_nodes) sum += sv.per_frame[++b];
     const bool last = b == frames - 1;
     const int commit_to = last ? b : b - o.window_overlap;
-    const int commit_from = a == 0 ? 0 : a + 1;
+    const int commit_from = has_seam ? a + 1 : a;
     if (commit_to < commit_from) {
       uint64_t need = 0;
       for (int f = a; f <= std::min(frames - 1, commit_from + o.window_overlap); ++f) need += sv.per_frame[f];
@@ -224,7 +225,7 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
       HV_RETURN_IF_ERROR(read_frame(store, roi, object, background, o.first_frame + f, &nodes));
     }
     begin.push_back(nodes.size());
-    if (a > 0) {
+    if (has_seam) {
       // The seam: the previous window's labels, as hard constraints.
       if (begin[1] - begin[0] != seam.size()) {
         return Status::corruption("roi: frame " + std::to_string(o.first_frame + a) + " read differently twice");
@@ -241,6 +242,7 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
     const int s = commit_to - a;
     for (size_t i = g.frame_begin()[s]; i < g.frame_begin()[s + 1]; ++i) seam.push_back(g.is_object(i) ? 1 : -1);
     a = commit_to;
+    has_seam = true;
   }
   st.nodes = 0;
   for (uint64_t c : sv.per_frame) st.nodes += c;

@@ -1,9 +1,12 @@
-// Memory is a contract: an ingest whose store is more than 10x --mem stays under
-// --mem plus the fixed overhead of the process (libraries, TBB), measured here as the
-// peak RSS of a one-frame ingest by the same binary.
+// Memory is a contract: an ingest whose store is more than 10x --mem, and a graph cut
+// whose region of interest needs more than --mem, stay under --mem plus the fixed
+// overhead of the process (libraries, TBB), measured as the peak RSS of the same command
+// on one tiny frame.
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+
+#include <cmath>
 
 #include "ingest/synth/synth.h"
 #include "tests/support/test_support.h"
@@ -49,6 +52,67 @@ TEST(Memory, IngestOfAStoreTenTimesTheBudgetStaysUnderIt) {
               j.at("frames_in_flight").get<int>());
   EXPECT_GE(on_disk, 10 * mem) << "the data must be many times the budget";
   EXPECT_LE(peak, overhead + mem);
+}
+
+// The demo's strokes (jobs/cli/cmd_demo.cpp): the figure walks from x = -1.1 at 0.55 m/s.
+std::string graphcut_job(const std::string& store, int frames, double fps, double radius) {
+  auto x = [&](int f) { return std::to_string(-1.1 + 0.55 * f / fps); };
+  const int last = frames - 1, mid = frames / 2;
+  return "[job]\nstore = \"" + store + "\"\n\n[[step]]\nop = \"ops.select.graphcut\"\nname = \"figure\"\n" +
+         "roi = [" + std::to_string(-1.1 - 0.5) + ", -0.1, -1.2, " + std::to_string(-1.1 + 0.55 * last / fps + 0.5) +
+         ", 2.0, 0.0]\nobject = [" + x(0) + ", 1.25, -0.6, 0, " + x(0) + ", 0.7, -0.6, 0, " + x(last) + ", 1.25, " +
+         std::to_string(-0.6 + 0.15 * std::sin(0.7 * last / fps)) + ", " + std::to_string(last) + "]\n" +
+         "background = [" + std::to_string(-1.1 + 0.55 * mid / fps + 0.5) + ", 0.0, -0.6, " + std::to_string(mid) + ", " +
+         std::to_string(-1.1 + 0.55 * mid / fps - 0.5) + ", 0.0, -0.3, " + std::to_string(mid) + "]\nradius = " + std::to_string(radius) + "\n";
+}
+
+TEST(Memory, GraphCutLargerThanTheBudgetRunsInWindowsUnderIt) {
+  test::ScratchDir d("memcut");
+  SynthOptions o;
+  o.cameras = 2;
+  o.width = 160;
+  o.height = 120;
+  o.frames = 48;
+  Capture cap;
+  ASSERT_TRUE(synthesise(o, d / "cap", &cap).is_ok());
+  SynthOptions tiny = o;
+  tiny.frames = 2;
+  tiny.width = 64;
+  tiny.height = 48;
+  Capture tcap;
+  ASSERT_TRUE(synthesise(tiny, d / "tiny", &tcap).is_ok());
+  for (const auto& [c, s] : {std::pair<std::string, std::string>{cap.path, "s"}, {tcap.path, "t"}}) {
+    test::RunResult r = test::run_hv("ingest -q " + c + " " + d / s);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  test::write_text(d / "tiny.toml", graphcut_job(d / "t", tiny.frames, cap.fps, 0.3));
+  test::write_text(d / "big.toml", graphcut_job(d / "s", o.frames, cap.fps, 0.08));
+  test::RunResult r = test::run_hv("run -q --summary " + d / "tiny.json" + " " + d / "tiny.toml");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const uint64_t overhead = peak_of(d / "tiny.json");
+  // One window when the budget holds the whole graph; windows under 64 MiB.
+  r = test::run_hv("run -q --mem 2G --summary " + d / "whole.json" + " " + d / "big.toml");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const uint64_t mem = 64ull << 20;
+  r = test::run_hv("run -q --mem 64M --summary " + d / "windowed.json" + " " + d / "big.toml");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto whole = nlohmann::json::parse(test::read_text(d / "whole.json"));
+  const auto windowed = nlohmann::json::parse(test::read_text(d / "windowed.json"));
+  const uint64_t peak_whole = whole.at("peak_rss_bytes").get<uint64_t>();
+  const uint64_t peak = windowed.at("peak_rss_bytes").get<uint64_t>();
+  const auto& sw = whole.at("steps").at(0);
+  const auto& sn = windowed.at("steps").at(0);
+  const double n_whole = sw.at("samples").get<double>(), n_windowed = sn.at("samples").get<double>();
+  std::printf("[ figures  ] graph cut over %d frames: one window, peak RSS %.1f MiB, %.0f selected, %.1f s; "
+              "--mem 64 MiB: %d windows, peak RSS %.1f MiB = fixed %.1f MiB + %.1f MiB, %.0f selected, %.1f s\n",
+              o.frames, peak_whole / 1048576.0, n_whole, sw.at("seconds").get<double>(), sn.at("windows").get<int>(),
+              peak / 1048576.0, overhead / 1048576.0, (peak - std::min(peak, overhead)) / 1048576.0, n_windowed,
+              sn.at("seconds").get<double>());
+  EXPECT_EQ(sw.at("windows").get<int>(), 1);
+  EXPECT_GT(sn.at("windows").get<int>(), 2);
+  EXPECT_GT(peak_whole, overhead + mem) << "the whole graph must not fit the budget, or the test proves nothing";
+  EXPECT_LE(peak, overhead + mem);
+  EXPECT_NEAR(n_windowed, n_whole, 0.01 * n_whole);
 }
 
 }  // namespace

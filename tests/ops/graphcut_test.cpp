@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <tbb/task_arena.h>
+
 #include <map>
 #include <unordered_set>
 
@@ -36,11 +38,10 @@ struct Strokes {
 // extruded through a camera would also take in the wall and the table behind it, which
 // four strokes cannot all paint). Four strokes, placed from ground truth where a user
 // would paint them (see below). `roi` (the marquee) is kept for the error tests.
-Strokes make_strokes(const Store& store) {
-  const Capture& cap = scene().capture;
+Strokes make_strokes(const Store& store, const Capture& cap, int last_frame) {
   Strokes s;
   double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
-  for (int f = 0; f < 4; ++f) {
+  for (int f = 0; f <= std::min(last_frame, 3); ++f) {
     FrameImages img;
     EXPECT_TRUE(load_camera_frame(cap, 1, f, &img).is_ok());
     for (size_t i = 0; i < img.ids.size(); ++i) {
@@ -52,10 +53,10 @@ Strokes make_strokes(const Store& store) {
     }
   }
   s.roi = std::make_unique<ScreenRegion>(ScreenRegion::marquee(cap.cameras[1].camera, x0 - 12, y0 - 12, x1 + 12,
-                                                               y1 + 12, 0, 3, cap.fps));
+                                                               y1 + 12, 0, last_frame, cap.fps));
   {
     Eigen::Vector3d lo(1e9, 1e9, 1e9), hi(-1e9, -1e9, -1e9);
-    for (int f = 0; f < 4; ++f) {
+    for (int f = 0; f <= last_frame; ++f) {
       std::vector<Hypersurfel> fs;
       EXPECT_TRUE(read_slice_surfels(store, Hyperslice::time_range(f, f, cap.fps), &fs, nullptr).is_ok());
       for (const Hypersurfel& h : fs) {
@@ -68,7 +69,7 @@ Strokes make_strokes(const Store& store) {
     }
     lo -= Eigen::Vector3d::Constant(0.15);
     hi += Eigen::Vector3d::Constant(0.15);
-    s.roi_box = std::make_unique<BoxRegion>(lo, hi, 0, 3, cap.fps);
+    s.roi_box = std::make_unique<BoxRegion>(lo, hi, 0, last_frame, cap.fps);
   }
   // A stroke as a user paints it: dabs every 10 cm along `axis` over the samples of
   // `label` (within [lo, hi] on `cut_axis`) that the ROI holds at `frame`.
@@ -100,15 +101,17 @@ Strokes make_strokes(const Store& store) {
   s.background = std::make_unique<SphereRegion>(
       join(stroke(1, kSynthFloor, 0, 1, -1, 0.05), stroke(2, kSynthFloor, 2, 1, -1, 0.05)), 0.08, cap.fps);
   s.options.first_frame = 0;
-  s.options.last_frame = 3;
+  s.options.last_frame = last_frame;
   return s;
 }
 
-double iou(const Store& store, const Region& roi, const std::vector<uint64_t>& sel, size_t* nodes) {
+Strokes make_strokes(const Store& store) { return make_strokes(store, scene().capture, 3); }
+
+double iou(const Store& store, const Region& roi, const std::vector<uint64_t>& sel, size_t* nodes, int frames = 4) {
   std::unordered_set<uint64_t> chosen(sel.begin(), sel.end());
   size_t inter = 0, uni = 0;
   *nodes = 0;
-  for (int f = 0; f < 4; ++f) {
+  for (int f = 0; f < frames; ++f) {
     std::vector<Hypersurfel> fs;
     EXPECT_TRUE(read_slice_surfels(store, Hyperslice::time_range(f, f, 25), &fs, nullptr).is_ok());
     for (const Hypersurfel& h : fs) {
@@ -166,6 +169,116 @@ TEST(GraphCut, MissingStrokesAreNamed) {
                           1e-5, 25);
   r = graphcut_select(*store, *s.roi, tiny, *s.background, s.options, &out, nullptr);
   EXPECT_NE(r.message().find("fewer than the 5 GMM components"), std::string::npos) << r.to_string();
+}
+
+// Twelve frames, strokes only in the first four: later windows learn the figure only
+// through the seams.
+test::SynthStore& long_scene() {
+  static test::SynthStore* s = [] {
+    SynthOptions o;
+    o.cameras = 3;
+    o.width = 240;
+    o.height = 180;
+    o.frames = 12;
+    return new test::SynthStore(o);
+  }();
+  return *s;
+}
+
+// Samples in exactly one of a and b, over those in either.
+double disagreement(std::vector<uint64_t> a, std::vector<uint64_t> b) {
+  std::sort(a.begin(), a.end());
+  std::sort(b.begin(), b.end());
+  std::vector<uint64_t> x, u;
+  std::set_symmetric_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(x));
+  std::set_union(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(u));
+  return u.empty() ? 0 : double(x.size()) / u.size();
+}
+
+TEST(GraphCut, WindowedCutIsTheWholeCutWhenTheRoiFitsAndFollowsTheFigureWhenItDoesNot) {
+  std::unique_ptr<Store> store;
+  ASSERT_TRUE(Store::open(Env::posix(), long_scene().store, OpenMode::kReadOnly, 256 << 20, &store).is_ok());
+  Strokes s = make_strokes(*store, long_scene().capture, 11);
+  auto cut = [&](size_t max_bytes, int threads, std::vector<uint64_t>* ids, GraphCutStats* st) {
+    GraphCutOptions o = s.options;
+    o.max_graph_bytes = max_bytes;
+    Status r;
+    tbb::task_arena(threads).execute([&] { r = graphcut_select(*store, s.region(), *s.object, *s.background, o, ids, st); });
+    return r;
+  };
+  std::vector<uint64_t> whole, fits, windowed, windowed1;
+  GraphCutStats sw, sf, sn, sn1;
+  Status r = cut(0, 2, &whole, &sw);
+  ASSERT_TRUE(r.is_ok()) << r.to_string();
+  EXPECT_EQ(sw.windows, 1);
+  const size_t per_node = graphcut_bytes_per_node(s.options);
+  // Just enough for the whole ROI: one window, the whole-graph cut bit for bit.
+  ASSERT_TRUE(cut(sw.nodes * per_node, 2, &fits, &sf).is_ok());
+  EXPECT_EQ(sf.windows, 1);
+  std::sort(whole.begin(), whole.end());
+  std::sort(fits.begin(), fits.end());
+  EXPECT_EQ(fits, whole);
+  // 40 % of that: several windows, each under the budget.
+  const size_t budget = sw.nodes * per_node * 2 / 5;
+  r = cut(budget, 2, &windowed, &sn);
+  ASSERT_TRUE(r.is_ok()) << r.to_string();
+  ASSERT_TRUE(cut(budget, 1, &windowed1, &sn1).is_ok());
+  EXPECT_EQ(windowed1, windowed) << "1 and 2 threads must agree bit for bit";
+  size_t nodes = 0;
+  const double iou_whole = iou(*store, s.region(), whole, &nodes, 12);
+  const double iou_windowed = iou(*store, s.region(), windowed, &nodes, 12);
+  const double diff = disagreement(whole, windowed);
+  std::printf("[ figures  ] 12 frames, strokes in frames 0-3: whole cut IoU %.4f (%llu nodes, %.0f MiB); "
+              "%d windows of at most %llu nodes (%.1f MiB, budget %.1f MiB) IoU %.4f, %.2f %% of labels differ\n",
+              iou_whole, (unsigned long long)sw.nodes, sw.max_window_bytes / 1048576.0, sn.windows,
+              (unsigned long long)sn.max_window_nodes, sn.max_window_bytes / 1048576.0, budget / 1048576.0,
+              iou_windowed, 100 * diff);
+  EXPECT_GE(sn.windows, 4);
+  EXPECT_LE(sn.max_window_bytes, budget);
+  EXPECT_EQ(sn.nodes, sw.nodes);
+  EXPECT_GE(iou_whole, 0.97);
+  EXPECT_GE(iou_windowed, 0.97);
+  EXPECT_LE(diff, 0.01);
+  // Too small for even a seam, the overlap and one new frame: refused, naming the ROI.
+  r = cut(sw.nodes * per_node / 12, 1, &windowed, &sn);
+  EXPECT_NE(r.message().find("roi: a graph-cut window may hold"), std::string::npos) << r.to_string();
+}
+
+TEST(GraphCut, RefinementReusesTheGraphAndAgreesWithAFreshCut) {
+  std::unique_ptr<Store> store;
+  ASSERT_TRUE(Store::open(Env::posix(), scene().store, OpenMode::kReadOnly, 256 << 20, &store).is_ok());
+  Strokes s = make_strokes(*store);
+  // Round 1: the strokes of frames 0 (object) and 2 (background); round 2 adds frames 3 and
+  // 1 (whose background stroke lies outside the box ROI).
+  std::vector<BrushDab> o1, o2, b1, b2;
+  for (const BrushDab& d : s.object->dabs()) (d.frame == 0 ? o1 : o2).push_back(d);
+  for (const BrushDab& d : s.background->dabs()) (d.frame == 2 ? b1 : b2).push_back(d);
+  ASSERT_FALSE(o2.empty());
+  ASSERT_FALSE(b2.empty());
+  const SphereRegion obj1(o1, s.object->radius(), 25), obj2(o2, s.object->radius(), 25);
+  const SphereRegion bg1(b1, s.background->radius(), 25), bg2(b2, s.background->radius(), 25);
+  std::unique_ptr<GraphCutSession> session;
+  Status r = GraphCutSession::start(*store, s.region(), obj1, bg1, s.options, &session);
+  ASSERT_TRUE(r.is_ok()) << r.to_string();
+  std::vector<uint64_t> first, refined, fresh;
+  session->selected(&first);
+  const GraphCutStats st1 = session->stats();
+  r = session->refine(obj2, bg2);
+  ASSERT_TRUE(r.is_ok()) << r.to_string();
+  session->selected(&refined);
+  const GraphCutStats st2 = session->stats();
+  GraphCutStats sf;
+  ASSERT_TRUE(graphcut_select(*store, s.region(), *s.object, *s.background, s.options, &fresh, &sf).is_ok());
+  size_t nodes = 0;
+  const double iou1 = iou(*store, s.region(), first, &nodes), iou2 = iou(*store, s.region(), refined, &nodes);
+  std::printf("[ figures  ] refinement: 2 strokes IoU %.4f (build %.2f s, solve %.3f s); +2 strokes IoU %.4f "
+              "(t-links %.3f s, solve %.3f s reusing the trees); fresh cut with all 4: build %.2f s, solve %.3f s\n",
+              iou1, st1.build_seconds, st1.solve_seconds, iou2, st2.build_seconds, st2.solve_seconds,
+              sf.build_seconds, sf.solve_seconds);
+  EXPECT_EQ(st2.object_seeds, sf.object_seeds);
+  EXPECT_EQ(st2.background_seeds, sf.background_seeds);
+  EXPECT_LE(disagreement(refined, fresh), 0.001) << "the refined cut must be the fresh cut of all strokes";
+  EXPECT_GE(iou2, 0.97);
 }
 
 }  // namespace
