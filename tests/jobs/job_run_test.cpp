@@ -402,3 +402,116 @@ TEST(JobSelect, GraphCutStepWritesTheObjectSelection) {
 
 }  // namespace
 }  // namespace hv
+
+namespace hv {
+namespace {
+
+// Screen-space input for the cut, as a user gives it: a marquee ROI and strokes painted in
+// cam1's image, placed here from cam1's ground-truth id images.
+TEST(JobSelect, GraphCutFromAMarqueeAndScreenStrokes) {
+  static test::SynthStore* scene = new test::SynthStore(test::small_synth(8));
+  test::ScratchDir d("jobgcscreen");
+  fs::copy(scene->store, d / "store", fs::copy_options::recursive);
+  const Capture& cap = scene->capture;
+  int x0 = 1 << 20, y0 = 1 << 20, x1 = -1, y1 = -1;
+  std::string object, background;
+  auto add = [](std::string* list, int x, int y, int f) {
+    *list += (list->empty() ? "" : ", ") + std::to_string(x) + ", " + std::to_string(y) + ", " + std::to_string(f);
+  };
+  for (int f = 0; f < 8; ++f) {
+    FrameImages img;
+    ASSERT_TRUE(load_camera_frame(cap, 1, f, &img).is_ok());
+    const int w = img.width;
+    auto id = [&](int x, int y) { return img.ids[static_cast<size_t>(y) * w + x]; };
+    int fx0 = w, fx1 = -1, fy0 = img.height, fy1 = -1;
+    for (int y = 0; y < img.height; ++y) {
+      for (int x = 0; x < w; ++x) {
+        if (id(x, y) != kSynthFigure) continue;
+        fx0 = std::min(fx0, x), fx1 = std::max(fx1, x), fy0 = std::min(fy0, y), fy1 = std::max(fy1, y);
+      }
+    }
+    ASSERT_GE(fx1, 0) << "the figure is in cam1's view at frame " << f;
+    x0 = std::min(x0, fx0), x1 = std::max(x1, fx1), y0 = std::min(y0, fy0), y1 = std::max(y1, fy1);
+    if (f != 0 && f != 7) continue;
+    // Object: down the figure's middle. Background: the floor at its feet, the wall beside it.
+    const int cx = (fx0 + fx1) / 2;
+    for (double t : {0.2, 0.5, 0.8}) {
+      const int y = fy0 + static_cast<int>(t * (fy1 - fy0));
+      for (int dx = 0; dx < w; ++dx) {
+        const int x = cx + (dx % 2 ? -(dx + 1) / 2 : dx / 2);
+        if (x >= 0 && x < w && id(x, y) == kSynthFigure) {
+          add(&object, x, y, f);
+          break;
+        }
+      }
+    }
+    // Background: every 8th pixel around the figure (Fig. 6: what the marquee takes in
+    // besides the object needs blue paint), at least 4 px off its silhouette.
+    for (int y = std::max(0, fy0 - 10); y <= std::min(img.height - 1, fy1 + 10); y += 8) {
+      for (int x = std::max(0, fx0 - 10); x <= std::min(w - 1, fx1 + 10); x += 8) {
+        bool near = false;
+        for (int dy = -4; dy <= 4 && !near; ++dy) {
+          for (int dx = -4; dx <= 4 && !near; ++dx) {
+            const int u = x + dx, v = y + dy;
+            near = u >= 0 && u < w && v >= 0 && v < img.height && id(u, v) == kSynthFigure;
+          }
+        }
+        if (!near && id(x, y) != kSynthNone) add(&background, x, y, f);
+      }
+    }
+  }
+  const std::string job = d / "gc.toml";
+  const std::string head = "[job]\nstore = \"" + d / "store" + "\"\ncapture = \"" + cap.path +
+                           "\"\nframes = [0, 7]\n\n[[step]]\nop = \"ops.select.graphcut\"\nname = \"figure\"\n"
+                           "camera = \"cam1\"\nradius = 0.06\ndepth = \"median\"\nr_intra = 0.06\nr_inter = 0.1\n";
+  // (At 160x120 samples lie ~3 cm apart on the far wall, beyond the paper's r_I = 2 cm, so
+  // the radii grow; and a grazing floor needs the median depth: the nearest one lifts
+  // the sphere off it.)
+  const std::string roi = "roi_rect = [" + std::to_string(x0 - 6) + ", " + std::to_string(y0 - 6) + ", " +
+                          std::to_string(x1 + 6) + ", " + std::to_string(y1 + 6) + "]\n";
+  test::write_text(job, head + roi + "object_stroke = [" + object + "]\nbackground_stroke = [" + background + "]\n");
+  test::RunResult r = test::run_hv("run -q --summary " + d / "gc.json" + " " + job);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::unique_ptr<Store> s;
+  ASSERT_TRUE(Store::open(Env::posix(), d / "store", OpenMode::kReadOnly, 64 << 20, &s).is_ok());
+  uint32_t mask = 0;
+  ASSERT_TRUE(selection_mask(*s, "figure", &mask).is_ok());
+  size_t sel = 0, hit = 0, fig = 0;
+  for (int f = 0; f <= 7; ++f) {
+    std::vector<Hypersurfel> fs;
+    ASSERT_TRUE(read_slice_surfels(*s, Hyperslice::time_range(f, f, cap.fps), &fs, nullptr).is_ok());
+    for (const Hypersurfel& h : fs) {
+      const bool in = (h.selection & mask) != 0, truth = h.label == kSynthFigure;
+      sel += in, hit += in && truth, fig += truth;
+    }
+  }
+  const double iou = double(hit) / (sel + fig - hit);
+  std::printf("[ figures  ] graph cut from a cam1 marquee and screen strokes (160x120, 8 frames): precision %.3f, "
+              "recall %.3f, IoU %.3f\n", double(hit) / sel, double(hit) / fig, iou);
+  // All paint is in cam1, so what the marquee takes in behind the figure, hidden from cam1
+  // (the wall and the table as cam0 and cam2 see them), gets none: those samples are 70 %
+  // of the false positives. The paper's user turns the view and paints them (Fig. 6); a
+  // box ROI avoids them (tests/ops/graphcut_test.cpp: IoU 0.998).
+  EXPECT_GE(iou, 0.6);
+  EXPECT_GE(double(hit) / fig, 0.85);
+  // Screen input errors name the option.
+  s.reset();
+  auto fails = [&](const std::string& body, const std::string& want) {
+    test::write_text(job, head + body);
+    test::RunResult e = test::run_hv("run -q " + job);
+    EXPECT_EQ(e.exit_code, 1) << body;
+    EXPECT_NE(e.output.find(want), std::string::npos) << e.output;
+  };
+  fails(roi + "object_stroke = [500, 10, 0]\nbackground_stroke = [" + background + "]\n",
+        "option 'object_stroke': point (500.000000, 10.000000) is outside cam1");
+  fails(roi + "object_stroke = [" + object + ", 3]\nbackground_stroke = [" + background + "]\n",
+        "option 'object_stroke': strokes are x, y, frame, ... (groups of 3)");
+  fails("object_stroke = [" + object + "]\nbackground_stroke = [" + background + "]\n",
+        "option 'roi': give the region of interest once");
+  fails(roi + "object_stroke = [" + object + "]\n", "option 'background': the cut needs background strokes");
+  fails(roi + "object_stroke = [10, 10, 50]\nbackground_stroke = [" + background + "]\n",
+        "option 'object_stroke': frame 50 is not in the store");
+}
+
+}  // namespace
+}  // namespace hv
