@@ -2,7 +2,30 @@
 # micro-benchmarks. Figures go to docs/PERFORMANCE.md with the command that made them.
 add_executable(hv_bench hv_bench.cpp draco_codec.cpp)
 target_include_directories(hv_bench PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(hv_bench PRIVATE hv_ingest hv_ops hv_render hv_jobs hv_warnings draco::draco TBB::tbb)
+target_link_libraries(hv_bench PRIVATE hv_ingest hv_ops hv_render hv_jobs hv_warnings draco::draco TBB::tbb
+  nanoflann::nanoflann)
+
+# The graph_pcl workload puts PCL's MinCutSegmentation beside hv's cut where libpcl-dev is
+# installed (scripts/install-bench-deps.sh); hv itself does not need PCL.
+# PCL's CMake package also loads VTK, whose Debian 12 package needs MPI targets; the
+# three libraries the workload links are found directly instead.
+find_path(HV_PCL_INCLUDE pcl/segmentation/min_cut_segmentation.h PATH_SUFFIXES pcl-1.13)
+find_library(HV_PCL_SEGMENTATION pcl_segmentation)
+find_library(HV_PCL_SEARCH pcl_search)
+find_library(HV_PCL_COMMON pcl_common)
+find_library(HV_PCL_KDTREE pcl_kdtree)
+if(HV_PCL_INCLUDE AND HV_PCL_SEGMENTATION AND HV_PCL_SEARCH AND HV_PCL_COMMON AND HV_PCL_KDTREE)
+  add_library(hv_pcl_mincut STATIC pcl_mincut.cpp)
+  target_include_directories(hv_pcl_mincut PRIVATE ${PROJECT_SOURCE_DIR})
+  target_include_directories(hv_pcl_mincut SYSTEM PRIVATE ${HV_PCL_INCLUDE})
+  target_link_libraries(hv_pcl_mincut PRIVATE Eigen3::Eigen ${HV_PCL_SEGMENTATION} ${HV_PCL_SEARCH}
+    ${HV_PCL_KDTREE} ${HV_PCL_COMMON})
+  target_link_libraries(hv_bench PRIVATE hv_pcl_mincut)
+  target_compile_definitions(hv_bench PRIVATE HV_BENCH_HAVE_PCL=1)
+  message(STATUS "hv_bench: PCL found (${HV_PCL_INCLUDE}); the graph_pcl workload is built")
+else()
+  message(STATUS "hv_bench: PCL not found; the graph_pcl workload is left out (scripts/install-bench-deps.sh)")
+endif()
 
 add_executable(hv_micro_bench micro_bench.cpp)
 target_include_directories(hv_micro_bench PRIVATE ${PROJECT_SOURCE_DIR})

@@ -12,8 +12,15 @@
 //                   samples/s, and the ratio to a plain read of the same tile bytes
 //   slice_warm      the same with every tile in the cache (second pass)
 //   splat           EWA splatting at 1024x768 of 1M and 10M splats, 1 and 2 threads
-//   graph           4D graph-cut object selection at about 100k, 1M and 5M nodes: build
-//                   and max-flow seconds, arcs, IoU against the synthetic ground truth
+//   graph           4D graph-cut object selection at about 100k, 1M and 5M nodes, 1 and 2
+//                   threads: build and max-flow seconds, arcs, IoU against the synthetic
+//                   ground truth; refinement (more strokes on the kept graph) against the
+//                   first cut
+//   graph_windowed  a 16-frame cut in temporal windows under a 192 MiB graph budget, then
+//                   in one (run it alone: it reports the process's peak RSS)
+//   kdtree          nanoflann build, k-NN and radius queries/s over one frame, 1 and 2 threads
+//   graph_pcl       PCL's MinCutSegmentation beside hv's cut on one frame's points and seeds:
+//                   seconds and IoU of both (built where libpcl-dev is installed)
 //   render_sequence hv run of a fly-around over a sequence >= 10x --mem (run it alone:
 //                   it reports the process's peak RSS)
 #include <fcntl.h>
@@ -24,10 +31,22 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <tuple>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <atomic>
+#include <cmath>
+#include <nanoflann.hpp>
+
 #include "bench/draco_codec.h"
+#ifdef HV_BENCH_HAVE_PCL
+#include "bench/pcl_mincut.h"
+#endif
 #include "ingest/ingest.h"
 #include "ingest/synth/synth.h"
 #include "jobs/resources.h"
@@ -39,6 +58,16 @@ namespace hv::bench {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// nanoflann's view of one frame's samples.
+struct FrameCloud {
+  const std::vector<Hypersurfel>& s;
+  size_t kdtree_get_point_count() const { return s.size(); }
+  float kdtree_get_pt(size_t i, size_t d) const { return s[i].position[d]; }
+  template <class B>
+  bool kdtree_get_bbox(B&) const { return false; }
+};
+
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 struct Bench {
@@ -315,61 +344,263 @@ struct Bench {
     return Status::ok();
   }
 
+  // A graph-cut case on the bench capture: strokes placed from ground truth where a user
+  // would paint them; the ROI a box around the figure, or the whole room.
+  struct CutCase {
+    std::string name;
+    int frames;
+    bool whole_room;
+    std::unique_ptr<BoxRegion> roi;
+    std::unique_ptr<SphereRegion> object, background;
+    GraphCutOptions options;
+  };
+  Status make_case(const Store& s, const std::string& name, int frames, bool whole_room, CutCase* c) {
+    const double fps = s.options().grid.fps;
+    c->name = name;
+    c->frames = frames;
+    std::vector<BrushDab> object, background;
+    Eigen::Vector3d lo(1e9, 1e9, 1e9), hi(-1e9, -1e9, -1e9);
+    for (int f = 0; f < frames; ++f) {
+      std::vector<Hypersurfel> fs;
+      HV_RETURN_IF_ERROR(read_slice_surfels(s, Hyperslice::time_range(f, f, fps), &fs, nullptr));
+      std::map<int, std::pair<Eigen::Vector3d, int>> bins;  // the figure in 10 cm slices of height
+      for (const Hypersurfel& h : fs) {
+        if (h.label != kSynthFigure) continue;
+        const Eigen::Vector3d p(h.position[0], h.position[1], h.position[2]);
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+        auto& b = bins.try_emplace(static_cast<int>(std::floor(p.y() / 0.1)), Eigen::Vector3d::Zero(), 0).first->second;
+        b.first += p;
+        ++b.second;
+      }
+      // Object: head to feet on the first and last frames, as a user paints it.
+      for (const auto& [k, b] : bins) {
+        if (b.second < 20) continue;
+        if (f == 0 || f == frames - 1) object.push_back(BrushDab{b.first / b.second, f});
+      }
+      if (f == frames / 2) {
+        // Background: every 0.5 m cell of the room that holds 50 samples of it, a dab at
+        // the cell's centroid (the bench measures speed over big ROIs; this keeps its IoU
+        // meaningful there too).
+        std::map<std::tuple<int, int, int>, std::pair<Eigen::Vector3d, int>> cells;
+        for (const Hypersurfel& h : fs) {
+          if (h.label == kSynthFigure) continue;
+          const Eigen::Vector3d p(h.position[0], h.position[1], h.position[2]);
+          auto key = std::make_tuple(int(std::floor(p.x() / 0.5)), int(std::floor(p.y() / 0.5)), int(std::floor(p.z() / 0.5)));
+          auto& b = cells.try_emplace(key, Eigen::Vector3d::Zero(), 0).first->second;
+          b.first += p;
+          ++b.second;
+        }
+        for (const auto& [k, b] : cells) {
+          if (b.second >= 50) background.push_back(BrushDab{b.first / b.second, f});
+        }
+      }
+    }
+    if (whole_room) {
+      lo = Eigen::Vector3d(-10, -10, -10);
+      hi = Eigen::Vector3d(10, 10, 10);
+    } else {
+      lo -= Eigen::Vector3d::Constant(0.2);
+      hi += Eigen::Vector3d::Constant(0.2);
+    }
+    c->options.first_frame = 0;
+    c->options.last_frame = frames - 1;
+    c->roi = std::make_unique<BoxRegion>(lo, hi, 0, frames - 1, fps);
+    c->object = std::make_unique<SphereRegion>(object, 0.06, fps);
+    c->background = std::make_unique<SphereRegion>(background, 0.1, fps);
+    return Status::ok();
+  }
+  // IoU of `ids` against the figure's samples in the case's ROI.
+  Status case_iou(const Store& s, const CutCase& c, std::vector<uint64_t> ids, double* iou) {
+    std::sort(ids.begin(), ids.end());
+    uint64_t inter = 0, uni = 0;
+    for (int f = 0; f < c.frames; ++f) {
+      std::vector<Hypersurfel> fs;
+      HV_RETURN_IF_ERROR(read_slice_surfels(s, Hyperslice::time_range(f, f, s.options().grid.fps), &fs, nullptr));
+      for (const Hypersurfel& h : fs) {
+        if (!c.roi->contains(h)) continue;
+        const bool truth = h.label == kSynthFigure, got = std::binary_search(ids.begin(), ids.end(), sample_id(h));
+        inter += truth && got;
+        uni += truth || got;
+      }
+    }
+    *iou = uni ? double(inter) / uni : 0;
+    return Status::ok();
+  }
+
   Status graph() {
     std::unique_ptr<Store> s;
     HV_RETURN_IF_ERROR(open_store(size_t{2} << 30, &s));
-    const double fps = s->options().grid.fps;
-    // Strokes from ground truth: the figure's centroid and the floor beside it, per frame.
-    struct Case {
+    struct Spec {
       const char* name;
       int frames;
       bool whole_room;
-    } cases[] = {{"100k", 4, false}, {"1M", 4, true}, {"5M", 16, true}};
-    for (const Case& c : cases) {
-      std::vector<BrushDab> object, background;
-      Eigen::Vector3d lo(1e9, 1e9, 1e9), hi(-1e9, -1e9, -1e9);
-      for (int f = 0; f < c.frames; ++f) {
-        std::vector<Hypersurfel> fs;
-        HV_RETURN_IF_ERROR(read_slice_surfels(*s, Hyperslice::time_range(f, f, fps), &fs, nullptr));
-        Eigen::Vector3d m = Eigen::Vector3d::Zero();
-        int n = 0;
-        for (const Hypersurfel& h : fs) {
-          if (h.label != kSynthFigure) continue;
-          const Eigen::Vector3d p(h.position[0], h.position[1], h.position[2]);
-          m += p;
-          ++n;
-          lo = lo.cwiseMin(p);
-          hi = hi.cwiseMax(p);
-        }
-        m /= std::max(1, n);
-        object.push_back(BrushDab{m, f});
-        background.push_back(BrushDab{Eigen::Vector3d(m.x() + 0.5, 0.0, m.z()), f});
-      }
-      if (c.whole_room) {
-        lo = Eigen::Vector3d(-10, -10, -10);
-        hi = Eigen::Vector3d(10, 10, 10);
-      } else {
-        lo -= Eigen::Vector3d::Constant(0.2);
-        hi += Eigen::Vector3d::Constant(0.2);
-      }
-      GraphCutOptions o;
-      o.first_frame = 0;
-      o.last_frame = c.frames - 1;
-      const BoxRegion roi(lo, hi, 0, c.frames - 1, fps);
-      const SphereRegion so(object, 0.15, fps), sn(background, 0.3, fps);
+    } specs[] = {{"100k", 4, false}, {"1M", 4, true}, {"5M", 16, true}};
+    for (const Spec& sp : specs) {
+      CutCase c;
+      HV_RETURN_IF_ERROR(make_case(*s, sp.name, sp.frames, sp.whole_room, &c));
+      const std::string w = "graph/" + c.name;
       std::vector<uint64_t> sel;
-      GraphCutStats st;
-      HV_RETURN_IF_ERROR(graphcut_select(*s, roi, so, sn, o, &sel, &st));
-      const std::string w = std::string("graph/") + c.name;
-      report(w, "nodes", st.nodes, "");
-      report(w, "arcs", st.intra_arcs + st.inter_arcs, "");
-      report(w, "graph_build_s", st.build_seconds, "s");
-      report(w, "graph_solve_s", st.solve_seconds, "s");
-      report(w, "nodes_per_s_build", st.nodes / st.build_seconds / 1e6, "M/s");
-      report(w, "peak_rss_MiB", peak_rss_bytes() / 1048576.0, "MiB");
+      for (int t : threads) {
+        GraphCutStats st;
+        Status r;
+        tbb::task_arena(t).execute([&] { r = graphcut_select(*s, *c.roi, *c.object, *c.background, c.options, &sel, &st); });
+        HV_RETURN_IF_ERROR(r);
+        const std::string tt = "_t" + std::to_string(t);
+        if (t == threads.front()) {
+          report(w, "nodes", st.nodes, "");
+          report(w, "arcs", st.intra_arcs + st.inter_arcs, "");
+          report(w, "graph_bytes_MiB", st.max_window_bytes / 1048576.0, "MiB");
+        }
+        report(w, "graph_build_s" + tt, st.build_seconds, "s");
+        report(w, "graph_solve_s" + tt, st.solve_seconds, "s");
+      }
+      double iou = 0;
+      HV_RETURN_IF_ERROR(case_iou(*s, c, sel, &iou));
+      report(w, "iou", iou, "");
+      if (sp.frames > 4) continue;
+      // Refinement (Fig. 6): the first frame's object stroke and the background first, the
+      // last frame's object stroke added.
+      std::vector<BrushDab> o1, o2, b1 = c.background->dabs(), b2;
+      for (const BrushDab& d : c.object->dabs()) (d.frame ? o2 : o1).push_back(d);
+      const double fps = s->options().grid.fps;
+      std::unique_ptr<GraphCutSession> session;
+      HV_RETURN_IF_ERROR(GraphCutSession::start(*s, *c.roi, SphereRegion(o1, c.object->radius(), fps),
+                                                SphereRegion(b1, c.background->radius(), fps), c.options, &session));
+      const GraphCutStats first = session->stats();
+      HV_RETURN_IF_ERROR(session->refine(SphereRegion(o2, c.object->radius(), fps), SphereRegion(b2, c.background->radius(), fps)));
+      report(w, "first_cut_s", first.build_seconds + first.solve_seconds, "s");
+      report(w, "refine_s", session->stats().build_seconds + session->stats().solve_seconds, "s");
+    }
+    report("graph", "peak_rss_MiB", peak_rss_bytes() / 1048576.0, "MiB");
+    return Status::ok();
+  }
+
+  // The figure's box over 16 frames under a 192 MiB graph budget and a 16 MiB tile cache,
+  // then the same cut in one window (run it alone: the peak RSS is the windowed cut's).
+  Status graph_windowed() {
+    std::unique_ptr<Store> s;
+    HV_RETURN_IF_ERROR(open_store(size_t{16} << 20, &s));
+    CutCase c;
+    HV_RETURN_IF_ERROR(make_case(*s, "box16", 16, false, &c));
+    c.options.max_graph_bytes = size_t{192} << 20;
+    std::vector<uint64_t> sel, whole;
+    GraphCutStats st, sw;
+    auto t0 = Clock::now();
+    HV_RETURN_IF_ERROR(graphcut_select(*s, *c.roi, *c.object, *c.background, c.options, &sel, &st));
+    const double secs = since(t0);
+    const size_t peak = peak_rss_bytes();
+    c.options.max_graph_bytes = 0;
+    t0 = Clock::now();
+    HV_RETURN_IF_ERROR(graphcut_select(*s, *c.roi, *c.object, *c.background, c.options, &whole, &sw));
+    const double whole_secs = since(t0);
+    double iou = 0, whole_iou = 0;
+    HV_RETURN_IF_ERROR(case_iou(*s, c, sel, &iou));
+    HV_RETURN_IF_ERROR(case_iou(*s, c, whole, &whole_iou));
+    const std::string w = "graph_windowed/box16";
+    report(w, "nodes", st.nodes, "");
+    report(w, "windows", st.windows, "");
+    report(w, "max_window_nodes", st.max_window_nodes, "");
+    report(w, "max_window_MiB", st.max_window_bytes / 1048576.0, "MiB");
+    report(w, "graph_budget_MiB", 192, "MiB");
+    report(w, "seconds", secs, "s");
+    report(w, "iou", iou, "");
+    report(w, "peak_rss_MiB", peak / 1048576.0, "MiB");
+    report(w, "whole_graph_MiB", sw.max_window_bytes / 1048576.0, "MiB");
+    report(w, "whole_seconds", whole_secs, "s");
+    report(w, "whole_iou", whole_iou, "");
+    return Status::ok();
+  }
+
+  // nanoflann, as the graph build and the brush use it: k-NN (k = 8 + the point itself)
+  // and radius (r_I = 2 cm) queries over every sample of frame 0.
+  Status kdtree() {
+    std::unique_ptr<Store> s;
+    HV_RETURN_IF_ERROR(open_store(size_t{1} << 30, &s));
+    std::vector<Hypersurfel> fs;
+    HV_RETURN_IF_ERROR(read_slice_surfels(*s, Hyperslice::time_range(0, 0, s->options().grid.fps), &fs, nullptr));
+    const FrameCloud cloud{fs};
+    using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, FrameCloud>, FrameCloud, 3, uint32_t>;
+    auto t0 = Clock::now();
+    Tree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+    tree.buildIndex();
+    report("kdtree", "points", fs.size(), "");
+    report("kdtree", "build_M_per_s", fs.size() / since(t0) / 1e6, "M/s");
+    const float r2 = static_cast<float>(std::pow(0.02 * s->options().units_per_metre, 2));
+    for (int t : threads) {
+      std::atomic<uint64_t> found{0};
+      t0 = Clock::now();
+      tbb::task_arena(t).execute([&] {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, fs.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
+          uint32_t idx[9];
+          float d2[9];
+          uint64_t n = 0;
+          for (size_t i = r.begin(); i != r.end(); ++i) n += tree.knnSearch(fs[i].position, 9, idx, d2);
+          found += n;
+        });
+      });
+      report("kdtree", "knn9_M_queries_per_s_t" + std::to_string(t), fs.size() / since(t0) / 1e6, "M/s");
+      t0 = Clock::now();
+      tbb::task_arena(t).execute([&] {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, fs.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
+          std::vector<std::pair<uint32_t, float>> hits;
+          nanoflann::SearchParams params;
+          params.sorted = false;
+          uint64_t n = 0;
+          for (size_t i = r.begin(); i != r.end(); ++i) n += tree.radiusSearch(fs[i].position, r2, hits, params);
+          found += n;
+        });
+      });
+      report("kdtree", "radius2cm_M_queries_per_s_t" + std::to_string(t), fs.size() / since(t0) / 1e6, "M/s");
     }
     return Status::ok();
   }
+
+#ifdef HV_BENCH_HAVE_PCL
+  // PCL's MinCutSegmentation beside hv's cut on the same points and seeds: frame 0 of the
+  // 100k case (PCL's segmentation is 3D, one frame). PCL gets z up (its background
+  // penalty is a horizontal distance from the seeds' centre) and the figure's radius.
+  Status graph_pcl() {
+    std::unique_ptr<Store> s;
+    HV_RETURN_IF_ERROR(open_store(size_t{1} << 30, &s));
+    CutCase c;
+    HV_RETURN_IF_ERROR(make_case(*s, "100k", 1, false, &c));
+    std::vector<uint64_t> sel;
+    GraphCutStats st;
+    HV_RETURN_IF_ERROR(graphcut_select(*s, *c.roi, *c.object, *c.background, c.options, &sel, &st));
+    double hv_iou = 0;
+    HV_RETURN_IF_ERROR(case_iou(*s, c, sel, &hv_iou));
+    std::vector<Hypersurfel> fs;
+    HV_RETURN_IF_ERROR(read_slice_surfels(*s, Hyperslice::time_range(0, 0, s->options().grid.fps), &fs, nullptr));
+    PclCutInput in;
+    std::vector<uint64_t> ids;
+    for (const Hypersurfel& h : fs) {
+      if (!c.roi->contains(h)) continue;
+      const int i = static_cast<int>(in.points.size());
+      in.points.push_back({h.position[0], -h.position[2], h.position[1]});
+      ids.push_back(sample_id(h));
+      if (c.object->contains(h)) in.object.push_back(i);
+      else if (c.background->contains(h)) in.background.push_back(i);
+    }
+    const double upm = s->options().units_per_metre;
+    in.radius = 0.3 * upm;
+    in.sigma = 0.02 * upm;  // hv's r_I
+    std::vector<int> fg;
+    const double pcl_s = pcl_min_cut(in, &fg);
+    std::vector<uint64_t> pcl_sel;
+    for (int i : fg) pcl_sel.push_back(ids[i]);
+    double pcl_iou = 0;
+    HV_RETURN_IF_ERROR(case_iou(*s, c, pcl_sel, &pcl_iou));
+    report("graph_pcl", "points", in.points.size(), "");
+    report("graph_pcl", "object_seeds", in.object.size(), "");
+    report("graph_pcl", "background_seeds", in.background.size(), "");
+    report("graph_pcl", "hv_seconds", st.build_seconds + st.solve_seconds, "s");
+    report("graph_pcl", "hv_iou", hv_iou, "");
+    report("graph_pcl", "pcl_seconds", pcl_s, "s");
+    report("graph_pcl", "pcl_iou", pcl_iou, "");
+    return Status::ok();
+  }
+#endif
 
   Status codec() {
     std::unique_ptr<Store> s;
@@ -441,14 +672,14 @@ int main(int argc, char** argv) {
   std::string workloads = "ingest,seq_write,tile_read_cold,tile_read_hot,codec,slice_cold,slice_warm,splat";
   std::string json;
   CLI::App app{"hv_bench: named workloads over hv's stages (docs/PERFORMANCE.md)"};
-  app.add_option("--workloads", workloads, "Comma list: ingest, seq_write, tile_read_cold, tile_read_hot, codec, slice_cold, slice_warm, splat, graph, render_sequence")
+  app.add_option("--workloads", workloads, "Comma list: ingest, seq_write, tile_read_cold, tile_read_hot, codec, slice_cold, slice_warm, splat, graph, graph_windowed, kdtree, graph_pcl (with PCL), render_sequence")
       ->capture_default_str();
   app.add_option("--dir", b.dir, "Scratch folder (the capture is kept and reused)")->capture_default_str();
   app.add_option("--cameras", b.synth.cameras, "Synthetic capture: cameras")->capture_default_str();
   app.add_option("--width", b.synth.width, "Synthetic capture: width")->capture_default_str();
   app.add_option("--height", b.synth.height, "Synthetic capture: height")->capture_default_str();
   app.add_option("--frames", b.synth.frames, "Synthetic capture: frames")->capture_default_str();
-  app.add_option("--threads", b.threads, "Thread counts for ingest")->delimiter(',');
+  app.add_option("--threads", b.threads, "Thread counts for ingest, splat, graph and kdtree")->delimiter(',');
   app.add_option("--json", json, "Also write every figure to this JSON file");
   CLI11_PARSE(app, argc, argv);
   std::filesystem::create_directories(b.dir);
@@ -466,6 +697,11 @@ int main(int argc, char** argv) {
     else if (w == "splat") s = b.splat();
     else if (w == "render_sequence") s = b.render_sequence();
     else if (w == "graph") s = b.graph();
+    else if (w == "graph_windowed") s = b.graph_windowed();
+    else if (w == "kdtree") s = b.kdtree();
+#ifdef HV_BENCH_HAVE_PCL
+    else if (w == "graph_pcl") s = b.graph_pcl();
+#endif
     else s = hv::Status::invalid_argument("unknown workload '" + w + "'");
     if (!s.is_ok()) {
       std::fprintf(stderr, "hv_bench %s: %s\n", w.c_str(), s.to_string().c_str());

@@ -53,8 +53,12 @@ int run_job_command(const RunArgs& a) {
   s = run_job(job, opt, &report);
   if (!s.is_ok()) {
     const int rc = report_error(cmd, s);
-    std::fprintf(stderr, "hv run: finished outputs are recorded in %s; rerun with --resume to continue\n",
-                 report.journal.empty() ? "the journal" : report.journal.c_str());
+    // No journal yet: the job stopped in validation or a selection step (whose change is
+    // all or nothing), before any output.
+    if (!report.journal.empty()) {
+      std::fprintf(stderr, "hv run: finished outputs are recorded in %s; rerun with --resume to continue\n",
+                   report.journal.c_str());
+    }
     return rc;
   }
   char detail[128];
