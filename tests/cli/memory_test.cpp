@@ -18,21 +18,26 @@ uint64_t peak_of(const std::string& summary) {
   return nlohmann::json::parse(test::read_text(summary)).at("peak_rss_bytes").get<uint64_t>();
 }
 
-TEST(Memory, IngestOfAStoreTenTimesTheBudgetStaysUnderIt) {
-  test::ScratchDir d("memory");
+// Synthetic footage of 2 cameras at `dir`/`name`, and a 64x48 copy of it over
+// `tiny_frames` frames at `dir`/`name`-tiny (the fixed overhead's run).
+void synthesise_pair(const std::string& dir, int width, int height, int frames, int tiny_frames, Capture* cap,
+                     Capture* tiny) {
   SynthOptions o;
   o.cameras = 2;
-  o.width = 320;
-  o.height = 240;
-  o.frames = 100;
-  Capture cap;
-  ASSERT_TRUE(synthesise(o, d / "cap", &cap).is_ok());
-  SynthOptions tiny = o;
-  tiny.frames = 1;
-  tiny.width = 64;
-  tiny.height = 48;
-  Capture tcap;
-  ASSERT_TRUE(synthesise(tiny, d / "tiny", &tcap).is_ok());
+  o.width = width;
+  o.height = height;
+  o.frames = frames;
+  ASSERT_TRUE(synthesise(o, dir + "/cap", cap).is_ok());
+  o.frames = tiny_frames;
+  o.width = 64;
+  o.height = 48;
+  ASSERT_TRUE(synthesise(o, dir + "/tiny", tiny).is_ok());
+}
+
+TEST(Memory, IngestOfAStoreTenTimesTheBudgetStaysUnderIt) {
+  test::ScratchDir d("memory");
+  Capture cap, tcap;
+  ASSERT_NO_FATAL_FAILURE(synthesise_pair(d.path(), 320, 240, 100, 1, &cap, &tcap));
 
   test::RunResult r = test::run_hv("ingest -q --summary " + d / "tiny.json" + " " + tcap.path + " " + d / "t");
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -68,25 +73,15 @@ std::string graphcut_job(const std::string& store, int frames, double fps, doubl
 
 TEST(Memory, GraphCutLargerThanTheBudgetRunsInWindowsUnderIt) {
   test::ScratchDir d("memcut");
-  SynthOptions o;
-  o.cameras = 2;
-  o.width = 160;
-  o.height = 120;
-  o.frames = 48;
-  Capture cap;
-  ASSERT_TRUE(synthesise(o, d / "cap", &cap).is_ok());
-  SynthOptions tiny = o;
-  tiny.frames = 2;
-  tiny.width = 64;
-  tiny.height = 48;
-  Capture tcap;
-  ASSERT_TRUE(synthesise(tiny, d / "tiny", &tcap).is_ok());
+  const int frames = 48, tiny_frames = 2;
+  Capture cap, tcap;
+  ASSERT_NO_FATAL_FAILURE(synthesise_pair(d.path(), 160, 120, frames, tiny_frames, &cap, &tcap));
   for (const auto& [c, s] : {std::pair<std::string, std::string>{cap.path, "s"}, {tcap.path, "t"}}) {
     test::RunResult r = test::run_hv("ingest -q " + c + " " + d / s);
     ASSERT_EQ(r.exit_code, 0) << r.output;
   }
-  test::write_text(d / "tiny.toml", graphcut_job(d / "t", tiny.frames, cap.fps, 0.3));
-  test::write_text(d / "big.toml", graphcut_job(d / "s", o.frames, cap.fps, 0.08));
+  test::write_text(d / "tiny.toml", graphcut_job(d / "t", tiny_frames, cap.fps, 0.3));
+  test::write_text(d / "big.toml", graphcut_job(d / "s", frames, cap.fps, 0.08));
   test::RunResult r = test::run_hv("run -q --summary " + d / "tiny.json" + " " + d / "tiny.toml");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const uint64_t overhead = peak_of(d / "tiny.json");
@@ -105,7 +100,7 @@ TEST(Memory, GraphCutLargerThanTheBudgetRunsInWindowsUnderIt) {
   const double n_whole = sw.at("samples").get<double>(), n_windowed = sn.at("samples").get<double>();
   std::printf("[ figures  ] graph cut over %d frames: one window, peak RSS %.1f MiB, %.0f selected, %.1f s; "
               "--mem 64 MiB: %d windows, peak RSS %.1f MiB = fixed %.1f MiB + %.1f MiB, %.0f selected, %.1f s\n",
-              o.frames, peak_whole / 1048576.0, n_whole, sw.at("seconds").get<double>(), sn.at("windows").get<int>(),
+              frames, peak_whole / 1048576.0, n_whole, sw.at("seconds").get<double>(), sn.at("windows").get<int>(),
               peak / 1048576.0, overhead / 1048576.0, (peak - std::min(peak, overhead)) / 1048576.0, n_windowed,
               sn.at("seconds").get<double>());
   EXPECT_EQ(sw.at("windows").get<int>(), 1);
