@@ -33,7 +33,8 @@ gtest_discover_tests(hv_ingest_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300
 add_executable(hv_cli_tests
   cli/bad_input_test.cpp
   cli/resume_test.cpp
-  cli/memory_test.cpp)
+  cli/memory_test.cpp
+  cli/demo_test.cpp)
 target_link_libraries(hv_cli_tests PRIVATE hv_test_support hv_ingest hv_jobs hv_warnings
   OpenImageIO::OpenImageIO GTest::gtest_main)
 add_dependencies(hv_cli_tests hv)

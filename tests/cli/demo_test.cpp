@@ -1,0 +1,33 @@
+// hv demo (the README's first command) end to end on small footage: every output it
+// announces exists, and the graph-cut cutout holds the walking figure and little else.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "tests/support/test_support.h"
+
+namespace hv {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(Demo, RunsEndToEndAndWritesEveryOutput) {
+  test::ScratchDir d("demo");
+  const test::RunResult r = test::run_hv("demo --dir " + d / "demo" + " --frames 6 --width 160 --height 120");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* out : {"renders/cutout/frame-0005.exr", "renders/cutout/frame-0005.png",
+                          "renders/flyaround/frame-0005.png", "renders/points/frame-0005.ply",
+                          "renders/spacetime-slice.png", "ingest-summary.json", "job-summary.json", "demo-job.toml"}) {
+    EXPECT_TRUE(fs::exists(d / ("demo/" + std::string(out)))) << out;
+  }
+  const auto j = nlohmann::json::parse(test::read_text(d / "demo/job-summary.json"));
+  const auto& cut = j.at("steps").at(0);
+  EXPECT_EQ(cut.at("op"), "ops.select.graphcut");
+  EXPECT_GT(cut.at("samples").get<uint64_t>(), 1000u) << "the cutout must hold the figure";
+  // The cutout renders only the selection: far fewer samples than the fly-around.
+  EXPECT_LT(j.at("steps").at(1).at("samples").get<uint64_t>(), j.at("steps").at(2).at("samples").get<uint64_t>() / 5);
+}
+
+}  // namespace
+}  // namespace hv
