@@ -41,7 +41,6 @@
 
 #include <atomic>
 #include <cmath>
-#include <nanoflann.hpp>
 
 #include "bench/draco_codec.h"
 #ifdef HV_BENCH_HAVE_PCL
@@ -53,20 +52,13 @@
 #include "jobs/runner.h"
 #include "ops/ops.h"
 #include "render/render.h"
+#include "store/surfel_kdtree.h"
 
 namespace hv::bench {
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// nanoflann's view of one frame's samples.
-struct FrameCloud {
-  const std::vector<Hypersurfel>& s;
-  size_t kdtree_get_point_count() const { return s.size(); }
-  float kdtree_get_pt(size_t i, size_t d) const { return s[i].position[d]; }
-  template <class B>
-  bool kdtree_get_bbox(B&) const { return false; }
-};
 
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
@@ -519,10 +511,9 @@ struct Bench {
     HV_RETURN_IF_ERROR(open_store(size_t{1} << 30, &s));
     std::vector<Hypersurfel> fs;
     HV_RETURN_IF_ERROR(read_slice_surfels(*s, Hyperslice::time_range(0, 0, s->options().grid.fps), &fs, nullptr));
-    const FrameCloud cloud{fs};
-    using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, FrameCloud>, FrameCloud, 3, uint32_t>;
+    const SurfelCloud cloud{fs};
     auto t0 = Clock::now();
-    Tree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+    SurfelKdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
     tree.buildIndex();
     report("kdtree", "points", fs.size(), "");
     report("kdtree", "build_M_per_s", fs.size() / since(t0) / 1e6, "M/s");

@@ -11,5 +11,5 @@ add_library(hv_store
   src/camera.cpp)
 target_include_directories(hv_store PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hv_store
-  PUBLIC hv_warnings Eigen3::Eigen
+  PUBLIC hv_warnings Eigen3::Eigen nanoflann::nanoflann  # nanoflann: store/surfel_kdtree.h
   PRIVATE zstd::libzstd_shared ZLIB::ZLIB nlohmann_json::nlohmann_json)

@@ -2,8 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <nanoflann.hpp>
 #include <unordered_map>
+
+#include "store/surfel_kdtree.h"
 
 namespace hv {
 namespace {
@@ -25,16 +26,6 @@ float footprint(const Hypersurfel& s) {
   return std::sqrt(cx * cx + cy * cy + cz * cz);
 }
 
-// nanoflann adaptor over the positions of a frame's samples.
-struct Cloud {
-  const std::vector<Hypersurfel>& s;
-  size_t kdtree_get_point_count() const { return s.size(); }
-  float kdtree_get_pt(size_t i, size_t dim) const { return s[i].position[dim]; }
-  template <class B>
-  bool kdtree_get_bbox(B&) const { return false; }
-};
-using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Cloud>, Cloud, 3,
-                                                   uint32_t>;
 
 }  // namespace
 
@@ -112,8 +103,8 @@ void remove_outliers(std::vector<Hypersurfel>* frame, double radius, int min_nei
                      CleanupStats* stats) {
   if (!(radius > 0) || min_neighbours <= 0 || frame->empty()) return;
   std::vector<Hypersurfel>& s = *frame;
-  Cloud cloud{s};
-  KdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+  SurfelCloud cloud{s};
+  SurfelKdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
   tree.buildIndex();
   const float r2 = static_cast<float>(radius * radius);
   std::vector<uint8_t> keep(s.size(), 1);

@@ -2,7 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <nanoflann.hpp>
+
+#include "store/surfel_kdtree.h"
 
 namespace hv {
 namespace {
@@ -18,14 +19,6 @@ bool inside(const std::vector<Eigen::Vector2d>& poly, double x, double y) {
   return in;
 }
 
-struct TileCloud {
-  const std::vector<Hypersurfel>& s;
-  size_t kdtree_get_point_count() const { return s.size(); }
-  float kdtree_get_pt(size_t i, size_t d) const { return s[i].position[d]; }
-  template <class B>
-  bool kdtree_get_bbox(B&) const { return false; }
-};
-using TileTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, TileCloud>, TileCloud, 3, uint32_t>;
 
 }  // namespace
 
@@ -74,8 +67,8 @@ void Region::mark(const std::vector<Hypersurfel>& tile, double, std::vector<uint
 
 void SphereRegion::mark(const std::vector<Hypersurfel>& tile, double fps, std::vector<uint8_t>* hit) const {
   // The brush: kd-tree radius queries around every dab centre (Sect. 4.1, 6).
-  TileCloud cloud{tile};
-  TileTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+  SurfelCloud cloud{tile};
+  SurfelKdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
   tree.buildIndex();
   std::vector<std::pair<uint32_t, float>> found;
   nanoflann::SearchParams params;
