@@ -44,6 +44,9 @@ struct Capture {
   std::vector<CaptureCamera> cameras;
 
   int frame_count() const { return last_frame - first_frame + 1; }
+  // The camera called `name`, or nullptr; the names, comma-separated (for messages).
+  const Camera* camera(const std::string& name) const;
+  std::string camera_names() const;
   std::string resolve(const std::string& pattern, int frame) const;
   // A stable digest of everything that decides the ingested result.
   std::string fingerprint() const;

@@ -257,6 +257,19 @@ std::string expand_frame_pattern(const std::string& pattern, int frame) {
   return out;
 }
 
+const Camera* Capture::camera(const std::string& name) const {
+  for (const CaptureCamera& cc : cameras) {
+    if (cc.camera.name == name) return &cc.camera;
+  }
+  return nullptr;
+}
+
+std::string Capture::camera_names() const {
+  std::string names;
+  for (const CaptureCamera& cc : cameras) names += (names.empty() ? "" : ", ") + cc.camera.name;
+  return names;
+}
+
 std::string Capture::resolve(const std::string& pattern, int frame) const {
   std::string p = expand_frame_pattern(pattern, frame);
   if (!p.empty() && p[0] == '/') return p;

@@ -117,26 +117,9 @@ class Runner {
     return Status::ok();
   }
 
-  const Camera* capture_camera(const std::string& name) const {
-    for (const CaptureCamera& cc : capture_.cameras) {
-      if (cc.camera.name == name) return &cc.camera;
-    }
-    return nullptr;
-  }
-
+  const Capture* capture() const { return have_capture_ ? &capture_ : nullptr; }
   Status need_camera(const JobStep& step, const std::string& option) const {
-    const std::string& name = step.text(option);
-    if (!have_capture_) {
-      return Status::invalid_argument(step.where(option) + ": camera '" + name +
-                                      "' is a capture camera, so the job needs job.capture = \"capture.toml\"");
-    }
-    if (!capture_camera(name)) {
-      std::string known;
-      for (const CaptureCamera& cc : capture_.cameras) known += (known.empty() ? "" : ", ") + cc.camera.name;
-      return Status::invalid_argument(step.where(option) + ": no camera '" + name + "' in " + job_.capture +
-                                      " (it has " + known + ")");
-    }
-    return Status::ok();
+    return need_capture_camera(step, option, capture());
   }
 
   Status validate_against_inputs() {
@@ -149,7 +132,7 @@ class Runner {
           return Status::invalid_argument(step.where("name") + ": selection steps change the store, so a sharded "
                                           "run cannot hold them; run them once unsharded, then shard the rendering");
         }
-        HV_RETURN_IF_ERROR(validate_selection_step(step, have_capture_ ? &capture_ : nullptr));
+        HV_RETURN_IF_ERROR(validate_selection_step(step, capture()));
         continue;
       }
       if ((step.op == "render.splat" || step.op == "export.points") && !step.text("selection").empty() &&
@@ -246,7 +229,7 @@ class Runner {
     ctx.store = job_.store;
     ctx.cache_bytes = cache_bytes_;
     ctx.mem_bytes = opt_.mem_bytes;
-    ctx.capture = have_capture_ ? &capture_ : nullptr;
+    ctx.capture = capture();
     ctx.first = first_;
     ctx.last = last_;
     bool ran = false;
@@ -288,7 +271,7 @@ class Runner {
       return Hyperslice::hyperplane(Eigen::Vector4d(n[0], n[1], n[2], n[3]), s.number("offset"),
                                     s.number("thickness"), s.number("time_scale")).value();
     }
-    const Camera* cam = capture_camera(s.text("camera"));
+    const Camera* cam = capture_.camera(s.text("camera"));
     const auto& a = s.vec("from");
     const auto& b = s.vec("to");
     return Hyperslice::from_screen_line(*cam, Eigen::Vector2d(a[0], a[1]), Eigen::Vector2d(b[0], b[1]),
@@ -307,7 +290,7 @@ class Runner {
       } else if (kind == "line") {
         const auto& a = s.vec("from");
         const auto& b = s.vec("to");
-        auto r = Hyperslice::from_screen_line(*capture_camera(s.text("camera")), Eigen::Vector2d(a[0], a[1]),
+        auto r = Hyperslice::from_screen_line(*capture_.camera(s.text("camera")), Eigen::Vector2d(a[0], a[1]),
                                               Eigen::Vector2d(b[0], b[1]), s.number("thickness"), s.number("time_scale"));
         if (!r.is_ok()) return Status::invalid_argument(s.where("from") + ": " + r.status().message());
       }
@@ -338,7 +321,7 @@ class Runner {
     const std::string& name = s.text("camera");
     if (name == "matrix") return matrix_camera(s);
     int w = static_cast<int>(s.integer("width")), h = static_cast<int>(s.integer("height"));
-    if (const Camera* cc = (name == "orbit" || name == "path" || name == "auto") ? nullptr : capture_camera(name)) {
+    if (const Camera* cc = (name == "orbit" || name == "path" || name == "auto") ? nullptr : capture_.camera(name)) {
       Camera c = *cc;
       if ((w > 0 && w != c.width) || (h > 0 && h != c.height)) {  // rescale the intrinsics
         const double sx = (w > 0 ? w : c.width) / static_cast<double>(c.width);
@@ -447,7 +430,7 @@ class Runner {
     const JobStep& step = job_.steps[u.step];
     size_t pixels = 0;
     if (step.op == "render.splat") {
-      const Camera* c = capture_camera(step.text("camera"));
+      const Camera* c = capture_.camera(step.text("camera"));
       const int w = step.integer("width") > 0 ? static_cast<int>(step.integer("width")) : (c ? c->width : 640);
       const int h = step.integer("height") > 0 ? static_cast<int>(step.integer("height")) : (c ? c->height : 480);
       pixels = static_cast<size_t>(w) * h;

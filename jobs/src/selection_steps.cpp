@@ -10,11 +10,7 @@ namespace hv {
 namespace {
 
 const Camera* find_camera(const Capture* capture, const std::string& name) {
-  if (!capture) return nullptr;
-  for (const CaptureCamera& cc : capture->cameras) {
-    if (cc.camera.name == name) return &cc.camera;
-  }
-  return nullptr;
+  return capture ? capture->camera(name) : nullptr;
 }
 
 int frame_or(int64_t v, int fallback) { return v >= 0 ? static_cast<int>(v) : fallback; }
@@ -106,6 +102,19 @@ Status stroke_region(const Store& store, const JobStep& s, const std::string& sp
 
 }  // namespace
 
+Status need_capture_camera(const JobStep& step, const std::string& option, const Capture* capture) {
+  const std::string& name = step.text(option);
+  if (!capture) {
+    return Status::invalid_argument(step.where(option) + ": camera '" + name +
+                                    "' is a capture camera, so the job needs job.capture = \"capture.toml\"");
+  }
+  if (!capture->camera(name)) {
+    return Status::invalid_argument(step.where(option) + ": no camera '" + name + "' in " + capture->path +
+                                    " (it has " + capture->camera_names() + ")");
+  }
+  return Status::ok();
+}
+
 Status validate_selection_step(const JobStep& step, const Capture* capture) {
   std::vector<std::pair<std::string, size_t>> screen;  // options in pixels, with their stride
   if (step.op == "ops.select") {
@@ -119,19 +128,8 @@ Status validate_selection_step(const JobStep& step, const Capture* capture) {
     }
     if (screen.empty()) return Status::ok();
   }
-  const std::string& name = step.text("camera");
-  const Camera* cam = find_camera(capture, name);
-  if (!capture) {
-    return Status::invalid_argument(step.where("camera") + ": camera '" + name + "' is a capture camera (" +
-                                    screen[0].first + " is in its pixels), so the job needs job.capture = "
-                                    "\"capture.toml\"");
-  }
-  if (!cam) {
-    std::string known;
-    for (const CaptureCamera& cc : capture->cameras) known += (known.empty() ? "" : ", ") + cc.camera.name;
-    return Status::invalid_argument(step.where("camera") + ": no camera '" + name + "' in " + capture->path +
-                                    " (it has " + known + ")");
-  }
+  HV_RETURN_IF_ERROR(need_capture_camera(step, "camera", capture));
+  const Camera* cam = capture->camera(step.text("camera"));
   for (const auto& [option, stride] : screen) HV_RETURN_IF_ERROR(check_points(step, option, stride, *cam));
   return Status::ok();
 }

@@ -28,6 +28,10 @@ struct SelectionStepResult {
   GraphCutStats cut;  // ops.select.graphcut only
 };
 
+// InvalidArgument naming the step's option unless it names a camera of `capture` (null:
+// the job has no job.capture).
+Status need_capture_camera(const JobStep& step, const std::string& option, const Capture* capture);
+
 // Checks a step's screen points against its camera's image, before anything runs.
 Status validate_selection_step(const JobStep& step, const Capture* capture);
 
