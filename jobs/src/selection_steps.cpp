@@ -37,12 +37,13 @@ Status brush_dabs(const Store& store, const JobStep& s, const std::string& optio
   const double fps = store.options().grid.fps;
   const double radius = s.number("radius") * store.options().units_per_metre;
   const auto& pts = s.vec(option);
+  const auto frames = store.summary().frames;
   int rendered = -1;
   Image z;
   for (size_t i = 0; i + 1 < pts.size(); i += stride) {
     const int f = stride == 3 ? static_cast<int>(std::lround(pts[i + 2])) : frame;
     if (f != rendered) {
-      if (!store.summary().frames.count(f)) {
+      if (!frames.count(f)) {
         return Status::invalid_argument(s.where(stride == 3 ? option : "frame") + ": frame " + std::to_string(f) +
                                         " is not in the store");
       }

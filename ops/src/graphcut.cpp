@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <limits>
+#include <numeric>
 
 #include "ops/slice.h"
 #include "ops/slice_reader.h"
@@ -131,13 +132,12 @@ void solve_window(CutGraph* g, const ColourGmm& gs, const ColourGmm& gn, const G
   st->build_seconds += std::chrono::duration<double>(t1 - t0).count();
   st->solve_seconds += since(t1);
   ++st->windows;
-  st->nodes += g->nodes().size();
   st->max_window_nodes = std::max<uint64_t>(st->max_window_nodes, g->nodes().size());
   st->max_window_bytes = std::max(st->max_window_bytes, g->bytes());
 }
 
-// Sends the labels of window frames [a, b] to `sink`, which takes window frame indices.
-Status emit(const CutGraph& g, int a, int b, const CutFrameSink& sink, GraphCutStats* st) {
+// Sends the labels of window frames [a, b] to `sink`; window frame 0 is frame `first`.
+Status emit(const CutGraph& g, int first, int a, int b, const CutFrameSink& sink, GraphCutStats* st) {
   std::vector<uint64_t> ids;
   for (int f = a; f <= b; ++f) {
     ids.clear();
@@ -145,7 +145,7 @@ Status emit(const CutGraph& g, int a, int b, const CutFrameSink& sink, GraphCutS
       if (g.is_object(i)) ids.push_back(g.nodes()[i].id);
     }
     st->selected += ids.size();
-    HV_RETURN_IF_ERROR(sink(f, ids));
+    HV_RETURN_IF_ERROR(sink(first + f, ids));
   }
   return Status::ok();
 }
@@ -179,6 +179,7 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
   const uint64_t max_nodes = max_nodes_of(o);
   Survey sv;
   HV_RETURN_IF_ERROR(survey(store, roi, object, background, o, max_nodes, &sv));
+  st.nodes = std::accumulate(sv.per_frame.begin(), sv.per_frame.end(), uint64_t{0});
   st.object_seeds = sv.object.count();
   st.background_seeds = sv.background.count();
   ColourGmm gs, gn;
@@ -188,12 +189,9 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
   const double upm = store.options().units_per_metre;
   const int frames = o.last_frame - o.first_frame + 1;
   if (sv.whole) {
-    // Frame f of the window is frame first + f of the ROI.
-    auto g = std::make_unique<CutGraph>(std::move(sv.nodes), std::move(sv.frame_begin));
-    solve_window(g.get(), gs, gn, o, upm, &st);
-    HV_RETURN_IF_ERROR(emit(*g, 0, frames - 1, [&](int f, const std::vector<uint64_t>& ids) {
-      return sink(o.first_frame + f, ids);
-    }, &st));
+    CutGraph g(std::move(sv.nodes), std::move(sv.frame_begin));
+    solve_window(&g, gs, gn, o, upm, &st);
+    HV_RETURN_IF_ERROR(emit(g, o.first_frame, 0, frames - 1, sink, &st));
     if (stats) *stats = st;
     return Status::ok();
   }
@@ -209,12 +207,11 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
     const int commit_to = last ? b : b - o.window_overlap;
     const int commit_from = has_seam ? a + 1 : a;
     if (commit_to < commit_from) {
-      uint64_t need = 0;
-      for (int f = a; f <= std::min(frames - 1, commit_from + o.window_overlap); ++f) need += sv.per_frame[f];
+      const int need_to = std::min(frames - 1, commit_from + o.window_overlap);
+      const uint64_t need = std::accumulate(sv.per_frame.begin() + a, sv.per_frame.begin() + need_to + 1, uint64_t{0});
       return Status::invalid_argument("roi: a graph-cut window may hold " + std::to_string(max_nodes) + " nodes (" +
                                       std::to_string(o.max_graph_bytes >> 20) + " MiB), but frames " +
-                                      std::to_string(o.first_frame + a) + "-" +
-                                      std::to_string(o.first_frame + std::min(frames - 1, commit_from + o.window_overlap)) +
+                                      std::to_string(o.first_frame + a) + "-" + std::to_string(o.first_frame + need_to) +
                                       " need " + std::to_string(need) + "; give the job more --mem");
     }
     std::vector<CutNode> nodes;
@@ -234,9 +231,7 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
     }
     CutGraph g(std::move(nodes), std::move(begin));
     solve_window(&g, gs, gn, o, upm, &st);
-    HV_RETURN_IF_ERROR(emit(g, commit_from - a, commit_to - a, [&](int f, const std::vector<uint64_t>& ids) {
-      return sink(o.first_frame + a + f, ids);
-    }, &st));
+    HV_RETURN_IF_ERROR(emit(g, o.first_frame + a, commit_from - a, commit_to - a, sink, &st));
     if (last) break;
     seam.clear();
     const int s = commit_to - a;
@@ -244,8 +239,6 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
     a = commit_to;
     has_seam = true;
   }
-  st.nodes = 0;
-  for (uint64_t c : sv.per_frame) st.nodes += c;
   if (stats) *stats = st;
   return Status::ok();
 }
@@ -270,6 +263,7 @@ Status GraphCutSession::start(const Store& store, const Region& roi, const Regio
   }
   std::unique_ptr<GraphCutSession> s(new GraphCutSession());
   s->options_ = o;
+  s->stats_.nodes = sv.nodes.size();
   s->stats_.object_seeds = sv.object.count();
   s->stats_.background_seeds = sv.background.count();
   ColourGmm gs, gn;

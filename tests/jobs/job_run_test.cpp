@@ -217,12 +217,6 @@ TEST(JobRun, AMatrixCameraEqualsTheCaptureCameraItCopies) {
   EXPECT_LT(mean_abs_diff(pa, pb), 3.0);
 }
 
-}  // namespace
-}  // namespace hv
-
-namespace hv {
-namespace {
-
 // The 3D paintbrush through a job: the sphere centre comes from the rendered z-buffer
 // under the stroke, so brushing the figure selects (almost only) the figure; a cutout
 // render then shows nothing else.
@@ -316,12 +310,6 @@ TEST(JobSelect, BadStrokesAndSelectionsAreNamed) {
   EXPECT_TRUE(s->selections().empty()) << "failed selection steps leave no selection behind";
 }
 
-}  // namespace
-}  // namespace hv
-
-namespace hv {
-namespace {
-
 TEST(JobSelect, GraphCutStepWritesTheObjectSelection) {
   test::ScratchDir d("jobgc");
   fs::copy(synth().store, d / "store", fs::copy_options::recursive);
@@ -399,12 +387,6 @@ TEST(JobSelect, GraphCutStepWritesTheObjectSelection) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("option 'object': no object stroke touches a sample"), std::string::npos) << r.output;
 }
-
-}  // namespace
-}  // namespace hv
-
-namespace hv {
-namespace {
 
 // Screen-space input for the cut, as a user gives it: a marquee ROI and strokes painted in
 // cam1's image, placed here from cam1's ground-truth id images.

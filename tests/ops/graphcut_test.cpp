@@ -271,13 +271,15 @@ TEST(GraphCut, RefinementReusesTheGraphAndAgreesWithAFreshCut) {
   ASSERT_TRUE(graphcut_select(*store, s.region(), *s.object, *s.background, s.options, &fresh, &sf).is_ok());
   size_t nodes = 0;
   const double iou1 = iou(*store, s.region(), first, &nodes), iou2 = iou(*store, s.region(), refined, &nodes);
+  const double diff = disagreement(refined, fresh);
   std::printf("[ figures  ] refinement: 2 strokes IoU %.4f (build %.2f s, solve %.3f s); +2 strokes IoU %.4f "
-              "(t-links %.3f s, solve %.3f s reusing the trees); fresh cut with all 4: build %.2f s, solve %.3f s\n",
+              "(t-links %.3f s, solve %.3f s reusing the trees); fresh cut with all 4: build %.2f s, solve %.3f s; "
+              "refined vs fresh: %.4f %% of labels differ\n",
               iou1, st1.build_seconds, st1.solve_seconds, iou2, st2.build_seconds, st2.solve_seconds,
-              sf.build_seconds, sf.solve_seconds);
+              sf.build_seconds, sf.solve_seconds, 100 * diff);
   EXPECT_EQ(st2.object_seeds, sf.object_seeds);
   EXPECT_EQ(st2.background_seeds, sf.background_seeds);
-  EXPECT_LE(disagreement(refined, fresh), 0.001) << "the refined cut must be the fresh cut of all strokes";
+  EXPECT_LE(diff, 0.001) << "the refined cut must be the fresh cut of all strokes";
   EXPECT_GE(iou2, 0.97);
 }
 
