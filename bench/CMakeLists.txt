@@ -29,4 +29,4 @@ endif()
 
 add_executable(hv_micro_bench micro_bench.cpp)
 target_include_directories(hv_micro_bench PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(hv_micro_bench PRIVATE hv_ingest hv_warnings benchmark::benchmark_main)
+target_link_libraries(hv_micro_bench PRIVATE hv_ingest hv_ops hv_warnings benchmark::benchmark_main)

@@ -1,9 +1,11 @@
-// Google Benchmark micro-benchmarks of hot kernels: tile encode/decode, back-projection.
+// Google Benchmark micro-benchmarks of hot kernels: tile encode/decode, back-projection,
+// the tile lookup of a single-frame slice as the sequence grows.
 #include <benchmark/benchmark.h>
 
 #include <random>
 
 #include "ingest/backproject.h"
+#include "ops/ops.h"
 #include "store/tile_codec.h"
 
 namespace hv {
@@ -74,6 +76,72 @@ void BM_Backproject(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * 640 * 480);
 }
 BENCHMARK(BM_Backproject);
+
+// A store of `frames` frames, 50 tiles a slab of 8 frames, 8 samples a tile, in memory.
+std::unique_ptr<Store> long_store(Env* env, int frames) {
+  std::unique_ptr<Store> store;
+  StoreOptions so;
+  if (!Store::create(env, "/s", so, size_t{1} << 30, &store).is_ok()) return nullptr;
+  store->begin_txn("bench", "{}");
+  const Grid& g = so.grid;
+  for (int slab = 0; slab * g.cell_frames < frames; ++slab) {
+    for (int x = 0; x < 50; ++x) {
+      const TileKey key{x, 0, 0, slab};
+      std::vector<Hypersurfel> s(8);
+      for (int i = 0; i < 8; ++i) {
+        s[i] = Hypersurfel{};
+        s[i].position[0] = static_cast<float>((x + 0.5) * g.cell_size);
+        s[i].position[1] = s[i].position[2] = 0.1f;
+        s[i].t = static_cast<float>((slab * g.cell_frames + i) / g.fps);
+      }
+      store->append_block(encode_tile_block(g, so.codec, 1, key, s.data(), s.size()));
+    }
+  }
+  if (!store->commit_txn().is_ok()) return nullptr;
+  return store;
+}
+
+// Finding one frame's tiles as the sequence grows: scanning every tile's bounds (how the
+// slice reader did it) against the store's time-cell index (slice_candidate_tiles).
+void BM_FrameTileLookup(benchmark::State& state, bool indexed) {
+  const int frames = static_cast<int>(state.range(0));
+  std::unique_ptr<Env> env = new_mem_env();
+  std::unique_ptr<Store> store = long_store(env.get(), frames);
+  if (!store) return state.SkipWithError("store");
+  int f = 0;
+  size_t found = 0;
+  for (auto _ : state) {
+    const Hyperslice slice = Hyperslice::time_range(f, f, store->options().grid.fps);
+    if (indexed) {
+      for (const TileKey& k : slice_candidate_tiles(*store, slice)) found += slice.intersects(store->tile_meta(k)->bounds);
+    } else {
+      for (const TileKey& k : store->tile_keys()) found += slice.intersects(store->tile_meta(k)->bounds);
+    }
+    f = (f + 7919) % frames;
+  }
+  benchmark::DoNotOptimize(found);
+  state.counters["tiles"] = static_cast<double>(store->tile_keys().size());
+}
+BENCHMARK_CAPTURE(BM_FrameTileLookup, scan, false)->Arg(100)->Arg(1000)->Arg(10000)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_FrameTileLookup, indexed, true)->Arg(100)->Arg(1000)->Arg(10000)->Unit(benchmark::kMicrosecond);
+
+// One frame's whole slice read from that store, every tile in the cache.
+void BM_SingleFrameSlice(benchmark::State& state) {
+  const int frames = static_cast<int>(state.range(0));
+  std::unique_ptr<Env> env = new_mem_env();
+  std::unique_ptr<Store> store = long_store(env.get(), frames);
+  if (!store) return state.SkipWithError("store");
+  std::vector<Hypersurfel> out;
+  int f = 0;
+  for (auto _ : state) {
+    out.clear();
+    read_slice_surfels(*store, Hyperslice::time_range(f, f, store->options().grid.fps), &out, nullptr);
+    f = (f + 7919) % frames;
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.counters["tiles"] = static_cast<double>(store->tile_keys().size());
+}
+BENCHMARK(BM_SingleFrameSlice)->Arg(100)->Arg(1000)->Arg(10000)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace hv

@@ -10,7 +10,6 @@
 // Thread-safety: apply_selection() needs the store's single writer.
 
 #include <Eigen/Core>
-#include <functional>
 #include <map>
 #include <memory>
 #include <set>
@@ -120,9 +119,9 @@ class SelectionEdit {
   SelectionEdit(const SelectionEdit&) = delete;
   SelectionEdit& operator=(const SelectionEdit&) = delete;
 
-  // Applies `region` to the tiles for which `which(key)` holds, each tile at most once per
-  // edit (a tile already applied is skipped).
-  Status apply(const Region& region, const std::function<bool(const TileKey&)>& which);
+  // Applies `region` to the tiles of time cells [t_lo, t_hi] (TileKey::t), each tile at
+  // most once per edit (a tile already applied is skipped).
+  Status apply(const Region& region, int32_t t_lo, int32_t t_hi);
   // The tiles never applied see an empty region (which matters for replace and
   // intersection); then the selection table is set and the transaction commits.
   Status commit(SelectStats* stats);

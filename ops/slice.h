@@ -60,6 +60,9 @@ struct Hyperslice {
   bool contains(const Hypersurfel& s) const;
   // Whether a 4D box can hold samples of the slice (tile culling).
   bool intersects(const Bounds4& b) const;
+  // For a slice whose normal has no spatial part (a time slice), the times [t0, t1] in
+  // seconds that it holds; false for any other slice.
+  bool time_bounds(double* t0, double* t1) const;
   // p' = P R p and V' = P R V R^T P^T for one sample (dt = 1 / fps).
   void project(const Hypersurfel& s, double dt, SliceSample* out) const;
   std::string to_string() const;

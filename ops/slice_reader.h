@@ -13,13 +13,18 @@
 namespace hv {
 
 struct SliceStats {
-  uint64_t tiles_total = 0;
+  uint64_t tiles_total = 0;    // the store's
   uint64_t tiles_read = 0;     // after culling by bounds
   uint64_t samples_scanned = 0;
   uint64_t samples_kept = 0;
   uint64_t bytes_read = 0;     // compressed bytes of the tiles read
   void add(const SliceStats& o);
 };
+
+// The store's tiles a slice may meet, sorted: for a time slice only those of its time
+// cells (found by binary search, so a frame of a long sequence costs no scan of every
+// tile), else all of them.
+std::vector<TileKey> slice_candidate_tiles(const Store& store, const Hyperslice& slice);
 
 // The raw hypersurfels of the slice (unprojected), appended to *out.
 Status read_slice_surfels(const Store& store, const Hyperslice& slice, std::vector<Hypersurfel>* out,

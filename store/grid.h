@@ -53,12 +53,16 @@ struct Grid {
   int32_t cell_frames = 8;  // frames per tile in t
   double fps = 25.0;        // time of frame f is f / fps
 
+  // Frame index recovered from time, rounded, so t = f / fps maps to frame f exactly
+  // (monotone in t).
+  int64_t frame_of_time(double t) const { return static_cast<int64_t>(std::floor(t * fps + 0.5)); }
+  // The time cell (TileKey::t) of a frame.
+  int32_t cell_of_frame(int64_t frame) const {
+    return static_cast<int32_t>(std::floor(static_cast<double>(frame) / cell_frames));
+  }
   TileKey key_of(const float p[3], float t) const {
     auto cell = [&](float v) { return static_cast<int32_t>(std::floor(v / cell_size)); };
-    // Frame index recovered from time, rounded, so t = f / fps maps to frame f exactly.
-    const double frame = std::floor(static_cast<double>(t) * fps + 0.5);
-    return TileKey{cell(p[0]), cell(p[1]), cell(p[2]),
-                   static_cast<int32_t>(std::floor(frame / cell_frames))};
+    return TileKey{cell(p[0]), cell(p[1]), cell(p[2]), cell_of_frame(frame_of_time(t))};
   }
   // The spatial origin of a tile (its lowest corner), for tile-local quantisation.
   void tile_origin(const TileKey& k, double out[3]) const {

@@ -117,7 +117,11 @@ class Store {
   StoreSummary summary() const;
 
   // --- reading the visible version ---
-  std::vector<TileKey> tile_keys() const;  // sorted
+  const std::vector<TileKey>& tile_keys() const { return sorted_keys_; }  // sorted (t first)
+  // The tiles of time cells [t_lo, t_hi] (TileKey::t), sorted: a binary search, not a scan.
+  std::vector<TileKey> tile_keys_in_cells(int32_t t_lo, int32_t t_hi) const;
+  // The tiles that may hold samples with time in [t0, t1] seconds, sorted.
+  std::vector<TileKey> tile_keys_in_time(double t0, double t1) const;
   const TileMeta* tile_meta(const TileKey& key) const;
   // Reads a whole tile (through the cache) and returns it pinned.
   Status read_tile(const TileKey& key, TileCache::Handle* out) const;
@@ -163,6 +167,8 @@ class Store {
 
   // Visible version.
   std::unordered_map<TileKey, TileMeta, TileKeyHash> tiles_;
+  std::vector<TileKey> sorted_keys_;  // tiles_'s keys, sorted; rebuilt when tiles_ changes
+  void index_tiles();
   std::set<int32_t> frames_;
 
   // Pending transaction, with the blocks it wrote so far (durable or not).

@@ -419,7 +419,7 @@ class Runner {
   size_t unit_bytes(const Unit& u) const {
     const Hyperslice slice = slice_for(job_.steps[u.slice], u.frame);
     uint64_t samples = 0, largest_tile = 0;
-    for (const TileKey& k : store_->tile_keys()) {
+    for (const TileKey& k : slice_candidate_tiles(*store_, slice)) {
       const TileMeta* m = store_->tile_meta(k);
       if (!slice.intersects(m->bounds)) continue;
       largest_tile = std::max<uint64_t>(largest_tile, m->count);

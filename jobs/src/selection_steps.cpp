@@ -214,14 +214,13 @@ Status run_graphcut_step(const SelectionContext& ctx, const JobStep& s, Selectio
   std::unique_ptr<SelectionEdit> edit;
   Status st = SelectionEdit::begin(store.get(), s.text("name"), mode, &edit);
   if (!st.is_ok()) return st.with_context(s.where("name"));
-  const int slab_frames = store->options().grid.cell_frames;
-  auto slab_of = [&](int f) { return static_cast<int32_t>(std::floor(static_cast<double>(f) / slab_frames)); };
+  const Grid& grid = store->options().grid;
   std::vector<uint64_t> slab_ids;
   auto sink = [&](int frame, const std::vector<uint64_t>& ids) {
     slab_ids.insert(slab_ids.end(), ids.begin(), ids.end());
-    if (frame != o.last_frame && slab_of(frame + 1) == slab_of(frame)) return Status::ok();
-    const int32_t slab = slab_of(frame);
-    Status w = edit->apply(IdRegion(std::move(slab_ids)), [&](const TileKey& k) { return k.t == slab; });
+    const int32_t slab = grid.cell_of_frame(frame);
+    if (frame != o.last_frame && grid.cell_of_frame(frame + 1) == slab) return Status::ok();
+    Status w = edit->apply(IdRegion(std::move(slab_ids)), slab, slab);
     slab_ids.clear();
     return w;
   };

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "store/surfel_kdtree.h"
 
@@ -115,7 +116,7 @@ Status apply_selection(Store* store, const std::string& name, const Region& regi
                        SelectStats* stats) {
   std::unique_ptr<SelectionEdit> edit;
   HV_RETURN_IF_ERROR(SelectionEdit::begin(store, name, mode, &edit));
-  HV_RETURN_IF_ERROR(edit->apply(region, [](const TileKey&) { return true; }));
+  HV_RETURN_IF_ERROR(edit->apply(region, std::numeric_limits<int32_t>::min(), std::numeric_limits<int32_t>::max()));
   return edit->commit(stats);
 }
 
@@ -146,11 +147,10 @@ Status SelectionEdit::begin(Store* store, const std::string& name, SelectMode mo
   return Status::ok();
 }
 
-Status SelectionEdit::apply(const Region& region, const std::function<bool(const TileKey&)>& which) {
+Status SelectionEdit::apply(const Region& region, int32_t t_lo, int32_t t_hi) {
   const bool touches_outside = mode_ == SelectMode::kReplace || mode_ == SelectMode::kIntersection;
-  for (const TileKey& k : store_->tile_keys()) {
-    if (done_.count(k) || !which(k)) continue;
-    done_.insert(k);
+  for (const TileKey& k : store_->tile_keys_in_cells(t_lo, t_hi)) {
+    if (!done_.insert(k).second) continue;
     const bool touched = region.may_touch(store_->tile_meta(k)->bounds);
     if (!touched && !touches_outside) continue;
     HV_RETURN_IF_ERROR(apply_tile(k, touched ? &region : nullptr));

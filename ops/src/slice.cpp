@@ -82,6 +82,15 @@ bool Hyperslice::contains(const Hypersurfel& s) const {
   return std::abs(n.dot(spacetime(s, time_scale)) - d) <= thickness;  // Eq. (3)
 }
 
+bool Hyperslice::time_bounds(double* t0, double* t1) const {
+  if (n.head<3>().squaredNorm() != 0 || n[3] == 0) return false;
+  // Eq. (3) with n = (0, 0, 0, n_t): |n_t s t - d| <= dd.
+  const double a = (d - thickness) / (n[3] * time_scale), b = (d + thickness) / (n[3] * time_scale);
+  *t0 = std::min(a, b);
+  *t1 = std::max(a, b);
+  return true;
+}
+
 bool Hyperslice::intersects(const Bounds4& b) const {
   if (b.empty()) return false;
   // Range of n . p over the box: sum of per-axis extremes.

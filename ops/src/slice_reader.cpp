@@ -6,8 +6,8 @@ namespace {
 template <class Fn>
 Status for_each_in_slice(const Store& store, const Hyperslice& slice, SliceStats* stats, Fn&& fn) {
   SliceStats st;
-  for (const TileKey& k : store.tile_keys()) {
-    ++st.tiles_total;
+  st.tiles_total = store.tile_keys().size();
+  for (const TileKey& k : slice_candidate_tiles(store, slice)) {
     const TileMeta* meta = store.tile_meta(k);
     if (!slice.intersects(meta->bounds)) continue;  // tile culling by 4D bounds
     TileCache::Handle h;
@@ -26,6 +26,15 @@ Status for_each_in_slice(const Store& store, const Hyperslice& slice, SliceStats
 }
 
 }  // namespace
+
+std::vector<TileKey> slice_candidate_tiles(const Store& store, const Hyperslice& slice) {
+  double t0, t1;
+  if (!slice.time_bounds(&t0, &t1)) return store.tile_keys();
+  // A quarter frame of margin against rounding; it never moves a frame's own time
+  // (f / fps) into another frame.
+  const double margin = 0.25 / store.options().grid.fps;
+  return store.tile_keys_in_time(t0 - margin, t1 + margin);
+}
 
 void SliceStats::add(const SliceStats& o) {
   tiles_total += o.tiles_total;

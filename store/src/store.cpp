@@ -4,6 +4,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <limits>
 #include <cinttypes>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -263,6 +264,7 @@ Status Store::load() {
   if (!have_header) return Status::corruption(mpath + ": no header record");
   if (open.size() > 1) return Status::corruption(mpath + ": more than one unfinished txn");
   for (auto& [key, meta] : tiles_) std::sort(meta.blocks.begin(), meta.blocks.end(), block_order);
+  index_tiles();
   if (!open.empty()) {
     OpenTxn& t = open.begin()->second;
     pending_ = std::make_unique<PendingTxn>(t.info);
@@ -468,6 +470,7 @@ Status Store::commit_txn() {
     cache_->erase(b.key);
   }
   frames_.insert(pending_->frames_done.begin(), pending_->frames_done.end());
+  index_tiles();
   pending_.reset();
   pending_blocks_.clear();
   pending_segments_.clear();
@@ -509,12 +512,27 @@ Status Store::abort_txn() {
   return Status::ok();
 }
 
-std::vector<TileKey> Store::tile_keys() const {
-  std::vector<TileKey> keys;
-  keys.reserve(tiles_.size());
-  for (const auto& [k, m] : tiles_) keys.push_back(k);
-  std::sort(keys.begin(), keys.end());
-  return keys;
+void Store::index_tiles() {
+  sorted_keys_.clear();
+  sorted_keys_.reserve(tiles_.size());
+  for (const auto& [k, m] : tiles_) sorted_keys_.push_back(k);
+  std::sort(sorted_keys_.begin(), sorted_keys_.end());
+}
+
+std::vector<TileKey> Store::tile_keys_in_cells(int32_t t_lo, int32_t t_hi) const {
+  if (t_hi < t_lo) return {};
+  constexpr int32_t kMin = std::numeric_limits<int32_t>::min();
+  // Keys sort by t first, so a time-cell range is one contiguous run.
+  const auto lo = std::lower_bound(sorted_keys_.begin(), sorted_keys_.end(), TileKey{kMin, kMin, kMin, t_lo});
+  const auto hi = t_hi == std::numeric_limits<int32_t>::max()
+                      ? sorted_keys_.end()
+                      : std::lower_bound(lo, sorted_keys_.end(), TileKey{kMin, kMin, kMin, t_hi + 1});
+  return std::vector<TileKey>(lo, hi);
+}
+
+std::vector<TileKey> Store::tile_keys_in_time(double t0, double t1) const {
+  const Grid& g = options_.grid;
+  return tile_keys_in_cells(g.cell_of_frame(g.frame_of_time(t0)), g.cell_of_frame(g.frame_of_time(t1)));
 }
 
 const TileMeta* Store::tile_meta(const TileKey& key) const {
