@@ -5,6 +5,7 @@
 // Thread-safe (the store's readers are).
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "ops/slice.h"
@@ -29,6 +30,11 @@ std::vector<TileKey> slice_candidate_tiles(const Store& store, const Hyperslice&
 // The raw hypersurfels of the slice (unprojected), appended to *out.
 Status read_slice_surfels(const Store& store, const Hyperslice& slice, std::vector<Hypersurfel>* out,
                           SliceStats* stats);
+// The same, reading only the tiles whose bounds `keep_tile` also accepts (e.g. a region's
+// culling, Region::may_touch).
+using TileFilter = std::function<bool(const Bounds4&)>;
+Status read_slice_surfels(const Store& store, const Hyperslice& slice, const TileFilter& keep_tile,
+                          std::vector<Hypersurfel>* out, SliceStats* stats);
 // The slice projected to 3D splats (p' = P R p, V' = P R V R^T P^T), appended to *out.
 // selection_mask != 0 keeps only samples with (selection & mask) != 0.
 Status read_slice(const Store& store, const Hyperslice& slice, uint32_t selection_mask,

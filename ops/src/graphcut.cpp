@@ -46,11 +46,12 @@ int8_t paint(const Hypersurfel& h, const Region& object, const Region& backgroun
   return object.contains(h) ? 1 : background.contains(h) ? -1 : 0;
 }
 
-// Appends the ROI's samples of `frame` as nodes.
+// Appends the ROI's samples of `frame` as nodes; only tiles the ROI may touch are read.
 Status read_frame(const Store& store, const Region& roi, const Region& object, const Region& background, int frame,
                   std::vector<CutNode>* out) {
   std::vector<Hypersurfel> s;
-  HV_RETURN_IF_ERROR(read_slice_surfels(store, Hyperslice::time_range(frame, frame, store.options().grid.fps), &s, nullptr));
+  HV_RETURN_IF_ERROR(read_slice_surfels(store, Hyperslice::time_range(frame, frame, store.options().grid.fps),
+                                        [&](const Bounds4& b) { return roi.may_touch(b); }, &s, nullptr));
   for (const Hypersurfel& h : s) {
     if (!roi.contains(h)) continue;
     CutNode n;

@@ -4,12 +4,14 @@ namespace hv {
 namespace {
 
 template <class Fn>
-Status for_each_in_slice(const Store& store, const Hyperslice& slice, SliceStats* stats, Fn&& fn) {
+Status for_each_in_slice(const Store& store, const Hyperslice& slice, const TileFilter* keep_tile, SliceStats* stats,
+                         Fn&& fn) {
   SliceStats st;
   st.tiles_total = store.tile_keys().size();
   for (const TileKey& k : slice_candidate_tiles(store, slice)) {
     const TileMeta* meta = store.tile_meta(k);
     if (!slice.intersects(meta->bounds)) continue;  // tile culling by 4D bounds
+    if (keep_tile && !(*keep_tile)(meta->bounds)) continue;
     TileCache::Handle h;
     HV_RETURN_IF_ERROR(store.read_tile(k, &h));
     ++st.tiles_read;
@@ -46,13 +48,18 @@ void SliceStats::add(const SliceStats& o) {
 
 Status read_slice_surfels(const Store& store, const Hyperslice& slice, std::vector<Hypersurfel>* out,
                           SliceStats* stats) {
-  return for_each_in_slice(store, slice, stats, [&](const Hypersurfel& s) { out->push_back(s); });
+  return for_each_in_slice(store, slice, nullptr, stats, [&](const Hypersurfel& s) { out->push_back(s); });
+}
+
+Status read_slice_surfels(const Store& store, const Hyperslice& slice, const TileFilter& keep_tile,
+                          std::vector<Hypersurfel>* out, SliceStats* stats) {
+  return for_each_in_slice(store, slice, &keep_tile, stats, [&](const Hypersurfel& s) { out->push_back(s); });
 }
 
 Status read_slice(const Store& store, const Hyperslice& slice, uint32_t selection_mask,
                   std::vector<SliceSample>* out, SliceStats* stats) {
   const double dt = 1.0 / store.options().grid.fps;
-  return for_each_in_slice(store, slice, stats, [&](const Hypersurfel& s) {
+  return for_each_in_slice(store, slice, nullptr, stats, [&](const Hypersurfel& s) {
     if (selection_mask != 0 && (s.selection & selection_mask) == 0) return;
     SliceSample p;
     slice.project(s, dt, &p);
