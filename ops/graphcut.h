@@ -95,7 +95,8 @@ class GraphCutSession {
                       const GraphCutOptions& options, std::unique_ptr<GraphCutSession>* out);
   ~GraphCutSession();
   // Adds strokes (samples they touch become hard constraints), refits both GMMs on all
-  // strokes so far and solves again, reusing the graph and the search trees.
+  // strokes so far and solves again, reusing the graph and the search trees. The regions
+  // see each node's position, time, camera and colour (not its other attributes).
   Status refine(const Region& object, const Region& background);
   void selected(std::vector<uint64_t>* ids) const;
   const GraphCutStats& stats() const { return stats_; }  // solve_seconds: the last solve

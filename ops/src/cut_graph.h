@@ -29,6 +29,7 @@ struct CutNode {
   Eigen::Vector3d n;
   int frame;
   int8_t gamma;  // +1 object (S), -1 background (N), 0 unlabelled
+  uint16_t camera;
   uint64_t id;
 };
 

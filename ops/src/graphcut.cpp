@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <limits>
 #include <numeric>
 
@@ -61,6 +62,7 @@ Status read_frame(const Store& store, const Region& roi, const Region& object, c
     n.n = Eigen::Vector3d(h.normal[0], h.normal[1], h.normal[2]);
     n.frame = frame;
     n.gamma = paint(h, object, background);
+    n.camera = h.camera;
     n.id = sample_id(h);
     out->push_back(n);
   }
@@ -283,9 +285,11 @@ Status GraphCutSession::refine(const Region& object, const Region& background) {
   const auto t0 = Clock::now();
   SeedColours cs, cn;
   for (CutNode& n : graph_->nodes()) {
-    Hypersurfel h{};
+    Hypersurfel h{};  // what a region may test: position, time, camera, colour
     std::copy(n.p, n.p + 3, h.position);
     h.t = n.t;
+    h.camera = n.camera;
+    for (int a = 0; a < 3; ++a) h.colour[a] = static_cast<uint8_t>(std::lround(n.c[a] * 255.0));
     if (n.gamma == 0) n.gamma = paint(h, object, background);  // earlier paint stays
     if (n.gamma > 0) cs.add(n.c);
     if (n.gamma < 0) cn.add(n.c);
