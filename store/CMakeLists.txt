@@ -7,6 +7,9 @@ add_library(hv_store
   src/tile_codec.cpp
   src/tile_cache.cpp
   src/store.cpp
+  src/store_files.cpp
+  src/manifest_log.cpp
+  src/check.cpp
   src/values.cpp
   src/camera.cpp)
 target_include_directories(hv_store PUBLIC ${PROJECT_SOURCE_DIR})

@@ -31,7 +31,10 @@
 
 namespace hv {
 
-constexpr int kStoreFormatVersion = 1;
+// 2: store ids, sealed segments, CURRENT with a checksum (docs/format/store.md).
+// Version 1 stores are read; a writer rewrites their manifest as version 2.
+constexpr int kStoreFormatVersion = 2;
+constexpr int kOldestStoreFormatVersion = 1;
 
 struct StoreOptions {
   Grid grid;
@@ -78,7 +81,7 @@ struct SelectionInfo {
 };
 
 struct StoreSummary {
-  int format_version = kStoreFormatVersion;
+  int format_version = kStoreFormatVersion;  // of the manifest as read
   StoreOptions options;
   std::set<int32_t> frames;
   Bounds4 bounds;
@@ -90,6 +93,9 @@ struct StoreSummary {
   bool has_pending = false;
   PendingTxn pending;
   std::map<std::string, SelectionInfo> selections;
+  std::string store_id;            // 16 hex digits; "" for a store never opened by a writer since ids
+  uint64_t torn_tail_offset = 0;   // an interrupted append at the manifest's end, ignored
+  uint64_t torn_tail_bytes = 0;    // (0: none)
   double bytes_per_hypersurfel() const {
     return hypersurfels ? static_cast<double>(bytes_on_disk) / hypersurfels : 0.0;
   }
@@ -104,11 +110,15 @@ class Store {
 
   // True if `path` holds a store (a CURRENT file).
   static bool exists(Env* env, const std::string& path);
-  // Creates a new, empty store and opens it as writer. InvalidArgument if one exists.
+  // Creates a new, empty store and opens it as writer. InvalidArgument if one exists;
+  // Corruption if the folder holds store files but no CURRENT (a damaged store).
   static Status create(Env* env, const std::string& path, const StoreOptions& options,
                        size_t cache_bytes, std::unique_ptr<Store>* out);
-  // Opens an existing store. A writer takes the lock, rewrites the manifest as a compact
-  // snapshot and removes files no manifest names (left by a killed writer).
+  // Opens an existing store. Corruption (naming the file, offset and what is wrong) for
+  // any damage; only a torn tail (an append a crash interrupted) is skipped. A writer
+  // takes the lock and replays before it writes anything, rewrites the manifest as a
+  // compact snapshot and, only after a clean replay, removes the files this store wrote
+  // that no version names (left by a killed writer). docs/format/store.md.
   static Status open(Env* env, const std::string& path, OpenMode mode, size_t cache_bytes,
                      std::unique_ptr<Store>* out);
 
@@ -123,6 +133,12 @@ class Store {
   // The tiles that may hold samples with time in [t0, t1] seconds, sorted.
   std::vector<TileKey> tile_keys_in_time(double t0, double t1) const;
   const TileMeta* tile_meta(const TileKey& key) const;
+  // Reads and verifies one block (no cache), appending its samples: Corruption if the
+  // segment is missing or short, or the block fails its checks.
+  Status read_block(const BlockRef& block, std::vector<Hypersurfel>* out) const;
+  const std::vector<BlockRef>& pending_blocks() const { return pending_blocks_; }
+  std::string segment_path(uint64_t id) const;
+  std::string manifest_file() const { return manifest_path(manifest_id_); }
   // Reads a whole tile (through the cache) and returns it pinned.
   Status read_tile(const TileKey& key, TileCache::Handle* out) const;
   TileCache& cache() const { return *cache_; }
@@ -154,7 +170,10 @@ class Store {
   Status append_record(const std::string& json);
   Status close_segment();
   Status remove_unreferenced_files();
-  std::string segment_path(uint64_t id) const;
+  Status unreferenced_segments(std::set<uint64_t>* out) const;
+  bool written_by_this_store(const std::string& file, bool manifest) const;
+  bool is_debris_segment(uint64_t id) const;
+  static Status check_no_store_files(Env* env, const std::string& path);
   std::string manifest_path(uint64_t id) const;
   Status open_segment_for_read(uint64_t id, const RandomAccessFile** out) const;
 
@@ -179,8 +198,14 @@ class Store {
   std::set<TileKey> replaced_;               // checkpointed replace_tile() keys
   std::set<TileKey> unsynced_replaced_;
   bool pending_has_selections_ = false;
+  bool unsynced_selections_ = false;  // set_selections() since the last checkpoint
   std::map<std::string, SelectionInfo> pending_selections_;
   std::map<std::string, SelectionInfo> selections_;
+
+  std::string store_id_;
+  int format_read_ = kStoreFormatVersion;  // of the manifest replayed (a writer rewrites it current)
+  uint64_t torn_offset_ = 0;
+  uint64_t torn_bytes_ = 0;
 
   uint64_t next_segment_ = 1;
   uint64_t next_txn_ = 1;

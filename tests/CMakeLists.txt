@@ -16,7 +16,8 @@ add_executable(hv_store_tests
   store/tile_cache_test.cpp
   store/store_test.cpp
   store/fault_injection_test.cpp
-  store/corruption_test.cpp)
+  store/corruption_test.cpp
+  store/manifest_damage_test.cpp)
 target_link_libraries(hv_store_tests PRIVATE hv_test_support hv_warnings GTest::gtest_main)
 gtest_discover_tests(hv_store_tests DISCOVERY_TIMEOUT 60)
 
@@ -34,7 +35,8 @@ add_executable(hv_cli_tests
   cli/bad_input_test.cpp
   cli/resume_test.cpp
   cli/memory_test.cpp
-  cli/demo_test.cpp)
+  cli/demo_test.cpp
+  cli/damaged_store_test.cpp)
 target_link_libraries(hv_cli_tests PRIVATE hv_test_support hv_ingest hv_jobs hv_warnings
   OpenImageIO::OpenImageIO GTest::gtest_main)
 add_dependencies(hv_cli_tests hv)

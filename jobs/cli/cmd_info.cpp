@@ -9,6 +9,8 @@ namespace hv::cli {
 std::string summary_json(const StoreSummary& s) {
   nlohmann::json j;
   j["format_version"] = s.format_version;
+  j["store_id"] = s.store_id;
+  j["manifest_torn_tail_bytes"] = s.torn_tail_bytes;
   j["frames"] = s.frames.size();
   if (!s.frames.empty()) {
     j["first_frame"] = *s.frames.begin();

@@ -9,7 +9,8 @@
 
 namespace hv::cli {
 
-// Exit codes (docs/cli.md): 0 ok, 1 bad input or data, 2 usage, 3 I/O error, 4 store busy.
+// Exit codes (docs/cli.md): 0 ok, 1 bad input, 2 usage, 3 I/O error, 4 store busy,
+// 5 the store is damaged (every Corruption).
 int exit_code(const Status& s);
 // Prints "hv <command>: error: <message>" to stderr and returns exit_code(s).
 int report_error(const std::string& command, const Status& s);
@@ -19,6 +20,7 @@ void add_synth(CLI::App& app, int* rc);
 void add_capture(CLI::App& app, int* rc);
 void add_ingest(CLI::App& app, int* rc);
 void add_info(CLI::App& app, int* rc);
+void add_check(CLI::App& app, int* rc);  // hv check
 void add_demo(CLI::App& app, int* rc);
 void add_run(CLI::App& app, int* rc);  // hv run and hv ops
 

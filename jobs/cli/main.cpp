@@ -10,6 +10,7 @@ int exit_code(const Status& s) {
     case StatusCode::kOk: return 0;
     case StatusCode::kIOError: return 3;
     case StatusCode::kBusy: return 4;
+    case StatusCode::kCorruption: return 5;
     default: return 1;
   }
 }
@@ -28,12 +29,13 @@ int main(int argc, char** argv) {
       "4D hypersurfels. Run 'hv demo' for an end-to-end run on synthetic footage.",
       "hv"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "hv 0.1.0 (store format 1)");
+  app.set_version_flag("--version", "hv 0.1.0 (store format 2, reads 1)");
   int rc = 0;
   hv::cli::add_synth(app, &rc);
   hv::cli::add_capture(app, &rc);
   hv::cli::add_ingest(app, &rc);
   hv::cli::add_info(app, &rc);
+  hv::cli::add_check(app, &rc);
   hv::cli::add_demo(app, &rc);
   hv::cli::add_run(app, &rc);
   try {

@@ -4,32 +4,19 @@
 #include <zlib.h>
 
 #include <algorithm>
-#include <limits>
 #include <cinttypes>
 #include <cstdio>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "store/src/coding.h"
+#include "store/src/manifest_log.h"
+#include "store/src/store_files.h"
 
 namespace hv {
 namespace {
 
 using json = nlohmann::json;
-
-constexpr char kCurrent[] = "CURRENT";
-constexpr char kLock[] = "LOCK";
-constexpr char kSegmentMagic[] = "HVSEG001";  // 8 bytes at the start of every segment
-
-bool parse_numbered(const std::string& name, const std::string& prefix,
-                    const std::string& suffix, uint64_t* id) {
-  if (name.size() <= prefix.size() + suffix.size()) return false;
-  if (name.compare(0, prefix.size(), prefix) != 0) return false;
-  if (name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) return false;
-  const std::string digits = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
-  if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos) return false;
-  *id = std::stoull(digits);
-  return true;
-}
 
 json block_to_json(const BlockRef& b) {
   return json::array({b.segment, b.offset, b.size, b.count, b.key.x, b.key.y, b.key.z, b.key.t,
@@ -76,15 +63,6 @@ bool block_order(const BlockRef& a, const BlockRef& b) {
   return a.segment != b.segment ? a.segment < b.segment : a.offset < b.offset;
 }
 
-std::string frame_record(const std::string& payload) {
-  std::string rec;
-  put_fixed32(&rec, static_cast<uint32_t>(payload.size()));
-  put_fixed32(&rec, static_cast<uint32_t>(crc32(0L, reinterpret_cast<const Bytef*>(payload.data()),
-                                                static_cast<uInt>(payload.size()))));
-  rec += payload;
-  return rec;
-}
-
 }  // namespace
 
 Store::Store(Env* env, std::string path, OpenMode mode, size_t cache_bytes)
@@ -96,20 +74,41 @@ Store::~Store() {
   if (manifest_) manifest_->close();
 }
 
-std::string Store::segment_path(uint64_t id) const {
-  char name[32];
-  std::snprintf(name, sizeof(name), "%06" PRIu64 ".hvseg", id);
-  return join_path(path_, name);
-}
+std::string Store::segment_path(uint64_t id) const { return join_path(path_, segment_name(id)); }
 
-std::string Store::manifest_path(uint64_t id) const {
-  char name[32];
-  std::snprintf(name, sizeof(name), "MANIFEST-%06" PRIu64, id);
-  return join_path(path_, name);
-}
+std::string Store::manifest_path(uint64_t id) const { return join_path(path_, manifest_name(id)); }
 
 bool Store::exists(Env* env, const std::string& path) {
-  return env->file_exists(join_path(path, kCurrent));
+  return env->file_exists(join_path(path, kCurrentFile));
+}
+
+Status Store::check_no_store_files(Env* env, const std::string& path) {
+  // A folder without CURRENT is either new, or holds the debris of a creation that was
+  // killed (a manifest of one header record, no segments), or is a store whose CURRENT
+  // was lost: that one is damaged, and nothing in it may be overwritten or removed.
+  std::vector<std::string> names;
+  if (!env->list_dir(path, &names).is_ok()) return Status::ok();  // no folder yet
+  std::vector<std::string> found;
+  for (const std::string& n : names) {
+    uint64_t id = 0;
+    if (parse_numbered(n, "", ".hvseg", &id)) {
+      found.push_back(n);
+    } else if (parse_numbered(n, "MANIFEST-", "", &id)) {
+      std::string data;
+      ManifestScan scan;
+      const bool debris = env->read_file(join_path(path, n), &data).is_ok() &&
+                          scan_manifest(n, data, &scan).is_ok() && scan.records.size() <= 1;
+      if (!debris) found.push_back(n);
+    }
+  }
+  if (found.empty()) return Status::ok();
+  std::sort(found.begin(), found.end());
+  std::string list;
+  for (size_t i = 0; i < found.size() && i < 3; ++i) list += (i ? ", " : "") + found[i];
+  if (found.size() > 3) list += ", ... (" + std::to_string(found.size()) + " files)";
+  return Status::corruption(join_path(path, kCurrentFile) +
+                            ": damaged store: CURRENT is missing but the folder holds store files (" + list +
+                            "); nothing was changed (hv check " + path + " reports what is there)");
 }
 
 Status Store::create(Env* env, const std::string& path, const StoreOptions& options,
@@ -120,13 +119,22 @@ Status Store::create(Env* env, const std::string& path, const StoreOptions& opti
   if (!(options.grid.cell_size > 0) || options.grid.cell_frames <= 0 || !(options.grid.fps > 0)) {
     return Status::invalid_argument(path + ": grid cell size, cell frames and fps must be positive");
   }
+  HV_RETURN_IF_ERROR(check_no_store_files(env, path));
   HV_RETURN_IF_ERROR(env->create_dirs(path));
   std::unique_ptr<Store> s(new Store(env, path, OpenMode::kWriter, cache_bytes));
-  HV_RETURN_IF_ERROR(env->lock_file(join_path(path, kLock), &s->lock_));
+  HV_RETURN_IF_ERROR(env->lock_file(join_path(path, kLockFile), &s->lock_));
   s->options_ = options;
-  // A directory without CURRENT may hold debris of a creation that was killed.
+  s->store_id_ = new_store_id();
   HV_RETURN_IF_ERROR(s->rewrite_manifest());
-  HV_RETURN_IF_ERROR(s->remove_unreferenced_files());
+  // The debris of a killed creation (check_no_store_files allowed only that) goes.
+  std::vector<std::string> names;
+  HV_RETURN_IF_ERROR(env->list_dir(path, &names));
+  for (const std::string& n : names) {
+    uint64_t id = 0;
+    if ((parse_numbered(n, "MANIFEST-", "", &id) && id != s->manifest_id_) || n == kCurrentTmpFile) {
+      env->remove_file(join_path(path, n));
+    }
+  }
   *out = std::move(s);
   return Status::ok();
 }
@@ -134,33 +142,44 @@ Status Store::create(Env* env, const std::string& path, const StoreOptions& opti
 Status Store::open(Env* env, const std::string& path, OpenMode mode, size_t cache_bytes,
                    std::unique_ptr<Store>* out) {
   if (!exists(env, path)) {
+    HV_RETURN_IF_ERROR(check_no_store_files(env, path));
     return Status::not_found(path + ": no store here (no CURRENT file)");
   }
   std::unique_ptr<Store> s(new Store(env, path, mode, cache_bytes));
   if (mode == OpenMode::kWriter) {
-    HV_RETURN_IF_ERROR(env->lock_file(join_path(path, kLock), &s->lock_));
+    HV_RETURN_IF_ERROR(env->lock_file(join_path(path, kLockFile), &s->lock_));
   }
+  // Replay first: a damaged store is refused before any file is written or removed.
   HV_RETURN_IF_ERROR(s->load());
   if (mode == OpenMode::kWriter) {
+    // After a torn tail (a crash mid-append) nothing is collected at this open.
+    const bool clean = s->torn_bytes_ == 0;
+    if (s->store_id_.empty()) s->store_id_ = new_store_id();  // a store from before store ids
     HV_RETURN_IF_ERROR(s->rewrite_manifest());
-    HV_RETURN_IF_ERROR(s->remove_unreferenced_files());
+    if (clean) HV_RETURN_IF_ERROR(s->remove_unreferenced_files());
   }
   *out = std::move(s);
   return Status::ok();
 }
 
 Status Store::load() {
+  const std::string cpath = join_path(path_, kCurrentFile);
   std::string current;
-  HV_RETURN_IF_ERROR(env_->read_file(join_path(path_, kCurrent), &current));
-  while (!current.empty() && (current.back() == '\n' || current.back() == '\r')) current.pop_back();
+  HV_RETURN_IF_ERROR(env_->read_file(cpath, &current));
   uint64_t mid = 0;
-  if (!parse_numbered(current, "MANIFEST-", "", &mid)) {
-    return Status::corruption(join_path(path_, kCurrent) + ": does not name a manifest");
-  }
+  HV_RETURN_IF_ERROR(decode_current(cpath, current, &mid));
   manifest_id_ = mid;
   const std::string mpath = manifest_path(mid);
   std::string data;
-  HV_RETURN_IF_ERROR(env_->read_file(mpath, &data).with_context("reading manifest"));
+  Status rs = env_->read_file(mpath, &data);
+  if (rs.is_not_found()) {
+    return Status::corruption(cpath + ": damaged store: it names " + manifest_name(mid) + ", which is missing");
+  }
+  HV_RETURN_IF_ERROR(rs.with_context("reading manifest"));
+  ManifestScan scan;
+  HV_RETURN_IF_ERROR(scan_manifest(mpath, data, &scan));
+  torn_offset_ = scan.torn_offset;
+  torn_bytes_ = scan.torn_bytes;
 
   struct OpenTxn {
     PendingTxn info;
@@ -171,47 +190,41 @@ Status Store::load() {
   };
   std::map<uint64_t, OpenTxn> open;
   bool have_header = false;
-  size_t pos = 0;
-  while (pos < data.size()) {
-    if (data.size() - pos < 8) break;  // torn tail: the last append never completed
-    const uint32_t len = decode_fixed32(data.data() + pos);
-    const uint32_t crc = decode_fixed32(data.data() + pos + 4);
-    if (len > data.size() - pos - 8) break;  // torn tail
-    const char* payload = data.data() + pos + 8;
-    const uint32_t actual =
-        static_cast<uint32_t>(crc32(0L, reinterpret_cast<const Bytef*>(payload), len));
-    const bool last = pos + 8 + len == data.size();
-    if (actual != crc) {
-      if (last) break;  // torn final record: its commit never happened
-      return Status::corruption(mpath + ": checksum mismatch in record at offset " +
-                                std::to_string(pos));
-    }
-    json rec = json::parse(payload, payload + len, nullptr, false);
-    if (rec.is_discarded() || !rec.is_object()) {
-      return Status::corruption(mpath + ": unreadable record at offset " + std::to_string(pos));
-    }
+  for (const ManifestRecord& r : scan.records) {
+    auto damaged = [&](const std::string& what) {
+      return Status::corruption(mpath + ": damaged at offset " + std::to_string(r.offset) + ": " + what);
+    };
+    json rec = json::parse(r.payload.begin(), r.payload.end(), nullptr, false);
+    if (rec.is_discarded() || !rec.is_object()) return damaged("the record is not a JSON object");
     try {
       const std::string type = rec.at("type").get<std::string>();
+      if (type != "header" && !have_header) return damaged("the first record is not the header");
       if (type == "header") {
+        if (have_header) return damaged("a second header record");
         const int fmt = rec.at("format").get<int>();
-        if (fmt != kStoreFormatVersion) {
+        if (fmt < kOldestStoreFormatVersion || fmt > kStoreFormatVersion) {
           return Status::invalid_argument(mpath + ": store format " + std::to_string(fmt) +
-                                          " is not supported (this hv reads format " +
+                                          " is not supported (this hv reads formats " +
+                                          std::to_string(kOldestStoreFormatVersion) + " to " +
                                           std::to_string(kStoreFormatVersion) + ")");
         }
+        format_read_ = fmt;
         const json& g = rec.at("grid");
         options_.grid.cell_size = g.at("cell_size").get<double>();
         options_.grid.cell_frames = g.at("cell_frames").get<int32_t>();
         options_.grid.fps = g.at("fps").get<double>();
         options_.units_per_metre = rec.at("units_per_metre").get<double>();
-        if (!parse_codec(rec.at("codec").get<std::string>(), &options_.codec)) {
-          return Status::corruption(mpath + ": unknown codec");
-        }
+        if (!parse_codec(rec.at("codec").get<std::string>(), &options_.codec)) return damaged("unknown codec");
         options_.zstd_level = rec.at("zstd_level").get<int>();
+        if (!(options_.grid.cell_size > 0) || options_.grid.cell_frames <= 0 || !(options_.grid.fps > 0)) {
+          return damaged("the grid is not positive");
+        }
         next_segment_ = std::max(next_segment_, rec.value("next_segment", uint64_t{1}));
+        store_id_ = rec.value("store_id", std::string());
         have_header = true;
       } else if (type == "txn_begin") {
         const uint64_t id = rec.at("txn").get<uint64_t>();
+        if (open.count(id)) return damaged("txn " + std::to_string(id) + " begins twice");
         OpenTxn& t = open[id];
         t.info.id = id;
         t.info.kind = rec.at("kind").get<std::string>();
@@ -219,7 +232,7 @@ Status Store::load() {
         next_txn_ = std::max(next_txn_, id + 1);
       } else if (type == "checkpoint") {
         auto it = open.find(rec.at("txn").get<uint64_t>());
-        if (it == open.end()) return Status::corruption(mpath + ": checkpoint of unknown txn");
+        if (it == open.end()) return damaged("checkpoint of a transaction that never began");
         for (const json& b : rec.at("blocks")) {
           it->second.blocks.push_back(block_from_json(b));
           next_segment_ = std::max(next_segment_, it->second.blocks.back().segment + 1);
@@ -238,7 +251,7 @@ Status Store::load() {
         }
       } else if (type == "txn_commit") {
         auto it = open.find(rec.at("txn").get<uint64_t>());
-        if (it == open.end()) return Status::corruption(mpath + ": commit of unknown txn");
+        if (it == open.end()) return damaged("commit of a transaction that never began");
         for (const TileKey& k : it->second.replaced) tiles_.erase(k);
         if (it->second.has_selections) selections_ = it->second.selections;
         for (const BlockRef& b : it->second.blocks) {
@@ -251,18 +264,16 @@ Status Store::load() {
         frames_.insert(it->second.info.frames_done.begin(), it->second.info.frames_done.end());
         open.erase(it);
       } else if (type == "txn_abort") {
-        open.erase(rec.at("txn").get<uint64_t>());
+        if (!open.erase(rec.at("txn").get<uint64_t>())) return damaged("abort of a transaction that never began");
       } else {
-        return Status::corruption(mpath + ": unknown record type '" + type + "'");
+        return damaged("unknown record type '" + type + "'");
       }
     } catch (const json::exception& e) {
-      return Status::corruption(mpath + ": malformed record at offset " + std::to_string(pos) +
-                                ": " + e.what());
+      return damaged(std::string("malformed record: ") + e.what());
     }
-    pos += 8 + len;
   }
-  if (!have_header) return Status::corruption(mpath + ": no header record");
-  if (open.size() > 1) return Status::corruption(mpath + ": more than one unfinished txn");
+  if (!have_header) return Status::corruption(mpath + ": damaged: no header record");
+  if (open.size() > 1) return Status::corruption(mpath + ": damaged: more than one unfinished transaction");
   for (auto& [key, meta] : tiles_) std::sort(meta.blocks.begin(), meta.blocks.end(), block_order);
   index_tiles();
   if (!open.empty()) {
@@ -291,6 +302,7 @@ Status Store::rewrite_manifest() {
   std::string data;
   json header = {{"type", "header"},
                  {"format", kStoreFormatVersion},
+                 {"store_id", store_id_},
                  {"grid",
                   {{"cell_size", options_.grid.cell_size},
                    {"cell_frames", options_.grid.cell_frames},
@@ -299,37 +311,37 @@ Status Store::rewrite_manifest() {
                  {"codec", codec_name(options_.codec)},
                  {"zstd_level", options_.zstd_level},
                  {"next_segment", next_segment_}};
-  data += frame_record(header.dump());
+  data += frame_manifest_record(header.dump());
   if (!tiles_.empty() || !frames_.empty() || !selections_.empty()) {
     std::vector<BlockRef> all;
     for (const auto& [key, meta] : tiles_) all.insert(all.end(), meta.blocks.begin(), meta.blocks.end());
     std::sort(all.begin(), all.end(), block_order);
     json blocks = json::array();
     for (const BlockRef& b : all) blocks.push_back(block_to_json(b));
-    data += frame_record(json{{"type", "txn_begin"}, {"txn", 0}, {"kind", "snapshot"}, {"meta", ""}}.dump());
-    data += frame_record(json{{"type", "checkpoint"}, {"txn", 0}, {"blocks", blocks},
+    data += frame_manifest_record(json{{"type", "txn_begin"}, {"txn", 0}, {"kind", "snapshot"}, {"meta", ""}}.dump());
+    data += frame_manifest_record(json{{"type", "checkpoint"}, {"txn", 0}, {"blocks", blocks},
                               {"frames", frames_}, {"progress", ""},
                               {"selections", selections_to_json(selections_)}}.dump());
-    data += frame_record(json{{"type", "txn_commit"}, {"txn", 0}}.dump());
+    data += frame_manifest_record(json{{"type", "txn_commit"}, {"txn", 0}}.dump());
   }
   if (pending_) {
     json blocks = json::array();
     for (const BlockRef& b : pending_blocks_) blocks.push_back(block_to_json(b));
-    data += frame_record(json{{"type", "txn_begin"}, {"txn", pending_->id}, {"kind", pending_->kind},
+    data += frame_manifest_record(json{{"type", "txn_begin"}, {"txn", pending_->id}, {"kind", pending_->kind},
                               {"meta", pending_->meta}}.dump());
     json cp = {{"type", "checkpoint"}, {"txn", pending_->id}, {"blocks", blocks},
                {"frames", pending_->frames_done}, {"progress", pending_->progress},
                {"replaced", keys_to_json(replaced_)}};
     if (pending_has_selections_) cp["selections"] = selections_to_json(pending_selections_);
-    data += frame_record(cp.dump());
+    data += frame_manifest_record(cp.dump());
   }
   const std::string mpath = manifest_path(new_id);
   std::unique_ptr<WritableFile> f;
   HV_RETURN_IF_ERROR(env_->new_writable_file(mpath, false, &f));
   Status s = f->append(data);
   if (s.is_ok()) s = f->sync();
-  if (s.is_ok()) s = write_file_atomic(env_, join_path(path_, kCurrent),
-                                          mpath.substr(mpath.find_last_of('/') + 1) + "\n");
+  if (s.is_ok()) s = env_->sync_dir(path_);  // the new manifest exists before CURRENT names it
+  if (s.is_ok()) s = write_file_atomic(env_, join_path(path_, kCurrentFile), encode_current(new_id));
   if (!s.is_ok()) {
     f->close();
     env_->remove_file(mpath);
@@ -337,12 +349,11 @@ Status Store::rewrite_manifest() {
   }
   manifest_ = std::move(f);
   manifest_id_ = new_id;
+  format_read_ = kStoreFormatVersion;
   return Status::ok();
 }
 
-Status Store::remove_unreferenced_files() {
-  // Live segments are those the visible tiles name (a segment whose every block a later
-  // edit replaced is not) plus the pending transaction's.
+Status Store::unreferenced_segments(std::set<uint64_t>* out) const {
   std::set<uint64_t> live = pending_segments_;
   for (const auto& [k, m] : tiles_) {
     for (const BlockRef& b : m.blocks) live.insert(b.segment);
@@ -351,22 +362,73 @@ Status Store::remove_unreferenced_files() {
   HV_RETURN_IF_ERROR(env_->list_dir(path_, &names));
   for (const std::string& n : names) {
     uint64_t id = 0;
-    bool drop = false;
-    if (parse_numbered(n, "", ".hvseg", &id)) {
-      drop = !live.count(id);
-    } else if (parse_numbered(n, "MANIFEST-", "", &id)) {
-      drop = id != manifest_id_;
-    } else if (n.size() > 4 && n.compare(n.size() - 4, 4, ".tmp") == 0) {
-      drop = true;
+    if (parse_numbered(n, "", ".hvseg", &id) && !live.count(id)) out->insert(id);
+  }
+  return Status::ok();
+}
+
+bool Store::written_by_this_store(const std::string& file, bool manifest) const {
+  if (store_id_.empty()) return false;
+  std::unique_ptr<RandomAccessFile> f;
+  uint64_t size = 0;
+  if (!env_->file_size(file, &size).is_ok() || !env_->new_random_access_file(file, &f).is_ok()) return false;
+  std::string head;
+  if (manifest) {
+    // The first record is the header; it names the store it belongs to.
+    if (size < 8 || !f->read(0, 8, &head).is_ok()) return false;
+    const uint64_t len = decode_fixed32(head.data());
+    if (len > size - 8 || len > (1u << 24) || !f->read(0, 8 + len, &head).is_ok()) return false;
+    ManifestScan scan;
+    if (!scan_manifest(file, head, &scan).is_ok() || scan.records.size() != 1) return false;
+    json h = json::parse(scan.records[0].payload.begin(), scan.records[0].payload.end(), nullptr, false);
+    return h.is_object() && h.value("type", "") == "header" && h.value("store_id", "") == store_id_;
+  }
+  const size_t n = kSegmentMagicSize + kStoreIdSize;
+  std::string id;
+  return size >= n && f->read(0, n, &head).is_ok() && parse_segment_header(file, head, &id).is_ok() &&
+         id == store_id_;
+}
+
+bool Store::is_debris_segment(uint64_t id) const {
+  // Ours, and never sealed: a writer was killed while filling it, before any checkpoint
+  // could name its blocks. A sealed segment no version names is not collected: its
+  // checkpoint may be what a damaged or truncated manifest lost (hv check lists it).
+  const std::string file = segment_path(id);
+  if (!written_by_this_store(file, false)) return false;
+  uint64_t size = 0;
+  std::unique_ptr<RandomAccessFile> f;
+  std::string tail;
+  if (!env_->file_size(file, &size).is_ok() || !env_->new_random_access_file(file, &f).is_ok()) return false;
+  if (size >= kSegmentSealSize && !f->read(size - kSegmentSealSize, kSegmentSealSize, &tail).is_ok()) return false;
+  return !is_sealed(tail, size);
+}
+
+Status Store::remove_unreferenced_files() {
+  // Runs only after a clean replay (Store::open), and removes only what this store wrote
+  // (its name pattern and its store id inside) and no version names: unsealed segments
+  // of a killed writer, superseded manifests, CURRENT's temp file.
+  std::set<uint64_t> unref;
+  HV_RETURN_IF_ERROR(unreferenced_segments(&unref));
+  for (uint64_t id : unref) {
+    if (is_debris_segment(id)) env_->remove_file(segment_path(id));
+  }
+  std::vector<std::string> names;
+  HV_RETURN_IF_ERROR(env_->list_dir(path_, &names));
+  for (const std::string& n : names) {
+    uint64_t id = 0;
+    const std::string file = join_path(path_, n);
+    if (parse_numbered(n, "MANIFEST-", "", &id) && id != manifest_id_ && written_by_this_store(file, true)) {
+      env_->remove_file(file);
+    } else if (n == kCurrentTmpFile) {
+      env_->remove_file(file);
     }
-    if (drop) env_->remove_file(join_path(path_, n));
   }
   return Status::ok();
 }
 
 Status Store::append_record(const std::string& payload) {
   if (!sticky_error_.is_ok()) return sticky_error_;
-  Status s = manifest_->append(frame_record(payload));
+  Status s = manifest_->append(frame_manifest_record(payload));
   if (s.is_ok()) s = manifest_->sync();
   if (!s.is_ok()) sticky_error_ = s.with_context(path_ + ": manifest write failed; reopen the store");
   return s.is_ok() ? s : sticky_error_;
@@ -395,8 +457,9 @@ Status Store::append_block(const EncodedBlock& block) {
   if (!segment_) {
     segment_id_ = next_segment_++;
     s = env_->new_writable_file(segment_path(segment_id_), false, &segment_);
-    if (s.is_ok()) s = segment_->append(std::string_view(kSegmentMagic, 8));
-    segment_size_ = 8;
+    const std::string head = segment_header(store_id_);
+    if (s.is_ok()) s = segment_->append(head);
+    segment_size_ = head.size();
     pending_segments_.insert(segment_id_);
   }
   if (s.is_ok()) s = segment_->append(block.bytes);
@@ -418,7 +481,8 @@ Status Store::append_block(const EncodedBlock& block) {
 
 Status Store::close_segment() {
   if (!segment_) return Status::ok();
-  Status s = segment_->sync();
+  Status s = segment_->append(segment_seal(segment_size_));
+  if (s.is_ok()) s = segment_->sync();
   Status c = segment_->close();
   if (s.is_ok()) s = c;
   if (s.is_ok()) s = env_->sync_dir(path_);
@@ -439,6 +503,7 @@ Status Store::checkpoint(const std::vector<int32_t>& frames, const std::string& 
   if (!unsynced_replaced_.empty()) cp["replaced"] = keys_to_json(unsynced_replaced_);
   if (pending_has_selections_) cp["selections"] = selections_to_json(pending_selections_);
   HV_RETURN_IF_ERROR(append_record(cp.dump()));
+  unsynced_selections_ = false;
   replaced_.insert(unsynced_replaced_.begin(), unsynced_replaced_.end());
   unsynced_replaced_.clear();
   pending_blocks_.insert(pending_blocks_.end(), unsynced_blocks_.begin(), unsynced_blocks_.end());
@@ -451,11 +516,15 @@ Status Store::checkpoint(const std::vector<int32_t>& frames, const std::string& 
 
 Status Store::commit_txn() {
   if (!pending_) return Status::invalid_argument(path_ + ": commit outside a transaction");
-  if (segment_ || !unsynced_blocks_.empty() || !unsynced_replaced_.empty() || pending_has_selections_) {
+  if (segment_ || !unsynced_blocks_.empty() || !unsynced_replaced_.empty() || unsynced_selections_) {
     HV_RETURN_IF_ERROR(checkpoint({}, pending_->progress));
   }
   HV_RETURN_IF_ERROR(append_record(json{{"type", "txn_commit"}, {"txn", pending_->id}}.dump()));
+  std::set<uint64_t> maybe_dead;  // segments of the tiles this commit rewrote
   for (const TileKey& k : replaced_) {
+    if (const TileMeta* m = tile_meta(k)) {
+      for (const BlockRef& b : m->blocks) maybe_dead.insert(b.segment);
+    }
     tiles_.erase(k);
     cache_->erase(k);
   }
@@ -471,11 +540,24 @@ Status Store::commit_txn() {
   }
   frames_.insert(pending_->frames_done.begin(), pending_->frames_done.end());
   index_tiles();
+  // The commit is durable: a segment whose every block it replaced is dead, and goes now
+  // (the log says so; an open never has to guess which sealed segments are dead).
+  for (const auto& [k, m] : tiles_) {
+    for (const BlockRef& b : m.blocks) maybe_dead.erase(b.segment);
+  }
+  for (uint64_t id : maybe_dead) {
+    {
+      std::lock_guard<std::mutex> l(files_mu_);
+      open_segments_.erase(id);
+    }
+    env_->remove_file(segment_path(id));
+  }
   pending_.reset();
   pending_blocks_.clear();
   pending_segments_.clear();
   replaced_.clear();
   pending_has_selections_ = false;
+  unsynced_selections_ = false;
   pending_selections_.clear();
   return Status::ok();
 }
@@ -489,6 +571,7 @@ Status Store::replace_tile(const TileKey& key) {
 Status Store::set_selections(const std::map<std::string, SelectionInfo>& selections) {
   if (!pending_) return Status::invalid_argument(path_ + ": set_selections outside a transaction");
   pending_has_selections_ = true;
+  unsynced_selections_ = true;
   pending_selections_ = selections;
   return Status::ok();
 }
@@ -508,6 +591,7 @@ Status Store::abort_txn() {
   replaced_.clear();
   unsynced_replaced_.clear();
   pending_has_selections_ = false;
+  unsynced_selections_ = false;
   pending_selections_.clear();
   return Status::ok();
 }
@@ -552,6 +636,31 @@ Status Store::open_segment_for_read(uint64_t id, const RandomAccessFile** out) c
   return Status::ok();
 }
 
+Status Store::read_block(const BlockRef& b, std::vector<Hypersurfel>* out) const {
+  const std::string where = segment_path(b.segment) + " @" + std::to_string(b.offset);
+  const RandomAccessFile* f = nullptr;
+  Status s = open_segment_for_read(b.segment, &f);
+  if (s.is_not_found()) {
+    return Status::corruption(where + ": damaged store: the segment the manifest names is missing");
+  }
+  HV_RETURN_IF_ERROR(s);
+  uint64_t size = 0;
+  HV_RETURN_IF_ERROR(env_->file_size(segment_path(b.segment), &size));
+  if (b.offset + b.size > size) {
+    return Status::corruption(where + ": damaged: the block needs bytes up to " + std::to_string(b.offset + b.size) +
+                              " but the segment has " + std::to_string(size) + " (truncated)");
+  }
+  std::string bytes;
+  HV_RETURN_IF_ERROR(f->read(b.offset, b.size, &bytes));
+  const size_t before = out->size();
+  HV_RETURN_IF_ERROR(decode_tile_block(bytes, options_.grid, b.key, where, out));
+  if (out->size() - before != b.count) {
+    return Status::corruption(where + ": damaged: the block holds " + std::to_string(out->size() - before) +
+                              " samples, the manifest says " + std::to_string(b.count));
+  }
+  return Status::ok();
+}
+
 Status Store::read_tile(const TileKey& key, TileCache::Handle* out) const {
   *out = cache_->lookup(key);
   if (*out) return Status::ok();
@@ -560,15 +669,7 @@ Status Store::read_tile(const TileKey& key, TileCache::Handle* out) const {
   auto tile = std::make_shared<Tile>();
   tile->key = key;
   tile->surfels.reserve(meta->count);
-  std::string bytes;
-  for (const BlockRef& b : meta->blocks) {
-    const RandomAccessFile* f = nullptr;
-    HV_RETURN_IF_ERROR(open_segment_for_read(b.segment, &f));
-    HV_RETURN_IF_ERROR(f->read(b.offset, b.size, &bytes));
-    HV_RETURN_IF_ERROR(decode_tile_block(bytes, options_.grid, key,
-                                         segment_path(b.segment) + " @" + std::to_string(b.offset),
-                                         &tile->surfels));
-  }
+  for (const BlockRef& b : meta->blocks) HV_RETURN_IF_ERROR(read_block(b, &tile->surfels));
   *out = cache_->insert(std::move(tile));
   return Status::ok();
 }
@@ -597,6 +698,10 @@ StoreSummary Store::summary() const {
     s.pending = *pending_;
   }
   s.selections = selections_;
+  s.store_id = store_id_;
+  s.format_version = format_read_;
+  s.torn_tail_offset = torn_offset_;
+  s.torn_tail_bytes = torn_bytes_;
   return s;
 }
 

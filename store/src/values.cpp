@@ -71,6 +71,10 @@ std::string StoreSummary::to_string() const {
   for (const auto& [name, info] : selections) {
     o << "selection:       " << name << " (bit " << info.bit << "): " << info.count << " hypersurfels\n";
   }
+  if (torn_tail_bytes) {
+    o << "manifest:        " << torn_tail_bytes << " bytes at offset " << torn_tail_offset
+      << " ignored: an append a crash interrupted\n";
+  }
   if (has_pending) {
     o << "pending:         unfinished '" << pending.kind << "' (" << pending.frames_done.size()
       << " frames checkpointed, invisible until finished; resume with --resume)\n";

@@ -3,7 +3,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstring>
+#include <filesystem>
+
 #include "tests/support/store_builder.h"
+#include "tests/support/test_support.h"
 
 namespace hv {
 namespace {
@@ -116,20 +121,32 @@ TEST_F(StoreTest, CreateRefusesAnExistingStoreAndBadGrid) {
   EXPECT_TRUE(Store::open(env_.get(), "/nothing", OpenMode::kReadOnly, 1 << 20, &a).is_not_found());
 }
 
-TEST_F(StoreTest, WriterOpenRemovesOrphanSegments) {
+TEST_F(StoreTest, WriterOpenRemovesOnlyItsOwnOrphanSegments) {
+  std::string id;
   {
     std::unique_ptr<Store> s;
     ASSERT_TRUE(Store::create(env_.get(), path_, small_options(), 1 << 20, &s).is_ok());
     ASSERT_TRUE(s->begin_txn("ingest", "{}").is_ok());
     ASSERT_TRUE(write_frame(s.get(), 0, 1, 1).is_ok());
     ASSERT_TRUE(s->commit_txn().is_ok());
+    id = s->summary().store_id;
   }
-  std::unique_ptr<WritableFile> f;  // what a killed writer leaves: a segment nobody names
-  ASSERT_TRUE(env_->new_writable_file(path_ + "/000099.hvseg", false, &f).is_ok());
-  f->append("HVSEG001 partial");
-  f->close();
+  ASSERT_EQ(id.size(), 16u);
+  auto put = [&](const std::string& name, const std::string& bytes) {
+    std::unique_ptr<WritableFile> f;
+    ASSERT_TRUE(env_->new_writable_file(path_ + "/" + name, false, &f).is_ok());
+    f->append(bytes);
+    f->close();
+  };
+  put("000099.hvseg", "HVSEG002" + id + " partial");         // what a killed writer leaves
+  put("000098.hvseg", "HVSEG002ffffffffffffffff partial");  // another store's: not ours to delete
+  put("000097.hvseg", "HVSEG001 partial");                  // no store id: kept
+  put("notes.tmp", "a user's file");
   auto w = open(OpenMode::kWriter);
   EXPECT_FALSE(env_->file_exists(path_ + "/000099.hvseg"));
+  EXPECT_TRUE(env_->file_exists(path_ + "/000098.hvseg"));
+  EXPECT_TRUE(env_->file_exists(path_ + "/000097.hvseg"));
+  EXPECT_TRUE(env_->file_exists(path_ + "/notes.tmp"));
   ASSERT_TRUE(w->begin_txn("ingest", "{}").is_ok());
   ASSERT_TRUE(write_frame(w.get(), 1, 1, 2).is_ok());
   ASSERT_TRUE(w->commit_txn().is_ok());
@@ -151,6 +168,58 @@ TEST_F(StoreTest, TileReadsGoThroughTheByteChargedCache) {
   EXPECT_EQ(s->cache().hits(), 1u);
   EXPECT_EQ(s->cache().pinned_usage(), a.tile().charge());
   EXPECT_TRUE(s->read_tile(TileKey{9, 9, 9, 9}, &a).is_not_found());
+}
+
+}  // namespace
+}  // namespace hv
+
+namespace hv {
+namespace {
+
+// tests/store/data/v1-store was written by hv's store at format 1 (before store ids,
+// seals and CURRENT's checksum) with test::write_frame(frame 0, 2 tiles, seed 1) and
+// (frame 1, 2 tiles, seed 2) in one transaction.
+TEST(StoreFormat1, IsReadAndAWriterCarriesItForward) {
+  test::ScratchDir dir("v1");
+  const std::string path = dir / "store";
+  std::filesystem::copy(std::string(HV_SOURCE_DIR) + "/tests/store/data/v1-store", path);
+  std::vector<Hypersurfel> want;
+  const Grid g = test::small_options().grid;
+  for (int frame = 0; frame < 2; ++frame) {
+    for (int i = 0; i < 2; ++i) {
+      auto s = test::random_surfels(g, TileKey{i, 0, 0, 0}, 200 + 10 * i, (frame + 1) * 977 + i);
+      for (Hypersurfel& h : s) h.t = static_cast<float>(frame / g.fps);
+      want.insert(want.end(), s.begin(), s.end());
+    }
+  }
+  auto sorted = [](std::vector<Hypersurfel> v) {
+    std::sort(v.begin(), v.end(), [](const Hypersurfel& a, const Hypersurfel& b) {
+      return std::memcmp(&a, &b, sizeof(Hypersurfel)) < 0;
+    });
+    return v;
+  };
+  {
+    std::unique_ptr<Store> s;
+    ASSERT_TRUE(Store::open(Env::posix(), path, OpenMode::kReadOnly, 1 << 20, &s).is_ok());
+    EXPECT_EQ(s->summary().format_version, 1);
+    const auto got = sorted(test::all_surfels(*s));
+    ASSERT_EQ(got.size(), want.size());
+    EXPECT_EQ(std::memcmp(got.data(), sorted(want).data(), got.size() * sizeof(Hypersurfel)), 0);
+  }
+  {
+    std::unique_ptr<Store> w;
+    ASSERT_TRUE(Store::open(Env::posix(), path, OpenMode::kWriter, 1 << 20, &w).is_ok());
+    EXPECT_EQ(w->summary().format_version, 2);
+    ASSERT_TRUE(w->begin_txn("ingest", "{}").is_ok());
+    ASSERT_TRUE(test::write_frame(w.get(), 2, 1, 3).is_ok());
+    ASSERT_TRUE(w->commit_txn().is_ok());
+  }
+  std::unique_ptr<Store> s;
+  ASSERT_TRUE(Store::open(Env::posix(), path, OpenMode::kReadOnly, 1 << 20, &s).is_ok());
+  EXPECT_EQ(s->summary().format_version, 2);
+  EXPECT_EQ(s->summary().hypersurfels, want.size() + 200);
+  EXPECT_EQ(s->summary().frames.size(), 3u);
+  EXPECT_TRUE(std::filesystem::exists(path + "/000001.hvseg")) << "format 1 segments stay";
 }
 
 }  // namespace

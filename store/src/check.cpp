@@ -1,0 +1,99 @@
+// hv check: verify every byte a store names (store/check.h).
+#include "store/check.h"
+
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "store/src/store_files.h"
+#include "store/store.h"
+
+namespace hv {
+
+std::string CheckReport::to_json() const {
+  nlohmann::json j = {{"ok", ok()},
+                      {"problems", problems},
+                      {"notes", notes},
+                      {"segments_checked", segments_checked},
+                      {"blocks_checked", blocks_checked},
+                      {"samples_checked", samples_checked},
+                      {"bytes_checked", bytes_checked}};
+  return j.dump(2);
+}
+
+Status check_store(Env* env, const std::string& path, CheckReport* report,
+                   const std::function<void(uint64_t, uint64_t)>& progress) {
+  *report = CheckReport{};
+  std::unique_ptr<Store> store;
+  Status s = Store::open(env, path, OpenMode::kReadOnly, 1 << 20, &store);
+  if (!s.is_ok()) {
+    if (s.is_io_error()) return s;
+    report->problems.push_back(s.message());
+    return Status::ok();
+  }
+  const StoreSummary sum = store->summary();
+  if (sum.torn_tail_bytes) {
+    report->notes.push_back(store->manifest_file() + ": " + std::to_string(sum.torn_tail_bytes) +
+                            " bytes at offset " + std::to_string(sum.torn_tail_offset) +
+                            " are an append a crash interrupted (ignored; the next writer drops them)");
+  }
+  std::vector<BlockRef> blocks;
+  for (const TileKey& k : store->tile_keys()) {
+    const TileMeta* m = store->tile_meta(k);
+    blocks.insert(blocks.end(), m->blocks.begin(), m->blocks.end());
+  }
+  blocks.insert(blocks.end(), store->pending_blocks().begin(), store->pending_blocks().end());
+
+  std::set<uint64_t> referenced;
+  for (const BlockRef& b : blocks) referenced.insert(b.segment);
+  for (uint64_t id : referenced) {
+    const std::string file = store->segment_path(id);
+    std::unique_ptr<RandomAccessFile> f;
+    uint64_t size = 0;
+    std::string head, owner;
+    Status hs = env->new_random_access_file(file, &f);
+    if (hs.is_ok()) hs = env->file_size(file, &size);
+    if (hs.is_ok()) hs = f->read(0, std::min<uint64_t>(size, kSegmentMagicSize + kStoreIdSize), &head);
+    if (hs.is_ok()) hs = parse_segment_header(file, head, &owner);
+    if (hs.is_not_found()) hs = Status::corruption(file + ": damaged store: the segment the manifest names is missing");
+    if (hs.is_ok() && !owner.empty() && owner != sum.store_id) {
+      hs = Status::corruption(file + ": damaged at offset 8: the segment belongs to store " + owner + ", not " +
+                              sum.store_id);
+    }
+    if (!hs.is_ok()) report->problems.push_back(hs.message());
+    ++report->segments_checked;
+  }
+  std::vector<Hypersurfel> scratch;
+  for (size_t i = 0; i < blocks.size(); ++i) {
+    scratch.clear();
+    Status bs = store->read_block(blocks[i], &scratch);
+    if (!bs.is_ok()) {
+      report->problems.push_back(bs.message());
+    } else {
+      report->samples_checked += scratch.size();
+      report->bytes_checked += blocks[i].size;
+    }
+    ++report->blocks_checked;
+    if (progress && (i % 256 == 0 || i + 1 == blocks.size())) progress(i + 1, blocks.size());
+  }
+
+  std::vector<std::string> names;
+  HV_RETURN_IF_ERROR(env->list_dir(path, &names));
+  for (const std::string& n : names) {
+    uint64_t id = 0;
+    if (!parse_numbered(n, "", ".hvseg", &id) || referenced.count(id)) continue;
+    const std::string file = join_path(path, n);
+    uint64_t size = 0;
+    std::unique_ptr<RandomAccessFile> f;
+    std::string tail;
+    const bool sealed = env->file_size(file, &size).is_ok() && size >= kSegmentSealSize &&
+                        env->new_random_access_file(file, &f).is_ok() &&
+                        f->read(size - kSegmentSealSize, kSegmentSealSize, &tail).is_ok() && is_sealed(tail, size);
+    report->notes.push_back(file + ": no version names this segment (" + std::to_string(size) + " bytes); " +
+                            (sealed ? "it was finished, so it is kept: a checkpoint the manifest no longer has "
+                                      "may name it"
+                                    : "unfinished, left by a killed writer: the next writer removes it"));
+  }
+  return Status::ok();
+}
+
+}  // namespace hv

@@ -1,0 +1,46 @@
+#pragma once
+// The names and small fixed formats of the files in a store folder (docs/format/store.md):
+// CURRENT, LOCK, MANIFEST-NNNNNN, NNNNNN.hvseg and its header. Internal to store/.
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+#include "store/status.h"
+
+namespace hv {
+
+inline constexpr char kCurrentFile[] = "CURRENT";
+inline constexpr char kLockFile[] = "LOCK";
+inline constexpr char kCurrentTmpFile[] = "CURRENT.tmp";  // write_file_atomic's temp name
+inline constexpr char kSegmentMagicV1[] = "HVSEG001";     // 8 bytes, then blocks
+inline constexpr char kSegmentMagicV2[] = "HVSEG002";     // 8 bytes, store id (16), blocks
+inline constexpr size_t kSegmentMagicSize = 8;
+inline constexpr size_t kStoreIdSize = 16;  // lowercase hex of 64 random bits
+
+// "MANIFEST-000012" -> 12 with prefix "MANIFEST-" and suffix ""; false if not that shape
+// (digits only, at most 18 of them so the number fits).
+bool parse_numbered(const std::string& name, const std::string& prefix, const std::string& suffix,
+                    uint64_t* id);
+std::string segment_name(uint64_t id);   // "000012.hvseg"
+std::string manifest_name(uint64_t id);  // "MANIFEST-000012"
+
+// CURRENT: "MANIFEST-000012\ncrc32=1a2b3c4d\n" (the CRC-32 of the first line); a line
+// without the checksum (as early stores wrote) is read too.
+std::string encode_current(uint64_t manifest_id);
+Status decode_current(const std::string& path, const std::string& text, uint64_t* manifest_id);
+
+// A new store id: 64 random bits as 16 hex digits.
+std::string new_store_id();
+// The bytes a segment starts with: the v2 magic and the store id (24 bytes).
+std::string segment_header(const std::string& store_id);
+// A segment is sealed when the writer finishes it, just before the checkpoint record
+// that names its blocks: 8 bytes "HVSEAL02" then the length of what precedes (u64).
+// An unsealed segment is what a killed writer leaves; only those are ever collected.
+inline constexpr size_t kSegmentSealSize = 16;
+std::string segment_seal(uint64_t size_before);
+bool is_sealed(std::string_view tail, uint64_t file_size);
+// The store id a segment header names; "" for a v1 segment (magic only). Corruption if
+// `head` (the file's first bytes) starts with neither magic.
+Status parse_segment_header(const std::string& path, std::string_view head, std::string* store_id);
+
+}  // namespace hv
