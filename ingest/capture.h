@@ -57,7 +57,14 @@ Status load_capture(const std::string& path, Capture* out);
 std::string capture_to_toml(const Capture& capture);
 Status save_capture(const Capture& capture, const std::string& path);
 
-// Expands {frame} / {frame:0N} in a file pattern.
+// Frame fields of file patterns: {frame}, or {frame:N} / {frame:0N} (zero-padded to N
+// digits, 1 <= N <= kMaxFrameWidth).
+constexpr int kMaxFrameWidth = 10;
+// InvalidArgument naming `where` if a field starting "{frame" is not one of those forms.
+Status check_frame_pattern(const std::string& pattern, const std::string& where);
+// True if the pattern holds a frame field.
+bool has_frame_field(const std::string& pattern);
+// Expands the frame fields of a pattern that check_frame_pattern() accepts.
 std::string expand_frame_pattern(const std::string& pattern, int frame);
 
 }  // namespace hv

@@ -46,6 +46,7 @@ struct IngestOptions {
 struct IngestReport {
   int frames_total = 0;       // frames in the capture
   int frames_resumed = 0;     // already done by an earlier, interrupted run
+  bool nothing_to_resume = false;  // --resume, but the run was killed before its transaction began
   int frames_ingested = 0;    // done by this run
   int frames_in_flight = 0;   // pipeline tokens the budget allowed
   size_t frame_bytes = 0;     // estimated working set of one frame

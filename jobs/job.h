@@ -81,6 +81,7 @@ struct Job {
   std::string capture;       // optional: cameras referred to by name
   int first_frame = -1;      // -1: the store's frames
   int last_frame = -1;
+  FileLoc frames_loc;        // of job.frames, when given
   std::vector<JobStep> steps;
   std::string text;          // the job file after substitution (for fingerprints)
 };

@@ -38,7 +38,9 @@ struct Camera {
   // Checks that the calibration is usable: positive size, invertible K with positive
   // focal lengths, R a proper rotation (R R^T = I, det R = +1) to 1e-4. `where` names
   // the manifest key in the message.
-  Status validate(const std::string& where) const;
+  Status validate(const std::string& where) const { return validate(where, where); }
+  // The same, naming the intrinsics (size, K) by `where_k` and the pose by `where_pose`.
+  Status validate(const std::string& where_k, const std::string& where_pose) const;
   std::string to_string() const;
 };
 

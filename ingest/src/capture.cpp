@@ -5,8 +5,10 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -68,6 +70,9 @@ class Reader {
       return Status::invalid_argument(at(key) + ": missing key '" + name(key) + "'");
     }
     if (auto v = n->value_exact<int64_t>()) {
+      if (*v < std::numeric_limits<int>::min() || *v > std::numeric_limits<int>::max()) {
+        return Status::invalid_argument(at(key) + ": '" + name(key) + "' is out of range");
+      }
       *out = static_cast<int>(*v);
       return Status::ok();
     }
@@ -205,10 +210,16 @@ Status parse_camera(const std::string& file, const toml::table& t, int index, Ca
                                     "origin' must be \"top-left\" or \"bottom-left\"");
   }
   cam.bottom_left_origin = origin == "bottom-left";
-  HV_RETURN_IF_ERROR(cam.validate(r.at("K") + ": " + where.substr(0, where.size() - 1)));
+  const std::string cam_name = where.substr(0, where.size() - 1);
+  HV_RETURN_IF_ERROR(cam.validate(r.at("K") + ": " + cam_name,
+                                  r.at(has_rt ? "world_to_camera" : "orientation") + ": " + cam_name));
   HV_RETURN_IF_ERROR(r.string("colour", &cc->colour, true));
   HV_RETURN_IF_ERROR(r.string("depth", &cc->depth, true));
   HV_RETURN_IF_ERROR(r.string("ids", &cc->ids, false));
+  for (const char* key : {"colour", "depth", "ids"}) {
+    const std::string& p = key[0] == 'c' ? cc->colour : key[0] == 'd' ? cc->depth : cc->ids;
+    HV_RETURN_IF_ERROR(check_frame_pattern(p, r.at(key) + ": '" + r.name(key) + "'"));
+  }
   const toml::node* enc = r.node("depth_encoding");
   if (!enc || !enc->as_table()) {
     return Status::invalid_argument(r.at("depth_encoding") + ": missing table '" + where + "depth_encoding'");
@@ -235,22 +246,53 @@ const char* DepthEncoding::kind_name() const {
   return "?";
 }
 
+namespace {
+
+// Parses the field at pattern[i] ("{frame" ...): its width (0: none) and its end.
+bool parse_frame_field(const std::string& pattern, size_t i, int* width, size_t* end) {
+  const size_t close = pattern.find('}', i);
+  if (close == std::string::npos) return false;
+  const std::string spec = pattern.substr(i + 6, close - i - 6);  // "" or ":04"
+  *end = close + 1;
+  *width = 0;
+  if (spec.empty()) return true;
+  if (spec[0] != ':' || spec.size() < 2 || spec.size() > 4) return false;
+  const std::string digits = spec.substr(spec[1] == '0' && spec.size() > 2 ? 2 : 1);
+  if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos) return false;
+  *width = std::stoi(digits);
+  return *width >= 1 && *width <= kMaxFrameWidth;
+}
+
+}  // namespace
+
+Status check_frame_pattern(const std::string& pattern, const std::string& where) {
+  for (size_t i = pattern.find("{frame"); i != std::string::npos; i = pattern.find("{frame", i + 1)) {
+    int width = 0;
+    size_t end = 0;
+    if (!parse_frame_field(pattern, i, &width, &end)) {
+      const size_t close = pattern.find('}', i);
+      const std::string field = pattern.substr(i, close == std::string::npos ? 12 : std::min<size_t>(close - i + 1, 24));
+      return Status::invalid_argument(where + ": bad frame field '" + field + "' (use {frame}, or {frame:N} / {frame:0N} "
+                                      "with N from 1 to " + std::to_string(kMaxFrameWidth) + ")");
+    }
+  }
+  return Status::ok();
+}
+
+bool has_frame_field(const std::string& pattern) { return pattern.find("{frame") != std::string::npos; }
+
 std::string expand_frame_pattern(const std::string& pattern, int frame) {
   std::string out;
   size_t i = 0;
   while (i < pattern.size()) {
-    if (pattern.compare(i, 6, "{frame") == 0) {
-      size_t close = pattern.find('}', i);
-      if (close != std::string::npos) {
-        const std::string spec = pattern.substr(i + 6, close - i - 6);  // "" or ":04"
-        int width = 0;
-        if (spec.size() > 1 && spec[0] == ':') width = std::atoi(spec.c_str() + 1);
-        char b[32];
-        std::snprintf(b, sizeof(b), "%0*d", width, frame);
-        out += b;
-        i = close + 1;
-        continue;
-      }
+    int width = 0;
+    size_t end = 0;
+    if (pattern.compare(i, 6, "{frame") == 0 && parse_frame_field(pattern, i, &width, &end)) {
+      char b[32];
+      std::snprintf(b, sizeof(b), "%0*d", width, frame);
+      out += b;
+      i = end;
+      continue;
     }
     out += pattern[i++];
   }
@@ -277,8 +319,11 @@ std::string Capture::resolve(const std::string& pattern, int frame) const {
 }
 
 std::string Capture::fingerprint() const {
-  // FNV-1a over the canonical TOML form plus the folder the files are read from.
-  const std::string text = capture_to_toml(*this) + "\n#dir=" + dir;
+  // FNV-1a over the canonical TOML form plus the folder the files are read from, made
+  // canonical too: the same manifest named by another spelling of its path is the same.
+  std::error_code ec;
+  std::filesystem::path folder = std::filesystem::weakly_canonical(std::filesystem::absolute(dir, ec), ec);
+  const std::string text = capture_to_toml(*this) + "\n#dir=" + (ec ? dir : folder.string());
   uint64_t h = 1469598103934665603ull;
   for (unsigned char c : text) h = (h ^ c) * 1099511628211ull;
   char b[24];
@@ -320,12 +365,14 @@ Status load_capture(const std::string& path, Capture* out) {
   if (!(c.fps > 0)) return Status::invalid_argument(r.at("fps") + ": 'fps' must be > 0");
   std::vector<double> fr;
   HV_RETURN_IF_ERROR(r.matrix("frames", 1, 2, &fr));
-  c.first_frame = static_cast<int>(fr[0]);
-  c.last_frame = static_cast<int>(fr[1]);
-  if (fr[0] != c.first_frame || fr[1] != c.last_frame || c.first_frame < 0 ||
-      c.last_frame < c.first_frame) {
+  // Range first: converting a float outside int's range is undefined behaviour.
+  constexpr double kMaxFrame = 1e9;
+  const bool in_range = fr[0] >= 0 && fr[1] >= 0 && fr[0] <= kMaxFrame && fr[1] <= kMaxFrame;
+  c.first_frame = in_range ? static_cast<int>(fr[0]) : -1;
+  c.last_frame = in_range ? static_cast<int>(fr[1]) : -1;
+  if (!in_range || fr[0] != c.first_frame || fr[1] != c.last_frame || c.last_frame < c.first_frame) {
     return Status::invalid_argument(r.at("frames") +
-                                    ": 'frames' must be [first, last] integers with 0 <= first <= last");
+                                    ": 'frames' must be [first, last] integers with 0 <= first <= last <= 1e9");
   }
   HV_RETURN_IF_ERROR(r.number("units_per_metre", &c.units_per_metre, false));
   if (!(c.units_per_metre > 0)) {

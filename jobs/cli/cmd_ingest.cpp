@@ -26,7 +26,8 @@ int run_ingest(const IngestArgs& a) {
   std::unique_ptr<Store> store;
   // The ingest itself does not read tiles back, so the store's cache gets a token share.
   const size_t cache_bytes = 1 << 20;
-  if (Store::exists(env, a.store)) {
+  const bool created = !Store::exists(env, a.store);
+  if (!created) {
     s = Store::open(env, a.store, OpenMode::kWriter, cache_bytes, &store);
     if (!s.is_ok()) return report_error(cmd, s);
     if (a.discard_pending && store->pending_txn()) {
@@ -35,8 +36,9 @@ int run_ingest(const IngestArgs& a) {
       std::fprintf(stderr, "hv ingest: discarded the unfinished transaction of %s\n", a.store.c_str());
     }
   } else {
-    if (opt.resume) {
-      return report_error(cmd, Status::not_found(a.store + ": --resume given, but there is no store here"));
+    if (opt.resume && !a.quiet) {
+      std::fprintf(stderr, "hv ingest: nothing to resume (no store at %s yet); starting the ingest\n",
+                   a.store.c_str());
     }
     StoreOptions so;
     so.grid.cell_size = a.cell_m * capture.units_per_metre;
@@ -59,9 +61,12 @@ int run_ingest(const IngestArgs& a) {
   };
   IngestReport report;
   s = ingest_capture(capture, store.get(), opt, &report);
+  if (report.nothing_to_resume && !created && !a.quiet) {
+    std::fprintf(stderr, "hv ingest: %s has no unfinished ingest to resume; started this one\n", a.store.c_str());
+  }
   if (!s.is_ok()) {
     const int rc = report_error(cmd, s);
-    if (store->pending_txn()) {
+    if (store->pending_txn() && !store->pending_txn()->frames_done.empty()) {
       std::fprintf(stderr,
                    "hv ingest: the store still reads as before this run; %zu frames are "
                    "checkpointed, fix the input and rerun with --resume to continue\n",

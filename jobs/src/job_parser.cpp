@@ -1,17 +1,23 @@
 // Job file parsing and validation (docs/format/job.md). Every user error names
 // file:line:col (after pbrt-v4's FileLoc / ReportUnused).
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <set>
 #include <sstream>
 #include <toml++/toml.h>
 
+#include "ingest/capture.h"
 #include "jobs/job.h"
+#include "jobs/src/substitute.h"
 #include "ops/select.h"
 #include "store/did_you_mean.h"
 
 namespace hv {
 namespace {
+
+constexpr int64_t kMaxJobInt = 1000000000;  // frames, sizes, counts: keeps every sum in int
+constexpr int64_t kMaxImageSide = 16384;
 
 FileLoc loc_of(const std::string& file, const toml::source_region& r) {
   return FileLoc{file, static_cast<int>(r.begin.line), static_cast<int>(r.begin.column)};
@@ -24,38 +30,6 @@ std::string suggest(const std::string& key, const std::vector<std::string>& know
 
 Status error(const FileLoc& at, const std::string& msg) {
   return Status::invalid_argument(at.to_string() + ": " + msg);
-}
-
-// ${name} substitution over the raw text; unknown names are errors with their position.
-Status substitute(const std::string& file, const std::string& text,
-                  const std::map<std::string, std::string>& vars, std::string* out) {
-  out->clear();
-  int line = 1, col = 1;
-  for (size_t i = 0; i < text.size();) {
-    if (text.compare(i, 2, "${") == 0) {
-      const size_t close = text.find('}', i);
-      const std::string name = close == std::string::npos ? "" : text.substr(i + 2, close - i - 2);
-      auto it = vars.find(name);
-      if (close == std::string::npos || it == vars.end()) {
-        std::vector<std::string> known;
-        for (const auto& [k, v] : vars) known.push_back(k);
-        return error(FileLoc{file, line, col}, "unknown variable '${" + name + "}'" + suggest(name, known) +
-                                                   "; set it with --set " + name + "=VALUE or in [vars]");
-      }
-      *out += it->second;
-      col += static_cast<int>(close + 1 - i);
-      i = close + 1;
-      continue;
-    }
-    if (text[i] == '\n') {
-      ++line;
-      col = 1;
-    } else {
-      ++col;
-    }
-    *out += text[i++];
-  }
-  return Status::ok();
 }
 
 Status parse_toml(const std::string& file, const std::string& text, toml::table* out) {
@@ -82,6 +56,7 @@ Status convert(const std::string& file, const OptionSpec& spec, const toml::node
       return bad("true or false");
     case OptionType::kInt:
       if (auto i = n.value_exact<int64_t>()) {
+        if (*i < -kMaxJobInt || *i > kMaxJobInt) return bad("an integer between -1e9 and 1e9");
         v->i = *i;
         v->d = static_cast<double>(*i);
         return Status::ok();
@@ -89,6 +64,7 @@ Status convert(const std::string& file, const OptionSpec& spec, const toml::node
       return bad("an integer");
     case OptionType::kDouble:
       if (auto d = n.value<double>()) {
+        if (!std::isfinite(*d)) return bad("a finite number");
         v->d = *d;
         return Status::ok();
       }
@@ -107,7 +83,7 @@ Status convert(const std::string& file, const OptionSpec& spec, const toml::node
       v->v.clear();
       for (const toml::node& e : *a) {
         auto d = e.value<double>();
-        if (!d) return bad(need);
+        if (!d || !std::isfinite(*d)) return bad(need + " (finite)");
         v->v.push_back(*d);
       }
       return Status::ok();
@@ -125,7 +101,7 @@ Status convert(const std::string& file, const OptionSpec& spec, const toml::node
           const std::string name(key.str());
           if (name == "frame") {
             auto f = val.value<double>();
-            if (!f) return error(loc_of(file, val.source()), what + ".frame must be a number");
+            if (!f || !std::isfinite(*f)) return error(loc_of(file, val.source()), what + ".frame must be a finite number");
             k.frame = *f;
           } else if (name == "position" || name == "look_at") {
             const toml::array* p = val.as_array();
@@ -133,7 +109,7 @@ Status convert(const std::string& file, const OptionSpec& spec, const toml::node
             if (!p || p->size() != 3) return error(loc_of(file, val.source()), what + "." + name + " must be [x, y, z]");
             for (const toml::node& c : *p) {
               auto d = c.value<double>();
-              if (!d) return error(loc_of(file, c.source()), what + "." + name + " must be [x, y, z]");
+              if (!d || !std::isfinite(*d)) return error(loc_of(file, c.source()), what + "." + name + " must be [x, y, z]");
               dst.push_back(*d);
             }
           } else {
@@ -191,29 +167,42 @@ Status parse_job(const std::string& path, const std::map<std::string, std::strin
   ss << f.rdbuf();
   const std::string raw = ss.str();
 
-  // Pass 1: the [vars] table (it may not use variables itself), then substitute.
+  // Pass 1: the [vars] table alone (its values may use other variables), then the whole
+  // text with every variable substituted, TOML-aware (jobs/src/substitute.h).
   std::map<std::string, std::string> vars;
+  std::set<std::string> used;  // referenced in the text or by another variable
+  std::string vars_at = path + ":1:1";
   {
-    std::string no_refs = raw;  // variables are not substituted yet: blank them to parse
-    for (size_t p = no_refs.find("${"); p != std::string::npos; p = no_refs.find("${", p)) {
-      const size_t e = no_refs.find('}', p);
-      if (e == std::string::npos) break;
-      no_refs.replace(p, e - p + 1, std::string(e - p + 1, 'x'));
-    }
     toml::table t;
-    HV_RETURN_IF_ERROR(parse_toml(path, no_refs, &t));
+    HV_RETURN_IF_ERROR(parse_toml(path, vars_table_text(raw), &t));
     if (const toml::table* vt = t["vars"].as_table()) {
+      vars_at = loc_of(path, vt->source()).to_string();
       for (const auto& [k, v] : *vt) {
         auto s = v.value_exact<std::string>();
         if (!s) return error(loc_of(path, v.source()), "[vars] values must be strings");
         vars[std::string(k.str())] = *s;
+        for (size_t p = s->find("${"); p != std::string::npos; p = s->find("${", p + 2)) {
+          const size_t e = s->find('}', p);
+          if (e != std::string::npos) used.insert(s->substr(p + 2, e - p - 2));
+        }
       }
     }
   }
-  for (const auto& [k, v] : cli_vars) vars[k] = v;
+  std::set<std::string> declared;
+  for (const auto& [k, v] : vars) declared.insert(k);
+  for (const auto& [k, v] : cli_vars) vars[k] = v;  // --set values are taken literally
+  std::map<std::string, std::string> expanded = vars;
+  HV_RETURN_IF_ERROR(expand_vars(vars_at, &expanded));
   Job job;
   job.path = path;
-  HV_RETURN_IF_ERROR(substitute(path, raw, vars, &job.text));
+  HV_RETURN_IF_ERROR(substitute_vars(path, raw, expanded, &job.text, &used));
+  for (const auto& [k, v] : cli_vars) {
+    if (declared.count(k) || used.count(k)) continue;
+    std::vector<std::string> known(declared.begin(), declared.end());
+    known.insert(known.end(), used.begin(), used.end());
+    return Status::invalid_argument("--set " + k + ": " + path + " has no variable '" + k + "'" + suggest(k, known) +
+                                    (known.empty() ? " (it uses none)" : ""));
+  }
   toml::table root;
   HV_RETURN_IF_ERROR(parse_toml(path, job.text, &root));
 
@@ -236,9 +225,12 @@ Status parse_job(const std::string& path, const std::map<std::string, std::strin
       const toml::array* a = v.as_array();
       auto fa = a && a->size() == 2 ? (*a)[0].value_exact<int64_t>() : std::optional<int64_t>();
       auto fb = a && a->size() == 2 ? (*a)[1].value_exact<int64_t>() : std::optional<int64_t>();
-      if (!fa || !fb || *fa < 0 || *fb < *fa) return error(at, "job.frames must be [first, last] with 0 <= first <= last");
+      if (!fa || !fb || *fa < 0 || *fb < *fa || *fb > kMaxJobInt) {
+        return error(at, "job.frames must be [first, last] integers with 0 <= first <= last <= 1e9");
+      }
       job.first_frame = static_cast<int>(*fa);
       job.last_frame = static_cast<int>(*fb);
+      job.frames_loc = at;
     } else {
       return error(loc_of(path, k.source()), "unknown key 'job." + key + "'" + suggest(key, {"store", "capture", "frames"}));
     }
@@ -284,6 +276,7 @@ Status parse_job(const std::string& path, const std::map<std::string, std::strin
         return error(step.loc, "step " + std::to_string(step.index + 1) + " (" + step.op + ") needs option '" + o.name + "'");
       }
     }
+    if (step.options.count("output")) HV_RETURN_IF_ERROR(check_frame_pattern(step.text("output"), step.where("output")));
     // Step-level semantics that need no store.
     if (step.op == "ops.select.graphcut") {
       SelectMode mode;
@@ -386,6 +379,9 @@ Status parse_job(const std::string& path, const std::map<std::string, std::strin
         if (fmt != "ply" && fmt != "drc" && fmt != "vdb") {
           return Status::invalid_argument(step.where("format") + ": must be ply, drc or vdb, not '" + fmt + "'");
         }
+        if (step.integer("draco_bits") < 1 || step.integer("draco_bits") > 30) {
+          return Status::invalid_argument(step.where("draco_bits") + ": must be 1 to 30");
+        }
       }
       if (step.op == "render.splat") {
         const std::string& cam = step.text("camera");
@@ -394,6 +390,19 @@ Status parse_job(const std::string& path, const std::map<std::string, std::strin
         }
         if (!step.flag("exr") && !step.flag("png")) {
           return Status::invalid_argument(step.where("exr") + ": nothing to write (exr and png are both false)");
+        }
+        for (const char* side : {"width", "height"}) {
+          if (step.integer(side) < 0 || step.integer(side) > kMaxImageSide) {
+            return Status::invalid_argument(step.where(side) + ": must be 0 (the capture camera's) or 1 to " +
+                                            std::to_string(kMaxImageSide) + " pixels, not " +
+                                            std::to_string(step.integer(side)));
+          }
+        }
+        if (step.flag("video") && !step.flag("png")) {
+          return Status::invalid_argument(step.where("video") + ": the MP4 is encoded from the PNGs: set png = true");
+        }
+        if (!(step.number("fov") > 0 && step.number("fov") < 180)) {
+          return Status::invalid_argument(step.where("fov") + ": must be between 0 and 180 degrees");
         }
       }
     }

@@ -113,6 +113,12 @@ class Runner {
     if (sum.frames.empty()) return Status::invalid_argument(job_.store + ": the store holds no frames");
     first_ = job_.first_frame >= 0 ? job_.first_frame : *sum.frames.begin();
     last_ = job_.last_frame >= 0 ? job_.last_frame : *sum.frames.rbegin();
+    if (job_.first_frame >= 0 && (first_ < *sum.frames.begin() || last_ > *sum.frames.rbegin())) {
+      return Status::invalid_argument(job_.frames_loc.to_string() + ": job.frames [" + std::to_string(first_) + ", " +
+                                      std::to_string(last_) + "] reaches beyond the store's frames " +
+                                      std::to_string(*sum.frames.begin()) + ".." +
+                                      std::to_string(*sum.frames.rbegin()));
+    }
     fps_ = store_->options().grid.fps;
     return Status::ok();
   }
@@ -125,7 +131,16 @@ class Runner {
   Status validate_against_inputs() {
     std::set<std::string> selections;
     for (const auto& [name, info] : store_->selections()) selections.insert(name);
+    const JobStep* slice = nullptr;
     for (const JobStep& step : job_.steps) {
+      if (step.op == "ops.slice") slice = &step;
+      // One output per frame after a time slice: each needs its own name.
+      if (slice && step.op != "ops.slice" && step.options.count("output") && slice->text("kind") == "time" &&
+          last_ > first_ && !has_frame_field(step.text("output"))) {
+        return Status::invalid_argument(step.where("output") + ": '" + step.text("output") + "' has no {frame} field, "
+                                        "but the step writes one output per frame (" +
+                                        std::to_string(last_ - first_ + 1) + " frames); add {frame} or {frame:04}");
+      }
       if (step.op == "ops.select.graphcut" || step.op == "ops.select") {
         selections.insert(step.text("name"));
         if (opt_.shards > 1) {
@@ -145,7 +160,7 @@ class Runner {
         const std::string& cam = step.text("camera");
         if (cam == "matrix") {
           Camera c = matrix_camera(step);
-          Status v = c.validate(step.where("K"));
+          Status v = c.validate(step.where("K"), step.where("world_to_camera"));
           if (!v.is_ok()) return v;
         } else if (cam != "orbit" && cam != "path" && cam != "auto") {
           HV_RETURN_IF_ERROR(need_camera(step, "camera"));

@@ -41,13 +41,14 @@ bool Camera::project(const Eigen::Vector3d& x, double* u, double* v, double* dep
   return true;
 }
 
-Status Camera::validate(const std::string& where) const {
+Status Camera::validate(const std::string& where, const std::string& where_pose) const {
   if (width <= 0 || height <= 0) {
     return Status::invalid_argument(where + ": image size must be positive (got " +
                                     std::to_string(width) + "x" + std::to_string(height) + ")");
   }
-  if (!K.allFinite() || !R.allFinite() || !t.allFinite()) {
-    return Status::invalid_argument(where + ": calibration holds a non-finite number");
+  if (!K.allFinite()) return Status::invalid_argument(where + ": calibration holds a non-finite number");
+  if (!R.allFinite() || !t.allFinite()) {
+    return Status::invalid_argument(where_pose + ": calibration holds a non-finite number");
   }
   if (!(K(0, 0) > 0) || !(K(1, 1) > 0) || std::abs(K.determinant()) < 1e-12 ||
       K.row(2) != Eigen::RowVector3d(0, 0, 1)) {
@@ -58,7 +59,7 @@ Status Camera::validate(const std::string& where) const {
   const double det = R.determinant();
   if (orth > 1e-4 || std::abs(det - 1.0) > 1e-4) {
     std::ostringstream o;
-    o << where << ": pose rotation is not a rotation (|R R^T - I| = " << orth
+    o << where_pose << ": pose rotation is not a rotation (|R R^T - I| = " << orth
       << ", det R = " << det << ")";
     return Status::invalid_argument(o.str());
   }

@@ -58,10 +58,30 @@ TEST(Resume, KillNineThenResumeIsBitIdenticalToAnUninterruptedIngest) {
   EXPECT_EQ(r.exit_code, 4) << "without --resume the unfinished ingest is refused: " << r.output;
   EXPECT_NE(r.output.find("--resume"), std::string::npos) << r.output;
 
-  r = test::run_hv("ingest --resume --threads 2 --summary " + d / "sum.json" + " " + cap.path + " " + d / "killed");
+  // The same manifest by another spelling of its path is the same capture.
+  const std::string respelt = d / "cap/../cap/./capture.toml";
+  r = test::run_hv("ingest --resume --threads 2 --summary " + d / "sum.json" + " " + respelt + " " + d / "killed");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(test::read_text(d / "sum.json").find("\"frames_resumed\": " + std::to_string(at_kill)), std::string::npos);
   EXPECT_EQ(test::store_digest(d / "killed"), clean);
+
+  // Killed before the store existed, or before the ingest's transaction began: --resume
+  // has nothing to resume, so it starts, says so, and ends as an uninterrupted run.
+  r = test::run_hv("ingest --resume --threads 2 " + cap.path + " " + d / "never");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("nothing to resume"), std::string::npos) << r.output;
+  EXPECT_EQ(test::store_digest(d / "never"), clean);
+  {
+    std::unique_ptr<Store> s;
+    StoreOptions so;
+    so.grid.fps = cap.fps;
+    so.grid.cell_size = 0.5 * cap.units_per_metre;
+    ASSERT_TRUE(Store::create(Env::posix(), d / "empty", so, 1 << 20, &s).is_ok());
+  }
+  r = test::run_hv("ingest --resume --threads 2 " + cap.path + " " + d / "empty");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("no unfinished ingest to resume"), std::string::npos) << r.output;
+  EXPECT_EQ(test::store_digest(d / "empty"), clean);
 }
 
 }  // namespace

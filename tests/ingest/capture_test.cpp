@@ -105,7 +105,7 @@ TEST_F(CaptureTest, SingularIntrinsicsAreRejected) {
 }
 
 TEST_F(CaptureTest, NonRotationPoseIsRejected) {
-  expect_error("[[1.0, 0.0, 0.0, 0.1]", "[[2.0, 0.0, 0.0, 0.1]", {"camera[0]", "not a rotation"});
+  expect_error("[[1.0, 0.0, 0.0, 0.1]", "[[2.0, 0.0, 0.0, 0.1]", {"capture.toml:12:", "camera[0]", "not a rotation"});
   expect_error("[[1.0, 0.0, 0.0, 0.1], [0.0, 1.0, 0.0, 0.2]", "[[0.0, 1.0, 0.0, 0.1], [1.0, 0.0, 0.0, 0.2]",
                {"not a rotation", "det R = -1"});  // a reflection
   expect_error("orientation = [0.7071067811865476", "orientation = [0.9", {"not a unit quaternion"});
@@ -128,6 +128,17 @@ TEST(FramePattern, ExpandsWidths) {
   EXPECT_EQ(expand_frame_pattern("x{frame:04}y", 7), "x0007y");
   EXPECT_EQ(expand_frame_pattern("{frame:03}-{frame}", 12), "012-12");
   EXPECT_EQ(expand_frame_pattern("no-frame", 12), "no-frame");
+}
+
+TEST_F(CaptureTest, HugeNumbersAndUnboundedFrameFieldsAreErrorsNotUndefinedBehaviour) {
+  expect_error("frames = [2, 5]", "frames = [0, 3.4e38]", {"capture.toml:4:", "'frames'", "<= 1e9"});
+  expect_error("frames = [2, 5]", "frames = [-1e300, 5]", {"capture.toml:4:", "'frames'"});
+  expect_error("width = 64", "width = 99999999999", {"capture.toml:", "'camera[0].width' is out of range"});
+  expect_error("a/c-{frame:03}.png", "a/c-{frame:32}.png", {"capture.toml:", "'camera[0].colour'", "bad frame field '{frame:32}'"});
+  expect_error("a/d-{frame}.png", "a/d-{frame:2147483647}.png", {"'camera[0].depth'", "bad frame field"});
+  expect_error("a/d-{frame}.png", "a/d-{frame:x}.png", {"'camera[0].depth'", "bad frame field '{frame:x}'"});
+  EXPECT_EQ(expand_frame_pattern("{frame:10}", 7), "0000000007");
+  EXPECT_EQ(expand_frame_pattern("{frame:010}", 7), "0000000007");
 }
 
 }  // namespace

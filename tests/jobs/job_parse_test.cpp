@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+
 #include "tests/support/test_support.h"
 
 namespace hv {
@@ -92,6 +94,63 @@ TEST_F(JobParseTest, UnknownVariableAndMissingSliceAreNamed) {
                {"job.toml:8:", "no slice to work on"});
   Job job;
   EXPECT_TRUE(parse_job(dir_ / "missing.toml", {}, &job).is_not_found());
+}
+
+TEST_F(JobParseTest, VariablesAreTomlAware) {
+  // In comments they are left alone; in basic strings their value is escaped; outside
+  // strings they stand for numbers; [vars] may use other variables.
+  const std::string text = R"(# a ${comment} is not a variable
+[vars]
+root = "/r"
+out = "${root}/o"    # uses root
+
+[job]
+store = "${store}"
+frames = [${first}, ${last}]
+
+[[step]]
+op = "ops.slice"
+
+[[step]]
+op = "export.points"
+output = "${out}/${name}-{frame}.ply"
+)";
+  Job job;
+  Status s = parse(text, &job, {{"store", "C:\\temp\\s"}, {"first", "2"}, {"last", "5"}, {"name", "say \"hi\""}});
+  ASSERT_TRUE(s.is_ok()) << s.to_string();
+  EXPECT_EQ(job.store, "C:\\temp\\s") << "a backslash stays a backslash";
+  EXPECT_EQ(job.first_frame, 2);
+  EXPECT_EQ(job.last_frame, 5);
+  EXPECT_EQ(job.steps[1].text("output"), "/r/o/say \"hi\"-{frame}.ply");
+}
+
+TEST_F(JobParseTest, SelfReferringVariablesAreCyclesNotHangs) {
+  Job job;
+  Status s = parse("[vars]\nout = \"${out}${out}\"\n[job]\nstore = \"${out}\"\n", &job);
+  ASSERT_FALSE(s.is_ok());
+  EXPECT_NE(s.message().find("variable 'out' refers to itself (out -> out)"), std::string::npos) << s.message();
+  s = parse("[vars]\na = \"${b}\"\nb = \"x${a}\"\n[job]\nstore = \"${a}\"\n", &job);
+  ASSERT_FALSE(s.is_ok());
+  EXPECT_NE(s.message().find("refers to itself (a -> b -> a)"), std::string::npos) << s.message();
+  // Doubling ten times over 2,000 references: bounded, refused quickly.
+  std::string vars = "[vars]\nv0 = \"" + std::string(1000, 'x') + "\"\n";
+  for (int i = 1; i <= 10; ++i) vars += "v" + std::to_string(i) + " = \"${v" + std::to_string(i - 1) + "}${v" + std::to_string(i - 1) + "}\"\n";
+  std::string refs;
+  for (int i = 0; i < 2000; ++i) refs += "${v10}";
+  const auto t0 = std::chrono::steady_clock::now();
+  s = parse(vars + "[job]\nstore = \"" + refs + "\"\n", &job);
+  ASSERT_FALSE(s.is_ok());
+  EXPECT_NE(s.message().find("expands to more than 16 MiB"), std::string::npos) << s.message();
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
+}
+
+TEST_F(JobParseTest, NumbersOutOfRangeAndBadFrameFieldsAreNamed) {
+  expect_error("fov = 50", "fov = nan", {"job.toml:18:7", "must be a finite number"});
+  expect_error("in = -1", "in = -99999999999", {"job.toml:11:6", "between -1e9 and 1e9"});
+  expect_error("frames = [0, 9]", "frames = [0, 99999999999]", {"job.toml:6:10", "<= 1e9"});
+  expect_error("frame-{frame:04}", "frame-{frame:32}", {"job.toml:17:", "option 'output'", "bad frame field '{frame:32}'"});
+  expect_error("frame-{frame:04}", "frame-{frame:2147483647}", {"bad frame field"});
+  expect_error("fov = 50", "video = true\npng = false", {"option 'video'", "set png = true"});
 }
 
 TEST_F(JobParseTest, RegistryListsEveryOperatorWithHelp) {

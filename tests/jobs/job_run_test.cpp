@@ -193,6 +193,50 @@ TEST(JobRun, BadJobsAndSmallBudgetsFailClearly) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("option 'K'"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("singular"), std::string::npos) << r.output;
+  // A non-rotation pose is named by its own option, not by K.
+  text.replace(text.find("K = [0, 0, 0, 0, 0, 0, 0, 0, 1]"), 31,
+               "K = [100, 0, 48, 0, 100, 36, 0, 0, 1]\nworld_to_camera = [2, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0]");
+  test::write_text(job, text);
+  r = test::run_hv("run -q " + job + " --set out=" + d / "o");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("option 'world_to_camera'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("not a rotation"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(d / "o")) << "refused before any output";
+}
+
+TEST(JobRun, FramesAndOutputsThatCannotWorkAreRefusedBeforeAnythingRuns) {
+  test::ScratchDir d("jobframes");
+  const std::string job = d / "f.toml";
+  auto run = [&](const std::string& frames, const std::string& output, const std::string& extra = "") {
+    test::write_text(job, "[job]\nstore = \"" + synth().store + "\"\n" + frames +
+                              "\n\n[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"export.points\"\noutput = \"" +
+                              d / output + "\"\n" + extra);
+    return test::run_hv("run -q " + job);
+  };
+  test::RunResult r = run("frames = [0, 99]", "p-{frame}.ply");  // the store holds 0..11
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("f.toml:3:10: job.frames [0, 99] reaches beyond the store's frames 0..11"), std::string::npos)
+      << r.output;
+  r = run("frames = [0, 3]", "points.ply");  // four outputs, one name
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("option 'output'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("no {frame} field"), std::string::npos) << r.output;
+  r = run("frames = [2, 2]", "points.ply");  // one frame: one name is fine
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(d / "points.ply"));
+  r = run("frames = [0, 1]", "p-{frame:99999}.ply");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("bad frame field '{frame:99999}'"), std::string::npos) << r.output;
+  r = run("frames = [0, 1]", "p-{frame}.drc", "format = \"drc\"\nselection = \"nothing\"\n");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("no selection 'nothing'"), std::string::npos) << r.output;
+  r = run("frames = [0, 0]", "p.ply", "[[step]]\nop = \"render.splat\"\ncamera = \"orbit\"\nwidth = -5\noutput = \"x\"\n");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("option 'width': must be 0 (the capture camera's) or 1 to 16384 pixels, not -5"),
+            std::string::npos) << r.output;
+  r = test::run_hv("run -q " + job + " --set outt=x");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("--set outt: " + job + " has no variable 'outt'"), std::string::npos) << r.output;
 }
 
 TEST(JobRun, AMatrixCameraEqualsTheCaptureCameraItCopies) {

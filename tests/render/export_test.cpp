@@ -119,5 +119,30 @@ TEST(Export, OpenVdbPointsCarryPositionsColoursAndLabels) {
   EXPECT_LT(max_err, 1e-5);
 }
 
+TEST(Export, AnEmptyFrameIsAValidEmptyFileInEveryFormat) {
+  test::ScratchDir d("empty");
+  const std::vector<SliceSample> none;
+  ASSERT_TRUE(write_ply(none, d / "a.ply").is_ok());
+  EXPECT_NE(test::read_text(d / "a.ply").find("element vertex 0\n"), std::string::npos);
+
+  ASSERT_TRUE(write_draco(none, d / "a.drc", 16).is_ok());  // crashed in Draco's quantisation
+  const std::string bytes = test::read_text(d / "a.drc");
+  draco::DecoderBuffer buf;
+  buf.Init(bytes.data(), bytes.size());
+  draco::Decoder dec;
+  auto pc = dec.DecodePointCloudFromBuffer(&buf);
+  ASSERT_TRUE(pc.ok()) << pc.status().error_msg_string();
+  EXPECT_EQ(pc.value()->num_points(), 0u);
+
+  ASSERT_TRUE(write_vdb_points(none, d / "a.vdb").is_ok());
+  openvdb::initialize();
+  openvdb::io::File file(d / "a.vdb");
+  file.open();
+  auto grid = openvdb::gridPtrCast<openvdb::points::PointDataGrid>(file.readGrid("points"));
+  file.close();
+  ASSERT_TRUE(grid);
+  EXPECT_EQ(openvdb::points::pointCount(grid->tree()), 0u);
+}
+
 }  // namespace
 }  // namespace hv
