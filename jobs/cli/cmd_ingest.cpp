@@ -66,7 +66,7 @@ int run_ingest(const IngestArgs& a) {
   }
   if (!s.is_ok()) {
     const int rc = report_error(cmd, s);
-    if (store->pending_txn() && !store->pending_txn()->frames_done.empty()) {
+    if (store->pending_txn()) {
       std::fprintf(stderr,
                    "hv ingest: the store still reads as before this run; %zu frames are "
                    "checkpointed, fix the input and rerun with --resume to continue\n",

@@ -158,8 +158,9 @@ TEST(Ingest, ResumeRefusesAnotherCaptureAndDuplicateFrames) {
   EXPECT_NE(s.message().find("already holds frame 0"), std::string::npos) << s.message();
   IngestOptions resume;
   resume.resume = true;
-  s = ingest_into(d / "s", resume, &r);
-  EXPECT_NE(s.message().find("no unfinished ingest"), std::string::npos) << s.message();
+  s = ingest_into(d / "s", resume, &r);  // nothing to resume: as without --resume
+  EXPECT_TRUE(s.is_invalid_argument());
+  EXPECT_NE(s.message().find("already holds frame 0"), std::string::npos) << s.message();
 }
 
 TEST(Ingest, BudgetBelowOneFrameIsRefused) {
