@@ -102,6 +102,13 @@ struct StoreSummary {
   std::string to_string() const;
 };
 
+// What Store::repair() salvaged and what it could not.
+struct RepairReport {
+  std::vector<std::string> damage;   // damaged bytes or records skipped, with file and offset
+  std::vector<std::string> dropped;  // transactions left out because damage fell inside them
+  std::string manifest_written;      // the new live manifest
+};
+
 class Store {
  public:
   ~Store();
@@ -121,6 +128,12 @@ class Store {
   // that no version names (left by a killed writer). docs/format/store.md.
   static Status open(Env* env, const std::string& path, OpenMode mode, size_t cache_bytes,
                      std::unique_ptr<Store>* out);
+
+  // hv check --repair: replays a damaged manifest, skipping damaged bytes and records
+  // and every transaction that damage fell inside, and writes what is intact as a new
+  // manifest (CURRENT names it). Removes nothing: the damaged manifest and every segment
+  // stay. Corruption if not even the header record survives.
+  static Status repair(Env* env, const std::string& path, RepairReport* report);
 
   const std::string& path() const { return path_; }
   const StoreOptions& options() const { return options_; }
@@ -165,7 +178,7 @@ class Store {
 
  private:
   Store(Env* env, std::string path, OpenMode mode, size_t cache_bytes);
-  Status load();
+  Status load(RepairReport* salvage = nullptr);
   Status rewrite_manifest();
   Status append_record(const std::string& json);
   Status close_segment();
@@ -210,6 +223,7 @@ class Store {
   uint64_t next_segment_ = 1;
   uint64_t next_txn_ = 1;
   uint64_t manifest_id_ = 0;
+  uint64_t replayed_manifest_id_ = 0;  // the manifest load() read
   std::unique_ptr<WritableFile> manifest_;
   std::unique_ptr<WritableFile> segment_;
   uint64_t segment_id_ = 0;

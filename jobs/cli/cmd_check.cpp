@@ -8,7 +8,19 @@
 
 namespace hv::cli {
 
-int run_check(const std::string& path, bool as_json, bool quiet) {
+int run_repair(const std::string& path, bool quiet) {
+  RepairReport rep;
+  Status s = Store::repair(Env::posix(), path, &rep);
+  for (const std::string& d : rep.damage) std::printf("skipped: %s\n", d.c_str());
+  for (const std::string& d : rep.dropped) std::printf("dropped: %s\n", d.c_str());
+  if (!s.is_ok()) return report_error("check", s.with_context("cannot repair"));
+  std::printf("%s: repaired; %s is the live manifest now (the damaged one and every segment were kept)\n",
+              path.c_str(), rep.manifest_written.c_str());
+  (void)quiet;
+  return 0;
+}
+
+int run_check(const std::string& path, bool as_json, bool quiet, bool repair) {
   CheckReport rep;
   Progress bar("check", quiet || as_json);
   Status s = check_store(Env::posix(), path, &rep, [&](uint64_t done, uint64_t total) {
@@ -26,6 +38,17 @@ int run_check(const std::string& path, bool as_json, bool quiet) {
                 rep.ok() ? "ok" : (std::to_string(rep.problems.size()) + " problems").c_str());
   }
   if (rep.ok()) return 0;
+  if (repair) {
+    const int rc = run_repair(path, quiet);
+    if (rc != 0) return rc;
+    s = check_store(Env::posix(), path, &rep);
+    if (!s.is_ok()) return report_error("check", s);
+    for (const std::string& p : rep.problems) std::printf("still damaged: %s\n", p.c_str());
+    if (rep.ok()) {
+      std::printf("%s: ok after repair\n", path.c_str());
+      return 0;
+    }
+  }
   if (!as_json) {
     std::fprintf(stderr, "hv check: error: %s is damaged (%zu problems, listed above)\n", path.c_str(),
                  rep.problems.size());
@@ -38,10 +61,13 @@ void add_check(CLI::App& app, int* rc) {
   auto path = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
   auto quiet = std::make_shared<bool>(false);
+  auto repair = std::make_shared<bool>(false);
   cmd->add_option("STORE", *path, "Store folder")->required();
+  cmd->add_flag("--repair", *repair,
+                "If damaged: write every intact transaction into a new manifest (removes nothing)");
   cmd->add_flag("--json", *json, "Machine-readable report: ok, problems, notes, counts");
   cmd->add_flag("-q,--quiet", *quiet, "No progress output");
-  cmd->callback([=] { *rc = run_check(*path, *json, *quiet); });
+  cmd->callback([=] { *rc = run_check(*path, *json, *quiet, *repair); });
 }
 
 }  // namespace hv::cli

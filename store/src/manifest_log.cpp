@@ -91,4 +91,51 @@ Status scan_manifest(const std::string& path, std::string_view data, ManifestSca
   return Status::ok();
 }
 
+namespace {
+
+// A complete record at `pos` whose checksum holds and whose payload looks like one JSON
+// object; its size, or 0.
+size_t intact_record_at(std::string_view data, size_t pos) {
+  if (data.size() - pos < kHeader + 2) return 0;
+  const uint32_t len = decode_fixed32(data.data() + pos);
+  if (len < 2 || len > data.size() - pos - kHeader) return 0;
+  const std::string_view payload = data.substr(pos + kHeader, len);
+  if (payload.front() != '{' || payload.back() != '}') return 0;  // cheap filter first
+  if (crc_of(payload) != decode_fixed32(data.data() + pos + 4)) return 0;
+  return kHeader + len;
+}
+
+}  // namespace
+
+void salvage_manifest(std::string_view data, ManifestSalvage* out) {
+  *out = ManifestSalvage{};
+  size_t pos = 0;
+  bool after_damage = false;
+  while (pos < data.size()) {
+    const size_t n = intact_record_at(data, pos);
+    if (n) {
+      ManifestSalvage::Record r;
+      r.offset = pos;
+      r.payload = data.substr(pos + kHeader, n - kHeader);
+      r.after_damage = after_damage;
+      out->records.push_back(r);
+      after_damage = false;
+      pos += n;
+      continue;
+    }
+    // Not a record here: a torn tail if scan_manifest's rule says so, else damage.
+    ManifestScan tail;
+    if (scan_manifest("", data.substr(pos), &tail).is_ok() && tail.records.empty()) {
+      out->torn_offset = pos;
+      out->torn_bytes = data.size() - pos;
+      return;
+    }
+    size_t next = pos + 1;
+    while (next < data.size() && !intact_record_at(data, next)) ++next;
+    out->damage.emplace_back(pos, next);
+    after_damage = true;
+    pos = next;
+  }
+}
+
 }  // namespace hv

@@ -33,6 +33,20 @@ struct ManifestScan {
 // Splits `data` (the bytes of the manifest at `path`) into records.
 Status scan_manifest(const std::string& path, std::string_view data, ManifestScan* out);
 
+// For hv check --repair: every intact record of a damaged manifest. After damage the
+// scan resynchronises at the next offset where a complete record with a valid checksum
+// and a JSON-object payload starts; `damage` lists the skipped byte ranges, and each
+// record says whether damage came just before it.
+struct ManifestSalvage {
+  struct Record : ManifestRecord {
+    bool after_damage = false;
+  };
+  std::vector<Record> records;
+  std::vector<std::pair<uint64_t, uint64_t>> damage;  // [begin, end) byte ranges
+  uint64_t torn_offset = 0, torn_bytes = 0;
+};
+void salvage_manifest(std::string_view data, ManifestSalvage* out);
+
 // length (u32) | CRC-32 of payload (u32) | payload.
 std::string frame_manifest_record(std::string_view payload);
 

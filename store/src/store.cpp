@@ -162,13 +162,39 @@ Status Store::open(Env* env, const std::string& path, OpenMode mode, size_t cach
   return Status::ok();
 }
 
-Status Store::load() {
+Status Store::repair(Env* env, const std::string& path, RepairReport* report) {
+  *report = RepairReport{};
+  std::unique_ptr<Store> s(new Store(env, path, OpenMode::kWriter, 1 << 20));
+  HV_RETURN_IF_ERROR(env->lock_file(join_path(path, kLockFile), &s->lock_));
+  HV_RETURN_IF_ERROR(s->load(report));
+  if (s->store_id_.empty()) s->store_id_ = new_store_id();
+  HV_RETURN_IF_ERROR(s->rewrite_manifest());  // no garbage collection: nothing is removed
+  report->manifest_written = s->manifest_file();
+  return Status::ok();
+}
+
+Status Store::load(RepairReport* salvage) {
   const std::string cpath = join_path(path_, kCurrentFile);
   std::string current;
-  HV_RETURN_IF_ERROR(env_->read_file(cpath, &current));
   uint64_t mid = 0;
-  HV_RETURN_IF_ERROR(decode_current(cpath, current, &mid));
+  Status cs = env_->read_file(cpath, &current);
+  if (cs.is_ok()) cs = decode_current(cpath, current, &mid);
+  if (!cs.is_ok() && salvage) {
+    // Without a usable CURRENT, the newest manifest in the folder is the best guess.
+    std::vector<std::string> names;
+    HV_RETURN_IF_ERROR(env_->list_dir(path_, &names));
+    bool found = false;
+    for (const std::string& n : names) {
+      uint64_t id = 0;
+      if (parse_numbered(n, "MANIFEST-", "", &id) && (!found || id > mid)) mid = id, found = true;
+    }
+    if (!found) return Status::corruption(path_ + ": cannot repair: no manifest in the folder");
+    salvage->damage.push_back(cs.message() + "; repaired from " + manifest_name(mid) + ", the newest manifest");
+  } else {
+    HV_RETURN_IF_ERROR(cs);
+  }
   manifest_id_ = mid;
+  replayed_manifest_id_ = mid;
   const std::string mpath = manifest_path(mid);
   std::string data;
   Status rs = env_->read_file(mpath, &data);
@@ -176,8 +202,25 @@ Status Store::load() {
     return Status::corruption(cpath + ": damaged store: it names " + manifest_name(mid) + ", which is missing");
   }
   HV_RETURN_IF_ERROR(rs.with_context("reading manifest"));
-  ManifestScan scan;
-  HV_RETURN_IF_ERROR(scan_manifest(mpath, data, &scan));
+  ManifestSalvage scan;
+  if (salvage) {
+    salvage_manifest(data, &scan);
+    for (const auto& [lo, hi] : scan.damage) {
+      salvage->damage.push_back(mpath + ": bytes " + std::to_string(lo) + ".." + std::to_string(hi) +
+                                " are damaged and were skipped");
+    }
+  } else {
+    ManifestScan strict;
+    HV_RETURN_IF_ERROR(scan_manifest(mpath, data, &strict));
+    for (const ManifestRecord& r : strict.records) {
+      ManifestSalvage::Record sr;
+      sr.offset = r.offset;
+      sr.payload = r.payload;
+      scan.records.push_back(sr);
+    }
+    scan.torn_offset = strict.torn_offset;
+    scan.torn_bytes = strict.torn_bytes;
+  }
   torn_offset_ = scan.torn_offset;
   torn_bytes_ = scan.torn_bytes;
 
@@ -187,14 +230,24 @@ Status Store::load() {
     std::set<TileKey> replaced;
     bool has_selections = false;
     std::map<std::string, SelectionInfo> selections;
+    bool tainted = false;  // salvage: damage fell inside it, so it is not intact
   };
   std::map<uint64_t, OpenTxn> open;
   bool have_header = false;
-  for (const ManifestRecord& r : scan.records) {
+  auto drop = [&](const OpenTxn& t, const std::string& why) {
+    salvage->dropped.push_back("transaction " + std::to_string(t.info.id) + " ('" + t.info.kind + "', " +
+                               std::to_string(t.blocks.size()) + " blocks, " +
+                               std::to_string(t.info.frames_done.size()) + " frames): " + why);
+  };
+  for (const ManifestSalvage::Record& r : scan.records) {
+    if (r.after_damage) {
+      for (auto& [id, t] : open) t.tainted = true;
+    }
     auto damaged = [&](const std::string& what) {
       return Status::corruption(mpath + ": damaged at offset " + std::to_string(r.offset) + ": " + what);
     };
     json rec = json::parse(r.payload.begin(), r.payload.end(), nullptr, false);
+    Status st = [&]() -> Status {
     if (rec.is_discarded() || !rec.is_object()) return damaged("the record is not a JSON object");
     try {
       const std::string type = rec.at("type").get<std::string>();
@@ -252,6 +305,11 @@ Status Store::load() {
       } else if (type == "txn_commit") {
         auto it = open.find(rec.at("txn").get<uint64_t>());
         if (it == open.end()) return damaged("commit of a transaction that never began");
+        if (it->second.tainted) {
+          drop(it->second, "committed, but damage fell inside it");
+          open.erase(it);
+          return Status::ok();
+        }
         for (const TileKey& k : it->second.replaced) tiles_.erase(k);
         if (it->second.has_selections) selections_ = it->second.selections;
         for (const BlockRef& b : it->second.blocks) {
@@ -271,8 +329,35 @@ Status Store::load() {
     } catch (const json::exception& e) {
       return damaged(std::string("malformed record: ") + e.what());
     }
+    return Status::ok();
+    }();
+    if (!st.is_ok()) {
+      if (!salvage) return st;
+      salvage->damage.push_back(st.message() + "; the record was skipped");
+      if (rec.is_object() && rec.contains("txn") && rec["txn"].is_number_unsigned()) {
+        auto it = open.find(rec["txn"].get<uint64_t>());
+        if (it != open.end()) it->second.tainted = true;
+      }
+    }
   }
   if (!have_header) return Status::corruption(mpath + ": damaged: no header record");
+  if (salvage) {
+    if (!scan.damage.empty() && scan.damage.back().second == data.size()) {
+      for (auto& [id, t] : open) t.tainted = true;  // damage after the last intact record
+    }
+    for (auto it = open.begin(); it != open.end();) {
+      if (it->second.tainted) {
+        drop(it->second, "unfinished, and damage fell inside it");
+        it = open.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    while (open.size() > 1) {  // keep the newest unfinished transaction
+      drop(open.begin()->second, "unfinished, and a later one began");
+      open.erase(open.begin());
+    }
+  }
   if (open.size() > 1) return Status::corruption(mpath + ": damaged: more than one unfinished transaction");
   for (auto& [key, meta] : tiles_) std::sort(meta.blocks.begin(), meta.blocks.end(), block_order);
   index_tiles();
@@ -417,7 +502,10 @@ Status Store::remove_unreferenced_files() {
   for (const std::string& n : names) {
     uint64_t id = 0;
     const std::string file = join_path(path_, n);
-    if (parse_numbered(n, "MANIFEST-", "", &id) && id != manifest_id_ && written_by_this_store(file, true)) {
+    // The manifest this open replayed cleanly and then superseded is ours whatever its
+    // header says (a format 1 store's has no store id).
+    if (parse_numbered(n, "MANIFEST-", "", &id) && id != manifest_id_ &&
+        (id == replayed_manifest_id_ || written_by_this_store(file, true))) {
       env_->remove_file(file);
     } else if (n == kCurrentTmpFile) {
       env_->remove_file(file);

@@ -89,6 +89,25 @@ TEST_F(DamagedStoreTest, AFlippedRecordLengthIsDamageAndTheResumingWriterDeletes
   EXPECT_NE(r.output.find("offset " + std::to_string(at)), std::string::npos) << r.output;
 }
 
+TEST_F(DamagedStoreTest, RepairThenResumeGivesBackTheStore) {
+  const std::string good = test::store_digest(store_);
+  const std::string man = manifest();
+  std::string data = test::read_text(man);
+  ManifestScan scan;
+  ASSERT_TRUE(scan_manifest(man, data, &scan).is_ok());
+  data[scan.records[3].offset + 3] ^= 0x40;  // inside the ingest's transaction
+  test::write_text(man, data);
+  test::RunResult r = test::run_hv("check --repair " + store_);
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("dropped: transaction"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("ok after repair"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(man)) << "the damaged manifest is kept";
+  // The ingest's transaction was dropped whole; ingesting again gives the same store.
+  r = test::run_hv("ingest -q --resume --checkpoint-frames 2 " + *base_ / "cap/capture.toml" + " " + store_);
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(test::store_digest(store_), good);
+}
+
 TEST_F(DamagedStoreTest, ATruncatedOrFlippedSegmentIsDamageNotAnIoError) {
   const std::string seg = segment(1);
   const std::string data = test::read_text(seg);

@@ -351,5 +351,60 @@ TEST_F(ManifestDamageTest, DamagedSegmentsAreFoundByReadsAndByCheck) {
   EXPECT_GT(samples, 0u);
 }
 
+TEST_F(ManifestDamageTest, RepairKeepsEveryIntactTransactionAndRemovesNothing) {
+  auto flip = [&](size_t record, size_t into) {
+    restore(files_);
+    std::string bad = good_;
+    bad[scan_.records[record].offset + into] ^= 0x04;
+    put(manifest_, bad);
+  };
+  auto repaired_state = [&](RepairReport* rep) {
+    const auto segs = segments(snapshot());
+    Status st = Store::repair(env_.get(), path_, rep);
+    EXPECT_TRUE(st.is_ok()) << st.to_string();
+    EXPECT_EQ(segments(snapshot()), segs) << "repair removed a segment";
+    std::unique_ptr<Store> s;
+    st = Store::open(env_.get(), path_, OpenMode::kReadOnly, 8 << 20, &s);
+    EXPECT_TRUE(st.is_ok()) << st.to_string();
+    return st.is_ok() ? state_of(*s) : st.to_string();
+  };
+  RepairReport rep;
+  // Damage in the pending transaction's checkpoint (the last record): that transaction
+  // goes, everything committed before it stays.
+  flip(scan_.records.size() - 1, 20);
+  EXPECT_EQ(repaired_state(&rep), states_[scan_.records.size() - 2]) << "as before txn 4 began";
+  ASSERT_EQ(rep.dropped.size(), 1u);
+  EXPECT_NE(rep.dropped[0].find("transaction 4"), std::string::npos) << rep.dropped[0];
+  EXPECT_FALSE(rep.damage.empty());
+
+  // Damage in the first ingest's second checkpoint: that transaction goes; the later
+  // edit (tile 0 rewritten, the selection) and the pending ingest are intact and stay.
+  flip(3, 30);
+  repaired_state(&rep);
+  ASSERT_EQ(rep.dropped.size(), 1u);
+  EXPECT_NE(rep.dropped[0].find("transaction 1 ('ingest'"), std::string::npos) << rep.dropped[0];
+  std::unique_ptr<Store> s;
+  ASSERT_TRUE(Store::open(env_.get(), path_, OpenMode::kReadOnly, 8 << 20, &s).is_ok());
+  EXPECT_EQ(s->summary().hypersurfels, 150u) << "only the edit's tile";
+  EXPECT_EQ(s->summary().selections.count("figure"), 1u);
+  ASSERT_TRUE(s->summary().has_pending);
+  EXPECT_EQ(s->summary().pending.frames_done, (std::set<int32_t>{5}));
+  s.reset();
+  CheckReport check;
+  ASSERT_TRUE(check_store(env_.get(), path_, &check).is_ok());
+  EXPECT_TRUE(check.ok()) << check.to_json();
+
+  // Without CURRENT, the newest manifest is repaired: here, all of it.
+  restore(files_);
+  env_->remove_file(path_ + "/CURRENT");
+  EXPECT_EQ(repaired_state(&rep), states_.back());
+
+  // No header: nothing can be salvaged, and nothing is touched.
+  flip(0, 10);
+  const Files before = snapshot();
+  EXPECT_TRUE(Store::repair(env_.get(), path_, &rep).is_corruption());
+  EXPECT_EQ(snapshot(), before);
+}
+
 }  // namespace
 }  // namespace hv

@@ -220,6 +220,7 @@ TEST(StoreFormat1, IsReadAndAWriterCarriesItForward) {
   EXPECT_EQ(s->summary().hypersurfels, want.size() + 200);
   EXPECT_EQ(s->summary().frames.size(), 3u);
   EXPECT_TRUE(std::filesystem::exists(path + "/000001.hvseg")) << "format 1 segments stay";
+  EXPECT_FALSE(std::filesystem::exists(path + "/MANIFEST-000001")) << "the superseded manifest goes";
 }
 
 }  // namespace
