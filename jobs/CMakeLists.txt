@@ -5,6 +5,7 @@ add_library(hv_jobs
   src/registry.cpp
   src/job_parser.cpp
   src/substitute.cpp
+  src/spawn.cpp
   src/selection_steps.cpp
   src/runner.cpp)
 target_include_directories(hv_jobs PUBLIC ${PROJECT_SOURCE_DIR})

@@ -1,5 +1,6 @@
 // The job runner (jobs/runner.h).
 #include "jobs/runner.h"
+#include "jobs/src/spawn.h"
 
 #include <oneapi/tbb/parallel_pipeline.h>
 #include <oneapi/tbb/task_arena.h>
@@ -65,7 +66,12 @@ void video_names(const std::string& pattern, std::string* printf_pattern, std::s
   }
   const std::string spec = pattern.substr(p + 6, e - p - 6);
   const int width = spec.size() > 1 ? std::atoi(spec.c_str() + 1) : 0;
-  *printf_pattern = pattern.substr(0, p) + (width ? "%0" + std::to_string(width) + "d" : "%d") + pattern.substr(e + 1);
+  auto literal = [](std::string t) {  // ffmpeg's image2 patterns take "%%" for a '%'
+    for (size_t i = t.find('%'); i != std::string::npos; i = t.find('%', i + 2)) t.insert(i, 1, '%');
+    return t;
+  };
+  *printf_pattern = literal(pattern.substr(0, p)) + (width ? "%0" + std::to_string(width) + "d" : "%d") +
+                    literal(pattern.substr(e + 1));
   std::string s = pattern.substr(0, p);
   while (!s.empty() && (s.back() == '-' || s.back() == '_' || s.back() == '.')) s.pop_back();
   *stem = s + pattern.substr(e + 1);
@@ -538,7 +544,7 @@ class Runner {
     for (const JobStep& s : job_.steps) {
       if (s.op != "render.splat" || !s.flag("video") || !s.flag("png") || opt_.shards > 1) continue;
       if (job_.steps[slice_of(s.index)].text("kind") != "time") continue;
-      if (std::system("ffmpeg -version >/dev/null 2>&1") != 0) {
+      if (run_program({"ffmpeg", "-version"}, true) != 0) {
         std::fprintf(stderr, "hv run: %s: ffmpeg is not installed, no MP4 written (apt-get install ffmpeg)\n",
                      s.where("video").c_str());
         continue;
@@ -546,11 +552,12 @@ class Runner {
       std::string pattern, stem;
       video_names(s.text("output"), &pattern, &stem);
       const std::string mp4 = stem + ".mp4";
-      const std::string cmd = "ffmpeg -y -loglevel error -framerate " + std::to_string(fps_) + " -start_number " +
-                              std::to_string(first_) + " -i '" + pattern + ".png' -frames:v " +
-                              std::to_string(last_ - first_ + 1) +
-                              " -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' -c:v libx264 -pix_fmt yuv420p '" + mp4 + ".tmp.mp4'";
-      if (std::system(cmd.c_str()) != 0 || std::rename((mp4 + ".tmp.mp4").c_str(), mp4.c_str()) != 0) {
+      // No shell: every argument is passed as it is (a ' or $ in a path is just a character).
+      const std::vector<std::string> argv = {
+          "ffmpeg", "-y", "-loglevel", "error", "-framerate", std::to_string(fps_), "-start_number",
+          std::to_string(first_), "-i", pattern + ".png", "-frames:v", std::to_string(last_ - first_ + 1), "-vf",
+          "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-c:v", "libx264", "-pix_fmt", "yuv420p", "-f", "mp4", mp4 + ".tmp"};
+      if (run_program(argv, false) != 0 || std::rename((mp4 + ".tmp").c_str(), mp4.c_str()) != 0) {
         return Status::io_error(s.where("video") + ": ffmpeg failed to encode " + mp4);
       }
       step_report(s.index).outputs.push_back(mp4);

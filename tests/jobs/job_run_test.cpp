@@ -204,6 +204,21 @@ TEST(JobRun, BadJobsAndSmallBudgetsFailClearly) {
   EXPECT_FALSE(fs::exists(d / "o")) << "refused before any output";
 }
 
+TEST(JobRun, VideoPathsWithQuotesDollarsAndPercentsNeedNoShell) {
+  if (std::system("ffmpeg -version >/dev/null 2>&1") != 0) GTEST_SKIP() << "ffmpeg is not installed";
+  test::ScratchDir d("jobvideo");
+  const std::string out = d / "it's $HOME 100%";
+  const std::string job = d / "v.toml";
+  test::write_text(job, "[job]\nstore = \"" + synth().store + "\"\nframes = [0, 2]\n\n[[step]]\nop = \"ops.slice\"\n\n"
+                        "[[step]]\nop = \"render.splat\"\ncamera = \"orbit\"\nwidth = 64\nheight = 48\nexr = false\n"
+                        "video = true\noutput = \"" + out + "/f-{frame:03}\"\n");
+  const test::RunResult r = test::run_hv("run -q " + job);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(out + "/f-002.png"));
+  ASSERT_TRUE(fs::exists(out + "/f.mp4")) << r.output;
+  EXPECT_GT(fs::file_size(out + "/f.mp4"), 1000u);
+}
+
 TEST(JobRun, FramesAndOutputsThatCannotWorkAreRefusedBeforeAnythingRuns) {
   test::ScratchDir d("jobframes");
   const std::string job = d / "f.toml";
