@@ -61,7 +61,7 @@ gtest_discover_tests(hv_render_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600
 add_executable(hv_fuzz fuzz/fuzz_parsers.cpp)
 target_include_directories(hv_fuzz PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(hv_fuzz PRIVATE HV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(hv_fuzz PRIVATE hv_jobs hv_ingest hv_store hv_warnings CLI11::CLI11)
+target_link_libraries(hv_fuzz PRIVATE hv_test_support hv_jobs hv_ingest hv_store hv_warnings CLI11::CLI11)
 add_test(NAME Fuzz.ParsersSurviveMutations
   COMMAND hv_fuzz --inputs 1500 --seed 1 --timeout 5 --findings ${CMAKE_BINARY_DIR}/fuzz-findings)
 set_tests_properties(Fuzz.ParsersSurviveMutations PROPERTIES TIMEOUT 300)

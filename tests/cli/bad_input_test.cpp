@@ -10,6 +10,7 @@
 
 #include "ingest/ingest.h"
 #include "ingest/synth/synth.h"
+#include "tests/support/synth_store.h"
 #include "tests/support/test_support.h"
 
 namespace hv {
@@ -23,11 +24,7 @@ class BadInputTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     base_ = new test::ScratchDir("badinput");
-    SynthOptions o;
-    o.cameras = 2;
-    o.width = 64;
-    o.height = 48;
-    o.frames = 6;
+    const SynthOptions o = test::synth_options(2, 64, 48, 6);
     Capture cap;
     ASSERT_TRUE(synthesise(o, *base_ / "cap", &cap).is_ok());
     const std::string toml = test::read_text(cap.path);

@@ -7,6 +7,7 @@
 
 #include "ingest/synth/synth.h"
 #include "store/src/manifest_log.h"
+#include "tests/support/synth_store.h"
 #include "tests/support/test_support.h"
 
 namespace hv {
@@ -24,11 +25,7 @@ class DamagedStoreTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     base_ = new test::ScratchDir("damaged");
-    SynthOptions o;
-    o.cameras = 2;
-    o.width = 64;
-    o.height = 48;
-    o.frames = 8;
+    const SynthOptions o = test::synth_options(2, 64, 48, 8);
     Capture cap;
     ASSERT_TRUE(synthesise(o, *base_ / "cap", &cap).is_ok());
     const test::RunResult r =

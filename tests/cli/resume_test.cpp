@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "ingest/synth/synth.h"
+#include "tests/support/synth_store.h"
 #include "tests/support/test_support.h"
 
 namespace hv {
@@ -24,11 +25,7 @@ long checkpointed(const std::string& store) {
 
 TEST(Resume, KillNineThenResumeIsBitIdenticalToAnUninterruptedIngest) {
   test::ScratchDir d("resume");
-  SynthOptions o;
-  o.cameras = 2;
-  o.width = 320;
-  o.height = 240;
-  o.frames = 40;
+  const SynthOptions o = test::synth_options(2, 320, 240, 40);
   Capture cap;
   ASSERT_TRUE(synthesise(o, d / "cap", &cap).is_ok());
 

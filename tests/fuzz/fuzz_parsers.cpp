@@ -28,24 +28,13 @@
 #include "store/src/manifest_log.h"
 #include "store/store.h"
 #include "store/tile_codec.h"
+#include "tests/support/test_support.h"
 
 namespace hv {
 namespace {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
-
-std::string read_all(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-void write_all(const std::string& path, const std::string& data) {
-  std::ofstream f(path, std::ios::binary | std::ios::trunc);
-  f << data;
-}
 
 // Tokens that mean something to TOML or to hv: where mutations find the edge cases.
 const std::vector<std::string> kDictionary = {
@@ -229,7 +218,7 @@ void record(Tally* t, Outcome o, double ms, const std::string& input, const std:
     fs::create_directories(findings);
     const std::string f = findings + "/" + t->target + (o == Outcome::kCrash ? "-crash-" : "-hang-") +
                           std::to_string(t->inputs) + ext;
-    write_all(f, input);
+    test::write_text(f, input);
     std::fprintf(stderr, "hv_fuzz: %s: %s, input saved to %s\n", t->target.c_str(),
                  o == Outcome::kCrash ? "crash" : "hang", f.c_str());
   }
@@ -268,7 +257,7 @@ int main(int argc, char** argv) {
   Mutator mut(seed);
   auto load_seeds = [&](const std::string& dir) {
     std::vector<std::string> seeds;
-    for (const auto& e : fs::directory_iterator(corpus + "/" + dir)) seeds.push_back(read_all(e.path()));
+    for (const auto& e : fs::directory_iterator(corpus + "/" + dir)) seeds.push_back(test::read_text(e.path()));
     std::sort(seeds.begin(), seeds.end());
     return seeds;
   };
@@ -283,7 +272,7 @@ int main(int argc, char** argv) {
     for (long i = 0; i < inputs; ++i) batch.push_back(mut.text(seeds[i % seeds.size()], seeds));
     const auto results = run_isolated(
         [&](size_t i) {
-          write_all(file, batch[i]);
+          test::write_text(file, batch[i]);
           if (kind == "job") {
             Job job;
             return parse_job(file, {}, &job).is_ok();

@@ -60,15 +60,20 @@ TEST(Export, PlyIsBinaryWithTheDeclaredVerticesAndProperties) {
   EXPECT_FALSE(f.read(rec.data(), 1)) << "no trailing bytes";
 }
 
+// A .drc file decoded by Draco's own decoder.
+draco::StatusOr<std::unique_ptr<draco::PointCloud>> decode_drc(const std::string& path) {
+  const std::string bytes = test::read_text(path);
+  draco::DecoderBuffer buf;
+  buf.Init(bytes.data(), bytes.size());
+  draco::Decoder dec;
+  return dec.DecodePointCloudFromBuffer(&buf);
+}
+
 TEST(Export, DracoDecodesToTheSamePoints) {
   test::ScratchDir d("drc");
   const auto s = samples(500);
   ASSERT_TRUE(write_draco(s, d / "a.drc", 16).is_ok());
-  const std::string bytes = test::read_text(d / "a.drc");
-  draco::DecoderBuffer buf;
-  buf.Init(bytes.data(), bytes.size());
-  draco::Decoder dec;
-  auto pc = dec.DecodePointCloudFromBuffer(&buf);
+  auto pc = decode_drc(d / "a.drc");
   ASSERT_TRUE(pc.ok()) << pc.status().error_msg_string();
   ASSERT_EQ(pc.value()->num_points(), 500u);
   const draco::PointAttribute* pos = pc.value()->GetNamedAttribute(draco::GeometryAttribute::POSITION);
@@ -126,11 +131,7 @@ TEST(Export, AnEmptyFrameIsAValidEmptyFileInEveryFormat) {
   EXPECT_NE(test::read_text(d / "a.ply").find("element vertex 0\n"), std::string::npos);
 
   ASSERT_TRUE(write_draco(none, d / "a.drc", 16).is_ok());  // crashed in Draco's quantisation
-  const std::string bytes = test::read_text(d / "a.drc");
-  draco::DecoderBuffer buf;
-  buf.Init(bytes.data(), bytes.size());
-  draco::Decoder dec;
-  auto pc = dec.DecodePointCloudFromBuffer(&buf);
+  auto pc = decode_drc(d / "a.drc");
   ASSERT_TRUE(pc.ok()) << pc.status().error_msg_string();
   EXPECT_EQ(pc.value()->num_points(), 0u);
 

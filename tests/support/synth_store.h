@@ -28,6 +28,16 @@ struct SynthStore {
   }
 };
 
+// A synthetic capture of `cameras` cameras at width x height for `frames` frames.
+inline SynthOptions synth_options(int cameras, int width, int height, int frames) {
+  SynthOptions o;
+  o.cameras = cameras;
+  o.width = width;
+  o.height = height;
+  o.frames = frames;
+  return o;
+}
+
 inline SynthOptions small_synth(int frames = 6) {
   SynthOptions o;
   o.cameras = 3;
