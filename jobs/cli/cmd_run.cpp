@@ -41,8 +41,13 @@ int run_job_command(const RunArgs& a) {
   opt.threads = a.threads;
   opt.resume = a.resume;
   opt.journal = a.journal;
-  if (!a.shard.empty() && std::sscanf(a.shard.c_str(), "%d/%d", &opt.shard, &opt.shards) != 2) {
-    return report_error(cmd, Status::invalid_argument("--shard '" + a.shard + "' must be i/N, e.g. 0/4"));
+  if (!a.shard.empty()) {
+    int used = 0;
+    if (std::sscanf(a.shard.c_str(), "%d/%d%n", &opt.shard, &opt.shards, &used) != 2 ||
+        used != static_cast<int>(a.shard.size()) || opt.shards < 1 || opt.shard < 0 || opt.shard >= opt.shards) {
+      return report_error(cmd, Status::invalid_argument("--shard '" + a.shard +
+                                                        "' must be i/N with 0 <= i < N, e.g. 0/4"));
+    }
   }
   Job job;
   s = parse_job(a.job, vars, &job);

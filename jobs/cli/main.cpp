@@ -40,9 +40,23 @@ int main(int argc, char** argv) {
   hv::cli::add_run(app, &rc);
   try {
     app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
+    // Usage errors read like every other error: "hv COMMAND: error: ...", exit 2.
+    std::string command = "hv";
+    for (const CLI::App* sub = &app; sub;) {
+      const auto subs = sub->get_subcommands();
+      sub = subs.empty() ? nullptr : subs.front();
+      if (sub) command += " " + sub->get_name();
+    }
+    std::fprintf(stderr, "%s: error: %s (%s --help lists the options)\n", command.c_str(), e.what(),
+                 command.c_str());
+    return 2;
   }
   return rc;
 }
