@@ -1,5 +1,6 @@
 // hv capture import-msr: MSR 3D video calibration + images -> capture manifest.
 #include <cstdio>
+#include <filesystem>
 
 #include "ingest/ingest.h"
 #include "jobs/cli/commands.h"
@@ -36,7 +37,22 @@ void add_capture(CLI::App& app, int* rc) {
     }
     Capture c;
     Status s = import_msr(*opt, &c);
-    if (s.is_ok()) s = save_capture(c, *out);
+    if (s.is_ok()) {
+      // Image paths relative to the manifest's own folder, so the capture can be moved
+      // (to farm storage, say) as one folder.
+      namespace fs = std::filesystem;
+      std::error_code ec;
+      const fs::path parent = fs::path(*out).parent_path();
+      const fs::path base = fs::weakly_canonical(fs::absolute(parent.empty() ? fs::path(".") : parent, ec), ec);
+      for (CaptureCamera& cc : c.cameras) {
+        for (std::string* p : {&cc.colour, &cc.depth}) {
+          const fs::path rel = fs::path(*p).lexically_relative(base);
+          if (!ec && !rel.empty()) *p = rel.string();
+        }
+      }
+      if (!ec) c.dir = base.string();
+      s = save_capture(c, *out);
+    }
     if (!s.is_ok()) {
       *rc = report_error("capture import-msr", s);
       return;
