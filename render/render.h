@@ -2,5 +2,6 @@
 // render/: turning slices into pictures and point files. The stage's public header.
 #include "render/camera_path.h"
 #include "render/image.h"
+#include "render/output_file.h"
 #include "render/point_export.h"
 #include "render/splat.h"

@@ -557,7 +557,7 @@ class Runner {
           "ffmpeg", "-y", "-loglevel", "error", "-framerate", std::to_string(fps_), "-start_number",
           std::to_string(first_), "-i", pattern + ".png", "-frames:v", std::to_string(last_ - first_ + 1), "-vf",
           "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-c:v", "libx264", "-pix_fmt", "yuv420p", "-f", "mp4", mp4 + ".tmp"};
-      if (run_program(argv, false) != 0 || std::rename((mp4 + ".tmp").c_str(), mp4.c_str()) != 0) {
+      if (run_program(argv, false) != 0 || !publish_output(mp4 + ".tmp", mp4).is_ok()) {
         return Status::io_error(s.where("video") + ": ffmpeg failed to encode " + mp4);
       }
       step_report(s.index).outputs.push_back(mp4);

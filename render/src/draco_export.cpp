@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <fstream>
 
+#include "render/output_file.h"
 #include "render/point_export.h"
 
 namespace hv {
@@ -52,8 +53,7 @@ Status write_encoded(const draco::PointCloud& pc, const std::string& path, int p
     f.write(buf.data(), static_cast<std::streamsize>(buf.size()));
     if (!f) return Status::io_error(path + ": cannot write");
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) return Status::io_error(path + ": rename failed");
-  return Status::ok();
+  return publish_output(tmp, path);
 }
 
 }  // namespace

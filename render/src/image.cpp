@@ -1,5 +1,6 @@
 // Frame writers: OpenEXR directly (named channels, zip), PNG through OpenImageIO.
 #include "render/image.h"
+#include "render/output_file.h"
 
 #include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfFrameBuffer.h>
@@ -39,13 +40,7 @@ uint8_t Image::srgb8(size_t i, int c) const {
 
 namespace {
 
-Status commit(const std::string& tmp, const std::string& path) {
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    return Status::io_error(path + ": cannot rename the finished frame into place");
-  }
-  return Status::ok();
-}
+Status commit(const std::string& tmp, const std::string& path) { return publish_output(tmp, path); }
 
 }  // namespace
 

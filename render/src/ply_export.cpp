@@ -2,6 +2,7 @@
 #include <cstring>
 #include <fstream>
 
+#include "render/output_file.h"
 #include "render/point_export.h"
 
 namespace hv {
@@ -29,8 +30,7 @@ Status write_ply(const std::vector<SliceSample>& samples, const std::string& pat
     }
     if (!f) return Status::io_error(path + ": write failed");
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) return Status::io_error(path + ": rename failed");
-  return Status::ok();
+  return publish_output(tmp, path);
 }
 
 }  // namespace hv

@@ -5,6 +5,7 @@
 
 #include <cstdio>
 
+#include "render/output_file.h"
 #include "render/point_export.h"
 
 namespace hv {
@@ -48,7 +49,7 @@ Status write_vdb_points(const std::vector<SliceSample>& samples, const std::stri
     io::File file(tmp);
     file.write({grid});
     file.close();
-    if (std::rename(tmp.c_str(), path.c_str()) != 0) return Status::io_error(path + ": rename failed");
+    HV_RETURN_IF_ERROR(publish_output(tmp, path));
   } catch (const std::exception& e) {
     return Status::io_error(path + ": OpenVDB write failed: " + e.what());
   }

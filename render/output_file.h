@@ -1,0 +1,15 @@
+#pragma once
+// Putting a finished output file in place so that a power cut leaves either no file or
+// the whole file, never a torn one: the temporary is fsynced, renamed over the final
+// name, and the folder fsynced. A journal line written after this names a file that is
+// really there (docs/format/job.md, "Resume").
+#include <string>
+
+#include "store/status.h"
+
+namespace hv {
+
+// tmp -> path durably; on failure tmp is removed and path is untouched.
+Status publish_output(const std::string& tmp, const std::string& path);
+
+}  // namespace hv
