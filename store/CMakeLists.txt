@@ -10,6 +10,7 @@ add_library(hv_store
   src/store_files.cpp
   src/manifest_log.cpp
   src/check.cpp
+  src/toml_text.cpp
   src/values.cpp
   src/camera.cpp)
 target_include_directories(hv_store PUBLIC ${PROJECT_SOURCE_DIR})

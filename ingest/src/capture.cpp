@@ -15,6 +15,7 @@
 #include <toml++/toml.h>
 
 #include "store/did_you_mean.h"
+#include "store/toml_text.h"
 
 namespace hv {
 namespace {
@@ -339,12 +340,15 @@ std::string Capture::to_string() const {
 }
 
 Status load_capture(const std::string& path, Capture* out) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Status::not_found(path + ": cannot open capture manifest");
+  std::stringstream text;
+  text << in.rdbuf();
+  HV_RETURN_IF_ERROR(check_toml_text(path, text.str()));
   toml::table root;
   try {
-    root = toml::parse_file(path);
+    root = toml::parse(text.str(), path);
   } catch (const toml::parse_error& e) {
-    std::ifstream probe(path);
-    if (!probe) return Status::not_found(path + ": cannot open capture manifest");
     return Status::invalid_argument(loc(path, e.source()) + ": " + std::string(e.description()));
   }
   Capture c;

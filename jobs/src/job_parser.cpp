@@ -12,6 +12,7 @@
 #include "jobs/src/substitute.h"
 #include "ops/select.h"
 #include "store/did_you_mean.h"
+#include "store/toml_text.h"
 
 namespace hv {
 namespace {
@@ -33,6 +34,7 @@ Status error(const FileLoc& at, const std::string& msg) {
 }
 
 Status parse_toml(const std::string& file, const std::string& text, toml::table* out) {
+  HV_RETURN_IF_ERROR(check_toml_text(file, text));
   try {
     *out = toml::parse(text, file);
   } catch (const toml::parse_error& e) {

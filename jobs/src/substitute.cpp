@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "store/did_you_mean.h"
+#include "store/toml_text.h"
 
 namespace hv {
 namespace {
@@ -94,13 +95,12 @@ Status expand_vars(const std::string& where, std::map<std::string, std::string>*
 Status substitute_vars(const std::string& file, const std::string& text,
                        const std::map<std::string, std::string>& vars, std::string* out,
                        std::set<std::string>* used) {
-  enum class In { kValue, kComment, kBasic, kLiteral, kMlBasic, kMlLiteral };
+  using In = TomlContext;
   In in = In::kValue;
   out->clear();
   int line = 1, col = 1;
   auto at = [&] { return file + ":" + std::to_string(line) + ":" + std::to_string(col); };
   for (size_t i = 0; i < text.size();) {
-    const char c = text[i];
     if (in != In::kComment && text.compare(i, 2, "${") == 0) {
       const size_t close = text.find_first_of("}\n", i + 2);
       const std::string name =
@@ -128,46 +128,7 @@ Status substitute_vars(const std::string& file, const std::string& text,
       i = close + 1;
       continue;
     }
-    // Lexer state changes (TOML 1.0: comments, the four kinds of string).
-    size_t step = 1;
-    switch (in) {
-      case In::kValue:
-        if (c == '#') {
-          in = In::kComment;
-        } else if (text.compare(i, 3, "\"\"\"") == 0) {
-          in = In::kMlBasic, step = 3;
-        } else if (text.compare(i, 3, "'''") == 0) {
-          in = In::kMlLiteral, step = 3;
-        } else if (c == '"') {
-          in = In::kBasic;
-        } else if (c == '\'') {
-          in = In::kLiteral;
-        }
-        break;
-      case In::kComment:
-        if (c == '\n') in = In::kValue;
-        break;
-      case In::kBasic:
-        if (c == '\\' && i + 1 < text.size() && text[i + 1] != '\n') {
-          step = 2;
-        } else if (c == '"' || c == '\n') {
-          in = In::kValue;
-        }
-        break;
-      case In::kLiteral:
-        if (c == '\'' || c == '\n') in = In::kValue;
-        break;
-      case In::kMlBasic:
-        if (c == '\\') {
-          step = 2;
-        } else if (text.compare(i, 3, "\"\"\"") == 0) {
-          in = In::kValue, step = 3;
-        }
-        break;
-      case In::kMlLiteral:
-        if (text.compare(i, 3, "'''") == 0) in = In::kValue, step = 3;
-        break;
-    }
+    const size_t step = toml_step(text, i, &in);
     for (size_t k = 0; k < step && i < text.size(); ++k, ++i) {
       if (text[i] == '\n') {
         ++line;

@@ -154,12 +154,10 @@ std::vector<Result> run_isolated(Fn fn, size_t n, int timeout_s) {
     close(fds[0]);
     int status = 0;
     waitpid(pid, &status, 0);
-    if (out.size() < n && WIFSIGNALED(status)) {
+    if (out.size() < n) {  // died on input out.size(): a signal, or a sanitizer's exit
       const double ms = std::chrono::duration<double, std::milli>(Clock::now() - since).count();
-      out.push_back(Result{WTERMSIG(status) == SIGALRM ? Outcome::kHang : Outcome::kCrash, ms});
-    } else if (out.size() < n) {
-      std::fprintf(stderr, "hv_fuzz: a child exited early (status %d)\n", status);
-      std::exit(2);
+      const bool hang = WIFSIGNALED(status) && WTERMSIG(status) == SIGALRM;
+      out.push_back(Result{hang ? Outcome::kHang : Outcome::kCrash, ms});
     }
   }
   return out;

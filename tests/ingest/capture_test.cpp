@@ -137,6 +137,8 @@ TEST_F(CaptureTest, HugeNumbersAndUnboundedFrameFieldsAreErrorsNotUndefinedBehav
   expect_error("a/c-{frame:03}.png", "a/c-{frame:32}.png", {"capture.toml:", "'camera[0].colour'", "bad frame field '{frame:32}'"});
   expect_error("a/d-{frame}.png", "a/d-{frame:2147483647}.png", {"'camera[0].depth'", "bad frame field"});
   expect_error("a/d-{frame}.png", "a/d-{frame:x}.png", {"'camera[0].depth'", "bad frame field '{frame:x}'"});
+  expect_error("name = \"t\"", "name = \"t\" \xc2\xa0", {"capture.toml:2:", "non-ASCII character outside a string"});
+  expect_error("name = \"t\"", "name = \"t\xed\xa0\x80\"", {"capture.toml:2:", "not valid UTF-8"});
   EXPECT_EQ(expand_frame_pattern("{frame:10}", 7), "0000000007");
   EXPECT_EQ(expand_frame_pattern("{frame:010}", 7), "0000000007");
 }

@@ -153,6 +153,17 @@ TEST_F(JobParseTest, NumbersOutOfRangeAndBadFrameFieldsAreNamed) {
   expect_error("fov = 50", "video = true\npng = false", {"option 'video'", "set png = true"});
 }
 
+TEST_F(JobParseTest, NonAsciiOutsideStringsAndBadUtf8AreErrorsBeforeToml) {
+  // Debian's toml++ reaches __builtin_unreachable on some of these (hv_fuzz under UBSan).
+  expect_error("fov = 50", "fov = 50 \xc3\xa9", {"job.toml:18:10", "non-ASCII character outside a string"});
+  expect_error("fov = 50", "caf\xc3\xa9 = 50", {"job.toml:18:4", "non-ASCII"});
+  expect_error("frame-{frame:04}", "frame-{frame:04}\xfb", {"job.toml:17:", "not valid UTF-8"});
+  Job job;
+  std::string t = kJob;
+  t.replace(t.find("fov = 50"), 8, "fov = 50  # \xc3\xa9t\xc3\xa9");  // fine in a comment
+  EXPECT_TRUE(parse(t, &job).is_ok());
+}
+
 TEST_F(JobParseTest, RegistryListsEveryOperatorWithHelp) {
   for (const char* name : {"ops.slice", "render.splat", "export.points"}) {
     const OperatorSpec* op = find_operator(name);
