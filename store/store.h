@@ -184,7 +184,7 @@ class Store {
   Status close_segment();
   Status remove_unreferenced_files();
   Status unreferenced_segments(std::set<uint64_t>* out) const;
-  bool written_by_this_store(const std::string& file, bool manifest) const;
+  bool manifest_of_this_store(const std::string& file) const;
   bool is_debris_segment(uint64_t id) const;
   static Status check_no_store_files(Env* env, const std::string& path);
   std::string manifest_path(uint64_t id) const;

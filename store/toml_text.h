@@ -16,6 +16,23 @@ namespace hv {
 
 enum class TomlContext { kValue, kComment, kBasic, kLiteral, kMlBasic, kMlLiteral };
 
+// A file:line:column position, advanced byte by byte (a UTF-8 character counts one
+// column when advanced over as one, see check_toml_text).
+struct TextPos {
+  int line = 1, col = 1;
+  void advance(char c) {
+    if (c == '\n') {
+      ++line;
+      col = 1;
+    } else {
+      ++col;
+    }
+  }
+  std::string at(const std::string& file) const {
+    return file + ":" + std::to_string(line) + ":" + std::to_string(col);
+  }
+};
+
 // The bytes at text[i] that form one lexical step (1, 2 for an escape, 3 for a
 // multi-line quote), updating *in for what follows them.
 size_t toml_step(std::string_view text, size_t i, TomlContext* in);

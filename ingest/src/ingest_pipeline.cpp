@@ -139,13 +139,11 @@ Status ingest_capture(const Capture& capture, Store* store, const IngestOptions&
   std::vector<int> todo;
   const PendingTxn* pending = store->pending_txn();
   std::set<int32_t> done;
-  bool begin = true;
   if (opt.resume && !pending) {
     // Killed before its transaction began: there is nothing to resume, so start. (A store
     // that already holds these frames is refused below, as without --resume.)
     report->nothing_to_resume = true;
   } else if (opt.resume) {
-    begin = false;
     json meta = json::parse(pending->meta, nullptr, false);
     if (pending->kind != "ingest" || meta.is_discarded() ||
         meta.value("fingerprint", std::string()) != fingerprint) {
@@ -185,7 +183,7 @@ Status ingest_capture(const Capture& capture, Store* store, const IngestOptions&
   // Bad input is reported before any work: every file present, right size and bit depth.
   for (int f : todo) HV_RETURN_IF_ERROR(check_capture_files(capture, f, f));
 
-  if (begin) {
+  if (!pending) {  // a fresh ingest (a pending one without --resume was refused above)
     json meta = {{"fingerprint", fingerprint}, {"capture", capture.path},
                  {"frames", {capture.first_frame, capture.last_frame}}};
     HV_RETURN_IF_ERROR(store->begin_txn("ingest", meta.dump()));

@@ -8,7 +8,7 @@
 
 namespace hv::cli {
 
-int run_repair(const std::string& path, bool quiet) {
+int run_repair(const std::string& path) {
   RepairReport rep;
   Status s = Store::repair(Env::posix(), path, &rep);
   for (const std::string& d : rep.damage) std::printf("skipped: %s\n", d.c_str());
@@ -16,7 +16,6 @@ int run_repair(const std::string& path, bool quiet) {
   if (!s.is_ok()) return report_error("check", s.with_context("cannot repair"));
   std::printf("%s: repaired; %s is the live manifest now (the damaged one and every segment were kept)\n",
               path.c_str(), rep.manifest_written.c_str());
-  (void)quiet;
   return 0;
 }
 
@@ -39,7 +38,7 @@ int run_check(const std::string& path, bool as_json, bool quiet, bool repair) {
   }
   if (rep.ok()) return 0;
   if (repair) {
-    const int rc = run_repair(path, quiet);
+    const int rc = run_repair(path);
     if (rc != 0) return rc;
     s = check_store(Env::posix(), path, &rep);
     if (!s.is_ok()) return report_error("check", s);

@@ -61,7 +61,7 @@ int run_ingest(const IngestArgs& a) {
   };
   IngestReport report;
   s = ingest_capture(capture, store.get(), opt, &report);
-  if (report.nothing_to_resume && !created && !a.quiet) {
+  if (s.is_ok() && report.nothing_to_resume && !created && !a.quiet) {
     std::fprintf(stderr, "hv ingest: %s has no unfinished ingest to resume; started this one\n", a.store.c_str());
   }
   if (!s.is_ok()) {

@@ -98,8 +98,8 @@ Status substitute_vars(const std::string& file, const std::string& text,
   using In = TomlContext;
   In in = In::kValue;
   out->clear();
-  int line = 1, col = 1;
-  auto at = [&] { return file + ":" + std::to_string(line) + ":" + std::to_string(col); };
+  TextPos pos;
+  auto at = [&] { return pos.at(file); };
   for (size_t i = 0; i < text.size();) {
     if (in != In::kComment && text.compare(i, 2, "${") == 0) {
       const size_t close = text.find_first_of("}\n", i + 2);
@@ -124,18 +124,13 @@ Status substitute_vars(const std::string& file, const std::string& text,
         return Status::invalid_argument(at() + ": the job expands to more than " +
                                         std::to_string(kMaxExpandedJobBytes >> 20) + " MiB of text");
       }
-      col += static_cast<int>(close + 1 - i);
+      pos.col += static_cast<int>(close + 1 - i);
       i = close + 1;
       continue;
     }
     const size_t step = toml_step(text, i, &in);
     for (size_t k = 0; k < step && i < text.size(); ++k, ++i) {
-      if (text[i] == '\n') {
-        ++line;
-        col = 1;
-      } else {
-        ++col;
-      }
+      pos.advance(text[i]);
       *out += text[i];
     }
   }

@@ -47,16 +47,11 @@ Status check_store(Env* env, const std::string& path, CheckReport* report,
   for (const BlockRef& b : blocks) referenced.insert(b.segment);
   for (uint64_t id : referenced) {
     const std::string file = store->segment_path(id);
-    std::unique_ptr<RandomAccessFile> f;
-    uint64_t size = 0;
-    std::string head, owner;
-    Status hs = env->new_random_access_file(file, &f);
-    if (hs.is_ok()) hs = env->file_size(file, &size);
-    if (hs.is_ok()) hs = f->read(0, std::min<uint64_t>(size, kSegmentMagicSize + kStoreIdSize), &head);
-    if (hs.is_ok()) hs = parse_segment_header(file, head, &owner);
+    SegmentEnds ends;
+    Status hs = read_segment_ends(env, file, &ends);
     if (hs.is_not_found()) hs = Status::corruption(file + ": damaged store: the segment the manifest names is missing");
-    if (hs.is_ok() && !owner.empty() && owner != sum.store_id) {
-      hs = Status::corruption(file + ": damaged at offset 8: the segment belongs to store " + owner + ", not " +
+    if (hs.is_ok() && !ends.store_id.empty() && ends.store_id != sum.store_id) {
+      hs = Status::corruption(file + ": damaged at offset 8: the segment belongs to store " + ends.store_id + ", not " +
                               sum.store_id);
     }
     if (!hs.is_ok()) report->problems.push_back(hs.message());
@@ -82,12 +77,9 @@ Status check_store(Env* env, const std::string& path, CheckReport* report,
     uint64_t id = 0;
     if (!parse_numbered(n, "", ".hvseg", &id) || referenced.count(id)) continue;
     const std::string file = join_path(path, n);
-    uint64_t size = 0;
-    std::unique_ptr<RandomAccessFile> f;
-    std::string tail;
-    const bool sealed = env->file_size(file, &size).is_ok() && size >= kSegmentSealSize &&
-                        env->new_random_access_file(file, &f).is_ok() &&
-                        f->read(size - kSegmentSealSize, kSegmentSealSize, &tail).is_ok() && is_sealed(tail, size);
+    SegmentEnds ends;
+    const bool sealed = read_segment_ends(env, file, &ends).is_ok() && ends.sealed;
+    const uint64_t size = ends.size;
     report->notes.push_back(file + ": no version names this segment (" + std::to_string(size) + " bytes); " +
                             (sealed ? "it was finished, so it is kept: a checkpoint the manifest no longer has "
                                       "may name it"

@@ -85,7 +85,7 @@ Status scan_manifest(const std::string& path, std::string_view data, ManifestSca
     if (payload.empty() || payload.front() != '{') {
       return damaged(pos, "the record is not a JSON object");
     }
-    out->records.push_back(ManifestRecord{pos, payload});
+    out->records.push_back(ManifestRecord{pos, payload, false});
     pos += kHeader + len;
   }
   return Status::ok();
@@ -107,18 +107,14 @@ size_t intact_record_at(std::string_view data, size_t pos) {
 
 }  // namespace
 
-void salvage_manifest(std::string_view data, ManifestSalvage* out) {
-  *out = ManifestSalvage{};
+void salvage_manifest(std::string_view data, ManifestScan* out) {
+  *out = ManifestScan{};
   size_t pos = 0;
   bool after_damage = false;
   while (pos < data.size()) {
     const size_t n = intact_record_at(data, pos);
     if (n) {
-      ManifestSalvage::Record r;
-      r.offset = pos;
-      r.payload = data.substr(pos + kHeader, n - kHeader);
-      r.after_damage = after_damage;
-      out->records.push_back(r);
+      out->records.push_back(ManifestRecord{pos, data.substr(pos + kHeader, n - kHeader), after_damage});
       after_damage = false;
       pos += n;
       continue;

@@ -22,12 +22,14 @@ namespace hv {
 struct ManifestRecord {
   uint64_t offset = 0;       // of the record's header in the file
   std::string_view payload;  // JSON text (points into the scanned bytes)
+  bool after_damage = false;  // salvage_manifest: damaged bytes were skipped just before it
 };
 
 struct ManifestScan {
   std::vector<ManifestRecord> records;  // every complete, intact record, in order
   uint64_t torn_offset = 0;             // where an ignored torn tail starts
   uint64_t torn_bytes = 0;              // its size; 0: the file ends on a record boundary
+  std::vector<std::pair<uint64_t, uint64_t>> damage;  // salvage_manifest: skipped [begin, end)
 };
 
 // Splits `data` (the bytes of the manifest at `path`) into records.
@@ -37,15 +39,7 @@ Status scan_manifest(const std::string& path, std::string_view data, ManifestSca
 // scan resynchronises at the next offset where a complete record with a valid checksum
 // and a JSON-object payload starts; `damage` lists the skipped byte ranges, and each
 // record says whether damage came just before it.
-struct ManifestSalvage {
-  struct Record : ManifestRecord {
-    bool after_damage = false;
-  };
-  std::vector<Record> records;
-  std::vector<std::pair<uint64_t, uint64_t>> damage;  // [begin, end) byte ranges
-  uint64_t torn_offset = 0, torn_bytes = 0;
-};
-void salvage_manifest(std::string_view data, ManifestSalvage* out);
+void salvage_manifest(std::string_view data, ManifestScan* out);
 
 // length (u32) | CRC-32 of payload (u32) | payload.
 std::string frame_manifest_record(std::string_view payload);

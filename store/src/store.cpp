@@ -202,7 +202,7 @@ Status Store::load(RepairReport* salvage) {
     return Status::corruption(cpath + ": damaged store: it names " + manifest_name(mid) + ", which is missing");
   }
   HV_RETURN_IF_ERROR(rs.with_context("reading manifest"));
-  ManifestSalvage scan;
+  ManifestScan scan;
   if (salvage) {
     salvage_manifest(data, &scan);
     for (const auto& [lo, hi] : scan.damage) {
@@ -210,16 +210,7 @@ Status Store::load(RepairReport* salvage) {
                                 " are damaged and were skipped");
     }
   } else {
-    ManifestScan strict;
-    HV_RETURN_IF_ERROR(scan_manifest(mpath, data, &strict));
-    for (const ManifestRecord& r : strict.records) {
-      ManifestSalvage::Record sr;
-      sr.offset = r.offset;
-      sr.payload = r.payload;
-      scan.records.push_back(sr);
-    }
-    scan.torn_offset = strict.torn_offset;
-    scan.torn_bytes = strict.torn_bytes;
+    HV_RETURN_IF_ERROR(scan_manifest(mpath, data, &scan));
   }
   torn_offset_ = scan.torn_offset;
   torn_bytes_ = scan.torn_bytes;
@@ -239,7 +230,7 @@ Status Store::load(RepairReport* salvage) {
                                std::to_string(t.blocks.size()) + " blocks, " +
                                std::to_string(t.info.frames_done.size()) + " frames): " + why);
   };
-  for (const ManifestSalvage::Record& r : scan.records) {
+  for (const ManifestRecord& r : scan.records) {
     if (r.after_damage) {
       for (auto& [id, t] : open) t.tainted = true;
     }
@@ -248,88 +239,88 @@ Status Store::load(RepairReport* salvage) {
     };
     json rec = json::parse(r.payload.begin(), r.payload.end(), nullptr, false);
     Status st = [&]() -> Status {
-    if (rec.is_discarded() || !rec.is_object()) return damaged("the record is not a JSON object");
-    try {
-      const std::string type = rec.at("type").get<std::string>();
-      if (type != "header" && !have_header) return damaged("the first record is not the header");
-      if (type == "header") {
-        if (have_header) return damaged("a second header record");
-        const int fmt = rec.at("format").get<int>();
-        if (fmt < kOldestStoreFormatVersion || fmt > kStoreFormatVersion) {
-          return Status::invalid_argument(mpath + ": store format " + std::to_string(fmt) +
-                                          " is not supported (this hv reads formats " +
-                                          std::to_string(kOldestStoreFormatVersion) + " to " +
-                                          std::to_string(kStoreFormatVersion) + ")");
-        }
-        format_read_ = fmt;
-        const json& g = rec.at("grid");
-        options_.grid.cell_size = g.at("cell_size").get<double>();
-        options_.grid.cell_frames = g.at("cell_frames").get<int32_t>();
-        options_.grid.fps = g.at("fps").get<double>();
-        options_.units_per_metre = rec.at("units_per_metre").get<double>();
-        if (!parse_codec(rec.at("codec").get<std::string>(), &options_.codec)) return damaged("unknown codec");
-        options_.zstd_level = rec.at("zstd_level").get<int>();
-        if (!(options_.grid.cell_size > 0) || options_.grid.cell_frames <= 0 || !(options_.grid.fps > 0)) {
-          return damaged("the grid is not positive");
-        }
-        next_segment_ = std::max(next_segment_, rec.value("next_segment", uint64_t{1}));
-        store_id_ = rec.value("store_id", std::string());
-        have_header = true;
-      } else if (type == "txn_begin") {
-        const uint64_t id = rec.at("txn").get<uint64_t>();
-        if (open.count(id)) return damaged("txn " + std::to_string(id) + " begins twice");
-        OpenTxn& t = open[id];
-        t.info.id = id;
-        t.info.kind = rec.at("kind").get<std::string>();
-        t.info.meta = rec.at("meta").get<std::string>();
-        next_txn_ = std::max(next_txn_, id + 1);
-      } else if (type == "checkpoint") {
-        auto it = open.find(rec.at("txn").get<uint64_t>());
-        if (it == open.end()) return damaged("checkpoint of a transaction that never began");
-        for (const json& b : rec.at("blocks")) {
-          it->second.blocks.push_back(block_from_json(b));
-          next_segment_ = std::max(next_segment_, it->second.blocks.back().segment + 1);
-        }
-        for (const json& f : rec.at("frames")) it->second.info.frames_done.insert(f.get<int32_t>());
-        it->second.info.progress = rec.at("progress").get<std::string>();
-        if (rec.contains("replaced")) {
-          for (const json& k : rec.at("replaced")) {
-            it->second.replaced.insert(TileKey{k.at(0).get<int32_t>(), k.at(1).get<int32_t>(),
-                                               k.at(2).get<int32_t>(), k.at(3).get<int32_t>()});
+      if (rec.is_discarded() || !rec.is_object()) return damaged("the record is not a JSON object");
+      try {
+        const std::string type = rec.at("type").get<std::string>();
+        if (type != "header" && !have_header) return damaged("the first record is not the header");
+        if (type == "header") {
+          if (have_header) return damaged("a second header record");
+          const int fmt = rec.at("format").get<int>();
+          if (fmt < kOldestStoreFormatVersion || fmt > kStoreFormatVersion) {
+            return Status::invalid_argument(mpath + ": store format " + std::to_string(fmt) +
+                                            " is not supported (this hv reads formats " +
+                                            std::to_string(kOldestStoreFormatVersion) + " to " +
+                                            std::to_string(kStoreFormatVersion) + ")");
           }
-        }
-        if (rec.contains("selections")) {
-          it->second.has_selections = true;
-          it->second.selections = selections_from_json(rec.at("selections"));
-        }
-      } else if (type == "txn_commit") {
-        auto it = open.find(rec.at("txn").get<uint64_t>());
-        if (it == open.end()) return damaged("commit of a transaction that never began");
-        if (it->second.tainted) {
-          drop(it->second, "committed, but damage fell inside it");
+          format_read_ = fmt;
+          const json& g = rec.at("grid");
+          options_.grid.cell_size = g.at("cell_size").get<double>();
+          options_.grid.cell_frames = g.at("cell_frames").get<int32_t>();
+          options_.grid.fps = g.at("fps").get<double>();
+          options_.units_per_metre = rec.at("units_per_metre").get<double>();
+          if (!parse_codec(rec.at("codec").get<std::string>(), &options_.codec)) return damaged("unknown codec");
+          options_.zstd_level = rec.at("zstd_level").get<int>();
+          if (!(options_.grid.cell_size > 0) || options_.grid.cell_frames <= 0 || !(options_.grid.fps > 0)) {
+            return damaged("the grid is not positive");
+          }
+          next_segment_ = std::max(next_segment_, rec.value("next_segment", uint64_t{1}));
+          store_id_ = rec.value("store_id", std::string());
+          have_header = true;
+        } else if (type == "txn_begin") {
+          const uint64_t id = rec.at("txn").get<uint64_t>();
+          if (open.count(id)) return damaged("txn " + std::to_string(id) + " begins twice");
+          OpenTxn& t = open[id];
+          t.info.id = id;
+          t.info.kind = rec.at("kind").get<std::string>();
+          t.info.meta = rec.at("meta").get<std::string>();
+          next_txn_ = std::max(next_txn_, id + 1);
+        } else if (type == "checkpoint") {
+          auto it = open.find(rec.at("txn").get<uint64_t>());
+          if (it == open.end()) return damaged("checkpoint of a transaction that never began");
+          for (const json& b : rec.at("blocks")) {
+            it->second.blocks.push_back(block_from_json(b));
+            next_segment_ = std::max(next_segment_, it->second.blocks.back().segment + 1);
+          }
+          for (const json& f : rec.at("frames")) it->second.info.frames_done.insert(f.get<int32_t>());
+          it->second.info.progress = rec.at("progress").get<std::string>();
+          if (rec.contains("replaced")) {
+            for (const json& k : rec.at("replaced")) {
+              it->second.replaced.insert(TileKey{k.at(0).get<int32_t>(), k.at(1).get<int32_t>(),
+                                                 k.at(2).get<int32_t>(), k.at(3).get<int32_t>()});
+            }
+          }
+          if (rec.contains("selections")) {
+            it->second.has_selections = true;
+            it->second.selections = selections_from_json(rec.at("selections"));
+          }
+        } else if (type == "txn_commit") {
+          auto it = open.find(rec.at("txn").get<uint64_t>());
+          if (it == open.end()) return damaged("commit of a transaction that never began");
+          if (it->second.tainted) {
+            drop(it->second, "committed, but damage fell inside it");
+            open.erase(it);
+            return Status::ok();
+          }
+          for (const TileKey& k : it->second.replaced) tiles_.erase(k);
+          if (it->second.has_selections) selections_ = it->second.selections;
+          for (const BlockRef& b : it->second.blocks) {
+            TileMeta& m = tiles_[b.key];
+            m.blocks.push_back(b);
+            m.count += b.count;
+            m.bytes += b.size;
+            m.bounds.extend(b.bounds);
+          }
+          frames_.insert(it->second.info.frames_done.begin(), it->second.info.frames_done.end());
           open.erase(it);
-          return Status::ok();
+        } else if (type == "txn_abort") {
+          if (!open.erase(rec.at("txn").get<uint64_t>())) return damaged("abort of a transaction that never began");
+        } else {
+          return damaged("unknown record type '" + type + "'");
         }
-        for (const TileKey& k : it->second.replaced) tiles_.erase(k);
-        if (it->second.has_selections) selections_ = it->second.selections;
-        for (const BlockRef& b : it->second.blocks) {
-          TileMeta& m = tiles_[b.key];
-          m.blocks.push_back(b);
-          m.count += b.count;
-          m.bytes += b.size;
-          m.bounds.extend(b.bounds);
-        }
-        frames_.insert(it->second.info.frames_done.begin(), it->second.info.frames_done.end());
-        open.erase(it);
-      } else if (type == "txn_abort") {
-        if (!open.erase(rec.at("txn").get<uint64_t>())) return damaged("abort of a transaction that never began");
-      } else {
-        return damaged("unknown record type '" + type + "'");
+      } catch (const json::exception& e) {
+        return damaged(std::string("malformed record: ") + e.what());
       }
-    } catch (const json::exception& e) {
-      return damaged(std::string("malformed record: ") + e.what());
-    }
-    return Status::ok();
+      return Status::ok();
     }();
     if (!st.is_ok()) {
       if (!salvage) return st;
@@ -452,40 +443,29 @@ Status Store::unreferenced_segments(std::set<uint64_t>* out) const {
   return Status::ok();
 }
 
-bool Store::written_by_this_store(const std::string& file, bool manifest) const {
+bool Store::manifest_of_this_store(const std::string& file) const {
+  // The first record is the header; it names the store it belongs to.
   if (store_id_.empty()) return false;
   std::unique_ptr<RandomAccessFile> f;
   uint64_t size = 0;
-  if (!env_->file_size(file, &size).is_ok() || !env_->new_random_access_file(file, &f).is_ok()) return false;
   std::string head;
-  if (manifest) {
-    // The first record is the header; it names the store it belongs to.
-    if (size < 8 || !f->read(0, 8, &head).is_ok()) return false;
-    const uint64_t len = decode_fixed32(head.data());
-    if (len > size - 8 || len > (1u << 24) || !f->read(0, 8 + len, &head).is_ok()) return false;
-    ManifestScan scan;
-    if (!scan_manifest(file, head, &scan).is_ok() || scan.records.size() != 1) return false;
-    json h = json::parse(scan.records[0].payload.begin(), scan.records[0].payload.end(), nullptr, false);
-    return h.is_object() && h.value("type", "") == "header" && h.value("store_id", "") == store_id_;
-  }
-  const size_t n = kSegmentMagicSize + kStoreIdSize;
-  std::string id;
-  return size >= n && f->read(0, n, &head).is_ok() && parse_segment_header(file, head, &id).is_ok() &&
-         id == store_id_;
+  if (!env_->file_size(file, &size).is_ok() || !env_->new_random_access_file(file, &f).is_ok()) return false;
+  if (size < 8 || !f->read(0, 8, &head).is_ok()) return false;
+  const uint64_t len = decode_fixed32(head.data());
+  if (len > size - 8 || len > (1u << 24) || !f->read(0, 8 + len, &head).is_ok()) return false;
+  ManifestScan scan;
+  if (!scan_manifest(file, head, &scan).is_ok() || scan.records.size() != 1) return false;
+  json h = json::parse(scan.records[0].payload.begin(), scan.records[0].payload.end(), nullptr, false);
+  return h.is_object() && h.value("type", "") == "header" && h.value("store_id", "") == store_id_;
 }
 
 bool Store::is_debris_segment(uint64_t id) const {
   // Ours, and never sealed: a writer was killed while filling it, before any checkpoint
   // could name its blocks. A sealed segment no version names is not collected: its
   // checkpoint may be what a damaged or truncated manifest lost (hv check lists it).
-  const std::string file = segment_path(id);
-  if (!written_by_this_store(file, false)) return false;
-  uint64_t size = 0;
-  std::unique_ptr<RandomAccessFile> f;
-  std::string tail;
-  if (!env_->file_size(file, &size).is_ok() || !env_->new_random_access_file(file, &f).is_ok()) return false;
-  if (size >= kSegmentSealSize && !f->read(size - kSegmentSealSize, kSegmentSealSize, &tail).is_ok()) return false;
-  return !is_sealed(tail, size);
+  SegmentEnds ends;
+  return !store_id_.empty() && read_segment_ends(env_, segment_path(id), &ends).is_ok() &&
+         ends.store_id == store_id_ && !ends.sealed;
 }
 
 Status Store::remove_unreferenced_files() {
@@ -505,7 +485,7 @@ Status Store::remove_unreferenced_files() {
     // The manifest this open replayed cleanly and then superseded is ours whatever its
     // header says (a format 1 store's has no store id).
     if (parse_numbered(n, "MANIFEST-", "", &id) && id != manifest_id_ &&
-        (id == replayed_manifest_id_ || written_by_this_store(file, true))) {
+        (id == replayed_manifest_id_ || manifest_of_this_store(file))) {
       env_->remove_file(file);
     } else if (n == kCurrentTmpFile) {
       env_->remove_file(file);

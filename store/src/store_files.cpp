@@ -3,6 +3,7 @@
 
 #include <zlib.h>
 
+#include <algorithm>
 #include <cinttypes>
 #include <cstdio>
 #include <random>
@@ -95,6 +96,21 @@ Status parse_segment_header(const std::string& path, std::string_view head, std:
     return Status::ok();
   }
   return Status::corruption(path + ": damaged at offset 0: not an hv segment (bad magic)");
+}
+
+Status read_segment_ends(Env* env, const std::string& file, SegmentEnds* out) {
+  *out = SegmentEnds{};
+  std::unique_ptr<RandomAccessFile> f;
+  HV_RETURN_IF_ERROR(env->file_size(file, &out->size));
+  HV_RETURN_IF_ERROR(env->new_random_access_file(file, &f));
+  std::string head, tail;
+  HV_RETURN_IF_ERROR(f->read(0, std::min<uint64_t>(out->size, kSegmentMagicSize + kStoreIdSize), &head));
+  HV_RETURN_IF_ERROR(parse_segment_header(file, head, &out->store_id));
+  if (out->size >= kSegmentSealSize) {
+    HV_RETURN_IF_ERROR(f->read(out->size - kSegmentSealSize, kSegmentSealSize, &tail));
+    out->sealed = is_sealed(tail, out->size);
+  }
+  return Status::ok();
 }
 
 }  // namespace hv

@@ -5,6 +5,7 @@
 #include <string>
 #include <string_view>
 
+#include "store/env.h"
 #include "store/status.h"
 
 namespace hv {
@@ -42,5 +43,14 @@ bool is_sealed(std::string_view tail, uint64_t file_size);
 // The store id a segment header names; "" for a v1 segment (magic only). Corruption if
 // `head` (the file's first bytes) starts with neither magic.
 Status parse_segment_header(const std::string& path, std::string_view head, std::string* store_id);
+
+// What a segment file's two ends say: its size, the store id its header names ("" for
+// format 1) and whether it is sealed. NotFound if missing, Corruption for a bad magic.
+struct SegmentEnds {
+  uint64_t size = 0;
+  std::string store_id;
+  bool sealed = false;
+};
+Status read_segment_ends(Env* env, const std::string& file, SegmentEnds* out);
 
 }  // namespace hv

@@ -82,10 +82,10 @@ size_t utf8_length(std::string_view text, size_t i) {
 
 Status check_toml_text(const std::string& file, std::string_view text) {
   TomlContext in = TomlContext::kValue;
-  int line = 1, col = 1;
+  TextPos pos;
   for (size_t i = 0; i < text.size();) {
     const unsigned char c = static_cast<unsigned char>(text[i]);
-    const std::string where = file + ":" + std::to_string(line) + ":" + std::to_string(col);
+    const std::string where = pos.at(file);
     if (c == 0) return Status::invalid_argument(where + ": a NUL byte (not a text file?)");
     if (c >= 0x80 && in == TomlContext::kValue) {
       return Status::invalid_argument(where + ": a non-ASCII character outside a string or comment "
@@ -95,18 +95,11 @@ Status check_toml_text(const std::string& file, std::string_view text) {
       const size_t len = utf8_length(text, i);
       if (len == 0) return Status::invalid_argument(where + ": not valid UTF-8 (a TOML file must be UTF-8 text)");
       i += len;
-      ++col;
+      ++pos.col;
       continue;
     }
     const size_t n = toml_step(text, i, &in);
-    for (size_t k = 0; k < n && i < text.size(); ++k, ++i) {
-      if (text[i] == '\n') {
-        ++line;
-        col = 1;
-      } else {
-        ++col;
-      }
-    }
+    for (size_t k = 0; k < n && i < text.size(); ++k, ++i) pos.advance(text[i]);
   }
   return Status::ok();
 }
