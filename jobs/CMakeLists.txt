@@ -2,12 +2,17 @@
 add_library(hv_jobs
   src/resources.cpp
   src/progress.cpp
-  src/registry.cpp
   src/job_parser.cpp
   src/substitute.cpp
   src/spawn.cpp
-  src/selection_steps.cpp
-  src/runner.cpp)
+  src/screen_strokes.cpp
+  src/runner.cpp
+  operators/operators.cpp
+  operators/slice_op.cpp
+  operators/select_op.cpp
+  operators/graphcut_op.cpp
+  operators/splat_op.cpp
+  operators/export_points_op.cpp)
 target_include_directories(hv_jobs PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hv_jobs
   PUBLIC hv_store hv_warnings

@@ -55,7 +55,7 @@ struct OperatorSpec {
   std::vector<OptionSpec> options;
 };
 
-// The operators hv knows, with their options (jobs/src/registry.cpp).
+// The operators hv knows, with their options (jobs/operators/).
 const std::vector<OperatorSpec>& operator_registry();
 const OperatorSpec* find_operator(const std::string& name);
 std::string option_type_name(OptionType t);

@@ -6,7 +6,8 @@ add_library(hv_render
   src/ply_export.cpp
   src/draco_export.cpp
   src/vdb_export.cpp
-  src/output_file.cpp)
+  src/output_file.cpp
+  src/pick.cpp)
 target_include_directories(hv_render PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hv_render
   PUBLIC hv_ops hv_warnings

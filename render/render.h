@@ -3,5 +3,6 @@
 #include "render/camera_path.h"
 #include "render/image.h"
 #include "render/output_file.h"
+#include "render/pick.h"
 #include "render/point_export.h"
 #include "render/splat.h"

@@ -9,8 +9,8 @@
 
 #include "ingest/capture.h"
 #include "jobs/job.h"
+#include "jobs/src/operator.h"
 #include "jobs/src/substitute.h"
-#include "ops/select.h"
 #include "store/did_you_mean.h"
 #include "store/toml_text.h"
 
@@ -18,7 +18,6 @@ namespace hv {
 namespace {
 
 constexpr int64_t kMaxJobInt = 1000000000;  // frames, sizes, counts: keeps every sum in int
-constexpr int64_t kMaxImageSide = 16384;
 
 FileLoc loc_of(const std::string& file, const toml::source_region& r) {
   return FileLoc{file, static_cast<int>(r.begin.line), static_cast<int>(r.begin.column)};
@@ -279,135 +278,14 @@ Status parse_job(const std::string& path, const std::map<std::string, std::strin
       }
     }
     if (step.options.count("output")) HV_RETURN_IF_ERROR(check_frame_pattern(step.text("output"), step.where("output")));
-    // Step-level semantics that need no store.
-    if (step.op == "ops.select.graphcut") {
-      SelectMode mode;
-      if (!parse_select_mode(step.text("mode"), &mode)) {
-        return Status::invalid_argument(step.where("mode") + ": must be replace, add, difference or intersection");
-      }
-      auto groups = [&](const char* opt, size_t n, const char* what) {
-        const auto& v = step.vec(opt);
-        return v.size() % n == 0 ? Status::ok()
-                                 : Status::invalid_argument(step.where(opt) + ": strokes are " + what + " (groups of " +
-                                                            std::to_string(n) + ")");
-      };
-      for (const char* opt : {"object", "background"}) HV_RETURN_IF_ERROR(groups(opt, 4, "x, y, z, frame, ..."));
-      for (const char* opt : {"object_stroke", "background_stroke"}) HV_RETURN_IF_ERROR(groups(opt, 3, "x, y, frame, ..."));
-      for (const std::string side : {"object", "background"}) {
-        if (step.vec(side).empty() && step.vec(side + "_stroke").empty()) {
-          return Status::invalid_argument(step.where(side) + ": the cut needs " + side + " strokes: " + side +
-                                          " = [x, y, z, frame, ...] or " + side + "_stroke = [x, y, frame, ...] with camera");
-        }
-      }
-      const auto& r = step.vec("roi");
-      const auto& q = step.vec("roi_rect");
-      if (r.empty() == q.empty()) {
-        return Status::invalid_argument(step.where("roi") + ": give the region of interest once: roi = [x0, y0, z0, x1, "
-                                        "y1, z1] or roi_rect = [x0, y0, x1, y1] with camera");
-      }
-      if (!r.empty() && (r.size() != 6 || !(r[3] > r[0] && r[4] > r[1] && r[5] > r[2]))) {
-        return Status::invalid_argument(step.where("roi") + ": the box is [x0, y0, z0, x1, y1, z1] with x1 > x0, y1 > y0, z1 > z0");
-      }
-      if (!q.empty() && (q.size() != 4 || !(q[2] > q[0] && q[3] > q[1]))) {
-        return Status::invalid_argument(step.where("roi_rect") + ": the marquee is [x0, y0, x1, y1] with x1 > x0, y1 > y0");
-      }
-      if ((!q.empty() || !step.vec("object_stroke").empty() || !step.vec("background_stroke").empty()) &&
-          step.text("camera").empty()) {
-        return Status::invalid_argument(step.where("camera") + ": roi_rect and screen strokes need camera = \"<capture camera>\"");
-      }
-      if (step.text("depth") != "nearest" && step.text("depth") != "median") {
-        return Status::invalid_argument(step.where("depth") + ": must be nearest or median");
-      }
-      if (step.integer("window_overlap") < 0) {
-        return Status::invalid_argument(step.where("window_overlap") + ": must be >= 0");
-      }
-      if (step.integer("components") < 1 || step.integer("k") < 1) {
-        return Status::invalid_argument(step.where("components") + ": components and k must be >= 1");
-      }
-      job.steps.push_back(std::move(step));
-      continue;
+    // Step-level semantics that need no store; a per-frame step works on a slice.
+    const Operator* op = find_operator_impl(step.op);
+    if (op->phase() == OperatorPhase::kSlice) have_slice = true;
+    if (op->phase() == OperatorPhase::kPerFrame && !have_slice) {
+      return error(step.loc, "step " + std::to_string(step.index + 1) + " (" + step.op +
+                                 ") has no slice to work on: put an ops.slice step before it");
     }
-    if (step.op == "ops.select") {
-      SelectMode mode;
-      if (!parse_select_mode(step.text("mode"), &mode)) {
-        return Status::invalid_argument(step.where("mode") + ": must be replace, add, difference or intersection");
-      }
-      const std::string& tool = step.text("tool");
-      auto need = [&](const std::string& opt, bool ok, const std::string& what) {
-        return ok ? Status::ok() : Status::invalid_argument(step.where(opt) + ": " + what);
-      };
-      if (tool == "marquee") {
-        const auto& r = step.vec("rect");
-        HV_RETURN_IF_ERROR(need("rect", r[2] > r[0] && r[3] > r[1], "a marquee needs rect = [x0, y0, x1, y1] with x1 > x0, y1 > y0"));
-      } else if (tool == "lasso") {
-        const auto& p = step.vec("polygon");
-        HV_RETURN_IF_ERROR(need("polygon", p.size() >= 6 && p.size() % 2 == 0, "a lasso needs at least 3 points [x0, y0, x1, y1, x2, y2, ...]"));
-      } else if (tool == "brush") {
-        const auto& p = step.vec("stroke");
-        HV_RETURN_IF_ERROR(need("stroke", p.size() >= 2 && p.size() % 2 == 0, "a brush needs stroke = [x0, y0, ...] (pairs)"));
-        HV_RETURN_IF_ERROR(need("depth", step.text("depth") == "nearest" || step.text("depth") == "median", "must be nearest or median"));
-      } else if (tool == "spheres") {
-        const auto& p = step.vec("spheres");
-        HV_RETURN_IF_ERROR(need("spheres", !p.empty() && p.size() % 4 == 0, "spheres = [x, y, z, frame, ...] (groups of 4)"));
-      } else {
-        return Status::invalid_argument(step.where("tool") + ": must be marquee, lasso, brush or spheres, not '" + tool + "'");
-      }
-      if (tool != "spheres" && step.text("camera").empty()) {
-        return Status::invalid_argument(step.where("camera") + ": a " + tool + " is drawn in a capture camera's view");
-      }
-      HV_RETURN_IF_ERROR(need("radius", step.number("radius") > 0, "must be > 0"));
-      job.steps.push_back(std::move(step));
-      continue;
-    }
-    if (step.op == "ops.slice") {
-      have_slice = true;
-      const std::string& kind = step.text("kind");
-      if (kind != "time" && kind != "hyperplane" && kind != "line") {
-        return error(step.at("kind").loc, "step " + std::to_string(step.index + 1) +
-                                              " (ops.slice) option 'kind' must be time, hyperplane or line, not '" + kind + "'");
-      }
-      if (step.integer("out") < step.integer("in")) return Status::invalid_argument(step.where("out") + ": out must be >= in");
-      if (step.number("thickness") < 0) return Status::invalid_argument(step.where("thickness") + ": must be >= 0");
-      if (kind == "line" && step.text("camera").empty()) {
-        return Status::invalid_argument(step.where("camera") + ": a line slice needs the camera it is drawn in");
-      }
-    } else {
-      if (!have_slice) {
-        return error(step.loc, "step " + std::to_string(step.index + 1) + " (" + step.op +
-                                   ") has no slice to work on: put an ops.slice step before it");
-      }
-      if (step.op == "export.points") {
-        const std::string& fmt = step.text("format");
-        if (fmt != "ply" && fmt != "drc" && fmt != "vdb") {
-          return Status::invalid_argument(step.where("format") + ": must be ply, drc or vdb, not '" + fmt + "'");
-        }
-        if (step.integer("draco_bits") < 1 || step.integer("draco_bits") > 30) {
-          return Status::invalid_argument(step.where("draco_bits") + ": must be 1 to 30");
-        }
-      }
-      if (step.op == "render.splat") {
-        const std::string& cam = step.text("camera");
-        if (cam == "path" && step.at("keyframes").keys.size() < 1) {
-          return Status::invalid_argument(step.where("keyframes") + ": camera = \"path\" needs keyframes");
-        }
-        if (!step.flag("exr") && !step.flag("png")) {
-          return Status::invalid_argument(step.where("exr") + ": nothing to write (exr and png are both false)");
-        }
-        for (const char* side : {"width", "height"}) {
-          if (step.integer(side) < 0 || step.integer(side) > kMaxImageSide) {
-            return Status::invalid_argument(step.where(side) + ": must be 0 (the capture camera's) or 1 to " +
-                                            std::to_string(kMaxImageSide) + " pixels, not " +
-                                            std::to_string(step.integer(side)));
-          }
-        }
-        if (step.flag("video") && !step.flag("png")) {
-          return Status::invalid_argument(step.where("video") + ": the MP4 is encoded from the PNGs: set png = true");
-        }
-        if (!(step.number("fov") > 0 && step.number("fov") < 180)) {
-          return Status::invalid_argument(step.where("fov") + ": must be between 0 and 180 degrees");
-        }
-      }
-    }
+    HV_RETURN_IF_ERROR(op->check_step(step));
     job.steps.push_back(std::move(step));
   }
   *out = std::move(job);

@@ -1,6 +1,5 @@
 // The job runner (jobs/runner.h).
 #include "jobs/runner.h"
-#include "jobs/src/spawn.h"
 
 #include <oneapi/tbb/parallel_pipeline.h>
 #include <oneapi/tbb/task_arena.h>
@@ -16,7 +15,7 @@
 
 #include "ingest/capture.h"
 #include "jobs/resources.h"
-#include "jobs/src/selection_steps.h"
+#include "jobs/src/operator.h"
 #include "ops/ops.h"
 #include "render/render.h"
 #include "store/store.h"
@@ -30,7 +29,6 @@ using Clock = std::chrono::steady_clock;
 // Working set of a unit: per slice sample the sample, its projection (~48 B), its linear
 // colour and bin entries; per output pixel the image (RGBA, Z, id) and the writers' rows.
 constexpr size_t kBytesPerSliceSample = sizeof(SliceSample) + 72;
-constexpr size_t kBytesPerPixel = 4 * 4 + 4 + 4 + 24;
 
 struct Unit {
   Unit(int step_, int slice_, int frame_) : step(step_), slice(slice_), frame(frame_) {}
@@ -54,29 +52,6 @@ std::string fnv(const std::string& text) {
   return b;
 }
 
-// "a/b/frame-{frame:04}" -> printf-style "a/b/frame-%04d" for ffmpeg, and "a/b/frame" for
-// the video's own name.
-void video_names(const std::string& pattern, std::string* printf_pattern, std::string* stem) {
-  const size_t p = pattern.find("{frame");
-  const size_t e = p == std::string::npos ? p : pattern.find('}', p);
-  if (p == std::string::npos || e == std::string::npos) {
-    *printf_pattern = pattern;
-    *stem = pattern;
-    return;
-  }
-  const std::string spec = pattern.substr(p + 6, e - p - 6);
-  const int width = spec.size() > 1 ? std::atoi(spec.c_str() + 1) : 0;
-  auto literal = [](std::string t) {  // ffmpeg's image2 patterns take "%%" for a '%'
-    for (size_t i = t.find('%'); i != std::string::npos; i = t.find('%', i + 2)) t.insert(i, 1, '%');
-    return t;
-  };
-  *printf_pattern = literal(pattern.substr(0, p)) + (width ? "%0" + std::to_string(width) + "d" : "%d") +
-                    literal(pattern.substr(e + 1));
-  std::string s = pattern.substr(0, p);
-  while (!s.empty() && (s.back() == '-' || s.back() == '_' || s.back() == '.')) s.pop_back();
-  *stem = s + pattern.substr(e + 1);
-}
-
 Status ensure_parent(const std::string& path) {
   const std::filesystem::path parent = std::filesystem::path(path).parent_path();
   if (parent.empty()) return Status::ok();
@@ -94,11 +69,11 @@ class Runner {
     const auto start = Clock::now();
     HV_RETURN_IF_ERROR(open_inputs());
     HV_RETURN_IF_ERROR(validate_against_inputs());
-    HV_RETURN_IF_ERROR(run_selections());
+    HV_RETURN_IF_ERROR(run_store_writes());
     HV_RETURN_IF_ERROR(plan());
     HV_RETURN_IF_ERROR(open_journal());
     HV_RETURN_IF_ERROR(execute());
-    HV_RETURN_IF_ERROR(encode_videos());
+    HV_RETURN_IF_ERROR(finish_steps());
     report_->seconds = std::chrono::duration<double>(Clock::now() - start).count();
     report_->peak_rss_bytes = peak_rss_bytes();
     return Status::ok();
@@ -130,48 +105,33 @@ class Runner {
   }
 
   const Capture* capture() const { return have_capture_ ? &capture_ : nullptr; }
-  Status need_camera(const JobStep& step, const std::string& option) const {
-    return need_capture_camera(step, option, capture());
-  }
+  static const Operator& op_of(const JobStep& s) { return *find_operator_impl(s.op); }
 
+  // Every step checked against the store and the capture, in job order, before anything
+  // runs.
   Status validate_against_inputs() {
-    std::set<std::string> selections;
-    for (const auto& [name, info] : store_->selections()) selections.insert(name);
-    const JobStep* slice = nullptr;
+    CheckContext ctx;
+    ctx.store = store_.get();
+    ctx.capture = capture();
+    ctx.first = first_;
+    ctx.last = last_;
+    ctx.shards = opt_.shards;
+    for (const auto& [name, info] : store_->selections()) ctx.selections.insert(name);
     for (const JobStep& step : job_.steps) {
-      if (step.op == "ops.slice") slice = &step;
+      const Operator& op = op_of(step);
+      if (op.phase() == OperatorPhase::kStoreWrite && opt_.shards > 1) {
+        return Status::invalid_argument(step.where("name") + ": this step changes the store, so a sharded run "
+                                        "cannot hold it; run it once unsharded, then shard the rendering");
+      }
       // One output per frame after a time slice: each needs its own name.
-      if (slice && step.op != "ops.slice" && step.options.count("output") && slice->text("kind") == "time" &&
-          last_ > first_ && !has_frame_field(step.text("output"))) {
+      if (op.phase() == OperatorPhase::kPerFrame && step.options.count("output") &&
+          op_of(*ctx.slice).per_frame(*ctx.slice) && last_ > first_ && !has_frame_field(step.text("output"))) {
         return Status::invalid_argument(step.where("output") + ": '" + step.text("output") + "' has no {frame} field, "
                                         "but the step writes one output per frame (" +
                                         std::to_string(last_ - first_ + 1) + " frames); add {frame} or {frame:04}");
       }
-      if (step.op == "ops.select.graphcut" || step.op == "ops.select") {
-        selections.insert(step.text("name"));
-        if (opt_.shards > 1) {
-          return Status::invalid_argument(step.where("name") + ": selection steps change the store, so a sharded "
-                                          "run cannot hold them; run them once unsharded, then shard the rendering");
-        }
-        HV_RETURN_IF_ERROR(validate_selection_step(step, capture()));
-        continue;
-      }
-      if ((step.op == "render.splat" || step.op == "export.points") && !step.text("selection").empty() &&
-          !selections.count(step.text("selection"))) {
-        return Status::invalid_argument(step.where("selection") + ": no selection '" + step.text("selection") +
-                                        "' in the store or made by an earlier step");
-      }
-      if (step.op == "ops.slice" && step.text("kind") == "line") HV_RETURN_IF_ERROR(need_camera(step, "camera"));
-      if (step.op == "render.splat") {
-        const std::string& cam = step.text("camera");
-        if (cam == "matrix") {
-          Camera c = matrix_camera(step);
-          Status v = c.validate(step.where("K"), step.where("world_to_camera"));
-          if (!v.is_ok()) return v;
-        } else if (cam != "orbit" && cam != "path" && cam != "auto") {
-          HV_RETURN_IF_ERROR(need_camera(step, "camera"));
-        }
-      }
+      HV_RETURN_IF_ERROR(op.check_inputs(step, &ctx));
+      if (op.phase() == OperatorPhase::kSlice) ctx.slice = &step;
     }
     return Status::ok();
   }
@@ -182,16 +142,13 @@ class Runner {
     const int lo = first_ + static_cast<int>(static_cast<long>(opt_.shard) * n / opt_.shards);
     const int hi = first_ + static_cast<int>(static_cast<long>(opt_.shard + 1) * n / opt_.shards) - 1;
     for (const JobStep& step : job_.steps) {
-      if (step.op == "ops.slice") {
-        slice = step.index;
-        continue;
-      }
-      if (step.op == "ops.select" || step.op == "ops.select.graphcut") continue;  // already run
+      const Operator& op = op_of(step);
+      if (op.phase() == OperatorPhase::kSlice) slice = step.index;
+      if (op.phase() != OperatorPhase::kPerFrame) continue;  // store writes have run already
       StepReport sr;
       sr.index = step.index;
       sr.op = step.op;
-      const bool per_frame = job_.steps[slice].text("kind") == "time";
-      if (per_frame) {
+      if (per_frame_slice(slice)) {
         for (int f = lo; f <= hi; ++f) units_.push_back(Unit{step.index, slice, f});
         sr.units = std::max(0, hi - lo + 1);
       } else if (opt_.shard == 0) {
@@ -203,6 +160,8 @@ class Runner {
     report_->units_total = static_cast<int>(units_.size());
     return Status::ok();
   }
+
+  bool per_frame_slice(int slice) const { return op_of(job_.steps[slice]).per_frame(job_.steps[slice]); }
 
   std::string journal_path() const {
     if (!opt_.journal.empty()) return opt_.journal;
@@ -243,10 +202,10 @@ class Runner {
     return journal_->sync();
   }
 
-  // Selection steps run first, in order, each as the store's writer; the read-only store
-  // is reopened after them.
-  Status run_selections() {
-    SelectionContext ctx;
+  // Store-writing steps run first, in job order, each as the store's writer (one
+  // transaction each); the read-only store is reopened after them.
+  Status run_store_writes() {
+    WriteContext ctx;
     ctx.store = job_.store;
     ctx.cache_bytes = cache_bytes_;
     ctx.mem_bytes = opt_.mem_bytes;
@@ -255,20 +214,17 @@ class Runner {
     ctx.last = last_;
     bool ran = false;
     for (const JobStep& s : job_.steps) {
-      if (s.op != "ops.select" && s.op != "ops.select.graphcut") continue;
+      const Operator& op = op_of(s);
+      if (op.phase() != OperatorPhase::kStoreWrite) continue;
       if (!ran) store_.reset();
       ran = true;
-      SelectionStepResult r;
-      Status st = s.op == "ops.select" ? run_select_step(ctx, s, &r) : run_graphcut_step(ctx, s, &r);
-      if (!st.is_ok()) return st;
+      const auto t0 = Clock::now();
       StepReport sr;
       sr.index = s.index;
       sr.op = s.op;
       sr.units = 1;
-      sr.samples = r.select.selected;
-      sr.tiles_read = r.select.tiles_visited;
-      sr.seconds = r.cut.build_seconds + r.cut.solve_seconds;
-      sr.windows = r.cut.windows;
+      HV_RETURN_IF_ERROR(op.write_store(s, ctx, &sr));
+      if (sr.seconds == 0) sr.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
       report_->steps.push_back(sr);
     }
     if (ran) HV_RETURN_IF_ERROR(Store::open(Env::posix(), job_.store, OpenMode::kReadOnly, cache_bytes_, &store_));
@@ -277,168 +233,49 @@ class Runner {
 
   uint32_t mask_of(const JobStep& s) const {
     uint32_t mask = 0;
-    if (!s.text("selection").empty()) selection_mask(*store_, s.text("selection"), &mask);
+    const std::string name = op_of(s).reads_selection(s);
+    if (!name.empty()) selection_mask(*store_, name, &mask);
     return mask;
   }
 
-  Hyperslice slice_for(const JobStep& s, int frame) const {
-    const std::string& kind = s.text("kind");
-    if (kind == "time") {
-      return Hyperslice::time_range(frame + static_cast<int>(s.integer("in")),
-                                    frame + static_cast<int>(s.integer("out")), fps_);
-    }
-    if (kind == "hyperplane") {
-      const auto& n = s.vec("normal");
-      return Hyperslice::hyperplane(Eigen::Vector4d(n[0], n[1], n[2], n[3]), s.number("offset"),
-                                    s.number("thickness"), s.number("time_scale")).value();
-    }
-    const Camera* cam = capture_.camera(s.text("camera"));
-    const auto& a = s.vec("from");
-    const auto& b = s.vec("to");
-    return Hyperslice::from_screen_line(*cam, Eigen::Vector2d(a[0], a[1]), Eigen::Vector2d(b[0], b[1]),
-                                        s.number("thickness"), s.number("time_scale")).value();
-  }
-
-  Status check_slices() const {
-    for (const JobStep& s : job_.steps) {
-      if (s.op != "ops.slice") continue;
-      const std::string& kind = s.text("kind");
-      if (kind == "hyperplane") {
-        const auto& n = s.vec("normal");
-        auto r = Hyperslice::hyperplane(Eigen::Vector4d(n[0], n[1], n[2], n[3]), s.number("offset"),
-                                        s.number("thickness"), s.number("time_scale"));
-        if (!r.is_ok()) return Status::invalid_argument(s.where("normal") + ": " + r.status().message());
-      } else if (kind == "line") {
-        const auto& a = s.vec("from");
-        const auto& b = s.vec("to");
-        auto r = Hyperslice::from_screen_line(*capture_.camera(s.text("camera")), Eigen::Vector2d(a[0], a[1]),
-                                              Eigen::Vector2d(b[0], b[1]), s.number("thickness"), s.number("time_scale"));
-        if (!r.is_ok()) return Status::invalid_argument(s.where("from") + ": " + r.status().message());
-      }
-    }
-    return Status::ok();
-  }
-
-  static Camera matrix_camera(const JobStep& s) {
-    const auto& k = s.vec("K");
-    const auto& p = s.vec("world_to_camera");
-    Camera c;
-    c.name = "matrix";
-    c.width = s.integer("width") > 0 ? static_cast<int>(s.integer("width")) : 640;
-    c.height = s.integer("height") > 0 ? static_cast<int>(s.integer("height")) : 480;
-    for (int i = 0; i < 9; ++i) c.K(i / 3, i % 3) = k[i];
-    for (int i = 0; i < 12; ++i) {
-      if (i % 4 == 3) {
-        c.t(i / 4) = p[i];
-      } else {
-        c.R(i / 4, i % 4) = p[i];
-      }
-    }
-    return c;
-  }
-
-  Camera render_camera(const JobStep& s, const JobStep& slice, int frame,
-                       const std::vector<SliceSample>& samples) const {
-    const std::string& name = s.text("camera");
-    if (name == "matrix") return matrix_camera(s);
-    int w = static_cast<int>(s.integer("width")), h = static_cast<int>(s.integer("height"));
-    if (const Camera* cc = (name == "orbit" || name == "path" || name == "auto") ? nullptr : capture_.camera(name)) {
-      Camera c = *cc;
-      if ((w > 0 && w != c.width) || (h > 0 && h != c.height)) {  // rescale the intrinsics
-        const double sx = (w > 0 ? w : c.width) / static_cast<double>(c.width);
-        const double sy = (h > 0 ? h : c.height) / static_cast<double>(c.height);
-        // Pixel centres sit at integers, so pixel edges at -0.5: x' = (x + 0.5) s - 0.5.
-        c.K.row(0) *= sx;
-        c.K.row(1) *= sy;
-        c.K(0, 2) += 0.5 * sx - 0.5;
-        c.K(1, 2) += 0.5 * sy - 0.5;
-        c.width = w > 0 ? w : c.width;
-        c.height = h > 0 ? h : c.height;
-      }
-      return c;
-    }
-    w = w > 0 ? w : 640;
-    h = h > 0 ? h : 480;
-    const double fov = s.number("fov");
-    if (name == "auto") {
-      Bounds4 b;
-      for (const SliceSample& x : samples) {
-        const float p[4] = {x.position[0], x.position[1], x.position[2], 0};
-        b.extend(p);
-      }
-      if (b.empty()) b.extend(std::array<float, 4>{0, 0, 0, 0}.data());
-      // A line slice's 3D space is (along the line, into the view, time): look into it.
-      return frame_bounds(b, w, h, fov, slice.text("kind") == "line" ? 1 : -1);
-    }
-    Camera intr = pinhole(w, h, fov, CameraKey{});
-    if (name == "orbit") {
-      const auto& c = s.vec("orbit_centre");
-      const auto& deg = s.vec("orbit_degrees");
-      return CameraPath::orbit(intr, Eigen::Vector3d(c[0], c[1], c[2]), s.number("orbit_radius"),
-                               s.number("orbit_height"), deg[0], deg[1], first_, last_)
-          .at(frame);
-    }
-    CameraPath path;
-    path.intrinsics = intr;
-    for (const JobKeyframe& k : s.at("keyframes").keys) {
-      path.keys.push_back(look_at(k.frame, Eigen::Vector3d(k.position[0], k.position[1], k.position[2]),
-                                  Eigen::Vector3d(k.look_at[0], k.look_at[1], k.look_at[2]), Eigen::Vector3d(0, 1, 0)));
-    }
-    return path.at(frame);
+  Hyperslice slice_for(int slice_step, int frame) const {
+    const JobStep& s = job_.steps[slice_step];
+    return op_of(s).slice(s, frame, fps_, capture());
   }
 
   void process(Unit* u) const {
     const auto t0 = Clock::now();
     const JobStep& step = job_.steps[u->step];
-    const Hyperslice slice = slice_for(job_.steps[u->slice], u->frame);
     std::vector<SliceSample> samples;
     SliceStats ss;
-    u->status = read_slice(*store_, slice, mask_of(step), &samples, &ss);
+    u->status = read_slice(*store_, slice_for(u->slice, u->frame), mask_of(step), &samples, &ss);
     if (!u->status.is_ok()) return;
     u->samples = samples.size();
     u->tiles_read = ss.tiles_read;
-    const std::string base = expand_frame_pattern(step.text("output"), u->frame);
-    if ((u->status = ensure_parent(base)).is_ok() == false) return;
-    if (step.op == "render.splat") {
-      SplatOptions so;
-      so.splat_scale = step.number("splat_scale");
-      so.lowpass = step.number("lowpass");
-      so.depth_tolerance = step.number("depth_tolerance");
-      so.boundary_alpha = step.number("boundary_alpha");
-      so.threads = 1;  // units run in parallel already; one thread each keeps them apart
-      if (step.flag("view_dependent") && have_capture_ && job_.steps[u->slice].text("kind") == "time") {
-        for (const CaptureCamera& cc : capture_.cameras) so.camera_centres.push_back(cc.camera.centre());
-        so.view_sigma_deg = step.number("view_sigma");
-      }
-      Image img;
-      SplatStats st;
-      splat_render(samples, render_camera(step, job_.steps[u->slice], u->frame, samples), so, &img, &st);
-      u->fragments = st.fragments;
-      if (step.flag("exr")) {
-        u->status = write_exr(img, base + ".exr");
-        if (!u->status.is_ok()) return;
-        u->outputs.push_back(base + ".exr");
-      }
-      if (step.flag("png")) {
-        u->status = write_png(img, base + ".png");
-        if (!u->status.is_ok()) return;
-        u->outputs.push_back(base + ".png");
-      }
-    } else if (step.op == "export.points") {
-      const std::string& fmt = step.text("format");
-      if (fmt == "ply") u->status = write_ply(samples, base);
-      else if (fmt == "drc") u->status = write_draco(samples, base, static_cast<int>(step.integer("draco_bits")));
-      else u->status = write_vdb_points(samples, base);
-      if (u->status.is_ok()) u->outputs.push_back(base);
+    if (step.options.count("output")) {
+      u->status = ensure_parent(expand_frame_pattern(step.text("output"), u->frame));
+      if (!u->status.is_ok()) return;
     }
+    UnitContext ctx;
+    ctx.store = store_.get();
+    ctx.capture = capture();
+    ctx.slice = &job_.steps[u->slice];
+    ctx.per_frame_slice = per_frame_slice(u->slice);
+    ctx.first = first_;
+    ctx.last = last_;
+    ctx.frame = u->frame;
+    UnitResult r;
+    u->status = op_of(step).run_unit(step, ctx, samples, &r);
+    u->outputs = std::move(r.outputs);
+    u->fragments = r.fragments;
     u->seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   }
 
   // Upper bound of one unit's memory: the samples of the blocks its slice meets (a block
   // is one frame of one tile for ingested footage), the decoded tiles pinned while they
-  // are read, and the image.
+  // are read, and what the operator needs besides (an image).
   size_t unit_bytes(const Unit& u) const {
-    const Hyperslice slice = slice_for(job_.steps[u.slice], u.frame);
+    const Hyperslice slice = slice_for(u.slice, u.frame);
     uint64_t samples = 0, largest_tile = 0;
     for (const TileKey& k : slice_candidate_tiles(*store_, slice)) {
       const TileMeta* m = store_->tile_meta(k);
@@ -449,18 +286,10 @@ class Runner {
       }
     }
     const JobStep& step = job_.steps[u.step];
-    size_t pixels = 0;
-    if (step.op == "render.splat") {
-      const Camera* c = capture_.camera(step.text("camera"));
-      const int w = step.integer("width") > 0 ? static_cast<int>(step.integer("width")) : (c ? c->width : 640);
-      const int h = step.integer("height") > 0 ? static_cast<int>(step.integer("height")) : (c ? c->height : 480);
-      pixels = static_cast<size_t>(w) * h;
-    }
-    return samples * kBytesPerSliceSample + largest_tile * sizeof(Hypersurfel) + pixels * kBytesPerPixel;
+    return samples * kBytesPerSliceSample + largest_tile * sizeof(Hypersurfel) + op_of(step).work_bytes(step, capture());
   }
 
   Status execute() {
-    HV_RETURN_IF_ERROR(check_slices());
     std::vector<Unit*> todo;
     for (Unit& u : units_) {
       if (done_.count(unit_key(u.step, u.frame))) {
@@ -540,38 +369,26 @@ class Runner {
     return report_->steps.front();
   }
 
-  Status encode_videos() {
+  // After-frames work (an MP4 of the frames), unsharded runs only.
+  Status finish_steps() {
     for (const JobStep& s : job_.steps) {
-      if (s.op != "render.splat" || !s.flag("video") || !s.flag("png") || opt_.shards > 1) continue;
-      if (job_.steps[slice_of(s.index)].text("kind") != "time") continue;
-      if (run_program({"ffmpeg", "-version"}, true) != 0) {
-        std::fprintf(stderr, "hv run: %s: ffmpeg is not installed, no MP4 written (apt-get install ffmpeg)\n",
-                     s.where("video").c_str());
-        continue;
+      const Operator& op = op_of(s);
+      if (op.phase() != OperatorPhase::kPerFrame) continue;
+      FinishContext ctx;
+      int slice = 0;
+      for (const JobStep& t : job_.steps) {
+        if (t.index >= s.index) break;
+        if (op_of(t).phase() == OperatorPhase::kSlice) slice = t.index;
       }
-      std::string pattern, stem;
-      video_names(s.text("output"), &pattern, &stem);
-      const std::string mp4 = stem + ".mp4";
-      // No shell: every argument is passed as it is (a ' or $ in a path is just a character).
-      const std::vector<std::string> argv = {
-          "ffmpeg", "-y", "-loglevel", "error", "-framerate", std::to_string(fps_), "-start_number",
-          std::to_string(first_), "-i", pattern + ".png", "-frames:v", std::to_string(last_ - first_ + 1), "-vf",
-          "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-c:v", "libx264", "-pix_fmt", "yuv420p", "-f", "mp4", mp4 + ".tmp"};
-      if (run_program(argv, false) != 0 || !publish_output(mp4 + ".tmp", mp4).is_ok()) {
-        return Status::io_error(s.where("video") + ": ffmpeg failed to encode " + mp4);
-      }
-      step_report(s.index).outputs.push_back(mp4);
+      ctx.slice = &job_.steps[slice];
+      ctx.per_frame_slice = per_frame_slice(slice);
+      ctx.first = first_;
+      ctx.last = last_;
+      ctx.fps = fps_;
+      ctx.shards = opt_.shards;
+      HV_RETURN_IF_ERROR(op.after_frames(s, ctx, &step_report(s.index)));
     }
     return Status::ok();
-  }
-
-  int slice_of(int step) const {  // the ops.slice step in force at `step`
-    int slice = 0;
-    for (const JobStep& s : job_.steps) {
-      if (s.index >= step) break;
-      if (s.op == "ops.slice") slice = s.index;
-    }
-    return slice;
   }
 
   const Job& job_;

@@ -1,0 +1,69 @@
+// The closed list of job operators, and what jobs/job.h derives from it.
+#include "jobs/operators/operators.h"
+
+namespace hv {
+
+const std::vector<const Operator*>& operators() {
+  static const std::vector<const Operator*> all = {
+      slice_operator(), select_operator(), graphcut_operator(), splat_operator(), export_points_operator(),
+  };
+  return all;
+}
+
+const Operator* find_operator_impl(const std::string& name) {
+  for (const Operator* op : operators()) {
+    if (op->spec().name == name) return op;
+  }
+  return nullptr;
+}
+
+const std::vector<OperatorSpec>& operator_registry() {
+  static const std::vector<OperatorSpec> specs = [] {
+    std::vector<OperatorSpec> v;
+    for (const Operator* op : operators()) v.push_back(op->spec());
+    return v;
+  }();
+  return specs;
+}
+
+const OperatorSpec* find_operator(const std::string& name) {
+  const Operator* op = find_operator_impl(name);
+  return op ? &op->spec() : nullptr;
+}
+
+std::string option_type_name(OptionType t) {
+  switch (t) {
+    case OptionType::kBool: return "bool";
+    case OptionType::kInt: return "int";
+    case OptionType::kDouble: return "number";
+    case OptionType::kString: return "string";
+    case OptionType::kVector: return "array";
+    case OptionType::kKeyframes: return "keyframes";
+  }
+  return "?";
+}
+
+Status step_error(const JobStep& step, const std::string& option, const std::string& message) {
+  return Status::invalid_argument(step.where(option) + ": " + message);
+}
+
+Status need_capture_camera(const JobStep& step, const std::string& option, const Capture* capture) {
+  const std::string& name = step.text(option);
+  if (!capture) {
+    return Status::invalid_argument(step.where(option) + ": camera '" + name +
+                                    "' is a capture camera, so the job needs job.capture = \"capture.toml\"");
+  }
+  if (!capture->camera(name)) {
+    return Status::invalid_argument(step.where(option) + ": no camera '" + name + "' in " + capture->path +
+                                    " (it has " + capture->camera_names() + ")");
+  }
+  return Status::ok();
+}
+
+Status need_selection(const JobStep& step, const std::string& option, const CheckContext& ctx) {
+  const std::string& name = step.text(option);
+  if (name.empty() || ctx.selections.count(name)) return Status::ok();
+  return step_error(step, option, "no selection '" + name + "' in the store or made by an earlier step");
+}
+
+}  // namespace hv

@@ -1,0 +1,23 @@
+#pragma once
+// The job operators, one file each in this folder; operators.cpp lists them all (the one
+// closed list: adding an operator is its file, one line there, a test and the docs).
+
+#include "jobs/src/operator.h"
+
+namespace hv {
+
+const Operator* slice_operator();          // ops.slice
+const Operator* select_operator();         // ops.select
+const Operator* graphcut_operator();       // ops.select.graphcut
+const Operator* splat_operator();          // render.splat
+const Operator* export_points_operator();  // export.points
+
+// InvalidArgument naming the step's option unless it names a camera of `capture` (null:
+// the job has no job.capture).
+Status need_capture_camera(const JobStep& step, const std::string& option, const Capture* capture);
+
+// InvalidArgument naming the step's option unless it is "" (every sample) or names a
+// selection of the store or of an earlier step.
+Status need_selection(const JobStep& step, const std::string& option, const CheckContext& ctx);
+
+}  // namespace hv

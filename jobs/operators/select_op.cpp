@@ -1,0 +1,126 @@
+// ops.select: the basic selection tools (paper Sect. 4.1) writing a named selection.
+#include "jobs/operators/operators.h"
+#include "jobs/src/screen_strokes.h"
+#include "ops/ops.h"
+
+namespace hv {
+namespace {
+
+class SelectOp final : public Operator {
+ public:
+  SelectOp() {
+    using T = OptionType;
+    spec_ = {"ops.select",
+             "Set or combine a named selection with a basic tool (Sect. 4.1): marquee or lasso in a camera's view "
+             "(extruded through the scene, hidden surfaces included), the 3D paintbrush (sphere centres from the "
+             "rendered z-buffer) or explicit spheres. Changes the store; selection steps run first, in order.",
+             {
+                 {"name", T::kString, "", "the selection to create or change", true},
+                 {"mode", T::kString, "replace", "replace, add, difference or intersection"},
+                 {"tool", T::kString, "marquee", "marquee, lasso, brush or spheres"},
+                 {"camera", T::kString, "", "marquee/lasso/brush: the capture camera the region is drawn in"},
+                 {"frames", T::kVector, "[-1, -1]", "marquee/lasso: first and last frame (-1: the job's)", false, 2},
+                 {"rect", T::kVector, "[0, 0, 0, 0]", "marquee: x0, y0, x1, y1 in pixels", false, 4},
+                 {"polygon", T::kVector, "[]", "lasso: x0, y0, x1, y1, ... (at least 3 points)"},
+                 {"stroke", T::kVector, "[]", "brush: screen points x0, y0, x1, y1, ..."},
+                 {"frame", T::kInt, "-1", "brush: the frame the stroke is painted on (-1: the job's first)"},
+                 {"radius", T::kDouble, "0.05", "brush/spheres: sphere radius, metres"},
+                 {"depth", T::kString, "nearest",
+                  "brush: sphere depth from the z-buffer: nearest or median over the footprint"},
+                 {"spheres", T::kVector, "[]", "spheres: x, y, z, frame, ... (scene units)"},
+             }};
+  }
+  const OperatorSpec& spec() const override { return spec_; }
+  OperatorPhase phase() const override { return OperatorPhase::kStoreWrite; }
+
+  Status check_step(const JobStep& s) const override {
+    SelectMode mode;
+    if (!parse_select_mode(s.text("mode"), &mode)) {
+      return step_error(s, "mode", "must be replace, add, difference or intersection");
+    }
+    const std::string& tool = s.text("tool");
+    auto need = [&](const std::string& opt, bool ok, const std::string& what) {
+      return ok ? Status::ok() : step_error(s, opt, what);
+    };
+    if (tool == "marquee") {
+      const auto& r = s.vec("rect");
+      HV_RETURN_IF_ERROR(need("rect", r[2] > r[0] && r[3] > r[1], "a marquee needs rect = [x0, y0, x1, y1] with x1 > x0, y1 > y0"));
+    } else if (tool == "lasso") {
+      const auto& p = s.vec("polygon");
+      HV_RETURN_IF_ERROR(need("polygon", p.size() >= 6 && p.size() % 2 == 0, "a lasso needs at least 3 points [x0, y0, x1, y1, x2, y2, ...]"));
+    } else if (tool == "brush") {
+      const auto& p = s.vec("stroke");
+      HV_RETURN_IF_ERROR(need("stroke", p.size() >= 2 && p.size() % 2 == 0, "a brush needs stroke = [x0, y0, ...] (pairs)"));
+      HV_RETURN_IF_ERROR(need("depth", s.text("depth") == "nearest" || s.text("depth") == "median", "must be nearest or median"));
+    } else if (tool == "spheres") {
+      const auto& p = s.vec("spheres");
+      HV_RETURN_IF_ERROR(need("spheres", !p.empty() && p.size() % 4 == 0, "spheres = [x, y, z, frame, ...] (groups of 4)"));
+    } else {
+      return step_error(s, "tool", "must be marquee, lasso, brush or spheres, not '" + tool + "'");
+    }
+    if (tool != "spheres" && s.text("camera").empty()) {
+      return step_error(s, "camera", "a " + tool + " is drawn in a capture camera's view");
+    }
+    return need("radius", s.number("radius") > 0, "must be > 0");
+  }
+
+  Status check_inputs(const JobStep& s, CheckContext* ctx) const override {
+    ctx->selections.insert(s.text("name"));
+    const std::string& tool = s.text("tool");
+    if (tool == "spheres") return Status::ok();
+    HV_RETURN_IF_ERROR(need_capture_camera(s, "camera", ctx->capture));
+    const std::string option = tool == "brush" ? "stroke" : tool == "lasso" ? "polygon" : "rect";
+    return check_screen_points(s, option, 2, *ctx->capture->camera(s.text("camera")));
+  }
+
+  Status write_store(const JobStep& s, const WriteContext& ctx, StepReport* report) const override {
+    std::unique_ptr<Store> store;
+    HV_RETURN_IF_ERROR(Store::open(Env::posix(), ctx.store, OpenMode::kWriter, ctx.cache_bytes, &store));
+    const double fps = store->options().grid.fps;
+    const std::string& tool = s.text("tool");
+    std::unique_ptr<Region> region;
+    if (tool == "marquee" || tool == "lasso") {
+      const Camera& cam = *ctx.capture->camera(s.text("camera"));
+      const auto& fr = s.vec("frames");
+      const int a = frame_or(static_cast<int64_t>(fr[0]), ctx.first), b = frame_or(static_cast<int64_t>(fr[1]), ctx.last);
+      std::vector<Eigen::Vector2d> poly;
+      if (tool == "marquee") {
+        const auto& r = s.vec("rect");
+        poly = {{r[0], r[1]}, {r[2], r[1]}, {r[2], r[3]}, {r[0], r[3]}};
+      } else {
+        const auto& p = s.vec("polygon");
+        for (size_t i = 0; i + 1 < p.size(); i += 2) poly.emplace_back(p[i], p[i + 1]);
+      }
+      region = std::make_unique<ScreenRegion>(cam, poly, a, b, fps);
+    } else {
+      std::vector<BrushDab> dabs;
+      if (tool == "brush") {
+        HV_RETURN_IF_ERROR(brush_dabs(*store, s, "stroke", 2, frame_or(s.integer("frame"), ctx.first),
+                                      *ctx.capture->camera(s.text("camera")), &dabs));
+      } else {
+        dabs = sphere_dabs(s.vec("spheres"));
+      }
+      region = std::make_unique<SphereRegion>(dabs, s.number("radius") * store->options().units_per_metre, fps);
+    }
+    SelectMode mode;
+    parse_select_mode(s.text("mode"), &mode);
+    SelectStats st;
+    Status r = apply_selection(store.get(), s.text("name"), *region, mode, &st);
+    if (!r.is_ok()) return r.with_context(s.where("name"));
+    report->samples = st.selected;
+    report->tiles_read = st.tiles_visited;
+    return Status::ok();
+  }
+
+ private:
+  OperatorSpec spec_;
+};
+
+}  // namespace
+
+const Operator* select_operator() {
+  static const SelectOp op;
+  return &op;
+}
+
+}  // namespace hv

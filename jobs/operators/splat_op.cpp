@@ -1,0 +1,244 @@
+// render.splat: EWA splatting with boundary matting and view-dependent texturing
+// (paper Sect. 6) of the slice in force, to EXR/PNG frames and, after them, an MP4.
+#include <cstdlib>
+#include <filesystem>
+
+#include "jobs/operators/operators.h"
+#include "jobs/src/option_binding.h"
+#include "jobs/src/spawn.h"
+#include "render/render.h"
+
+namespace hv {
+namespace {
+
+constexpr int64_t kMaxImageSide = 16384;
+constexpr size_t kBytesPerPixel = 4 * 4 + 4 + 4 + 24;  // the image (RGBA, Z, id) and the writers' rows
+
+// "a/b/frame-{frame:04}" -> printf-style "a/b/frame-%04d" for ffmpeg, and "a/b/frame" for
+// the video's own name.
+void video_names(const std::string& pattern, std::string* printf_pattern, std::string* stem) {
+  const size_t p = pattern.find("{frame");
+  const size_t e = p == std::string::npos ? p : pattern.find('}', p);
+  if (p == std::string::npos || e == std::string::npos) {
+    *printf_pattern = pattern;
+    *stem = pattern;
+    return;
+  }
+  const std::string spec = pattern.substr(p + 6, e - p - 6);
+  const int width = spec.size() > 1 ? std::atoi(spec.c_str() + 1) : 0;
+  auto literal = [](std::string t) {  // ffmpeg's image2 patterns take "%%" for a '%'
+    for (size_t i = t.find('%'); i != std::string::npos; i = t.find('%', i + 2)) t.insert(i, 1, '%');
+    return t;
+  };
+  *printf_pattern = literal(pattern.substr(0, p)) + (width ? "%0" + std::to_string(width) + "d" : "%d") +
+                    literal(pattern.substr(e + 1));
+  std::string s = pattern.substr(0, p);
+  while (!s.empty() && (s.back() == '-' || s.back() == '_' || s.back() == '.')) s.pop_back();
+  *stem = s + pattern.substr(e + 1);
+}
+
+class SplatOp final : public Operator {
+ public:
+  SplatOp() {
+    using T = OptionType;
+    splat_.number("splat_scale", &SplatOptions::splat_scale, "Gaussian std-dev per unit of a sample's tangents")
+        .number("lowpass", &SplatOptions::lowpass, "EWA low-pass filter variance, px^2")
+        .number("depth_tolerance", &SplatOptions::depth_tolerance, "relative depth window of the visible surface")
+        .number("boundary_alpha", &SplatOptions::boundary_alpha,
+                "alpha of silhouette samples (boundary matting; 1 = off)")
+        .number("view_sigma", &SplatOptions::view_sigma_deg, "view-dependent texturing falloff, degrees");
+    spec_ = {"render.splat",
+             "Render the current slice with EWA splatting and boundary matting (Sect. 6) to EXR/PNG frames.",
+             {
+                 {"output", T::kString, "", "output path without extension; {frame} / {frame:04} expand", true},
+                 {"camera", T::kString, "cam0", "a capture camera's name, 'orbit', 'path' (keyframes), 'matrix' "
+                                                 "(K and world_to_camera below) or 'auto' (frames the slice's bounds)"},
+                 {"K", T::kVector, "[500, 0, 319.5, 0, 500, 239.5, 0, 0, 1]",
+                  "matrix: intrinsics, row-major 3x3, pixels", false, 9},
+                 {"world_to_camera", T::kVector, "[1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0]",
+                  "matrix: pose [R|t], row-major 3x4 (x right, y down, z forward)", false, 12},
+                 {"width", T::kInt, "0", "image width (0: the capture camera's, else 640)"},
+                 {"height", T::kInt, "0", "image height (0: the capture camera's, else 480)"},
+                 {"fov", T::kDouble, "60", "horizontal field of view of virtual cameras, degrees"},
+                 {"orbit_centre", T::kVector, "[0, 1, -1]", "orbit: point looked at", false, 3},
+                 {"orbit_radius", T::kDouble, "3.5", "orbit: distance from the centre"},
+                 {"orbit_height", T::kDouble, "0.8", "orbit: height above the centre"},
+                 {"orbit_degrees", T::kVector, "[-60, 60]", "orbit: start and end angle (0 = +z)", false, 2},
+                 {"keyframes", T::kKeyframes, "[]", "path: [{frame, position = [x,y,z], look_at = [x,y,z]}, ...]"},
+                 {"exr", T::kBool, "true", "write OUTPUT.exr (R, G, B, A, Z, id)"},
+                 {"png", T::kBool, "true", "write OUTPUT.png (8-bit sRGB + alpha)"},
+                 {"video", T::kBool, "false", "after the last frame, encode the PNGs to an MP4 with ffmpeg, if installed"},
+                 {"view_dependent", T::kBool, "true", "time slices with job.capture: weight colours by capture camera "
+                                                      "angle (view-dependent texturing)"},
+                 {"selection", T::kString, "", "render only the samples of this named selection (a cutout)"},
+             }};
+    spec_.options.insert(spec_.options.end(), splat_.specs().begin(), splat_.specs().end());
+  }
+  const OperatorSpec& spec() const override { return spec_; }
+  OperatorPhase phase() const override { return OperatorPhase::kPerFrame; }
+
+  Status check_step(const JobStep& s) const override {
+    if (s.text("camera") == "path" && s.at("keyframes").keys.empty()) {
+      return step_error(s, "keyframes", "camera = \"path\" needs keyframes");
+    }
+    if (!s.flag("exr") && !s.flag("png")) return step_error(s, "exr", "nothing to write (exr and png are both false)");
+    for (const char* side : {"width", "height"}) {
+      if (s.integer(side) < 0 || s.integer(side) > kMaxImageSide) {
+        return step_error(s, side, "must be 0 (the capture camera's) or 1 to " + std::to_string(kMaxImageSide) +
+                                       " pixels, not " + std::to_string(s.integer(side)));
+      }
+    }
+    if (s.flag("video") && !s.flag("png")) {
+      return step_error(s, "video", "the MP4 is encoded from the PNGs: set png = true");
+    }
+    if (!(s.number("fov") > 0 && s.number("fov") < 180)) {
+      return step_error(s, "fov", "must be between 0 and 180 degrees");
+    }
+    return Status::ok();
+  }
+
+  Status check_inputs(const JobStep& s, CheckContext* ctx) const override {
+    HV_RETURN_IF_ERROR(need_selection(s, "selection", *ctx));
+    const std::string& cam = s.text("camera");
+    if (cam == "matrix") return matrix_camera(s).validate(s.where("K"), s.where("world_to_camera"));
+    if (cam == "orbit" || cam == "path" || cam == "auto") return Status::ok();
+    return need_capture_camera(s, "camera", ctx->capture);
+  }
+
+  std::string reads_selection(const JobStep& s) const override { return s.text("selection"); }
+
+  size_t work_bytes(const JobStep& s, const Capture* capture) const override {
+    const Camera* c = capture ? capture->camera(s.text("camera")) : nullptr;
+    const int w = s.integer("width") > 0 ? static_cast<int>(s.integer("width")) : (c ? c->width : 640);
+    const int h = s.integer("height") > 0 ? static_cast<int>(s.integer("height")) : (c ? c->height : 480);
+    return static_cast<size_t>(w) * h * kBytesPerPixel;
+  }
+
+  Status run_unit(const JobStep& s, const UnitContext& ctx, const std::vector<SliceSample>& samples,
+                  UnitResult* out) const override {
+    SplatOptions so = splat_.read(s);
+    so.threads = 1;  // units run in parallel already; one thread each keeps them apart
+    if (s.flag("view_dependent") && ctx.capture && ctx.per_frame_slice) {
+      for (const CaptureCamera& cc : ctx.capture->cameras) so.camera_centres.push_back(cc.camera.centre());
+    } else {
+      so.camera_centres.clear();
+    }
+    Image img;
+    SplatStats st;
+    splat_render(samples, render_camera(s, ctx, samples), so, &img, &st);
+    out->fragments = st.fragments;
+    const std::string base = expand_frame_pattern(s.text("output"), ctx.frame);
+    if (s.flag("exr")) {
+      HV_RETURN_IF_ERROR(write_exr(img, base + ".exr"));
+      out->outputs.push_back(base + ".exr");
+    }
+    if (s.flag("png")) {
+      HV_RETURN_IF_ERROR(write_png(img, base + ".png"));
+      out->outputs.push_back(base + ".png");
+    }
+    return Status::ok();
+  }
+
+  Status after_frames(const JobStep& s, const FinishContext& ctx, StepReport* report) const override {
+    if (!s.flag("video") || !s.flag("png") || ctx.shards > 1 || !ctx.per_frame_slice) return Status::ok();
+    if (run_program({"ffmpeg", "-version"}, true) != 0) {
+      std::fprintf(stderr, "hv run: %s: ffmpeg is not installed, no MP4 written (apt-get install ffmpeg)\n",
+                   s.where("video").c_str());
+      return Status::ok();
+    }
+    std::string pattern, stem;
+    video_names(s.text("output"), &pattern, &stem);
+    const std::string mp4 = stem + ".mp4";
+    // No shell: every argument is passed as it is (a ' or $ in a path is just a character).
+    const std::vector<std::string> argv = {
+        "ffmpeg", "-y", "-loglevel", "error", "-framerate", std::to_string(ctx.fps), "-start_number",
+        std::to_string(ctx.first), "-i", pattern + ".png", "-frames:v", std::to_string(ctx.last - ctx.first + 1),
+        "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-c:v", "libx264", "-pix_fmt", "yuv420p", "-f", "mp4", mp4 + ".tmp"};
+    if (run_program(argv, false) != 0 || !publish_output(mp4 + ".tmp", mp4).is_ok()) {
+      return step_error(s, "video", "ffmpeg failed to encode " + mp4);
+    }
+    report->outputs.push_back(mp4);
+    return Status::ok();
+  }
+
+ private:
+  static Camera matrix_camera(const JobStep& s) {
+    const auto& k = s.vec("K");
+    const auto& p = s.vec("world_to_camera");
+    Camera c;
+    c.name = "matrix";
+    c.width = s.integer("width") > 0 ? static_cast<int>(s.integer("width")) : 640;
+    c.height = s.integer("height") > 0 ? static_cast<int>(s.integer("height")) : 480;
+    for (int i = 0; i < 9; ++i) c.K(i / 3, i % 3) = k[i];
+    for (int i = 0; i < 12; ++i) {
+      if (i % 4 == 3) {
+        c.t(i / 4) = p[i];
+      } else {
+        c.R(i / 4, i % 4) = p[i];
+      }
+    }
+    return c;
+  }
+
+  static Camera render_camera(const JobStep& s, const UnitContext& ctx, const std::vector<SliceSample>& samples) {
+    const std::string& name = s.text("camera");
+    if (name == "matrix") return matrix_camera(s);
+    int w = static_cast<int>(s.integer("width")), h = static_cast<int>(s.integer("height"));
+    const bool virtual_camera = name == "orbit" || name == "path" || name == "auto";
+    if (const Camera* cc = virtual_camera || !ctx.capture ? nullptr : ctx.capture->camera(name)) {
+      Camera c = *cc;
+      if ((w > 0 && w != c.width) || (h > 0 && h != c.height)) {  // rescale the intrinsics
+        const double sx = (w > 0 ? w : c.width) / static_cast<double>(c.width);
+        const double sy = (h > 0 ? h : c.height) / static_cast<double>(c.height);
+        // Pixel centres sit at integers, so pixel edges at -0.5: x' = (x + 0.5) s - 0.5.
+        c.K.row(0) *= sx;
+        c.K.row(1) *= sy;
+        c.K(0, 2) += 0.5 * sx - 0.5;
+        c.K(1, 2) += 0.5 * sy - 0.5;
+        c.width = w > 0 ? w : c.width;
+        c.height = h > 0 ? h : c.height;
+      }
+      return c;
+    }
+    w = w > 0 ? w : 640;
+    h = h > 0 ? h : 480;
+    const double fov = s.number("fov");
+    if (name == "auto") {
+      Bounds4 b;
+      for (const SliceSample& x : samples) {
+        const float p[4] = {x.position[0], x.position[1], x.position[2], 0};
+        b.extend(p);
+      }
+      if (b.empty()) b.extend(std::array<float, 4>{0, 0, 0, 0}.data());
+      // A line slice's 3D space is (along the line, into the view, time): look into it.
+      return frame_bounds(b, w, h, fov, ctx.slice->text("kind") == "line" ? 1 : -1);
+    }
+    Camera intr = pinhole(w, h, fov, CameraKey{});
+    if (name == "orbit") {
+      const auto& c = s.vec("orbit_centre");
+      const auto& deg = s.vec("orbit_degrees");
+      return CameraPath::orbit(intr, Eigen::Vector3d(c[0], c[1], c[2]), s.number("orbit_radius"),
+                               s.number("orbit_height"), deg[0], deg[1], ctx.first, ctx.last)
+          .at(ctx.frame);
+    }
+    CameraPath path;
+    path.intrinsics = intr;
+    for (const JobKeyframe& k : s.at("keyframes").keys) {
+      path.keys.push_back(look_at(k.frame, Eigen::Vector3d(k.position[0], k.position[1], k.position[2]),
+                                  Eigen::Vector3d(k.look_at[0], k.look_at[1], k.look_at[2]), Eigen::Vector3d(0, 1, 0)));
+    }
+    return path.at(ctx.frame);
+  }
+
+  OptionBinding<SplatOptions> splat_;
+  OperatorSpec spec_;
+};
+
+}  // namespace
+
+const Operator* splat_operator() {
+  static const SplatOp op;
+  return &op;
+}
+
+}  // namespace hv

@@ -1,0 +1,112 @@
+#pragma once
+// A job operator, internal to jobs/: one file each under jobs/operators/, registered in
+// one closed list (jobs/operators/operators.h). An operator declares its options (bound
+// to the ops/ or render/ options struct they set, jobs/src/option_binding.h, so a
+// default is written once), checks a step before anything runs, declares its phase and
+// runs. The runner plans, journals and executes by phase; it never compares an
+// operator's name.
+
+#include <cstdint>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "ingest/capture.h"
+#include "jobs/job.h"
+#include "jobs/runner.h"
+#include "ops/slice.h"
+#include "store/store.h"
+
+namespace hv {
+
+enum class OperatorPhase {
+  kStoreWrite,  // changes the store: runs once, in job order, before any output, as one
+                // store transaction (a failed or killed step leaves the store as it was)
+  kSlice,       // sets the hyperslice that later steps work on
+  kPerFrame,    // one unit per output frame of the slice in force (one unit in all when
+                // the slice does not depend on the output frame)
+};
+
+// What check_inputs() sees: the job's inputs, and what earlier steps made.
+struct CheckContext {
+  const Store* store = nullptr;
+  const Capture* capture = nullptr;  // null: the job has no job.capture
+  int first = 0, last = 0;           // the job's frames
+  int shards = 1;
+  std::set<std::string> selections;  // the store's, plus those earlier steps make
+  const JobStep* slice = nullptr;    // the slice step in force, if any
+};
+
+// What a store-writing step gets: it opens the store as the writer itself.
+struct WriteContext {
+  std::string store;                 // path
+  size_t cache_bytes = 0;            // the store's tile cache
+  size_t mem_bytes = 0;              // the job's whole budget (--mem)
+  const Capture* capture = nullptr;
+  int first = 0, last = 0;           // the job's frames
+};
+
+// What a per-frame unit gets.
+struct UnitContext {
+  const Store* store = nullptr;
+  const Capture* capture = nullptr;
+  const JobStep* slice = nullptr;    // the slice step in force
+  bool per_frame_slice = true;       // the slice moves with the output frame
+  int first = 0, last = 0;
+  int frame = 0;                     // this unit's output frame
+};
+
+struct UnitResult {
+  std::vector<std::string> outputs;  // files written
+  uint64_t fragments = 0;            // splat-pixel evaluations
+};
+
+// What a step's after-frames work gets (e.g. encoding a video of the frames).
+struct FinishContext {
+  const JobStep* slice = nullptr;
+  bool per_frame_slice = true;
+  int first = 0, last = 0;
+  double fps = 25;
+  int shards = 1;
+};
+
+// The user error "file:line:col: step N (op) option 'o': message".
+Status step_error(const JobStep& step, const std::string& option, const std::string& message);
+
+class Operator {
+ public:
+  virtual ~Operator() = default;
+  virtual const OperatorSpec& spec() const = 0;
+  virtual OperatorPhase phase() const = 0;
+
+  // Checks that need neither the store nor the capture (parse_job calls it).
+  virtual Status check_step(const JobStep&) const { return Status::ok(); }
+  // Checks against the store and the capture, in job order, before anything runs. A
+  // step that makes a selection adds its name to ctx->selections.
+  virtual Status check_inputs(const JobStep&, CheckContext*) const { return Status::ok(); }
+
+  // kStoreWrite: the change, as one store transaction. report->samples etc. as it likes.
+  virtual Status write_store(const JobStep&, const WriteContext&, StepReport*) const {
+    return Status::invalid_argument("not a store-writing operator");
+  }
+
+  // kSlice: whether the slice moves with the output frame, and the slice for a frame.
+  virtual bool per_frame(const JobStep&) const { return true; }
+  virtual Hyperslice slice(const JobStep&, int, double, const Capture*) const { return {}; }
+
+  // kPerFrame: the named selection the unit reads ("" = every sample), the memory a unit
+  // needs beyond its slice samples (an image), and the unit itself.
+  virtual std::string reads_selection(const JobStep&) const { return ""; }
+  virtual size_t work_bytes(const JobStep&, const Capture*) const { return 0; }
+  virtual Status run_unit(const JobStep&, const UnitContext&, const std::vector<SliceSample>&, UnitResult*) const {
+    return Status::invalid_argument("not a per-frame operator");
+  }
+  // After every unit of the step succeeded (unsharded runs only).
+  virtual Status after_frames(const JobStep&, const FinishContext&, StepReport*) const { return Status::ok(); }
+};
+
+// The closed list of operators (jobs/operators/operators.cpp), in `hv ops` order.
+const std::vector<const Operator*>& operators();
+const Operator* find_operator_impl(const std::string& name);
+
+}  // namespace hv
