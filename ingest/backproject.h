@@ -36,7 +36,8 @@ struct BackprojectStats {
   void add(const BackprojectStats& o);
 };
 
-// Appends the hypersurfels of one view to *out, in row-major pixel order.
+// Appends the hypersurfels of one view to *out, in row-major pixel order. Each sample's
+// id is provenance_id(0, camera_index, pixel): the caller adds its frame.
 // world_z: the depth map holds world z (MSR) instead of the camera's own z.
 void backproject_view(const Camera& camera, uint16_t camera_index, const FrameImages& images,
                       bool world_z, float time, const BackprojectOptions& options,

@@ -69,7 +69,7 @@ struct GraphCutStats {
 // The planning bound on a window's bytes per node (GraphCutOptions::max_graph_bytes).
 size_t graphcut_bytes_per_node(const GraphCutOptions& options);
 
-// A sample's identity across reads (position, time and camera bits).
+// A sample's identity (Hypersurfel::id): stable under edits, unique in a store.
 uint64_t sample_id(const Hypersurfel& s);
 
 // Computes the object labels; *selected receives the ids of the samples labelled S.

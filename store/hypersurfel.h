@@ -22,11 +22,29 @@ struct Hypersurfel {
   uint16_t reserved;  // zero; keeps the struct 4-byte aligned
   uint32_t label;     // object label from the capture (ground-truth id for synthetic footage)
   uint32_t selection; // selection bits, one per named selection (ops/)
+  uint32_t object;    // edited object (index into the store's object table); 0: as captured
+  uint64_t id;        // stable identity: survives transforms, unique after paste and clone
 
   std::string to_string() const;
 };
 
-static_assert(sizeof(Hypersurfel) == 68, "Hypersurfel layout is part of the tile format");
+static_assert(sizeof(Hypersurfel) == 80, "no padding: operator== compares bytes");
+
+// Sample identity (Hypersurfel::id). A captured sample's id is its provenance: the frame,
+// capture camera and pixel it came from, so ingest gives the same ids on any run. A
+// sample made by paste or clone gets the next id of the store's counter with the top bit
+// set. Either way the id never changes after: transforms keep it.
+constexpr uint64_t kIdMadeByEdit = uint64_t{1} << 63;
+constexpr int kIdPixelBits = 25, kIdCameraBits = 10, kIdFrameBits = 28;
+constexpr uint64_t kIdMaxPixels = uint64_t{1} << kIdPixelBits;   // 33.5 M pixels an image
+constexpr uint64_t kIdMaxCameras = uint64_t{1} << kIdCameraBits; // 1024 cameras
+constexpr uint64_t kIdMaxFrames = uint64_t{1} << kIdFrameBits;   // 268 M frames
+inline uint64_t provenance_id(uint64_t frame, uint64_t camera, uint64_t pixel) {
+  return frame << (kIdPixelBits + kIdCameraBits) | camera << kIdPixelBits | pixel;
+}
+// The id that samples of tile blocks written before ids were stored (block version 1)
+// read with: a hash of position, time and camera (what selections used then).
+uint64_t legacy_sample_id(const Hypersurfel& s);
 
 // Hypersurfel::flags bits.
 constexpr uint8_t kFlagBoundary = 1u << 0;   // next to a depth discontinuity or hole (matting)

@@ -31,9 +31,10 @@
 
 namespace hv {
 
-// 2: store ids, sealed segments, CURRENT with a checksum (docs/format/store.md).
-// Version 1 stores are read; a writer rewrites their manifest as version 2.
-constexpr int kStoreFormatVersion = 2;
+// 2: store ids, sealed segments, CURRENT with a checksum. 3: sample ids and objects in
+// tile blocks (block version 2), the edit id counter (docs/format/store.md). Versions 1
+// and 2 are read; a writer rewrites their manifest as version 3.
+constexpr int kStoreFormatVersion = 3;
 constexpr int kOldestStoreFormatVersion = 1;
 
 struct StoreOptions {
@@ -172,6 +173,10 @@ class Store {
   // At commit, tile `key` consists only of the blocks this transaction wrote for it (an
   // edit rewrites whole tiles: its old blocks are dropped).
   Status replace_tile(const TileKey& key);
+  // Reserves n new sample ids (kIdMadeByEdit | counter) for pasted or cloned samples:
+  // *first, *first + 1, ... The counter advances with the transaction, so a killed or
+  // aborted edit gives the same ids again when it is rerun.
+  Status allocate_ids(uint64_t n, uint64_t* first);
   // At commit, the store's named selections become `selections`.
   Status set_selections(const std::map<std::string, SelectionInfo>& selections);
   const std::map<std::string, SelectionInfo>& selections() const { return selections_; }
@@ -214,6 +219,9 @@ class Store {
   bool unsynced_selections_ = false;  // set_selections() since the last checkpoint
   std::map<std::string, SelectionInfo> pending_selections_;
   std::map<std::string, SelectionInfo> selections_;
+  uint64_t next_id_ = 1;          // counter of ids made by edits (committed)
+  uint64_t pending_next_id_ = 1;  // the pending transaction's
+  bool unsynced_ids_ = false;     // allocate_ids() since the last checkpoint
 
   std::string store_id_;
   int format_read_ = kStoreFormatVersion;  // of the manifest replayed (a writer rewrites it current)

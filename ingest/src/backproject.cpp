@@ -110,6 +110,7 @@ void backproject_view(const Camera& cam, uint16_t camera_index, const FrameImage
       hs.t = time;
       hs.camera = camera_index;
       hs.label = img.ids.empty() ? 0 : img.ids[i];
+      hs.id = provenance_id(0, camera_index, i);  // the caller adds the frame
       // Boundary (for matting): the pixel is on the near side of a silhouette, i.e. a
       // neighbour inside the image is a farther surface, or a hole that continues past it
       // (a one-pixel dropout inside a surface is not a silhouette). The far side of a

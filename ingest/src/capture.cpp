@@ -1,5 +1,6 @@
 // Capture manifest reading and writing (docs/format/capture.md).
 #include "ingest/capture.h"
+#include "store/hypersurfel.h"
 
 #include <Eigen/Geometry>
 #include <charconv>
@@ -370,13 +371,15 @@ Status load_capture(const std::string& path, Capture* out) {
   std::vector<double> fr;
   HV_RETURN_IF_ERROR(r.matrix("frames", 1, 2, &fr));
   // Range first: converting a float outside int's range is undefined behaviour.
-  constexpr double kMaxFrame = 1e9;
+  // Sample ids carry the frame in 28 bits (store/hypersurfel.h).
+  constexpr double kMaxFrame = static_cast<double>(kIdMaxFrames - 1);
   const bool in_range = fr[0] >= 0 && fr[1] >= 0 && fr[0] <= kMaxFrame && fr[1] <= kMaxFrame;
   c.first_frame = in_range ? static_cast<int>(fr[0]) : -1;
   c.last_frame = in_range ? static_cast<int>(fr[1]) : -1;
   if (!in_range || fr[0] != c.first_frame || fr[1] != c.last_frame || c.last_frame < c.first_frame) {
     return Status::invalid_argument(r.at("frames") +
-                                    ": 'frames' must be [first, last] integers with 0 <= first <= last <= 1e9");
+                                    ": 'frames' must be [first, last] integers with 0 <= first <= last <= " +
+                                    std::to_string(kIdMaxFrames - 1));
   }
   HV_RETURN_IF_ERROR(r.number("units_per_metre", &c.units_per_metre, false));
   if (!(c.units_per_metre > 0)) {
@@ -386,11 +389,21 @@ Status load_capture(const std::string& path, Capture* out) {
   if (!cams || cams->empty()) {
     return Status::invalid_argument(path + ": no [[camera]] tables");
   }
+  if (cams->size() > kIdMaxCameras) {
+    return Status::invalid_argument(loc(path, (*cams)[kIdMaxCameras].source()) + ": more than " +
+                                    std::to_string(kIdMaxCameras) + " cameras (sample ids hold 10 bits of camera)");
+  }
   int index = 0;
   for (const toml::node& n : *cams) {
     if (!n.as_table()) return Status::invalid_argument(loc(path, n.source()) + ": camera must be a table");
     CaptureCamera cc;
     HV_RETURN_IF_ERROR(parse_camera(path, *n.as_table(), index, &cc));
+    if (static_cast<uint64_t>(cc.camera.width) * static_cast<uint64_t>(cc.camera.height) > kIdMaxPixels) {
+      return Status::invalid_argument(loc(path, n.source()) + ": camera " + cc.camera.name + " is " +
+                                      std::to_string(cc.camera.width) + "x" + std::to_string(cc.camera.height) +
+                                      ", more than " + std::to_string(kIdMaxPixels) +
+                                      " pixels (sample ids hold 25 bits of pixel index)");
+    }
     c.cameras.push_back(std::move(cc));
     ++index;
   }

@@ -43,13 +43,16 @@ void process_frame(const Capture& capture, const Store& store, const IngestOptio
   }
   std::vector<Hypersurfel> samples;
   samples.reserve(pixels);  // one allocation: growing would briefly hold two copies
+  const uint64_t frame_id = provenance_id(static_cast<uint64_t>(frame), 0, 0);
   for (size_t c = 0; c < capture.cameras.size(); ++c) {
     const CaptureCamera& cc = capture.cameras[c];
     FrameImages images;
     work->status = load_camera_frame(capture, static_cast<int>(c), frame, &images);
     if (!work->status.is_ok()) return;
+    const size_t first = samples.size();
     backproject_view(cc.camera, static_cast<uint16_t>(c), images, cc.encoding.world_z, time,
                      opt.backproject, &samples, &work->bp);
+    for (size_t i = first; i < samples.size(); ++i) samples[i].id |= frame_id;
   }
   const double upm = capture.units_per_metre;
   reduce_redundancy(&samples, opt.merge_voxel_m * upm, opt.merge_normal_deg, &work->cleanup);

@@ -157,17 +157,7 @@ Status emit(const CutGraph& g, int first, int a, int b, const CutFrameSink& sink
 
 size_t graphcut_bytes_per_node(const GraphCutOptions& o) { return cut_bytes_per_node(o); }
 
-uint64_t sample_id(const Hypersurfel& s) {
-  uint64_t h = 1469598103934665603ull;
-  auto eat = [&](const void* p, size_t n) {
-    const auto* b = static_cast<const unsigned char*>(p);
-    for (size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
-  };
-  eat(s.position, sizeof(s.position));
-  eat(&s.t, sizeof(s.t));
-  eat(&s.camera, sizeof(s.camera));
-  return h;
-}
+uint64_t sample_id(const Hypersurfel& s) { return s.id; }
 
 IdRegion::IdRegion(std::vector<uint64_t> ids) : ids_(std::move(ids)) { std::sort(ids_.begin(), ids_.end()); }
 

@@ -221,6 +221,7 @@ Status Store::load(RepairReport* salvage) {
     std::set<TileKey> replaced;
     bool has_selections = false;
     std::map<std::string, SelectionInfo> selections;
+    uint64_t next_id = 0;  // 0: the transaction made no ids
     bool tainted = false;  // salvage: damage fell inside it, so it is not intact
   };
   std::map<uint64_t, OpenTxn> open;
@@ -289,6 +290,7 @@ Status Store::load(RepairReport* salvage) {
                                                  k.at(2).get<int32_t>(), k.at(3).get<int32_t>()});
             }
           }
+          if (rec.contains("next_id")) it->second.next_id = rec.at("next_id").get<uint64_t>();
           if (rec.contains("selections")) {
             it->second.has_selections = true;
             it->second.selections = selections_from_json(rec.at("selections"));
@@ -303,6 +305,7 @@ Status Store::load(RepairReport* salvage) {
           }
           for (const TileKey& k : it->second.replaced) tiles_.erase(k);
           if (it->second.has_selections) selections_ = it->second.selections;
+          next_id_ = std::max(next_id_, it->second.next_id);
           for (const BlockRef& b : it->second.blocks) {
             TileMeta& m = tiles_[b.key];
             m.blocks.push_back(b);
@@ -361,6 +364,7 @@ Status Store::load(RepairReport* salvage) {
     replaced_ = t.replaced;
     pending_has_selections_ = t.has_selections;
     pending_selections_ = t.selections;
+    pending_next_id_ = std::max(next_id_, t.next_id);
   }
   return Status::ok();
 }
@@ -388,7 +392,7 @@ Status Store::rewrite_manifest() {
                  {"zstd_level", options_.zstd_level},
                  {"next_segment", next_segment_}};
   data += frame_manifest_record(header.dump());
-  if (!tiles_.empty() || !frames_.empty() || !selections_.empty()) {
+  if (!tiles_.empty() || !frames_.empty() || !selections_.empty() || next_id_ > 1) {
     std::vector<BlockRef> all;
     for (const auto& [key, meta] : tiles_) all.insert(all.end(), meta.blocks.begin(), meta.blocks.end());
     std::sort(all.begin(), all.end(), block_order);
@@ -397,7 +401,7 @@ Status Store::rewrite_manifest() {
     data += frame_manifest_record(json{{"type", "txn_begin"}, {"txn", 0}, {"kind", "snapshot"}, {"meta", ""}}.dump());
     data += frame_manifest_record(json{{"type", "checkpoint"}, {"txn", 0}, {"blocks", blocks},
                               {"frames", frames_}, {"progress", ""},
-                              {"selections", selections_to_json(selections_)}}.dump());
+                              {"selections", selections_to_json(selections_)}, {"next_id", next_id_}}.dump());
     data += frame_manifest_record(json{{"type", "txn_commit"}, {"txn", 0}}.dump());
   }
   if (pending_) {
@@ -409,6 +413,7 @@ Status Store::rewrite_manifest() {
                {"frames", pending_->frames_done}, {"progress", pending_->progress},
                {"replaced", keys_to_json(replaced_)}};
     if (pending_has_selections_) cp["selections"] = selections_to_json(pending_selections_);
+    if (pending_next_id_ > next_id_) cp["next_id"] = pending_next_id_;
     data += frame_manifest_record(cp.dump());
   }
   const std::string mpath = manifest_path(new_id);
@@ -514,6 +519,7 @@ Status Store::begin_txn(const std::string& kind, const std::string& meta) {
   HV_RETURN_IF_ERROR(append_record(
       json{{"type", "txn_begin"}, {"txn", t->id}, {"kind", kind}, {"meta", meta}}.dump()));
   ++next_txn_;
+  pending_next_id_ = next_id_;
   pending_ = std::move(t);
   return Status::ok();
 }
@@ -570,8 +576,10 @@ Status Store::checkpoint(const std::vector<int32_t>& frames, const std::string& 
              {"progress", progress}};
   if (!unsynced_replaced_.empty()) cp["replaced"] = keys_to_json(unsynced_replaced_);
   if (pending_has_selections_) cp["selections"] = selections_to_json(pending_selections_);
+  if (pending_next_id_ > next_id_) cp["next_id"] = pending_next_id_;
   HV_RETURN_IF_ERROR(append_record(cp.dump()));
   unsynced_selections_ = false;
+  unsynced_ids_ = false;
   replaced_.insert(unsynced_replaced_.begin(), unsynced_replaced_.end());
   unsynced_replaced_.clear();
   pending_blocks_.insert(pending_blocks_.end(), unsynced_blocks_.begin(), unsynced_blocks_.end());
@@ -584,7 +592,8 @@ Status Store::checkpoint(const std::vector<int32_t>& frames, const std::string& 
 
 Status Store::commit_txn() {
   if (!pending_) return Status::invalid_argument(path_ + ": commit outside a transaction");
-  if (segment_ || !unsynced_blocks_.empty() || !unsynced_replaced_.empty() || unsynced_selections_) {
+  if (segment_ || !unsynced_blocks_.empty() || !unsynced_replaced_.empty() || unsynced_selections_ ||
+      unsynced_ids_) {
     HV_RETURN_IF_ERROR(checkpoint({}, pending_->progress));
   }
   HV_RETURN_IF_ERROR(append_record(json{{"type", "txn_commit"}, {"txn", pending_->id}}.dump()));
@@ -597,6 +606,7 @@ Status Store::commit_txn() {
     cache_->erase(k);
   }
   if (pending_has_selections_) selections_ = pending_selections_;
+  next_id_ = pending_next_id_;
   for (const BlockRef& b : pending_blocks_) {
     TileMeta& m = tiles_[b.key];
     m.blocks.push_back(b);
@@ -627,12 +637,23 @@ Status Store::commit_txn() {
   pending_has_selections_ = false;
   unsynced_selections_ = false;
   pending_selections_.clear();
+  unsynced_ids_ = false;
+  pending_next_id_ = next_id_;
   return Status::ok();
 }
 
 Status Store::replace_tile(const TileKey& key) {
   if (!pending_) return Status::invalid_argument(path_ + ": replace_tile outside a transaction");
   if (!replaced_.count(key)) unsynced_replaced_.insert(key);
+  return Status::ok();
+}
+
+Status Store::allocate_ids(uint64_t n, uint64_t* first) {
+  if (!pending_) return Status::invalid_argument(path_ + ": allocate_ids outside a transaction");
+  if (n > (kIdMadeByEdit - 1) - pending_next_id_) return Status::invalid_argument(path_ + ": sample ids exhausted");
+  *first = kIdMadeByEdit | pending_next_id_;
+  pending_next_id_ += n;
+  unsynced_ids_ = unsynced_ids_ || n > 0;
   return Status::ok();
 }
 
@@ -661,6 +682,8 @@ Status Store::abort_txn() {
   pending_has_selections_ = false;
   unsynced_selections_ = false;
   pending_selections_.clear();
+  unsynced_ids_ = false;
+  pending_next_id_ = next_id_;
   return Status::ok();
 }
 

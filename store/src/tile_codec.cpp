@@ -15,7 +15,8 @@ namespace hv {
 namespace {
 
 constexpr uint32_t kBlockMagic = 0x31545648;  // "HVT1"
-constexpr uint16_t kBlockVersion = 1;  // normals derived, not stored (column 4 unused)
+// 1: normals derived, not stored (column 4 unused). 2: object and id columns.
+constexpr uint16_t kBlockVersion = 2;
 
 // One attribute column: where it lives in Hypersurfel, its size and lane width.
 struct Column {
@@ -23,6 +24,7 @@ struct Column {
   size_t offset;
   size_t size;   // bytes per surfel in memory
   size_t width;  // bytes per scalar lane (shuffle granularity)
+  bool delta = false;  // u64 lanes stored as zigzag deltas of the previous sample's
 };
 
 const Column kColumns[] = {
@@ -31,8 +33,33 @@ const Column kColumns[] = {
     {5, offsetof(Hypersurfel, colour), 3, 1},
     {6, offsetof(Hypersurfel, flags), 1, 1},     {7, offsetof(Hypersurfel, camera), 2, 2},
     {8, offsetof(Hypersurfel, label), 4, 4},     {9, offsetof(Hypersurfel, selection), 4, 4},
+    {10, offsetof(Hypersurfel, object), 4, 4},   {11, offsetof(Hypersurfel, id), 8, 8, true},
 };
 constexpr size_t kNumColumns = sizeof(kColumns) / sizeof(kColumns[0]);
+constexpr size_t kNumColumnsV1 = 9;  // block version 1: no object, no id
+
+// Ids run in scan order within a block (provenance ids grow by a pixel or a few), so
+// their zigzag deltas are small numbers that shuffle into runs of zero bytes.
+void delta_encode(std::string* raw, size_t n) {
+  uint64_t prev = 0;
+  for (size_t i = 0; i < n; ++i) {
+    uint64_t v;
+    std::memcpy(&v, raw->data() + 8 * i, 8);
+    const uint64_t d = v - prev;
+    const uint64_t z = (d << 1) ^ static_cast<uint64_t>(static_cast<int64_t>(d) >> 63);
+    std::memcpy(raw->data() + 8 * i, &z, 8);
+    prev = v;
+  }
+}
+
+void delta_decode(Hypersurfel* s, size_t n) {
+  uint64_t prev = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const uint64_t z = s[i].id;
+    prev += (z >> 1) ^ (~(z & 1) + 1);
+    s[i].id = prev;
+  }
+}
 
 // Gathers one column of n surfels into raw bytes, lanes shuffled so that byte k of
 // every scalar lies together (exponents with exponents): zstd then finds the runs.
@@ -48,6 +75,15 @@ std::string gather_shuffled(const Hypersurfel* s, size_t n, const Column& c) {
       const auto* src = reinterpret_cast<const char*>(s) + c.offset + l * c.width + b;
       for (size_t i = 0; i < n; ++i) dst[i] = src[i * sizeof(Hypersurfel)];
     }
+  }
+  return out;
+}
+
+// Byte-shuffles n scalars of `width` bytes held contiguously.
+std::string shuffle_plain(const std::string& plain, size_t n, size_t width) {
+  std::string out(plain.size(), '\0');
+  for (size_t b = 0; b < width; ++b) {
+    for (size_t i = 0; i < n; ++i) out[b * n + i] = plain[i * width + b];
   }
   return out;
 }
@@ -148,9 +184,17 @@ EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, con
   out.resize(out.size() + kNumColumns * 12);
   for (size_t ci = 0; ci < kNumColumns; ++ci) {
     const Column& c = kColumns[ci];
-    std::string raw = (c.id == 0 && codec == TileCodec::kZstdQ16)
-                          ? gather_q16(surfels, n, grid, key)
-                          : gather_shuffled(surfels, n, c);
+    std::string raw;
+    if (c.id == 0 && codec == TileCodec::kZstdQ16) {
+      raw = gather_q16(surfels, n, grid, key);
+    } else if (c.delta) {
+      std::string plain(n * 8, '\0');
+      for (size_t i = 0; i < n; ++i) std::memcpy(&plain[8 * i], reinterpret_cast<const char*>(&surfels[i]) + c.offset, 8);
+      delta_encode(&plain, n);
+      raw = shuffle_plain(plain, n, c.width);
+    } else {
+      raw = gather_shuffled(surfels, n, c);
+    }
     std::string comp(ZSTD_compressBound(raw.size()), '\0');
     size_t z = ZSTD_compress(comp.data(), comp.size(), raw.data(), raw.size(), level);
     comp.resize(ZSTD_isError(z) ? 0 : z);
@@ -178,7 +222,8 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
   if (crc != stored_crc) return bad("tile block checksum mismatch");
   const char* p = bytes.data();
   if (decode_fixed32(p) != kBlockMagic) return bad("bad tile block magic");
-  if (decode_fixed16(p + 4) != kBlockVersion) return bad("unsupported tile block version");
+  const uint16_t version = decode_fixed16(p + 4);
+  if (version != 1 && version != kBlockVersion) return bad("unsupported tile block version");
   const auto codec = static_cast<TileCodec>(static_cast<uint8_t>(p[6]));
   if (codec != TileCodec::kZstd && codec != TileCodec::kZstdQ16) return bad("unknown codec");
   const size_t ncol = static_cast<uint8_t>(p[7]);
@@ -188,7 +233,7 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
     return bad("tile block holds " + key.to_string() + ", manifest says " + expected_key.to_string());
   }
   const size_t n = decode_fixed32(p + 24);
-  if (ncol != kNumColumns) return bad("unexpected column count");
+  if (ncol != (version == 1 ? kNumColumnsV1 : kNumColumns)) return bad("unexpected column count");
   if (bytes.size() < kHeader + ncol * 12 + 4) return bad("tile block directory truncated");
   const size_t base = out->size();
   out->resize(base + n);
@@ -211,11 +256,15 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
       scatter_q16(raw, n, grid, key, s);
     } else {
       scatter_shuffled(raw, n, c, s);
+      if (c.delta) delta_decode(s, n);
     }
     pos += comp_size;
   }
   if (pos != bytes.size() - 4) return bad("trailing bytes in tile block");
   for (size_t i = 0; i < n; ++i) derive_normal(&s[i]);  // not stored: see hypersurfel.h
+  if (version == 1) {
+    for (size_t i = 0; i < n; ++i) s[i].id = legacy_sample_id(s[i]);
+  }
   return Status::ok();
 }
 

@@ -45,6 +45,18 @@ std::string Hypersurfel::to_string() const {
   return o.str();
 }
 
+uint64_t legacy_sample_id(const Hypersurfel& s) {
+  uint64_t h = 1469598103934665603ull;
+  auto eat = [&](const void* p, size_t n) {
+    const auto* b = static_cast<const unsigned char*>(p);
+    for (size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
+  };
+  eat(s.position, sizeof(s.position));
+  eat(&s.t, sizeof(s.t));
+  eat(&s.camera, sizeof(s.camera));
+  return h;
+}
+
 bool operator==(const Hypersurfel& a, const Hypersurfel& b) {
   return std::memcmp(&a, &b, sizeof(Hypersurfel)) == 0;
 }

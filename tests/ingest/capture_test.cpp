@@ -131,7 +131,7 @@ TEST(FramePattern, ExpandsWidths) {
 }
 
 TEST_F(CaptureTest, HugeNumbersAndUnboundedFrameFieldsAreErrorsNotUndefinedBehaviour) {
-  expect_error("frames = [2, 5]", "frames = [0, 3.4e38]", {"capture.toml:4:", "'frames'", "<= 1e9"});
+  expect_error("frames = [2, 5]", "frames = [0, 3.4e38]", {"capture.toml:4:", "'frames'", "<= 268435455"});
   expect_error("frames = [2, 5]", "frames = [-1e300, 5]", {"capture.toml:4:", "'frames'"});
   expect_error("width = 64", "width = 99999999999", {"capture.toml:", "'camera[0].width' is out of range"});
   expect_error("a/c-{frame:03}.png", "a/c-{frame:32}.png", {"capture.toml:", "'camera[0].colour'", "bad frame field '{frame:32}'"});

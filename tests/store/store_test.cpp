@@ -188,7 +188,11 @@ TEST(StoreFormat1, IsReadAndAWriterCarriesItForward) {
   for (int frame = 0; frame < 2; ++frame) {
     for (int i = 0; i < 2; ++i) {
       auto s = test::random_surfels(g, TileKey{i, 0, 0, 0}, 200 + 10 * i, (frame + 1) * 977 + i);
-      for (Hypersurfel& h : s) h.t = static_cast<float>(frame / g.fps);
+      for (Hypersurfel& h : s) {
+        h.t = static_cast<float>(frame / g.fps);
+        h.object = 0;                   // version 1 blocks hold neither objects
+        h.id = legacy_sample_id(h);     // nor ids: they read with the legacy hash
+      }
       want.insert(want.end(), s.begin(), s.end());
     }
   }
@@ -209,14 +213,14 @@ TEST(StoreFormat1, IsReadAndAWriterCarriesItForward) {
   {
     std::unique_ptr<Store> w;
     ASSERT_TRUE(Store::open(Env::posix(), path, OpenMode::kWriter, 1 << 20, &w).is_ok());
-    EXPECT_EQ(w->summary().format_version, 2);
+    EXPECT_EQ(w->summary().format_version, kStoreFormatVersion);
     ASSERT_TRUE(w->begin_txn("ingest", "{}").is_ok());
     ASSERT_TRUE(test::write_frame(w.get(), 2, 1, 3).is_ok());
     ASSERT_TRUE(w->commit_txn().is_ok());
   }
   std::unique_ptr<Store> s;
   ASSERT_TRUE(Store::open(Env::posix(), path, OpenMode::kReadOnly, 1 << 20, &s).is_ok());
-  EXPECT_EQ(s->summary().format_version, 2);
+  EXPECT_EQ(s->summary().format_version, kStoreFormatVersion);
   EXPECT_EQ(s->summary().hypersurfels, want.size() + 200);
   EXPECT_EQ(s->summary().frames.size(), 3u);
   EXPECT_TRUE(std::filesystem::exists(path + "/000001.hvseg")) << "format 1 segments stay";

@@ -15,8 +15,12 @@ inline std::vector<Hypersurfel> random_surfels(const Grid& grid, const TileKey& 
   std::mt19937 rng(seed);
   std::uniform_real_distribution<float> unit(0.0f, 0.999f), sym(-1.0f, 1.0f);
   std::vector<Hypersurfel> out(n);
+  uint64_t index = 0;
   for (Hypersurfel& s : out) {
     s = Hypersurfel{};
+    // Ids and objects without drawing from rng: the v1 fixture was made from its sequence.
+    s.id = ((uint64_t{seed} << 32) | index) * 0x9E3779B97F4A7C15ull;
+    s.object = static_cast<uint32_t>(index++ % 3);
     const int32_t k[3] = {key.x, key.y, key.z};
     for (int a = 0; a < 3; ++a) {
       s.position[a] = static_cast<float>((k[a] + unit(rng)) * grid.cell_size);
