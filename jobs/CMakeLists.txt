@@ -6,13 +6,18 @@ add_library(hv_jobs
   src/substitute.cpp
   src/spawn.cpp
   src/screen_strokes.cpp
+  src/transform_options.cpp
   src/runner.cpp
   operators/operators.cpp
   operators/slice_op.cpp
   operators/select_op.cpp
   operators/graphcut_op.cpp
   operators/splat_op.cpp
-  operators/export_points_op.cpp)
+  operators/export_points_op.cpp
+  operators/edit_delete_op.cpp
+  operators/edit_transform_op.cpp
+  operators/edit_clipboard_op.cpp
+  operators/edit_paste_op.cpp)
 target_include_directories(hv_jobs PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hv_jobs
   PUBLIC hv_store hv_warnings

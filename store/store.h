@@ -81,6 +81,13 @@ struct SelectionInfo {
   uint64_t count = 0;
 };
 
+// One committed version of the store: the transaction that made it (hv log).
+struct StoreVersion {
+  uint64_t version = 0;  // 1, 2, ... in commit order
+  std::string kind;      // "ingest", "select", "edit", ...
+  std::string note;      // JSON text the writer attached (the job step that made it), or ""
+};
+
 struct StoreSummary {
   int format_version = kStoreFormatVersion;  // of the manifest as read
   StoreOptions options;
@@ -180,6 +187,14 @@ class Store {
   // At commit, the store's named selections become `selections`.
   Status set_selections(const std::map<std::string, SelectionInfo>& selections);
   const std::map<std::string, SelectionInfo>& selections() const { return selections_; }
+  // The note (JSON text) the next commit records with its version; kept for later commits
+  // until changed.
+  void set_commit_note(const std::string& note);
+
+  // --- versions ---
+  // Every committed version, oldest first (a store's first commit is version 1).
+  const std::vector<StoreVersion>& history() const { return history_; }
+  uint64_t version() const { return history_.empty() ? 0 : history_.back().version; }
 
  private:
   Store(Env* env, std::string path, OpenMode mode, size_t cache_bytes);
@@ -219,6 +234,8 @@ class Store {
   bool unsynced_selections_ = false;  // set_selections() since the last checkpoint
   std::map<std::string, SelectionInfo> pending_selections_;
   std::map<std::string, SelectionInfo> selections_;
+  std::vector<StoreVersion> history_;
+  std::string commit_note_;
   uint64_t next_id_ = 1;          // counter of ids made by edits (committed)
   uint64_t pending_next_id_ = 1;  // the pending transaction's
   bool unsynced_ids_ = false;     // allocate_ids() since the last checkpoint

@@ -114,8 +114,7 @@ class GraphCutOp final : public Operator {
   // time-slab at a time (all tiles of cell_frames frames), inside one transaction, so no
   // more than one window's and one slab's labels are held.
   Status write_store(const JobStep& s, const WriteContext& ctx, StepReport* report) const override {
-    std::unique_ptr<Store> store;
-    HV_RETURN_IF_ERROR(Store::open(Env::posix(), ctx.store, OpenMode::kWriter, ctx.cache_bytes, &store));
+    Store* store = ctx.store;
     const double fps = store->options().grid.fps;
     const Camera* cam = ctx.capture ? ctx.capture->camera(s.text("camera")) : nullptr;
     const auto& fr = s.vec("frames");
@@ -141,7 +140,7 @@ class GraphCutOp final : public Operator {
     SelectMode mode;
     parse_select_mode(s.text("mode"), &mode);
     std::unique_ptr<SelectionEdit> edit;
-    Status st = SelectionEdit::begin(store.get(), s.text("name"), mode, &edit);
+    Status st = SelectionEdit::begin(store, s.text("name"), mode, &edit);
     if (!st.is_ok()) return st.with_context(s.where("name"));
     const Grid& grid = store->options().grid;
     std::vector<uint64_t> slab_ids;

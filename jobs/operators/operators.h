@@ -11,6 +11,12 @@ const Operator* select_operator();         // ops.select
 const Operator* graphcut_operator();       // ops.select.graphcut
 const Operator* splat_operator();          // render.splat
 const Operator* export_points_operator();  // export.points
+const Operator* edit_delete_operator();     // edit.delete
+const Operator* edit_transform_operator();  // edit.transform
+const Operator* edit_clone_operator();      // edit.clone
+const Operator* edit_copy_operator();       // edit.copy
+const Operator* edit_cut_operator();        // edit.cut
+const Operator* edit_paste_operator();      // edit.paste
 
 // InvalidArgument naming the step's option unless it names a camera of `capture` (null:
 // the job has no job.capture).

@@ -74,8 +74,7 @@ class SelectOp final : public Operator {
   }
 
   Status write_store(const JobStep& s, const WriteContext& ctx, StepReport* report) const override {
-    std::unique_ptr<Store> store;
-    HV_RETURN_IF_ERROR(Store::open(Env::posix(), ctx.store, OpenMode::kWriter, ctx.cache_bytes, &store));
+    Store* store = ctx.store;
     const double fps = store->options().grid.fps;
     const std::string& tool = s.text("tool");
     std::unique_ptr<Region> region;
@@ -105,7 +104,7 @@ class SelectOp final : public Operator {
     SelectMode mode;
     parse_select_mode(s.text("mode"), &mode);
     SelectStats st;
-    Status r = apply_selection(store.get(), s.text("name"), *region, mode, &st);
+    Status r = apply_selection(store, s.text("name"), *region, mode, &st);
     if (!r.is_ok()) return r.with_context(s.where("name"));
     report->samples = st.selected;
     report->tiles_read = st.tiles_visited;

@@ -37,9 +37,10 @@ struct CheckContext {
   const JobStep* slice = nullptr;    // the slice step in force, if any
 };
 
-// What a store-writing step gets: it opens the store as the writer itself.
+// What a store-writing step gets: the store, open as its writer. The step writes its
+// change as one transaction (the runner has set the commit's note).
 struct WriteContext {
-  std::string store;                 // path
+  Store* store = nullptr;
   size_t cache_bytes = 0;            // the store's tile cache
   size_t mem_bytes = 0;              // the job's whole budget (--mem)
   const Capture* capture = nullptr;

@@ -12,6 +12,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <unistd.h>
 
 #include "ingest/capture.h"
 #include "jobs/resources.h"
@@ -69,6 +70,7 @@ class Runner {
     const auto start = Clock::now();
     HV_RETURN_IF_ERROR(open_inputs());
     HV_RETURN_IF_ERROR(validate_against_inputs());
+    HV_RETURN_IF_ERROR(begin_journal());
     HV_RETURN_IF_ERROR(run_store_writes());
     HV_RETURN_IF_ERROR(plan());
     HV_RETURN_IF_ERROR(open_journal());
@@ -171,13 +173,10 @@ class Runner {
     return job_.path + ".journal";
   }
 
-  Status open_journal() {
-    // The fingerprint covers the job text and the store's visible version.
-    const StoreSummary sum = store_->summary();
-    const std::string fp = fnv(job_.text + "|" + std::to_string(sum.hypersurfels) + "|" +
-                               std::to_string(sum.blocks) + "|" + std::to_string(opt_.shard) + "/" +
-                               std::to_string(opt_.shards));
-    const std::string header = "# hv job journal " + fp;
+  // The journal's first line names this run (store-writing steps record it with their
+  // versions, so --resume knows which it already committed); it is written and synced
+  // before anything else happens.
+  Status begin_journal() {
     const std::string path = journal_path();
     report_->journal = path;
     Env* env = Env::posix();
@@ -187,48 +186,105 @@ class Runner {
       std::istringstream in(text);
       std::string line;
       std::getline(in, line);
-      if (line != header) {
-        return Status::invalid_argument(path + ": this journal belongs to another version of the job or the store; "
+      const std::string tag = "# hv job run ";
+      if (line.rfind(tag, 0) != 0 || line.size() == tag.size()) {
+        return Status::invalid_argument(path + ": not a journal of this hv (its first line should name the run); "
                                         "run without --resume to start over");
       }
-      while (std::getline(in, line)) {
-        if (!line.empty()) done_.insert(line);  // a torn last line simply does not match
+      run_id_ = line.substr(tag.size());
+      while (std::getline(in, line)) journal_lines_.push_back(line);
+      resumed_ = true;
+      return env->new_writable_file(path, true, &journal_);
+    }
+    run_id_ = fnv(job_.text + "|" + path + "|" +
+                  std::to_string(std::chrono::system_clock::now().time_since_epoch().count()) + "|" +
+                  std::to_string(::getpid()));
+    HV_RETURN_IF_ERROR(env->new_writable_file(path, false, &journal_));
+    HV_RETURN_IF_ERROR(journal_->append("# hv job run " + run_id_ + "\n"));
+    return journal_->sync();
+  }
+
+  // After the store writes: the fingerprint of the job text and the store's visible
+  // version, then one line per finished unit.
+  Status open_journal() {
+    const StoreSummary sum = store_->summary();
+    const std::string fp = fnv(job_.text + "|" + std::to_string(sum.hypersurfels) + "|" +
+                               std::to_string(sum.blocks) + "|" + std::to_string(opt_.shard) + "/" +
+                               std::to_string(opt_.shards));
+    const std::string header = "# hv job journal " + fp;
+    if (resumed_ && !journal_lines_.empty()) {
+      if (journal_lines_[0] != header) {
+        return Status::invalid_argument(report_->journal + ": this journal belongs to another version of the job or "
+                                        "the store; run without --resume to start over");
       }
-      HV_RETURN_IF_ERROR(env->new_writable_file(path, true, &journal_));
+      for (size_t i = 1; i < journal_lines_.size(); ++i) {
+        if (!journal_lines_[i].empty()) done_.insert(journal_lines_[i]);  // a torn last line matches nothing
+      }
       return Status::ok();
     }
-    HV_RETURN_IF_ERROR(env->new_writable_file(path, false, &journal_));
     HV_RETURN_IF_ERROR(journal_->append(header + "\n"));
     return journal_->sync();
   }
 
-  // Store-writing steps run first, in job order, each as the store's writer (one
-  // transaction each); the read-only store is reopened after them.
+  // Store-writing steps run first, in job order, through one writer; each is one store
+  // transaction whose commit note names the job, this run and the step. On --resume a
+  // step whose note the store's history holds is done already and is skipped. The
+  // read-only store is reopened after them.
   Status run_store_writes() {
+    std::vector<const JobStep*> writes;
+    for (const JobStep& s : job_.steps) {
+      if (op_of(s).phase() == OperatorPhase::kStoreWrite) writes.push_back(&s);
+    }
+    if (writes.empty()) return Status::ok();
+    store_.reset();
+    std::unique_ptr<Store> writer;
+    HV_RETURN_IF_ERROR(Store::open(Env::posix(), job_.store, OpenMode::kWriter, cache_bytes_, &writer));
+    std::set<std::string> done;
+    for (const StoreVersion& v : writer->history()) done.insert(v.note);
     WriteContext ctx;
-    ctx.store = job_.store;
+    ctx.store = writer.get();
     ctx.cache_bytes = cache_bytes_;
     ctx.mem_bytes = opt_.mem_bytes;
     ctx.capture = capture();
     ctx.first = first_;
     ctx.last = last_;
-    bool ran = false;
-    for (const JobStep& s : job_.steps) {
-      const Operator& op = op_of(s);
-      if (op.phase() != OperatorPhase::kStoreWrite) continue;
-      if (!ran) store_.reset();
-      ran = true;
+    for (const JobStep* s : writes) {
       const auto t0 = Clock::now();
       StepReport sr;
-      sr.index = s.index;
-      sr.op = s.op;
+      sr.index = s->index;
+      sr.op = s->op;
       sr.units = 1;
-      HV_RETURN_IF_ERROR(op.write_store(s, ctx, &sr));
-      if (sr.seconds == 0) sr.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+      const std::string note = step_note(*s);
+      if (opt_.resume && done.count(note)) {
+        sr.skipped = 1;
+        ++report_->units_skipped;
+      } else {
+        writer->set_commit_note(note);
+        HV_RETURN_IF_ERROR(op_of(*s).write_store(*s, ctx, &sr));
+        if (sr.seconds == 0) sr.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+      }
       report_->steps.push_back(sr);
     }
-    if (ran) HV_RETURN_IF_ERROR(Store::open(Env::posix(), job_.store, OpenMode::kReadOnly, cache_bytes_, &store_));
-    return Status::ok();
+    writer.reset();
+    return Store::open(Env::posix(), job_.store, OpenMode::kReadOnly, cache_bytes_, &store_);
+  }
+
+  // What `hv log` shows of the version a step makes: the job, this run (the journal's
+  // run id, so a resumed run finds its own steps), the step and its options as written.
+  std::string step_note(const JobStep& s) const {
+    json options = json::object();
+    for (const auto& [name, v] : s.options) {
+      if (!v.set) continue;
+      switch (v.type) {
+        case OptionType::kBool: options[name] = v.b; break;
+        case OptionType::kInt: options[name] = v.i; break;
+        case OptionType::kDouble: options[name] = v.d; break;
+        case OptionType::kString: options[name] = v.s; break;
+        case OptionType::kVector: options[name] = v.v; break;
+        case OptionType::kKeyframes: options[name] = "keyframes"; break;
+      }
+    }
+    return json{{"job", job_.path}, {"run", run_id_}, {"step", s.index + 1}, {"op", s.op}, {"options", options}}.dump();
   }
 
   uint32_t mask_of(const JobStep& s) const {
@@ -403,6 +459,9 @@ class Runner {
   std::vector<Unit> units_;
   std::set<std::string> done_;
   std::unique_ptr<WritableFile> journal_;
+  std::string run_id_;
+  bool resumed_ = false;
+  std::vector<std::string> journal_lines_;  // of a resumed journal, after the run line
 };
 
 }  // namespace

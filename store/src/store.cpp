@@ -39,6 +39,12 @@ BlockRef block_from_json(const json& j) {
   return b;
 }
 
+json history_to_json(const std::vector<StoreVersion>& h) {
+  json a = json::array();
+  for (const StoreVersion& v : h) a.push_back(json::array({v.version, v.kind, v.note}));
+  return a;
+}
+
 json selections_to_json(const std::map<std::string, SelectionInfo>& m) {
   json j = json::object();
   for (const auto& [name, info] : m) j[name] = json::array({info.bit, info.count});
@@ -222,6 +228,8 @@ Status Store::load(RepairReport* salvage) {
     bool has_selections = false;
     std::map<std::string, SelectionInfo> selections;
     uint64_t next_id = 0;  // 0: the transaction made no ids
+    bool has_history = false;
+    std::vector<StoreVersion> history;
     bool tainted = false;  // salvage: damage fell inside it, so it is not intact
   };
   std::map<uint64_t, OpenTxn> open;
@@ -291,6 +299,13 @@ Status Store::load(RepairReport* salvage) {
             }
           }
           if (rec.contains("next_id")) it->second.next_id = rec.at("next_id").get<uint64_t>();
+          if (rec.contains("history")) {  // a snapshot carries the versions before it
+            it->second.has_history = true;
+            for (const json& h : rec.at("history")) {
+              it->second.history.push_back(StoreVersion{h.at(0).get<uint64_t>(), h.at(1).get<std::string>(),
+                                                        h.at(2).get<std::string>()});
+            }
+          }
           if (rec.contains("selections")) {
             it->second.has_selections = true;
             it->second.selections = selections_from_json(rec.at("selections"));
@@ -306,6 +321,12 @@ Status Store::load(RepairReport* salvage) {
           for (const TileKey& k : it->second.replaced) tiles_.erase(k);
           if (it->second.has_selections) selections_ = it->second.selections;
           next_id_ = std::max(next_id_, it->second.next_id);
+          if (it->second.has_history) {
+            history_ = it->second.history;
+          } else {
+            history_.push_back(StoreVersion{history_.empty() ? 1 : history_.back().version + 1, it->second.info.kind,
+                                            rec.value("note", std::string())});
+          }
           for (const BlockRef& b : it->second.blocks) {
             TileMeta& m = tiles_[b.key];
             m.blocks.push_back(b);
@@ -392,7 +413,7 @@ Status Store::rewrite_manifest() {
                  {"zstd_level", options_.zstd_level},
                  {"next_segment", next_segment_}};
   data += frame_manifest_record(header.dump());
-  if (!tiles_.empty() || !frames_.empty() || !selections_.empty() || next_id_ > 1) {
+  if (!tiles_.empty() || !frames_.empty() || !selections_.empty() || next_id_ > 1 || !history_.empty()) {
     std::vector<BlockRef> all;
     for (const auto& [key, meta] : tiles_) all.insert(all.end(), meta.blocks.begin(), meta.blocks.end());
     std::sort(all.begin(), all.end(), block_order);
@@ -401,7 +422,8 @@ Status Store::rewrite_manifest() {
     data += frame_manifest_record(json{{"type", "txn_begin"}, {"txn", 0}, {"kind", "snapshot"}, {"meta", ""}}.dump());
     data += frame_manifest_record(json{{"type", "checkpoint"}, {"txn", 0}, {"blocks", blocks},
                               {"frames", frames_}, {"progress", ""},
-                              {"selections", selections_to_json(selections_)}, {"next_id", next_id_}}.dump());
+                              {"selections", selections_to_json(selections_)}, {"next_id", next_id_},
+                              {"history", history_to_json(history_)}}.dump());
     data += frame_manifest_record(json{{"type", "txn_commit"}, {"txn", 0}}.dump());
   }
   if (pending_) {
@@ -596,7 +618,10 @@ Status Store::commit_txn() {
       unsynced_ids_) {
     HV_RETURN_IF_ERROR(checkpoint({}, pending_->progress));
   }
-  HV_RETURN_IF_ERROR(append_record(json{{"type", "txn_commit"}, {"txn", pending_->id}}.dump()));
+  json commit = {{"type", "txn_commit"}, {"txn", pending_->id}};
+  if (!commit_note_.empty()) commit["note"] = commit_note_;
+  HV_RETURN_IF_ERROR(append_record(commit.dump()));
+  history_.push_back(StoreVersion{version() + 1, pending_->kind, commit_note_});
   std::set<uint64_t> maybe_dead;  // segments of the tiles this commit rewrote
   for (const TileKey& k : replaced_) {
     if (const TileMeta* m = tile_meta(k)) {
@@ -647,6 +672,8 @@ Status Store::replace_tile(const TileKey& key) {
   if (!replaced_.count(key)) unsynced_replaced_.insert(key);
   return Status::ok();
 }
+
+void Store::set_commit_note(const std::string& note) { commit_note_ = note; }
 
 Status Store::allocate_ids(uint64_t n, uint64_t* first) {
   if (!pending_) return Status::invalid_argument(path_ + ": allocate_ids outside a transaction");

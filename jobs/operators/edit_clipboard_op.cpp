@@ -1,0 +1,83 @@
+// edit.copy and edit.cut: a named selection into a named clipboard kept with the store
+// (paper Sect. 5: cut, copy and paste). A clipboard is a store of its own in
+// STORE/clipboard/NAME; copying replaces its content in one transaction of that store,
+// and cut then deletes the selection in one transaction of the job's store.
+#include <filesystem>
+
+#include "jobs/operators/edit_ops.h"
+
+namespace hv {
+namespace {
+
+class ClipboardOp final : public Operator {
+ public:
+  explicit ClipboardOp(bool cut) : cut_(cut) {
+    using T = OptionType;
+    spec_.name = cut ? "edit.cut" : "edit.copy";
+    spec_.help = cut ? "Cut a named selection into a named clipboard kept with the store (STORE/clipboard/NAME), "
+                       "then delete it from the store; edit.paste puts it back, here or in another store."
+                     : "Copy a named selection into a named clipboard kept with the store (STORE/clipboard/NAME), "
+                       "replacing what the clipboard held; edit.paste puts it into this store or another.";
+    spec_.options = {{"selection", T::kString, "", "the selection to copy", true},
+                     {"clipboard", T::kString, "", "the clipboard's name (letters, digits, - _ .)", true}};
+  }
+  const OperatorSpec& spec() const override { return spec_; }
+  OperatorPhase phase() const override { return OperatorPhase::kStoreWrite; }
+  Status check_step(const JobStep& s) const override { return check_clipboard_name(s, "clipboard"); }
+  Status check_inputs(const JobStep& s, CheckContext* ctx) const override {
+    return need_selection(s, "selection", *ctx);
+  }
+  Status write_store(const JobStep& s, const WriteContext& ctx, StepReport* report) const override {
+    const std::string path = clipboard_path(ctx.store->path(), s.text("clipboard"));
+    std::unique_ptr<Store> clip;
+    Env* env = Env::posix();
+    Status r = Store::exists(env, path) ? Store::open(env, path, OpenMode::kWriter, ctx.cache_bytes / 4, &clip)
+                                        : Store::create(env, path, ctx.store->options(), ctx.cache_bytes / 4, &clip);
+    if (!r.is_ok()) return r.with_context(s.where("clipboard"));
+    clip->set_commit_note(s.op + " of '" + s.text("selection") + "' from " + ctx.store->path());
+    EditOptions o;
+    o.replace_all = true;
+    o.buffer_bytes = ctx.mem_bytes / 4;
+    EditStats st;
+    r = paste_samples(*ctx.store, s.text("selection"), clip.get(), o, &st);
+    if (!r.is_ok()) return r.with_context(s.where("selection"));
+    report_edit(st, report);
+    if (!cut_) return Status::ok();
+    r = edit_selection(ctx.store, s.text("selection"), EditAction::kDelete, o, &st);
+    return r.is_ok() ? r : r.with_context(s.where("selection"));
+  }
+
+ private:
+  bool cut_;
+  OperatorSpec spec_;
+};
+
+}  // namespace
+
+const Operator* edit_copy_operator() {
+  static const ClipboardOp op(false);
+  return &op;
+}
+
+const Operator* edit_cut_operator() {
+  static const ClipboardOp op(true);
+  return &op;
+}
+
+std::string clipboard_path(const std::string& store, const std::string& name) {
+  return (std::filesystem::path(store) / "clipboard" / name).string();
+}
+
+Status check_clipboard_name(const JobStep& s, const std::string& option) {
+  const std::string& n = s.text(option);
+  bool ok = !n.empty() && n != "." && n != "..";
+  for (char c : n) ok = ok && (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.');
+  return ok ? Status::ok() : step_error(s, option, "'" + n + "' is not a clipboard name (letters, digits, - _ .)");
+}
+
+void report_edit(const EditStats& st, StepReport* report) {
+  report->samples = st.selected;
+  report->tiles_read = st.tiles_read;
+}
+
+}  // namespace hv

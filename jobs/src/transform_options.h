@@ -1,0 +1,19 @@
+#pragma once
+// The 4D transform options shared by the edit operators (edit.transform, edit.clone,
+// edit.paste), internal to jobs/: scale, rotation and a space-time rotation about a
+// pivot, a time scale about a pivot frame, then a translation and a time shift; or a
+// whole [A | b] matrix.
+
+#include <vector>
+
+#include "jobs/job.h"
+#include "ops/edit.h"
+
+namespace hv {
+
+void add_transform_options(std::vector<OptionSpec>* options);
+Status check_transform_options(const JobStep& step);
+// The map of a step's options, for a store of this frame rate.
+Affine4 transform_of(const JobStep& step, double fps);
+
+}  // namespace hv

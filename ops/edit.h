@@ -1,0 +1,75 @@
+#pragma once
+// Editing (paper Sect. 5): delete, transform and clone a named selection, and paste the
+// samples of another store (a clipboard, or a second capture: compositing of scenes).
+// Each call is one store transaction: a failed or killed edit leaves the store exactly
+// as it was (a killed edit's pending transaction is aborted by the next edit).
+//
+// A 4D affine map p' = A p + b acts on (x, y, z, t), t in seconds. Positions move by it;
+// the tangents t1, t2 by its spatial block, so the Eq. 3 covariance becomes
+// V' = A V A^T (the normal follows as normalise(t1' x t2'), kept on the same side of the
+// surface under a mirror). The store samples time at its frames, so a moved sample lands
+// on every frame whose time lies in the image of its own frame interval
+// [t - dt/2, t + dt/2): one frame for time shifts, several when |A_tt| > 1 (slow motion:
+// the first copy keeps the sample's id, the others take new ids), none for some samples
+// when |A_tt| < 1 (fast motion drops frames). Samples are re-binned into the tiles they
+// land in; frames outside the store's range extend it.
+//
+// Out of core: one pass over the tiles in key order; the moved samples are buffered by
+// destination tile and appended as blocks whenever the buffer reaches buffer_bytes. The
+// result does not depend on the thread count (the pass is sequential).
+// Thread-safety: needs the store's single writer.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+
+#include "store/store.h"
+
+namespace hv {
+
+struct Affine4 {
+  Eigen::Matrix4d A = Eigen::Matrix4d::Identity();
+  Eigen::Vector4d b = Eigen::Vector4d::Zero();
+  // This map after `first`: p -> A (first.A p + first.b) + b.
+  Affine4 after(const Affine4& first) const;
+  Affine4 inverse() const;
+  bool invertible() const;
+};
+
+enum class EditAction {
+  kDelete,     // remove the selection's samples
+  kTransform,  // move them by the map (ids kept)
+  kClone,      // add mapped copies with new ids; the originals stay
+};
+
+struct EditOptions {
+  Affine4 map;                 // kTransform, kClone
+  std::string select_as;       // kClone / paste: the copies form (or join) this named selection
+  size_t buffer_bytes = 64u << 20;  // moved samples held before they are written
+  bool replace_all = false;    // paste: the destination's samples and selections go first (a clipboard)
+};
+
+struct EditStats {
+  uint64_t tiles_read = 0;
+  uint64_t tiles_rewritten = 0;  // source tiles written again without the selection
+  uint64_t selected = 0;         // samples of the selection (or pasted)
+  uint64_t removed = 0;          // samples taken out of their tile
+  uint64_t written = 0;          // mapped samples written (moved or copies)
+  uint64_t dropped = 0;          // mapped samples that landed on no frame (|A_tt| < 1)
+  uint64_t bytes_written = 0;    // encoded block bytes
+  int frames_added = 0;          // frames the store did not have before
+};
+
+// Applies `action` to the samples of the named selection. InvalidArgument if the
+// selection does not exist; `note` is recorded with the new version (hv log).
+Status edit_selection(Store* store, const std::string& selection, EditAction action, const EditOptions& options,
+                      EditStats* stats);
+
+// Pastes the samples of `source` (those of its selection `selection`, or all if "") into
+// `dest`, mapped by options.map after converting the source's scene units to the dest's
+// (units_per_metre), with new ids. The copies carry no selection bits but
+// options.select_as. `source` may be `dest` itself.
+Status paste_samples(const Store& source, const std::string& selection, Store* dest, const EditOptions& options,
+                     EditStats* stats);
+
+}  // namespace hv

@@ -1,0 +1,272 @@
+// Editing (Sect. 5) on a synthetic capture whose figure is selected by its ground-truth
+// label: transform and inverse, time shift against the original frames, delete and paste
+// back, clone ids, translation against a moved camera, paste into another store.
+#include "ops/ops.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <set>
+
+#include "render/render.h"
+#include "tests/support/store_builder.h"
+#include "tests/support/synth_store.h"
+
+namespace hv {
+namespace {
+
+test::SynthStore& synth() {
+  static test::SynthStore* s = new test::SynthStore(test::small_synth(6));
+  return *s;
+}
+
+class LabelRegion : public Region {
+ public:
+  explicit LabelRegion(uint32_t label) : label_(label) {}
+  bool contains(const Hypersurfel& s) const override { return s.label == label_; }
+  bool may_touch(const Bounds4&) const override { return true; }
+
+ private:
+  uint32_t label_;
+};
+
+std::map<uint64_t, Hypersurfel> by_id(const Store& s) {
+  std::map<uint64_t, Hypersurfel> m;
+  for (const Hypersurfel& h : test::all_surfels(s)) EXPECT_TRUE(m.emplace(h.id, h).second) << "duplicate id " << h.id;
+  return m;
+}
+
+class EditTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::filesystem::copy(synth().store, dir_ / "store", std::filesystem::copy_options::recursive);
+    ASSERT_TRUE(Store::open(Env::posix(), dir_ / "store", OpenMode::kWriter, 64 << 20, &store_).is_ok());
+    SelectStats st;
+    ASSERT_TRUE(apply_selection(store_.get(), "figure", LabelRegion(kSynthFigure), SelectMode::kReplace, &st).is_ok());
+    figure_ = st.selected;
+    ASSERT_GT(figure_, 5000u);
+    before_ = by_id(*store_);
+  }
+  const Camera& cam(int i) const { return synth().capture.cameras[i].camera; }
+  Image render(const Store& s, int frame, const Camera& c, const std::string& selection) {
+    uint32_t mask = 0;
+    if (!selection.empty()) EXPECT_TRUE(selection_mask(s, selection, &mask).is_ok());
+    std::vector<SliceSample> samples;
+    EXPECT_TRUE(read_slice(s, Hyperslice::time_range(frame, frame, s.options().grid.fps), mask, &samples, nullptr).is_ok());
+    Image img;
+    SplatOptions o;
+    o.threads = 1;
+    splat_render(samples, c, o, &img, nullptr);
+    return img;
+  }
+  test::ScratchDir dir_{"edit"};
+  std::unique_ptr<Store> store_;
+  uint64_t figure_ = 0;
+  std::map<uint64_t, Hypersurfel> before_;
+};
+
+Affine4 some_map(double fps) {
+  Affine4 m;
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.5, Eigen::Vector3d(0.3, 1, 0.2).normalized()).toRotationMatrix();
+  m.A.topLeftCorner<3, 3>() = R * Eigen::Vector3d(1.5, 0.8, -1).asDiagonal();  // with a mirror
+  m.b = Eigen::Vector4d(0.4, -0.2, 0.7, 3 / fps);
+  return m;
+}
+
+TEST_F(EditTest, TransformThenItsInverseGivesBackTheSamples) {
+  EditOptions o;
+  o.map = some_map(store_->options().grid.fps);
+  EditStats st;
+  ASSERT_TRUE(edit_selection(store_.get(), "figure", EditAction::kTransform, o, &st).is_ok());
+  EXPECT_EQ(st.selected, figure_);
+  EXPECT_EQ(st.written, figure_);
+  EXPECT_EQ(st.frames_added, 3) << "shifted 3 frames past the last";
+  const auto moved = by_id(*store_);
+  ASSERT_EQ(moved.size(), before_.size()) << "ids survive the transform";
+  o.map = o.map.inverse();
+  ASSERT_TRUE(edit_selection(store_.get(), "figure", EditAction::kTransform, o, &st).is_ok());
+  const auto back = by_id(*store_);
+  ASSERT_EQ(back.size(), before_.size());
+  const double tol = 1e-5 * store_->options().grid.cell_size;
+  double worst = 0;
+  size_t moved_apart = 0;
+  for (const auto& [id, a] : before_) {
+    const Hypersurfel& b = back.at(id);
+    const Hypersurfel& m = moved.at(id);
+    for (int k = 0; k < 3; ++k) {
+      worst = std::max<double>(worst, std::abs(a.position[k] - b.position[k]));
+      ASSERT_NEAR(a.t1[k], b.t1[k], 1e-6) << id;
+      ASSERT_NEAR(a.t2[k], b.t2[k], 1e-6) << id;
+      ASSERT_NEAR(a.normal[k], b.normal[k], 1e-4) << id;
+    }
+    ASSERT_EQ(a.t, b.t) << id;
+    ASSERT_EQ(std::memcmp(a.colour, b.colour, 3), 0);
+    ASSERT_EQ(a.flags, b.flags);
+    ASSERT_EQ(a.camera, b.camera);
+    ASSERT_EQ(a.label, b.label);
+    ASSERT_EQ(a.selection, b.selection);
+    if ((a.selection & 1u) == 0) {
+      ASSERT_EQ(a, b) << "a sample outside the selection is untouched";
+    } else {
+      moved_apart += m.position[0] != a.position[0];
+      ASSERT_NEAR(m.t, a.t + 3 / store_->options().grid.fps, 1e-6);
+    }
+  }
+  EXPECT_LE(worst, tol);
+  EXPECT_EQ(moved_apart, figure_);
+  std::printf("transform + inverse: %llu samples, largest position error %.2e scene units (tolerance %.1e)\n",
+              static_cast<unsigned long long>(figure_), worst, tol);
+}
+
+TEST_F(EditTest, TimeShiftRendersFrameFAsTheOriginalFrameFMinusK) {
+  const int k = 2;
+  test::ScratchDir orig_dir("edit-orig");
+  std::filesystem::copy(dir_ / "store", orig_dir / "store", std::filesystem::copy_options::recursive);
+  std::unique_ptr<Store> orig;
+  ASSERT_TRUE(Store::open(Env::posix(), orig_dir / "store", OpenMode::kReadOnly, 64 << 20, &orig).is_ok());
+  EditOptions o;
+  o.map.b[3] = k / store_->options().grid.fps;
+  ASSERT_TRUE(edit_selection(store_.get(), "figure", EditAction::kTransform, o, nullptr).is_ok());
+  for (int f = k; f < 6 + k; ++f) {
+    const Image a = render(*store_, f, cam(1), "figure");
+    const Image b = render(*orig, f - k, cam(1), "figure");
+    size_t covered = 0;
+    for (size_t i = 0; i < a.z.size(); ++i) covered += a.z[i] > 0;
+    EXPECT_GT(covered, 500u) << f;
+    EXPECT_TRUE(a.rgba == b.rgba && a.z == b.z && a.id == b.id) << "frame " << f << " differs from original " << f - k;
+  }
+  // Frames before the shift hold no figure any more.
+  const Image empty = render(*store_, 0, cam(1), "figure");
+  EXPECT_EQ(std::count_if(empty.z.begin(), empty.z.end(), [](float z) { return z > 0; }), 0);
+}
+
+TEST_F(EditTest, DeleteDropsExactlyTheSelectionAndPasteBringsItBack) {
+  // Keep the figure in a clipboard store first (what edit.copy does).
+  std::unique_ptr<Store> clip;
+  ASSERT_TRUE(Store::create(Env::posix(), dir_ / "clip", store_->options(), 16 << 20, &clip).is_ok());
+  EditOptions copy;
+  copy.replace_all = true;
+  EditStats st;
+  ASSERT_TRUE(paste_samples(*store_, "figure", clip.get(), copy, &st).is_ok());
+  EXPECT_EQ(clip->summary().hypersurfels, figure_);
+  ASSERT_TRUE(edit_selection(store_.get(), "figure", EditAction::kDelete, EditOptions{}, &st).is_ok());
+  EXPECT_EQ(store_->summary().hypersurfels, before_.size() - figure_);
+  EXPECT_EQ(store_->selections().at("figure").count, 0u);
+  const auto after = by_id(*store_);
+  for (const auto& [id, h] : after) ASSERT_EQ(h, before_.at(id)) << "no other sample changes";
+  EditOptions paste;
+  paste.select_as = "figure";
+  ASSERT_TRUE(paste_samples(*clip, "", store_.get(), paste, &st).is_ok());
+  EXPECT_EQ(store_->summary().hypersurfels, before_.size());
+  EXPECT_EQ(store_->selections().at("figure").count, figure_);
+  // The same content (ids aside: pasted samples are new ones).
+  auto content = [](const std::map<uint64_t, Hypersurfel>& m) {
+    std::vector<Hypersurfel> v;
+    for (auto [id, h] : m) {
+      h.id = 0;
+      v.push_back(h);
+    }
+    std::sort(v.begin(), v.end(), [](const Hypersurfel& a, const Hypersurfel& b) {
+      return std::memcmp(&a, &b, sizeof(Hypersurfel)) < 0;
+    });
+    return v;
+  };
+  const auto restored = by_id(*store_);
+  EXPECT_TRUE(content(restored) == content(before_));
+  size_t new_ids = 0;
+  for (const auto& [id, h] : restored) new_ids += (id & kIdMadeByEdit) != 0;
+  EXPECT_EQ(new_ids, figure_);
+}
+
+TEST_F(EditTest, ClonesGetUniqueIdsAndDisjointSelections) {
+  EditOptions o;
+  o.map.b = Eigen::Vector4d(0.8, 0, 0, 0);
+  o.select_as = "clone1";
+  ASSERT_TRUE(edit_selection(store_.get(), "figure", EditAction::kClone, o, nullptr).is_ok());
+  o.map.b = Eigen::Vector4d(-0.8, 0, 0, 0);
+  o.select_as = "clone2";
+  ASSERT_TRUE(edit_selection(store_.get(), "figure", EditAction::kClone, o, nullptr).is_ok());
+  const auto all = by_id(*store_);  // fails on a duplicate id
+  EXPECT_EQ(all.size(), before_.size() + 2 * figure_);
+  const auto& t = store_->selections();
+  EXPECT_EQ(t.at("figure").count, figure_);
+  EXPECT_EQ(t.at("clone1").count, figure_);
+  EXPECT_EQ(t.at("clone2").count, figure_);
+  const uint32_t f = 1u << t.at("figure").bit, c1 = 1u << t.at("clone1").bit, c2 = 1u << t.at("clone2").bit;
+  size_t both = 0;
+  for (const auto& [id, h] : all) {
+    const int n = ((h.selection & f) != 0) + ((h.selection & c1) != 0) + ((h.selection & c2) != 0);
+    both += n > 1;
+  }
+  EXPECT_EQ(both, 0u);
+}
+
+TEST_F(EditTest, TranslateRendersAsTheOriginalSeenFromAnOppositelyMovedCamera) {
+  std::unique_ptr<Store> orig_copy;
+  test::ScratchDir orig_dir("edit-orig");
+  std::filesystem::copy(dir_ / "store", orig_dir / "store", std::filesystem::copy_options::recursive);
+  ASSERT_TRUE(Store::open(Env::posix(), orig_dir / "store", OpenMode::kReadOnly, 64 << 20, &orig_copy).is_ok());
+  const Eigen::Vector3d d(0.3, 0.1, -0.2);
+  EditOptions o;
+  o.map.b.head<3>() = d;
+  ASSERT_TRUE(edit_selection(store_.get(), "figure", EditAction::kTransform, o, nullptr).is_ok());
+  Camera moved = cam(0);
+  moved.t += moved.R * d;  // world -> camera of x + d equals that of x from a camera moved by -d
+  const Image a = render(*store_, 3, cam(0), "figure");
+  const Image b = render(*orig_copy, 3, moved, "figure");
+  double se = 0;
+  size_t n = 0, ca = 0, cb = 0;
+  for (size_t i = 0; i < a.z.size(); ++i) {
+    ca += a.rgba[4 * i + 3] > 0.5f;
+    cb += b.rgba[4 * i + 3] > 0.5f;
+    for (int c = 0; c < 4; ++c) {
+      const double e = a.rgba[4 * i + c] - b.rgba[4 * i + c];
+      se += e * e;
+      ++n;
+    }
+  }
+  const double psnr = 10 * std::log10(1.0 / std::max(se / n, 1e-20));
+  std::printf("translate vs moved camera: PSNR %.1f dB, coverage %zu vs %zu px\n", psnr, ca, cb);
+  EXPECT_GT(ca, 500u);
+  EXPECT_GE(psnr, 50.0);
+  EXPECT_LE(std::abs(static_cast<double>(ca) - static_cast<double>(cb)), 0.005 * ca);
+}
+
+TEST_F(EditTest, PasteIntoAnotherCaptureAddsTheFigureWithNewIdsAndUnitsConverted) {
+  SynthOptions so = test::small_synth(6);
+  so.seed = 7;
+  test::SynthStore other(so);
+  std::unique_ptr<Store> dest;
+  ASSERT_TRUE(Store::open(Env::posix(), other.store, OpenMode::kWriter, 64 << 20, &dest).is_ok());
+  const uint64_t had = dest->summary().hypersurfels;
+  EditOptions o;
+  o.map.b = Eigen::Vector4d(0.5, 0, 0.2, 0);
+  o.select_as = "guest";
+  EditStats st;
+  ASSERT_TRUE(paste_samples(*store_, "figure", dest.get(), o, &st).is_ok());
+  EXPECT_EQ(st.selected, figure_);
+  EXPECT_EQ(dest->summary().hypersurfels, had + figure_);
+  EXPECT_EQ(dest->selections().at("guest").count, figure_);
+  // Where the map puts it: the pasted figure's centroid is the original's moved by b.
+  Eigen::Vector3d c0 = Eigen::Vector3d::Zero(), c1 = Eigen::Vector3d::Zero();
+  for (const auto& [id, h] : before_) {
+    if (h.selection & 1u) c0 += Eigen::Vector3d(h.position[0], h.position[1], h.position[2]);
+  }
+  const uint32_t g = 1u << dest->selections().at("guest").bit;
+  size_t n = 0;
+  for (const Hypersurfel& h : test::all_surfels(*dest)) {
+    if (!(h.selection & g)) continue;
+    ++n;
+    EXPECT_TRUE(h.id & kIdMadeByEdit);
+    c1 += Eigen::Vector3d(h.position[0], h.position[1], h.position[2]);
+  }
+  ASSERT_EQ(n, figure_);
+  EXPECT_LT((c1 / n - c0 / figure_ - o.map.b.head<3>()).norm(), 1e-4);
+}
+
+}  // namespace
+}  // namespace hv
