@@ -10,10 +10,11 @@
 namespace hv::cli {
 namespace {
 
-// The demo's job: the walking figure selected by graph cut and rendered as a cutout, a
-// camera flying around the room over the whole sequence (frames, MP4), point clouds, and
-// one oblique space-time slice (Sect. 3.2): a line drawn across cam1's view, which shows
-// the walking figure's trajectory over time.
+// The demo's job: the walking figure selected by graph cut and rendered as a cutout; then
+// edited (Sect. 5): cloned, the clone mirrored to walk the other way half a second later,
+// and the ball deleted; a camera flying around the room over the whole sequence (frames,
+// MP4) shows both figures; point clouds; and one oblique space-time slice (Sect. 3.2): a
+// line drawn across cam1's view, which shows the walking figures' trajectories over time.
 std::string demo_job(int width, int height, int frames, double fps) {
   // The synthetic figure walks from x = -1.1 at 0.55 m/s (ingest/synth/synth.cpp); the
   // strokes below sit on it and on the floor beside it, the way a user would paint them.
@@ -26,6 +27,10 @@ std::string demo_job(int width, int height, int frames, double fps) {
   const std::string background = num(figure_x(mid) + 0.5) + ", 0.0, -0.6, " + std::to_string(mid) + ", " +
                                  num(figure_x(mid) - 0.5) + ", 0.0, -0.3, " + std::to_string(mid);
   const std::string roi = num(figure_x(0) - 0.5) + ", -0.1, -1.2, " + num(figure_x(last) + 0.5) + ", 2.0, 0.0";
+  // The ball rests at (1.5, 0.35, -1.4), radius 0.35 m, all along: one sphere a frame.
+  std::string ball;
+  for (int f = 0; f < frames; ++f) ball += std::string(f ? ", " : "") + "1.5, 0.35, -1.4, " + std::to_string(f);
+  const int half_second = static_cast<int>(std::lround(fps / 2));
   return R"(# hv demo job (written by 'hv demo'; run it again with: hv run demo-job.toml)
 [vars]
 root = "."
@@ -42,6 +47,28 @@ roi = [)" + roi + R"(]
 object = [)" + object + R"(]
 background = [)" + background + R"(]
 radius = 0.08
+
+# Editing (Sect. 5, docs/editing.md): a twin of the figure that walks the other way, half
+# a second later and half a metre nearer the cameras; the ball goes.
+[[step]]
+op = "edit.clone"
+selection = "figure"
+select_as = "twin"
+scale = [-1, 1, 1]
+pivot = [)" + num(figure_x(mid)) + R"(, 0, 0]
+time_shift = )" + std::to_string(half_second) + R"(
+translate = [0, 0, 0.5]
+
+[[step]]
+op = "ops.select"
+name = "ball"
+tool = "spheres"
+radius = 0.37
+spheres = [)" + ball + R"(]
+
+[[step]]
+op = "edit.delete"
+selection = "ball"
 
 [[step]]
 op = "ops.slice"

@@ -21,6 +21,7 @@ void add_capture(CLI::App& app, int* rc);
 void add_ingest(CLI::App& app, int* rc);
 void add_info(CLI::App& app, int* rc);
 void add_check(CLI::App& app, int* rc);  // hv check
+void add_log(CLI::App& app, int* rc);    // hv log
 void add_demo(CLI::App& app, int* rc);
 void add_run(CLI::App& app, int* rc);  // hv run and hv ops
 

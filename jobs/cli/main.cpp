@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
   hv::cli::add_ingest(app, &rc);
   hv::cli::add_info(app, &rc);
   hv::cli::add_check(app, &rc);
+  hv::cli::add_log(app, &rc);
   hv::cli::add_demo(app, &rc);
   hv::cli::add_run(app, &rc);
   try {

@@ -180,9 +180,10 @@ class Runner {
     const std::string path = journal_path();
     report_->journal = path;
     Env* env = Env::posix();
-    if (opt_.resume && env->file_exists(path)) {
-      std::string text;
-      HV_RETURN_IF_ERROR(env->read_file(path, &text));
+    std::string text;
+    if (opt_.resume && env->file_exists(path)) HV_RETURN_IF_ERROR(env->read_file(path, &text));
+    // A run line without its newline was torn by a kill before anything else happened.
+    if (text.find('\n') != std::string::npos) {
       std::istringstream in(text);
       std::string line;
       std::getline(in, line);
@@ -266,7 +267,15 @@ class Runner {
       report_->steps.push_back(sr);
     }
     writer.reset();
-    return Store::open(Env::posix(), job_.store, OpenMode::kReadOnly, cache_bytes_, &store_);
+    HV_RETURN_IF_ERROR(Store::open(Env::posix(), job_.store, OpenMode::kReadOnly, cache_bytes_, &store_));
+    // Without job.frames the job renders the store's frames as its edits left them (a
+    // time shift may have extended them).
+    const StoreSummary sum = store_->summary();
+    if (job_.first_frame < 0 && !sum.frames.empty()) {
+      first_ = *sum.frames.begin();
+      last_ = *sum.frames.rbegin();
+    }
+    return Status::ok();
   }
 
   // What `hv log` shows of the version a step makes: the job, this run (the journal's

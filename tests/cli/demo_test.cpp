@@ -25,8 +25,19 @@ TEST(Demo, RunsEndToEndAndWritesEveryOutput) {
   const auto& cut = j.at("steps").at(0);
   EXPECT_EQ(cut.at("op"), "ops.select.graphcut");
   EXPECT_GT(cut.at("samples").get<uint64_t>(), 1000u) << "the cutout must hold the figure";
+  auto step = [&](const std::string& op, int nth) {
+    for (const auto& s : j.at("steps")) {
+      if (s.at("op") == op && nth-- == 0) return s;
+    }
+    ADD_FAILURE() << "no step " << op;
+    return nlohmann::json::object({{"samples", 0}});
+  };
+  // The edits: the twin is as large as the figure; the ball's samples go.
+  EXPECT_EQ(step("edit.clone", 0).at("samples"), cut.at("samples"));
+  EXPECT_GT(step("ops.select", 0).at("samples").get<uint64_t>(), 500u) << "the ball";
+  EXPECT_EQ(step("edit.delete", 0).at("samples"), step("ops.select", 0).at("samples"));
   // The cutout renders only the selection: far fewer samples than the fly-around.
-  EXPECT_LT(j.at("steps").at(1).at("samples").get<uint64_t>(), j.at("steps").at(2).at("samples").get<uint64_t>() / 5);
+  EXPECT_LT(step("render.splat", 0).at("samples").get<uint64_t>(), step("render.splat", 1).at("samples").get<uint64_t>() / 5);
 }
 
 }  // namespace

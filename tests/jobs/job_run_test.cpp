@@ -125,7 +125,7 @@ TEST(JobRun, KillNineThenResumeRedoesOnlyTheRestBitIdentically) {
   const std::string journal = job + ".journal";
   auto lines = [&] {
     const std::string t = test::read_text(journal);
-    return static_cast<long>(std::count(t.begin(), t.end(), '\n')) - 1;  // minus the header
+    return static_cast<long>(std::count(t.begin(), t.end(), '\n')) - 2;  // minus the run and fingerprint lines
   };
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   while (lines() < 10 && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(2));

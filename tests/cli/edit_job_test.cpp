@@ -1,0 +1,105 @@
+// Edit steps in a job: kill -9 at many points of a select -> clone -> transform ->
+// delete -> render job, then --resume, gives the store and the frames of an
+// uninterrupted run, bit for bit; --resume after a finished run changes nothing; one and
+// two threads give the same store; hv log lists the versions the steps made.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <filesystem>
+#include <thread>
+
+#include "ingest/synth/synth.h"
+#include "tests/support/synth_store.h"
+#include "tests/support/test_support.h"
+
+namespace hv {
+namespace {
+
+// The synthetic figure walks from x = -1.1 at 0.55 m/s (ingest/synth/synth.cpp).
+std::string job_text(const std::string& store, const std::string& out, double fps, int frames) {
+  std::string spheres;
+  for (int f = 0; f < frames; ++f) {
+    spheres += (f ? ", " : "") + std::to_string(-1.1 + 0.55 * f / fps) + ", 1.0, -0.6, " + std::to_string(f);
+  }
+  return "[job]\nstore = \"" + store + "\"\n\n"
+         "[[step]]\nop = \"ops.select\"\nname = \"fig\"\ntool = \"spheres\"\nradius = 0.45\nspheres = [" + spheres + "]\n\n"
+         "[[step]]\nop = \"edit.clone\"\nselection = \"fig\"\nselect_as = \"twin\"\ntime_shift = 3\n"
+         "scale = [-1, 1, 1]\npivot = [0, 0, -0.6]\n\n"
+         "[[step]]\nop = \"edit.transform\"\nselection = \"twin\"\ntranslate = [0.2, 0, 0.3]\nrotate = [0, 15, 0]\n\n"
+         "[[step]]\nop = \"edit.delete\"\nselection = \"fig\"\n\n"
+         "[[step]]\nop = \"ops.slice\"\n\n"
+         "[[step]]\nop = \"render.splat\"\ncamera = \"orbit\"\nwidth = 96\nheight = 72\nexr = false\n"
+         "output = \"" + out + "/f-{frame:03}\"\n";
+}
+
+std::string outputs_digest(const std::string& dir) {
+  std::string all;
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  for (const auto& f : files) all += f.filename().string() + ":" + test::read_text(f.string()) + "|";
+  return std::to_string(std::hash<std::string>{}(all)) + " (" + std::to_string(files.size()) + " files)";
+}
+
+TEST(EditJob, KilledAnywhereThenResumedIsBitIdenticalAndResumeAfterTheEndChangesNothing) {
+  test::ScratchDir d("editjob");
+  const SynthOptions o = test::synth_options(3, 160, 120, 10);
+  test::SynthStore base(o);
+  auto fresh = [&](const std::string& name) {
+    std::filesystem::copy(base.store, d / name, std::filesystem::copy_options::recursive);
+    std::filesystem::create_directories(d / (name + "-out"));
+    test::write_text(d / (name + ".toml"), job_text(d / name, d / (name + "-out"), o.fps, o.frames));
+    return d / (name + ".toml");
+  };
+  const std::string ref_job = fresh("ref");
+  test::RunResult r = test::run_hv("run -q --threads 2 " + ref_job);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string store_ref = test::store_digest(d / "ref");
+  const std::string out_ref = outputs_digest(d / "ref-out");
+
+  // hv log: ingest, then one version per store-writing step.
+  r = test::run_hv("log " + d / "ref");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* op : {"ingest", "ops.select (step 1", "edit.clone (step 2", "edit.transform (step 3",
+                         "edit.delete (step 4"}) {
+    EXPECT_NE(r.output.find(op), std::string::npos) << op << " in\n" << r.output;
+  }
+
+  // --resume after the end: every step is done already; nothing is applied twice.
+  r = test::run_hv("run -q --resume --threads 2 " + ref_job);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(test::store_digest(d / "ref"), store_ref);
+  EXPECT_EQ(outputs_digest(d / "ref-out"), out_ref);
+
+  // One thread: the same store and frames.
+  const std::string one = fresh("one");
+  r = test::run_hv("run -q --threads 1 " + one);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(test::store_digest(d / "one"), store_ref);
+  EXPECT_EQ(outputs_digest(d / "one-out"), out_ref);
+
+  // Killed at spread-out points (the run takes a second or two), then resumed.
+  int killed = 0;
+  for (int i = 0; i < 8; ++i) {
+    const std::string name = "k" + std::to_string(i);
+    const std::string job = fresh(name);
+    const pid_t pid = test::spawn_hv({"run", "-q", "--threads", "2", job});
+    ASSERT_GT(pid, 0);
+    std::this_thread::sleep_for(std::chrono::milliseconds(60 + 170 * i));
+    ::kill(pid, SIGKILL);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    killed += WIFSIGNALED(status);
+    r = test::run_hv("run -q --resume --threads 2 " + job);
+    ASSERT_EQ(r.exit_code, 0) << name << ": " << r.output;
+    EXPECT_EQ(test::store_digest(d / name), store_ref) << name;
+    EXPECT_EQ(outputs_digest(d / (name + "-out")), out_ref) << name;
+  }
+  std::printf("[ figures  ] %d of 8 runs killed mid-way, each resumed to the uninterrupted result\n", killed);
+  EXPECT_GE(killed, 4);
+}
+
+}  // namespace
+}  // namespace hv
