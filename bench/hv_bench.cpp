@@ -292,6 +292,73 @@ struct Bench {
     return Status::ok();
   }
 
+  // Editing: move a spatial block holding 10 % and 50 % of the samples (x below a
+  // quantile), on a fresh copy of the ingested store each time; against re-ingesting the
+  // footage in the same run.
+  Status edit() {
+    if (!Store::exists(Env::posix(), store_path())) HV_RETURN_IF_ERROR(ingest());
+    std::vector<float> xs;
+    uint64_t store_bytes = 0;
+    {
+      std::unique_ptr<Store> s;
+      HV_RETURN_IF_ERROR(open_store(64 << 20, &s));
+      store_bytes = s->summary().bytes_on_disk;
+      std::vector<Hypersurfel> tile;
+      for (const TileKey& k : s->tile_keys()) {
+        TileCache::Handle h;
+        HV_RETURN_IF_ERROR(s->read_tile(k, &h));
+        for (const Hypersurfel& x : h.tile().surfels) xs.push_back(x.position[0]);
+      }
+    }
+    std::sort(xs.begin(), xs.end());
+    const std::string work = dir + "/edit-store";
+    for (double fraction : {0.1, 0.5}) {
+      std::filesystem::remove_all(work);
+      std::filesystem::copy(store_path(), work, std::filesystem::copy_options::recursive);
+      std::unique_ptr<Store> s;
+      HV_RETURN_IF_ERROR(Store::open(Env::posix(), work, OpenMode::kWriter, 256 << 20, &s));
+      const float x_max = xs[static_cast<size_t>(fraction * (xs.size() - 1))];
+      const BoxRegion block(Eigen::Vector3d(-1e9, -1e9, -1e9), Eigen::Vector3d(x_max, 1e9, 1e9), 0, 1 << 27,
+                            s->options().grid.fps);
+      const auto t_sel = Clock::now();
+      SelectStats ss;
+      HV_RETURN_IF_ERROR(apply_selection(s.get(), "block", block, SelectMode::kReplace, &ss));
+      const double select_s = since(t_sel);
+      EditOptions o;
+      o.map.b = Eigen::Vector4d(0.3, 0, 0.1, 0);
+      EditStats st;
+      const auto t0 = Clock::now();
+      HV_RETURN_IF_ERROR(edit_selection(s.get(), "block", EditAction::kTransform, o, &st));
+      const double secs = since(t0);
+      const std::string w = "edit/" + std::to_string(static_cast<int>(fraction * 100)) + "pct";
+      const double selection_bytes = store_bytes * static_cast<double>(st.selected) / xs.size();
+      report(w, "selected_samples", static_cast<double>(st.selected), "");
+      report(w, "select_seconds", select_s, "s");
+      report(w, "transform_seconds", secs, "s");
+      report(w, "moved_samples_per_s", st.selected / secs / 1e6, "M/s");
+      report(w, "bytes_written_per_selection_byte", st.bytes_written / selection_bytes, "x");
+      report(w, "tiles_rewritten", static_cast<double>(st.tiles_rewritten), "");
+    }
+    std::filesystem::remove_all(work);
+    // Re-ingesting the same footage, 2 threads, as the peer figure.
+    Capture cap;
+    HV_RETURN_IF_ERROR(ensure_capture(&cap));
+    const std::string again = dir + "/edit-reingest";
+    std::filesystem::remove_all(again);
+    std::unique_ptr<Store> store;
+    StoreOptions so;
+    so.grid.fps = cap.fps;
+    HV_RETURN_IF_ERROR(Store::create(Env::posix(), again, so, 1 << 20, &store));
+    IngestOptions opt;
+    opt.threads = 2;
+    IngestReport r;
+    HV_RETURN_IF_ERROR(ingest_capture(cap, store.get(), opt, &r));
+    report("edit/reingest", "seconds", r.seconds, "s");
+    report("edit/reingest", "samples_per_s", r.surfels_written / r.seconds / 1e6, "M/s");
+    std::filesystem::remove_all(again);
+    return Status::ok();
+  }
+
   Status render_sequence() {
     SynthOptions o;
     o.cameras = 2;
@@ -663,7 +730,7 @@ int main(int argc, char** argv) {
   std::string workloads = "ingest,seq_write,tile_read_cold,tile_read_hot,codec,slice_cold,slice_warm,splat";
   std::string json;
   CLI::App app{"hv_bench: named workloads over hv's stages (docs/PERFORMANCE.md)"};
-  app.add_option("--workloads", workloads, "Comma list: ingest, seq_write, tile_read_cold, tile_read_hot, codec, slice_cold, slice_warm, splat, graph, graph_windowed, kdtree, graph_pcl (with PCL), render_sequence")
+  app.add_option("--workloads", workloads, "Comma list: ingest, seq_write, tile_read_cold, tile_read_hot, codec, slice_cold, slice_warm, splat, graph, graph_windowed, kdtree, graph_pcl (with PCL), render_sequence, edit")
       ->capture_default_str();
   app.add_option("--dir", b.dir, "Scratch folder (the capture is kept and reused)")->capture_default_str();
   app.add_option("--cameras", b.synth.cameras, "Synthetic capture: cameras")->capture_default_str();
@@ -687,6 +754,7 @@ int main(int argc, char** argv) {
     else if (w == "slice_warm") s = b.slices(true);
     else if (w == "splat") s = b.splat();
     else if (w == "render_sequence") s = b.render_sequence();
+    else if (w == "edit") s = b.edit();
     else if (w == "graph") s = b.graph();
     else if (w == "graph_windowed") s = b.graph_windowed();
     else if (w == "kdtree") s = b.kdtree();

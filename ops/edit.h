@@ -21,6 +21,8 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
+#include <map>
 #include <string>
 
 #include "store/store.h"
@@ -44,6 +46,9 @@ enum class EditAction {
 
 struct EditOptions {
   Affine4 map;                 // kTransform, kClone
+  // Animated maps (content trajectory scripting, Sect. 7): when set, a sample that `map`
+  // sends to frame g is then moved by animate(g) (keyframes, a followed trajectory).
+  std::function<Affine4(int64_t frame)> animate;
   std::string select_as;       // kClone / paste: the copies form (or join) this named selection
   size_t buffer_bytes = 64u << 20;  // moved samples held before they are written
   bool replace_all = false;    // paste: the destination's samples and selections go first (a clipboard)
@@ -64,6 +69,9 @@ struct EditStats {
 // selection does not exist; `note` is recorded with the new version (hv log).
 Status edit_selection(Store* store, const std::string& selection, EditAction action, const EditOptions& options,
                       EditStats* stats);
+
+// The centroid of a named selection at each frame that holds some of it.
+Status selection_centroids(const Store& store, const std::string& selection, std::map<int64_t, Eigen::Vector3d>* out);
 
 // Pastes the samples of `source` (those of its selection `selection`, or all if "") into
 // `dest`, mapped by options.map after converting the source's scene units to the dest's

@@ -32,6 +32,10 @@ class PasteOp final : public Operator {
     if (!s.text("clipboard").empty() && !s.text("selection").empty()) {
       return step_error(s, "selection", "a clipboard is pasted whole; selection goes with from");
     }
+    if (!s.text("follow").empty()) {
+      return step_error(s, "follow", "follow is for edit.transform and edit.clone: paste, then transform the "
+                                     "pasted selection with follow");
+    }
     return check_transform_options(s);
   }
   Status check_inputs(const JobStep& s, CheckContext* ctx) const override {
@@ -54,6 +58,7 @@ class PasteOp final : public Operator {
     if (!r.is_ok()) return r.with_context(s.where(option));
     EditOptions o;
     o.map = transform_of(s, ctx.store->options().grid.fps);
+    HV_RETURN_IF_ERROR(animation_of(s, *ctx.store, o.map, &o.animate));
     o.select_as = s.text("select_as");
     o.buffer_bytes = ctx.mem_bytes / 4;
     EditStats st;

@@ -25,12 +25,14 @@ class TransformOp final : public Operator {
   Status check_step(const JobStep& s) const override { return check_transform_options(s); }
   Status check_inputs(const JobStep& s, CheckContext* ctx) const override {
     HV_RETURN_IF_ERROR(need_selection(s, "selection", *ctx));
+    HV_RETURN_IF_ERROR(need_selection(s, "follow", *ctx));
     if (clone_ && !s.text("select_as").empty()) ctx->selections.insert(s.text("select_as"));
     return Status::ok();
   }
   Status write_store(const JobStep& s, const WriteContext& ctx, StepReport* report) const override {
     EditOptions o;
     o.map = transform_of(s, ctx.store->options().grid.fps);
+    HV_RETURN_IF_ERROR(animation_of(s, *ctx.store, o.map, &o.animate));
     o.buffer_bytes = ctx.mem_bytes / 4;
     if (clone_) o.select_as = s.text("select_as");
     EditStats st;

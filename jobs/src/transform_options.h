@@ -8,6 +8,7 @@
 
 #include "jobs/job.h"
 #include "ops/edit.h"
+#include "store/store.h"
 
 namespace hv {
 
@@ -15,5 +16,11 @@ void add_transform_options(std::vector<OptionSpec>* options);
 Status check_transform_options(const JobStep& step);
 // The map of a step's options, for a store of this frame rate.
 Affine4 transform_of(const JobStep& step, double fps);
+
+// The animation of a step's keyframes and follow options (content trajectory scripting,
+// Sect. 7), or an empty function when it has none. `store` holds the selections that
+// `follow` and the step's own `selection` name.
+Status animation_of(const JobStep& step, const Store& store, const Affine4& base,
+                    std::function<Affine4(int64_t frame)>* out);
 
 }  // namespace hv

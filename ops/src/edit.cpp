@@ -13,38 +13,45 @@
 namespace hv {
 namespace {
 
-// Maps samples by a 4D affine map onto the store's frames.
+// Maps samples by a 4D affine map onto the store's frames, then by the animation of the
+// frame each lands on.
 class SampleMapper {
  public:
-  SampleMapper(const Affine4& m, double fps) : m_(m), fps_(fps) {
-    S_ = m.A.topLeftCorner<3, 3>();
-    mirror_ = S_.determinant() < 0;
-    half_ = std::abs(m.A(3, 3)) * 0.5 / fps;
-  }
+  SampleMapper(const Affine4& m, std::function<Affine4(int64_t)> animate, double fps)
+      : base_(prepare(m)), animate_(std::move(animate)), fps_(fps), half_(std::abs(m.A(3, 3)) * 0.5 / fps) {}
 
   // Calls emit(sample, frame) for each frame the mapped sample lands on, in frame order.
   template <class Emit>
   Status map(const Hypersurfel& s, Emit&& emit) const {
     const Eigen::Vector4d p(s.position[0], s.position[1], s.position[2], s.t);
-    const Eigen::Vector4d q = m_.A * p + m_.b;  // p' = A p + b
+    const Eigen::Vector4d q = base_.m.A * p + base_.m.b;  // p' = A p + b
     // The frames whose time lies in the image of [t - dt/2, t + dt/2).
     const double lo = std::ceil((q[3] - half_) * fps_ - 1e-6), hi = std::ceil((q[3] + half_) * fps_ - 1e-6) - 1;
+    if (hi < lo) return Status::ok();  // lands between frames: dropped
     if (!(lo >= 0 && hi < static_cast<double>(kIdMaxFrames))) {
-      if (hi < lo) return Status::ok();  // lands between frames: dropped
       return Status::invalid_argument("the map sends a sample to time " + std::to_string(q[3]) +
                                       " s, outside the store's frame range 0.." + std::to_string(kIdMaxFrames - 1));
     }
-    Hypersurfel o = s;
-    for (int k = 0; k < 3; ++k) o.position[k] = static_cast<float>(q[k]);
-    const Eigen::Vector3d t1 = S_ * Eigen::Vector3d(s.t1[0], s.t1[1], s.t1[2]);  // V' = A V A^T
-    const Eigen::Vector3d t2 = S_ * Eigen::Vector3d(s.t2[0], s.t2[1], s.t2[2]);
-    for (int k = 0; k < 3; ++k) {
-      o.t1[k] = static_cast<float>(t1[k]);
-      o.t2[k] = static_cast<float>(t2[k]);
-    }
-    if (mirror_) o.flags ^= kFlagNormalFlip;  // t1' x t2' turns over under a mirror
-    derive_normal(&o);
     for (int64_t g = static_cast<int64_t>(lo); g <= static_cast<int64_t>(hi); ++g) {
+      Hypersurfel o = s;
+      Eigen::Vector3d x = q.head<3>();
+      Eigen::Matrix3d S = base_.S;
+      bool mirror = base_.mirror;
+      if (animate_) {
+        const Prepared& a = animated(g);
+        x = a.S * x + a.m.b.head<3>();
+        S = a.S * S;
+        mirror = mirror != a.mirror;
+      }
+      for (int k = 0; k < 3; ++k) o.position[k] = static_cast<float>(x[k]);
+      const Eigen::Vector3d t1 = S * Eigen::Vector3d(s.t1[0], s.t1[1], s.t1[2]);  // V' = A V A^T
+      const Eigen::Vector3d t2 = S * Eigen::Vector3d(s.t2[0], s.t2[1], s.t2[2]);
+      for (int k = 0; k < 3; ++k) {
+        o.t1[k] = static_cast<float>(t1[k]);
+        o.t2[k] = static_cast<float>(t2[k]);
+      }
+      if (mirror) o.flags ^= kFlagNormalFlip;  // t1' x t2' turns over under a mirror
+      derive_normal(&o);
       o.t = static_cast<float>(g / fps_);  // as ingest writes frame times
       HV_RETURN_IF_ERROR(emit(o, g));
     }
@@ -52,11 +59,27 @@ class SampleMapper {
   }
 
  private:
-  Affine4 m_;
+  struct Prepared {
+    Affine4 m;
+    Eigen::Matrix3d S;
+    bool mirror = false;
+  };
+  static Prepared prepare(const Affine4& m) {
+    Prepared p{m, m.A.topLeftCorner<3, 3>(), false};
+    p.mirror = p.S.determinant() < 0;
+    return p;
+  }
+  const Prepared& animated(int64_t frame) const {
+    auto it = animated_.find(frame);
+    if (it == animated_.end()) it = animated_.emplace(frame, prepare(animate_(frame))).first;
+    return it->second;
+  }
+
+  Prepared base_;
+  std::function<Affine4(int64_t)> animate_;
   double fps_;
-  Eigen::Matrix3d S_;
-  bool mirror_ = false;
   double half_ = 0;
+  mutable std::map<int64_t, Prepared> animated_;  // the pass is sequential
 };
 
 // Writes a tile's samples as one block per frame, in the order given (stable by time).
@@ -189,7 +212,7 @@ Status edit_selection(Store* store, const std::string& selection, EditAction act
   EditTxn txn(store, o, &st);
   HV_RETURN_IF_ERROR(txn.begin(std::string("{\"action\":\"") + names[static_cast<int>(action)] +
                                "\",\"selection\":\"" + selection + "\"}"));
-  const SampleMapper mapper(o.map, store->options().grid.fps);
+  const SampleMapper mapper(o.map, o.animate, store->options().grid.fps);
   const std::vector<TileKey> keys = store->tile_keys();  // the version the edit started from
   for (const TileKey& k : keys) {
     TileCache::Handle h;
@@ -238,6 +261,27 @@ Status edit_selection(Store* store, const std::string& selection, EditAction act
   return Status::ok();
 }
 
+Status selection_centroids(const Store& store, const std::string& selection, std::map<int64_t, Eigen::Vector3d>* out) {
+  uint32_t mask = 0;
+  HV_RETURN_IF_ERROR(selection_mask(store, selection, &mask));
+  std::map<int64_t, std::pair<Eigen::Vector3d, uint64_t>> sums;
+  const Grid& g = store.options().grid;
+  for (const TileKey& k : store.tile_keys()) {
+    TileCache::Handle h;
+    HV_RETURN_IF_ERROR(store.read_tile(k, &h));
+    for (const Hypersurfel& s : h.tile().surfels) {
+      if (!(s.selection & mask)) continue;
+      auto& [sum, n] = sums[g.frame_of_time(s.t)];
+      if (n == 0) sum.setZero();
+      sum += Eigen::Vector3d(s.position[0], s.position[1], s.position[2]);
+      ++n;
+    }
+  }
+  out->clear();
+  for (const auto& [f, sn] : sums) (*out)[f] = sn.first / static_cast<double>(sn.second);
+  return Status::ok();
+}
+
 Status paste_samples(const Store& source, const std::string& selection, Store* dest, const EditOptions& o,
                      EditStats* stats) {
   EditStats st;
@@ -249,7 +293,7 @@ Status paste_samples(const Store& source, const std::string& selection, Store* d
   // Source scene units to the destination's, then the map.
   const double units = dest->options().units_per_metre / source.options().units_per_metre;
   const Affine4 map = o.map.after(Affine4{units_scale(units), Eigen::Vector4d::Zero()});
-  const SampleMapper mapper(map, dest->options().grid.fps);
+  const SampleMapper mapper(map, o.animate, dest->options().grid.fps);
   const std::vector<TileKey> keys = source.tile_keys();
   for (const TileKey& k : keys) {
     TileCache::Handle h;

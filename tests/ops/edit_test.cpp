@@ -12,6 +12,8 @@
 #include <map>
 #include <set>
 
+#include "jobs/job.h"
+#include "jobs/src/operator.h"
 #include "render/render.h"
 #include "tests/support/store_builder.h"
 #include "tests/support/synth_store.h"
@@ -266,6 +268,60 @@ TEST_F(EditTest, PasteIntoAnotherCaptureAddsTheFigureWithNewIdsAndUnitsConverted
   }
   ASSERT_EQ(n, figure_);
   EXPECT_LT((c1 / n - c0 / figure_ - o.map.b.head<3>()).norm(), 1e-4);
+}
+
+TEST_F(EditTest, AnimatedCloneFollowsAnotherSelectionsPathAndSpins) {
+  SelectStats ss;
+  ASSERT_TRUE(apply_selection(store_.get(), "ball", LabelRegion(kSynthBall), SelectMode::kReplace, &ss).is_ok());
+  std::map<int64_t, Eigen::Vector3d> fig, ball;
+  ASSERT_TRUE(selection_centroids(*store_, "figure", &fig).is_ok());
+  ASSERT_TRUE(selection_centroids(*store_, "ball", &ball).is_ok());
+  ASSERT_EQ(fig.size(), 6u);
+  // The ball's clone rides on the walking figure's centroid, raised 1 m, spinning 30 degrees a frame.
+  EditOptions o;
+  o.select_as = "rider";
+  o.animate = [&](int64_t g) {
+    const Eigen::Vector3d t = fig.at(g) - ball.at(g) + Eigen::Vector3d(0, 1, 0);
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(g * 30 * M_PI / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    const Eigen::Vector3d c = ball.at(g);
+    Affine4 a;
+    a.A.topLeftCorner<3, 3>() = R;
+    a.b.head<3>() = c - R * c + t;
+    return a;
+  };
+  ASSERT_TRUE(edit_selection(store_.get(), "ball", EditAction::kClone, o, nullptr).is_ok());
+  std::map<int64_t, Eigen::Vector3d> rider;
+  ASSERT_TRUE(selection_centroids(*store_, "rider", &rider).is_ok());
+  ASSERT_EQ(rider.size(), fig.size());
+  double worst = 0;
+  for (const auto& [f, c] : rider) worst = std::max(worst, (c - fig.at(f) - Eigen::Vector3d(0, 1, 0)).norm());
+  std::printf("animated clone: centroid off the followed path by at most %.2e scene units\n", worst);
+  EXPECT_LT(worst, 1e-4);
+  EXPECT_EQ(store_->selections().at("rider").count, ss.selected);
+}
+
+// The same through a job step (edit.clone with follow and linear keyframes).
+TEST_F(EditTest, JobCloneStepFollowsWithKeyframedOffsets) {
+  SelectStats ss;
+  ASSERT_TRUE(apply_selection(store_.get(), "ball", LabelRegion(kSynthBall), SelectMode::kReplace, &ss).is_ok());
+  test::write_text(dir_ / "job.toml", "[job]\nstore = \"" + dir_ / "store" + "\"\n\n[[step]]\nop = \"edit.clone\"\n"
+                   "selection = \"figure\"\nselect_as = \"rider\"\nfollow = \"ball\"\ninterpolation = \"linear\"\n"
+                   "keyframes = [1, 0, 0.5, 0, 0,  5, 0.8, 0.5, 0, 0]\n");
+  Job job;
+  ASSERT_TRUE(parse_job(dir_ / "job.toml", {}, &job).is_ok());
+  WriteContext ctx;
+  ctx.store = store_.get();
+  ctx.mem_bytes = 64 << 20;
+  StepReport rep;
+  ASSERT_TRUE(find_operator_impl("edit.clone")->write_store(job.steps[0], ctx, &rep).is_ok());
+  std::map<int64_t, Eigen::Vector3d> ball, rider;
+  ASSERT_TRUE(selection_centroids(*store_, "ball", &ball).is_ok());
+  ASSERT_TRUE(selection_centroids(*store_, "rider", &rider).is_ok());
+  ASSERT_EQ(rider.size(), 6u);
+  for (const auto& [f, c] : rider) {
+    const double u = std::clamp((f - 1) / 4.0, 0.0, 1.0);  // held before frame 1 and after 5
+    EXPECT_LT((c - ball.at(f) - Eigen::Vector3d(0.8 * u, 0.5, 0)).norm(), 1e-4) << "frame " << f;
+  }
 }
 
 }  // namespace
