@@ -55,6 +55,7 @@ struct BlockRef {
   uint32_t size = 0;
   uint32_t count = 0;
   Bounds4 bounds;
+  uint32_t selection_bits = ~uint32_t{0};  // OR of its samples' selection bits (all: unknown)
 };
 
 struct TileMeta {
@@ -62,6 +63,7 @@ struct TileMeta {
   uint64_t count = 0;
   uint64_t bytes = 0;
   Bounds4 bounds;
+  uint32_t selection_bits = 0;  // OR of its blocks': a tile without a selection's bit holds none of it
 };
 
 // The unfinished transaction a writer left behind (killed, or failed on bad input).

@@ -26,6 +26,7 @@ struct EncodedBlock {
   TileKey key;
   uint32_t count = 0;
   Bounds4 bounds;
+  uint32_t selection_bits = 0;  // OR of the samples' selection bits (the manifest keeps it)
   std::string bytes;
 };
 

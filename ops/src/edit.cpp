@@ -215,6 +215,7 @@ Status edit_selection(Store* store, const std::string& selection, EditAction act
   const SampleMapper mapper(o.map, o.animate, store->options().grid.fps);
   const std::vector<TileKey> keys = store->tile_keys();  // the version the edit started from
   for (const TileKey& k : keys) {
+    if (!(store->tile_meta(k)->selection_bits & mask)) continue;  // holds none of the selection
     TileCache::Handle h;
     HV_RETURN_IF_ERROR(store->read_tile(k, &h));
     ++st.tiles_read;
@@ -296,6 +297,7 @@ Status paste_samples(const Store& source, const std::string& selection, Store* d
   const SampleMapper mapper(map, o.animate, dest->options().grid.fps);
   const std::vector<TileKey> keys = source.tile_keys();
   for (const TileKey& k : keys) {
+    if (mask && !(source.tile_meta(k)->selection_bits & mask)) continue;
     TileCache::Handle h;
     HV_RETURN_IF_ERROR(source.read_tile(k, &h));
     ++st.tiles_read;

@@ -151,8 +151,10 @@ Status SelectionEdit::apply(const Region& region, int32_t t_lo, int32_t t_hi) {
   const bool touches_outside = mode_ == SelectMode::kReplace || mode_ == SelectMode::kIntersection;
   for (const TileKey& k : store_->tile_keys_in_cells(t_lo, t_hi)) {
     if (!done_.insert(k).second) continue;
-    const bool touched = region.may_touch(store_->tile_meta(k)->bounds);
-    if (!touched && !touches_outside) continue;
+    const TileMeta* meta = store_->tile_meta(k);
+    const bool touched = region.may_touch(meta->bounds);
+    // Outside the region only samples with the bit change (replace, intersection clear it).
+    if (!touched && (!touches_outside || !(meta->selection_bits & mask_))) continue;
     HV_RETURN_IF_ERROR(apply_tile(k, touched ? &region : nullptr));
   }
   return Status::ok();
@@ -200,6 +202,7 @@ Status SelectionEdit::apply_tile(const TileKey& k, const Region* region) {
 Status SelectionEdit::commit(SelectStats* stats) {
   if (mode_ == SelectMode::kReplace || mode_ == SelectMode::kIntersection) {
     for (const TileKey& k : store_->tile_keys()) {
+      if (!(store_->tile_meta(k)->selection_bits & mask_)) continue;  // nothing to clear
       if (done_.insert(k).second) HV_RETURN_IF_ERROR(apply_tile(k, nullptr));
     }
   }

@@ -5,13 +5,14 @@ namespace {
 
 template <class Fn>
 Status for_each_in_slice(const Store& store, const Hyperslice& slice, const TileFilter* keep_tile, SliceStats* stats,
-                         Fn&& fn) {
+                         Fn&& fn, uint32_t selection_mask = 0) {
   SliceStats st;
   st.tiles_total = store.tile_keys().size();
   for (const TileKey& k : slice_candidate_tiles(store, slice)) {
     const TileMeta* meta = store.tile_meta(k);
     if (!slice.intersects(meta->bounds)) continue;  // tile culling by 4D bounds
     if (keep_tile && !(*keep_tile)(meta->bounds)) continue;
+    if (selection_mask && !(meta->selection_bits & selection_mask)) continue;  // none of the selection
     TileCache::Handle h;
     HV_RETURN_IF_ERROR(store.read_tile(k, &h));
     ++st.tiles_read;
@@ -64,7 +65,7 @@ Status read_slice(const Store& store, const Hyperslice& slice, uint32_t selectio
     SliceSample p;
     slice.project(s, dt, &p);
     out->push_back(p);
-  });
+  }, selection_mask);
 }
 
 }  // namespace hv

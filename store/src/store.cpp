@@ -21,7 +21,7 @@ using json = nlohmann::json;
 json block_to_json(const BlockRef& b) {
   return json::array({b.segment, b.offset, b.size, b.count, b.key.x, b.key.y, b.key.z, b.key.t,
                       b.bounds.lo[0], b.bounds.lo[1], b.bounds.lo[2], b.bounds.lo[3],
-                      b.bounds.hi[0], b.bounds.hi[1], b.bounds.hi[2], b.bounds.hi[3]});
+                      b.bounds.hi[0], b.bounds.hi[1], b.bounds.hi[2], b.bounds.hi[3], b.selection_bits});
 }
 
 BlockRef block_from_json(const json& j) {
@@ -36,6 +36,7 @@ BlockRef block_from_json(const json& j) {
     b.bounds.lo[i] = j.at(8 + i).get<float>();
     b.bounds.hi[i] = j.at(12 + i).get<float>();
   }
+  b.selection_bits = j.size() > 16 ? j.at(16).get<uint32_t>() : ~uint32_t{0};  // unknown before format 3
   return b;
 }
 
@@ -333,6 +334,7 @@ Status Store::load(RepairReport* salvage) {
             m.count += b.count;
             m.bytes += b.size;
             m.bounds.extend(b.bounds);
+            m.selection_bits |= b.selection_bits;
           }
           frames_.insert(it->second.info.frames_done.begin(), it->second.info.frames_done.end());
           open.erase(it);
@@ -570,6 +572,7 @@ Status Store::append_block(const EncodedBlock& block) {
   ref.size = static_cast<uint32_t>(block.bytes.size());
   ref.count = block.count;
   ref.bounds = block.bounds;
+  ref.selection_bits = block.selection_bits;
   unsynced_blocks_.push_back(ref);
   segment_size_ += block.bytes.size();
   return Status::ok();
@@ -639,6 +642,7 @@ Status Store::commit_txn() {
     m.count += b.count;
     m.bytes += b.size;
     m.bounds.extend(b.bounds);
+    m.selection_bits |= b.selection_bits;
     cache_->erase(b.key);
   }
   frames_.insert(pending_->frames_done.begin(), pending_->frames_done.end());

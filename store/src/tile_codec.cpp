@@ -167,6 +167,7 @@ EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, con
     const float p[4] = {surfels[i].position[0], surfels[i].position[1], surfels[i].position[2],
                         surfels[i].t};
     b.bounds.extend(p);
+    b.selection_bits |= surfels[i].selection;
   }
   std::string& out = b.bytes;
   put_fixed32(&out, kBlockMagic);
