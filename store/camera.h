@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 #include <string>
+#include <vector>
 
 #include "store/status.h"
 
@@ -43,5 +44,10 @@ struct Camera {
   Status validate(const std::string& where_k, const std::string& where_pose) const;
   std::string to_string() const;
 };
+
+// Cameras as JSON text and back (the capture rig a store records at ingest). Corruption
+// naming `where` when the text is not such a list.
+std::string cameras_to_json(const std::vector<Camera>& cameras);
+Status cameras_from_json(const std::string& text, const std::string& where, std::vector<Camera>* out);
 
 }  // namespace hv

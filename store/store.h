@@ -22,6 +22,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "store/camera.h"
 #include "store/env.h"
 #include "store/grid.h"
 #include "store/hypersurfel.h"
@@ -103,6 +104,8 @@ struct StoreSummary {
   bool has_pending = false;
   PendingTxn pending;
   std::map<std::string, SelectionInfo> selections;
+  uint64_t version = 0;              // the latest committed version (hv log)
+  std::vector<std::string> cameras;  // names of the recorded capture rig
   std::string store_id;            // 16 hex digits; "" for a store never opened by a writer since ids
   uint64_t torn_tail_offset = 0;   // an interrupted append at the manifest's end, ignored
   uint64_t torn_tail_bytes = 0;    // (0: none)
@@ -189,6 +192,10 @@ class Store {
   // At commit, the store's named selections become `selections`.
   Status set_selections(const std::map<std::string, SelectionInfo>& selections);
   const std::map<std::string, SelectionInfo>& selections() const { return selections_; }
+  // At commit, the capture rig the store records becomes `cameras` (ingest sets it).
+  Status set_rig(const std::vector<Camera>& cameras);
+  // The capture cameras recorded at ingest (empty for stores made before format 3).
+  const std::vector<Camera>& rig() const { return rig_; }
   // The note (JSON text) the next commit records with its version; kept for later commits
   // until changed.
   void set_commit_note(const std::string& note);
@@ -237,6 +244,10 @@ class Store {
   std::map<std::string, SelectionInfo> pending_selections_;
   std::map<std::string, SelectionInfo> selections_;
   std::vector<StoreVersion> history_;
+  std::vector<Camera> rig_;
+  bool pending_has_rig_ = false;
+  bool unsynced_rig_ = false;
+  std::vector<Camera> pending_rig_;
   std::string commit_note_;
   uint64_t next_id_ = 1;          // counter of ids made by edits (committed)
   uint64_t pending_next_id_ = 1;  // the pending transaction's

@@ -191,6 +191,10 @@ Status ingest_capture(const Capture& capture, Store* store, const IngestOptions&
                  {"frames", {capture.first_frame, capture.last_frame}}};
     HV_RETURN_IF_ERROR(store->begin_txn("ingest", meta.dump()));
   }
+  // The rig goes with the store, so renders and screen tools need no capture file.
+  std::vector<Camera> rig;
+  for (const CaptureCamera& cc : capture.cameras) rig.push_back(cc.camera);
+  HV_RETURN_IF_ERROR(store->set_rig(rig));
 
   std::atomic<bool> failed{false};
   Status first_error;

@@ -31,6 +31,8 @@ std::string summary_json(const StoreSummary& s) {
   j["hypersurfels"] = s.hypersurfels;
   j["bytes_on_disk"] = s.bytes_on_disk;
   j["bytes_per_hypersurfel"] = s.bytes_per_hypersurfel();
+  j["version"] = s.version;
+  j["cameras"] = s.cameras;
   j["selections"] = nlohmann::json::object();
   for (const auto& [name, info] : s.selections) j["selections"][name] = {{"bit", info.bit}, {"count", info.count}};
   if (s.has_pending) {

@@ -91,6 +91,16 @@ class Runner {
       s = load_capture(job_.capture, &capture_);
       if (!s.is_ok()) return s.with_context(job_.path + ": job.capture");
       have_capture_ = true;
+    } else if (!store_->rig().empty()) {  // the cameras the store recorded at ingest
+      capture_.path = job_.store + " (its capture rig)";
+      capture_.fps = store_->options().grid.fps;
+      capture_.units_per_metre = store_->options().units_per_metre;
+      for (const Camera& c : store_->rig()) {
+        CaptureCamera cc;
+        cc.camera = c;
+        capture_.cameras.push_back(cc);
+      }
+      have_capture_ = true;
     }
     const StoreSummary sum = store_->summary();
     if (sum.frames.empty()) return Status::invalid_argument(job_.store + ": the store holds no frames");

@@ -1,5 +1,8 @@
 #include "store/camera.h"
 
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
 #include <Eigen/LU>
 #include <cmath>
 #include <sstream>
@@ -73,6 +76,51 @@ std::string Camera::to_string() const {
     << ") c=(" << c.x() << "," << c.y() << "," << c.z() << ")"
     << (bottom_left_origin ? " origin=bottom-left" : "") << "}";
   return o.str();
+}
+
+}  // namespace hv
+
+namespace hv {
+
+std::string cameras_to_json(const std::vector<Camera>& cameras) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const Camera& c : cameras) {
+    std::vector<double> K(c.K.data(), c.K.data() + 9), R(c.R.data(), c.R.data() + 9);  // column-major
+    a.push_back({{"name", c.name}, {"width", c.width}, {"height", c.height}, {"K", K}, {"k1", c.k1}, {"k2", c.k2},
+                 {"R", R}, {"t", {c.t[0], c.t[1], c.t[2]}}, {"bottom_left_origin", c.bottom_left_origin}});
+  }
+  return a.dump();
+}
+
+Status cameras_from_json(const std::string& text, const std::string& where, std::vector<Camera>* out) {
+  out->clear();
+  const nlohmann::json a = nlohmann::json::parse(text, nullptr, false);
+  try {
+    if (!a.is_array()) throw std::runtime_error("not an array");
+    for (const nlohmann::json& j : a) {
+      Camera c;
+      c.name = j.at("name").get<std::string>();
+      c.width = j.at("width").get<int>();
+      c.height = j.at("height").get<int>();
+      const auto K = j.at("K").get<std::vector<double>>();
+      const auto R = j.at("R").get<std::vector<double>>();
+      const auto t = j.at("t").get<std::vector<double>>();
+      if (K.size() != 9 || R.size() != 9 || t.size() != 3) throw std::runtime_error("bad matrix size");
+      for (int i = 0; i < 9; ++i) {
+        c.K.data()[i] = K[i];
+        c.R.data()[i] = R[i];
+      }
+      c.t = Eigen::Vector3d(t[0], t[1], t[2]);
+      c.k1 = j.at("k1").get<double>();
+      c.k2 = j.at("k2").get<double>();
+      c.bottom_left_origin = j.at("bottom_left_origin").get<bool>();
+      out->push_back(std::move(c));
+    }
+  } catch (const std::exception& e) {
+    out->clear();
+    return Status::corruption(where + ": the recorded capture rig is damaged: " + e.what());
+  }
+  return Status::ok();
 }
 
 }  // namespace hv

@@ -231,6 +231,8 @@ Status Store::load(RepairReport* salvage) {
     uint64_t next_id = 0;  // 0: the transaction made no ids
     bool has_history = false;
     std::vector<StoreVersion> history;
+    bool has_rig = false;
+    std::string rig;
     bool tainted = false;  // salvage: damage fell inside it, so it is not intact
   };
   std::map<uint64_t, OpenTxn> open;
@@ -300,6 +302,10 @@ Status Store::load(RepairReport* salvage) {
             }
           }
           if (rec.contains("next_id")) it->second.next_id = rec.at("next_id").get<uint64_t>();
+          if (rec.contains("rig")) {
+            it->second.has_rig = true;
+            it->second.rig = rec.at("rig").get<std::string>();
+          }
           if (rec.contains("history")) {  // a snapshot carries the versions before it
             it->second.has_history = true;
             for (const json& h : rec.at("history")) {
@@ -322,6 +328,7 @@ Status Store::load(RepairReport* salvage) {
           for (const TileKey& k : it->second.replaced) tiles_.erase(k);
           if (it->second.has_selections) selections_ = it->second.selections;
           next_id_ = std::max(next_id_, it->second.next_id);
+          if (it->second.has_rig) HV_RETURN_IF_ERROR(cameras_from_json(it->second.rig, mpath, &rig_));
           if (it->second.has_history) {
             history_ = it->second.history;
           } else {
@@ -388,6 +395,10 @@ Status Store::load(RepairReport* salvage) {
     pending_has_selections_ = t.has_selections;
     pending_selections_ = t.selections;
     pending_next_id_ = std::max(next_id_, t.next_id);
+    if (t.has_rig) {
+      pending_has_rig_ = true;
+      HV_RETURN_IF_ERROR(cameras_from_json(t.rig, mpath, &pending_rig_));
+    }
   }
   return Status::ok();
 }
@@ -425,7 +436,7 @@ Status Store::rewrite_manifest() {
     data += frame_manifest_record(json{{"type", "checkpoint"}, {"txn", 0}, {"blocks", blocks},
                               {"frames", frames_}, {"progress", ""},
                               {"selections", selections_to_json(selections_)}, {"next_id", next_id_},
-                              {"history", history_to_json(history_)}}.dump());
+                              {"history", history_to_json(history_)}, {"rig", cameras_to_json(rig_)}}.dump());
     data += frame_manifest_record(json{{"type", "txn_commit"}, {"txn", 0}}.dump());
   }
   if (pending_) {
@@ -438,6 +449,7 @@ Status Store::rewrite_manifest() {
                {"replaced", keys_to_json(replaced_)}};
     if (pending_has_selections_) cp["selections"] = selections_to_json(pending_selections_);
     if (pending_next_id_ > next_id_) cp["next_id"] = pending_next_id_;
+    if (pending_has_rig_) cp["rig"] = cameras_to_json(pending_rig_);
     data += frame_manifest_record(cp.dump());
   }
   const std::string mpath = manifest_path(new_id);
@@ -602,7 +614,9 @@ Status Store::checkpoint(const std::vector<int32_t>& frames, const std::string& 
   if (!unsynced_replaced_.empty()) cp["replaced"] = keys_to_json(unsynced_replaced_);
   if (pending_has_selections_) cp["selections"] = selections_to_json(pending_selections_);
   if (pending_next_id_ > next_id_) cp["next_id"] = pending_next_id_;
+  if (pending_has_rig_) cp["rig"] = cameras_to_json(pending_rig_);
   HV_RETURN_IF_ERROR(append_record(cp.dump()));
+  unsynced_rig_ = false;
   unsynced_selections_ = false;
   unsynced_ids_ = false;
   replaced_.insert(unsynced_replaced_.begin(), unsynced_replaced_.end());
@@ -618,7 +632,7 @@ Status Store::checkpoint(const std::vector<int32_t>& frames, const std::string& 
 Status Store::commit_txn() {
   if (!pending_) return Status::invalid_argument(path_ + ": commit outside a transaction");
   if (segment_ || !unsynced_blocks_.empty() || !unsynced_replaced_.empty() || unsynced_selections_ ||
-      unsynced_ids_) {
+      unsynced_ids_ || unsynced_rig_) {
     HV_RETURN_IF_ERROR(checkpoint({}, pending_->progress));
   }
   json commit = {{"type", "txn_commit"}, {"txn", pending_->id}};
@@ -635,6 +649,7 @@ Status Store::commit_txn() {
   }
   if (pending_has_selections_) selections_ = pending_selections_;
   next_id_ = pending_next_id_;
+  if (pending_has_rig_) rig_ = pending_rig_;
   for (const BlockRef& b : pending_blocks_) {
     TileMeta& m = tiles_[b.key];
     m.blocks.push_back(b);
@@ -668,12 +683,23 @@ Status Store::commit_txn() {
   pending_selections_.clear();
   unsynced_ids_ = false;
   pending_next_id_ = next_id_;
+  pending_has_rig_ = false;
+  unsynced_rig_ = false;
+  pending_rig_.clear();
   return Status::ok();
 }
 
 Status Store::replace_tile(const TileKey& key) {
   if (!pending_) return Status::invalid_argument(path_ + ": replace_tile outside a transaction");
   if (!replaced_.count(key)) unsynced_replaced_.insert(key);
+  return Status::ok();
+}
+
+Status Store::set_rig(const std::vector<Camera>& cameras) {
+  if (!pending_) return Status::invalid_argument(path_ + ": set_rig outside a transaction");
+  pending_has_rig_ = true;
+  unsynced_rig_ = true;
+  pending_rig_ = cameras;
   return Status::ok();
 }
 
@@ -715,6 +741,9 @@ Status Store::abort_txn() {
   pending_selections_.clear();
   unsynced_ids_ = false;
   pending_next_id_ = next_id_;
+  pending_has_rig_ = false;
+  unsynced_rig_ = false;
+  pending_rig_.clear();
   return Status::ok();
 }
 
@@ -820,6 +849,8 @@ StoreSummary Store::summary() const {
     s.pending = *pending_;
   }
   s.selections = selections_;
+  s.version = version();
+  for (const Camera& c : rig_) s.cameras.push_back(c.name);
   s.store_id = store_id_;
   s.format_version = format_read_;
   s.torn_tail_offset = torn_offset_;

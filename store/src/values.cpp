@@ -80,6 +80,12 @@ std::string StoreSummary::to_string() const {
     << "hypersurfels:    " << hypersurfels << "\n"
     << "bytes on disk:   " << bytes_on_disk << "\n"
     << "bytes/surfel:    " << bytes_per_hypersurfel() << "\n";
+  o << "version:         " << version << " (hv log lists them)\n";
+  if (!cameras.empty()) {
+    o << "cameras:        ";
+    for (const std::string& c : cameras) o << " " << c;
+    o << " (the capture rig, recorded at ingest)\n";
+  }
   for (const auto& [name, info] : selections) {
     o << "selection:       " << name << " (bit " << info.bit << "): " << info.count << " hypersurfels\n";
   }

@@ -113,6 +113,32 @@ TEST(JobRun, ShardedRunsTogetherEqualAnUnshardedRun) {
   EXPECT_EQ(tree(d / "sharded"), whole);
 }
 
+// The store records the capture rig at ingest: a job without job.capture renders from a
+// capture camera, with view-dependent texturing, exactly as with it.
+TEST(JobRun, CaptureCamerasComeFromTheStoreWhenTheJobNamesNoCapture) {
+  test::ScratchDir d("rig");
+  auto job = [&](bool capture) {
+    const std::string path = d / (capture ? "with.toml" : "without.toml");
+    test::write_text(path, "[job]\nstore = \"" + synth().store + "\"\n" +
+                               (capture ? "capture = \"" + synth().capture.path + "\"\n" : std::string()) +
+                               "frames = [2, 3]\n\n[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\n"
+                               "camera = \"cam1\"\nexr = false\noutput = \"" + d / (capture ? "with" : "without") +
+                               "/f-{frame}\"\n");
+    return path;
+  };
+  test::RunResult r = test::run_hv("run -q " + job(true));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = test::run_hv("run -q " + job(false));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* f : {"/f-2.png", "/f-3.png"}) {
+    const std::string a = test::read_text(d / "with" + f), b = test::read_text(d / "without" + f);
+    EXPECT_GT(a.size(), 1000u);
+    EXPECT_EQ(a, b) << f;
+  }
+  r = test::run_hv("info " + synth().store);
+  EXPECT_NE(r.output.find("cameras:"), std::string::npos) << r.output;
+}
+
 TEST(JobRun, KillNineThenResumeRedoesOnlyTheRestBitIdentically) {
   test::ScratchDir d("jobresume");
   const std::string job = write_job(d.path());
