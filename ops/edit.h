@@ -14,6 +14,12 @@
 // when |A_tt| < 1 (fast motion drops frames). Samples are re-binned into the tiles they
 // land in; frames outside the store's range extend it.
 //
+// Each edit gives the samples it maps a new object id (Hypersurfel::object) per object
+// they belonged to, whose entry in the store's object table maps them back to where they
+// were captured (the spatial part of the map, undone; animations aside), so view-dependent
+// texturing weights capture cameras by an object's original orientation (Sect. 6).
+// Pasted samples keep that only when both stores hold the same capture rig.
+//
 // Out of core: one pass over the tiles in key order; the moved samples are buffered by
 // destination tile and appended as blocks whenever the buffer reaches buffer_bytes. The
 // result does not depend on the thread count (the pass is sequential).

@@ -33,6 +33,7 @@ struct SliceSample {
   uint16_t camera;     // capture camera of the sample (view-dependent texturing)
   uint32_t label;
   uint32_t selection;
+  uint32_t object;     // edited object (Hypersurfel::object)
   float time;          // the sample's t, seconds
 };
 

@@ -41,6 +41,11 @@ struct SplatOptions {
   double max_radius_px = 64;      // larger splats are clamped (near-camera samples)
   int tile_px = 32;
   std::vector<Eigen::Vector3d> camera_centres;  // capture cameras by index; empty: no view weighting
+  // By object id (SliceSample::object): the map from an edited object's place back to
+  // where it was captured, so a rotated object is weighted by its original orientation
+  // (Sect. 6). Identity for object 0 or ids past the end; all zeros: no capture cameras
+  // of this store saw it (pasted from another), so no view weighting.
+  std::vector<Eigen::Matrix4d> object_to_capture;
   double view_sigma_deg = 10.0;
   int threads = 0;                // 0: all cores
 };

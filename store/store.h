@@ -13,6 +13,7 @@
 // many threads at once. Writing (append_block, checkpoint, commit_txn, abort_txn) is for
 // one thread at a time. One writer per store across processes, enforced by a file lock.
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -192,6 +193,11 @@ class Store {
   // At commit, the store's named selections become `selections`.
   Status set_selections(const std::map<std::string, SelectionInfo>& selections);
   const std::map<std::string, SelectionInfo>& selections() const { return selections_; }
+  // Edited objects (Hypersurfel::object): by id, the map from an object's place back to
+  // where it was captured (a 4x4 affine; all zeros: pasted from another store). Id 0 is
+  // the captured scene itself (identity). add_object() appends one at commit.
+  const std::vector<Eigen::Matrix4d>& objects() const { return pending_ ? pending_objects_ : objects_; }
+  Status add_object(const Eigen::Matrix4d& to_capture, uint32_t* id);
   // At commit, the capture rig the store records becomes `cameras` (ingest sets it).
   Status set_rig(const std::vector<Camera>& cameras);
   // The capture cameras recorded at ingest (empty for stores made before format 3).
@@ -245,6 +251,9 @@ class Store {
   std::map<std::string, SelectionInfo> selections_;
   std::vector<StoreVersion> history_;
   std::vector<Camera> rig_;
+  std::vector<Eigen::Matrix4d> objects_{Eigen::Matrix4d::Identity()};
+  std::vector<Eigen::Matrix4d> pending_objects_;
+  bool unsynced_objects_ = false;
   bool pending_has_rig_ = false;
   bool unsynced_rig_ = false;
   std::vector<Camera> pending_rig_;

@@ -39,6 +39,14 @@ class ClipboardOp final : public Operator {
     o.replace_all = true;
     o.buffer_bytes = ctx.mem_bytes / 4;
     EditStats st;
+    // The clipboard records the store's rig in its own transaction first, so pasting it
+    // back keeps view-dependent texturing (edit.h: same rig).
+    if (clip->rig().empty() && !ctx.store->rig().empty()) {
+      r = clip->begin_txn("rig", "{}");
+      if (r.is_ok()) r = clip->set_rig(ctx.store->rig());
+      if (r.is_ok()) r = clip->commit_txn();
+      if (!r.is_ok()) return r.with_context(s.where("clipboard"));
+    }
     r = paste_samples(*ctx.store, s.text("selection"), clip.get(), o, &st);
     if (!r.is_ok()) return r.with_context(s.where("selection"));
     report_edit(st, report);

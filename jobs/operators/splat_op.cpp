@@ -120,6 +120,7 @@ class SplatOp final : public Operator {
     so.threads = 1;  // units run in parallel already; one thread each keeps them apart
     if (s.flag("view_dependent") && ctx.capture && ctx.per_frame_slice) {
       for (const CaptureCamera& cc : ctx.capture->cameras) so.camera_centres.push_back(cc.camera.centre());
+      so.object_to_capture = ctx.store->objects();
     } else {
       so.camera_centres.clear();
     }

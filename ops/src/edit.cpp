@@ -132,6 +132,26 @@ class EditTxn {
 
   uint32_t select_as_bit() const { return select_as_bit_; }
 
+  // The object a mapped sample of object `old` (whose to-capture map is `old_to_capture`)
+  // becomes: one new object per old one and edit, whose to-capture map undoes `map`'s
+  // spatial part first (Sect. 6: a rotated object keeps its original orientation for
+  // view-dependent texturing). All zeros stays all zeros (unknown cameras).
+  Status object_for(uint32_t old, const Eigen::Matrix4d& old_to_capture, const Affine4& map, uint32_t* out) {
+    auto it = objects_.find(old);
+    if (it != objects_.end()) {
+      *out = it->second;
+      return Status::ok();
+    }
+    Eigen::Matrix4d inv = Eigen::Matrix4d::Identity();  // the spatial map, inverted
+    const Eigen::Matrix3d S = map.A.topLeftCorner<3, 3>();
+    inv.topLeftCorner<3, 3>() = S.inverse();
+    inv.topRightCorner<3, 1>() = -S.inverse() * map.b.head<3>();
+    const Eigen::Matrix4d m = old_to_capture(3, 3) == 0 ? Eigen::Matrix4d::Zero() : Eigen::Matrix4d(old_to_capture * inv);
+    HV_RETURN_IF_ERROR(store_->add_object(m, out));
+    objects_[old] = *out;
+    return Status::ok();
+  }
+
   void count(uint32_t bits, int64_t sign) {
     for (int b = 0; b < 32; ++b) {
       if (bits >> b & 1u) delta_[b] += sign;
@@ -184,7 +204,14 @@ class EditTxn {
   std::vector<int32_t> new_frames_;
   std::map<TileKey, std::vector<Hypersurfel>> buffer_;
   size_t buffered_ = 0;
+  std::map<uint32_t, uint32_t> objects_;  // old object -> the one this edit made of it
 };
+
+// A store's to-capture map of object `id` (identity past the end of its table).
+Eigen::Matrix4d to_capture(const Store& store, uint32_t id) {
+  const auto& t = store.objects();
+  return id < t.size() ? t[id] : Eigen::Matrix4d::Identity();
+}
 
 Eigen::Matrix4d units_scale(double s) {
   Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
@@ -236,7 +263,9 @@ Status edit_selection(Store* store, const std::string& selection, EditAction act
         continue;
       }
       bool first = true;
-      Status ms = mapper.map(s, [&](Hypersurfel m, int64_t frame) -> Status {
+      Hypersurfel src = s;
+      HV_RETURN_IF_ERROR(txn.object_for(s.object, to_capture(*store, s.object), o.map, &src.object));
+      Status ms = mapper.map(src, [&](Hypersurfel m, int64_t frame) -> Status {
         if (action == EditAction::kClone || !first) {  // a copy: a new id, the clone's selection only
           HV_RETURN_IF_ERROR(store->allocate_ids(1, &m.id));
           if (action == EditAction::kClone) m.selection = txn.select_as_bit();
@@ -295,6 +324,8 @@ Status paste_samples(const Store& source, const std::string& selection, Store* d
   const double units = dest->options().units_per_metre / source.options().units_per_metre;
   const Affine4 map = o.map.after(Affine4{units_scale(units), Eigen::Vector4d::Zero()});
   const SampleMapper mapper(map, o.animate, dest->options().grid.fps);
+  // Capture camera indices mean the same cameras only when both stores hold the same rig.
+  const bool same_rig = cameras_to_json(source.rig()) == cameras_to_json(dest->rig());
   const std::vector<TileKey> keys = source.tile_keys();
   for (const TileKey& k : keys) {
     if (mask && !(source.tile_meta(k)->selection_bits & mask)) continue;
@@ -306,6 +337,8 @@ Status paste_samples(const Store& source, const std::string& selection, Store* d
       ++st.selected;
       Hypersurfel src = s;
       src.selection = 0;
+      HV_RETURN_IF_ERROR(txn.object_for(s.object, same_rig ? to_capture(source, s.object) : Eigen::Matrix4d::Zero(),
+                                        map, &src.object));
       bool landed = false;
       HV_RETURN_IF_ERROR(mapper.map(src, [&](Hypersurfel m, int64_t frame) -> Status {
         landed = true;

@@ -128,6 +128,7 @@ void Hyperslice::project(const Hypersurfel& s, double dt, SliceSample* out) cons
   out->camera = s.camera;
   out->label = s.label;
   out->selection = s.selection;
+  out->object = s.object;
   out->time = s.t;
 }
 

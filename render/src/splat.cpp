@@ -64,10 +64,19 @@ bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, Pro
   p->y1 = std::min(cam.height - 1, static_cast<int>(std::floor(v + radius)));
   p->view_w = 1.0f;
   if (!o.camera_centres.empty() && s.camera < o.camera_centres.size()) {
-    const Eigen::Vector3d to_view = (cam.centre() - x).normalized();
-    const Eigen::Vector3d to_capture = (o.camera_centres[s.camera] - x).normalized();
-    const double a = std::acos(std::clamp(to_view.dot(to_capture), -1.0, 1.0)) * 180.0 / M_PI;
-    p->view_w = static_cast<float>(std::exp(-0.5 * a * a / (o.view_sigma_deg * o.view_sigma_deg)) + 1e-4);
+    Eigen::Vector3d to_view = cam.centre() - x, at = x;
+    bool known = true;
+    if (s.object > 0 && s.object < o.object_to_capture.size()) {  // back to where it was captured
+      const Eigen::Matrix4d& m = o.object_to_capture[s.object];
+      known = m(3, 3) != 0;
+      to_view = m.topLeftCorner<3, 3>() * to_view;
+      at = m.topLeftCorner<3, 3>() * x + m.topRightCorner<3, 1>();
+    }
+    if (known) {
+      const Eigen::Vector3d to_capture = (o.camera_centres[s.camera] - at).normalized();
+      const double a = std::acos(std::clamp(to_view.normalized().dot(to_capture), -1.0, 1.0)) * 180.0 / M_PI;
+      p->view_w = static_cast<float>(std::exp(-0.5 * a * a / (o.view_sigma_deg * o.view_sigma_deg)) + 1e-4);
+    }
   }
   return p->x0 <= p->x1 && p->y0 <= p->y1;
 }

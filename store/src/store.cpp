@@ -40,6 +40,24 @@ BlockRef block_from_json(const json& j) {
   return b;
 }
 
+json objects_to_json(const std::vector<Eigen::Matrix4d>& v) {
+  json a = json::array();
+  for (const Eigen::Matrix4d& m : v) a.push_back(std::vector<double>(m.data(), m.data() + 16));  // column-major
+  return a;
+}
+
+std::vector<Eigen::Matrix4d> objects_from_json(const json& a) {
+  std::vector<Eigen::Matrix4d> v;
+  for (const json& j : a) {
+    const auto d = j.get<std::vector<double>>();
+    if (d.size() != 16) throw json::other_error::create(501, "an object matrix has 16 numbers", nullptr);
+    Eigen::Matrix4d m;
+    for (int i = 0; i < 16; ++i) m.data()[i] = d[i];
+    v.push_back(m);
+  }
+  return v;
+}
+
 json history_to_json(const std::vector<StoreVersion>& h) {
   json a = json::array();
   for (const StoreVersion& v : h) a.push_back(json::array({v.version, v.kind, v.note}));
@@ -233,6 +251,7 @@ Status Store::load(RepairReport* salvage) {
     std::vector<StoreVersion> history;
     bool has_rig = false;
     std::string rig;
+    std::vector<Eigen::Matrix4d> objects;  // empty: unchanged
     bool tainted = false;  // salvage: damage fell inside it, so it is not intact
   };
   std::map<uint64_t, OpenTxn> open;
@@ -302,6 +321,7 @@ Status Store::load(RepairReport* salvage) {
             }
           }
           if (rec.contains("next_id")) it->second.next_id = rec.at("next_id").get<uint64_t>();
+          if (rec.contains("objects")) it->second.objects = objects_from_json(rec.at("objects"));
           if (rec.contains("rig")) {
             it->second.has_rig = true;
             it->second.rig = rec.at("rig").get<std::string>();
@@ -329,6 +349,7 @@ Status Store::load(RepairReport* salvage) {
           if (it->second.has_selections) selections_ = it->second.selections;
           next_id_ = std::max(next_id_, it->second.next_id);
           if (it->second.has_rig) HV_RETURN_IF_ERROR(cameras_from_json(it->second.rig, mpath, &rig_));
+          if (!it->second.objects.empty()) objects_ = it->second.objects;
           if (it->second.has_history) {
             history_ = it->second.history;
           } else {
@@ -395,6 +416,7 @@ Status Store::load(RepairReport* salvage) {
     pending_has_selections_ = t.has_selections;
     pending_selections_ = t.selections;
     pending_next_id_ = std::max(next_id_, t.next_id);
+    pending_objects_ = t.objects.empty() ? objects_ : t.objects;
     if (t.has_rig) {
       pending_has_rig_ = true;
       HV_RETURN_IF_ERROR(cameras_from_json(t.rig, mpath, &pending_rig_));
@@ -436,7 +458,8 @@ Status Store::rewrite_manifest() {
     data += frame_manifest_record(json{{"type", "checkpoint"}, {"txn", 0}, {"blocks", blocks},
                               {"frames", frames_}, {"progress", ""},
                               {"selections", selections_to_json(selections_)}, {"next_id", next_id_},
-                              {"history", history_to_json(history_)}, {"rig", cameras_to_json(rig_)}}.dump());
+                              {"history", history_to_json(history_)}, {"rig", cameras_to_json(rig_)},
+                              {"objects", objects_to_json(objects_)}}.dump());
     data += frame_manifest_record(json{{"type", "txn_commit"}, {"txn", 0}}.dump());
   }
   if (pending_) {
@@ -450,6 +473,7 @@ Status Store::rewrite_manifest() {
     if (pending_has_selections_) cp["selections"] = selections_to_json(pending_selections_);
     if (pending_next_id_ > next_id_) cp["next_id"] = pending_next_id_;
     if (pending_has_rig_) cp["rig"] = cameras_to_json(pending_rig_);
+    if (pending_objects_.size() > objects_.size()) cp["objects"] = objects_to_json(pending_objects_);
     data += frame_manifest_record(cp.dump());
   }
   const std::string mpath = manifest_path(new_id);
@@ -556,6 +580,7 @@ Status Store::begin_txn(const std::string& kind, const std::string& meta) {
       json{{"type", "txn_begin"}, {"txn", t->id}, {"kind", kind}, {"meta", meta}}.dump()));
   ++next_txn_;
   pending_next_id_ = next_id_;
+  pending_objects_ = objects_;
   pending_ = std::move(t);
   return Status::ok();
 }
@@ -615,8 +640,10 @@ Status Store::checkpoint(const std::vector<int32_t>& frames, const std::string& 
   if (pending_has_selections_) cp["selections"] = selections_to_json(pending_selections_);
   if (pending_next_id_ > next_id_) cp["next_id"] = pending_next_id_;
   if (pending_has_rig_) cp["rig"] = cameras_to_json(pending_rig_);
+  if (unsynced_objects_) cp["objects"] = objects_to_json(pending_objects_);
   HV_RETURN_IF_ERROR(append_record(cp.dump()));
   unsynced_rig_ = false;
+  unsynced_objects_ = false;
   unsynced_selections_ = false;
   unsynced_ids_ = false;
   replaced_.insert(unsynced_replaced_.begin(), unsynced_replaced_.end());
@@ -632,7 +659,7 @@ Status Store::checkpoint(const std::vector<int32_t>& frames, const std::string& 
 Status Store::commit_txn() {
   if (!pending_) return Status::invalid_argument(path_ + ": commit outside a transaction");
   if (segment_ || !unsynced_blocks_.empty() || !unsynced_replaced_.empty() || unsynced_selections_ ||
-      unsynced_ids_ || unsynced_rig_) {
+      unsynced_ids_ || unsynced_rig_ || unsynced_objects_) {
     HV_RETURN_IF_ERROR(checkpoint({}, pending_->progress));
   }
   json commit = {{"type", "txn_commit"}, {"txn", pending_->id}};
@@ -650,6 +677,7 @@ Status Store::commit_txn() {
   if (pending_has_selections_) selections_ = pending_selections_;
   next_id_ = pending_next_id_;
   if (pending_has_rig_) rig_ = pending_rig_;
+  objects_ = pending_objects_;
   for (const BlockRef& b : pending_blocks_) {
     TileMeta& m = tiles_[b.key];
     m.blocks.push_back(b);
@@ -686,12 +714,22 @@ Status Store::commit_txn() {
   pending_has_rig_ = false;
   unsynced_rig_ = false;
   pending_rig_.clear();
+  pending_objects_.clear();
+  unsynced_objects_ = false;
   return Status::ok();
 }
 
 Status Store::replace_tile(const TileKey& key) {
   if (!pending_) return Status::invalid_argument(path_ + ": replace_tile outside a transaction");
   if (!replaced_.count(key)) unsynced_replaced_.insert(key);
+  return Status::ok();
+}
+
+Status Store::add_object(const Eigen::Matrix4d& to_capture, uint32_t* id) {
+  if (!pending_) return Status::invalid_argument(path_ + ": add_object outside a transaction");
+  *id = static_cast<uint32_t>(pending_objects_.size());
+  pending_objects_.push_back(to_capture);
+  unsynced_objects_ = true;
   return Status::ok();
 }
 

@@ -165,11 +165,12 @@ TEST_F(EditTest, DeleteDropsExactlyTheSelectionAndPasteBringsItBack) {
   ASSERT_TRUE(paste_samples(*clip, "", store_.get(), paste, &st).is_ok());
   EXPECT_EQ(store_->summary().hypersurfels, before_.size());
   EXPECT_EQ(store_->selections().at("figure").count, figure_);
-  // The same content (ids aside: pasted samples are new ones).
+  // The same content (ids and objects aside: pasted samples are new ones, of a new object).
   auto content = [](const std::map<uint64_t, Hypersurfel>& m) {
     std::vector<Hypersurfel> v;
     for (auto [id, h] : m) {
       h.id = 0;
+      h.object = 0;
       v.push_back(h);
     }
     std::sort(v.begin(), v.end(), [](const Hypersurfel& a, const Hypersurfel& b) {
@@ -298,6 +299,59 @@ TEST_F(EditTest, AnimatedCloneFollowsAnotherSelectionsPathAndSpins) {
   std::printf("animated clone: centroid off the followed path by at most %.2e scene units\n", worst);
   EXPECT_LT(worst, 1e-4);
   EXPECT_EQ(store_->selections().at("rider").count, ss.selected);
+}
+
+double psnr(const Image& a, const Image& b) {
+  double se = 0;
+  size_t n = 0;
+  for (size_t i = 0; i < a.rgba.size(); ++i) {
+    const double e = a.rgba[i] - b.rgba[i];
+    se += e * e;
+    ++n;
+  }
+  return 10 * std::log10(1.0 / std::max(se / n, 1e-20));
+}
+
+// Sect. 6: a rotated object keeps its capture orientation for view-dependent texturing,
+// so it renders as the original seen from the camera rotated the other way.
+TEST_F(EditTest, RotatedObjectIsTexturedByItsOriginalOrientation) {
+  test::ScratchDir orig_dir("edit-orig");
+  std::filesystem::copy(dir_ / "store", orig_dir / "store", std::filesystem::copy_options::recursive);
+  std::unique_ptr<Store> orig;
+  ASSERT_TRUE(Store::open(Env::posix(), orig_dir / "store", OpenMode::kReadOnly, 64 << 20, &orig).is_ok());
+  std::map<int64_t, Eigen::Vector3d> c;
+  ASSERT_TRUE(selection_centroids(*store_, "figure", &c).is_ok());
+  const Eigen::Vector3d pivot = c.at(3);
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(M_PI * 0.6, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  EditOptions o;
+  o.map.A.topLeftCorner<3, 3>() = R;
+  o.map.b.head<3>() = pivot - R * pivot;
+  ASSERT_TRUE(edit_selection(store_.get(), "figure", EditAction::kTransform, o, nullptr).is_ok());
+  ASSERT_EQ(store_->objects().size(), 2u) << "one object made by the edit";
+  Camera view = cam(1);
+  Camera turned = view;  // sees the original as `view` sees the rotated figure
+  turned.R = view.R * R;
+  turned.t = view.R * (pivot - R * pivot) + view.t;
+  auto render_vdt = [&](const Store& s, const Camera& camera, bool objects) {
+    uint32_t mask = 0;
+    EXPECT_TRUE(selection_mask(s, "figure", &mask).is_ok());
+    std::vector<SliceSample> samples;
+    EXPECT_TRUE(read_slice(s, Hyperslice::time_range(3, 3, 25), mask, &samples, nullptr).is_ok());
+    SplatOptions so;
+    so.threads = 1;
+    for (const auto& cc : synth().capture.cameras) so.camera_centres.push_back(cc.camera.centre());
+    if (objects) so.object_to_capture = s.objects();
+    Image img;
+    splat_render(samples, camera, so, &img, nullptr);
+    return img;
+  };
+  const Image want = render_vdt(*orig, turned, true);
+  const double with = psnr(render_vdt(*store_, view, true), want);
+  const double without = psnr(render_vdt(*store_, view, false), want);
+  std::printf("rotated object vs original from the turned camera, view-dependent: %.1f dB with its transformation "
+              "attribute, %.1f dB without\n", with, without);
+  EXPECT_GE(with, 45.0);
+  EXPECT_GT(with, without + 3.0);
 }
 
 // The same through a job step (edit.clone with follow and linear keyframes).
