@@ -21,7 +21,6 @@ class ClipboardOp final : public Operator {
     spec_.options = {{"selection", T::kString, "", "the selection to copy", true},
                      {"clipboard", T::kString, "", "the clipboard's name (letters, digits, - _ .)", true}};
   }
-  const OperatorSpec& spec() const override { return spec_; }
   OperatorPhase phase() const override { return OperatorPhase::kStoreWrite; }
   Status check_step(const JobStep& s) const override { return check_clipboard_name(s, "clipboard"); }
   Status check_inputs(const JobStep& s, CheckContext* ctx) const override {
@@ -57,7 +56,6 @@ class ClipboardOp final : public Operator {
 
  private:
   bool cut_;
-  OperatorSpec spec_;
 };
 
 }  // namespace

@@ -12,7 +12,6 @@ class DeleteOp final : public Operator {
              "leaves the store as it was; the version it makes is listed by hv log.",
              {{"selection", OptionType::kString, "", "the selection to delete", true}}};
   }
-  const OperatorSpec& spec() const override { return spec_; }
   OperatorPhase phase() const override { return OperatorPhase::kStoreWrite; }
   Status check_inputs(const JobStep& s, CheckContext* ctx) const override {
     return need_selection(s, "selection", *ctx);
@@ -27,8 +26,6 @@ class DeleteOp final : public Operator {
     return Status::ok();
   }
 
- private:
-  OperatorSpec spec_;
 };
 
 }  // namespace

@@ -22,7 +22,6 @@ class PasteOp final : public Operator {
              }};
     add_transform_options(&spec_.options);
   }
-  const OperatorSpec& spec() const override { return spec_; }
   OperatorPhase phase() const override { return OperatorPhase::kStoreWrite; }
   Status check_step(const JobStep& s) const override {
     if (s.text("clipboard").empty() == s.text("from").empty()) {
@@ -68,8 +67,6 @@ class PasteOp final : public Operator {
     return Status::ok();
   }
 
- private:
-  OperatorSpec spec_;
 };
 
 }  // namespace

@@ -20,7 +20,6 @@ class TransformOp final : public Operator {
     if (clone) spec_.options.push_back({"select_as", T::kString, "", "the copies form (or join) this selection"});
     add_transform_options(&spec_.options);
   }
-  const OperatorSpec& spec() const override { return spec_; }
   OperatorPhase phase() const override { return OperatorPhase::kStoreWrite; }
   Status check_step(const JobStep& s) const override { return check_transform_options(s); }
   Status check_inputs(const JobStep& s, CheckContext* ctx) const override {
@@ -44,7 +43,6 @@ class TransformOp final : public Operator {
 
  private:
   bool clone_;
-  OperatorSpec spec_;
 };
 
 }  // namespace

@@ -18,7 +18,6 @@ class ExportPointsOp final : public Operator {
                  {"selection", T::kString, "", "export only the samples of this named selection"},
              }};
   }
-  const OperatorSpec& spec() const override { return spec_; }
   OperatorPhase phase() const override { return OperatorPhase::kPerFrame; }
 
   Status check_step(const JobStep& s) const override {
@@ -51,8 +50,6 @@ class ExportPointsOp final : public Operator {
     return Status::ok();
   }
 
- private:
-  OperatorSpec spec_;
 };
 
 }  // namespace

@@ -49,7 +49,6 @@ class GraphCutOp final : public Operator {
              }};
     spec_.options.insert(spec_.options.end(), cut_.specs().begin(), cut_.specs().end());
   }
-  const OperatorSpec& spec() const override { return spec_; }
   OperatorPhase phase() const override { return OperatorPhase::kStoreWrite; }
 
   Status check_step(const JobStep& s) const override {
@@ -189,7 +188,6 @@ class GraphCutOp final : public Operator {
   }
 
   OptionBinding<GraphCutOptions> cut_;
-  OperatorSpec spec_;
 };
 
 }  // namespace

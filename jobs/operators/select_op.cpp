@@ -30,7 +30,6 @@ class SelectOp final : public Operator {
                  {"spheres", T::kVector, "[]", "spheres: x, y, z, frame, ... (scene units)"},
              }};
   }
-  const OperatorSpec& spec() const override { return spec_; }
   OperatorPhase phase() const override { return OperatorPhase::kStoreWrite; }
 
   Status check_step(const JobStep& s) const override {
@@ -111,8 +110,6 @@ class SelectOp final : public Operator {
     return Status::ok();
   }
 
- private:
-  OperatorSpec spec_;
 };
 
 }  // namespace

@@ -24,7 +24,6 @@ class SliceOp final : public Operator {
                  {"to", T::kVector, "[0, 0]", "line: second screen point (column, row)", false, 2},
              }};
   }
-  const OperatorSpec& spec() const override { return spec_; }
   OperatorPhase phase() const override { return OperatorPhase::kSlice; }
 
   Status check_step(const JobStep& s) const override {
@@ -77,7 +76,6 @@ class SliceOp final : public Operator {
     return Hyperslice::from_screen_line(cam, Eigen::Vector2d(a[0], a[1]), Eigen::Vector2d(b[0], b[1]),
                                         s.number("thickness"), s.number("time_scale"));
   }
-  OperatorSpec spec_;
 };
 
 }  // namespace

@@ -74,7 +74,6 @@ class SplatOp final : public Operator {
              }};
     spec_.options.insert(spec_.options.end(), splat_.specs().begin(), splat_.specs().end());
   }
-  const OperatorSpec& spec() const override { return spec_; }
   OperatorPhase phase() const override { return OperatorPhase::kPerFrame; }
 
   Status check_step(const JobStep& s) const override {
@@ -232,7 +231,6 @@ class SplatOp final : public Operator {
   }
 
   OptionBinding<SplatOptions> splat_;
-  OperatorSpec spec_;
 };
 
 }  // namespace

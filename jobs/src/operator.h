@@ -77,7 +77,8 @@ Status step_error(const JobStep& step, const std::string& option, const std::str
 class Operator {
  public:
   virtual ~Operator() = default;
-  virtual const OperatorSpec& spec() const = 0;
+  // Name, help and options, set by the operator's constructor.
+  const OperatorSpec& spec() const { return spec_; }
   virtual OperatorPhase phase() const = 0;
 
   // Checks that need neither the store nor the capture (parse_job calls it).
@@ -104,6 +105,9 @@ class Operator {
   }
   // After every unit of the step succeeded (unsharded runs only).
   virtual Status after_frames(const JobStep&, const FinishContext&, StepReport*) const { return Status::ok(); }
+
+ protected:
+  OperatorSpec spec_;
 };
 
 // The closed list of operators (jobs/operators/operators.cpp), in `hv ops` order.
