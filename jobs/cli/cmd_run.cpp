@@ -58,11 +58,12 @@ int run_job_command(const RunArgs& a) {
   s = run_job(job, opt, &report);
   if (!s.is_ok()) {
     const int rc = report_error(cmd, s);
-    // No journal yet: the job stopped in validation or a selection step (whose change is
-    // all or nothing), before any output.
+    // No journal yet: the job stopped in validation, before anything ran. Otherwise the
+    // store-writing steps it committed (each all or nothing) and its finished outputs are
+    // what --resume skips.
     if (!report.journal.empty()) {
-      std::fprintf(stderr, "hv run: finished outputs are recorded in %s; rerun with --resume to continue\n",
-                   report.journal.c_str());
+      std::fprintf(stderr, "hv run: what finished is recorded (%s and the store's versions); rerun with --resume "
+                   "to continue\n", report.journal.c_str());
     }
     return rc;
   }

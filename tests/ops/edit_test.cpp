@@ -56,7 +56,9 @@ class EditTest : public ::testing::Test {
   const Camera& cam(int i) const { return synth().capture.cameras[i].camera; }
   Image render(const Store& s, int frame, const Camera& c, const std::string& selection) {
     uint32_t mask = 0;
-    if (!selection.empty()) EXPECT_TRUE(selection_mask(s, selection, &mask).is_ok());
+    if (!selection.empty()) {
+      EXPECT_TRUE(selection_mask(s, selection, &mask).is_ok());
+    }
     std::vector<SliceSample> samples;
     EXPECT_TRUE(read_slice(s, Hyperslice::time_range(frame, frame, s.options().grid.fps), mask, &samples, nullptr).is_ok());
     Image img;
