@@ -2,6 +2,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 
 #include "jobs/cli/commands.h"
 #include "jobs/job.h"
@@ -102,10 +103,26 @@ void add_run(CLI::App& app, int* rc) {
 
   auto* ops = app.add_subcommand("ops", "List the operators a job file can use, with their options");
   auto md = std::make_shared<bool>(false);
+  auto as_json = std::make_shared<bool>(false);
   ops->add_flag("--markdown", *md, "Print as Markdown (docs/format/operators.md)");
+  ops->add_flag("--json", *as_json, "Print as JSON: name, help and options (type, default, required, help)");
   ops->callback([=] {
     if (*md) {
       std::printf("%s", operators_markdown().c_str());
+      return;
+    }
+    if (*as_json) {
+      nlohmann::json all = nlohmann::json::array();
+      for (const OperatorSpec& op : operator_registry()) {
+        nlohmann::json options = nlohmann::json::array();
+        for (const OptionSpec& o : op.options) {
+          options.push_back({{"name", o.name}, {"type", option_type_name(o.type)}, {"default", o.default_text},
+                             {"required", o.required}, {"help", o.help}});
+        }
+        all.push_back({{"name", op.name}, {"help", op.help}, {"options", options}});
+      }
+      std::printf("%s\n", all.dump(2).c_str());
+      *rc = 0;
       return;
     }
     for (const OperatorSpec& op : operator_registry()) {

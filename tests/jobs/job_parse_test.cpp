@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <chrono>
 
 #include "tests/support/test_support.h"
@@ -171,6 +173,25 @@ TEST_F(JobParseTest, RegistryListsEveryOperatorWithHelp) {
     EXPECT_FALSE(op->help.empty());
     for (const OptionSpec& o : op->options) EXPECT_FALSE(o.help.empty()) << name << "." << o.name;
   }
+}
+
+// hv ops --json: every operator of the registry, machine-readable.
+TEST_F(JobParseTest, OpsJsonListsEveryOperatorWithItsOptions) {
+  const test::RunResult r = test::run_hv("ops --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto j = nlohmann::json::parse(r.output);
+  ASSERT_EQ(j.size(), operator_registry().size());
+  for (size_t i = 0; i < j.size(); ++i) {
+    const OperatorSpec& op = operator_registry()[i];
+    EXPECT_EQ(j[i].at("name"), op.name);
+    ASSERT_EQ(j[i].at("options").size(), op.options.size()) << op.name;
+    for (size_t k = 0; k < op.options.size(); ++k) {
+      EXPECT_EQ(j[i]["options"][k].at("name"), op.options[k].name);
+      EXPECT_EQ(j[i]["options"][k].at("default"), op.options[k].default_text);
+      EXPECT_EQ(j[i]["options"][k].at("required"), op.options[k].required);
+    }
+  }
+  EXPECT_NE(r.output.find("\"edit.transform\""), std::string::npos);
 }
 
 // docs/format/operators.md is generated from the registry and must not drift from it.
