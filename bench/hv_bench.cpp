@@ -303,7 +303,6 @@ struct Bench {
       std::unique_ptr<Store> s;
       HV_RETURN_IF_ERROR(open_store(64 << 20, &s));
       store_bytes = s->summary().bytes_on_disk;
-      std::vector<Hypersurfel> tile;
       for (const TileKey& k : s->tile_keys()) {
         TileCache::Handle h;
         HV_RETURN_IF_ERROR(s->read_tile(k, &h));

@@ -72,7 +72,7 @@ struct EditStats {
 };
 
 // Applies `action` to the samples of the named selection. InvalidArgument if the
-// selection does not exist; `note` is recorded with the new version (hv log).
+// selection does not exist.
 Status edit_selection(Store* store, const std::string& selection, EditAction action, const EditOptions& options,
                       EditStats* stats);
 

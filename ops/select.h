@@ -141,6 +141,10 @@ class SelectionEdit {
   bool open_ = true;
 };
 
+// Adds `name` to a selection table with the lowest free bit, unless it is there already.
+// InvalidArgument when all 32 bits are in use.
+Status add_selection_name(std::map<std::string, SelectionInfo>* table, const std::string& name);
+
 // The bit mask of a named selection; InvalidArgument naming the known ones if absent.
 Status selection_mask(const Store& store, const std::string& name, uint32_t* mask);
 

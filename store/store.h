@@ -155,6 +155,7 @@ class Store {
 
   // --- reading the visible version ---
   const std::vector<TileKey>& tile_keys() const { return sorted_keys_; }  // sorted (t first)
+  const std::set<int32_t>& frames() const { return frames_; }  // summary().frames, without its file stats
   // The tiles of time cells [t_lo, t_hi] (TileKey::t), sorted: a binary search, not a scan.
   std::vector<TileKey> tile_keys_in_cells(int32_t t_lo, int32_t t_hi) const;
   // The tiles that may hold samples with time in [t0, t1] seconds, sorted.

@@ -120,8 +120,6 @@ class SplatOp final : public Operator {
     if (s.flag("view_dependent") && ctx.capture && ctx.per_frame_slice) {
       for (const CaptureCamera& cc : ctx.capture->cameras) so.camera_centres.push_back(cc.camera.centre());
       so.object_to_capture = ctx.store->objects();
-    } else {
-      so.camera_centres.clear();
     }
     Image img;
     SplatStats st;

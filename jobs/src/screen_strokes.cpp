@@ -2,6 +2,7 @@
 #include "jobs/src/screen_strokes.h"
 
 #include <cmath>
+#include <set>
 
 #include "render/render.h"
 
@@ -25,7 +26,7 @@ Status brush_dabs(const Store& store, const JobStep& s, const std::string& optio
   const double radius = s.number("radius") * store.options().units_per_metre;
   const PickDepth mode = s.text("depth") == "median" ? PickDepth::kMedian : PickDepth::kNearest;
   const auto& pts = s.vec(option);
-  const auto frames = store.summary().frames;
+  const std::set<int32_t>& frames = store.frames();
   int rendered = -1;
   Image z;
   for (size_t i = 0; i + 1 < pts.size(); i += stride) {

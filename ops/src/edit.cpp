@@ -116,17 +116,10 @@ class EditTxn {
       for (const TileKey& k : store_->tile_keys()) HV_RETURN_IF_ERROR(store_->replace_tile(k));
     }
     if (!opt_.select_as.empty()) {
-      if (!table_.count(opt_.select_as)) {
-        uint32_t used = 0;
-        for (const auto& [n, info] : table_) used |= 1u << info.bit;
-        int bit = 0;
-        while (bit < 32 && (used >> bit & 1u)) ++bit;
-        if (bit == 32) return Status::invalid_argument("select_as '" + opt_.select_as + "': all 32 selection bits are in use");
-        table_[opt_.select_as] = SelectionInfo{bit, 0};
-      }
+      HV_RETURN_IF_ERROR(add_selection_name(&table_, opt_.select_as));
       select_as_bit_ = 1u << table_[opt_.select_as].bit;
     }
-    for (int32_t f : store_->summary().frames) frames_.insert(f);
+    frames_ = store_->frames();
     return Status::ok();
   }
 
@@ -136,12 +129,16 @@ class EditTxn {
   // becomes: one new object per old one and edit, whose to-capture map undoes `map`'s
   // spatial part first (Sect. 6: a rotated object keeps its original orientation for
   // view-dependent texturing). All zeros stays all zeros (unknown cameras).
-  Status object_for(uint32_t old, const Eigen::Matrix4d& old_to_capture, const Affine4& map, uint32_t* out) {
+  // `source` holds the old object's entry; !same_rig: its cameras are not this store's.
+  Status object_for(uint32_t old, const Store& source, bool same_rig, const Affine4& map, uint32_t* out) {
     auto it = objects_.find(old);
     if (it != objects_.end()) {
       *out = it->second;
       return Status::ok();
     }
+    const auto& table = source.objects();
+    const Eigen::Matrix4d old_to_capture =
+        !same_rig ? Eigen::Matrix4d::Zero() : old < table.size() ? table[old] : Eigen::Matrix4d::Identity();
     Eigen::Matrix4d inv = Eigen::Matrix4d::Identity();  // the spatial map, inverted
     const Eigen::Matrix3d S = map.A.topLeftCorner<3, 3>();
     inv.topLeftCorner<3, 3>() = S.inverse();
@@ -207,11 +204,6 @@ class EditTxn {
   std::map<uint32_t, uint32_t> objects_;  // old object -> the one this edit made of it
 };
 
-// A store's to-capture map of object `id` (identity past the end of its table).
-Eigen::Matrix4d to_capture(const Store& store, uint32_t id) {
-  const auto& t = store.objects();
-  return id < t.size() ? t[id] : Eigen::Matrix4d::Identity();
-}
 
 Eigen::Matrix4d units_scale(double s) {
   Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
@@ -264,7 +256,7 @@ Status edit_selection(Store* store, const std::string& selection, EditAction act
       }
       bool first = true;
       Hypersurfel src = s;
-      HV_RETURN_IF_ERROR(txn.object_for(s.object, to_capture(*store, s.object), o.map, &src.object));
+      HV_RETURN_IF_ERROR(txn.object_for(s.object, *store, true, o.map, &src.object));
       Status ms = mapper.map(src, [&](Hypersurfel m, int64_t frame) -> Status {
         if (action == EditAction::kClone || !first) {  // a copy: a new id, the clone's selection only
           HV_RETURN_IF_ERROR(store->allocate_ids(1, &m.id));
@@ -337,8 +329,7 @@ Status paste_samples(const Store& source, const std::string& selection, Store* d
       ++st.selected;
       Hypersurfel src = s;
       src.selection = 0;
-      HV_RETURN_IF_ERROR(txn.object_for(s.object, same_rig ? to_capture(source, s.object) : Eigen::Matrix4d::Zero(),
-                                        map, &src.object));
+      HV_RETURN_IF_ERROR(txn.object_for(s.object, source, same_rig, map, &src.object));
       bool landed = false;
       HV_RETURN_IF_ERROR(mapper.map(src, [&](Hypersurfel m, int64_t frame) -> Status {
         landed = true;

@@ -100,6 +100,17 @@ bool SphereRegion::may_touch(const Bounds4& b) const {
   return false;
 }
 
+Status add_selection_name(std::map<std::string, SelectionInfo>* table, const std::string& name) {
+  if (table->count(name)) return Status::ok();
+  uint32_t used = 0;
+  for (const auto& [n, info] : *table) used |= 1u << info.bit;
+  int bit = 0;
+  while (bit < 32 && (used >> bit & 1u)) ++bit;
+  if (bit == 32) return Status::invalid_argument("selection '" + name + "': all 32 selection bits are in use");
+  (*table)[name] = SelectionInfo{bit, 0};
+  return Status::ok();
+}
+
 Status selection_mask(const Store& store, const std::string& name, uint32_t* mask) {
   auto it = store.selections().find(name);
   if (it == store.selections().end()) {
@@ -131,14 +142,7 @@ SelectionEdit::~SelectionEdit() {
 Status SelectionEdit::begin(Store* store, const std::string& name, SelectMode mode,
                             std::unique_ptr<SelectionEdit>* out) {
   std::map<std::string, SelectionInfo> sel = store->selections();
-  if (!sel.count(name)) {
-    uint32_t used = 0;
-    for (const auto& [n, info] : sel) used |= 1u << info.bit;
-    int bit = 0;
-    while (bit < 32 && (used >> bit & 1u)) ++bit;
-    if (bit == 32) return Status::invalid_argument("selection '" + name + "': all 32 selection bits are in use");
-    sel[name] = SelectionInfo{bit, 0};
-  }
+  HV_RETURN_IF_ERROR(add_selection_name(&sel, name));
   // A selection killed half-way left its transaction pending: it is forgotten, not resumed
   // (the job recomputes the whole selection).
   if (store->pending_txn() && store->pending_txn()->kind == "select") HV_RETURN_IF_ERROR(store->abort_txn());
