@@ -31,6 +31,8 @@ add_executable(hv
   cli/cmd_info.cpp
   cli/cmd_check.cpp
   cli/cmd_log.cpp
+  cli/cmd_revert.cpp
+  cli/cmd_compact.cpp
   cli/cmd_demo.cpp
   cli/cmd_run.cpp)
 target_link_libraries(hv PRIVATE hv_jobs hv_ingest hv_render CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -24,6 +24,7 @@ struct RunOptions {
   int threads = 0;
   bool resume = false;
   int shard = 0, shards = 1;
+  uint64_t version = 0;  // read this earlier store version (jobs without store writes); 0: the latest
   std::string journal;  // "" = JOB.journal (JOB.shard-i-of-N.journal when sharded)
   std::function<void(int done, int total)> on_progress;
 };

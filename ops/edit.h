@@ -22,7 +22,8 @@
 //
 // Out of core: one pass over the tiles in key order; the moved samples are buffered by
 // destination tile and appended as blocks whenever the buffer reaches buffer_bytes. The
-// result does not depend on the thread count (the pass is sequential).
+// result does not depend on the thread count: tiles are read, split, mapped and
+// re-encoded in parallel, and ids, objects, counts and appends follow in tile order.
 // Thread-safety: needs the store's single writer.
 
 #include <Eigen/Core>

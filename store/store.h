@@ -30,13 +30,16 @@
 #include "store/status.h"
 #include "store/tile_cache.h"
 #include "store/tile_codec.h"
+#include "store/version.h"
 
 namespace hv {
 
 // 2: store ids, sealed segments, CURRENT with a checksum. 3: sample ids and objects in
-// tile blocks (block version 2), the edit id counter (docs/format/store.md). Versions 1
-// and 2 are read; a writer rewrites their manifest as version 3.
-constexpr int kStoreFormatVersion = 3;
+// tile blocks (block version 2), the edit id counter. 4: every version stays readable
+// (the manifest keeps each commit's edit; segments stay until hv compact). Versions 1 to 3
+// are read (only their latest version); a writer rewrites their manifest as version 4.
+// docs/format/store.md.
+constexpr int kStoreFormatVersion = 4;
 constexpr int kOldestStoreFormatVersion = 1;
 
 struct StoreOptions {
@@ -48,26 +51,6 @@ struct StoreOptions {
 
 enum class OpenMode { kReadOnly, kWriter };
 
-// Where one block of a tile lives. A tile's surfels are its blocks concatenated in
-// (segment, offset) order.
-struct BlockRef {
-  TileKey key;
-  uint64_t segment = 0;
-  uint64_t offset = 0;
-  uint32_t size = 0;
-  uint32_t count = 0;
-  Bounds4 bounds;
-  uint32_t selection_bits = ~uint32_t{0};  // OR of its samples' selection bits (all: unknown)
-};
-
-struct TileMeta {
-  std::vector<BlockRef> blocks;
-  uint64_t count = 0;
-  uint64_t bytes = 0;
-  Bounds4 bounds;
-  uint32_t selection_bits = 0;  // OR of its blocks': a tile without a selection's bit holds none of it
-};
-
 // The unfinished transaction a writer left behind (killed, or failed on bad input).
 struct PendingTxn {
   uint64_t id = 0;
@@ -78,18 +61,19 @@ struct PendingTxn {
   uint64_t blocks = 0;
 };
 
-// A named selection (paper Sect. 4): one bit of Hypersurfel::selection, with the number
-// of samples that have it set.
-struct SelectionInfo {
-  int bit = 0;
-  uint64_t count = 0;
-};
-
 // One committed version of the store: the transaction that made it (hv log).
 struct StoreVersion {
   uint64_t version = 0;  // 1, 2, ... in commit order
   std::string kind;      // "ingest", "select", "edit", ...
   std::string note;      // JSON text the writer attached (the job step that made it), or ""
+  bool readable = true;  // false once hv compact dropped its data
+};
+
+// What Store::compact() did.
+struct CompactReport {
+  uint64_t oldest_before = 0, oldest_after = 0;  // the oldest readable version
+  uint64_t segments_removed = 0;
+  uint64_t bytes_freed = 0;
 };
 
 struct StoreSummary {
@@ -106,6 +90,9 @@ struct StoreSummary {
   PendingTxn pending;
   std::map<std::string, SelectionInfo> selections;
   uint64_t version = 0;              // the latest committed version (hv log)
+  uint64_t viewing = 0;              // the version read (Store::open_version), or the latest
+  uint64_t oldest_version = 0;       // the oldest readable one (hv compact moves it)
+  uint64_t history_bytes = 0;        // segment bytes only earlier versions need (hv compact frees them)
   std::vector<std::string> cameras;  // names of the recorded capture rig
   std::string store_id;            // 16 hex digits; "" for a store never opened by a writer since ids
   uint64_t torn_tail_offset = 0;   // an interrupted append at the manifest's end, ignored
@@ -142,6 +129,11 @@ class Store {
   // that no version names (left by a killed writer). docs/format/store.md.
   static Status open(Env* env, const std::string& path, OpenMode mode, size_t cache_bytes,
                      std::unique_ptr<Store>* out);
+  // Opens read-only, reading version `version` (1 = the first commit) instead of the
+  // latest. InvalidArgument, naming the readable range, for a version that does not
+  // exist or that hv compact dropped.
+  static Status open_version(Env* env, const std::string& path, uint64_t version, size_t cache_bytes,
+                             std::unique_ptr<Store>* out);
 
   // hv check --repair: replays a damaged manifest, skipping damaged bytes and records
   // and every transaction that damage fell inside, and writes what is intact as a new
@@ -154,8 +146,10 @@ class Store {
   StoreSummary summary() const;
 
   // --- reading the visible version ---
-  const std::vector<TileKey>& tile_keys() const { return sorted_keys_; }  // sorted (t first)
-  const std::set<int32_t>& frames() const { return frames_; }  // summary().frames, without its file stats
+  // The visible version, pinned: it reads the same however many commits follow.
+  std::shared_ptr<const Version> current() const { return current_; }
+  const std::vector<TileKey>& tile_keys() const { return current_->sorted_keys; }  // sorted (t first)
+  const std::set<int32_t>& frames() const { return current_->frames; }  // summary().frames, without file stats
   // The tiles of time cells [t_lo, t_hi] (TileKey::t), sorted: a binary search, not a scan.
   std::vector<TileKey> tile_keys_in_cells(int32_t t_lo, int32_t t_hi) const;
   // The tiles that may hold samples with time in [t0, t1] seconds, sorted.
@@ -164,11 +158,13 @@ class Store {
   // Reads and verifies one block (no cache), appending its samples: Corruption if the
   // segment is missing or short, or the block fails its checks.
   Status read_block(const BlockRef& block, std::vector<Hypersurfel>* out) const;
-  const std::vector<BlockRef>& pending_blocks() const { return pending_blocks_; }
+  const std::vector<BlockRef>& pending_blocks() const { return pending_edit_.blocks; }
   std::string segment_path(uint64_t id) const;
   std::string manifest_file() const { return manifest_path(manifest_id_); }
-  // Reads a whole tile (through the cache) and returns it pinned.
-  Status read_tile(const TileKey& key, TileCache::Handle* out) const;
+  // Reads a whole tile of the visible version (through the cache) and returns it pinned.
+  Status read_tile(const TileKey& key, TileCache::Handle* out) const { return read_tile(*current_, key, out); }
+  // The same for a version pinned earlier (current()).
+  Status read_tile(const Version& version, const TileKey& key, TileCache::Handle* out) const;
   TileCache& cache() const { return *cache_; }
 
   // --- writing (writer only) ---
@@ -193,16 +189,16 @@ class Store {
   Status allocate_ids(uint64_t n, uint64_t* first);
   // At commit, the store's named selections become `selections`.
   Status set_selections(const std::map<std::string, SelectionInfo>& selections);
-  const std::map<std::string, SelectionInfo>& selections() const { return selections_; }
+  const std::map<std::string, SelectionInfo>& selections() const { return current_->selections; }
   // Edited objects (Hypersurfel::object): by id, the map from an object's place back to
   // where it was captured (a 4x4 affine; all zeros: pasted from another store). Id 0 is
   // the captured scene itself (identity). add_object() appends one at commit.
-  const std::vector<Eigen::Matrix4d>& objects() const { return pending_ ? pending_objects_ : objects_; }
+  const std::vector<Eigen::Matrix4d>& objects() const;
   Status add_object(const Eigen::Matrix4d& to_capture, uint32_t* id);
   // At commit, the capture rig the store records becomes `cameras` (ingest sets it).
   Status set_rig(const std::vector<Camera>& cameras);
   // The capture cameras recorded at ingest (empty for stores made before format 3).
-  const std::vector<Camera>& rig() const { return rig_; }
+  const std::vector<Camera>& rig() const { return current_->rig; }
   // The note (JSON text) the next commit records with its version; kept for later commits
   // until changed.
   void set_commit_note(const std::string& note);
@@ -211,6 +207,18 @@ class Store {
   // Every committed version, oldest first (a store's first commit is version 1).
   const std::vector<StoreVersion>& history() const { return history_; }
   uint64_t version() const { return history_.empty() ? 0 : history_.back().version; }
+  uint64_t oldest_readable_version() const;
+  // Version `n` as it was committed (n from oldest_readable_version() to version()).
+  Status version_at(uint64_t n, Version* out) const;
+  // In a transaction that has written nothing yet: at commit the store reads as version
+  // `n` did (an undo that is itself a new version, so it can be undone in turn).
+  Status revert_to(uint64_t n);
+  // Drops every version older than the newest `keep` (keep >= 1) and removes the segments
+  // only they used; the remaining versions read exactly as before. Writer, no pending txn.
+  Status compact(uint64_t keep, CompactReport* report);
+  // A writer with no pending transaction becomes a reader of the version it committed
+  // last, releasing the lock (a job's later steps read on without reopening).
+  Status release_writer();
 
  private:
   Store(Env* env, std::string path, OpenMode mode, size_t cache_bytes);
@@ -222,6 +230,8 @@ class Store {
   Status unreferenced_segments(std::set<uint64_t>* out) const;
   bool manifest_of_this_store(const std::string& file) const;
   bool is_debris_segment(uint64_t id) const;
+  void mark_readable();
+  std::set<uint64_t> retained_segments() const;  // named by any readable version or the pending txn
   static Status check_no_store_files(Env* env, const std::string& path);
   std::string manifest_path(uint64_t id) const;
   Status open_segment_for_read(uint64_t id, const RandomAccessFile** out) const;
@@ -233,35 +243,26 @@ class Store {
   std::unique_ptr<FileLock> lock_;
   std::unique_ptr<TileCache> cache_;
 
-  // Visible version.
-  std::unordered_map<TileKey, TileMeta, TileKeyHash> tiles_;
-  std::vector<TileKey> sorted_keys_;  // tiles_'s keys, sorted; rebuilt when tiles_ changes
-  void index_tiles();
-  std::set<int32_t> frames_;
-
-  // Pending transaction, with the blocks it wrote so far (durable or not).
-  std::unique_ptr<PendingTxn> pending_;
-  std::vector<BlockRef> pending_blocks_;       // checkpointed
-  std::vector<BlockRef> unsynced_blocks_;      // appended since the last checkpoint
-  std::set<uint64_t> pending_segments_;
-  std::set<TileKey> replaced_;               // checkpointed replace_tile() keys
-  std::set<TileKey> unsynced_replaced_;
-  bool pending_has_selections_ = false;
-  bool unsynced_selections_ = false;  // set_selections() since the last checkpoint
-  std::map<std::string, SelectionInfo> pending_selections_;
-  std::map<std::string, SelectionInfo> selections_;
+  // Versions: base_ is the oldest readable one, log_ each later commit's edit, so any
+  // version from base_ to the latest can be rebuilt; current_ is the one read.
+  struct CommittedEdit {
+    uint64_t txn = 0;
+    uint64_t version = 0;
+    VersionEdit edit;
+  };
+  Version base_;
+  std::vector<CommittedEdit> log_;
+  std::shared_ptr<const Version> current_ = std::make_shared<Version>();
   std::vector<StoreVersion> history_;
-  std::vector<Camera> rig_;
-  std::vector<Eigen::Matrix4d> objects_{Eigen::Matrix4d::Identity()};
-  std::vector<Eigen::Matrix4d> pending_objects_;
-  bool unsynced_objects_ = false;
-  bool pending_has_rig_ = false;
-  bool unsynced_rig_ = false;
-  std::vector<Camera> pending_rig_;
+  std::set<uint64_t> dead_segments_;  // compact: named in the manifest until removed
+
+  // Pending transaction: the edit checkpointed so far, and what was added since.
+  std::unique_ptr<PendingTxn> pending_;
+  VersionEdit pending_edit_;
+  VersionEdit unsynced_;
+  std::set<uint64_t> pending_segments_;
   std::string commit_note_;
-  uint64_t next_id_ = 1;          // counter of ids made by edits (committed)
-  uint64_t pending_next_id_ = 1;  // the pending transaction's
-  bool unsynced_ids_ = false;     // allocate_ids() since the last checkpoint
+  uint64_t pending_next_id() const;
 
   std::string store_id_;
   int format_read_ = kStoreFormatVersion;  // of the manifest replayed (a writer rewrites it current)

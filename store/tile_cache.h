@@ -18,6 +18,7 @@ namespace hv {
 
 struct Tile {
   TileKey key;
+  uint64_t content = 0;  // which version of the tile (TileMeta::content): part of the cache key
   std::vector<Hypersurfel> surfels;
   size_t charge() const { return sizeof(Tile) + surfels.capacity() * sizeof(Hypersurfel); }
 };
@@ -49,10 +50,12 @@ class TileCache {
   TileCache(const TileCache&) = delete;
   TileCache& operator=(const TileCache&) = delete;
 
-  Handle lookup(const TileKey& key);
-  // Inserts (replacing any unpinned entry with the same key) and returns it pinned.
+  // Entries are keyed by tile and content: readers of two store versions share an entry
+  // only where the tile is the same in both.
+  Handle lookup(const TileKey& key, uint64_t content = 0);
+  // Inserts (replacing any entry with the same key and content) and returns it pinned.
   Handle insert(std::shared_ptr<const Tile> tile);
-  void erase(const TileKey& key);  // drops the entry once no handle pins it
+  void erase(const TileKey& key, uint64_t content = 0);  // drops the entry once no handle pins it
 
   size_t capacity() const { return capacity_; }
   size_t usage() const;         // bytes charged, pinned included
@@ -72,9 +75,17 @@ class TileCache {
   void evict_locked();
   void drop_locked(Entry* e);
 
+  struct Key {
+    TileKey tile;
+    uint64_t content = 0;
+    bool operator==(const Key& o) const { return tile == o.tile && content == o.content; }
+  };
+  struct KeyHash {
+    size_t operator()(const Key& k) const { return TileKeyHash()(k.tile) ^ (k.content * 0x9e3779b97f4a7c15ull); }
+  };
   const size_t capacity_;
   mutable std::mutex mu_;
-  std::unordered_map<TileKey, Entry*, TileKeyHash> table_;
+  std::unordered_map<Key, Entry*, KeyHash> table_;
   std::list<Entry*> lru_;  // unpinned entries, least recently used first
   size_t usage_ = 0;
   size_t pinned_ = 0;

@@ -15,6 +15,7 @@ add_executable(hv_store_tests
   store/tile_codec_test.cpp
   store/tile_cache_test.cpp
   store/store_test.cpp
+  store/version_test.cpp
   store/fault_injection_test.cpp
   store/corruption_test.cpp
   store/manifest_damage_test.cpp)
@@ -38,7 +39,8 @@ add_executable(hv_cli_tests
   cli/demo_test.cpp
   cli/damaged_store_test.cpp
   cli/capture_cli_test.cpp
-  cli/edit_job_test.cpp)
+  cli/edit_job_test.cpp
+  cli/versions_cli_test.cpp)
 target_link_libraries(hv_cli_tests PRIVATE hv_test_support hv_ingest hv_jobs hv_warnings
   OpenImageIO::OpenImageIO GTest::gtest_main)
 add_dependencies(hv_cli_tests hv)

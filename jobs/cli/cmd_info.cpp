@@ -32,6 +32,9 @@ std::string summary_json(const StoreSummary& s) {
   j["bytes_on_disk"] = s.bytes_on_disk;
   j["bytes_per_hypersurfel"] = s.bytes_per_hypersurfel();
   j["version"] = s.version;
+  j["viewing"] = s.viewing;
+  j["oldest_version"] = s.oldest_version;
+  j["history_bytes"] = s.history_bytes;
   j["cameras"] = s.cameras;
   j["selections"] = nlohmann::json::object();
   for (const auto& [name, info] : s.selections) j["selections"][name] = {{"bit", info.bit}, {"count", info.count}};
@@ -44,9 +47,10 @@ std::string summary_json(const StoreSummary& s) {
   return j.dump(2);
 }
 
-int print_info(const std::string& path, bool as_json) {
+int print_info(const std::string& path, bool as_json, uint64_t version) {
   std::unique_ptr<Store> store;
-  Status s = Store::open(Env::posix(), path, OpenMode::kReadOnly, 1 << 20, &store);
+  Status s = version ? Store::open_version(Env::posix(), path, version, 1 << 20, &store)
+                     : Store::open(Env::posix(), path, OpenMode::kReadOnly, 1 << 20, &store);
   if (!s.is_ok()) return report_error("info", s);
   const StoreSummary sum = store->summary();
   if (as_json) {
@@ -62,9 +66,12 @@ void add_info(CLI::App& app, int* rc) {
   auto* cmd = app.add_subcommand("info", "Summarise a store: frames, bounds, tiles, hypersurfels, bytes");
   auto path = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
+  auto version = std::make_shared<uint64_t>(0);
   cmd->add_option("STORE", *path, "Store folder")->required();
   cmd->add_flag("--json", *json, "Machine-readable output");
-  cmd->callback([=] { *rc = print_info(*path, *json); });
+  cmd->add_option("--version", *version, "Summarise this earlier version (hv log lists them)")
+      ->check(CLI::PositiveNumber);
+  cmd->callback([=] { *rc = print_info(*path, *json, *version); });
 }
 
 }  // namespace hv::cli

@@ -17,11 +17,14 @@ int run_log(const std::string& path, bool as_json) {
   for (const StoreVersion& v : store->history()) {
     json note = json::parse(v.note, nullptr, false);
     if (as_json) {
-      all.push_back({{"version", v.version}, {"kind", v.kind}, {"note", note.is_discarded() ? json(v.note) : note}});
+      all.push_back({{"version", v.version},
+                     {"kind", v.kind},
+                     {"readable", v.readable},
+                     {"note", note.is_discarded() ? json(v.note) : note}});
       continue;
     }
     std::string what = v.note;
-    if (note.is_object() && note.contains("op")) {
+    if (note.is_object() && note.contains("job")) {
       what = note.value("op", "") + " (step " + std::to_string(note.value("step", 0)) + " of " +
              note.value("job", "") + ")";
       if (note.contains("options") && !note["options"].empty()) {
@@ -29,7 +32,11 @@ int run_log(const std::string& path, bool as_json) {
         if (o.size() > 160) o = o.substr(0, 157) + "...";  // all of it: hv log --json
         what += " " + o;
       }
+    } else if (note.is_object() && note.value("op", "") == "revert") {
+      what = "hv revert: reads as version " + std::to_string(note.value("to", 0));
     }
+    if (!v.readable) what += "  [dropped by hv compact]";
+    if (v.version == store->version()) what += "  (latest)";
     std::printf("%6llu  %-8s %s\n", static_cast<unsigned long long>(v.version), v.kind.c_str(), what.c_str());
   }
   if (as_json) std::printf("%s\n", all.dump(2).c_str());

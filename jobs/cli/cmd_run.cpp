@@ -41,6 +41,7 @@ int run_job_command(const RunArgs& a) {
   if (!s.is_ok()) return report_error(cmd, s.with_context("--mem"));
   opt.threads = a.threads;
   opt.resume = a.resume;
+  opt.version = a.version;
   opt.journal = a.journal;
   if (!a.shard.empty()) {
     int used = 0;
@@ -96,6 +97,9 @@ void add_run(CLI::App& app, int* rc) {
   cmd->add_option("--threads", a->threads, "Worker threads (0: all cores)")->capture_default_str();
   cmd->add_flag("--resume", a->resume, "Skip outputs the journal records as finished");
   cmd->add_option("--shard", a->shard, "Run part i of N (by frame range), e.g. 0/4");
+  cmd->add_option("--version", a->version,
+                  "Read this earlier version of the store (hv log lists them); jobs that write the store refuse it")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--journal", a->journal, "Journal file (default: JOB.journal)");
   cmd->add_option("--summary", a->summary, "Write a JSON summary (per-step counts, timings, peak RSS)");
   cmd->add_flag("-q,--quiet", a->quiet, "No progress output");

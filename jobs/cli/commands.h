@@ -22,6 +22,8 @@ void add_ingest(CLI::App& app, int* rc);
 void add_info(CLI::App& app, int* rc);
 void add_check(CLI::App& app, int* rc);  // hv check
 void add_log(CLI::App& app, int* rc);    // hv log
+void add_revert(CLI::App& app, int* rc);   // hv revert
+void add_compact(CLI::App& app, int* rc);  // hv compact
 void add_demo(CLI::App& app, int* rc);
 void add_run(CLI::App& app, int* rc);  // hv run and hv ops
 
@@ -46,8 +48,9 @@ struct IngestArgs {
 };
 // The body of 'hv ingest', shared with 'hv demo'. Returns the exit code.
 int run_ingest(const IngestArgs& args);
-// Prints the store summary (text or JSON) of an existing store. Returns the exit code.
-int print_info(const std::string& store, bool as_json);
+// Prints the store summary (text or JSON) of an existing store, of version `version`
+// (0: the latest). Returns the exit code.
+int print_info(const std::string& store, bool as_json, uint64_t version = 0);
 // The store summary as JSON text.
 std::string summary_json(const StoreSummary& s);
 
@@ -62,6 +65,7 @@ struct RunArgs {
   int threads = 0;
   bool resume = false;
   std::string shard;
+  uint64_t version = 0;  // read this earlier store version (read-only jobs); 0: the latest
   std::string journal;
   std::string summary;
   bool quiet = false;

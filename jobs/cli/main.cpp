@@ -29,7 +29,9 @@ int main(int argc, char** argv) {
       "4D hypersurfels. Run 'hv demo' for an end-to-end run on synthetic footage.",
       "hv"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "hv 0.1.0 (store format 2, reads 1)");
+  app.set_version_flag("--version", "hv 0.1.0 (store format " + std::to_string(hv::kStoreFormatVersion) + ", reads " +
+                                        std::to_string(hv::kOldestStoreFormatVersion) + " to " +
+                                        std::to_string(hv::kStoreFormatVersion) + ")");
   int rc = 0;
   hv::cli::add_synth(app, &rc);
   hv::cli::add_capture(app, &rc);
@@ -37,6 +39,8 @@ int main(int argc, char** argv) {
   hv::cli::add_info(app, &rc);
   hv::cli::add_check(app, &rc);
   hv::cli::add_log(app, &rc);
+  hv::cli::add_revert(app, &rc);
+  hv::cli::add_compact(app, &rc);
   hv::cli::add_demo(app, &rc);
   hv::cli::add_run(app, &rc);
   try {

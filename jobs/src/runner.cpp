@@ -85,8 +85,9 @@ class Runner {
   Status open_inputs() {
     // The store's cache gets a quarter of the budget; units in flight share the rest.
     cache_bytes_ = opt_.mem_bytes / 4;
-    Status s = Store::open(Env::posix(), job_.store, OpenMode::kReadOnly, cache_bytes_, &store_);
-    if (!s.is_ok()) return s.with_context(job_.path + ": job.store");
+    Status s = opt_.version ? Store::open_version(Env::posix(), job_.store, opt_.version, cache_bytes_, &store_)
+                            : Store::open(Env::posix(), job_.store, OpenMode::kReadOnly, cache_bytes_, &store_);
+    if (!s.is_ok()) return s.with_context(job_.path + ": job.store" + (opt_.version ? " (--version)" : ""));
     if (!job_.capture.empty()) {
       s = load_capture(job_.capture, &capture_);
       if (!s.is_ok()) return s.with_context(job_.path + ": job.capture");
@@ -220,7 +221,8 @@ class Runner {
   Status open_journal() {
     const StoreSummary sum = store_->summary();
     const std::string fp = fnv(job_.text + "|" + std::to_string(sum.hypersurfels) + "|" +
-                               std::to_string(sum.blocks) + "|" + std::to_string(opt_.shard) + "/" +
+                               std::to_string(sum.blocks) + "|v" + std::to_string(sum.viewing) + "|" +
+                               std::to_string(opt_.shard) + "/" +
                                std::to_string(opt_.shards));
     const std::string header = "# hv job journal " + fp;
     if (resumed_ && !journal_lines_.empty()) {
@@ -240,13 +242,20 @@ class Runner {
   // Store-writing steps run first, in job order, through one writer; each is one store
   // transaction whose commit note names the job, this run and the step. On --resume a
   // step whose note the store's history holds is done already and is skipped. The
-  // read-only store is reopened after them.
+  // writer then becomes the reader of the version they made.
   Status run_store_writes() {
     std::vector<const JobStep*> writes;
     for (const JobStep& s : job_.steps) {
       if (op_of(s).phase() == OperatorPhase::kStoreWrite) writes.push_back(&s);
     }
     if (writes.empty()) return Status::ok();
+    if (opt_.version) {
+      const JobStep& w = *writes.front();
+      return Status::invalid_argument(w.loc.to_string() + ": step " + std::to_string(w.index + 1) + " (" + w.op +
+                                      ") writes the store, and --version reads an earlier version read-only; "
+                                      "make it the latest first (hv revert " + job_.store + " " +
+                                      std::to_string(opt_.version) + ")");
+    }
     store_.reset();
     std::unique_ptr<Store> writer;
     HV_RETURN_IF_ERROR(Store::open(Env::posix(), job_.store, OpenMode::kWriter, cache_bytes_, &writer));
@@ -271,13 +280,17 @@ class Runner {
         ++report_->units_skipped;
       } else {
         writer->set_commit_note(note);
-        HV_RETURN_IF_ERROR(op_of(*s).write_store(*s, ctx, &sr));
+        Status ws;  // under --threads, like the per-frame work
+        tbb::task_arena arena(opt_.threads > 0 ? opt_.threads : tbb::this_task_arena::max_concurrency());
+        arena.execute([&] { ws = op_of(*s).write_store(*s, ctx, &sr); });
+        HV_RETURN_IF_ERROR(ws);
         if (sr.seconds == 0) sr.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
       }
       report_->steps.push_back(sr);
     }
-    writer.reset();
-    HV_RETURN_IF_ERROR(Store::open(Env::posix(), job_.store, OpenMode::kReadOnly, cache_bytes_, &store_));
+    // The later steps read the version the writes made, without reopening.
+    HV_RETURN_IF_ERROR(writer->release_writer());
+    store_ = std::move(writer);
     // Without job.frames the job renders the store's frames as its edits left them (a
     // time shift may have extended them).
     const StoreSummary sum = store_->summary();

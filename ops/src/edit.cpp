@@ -2,9 +2,16 @@
 #include "ops/edit.h"
 
 #include <Eigen/LU>
+#include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/parallel_pipeline.h>
+#include <oneapi/tbb/task_arena.h>
+
 #include <algorithm>
 #include <cmath>
+#include <atomic>
 #include <map>
+#include <memory>
+#include <mutex>
 #include <set>
 #include <vector>
 
@@ -70,6 +77,7 @@ class SampleMapper {
     return p;
   }
   const Prepared& animated(int64_t frame) const {
+    std::lock_guard<std::mutex> l(mu_);  // map nodes stay put: the reference outlives the lock
     auto it = animated_.find(frame);
     if (it == animated_.end()) it = animated_.emplace(frame, prepare(animate_(frame))).first;
     return it->second;
@@ -79,23 +87,31 @@ class SampleMapper {
   std::function<Affine4(int64_t)> animate_;
   double fps_;
   double half_ = 0;
-  mutable std::map<int64_t, Prepared> animated_;  // the pass is sequential
+  mutable std::mutex mu_;
+  mutable std::map<int64_t, Prepared> animated_;  // tiles are mapped on several threads
 };
 
-// Writes a tile's samples as one block per frame, in the order given (stable by time).
-Status write_blocks(Store* store, const TileKey& key, std::vector<Hypersurfel>* v, EditStats* st) {
+// A tile's samples as one encoded block per frame, in the order given (stable by time).
+std::vector<EncodedBlock> encode_blocks(const StoreOptions& so, const TileKey& key, std::vector<Hypersurfel>* v) {
   std::stable_sort(v->begin(), v->end(), [](const Hypersurfel& a, const Hypersurfel& b) { return a.t < b.t; });
-  const StoreOptions& so = store->options();
+  std::vector<EncodedBlock> out;
   for (size_t a = 0; a < v->size();) {
     size_t b = a;
     while (b < v->size() && (*v)[b].t == (*v)[a].t) ++b;
-    EncodedBlock blk = encode_tile_block(so.grid, so.codec, so.zstd_level, key, v->data() + a, b - a);
+    out.push_back(encode_tile_block(so.grid, so.codec, so.zstd_level, key, v->data() + a, b - a));
+    a = b;
+  }
+  return out;
+}
+
+Status append_blocks(Store* store, const std::vector<EncodedBlock>& blocks, EditStats* st) {
+  for (const EncodedBlock& blk : blocks) {
     st->bytes_written += blk.bytes.size();
     HV_RETURN_IF_ERROR(store->append_block(blk));
-    a = b;
   }
   return Status::ok();
 }
+
 
 // The edit's transaction, with what it changes besides blocks: selection counts, new
 // frames, and the buffer of mapped samples by destination tile.
@@ -169,7 +185,14 @@ class EditTxn {
   }
 
   Status flush() {
-    for (auto& [key, v] : buffer_) HV_RETURN_IF_ERROR(write_blocks(store_, key, &v, st_));
+    // Encoded in parallel, appended in key order (the same store at any thread count).
+    std::vector<std::pair<const TileKey, std::vector<Hypersurfel>>*> tiles;
+    for (auto& kv : buffer_) tiles.push_back(&kv);
+    std::vector<std::vector<EncodedBlock>> encoded(tiles.size());
+    const StoreOptions& so = store_->options();
+    tbb::parallel_for(size_t{0}, tiles.size(),
+                      [&](size_t i) { encoded[i] = encode_blocks(so, tiles[i]->first, &tiles[i]->second); });
+    for (const auto& blocks : encoded) HV_RETURN_IF_ERROR(append_blocks(store_, blocks, st_));
     buffer_.clear();
     buffered_ = 0;
     return Status::ok();
@@ -232,52 +255,113 @@ Status edit_selection(Store* store, const std::string& selection, EditAction act
   HV_RETURN_IF_ERROR(txn.begin(std::string("{\"action\":\"") + names[static_cast<int>(action)] +
                                "\",\"selection\":\"" + selection + "\"}"));
   const SampleMapper mapper(o.map, o.animate, store->options().grid.fps);
-  const std::vector<TileKey> keys = store->tile_keys();  // the version the edit started from
-  for (const TileKey& k : keys) {
-    if (!(store->tile_meta(k)->selection_bits & mask)) continue;  // holds none of the selection
-    TileCache::Handle h;
-    HV_RETURN_IF_ERROR(store->read_tile(k, &h));
-    ++st.tiles_read;
-    const std::vector<Hypersurfel>& in = h.tile().surfels;
-    std::vector<Hypersurfel> kept;
+  const std::shared_ptr<const Version> from = store->current();  // the version the edit started from
+  std::vector<TileKey> keys;
+  for (const TileKey& k : from->sorted_keys) {
+    if (from->tile(k)->selection_bits & mask) keys.push_back(k);  // the others hold none of the selection
+  }
+  // Tiles are read, split, mapped and re-encoded in parallel; what needs the order (ids,
+  // objects, counts, the store's appends) runs serially in tile order, so the store is
+  // the same at any thread count.
+  struct Mapped {
+    Hypersurfel h;
+    int64_t frame = 0;
+    bool copy = false;  // a second frame of a slowed-down sample (transform), or any clone
+  };
+  struct TileWork {
+    TileKey key;
+    Status status;
     size_t hits = 0;
-    for (const Hypersurfel& s : in) hits += (s.selection & mask) != 0;
-    if (hits == 0) continue;
-    st.selected += hits;
-    if (action != EditAction::kClone) kept.reserve(in.size() - hits);
+    std::vector<uint32_t> gone;  // selection bits of each sample that leaves its tile
+    std::vector<Mapped> mapped;
+    std::vector<EncodedBlock> kept;
+    uint64_t dropped = 0;
+  };
+  auto process = [&](TileWork* w) {
+    TileCache::Handle h;
+    w->status = store->read_tile(*from, w->key, &h);
+    if (!w->status.is_ok()) return;
+    const std::vector<Hypersurfel>& in = h.tile().surfels;
+    for (const Hypersurfel& s : in) w->hits += (s.selection & mask) != 0;
+    if (w->hits == 0) return;
+    std::vector<Hypersurfel> kept;
+    if (action != EditAction::kClone) kept.reserve(in.size() - w->hits);
     for (const Hypersurfel& s : in) {
       if (!(s.selection & mask)) {
         if (action != EditAction::kClone) kept.push_back(s);
         continue;
       }
-      if (action == EditAction::kDelete) {
-        txn.count(s.selection, -1);
-        continue;
-      }
+      if (action != EditAction::kClone) w->gone.push_back(s.selection);
+      if (action == EditAction::kDelete) continue;
       bool first = true;
-      Hypersurfel src = s;
-      HV_RETURN_IF_ERROR(txn.object_for(s.object, *store, true, o.map, &src.object));
-      Status ms = mapper.map(src, [&](Hypersurfel m, int64_t frame) -> Status {
-        if (action == EditAction::kClone || !first) {  // a copy: a new id, the clone's selection only
-          HV_RETURN_IF_ERROR(store->allocate_ids(1, &m.id));
-          if (action == EditAction::kClone) m.selection = txn.select_as_bit();
-        }
+      w->status = mapper.map(s, [&](const Hypersurfel& m, int64_t frame) -> Status {
+        w->mapped.push_back(Mapped{m, frame, action == EditAction::kClone || !first});
         first = false;
-        return txn.add(m, frame);
+        return Status::ok();
       });
-      HV_RETURN_IF_ERROR(ms);
-      if (action == EditAction::kTransform) {
-        if (first) ++st.dropped;
-        txn.count(s.selection, -1);  // the moved sample leaves; its copies were counted in
-      }
+      if (!w->status.is_ok()) return;
+      if (first) ++w->dropped;
     }
+    if (action != EditAction::kClone) w->kept = encode_blocks(store->options(), w->key, &kept);
+  };
+  auto apply = [&](TileWork* w) -> Status {
+    HV_RETURN_IF_ERROR(w->status);
+    ++st.tiles_read;
+    if (w->hits == 0) return Status::ok();
+    st.selected += w->hits;
+    for (Mapped& m : w->mapped) {
+      HV_RETURN_IF_ERROR(txn.object_for(m.h.object, *store, true, o.map, &m.h.object));
+      if (m.copy) {  // a copy: a new id, a clone's copies the clone's selection only
+        HV_RETURN_IF_ERROR(store->allocate_ids(1, &m.h.id));
+        if (action == EditAction::kClone) m.h.selection = txn.select_as_bit();
+      }
+      HV_RETURN_IF_ERROR(txn.add(m.h, m.frame));
+    }
+    for (uint32_t bits : w->gone) txn.count(bits, -1);  // the moved or deleted sample leaves
+    if (action == EditAction::kTransform) st.dropped += w->dropped;
     if (action != EditAction::kClone) {
-      st.removed += hits;
-      HV_RETURN_IF_ERROR(store->replace_tile(k));
-      HV_RETURN_IF_ERROR(write_blocks(store, k, &kept, &st));
+      st.removed += w->hits;
+      HV_RETURN_IF_ERROR(store->replace_tile(w->key));
+      HV_RETURN_IF_ERROR(append_blocks(store, w->kept, &st));
       ++st.tiles_rewritten;
     }
-  }
+    return Status::ok();
+  };
+  size_t next = 0;
+  Status failed;                  // the serial output stage's
+  std::atomic<bool> stop{false};  // what the other stages read
+  const size_t tokens = 2 * static_cast<size_t>(std::max(1, tbb::this_task_arena::max_concurrency()));
+  tbb::parallel_pipeline(
+      tokens,
+      tbb::make_filter<void, std::shared_ptr<TileWork>>(
+          tbb::filter_mode::serial_in_order,
+          [&](tbb::flow_control& fc) -> std::shared_ptr<TileWork> {
+            if (next >= keys.size() || stop.load()) {
+              fc.stop();
+              return nullptr;
+            }
+            auto w = std::make_shared<TileWork>();
+            w->key = keys[next++];
+            return w;
+          }) &
+          tbb::make_filter<std::shared_ptr<TileWork>, std::shared_ptr<TileWork>>(
+              tbb::filter_mode::parallel,
+              [&](std::shared_ptr<TileWork> w) {
+                if (stop.load()) return w;
+                try {
+                  process(w.get());
+                } catch (const std::exception& e) {  // no exception leaves a stage
+                  w->status = Status::io_error("editing tile " + w->key.to_string() + ": " + e.what());
+                }
+                return w;
+              }) &
+          tbb::make_filter<std::shared_ptr<TileWork>, void>(tbb::filter_mode::serial_in_order,
+                                                             [&](std::shared_ptr<TileWork> w) {
+                                                               if (stop.load()) return;
+                                                               failed = apply(w.get());
+                                                               if (!failed.is_ok()) stop = true;
+                                                             }));
+  HV_RETURN_IF_ERROR(failed);
   HV_RETURN_IF_ERROR(txn.commit());
   if (stats) *stats = st;
   return Status::ok();

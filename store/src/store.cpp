@@ -84,9 +84,53 @@ json keys_to_json(const std::set<TileKey>& keys) {
   return j;
 }
 
-bool block_order(const BlockRef& a, const BlockRef& b) {
-  return a.segment != b.segment ? a.segment < b.segment : a.offset < b.offset;
+
+// One checkpoint record's share of a transaction's edit (docs/format/store.md).
+// `short_revert`: a revert is written as the number of the version it reads as (replay
+// rebuilds it), which only works while that version is readable.
+void edit_to_record(const VersionEdit& e, json* cp, bool short_revert) {
+  if (e.revert_to && short_revert) {
+    (*cp)["revert_to"] = e.revert_to;
+    (*cp)["frames"] = json::array();
+    (*cp)["blocks"] = json::array();
+    return;
+  }
+  json blocks = json::array();
+  for (const BlockRef& b : e.blocks) blocks.push_back(block_to_json(b));
+  (*cp)["blocks"] = blocks;
+  (*cp)["frames"] = e.frames;
+  if (e.reset) (*cp)["reset"] = true;
+  if (!e.replaced.empty()) (*cp)["replaced"] = keys_to_json(e.replaced);
+  if (e.selections) (*cp)["selections"] = selections_to_json(*e.selections);
+  if (e.next_id) (*cp)["next_id"] = e.next_id;
+  if (e.rig) (*cp)["rig"] = cameras_to_json(*e.rig);
+  if (e.objects) (*cp)["objects"] = objects_to_json(*e.objects);
 }
+
+// The inverse (a short revert is left to the caller: e->revert_to set, nothing else);
+// throws json::exception on a malformed record.
+Status edit_from_record(const json& rec, const std::string& where, VersionEdit* e) {
+  e->revert_to = rec.value("revert_to", uint64_t{0});
+  e->reset = rec.value("reset", false);
+  for (const json& b : rec.at("blocks")) e->blocks.push_back(block_from_json(b));
+  for (const json& f : rec.at("frames")) e->frames.insert(f.get<int32_t>());
+  if (rec.contains("replaced")) {
+    for (const json& k : rec.at("replaced")) {
+      e->replaced.insert(TileKey{k.at(0).get<int32_t>(), k.at(1).get<int32_t>(), k.at(2).get<int32_t>(),
+                                 k.at(3).get<int32_t>()});
+    }
+  }
+  if (rec.contains("selections")) e->selections = selections_from_json(rec.at("selections"));
+  if (rec.contains("next_id")) e->next_id = rec.at("next_id").get<uint64_t>();
+  if (rec.contains("objects")) e->objects = objects_from_json(rec.at("objects"));
+  if (rec.contains("rig")) {
+    std::vector<Camera> rig;
+    HV_RETURN_IF_ERROR(cameras_from_json(rec.at("rig").get<std::string>(), where, &rig));
+    e->rig = std::move(rig);
+  }
+  return Status::ok();
+}
+
 
 }  // namespace
 
@@ -198,6 +242,19 @@ Status Store::repair(Env* env, const std::string& path, RepairReport* report) {
   return Status::ok();
 }
 
+Status Store::open_version(Env* env, const std::string& path, uint64_t version, size_t cache_bytes,
+                           std::unique_ptr<Store>* out) {
+  std::unique_ptr<Store> s;
+  HV_RETURN_IF_ERROR(open(env, path, OpenMode::kReadOnly, cache_bytes, &s));
+  if (version != s->version()) {
+    auto v = std::make_shared<Version>();
+    HV_RETURN_IF_ERROR(s->version_at(version, v.get()));
+    s->current_ = std::move(v);
+  }
+  *out = std::move(s);
+  return Status::ok();
+}
+
 Status Store::load(RepairReport* salvage) {
   const std::string cpath = join_path(path_, kCurrentFile);
   std::string current;
@@ -242,23 +299,17 @@ Status Store::load(RepairReport* salvage) {
 
   struct OpenTxn {
     PendingTxn info;
-    std::vector<BlockRef> blocks;
-    std::set<TileKey> replaced;
-    bool has_selections = false;
-    std::map<std::string, SelectionInfo> selections;
-    uint64_t next_id = 0;  // 0: the transaction made no ids
-    bool has_history = false;
+    VersionEdit edit;  // its checkpoints, merged
+    bool has_history = false;  // a snapshot: it carries the versions before it
     std::vector<StoreVersion> history;
-    bool has_rig = false;
-    std::string rig;
-    std::vector<Eigen::Matrix4d> objects;  // empty: unchanged
     bool tainted = false;  // salvage: damage fell inside it, so it is not intact
   };
   std::map<uint64_t, OpenTxn> open;
+  Version work;  // the latest version, as replay builds it
   bool have_header = false;
   auto drop = [&](const OpenTxn& t, const std::string& why) {
     salvage->dropped.push_back("transaction " + std::to_string(t.info.id) + " ('" + t.info.kind + "', " +
-                               std::to_string(t.blocks.size()) + " blocks, " +
+                               std::to_string(t.edit.blocks.size()) + " blocks, " +
                                std::to_string(t.info.frames_done.size()) + " frames): " + why);
   };
   for (const ManifestRecord& r : scan.records) {
@@ -308,63 +359,52 @@ Status Store::load(RepairReport* salvage) {
         } else if (type == "checkpoint") {
           auto it = open.find(rec.at("txn").get<uint64_t>());
           if (it == open.end()) return damaged("checkpoint of a transaction that never began");
-          for (const json& b : rec.at("blocks")) {
-            it->second.blocks.push_back(block_from_json(b));
-            next_segment_ = std::max(next_segment_, it->second.blocks.back().segment + 1);
+          OpenTxn& t = it->second;
+          VersionEdit piece;
+          HV_RETURN_IF_ERROR(edit_from_record(rec, mpath, &piece));
+          if (piece.revert_to && !piece.reset) {  // a short revert: rebuild the version it names
+            Version v;
+            const Status vs = version_at(piece.revert_to, &v);
+            if (!vs.is_ok()) return damaged("a revert to a version that cannot be read: " + vs.message());
+            piece = snapshot_of(v);
+            piece.revert_to = v.number;
           }
-          for (const json& f : rec.at("frames")) it->second.info.frames_done.insert(f.get<int32_t>());
-          it->second.info.progress = rec.at("progress").get<std::string>();
-          if (rec.contains("replaced")) {
-            for (const json& k : rec.at("replaced")) {
-              it->second.replaced.insert(TileKey{k.at(0).get<int32_t>(), k.at(1).get<int32_t>(),
-                                                 k.at(2).get<int32_t>(), k.at(3).get<int32_t>()});
-            }
-          }
-          if (rec.contains("next_id")) it->second.next_id = rec.at("next_id").get<uint64_t>();
-          if (rec.contains("objects")) it->second.objects = objects_from_json(rec.at("objects"));
-          if (rec.contains("rig")) {
-            it->second.has_rig = true;
-            it->second.rig = rec.at("rig").get<std::string>();
-          }
-          if (rec.contains("history")) {  // a snapshot carries the versions before it
-            it->second.has_history = true;
+          for (const BlockRef& b : piece.blocks) next_segment_ = std::max(next_segment_, b.segment + 1);
+          t.info.frames_done.insert(piece.frames.begin(), piece.frames.end());
+          t.info.progress = rec.at("progress").get<std::string>();
+          t.edit.merge(piece);
+          if (rec.contains("history")) {
+            t.has_history = true;
             for (const json& h : rec.at("history")) {
-              it->second.history.push_back(StoreVersion{h.at(0).get<uint64_t>(), h.at(1).get<std::string>(),
-                                                        h.at(2).get<std::string>()});
+              t.history.push_back(StoreVersion{h.at(0).get<uint64_t>(), h.at(1).get<std::string>(),
+                                               h.at(2).get<std::string>()});
             }
           }
-          if (rec.contains("selections")) {
-            it->second.has_selections = true;
-            it->second.selections = selections_from_json(rec.at("selections"));
+          if (rec.contains("dead")) {
+            for (const json& d : rec.at("dead")) dead_segments_.insert(d.get<uint64_t>());
           }
         } else if (type == "txn_commit") {
           auto it = open.find(rec.at("txn").get<uint64_t>());
           if (it == open.end()) return damaged("commit of a transaction that never began");
-          if (it->second.tainted) {
-            drop(it->second, "committed, but damage fell inside it");
+          OpenTxn& t = it->second;
+          if (t.tainted) {
+            drop(t, "committed, but damage fell inside it");
             open.erase(it);
             return Status::ok();
           }
-          for (const TileKey& k : it->second.replaced) tiles_.erase(k);
-          if (it->second.has_selections) selections_ = it->second.selections;
-          next_id_ = std::max(next_id_, it->second.next_id);
-          if (it->second.has_rig) HV_RETURN_IF_ERROR(cameras_from_json(it->second.rig, mpath, &rig_));
-          if (!it->second.objects.empty()) objects_ = it->second.objects;
-          if (it->second.has_history) {
-            history_ = it->second.history;
+          if (t.has_history) {  // the snapshot: the oldest readable version
+            t.edit.reset = true;
+            apply_edit(t.edit, &work);
+            history_ = t.history;
+            work.number = version();
+            base_ = work;
+            log_.clear();
           } else {
-            history_.push_back(StoreVersion{history_.empty() ? 1 : history_.back().version + 1, it->second.info.kind,
-                                            rec.value("note", std::string())});
+            history_.push_back(StoreVersion{version() + 1, t.info.kind, rec.value("note", std::string())});
+            apply_edit(t.edit, &work);
+            work.number = version();
+            log_.push_back(CommittedEdit{t.info.id, work.number, std::move(t.edit)});
           }
-          for (const BlockRef& b : it->second.blocks) {
-            TileMeta& m = tiles_[b.key];
-            m.blocks.push_back(b);
-            m.count += b.count;
-            m.bytes += b.size;
-            m.bounds.extend(b.bounds);
-            m.selection_bits |= b.selection_bits;
-          }
-          frames_.insert(it->second.info.frames_done.begin(), it->second.info.frames_done.end());
           open.erase(it);
         } else if (type == "txn_abort") {
           if (!open.erase(rec.at("txn").get<uint64_t>())) return damaged("abort of a transaction that never began");
@@ -404,25 +444,25 @@ Status Store::load(RepairReport* salvage) {
     }
   }
   if (open.size() > 1) return Status::corruption(mpath + ": damaged: more than one unfinished transaction");
-  for (auto& [key, meta] : tiles_) std::sort(meta.blocks.begin(), meta.blocks.end(), block_order);
-  index_tiles();
+  // Before format 4 a commit removed the segments it made dead: only the latest version reads.
+  if (format_read_ < 4 || salvage) {
+    base_ = work;
+    log_.clear();
+  }
+  mark_readable();
+  current_ = std::make_shared<Version>(std::move(work));
   if (!open.empty()) {
     OpenTxn& t = open.begin()->second;
     pending_ = std::make_unique<PendingTxn>(t.info);
-    pending_->blocks = t.blocks.size();
-    pending_blocks_ = std::move(t.blocks);
-    for (const BlockRef& b : pending_blocks_) pending_segments_.insert(b.segment);
-    replaced_ = t.replaced;
-    pending_has_selections_ = t.has_selections;
-    pending_selections_ = t.selections;
-    pending_next_id_ = std::max(next_id_, t.next_id);
-    pending_objects_ = t.objects.empty() ? objects_ : t.objects;
-    if (t.has_rig) {
-      pending_has_rig_ = true;
-      HV_RETURN_IF_ERROR(cameras_from_json(t.rig, mpath, &pending_rig_));
-    }
+    pending_->blocks = t.edit.blocks.size();
+    for (const BlockRef& b : t.edit.blocks) pending_segments_.insert(b.segment);
+    pending_edit_ = std::move(t.edit);
   }
   return Status::ok();
+}
+
+void Store::mark_readable() {
+  for (StoreVersion& v : history_) v.readable = v.version >= base_.number;
 }
 
 Status Store::rewrite_manifest() {
@@ -448,32 +488,40 @@ Status Store::rewrite_manifest() {
                  {"zstd_level", options_.zstd_level},
                  {"next_segment", next_segment_}};
   data += frame_manifest_record(header.dump());
-  if (!tiles_.empty() || !frames_.empty() || !selections_.empty() || next_id_ > 1 || !history_.empty()) {
-    std::vector<BlockRef> all;
-    for (const auto& [key, meta] : tiles_) all.insert(all.end(), meta.blocks.begin(), meta.blocks.end());
-    std::sort(all.begin(), all.end(), block_order);
-    json blocks = json::array();
-    for (const BlockRef& b : all) blocks.push_back(block_to_json(b));
+  // The oldest readable version as a snapshot, then every later commit's edit as it was:
+  // the rewrite keeps every version readable (docs/format/store.md, "Versions").
+  const VersionEdit base = snapshot_of(base_);
+  if (base_.number > 0 || !base.blocks.empty() || !base.frames.empty() || !base.selections->empty() ||
+      base.next_id > 1 || !dead_segments_.empty()) {
+    json cp = {{"type", "checkpoint"}, {"txn", 0}, {"progress", ""}};
+    edit_to_record(base, &cp, false);
+    std::vector<StoreVersion> before;
+    for (const StoreVersion& v : history_) {
+      if (v.version <= base_.number) before.push_back(v);
+    }
+    cp["history"] = history_to_json(before);
+    if (!dead_segments_.empty()) cp["dead"] = dead_segments_;
     data += frame_manifest_record(json{{"type", "txn_begin"}, {"txn", 0}, {"kind", "snapshot"}, {"meta", ""}}.dump());
-    data += frame_manifest_record(json{{"type", "checkpoint"}, {"txn", 0}, {"blocks", blocks},
-                              {"frames", frames_}, {"progress", ""},
-                              {"selections", selections_to_json(selections_)}, {"next_id", next_id_},
-                              {"history", history_to_json(history_)}, {"rig", cameras_to_json(rig_)},
-                              {"objects", objects_to_json(objects_)}}.dump());
+    data += frame_manifest_record(cp.dump());
     data += frame_manifest_record(json{{"type", "txn_commit"}, {"txn", 0}}.dump());
   }
+  for (const CommittedEdit& c : log_) {
+    const StoreVersion& v = history_.at(c.version - 1);
+    json cp = {{"type", "checkpoint"}, {"txn", c.txn}, {"progress", ""}};
+    edit_to_record(c.edit, &cp, c.edit.revert_to >= oldest_readable_version());
+    json commit = {{"type", "txn_commit"}, {"txn", c.txn}};
+    if (!v.note.empty()) commit["note"] = v.note;
+    data += frame_manifest_record(json{{"type", "txn_begin"}, {"txn", c.txn}, {"kind", v.kind}, {"meta", ""}}.dump());
+    data += frame_manifest_record(cp.dump());
+    data += frame_manifest_record(commit.dump());
+  }
   if (pending_) {
-    json blocks = json::array();
-    for (const BlockRef& b : pending_blocks_) blocks.push_back(block_to_json(b));
     data += frame_manifest_record(json{{"type", "txn_begin"}, {"txn", pending_->id}, {"kind", pending_->kind},
                               {"meta", pending_->meta}}.dump());
-    json cp = {{"type", "checkpoint"}, {"txn", pending_->id}, {"blocks", blocks},
-               {"frames", pending_->frames_done}, {"progress", pending_->progress},
-               {"replaced", keys_to_json(replaced_)}};
-    if (pending_has_selections_) cp["selections"] = selections_to_json(pending_selections_);
-    if (pending_next_id_ > next_id_) cp["next_id"] = pending_next_id_;
-    if (pending_has_rig_) cp["rig"] = cameras_to_json(pending_rig_);
-    if (pending_objects_.size() > objects_.size()) cp["objects"] = objects_to_json(pending_objects_);
+    json cp = {{"type", "checkpoint"}, {"txn", pending_->id}, {"progress", pending_->progress}};
+    VersionEdit e = pending_edit_;
+    e.frames.insert(pending_->frames_done.begin(), pending_->frames_done.end());
+    edit_to_record(e, &cp, e.revert_to >= oldest_readable_version());
     data += frame_manifest_record(cp.dump());
   }
   const std::string mpath = manifest_path(new_id);
@@ -494,11 +542,18 @@ Status Store::rewrite_manifest() {
   return Status::ok();
 }
 
-Status Store::unreferenced_segments(std::set<uint64_t>* out) const {
+std::set<uint64_t> Store::retained_segments() const {
   std::set<uint64_t> live = pending_segments_;
-  for (const auto& [k, m] : tiles_) {
-    for (const BlockRef& b : m.blocks) live.insert(b.segment);
+  for (uint64_t id : base_.segments()) live.insert(id);
+  for (const CommittedEdit& c : log_) {
+    for (const BlockRef& b : c.edit.blocks) live.insert(b.segment);
   }
+  for (uint64_t id : current_->segments()) live.insert(id);
+  return live;
+}
+
+Status Store::unreferenced_segments(std::set<uint64_t>* out) const {
+  const std::set<uint64_t> live = retained_segments();
   std::vector<std::string> names;
   HV_RETURN_IF_ERROR(env_->list_dir(path_, &names));
   for (const std::string& n : names) {
@@ -533,15 +588,18 @@ bool Store::is_debris_segment(uint64_t id) const {
          ends.store_id == store_id_ && !ends.sealed;
 }
 
+
 Status Store::remove_unreferenced_files() {
   // Runs only after a clean replay (Store::open), and removes only what this store wrote
   // (its name pattern and its store id inside) and no version names: unsealed segments
-  // of a killed writer, superseded manifests, CURRENT's temp file.
+  // of a killed writer, the segments an interrupted hv compact named dead, superseded
+  // manifests, CURRENT's temp file.
   std::set<uint64_t> unref;
   HV_RETURN_IF_ERROR(unreferenced_segments(&unref));
   for (uint64_t id : unref) {
-    if (is_debris_segment(id)) env_->remove_file(segment_path(id));
+    if (dead_segments_.count(id) || is_debris_segment(id)) env_->remove_file(segment_path(id));
   }
+  dead_segments_.clear();  // gone: the next manifest need not name them
   std::vector<std::string> names;
   HV_RETURN_IF_ERROR(env_->list_dir(path_, &names));
   for (const std::string& n : names) {
@@ -579,8 +637,6 @@ Status Store::begin_txn(const std::string& kind, const std::string& meta) {
   HV_RETURN_IF_ERROR(append_record(
       json{{"type", "txn_begin"}, {"txn", t->id}, {"kind", kind}, {"meta", meta}}.dump()));
   ++next_txn_;
-  pending_next_id_ = next_id_;
-  pending_objects_ = objects_;
   pending_ = std::move(t);
   return Status::ok();
 }
@@ -610,7 +666,7 @@ Status Store::append_block(const EncodedBlock& block) {
   ref.count = block.count;
   ref.bounds = block.bounds;
   ref.selection_bits = block.selection_bits;
-  unsynced_blocks_.push_back(ref);
+  unsynced_.blocks.push_back(ref);
   segment_size_ += block.bytes.size();
   return Status::ok();
 }
@@ -632,131 +688,87 @@ Status Store::checkpoint(const std::vector<int32_t>& frames, const std::string& 
   if (!sticky_error_.is_ok()) return sticky_error_;
   // Order matters: blocks durable first, then the record naming them (LevelDB LogAndApply).
   HV_RETURN_IF_ERROR(close_segment());
-  json blocks = json::array();
-  for (const BlockRef& b : unsynced_blocks_) blocks.push_back(block_to_json(b));
-  json cp = {{"type", "checkpoint"}, {"txn", pending_->id}, {"blocks", blocks}, {"frames", frames},
-             {"progress", progress}};
-  if (!unsynced_replaced_.empty()) cp["replaced"] = keys_to_json(unsynced_replaced_);
-  if (pending_has_selections_) cp["selections"] = selections_to_json(pending_selections_);
-  if (pending_next_id_ > next_id_) cp["next_id"] = pending_next_id_;
-  if (pending_has_rig_) cp["rig"] = cameras_to_json(pending_rig_);
-  if (unsynced_objects_) cp["objects"] = objects_to_json(pending_objects_);
+  unsynced_.frames.insert(frames.begin(), frames.end());
+  json cp = {{"type", "checkpoint"}, {"txn", pending_->id}, {"progress", progress}};
+  edit_to_record(unsynced_, &cp, unsynced_.revert_to != 0);
   HV_RETURN_IF_ERROR(append_record(cp.dump()));
-  unsynced_rig_ = false;
-  unsynced_objects_ = false;
-  unsynced_selections_ = false;
-  unsynced_ids_ = false;
-  replaced_.insert(unsynced_replaced_.begin(), unsynced_replaced_.end());
-  unsynced_replaced_.clear();
-  pending_blocks_.insert(pending_blocks_.end(), unsynced_blocks_.begin(), unsynced_blocks_.end());
-  pending_->blocks += unsynced_blocks_.size();
-  unsynced_blocks_.clear();
+  pending_->blocks += unsynced_.blocks.size();
   pending_->frames_done.insert(frames.begin(), frames.end());
   pending_->progress = progress;
+  pending_edit_.merge(unsynced_);
+  unsynced_ = VersionEdit{};
   return Status::ok();
 }
 
 Status Store::commit_txn() {
   if (!pending_) return Status::invalid_argument(path_ + ": commit outside a transaction");
-  if (segment_ || !unsynced_blocks_.empty() || !unsynced_replaced_.empty() || unsynced_selections_ ||
-      unsynced_ids_ || unsynced_rig_ || unsynced_objects_) {
-    HV_RETURN_IF_ERROR(checkpoint({}, pending_->progress));
-  }
+  if (segment_ || !unsynced_.empty()) HV_RETURN_IF_ERROR(checkpoint({}, pending_->progress));
   json commit = {{"type", "txn_commit"}, {"txn", pending_->id}};
   if (!commit_note_.empty()) commit["note"] = commit_note_;
   HV_RETURN_IF_ERROR(append_record(commit.dump()));
+  // Durable: the new version is published. The old one's segments stay (hv compact).
   history_.push_back(StoreVersion{version() + 1, pending_->kind, commit_note_});
-  std::set<uint64_t> maybe_dead;  // segments of the tiles this commit rewrote
-  for (const TileKey& k : replaced_) {
-    if (const TileMeta* m = tile_meta(k)) {
-      for (const BlockRef& b : m->blocks) maybe_dead.insert(b.segment);
-    }
-    tiles_.erase(k);
-    cache_->erase(k);
+  auto v = std::make_shared<Version>(*current_);
+  apply_edit(pending_edit_, v.get());
+  v->number = version();
+  for (const auto& [k, m] : current_->tiles) {  // tiles that changed leave the cache
+    const TileMeta* now = v->tile(k);
+    if (!now || now->content != m.content) cache_->erase(k, m.content);
   }
-  if (pending_has_selections_) selections_ = pending_selections_;
-  next_id_ = pending_next_id_;
-  if (pending_has_rig_) rig_ = pending_rig_;
-  objects_ = pending_objects_;
-  for (const BlockRef& b : pending_blocks_) {
-    TileMeta& m = tiles_[b.key];
-    m.blocks.push_back(b);
-    std::sort(m.blocks.begin(), m.blocks.end(), block_order);
-    m.count += b.count;
-    m.bytes += b.size;
-    m.bounds.extend(b.bounds);
-    m.selection_bits |= b.selection_bits;
-    cache_->erase(b.key);
-  }
-  frames_.insert(pending_->frames_done.begin(), pending_->frames_done.end());
-  index_tiles();
-  // The commit is durable: a segment whose every block it replaced is dead, and goes now
-  // (the log says so; an open never has to guess which sealed segments are dead).
-  for (const auto& [k, m] : tiles_) {
-    for (const BlockRef& b : m.blocks) maybe_dead.erase(b.segment);
-  }
-  for (uint64_t id : maybe_dead) {
-    {
-      std::lock_guard<std::mutex> l(files_mu_);
-      open_segments_.erase(id);
-    }
-    env_->remove_file(segment_path(id));
-  }
+  log_.push_back(CommittedEdit{pending_->id, v->number, std::move(pending_edit_)});
+  current_ = std::move(v);
   pending_.reset();
-  pending_blocks_.clear();
+  pending_edit_ = VersionEdit{};
+  unsynced_ = VersionEdit{};
   pending_segments_.clear();
-  replaced_.clear();
-  pending_has_selections_ = false;
-  unsynced_selections_ = false;
-  pending_selections_.clear();
-  unsynced_ids_ = false;
-  pending_next_id_ = next_id_;
-  pending_has_rig_ = false;
-  unsynced_rig_ = false;
-  pending_rig_.clear();
-  pending_objects_.clear();
-  unsynced_objects_ = false;
   return Status::ok();
 }
 
 Status Store::replace_tile(const TileKey& key) {
   if (!pending_) return Status::invalid_argument(path_ + ": replace_tile outside a transaction");
-  if (!replaced_.count(key)) unsynced_replaced_.insert(key);
+  if (!pending_edit_.replaced.count(key)) unsynced_.replaced.insert(key);
   return Status::ok();
+}
+
+const std::vector<Eigen::Matrix4d>& Store::objects() const {
+  if (pending_ && unsynced_.objects) return *unsynced_.objects;
+  if (pending_ && pending_edit_.objects) return *pending_edit_.objects;
+  return current_->objects;
 }
 
 Status Store::add_object(const Eigen::Matrix4d& to_capture, uint32_t* id) {
   if (!pending_) return Status::invalid_argument(path_ + ": add_object outside a transaction");
-  *id = static_cast<uint32_t>(pending_objects_.size());
-  pending_objects_.push_back(to_capture);
-  unsynced_objects_ = true;
+  std::vector<Eigen::Matrix4d> objs = objects();
+  *id = static_cast<uint32_t>(objs.size());
+  objs.push_back(to_capture);
+  unsynced_.objects = std::move(objs);
   return Status::ok();
 }
 
 Status Store::set_rig(const std::vector<Camera>& cameras) {
   if (!pending_) return Status::invalid_argument(path_ + ": set_rig outside a transaction");
-  pending_has_rig_ = true;
-  unsynced_rig_ = true;
-  pending_rig_ = cameras;
+  unsynced_.rig = cameras;
   return Status::ok();
 }
 
 void Store::set_commit_note(const std::string& note) { commit_note_ = note; }
 
+uint64_t Store::pending_next_id() const {
+  return std::max({current_->next_id, pending_edit_.next_id, unsynced_.next_id});
+}
+
 Status Store::allocate_ids(uint64_t n, uint64_t* first) {
   if (!pending_) return Status::invalid_argument(path_ + ": allocate_ids outside a transaction");
-  if (n > (kIdMadeByEdit - 1) - pending_next_id_) return Status::invalid_argument(path_ + ": sample ids exhausted");
-  *first = kIdMadeByEdit | pending_next_id_;
-  pending_next_id_ += n;
-  unsynced_ids_ = unsynced_ids_ || n > 0;
+  const uint64_t next = pending_next_id();
+  if (n > (kIdMadeByEdit - 1) - next) return Status::invalid_argument(path_ + ": sample ids exhausted");
+  *first = kIdMadeByEdit | next;
+  if (n > 0) unsynced_.next_id = next + n;
   return Status::ok();
 }
 
 Status Store::set_selections(const std::map<std::string, SelectionInfo>& selections) {
   if (!pending_) return Status::invalid_argument(path_ + ": set_selections outside a transaction");
-  pending_has_selections_ = true;
-  unsynced_selections_ = true;
-  pending_selections_ = selections;
+  unsynced_.selections = selections;
   return Status::ok();
 }
 
@@ -769,37 +781,123 @@ Status Store::abort_txn() {
   HV_RETURN_IF_ERROR(append_record(json{{"type", "txn_abort"}, {"txn", pending_->id}}.dump()));
   for (uint64_t id : pending_segments_) env_->remove_file(segment_path(id));
   pending_.reset();
-  pending_blocks_.clear();
-  unsynced_blocks_.clear();
+  pending_edit_ = VersionEdit{};
+  unsynced_ = VersionEdit{};
   pending_segments_.clear();
-  replaced_.clear();
-  unsynced_replaced_.clear();
-  pending_has_selections_ = false;
-  unsynced_selections_ = false;
-  pending_selections_.clear();
-  unsynced_ids_ = false;
-  pending_next_id_ = next_id_;
-  pending_has_rig_ = false;
-  unsynced_rig_ = false;
-  pending_rig_.clear();
   return Status::ok();
 }
 
-void Store::index_tiles() {
-  sorted_keys_.clear();
-  sorted_keys_.reserve(tiles_.size());
-  for (const auto& [k, m] : tiles_) sorted_keys_.push_back(k);
-  std::sort(sorted_keys_.begin(), sorted_keys_.end());
+// --- versions ---
+
+uint64_t Store::oldest_readable_version() const {
+  if (history_.empty()) return 0;
+  return base_.number > 0 ? base_.number : 1;
+}
+
+Status Store::version_at(uint64_t n, Version* out) const {
+  const uint64_t oldest = oldest_readable_version();
+  const std::string range = history_.empty() ? "it has no versions"
+                            : oldest == version() ? "version " + std::to_string(oldest) + " is the only one readable"
+                                                  : "versions " + std::to_string(oldest) + " to " +
+                                                        std::to_string(version()) + " are readable";
+  if (n > version() || n == 0) {
+    return Status::invalid_argument(path_ + ": no version " + std::to_string(n) + " (" + range + "; hv log " +
+                                    path_ + " lists them)");
+  }
+  if (n < oldest) {
+    return Status::invalid_argument(path_ + ": version " + std::to_string(n) + " was dropped by hv compact (" +
+                                    range + ")");
+  }
+  *out = base_;
+  for (const CommittedEdit& c : log_) {
+    if (c.version > n) break;
+    apply_edit(c.edit, out);
+    out->number = c.version;
+  }
+  return Status::ok();
+}
+
+Status Store::revert_to(uint64_t n) {
+  if (!pending_) return Status::invalid_argument(path_ + ": revert_to outside a transaction");
+  if (!pending_edit_.empty() || !unsynced_.empty() || segment_) {
+    return Status::invalid_argument(path_ + ": revert_to in a transaction that has written already");
+  }
+  Version v;
+  HV_RETURN_IF_ERROR(version_at(n, &v));
+  unsynced_ = snapshot_of(v);
+  unsynced_.revert_to = n;
+  return Status::ok();
+}
+
+Status Store::compact(uint64_t keep, CompactReport* report) {
+  *report = CompactReport{};
+  if (mode_ != OpenMode::kWriter) return Status::invalid_argument(path_ + ": opened read-only");
+  if (pending_) {
+    return Status::busy(path_ + ": an unfinished '" + pending_->kind +
+                        "' transaction is pending (resume or discard it first)");
+  }
+  if (keep == 0) return Status::invalid_argument(path_ + ": compact must keep at least the latest version");
+  report->oldest_before = report->oldest_after = oldest_readable_version();
+  const uint64_t latest = version();
+  if (latest < keep || latest - keep + 1 <= report->oldest_before) return Status::ok();  // nothing to drop
+  const uint64_t new_base = latest - keep + 1;
+  Version base;
+  HV_RETURN_IF_ERROR(version_at(new_base, &base));
+  std::set<uint64_t> dropped = base_.segments();
+  std::set<uint64_t> kept = base.segments();
+  for (const CommittedEdit& c : log_) {
+    for (const BlockRef& b : c.edit.blocks) (c.version <= new_base ? dropped : kept).insert(b.segment);
+  }
+  std::set<uint64_t> dead;
+  std::set_difference(dropped.begin(), dropped.end(), kept.begin(), kept.end(), std::inserter(dead, dead.end()));
+  base_ = std::move(base);
+  log_.erase(std::remove_if(log_.begin(), log_.end(), [&](const CommittedEdit& c) { return c.version <= new_base; }),
+             log_.end());
+  mark_readable();
+  // The new manifest names the dead segments before they go, so a compact killed half-way
+  // is finished by the next writer's open (remove_unreferenced_files).
+  dead_segments_ = dead;
+  const uint64_t old_manifest = manifest_id_;
+  HV_RETURN_IF_ERROR(rewrite_manifest());
+  env_->remove_file(manifest_path(old_manifest));
+  for (uint64_t id : dead) {
+    {
+      std::lock_guard<std::mutex> l(files_mu_);
+      open_segments_.erase(id);
+    }
+    uint64_t size = 0;
+    if (!env_->file_size(segment_path(id), &size).is_ok()) continue;
+    if (env_->remove_file(segment_path(id)).is_ok()) {
+      ++report->segments_removed;
+      report->bytes_freed += size;
+    }
+  }
+  dead_segments_.clear();
+  report->oldest_after = oldest_readable_version();
+  return Status::ok();
+}
+
+Status Store::release_writer() {
+  if (mode_ != OpenMode::kWriter) return Status::ok();
+  if (pending_) return Status::busy(path_ + ": an unfinished '" + pending_->kind + "' transaction is pending");
+  if (segment_) segment_->close();
+  segment_.reset();
+  if (manifest_) manifest_->close();
+  manifest_.reset();
+  lock_.reset();
+  mode_ = OpenMode::kReadOnly;
+  return Status::ok();
 }
 
 std::vector<TileKey> Store::tile_keys_in_cells(int32_t t_lo, int32_t t_hi) const {
   if (t_hi < t_lo) return {};
   constexpr int32_t kMin = std::numeric_limits<int32_t>::min();
   // Keys sort by t first, so a time-cell range is one contiguous run.
-  const auto lo = std::lower_bound(sorted_keys_.begin(), sorted_keys_.end(), TileKey{kMin, kMin, kMin, t_lo});
+  const std::vector<TileKey>& keys = current_->sorted_keys;
+  const auto lo = std::lower_bound(keys.begin(), keys.end(), TileKey{kMin, kMin, kMin, t_lo});
   const auto hi = t_hi == std::numeric_limits<int32_t>::max()
-                      ? sorted_keys_.end()
-                      : std::lower_bound(lo, sorted_keys_.end(), TileKey{kMin, kMin, kMin, t_hi + 1});
+                      ? keys.end()
+                      : std::lower_bound(lo, keys.end(), TileKey{kMin, kMin, kMin, t_hi + 1});
   return std::vector<TileKey>(lo, hi);
 }
 
@@ -808,10 +906,7 @@ std::vector<TileKey> Store::tile_keys_in_time(double t0, double t1) const {
   return tile_keys_in_cells(g.cell_of_frame(g.frame_of_time(t0)), g.cell_of_frame(g.frame_of_time(t1)));
 }
 
-const TileMeta* Store::tile_meta(const TileKey& key) const {
-  auto it = tiles_.find(key);
-  return it == tiles_.end() ? nullptr : &it->second;
-}
+const TileMeta* Store::tile_meta(const TileKey& key) const { return current_->tile(key); }
 
 Status Store::open_segment_for_read(uint64_t id, const RandomAccessFile** out) const {
   std::lock_guard<std::mutex> l(files_mu_);
@@ -850,13 +945,14 @@ Status Store::read_block(const BlockRef& b, std::vector<Hypersurfel>* out) const
   return Status::ok();
 }
 
-Status Store::read_tile(const TileKey& key, TileCache::Handle* out) const {
-  *out = cache_->lookup(key);
-  if (*out) return Status::ok();
-  const TileMeta* meta = tile_meta(key);
+Status Store::read_tile(const Version& version, const TileKey& key, TileCache::Handle* out) const {
+  const TileMeta* meta = version.tile(key);
   if (!meta) return Status::not_found(path_ + ": no tile " + key.to_string());
+  *out = cache_->lookup(key, meta->content);
+  if (*out) return Status::ok();
   auto tile = std::make_shared<Tile>();
   tile->key = key;
+  tile->content = meta->content;
   tile->surfels.reserve(meta->count);
   for (const BlockRef& b : meta->blocks) HV_RETURN_IF_ERROR(read_block(b, &tile->surfels));
   *out = cache_->insert(std::move(tile));
@@ -866,14 +962,13 @@ Status Store::read_tile(const TileKey& key, TileCache::Handle* out) const {
 StoreSummary Store::summary() const {
   StoreSummary s;
   s.options = options_;
-  s.frames = frames_;
-  std::set<uint64_t> segs;
-  for (const auto& [k, m] : tiles_) {
+  s.frames = current_->frames;
+  const std::set<uint64_t> segs = current_->segments();
+  for (const auto& [k, m] : current_->tiles) {
     ++s.tiles;
     s.blocks += m.blocks.size();
     s.hypersurfels += m.count;
     s.bounds.extend(m.bounds);
-    for (const BlockRef& b : m.blocks) segs.insert(b.segment);
   }
   s.segments = segs.size();
   for (uint64_t id : segs) {
@@ -882,13 +977,19 @@ StoreSummary Store::summary() const {
   }
   uint64_t msize = 0;
   if (env_->file_size(manifest_path(manifest_id_), &msize).is_ok()) s.bytes_on_disk += msize;
+  for (uint64_t id : retained_segments()) {
+    uint64_t size = 0;
+    if (!segs.count(id) && env_->file_size(segment_path(id), &size).is_ok()) s.history_bytes += size;
+  }
   if (pending_) {
     s.has_pending = true;
     s.pending = *pending_;
   }
-  s.selections = selections_;
+  s.selections = current_->selections;
   s.version = version();
-  for (const Camera& c : rig_) s.cameras.push_back(c.name);
+  s.viewing = current_->number;
+  s.oldest_version = oldest_readable_version();
+  for (const Camera& c : current_->rig) s.cameras.push_back(c.name);
   s.store_id = store_id_;
   s.format_version = format_read_;
   s.torn_tail_offset = torn_offset_;

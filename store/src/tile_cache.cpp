@@ -25,9 +25,9 @@ TileCache::~TileCache() {
   for (auto& [k, e] : table_) delete e;
 }
 
-TileCache::Handle TileCache::lookup(const TileKey& key) {
+TileCache::Handle TileCache::lookup(const TileKey& key, uint64_t content) {
   std::lock_guard<std::mutex> l(mu_);
-  auto it = table_.find(key);
+  auto it = table_.find(Key{key, content});
   if (it == table_.end()) {
     ++misses_;
     return Handle();
@@ -47,7 +47,8 @@ TileCache::Handle TileCache::insert(std::shared_ptr<const Tile> tile) {
   e->charge = tile->charge();
   e->tile = std::move(tile);
   e->pins = 1;
-  auto it = table_.find(e->tile->key);
+  const Key key{e->tile->key, e->tile->content};
+  auto it = table_.find(key);
   if (it != table_.end()) {
     Entry* old = it->second;
     old->in_cache = false;
@@ -57,16 +58,16 @@ TileCache::Handle TileCache::insert(std::shared_ptr<const Tile> tile) {
     }
     table_.erase(it);
   }
-  table_[e->tile->key] = e;
+  table_[key] = e;
   usage_ += e->charge;
   pinned_ += e->charge;
   evict_locked();
   return Handle(this, e);
 }
 
-void TileCache::erase(const TileKey& key) {
+void TileCache::erase(const TileKey& key, uint64_t content) {
   std::lock_guard<std::mutex> l(mu_);
-  auto it = table_.find(key);
+  auto it = table_.find(Key{key, content});
   if (it == table_.end()) return;
   Entry* e = it->second;
   table_.erase(it);
@@ -98,7 +99,7 @@ void TileCache::evict_locked() {
   while (usage_ > capacity_ && !lru_.empty()) {
     Entry* victim = lru_.front();
     lru_.pop_front();
-    table_.erase(victim->tile->key);
+    table_.erase(Key{victim->tile->key, victim->tile->content});
     drop_locked(victim);
   }
 }

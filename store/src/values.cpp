@@ -80,7 +80,16 @@ std::string StoreSummary::to_string() const {
     << "hypersurfels:    " << hypersurfels << "\n"
     << "bytes on disk:   " << bytes_on_disk << "\n"
     << "bytes/surfel:    " << bytes_per_hypersurfel() << "\n";
-  o << "version:         " << version << " (hv log lists them)\n";
+  if (viewing != version) {
+    o << "version:         " << viewing << " of " << version << " (an earlier version, read only)\n";
+  } else {
+    o << "version:         " << version << " (hv log lists them";
+    if (oldest_version > 1) o << "; " << oldest_version << " is the oldest readable";
+    o << ")\n";
+  }
+  if (history_bytes) {
+    o << "history bytes:   " << history_bytes << " (held for earlier versions; hv compact frees them)\n";
+  }
   if (!cameras.empty()) {
     o << "cameras:        ";
     for (const std::string& c : cameras) o << " " << c;

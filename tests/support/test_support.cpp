@@ -64,9 +64,10 @@ int spawn_hv(const std::vector<std::string>& args) {
   return pid;
 }
 
-std::string store_digest(const std::string& path, Env* env) {
+std::string store_digest(const std::string& path, Env* env, uint64_t version) {
   std::unique_ptr<Store> store;
-  Status s = Store::open(env, path, OpenMode::kReadOnly, 64 << 20, &store);
+  Status s = version ? Store::open_version(env, path, version, 64 << 20, &store)
+                     : Store::open(env, path, OpenMode::kReadOnly, 64 << 20, &store);
   if (!s.is_ok()) return "error: " + s.to_string();
   uint64_t h = 1469598103934665603ull;
   auto eat = [&](const void* p, size_t n) {

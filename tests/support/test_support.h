@@ -31,8 +31,9 @@ RunResult run_hv(const std::string& args);
 int spawn_hv(const std::vector<std::string>& args);
 
 // A digest of every visible tile's decoded content, in key order: equal digests mean
-// bit-identical stores (whatever the segment layout).
-std::string store_digest(const std::string& path, Env* env = Env::posix());
+// bit-identical stores (whatever the segment layout). `version`: that earlier version
+// (0: the latest).
+std::string store_digest(const std::string& path, Env* env = Env::posix(), uint64_t version = 0);
 // Tiles and hypersurfels visible in a store, via the library.
 uint64_t store_hypersurfels(const std::string& path);
 

@@ -1,0 +1,52 @@
+// hv revert: undo to an earlier version. The revert is itself a new version (hv log
+// lists it), so it can be undone in turn; nothing is removed (hv compact does that).
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "jobs/cli/commands.h"
+#include "store/store.h"
+
+namespace hv::cli {
+namespace {
+
+int run_revert(const std::string& path, uint64_t to, bool as_json) {
+  std::unique_ptr<Store> store;
+  Status s = Store::open(Env::posix(), path, OpenMode::kWriter, 1 << 20, &store);
+  if (s.is_ok() && store->pending_txn()) {
+    s = Status::busy(path + ": an unfinished '" + store->pending_txn()->kind +
+                     "' transaction is pending; finish it (hv run --resume, hv ingest) or discard it first");
+  }
+  const uint64_t from = s.is_ok() ? store->version() : 0;
+  if (s.is_ok()) s = store->begin_txn("revert", "");
+  if (s.is_ok()) {
+    store->set_commit_note(nlohmann::json{{"op", "revert"}, {"to", to}, {"from", from}}.dump());
+    s = store->revert_to(to);
+    s = s.is_ok() ? store->commit_txn() : (store->abort_txn(), s);
+  }
+  if (!s.is_ok()) return report_error("revert", s);
+  if (as_json) {
+    std::printf("%s\n", nlohmann::json{{"store", path}, {"version", store->version()}, {"reads_as", to},
+                                       {"previous", from}}.dump(2).c_str());
+  } else {
+    std::printf("%s: version %llu reads as version %llu (undo with: hv revert %s %llu)\n", path.c_str(),
+                static_cast<unsigned long long>(store->version()), static_cast<unsigned long long>(to), path.c_str(),
+                static_cast<unsigned long long>(from));
+  }
+  return 0;
+}
+
+}  // namespace
+
+void add_revert(CLI::App& app, int* rc) {
+  auto* cmd = app.add_subcommand(
+      "revert", "Undo: make a new version that reads as an earlier one (hv log lists them; nothing is removed)");
+  auto store = std::make_shared<std::string>();
+  auto to = std::make_shared<uint64_t>(0);
+  auto as_json = std::make_shared<bool>(false);
+  cmd->add_option("STORE", *store, "Store folder")->required();
+  cmd->add_option("VERSION", *to, "The version to go back to")->required()->check(CLI::PositiveNumber);
+  cmd->add_flag("--json", *as_json, "Print the result as JSON");
+  cmd->callback([=] { *rc = run_revert(*store, *to, *as_json); });
+}
+
+}  // namespace hv::cli
