@@ -6,6 +6,7 @@ add_library(hv_ops
   src/gmm.cpp
   src/cut_graph.cpp
   src/graphcut.cpp
-  src/edit.cpp)
+  src/edit.cpp
+  src/media_quad.cpp)
 target_include_directories(hv_ops PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hv_ops PUBLIC hv_store hv_warnings PRIVATE nanoflann::nanoflann PkgConfig::MAXFLOW TBB::tbb)

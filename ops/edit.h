@@ -87,4 +87,12 @@ Status selection_centroids(const Store& store, const std::string& selection, std
 Status paste_samples(const Store& source, const std::string& selection, Store* dest, const EditOptions& options,
                      EditStats* stats);
 
+// Inserts new samples (compositing media, ops/media.h): produce(emit) calls emit once per
+// sample, its time a store frame's; each is mapped by options.map and options.animate,
+// and gets a new id, options.select_as and one new object (`*object`, whose to-capture
+// map is all zeros: no capture camera saw it). One store transaction; `what` is its meta.
+using SampleSink = std::function<Status(const Hypersurfel&)>;
+Status insert_samples(Store* dest, const std::string& what, const std::function<Status(const SampleSink&)>& produce,
+                      const EditOptions& options, uint32_t* object, EditStats* stats);
+
 }  // namespace hv

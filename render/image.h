@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "store/colour.h"  // srgb_to_linear, linear_to_srgb8
 #include "store/status.h"
 
 namespace hv {
@@ -21,8 +22,6 @@ struct Image {
   uint8_t srgb8(size_t i, int c) const;
 };
 
-float srgb_to_linear(uint8_t v);
-uint8_t linear_to_srgb8(float v);
 
 // Atomic writes (temp file + rename): a killed job never leaves a torn frame.
 Status write_exr(const Image& image, const std::string& path);

@@ -13,7 +13,8 @@ add_library(hv_store
   src/check.cpp
   src/toml_text.cpp
   src/values.cpp
-  src/camera.cpp)
+  src/camera.cpp
+  src/colour.cpp)
 target_include_directories(hv_store PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hv_store
   PUBLIC hv_warnings Eigen3::Eigen nanoflann::nanoflann  # nanoflann: store/surfel_kdtree.h

@@ -17,6 +17,8 @@ const Operator* edit_clone_operator();      // edit.clone
 const Operator* edit_copy_operator();       // edit.copy
 const Operator* edit_cut_operator();        // edit.cut
 const Operator* edit_paste_operator();      // edit.paste
+const Operator* composite_image_operator(); // composite.image
+const Operator* composite_video_operator(); // composite.video
 
 // InvalidArgument naming the step's option unless it names a camera of `capture` (null:
 // the job has no job.capture).

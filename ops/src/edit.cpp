@@ -228,6 +228,20 @@ class EditTxn {
 };
 
 
+// A sample copied in (paste, media): mapped; each copy gets a new id and the select_as
+// selection.
+Status add_copy(EditTxn& txn, Store* dest, const SampleMapper& mapper, const Hypersurfel& src, EditStats* st) {
+  bool landed = false;
+  HV_RETURN_IF_ERROR(mapper.map(src, [&](Hypersurfel m, int64_t frame) -> Status {
+    landed = true;
+    HV_RETURN_IF_ERROR(dest->allocate_ids(1, &m.id));
+    m.selection = txn.select_as_bit();
+    return txn.add(m, frame);
+  }));
+  if (!landed) ++st->dropped;
+  return Status::ok();
+}
+
 Eigen::Matrix4d units_scale(double s) {
   Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
   m(0, 0) = m(1, 1) = m(2, 2) = s;
@@ -414,16 +428,28 @@ Status paste_samples(const Store& source, const std::string& selection, Store* d
       Hypersurfel src = s;
       src.selection = 0;
       HV_RETURN_IF_ERROR(txn.object_for(s.object, source, same_rig, map, &src.object));
-      bool landed = false;
-      HV_RETURN_IF_ERROR(mapper.map(src, [&](Hypersurfel m, int64_t frame) -> Status {
-        landed = true;
-        HV_RETURN_IF_ERROR(dest->allocate_ids(1, &m.id));
-        m.selection = txn.select_as_bit();
-        return txn.add(m, frame);
-      }));
-      if (!landed) ++st.dropped;
+      HV_RETURN_IF_ERROR(add_copy(txn, dest, mapper, src, &st));
     }
   }
+  HV_RETURN_IF_ERROR(txn.commit());
+  if (stats) *stats = st;
+  return Status::ok();
+}
+
+Status insert_samples(Store* dest, const std::string& what, const std::function<Status(const SampleSink&)>& produce,
+                      const EditOptions& o, uint32_t* object, EditStats* stats) {
+  EditStats st;
+  EditTxn txn(dest, o, &st);
+  HV_RETURN_IF_ERROR(txn.begin(what));
+  HV_RETURN_IF_ERROR(dest->add_object(Eigen::Matrix4d::Zero(), object));
+  const SampleMapper mapper(o.map, o.animate, dest->options().grid.fps);
+  HV_RETURN_IF_ERROR(produce([&](const Hypersurfel& s) -> Status {
+    ++st.selected;
+    Hypersurfel src = s;
+    src.object = *object;
+    src.selection = 0;
+    return add_copy(txn, dest, mapper, src, &st);
+  }));
   HV_RETURN_IF_ERROR(txn.commit());
   if (stats) *stats = st;
   return Status::ok();

@@ -22,17 +22,6 @@ void Image::resize(int w, int h) {
   id.assign(n, 0);
 }
 
-float srgb_to_linear(uint8_t v) {
-  const float s = v / 255.0f;
-  return s <= 0.04045f ? s / 12.92f : std::pow((s + 0.055f) / 1.055f, 2.4f);
-}
-
-uint8_t linear_to_srgb8(float v) {
-  v = std::fmin(std::fmax(v, 0.0f), 1.0f);
-  const float s = v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
-  return static_cast<uint8_t>(std::lround(s * 255.0f));
-}
-
 uint8_t Image::srgb8(size_t i, int c) const {
   const float a = rgba[4 * i + 3];
   return a > 0 ? linear_to_srgb8(rgba[4 * i + c] / a) : 0;

@@ -1,0 +1,218 @@
+// composite.image and composite.video: a 2D image, or an image sequence playing as a
+// video, on a quad in the scene (paper Sect. 5, "Compositing"), as samples of a new
+// object in the job's store.
+#include <Eigen/Geometry>
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <map>
+
+#include "ingest/capture.h"  // expand_frame_pattern
+#include "jobs/operators/edit_ops.h"
+#include "jobs/src/media_input.h"
+#include "jobs/src/option_binding.h"  // shortest_number_text
+#include "jobs/src/transform_options.h"
+#include "ops/media.h"
+
+namespace hv {
+namespace {
+
+Eigen::Vector3d vec3(const JobStep& s, const std::string& name, size_t at = 0) {
+  const auto& v = s.vec(name);
+  return Eigen::Vector3d(v[at], v[at + 1], v[at + 2]);
+}
+
+class QuadOp final : public Operator {
+ public:
+  explicit QuadOp(bool video) : video_(video) {
+    using T = OptionType;
+    spec_.name = video ? "composite.video" : "composite.image";
+    spec_.help = video ? "Play an image sequence as a 2D video on a quad in the scene (Sect. 5, compositing): store "
+                         "frame f shows video frame (f - start) at the video's own rate. The samples form a new "
+                         "object (its own label, selectable, transformable). One store transaction."
+                       : "Hang an image (any format OpenImageIO reads; EXR as linear light) on a quad in the scene "
+                         "(Sect. 5, compositing), over a frame range. The samples form a new object (its own "
+                         "label, selectable, transformable). One store transaction.";
+    if (video) {
+      spec_.options = {
+          {"video", T::kString, "", "the frames: a path with {frame} or {frame:04} (image sequence)", true},
+          {"video_fps", T::kDouble, "0", "the video's frame rate (0: the store's)"},
+          {"video_first", T::kInt, "0", "the number of the sequence's first file"},
+          {"video_frames", T::kInt, "0", "how many files the sequence has (0: count them from video_first)"},
+          {"start", T::kInt, "-1", "the store frame that shows the video's first frame (-1: the first of frames)"},
+          {"loop", T::kBool, "false", "after the last video frame, start again (else the quad ends with it)"},
+      };
+    } else {
+      spec_.options = {{"image", T::kString, "", "the image file", true}};
+    }
+    const std::vector<OptionSpec> place = {
+        {"corners", T::kVector, "[]", "the quad by its corners: top-left, top-right, bottom-right, bottom-left "
+                                      "(12 numbers, scene units)"},
+        {"centre", T::kVector, "[]", "or by its centre (scene units) ...", false, 0},
+        {"normal", T::kVector, "[0, 0, 1]", "... the direction it faces (towards its viewers) ...", false, 3},
+        {"up", T::kVector, "[0, 1, 0]", "... the image's up ...", false, 3},
+        {"size", T::kVector, "[1, 0]", "... and width, height in scene units (height 0: the image's aspect)", false,
+         2},
+        {"frames", T::kVector, "[-1, -1]", "first and last store frame it is shown on (-1: the store's)", false, 2},
+        {"spacing", T::kDouble, "0.01", "sample spacing, metres (finer: sharper, more samples)"},
+        {"label", T::kInt, "0", "the samples' label, the EXR id channel (0: 0x80000000 + the object id)"},
+        {"select_as", T::kString, "", "the samples form (or join) this selection"},
+    };
+    spec_.options.insert(spec_.options.end(), place.begin(), place.end());
+    add_transform_options(&spec_.options);
+  }
+  OperatorPhase phase() const override { return OperatorPhase::kStoreWrite; }
+
+  Status check_step(const JobStep& s) const override {
+    const bool corners = s.at("corners").set, centre = s.at("centre").set;
+    if (corners == centre) return step_error(s, corners ? "centre" : "corners", "place the quad by corners or by centre");
+    if (corners && s.vec("corners").size() != 12) {
+      return step_error(s, "corners", "give 4 corners of 3 numbers (12), not " + std::to_string(s.vec("corners").size()));
+    }
+    if (corners) {
+      MediaQuad q;
+      if (!MediaQuad::from_corners(corners_of(s).data(), &q)) {
+        return step_error(s, "corners", "the corners are not a parallelogram with area (top-left, top-right, "
+                                        "bottom-right, bottom-left)");
+      }
+    }
+    if (centre && s.vec("centre").size() != 3) return step_error(s, "centre", "give x, y, z");
+    if (centre && !(s.vec("size")[0] > 0 && s.vec("size")[1] >= 0)) {
+      return step_error(s, "size", "width must be positive and height not negative");
+    }
+    if (centre && !Eigen::Vector3d(vec3(s, "normal")).cross(vec3(s, "up")).norm()) {
+      return step_error(s, "up", "normal and up must be non-zero and not parallel");
+    }
+    if (!(s.number("spacing") > 0)) return step_error(s, "spacing", "must be positive");
+    if (s.integer("label") < 0 || s.integer("label") > 0xffffffffll) return step_error(s, "label", "must fit 32 bits");
+    if (video_) {
+      if (s.text("video").find("{frame") == std::string::npos) {
+        return step_error(s, "video", "'" + s.text("video") + "' has no {frame} field; a still goes with composite.image");
+      }
+      if (s.number("video_fps") < 0) return step_error(s, "video_fps", "must not be negative");
+      if (s.integer("video_first") < 0 || s.integer("video_frames") < 0) {
+        return step_error(s, s.integer("video_first") < 0 ? "video_first" : "video_frames", "must not be negative");
+      }
+    }
+    if (!s.text("follow").empty()) {
+      return step_error(s, "follow", "follow is for edit.transform and edit.clone: insert, then transform the "
+                                     "select_as selection with follow");
+    }
+    return check_transform_options(s);
+  }
+
+  Status check_inputs(const JobStep& s, CheckContext* ctx) const override {
+    if (!s.text("select_as").empty()) ctx->selections.insert(s.text("select_as"));
+    // The media must be there before anything runs (one clear error, nothing written).
+    RgbImage img;
+    if (!video_) {
+      Status r = load_rgb_image(s.text("image"), &img);
+      return r.is_ok() ? r : Status::invalid_argument(s.where("image") + ": " + r.message());
+    }
+    const std::string first = expand_frame_pattern(s.text("video"), static_cast<int>(s.integer("video_first")));
+    Status r = load_rgb_image(first, &img);
+    return r.is_ok() ? r : Status::invalid_argument(s.where("video") + ": " + r.message());
+  }
+
+  Status write_store(const JobStep& s, const WriteContext& ctx, StepReport* report) const override {
+    const Store& store = *ctx.store;
+    const double fps = store.options().grid.fps;
+    MediaQuadOptions mo;
+    mo.spacing_m = s.number("spacing");
+    mo.label = static_cast<uint32_t>(s.integer("label"));
+    const auto& fr = s.vec("frames");
+    mo.first_frame = fr[0] >= 0 ? static_cast<int>(fr[0]) : *store.frames().begin();
+    mo.last_frame = fr[1] >= 0 ? static_cast<int>(fr[1]) : *store.frames().rbegin();
+    if (mo.last_frame < mo.first_frame) return step_error(s, "frames", "the last frame is before the first");
+
+    // What each store frame shows.
+    std::function<Status(int, std::shared_ptr<const RgbImage>*)> image_at;
+    std::shared_ptr<RgbImage> still;
+    std::map<int64_t, std::shared_ptr<const RgbImage>> decoded;  // the last video frame only
+    int64_t video_frames = video_ ? s.integer("video_frames") : 0;
+    if (!video_) {
+      still = std::make_shared<RgbImage>();
+      Status r = load_rgb_image(s.text("image"), still.get());
+      if (!r.is_ok()) return Status::invalid_argument(s.where("image") + ": " + r.message());
+      image_at = [&](int, std::shared_ptr<const RgbImage>* out) {
+        *out = still;
+        return Status::ok();
+      };
+    } else {
+      const int64_t first_file = s.integer("video_first");
+      if (video_frames == 0) {  // count the sequence
+        while (std::filesystem::exists(expand_frame_pattern(s.text("video"), static_cast<int>(first_file + video_frames)))) {
+          ++video_frames;
+        }
+      }
+      const double vfps = s.number("video_fps") > 0 ? s.number("video_fps") : fps;
+      const int start = s.integer("start") >= 0 ? static_cast<int>(s.integer("start")) : mo.first_frame;
+      if (!s.flag("loop")) {  // the quad ends with the video
+        const int last_shown = start + static_cast<int>(std::ceil(video_frames * fps / vfps)) - 1;
+        mo.first_frame = std::max(mo.first_frame, start);
+        mo.last_frame = std::min(mo.last_frame, last_shown);
+        if (mo.last_frame < mo.first_frame) {
+          return step_error(s, "start", "the video (" + std::to_string(video_frames) + " frames at " +
+                                            shortest_number_text(vfps) + " fps from store frame " + std::to_string(start) +
+                                            ") is not shown on any of the frames");
+        }
+      }
+      image_at = [&, first_file, vfps, start](int f, std::shared_ptr<const RgbImage>* out) -> Status {
+        // Store frame f shows video frame floor((f - start) * vfps / fps): its own rate.
+        int64_t k = static_cast<int64_t>(std::floor((f - start) * vfps / fps + 1e-9));
+        if (s.flag("loop")) k = ((k % video_frames) + video_frames) % video_frames;
+        auto it = decoded.find(k);
+        if (it == decoded.end()) {
+          auto img = std::make_shared<RgbImage>();
+          const std::string path = expand_frame_pattern(s.text("video"), static_cast<int>(first_file + k));
+          Status r = load_rgb_image(path, img.get());
+          if (!r.is_ok()) return Status::invalid_argument(s.where("video") + ": " + r.message());
+          decoded.clear();  // frames come in order: one decoded frame at a time
+          it = decoded.emplace(k, img).first;
+        }
+        *out = it->second;
+        return Status::ok();
+      };
+    }
+    std::shared_ptr<const RgbImage> first_shown;  // its aspect sizes a quad given by centre
+    HV_RETURN_IF_ERROR(image_at(mo.first_frame, &first_shown));
+    MediaQuad quad;
+    if (s.at("corners").set) {
+      MediaQuad::from_corners(corners_of(s).data(), &quad);
+    } else {
+      const double w = s.vec("size")[0];
+      const double h = s.vec("size")[1] > 0 ? s.vec("size")[1] : w * first_shown->height / first_shown->width;
+      MediaQuad::from_centre(vec3(s, "centre"), vec3(s, "normal"), vec3(s, "up"), w, h, &quad);
+    }
+    EditOptions o;
+    o.map = transform_of(s, fps);
+    HV_RETURN_IF_ERROR(animation_of(s, store, o.map, &o.animate));
+    o.select_as = s.text("select_as");
+    o.buffer_bytes = ctx.mem_bytes / 4;
+    MediaQuadStats st;
+    Status r = insert_media_quad(ctx.store, quad, mo, image_at, o, &st);
+    if (!r.is_ok()) return r.with_context(s.where(video_ ? "video" : "image"));
+    report->samples = st.samples;
+    return Status::ok();
+  }
+
+ private:
+  static std::array<Eigen::Vector3d, 4> corners_of(const JobStep& s) {
+    return {vec3(s, "corners", 0), vec3(s, "corners", 3), vec3(s, "corners", 6), vec3(s, "corners", 9)};
+  }
+  bool video_;
+};
+
+}  // namespace
+
+const Operator* composite_image_operator() {
+  static const QuadOp op(false);
+  return &op;
+}
+
+const Operator* composite_video_operator() {
+  static const QuadOp op(true);
+  return &op;
+}
+
+}  // namespace hv

@@ -1,0 +1,68 @@
+#pragma once
+// Media as point samples (paper Sect. 5, "Compositing"): a 2D image, or the frames of a
+// 2D video, placed in the scene on a textured quad and sampled into hypersurfels of a new
+// object, so it is depth-tested, matted, selected and transformed like captured content.
+//
+// The quad is a parallelogram: `corner` is the image's top-left corner, `right` runs
+// along its top row and `down` along its left column (scene units). It is sampled on a
+// regular grid of about `spacing` metres; each sample's tangents t1 = right / nu and
+// t2 = down / nv span its cell (the Eq. 3 footprint), so the splats tile the quad without
+// holes at any output resolution, and its colour is the image averaged over that cell in
+// linear light (bilinear where a cell is smaller than a pixel). The normal faces the side
+// the image reads correctly from (right x down points away from it).
+// Thread-safety: needs the store's single writer.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "ops/edit.h"
+
+namespace hv {
+
+struct MediaQuad {
+  Eigen::Vector3d corner = Eigen::Vector3d::Zero();  // the image's top-left corner
+  Eigen::Vector3d right = Eigen::Vector3d::UnitX();  // top-left -> top-right
+  Eigen::Vector3d down = -Eigen::Vector3d::UnitY();  // top-left -> bottom-left
+
+  // The quad centred at `centre`, `width` by `height` scene units, facing along `normal`
+  // (towards the viewer) with `up` projected onto its plane as the image's up. Fails
+  // (naming nothing; the caller names the options) for a zero or parallel normal and up
+  // or a size that is not positive.
+  static bool from_centre(const Eigen::Vector3d& centre, const Eigen::Vector3d& normal, const Eigen::Vector3d& up,
+                          double width, double height, MediaQuad* out);
+  // The quad through four corners: top-left, top-right, bottom-right, bottom-left. False
+  // when they are not a parallelogram (to 1 % of its size) or it has no area.
+  static bool from_corners(const Eigen::Vector3d corners[4], MediaQuad* out);
+};
+
+// An 8-bit sRGB image, rows from the top.
+struct RgbImage {
+  int width = 0, height = 0;
+  std::vector<uint8_t> rgb;  // 3 per pixel
+};
+
+struct MediaQuadOptions {
+  double spacing_m = 0.01;         // about this far apart (metres; scene units via units_per_metre)
+  int first_frame = 0, last_frame = 0;  // store frames the quad is shown on
+  uint32_t label = 0;              // the samples' label (the EXR id channel); 0: 0x80000000 | object id
+  size_t max_samples_per_frame = size_t{1} << 24;
+};
+
+struct MediaQuadStats {
+  int nu = 0, nv = 0;      // samples along right and down
+  uint32_t object = 0;     // the object the samples form
+  uint64_t samples = 0;    // written, all frames
+};
+
+// Inserts the quad on every frame of [first_frame, last_frame]: frame_image(f) gives the
+// image shown at store frame f (a still: the same one every time; a video: its frame).
+// Samples get new ids, object `stats->object`, and options.select_as; options.map and
+// options.animate move the quad as they move edited samples. One store transaction.
+Status insert_media_quad(Store* dest, const MediaQuad& quad, const MediaQuadOptions& media,
+                         const std::function<Status(int frame, std::shared_ptr<const RgbImage>* out)>& frame_image,
+                         const EditOptions& options, MediaQuadStats* stats);
+
+}  // namespace hv

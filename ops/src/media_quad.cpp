@@ -1,0 +1,147 @@
+// Media on a quad (ops/media.h): images and video frames as hypersurfels.
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+
+#include "ops/media.h"
+#include "store/colour.h"
+
+namespace hv {
+namespace {
+
+// The image's mean linear colour over the pixel box [x0, x1) x [y0, y1) (pixel units,
+// fractional pixels weighted by their overlap); bilinear at the centre when the box is
+// smaller than a pixel.
+Eigen::Vector3f box_average(const RgbImage& img, const std::vector<float>& lin, double x0, double x1, double y0,
+                            double y1) {
+  auto px = [&](int x, int y) {
+    x = std::clamp(x, 0, img.width - 1);
+    y = std::clamp(y, 0, img.height - 1);
+    const size_t i = 3 * (static_cast<size_t>(y) * img.width + x);
+    return Eigen::Vector3f(lin[i], lin[i + 1], lin[i + 2]);
+  };
+  if (x1 - x0 < 1 || y1 - y0 < 1) {
+    const double cx = 0.5 * (x0 + x1) - 0.5, cy = 0.5 * (y0 + y1) - 0.5;
+    const int ix = static_cast<int>(std::floor(cx)), iy = static_cast<int>(std::floor(cy));
+    const float fx = static_cast<float>(cx - ix), fy = static_cast<float>(cy - iy);
+    return (1 - fy) * ((1 - fx) * px(ix, iy) + fx * px(ix + 1, iy)) +
+           fy * ((1 - fx) * px(ix, iy + 1) + fx * px(ix + 1, iy + 1));
+  }
+  Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+  double wsum = 0;
+  for (int y = static_cast<int>(std::floor(y0)); y < static_cast<int>(std::ceil(y1)); ++y) {
+    const double wy = std::min<double>(y + 1, y1) - std::max<double>(y, y0);
+    for (int x = static_cast<int>(std::floor(x0)); x < static_cast<int>(std::ceil(x1)); ++x) {
+      const double w = wy * (std::min<double>(x + 1, x1) - std::max<double>(x, x0));
+      sum += static_cast<float>(w) * px(x, y);
+      wsum += w;
+    }
+  }
+  return sum / static_cast<float>(wsum);
+}
+
+}  // namespace
+
+bool MediaQuad::from_centre(const Eigen::Vector3d& centre, const Eigen::Vector3d& normal, const Eigen::Vector3d& up,
+                            double width, double height, MediaQuad* out) {
+  if (!(width > 0) || !(height > 0) || normal.norm() == 0) return false;
+  const Eigen::Vector3d n = normal.normalized();
+  const Eigen::Vector3d u = up - up.dot(n) * n;  // up, in the quad's plane
+  if (u.norm() < 1e-6 * up.norm() || up.norm() == 0) return false;
+  const Eigen::Vector3d upv = u.normalized();
+  const Eigen::Vector3d rightv = upv.cross(n);  // seen from the normal's side: x right, y up
+  out->right = rightv * width;
+  out->down = -upv * height;
+  out->corner = centre - 0.5 * out->right - 0.5 * out->down;
+  return true;
+}
+
+bool MediaQuad::from_corners(const Eigen::Vector3d c[4], MediaQuad* out) {
+  const Eigen::Vector3d right = c[1] - c[0], down = c[3] - c[0];
+  const double size = std::max(right.norm(), down.norm());
+  if (!(right.cross(down).norm() > 1e-9 * size * size) || size == 0) return false;
+  if ((c[2] - (c[0] + right + down)).norm() > 0.01 * size) return false;  // not a parallelogram
+  out->corner = c[0];
+  out->right = right;
+  out->down = down;
+  return true;
+}
+
+Status insert_media_quad(Store* dest, const MediaQuad& quad, const MediaQuadOptions& m,
+                         const std::function<Status(int frame, std::shared_ptr<const RgbImage>* out)>& frame_image,
+                         const EditOptions& o, MediaQuadStats* stats) {
+  MediaQuadStats st;
+  const double spacing = m.spacing_m * dest->options().units_per_metre;
+  if (!(spacing > 0)) return Status::invalid_argument("spacing must be positive");
+  st.nu = std::max(1, static_cast<int>(std::lround(quad.right.norm() / spacing)));
+  st.nv = std::max(1, static_cast<int>(std::lround(quad.down.norm() / spacing)));
+  if (static_cast<size_t>(st.nu) * st.nv > m.max_samples_per_frame) {
+    return Status::invalid_argument("the quad needs " + std::to_string(st.nu) + " x " + std::to_string(st.nv) +
+                                    " samples a frame at this spacing (at most " +
+                                    std::to_string(m.max_samples_per_frame) + "); raise spacing");
+  }
+  if (m.last_frame < m.first_frame || m.first_frame < 0) return Status::invalid_argument("the frame range is empty");
+  const Eigen::Vector3d t1 = quad.right / st.nu, t2 = quad.down / st.nv;
+  const double fps = dest->options().grid.fps;
+  auto produce = [&](const SampleSink& emit) -> Status {
+    std::shared_ptr<const RgbImage> shown;            // the image the colours below are of
+    std::vector<uint8_t> colours;                     // 3 per sample
+    for (int f = m.first_frame; f <= m.last_frame; ++f) {
+      std::shared_ptr<const RgbImage> img;
+      HV_RETURN_IF_ERROR(frame_image(f, &img));
+      if (!img || img->width <= 0 || img->height <= 0 ||
+          img->rgb.size() != 3 * static_cast<size_t>(img->width) * img->height) {
+        return Status::invalid_argument("frame " + std::to_string(f) + ": no image to show");
+      }
+      if (img != shown) {  // a still is sampled once, a video once per frame it changes
+        std::vector<float> lin(img->rgb.size());
+        for (size_t i = 0; i < lin.size(); ++i) lin[i] = srgb_to_linear(img->rgb[i]);
+        colours.resize(3 * static_cast<size_t>(st.nu) * st.nv);
+        const double sx = static_cast<double>(img->width) / st.nu, sy = static_cast<double>(img->height) / st.nv;
+        for (int j = 0; j < st.nv; ++j) {
+          for (int i = 0; i < st.nu; ++i) {
+            const Eigen::Vector3f c = box_average(*img, lin, i * sx, (i + 1) * sx, j * sy, (j + 1) * sy);
+            for (int k = 0; k < 3; ++k) colours[3 * (static_cast<size_t>(j) * st.nu + i) + k] = linear_to_srgb8(c[k]);
+          }
+        }
+        shown = img;
+      }
+      for (int j = 0; j < st.nv; ++j) {
+        for (int i = 0; i < st.nu; ++i) {
+          Hypersurfel h{};
+          const Eigen::Vector3d p = quad.corner + (i + 0.5) * t1 + (j + 0.5) * t2;
+          for (int k = 0; k < 3; ++k) {
+            h.position[k] = static_cast<float>(p[k]);
+            h.t1[k] = static_cast<float>(t1[k]);
+            h.t2[k] = static_cast<float>(t2[k]);
+            h.colour[k] = colours[3 * (static_cast<size_t>(j) * st.nu + i) + k];
+          }
+          h.t = static_cast<float>(f / fps);  // as ingest writes frame times
+          h.flags = kFlagNormalFlip;          // right x down points away from the viewer
+          if (i == 0 || j == 0 || i == st.nu - 1 || j == st.nv - 1) h.flags |= kFlagBoundary;  // matted edge
+          derive_normal(&h);
+          HV_RETURN_IF_ERROR(emit(h));
+        }
+      }
+    }
+    return Status::ok();
+  };
+  // insert_samples makes the object before it calls the producer: the label can name it.
+  EditStats es;
+  uint32_t object = 0;
+  const uint32_t fixed_label = m.label;
+  auto labelled = [&](const SampleSink& emit) {
+    return produce([&](const Hypersurfel& h) {
+      Hypersurfel l = h;
+      l.label = fixed_label ? fixed_label : (0x80000000u | object);
+      return emit(l);
+    });
+  };
+  HV_RETURN_IF_ERROR(insert_samples(dest, "{\"action\":\"media\"}", labelled, o, &object, &es));
+  st.object = object;
+  st.samples = es.written;
+  if (stats) *stats = st;
+  return Status::ok();
+}
+
+}  // namespace hv

@@ -1,0 +1,19 @@
+// sRGB transfer curve (store/colour.h).
+#include "store/colour.h"
+
+#include <cmath>
+
+namespace hv {
+
+float srgb_to_linear(uint8_t v) {
+  const float s = v / 255.0f;
+  return s <= 0.04045f ? s / 12.92f : std::pow((s + 0.055f) / 1.055f, 2.4f);
+}
+
+uint8_t linear_to_srgb8(float v) {
+  v = std::fmin(std::fmax(v, 0.0f), 1.0f);
+  const float s = v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
+  return static_cast<uint8_t>(std::lround(s * 255.0f));
+}
+
+}  // namespace hv

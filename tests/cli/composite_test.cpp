@@ -1,0 +1,186 @@
+// Compositing media (composite.image, composite.video; ops/media.h): an image quad seen
+// head-on renders as the image (PSNR against the image resampled to that view), a video
+// quad at store frame f shows video frame (f - start) at its own rate, and bad media is
+// one clear error that leaves the store as it was.
+#include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "tests/support/synth_store.h"
+#include "tests/support/test_support.h"
+
+namespace hv {
+namespace {
+
+namespace OIIO = OIIO_NAMESPACE;
+
+void write_png(const std::string& path, int w, int h, const std::function<void(int x, int y, uint8_t* rgb)>& px) {
+  std::vector<uint8_t> data(3 * static_cast<size_t>(w) * h);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) px(x, y, &data[3 * (static_cast<size_t>(y) * w + x)]);
+  }
+  auto out = OIIO::ImageOutput::create(path);
+  ASSERT_TRUE(out && out->open(path, OIIO::ImageSpec(w, h, 3, OIIO::TypeDesc::UINT8)));
+  ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT8, data.data()));
+  out->close();
+}
+
+std::vector<uint8_t> read_rgba8(const std::string& path, int* w, int* h) {
+  auto in = OIIO::ImageInput::open(path);
+  if (!in) return {};
+  *w = in->spec().width;
+  *h = in->spec().height;
+  std::vector<uint8_t> px(in->spec().image_pixels() * 4);
+  if (!in->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, px.data())) return {};
+  return px;
+}
+
+// A camera at the origin looking down -z, y up: f = 160 px at 160x120.
+const char* kHeadOn =
+    "camera = \"matrix\"\nwidth = 160\nheight = 120\n"
+    "K = [160, 0, 79.5, 0, 160, 59.5, 0, 0, 1]\nworld_to_camera = [1, 0, 0, 0, 0, -1, 0, 0, 0, 0, -1, 0]\n"
+    "exr = false\n";
+
+class Composite : public ::testing::Test {
+ protected:
+  test::ScratchDir d_{"composite"};
+  SynthOptions o_ = test::synth_options(2, 64, 48, 6);
+  test::SynthStore base_{o_};
+  std::string store_ = d_ / "s";
+  void SetUp() override { std::filesystem::copy(base_.store, store_, std::filesystem::copy_options::recursive); }
+  std::string job(const std::string& steps) {
+    return "[job]\nstore = \"" + store_ + "\"\n\n" + steps;
+  }
+};
+
+TEST_F(Composite, AnImageQuadSeenHeadOnRendersAsTheImage) {
+  // A smooth 128x96 image on a 1.6 x 1.2 m quad 2 m away fills 128x96 pixels of the view:
+  // one sample per output pixel, so the view is the image itself, offset by (16, 12).
+  const std::string img = d_ / "poster.png";
+  write_png(img, 128, 96, [](int x, int y, uint8_t* c) {
+    c[0] = static_cast<uint8_t>(20 + 1.6 * x);
+    c[1] = static_cast<uint8_t>(30 + 2.0 * y);
+    c[2] = static_cast<uint8_t>(128 + 90 * std::sin(x / 20.0) * std::cos(y / 25.0));
+  });
+  std::filesystem::create_directories(d_ / "out");
+  test::write_text(d_ / "j.toml", job("[[step]]\nop = \"composite.image\"\nimage = \"" + img + "\"\n"
+                                      "centre = [0, 0, -2]\nnormal = [0, 0, 1]\nup = [0, 1, 0]\nsize = [1.6, 0]\n"
+                                      "spacing = 0.0125\nframes = [2, 3]\nselect_as = \"poster\"\n\n"
+                                      "[[step]]\nop = \"ops.slice\"\n\n"
+                                      "[[step]]\nop = \"render.splat\"\nselection = \"poster\"\n" +
+                                      std::string(kHeadOn) + "output = \"" + d_ / "out" + "/f-{frame}\"\n"));
+  test::RunResult r = test::run_hv("run -q " + d_ / "j.toml");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  int w = 0, h = 0;
+  const auto got = read_rgba8(d_ / "out/f-2.png", &w, &h);
+  ASSERT_EQ(w, 160);
+  ASSERT_EQ(h, 120);
+  // The image resampled to the view, over the quad's interior (its one-sample rim is matted).
+  auto in = OIIO::ImageInput::open(img);
+  std::vector<uint8_t> ref(128 * 96 * 3);
+  ASSERT_TRUE(in->read_image(0, 0, 0, 3, OIIO::TypeDesc::UINT8, ref.data()));
+  double se = 0;
+  int n = 0, opaque = 0;
+  for (int y = 2; y < 94; ++y) {
+    for (int x = 2; x < 126; ++x) {
+      const uint8_t* g = &got[4 * ((y + 12) * 160 + (x + 16))];
+      opaque += g[3] == 255;
+      for (int c = 0; c < 3; ++c) {
+        const double e = double(g[c]) - ref[3 * (y * 128 + x) + c];
+        se += e * e;
+        ++n;
+      }
+    }
+  }
+  const double psnr = 10 * std::log10(255.0 * 255.0 / std::max(se / n, 1e-12));  // 120 dB: bit-exact
+  std::printf("image quad head-on: PSNR %.1f dB over %d pixels\n", psnr, n / 3);
+  // The issue asks for 40 dB; a quad misplaced by one pixel still scores about 41 dB on
+  // these gradients, so the bar is higher (the render measures bit-exact).
+  EXPECT_GE(psnr, 48.0) << "PSNR " << psnr << " dB";
+  EXPECT_EQ(opaque, 92 * 124) << "the quad's interior is covered without holes";
+  // Outside the quad nothing was drawn; frames outside frames = [2, 3] show no quad.
+  EXPECT_EQ(got[4 * (5 * 160 + 5) + 3], 0);
+  const auto none = read_rgba8(d_ / "out/f-0.png", &w, &h);
+  ASSERT_FALSE(none.empty());
+  EXPECT_EQ(none[4 * (60 * 160 + 80) + 3], 0) << "frame 0 is outside the quad's frames";
+  // hv log names the step; the quad is an object of its own.
+  r = test::run_hv("log --json " + store_);
+  const auto log = nlohmann::json::parse(r.output);
+  EXPECT_EQ(log.back().at("note").at("op"), "composite.image");
+  std::unique_ptr<Store> s;
+  ASSERT_TRUE(Store::open(Env::posix(), store_, OpenMode::kReadOnly, 1 << 20, &s).is_ok());
+  EXPECT_EQ(s->objects().size(), 2u) << "the captured scene and the poster";
+  EXPECT_EQ(s->selections().at("poster").count, 2u * 128 * 96) << "one sample per cell, two frames";
+}
+
+TEST_F(Composite, AVideoQuadAtStoreFrameFShowsVideoFrameFMinusStartAtItsOwnRate) {
+  // Four solid frames; played at half the store's rate from store frame 1, store frame f
+  // shows video frame floor((f - 1) / 2).
+  const uint8_t colours[4][3] = {{200, 30, 30}, {30, 200, 30}, {30, 30, 200}, {220, 220, 40}};
+  std::filesystem::create_directories(d_ / "video");
+  for (int k = 0; k < 4; ++k) {
+    write_png(d_ / ("video/v-" + std::to_string(100 + k) + ".png"), 32, 24, [&](int, int, uint8_t* c) {
+      for (int i = 0; i < 3; ++i) c[i] = colours[k][i];
+    });
+  }
+  std::filesystem::create_directories(d_ / "out");
+  test::write_text(d_ / "j.toml",
+                   job("[[step]]\nop = \"composite.video\"\nvideo = \"" + d_ / "video/v-{frame}.png" + "\"\n"
+                       "video_first = 100\nvideo_fps = " + std::to_string(o_.fps / 2) + "\nstart = 1\n"
+                       "centre = [0, 0, -2]\nnormal = [0, 0, 1]\nsize = [1.6, 1.2]\nspacing = 0.05\n"
+                       "select_as = \"tv\"\n\n[[step]]\nop = \"ops.slice\"\n\n"
+                       "[[step]]\nop = \"render.splat\"\nselection = \"tv\"\n" + std::string(kHeadOn) +
+                       "output = \"" + d_ / "out" + "/f-{frame}\"\n"));
+  test::RunResult r = test::run_hv("run -q " + d_ / "j.toml");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (int f = 0; f < 6; ++f) {
+    int w = 0, h = 0;
+    const auto px = read_rgba8(d_ / ("out/f-" + std::to_string(f) + ".png"), &w, &h);
+    ASSERT_FALSE(px.empty()) << f;
+    const uint8_t* c = &px[4 * (60 * 160 + 80)];
+    if (f == 0) {
+      EXPECT_EQ(c[3], 0) << "before start the quad is not there";
+      continue;
+    }
+    const int k = (f - 1) / 2;
+    EXPECT_EQ(c[3], 255) << f;
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(c[i], colours[k][i], 1) << "store frame " << f << " channel " << i;
+  }
+}
+
+TEST_F(Composite, BadMediaIsOneClearErrorAndTheStoreIsUnchanged) {
+  const std::string before = test::store_digest(store_);
+  const std::string img = d_ / "p.png";
+  write_png(img, 8, 8, [](int, int, uint8_t* c) { c[0] = c[1] = c[2] = 100; });
+  test::write_text(d_ / "broken.png", "not a png at all");
+  struct Case {
+    std::string step, expect;
+  } cases[] = {
+      {"image = \"" + d_ / "missing.png" + "\"\ncentre = [0, 0, -2]\n", "missing.png: no such image file"},
+      {"image = \"" + d_ / "broken.png" + "\"\ncentre = [0, 0, -2]\n", "broken.png: cannot read the image"},
+      {"image = \"" + img + "\"\ncorners = [0, 0, 0, 1, 0, 0, 2, 0, 0, 3, 0, 0]\n", "not a parallelogram with area"},
+      {"image = \"" + img + "\"\ncentre = [0, 0, -2]\nnormal = [0, 1, 0]\nup = [0, 2, 0]\n", "not parallel"},
+      {"image = \"" + img + "\"\n", "place the quad by corners or by centre"},
+  };
+  for (const Case& c : cases) {
+    test::write_text(d_ / "bad.toml", job("[[step]]\nop = \"composite.image\"\n" + c.step));
+    const test::RunResult r = test::run_hv("run -q " + d_ / "bad.toml");
+    EXPECT_EQ(r.exit_code, 1) << c.step << r.output;
+    EXPECT_NE(r.output.find("bad.toml:"), std::string::npos) << "names the job file: " << r.output;
+    EXPECT_NE(r.output.find(c.expect), std::string::npos) << r.output;
+  }
+  test::write_text(d_ / "bad.toml", job("[[step]]\nop = \"composite.video\"\nvideo = \"" + d_ / "v.png" + "\"\n"
+                                        "centre = [0, 0, -2]\n"));
+  const test::RunResult r = test::run_hv("run -q " + d_ / "bad.toml");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("has no {frame} field"), std::string::npos) << r.output;
+  EXPECT_EQ(test::store_digest(store_), before);
+}
+
+}  // namespace
+}  // namespace hv
