@@ -1,6 +1,7 @@
 # render/: EWA splatting, frame writers, point exports.
 add_library(hv_render
   src/splat.cpp
+  src/shadow.cpp
   src/image.cpp
   src/camera_path.cpp
   src/ply_export.cpp

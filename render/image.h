@@ -1,7 +1,7 @@
 #pragma once
 // A rendered frame: premultiplied linear RGBA, camera depth Z (0 where nothing was hit)
 // and the object id (label) of the nearest surface. Writers: EXR with the channels Nuke
-// expects (R, G, B, A, Z, id), PNG (straight sRGB RGBA, 8-bit). Plain value.
+// expects (R, G, B, A, Z, id, and shadow when a light is set), PNG (straight sRGB RGBA, 8-bit). Plain value.
 
 #include <cstdint>
 #include <string>
@@ -17,6 +17,8 @@ struct Image {
   std::vector<float> rgba;     // 4 per pixel, linear, premultiplied by alpha
   std::vector<float> z;        // camera-space depth of the front surface; 0 = empty
   std::vector<uint32_t> id;    // label of the front surface; 0 = empty
+  std::vector<float> shadow;   // empty: no light; else how much shadow darkened each pixel (0..1)
+  std::vector<float> z_nearest;  // empty unless asked for: the nearest splat core's depth (else any splat's; 0: none)
   void resize(int w, int h);
   // 8-bit straight (un-premultiplied) sRGB of pixel i, channel c (0..2).
   uint8_t srgb8(size_t i, int c) const;

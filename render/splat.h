@@ -48,6 +48,7 @@ struct SplatOptions {
   std::vector<Eigen::Matrix4d> object_to_capture;
   double view_sigma_deg = 10.0;
   int threads = 0;                // 0: all cores
+  bool keep_nearest_depth = false;  // fill Image::z_nearest (shadow lookups)
 };
 
 struct SplatStats {

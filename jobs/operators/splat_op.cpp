@@ -7,6 +7,7 @@
 #include "jobs/src/option_binding.h"
 #include "jobs/src/spawn.h"
 #include "render/render.h"
+#include "render/shadow.h"
 
 namespace hv {
 namespace {
@@ -65,7 +66,7 @@ class SplatOp final : public Operator {
                  {"orbit_height", T::kDouble, "0.8", "orbit: height above the centre"},
                  {"orbit_degrees", T::kVector, "[-60, 60]", "orbit: start and end angle (0 = +z)", false, 2},
                  {"keyframes", T::kKeyframes, "[]", "path: [{frame, position = [x,y,z], look_at = [x,y,z]}, ...]"},
-                 {"exr", T::kBool, "true", "write OUTPUT.exr (R, G, B, A, Z, id)"},
+                 {"exr", T::kBool, "true", "write OUTPUT.exr (R, G, B, A, Z, id; shadow with a light)"},
                  {"png", T::kBool, "true", "write OUTPUT.png (8-bit sRGB + alpha)"},
                  {"video", T::kBool, "false", "after the last frame, encode the PNGs to an MP4 with ffmpeg, if installed"},
                  {"view_dependent", T::kBool, "true", "time slices with job.capture: weight colours by capture camera "
@@ -73,6 +74,24 @@ class SplatOp final : public Operator {
                  {"selection", T::kString, "", "render only the samples of this named selection (a cutout)"},
              }};
     spec_.options.insert(spec_.options.end(), splat_.specs().begin(), splat_.specs().end());
+    shadow_.integer("shadow_map_size", &ShadowOptions::map_size, "shadow map texels along each side")
+        .number("shadow_bias", &ShadowOptions::bias, "how far (scene units) a receiver must lie behind a caster")
+        .integer("shadow_softness", &ShadowOptions::pcf_radius,
+                 "percentage-closer filter radius in texels (0: hard edges)")
+        .flag("shadow_all_cast", &ShadowOptions::all_cast,
+              "every sample casts (default: only edited and inserted objects; the footage has its own shadows)");
+    const ShadowLight light;
+    const std::vector<OptionSpec> lights = {
+        {"light", T::kString, "", "shadow mapping (Sect. 5): '' (none), 'directional' or 'spot'"},
+        {"light_direction", T::kVector, "[0, -1, 0]", "light: where its light travels (spot: the cone's axis)", false,
+         3},
+        {"light_position", T::kVector, "[0, 3, 0]", "spot: where the light is (scene units)", false, 3},
+        {"spot_angle", T::kDouble, shortest_number_text(light.spot_angle_deg), "spot: half-angle of its cone, degrees"},
+        {"shadow_strength", T::kDouble, shortest_number_text(light.strength),
+         "how much of its light a fully shadowed pixel loses (0..1)"},
+    };
+    spec_.options.insert(spec_.options.end(), lights.begin(), lights.end());
+    spec_.options.insert(spec_.options.end(), shadow_.specs().begin(), shadow_.specs().end());
   }
   OperatorPhase phase() const override { return OperatorPhase::kPerFrame; }
 
@@ -85,6 +104,28 @@ class SplatOp final : public Operator {
       if (s.integer(side) < 0 || s.integer(side) > kMaxImageSide) {
         return step_error(s, side, "must be 0 (the capture camera's) or 1 to " + std::to_string(kMaxImageSide) +
                                        " pixels, not " + std::to_string(s.integer(side)));
+      }
+    }
+    const std::string& light = s.text("light");
+    if (!light.empty() && light != "directional" && light != "spot") {
+      return step_error(s, "light", "'" + light + "' is not a light: '', 'directional' or 'spot'");
+    }
+    if (!light.empty()) {
+      if (Eigen::Vector3d(s.vec("light_direction")[0], s.vec("light_direction")[1], s.vec("light_direction")[2])
+              .norm() == 0) {
+        return step_error(s, "light_direction", "must not be zero");
+      }
+      if (!(s.number("shadow_strength") >= 0 && s.number("shadow_strength") <= 1)) {
+        return step_error(s, "shadow_strength", "must be between 0 and 1");
+      }
+      if (s.integer("shadow_map_size") < 16 || s.integer("shadow_map_size") > kMaxImageSide) {
+        return step_error(s, "shadow_map_size", "must be 16 to " + std::to_string(kMaxImageSide));
+      }
+      if (s.integer("shadow_softness") < 0 || s.integer("shadow_softness") > 8) {
+        return step_error(s, "shadow_softness", "must be 0 to 8 texels");
+      }
+      if (!(s.number("spot_angle") > 0 && s.number("spot_angle") < 90)) {
+        return step_error(s, "spot_angle", "must be between 0 and 90 degrees");
       }
     }
     if (s.flag("video") && !s.flag("png")) {
@@ -110,7 +151,8 @@ class SplatOp final : public Operator {
     const Camera* c = capture ? capture->camera(s.text("camera")) : nullptr;
     const int w = s.integer("width") > 0 ? static_cast<int>(s.integer("width")) : (c ? c->width : 640);
     const int h = s.integer("height") > 0 ? static_cast<int>(s.integer("height")) : (c ? c->height : 480);
-    return static_cast<size_t>(w) * h * kBytesPerPixel;
+    const size_t shadow = s.text("light").empty() ? 0 : shadow_work_bytes(shadow_.read(s));
+    return static_cast<size_t>(w) * h * (kBytesPerPixel + (shadow ? sizeof(float) : 0)) + shadow;
   }
 
   Status run_unit(const JobStep& s, const UnitContext& ctx, const std::vector<SliceSample>& samples,
@@ -123,7 +165,20 @@ class SplatOp final : public Operator {
     }
     Image img;
     SplatStats st;
-    splat_render(samples, render_camera(s, ctx, samples), so, &img, &st);
+    const Camera cam = render_camera(s, ctx, samples);
+    so.keep_nearest_depth = !s.text("light").empty();
+    splat_render(samples, cam, so, &img, &st);
+    if (!s.text("light").empty()) {
+      ShadowLight light;
+      light.kind = s.text("light") == "spot" ? ShadowLight::Kind::kSpot : ShadowLight::Kind::kDirectional;
+      const auto& d = s.vec("light_direction");
+      const auto& p = s.vec("light_position");
+      light.direction = Eigen::Vector3d(d[0], d[1], d[2]);
+      light.position = Eigen::Vector3d(p[0], p[1], p[2]);
+      light.spot_angle_deg = s.number("spot_angle");
+      light.strength = s.number("shadow_strength");
+      apply_shadows(samples, cam, light, shadow_.read(s), so, &img, nullptr);
+    }
     out->fragments = st.fragments;
     const std::string base = expand_frame_pattern(s.text("output"), ctx.frame);
     if (s.flag("exr")) {
@@ -229,6 +284,7 @@ class SplatOp final : public Operator {
   }
 
   OptionBinding<SplatOptions> splat_;
+  OptionBinding<ShadowOptions> shadow_;
 };
 
 }  // namespace

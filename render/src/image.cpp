@@ -20,6 +20,8 @@ void Image::resize(int w, int h) {
   rgba.assign(4 * n, 0.0f);
   z.assign(n, 0.0f);
   id.assign(n, 0);
+  shadow.clear();
+  z_nearest.clear();
 }
 
 uint8_t Image::srgb8(size_t i, int c) const {
@@ -39,6 +41,7 @@ Status write_exr(const Image& img, const std::string& path) {
     Imf::Header header(img.width, img.height);
     header.compression() = Imf::ZIP_COMPRESSION;
     for (const char* c : {"R", "G", "B", "A", "Z", "id"}) header.channels().insert(c, Imf::Channel(Imf::FLOAT));
+    if (!img.shadow.empty()) header.channels().insert("shadow", Imf::Channel(Imf::FLOAT));
     std::vector<float> ids(img.id.begin(), img.id.end());  // Nuke reads float id channels
     Imf::FrameBuffer fb;
     const size_t px = sizeof(float) * 4, row = px * img.width;
@@ -51,6 +54,10 @@ Status write_exr(const Image& img, const std::string& path) {
                               sizeof(float), sizeof(float) * img.width));
     fb.insert("id", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(ids.data()), sizeof(float),
                                sizeof(float) * img.width));
+    if (!img.shadow.empty()) {
+      fb.insert("shadow", Imf::Slice(Imf::FLOAT, const_cast<char*>(reinterpret_cast<const char*>(img.shadow.data())),
+                                     sizeof(float), sizeof(float) * img.width));
+    }
     Imf::OutputFile file(tmp.c_str(), header);
     file.setFrameBuffer(fb);
     file.writePixels(img.height);

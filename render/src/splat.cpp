@@ -106,6 +106,7 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
                   const SplatOptions& o, Image* out, SplatStats* stats) {
   const auto start = std::chrono::steady_clock::now();
   out->resize(cam.width, cam.height);
+  if (o.keep_nearest_depth) out->z_nearest.assign(static_cast<size_t>(cam.width) * cam.height, 0.0f);
   const int tpx = std::max(8, o.tile_px);
   const int tiles_x = (cam.width + tpx - 1) / tpx, tiles_y = (cam.height + tpx - 1) / tpx;
   tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
@@ -150,6 +151,8 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
       const int x1 = std::min(cam.width, x0 + tpx), y1 = std::min(cam.height, y0 + tpx);
       const int tw = x1 - x0;
       std::vector<float> zmin(static_cast<size_t>(tw) * (y1 - y0), std::numeric_limits<float>::infinity());
+      // keep_nearest_depth: the nearest depth of any splat reaching a pixel, where no core does.
+      std::vector<float> zany(o.keep_nearest_depth ? zmin.size() : 0, std::numeric_limits<float>::infinity());
       std::vector<Layer> front(zmin.size()), back(zmin.size());
       uint64_t frags = 0;
       auto visit = [&](const Projected& p, auto&& fn) {
@@ -168,6 +171,7 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
         const Projected& p = proj[i];
         visit(p, [&](size_t px, float r2) {
           if (r2 <= core2) zmin[px] = std::min(zmin[px], p.z);
+          if (!zany.empty() && r2 <= cut2) zany[px] = std::min(zany[px], p.z);
         });
       }
       for (uint32_t i : bins[t]) {
@@ -202,6 +206,10 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
             dst[k] = af * cf + (1 - af) * ab * cb;
           }
           dst[3] = a;
+          if (!zany.empty()) {
+            const float zn = std::isfinite(zmin[lp]) ? zmin[lp] : zany[lp];
+            if (std::isfinite(zn)) out->z_nearest[ip] = zn;
+          }
           if (f.w > 0) {
             out->z[ip] = f.wz / f.w;
             out->id[ip] = f.id;

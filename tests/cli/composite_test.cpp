@@ -1,13 +1,16 @@
-// Compositing media (composite.image, composite.video; ops/media.h): an image quad seen
-// head-on renders as the image (PSNR against the image resampled to that view), a video
-// quad at store frame f shows video frame (f - start) at its own rate, and bad media is
-// one clear error that leaves the store as it was.
+// Compositing media (composite.image, composite.video; ops/media.h) and shadow mapping
+// (render/shadow.h): an image quad seen head-on renders as the image (PSNR against the
+// image resampled to that view), a video quad at store frame f shows video frame
+// (f - start) at its own rate, an inserted quad under a directional light casts the
+// analytic shadow and changes nothing else, and bad media is one clear error that leaves
+// the store as it was.
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -49,7 +52,7 @@ const char* kHeadOn =
 class Composite : public ::testing::Test {
  protected:
   test::ScratchDir d_{"composite"};
-  SynthOptions o_ = test::synth_options(2, 64, 48, 6);
+  SynthOptions o_ = test::synth_options(2, 96, 72, 6);
   test::SynthStore base_{o_};
   std::string store_ = d_ / "s";
   void SetUp() override { std::filesystem::copy(base_.store, store_, std::filesystem::copy_options::recursive); }
@@ -151,6 +154,62 @@ TEST_F(Composite, AVideoQuadAtStoreFrameFShowsVideoFrameFMinusStartAtItsOwnRate)
     EXPECT_EQ(c[3], 255) << f;
     for (int i = 0; i < 3; ++i) EXPECT_NEAR(c[i], colours[k][i], 1) << "store frame " << f << " channel " << i;
   }
+}
+
+TEST_F(Composite, AnInsertedQuadCastsTheAnalyticShadowUnderADirectionalLightAndNothingElseChanges) {
+  // A horizontal 0.4 m square 0.6 m above the floor, lit along (1, -1, 0): its shadow is
+  // the square moved 0.6 m along x on the floor. Seen from 3 m straight above.
+  const std::string img = d_ / "white.png";
+  write_png(img, 8, 8, [](int, int, uint8_t* c) { c[0] = c[1] = c[2] = 240; });
+  const std::string view =
+      "camera = \"matrix\"\nwidth = 320\nheight = 240\nK = [400, 0, 159.5, 0, 400, 119.5, 0, 0, 1]\n"
+      "world_to_camera = [1, 0, 0, -0.6, 0, 0, 1, 0, 0, -1, 0, 3]\n";
+  std::filesystem::create_directories(d_ / "out");
+  test::write_text(d_ / "j.toml",
+                   job("[[step]]\nop = \"composite.image\"\nimage = \"" + img + "\"\n"
+                       "centre = [0.3, 0.6, 0.0]\nnormal = [0, 1, 0]\nup = [0, 0, -1]\nsize = [0.4, 0.4]\n"
+                       "spacing = 0.01\n\n[[step]]\nop = \"ops.slice\"\n\n"
+                       "[[step]]\nop = \"render.splat\"\n" + view + "output = \"" + d_ / "out" +
+                       "/lit-{frame}\"\nlight = \"directional\"\nlight_direction = [1, -1, 0]\n"
+                       "shadow_map_size = 4096\nshadow_strength = 0.6\n\n"
+                       "[[step]]\nop = \"render.splat\"\n" + view + "exr = false\noutput = \"" + d_ / "out" +
+                       "/unlit-{frame}\"\n"));
+  test::RunResult r = test::run_hv("run -q " + d_ / "j.toml");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  int w = 0, h = 0;
+  const auto lit = read_rgba8(d_ / "out/lit-2.png", &w, &h);
+  const auto unlit = read_rgba8(d_ / "out/unlit-2.png", &w, &h);
+  ASSERT_EQ(lit.size(), unlit.size());
+  ASSERT_FALSE(lit.empty());
+  // The analytic shadow: floor x in [0.7, 1.1], z in [-0.2, 0.2], projected.
+  auto u_of = [](double x) { return 159.5 + 400 * (x - 0.6) / 3; };
+  auto v_of = [](double z) { return 119.5 + 400 * z / 3; };
+  int inter = 0, uni = 0, changed_outside = 0, considered = 0;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const size_t i = 4 * (static_cast<size_t>(y) * w + x);
+      const bool analytic = x >= u_of(0.7) && x <= u_of(1.1) && y >= v_of(-0.2) && y <= v_of(0.2);
+      const bool near_edge = x >= u_of(0.7) - 3 && x <= u_of(1.1) + 3 && y >= v_of(-0.2) - 3 && y <= v_of(0.2) + 3;
+      const double drop = (unlit[i] + unlit[i + 1] + unlit[i + 2] - lit[i] - lit[i + 1] - lit[i + 2]) / 3.0;
+      const bool dark = drop > 15;
+      if (unlit[i + 3] == 255) {
+        ++considered;
+        inter += analytic && dark;
+        uni += analytic || dark;
+      }
+      if (!near_edge) changed_outside += std::memcmp(&lit[i], &unlit[i], 4) != 0;
+    }
+  }
+  ASSERT_GT(considered, w * h / 2) << "the floor must fill most of the view";
+  const double iou = uni ? static_cast<double>(inter) / uni : 0;
+  std::printf("directional shadow: IoU %.4f against the analytic square (%d px)\n", iou, inter);
+  EXPECT_GE(iou, 0.95);
+  EXPECT_EQ(changed_outside, 0) << "only the shadow may change";
+  // The EXR carries the shadow for grading.
+  auto exr = OIIO::ImageInput::open(d_ / "out/lit-2.exr");
+  ASSERT_TRUE(exr);
+  const auto& names = exr->spec().channelnames;
+  EXPECT_NE(std::find(names.begin(), names.end(), "shadow"), names.end());
 }
 
 TEST_F(Composite, BadMediaIsOneClearErrorAndTheStoreIsUnchanged) {

@@ -1,0 +1,105 @@
+// Shadow mapping (render/shadow.h).
+#include "render/shadow.h"
+
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+
+namespace hv {
+namespace {
+
+// A pinhole camera at `eye` looking along `dir`, `size` x `size` texels, focal length f.
+Camera light_camera(const Eigen::Vector3d& eye, const Eigen::Vector3d& dir, double f, int size) {
+  const Eigen::Vector3d z = dir.normalized();
+  const Eigen::Vector3d helper = std::abs(z.y()) < 0.9 ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d x = helper.cross(z).normalized();  // camera x right, y down, z forward
+  const Eigen::Vector3d y = z.cross(x);
+  Camera c;
+  c.name = "light";
+  c.width = c.height = size;
+  c.R.row(0) = x;
+  c.R.row(1) = y;
+  c.R.row(2) = z;
+  c.t = -c.R * eye;
+  c.K << f, 0, 0.5 * (size - 1), 0, f, 0.5 * (size - 1), 0, 0, 1;
+  return c;
+}
+
+}  // namespace
+
+size_t shadow_work_bytes(const ShadowOptions& o) {
+  return static_cast<size_t>(o.map_size) * o.map_size * (sizeof(float) * 6 + sizeof(uint32_t));
+}
+
+void apply_shadows(const std::vector<SliceSample>& samples, const Camera& cam, const ShadowLight& light,
+                   const ShadowOptions& o, const SplatOptions& so, Image* view, ShadowStats* stats) {
+  ShadowStats st;
+  std::vector<SliceSample> casters;
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e30), hi = -lo;
+  for (const SliceSample& s : samples) {
+    const Eigen::Vector3d p(s.position[0], s.position[1], s.position[2]);
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+    if (o.all_cast || s.object != 0) casters.push_back(s);
+  }
+  st.casters = casters.size();
+  const size_t pixels = static_cast<size_t>(view->width) * view->height;
+  view->shadow.assign(pixels, 0.0f);
+  if (casters.empty()) {
+    if (stats) *stats = st;
+    return;
+  }
+  // The light's view: far away and narrow for a directional light (nearly parallel
+  // rays over the scene's bounding sphere), the cone itself for a spot.
+  Camera lc;
+  if (light.kind == ShadowLight::Kind::kDirectional) {
+    const Eigen::Vector3d centre = 0.5 * (lo + hi);
+    const double r = std::max(0.5 * (hi - lo).norm(), 1e-6);
+    const double dist = 100 * r;
+    lc = light_camera(centre - dist * light.direction.normalized(), light.direction, 0.5 * (o.map_size - 1) * dist / r,
+                      o.map_size);
+  } else {
+    const double half = std::clamp(light.spot_angle_deg, 1.0, 85.0) * M_PI / 180;
+    lc = light_camera(light.position, light.direction, 0.5 * (o.map_size - 1) / std::tan(half), o.map_size);
+  }
+  SplatOptions ls = so;
+  ls.camera_centres.clear();  // depth only: no view weighting
+  ls.boundary_alpha = 1;
+  ls.keep_nearest_depth = false;
+  Image map;
+  splat_render(casters, lc, ls, &map, nullptr);
+  const Eigen::Matrix3d Kinv = cam.K.inverse();
+  const int n = o.pcf_radius;
+  const int taps = (2 * n + 1) * (2 * n + 1);
+  for (int y = 0; y < view->height; ++y) {
+    for (int x = 0; x < view->width; ++x) {
+      const size_t i = static_cast<size_t>(y) * view->width + x;
+      const float z = view->z_nearest.size() == pixels && view->z_nearest[i] > 0 ? view->z_nearest[i] : view->z[i];
+      if (!(z > 0)) continue;
+      // The surface the pixel shows, back in the scene (as the splatter projected it).
+      const Eigen::Vector3d X = cam.R.transpose() * (z * (Kinv * Eigen::Vector3d(x, cam.v_of_row(y), 1.0)) - cam.t);
+      const Eigen::Vector3d lq = lc.R * X + lc.t;
+      if (lq.z() <= 0) continue;
+      const double lu = lc.K(0, 0) * lq.x() / lq.z() + lc.K(0, 2), lv = lc.K(1, 1) * lq.y() / lq.z() + lc.K(1, 2);
+      const int tu = static_cast<int>(std::lround(lu)), tv = static_cast<int>(std::lround(lv));
+      int dark = 0;
+      for (int dy = -n; dy <= n; ++dy) {
+        for (int dx = -n; dx <= n; ++dx) {
+          const int u = tu + dx, v = tv + dy;
+          if (u < 0 || v < 0 || u >= map.width || v >= map.height) continue;
+          const float mz = map.z[static_cast<size_t>(v) * map.width + u];
+          dark += mz > 0 && lq.z() - mz > o.bias;
+        }
+      }
+      if (dark == 0) continue;
+      const float k = static_cast<float>(light.strength * dark / taps);
+      view->shadow[i] = k;
+      for (int c = 0; c < 3; ++c) view->rgba[4 * i + c] *= 1.0f - k;
+      ++st.shadowed_pixels;
+    }
+  }
+  if (stats) *stats = st;
+}
+
+}  // namespace hv
