@@ -16,8 +16,9 @@
 //
 // Each edit gives the samples it maps a new object id (Hypersurfel::object) per object
 // they belonged to, whose entry in the store's object table maps them back to where they
-// were captured (the spatial part of the map, undone; animations aside), so view-dependent
-// texturing weights capture cameras by an object's original orientation (Sect. 6).
+// were captured (the spatial part of the map, undone; an animated edit makes one object
+// per frame, undoing that frame's map), so view-dependent texturing weights capture
+// cameras by an object's original orientation (Sect. 6).
 // Pasted samples keep that only when both stores hold the same capture rig.
 //
 // Out of core: one pass over the tiles in key order; the moved samples are buffered by

@@ -183,9 +183,57 @@ Vector3d figure_albedo(int part, const Vector3d& p, const Figure& f) {
   return (std::fmod(h * 5.0, 1.0) < 0.12) ? kBeige : kBrown;
 }
 
-void trace(double time, const Vector3d& o, const Vector3d& d, Hit* hit) {
+// The lounge (SynthScene::kLounge): a sofa, a potted plant and a ball rolling across the
+// floor, in other colours; no figure (content is pasted into it from the room).
+void trace_lounge(double time, const Vector3d& o, const Vector3d& d, Hit* hit) {
   double t;
   Vector3d n;
+  const Vector3d kGreen(0.15, 0.30, 0.22), kLeaf(0.12, 0.35, 0.10), kTerracotta(0.50, 0.24, 0.15);
+  const Vector3d sofa[4][2] = {{{-1.6, 0.0, -2.4}, {0.2, 0.45, -1.6}},    // seat
+                               {{-1.6, 0.45, -2.4}, {0.2, 0.95, -2.15}},  // back
+                               {{-1.6, 0.45, -2.15}, {-1.4, 0.65, -1.6}},  // arms
+                               {{0.0, 0.45, -2.15}, {0.2, 0.65, -1.6}}};
+  for (const auto& b : sofa) {
+    if (box(o, d, b[0], b[1], &t, &n) && t < hit->t) {
+      const Vector3d p = o + t * d;
+      hit->t = t;
+      hit->n = n;
+      hit->albedo = kGreen * (0.8 + 0.4 * grain(p.x() * 9 + p.z() * 5, p.y() * 9, 21));
+      hit->id = kSynthSofa;
+    }
+  }
+  if (box(o, d, Vector3d(1.4, 0, -2.3), Vector3d(1.8, 0.4, -1.9), &t, &n) && t < hit->t) {
+    hit->t = t;
+    hit->n = n;
+    hit->albedo = kTerracotta;
+    hit->id = kSynthPlant;
+  }
+  const Vector3d leaves(1.6, 0.85, -2.1);
+  if (sphere(o, d, leaves, 0.4, &t) && t < hit->t) {
+    const Vector3d p = o + t * d;
+    hit->t = t;
+    hit->n = (p - leaves).normalized();
+    hit->albedo = kLeaf * (0.6 + 0.8 * grain(p.x() * 14, p.y() * 14 + p.z() * 7, 23));
+    hit->id = kSynthPlant;
+  }
+  // The ball rolls along +x at 0.8 m/s without slipping: its halves turn with it.
+  const double r = 0.2;
+  const Vector3d bc(-1.0 + 0.8 * time, r, -0.8);
+  if (sphere(o, d, bc, r, &t) && t < hit->t) {
+    const Vector3d p = o + t * d;
+    const double turn = -0.8 * time / r;  // about -z
+    const Vector3d q = Eigen::AngleAxisd(-turn, Vector3d::UnitZ()) * (p - bc);
+    hit->t = t;
+    hit->n = (p - bc).normalized();
+    hit->albedo = q.x() > 0 ? kPale : kTerracotta;
+    hit->id = kSynthRoller;
+  }
+}
+
+void trace(SynthScene scene, double time, const Vector3d& o, const Vector3d& d, Hit* hit) {
+  double t;
+  Vector3d n;
+  const bool lounge = scene == SynthScene::kLounge;
   // Floor y = 0: planks along x in the palette's browns and beiges.
   if (d.y() < -1e-9) {
     t = -o.y() / d.y();
@@ -194,7 +242,8 @@ void trace(double time, const Vector3d& o, const Vector3d& d, Hit* hit) {
       hit->t = t;
       hit->n = Vector3d(0, 1, 0);
       const int plank = static_cast<int>(std::floor(p.z() / 0.22));
-      const Vector3d base = (plank % 3 == 0) ? kBrown : (plank % 3 == 1 ? kBeige : Vector3d(0.5 * (kBeige + kBrown)));
+      const Vector3d base = lounge ? (plank % 2 ? Vector3d(0.40, 0.38, 0.34) : Vector3d(0.28, 0.27, 0.25))
+                            : (plank % 3 == 0) ? kBrown : (plank % 3 == 1 ? kBeige : Vector3d(0.5 * (kBeige + kBrown)));
       hit->albedo = base * (0.8 + 0.35 * grain(p.x() * 6, p.z() * 30, 11));
       hit->id = kSynthFloor;
     }
@@ -217,8 +266,14 @@ void trace(double time, const Vector3d& o, const Vector3d& d, Hit* hit) {
     hit->n[w.axis] = d[w.axis] > 0 ? -1 : 1;
     const double s = w.axis == 2 ? p.x() : p.z();
     const bool stripe = std::fmod(std::abs(s) + 10.0, 0.6) < 0.12;
-    hit->albedo = (stripe ? kPale : kBlueGrey) * (0.9 + 0.2 * grain(s * 10, p.y() * 10, 13));
+    const Vector3d wall = lounge ? Vector3d(0.55, 0.30, 0.20) : kBlueGrey;  // the lounge: terracotta, cream
+    const Vector3d line = lounge ? Vector3d(0.72, 0.66, 0.52) : kPale;
+    hit->albedo = (stripe ? line : wall) * (0.9 + 0.2 * grain(s * 10, p.y() * 10, 13));
     hit->id = kSynthWalls;
+  }
+  if (lounge) {
+    trace_lounge(time, o, d, hit);
+    return;
   }
   // Table: top slab and four legs, brown wood.
   const Vector3d tlo(-2.3, 0.70, -2.4), thi(-1.1, 0.76, -1.6);
@@ -319,9 +374,9 @@ Status write_image(const std::string& path, int w, int h, int ch, OIIO::TypeDesc
 }  // namespace
 
 uint32_t synth_trace(double time, const double origin[3], const double dir[3], double* dist,
-                     double normal[3], double albedo[3]) {
+                     double normal[3], double albedo[3], SynthScene scene) {
   Hit hit;
-  trace(time, Vector3d(origin[0], origin[1], origin[2]), Vector3d(dir[0], dir[1], dir[2]).normalized(), &hit);
+  trace(scene, time, Vector3d(origin[0], origin[1], origin[2]), Vector3d(dir[0], dir[1], dir[2]).normalized(), &hit);
   if (hit.id == kSynthNone) return kSynthNone;
   *dist = hit.t;
   for (int i = 0; i < 3; ++i) {
@@ -336,7 +391,7 @@ Status synthesise(const SynthOptions& o, const std::string& out_dir, Capture* ca
     return Status::invalid_argument("synth: need cameras >= 1, width/height >= 8, frames >= 1, fps > 0");
   }
   Capture c;
-  c.name = "synth-seed" + std::to_string(o.seed);
+  c.name = std::string(o.scene == SynthScene::kLounge ? "synth-lounge" : "synth") + "-seed" + std::to_string(o.seed);
   c.path = out_dir + "/capture.toml";
   c.dir = out_dir;
   c.fps = o.fps;
@@ -384,7 +439,7 @@ Status synthesise(const SynthOptions& o, const std::string& out_dir, Capture* ca
                                               static_cast<uint64_t>(frame) << 24 ^ i));
           const Vector3d dir = (c_inv * Vector3d(u, row, 1.0)).normalized();
           Hit hit;
-          trace(time, centre, dir, &hit);
+          trace(o.scene, time, centre, dir, &hit);
           if (hit.id == kSynthNone) {
             depth[i] = 0;
             continue;

@@ -1,6 +1,6 @@
 #pragma once
 // hv synth: deterministic synthetic capture of a procedural room (floor, walls, a table,
-// a ball) with a walking, textured figure whose limbs swing non-rigidly, seen by N
+// a ball) with a walking, textured figure (or of a second scene, the lounge, below) whose limbs swing non-rigidly, seen by N
 // calibrated cameras on an arc. Ray-cast into depth EXR (metres, camera z), colour PNG
 // and a ground-truth object-id PNG per camera and frame, plus capture.toml.
 // The palette is shared between figure and room, so colour alone does not separate them.
@@ -22,10 +22,19 @@ enum SynthObject : uint32_t {
   kSynthTable = 3,
   kSynthBall = 4,
   kSynthFigure = 5,
+  kSynthSofa = 6,    // the lounge's
+  kSynthPlant = 7,
+  kSynthRoller = 8,  // the lounge's rolling ball
 };
+
+// The room: floor, blue-grey walls, a table, a ball and the walking figure. The lounge:
+// other floor and wall colours, a sofa, a potted plant and a ball rolling across the
+// floor, and no figure (tests and the demo paste the room's figure into it).
+enum class SynthScene { kRoom, kLounge };
 
 struct SynthOptions {
   uint64_t seed = 1;
+  SynthScene scene = SynthScene::kRoom;
   int cameras = 4;
   int width = 320;
   int height = 240;
@@ -44,6 +53,6 @@ Status synthesise(const SynthOptions& options, const std::string& out_dir, Captu
 // Ray-casts the scene at `time` seconds: returns the object id hit (0 if none), and fills
 // distance along the unit ray, unit normal and linear albedo. Exposed for tests.
 uint32_t synth_trace(double time, const double origin[3], const double dir[3], double* dist,
-                     double normal[3], double albedo[3]);
+                     double normal[3], double albedo[3], SynthScene scene = SynthScene::kRoom);
 
 }  // namespace hv

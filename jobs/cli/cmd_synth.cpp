@@ -1,5 +1,6 @@
 // hv synth: write a deterministic synthetic capture.
 #include <cstdio>
+#include <map>
 
 #include "ingest/synth/synth.h"
 #include "jobs/cli/commands.h"
@@ -12,6 +13,11 @@ void add_synth(CLI::App& app, int* rc) {
   auto out = std::make_shared<std::string>();
   cmd->add_option("OUT_DIR", *out, "Folder to write capture.toml and camN/ images into")->required();
   cmd->add_option("--seed", opt->seed, "Random seed (same seed, same files)")->capture_default_str();
+  cmd->add_option("--scene", opt->scene,
+                  "room (a table, a ball, the walking figure) or lounge (a sofa, a plant, a rolling ball, no figure)")
+      ->transform(CLI::CheckedTransformer(std::map<std::string, SynthScene>{{"room", SynthScene::kRoom},
+                                                                            {"lounge", SynthScene::kLounge}}))
+      ->default_str("room");
   cmd->add_option("--cameras", opt->cameras, "Number of cameras on the arc")->capture_default_str();
   cmd->add_option("--width", opt->width, "Image width in pixels")->capture_default_str();
   cmd->add_option("--height", opt->height, "Image height in pixels")->capture_default_str();

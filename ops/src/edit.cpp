@@ -142,12 +142,15 @@ class EditTxn {
   uint32_t select_as_bit() const { return select_as_bit_; }
 
   // The object a mapped sample of object `old` (whose to-capture map is `old_to_capture`)
-  // becomes: one new object per old one and edit, whose to-capture map undoes `map`'s
-  // spatial part first (Sect. 6: a rotated object keeps its original orientation for
-  // view-dependent texturing). All zeros stays all zeros (unknown cameras).
-  // `source` holds the old object's entry; !same_rig: its cameras are not this store's.
-  Status object_for(uint32_t old, const Store& source, bool same_rig, const Affine4& map, uint32_t* out) {
-    auto it = objects_.find(old);
+  // becomes: one new object per old one and edit (and per frame, `frame` >= 0, when the
+  // edit is animated), whose to-capture map undoes `map`'s spatial part first (Sect. 6: a
+  // rotated object keeps its original orientation for view-dependent texturing). All
+  // zeros stays all zeros (unknown cameras). `source` holds the old object's entry;
+  // !same_rig: its cameras are not this store's.
+  Status object_for(uint32_t old, const Store& source, bool same_rig, const Affine4& map, int64_t frame,
+                    uint32_t* out) {
+    const std::pair<uint32_t, int64_t> key(old, frame);
+    auto it = objects_.find(key);
     if (it != objects_.end()) {
       *out = it->second;
       return Status::ok();
@@ -161,8 +164,14 @@ class EditTxn {
     inv.topRightCorner<3, 1>() = -S.inverse() * map.b.head<3>();
     const Eigen::Matrix4d m = old_to_capture(3, 3) == 0 ? Eigen::Matrix4d::Zero() : Eigen::Matrix4d(old_to_capture * inv);
     HV_RETURN_IF_ERROR(store_->add_object(m, out));
-    objects_[old] = *out;
+    objects_[key] = *out;
     return Status::ok();
+  }
+  // The same for a sample `map` sends to `frame`, after options.animate when set.
+  Status object_at(uint32_t old, const Store& source, bool same_rig, const Affine4& map, int64_t frame,
+                   uint32_t* out) {
+    if (!opt_.animate) return object_for(old, source, same_rig, map, -1, out);
+    return object_for(old, source, same_rig, opt_.animate(frame).after(map), frame, out);
   }
 
   void count(uint32_t bits, int64_t sign) {
@@ -224,16 +233,19 @@ class EditTxn {
   std::vector<int32_t> new_frames_;
   std::map<TileKey, std::vector<Hypersurfel>> buffer_;
   size_t buffered_ = 0;
-  std::map<uint32_t, uint32_t> objects_;  // old object -> the one this edit made of it
+  std::map<std::pair<uint32_t, int64_t>, uint32_t> objects_;  // (old object, frame or -1) -> the one made of it
 };
 
 
 // A sample copied in (paste, media): mapped; each copy gets a new id and the select_as
 // selection.
-Status add_copy(EditTxn& txn, Store* dest, const SampleMapper& mapper, const Hypersurfel& src, EditStats* st) {
+// `set_object`, when given, picks each copy's object by the frame it lands on.
+Status add_copy(EditTxn& txn, Store* dest, const SampleMapper& mapper, const Hypersurfel& src, EditStats* st,
+                const std::function<Status(int64_t frame, uint32_t* object)>& set_object = nullptr) {
   bool landed = false;
   HV_RETURN_IF_ERROR(mapper.map(src, [&](Hypersurfel m, int64_t frame) -> Status {
     landed = true;
+    if (set_object) HV_RETURN_IF_ERROR(set_object(frame, &m.object));
     HV_RETURN_IF_ERROR(dest->allocate_ids(1, &m.id));
     m.selection = txn.select_as_bit();
     return txn.add(m, frame);
@@ -324,7 +336,7 @@ Status edit_selection(Store* store, const std::string& selection, EditAction act
     if (w->hits == 0) return Status::ok();
     st.selected += w->hits;
     for (Mapped& m : w->mapped) {
-      HV_RETURN_IF_ERROR(txn.object_for(m.h.object, *store, true, o.map, &m.h.object));
+      HV_RETURN_IF_ERROR(txn.object_at(m.h.object, *store, true, o.map, m.frame, &m.h.object));
       if (m.copy) {  // a copy: a new id, a clone's copies the clone's selection only
         HV_RETURN_IF_ERROR(store->allocate_ids(1, &m.h.id));
         if (action == EditAction::kClone) m.h.selection = txn.select_as_bit();
@@ -427,8 +439,9 @@ Status paste_samples(const Store& source, const std::string& selection, Store* d
       ++st.selected;
       Hypersurfel src = s;
       src.selection = 0;
-      HV_RETURN_IF_ERROR(txn.object_for(s.object, source, same_rig, map, &src.object));
-      HV_RETURN_IF_ERROR(add_copy(txn, dest, mapper, src, &st));
+      HV_RETURN_IF_ERROR(add_copy(txn, dest, mapper, src, &st, [&](int64_t frame, uint32_t* object) {
+        return txn.object_at(s.object, source, same_rig, map, frame, object);
+      }));
     }
   }
   HV_RETURN_IF_ERROR(txn.commit());

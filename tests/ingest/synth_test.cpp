@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
+
 #include <set>
 
 #include "ingest/ingest.h"
@@ -113,6 +115,34 @@ TEST(Synth, ColourAloneDoesNotSeparateTheFigure) {
   ASSERT_GT(figure, 200u);
   std::printf("[ figures  ] %.1f%% of figure pixels share a colour bin with the room\n", 100.0 * shared / figure);
   EXPECT_GT(double(shared) / figure, 0.6);
+}
+
+// The second scene: the lounge's sofa, plant and floor are where they are defined, its
+// ball rolls along +x at 0.8 m/s, and the room's table and figure are not in it.
+TEST(Synth, TheLoungeHoldsASofaAPlantAndARollingBall) {
+  auto hit = [](double time, Eigen::Vector3d o, Eigen::Vector3d d, double* dist = nullptr) {
+    d.normalize();
+    double t = 0, n[3], a[3];
+    const uint32_t id = synth_trace(time, o.data(), d.data(), &t, n, a, SynthScene::kLounge);
+    if (dist) *dist = t;
+    return id;
+  };
+  const Eigen::Vector3d down(0, -1, 0);
+  double t = 0;
+  EXPECT_EQ(hit(0, {-0.7, 2, -2.0}, down, &t), kSynthSofa);
+  EXPECT_NEAR(t, 2 - 0.45, 1e-9) << "the seat's top";
+  EXPECT_EQ(hit(0, {1.6, 3, -2.1}, down), kSynthPlant);
+  EXPECT_EQ(hit(0, {1.0, 2, 1.0}, down, &t), kSynthFloor);
+  EXPECT_NEAR(t, 2, 1e-9);
+  EXPECT_EQ(hit(0, {-1.0, 2, -0.8}, down), kSynthRoller);
+  EXPECT_EQ(hit(1, {-1.0, 2, -0.8}, down), kSynthFloor) << "a second later it has rolled on";
+  EXPECT_EQ(hit(1, {-0.2, 2, -0.8}, down), kSynthRoller);
+  // Nothing of the room's furniture or figure: the room's table and figure rays hit the floor.
+  EXPECT_EQ(hit(0, {-1.3, 2, -2.0}, down), kSynthSofa) << "the sofa stands where the room's table did";
+  EXPECT_EQ(hit(0, {-1.1, 2.5, -0.6}, down), kSynthFloor);
+  // And the room is unchanged by it.
+  double o3[3] = {-1.3, 2, -2.0}, d3[3] = {0, -1, 0}, n[3], a[3];
+  EXPECT_EQ(synth_trace(0, o3, d3, &t, n, a), kSynthTable);
 }
 
 }  // namespace

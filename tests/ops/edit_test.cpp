@@ -273,6 +273,49 @@ TEST_F(EditTest, PasteIntoAnotherCaptureAddsTheFigureWithNewIdsAndUnitsConverted
   EXPECT_LT((c1 / n - c0 / figure_ - o.map.b.head<3>()).norm(), 1e-4);
 }
 
+// Sect. 5 / issue 10: the room's figure pasted into the lounge behind its sofa is hidden
+// exactly where the lounge's ground-truth surfaces lie in front of it.
+TEST_F(EditTest, AFigurePastedBehindTheSofaIsHiddenWhereTheGroundTruthDepthSaysSo) {
+  SynthOptions so = test::small_synth(6);
+  so.scene = SynthScene::kLounge;
+  test::SynthStore lounge(so);
+  std::unique_ptr<Store> dest;
+  ASSERT_TRUE(Store::open(Env::posix(), lounge.store, OpenMode::kWriter, 64 << 20, &dest).is_ok());
+  EditOptions o;
+  o.map.b = Eigen::Vector4d(0.3, 0, -2.15, 0);  // from z = -0.6 to just before the back wall, behind the sofa
+  o.select_as = "guest";
+  ASSERT_TRUE(paste_samples(*store_, "figure", dest.get(), o, nullptr).is_ok());
+  const int frame = 3;
+  const Camera& c = cam(1);
+  const Image guest = render(*dest, frame, c, "guest");  // the pasted figure alone
+  const Image all = render(*dest, frame, c, "");
+  int hidden = 0, shown = 0, agree = 0, total = 0;
+  const Eigen::Matrix3d c_inv = c.R.transpose() * c.K.inverse();
+  const Eigen::Vector3d fwd = c.R.row(2).transpose();
+  for (int y = 0; y < c.height; ++y) {
+    for (int x = 0; x < c.width; ++x) {
+      const size_t i = static_cast<size_t>(y) * c.width + x;
+      if (!(guest.z[i] > 0) || guest.rgba[4 * i + 3] < 0.9f) continue;
+      // The lounge's own surface along this pixel's ray, from the scene itself.
+      const Eigen::Vector3d d = (c_inv * Eigen::Vector3d(x, c.v_of_row(y), 1)).normalized();
+      const Eigen::Vector3d o3 = c.centre();
+      double dist = 0, n[3], alb[3];
+      if (synth_trace(frame / so.fps, o3.data(), d.data(), &dist, n, alb, SynthScene::kLounge) == kSynthNone) continue;
+      const double gt = dist * d.dot(fwd);  // camera z
+      const bool behind = guest.z[i] > gt * 1.05, in_front = guest.z[i] < gt * 0.95;
+      if (!behind && !in_front) continue;  // too close to call
+      ++total;
+      (behind ? hidden : shown) += 1;
+      agree += (all.id[i] == kSynthFigure) == in_front;
+    }
+  }
+  std::printf("pasted figure behind the sofa: %d pixels hidden by ground truth, %d shown; the render agrees on %.4f\n",
+              hidden, shown, total ? static_cast<double>(agree) / total : 0.0);
+  EXPECT_GT(hidden, 100) << "the sofa must hide part of the figure for the test to mean anything";
+  EXPECT_GT(shown, 100);
+  EXPECT_GE(static_cast<double>(agree) / total, 0.97);
+}
+
 TEST_F(EditTest, AnimatedCloneFollowsAnotherSelectionsPathAndSpins) {
   SelectStats ss;
   ASSERT_TRUE(apply_selection(store_.get(), "ball", LabelRegion(kSynthBall), SelectMode::kReplace, &ss).is_ok());
@@ -301,6 +344,29 @@ TEST_F(EditTest, AnimatedCloneFollowsAnotherSelectionsPathAndSpins) {
   std::printf("animated clone: centroid off the followed path by at most %.2e scene units\n", worst);
   EXPECT_LT(worst, 1e-4);
   EXPECT_EQ(store_->selections().at("rider").count, ss.selected);
+  // Its transformation attribute follows the animation: each frame's copies are an object
+  // whose to-capture map takes them back onto the ball as captured at that frame.
+  uint32_t mask = 0;
+  ASSERT_TRUE(selection_mask(*store_, "rider", &mask).is_ok());
+  std::set<uint32_t> seen;
+  double off = 0;
+  for (const auto& [f, c] : rider) {
+    std::vector<SliceSample> v;
+    ASSERT_TRUE(read_slice(*store_, Hyperslice::time_range(f, f, 25), mask, &v, nullptr).is_ok());
+    ASSERT_FALSE(v.empty());
+    std::set<uint32_t> here;
+    Eigen::Vector3d back = Eigen::Vector3d::Zero();
+    for (const SliceSample& s : v) {
+      here.insert(s.object);
+      const Eigen::Matrix4d& m = store_->objects().at(s.object);
+      back += (m * Eigen::Vector4d(s.position[0], s.position[1], s.position[2], 1)).head<3>();
+    }
+    EXPECT_EQ(here.size(), 1u) << "one object a frame";
+    seen.insert(here.begin(), here.end());
+    off = std::max(off, (back / static_cast<double>(v.size()) - ball.at(f)).norm());
+  }
+  EXPECT_EQ(seen.size(), rider.size()) << "a new object for every frame of the animation";
+  EXPECT_LT(off, 1e-4) << "mapped back, the clone sits where the ball was captured";
 }
 
 double psnr(const Image& a, const Image& b) {
