@@ -188,6 +188,12 @@ Vector3d figure_albedo(int part, const Vector3d& p, const Figure& f) {
 void trace_lounge(double time, const Vector3d& o, const Vector3d& d, Hit* hit) {
   double t;
   Vector3d n;
+  auto take = [&](const Vector3d& normal, const Vector3d& albedo, uint32_t id) {
+    hit->t = t;
+    hit->n = normal;
+    hit->albedo = albedo;
+    hit->id = id;
+  };
   const Vector3d kGreen(0.15, 0.30, 0.22), kLeaf(0.12, 0.35, 0.10), kTerracotta(0.50, 0.24, 0.15);
   const Vector3d sofa[4][2] = {{{-1.6, 0.0, -2.4}, {0.2, 0.45, -1.6}},    // seat
                                {{-1.6, 0.45, -2.4}, {0.2, 0.95, -2.15}},  // back
@@ -196,37 +202,22 @@ void trace_lounge(double time, const Vector3d& o, const Vector3d& d, Hit* hit) {
   for (const auto& b : sofa) {
     if (box(o, d, b[0], b[1], &t, &n) && t < hit->t) {
       const Vector3d p = o + t * d;
-      hit->t = t;
-      hit->n = n;
-      hit->albedo = kGreen * (0.8 + 0.4 * grain(p.x() * 9 + p.z() * 5, p.y() * 9, 21));
-      hit->id = kSynthSofa;
+      take(n, kGreen * (0.8 + 0.4 * grain(p.x() * 9 + p.z() * 5, p.y() * 9, 21)), kSynthSofa);
     }
   }
-  if (box(o, d, Vector3d(1.4, 0, -2.3), Vector3d(1.8, 0.4, -1.9), &t, &n) && t < hit->t) {
-    hit->t = t;
-    hit->n = n;
-    hit->albedo = kTerracotta;
-    hit->id = kSynthPlant;
-  }
+  if (box(o, d, Vector3d(1.4, 0, -2.3), Vector3d(1.8, 0.4, -1.9), &t, &n) && t < hit->t) take(n, kTerracotta, kSynthPlant);
   const Vector3d leaves(1.6, 0.85, -2.1);
   if (sphere(o, d, leaves, 0.4, &t) && t < hit->t) {
     const Vector3d p = o + t * d;
-    hit->t = t;
-    hit->n = (p - leaves).normalized();
-    hit->albedo = kLeaf * (0.6 + 0.8 * grain(p.x() * 14, p.y() * 14 + p.z() * 7, 23));
-    hit->id = kSynthPlant;
+    take((p - leaves).normalized(), kLeaf * (0.6 + 0.8 * grain(p.x() * 14, p.y() * 14 + p.z() * 7, 23)), kSynthPlant);
   }
   // The ball rolls along +x at 0.8 m/s without slipping: its halves turn with it.
   const double r = 0.2;
   const Vector3d bc(-1.0 + 0.8 * time, r, -0.8);
   if (sphere(o, d, bc, r, &t) && t < hit->t) {
     const Vector3d p = o + t * d;
-    const double turn = -0.8 * time / r;  // about -z
-    const Vector3d q = Eigen::AngleAxisd(-turn, Vector3d::UnitZ()) * (p - bc);
-    hit->t = t;
-    hit->n = (p - bc).normalized();
-    hit->albedo = q.x() > 0 ? kPale : kTerracotta;
-    hit->id = kSynthRoller;
+    const Vector3d q = Eigen::AngleAxisd(0.8 * time / r, Vector3d::UnitZ()) * (p - bc);  // back to its pose at 0
+    take((p - bc).normalized(), q.x() > 0 ? kPale : kTerracotta, kSynthRoller);
   }
 }
 

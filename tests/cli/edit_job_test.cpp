@@ -34,14 +34,6 @@ std::string job_text(const std::string& store, const std::string& out, double fp
          "output = \"" + out + "/f-{frame:03}\"\n";
 }
 
-std::string outputs_digest(const std::string& dir) {
-  std::string all;
-  std::vector<std::filesystem::path> files;
-  for (const auto& e : std::filesystem::directory_iterator(dir)) files.push_back(e.path());
-  std::sort(files.begin(), files.end());
-  for (const auto& f : files) all += f.filename().string() + ":" + test::read_text(f.string()) + "|";
-  return std::to_string(std::hash<std::string>{}(all)) + " (" + std::to_string(files.size()) + " files)";
-}
 
 TEST(EditJob, KilledAnywhereThenResumedIsBitIdenticalAndResumeAfterTheEndChangesNothing) {
   test::ScratchDir d("editjob");
@@ -57,7 +49,7 @@ TEST(EditJob, KilledAnywhereThenResumedIsBitIdenticalAndResumeAfterTheEndChanges
   test::RunResult r = test::run_hv("run -q --threads 2 " + ref_job);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::string store_ref = test::store_digest(d / "ref");
-  const std::string out_ref = outputs_digest(d / "ref-out");
+  const std::string out_ref = test::folder_digest(d / "ref-out");
 
   // hv log: ingest, then one version per store-writing step.
   r = test::run_hv("log " + d / "ref");
@@ -71,14 +63,14 @@ TEST(EditJob, KilledAnywhereThenResumedIsBitIdenticalAndResumeAfterTheEndChanges
   r = test::run_hv("run -q --resume --threads 2 " + ref_job);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(test::store_digest(d / "ref"), store_ref);
-  EXPECT_EQ(outputs_digest(d / "ref-out"), out_ref);
+  EXPECT_EQ(test::folder_digest(d / "ref-out"), out_ref);
 
   // One thread: the same store and frames.
   const std::string one = fresh("one");
   r = test::run_hv("run -q --threads 1 " + one);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(test::store_digest(d / "one"), store_ref);
-  EXPECT_EQ(outputs_digest(d / "one-out"), out_ref);
+  EXPECT_EQ(test::folder_digest(d / "one-out"), out_ref);
 
   // Killed at spread-out points (the run takes a second or two), then resumed.
   int killed = 0;
@@ -95,7 +87,7 @@ TEST(EditJob, KilledAnywhereThenResumedIsBitIdenticalAndResumeAfterTheEndChanges
     r = test::run_hv("run -q --resume --threads 2 " + job);
     ASSERT_EQ(r.exit_code, 0) << name << ": " << r.output;
     EXPECT_EQ(test::store_digest(d / name), store_ref) << name;
-    EXPECT_EQ(outputs_digest(d / (name + "-out")), out_ref) << name;
+    EXPECT_EQ(test::folder_digest(d / (name + "-out")), out_ref) << name;
   }
   std::printf("[ figures  ] %d of 8 runs killed mid-way, each resumed to the uninterrupted result\n", killed);
   EXPECT_GE(killed, 4);

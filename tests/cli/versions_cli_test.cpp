@@ -29,14 +29,6 @@ std::string render_job(const std::string& store, const std::string& out) {
          "output = \"" + out + "/f-{frame:03}\"\n";
 }
 
-std::string outputs_digest(const std::string& dir) {
-  std::vector<std::filesystem::path> files;
-  for (const auto& e : std::filesystem::directory_iterator(dir)) files.push_back(e.path());
-  std::sort(files.begin(), files.end());
-  std::string all;
-  for (const auto& f : files) all += f.filename().string() + ":" + test::read_text(f.string()) + "|";
-  return std::to_string(std::hash<std::string>{}(all)) + " (" + std::to_string(files.size()) + " files)";
-}
 
 TEST(StoreVersionsCli, ReadRevertCompactRoundTrip) {
   test::ScratchDir d("versions");
@@ -69,8 +61,8 @@ TEST(StoreVersionsCli, ReadRevertCompactRoundTrip) {
   ASSERT_EQ((r = test::run_hv("run -q --version 1 " + d / "old.toml")).exit_code, 0) << r.output;
   ASSERT_EQ((r = test::run_hv("run -q " + d / "copy.toml")).exit_code, 0) << r.output;
   ASSERT_EQ((r = test::run_hv("run -q " + d / "latest.toml")).exit_code, 0) << r.output;
-  EXPECT_EQ(outputs_digest(d / "old"), outputs_digest(d / "copy"));
-  EXPECT_NE(outputs_digest(d / "latest"), outputs_digest(d / "copy"));
+  EXPECT_EQ(test::folder_digest(d / "old"), test::folder_digest(d / "copy"));
+  EXPECT_NE(test::folder_digest(d / "latest"), test::folder_digest(d / "copy"));
   // The edited store rendered in two shards gives the unsharded frames.
   std::filesystem::create_directories(d / "sharded");
   test::write_text(d / "sharded.toml", render_job(store, d / "sharded"));
@@ -78,7 +70,7 @@ TEST(StoreVersionsCli, ReadRevertCompactRoundTrip) {
     ASSERT_EQ((r = test::run_hv(std::string("run -q --shard ") + shard + " " + d / "sharded.toml")).exit_code, 0)
         << r.output;
   }
-  EXPECT_EQ(outputs_digest(d / "sharded"), outputs_digest(d / "latest"));
+  EXPECT_EQ(test::folder_digest(d / "sharded"), test::folder_digest(d / "latest"));
 
   // A job that writes the store refuses --version, naming the step and the way out.
   r = test::run_hv("run -q --version 1 " + d / "edit.toml");

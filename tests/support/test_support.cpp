@@ -6,7 +6,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <functional>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -109,5 +111,14 @@ void write_text(const std::string& path, const std::string& text) {
 }
 
 std::string shared_data() { return HV_SHARED_DATA; }
+
+std::string folder_digest(const std::string& dir) {
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  std::string all;
+  for (const auto& f : files) all += f.filename().string() + ":" + read_text(f.string()) + "|";
+  return std::to_string(std::hash<std::string>{}(all)) + " (" + std::to_string(files.size()) + " files)";
+}
 
 }  // namespace hv::test

@@ -37,6 +37,10 @@ std::string store_digest(const std::string& path, Env* env = Env::posix(), uint6
 // Tiles and hypersurfels visible in a store, via the library.
 uint64_t store_hypersurfels(const std::string& path);
 
+// A digest of every file directly in `dir` (names and bytes) and their count, e.g.
+// "1234 (6 files)": equal digests, identical outputs.
+std::string folder_digest(const std::string& dir);
+
 std::string read_text(const std::string& path);
 void write_text(const std::string& path, const std::string& text);
 std::string shared_data();  // ../shared/data of the checkout
