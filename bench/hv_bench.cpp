@@ -21,6 +21,9 @@
 //   kdtree          nanoflann build, k-NN and radius queries/s over one frame, 1 and 2 threads
 //   graph_pcl       PCL's MinCutSegmentation beside hv's cut on one frame's points and seeds:
 //                   seconds and IoU of both (built where libpcl-dev is installed)
+//   composite       media on quads: samples/s from a 1024x768 image over 24 frames and from
+//                   a 100-frame 320x240 video, beside ingest's samples/s; a 1024x768 frame
+//                   rendered with and without a directional light's shadows
 //   render_sequence hv run of a fly-around over a sequence >= 10x --mem (run it alone:
 //                   it reports the process's peak RSS)
 #include <fcntl.h>
@@ -51,7 +54,9 @@
 #include "jobs/resources.h"
 #include "jobs/runner.h"
 #include "ops/ops.h"
+#include "ops/media.h"
 #include "render/render.h"
+#include "render/shadow.h"
 #include "store/surfel_kdtree.h"
 
 namespace hv::bench {
@@ -355,6 +360,85 @@ struct Bench {
     report("edit/reingest", "seconds", r.seconds, "s");
     report("edit/reingest", "samples_per_s", r.surfels_written / r.seconds / 1e6, "M/s");
     std::filesystem::remove_all(again);
+    return Status::ok();
+  }
+
+  // Compositing (ops/media.h) and shadows (render/shadow.h), on a fresh copy of the store.
+  Status composite() {
+    if (!Store::exists(Env::posix(), store_path())) HV_RETURN_IF_ERROR(ingest());
+    const std::string work = dir + "/composite-store";
+    std::filesystem::remove_all(work);
+    std::filesystem::copy(store_path(), work, std::filesystem::copy_options::recursive);
+    std::unique_ptr<Store> s;
+    HV_RETURN_IF_ERROR(Store::open(Env::posix(), work, OpenMode::kWriter, 256 << 20, &s));
+    auto pattern = [](int w, int h, int seed) {
+      auto img = std::make_shared<RgbImage>();
+      img->width = w;
+      img->height = h;
+      img->rgb.resize(3 * static_cast<size_t>(w) * h);
+      for (size_t i = 0; i < img->rgb.size(); ++i) img->rgb[i] = static_cast<uint8_t>((i * 7 + seed * 13) ^ (i >> 9));
+      return img;
+    };
+    struct Case {
+      const char* name;
+      int w, h, frames;
+      double width_m, spacing_m;
+      bool video;
+    } cases[] = {{"composite/image", 1024, 768, 24, 2.0, 0.002, false},
+                 {"composite/video", 320, 240, 100, 1.0, 0.003125, true}};
+    for (const Case& c : cases) {
+      MediaQuad q;
+      MediaQuad::from_centre(Eigen::Vector3d(0, 1.5, -2.9), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, 1, 0), c.width_m,
+                             c.width_m * c.h / c.w, &q);
+      MediaQuadOptions mo;
+      mo.spacing_m = c.spacing_m;
+      mo.first_frame = 0;
+      mo.last_frame = c.frames - 1;
+      const auto still = pattern(c.w, c.h, 0);
+      double decode_s = 0;  // making the video's frames is not compositing: timed apart
+      auto image_at = [&](int f, std::shared_ptr<const RgbImage>* out) {
+        const auto t = Clock::now();
+        *out = c.video ? pattern(c.w, c.h, f) : still;
+        decode_s += since(t);
+        return Status::ok();
+      };
+      MediaQuadStats st;
+      const auto t0 = Clock::now();
+      HV_RETURN_IF_ERROR(insert_media_quad(s.get(), q, mo, image_at, EditOptions{}, &st));
+      const double secs = since(t0) - decode_s;
+      report(c.name, "samples", static_cast<double>(st.samples), "");
+      report(c.name, "seconds", secs, "s");
+      report(c.name, "samples_per_s", st.samples / secs / 1e6, "M/s");
+    }
+    // A frame with both quads, rendered with and without shadows.
+    std::vector<SliceSample> frame;
+    HV_RETURN_IF_ERROR(read_slice(*s, Hyperslice::time_range(12, 12, s->options().grid.fps), 0, &frame, nullptr));
+    const Camera cam = pinhole(1024, 768, 60, look_at(0, Eigen::Vector3d(1.5, 1.8, 2.2), Eigen::Vector3d(0, 1, -1),
+                                                      Eigen::Vector3d(0, 1, 0)));
+    for (int t : threads) {
+      SplatOptions so;
+      so.threads = t;
+      so.keep_nearest_depth = true;
+      Image img;
+      SplatStats st;
+      const auto t0 = Clock::now();
+      splat_render(frame, cam, so, &img, &st);
+      const double plain = since(t0);
+      ShadowLight light;
+      light.direction = Eigen::Vector3d(0.3, -1, -0.4);
+      ShadowOptions sh;
+      sh.map_size = 2048;
+      const auto t1 = Clock::now();
+      apply_shadows(frame, cam, light, sh, so, &img, nullptr);
+      const double shadow = since(t1);
+      const std::string w = "composite/render/t" + std::to_string(t);
+      report(w, "splats", static_cast<double>(frame.size()), "");
+      report(w, "frame_seconds", plain, "s");
+      report(w, "shadow_seconds", shadow, "s");
+      report(w, "with_shadows_x", (plain + shadow) / plain, "x");
+    }
+    s.reset();
+    std::filesystem::remove_all(work);
     return Status::ok();
   }
 
@@ -729,7 +813,7 @@ int main(int argc, char** argv) {
   std::string workloads = "ingest,seq_write,tile_read_cold,tile_read_hot,codec,slice_cold,slice_warm,splat";
   std::string json;
   CLI::App app{"hv_bench: named workloads over hv's stages (docs/PERFORMANCE.md)"};
-  app.add_option("--workloads", workloads, "Comma list: ingest, seq_write, tile_read_cold, tile_read_hot, codec, slice_cold, slice_warm, splat, graph, graph_windowed, kdtree, graph_pcl (with PCL), render_sequence, edit")
+  app.add_option("--workloads", workloads, "Comma list: ingest, seq_write, tile_read_cold, tile_read_hot, codec, slice_cold, slice_warm, splat, graph, graph_windowed, kdtree, graph_pcl (with PCL), render_sequence, edit, composite")
       ->capture_default_str();
   app.add_option("--dir", b.dir, "Scratch folder (the capture is kept and reused)")->capture_default_str();
   app.add_option("--cameras", b.synth.cameras, "Synthetic capture: cameras")->capture_default_str();
@@ -754,6 +838,7 @@ int main(int argc, char** argv) {
     else if (w == "splat") s = b.splat();
     else if (w == "render_sequence") s = b.render_sequence();
     else if (w == "edit") s = b.edit();
+    else if (w == "composite") s = b.composite();
     else if (w == "graph") s = b.graph();
     else if (w == "graph_windowed") s = b.graph_windowed();
     else if (w == "kdtree") s = b.kdtree();

@@ -1,6 +1,5 @@
 // hv synth: write a deterministic synthetic capture.
 #include <cstdio>
-#include <map>
 
 #include "ingest/synth/synth.h"
 #include "jobs/cli/commands.h"
@@ -13,11 +12,11 @@ void add_synth(CLI::App& app, int* rc) {
   auto out = std::make_shared<std::string>();
   cmd->add_option("OUT_DIR", *out, "Folder to write capture.toml and camN/ images into")->required();
   cmd->add_option("--seed", opt->seed, "Random seed (same seed, same files)")->capture_default_str();
-  cmd->add_option("--scene", opt->scene,
+  auto scene = std::make_shared<std::string>("room");
+  cmd->add_option("--scene", *scene,
                   "room (a table, a ball, the walking figure) or lounge (a sofa, a plant, a rolling ball, no figure)")
-      ->transform(CLI::CheckedTransformer(std::map<std::string, SynthScene>{{"room", SynthScene::kRoom},
-                                                                            {"lounge", SynthScene::kLounge}}))
-      ->default_str("room");
+      ->check(CLI::IsMember({"room", "lounge"}))
+      ->capture_default_str();
   cmd->add_option("--cameras", opt->cameras, "Number of cameras on the arc")->capture_default_str();
   cmd->add_option("--width", opt->width, "Image width in pixels")->capture_default_str();
   cmd->add_option("--height", opt->height, "Image height in pixels")->capture_default_str();
@@ -30,6 +29,7 @@ void add_synth(CLI::App& app, int* rc) {
   cmd->add_option("--holes", opt->hole_fraction, "Fraction of pixels without depth")->capture_default_str();
   cmd->add_option("--threads", opt->threads, "Worker threads (0: all cores)")->capture_default_str();
   cmd->callback([=] {
+    opt->scene = *scene == "lounge" ? SynthScene::kLounge : SynthScene::kRoom;
     Capture capture;
     Status s = synthesise(*opt, *out, &capture);
     if (!s.is_ok()) {
