@@ -1,8 +1,12 @@
 // composite.image and composite.video: a 2D image, or an image sequence playing as a
 // video, on a quad in the scene (paper Sect. 5, "Compositing"), as samples of a new
 // object in the job's store.
+#include <unistd.h>
+
 #include <Eigen/Geometry>
 #include <array>
+#include <atomic>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -11,11 +15,35 @@
 #include "jobs/operators/edit_ops.h"
 #include "jobs/src/media_input.h"
 #include "jobs/src/option_binding.h"  // shortest_number_text
+#include "jobs/src/spawn.h"
 #include "jobs/src/transform_options.h"
 #include "ops/media.h"
 
 namespace hv {
 namespace {
+
+// A video file (decoded with ffmpeg) rather than an image sequence.
+bool is_video_file(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext == ".mp4" || ext == ".mov" || ext == ".mkv" || ext == ".avi" || ext == ".webm" || ext == ".m4v";
+}
+
+// A scratch folder removed with everything in it when it goes out of scope.
+struct ScratchFolder {
+  std::string path;
+  ScratchFolder() {
+    static std::atomic<int> n{0};
+    path = (std::filesystem::temp_directory_path() /
+            ("hv-video-" + std::to_string(::getpid()) + "-" + std::to_string(n++)))
+               .string();
+    std::filesystem::create_directories(path);
+  }
+  ~ScratchFolder() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+};
 
 Eigen::Vector3d vec3(const JobStep& s, const std::string& name, size_t at = 0) {
   const auto& v = s.vec(name);
@@ -27,7 +55,7 @@ class QuadOp final : public Operator {
   explicit QuadOp(bool video) : video_(video) {
     using T = OptionType;
     spec_.name = video ? "composite.video" : "composite.image";
-    spec_.help = video ? "Play an image sequence as a 2D video on a quad in the scene (Sect. 5, compositing): store "
+    spec_.help = video ? "Play a video file or an image sequence as a 2D video on a quad in the scene (Sect. 5, compositing): store "
                          "frame f shows video frame (f - start) at the video's own rate. The samples form a new "
                          "object (its own label, selectable, transformable). One store transaction."
                        : "Hang an image (any format OpenImageIO reads; EXR as linear light) on a quad in the scene "
@@ -35,8 +63,11 @@ class QuadOp final : public Operator {
                          "label, selectable, transformable). One store transaction.";
     if (video) {
       spec_.options = {
-          {"video", T::kString, "", "the frames: a path with {frame} or {frame:04} (image sequence)", true},
-          {"video_fps", T::kDouble, "0", "the video's frame rate (0: the store's)"},
+          {"video", T::kString, "",
+           "the frames: a path with {frame} or {frame:04} (image sequence), or a video file (.mp4, .mov, .mkv, "
+           ".avi, .webm; decoded with ffmpeg at the store's rate)",
+           true},
+          {"video_fps", T::kDouble, "0", "image sequence: its frame rate (0: the store's)"},
           {"video_first", T::kInt, "0", "the number of the sequence's first file"},
           {"video_frames", T::kInt, "0", "how many files the sequence has (0: count them from video_first)"},
           {"start", T::kInt, "-1", "the store frame that shows the video's first frame (-1: the first of frames)"},
@@ -86,8 +117,14 @@ class QuadOp final : public Operator {
     if (!(s.number("spacing") > 0)) return step_error(s, "spacing", "must be positive");
     if (s.integer("label") < 0 || s.integer("label") > 0xffffffffll) return step_error(s, "label", "must fit 32 bits");
     if (video_) {
-      if (s.text("video").find("{frame") == std::string::npos) {
-        return step_error(s, "video", "'" + s.text("video") + "' has no {frame} field; a still goes with composite.image");
+      const bool file = is_video_file(s.text("video"));
+      if (!file && s.text("video").find("{frame") == std::string::npos) {
+        return step_error(s, "video", "'" + s.text("video") + "' has no {frame} field and is not a video file "
+                                      "(.mp4, .mov, .mkv, .avi, .webm); a still goes with composite.image");
+      }
+      if (file && (s.at("video_fps").set || s.at("video_first").set || s.at("video_frames").set)) {
+        return step_error(s, s.at("video_fps").set ? "video_fps" : s.at("video_first").set ? "video_first" : "video_frames",
+                          "is for image sequences: a video file has its own rate and frames");
       }
       if (s.number("video_fps") < 0) return step_error(s, "video_fps", "must not be negative");
       if (s.integer("video_first") < 0 || s.integer("video_frames") < 0) {
@@ -108,6 +145,16 @@ class QuadOp final : public Operator {
     if (!video_) {
       Status r = load_rgb_image(s.text("image"), &img);
       return r.is_ok() ? r : Status::invalid_argument(s.where("image") + ": " + r.message());
+    }
+    if (is_video_file(s.text("video"))) {
+      if (!std::filesystem::is_regular_file(s.text("video"))) {
+        return step_error(s, "video", s.text("video") + ": no such video file");
+      }
+      if (run_program({"ffmpeg", "-version"}, true) != 0) {
+        return step_error(s, "video", "reading a video file needs ffmpeg (apt-get install ffmpeg), or give an image "
+                                      "sequence with {frame}");
+      }
+      return Status::ok();
     }
     const std::string first = expand_frame_pattern(s.text("video"), static_cast<int>(s.integer("video_first")));
     Status r = load_rgb_image(first, &img);
@@ -130,6 +177,8 @@ class QuadOp final : public Operator {
     std::shared_ptr<RgbImage> still;
     std::map<int64_t, std::shared_ptr<const RgbImage>> decoded;  // the last video frame only
     int64_t video_frames = video_ ? s.integer("video_frames") : 0;
+    std::string pattern;                           // the sequence's file names
+    std::unique_ptr<ScratchFolder> decoded_files;  // a video file's frames, while the step runs
     if (!video_) {
       still = std::make_shared<RgbImage>();
       Status r = load_rgb_image(s.text("image"), still.get());
@@ -139,13 +188,30 @@ class QuadOp final : public Operator {
         return Status::ok();
       };
     } else {
-      const int64_t first_file = s.integer("video_first");
+      int64_t first_file = s.integer("video_first");
+      double vfps = s.number("video_fps") > 0 ? s.number("video_fps") : fps;
+      pattern = s.text("video");
+      if (is_video_file(pattern)) {
+        // Decoded once into numbered PNGs at the store's rate (ffmpeg's fps filter does the
+        // rate conversion by timestamps), then read a frame at a time like a sequence.
+        decoded_files = std::make_unique<ScratchFolder>();
+        const std::vector<std::string> argv = {"ffmpeg", "-nostdin", "-v", "error", "-i", s.text("video"),
+                                               "-vf", "fps=" + shortest_number_text(fps), "-start_number", "0",
+                                               decoded_files->path + "/f-%06d.png"};
+        if (run_program(argv, false) != 0) {
+          return step_error(s, "video", s.text("video") + ": ffmpeg could not decode it");
+        }
+        pattern = decoded_files->path + "/f-{frame:06}.png";
+        first_file = 0;
+        vfps = fps;
+        video_frames = 0;
+      }
       if (video_frames == 0) {  // count the sequence
-        while (std::filesystem::exists(expand_frame_pattern(s.text("video"), static_cast<int>(first_file + video_frames)))) {
+        while (std::filesystem::exists(expand_frame_pattern(pattern, static_cast<int>(first_file + video_frames)))) {
           ++video_frames;
         }
       }
-      const double vfps = s.number("video_fps") > 0 ? s.number("video_fps") : fps;
+      if (video_frames == 0) return step_error(s, "video", s.text("video") + ": no frames");
       const int start = s.integer("start") >= 0 ? static_cast<int>(s.integer("start")) : mo.first_frame;
       if (!s.flag("loop")) {  // the quad ends with the video
         const int last_shown = start + static_cast<int>(std::ceil(video_frames * fps / vfps)) - 1;
@@ -164,7 +230,7 @@ class QuadOp final : public Operator {
         auto it = decoded.find(k);
         if (it == decoded.end()) {
           auto img = std::make_shared<RgbImage>();
-          const std::string path = expand_frame_pattern(s.text("video"), static_cast<int>(first_file + k));
+          const std::string path = expand_frame_pattern(pattern, static_cast<int>(first_file + k));
           Status r = load_rgb_image(path, img.get());
           if (!r.is_ok()) return Status::invalid_argument(s.where("video") + ": " + r.message());
           decoded.clear();  // frames come in order: one decoded frame at a time

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -154,6 +155,48 @@ TEST_F(Composite, AVideoQuadAtStoreFrameFShowsVideoFrameFMinusStartAtItsOwnRate)
     EXPECT_EQ(c[3], 255) << f;
     for (int i = 0; i < 3; ++i) EXPECT_NEAR(c[i], colours[k][i], 1) << "store frame " << f << " channel " << i;
   }
+}
+
+TEST_F(Composite, AVideoFileIsDecodedAtTheStoresRate) {
+  if (std::system("ffmpeg -version > /dev/null 2>&1") != 0) GTEST_SKIP() << "ffmpeg is not installed";
+  // Three solid frames at 12.5 fps in an MP4: at the store's 25 fps each shows for two
+  // store frames from `start` = 0 (H.264's 4:2:0 chroma moves solid colours a little).
+  const uint8_t colours[3][3] = {{200, 40, 40}, {40, 200, 40}, {40, 40, 200}};
+  std::filesystem::create_directories(d_ / "src");
+  for (int k = 0; k < 3; ++k) {
+    write_png(d_ / ("src/s-" + std::to_string(k) + ".png"), 64, 48, [&](int, int, uint8_t* c) {
+      for (int i = 0; i < 3; ++i) c[i] = colours[k][i];
+    });
+  }
+  const std::string mp4 = d_ / "clip.mp4";
+  ASSERT_EQ(std::system(("ffmpeg -v error -y -framerate 12.5 -i " + d_ / "src/s-%d.png" +
+                         " -c:v libx264 -pix_fmt yuv420p -crf 1 " + mp4).c_str()),
+            0);
+  std::filesystem::create_directories(d_ / "out");
+  test::write_text(d_ / "j.toml",
+                   job("[[step]]\nop = \"composite.video\"\nvideo = \"" + mp4 + "\"\nstart = 0\n"
+                       "centre = [0, 0, -2]\nnormal = [0, 0, 1]\nsize = [1.6, 1.2]\nspacing = 0.05\n"
+                       "select_as = \"tv\"\n\n[[step]]\nop = \"ops.slice\"\n\n"
+                       "[[step]]\nop = \"render.splat\"\nselection = \"tv\"\n" + std::string(kHeadOn) +
+                       "output = \"" + d_ / "out" + "/f-{frame}\"\n"));
+  auto scratch_folders = [] {
+    int n = 0;
+    for (const auto& e : std::filesystem::directory_iterator(std::filesystem::temp_directory_path())) {
+      n += e.path().filename().string().rfind("hv-video-", 0) == 0;
+    }
+    return n;
+  };
+  const int before = scratch_folders();
+  test::RunResult r = test::run_hv("run -q " + d_ / "j.toml");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (int f = 0; f < 6; ++f) {
+    int w = 0, h = 0;
+    const auto px = read_rgba8(d_ / ("out/f-" + std::to_string(f) + ".png"), &w, &h);
+    ASSERT_FALSE(px.empty()) << f;
+    const uint8_t* c = &px[4 * (60 * 160 + 80)];
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(c[i], colours[f / 2][i], 8) << "store frame " << f << " channel " << i;
+  }
+  EXPECT_LE(scratch_folders(), before) << "the decoded frames are temporary";
 }
 
 TEST_F(Composite, AnInsertedQuadCastsTheAnalyticShadowUnderADirectionalLightAndNothingElseChanges) {
