@@ -3,7 +3,7 @@
 // shadows onto the scene. A shadow map is splatted from the light with the same EWA
 // z-buffer as the view (render/splat.h), holding only the casters (by default the
 // samples of edited or inserted objects, object != 0: the captured footage carries its
-// own shadows already). Each pixel of the rendered view is taken back to the scene by
+// own shadows already); a point light has a cube map of six. Each pixel of the rendered view is taken back to the scene by
 // its nearest depth (Image::z_nearest: at a silhouette the blended depth would lie
 // between the surfaces) and looked up in the map; percentage-closer filtering over the
 // texels around it gives the fraction in shadow, which darkens the pixel by `strength`
@@ -19,10 +19,10 @@
 namespace hv {
 
 struct ShadowLight {
-  enum class Kind { kDirectional, kSpot };
+  enum class Kind { kDirectional, kSpot, kPoint };
   Kind kind = Kind::kDirectional;
   Eigen::Vector3d direction = Eigen::Vector3d(0, -1, 0);  // where the light travels (spot: its axis)
-  Eigen::Vector3d position = Eigen::Vector3d(0, 3, 0);    // spot: where it is
+  Eigen::Vector3d position = Eigen::Vector3d(0, 3, 0);    // spot and point: where it is
   double spot_angle_deg = 45;  // spot: half-angle of the cone
   double strength = 0.6;       // a fully shadowed pixel keeps 1 - strength of its light
 };
@@ -46,7 +46,7 @@ struct ShadowStats {
 void apply_shadows(const std::vector<SliceSample>& samples, const Camera& camera, const ShadowLight& light,
                    const ShadowOptions& options, const SplatOptions& splat, Image* view, ShadowStats* stats);
 
-// Bytes shadows need beyond the view's own render (the map).
-size_t shadow_work_bytes(const ShadowOptions& options);
+// Bytes shadows need beyond the view's own render (the map; a point light's six).
+size_t shadow_work_bytes(const ShadowOptions& options, ShadowLight::Kind kind);
 
 }  // namespace hv

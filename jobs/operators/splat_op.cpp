@@ -82,10 +82,10 @@ class SplatOp final : public Operator {
               "every sample casts (default: only edited and inserted objects; the footage has its own shadows)");
     const ShadowLight light;
     const std::vector<OptionSpec> lights = {
-        {"light", T::kString, "", "shadow mapping (Sect. 5): '' (none), 'directional' or 'spot'"},
+        {"light", T::kString, "", "shadow mapping (Sect. 5): '' (none), 'directional', 'spot' or 'point'"},
         {"light_direction", T::kVector, "[0, -1, 0]", "light: where its light travels (spot: the cone's axis)", false,
          3},
-        {"light_position", T::kVector, "[0, 3, 0]", "spot: where the light is (scene units)", false, 3},
+        {"light_position", T::kVector, "[0, 3, 0]", "spot and point: where the light is (scene units)", false, 3},
         {"spot_angle", T::kDouble, shortest_number_text(light.spot_angle_deg), "spot: half-angle of its cone, degrees"},
         {"shadow_strength", T::kDouble, shortest_number_text(light.strength),
          "how much of its light a fully shadowed pixel loses (0..1)"},
@@ -107,8 +107,8 @@ class SplatOp final : public Operator {
       }
     }
     const std::string& light = s.text("light");
-    if (!light.empty() && light != "directional" && light != "spot") {
-      return step_error(s, "light", "'" + light + "' is not a light: '', 'directional' or 'spot'");
+    if (!light.empty() && light != "directional" && light != "spot" && light != "point") {
+      return step_error(s, "light", "'" + light + "' is not a light: '', 'directional', 'spot' or 'point'");
     }
     if (!light.empty()) {
       if (Eigen::Vector3d(s.vec("light_direction")[0], s.vec("light_direction")[1], s.vec("light_direction")[2])
@@ -151,7 +151,7 @@ class SplatOp final : public Operator {
     const Camera* c = capture ? capture->camera(s.text("camera")) : nullptr;
     const int w = s.integer("width") > 0 ? static_cast<int>(s.integer("width")) : (c ? c->width : 640);
     const int h = s.integer("height") > 0 ? static_cast<int>(s.integer("height")) : (c ? c->height : 480);
-    const size_t shadow = s.text("light").empty() ? 0 : shadow_work_bytes(shadow_.read(s));
+    const size_t shadow = s.text("light").empty() ? 0 : shadow_work_bytes(shadow_.read(s), light_kind(s));
     return static_cast<size_t>(w) * h * (kBytesPerPixel + (shadow ? sizeof(float) : 0)) + shadow;
   }
 
@@ -170,7 +170,7 @@ class SplatOp final : public Operator {
     splat_render(samples, cam, so, &img, &st);
     if (!s.text("light").empty()) {
       ShadowLight light;
-      light.kind = s.text("light") == "spot" ? ShadowLight::Kind::kSpot : ShadowLight::Kind::kDirectional;
+      light.kind = light_kind(s);
       const auto& d = s.vec("light_direction");
       const auto& p = s.vec("light_position");
       light.direction = Eigen::Vector3d(d[0], d[1], d[2]);
@@ -215,6 +215,11 @@ class SplatOp final : public Operator {
   }
 
  private:
+  static ShadowLight::Kind light_kind(const JobStep& s) {
+    const std::string& l = s.text("light");
+    return l == "spot" ? ShadowLight::Kind::kSpot : l == "point" ? ShadowLight::Kind::kPoint
+                                                                 : ShadowLight::Kind::kDirectional;
+  }
   static Camera matrix_camera(const JobStep& s) {
     const auto& k = s.vec("K");
     const auto& p = s.vec("world_to_camera");

@@ -28,8 +28,10 @@ Camera light_camera(const Eigen::Vector3d& eye, const Eigen::Vector3d& dir, doub
 
 }  // namespace
 
-size_t shadow_work_bytes(const ShadowOptions& o) {
-  return static_cast<size_t>(o.map_size) * o.map_size * (sizeof(float) * 6 + sizeof(uint32_t));
+size_t shadow_work_bytes(const ShadowOptions& o, ShadowLight::Kind kind) {
+  const size_t faces = kind == ShadowLight::Kind::kPoint ? 6 : 1;
+  const size_t texels = static_cast<size_t>(o.map_size) * o.map_size;
+  return texels * (sizeof(float) * 6 + sizeof(uint32_t)) + faces * texels * sizeof(float);  // one render, the depths
 }
 
 void apply_shadows(const std::vector<SliceSample>& samples, const Camera& cam, const ShadowLight& light,
@@ -50,25 +52,52 @@ void apply_shadows(const std::vector<SliceSample>& samples, const Camera& cam, c
     if (stats) *stats = st;
     return;
   }
-  // The light's view: far away and narrow for a directional light (nearly parallel
-  // rays over the scene's bounding sphere), the cone itself for a spot.
-  Camera lc;
+  // The light's views: far away and narrow for a directional light (nearly parallel
+  // rays over the scene's bounding sphere), the cone itself for a spot, and the six
+  // 90-degree faces of a cube map around a point light.
+  std::vector<Camera> faces;
   if (light.kind == ShadowLight::Kind::kDirectional) {
     const Eigen::Vector3d centre = 0.5 * (lo + hi);
     const double r = std::max(0.5 * (hi - lo).norm(), 1e-6);
     const double dist = 100 * r;
-    lc = light_camera(centre - dist * light.direction.normalized(), light.direction, 0.5 * (o.map_size - 1) * dist / r,
-                      o.map_size);
-  } else {
+    faces.push_back(light_camera(centre - dist * light.direction.normalized(), light.direction,
+                                 0.5 * (o.map_size - 1) * dist / r, o.map_size));
+  } else if (light.kind == ShadowLight::Kind::kSpot) {
     const double half = std::clamp(light.spot_angle_deg, 1.0, 85.0) * M_PI / 180;
-    lc = light_camera(light.position, light.direction, 0.5 * (o.map_size - 1) / std::tan(half), o.map_size);
+    faces.push_back(light_camera(light.position, light.direction, 0.5 * (o.map_size - 1) / std::tan(half), o.map_size));
+  } else {
+    for (int axis = 0; axis < 3; ++axis) {
+      for (double sign : {1.0, -1.0}) {
+        Eigen::Vector3d d = Eigen::Vector3d::Zero();
+        d[axis] = sign;
+        faces.push_back(light_camera(light.position, d, 0.5 * (o.map_size - 1), o.map_size));
+      }
+    }
   }
   SplatOptions ls = so;
   ls.camera_centres.clear();  // depth only: no view weighting
   ls.boundary_alpha = 1;
   ls.keep_nearest_depth = false;
-  Image map;
-  splat_render(casters, lc, ls, &map, nullptr);
+  // Only each map's depth is kept: one full render at a time, then 4 bytes a texel.
+  std::vector<std::vector<float>> maps(faces.size());
+  for (size_t f = 0; f < faces.size(); ++f) {
+    Image map;
+    splat_render(casters, faces[f], ls, &map, nullptr);
+    // A caster covers a texel where its splats' coverage reaches one half: their Gaussian
+    // tails beyond its edge would otherwise grow every shadow by a splat radius.
+    for (size_t i = 0; i < map.z.size(); ++i) {
+      if (map.rgba[4 * i + 3] < 0.5f) map.z[i] = 0;
+    }
+    maps[f] = std::move(map.z);
+  }
+  // The face a point looks up: the cube face of its direction from the light (else the one).
+  auto face_of = [&](const Eigen::Vector3d& X) -> size_t {
+    if (faces.size() == 1) return 0;
+    Eigen::Index axis = 0;
+    const Eigen::Vector3d d = X - light.position;
+    d.cwiseAbs().maxCoeff(&axis);
+    return static_cast<size_t>(2 * axis + (d[axis] < 0 ? 1 : 0));
+  };
   const Eigen::Matrix3d Kinv = cam.K.inverse();
   const int n = o.pcf_radius;
   const int taps = (2 * n + 1) * (2 * n + 1);
@@ -79,6 +108,9 @@ void apply_shadows(const std::vector<SliceSample>& samples, const Camera& cam, c
       if (!(z > 0)) continue;
       // The surface the pixel shows, back in the scene (as the splatter projected it).
       const Eigen::Vector3d X = cam.R.transpose() * (z * (Kinv * Eigen::Vector3d(x, cam.v_of_row(y), 1.0)) - cam.t);
+      const size_t face = face_of(X);
+      const Camera& lc = faces[face];
+      const std::vector<float>& map = maps[face];
       const Eigen::Vector3d lq = lc.R * X + lc.t;
       if (lq.z() <= 0) continue;
       const double lu = lc.K(0, 0) * lq.x() / lq.z() + lc.K(0, 2), lv = lc.K(1, 1) * lq.y() / lq.z() + lc.K(1, 2);
@@ -87,8 +119,8 @@ void apply_shadows(const std::vector<SliceSample>& samples, const Camera& cam, c
       for (int dy = -n; dy <= n; ++dy) {
         for (int dx = -n; dx <= n; ++dx) {
           const int u = tu + dx, v = tv + dy;
-          if (u < 0 || v < 0 || u >= map.width || v >= map.height) continue;
-          const float mz = map.z[static_cast<size_t>(v) * map.width + u];
+          if (u < 0 || v < 0 || u >= lc.width || v >= lc.height) continue;
+          const float mz = map[static_cast<size_t>(v) * lc.width + u];
           dark += mz > 0 && lq.z() - mz > o.bias;
         }
       }

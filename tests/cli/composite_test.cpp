@@ -60,7 +60,63 @@ class Composite : public ::testing::Test {
   std::string job(const std::string& steps) {
     return "[job]\nstore = \"" + store_ + "\"\n\n" + steps;
   }
+  // A horizontal 0.4 m white square 0.6 m above the floor (x 0.1 to 0.5, z -0.2 to 0.2),
+  // seen from 3 m straight above at 320x240, rendered with `light` and without. Returns
+  // the IoU of the darkened pixels with the floor rectangle [x0, x1] x [z0, z1] (the
+  // analytic shadow), and counts the pixels that changed farther than 3 px from it.
+  double shadow_iou(const std::string& light, double x0, double x1, double z0, double z1, int* changed_outside);
 };
+
+double Composite::shadow_iou(const std::string& light, double x0, double x1, double z0, double z1,
+                             int* changed_outside) {
+  const std::string img = d_ / "white.png";
+  write_png(img, 8, 8, [](int, int, uint8_t* c) { c[0] = c[1] = c[2] = 240; });
+  const std::string view =
+      "camera = \"matrix\"\nwidth = 320\nheight = 240\nK = [400, 0, 159.5, 0, 400, 119.5, 0, 0, 1]\n"
+      "world_to_camera = [1, 0, 0, -0.6, 0, 0, 1, 0, 0, -1, 0, 3]\n";
+  std::filesystem::remove_all(store_);
+  std::filesystem::copy(base_.store, store_, std::filesystem::copy_options::recursive);
+  std::filesystem::create_directories(d_ / "out");
+  test::write_text(d_ / "j.toml",
+                   job("[[step]]\nop = \"composite.image\"\nimage = \"" + img + "\"\n"
+                       "centre = [0.3, 0.6, 0.0]\nnormal = [0, 1, 0]\nup = [0, 0, -1]\nsize = [0.4, 0.4]\n"
+                       "spacing = 0.01\n\n[[step]]\nop = \"ops.slice\"\n\n"
+                       "[[step]]\nop = \"render.splat\"\n" + view + "output = \"" + d_ / "out" + "/lit-{frame}\"\n" +
+                       light + (light.find("shadow_map_size") == std::string::npos ? "shadow_map_size = 4096\n" : "") +
+                       "shadow_strength = 0.6\n\n"
+                       "[[step]]\nop = \"render.splat\"\n" + view + "exr = false\noutput = \"" + d_ / "out" +
+                       "/unlit-{frame}\"\n"));
+  test::RunResult r = test::run_hv("run -q " + d_ / "j.toml");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  int w = 0, h = 0;
+  const auto lit = read_rgba8(d_ / "out/lit-2.png", &w, &h);
+  const auto unlit = read_rgba8(d_ / "out/unlit-2.png", &w, &h);
+  if (lit.empty() || lit.size() != unlit.size()) {
+    ADD_FAILURE() << "no renders";
+    return 0;
+  }
+  auto u_of = [](double x) { return 159.5 + 400 * (x - 0.6) / 3; };  // on the floor, 3 m below
+  auto v_of = [](double z) { return 119.5 + 400 * z / 3; };
+  int inter = 0, uni = 0, considered = 0;
+  *changed_outside = 0;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const size_t i = 4 * (static_cast<size_t>(y) * w + x);
+      const bool analytic = x >= u_of(x0) && x <= u_of(x1) && y >= v_of(z0) && y <= v_of(z1);
+      const bool near_edge = x >= u_of(x0) - 3 && x <= u_of(x1) + 3 && y >= v_of(z0) - 3 && y <= v_of(z1) + 3;
+      const double drop = (unlit[i] + unlit[i + 1] + unlit[i + 2] - lit[i] - lit[i + 1] - lit[i + 2]) / 3.0;
+      const bool dark = drop > 15;
+      if (unlit[i + 3] == 255) {
+        ++considered;
+        inter += analytic && dark;
+        uni += analytic || dark;
+      }
+      if (!near_edge) *changed_outside += std::memcmp(&lit[i], &unlit[i], 4) != 0;
+    }
+  }
+  EXPECT_GT(considered, w * h / 2) << "the floor must fill most of the view";
+  return uni ? static_cast<double>(inter) / uni : 0;
+}
 
 TEST_F(Composite, AnImageQuadSeenHeadOnRendersAsTheImage) {
   // A smooth 128x96 image on a 1.6 x 1.2 m quad 2 m away fills 128x96 pixels of the view:
@@ -200,59 +256,29 @@ TEST_F(Composite, AVideoFileIsDecodedAtTheStoresRate) {
 }
 
 TEST_F(Composite, AnInsertedQuadCastsTheAnalyticShadowUnderADirectionalLightAndNothingElseChanges) {
-  // A horizontal 0.4 m square 0.6 m above the floor, lit along (1, -1, 0): its shadow is
-  // the square moved 0.6 m along x on the floor. Seen from 3 m straight above.
-  const std::string img = d_ / "white.png";
-  write_png(img, 8, 8, [](int, int, uint8_t* c) { c[0] = c[1] = c[2] = 240; });
-  const std::string view =
-      "camera = \"matrix\"\nwidth = 320\nheight = 240\nK = [400, 0, 159.5, 0, 400, 119.5, 0, 0, 1]\n"
-      "world_to_camera = [1, 0, 0, -0.6, 0, 0, 1, 0, 0, -1, 0, 3]\n";
-  std::filesystem::create_directories(d_ / "out");
-  test::write_text(d_ / "j.toml",
-                   job("[[step]]\nop = \"composite.image\"\nimage = \"" + img + "\"\n"
-                       "centre = [0.3, 0.6, 0.0]\nnormal = [0, 1, 0]\nup = [0, 0, -1]\nsize = [0.4, 0.4]\n"
-                       "spacing = 0.01\n\n[[step]]\nop = \"ops.slice\"\n\n"
-                       "[[step]]\nop = \"render.splat\"\n" + view + "output = \"" + d_ / "out" +
-                       "/lit-{frame}\"\nlight = \"directional\"\nlight_direction = [1, -1, 0]\n"
-                       "shadow_map_size = 4096\nshadow_strength = 0.6\n\n"
-                       "[[step]]\nop = \"render.splat\"\n" + view + "exr = false\noutput = \"" + d_ / "out" +
-                       "/unlit-{frame}\"\n"));
-  test::RunResult r = test::run_hv("run -q " + d_ / "j.toml");
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  int w = 0, h = 0;
-  const auto lit = read_rgba8(d_ / "out/lit-2.png", &w, &h);
-  const auto unlit = read_rgba8(d_ / "out/unlit-2.png", &w, &h);
-  ASSERT_EQ(lit.size(), unlit.size());
-  ASSERT_FALSE(lit.empty());
-  // The analytic shadow: floor x in [0.7, 1.1], z in [-0.2, 0.2], projected.
-  auto u_of = [](double x) { return 159.5 + 400 * (x - 0.6) / 3; };
-  auto v_of = [](double z) { return 119.5 + 400 * z / 3; };
-  int inter = 0, uni = 0, changed_outside = 0, considered = 0;
-  for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) {
-      const size_t i = 4 * (static_cast<size_t>(y) * w + x);
-      const bool analytic = x >= u_of(0.7) && x <= u_of(1.1) && y >= v_of(-0.2) && y <= v_of(0.2);
-      const bool near_edge = x >= u_of(0.7) - 3 && x <= u_of(1.1) + 3 && y >= v_of(-0.2) - 3 && y <= v_of(0.2) + 3;
-      const double drop = (unlit[i] + unlit[i + 1] + unlit[i + 2] - lit[i] - lit[i + 1] - lit[i + 2]) / 3.0;
-      const bool dark = drop > 15;
-      if (unlit[i + 3] == 255) {
-        ++considered;
-        inter += analytic && dark;
-        uni += analytic || dark;
-      }
-      if (!near_edge) changed_outside += std::memcmp(&lit[i], &unlit[i], 4) != 0;
-    }
-  }
-  ASSERT_GT(considered, w * h / 2) << "the floor must fill most of the view";
-  const double iou = uni ? static_cast<double>(inter) / uni : 0;
-  std::printf("directional shadow: IoU %.4f against the analytic square (%d px)\n", iou, inter);
+  // Lit along (1, -1, 0): the shadow is the square moved 0.6 m along x on the floor.
+  int changed = -1;
+  const double iou = shadow_iou("light = \"directional\"\nlight_direction = [1, -1, 0]\n", 0.7, 1.1, -0.2, 0.2, &changed);
+  std::printf("directional shadow: IoU %.4f against the analytic square\n", iou);
   EXPECT_GE(iou, 0.95);
-  EXPECT_EQ(changed_outside, 0) << "only the shadow may change";
+  EXPECT_EQ(changed, 0) << "only the shadow may change";
   // The EXR carries the shadow for grading.
   auto exr = OIIO::ImageInput::open(d_ / "out/lit-2.exr");
   ASSERT_TRUE(exr);
   const auto& names = exr->spec().channelnames;
   EXPECT_NE(std::find(names.begin(), names.end(), "shadow"), names.end());
+}
+
+TEST_F(Composite, APointLightCastsTheCentralProjectionAcrossItsCubeMapFaces) {
+  // From (-0.9, 1.8, 0), 1.2 m above the square: its shadow is the square scaled by 1.5
+  // about the light, x 0.6 to 1.2 and z -0.3 to 0.3, and it crosses the seam between
+  // the cube map's +x and -y faces (where |dx| = 1.8).
+  int changed = -1;
+  const double iou = shadow_iou("light = \"point\"\nlight_position = [-0.9, 1.8, 0]\nshadow_map_size = 2048\n", 0.6,
+                                1.2, -0.3, 0.3, &changed);
+  std::printf("point-light shadow: IoU %.4f against the central projection\n", iou);
+  EXPECT_GE(iou, 0.95);
+  EXPECT_EQ(changed, 0) << "only the shadow may change";
 }
 
 TEST_F(Composite, BadMediaIsOneClearErrorAndTheStoreIsUnchanged) {
