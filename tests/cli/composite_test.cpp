@@ -60,6 +60,24 @@ class Composite : public ::testing::Test {
   std::string job(const std::string& steps) {
     return "[job]\nstore = \"" + store_ + "\"\n\n" + steps;
   }
+  // A job that plays `video` (its option lines) on a quad filling the head-on view and
+  // renders it alone to out/f-FRAME.png.
+  std::string tv_job(const std::string& video) {
+    std::filesystem::create_directories(d_ / "out");
+    return job("[[step]]\nop = \"composite.video\"\n" + video +
+               "centre = [0, 0, -2]\nnormal = [0, 0, 1]\nsize = [1.6, 1.2]\nspacing = 0.05\n"
+               "select_as = \"tv\"\n\n[[step]]\nop = \"ops.slice\"\n\n"
+               "[[step]]\nop = \"render.splat\"\nselection = \"tv\"\n" + std::string(kHeadOn) +
+               "output = \"" + d_ / "out" + "/f-{frame}\"\n");
+  }
+  // The RGBA of the view's centre in out/f-FRAME.png (empty if unreadable).
+  std::vector<uint8_t> centre_pixel(int frame) {
+    int w = 0, h = 0;
+    const auto px = read_rgba8(d_ / ("out/f-" + std::to_string(frame) + ".png"), &w, &h);
+    if (px.empty()) return {};
+    const size_t i = 4 * (static_cast<size_t>(h / 2) * w + w / 2);
+    return std::vector<uint8_t>(px.begin() + i, px.begin() + i + 4);
+  }
   // A horizontal 0.4 m white square 0.6 m above the floor (x 0.1 to 0.5, z -0.2 to 0.2),
   // seen from 3 m straight above at 320x240, rendered with `light` and without. Returns
   // the IoU of the darkened pixels with the floor rectangle [x0, x1] x [z0, z1] (the
@@ -188,21 +206,13 @@ TEST_F(Composite, AVideoQuadAtStoreFrameFShowsVideoFrameFMinusStartAtItsOwnRate)
       for (int i = 0; i < 3; ++i) c[i] = colours[k][i];
     });
   }
-  std::filesystem::create_directories(d_ / "out");
-  test::write_text(d_ / "j.toml",
-                   job("[[step]]\nop = \"composite.video\"\nvideo = \"" + d_ / "video/v-{frame}.png" + "\"\n"
-                       "video_first = 100\nvideo_fps = " + std::to_string(o_.fps / 2) + "\nstart = 1\n"
-                       "centre = [0, 0, -2]\nnormal = [0, 0, 1]\nsize = [1.6, 1.2]\nspacing = 0.05\n"
-                       "select_as = \"tv\"\n\n[[step]]\nop = \"ops.slice\"\n\n"
-                       "[[step]]\nop = \"render.splat\"\nselection = \"tv\"\n" + std::string(kHeadOn) +
-                       "output = \"" + d_ / "out" + "/f-{frame}\"\n"));
+  test::write_text(d_ / "j.toml", tv_job("video = \"" + d_ / "video/v-{frame}.png" + "\"\nvideo_first = 100\n"
+                                         "video_fps = " + std::to_string(o_.fps / 2) + "\nstart = 1\n"));
   test::RunResult r = test::run_hv("run -q " + d_ / "j.toml");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   for (int f = 0; f < 6; ++f) {
-    int w = 0, h = 0;
-    const auto px = read_rgba8(d_ / ("out/f-" + std::to_string(f) + ".png"), &w, &h);
-    ASSERT_FALSE(px.empty()) << f;
-    const uint8_t* c = &px[4 * (60 * 160 + 80)];
+    const auto c = centre_pixel(f);
+    ASSERT_EQ(c.size(), 4u) << f;
     if (f == 0) {
       EXPECT_EQ(c[3], 0) << "before start the quad is not there";
       continue;
@@ -228,13 +238,7 @@ TEST_F(Composite, AVideoFileIsDecodedAtTheStoresRate) {
   ASSERT_EQ(std::system(("ffmpeg -v error -y -framerate 12.5 -i " + d_ / "src/s-%d.png" +
                          " -c:v libx264 -pix_fmt yuv420p -crf 1 " + mp4).c_str()),
             0);
-  std::filesystem::create_directories(d_ / "out");
-  test::write_text(d_ / "j.toml",
-                   job("[[step]]\nop = \"composite.video\"\nvideo = \"" + mp4 + "\"\nstart = 0\n"
-                       "centre = [0, 0, -2]\nnormal = [0, 0, 1]\nsize = [1.6, 1.2]\nspacing = 0.05\n"
-                       "select_as = \"tv\"\n\n[[step]]\nop = \"ops.slice\"\n\n"
-                       "[[step]]\nop = \"render.splat\"\nselection = \"tv\"\n" + std::string(kHeadOn) +
-                       "output = \"" + d_ / "out" + "/f-{frame}\"\n"));
+  test::write_text(d_ / "j.toml", tv_job("video = \"" + mp4 + "\"\nstart = 0\n"));
   auto scratch_folders = [] {
     int n = 0;
     for (const auto& e : std::filesystem::directory_iterator(std::filesystem::temp_directory_path())) {
@@ -246,10 +250,8 @@ TEST_F(Composite, AVideoFileIsDecodedAtTheStoresRate) {
   test::RunResult r = test::run_hv("run -q " + d_ / "j.toml");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   for (int f = 0; f < 6; ++f) {
-    int w = 0, h = 0;
-    const auto px = read_rgba8(d_ / ("out/f-" + std::to_string(f) + ".png"), &w, &h);
-    ASSERT_FALSE(px.empty()) << f;
-    const uint8_t* c = &px[4 * (60 * 160 + 80)];
+    const auto c = centre_pixel(f);
+    ASSERT_EQ(c.size(), 4u) << f;
     for (int i = 0; i < 3; ++i) EXPECT_NEAR(c[i], colours[f / 2][i], 8) << "store frame " << f << " channel " << i;
   }
   EXPECT_LE(scratch_folders(), before) << "the decoded frames are temporary";
