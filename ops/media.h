@@ -44,10 +44,14 @@ struct RgbImage {
   std::vector<uint8_t> rgb;  // 3 per pixel
 };
 
+// Default labels of media samples: 2^23 + object id, above any capture's labels and still
+// exact in the EXR's float id channel (floats hold integers exactly up to 2^24).
+constexpr uint32_t kMediaLabelBase = 1u << 23;
+
 struct MediaQuadOptions {
   double spacing_m = 0.01;         // about this far apart (metres; scene units via units_per_metre)
   int first_frame = 0, last_frame = 0;  // store frames the quad is shown on
-  uint32_t label = 0;              // the samples' label (the EXR id channel); 0: 0x80000000 | object id
+  uint32_t label = 0;              // the samples' label (the EXR id channel); 0: kMediaLabelBase + object id
   size_t max_samples_per_frame = size_t{1} << 24;
 };
 

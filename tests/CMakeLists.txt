@@ -41,7 +41,8 @@ add_executable(hv_cli_tests
   cli/capture_cli_test.cpp
   cli/edit_job_test.cpp
   cli/versions_cli_test.cpp
-  cli/composite_test.cpp)
+  cli/composite_test.cpp
+  cli/shot_test.cpp)
 target_link_libraries(hv_cli_tests PRIVATE hv_test_support hv_ingest hv_jobs hv_warnings
   OpenImageIO::OpenImageIO GTest::gtest_main)
 add_dependencies(hv_cli_tests hv)

@@ -86,7 +86,7 @@ class QuadOp final : public Operator {
          2},
         {"frames", T::kVector, "[-1, -1]", "first and last store frame it is shown on (-1: the store's)", false, 2},
         {"spacing", T::kDouble, "0.01", "sample spacing, metres (finer: sharper, more samples)"},
-        {"label", T::kInt, "0", "the samples' label, the EXR id channel (0: 0x80000000 + the object id)"},
+        {"label", T::kInt, "0", "the samples' label, the EXR id channel (0: 8388608 + the object id, exact in the float id channel)"},
         {"select_as", T::kString, "", "the samples form (or join) this selection"},
     };
     spec_.options.insert(spec_.options.end(), place.begin(), place.end());

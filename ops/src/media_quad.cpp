@@ -133,7 +133,7 @@ Status insert_media_quad(Store* dest, const MediaQuad& quad, const MediaQuadOpti
   auto labelled = [&](const SampleSink& emit) {
     return produce([&](const Hypersurfel& h) {
       Hypersurfel l = h;
-      l.label = fixed_label ? fixed_label : (0x80000000u | object);
+      l.label = fixed_label ? fixed_label : (kMediaLabelBase + object);
       return emit(l);
     });
   };
