@@ -19,12 +19,14 @@ add_library(hv_jobs
   operators/edit_clipboard_op.cpp
   operators/edit_paste_op.cpp
   operators/composite_quad_op.cpp
-  src/media_input.cpp)
+  operators/composite_mesh_op.cpp
+  src/media_input.cpp
+  src/mesh_input.cpp)
 target_include_directories(hv_jobs PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hv_jobs
   PUBLIC hv_store hv_warnings
   PRIVATE hv_ingest hv_ops hv_render TBB::tbb tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
-          OpenImageIO::OpenImageIO)
+          OpenImageIO::OpenImageIO CGAL::CGAL)
 
 add_executable(hv
   cli/main.cpp

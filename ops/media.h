@@ -13,6 +13,7 @@
 // Thread-safety: needs the store's single writer.
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -68,5 +69,26 @@ struct MediaQuadStats {
 Status insert_media_quad(Store* dest, const MediaQuad& quad, const MediaQuadOptions& media,
                          const std::function<Status(int frame, std::shared_ptr<const RgbImage>* out)>& frame_image,
                          const EditOptions& options, MediaQuadStats* stats);
+
+// A triangle mesh (composite.mesh): vertices in scene units, counter-clockwise faces
+// seen from outside.
+struct TriangleMesh {
+  std::vector<Eigen::Vector3d> vertices;
+  std::vector<std::array<uint32_t, 3>> triangles;
+};
+
+struct MediaMeshStats {
+  uint32_t object = 0;
+  uint64_t samples = 0;    // written, all frames
+  uint64_t per_frame = 0;
+};
+
+// Samples the mesh's surface on every frame of [first_frame, last_frame] in one colour
+// (sRGB): each triangle is cut into m x m similar sub-triangles (m from spacing_m along
+// its longest edge) and each gets one sample at its centroid, with tangents along its
+// two edges (so the splats cover it) and the face's outward normal. Deterministic; ids,
+// object, label and options.map / options.animate as insert_media_quad.
+Status insert_media_mesh(Store* dest, const TriangleMesh& mesh, const uint8_t colour[3], const MediaQuadOptions& media,
+                         const EditOptions& options, MediaMeshStats* stats);
 
 }  // namespace hv

@@ -8,7 +8,7 @@ const std::vector<const Operator*>& operators() {
       slice_operator(),         select_operator(),         graphcut_operator(),   splat_operator(),
       export_points_operator(), edit_delete_operator(),    edit_transform_operator(), edit_clone_operator(),
       edit_copy_operator(),     edit_cut_operator(),       edit_paste_operator(),     composite_image_operator(),
-      composite_video_operator(),
+      composite_video_operator(), composite_mesh_operator(),
   };
   return all;
 }

@@ -19,6 +19,7 @@ const Operator* edit_cut_operator();        // edit.cut
 const Operator* edit_paste_operator();      // edit.paste
 const Operator* composite_image_operator(); // composite.image
 const Operator* composite_video_operator(); // composite.video
+const Operator* composite_mesh_operator();  // composite.mesh
 
 // InvalidArgument naming the step's option unless it names a camera of `capture` (null:
 // the job has no job.capture).

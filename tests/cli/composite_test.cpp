@@ -7,6 +7,8 @@
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -283,6 +285,80 @@ TEST_F(Composite, APointLightCastsTheCentralProjectionAcrossItsCubeMapFaces) {
   EXPECT_EQ(changed, 0) << "only the shadow may change";
 }
 
+// A mesh sampled and splatted against the same mesh ray-cast: a cube of side 0.6 m turned
+// to show three faces, 2 m in front of a 320x240 camera with f = 320 px.
+TEST_F(Composite, AMeshSampledAndSplattedMatchesTheMeshRasterised) {
+  const Eigen::Matrix3d R = (Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitY()) *
+                             Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitX())).toRotationMatrix();
+  const Eigen::Vector3d centre(0.1, 0.05, -2.0);
+  std::vector<Eigen::Vector3d> v;
+  for (int i = 0; i < 8; ++i) {
+    v.push_back(centre + R * (0.3 * Eigen::Vector3d(i & 1 ? 1 : -1, i & 2 ? 1 : -1, i & 4 ? 1 : -1)));
+  }
+  // Faces counter-clockwise seen from outside.
+  const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  std::string off = "OFF\n8 6 0\n";
+  for (const auto& p : v) off += std::to_string(p.x()) + " " + std::to_string(p.y()) + " " + std::to_string(p.z()) + "\n";
+  for (const auto& q : quads) {
+    off += "4 " + std::to_string(q[0]) + " " + std::to_string(q[1]) + " " + std::to_string(q[2]) + " " +
+           std::to_string(q[3]) + "\n";
+  }
+  test::write_text(d_ / "cube.off", off);
+  std::filesystem::create_directories(d_ / "out");
+  test::write_text(d_ / "j.toml",
+                   job("[[step]]\nop = \"composite.mesh\"\nmesh = \"" + d_ / "cube.off" + "\"\n"
+                       "colour = [180, 120, 60]\nspacing = 0.006\nframes = [1, 1]\nselect_as = \"cube\"\n\n"
+                       "[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\nselection = \"cube\"\n"
+                       "camera = \"matrix\"\nwidth = 320\nheight = 240\nK = [320, 0, 159.5, 0, 320, 119.5, 0, 0, 1]\n"
+                       "world_to_camera = [1, 0, 0, 0, 0, -1, 0, 0, 0, 0, -1, 0]\npng = false\ndepth_tolerance = 0.005\n"
+                       "output = \"" + d_ / "out" + "/m-{frame}\"\n"));
+  test::RunResult r = test::run_hv("run -q " + d_ / "j.toml");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  auto in = OIIO::ImageInput::open(d_ / "out/m-1.exr");
+  ASSERT_TRUE(in);
+  const auto& names = in->spec().channelnames;
+  const int ca = static_cast<int>(std::find(names.begin(), names.end(), "A") - names.begin());
+  const int cz = static_cast<int>(std::find(names.begin(), names.end(), "Z") - names.begin());
+  std::vector<float> alpha(320 * 240), z(320 * 240);
+  ASSERT_TRUE(in->read_image(0, 0, ca, ca + 1, OIIO::TypeDesc::FLOAT, alpha.data()));
+  ASSERT_TRUE(in->read_image(0, 0, cz, cz + 1, OIIO::TypeDesc::FLOAT, z.data()));
+  // The reference: each pixel's ray against the 12 triangles (Moller-Trumbore).
+  int both = 0, either = 0, close = 0;
+  double worst = 0;
+  for (int y = 0; y < 240; ++y) {
+    for (int x = 0; x < 320; ++x) {
+      const Eigen::Vector3d d = Eigen::Vector3d((x - 159.5) / 320, -(y - 119.5) / 320, -1);  // camera z = -world z
+      double best = 1e30;
+      for (const auto& q : quads) {
+        for (int k = 0; k < 2; ++k) {
+          const Eigen::Vector3d a = v[q[0]], b = v[q[1 + k]], c = v[q[2 + k]];
+          const Eigen::Vector3d e1 = b - a, e2 = c - a, p = d.cross(e2);
+          const double det = e1.dot(p);
+          if (std::abs(det) < 1e-12) continue;
+          const Eigen::Vector3d s0 = -a;
+          const double u = s0.dot(p) / det;
+          const Eigen::Vector3d qv = s0.cross(e1);
+          const double w = d.dot(qv) / det, t = e2.dot(qv) / det;
+          if (u >= 0 && w >= 0 && u + w <= 1 && t > 0) best = std::min(best, t);
+        }
+      }
+      const bool ref = best < 1e29, got = alpha[y * 320 + x] > 0.5f;
+      both += ref && got;
+      either += ref || got;
+      if (ref && got) {
+        const double e = std::abs(z[y * 320 + x] - best) / best;  // t is the camera depth: d has z = -1
+        worst = std::max(worst, e);
+        close += e < 0.01;
+      }
+    }
+  }
+  const double iou = static_cast<double>(both) / either;
+  std::printf("mesh splatted vs rasterised: silhouette IoU %.4f over %d px; depth within 1 %% on %.4f, worst %.4f\n",
+              iou, either, static_cast<double>(close) / both, worst);
+  EXPECT_GE(iou, 0.97);
+  EXPECT_GE(static_cast<double>(close) / both, 0.99);
+}
+
 TEST_F(Composite, BadMediaIsOneClearErrorAndTheStoreIsUnchanged) {
   const std::string before = test::store_digest(store_);
   const std::string img = d_ / "p.png";
@@ -297,6 +373,18 @@ TEST_F(Composite, BadMediaIsOneClearErrorAndTheStoreIsUnchanged) {
       {"image = \"" + img + "\"\ncentre = [0, 0, -2]\nnormal = [0, 1, 0]\nup = [0, 2, 0]\n", "not parallel"},
       {"image = \"" + img + "\"\n", "place the quad by corners or by centre"},
   };
+  test::write_text(d_ / "broken.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n");
+  const Case meshes[] = {
+      {"mesh = \"" + d_ / "missing.obj" + "\"\n", "missing.obj: no such mesh file"},
+      {"mesh = \"" + d_ / "broken.off" + "\"\n", "broken.off: cannot read the mesh"},
+  };
+  for (const Case& c : meshes) {
+    test::write_text(d_ / "bad.toml", job("[[step]]\nop = \"composite.mesh\"\n" + c.step));
+    const test::RunResult r = test::run_hv("run -q " + d_ / "bad.toml");
+    EXPECT_EQ(r.exit_code, 1) << c.step << r.output;
+    EXPECT_NE(r.output.find("bad.toml:"), std::string::npos) << "names the job file: " << r.output;
+    EXPECT_NE(r.output.find(c.expect), std::string::npos) << r.output;
+  }
   for (const Case& c : cases) {
     test::write_text(d_ / "bad.toml", job("[[step]]\nop = \"composite.image\"\n" + c.step));
     const test::RunResult r = test::run_hv("run -q " + d_ / "bad.toml");
