@@ -18,6 +18,7 @@ add_library(hv_jobs
   operators/edit_transform_op.cpp
   operators/edit_clipboard_op.cpp
   operators/edit_paste_op.cpp
+  operators/composite_ops.cpp
   operators/composite_quad_op.cpp
   operators/composite_mesh_op.cpp
   src/media_input.cpp

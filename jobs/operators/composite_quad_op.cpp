@@ -12,12 +12,10 @@
 #include <map>
 
 #include "ingest/capture.h"  // expand_frame_pattern
-#include "jobs/operators/edit_ops.h"
+#include "jobs/operators/composite_ops.h"
 #include "jobs/src/media_input.h"
 #include "jobs/src/option_binding.h"  // shortest_number_text
 #include "jobs/src/spawn.h"
-#include "jobs/src/transform_options.h"
-#include "ops/media.h"
 
 namespace hv {
 namespace {
@@ -84,13 +82,9 @@ class QuadOp final : public Operator {
         {"up", T::kVector, "[0, 1, 0]", "... the image's up ...", false, 3},
         {"size", T::kVector, "[1, 0]", "... and width, height in scene units (height 0: the image's aspect)", false,
          2},
-        {"frames", T::kVector, "[-1, -1]", "first and last store frame it is shown on (-1: the store's)", false, 2},
-        {"spacing", T::kDouble, "0.01", "sample spacing, metres (finer: sharper, more samples)"},
-        {"label", T::kInt, "0", "the samples' label, the EXR id channel (0: 8388608 + the object id, exact in the float id channel)"},
-        {"select_as", T::kString, "", "the samples form (or join) this selection"},
     };
     spec_.options.insert(spec_.options.end(), place.begin(), place.end());
-    add_transform_options(&spec_.options);
+    add_media_options(&spec_.options);
   }
   OperatorPhase phase() const override { return OperatorPhase::kStoreWrite; }
 
@@ -114,8 +108,6 @@ class QuadOp final : public Operator {
     if (centre && !Eigen::Vector3d(vec3(s, "normal")).cross(vec3(s, "up")).norm()) {
       return step_error(s, "up", "normal and up must be non-zero and not parallel");
     }
-    if (!(s.number("spacing") > 0)) return step_error(s, "spacing", "must be positive");
-    if (s.integer("label") < 0 || s.integer("label") > 0xffffffffll) return step_error(s, "label", "must fit 32 bits");
     if (video_) {
       const bool file = is_video_file(s.text("video"));
       if (!file && s.text("video").find("{frame") == std::string::npos) {
@@ -131,11 +123,7 @@ class QuadOp final : public Operator {
         return step_error(s, s.integer("video_first") < 0 ? "video_first" : "video_frames", "must not be negative");
       }
     }
-    if (!s.text("follow").empty()) {
-      return step_error(s, "follow", "follow is for edit.transform and edit.clone: insert, then transform the "
-                                     "select_as selection with follow");
-    }
-    return check_transform_options(s);
+    return check_media_options(s);
   }
 
   Status check_inputs(const JobStep& s, CheckContext* ctx) const override {
@@ -165,12 +153,8 @@ class QuadOp final : public Operator {
     const Store& store = *ctx.store;
     const double fps = store.options().grid.fps;
     MediaQuadOptions mo;
-    mo.spacing_m = s.number("spacing");
-    mo.label = static_cast<uint32_t>(s.integer("label"));
-    const auto& fr = s.vec("frames");
-    mo.first_frame = fr[0] >= 0 ? static_cast<int>(fr[0]) : *store.frames().begin();
-    mo.last_frame = fr[1] >= 0 ? static_cast<int>(fr[1]) : *store.frames().rbegin();
-    if (mo.last_frame < mo.first_frame) return step_error(s, "frames", "the last frame is before the first");
+    EditOptions o;
+    HV_RETURN_IF_ERROR(read_media_options(s, ctx, &mo, &o));
 
     // What each store frame shows.
     std::function<Status(int, std::shared_ptr<const RgbImage>*)> image_at;
@@ -250,11 +234,6 @@ class QuadOp final : public Operator {
       const double h = s.vec("size")[1] > 0 ? s.vec("size")[1] : w * first_shown->height / first_shown->width;
       MediaQuad::from_centre(vec3(s, "centre"), vec3(s, "normal"), vec3(s, "up"), w, h, &quad);
     }
-    EditOptions o;
-    o.map = transform_of(s, fps);
-    HV_RETURN_IF_ERROR(animation_of(s, store, o.map, &o.animate));
-    o.select_as = s.text("select_as");
-    o.buffer_bytes = ctx.mem_bytes / 4;
     MediaQuadStats st;
     Status r = insert_media_quad(ctx.store, quad, mo, image_at, o, &st);
     if (!r.is_ok()) return r.with_context(s.where(video_ ? "video" : "image"));
