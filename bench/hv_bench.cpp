@@ -429,7 +429,7 @@ struct Bench {
       ShadowOptions sh;
       sh.map_size = 2048;
       const auto t1 = Clock::now();
-      apply_shadows(frame, cam, light, sh, so, &img, nullptr);
+      apply_shadows(frame, cam, light, sh, so, &img);
       const double shadow = since(t1);
       const std::string w = "composite/render/t" + std::to_string(t);
       report(w, "splats", static_cast<double>(frame.size()), "");

@@ -34,17 +34,12 @@ struct ShadowOptions {
   bool all_cast = false;   // every sample casts, the captured scene included
 };
 
-struct ShadowStats {
-  uint64_t casters = 0;
-  uint64_t shadowed_pixels = 0;  // pixels darkened at all
-};
-
 // Darkens `view` (rendered from `camera` from the same samples, with
 // SplatOptions::keep_nearest_depth) where the light's casters hide the surface it shows,
 // and fills view->shadow (0: lit, up to strength: dark). Nothing changes where no caster
 // shadows the pixel.
 void apply_shadows(const std::vector<SliceSample>& samples, const Camera& camera, const ShadowLight& light,
-                   const ShadowOptions& options, const SplatOptions& splat, Image* view, ShadowStats* stats);
+                   const ShadowOptions& options, const SplatOptions& splat, Image* view);
 
 // Bytes shadows need beyond the view's own render (the map; a point light's six).
 size_t shadow_work_bytes(const ShadowOptions& options, ShadowLight::Kind kind);

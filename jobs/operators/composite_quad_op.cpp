@@ -129,9 +129,8 @@ class QuadOp final : public Operator {
   Status check_inputs(const JobStep& s, CheckContext* ctx) const override {
     if (!s.text("select_as").empty()) ctx->selections.insert(s.text("select_as"));
     // The media must be there before anything runs (one clear error, nothing written).
-    RgbImage img;
     if (!video_) {
-      Status r = load_rgb_image(s.text("image"), &img);
+      Status r = check_rgb_image(s.text("image"));
       return r.is_ok() ? r : Status::invalid_argument(s.where("image") + ": " + r.message());
     }
     if (is_video_file(s.text("video"))) {
@@ -145,7 +144,7 @@ class QuadOp final : public Operator {
       return Status::ok();
     }
     const std::string first = expand_frame_pattern(s.text("video"), static_cast<int>(s.integer("video_first")));
-    Status r = load_rgb_image(first, &img);
+    Status r = check_rgb_image(first);
     return r.is_ok() ? r : Status::invalid_argument(s.where("video") + ": " + r.message());
   }
 

@@ -177,7 +177,7 @@ class SplatOp final : public Operator {
       light.position = Eigen::Vector3d(p[0], p[1], p[2]);
       light.spot_angle_deg = s.number("spot_angle");
       light.strength = s.number("shadow_strength");
-      apply_shadows(samples, cam, light, shadow_.read(s), so, &img, nullptr);
+      apply_shadows(samples, cam, light, shadow_.read(s), so, &img);
     }
     out->fragments = st.fragments;
     const std::string base = expand_frame_pattern(s.text("output"), ctx.frame);

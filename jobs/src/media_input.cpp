@@ -8,20 +8,40 @@
 #include "store/colour.h"
 
 namespace hv {
+namespace {
 
-Status load_rgb_image(const std::string& path, RgbImage* out) {
-  namespace OIIO = OIIO_NAMESPACE;
+namespace OIIO = OIIO_NAMESPACE;
+
+std::string one_line(std::string e) {  // OIIO's messages may span lines
+  for (char& c : e) c = c == '\n' ? ' ' : c;
+  return e;
+}
+
+// Opens `path` and reads its header: a file with pixels, or the error naming it.
+Status open_image(const std::string& path, std::unique_ptr<OIIO::ImageInput>* in) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) return Status::not_found(path + ": no such image file");
-  auto in = OIIO::ImageInput::open(path);
-  if (!in) {
-    std::string e = OIIO::geterror();
-    for (char& c : e) c = c == '\n' ? ' ' : c;
-    return Status::invalid_argument(path + ": cannot read the image (" + e + ")");
+  *in = OIIO::ImageInput::open(path);
+  if (!*in) return Status::invalid_argument(path + ": cannot read the image (" + one_line(OIIO::geterror()) + ")");
+  const OIIO::ImageSpec& spec = (*in)->spec();
+  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) {
+    return Status::invalid_argument(path + ": the image has no pixels");
   }
+  return Status::ok();
+}
+
+}  // namespace
+
+Status check_rgb_image(const std::string& path) {
+  std::unique_ptr<OIIO::ImageInput> in;
+  return open_image(path, &in);
+}
+
+Status load_rgb_image(const std::string& path, RgbImage* out) {
+  std::unique_ptr<OIIO::ImageInput> in;
+  HV_RETURN_IF_ERROR(open_image(path, &in));
   const OIIO::ImageSpec& spec = in->spec();
   const int w = spec.width, h = spec.height, nc = spec.nchannels;
-  if (w <= 0 || h <= 0 || nc <= 0) return Status::invalid_argument(path + ": the image has no pixels");
   const bool linear = spec.format.basetype == OIIO::TypeDesc::FLOAT || spec.format.basetype == OIIO::TypeDesc::HALF ||
                       spec.format.basetype == OIIO::TypeDesc::DOUBLE;
   const size_t n = static_cast<size_t>(w) * h;
@@ -43,11 +63,7 @@ Status load_rgb_image(const std::string& path, RgbImage* out) {
       for (int c = 0; c < 3; ++c) out->rgb[3 * i + c] = px[i * nc + channel(c)];
     }
   }
-  if (!ok) {
-    std::string e = in->geterror();
-    for (char& c : e) c = c == '\n' ? ' ' : c;
-    return Status::invalid_argument(path + ": cannot decode the image (" + e + ")");
-  }
+  if (!ok) return Status::invalid_argument(path + ": cannot decode the image (" + one_line(in->geterror()) + ")");
   return Status::ok();
 }
 

@@ -12,5 +12,7 @@ namespace hv {
 // as sRGB already (16-bit scaled to 8). Grey is replicated, alpha dropped. NotFound or
 // InvalidArgument naming the file.
 Status load_rgb_image(const std::string& path, RgbImage* out);
+// The same checks on the header only (a step's check before anything runs).
+Status check_rgb_image(const std::string& path);
 
 }  // namespace hv

@@ -141,33 +141,8 @@ class EditTxn {
 
   uint32_t select_as_bit() const { return select_as_bit_; }
 
-  // The object a mapped sample of object `old` (whose to-capture map is `old_to_capture`)
-  // becomes: one new object per old one and edit (and per frame, `frame` >= 0, when the
-  // edit is animated), whose to-capture map undoes `map`'s spatial part first (Sect. 6: a
-  // rotated object keeps its original orientation for view-dependent texturing). All
-  // zeros stays all zeros (unknown cameras). `source` holds the old object's entry;
-  // !same_rig: its cameras are not this store's.
-  Status object_for(uint32_t old, const Store& source, bool same_rig, const Affine4& map, int64_t frame,
-                    uint32_t* out) {
-    const std::pair<uint32_t, int64_t> key(old, frame);
-    auto it = objects_.find(key);
-    if (it != objects_.end()) {
-      *out = it->second;
-      return Status::ok();
-    }
-    const auto& table = source.objects();
-    const Eigen::Matrix4d old_to_capture =
-        !same_rig ? Eigen::Matrix4d::Zero() : old < table.size() ? table[old] : Eigen::Matrix4d::Identity();
-    Eigen::Matrix4d inv = Eigen::Matrix4d::Identity();  // the spatial map, inverted
-    const Eigen::Matrix3d S = map.A.topLeftCorner<3, 3>();
-    inv.topLeftCorner<3, 3>() = S.inverse();
-    inv.topRightCorner<3, 1>() = -S.inverse() * map.b.head<3>();
-    const Eigen::Matrix4d m = old_to_capture(3, 3) == 0 ? Eigen::Matrix4d::Zero() : Eigen::Matrix4d(old_to_capture * inv);
-    HV_RETURN_IF_ERROR(store_->add_object(m, out));
-    objects_[key] = *out;
-    return Status::ok();
-  }
-  // The same for a sample `map` sends to `frame`, after options.animate when set.
+  // The object a mapped sample of object `old` becomes where `map` (then options.animate,
+  // when set) sends it to `frame` (object_for below).
   Status object_at(uint32_t old, const Store& source, bool same_rig, const Affine4& map, int64_t frame,
                    uint32_t* out) {
     if (!opt_.animate) return object_for(old, source, same_rig, map, -1, out);
@@ -222,6 +197,33 @@ class EditTxn {
   }
 
  private:
+  // The object a mapped sample of object `old` (whose to-capture map is `old_to_capture`)
+  // becomes: one new object per old one and edit (and per frame, `frame` >= 0, when the
+  // edit is animated), whose to-capture map undoes `map`'s spatial part first (Sect. 6: a
+  // rotated object keeps its original orientation for view-dependent texturing). All
+  // zeros stays all zeros (unknown cameras). `source` holds the old object's entry;
+  // !same_rig: its cameras are not this store's.
+  Status object_for(uint32_t old, const Store& source, bool same_rig, const Affine4& map, int64_t frame,
+                    uint32_t* out) {
+    const std::pair<uint32_t, int64_t> key(old, frame);
+    auto it = objects_.find(key);
+    if (it != objects_.end()) {
+      *out = it->second;
+      return Status::ok();
+    }
+    const auto& table = source.objects();
+    const Eigen::Matrix4d old_to_capture =
+        !same_rig ? Eigen::Matrix4d::Zero() : old < table.size() ? table[old] : Eigen::Matrix4d::Identity();
+    Eigen::Matrix4d inv = Eigen::Matrix4d::Identity();  // the spatial map, inverted
+    const Eigen::Matrix3d S = map.A.topLeftCorner<3, 3>();
+    inv.topLeftCorner<3, 3>() = S.inverse();
+    inv.topRightCorner<3, 1>() = -S.inverse() * map.b.head<3>();
+    const Eigen::Matrix4d m = old_to_capture(3, 3) == 0 ? Eigen::Matrix4d::Zero() : Eigen::Matrix4d(old_to_capture * inv);
+    HV_RETURN_IF_ERROR(store_->add_object(m, out));
+    objects_[key] = *out;
+    return Status::ok();
+  }
+
   Store* store_;
   const EditOptions& opt_;
   EditStats* st_;

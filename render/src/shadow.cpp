@@ -35,8 +35,7 @@ size_t shadow_work_bytes(const ShadowOptions& o, ShadowLight::Kind kind) {
 }
 
 void apply_shadows(const std::vector<SliceSample>& samples, const Camera& cam, const ShadowLight& light,
-                   const ShadowOptions& o, const SplatOptions& so, Image* view, ShadowStats* stats) {
-  ShadowStats st;
+                   const ShadowOptions& o, const SplatOptions& so, Image* view) {
   std::vector<SliceSample> casters;
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e30), hi = -lo;
   for (const SliceSample& s : samples) {
@@ -45,13 +44,9 @@ void apply_shadows(const std::vector<SliceSample>& samples, const Camera& cam, c
     hi = hi.cwiseMax(p);
     if (o.all_cast || s.object != 0) casters.push_back(s);
   }
-  st.casters = casters.size();
   const size_t pixels = static_cast<size_t>(view->width) * view->height;
   view->shadow.assign(pixels, 0.0f);
-  if (casters.empty()) {
-    if (stats) *stats = st;
-    return;
-  }
+  if (casters.empty()) return;
   // The light's views: far away and narrow for a directional light (nearly parallel
   // rays over the scene's bounding sphere), the cone itself for a spot, and the six
   // 90-degree faces of a cube map around a point light.
@@ -128,10 +123,8 @@ void apply_shadows(const std::vector<SliceSample>& samples, const Camera& cam, c
       const float k = static_cast<float>(light.strength * dark / taps);
       view->shadow[i] = k;
       for (int c = 0; c < 3; ++c) view->rgba[4 * i + c] *= 1.0f - k;
-      ++st.shadowed_pixels;
     }
   }
-  if (stats) *stats = st;
 }
 
 }  // namespace hv

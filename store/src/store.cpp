@@ -519,9 +519,8 @@ Status Store::rewrite_manifest() {
     data += frame_manifest_record(json{{"type", "txn_begin"}, {"txn", pending_->id}, {"kind", pending_->kind},
                               {"meta", pending_->meta}}.dump());
     json cp = {{"type", "checkpoint"}, {"txn", pending_->id}, {"progress", pending_->progress}};
-    VersionEdit e = pending_edit_;
-    e.frames.insert(pending_->frames_done.begin(), pending_->frames_done.end());
-    edit_to_record(e, &cp, e.revert_to >= oldest_readable_version());
+    // frames_done is the union of the checkpoints' frames, which the edit holds already.
+    edit_to_record(pending_edit_, &cp, pending_edit_.revert_to >= oldest_readable_version());
     data += frame_manifest_record(cp.dump());
   }
   const std::string mpath = manifest_path(new_id);

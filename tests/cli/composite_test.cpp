@@ -94,8 +94,6 @@ double Composite::shadow_iou(const std::string& light, double x0, double x1, dou
   const std::string view =
       "camera = \"matrix\"\nwidth = 320\nheight = 240\nK = [400, 0, 159.5, 0, 400, 119.5, 0, 0, 1]\n"
       "world_to_camera = [1, 0, 0, -0.6, 0, 0, 1, 0, 0, -1, 0, 3]\n";
-  std::filesystem::remove_all(store_);
-  std::filesystem::copy(base_.store, store_, std::filesystem::copy_options::recursive);
   std::filesystem::create_directories(d_ / "out");
   test::write_text(d_ / "j.toml",
                    job("[[step]]\nop = \"composite.image\"\nimage = \"" + img + "\"\n"
@@ -179,8 +177,9 @@ TEST_F(Composite, AnImageQuadSeenHeadOnRendersAsTheImage) {
   }
   const double psnr = 10 * std::log10(255.0 * 255.0 / std::max(se / n, 1e-12));  // 120 dB: bit-exact
   std::printf("image quad head-on: PSNR %.1f dB over %d pixels\n", psnr, n / 3);
-  // The issue asks for 40 dB; a quad misplaced by one pixel still scores about 41 dB on
-  // these gradients, so the bar is higher (the render measures bit-exact).
+  // The issue asks for 40 dB; on these gradients (R and G rise 1.6 and 2 levels a pixel)
+  // a quad misplaced by one pixel would still score about 40 dB (estimated, not run), so
+  // the bar is higher (the render measures bit-exact).
   EXPECT_GE(psnr, 48.0) << "PSNR " << psnr << " dB";
   EXPECT_EQ(opaque, 92 * 124) << "the quad's interior is covered without holes";
   // Outside the quad nothing was drawn; frames outside frames = [2, 3] show no quad.
