@@ -21,6 +21,7 @@ foreach(_prop INTERFACE_INCLUDE_DIRECTORIES INTERFACE_SYSTEM_INCLUDE_DIRECTORIES
 endforeach()
 find_package(draco CONFIG REQUIRED)                # draco::draco
 find_package(CGAL 5.5 CONFIG REQUIRED)             # CGAL::CGAL (header-only)
+find_package(tinyobjloader CONFIG REQUIRED)        # tinyobjloader::tinyobjloader (Debian: version "2rc10", no number to ask for)
 find_package(Eigen3 3.4 CONFIG REQUIRED NO_MODULE) # Eigen3::Eigen
 find_package(nlohmann_json 3.11 CONFIG REQUIRED)   # nlohmann_json::nlohmann_json
 find_package(tomlplusplus 3 CONFIG REQUIRED)       # tomlplusplus::tomlplusplus

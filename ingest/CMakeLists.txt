@@ -6,7 +6,8 @@ add_library(hv_ingest
   src/cleanup.cpp
   src/msr_import.cpp
   src/ingest_pipeline.cpp
-  synth/synth.cpp)
+  synth/synth.cpp
+  synth/props.cpp)
 target_include_directories(hv_ingest PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hv_ingest
   PUBLIC hv_store hv_warnings Eigen3::Eigen

@@ -27,9 +27,18 @@ target_include_directories(hv_jobs PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hv_jobs
   PUBLIC hv_store hv_warnings
   PRIVATE hv_ingest hv_ops hv_render TBB::tbb tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
-          OpenImageIO::OpenImageIO CGAL::CGAL)
+          OpenImageIO::OpenImageIO CGAL::CGAL tinyobjloader::tinyobjloader)
+
+# The example jobs hv demo --shot runs, built in from docs/examples (one source of truth).
+set(_examples ${PROJECT_SOURCE_DIR}/docs/examples/select-figure.toml ${PROJECT_SOURCE_DIR}/docs/examples/fig10-12.toml)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_examples})
+file(READ ${PROJECT_SOURCE_DIR}/docs/examples/select-figure.toml HV_SELECT_FIGURE_TOML)
+file(READ ${PROJECT_SOURCE_DIR}/docs/examples/fig10-12.toml HV_FIG10_12_TOML)
+configure_file(cli/example_jobs.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/example_jobs.cpp @ONLY)
 
 add_executable(hv
+  ${CMAKE_CURRENT_BINARY_DIR}/example_jobs.cpp
+  cli/demo_shot.cpp
   cli/main.cpp
   cli/cmd_synth.cpp
   cli/cmd_capture.cpp

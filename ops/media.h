@@ -50,7 +50,7 @@ struct RgbImage {
 constexpr uint32_t kMediaLabelBase = 1u << 23;
 
 struct MediaQuadOptions {
-  double spacing_m = 0.01;         // about this far apart (metres; scene units via units_per_metre)
+  double spacing_m = 0.01;         // about this far apart where options.map puts them (metres; scene units via units_per_metre)
   int first_frame = 0, last_frame = 0;  // store frames the quad is shown on
   uint32_t label = 0;              // the samples' label (the EXR id channel); 0: kMediaLabelBase + object id
   size_t max_samples_per_frame = size_t{1} << 24;
@@ -71,10 +71,12 @@ Status insert_media_quad(Store* dest, const MediaQuad& quad, const MediaQuadOpti
                          const EditOptions& options, MediaQuadStats* stats);
 
 // A triangle mesh (composite.mesh): vertices in scene units, counter-clockwise faces
-// seen from outside.
+// seen from outside, and optionally texture coordinates, one triple per triangle (OBJ's
+// convention: u along the image's rows, v up from its bottom edge; repeats outside [0, 1]).
 struct TriangleMesh {
   std::vector<Eigen::Vector3d> vertices;
   std::vector<std::array<uint32_t, 3>> triangles;
+  std::vector<std::array<Eigen::Vector2d, 3>> uv;  // empty, or one per triangle
 };
 
 struct MediaMeshStats {
@@ -83,12 +85,15 @@ struct MediaMeshStats {
   uint64_t per_frame = 0;
 };
 
-// Samples the mesh's surface on every frame of [first_frame, last_frame] in one colour
-// (sRGB): each triangle is cut into m x m similar sub-triangles (m from spacing_m along
-// its longest edge) and each gets one sample at its centroid, with tangents along its
-// two edges (so the splats cover it) and the face's outward normal. Deterministic; ids,
+// Samples the mesh's surface on every frame of [first_frame, last_frame]: each triangle
+// is cut into m x m similar sub-triangles (edges up to 1.5 spacing_m: about one sample per
+// spacing_m^2 of surface, where options.map puts it) and
+// each gets one sample at its centroid, with tangents along its two edges (so the splats
+// cover it) and the face's outward normal. Its colour is `texture` averaged in linear
+// light over the sub-triangle's texture footprint when a texture is given (the mesh must
+// then have uv: InvalidArgument otherwise), else `colour` (sRGB). Deterministic; ids,
 // object, label and options.map / options.animate as insert_media_quad.
-Status insert_media_mesh(Store* dest, const TriangleMesh& mesh, const uint8_t colour[3], const MediaQuadOptions& media,
-                         const EditOptions& options, MediaMeshStats* stats);
+Status insert_media_mesh(Store* dest, const TriangleMesh& mesh, const uint8_t colour[3], const RgbImage* texture,
+                         const MediaQuadOptions& media, const EditOptions& options, MediaMeshStats* stats);
 
 }  // namespace hv

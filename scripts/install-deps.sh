@@ -7,7 +7,7 @@ set -euo pipefail
 PACKAGES=(
   cmake ninja-build g++ pkg-config ccache
   libopenvdb-dev libboost-iostreams-dev libdraco-dev libopenexr-dev libopenimageio-dev
-  libtbb-dev libcgal-dev libeigen3-dev
+  libtbb-dev libcgal-dev libtinyobjloader-dev libeigen3-dev
   nlohmann-json3-dev libtomlplusplus-dev libcli11-dev libspdlog-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libmaxflow-dev libnanoflann-dev libzstd-dev zlib1g-dev

@@ -43,7 +43,7 @@ add_executable(hv_cli_tests
   cli/versions_cli_test.cpp
   cli/composite_test.cpp
   cli/shot_test.cpp)
-target_link_libraries(hv_cli_tests PRIVATE hv_test_support hv_ingest hv_jobs hv_warnings
+target_link_libraries(hv_cli_tests PRIVATE hv_test_support hv_ingest hv_ops hv_jobs hv_warnings
   OpenImageIO::OpenImageIO GTest::gtest_main)
 add_dependencies(hv_cli_tests hv)
 gtest_discover_tests(hv_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)

@@ -131,7 +131,16 @@ void add_demo(CLI::App& app, int* rc) {
   cmd->add_option("--mem", ingest->mem, "Memory budget")->capture_default_str();
   cmd->add_option("--merge-voxel", ingest->options.merge_voxel_m, "Redundancy reduction voxel, metres")
       ->capture_default_str();
+  auto shot = std::make_shared<bool>(false);
+  cmd->add_flag("--shot", *shot,
+                "Make the compositing shot of the paper's Fig. 10-12 instead (docs/examples/fig10-12.toml): the "
+                "room's figure pasted into a second capture with a clone, a poster, a video and a teapot, shadows "
+                "and a camera path (DIR/shot/)");
   cmd->callback([=] {
+    if (*shot) {
+      *rc = run_demo_shot(*dir, *synth, *ingest);
+      return;
+    }
     const std::string cap_dir = *dir + "/capture", store_dir = *dir + "/store";
     std::error_code ec;
     std::filesystem::create_directories(*dir, ec);

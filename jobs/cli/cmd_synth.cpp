@@ -1,6 +1,7 @@
 // hv synth: write a deterministic synthetic capture.
 #include <cstdio>
 
+#include "ingest/synth/props.h"
 #include "ingest/synth/synth.h"
 #include "jobs/cli/commands.h"
 
@@ -28,6 +29,10 @@ void add_synth(CLI::App& app, int* rc) {
   cmd->add_option("--colour-noise", opt->colour_noise, "Colour noise sigma, 8-bit levels")->capture_default_str();
   cmd->add_option("--holes", opt->hole_fraction, "Fraction of pixels without depth")->capture_default_str();
   cmd->add_option("--threads", opt->threads, "Worker threads (0: all cores)")->capture_default_str();
+  auto props = std::make_shared<bool>(false);
+  cmd->add_flag("--props", *props,
+                "Also write compositing media into OUT_DIR/props: a textured teapot (OBJ, MTL, PNG), a poster and "
+                "a 50-frame clip (frame-0000.png ...), for docs/examples/fig10-12.toml");
   cmd->callback([=] {
     opt->scene = *scene == "lounge" ? SynthScene::kLounge : SynthScene::kRoom;
     Capture capture;
@@ -38,6 +43,15 @@ void add_synth(CLI::App& app, int* rc) {
     }
     std::printf("wrote %s: %d cameras, %d frames of %dx%d\n", capture.path.c_str(), opt->cameras,
                 opt->frames, opt->width, opt->height);
+    if (*props) {
+      SynthProps p;
+      s = write_synth_props(*out + "/props", &p);
+      if (!s.is_ok()) {
+        *rc = report_error("synth", s);
+        return;
+      }
+      std::printf("wrote %s, %s and %s (%d frames)\n", p.teapot.c_str(), p.poster.c_str(), p.clip.c_str(), p.clip_frames);
+    }
   });
 }
 

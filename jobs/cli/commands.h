@@ -30,6 +30,7 @@ void add_run(CLI::App& app, int* rc);  // hv run and hv ops
 }  // namespace hv::cli
 
 #include "ingest/ingest.h"
+#include "ingest/synth/synth.h"
 
 namespace hv::cli {
 
@@ -48,6 +49,8 @@ struct IngestArgs {
 };
 // The body of 'hv ingest', shared with 'hv demo'. Returns the exit code.
 int run_ingest(const IngestArgs& args);
+// 'hv demo --shot' (jobs/cli/demo_shot.cpp): the Fig. 10-12 compositing shot in `dir`.
+int run_demo_shot(const std::string& dir, const SynthOptions& synth, const IngestArgs& ingest);
 // Prints the store summary (text or JSON) of an existing store, of version `version`
 // (0: the latest). Returns the exit code.
 int print_info(const std::string& store, bool as_json, uint64_t version = 0);

@@ -1,6 +1,7 @@
-// composite.mesh: a triangle mesh (OBJ, OFF, PLY, STL through CGAL) sampled into the
+// composite.mesh: a triangle mesh (OBJ with its texture, OFF, PLY, STL) sampled into the
 // job's store as a new object (paper Sect. 5, "Compositing").
 #include "jobs/operators/composite_ops.h"
+#include "jobs/src/media_input.h"
 #include "jobs/src/mesh_input.h"
 
 namespace hv {
@@ -12,11 +13,15 @@ class MeshOp final : public Operator {
     using T = OptionType;
     spec_ = {"composite.mesh",
              "Insert a triangle mesh (OBJ, OFF, PLY or STL) into the scene (Sect. 5, compositing), sampled on its "
-             "surface in one colour over a frame range, placed and animated by the transform options. The samples "
-             "form a new object (its own label, selectable, transformable). One store transaction.",
+             "surface over a frame range, coloured by its texture (an OBJ's texture coordinates) or in one colour, "
+             "placed and animated by the transform options. The samples form a new object (its own label, "
+             "selectable, transformable). One store transaction.",
              {
                  {"mesh", T::kString, "", "the mesh file (by its extension: .obj, .off, .ply, .stl)", true},
-                 {"colour", T::kVector, "[200, 200, 200]", "its colour, 8-bit sRGB", false, 3},
+                 {"texture", T::kString, "",
+                  "an image mapped by the mesh's texture coordinates (\"\": the OBJ material's map_Kd, if any; "
+                  "\"none\": colour only)"},
+                 {"colour", T::kVector, "[200, 200, 200]", "its colour without a texture, 8-bit sRGB", false, 3},
              }};
     add_media_options(&spec_.options);
   }
@@ -31,25 +36,51 @@ class MeshOp final : public Operator {
 
   Status check_inputs(const JobStep& s, CheckContext* ctx) const override {
     if (!s.text("select_as").empty()) ctx->selections.insert(s.text("select_as"));
-    TriangleMesh mesh;  // read before anything runs: one clear error, nothing written
-    Status r = load_triangle_mesh(s.text("mesh"), &mesh);
-    return r.is_ok() ? r : Status::invalid_argument(s.where("mesh") + ": " + r.message());
+    LoadedMesh mesh;  // read before anything runs: one clear error, nothing written
+    std::string texture;
+    HV_RETURN_IF_ERROR(load(s, &mesh, &texture));
+    if (texture.empty()) return Status::ok();
+    Status r = check_rgb_image(texture);
+    return r.is_ok() ? r : Status::invalid_argument(s.where(s.text("texture").empty() ? "mesh" : "texture") + ": " + r.message());
   }
 
   Status write_store(const JobStep& s, const WriteContext& ctx, StepReport* report) const override {
-    TriangleMesh mesh;
-    Status r = load_triangle_mesh(s.text("mesh"), &mesh);
-    if (!r.is_ok()) return Status::invalid_argument(s.where("mesh") + ": " + r.message());
+    LoadedMesh mesh;
+    std::string texture_path;
+    HV_RETURN_IF_ERROR(load(s, &mesh, &texture_path));
+    RgbImage texture;
+    if (!texture_path.empty()) {
+      Status r = load_rgb_image(texture_path, &texture);
+      if (!r.is_ok()) return Status::invalid_argument(s.where("texture") + ": " + r.message());
+    }
     MediaQuadOptions mo;
     EditOptions o;
     HV_RETURN_IF_ERROR(read_media_options(s, ctx, &mo, &o));
     const uint8_t colour[3] = {static_cast<uint8_t>(s.vec("colour")[0]), static_cast<uint8_t>(s.vec("colour")[1]),
                                static_cast<uint8_t>(s.vec("colour")[2])};
     MediaMeshStats st;
-    r = insert_media_mesh(ctx.store, mesh, colour, mo, o, &st);
+    Status r = insert_media_mesh(ctx.store, mesh.mesh, colour, texture_path.empty() ? nullptr : &texture, mo, o, &st);
     if (!r.is_ok()) return r.with_context(s.where("mesh"));
     report->samples = st.samples;
     return Status::ok();
+  }
+
+ private:
+  // The mesh, and the texture it is to be coloured by ("" for none): the step's, or its
+  // material's. A texture needs texture coordinates on every face.
+  static Status load(const JobStep& s, LoadedMesh* mesh, std::string* texture) {
+    Status r = load_triangle_mesh(s.text("mesh"), mesh);
+    if (!r.is_ok()) return Status::invalid_argument(s.where("mesh") + ": " + r.message());
+    const std::string& asked = s.text("texture");
+    *texture = asked == "none" ? "" : asked.empty() ? mesh->texture : asked;
+    if (texture->empty() || mesh->mesh.uv.size() == mesh->mesh.triangles.size()) return Status::ok();
+    const std::string why = mesh->faces_without_uv
+                                ? std::to_string(mesh->faces_without_uv) + " of its " +
+                                      std::to_string(mesh->mesh.triangles.size()) + " faces have no texture coordinates (vt)"
+                                : "it has no texture coordinates (only OBJ files carry them here)";
+    return Status::invalid_argument(s.where(asked.empty() ? "mesh" : "texture") + ": " + s.text("mesh") + ": " +
+                                    "a texture (" + *texture + ") is given but " + why + "; give texture = \"none\" "
+                                    "to use colour");
   }
 };
 

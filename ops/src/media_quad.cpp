@@ -4,43 +4,10 @@
 #include <cmath>
 
 #include "ops/media.h"
+#include "ops/src/media_texture.h"
 #include "store/colour.h"
 
 namespace hv {
-namespace {
-
-// The image's mean linear colour over the pixel box [x0, x1) x [y0, y1) (pixel units,
-// fractional pixels weighted by their overlap); bilinear at the centre when the box is
-// smaller than a pixel.
-Eigen::Vector3f box_average(const RgbImage& img, const std::vector<float>& lin, double x0, double x1, double y0,
-                            double y1) {
-  auto px = [&](int x, int y) {
-    x = std::clamp(x, 0, img.width - 1);
-    y = std::clamp(y, 0, img.height - 1);
-    const size_t i = 3 * (static_cast<size_t>(y) * img.width + x);
-    return Eigen::Vector3f(lin[i], lin[i + 1], lin[i + 2]);
-  };
-  if (x1 - x0 < 1 || y1 - y0 < 1) {
-    const double cx = 0.5 * (x0 + x1) - 0.5, cy = 0.5 * (y0 + y1) - 0.5;
-    const int ix = static_cast<int>(std::floor(cx)), iy = static_cast<int>(std::floor(cy));
-    const float fx = static_cast<float>(cx - ix), fy = static_cast<float>(cy - iy);
-    return (1 - fy) * ((1 - fx) * px(ix, iy) + fx * px(ix + 1, iy)) +
-           fy * ((1 - fx) * px(ix, iy + 1) + fx * px(ix + 1, iy + 1));
-  }
-  Eigen::Vector3f sum = Eigen::Vector3f::Zero();
-  double wsum = 0;
-  for (int y = static_cast<int>(std::floor(y0)); y < static_cast<int>(std::ceil(y1)); ++y) {
-    const double wy = std::min<double>(y + 1, y1) - std::max<double>(y, y0);
-    for (int x = static_cast<int>(std::floor(x0)); x < static_cast<int>(std::ceil(x1)); ++x) {
-      const double w = wy * (std::min<double>(x + 1, x1) - std::max<double>(x, x0));
-      sum += static_cast<float>(w) * px(x, y);
-      wsum += w;
-    }
-  }
-  return sum / static_cast<float>(wsum);
-}
-
-}  // namespace
 
 bool MediaQuad::from_centre(const Eigen::Vector3d& centre, const Eigen::Vector3d& normal, const Eigen::Vector3d& up,
                             double width, double height, MediaQuad* out) {
@@ -73,8 +40,9 @@ Status insert_media_quad(Store* dest, const MediaQuad& quad, const MediaQuadOpti
   MediaQuadStats st;
   const double spacing = m.spacing_m * dest->options().units_per_metre;
   if (!(spacing > 0)) return Status::invalid_argument("spacing must be positive");
-  st.nu = std::max(1, static_cast<int>(std::lround(quad.right.norm() / spacing)));
-  st.nv = std::max(1, static_cast<int>(std::lround(quad.down.norm() / spacing)));
+  const Eigen::Matrix3d L = o.map.A.topLeftCorner<3, 3>();  // spacing is where the map puts the quad
+  st.nu = std::max(1, static_cast<int>(std::lround((L * quad.right).norm() / spacing)));
+  st.nv = std::max(1, static_cast<int>(std::lround((L * quad.down).norm() / spacing)));
   if (static_cast<size_t>(st.nu) * st.nv > m.max_samples_per_frame) {
     return Status::invalid_argument("the quad needs " + std::to_string(st.nu) + " x " + std::to_string(st.nv) +
                                     " samples a frame at this spacing (at most " +
@@ -94,8 +62,7 @@ Status insert_media_quad(Store* dest, const MediaQuad& quad, const MediaQuadOpti
         return Status::invalid_argument("frame " + std::to_string(f) + ": no image to show");
       }
       if (img != shown) {  // a still is sampled once, a video once per frame it changes
-        std::vector<float> lin(img->rgb.size());
-        for (size_t i = 0; i < lin.size(); ++i) lin[i] = srgb_to_linear(img->rgb[i]);
+        const std::vector<float> lin = linear_pixels(*img);
         colours.resize(3 * static_cast<size_t>(st.nu) * st.nv);
         const double sx = static_cast<double>(img->width) / st.nu, sy = static_cast<double>(img->height) / st.nv;
         for (int j = 0; j < st.nv; ++j) {
