@@ -21,9 +21,10 @@
 //   kdtree          nanoflann build, k-NN and radius queries/s over one frame, 1 and 2 threads
 //   graph_pcl       PCL's MinCutSegmentation beside hv's cut on one frame's points and seeds:
 //                   seconds and IoU of both (built where libpcl-dev is installed)
-//   composite       media on quads: samples/s from a 1024x768 image over 24 frames and from
-//                   a 100-frame 320x240 video, beside ingest's samples/s; a 1024x768 frame
-//                   rendered with and without a directional light's shadows
+//   composite       media: samples/s from a 1024x768 image over 24 frames, a 100-frame
+//                   320x240 video and a textured 100k-triangle mesh over 24 frames, beside
+//                   ingest's samples/s; a 1024x768 frame of them rendered with and without
+//                   a directional light's shadows
 //   render_sequence hv run of a fly-around over a sequence >= 10x --mem (run it alone:
 //                   it reports the process's peak RSS)
 #include <fcntl.h>
@@ -410,7 +411,43 @@ struct Bench {
       report(c.name, "seconds", secs, "s");
       report(c.name, "samples_per_s", st.samples / secs / 1e6, "M/s");
     }
-    // A frame with both quads, rendered with and without shadows.
+    // A textured UV sphere of 0.3 m radius and 100,352 triangles (224 x 224 x 2), 24 frames.
+    {
+      TriangleMesh mesh;
+      const int n = 224;
+      for (int i = 0; i <= n; ++i) {
+        for (int j = 0; j <= n; ++j) {
+          const double th = M_PI * i / n, ph = 2 * M_PI * j / n;
+          mesh.vertices.emplace_back(0.8 + 0.3 * std::sin(th) * std::cos(ph), 0.3 + 0.3 * std::cos(th),
+                                     -1.5 + 0.3 * std::sin(th) * std::sin(ph));
+        }
+      }
+      auto at = [&](int i, int j) { return static_cast<uint32_t>(i * (n + 1) + j); };
+      auto uv = [&](int i, int j) { return Eigen::Vector2d(static_cast<double>(j) / n, 1 - static_cast<double>(i) / n); };
+      for (int i = 0; i < n; ++i) {
+        for (int j = 0; j < n; ++j) {
+          mesh.triangles.push_back({at(i, j), at(i + 1, j), at(i + 1, j + 1)});
+          mesh.uv.push_back({uv(i, j), uv(i + 1, j), uv(i + 1, j + 1)});
+          mesh.triangles.push_back({at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+          mesh.uv.push_back({uv(i, j), uv(i + 1, j + 1), uv(i, j + 1)});
+        }
+      }
+      const auto texture = pattern(1024, 512, 3);
+      MediaQuadOptions mo;
+      mo.spacing_m = 0.003;
+      mo.first_frame = 0;
+      mo.last_frame = 23;
+      const uint8_t grey[3] = {200, 200, 200};
+      MediaMeshStats st;
+      const auto t0 = Clock::now();
+      HV_RETURN_IF_ERROR(insert_media_mesh(s.get(), mesh, grey, texture.get(), mo, EditOptions{}, &st));
+      const double secs = since(t0);
+      report("composite/mesh", "triangles", static_cast<double>(mesh.triangles.size()), "");
+      report("composite/mesh", "samples", static_cast<double>(st.samples), "");
+      report("composite/mesh", "seconds", secs, "s");
+      report("composite/mesh", "samples_per_s", st.samples / secs / 1e6, "M/s");
+    }
+    // A frame with both quads and the sphere, rendered with and without shadows.
     std::vector<SliceSample> frame;
     HV_RETURN_IF_ERROR(read_slice(*s, Hyperslice::time_range(12, 12, s->options().grid.fps), 0, &frame, nullptr));
     const Camera cam = pinhole(1024, 768, 60, look_at(0, Eigen::Vector3d(1.5, 1.8, 2.2), Eigen::Vector3d(0, 1, -1),

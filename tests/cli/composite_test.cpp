@@ -197,6 +197,56 @@ TEST_F(Composite, AnImageQuadSeenHeadOnRendersAsTheImage) {
   EXPECT_EQ(s->selections().at("poster").count, 2u * 128 * 96) << "one sample per cell, two frames";
 }
 
+TEST_F(Composite, ATexturedMeshSeenHeadOnRendersAsItsTexture) {
+  // The quad of the test above as an OBJ of two triangles with texture coordinates, its
+  // texture named by its material (map_Kd): sampled on sub-triangles rather than a pixel
+  // grid, so not bit-exact, but it must show the image where it is.
+  const std::string img = d_ / "tex.png";
+  write_png(img, 128, 96, [](int x, int y, uint8_t* c) {
+    c[0] = static_cast<uint8_t>(20 + 1.6 * x);
+    c[1] = static_cast<uint8_t>(30 + 2.0 * y);
+    c[2] = static_cast<uint8_t>(128 + 90 * std::sin(x / 20.0) * std::cos(y / 25.0));
+  });
+  test::write_text(d_ / "quad.mtl", "newmtl m\nKd 1 1 1\nmap_Kd tex.png\n");
+  test::write_text(d_ / "quad.obj",
+                   "mtllib quad.mtl\nusemtl m\nv -0.8 -0.6 -2\nv 0.8 -0.6 -2\nv 0.8 0.6 -2\nv -0.8 0.6 -2\n"
+                   "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n");
+  std::filesystem::create_directories(d_ / "out");
+  test::write_text(d_ / "j.toml", job("[[step]]\nop = \"composite.mesh\"\nmesh = \"" + d_ / "quad.obj" + "\"\n"
+                                      "spacing = 0.005\nframes = [2, 2]\nselect_as = \"m\"\n\n"
+                                      "[[step]]\nop = \"ops.slice\"\n\n"
+                                      "[[step]]\nop = \"render.splat\"\nselection = \"m\"\n" +
+                                      std::string(kHeadOn) + "output = \"" + d_ / "out" + "/f-{frame}\"\n"));
+  test::RunResult r = test::run_hv("run -q " + d_ / "j.toml");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  int w = 0, h = 0;
+  const auto got = read_rgba8(d_ / "out/f-2.png", &w, &h);
+  ASSERT_EQ(w, 160);
+  auto in = OIIO::ImageInput::open(img);
+  std::vector<uint8_t> ref(128 * 96 * 3);
+  ASSERT_TRUE(in->read_image(0, 0, 0, 3, OIIO::TypeDesc::UINT8, ref.data()));
+  double se = 0;
+  int n = 0, opaque = 0;
+  for (int y = 2; y < 94; ++y) {
+    for (int x = 2; x < 126; ++x) {
+      const uint8_t* g = &got[4 * ((y + 12) * 160 + (x + 16))];
+      opaque += g[3] == 255;
+      for (int c = 0; c < 3; ++c) {
+        const double e = double(g[c]) - ref[3 * (y * 128 + x) + c];
+        se += e * e;
+        ++n;
+      }
+    }
+  }
+  const double psnr = 10 * std::log10(255.0 * 255.0 / std::max(se / n, 1e-12));
+  std::printf("textured mesh head-on: PSNR %.1f dB over %d pixels, %d opaque\n", psnr, n / 3, opaque);
+  // The issue asks for 40 dB for image quads; a texture off by one pixel would still score
+  // about 44 dB on these gradients (estimated, not run), so the bar is higher (the render
+  // measures 88.7 dB).
+  EXPECT_GE(psnr, 60.0) << "PSNR " << psnr << " dB";
+  EXPECT_EQ(opaque, 92 * 124) << "covered without holes";
+}
+
 TEST_F(Composite, AVideoQuadAtStoreFrameFShowsVideoFrameFMinusStartAtItsOwnRate) {
   // Four solid frames; played at half the store's rate from store frame 1, store frame f
   // shows video frame floor((f - 1) / 2).
@@ -306,7 +356,7 @@ TEST_F(Composite, AMeshSampledAndSplattedMatchesTheMeshRasterised) {
   std::filesystem::create_directories(d_ / "out");
   test::write_text(d_ / "j.toml",
                    job("[[step]]\nop = \"composite.mesh\"\nmesh = \"" + d_ / "cube.off" + "\"\n"
-                       "colour = [180, 120, 60]\nspacing = 0.006\nframes = [1, 1]\nselect_as = \"cube\"\n\n"
+                       "colour = [180, 120, 60]\nspacing = 0.004\nframes = [1, 1]\nselect_as = \"cube\"\n\n"
                        "[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\nselection = \"cube\"\n"
                        "camera = \"matrix\"\nwidth = 320\nheight = 240\nK = [320, 0, 159.5, 0, 320, 119.5, 0, 0, 1]\n"
                        "world_to_camera = [1, 0, 0, 0, 0, -1, 0, 0, 0, 0, -1, 0]\npng = false\ndepth_tolerance = 0.005\n"
@@ -373,9 +423,17 @@ TEST_F(Composite, BadMediaIsOneClearErrorAndTheStoreIsUnchanged) {
       {"image = \"" + img + "\"\n", "place the quad by corners or by centre"},
   };
   test::write_text(d_ / "broken.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n");
+  test::write_text(d_ / "tri.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  test::write_text(d_ / "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\nf 1 2 3\n");
+  test::write_text(d_ / "mat.mtl", "newmtl m\nmap_Kd gone.png\n");
+  test::write_text(d_ / "mat.obj", "mtllib mat.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\n");
   const Case meshes[] = {
       {"mesh = \"" + d_ / "missing.obj" + "\"\n", "missing.obj: no such mesh file"},
       {"mesh = \"" + d_ / "broken.off" + "\"\n", "broken.off: cannot read the mesh"},
+      {"mesh = \"" + d_ / "tri.off" + "\"\ntexture = \"" + img + "\"\n", "it has no texture coordinates"},
+      {"mesh = \"" + d_ / "tri.obj" + "\"\ntexture = \"" + img + "\"\n", "1 of its 2 faces have no texture coordinates"},
+      {"mesh = \"" + d_ / "mat.obj" + "\"\ntexture = \"" + d_ / "nope.png" + "\"\n", "nope.png: no such image file"},
+      {"mesh = \"" + d_ / "mat.obj" + "\"\n", "gone.png: no such image file"},
   };
   for (const Case& c : meshes) {
     test::write_text(d_ / "bad.toml", job("[[step]]\nop = \"composite.mesh\"\n" + c.step));
