@@ -25,6 +25,7 @@ struct ShadowLight {
   Eigen::Vector3d position = Eigen::Vector3d(0, 3, 0);    // spot and point: where it is
   double spot_angle_deg = 45;  // spot: half-angle of the cone
   double strength = 0.6;       // a fully shadowed pixel keeps 1 - strength of its light
+  Eigen::Vector3d colour = Eigen::Vector3d::Ones();  // linear RGB of the light: a shadow takes strength x colour
 };
 
 struct ShadowOptions {

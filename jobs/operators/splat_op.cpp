@@ -89,6 +89,8 @@ class SplatOp final : public Operator {
         {"spot_angle", T::kDouble, shortest_number_text(light.spot_angle_deg), "spot: half-angle of its cone, degrees"},
         {"shadow_strength", T::kDouble, shortest_number_text(light.strength),
          "how much of its light a fully shadowed pixel loses (0..1)"},
+        {"light_colour", T::kVector, "[1, 1, 1]",
+         "the light's colour, linear RGB 0..1: a shadow removes strength x colour of each channel", false, 3},
     };
     spec_.options.insert(spec_.options.end(), lights.begin(), lights.end());
     spec_.options.insert(spec_.options.end(), shadow_.specs().begin(), shadow_.specs().end());
@@ -114,6 +116,9 @@ class SplatOp final : public Operator {
       if (Eigen::Vector3d(s.vec("light_direction")[0], s.vec("light_direction")[1], s.vec("light_direction")[2])
               .norm() == 0) {
         return step_error(s, "light_direction", "must not be zero");
+      }
+      for (double c : s.vec("light_colour")) {
+        if (!(c >= 0 && c <= 1)) return step_error(s, "light_colour", "each channel is 0 to 1 (linear)");
       }
       if (!(s.number("shadow_strength") >= 0 && s.number("shadow_strength") <= 1)) {
         return step_error(s, "shadow_strength", "must be between 0 and 1");
@@ -177,6 +182,8 @@ class SplatOp final : public Operator {
       light.position = Eigen::Vector3d(p[0], p[1], p[2]);
       light.spot_angle_deg = s.number("spot_angle");
       light.strength = s.number("shadow_strength");
+      const auto& c = s.vec("light_colour");
+      light.colour = Eigen::Vector3d(c[0], c[1], c[2]);
       apply_shadows(samples, cam, light, shadow_.read(s), so, &img);
     }
     out->fragments = st.fragments;

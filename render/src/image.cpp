@@ -78,6 +78,10 @@ Status write_png(const Image& img, const std::string& path) {
   const std::string tmp = path + ".tmp";
   auto out = OIIO::ImageOutput::create("png");
   OIIO::ImageSpec spec(img.width, img.height, 4, OIIO::TypeDesc::UINT8);
+  // px is straight alpha already (un-premultiplied in linear light, then encoded): without
+  // this OIIO takes it as premultiplied and divides by alpha again, which drove partial-
+  // alpha pixels towards white (issue 11).
+  spec.attribute("oiio:UnassociatedAlpha", 1);
   if (!out || !out->open(tmp, spec) || !out->write_image(OIIO::TypeDesc::UINT8, px.data()) || !out->close()) {
     std::remove(tmp.c_str());
     return Status::io_error(path + ": cannot write PNG (" + (out ? out->geterror() : OIIO::geterror()) + ")");

@@ -122,7 +122,7 @@ void apply_shadows(const std::vector<SliceSample>& samples, const Camera& cam, c
       if (dark == 0) continue;
       const float k = static_cast<float>(light.strength * dark / taps);
       view->shadow[i] = k;
-      for (int c = 0; c < 3; ++c) view->rgba[4 * i + c] *= 1.0f - k;
+      for (int c = 0; c < 3; ++c) view->rgba[4 * i + c] *= 1.0f - k * static_cast<float>(light.colour[c]);
     }
   }
 }

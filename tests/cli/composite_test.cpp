@@ -322,6 +322,41 @@ TEST_F(Composite, AnInsertedQuadCastsTheAnalyticShadowUnderADirectionalLightAndN
   EXPECT_NE(std::find(names.begin(), names.end(), "shadow"), names.end());
 }
 
+TEST_F(Composite, AColouredLightsShadowTakesItsColour) {
+  // An orange light (linear 1, 0.5, 0): its shadow takes 0.6 of red, 0.3 of green and no
+  // blue, in linear light, where the shadow is full (the analytic one, 4 px in).
+  int outside = 0;
+  const double iou = shadow_iou("light = \"directional\"\nlight_direction = [1, -1, 0]\nlight_colour = [1, 0.5, 0]\n",
+                                0.7, 1.1, -0.2, 0.2, &outside);
+  EXPECT_GE(iou, 0.95);
+  int w = 0, h = 0;
+  const auto lit = read_rgba8(d_ / "out/lit-2.png", &w, &h);
+  const auto unlit = read_rgba8(d_ / "out/unlit-2.png", &w, &h);
+  ASSERT_EQ(lit.size(), unlit.size());
+  auto lin = [](uint8_t v) { const double c = v / 255.0; return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); };
+  double keep[3] = {0, 0, 0};
+  int n = 0, blue_changed = 0;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const size_t i = 4 * (static_cast<size_t>(y) * w + x);
+      blue_changed += lit[i + 2] != unlit[i + 2];
+      // Full shadow: the floor 0.7-1.1 x 0.2-0.2 m seen from 3 m above, 4 px in.
+      const double u0 = 159.5 + 400 * (0.7 - 0.6) / 3 + 4, u1 = 159.5 + 400 * (1.1 - 0.6) / 3 - 4;
+      const double v0 = 119.5 + 400 * -0.2 / 3 + 4, v1 = 119.5 + 400 * 0.2 / 3 - 4;
+      if (x < u0 || x > u1 || y < v0 || y > v1 || unlit[i + 3] != 255) continue;
+      for (int c = 0; c < 3; ++c) keep[c] += lin(lit[i + c]) / std::max(lin(unlit[i + c]), 1e-6);
+      ++n;
+    }
+  }
+  ASSERT_GT(n, 100);
+  for (double& k : keep) k /= n;
+  std::printf("orange light's shadow: IoU %.3f; keeps R %.3f G %.3f B %.3f of the light (%d px)\n", iou, keep[0],
+              keep[1], keep[2], n);
+  EXPECT_NEAR(keep[0], 0.4, 0.03);
+  EXPECT_NEAR(keep[1], 0.7, 0.03);
+  EXPECT_EQ(blue_changed, 0) << "no blue in the light: no blue taken anywhere";
+}
+
 TEST_F(Composite, APointLightCastsTheCentralProjectionAcrossItsCubeMapFaces) {
   // From (-0.9, 1.8, 0), 1.2 m above the square: its shadow is the square scaled by 1.5
   // about the light, x 0.6 to 1.2 and z -0.3 to 0.3, and it crosses the seam between

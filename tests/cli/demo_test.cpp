@@ -40,5 +40,26 @@ TEST(Demo, RunsEndToEndAndWritesEveryOutput) {
   EXPECT_LT(step("render.splat", 0).at("samples").get<uint64_t>(), step("render.splat", 1).at("samples").get<uint64_t>() / 5);
 }
 
+// hv demo --shot: the two example jobs built into hv, on two captures it makes itself.
+// What the frames show is tests/cli/shot_test.cpp's; here, that the demo's glue (the
+// captures, the props, the built-in jobs and their variables) makes every output.
+TEST(Demo, ShotMakesTheCompositingShotFromNothing) {
+  test::ScratchDir d("demo-shot");
+  const test::RunResult r =
+      test::run_hv("demo --shot --dir " + d / "demo" + " --frames 4 --width 64 --height 48 --cameras 2");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* out : {"shot/shot-0000.png", "shot/shot-0003.exr", "lounge/props/teapot.obj", "fig10-12.toml",
+                          "fig10-12-summary.json", "select-figure-summary.json"}) {
+    EXPECT_TRUE(fs::exists(d / ("demo/" + std::string(out)))) << out;
+  }
+  EXPECT_NE(r.output.find("shot/shot-0002.png"), std::string::npos) << "names a frame to look at: " << r.output;
+  const auto j = nlohmann::json::parse(test::read_text(d / "demo/fig10-12-summary.json"));
+  int inserted = 0;
+  for (const auto& s : j.at("steps")) {
+    if (s.at("op").get<std::string>().rfind("composite.", 0) == 0) inserted += s.at("samples").get<uint64_t>() > 0;
+  }
+  EXPECT_EQ(inserted, 3) << "the poster, the video and the teapot";
+}
+
 }  // namespace
 }  // namespace hv
