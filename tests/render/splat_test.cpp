@@ -3,6 +3,7 @@
 // thread-count independence.
 #include "render/render.h"
 
+#include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -12,6 +13,8 @@
 
 namespace hv {
 namespace {
+
+namespace OIIO = OIIO_NAMESPACE;
 
 // PSNR of 8-bit sRGB over pixels where mask is set.
 double psnr(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b, const std::vector<uint8_t>& mask) {
@@ -130,6 +133,60 @@ TEST(Splat, HeldBackRealCameraBeatsANearestPointForwardWarp) {
               "(%zu pixels, %zu of them cracks in the warp)\n",
               splat_db, warp_db, static_cast<size_t>(std::count(mask.begin(), mask.end(), 1)), cracks);
   EXPECT_GT(splat_db, warp_db);
+}
+
+// The PNG's partial-alpha pixels (boundary matting) carry the colour the EXR does:
+// straight alpha, un-premultiplied in linear light, then encoded. MSR cam0 re-rendered
+// from its own samples and written as PNG is read back as stored and compared with its
+// input image per alpha band (issue 11 measured +150 levels below alpha 0.25 on real
+// footage: OIIO divided the already-straight colour by alpha a second time).
+TEST(Splat, PngPartialAlphaPixelsKeepTheInputsBrightness) {
+  const std::string root = test::shared_data() + "/msr_breakdancers_2cam";
+  MsrImportOptions mo;
+  mo.calib_path = root + "/calibParams-breakdancers-cam0-cam1.txt";
+  Capture cap;
+  ASSERT_TRUE(import_msr(mo, &cap).is_ok());
+  FrameImages im0;
+  ASSERT_TRUE(load_camera_frame(cap, 0, 0, &im0).is_ok());
+  std::vector<Hypersurfel> surfels;
+  BackprojectStats bs;
+  backproject_view(cap.cameras[0].camera, 0, im0, true, 0.0f, BackprojectOptions{}, &surfels, &bs);
+  const Hyperslice slice = Hyperslice::time_range(0, 0, cap.fps);
+  std::vector<SliceSample> samples(surfels.size());
+  for (size_t i = 0; i < surfels.size(); ++i) slice.project(surfels[i], 1.0 / cap.fps, &samples[i]);
+  const Camera& cam0 = cap.cameras[0].camera;
+  Image img;
+  SplatStats st;
+  splat_render(samples, cam0, SplatOptions{}, &img, &st);
+  test::ScratchDir d("png-matting");
+  ASSERT_TRUE(write_png(img, d / "cam0.png").is_ok());
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);  // as stored: OIIO would premultiply on read
+  auto in = OIIO::ImageInput::open(d / "cam0.png", &config);
+  ASSERT_TRUE(in);
+  std::vector<uint8_t> got(4 * static_cast<size_t>(cam0.width) * cam0.height);
+  ASSERT_TRUE(in->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, got.data()));
+  // Bands of alpha: (0, 0.25), [0.25, 0.5), [0.5, 0.75), [0.75, 1), and 1.
+  double err[5] = {0, 0, 0, 0, 0};
+  int n[5] = {0, 0, 0, 0, 0};
+  for (size_t i = 0; i < static_cast<size_t>(cam0.width) * cam0.height; ++i) {
+    const int a = got[4 * i + 3];
+    if (a == 0) continue;
+    const int band = a == 255 ? 4 : std::min(3, a * 4 / 255);
+    double e = 0;
+    for (int c = 0; c < 3; ++c) e += (double(got[4 * i + c]) - im0.rgb[3 * i + c]) / 3;
+    err[band] += e;
+    ++n[band];
+  }
+  for (int b = 0; b < 5; ++b) err[b] = n[b] ? err[b] / n[b] : 0;
+  std::printf("[ figures  ] MSR cam0 from its own samples, PNG: mean brightness error by alpha band (levels): "
+              "<0.25 %+.1f (%d px), <0.5 %+.1f (%d), <0.75 %+.1f (%d), <1 %+.1f (%d), 1 %+.1f (%d)\n",
+              err[0], n[0], err[1], n[1], err[2], n[2], err[3], n[3], err[4], n[4]);
+  ASSERT_GT(n[4], cam0.width * cam0.height / 2);
+  for (int b = 0; b < 4; ++b) {
+    ASSERT_GT(n[b], 100) << "band " << b << ": too few pixels to measure";
+    EXPECT_LT(std::abs(err[b] - err[4]), 2.0) << "band " << b;  // the issue's target
+  }
 }
 
 TEST(Splat, OneAndManyThreadsRenderBitIdenticalFrames) {
