@@ -25,12 +25,17 @@ struct DepthEncoding {
   const char* kind_name() const;
 };
 
+// How a camera's colour files encode light (capture.md "Colour"): kAuto takes float and
+// half files as linear light and integer files as sRGB-encoded.
+enum class ColourSpace { kAuto, kSrgb, kLinear };
+
 struct CaptureCamera {
   Camera camera;
   std::string colour;  // file patterns relative to the manifest's folder; {frame} or {frame:04}
   std::string depth;
   std::string ids;     // optional per-pixel object ids (ground truth); empty if none
   DepthEncoding encoding;
+  ColourSpace colour_space = ColourSpace::kAuto;
 };
 
 struct Capture {

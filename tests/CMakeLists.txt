@@ -27,7 +27,8 @@ add_executable(hv_ingest_tests
   ingest/capture_test.cpp
   ingest/msr_reprojection_test.cpp
   ingest/synth_test.cpp
-  ingest/ingest_test.cpp)
+  ingest/ingest_test.cpp
+  ingest/colour_space_test.cpp)
 target_link_libraries(hv_ingest_tests PRIVATE hv_test_support hv_ingest hv_warnings
   OpenImageIO::OpenImageIO GTest::gtest_main)
 gtest_discover_tests(hv_ingest_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

@@ -164,7 +164,7 @@ Status parse_camera(const std::string& file, const toml::table& t, int index, Ca
   const std::string where = "camera[" + std::to_string(index) + "].";
   HV_RETURN_IF_ERROR(check_keys(file, t, where,
                                 {"name", "width", "height", "K", "distortion", "world_to_camera",
-                                 "position", "orientation", "origin", "colour", "depth", "ids",
+                                 "position", "orientation", "origin", "colour", "colour_space", "depth", "ids",
                                  "depth_encoding"}));
   Reader r(file, t, where);
   Camera& cam = cc->camera;
@@ -216,6 +216,13 @@ Status parse_camera(const std::string& file, const toml::table& t, int index, Ca
   HV_RETURN_IF_ERROR(cam.validate(r.at("K") + ": " + cam_name,
                                   r.at(has_rt ? "world_to_camera" : "orientation") + ": " + cam_name));
   HV_RETURN_IF_ERROR(r.string("colour", &cc->colour, true));
+  std::string space = "auto";
+  HV_RETURN_IF_ERROR(r.string("colour_space", &space, false));
+  if (space != "auto" && space != "srgb" && space != "linear") {
+    return Status::invalid_argument(r.at("colour_space") + ": '" + where + "colour_space' must be \"auto\", "
+                                    "\"srgb\" or \"linear\", not \"" + space + "\"");
+  }
+  cc->colour_space = space == "srgb" ? ColourSpace::kSrgb : space == "linear" ? ColourSpace::kLinear : ColourSpace::kAuto;
   HV_RETURN_IF_ERROR(r.string("depth", &cc->depth, true));
   HV_RETURN_IF_ERROR(r.string("ids", &cc->ids, false));
   for (const char* key : {"colour", "depth", "ids"}) {
@@ -441,6 +448,9 @@ std::string capture_to_toml(const Capture& c) {
     o << "]\n"
       << "origin = \"" << (cam.bottom_left_origin ? "bottom-left" : "top-left") << "\"\n"
       << "colour = \"" << cc.colour << "\"\n"
+      << (cc.colour_space == ColourSpace::kAuto ? ""
+          : cc.colour_space == ColourSpace::kSrgb ? "colour_space = \"srgb\"\n"
+                                                  : "colour_space = \"linear\"\n")
       << "depth = \"" << cc.depth << "\"\n";
     if (!cc.ids.empty()) o << "ids = \"" << cc.ids << "\"\n";
     o << "depth_encoding = { kind = \"" << cc.encoding.kind_name() << "\"";

@@ -3,7 +3,10 @@
 
 #include <OpenImageIO/imageio.h>
 
+#include <algorithm>
 #include <cmath>
+
+#include "store/colour.h"
 
 namespace hv {
 namespace {
@@ -85,14 +88,25 @@ Status load_camera_frame(const Capture& capture, int cam_index, int frame, Frame
   out->width = cam.width;
   out->height = cam.height;
 
-  // Colour: any bit depth, converted to 8 bits; grey images are replicated to RGB.
+  // Colour: any bit depth, to the samples' 8-bit sRGB; grey images are replicated to RGB.
+  // Linear light (float and half files, or colour_space = "linear") is encoded with the
+  // sRGB curve; sRGB-encoded files are only requantised.
   const std::string cpath = capture.resolve(cc.colour, frame);
   std::unique_ptr<OIIO::ImageInput> in;
   HV_RETURN_IF_ERROR(open_image(cpath, &in));
   HV_RETURN_IF_ERROR(check_size(cpath, in->spec(), cam));
-  const int cch = in->spec().nchannels;
+  const int cch = in->spec().nchannels >= 3 ? 3 : 1;
+  const OIIO::TypeDesc::BASETYPE bt = static_cast<OIIO::TypeDesc::BASETYPE>(in->spec().format.basetype);
+  const bool is_float = bt == OIIO::TypeDesc::FLOAT || bt == OIIO::TypeDesc::HALF || bt == OIIO::TypeDesc::DOUBLE;
+  const bool linear = cc.colour_space == ColourSpace::kLinear || (cc.colour_space == ColourSpace::kAuto && is_float);
   out->rgb.resize(n * 3);
-  if (cch >= 3) {
+  if (linear) {
+    std::vector<float> px(n * cch);
+    HV_RETURN_IF_ERROR(read_pixels(*in, cpath, cch, OIIO::TypeDesc::FLOAT, px.data()));
+    for (size_t i = 0; i < n; ++i) {
+      for (int c = 0; c < 3; ++c) out->rgb[3 * i + c] = linear_to_srgb8(px[i * cch + (cch == 3 ? c : 0)]);
+    }
+  } else if (cch == 3) {
     HV_RETURN_IF_ERROR(read_pixels(*in, cpath, 3, OIIO::TypeDesc::UINT8, out->rgb.data()));
   } else {
     std::vector<uint8_t> grey(n);

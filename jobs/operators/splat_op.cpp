@@ -69,6 +69,7 @@ class SplatOp final : public Operator {
                  {"exr", T::kBool, "true", "write OUTPUT.exr (R, G, B, A, Z, id; shadow with a light)"},
                  {"png", T::kBool, "true", "write OUTPUT.png (8-bit sRGB + alpha)"},
                  {"video", T::kBool, "false", "after the last frame, encode the PNGs to an MP4 with ffmpeg, if installed"},
+                 {"video_crf", T::kInt, "18", "the MP4's H.264 quality: 0 lossless, 18 visually lossless, 23 ffmpeg's default, 51 worst"},
                  {"view_dependent", T::kBool, "true", "time slices with job.capture: weight colours by capture camera "
                                                       "angle (view-dependent texturing)"},
                  {"selection", T::kString, "", "render only the samples of this named selection (a cutout)"},
@@ -133,6 +134,7 @@ class SplatOp final : public Operator {
         return step_error(s, "spot_angle", "must be between 0 and 90 degrees");
       }
     }
+    if (s.integer("video_crf") < 0 || s.integer("video_crf") > 51) return step_error(s, "video_crf", "must be 0 to 51");
     if (s.flag("video") && !s.flag("png")) {
       return step_error(s, "video", "the MP4 is encoded from the PNGs: set png = true");
     }
@@ -213,7 +215,11 @@ class SplatOp final : public Operator {
     const std::vector<std::string> argv = {
         "ffmpeg", "-y", "-loglevel", "error", "-framerate", std::to_string(ctx.fps), "-start_number",
         std::to_string(ctx.first), "-i", pattern + ".png", "-frames:v", std::to_string(ctx.last - ctx.first + 1),
-        "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-c:v", "libx264", "-pix_fmt", "yuv420p", "-f", "mp4", mp4 + ".tmp"};
+        // sRGB frames to BT.709 Y'CbCr, tagged as such (players assume BT.709 for HD and
+        // would shift colours of an untagged BT.601 stream); transfer: the sRGB curve.
+        "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2,scale=out_color_matrix=bt709:out_range=tv", "-c:v", "libx264",
+        "-crf", std::to_string(s.integer("video_crf")), "-pix_fmt", "yuv420p", "-colorspace", "bt709", "-color_primaries", "bt709", "-color_trc", "iec61966-2-1",
+        "-color_range", "tv", "-f", "mp4", mp4 + ".tmp"};
     if (run_program(argv, false) != 0 || !publish_output(mp4 + ".tmp", mp4).is_ok()) {
       return step_error(s, "video", "ffmpeg failed to encode " + mp4);
     }

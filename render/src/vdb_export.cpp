@@ -7,6 +7,7 @@
 
 #include "render/output_file.h"
 #include "render/point_export.h"
+#include "store/colour.h"
 
 namespace hv {
 
@@ -20,7 +21,8 @@ Status write_vdb_points(const std::vector<SliceSample>& samples, const std::stri
   for (size_t i = 0; i < samples.size(); ++i) {
     const SliceSample& s = samples[i];
     positions[i] = Vec3R(s.position[0], s.position[1], s.position[2]);
-    colours[i] = Vec3f(s.colour[0] / 255.0f, s.colour[1] / 255.0f, s.colour[2] / 255.0f);
+    // Cd in linear light: Houdini (and OpenVDB's own conventions) read it so; the samples are sRGB.
+    colours[i] = Vec3f(srgb_to_linear(s.colour[0]), srgb_to_linear(s.colour[1]), srgb_to_linear(s.colour[2]));
     normals[i] = Vec3f(s.normal[0], s.normal[1], s.normal[2]);
     times[i] = s.time;
     labels[i] = static_cast<int32_t>(s.label);

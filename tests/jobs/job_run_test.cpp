@@ -245,6 +245,46 @@ TEST(JobRun, VideoPathsWithQuotesDollarsAndPercentsNeedNoShell) {
   EXPECT_GT(fs::file_size(out + "/f.mp4"), 1000u);
 }
 
+TEST(JobRun, TheMp4IsTaggedBt709AndDecodesToItsFrames) {
+  if (std::system("ffmpeg -version >/dev/null 2>&1 && ffprobe -version >/dev/null 2>&1") != 0) {
+    GTEST_SKIP() << "ffmpeg is not installed";
+  }
+  test::ScratchDir d("jobmp4");
+  const std::string job = d / "v.toml";
+  test::write_text(job, "[job]\nstore = \"" + synth().store + "\"\nframes = [0, 1]\n\n[[step]]\nop = \"ops.slice\"\n\n"
+                        "[[step]]\nop = \"render.splat\"\ncamera = \"cam1\"\nexr = false\n"
+                        "video = true\noutput = \"" + d / "f-{frame:03}" + "\"\n");
+  test::RunResult r = test::run_hv("run -q " + job);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  ASSERT_TRUE(fs::exists(d / "f.mp4")) << r.output;
+  const std::string probe = d / "probe.txt";
+  ASSERT_EQ(std::system(("ffprobe -v error -select_streams v:0 -show_entries "
+                         "stream=color_space,color_primaries,color_transfer,color_range -of default=nw=1 '" +
+                         d / "f.mp4" + "' > '" + probe + "'").c_str()), 0);
+  const std::string tags = test::read_text(probe);
+  for (const char* t : {"color_space=bt709", "color_primaries=bt709", "color_transfer=iec61966-2-1", "color_range=tv"}) {
+    EXPECT_NE(tags.find(t), std::string::npos) << t << " in " << tags;
+  }
+  // Decoded by ffmpeg (which reads the tags), frame 0 is the PNG to within the codec's loss.
+  ASSERT_EQ(std::system(("ffmpeg -v error -y -i '" + d / "f.mp4" + "' -frames:v 1 -pix_fmt rgba '" + d / "back.png" + "'").c_str()), 0);
+  const auto png = rgba8(d / "f-000.png");
+  const auto back = rgba8(d / "back.png");
+  ASSERT_FALSE(png.empty());
+  ASSERT_EQ(png.size(), back.size());
+  double diff = 0;
+  int n = 0;
+  for (size_t i = 0; i < png.size(); i += 4) {
+    if (png[i + 3] != 255) continue;
+    for (int c = 0; c < 3; ++c) diff += std::abs(int(png[i + c]) - int(back[i + c]));
+    n += 3;
+  }
+  // At the default crf 18 on these 160 x 120 frames: 3.39 levels, mostly chroma
+  // subsampling at edges. (By hand, on a frame of the shot encoded losslessly: 2.3 levels
+  // decoded as tagged, 3.1 decoded as BT.601.)
+  std::printf("mp4 frame 0 against its PNG: mean difference %.2f levels\n", diff / n);
+  EXPECT_LT(diff / n, 4.0);
+}
+
 TEST(JobRun, FramesAndOutputsThatCannotWorkAreRefusedBeforeAnythingRuns) {
   test::ScratchDir d("jobframes");
   const std::string job = d / "f.toml";

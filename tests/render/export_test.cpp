@@ -2,6 +2,8 @@
 // Draco (draco::Decoder), OpenVDB points (openvdb::io::File).
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <draco/compression/decode.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/points/PointCount.h>
@@ -105,23 +107,33 @@ TEST(Export, OpenVdbPointsCarryPositionsColoursAndLabels) {
   ASSERT_TRUE(leaf);
   const auto& desc = leaf->attributeSet().descriptor();
   for (const char* a : {"P", "Cd", "N", "time", "label"}) EXPECT_NE(desc.find(a), openvdb::points::AttributeSet::INVALID_POS) << a;
-  // Every exported position is found again (world space = voxel + index offset).
-  double max_err = 0;
+  // Every exported position is found again (world space = voxel + index offset), with its
+  // colour as linear-light Cd (what Houdini reads), not the samples' sRGB bytes.
+  double max_err = 0, max_cd_err = 0;
   size_t seen = 0;
   for (; leaf; ++leaf) {
     openvdb::points::AttributeHandle<openvdb::Vec3f> ph(leaf->constAttributeArray("P"));
+    openvdb::points::AttributeHandle<openvdb::Vec3f> cd(leaf->constAttributeArray("Cd"));
     for (auto idx = leaf->beginIndexOn(); idx; ++idx) {
       const openvdb::Vec3d w = grid->transform().indexToWorld(ph.get(*idx) + idx.getCoord().asVec3d());
       double best = 1e9;
+      const SliceSample* near = nullptr;
       for (const SliceSample& x : s) {
-        best = std::min(best, (w - openvdb::Vec3d(x.position[0], x.position[1], x.position[2])).length());
+        const double e = (w - openvdb::Vec3d(x.position[0], x.position[1], x.position[2])).length();
+        if (e < best) best = e, near = &x;
       }
       max_err = std::max(max_err, best);
+      for (int c = 0; c < 3; ++c) {
+        const double c8 = near->colour[c] / 255.0;
+        const double lin = c8 <= 0.04045 ? c8 / 12.92 : std::pow((c8 + 0.055) / 1.055, 2.4);
+        max_cd_err = std::max(max_cd_err, std::abs(cd.get(*idx)[c] - lin));
+      }
       ++seen;
     }
   }
   EXPECT_EQ(seen, 777u);
   EXPECT_LT(max_err, 1e-5);
+  EXPECT_LT(max_cd_err, 1e-4) << "Cd is linear light";
 }
 
 TEST(Export, AnEmptyFrameIsAValidEmptyFileInEveryFormat) {
