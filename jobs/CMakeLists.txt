@@ -49,6 +49,7 @@ add_executable(hv
   cli/cmd_revert.cpp
   cli/cmd_compact.cpp
   cli/cmd_demo.cpp
-  cli/cmd_run.cpp)
+  cli/cmd_run.cpp
+  cli/cmd_submit.cpp)
 target_link_libraries(hv PRIVATE hv_jobs hv_ingest hv_render CLI11::CLI11 nlohmann_json::nlohmann_json)
 set_target_properties(hv PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

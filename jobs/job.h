@@ -58,6 +58,9 @@ struct OperatorSpec {
 // The operators hv knows, with their options (jobs/operators/).
 const std::vector<OperatorSpec>& operator_registry();
 const OperatorSpec* find_operator(const std::string& name);
+// Whether the operator changes the store (selections, edits, compositing): such steps run
+// first, once, unsharded.
+bool operator_writes_store(const std::string& name);
 std::string option_type_name(OptionType t);
 
 struct JobStep {

@@ -7,7 +7,8 @@
 // Outputs are written atomically (temp + rename); each finished unit is appended to a
 // journal and fsynced, so `resume` redoes only unfinished units. A shard i/N runs the
 // frames [first + i*n/N, first + (i+1)*n/N) of every per-frame step (frame-independent
-// steps run in shard 0); the shards' outputs together equal an unsharded run's.
+// steps run in shard 0); the shards' outputs together equal an unsharded run's, and a
+// finalizing run merges their journals (docs/farm.md).
 
 #include <cstddef>
 #include <functional>
@@ -25,7 +26,18 @@ struct RunOptions {
   bool resume = false;
   int shard = 0, shards = 1;
   uint64_t version = 0;  // read this earlier store version (jobs without store writes); 0: the latest
-  std::string journal;  // "" = JOB.journal (JOB.shard-i-of-N.journal when sharded)
+  std::string journal;  // "" = JOB[.VARIANT].journal (JOB[.VARIANT].shard-i-of-N.journal when sharded)
+  // What else makes this run differ from another of the same job file (its --set values
+  // and --frames, as text): runs that differ get their own default journal, named by a
+  // hash of it, so two runs with different outputs do not refuse each other.
+  std::string variant;
+  // hv submit's tasks. writes_only: the store-writing steps alone (the farm's first task).
+  // finalize_shards N > 0: after shards 0..N-1 of this job have run, check that their
+  // journals hold every unit, merge them into the unsharded journal (an unsharded
+  // --resume then does nothing) and do the after-frames work (the MP4). Sharded and
+  // finalizing runs need the store-writing steps done already (by any run of this job).
+  bool writes_only = false;
+  int finalize_shards = 0;
   std::function<void(int done, int total)> on_progress;
 };
 
@@ -44,6 +56,7 @@ struct StepReport {
 
 struct RunReport {
   std::vector<StepReport> steps;
+  // A unit: one store-writing step, or one output frame of one step.
   int units_total = 0, units_done = 0, units_skipped = 0, units_in_flight = 0;
   double seconds = 0;
   size_t peak_rss_bytes = 0;

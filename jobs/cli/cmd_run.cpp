@@ -26,6 +26,21 @@ std::string operators_markdown() {
   return md;
 }
 
+bool parse_frame_range(const std::string& text, int* first, int* last) {
+  int used = 0;
+  char sep = 0;
+  if (std::sscanf(text.c_str(), "%d%c%d%n", first, &sep, last, &used) == 3 && used == static_cast<int>(text.size()) &&
+      (sep == '-' || sep == ':')) {
+    return *first >= 0 && *last >= *first;
+  }
+  used = 0;
+  if (std::sscanf(text.c_str(), "%d%n", first, &used) == 1 && used == static_cast<int>(text.size())) {
+    *last = *first;
+    return *first >= 0;
+  }
+  return false;
+}
+
 int run_job_command(const RunArgs& a) {
   const char* cmd = "run";
   std::map<std::string, std::string> vars;
@@ -51,9 +66,22 @@ int run_job_command(const RunArgs& a) {
                                                         "' must be i/N with 0 <= i < N, e.g. 0/4"));
     }
   }
+  opt.writes_only = a.writes_only;
+  opt.finalize_shards = a.finalize;
+  if (a.finalize < 0) return report_error(cmd, Status::invalid_argument("--finalize N needs N >= 1 shards"));
   Job job;
   s = parse_job(a.job, vars, &job);
   if (!s.is_ok()) return report_error(cmd, s);
+  if (!a.frames.empty()) {
+    if (!parse_frame_range(a.frames, &job.first_frame, &job.last_frame)) {
+      return report_error(cmd, Status::invalid_argument("--frames '" + a.frames +
+                                                        "' must be A-B, A:B or A (0 <= A <= B), e.g. 1001-1100"));
+    }
+    job.frames_loc = FileLoc{"--frames " + a.frames, 0, 0};
+  }
+  // Runs that differ in their variables or frames keep their own default journals.
+  for (const auto& [k, v] : vars) opt.variant += k + "=" + v + "\n";
+  if (!a.frames.empty()) opt.variant += "--frames=" + std::to_string(job.first_frame) + ":" + std::to_string(job.last_frame) + "\n";
   Progress bar("run", a.quiet);
   opt.on_progress = [&](int done, int total) { bar.update(done, total, "outputs"); };
   RunReport report;
@@ -70,8 +98,8 @@ int run_job_command(const RunArgs& a) {
     return rc;
   }
   char detail[128];
-  std::snprintf(detail, sizeof(detail), "%d outputs (%d already done), %.2f s", report.units_done,
-                report.units_skipped, report.seconds);
+  std::snprintf(detail, sizeof(detail), "%d of %d units (%d already done), %.2f s", report.units_done,
+                report.units_total, report.units_skipped, report.seconds);
   bar.finish(detail);
   if (!a.quiet) {
     for (const StepReport& st : report.steps) {
@@ -100,7 +128,16 @@ void add_run(CLI::App& app, int* rc) {
   cmd->add_option("--version", a->version,
                   "Read this earlier version of the store (hv log lists them); jobs that write the store refuse it")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--journal", a->journal, "Journal file (default: JOB.journal)");
+  cmd->add_option("--journal", a->journal,
+                  "Journal file (default: JOB.journal; JOB.HASH.journal when --set or --frames are given, HASH "
+                  "naming their values; .shard-i-of-N before .journal when sharded)");
+  cmd->add_option("--frames", a->frames, "Frame range A-B or A:B (or one frame A): overrides the job's frames");
+  cmd->add_flag("--writes-only", a->writes_only,
+                "Run only the steps that change the store (selections, edits, compositing): a farm's first task");
+  cmd->add_option("--finalize", a->finalize,
+                  "After shards 0..N-1 of this job (same --set) have run: check their journals hold every frame, "
+                  "merge them into the job's journal and encode the MP4s")
+      ->type_name("N");
   cmd->add_option("--summary", a->summary, "Write a JSON summary (per-step counts, timings, peak RSS)");
   cmd->add_flag("-q,--quiet", a->quiet, "No progress output");
   cmd->callback([=] { *rc = run_job_command(*a); });

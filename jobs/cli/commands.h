@@ -71,8 +71,15 @@ struct RunArgs {
   uint64_t version = 0;  // read this earlier store version (read-only jobs); 0: the latest
   std::string journal;
   std::string summary;
+  std::string frames;     // --frames A-B or A:B (or A): overrides job.frames
+  bool writes_only = false;
+  int finalize = 0;       // --finalize N
   bool quiet = false;
 };
 int run_job_command(const RunArgs& args);
+// hv submit (jobs/cli/cmd_submit.cpp).
+void add_submit(CLI::App& app, int* rc);
+// "A-B", "A:B" or "A" as a frame range; false if it is none of them or B < A.
+bool parse_frame_range(const std::string& text, int* first, int* last);
 
 }  // namespace hv::cli

@@ -43,6 +43,7 @@ int main(int argc, char** argv) {
   hv::cli::add_compact(app, &rc);
   hv::cli::add_demo(app, &rc);
   hv::cli::add_run(app, &rc);
+  hv::cli::add_submit(app, &rc);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

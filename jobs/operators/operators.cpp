@@ -29,6 +29,11 @@ const std::vector<OperatorSpec>& operator_registry() {
   return specs;
 }
 
+bool operator_writes_store(const std::string& name) {
+  const Operator* op = find_operator_impl(name);
+  return op && op->phase() == OperatorPhase::kStoreWrite;
+}
+
 const OperatorSpec* find_operator(const std::string& name) {
   const Operator* op = find_operator_impl(name);
   return op ? &op->spec() : nullptr;

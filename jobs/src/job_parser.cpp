@@ -147,6 +147,7 @@ OptionValue default_value(const OptionSpec& spec) {
 }  // namespace
 
 std::string FileLoc::to_string() const {
+  if (line == 0) return file;  // a command-line option, e.g. --frames
   return file + ":" + std::to_string(line) + ":" + std::to_string(column);
 }
 

@@ -12,6 +12,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <sstream>
 #include <unistd.h>
 
 #include "ingest/capture.h"
@@ -72,10 +73,16 @@ class Runner {
     HV_RETURN_IF_ERROR(validate_against_inputs());
     HV_RETURN_IF_ERROR(begin_journal());
     HV_RETURN_IF_ERROR(run_store_writes());
-    HV_RETURN_IF_ERROR(plan());
-    HV_RETURN_IF_ERROR(open_journal());
-    HV_RETURN_IF_ERROR(execute());
-    HV_RETURN_IF_ERROR(finish_steps());
+    if (!opt_.writes_only) {
+      HV_RETURN_IF_ERROR(plan());
+      HV_RETURN_IF_ERROR(open_journal());
+      if (opt_.finalize_shards > 0) {
+        HV_RETURN_IF_ERROR(merge_shard_journals());
+      } else {
+        HV_RETURN_IF_ERROR(execute());
+      }
+      HV_RETURN_IF_ERROR(finish_steps());
+    }
     report_->seconds = std::chrono::duration<double>(Clock::now() - start).count();
     report_->peak_rss_bytes = peak_rss_bytes();
     return Status::ok();
@@ -132,10 +139,6 @@ class Runner {
     for (const auto& [name, info] : store_->selections()) ctx.selections.insert(name);
     for (const JobStep& step : job_.steps) {
       const Operator& op = op_of(step);
-      if (op.phase() == OperatorPhase::kStoreWrite && opt_.shards > 1) {
-        return Status::invalid_argument(step.where("name") + ": this step changes the store, so a sharded run "
-                                        "cannot hold it; run it once unsharded, then shard the rendering");
-      }
       // One output per frame after a time slice: each needs its own name.
       if (op.phase() == OperatorPhase::kPerFrame && step.options.count("output") &&
           op_of(*ctx.slice).per_frame(*ctx.slice) && last_ > first_ && !has_frame_field(step.text("output"))) {
@@ -170,18 +173,23 @@ class Runner {
       }
       report_->steps.push_back(sr);
     }
-    report_->units_total = static_cast<int>(units_.size());
+    report_->units_total += static_cast<int>(units_.size());  // after the store writes' units
     return Status::ok();
   }
 
   bool per_frame_slice(int slice) const { return op_of(job_.steps[slice]).per_frame(job_.steps[slice]); }
 
+  // JOB[.VARIANT]: the default journals' stem, VARIANT a hash of the --set values.
+  std::string journal_stem() const {
+    return job_.path + (opt_.variant.empty() ? "" : "." + fnv(opt_.variant).substr(0, 8));
+  }
+  std::string shard_journal(int shard, int shards) const {
+    return journal_stem() + ".shard-" + std::to_string(shard) + "-of-" + std::to_string(shards) + ".journal";
+  }
   std::string journal_path() const {
     if (!opt_.journal.empty()) return opt_.journal;
-    if (opt_.shards > 1) {
-      return job_.path + ".shard-" + std::to_string(opt_.shard) + "-of-" + std::to_string(opt_.shards) + ".journal";
-    }
-    return job_.path + ".journal";
+    if (opt_.shards > 1) return shard_journal(opt_.shard, opt_.shards);
+    return journal_stem() + ".journal";
   }
 
   // The journal's first line names this run (store-writing steps record it with their
@@ -192,7 +200,8 @@ class Runner {
     report_->journal = path;
     Env* env = Env::posix();
     std::string text;
-    if (opt_.resume && env->file_exists(path)) HV_RETURN_IF_ERROR(env->read_file(path, &text));
+    // A finalizing run continues the journal the farm's store-writing task began.
+    if ((opt_.resume || opt_.finalize_shards > 0) && env->file_exists(path)) HV_RETURN_IF_ERROR(env->read_file(path, &text));
     // A run line without its newline was torn by a kill before anything else happened.
     if (text.find('\n') != std::string::npos) {
       std::istringstream in(text);
@@ -218,13 +227,16 @@ class Runner {
 
   // After the store writes: the fingerprint of the job text and the store's visible
   // version, then one line per finished unit.
-  Status open_journal() {
+  // The header of shard i/N's journal: the job text, the store version it reads and the shard.
+  std::string journal_header(int shard, int shards) const {
     const StoreSummary sum = store_->summary();
-    const std::string fp = fnv(job_.text + "|" + std::to_string(sum.hypersurfels) + "|" +
-                               std::to_string(sum.blocks) + "|v" + std::to_string(sum.viewing) + "|" +
-                               std::to_string(opt_.shard) + "/" +
-                               std::to_string(opt_.shards));
-    const std::string header = "# hv job journal " + fp;
+    return "# hv job journal " + fnv(job_.text + "|" + std::to_string(sum.hypersurfels) + "|" +
+                                     std::to_string(sum.blocks) + "|v" + std::to_string(sum.viewing) + "|" +
+                                     std::to_string(shard) + "/" + std::to_string(shards));
+  }
+
+  Status open_journal() {
+    const std::string header = journal_header(opt_.shard, opt_.shards);
     if (resumed_ && !journal_lines_.empty()) {
       if (journal_lines_[0] != header) {
         return Status::invalid_argument(report_->journal + ": this journal belongs to another version of the job or "
@@ -249,6 +261,7 @@ class Runner {
       if (op_of(s).phase() == OperatorPhase::kStoreWrite) writes.push_back(&s);
     }
     if (writes.empty()) return Status::ok();
+    if (opt_.shards > 1 || opt_.finalize_shards > 0) return check_store_writes_done(writes);
     if (opt_.version) {
       const JobStep& w = *writes.front();
       return Status::invalid_argument(w.loc.to_string() + ": step " + std::to_string(w.index + 1) + " (" + w.op +
@@ -275,6 +288,7 @@ class Runner {
       sr.op = s->op;
       sr.units = 1;
       const std::string note = step_note(*s);
+      ++report_->units_total;
       if (opt_.resume && done.count(note)) {
         sr.skipped = 1;
         ++report_->units_skipped;
@@ -284,6 +298,7 @@ class Runner {
         tbb::task_arena arena(opt_.threads > 0 ? opt_.threads : tbb::this_task_arena::max_concurrency());
         arena.execute([&] { ws = op_of(*s).write_store(*s, ctx, &sr); });
         HV_RETURN_IF_ERROR(ws);
+        ++report_->units_done;
         if (sr.seconds == 0) sr.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
       }
       report_->steps.push_back(sr);
@@ -299,6 +314,99 @@ class Runner {
       last_ = *sum.frames.rbegin();
     }
     return Status::ok();
+  }
+
+  // A sharded or finalizing run reads the store and never writes it (shards run at once):
+  // each store-writing step must have committed already, in any run of this job (a
+  // version whose note names this job file, step, operator and options).
+  Status check_store_writes_done(const std::vector<const JobStep*>& writes) {
+    std::set<std::string> done;
+    for (const StoreVersion& v : store_->history()) {
+      json note = json::parse(v.note, nullptr, false);
+      if (!note.is_object() || !note.contains("run")) continue;
+      note.erase("run");
+      done.insert(note.dump());
+    }
+    for (const JobStep* s : writes) {
+      json note = json::parse(step_note(*s));
+      note.erase("run");
+      if (!done.count(note.dump())) {
+        return Status::invalid_argument(
+            s->where("op") + ": step " + std::to_string(s->index + 1) + " (" + s->op + ") changes the store and "
+            "has not run yet; shards only read it: run 'hv run " + job_.path + " --writes-only' (with the same "
+            "--set values) first, or let 'hv submit' plan it");
+      }
+      StepReport sr;
+      sr.index = s->index;
+      sr.op = s->op;
+      sr.units = 1;
+      sr.skipped = 1;
+      ++report_->units_total;
+      ++report_->units_skipped;
+      report_->steps.push_back(sr);
+    }
+    return Status::ok();
+  }
+
+  // --finalize N: the union of shards 0..N-1's journals must hold every unit of the
+  // unsharded plan; the units not yet in this journal are appended to it (and synced).
+  Status merge_shard_journals() {
+    const int n = opt_.finalize_shards;
+    const int frames = last_ - first_ + 1;
+    std::set<std::string> merged;
+    Env* env = Env::posix();
+    for (int i = 0; i < n; ++i) {
+      const std::string path = shard_journal(i, n);
+      std::string text;
+      if (!env->file_exists(path)) {
+        return Status::invalid_argument(path + ": no journal of shard " + std::to_string(i) + "/" + std::to_string(n) +
+                                        ": it has not run; run it (hv run " + job_.path + " --shard " +
+                                        std::to_string(i) + "/" + std::to_string(n) + " --resume), then finalize");
+      }
+      HV_RETURN_IF_ERROR(env->read_file(path, &text));
+      text.erase(text.rfind('\n') == std::string::npos ? 0 : text.rfind('\n') + 1);  // a torn last line: not done
+      std::istringstream in(text);
+      std::string run, header, line;
+      std::getline(in, run);
+      std::getline(in, header);
+      if (header != journal_header(i, n)) {
+        return Status::invalid_argument(path + ": shard " + std::to_string(i) + "/" + std::to_string(n) +
+                                        " ran another version of the job or the store (or has not begun its "
+                                        "frames); rerun it, then finalize");
+      }
+      while (std::getline(in, line)) {
+        if (!line.empty()) merged.insert(line);
+      }
+    }
+    std::string missing;
+    int missing_count = 0;
+    for (const Unit& u : units_) {
+      const std::string key = unit_key(u.step, u.frame);
+      if (merged.count(key) || done_.count(key)) continue;
+      if (missing_count++ == 0) {
+        int owner = 0;  // the shard whose range holds the frame (plan()'s split)
+        for (int i = 0; i < n; ++i) {
+          if (u.frame >= first_ + static_cast<int>(static_cast<long>(i) * frames / n)) owner = i;
+        }
+        missing = "shard " + std::to_string(owner) + "/" + std::to_string(n) + " has not finished step " +
+                  std::to_string(u.step + 1) + " (" + job_.steps[u.step].op + ") frame " + std::to_string(u.frame);
+      }
+    }
+    if (missing_count > 0) {
+      return Status::invalid_argument(
+          journal_stem() + ".shard-*-of-" + std::to_string(n) + ".journal: " + missing +
+          (missing_count > 1 ? " (and " + std::to_string(missing_count - 1) + " more units)" : "") +
+          "; rerun the unfinished shards with --resume, then finalize");
+    }
+    for (const Unit& u : units_) {
+      const std::string key = unit_key(u.step, u.frame);
+      ++report_->units_skipped;
+      step_report(u.step).skipped++;
+      if (done_.count(key)) continue;
+      HV_RETURN_IF_ERROR(journal_->append(key + "\n"));
+      done_.insert(key);
+    }
+    return journal_->sync();
   }
 
   // What `hv log` shows of the version a step makes: the job, this run (the journal's
@@ -521,6 +629,12 @@ Status run_job(const Job& job, const RunOptions& options, RunReport* report) {
   *report = RunReport{};
   if (options.shards < 1 || options.shard < 0 || options.shard >= options.shards) {
     return Status::invalid_argument("--shard must be i/N with 0 <= i < N");
+  }
+  if ((options.writes_only || options.finalize_shards > 0) && options.shards > 1) {
+    return Status::invalid_argument("--writes-only and --finalize are runs of the whole job: no --shard");
+  }
+  if (options.writes_only && options.finalize_shards > 0) {
+    return Status::invalid_argument("--writes-only and --finalize are separate tasks; give one");
   }
   Runner r(job, options, report);
   return r.run();

@@ -1,0 +1,191 @@
+// hv submit: a job as a Slurm farm run (docs/farm.md). Writes the plan, three batch
+// scripts, into a folder beside the job and submits them with sbatch dependencies: the
+// store-writing steps once, then an array of per-frame shards, then the finalize task
+// that merges the shards' journals and encodes the MP4s. Prints the job ids and returns.
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "jobs/cli/commands.h"
+#include "jobs/job.h"
+#include "jobs/src/spawn.h"
+
+namespace hv::cli {
+namespace {
+
+struct SubmitArgs {
+  std::string job;
+  int shards = 0;
+  std::vector<std::string> set;
+  std::string frames, mem = "1G", partition, plan_dir, hv;
+  std::vector<std::string> slurm_opts;
+  int threads = 0;
+  bool dry_run = false, json = false;
+};
+
+// One shell word: single-quoted, a ' inside as '\''. The scripts are read by bash on the
+// nodes; everything hv itself runs gets its arguments as a vector (jobs/src/spawn.h).
+std::string quote(const std::string& s) {
+  std::string o = "'";
+  for (char c : s) o += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return o + "'";
+}
+
+std::string absolute(const std::string& p) { return std::filesystem::absolute(p).lexically_normal().string(); }
+
+// The path of the running hv (the nodes run the same binary from the shared file system).
+std::string self_path() {
+  std::error_code ec;
+  const auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string("hv") : p.string();
+}
+
+Status write_script(const std::string& path, const std::string& name, const std::string& log,
+                    const std::string& body, const SubmitArgs& a) {
+  std::ofstream f(path);
+  f << "#!/bin/bash\n# Written by hv submit; run by sbatch.\n#SBATCH --job-name=" << name << "\n#SBATCH --output=" << log
+    << "\n#SBATCH --ntasks=1\n";
+  if (a.threads > 0) f << "#SBATCH --cpus-per-task=" << a.threads << "\n";
+  f << "set -eu\n" << body << "\n";
+  f.close();
+  if (!f) return Status::io_error(path + ": cannot write");
+  std::filesystem::permissions(path, std::filesystem::perms::owner_all | std::filesystem::perms::group_read |
+                                         std::filesystem::perms::others_read);
+  return Status::ok();
+}
+
+// sbatch --parsable ...: the job id it prints, or an error naming the command.
+Status sbatch(const std::vector<std::string>& argv, std::string* id) {
+  std::string out;
+  const int rc = run_program_capture(argv, &out);
+  while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
+  if (rc != 0) {
+    return Status::io_error("sbatch failed (exit " + std::to_string(rc) + ")" + (out.empty() ? "" : ": " + out));
+  }
+  *id = out.substr(0, out.find(';'));  // "id" or "id;cluster"
+  return Status::ok();
+}
+
+int submit(const SubmitArgs& a) {
+  const char* cmd = "submit";
+  if (a.shards < 1) return report_error(cmd, Status::invalid_argument("--shards must be at least 1"));
+  std::map<std::string, std::string> vars;
+  for (const std::string& kv : a.set) {
+    const size_t eq = kv.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      return report_error(cmd, Status::invalid_argument("--set '" + kv + "' must be NAME=VALUE"));
+    }
+    vars[kv.substr(0, eq)] = kv.substr(eq + 1);
+  }
+  int first = 0, last = 0;
+  if (!a.frames.empty() && !parse_frame_range(a.frames, &first, &last)) {
+    return report_error(cmd, Status::invalid_argument("--frames '" + a.frames + "' must be A-B, A:B or A"));
+  }
+  // The job is parsed here so a bad one fails now, not on the farm.
+  const std::string job = absolute(a.job);
+  Job parsed;
+  Status s = parse_job(job, vars, &parsed);
+  if (!s.is_ok()) return report_error(cmd, s);
+  bool writes = false;
+  for (const JobStep& st : parsed.steps) writes = writes || operator_writes_store(st.op);
+
+  const std::string dir = absolute(a.plan_dir.empty() ? job + ".farm" : a.plan_dir);
+  std::error_code ec;
+  std::filesystem::create_directories(dir + "/logs", ec);
+  if (ec) return report_error(cmd, Status::io_error(dir + ": cannot create the plan folder (" + ec.message() + ")"));
+  const std::string hv = a.hv.empty() ? self_path() : a.hv;
+  std::string common = quote(hv) + " run " + quote(job);
+  for (const std::string& kv : a.set) common += " --set " + quote(kv);
+  if (!a.frames.empty()) common += " --frames " + quote(a.frames);
+  common += " --mem " + quote(a.mem) + " -q";
+  if (a.threads > 0) common += " --threads " + std::to_string(a.threads);
+  const std::string n = std::to_string(a.shards);
+  // A requeued or preempted shard resumes from its own journal.
+  for (const auto& [file, name, log, body] :
+       std::vector<std::array<std::string, 4>>{
+           {"writes.sh", "hv-writes", "writes-%j.out", "exec " + common + " --writes-only"},
+           {"shards.sh", "hv-shards", "shard-%a-%A.out", "exec " + common + " --shard \"${SLURM_ARRAY_TASK_ID}/" + n + "\" --resume"},
+           {"finalize.sh", "hv-finalize", "finalize-%j.out",
+            "exec " + common + " --finalize " + n + " --summary " + quote(dir + "/summary.json")}}) {
+    s = write_script(dir + "/" + file, name, dir + "/logs/" + log, body, a);
+    if (!s.is_ok()) return report_error(cmd, s);
+  }
+  std::vector<std::string> base = {"sbatch", "--parsable", "--requeue"};
+  if (!a.partition.empty()) base.push_back("--partition=" + a.partition);
+  base.insert(base.end(), a.slurm_opts.begin(), a.slurm_opts.end());
+  auto with = [&](std::vector<std::string> extra, const std::string& script) {
+    std::vector<std::string> v = base;
+    v.insert(v.end(), extra.begin(), extra.end());
+    v.push_back(script);
+    return v;
+  };
+  nlohmann::json out = {{"plan", dir}, {"shards", a.shards}, {"job", job}};
+  auto show = [](const std::vector<std::string>& v) {
+    std::string t;
+    for (const std::string& w : v) t += (t.empty() ? "" : " ") + w;
+    return t;
+  };
+  std::string writes_id, shards_id, finalize_id;
+  const std::string array = "--array=0-" + std::to_string(a.shards - 1);
+  if (a.dry_run) {
+    if (writes) std::printf("%s\n", show(with({}, dir + "/writes.sh")).c_str());
+    std::vector<std::string> extra = {array};
+    if (writes) extra.push_back("--dependency=afterok:WRITES");
+    std::printf("%s\n", show(with(extra, dir + "/shards.sh")).c_str());
+    std::printf("%s\n", show(with({"--dependency=afterok:SHARDS"}, dir + "/finalize.sh")).c_str());
+    std::fprintf(stderr, "hv submit: dry run: the plan is in %s; nothing submitted\n", dir.c_str());
+    return 0;
+  }
+  if (writes) {
+    s = sbatch(with({}, dir + "/writes.sh"), &writes_id);
+    if (!s.is_ok()) return report_error(cmd, s);
+  }
+  std::vector<std::string> shard_extra = {array};
+  if (writes) shard_extra.push_back("--dependency=afterok:" + writes_id);
+  s = sbatch(with(shard_extra, dir + "/shards.sh"), &shards_id);
+  if (!s.is_ok()) return report_error(cmd, s.with_context("the shards (writes job " + writes_id + " is queued)"));
+  s = sbatch(with({"--dependency=afterok:" + shards_id}, dir + "/finalize.sh"), &finalize_id);
+  if (!s.is_ok()) return report_error(cmd, s.with_context("the finalize task (shards job " + shards_id + " is queued)"));
+  if (writes) out["writes"] = writes_id;
+  out["array"] = shards_id;
+  out["finalize"] = finalize_id;
+  if (a.json) {
+    std::printf("%s\n", out.dump(2).c_str());
+  } else {
+    if (writes) std::printf("writes:   %s (the store-writing steps, once)\n", writes_id.c_str());
+    std::printf("shards:   %s (array 0-%d)\n", shards_id.c_str(), a.shards - 1);
+    std::printf("finalize: %s (after every shard succeeds: journals merged, MP4s, %s/summary.json)\n",
+                finalize_id.c_str(), dir.c_str());
+    std::printf("plan:     %s (scripts; logs/)\n", dir.c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+void add_submit(CLI::App& app, int* rc) {
+  auto* cmd = app.add_subcommand("submit", "Run a job on a Slurm farm: store writes once, frame shards as an array, "
+                                           "then a finalize task (docs/farm.md)");
+  auto a = std::make_shared<SubmitArgs>();
+  cmd->add_option("JOB", a->job, "Job file (TOML)")->required();
+  cmd->add_option("--shards", a->shards, "Number of frame shards (array tasks)")->required();
+  cmd->add_option("--set", a->set, "Set a job variable: NAME=VALUE (repeatable), as for hv run");
+  cmd->add_option("--frames", a->frames, "Frame range A-B or A:B, as for hv run");
+  cmd->add_option("--mem", a->mem, "Memory budget of each task (hv run --mem)")->capture_default_str();
+  cmd->add_option("--threads", a->threads, "Threads per task (and --cpus-per-task); 0: the node's");
+  cmd->add_option("--partition", a->partition, "Slurm partition");
+  cmd->add_option("--slurm-opt", a->slurm_opts, "Extra sbatch option, e.g. --slurm-opt=--time=2:00:00 (repeatable)")
+      ->allow_extra_args(false);
+  cmd->add_option("--plan-dir", a->plan_dir, "Where the scripts and logs go (default: JOB.farm/)");
+  cmd->add_option("--hv", a->hv, "hv as the nodes run it (default: this hv's absolute path)");
+  cmd->add_flag("--dry-run", a->dry_run, "Write the plan and print the sbatch commands; submit nothing");
+  cmd->add_flag("--json", a->json, "Print the job ids as JSON");
+  cmd->callback([=] { *rc = submit(*a); });
+}
+
+}  // namespace hv::cli
