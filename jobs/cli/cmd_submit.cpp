@@ -49,7 +49,7 @@ Status write_script(const std::string& path, const std::string& name, const std:
                     const std::string& body, const SubmitArgs& a) {
   std::ofstream f(path);
   f << "#!/bin/bash\n# Written by hv submit; run by sbatch.\n#SBATCH --job-name=" << name << "\n#SBATCH --output=" << log
-    << "\n#SBATCH --ntasks=1\n";
+    << "\n#SBATCH --open-mode=append\n#SBATCH --ntasks=1\n";  // append: a requeued task's log keeps the first try
   if (a.threads > 0) f << "#SBATCH --cpus-per-task=" << a.threads << "\n";
   f << "set -eu\n" << body << "\n";
   f.close();
@@ -102,7 +102,7 @@ int submit(const SubmitArgs& a) {
   std::string common = quote(hv) + " run " + quote(job);
   for (const std::string& kv : a.set) common += " --set " + quote(kv);
   if (!a.frames.empty()) common += " --frames " + quote(a.frames);
-  common += " --mem " + quote(a.mem) + " -q";
+  common += " --mem " + quote(a.mem);
   if (a.threads > 0) common += " --threads " + std::to_string(a.threads);
   const std::string n = std::to_string(a.shards);
   // A requeued or preempted shard resumes from its own journal.

@@ -7,6 +7,7 @@
 // requeued and completes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -97,6 +98,82 @@ TEST_F(Farm, ShardsThenFinalizeEqualAnUnshardedRunAndResumeThenDoesNothing) {
   const auto again = nlohmann::json::parse(test::read_text(d_ / "again.json"));
   EXPECT_EQ(again.at("units_done"), 0) << r.output;
   EXPECT_EQ(again.at("units_skipped"), again.at("units_total")) << r.output;
+}
+
+// Polls squeue until none of `ids` is queued or running (at most `seconds`).
+bool wait_for_jobs(const std::vector<std::string>& ids, int seconds) {
+  for (int i = 0; i < seconds * 4; ++i) {
+    std::string list;
+    for (const std::string& id : ids) list += (list.empty() ? "" : ",") + id;
+    const test::RunResult q = test::run_command("squeue -h -j " + list + " -o %i 2>/dev/null");
+    if (q.output.find_first_not_of(" \n") == std::string::npos) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+  }
+  return false;
+}
+
+TEST_F(Farm, SubmitRunsTheJobOnSlurmAndARequeuedShardCompletes) {
+  if (!std::getenv("SLURM_CONF") || test::run_command("command -v sbatch").exit_code != 0) {
+    GTEST_SKIP() << "no Slurm cluster (scripts/test.sh starts one with scripts/slurm-cluster.sh where it can)";
+  }
+  // 21 frames at 960 x 720, so a shard is slow enough to be requeued mid-way.
+  test::SynthStore base(test::synth_options(2, 64, 48, 21));
+  const std::string whole = d_ / "whole.hv", farm = d_ / "farm.hv";
+  fs::copy(base.store, whole, fs::copy_options::recursive);
+  fs::copy(base.store, farm, fs::copy_options::recursive);
+  std::string text = test::read_text(job_);
+  text.replace(text.find("video = true"), 12, "video = true\nwidth = 960\nheight = 720");
+  test::write_text(job_, text);
+  test::RunResult r = test::run_hv("run -q " + job_ + " --set store=" + whole + " --set out=" + d_ / "whole");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = test::run_hv("submit " + job_ + " --shards 3 --json --set store=" + farm + " --set out=" + d_ / "farm" +
+                   " --plan-dir " + d_ / "plan");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto ids = nlohmann::json::parse(r.output.substr(r.output.find('{')));
+  const std::string array = ids.at("array");
+  // Requeue shard 1 once it has finished two of its frames (as a preempted or failed
+  // node would): it starts again and resumes from its journal.
+  const std::string journal = job_ + "." + "*" + ".shard-1-of-3.journal";
+  bool requeued = false;
+  for (int i = 0; i < 600 && !requeued; ++i) {
+    for (const auto& e : fs::directory_iterator(d_.path())) {
+      const std::string name = e.path().filename().string();
+      if (name.find(".shard-1-of-3.journal") == std::string::npos) continue;
+      const std::string j = test::read_text(e.path().string());
+      if (std::count(j.begin(), j.end(), '\n') >= 4) {  // run line, header, two frames
+        requeued = test::run_command("scontrol requeue " + array + "_1").exit_code == 0;
+      }
+    }
+    if (requeued) {
+      // Slurm holds a requeued job back for two minutes (Reason=BeginTime) once it is
+      // pending again; let it start now.
+      for (int k = 0; k < 200; ++k) {
+        const std::string job = test::run_command("scontrol show job " + array + "_1").output;
+        if (job.find("JobState=PENDING") != std::string::npos && job.find("Reason=BeginTime") != std::string::npos) {
+          test::run_command("scontrol update JobId=" + array + "_1 StartTime=now");
+          break;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      }
+    }
+    if (!requeued) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_TRUE(requeued) << "shard 1 never reached two frames, or scontrol requeue failed";
+  ASSERT_TRUE(wait_for_jobs({ids.value("writes", array), array, ids.at("finalize")}, 300)) << "the farm run hung";
+  ASSERT_TRUE(fs::exists(d_ / "plan/summary.json")) << "the finalize task did not run: " << test::read_text(d_ / "plan");
+  const auto a = outputs(d_ / "whole"), b = outputs(d_ / "farm");
+  EXPECT_EQ(a.size(), b.size());
+  for (const auto& [name, bytes] : a) EXPECT_TRUE(b.count(name) && b.at(name) == bytes) << name;
+  // Shard 1's log holds both tries; the second resumed.
+  std::string log;
+  for (const auto& e : fs::directory_iterator(d_ / "plan/logs")) {
+    if (e.path().filename().string().rfind("shard-1-", 0) == 0) log = test::read_text(e.path().string());
+  }
+  std::printf("shard 1's log:\n%s", log.c_str());
+  if (requeued) EXPECT_NE(log.find("already done)"), std::string::npos);
+  const size_t last = log.rfind("run: done");
+  ASSERT_NE(last, std::string::npos);
+  EXPECT_EQ(log.find(" (0 already done)", last), std::string::npos) << "the requeued try resumed";
 }
 
 TEST_F(Farm, RunsWithOtherVariablesKeepTheirOwnJournals) {

@@ -33,9 +33,11 @@ ScratchDir::~ScratchDir() {
   if (!std::getenv("HV_KEEP_TEST_FILES")) std::filesystem::remove_all(path_, ec);
 }
 
-RunResult run_hv(const std::string& args) {
+RunResult run_hv(const std::string& args) { return run_command(std::string(HV_BINARY) + " " + args); }
+
+RunResult run_command(const std::string& command) {
   RunResult r;
-  const std::string cmd = std::string(HV_BINARY) + " " + args + " 2>&1";
+  const std::string cmd = command + " 2>&1";
   FILE* p = ::popen(cmd.c_str(), "r");
   if (!p) return r;
   char buf[4096];

@@ -26,6 +26,8 @@ struct RunResult {
 };
 // Runs the hv binary with `args` (shell-quoted by the caller) and waits.
 RunResult run_hv(const std::string& args);
+// Runs a shell command line (sbatch, squeue, ffprobe ...) and waits.
+RunResult run_command(const std::string& command);
 // Starts the hv binary with `args` in the background (stdout and stderr to /dev/null);
 // returns its pid (wait for it with waitpid).
 int spawn_hv(const std::vector<std::string>& args);
