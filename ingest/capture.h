@@ -63,8 +63,11 @@ std::string capture_to_toml(const Capture& capture);
 Status save_capture(const Capture& capture, const std::string& path);
 
 // Frame fields of file patterns: {frame}, or {frame:N} / {frame:0N} (zero-padded to N
-// digits, 1 <= N <= kMaxFrameWidth).
+// digits, 1 <= N <= kMaxFrameWidth); and the studios' forms, read as those: printf's
+// %d / %04d, Nuke's #### (one # a digit) and Houdini's $F / $F4.
 constexpr int kMaxFrameWidth = 10;
+// The pattern with every studio frame field rewritten as {frame} / {frame:0N}.
+std::string canonical_frame_pattern(const std::string& pattern);
 // InvalidArgument naming `where` if a field starting "{frame" is not one of those forms.
 Status check_frame_pattern(const std::string& pattern, const std::string& where);
 // True if the pattern holds a frame field.

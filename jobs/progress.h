@@ -1,6 +1,7 @@
 #pragma once
 // Progress: a one-line progress bar on a terminal, plain periodic lines otherwise
-// (logs, CI). Writes to stderr. Not thread-safe: call from one thread (the writer stage).
+// (logs, CI), each with the elapsed time and an estimate of the time left (from the
+// rate so far). Writes to stderr. Not thread-safe: call from one thread (the writer stage).
 
 #include <chrono>
 #include <string>
@@ -13,12 +14,14 @@ class Progress {
   // Reports `done` of `total` units; `detail` is appended (e.g. throughput).
   void update(long done, long total, const std::string& detail);
   void finish(const std::string& detail);
+  // "12 s elapsed, ETA 30 s" (no ETA before the first unit); exposed for tests.
+  static std::string timing(double elapsed_s, long done, long total);
 
  private:
   std::string label_;
   bool quiet_;
   bool tty_;
-  std::chrono::steady_clock::time_point last_;
+  std::chrono::steady_clock::time_point start_, last_;
   int last_percent_ = -1;
 };
 

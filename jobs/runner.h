@@ -38,6 +38,10 @@ struct RunOptions {
   // finalizing runs need the store-writing steps done already (by any run of this job).
   bool writes_only = false;
   int finalize_shards = 0;
+  // Check everything a run checks and plan it (report's steps, units, what the journal
+  // already lists, the largest unit's memory) without writing anything: no journal, no
+  // store write, no output.
+  bool dry_run = false;
   std::function<void(int done, int total)> on_progress;
 };
 
@@ -58,6 +62,8 @@ struct RunReport {
   std::vector<StepReport> steps;
   // A unit: one store-writing step, or one output frame of one step.
   int units_total = 0, units_done = 0, units_skipped = 0, units_in_flight = 0;
+  size_t unit_bytes_max = 0;  // dry runs: the largest unit's estimated memory
+  std::vector<std::string> first_outputs;  // dry runs: per step (by report order), its first output ("" if none)
   double seconds = 0;
   size_t peak_rss_bytes = 0;
   std::string journal;

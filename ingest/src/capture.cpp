@@ -3,6 +3,7 @@
 #include "store/hypersurfel.h"
 
 #include <Eigen/Geometry>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -288,9 +289,53 @@ Status check_frame_pattern(const std::string& pattern, const std::string& where)
   return Status::ok();
 }
 
-bool has_frame_field(const std::string& pattern) { return pattern.find("{frame") != std::string::npos; }
+std::string canonical_frame_pattern(const std::string& p) {
+  auto field = [](int width) { return width > 1 ? "{frame:0" + std::to_string(width) + "}" : std::string("{frame}"); };
+  auto digit = [&](size_t k) { return k < p.size() && p[k] >= '0' && p[k] <= '9'; };
+  std::string out;
+  size_t i = 0;
+  while (i < p.size()) {
+    if (p[i] == '%') {  // printf: %d, %4d, %04d
+      size_t j = i + 1;
+      if (j < p.size() && p[j] == '0') ++j;
+      size_t k = j;
+      while (digit(k) && k - j < 2) ++k;
+      const int width = k > j ? std::stoi(p.substr(j, k - j)) : 0;
+      if (k < p.size() && p[k] == 'd' && width <= kMaxFrameWidth) {
+        out += field(width);
+        i = k + 1;
+        continue;
+      }
+    } else if (p[i] == '#') {  // Nuke and Shake: one # a digit
+      size_t k = i;
+      while (k < p.size() && p[k] == '#') ++k;
+      if (static_cast<int>(k - i) <= kMaxFrameWidth) {
+        out += field(static_cast<int>(k - i));
+        i = k;
+        continue;
+      }
+    } else if (p[i] == '$' && i + 1 < p.size() && p[i + 1] == 'F') {  // Houdini: $F, $F4
+      size_t k = i + 2;
+      int width = 0;
+      if (digit(k) && p[k] != '0') width = p[k++] - '0';
+      const bool word = k < p.size() && (std::isalnum(static_cast<unsigned char>(p[k])) || p[k] == '_');
+      if (!word) {  // $FOO is not a frame field
+        out += field(width);
+        i = k;
+        continue;
+      }
+    }
+    out += p[i++];
+  }
+  return out;
+}
 
-std::string expand_frame_pattern(const std::string& pattern, int frame) {
+bool has_frame_field(const std::string& pattern) {
+  return canonical_frame_pattern(pattern).find("{frame") != std::string::npos;
+}
+
+std::string expand_frame_pattern(const std::string& studio_pattern, int frame) {
+  const std::string pattern = canonical_frame_pattern(studio_pattern);
   std::string out;
   size_t i = 0;
   while (i < pattern.size()) {

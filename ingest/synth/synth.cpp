@@ -411,6 +411,7 @@ Status synthesise(const SynthOptions& o, const std::string& out_dir, Capture* ca
   Status first_error;
   std::atomic<bool> failed{false};
   const int jobs = o.cameras * o.frames;
+  int written = 0;  // under err_mu
   tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
   arena.execute([&] {
     tbb::parallel_for(0, jobs, [&](int job) {
@@ -460,10 +461,10 @@ Status synthesise(const SynthOptions& o, const std::string& out_dir, Capture* ca
         s = write_image(base + "/ids-" + name + ".png", o.width, o.height, 1, OIIO::TypeDesc::UINT8,
                         ids.data(), nullptr);
       }
-      if (!s.is_ok()) {
-        std::lock_guard<std::mutex> l(err_mu);
-        if (!failed.exchange(true)) first_error = s;
-      }
+      std::lock_guard<std::mutex> l(err_mu);
+      if (!s.is_ok() && !failed.exchange(true)) first_error = s;
+      ++written;
+      if (s.is_ok() && o.on_progress) o.on_progress(written, jobs);
     });
   });
   if (failed.load()) return first_error;

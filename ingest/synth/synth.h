@@ -7,6 +7,7 @@
 // Output depends only on the options (any thread count gives identical files).
 
 #include <cstdint>
+#include <functional>
 #include <string>
 
 #include "ingest/capture.h"
@@ -45,6 +46,9 @@ struct SynthOptions {
   double colour_noise = 2.0;    // sigma of colour noise, 8-bit levels
   double hole_fraction = 0.002; // share of pixels with no depth
   int threads = 0;              // 0: all cores
+  // Called after each image set (one camera, one frame) is written, from one thread at a
+  // time: images done and in all.
+  std::function<void(int done, int total)> on_progress;
 };
 
 // Writes the capture into out_dir (created if needed) and returns its manifest.

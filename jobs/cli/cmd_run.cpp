@@ -67,6 +67,7 @@ int run_job_command(const RunArgs& a) {
     }
   }
   opt.writes_only = a.writes_only;
+  opt.dry_run = a.dry_run;
   opt.finalize_shards = a.finalize;
   if (a.finalize < 0) return report_error(cmd, Status::invalid_argument("--finalize N needs N >= 1 shards"));
   Job job;
@@ -85,6 +86,24 @@ int run_job_command(const RunArgs& a) {
   Progress bar("run", a.quiet);
   opt.on_progress = [&](int done, int total) { bar.update(done, total, "outputs"); };
   RunReport report;
+  if (a.dry_run) {
+    s = run_job(job, opt, &report);
+    if (!s.is_ok()) return report_error(cmd, s);
+    std::printf("%s: checked; the plan (nothing was run or written):\n", a.job.c_str());
+    for (size_t i = 0; i < report.steps.size(); ++i) {
+      const StepReport& st = report.steps[i];
+      std::printf("  step %d (%s): %d units, %d already done%s%s\n", st.index + 1, st.op.c_str(), st.units, st.skipped,
+                  report.first_outputs[i].empty() ? "" : ", first output ", report.first_outputs[i].c_str());
+    }
+    std::printf("  %d units, %d already done (%s); largest unit about %s of --mem %s\n", report.units_total,
+                report.units_skipped, report.journal.c_str(), format_bytes(report.unit_bytes_max).c_str(),
+                a.mem.c_str());
+    if (!a.summary.empty()) {
+      std::ofstream f(a.summary);
+      f << report.to_json() << "\n";
+    }
+    return 0;
+  }
   s = run_job(job, opt, &report);
   if (!s.is_ok()) {
     const int rc = report_error(cmd, s);
@@ -132,6 +151,9 @@ void add_run(CLI::App& app, int* rc) {
                   "Journal file (default: JOB.journal; JOB.HASH.journal when --set or --frames are given, HASH "
                   "naming their values; .shard-i-of-N before .journal when sharded)");
   cmd->add_option("--frames", a->frames, "Frame range A-B or A:B (or one frame A): overrides the job's frames");
+  cmd->add_flag("--dry-run,--validate", a->dry_run,
+                "Check everything a run checks and print the plan (units, first outputs, what the journal already "
+                "lists, the largest unit's memory); run and write nothing");
   cmd->add_flag("--writes-only", a->writes_only,
                 "Run only the steps that change the store (selections, edits, compositing): a farm's first task");
   cmd->add_option("--finalize", a->finalize,

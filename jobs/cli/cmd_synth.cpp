@@ -4,6 +4,7 @@
 #include "ingest/synth/props.h"
 #include "ingest/synth/synth.h"
 #include "jobs/cli/commands.h"
+#include "jobs/progress.h"
 
 namespace hv::cli {
 
@@ -29,14 +30,19 @@ void add_synth(CLI::App& app, int* rc) {
   cmd->add_option("--colour-noise", opt->colour_noise, "Colour noise sigma, 8-bit levels")->capture_default_str();
   cmd->add_option("--holes", opt->hole_fraction, "Fraction of pixels without depth")->capture_default_str();
   cmd->add_option("--threads", opt->threads, "Worker threads (0: all cores)")->capture_default_str();
+  auto quiet = std::make_shared<bool>(false);
+  cmd->add_flag("-q,--quiet", *quiet, "No progress output");
   auto props = std::make_shared<bool>(false);
   cmd->add_flag("--props", *props,
                 "Also write compositing media into OUT_DIR/props: a textured teapot (OBJ, MTL, PNG), a poster and "
                 "a 50-frame clip (frame-0000.png ...), for docs/examples/fig10-12.toml");
   cmd->callback([=] {
     opt->scene = *scene == "lounge" ? SynthScene::kLounge : SynthScene::kRoom;
+    Progress bar("synth", *quiet);
+    SynthOptions o = *opt;
+    o.on_progress = [&](int done, int total) { bar.update(done, total, "images"); };
     Capture capture;
-    Status s = synthesise(*opt, *out, &capture);
+    Status s = synthesise(o, *out, &capture);
     if (!s.is_ok()) {
       *rc = report_error("synth", s);
       return;

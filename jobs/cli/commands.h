@@ -74,6 +74,7 @@ struct RunArgs {
   std::string frames;     // --frames A-B or A:B (or A): overrides job.frames
   bool writes_only = false;
   int finalize = 0;       // --finalize N
+  bool dry_run = false;
   bool quiet = false;
 };
 int run_job_command(const RunArgs& args);

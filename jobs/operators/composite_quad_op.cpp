@@ -110,7 +110,7 @@ class QuadOp final : public Operator {
     }
     if (video_) {
       const bool file = is_video_file(s.text("video"));
-      if (!file && s.text("video").find("{frame") == std::string::npos) {
+      if (!file && !has_frame_field(s.text("video"))) {
         return step_error(s, "video", "'" + s.text("video") + "' has no {frame} field and is not a video file "
                                       "(.mp4, .mov, .mkv, .avi, .webm); a still goes with composite.image");
       }

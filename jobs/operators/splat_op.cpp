@@ -17,7 +17,8 @@ constexpr size_t kBytesPerPixel = 4 * 4 + 4 + 4 + 24;  // the image (RGBA, Z, id
 
 // "a/b/frame-{frame:04}" -> printf-style "a/b/frame-%04d" for ffmpeg, and "a/b/frame" for
 // the video's own name.
-void video_names(const std::string& pattern, std::string* printf_pattern, std::string* stem) {
+void video_names(const std::string& studio_pattern, std::string* printf_pattern, std::string* stem) {
+  const std::string pattern = canonical_frame_pattern(studio_pattern);
   const size_t p = pattern.find("{frame");
   const size_t e = p == std::string::npos ? p : pattern.find('}', p);
   if (p == std::string::npos || e == std::string::npos) {

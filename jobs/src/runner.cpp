@@ -71,6 +71,7 @@ class Runner {
     const auto start = Clock::now();
     HV_RETURN_IF_ERROR(open_inputs());
     HV_RETURN_IF_ERROR(validate_against_inputs());
+    if (opt_.dry_run) return dry_run();
     HV_RETURN_IF_ERROR(begin_journal());
     HV_RETURN_IF_ERROR(run_store_writes());
     if (!opt_.writes_only) {
@@ -312,6 +313,56 @@ class Runner {
     if (job_.first_frame < 0 && !sum.frames.empty()) {
       first_ = *sum.frames.begin();
       last_ = *sum.frames.rbegin();
+    }
+    return Status::ok();
+  }
+
+  // --dry-run: the plan against the store as it is now (store-writing steps are listed,
+  // not run, so a later step's frames are the store's current ones), the units the
+  // journal already lists, and the largest unit's memory against --mem.
+  Status dry_run() {
+    report_->journal = journal_path();
+    std::set<std::string> done_notes;
+    for (const StoreVersion& v : store_->history()) done_notes.insert(v.note);
+    std::string text;
+    Env* env = Env::posix();
+    if (env->file_exists(report_->journal)) HV_RETURN_IF_ERROR(env->read_file(report_->journal, &text));
+    std::istringstream in(text.substr(0, text.rfind('\n') == std::string::npos ? 0 : text.rfind('\n') + 1));
+    std::string line;
+    std::getline(in, line);
+    if (line.rfind("# hv job run ", 0) == 0) run_id_ = line.substr(13);
+    std::getline(in, line);
+    const bool same = line == journal_header(opt_.shard, opt_.shards);
+    while (same && std::getline(in, line)) done_.insert(line);
+    for (const JobStep& s : job_.steps) {
+      if (op_of(s).phase() != OperatorPhase::kStoreWrite) continue;
+      StepReport sr;
+      sr.index = s.index;
+      sr.op = s.op;
+      sr.units = 1;
+      sr.skipped = !run_id_.empty() && done_notes.count(step_note(s)) ? 1 : 0;
+      report_->units_skipped += sr.skipped;
+      ++report_->units_total;
+      report_->steps.push_back(sr);
+    }
+    HV_RETURN_IF_ERROR(plan());
+    for (const StepReport& sr : report_->steps) {
+      const JobStep& s = job_.steps[sr.index];
+      const bool writes = op_of(s).phase() == OperatorPhase::kPerFrame && s.options.count("output") && sr.units > 0;
+      report_->first_outputs.push_back(writes ? expand_frame_pattern(s.text("output"), first_) : "");
+    }
+    for (const Unit& u : units_) {
+      if (done_.count(unit_key(u.step, u.frame))) {
+        ++report_->units_skipped;
+        step_report(u.step).skipped++;
+      }
+      report_->unit_bytes_max = std::max(report_->unit_bytes_max, unit_bytes(u));
+    }
+    const size_t budget = opt_.mem_bytes - cache_bytes_;
+    if (report_->unit_bytes_max > budget) {
+      return Status::invalid_argument("--mem " + format_bytes(opt_.mem_bytes) + " leaves " + format_bytes(budget) +
+                                      " for work, but one output needs up to " +
+                                      format_bytes(report_->unit_bytes_max) + "; raise --mem");
     }
     return Status::ok();
   }

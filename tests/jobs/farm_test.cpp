@@ -191,6 +191,19 @@ TEST_F(Farm, RunsWithOtherVariablesKeepTheirOwnJournals) {
   int journals = 0;
   for (const auto& e : fs::directory_iterator(d_.path())) journals += e.path().extension() == ".journal";
   EXPECT_EQ(journals, 2);
+  // --dry-run: the plan and what is done, and nothing written (no journal, no folder).
+  test::RunResult dry = test::run_hv("run " + d_ / "r.toml" + " --dry-run --set out=" + d_ / "a");
+  ASSERT_EQ(dry.exit_code, 0) << dry.output;
+  EXPECT_NE(dry.output.find("step 2 (render.splat): 9 units, 9 already done, first output " + d_ / "a/f-0"),
+            std::string::npos)
+      << dry.output;
+  dry = test::run_hv("run " + d_ / "r.toml" + " --dry-run --set out=" + d_ / "z");
+  ASSERT_EQ(dry.exit_code, 0) << dry.output;
+  EXPECT_NE(dry.output.find("9 units, 0 already done"), std::string::npos) << dry.output;
+  EXPECT_FALSE(fs::exists(d_ / "z"));
+  journals = 0;
+  for (const auto& e : fs::directory_iterator(d_.path())) journals += e.path().extension() == ".journal";
+  EXPECT_EQ(journals, 2) << "a dry run writes no journal";
   // --frames picks a range (Nuke style) and is a variant of its own.
   const test::RunResult r = test::run_hv("run -q " + d_ / "r.toml" + " --frames 2-4 --set out=" + d_ / "c");
   ASSERT_EQ(r.exit_code, 0) << r.output;

@@ -285,6 +285,30 @@ TEST(JobRun, TheMp4IsTaggedBt709AndDecodesToItsFrames) {
   EXPECT_LT(diff / n, 4.0);
 }
 
+TEST(JobRun, StudioFramePatternsAreFrameFields) {
+  // Nuke's ####, printf's %04d and Houdini's $F4 name frames as {frame:04} does; a '%'
+  // or '$' that is none of them is a character (here: one output for three frames).
+  test::ScratchDir d("jobpatterns");
+  std::string steps;
+  for (const char* out : {"a-####", "b-%04d", "c.$F4", "d-%d"}) {
+    steps += "[[step]]\nop = \"render.splat\"\ncamera = \"cam1\"\nexr = false\nwidth = 32\nheight = 24\n"
+             "output = \"" + d / out + "\"\n\n";
+  }
+  test::write_text(d / "p.toml", "[job]\nstore = \"" + synth().store + "\"\nframes = [0, 2]\n\n"
+                                  "[[step]]\nop = \"ops.slice\"\n\n" + steps);
+  test::RunResult r = test::run_hv("run -q " + d / "p.toml");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* f : {"a-0002.png", "b-0002.png", "c.0002.png", "d-2.png", "a-0000.png"}) {
+    EXPECT_TRUE(fs::exists(d / f)) << f;
+  }
+  test::write_text(d / "q.toml", "[job]\nstore = \"" + synth().store + "\"\nframes = [0, 2]\n\n"
+                                  "[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\n"
+                                  "camera = \"cam1\"\noutput = \"" + d / "$FOO-100%" + "\"\n");
+  r = test::run_hv("run -q " + d / "q.toml");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("has no {frame} field"), std::string::npos) << r.output;
+}
+
 TEST(JobRun, FramesAndOutputsThatCannotWorkAreRefusedBeforeAnythingRuns) {
   test::ScratchDir d("jobframes");
   const std::string job = d / "f.toml";
