@@ -90,6 +90,7 @@ struct Job {
 };
 
 // vars: command-line variables (--set name=value); they override the file's [vars].
+// `path` "-" reads the job from stdin (named "<stdin>" in messages).
 Status parse_job(const std::string& path, const std::map<std::string, std::string>& vars, Job* out);
 
 }  // namespace hv

@@ -38,6 +38,11 @@ class Status {
     if (is_ok()) return *this;
     return Status(code_, context + ": " + msg_);
   }
+  // The same status with `note` appended to its message (what was kept, what to do next).
+  Status with_note(const std::string& note) const {
+    if (is_ok()) return *this;
+    return Status(code_, msg_ + " (" + note + ")");
+  }
   std::string to_string() const;
 
  private:

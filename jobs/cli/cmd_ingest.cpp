@@ -65,14 +65,13 @@ int run_ingest(const IngestArgs& a) {
     std::fprintf(stderr, "hv ingest: %s has no unfinished ingest to resume; started this one\n", a.store.c_str());
   }
   if (!s.is_ok()) {
-    const int rc = report_error(cmd, s);
+    // One line (docs/cli.md): the error, then what is kept and how to go on.
     if (store->pending_txn()) {
-      std::fprintf(stderr,
-                   "hv ingest: the store still reads as before this run; %zu frames are "
-                   "checkpointed, fix the input and rerun with --resume to continue\n",
-                   store->pending_txn()->frames_done.size());
+      s = s.with_note("the store still reads as before this run; " +
+                      std::to_string(store->pending_txn()->frames_done.size()) +
+                      " frames are checkpointed: fix the input and rerun with --resume to continue");
     }
-    return rc;
+    return report_error(cmd, s);
   }
   const StoreSummary sum = store->summary();
   char detail[160];

@@ -80,6 +80,14 @@ int run_job_command(const RunArgs& a) {
     }
     job.frames_loc = FileLoc{"--frames " + a.frames, 0, 0};
   }
+  // A piped job's journal is named by its text, in the working folder.
+  if (a.job == "-" && opt.journal.empty()) {
+    uint64_t h = 1469598103934665603ull;
+    for (unsigned char c : job.text) h = (h ^ c) * 1099511628211ull;
+    char name[48];
+    std::snprintf(name, sizeof(name), "hv-stdin-%08llx.journal", static_cast<unsigned long long>(h >> 32));
+    opt.journal = name;
+  }
   // Runs that differ in their variables or frames keep their own default journals.
   for (const auto& [k, v] : vars) opt.variant += k + "=" + v + "\n";
   if (!a.frames.empty()) opt.variant += "--frames=" + std::to_string(job.first_frame) + ":" + std::to_string(job.last_frame) + "\n";
@@ -106,15 +114,14 @@ int run_job_command(const RunArgs& a) {
   }
   s = run_job(job, opt, &report);
   if (!s.is_ok()) {
-    const int rc = report_error(cmd, s);
-    // No journal yet: the job stopped in validation, before anything ran. Otherwise the
-    // store-writing steps it committed (each all or nothing) and its finished outputs are
-    // what --resume skips.
+    // One line (docs/cli.md). No journal yet: the job stopped in validation, before
+    // anything ran. Otherwise the store-writing steps it committed (each all or nothing)
+    // and its finished outputs are what --resume skips.
     if (!report.journal.empty()) {
-      std::fprintf(stderr, "hv run: what finished is recorded (%s and the store's versions); rerun with --resume "
-                   "to continue\n", report.journal.c_str());
+      s = s.with_note("what finished is recorded in " + report.journal +
+                      " and the store's versions: rerun with --resume to continue");
     }
-    return rc;
+    return report_error(cmd, s);
   }
   char detail[128];
   std::snprintf(detail, sizeof(detail), "%d of %d units (%d already done), %.2f s", report.units_done,
@@ -138,7 +145,7 @@ int run_job_command(const RunArgs& a) {
 void add_run(CLI::App& app, int* rc) {
   auto* cmd = app.add_subcommand("run", "Run a job file: slice, render and export steps (docs/format/job.md)");
   auto a = std::make_shared<RunArgs>();
-  cmd->add_option("JOB", a->job, "Job file (TOML)")->required();
+  cmd->add_option("JOB", a->job, "Job file (TOML); - reads it from stdin")->required();
   cmd->add_option("--set", a->set, "Set a job variable: NAME=VALUE (repeatable)");
   cmd->add_option("--mem", a->mem, "Memory budget (tile cache + outputs in flight; a graph cut takes half for its windows)")->capture_default_str();
   cmd->add_option("--threads", a->threads, "Worker threads (0: all cores)")->capture_default_str();

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <iostream>
 #include <set>
 #include <sstream>
 #include <toml++/toml.h>
@@ -162,11 +163,16 @@ std::string JobStep::where(const std::string& option) const {
   return l.to_string() + ": step " + std::to_string(index + 1) + " (" + op + ") option '" + option + "'";
 }
 
-Status parse_job(const std::string& path, const std::map<std::string, std::string>& cli_vars, Job* out) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return Status::not_found(path + ": cannot open job file");
+Status parse_job(const std::string& file, const std::map<std::string, std::string>& cli_vars, Job* out) {
   std::stringstream ss;
-  ss << f.rdbuf();
+  if (file == "-") {  // a job piped in: named <stdin> in messages
+    ss << std::cin.rdbuf();
+  } else {
+    std::ifstream f(file, std::ios::binary);
+    if (!f) return Status::not_found(file + ": cannot open job file");
+    ss << f.rdbuf();
+  }
+  const std::string path = file == "-" ? "<stdin>" : file;
   const std::string raw = ss.str();
 
   // Pass 1: the [vars] table alone (its values may use other variables), then the whole

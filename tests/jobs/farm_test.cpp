@@ -204,6 +204,15 @@ TEST_F(Farm, RunsWithOtherVariablesKeepTheirOwnJournals) {
   journals = 0;
   for (const auto& e : fs::directory_iterator(d_.path())) journals += e.path().extension() == ".journal";
   EXPECT_EQ(journals, 2) << "a dry run writes no journal";
+  // A job piped in (-) runs like its file; errors name <stdin>.
+  test::RunResult piped =
+      test::run_hv("run -q - --set out=" + d_ / "e" + " --journal " + d_ / "e.log" + " < " + d_ / "r.toml");
+  ASSERT_EQ(piped.exit_code, 0) << piped.output;
+  EXPECT_TRUE(fs::exists(d_ / "e/f-8.png"));
+  test::write_text(d_ / "bad.toml", "[job]\nstore = \"" + s + "\"\nfarmes = [0, 1]\n");
+  piped = test::run_hv("run -q - < " + d_ / "bad.toml");
+  EXPECT_EQ(piped.exit_code, 1);
+  EXPECT_EQ(piped.output.rfind("hv run: error: <stdin>:3:", 0), 0u) << piped.output;
   // --frames picks a range (Nuke style) and is a variant of its own.
   const test::RunResult r = test::run_hv("run -q " + d_ / "r.toml" + " --frames 2-4 --set out=" + d_ / "c");
   ASSERT_EQ(r.exit_code, 0) << r.output;
