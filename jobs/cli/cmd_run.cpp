@@ -41,16 +41,19 @@ bool parse_frame_range(const std::string& text, int* first, int* last) {
   return false;
 }
 
+Status parse_set_values(const std::vector<std::string>& set, std::map<std::string, std::string>* vars) {
+  for (const std::string& kv : set) {
+    const size_t eq = kv.find('=');
+    if (eq == std::string::npos || eq == 0) return Status::invalid_argument("--set '" + kv + "' must be NAME=VALUE");
+    (*vars)[kv.substr(0, eq)] = kv.substr(eq + 1);
+  }
+  return Status::ok();
+}
+
 int run_job_command(const RunArgs& a) {
   const char* cmd = "run";
   std::map<std::string, std::string> vars;
-  for (const std::string& kv : a.set) {
-    const size_t eq = kv.find('=');
-    if (eq == std::string::npos || eq == 0) {
-      return report_error(cmd, Status::invalid_argument("--set '" + kv + "' must be NAME=VALUE"));
-    }
-    vars[kv.substr(0, eq)] = kv.substr(eq + 1);
-  }
+  if (Status v = parse_set_values(a.set, &vars); !v.is_ok()) return report_error(cmd, v);
   RunOptions opt;
   Status s = parse_bytes(a.mem, &opt.mem_bytes);
   if (!s.is_ok()) return report_error(cmd, s.with_context("--mem"));

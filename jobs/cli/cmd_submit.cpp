@@ -75,13 +75,7 @@ int submit(const SubmitArgs& a) {
   const char* cmd = "submit";
   if (a.shards < 1) return report_error(cmd, Status::invalid_argument("--shards must be at least 1"));
   std::map<std::string, std::string> vars;
-  for (const std::string& kv : a.set) {
-    const size_t eq = kv.find('=');
-    if (eq == std::string::npos || eq == 0) {
-      return report_error(cmd, Status::invalid_argument("--set '" + kv + "' must be NAME=VALUE"));
-    }
-    vars[kv.substr(0, eq)] = kv.substr(eq + 1);
-  }
+  if (Status v = parse_set_values(a.set, &vars); !v.is_ok()) return report_error(cmd, v);
   int first = 0, last = 0;
   if (!a.frames.empty() && !parse_frame_range(a.frames, &first, &last)) {
     return report_error(cmd, Status::invalid_argument("--frames '" + a.frames + "' must be A-B, A:B or A"));

@@ -3,7 +3,9 @@
 // thin front over a stage's public header; all real work lives in the stages.
 
 #include <CLI/CLI.hpp>
+#include <map>
 #include <string>
+#include <vector>
 
 #include "store/status.h"
 
@@ -80,6 +82,8 @@ struct RunArgs {
 int run_job_command(const RunArgs& args);
 // hv submit (jobs/cli/cmd_submit.cpp).
 void add_submit(CLI::App& app, int* rc);
+// --set NAME=VALUE values (hv run, hv submit) into *vars; InvalidArgument naming a bad one.
+Status parse_set_values(const std::vector<std::string>& set, std::map<std::string, std::string>* vars);
 // "A-B", "A:B" or "A" as a frame range; false if it is none of them or B < A.
 bool parse_frame_range(const std::string& text, int* first, int* last);
 

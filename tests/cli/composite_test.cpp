@@ -46,6 +46,40 @@ std::vector<uint8_t> read_rgba8(const std::string& path, int* w, int* h) {
   return px;
 }
 
+// The smooth 128x96 test image of the head-on tests.
+void write_gradient_png(const std::string& path) {
+  write_png(path, 128, 96, [](int x, int y, uint8_t* c) {
+    c[0] = static_cast<uint8_t>(20 + 1.6 * x);
+    c[1] = static_cast<uint8_t>(30 + 2.0 * y);
+    c[2] = static_cast<uint8_t>(128 + 90 * std::sin(x / 20.0) * std::cos(y / 25.0));
+  });
+}
+
+// PSNR of the 128x96 image `ref_path` against the 160x120 view `got` where it sits at
+// offset (16, 12), over its interior (its one-sample rim is matted); *opaque counts
+// the interior's fully covered pixels.
+double head_on_psnr(const std::vector<uint8_t>& got, const std::string& ref_path, int* opaque, int* pixels) {
+  auto in = OIIO::ImageInput::open(ref_path);
+  std::vector<uint8_t> ref(128 * 96 * 3);
+  if (!in || !in->read_image(0, 0, 0, 3, OIIO::TypeDesc::UINT8, ref.data())) return 0;
+  double se = 0;
+  int n = 0;
+  *opaque = 0;
+  for (int y = 2; y < 94; ++y) {
+    for (int x = 2; x < 126; ++x) {
+      const uint8_t* g = &got[4 * ((y + 12) * 160 + (x + 16))];
+      *opaque += g[3] == 255;
+      for (int c = 0; c < 3; ++c) {
+        const double e = double(g[c]) - ref[3 * (y * 128 + x) + c];
+        se += e * e;
+        ++n;
+      }
+    }
+  }
+  *pixels = n / 3;
+  return 10 * std::log10(255.0 * 255.0 / std::max(se / n, 1e-12));  // 120 dB: bit-exact
+}
+
 // A camera at the origin looking down -z, y up: f = 160 px at 160x120.
 const char* kHeadOn =
     "camera = \"matrix\"\nwidth = 160\nheight = 120\n"
@@ -140,11 +174,7 @@ TEST_F(Composite, AnImageQuadSeenHeadOnRendersAsTheImage) {
   // A smooth 128x96 image on a 1.6 x 1.2 m quad 2 m away fills 128x96 pixels of the view:
   // one sample per output pixel, so the view is the image itself, offset by (16, 12).
   const std::string img = d_ / "poster.png";
-  write_png(img, 128, 96, [](int x, int y, uint8_t* c) {
-    c[0] = static_cast<uint8_t>(20 + 1.6 * x);
-    c[1] = static_cast<uint8_t>(30 + 2.0 * y);
-    c[2] = static_cast<uint8_t>(128 + 90 * std::sin(x / 20.0) * std::cos(y / 25.0));
-  });
+  write_gradient_png(img);
   std::filesystem::create_directories(d_ / "out");
   test::write_text(d_ / "j.toml", job("[[step]]\nop = \"composite.image\"\nimage = \"" + img + "\"\n"
                                       "centre = [0, 0, -2]\nnormal = [0, 0, 1]\nup = [0, 1, 0]\nsize = [1.6, 0]\n"
@@ -158,25 +188,10 @@ TEST_F(Composite, AnImageQuadSeenHeadOnRendersAsTheImage) {
   const auto got = read_rgba8(d_ / "out/f-2.png", &w, &h);
   ASSERT_EQ(w, 160);
   ASSERT_EQ(h, 120);
-  // The image resampled to the view, over the quad's interior (its one-sample rim is matted).
-  auto in = OIIO::ImageInput::open(img);
-  std::vector<uint8_t> ref(128 * 96 * 3);
-  ASSERT_TRUE(in->read_image(0, 0, 0, 3, OIIO::TypeDesc::UINT8, ref.data()));
-  double se = 0;
-  int n = 0, opaque = 0;
-  for (int y = 2; y < 94; ++y) {
-    for (int x = 2; x < 126; ++x) {
-      const uint8_t* g = &got[4 * ((y + 12) * 160 + (x + 16))];
-      opaque += g[3] == 255;
-      for (int c = 0; c < 3; ++c) {
-        const double e = double(g[c]) - ref[3 * (y * 128 + x) + c];
-        se += e * e;
-        ++n;
-      }
-    }
-  }
-  const double psnr = 10 * std::log10(255.0 * 255.0 / std::max(se / n, 1e-12));  // 120 dB: bit-exact
-  std::printf("image quad head-on: PSNR %.1f dB over %d pixels\n", psnr, n / 3);
+  // The image resampled to the view, over the quad's interior.
+  int opaque = 0, pixels = 0;
+  const double psnr = head_on_psnr(got, img, &opaque, &pixels);
+  std::printf("image quad head-on: PSNR %.1f dB over %d pixels\n", psnr, pixels);
   // The issue asks for 40 dB; on these gradients (R and G rise 1.6 and 2 levels a pixel)
   // a quad misplaced by one pixel would still score about 40 dB (estimated, not run), so
   // the bar is higher (the render measures bit-exact).
@@ -202,11 +217,7 @@ TEST_F(Composite, ATexturedMeshSeenHeadOnRendersAsItsTexture) {
   // texture named by its material (map_Kd): sampled on sub-triangles rather than a pixel
   // grid, so not bit-exact, but it must show the image where it is.
   const std::string img = d_ / "tex.png";
-  write_png(img, 128, 96, [](int x, int y, uint8_t* c) {
-    c[0] = static_cast<uint8_t>(20 + 1.6 * x);
-    c[1] = static_cast<uint8_t>(30 + 2.0 * y);
-    c[2] = static_cast<uint8_t>(128 + 90 * std::sin(x / 20.0) * std::cos(y / 25.0));
-  });
+  write_gradient_png(img);
   test::write_text(d_ / "quad.mtl", "newmtl m\nKd 1 1 1\nmap_Kd tex.png\n");
   test::write_text(d_ / "quad.obj",
                    "mtllib quad.mtl\nusemtl m\nv -0.8 -0.6 -2\nv 0.8 -0.6 -2\nv 0.8 0.6 -2\nv -0.8 0.6 -2\n"
@@ -222,24 +233,9 @@ TEST_F(Composite, ATexturedMeshSeenHeadOnRendersAsItsTexture) {
   int w = 0, h = 0;
   const auto got = read_rgba8(d_ / "out/f-2.png", &w, &h);
   ASSERT_EQ(w, 160);
-  auto in = OIIO::ImageInput::open(img);
-  std::vector<uint8_t> ref(128 * 96 * 3);
-  ASSERT_TRUE(in->read_image(0, 0, 0, 3, OIIO::TypeDesc::UINT8, ref.data()));
-  double se = 0;
-  int n = 0, opaque = 0;
-  for (int y = 2; y < 94; ++y) {
-    for (int x = 2; x < 126; ++x) {
-      const uint8_t* g = &got[4 * ((y + 12) * 160 + (x + 16))];
-      opaque += g[3] == 255;
-      for (int c = 0; c < 3; ++c) {
-        const double e = double(g[c]) - ref[3 * (y * 128 + x) + c];
-        se += e * e;
-        ++n;
-      }
-    }
-  }
-  const double psnr = 10 * std::log10(255.0 * 255.0 / std::max(se / n, 1e-12));
-  std::printf("textured mesh head-on: PSNR %.1f dB over %d pixels, %d opaque\n", psnr, n / 3, opaque);
+  int opaque = 0, pixels = 0;
+  const double psnr = head_on_psnr(got, img, &opaque, &pixels);
+  std::printf("textured mesh head-on: PSNR %.1f dB over %d pixels, %d opaque\n", psnr, pixels, opaque);
   // The issue asks for 40 dB for image quads; a texture off by one pixel would still score
   // about 44 dB on these gradients (estimated, not run), so the bar is higher (the render
   // measures 88.7 dB).

@@ -146,9 +146,10 @@ TEST(JobRun, KillNineThenResumeRedoesOnlyTheRestBitIdentically) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto clean = tree(d / "clean");
 
-  const pid_t pid = test::spawn_hv({"run", "-q", "--threads", "1", job, "--set", "out=" + d / "killed"});
+  const std::string journal = d / "killed.journal";
+  const pid_t pid =
+      test::spawn_hv({"run", "-q", "--threads", "1", job, "--set", "out=" + d / "killed", "--journal", journal});
   ASSERT_GT(pid, 0);
-  const std::string journal = job + ".journal";
   auto lines = [&] {
     const std::string t = test::read_text(journal);
     return static_cast<long>(std::count(t.begin(), t.end(), '\n')) - 2;  // minus the run and fingerprint lines
@@ -162,7 +163,8 @@ TEST(JobRun, KillNineThenResumeRedoesOnlyTheRestBitIdentically) {
   const long done = lines();
   std::printf("[ figures  ] killed after %ld of 37 outputs\n", done);
   ASSERT_LT(done, 37);
-  r = test::run_hv("run " + job + " --resume --set out=" + d / "killed" + " --summary " + d / "sum.json");
+  r = test::run_hv("run " + job + " --resume --set out=" + d / "killed" + " --journal " + journal + " --summary " +
+                   d / "sum.json");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::string sum = test::read_text(d / "sum.json");
   EXPECT_NE(sum.find("\"units_skipped\": " + std::to_string(done)), std::string::npos) << sum;

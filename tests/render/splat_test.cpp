@@ -92,21 +92,27 @@ std::vector<uint8_t> forward_warp(const std::vector<SliceSample>& s, const Camer
   return rgb;
 }
 
-TEST(Splat, HeldBackRealCameraBeatsANearestPointForwardWarp) {
-  const std::string root = test::shared_data() + "/msr_breakdancers_2cam";
+// The MSR Breakdancers sample (shared/data): its capture, and frame 0 of cam0 as slice
+// samples (back-projected, Eq. 1-2).
+void msr_cam0_frame0(Capture* cap, FrameImages* im0, std::vector<SliceSample>* samples) {
   MsrImportOptions mo;
-  mo.calib_path = root + "/calibParams-breakdancers-cam0-cam1.txt";
-  Capture cap;
-  ASSERT_TRUE(import_msr(mo, &cap).is_ok());
-  FrameImages im0, im1;
-  ASSERT_TRUE(load_camera_frame(cap, 0, 0, &im0).is_ok());
-  ASSERT_TRUE(load_camera_frame(cap, 1, 0, &im1).is_ok());
+  mo.calib_path = test::shared_data() + "/msr_breakdancers_2cam/calibParams-breakdancers-cam0-cam1.txt";
+  ASSERT_TRUE(import_msr(mo, cap).is_ok());
+  ASSERT_TRUE(load_camera_frame(*cap, 0, 0, im0).is_ok());
   std::vector<Hypersurfel> surfels;
   BackprojectStats bs;
-  backproject_view(cap.cameras[0].camera, 0, im0, true, 0.0f, BackprojectOptions{}, &surfels, &bs);
-  const Hyperslice slice = Hyperslice::time_range(0, 0, cap.fps);
-  std::vector<SliceSample> samples(surfels.size());
-  for (size_t i = 0; i < surfels.size(); ++i) slice.project(surfels[i], 1.0 / cap.fps, &samples[i]);
+  backproject_view(cap->cameras[0].camera, 0, *im0, true, 0.0f, BackprojectOptions{}, &surfels, &bs);
+  const Hyperslice slice = Hyperslice::time_range(0, 0, cap->fps);
+  samples->resize(surfels.size());
+  for (size_t i = 0; i < surfels.size(); ++i) slice.project(surfels[i], 1.0 / cap->fps, &(*samples)[i]);
+}
+
+TEST(Splat, HeldBackRealCameraBeatsANearestPointForwardWarp) {
+  Capture cap;
+  FrameImages im0, im1;
+  std::vector<SliceSample> samples;
+  ASSERT_NO_FATAL_FAILURE(msr_cam0_frame0(&cap, &im0, &samples));
+  ASSERT_TRUE(load_camera_frame(cap, 1, 0, &im1).is_ok());
   const Camera& cam1 = cap.cameras[1].camera;
   std::vector<uint8_t> seen;
   const std::vector<uint8_t> warp = forward_warp(samples, cam1, &seen);
@@ -141,19 +147,10 @@ TEST(Splat, HeldBackRealCameraBeatsANearestPointForwardWarp) {
 // input image per alpha band (issue 11 measured +150 levels below alpha 0.25 on real
 // footage: OIIO divided the already-straight colour by alpha a second time).
 TEST(Splat, PngPartialAlphaPixelsKeepTheInputsBrightness) {
-  const std::string root = test::shared_data() + "/msr_breakdancers_2cam";
-  MsrImportOptions mo;
-  mo.calib_path = root + "/calibParams-breakdancers-cam0-cam1.txt";
   Capture cap;
-  ASSERT_TRUE(import_msr(mo, &cap).is_ok());
   FrameImages im0;
-  ASSERT_TRUE(load_camera_frame(cap, 0, 0, &im0).is_ok());
-  std::vector<Hypersurfel> surfels;
-  BackprojectStats bs;
-  backproject_view(cap.cameras[0].camera, 0, im0, true, 0.0f, BackprojectOptions{}, &surfels, &bs);
-  const Hyperslice slice = Hyperslice::time_range(0, 0, cap.fps);
-  std::vector<SliceSample> samples(surfels.size());
-  for (size_t i = 0; i < surfels.size(); ++i) slice.project(surfels[i], 1.0 / cap.fps, &samples[i]);
+  std::vector<SliceSample> samples;
+  ASSERT_NO_FATAL_FAILURE(msr_cam0_frame0(&cap, &im0, &samples));
   const Camera& cam0 = cap.cameras[0].camera;
   Image img;
   SplatStats st;
