@@ -106,6 +106,23 @@ class Composite : public ::testing::Test {
                "[[step]]\nop = \"render.splat\"\nselection = \"tv\"\n" + std::string(kHeadOn) +
                "output = \"" + d_ / "out" + "/f-{frame}\"\n");
   }
+  // Runs `step` (an inserting step's TOML, selecting `selection`), then renders that
+  // selection alone from the head-on camera to out/f-FRAME.png; returns frame 2's RGBA
+  // (160x120; empty if the run failed, with a test failure).
+  std::vector<uint8_t> render_head_on(const std::string& step, const std::string& selection) {
+    std::filesystem::create_directories(d_ / "out");
+    test::write_text(d_ / "j.toml", job(step + "\n[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\n"
+                                        "selection = \"" + selection + "\"\n" + std::string(kHeadOn) +
+                                        "output = \"" + d_ / "out" + "/f-{frame}\"\n"));
+    const test::RunResult r = test::run_hv("run -q " + d_ / "j.toml");
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    int w = 0, h = 0;
+    auto px = read_rgba8(d_ / "out/f-2.png", &w, &h);
+    EXPECT_EQ(w, 160);
+    EXPECT_EQ(h, 120);
+    if (w != 160 || h != 120) px.clear();
+    return px;
+  }
   // The RGBA of the view's centre in out/f-FRAME.png (empty if unreadable).
   std::vector<uint8_t> centre_pixel(int frame) {
     int w = 0, h = 0;
@@ -175,19 +192,12 @@ TEST_F(Composite, AnImageQuadSeenHeadOnRendersAsTheImage) {
   // one sample per output pixel, so the view is the image itself, offset by (16, 12).
   const std::string img = d_ / "poster.png";
   write_gradient_png(img);
-  std::filesystem::create_directories(d_ / "out");
-  test::write_text(d_ / "j.toml", job("[[step]]\nop = \"composite.image\"\nimage = \"" + img + "\"\n"
-                                      "centre = [0, 0, -2]\nnormal = [0, 0, 1]\nup = [0, 1, 0]\nsize = [1.6, 0]\n"
-                                      "spacing = 0.0125\nframes = [2, 3]\nselect_as = \"poster\"\n\n"
-                                      "[[step]]\nop = \"ops.slice\"\n\n"
-                                      "[[step]]\nop = \"render.splat\"\nselection = \"poster\"\n" +
-                                      std::string(kHeadOn) + "output = \"" + d_ / "out" + "/f-{frame}\"\n"));
-  test::RunResult r = test::run_hv("run -q " + d_ / "j.toml");
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto got = render_head_on("[[step]]\nop = \"composite.image\"\nimage = \"" + img + "\"\n"
+                                  "centre = [0, 0, -2]\nnormal = [0, 0, 1]\nup = [0, 1, 0]\nsize = [1.6, 0]\n"
+                                  "spacing = 0.0125\nframes = [2, 3]\nselect_as = \"poster\"\n",
+                                  "poster");
+  ASSERT_FALSE(got.empty());
   int w = 0, h = 0;
-  const auto got = read_rgba8(d_ / "out/f-2.png", &w, &h);
-  ASSERT_EQ(w, 160);
-  ASSERT_EQ(h, 120);
   // The image resampled to the view, over the quad's interior.
   int opaque = 0, pixels = 0;
   const double psnr = head_on_psnr(got, img, &opaque, &pixels);
@@ -203,7 +213,7 @@ TEST_F(Composite, AnImageQuadSeenHeadOnRendersAsTheImage) {
   ASSERT_FALSE(none.empty());
   EXPECT_EQ(none[4 * (60 * 160 + 80) + 3], 0) << "frame 0 is outside the quad's frames";
   // hv log names the step; the quad is an object of its own.
-  r = test::run_hv("log --json " + store_);
+  test::RunResult r = test::run_hv("log --json " + store_);
   const auto log = nlohmann::json::parse(r.output);
   EXPECT_EQ(log.back().at("note").at("op"), "composite.image");
   std::unique_ptr<Store> s;
@@ -222,17 +232,10 @@ TEST_F(Composite, ATexturedMeshSeenHeadOnRendersAsItsTexture) {
   test::write_text(d_ / "quad.obj",
                    "mtllib quad.mtl\nusemtl m\nv -0.8 -0.6 -2\nv 0.8 -0.6 -2\nv 0.8 0.6 -2\nv -0.8 0.6 -2\n"
                    "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n");
-  std::filesystem::create_directories(d_ / "out");
-  test::write_text(d_ / "j.toml", job("[[step]]\nop = \"composite.mesh\"\nmesh = \"" + d_ / "quad.obj" + "\"\n"
-                                      "spacing = 0.005\nframes = [2, 2]\nselect_as = \"m\"\n\n"
-                                      "[[step]]\nop = \"ops.slice\"\n\n"
-                                      "[[step]]\nop = \"render.splat\"\nselection = \"m\"\n" +
-                                      std::string(kHeadOn) + "output = \"" + d_ / "out" + "/f-{frame}\"\n"));
-  test::RunResult r = test::run_hv("run -q " + d_ / "j.toml");
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  int w = 0, h = 0;
-  const auto got = read_rgba8(d_ / "out/f-2.png", &w, &h);
-  ASSERT_EQ(w, 160);
+  const auto got = render_head_on("[[step]]\nop = \"composite.mesh\"\nmesh = \"" + d_ / "quad.obj" + "\"\n"
+                                  "spacing = 0.005\nframes = [2, 2]\nselect_as = \"m\"\n",
+                                  "m");
+  ASSERT_FALSE(got.empty());
   int opaque = 0, pixels = 0;
   const double psnr = head_on_psnr(got, img, &opaque, &pixels);
   std::printf("textured mesh head-on: PSNR %.1f dB over %d pixels, %d opaque\n", psnr, pixels, opaque);
