@@ -14,8 +14,6 @@ class Progress {
   // Reports `done` of `total` units; `detail` is appended (e.g. throughput).
   void update(long done, long total, const std::string& detail);
   void finish(const std::string& detail);
-  // "12 s elapsed, ETA 30 s" (no ETA before the first unit); exposed for tests.
-  static std::string timing(double elapsed_s, long done, long total);
 
  private:
   std::string label_;

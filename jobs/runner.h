@@ -56,6 +56,7 @@ struct StepReport {
   double seconds = 0;     // summed over units (parallel units overlap)
   int windows = 0;        // ops.select.graphcut: temporal windows the cut took
   std::vector<std::string> outputs;  // files written by this run
+  std::string first_output;          // dry runs: the step's first output ("" if it writes none)
 };
 
 struct RunReport {
@@ -63,7 +64,6 @@ struct RunReport {
   // A unit: one store-writing step, or one output frame of one step.
   int units_total = 0, units_done = 0, units_skipped = 0, units_in_flight = 0;
   size_t unit_bytes_max = 0;  // dry runs: the largest unit's estimated memory
-  std::vector<std::string> first_outputs;  // dry runs: per step (by report order), its first output ("" if none)
   double seconds = 0;
   size_t peak_rss_bytes = 0;
   std::string journal;

@@ -83,14 +83,6 @@ int run_job_command(const RunArgs& a) {
     }
     job.frames_loc = FileLoc{"--frames " + a.frames, 0, 0};
   }
-  // A piped job's journal is named by its text, in the working folder.
-  if (a.job == "-" && opt.journal.empty()) {
-    uint64_t h = 1469598103934665603ull;
-    for (unsigned char c : job.text) h = (h ^ c) * 1099511628211ull;
-    char name[48];
-    std::snprintf(name, sizeof(name), "hv-stdin-%08llx.journal", static_cast<unsigned long long>(h >> 32));
-    opt.journal = name;
-  }
   // Runs that differ in their variables or frames keep their own default journals.
   for (const auto& [k, v] : vars) opt.variant += k + "=" + v + "\n";
   if (!a.frames.empty()) opt.variant += "--frames=" + std::to_string(job.first_frame) + ":" + std::to_string(job.last_frame) + "\n";
@@ -101,10 +93,9 @@ int run_job_command(const RunArgs& a) {
     s = run_job(job, opt, &report);
     if (!s.is_ok()) return report_error(cmd, s);
     std::printf("%s: checked; the plan (nothing was run or written):\n", a.job.c_str());
-    for (size_t i = 0; i < report.steps.size(); ++i) {
-      const StepReport& st = report.steps[i];
+    for (const StepReport& st : report.steps) {
       std::printf("  step %d (%s): %d units, %d already done%s%s\n", st.index + 1, st.op.c_str(), st.units, st.skipped,
-                  report.first_outputs[i].empty() ? "" : ", first output ", report.first_outputs[i].c_str());
+                  st.first_output.empty() ? "" : ", first output ", st.first_output.c_str());
     }
     std::printf("  %d units, %d already done (%s); largest unit about %s of --mem %s\n", report.units_total,
                 report.units_skipped, report.journal.c_str(), format_bytes(report.unit_bytes_max).c_str(),

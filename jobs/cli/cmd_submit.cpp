@@ -112,39 +112,38 @@ int submit(const SubmitArgs& a) {
   std::vector<std::string> base = {"sbatch", "--parsable", "--requeue"};
   if (!a.partition.empty()) base.push_back("--partition=" + a.partition);
   base.insert(base.end(), a.slurm_opts.begin(), a.slurm_opts.end());
-  auto with = [&](std::vector<std::string> extra, const std::string& script) {
-    std::vector<std::string> v = base;
-    v.insert(v.end(), extra.begin(), extra.end());
-    v.push_back(script);
-    return v;
-  };
-  nlohmann::json out = {{"plan", dir}, {"shards", a.shards}, {"job", job}};
-  auto show = [](const std::vector<std::string>& v) {
+  // Each task once: submitted, or with --dry-run printed, its id then a placeholder that
+  // the later tasks' dependencies name.
+  auto task = [&](const std::vector<std::string>& extra, const std::string& script, const char* placeholder,
+                  std::string* id) -> Status {
+    std::vector<std::string> argv = base;
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    argv.push_back(dir + "/" + script);
+    if (!a.dry_run) return sbatch(argv, id);
     std::string t;
-    for (const std::string& w : v) t += (t.empty() ? "" : " ") + w;
-    return t;
+    for (const std::string& w : argv) t += (t.empty() ? "" : " ") + w;
+    std::printf("%s\n", t.c_str());
+    *id = placeholder;
+    return Status::ok();
   };
   std::string writes_id, shards_id, finalize_id;
-  const std::string array = "--array=0-" + std::to_string(a.shards - 1);
+  if (writes) {
+    s = task({}, "writes.sh", "WRITES", &writes_id);
+    if (!s.is_ok()) return report_error(cmd, s);
+  }
+  std::vector<std::string> shard_extra = {"--array=0-" + std::to_string(a.shards - 1)};
+  if (writes) shard_extra.push_back("--dependency=afterok:" + writes_id);
+  s = task(shard_extra, "shards.sh", "SHARDS", &shards_id);
+  if (!s.is_ok()) {
+    return report_error(cmd, writes ? s.with_context("the shards (writes job " + writes_id + " is queued)") : s);
+  }
+  s = task({"--dependency=afterok:" + shards_id}, "finalize.sh", "FINALIZE", &finalize_id);
+  if (!s.is_ok()) return report_error(cmd, s.with_context("the finalize task (shards job " + shards_id + " is queued)"));
   if (a.dry_run) {
-    if (writes) std::printf("%s\n", show(with({}, dir + "/writes.sh")).c_str());
-    std::vector<std::string> extra = {array};
-    if (writes) extra.push_back("--dependency=afterok:WRITES");
-    std::printf("%s\n", show(with(extra, dir + "/shards.sh")).c_str());
-    std::printf("%s\n", show(with({"--dependency=afterok:SHARDS"}, dir + "/finalize.sh")).c_str());
     std::fprintf(stderr, "hv submit: dry run: the plan is in %s; nothing submitted\n", dir.c_str());
     return 0;
   }
-  if (writes) {
-    s = sbatch(with({}, dir + "/writes.sh"), &writes_id);
-    if (!s.is_ok()) return report_error(cmd, s);
-  }
-  std::vector<std::string> shard_extra = {array};
-  if (writes) shard_extra.push_back("--dependency=afterok:" + writes_id);
-  s = sbatch(with(shard_extra, dir + "/shards.sh"), &shards_id);
-  if (!s.is_ok()) return report_error(cmd, s.with_context("the shards (writes job " + writes_id + " is queued)"));
-  s = sbatch(with({"--dependency=afterok:" + shards_id}, dir + "/finalize.sh"), &finalize_id);
-  if (!s.is_ok()) return report_error(cmd, s.with_context("the finalize task (shards job " + shards_id + " is queued)"));
+  nlohmann::json out = {{"plan", dir}, {"shards", a.shards}, {"job", job}};
   if (writes) out["writes"] = writes_id;
   out["array"] = shards_id;
   out["finalize"] = finalize_id;

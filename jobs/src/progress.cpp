@@ -24,13 +24,14 @@ std::string duration_text(double s) {
   return b;
 }
 
-}  // namespace
-
-std::string Progress::timing(double elapsed_s, long done, long total) {
+// "12 s elapsed, ETA 30 s" (no ETA before the first unit or after the last).
+std::string timing(double elapsed_s, long done, long total) {
   std::string t = duration_text(elapsed_s) + " elapsed";
   if (done > 0 && done < total) t += ", ETA " + duration_text(elapsed_s / done * (total - done));
   return t;
 }
+
+}  // namespace
 
 void Progress::update(long done, long total, const std::string& detail) {
   if (quiet_ || total <= 0) return;

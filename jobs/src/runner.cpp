@@ -153,11 +153,14 @@ class Runner {
     return Status::ok();
   }
 
+  // The first frame of shard i/N's range; shard i runs [shard_first(i), shard_first(i + 1)).
+  int shard_first(int i, int n) const {
+    return first_ + static_cast<int>(static_cast<long>(i) * (last_ - first_ + 1) / n);
+  }
+
   Status plan() {
     int slice = -1;
-    const int n = last_ - first_ + 1;
-    const int lo = first_ + static_cast<int>(static_cast<long>(opt_.shard) * n / opt_.shards);
-    const int hi = first_ + static_cast<int>(static_cast<long>(opt_.shard + 1) * n / opt_.shards) - 1;
+    const int lo = shard_first(opt_.shard, opt_.shards), hi = shard_first(opt_.shard + 1, opt_.shards) - 1;
     for (const JobStep& step : job_.steps) {
       const Operator& op = op_of(step);
       if (op.phase() == OperatorPhase::kSlice) slice = step.index;
@@ -180,8 +183,11 @@ class Runner {
 
   bool per_frame_slice(int slice) const { return op_of(job_.steps[slice]).per_frame(job_.steps[slice]); }
 
-  // JOB[.VARIANT]: the default journals' stem, VARIANT a hash of the --set values.
+  // JOB[.VARIANT]: the default journals' stem, VARIANT a hash of the --set values. A job
+  // piped in (parse_job's "<stdin>") is named by its text, which holds those values
+  // already, in the working folder.
   std::string journal_stem() const {
+    if (job_.path == "<stdin>") return "hv-stdin-" + fnv(job_.text).substr(0, 8);
     return job_.path + (opt_.variant.empty() ? "" : "." + fnv(opt_.variant).substr(0, 8));
   }
   std::string shard_journal(int shard, int shards) const {
@@ -224,6 +230,25 @@ class Runner {
     HV_RETURN_IF_ERROR(env->new_writable_file(path, false, &journal_));
     HV_RETURN_IF_ERROR(journal_->append("# hv job run " + run_id_ + "\n"));
     return journal_->sync();
+  }
+
+  // A journal's complete lines (a torn last one, without its newline, is not done): its
+  // run line, its header and the units it lists. Empty strings where the file is short.
+  struct JournalLines {
+    std::string run, header;
+    std::vector<std::string> units;
+  };
+  static Status read_journal(const std::string& path, JournalLines* out) {
+    std::string text;
+    HV_RETURN_IF_ERROR(Env::posix()->read_file(path, &text));
+    text.erase(text.rfind('\n') == std::string::npos ? 0 : text.rfind('\n') + 1);
+    std::istringstream in(text);
+    std::getline(in, out->run);
+    std::getline(in, out->header);
+    for (std::string line; std::getline(in, line);) {
+      if (!line.empty()) out->units.push_back(line);
+    }
+    return Status::ok();
   }
 
   // After the store writes: the fingerprint of the job text and the store's visible
@@ -324,32 +349,21 @@ class Runner {
     report_->journal = journal_path();
     std::set<std::string> done_notes;
     for (const StoreVersion& v : store_->history()) done_notes.insert(v.note);
-    std::string text;
-    Env* env = Env::posix();
-    if (env->file_exists(report_->journal)) HV_RETURN_IF_ERROR(env->read_file(report_->journal, &text));
-    std::istringstream in(text.substr(0, text.rfind('\n') == std::string::npos ? 0 : text.rfind('\n') + 1));
-    std::string line;
-    std::getline(in, line);
-    if (line.rfind("# hv job run ", 0) == 0) run_id_ = line.substr(13);
-    std::getline(in, line);
-    const bool same = line == journal_header(opt_.shard, opt_.shards);
-    while (same && std::getline(in, line)) done_.insert(line);
+    JournalLines j;
+    if (Env::posix()->file_exists(report_->journal)) HV_RETURN_IF_ERROR(read_journal(report_->journal, &j));
+    const std::string tag = "# hv job run ";
+    if (j.run.rfind(tag, 0) == 0) run_id_ = j.run.substr(tag.size());
+    if (j.header == journal_header(opt_.shard, opt_.shards)) done_.insert(j.units.begin(), j.units.end());
     for (const JobStep& s : job_.steps) {
       if (op_of(s).phase() != OperatorPhase::kStoreWrite) continue;
-      StepReport sr;
-      sr.index = s.index;
-      sr.op = s.op;
-      sr.units = 1;
-      sr.skipped = !run_id_.empty() && done_notes.count(step_note(s)) ? 1 : 0;
-      report_->units_skipped += sr.skipped;
-      ++report_->units_total;
-      report_->steps.push_back(sr);
+      report_write_step(s, !run_id_.empty() && done_notes.count(step_note(s)));
     }
     HV_RETURN_IF_ERROR(plan());
-    for (const StepReport& sr : report_->steps) {
+    for (StepReport& sr : report_->steps) {
       const JobStep& s = job_.steps[sr.index];
-      const bool writes = op_of(s).phase() == OperatorPhase::kPerFrame && s.options.count("output") && sr.units > 0;
-      report_->first_outputs.push_back(writes ? expand_frame_pattern(s.text("output"), first_) : "");
+      if (op_of(s).phase() == OperatorPhase::kPerFrame && s.options.count("output") && sr.units > 0) {
+        sr.first_output = expand_frame_pattern(s.text("output"), first_);
+      }
     }
     for (const Unit& u : units_) {
       if (done_.count(unit_key(u.step, u.frame))) {
@@ -358,13 +372,28 @@ class Runner {
       }
       report_->unit_bytes_max = std::max(report_->unit_bytes_max, unit_bytes(u));
     }
+    return check_unit_budget(report_->unit_bytes_max);
+  }
+
+  // The report of a store-writing step that is not run here: done already, or (a dry run)
+  // still to do.
+  void report_write_step(const JobStep& s, bool done) {
+    StepReport sr;
+    sr.index = s.index;
+    sr.op = s.op;
+    sr.units = 1;
+    sr.skipped = done ? 1 : 0;
+    ++report_->units_total;
+    report_->units_skipped += sr.skipped;
+    report_->steps.push_back(sr);
+  }
+
+  // One unit of `worst` bytes must fit the budget --mem leaves for work.
+  Status check_unit_budget(size_t worst) const {
     const size_t budget = opt_.mem_bytes - cache_bytes_;
-    if (report_->unit_bytes_max > budget) {
-      return Status::invalid_argument("--mem " + format_bytes(opt_.mem_bytes) + " leaves " + format_bytes(budget) +
-                                      " for work, but one output needs up to " +
-                                      format_bytes(report_->unit_bytes_max) + "; raise --mem");
-    }
-    return Status::ok();
+    if (worst <= budget) return Status::ok();
+    return Status::invalid_argument("--mem " + format_bytes(opt_.mem_bytes) + " leaves " + format_bytes(budget) +
+                                    " for work, but one output needs up to " + format_bytes(worst) + "; raise --mem");
   }
 
   // A sharded or finalizing run reads the store and never writes it (shards run at once):
@@ -387,14 +416,7 @@ class Runner {
             "has not run yet; shards only read it: run 'hv run " + job_.path + " --writes-only' (with the same "
             "--set values) first, or let 'hv submit' plan it");
       }
-      StepReport sr;
-      sr.index = s->index;
-      sr.op = s->op;
-      sr.units = 1;
-      sr.skipped = 1;
-      ++report_->units_total;
-      ++report_->units_skipped;
-      report_->steps.push_back(sr);
+      report_write_step(*s, true);
     }
     return Status::ok();
   }
@@ -403,31 +425,22 @@ class Runner {
   // unsharded plan; the units not yet in this journal are appended to it (and synced).
   Status merge_shard_journals() {
     const int n = opt_.finalize_shards;
-    const int frames = last_ - first_ + 1;
     std::set<std::string> merged;
-    Env* env = Env::posix();
     for (int i = 0; i < n; ++i) {
       const std::string path = shard_journal(i, n);
-      std::string text;
-      if (!env->file_exists(path)) {
+      if (!Env::posix()->file_exists(path)) {
         return Status::invalid_argument(path + ": no journal of shard " + std::to_string(i) + "/" + std::to_string(n) +
                                         ": it has not run; run it (hv run " + job_.path + " --shard " +
                                         std::to_string(i) + "/" + std::to_string(n) + " --resume), then finalize");
       }
-      HV_RETURN_IF_ERROR(env->read_file(path, &text));
-      text.erase(text.rfind('\n') == std::string::npos ? 0 : text.rfind('\n') + 1);  // a torn last line: not done
-      std::istringstream in(text);
-      std::string run, header, line;
-      std::getline(in, run);
-      std::getline(in, header);
-      if (header != journal_header(i, n)) {
+      JournalLines j;
+      HV_RETURN_IF_ERROR(read_journal(path, &j));
+      if (j.header != journal_header(i, n)) {
         return Status::invalid_argument(path + ": shard " + std::to_string(i) + "/" + std::to_string(n) +
                                         " ran another version of the job or the store (or has not begun its "
                                         "frames); rerun it, then finalize");
       }
-      while (std::getline(in, line)) {
-        if (!line.empty()) merged.insert(line);
-      }
+      merged.insert(j.units.begin(), j.units.end());
     }
     std::string missing;
     int missing_count = 0;
@@ -435,10 +448,8 @@ class Runner {
       const std::string key = unit_key(u.step, u.frame);
       if (merged.count(key) || done_.count(key)) continue;
       if (missing_count++ == 0) {
-        int owner = 0;  // the shard whose range holds the frame (plan()'s split)
-        for (int i = 0; i < n; ++i) {
-          if (u.frame >= first_ + static_cast<int>(static_cast<long>(i) * frames / n)) owner = i;
-        }
+        int owner = 0;  // the shard whose range holds the frame
+        while (owner + 1 < n && u.frame >= shard_first(owner + 1, n)) ++owner;
         missing = "shard " + std::to_string(owner) + "/" + std::to_string(n) + " has not finished step " +
                   std::to_string(u.step + 1) + " (" + job_.steps[u.step].op + ") frame " + std::to_string(u.frame);
       }
@@ -548,12 +559,8 @@ class Runner {
     }
     size_t worst = 1;
     for (Unit* u : todo) worst = std::max(worst, unit_bytes(*u));
+    if (!todo.empty()) HV_RETURN_IF_ERROR(check_unit_budget(worst));
     const size_t budget = opt_.mem_bytes - cache_bytes_;
-    if (!todo.empty() && worst > budget) {
-      return Status::invalid_argument("--mem " + format_bytes(opt_.mem_bytes) + " leaves " + format_bytes(budget) +
-                                      " for work, but one output needs up to " + format_bytes(worst) +
-                                      "; raise --mem");
-    }
     const int threads = opt_.threads > 0 ? opt_.threads : tbb::this_task_arena::max_concurrency();
     const size_t tokens = std::max<size_t>(1, std::min<size_t>(budget / worst, 2 * threads));
     report_->units_in_flight = static_cast<int>(tokens);

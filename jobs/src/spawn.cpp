@@ -13,8 +13,8 @@ namespace hv {
 
 namespace {
 
-// Spawns argv with stdout to `out_fd` (-1: /dev/null) and waits; see run_program.
-int spawn_and_wait(const std::vector<std::string>& argv, bool quiet, int out_fd, std::string* out) {
+// Spawns argv with stdout captured into *out (nullptr: to /dev/null) and waits; see run_program.
+int spawn_and_wait(const std::vector<std::string>& argv, bool quiet, std::string* out) {
   std::vector<char*> args;
   for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
@@ -26,7 +26,7 @@ int spawn_and_wait(const std::vector<std::string>& argv, bool quiet, int out_fd,
     posix_spawn_file_actions_adddup2(&fa, pipe_fd[1], STDOUT_FILENO);
     posix_spawn_file_actions_addclose(&fa, pipe_fd[0]);
     posix_spawn_file_actions_addclose(&fa, pipe_fd[1]);
-  } else if (out_fd < 0) {
+  } else {
     posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
   }
   if (quiet) posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, "/dev/null", O_WRONLY, 0);
@@ -55,11 +55,11 @@ int spawn_and_wait(const std::vector<std::string>& argv, bool quiet, int out_fd,
 
 }  // namespace
 
-int run_program(const std::vector<std::string>& argv, bool quiet) { return spawn_and_wait(argv, quiet, -1, nullptr); }
+int run_program(const std::vector<std::string>& argv, bool quiet) { return spawn_and_wait(argv, quiet, nullptr); }
 
 int run_program_capture(const std::vector<std::string>& argv, std::string* out) {
   out->clear();
-  return spawn_and_wait(argv, false, -1, out);
+  return spawn_and_wait(argv, false, out);
 }
 
 }  // namespace hv

@@ -46,13 +46,13 @@ Status insert_media_mesh(Store* dest, const TriangleMesh& mesh, const uint8_t co
   if (!(spacing > 0)) return Status::invalid_argument("spacing must be positive");
   if (m.last_frame < m.first_frame || m.first_frame < 0) return Status::invalid_argument("the frame range is empty");
   // Per triangle: its subdivision, so the sample count is known before anything is written.
+  // Edge lengths are taken where the map puts them (spacing is the placed object's).
+  const Eigen::Matrix3d L = o.map.A.topLeftCorner<3, 3>();
   std::vector<int> cuts(mesh.triangles.size(), 0);
   for (size_t f = 0; f < mesh.triangles.size(); ++f) {
     const auto& t = mesh.triangles[f];
     const Eigen::Vector3d &a = mesh.vertices[t[0]], &b = mesh.vertices[t[1]], &c = mesh.vertices[t[2]];
     if ((b - a).cross(c - a).norm() == 0) continue;  // degenerate: no area, no samples
-    // Edge lengths where the map puts them (spacing is the placed object's, not the file's).
-    const Eigen::Matrix3d L = o.map.A.topLeftCorner<3, 3>();
     const double longest = std::max({(L * (b - a)).norm(), (L * (c - b)).norm(), (L * (a - c)).norm()});
     // Sub-triangle edges up to 1.5 spacing: about one sample per spacing^2 of surface
     // (an equilateral one of edge 1.5 s has area 0.97 s^2); each splat covers its own.
@@ -82,7 +82,7 @@ Status insert_media_mesh(Store* dest, const TriangleMesh& mesh, const uint8_t co
     }
   }
   const double fps = dest->options().grid.fps;
-  uint32_t object = 0;
+  uint32_t object = 0;  // insert_samples makes the object before it calls the producer: the label can name it
   auto produce = [&](const SampleSink& emit) -> Status {
     for (int frame = m.first_frame; frame <= m.last_frame; ++frame) {
       size_t sample = 0;

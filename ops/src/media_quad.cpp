@@ -51,6 +51,7 @@ Status insert_media_quad(Store* dest, const MediaQuad& quad, const MediaQuadOpti
   if (m.last_frame < m.first_frame || m.first_frame < 0) return Status::invalid_argument("the frame range is empty");
   const Eigen::Vector3d t1 = quad.right / st.nu, t2 = quad.down / st.nv;
   const double fps = dest->options().grid.fps;
+  uint32_t object = 0;  // insert_samples makes the object before it calls the producer: the label can name it
   auto produce = [&](const SampleSink& emit) -> Status {
     std::shared_ptr<const RgbImage> shown;            // the image the colours below are of
     std::vector<uint8_t> colours;                     // 3 per sample
@@ -84,6 +85,7 @@ Status insert_media_quad(Store* dest, const MediaQuad& quad, const MediaQuadOpti
             h.colour[k] = colours[3 * (static_cast<size_t>(j) * st.nu + i) + k];
           }
           h.t = static_cast<float>(f / fps);  // as ingest writes frame times
+          h.label = m.label ? m.label : kMediaLabelBase + object;
           h.flags = kFlagNormalFlip;          // right x down points away from the viewer
           if (i == 0 || j == 0 || i == st.nu - 1 || j == st.nv - 1) h.flags |= kFlagBoundary;  // matted edge
           derive_normal(&h);
@@ -93,18 +95,8 @@ Status insert_media_quad(Store* dest, const MediaQuad& quad, const MediaQuadOpti
     }
     return Status::ok();
   };
-  // insert_samples makes the object before it calls the producer: the label can name it.
   EditStats es;
-  uint32_t object = 0;
-  const uint32_t fixed_label = m.label;
-  auto labelled = [&](const SampleSink& emit) {
-    return produce([&](const Hypersurfel& h) {
-      Hypersurfel l = h;
-      l.label = fixed_label ? fixed_label : (kMediaLabelBase + object);
-      return emit(l);
-    });
-  };
-  HV_RETURN_IF_ERROR(insert_samples(dest, "{\"action\":\"media\"}", labelled, o, &object, &es));
+  HV_RETURN_IF_ERROR(insert_samples(dest, "{\"action\":\"media\"}", produce, o, &object, &es));
   st.object = object;
   st.samples = es.written;
   if (stats) *stats = st;

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -87,7 +88,9 @@ TEST_F(Farm, ShardsThenFinalizeEqualAnUnshardedRunAndResumeThenDoesNothing) {
   const auto fin = nlohmann::json::parse(test::read_text(d_ / "fin.json"));
   EXPECT_EQ(fin.at("units_done"), 0) << "finalize renders nothing";
   // The outputs (the MP4 included) are the unsharded run's, bit for bit.
-  if (fs::exists(d_ / "whole/f.mp4")) EXPECT_TRUE(fs::exists(d_ / "farm/f.mp4"));
+  if (fs::exists(d_ / "whole/f.mp4")) {
+    EXPECT_TRUE(fs::exists(d_ / "farm/f.mp4"));
+  }
   const auto a = outputs(d_ / "whole"), b = outputs(d_ / "farm");
   EXPECT_EQ(a.size(), b.size());
   for (const auto& [name, bytes] : a) EXPECT_TRUE(b.count(name) && b.at(name) == bytes) << name;
@@ -170,10 +173,17 @@ TEST_F(Farm, SubmitRunsTheJobOnSlurmAndARequeuedShardCompletes) {
     if (e.path().filename().string().rfind("shard-1-", 0) == 0) log = test::read_text(e.path().string());
   }
   std::printf("shard 1's log:\n%s", log.c_str());
-  if (requeued) EXPECT_NE(log.find("already done)"), std::string::npos);
+  // The last try's summary line, "run: done X of Y units (N already done)": N counts the
+  // two store writes (done before any shard) and the frames the first try finished, at
+  // least the two it had journalled when it was requeued.
   const size_t last = log.rfind("run: done");
-  ASSERT_NE(last, std::string::npos);
-  EXPECT_EQ(log.find(" (0 already done)", last), std::string::npos) << "the requeued try resumed";
+  ASSERT_NE(last, std::string::npos) << log;
+  int done = -1, total = -1, already = -1;
+  ASSERT_EQ(std::sscanf(log.c_str() + last, "run: done %d of %d units (%d already done)", &done, &total, &already), 3);
+  if (requeued) {
+    EXPECT_GE(already, 2 + 2) << "the requeued try resumed from its journal";
+  }
+  EXPECT_EQ(done + already, total);
 }
 
 TEST_F(Farm, RunsWithOtherVariablesKeepTheirOwnJournals) {
