@@ -20,7 +20,12 @@
 
 namespace hv {
 
+class Env;
+
 struct RunOptions {
+  // Every file the run touches through hv (the store, the journal, publishing outputs)
+  // goes through this Env; null: the POSIX one. Tests inject faults and crashes here.
+  Env* env = nullptr;
   size_t mem_bytes = size_t{1} << 30;
   int threads = 0;
   bool resume = false;

@@ -12,6 +12,8 @@
 
 namespace hv {
 
+class Env;
+
 struct Image {
   int width = 0, height = 0;
   std::vector<float> rgba;     // 4 per pixel, linear, premultiplied by alpha
@@ -26,7 +28,8 @@ struct Image {
 
 
 // Atomic writes (temp file + rename): a killed job never leaves a torn frame.
-Status write_exr(const Image& image, const std::string& path);
-Status write_png(const Image& image, const std::string& path);
+// env: where the finished file is published (null: the POSIX Env).
+Status write_exr(const Image& image, const std::string& path, Env* env = nullptr);
+Status write_png(const Image& image, const std::string& path, Env* env = nullptr);
 
 }  // namespace hv

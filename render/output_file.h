@@ -9,7 +9,10 @@
 
 namespace hv {
 
-// tmp -> path durably; on failure tmp is removed and path is untouched.
-Status publish_output(const std::string& tmp, const std::string& path);
+class Env;
+
+// tmp -> path durably through env (null: the POSIX Env); on failure tmp is removed and
+// path is untouched.
+Status publish_output(const std::string& tmp, const std::string& path, Env* env = nullptr);
 
 }  // namespace hv

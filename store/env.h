@@ -58,6 +58,8 @@ class Env {
   virtual Status create_dirs(const std::string& path) = 0;  // mkdir -p
   virtual Status remove_file(const std::string& path) = 0;
   virtual Status rename_file(const std::string& from, const std::string& to) = 0;  // atomic
+  // fsync of a whole file written by other means (an image library's output).
+  virtual Status sync_file(const std::string& path) = 0;
   // Makes creations, renames and removals inside dir durable.
   virtual Status sync_dir(const std::string& dir) = 0;
   // Takes an exclusive lock; Busy if another holder (process or object) has it.

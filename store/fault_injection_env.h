@@ -1,9 +1,12 @@
 #pragma once
 // FaultInjectionEnv: wraps an Env and remembers, per file, how much of it was synced,
-// so a test can simulate a power cut (drop_unsynced_data) or failing disk (fail_sync,
-// fail_appends_after). Modeled on LevelDB's db/fault_injection_test.cc.
+// so a test can simulate a power cut (drop_unsynced_data), a failing or full disk
+// (fail_sync, write faults: EIO, ENOSPC, short writes; failing reads) or a process
+// killed at a chosen file operation (kill_at_op). Modeled on LevelDB's
+// db/fault_injection_test.cc.
 // Thread-safety: safe for concurrent use (one mutex).
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -26,20 +29,40 @@ class FaultInjectionEnv : public Env {
     std::lock_guard<std::mutex> l(mu_);
     fail_sync_ = fail;
   }
-  // After n more successful appends, every append fails with IOError (n < 0: never).
-  void set_fail_appends_after(long n) {
+  // How an injected append failure looks: EIO, ENOSPC (nothing of it written), or a
+  // short write (the first half of the data reaches the file, then ENOSPC).
+  enum class WriteFault { kIO, kNoSpace, kShortWrite };
+  // After n more successful appends, every append fails (n < 0: never).
+  void set_fail_appends_after(long n, WriteFault fault = WriteFault::kIO) {
     std::lock_guard<std::mutex> l(mu_);
     appends_left_ = n;
+    write_fault_ = fault;
+  }
+  // Every read (read_file and positional reads) fails with EIO.
+  void set_fail_reads(bool fail) {
+    std::lock_guard<std::mutex> l(mu_);
+    fail_reads_ = fail;
+  }
+  // The process kills itself with SIGKILL at its n-th file operation from now (a
+  // creation, append, sync, rename or removal; an append is first torn in half), so a
+  // crash test can stop a run at any point of its I/O. n <= 0: never.
+  void set_kill_at_op(long n) {
+    std::lock_guard<std::mutex> l(mu_);
+    kill_at_ = n > 0 ? ops_ + n : 0;
+  }
+  // File operations (as kill_at_op counts them) so far.
+  long ops() {
+    std::lock_guard<std::mutex> l(mu_);
+    return ops_;
   }
   Env* base() const { return base_; }
 
   Status new_writable_file(const std::string& path, bool append,
                            std::unique_ptr<WritableFile>* out) override;
   Status new_random_access_file(const std::string& path,
-                                std::unique_ptr<RandomAccessFile>* out) override {
-    return base_->new_random_access_file(path, out);
-  }
+                                std::unique_ptr<RandomAccessFile>* out) override;
   Status read_file(const std::string& path, std::string* out) override {
+    HV_RETURN_IF_ERROR(on_read(path));
     return base_->read_file(path, out);
   }
   bool file_exists(const std::string& path) override { return base_->file_exists(path); }
@@ -52,14 +75,17 @@ class FaultInjectionEnv : public Env {
   Status create_dirs(const std::string& path) override { return base_->create_dirs(path); }
   Status remove_file(const std::string& path) override;
   Status rename_file(const std::string& from, const std::string& to) override;
+  Status sync_file(const std::string& path) override;
   Status sync_dir(const std::string& dir) override;
   Status lock_file(const std::string& path, std::unique_ptr<FileLock>* lock) override {
     return base_->lock_file(path, lock);
   }
 
-  // Used by the wrapped files.
-  Status on_append(const std::string& path, size_t n);
+  // Used by the wrapped files: on_append writes data (or the part a fault lets through)
+  // to base.
+  Status on_append(const std::string& path, std::string_view data, WritableFile* base);
   Status on_sync(const std::string& path);
+  Status on_read(const std::string& path);
 
  private:
   struct FileState {
@@ -70,8 +96,13 @@ class FaultInjectionEnv : public Env {
   std::mutex mu_;
   std::map<std::string, FileState> files_;       // files written through this Env
   std::set<std::string> unsynced_new_entries_;   // created/renamed-to, dir not synced
+  // Counts a file operation; at the chosen one, calls torn (if any) and kills the process.
+  void count_op_locked(const std::function<void()>& torn = {});
   bool fail_sync_ = false;
+  bool fail_reads_ = false;
   long appends_left_ = -1;
+  WriteFault write_fault_ = WriteFault::kIO;
+  long ops_ = 0, kill_at_ = 0;
 };
 
 }  // namespace hv

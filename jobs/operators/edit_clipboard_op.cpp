@@ -29,7 +29,7 @@ class ClipboardOp final : public Operator {
   Status write_store(const JobStep& s, const WriteContext& ctx, StepReport* report) const override {
     const std::string path = clipboard_path(ctx.store->path(), s.text("clipboard"));
     std::unique_ptr<Store> clip;
-    Env* env = Env::posix();
+    Env* env = ctx.env;
     Status r = Store::exists(env, path) ? Store::open(env, path, OpenMode::kWriter, ctx.cache_bytes / 4, &clip)
                                         : Store::create(env, path, ctx.store->options(), ctx.cache_bytes / 4, &clip);
     if (!r.is_ok()) return r.with_context(s.where("clipboard"));

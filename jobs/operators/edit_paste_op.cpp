@@ -48,12 +48,12 @@ class PasteOp final : public Operator {
     const bool clip = !s.text("clipboard").empty();
     const std::string path = clip ? clipboard_path(ctx.store->path(), s.text("clipboard")) : s.text("from");
     const std::string option = clip ? "clipboard" : "from";
-    if (clip && !Store::exists(Env::posix(), path)) {
+    if (clip && !Store::exists(ctx.env, path)) {
       return step_error(s, option, "no clipboard '" + s.text("clipboard") + "' in " + ctx.store->path() +
                                        " (edit.copy or edit.cut makes one)");
     }
     std::unique_ptr<Store> source;
-    Status r = Store::open(Env::posix(), path, OpenMode::kReadOnly, ctx.cache_bytes / 4, &source);
+    Status r = Store::open(ctx.env, path, OpenMode::kReadOnly, ctx.cache_bytes / 4, &source);
     if (!r.is_ok()) return r.with_context(s.where(option));
     EditOptions o;
     o.map = transform_of(s, ctx.store->options().grid.fps);

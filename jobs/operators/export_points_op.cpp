@@ -40,11 +40,11 @@ class ExportPointsOp final : public Operator {
     const std::string path = expand_frame_pattern(s.text("output"), ctx.frame);
     const std::string& fmt = s.text("format");
     if (fmt == "ply") {
-      HV_RETURN_IF_ERROR(write_ply(samples, path));
+      HV_RETURN_IF_ERROR(write_ply(samples, path, ctx.env));
     } else if (fmt == "drc") {
-      HV_RETURN_IF_ERROR(write_draco(samples, path, static_cast<int>(s.integer("draco_bits"))));
+      HV_RETURN_IF_ERROR(write_draco(samples, path, static_cast<int>(s.integer("draco_bits")), ctx.env));
     } else {
-      HV_RETURN_IF_ERROR(write_vdb_points(samples, path));
+      HV_RETURN_IF_ERROR(write_vdb_points(samples, path, ctx.env));
     }
     out->outputs.push_back(path);
     return Status::ok();

@@ -8,6 +8,7 @@
 #include "jobs/src/spawn.h"
 #include "render/render.h"
 #include "render/shadow.h"
+#include "store/env.h"
 
 namespace hv {
 namespace {
@@ -192,11 +193,11 @@ class SplatOp final : public Operator {
     out->fragments = st.fragments;
     const std::string base = expand_frame_pattern(s.text("output"), ctx.frame);
     if (s.flag("exr")) {
-      HV_RETURN_IF_ERROR(write_exr(img, base + ".exr"));
+      HV_RETURN_IF_ERROR(write_exr(img, base + ".exr", ctx.env));
       out->outputs.push_back(base + ".exr");
     }
     if (s.flag("png")) {
-      HV_RETURN_IF_ERROR(write_png(img, base + ".png"));
+      HV_RETURN_IF_ERROR(write_png(img, base + ".png", ctx.env));
       out->outputs.push_back(base + ".png");
     }
     return Status::ok();
@@ -221,9 +222,11 @@ class SplatOp final : public Operator {
         "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2,scale=out_color_matrix=bt709:out_range=tv", "-c:v", "libx264",
         "-crf", std::to_string(s.integer("video_crf")), "-pix_fmt", "yuv420p", "-colorspace", "bt709", "-color_primaries", "bt709", "-color_trc", "iec61966-2-1",
         "-color_range", "tv", "-f", "mp4", mp4 + ".tmp"};
-    if (run_program(argv, false) != 0 || !publish_output(mp4 + ".tmp", mp4).is_ok()) {
+    if (run_program(argv, false) != 0) {
+      ctx.env->remove_file(mp4 + ".tmp");
       return step_error(s, "video", "ffmpeg failed to encode " + mp4);
     }
+    HV_RETURN_IF_ERROR(publish_output(mp4 + ".tmp", mp4, ctx.env));
     report->outputs.push_back(mp4);
     return Status::ok();
   }

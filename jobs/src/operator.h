@@ -41,6 +41,7 @@ struct CheckContext {
 // change as one transaction (the runner has set the commit's note).
 struct WriteContext {
   Store* store = nullptr;
+  Env* env = nullptr;                // every other file the step touches (a clipboard store)
   size_t cache_bytes = 0;            // the store's tile cache
   size_t mem_bytes = 0;              // the job's whole budget (--mem)
   const Capture* capture = nullptr;
@@ -50,6 +51,7 @@ struct WriteContext {
 // What a per-frame unit gets.
 struct UnitContext {
   const Store* store = nullptr;
+  Env* env = nullptr;                // where outputs are published
   const Capture* capture = nullptr;
   const JobStep* slice = nullptr;    // the slice step in force
   bool per_frame_slice = true;       // the slice moves with the output frame
@@ -64,6 +66,7 @@ struct UnitResult {
 
 // What a step's after-frames work gets (e.g. encoding a video of the frames).
 struct FinishContext {
+  Env* env = nullptr;                // where outputs are published
   const JobStep* slice = nullptr;
   bool per_frame_slice = true;
   int first = 0, last = 0;

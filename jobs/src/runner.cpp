@@ -65,7 +65,8 @@ Status ensure_parent(const std::string& path) {
 
 class Runner {
  public:
-  Runner(const Job& job, const RunOptions& opt, RunReport* report) : job_(job), opt_(opt), report_(report) {}
+  Runner(const Job& job, const RunOptions& opt, RunReport* report)
+      : job_(job), opt_(opt), report_(report), env_(opt.env ? opt.env : Env::posix()) {}
 
   Status run() {
     const auto start = Clock::now();
@@ -93,8 +94,8 @@ class Runner {
   Status open_inputs() {
     // The store's cache gets a quarter of the budget; units in flight share the rest.
     cache_bytes_ = opt_.mem_bytes / 4;
-    Status s = opt_.version ? Store::open_version(Env::posix(), job_.store, opt_.version, cache_bytes_, &store_)
-                            : Store::open(Env::posix(), job_.store, OpenMode::kReadOnly, cache_bytes_, &store_);
+    Status s = opt_.version ? Store::open_version(env_, job_.store, opt_.version, cache_bytes_, &store_)
+                            : Store::open(env_, job_.store, OpenMode::kReadOnly, cache_bytes_, &store_);
     if (!s.is_ok()) return s.with_context(job_.path + ": job.store" + (opt_.version ? " (--version)" : ""));
     if (!job_.capture.empty()) {
       s = load_capture(job_.capture, &capture_);
@@ -205,12 +206,17 @@ class Runner {
   Status begin_journal() {
     const std::string path = journal_path();
     report_->journal = path;
-    Env* env = Env::posix();
+    Env* env = env_;
     std::string text;
     // A finalizing run continues the journal the farm's store-writing task began.
     if ((opt_.resume || opt_.finalize_shards > 0) && env->file_exists(path)) HV_RETURN_IF_ERROR(env->read_file(path, &text));
-    // A run line without its newline was torn by a kill before anything else happened.
-    if (text.find('\n') != std::string::npos) {
+    // A last line without its newline was torn by a kill: it is cut off before the
+    // journal grows (a torn run line leaves nothing, and the run starts over).
+    if (const size_t whole = text.rfind('\n') == std::string::npos ? 0 : text.rfind('\n') + 1; whole != text.size()) {
+      text.resize(whole);
+      if (!text.empty()) HV_RETURN_IF_ERROR(write_file_atomic(env, path, text));
+    }
+    if (!text.empty()) {
       std::istringstream in(text);
       std::string line;
       std::getline(in, line);
@@ -238,9 +244,9 @@ class Runner {
     std::string run, header;
     std::vector<std::string> units;
   };
-  static Status read_journal(const std::string& path, JournalLines* out) {
+  static Status read_journal(Env* env, const std::string& path, JournalLines* out) {
     std::string text;
-    HV_RETURN_IF_ERROR(Env::posix()->read_file(path, &text));
+    HV_RETURN_IF_ERROR(env->read_file(path, &text));
     text.erase(text.rfind('\n') == std::string::npos ? 0 : text.rfind('\n') + 1);
     std::istringstream in(text);
     std::getline(in, out->run);
@@ -297,11 +303,12 @@ class Runner {
     }
     store_.reset();
     std::unique_ptr<Store> writer;
-    HV_RETURN_IF_ERROR(Store::open(Env::posix(), job_.store, OpenMode::kWriter, cache_bytes_, &writer));
+    HV_RETURN_IF_ERROR(Store::open(env_, job_.store, OpenMode::kWriter, cache_bytes_, &writer));
     std::set<std::string> done;
     for (const StoreVersion& v : writer->history()) done.insert(v.note);
     WriteContext ctx;
     ctx.store = writer.get();
+    ctx.env = env_;
     ctx.cache_bytes = cache_bytes_;
     ctx.mem_bytes = opt_.mem_bytes;
     ctx.capture = capture();
@@ -350,7 +357,7 @@ class Runner {
     std::set<std::string> done_notes;
     for (const StoreVersion& v : store_->history()) done_notes.insert(v.note);
     JournalLines j;
-    if (Env::posix()->file_exists(report_->journal)) HV_RETURN_IF_ERROR(read_journal(report_->journal, &j));
+    if (env_->file_exists(report_->journal)) HV_RETURN_IF_ERROR(read_journal(env_, report_->journal, &j));
     const std::string tag = "# hv job run ";
     if (j.run.rfind(tag, 0) == 0) run_id_ = j.run.substr(tag.size());
     if (j.header == journal_header(opt_.shard, opt_.shards)) done_.insert(j.units.begin(), j.units.end());
@@ -428,13 +435,13 @@ class Runner {
     std::set<std::string> merged;
     for (int i = 0; i < n; ++i) {
       const std::string path = shard_journal(i, n);
-      if (!Env::posix()->file_exists(path)) {
+      if (!env_->file_exists(path)) {
         return Status::invalid_argument(path + ": no journal of shard " + std::to_string(i) + "/" + std::to_string(n) +
                                         ": it has not run; run it (hv run " + job_.path + " --shard " +
                                         std::to_string(i) + "/" + std::to_string(n) + " --resume), then finalize");
       }
       JournalLines j;
-      HV_RETURN_IF_ERROR(read_journal(path, &j));
+      HV_RETURN_IF_ERROR(read_journal(env_, path, &j));
       if (j.header != journal_header(i, n)) {
         return Status::invalid_argument(path + ": shard " + std::to_string(i) + "/" + std::to_string(n) +
                                         " ran another version of the job or the store (or has not begun its "
@@ -516,6 +523,7 @@ class Runner {
     }
     UnitContext ctx;
     ctx.store = store_.get();
+    ctx.env = env_;
     ctx.capture = capture();
     ctx.slice = &job_.steps[u->slice];
     ctx.per_frame_slice = per_frame_slice(u->slice);
@@ -634,6 +642,7 @@ class Runner {
         if (t.index >= s.index) break;
         if (op_of(t).phase() == OperatorPhase::kSlice) slice = t.index;
       }
+      ctx.env = env_;
       ctx.slice = &job_.steps[slice];
       ctx.per_frame_slice = per_frame_slice(slice);
       ctx.first = first_;
@@ -648,6 +657,7 @@ class Runner {
   const Job& job_;
   const RunOptions& opt_;
   RunReport* report_;
+  Env* env_;
   std::unique_ptr<Store> store_;
   Capture capture_;
   bool have_capture_ = false;

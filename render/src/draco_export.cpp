@@ -9,10 +9,10 @@
 
 namespace hv {
 namespace {
-Status write_encoded(const draco::PointCloud& pc, const std::string& path, int position_bits);
+Status write_encoded(const draco::PointCloud& pc, const std::string& path, int position_bits, Env* env);
 }  // namespace
 
-Status write_draco(const std::vector<SliceSample>& samples, const std::string& path, int position_bits) {
+Status write_draco(const std::vector<SliceSample>& samples, const std::string& path, int position_bits, Env* env) {
   draco::PointCloudBuilder b;
   b.Start(static_cast<draco::PointIndex::ValueType>(samples.size()));
   // An empty cloud (an empty frame of a slice or selection) is written with no
@@ -20,7 +20,7 @@ Status write_draco(const std::vector<SliceSample>& samples, const std::string& p
   // decoder rejects attributes of zero points. The file decodes to 0 points.
   if (samples.empty()) {
     draco::PointCloud empty;
-    return write_encoded(empty, path, position_bits);
+    return write_encoded(empty, path, position_bits, env);
   }
   const int pos = b.AddAttribute(draco::GeometryAttribute::POSITION, 3, draco::DT_FLOAT32);
   const int nrm = b.AddAttribute(draco::GeometryAttribute::NORMAL, 3, draco::DT_FLOAT32);
@@ -32,12 +32,12 @@ Status write_draco(const std::vector<SliceSample>& samples, const std::string& p
     b.SetAttributeValueForPoint(col, p, samples[i].colour);
   }
   std::unique_ptr<draco::PointCloud> pc = b.Finalize(false);
-  return write_encoded(*pc, path, position_bits);
+  return write_encoded(*pc, path, position_bits, env);
 }
 
 namespace {
 
-Status write_encoded(const draco::PointCloud& pc, const std::string& path, int position_bits) {
+Status write_encoded(const draco::PointCloud& pc, const std::string& path, int position_bits, Env* env) {
   draco::Encoder enc;
   if (pc.num_points() > 0) {
     enc.SetAttributeQuantization(draco::GeometryAttribute::POSITION, position_bits);
@@ -53,7 +53,7 @@ Status write_encoded(const draco::PointCloud& pc, const std::string& path, int p
     f.write(buf.data(), static_cast<std::streamsize>(buf.size()));
     if (!f) return Status::io_error(path + ": cannot write");
   }
-  return publish_output(tmp, path);
+  return publish_output(tmp, path, env);
 }
 
 }  // namespace

@@ -29,13 +29,7 @@ uint8_t Image::srgb8(size_t i, int c) const {
   return a > 0 ? linear_to_srgb8(rgba[4 * i + c] / a) : 0;
 }
 
-namespace {
-
-Status commit(const std::string& tmp, const std::string& path) { return publish_output(tmp, path); }
-
-}  // namespace
-
-Status write_exr(const Image& img, const std::string& path) {
+Status write_exr(const Image& img, const std::string& path, Env* env) {
   const std::string tmp = path + ".tmp";
   try {
     Imf::Header header(img.width, img.height);
@@ -65,10 +59,10 @@ Status write_exr(const Image& img, const std::string& path) {
     std::remove(tmp.c_str());
     return Status::io_error(path + ": cannot write EXR (" + e.what() + ")");
   }
-  return commit(tmp, path);
+  return publish_output(tmp, path, env);
 }
 
-Status write_png(const Image& img, const std::string& path) {
+Status write_png(const Image& img, const std::string& path, Env* env) {
   const size_t n = static_cast<size_t>(img.width) * img.height;
   std::vector<uint8_t> px(4 * n);
   for (size_t i = 0; i < n; ++i) {
@@ -86,7 +80,7 @@ Status write_png(const Image& img, const std::string& path) {
     std::remove(tmp.c_str());
     return Status::io_error(path + ": cannot write PNG (" + (out ? out->geterror() : OIIO::geterror()) + ")");
   }
-  return commit(tmp, path);
+  return publish_output(tmp, path, env);
 }
 
 }  // namespace hv

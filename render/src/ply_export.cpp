@@ -7,7 +7,7 @@
 
 namespace hv {
 
-Status write_ply(const std::vector<SliceSample>& samples, const std::string& path) {
+Status write_ply(const std::vector<SliceSample>& samples, const std::string& path, Env* env) {
   const std::string tmp = path + ".tmp";
   {
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
@@ -30,7 +30,7 @@ Status write_ply(const std::vector<SliceSample>& samples, const std::string& pat
     }
     if (!f) return Status::io_error(path + ": write failed");
   }
-  return publish_output(tmp, path);
+  return publish_output(tmp, path, env);
 }
 
 }  // namespace hv

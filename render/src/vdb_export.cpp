@@ -11,7 +11,7 @@
 
 namespace hv {
 
-Status write_vdb_points(const std::vector<SliceSample>& samples, const std::string& path) {
+Status write_vdb_points(const std::vector<SliceSample>& samples, const std::string& path, Env* env) {
   openvdb::initialize();
   using namespace openvdb;
   std::vector<Vec3R> positions(samples.size());
@@ -51,7 +51,7 @@ Status write_vdb_points(const std::vector<SliceSample>& samples, const std::stri
     io::File file(tmp);
     file.write({grid});
     file.close();
-    HV_RETURN_IF_ERROR(publish_output(tmp, path));
+    HV_RETURN_IF_ERROR(publish_output(tmp, path, env));
   } catch (const std::exception& e) {
     return Status::io_error(path + ": OpenVDB write failed: " + e.what());
   }

@@ -129,6 +129,9 @@ class MemEnv : public Env {
     files_.erase(from);
     return Status::ok();
   }
+  Status sync_file(const std::string& path) override {
+    return file_exists(path) ? Status::ok() : Status::not_found(path + ": no such file");
+  }
   Status sync_dir(const std::string&) override { return Status::ok(); }
   Status lock_file(const std::string& path, std::unique_ptr<FileLock>* lock) override {
     std::lock_guard<std::mutex> l(mu_);

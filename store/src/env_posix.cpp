@@ -158,6 +158,15 @@ class PosixEnv : public Env {
     if (::rename(from.c_str(), to.c_str()) != 0) return posix_error("rename to " + to, from, errno);
     return Status::ok();
   }
+  Status sync_file(const std::string& path) override {
+    int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) return posix_error("open", path, errno);
+    int r = ::fsync(fd);
+    int err = errno;
+    ::close(fd);
+    if (r != 0) return posix_error("fsync", path, err);
+    return Status::ok();
+  }
   Status sync_dir(const std::string& dir) override {
     int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
     if (fd < 0) return posix_error("open dir", dir, errno);

@@ -1,16 +1,30 @@
 #include "store/fault_injection_env.h"
 
+#include <csignal>
+
 namespace hv {
 namespace {
+
+class FaultRandomAccessFile : public RandomAccessFile {
+ public:
+  FaultRandomAccessFile(FaultInjectionEnv* env, std::string path, std::unique_ptr<RandomAccessFile> base)
+      : env_(env), path_(std::move(path)), base_(std::move(base)) {}
+  Status read(uint64_t offset, size_t n, std::string* out) const override {
+    HV_RETURN_IF_ERROR(env_->on_read(path_));
+    return base_->read(offset, n, out);
+  }
+
+ private:
+  FaultInjectionEnv* env_;
+  std::string path_;
+  std::unique_ptr<RandomAccessFile> base_;
+};
 
 class FaultWritableFile : public WritableFile {
  public:
   FaultWritableFile(FaultInjectionEnv* env, std::string path, std::unique_ptr<WritableFile> base)
       : env_(env), path_(std::move(path)), base_(std::move(base)) {}
-  Status append(std::string_view data) override {
-    HV_RETURN_IF_ERROR(env_->on_append(path_, data.size()));
-    return base_->append(data);
-  }
+  Status append(std::string_view data) override { return env_->on_append(path_, data, base_.get()); }
   Status sync() override {
     HV_RETURN_IF_ERROR(env_->on_sync(path_));
     return base_->sync();
@@ -25,11 +39,32 @@ class FaultWritableFile : public WritableFile {
 
 }  // namespace
 
+void FaultInjectionEnv::count_op_locked(const std::function<void()>& torn) {
+  ++ops_;
+  if (kill_at_ == 0 || ops_ != kill_at_) return;
+  if (torn) torn();
+  ::raise(SIGKILL);
+}
+
+Status FaultInjectionEnv::new_random_access_file(const std::string& path, std::unique_ptr<RandomAccessFile>* out) {
+  std::unique_ptr<RandomAccessFile> base;
+  HV_RETURN_IF_ERROR(base_->new_random_access_file(path, &base));
+  *out = std::make_unique<FaultRandomAccessFile>(this, path, std::move(base));
+  return Status::ok();
+}
+
+Status FaultInjectionEnv::on_read(const std::string& path) {
+  std::lock_guard<std::mutex> l(mu_);
+  if (fail_reads_) return Status::io_error(path + ": read: Input/output error (injected)");
+  return Status::ok();
+}
+
 Status FaultInjectionEnv::new_writable_file(const std::string& path, bool append,
                                             std::unique_ptr<WritableFile>* out) {
   std::unique_ptr<WritableFile> base;
   {
     std::lock_guard<std::mutex> l(mu_);
+    count_op_locked();
     bool existed = base_->file_exists(path);
     uint64_t size = 0;
     if (existed && append) base_->file_size(path, &size);
@@ -50,17 +85,40 @@ Status FaultInjectionEnv::new_writable_file(const std::string& path, bool append
   return Status::ok();
 }
 
-Status FaultInjectionEnv::on_append(const std::string& path, size_t n) {
+Status FaultInjectionEnv::on_append(const std::string& path, std::string_view data, WritableFile* base) {
   std::lock_guard<std::mutex> l(mu_);
-  if (appends_left_ == 0) return Status::io_error(path + ": injected write failure");
+  count_op_locked([&] { base->append(data.substr(0, data.size() / 2)); });
+  if (appends_left_ == 0) {
+    if (write_fault_ == WriteFault::kIO) return Status::io_error(path + ": write: Input/output error (injected)");
+    size_t kept = 0;
+    if (write_fault_ == WriteFault::kShortWrite) {
+      kept = data.size() / 2;
+      HV_RETURN_IF_ERROR(base->append(data.substr(0, kept)));
+    }
+    files_[path].size += kept;
+    return Status::io_error(path + ": write: No space left on device (injected" +
+                            (kept ? ", after a short write of " + std::to_string(kept) + " bytes)" : ")"));
+  }
   if (appends_left_ > 0) --appends_left_;
-  files_[path].size += n;
-  return Status::ok();
+  files_[path].size += data.size();
+  return base->append(data);
+}
+
+Status FaultInjectionEnv::sync_file(const std::string& path) {
+  {
+    std::lock_guard<std::mutex> l(mu_);
+    count_op_locked();
+    if (fail_sync_) return Status::io_error(path + ": fsync: Input/output error (injected)");
+    auto it = files_.find(path);
+    if (it != files_.end()) it->second.synced = it->second.size;
+  }
+  return base_->sync_file(path);
 }
 
 Status FaultInjectionEnv::on_sync(const std::string& path) {
   std::lock_guard<std::mutex> l(mu_);
-  if (fail_sync_) return Status::io_error(path + ": injected fsync failure");
+  count_op_locked();
+  if (fail_sync_) return Status::io_error(path + ": fsync: Input/output error (injected)");
   FileState& st = files_[path];
   st.synced = st.size;
   return Status::ok();
@@ -69,6 +127,7 @@ Status FaultInjectionEnv::on_sync(const std::string& path) {
 Status FaultInjectionEnv::remove_file(const std::string& path) {
   {
     std::lock_guard<std::mutex> l(mu_);
+    count_op_locked();
     files_.erase(path);
     unsynced_new_entries_.erase(path);
   }
@@ -76,6 +135,10 @@ Status FaultInjectionEnv::remove_file(const std::string& path) {
 }
 
 Status FaultInjectionEnv::rename_file(const std::string& from, const std::string& to) {
+  {
+    std::lock_guard<std::mutex> l(mu_);
+    count_op_locked();
+  }
   HV_RETURN_IF_ERROR(base_->rename_file(from, to));
   std::lock_guard<std::mutex> l(mu_);
   auto it = files_.find(from);
@@ -91,7 +154,8 @@ Status FaultInjectionEnv::rename_file(const std::string& from, const std::string
 Status FaultInjectionEnv::sync_dir(const std::string& dir) {
   {
     std::lock_guard<std::mutex> l(mu_);
-    if (fail_sync_) return Status::io_error(dir + ": injected directory fsync failure");
+    count_op_locked();
+    if (fail_sync_) return Status::io_error(dir + ": fsync: Input/output error (injected)");
     for (auto it = unsynced_new_entries_.begin(); it != unsynced_new_entries_.end();) {
       if (dir_name(*it) == dir) {
         it = unsynced_new_entries_.erase(it);

@@ -14,6 +14,23 @@
 namespace hv {
 namespace {
 
+// One zstd context per thread, reused: ZSTD_compress/ZSTD_decompress make and free one
+// per call, which cost more than compressing a small column (same output either way).
+struct ZstdContexts {
+  ZSTD_CCtx* c = ZSTD_createCCtx();
+  ZSTD_DCtx* d = ZSTD_createDCtx();
+  ~ZstdContexts() {
+    ZSTD_freeCCtx(c);
+    ZSTD_freeDCtx(d);
+  }
+};
+ZstdContexts& zstd_contexts() {
+  thread_local ZstdContexts contexts;
+  return contexts;
+}
+ZSTD_CCtx* compress_context() { return zstd_contexts().c; }
+ZSTD_DCtx* decompress_context() { return zstd_contexts().d; }
+
 constexpr uint32_t kBlockMagic = 0x31545648;  // "HVT1"
 // 1: normals derived, not stored (column 4 unused). 2: object and id columns.
 constexpr uint16_t kBlockVersion = 2;
@@ -197,7 +214,7 @@ EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, con
       raw = gather_shuffled(surfels, n, c);
     }
     std::string comp(ZSTD_compressBound(raw.size()), '\0');
-    size_t z = ZSTD_compress(comp.data(), comp.size(), raw.data(), raw.size(), level);
+    size_t z = ZSTD_compressCCtx(compress_context(), comp.data(), comp.size(), raw.data(), raw.size(), level);
     comp.resize(ZSTD_isError(z) ? 0 : z);
     char* d = &out[dir_pos + ci * 12];
     d[0] = static_cast<char>(c.id);
@@ -251,7 +268,7 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
     if (raw_size != want) return bad("column size does not match surfel count");
     if (pos + comp_size > bytes.size() - 4) return bad("column payload truncated");
     std::string raw(raw_size, '\0');
-    size_t z = ZSTD_decompress(raw.data(), raw.size(), p + pos, comp_size);
+    size_t z = ZSTD_decompressDCtx(decompress_context(), raw.data(), raw.size(), p + pos, comp_size);
     if (ZSTD_isError(z) || z != raw_size) return bad("column does not decompress");
     if (c.id == 0 && codec == TileCodec::kZstdQ16) {
       scatter_q16(raw, n, grid, key, s);
