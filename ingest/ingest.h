@@ -47,6 +47,7 @@ struct IngestReport {
   int frames_total = 0;       // frames in the capture
   int frames_resumed = 0;     // already done by an earlier, interrupted run
   bool nothing_to_resume = false;  // --resume, but the run was killed before its transaction began
+  bool already_complete = false;   // --resume, but this ingest had committed already: nothing done
   int frames_ingested = 0;    // done by this run
   int frames_in_flight = 0;   // pipeline tokens the budget allowed
   size_t frame_bytes = 0;     // estimated working set of one frame

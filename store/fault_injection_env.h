@@ -25,9 +25,11 @@ class FaultInjectionEnv : public Env {
   // deletes files created since the last sync_dir of their directory. Renames not
   // followed by a sync_dir are undone the same way (the new name disappears).
   Status drop_unsynced_data();
-  void set_fail_sync(bool fail) {
+  void set_fail_sync(bool fail) { set_fail_syncs_after(fail ? 0 : -1); }
+  // After n more successful syncs (of files and folders), every sync fails (n < 0: never).
+  void set_fail_syncs_after(long n) {
     std::lock_guard<std::mutex> l(mu_);
-    fail_sync_ = fail;
+    syncs_left_ = n;
   }
   // How an injected append failure looks: EIO, ENOSPC (nothing of it written), or a
   // short write (the first half of the data reaches the file, then ENOSPC).
@@ -50,10 +52,18 @@ class FaultInjectionEnv : public Env {
     std::lock_guard<std::mutex> l(mu_);
     kill_at_ = n > 0 ? ops_ + n : 0;
   }
-  // File operations (as kill_at_op counts them) so far.
+  // File operations (as kill_at_op counts them), appends and syncs so far.
   long ops() {
     std::lock_guard<std::mutex> l(mu_);
     return ops_;
+  }
+  long appends() {
+    std::lock_guard<std::mutex> l(mu_);
+    return appends_;
+  }
+  long syncs() {
+    std::lock_guard<std::mutex> l(mu_);
+    return syncs_;
   }
   Env* base() const { return base_; }
 
@@ -98,11 +108,13 @@ class FaultInjectionEnv : public Env {
   std::set<std::string> unsynced_new_entries_;   // created/renamed-to, dir not synced
   // Counts a file operation; at the chosen one, calls torn (if any) and kills the process.
   void count_op_locked(const std::function<void()>& torn = {});
-  bool fail_sync_ = false;
+  // Counts a sync; whether it is to fail.
+  bool sync_fails_locked();
+  long syncs_left_ = -1;
   bool fail_reads_ = false;
   long appends_left_ = -1;
   WriteFault write_fault_ = WriteFault::kIO;
-  long ops_ = 0, kill_at_ = 0;
+  long ops_ = 0, kill_at_ = 0, appends_ = 0, syncs_ = 0;
 };
 
 }  // namespace hv

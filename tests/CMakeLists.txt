@@ -43,7 +43,8 @@ add_executable(hv_cli_tests
   cli/edit_job_test.cpp
   cli/versions_cli_test.cpp
   cli/composite_test.cpp
-  cli/shot_test.cpp)
+  cli/shot_test.cpp
+  cli/disk_full_test.cpp)
 target_link_libraries(hv_cli_tests PRIVATE hv_test_support hv_ingest hv_ops hv_jobs hv_warnings
   OpenImageIO::OpenImageIO GTest::gtest_main)
 add_dependencies(hv_cli_tests hv)
@@ -60,7 +61,8 @@ add_executable(hv_render_tests
   jobs/job_parse_test.cpp
   jobs/job_run_test.cpp
   jobs/farm_test.cpp
-  jobs/crash_loop_test.cpp)
+  jobs/crash_loop_test.cpp
+  jobs/io_fault_test.cpp)
 target_link_libraries(hv_render_tests PRIVATE hv_test_support hv_ingest hv_ops hv_render hv_jobs hv_warnings
   OpenImageIO::OpenImageIO OpenVDB::openvdb draco::draco nlohmann_json::nlohmann_json GTest::gtest_main)
 add_dependencies(hv_render_tests hv)

@@ -103,6 +103,7 @@ size_t frame_working_set_bytes(const Capture& capture) {
 std::string IngestReport::to_json() const {
   json j = {{"frames_total", frames_total},
             {"frames_resumed", frames_resumed},
+            {"already_complete", already_complete},
             {"frames_ingested", frames_ingested},
             {"frames_in_flight", frames_in_flight},
             {"frame_working_set_bytes", frame_bytes},
@@ -121,6 +122,34 @@ std::string IngestReport::to_json() const {
             {"pixels_per_second", seconds > 0 ? backproject.pixels / seconds : 0.0}};
   return j.dump(2);
 }
+
+namespace {
+
+// What an ingest transaction records: its input's fingerprint, the capture and its frames.
+std::string meta_of(const Capture& capture, const std::string& fingerprint) {
+  json meta = {{"fingerprint", fingerprint}, {"capture", capture.path},
+               {"frames", {capture.first_frame, capture.last_frame}}};
+  return meta.dump();
+}
+
+// Whether the store's history holds a committed ingest of exactly this input, whose
+// frames the store still holds.
+bool finished_ingest_of(const Store& store, const std::string& fingerprint, const Capture& capture) {
+  bool found = false;
+  for (const StoreVersion& v : store.history()) {
+    if (v.kind != "ingest") continue;
+    const json note = json::parse(v.note, nullptr, false);
+    if (note.is_object() && note.value("fingerprint", std::string()) == fingerprint) found = true;
+  }
+  if (!found) return false;
+  const StoreSummary sum = store.summary();
+  for (int f = capture.first_frame; f <= capture.last_frame; ++f) {
+    if (!sum.frames.count(f)) return false;
+  }
+  return true;
+}
+
+}  // namespace
 
 Status ingest_capture(const Capture& capture, Store* store, const IngestOptions& opt,
                       IngestReport* report) {
@@ -142,6 +171,13 @@ Status ingest_capture(const Capture& capture, Store* store, const IngestOptions&
   std::vector<int> todo;
   const PendingTxn* pending = store->pending_txn();
   std::set<int32_t> done;
+  if (opt.resume && !pending && finished_ingest_of(*store, fingerprint, capture)) {
+    // This very ingest committed already (a failed fsync after its commit record, or a
+    // resume run twice): there is nothing to do.
+    report->already_complete = true;
+    report->frames_resumed = report->frames_total;
+    return Status::ok();
+  }
   if (opt.resume && !pending) {
     // Killed before its transaction began: there is nothing to resume, so start. (A store
     // that already holds these frames is refused below, as without --resume.)
@@ -186,10 +222,9 @@ Status ingest_capture(const Capture& capture, Store* store, const IngestOptions&
   // Bad input is reported before any work: every file present, right size and bit depth.
   for (int f : todo) HV_RETURN_IF_ERROR(check_capture_files(capture, f, f));
 
+  const std::string txn_meta = pending ? pending->meta : meta_of(capture, fingerprint);
   if (!pending) {  // a fresh ingest (a pending one without --resume was refused above)
-    json meta = {{"fingerprint", fingerprint}, {"capture", capture.path},
-                 {"frames", {capture.first_frame, capture.last_frame}}};
-    HV_RETURN_IF_ERROR(store->begin_txn("ingest", meta.dump()));
+    HV_RETURN_IF_ERROR(store->begin_txn("ingest", txn_meta));
   }
   // The rig goes with the store, so renders and screen tools need no capture file.
   std::vector<Camera> rig;
@@ -270,6 +305,8 @@ Status ingest_capture(const Capture& capture, Store* store, const IngestOptions&
   });
   report->seconds = elapsed();
   if (failed.load()) return first_error;
+  // The commit records what it ingested, so a resume of a finished ingest knows it is done.
+  store->set_commit_note(txn_meta);
   HV_RETURN_IF_ERROR(store->commit_txn());
   report->seconds = elapsed();
   return Status::ok();

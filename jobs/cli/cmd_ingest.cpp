@@ -61,6 +61,9 @@ int run_ingest(const IngestArgs& a) {
   };
   IngestReport report;
   s = ingest_capture(capture, store.get(), opt, &report);
+  if (s.is_ok() && report.already_complete && !a.quiet) {
+    std::fprintf(stderr, "hv ingest: %s already holds this whole ingest; nothing to resume\n", a.store.c_str());
+  }
   if (s.is_ok() && report.nothing_to_resume && !created && !a.quiet) {
     std::fprintf(stderr, "hv ingest: %s has no unfinished ingest to resume; started this one\n", a.store.c_str());
   }
@@ -69,7 +72,9 @@ int run_ingest(const IngestArgs& a) {
     if (store->pending_txn()) {
       s = s.with_note("the store still reads as before this run; " +
                       std::to_string(store->pending_txn()->frames_done.size()) +
-                      " frames are checkpointed: fix the input and rerun with --resume to continue");
+                      " frames are checkpointed: " +
+                      (s.is_io_error() ? "free space or fix the disk" : "fix the input") +
+                      ", then rerun with --resume to continue");
     }
     return report_error(cmd, s);
   }

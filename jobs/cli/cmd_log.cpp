@@ -32,6 +32,10 @@ int run_log(const std::string& path, bool as_json) {
         if (o.size() > 160) o = o.substr(0, 157) + "...";  // all of it: hv log --json
         what += " " + o;
       }
+    } else if (note.is_object() && v.kind == "ingest" && note.contains("capture")) {
+      const json f = note.value("frames", json::array());
+      what = note.value("capture", "");
+      if (f.is_array() && f.size() == 2) what += ", frames " + f[0].dump() + "-" + f[1].dump();
     } else if (note.is_object() && note.value("op", "") == "revert") {
       what = "hv revert: reads as version " + std::to_string(note.value("to", 0));
     }

@@ -2,7 +2,6 @@
 #include <draco/point_cloud/point_cloud_builder.h>
 
 #include <cstdio>
-#include <fstream>
 
 #include "render/output_file.h"
 #include "render/point_export.h"
@@ -47,13 +46,7 @@ Status write_encoded(const draco::PointCloud& pc, const std::string& path, int p
   draco::EncoderBuffer buf;
   const draco::Status st = enc.EncodePointCloudToBuffer(pc, &buf);
   if (!st.ok()) return Status::io_error(path + ": Draco encode failed: " + st.error_msg_string());
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    f.write(buf.data(), static_cast<std::streamsize>(buf.size()));
-    if (!f) return Status::io_error(path + ": cannot write");
-  }
-  return publish_output(tmp, path, env);
+  return publish_bytes(path, std::string_view(buf.data(), buf.size()), env);
 }
 
 }  // namespace

@@ -6,12 +6,34 @@
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfOutputFile.h>
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 
 namespace hv {
+namespace {
+
+// An OpenEXR output stream into memory (the file is published whole afterwards).
+class StringOStream : public Imf::OStream {
+ public:
+  explicit StringOStream(std::string* out) : Imf::OStream("memory"), out_(out) {}
+  void write(const char c[], int n) override {
+    if (pos_ + n > out_->size()) out_->resize(pos_ + n);
+    std::memcpy(&(*out_)[pos_], c, static_cast<size_t>(n));
+    pos_ += static_cast<uint64_t>(n);
+  }
+  uint64_t tellp() override { return pos_; }
+  void seekp(uint64_t pos) override { pos_ = pos; }
+
+ private:
+  std::string* out_;
+  uint64_t pos_ = 0;
+};
+
+}  // namespace
 
 void Image::resize(int w, int h) {
   width = w;
@@ -30,7 +52,7 @@ uint8_t Image::srgb8(size_t i, int c) const {
 }
 
 Status write_exr(const Image& img, const std::string& path, Env* env) {
-  const std::string tmp = path + ".tmp";
+  std::string bytes;
   try {
     Imf::Header header(img.width, img.height);
     header.compression() = Imf::ZIP_COMPRESSION;
@@ -52,14 +74,14 @@ Status write_exr(const Image& img, const std::string& path, Env* env) {
       fb.insert("shadow", Imf::Slice(Imf::FLOAT, const_cast<char*>(reinterpret_cast<const char*>(img.shadow.data())),
                                      sizeof(float), sizeof(float) * img.width));
     }
-    Imf::OutputFile file(tmp.c_str(), header);
+    StringOStream stream(&bytes);
+    Imf::OutputFile file(stream, header);
     file.setFrameBuffer(fb);
     file.writePixels(img.height);
   } catch (const std::exception& e) {
-    std::remove(tmp.c_str());
-    return Status::io_error(path + ": cannot write EXR (" + e.what() + ")");
+    return Status::io_error(path + ": cannot encode EXR (" + e.what() + ")");
   }
-  return publish_output(tmp, path, env);
+  return publish_bytes(path, bytes, env);
 }
 
 Status write_png(const Image& img, const std::string& path, Env* env) {
@@ -69,18 +91,19 @@ Status write_png(const Image& img, const std::string& path, Env* env) {
     for (int c = 0; c < 3; ++c) px[4 * i + c] = img.srgb8(i, c);
     px[4 * i + 3] = static_cast<uint8_t>(std::lround(std::fmin(std::fmax(img.rgba[4 * i + 3], 0.0f), 1.0f) * 255));
   }
-  const std::string tmp = path + ".tmp";
+  std::vector<unsigned char> bytes;
+  OIIO::Filesystem::IOVecOutput memory(bytes);
   auto out = OIIO::ImageOutput::create("png");
   OIIO::ImageSpec spec(img.width, img.height, 4, OIIO::TypeDesc::UINT8);
   // px is straight alpha already (un-premultiplied in linear light, then encoded): without
   // this OIIO takes it as premultiplied and divides by alpha again, which drove partial-
   // alpha pixels towards white (issue 11).
   spec.attribute("oiio:UnassociatedAlpha", 1);
-  if (!out || !out->open(tmp, spec) || !out->write_image(OIIO::TypeDesc::UINT8, px.data()) || !out->close()) {
-    std::remove(tmp.c_str());
-    return Status::io_error(path + ": cannot write PNG (" + (out ? out->geterror() : OIIO::geterror()) + ")");
+  if (!out || !out->set_ioproxy(&memory) || !out->open(path, spec) ||
+      !out->write_image(OIIO::TypeDesc::UINT8, px.data()) || !out->close()) {
+    return Status::io_error(path + ": cannot encode PNG (" + (out ? out->geterror() : OIIO::geterror()) + ")");
   }
-  return publish_output(tmp, path, env);
+  return publish_bytes(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), env);
 }
 
 }  // namespace hv

@@ -21,4 +21,8 @@ Status publish_output(const std::string& tmp, const std::string& path, Env* env)
   return s.with_context(dir_name(path) + ": cannot fsync the output folder");
 }
 
+Status publish_bytes(const std::string& path, std::string_view bytes, Env* env) {
+  return write_file_atomic(env ? env : Env::posix(), path, bytes).with_context(path + ": cannot write the output");
+}
+
 }  // namespace hv

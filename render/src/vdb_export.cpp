@@ -1,9 +1,11 @@
 // The one translation unit that includes OpenVDB (its headers cost ~40 s to compile).
+#include <openvdb/io/Stream.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/points/PointConversion.h>
 #include <openvdb/points/PointCount.h>
 
 #include <cstdio>
+#include <sstream>
 
 #include "render/output_file.h"
 #include "render/point_export.h"
@@ -47,11 +49,9 @@ Status write_vdb_points(const std::vector<SliceSample>& samples, const std::stri
     add("time", times);
     add("label", labels);
     grid->setName("points");
-    const std::string tmp = path + ".tmp";
-    io::File file(tmp);
-    file.write({grid});
-    file.close();
-    HV_RETURN_IF_ERROR(publish_output(tmp, path, env));
+    std::ostringstream bytes(std::ios::binary);
+    io::Stream(bytes).write({grid});
+    HV_RETURN_IF_ERROR(publish_bytes(path, bytes.str(), env));
   } catch (const std::exception& e) {
     return Status::io_error(path + ": OpenVDB write failed: " + e.what());
   }

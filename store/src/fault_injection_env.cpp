@@ -46,6 +46,13 @@ void FaultInjectionEnv::count_op_locked(const std::function<void()>& torn) {
   ::raise(SIGKILL);
 }
 
+bool FaultInjectionEnv::sync_fails_locked() {
+  ++syncs_;
+  if (syncs_left_ == 0) return true;
+  if (syncs_left_ > 0) --syncs_left_;
+  return false;
+}
+
 Status FaultInjectionEnv::new_random_access_file(const std::string& path, std::unique_ptr<RandomAccessFile>* out) {
   std::unique_ptr<RandomAccessFile> base;
   HV_RETURN_IF_ERROR(base_->new_random_access_file(path, &base));
@@ -88,6 +95,7 @@ Status FaultInjectionEnv::new_writable_file(const std::string& path, bool append
 Status FaultInjectionEnv::on_append(const std::string& path, std::string_view data, WritableFile* base) {
   std::lock_guard<std::mutex> l(mu_);
   count_op_locked([&] { base->append(data.substr(0, data.size() / 2)); });
+  ++appends_;
   if (appends_left_ == 0) {
     if (write_fault_ == WriteFault::kIO) return Status::io_error(path + ": write: Input/output error (injected)");
     size_t kept = 0;
@@ -108,7 +116,7 @@ Status FaultInjectionEnv::sync_file(const std::string& path) {
   {
     std::lock_guard<std::mutex> l(mu_);
     count_op_locked();
-    if (fail_sync_) return Status::io_error(path + ": fsync: Input/output error (injected)");
+    if (sync_fails_locked()) return Status::io_error(path + ": fsync: Input/output error (injected)");
     auto it = files_.find(path);
     if (it != files_.end()) it->second.synced = it->second.size;
   }
@@ -118,7 +126,7 @@ Status FaultInjectionEnv::sync_file(const std::string& path) {
 Status FaultInjectionEnv::on_sync(const std::string& path) {
   std::lock_guard<std::mutex> l(mu_);
   count_op_locked();
-  if (fail_sync_) return Status::io_error(path + ": fsync: Input/output error (injected)");
+  if (sync_fails_locked()) return Status::io_error(path + ": fsync: Input/output error (injected)");
   FileState& st = files_[path];
   st.synced = st.size;
   return Status::ok();
@@ -155,7 +163,7 @@ Status FaultInjectionEnv::sync_dir(const std::string& dir) {
   {
     std::lock_guard<std::mutex> l(mu_);
     count_op_locked();
-    if (fail_sync_) return Status::io_error(dir + ": fsync: Input/output error (injected)");
+    if (sync_fails_locked()) return Status::io_error(dir + ": fsync: Input/output error (injected)");
     for (auto it = unsynced_new_entries_.begin(); it != unsynced_new_entries_.end();) {
       if (dir_name(*it) == dir) {
         it = unsynced_new_entries_.erase(it);
