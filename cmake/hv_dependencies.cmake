@@ -26,6 +26,7 @@ find_package(Eigen3 3.4 CONFIG REQUIRED NO_MODULE) # Eigen3::Eigen
 find_package(nlohmann_json 3.11 CONFIG REQUIRED)   # nlohmann_json::nlohmann_json
 find_package(tomlplusplus 3 CONFIG REQUIRED)       # tomlplusplus::tomlplusplus
 find_package(CLI11 2 CONFIG REQUIRED)              # CLI11::CLI11
+find_package(spdlog 1.10 CONFIG REQUIRED)          # spdlog::spdlog (store/log.h: --log-level)
 find_package(nanoflann CONFIG REQUIRED)            # nanoflann::nanoflann
 find_package(zstd CONFIG REQUIRED)                 # zstd::libzstd_shared
 find_package(ZLIB REQUIRED)                        # ZLIB::ZLIB (crc32 checksums)

@@ -14,8 +14,10 @@ add_library(hv_store
   src/toml_text.cpp
   src/values.cpp
   src/camera.cpp
-  src/colour.cpp)
+  src/colour.cpp
+  src/log.cpp)
 target_include_directories(hv_store PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hv_store
   PUBLIC hv_warnings Eigen3::Eigen nanoflann::nanoflann  # nanoflann: store/surfel_kdtree.h
+         spdlog::spdlog                                # store/log.h
   PRIVATE zstd::libzstd_shared ZLIB::ZLIB nlohmann_json::nlohmann_json)

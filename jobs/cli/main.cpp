@@ -2,6 +2,7 @@
 #include <cstdio>
 
 #include "jobs/cli/commands.h"
+#include "store/log.h"
 
 namespace hv::cli {
 
@@ -32,6 +33,14 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "hv 0.1.0 (store format " + std::to_string(hv::kStoreFormatVersion) + ", reads " +
                                         std::to_string(hv::kOldestStoreFormatVersion) + " to " +
                                         std::to_string(hv::kStoreFormatVersion) + ")");
+  // Any command: hv --log-level info run JOB, or hv run JOB --log-level info.
+  app.fallthrough();
+  std::string log_level = "warn";
+  app.add_option("--log-level", log_level,
+                 "What to log on stderr: error, warn (default), info (steps, commits, cuts) or debug (units, segments)")
+      ->check(CLI::IsMember({"error", "warn", "info", "debug"}))
+      ->each([](const std::string& level) { hv::set_log_level(level); });
+  hv::set_log_level("warn");
   int rc = 0;
   hv::cli::add_synth(app, &rc);
   hv::cli::add_capture(app, &rc);

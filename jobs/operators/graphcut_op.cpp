@@ -1,4 +1,5 @@
 // ops.select.graphcut: 4D graph-cut object selection (paper Sect. 4.2-4.4).
+#include "store/log.h"
 #include "jobs/operators/operators.h"
 #include "jobs/src/option_binding.h"
 #include "jobs/src/screen_strokes.h"
@@ -154,6 +155,10 @@ class GraphCutOp final : public Operator {
     GraphCutStats cut;
     st = graphcut_select(*store, *roi, *object, *background, o, sink, &cut);
     if (!st.is_ok()) return option_error(s, st);
+    spdlog::info("step {} ({}): {} nodes in the ROI, {} object and {} background seeds, {} intra- and {} "
+                 "inter-frame arcs, {} selected, {} windows, build {:.2f} s, max-flow {:.2f} s",
+                 s.index + 1, s.op, cut.nodes, cut.object_seeds, cut.background_seeds, cut.intra_arcs, cut.inter_arcs,
+                 cut.selected, cut.windows, cut.build_seconds, cut.solve_seconds);
     SelectStats sel;
     st = edit->commit(&sel);
     if (!st.is_ok()) return st.with_context(s.where("name"));

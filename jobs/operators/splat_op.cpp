@@ -9,6 +9,7 @@
 #include "render/render.h"
 #include "render/shadow.h"
 #include "store/env.h"
+#include "store/log.h"
 
 namespace hv {
 namespace {
@@ -206,8 +207,7 @@ class SplatOp final : public Operator {
   Status after_frames(const JobStep& s, const FinishContext& ctx, StepReport* report) const override {
     if (!s.flag("video") || !s.flag("png") || ctx.shards > 1 || !ctx.per_frame_slice) return Status::ok();
     if (run_program({"ffmpeg", "-version"}, true) != 0) {
-      std::fprintf(stderr, "hv run: %s: ffmpeg is not installed, no MP4 written (apt-get install ffmpeg)\n",
-                   s.where("video").c_str());
+      spdlog::warn("{}: ffmpeg is not installed, no MP4 written (apt-get install ffmpeg)", s.where("video"));
       return Status::ok();
     }
     std::string pattern, stem;

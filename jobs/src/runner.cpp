@@ -20,6 +20,7 @@
 #include "jobs/src/operator.h"
 #include "ops/ops.h"
 #include "render/render.h"
+#include "store/log.h"
 #include "store/store.h"
 
 namespace hv {
@@ -325,6 +326,7 @@ class Runner {
       if (opt_.resume && done.count(note)) {
         sr.skipped = 1;
         ++report_->units_skipped;
+        spdlog::info("step {} ({}): committed by an earlier run of this job, skipped", s->index + 1, s->op);
       } else {
         writer->set_commit_note(note);
         Status ws;  // under --threads, like the per-frame work
@@ -333,6 +335,8 @@ class Runner {
         HV_RETURN_IF_ERROR(ws);
         ++report_->units_done;
         if (sr.seconds == 0) sr.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+        spdlog::info("step {} ({}): store version {}, {} samples, {} tiles read, {:.2f} s", s->index + 1, s->op,
+                     writer->version(), sr.samples, sr.tiles_read, sr.seconds);
       }
       report_->steps.push_back(sr);
     }
@@ -572,6 +576,8 @@ class Runner {
     const int threads = opt_.threads > 0 ? opt_.threads : tbb::this_task_arena::max_concurrency();
     const size_t tokens = std::max<size_t>(1, std::min<size_t>(budget / worst, 2 * threads));
     report_->units_in_flight = static_cast<int>(tokens);
+    spdlog::info("{} units to run ({} done already, in {}), {} in flight, {:.1f} MiB each at most", todo.size(),
+                 report_->units_skipped, report_->journal, tokens, worst / 1048576.0);
     std::atomic<bool> failed{false};
     Status first_error;
     size_t next = 0;
@@ -609,6 +615,8 @@ class Runner {
                   failed.store(true);
                   return;
                 }
+                spdlog::debug("step {} ({}) frame {}: {} samples, {} tiles read, {:.3f} s", u->step + 1,
+                              job_.steps[u->step].op, u->frame, u->samples, u->tiles_read, u->seconds);
                 StepReport& sr = step_report(u->step);
                 sr.samples += u->samples;
                 sr.tiles_read += u->tiles_read;

@@ -1,4 +1,5 @@
 // Store: manifest replay, crash-safe commits, tile reads. Format: docs/format/store.md.
+#include "store/log.h"
 #include "store/store.h"
 
 #include <zlib.h>
@@ -672,6 +673,7 @@ Status Store::append_block(const EncodedBlock& block) {
 
 Status Store::close_segment() {
   if (!segment_) return Status::ok();
+  spdlog::debug("{}: sealing segment {} ({} bytes)", path_, segment_path(segment_id_), segment_size_);
   Status s = segment_->append(segment_seal(segment_size_));
   if (s.is_ok()) s = segment_->sync();
   Status c = segment_->close();
@@ -707,6 +709,8 @@ Status Store::commit_txn() {
   HV_RETURN_IF_ERROR(append_record(commit.dump()));
   // Durable: the new version is published. The old one's segments stay (hv compact).
   history_.push_back(StoreVersion{version() + 1, pending_->kind, commit_note_});
+  spdlog::info("{}: committed version {} ({}, {} blocks, {} frames)", path_, version(), pending_->kind,
+               pending_->blocks, pending_->frames_done.size());
   auto v = std::make_shared<Version>(*current_);
   apply_edit(pending_edit_, v.get());
   v->number = version();

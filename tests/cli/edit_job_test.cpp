@@ -65,10 +65,19 @@ TEST(EditJob, KilledAnywhereThenResumedIsBitIdenticalAndResumeAfterTheEndChanges
   EXPECT_EQ(test::store_digest(d / "ref"), store_ref);
   EXPECT_EQ(test::folder_digest(d / "ref-out"), out_ref);
 
-  // One thread: the same store and frames.
+  // One thread: the same store and frames; --log-level info tells what each step did.
   const std::string one = fresh("one");
-  r = test::run_hv("run -q --threads 1 " + one);
+  r = test::run_hv("run -q --threads 1 --log-level info " + one);
   ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* line : {"hv info: step 1 (ops.select): store version 2,", "hv info: step 2 (edit.clone): store version 3,",
+                           "committed version 3 (edit,",
+                           "hv info: 13 units to run (0 done already"}) {
+    EXPECT_NE(r.output.find(line), std::string::npos) << line << " in\n" << r.output;
+  }
+  EXPECT_EQ(r.output.find("hv debug:"), std::string::npos) << r.output;
+  r = test::run_hv("run -q --log-level loud " + one);
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--log-level: loud not in {error,warn,info,debug}"), std::string::npos) << r.output;
   EXPECT_EQ(test::store_digest(d / "one"), store_ref);
   EXPECT_EQ(test::folder_digest(d / "one-out"), out_ref);
 
