@@ -12,6 +12,19 @@ endif()
 
 option(HV_BUILD_TESTS "Build the tests in tests/" ON)
 option(HV_BUILD_BENCH "Build the benchmarks in bench/" ON)
+# libFuzzer harnesses (tests/fuzz/libfuzzer): clang only; every hv source is then built
+# with ASan + UBSan and libFuzzer's coverage. scripts/fuzz.sh configures build-fuzz so.
+option(HV_LIBFUZZER "Build the libFuzzer harnesses instead of the tests and benchmarks" OFF)
+if(HV_LIBFUZZER)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "HV_LIBFUZZER needs clang (CXX=clang++)")
+  endif()
+  set(HV_BUILD_TESTS OFF)
+  set(HV_BUILD_BENCH OFF)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_program(HV_CCACHE ccache)
 if(HV_CCACHE)
@@ -38,4 +51,7 @@ if(HV_BUILD_TESTS)
 endif()
 if(HV_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(HV_LIBFUZZER)
+  add_subdirectory(tests/fuzz/libfuzzer)
 endif()

@@ -10,6 +10,7 @@ PACKAGES=(
   libtbb-dev libcgal-dev libtinyobjloader-dev libeigen3-dev
   nlohmann-json3-dev libtomlplusplus-dev libcli11-dev libspdlog-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  clang libclang-rt-14-dev     # the libFuzzer harnesses under ASan + UBSan (scripts/fuzz.sh)
   libmaxflow-dev libnanoflann-dev libzstd-dev zlib1g-dev
   openimageio-tools
   ffmpeg                       # MP4s of rendered sequences (optional at run time)

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# README command 2 (and what CI runs): install, build, and run every test.
+# README command 2 (and what CI runs): install, build, and run every test, then each
+# libFuzzer harness for 30 s under ASan + UBSan (scripts/fuzz.sh).
 # A throw-away local Slurm cluster (scripts/slurm-cluster.sh) is started for the farm
 # test and stopped afterwards; where it cannot start, that test is skipped and says why.
 set -euo pipefail
@@ -15,3 +16,4 @@ else
   rm -rf "$slurm_dir"
 fi
 ctest --test-dir build --output-on-failure --parallel "$(nproc)"
+./scripts/fuzz.sh 30

@@ -4,6 +4,16 @@
 #include <spdlog/sinks/stdout_sinks.h>
 
 namespace hv {
+namespace {
+
+// Library users (tests, benchmarks, fuzzers) get hv's default level, warn, too: spdlog's
+// own default would print every info line.
+const bool kDefaultLevel = [] {
+  spdlog::set_level(spdlog::level::warn);
+  return true;
+}();
+
+}  // namespace
 
 Status set_log_level(const std::string& level) {
   const spdlog::level::level_enum l = spdlog::level::from_str(level);

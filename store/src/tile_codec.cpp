@@ -253,6 +253,24 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
   const size_t n = decode_fixed32(p + 24);
   if (ncol != (version == 1 ? kNumColumnsV1 : kNumColumns)) return bad("unexpected column count");
   if (bytes.size() < kHeader + ncol * 12 + 4) return bad("tile block directory truncated");
+  // The directory is checked whole before anything is allocated, so a damaged count
+  // cannot ask for more memory than its payloads could hold: zstd expands at most
+  // kMaxZstdRatio to 1 (a 4-byte RLE block gives 128 KiB), and each frame states its size.
+  constexpr uint64_t kMaxZstdRatio = 32768;
+  for (size_t ci = 0, at = kHeader + ncol * 12; ci < ncol; ++ci) {
+    const char* d = p + kHeader + ci * 12;
+    const Column& c = kColumns[ci];
+    if (static_cast<uint8_t>(d[0]) != c.id) return bad("unexpected column id");
+    const uint64_t raw_size = decode_fixed32(d + 4), comp_size = decode_fixed32(d + 8);
+    const uint64_t want = (c.id == 0 && codec == TileCodec::kZstdQ16) ? uint64_t{n} * 6 : uint64_t{n} * c.size;
+    if (raw_size != want) return bad("column size does not match surfel count");
+    if (at + comp_size > bytes.size() - 4) return bad("column payload truncated");
+    if (raw_size > comp_size * kMaxZstdRatio ||
+        ZSTD_getFrameContentSize(p + at, comp_size) != static_cast<unsigned long long>(raw_size)) {
+      return bad("column payload cannot hold " + std::to_string(n) + " surfels");
+    }
+    at += comp_size;
+  }
   const size_t base = out->size();
   out->resize(base + n);
   Hypersurfel* s = out->data() + base;

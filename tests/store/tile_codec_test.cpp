@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <zlib.h>
+
 #include <cmath>
+#include <cstring>
 
 #include "tests/support/surfels.h"
 
@@ -75,6 +78,26 @@ TEST(TileCodec, WrongKeyAndTruncationAreCorruption) {
   EXPECT_TRUE(decode_tile_block(b.bytes, g, TileKey{0, 2, 0, 0}, "x", &out).is_corruption());
   EXPECT_TRUE(decode_tile_block(b.bytes.substr(0, b.bytes.size() / 2), g, key, "x", &out).is_corruption());
   EXPECT_TRUE(decode_tile_block("", g, key, "x", &out).is_corruption());
+}
+
+// Found by hv_fuzz_tile (libFuzzer): a block whose checksum is right but whose count
+// claims 2^32 - 16 surfels made the decoder allocate ~275 GB before reading a column.
+// The directory is now checked against what its payloads can hold first.
+TEST(TileCodec, AHugeSurfelCountWithAValidChecksumIsCorruptionNotAnAllocation) {
+  const Grid g = test_grid();
+  const TileKey key{0, 0, 0, 0};
+  const auto in = test::random_surfels(g, key, 40, 5);
+  const EncodedBlock b = encode_tile_block(g, TileCodec::kZstd, 3, key, in.data(), in.size());
+  std::string bad = b.bytes;
+  const uint32_t n = 0xFFFFFFF0u;
+  std::memcpy(&bad[24], &n, 4);  // the count, after magic, version, codec, columns and key
+  const uint32_t crc = static_cast<uint32_t>(crc32(0L, reinterpret_cast<const Bytef*>(bad.data()),
+                                                   static_cast<uInt>(bad.size() - 4)));
+  std::memcpy(&bad[bad.size() - 4], &crc, 4);
+  std::vector<Hypersurfel> out;
+  const Status s = decode_tile_block(bad, g, key, "seg@0", &out);
+  EXPECT_TRUE(s.is_corruption()) << s.to_string();
+  EXPECT_TRUE(out.empty());
 }
 
 TEST(Grid, FrameTimesMapToTheirFramesTile) {
