@@ -307,7 +307,9 @@ Status ingest_capture(const Capture& capture, Store* store, const IngestOptions&
   if (failed.load()) return first_error;
   // The commit records what it ingested, so a resume of a finished ingest knows it is done.
   store->set_commit_note(txn_meta);
-  HV_RETURN_IF_ERROR(store->commit_txn());
+  const Status committed = store->commit_txn();
+  store->set_commit_note("");  // later transactions of this writer are not this ingest
+  HV_RETURN_IF_ERROR(committed);
   report->seconds = elapsed();
   return Status::ok();
 }

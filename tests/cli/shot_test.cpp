@@ -54,7 +54,7 @@ TEST(Shot, TheCompositingShotRunsAndShowsWhatItComposes) {
   const auto log = nlohmann::json::parse(r.output);
   std::vector<std::string> ops;
   for (const auto& v : log) {
-    if (v.at("note").is_object()) ops.push_back(v.at("note").value("op", ""));
+    if (v.at("note").is_object() && v.at("note").contains("op")) ops.push_back(v.at("note").value("op", ""));
   }
   EXPECT_EQ(ops, (std::vector<std::string>{"ops.select.graphcut", "edit.paste", "edit.clone", "composite.image",
                                             "composite.video", "composite.mesh", "edit.transform", "edit.delete"}));

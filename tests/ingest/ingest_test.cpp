@@ -156,9 +156,17 @@ TEST(Ingest, ResumeRefusesAnotherCaptureAndDuplicateFrames) {
   Status s = ingest_into(d / "s", IngestOptions{}, &r);
   EXPECT_TRUE(s.is_invalid_argument());
   EXPECT_NE(s.message().find("already holds frame 0"), std::string::npos) << s.message();
+  // --resume of the very ingest that committed: nothing to do, nothing written.
+  const std::string before = test::store_digest(d / "s");
   IngestOptions resume;
   resume.resume = true;
-  s = ingest_into(d / "s", resume, &r);  // nothing to resume: as without --resume
+  ASSERT_TRUE(ingest_into(d / "s", resume, &r).is_ok());
+  EXPECT_TRUE(r.already_complete);
+  EXPECT_EQ(r.frames_ingested, 0);
+  EXPECT_EQ(test::store_digest(d / "s"), before);
+  // --resume with other options is another ingest: refused as without --resume.
+  resume.merge_voxel_m = 0.01;
+  s = ingest_into(d / "s", resume, &r);
   EXPECT_TRUE(s.is_invalid_argument());
   EXPECT_NE(s.message().find("already holds frame 0"), std::string::npos) << s.message();
 }
