@@ -25,8 +25,8 @@ for t in "${targets[@]}"; do
   work=build-fuzz/corpus/$t
   rm -rf "$work" && mkdir -p "$work" && cp tests/fuzz/corpus/"$t"/* "$work"/
   log=build-fuzz/fuzz-$t.log
-  # Leak checks off: OpenImageIO's and OpenVDB's process-wide caches read as leaks.
-  if ./build-fuzz/tests/fuzz/libfuzzer/hv_fuzz_"$t" -max_total_time="$seconds" -timeout=20 -rss_limit_mb=2560 \
+  # Leak checks off, per input and at exit: OpenImageIO's and OpenVDB's process-wide caches read as leaks.
+  if ASAN_OPTIONS=detect_leaks=0 ./build-fuzz/tests/fuzz/libfuzzer/hv_fuzz_"$t" -max_total_time="$seconds" -timeout=20 -rss_limit_mb=2560 \
        -max_len=65536 -detect_leaks=0 -print_final_stats=1 -artifact_prefix=build-fuzz/findings/"$t"- \
        "$work" >"$log" 2>&1; then
     echo "fuzz $t: $(grep -o 'number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$') inputs in ${seconds} s," \

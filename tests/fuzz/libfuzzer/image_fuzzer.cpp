@@ -1,7 +1,7 @@
 // libFuzzer: a frame image through the checks hv makes of capture images before and
 // while ingesting (check_capture_files: header, size, channels, bit depth per depth
-// encoding; load_camera_frame: pixels, NaN, negative depth), for each depth encoding.
-// The first byte picks the file's extension (PNG, EXR, TIFF, PGM), the rest is the file.
+// encoding; load_camera_frame: pixels, NaN, negative depth). The first byte picks the
+// file's extension (PNG, EXR, TIFF, PGM) and the depth encoding; the rest is the file.
 // Seeds: tests/fuzz/corpus/image (tiny PNG8, PNG16 and EXR frames).
 #include <string>
 
@@ -24,14 +24,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   cam.colour = "frame." + ext;
   cam.depth = "frame." + ext;
   using Kind = hv::DepthEncoding::Kind;
-  for (const Kind kind : {Kind::kPng16, Kind::kExrMetres, Kind::kMsrInverse8}) {
-    cam.encoding.kind = kind;
-    cam.encoding.min_z = 1;
-    cam.encoding.max_z = 5;
-    capture.cameras = {cam};
-    if (!hv::check_capture_files(capture, 0, 0).is_ok()) continue;
-    hv::FrameImages images;
-    (void)hv::load_camera_frame(capture, 0, 0, &images);
-  }
+  static const Kind kKinds[] = {Kind::kPng16, Kind::kExrMetres, Kind::kMsrInverse8};
+  cam.encoding.kind = kKinds[(data[0] / 4) % 3];
+  cam.encoding.min_z = 1;
+  cam.encoding.max_z = 5;
+  capture.cameras = {cam};
+  if (!hv::check_capture_files(capture, 0, 0).is_ok()) return 0;
+  hv::FrameImages images;
+  (void)hv::load_camera_frame(capture, 0, 0, &images);
   return 0;
 }
