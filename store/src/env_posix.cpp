@@ -19,6 +19,17 @@ Status posix_error(const std::string& what, const std::string& path, int err) {
   return Status::io_error(msg);
 }
 
+// Opens path with flags and fsyncs it; errors say "open<kind>" / "fsync<kind>".
+Status fsync_path(const std::string& path, int flags, const char* kind) {
+  const int fd = ::open(path.c_str(), flags | O_CLOEXEC);
+  if (fd < 0) return posix_error(std::string("open") + kind, path, errno);
+  const int r = ::fsync(fd);
+  const int err = errno;
+  ::close(fd);
+  if (r != 0) return posix_error(std::string("fsync") + kind, path, err);
+  return Status::ok();
+}
+
 class PosixWritableFile : public WritableFile {
  public:
   PosixWritableFile(std::string path, int fd) : path_(std::move(path)), fd_(fd) {}
@@ -158,24 +169,8 @@ class PosixEnv : public Env {
     if (::rename(from.c_str(), to.c_str()) != 0) return posix_error("rename to " + to, from, errno);
     return Status::ok();
   }
-  Status sync_file(const std::string& path) override {
-    int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0) return posix_error("open", path, errno);
-    int r = ::fsync(fd);
-    int err = errno;
-    ::close(fd);
-    if (r != 0) return posix_error("fsync", path, err);
-    return Status::ok();
-  }
-  Status sync_dir(const std::string& dir) override {
-    int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-    if (fd < 0) return posix_error("open dir", dir, errno);
-    int r = ::fsync(fd);
-    int err = errno;
-    ::close(fd);
-    if (r != 0) return posix_error("fsync dir", dir, err);
-    return Status::ok();
-  }
+  Status sync_file(const std::string& path) override { return fsync_path(path, O_RDONLY, ""); }
+  Status sync_dir(const std::string& dir) override { return fsync_path(dir, O_RDONLY | O_DIRECTORY, " dir"); }
   Status lock_file(const std::string& path, std::unique_ptr<FileLock>* lock) override {
     int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
     if (fd < 0) return posix_error("open lock", path, errno);

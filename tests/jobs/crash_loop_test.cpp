@@ -28,6 +28,7 @@
 #include "store/check.h"
 #include "store/fault_injection_env.h"
 #include "store/store.h"
+#include "tests/support/fault_runs.h"
 #include "tests/support/synth_store.h"
 #include "tests/support/test_support.h"
 
@@ -82,23 +83,6 @@ std::vector<long> kill_points(long ops, int n, uint32_t seed) {
   return {at.begin(), at.end()};
 }
 
-// The digests of every version of a store, of an empty one and of "no store yet".
-std::set<std::string> state_digests(const std::string& store) {
-  std::set<std::string> out{"no store"};
-  {
-    test::ScratchDir empty("crashloop-empty");
-    std::unique_ptr<Store> e;
-    if (Store::create(Env::posix(), empty / "s", StoreOptions{}, 1 << 20, &e).is_ok()) {
-      e.reset();
-      out.insert(test::store_digest(empty / "s"));
-    }
-  }
-  std::unique_ptr<Store> s;
-  if (!Store::open(Env::posix(), store, OpenMode::kReadOnly, 1 << 20, &s).is_ok()) return out;
-  for (const StoreVersion& v : s->history()) out.insert(test::store_digest(store, Env::posix(), v.version));
-  return out;
-}
-
 // What a store looks like after a crash: "no store", or its digest if it opens clean.
 Status observe(const std::string& store, std::string* out) {
   if (!Store::exists(Env::posix(), store) && !fs::exists(fs::path(store) / "CURRENT")) {
@@ -110,36 +94,6 @@ Status observe(const std::string& store, std::string* out) {
   if (!rep.ok()) return Status::corruption(store + ": " + rep.problems.front());
   *out = test::store_digest(store);
   return Status::ok();
-}
-
-Status ingest_into(const Capture& cap, const std::string& store, Env* env, bool resume) {
-  std::unique_ptr<Store> st;
-  if (Store::exists(env, store)) {
-    HV_RETURN_IF_ERROR(Store::open(env, store, OpenMode::kWriter, 1 << 20, &st));
-  } else {
-    StoreOptions so;
-    so.grid.fps = cap.fps;
-    so.grid.cell_frames = 4;  // several tiles in time, so kills fall between checkpoints
-    HV_RETURN_IF_ERROR(Store::create(env, store, so, 1 << 20, &st));
-  }
-  IngestOptions io;
-  io.resume = resume;
-  io.threads = 2;
-  io.checkpoint_frames = 2;
-  IngestReport r;
-  return ingest_capture(cap, st.get(), io, &r);
-}
-
-Status run(const std::string& job_path, Env* env, bool resume, const std::string& journal) {
-  Job job;
-  HV_RETURN_IF_ERROR(parse_job(job_path, {}, &job));
-  RunOptions ro;
-  ro.env = env;
-  ro.threads = 2;
-  ro.resume = resume;
-  ro.journal = journal;
-  RunReport rep;
-  return run_job(job, ro, &rep);
 }
 
 constexpr int kPoints = 52;  // kill points per run (each costs a run and a resume)
@@ -158,7 +112,7 @@ class CrashLoop : public ::testing::Test {
   // A fresh copy of the base store (ingested once per test).
   std::string copy_base(const std::string& name) {
     if (!fs::exists(d_ / "base")) {
-      ChildResult r = in_child([&](std::string*) { return ingest_into(cap_, d_ / "base", Env::posix(), false); });
+      ChildResult r = in_child([&](std::string*) { return test::ingest_into(cap_, d_ / "base", Env::posix(), false); });
       EXPECT_EQ(r.exit_code, 0) << r.text;
     }
     fs::remove_all(d_ / name);
@@ -204,21 +158,21 @@ class CrashLoop : public ::testing::Test {
 
 TEST_F(CrashLoop, IngestKilledAtEveryFewOperationsResumesToTheSameStore) {
   const std::string ref = d_ / "ref";
-  const long ops = count_ops([&](Env* env) { return ingest_into(cap_, ref, env, false); });
+  const long ops = count_ops([&](Env* env) { return test::ingest_into(cap_, ref, env, false); });
   ASSERT_GT(ops, 50);
-  const std::set<std::string> states = state_digests(ref);
+  const std::set<std::string> states = test::state_digests(ref);
   const std::string want = test::store_digest(ref);
   const std::vector<long> points = kill_points(ops, kPoints, 1);
   int resumed = 0;
   const int killed = loop(
       points, [&](long k) { return d_ / ("k" + std::to_string(k)); },
-      [&](Env* env, const std::string& store) { return ingest_into(cap_, store, env, false); },
+      [&](Env* env, const std::string& store) { return test::ingest_into(cap_, store, env, false); },
       [&](const std::string& store, long k) {
         ChildResult seen = in_child([&](std::string* out) { return observe(store, out); });
         ASSERT_EQ(seen.exit_code, 0) << "kill at op " << k << ": " << seen.text;
         EXPECT_TRUE(states.count(seen.text)) << "kill at op " << k << ": the store opens as a state no run makes";
         ChildResult again = in_child([&](std::string* out) {
-          HV_RETURN_IF_ERROR(ingest_into(cap_, store, Env::posix(), true));
+          HV_RETURN_IF_ERROR(test::ingest_into(cap_, store, Env::posix(), true));
           *out = test::store_digest(store);
           return Status::ok();
         });
@@ -252,9 +206,9 @@ std::string edit_job(const std::string& store, double fps, int frames) {
 TEST_F(CrashLoop, EditJobKilledAnywhereOpensAsACommittedStepAndResumesToTheSameStore) {
   const std::string ref = copy_base("ref");
   test::write_text(d_ / "ref.toml", edit_job(ref, o_.fps, o_.frames));
-  const long ops = count_ops([&](Env* env) { return run(d_ / "ref.toml", env, false, d_ / "ref.journal"); });
+  const long ops = count_ops([&](Env* env) { return test::run_job_file(d_ / "ref.toml", env, false, d_ / "ref.journal"); });
   ASSERT_GT(ops, 50);
-  const std::set<std::string> states = state_digests(ref);
+  const std::set<std::string> states = test::state_digests(ref);
   const std::string want = test::store_digest(ref);
   ASSERT_GE(states.size(), 6u);  // no store, ingest, and the four steps
   const std::vector<long> points = kill_points(ops, kPoints, 2);
@@ -267,14 +221,14 @@ TEST_F(CrashLoop, EditJobKilledAnywhereOpensAsACommittedStepAndResumesToTheSameS
         return name;
       },
       [&](Env* env, const std::string& name) {
-        return run(d_ / (name + ".toml"), env, false, d_ / (name + ".journal"));
+        return test::run_job_file(d_ / (name + ".toml"), env, false, d_ / (name + ".journal"));
       },
       [&](const std::string& name, long k) {
         ChildResult seen = in_child([&](std::string* out) { return observe(d_ / name, out); });
         ASSERT_EQ(seen.exit_code, 0) << "kill at op " << k << ": " << seen.text;
         EXPECT_TRUE(states.count(seen.text)) << "kill at op " << k << ": the store opens as a state no run makes";
         ChildResult again = in_child([&](std::string* out) {
-          HV_RETURN_IF_ERROR(run(d_ / (name + ".toml"), Env::posix(), true, d_ / (name + ".journal")));
+          HV_RETURN_IF_ERROR(test::run_job_file(d_ / (name + ".toml"), Env::posix(), true, d_ / (name + ".journal")));
           *out = test::store_digest(d_ / name);
           return Status::ok();
         });
@@ -289,20 +243,13 @@ TEST_F(CrashLoop, EditJobKilledAnywhereOpensAsACommittedStepAndResumesToTheSameS
   EXPECT_GE(killed, 50);
 }
 
-// A render job: PNG and EXR frames and PLY points of five frames.
-std::string render_job(const std::string& store, const std::string& out) {
-  return "[job]\nstore = \"" + store + "\"\nframes = [0, 4]\n\n[[step]]\nop = \"ops.slice\"\n\n"
-         "[[step]]\nop = \"render.splat\"\ncamera = \"orbit\"\nwidth = 48\nheight = 36\n"
-         "output = \"" + out + "/f-{frame:03}\"\n\n"
-         "[[step]]\nop = \"export.points\"\nformat = \"ply\"\noutput = \"" + out + "/p-{frame:03}.ply\"\n";
-}
 
 TEST_F(CrashLoop, RenderJobKilledAnywhereLeavesTheStoreAndResumesToTheSameFrames) {
   const std::string store = copy_base("store");
   const std::string base = test::store_digest(store);
   fs::create_directories(d_ / "ref-out");
-  test::write_text(d_ / "ref.toml", render_job(store, d_ / "ref-out"));
-  const long ops = count_ops([&](Env* env) { return run(d_ / "ref.toml", env, false, d_ / "ref.journal"); });
+  test::write_text(d_ / "ref.toml", test::render_job(store, d_ / "ref-out", 4));
+  const long ops = count_ops([&](Env* env) { return test::run_job_file(d_ / "ref.toml", env, false, d_ / "ref.journal"); });
   ASSERT_GT(ops, 50);
   const std::string want = test::folder_digest(d_ / "ref-out");
   const std::vector<long> points = kill_points(ops, kPoints, 3);
@@ -312,16 +259,16 @@ TEST_F(CrashLoop, RenderJobKilledAnywhereLeavesTheStoreAndResumesToTheSameFrames
       [&](long k) {
         const std::string name = "r" + std::to_string(k);
         fs::create_directories(d_ / (name + "-out"));
-        test::write_text(d_ / (name + ".toml"), render_job(store, d_ / (name + "-out")));
+        test::write_text(d_ / (name + ".toml"), test::render_job(store, d_ / (name + "-out"), 4));
         return name;
       },
       [&](Env* env, const std::string& name) {
-        return run(d_ / (name + ".toml"), env, false, d_ / (name + ".journal"));
+        return test::run_job_file(d_ / (name + ".toml"), env, false, d_ / (name + ".journal"));
       },
       [&](const std::string& name, long k) {
         EXPECT_EQ(test::store_digest(store), base) << "kill at op " << k << " changed the store";
         ChildResult again =
-            in_child([&](std::string*) { return run(d_ / (name + ".toml"), Env::posix(), true, d_ / (name + ".journal")); });
+            in_child([&](std::string*) { return test::run_job_file(d_ / (name + ".toml"), Env::posix(), true, d_ / (name + ".journal")); });
         ASSERT_EQ(again.exit_code, 0) << "resume after a kill at op " << k << ": " << again.text;
         const std::string got = test::folder_digest(d_ / (name + "-out"));
         EXPECT_EQ(got, want) << "resume after a kill at op " << k;

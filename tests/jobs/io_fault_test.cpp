@@ -20,6 +20,7 @@
 #include "store/check.h"
 #include "store/fault_injection_env.h"
 #include "store/store.h"
+#include "tests/support/fault_runs.h"
 #include "tests/support/synth_store.h"
 #include "tests/support/test_support.h"
 
@@ -51,58 +52,15 @@ void inject(FaultInjectionEnv* env, Fault f, long at) {
   }
 }
 
-std::string digest_or_none(const std::string& store) {
-  return fs::exists(fs::path(store) / "CURRENT") ? test::store_digest(store) : "no store";
-}
-
-// The digests of every version of a store, of an empty one and of "no store yet".
-std::set<std::string> state_digests(const std::string& store) {
-  std::set<std::string> out{"no store"};
-  test::ScratchDir empty("iofault-empty");
-  std::unique_ptr<Store> e;
-  if (Store::create(Env::posix(), empty / "s", StoreOptions{}, 1 << 20, &e).is_ok()) {
-    e.reset();
-    out.insert(test::store_digest(empty / "s"));
-  }
-  std::unique_ptr<Store> s;
-  if (!Store::open(Env::posix(), store, OpenMode::kReadOnly, 1 << 20, &s).is_ok()) return out;
-  for (const StoreVersion& v : s->history()) out.insert(test::store_digest(store, Env::posix(), v.version));
-  return out;
-}
-
-Status ingest_into(const Capture& cap, const std::string& store, Env* env, bool resume) {
-  std::unique_ptr<Store> st;
-  if (Store::exists(env, store)) {
-    HV_RETURN_IF_ERROR(Store::open(env, store, OpenMode::kWriter, 1 << 20, &st));
-  } else {
-    StoreOptions so;
-    so.grid.fps = cap.fps;
-    so.grid.cell_frames = 4;
-    HV_RETURN_IF_ERROR(Store::create(env, store, so, 1 << 20, &st));
-  }
-  IngestOptions io;
-  io.resume = resume;
-  io.checkpoint_frames = 2;
-  IngestReport r;
-  return ingest_capture(cap, st.get(), io, &r);
-}
-
 Status run(const std::string& job_path, Env* env, bool resume) {
-  Job job;
-  HV_RETURN_IF_ERROR(parse_job(job_path, {}, &job));
-  RunOptions ro;
-  ro.env = env;
-  ro.resume = resume;
-  ro.journal = job_path + ".journal";
-  RunReport rep;
-  return run_job(job, ro, &rep);
+  return test::run_job_file(job_path, env, resume, job_path + ".journal");
 }
 
 class IoFault : public ::testing::Test {
  protected:
   void SetUp() override {
     ASSERT_TRUE(synthesise(test::synth_options(2, 64, 48, 8), d_ / "cap", &cap_).is_ok());
-    ASSERT_TRUE(ingest_into(cap_, d_ / "base", Env::posix(), false).is_ok());
+    ASSERT_TRUE(test::ingest_into(cap_, d_ / "base", Env::posix(), false).is_ok());
   }
   std::string copy_base(const std::string& name) {
     fs::remove_all(d_ / name);
@@ -160,7 +118,7 @@ void expect_clean_store(const std::string& store, const std::set<std::string>& s
   CheckReport rep;
   ASSERT_TRUE(check_store(Env::posix(), store, &rep).is_ok()) << what;
   EXPECT_TRUE(rep.ok()) << what << ": " << (rep.problems.empty() ? "" : rep.problems.front());
-  EXPECT_TRUE(states.count(digest_or_none(store))) << what << ": the store is in a state no run makes";
+  EXPECT_TRUE(states.count(test::digest_or_none(store))) << what << ": the store is in a state no run makes";
 }
 
 TEST_F(IoFault, IngestFailsCleanlyAndResumesOnEveryWriteFault) {
@@ -170,12 +128,12 @@ TEST_F(IoFault, IngestFailsCleanlyAndResumesOnEveryWriteFault) {
          fs::remove_all(d_ / name);
          return d_ / name;
        },
-       [&](Env* env, const std::string& store, bool resume) { return ingest_into(cap_, store, env, resume); },
+       [&](Env* env, const std::string& store, bool resume) { return test::ingest_into(cap_, store, env, resume); },
        [&](const std::string& store, const std::string& what) {
-         if (states.empty()) states = state_digests(d_ / "ref");
+         if (states.empty()) states = test::state_digests(d_ / "ref");
          expect_clean_store(store, states, what);
        },
-       digest_or_none);
+       test::digest_or_none);
 }
 
 std::string edit_job(const std::string& store) {
@@ -197,18 +155,12 @@ TEST_F(IoFault, EditJobFailsCleanlyAndResumesOnEveryFault) {
        },
        [&](Env* env, const std::string& name, bool resume) { return run(d_ / (name + ".toml"), env, resume); },
        [&](const std::string& name, const std::string& what) {
-         if (states.empty()) states = state_digests(d_ / "ref");
+         if (states.empty()) states = test::state_digests(d_ / "ref");
          expect_clean_store(d_ / name, states, what);
        },
-       [&](const std::string& name) { return digest_or_none(d_ / name); });
+       [&](const std::string& name) { return test::digest_or_none(d_ / name); });
 }
 
-std::string render_job(const std::string& store, const std::string& out) {
-  return "[job]\nstore = \"" + store + "\"\nframes = [0, 3]\n\n[[step]]\nop = \"ops.slice\"\n\n"
-         "[[step]]\nop = \"render.splat\"\ncamera = \"orbit\"\nwidth = 48\nheight = 36\n"
-         "output = \"" + out + "/f-{frame:03}\"\n\n"
-         "[[step]]\nop = \"export.points\"\nformat = \"ply\"\noutput = \"" + out + "/p-{frame:03}.ply\"\n";
-}
 
 TEST_F(IoFault, RenderJobLeavesNoTornOutputAndResumesOnEveryFault) {
   const std::string store = copy_base("store");
@@ -217,7 +169,7 @@ TEST_F(IoFault, RenderJobLeavesNoTornOutputAndResumesOnEveryFault) {
        [&](const std::string& name) {
          fs::remove_all(d_ / (name + "-out"));
          fs::create_directories(d_ / (name + "-out"));
-         test::write_text(d_ / (name + ".toml"), render_job(store, d_ / (name + "-out")));
+         test::write_text(d_ / (name + ".toml"), test::render_job(store, d_ / (name + "-out"), 3));
          return name;
        },
        [&](Env* env, const std::string& name, bool resume) { return run(d_ / (name + ".toml"), env, resume); },
