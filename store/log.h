@@ -6,12 +6,16 @@
 #include <spdlog/spdlog.h>
 
 #include <string>
+#include <vector>
 
 #include "store/status.h"
 
 namespace hv {
 
-// Sets up the stderr logger at `level` (error, warn, info, debug); InvalidArgument for
+// The levels `--log-level` takes, quietest first.
+const std::vector<std::string>& log_levels();
+
+// Sets up the stderr logger at `level` (one of log_levels()); InvalidArgument for
 // another name.
 Status set_log_level(const std::string& level);
 

@@ -38,7 +38,7 @@ int main(int argc, char** argv) {
   std::string log_level = "warn";
   app.add_option("--log-level", log_level,
                  "What to log on stderr: error, warn (default), info (steps, commits, cuts) or debug (units, segments)")
-      ->check(CLI::IsMember({"error", "warn", "info", "debug"}))
+      ->check(CLI::IsMember(hv::log_levels()))
       ->each([](const std::string& level) { hv::set_log_level(level); });
   hv::set_log_level("warn");
   int rc = 0;

@@ -1,9 +1,9 @@
 // ops.select.graphcut: 4D graph-cut object selection (paper Sect. 4.2-4.4).
-#include "store/log.h"
 #include "jobs/operators/operators.h"
 #include "jobs/src/option_binding.h"
 #include "jobs/src/screen_strokes.h"
 #include "ops/ops.h"
+#include "store/log.h"
 
 namespace hv {
 namespace {

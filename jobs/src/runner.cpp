@@ -213,7 +213,7 @@ class Runner {
     if ((opt_.resume || opt_.finalize_shards > 0) && env->file_exists(path)) HV_RETURN_IF_ERROR(env->read_file(path, &text));
     // A last line without its newline was torn by a kill: it is cut off before the
     // journal grows (a torn run line leaves nothing, and the run starts over).
-    if (const size_t whole = text.rfind('\n') == std::string::npos ? 0 : text.rfind('\n') + 1; whole != text.size()) {
+    if (const size_t whole = whole_lines(text); whole != text.size()) {
       text.resize(whole);
       if (!text.empty()) HV_RETURN_IF_ERROR(write_file_atomic(env, path, text));
     }
@@ -239,6 +239,12 @@ class Runner {
     return journal_->sync();
   }
 
+  // The length of text's complete lines: a last line without its newline was torn by a kill.
+  static size_t whole_lines(const std::string& text) {
+    const size_t nl = text.rfind('\n');
+    return nl == std::string::npos ? 0 : nl + 1;
+  }
+
   // A journal's complete lines (a torn last one, without its newline, is not done): its
   // run line, its header and the units it lists. Empty strings where the file is short.
   struct JournalLines {
@@ -248,7 +254,7 @@ class Runner {
   static Status read_journal(Env* env, const std::string& path, JournalLines* out) {
     std::string text;
     HV_RETURN_IF_ERROR(env->read_file(path, &text));
-    text.erase(text.rfind('\n') == std::string::npos ? 0 : text.rfind('\n') + 1);
+    text.resize(whole_lines(text));
     std::istringstream in(text);
     std::getline(in, out->run);
     std::getline(in, out->header);

@@ -3,6 +3,8 @@
 
 #include <spdlog/sinks/stdout_sinks.h>
 
+#include <algorithm>
+
 namespace hv {
 namespace {
 
@@ -15,10 +17,15 @@ const bool kDefaultLevel = [] {
 
 }  // namespace
 
+const std::vector<std::string>& log_levels() {
+  static const std::vector<std::string> levels = {"error", "warn", "info", "debug"};
+  return levels;
+}
+
 Status set_log_level(const std::string& level) {
-  const spdlog::level::level_enum l = spdlog::level::from_str(level);
-  // from_str maps every unknown name to "off"; only the four documented names are taken.
-  if (level != "error" && level != "warn" && level != "info" && level != "debug") {
+  // spdlog's from_str maps every unknown name to "off": only the documented names are taken.
+  const auto& known = log_levels();
+  if (std::find(known.begin(), known.end(), level) == known.end()) {
     return Status::invalid_argument("--log-level '" + level + "' (one of error, warn, info, debug)");
   }
   static const bool installed = [] {
@@ -28,7 +35,7 @@ Status set_log_level(const std::string& level) {
     return true;
   }();
   (void)installed;
-  spdlog::set_level(l);
+  spdlog::set_level(spdlog::level::from_str(level));
   return Status::ok();
 }
 

@@ -1,5 +1,4 @@
 // Store: manifest replay, crash-safe commits, tile reads. Format: docs/format/store.md.
-#include "store/log.h"
 #include "store/store.h"
 
 #include <zlib.h>
@@ -10,6 +9,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "store/log.h"
 #include "store/src/coding.h"
 #include "store/src/manifest_log.h"
 #include "store/src/store_files.h"

@@ -257,7 +257,8 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
   // cannot ask for more memory than its payloads could hold: zstd expands at most
   // kMaxZstdRatio to 1 (a 4-byte RLE block gives 128 KiB), and each frame states its size.
   constexpr uint64_t kMaxZstdRatio = 32768;
-  for (size_t ci = 0, at = kHeader + ncol * 12; ci < ncol; ++ci) {
+  size_t at = kHeader + ncol * 12;
+  for (size_t ci = 0; ci < ncol; ++ci) {
     const char* d = p + kHeader + ci * 12;
     const Column& c = kColumns[ci];
     if (static_cast<uint8_t>(d[0]) != c.id) return bad("unexpected column id");
@@ -271,20 +272,18 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
     }
     at += comp_size;
   }
+  if (at != bytes.size() - 4) return bad("trailing bytes in tile block");
   const size_t base = out->size();
   out->resize(base + n);
   Hypersurfel* s = out->data() + base;
   std::memset(static_cast<void*>(s), 0, n * sizeof(Hypersurfel));
+  // The columns, their sizes as the directory (checked above) states them.
   size_t pos = kHeader + ncol * 12;
   for (size_t ci = 0; ci < ncol; ++ci) {
     const char* d = p + kHeader + ci * 12;
     const Column& c = kColumns[ci];
-    if (static_cast<uint8_t>(d[0]) != c.id) return bad("unexpected column id");
     const size_t raw_size = decode_fixed32(d + 4);
     const size_t comp_size = decode_fixed32(d + 8);
-    const size_t want = (c.id == 0 && codec == TileCodec::kZstdQ16) ? n * 6 : n * c.size;
-    if (raw_size != want) return bad("column size does not match surfel count");
-    if (pos + comp_size > bytes.size() - 4) return bad("column payload truncated");
     std::string raw(raw_size, '\0');
     size_t z = ZSTD_decompressDCtx(decompress_context(), raw.data(), raw.size(), p + pos, comp_size);
     if (ZSTD_isError(z) || z != raw_size) return bad("column does not decompress");
@@ -296,7 +295,6 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
     }
     pos += comp_size;
   }
-  if (pos != bytes.size() - 4) return bad("trailing bytes in tile block");
   for (size_t i = 0; i < n; ++i) derive_normal(&s[i]);  // not stored: see hypersurfel.h
   if (version == 1) {
     for (size_t i = 0; i < n; ++i) s[i].id = legacy_sample_id(s[i]);

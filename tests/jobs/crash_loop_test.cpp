@@ -1,9 +1,10 @@
 // Crash loops (docs/reliability.md): an ingest, a job of edit steps and a render job,
 // each killed with SIGKILL at 50+ points spread over all of its file operations
 // (FaultInjectionEnv::set_kill_at_op; an append is torn in half first). After each kill
-// the store opens as a state an uninterrupted run passes through (before, a checkpoint
-// or a committed step, never anything else), `check_store` finds no damage, and the
-// resumed run ends bit-identical to the uninterrupted one, store and outputs.
+// the store opens as a state an uninterrupted run passes through (before, or after a
+// committed step; an ingest's checkpoints stay invisible until it commits), `check_store`
+// finds no damage, and the resumed run ends bit-identical to the uninterrupted one,
+// store and outputs.
 //
 // Every run is a forked child of a process that never starts a thread (TBB is not
 // fork-safe once its workers run), and reports back through a pipe.
@@ -151,6 +152,11 @@ class CrashLoop : public ::testing::Test {
     return killed;
   }
 
+  // The job file NAME.toml, journalled to NAME.journal.
+  Status run_named(const std::string& name, Env* env, bool resume) {
+    return test::run_job_file(d_ / (name + ".toml"), env, resume, d_ / (name + ".journal"));
+  }
+
   test::ScratchDir d_{"crashloop"};
   SynthOptions o_;
   Capture cap_;
@@ -182,7 +188,7 @@ TEST_F(CrashLoop, IngestKilledAtEveryFewOperationsResumesToTheSameStore) {
         fs::remove_all(store);
       });
   std::printf("[ figures  ] ingest: %ld file operations; killed at %zu points (%d really killed), %d resumed "
-              "bit-identical; %zu states seen possible\n",
+              "bit-identical; %zu states a run passes through\n",
               ops, points.size(), killed, resumed, states.size());
   EXPECT_GE(killed, 50);
 }
@@ -206,7 +212,7 @@ std::string edit_job(const std::string& store, double fps, int frames) {
 TEST_F(CrashLoop, EditJobKilledAnywhereOpensAsACommittedStepAndResumesToTheSameStore) {
   const std::string ref = copy_base("ref");
   test::write_text(d_ / "ref.toml", edit_job(ref, o_.fps, o_.frames));
-  const long ops = count_ops([&](Env* env) { return test::run_job_file(d_ / "ref.toml", env, false, d_ / "ref.journal"); });
+  const long ops = count_ops([&](Env* env) { return run_named("ref", env, false); });
   ASSERT_GT(ops, 50);
   const std::set<std::string> states = test::state_digests(ref);
   const std::string want = test::store_digest(ref);
@@ -220,15 +226,13 @@ TEST_F(CrashLoop, EditJobKilledAnywhereOpensAsACommittedStepAndResumesToTheSameS
         test::write_text(d_ / (name + ".toml"), edit_job(copy_base(name), o_.fps, o_.frames));
         return name;
       },
-      [&](Env* env, const std::string& name) {
-        return test::run_job_file(d_ / (name + ".toml"), env, false, d_ / (name + ".journal"));
-      },
+      [&](Env* env, const std::string& name) { return run_named(name, env, false); },
       [&](const std::string& name, long k) {
         ChildResult seen = in_child([&](std::string* out) { return observe(d_ / name, out); });
         ASSERT_EQ(seen.exit_code, 0) << "kill at op " << k << ": " << seen.text;
         EXPECT_TRUE(states.count(seen.text)) << "kill at op " << k << ": the store opens as a state no run makes";
         ChildResult again = in_child([&](std::string* out) {
-          HV_RETURN_IF_ERROR(test::run_job_file(d_ / (name + ".toml"), Env::posix(), true, d_ / (name + ".journal")));
+          HV_RETURN_IF_ERROR(run_named(name, Env::posix(), true));
           *out = test::store_digest(d_ / name);
           return Status::ok();
         });
@@ -243,13 +247,12 @@ TEST_F(CrashLoop, EditJobKilledAnywhereOpensAsACommittedStepAndResumesToTheSameS
   EXPECT_GE(killed, 50);
 }
 
-
 TEST_F(CrashLoop, RenderJobKilledAnywhereLeavesTheStoreAndResumesToTheSameFrames) {
   const std::string store = copy_base("store");
   const std::string base = test::store_digest(store);
   fs::create_directories(d_ / "ref-out");
   test::write_text(d_ / "ref.toml", test::render_job(store, d_ / "ref-out", 4));
-  const long ops = count_ops([&](Env* env) { return test::run_job_file(d_ / "ref.toml", env, false, d_ / "ref.journal"); });
+  const long ops = count_ops([&](Env* env) { return run_named("ref", env, false); });
   ASSERT_GT(ops, 50);
   const std::string want = test::folder_digest(d_ / "ref-out");
   const std::vector<long> points = kill_points(ops, kPoints, 3);
@@ -262,13 +265,10 @@ TEST_F(CrashLoop, RenderJobKilledAnywhereLeavesTheStoreAndResumesToTheSameFrames
         test::write_text(d_ / (name + ".toml"), test::render_job(store, d_ / (name + "-out"), 4));
         return name;
       },
-      [&](Env* env, const std::string& name) {
-        return test::run_job_file(d_ / (name + ".toml"), env, false, d_ / (name + ".journal"));
-      },
+      [&](Env* env, const std::string& name) { return run_named(name, env, false); },
       [&](const std::string& name, long k) {
         EXPECT_EQ(test::store_digest(store), base) << "kill at op " << k << " changed the store";
-        ChildResult again =
-            in_child([&](std::string*) { return test::run_job_file(d_ / (name + ".toml"), Env::posix(), true, d_ / (name + ".journal")); });
+        ChildResult again = in_child([&](std::string*) { return run_named(name, Env::posix(), true); });
         ASSERT_EQ(again.exit_code, 0) << "resume after a kill at op " << k << ": " << again.text;
         const std::string got = test::folder_digest(d_ / (name + "-out"));
         EXPECT_EQ(got, want) << "resume after a kill at op " << k;
