@@ -5,7 +5,8 @@
 // Pixel rule (docs/ingest.md): a neighbour is "continuous" if it has depth and
 // |d(neighbour) - d| <= discontinuity * d. d_u is the central difference when both u
 // neighbours are continuous, else the one-sided difference to the continuous one;
-// likewise d_v. A pixel with no continuous
+// likewise d_v (with slope_window > 1, the least-squares slope over that many pixels each
+// side, reached through continuous steps). A pixel with no continuous
 // neighbour along u or along v lies on a sliver or a depth edge and is rejected. A pixel
 // whose surface is seen at more than max_grazing_deg from its viewing ray is rejected.
 // A kept pixel with a farther surface, or a hole wider than one pixel, among its four
@@ -24,7 +25,14 @@ namespace hv {
 struct BackprojectOptions {
   double discontinuity = 0.05;   // relative depth jump that separates two surfaces
   double max_grazing_deg = 80.0; // steeper surfaces are rejected
+  // Pixels on each side the depth slopes (so tangents and normals) are fitted over: 1 is
+  // the central difference; 0 chooses by depth encoding (default_slope_window).
+  int slope_window = 0;
 };
+
+// The slope window for a depth encoding: 6 for 8-bit inverse depth (MSR), whose levels
+// are flat terraces several pixels wide on a sloping surface; 1 otherwise.
+int default_slope_window(bool eight_bit_depth);
 
 struct BackprojectStats {
   uint64_t pixels = 0;

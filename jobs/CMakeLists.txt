@@ -6,6 +6,7 @@ add_library(hv_jobs
   src/substitute.cpp
   src/spawn.cpp
   src/screen_strokes.cpp
+  src/view_camera.cpp
   src/transform_options.cpp
   src/runner.cpp
   operators/operators.cpp

@@ -20,12 +20,23 @@ struct FileLoc {
   std::string to_string() const;  // "file:line:col"
 };
 
-enum class OptionType { kBool, kInt, kDouble, kString, kVector, kKeyframes };
+enum class OptionType { kBool, kInt, kDouble, kString, kVector, kKeyframes, kStrokes };
 
 // A keyframe of a camera path in a job file.
 struct JobKeyframe {
   double frame = 0;
   std::vector<double> position, look_at;
+};
+
+// A stroke painted on a view (selection tools): a polyline, or a marquee's corners, in
+// pixels of a capture camera (`camera`) or of the camera a render step of the job uses
+// (`view`, its 1-based step number) at `frame`.
+struct JobStroke {
+  std::string camera;
+  int64_t view = 0;  // 0: none
+  int64_t frame = 0;
+  std::vector<double> points;  // x, y, x, y, ...
+  FileLoc loc;
 };
 
 struct OptionValue {
@@ -37,6 +48,7 @@ struct OptionValue {
   std::string s;
   std::vector<double> v;
   std::vector<JobKeyframe> keys;
+  std::vector<JobStroke> strokes;
   FileLoc loc;
 };
 

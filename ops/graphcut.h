@@ -53,17 +53,35 @@ struct GraphCutOptions {
   int first_frame = 0, last_frame = 0;
   size_t max_graph_bytes = 0;  // a window's graph at most (0: no limit, one window)
   int window_overlap = 2;      // frames re-solved after each seam
+  // Pixel-grid arcs: each captured sample is also joined to the samples of its right and
+  // lower pixel in the same camera and frame, unless their distances from that camera
+  // differ by more than grid_discontinuity of its own (the ingest's --discontinuity).
+  // Depth quantised in layers (8-bit inverse depth) leaves k nearest neighbours in 3D
+  // on one layer; the grid joins the layers of a surface.
+  bool grid_arcs = true;
+  double grid_discontinuity = 0.05;
 };
 
 struct GraphCutStats {
   uint64_t nodes = 0, object_seeds = 0, background_seeds = 0;
-  uint64_t intra_arcs = 0, inter_arcs = 0;
+  // Samples in the ROI under each stroke (Region::stroke_of); a stroke with none is an
+  // error ("object: stroke 2 touches no sample ...").
+  std::vector<uint64_t> object_stroke_samples, background_stroke_samples;
+  uint64_t intra_arcs = 0, inter_arcs = 0, grid_arcs = 0;  // arcs made, by kind
+  // Neighbour pairs left without an arc, by the rule that dropped them (a pair found twice
+  // is one arc: the duplicates).
+  uint64_t dropped_colour = 0, dropped_normal = 0, dropped_jump = 0, duplicates = 0;
+  // Connected components of the graph (summed over windows), and those no stroke
+  // reaches: their labels come from the colour models alone.
+  uint64_t components = 0, unseeded_components = 0, unseeded_nodes = 0;
   uint64_t selected = 0;
   double flow = 0;  // summed over windows
   double build_seconds = 0, solve_seconds = 0;
   int windows = 0;
   uint64_t max_window_nodes = 0;
   size_t max_window_bytes = 0;  // what the largest window held (nodes, arcs, t-links)
+
+  void add_arcs(const GraphCutStats& o);  // the arc, drop and component counts
 };
 
 // The planning bound on a window's bytes per node (GraphCutOptions::max_graph_bytes).

@@ -33,6 +33,32 @@ class Region {
   // Sets hit[i] for the samples of one tile inside the region (hit is zeroed, sized
   // like tile). The default asks contains() of every sample.
   virtual void mark(const std::vector<Hypersurfel>& tile, double fps, std::vector<uint8_t>* hit) const;
+  // A region painted as several strokes: how many, and the first stroke holding a sample
+  // (-1: none), so a tool can count each stroke's samples. One stroke by default.
+  virtual int strokes() const { return 1; }
+  virtual int stroke_of(const Hypersurfel& s) const { return contains(s) ? 0 : -1; }
+};
+
+// The samples every one of `parts` holds (a region of interest as marquees drawn in
+// several views).
+class AllOfRegion : public Region {
+ public:
+  explicit AllOfRegion(std::vector<std::unique_ptr<Region>> parts) : parts_(std::move(parts)) {}
+  bool contains(const Hypersurfel& s) const override {
+    for (const auto& p : parts_) {
+      if (!p->contains(s)) return false;
+    }
+    return true;
+  }
+  bool may_touch(const Bounds4& b) const override {
+    for (const auto& p : parts_) {
+      if (!p->may_touch(b)) return false;
+    }
+    return true;
+  }
+
+ private:
+  std::vector<std::unique_ptr<Region>> parts_;
 };
 
 // A marquee (4 corners) or lasso (any simple polygon) in the image of `camera`, in pixel
@@ -79,12 +105,15 @@ class BoxRegion : public Region {
 struct BrushDab {
   Eigen::Vector3d centre;
   int frame = 0;
+  int stroke = 0;  // the stroke it belongs to (0, 1, ...: strokes are numbered from 0 without gaps)
 };
 class SphereRegion : public Region {
  public:
   SphereRegion(std::vector<BrushDab> dabs, double radius, double fps);
   bool contains(const Hypersurfel& s) const override;
   bool may_touch(const Bounds4& b) const override;
+  int strokes() const override { return strokes_; }
+  int stroke_of(const Hypersurfel& s) const override;
   // kd-tree (nanoflann) radius queries around every dab centre.
   void mark(const std::vector<Hypersurfel>& tile, double fps, std::vector<uint8_t>* hit) const override;
   const std::vector<BrushDab>& dabs() const { return dabs_; }
@@ -93,6 +122,7 @@ class SphereRegion : public Region {
  private:
   std::vector<BrushDab> dabs_;
   double radius_, fps_;
+  int strokes_ = 0;
 };
 
 struct SelectStats {

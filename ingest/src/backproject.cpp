@@ -15,6 +15,8 @@ void BackprojectStats::add(const BackprojectStats& o) {
   surfels += o.surfels;
 }
 
+int default_slope_window(bool eight_bit_depth) { return eight_bit_depth ? 6 : 1; }
+
 void backproject_view(const Camera& cam, uint16_t camera_index, const FrameImages& img,
                       bool world_z, float time, const BackprojectOptions& opt,
                       std::vector<Hypersurfel>* out, BackprojectStats* stats) {
@@ -55,6 +57,26 @@ void backproject_view(const Camera& cam, uint16_t camera_index, const FrameImage
     return d[static_cast<size_t>(row) * w + u];
   };
   auto continuous = [&](float a, float b) { return b > 0 && std::abs(b - a) <= opt.discontinuity * a; };
+  // The least-squares depth slope along (du, dr) over the pixels up to `window` steps on
+  // each side that continuous steps reach (window 1 would be the central difference, or
+  // the one-sided one at an edge). Quantised depth (8-bit levels) is flat between steps:
+  // a window wider than the steps sees the surface's slope.
+  const int window = std::max(1, opt.slope_window);
+  auto slope = [&](int u, int row, int du, int dr) {
+    const float d0 = depth_at(u, row);
+    double m = 1, sk = 0, skk = 0, sd = d0, skd = 0;
+    for (int side : {1, -1}) {
+      float prev = d0;
+      for (int k = 1; k <= window; ++k) {
+        const float dk = depth_at(u + side * k * du, row + side * k * dr);
+        if (!continuous(prev, dk)) break;
+        const double x = side * k;
+        m += 1, sk += x, skk += x * x, sd += dk, skd += x * dk;
+        prev = dk;
+      }
+    }
+    return (m * skd - sk * sd) / (m * skk - sk * sk);  // m >= 2: a continuous neighbour exists
+  };
 
   for (int row = 0; row < h; ++row) {
     for (int u = 0; u < w; ++u) {
@@ -73,9 +95,11 @@ void backproject_view(const Camera& cam, uint16_t camera_index, const FrameImage
         continue;
       }
       // Directional derivatives of the depth map: central where both sides are the same
-      // surface (halves the effect of depth noise), one-sided at an edge.
-      const double du = cup && cum ? 0.5 * (up - um) : cup ? up - di : di - um;
-      const double dv = cvp && cvm ? 0.5 * (vp - vm) : cvp ? vp - di : di - vm;
+      // surface (halves the effect of depth noise), one-sided at an edge; over a wider
+      // window, the least-squares slope.
+      const double du = window > 1 ? slope(u, row, 1, 0) : cup && cum ? 0.5 * (up - um) : cup ? up - di : di - um;
+      const double dv = window > 1 ? slope(u, row, 0, row_step_v)
+                                   : cvp && cvm ? 0.5 * (vp - vm) : cvp ? vp - di : di - vm;
       const double v = cam.v_of_row(row);
       const Eigen::Vector3d r0 = ray(u, v);
       const Eigen::Vector3d x = di * r0 + c;                        // x = C^-1 d (u,v,1)^T + c

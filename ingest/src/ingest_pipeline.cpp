@@ -50,8 +50,12 @@ void process_frame(const Capture& capture, const Store& store, const IngestOptio
     work->status = load_camera_frame(capture, static_cast<int>(c), frame, &images);
     if (!work->status.is_ok()) return;
     const size_t first = samples.size();
-    backproject_view(cc.camera, static_cast<uint16_t>(c), images, cc.encoding.world_z, time,
-                     opt.backproject, &samples, &work->bp);
+    BackprojectOptions bo = opt.backproject;
+    if (bo.slope_window <= 0) {
+      bo.slope_window = default_slope_window(cc.encoding.kind == DepthEncoding::Kind::kMsrInverse8);
+    }
+    backproject_view(cc.camera, static_cast<uint16_t>(c), images, cc.encoding.world_z, time, bo, &samples,
+                     &work->bp);
     for (size_t i = first; i < samples.size(); ++i) samples[i].id |= frame_id;
   }
   const double upm = capture.units_per_metre;
@@ -83,6 +87,7 @@ void process_frame(const Capture& capture, const Store& store, const IngestOptio
 std::string options_digest(const IngestOptions& o) {
   json j = {{"discontinuity", o.backproject.discontinuity},
             {"max_grazing_deg", o.backproject.max_grazing_deg},
+            {"slope_window", o.backproject.slope_window},
             {"merge_voxel_m", o.merge_voxel_m},
             {"merge_normal_deg", o.merge_normal_deg},
             {"outlier_radius_m", o.outlier_radius_m},

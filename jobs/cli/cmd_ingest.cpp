@@ -117,6 +117,10 @@ void add_ingest(CLI::App& app, int* rc) {
                   "Relative depth jump that separates surfaces")->capture_default_str();
   cmd->add_option("--max-grazing", a->options.backproject.max_grazing_deg,
                   "Reject surfaces seen at more than this angle, degrees")->capture_default_str();
+  cmd->add_option("--slope-window", a->options.backproject.slope_window,
+                  "Pixels each side that depth slopes (normals) are fitted over; 0: 6 for 8-bit depth, else 1")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--merge-voxel", a->options.merge_voxel_m,
                   "Cross-camera redundancy reduction voxel, metres (0: off)")->capture_default_str();
   cmd->add_option("--merge-normal", a->options.merge_normal_deg, "Normal tolerance of a merge cluster, degrees")

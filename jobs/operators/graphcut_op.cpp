@@ -1,4 +1,7 @@
 // ops.select.graphcut: 4D graph-cut object selection (paper Sect. 4.2-4.4).
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
 #include "jobs/operators/operators.h"
 #include "jobs/src/option_binding.h"
 #include "jobs/src/screen_strokes.h"
@@ -25,7 +28,11 @@ class GraphCutOp final : public Operator {
         .number("lambda_inter", &GraphCutOptions::lambda_inter, "weight of inter-frame arcs (lambda_T, Eq. 4)")
         .integer("components", &GraphCutOptions::gmm_components, "Gaussians per colour model (K)")
         .integer("window_overlap", &GraphCutOptions::window_overlap,
-                 "out of core: frames each temporal window re-solves past its seam");
+                 "out of core: frames each temporal window re-solves past its seam")
+        .flag("grid_arcs", &GraphCutOptions::grid_arcs,
+              "also join captured samples of neighbouring pixels of one camera (joins the layers of quantised depth)")
+        .number("grid_discontinuity", &GraphCutOptions::grid_discontinuity,
+                "grid arcs: relative depth jump that separates surfaces (as ingest's --discontinuity)");
     spec_ = {"ops.select.graphcut",
              "4D graph-cut object selection (Sect. 4.2-4.4): object (red) and background (blue) strokes, as sphere "
              "centres or as screen points painted in a capture camera, and a region of interest (green) as a box or "
@@ -45,6 +52,13 @@ class GraphCutOp final : public Operator {
                  {"object_stroke", T::kVector, "[]", "object strokes painted in camera: x, y, frame, ... (pixels); "
                                                      "each point's sphere sits on the surface under it"},
                  {"background_stroke", T::kVector, "[]", "background strokes painted in camera: x, y, frame, ... (pixels)"},
+                 {"object_strokes", T::kStrokes, "[]",
+                  "object strokes painted on views, each its own: [{camera = \"cam0\" (or view = N, the camera of "
+                  "render step N), frame = 0, points = [x, y, x, y, ...]}, ...]; a polyline in pixels, brushed along"},
+                 {"background_strokes", T::kStrokes, "[]", "background strokes painted on views, as object_strokes"},
+                 {"roi_marquees", T::kStrokes, "[]",
+                  "region of interest as marquees drawn in one or more views: [{camera (or view, frame), points = "
+                  "[x0, y0, x1, y1]}, ...], each extruded through its view; the ROI is what all of them hold"},
                  {"depth", T::kString, "nearest", "screen strokes: sphere depth from the z-buffer: nearest or median"},
                  {"radius", T::kDouble, "0.05", "stroke sphere radius, metres"},
              }};
@@ -65,16 +79,18 @@ class GraphCutOp final : public Operator {
     for (const char* opt : {"object", "background"}) HV_RETURN_IF_ERROR(groups(opt, 4, "x, y, z, frame, ..."));
     for (const char* opt : {"object_stroke", "background_stroke"}) HV_RETURN_IF_ERROR(groups(opt, 3, "x, y, frame, ..."));
     for (const std::string side : {"object", "background"}) {
-      if (s.vec(side).empty() && s.vec(side + "_stroke").empty()) {
-        return step_error(s, side, "the cut needs " + side + " strokes: " + side + " = [x, y, z, frame, ...] or " +
-                                       side + "_stroke = [x, y, frame, ...] with camera");
+      if (s.vec(side).empty() && s.vec(side + "_stroke").empty() && s.at(side + "_strokes").strokes.empty()) {
+        return step_error(s, side, "the cut needs " + side + " strokes: " + side + "_strokes = [{camera, frame, "
+                                       "points = [x, y, ...]}, ...], " + side + " = [x, y, z, frame, ...] or " + side +
+                                       "_stroke = [x, y, frame, ...] with camera");
       }
     }
     const auto& r = s.vec("roi");
     const auto& q = s.vec("roi_rect");
-    if (r.empty() == q.empty()) {
-      return step_error(s, "roi", "give the region of interest once: roi = [x0, y0, z0, x1, y1, z1] or roi_rect = "
-                                  "[x0, y0, x1, y1] with camera");
+    if (r.empty() + q.empty() + s.at("roi_marquees").strokes.empty() != 2) {
+      return step_error(s, "roi", "give the region of interest once: roi = [x0, y0, z0, x1, y1, z1], roi_rect = "
+                                  "[x0, y0, x1, y1] with camera, or roi_marquees = [{camera, points = [x0, y0, x1, "
+                                  "y1]}, ...]");
     }
     if (!r.empty() && (r.size() != 6 || !(r[3] > r[0] && r[4] > r[1] && r[5] > r[2]))) {
       return step_error(s, "roi", "the box is [x0, y0, z0, x1, y1, z1] with x1 > x0, y1 > y0, z1 > z0");
@@ -98,6 +114,8 @@ class GraphCutOp final : public Operator {
 
   Status check_inputs(const JobStep& s, CheckContext* ctx) const override {
     ctx->selections.insert(s.text("name"));
+    HV_RETURN_IF_ERROR(check_strokes(s, "roi_marquees", 4, *ctx));
+    for (const char* o : {"object_strokes", "background_strokes"}) HV_RETURN_IF_ERROR(check_strokes(s, o, 0, *ctx));
     std::vector<std::pair<std::string, size_t>> screen;  // options in pixels, with their stride
     if (!s.vec("roi_rect").empty()) screen.emplace_back("roi_rect", 2);
     for (const char* o : {"object_stroke", "background_stroke"}) {
@@ -129,14 +147,24 @@ class GraphCutOp final : public Operator {
       const auto& r = s.vec("roi");
       roi = std::make_unique<BoxRegion>(Eigen::Vector3d(r[0], r[1], r[2]), Eigen::Vector3d(r[3], r[4], r[5]),
                                         o.first_frame, o.last_frame, fps);
-    } else {
+    } else if (!s.vec("roi_rect").empty()) {
       const auto& r = s.vec("roi_rect");
       roi = std::make_unique<ScreenRegion>(
           ScreenRegion::marquee(*cam, r[0], r[1], r[2], r[3], o.first_frame, o.last_frame, fps));
+    } else {
+      std::vector<std::unique_ptr<Region>> parts;
+      for (const JobStroke& k : s.at("roi_marquees").strokes) {
+        const Camera view = stroke_camera(k, ctx.capture, *ctx.steps, ctx.first, ctx.last);
+        const auto& r = k.points;
+        parts.push_back(std::make_unique<ScreenRegion>(
+            ScreenRegion::marquee(view, r[0], r[1], r[2], r[3], o.first_frame, o.last_frame, fps)));
+      }
+      roi = std::make_unique<AllOfRegion>(std::move(parts));
     }
     std::unique_ptr<SphereRegion> object, background;
-    HV_RETURN_IF_ERROR(stroke_region(*store, s, "object", "object_stroke", cam, &object));
-    HV_RETURN_IF_ERROR(stroke_region(*store, s, "background", "background_stroke", cam, &background));
+    std::vector<StrokeRef> object_refs, background_refs;
+    HV_RETURN_IF_ERROR(stroke_region(*store, s, ctx, "object", cam, &object, &object_refs));
+    HV_RETURN_IF_ERROR(stroke_region(*store, s, ctx, "background", cam, &background, &background_refs));
     SelectMode mode;
     parse_select_mode(s.text("mode"), &mode);
     std::unique_ptr<SelectionEdit> edit;
@@ -154,11 +182,26 @@ class GraphCutOp final : public Operator {
     };
     GraphCutStats cut;
     st = graphcut_select(*store, *roi, *object, *background, o, sink, &cut);
-    if (!st.is_ok()) return option_error(s, st);
-    spdlog::info("step {} ({}): {} nodes in the ROI, {} object and {} background seeds, {} intra- and {} "
-                 "inter-frame arcs, {} selected, {} windows, build {:.2f} s, max-flow {:.2f} s",
+    if (!st.is_ok()) return option_error(s, st, object_refs, background_refs);
+    if (cut.intra_arcs + cut.inter_arcs + cut.grid_arcs == 0 && cut.nodes > 1) {
+      spdlog::warn("{}: the region of interest's {} samples have no arcs between them, so the cut is by colour alone "
+                   "(raise r_intra and r_inter above the sample spacing, or loosen max_colour_diff and "
+                   "max_normal_diff)", s.where("name"), cut.nodes);
+    }
+    spdlog::info("step {} ({}): {} nodes in the ROI, {} object and {} background seeds; arcs: {} intra-frame, {} "
+                 "inter-frame, {} pixel-grid; dropped: {} by colour, {} by normal, {} by depth jump; {} components, "
+                 "{} with {} nodes reached by no stroke; {} selected, {} windows, build {:.2f} s, max-flow {:.2f} s",
                  s.index + 1, s.op, cut.nodes, cut.object_seeds, cut.background_seeds, cut.intra_arcs, cut.inter_arcs,
-                 cut.selected, cut.windows, cut.build_seconds, cut.solve_seconds);
+                 cut.grid_arcs, cut.dropped_colour, cut.dropped_normal, cut.dropped_jump, cut.components,
+                 cut.unseeded_components, cut.unseeded_nodes, cut.selected, cut.windows, cut.build_seconds,
+                 cut.solve_seconds);
+    for (const auto& [side, refs, n] : {std::tuple{"object", &object_refs, &cut.object_stroke_samples},
+                                        std::tuple{"background", &background_refs, &cut.background_stroke_samples}}) {
+      for (size_t i = 0; i < refs->size() && i < n->size(); ++i) {
+        spdlog::info("step {} ({}): {} stroke {}: {} samples in the ROI", s.index + 1, s.op, side, (*refs)[i].name(),
+                     (*n)[i]);
+      }
+    }
     SelectStats sel;
     st = edit->commit(&sel);
     if (!st.is_ok()) return st.with_context(s.where("name"));
@@ -166,30 +209,109 @@ class GraphCutOp final : public Operator {
     report->tiles_read = sel.tiles_visited;
     report->seconds = cut.build_seconds + cut.solve_seconds;
     report->windows = cut.windows;
+    report->details = details(cut, object_refs, background_refs).dump();
     return Status::ok();
   }
 
  private:
-  // The region a graph-cut option names: sphere centres, then screen strokes (camera).
-  static Status stroke_region(const Store& store, const JobStep& s, const std::string& spheres,
-                              const std::string& strokes, const Camera* cam, std::unique_ptr<SphereRegion>* out) {
-    std::vector<BrushDab> dabs = sphere_dabs(s.vec(spheres));
-    if (!s.vec(strokes).empty()) HV_RETURN_IF_ERROR(brush_dabs(store, s, strokes, 3, 0, *cam, &dabs));
+  // A stroke as the job names it: its option and its index there.
+  // A stroke as the job names it: a table of a strokes option, or all the points of a
+  // list option (sphere centres, screen points) together.
+  struct StrokeRef {
+    std::string option;
+    size_t index = kWhole;
+    static constexpr size_t kWhole = static_cast<size_t>(-1);
+    std::string name() const { return index == kWhole ? option : option + "[" + std::to_string(index) + "]"; }
+  };
+
+  // The strokes of one side (object or background), numbered in order: the sphere
+  // centres, the screen points painted in camera, then each table stroke.
+  static Status stroke_region(const Store& store, const JobStep& s, const WriteContext& ctx, const std::string& side,
+                              const Camera* cam, std::unique_ptr<SphereRegion>* out, std::vector<StrokeRef>* refs) {
+    std::vector<BrushDab> dabs = sphere_dabs(s.vec(side));
+    auto number_from = [&](size_t first, const std::string& option) {
+      if (first == dabs.size()) return;
+      for (size_t i = first; i < dabs.size(); ++i) dabs[i].stroke = static_cast<int>(refs->size());
+      refs->push_back({option});
+    };
+    number_from(0, side);
+    const std::string points = side + "_stroke";
+    if (!s.vec(points).empty()) {
+      const size_t first = dabs.size();
+      HV_RETURN_IF_ERROR(brush_dabs(store, s, points, 3, 0, *cam, &dabs));
+      number_from(first, points);
+    }
+    const std::string tables = side + "_strokes";
+    StrokeZBuffer zbuffer;
+    const auto& strokes = s.at(tables).strokes;
+    for (size_t i = 0; i < strokes.size(); ++i) {
+      const Camera view = stroke_camera(strokes[i], ctx.capture, *ctx.steps, ctx.first, ctx.last);
+      HV_RETURN_IF_ERROR(stroke_dabs(store, s, tables, i, view, static_cast<int>(refs->size()), &zbuffer, &dabs));
+      refs->push_back({tables, i});
+    }
     *out = std::make_unique<SphereRegion>(dabs, s.number("radius") * store.options().units_per_metre,
                                           store.options().grid.fps);
     return Status::ok();
   }
 
-  // The cut's message starts with the option at fault ("object: ..."): name the step's.
-  static Status option_error(const JobStep& s, const Status& st) {
+  // The cut's message starts with the option at fault ("object: ...", "object: stroke 2
+  // ..."): name the step's option, or the stroke.
+  static Status option_error(const JobStep& s, const Status& st, const std::vector<StrokeRef>& object,
+                             const std::vector<StrokeRef>& background) {
     const std::string& m = st.message();
     const size_t colon = m.find(": ");
     std::string opt = colon == std::string::npos ? "" : m.substr(0, colon);
     if (opt != "object" && opt != "background" && opt != "roi") return st.with_context(s.where("name"));
-    if (opt == "object" && s.vec("object").empty()) opt = "object_stroke";
-    if (opt == "background" && s.vec("background").empty()) opt = "background_stroke";
-    if (opt == "roi" && s.vec("roi").empty()) opt = "roi_rect";
-    return step_error(s, opt, m.substr(colon + 2));
+    std::string rest = m.substr(colon + 2);
+    const std::vector<StrokeRef>& refs = opt == "object" ? object : background;
+    size_t stroke = 0;
+    if (opt != "roi" && std::sscanf(rest.c_str(), "stroke %zu", &stroke) == 1 && stroke < refs.size()) {
+      const StrokeRef& r = refs[stroke];
+      const std::string what = r.name() + rest.substr(rest.find(' ', 7));
+      if (r.index != StrokeRef::kWhole) {
+        const JobStroke& k = s.at(r.option).strokes[r.index];
+        return Status::invalid_argument(k.loc.to_string() + ": step " + std::to_string(s.index + 1) + " (" + s.op +
+                                        ") " + what);
+      }
+      return step_error(s, r.option, what);
+    }
+    auto first_given = [&](std::initializer_list<const char*> options) {
+      for (const char* o : options) {
+        const OptionValue& v = s.at(o);
+        if (!v.v.empty() || !v.strokes.empty()) return std::string(o);
+      }
+      return opt;
+    };
+    if (opt == "object") opt = first_given({"object_strokes", "object_stroke", "object"});
+    if (opt == "background") opt = first_given({"background_strokes", "background_stroke", "background"});
+    if (opt == "roi") opt = first_given({"roi_marquees", "roi_rect", "roi"});
+    return step_error(s, opt, rest);
+  }
+
+  // The run summary's figures of a cut ("details").
+  static nlohmann::json details(const GraphCutStats& c, const std::vector<StrokeRef>& object,
+                                const std::vector<StrokeRef>& background) {
+    using nlohmann::json;
+    auto strokes = [](const std::vector<StrokeRef>& refs, const std::vector<uint64_t>& n) {
+      json a = json::array();
+      for (size_t i = 0; i < refs.size() && i < n.size(); ++i) a.push_back({{"stroke", refs[i].name()}, {"samples", n[i]}});
+      return a;
+    };
+    return json{{"roi_nodes", c.nodes},
+                {"object_seeds", c.object_seeds},
+                {"background_seeds", c.background_seeds},
+                {"object_strokes", strokes(object, c.object_stroke_samples)},
+                {"background_strokes", strokes(background, c.background_stroke_samples)},
+                {"arcs", {{"intra", c.intra_arcs}, {"inter", c.inter_arcs}, {"grid", c.grid_arcs}}},
+                {"dropped", {{"colour", c.dropped_colour}, {"normal", c.dropped_normal}, {"depth_jump", c.dropped_jump},
+                             {"duplicate", c.duplicates}}},
+                {"components", c.components},
+                {"unseeded_components", c.unseeded_components},
+                {"unseeded_nodes", c.unseeded_nodes},
+                {"selected", c.selected},
+                {"windows", c.windows},
+                {"build_seconds", c.build_seconds},
+                {"solve_seconds", c.solve_seconds}};
   }
 
   OptionBinding<GraphCutOptions> cut_;

@@ -47,6 +47,7 @@ std::string option_type_name(OptionType t) {
     case OptionType::kString: return "string";
     case OptionType::kVector: return "array";
     case OptionType::kKeyframes: return "keyframes";
+    case OptionType::kStrokes: return "strokes";
   }
   return "?";
 }

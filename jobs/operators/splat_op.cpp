@@ -6,6 +6,7 @@
 #include "jobs/operators/operators.h"
 #include "jobs/src/option_binding.h"
 #include "jobs/src/spawn.h"
+#include "jobs/src/view_camera.h"
 #include "render/render.h"
 #include "render/shadow.h"
 #include "store/env.h"
@@ -150,7 +151,7 @@ class SplatOp final : public Operator {
   Status check_inputs(const JobStep& s, CheckContext* ctx) const override {
     HV_RETURN_IF_ERROR(need_selection(s, "selection", *ctx));
     const std::string& cam = s.text("camera");
-    if (cam == "matrix") return matrix_camera(s).validate(s.where("K"), s.where("world_to_camera"));
+    if (cam == "matrix") return view_camera(s, nullptr, 0, 0, 0).validate(s.where("K"), s.where("world_to_camera"));
     if (cam == "orbit" || cam == "path" || cam == "auto") return Status::ok();
     return need_capture_camera(s, "camera", ctx->capture);
   }
@@ -237,72 +238,18 @@ class SplatOp final : public Operator {
     return l == "spot" ? ShadowLight::Kind::kSpot : l == "point" ? ShadowLight::Kind::kPoint
                                                                  : ShadowLight::Kind::kDirectional;
   }
-  static Camera matrix_camera(const JobStep& s) {
-    const auto& k = s.vec("K");
-    const auto& p = s.vec("world_to_camera");
-    Camera c;
-    c.name = "matrix";
-    c.width = s.integer("width") > 0 ? static_cast<int>(s.integer("width")) : 640;
-    c.height = s.integer("height") > 0 ? static_cast<int>(s.integer("height")) : 480;
-    for (int i = 0; i < 9; ++i) c.K(i / 3, i % 3) = k[i];
-    for (int i = 0; i < 12; ++i) {
-      if (i % 4 == 3) {
-        c.t(i / 4) = p[i];
-      } else {
-        c.R(i / 4, i % 4) = p[i];
-      }
-    }
-    return c;
-  }
-
   static Camera render_camera(const JobStep& s, const UnitContext& ctx, const std::vector<SliceSample>& samples) {
-    const std::string& name = s.text("camera");
-    if (name == "matrix") return matrix_camera(s);
-    int w = static_cast<int>(s.integer("width")), h = static_cast<int>(s.integer("height"));
-    const bool virtual_camera = name == "orbit" || name == "path" || name == "auto";
-    if (const Camera* cc = virtual_camera || !ctx.capture ? nullptr : ctx.capture->camera(name)) {
-      Camera c = *cc;
-      if ((w > 0 && w != c.width) || (h > 0 && h != c.height)) {  // rescale the intrinsics
-        const double sx = (w > 0 ? w : c.width) / static_cast<double>(c.width);
-        const double sy = (h > 0 ? h : c.height) / static_cast<double>(c.height);
-        // Pixel centres sit at integers, so pixel edges at -0.5: x' = (x + 0.5) s - 0.5.
-        c.K.row(0) *= sx;
-        c.K.row(1) *= sy;
-        c.K(0, 2) += 0.5 * sx - 0.5;
-        c.K(1, 2) += 0.5 * sy - 0.5;
-        c.width = w > 0 ? w : c.width;
-        c.height = h > 0 ? h : c.height;
-      }
-      return c;
+    if (view_camera_is_fixed(s)) return view_camera(s, ctx.capture, ctx.first, ctx.last, ctx.frame);
+    const int w = s.integer("width") > 0 ? static_cast<int>(s.integer("width")) : 640;
+    const int h = s.integer("height") > 0 ? static_cast<int>(s.integer("height")) : 480;
+    Bounds4 b;
+    for (const SliceSample& x : samples) {
+      const float p[4] = {x.position[0], x.position[1], x.position[2], 0};
+      b.extend(p);
     }
-    w = w > 0 ? w : 640;
-    h = h > 0 ? h : 480;
-    const double fov = s.number("fov");
-    if (name == "auto") {
-      Bounds4 b;
-      for (const SliceSample& x : samples) {
-        const float p[4] = {x.position[0], x.position[1], x.position[2], 0};
-        b.extend(p);
-      }
-      if (b.empty()) b.extend(std::array<float, 4>{0, 0, 0, 0}.data());
-      // A line slice's 3D space is (along the line, into the view, time): look into it.
-      return frame_bounds(b, w, h, fov, ctx.slice->text("kind") == "line" ? 1 : -1);
-    }
-    Camera intr = pinhole(w, h, fov, CameraKey{});
-    if (name == "orbit") {
-      const auto& c = s.vec("orbit_centre");
-      const auto& deg = s.vec("orbit_degrees");
-      return CameraPath::orbit(intr, Eigen::Vector3d(c[0], c[1], c[2]), s.number("orbit_radius"),
-                               s.number("orbit_height"), deg[0], deg[1], ctx.first, ctx.last)
-          .at(ctx.frame);
-    }
-    CameraPath path;
-    path.intrinsics = intr;
-    for (const JobKeyframe& k : s.at("keyframes").keys) {
-      path.keys.push_back(look_at(k.frame, Eigen::Vector3d(k.position[0], k.position[1], k.position[2]),
-                                  Eigen::Vector3d(k.look_at[0], k.look_at[1], k.look_at[2]), Eigen::Vector3d(0, 1, 0)));
-    }
-    return path.at(ctx.frame);
+    if (b.empty()) b.extend(std::array<float, 4>{0, 0, 0, 0}.data());
+    // A line slice's 3D space is (along the line, into the view, time): look into it.
+    return frame_bounds(b, w, h, s.number("fov"), ctx.slice->text("kind") == "line" ? 1 : -1);
   }
 
   OptionBinding<SplatOptions> splat_;

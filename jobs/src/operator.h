@@ -35,6 +35,7 @@ struct CheckContext {
   int shards = 1;
   std::set<std::string> selections;  // the store's, plus those earlier steps make
   const JobStep* slice = nullptr;    // the slice step in force, if any
+  const std::vector<JobStep>* steps = nullptr;  // the whole job (a stroke painted on a render step's view)
 };
 
 // What a store-writing step gets: the store, open as its writer. The step writes its
@@ -46,6 +47,7 @@ struct WriteContext {
   size_t mem_bytes = 0;              // the job's whole budget (--mem)
   const Capture* capture = nullptr;
   int first = 0, last = 0;           // the job's frames
+  const std::vector<JobStep>* steps = nullptr;  // the whole job
 };
 
 // What a per-frame unit gets.

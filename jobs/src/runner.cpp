@@ -139,6 +139,7 @@ class Runner {
     ctx.first = first_;
     ctx.last = last_;
     ctx.shards = opt_.shards;
+    ctx.steps = &job_.steps;
     for (const auto& [name, info] : store_->selections()) ctx.selections.insert(name);
     for (const JobStep& step : job_.steps) {
       const Operator& op = op_of(step);
@@ -321,6 +322,7 @@ class Runner {
     ctx.capture = capture();
     ctx.first = first_;
     ctx.last = last_;
+    ctx.steps = &job_.steps;
     for (const JobStep* s : writes) {
       const auto t0 = Clock::now();
       StepReport sr;
@@ -501,6 +503,7 @@ class Runner {
         case OptionType::kString: options[name] = v.s; break;
         case OptionType::kVector: options[name] = v.v; break;
         case OptionType::kKeyframes: options[name] = "keyframes"; break;
+        case OptionType::kStrokes: options[name] = std::to_string(v.strokes.size()) + " strokes"; break;
       }
     }
     return json{{"job", job_.path}, {"run", run_id_}, {"step", s.index + 1}, {"op", s.op}, {"options", options}}.dump();
@@ -703,6 +706,7 @@ std::string RunReport::to_json() const {
                           {"samples", s.samples}, {"tiles_read", s.tiles_read}, {"fragments", s.fragments},
                           {"seconds", s.seconds}, {"outputs", s.outputs.size()}});
     if (s.windows > 0) j["steps"].back()["windows"] = s.windows;
+    if (!s.details.empty()) j["steps"].back()["details"] = json::parse(s.details);
   }
   return j.dump(2);
 }

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <set>
 
+#include "jobs/operators/operators.h"
+#include "jobs/src/view_camera.h"
 #include "render/render.h"
 
 namespace hv {
@@ -16,6 +18,105 @@ Status check_screen_points(const JobStep& step, const std::string& option, size_
                                       std::to_string(pts[i + 1]) + ") is outside " + cam.name + "'s " +
                                       std::to_string(cam.width) + "x" + std::to_string(cam.height) + " image");
     }
+  }
+  return Status::ok();
+}
+
+namespace {
+
+// The z-buffer of `frame` seen by `cam`, rendered unless it is the one held.
+Status zbuffer_of(const Store& store, const Camera& cam, const std::string& key, int frame, StrokeZBuffer* zb) {
+  if (zb->key == key) return Status::ok();
+  std::vector<SliceSample> samples;
+  HV_RETURN_IF_ERROR(read_slice(store, Hyperslice::time_range(frame, frame, store.options().grid.fps), 0, &samples,
+                                nullptr));
+  zb->z = Image{};
+  splat_render(samples, cam, SplatOptions{}, &zb->z, nullptr);
+  zb->key = key;
+  return Status::ok();
+}
+
+std::string stroke_name(const std::string& option, size_t index) {
+  return option + "[" + std::to_string(index) + "]";
+}
+
+}  // namespace
+
+Camera stroke_camera(const JobStroke& k, const Capture* capture, const std::vector<JobStep>& steps, int first,
+                     int last) {
+  if (k.view == 0) return *capture->camera(k.camera);
+  return view_camera(steps[k.view - 1], capture, first, last, static_cast<int>(k.frame));
+}
+
+Status check_strokes(const JobStep& s, const std::string& option, size_t corners, const CheckContext& ctx) {
+  const auto& strokes = s.at(option).strokes;
+  for (size_t i = 0; i < strokes.size(); ++i) {
+    const JobStroke& k = strokes[i];
+    const std::string at = k.loc.to_string() + ": step " + std::to_string(s.index + 1) + " (" + s.op + ") " +
+                           stroke_name(option, i);
+    if (corners && (k.points.size() != corners || !(k.points[2] > k.points[0] && k.points[3] > k.points[1]))) {
+      return Status::invalid_argument(at + ": a marquee is points = [x0, y0, x1, y1] with x1 > x0, y1 > y0");
+    }
+    if (k.view > 0) {
+      const size_t v = static_cast<size_t>(k.view);
+      if (!ctx.steps || v > ctx.steps->size() || !view_camera_is_fixed((*ctx.steps)[v - 1])) {
+        return Status::invalid_argument(at + ": view = " + std::to_string(v) + " must be the number of a render step "
+                                        "of this job whose camera is a capture camera, orbit, path or matrix");
+      }
+      const JobStep& r = (*ctx.steps)[v - 1];
+      const std::string& name = r.text("camera");
+      if (name != "orbit" && name != "path" && name != "matrix" && (!ctx.capture || !ctx.capture->camera(name))) {
+        return Status::invalid_argument(at + ": view = " + std::to_string(v) + " renders through camera '" + name +
+                                        "', which the capture does not hold");
+      }
+    } else if (!ctx.capture || !ctx.capture->camera(k.camera)) {
+      return Status::invalid_argument(at + ": no capture camera '" + k.camera + "'" +
+                                      (ctx.capture ? " (cameras: " + ctx.capture->camera_names() + ")"
+                                                   : " (the job needs job.capture or a store that records its rig)"));
+    }
+    if (ctx.store && !ctx.store->frames().count(static_cast<int32_t>(k.frame))) {
+      return Status::invalid_argument(at + ": frame " + std::to_string(k.frame) + " is not in the store");
+    }
+    const Camera cam = stroke_camera(k, ctx.capture, *ctx.steps, ctx.first, ctx.last);
+    for (size_t p = 0; p + 1 < k.points.size(); p += 2) {
+      if (k.points[p] < 0 || k.points[p] > cam.width - 1 || k.points[p + 1] < 0 || k.points[p + 1] > cam.height - 1) {
+        return Status::invalid_argument(at + ": point (" + std::to_string(k.points[p]) + ", " +
+                                        std::to_string(k.points[p + 1]) + ") is outside the view's " +
+                                        std::to_string(cam.width) + "x" + std::to_string(cam.height) + " image");
+      }
+    }
+  }
+  return Status::ok();
+}
+
+Status stroke_dabs(const Store& store, const JobStep& s, const std::string& option, size_t index, const Camera& cam,
+                   int stroke, StrokeZBuffer* zb, std::vector<BrushDab>* dabs) {
+  const JobStroke& k = s.at(option).strokes[index];
+  const double radius = s.number("radius") * store.options().units_per_metre;
+  const PickDepth mode = s.text("depth") == "median" ? PickDepth::kMedian : PickDepth::kNearest;
+  const int frame = static_cast<int>(k.frame);
+  HV_RETURN_IF_ERROR(zbuffer_of(store, cam, (k.view ? "view " + std::to_string(k.view) : k.camera) + " @ " +
+                                               std::to_string(frame), frame, zb));
+  const size_t before = dabs->size();
+  double step = 1.0;  // pixels to the next centre: half the last sphere's projected radius
+  auto dab = [&](double x, double y) {
+    const int u = static_cast<int>(std::lround(x)), row = static_cast<int>(std::lround(y));
+    float depth = 0;
+    if (!pick_depth(zb->z, cam, u, row, radius, mode, &depth)) return;
+    dabs->push_back(BrushDab{pick_point(cam, u, row, depth), frame, stroke});
+    step = std::max(1.0, 0.5 * cam.K(0, 0) * radius / depth);
+  };
+  const auto& p = k.points;
+  dab(p[0], p[1]);
+  for (size_t i = 2; i + 1 < p.size(); i += 2) {
+    const double dx = p[i] - p[i - 2], dy = p[i + 1] - p[i - 1], len = std::hypot(dx, dy);
+    for (double a = step; a < len; a += step) dab(p[i - 2] + dx * a / len, p[i - 1] + dy * a / len);
+    dab(p[i], p[i + 1]);
+  }
+  if (dabs->size() == before) {
+    return Status::invalid_argument(k.loc.to_string() + ": step " + std::to_string(s.index + 1) + " (" + s.op + ") " +
+                                    stroke_name(option, index) + ": the stroke hits no surface in its view at frame " +
+                                    std::to_string(frame));
   }
   return Status::ok();
 }

@@ -7,7 +7,9 @@
 #include <vector>
 
 #include "jobs/job.h"
+#include "jobs/src/operator.h"
 #include "ops/ops.h"
+#include "render/image.h"
 
 namespace hv {
 
@@ -20,6 +22,29 @@ Status check_screen_points(const JobStep& step, const std::string& option, size_
 // stride is 3.
 Status brush_dabs(const Store& store, const JobStep& step, const std::string& option, size_t stride, int frame,
                   const Camera& cam, std::vector<BrushDab>* dabs);
+
+// Table strokes ({camera or view, frame, points}, JobStroke) of a strokes option.
+//
+// The camera a stroke is painted in: a capture camera, or the camera of render step
+// `view` of the job at the stroke's frame (an orbit, a path, matrices; not "auto").
+Camera stroke_camera(const JobStroke& stroke, const Capture* capture, const std::vector<JobStep>& steps, int first,
+                     int last);
+// check_inputs of a strokes option: each stroke's camera exists and its points lie in
+// that camera's image; `corners` 4: each stroke is a marquee [x0, y0, x1, y1].
+Status check_strokes(const JobStep& step, const std::string& option, size_t corners, const CheckContext& ctx);
+
+// The z-buffer of the last view and frame strokes were painted on.
+struct StrokeZBuffer {
+  std::string key;
+  Image z;
+};
+
+// A table stroke's sphere centres, numbered `stroke` (BrushDab::stroke): the 3D
+// paintbrush along its polyline, a centre every half a sphere's projected radius, each on
+// the front surface under it (as brush_dabs). Points over no surface are skipped; a
+// stroke over none is an error naming it.
+Status stroke_dabs(const Store& store, const JobStep& step, const std::string& option, size_t index,
+                   const Camera& cam, int stroke, StrokeZBuffer* zbuffer, std::vector<BrushDab>* dabs);
 
 // Sphere centres given as x, y, z, frame, ...
 std::vector<BrushDab> sphere_dabs(const std::vector<double>& v);

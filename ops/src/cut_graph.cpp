@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <nanoflann.hpp>
 
 namespace hv {
@@ -30,13 +31,32 @@ using FrameTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adapt
 
 int intra_slots(const GraphCutOptions& o) { return o.k; }
 int inter_slots(const GraphCutOptions& o) { return std::max(1, o.k / 2); }
+int grid_slots(const GraphCutOptions& o) { return o.grid_arcs ? 2 : 0; }  // the right and lower pixel
+
+// Union-find over node indices, for counting the graph's connected components.
+class Components {
+ public:
+  explicit Components(size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), uint32_t{0}); }
+  uint32_t find(uint32_t i) {
+    while (parent_[i] != i) i = parent_[i] = parent_[parent_[i]];
+    return i;
+  }
+  void join(uint32_t a, uint32_t b) {
+    a = find(a), b = find(b);
+    if (a != b) parent_[std::max(a, b)] = std::min(a, b);
+  }
+
+ private:
+  std::vector<uint32_t> parent_;
+};
 
 }  // namespace
 
 size_t cut_bytes_per_node(const GraphCutOptions& o) {
-  const size_t slots = intra_slots(o) + inter_slots(o);
+  const size_t slots = intra_slots(o) + inter_slots(o) + grid_slots(o);
   return sizeof(CutNode) + slots * (sizeof(uint32_t) + sizeof(float)) + kMaxflowNodeBytes + 2 * sizeof(double) +
-         slots * 2 * kMaxflowArcBytes + 2 * sizeof(uint32_t) /* kd-tree index */;
+         slots * 2 * kMaxflowArcBytes + 2 * sizeof(uint32_t) /* kd-tree index */ +
+         3 * sizeof(uint32_t) + 1 /* id order, components, their sizes and seeds */;
 }
 
 CutGraph::CutGraph(std::vector<CutNode> nodes, std::vector<size_t> frame_begin)
@@ -44,7 +64,8 @@ CutGraph::CutGraph(std::vector<CutNode> nodes, std::vector<size_t> frame_begin)
 
 CutGraph::~CutGraph() = default;
 
-void CutGraph::build(const GraphCutOptions& o, double units_per_metre, GraphCutStats* stats) {
+void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std::vector<Camera>& rig,
+                     GraphCutStats* stats) {
   const size_t n = nodes_.size();
   const int frames = static_cast<int>(frame_begin_.size()) - 1;
   const float r_i2 = static_cast<float>(std::pow(o.r_intra * units_per_metre, 2));
@@ -56,16 +77,40 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, GraphCutS
     trees[f] = std::make_unique<FrameTree>(3, clouds[f], nanoflann::KDTreeSingleIndexAdaptorParams(16));
     trees[f]->buildIndex();
   });
-  // Eq. (6), or false if the pair is evidently unrelated (no arc).
-  auto smooth = [&](const CutNode& a, const CutNode& b, float* w) {
+  // An arc's weight, Eq. (6); a negative one is no arc, naming the rule that dropped it.
+  constexpr float kDuplicate = -1.0f, kColour = -2.0f, kNormal = -3.0f, kJump = -4.0f;
+  auto smooth = [&](const CutNode& a, const CutNode& b) {
     const double dc = (a.c - b.c).cwiseAbs().mean(), dn = 0.5 * (1.0 - a.n.dot(b.n));
-    if (dc > o.max_colour_diff || dn > o.max_normal_diff) return false;
-    *w = static_cast<float>(std::exp(-dc * dc / (2 * o.eta_c * o.eta_c)) + std::exp(-dn * dn / (2 * o.eta_n * o.eta_n)));
-    return true;
+    if (dc > o.max_colour_diff) return kColour;
+    if (dn > o.max_normal_diff) return kNormal;
+    return static_cast<float>(std::exp(-dc * dc / (2 * o.eta_c * o.eta_c)) + std::exp(-dn * dn / (2 * o.eta_n * o.eta_n)));
   };
-  const int ki = intra_slots(o), kt = inter_slots(o), slots = ki + kt;
-  std::vector<uint32_t> nbr(n * slots, kNone);  // window indices; intra first, then inter
-  std::vector<float> w(n * slots, -1.0f);       // arc weight; < 0: no arc
+  // Pixel-grid neighbours: captured samples by provenance id (frame, camera, pixel).
+  std::vector<uint32_t> by_id;
+  if (o.grid_arcs) {
+    by_id.resize(n);
+    std::iota(by_id.begin(), by_id.end(), uint32_t{0});
+    std::sort(by_id.begin(), by_id.end(), [&](uint32_t a, uint32_t b) { return nodes_[a].id < nodes_[b].id; });
+  }
+  auto node_of_id = [&](uint64_t id) {
+    auto it = std::lower_bound(by_id.begin(), by_id.end(), id, [&](uint32_t a, uint64_t v) { return nodes_[a].id < v; });
+    return it != by_id.end() && nodes_[*it].id == id ? *it : kNone;
+  };
+  // The arc from captured sample a to the sample of the pixel `step` ids on (same frame
+  // and camera), if its depth along the camera's rays is continuous.
+  auto grid_arc = [&](const CutNode& a, uint64_t step, uint32_t* j, float* w) {
+    const uint32_t c = static_cast<uint32_t>(a.id >> kIdPixelBits) & (kIdMaxCameras - 1);
+    *j = node_of_id(a.id + step);
+    if (*j == kNone || nodes_[*j].frame != a.frame) return;
+    const CutNode& b = nodes_[*j];
+    const Eigen::Vector3f centre = rig[c].centre().cast<float>();
+    const float da = (Eigen::Map<const Eigen::Vector3f>(a.p) - centre).norm();
+    const float db = (Eigen::Map<const Eigen::Vector3f>(b.p) - centre).norm();
+    *w = std::abs(da - db) > o.grid_discontinuity * da ? kJump : smooth(a, b);
+  };
+  const int ki = intra_slots(o), kt = inter_slots(o), kg = grid_slots(o), slots = ki + kt + kg;
+  std::vector<uint32_t> nbr(n * slots, kNone);  // window indices; intra, inter, then grid
+  std::vector<float> w(n * slots, kDuplicate);  // arc weight; < 0: no arc
   // Neighbours, per frame in parallel over nodes.
   for (int f = 0; f < frames; ++f) {
     const size_t b = frame_begin_[f], e = frame_begin_[f + 1];
@@ -82,8 +127,21 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, GraphCutS
           const size_t j = b + idx[q];
           if (j == i || d2[q] > r_i2) continue;
           nbr[i * slots + s] = static_cast<uint32_t>(j);
-          if (!smooth(a, nodes_[j], &w[i * slots + s])) w[i * slots + s] = -1.0f;
+          w[i * slots + s] = smooth(a, nodes_[j]);
           ++s;
+        }
+        // The right and lower pixel of a captured sample (the left and upper are the
+        // other ends of their arcs).
+        if (kg > 0 && !(a.id & kIdMadeByEdit)) {
+          const uint32_t c = static_cast<uint32_t>(a.id >> kIdPixelBits) & (kIdMaxCameras - 1);
+          const uint64_t pixel = a.id & (kIdMaxPixels - 1);
+          const uint64_t width = c < rig.size() ? rig[c].width : 0, height = c < rig.size() ? rig[c].height : 0;
+          if (width > 0 && pixel % width + 1 < width) {
+            grid_arc(a, 1, &nbr[i * slots + ki + kt], &w[i * slots + ki + kt]);
+          }
+          if (width > 0 && pixel / width + 1 < height) {
+            grid_arc(a, width, &nbr[i * slots + ki + kt + 1], &w[i * slots + ki + kt + 1]);
+          }
         }
         // Inter-frame: the k/2 nearest within r_T in frame t+1 (t-1 is the other side of
         // the same arcs).
@@ -95,47 +153,74 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, GraphCutS
           if (d2[q] > r_t2) continue;
           const size_t j = nb + idx[q];
           nbr[i * slots + s] = static_cast<uint32_t>(j);
-          if (!smooth(a, nodes_[j], &w[i * slots + s])) w[i * slots + s] = -1.0f;
+          w[i * slots + s] = smooth(a, nodes_[j]);
           ++s;
         }
       }
     });
   }
   trees.clear();
-  // An intra pair found from both ends is one arc, kept at its lower index.
+  // A pair joined twice (an intra pair found from both ends, or one that is also a grid
+  // pair) is one arc: the grid arc, else the intra arc at the lower index.
+  auto grid_pair = [&](size_t i, uint32_t j) {
+    for (int g = ki + kt; g < slots; ++g) {
+      if (nbr[i * slots + g] == j || nbr[static_cast<size_t>(j) * slots + g] == i) return true;
+    }
+    return false;
+  };
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t i = r.begin(); i != r.end(); ++i) {
       for (int s = 0; s < ki; ++s) {
         const uint32_t j = nbr[i * slots + s];
-        if (j == kNone || j > i) continue;
+        if (j == kNone) continue;
+        if (kg > 0 && grid_pair(i, j)) {
+          w[i * slots + s] = kDuplicate;
+          continue;
+        }
+        if (j > i) continue;
         for (int q = 0; q < ki; ++q) {
           if (nbr[static_cast<size_t>(j) * slots + q] == i) {
-            w[i * slots + s] = -1.0f;
+            w[i * slots + s] = kDuplicate;
             break;
           }
         }
       }
     }
   });
-  uint64_t intra = 0, inter = 0;
+  GraphCutStats st;
+  Components parts(n);
   for (size_t i = 0; i < n * slots; ++i) {
-    if (w[i] >= 0) ++((i % slots) < static_cast<size_t>(ki) ? intra : inter);
+    const size_t s = i % slots;
+    if (w[i] >= 0) {
+      ++(s < static_cast<size_t>(ki) ? st.intra_arcs : s < static_cast<size_t>(ki + kt) ? st.inter_arcs : st.grid_arcs);
+      parts.join(static_cast<uint32_t>(i / slots), nbr[i]);
+    } else if (nbr[i] != kNone) {
+      ++(w[i] == kColour ? st.dropped_colour : w[i] == kNormal ? st.dropped_normal : w[i] == kJump ? st.dropped_jump
+                                                                                                   : st.duplicates);
+    }
   }
-  edges_ = intra + inter;
+  // Connected components, and those no stroke reaches (their labels are the GMMs' alone).
+  std::vector<uint8_t> seeded(n, 0);
+  for (size_t i = 0; i < n; ++i) seeded[parts.find(static_cast<uint32_t>(i))] |= nodes_[i].gamma != 0;
+  std::vector<uint32_t> size(n, 0);
+  for (size_t i = 0; i < n; ++i) ++size[parts.find(static_cast<uint32_t>(i))];
+  for (size_t i = 0; i < n; ++i) {
+    if (parts.find(static_cast<uint32_t>(i)) != i) continue;
+    ++st.components;
+    if (!seeded[i]) ++st.unseeded_components, st.unseeded_nodes += size[i];
+  }
+  edges_ = st.intra_arcs + st.inter_arcs + st.grid_arcs;
   graph_ = std::make_unique<Graph>(static_cast<int>(n), static_cast<int>(std::max<uint64_t>(1, edges_)));
   graph_->add_node(static_cast<int>(n));
   for (size_t i = 0; i < n; ++i) {
     for (int s = 0; s < slots; ++s) {
       const float x = w[i * slots + s];
       if (x < 0) continue;
-      const double cap = (s < ki ? o.lambda_intra : o.lambda_inter) * x;  // lambda_I / lambda_T, Eq. (4)
+      const double cap = (s >= ki && s < ki + kt ? o.lambda_inter : o.lambda_intra) * x;  // lambda_I / lambda_T, Eq. (4)
       graph_->add_edge(static_cast<int>(i), static_cast<int>(nbr[i * slots + s]), cap, cap);
     }
   }
-  if (stats) {
-    stats->intra_arcs += intra;
-    stats->inter_arcs += inter;
-  }
+  if (stats) stats->add_arcs(st);
 }
 
 void CutGraph::set_data_terms(const ColourGmm& object, const ColourGmm& background) {

@@ -14,6 +14,7 @@
 
 #include "ops/graphcut.h"
 #include "ops/src/gmm.h"
+#include "store/camera.h"
 
 namespace maxflow {
 template <typename captype, typename tcaptype, typename flowtype>
@@ -44,8 +45,11 @@ class CutGraph {
   CutGraph(std::vector<CutNode> nodes, std::vector<size_t> frame_begin);
   ~CutGraph();
 
-  // kNN arcs within r_I (same frame) and r_T (next frame), Eq. (6) weights.
-  void build(const GraphCutOptions& o, double units_per_metre, GraphCutStats* stats);
+  // kNN arcs within r_I (same frame) and r_T (next frame), and pixel-grid arcs between
+  // captured samples of neighbouring pixels of one camera (`rig`, indexed as
+  // Hypersurfel::camera) where depth is continuous; Eq. (6) weights. Adds the arcs made,
+  // those each rule dropped and the graph's connected components to `stats`.
+  void build(const GraphCutOptions& o, double units_per_metre, const std::vector<Camera>& rig, GraphCutStats* stats);
   // Sets the t-links from the GMMs and the nodes' gamma (Eq. 5 normalised, the table of
   // Sect. 4.4; hard constraints for labelled nodes). A later call changes only the t-links
   // that differ, marking their nodes for the next solve.

@@ -42,14 +42,23 @@ class SeedColours {
   uint64_t seen_ = 0, stride_ = 1;
 };
 
-// Hard-constraint paint of a sample: object paint wins a tie.
-int8_t paint(const Hypersurfel& h, const Region& object, const Region& background) {
-  return object.contains(h) ? 1 : background.contains(h) ? -1 : 0;
+// Samples under each stroke, in the region of interest.
+struct StrokeCounts {
+  std::vector<uint64_t> object, background;
+};
+
+// Hard-constraint paint of a sample: object paint wins a tie. Counts the strokes holding
+// it into `counts`, if given.
+int8_t paint(const Hypersurfel& h, const Region& object, const Region& background, StrokeCounts* counts) {
+  const int so = object.stroke_of(h), sb = so >= 0 && !counts ? -1 : background.stroke_of(h);
+  if (counts && so >= 0) ++counts->object[so];
+  if (counts && sb >= 0) ++counts->background[sb];
+  return so >= 0 ? 1 : sb >= 0 ? -1 : 0;
 }
 
 // Appends the ROI's samples of `frame` as nodes; only tiles the ROI may touch are read.
 Status read_frame(const Store& store, const Region& roi, const Region& object, const Region& background, int frame,
-                  std::vector<CutNode>* out) {
+                  std::vector<CutNode>* out, StrokeCounts* counts = nullptr) {
   std::vector<Hypersurfel> s;
   HV_RETURN_IF_ERROR(read_slice_surfels(store, Hyperslice::time_range(frame, frame, store.options().grid.fps),
                                         [&](const Bounds4& b) { return roi.may_touch(b); }, &s, nullptr));
@@ -61,7 +70,7 @@ Status read_frame(const Store& store, const Region& roi, const Region& object, c
     n.c = Eigen::Vector3d(h.colour[0], h.colour[1], h.colour[2]) / 255.0;
     n.n = Eigen::Vector3d(h.normal[0], h.normal[1], h.normal[2]);
     n.frame = frame;
-    n.gamma = paint(h, object, background);
+    n.gamma = paint(h, object, background, counts);
     n.camera = h.camera;
     n.id = sample_id(h);
     out->push_back(n);
@@ -69,8 +78,18 @@ Status read_frame(const Store& store, const Region& roi, const Region& object, c
   return Status::ok();
 }
 
-Status check_seeds(const SeedColours& s, const SeedColours& n, uint64_t nodes, const GraphCutOptions& o) {
+Status check_seeds(const SeedColours& s, const SeedColours& n, uint64_t nodes, const GraphCutOptions& o,
+                   const StrokeCounts* counts = nullptr) {
   if (nodes == 0) return Status::invalid_argument("roi: the region of interest holds no samples");
+  for (const auto& [side, c] : {std::pair<const char*, const std::vector<uint64_t>*>{"object", counts ? &counts->object : nullptr},
+                                {"background", counts ? &counts->background : nullptr}}) {
+    for (size_t i = 0; c && c->size() > 1 && i < c->size(); ++i) {  // one stroke: the message below
+      if ((*c)[i] == 0) {
+        return Status::invalid_argument(std::string(side) + ": stroke " + std::to_string(i) +
+                                        " touches no sample in the region of interest");
+      }
+    }
+  }
   if (s.count() == 0) return Status::invalid_argument("object: no object stroke touches a sample in the region of interest");
   if (n.count() == 0) return Status::invalid_argument("background: no background stroke touches a sample in the region of interest");
   for (auto [count, which] : {std::pair<uint64_t, const char*>{s.count(), "object"}, {n.count(), "background"}}) {
@@ -87,6 +106,7 @@ Status check_seeds(const SeedColours& s, const SeedColours& n, uint64_t nodes, c
 // themselves too, while they fit one window.
 struct Survey {
   std::vector<uint64_t> per_frame;
+  StrokeCounts strokes;
   SeedColours object, background;
   bool whole = true;
   std::vector<CutNode> nodes;
@@ -97,9 +117,11 @@ Status survey(const Store& store, const Region& roi, const Region& object, const
               const GraphCutOptions& o, uint64_t max_nodes, Survey* out) {
   std::vector<CutNode> frame;
   uint64_t total = 0;
+  out->strokes.object.assign(object.strokes(), 0);
+  out->strokes.background.assign(background.strokes(), 0);
   for (int f = o.first_frame; f <= o.last_frame; ++f) {
     frame.clear();
-    HV_RETURN_IF_ERROR(read_frame(store, roi, object, background, f, &frame));
+    HV_RETURN_IF_ERROR(read_frame(store, roi, object, background, f, &frame, &out->strokes));
     out->per_frame.push_back(frame.size());
     total += frame.size();
     for (const CutNode& n : frame) {
@@ -117,7 +139,7 @@ Status survey(const Store& store, const Region& roi, const Region& object, const
     }
   }
   if (out->whole) out->frame_begin.push_back(out->nodes.size());
-  return check_seeds(out->object, out->background, total, o);
+  return check_seeds(out->object, out->background, total, o, &out->strokes);
 }
 
 uint64_t max_nodes_of(const GraphCutOptions& o) {
@@ -125,10 +147,10 @@ uint64_t max_nodes_of(const GraphCutOptions& o) {
 }
 
 // Builds and solves one window, adding to `st`.
-void solve_window(CutGraph* g, const ColourGmm& gs, const ColourGmm& gn, const GraphCutOptions& o, double upm,
-                  GraphCutStats* st) {
+void solve_window(CutGraph* g, const ColourGmm& gs, const ColourGmm& gn, const GraphCutOptions& o,
+                  const Store& store, GraphCutStats* st) {
   const auto t0 = Clock::now();
-  g->build(o, upm, st);
+  g->build(o, store.options().units_per_metre, store.rig(), st);
   g->set_data_terms(gs, gn);
   const auto t1 = Clock::now();
   st->flow += g->solve(false);
@@ -157,6 +179,13 @@ Status emit(const CutGraph& g, int first, int a, int b, const CutFrameSink& sink
 
 size_t graphcut_bytes_per_node(const GraphCutOptions& o) { return cut_bytes_per_node(o); }
 
+void GraphCutStats::add_arcs(const GraphCutStats& o) {
+  intra_arcs += o.intra_arcs, inter_arcs += o.inter_arcs, grid_arcs += o.grid_arcs;
+  dropped_colour += o.dropped_colour, dropped_normal += o.dropped_normal, dropped_jump += o.dropped_jump;
+  duplicates += o.duplicates;
+  components += o.components, unseeded_components += o.unseeded_components, unseeded_nodes += o.unseeded_nodes;
+}
+
 uint64_t sample_id(const Hypersurfel& s) { return s.id; }
 
 IdRegion::IdRegion(std::vector<uint64_t> ids) : ids_(std::move(ids)) { std::sort(ids_.begin(), ids_.end()); }
@@ -175,15 +204,16 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
   st.nodes = std::accumulate(sv.per_frame.begin(), sv.per_frame.end(), uint64_t{0});
   st.object_seeds = sv.object.count();
   st.background_seeds = sv.background.count();
+  st.object_stroke_samples = sv.strokes.object;
+  st.background_stroke_samples = sv.strokes.background;
   ColourGmm gs, gn;
   gs.fit(sv.object.colours(), o.gmm_components);
   gn.fit(sv.background.colours(), o.gmm_components);
   st.build_seconds += since(t0);
-  const double upm = store.options().units_per_metre;
   const int frames = o.last_frame - o.first_frame + 1;
   if (sv.whole) {
     CutGraph g(std::move(sv.nodes), std::move(sv.frame_begin));
-    solve_window(&g, gs, gn, o, upm, &st);
+    solve_window(&g, gs, gn, o, store, &st);
     HV_RETURN_IF_ERROR(emit(g, o.first_frame, 0, frames - 1, sink, &st));
     if (stats) *stats = st;
     return Status::ok();
@@ -223,7 +253,7 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
       for (size_t i = 0; i < seam.size(); ++i) nodes[i].gamma = seam[i];
     }
     CutGraph g(std::move(nodes), std::move(begin));
-    solve_window(&g, gs, gn, o, upm, &st);
+    solve_window(&g, gs, gn, o, store, &st);
     HV_RETURN_IF_ERROR(emit(g, o.first_frame + a, commit_from - a, commit_to - a, sink, &st));
     if (last) break;
     seam.clear();
@@ -264,7 +294,7 @@ Status GraphCutSession::start(const Store& store, const Region& roi, const Regio
   gn.fit(sv.background.colours(), o.gmm_components);
   s->stats_.build_seconds += since(t0);
   s->graph_ = std::make_unique<CutGraph>(std::move(sv.nodes), std::move(sv.frame_begin));
-  solve_window(s->graph_.get(), gs, gn, o, store.options().units_per_metre, &s->stats_);
+  solve_window(s->graph_.get(), gs, gn, o, store, &s->stats_);
   *out = std::move(s);
   return Status::ok();
 }
@@ -280,7 +310,7 @@ Status GraphCutSession::refine(const Region& object, const Region& background) {
     h.t = n.t;
     h.camera = n.camera;
     for (int a = 0; a < 3; ++a) h.colour[a] = static_cast<uint8_t>(std::lround(n.c[a] * 255.0));
-    if (n.gamma == 0) n.gamma = paint(h, object, background);  // earlier paint stays
+    if (n.gamma == 0) n.gamma = paint(h, object, background, nullptr);  // earlier paint stays
     if (n.gamma > 0) cs.add(n.c);
     if (n.gamma < 0) cn.add(n.c);
   }

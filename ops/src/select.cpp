@@ -51,15 +51,19 @@ bool ScreenRegion::contains(const Hypersurfel& s) const {
 bool ScreenRegion::may_touch(const Bounds4& b) const { return !(b.hi[3] < t0_ || b.lo[3] > t1_); }
 
 SphereRegion::SphereRegion(std::vector<BrushDab> dabs, double radius, double fps)
-    : dabs_(std::move(dabs)), radius_(radius), fps_(fps) {}
+    : dabs_(std::move(dabs)), radius_(radius), fps_(fps) {
+  for (const BrushDab& d : dabs_) strokes_ = std::max(strokes_, d.stroke + 1);
+}
 
-bool SphereRegion::contains(const Hypersurfel& s) const {
+bool SphereRegion::contains(const Hypersurfel& s) const { return stroke_of(s) >= 0; }
+
+int SphereRegion::stroke_of(const Hypersurfel& s) const {
   const int frame = static_cast<int>(std::lround(s.t * fps_));
   const Eigen::Vector3d p(s.position[0], s.position[1], s.position[2]);
   for (const BrushDab& d : dabs_) {
-    if (d.frame == frame && (p - d.centre).squaredNorm() <= radius_ * radius_) return true;
+    if (d.frame == frame && (p - d.centre).squaredNorm() <= radius_ * radius_) return d.stroke;
   }
-  return false;
+  return -1;
 }
 
 void Region::mark(const std::vector<Hypersurfel>& tile, double, std::vector<uint8_t>* hit) const {

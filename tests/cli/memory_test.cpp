@@ -60,6 +60,10 @@ TEST(Memory, IngestOfAStoreTenTimesTheBudgetStaysUnderIt) {
 }
 
 // The demo's strokes (jobs/cli/cmd_demo.cpp): the figure walks from x = -1.1 at 0.55 m/s.
+// Background paint lies on the middle frame only, so the windows before it hold no
+// background seeds and are decided by colour and smoothness alone; with the pixel-grid
+// arcs (denser intra-frame coupling) the windowed cut then selects 6 % more than the whole
+// one (docs/selection.md). The 3D-kNN graph of the paper is what the windowing is checked on.
 std::string graphcut_job(const std::string& store, int frames, double fps, double radius) {
   auto x = [&](int f) { return std::to_string(-1.1 + 0.55 * f / fps); };
   const int last = frames - 1, mid = frames / 2;

@@ -1,0 +1,24 @@
+#pragma once
+// The camera a render step looks through, internal to jobs/: a capture camera (its
+// intrinsics rescaled to the step's width and height), an orbit, a keyframed path or
+// given matrices. render.splat renders through it; selection steps map strokes painted
+// on its images back into the scene.
+
+#include <string>
+
+#include "ingest/capture.h"
+#include "jobs/job.h"
+#include "store/camera.h"
+
+namespace hv {
+
+// Whether `step`'s camera is known before its slice is read: every camera but "auto"
+// (which frames the slice's bounds).
+bool view_camera_is_fixed(const JobStep& step);
+
+// `step`'s camera at output `frame` of a job over frames [first, last] (orbits and paths
+// move with the frame). The step must have render.splat's camera options, and a capture
+// camera name must be one `capture` holds (the job checks both first).
+Camera view_camera(const JobStep& step, const Capture* capture, int first, int last, int frame);
+
+}  // namespace hv
