@@ -72,7 +72,7 @@ std::string graphcut_job(const std::string& store, int frames, double fps, doubl
          ", 2.0, 0.0]\nobject = [" + x(0) + ", 1.25, -0.6, 0, " + x(0) + ", 0.7, -0.6, 0, " + x(last) + ", 1.25, " +
          std::to_string(-0.6 + 0.15 * std::sin(0.7 * last / fps)) + ", " + std::to_string(last) + "]\n" +
          "background = [" + std::to_string(-1.1 + 0.55 * mid / fps + 0.5) + ", 0.0, -0.6, " + std::to_string(mid) + ", " +
-         std::to_string(-1.1 + 0.55 * mid / fps - 0.5) + ", 0.0, -0.3, " + std::to_string(mid) + "]\nradius = " + std::to_string(radius) + "\n";
+         std::to_string(-1.1 + 0.55 * mid / fps - 0.5) + ", 0.0, -0.3, " + std::to_string(mid) + "]\nradius = " + std::to_string(radius) + "\ngrid_arcs = false\n";
 }
 
 TEST(Memory, GraphCutLargerThanTheBudgetRunsInWindowsUnderIt) {
