@@ -54,6 +54,7 @@ add_executable(hv_render_tests
   ops/slice_test.cpp
   ops/select_test.cpp
   ops/graphcut_test.cpp
+  ops/msr_cut_test.cpp
   ops/edit_test.cpp
   render/splat_test.cpp
   render/export_test.cpp
