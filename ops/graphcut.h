@@ -58,7 +58,7 @@ struct GraphCutOptions {
   // differ by more than grid_discontinuity of its own (the ingest's --discontinuity).
   // Depth quantised in layers (8-bit inverse depth) leaves k nearest neighbours in 3D
   // on one layer; the grid joins the layers of a surface.
-  bool grid_arcs = true;
+  bool grid_arcs = false;
   double grid_discontinuity = 0.05;
 };
 

@@ -94,6 +94,7 @@ test::ScratchDir* MsrCut::dir_ = nullptr;
 // floor under his body, the people left and right of him).
 const char* kStrokes = R"(roi_marquees = [{camera = "cam0", points = [340, 320, 700, 690]}]
 radius = 0.02
+grid_arcs = true
 object_strokes = [
   {camera = "cam0", points = [410, 348, 420, 400, 430, 450, 390, 500, 380, 560, 378, 640]},
   {camera = "cam0", points = [470, 375, 640, 380]},
@@ -207,7 +208,9 @@ TEST_F(MsrCut, WithoutGridArcsAndSlopeWindowTheGraphFallsApart) {
   const test::ScratchDir& d = *dir_;
   test::RunResult r = test::run_hv("ingest -q --slope-window 1 " + d / "capture.toml " + d / "store-w1");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  std::string job = cut_job(d, std::string(kStrokes) + "grid_arcs = false\n");
+  std::string strokes = kStrokes;
+  strokes.replace(strokes.find("grid_arcs = true"), 16, "grid_arcs = false");
+  std::string job = cut_job(d, strokes);
   job.replace(job.find(d / "store"), (d / "store").size(), d / "store-w1");
   test::write_text(d / "paper.toml", job);
   r = test::run_hv("run -q --summary " + d / "paper.json " + d / "paper.toml");
