@@ -55,6 +55,7 @@ add_executable(hv_render_tests
   ops/select_test.cpp
   ops/graphcut_test.cpp
   ops/msr_cut_test.cpp
+  ops/view_strokes_test.cpp
   ops/edit_test.cpp
   render/splat_test.cpp
   render/export_test.cpp

@@ -362,6 +362,42 @@ Status write_image(const std::string& path, int w, int h, int ch, OIIO::TypeDesc
   return Status::ok();
 }
 
+// MSR's 8-bit inverse depth: d = 255 (1/z - 1/far) / (1/near - 1/far), rounded and
+// clamped; no depth (0) is the far plane.
+std::vector<uint8_t> inverse_depth_8bit(const std::vector<float>& depth, double near, double far) {
+  std::vector<uint8_t> out(depth.size());
+  for (size_t i = 0; i < depth.size(); ++i) {
+    const double z = depth[i] > 0 ? depth[i] : far;
+    const double d = 255.0 * (1.0 / z - 1.0 / far) / (1.0 / near - 1.0 / far);
+    out[i] = static_cast<uint8_t>(std::clamp(std::lround(d), 0L, 255L));
+  }
+  return out;
+}
+
+// Mixed pixels at depth edges: a share of the pixels with a 4-neighbour more than 10 %
+// farther take a depth between theirs and that neighbour's.
+void add_flying_pixels(const SynthOptions& o, uint64_t seed, std::vector<float>* depth) {
+  const std::vector<float> d = *depth;
+  const int w = o.width, h = o.height;
+  for (int row = 0; row < h; ++row) {
+    for (int u = 0; u < w; ++u) {
+      const size_t i = static_cast<size_t>(row) * w + u;
+      if (!(d[i] > 0)) continue;
+      float far = 0;
+      for (const auto& [du, dr] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+        const int nu = u + du, nr = row + dr;
+        if (nu < 0 || nu >= w || nr < 0 || nr >= h) continue;
+        const float z = d[static_cast<size_t>(nr) * w + nu];
+        if (z > 1.1f * d[i]) far = std::max(far, z);
+      }
+      const uint64_t hash = mix(seed ^ i);
+      if (far > 0 && uniform(hash) < o.flying_pixels) {
+        (*depth)[i] = static_cast<float>(d[i] + (far - d[i]) * (0.15 + 0.7 * uniform(mix(hash))));
+      }
+    }
+  }
+}
+
 }  // namespace
 
 uint32_t synth_trace(double time, const double origin[3], const double dir[3], double* dist,
@@ -381,6 +417,13 @@ Status synthesise(const SynthOptions& o, const std::string& out_dir, Capture* ca
   if (o.cameras < 1 || o.width < 8 || o.height < 8 || o.frames < 1 || !(o.fps > 0)) {
     return Status::invalid_argument("synth: need cameras >= 1, width/height >= 8, frames >= 1, fps > 0");
   }
+  const bool eight_bit = o.depth_8bit_near > 0 || o.depth_8bit_far > 0;
+  if (eight_bit && !(o.depth_8bit_near > 0 && o.depth_8bit_far > o.depth_8bit_near)) {
+    return Status::invalid_argument("synth: --depth-8bit NEAR:FAR needs 0 < NEAR < FAR (metres)");
+  }
+  if (!(o.flying_pixels >= 0 && o.flying_pixels <= 1)) {
+    return Status::invalid_argument("synth: --flying-pixels is a share of the edge pixels, 0 to 1");
+  }
   Capture c;
   c.name = std::string(o.scene == SynthScene::kLounge ? "synth-lounge" : "synth") + "-seed" + std::to_string(o.seed);
   c.path = out_dir + "/capture.toml";
@@ -396,9 +439,11 @@ Status synthesise(const SynthOptions& o, const std::string& out_dir, Capture* ca
     CaptureCamera cc;
     cc.camera = make_camera(o, i);
     cc.colour = cc.camera.name + "/colour-{frame:04}.png";
-    cc.depth = cc.camera.name + "/depth-{frame:04}.exr";
+    cc.depth = cc.camera.name + (eight_bit ? "/depth-{frame:04}.png" : "/depth-{frame:04}.exr");
     cc.ids = cc.camera.name + "/ids-{frame:04}.png";
-    cc.encoding.kind = DepthEncoding::Kind::kExrMetres;
+    cc.encoding.kind = eight_bit ? DepthEncoding::Kind::kMsrInverse8 : DepthEncoding::Kind::kExrMetres;
+    cc.encoding.min_z = o.depth_8bit_near;
+    cc.encoding.max_z = o.depth_8bit_far;
     const std::string d = out_dir + "/" + cc.camera.name;
     if (::mkdir(d.c_str(), 0755) != 0 && errno != EEXIST) {
       return Status::io_error(d + ": cannot create folder");
@@ -448,12 +493,17 @@ Status synthesise(const SynthOptions& o, const std::string& out_dir, Capture* ca
           depth[i] = hole || !(z > 0) ? 0.0f : static_cast<float>(z);
         }
       }
+      if (o.flying_pixels > 0) add_flying_pixels(o, mix(o.seed ^ 0xF1F1ull ^ static_cast<uint64_t>(job)), &depth);
       const std::string base = out_dir + "/" + cam.name;
       char name[64];
       std::snprintf(name, sizeof(name), "%04d", frame);
       Status s = write_image(base + "/colour-" + name + ".png", o.width, o.height, 3,
                              OIIO::TypeDesc::UINT8, rgb.data(), nullptr);
-      if (s.is_ok()) {
+      if (s.is_ok() && eight_bit) {
+        const std::vector<uint8_t> levels = inverse_depth_8bit(depth, o.depth_8bit_near, o.depth_8bit_far);
+        s = write_image(base + "/depth-" + name + ".png", o.width, o.height, 1, OIIO::TypeDesc::UINT8,
+                        levels.data(), nullptr);
+      } else if (s.is_ok()) {
         s = write_image(base + "/depth-" + name + ".exr", o.width, o.height, 1,
                         OIIO::TypeDesc::FLOAT, depth.data(), "Z");
       }

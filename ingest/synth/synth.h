@@ -45,6 +45,14 @@ struct SynthOptions {
   double depth_noise = 0.0005;   // sigma of depth noise in metres at 1 m (grows with z^2)
   double colour_noise = 2.0;    // sigma of colour noise, 8-bit levels
   double hole_fraction = 0.002; // share of pixels with no depth
+  // Depth as real footage gives it. depth_8bit_near/far (metres, both > 0): 8-bit inverse
+  // depth between those planes, MSR's encoding (msr-inverse8, camera z): about 2.6 cm
+  // steps at 3.5 m for 1.5 to 8 m; a hole is written as the far plane, since 8-bit depth has
+  // no "none". flying_pixels: the share of the pixels on a depth edge (a 4-neighbour more
+  // than 10 % farther) whose depth is a mix of the two surfaces, as time-of-flight and
+  // stereo sensors make, keeping the pixel's own colour.
+  double depth_8bit_near = 0, depth_8bit_far = 0;
+  double flying_pixels = 0;
   int threads = 0;              // 0: all cores
   // Called after each image set (one camera, one frame) is written, from one thread at a
   // time: images done and in all.

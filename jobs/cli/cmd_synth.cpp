@@ -29,6 +29,12 @@ void add_synth(CLI::App& app, int* rc) {
       ->capture_default_str();
   cmd->add_option("--colour-noise", opt->colour_noise, "Colour noise sigma, 8-bit levels")->capture_default_str();
   cmd->add_option("--holes", opt->hole_fraction, "Fraction of pixels without depth")->capture_default_str();
+  auto depth_8bit = std::make_shared<std::string>();
+  cmd->add_option("--depth-8bit", *depth_8bit,
+                  "NEAR:FAR metres: write depth as MSR's 8-bit inverse depth between those planes (e.g. 1.5:8)");
+  cmd->add_option("--flying-pixels", opt->flying_pixels,
+                  "Share of depth-edge pixels given a depth between the two surfaces (0-1)")
+      ->capture_default_str();
   cmd->add_option("--threads", opt->threads, "Worker threads (0: all cores)")->capture_default_str();
   auto quiet = std::make_shared<bool>(false);
   cmd->add_flag("-q,--quiet", *quiet, "No progress output");
@@ -38,8 +44,14 @@ void add_synth(CLI::App& app, int* rc) {
                 "a 50-frame clip (frame-0000.png ...), for docs/examples/fig10-12.toml");
   cmd->callback([=] {
     opt->scene = *scene == "lounge" ? SynthScene::kLounge : SynthScene::kRoom;
-    Progress bar("synth", *quiet);
     SynthOptions o = *opt;
+    if (!depth_8bit->empty() &&
+        std::sscanf(depth_8bit->c_str(), "%lf:%lf", &o.depth_8bit_near, &o.depth_8bit_far) != 2) {
+      *rc = report_error("synth", Status::invalid_argument("--depth-8bit: '" + *depth_8bit +
+                                                           "' must be NEAR:FAR in metres, e.g. 1.5:8"));
+      return;
+    }
+    Progress bar("synth", *quiet);
     o.on_progress = [&](int done, int total) { bar.update(done, total, "images"); };
     Capture capture;
     Status s = synthesise(o, *out, &capture);
