@@ -34,10 +34,10 @@ class GraphCutOp final : public Operator {
         .number("grid_discontinuity", &GraphCutOptions::grid_discontinuity,
                 "grid arcs: relative depth jump that separates surfaces (as ingest's --discontinuity)");
     spec_ = {"ops.select.graphcut",
-             "4D graph-cut object selection (Sect. 4.2-4.4): object (red) and background (blue) strokes, as sphere "
-             "centres or as screen points painted in a capture camera, and a region of interest (green) as a box or "
-             "a marquee over a frame range; the labels go to a named selection. A ROI too big for --mem is cut in "
-             "overlapping temporal windows.",
+             "4D graph-cut object selection (Sect. 4.2-4.4): object (red) and background (blue) strokes painted on "
+             "views (capture cameras, or render steps' cameras at a frame), or as sphere centres, and a region of "
+             "interest (green) as a box, or marquees in one or more views, over a frame range; the labels go to a "
+             "named selection. A ROI too big for --mem is cut in overlapping temporal windows.",
              {
                  {"name", T::kString, "", "the selection to write", true},
                  {"mode", T::kString, "replace", "replace, add, difference or intersection"},

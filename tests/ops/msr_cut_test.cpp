@@ -88,10 +88,11 @@ class MsrCut : public ::testing::Test {
 };
 test::ScratchDir* MsrCut::dir_ = nullptr;
 
-// One marquee and 10 strokes (2 cm brushes), all painted in cam0's image: 4 on the dancer (head to the
-// hand he leans on; the stretched arm; shorts, leg and shoes; the towel) and 6 on what
-// the marquee takes in besides him (the wall above and below his arm, the floor, the
-// floor under his body, the people left and right of him).
+// One marquee and 12 strokes (2 cm brushes), all painted in cam0's image: 6 on the
+// dancer (head to the hand he leans on; the stretched arm; shorts, leg and shoes; the
+// towel; the cap; the soles and the sock) and 6 on what the marquee takes in besides him (the
+// wall above and below his arm, the floor, the floor under his body, the people left
+// and right of him).
 const char* kStrokes = R"(roi_marquees = [{camera = "cam0", points = [340, 320, 700, 690]}]
 radius = 0.02
 grid_arcs = true
@@ -99,7 +100,9 @@ object_strokes = [
   {camera = "cam0", points = [410, 348, 420, 400, 430, 450, 390, 500, 380, 560, 378, 640]},
   {camera = "cam0", points = [470, 375, 640, 380]},
   {camera = "cam0", points = [520, 460, 600, 480, 588, 530, 585, 600, 600, 620, 640, 610]},
-  {camera = "cam0", points = [460, 570, 500, 610]},
+  {camera = "cam0", points = [455, 562, 480, 590, 515, 625, 535, 642]},
+  {camera = "cam0", points = [400, 336, 425, 333, 445, 340]},
+  {camera = "cam0", points = [560, 632, 610, 634, 650, 625, 675, 612, 630, 590, 615, 560]},
 ]
 background_strokes = [
   {camera = "cam0", points = [560, 330, 690, 335]},
@@ -135,22 +138,48 @@ TEST_F(MsrCut, ScreenStrokesCutTheDancerInBothViews) {
     ASSERT_FALSE(cut.empty()) << cam;
     score[c] = iou(cut, masks.at(cam));
   }
+  // The best these samples allow: the samples inside both masks (a lasso in each view,
+  // intersected), rendered the same way. Where the depth maps put no dancer sample (a
+  // dark sock against dark trousers, a shirt's shadow merged with the floor), no cut can
+  // reach the mask.
+  const std::string lasso = "[[step]]\nop = \"ops.select\"\nname = \"dancer\"\ntool = \"lasso\"\n";
+  std::string best = "[job]\nstore = \"" + d / "store" + "\"\n\n";
+  for (const char* cam : {"cam0", "cam1"}) {
+    std::string poly;
+    for (const auto& [x, y] : masks.at(cam)) poly += (poly.empty() ? "" : ", ") + std::to_string(x) + ", " + std::to_string(y);
+    best += lasso + "camera = \"" + cam + "\"\npolygon = [" + poly + "]\n" +
+            (std::string(cam) == "cam1" ? "mode = \"intersection\"\n" : "") + "\n";
+  }
+  std::string render = cut_job(d, "");
+  best += render.substr(render.find("[[step]]\nop = \"ops.slice\""));
+  for (const char* cam : {"cam0", "cam1"}) {
+    const std::string out = d / "cut-" + cam, to = d / "best-" + cam;
+    best.replace(best.find(out + "\""), out.size(), to);
+  }
+  test::write_text(d / "best.toml", best);
+  r = test::run_hv("run -q " + d / "best.toml");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  double bound[2];
+  for (int c = 0; c < 2; ++c) {
+    const std::string cam = "cam" + std::to_string(c);
+    bound[c] = iou(cutout_mask(d / ("best-" + cam + ".png")), masks.at(cam));
+  }
   const nlohmann::json j = nlohmann::json::parse(test::read_text(d / "cut.json"));
   const nlohmann::json& cut = j.at("steps").at(0).at("details");
-  std::printf("[ figures  ] Breakdancers frame 0, 1 marquee + 10 strokes in cam0: IoU %.3f in cam0, %.3f in cam1 "
-              "against the hand-drawn masks; %llu ROI nodes, %llu selected, %llu components (%llu with %llu nodes "
+  std::printf("[ figures  ] Breakdancers frame 0, 1 marquee + 12 strokes in cam0: IoU %.3f in cam0, %.3f in cam1 "
+              "against the hand-drawn masks (the best these samples allow: %.3f, %.3f); %llu ROI nodes, %llu selected, %llu components (%llu with %llu nodes "
               "reached by no stroke), build %.2f s, max-flow %.2f s\n",
-              score[0], score[1], cut.at("roi_nodes").get<unsigned long long>(), cut.at("selected").get<unsigned long long>(),
+              score[0], score[1], bound[0], bound[1], cut.at("roi_nodes").get<unsigned long long>(), cut.at("selected").get<unsigned long long>(),
               cut.at("components").get<unsigned long long>(), cut.at("unseeded_components").get<unsigned long long>(),
               cut.at("unseeded_nodes").get<unsigned long long>(), cut.at("build_seconds").get<double>(),
               cut.at("solve_seconds").get<double>());
-  // Measured 0.862 and 0.823. The targets are 0.93 and 0.90: not reached yet (the misses are
-  // the dark cap, the towel's end and the soles, where colour and depth edges disagree;
-  // docs/selection.md). These bounds keep what is reached.
-  EXPECT_GE(score[0], 0.85);
-  EXPECT_GE(score[1], 0.81);
+  // Measured 0.873 and 0.829, against bounds of 0.913 and 0.937: the targets of 0.93 and
+  // 0.90 are not reached (docs/selection.md). These keep what is.
+  EXPECT_GE(score[0], 0.86);
+  EXPECT_GE(score[1], 0.815);
+  EXPECT_LT(bound[0], 0.95) << "cam0's depth map lacks dancer samples the mask holds";
   // Feedback: every stroke's samples, and the arcs each rule dropped.
-  ASSERT_EQ(cut.at("object_strokes").size(), 4u);
+  ASSERT_EQ(cut.at("object_strokes").size(), 6u);
   ASSERT_EQ(cut.at("background_strokes").size(), 6u);
   for (const char* side : {"object_strokes", "background_strokes"}) {
     for (const auto& s : cut.at(side)) EXPECT_GT(s.at("samples").get<uint64_t>(), 100u) << s.dump();
