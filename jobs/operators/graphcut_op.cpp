@@ -142,25 +142,7 @@ class GraphCutOp final : public Operator {
     // The tile cache has its quarter of --mem; the graph gets half; the rest is the frame
     // being read and the labels of one tile slab.
     o.max_graph_bytes = ctx.mem_bytes / 2;
-    std::unique_ptr<Region> roi;
-    if (!s.vec("roi").empty()) {
-      const auto& r = s.vec("roi");
-      roi = std::make_unique<BoxRegion>(Eigen::Vector3d(r[0], r[1], r[2]), Eigen::Vector3d(r[3], r[4], r[5]),
-                                        o.first_frame, o.last_frame, fps);
-    } else if (!s.vec("roi_rect").empty()) {
-      const auto& r = s.vec("roi_rect");
-      roi = std::make_unique<ScreenRegion>(
-          ScreenRegion::marquee(*cam, r[0], r[1], r[2], r[3], o.first_frame, o.last_frame, fps));
-    } else {
-      std::vector<std::unique_ptr<Region>> parts;
-      for (const JobStroke& k : s.at("roi_marquees").strokes) {
-        const Camera view = stroke_camera(k, ctx.capture, *ctx.steps, ctx.first, ctx.last);
-        const auto& r = k.points;
-        parts.push_back(std::make_unique<ScreenRegion>(
-            ScreenRegion::marquee(view, r[0], r[1], r[2], r[3], o.first_frame, o.last_frame, fps)));
-      }
-      roi = std::make_unique<AllOfRegion>(std::move(parts));
-    }
+    const std::unique_ptr<Region> roi = roi_region(s, ctx, cam, o, fps);
     std::unique_ptr<SphereRegion> object, background;
     std::vector<StrokeRef> object_refs, background_refs;
     HV_RETURN_IF_ERROR(stroke_region(*store, s, ctx, "object", cam, &object, &object_refs));
@@ -214,6 +196,30 @@ class GraphCutOp final : public Operator {
   }
 
  private:
+  // The region of interest: a box, a marquee in camera, or the marquees of roi_marquees
+  // intersected, over the cut's frames.
+  static std::unique_ptr<Region> roi_region(const JobStep& s, const WriteContext& ctx, const Camera* cam,
+                                            const GraphCutOptions& o, double fps) {
+    if (!s.vec("roi").empty()) {
+      const auto& r = s.vec("roi");
+      return std::make_unique<BoxRegion>(Eigen::Vector3d(r[0], r[1], r[2]), Eigen::Vector3d(r[3], r[4], r[5]),
+                                         o.first_frame, o.last_frame, fps);
+    }
+    if (!s.vec("roi_rect").empty()) {
+      const auto& r = s.vec("roi_rect");
+      return std::make_unique<ScreenRegion>(
+          ScreenRegion::marquee(*cam, r[0], r[1], r[2], r[3], o.first_frame, o.last_frame, fps));
+    }
+    std::vector<std::unique_ptr<Region>> parts;
+    for (const JobStroke& k : s.at("roi_marquees").strokes) {
+      const Camera view = stroke_camera(k, ctx.capture, *ctx.steps, ctx.first, ctx.last);
+      const auto& r = k.points;
+      parts.push_back(std::make_unique<ScreenRegion>(
+          ScreenRegion::marquee(view, r[0], r[1], r[2], r[3], o.first_frame, o.last_frame, fps)));
+    }
+    return std::make_unique<AllOfRegion>(std::move(parts));
+  }
+
   // A stroke as the job names it: its option and its index there.
   // A stroke as the job names it: a table of a strokes option, or all the points of a
   // list option (sphere centres, screen points) together.

@@ -133,30 +133,32 @@ Status convert(const std::string& file, const OptionSpec& spec, const toml::node
         const toml::table* t = e.as_table();
         JobStroke k;
         k.loc = loc_of(file, e.source());
-        const std::string item = what + "[" + std::to_string(v->strokes.size()) + "]";
-        if (!t) return error(k.loc, item + " must be a table {camera or view, frame, points}");
+        // "... option 'object_strokes'" -> "... option 'object_strokes[2]'"
+        std::string item = what;
+        item.insert(item.size() - (item.back() == '\'' ? 1 : 0), "[" + std::to_string(v->strokes.size()) + "]");
+        if (!t) return error(k.loc, item + ": must be a table {camera or view, frame, points}");
         for (const auto& [key, val] : *t) {
           const std::string name(key.str());
           const FileLoc vat = loc_of(file, val.source());
           if (name == "camera") {
             auto c = val.value_exact<std::string>();
-            if (!c) return error(vat, item + ".camera must be a string (a capture camera's name)");
+            if (!c) return error(vat, item + ": camera must be a string (a capture camera's name)");
             k.camera = *c;
           } else if (name == "view" || name == "frame") {
             auto i = val.value_exact<int64_t>();
             if (!i || *i < (name == "view" ? 1 : 0) || *i > kMaxJobInt) {
-              return error(vat, item + "." + name + (name == "view" ? " must be a step number (1, 2, ...)"
+              return error(vat, item + ": " + name + (name == "view" ? " must be a step number (1, 2, ...)"
                                                                      : " must be a frame number (>= 0)"));
             }
             (name == "view" ? k.view : k.frame) = *i;
           } else if (name == "points") {
             const toml::array* p = val.as_array();
             if (!p || p->empty() || p->size() % 2 != 0) {
-              return error(vat, item + ".points must be [x, y, x, y, ...] in pixels");
+              return error(vat, item + ": points must be [x, y, x, y, ...] in pixels");
             }
             for (const toml::node& c : *p) {
               auto d = c.value<double>();
-              if (!d || !std::isfinite(*d)) return error(loc_of(file, c.source()), item + ".points must be numbers");
+              if (!d || !std::isfinite(*d)) return error(loc_of(file, c.source()), item + ": points must be numbers");
               k.points.push_back(*d);
             }
           } else {
@@ -165,9 +167,9 @@ Status convert(const std::string& file, const OptionSpec& spec, const toml::node
           }
         }
         if (k.camera.empty() == (k.view == 0)) {
-          return error(k.loc, item + " needs camera = \"<capture camera>\" or view = <render step number>, not both");
+          return error(k.loc, item + ": needs camera = \"<capture camera>\" or view = <render step number>, not both");
         }
-        if (k.points.empty()) return error(k.loc, item + " needs points = [x, y, ...]");
+        if (k.points.empty()) return error(k.loc, item + ": needs points = [x, y, ...]");
         v->strokes.push_back(std::move(k));
       }
       return Status::ok();

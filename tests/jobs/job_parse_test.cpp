@@ -90,6 +90,37 @@ TEST_F(JobParseTest, WrongTypesAndMissingOptionsAreNamed) {
   expect_error("in = -1\nout = 1", "in = 1\nout = -1", {"job.toml:12:", "out must be >= in"});
 }
 
+// Strokes painted on views (ops.select.graphcut): each key checked where it is.
+TEST_F(JobParseTest, StrokeTablesAreCheckedKeyByKey) {
+  const std::string head = "[job]\nstore = \"${store}\"\n\n[[step]]\nop = \"ops.select.graphcut\"\nname = \"n\"\n"
+                           "roi = [0, 0, 0, 1, 1, 1]\nbackground = [0, 0, 0, 0]\n";
+  auto fails = [&](const std::string& strokes, const std::vector<std::string>& needles) {
+    Job job;
+    Status s = parse(head + "object_strokes = " + strokes + "\n", &job);
+    ASSERT_FALSE(s.is_ok()) << "accepted: " << strokes;
+    for (const std::string& n : needles) EXPECT_NE(s.message().find(n), std::string::npos) << s.message();
+  };
+  fails("[{camera = \"cam0\", points = [1, 2], colour = 3}]", {"job.toml:9:", "unknown key 'colour' in step 1 (ops.select.graphcut) option 'object_strokes[0]'"});
+  fails("[{camera = \"cam0\", view = 2, points = [1, 2]}]", {"option 'object_strokes[0]': needs camera", "not both"});
+  fails("[{points = [1, 2]}]", {"option 'object_strokes[0]': needs camera"});
+  fails("[{camera = \"cam0\", points = [1, 2, 3]}]", {"job.toml:9:", "option 'object_strokes[0]': points must be [x, y, x, y, ...]"});
+  fails("[{camera = \"cam0\", points = [1, 2]}, {camera = \"cam0\"}]", {"option 'object_strokes[1]': needs points"});
+  fails("[{view = 0, points = [1, 2]}]", {"option 'object_strokes[0]': view must be a step number"});
+  fails("[{camera = \"cam0\", frame = -1, points = [1, 2]}]", {"option 'object_strokes[0]': frame must be a frame number"});
+  fails("[[1, 2]]", {"option 'object_strokes[0]': must be a table"});
+  fails("{camera = \"cam0\"}", {"option 'object_strokes' must be an array of {camera or view, frame, points} tables"});
+  Job job;
+  ASSERT_TRUE(parse(head + "object_strokes = [{camera = \"cam0\", frame = 3, points = [1, 2, 5.5, 6]}, {view = 4, "
+                           "points = [7, 8]}]\n", &job).is_ok());
+  const auto& k = job.steps[0].at("object_strokes").strokes;
+  ASSERT_EQ(k.size(), 2u);
+  EXPECT_EQ(k[0].camera, "cam0");
+  EXPECT_EQ(k[0].frame, 3);
+  EXPECT_EQ(k[0].points, (std::vector<double>{1, 2, 5.5, 6}));
+  EXPECT_EQ(k[1].view, 4);
+  EXPECT_EQ(k[0].loc.line, 9);
+}
+
 TEST_F(JobParseTest, UnknownVariableAndMissingSliceAreNamed) {
   expect_error("\"${out}/frame", "\"${outdir}/frame", {"job.toml:17:11", "unknown variable '${outdir}'", "--set outdir="});
   expect_error("op = \"ops.slice\"\nkind = \"time\"\nin = -1\nout = 1", "op = \"export.points\"\noutput = \"x.ply\"",
