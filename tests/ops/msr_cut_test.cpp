@@ -173,10 +173,10 @@ TEST_F(MsrCut, ScreenStrokesCutTheDancerInBothViews) {
               cut.at("components").get<unsigned long long>(), cut.at("unseeded_components").get<unsigned long long>(),
               cut.at("unseeded_nodes").get<unsigned long long>(), cut.at("build_seconds").get<double>(),
               cut.at("solve_seconds").get<double>());
-  // Measured 0.873 and 0.829, against bounds of 0.913 and 0.937: the targets of 0.93 and
+  // Measured 0.873 and 0.838, against bounds of 0.914 and 0.944: the targets of 0.93 and
   // 0.90 are not reached (docs/selection.md). These keep what is.
   EXPECT_GE(score[0], 0.86);
-  EXPECT_GE(score[1], 0.815);
+  EXPECT_GE(score[1], 0.825);
   EXPECT_LT(bound[0], 0.95) << "cam0's depth map lacks dancer samples the mask holds";
   // Feedback: every stroke's samples, and the arcs each rule dropped.
   ASSERT_EQ(cut.at("object_strokes").size(), 6u);
