@@ -2,6 +2,7 @@
 # micro-benchmarks. Figures go to docs/PERFORMANCE.md with the command that made them.
 add_executable(hv_bench hv_bench.cpp draco_codec.cpp)
 target_include_directories(hv_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(hv_bench PRIVATE HV_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(hv_bench PRIVATE hv_ingest hv_ops hv_render hv_jobs hv_warnings draco::draco TBB::tbb
   nanoflann::nanoflann)
 

@@ -21,6 +21,9 @@
 //   kdtree          nanoflann build, k-NN and radius queries/s over one frame, 1 and 2 threads
 //   graph_pcl       PCL's MinCutSegmentation beside hv's cut on one frame's points and seeds:
 //                   seconds and IoU of both (built where libpcl-dev is installed)
+//   graph_msr       the Breakdancers cut of tests/ops/msr_cut_test.cpp (its strokes), and PCL's
+//                   MinCutSegmentation with the same stroke samples where PCL is built: seconds
+//                   and IoU on the ROI's samples against the hand-drawn masks' visual hull
 //   composite       media: samples/s from a 1024x768 image over 24 frames, a 100-frame
 //                   320x240 video and a textured 100k-triangle mesh over 24 frames, beside
 //                   ingest's samples/s; a 1024x768 frame of them rendered with and without
@@ -51,6 +54,9 @@
 #include "bench/pcl_mincut.h"
 #endif
 #include "ingest/ingest.h"
+#include "ingest/msr_import.h"
+#include "jobs/job.h"
+#include "jobs/src/screen_strokes.h"
 #include "ingest/synth/synth.h"
 #include "jobs/resources.h"
 #include "jobs/runner.h"
@@ -780,6 +786,123 @@ struct Bench {
   }
 #endif
 
+  // graph_msr: the cut of tests/ops/msr_cut_test.cpp on the MSR Breakdancers sample,
+  // frame 0 (its marquee and 12 strokes, tests/ops/data/breakdancers-f000-strokes.toml),
+  // and, where PCL is built, PCL's MinCutSegmentation on the same ROI points with the
+  // same stroke samples as its foreground and background points. Both are scored on the
+  // ROI's samples against the hand-drawn masks' visual hull (the samples inside the mask
+  // in both cameras, tests/ops/data/breakdancers-f000-dancer.txt).
+  Status graph_msr() {
+    const std::string data = std::string(HV_BENCH_SOURCE_DIR) + "/../shared/data/msr_breakdancers_2cam";
+    const std::string store_dir = dir + "/msr-store";
+    if (!Store::exists(Env::posix(), store_dir)) {
+      MsrImportOptions mo;
+      mo.calib_path = data + "/calibParams-breakdancers-cam0-cam1.txt";
+      mo.first_frame = mo.last_frame = 0;
+      Capture cap;
+      HV_RETURN_IF_ERROR(import_msr(mo, &cap));
+      StoreOptions so;
+      so.grid.cell_size = 0.5 * cap.units_per_metre;
+      so.grid.fps = cap.fps;
+      so.units_per_metre = cap.units_per_metre;
+      std::unique_ptr<Store> w;
+      HV_RETURN_IF_ERROR(Store::create(Env::posix(), store_dir, so, 1 << 20, &w));
+      IngestReport r;
+      HV_RETURN_IF_ERROR(ingest_capture(cap, w.get(), IngestOptions{}, &r));
+    }
+    std::unique_ptr<Store> s;
+    HV_RETURN_IF_ERROR(Store::open(Env::posix(), store_dir, OpenMode::kReadOnly, size_t{1} << 30, &s));
+    // The strokes, as a job step.
+    const std::string job_path = dir + "/msr-cut.toml";
+    {
+      std::ifstream in(std::string(HV_BENCH_SOURCE_DIR) + "/tests/ops/data/breakdancers-f000-strokes.toml");
+      std::stringstream frag;
+      frag << in.rdbuf();
+      std::ofstream out(job_path);
+      out << "[job]\nstore = \"" << store_dir << "\"\n\n[[step]]\nop = \"ops.select.graphcut\"\nname = \"dancer\"\n"
+          << frag.str();
+    }
+    Job job;
+    HV_RETURN_IF_ERROR(parse_job(job_path, {}, &job));
+    const JobStep& step = job.steps.at(0);
+    const double fps = s->options().grid.fps, upm = s->options().units_per_metre;
+    const Camera& cam0 = s->rig().at(0);
+    const auto& m = step.at("roi_marquees").strokes.at(0).points;
+    const ScreenRegion roi = ScreenRegion::marquee(cam0, m[0], m[1], m[2], m[3], 0, 0, fps);
+    std::unique_ptr<SphereRegion> side[2];
+    const char* options[2] = {"object_strokes", "background_strokes"};
+    for (int k = 0; k < 2; ++k) {
+      std::vector<BrushDab> dabs;
+      StrokeZBuffer zb;
+      for (size_t i = 0; i < step.at(options[k]).strokes.size(); ++i) {
+        HV_RETURN_IF_ERROR(stroke_dabs(*s, step, options[k], i, cam0, static_cast<int>(i), &zb, &dabs));
+      }
+      side[k] = std::make_unique<SphereRegion>(dabs, step.number("radius") * upm, fps);
+    }
+    GraphCutOptions o;
+    o.grid_arcs = step.flag("grid_arcs");
+    std::vector<uint64_t> hv_sel;
+    GraphCutStats st;
+    HV_RETURN_IF_ERROR(graphcut_select(*s, roi, *side[0], *side[1], o, &hv_sel, &st));
+    // Ground truth: the ROI's samples inside the dancer's mask in both cameras.
+    std::vector<std::unique_ptr<Region>> masks;
+    std::ifstream mf(std::string(HV_BENCH_SOURCE_DIR) + "/tests/ops/data/breakdancers-f000-dancer.txt");
+    for (std::string line; std::getline(mf, line);) {
+      if (line.empty() || line[0] == '#') continue;
+      std::istringstream in(line);
+      std::string name, xy;
+      in >> name;
+      std::vector<Eigen::Vector2d> poly;
+      while (in >> xy) {
+        double x = 0, y = 0;
+        if (std::sscanf(xy.c_str(), "%lf,%lf", &x, &y) == 2) poly.emplace_back(x, y);
+      }
+      for (const Camera& c : s->rig()) {
+        if (c.name == name) masks.push_back(std::make_unique<ScreenRegion>(c, poly, 0, 0, fps));
+      }
+    }
+    if (masks.size() != 2) return Status::invalid_argument("graph_msr: the masks file needs cam0 and cam1");
+    const AllOfRegion truth(std::move(masks));
+    std::vector<Hypersurfel> fs;
+    HV_RETURN_IF_ERROR(read_slice_surfels(*s, Hyperslice::time_range(0, 0, fps), &fs, nullptr));
+    std::vector<uint64_t> truth_ids;
+    for (const Hypersurfel& h : fs) {
+      if (roi.contains(h) && truth.contains(h)) truth_ids.push_back(sample_id(h));
+    }
+    auto iou = [&](std::vector<uint64_t> ids) {
+      std::sort(ids.begin(), ids.end());
+      std::vector<uint64_t> both;
+      std::set_intersection(ids.begin(), ids.end(), truth_ids.begin(), truth_ids.end(), std::back_inserter(both));
+      return static_cast<double>(both.size()) / (ids.size() + truth_ids.size() - both.size());
+    };
+    std::sort(truth_ids.begin(), truth_ids.end());
+    report("graph_msr", "roi_nodes", st.nodes, "");
+    report("graph_msr", "hv_build_seconds", st.build_seconds, "s");
+    report("graph_msr", "hv_solve_seconds", st.solve_seconds, "s");
+    report("graph_msr", "hv_sample_iou", iou(hv_sel), "");
+#ifdef HV_BENCH_HAVE_PCL
+    PclCutInput in;
+    std::vector<uint64_t> ids;
+    for (const Hypersurfel& h : fs) {
+      if (!roi.contains(h)) continue;
+      const int i = static_cast<int>(in.points.size());
+      in.points.push_back({h.position[0], -h.position[2], h.position[1]});
+      ids.push_back(sample_id(h));
+      if (side[0]->contains(h)) in.object.push_back(i);
+      else if (side[1]->contains(h)) in.background.push_back(i);
+    }
+    in.radius = 1.0 * upm;   // the dancer is about 2 m across
+    in.sigma = 0.02 * upm;   // hv's r_I
+    std::vector<int> fg;
+    const double pcl_s = pcl_min_cut(in, &fg);
+    std::vector<uint64_t> pcl_sel;
+    for (int i : fg) pcl_sel.push_back(ids[i]);
+    report("graph_msr", "pcl_seconds", pcl_s, "s");
+    report("graph_msr", "pcl_sample_iou", iou(pcl_sel), "");
+#endif
+    return Status::ok();
+  }
+
   Status codec() {
     std::unique_ptr<Store> s;
     HV_RETURN_IF_ERROR(open_store(16 << 20, &s));
@@ -850,7 +973,7 @@ int main(int argc, char** argv) {
   std::string workloads = "ingest,seq_write,tile_read_cold,tile_read_hot,codec,slice_cold,slice_warm,splat";
   std::string json;
   CLI::App app{"hv_bench: named workloads over hv's stages (docs/PERFORMANCE.md)"};
-  app.add_option("--workloads", workloads, "Comma list: ingest, seq_write, tile_read_cold, tile_read_hot, codec, slice_cold, slice_warm, splat, graph, graph_windowed, kdtree, graph_pcl (with PCL), render_sequence, edit, composite")
+  app.add_option("--workloads", workloads, "Comma list: ingest, seq_write, tile_read_cold, tile_read_hot, codec, slice_cold, slice_warm, splat, graph, graph_windowed, kdtree, graph_pcl (with PCL), graph_msr, render_sequence, edit, composite")
       ->capture_default_str();
   app.add_option("--dir", b.dir, "Scratch folder (the capture is kept and reused)")->capture_default_str();
   app.add_option("--cameras", b.synth.cameras, "Synthetic capture: cameras")->capture_default_str();
@@ -879,6 +1002,7 @@ int main(int argc, char** argv) {
     else if (w == "graph") s = b.graph();
     else if (w == "graph_windowed") s = b.graph_windowed();
     else if (w == "kdtree") s = b.kdtree();
+    else if (w == "graph_msr") s = b.graph_msr();
 #ifdef HV_BENCH_HAVE_PCL
     else if (w == "graph_pcl") s = b.graph_pcl();
 #endif

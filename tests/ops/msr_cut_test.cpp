@@ -88,31 +88,11 @@ class MsrCut : public ::testing::Test {
 };
 test::ScratchDir* MsrCut::dir_ = nullptr;
 
-// One marquee and 12 strokes (2 cm brushes), all painted in cam0's image: 6 on the
-// dancer (head to the hand he leans on; the stretched arm; shorts, leg and shoes; the
-// towel; the cap; the soles and the sock) and 6 on what the marquee takes in besides him (the
-// wall above and below his arm, the floor, the floor under his body, the people left
-// and right of him).
-const char* kStrokes = R"(roi_marquees = [{camera = "cam0", points = [340, 320, 700, 690]}]
-radius = 0.02
-grid_arcs = true
-object_strokes = [
-  {camera = "cam0", points = [410, 348, 420, 400, 430, 450, 390, 500, 380, 560, 378, 640]},
-  {camera = "cam0", points = [470, 375, 640, 380]},
-  {camera = "cam0", points = [520, 460, 600, 480, 588, 530, 585, 600, 600, 620, 640, 610]},
-  {camera = "cam0", points = [455, 562, 480, 590, 515, 625, 535, 642]},
-  {camera = "cam0", points = [400, 336, 425, 333, 445, 340]},
-  {camera = "cam0", points = [560, 632, 610, 634, 650, 625, 675, 612, 630, 590, 615, 560]},
-]
-background_strokes = [
-  {camera = "cam0", points = [560, 330, 690, 335]},
-  {camera = "cam0", points = [500, 400, 540, 420, 600, 410, 650, 420, 640, 520]},
-  {camera = "cam0", points = [350, 665, 450, 680, 550, 670, 690, 660]},
-  {camera = "cam0", points = [515, 590, 535, 625]},
-  {camera = "cam0", points = [345, 440, 345, 600]},
-  {camera = "cam0", points = [690, 600, 695, 340]},
-]
-)";
+// The strokes (tests/ops/data/breakdancers-f000-strokes.toml): one marquee and 12 strokes
+// in cam0's image, as a user paints them.
+std::string strokes() {
+  return test::read_text(std::string(HV_SOURCE_DIR) + "/tests/ops/data/breakdancers-f000-strokes.toml");
+}
 
 std::string cut_job(const test::ScratchDir& d, const std::string& strokes) {
   std::string job = "[job]\nstore = \"" + d / "store" + "\"\n\n[[step]]\nop = \"ops.select.graphcut\"\nname = \"dancer\"\n" +
@@ -126,7 +106,7 @@ std::string cut_job(const test::ScratchDir& d, const std::string& strokes) {
 
 TEST_F(MsrCut, ScreenStrokesCutTheDancerInBothViews) {
   const test::ScratchDir& d = *dir_;
-  test::write_text(d / "cut.toml", cut_job(d, kStrokes));
+  test::write_text(d / "cut.toml", cut_job(d, strokes()));
   test::RunResult r = test::run_hv("run -q --summary " + d / "cut.json " + d / "cut.toml");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto masks = dancer_masks();
@@ -237,9 +217,9 @@ TEST_F(MsrCut, WithoutGridArcsAndSlopeWindowTheGraphFallsApart) {
   const test::ScratchDir& d = *dir_;
   test::RunResult r = test::run_hv("ingest -q --slope-window 1 " + d / "capture.toml " + d / "store-w1");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  std::string strokes = kStrokes;
-  strokes.replace(strokes.find("grid_arcs = true"), 16, "grid_arcs = false");
-  std::string job = cut_job(d, strokes);
+  std::string paper = strokes();
+  paper.replace(paper.find("grid_arcs = true"), 16, "grid_arcs = false");
+  std::string job = cut_job(d, paper);
   job.replace(job.find(d / "store"), (d / "store").size(), d / "store-w1");
   test::write_text(d / "paper.toml", job);
   r = test::run_hv("run -q --summary " + d / "paper.json " + d / "paper.toml");
