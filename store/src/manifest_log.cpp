@@ -41,6 +41,8 @@ bool is_json_prefix(std::string_view text) {
     // nlohmann reports the 1-based byte where parsing stopped: one past the end means
     // the input ran out; anything earlier is a byte that no JSON text could hold.
     return e.byte == text.size() + 1;
+  } catch (const nlohmann::json::exception&) {
+    return false;  // whole tokens no record holds (a number out of range, 1E666): damage, not a prefix
   }
 }
 

@@ -408,3 +408,19 @@ TEST_F(ManifestDamageTest, RepairKeepsEveryIntactTransactionAndRemovesNothing) {
 
 }  // namespace
 }  // namespace hv
+
+namespace hv {
+namespace {
+
+// Found by the manifest harness (tests/fuzz/corpus/manifest/regression-number-out-of-range):
+// a record whose JSON holds a number no double holds threw out of the torn-tail check and
+// aborted the process. Such text is damage, never a torn prefix.
+TEST(ManifestLog, ANumberOutOfRangeIsDamageNotACrash) {
+  EXPECT_FALSE(is_json_prefix("{\"v\": 6E666"));
+  EXPECT_FALSE(is_json_prefix("[1E400, 2]"));
+  EXPECT_TRUE(is_json_prefix("{\"v\": 6"));
+  EXPECT_FALSE(is_json_prefix("{\"v\": 6}"));
+}
+
+}  // namespace
+}  // namespace hv
