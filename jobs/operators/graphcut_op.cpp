@@ -273,13 +273,9 @@ class GraphCutOp final : public Operator {
     size_t stroke = 0;
     if (opt != "roi" && std::sscanf(rest.c_str(), "stroke %zu", &stroke) == 1 && stroke < refs.size()) {
       const StrokeRef& r = refs[stroke];
-      const std::string what = r.name() + rest.substr(rest.find(' ', 7));
-      if (r.index != StrokeRef::kWhole) {
-        const JobStroke& k = s.at(r.option).strokes[r.index];
-        return Status::invalid_argument(k.loc.to_string() + ": step " + std::to_string(s.index + 1) + " (" + s.op +
-                                        ") " + what);
-      }
-      return step_error(s, r.option, what);
+      const std::string why = rest.substr(rest.find(' ', 7));
+      if (r.index != StrokeRef::kWhole) return Status::invalid_argument(stroke_where(s, r.option, r.index) + why);
+      return step_error(s, r.option, r.name() + why);
     }
     auto first_given = [&](std::initializer_list<const char*> options) {
       for (const char* o : options) {

@@ -502,8 +502,21 @@ class Runner {
         case OptionType::kDouble: options[name] = v.d; break;
         case OptionType::kString: options[name] = v.s; break;
         case OptionType::kVector: options[name] = v.v; break;
-        case OptionType::kKeyframes: options[name] = "keyframes"; break;
-        case OptionType::kStrokes: options[name] = std::to_string(v.strokes.size()) + " strokes"; break;
+        case OptionType::kKeyframes:
+          options[name] = json::array();
+          for (const JobKeyframe& k : v.keys) {
+            options[name].push_back({{"frame", k.frame}, {"position", k.position}, {"look_at", k.look_at}});
+          }
+          break;
+        case OptionType::kStrokes:
+          options[name] = json::array();
+          for (const JobStroke& k : v.strokes) {
+            json t = {{"frame", k.frame}, {"points", k.points}};
+            if (k.view) t["view"] = k.view;
+            else t["camera"] = k.camera;
+            options[name].push_back(t);
+          }
+          break;
       }
     }
     return json{{"job", job_.path}, {"run", run_id_}, {"step", s.index + 1}, {"op", s.op}, {"options", options}}.dump();

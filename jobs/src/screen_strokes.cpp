@@ -36,11 +36,12 @@ Status zbuffer_of(const Store& store, const Camera& cam, const std::string& key,
   return Status::ok();
 }
 
-std::string stroke_name(const std::string& option, size_t index) {
-  return option + "[" + std::to_string(index) + "]";
-}
-
 }  // namespace
+
+std::string stroke_where(const JobStep& s, const std::string& option, size_t index) {
+  return s.at(option).strokes[index].loc.to_string() + ": step " + std::to_string(s.index + 1) + " (" + s.op + ") " +
+         option + "[" + std::to_string(index) + "]";
+}
 
 Camera stroke_camera(const JobStroke& k, const Capture* capture, const std::vector<JobStep>& steps, int first,
                      int last) {
@@ -52,8 +53,7 @@ Status check_strokes(const JobStep& s, const std::string& option, size_t corners
   const auto& strokes = s.at(option).strokes;
   for (size_t i = 0; i < strokes.size(); ++i) {
     const JobStroke& k = strokes[i];
-    const std::string at = k.loc.to_string() + ": step " + std::to_string(s.index + 1) + " (" + s.op + ") " +
-                           stroke_name(option, i);
+    const std::string at = stroke_where(s, option, i);
     if (corners && (k.points.size() != corners || !(k.points[2] > k.points[0] && k.points[3] > k.points[1]))) {
       return Status::invalid_argument(at + ": a marquee is points = [x0, y0, x1, y1] with x1 > x0, y1 > y0");
     }
@@ -114,8 +114,7 @@ Status stroke_dabs(const Store& store, const JobStep& s, const std::string& opti
     dab(p[i], p[i + 1]);
   }
   if (dabs->size() == before) {
-    return Status::invalid_argument(k.loc.to_string() + ": step " + std::to_string(s.index + 1) + " (" + s.op + ") " +
-                                    stroke_name(option, index) + ": the stroke hits no surface in its view at frame " +
+    return Status::invalid_argument(stroke_where(s, option, index) + ": the stroke hits no surface in its view at frame " +
                                     std::to_string(frame));
   }
   return Status::ok();

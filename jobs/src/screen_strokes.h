@@ -25,6 +25,9 @@ Status brush_dabs(const Store& store, const JobStep& step, const std::string& op
 
 // Table strokes ({camera or view, frame, points}, JobStroke) of a strokes option.
 //
+// "file:line:col: step N (op) object_strokes[i]", for messages about one table stroke.
+std::string stroke_where(const JobStep& step, const std::string& option, size_t index);
+
 // The camera a stroke is painted in: a capture camera, or the camera of render step
 // `view` of the job at the stroke's frame (an orbit, a path, matrices; not "auto").
 Camera stroke_camera(const JobStroke& stroke, const Capture* capture, const std::vector<JobStep>& steps, int first,

@@ -98,12 +98,13 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
   };
   // The arc from captured sample a to the sample of the pixel `step` ids on (same frame
   // and camera), if its depth along the camera's rays is continuous.
-  auto grid_arc = [&](const CutNode& a, uint64_t step, uint32_t* j, float* w) {
-    const uint32_t c = static_cast<uint32_t>(a.id >> kIdPixelBits) & (kIdMaxCameras - 1);
+  std::vector<Eigen::Vector3f> centres;
+  for (const Camera& c : rig) centres.push_back(c.centre().cast<float>());
+  auto grid_arc = [&](const CutNode& a, uint32_t c, uint64_t step, uint32_t* j, float* w) {
     *j = node_of_id(a.id + step);
     if (*j == kNone || nodes_[*j].frame != a.frame) return;
     const CutNode& b = nodes_[*j];
-    const Eigen::Vector3f centre = rig[c].centre().cast<float>();
+    const Eigen::Vector3f& centre = centres[c];
     const float da = (Eigen::Map<const Eigen::Vector3f>(a.p) - centre).norm();
     const float db = (Eigen::Map<const Eigen::Vector3f>(b.p) - centre).norm();
     *w = std::abs(da - db) > o.grid_discontinuity * da ? kJump : smooth(a, b);
@@ -137,10 +138,10 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
           const uint64_t pixel = a.id & (kIdMaxPixels - 1);
           const uint64_t width = c < rig.size() ? rig[c].width : 0, height = c < rig.size() ? rig[c].height : 0;
           if (width > 0 && pixel % width + 1 < width) {
-            grid_arc(a, 1, &nbr[i * slots + ki + kt], &w[i * slots + ki + kt]);
+            grid_arc(a, c, 1, &nbr[i * slots + ki + kt], &w[i * slots + ki + kt]);
           }
           if (width > 0 && pixel / width + 1 < height) {
-            grid_arc(a, width, &nbr[i * slots + ki + kt + 1], &w[i * slots + ki + kt + 1]);
+            grid_arc(a, c, width, &nbr[i * slots + ki + kt + 1], &w[i * slots + ki + kt + 1]);
           }
         }
         // Inter-frame: the k/2 nearest within r_T in frame t+1 (t-1 is the other side of
@@ -201,9 +202,12 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
   }
   // Connected components, and those no stroke reaches (their labels are the GMMs' alone).
   std::vector<uint8_t> seeded(n, 0);
-  for (size_t i = 0; i < n; ++i) seeded[parts.find(static_cast<uint32_t>(i))] |= nodes_[i].gamma != 0;
   std::vector<uint32_t> size(n, 0);
-  for (size_t i = 0; i < n; ++i) ++size[parts.find(static_cast<uint32_t>(i))];
+  for (size_t i = 0; i < n; ++i) {
+    const uint32_t root = parts.find(static_cast<uint32_t>(i));
+    seeded[root] |= nodes_[i].gamma != 0;
+    ++size[root];
+  }
   for (size_t i = 0; i < n; ++i) {
     if (parts.find(static_cast<uint32_t>(i)) != i) continue;
     ++st.components;

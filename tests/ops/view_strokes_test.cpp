@@ -203,6 +203,17 @@ TEST(ViewStrokes, StrokesPaintedInTwoViewsEqualTheSamePointsAsSpheres) {
   }
   std::vector<std::pair<uint64_t, bool>> a, b;
   const double iou_views = selection_iou(d / "store", "views", &a), iou_spheres = selection_iou(d / "store", "spheres", &b);
+  // A farm's shards only read the store: they run once the cut has committed, and not
+  // after its strokes change (the commit's note holds every stroke, not their count).
+  test::RunResult shard = test::run_hv("run -q " + d / "onview.toml --shard 0/2");
+  EXPECT_EQ(shard.exit_code, 0) << shard.output;
+  std::string moved = test::read_text(d / "onview.toml");
+  const size_t at = moved.find("points = [") + 10, comma = moved.find(',', at);
+  moved.replace(at, comma - at, std::to_string(std::stoi(moved.substr(at, comma - at)) + 1));  // one pixel right
+  test::write_text(d / "onview.toml", moved);  // the same job file, edited
+  shard = test::run_hv("run -q " + d / "onview.toml --shard 0/2");
+  EXPECT_EQ(shard.exit_code, 1) << shard.output;
+  EXPECT_NE(shard.output.find("changes the store and has not run yet"), std::string::npos) << shard.output;
   std::vector<std::pair<uint64_t, bool>> on_view_labels;
   selection_iou(d / "store", "onview", &on_view_labels);
   EXPECT_EQ(on_view_labels, a) << "strokes on a render step's view of cam2 are strokes in cam2";
