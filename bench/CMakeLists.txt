@@ -1,8 +1,10 @@
 # bench/: the workload CLI (hv_bench, after LevelDB's db_bench) and Google Benchmark
 # micro-benchmarks. Figures go to docs/PERFORMANCE.md with the command that made them.
-add_executable(hv_bench hv_bench.cpp draco_codec.cpp)
+add_executable(hv_bench hv_bench.cpp draco_codec.cpp startup.cpp quality.cpp)
 target_include_directories(hv_bench PRIVATE ${PROJECT_SOURCE_DIR})
-target_compile_definitions(hv_bench PRIVATE HV_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(hv_bench PRIVATE HV_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HV_BENCH_HV="$<TARGET_FILE:hv>"
+  HV_BENCH_TIME_PROCESS="$<TARGET_FILE:hv_time_process>")
+add_dependencies(hv_bench hv hv_time_process)
 target_link_libraries(hv_bench PRIVATE hv_ingest hv_ops hv_render hv_jobs hv_warnings draco::draco TBB::tbb
   nanoflann::nanoflann)
 
@@ -27,6 +29,9 @@ if(HV_PCL_INCLUDE AND HV_PCL_SEGMENTATION AND HV_PCL_SEARCH AND HV_PCL_COMMON AN
 else()
   message(STATUS "hv_bench: PCL not found; the graph_pcl workload is left out (scripts/install-bench-deps.sh)")
 endif()
+
+# Times a process to exit and reads its peak RSS, from a parent small enough not to count.
+add_executable(hv_time_process time_process.cpp)
 
 add_executable(hv_micro_bench micro_bench.cpp)
 target_include_directories(hv_micro_bench PRIVATE ${PROJECT_SOURCE_DIR})

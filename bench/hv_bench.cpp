@@ -52,6 +52,8 @@
 #include "bench/draco_codec.h"
 #ifdef HV_BENCH_HAVE_PCL
 #include "bench/pcl_mincut.h"
+#include "bench/quality.h"
+#include "bench/startup.h"
 #endif
 #include "ingest/ingest.h"
 #include "ingest/msr_import.h"
@@ -87,6 +89,9 @@ struct Bench {
     std::fflush(stdout);
     results[workload][metric] = value;
   }
+  std::string quality_capture;  // --capture: the quality workload's footage ("": the synthetic capture)
+  int quality_frame = -1;
+  SplatOptions quality_splat;  // --splat-scale, --lowpass, --view-power, --boundary-alpha, --depth-tolerance
   std::string capture_path() const { return dir + "/capture/capture.toml"; }
   std::string store_path() const { return dir + "/store"; }
 
@@ -118,6 +123,96 @@ struct Bench {
       report(w, "frames_in_flight", r.frames_in_flight, "");
       ingest_bytes_per_s = r.bytes_written / r.seconds;
       ingest_bytes = r.bytes_written;
+    }
+    return Status::ok();
+  }
+
+  // Leave-one-out quality (bench/quality.h) on --capture, or on the synthetic capture.
+  Status quality() {
+    Capture cap;
+    if (quality_capture.empty()) {
+      HV_RETURN_IF_ERROR(ensure_capture(&cap));
+    } else {
+      HV_RETURN_IF_ERROR(load_capture(quality_capture, &cap));
+    }
+    QualityOptions o;
+    o.frame = quality_frame;
+    o.splat = quality_splat;
+    std::vector<QualityRow> rows;
+    const auto t0 = Clock::now();
+    HV_RETURN_IF_ERROR(leave_one_out(cap, o, dir + "/quality", &rows));
+    double psnr = 0, warp = 0, ssim = 0, warp_ssim = 0, own = 0, cover = 0, all = 0;
+    for (const QualityRow& r : rows) {
+      const std::string w = "quality/" + r.camera;
+      report(w, "psnr_loo", r.psnr, "dB");
+      report(w, "psnr_forward_warp", r.warp_psnr, "dB");
+      report(w, "psnr_margin_over_warp", r.psnr - r.warp_psnr, "dB");
+      report(w, "ssim_loo", r.ssim, "");
+      report(w, "ssim_forward_warp", r.warp_ssim, "");
+      report(w, "coverage_loo", 100 * r.coverage, "%");
+      report(w, "coverage_forward_warp", 100 * r.warp_coverage, "%");
+      report(w, "compared_px", static_cast<double>(r.compared_px), "px");
+      report(w, "psnr_loo_all_covered", r.psnr_covered, "dB");
+      report(w, "psnr_own_samples", r.own_psnr, "dB");
+      report(w, "psnr_all_cameras", r.all_psnr, "dB");
+      all += r.all_psnr / rows.size();
+      psnr += r.psnr / rows.size();
+      warp += r.warp_psnr / rows.size();
+      ssim += r.ssim / rows.size();
+      warp_ssim += r.warp_ssim / rows.size();
+      own += r.own_psnr / rows.size();
+      cover += 100 * r.coverage / rows.size();
+    }
+    report("quality/mean", "psnr_loo", psnr, "dB");
+    report("quality/mean", "psnr_forward_warp", warp, "dB");
+    report("quality/mean", "psnr_margin_over_warp", psnr - warp, "dB");
+    report("quality/mean", "ssim_loo", ssim, "");
+    report("quality/mean", "ssim_forward_warp", warp_ssim, "");
+    report("quality/mean", "coverage_loo", cover, "%");
+    report("quality/mean", "psnr_own_samples", own, "dB");
+    report("quality/mean", "psnr_all_cameras", all, "dB");
+    report("quality/mean", "seconds", since(t0), "s");
+    return Status::ok();
+  }
+
+  // Start-up: the hv binary on commands that touch no image, no VDB and (but for info,
+  // check and log) no store, beside /bin/true; then a tiny hv synth, which loads the
+  // image plugin, for what that costs (docs/PERFORMANCE.md, "Start-up").
+  Status startup() {
+    const std::string hv = HV_BENCH_HV;
+    const std::string small = dir + "/startup";
+    std::filesystem::remove_all(small);
+    std::vector<StartupFigure> figs;
+    std::string err;
+    if (!time_processes({{hv, "synth", small + "/capture", "--cameras", "1", "--width", "32", "--height", "24",
+                          "--frames", "2"},
+                         {hv, "ingest", small + "/capture/capture.toml", small + "/store"}},
+                        1, &figs, &err)) {
+      return Status::io_error(err);
+    }
+    figs.clear();
+    if (!time_processes({{"/bin/true"},
+                         {hv, "--version"},
+                         {hv, "--help"},
+                         {hv, "ops"},
+                         {hv, "info", small + "/store"},
+                         {hv, "check", small + "/store"},
+                         {hv, "log", small + "/store"}},
+                        21, &figs, &err)) {
+      return Status::io_error(err);
+    }
+    std::filesystem::remove_all(small + "/capture");
+    if (!time_processes({{hv, "synth", small + "/capture", "--cameras", "1", "--width", "32", "--height", "24",
+                          "--frames", "2"}},
+                        5, &figs, &err)) {
+      return Status::io_error(err);
+    }
+    for (const StartupFigure& f : figs) {
+      std::string name = f.command.substr(f.command.rfind('/', f.command.find(' ')) + 1);
+      name = name.substr(0, name.find(' ', name.find(' ') + 1));  // "hv info", "true"
+      report("startup/" + name, "median_ms", f.median_ms, "ms");
+      report("startup/" + name, "min_ms", f.min_ms, "ms");
+      report("startup/" + name, "max_rss", f.max_rss_mib, "MiB");
     }
     return Status::ok();
   }
@@ -290,15 +385,23 @@ struct Bench {
         in[i].position[0] += 0.0007f * static_cast<float>(i / all.size());  // copies side by side
       }
       for (int t : threads) {
-        SplatOptions so;
-        so.threads = t;
-        Image img;
-        SplatStats st;
-        splat_render(in, cam, so, &img, &st);
-        const std::string w = "splat/" + std::to_string(n / 1000000) + "M/t" + std::to_string(t);
-        report(w, "seconds", st.seconds, "s");
-        report(w, "splats_per_s", n / st.seconds / 1e6, "M/s");
-        report(w, "fragments_per_splat", double(st.fragments) / n, "");
+        // Plain, and with the view weighting and free-space rule of render.splat's
+        // view_dependent default (the capture cameras' centres, render/splat.h).
+        for (bool weighted : {false, true}) {
+          SplatOptions so;
+          so.threads = t;
+          if (weighted) {
+            for (const Camera& c : s->rig()) so.camera_centres.push_back(c.centre());
+          }
+          Image img;
+          SplatStats st;
+          splat_render(in, cam, so, &img, &st);
+          const std::string w = "splat/" + std::to_string(n / 1000000) + "M/t" + std::to_string(t) +
+                                (weighted ? "/view_weighted" : "");
+          report(w, "seconds", st.seconds, "s");
+          report(w, "splats_per_s", n / st.seconds / 1e6, "M/s");
+          report(w, "fragments_per_splat", double(st.fragments) / n, "");
+        }
       }
     }
     return Status::ok();
@@ -973,7 +1076,7 @@ int main(int argc, char** argv) {
   std::string workloads = "ingest,seq_write,tile_read_cold,tile_read_hot,codec,slice_cold,slice_warm,splat";
   std::string json;
   CLI::App app{"hv_bench: named workloads over hv's stages (docs/PERFORMANCE.md)"};
-  app.add_option("--workloads", workloads, "Comma list: ingest, seq_write, tile_read_cold, tile_read_hot, codec, slice_cold, slice_warm, splat, graph, graph_windowed, kdtree, graph_pcl (with PCL), graph_msr, render_sequence, edit, composite")
+  app.add_option("--workloads", workloads, "Comma list: ingest, seq_write, tile_read_cold, tile_read_hot, codec, slice_cold, slice_warm, splat, graph, graph_windowed, kdtree, graph_pcl (with PCL), graph_msr, render_sequence, edit, composite, startup, quality")
       ->capture_default_str();
   app.add_option("--dir", b.dir, "Scratch folder (the capture is kept and reused)")->capture_default_str();
   app.add_option("--cameras", b.synth.cameras, "Synthetic capture: cameras")->capture_default_str();
@@ -981,6 +1084,13 @@ int main(int argc, char** argv) {
   app.add_option("--height", b.synth.height, "Synthetic capture: height")->capture_default_str();
   app.add_option("--frames", b.synth.frames, "Synthetic capture: frames")->capture_default_str();
   app.add_option("--threads", b.threads, "Thread counts for ingest, splat, graph and kdtree")->delimiter(',');
+  app.add_option("--capture", b.quality_capture, "quality: the capture manifest to score (default: the synthetic capture)");
+  app.add_option("--frame", b.quality_frame, "quality: the frame to score (default: the capture's first)");
+  app.add_option("--splat-scale", b.quality_splat.splat_scale, "quality: splat_scale")->capture_default_str();
+  app.add_option("--lowpass", b.quality_splat.lowpass, "quality: lowpass, px^2")->capture_default_str();
+  app.add_option("--view-power", b.quality_splat.view_power, "quality: view_power")->capture_default_str();
+  app.add_option("--boundary-alpha", b.quality_splat.boundary_alpha, "quality: boundary_alpha")->capture_default_str();
+  app.add_option("--depth-tolerance", b.quality_splat.depth_tolerance, "quality: depth_tolerance")->capture_default_str();
   app.add_option("--json", json, "Also write every figure to this JSON file");
   CLI11_PARSE(app, argc, argv);
   std::filesystem::create_directories(b.dir);
@@ -1003,6 +1113,8 @@ int main(int argc, char** argv) {
     else if (w == "graph_windowed") s = b.graph_windowed();
     else if (w == "kdtree") s = b.kdtree();
     else if (w == "graph_msr") s = b.graph_msr();
+    else if (w == "startup") s = b.startup();
+    else if (w == "quality") s = b.quality();
 #ifdef HV_BENCH_HAVE_PCL
     else if (w == "graph_pcl") s = b.graph_pcl();
 #endif

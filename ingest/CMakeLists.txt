@@ -6,10 +6,11 @@ add_library(hv_ingest
   src/cleanup.cpp
   src/msr_import.cpp
   src/ingest_pipeline.cpp
+  src/colour_balance.cpp
   synth/synth.cpp
   synth/props.cpp)
 target_include_directories(hv_ingest PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hv_ingest
   PUBLIC hv_store hv_warnings Eigen3::Eigen
-  PRIVATE OpenImageIO::OpenImageIO TBB::tbb tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
+  PRIVATE TBB::tbb tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
           nanoflann::nanoflann)

@@ -4,6 +4,7 @@
 // misspelt keys included) and names file:line:col in every error.
 // Plain values; thread-safe to share once loaded.
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,12 @@ struct CaptureCamera {
   std::string ids;     // optional per-pixel object ids (ground truth); empty if none
   DepthEncoding encoding;
   ColourSpace colour_space = ColourSpace::kAuto;
+  // Colour balance in linear light, c' = gain c + offset (ingest/colour_balance.h).
+  std::array<double, 3> colour_gain{1, 1, 1};
+  std::array<double, 3> colour_offset{0, 0, 0};
+  bool has_colour_balance() const {
+    return colour_gain != std::array<double, 3>{1, 1, 1} || colour_offset != std::array<double, 3>{0, 0, 0};
+  }
 };
 
 struct Capture {

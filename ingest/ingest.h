@@ -17,6 +17,7 @@
 #include "store/camera.h"
 #include "ingest/capture.h"
 #include "ingest/cleanup.h"
+#include "ingest/colour_balance.h"
 #include "ingest/frame_images.h"
 #include "ingest/msr_import.h"
 #include "store/store.h"
@@ -59,6 +60,13 @@ struct IngestReport {
   double seconds = 0;
   std::string to_json() const;
 };
+
+// One camera's frame as ingest back-projects it: decoded, colour-balanced (the
+// manifest's colour_gain / colour_offset), back-projected with `options` (a slope window
+// of 0 chosen by the depth encoding), appended to *out. Ids hold camera and pixel; the
+// caller adds the frame (provenance_id).
+Status backproject_camera_frame(const Capture& capture, int camera, int frame, const BackprojectOptions& options,
+                                std::vector<Hypersurfel>* out, BackprojectStats* stats);
 
 // Working-set estimate of one frame in flight (all cameras), in bytes.
 size_t frame_working_set_bytes(const Capture& capture);

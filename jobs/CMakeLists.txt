@@ -28,7 +28,7 @@ target_include_directories(hv_jobs PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hv_jobs
   PUBLIC hv_store hv_warnings
   PRIVATE hv_ingest hv_ops hv_render TBB::tbb tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
-          OpenImageIO::OpenImageIO CGAL::CGAL tinyobjloader::tinyobjloader)
+          CGAL::CGAL tinyobjloader::tinyobjloader)
 
 # The example jobs hv demo --shot runs, built in from docs/examples (one source of truth).
 set(_examples ${PROJECT_SOURCE_DIR}/docs/examples/select-figure.toml ${PROJECT_SOURCE_DIR}/docs/examples/fig10-12.toml)

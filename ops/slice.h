@@ -12,6 +12,7 @@
 // Plain values; thread-safe.
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -66,6 +67,14 @@ struct Hyperslice {
   bool time_bounds(double* t0, double* t1) const;
   // p' = P R p and V' = P R V R^T P^T for one sample (dt = 1 / fps).
   void project(const Hypersurfel& s, double dt, SliceSample* out) const;
+  // A time slice seen in the world's own frame (n = (0, 0, 0, 1), R = I, no origin), as
+  // time_range() makes: contains() and project() then reduce to a time test and copies
+  // (contains_in_time, project_in_time: the same results, bit for bit).
+  bool is_world_time_slice() const;
+  bool contains_in_time(const Hypersurfel& s) const {
+    return std::abs(time_scale * static_cast<double>(s.t) - d) <= thickness;  // Eq. (3), n = (0, 0, 0, 1)
+  }
+  void project_in_time(const Hypersurfel& s, SliceSample* out) const;
   std::string to_string() const;
 };
 

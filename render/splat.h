@@ -13,10 +13,14 @@
 // silhouettes and it is composited over the back layer (front over back), then over
 // transparent black. A layer's coverage ramps alpha to 0 where its weights fade out.
 //
-// View-dependent texturing (in the spirit of unstructured lumigraph rendering [4]): when
-// the capture cameras' centres are given, a sample's colour weight falls off as
-// exp(-a^2 / 2 sigma^2) with the angle a, seen from the sample, between its capture
-// camera and the virtual camera. Coverage and alpha use the geometric weights alone.
+// View-dependent texturing (unstructured lumigraph rendering [4]): when the capture
+// cameras' centres are given, a sample's colour, alpha and coverage weight is
+// ((a_min + 0.1 deg) / (a + 0.1 deg))^view_power, with a the angle, seen from the sample,
+// between its capture camera and the virtual camera, and a_min the smallest such angle
+// among the cores forming the pixel's visible surface. Free space: where the best-placed
+// camera behind that surface saw the far surface along a line of sight within a pixel
+// of the front's place, and has no sample in the front, the front samples are dropped
+// from the pixel (docs/rendering.md).
 //
 // Work is split into screen tiles rendered in parallel (TBB); each tile visits its
 // splats in input order, so the result is the same at any thread count.
@@ -46,7 +50,7 @@ struct SplatOptions {
   // (Sect. 6). Identity for object 0 or ids past the end; all zeros: no capture cameras
   // of this store saw it (pasted from another), so no view weighting.
   std::vector<Eigen::Matrix4d> object_to_capture;
-  double view_sigma_deg = 10.0;
+  double view_power = 2.0;        // view weighting ((a_min + 0.1 deg) / (a + 0.1 deg))^power (below)
   int threads = 0;                // 0: all cores
   bool keep_nearest_depth = false;  // fill Image::z_nearest (shadow lookups)
 };

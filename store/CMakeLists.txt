@@ -15,9 +15,22 @@ add_library(hv_store
   src/values.cpp
   src/camera.cpp
   src/colour.cpp
-  src/log.cpp)
+  src/log.cpp
+  src/plugin.cpp
+  src/image_file.cpp)
 target_include_directories(hv_store PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hv_store
   PUBLIC hv_warnings Eigen3::Eigen nanoflann::nanoflann  # nanoflann: store/surfel_kdtree.h
          spdlog::spdlog                                # store/log.h
   PRIVATE zstd::libzstd_shared ZLIB::ZLIB nlohmann_json::nlohmann_json)
+
+# The image plugin (store/plugin.h): the one object that links OpenImageIO, dlopen()ed by
+# store/src/image_file.cpp when a process first touches an image (store/image_file.h).
+add_library(hv_image_oiio MODULE oiio/image_plugin_oiio.cpp)
+target_include_directories(hv_image_oiio PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(hv_image_oiio PRIVATE OpenImageIO::OpenImageIO hv_warnings)
+set_target_properties(hv_image_oiio PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+set_property(SOURCE src/plugin.cpp APPEND PROPERTY COMPILE_DEFINITIONS HV_PLUGIN_BUILD_DIR="${PROJECT_BINARY_DIR}")
+# Whatever links hv_store may touch images: build the plugin with it.
+add_dependencies(hv_store hv_image_oiio)
+target_link_libraries(hv_store PRIVATE ${CMAKE_DL_LIBS})

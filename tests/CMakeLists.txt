@@ -28,7 +28,8 @@ add_executable(hv_ingest_tests
   ingest/msr_reprojection_test.cpp
   ingest/synth_test.cpp
   ingest/ingest_test.cpp
-  ingest/colour_space_test.cpp)
+  ingest/colour_space_test.cpp
+  ingest/colour_balance_test.cpp)
 target_link_libraries(hv_ingest_tests PRIVATE hv_test_support hv_ingest hv_warnings
   OpenImageIO::OpenImageIO GTest::gtest_main)
 gtest_discover_tests(hv_ingest_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
@@ -44,7 +45,8 @@ add_executable(hv_cli_tests
   cli/versions_cli_test.cpp
   cli/composite_test.cpp
   cli/shot_test.cpp
-  cli/disk_full_test.cpp)
+  cli/disk_full_test.cpp
+  cli/plugins_test.cpp)
 target_link_libraries(hv_cli_tests PRIVATE hv_test_support hv_ingest hv_ops hv_jobs hv_warnings
   OpenImageIO::OpenImageIO GTest::gtest_main)
 add_dependencies(hv_cli_tests hv)

@@ -165,8 +165,8 @@ Status parse_camera(const std::string& file, const toml::table& t, int index, Ca
   const std::string where = "camera[" + std::to_string(index) + "].";
   HV_RETURN_IF_ERROR(check_keys(file, t, where,
                                 {"name", "width", "height", "K", "distortion", "world_to_camera",
-                                 "position", "orientation", "origin", "colour", "colour_space", "depth", "ids",
-                                 "depth_encoding"}));
+                                 "position", "orientation", "origin", "colour", "colour_space", "colour_gain",
+                                 "colour_offset", "depth", "ids", "depth_encoding"}));
   Reader r(file, t, where);
   Camera& cam = cc->camera;
   cam.name = "cam" + std::to_string(index);
@@ -224,6 +224,18 @@ Status parse_camera(const std::string& file, const toml::table& t, int index, Ca
                                     "\"srgb\" or \"linear\", not \"" + space + "\"");
   }
   cc->colour_space = space == "srgb" ? ColourSpace::kSrgb : space == "linear" ? ColourSpace::kLinear : ColourSpace::kAuto;
+  for (const char* key : {"colour_gain", "colour_offset"}) {
+    if (!r.node(key)) continue;
+    const bool gain = key[7] == 'g';
+    HV_RETURN_IF_ERROR(r.matrix(key, 1, 3, &m));
+    for (int c = 0; c < 3; ++c) {
+      if (gain ? !(m[c] > 0 && m[c] <= 100) : !(m[c] >= -1 && m[c] <= 1)) {
+        return Status::invalid_argument(r.at(key) + ": '" + r.name(key) + "' must hold 3 numbers " +
+                                        (gain ? "in (0, 100]" : "in [-1, 1]") + " (red, green, blue, linear light)");
+      }
+      (gain ? cc->colour_gain : cc->colour_offset)[c] = m[c];
+    }
+  }
   HV_RETURN_IF_ERROR(r.string("depth", &cc->depth, true));
   HV_RETURN_IF_ERROR(r.string("ids", &cc->ids, false));
   for (const char* key : {"colour", "depth", "ids"}) {
@@ -495,8 +507,14 @@ std::string capture_to_toml(const Capture& c) {
       << "colour = \"" << cc.colour << "\"\n"
       << (cc.colour_space == ColourSpace::kAuto ? ""
           : cc.colour_space == ColourSpace::kSrgb ? "colour_space = \"srgb\"\n"
-                                                  : "colour_space = \"linear\"\n")
-      << "depth = \"" << cc.depth << "\"\n";
+                                                  : "colour_space = \"linear\"\n");
+    if (cc.has_colour_balance()) {
+      o << "colour_gain = [" << fmt_double(cc.colour_gain[0]) << ", " << fmt_double(cc.colour_gain[1]) << ", "
+        << fmt_double(cc.colour_gain[2]) << "]\n"
+        << "colour_offset = [" << fmt_double(cc.colour_offset[0]) << ", " << fmt_double(cc.colour_offset[1]) << ", "
+        << fmt_double(cc.colour_offset[2]) << "]\n";
+    }
+    o << "depth = \"" << cc.depth << "\"\n";
     if (!cc.ids.empty()) o << "ids = \"" << cc.ids << "\"\n";
     o << "depth_encoding = { kind = \"" << cc.encoding.kind_name() << "\"";
     if (cc.encoding.kind == DepthEncoding::Kind::kPng16) o << ", scale = " << fmt_double(cc.encoding.scale);

@@ -1,39 +1,31 @@
-// Decoding of capture images with OpenImageIO, with errors that name the file.
+// Decoding of capture images (through the image plugin), with errors that name the file.
 #include "ingest/frame_images.h"
-
-#include <OpenImageIO/imageio.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "store/colour.h"
+#include "store/image_file.h"
 
 namespace hv {
 namespace {
 
-namespace OIIO = OIIO_NAMESPACE;
-
-// OIIO error texts may span lines; keep every message on one.
-std::string one_line(std::string s) {
-  while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
-  for (size_t p = s.find('\n'); p != std::string::npos; p = s.find('\n', p)) s.replace(p, 1, "; ");
-  return s;
-}
-
-Status open_image(const std::string& path, std::unique_ptr<OIIO::ImageInput>* in) {
-  auto img = OIIO::ImageInput::open(path);
-  if (!img) {
-    std::string err = OIIO::geterror();
+Status open_image(const std::string& path, std::unique_ptr<ImageReader>* in) {
+  ImagePlugin* plugin = nullptr;
+  HV_RETURN_IF_ERROR(image_plugin(&plugin));
+  std::string err;
+  *in = plugin->open(path, &err);
+  if (!*in) {
     FILE* f = std::fopen(path.c_str(), "rb");
     if (!f) return Status::not_found(path + ": frame file is missing");
     std::fclose(f);
-    return Status::invalid_argument(path + ": cannot decode image (" + one_line(err) + ")");
+    return Status::invalid_argument(path + ": cannot decode image (" + err + ")");
   }
-  *in = std::move(img);
   return Status::ok();
 }
 
-Status check_size(const std::string& path, const OIIO::ImageSpec& spec, const Camera& cam) {
+Status check_size(const std::string& path, const ImageInfo& spec, const Camera& cam) {
   if (spec.width != cam.width || spec.height != cam.height) {
     return Status::invalid_argument(path + ": image is " + std::to_string(spec.width) + "x" +
                                     std::to_string(spec.height) + ", camera '" + cam.name +
@@ -43,27 +35,27 @@ Status check_size(const std::string& path, const OIIO::ImageSpec& spec, const Ca
   return Status::ok();
 }
 
-Status check_depth_format(const std::string& path, const OIIO::ImageSpec& spec,
+Status check_depth_format(const std::string& path, const ImageInfo& spec,
                           const DepthEncoding& enc) {
-  const OIIO::TypeDesc f = spec.format;
+  const PixelType f = spec.type;
   switch (enc.kind) {
     case DepthEncoding::Kind::kExrMetres:
-      if (f != OIIO::TypeDesc::FLOAT && f != OIIO::TypeDesc::HALF) {
+      if (f != PixelType::kFloat && f != PixelType::kHalf) {
         return Status::invalid_argument(path + ": depth encoding exr-metres needs a float or half "
-                                        "image, this one is " + std::string(f.c_str()));
+                                        "image, this one is " + spec.type_name);
       }
       break;
     case DepthEncoding::Kind::kPng16:
-      if (f != OIIO::TypeDesc::UINT16) {
+      if (f != PixelType::kUInt16) {
         return Status::invalid_argument(path + ": depth encoding png16 needs a 16-bit image, this "
-                                        "one is " + std::string(f.c_str()) +
+                                        "one is " + spec.type_name +
                                         " (wrong bit depth)");
       }
       break;
     case DepthEncoding::Kind::kMsrInverse8:
-      if (f != OIIO::TypeDesc::UINT8) {
+      if (f != PixelType::kUInt8) {
         return Status::invalid_argument(path + ": depth encoding msr-inverse8 needs an 8-bit image, "
-                                        "this one is " + std::string(f.c_str()) +
+                                        "this one is " + spec.type_name +
                                         " (wrong bit depth)");
       }
       break;
@@ -71,10 +63,10 @@ Status check_depth_format(const std::string& path, const OIIO::ImageSpec& spec,
   return Status::ok();
 }
 
-Status read_pixels(OIIO::ImageInput& in, const std::string& path, int nchannels,
-                   OIIO::TypeDesc type, void* data) {
-  if (!in.read_image(0, 0, 0, nchannels, type, data)) {
-    return Status::invalid_argument(path + ": image is truncated or corrupt (" + one_line(in.geterror()) + ")");
+Status read_pixels(ImageReader& in, const std::string& path, int nchannels, PixelType type, void* data) {
+  std::string err;
+  if (!in.read(nchannels, type, data, &err)) {
+    return Status::invalid_argument(path + ": image is truncated or corrupt (" + err + ")");
   }
   return Status::ok();
 }
@@ -92,39 +84,38 @@ Status load_camera_frame(const Capture& capture, int cam_index, int frame, Frame
   // Linear light (float and half files, or colour_space = "linear") is encoded with the
   // sRGB curve; sRGB-encoded files are only requantised.
   const std::string cpath = capture.resolve(cc.colour, frame);
-  std::unique_ptr<OIIO::ImageInput> in;
+  std::unique_ptr<ImageReader> in;
   HV_RETURN_IF_ERROR(open_image(cpath, &in));
-  HV_RETURN_IF_ERROR(check_size(cpath, in->spec(), cam));
-  const int cch = in->spec().nchannels >= 3 ? 3 : 1;
-  const OIIO::TypeDesc::BASETYPE bt = static_cast<OIIO::TypeDesc::BASETYPE>(in->spec().format.basetype);
-  const bool is_float = bt == OIIO::TypeDesc::FLOAT || bt == OIIO::TypeDesc::HALF || bt == OIIO::TypeDesc::DOUBLE;
+  HV_RETURN_IF_ERROR(check_size(cpath, in->info(), cam));
+  const int cch = in->info().channels >= 3 ? 3 : 1;
+  const bool is_float = is_float_type(in->info().type);
   const bool linear = cc.colour_space == ColourSpace::kLinear || (cc.colour_space == ColourSpace::kAuto && is_float);
   out->rgb.resize(n * 3);
   if (linear) {
     std::vector<float> px(n * cch);
-    HV_RETURN_IF_ERROR(read_pixels(*in, cpath, cch, OIIO::TypeDesc::FLOAT, px.data()));
+    HV_RETURN_IF_ERROR(read_pixels(*in, cpath, cch, PixelType::kFloat, px.data()));
     for (size_t i = 0; i < n; ++i) {
       for (int c = 0; c < 3; ++c) out->rgb[3 * i + c] = linear_to_srgb8(px[i * cch + (cch == 3 ? c : 0)]);
     }
   } else if (cch == 3) {
-    HV_RETURN_IF_ERROR(read_pixels(*in, cpath, 3, OIIO::TypeDesc::UINT8, out->rgb.data()));
+    HV_RETURN_IF_ERROR(read_pixels(*in, cpath, 3, PixelType::kUInt8, out->rgb.data()));
   } else {
     std::vector<uint8_t> grey(n);
-    HV_RETURN_IF_ERROR(read_pixels(*in, cpath, 1, OIIO::TypeDesc::UINT8, grey.data()));
+    HV_RETURN_IF_ERROR(read_pixels(*in, cpath, 1, PixelType::kUInt8, grey.data()));
     for (size_t i = 0; i < n; ++i) out->rgb[3 * i] = out->rgb[3 * i + 1] = out->rgb[3 * i + 2] = grey[i];
   }
-  in->close();
+  in.reset();
 
   // Depth: one channel (the first), decoded per the encoding into scene units.
   const std::string dpath = capture.resolve(cc.depth, frame);
   HV_RETURN_IF_ERROR(open_image(dpath, &in));
-  HV_RETURN_IF_ERROR(check_size(dpath, in->spec(), cam));
-  HV_RETURN_IF_ERROR(check_depth_format(dpath, in->spec(), cc.encoding));
+  HV_RETURN_IF_ERROR(check_size(dpath, in->info(), cam));
+  HV_RETURN_IF_ERROR(check_depth_format(dpath, in->info(), cc.encoding));
   out->depth.resize(n);
   const DepthEncoding& enc = cc.encoding;
   const double upm = capture.units_per_metre;
   if (enc.kind == DepthEncoding::Kind::kExrMetres) {
-    HV_RETURN_IF_ERROR(read_pixels(*in, dpath, 1, OIIO::TypeDesc::FLOAT, out->depth.data()));
+    HV_RETURN_IF_ERROR(read_pixels(*in, dpath, 1, PixelType::kFloat, out->depth.data()));
     for (size_t i = 0; i < n; ++i) {
       const float d = out->depth[i];
       if (!std::isfinite(d) || d < 0) {
@@ -137,29 +128,29 @@ Status load_camera_frame(const Capture& capture, int cam_index, int frame, Frame
     }
   } else if (enc.kind == DepthEncoding::Kind::kPng16) {
     std::vector<uint16_t> raw(n);
-    HV_RETURN_IF_ERROR(read_pixels(*in, dpath, 1, OIIO::TypeDesc::UINT16, raw.data()));
+    HV_RETURN_IF_ERROR(read_pixels(*in, dpath, 1, PixelType::kUInt16, raw.data()));
     for (size_t i = 0; i < n; ++i) out->depth[i] = static_cast<float>(raw[i] / enc.scale * upm);
   } else {
     std::vector<uint8_t> raw(n);
-    HV_RETURN_IF_ERROR(read_pixels(*in, dpath, 1, OIIO::TypeDesc::UINT8, raw.data()));
+    HV_RETURN_IF_ERROR(read_pixels(*in, dpath, 1, PixelType::kUInt8, raw.data()));
     // MSR DepthLevelToZ: Z = 1 / ((d/255)(1/MinZ - 1/MaxZ) + 1/MaxZ), already scene units.
     const double a = 1.0 / enc.min_z - 1.0 / enc.max_z, b = 1.0 / enc.max_z;
     for (size_t i = 0; i < n; ++i) out->depth[i] = static_cast<float>(1.0 / (raw[i] / 255.0 * a + b));
   }
-  in->close();
+  in.reset();
 
   out->ids.clear();
   if (!cc.ids.empty()) {
     const std::string ipath = capture.resolve(cc.ids, frame);
     HV_RETURN_IF_ERROR(open_image(ipath, &in));
-    HV_RETURN_IF_ERROR(check_size(ipath, in->spec(), cam));
+    HV_RETURN_IF_ERROR(check_size(ipath, in->info(), cam));
     out->ids.resize(n);
-    HV_RETURN_IF_ERROR(read_pixels(*in, ipath, 1, OIIO::TypeDesc::UINT32, out->ids.data()));
+    HV_RETURN_IF_ERROR(read_pixels(*in, ipath, 1, PixelType::kUInt32, out->ids.data()));
     // OIIO normalises integer images to the full range of the requested type; undo it.
-    const OIIO::TypeDesc f = in->spec().format;
-    const uint32_t div = f == OIIO::TypeDesc::UINT8 ? 0x01010101u : f == OIIO::TypeDesc::UINT16 ? 0x00010001u : 1u;
+    const PixelType f = in->info().type;
+    const uint32_t div = f == PixelType::kUInt8 ? 0x01010101u : f == PixelType::kUInt16 ? 0x00010001u : 1u;
     for (uint32_t& v : out->ids) v /= div;
-    in->close();
+    in.reset();
   }
   return Status::ok();
 }
@@ -168,18 +159,18 @@ Status check_capture_files(const Capture& capture, int first_frame, int last_fra
   for (int f = first_frame; f <= last_frame; ++f) {
     for (size_t c = 0; c < capture.cameras.size(); ++c) {
       const CaptureCamera& cc = capture.cameras[c];
-      std::unique_ptr<OIIO::ImageInput> in;
+      std::unique_ptr<ImageReader> in;
       const std::string cpath = capture.resolve(cc.colour, f);
       HV_RETURN_IF_ERROR(open_image(cpath, &in));
-      HV_RETURN_IF_ERROR(check_size(cpath, in->spec(), cc.camera));
+      HV_RETURN_IF_ERROR(check_size(cpath, in->info(), cc.camera));
       const std::string dpath = capture.resolve(cc.depth, f);
       HV_RETURN_IF_ERROR(open_image(dpath, &in));
-      HV_RETURN_IF_ERROR(check_size(dpath, in->spec(), cc.camera));
-      HV_RETURN_IF_ERROR(check_depth_format(dpath, in->spec(), cc.encoding));
+      HV_RETURN_IF_ERROR(check_size(dpath, in->info(), cc.camera));
+      HV_RETURN_IF_ERROR(check_depth_format(dpath, in->info(), cc.encoding));
       if (!cc.ids.empty()) {
         const std::string ipath = capture.resolve(cc.ids, f);
         HV_RETURN_IF_ERROR(open_image(ipath, &in));
-        HV_RETURN_IF_ERROR(check_size(ipath, in->spec(), cc.camera));
+        HV_RETURN_IF_ERROR(check_size(ipath, in->info(), cc.camera));
       }
     }
   }

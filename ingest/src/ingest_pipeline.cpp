@@ -33,10 +33,28 @@ struct FrameWork {
   uint64_t surfels = 0;
 };
 
+}  // namespace
+
+Status backproject_camera_frame(const Capture& capture, int camera, int frame, const BackprojectOptions& options,
+                                std::vector<Hypersurfel>* out, BackprojectStats* stats) {
+  const CaptureCamera& cc = capture.cameras[camera];
+  FrameImages images;
+  HV_RETURN_IF_ERROR(load_camera_frame(capture, camera, frame, &images));
+  apply_colour_balance(cc, &images);
+  BackprojectOptions bo = options;
+  if (bo.slope_window <= 0) {
+    bo.slope_window = default_slope_window(cc.encoding.kind == DepthEncoding::Kind::kMsrInverse8);
+  }
+  backproject_view(cc.camera, static_cast<uint16_t>(camera), images, cc.encoding.world_z,
+                   static_cast<float>(frame / capture.fps), bo, out, stats);
+  return Status::ok();
+}
+
+namespace {
+
 void process_frame(const Capture& capture, const Store& store, const IngestOptions& opt,
                    FrameWork* work) {
   const int frame = work->frame;
-  const float time = static_cast<float>(frame / capture.fps);
   size_t pixels = 0;
   for (const CaptureCamera& cc : capture.cameras) {
     pixels += static_cast<size_t>(cc.camera.width) * cc.camera.height;
@@ -45,17 +63,9 @@ void process_frame(const Capture& capture, const Store& store, const IngestOptio
   samples.reserve(pixels);  // one allocation: growing would briefly hold two copies
   const uint64_t frame_id = provenance_id(static_cast<uint64_t>(frame), 0, 0);
   for (size_t c = 0; c < capture.cameras.size(); ++c) {
-    const CaptureCamera& cc = capture.cameras[c];
-    FrameImages images;
-    work->status = load_camera_frame(capture, static_cast<int>(c), frame, &images);
-    if (!work->status.is_ok()) return;
     const size_t first = samples.size();
-    BackprojectOptions bo = opt.backproject;
-    if (bo.slope_window <= 0) {
-      bo.slope_window = default_slope_window(cc.encoding.kind == DepthEncoding::Kind::kMsrInverse8);
-    }
-    backproject_view(cc.camera, static_cast<uint16_t>(c), images, cc.encoding.world_z, time, bo, &samples,
-                     &work->bp);
+    work->status = backproject_camera_frame(capture, static_cast<int>(c), frame, opt.backproject, &samples, &work->bp);
+    if (!work->status.is_ok()) return;
     for (size_t i = first; i < samples.size(); ++i) samples[i].id |= frame_id;
   }
   const double upm = capture.units_per_metre;

@@ -1,6 +1,5 @@
 #include "ingest/msr_import.h"
 
-#include <OpenImageIO/imageio.h>
 #include <unistd.h>
 
 #include <climits>
@@ -8,6 +7,8 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+
+#include "store/image_file.h"
 
 namespace hv {
 namespace {
@@ -136,10 +137,10 @@ Status import_msr(const MsrImportOptions& opt, Capture* out) {
   // Image size from each camera's first colour image header (ingest checks every file).
   for (CaptureCamera& cc : c.cameras) {
     const std::string first = c.resolve(cc.colour, c.first_frame);
-    auto img = OIIO::ImageInput::open(first);
-    if (!img) return Status::invalid_argument(first + ": cannot read image header (" + OIIO::geterror() + ")");
-    cc.camera.width = img->spec().width;
-    cc.camera.height = img->spec().height;
+    std::unique_ptr<ImageReader> img;
+    HV_RETURN_IF_ERROR(open_image_file(first, &img));
+    cc.camera.width = img->info().width;
+    cc.camera.height = img->info().height;
     HV_RETURN_IF_ERROR(cc.camera.validate(opt.calib_path + ": camera " + cc.camera.name));
   }
   *out = std::move(c);

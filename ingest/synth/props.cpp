@@ -3,7 +3,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-#include <OpenImageIO/imageio.h>
 
 #include <cmath>
 #include <cstdio>
@@ -12,21 +11,20 @@
 #include <functional>
 #include <vector>
 
+#include "store/image_file.h"
+
 namespace hv {
 namespace {
 
-namespace OIIO = OIIO_NAMESPACE;
 using Eigen::Vector2d;
 using Eigen::Vector3d;
 
 Status write_png(const std::string& path, int w, int h, const std::vector<uint8_t>& rgb) {
-  auto out = OIIO::ImageOutput::create(path);
-  if (!out) return Status::io_error(path + ": no image writer (" + OIIO::geterror() + ")");
-  OIIO::ImageSpec spec(w, h, 3, OIIO::TypeDesc::UINT8);
-  if (!out->open(path, spec) || !out->write_image(OIIO::TypeDesc::UINT8, rgb.data()) || !out->close()) {
-    return Status::io_error(path + ": cannot write image (" + out->geterror() + ")");
-  }
-  return Status::ok();
+  ImageWriteSpec spec;
+  spec.width = w;
+  spec.height = h;
+  spec.channels = 3;
+  return write_image_file(path, spec, rgb.data());
 }
 
 // A mesh being built: positions, texture coordinates and faces (1-based, as OBJ).

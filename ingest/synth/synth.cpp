@@ -1,7 +1,6 @@
 // The synthetic capture: a small ray caster over analytic primitives.
 #include "ingest/synth/synth.h"
 
-#include <OpenImageIO/imageio.h>
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/task_arena.h>
 #include <sys/stat.h>
@@ -12,10 +11,11 @@
 #include <cmath>
 #include <mutex>
 
+#include "store/image_file.h"
+
 namespace hv {
 namespace {
 
-namespace OIIO = OIIO_NAMESPACE;
 using Eigen::Vector3d;
 
 // Shared palette: figure and room draw from the same colours (linear RGB albedo).
@@ -346,20 +346,19 @@ Camera make_camera(const SynthOptions& o, int index) {
   return cam;
 }
 
-Status write_image(const std::string& path, int w, int h, int ch, OIIO::TypeDesc type,
+Status write_image(const std::string& path, int w, int h, int ch, PixelType type,
                    const void* data, const char* channel_name) {
-  auto out = OIIO::ImageOutput::create(path);
-  if (!out) return Status::io_error(path + ": no image writer (" + OIIO::geterror() + ")");
-  OIIO::ImageSpec spec(w, h, ch, type);
-  if (channel_name) spec.channelnames = {channel_name};
-  if (type == OIIO::TypeDesc::FLOAT) spec.attribute("compression", "zip");
+  ImageWriteSpec spec;
+  spec.width = w;
+  spec.height = h;
+  spec.channels = ch;
+  spec.type = type;
+  if (channel_name) spec.channel_names = {channel_name};
+  spec.zip = type == PixelType::kFloat;
   // A fixed capture date: otherwise the EXR writer stamps the wall clock into the header
   // and the same seed would not give the same bytes.
-  spec.attribute("DateTime", "2000:01:01 00:00:00");
-  if (!out->open(path, spec) || !out->write_image(type, data) || !out->close()) {
-    return Status::io_error(path + ": cannot write image (" + out->geterror() + ")");
-  }
-  return Status::ok();
+  spec.date_time = "2000:01:01 00:00:00";
+  return write_image_file(path, spec, data);
 }
 
 // MSR's 8-bit inverse depth: d = 255 (1/z - 1/far) / (1/near - 1/far), rounded and
@@ -469,6 +468,8 @@ Status synthesise(const SynthOptions& o, const std::string& out_dir, Capture* ca
       const size_t n = static_cast<size_t>(o.width) * o.height;
       std::vector<uint8_t> rgb(n * 3), ids(n);
       std::vector<float> depth(n);
+      const double exposure =
+          1.0 + (o.cameras > 1 ? o.exposure_spread * (2.0 * cam_i / (o.cameras - 1) - 1.0) : 0.0);
       for (int row = 0; row < o.height; ++row) {
         for (int u = 0; u < o.width; ++u) {
           const size_t i = static_cast<size_t>(row) * o.width + u;
@@ -484,7 +485,7 @@ Status synthesise(const SynthOptions& o, const std::string& out_dir, Capture* ca
           const double shade = 0.35 + 0.65 * std::max(0.0, hit.n.dot(light));
           for (int k = 0; k < 3; ++k) {
             const double noise = o.colour_noise * gaussian(h + 1 + k) / 255.0;
-            rgb[3 * i + k] = to_srgb8(hit.albedo[k] * shade + noise);
+            rgb[3 * i + k] = to_srgb8(exposure * hit.albedo[k] * shade + noise);
           }
           ids[i] = static_cast<uint8_t>(hit.id);
           double z = hit.t * dir.dot(cam.R.row(2).transpose());  // camera z
@@ -498,17 +499,17 @@ Status synthesise(const SynthOptions& o, const std::string& out_dir, Capture* ca
       char name[64];
       std::snprintf(name, sizeof(name), "%04d", frame);
       Status s = write_image(base + "/colour-" + name + ".png", o.width, o.height, 3,
-                             OIIO::TypeDesc::UINT8, rgb.data(), nullptr);
+                             PixelType::kUInt8, rgb.data(), nullptr);
       if (s.is_ok() && eight_bit) {
         const std::vector<uint8_t> levels = inverse_depth_8bit(depth, o.depth_8bit_near, o.depth_8bit_far);
-        s = write_image(base + "/depth-" + name + ".png", o.width, o.height, 1, OIIO::TypeDesc::UINT8,
+        s = write_image(base + "/depth-" + name + ".png", o.width, o.height, 1, PixelType::kUInt8,
                         levels.data(), nullptr);
       } else if (s.is_ok()) {
         s = write_image(base + "/depth-" + name + ".exr", o.width, o.height, 1,
-                        OIIO::TypeDesc::FLOAT, depth.data(), "Z");
+                        PixelType::kFloat, depth.data(), "Z");
       }
       if (s.is_ok()) {
-        s = write_image(base + "/ids-" + name + ".png", o.width, o.height, 1, OIIO::TypeDesc::UINT8,
+        s = write_image(base + "/ids-" + name + ".png", o.width, o.height, 1, PixelType::kUInt8,
                         ids.data(), nullptr);
       }
       std::lock_guard<std::mutex> l(err_mu);

@@ -53,6 +53,9 @@ struct SynthOptions {
   // stereo sensors make, keeping the pixel's own colour.
   double depth_8bit_near = 0, depth_8bit_far = 0;
   double flying_pixels = 0;
+  // Camera i of n records linear light times 1 + exposure_spread (2 i / (n - 1) - 1):
+  // neighbouring cameras' exposures differ, as real rigs' do (colour balance tests).
+  double exposure_spread = 0;
   int threads = 0;              // 0: all cores
   // Called after each image set (one camera, one frame) is written, from one thread at a
   // time: images done and in all.

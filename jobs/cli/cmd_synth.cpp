@@ -35,6 +35,9 @@ void add_synth(CLI::App& app, int* rc) {
   cmd->add_option("--flying-pixels", opt->flying_pixels,
                   "Share of depth-edge pixels given a depth between the two surfaces (0-1)")
       ->capture_default_str();
+  cmd->add_option("--exposure-spread", opt->exposure_spread,
+                  "Cameras' exposures spread over 1 -/+ this (first to last camera), for colour balance")
+      ->capture_default_str();
   cmd->add_option("--threads", opt->threads, "Worker threads (0: all cores)")->capture_default_str();
   auto quiet = std::make_shared<bool>(false);
   cmd->add_flag("-q,--quiet", *quiet, "No progress output");

@@ -51,7 +51,8 @@ class SplatOp final : public Operator {
         .number("depth_tolerance", &SplatOptions::depth_tolerance, "relative depth window of the visible surface")
         .number("boundary_alpha", &SplatOptions::boundary_alpha,
                 "alpha of silhouette samples (boundary matting; 1 = off)")
-        .number("view_sigma", &SplatOptions::view_sigma_deg, "view-dependent texturing falloff, degrees");
+        .number("view_power", &SplatOptions::view_power,
+                "view-dependent texturing: how sharply the camera nearest the view dominates (0: plain blend)");
     spec_ = {"render.splat",
              "Render the current slice with EWA splatting and boundary matting (Sect. 6) to EXR/PNG frames.",
              {

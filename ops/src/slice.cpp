@@ -26,6 +26,16 @@ Eigen::Matrix4d frame_for(const Eigen::Vector4d& n) {
   return R;
 }
 
+// What a sample carries into its slice sample unchanged.
+void copy_attributes(const Hypersurfel& s, SliceSample* out) {
+  out->flags = s.flags;
+  out->camera = s.camera;
+  out->label = s.label;
+  out->selection = s.selection;
+  out->object = s.object;
+  out->time = s.t;
+}
+
 }  // namespace
 
 Hyperslice Hyperslice::time_range(int first, int last, double fps) {
@@ -124,12 +134,32 @@ void Hyperslice::project(const Hypersurfel& s, double dt, SliceSample* out) cons
   out->cov[3] = static_cast<float>(V(1, 1));
   out->cov[4] = static_cast<float>(V(1, 2));
   out->cov[5] = static_cast<float>(V(2, 2));
-  out->flags = s.flags;
-  out->camera = s.camera;
-  out->label = s.label;
-  out->selection = s.selection;
-  out->object = s.object;
-  out->time = s.t;
+  copy_attributes(s, out);
+}
+
+bool Hyperslice::is_world_time_slice() const {
+  return n == Eigen::Vector4d(0, 0, 0, 1) && R == Eigen::Matrix4d::Identity() && origin.isZero(0);
+}
+
+void Hyperslice::project_in_time(const Hypersurfel& s, SliceSample* out) const {
+  // project() with R = I and no origin: P R p is the position; P R (t1 t2 t4) holds t1
+  // and t2 (t4 is along time, which P drops), so V' = t1 t1^T + t2 t2^T, summed in the
+  // same order, in double, as the general product.
+  for (int i = 0; i < 3; ++i) {
+    out->position[i] = s.position[i];
+    out->normal[i] = s.normal[i];
+    out->colour[i] = s.colour[i];
+  }
+  auto v = [&](int i, int j) {
+    return static_cast<float>(double(s.t1[i]) * s.t1[j] + double(s.t2[i]) * s.t2[j]);
+  };
+  out->cov[0] = v(0, 0);
+  out->cov[1] = v(0, 1);
+  out->cov[2] = v(0, 2);
+  out->cov[3] = v(1, 1);
+  out->cov[4] = v(1, 2);
+  out->cov[5] = v(2, 2);
+  copy_attributes(s, out);
 }
 
 std::string Hyperslice::to_string() const {

@@ -8,6 +8,7 @@ Status for_each_in_slice(const Store& store, const Hyperslice& slice, const Tile
                          Fn&& fn, uint32_t selection_mask = 0) {
   SliceStats st;
   st.tiles_total = store.tile_keys().size();
+  const bool in_time = slice.is_world_time_slice();
   for (const TileKey& k : slice_candidate_tiles(store, slice)) {
     const TileMeta* meta = store.tile_meta(k);
     if (!slice.intersects(meta->bounds)) continue;  // tile culling by 4D bounds
@@ -17,11 +18,20 @@ Status for_each_in_slice(const Store& store, const Hyperslice& slice, const Tile
     HV_RETURN_IF_ERROR(store.read_tile(k, &h));
     ++st.tiles_read;
     st.bytes_read += meta->bytes;
-    for (const Hypersurfel& s : h.tile().surfels) {
-      ++st.samples_scanned;
-      if (!slice.contains(s)) continue;
-      ++st.samples_kept;
-      fn(s);
+    const std::vector<Hypersurfel>& surfels = h.tile().surfels;
+    st.samples_scanned += surfels.size();
+    if (in_time) {
+      for (const Hypersurfel& s : surfels) {
+        if (!slice.contains_in_time(s)) continue;
+        ++st.samples_kept;
+        fn(s);
+      }
+    } else {
+      for (const Hypersurfel& s : surfels) {
+        if (!slice.contains(s)) continue;
+        ++st.samples_kept;
+        fn(s);
+      }
     }
   }
   if (stats) stats->add(st);
@@ -60,11 +70,15 @@ Status read_slice_surfels(const Store& store, const Hyperslice& slice, const Til
 Status read_slice(const Store& store, const Hyperslice& slice, uint32_t selection_mask,
                   std::vector<SliceSample>* out, SliceStats* stats) {
   const double dt = 1.0 / store.options().grid.fps;
+  const bool in_time = slice.is_world_time_slice();
   return for_each_in_slice(store, slice, nullptr, stats, [&](const Hypersurfel& s) {
     if (selection_mask != 0 && (s.selection & selection_mask) == 0) return;
-    SliceSample p;
-    slice.project(s, dt, &p);
-    out->push_back(p);
+    out->emplace_back();
+    if (in_time) {
+      slice.project_in_time(s, &out->back());
+    } else {
+      slice.project(s, dt, &out->back());
+    }
   }, selection_mask);
 }
 

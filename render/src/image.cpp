@@ -1,4 +1,4 @@
-// Frame writers: OpenEXR directly (named channels, zip), PNG through OpenImageIO.
+// Frame writers: OpenEXR directly (named channels, zip), PNG through the image plugin.
 #include "render/image.h"
 #include "render/output_file.h"
 
@@ -6,12 +6,12 @@
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfOutputFile.h>
-#include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/imageio.h>
 
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+
+#include "store/image_file.h"
 
 namespace hv {
 namespace {
@@ -91,19 +91,21 @@ Status write_png(const Image& img, const std::string& path, Env* env) {
     for (int c = 0; c < 3; ++c) px[4 * i + c] = img.srgb8(i, c);
     px[4 * i + 3] = static_cast<uint8_t>(std::lround(std::fmin(std::fmax(img.rgba[4 * i + 3], 0.0f), 1.0f) * 255));
   }
-  std::vector<unsigned char> bytes;
-  OIIO::Filesystem::IOVecOutput memory(bytes);
-  auto out = OIIO::ImageOutput::create("png");
-  OIIO::ImageSpec spec(img.width, img.height, 4, OIIO::TypeDesc::UINT8);
+  ImageWriteSpec spec;
+  spec.width = img.width;
+  spec.height = img.height;
+  spec.channels = 4;
   // px is straight alpha already (un-premultiplied in linear light, then encoded): without
   // this OIIO takes it as premultiplied and divides by alpha again, which drove partial-
   // alpha pixels towards white (issue 11).
-  spec.attribute("oiio:UnassociatedAlpha", 1);
-  if (!out || !out->set_ioproxy(&memory) || !out->open(path, spec) ||
-      !out->write_image(OIIO::TypeDesc::UINT8, px.data()) || !out->close()) {
-    return Status::io_error(path + ": cannot encode PNG (" + (out ? out->geterror() : OIIO::geterror()) + ")");
+  spec.unassociated_alpha = true;
+  ImagePlugin* plugin = nullptr;
+  HV_RETURN_IF_ERROR(image_plugin(&plugin));
+  std::string bytes, error;
+  if (!plugin->encode("png", spec, px.data(), &bytes, &error)) {
+    return Status::io_error(path + ": cannot encode PNG (" + error + ")");
   }
-  return publish_bytes(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), env);
+  return publish_bytes(path, bytes, env);
 }
 
 }  // namespace hv

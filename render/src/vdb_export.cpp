@@ -1,61 +1,58 @@
-// The one translation unit that includes OpenVDB (its headers cost ~40 s to compile).
-#include <openvdb/io/Stream.h>
-#include <openvdb/openvdb.h>
-#include <openvdb/points/PointConversion.h>
-#include <openvdb/points/PointCount.h>
-
-#include <cstdio>
-#include <sstream>
+// OpenVDB points through the VDB plugin (render/src/vdb_plugin.h), loaded on first use.
+#include <mutex>
+#include <vector>
 
 #include "render/output_file.h"
 #include "render/point_export.h"
+#include "render/src/vdb_plugin.h"
 #include "store/colour.h"
+#include "store/plugin.h"
 
 namespace hv {
+namespace {
+
+Status vdb_plugin(VdbEncodePointsFn* out) {
+  static std::once_flag once;
+  static VdbEncodePointsFn fn = nullptr;
+  static Status status;
+  std::call_once(once, [] {
+    void* entry = nullptr;
+    status = load_plugin_entry(kVdbPluginFile, kVdbEncodePointsEntry, &entry);
+    fn = reinterpret_cast<VdbEncodePointsFn>(entry);
+  });
+  *out = fn;
+  return status;
+}
+
+}  // namespace
 
 Status write_vdb_points(const std::vector<SliceSample>& samples, const std::string& path, Env* env) {
-  openvdb::initialize();
-  using namespace openvdb;
-  std::vector<Vec3R> positions(samples.size());
-  std::vector<Vec3f> colours(samples.size()), normals(samples.size());
-  std::vector<float> times(samples.size());
-  std::vector<int32_t> labels(samples.size());
-  for (size_t i = 0; i < samples.size(); ++i) {
+  VdbEncodePointsFn encode = nullptr;
+  HV_RETURN_IF_ERROR(vdb_plugin(&encode).with_context(path));
+  const size_t n = samples.size();
+  std::vector<float> positions(3 * n), colours(3 * n), normals(3 * n), times(n);
+  std::vector<int32_t> labels(n);
+  for (size_t i = 0; i < n; ++i) {
     const SliceSample& s = samples[i];
-    positions[i] = Vec3R(s.position[0], s.position[1], s.position[2]);
-    // Cd in linear light: Houdini (and OpenVDB's own conventions) read it so; the samples are sRGB.
-    colours[i] = Vec3f(srgb_to_linear(s.colour[0]), srgb_to_linear(s.colour[1]), srgb_to_linear(s.colour[2]));
-    normals[i] = Vec3f(s.normal[0], s.normal[1], s.normal[2]);
+    for (int c = 0; c < 3; ++c) {
+      positions[3 * i + c] = s.position[c];
+      // Cd in linear light: Houdini (and OpenVDB's own conventions) read it so; the samples are sRGB.
+      colours[3 * i + c] = srgb_to_linear(s.colour[c]);
+      normals[3 * i + c] = s.normal[c];
+    }
     times[i] = s.time;
     labels[i] = static_cast<int32_t>(s.label);
   }
-  try {
-    points::PointAttributeVector<Vec3R> pw(positions);
-    const float voxel = samples.empty() ? 0.1f : points::computeVoxelSize(pw, 8);
-    math::Transform::Ptr xf = math::Transform::createLinearTransform(voxel);
-    tools::PointIndexGrid::Ptr index = tools::createPointIndexGrid<tools::PointIndexGrid>(pw, *xf);
-    points::PointDataGrid::Ptr grid =
-        points::createPointDataGrid<points::NullCodec, points::PointDataGrid>(*index, pw, *xf);
-    using IndexTree = tools::PointIndexGrid::TreeType;
-    auto add = [&](const char* name, auto& values) {
-      using T = typename std::decay_t<decltype(values)>::value_type;
-      points::appendAttribute<T>(grid->tree(), name);
-      points::PointAttributeVector<T> w(values);
-      points::populateAttribute<points::PointDataTree, IndexTree, points::PointAttributeVector<T>>(
-          grid->tree(), index->tree(), name, w);
-    };
-    add("Cd", colours);   // Houdini's colour attribute
-    add("N", normals);
-    add("time", times);
-    add("label", labels);
-    grid->setName("points");
-    std::ostringstream bytes(std::ios::binary);
-    io::Stream(bytes).write({grid});
-    HV_RETURN_IF_ERROR(publish_bytes(path, bytes.str(), env));
-  } catch (const std::exception& e) {
-    return Status::io_error(path + ": OpenVDB write failed: " + e.what());
-  }
-  return Status::ok();
+  VdbPointColumns columns;
+  columns.count = n;
+  columns.positions = positions.data();
+  columns.colours = colours.data();
+  columns.normals = normals.data();
+  columns.times = times.data();
+  columns.labels = labels.data();
+  std::string bytes, error;
+  if (!encode(columns, &bytes, &error)) return Status::io_error(path + ": OpenVDB write failed: " + error);
+  return publish_bytes(path, bytes, env);
 }
 
 }  // namespace hv

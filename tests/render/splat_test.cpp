@@ -9,6 +9,7 @@
 #include <cmath>
 
 #include "ops/ops.h"
+#include "render/camera_path.h"
 #include "tests/support/synth_store.h"
 
 namespace hv {
@@ -16,95 +17,185 @@ namespace {
 
 namespace OIIO = OIIO_NAMESPACE;
 
-// PSNR of 8-bit sRGB over pixels where mask is set.
 double psnr(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b, const std::vector<uint8_t>& mask) {
-  double se = 0;
-  size_t n = 0;
-  for (size_t i = 0; i < mask.size(); ++i) {
-    if (!mask[i]) continue;
-    for (int c = 0; c < 3; ++c) {
-      const double d = double(a[3 * i + c]) - b[3 * i + c];
-      se += d * d;
-    }
-    n += 3;
-  }
-  return n ? 10 * std::log10(255.0 * 255.0 / (se / n)) : 0;
+  return psnr_rgb8(a, b, mask);
 }
+std::vector<uint8_t> to_rgb8(const Image& img) { return to_srgb8_rgb(img); }
 
-std::vector<uint8_t> to_rgb8(const Image& img) {
-  std::vector<uint8_t> out(3 * static_cast<size_t>(img.width) * img.height);
-  for (size_t i = 0; i < out.size() / 3; ++i) {
-    for (int c = 0; c < 3; ++c) out[3 * i + c] = img.srgb8(i, c);
-  }
-  return out;
-}
-
-TEST(Splat, ReRenderingAnInputCameraReachesThirtyFiveDecibels) {
-  SynthOptions o = test::small_synth(2);
-  o.cameras = 4;
-  o.width = 320;
-  o.height = 240;
-  test::SynthStore synth(o);
-  std::unique_ptr<Store> store;
-  ASSERT_TRUE(Store::open(Env::posix(), synth.store, OpenMode::kReadOnly, 256 << 20, &store).is_ok());
+// Frame `frame` of a 4-camera, 320x240 synthetic capture as slice samples.
+struct FourCameras {
+  std::unique_ptr<test::SynthStore> synth;
+  SynthOptions options;
   std::vector<SliceSample> samples;
-  ASSERT_TRUE(read_slice(*store, Hyperslice::time_range(1, 1, o.fps), 0, &samples, nullptr).is_ok());
+};
+void four_cameras(int frames, int frame, FourCameras* out) {
+  out->options = test::small_synth(frames);
+  out->options.cameras = 4;
+  out->options.width = 320;
+  out->options.height = 240;
+  out->synth = std::make_unique<test::SynthStore>(out->options);
+  std::unique_ptr<Store> store;
+  ASSERT_TRUE(Store::open(Env::posix(), out->synth->store, OpenMode::kReadOnly, 256 << 20, &store).is_ok());
+  ASSERT_TRUE(read_slice(*store, Hyperslice::time_range(frame, frame, out->options.fps), 0, &out->samples, nullptr)
+                  .is_ok());
+}
+
+// An input camera re-rendered from all cameras keeps the quality of its own samples:
+// the view weighting and the free-space rule (render/splat.h) let its own samples decide
+// its view (issue 11: never more than 1 dB below; before them, 5 dB below).
+TEST(Splat, ReRenderingAnInputCameraFromAllCamerasKeepsItsOwnSamplesQuality) {
+  FourCameras four;
+  ASSERT_NO_FATAL_FAILURE(four_cameras(2, 1, &four));
+  const test::SynthStore& synth = *four.synth;
+  const std::vector<SliceSample>& samples = four.samples;
   for (int cam : {0, 2}) {
-    Image img;
-    SplatStats st;
     SplatOptions so;  // defaults, plus view-dependent texturing from the capture cameras
     for (const CaptureCamera& cc : synth.capture.cameras) so.camera_centres.push_back(cc.camera.centre());
+    std::vector<SliceSample> own;
+    for (const SliceSample& s : samples) {
+      if (s.camera == cam) own.push_back(s);
+    }
+    Image img, own_img;
+    SplatStats st;
     splat_render(samples, synth.capture.cameras[cam].camera, so, &img, &st);
+    splat_render(own, synth.capture.cameras[cam].camera, so, &own_img, &st);
     FrameImages in;
     ASSERT_TRUE(load_camera_frame(synth.capture, cam, 1, &in).is_ok());
-    std::vector<uint8_t> mask(in.depth.size());
+    std::vector<uint8_t> mask(in.depth.size()), both(in.depth.size());
     size_t covered = 0;
     for (size_t i = 0; i < mask.size(); ++i) {
       mask[i] = in.depth[i] > 0;
       covered += img.rgba[4 * i + 3] > 0.5f && mask[i];
+      both[i] = mask[i] && img.rgba[4 * i + 3] > 0.5f && own_img.rgba[4 * i + 3] > 0.5f;
     }
     const double db = psnr(to_rgb8(img), in.rgb, mask);
+    const double all_db = psnr(to_rgb8(img), in.rgb, both), own_db = psnr(to_rgb8(own_img), in.rgb, both);
+    const size_t valid = static_cast<size_t>(std::count(mask.begin(), mask.end(), 1));
     std::printf("[ figures  ] synthetic cam%d re-rendered from all 4 cameras: PSNR %.2f dB over %zu valid pixels "
-                "(%.1f%% covered)\n", cam, db, static_cast<size_t>(std::count(mask.begin(), mask.end(), 1)),
-                100.0 * covered / std::count(mask.begin(), mask.end(), 1));
-    EXPECT_GE(db, 35.0);
-    EXPECT_GT(double(covered) / std::count(mask.begin(), mask.end(), 1), 0.99) << "hole-free";
+                "(%.1f%% covered); over the %zu both cover, %.2f dB from all cameras, %.2f from its own samples\n",
+                cam, db, valid, 100.0 * covered / valid,
+                static_cast<size_t>(std::count(both.begin(), both.end(), 1)), all_db, own_db);
+    EXPECT_GE(db, 39.5);
+    EXPECT_GE(all_db, own_db - 1.0);
+    EXPECT_GT(double(covered) / valid, 0.99) << "hole-free";
   }
 }
 
-// Nearest-point forward warp: each sample to its nearest pixel, nearest depth wins.
-std::vector<uint8_t> forward_warp(const std::vector<SliceSample>& s, const Camera& cam, std::vector<uint8_t>* hit) {
-  std::vector<uint8_t> rgb(3 * static_cast<size_t>(cam.width) * cam.height, 0);
-  std::vector<float> z(static_cast<size_t>(cam.width) * cam.height, INFINITY);
-  hit->assign(z.size(), 0);
-  for (const SliceSample& p : s) {
-    double u, v, d;
-    if (!cam.project(Eigen::Vector3d(p.position[0], p.position[1], p.position[2]), &u, &v, &d)) continue;
-    const long col = std::lround(u), row = std::lround(cam.row_of_v(v));
-    if (col < 0 || col >= cam.width || row < 0 || row >= cam.height) continue;
-    const size_t i = static_cast<size_t>(row) * cam.width + col;
-    if (d < z[i]) {
-      z[i] = static_cast<float>(d);
-      (*hit)[i] = 1;
-      for (int c = 0; c < 3; ++c) rgb[3 * i + c] = p.colour[c];
+// A virtual camera halfway between two capture cameras: the view weighting and the
+// free-space rule of render/splat.h, which decide per pixel which cameras' samples
+// count, open no holes: coverage of the pixels whose surface some capture camera saw
+// is that of the plain blend (no view weighting), and above 98.5 %. (The 1 % neither
+// covers is the same with and without view weighting; it was not traced further.)
+TEST(Splat, AViewBetweenCamerasHasNoHoles) {
+  FourCameras four;
+  ASSERT_NO_FATAL_FAILURE(four_cameras(1, 0, &four));
+  const test::SynthStore& synth = *four.synth;
+  const std::vector<SliceSample>& samples = four.samples;
+  const Camera& c1 = synth.capture.cameras[1].camera;
+  const Camera& c2 = synth.capture.cameras[2].camera;
+  CameraPath path;
+  path.intrinsics = c1;
+  for (const Camera* c : {&c1, &c2}) {
+    CameraKey k;
+    k.frame = c == &c1 ? 0 : 1;
+    k.position = c->centre();
+    k.orientation = Eigen::Quaterniond(Eigen::Matrix3d(c->R.transpose()));
+    path.keys.push_back(k);
+  }
+  const Camera view = path.at(0.5);
+  SplatOptions so;
+  Image plain, img;
+  SplatStats st;
+  splat_render(samples, view, so, &plain, &st);
+  for (const CaptureCamera& cc : synth.capture.cameras) so.camera_centres.push_back(cc.camera.centre());
+  splat_render(samples, view, so, &img, &st);
+  // Ground truth: the scene ray-cast through each pixel, kept where a capture camera
+  // sees the same point within ingest's grazing limit (80 degrees; the rest is
+  // disocclusion, or walls no camera kept, which no renderer can fill).
+  size_t seen = 0, covered = 0, covered_plain = 0;
+  for (int y = 2; y + 2 < view.height; ++y) {
+    for (int x = 2; x + 2 < view.width; ++x) {
+      const Eigen::Vector3d origin = view.centre();
+      const Eigen::Vector3d dir = (view.R.transpose() * view.K.inverse() * Eigen::Vector3d(x, y, 1)).normalized();
+      double t = 0, n[3], a[3];
+      if (synth_trace(0.0, origin.data(), dir.data(), &t, n, a) == 0) continue;
+      const Eigen::Vector3d hit = origin + t * dir;
+      bool by_some = false;
+      for (const CaptureCamera& cc : synth.capture.cameras) {
+        const Eigen::Vector3d from = cc.camera.centre(), to = (hit - from).normalized();
+        double tc = 0;
+        if (synth_trace(0.0, from.data(), to.data(), &tc, n, a) != 0 && std::abs(tc - (hit - from).norm()) < 0.01 &&
+            std::abs(to.dot(Eigen::Vector3d(n[0], n[1], n[2]))) > std::cos(80 * M_PI / 180)) {
+          by_some = true;
+          break;
+        }
+      }
+      if (!by_some) continue;
+      ++seen;
+      const size_t i = static_cast<size_t>(y) * view.width + x;
+      covered += img.rgba[4 * i + 3] > 0.5f;
+      covered_plain += plain.rgba[4 * i + 3] > 0.5f;
     }
   }
-  return rgb;
+  std::printf("[ figures  ] view halfway between cam1 and cam2: %zu of %zu pixels seen by a capture camera covered "
+              "(%.3f%%; the plain blend %.3f%%)\n", covered, seen, 100.0 * covered / seen, 100.0 * covered_plain / seen);
+  ASSERT_GT(seen, static_cast<size_t>(view.width * view.height / 2));
+  EXPECT_GE(covered + seen / 1000, covered_plain);
+  EXPECT_GT(double(covered) / seen, 0.985);
 }
 
 // The MSR Breakdancers sample (shared/data): its capture, and frame 0 of cam0 as slice
 // samples (back-projected, Eq. 1-2).
-void msr_cam0_frame0(Capture* cap, FrameImages* im0, std::vector<SliceSample>* samples) {
+// slope_window: BackprojectOptions' (0 here is the central difference; ingest makes it
+// 6 for this footage).
+void msr_frame0(int camera, Capture* cap, FrameImages* im, std::vector<SliceSample>* samples,
+                int slope_window = 0) {
   MsrImportOptions mo;
   mo.calib_path = test::shared_data() + "/msr_breakdancers_2cam/calibParams-breakdancers-cam0-cam1.txt";
   ASSERT_TRUE(import_msr(mo, cap).is_ok());
-  ASSERT_TRUE(load_camera_frame(*cap, 0, 0, im0).is_ok());
+  ASSERT_TRUE(load_camera_frame(*cap, camera, 0, im).is_ok());
   std::vector<Hypersurfel> surfels;
   BackprojectStats bs;
-  backproject_view(cap->cameras[0].camera, 0, *im0, true, 0.0f, BackprojectOptions{}, &surfels, &bs);
+  BackprojectOptions bo;
+  bo.slope_window = slope_window;
+  backproject_view(cap->cameras[camera].camera, static_cast<uint16_t>(camera), *im, true, 0.0f, bo, &surfels, &bs);
   const Hyperslice slice = Hyperslice::time_range(0, 0, cap->fps);
-  samples->resize(surfels.size());
-  for (size_t i = 0; i < surfels.size(); ++i) slice.project(surfels[i], 1.0 / cap->fps, &(*samples)[i]);
+  const size_t first = samples->size();
+  samples->resize(first + surfels.size());
+  for (size_t i = 0; i < surfels.size(); ++i) slice.project(surfels[i], 1.0 / cap->fps, &(*samples)[first + i]);
+}
+
+void msr_cam0_frame0(Capture* cap, FrameImages* im0, std::vector<SliceSample>* samples) {
+  msr_frame0(0, cap, im0, samples);
+}
+
+// Real footage: MSR cam1 rendered from both cameras' samples against its own alone, over
+// the pixels both cover (issue 11: about 5 dB below before the view weighting; the
+// target is within 1 dB).
+TEST(Splat, RealCameraFromAllViewsKeepsItsOwnSamplesQuality) {
+  Capture cap;
+  FrameImages im0, im1;
+  std::vector<SliceSample> own, all;
+  const int window = default_slope_window(true);  // as ingest back-projects this footage
+  ASSERT_NO_FATAL_FAILURE(msr_frame0(1, &cap, &im1, &own, window));
+  ASSERT_NO_FATAL_FAILURE(msr_frame0(0, &cap, &im0, &all, window));
+  all.insert(all.end(), own.begin(), own.end());
+  const Camera& cam1 = cap.cameras[1].camera;
+  SplatOptions so;
+  for (const CaptureCamera& cc : cap.cameras) so.camera_centres.push_back(cc.camera.centre());
+  Image from_all, from_own;
+  SplatStats st;
+  splat_render(all, cam1, so, &from_all, &st);
+  splat_render(own, cam1, so, &from_own, &st);
+  std::vector<uint8_t> both(im1.depth.size());
+  for (size_t i = 0; i < both.size(); ++i) {
+    both[i] = im1.depth[i] > 0 && from_all.rgba[4 * i + 3] > 0.5f && from_own.rgba[4 * i + 3] > 0.5f;
+  }
+  const double all_db = psnr(to_rgb8(from_all), im1.rgb, both), own_db = psnr(to_rgb8(from_own), im1.rgb, both);
+  std::printf("[ figures  ] MSR cam1 from both cameras %.2f dB, from its own samples %.2f dB (%zu pixels)\n", all_db,
+              own_db, static_cast<size_t>(std::count(both.begin(), both.end(), 1)));
+  EXPECT_GE(all_db, own_db - 1.0);
+  EXPECT_GE(own_db, 45.0);
 }
 
 TEST(Splat, HeldBackRealCameraBeatsANearestPointForwardWarp) {
@@ -114,8 +205,10 @@ TEST(Splat, HeldBackRealCameraBeatsANearestPointForwardWarp) {
   ASSERT_NO_FATAL_FAILURE(msr_cam0_frame0(&cap, &im0, &samples));
   ASSERT_TRUE(load_camera_frame(cap, 1, 0, &im1).is_ok());
   const Camera& cam1 = cap.cameras[1].camera;
-  std::vector<uint8_t> seen;
-  const std::vector<uint8_t> warp = forward_warp(samples, cam1, &seen);
+  PointWarp pw;
+  forward_warp(samples, cam1, &pw);
+  const std::vector<uint8_t>& seen = pw.hit;
+  const std::vector<uint8_t>& warp = pw.rgb;
   Image img;
   SplatStats st;
   splat_render(samples, cam1, SplatOptions{}, &img, &st);

@@ -1,0 +1,82 @@
+#pragma once
+// Image files in every format OpenImageIO reads or writes, behind a plugin
+// (hv_image_oiio.so) that is loaded the first time a process touches an image. OIIO's
+// Debian build pulls in about 260 shared libraries (GDAL, OpenCV, libavcodec, Poppler...),
+// which cost every process that links it 0.4-0.6 s and 100 MiB before main(); through
+// this seam only the commands that decode or encode images pay that (issue 12,
+// docs/PERFORMANCE.md "Start-up").
+//
+// store/plugin.h says where the plugin is looked for. Thread-safety: image_plugin()
+// may be called from any thread; a reader is used by one thread at a time; the plugin's
+// write and encode are safe to call concurrently.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "store/status.h"
+
+namespace hv {
+
+// The pixel types hv asks for or meets; kOther is any type hv does not read (int8, int64...).
+enum class PixelType { kUInt8, kUInt16, kUInt32, kHalf, kFloat, kDouble, kOther };
+
+inline bool is_float_type(PixelType t) {
+  return t == PixelType::kHalf || t == PixelType::kFloat || t == PixelType::kDouble;
+}
+
+// The header of an image file's first subimage.
+struct ImageInfo {
+  int width = 0;
+  int height = 0;
+  int channels = 0;
+  PixelType type = PixelType::kOther;
+  std::string type_name;  // as OpenImageIO names it ("uint8", "half"), for messages
+};
+
+// An open image file.
+class ImageReader {
+ public:
+  virtual ~ImageReader() = default;
+  virtual const ImageInfo& info() const = 0;
+  // Channels [0, nchannels) of every pixel, row by row, converted to `as` (an integer
+  // file read as a wider integer type is scaled to its full range, as OIIO does). False
+  // with a one-line *error on a truncated or corrupt file.
+  virtual bool read(int nchannels, PixelType as, void* data, std::string* error) = 0;
+};
+
+// What to write: `channels` interleaved values of `type` per pixel.
+struct ImageWriteSpec {
+  int width = 0;
+  int height = 0;
+  int channels = 0;
+  PixelType type = PixelType::kUInt8;
+  std::vector<std::string> channel_names;  // empty: the format's defaults
+  bool unassociated_alpha = false;         // the 4th channel is straight alpha
+  bool zip = false;                        // EXR: zip compression
+  std::string date_time;                   // a fixed "DateTime", so equal input gives equal bytes
+};
+
+// The plugin's interface (its entry point hv_image_plugin_v1 returns the one instance).
+class ImagePlugin {
+ public:
+  virtual ~ImagePlugin() = default;
+  // Null with a one-line *error when the file cannot be opened or decoded.
+  virtual std::unique_ptr<ImageReader> open(const std::string& path, std::string* error) = 0;
+  // The image, in the format named by path's extension, to path.
+  virtual bool write_file(const std::string& path, const ImageWriteSpec& spec, const void* data,
+                          std::string* error) = 0;
+  // The image in `format` ("png", "exr") into *bytes.
+  virtual bool encode(const std::string& format, const ImageWriteSpec& spec, const void* data,
+                      std::string* bytes, std::string* error) = 0;
+};
+
+// The plugin, loaded on the first call (later calls return the same one or the same error).
+Status image_plugin(ImagePlugin** out);
+
+// path opened and its header read; errors name path.
+Status open_image_file(const std::string& path, std::unique_ptr<ImageReader>* out);
+
+// data written to path through the plugin; errors name path.
+Status write_image_file(const std::string& path, const ImageWriteSpec& spec, const void* data);
+
+}  // namespace hv

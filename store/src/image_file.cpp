@@ -1,0 +1,42 @@
+// Loading the image plugin on first use (store/image_file.h).
+#include "store/image_file.h"
+
+#include <mutex>
+
+#include "store/plugin.h"
+
+namespace hv {
+
+Status image_plugin(ImagePlugin** out) {
+  static std::once_flag once;
+  static ImagePlugin* plugin = nullptr;
+  static Status status;
+  std::call_once(once, [] {
+    void* entry = nullptr;
+    status = load_plugin_entry("hv_image_oiio.so", "hv_image_plugin_v1", &entry);
+    if (status.is_ok()) plugin = reinterpret_cast<ImagePlugin* (*)()>(entry)();
+  });
+  *out = plugin;
+  return status;
+}
+
+Status open_image_file(const std::string& path, std::unique_ptr<ImageReader>* out) {
+  ImagePlugin* plugin = nullptr;
+  HV_RETURN_IF_ERROR(image_plugin(&plugin));
+  std::string error;
+  *out = plugin->open(path, &error);
+  if (!*out) return Status::invalid_argument(path + ": cannot decode the image (" + error + ")");
+  return Status::ok();
+}
+
+Status write_image_file(const std::string& path, const ImageWriteSpec& spec, const void* data) {
+  ImagePlugin* plugin = nullptr;
+  HV_RETURN_IF_ERROR(image_plugin(&plugin));
+  std::string error;
+  if (!plugin->write_file(path, spec, data, &error)) {
+    return Status::io_error(path + ": cannot write the image (" + error + ")");
+  }
+  return Status::ok();
+}
+
+}  // namespace hv
