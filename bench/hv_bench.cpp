@@ -7,7 +7,8 @@
 //   tile_read_cold  read every tile with the OS page cache dropped for the segments,
 //                   against a plain read of the same block bytes
 //   tile_read_hot   read every tile twice with a cache that holds them all; times pass 2
-//   codec           bytes per hypersurfel and position error: zstd, zstd-q16, Draco q14/q16
+//   codec           bytes per hypersurfel and position error: zstd, zstd-q16 (with and
+//                   without the rig's tangent prediction), Draco q14/q16
 //   slice_cold      every frame's time slice, page cache dropped, small tile cache:
 //                   samples/s, and the ratio to a plain read of the same tile bytes
 //   slice_warm      the same with every tile in the cache (second pass)
@@ -30,6 +31,11 @@
 //                   a directional light's shadows
 //   render_sequence hv run of a fly-around over a sequence >= 10x --mem (run it alone:
 //                   it reports the process's peak RSS)
+//   quality         leave-one-out re-renders of every camera of --capture (or the synthetic
+//                   capture) against its real image: PSNR, SSIM, coverage, beside a
+//                   nearest-point forward warp and the camera's own samples (bench/quality.h)
+//   startup         wall time and peak RSS of hv commands that touch no image, beside
+//                   /bin/true, and of a tiny hv synth that loads the image plugin
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -52,9 +58,9 @@
 #include "bench/draco_codec.h"
 #ifdef HV_BENCH_HAVE_PCL
 #include "bench/pcl_mincut.h"
+#endif
 #include "bench/quality.h"
 #include "bench/startup.h"
-#endif
 #include "ingest/ingest.h"
 #include "ingest/msr_import.h"
 #include "jobs/job.h"
@@ -1030,18 +1036,23 @@ struct Bench {
         std::copy(all[i].position, all[i].position + 3, pc[i].position);
         std::copy(all[i].colour, all[i].colour + 3, pc[i].colour);
       }
+      const std::vector<Camera> no_rig;
       for (TileCodec c : {TileCodec::kZstd, TileCodec::kZstdQ16}) {
-        for (int subset = 0; subset < 2; ++subset) {
-          const auto& in = subset ? pc : all;
-          const std::string name = std::string(codec_name(c)) + (subset ? "/pos+colour" : "/all");
+        for (int subset = 0; subset < 3; ++subset) {  // all; all without the rig; pos+colour
+          const auto& in = subset == 2 ? pc : all;
+          const std::string name = std::string(codec_name(c)) +
+                                   (subset == 2 ? "/pos+colour" : subset == 1 ? "/all_no_rig" : "/all");
           auto t0 = Clock::now();
-          const EncodedBlock b = encode_tile_block(g, c, 3, k, in.data(), in.size());
+          const EncodedBlock b = encode_tile_block(g, c, 3, k, in.data(), in.size(), subset == 1 ? no_rig : s->rig());
           acc[name].enc += since(t0);
           std::vector<Hypersurfel> out;
           t0 = Clock::now();
           HV_RETURN_IF_ERROR(decode_tile_block(b.bytes, g, k, "bench", &out));
           acc[name].dec += since(t0);
           acc[name].bytes += b.bytes.size();
+          if (c == TileCodec::kZstd && std::memcmp(out.data(), in.data(), in.size() * sizeof(Hypersurfel)) != 0) {
+            return Status::corruption("codec: " + name + " did not decode to its input");
+          }
           for (size_t i = 0; i < in.size(); ++i) {
             for (int a = 0; a < 3; ++a) acc[name].err = std::max(acc[name].err, std::abs(double(out[i].position[a]) - in[i].position[a]));
           }

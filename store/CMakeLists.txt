@@ -19,6 +19,9 @@ add_library(hv_store
   src/plugin.cpp
   src/image_file.cpp)
 target_include_directories(hv_store PUBLIC ${PROJECT_SOURCE_DIR})
+# The tangent prediction must give the same bits in every build that reads a store: no
+# fused multiply-adds (docs/format/store.md, "Tangent prediction").
+set_source_files_properties(src/tile_codec.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 target_link_libraries(hv_store
   PUBLIC hv_warnings Eigen3::Eigen nanoflann::nanoflann  # nanoflann: store/surfel_kdtree.h
          spdlog::spdlog                                # store/log.h

@@ -36,10 +36,11 @@ namespace hv {
 
 // 2: store ids, sealed segments, CURRENT with a checksum. 3: sample ids and objects in
 // tile blocks (block version 2), the edit id counter. 4: every version stays readable
-// (the manifest keeps each commit's edit; segments stay until hv compact). Versions 1 to 3
-// are read (only their latest version); a writer rewrites their manifest as version 4.
-// docs/format/store.md.
-constexpr int kStoreFormatVersion = 4;
+// (the manifest keeps each commit's edit; segments stay until hv compact). 5: tile blocks
+// of version 3 (tangents predicted from the rig), so an older hv refuses the store instead
+// of calling its blocks damaged. Versions 1 to 3 are read (only their latest version),
+// 4 whole; a writer rewrites the manifest as version 5. docs/format/store.md.
+constexpr int kStoreFormatVersion = 5;
 constexpr int kOldestStoreFormatVersion = 1;
 
 struct StoreOptions {

@@ -8,6 +8,7 @@
 #include <string_view>
 #include <vector>
 
+#include "store/camera.h"
 #include "store/grid.h"
 #include "store/hypersurfel.h"
 #include "store/status.h"
@@ -31,8 +32,14 @@ struct EncodedBlock {
 };
 
 // Encodes surfels[0..n) (all inside tile `key` of `grid`) at zstd level `level`.
+// `rig` is the capture rig by Hypersurfel::camera index: each sample's tangents are
+// predicted from its camera (Eq. 1-2) and only the depth slopes and the residual bits are
+// stored, exactly (docs/format/store.md, "Tangent prediction"). The block carries the
+// camera terms it used, so decoding needs no rig; samples of cameras outside `rig` (or
+// with an empty rig) are stored just as exactly, only larger.
 EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, const TileKey& key,
-                               const Hypersurfel* surfels, size_t n);
+                               const Hypersurfel* surfels, size_t n,
+                               const std::vector<Camera>& rig = {});
 
 // Decodes a block, checking magic, checksum, key and sizes, and appends to *out.
 // `where` names the block's origin (file and offset) in error messages.

@@ -83,13 +83,15 @@ void process_frame(const Capture& capture, const Store& store, const IngestOptio
   }
   std::stable_sort(order.begin(), order.end(),
                    [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<Camera> rig;  // the tile codec predicts tangents from each sample's camera
+  for (const CaptureCamera& cc : capture.cameras) rig.push_back(cc.camera);
   std::vector<Hypersurfel> tile;
   for (size_t a = 0; a < order.size();) {
     size_t b = a;
     tile.clear();
     while (b < order.size() && order[b].first == order[a].first) tile.push_back(samples[order[b++].second]);
     work->blocks.push_back(encode_tile_block(grid, store.options().codec, store.options().zstd_level,
-                                             order[a].first, tile.data(), tile.size()));
+                                             order[a].first, tile.data(), tile.size(), rig));
     a = b;
   }
 }

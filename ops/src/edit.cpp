@@ -92,13 +92,14 @@ class SampleMapper {
 };
 
 // A tile's samples as one encoded block per frame, in the order given (stable by time).
-std::vector<EncodedBlock> encode_blocks(const StoreOptions& so, const TileKey& key, std::vector<Hypersurfel>* v) {
+std::vector<EncodedBlock> encode_blocks(const Store& store, const TileKey& key, std::vector<Hypersurfel>* v) {
+  const StoreOptions& so = store.options();
   std::stable_sort(v->begin(), v->end(), [](const Hypersurfel& a, const Hypersurfel& b) { return a.t < b.t; });
   std::vector<EncodedBlock> out;
   for (size_t a = 0; a < v->size();) {
     size_t b = a;
     while (b < v->size() && (*v)[b].t == (*v)[a].t) ++b;
-    out.push_back(encode_tile_block(so.grid, so.codec, so.zstd_level, key, v->data() + a, b - a));
+    out.push_back(encode_tile_block(so.grid, so.codec, so.zstd_level, key, v->data() + a, b - a, store.rig()));
     a = b;
   }
   return out;
@@ -173,9 +174,8 @@ class EditTxn {
     std::vector<std::pair<const TileKey, std::vector<Hypersurfel>>*> tiles;
     for (auto& kv : buffer_) tiles.push_back(&kv);
     std::vector<std::vector<EncodedBlock>> encoded(tiles.size());
-    const StoreOptions& so = store_->options();
     tbb::parallel_for(size_t{0}, tiles.size(),
-                      [&](size_t i) { encoded[i] = encode_blocks(so, tiles[i]->first, &tiles[i]->second); });
+                      [&](size_t i) { encoded[i] = encode_blocks(*store_, tiles[i]->first, &tiles[i]->second); });
     for (const auto& blocks : encoded) HV_RETURN_IF_ERROR(append_blocks(store_, blocks, st_));
     buffer_.clear();
     buffered_ = 0;
@@ -330,7 +330,7 @@ Status edit_selection(Store* store, const std::string& selection, EditAction act
       if (!w->status.is_ok()) return;
       if (first) ++w->dropped;
     }
-    if (action != EditAction::kClone) w->kept = encode_blocks(store->options(), w->key, &kept);
+    if (action != EditAction::kClone) w->kept = encode_blocks(*store, w->key, &kept);
   };
   auto apply = [&](TileWork* w) -> Status {
     HV_RETURN_IF_ERROR(w->status);

@@ -200,7 +200,7 @@ Status SelectionEdit::apply_tile(const TileKey& k, const Region* region) {
   for (size_t a = 0; a < out.size();) {
     size_t b = a;
     while (b < out.size() && out[b].t == out[a].t) ++b;
-    HV_RETURN_IF_ERROR(store_->append_block(encode_tile_block(so.grid, so.codec, so.zstd_level, k, out.data() + a, b - a)));
+    HV_RETURN_IF_ERROR(store_->append_block(encode_tile_block(so.grid, so.codec, so.zstd_level, k, out.data() + a, b - a, store_->rig())));
     a = b;
   }
   ++stats_.tiles_rewritten;

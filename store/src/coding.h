@@ -22,6 +22,13 @@ inline void put_fixed32(std::string* dst, uint32_t v) {
   encode_fixed32(b, v);
   dst->append(b, 4);
 }
+inline uint64_t decode_fixed64(const char* p) {
+  return decode_fixed32(p) | static_cast<uint64_t>(decode_fixed32(p + 4)) << 32;
+}
+inline void put_fixed64(std::string* dst, uint64_t v) {
+  put_fixed32(dst, static_cast<uint32_t>(v));
+  put_fixed32(dst, static_cast<uint32_t>(v >> 32));
+}
 inline void put_fixed16(std::string* dst, uint16_t v) {
   dst->push_back(static_cast<char>(v & 0xff));
   dst->push_back(static_cast<char>(v >> 8));

@@ -4,6 +4,8 @@
 #include <zlib.h>
 #include <zstd.h>
 
+#include <Eigen/LU>
+
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -33,27 +35,122 @@ ZSTD_DCtx* decompress_context() { return zstd_contexts().d; }
 
 constexpr uint32_t kBlockMagic = 0x31545648;  // "HVT1"
 // 1: normals derived, not stored (column 4 unused). 2: object and id columns.
-constexpr uint16_t kBlockVersion = 2;
+// 3: tangents as depth slopes and residuals against their camera's prediction.
+constexpr uint16_t kBlockVersion = 3;
+
+// How a column's raw bytes are made from the samples.
+enum class Kind : uint8_t {
+  kField,      // a Hypersurfel field, lanes byte-shuffled
+  kDelta,      // u64 lanes stored as zigzag deltas of the previous sample's, shuffled
+  kBasis,      // the camera terms the tangent prediction used (not per sample)
+  kSlopes,     // 2 x f32 per sample: the depth slopes g1, g2 of the tangent prediction
+  kResiduals,  // 6 x u32 per sample: zigzag(bits(t) - bits(prediction)), shuffled
+};
 
 // One attribute column: where it lives in Hypersurfel, its size and lane width.
 struct Column {
   uint8_t id;
   size_t offset;
-  size_t size;   // bytes per surfel in memory
+  size_t size;   // bytes per surfel in memory (raw bytes per surfel for kSlopes/kResiduals)
   size_t width;  // bytes per scalar lane (shuffle granularity)
-  bool delta = false;  // u64 lanes stored as zigzag deltas of the previous sample's
+  Kind kind = Kind::kField;
 };
 
-const Column kColumns[] = {
+// Block versions 1 and 2 (read only): tangents as plain floats.
+const Column kColumnsV2[] = {
     {0, offsetof(Hypersurfel, position), 12, 4}, {1, offsetof(Hypersurfel, t), 4, 4},
     {2, offsetof(Hypersurfel, t1), 12, 4},       {3, offsetof(Hypersurfel, t2), 12, 4},
     {5, offsetof(Hypersurfel, colour), 3, 1},
     {6, offsetof(Hypersurfel, flags), 1, 1},     {7, offsetof(Hypersurfel, camera), 2, 2},
     {8, offsetof(Hypersurfel, label), 4, 4},     {9, offsetof(Hypersurfel, selection), 4, 4},
-    {10, offsetof(Hypersurfel, object), 4, 4},   {11, offsetof(Hypersurfel, id), 8, 8, true},
+    {10, offsetof(Hypersurfel, object), 4, 4},   {11, offsetof(Hypersurfel, id), 8, 8, Kind::kDelta},
 };
-constexpr size_t kNumColumns = sizeof(kColumns) / sizeof(kColumns[0]);
 constexpr size_t kNumColumnsV1 = 9;  // block version 1: no object, no id
+constexpr size_t kNumColumnsV2 = sizeof(kColumnsV2) / sizeof(kColumnsV2[0]);
+
+// Block version 3 (written). The tangent columns come after position and camera, which
+// their prediction reads.
+const Column kColumnsV3[] = {
+    {0, offsetof(Hypersurfel, position), 12, 4}, {1, offsetof(Hypersurfel, t), 4, 4},
+    {5, offsetof(Hypersurfel, colour), 3, 1},
+    {6, offsetof(Hypersurfel, flags), 1, 1},     {7, offsetof(Hypersurfel, camera), 2, 2},
+    {8, offsetof(Hypersurfel, label), 4, 4},     {9, offsetof(Hypersurfel, selection), 4, 4},
+    {10, offsetof(Hypersurfel, object), 4, 4},   {11, offsetof(Hypersurfel, id), 8, 8, Kind::kDelta},
+    {14, 0, 0, 1, Kind::kBasis},                 {12, 0, 8, 4, Kind::kSlopes},
+    {13, 0, 24, 4, Kind::kResiduals},
+};
+constexpr size_t kNumColumnsV3 = sizeof(kColumnsV3) / sizeof(kColumnsV3[0]);
+
+// ---- Tangent prediction (docs/format/store.md, "Tangent prediction") ----------------
+// Eq. (1): t1 = (d + du) r(u+1, v) - d r(u, v), with r(u+1, v) = r(u, v) + a_u, a_u the first
+// column of R^T K^-1 and d r(u, v) = x - c. So t1 = (g / d)(x - c) + (g + d) a_u with g = du,
+// the depth slope, and d = z . (x - c) the depth along the optical axis z; as z . a_u = 0,
+// g = z . t1. Eq. (2) likewise with a_v. The prediction is computed in double with
+// contraction off (store/CMakeLists.txt), so every build predicts the same bits; the
+// residual makes the stored tangent exact whatever the camera model (distortion, edits).
+struct CameraTerms {
+  uint16_t camera = 0;
+  double c[3], z[3], a[2][3];  // centre, optical axis, a_u and a_v (world)
+};
+constexpr size_t kCameraTermsBytes = 2 + 12 * 8;
+
+CameraTerms camera_terms(uint16_t index, const Camera& cam) {
+  CameraTerms ct;
+  ct.camera = index;
+  // As Camera::ray() and centre() have them: r = R^T K^-1 (u, v, 1), c = -R^T t. A
+  // calibration's R is orthonormal only to about 1e-4, so the axis with z . r = 1 and
+  // z . a = 0 is R^-1 e_z, not R's last row.
+  const Eigen::Vector3d c = cam.centre();
+  const Eigen::Matrix3d a = cam.R.transpose() * cam.K.inverse();
+  const Eigen::Vector3d z = cam.R.inverse().col(2);
+  for (int k = 0; k < 3; ++k) {
+    ct.c[k] = c[k];
+    ct.z[k] = z[k];
+    ct.a[0][k] = a(k, 0);
+    ct.a[1][k] = a(k, 1);
+  }
+  return ct;
+}
+
+uint32_t float_bits(float f) {
+  uint32_t u;
+  std::memcpy(&u, &f, 4);
+  return u;
+}
+float bits_float(uint32_t u) {
+  float f;
+  std::memcpy(&f, &u, 4);
+  return f;
+}
+
+// The slope g of tangent t (which = 0: t1, 1: t2) as stored.
+float tangent_slope(const CameraTerms& ct, const float t[3]) {
+  return static_cast<float>(ct.z[0] * double{t[0]} + ct.z[1] * double{t[1]} + ct.z[2] * double{t[2]});
+}
+
+void predict_tangent(const CameraTerms* ct, const float position[3], int which, float g, float out[3]) {
+  out[0] = out[1] = out[2] = 0.0f;
+  if (!ct) return;
+  double xc[3];
+  for (int k = 0; k < 3; ++k) xc[k] = double{position[k]} - ct->c[k];
+  const double d = ct->z[0] * xc[0] + ct->z[1] * xc[1] + ct->z[2] * xc[2];
+  if (!(std::abs(d) > 0) || !std::isfinite(d) || !std::isfinite(g)) return;
+  const double q = g / d, r = g + d;
+  for (int k = 0; k < 3; ++k) out[k] = static_cast<float>(q * xc[k] + r * ct->a[which][k]);
+}
+
+// The terms for `camera`, or nullptr: `terms` is sorted by camera, `hint` the last found.
+const CameraTerms* find_terms(const std::vector<CameraTerms>& terms, uint16_t camera, size_t* hint) {
+  if (*hint < terms.size() && terms[*hint].camera == camera) return &terms[*hint];
+  auto it = std::lower_bound(terms.begin(), terms.end(), camera,
+                             [](const CameraTerms& t, uint16_t c) { return t.camera < c; });
+  if (it == terms.end() || it->camera != camera) return nullptr;
+  *hint = static_cast<size_t>(it - terms.begin());
+  return &*it;
+}
+
+uint32_t zigzag32(uint32_t d) { return (d << 1) ^ static_cast<uint32_t>(static_cast<int32_t>(d) >> 31); }
+uint32_t unzigzag32(uint32_t z) { return (z >> 1) ^ (~(z & 1) + 1); }
 
 // Ids run in scan order within a block (provenance ids grow by a pixel or a few), so
 // their zigzag deltas are small numbers that shuffle into runs of zero bytes.
@@ -103,6 +200,26 @@ std::string shuffle_plain(const std::string& plain, size_t n, size_t width) {
     for (size_t i = 0; i < n; ++i) out[b * n + i] = plain[i * width + b];
   }
   return out;
+}
+
+// The inverse of shuffle_plain.
+std::string unshuffle_plain(const std::string& shuffled, size_t n, size_t width) {
+  std::string out(shuffled.size(), '\0');
+  for (size_t b = 0; b < width; ++b) {
+    for (size_t i = 0; i < n; ++i) out[i * width + b] = shuffled[b * n + i];
+  }
+  return out;
+}
+
+uint64_t double_bits(double v) {
+  uint64_t u;
+  std::memcpy(&u, &v, 8);
+  return u;
+}
+double bits_double(uint64_t u) {
+  double v;
+  std::memcpy(&v, &u, 8);
+  return v;
 }
 
 void scatter_shuffled(const std::string& in, size_t n, const Column& c, Hypersurfel* s) {
@@ -176,21 +293,57 @@ double codec_position_error(const Grid& grid, TileCodec codec) {
 }
 
 EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, const TileKey& key,
-                               const Hypersurfel* surfels, size_t n) {
+                               const Hypersurfel* surfels, size_t n, const std::vector<Camera>& rig) {
   EncodedBlock b;
   b.key = key;
   b.count = static_cast<uint32_t>(n);
+  std::vector<uint16_t> cameras;  // the rig cameras the block's samples came from, sorted
   for (size_t i = 0; i < n; ++i) {
     const float p[4] = {surfels[i].position[0], surfels[i].position[1], surfels[i].position[2],
                         surfels[i].t};
     b.bounds.extend(p);
     b.selection_bits |= surfels[i].selection;
+    if (surfels[i].camera < rig.size() && (cameras.empty() || cameras.back() != surfels[i].camera)) {
+      cameras.push_back(surfels[i].camera);
+    }
   }
+  std::sort(cameras.begin(), cameras.end());
+  cameras.erase(std::unique(cameras.begin(), cameras.end()), cameras.end());
+  std::vector<CameraTerms> terms;
+  for (uint16_t c : cameras) terms.push_back(camera_terms(c, rig[c]));
+
+  // The decoder predicts from the positions it decodes: with zstd-q16, the quantised ones.
+  std::string q16;
+  std::vector<Hypersurfel> quantised;
+  if (codec == TileCodec::kZstdQ16) {
+    q16 = gather_q16(surfels, n, grid, key);
+    quantised.resize(n);
+    scatter_q16(q16, n, grid, key, quantised.data());
+  }
+  // Slopes and residuals, lane-major (all g1, then all g2; t1.x ... t2.z).
+  std::string slopes(n * 8, '\0'), residuals(n * 24, '\0');
+  size_t hint = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const Hypersurfel& h = surfels[i];
+    const float* position = quantised.empty() ? h.position : quantised[i].position;
+    const CameraTerms* ct = find_terms(terms, h.camera, &hint);
+    for (int which = 0; which < 2; ++which) {
+      const float* t = which == 0 ? h.t1 : h.t2;
+      const float g = ct ? tangent_slope(*ct, t) : 0.0f;
+      float pred[3];
+      predict_tangent(ct, position, which, g, pred);
+      encode_fixed32(&slopes[4 * (which * n + i)], float_bits(g));
+      for (int k = 0; k < 3; ++k) {
+        encode_fixed32(&residuals[4 * ((3 * which + k) * n + i)], zigzag32(float_bits(t[k]) - float_bits(pred[k])));
+      }
+    }
+  }
+
   std::string& out = b.bytes;
   put_fixed32(&out, kBlockMagic);
   put_fixed16(&out, kBlockVersion);
   out.push_back(static_cast<char>(codec));
-  out.push_back(static_cast<char>(kNumColumns));
+  out.push_back(static_cast<char>(kNumColumnsV3));
   put_fixed32(&out, static_cast<uint32_t>(key.x));
   put_fixed32(&out, static_cast<uint32_t>(key.y));
   put_fixed32(&out, static_cast<uint32_t>(key.z));
@@ -199,17 +352,28 @@ EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, con
 
   std::string payloads;
   const size_t dir_pos = out.size();
-  out.resize(out.size() + kNumColumns * 12);
-  for (size_t ci = 0; ci < kNumColumns; ++ci) {
-    const Column& c = kColumns[ci];
+  out.resize(out.size() + kNumColumnsV3 * 12);
+  for (size_t ci = 0; ci < kNumColumnsV3; ++ci) {
+    const Column& c = kColumnsV3[ci];
     std::string raw;
     if (c.id == 0 && codec == TileCodec::kZstdQ16) {
-      raw = gather_q16(surfels, n, grid, key);
-    } else if (c.delta) {
+      raw = std::move(q16);
+    } else if (c.kind == Kind::kDelta) {
       std::string plain(n * 8, '\0');
       for (size_t i = 0; i < n; ++i) std::memcpy(&plain[8 * i], reinterpret_cast<const char*>(&surfels[i]) + c.offset, 8);
       delta_encode(&plain, n);
       raw = shuffle_plain(plain, n, c.width);
+    } else if (c.kind == Kind::kBasis) {
+      for (const CameraTerms& ct : terms) {
+        put_fixed16(&raw, ct.camera);
+        for (const double* v : {ct.c, ct.z, ct.a[0], ct.a[1]}) {
+          for (int k = 0; k < 3; ++k) put_fixed64(&raw, double_bits(v[k]));
+        }
+      }
+    } else if (c.kind == Kind::kSlopes) {
+      raw = shuffle_plain(slopes, 2 * n, c.width);
+    } else if (c.kind == Kind::kResiduals) {
+      raw = shuffle_plain(residuals, 6 * n, c.width);
     } else {
       raw = gather_shuffled(surfels, n, c);
     }
@@ -241,7 +405,7 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
   const char* p = bytes.data();
   if (decode_fixed32(p) != kBlockMagic) return bad("bad tile block magic");
   const uint16_t version = decode_fixed16(p + 4);
-  if (version != 1 && version != kBlockVersion) return bad("unsupported tile block version");
+  if (version < 1 || version > kBlockVersion) return bad("unsupported tile block version");
   const auto codec = static_cast<TileCodec>(static_cast<uint8_t>(p[6]));
   if (codec != TileCodec::kZstd && codec != TileCodec::kZstdQ16) return bad("unknown codec");
   const size_t ncol = static_cast<uint8_t>(p[7]);
@@ -251,7 +415,9 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
     return bad("tile block holds " + key.to_string() + ", manifest says " + expected_key.to_string());
   }
   const size_t n = decode_fixed32(p + 24);
-  if (ncol != (version == 1 ? kNumColumnsV1 : kNumColumns)) return bad("unexpected column count");
+  const Column* columns = version == 3 ? kColumnsV3 : kColumnsV2;
+  const size_t want_ncol = version == 3 ? kNumColumnsV3 : version == 2 ? kNumColumnsV2 : kNumColumnsV1;
+  if (ncol != want_ncol) return bad("unexpected column count");
   if (bytes.size() < kHeader + ncol * 12 + 4) return bad("tile block directory truncated");
   // The directory is checked whole before anything is allocated, so a damaged count
   // cannot ask for more memory than its payloads could hold: zstd expands at most
@@ -260,11 +426,17 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
   size_t at = kHeader + ncol * 12;
   for (size_t ci = 0; ci < ncol; ++ci) {
     const char* d = p + kHeader + ci * 12;
-    const Column& c = kColumns[ci];
+    const Column& c = columns[ci];
     if (static_cast<uint8_t>(d[0]) != c.id) return bad("unexpected column id");
     const uint64_t raw_size = decode_fixed32(d + 4), comp_size = decode_fixed32(d + 8);
-    const uint64_t want = (c.id == 0 && codec == TileCodec::kZstdQ16) ? uint64_t{n} * 6 : uint64_t{n} * c.size;
-    if (raw_size != want) return bad("column size does not match surfel count");
+    if (c.kind == Kind::kBasis) {
+      if (raw_size % kCameraTermsBytes != 0 || raw_size > kCameraTermsBytes * 65536) {
+        return bad("camera terms column has a bad size");
+      }
+    } else {
+      const uint64_t want = (c.id == 0 && codec == TileCodec::kZstdQ16) ? uint64_t{n} * 6 : uint64_t{n} * c.size;
+      if (raw_size != want) return bad("column size does not match surfel count");
+    }
     if (at + comp_size > bytes.size() - 4) return bad("column payload truncated");
     if (raw_size > comp_size * kMaxZstdRatio ||
         ZSTD_getFrameContentSize(p + at, comp_size) != static_cast<unsigned long long>(raw_size)) {
@@ -277,11 +449,13 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
   out->resize(base + n);
   Hypersurfel* s = out->data() + base;
   std::memset(static_cast<void*>(s), 0, n * sizeof(Hypersurfel));
+  std::vector<CameraTerms> terms;
+  std::string slopes, residuals;
   // The columns, their sizes as the directory (checked above) states them.
   size_t pos = kHeader + ncol * 12;
   for (size_t ci = 0; ci < ncol; ++ci) {
     const char* d = p + kHeader + ci * 12;
-    const Column& c = kColumns[ci];
+    const Column& c = columns[ci];
     const size_t raw_size = decode_fixed32(d + 4);
     const size_t comp_size = decode_fixed32(d + 8);
     std::string raw(raw_size, '\0');
@@ -289,11 +463,43 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
     if (ZSTD_isError(z) || z != raw_size) return bad("column does not decompress");
     if (c.id == 0 && codec == TileCodec::kZstdQ16) {
       scatter_q16(raw, n, grid, key, s);
+    } else if (c.kind == Kind::kBasis) {
+      for (size_t e = 0; e < raw_size; e += kCameraTermsBytes) {
+        CameraTerms ct;
+        ct.camera = decode_fixed16(raw.data() + e);
+        if (!terms.empty() && ct.camera <= terms.back().camera) return bad("camera terms out of order");
+        const char* v = raw.data() + e + 2;
+        for (double* dst : {ct.c, ct.z, ct.a[0], ct.a[1]}) {
+          for (int k = 0; k < 3; ++k, v += 8) dst[k] = bits_double(decode_fixed64(v));
+        }
+        terms.push_back(ct);
+      }
+    } else if (c.kind == Kind::kSlopes) {
+      slopes = unshuffle_plain(raw, 2 * n, c.width);
+    } else if (c.kind == Kind::kResiduals) {
+      residuals = unshuffle_plain(raw, 6 * n, c.width);
     } else {
       scatter_shuffled(raw, n, c, s);
-      if (c.delta) delta_decode(s, n);
+      if (c.kind == Kind::kDelta) delta_decode(s, n);
     }
     pos += comp_size;
+  }
+  if (version == 3) {  // tangents: prediction from position and camera, plus the residual
+    size_t hint = 0;
+    for (size_t i = 0; i < n; ++i) {
+      Hypersurfel& h = s[i];
+      const CameraTerms* ct = find_terms(terms, h.camera, &hint);
+      for (int which = 0; which < 2; ++which) {
+        float* t = which == 0 ? h.t1 : h.t2;
+        const float g = bits_float(decode_fixed32(&slopes[4 * (which * n + i)]));
+        float pred[3];
+        predict_tangent(ct, h.position, which, g, pred);
+        for (int k = 0; k < 3; ++k) {
+          const uint32_t r = unzigzag32(decode_fixed32(&residuals[4 * ((3 * which + k) * n + i)]));
+          t[k] = bits_float(float_bits(pred[k]) + r);
+        }
+      }
+    }
   }
   for (size_t i = 0; i < n; ++i) derive_normal(&s[i]);  // not stored: see hypersurfel.h
   if (version == 1) {

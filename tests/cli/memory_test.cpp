@@ -37,7 +37,8 @@ void synthesise_pair(const std::string& dir, int width, int height, int frames, 
 TEST(Memory, IngestOfAStoreTenTimesTheBudgetStaysUnderIt) {
   test::ScratchDir d("memory");
   Capture cap, tcap;
-  ASSERT_NO_FATAL_FAILURE(synthesise_pair(d.path(), 320, 240, 100, 1, &cap, &tcap));
+  // About 21 stored bytes a sample: 180 frames of 2 x 320 x 240 make ~560 MB.
+  ASSERT_NO_FATAL_FAILURE(synthesise_pair(d.path(), 320, 240, 180, 1, &cap, &tcap));
 
   test::RunResult r = test::run_hv("ingest -q --summary " + d / "tiny.json" + " " + tcap.path + " " + d / "t");
   ASSERT_EQ(r.exit_code, 0) << r.output;

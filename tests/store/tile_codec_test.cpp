@@ -6,6 +6,9 @@
 
 #include <cmath>
 #include <cstring>
+#include <fstream>
+#include <random>
+#include <sstream>
 
 #include "tests/support/surfels.h"
 
@@ -98,6 +101,120 @@ TEST(TileCodec, AHugeSurfelCountWithAValidChecksumIsCorruptionNotAnAllocation) {
   const Status s = decode_tile_block(bad, g, key, "seg@0", &out);
   EXPECT_TRUE(s.is_corruption()) << s.to_string();
   EXPECT_TRUE(out.empty());
+}
+
+// Two cameras as a calibration gives them: R orthonormal only to about 1e-4 (the MSR
+// sample's is), a little skew; with `distortion`, the second has radial distortion.
+std::vector<Camera> test_rig(bool distortion) {
+  std::vector<Camera> rig(2);
+  for (int i = 0; i < 2; ++i) {
+    Camera& c = rig[i];
+    c.width = 320;
+    c.height = 240;
+    c.K << 300.0 + 7 * i, -0.65, 160.2, 0, 301.5, 119.7, 0, 0, 1;
+    const double a = 0.3 * i;
+    c.R << std::cos(a), -0.0058, std::sin(a), 0.004, 0.99996, 0.0072, -std::sin(a), -0.0058, std::cos(a);
+    c.t = Eigen::Vector3d(0.1 * i - 0.2, 0.05, 0.3);
+  }
+  if (distortion) rig[1].k1 = -0.05;
+  return rig;
+}
+
+// n samples back-projected as ingest does (Eq. 1-2 in ingest/src/backproject.cpp): pixel,
+// depth and depth slopes drawn at random, every other attribute as random_surfels.
+std::vector<Hypersurfel> camera_surfels(const Grid& g, const TileKey& key, const std::vector<Camera>& rig,
+                                        size_t n, uint32_t seed) {
+  std::vector<Hypersurfel> out = test::random_surfels(g, key, n, seed);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> px(0, 319), py(0, 239), depth(0.8, 4.0), slope(-0.02, 0.02);
+  for (Hypersurfel& s : out) {
+    s.camera = static_cast<uint16_t>(rng() % rig.size());
+    const Camera& cam = rig[s.camera];
+    const double u = std::floor(px(rng)), v = std::floor(py(rng)), d = depth(rng);
+    const double du = slope(rng), dv = slope(rng);
+    const Eigen::Vector3d r0 = cam.ray(u, v), c = cam.centre();
+    const Eigen::Vector3d x = d * r0 + c;
+    const Eigen::Vector3d t1 = (d + du) * cam.ray(u + 1, v) - d * r0;  // Eq. (1)
+    const Eigen::Vector3d t2 = (d + dv) * cam.ray(u, v + 1) - d * r0;  // Eq. (2)
+    for (int k = 0; k < 3; ++k) {
+      s.position[k] = static_cast<float>(x[k]);
+      s.t1[k] = static_cast<float>(t1[k]);
+      s.t2[k] = static_cast<float>(t2[k]);
+    }
+    derive_normal(&s);
+  }
+  return out;
+}
+
+size_t decode_and_compare(const EncodedBlock& b, const Grid& g, const std::vector<Hypersurfel>& in) {
+  std::vector<Hypersurfel> out;
+  EXPECT_TRUE(decode_tile_block(b.bytes, g, b.key, "test", &out).is_ok());
+  EXPECT_EQ(out.size(), in.size());
+  size_t same = 0;
+  for (size_t i = 0; i < std::min(in.size(), out.size()); ++i) same += out[i] == in[i];
+  return same;
+}
+
+// The tangents are stored as their camera's prediction (two depth slopes) plus residual
+// bits: exact, and far smaller than the floats, as long as the samples came from the rig.
+TEST(TileCodec, TangentsPredictedFromTheRigAreExactAndSmaller) {
+  const Grid g = test_grid();
+  const TileKey key{0, 0, 0, 0};
+  const std::vector<Camera> rig = test_rig(false);
+  const auto in = camera_surfels(g, key, rig, 20000, 11);
+  const EncodedBlock with = encode_tile_block(g, TileCodec::kZstd, 1, key, in.data(), in.size(), rig);
+  const EncodedBlock without = encode_tile_block(g, TileCodec::kZstd, 1, key, in.data(), in.size());
+  EXPECT_EQ(decode_and_compare(with, g, in), in.size());
+  EXPECT_EQ(decode_and_compare(without, g, in), in.size());
+  const double a = static_cast<double>(with.bytes.size()) / in.size();
+  const double b = static_cast<double>(without.bytes.size()) / in.size();
+  std::printf("bytes a sample: %.2f with the rig's prediction, %.2f without\n", a, b);
+  EXPECT_LT(a, b - 10.0) << "the six tangent floats should shrink to about two";
+}
+
+// What the prediction cannot know (a sample moved by an edit, a camera outside the rig,
+// tangents of any value) costs bytes, never bits.
+TEST(TileCodec, TangentsTheRigCannotPredictAreStillExact) {
+  const Grid g = test_grid();
+  const TileKey key{2, 0, -1, 1};
+  const std::vector<Camera> rig = test_rig(true);
+  auto in = test::random_surfels(g, key, 3000, 12);  // cameras 0-7, random tangents
+  in[0].t1[0] = std::numeric_limits<float>::infinity();
+  in[1].t2[2] = std::numeric_limits<float>::quiet_NaN();
+  in[2].t1[1] = -0.0f;
+  in[3].t2[0] = std::numeric_limits<float>::denorm_min();
+  for (Hypersurfel* s : {&in[0], &in[1], &in[2], &in[3]}) derive_normal(s);
+  const EncodedBlock b = encode_tile_block(g, TileCodec::kZstd, 3, key, in.data(), in.size(), rig);
+  std::vector<Hypersurfel> out;
+  ASSERT_TRUE(decode_tile_block(b.bytes, g, key, "test", &out).is_ok());
+  ASSERT_EQ(out.size(), in.size());
+  EXPECT_EQ(std::memcmp(out.data(), in.data(), in.size() * sizeof(Hypersurfel)), 0);
+  // And q16 keeps the tangents exact too (only positions are quantised).
+  const auto cam = camera_surfels(g, TileKey{0, 0, 0, 0}, rig, 2000, 13);
+  const EncodedBlock q = encode_tile_block(g, TileCodec::kZstdQ16, 3, TileKey{0, 0, 0, 0}, cam.data(), cam.size(), rig);
+  out.clear();
+  ASSERT_TRUE(decode_tile_block(q.bytes, g, q.key, "test", &out).is_ok());
+  for (size_t i = 0; i < cam.size(); ++i) {
+    ASSERT_EQ(std::memcmp(out[i].t1, cam[i].t1, 12), 0) << i;
+    ASSERT_EQ(std::memcmp(out[i].t2, cam[i].t2, 12), 0) << i;
+  }
+}
+
+// tests/store/data/block-v2.hvblk was written by hv's codec at block version 2 (tangents
+// as plain floats) from random_surfels(grid, {1, -1, 2, 0}, 120, seed 2002) at level 3.
+TEST(TileCodec, BlockVersion2IsRead) {
+  const Grid g = test_grid();
+  const TileKey key{1, -1, 2, 0};
+  std::ifstream f(std::string(HV_SOURCE_DIR) + "/tests/store/data/block-v2.hvblk", std::ios::binary);
+  ASSERT_TRUE(f.good());
+  std::stringstream bytes;
+  bytes << f.rdbuf();
+  ASSERT_EQ(bytes.str()[4], 2) << "the fixture is a version 2 block";
+  std::vector<Hypersurfel> out;
+  ASSERT_TRUE(decode_tile_block(bytes.str(), g, key, "block-v2", &out).is_ok());
+  const auto want = test::random_surfels(g, key, 120, 2002);
+  ASSERT_EQ(out.size(), want.size());
+  for (size_t i = 0; i < want.size(); ++i) ASSERT_EQ(out[i], want[i]) << i;
 }
 
 TEST(Grid, FrameTimesMapToTheirFramesTile) {
