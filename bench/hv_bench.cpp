@@ -1039,11 +1039,11 @@ struct Bench {
       const std::vector<Camera> no_rig;
       for (TileCodec c : {TileCodec::kZstd, TileCodec::kZstdQ16}) {
         for (int subset = 0; subset < 3; ++subset) {  // all; all without the rig; pos+colour
-          const auto& in = subset == 2 ? pc : all;
+          const auto& in = subset == 2 ? pc : all;  // pos+colour: zero tangents, nothing to predict
           const std::string name = std::string(codec_name(c)) +
                                    (subset == 2 ? "/pos+colour" : subset == 1 ? "/all_no_rig" : "/all");
           auto t0 = Clock::now();
-          const EncodedBlock b = encode_tile_block(g, c, 3, k, in.data(), in.size(), subset == 1 ? no_rig : s->rig());
+          const EncodedBlock b = encode_tile_block(g, c, 3, k, in.data(), in.size(), subset == 0 ? s->rig() : no_rig);
           acc[name].enc += since(t0);
           std::vector<Hypersurfel> out;
           t0 = Clock::now();
