@@ -20,7 +20,15 @@ struct Tile {
   TileKey key;
   uint64_t content = 0;  // which version of the tile (TileMeta::content): part of the cache key
   std::vector<Hypersurfel> surfels;
-  size_t charge() const { return sizeof(Tile) + surfels.capacity() * sizeof(Hypersurfel); }
+  // Where each run of samples with the same t begins, then surfels.size(): writers lay a
+  // tile out a frame at a time, so a time slice visits only its frames' runs. Empty:
+  // not indexed (scan every sample).
+  std::vector<uint32_t> time_runs;
+  size_t charge() const {
+    return sizeof(Tile) + surfels.capacity() * sizeof(Hypersurfel) + time_runs.capacity() * sizeof(uint32_t);
+  }
+  // Fills time_runs from surfels (t compared bit for bit, so NaN times end a run).
+  void index_time_runs();
 };
 
 class TileCache {

@@ -1,5 +1,8 @@
 #include "ops/slice_reader.h"
 
+#include <algorithm>
+#include <cmath>
+
 namespace hv {
 namespace {
 
@@ -20,7 +23,15 @@ Status for_each_in_slice(const Store& store, const Hyperslice& slice, const Tile
     st.bytes_read += meta->bytes;
     const std::vector<Hypersurfel>& surfels = h.tile().surfels;
     st.samples_scanned += surfels.size();
-    if (in_time) {
+    const std::vector<uint32_t>& runs = h.tile().time_runs;
+    if (in_time && !runs.empty()) {
+      // contains_in_time() reads only t: one test a run of equal t (Tile::time_runs).
+      for (size_t r = 0; r + 1 < runs.size(); ++r) {
+        if (!slice.contains_in_time(surfels[runs[r]])) continue;
+        st.samples_kept += runs[r + 1] - runs[r];
+        for (uint32_t i = runs[r]; i < runs[r + 1]; ++i) fn(surfels[i]);
+      }
+    } else if (in_time) {
       for (const Hypersurfel& s : surfels) {
         if (!slice.contains_in_time(s)) continue;
         ++st.samples_kept;
@@ -71,6 +82,21 @@ Status read_slice(const Store& store, const Hyperslice& slice, uint32_t selectio
                   std::vector<SliceSample>* out, SliceStats* stats) {
   const double dt = 1.0 / store.options().grid.fps;
   const bool in_time = slice.is_world_time_slice();
+  double t0, t1;
+  if (in_time && selection_mask == 0 && slice.time_bounds(&t0, &t1)) {
+    // Room for the samples a time slice should keep, from the tiles' counts and the share
+    // of a tile's frames it spans: growing the vector instead copied every sample about
+    // once more and faulted in twice the pages (docs/PERFORMANCE.md, "Slices").
+    const Grid& g = store.options().grid;
+    const double frames = std::floor(t1 * g.fps + 1e-6) - std::ceil(t0 * g.fps - 1e-6) + 1;
+    const double share = std::clamp(frames / g.cell_frames, 0.0, 1.0);
+    double expected = 0;
+    for (const TileKey& k : slice_candidate_tiles(store, slice)) {
+      const TileMeta* meta = store.tile_meta(k);
+      if (slice.intersects(meta->bounds)) expected += share * meta->count;
+    }
+    out->reserve(out->size() + static_cast<size_t>(expected));
+  }
   return for_each_in_slice(store, slice, nullptr, stats, [&](const Hypersurfel& s) {
     if (selection_mask != 0 && (s.selection & selection_mask) == 0) return;
     out->emplace_back();

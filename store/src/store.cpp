@@ -958,6 +958,7 @@ Status Store::read_tile(const Version& version, const TileKey& key, TileCache::H
   tile->content = meta->content;
   tile->surfels.reserve(meta->count);
   for (const BlockRef& b : meta->blocks) HV_RETURN_IF_ERROR(read_block(b, &tile->surfels));
+  tile->index_time_runs();
   *out = cache_->insert(std::move(tile));
   return Status::ok();
 }

@@ -1,7 +1,22 @@
 // TileCache: byte-charged LRU with pinning (after LevelDB util/cache.cc).
 #include "store/tile_cache.h"
 
+#include <cstring>
+
 namespace hv {
+
+void Tile::index_time_runs() {
+  time_runs.clear();
+  uint32_t prev = 0;
+  for (size_t i = 0; i < surfels.size(); ++i) {
+    uint32_t t;
+    std::memcpy(&t, &surfels[i].t, 4);
+    if (i == 0 || t != prev) time_runs.push_back(static_cast<uint32_t>(i));
+    prev = t;
+  }
+  time_runs.push_back(static_cast<uint32_t>(surfels.size()));
+  time_runs.shrink_to_fit();
+}
 
 TileCache::Handle& TileCache::Handle::operator=(Handle&& o) noexcept {
   if (this != &o) {
