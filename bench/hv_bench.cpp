@@ -346,18 +346,23 @@ struct Bench {
     report(w, "frames", sum.frames.size(), "");
     report(w, "samples_per_s", samples / secs / 1e6, "M/s");
     report(w, "tiles_read_per_frame", double(st.tiles_read) / sum.frames.size(), "");
+    report(w, "blocks_read_per_frame", double(st.blocks_read) / sum.frames.size(), "");
     report(w, "tile_MB_read_per_s", st.bytes_read / secs / 1e6, "MB/s");
     if (!warm) {
-      // Peer: a plain read of the same tile bytes, page cache dropped the same way.
+      // Peer: a plain read of the same bytes (the blocks the slices read), page cache
+      // dropped the same way.
       drop_page_cache();
       std::map<uint64_t, std::unique_ptr<RandomAccessFile>> files;
       std::string buf;
+      uint64_t plain_bytes = 0;
       const auto t1 = Clock::now();
       for (int f : sum.frames) {
         const Hyperslice h = Hyperslice::time_range(f, f, fps);
         for (const TileKey& k : s->tile_keys()) {
           if (!h.intersects(s->tile_meta(k)->bounds)) continue;
           for (const BlockRef& b : s->tile_meta(k)->blocks) {
+            if (!h.intersects(b.bounds)) continue;
+            plain_bytes += b.size;
             auto& fh = files[b.segment];
             if (!fh) {
               char name[32];
@@ -369,7 +374,11 @@ struct Bench {
         }
       }
       const double plain = since(t1);
-      report(w, "plain_read_same_bytes_MB_per_s", st.bytes_read / plain / 1e6, "MB/s");
+      if (plain_bytes != st.bytes_read) {
+        return Status::corruption("slice_cold: the peer read " + std::to_string(plain_bytes) + " bytes, the slices " +
+                                  std::to_string(st.bytes_read));
+      }
+      report(w, "plain_read_same_bytes_MB_per_s", plain_bytes / plain / 1e6, "MB/s");
       report(w, "slice_time_over_plain_read_time", secs / plain, "x");
     }
     return Status::ok();

@@ -166,6 +166,11 @@ class Store {
   Status read_tile(const TileKey& key, TileCache::Handle* out) const { return read_tile(*current_, key, out); }
   // The same for a version pinned earlier (current()).
   Status read_tile(const Version& version, const TileKey& key, TileCache::Handle* out) const;
+  // The visible version's tile if the cache holds it whole, else an empty handle (no read).
+  TileCache::Handle cached_tile(const TileKey& key) const;
+  // One block through the cache, as an entry of its own (keyed as a tile of that block
+  // alone): a time slice of a tile not cached whole reads only the blocks it meets.
+  Status read_block_cached(const BlockRef& block, TileCache::Handle* out) const;
   TileCache& cache() const { return *cache_; }
 
   // --- writing (writer only) ---

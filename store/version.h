@@ -33,6 +33,11 @@ struct BlockRef {
   uint32_t selection_bits = ~uint32_t{0};  // OR of its samples' selection bits (all: unknown)
 };
 
+// FNV-1a over the blocks' (segment, offset): a tile's cache key beside its TileKey. Two
+// versions of a tile share a cache entry only when they consist of the same blocks
+// (segments are immutable, so the same bytes); one block alone is keyed as a tile of it.
+uint64_t content_hash(const std::vector<BlockRef>& blocks);
+
 struct TileMeta {
   std::vector<BlockRef> blocks;
   uint64_t count = 0;

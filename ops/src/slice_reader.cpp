@@ -17,33 +17,53 @@ Status for_each_in_slice(const Store& store, const Hyperslice& slice, const Tile
     if (!slice.intersects(meta->bounds)) continue;  // tile culling by 4D bounds
     if (keep_tile && !(*keep_tile)(meta->bounds)) continue;
     if (selection_mask && !(meta->selection_bits & selection_mask)) continue;  // none of the selection
-    TileCache::Handle h;
-    HV_RETURN_IF_ERROR(store.read_tile(k, &h));
+    auto visit = [&](const Tile& tile) {
+      const std::vector<Hypersurfel>& surfels = tile.surfels;
+      st.samples_scanned += surfels.size();
+      const std::vector<uint32_t>& runs = tile.time_runs;
+      if (in_time && !runs.empty()) {
+        // contains_in_time() reads only t: one test a run of equal t (Tile::time_runs).
+        for (size_t r = 0; r + 1 < runs.size(); ++r) {
+          if (!slice.contains_in_time(surfels[runs[r]])) continue;
+          st.samples_kept += runs[r + 1] - runs[r];
+          for (uint32_t i = runs[r]; i < runs[r + 1]; ++i) fn(surfels[i]);
+        }
+      } else if (in_time) {
+        for (const Hypersurfel& s : surfels) {
+          if (!slice.contains_in_time(s)) continue;
+          ++st.samples_kept;
+          fn(s);
+        }
+      } else {
+        for (const Hypersurfel& s : surfels) {
+          if (!slice.contains(s)) continue;
+          ++st.samples_kept;
+          fn(s);
+        }
+      }
+    };
     ++st.tiles_read;
-    st.bytes_read += meta->bytes;
-    const std::vector<Hypersurfel>& surfels = h.tile().surfels;
-    st.samples_scanned += surfels.size();
-    const std::vector<uint32_t>& runs = h.tile().time_runs;
-    if (in_time && !runs.empty()) {
-      // contains_in_time() reads only t: one test a run of equal t (Tile::time_runs).
-      for (size_t r = 0; r + 1 < runs.size(); ++r) {
-        if (!slice.contains_in_time(surfels[runs[r]])) continue;
-        st.samples_kept += runs[r + 1] - runs[r];
-        for (uint32_t i = runs[r]; i < runs[r + 1]; ++i) fn(surfels[i]);
+    TileCache::Handle h;
+    if (in_time && meta->blocks.size() > 1) h = store.cached_tile(k);
+    if (in_time && meta->blocks.size() > 1 && !h) {
+      // A time slice of a tile not cached whole: only the blocks it meets (writers lay a
+      // tile out a block a frame), each read and cached as an entry of its own. The
+      // tile's samples are its blocks in order, so the samples come in the same order.
+      for (const BlockRef& b : meta->blocks) {
+        if (!slice.intersects(b.bounds)) continue;
+        if (selection_mask && !(b.selection_bits & selection_mask)) continue;
+        TileCache::Handle bh;
+        HV_RETURN_IF_ERROR(store.read_block_cached(b, &bh));
+        st.bytes_read += b.size;
+        ++st.blocks_read;
+        visit(bh.tile());
       }
-    } else if (in_time) {
-      for (const Hypersurfel& s : surfels) {
-        if (!slice.contains_in_time(s)) continue;
-        ++st.samples_kept;
-        fn(s);
-      }
-    } else {
-      for (const Hypersurfel& s : surfels) {
-        if (!slice.contains(s)) continue;
-        ++st.samples_kept;
-        fn(s);
-      }
+      continue;
     }
+    if (!h) HV_RETURN_IF_ERROR(store.read_tile(k, &h));
+    st.bytes_read += meta->bytes;
+    st.blocks_read += meta->blocks.size();
+    visit(h.tile());
   }
   if (stats) stats->add(st);
   return Status::ok();
@@ -66,6 +86,7 @@ void SliceStats::add(const SliceStats& o) {
   samples_scanned += o.samples_scanned;
   samples_kept += o.samples_kept;
   bytes_read += o.bytes_read;
+  blocks_read += o.blocks_read;
 }
 
 Status read_slice_surfels(const Store& store, const Hyperslice& slice, std::vector<Hypersurfel>* out,

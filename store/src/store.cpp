@@ -963,6 +963,25 @@ Status Store::read_tile(const Version& version, const TileKey& key, TileCache::H
   return Status::ok();
 }
 
+TileCache::Handle Store::cached_tile(const TileKey& key) const {
+  const TileMeta* meta = current_->tile(key);
+  return meta ? cache_->lookup(key, meta->content) : TileCache::Handle();
+}
+
+Status Store::read_block_cached(const BlockRef& block, TileCache::Handle* out) const {
+  const uint64_t content = content_hash({block});
+  *out = cache_->lookup(block.key, content);
+  if (*out) return Status::ok();
+  auto tile = std::make_shared<Tile>();
+  tile->key = block.key;
+  tile->content = content;
+  tile->surfels.reserve(block.count);
+  HV_RETURN_IF_ERROR(read_block(block, &tile->surfels));
+  tile->index_time_runs();
+  *out = cache_->insert(std::move(tile));
+  return Status::ok();
+}
+
 StoreSummary Store::summary() const {
   StoreSummary s;
   s.options = options_;

@@ -10,6 +10,8 @@ bool block_order(const BlockRef& a, const BlockRef& b) {
   return a.segment != b.segment ? a.segment < b.segment : a.offset < b.offset;
 }
 
+}  // namespace
+
 // FNV-1a over the block list: two versions of a tile share a cache entry only when they
 // consist of the same blocks (segments are immutable, so the same bytes).
 uint64_t content_hash(const std::vector<BlockRef>& blocks) {
@@ -26,8 +28,6 @@ uint64_t content_hash(const std::vector<BlockRef>& blocks) {
   }
   return h;
 }
-
-}  // namespace
 
 std::set<uint64_t> Version::segments() const {
   std::set<uint64_t> s;

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <cstdio>
+#include <cstring>
 #include <random>
 
 #include "tests/support/store_builder.h"
@@ -69,6 +71,46 @@ TEST(Slice, OnlyTilesMeetingTheSlabAreRead) {
   for (const Hypersurfel& h : test::all_surfels(*store)) want += std::abs(h.position[0] - 0.25f) <= 0.01f;
   EXPECT_EQ(got.size(), want) << "culling must not lose samples";
   EXPECT_GT(want, 0u);
+}
+
+bool same_sample(const SliceSample& a, const SliceSample& b) {
+  return std::memcmp(a.position, b.position, sizeof a.position) == 0 && std::memcmp(a.cov, b.cov, sizeof a.cov) == 0 &&
+         std::memcmp(a.normal, b.normal, sizeof a.normal) == 0 && std::memcmp(a.colour, b.colour, 3) == 0 &&
+         a.flags == b.flags && a.camera == b.camera && a.label == b.label && a.selection == b.selection &&
+         a.object == b.object && std::memcmp(&a.time, &b.time, 4) == 0;
+}
+
+// A time slice of tiles the cache does not hold whole reads only the blocks of its
+// frames (writers lay a tile out a block a frame), and gives what the whole tiles give,
+// in the same order.
+TEST(Slice, ATimeSliceOfUncachedTilesReadsOnlyItsFramesBlocksAndTheSameSamples) {
+  auto blocks = open_store(synth().store);
+  auto whole = open_store(synth().store);
+  for (const TileKey& k : whole->tile_keys()) {
+    TileCache::Handle h;
+    ASSERT_TRUE(whole->read_tile(k, &h).is_ok());
+  }
+  const double fps = blocks->options().grid.fps;
+  for (int f : {0, 4}) {
+    std::vector<SliceSample> a, b;
+    SliceStats sa, sb;
+    ASSERT_TRUE(read_slice(*blocks, Hyperslice::time_range(f, f, fps), 0, &a, &sa).is_ok());
+    ASSERT_TRUE(read_slice(*whole, Hyperslice::time_range(f, f, fps), 0, &b, &sb).is_ok());
+    std::printf("frame %d: %llu blocks, %llu bytes read, against %llu and %llu for whole tiles\n", f,
+                static_cast<unsigned long long>(sa.blocks_read), static_cast<unsigned long long>(sa.bytes_read),
+                static_cast<unsigned long long>(sb.blocks_read), static_cast<unsigned long long>(sb.bytes_read));
+    EXPECT_EQ(sa.tiles_read, sb.tiles_read);
+    EXPECT_LT(sa.bytes_read * 4, sb.bytes_read) << "6 frames a tile: a frame's blocks are about a sixth";
+    EXPECT_EQ(sa.samples_kept, sb.samples_kept);
+    ASSERT_EQ(a.size(), b.size());
+    ASSERT_GT(a.size(), 1000u);
+    for (size_t i = 0; i < a.size(); ++i) ASSERT_TRUE(same_sample(a[i], b[i])) << "frame " << f << ", sample " << i;
+  }
+  // Read again, the blocks come from the cache.
+  const size_t hits = blocks->cache().hits();
+  std::vector<SliceSample> again;
+  ASSERT_TRUE(read_slice(*blocks, Hyperslice::time_range(4, 4, fps), 0, &again, nullptr).is_ok());
+  EXPECT_GT(blocks->cache().hits(), hits);
 }
 
 // A point moving at constant velocity through the plane z = 0 traces a line in the
