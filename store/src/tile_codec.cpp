@@ -112,16 +112,16 @@ CameraTerms camera_terms(uint16_t index, const Camera& cam) {
   return ct;
 }
 
-uint32_t float_bits(float f) {
-  uint32_t u;
-  std::memcpy(&u, &f, 4);
-  return u;
+// The same bits as another type of the same size (std::bit_cast, C++20).
+template <class To, class From>
+To same_bits(From v) {
+  static_assert(sizeof(To) == sizeof(From), "same size");
+  To out;
+  std::memcpy(&out, &v, sizeof out);
+  return out;
 }
-float bits_float(uint32_t u) {
-  float f;
-  std::memcpy(&f, &u, 4);
-  return f;
-}
+uint32_t float_bits(float f) { return same_bits<uint32_t>(f); }
+float bits_float(uint32_t u) { return same_bits<float>(u); }
 
 // The slope g of tangent t (which = 0: t1, 1: t2) as stored.
 float tangent_slope(const CameraTerms& ct, const float t[3]) {
@@ -209,17 +209,6 @@ std::string unshuffle_plain(const std::string& shuffled, size_t n, size_t width)
     for (size_t i = 0; i < n; ++i) out[i * width + b] = shuffled[b * n + i];
   }
   return out;
-}
-
-uint64_t double_bits(double v) {
-  uint64_t u;
-  std::memcpy(&u, &v, 8);
-  return u;
-}
-double bits_double(uint64_t u) {
-  double v;
-  std::memcpy(&v, &u, 8);
-  return v;
 }
 
 void scatter_shuffled(const std::string& in, size_t n, const Column& c, Hypersurfel* s) {
@@ -367,7 +356,7 @@ EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, con
       for (const CameraTerms& ct : terms) {
         put_fixed16(&raw, ct.camera);
         for (const double* v : {ct.c, ct.z, ct.a[0], ct.a[1]}) {
-          for (int k = 0; k < 3; ++k) put_fixed64(&raw, double_bits(v[k]));
+          for (int k = 0; k < 3; ++k) put_fixed64(&raw, same_bits<uint64_t>(v[k]));
         }
       }
     } else if (c.kind == Kind::kSlopes) {
@@ -470,7 +459,7 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
         if (!terms.empty() && ct.camera <= terms.back().camera) return bad("camera terms out of order");
         const char* v = raw.data() + e + 2;
         for (double* dst : {ct.c, ct.z, ct.a[0], ct.a[1]}) {
-          for (int k = 0; k < 3; ++k, v += 8) dst[k] = bits_double(decode_fixed64(v));
+          for (int k = 0; k < 3; ++k, v += 8) dst[k] = same_bits<double>(decode_fixed64(v));
         }
         terms.push_back(ct);
       }
