@@ -149,6 +149,16 @@ const CameraTerms* find_terms(const std::vector<CameraTerms>& terms, uint16_t ca
   return &*it;
 }
 
+// Scalar `i` of `count` u32 lanes in shuffled layout (byte b of every scalar together).
+void put_shuffled32(std::string* col, size_t count, size_t i, uint32_t v) {
+  for (int b = 0; b < 4; ++b) (*col)[b * count + i] = static_cast<char>(v >> (8 * b));
+}
+uint32_t get_shuffled32(const std::string& col, size_t count, size_t i) {
+  uint32_t v = 0;
+  for (int b = 0; b < 4; ++b) v |= static_cast<uint32_t>(static_cast<uint8_t>(col[b * count + i])) << (8 * b);
+  return v;
+}
+
 uint32_t zigzag32(uint32_t d) { return (d << 1) ^ static_cast<uint32_t>(static_cast<int32_t>(d) >> 31); }
 uint32_t unzigzag32(uint32_t z) { return (z >> 1) ^ (~(z & 1) + 1); }
 
@@ -198,15 +208,6 @@ std::string shuffle_plain(const std::string& plain, size_t n, size_t width) {
   std::string out(plain.size(), '\0');
   for (size_t b = 0; b < width; ++b) {
     for (size_t i = 0; i < n; ++i) out[b * n + i] = plain[i * width + b];
-  }
-  return out;
-}
-
-// The inverse of shuffle_plain.
-std::string unshuffle_plain(const std::string& shuffled, size_t n, size_t width) {
-  std::string out(shuffled.size(), '\0');
-  for (size_t b = 0; b < width; ++b) {
-    for (size_t i = 0; i < n; ++i) out[i * width + b] = shuffled[b * n + i];
   }
   return out;
 }
@@ -309,7 +310,8 @@ EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, con
     quantised.resize(n);
     scatter_q16(q16, n, grid, key, quantised.data());
   }
-  // Slopes and residuals, lane-major (all g1, then all g2; t1.x ... t2.z).
+  // Slopes and residuals, lane-major (all g1, then all g2; t1.x ... t2.z), written
+  // straight into the shuffled layout.
   std::string slopes(n * 8, '\0'), residuals(n * 24, '\0');
   size_t hint = 0;
   for (size_t i = 0; i < n; ++i) {
@@ -321,9 +323,9 @@ EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, con
       const float g = ct ? tangent_slope(*ct, t) : 0.0f;
       float pred[3];
       predict_tangent(ct, position, which, g, pred);
-      encode_fixed32(&slopes[4 * (which * n + i)], float_bits(g));
+      put_shuffled32(&slopes, 2 * n, which * n + i, float_bits(g));
       for (int k = 0; k < 3; ++k) {
-        encode_fixed32(&residuals[4 * ((3 * which + k) * n + i)], zigzag32(float_bits(t[k]) - float_bits(pred[k])));
+        put_shuffled32(&residuals, 6 * n, (3 * which + k) * n + i, zigzag32(float_bits(t[k]) - float_bits(pred[k])));
       }
     }
   }
@@ -360,9 +362,9 @@ EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, con
         }
       }
     } else if (c.kind == Kind::kSlopes) {
-      raw = shuffle_plain(slopes, 2 * n, c.width);
+      raw = std::move(slopes);
     } else if (c.kind == Kind::kResiduals) {
-      raw = shuffle_plain(residuals, 6 * n, c.width);
+      raw = std::move(residuals);
     } else {
       raw = gather_shuffled(surfels, n, c);
     }
@@ -464,9 +466,9 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
         terms.push_back(ct);
       }
     } else if (c.kind == Kind::kSlopes) {
-      slopes = unshuffle_plain(raw, 2 * n, c.width);
+      slopes = std::move(raw);
     } else if (c.kind == Kind::kResiduals) {
-      residuals = unshuffle_plain(raw, 6 * n, c.width);
+      residuals = std::move(raw);
     } else {
       scatter_shuffled(raw, n, c, s);
       if (c.kind == Kind::kDelta) delta_decode(s, n);
@@ -480,11 +482,11 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
       const CameraTerms* ct = find_terms(terms, h.camera, &hint);
       for (int which = 0; which < 2; ++which) {
         float* t = which == 0 ? h.t1 : h.t2;
-        const float g = bits_float(decode_fixed32(&slopes[4 * (which * n + i)]));
+        const float g = bits_float(get_shuffled32(slopes, 2 * n, which * n + i));
         float pred[3];
         predict_tangent(ct, h.position, which, g, pred);
         for (int k = 0; k < 3; ++k) {
-          const uint32_t r = unzigzag32(decode_fixed32(&residuals[4 * ((3 * which + k) * n + i)]));
+          const uint32_t r = unzigzag32(get_shuffled32(residuals, 6 * n, (3 * which + k) * n + i));
           t[k] = bits_float(float_bits(pred[k]) + r);
         }
       }
