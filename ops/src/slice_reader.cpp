@@ -6,46 +6,66 @@
 namespace hv {
 namespace {
 
+// The samples a world time slice of `tiles` should keep, from the tiles' counts and the
+// share of a tile's frames it spans (0 for any other slice): room reserved for them up
+// front, as growing the output instead copied every sample about once more and faulted
+// in twice the pages (docs/PERFORMANCE.md, "Slices").
+size_t expected_samples(const Store& store, const Hyperslice& slice, const std::vector<TileKey>& tiles) {
+  double t0, t1;
+  if (!slice.is_world_time_slice() || !slice.time_bounds(&t0, &t1)) return 0;
+  const Grid& g = store.options().grid;
+  const double frames = std::floor(t1 * g.fps + 1e-6) - std::ceil(t0 * g.fps - 1e-6) + 1;
+  const double share = std::clamp(frames / g.cell_frames, 0.0, 1.0);
+  double expected = 0;
+  for (const TileKey& k : tiles) {
+    const TileMeta* meta = store.tile_meta(k);
+    if (slice.intersects(meta->bounds)) expected += share * meta->count;
+  }
+  return static_cast<size_t>(expected);
+}
+
+// `tiles`: slice_candidate_tiles(store, slice).
 template <class Fn>
-Status for_each_in_slice(const Store& store, const Hyperslice& slice, const TileFilter* keep_tile, SliceStats* stats,
-                         Fn&& fn, uint32_t selection_mask = 0) {
+Status for_each_in_slice(const Store& store, const Hyperslice& slice, const std::vector<TileKey>& tiles,
+                         const TileFilter* keep_tile, SliceStats* stats, Fn&& fn, uint32_t selection_mask = 0) {
   SliceStats st;
   st.tiles_total = store.tile_keys().size();
   const bool in_time = slice.is_world_time_slice();
-  for (const TileKey& k : slice_candidate_tiles(store, slice)) {
+  auto visit = [&](const Tile& tile) {
+    const std::vector<Hypersurfel>& surfels = tile.surfels;
+    st.samples_scanned += surfels.size();
+    const std::vector<uint32_t>& runs = tile.time_runs;
+    if (in_time && !runs.empty()) {
+      // contains_in_time() reads only t: one test a run of equal t (Tile::time_runs).
+      for (size_t r = 0; r + 1 < runs.size(); ++r) {
+        if (!slice.contains_in_time(surfels[runs[r]])) continue;
+        st.samples_kept += runs[r + 1] - runs[r];
+        for (uint32_t i = runs[r]; i < runs[r + 1]; ++i) fn(surfels[i]);
+      }
+    } else if (in_time) {
+      for (const Hypersurfel& s : surfels) {
+        if (!slice.contains_in_time(s)) continue;
+        ++st.samples_kept;
+        fn(s);
+      }
+    } else {
+      for (const Hypersurfel& s : surfels) {
+        if (!slice.contains(s)) continue;
+        ++st.samples_kept;
+        fn(s);
+      }
+    }
+  };
+  for (const TileKey& k : tiles) {
     const TileMeta* meta = store.tile_meta(k);
     if (!slice.intersects(meta->bounds)) continue;  // tile culling by 4D bounds
     if (keep_tile && !(*keep_tile)(meta->bounds)) continue;
     if (selection_mask && !(meta->selection_bits & selection_mask)) continue;  // none of the selection
-    auto visit = [&](const Tile& tile) {
-      const std::vector<Hypersurfel>& surfels = tile.surfels;
-      st.samples_scanned += surfels.size();
-      const std::vector<uint32_t>& runs = tile.time_runs;
-      if (in_time && !runs.empty()) {
-        // contains_in_time() reads only t: one test a run of equal t (Tile::time_runs).
-        for (size_t r = 0; r + 1 < runs.size(); ++r) {
-          if (!slice.contains_in_time(surfels[runs[r]])) continue;
-          st.samples_kept += runs[r + 1] - runs[r];
-          for (uint32_t i = runs[r]; i < runs[r + 1]; ++i) fn(surfels[i]);
-        }
-      } else if (in_time) {
-        for (const Hypersurfel& s : surfels) {
-          if (!slice.contains_in_time(s)) continue;
-          ++st.samples_kept;
-          fn(s);
-        }
-      } else {
-        for (const Hypersurfel& s : surfels) {
-          if (!slice.contains(s)) continue;
-          ++st.samples_kept;
-          fn(s);
-        }
-      }
-    };
     ++st.tiles_read;
+    const bool by_block = in_time && meta->blocks.size() > 1;
     TileCache::Handle h;
-    if (in_time && meta->blocks.size() > 1) h = store.cached_tile(k);
-    if (in_time && meta->blocks.size() > 1 && !h) {
+    if (by_block) h = store.cached_tile(k);
+    if (by_block && !h) {
       // A time slice of a tile not cached whole: only the blocks it meets (writers lay a
       // tile out a block a frame), each read and cached as an entry of its own. The
       // tile's samples are its blocks in order, so the samples come in the same order.
@@ -91,34 +111,24 @@ void SliceStats::add(const SliceStats& o) {
 
 Status read_slice_surfels(const Store& store, const Hyperslice& slice, std::vector<Hypersurfel>* out,
                           SliceStats* stats) {
-  return for_each_in_slice(store, slice, nullptr, stats, [&](const Hypersurfel& s) { out->push_back(s); });
+  const std::vector<TileKey> tiles = slice_candidate_tiles(store, slice);
+  out->reserve(out->size() + expected_samples(store, slice, tiles));
+  return for_each_in_slice(store, slice, tiles, nullptr, stats, [&](const Hypersurfel& s) { out->push_back(s); });
 }
 
 Status read_slice_surfels(const Store& store, const Hyperslice& slice, const TileFilter& keep_tile,
                           std::vector<Hypersurfel>* out, SliceStats* stats) {
-  return for_each_in_slice(store, slice, &keep_tile, stats, [&](const Hypersurfel& s) { out->push_back(s); });
+  const std::vector<TileKey> tiles = slice_candidate_tiles(store, slice);
+  return for_each_in_slice(store, slice, tiles, &keep_tile, stats, [&](const Hypersurfel& s) { out->push_back(s); });
 }
 
 Status read_slice(const Store& store, const Hyperslice& slice, uint32_t selection_mask,
                   std::vector<SliceSample>* out, SliceStats* stats) {
   const double dt = 1.0 / store.options().grid.fps;
   const bool in_time = slice.is_world_time_slice();
-  double t0, t1;
-  if (in_time && selection_mask == 0 && slice.time_bounds(&t0, &t1)) {
-    // Room for the samples a time slice should keep, from the tiles' counts and the share
-    // of a tile's frames it spans: growing the vector instead copied every sample about
-    // once more and faulted in twice the pages (docs/PERFORMANCE.md, "Slices").
-    const Grid& g = store.options().grid;
-    const double frames = std::floor(t1 * g.fps + 1e-6) - std::ceil(t0 * g.fps - 1e-6) + 1;
-    const double share = std::clamp(frames / g.cell_frames, 0.0, 1.0);
-    double expected = 0;
-    for (const TileKey& k : slice_candidate_tiles(store, slice)) {
-      const TileMeta* meta = store.tile_meta(k);
-      if (slice.intersects(meta->bounds)) expected += share * meta->count;
-    }
-    out->reserve(out->size() + static_cast<size_t>(expected));
-  }
-  return for_each_in_slice(store, slice, nullptr, stats, [&](const Hypersurfel& s) {
+  const std::vector<TileKey> tiles = slice_candidate_tiles(store, slice);
+  if (selection_mask == 0) out->reserve(out->size() + expected_samples(store, slice, tiles));
+  return for_each_in_slice(store, slice, tiles, nullptr, stats, [&](const Hypersurfel& s) {
     if (selection_mask != 0 && (s.selection & selection_mask) == 0) return;
     out->emplace_back();
     if (in_time) {

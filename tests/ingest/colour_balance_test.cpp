@@ -8,6 +8,7 @@
 #include "ingest/ingest.h"
 #include "ingest/synth/synth.h"
 #include "store/colour.h"
+#include "tests/support/synth_store.h"
 #include "tests/support/test_support.h"
 
 namespace hv {
@@ -15,11 +16,7 @@ namespace {
 
 TEST(ColourBalance, RecoversTheCamerasExposureDifferences) {
   test::ScratchDir d("balance");
-  SynthOptions o;
-  o.cameras = 4;
-  o.width = 160;
-  o.height = 120;
-  o.frames = 1;
+  SynthOptions o = test::synth_options(4, 160, 120, 1);
   o.exposure_spread = 0.15;  // exposures 0.85, 0.95, 1.05, 1.15
   Capture cap;
   ASSERT_TRUE(synthesise(o, d / "cap", &cap).is_ok());
@@ -67,11 +64,7 @@ TEST(ColourBalance, RecoversTheCamerasExposureDifferences) {
 
 TEST(ColourBalance, ManifestKeysRoundTripAndBadValuesNameTheirLine) {
   test::ScratchDir d("balance-keys");
-  SynthOptions o;
-  o.cameras = 2;
-  o.width = 32;
-  o.height = 24;
-  o.frames = 1;
+  const SynthOptions o = test::synth_options(2, 32, 24, 1);
   Capture cap;
   ASSERT_TRUE(synthesise(o, d / "cap", &cap).is_ok());
   const std::string before = cap.fingerprint();
