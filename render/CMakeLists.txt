@@ -15,6 +15,9 @@ target_include_directories(hv_render PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hv_render
   PUBLIC hv_ops hv_warnings
   PRIVATE TBB::tbb OpenEXR::OpenEXR draco::draco)
+# The splatter's weights (render/src/float4.h) are the same bits in every lane and on
+# every machine only if no multiply-add is fused.
+set_source_files_properties(src/splat.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 
 # The VDB plugin (store/plugin.h, render/src/vdb_plugin.h): the one object that links
 # OpenVDB, dlopen()ed by write_vdb_points on first use.

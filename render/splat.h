@@ -4,7 +4,9 @@
 // Each slice sample is a 3D Gaussian (p', V'). Through the pinhole camera its screen
 // covariance is S = h^2 J V' J^T + l I, with J the Jacobian of the projection at p', h
 // the splat scale and l the low-pass filter variance (px^2). Pixels within `cutoff`
-// standard deviations get weight w = exp(-r^2 / 2), r^2 = d^T S^-1 d.
+// standard deviations get weight w = exp(-r^2 / 2), r^2 = d^T S^-1 d, four pixels of a row
+// at a time, exp by a polynomial good to 2e-7 that gives the same bits in every lane and
+// on every machine (render/src/float4.h).
 //
 // Visibility: per pixel, the nearest depth among splats whose core (r <= 1) covers it;
 // splats within depth_tolerance of it form the front layer, the rest the back layer.
@@ -38,12 +40,12 @@ namespace hv {
 struct SplatOptions {
   double splat_scale = 0.35;      // h: Gaussian std-dev per unit of the sample's tangents
   double lowpass = 0.1;           // l: low-pass filter variance, px^2
-  double cutoff = 3.0;            // splat extent in standard deviations
+  double cutoff = 2.5;            // splat extent in standard deviations (docs/rendering.md)
   double depth_tolerance = 0.03;  // front layer: z <= z_min (1 + tolerance)
   double boundary_alpha = 0.75;   // alpha of kFlagBoundary samples (1 disables matting)
   double coverage_weight = 0.5;   // weight sum at which a layer is fully opaque
   double max_radius_px = 64;      // larger splats are clamped (near-camera samples)
-  int tile_px = 32;
+  int tile_px = 64;               // screen tiles rendered in parallel
   std::vector<Eigen::Vector3d> camera_centres;  // capture cameras by index; empty: no view weighting
   // By object id (SliceSample::object): the map from an edited object's place back to
   // where it was captured, so a rotated object is weighted by its original orientation

@@ -1,5 +1,7 @@
 #include "render/splat.h"
 
+#include "render/src/float4.h"
+
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/task_arena.h>
 
@@ -17,12 +19,18 @@ namespace {
 struct Projected {
   float u, v;         // pixel coordinates (column, row from the top)
   float a, b, c;      // conic: r^2 = a du^2 + 2 b du dv + c dv^2
+  float inv_a;        // 1 / a
   float z;
   int x0, y0, x1, y1; // pixel bounding box, inclusive
   uint32_t index;     // into the samples
   float view_a;       // angle at the sample between its capture camera and the view, degrees
                       // (-1: not weighted by view)
   float view_la;      // log(view_a + kViewEpsDeg)
+  float rgb[3];       // linear colour
+  float alpha;        // boundary_alpha for kFlagBoundary samples, else 1
+  uint32_t label;
+  uint16_t camera;
+  bool measured_here; // object 0: not moved since its camera saw it
 };
 
 constexpr double kViewEpsDeg = 0.1;  // keeps the weights finite at a capture camera's own view
@@ -61,11 +69,17 @@ bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, Pro
   p->a = static_cast<float>(S(1, 1) / d);
   p->b = static_cast<float>(-S(0, 1) / d);
   p->c = static_cast<float>(S(0, 0) / d);
+  p->inv_a = 1.0f / p->a;
   p->z = static_cast<float>(q.z());
   p->x0 = std::max(0, static_cast<int>(std::ceil(u - radius)));
   p->x1 = std::min(cam.width - 1, static_cast<int>(std::floor(u + radius)));
   p->y0 = std::max(0, static_cast<int>(std::ceil(v - radius)));
   p->y1 = std::min(cam.height - 1, static_cast<int>(std::floor(v + radius)));
+  for (int k = 0; k < 3; ++k) p->rgb[k] = srgb_to_linear(s.colour[k]);
+  p->alpha = (s.flags & kFlagBoundary) ? static_cast<float>(o.boundary_alpha) : 1.0f;
+  p->label = s.label;
+  p->camera = s.camera;
+  p->measured_here = s.object == 0;
   p->view_a = -1.0f;
   if (!o.camera_centres.empty() && s.camera < o.camera_centres.size()) {
     Eigen::Vector3d to_view = cam.centre() - x, at = x;
@@ -86,22 +100,29 @@ bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, Pro
   return p->x0 <= p->x1 && p->y0 <= p->y1;
 }
 
-struct Layer {
-  float rgb[3] = {0, 0, 0};
-  float w = 0, wc = 0, wa = 0, wz = 0;  // geometric, colour and alpha (view-weighted), depth
-  float best_w = 0;
-  uint32_t id = 0;
-  void add(const float c[3], float w_, float view_w, float alpha, float z, uint32_t label) {
-    const float cw = w_ * view_w;
-    for (int k = 0; k < 3; ++k) rgb[k] += cw * c[k];
-    wc += cw;
-    w += w_;
-    wa += cw * alpha;
-    wz += w_ * z;
-    if (w_ > best_w) {
-      best_w = w_;
-      id = label;
-    }
+// A tile's front or back layer, one array per sum (pixels in rows of `stride`, a
+// multiple of 4, so four neighbouring pixels of a row are one float4).
+struct Layers {
+  std::vector<float> r, g, b;
+  std::vector<float> w, wc, wa, wz;  // geometric, colour and alpha (view-weighted), depth
+  std::vector<float> best_w;
+  std::vector<uint32_t> id;
+  explicit Layers(size_t n) : r(n), g(n), b(n), w(n), wc(n), wa(n), wz(n), best_w(n), id(n) {}
+  // Adds four pixels' fragments of one splat (w: geometric weight, 0 where none; cw: w
+  // times the view weight), each sum in splat order.
+  void add4(size_t px, float4 w4, float4 cw4, const Projected& p) {
+    store4(&r[px], load4(&r[px]) + cw4 * p.rgb[0]);
+    store4(&g[px], load4(&g[px]) + cw4 * p.rgb[1]);
+    store4(&b[px], load4(&b[px]) + cw4 * p.rgb[2]);
+    store4(&wc[px], load4(&wc[px]) + cw4);
+    store4(&w[px], load4(&w[px]) + w4);
+    store4(&wa[px], load4(&wa[px]) + cw4 * p.alpha);
+    store4(&wz[px], load4(&wz[px]) + w4 * p.z);
+    const float4 best = load4(&best_w[px]);
+    const int4 better = w4 > best;
+    store4(&best_w[px], select4(better, w4, best));
+    const int4 ids = load4(&id[px]);
+    store4(&id[px], (better & static_cast<int32_t>(p.label)) | (ids & ~better));
   }
 };
 
@@ -175,16 +196,6 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
     const uint32_t* end() const { return e; }
   };
   auto bin = [&](size_t t) { return Bin{binned.data() + tile_begin[t], binned.data() + tile_begin[t + 1]}; };
-  // Linear colour of every sample, once.
-  std::vector<float> lin(3 * samples.size());
-  arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, samples.size(), 1 << 14), [&](const auto& r) {
-      for (size_t i = r.begin(); i != r.end(); ++i) {
-        for (int k = 0; k < 3; ++k) lin[3 * i + k] = srgb_to_linear(samples[i].colour[k]);
-      }
-    });
-  });
-
   // The view's inverse intrinsics and the capture cameras' centres in view coordinates,
   // for the free-space rule.
   const Eigen::Matrix3d kinv = cam.K.inverse();
@@ -193,43 +204,58 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
 
   // 3. Each tile: depth pass, then accumulation into front and back layers.
   const float core2 = 1.0f, cut2 = static_cast<float>(o.cutoff * o.cutoff);
+  const int stride = (tpx + 3) & ~3;  // a tile's pixel rows in its arrays
   std::atomic<uint64_t> fragments{0};
   arena.execute([&] {
     tbb::parallel_for(size_t{0}, n_tiles, [&](size_t t) {
       const int tx = static_cast<int>(t % tiles_x), ty = static_cast<int>(t / tiles_x);
       const int x0 = tx * tpx, y0 = ty * tpx;
       const int x1 = std::min(cam.width, x0 + tpx), y1 = std::min(cam.height, y0 + tpx);
-      const int tw = x1 - x0;
-      std::vector<float> zmin(static_cast<size_t>(tw) * (y1 - y0), std::numeric_limits<float>::infinity());
+      const size_t n_px = static_cast<size_t>(stride) * (y1 - y0);
+      std::vector<float> zmin(n_px, std::numeric_limits<float>::infinity());
       // keep_nearest_depth: the nearest depth of any splat reaching a pixel, where no core does.
-      std::vector<float> zany(o.keep_nearest_depth ? zmin.size() : 0, std::numeric_limits<float>::infinity());
-      std::vector<Layer> front(zmin.size()), back(zmin.size());
+      std::vector<float> zany(o.keep_nearest_depth ? n_px : 0, std::numeric_limits<float>::infinity());
       uint64_t frags = 0;
-      auto visit = [&](const Projected& p, auto&& fn) {
+      // The columns [*xl, *xr] of row y inside the splat's ellipse r^2 <= r2max (a little
+      // wider for rounding; callers test r^2 itself) and the tile; false if none.
+      auto row_span = [&](const Projected& p, int y, float r2max, int* xl, int* xr) {
+        const float dy = y - p.v;
+        const float disc = p.b * p.b * dy * dy - p.a * (p.c * dy * dy - r2max);
+        if (disc < -1e-3f * p.a * r2max) return false;
+        const float half = std::sqrt(std::max(disc, 0.0f)) * p.inv_a + 1e-2f, mid = p.u - p.b * dy * p.inv_a;
+        const int lo = std::max(p.x0, x0), hi = std::min(p.x1, x1 - 1);
+        // ceil and floor by conversion (SSE2 has no rounding instruction), inside the box.
+        const float l = std::clamp(mid - half, lo - 1.0f, hi + 1.0f), r = std::clamp(mid + half, lo - 1.0f, hi + 1.0f);
+        const int li = static_cast<int>(l), ri = static_cast<int>(r);
+        *xl = std::max(lo, li + (static_cast<float>(li) < l));
+        *xr = std::min(hi, ri - (static_cast<float>(ri) > r));
+        return *xl <= *xr;
+      };
+      // Calls fn(pixel, r^2) for the tile's pixels of the splat's ellipse r^2 <= r2max:
+      // the core (r2max = 1) for the depth and view passes.
+      auto visit = [&](const Projected& p, float r2max, auto&& fn) {
         const int ya = std::max(p.y0, y0), yb = std::min(p.y1, y1 - 1);
-        const int xa = std::max(p.x0, x0), xb = std::min(p.x1, x1 - 1);
         for (int y = ya; y <= yb; ++y) {
+          int xl, xr;
+          if (!row_span(p, y, r2max, &xl, &xr)) continue;
           const float dy = y - p.v;
-          // Only the columns inside the cutoff ellipse (r^2 <= cut2, a little wider for
-          // rounding; fn tests r^2 itself), not the whole box.
-          const float disc = p.b * p.b * dy * dy - p.a * (p.c * dy * dy - cut2);
-          if (disc < -1e-3f * p.a * cut2) continue;
-          const float half = std::sqrt(std::max(disc, 0.0f)) / p.a + 1e-2f, mid = p.u - p.b * dy / p.a;
-          const int xl = std::max(xa, static_cast<int>(std::ceil(mid - half)));
-          const int xr = std::min(xb, static_cast<int>(std::floor(mid + half)));
           for (int x = xl; x <= xr; ++x) {
             const float dx = x - p.u;
             const float r2 = p.a * dx * dx + 2 * p.b * dx * dy + p.c * dy * dy;
-            fn(static_cast<size_t>(y - y0) * tw + (x - x0), r2);
+            fn(static_cast<size_t>(y - y0) * stride + (x - x0), r2);
           }
         }
       };
       for (uint32_t i : bin(t)) {
         const Projected& p = proj[i];
-        visit(p, [&](size_t px, float r2) {
+        visit(p, core2, [&](size_t px, float r2) {
           if (r2 <= core2) zmin[px] = std::min(zmin[px], p.z);
-          if (!zany.empty() && r2 <= cut2) zany[px] = std::min(zany[px], p.z);
         });
+        if (!zany.empty()) {
+          visit(p, cut2, [&](size_t px, float r2) {
+            if (r2 <= cut2) zany[px] = std::min(zany[px], p.z);
+          });
+        }
       }
       // View weighting: per pixel, the smallest view angle a_min among the splats whose
       // core forms the visible surface; a sample's colour weight is
@@ -237,30 +263,28 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
       // wherever it sees the surface, reproduces its own view, and cameras blend
       // smoothly where they see it about equally well (unstructured lumigraph rendering [4]).
       const bool weighted = !o.camera_centres.empty();
-      std::vector<float> amin(weighted ? zmin.size() : 0, std::numeric_limits<float>::infinity());
+      std::vector<float> amin(weighted ? n_px : 0, std::numeric_limits<float>::infinity());
       // Free space: samples nearer than zcarve are dropped from the pixel (below).
-      std::vector<float> zcarve(weighted ? zmin.size() : 0, 0.0f);
+      std::vector<float> zcarve(weighted ? n_px : 0, 0.0f);
       const float tol = 1.0f + static_cast<float>(o.depth_tolerance);
       if (weighted) {
         // Per pixel: the cameras whose cores form the front surface, and behind it the
         // core of the best-placed camera (smallest view angle) with its depth.
-        std::vector<uint64_t> front_cams(zmin.size(), 0);
-        std::vector<float> back_a(zmin.size(), std::numeric_limits<float>::infinity()), back_z(zmin.size(), 0.0f);
-        std::vector<uint16_t> back_cam(zmin.size(), 0);
+        std::vector<uint64_t> front_cams(n_px, 0);
+        std::vector<float> back_a(n_px, std::numeric_limits<float>::infinity()), back_z(n_px, 0.0f);
+        std::vector<uint16_t> back_cam(n_px, 0);
         for (uint32_t i : bin(t)) {
           const Projected& p = proj[i];
           if (p.view_a < 0) continue;
-          const SliceSample& s = samples[p.index];
-          const bool measured_here = s.object == 0;  // not moved since its camera saw it
-          visit(p, [&](size_t px, float r2) {
+          visit(p, core2, [&](size_t px, float r2) {
             if (r2 > core2) return;
             if (p.z <= zmin[px] * tol) {
               amin[px] = std::min(amin[px], p.view_a);
-              if (s.camera < 64) front_cams[px] |= uint64_t{1} << s.camera;
-            } else if (measured_here && p.view_a < back_a[px]) {
+              if (p.camera < 64) front_cams[px] |= uint64_t{1} << p.camera;
+            } else if (p.measured_here && p.view_a < back_a[px]) {
               back_a[px] = p.view_a;
               back_z[px] = p.z;
-              back_cam[px] = s.camera;
+              back_cam[px] = p.camera;
             }
           });
         }
@@ -272,7 +296,7 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
         // measurements decide every pixel it saw.
         for (int y = y0; y < y1; ++y) {
           for (int x = x0; x < x1; ++x) {
-            const size_t lp = static_cast<size_t>(y - y0) * tw + (x - x0);
+            const size_t lp = static_cast<size_t>(y - y0) * stride + (x - x0);
             if (!std::isfinite(back_a[lp]) || !std::isfinite(zmin[lp])) continue;
             const uint16_t c = back_cam[lp];
             // It saw the front too (a real edge); past 64 cameras that is not tracked: keep.
@@ -291,45 +315,69 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
             amin[lp] = back_a[lp];
           }
         }
-      }
-      const float power = static_cast<float>(o.view_power);
-      if (weighted) {
+        // a_min as log(a_min + e); +inf where no core formed the surface (no weighting).
         for (float& a : amin) a = std::isfinite(a) ? static_cast<float>(std::log(a + kViewEpsDeg)) : a;
       }
+      // Accumulation, four pixels of a row at a time: w = exp(-r^2 / 2) inside the cutoff,
+      // into the front layer where the splat is within depth_tolerance of the visible
+      // surface, else the back layer; the other layer and the pixels outside get zero
+      // weights, which leave every sum as it was.
+      Layers front(n_px), back(n_px);
+      const float power = static_cast<float>(o.view_power);
+      const float4 lane = {0.0f, 1.0f, 2.0f, 3.0f};
+      const float4 inf4 = splat4(std::numeric_limits<float>::infinity());
+      int4 frags4 = {0, 0, 0, 0};  // fragments inside the cutoff, by lane
       for (uint32_t i : bin(t)) {
         const Projected& p = proj[i];
-        const SliceSample& s = samples[p.index];
-        const float alpha = (s.flags & kFlagBoundary) ? static_cast<float>(o.boundary_alpha) : 1.0f;
-        visit(p, [&](size_t px, float r2) {
-          if (r2 > cut2) return;
-          ++frags;
-          if (weighted && p.z < zcarve[px]) return;
-          const float w = std::exp(-0.5f * r2);
-          const bool in_front = p.z <= zmin[px] * tol;
-          float view_w = 1.0f;
-          if (p.view_a >= 0 && std::isfinite(amin[px])) {  // Sect. 6: ((a_min + e) / (a + e))^p
-            view_w = std::exp(power * std::min(0.0f, amin[px] - p.view_la)) + 1e-6f;
+        const bool view_weighted = p.view_a >= 0;
+        const int ya = std::max(p.y0, y0), yb = std::min(p.y1, y1 - 1);
+        for (int y = ya; y <= yb; ++y) {
+          int xl, xr;
+          if (!row_span(p, y, cut2, &xl, &xr)) continue;
+          const float dy = y - p.v;
+          const size_t row = static_cast<size_t>(y - y0) * stride;
+          for (int gx = (xl - x0) & ~3; gx <= xr - x0; gx += 4) {
+            const size_t px = row + gx;
+            const float4 xs = lane + static_cast<float>(x0 + gx);
+            const float4 dx = xs - p.u;
+            const float4 r2 = p.a * dx * dx + 2 * p.b * dx * dy + p.c * dy * dy;
+            int4 in = (xs >= static_cast<float>(xl)) & (xs <= static_cast<float>(xr)) & (r2 <= cut2);
+            frags4 -= in;
+            if (weighted) in &= ~(p.z < load4(&zcarve[px]));
+            const float4 w = select4(in, exp4_nonpositive(-0.5f * r2), splat4(0.0f));
+            float4 cw = w;
+            if (view_weighted) {  // Sect. 6: ((a_min + e) / (a + e))^p
+              const float4 am = load4(&amin[px]);
+              const float4 vw = exp4_nonpositive(power * min4(splat4(0.0f), am - p.view_la)) + 1e-6f;
+              cw = w * select4(am < inf4, vw, splat4(1.0f));
+            }
+            const int4 in_front = p.z <= load4(&zmin[px]) * tol;
+            const float4 zero = splat4(0.0f);
+            front.add4(px, select4(in_front, w, zero), select4(in_front, cw, zero), p);
+            const int4 in_back = in & ~in_front;  // rare: behind the surface, at silhouettes
+            if ((in_back[0] | in_back[1] | in_back[2] | in_back[3]) != 0) {
+              back.add4(px, select4(in_back, w, zero), select4(in_back, cw, zero), p);
+            }
           }
-          (in_front ? front[px] : back[px]).add(&lin[3 * p.index], w, view_w, alpha, p.z, s.label);
-        });
+        }
       }
+      for (int k = 0; k < 4; ++k) frags += static_cast<uint64_t>(frags4[k]);
       // Resolve: front over back, premultiplied.
       for (int y = y0; y < y1; ++y) {
         for (int x = x0; x < x1; ++x) {
-          const size_t lp = static_cast<size_t>(y - y0) * tw + (x - x0);
+          const size_t lp = static_cast<size_t>(y - y0) * stride + (x - x0);
           const size_t ip = static_cast<size_t>(y) * cam.width + x;
           float* dst = &out->rgba[4 * ip];
-          const Layer& f = front[lp];
-          const Layer& b = back[lp];
-          auto coverage = [&](const Layer& l) {
-            return static_cast<float>(std::min(1.0, l.wc / o.coverage_weight));
-          };
+          auto coverage = [&](float wc) { return static_cast<float>(std::min(1.0, wc / o.coverage_weight)); };
+          const float fwc = front.wc[lp], bwc = back.wc[lp];
           float af = 0, ab = 0;
-          if (f.wc > 0) af = (f.wa / f.wc) * coverage(f);
-          if (b.wc > 0) ab = (b.wa / b.wc) * coverage(b);
+          if (fwc > 0) af = (front.wa[lp] / fwc) * coverage(fwc);
+          if (bwc > 0) ab = (back.wa[lp] / bwc) * coverage(bwc);
           const float a = af + (1 - af) * ab;
+          const float fc[3] = {front.r[lp], front.g[lp], front.b[lp]};
+          const float bc[3] = {back.r[lp], back.g[lp], back.b[lp]};
           for (int k = 0; k < 3; ++k) {
-            const float cf = f.wc > 0 ? f.rgb[k] / f.wc : 0, cb = b.wc > 0 ? b.rgb[k] / b.wc : 0;
+            const float cf = fwc > 0 ? fc[k] / fwc : 0, cb = bwc > 0 ? bc[k] / bwc : 0;
             dst[k] = af * cf + (1 - af) * ab * cb;
           }
           dst[3] = a;
@@ -337,12 +385,12 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
             const float zn = std::isfinite(zmin[lp]) ? zmin[lp] : zany[lp];
             if (std::isfinite(zn)) out->z_nearest[ip] = zn;
           }
-          if (f.w > 0) {
-            out->z[ip] = f.wz / f.w;
-            out->id[ip] = f.id;
-          } else if (b.w > 0) {
-            out->z[ip] = b.wz / b.w;
-            out->id[ip] = b.id;
+          if (front.w[lp] > 0) {
+            out->z[ip] = front.wz[lp] / front.w[lp];
+            out->id[ip] = front.id[lp];
+          } else if (back.w[lp] > 0) {
+            out->z[ip] = back.wz[lp] / back.w[lp];
+            out->id[ip] = back.id[lp];
           }
         }
       }
