@@ -325,9 +325,10 @@ struct Bench {
     HV_RETURN_IF_ERROR(open_store(warm ? size_t{8} << 30 : size_t{32} << 20, &s));
     const StoreSummary sum = s->summary();
     const double fps = s->options().grid.fps;
+    std::vector<SliceSample> out;  // reused across frames, as a render job's loop does
     auto pass = [&](uint64_t* samples, SliceStats* st) -> Status {
       for (int f : sum.frames) {
-        std::vector<SliceSample> out;
+        out.clear();
         HV_RETURN_IF_ERROR(read_slice(*s, Hyperslice::time_range(f, f, fps), 0, &out, st));
         *samples += out.size();
       }

@@ -68,4 +68,9 @@ struct SplatStats {
 void splat_render(const std::vector<SliceSample>& samples, const Camera& camera,
                   const SplatOptions& options, Image* out, SplatStats* stats);
 
+// splat_render's working memory per sample besides the sample itself: its projection and
+// screen-tile bin entries (a splat meets about 1.3 tiles; 2 counted). Per-pixel memory
+// is the Image's and one screen tile's per thread.
+size_t splat_bytes_per_sample();
+
 }  // namespace hv

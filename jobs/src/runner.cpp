@@ -29,9 +29,9 @@ namespace {
 using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
-// Working set of a unit: per slice sample the sample, its projection (~48 B), its linear
-// colour and bin entries; per output pixel the image (RGBA, Z, id) and the writers' rows.
-constexpr size_t kBytesPerSliceSample = sizeof(SliceSample) + 72;
+// Working set of a unit: per slice sample the sample and the splatter's projection and bin
+// entries; per output pixel the image (RGBA, Z, id) and the writers' rows.
+size_t bytes_per_slice_sample() { return sizeof(SliceSample) + splat_bytes_per_sample(); }
 
 struct Unit {
   Unit(int step_, int slice_, int frame_) : step(step_), slice(slice_), frame(frame_) {}
@@ -537,7 +537,8 @@ class Runner {
   void process(Unit* u) const {
     const auto t0 = Clock::now();
     const JobStep& step = job_.steps[u->step];
-    std::vector<SliceSample> samples;
+    SliceBuffer buffer(this);
+    std::vector<SliceSample>& samples = buffer.samples;
     SliceStats ss;
     u->status = read_slice(*store_, slice_for(u->slice, u->frame), mask_of(step), &samples, &ss);
     if (!u->status.is_ok()) return;
@@ -578,7 +579,7 @@ class Runner {
       }
     }
     const JobStep& step = job_.steps[u.step];
-    return samples * kBytesPerSliceSample + largest_tile * sizeof(Hypersurfel) + op_of(step).work_bytes(step, capture());
+    return samples * bytes_per_slice_sample() + largest_tile * sizeof(Hypersurfel) + op_of(step).work_bytes(step, capture());
   }
 
   Status execute() {
@@ -683,6 +684,29 @@ class Runner {
     }
     return Status::ok();
   }
+
+  // A unit's slice samples, in a buffer of the units before it: a fresh vector faulted in
+  // its pages again every frame, which cost more than reading the slice from cached tiles
+  // (docs/PERFORMANCE.md, "Slices"). At most the units in flight hold one each, so the
+  // pool never holds more than the budget counts for them (unit_bytes).
+  struct SliceBuffer {
+    explicit SliceBuffer(const Runner* r) : runner(r) {
+      std::lock_guard<std::mutex> lock(r->buffers_mu_);
+      if (!r->buffers_.empty()) {
+        samples = std::move(r->buffers_.back());
+        r->buffers_.pop_back();
+      }
+    }
+    ~SliceBuffer() {
+      samples.clear();
+      std::lock_guard<std::mutex> lock(runner->buffers_mu_);
+      runner->buffers_.push_back(std::move(samples));
+    }
+    const Runner* runner;
+    std::vector<SliceSample> samples;
+  };
+  mutable std::mutex buffers_mu_;
+  mutable std::vector<std::vector<SliceSample>> buffers_;
 
   const Job& job_;
   const RunOptions& opt_;

@@ -22,7 +22,6 @@ struct Projected {
   float inv_a;        // 1 / a
   float z;
   int x0, y0, x1, y1; // pixel bounding box, inclusive
-  uint32_t index;     // into the samples
   float view_a;       // angle at the sample between its capture camera and the view, degrees
                       // (-1: not weighted by view)
   float view_la;      // log(view_a + kViewEpsDeg)
@@ -128,6 +127,8 @@ struct Layers {
 
 }  // namespace
 
+size_t splat_bytes_per_sample() { return sizeof(Projected) + 1 /* ok */ + 2 * sizeof(uint32_t) /* bins */; }
+
 void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
                   const SplatOptions& o, Image* out, SplatStats* stats) {
   const auto start = std::chrono::steady_clock::now();
@@ -137,14 +138,13 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
   const int tiles_x = (cam.width + tpx - 1) / tpx, tiles_y = (cam.height + tpx - 1) / tpx;
   tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
 
-  // 1. Project (parallel, order kept by index).
+  // 1. Project (parallel).
   std::vector<Projected> proj(samples.size());
   std::vector<uint8_t> ok(samples.size(), 0);
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, samples.size(), 4096), [&](const auto& r) {
       for (size_t i = r.begin(); i != r.end(); ++i) {
         ok[i] = project(samples[i], cam, o, &proj[i]) ? 1 : 0;
-        proj[i].index = static_cast<uint32_t>(i);
       }
     });
   });
