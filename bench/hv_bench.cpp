@@ -97,7 +97,7 @@ struct Bench {
   }
   std::string quality_capture;  // --capture: the quality workload's footage ("": the synthetic capture)
   int quality_frame = -1;
-  SplatOptions quality_splat;  // --splat-scale, --lowpass, --cutoff, --view-power, --boundary-alpha, --depth-tolerance
+  SplatOptions quality_splat;  // --splat-scale, --lowpass, --cutoff, --colour-power, --view-power, --boundary-alpha, --depth-tolerance
   std::string capture_path() const { return dir + "/capture/capture.toml"; }
   std::string store_path() const { return dir + "/store"; }
 
@@ -1110,6 +1110,7 @@ int main(int argc, char** argv) {
   app.add_option("--splat-scale", b.quality_splat.splat_scale, "quality: splat_scale")->capture_default_str();
   app.add_option("--lowpass", b.quality_splat.lowpass, "quality: lowpass, px^2")->capture_default_str();
   app.add_option("--cutoff", b.quality_splat.cutoff, "quality: cutoff, standard deviations")->capture_default_str();
+  app.add_option("--colour-power", b.quality_splat.colour_power, "quality: colour_power")->capture_default_str();
   app.add_option("--view-power", b.quality_splat.view_power, "quality: view_power")->capture_default_str();
   app.add_option("--boundary-alpha", b.quality_splat.boundary_alpha, "quality: boundary_alpha")->capture_default_str();
   app.add_option("--depth-tolerance", b.quality_splat.depth_tolerance, "quality: depth_tolerance")->capture_default_str();

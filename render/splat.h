@@ -8,6 +8,11 @@
 // at a time, exp by a polynomial good to 2e-7 that gives the same bits in every lane and
 // on every machine (render/src/float4.h).
 //
+// Colour is blended with the sharper weights w^colour_power (a Gaussian sqrt(colour_power)
+// narrower), coverage, alpha and depth with w: a pixel's colour comes mostly from the
+// samples nearest it while holes close as wide as before (docs/rendering.md has the
+// measured trade; 1 blends colour with w).
+//
 // Visibility: per pixel, the nearest depth among splats whose core (r <= 1) covers it;
 // splats within depth_tolerance of it form the front layer, the rest the back layer.
 // Each layer's colour is its weighted mean. Boundary matting: samples flagged
@@ -53,6 +58,7 @@ struct SplatOptions {
   // of this store saw it (pasted from another), so no view weighting.
   std::vector<Eigen::Matrix4d> object_to_capture;
   double view_power = 2.0;        // view weighting ((a_min + 0.1 deg) / (a + 0.1 deg))^power (below)
+  double colour_power = 1.25;     // colour is blended with weights w^colour_power (below)
   int threads = 0;                // 0: all cores
   bool keep_nearest_depth = false;  // fill Image::z_nearest (shadow lookups)
 };

@@ -48,6 +48,9 @@ class SplatOp final : public Operator {
     using T = OptionType;
     splat_.number("splat_scale", &SplatOptions::splat_scale, "Gaussian std-dev per unit of a sample's tangents")
         .number("lowpass", &SplatOptions::lowpass, "EWA low-pass filter variance, px^2")
+        .number("cutoff", &SplatOptions::cutoff, "splat extent, standard deviations")
+        .number("colour_power", &SplatOptions::colour_power,
+                "colour blend weights w^colour_power: sharper colour, same coverage (1: w)")
         .number("depth_tolerance", &SplatOptions::depth_tolerance, "relative depth window of the visible surface")
         .number("boundary_alpha", &SplatOptions::boundary_alpha,
                 "alpha of silhouette samples (boundary matting; 1 = off)")
@@ -145,6 +148,12 @@ class SplatOp final : public Operator {
     }
     if (!(s.number("fov") > 0 && s.number("fov") < 180)) {
       return step_error(s, "fov", "must be between 0 and 180 degrees");
+    }
+    if (!(s.number("cutoff") >= 1 && s.number("cutoff") <= 4)) {
+      return step_error(s, "cutoff", "must be 1 to 4 standard deviations");
+    }
+    if (!(s.number("colour_power") >= 1 && s.number("colour_power") <= 4)) {
+      return step_error(s, "colour_power", "must be 1 to 4");
     }
     return Status::ok();
   }

@@ -103,16 +103,17 @@ bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, Pro
 // multiple of 4, so four neighbouring pixels of a row are one float4).
 struct Layers {
   std::vector<float> r, g, b;
-  std::vector<float> w, wc, wa, wz;  // geometric, colour and alpha (view-weighted), depth
+  std::vector<float> w, wc, wa, wz, wk;  // geometric, colour and alpha (view-weighted), depth, colour
   std::vector<float> best_w;
   std::vector<uint32_t> id;
-  explicit Layers(size_t n) : r(n), g(n), b(n), w(n), wc(n), wa(n), wz(n), best_w(n), id(n) {}
+  explicit Layers(size_t n) : r(n), g(n), b(n), w(n), wc(n), wa(n), wz(n), wk(n), best_w(n), id(n) {}
   // Adds four pixels' fragments of one splat (w: geometric weight, 0 where none; cw: w
   // times the view weight), each sum in splat order.
-  void add4(size_t px, float4 w4, float4 cw4, const Projected& p) {
-    store4(&r[px], load4(&r[px]) + cw4 * p.rgb[0]);
-    store4(&g[px], load4(&g[px]) + cw4 * p.rgb[1]);
-    store4(&b[px], load4(&b[px]) + cw4 * p.rgb[2]);
+  void add4(size_t px, float4 w4, float4 cw4, float4 kw4, const Projected& p) {
+    store4(&r[px], load4(&r[px]) + kw4 * p.rgb[0]);
+    store4(&g[px], load4(&g[px]) + kw4 * p.rgb[1]);
+    store4(&b[px], load4(&b[px]) + kw4 * p.rgb[2]);
+    store4(&wk[px], load4(&wk[px]) + kw4);
     store4(&wc[px], load4(&wc[px]) + cw4);
     store4(&w[px], load4(&w[px]) + w4);
     store4(&wa[px], load4(&wa[px]) + cw4 * p.alpha);
@@ -324,6 +325,8 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
       // weights, which leave every sum as it was.
       Layers front(n_px), back(n_px);
       const float power = static_cast<float>(o.view_power);
+      const float colour_power = static_cast<float>(o.colour_power);
+      const bool sharp = colour_power != 1.0f;
       const float4 lane = {0.0f, 1.0f, 2.0f, 3.0f};
       const float4 inf4 = splat4(std::numeric_limits<float>::infinity());
       int4 frags4 = {0, 0, 0, 0};  // fragments inside the cutoff, by lane
@@ -346,17 +349,21 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
             if (weighted) in &= ~(p.z < load4(&zcarve[px]));
             const float4 w = select4(in, exp4_nonpositive(-0.5f * r2), splat4(0.0f));
             float4 cw = w;
+            float4 vwf = splat4(1.0f);
             if (view_weighted) {  // Sect. 6: ((a_min + e) / (a + e))^p
               const float4 am = load4(&amin[px]);
               const float4 vw = exp4_nonpositive(power * min4(splat4(0.0f), am - p.view_la)) + 1e-6f;
-              cw = w * select4(am < inf4, vw, splat4(1.0f));
+              vwf = select4(am < inf4, vw, splat4(1.0f));
+              cw = w * vwf;
             }
+            float4 kw = cw;  // colour: w^colour_power, view-weighted
+            if (sharp) kw = select4(in, exp4_nonpositive(-0.5f * colour_power * r2), splat4(0.0f)) * vwf;
             const int4 in_front = p.z <= load4(&zmin[px]) * tol;
             const float4 zero = splat4(0.0f);
-            front.add4(px, select4(in_front, w, zero), select4(in_front, cw, zero), p);
+            front.add4(px, select4(in_front, w, zero), select4(in_front, cw, zero), select4(in_front, kw, zero), p);
             const int4 in_back = in & ~in_front;  // rare: behind the surface, at silhouettes
             if ((in_back[0] | in_back[1] | in_back[2] | in_back[3]) != 0) {
-              back.add4(px, select4(in_back, w, zero), select4(in_back, cw, zero), p);
+              back.add4(px, select4(in_back, w, zero), select4(in_back, cw, zero), select4(in_back, kw, zero), p);
             }
           }
         }
@@ -377,7 +384,8 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
           const float fc[3] = {front.r[lp], front.g[lp], front.b[lp]};
           const float bc[3] = {back.r[lp], back.g[lp], back.b[lp]};
           for (int k = 0; k < 3; ++k) {
-            const float cf = fwc > 0 ? fc[k] / fwc : 0, cb = bwc > 0 ? bc[k] / bwc : 0;
+            const float fk = front.wk[lp], bk = back.wk[lp];
+            const float cf = fwc > 0 && fk > 0 ? fc[k] / fk : 0, cb = bwc > 0 && bk > 0 ? bc[k] / bk : 0;
             dst[k] = af * cf + (1 - af) * ab * cb;
           }
           dst[3] = a;

@@ -42,7 +42,9 @@ void four_cameras(int frames, int frame, FourCameras* out) {
 
 // An input camera re-rendered from all cameras keeps the quality of its own samples:
 // the view weighting and the free-space rule (render/splat.h) let its own samples decide
-// its view (issue 11: never more than 1 dB below; before them, 5 dB below).
+// its view (issue 11: never more than 1 dB below; before them, 5 dB below). Its own
+// samples re-render it at 42 dB or more (issue 11; 41.6 / 42.1 with colour blended with
+// the footprint's weights, 44.2 / 44.7 with colour_power 1.25).
 TEST(Splat, ReRenderingAnInputCameraFromAllCamerasKeepsItsOwnSamplesQuality) {
   FourCameras four;
   ASSERT_NO_FATAL_FAILURE(four_cameras(2, 1, &four));
@@ -75,7 +77,8 @@ TEST(Splat, ReRenderingAnInputCameraFromAllCamerasKeepsItsOwnSamplesQuality) {
                 "(%.1f%% covered); over the %zu both cover, %.2f dB from all cameras, %.2f from its own samples\n",
                 cam, db, valid, 100.0 * covered / valid,
                 static_cast<size_t>(std::count(both.begin(), both.end(), 1)), all_db, own_db);
-    EXPECT_GE(db, 39.5);
+    EXPECT_GE(db, 41.0);
+    EXPECT_GE(own_db, 42.0);
     EXPECT_GE(all_db, own_db - 1.0);
     EXPECT_GT(double(covered) / valid, 0.99) << "hole-free";
   }
@@ -277,6 +280,34 @@ TEST(Splat, PngPartialAlphaPixelsKeepTheInputsBrightness) {
     ASSERT_GT(n[b], 100) << "band " << b << ": too few pixels to measure";
     EXPECT_LT(std::abs(err[b] - err[4]), 2.0) << "band " << b;  // the issue's target
   }
+}
+
+// colour_power sharpens colour alone: alpha (coverage, matting), depth and labels are
+// the same bits as with colour blended by the footprint's weights, and colour differs.
+TEST(Splat, ColourPowerChangesColourButNotCoverageOrDepth) {
+  test::SynthStore synth(test::small_synth(1));
+  std::unique_ptr<Store> store;
+  ASSERT_TRUE(Store::open(Env::posix(), synth.store, OpenMode::kReadOnly, 64 << 20, &store).is_ok());
+  std::vector<SliceSample> samples;
+  ASSERT_TRUE(read_slice(*store, Hyperslice::time_range(0, 0, 25), 0, &samples, nullptr).is_ok());
+  SplatOptions plain, sharp;
+  plain.colour_power = 1.0;
+  sharp.colour_power = 1.25;
+  for (SplatOptions* o : {&plain, &sharp}) {
+    for (const CaptureCamera& cc : synth.capture.cameras) o->camera_centres.push_back(cc.camera.centre());
+  }
+  const Camera& cam = synth.capture.cameras[1].camera;
+  Image a, b;
+  splat_render(samples, cam, plain, &a, nullptr);
+  splat_render(samples, cam, sharp, &b, nullptr);
+  size_t colour_differs = 0;
+  for (size_t i = 0; i < a.z.size(); ++i) {
+    ASSERT_EQ(a.rgba[4 * i + 3], b.rgba[4 * i + 3]) << "alpha at pixel " << i;
+    for (int k = 0; k < 3; ++k) colour_differs += a.rgba[4 * i + k] != b.rgba[4 * i + k];
+  }
+  EXPECT_EQ(a.z, b.z);
+  EXPECT_EQ(a.id, b.id);
+  EXPECT_GT(colour_differs, a.z.size() / 10);
 }
 
 TEST(Splat, OneAndManyThreadsRenderBitIdenticalFrames) {
