@@ -12,7 +12,8 @@
 //   slice_cold      every frame's time slice, page cache dropped, small tile cache:
 //                   samples/s, and the ratio to a plain read of the same tile bytes
 //   slice_warm      the same with every tile in the cache (second pass)
-//   splat           EWA splatting at 1024x768 of 1M and 10M splats, 1 and 2 threads
+//   splat           EWA splatting at 1024x768 of 1M and 10M splats, 1 and 2 threads, beside the
+//                   nearest-point forward warp of the same samples (the floor)
 //   graph           4D graph-cut object selection at about 100k, 1M and 5M nodes, 1 and 2
 //                   threads: build and max-flow seconds, arcs, IoU against the synthetic
 //                   ground truth; refinement (more strokes on the kept graph) against the
@@ -394,12 +395,25 @@ struct Bench {
                                                             s->options().grid.fps), 0, &all, nullptr));
     const Camera cam = pinhole(1024, 768, 60, look_at(0, Eigen::Vector3d(1.5, 1.8, 2.2), Eigen::Vector3d(0, 1, -1),
                                                       Eigen::Vector3d(0, 1, 0)));
+    SplatScratch scratch;  // kept from render to render, as a render job keeps it
     for (size_t n : {size_t{1000000}, size_t{10000000}}) {
       std::vector<SliceSample> in(n);
       for (size_t i = 0; i < n; ++i) {
         in[i] = all[i % all.size()];
         in[i].position[0] += 0.0007f * static_cast<float>(i / all.size());  // copies side by side
       }
+      // The floor, in the same run: the nearest-point forward warp of the same samples
+      // (render/point_warp.h: a projection and a depth test a sample, one thread).
+      double warp_s = 1e30;
+      for (int rep = 0; rep < 2; ++rep) {
+        PointWarp pw;
+        const auto t0 = Clock::now();
+        forward_warp(in, cam, &pw);
+        warp_s = std::min(warp_s, since(t0));
+      }
+      const std::string wf = "splat/" + std::to_string(n / 1000000) + "M/warp_floor";
+      report(wf, "seconds", warp_s, "s");
+      report(wf, "splats_per_s", n / warp_s / 1e6, "M/s");
       for (int t : threads) {
         // Plain, and with the view weighting and free-space rule of render.splat's
         // view_dependent default (the capture cameras' centres, render/splat.h).
@@ -411,12 +425,13 @@ struct Bench {
           }
           Image img;
           SplatStats st;
-          splat_render(in, cam, so, &img, &st);
+          splat_render(in, cam, so, &img, &st, &scratch);
           const std::string w = "splat/" + std::to_string(n / 1000000) + "M/t" + std::to_string(t) +
                                 (weighted ? "/view_weighted" : "");
           report(w, "seconds", st.seconds, "s");
           report(w, "splats_per_s", n / st.seconds / 1e6, "M/s");
           report(w, "fragments_per_splat", double(st.fragments) / n, "");
+          report(w, "core_seconds_over_warp_floor", st.seconds * t / warp_s, "x");
         }
       }
     }

@@ -34,6 +34,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "ops/slice.h"
@@ -70,9 +71,27 @@ struct SplatStats {
   double seconds = 0;
 };
 
+// splat_render's per-sample working memory (projected splats, screen-tile bins), kept
+// from one call to the next: a caller rendering frame after frame passes the same one, so
+// its pages are faulted in once, not every frame (docs/PERFORMANCE.md, "Splatting"). One
+// call at a time.
+class SplatScratch {
+ public:
+  SplatScratch();
+  ~SplatScratch();
+  SplatScratch(SplatScratch&&) noexcept;
+  SplatScratch& operator=(SplatScratch&&) noexcept;
+  struct Buffers;
+  Buffers& buffers() { return *b_; }
+
+ private:
+  std::unique_ptr<Buffers> b_;
+};
+
 // Renders `samples` (positions in the camera's world) into `out` (resized to the camera).
+// `scratch`: working memory to reuse (nullptr: allocated for this call).
 void splat_render(const std::vector<SliceSample>& samples, const Camera& camera,
-                  const SplatOptions& options, Image* out, SplatStats* stats);
+                  const SplatOptions& options, Image* out, SplatStats* stats, SplatScratch* scratch = nullptr);
 
 // splat_render's working memory per sample besides the sample itself: its projection and
 // screen-tile bin entries (a splat meets about 1.3 tiles; 2 counted). Per-pixel memory

@@ -188,7 +188,7 @@ class SplatOp final : public Operator {
     SplatStats st;
     const Camera cam = render_camera(s, ctx, samples);
     so.keep_nearest_depth = !s.text("light").empty();
-    splat_render(samples, cam, so, &img, &st);
+    splat_render(samples, cam, so, &img, &st, ctx.splat_scratch);
     if (!s.text("light").empty()) {
       ShadowLight light;
       light.kind = light_kind(s);

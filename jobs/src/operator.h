@@ -19,6 +19,8 @@
 
 namespace hv {
 
+class SplatScratch;  // render/splat.h
+
 enum class OperatorPhase {
   kStoreWrite,  // changes the store: runs once, in job order, before any output, as one
                 // store transaction (a failed or killed step leaves the store as it was)
@@ -59,6 +61,7 @@ struct UnitContext {
   bool per_frame_slice = true;       // the slice moves with the output frame
   int first = 0, last = 0;
   int frame = 0;                     // this unit's output frame
+  SplatScratch* splat_scratch = nullptr;  // the renderer's working memory, kept across units
 };
 
 struct UnitResult {

@@ -537,8 +537,8 @@ class Runner {
   void process(Unit* u) const {
     const auto t0 = Clock::now();
     const JobStep& step = job_.steps[u->step];
-    SliceBuffer buffer(this);
-    std::vector<SliceSample>& samples = buffer.samples;
+    UnitBuffers buffer(this);
+    std::vector<SliceSample>& samples = buffer.b.samples;
     SliceStats ss;
     u->status = read_slice(*store_, slice_for(u->slice, u->frame), mask_of(step), &samples, &ss);
     if (!u->status.is_ok()) return;
@@ -557,6 +557,7 @@ class Runner {
     ctx.first = first_;
     ctx.last = last_;
     ctx.frame = u->frame;
+    ctx.splat_scratch = &buffer.b.splat;
     UnitResult r;
     u->status = op_of(step).run_unit(step, ctx, samples, &r);
     u->outputs = std::move(r.outputs);
@@ -685,28 +686,33 @@ class Runner {
     return Status::ok();
   }
 
-  // A unit's slice samples, in a buffer of the units before it: a fresh vector faulted in
-  // its pages again every frame, which cost more than reading the slice from cached tiles
-  // (docs/PERFORMANCE.md, "Slices"). At most the units in flight hold one each, so the
-  // pool never holds more than the budget counts for them (unit_bytes).
-  struct SliceBuffer {
-    explicit SliceBuffer(const Runner* r) : runner(r) {
+  // A unit's slice samples and the renderer's working memory, in buffers of the units
+  // before it: fresh ones faulted in their pages again every frame, which cost more than
+  // reading the slice from cached tiles (docs/PERFORMANCE.md, "Slices"). At most the units
+  // in flight hold one set each, so the pool never holds more than the budget counts for
+  // them (unit_bytes).
+  struct Buffers {
+    std::vector<SliceSample> samples;
+    SplatScratch splat;
+  };
+  struct UnitBuffers {
+    explicit UnitBuffers(const Runner* r) : runner(r) {
       std::lock_guard<std::mutex> lock(r->buffers_mu_);
       if (!r->buffers_.empty()) {
-        samples = std::move(r->buffers_.back());
+        b = std::move(r->buffers_.back());
         r->buffers_.pop_back();
       }
     }
-    ~SliceBuffer() {
-      samples.clear();
+    ~UnitBuffers() {
+      b.samples.clear();
       std::lock_guard<std::mutex> lock(runner->buffers_mu_);
-      runner->buffers_.push_back(std::move(samples));
+      runner->buffers_.push_back(std::move(b));
     }
     const Runner* runner;
-    std::vector<SliceSample> samples;
+    Buffers b;
   };
   mutable std::mutex buffers_mu_;
-  mutable std::vector<std::vector<SliceSample>> buffers_;
+  mutable std::vector<Buffers> buffers_;
 
   const Job& job_;
   const RunOptions& opt_;

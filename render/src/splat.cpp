@@ -128,10 +128,22 @@ struct Layers {
 
 }  // namespace
 
+struct SplatScratch::Buffers {
+  std::vector<Projected> proj;
+  std::vector<uint8_t> ok;
+  std::vector<uint32_t> at;      // per chunk and tile: count, then start
+  std::vector<uint32_t> binned;  // splat indices, tile after tile
+};
+
+SplatScratch::SplatScratch() : b_(std::make_unique<Buffers>()) {}
+SplatScratch::~SplatScratch() = default;
+SplatScratch::SplatScratch(SplatScratch&&) noexcept = default;
+SplatScratch& SplatScratch::operator=(SplatScratch&&) noexcept = default;
+
 size_t splat_bytes_per_sample() { return sizeof(Projected) + 1 /* ok */ + 2 * sizeof(uint32_t) /* bins */; }
 
 void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
-                  const SplatOptions& o, Image* out, SplatStats* stats) {
+                  const SplatOptions& o, Image* out, SplatStats* stats, SplatScratch* scratch) {
   const auto start = std::chrono::steady_clock::now();
   out->resize(cam.width, cam.height);
   if (o.keep_nearest_depth) out->z_nearest.assign(static_cast<size_t>(cam.width) * cam.height, 0.0f);
@@ -139,9 +151,13 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
   const int tiles_x = (cam.width + tpx - 1) / tpx, tiles_y = (cam.height + tpx - 1) / tpx;
   tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
 
-  // 1. Project (parallel).
-  std::vector<Projected> proj(samples.size());
-  std::vector<uint8_t> ok(samples.size(), 0);
+  SplatScratch own;
+  SplatScratch::Buffers& buf = (scratch ? scratch : &own)->buffers();
+  // 1. Project (parallel; every entry is written).
+  std::vector<Projected>& proj = buf.proj;
+  std::vector<uint8_t>& ok = buf.ok;
+  proj.resize(samples.size());
+  ok.resize(samples.size());
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, samples.size(), 4096), [&](const auto& r) {
       for (size_t i = r.begin(); i != r.end(); ++i) {
@@ -154,7 +170,8 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
   const size_t n_tiles = static_cast<size_t>(tiles_x) * tiles_y;
   constexpr size_t kChunk = 1 << 16;
   const size_t n_chunks = (proj.size() + kChunk - 1) / kChunk;
-  std::vector<uint32_t> at(n_chunks * n_tiles, 0);  // per chunk and tile: count, then start
+  std::vector<uint32_t>& at = buf.at;
+  at.assign(n_chunks * n_tiles, 0);
   auto each_tile = [&](const Projected& p, auto&& fn) {
     for (int ty = p.y0 / tpx; ty <= p.y1 / tpx; ++ty) {
       for (int tx = p.x0 / tpx; tx <= p.x1 / tpx; ++tx) fn(static_cast<size_t>(ty) * tiles_x + tx);
@@ -179,7 +196,8 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
     }
   }
   tile_begin[n_tiles] = total;
-  std::vector<uint32_t> binned(total);
+  std::vector<uint32_t>& binned = buf.binned;
+  binned.resize(total);
   arena.execute([&] {
     tbb::parallel_for(size_t{0}, n_chunks, [&](size_t c) {
       uint32_t* next = &at[c * n_tiles];

@@ -310,6 +310,28 @@ TEST(Splat, ColourPowerChangesColourButNotCoverageOrDepth) {
   EXPECT_GT(colour_differs, a.z.size() / 10);
 }
 
+// A SplatScratch kept across renders (as the job runner keeps one a unit in flight) gives
+// the frames fresh memory gives, also after a larger render left more behind in it.
+TEST(Splat, AReusedScratchRendersTheSameFrames) {
+  test::SynthStore synth(test::small_synth(1));
+  std::unique_ptr<Store> store;
+  ASSERT_TRUE(Store::open(Env::posix(), synth.store, OpenMode::kReadOnly, 64 << 20, &store).is_ok());
+  std::vector<SliceSample> all, half;
+  ASSERT_TRUE(read_slice(*store, Hyperslice::time_range(0, 0, 25), 0, &all, nullptr).is_ok());
+  for (size_t i = 0; i < all.size(); i += 2) half.push_back(all[i]);
+  SplatScratch scratch;
+  for (int cam : {0, 1}) {
+    for (const std::vector<SliceSample>* samples : {&all, &half}) {
+      Image fresh, reused;
+      splat_render(*samples, synth.capture.cameras[cam].camera, SplatOptions{}, &fresh, nullptr);
+      splat_render(*samples, synth.capture.cameras[cam].camera, SplatOptions{}, &reused, nullptr, &scratch);
+      EXPECT_EQ(fresh.rgba, reused.rgba) << "camera " << cam << ", " << samples->size() << " samples";
+      EXPECT_EQ(fresh.z, reused.z);
+      EXPECT_EQ(fresh.id, reused.id);
+    }
+  }
+}
+
 TEST(Splat, OneAndManyThreadsRenderBitIdenticalFrames) {
   test::SynthStore synth(test::small_synth(1));
   std::unique_ptr<Store> store;
