@@ -20,6 +20,8 @@
 //                   first cut
 //   graph_windowed  a 16-frame cut in temporal windows under a 192 MiB graph budget, then
 //                   in one (run it alone: it reports the process's peak RSS)
+//   growth          ingest, full-sequence render and windowed cut at 25, 200 and 1,600 frames:
+//                   time(8N) / time(N)
 //   kdtree          nanoflann build, k-NN and radius queries/s over one frame, 1 and 2 threads
 //   graph_pcl       PCL's MinCutSegmentation beside hv's cut on one frame's points and seeds:
 //                   seconds and IoU of both (built where libpcl-dev is installed)
@@ -414,6 +416,10 @@ struct Bench {
       const std::string wf = "splat/" + std::to_string(n / 1000000) + "M/warp_floor";
       report(wf, "seconds", warp_s, "s");
       report(wf, "splats_per_s", n / warp_s / 1e6, "M/s");
+      {  // warm-up: the scratch's pages, as a job's frames after its first find them
+        Image img;
+        splat_render(in, cam, SplatOptions{}, &img, nullptr, &scratch);
+      }
       for (int t : threads) {
         // Plain, and with the view weighting and free-space rule of render.splat's
         // view_dependent default (the capture cameras' centres, render/splat.h).
@@ -660,6 +666,90 @@ struct Bench {
     report("render_sequence", "store_MiB", st->summary().bytes_on_disk / 1048576.0, "MiB");
     report("render_sequence", "units_in_flight", rr.units_in_flight, "");
     report("render_sequence", "peak_rss_MiB", rr.peak_rss_bytes / 1048576.0, "MiB");
+    return Status::ok();
+  }
+
+  // Cost growth over sequence length: ingest, a full-sequence render and a windowed cut
+  // of synthetic captures of 25, 200 and 1,600 frames (2 x 160x120; the figure walks out
+  // of the room after about 8 s, the room stays), and time(8N) / time(N) for N = 25 and
+  // 200. The cut runs at 25 and 200 frames only: its ROI is the box the figure walks
+  // through, so its nodes grow faster than its frames; windowed_cut_us_per_node divides
+  // that out. Linear cost gives 8 (1 per node); a step that rereads or rescans what came
+  // before gives more.
+  Status growth() {
+    const int sizes[] = {25, 200, 1600};
+    std::map<std::string, std::map<int, double>> secs;
+    for (int frames : sizes) {
+      SynthOptions o;
+      o.cameras = 2;
+      o.width = 160;
+      o.height = 120;
+      o.frames = frames;
+      const std::string base = dir + "/growth-" + std::to_string(frames);
+      Capture cap;
+      if (std::filesystem::exists(base + "/capture/capture.toml")) {
+        HV_RETURN_IF_ERROR(load_capture(base + "/capture/capture.toml", &cap));
+      } else {
+        HV_RETURN_IF_ERROR(synthesise(o, base + "/capture", &cap));
+      }
+      const std::string sdir = base + "/store";
+      std::filesystem::remove_all(sdir);
+      {
+        std::unique_ptr<Store> st;
+        StoreOptions so;
+        so.grid.fps = cap.fps;
+        HV_RETURN_IF_ERROR(Store::create(Env::posix(), sdir, so, size_t{64} << 20, &st));
+        IngestOptions io;
+        io.mem_bytes = size_t{256} << 20;
+        IngestReport r;
+        const auto t0 = Clock::now();
+        HV_RETURN_IF_ERROR(ingest_capture(cap, st.get(), io, &r));
+        secs["ingest"][frames] = since(t0);
+      }
+      const std::string job = base + "/render.toml";
+      {
+        std::ofstream f(job);
+        f << "[job]\nstore = \"" << sdir << "\"\n\n[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\n"
+          << "camera = \"orbit\"\nwidth = 160\nheight = 120\nexr = false\noutput = \"" << base << "/out/f-{frame:04}\"\n";
+      }
+      Job j;
+      HV_RETURN_IF_ERROR(parse_job(job, {}, &j));
+      RunOptions ro;
+      ro.mem_bytes = size_t{64} << 20;
+      ro.journal = base + "/render.journal";
+      std::filesystem::remove(ro.journal);
+      RunReport rr;
+      HV_RETURN_IF_ERROR(run_job(j, ro, &rr));
+      secs["render"][frames] = rr.seconds;
+      std::filesystem::remove_all(base + "/out");
+      if (frames <= 200) {
+        std::unique_ptr<Store> st;
+        HV_RETURN_IF_ERROR(Store::open(Env::posix(), sdir, OpenMode::kReadOnly, size_t{16} << 20, &st));
+        CutCase c;
+        HV_RETURN_IF_ERROR(make_case(*st, "growth", frames, false, &c));
+        c.options.max_graph_bytes = size_t{64} << 20;
+        std::vector<uint64_t> sel;
+        GraphCutStats gs;
+        const auto t0 = Clock::now();
+        HV_RETURN_IF_ERROR(graphcut_select(*st, *c.roi, *c.object, *c.background, c.options, &sel, &gs));
+        secs["windowed_cut"][frames] = since(t0);
+        secs["windowed_cut_us_per_node"][frames] = 1e6 * since(t0) / std::max<double>(1, gs.nodes);
+        report("growth/" + std::to_string(frames), "windowed_cut_nodes", gs.nodes, "");
+        report("growth/" + std::to_string(frames), "windowed_cut_windows", gs.windows, "");
+      }
+      for (const auto& [step, by] : secs) {
+        if (!by.count(frames)) continue;
+        const bool per_node = step.find("per_node") != std::string::npos;
+        report("growth/" + std::to_string(frames), per_node ? step : step + "_seconds", by.at(frames), per_node ? "us" : "s");
+      }
+    }
+    for (const auto& [step, by] : secs) {
+      for (int n : {25, 200}) {
+        if (by.count(n) && by.count(8 * n)) {
+          report("growth/" + step, "time_" + std::to_string(8 * n) + "_over_" + std::to_string(n), by.at(8 * n) / by.at(n), "x");
+        }
+      }
+    }
     return Status::ok();
   }
 
@@ -1112,7 +1202,7 @@ int main(int argc, char** argv) {
   std::string workloads = "ingest,seq_write,tile_read_cold,tile_read_hot,codec,slice_cold,slice_warm,splat";
   std::string json;
   CLI::App app{"hv_bench: named workloads over hv's stages (docs/PERFORMANCE.md)"};
-  app.add_option("--workloads", workloads, "Comma list: ingest, seq_write, tile_read_cold, tile_read_hot, codec, slice_cold, slice_warm, splat, graph, graph_windowed, kdtree, graph_pcl (with PCL), graph_msr, render_sequence, edit, composite, startup, quality")
+  app.add_option("--workloads", workloads, "Comma list: ingest, seq_write, tile_read_cold, tile_read_hot, codec, slice_cold, slice_warm, splat, graph, graph_windowed, kdtree, graph_pcl (with PCL), graph_msr, render_sequence, growth, edit, composite, startup, quality")
       ->capture_default_str();
   app.add_option("--dir", b.dir, "Scratch folder (the capture is kept and reused)")->capture_default_str();
   app.add_option("--cameras", b.synth.cameras, "Synthetic capture: cameras")->capture_default_str();
@@ -1150,6 +1240,7 @@ int main(int argc, char** argv) {
     else if (w == "graph") s = b.graph();
     else if (w == "graph_windowed") s = b.graph_windowed();
     else if (w == "kdtree") s = b.kdtree();
+    else if (w == "growth") s = b.growth();
     else if (w == "graph_msr") s = b.graph_msr();
     else if (w == "startup") s = b.startup();
     else if (w == "quality") s = b.quality();
