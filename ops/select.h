@@ -121,6 +121,7 @@ class SphereRegion : public Region {
 
  private:
   std::vector<BrushDab> dabs_;
+  std::vector<uint32_t> by_frame_;  // dab indices by frame, in input order within a frame
   double radius_, fps_;
   int strokes_ = 0;
 };

@@ -1,6 +1,7 @@
 #include "ops/select.h"
 
 #include <algorithm>
+#include <numeric>
 #include <cmath>
 #include <limits>
 
@@ -51,8 +52,11 @@ bool ScreenRegion::contains(const Hypersurfel& s) const {
 bool ScreenRegion::may_touch(const Bounds4& b) const { return !(b.hi[3] < t0_ || b.lo[3] > t1_); }
 
 SphereRegion::SphereRegion(std::vector<BrushDab> dabs, double radius, double fps)
-    : dabs_(std::move(dabs)), radius_(radius), fps_(fps) {
+    : dabs_(std::move(dabs)), by_frame_(dabs_.size()), radius_(radius), fps_(fps) {
   for (const BrushDab& d : dabs_) strokes_ = std::max(strokes_, d.stroke + 1);
+  std::iota(by_frame_.begin(), by_frame_.end(), uint32_t{0});
+  std::stable_sort(by_frame_.begin(), by_frame_.end(),
+                   [&](uint32_t a, uint32_t b) { return dabs_[a].frame < dabs_[b].frame; });
 }
 
 bool SphereRegion::contains(const Hypersurfel& s) const { return stroke_of(s) >= 0; }
@@ -60,8 +64,14 @@ bool SphereRegion::contains(const Hypersurfel& s) const { return stroke_of(s) >=
 int SphereRegion::stroke_of(const Hypersurfel& s) const {
   const int frame = static_cast<int>(std::lround(s.t * fps_));
   const Eigen::Vector3d p(s.position[0], s.position[1], s.position[2]);
-  for (const BrushDab& d : dabs_) {
-    if (d.frame == frame && (p - d.centre).squaredNorm() <= radius_ * radius_) return d.stroke;
+  // The first dab of the sample's frame, in input order, whose sphere holds it: the
+  // frame's dabs alone (a graph cut asks this of every ROI node, and strokes across a
+  // sequence hold hundreds of dabs).
+  auto first = std::lower_bound(by_frame_.begin(), by_frame_.end(), frame,
+                                [&](uint32_t i, int f) { return dabs_[i].frame < f; });
+  for (auto it = first; it != by_frame_.end() && dabs_[*it].frame == frame; ++it) {
+    const BrushDab& d = dabs_[*it];
+    if ((p - d.centre).squaredNorm() <= radius_ * radius_) return d.stroke;
   }
   return -1;
 }
