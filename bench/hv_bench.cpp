@@ -71,6 +71,7 @@
 #include "ingest/synth/synth.h"
 #include "jobs/resources.h"
 #include "jobs/runner.h"
+#include "jobs/src/huge_pages.h"
 #include "ops/ops.h"
 #include "ops/media.h"
 #include "render/render.h"
@@ -1198,6 +1199,9 @@ struct Bench {
 }  // namespace hv::bench
 
 int main(int argc, char** argv) {
+  // Large allocations on transparent huge pages, as hv's frame commands run
+  // (jobs/src/huge_pages.h); HV_HUGE_PAGES=0 measures without.
+  hv::reexec_with_huge_pages(argv);
   hv::bench::Bench b;
   std::string workloads = "ingest,seq_write,tile_read_cold,tile_read_hot,codec,slice_cold,slice_warm,splat";
   std::string json;

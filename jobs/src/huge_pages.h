@@ -1,0 +1,28 @@
+#pragma once
+// Transparent huge pages for hv's large allocations (slices, projected splats, graph
+// cuts, decoded tiles). glibc (2.35 and later) backs malloc's large chunks with them when
+// the tunable glibc.malloc.hugetlb=1 is set, and reads tunables only at process start, so
+// a command that works on frames re-executes itself once with it set. On kernels whose
+// THP mode is "madvise" (the default of several distributions) this cuts page faults by
+// 512x: docs/PERFORMANCE.md, "Huge pages", has the figures. HV_HUGE_PAGES=0, or a
+// GLIBC_TUNABLES that already names glibc.malloc.hugetlb, leaves the process as it is.
+
+#include <string>
+
+namespace hv {
+
+// The GLIBC_TUNABLES value to re-execute with, given the current one (nullptr: unset),
+// or "" where none is needed (the tunable is set either way already).
+std::string huge_page_tunables(const char* current);
+
+// Whether the command line runs a command that works on frames (ingest, run, demo,
+// synth, capture, compact, submit), as against one that only reads a little of a store
+// or prints (info, check, log, ops, --version, --help), which should start fast.
+bool wants_huge_pages(int argc, const char* const* argv);
+
+// Re-executes /proc/self/exe with argv and the tunable set, where supported and not yet
+// done; returns only where it did not (any failure included). hv calls it for the
+// commands wants_huge_pages() names, hv_bench always.
+void reexec_with_huge_pages(char** argv);
+
+}  // namespace hv

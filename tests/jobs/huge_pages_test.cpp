@@ -1,0 +1,32 @@
+// The huge-page re-exec's decisions (jobs/src/huge_pages.h); every CLI test that runs a
+// frame command goes through the re-exec itself.
+#include <gtest/gtest.h>
+
+#include "jobs/src/huge_pages.h"
+
+namespace hv {
+namespace {
+
+TEST(HugePages, TheTunableIsAddedOnceAndAUsersOwnIsKept) {
+  EXPECT_EQ(huge_page_tunables(nullptr), "glibc.malloc.hugetlb=1");
+  EXPECT_EQ(huge_page_tunables(""), "glibc.malloc.hugetlb=1");
+  EXPECT_EQ(huge_page_tunables("glibc.malloc.arena_max=2"), "glibc.malloc.arena_max=2:glibc.malloc.hugetlb=1");
+  EXPECT_EQ(huge_page_tunables("glibc.malloc.hugetlb=1"), "") << "already set: no second exec";
+  EXPECT_EQ(huge_page_tunables("glibc.malloc.hugetlb=0"), "") << "the user's choice stands";
+}
+
+TEST(HugePages, OnlyCommandsThatWorkOnFramesReexecute) {
+  auto wants = [](std::vector<const char*> a) { return wants_huge_pages(static_cast<int>(a.size()), a.data()); };
+  EXPECT_TRUE(wants({"hv", "run", "job.toml"}));
+  EXPECT_TRUE(wants({"hv", "ingest", "capture.toml", "store"}));
+  EXPECT_TRUE(wants({"hv", "--log-level", "info", "run", "job.toml"}));
+  EXPECT_TRUE(wants({"hv", "--log-level=debug", "demo"}));
+  EXPECT_FALSE(wants({"hv", "--version"}));
+  EXPECT_FALSE(wants({"hv", "info", "store"}));
+  EXPECT_FALSE(wants({"hv", "ops"}));
+  EXPECT_FALSE(wants({"hv", "check", "run"})) << "a store named run is not the command";
+  EXPECT_FALSE(wants({"hv"}));
+}
+
+}  // namespace
+}  // namespace hv
