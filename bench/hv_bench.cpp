@@ -20,6 +20,7 @@
 //                   first cut
 //   graph_windowed  a 16-frame cut in temporal windows under a 192 MiB graph budget, then
 //                   in one (run it alone: it reports the process's peak RSS)
+//   store_open      open time and memory of 1,000- and 10,000-frame stores (read, writer)
 //   growth          ingest, full-sequence render and windowed cut at 25, 200 and 1,600 frames:
 //                   time(8N) / time(N)
 //   kdtree          nanoflann build, k-NN and radius queries/s over one frame, 1 and 2 threads
@@ -670,6 +671,71 @@ struct Bench {
     return Status::ok();
   }
 
+  // Opening a long store: 1,000 and 10,000 frames written as ingest writes them (50 tiles
+  // an 8-frame slab, a block a frame, a commit a slab; 8 small samples a block), then the
+  // time and memory of opening it to read and to write, and the manifest's bytes.
+  Status store_open() {
+    auto resident = [] {
+      long pages = 0, rss = 0;
+      if (FILE* f = std::fopen("/proc/self/statm", "r")) {
+        if (std::fscanf(f, "%ld %ld", &pages, &rss) != 2) rss = 0;
+        std::fclose(f);
+      }
+      return static_cast<double>(rss) * ::sysconf(_SC_PAGESIZE);
+    };
+    for (int frames : {1000, 10000}) {
+      const std::string path = dir + "/open-" + std::to_string(frames);
+      if (!Store::exists(Env::posix(), path)) {
+        std::filesystem::remove_all(path);
+        std::unique_ptr<Store> st;
+        StoreOptions so;
+        HV_RETURN_IF_ERROR(Store::create(Env::posix(), path, so, size_t{64} << 20, &st));
+        const Grid& g = so.grid;
+        for (int slab = 0; slab * g.cell_frames < frames; ++slab) {
+          HV_RETURN_IF_ERROR(st->begin_txn("bench", "{}"));
+          for (int x = 0; x < 50; ++x) {
+            const TileKey key{x, 0, 0, slab};
+            for (int i = 0; i < g.cell_frames; ++i) {
+              std::vector<Hypersurfel> b(8);
+              for (int k = 0; k < 8; ++k) {
+                b[k].position[0] = static_cast<float>((x + 0.1 * k + 0.05) * g.cell_size);
+                b[k].position[1] = b[k].position[2] = 0.1f;
+                b[k].t = static_cast<float>((slab * g.cell_frames + i) / g.fps);
+                b[k].id = (static_cast<uint64_t>(slab * g.cell_frames + i) << 32) | (x * 8 + k);
+              }
+              HV_RETURN_IF_ERROR(st->append_block(encode_tile_block(g, so.codec, 1, key, b.data(), b.size())));
+            }
+          }
+          HV_RETURN_IF_ERROR(st->commit_txn());
+        }
+      }
+      const std::string w = "store_open/" + std::to_string(frames);
+      uint64_t blocks = 0, bytes = 0, manifest_bytes = 0;
+      for (const auto& e : std::filesystem::directory_iterator(path)) {
+        bytes += e.file_size();
+        if (e.path().filename().string().rfind("MANIFEST", 0) == 0) manifest_bytes += e.file_size();
+      }
+      for (OpenMode mode : {OpenMode::kReadOnly, OpenMode::kWriter}) {
+        const double before = resident();
+        std::unique_ptr<Store> st;
+        const auto t0 = Clock::now();
+        HV_RETURN_IF_ERROR(Store::open(Env::posix(), path, mode, size_t{16} << 20, &st));
+        const double secs = since(t0);
+        const double held = resident() - before;
+        blocks = 0;
+        for (const TileKey& k : st->tile_keys()) blocks += st->tile_meta(k)->blocks.size();
+        const std::string m = mode == OpenMode::kReadOnly ? "read" : "writer";
+        report(w, m + "_open_ms", 1e3 * secs, "ms");
+        report(w, m + "_open_MiB_held", held / 1048576.0, "MiB");
+        report(w, m + "_index_share_of_store", 100.0 * held / std::max<uint64_t>(1, bytes), "%");
+      }
+      report(w, "blocks", static_cast<double>(blocks), "");
+      report(w, "store_MiB", bytes / 1048576.0, "MiB");
+      report(w, "manifest_MiB", manifest_bytes / 1048576.0, "MiB");
+    }
+    return Status::ok();
+  }
+
   // Cost growth over sequence length: ingest, a full-sequence render and a windowed cut
   // of synthetic captures of 25, 200 and 1,600 frames (2 x 160x120; the figure walks out
   // of the room after about 8 s, the room stays), and time(8N) / time(N) for N = 25 and
@@ -1206,7 +1272,7 @@ int main(int argc, char** argv) {
   std::string workloads = "ingest,seq_write,tile_read_cold,tile_read_hot,codec,slice_cold,slice_warm,splat";
   std::string json;
   CLI::App app{"hv_bench: named workloads over hv's stages (docs/PERFORMANCE.md)"};
-  app.add_option("--workloads", workloads, "Comma list: ingest, seq_write, tile_read_cold, tile_read_hot, codec, slice_cold, slice_warm, splat, graph, graph_windowed, kdtree, graph_pcl (with PCL), graph_msr, render_sequence, growth, edit, composite, startup, quality")
+  app.add_option("--workloads", workloads, "Comma list: ingest, seq_write, tile_read_cold, tile_read_hot, codec, slice_cold, slice_warm, splat, graph, graph_windowed, kdtree, graph_pcl (with PCL), graph_msr, render_sequence, growth, store_open, edit, composite, startup, quality")
       ->capture_default_str();
   app.add_option("--dir", b.dir, "Scratch folder (the capture is kept and reused)")->capture_default_str();
   app.add_option("--cameras", b.synth.cameras, "Synthetic capture: cameras")->capture_default_str();
@@ -1245,6 +1311,7 @@ int main(int argc, char** argv) {
     else if (w == "graph_windowed") s = b.graph_windowed();
     else if (w == "kdtree") s = b.kdtree();
     else if (w == "growth") s = b.growth();
+    else if (w == "store_open") s = b.store_open();
     else if (w == "graph_msr") s = b.graph_msr();
     else if (w == "startup") s = b.startup();
     else if (w == "quality") s = b.quality();

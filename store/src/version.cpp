@@ -2,6 +2,7 @@
 #include "store/version.h"
 
 #include <algorithm>
+#include <vector>
 
 namespace hv {
 namespace {
@@ -59,12 +60,21 @@ void apply_edit(const VersionEdit& e, Version* v) {
     *v = Version{};
     v->number = number;
   }
-  bool keys_changed = e.reset;
-  for (const TileKey& k : e.replaced) keys_changed |= v->tiles.erase(k) > 0;
+  // sorted_keys is kept current in place: replaying a long manifest log rebuilt and
+  // sorted every key at each transaction, quadratic in the sequence (10,000 frames opened
+  // in 5 s: docs/PERFORMANCE.md, "Opening a long store").
+  bool erased = false;
+  for (const TileKey& k : e.replaced) erased |= v->tiles.erase(k) > 0;
+  if (erased && !e.reset) {
+    std::vector<TileKey>& keys = v->sorted_keys;
+    keys.erase(std::remove_if(keys.begin(), keys.end(), [&](const TileKey& k) { return e.replaced.count(k) > 0; }),
+               keys.end());
+  }
+  std::vector<TileKey> fresh_keys;
   std::set<TileKey> touched;
   for (const BlockRef& b : e.blocks) {
     auto [it, fresh] = v->tiles.try_emplace(b.key);
-    keys_changed |= fresh;
+    if (fresh) fresh_keys.push_back(b.key);
     TileMeta& m = it->second;
     m.blocks.push_back(b);
     m.count += b.count;
@@ -84,11 +94,20 @@ void apply_edit(const VersionEdit& e, Version* v) {
   if (e.objects) v->objects = *e.objects;
   // Ids only ever grow, a revert included: an id is never given to two samples.
   v->next_id = std::max({next_id, v->next_id, e.next_id});
-  if (keys_changed) {
+  if (e.reset) {
     v->sorted_keys.clear();
     v->sorted_keys.reserve(v->tiles.size());
     for (const auto& [k, m] : v->tiles) v->sorted_keys.push_back(k);
     std::sort(v->sorted_keys.begin(), v->sorted_keys.end());
+  } else if (!fresh_keys.empty()) {
+    // New tiles: sorted, then appended (a writer going on in time) or merged in.
+    std::sort(fresh_keys.begin(), fresh_keys.end());
+    const size_t old = v->sorted_keys.size();
+    v->sorted_keys.insert(v->sorted_keys.end(), fresh_keys.begin(), fresh_keys.end());
+    if (old > 0 && fresh_keys.front() < v->sorted_keys[old - 1]) {
+      std::inplace_merge(v->sorted_keys.begin(), v->sorted_keys.begin() + static_cast<std::ptrdiff_t>(old),
+                         v->sorted_keys.end());
+    }
   }
 }
 

@@ -238,3 +238,54 @@ TEST_F(VersionTest, VersionsThatDoNotExistAreRefusedNamingTheRange) {
 
 }  // namespace
 }  // namespace hv
+
+namespace hv {
+namespace {
+
+// apply_edit keeps Version::sorted_keys in place (appended, merged, removed) rather than
+// rebuilt from every tile at each transaction: after any mix of edits it is exactly the
+// tiles' keys in order, as a rebuild gives.
+TEST(ApplyEdit, SortedKeysStayTheTilesKeysInOrderThroughEveryKindOfEdit) {
+  auto block = [](int x, int t, uint64_t offset) {
+    BlockRef b;
+    b.key = TileKey{x, 0, 0, t};
+    b.segment = 1;
+    b.offset = offset;
+    b.size = 10;
+    b.count = 1;
+    return b;
+  };
+  auto check = [](const Version& v, const char* after) {
+    std::vector<TileKey> want;
+    for (const auto& [k, m] : v.tiles) want.push_back(k);
+    std::sort(want.begin(), want.end());
+    EXPECT_EQ(v.sorted_keys, want) << "after " << after;
+  };
+  Version v;
+  uint64_t off = 0;
+  VersionEdit later;  // tiles after those already there (a writer going on in time)
+  for (int x = 0; x < 5; ++x) later.blocks.push_back(block(4 - x, 3, off++));
+  apply_edit(later, &v);
+  check(v, "the first tiles");
+  VersionEdit earlier;  // tiles before and among them: merged in
+  for (int x = 0; x < 5; ++x) earlier.blocks.push_back(block(x, x % 2 ? 1 : 5, off++));
+  earlier.blocks.push_back(block(2, 3, off++));  // a block more for a tile already there
+  apply_edit(earlier, &v);
+  check(v, "tiles before and among them");
+  VersionEdit rewrite;  // one tile replaced and written again, another replaced and gone
+  rewrite.replaced = {TileKey{1, 0, 0, 3}, TileKey{3, 0, 0, 1}};
+  rewrite.blocks.push_back(block(1, 3, off++));
+  apply_edit(rewrite, &v);
+  check(v, "a rewrite");
+  EXPECT_EQ(v.tiles.count(TileKey{3, 0, 0, 1}), 0u);
+  EXPECT_EQ(v.tiles.at(TileKey{1, 0, 0, 3}).blocks.size(), 1u);
+  VersionEdit reset;
+  reset.reset = true;
+  reset.blocks.push_back(block(9, 0, off++));
+  apply_edit(reset, &v);
+  check(v, "a reset");
+  EXPECT_EQ(v.sorted_keys.size(), 1u);
+}
+
+}  // namespace
+}  // namespace hv
