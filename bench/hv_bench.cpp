@@ -627,6 +627,24 @@ struct Bench {
     return Status::ok();
   }
 
+  // A render.splat job of the default orbit over every frame of `store` (PNGs only):
+  // job file PREFIX-job.toml, frames PREFIX-out/, a fresh journal PREFIX-job.journal.
+  Status run_orbit_render(const std::string& store, int width, int height, const std::string& prefix,
+                          RunOptions ro, RunReport* rr) {
+    const std::string job = prefix + "-job.toml";
+    {
+      std::ofstream f(job);
+      f << "[job]\nstore = \"" << store << "\"\n\n[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\n"
+        << "camera = \"orbit\"\nwidth = " << width << "\nheight = " << height << "\nexr = false\noutput = \""
+        << prefix << "-out/f-{frame:04}\"\n";
+    }
+    Job j;
+    HV_RETURN_IF_ERROR(parse_job(job, {}, &j));
+    ro.journal = prefix + "-job.journal";
+    std::filesystem::remove(ro.journal);
+    return run_job(j, ro, rr);
+  }
+
   Status render_sequence() {
     SynthOptions o;
     o.cameras = 2;
@@ -647,19 +665,10 @@ struct Bench {
       IngestReport r;
       HV_RETURN_IF_ERROR(ingest_capture(cap, st.get(), IngestOptions{}, &r));
     }
-    const std::string job = dir + "/seq-job.toml";
-    {
-      std::ofstream f(job);
-      f << "[job]\nstore = \"" << sdir << "\"\n\n[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\n"
-        << "camera = \"orbit\"\nwidth = 320\nheight = 240\nexr = false\noutput = \"" << dir << "/seq-out/f-{frame:04}\"\n";
-    }
-    Job j;
-    HV_RETURN_IF_ERROR(parse_job(job, {}, &j));
     RunOptions ro;
     ro.mem_bytes = size_t{48} << 20;
-    ro.journal = dir + "/seq-job.journal";
     RunReport rr;
-    HV_RETURN_IF_ERROR(run_job(j, ro, &rr));
+    HV_RETURN_IF_ERROR(run_orbit_render(sdir, 320, 240, dir + "/seq", ro, &rr));
     std::unique_ptr<Store> st;
     HV_RETURN_IF_ERROR(Store::open(Env::posix(), sdir, OpenMode::kReadOnly, 1 << 20, &st));
     report("render_sequence", "frames", rr.units_done, "");
@@ -773,22 +782,12 @@ struct Bench {
         HV_RETURN_IF_ERROR(ingest_capture(cap, st.get(), io, &r));
         secs["ingest"][frames] = since(t0);
       }
-      const std::string job = base + "/render.toml";
-      {
-        std::ofstream f(job);
-        f << "[job]\nstore = \"" << sdir << "\"\n\n[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\n"
-          << "camera = \"orbit\"\nwidth = 160\nheight = 120\nexr = false\noutput = \"" << base << "/out/f-{frame:04}\"\n";
-      }
-      Job j;
-      HV_RETURN_IF_ERROR(parse_job(job, {}, &j));
       RunOptions ro;
       ro.mem_bytes = size_t{64} << 20;
-      ro.journal = base + "/render.journal";
-      std::filesystem::remove(ro.journal);
       RunReport rr;
-      HV_RETURN_IF_ERROR(run_job(j, ro, &rr));
+      HV_RETURN_IF_ERROR(run_orbit_render(sdir, 160, 120, base + "/render", ro, &rr));
       secs["render"][frames] = rr.seconds;
-      std::filesystem::remove_all(base + "/out");
+      std::filesystem::remove_all(base + "/render-out");
       if (frames <= 200) {
         std::unique_ptr<Store> st;
         HV_RETURN_IF_ERROR(Store::open(Env::posix(), sdir, OpenMode::kReadOnly, size_t{16} << 20, &st));

@@ -282,20 +282,24 @@ TEST(Splat, PngPartialAlphaPixelsKeepTheInputsBrightness) {
   }
 }
 
+// Frame 0's time slice of a synthetic store.
+void frame0_samples(const test::SynthStore& synth, std::vector<SliceSample>* samples) {
+  std::unique_ptr<Store> store;
+  ASSERT_TRUE(Store::open(Env::posix(), synth.store, OpenMode::kReadOnly, 64 << 20, &store).is_ok());
+  ASSERT_TRUE(read_slice(*store, Hyperslice::time_range(0, 0, 25), 0, samples, nullptr).is_ok());
+}
+
 // colour_power sharpens colour alone: alpha (coverage, matting), depth and labels are
 // the same bits as with colour blended by the footprint's weights, and colour differs.
 TEST(Splat, ColourPowerChangesColourButNotCoverageOrDepth) {
   test::SynthStore synth(test::small_synth(1));
-  std::unique_ptr<Store> store;
-  ASSERT_TRUE(Store::open(Env::posix(), synth.store, OpenMode::kReadOnly, 64 << 20, &store).is_ok());
   std::vector<SliceSample> samples;
-  ASSERT_TRUE(read_slice(*store, Hyperslice::time_range(0, 0, 25), 0, &samples, nullptr).is_ok());
-  SplatOptions plain, sharp;
+  ASSERT_NO_FATAL_FAILURE(frame0_samples(synth, &samples));
+  SplatOptions plain;  // view-weighted, as render.splat renders a capture
+  for (const CaptureCamera& cc : synth.capture.cameras) plain.camera_centres.push_back(cc.camera.centre());
   plain.colour_power = 1.0;
+  SplatOptions sharp = plain;
   sharp.colour_power = 1.25;
-  for (SplatOptions* o : {&plain, &sharp}) {
-    for (const CaptureCamera& cc : synth.capture.cameras) o->camera_centres.push_back(cc.camera.centre());
-  }
   const Camera& cam = synth.capture.cameras[1].camera;
   Image a, b;
   splat_render(samples, cam, plain, &a, nullptr);
@@ -314,10 +318,8 @@ TEST(Splat, ColourPowerChangesColourButNotCoverageOrDepth) {
 // the frames fresh memory gives, also after a larger render left more behind in it.
 TEST(Splat, AReusedScratchRendersTheSameFrames) {
   test::SynthStore synth(test::small_synth(1));
-  std::unique_ptr<Store> store;
-  ASSERT_TRUE(Store::open(Env::posix(), synth.store, OpenMode::kReadOnly, 64 << 20, &store).is_ok());
   std::vector<SliceSample> all, half;
-  ASSERT_TRUE(read_slice(*store, Hyperslice::time_range(0, 0, 25), 0, &all, nullptr).is_ok());
+  ASSERT_NO_FATAL_FAILURE(frame0_samples(synth, &all));
   for (size_t i = 0; i < all.size(); i += 2) half.push_back(all[i]);
   SplatScratch scratch;
   for (int cam : {0, 1}) {
@@ -334,10 +336,8 @@ TEST(Splat, AReusedScratchRendersTheSameFrames) {
 
 TEST(Splat, OneAndManyThreadsRenderBitIdenticalFrames) {
   test::SynthStore synth(test::small_synth(1));
-  std::unique_ptr<Store> store;
-  ASSERT_TRUE(Store::open(Env::posix(), synth.store, OpenMode::kReadOnly, 64 << 20, &store).is_ok());
   std::vector<SliceSample> samples;
-  ASSERT_TRUE(read_slice(*store, Hyperslice::time_range(0, 0, 25), 0, &samples, nullptr).is_ok());
+  ASSERT_NO_FATAL_FAILURE(frame0_samples(synth, &samples));
   SplatOptions one, many;
   one.threads = 1;
   many.threads = 2;
