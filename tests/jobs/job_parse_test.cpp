@@ -90,6 +90,18 @@ TEST_F(JobParseTest, WrongTypesAndMissingOptionsAreNamed) {
   expect_error("in = -1\nout = 1", "in = 1\nout = -1", {"job.toml:12:", "out must be >= in"});
 }
 
+// The splat kernel's keys are range-checked where they are written.
+TEST_F(JobParseTest, SplatKernelKeysOutOfRangeAreNamed) {
+  expect_error("fov = 50", "fov = 50\ncutoff = 0.5", {"job.toml:19:", "option 'cutoff'", "must be 1 to 4 standard deviations"});
+  expect_error("fov = 50", "fov = 50\ncolour_power = 0", {"job.toml:19:", "option 'colour_power'", "must be 1 to 4"});
+  Job job;
+  std::string ok = kJob;
+  ok.replace(ok.find("fov = 50"), 8, "fov = 50\ncutoff = 3\ncolour_power = 1");
+  ASSERT_TRUE(parse(ok, &job).is_ok());
+  EXPECT_EQ(job.steps[1].number("cutoff"), 3.0);
+  EXPECT_EQ(job.steps[1].number("colour_power"), 1.0);
+}
+
 // Strokes painted on views (ops.select.graphcut): each key checked where it is.
 TEST_F(JobParseTest, StrokeTablesAreCheckedKeyByKey) {
   const std::string head = "[job]\nstore = \"${store}\"\n\n[[step]]\nop = \"ops.select.graphcut\"\nname = \"n\"\n"
