@@ -20,7 +20,8 @@
 //                   first cut
 //   graph_windowed  a 16-frame cut in temporal windows under a 192 MiB graph budget, then
 //                   in one (run it alone: it reports the process's peak RSS)
-//   store_open      open time and memory of 1,000- and 10,000-frame stores (read, writer)
+//   store_open      open time of 1,000- and 10,000-frame stores (read, writer), and the
+//                   memory an open reader holds
 //   growth          ingest, full-sequence render and windowed cut at 25, 200 and 1,600 frames:
 //                   time(8N) / time(N)
 //   kdtree          nanoflann build, k-NN and radius queries/s over one frame, 1 and 2 threads
@@ -684,17 +685,10 @@ struct Bench {
   // an 8-frame slab, a block a frame, a commit a slab; 8 small samples a block), then the
   // time and memory of opening it to read and to write, and the manifest's bytes.
   Status store_open() {
-    auto resident = [] {
-      long pages = 0, rss = 0;
-      if (FILE* f = std::fopen("/proc/self/statm", "r")) {
-        if (std::fscanf(f, "%ld %ld", &pages, &rss) != 2) rss = 0;
-        std::fclose(f);
-      }
-      return static_cast<double>(rss) * ::sysconf(_SC_PAGESIZE);
-    };
     for (int frames : {1000, 10000}) {
       const std::string path = dir + "/open-" + std::to_string(frames);
-      if (!Store::exists(Env::posix(), path)) {
+      const bool made_here = !Store::exists(Env::posix(), path);
+      if (made_here) {
         std::filesystem::remove_all(path);
         std::unique_ptr<Store> st;
         StoreOptions so;
@@ -725,18 +719,25 @@ struct Bench {
         if (e.path().filename().string().rfind("MANIFEST", 0) == 0) manifest_bytes += e.file_size();
       }
       for (OpenMode mode : {OpenMode::kReadOnly, OpenMode::kWriter}) {
-        const double before = resident();
+        const double before = static_cast<double>(rss_bytes());
         std::unique_ptr<Store> st;
         const auto t0 = Clock::now();
         HV_RETURN_IF_ERROR(Store::open(Env::posix(), path, mode, size_t{16} << 20, &st));
         const double secs = since(t0);
-        const double held = resident() - before;
-        blocks = 0;
+        const double held = static_cast<double>(rss_bytes()) - before;
+        const bool reader = mode == OpenMode::kReadOnly;
+        report(w, std::string(reader ? "read" : "writer") + "_open_ms", 1e3 * secs, "ms");
+        if (!reader) continue;
         for (const TileKey& k : st->tile_keys()) blocks += st->tile_meta(k)->blocks.size();
-        const std::string m = mode == OpenMode::kReadOnly ? "read" : "writer";
-        report(w, m + "_open_ms", 1e3 * secs, "ms");
-        report(w, m + "_open_MiB_held", held / 1048576.0, "MiB");
-        report(w, m + "_index_share_of_store", 100.0 * held / std::max<uint64_t>(1, bytes), "%");
+        // Memory as the growth of the resident set: only the first open of a process that
+        // did not just write the store (freed pages are reused, hiding the rest).
+        if (made_here) {
+          std::printf("store_open: memory held is measured on the next run (this one wrote the store)\n");
+          continue;
+        }
+        report(w, "read_open_MiB_held", held / 1048576.0, "MiB");
+        report(w, "read_index_bytes_per_block", held / std::max<uint64_t>(1, blocks), "B");
+        report(w, "read_index_share_of_store", 100.0 * held / std::max<uint64_t>(1, bytes), "%");
       }
       report(w, "blocks", static_cast<double>(blocks), "");
       report(w, "store_MiB", bytes / 1048576.0, "MiB");
@@ -798,8 +799,9 @@ struct Bench {
         GraphCutStats gs;
         const auto t0 = Clock::now();
         HV_RETURN_IF_ERROR(graphcut_select(*st, *c.roi, *c.object, *c.background, c.options, &sel, &gs));
-        secs["windowed_cut"][frames] = since(t0);
-        secs["windowed_cut_us_per_node"][frames] = 1e6 * since(t0) / std::max<double>(1, gs.nodes);
+        const double cut_s = since(t0);
+        secs["windowed_cut"][frames] = cut_s;
+        secs["windowed_cut_us_per_node"][frames] = 1e6 * cut_s / std::max<double>(1, gs.nodes);
         report("growth/" + std::to_string(frames), "windowed_cut_nodes", gs.nodes, "");
         report("growth/" + std::to_string(frames), "windowed_cut_windows", gs.windows, "");
       }

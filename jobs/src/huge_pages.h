@@ -2,9 +2,9 @@
 // Transparent huge pages for hv's large allocations (slices, projected splats, graph
 // cuts, decoded tiles). glibc (2.35 and later) backs malloc's large chunks with them when
 // the tunable glibc.malloc.hugetlb=1 is set, and reads tunables only at process start, so
-// a command that works on frames re-executes itself once with it set. On kernels whose
-// THP mode is "madvise" (the default of several distributions) this cuts page faults by
-// 512x: docs/PERFORMANCE.md, "Huge pages", has the figures. HV_HUGE_PAGES=0, or a
+// a command that works on frames re-executes itself once with it set. Where the kernel's
+// THP mode is "madvise", large buffers are then faulted in 2 MiB at a time rather than
+// 4 KiB: docs/PERFORMANCE.md, "Huge pages", has the measured effect. HV_HUGE_PAGES=0, or a
 // GLIBC_TUNABLES that already names glibc.malloc.hugetlb, leaves the process as it is.
 
 #include <string>

@@ -49,13 +49,22 @@ std::string format_bytes(size_t bytes) {
   return b;
 }
 
-size_t peak_rss_bytes() {
+namespace {
+
+// A "Name:   N kB" line of /proc/self/status, in bytes; 0 if unknown.
+size_t status_kb(const char* name) {
   std::ifstream f("/proc/self/status");
   std::string line;
+  const size_t n = std::strlen(name);
   while (std::getline(f, line)) {
-    if (line.compare(0, 6, "VmHWM:") == 0) return std::strtoull(line.c_str() + 6, nullptr, 10) * 1024;
+    if (line.compare(0, n, name) == 0) return std::strtoull(line.c_str() + n, nullptr, 10) * 1024;
   }
   return 0;
 }
+
+}  // namespace
+
+size_t peak_rss_bytes() { return status_kb("VmHWM:"); }
+size_t rss_bytes() { return status_kb("VmRSS:"); }
 
 }  // namespace hv

@@ -1,8 +1,8 @@
 #pragma once
 // Four floats as one value (GCC/Clang vector extensions: SSE2 on x86-64, NEON on arm64),
 // for the splatter's per-pixel loops, and an exp() built only of +, -, * and bit shifts,
-// so that its value is the same in every lane, in the scalar tail and on every machine
-// (the file using it is compiled with -ffp-contract=off).
+// so that its value is the same in every lane and on every machine (the file using it is
+// compiled with -ffp-contract=off).
 
 #include <cstdint>
 #include <cstring>

@@ -108,7 +108,8 @@ struct Layers {
   std::vector<uint32_t> id;
   explicit Layers(size_t n) : r(n), g(n), b(n), w(n), wc(n), wa(n), wz(n), wk(n), best_w(n), id(n) {}
   // Adds four pixels' fragments of one splat (w: geometric weight, 0 where none; cw: w
-  // times the view weight), each sum in splat order.
+  // times the view weight; kw: the colour weight, w^colour_power times the view weight),
+  // each sum in splat order.
   void add4(size_t px, float4 w4, float4 cw4, float4 kw4, const Projected& p) {
     store4(&r[px], load4(&r[px]) + kw4 * p.rgb[0]);
     store4(&g[px], load4(&g[px]) + kw4 * p.rgb[1]);
@@ -151,8 +152,9 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
   const int tiles_x = (cam.width + tpx - 1) / tpx, tiles_y = (cam.height + tpx - 1) / tpx;
   tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
 
-  SplatScratch own;
-  SplatScratch::Buffers& buf = (scratch ? scratch : &own)->buffers();
+  std::unique_ptr<SplatScratch> own;
+  if (!scratch) scratch = (own = std::make_unique<SplatScratch>()).get();
+  SplatScratch::Buffers& buf = scratch->buffers();
   // 1. Project (parallel; every entry is written).
   std::vector<Projected>& proj = buf.proj;
   std::vector<uint8_t>& ok = buf.ok;
@@ -401,8 +403,8 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
           const float a = af + (1 - af) * ab;
           const float fc[3] = {front.r[lp], front.g[lp], front.b[lp]};
           const float bc[3] = {back.r[lp], back.g[lp], back.b[lp]};
+          const float fk = front.wk[lp], bk = back.wk[lp];  // the colour weights' sums
           for (int k = 0; k < 3; ++k) {
-            const float fk = front.wk[lp], bk = back.wk[lp];
             const float cf = fwc > 0 && fk > 0 ? fc[k] / fk : 0, cb = bwc > 0 && bk > 0 ? bc[k] / bk : 0;
             dst[k] = af * cf + (1 - af) * ab * cb;
           }
