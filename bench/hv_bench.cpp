@@ -887,6 +887,13 @@ struct Bench {
     c->background = std::make_unique<SphereRegion>(background, 0.1, fps);
     return Status::ok();
   }
+  // FNV-1a over the sorted ids: equal selections, equal digests.
+  static uint64_t ids_digest(std::vector<uint64_t> ids) {
+    std::sort(ids.begin(), ids.end());
+    uint64_t h = 1469598103934665603ull;
+    for (uint64_t id : ids) h = (h ^ id) * 1099511628211ull;
+    return h;
+  }
   // IoU of `ids` against the figure's samples in the case's ROI.
   Status case_iou(const Store& s, const CutCase& c, std::vector<uint64_t> ids, double* iou) {
     std::sort(ids.begin(), ids.end());
@@ -935,6 +942,8 @@ struct Bench {
       double iou = 0;
       HV_RETURN_IF_ERROR(case_iou(*s, c, sel, &iou));
       report(w, "iou", iou, "");
+      report(w, "selected", sel.size(), "");
+      report(w, "selection_digest", ids_digest(sel) % 1000000, "");  // the same labels give the same digest
       if (sp.frames > 4) continue;
       // Refinement (Fig. 6): the first frame's object stroke and the background first, the
       // last frame's object stroke added.
@@ -1016,6 +1025,20 @@ struct Bench {
         });
       });
       report("kdtree", "knn9_M_queries_per_s_t" + std::to_string(t), fs.size() / since(t0) / 1e6, "M/s");
+      // The graph cut's query: the same 9 nearest, but only within r_I (knn_within).
+      std::atomic<uint64_t> within{0};
+      t0 = Clock::now();
+      tbb::task_arena(t).execute([&] {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, fs.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
+          uint32_t idx[9];
+          float d2[9];
+          uint64_t n = 0;
+          for (size_t i = r.begin(); i != r.end(); ++i) n += knn_within(tree, fs[i].position, 9, r2, idx, d2);
+          within += n;
+        });
+      });
+      report("kdtree", "knn9_within_r_M_queries_per_s_t" + std::to_string(t), fs.size() / since(t0) / 1e6, "M/s");
+      if (t == threads.front()) report("kdtree", "knn9_within_r_mean_found", double(within) / fs.size(), "");
       t0 = Clock::now();
       tbb::task_arena(t).execute([&] {
         tbb::parallel_for(tbb::blocked_range<size_t>(0, fs.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {

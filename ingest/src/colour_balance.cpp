@@ -47,10 +47,7 @@ void pair_cameras(const std::vector<Hypersurfel>& sa, const std::vector<Hypersur
     if (s.flags & kFlagBoundary) continue;
     uint32_t j = 0;
     float d2 = 0;
-    nanoflann::KNNResultSet<float, uint32_t> knn(1);
-    knn.init(&j, &d2);
-    tb.findNeighbors(knn, s.position, nanoflann::SearchParams());
-    if (knn.size() == 0 || d2 > r2) continue;
+    if (knn_within(tb, s.position, 1, r2, &j, &d2) == 0) continue;
     const Hypersurfel& t = sb[j];
     if (t.flags & kFlagBoundary) continue;
     if (s.normal[0] * t.normal[0] + s.normal[1] * t.normal[1] + s.normal[2] * t.normal[2] < min_dot) continue;

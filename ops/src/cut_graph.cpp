@@ -11,6 +11,8 @@
 #include <numeric>
 #include <nanoflann.hpp>
 
+#include "store/surfel_kdtree.h"
+
 namespace hv {
 namespace {
 
@@ -122,11 +124,11 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
         const CutNode& a = nodes_[i];
         // Intra-frame: the k nearest within r_I (the query returns the node itself too).
         const size_t want = std::min<size_t>(ki + 1, e - b);
-        size_t got = want > 1 ? trees[f]->knnSearch(a.p, want, idx.data(), d2.data()) : 0;
+        size_t got = want > 1 ? knn_within(*trees[f], a.p, want, r_i2, idx.data(), d2.data()) : 0;
         int s = 0;
         for (size_t q = 0; q < got && s < ki; ++q) {
           const size_t j = b + idx[q];
-          if (j == i || d2[q] > r_i2) continue;
+          if (j == i) continue;
           nbr[i * slots + s] = static_cast<uint32_t>(j);
           w[i * slots + s] = smooth(a, nodes_[j]);
           ++s;
@@ -148,10 +150,9 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
         // the same arcs).
         if (f + 1 >= frames || frame_begin_[f + 2] == frame_begin_[f + 1]) continue;
         const size_t nb = frame_begin_[f + 1];
-        got = trees[f + 1]->knnSearch(a.p, std::min<size_t>(kt, frame_begin_[f + 2] - nb), idx.data(), d2.data());
+        got = knn_within(*trees[f + 1], a.p, std::min<size_t>(kt, frame_begin_[f + 2] - nb), r_t2, idx.data(), d2.data());
         s = ki;
         for (size_t q = 0; q < got; ++q) {
-          if (d2[q] > r_t2) continue;
           const size_t j = nb + idx[q];
           nbr[i * slots + s] = static_cast<uint32_t>(j);
           w[i * slots + s] = smooth(a, nodes_[j]);

@@ -120,11 +120,15 @@ Status survey(const Store& store, const Region& roi, const Region& object, const
   out->strokes.object.assign(object.strokes(), 0);
   out->strokes.background.assign(background.strokes(), 0);
   for (int f = o.first_frame; f <= o.last_frame; ++f) {
-    frame.clear();
-    HV_RETURN_IF_ERROR(read_frame(store, roi, object, background, f, &frame, &out->strokes));
-    out->per_frame.push_back(frame.size());
-    total += frame.size();
-    for (const CutNode& n : frame) {
+    // While the ROI fits one window its frames are read straight into the window's nodes.
+    std::vector<CutNode>* into = out->whole ? &out->nodes : &frame;
+    if (!out->whole) frame.clear();
+    const size_t begin = into->size();
+    HV_RETURN_IF_ERROR(read_frame(store, roi, object, background, f, into, &out->strokes));
+    out->per_frame.push_back(into->size() - begin);
+    total += into->size() - begin;
+    for (size_t i = begin; i < into->size(); ++i) {
+      const CutNode& n = (*into)[i];
       if (n.gamma > 0) out->object.add(n.c);
       if (n.gamma < 0) out->background.add(n.c);
     }
@@ -133,12 +137,12 @@ Status survey(const Store& store, const Region& roi, const Region& object, const
       std::vector<CutNode>().swap(out->nodes);
       out->frame_begin.clear();
     }
-    if (out->whole) {
-      out->frame_begin.push_back(out->nodes.size());
-      out->nodes.insert(out->nodes.end(), frame.begin(), frame.end());
-    }
+    if (out->whole) out->frame_begin.push_back(begin);
   }
-  if (out->whole) out->frame_begin.push_back(out->nodes.size());
+  if (out->whole) {
+    out->frame_begin.push_back(out->nodes.size());
+    out->nodes.shrink_to_fit();  // the window's budget counts each node once
+  }
   return check_seeds(out->object, out->background, total, o, &out->strokes);
 }
 
