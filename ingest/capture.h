@@ -27,8 +27,9 @@ struct DepthEncoding {
 };
 
 // How a camera's colour files encode light (capture.md "Colour"): kAuto takes float and
-// half files as linear light and integer files as sRGB-encoded.
-enum class ColourSpace { kAuto, kSrgb, kLinear };
+// half files as linear light and integer files as sRGB-encoded; kOcio names a colour
+// space of the capture's OpenColorIO config (CaptureCamera::ocio_space).
+enum class ColourSpace { kAuto, kSrgb, kLinear, kOcio };
 
 struct CaptureCamera {
   Camera camera;
@@ -37,6 +38,8 @@ struct CaptureCamera {
   std::string ids;     // optional per-pixel object ids (ground truth); empty if none
   DepthEncoding encoding;
   ColourSpace colour_space = ColourSpace::kAuto;
+  std::string ocio_space;       // kOcio: the colour space's name in the capture's config
+  std::string colour_space_at;  // "file:line:col" of colour_space, for messages; "" if none
   // Colour balance in linear light, c' = gain c + offset (ingest/colour_balance.h).
   std::array<double, 3> colour_gain{1, 1, 1};
   std::array<double, 3> colour_offset{0, 0, 0};
@@ -53,6 +56,12 @@ struct Capture {
   int first_frame = 0;
   int last_frame = 0;
   double units_per_metre = 1.0;
+  // OpenColorIO (capture.md "Colour"): the config, relative to `dir` or absolute ("" =
+  // the one $OCIO names, else OIIO's built-in set), and its name for linear light in
+  // Rec.709 primaries, the samples' space ("" = the config's scene_linear role).
+  std::string ocio_config;
+  std::string ocio_working_space;
+  std::string ocio_config_at;  // "file:line:col" of ocio_config, for messages; "" if none
   std::vector<CaptureCamera> cameras;
 
   int frame_count() const { return last_frame - first_frame + 1; }
@@ -60,6 +69,8 @@ struct Capture {
   const Camera* camera(const std::string& name) const;
   std::string camera_names() const;
   std::string resolve(const std::string& pattern, int frame) const;
+  // ocio_config as a path ("" stays "").
+  std::string ocio_config_file() const;
   // A stable digest of everything that decides the ingested result.
   std::string fingerprint() const;
   std::string to_string() const;

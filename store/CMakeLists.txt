@@ -29,7 +29,7 @@ target_link_libraries(hv_store
 
 # The image plugin (store/plugin.h): the one object that links OpenImageIO, dlopen()ed by
 # store/src/image_file.cpp when a process first touches an image (store/image_file.h).
-add_library(hv_image_oiio MODULE oiio/image_plugin_oiio.cpp)
+add_library(hv_image_oiio MODULE oiio/image_plugin_oiio.cpp oiio/ocio_colour.cpp)
 target_include_directories(hv_image_oiio PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(hv_image_oiio PRIVATE OpenImageIO::OpenImageIO hv_warnings)
 set_target_properties(hv_image_oiio PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -56,7 +56,16 @@ struct ImageWriteSpec {
   std::string date_time;                   // a fixed "DateTime", so equal input gives equal bytes
 };
 
-// The plugin's interface (its entry point hv_image_plugin_v1 returns the one instance).
+// An OpenColorIO configuration as the plugin reads it (OIIO's ColorConfig): an .ocio
+// file, or "" for the one $OCIO names, else OIIO's built-in set ("linear", "sRGB",
+// "Rec709"...).
+struct ColourConfigInfo {
+  std::string name;                 // the file, or "built-in"
+  std::vector<std::string> spaces;  // its colour spaces
+  std::string scene_linear;         // the space of its scene_linear role; "" if it has none
+};
+
+// The plugin's interface (its entry point hv_image_plugin_v2 returns the one instance).
 class ImagePlugin {
  public:
   virtual ~ImagePlugin() = default;
@@ -68,6 +77,13 @@ class ImagePlugin {
   // The image in `format` ("png", "exr") into *bytes.
   virtual bool encode(const std::string& format, const ImageWriteSpec& spec, const void* data,
                       std::string* bytes, std::string* error) = 0;
+  // The configuration `config` ("" as above); false with a one-line *error when it
+  // cannot be read. Configurations are read once a process and kept.
+  virtual bool colour_config(const std::string& config, ColourConfigInfo* out, std::string* error) = 0;
+  // `pixels` RGB triples converted in place from colour space `from` to `to` of
+  // `config`; false with a one-line *error naming a space the config lacks.
+  virtual bool convert_colour(const std::string& config, const std::string& from, const std::string& to,
+                              float* rgb, size_t pixels, std::string* error) = 0;
 };
 
 // The plugin, loaded on the first call (later calls return the same one or the same error).

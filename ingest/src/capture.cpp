@@ -219,11 +219,16 @@ Status parse_camera(const std::string& file, const toml::table& t, int index, Ca
   HV_RETURN_IF_ERROR(r.string("colour", &cc->colour, true));
   std::string space = "auto";
   HV_RETURN_IF_ERROR(r.string("colour_space", &space, false));
-  if (space != "auto" && space != "srgb" && space != "linear") {
+  if (space.empty()) {
     return Status::invalid_argument(r.at("colour_space") + ": '" + where + "colour_space' must be \"auto\", "
-                                    "\"srgb\" or \"linear\", not \"" + space + "\"");
+                                    "\"srgb\", \"linear\" or a colour space of the OpenColorIO config, not empty");
   }
-  cc->colour_space = space == "srgb" ? ColourSpace::kSrgb : space == "linear" ? ColourSpace::kLinear : ColourSpace::kAuto;
+  cc->colour_space = space == "srgb"     ? ColourSpace::kSrgb
+                     : space == "linear" ? ColourSpace::kLinear
+                     : space == "auto"   ? ColourSpace::kAuto
+                                         : ColourSpace::kOcio;
+  if (cc->colour_space == ColourSpace::kOcio) cc->ocio_space = space;
+  if (r.node("colour_space")) cc->colour_space_at = r.at("colour_space");
   for (const char* key : {"colour_gain", "colour_offset"}) {
     if (!r.node(key)) continue;
     const bool gain = key[7] == 'g';
@@ -378,6 +383,11 @@ std::string Capture::camera_names() const {
   return names;
 }
 
+std::string Capture::ocio_config_file() const {
+  if (ocio_config.empty() || ocio_config[0] == '/') return ocio_config;
+  return dir.empty() ? ocio_config : dir + "/" + ocio_config;
+}
+
 std::string Capture::resolve(const std::string& pattern, int frame) const {
   std::string p = expand_frame_pattern(pattern, frame);
   if (!p.empty() && p[0] == '/') return p;
@@ -421,7 +431,8 @@ Status load_capture(const std::string& path, Capture* out) {
   const size_t slash = path.find_last_of('/');
   c.dir = slash == std::string::npos ? "." : path.substr(0, slash);
   HV_RETURN_IF_ERROR(check_keys(path, root, "",
-                                {"format", "name", "fps", "frames", "units_per_metre", "camera"}));
+                                {"format", "name", "fps", "frames", "units_per_metre", "ocio_config",
+                                 "ocio_working_space", "camera"}));
   Reader r(path, root, "");
   int format = 1;
   HV_RETURN_IF_ERROR(r.integer("format", &format, false));
@@ -449,6 +460,9 @@ Status load_capture(const std::string& path, Capture* out) {
   if (!(c.units_per_metre > 0)) {
     return Status::invalid_argument(r.at("units_per_metre") + ": 'units_per_metre' must be > 0");
   }
+  HV_RETURN_IF_ERROR(r.string("ocio_config", &c.ocio_config, false));
+  if (r.node("ocio_config")) c.ocio_config_at = r.at("ocio_config");
+  HV_RETURN_IF_ERROR(r.string("ocio_working_space", &c.ocio_working_space, false));
   const toml::array* cams = root["camera"].as_array();
   if (!cams || cams->empty()) {
     return Status::invalid_argument(path + ": no [[camera]] tables");
@@ -483,6 +497,8 @@ std::string capture_to_toml(const Capture& c) {
     << "fps = " << fmt_double(c.fps) << "\n"
     << "frames = [" << c.first_frame << ", " << c.last_frame << "]\n"
     << "units_per_metre = " << fmt_double(c.units_per_metre) << "\n";
+  if (!c.ocio_config.empty()) o << "ocio_config = \"" << c.ocio_config << "\"\n";
+  if (!c.ocio_working_space.empty()) o << "ocio_working_space = \"" << c.ocio_working_space << "\"\n";
   for (const CaptureCamera& cc : c.cameras) {
     const Camera& cam = cc.camera;
     o << "\n[[camera]]\n"
@@ -505,9 +521,10 @@ std::string capture_to_toml(const Capture& c) {
     o << "]\n"
       << "origin = \"" << (cam.bottom_left_origin ? "bottom-left" : "top-left") << "\"\n"
       << "colour = \"" << cc.colour << "\"\n"
-      << (cc.colour_space == ColourSpace::kAuto ? ""
-          : cc.colour_space == ColourSpace::kSrgb ? "colour_space = \"srgb\"\n"
-                                                  : "colour_space = \"linear\"\n");
+      << (cc.colour_space == ColourSpace::kAuto     ? std::string()
+          : cc.colour_space == ColourSpace::kSrgb   ? std::string("colour_space = \"srgb\"\n")
+          : cc.colour_space == ColourSpace::kLinear ? std::string("colour_space = \"linear\"\n")
+                                                    : "colour_space = \"" + cc.ocio_space + "\"\n");
     if (cc.has_colour_balance()) {
       o << "colour_gain = [" << fmt_double(cc.colour_gain[0]) << ", " << fmt_double(cc.colour_gain[1]) << ", "
         << fmt_double(cc.colour_gain[2]) << "]\n"

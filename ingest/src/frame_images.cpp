@@ -71,6 +71,42 @@ Status read_pixels(ImageReader& in, const std::string& path, int nchannels, Pixe
   return Status::ok();
 }
 
+// The capture's OpenColorIO working space: linear light in Rec.709 primaries, the
+// samples' space (ocio_working_space, else the config's scene_linear role).
+Status ocio_working_space(const Capture& capture, ImagePlugin* plugin, ColourConfigInfo* info, std::string* working) {
+  const std::string where = capture.ocio_config_at.empty() ? capture.path : capture.ocio_config_at;
+  const std::string file = capture.ocio_config_file();
+  std::string err;
+  if (!plugin->colour_config(file, info, &err)) {
+    return Status::invalid_argument(where + ": ocio_config \"" + file + "\": " + err);
+  }
+  *working = capture.ocio_working_space.empty() ? info->scene_linear : capture.ocio_working_space;
+  if (working->empty()) {
+    return Status::invalid_argument(where + ": the OpenColorIO config " + info->name +
+                                    " has no scene_linear role; set 'ocio_working_space' to its name for linear "
+                                    "light in Rec.709 primaries");
+  }
+  return Status::ok();
+}
+
+// `pixels` RGB triples from camera cc's OpenColorIO colour space to the working space;
+// an unknown space is named with the manifest's line and the config's spaces.
+Status ocio_to_linear(const Capture& capture, const CaptureCamera& cc, float* rgb, size_t pixels) {
+  ImagePlugin* plugin = nullptr;
+  HV_RETURN_IF_ERROR(image_plugin(&plugin));
+  ColourConfigInfo info;
+  std::string working, err;
+  HV_RETURN_IF_ERROR(ocio_working_space(capture, plugin, &info, &working));
+  if (plugin->convert_colour(capture.ocio_config_file(), cc.ocio_space, working, rgb, pixels, &err)) return Status::ok();
+  std::string spaces;
+  for (size_t i = 0; i < info.spaces.size() && i < 24; ++i) spaces += (i ? ", " : "") + info.spaces[i];
+  if (info.spaces.size() > 24) spaces += ", ...";
+  return Status::invalid_argument((cc.colour_space_at.empty() ? capture.path : cc.colour_space_at) + ": camera '" +
+                                  cc.camera.name + "' colour_space \"" + cc.ocio_space + "\": " + err +
+                                  "; the OpenColorIO config " + info.name + " has: " + spaces +
+                                  " (or use \"auto\", \"srgb\", \"linear\")");
+}
+
 }  // namespace
 
 Status load_camera_frame(const Capture& capture, int cam_index, int frame, FrameImages* out) {
@@ -91,7 +127,16 @@ Status load_camera_frame(const Capture& capture, int cam_index, int frame, Frame
   const bool is_float = is_float_type(in->info().type);
   const bool linear = cc.colour_space == ColourSpace::kLinear || (cc.colour_space == ColourSpace::kAuto && is_float);
   out->rgb.resize(n * 3);
-  if (linear) {
+  if (cc.colour_space == ColourSpace::kOcio) {
+    // Any file type, as floats (an integer file's levels over its range), through
+    // OpenColorIO to linear light, then encoded as the linear case is.
+    std::vector<float> px(n * cch), rgb(cch == 3 ? 0 : n * 3);
+    HV_RETURN_IF_ERROR(read_pixels(*in, cpath, cch, PixelType::kFloat, px.data()));
+    for (size_t i = 0; cch == 1 && i < n; ++i) rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = px[i];
+    float* lin = cch == 3 ? px.data() : rgb.data();
+    HV_RETURN_IF_ERROR(ocio_to_linear(capture, cc, lin, n));
+    for (size_t i = 0; i < 3 * n; ++i) out->rgb[i] = linear_to_srgb8(lin[i]);
+  } else if (linear) {
     std::vector<float> px(n * cch);
     HV_RETURN_IF_ERROR(read_pixels(*in, cpath, cch, PixelType::kFloat, px.data()));
     for (size_t i = 0; i < n; ++i) {
@@ -159,6 +204,10 @@ Status check_capture_files(const Capture& capture, int first_frame, int last_fra
   for (int f = first_frame; f <= last_frame; ++f) {
     for (size_t c = 0; c < capture.cameras.size(); ++c) {
       const CaptureCamera& cc = capture.cameras[c];
+      if (cc.colour_space == ColourSpace::kOcio) {
+        float grey[3] = {0.18f, 0.18f, 0.18f};
+        HV_RETURN_IF_ERROR(ocio_to_linear(capture, cc, grey, 1));
+      }
       std::unique_ptr<ImageReader> in;
       const std::string cpath = capture.resolve(cc.colour, f);
       HV_RETURN_IF_ERROR(open_image(cpath, &in));

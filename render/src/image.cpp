@@ -3,6 +3,8 @@
 #include "render/output_file.h"
 
 #include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfChromaticities.h>
+#include <OpenEXR/ImfStandardAttributes.h>
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfOutputFile.h>
@@ -56,6 +58,9 @@ Status write_exr(const Image& img, const std::string& path, Env* env) {
   try {
     Imf::Header header(img.width, img.height);
     header.compression() = Imf::ZIP_COMPRESSION;
+    // Scene-linear light in Rec.709 / sRGB primaries, D65 white (OpenEXR's defaults,
+    // written out so Nuke and OCIO-aware readers need not assume them).
+    Imf::addChromaticities(header, Imf::Chromaticities());
     for (const char* c : {"R", "G", "B", "A", "Z", "id"}) header.channels().insert(c, Imf::Channel(Imf::FLOAT));
     if (!img.shadow.empty()) header.channels().insert("shadow", Imf::Channel(Imf::FLOAT));
     std::vector<float> ids(img.id.begin(), img.id.end());  // Nuke reads float id channels

@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "store/image_file.h"
+#include "store/oiio/ocio_colour.h"
 
 namespace hv {
 namespace {
@@ -111,12 +112,21 @@ class OiioPlugin : public ImagePlugin {
     bytes->assign(reinterpret_cast<const char*>(buf.data()), buf.size());
     return true;
   }
+
+  bool colour_config(const std::string& config, ColourConfigInfo* out, std::string* error) override {
+    return ocio_config_info(config, out, error);
+  }
+
+  bool convert_colour(const std::string& config, const std::string& from, const std::string& to, float* rgb,
+                      size_t pixels, std::string* error) override {
+    return ocio_convert(config, from, to, rgb, pixels, error);
+  }
 };
 
 }  // namespace
 }  // namespace hv
 
-extern "C" __attribute__((visibility("default"))) hv::ImagePlugin* hv_image_plugin_v1() {
+extern "C" __attribute__((visibility("default"))) hv::ImagePlugin* hv_image_plugin_v2() {
   static hv::OiioPlugin plugin;
   return &plugin;
 }

@@ -13,7 +13,7 @@ Status image_plugin(ImagePlugin** out) {
   static Status status;
   std::call_once(once, [] {
     void* entry = nullptr;
-    status = load_plugin_entry("hv_image_oiio.so", "hv_image_plugin_v1", &entry);
+    status = load_plugin_entry("hv_image_oiio.so", "hv_image_plugin_v2", &entry);
     if (status.is_ok()) plugin = reinterpret_cast<ImagePlugin* (*)()>(entry)();
   });
   *out = plugin;

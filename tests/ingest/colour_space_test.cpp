@@ -6,7 +6,9 @@
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 #include "ingest/capture.h"
 #include "ingest/frame_images.h"
@@ -70,12 +72,167 @@ TEST(ColourSpace, LinearExrPlatesGiveTheColoursOfTheirSrgbPngs) {
   ASSERT_TRUE(load_capture(d / "c2.toml", &back).is_ok());
   EXPECT_EQ(back.cameras[0].colour_space, ColourSpace::kSrgb);
   std::string text = test::read_text(d / "c2.toml");
-  text.replace(text.find("colour_space = \"srgb\""), 21, "colour_space = \"rec709\"");
+  text.replace(text.find("colour_space = \"srgb\""), 21, "colour_space = \"\"");
   test::write_text(d / "c3.toml", text);
   const Status s = load_capture(d / "c3.toml", &back);
   ASSERT_FALSE(s.is_ok());
-  EXPECT_NE(s.message().find("colour_space' must be \"auto\", \"srgb\" or \"linear\""), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("colour_space' must be \"auto\", \"srgb\", \"linear\" or a colour space of the OpenColorIO config"),
+            std::string::npos) << s.message();
   EXPECT_NE(s.message().find("c3.toml:"), std::string::npos) << s.message();
+}
+
+// A small OpenColorIO config: linear Rec.709 (the samples' space, its scene_linear role),
+// a pure 2.2 gamma, ACEScg primaries and the sRGB curve.
+constexpr const char* kConfig = R"(ocio_profile_version: 2
+environment: {}
+search_path: ""
+roles:
+  default: lin_rec709
+  scene_linear: lin_rec709
+displays:
+  sRGB:
+    - !<View> {name: Raw, colorspace: lin_rec709}
+colorspaces:
+  - !<ColorSpace>
+    name: lin_rec709
+    isdata: false
+  - !<ColorSpace>
+    name: gamma22
+    isdata: false
+    to_scene_reference: !<ExponentTransform> {value: 2.2}
+  - !<ColorSpace>
+    name: acescg
+    isdata: false
+    from_scene_reference: !<MatrixTransform> {matrix: [0.613097, 0.339523, 0.047379, 0, 0.070194, 0.916354, 0.013452, 0, 0.020616, 0.109570, 0.869815, 0, 0, 0, 0, 1]}
+  - !<ColorSpace>
+    name: srgb_texture
+    isdata: false
+    from_scene_reference: !<ExponentWithLinearTransform> {gamma: 2.4, offset: 0.055, direction: inverse}
+)";
+
+void write_exr(const std::string& path, const std::vector<float>& rgb, int w, int h) {
+  auto out = OIIO::ImageOutput::create(path);
+  ASSERT_TRUE(out && out->open(path, OIIO::ImageSpec(w, h, 3, OIIO::TypeDesc::FLOAT)));
+  ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, rgb.data()));
+  out->close();
+}
+
+int max_level_difference(const FrameImages& a, const FrameImages& b) {
+  int worst = 255;
+  if (a.rgb.size() != b.rgb.size()) return worst;
+  worst = 0;
+  for (size_t i = 0; i < a.rgb.size(); ++i) worst = std::max(worst, std::abs(int(a.rgb[i]) - int(b.rgb[i])));
+  return worst;
+}
+
+// The same shot as plates in three OpenColorIO colour spaces (a 2.2 gamma EXR, an
+// ACEScg EXR, the sRGB PNG named by the config's own sRGB space) gives the PNG's sample
+// colours within a level; so does OIIO's built-in "sRGB" without any config. Unknown
+// spaces and unreadable configs are named with the manifest's line.
+TEST(ColourSpace, OpenColorIoPlatesGiveTheColoursOfTheirSrgbPngs) {
+  test::ScratchDir d("colourspace-ocio");
+  SynthOptions o;
+  o.cameras = 1;
+  o.width = 64;
+  o.height = 48;
+  o.frames = 1;
+  Capture cap;
+  ASSERT_TRUE(synthesise(o, d / "cap", &cap).is_ok());
+  const std::string png = cap.resolve(cap.cameras[0].colour, 0);
+  auto in = OIIO::ImageInput::open(png);
+  ASSERT_TRUE(in);
+  std::vector<uint8_t> px(64 * 48 * 3);
+  ASSERT_TRUE(in->read_image(0, 0, 0, 3, OIIO::TypeDesc::UINT8, px.data()));
+  std::vector<float> gamma(px.size()), aces(px.size());
+  const double m[3][3] = {{0.613097, 0.339523, 0.047379}, {0.070194, 0.916354, 0.013452}, {0.020616, 0.109570, 0.869815}};
+  for (size_t p = 0; p < px.size() / 3; ++p) {
+    double lin[3];
+    for (int c = 0; c < 3; ++c) lin[c] = srgb_to_linear(px[3 * p + c]);
+    for (int c = 0; c < 3; ++c) {
+      gamma[3 * p + c] = static_cast<float>(std::pow(lin[c], 1 / 2.2));
+      aces[3 * p + c] = static_cast<float>(m[c][0] * lin[0] + m[c][1] * lin[1] + m[c][2] * lin[2]);
+    }
+  }
+  write_exr(d / "cap/gamma22.exr", gamma, 64, 48);
+  write_exr(d / "cap/acescg.exr", aces, 64, 48);
+  test::write_text(d / "cap/config.ocio", kConfig);
+
+  FrameImages from_png;
+  ASSERT_TRUE(load_camera_frame(cap, 0, 0, &from_png).is_ok());
+  Capture c = cap;
+  c.ocio_config = "config.ocio";  // relative to the manifest's folder
+  struct Plate {
+    const char* file;
+    const char* space;
+  } plates[] = {{"gamma22.exr", "gamma22"}, {"acescg.exr", "acescg"}, {nullptr, "srgb_texture"}};
+  for (const Plate& p : plates) {
+    c.cameras[0].colour = p.file ? d / (std::string("cap/") + p.file) : cap.cameras[0].colour;
+    c.cameras[0].colour_space = ColourSpace::kOcio;
+    c.cameras[0].ocio_space = p.space;
+    FrameImages got;
+    const Status s = load_camera_frame(c, 0, 0, &got);
+    ASSERT_TRUE(s.is_ok()) << s.message();
+    ASSERT_TRUE(check_capture_files(c, 0, 0).is_ok());
+    const int diff = max_level_difference(got, from_png);
+    std::printf("[ figures  ] %s plate read as OpenColorIO '%s': at most %d level(s) from the sRGB PNG's samples\n",
+                p.file ? p.file : "the PNG", p.space, diff);
+    EXPECT_LE(diff, 1) << p.space;
+  }
+  // Without a config (and without $OCIO) OIIO's built-in names serve.
+  unsetenv("OCIO");
+  Capture b = cap;
+  b.cameras[0].colour_space = ColourSpace::kOcio;
+  b.cameras[0].ocio_space = "sRGB";
+  FrameImages builtin;
+  const Status sb = load_camera_frame(b, 0, 0, &builtin);
+  ASSERT_TRUE(sb.is_ok()) << sb.message();
+  EXPECT_LE(max_level_difference(builtin, from_png), 1);
+
+  // The keys round-trip, and a space the config lacks is named with its line.
+  c.cameras[0].ocio_space = "gamma22";
+  c.cameras[0].colour = "gamma22.exr";
+  ASSERT_TRUE(save_capture(c, d / "cap/ocio.toml").is_ok());
+  Capture back;
+  ASSERT_TRUE(load_capture(d / "cap/ocio.toml", &back).is_ok());
+  EXPECT_EQ(back.ocio_config, "config.ocio");
+  EXPECT_EQ(back.cameras[0].colour_space, ColourSpace::kOcio);
+  EXPECT_EQ(back.cameras[0].ocio_space, "gamma22");
+  std::string text = test::read_text(d / "cap/ocio.toml");
+  text.replace(text.find("colour_space = \"gamma22\""), 24, "colour_space = \"ACEScct\"");
+  test::write_text(d / "cap/bad-space.toml", text);
+  ASSERT_TRUE(load_capture(d / "cap/bad-space.toml", &back).is_ok());
+  Status s = check_capture_files(back, 0, 0);
+  ASSERT_FALSE(s.is_ok());
+  std::printf("unknown space: %s\n", s.message().c_str());
+  EXPECT_NE(s.message().find("bad-space.toml:"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("ACEScct"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("gamma22, acescg"), std::string::npos) << "the config's spaces are listed: " << s.message();
+  FrameImages none;
+  EXPECT_FALSE(load_camera_frame(back, 0, 0, &none).is_ok());
+
+  text = test::read_text(d / "cap/ocio.toml");
+  text.replace(text.find("ocio_config = \"config.ocio\""), 27, "ocio_config = \"missing.ocio\"");
+  test::write_text(d / "cap/bad-config.toml", text);
+  ASSERT_TRUE(load_capture(d / "cap/bad-config.toml", &back).is_ok());
+  s = check_capture_files(back, 0, 0);
+  ASSERT_FALSE(s.is_ok());
+  std::printf("missing config: %s\n", s.message().c_str());
+  EXPECT_NE(s.message().find("bad-config.toml:"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("missing.ocio"), std::string::npos) << s.message();
+
+  // A config without a scene_linear role needs ocio_working_space.
+  std::string no_role = kConfig;
+  no_role.erase(no_role.find("  scene_linear: lin_rec709\n"), 27);
+  test::write_text(d / "cap/norole.ocio", no_role);
+  c.ocio_config = "norole.ocio";
+  s = load_camera_frame(c, 0, 0, &none);
+  ASSERT_FALSE(s.is_ok());
+  EXPECT_NE(s.message().find("ocio_working_space"), std::string::npos) << s.message();
+  c.ocio_working_space = "lin_rec709";
+  FrameImages named;
+  s = load_camera_frame(c, 0, 0, &named);
+  ASSERT_TRUE(s.is_ok()) << s.message();
+  EXPECT_LE(max_level_difference(named, from_png), 1);
 }
 
 }  // namespace

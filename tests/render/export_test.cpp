@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include <OpenImageIO/imageio.h>
 #include <draco/compression/decode.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/points/PointCount.h>
@@ -13,6 +14,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "render/image.h"
 #include "render/render.h"
 #include "tests/support/test_support.h"
 
@@ -34,6 +36,30 @@ std::vector<SliceSample> samples(size_t n) {
     s[i].time = 0.5f;
   }
   return s;
+}
+
+// A rendered EXR frame holds premultiplied scene-linear light and says its primaries:
+// the chromaticities attribute of Rec.709 / sRGB with D65 white, as Nuke and OCIO-aware
+// readers take it.
+TEST(Export, ExrFramesSayTheirPrimariesAndKeepPremultipliedLinearLight) {
+  test::ScratchDir d("exr-chroma");
+  Image img;
+  img.resize(2, 1);
+  const float px[8] = {0.5f, 0.25f, 0.125f, 1.0f, 0.1f, 0.05f, 0.02f, 0.5f};  // the second half covered
+  std::copy(px, px + 8, img.rgba.begin());
+  img.z = {2.0f, 3.0f};
+  ASSERT_TRUE(write_exr(img, d / "f.exr").is_ok());
+  auto in = OIIO::ImageInput::open(d / "f.exr");
+  ASSERT_TRUE(in);
+  const OIIO::ParamValue* chroma = in->spec().find_attribute("chromaticities");
+  ASSERT_TRUE(chroma) << "no chromaticities attribute";
+  ASSERT_EQ(chroma->type(), OIIO::TypeDesc(OIIO::TypeDesc::FLOAT, 8));
+  const float* c = static_cast<const float*>(chroma->data());
+  const float rec709[8] = {0.64f, 0.33f, 0.30f, 0.60f, 0.15f, 0.06f, 0.3127f, 0.3290f};
+  for (int i = 0; i < 8; ++i) EXPECT_NEAR(c[i], rec709[i], 1e-4) << i;
+  std::vector<float> got(2 * in->spec().nchannels);
+  ASSERT_TRUE(in->read_image(0, 0, 0, 4, OIIO::TypeDesc::FLOAT, got.data()));
+  for (int i = 0; i < 8; ++i) EXPECT_EQ(got[i], px[i]) << "stored as rendered, premultiplied";
 }
 
 TEST(Export, PlyIsBinaryWithTheDeclaredVerticesAndProperties) {
