@@ -27,9 +27,24 @@ struct Image {
 };
 
 
+// An OpenColorIO display transform for the 8-bit frames (render.splat's display keys):
+// straight linear colour, from the config's working space to `display` through `view`.
+struct DisplayTransform {
+  std::string config;   // an .ocio file; "" = the one $OCIO names, else OIIO's built-in set
+  std::string working;  // the config's linear Rec.709 space; "" = its scene_linear role
+  std::string display;  // "" = none: the sRGB curve
+  std::string view;     // "" = the display's default view
+};
+
+// OK if `t` names a config, working space, display and view that exist; else the message
+// says which is missing and lists the config's displays.
+Status check_display_transform(const DisplayTransform& t);
+
 // Atomic writes (temp file + rename): a killed job never leaves a torn frame.
 // env: where the finished file is published (null: the POSIX Env).
 Status write_exr(const Image& image, const std::string& path, Env* env = nullptr);
-Status write_png(const Image& image, const std::string& path, Env* env = nullptr);
+// display: null or no display, the sRGB curve; else that transform.
+Status write_png(const Image& image, const std::string& path, Env* env = nullptr,
+                 const DisplayTransform* display = nullptr);
 
 }  // namespace hv

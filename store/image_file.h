@@ -63,6 +63,7 @@ struct ColourConfigInfo {
   std::string name;                 // the file, or "built-in"
   std::vector<std::string> spaces;  // its colour spaces
   std::string scene_linear;         // the space of its scene_linear role; "" if it has none
+  std::vector<std::string> displays;  // its displays, the default first
 };
 
 // The plugin's interface (its entry point hv_image_plugin_v2 returns the one instance).
@@ -84,6 +85,10 @@ class ImagePlugin {
   // `config`; false with a one-line *error naming a space the config lacks.
   virtual bool convert_colour(const std::string& config, const std::string& from, const std::string& to,
                               float* rgb, size_t pixels, std::string* error) = 0;
+  // The same through the config's display transform: from colour space `from` to
+  // `display` seen through `view` ("" = the display's default view).
+  virtual bool display_colour(const std::string& config, const std::string& from, const std::string& display,
+                              const std::string& view, float* rgb, size_t pixels, std::string* error) = 0;
 };
 
 // The plugin, loaded on the first call (later calls return the same one or the same error).
@@ -94,5 +99,11 @@ Status open_image_file(const std::string& path, std::unique_ptr<ImageReader>* ou
 
 // data written to path through the plugin; errors name path.
 Status write_image_file(const std::string& path, const ImageWriteSpec& spec, const void* data);
+
+// The working space of OpenColorIO config `config` ("" as ColourConfigInfo says): the
+// space `named`, else the config's scene_linear role; the message says which is missing
+// (callers put the key's location in front).
+Status ocio_working_space(const std::string& config, const std::string& named, ColourConfigInfo* info,
+                          std::string* working);
 
 }  // namespace hv

@@ -71,24 +71,6 @@ Status read_pixels(ImageReader& in, const std::string& path, int nchannels, Pixe
   return Status::ok();
 }
 
-// The capture's OpenColorIO working space: linear light in Rec.709 primaries, the
-// samples' space (ocio_working_space, else the config's scene_linear role).
-Status ocio_working_space(const Capture& capture, ImagePlugin* plugin, ColourConfigInfo* info, std::string* working) {
-  const std::string where = capture.ocio_config_at.empty() ? capture.path : capture.ocio_config_at;
-  const std::string file = capture.ocio_config_file();
-  std::string err;
-  if (!plugin->colour_config(file, info, &err)) {
-    return Status::invalid_argument(where + ": ocio_config \"" + file + "\": " + err);
-  }
-  *working = capture.ocio_working_space.empty() ? info->scene_linear : capture.ocio_working_space;
-  if (working->empty()) {
-    return Status::invalid_argument(where + ": the OpenColorIO config " + info->name +
-                                    " has no scene_linear role; set 'ocio_working_space' to its name for linear "
-                                    "light in Rec.709 primaries");
-  }
-  return Status::ok();
-}
-
 // `pixels` RGB triples from camera cc's OpenColorIO colour space to the working space;
 // an unknown space is named with the manifest's line and the config's spaces.
 Status ocio_to_linear(const Capture& capture, const CaptureCamera& cc, float* rgb, size_t pixels) {
@@ -96,7 +78,11 @@ Status ocio_to_linear(const Capture& capture, const CaptureCamera& cc, float* rg
   HV_RETURN_IF_ERROR(image_plugin(&plugin));
   ColourConfigInfo info;
   std::string working, err;
-  HV_RETURN_IF_ERROR(ocio_working_space(capture, plugin, &info, &working));
+  const Status ws = ocio_working_space(capture.ocio_config_file(), capture.ocio_working_space, &info, &working);
+  if (!ws.is_ok()) {
+    return Status::invalid_argument((capture.ocio_config_at.empty() ? capture.path : capture.ocio_config_at) + ": " +
+                                    ws.message());
+  }
   if (plugin->convert_colour(capture.ocio_config_file(), cc.ocio_space, working, rgb, pixels, &err)) return Status::ok();
   std::string spaces;
   for (size_t i = 0; i < info.spaces.size() && i < 24; ++i) spaces += (i ? ", " : "") + info.spaces[i];

@@ -75,7 +75,13 @@ class SplatOp final : public Operator {
                  {"orbit_degrees", T::kVector, "[-60, 60]", "orbit: start and end angle (0 = +z)", false, 2},
                  {"keyframes", T::kKeyframes, "[]", "path: [{frame, position = [x,y,z], look_at = [x,y,z]}, ...]"},
                  {"exr", T::kBool, "true", "write OUTPUT.exr (R, G, B, A, Z, id; shadow with a light)"},
-                 {"png", T::kBool, "true", "write OUTPUT.png (8-bit sRGB + alpha)"},
+                 {"png", T::kBool, "true", "write OUTPUT.png (8-bit sRGB + alpha, or the display below)"},
+                 {"display", T::kString, "", "OpenColorIO display for the PNG and MP4 frames ('': the sRGB curve)"},
+                 {"view", T::kString, "", "display: its view ('': the display's default)"},
+                 {"ocio_config", T::kString, "", "display: the .ocio config ('': job.capture's, else $OCIO's, else "
+                                                 "OIIO's built-in)"},
+                 {"ocio_working_space", T::kString, "", "display: the config's linear Rec.709 space ('': "
+                                                        "job.capture's, else the scene_linear role)"},
                  {"video", T::kBool, "false", "after the last frame, encode the PNGs to an MP4 with ffmpeg, if installed"},
                  {"video_crf", T::kInt, "18", "the MP4's H.264 quality: 0 lossless, 18 visually lossless, 23 ffmpeg's default, 51 worst"},
                  {"view_dependent", T::kBool, "true", "time slices with job.capture: weight colours by capture camera "
@@ -111,6 +117,11 @@ class SplatOp final : public Operator {
       return step_error(s, "keyframes", "camera = \"path\" needs keyframes");
     }
     if (!s.flag("exr") && !s.flag("png")) return step_error(s, "exr", "nothing to write (exr and png are both false)");
+    for (const char* key : {"view", "ocio_config", "ocio_working_space"}) {
+      if (s.text("display").empty() && !s.text(key).empty()) {
+        return step_error(s, key, "only means something with a display (set display, e.g. \"sRGB\")");
+      }
+    }
     for (const char* side : {"width", "height"}) {
       if (s.integer(side) < 0 || s.integer(side) > kMaxImageSide) {
         return step_error(s, side, "must be 0 (the capture camera's) or 1 to " + std::to_string(kMaxImageSide) +
@@ -160,6 +171,10 @@ class SplatOp final : public Operator {
 
   Status check_inputs(const JobStep& s, CheckContext* ctx) const override {
     HV_RETURN_IF_ERROR(need_selection(s, "selection", *ctx));
+    if (!s.text("display").empty()) {
+      const Status d = check_display_transform(display_of(s, ctx->capture));
+      if (!d.is_ok()) return step_error(s, "display", d.message());
+    }
     const std::string& cam = s.text("camera");
     if (cam == "matrix") return view_camera(s, nullptr, 0, 0, 0).validate(s.where("K"), s.where("world_to_camera"));
     if (cam == "orbit" || cam == "path" || cam == "auto") return Status::ok();
@@ -209,7 +224,8 @@ class SplatOp final : public Operator {
       out->outputs.push_back(base + ".exr");
     }
     if (s.flag("png")) {
-      HV_RETURN_IF_ERROR(write_png(img, base + ".png", ctx.env));
+      const DisplayTransform display = display_of(s, ctx.capture);
+      HV_RETURN_IF_ERROR(write_png(img, base + ".png", ctx.env, &display));
       out->outputs.push_back(base + ".png");
     }
     return Status::ok();
@@ -243,6 +259,13 @@ class SplatOp final : public Operator {
   }
 
  private:
+  // The step's display transform; the config and working space default to job.capture's.
+  static DisplayTransform display_of(const JobStep& s, const Capture* capture) {
+    DisplayTransform t{s.text("ocio_config"), s.text("ocio_working_space"), s.text("display"), s.text("view")};
+    if (t.config.empty() && capture) t.config = capture->ocio_config_file();
+    if (t.working.empty() && capture && s.text("ocio_config").empty()) t.working = capture->ocio_working_space;
+    return t;
+  }
   static ShadowLight::Kind light_kind(const JobStep& s) {
     const std::string& l = s.text("light");
     return l == "spot" ? ShadowLight::Kind::kSpot : l == "point" ? ShadowLight::Kind::kPoint

@@ -35,6 +35,21 @@ class StringOStream : public Imf::OStream {
   uint64_t pos_ = 0;
 };
 
+// rgb (straight linear light in t's working space) through t's display transform.
+Status display_rgb(const DisplayTransform& t, float* rgb, size_t pixels) {
+  ColourConfigInfo info;
+  std::string working;
+  HV_RETURN_IF_ERROR(ocio_working_space(t.config, t.working, &info, &working));
+  ImagePlugin* plugin = nullptr;
+  HV_RETURN_IF_ERROR(image_plugin(&plugin));
+  std::string err;
+  if (plugin->display_colour(t.config, working, t.display, t.view, rgb, pixels, &err)) return Status::ok();
+  std::string displays;
+  for (const std::string& d : info.displays) displays += (displays.empty() ? "" : ", ") + d;
+  return Status::invalid_argument(err + "; the OpenColorIO config " + info.name + " has the displays: " +
+                                  (displays.empty() ? "none" : displays));
+}
+
 }  // namespace
 
 void Image::resize(int w, int h) {
@@ -89,13 +104,34 @@ Status write_exr(const Image& img, const std::string& path, Env* env) {
   return publish_bytes(path, bytes, env);
 }
 
-Status write_png(const Image& img, const std::string& path, Env* env) {
+Status check_display_transform(const DisplayTransform& t) {
+  float grey[3] = {0.18f, 0.18f, 0.18f};
+  return display_rgb(t, grey, 1);
+}
+
+Status write_png(const Image& img, const std::string& path, Env* env, const DisplayTransform* display) {
   const size_t n = static_cast<size_t>(img.width) * img.height;
   std::vector<uint8_t> px(4 * n);
-  for (size_t i = 0; i < n; ++i) {
-    for (int c = 0; c < 3; ++c) px[4 * i + c] = img.srgb8(i, c);
-    px[4 * i + 3] = static_cast<uint8_t>(std::lround(std::fmin(std::fmax(img.rgba[4 * i + 3], 0.0f), 1.0f) * 255));
+  auto level = [](float v) { return static_cast<uint8_t>(std::lround(std::fmin(std::fmax(v, 0.0f), 1.0f) * 255)); };
+  if (display && !display->display.empty()) {
+    // Un-premultiplied in linear light first, as the sRGB path is, then the display's transform.
+    std::vector<float> rgb(3 * n, 0.0f);
+    for (size_t i = 0; i < n; ++i) {
+      const float a = img.rgba[4 * i + 3];
+      for (int c = 0; a > 0 && c < 3; ++c) rgb[3 * i + c] = img.rgba[4 * i + c] / a;
+    }
+    const Status s = display_rgb(*display, rgb.data(), n);
+    if (!s.is_ok()) return Status::invalid_argument(path + ": " + s.message());
+    for (size_t i = 0; i < n; ++i) {
+      const bool empty = !(img.rgba[4 * i + 3] > 0);
+      for (int c = 0; c < 3; ++c) px[4 * i + c] = empty ? 0 : level(rgb[3 * i + c]);
+    }
+  } else {
+    for (size_t i = 0; i < n; ++i) {
+      for (int c = 0; c < 3; ++c) px[4 * i + c] = img.srgb8(i, c);
+    }
   }
+  for (size_t i = 0; i < n; ++i) px[4 * i + 3] = level(img.rgba[4 * i + 3]);
   ImageWriteSpec spec;
   spec.width = img.width;
   spec.height = img.height;

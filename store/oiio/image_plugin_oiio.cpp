@@ -121,6 +121,11 @@ class OiioPlugin : public ImagePlugin {
                       size_t pixels, std::string* error) override {
     return ocio_convert(config, from, to, rgb, pixels, error);
   }
+
+  bool display_colour(const std::string& config, const std::string& from, const std::string& display,
+                      const std::string& view, float* rgb, size_t pixels, std::string* error) override {
+    return ocio_display(config, from, display, view, rgb, pixels, error);
+  }
 };
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <OpenImageIO/strutil.h>
 
 #include <cstdlib>
+#include <algorithm>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -48,6 +49,11 @@ const Loaded& load(const std::string& path) {
       slot->info.spaces = slot->config->getColorSpaceNames();
       // OIIO answers "linear" for a config without the role, whether it has such a
       // space or not.
+      const char* def = slot->config->getDefaultDisplayName();
+      if (def && *def) slot->info.displays.push_back(def);
+      for (const std::string& d : slot->config->getDisplayNames()) {
+        if (!def || d != def) slot->info.displays.push_back(d);
+      }
       const char* lin = slot->config->getColorSpaceNameByRole("scene_linear");
       for (const std::string& name : slot->info.spaces) {
         if (lin && OIIO::Strutil::iequals(name, lin)) slot->info.scene_linear = name;
@@ -69,6 +75,19 @@ bool ocio_config_info(const std::string& config, ColourConfigInfo* out, std::str
   return true;
 }
 
+namespace {
+
+void apply(const OIIO::ColorProcessorHandle& p, float* rgb, size_t pixels) {
+  // A row of at most 64k pixels at a time keeps the processor's sizes within int.
+  constexpr size_t kRow = 1 << 16;
+  for (size_t at = 0; at < pixels; at += kRow) {
+    const int n = static_cast<int>(std::min(kRow, pixels - at));
+    p->apply(rgb + 3 * at, n, 1, 3, sizeof(float), 3 * sizeof(float), static_cast<OIIO::stride_t>(n) * 3 * sizeof(float));
+  }
+}
+
+}  // namespace
+
 bool ocio_convert(const std::string& config, const std::string& from, const std::string& to, float* rgb,
                   size_t pixels, std::string* error) {
   const Loaded& c = load(config);
@@ -81,12 +100,26 @@ bool ocio_convert(const std::string& config, const std::string& from, const std:
     *error = "no conversion from '" + from + "' to '" + to + "' (" + one_line(c.config->geterror()) + ")";
     return false;
   }
-  // One row at a time keeps the processor's strides within int.
-  constexpr size_t kRow = 1 << 16;
-  for (size_t at = 0; at < pixels; at += kRow) {
-    const int n = static_cast<int>(std::min(kRow, pixels - at));
-    p->apply(rgb + 3 * at, n, 1, 3, sizeof(float), 3 * sizeof(float), static_cast<OIIO::stride_t>(n) * 3 * sizeof(float));
+  apply(p, rgb, pixels);
+  return true;
+}
+
+bool ocio_display(const std::string& config, const std::string& from, const std::string& display,
+                  const std::string& view, float* rgb, size_t pixels, std::string* error) {
+  const Loaded& c = load(config);
+  if (!c.error.empty()) {
+    *error = c.error;
+    return false;
   }
+  const char* def = view.empty() ? c.config->getDefaultViewName(display) : nullptr;
+  const std::string v = view.empty() ? (def ? def : "") : view;
+  OIIO::ColorProcessorHandle p = c.config->createDisplayTransform(display, v, from);
+  if (!p) {
+    *error = "no display transform from '" + from + "' to display '" + display + "', view '" + v + "' (" +
+             one_line(c.config->geterror()) + ")";
+    return false;
+  }
+  apply(p, rgb, pixels);
   return true;
 }
 

@@ -287,6 +287,87 @@ TEST(JobRun, TheMp4IsTaggedBt709AndDecodesToItsFrames) {
   EXPECT_LT(diff / n, 4.0);
 }
 
+// render.splat's display keys: the PNG through an OpenColorIO display and view. A view
+// that is the sRGB curve gives the default PNG; a 1.6-gamma view gives the EXR's linear
+// colour to the power 1/1.6, to the level. An unknown display is named with the
+// config's displays before anything is written.
+TEST(JobRun, PngFramesThroughAnOpenColorIoDisplay) {
+  test::ScratchDir d("jobdisplay");
+  test::write_text(d / "studio.ocio", R"(ocio_profile_version: 2
+environment: {}
+search_path: ""
+roles:
+  default: lin_rec709
+  scene_linear: lin_rec709
+displays:
+  sRGB:
+    - !<View> {name: Standard, colorspace: srgb_texture}
+    - !<View> {name: Gamma 1.6, colorspace: gamma16}
+colorspaces:
+  - !<ColorSpace>
+    name: lin_rec709
+  - !<ColorSpace>
+    name: gamma16
+    to_scene_reference: !<ExponentTransform> {value: 1.6}
+  - !<ColorSpace>
+    name: srgb_texture
+    from_scene_reference: !<ExponentWithLinearTransform> {gamma: 2.4, offset: 0.055, direction: inverse}
+)");
+  auto render = [&](const std::string& out, const std::string& keys) {
+    return "[[step]]\nop = \"render.splat\"\ncamera = \"cam1\"\n" + keys + "output = \"" + d / out + "\"\n\n";
+  };
+  const std::string cfg = "ocio_config = \"" + d / "studio.ocio" + "\"\n";
+  test::write_text(d / "j.toml", "[job]\nstore = \"" + synth().store + "\"\nframes = [0, 0]\n\n[[step]]\nop = \"ops.slice\"\n\n" +
+                                     render("a", "") + render("b", "exr = false\ndisplay = \"sRGB\"\nview = \"Standard\"\n" + cfg) +
+                                     render("c", "exr = false\ndisplay = \"sRGB\"\nview = \"Gamma 1.6\"\n" + cfg));
+  test::RunResult r = test::run_hv("run -q " + d / "j.toml");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto a = rgba8(d / "a.png"), b = rgba8(d / "b.png"), c = rgba8(d / "c.png");
+  auto in = OIIO::ImageInput::open(d / "a.exr");
+  ASSERT_TRUE(in);
+  std::vector<float> lin(in->spec().image_pixels() * 4);
+  ASSERT_TRUE(in->read_image(0, 0, 0, 4, OIIO::TypeDesc::FLOAT, lin.data()));
+  ASSERT_EQ(a.size(), lin.size());
+  ASSERT_EQ(b.size(), a.size());
+  ASSERT_EQ(c.size(), a.size());
+  int worst_b = 0, worst_c = 0, covered = 0, most_moved = 0;
+  double moved = 0;
+  for (size_t i = 0; i < a.size(); i += 4) {
+    if (a[i + 3] != 255) continue;
+    ++covered;
+    for (int k = 0; k < 3; ++k) {
+      const int want = static_cast<int>(std::lround(std::clamp(std::pow(lin[i + k] / lin[i + 3], 1 / 1.6f), 0.0f, 1.0f) * 255));
+      worst_b = std::max(worst_b, std::abs(int(b[i + k]) - int(a[i + k])));
+      worst_c = std::max(worst_c, std::abs(int(c[i + k]) - want));
+      moved += std::abs(int(c[i + k]) - int(a[i + k]));
+      most_moved = std::max(most_moved, std::abs(int(c[i + k]) - int(a[i + k])));
+    }
+  }
+  std::printf("[ figures  ] display sRGB / Standard: at most %d level(s) from the default PNG; Gamma 1.6: at most %d "
+              "from the EXR's colour^(1/1.6), %.2f levels from the sRGB PNG on average, %d at most (%d covered pixels)\n",
+              worst_b, worst_c, moved / (3.0 * covered), most_moved, covered);
+  ASSERT_GT(covered, 1000);
+  EXPECT_LE(worst_b, 1);
+  EXPECT_LE(worst_c, 1);
+  EXPECT_GT(moved / (3.0 * covered), 5.0) << "the gamma view is not the sRGB curve";
+
+  test::write_text(d / "bad.toml", "[job]\nstore = \"" + synth().store + "\"\nframes = [0, 0]\n\n[[step]]\nop = \"ops.slice\"\n\n" +
+                                       render("x", "display = \"P3\"\n" + cfg));
+  r = test::run_hv("run -q " + d / "bad.toml");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("bad.toml:"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("display"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("'P3'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("has the displays: sRGB"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(d / "x.png"));
+  EXPECT_FALSE(fs::exists(d / "x.exr")) << "refused before any output";
+  test::write_text(d / "view.toml", "[job]\nstore = \"" + synth().store + "\"\n\n[[step]]\nop = \"ops.slice\"\n\n" +
+                                        render("y", "view = \"Standard\"\n"));
+  r = test::run_hv("run -q " + d / "view.toml");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("only means something with a display"), std::string::npos) << r.output;
+}
+
 TEST(JobRun, StudioFramePatternsAreFrameFields) {
   // Nuke's ####, printf's %04d and Houdini's $F4 name frames as {frame:04} does; a '%'
   // or '$' that is none of them is a character (here: one output for three frames).
