@@ -30,6 +30,8 @@ find_package(spdlog 1.10 CONFIG REQUIRED)          # spdlog::spdlog (store/log.h
 find_package(nanoflann CONFIG REQUIRED)            # nanoflann::nanoflann
 find_package(zstd CONFIG REQUIRED)                 # zstd::libzstd_shared
 find_package(ZLIB REQUIRED)                        # ZLIB::ZLIB (crc32 checksums)
+find_package(PNG REQUIRED)                         # PNG::PNG (store/src/image_direct.cpp)
+find_package(JPEG REQUIRED)                        # JPEG::JPEG (store/src/image_direct.cpp)
 find_package(Threads REQUIRED)
 include(CGAL_TBB_support)                          # CGAL::TBB_support (after TBB)
 include(CGAL_Eigen3_support)                       # CGAL::Eigen3_support (after Eigen3)

@@ -17,7 +17,8 @@ add_library(hv_store
   src/colour.cpp
   src/log.cpp
   src/plugin.cpp
-  src/image_file.cpp)
+  src/image_file.cpp
+  src/image_direct.cpp)
 target_include_directories(hv_store PUBLIC ${PROJECT_SOURCE_DIR})
 # The tangent prediction must give the same bits in every build that reads a store: no
 # fused multiply-adds (docs/format/store.md, "Tangent prediction").
@@ -25,7 +26,8 @@ set_source_files_properties(src/tile_codec.cpp PROPERTIES COMPILE_OPTIONS "-ffp-
 target_link_libraries(hv_store
   PUBLIC hv_warnings Eigen3::Eigen nanoflann::nanoflann  # nanoflann: store/surfel_kdtree.h
          spdlog::spdlog                                # store/log.h
-  PRIVATE zstd::libzstd_shared ZLIB::ZLIB nlohmann_json::nlohmann_json)
+  PRIVATE zstd::libzstd_shared ZLIB::ZLIB nlohmann_json::nlohmann_json
+          OpenEXR::OpenEXR PNG::PNG JPEG::JPEG)             # src/image_direct.cpp
 
 # The image plugin (store/plugin.h): the one object that links OpenImageIO, dlopen()ed by
 # store/src/image_file.cpp when a process first touches an image (store/image_file.h).

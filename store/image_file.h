@@ -94,7 +94,12 @@ class ImagePlugin {
 // The plugin, loaded on the first call (later calls return the same one or the same error).
 Status image_plugin(ImagePlugin** out);
 
-// path opened and its header read; errors name path.
+// path opened and its header read: PNG, JPEG and EXR files of the usual kinds by hv's
+// own decoders (store/src/image_direct.h), which give the pixels OIIO gives without
+// loading it; every other file through the plugin. Null with a one-line *error.
+std::unique_ptr<ImageReader> open_image_reader(const std::string& path, std::string* error);
+
+// The same as a Status; errors name path.
 Status open_image_file(const std::string& path, std::unique_ptr<ImageReader>* out);
 
 // data written to path through the plugin; errors name path.

@@ -12,10 +12,8 @@ namespace hv {
 namespace {
 
 Status open_image(const std::string& path, std::unique_ptr<ImageReader>* in) {
-  ImagePlugin* plugin = nullptr;
-  HV_RETURN_IF_ERROR(image_plugin(&plugin));
   std::string err;
-  *in = plugin->open(path, &err);
+  *in = open_image_reader(path, &err);
   if (!*in) {
     FILE* f = std::fopen(path.c_str(), "rb");
     if (!f) return Status::not_found(path + ": frame file is missing");

@@ -4,6 +4,7 @@
 #include <mutex>
 
 #include "store/plugin.h"
+#include "store/src/image_direct.h"
 
 namespace hv {
 
@@ -20,11 +21,22 @@ Status image_plugin(ImagePlugin** out) {
   return status;
 }
 
-Status open_image_file(const std::string& path, std::unique_ptr<ImageReader>* out) {
+std::unique_ptr<ImageReader> open_image_reader(const std::string& path, std::string* error) {
+  bool handled = false;
+  std::unique_ptr<ImageReader> direct = open_direct_image(path, &handled, error);
+  if (direct || handled) return direct;
   ImagePlugin* plugin = nullptr;
-  HV_RETURN_IF_ERROR(image_plugin(&plugin));
+  const Status loaded = image_plugin(&plugin);
+  if (!loaded.is_ok()) {
+    *error = loaded.message();
+    return nullptr;
+  }
+  return plugin->open(path, error);
+}
+
+Status open_image_file(const std::string& path, std::unique_ptr<ImageReader>* out) {
   std::string error;
-  *out = plugin->open(path, &error);
+  *out = open_image_reader(path, &error);
   if (!*out) return Status::invalid_argument(path + ": cannot decode the image (" + error + ")");
   return Status::ok();
 }

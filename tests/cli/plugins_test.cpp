@@ -1,6 +1,6 @@
 // The plugins (store/plugin.h): commands that touch no image or VDB never load OpenImageIO
-// or OpenVDB, an image command loads the image plugin, and a missing plugin is one error
-// naming it and where it was looked for.
+// or OpenVDB, nor does an ingest of PNG and EXR footage; a command that writes images loads
+// the image plugin, and a missing plugin is one error naming it and where it was looked for.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -35,6 +35,11 @@ TEST(Plugins, CommandsWithoutImagesLoadNeitherOpenImageIONorOpenVDB) {
   EXPECT_NE(with_images.find("hv_image_oiio.so"), std::string::npos) << with_images;
   EXPECT_NE(with_images.find("libOpenImageIO"), std::string::npos) << with_images;
   ASSERT_EQ(run_hv("ingest " + dir / "capture/capture.toml " + dir / "store").exit_code, 0);
+  // PNG and EXR footage is decoded by hv's own readers (store/src/image_direct.h).
+  const std::string ingest = loaded_files("ingest -q " + dir / "capture/capture.toml " + dir / "store2");
+  EXPECT_EQ(ingest.find("libOpenImageIO"), std::string::npos) << "hv ingest loaded:\n" << ingest;
+  EXPECT_EQ(ingest.find("hv_image_oiio"), std::string::npos) << "hv ingest loaded:\n" << ingest;
+  std::printf("hv ingest: %zu shared objects\n", static_cast<size_t>(std::count(ingest.begin(), ingest.end(), '\n')));
 
   for (const std::string& args : {std::string("--version"), std::string("ops"), "info " + dir / "store",
                                   "check " + dir / "store", "log " + dir / "store"}) {

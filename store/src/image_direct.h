@@ -1,0 +1,22 @@
+#pragma once
+// The capture formats of the hot paths decoded without the image plugin: PNG (8/16-bit
+// grey or RGB, libpng), JPEG (grey or RGB, libjpeg-turbo) and EXR (one channel, RGB or
+// RGBA, OpenEXR). Loading OpenImageIO costs a process about 0.3 s and 125 MiB
+// (docs/PERFORMANCE.md, "Start-up"); an ingest of PNG/JPEG/EXR footage now never loads it.
+// Each reader gives the pixels OIIO gives for the same file (tested bit for bit,
+// tests/store/image_direct_test.cpp); any variant it does not read that way (alpha, a
+// palette, CMYK, a data window, other channel sets) is left to the plugin.
+// Thread-safety: a reader is used by one thread at a time; opening is thread-safe.
+#include <memory>
+#include <string>
+
+#include "store/image_file.h"
+
+namespace hv {
+
+// A reader of path if it is a file this reads (by its first bytes), else null with
+// *handled false (ask the plugin). Null with *handled true and a one-line *error: the
+// file is this format but cannot be decoded.
+std::unique_ptr<ImageReader> open_direct_image(const std::string& path, bool* handled, std::string* error);
+
+}  // namespace hv
