@@ -9,6 +9,7 @@
 // store/plugin.h says where the plugin is looked for. Thread-safety: image_plugin()
 // may be called from any thread; a reader is used by one thread at a time; the plugin's
 // write and encode are safe to call concurrently.
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -101,6 +102,10 @@ std::unique_ptr<ImageReader> open_image_reader(const std::string& path, std::str
 
 // The same as a Status; errors name path.
 Status open_image_file(const std::string& path, std::unique_ptr<ImageReader>* out);
+
+// An 8-bit straight-alpha RGBA image as PNG bytes (libpng directly, zlib level 6; no
+// plugin), with the sRGB chunk when `srgb`; false with a one-line *error.
+bool encode_png_rgba8(int width, int height, const uint8_t* rgba, bool srgb, std::string* bytes, std::string* error);
 
 // data written to path through the plugin; errors name path.
 Status write_image_file(const std::string& path, const ImageWriteSpec& spec, const void* data);

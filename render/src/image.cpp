@@ -132,18 +132,13 @@ Status write_png(const Image& img, const std::string& path, Env* env, const Disp
     }
   }
   for (size_t i = 0; i < n; ++i) px[4 * i + 3] = level(img.rgba[4 * i + 3]);
-  ImageWriteSpec spec;
-  spec.width = img.width;
-  spec.height = img.height;
-  spec.channels = 4;
-  // px is straight alpha already (un-premultiplied in linear light, then encoded): without
-  // this OIIO takes it as premultiplied and divides by alpha again, which drove partial-
-  // alpha pixels towards white (issue 11).
-  spec.unassociated_alpha = true;
-  ImagePlugin* plugin = nullptr;
-  HV_RETURN_IF_ERROR(image_plugin(&plugin));
+  // px is straight alpha (un-premultiplied in linear light, then encoded), as PNG holds
+  // it. Encoded by libpng directly (store/image_file.h), so a render job does not
+  // load OpenImageIO; the sRGB chunk says what the colour is, unless a display transform
+  // made it something else.
+  const bool srgb = !display || display->display.empty();
   std::string bytes, error;
-  if (!plugin->encode("png", spec, px.data(), &bytes, &error)) {
+  if (!encode_png_rgba8(img.width, img.height, px.data(), srgb, &bytes, &error)) {
     return Status::io_error(path + ": cannot encode PNG (" + error + ")");
   }
   return publish_bytes(path, bytes, env);

@@ -380,7 +380,54 @@ std::unique_ptr<ImageReader> open_exr(const std::string& path, bool* handled, st
   return std::make_unique<ExrReader>(std::move(file), std::move(names), info);
 }
 
+// ---- PNG encoding into memory.
+
+struct PngOut {
+  std::string* bytes;
+  char message[200] = "";
+};
+
+void png_write_fn(png_structp png, png_bytep data, png_size_t n) {
+  static_cast<PngOut*>(png_get_io_ptr(png))->bytes->append(reinterpret_cast<const char*>(data), n);
+}
+void png_flush_fn(png_structp) {}
+void png_write_error_fn(png_structp png, png_const_charp msg) {
+  std::snprintf(static_cast<PngOut*>(png_get_error_ptr(png))->message, sizeof(PngOut::message), "%s", msg);
+  png_longjmp(png, 1);
+}
+
+// Runs libpng; the rows and structs are the caller's (nothing with a destructor here).
+bool png_encode(png_structp png, png_infop info, PngOut* out, int w, int h, bool srgb, png_bytep* rows) {
+  if (setjmp(png_jmpbuf(png))) return false;
+  png_set_write_fn(png, out, png_write_fn, png_flush_fn);
+  png_set_compression_level(png, 6);
+  png_set_IHDR(png, info, static_cast<png_uint_32>(w), static_cast<png_uint_32>(h), 8, PNG_COLOR_TYPE_RGB_ALPHA,
+               PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  if (srgb) png_set_sRGB_gAMA_and_cHRM(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
+  png_write_info(png, info);
+  png_write_image(png, rows);
+  png_write_end(png, nullptr);
+  return true;
+}
+
 }  // namespace
+
+bool encode_png_rgba8(int width, int height, const uint8_t* rgba, bool srgb, std::string* bytes, std::string* error) {
+  if (width <= 0 || height <= 0) {
+    *error = "PNG: an image needs at least one pixel";
+    return false;
+  }
+  PngOut out{bytes};
+  bytes->clear();
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &out, png_write_error_fn, png_warning_fn);
+  png_infop info = png ? png_create_info_struct(png) : nullptr;
+  std::vector<png_bytep> rows(static_cast<size_t>(height));
+  for (int y = 0; y < height; ++y) rows[y] = const_cast<png_bytep>(rgba + static_cast<size_t>(y) * width * 4);
+  const bool ok = info && png_encode(png, info, &out, width, height, srgb, rows.data());
+  if (!ok) *error = std::string("PNG: ") + (info ? out.message : "out of memory");
+  png_destroy_write_struct(&png, info ? &info : nullptr);
+  return ok;
+}
 
 std::unique_ptr<ImageReader> open_direct_image(const std::string& path, bool* handled, std::string* error) {
   *handled = false;

@@ -6,7 +6,9 @@
 // Each reader gives the pixels OIIO gives for the same file (tested bit for bit,
 // tests/store/image_direct_test.cpp); any variant it does not read that way (alpha, a
 // palette, CMYK, a data window, other channel sets) is left to the plugin.
-// Thread-safety: a reader is used by one thread at a time; opening is thread-safe.
+// Rendered PNG frames are encoded here too (encode_png_rgba8, store/image_file.h), so a
+// render job needs OIIO no more than an ingest does. Thread-safety: a reader is used by one thread at a time; opening and
+// encoding are thread-safe.
 #include <memory>
 #include <string>
 

@@ -1,9 +1,11 @@
 // The plugins (store/plugin.h): commands that touch no image or VDB never load OpenImageIO
-// or OpenVDB, nor does an ingest of PNG and EXR footage; a command that writes images loads
-// the image plugin, and a missing plugin is one error naming it and where it was looked for.
+// or OpenVDB, nor do an ingest of PNG and EXR footage and a render job; a command that
+// writes other images (hv synth) loads the image plugin, and a missing plugin is one error
+// naming it and where it was looked for.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <set>
 #include <sstream>
 
@@ -40,6 +42,14 @@ TEST(Plugins, CommandsWithoutImagesLoadNeitherOpenImageIONorOpenVDB) {
   EXPECT_EQ(ingest.find("libOpenImageIO"), std::string::npos) << "hv ingest loaded:\n" << ingest;
   EXPECT_EQ(ingest.find("hv_image_oiio"), std::string::npos) << "hv ingest loaded:\n" << ingest;
   std::printf("hv ingest: %zu shared objects\n", static_cast<size_t>(std::count(ingest.begin(), ingest.end(), '\n')));
+  // Nor does a render job: its PNG frames are encoded with libpng directly, its EXRs with OpenEXR.
+  write_text(dir / "render.toml", "[job]\nstore = \"" + dir / "store" + "\"\n\n[[step]]\nop = \"ops.slice\"\n\n"
+                                  "[[step]]\nop = \"render.splat\"\ncamera = \"cam0\"\noutput = \"" + dir / "f-{frame}" + "\"\n");
+  const std::string render = loaded_files("run -q " + dir / "render.toml");
+  EXPECT_EQ(render.find("libOpenImageIO"), std::string::npos) << "hv run loaded:\n" << render;
+  EXPECT_TRUE(std::filesystem::exists(dir / "f-1.png") && std::filesystem::exists(dir / "f-1.exr"));
+  std::printf("hv run (slice, render.splat to PNG and EXR): %zu shared objects\n",
+              static_cast<size_t>(std::count(render.begin(), render.end(), '\n')));
 
   for (const std::string& args : {std::string("--version"), std::string("ops"), "info " + dir / "store",
                                   "check " + dir / "store", "log " + dir / "store"}) {
