@@ -30,6 +30,23 @@ else()
   message(STATUS "hv_bench: PCL not found; the graph_pcl workload is left out (scripts/install-bench-deps.sh)")
 endif()
 
+# The open3d workload puts Open3D's RGB-D chain and KDTreeFlann beside hv's ingest and
+# nanoflann where libopen3d-dev is installed (scripts/install-bench-deps.sh). Found
+# directly, as PCL is: Open3D's CMake package asks for its GUI dependencies.
+find_path(HV_OPEN3D_INCLUDE open3d/geometry/PointCloud.h)
+find_library(HV_OPEN3D_LIB Open3D)
+if(HV_OPEN3D_INCLUDE AND HV_OPEN3D_LIB)
+  add_library(hv_open3d_peer STATIC open3d_peer.cpp)
+  target_include_directories(hv_open3d_peer PRIVATE ${PROJECT_SOURCE_DIR})
+  target_include_directories(hv_open3d_peer SYSTEM PRIVATE ${HV_OPEN3D_INCLUDE})
+  target_link_libraries(hv_open3d_peer PRIVATE Eigen3::Eigen TBB::tbb ${HV_OPEN3D_LIB})
+  target_link_libraries(hv_bench PRIVATE hv_open3d_peer)
+  target_compile_definitions(hv_bench PRIVATE HV_BENCH_HAVE_OPEN3D=1)
+  message(STATUS "hv_bench: Open3D found (${HV_OPEN3D_LIB}); the open3d workload is built")
+else()
+  message(STATUS "hv_bench: Open3D not found; the open3d workload is left out (scripts/install-bench-deps.sh)")
+endif()
+
 # Times a process to exit and reads its peak RSS, from a parent small enough not to count.
 add_executable(hv_time_process time_process.cpp)
 

@@ -61,10 +61,15 @@
 #include <cmath>
 
 #include "bench/draco_codec.h"
+#ifdef HV_BENCH_HAVE_OPEN3D
+#include "bench/open3d_peer.h"
+#endif
 #ifdef HV_BENCH_HAVE_PCL
 #include "bench/pcl_mincut.h"
 #endif
 #include "bench/quality.h"
+#include "ingest/frame_images.h"
+#include "store/image_file.h"
 #include "bench/startup.h"
 #include "ingest/ingest.h"
 #include "ingest/msr_import.h"
@@ -1107,6 +1112,132 @@ struct Bench {
   // same stroke samples as its foreground and background points. Both are scored on the
   // ROI's samples against the hand-drawn masks' visual hull (the samples inside the mask
   // in both cameras, tests/ops/data/breakdancers-f000-dancer.txt).
+#ifdef HV_BENCH_HAVE_OPEN3D
+  // Open3D beside hv on the same frames in the same run (bench/open3d_peer.h): the RGB-D
+  // chain against hv's ingest, for the synthetic capture and the MSR sample; then Open3D's
+  // KDTreeFlann against nanoflann on frame 0's samples.
+  Status open3d() {
+    Capture synth_cap;
+    HV_RETURN_IF_ERROR(ensure_capture(&synth_cap));
+    const std::string data = std::string(HV_BENCH_SOURCE_DIR) + "/../shared/data/msr_breakdancers_2cam";
+    std::vector<std::pair<std::string, Capture>> caps = {{"synthetic", synth_cap}};
+    if (std::filesystem::exists(data)) {
+      MsrImportOptions mo;
+      mo.calib_path = data + "/calibParams-breakdancers-cam0-cam1.txt";
+      mo.first_frame = mo.last_frame = 0;
+      Capture msr;
+      HV_RETURN_IF_ERROR(import_msr(mo, &msr));
+      caps.emplace_back("msr", msr);
+    }
+    for (const auto& [name, cap] : caps) {
+      // Open3D's input: the same colour files, depth as 16-bit millimetres (made here, untimed).
+      const std::string o3d_dir = dir + "/open3d-" + name;
+      std::filesystem::remove_all(o3d_dir);
+      std::filesystem::create_directories(o3d_dir);
+      std::vector<Open3dFrame> frames;
+      uint64_t pixels = 0;
+      for (int f = cap.first_frame; f <= cap.last_frame; ++f) {
+        for (size_t c = 0; c < cap.cameras.size(); ++c) {
+          const CaptureCamera& cc = cap.cameras[c];
+          const Camera& cam = cc.camera;
+          FrameImages im;
+          HV_RETURN_IF_ERROR(load_camera_frame(cap, static_cast<int>(c), f, &im));
+          std::vector<uint16_t> mm(im.depth.size(), 0);
+          const Eigen::Matrix3d c_inv = cam.R.transpose() * cam.K.inverse();
+          for (int row = 0; row < cam.height; ++row) {
+            for (int u = 0; u < cam.width; ++u) {
+              const size_t i = static_cast<size_t>(row) * cam.width + u;
+              double z = im.depth[i];
+              if (cc.encoding.world_z && z > 0) {  // camera z of a world-z depth (ingest/src/backproject.cpp)
+                const Eigen::Vector3d r = c_inv * Eigen::Vector3d(u, cam.v_of_row(row), 1.0);
+                z = std::abs(r.z()) > 1e-12 ? (z - cam.centre().z()) / r.z() : 0;
+              }
+              const double metres = z / cap.units_per_metre;
+              mm[cam.bottom_left_origin ? (cam.height - 1 - row) * cam.width + u : i] = static_cast<uint16_t>(
+                  std::clamp(std::lround(metres * 1000), 0L, 65535L));
+            }
+          }
+          Open3dFrame of;
+          of.colour = cap.resolve(cc.colour, f);
+          of.depth = o3d_dir + "/depth-" + std::to_string(f) + "-" + std::to_string(c) + ".png";
+          ImageWriteSpec spec;
+          spec.width = cam.width;
+          spec.height = cam.height;
+          spec.channels = 1;
+          spec.type = PixelType::kUInt16;
+          HV_RETURN_IF_ERROR(write_image_file(of.depth, spec, mm.data()));
+          of.width = cam.width;
+          of.height = cam.height;
+          Eigen::Matrix3d K = cam.K;
+          if (cam.bottom_left_origin) K(1, 1) = -K(1, 1), K(1, 2) = cam.height - 1 - K(1, 2);  // rows from the top
+          for (int r = 0; r < 3; ++r) {
+            for (int k = 0; k < 3; ++k) of.K[r * 3 + k] = K(r, k);
+          }
+          of.world_to_camera.fill(0);
+          for (int r = 0; r < 3; ++r) {
+            for (int k = 0; k < 3; ++k) of.world_to_camera[r * 4 + k] = cam.R(r, k);
+            of.world_to_camera[r * 4 + 3] = cam.t(r) / cap.units_per_metre;
+          }
+          of.world_to_camera[15] = 1;
+          frames.push_back(of);
+          pixels += static_cast<uint64_t>(cam.width) * cam.height;
+        }
+      }
+      const Open3dChain o3d = open3d_rgbd_chain(frames, 1000.0, 1000.0, o3d_dir);
+      // hv's ingest of the same frames, 2 threads (PLY export is a job step; ingest writes the store).
+      const std::string store_dir = dir + "/open3d-hv-" + name;
+      std::filesystem::remove_all(store_dir);
+      std::unique_ptr<Store> store;
+      StoreOptions so;
+      so.grid.fps = cap.fps;
+      so.grid.cell_size = 0.5 * cap.units_per_metre;
+      so.units_per_metre = cap.units_per_metre;
+      HV_RETURN_IF_ERROR(Store::create(Env::posix(), store_dir, so, 1 << 20, &store));
+      IngestOptions opt;
+      opt.threads = 2;
+      IngestReport r;
+      HV_RETURN_IF_ERROR(ingest_capture(cap, store.get(), opt, &r));
+      const std::string w = "open3d/" + name;
+      report(w, "pixels", pixels, "");
+      report(w, "open3d_chain_seconds", o3d.seconds, "s");
+      report(w, "open3d_points", o3d.points, "");
+      report(w, "open3d_Mpx_per_s", pixels / o3d.seconds / 1e6, "Mpx/s");
+      report(w, "hv_ingest_seconds_t2", r.seconds, "s");
+      report(w, "hv_hypersurfels", r.surfels_written, "");
+      report(w, "hv_Mpx_per_s_t2", pixels / r.seconds / 1e6, "Mpx/s");
+      report(w, "hv_speedup_over_open3d", o3d.seconds / r.seconds, "x");
+    }
+    // kd-trees: k = 9 over frame 0's samples of the bench store.
+    if (!Store::exists(Env::posix(), store_path())) HV_RETURN_IF_ERROR(ingest());
+    std::unique_ptr<Store> s;
+    HV_RETURN_IF_ERROR(open_store(size_t{1} << 30, &s));
+    std::vector<Hypersurfel> fs;
+    HV_RETURN_IF_ERROR(read_slice_surfels(*s, Hyperslice::time_range(0, 0, s->options().grid.fps), &fs, nullptr));
+    std::vector<std::array<float, 3>> pts;
+    for (const Hypersurfel& h : fs) pts.push_back({h.position[0], h.position[1], h.position[2]});
+    const SurfelCloud cloud{fs};
+    SurfelKdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+    tree.buildIndex();
+    for (int t : threads) {
+      const auto t0 = Clock::now();
+      tbb::task_arena(t).execute([&] {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, fs.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
+          uint32_t idx[9];
+          float d2[9];
+          for (size_t i = r.begin(); i != r.end(); ++i) tree.knnSearch(fs[i].position, 9, idx, d2);
+        });
+      });
+      const double hv_s = since(t0);
+      const double o3d_s = open3d_knn_seconds(pts, 9, t);
+      const std::string tt = "_t" + std::to_string(t);
+      report("open3d/kdtree", "nanoflann_knn9_M_per_s" + tt, fs.size() / hv_s / 1e6, "M/s");
+      report("open3d/kdtree", "open3d_knn9_M_per_s" + tt, fs.size() / o3d_s / 1e6, "M/s");
+      report("open3d/kdtree", "nanoflann_over_open3d" + tt, o3d_s / hv_s, "x");
+    }
+    return Status::ok();
+  }
+#endif
+
   Status graph_msr() {
     const std::string data = std::string(HV_BENCH_SOURCE_DIR) + "/../shared/data/msr_breakdancers_2cam";
     const std::string store_dir = dir + "/msr-store";
@@ -1296,7 +1427,7 @@ int main(int argc, char** argv) {
   std::string workloads = "ingest,seq_write,tile_read_cold,tile_read_hot,codec,slice_cold,slice_warm,splat";
   std::string json;
   CLI::App app{"hv_bench: named workloads over hv's stages (docs/PERFORMANCE.md)"};
-  app.add_option("--workloads", workloads, "Comma list: ingest, seq_write, tile_read_cold, tile_read_hot, codec, slice_cold, slice_warm, splat, graph, graph_windowed, kdtree, graph_pcl (with PCL), graph_msr, render_sequence, growth, store_open, edit, composite, startup, quality")
+  app.add_option("--workloads", workloads, "Comma list: ingest, seq_write, tile_read_cold, tile_read_hot, codec, slice_cold, slice_warm, splat, graph, graph_windowed, kdtree, graph_pcl (with PCL), open3d (with Open3D), graph_msr, render_sequence, growth, store_open, edit, composite, startup, quality")
       ->capture_default_str();
   app.add_option("--dir", b.dir, "Scratch folder (the capture is kept and reused)")->capture_default_str();
   app.add_option("--cameras", b.synth.cameras, "Synthetic capture: cameras")->capture_default_str();
@@ -1341,6 +1472,9 @@ int main(int argc, char** argv) {
     else if (w == "quality") s = b.quality();
 #ifdef HV_BENCH_HAVE_PCL
     else if (w == "graph_pcl") s = b.graph_pcl();
+#endif
+#ifdef HV_BENCH_HAVE_OPEN3D
+    else if (w == "open3d") s = b.open3d();
 #endif
     else s = hv::Status::invalid_argument("unknown workload '" + w + "'");
     if (!s.is_ok()) {
