@@ -3,6 +3,9 @@
 // parallel_pipeline/square). A failing frame records the first error and stops the
 // source; no exception leaves a stage.
 #include <oneapi/tbb/parallel_pipeline.h>
+
+#include <numeric>
+#include <unordered_map>
 #include <oneapi/tbb/task_arena.h>
 
 #include <algorithm>
@@ -73,26 +76,44 @@ void process_frame(const Capture& capture, const Store& store, const IngestOptio
   remove_outliers(&samples, opt.outlier_radius_m * upm, opt.outlier_min_neighbours, &work->cleanup);
   work->surfels = samples.size();
 
-  // Bin into tiles: stable sort of (key, index) keeps pixel order inside each tile
-  // (deterministic); each tile is gathered into a small buffer and encoded, so the frame
-  // is never held twice.
+  // Bin into tiles, tiles in key order and pixel order inside each (deterministic): a
+  // counting sort over the frame's few hundred tiles (neighbouring pixels mostly share a
+  // tile, so the map is rarely asked). Each tile is gathered into a small buffer and
+  // encoded, so the frame is never held twice.
   const Grid& grid = store.options().grid;
-  std::vector<std::pair<TileKey, uint32_t>> order(samples.size());
+  std::unordered_map<TileKey, uint32_t, TileKeyHash> bucket_of;
+  std::vector<TileKey> keys;          // by bucket
+  std::vector<uint32_t> bucket(samples.size()), count;
+  TileKey last;
+  uint32_t last_bucket = UINT32_MAX;
   for (uint32_t i = 0; i < samples.size(); ++i) {
-    order[i] = {grid.key_of(samples[i].position, samples[i].t), i};
+    const TileKey k = grid.key_of(samples[i].position, samples[i].t);
+    if (last_bucket == UINT32_MAX || k != last) {
+      auto [it, added] = bucket_of.try_emplace(k, static_cast<uint32_t>(keys.size()));
+      if (added) keys.push_back(k), count.push_back(0);
+      last = k, last_bucket = it->second;
+    }
+    bucket[i] = last_bucket;
+    ++count[last_bucket];
   }
-  std::stable_sort(order.begin(), order.end(),
-                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<uint32_t> by_key(keys.size());  // buckets in key order
+  std::iota(by_key.begin(), by_key.end(), uint32_t{0});
+  std::sort(by_key.begin(), by_key.end(), [&](uint32_t a, uint32_t b) { return keys[a] < keys[b]; });
+  std::vector<uint32_t> start(keys.size());
+  uint32_t at = 0;
+  for (uint32_t b : by_key) start[b] = at, at += count[b];
+  std::vector<uint32_t> order(samples.size());
+  for (uint32_t i = 0; i < samples.size(); ++i) order[start[bucket[i]]++] = i;
   std::vector<Camera> rig;  // the tile codec predicts tangents from each sample's camera
   for (const CaptureCamera& cc : capture.cameras) rig.push_back(cc.camera);
   std::vector<Hypersurfel> tile;
-  for (size_t a = 0; a < order.size();) {
-    size_t b = a;
+  size_t a = 0;
+  for (uint32_t b : by_key) {
     tile.clear();
-    while (b < order.size() && order[b].first == order[a].first) tile.push_back(samples[order[b++].second]);
-    work->blocks.push_back(encode_tile_block(grid, store.options().codec, store.options().zstd_level,
-                                             order[a].first, tile.data(), tile.size(), rig));
-    a = b;
+    for (uint32_t j = 0; j < count[b]; ++j) tile.push_back(samples[order[a + j]]);
+    work->blocks.push_back(encode_tile_block(grid, store.options().codec, store.options().zstd_level, keys[b],
+                                             tile.data(), tile.size(), rig));
+    a += count[b];
   }
 }
 
