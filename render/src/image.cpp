@@ -47,7 +47,10 @@ Status display_rgb(const DisplayTransform& t, float* rgb, size_t pixels) {
   std::string displays;
   for (const std::string& d : info.displays) displays += (displays.empty() ? "" : ", ") + d;
   return Status::invalid_argument(err + "; the OpenColorIO config " + info.name + " has the displays: " +
-                                  (displays.empty() ? "none" : displays));
+                                  (displays.empty() ? "none" : displays) +
+                                  (t.config.empty() && info.name == "built-in"
+                                       ? " (OIIO's built-in set has none: name a config with ocio_config or $OCIO)"
+                                       : ""));
 }
 
 }  // namespace

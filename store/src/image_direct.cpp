@@ -9,11 +9,14 @@
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfInputFile.h>
+#include <OpenEXR/ImfOutputFile.h>
 #include <OpenEXR/ImfTestFile.h>
 #include <jpeglib.h>
 #include <png.h>
 
 #include <algorithm>
+#include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <csetjmp>
 #include <cstdio>
@@ -397,36 +400,128 @@ void png_write_error_fn(png_structp png, png_const_charp msg) {
 }
 
 // Runs libpng; the rows and structs are the caller's (nothing with a destructor here).
-bool png_encode(png_structp png, png_infop info, PngOut* out, int w, int h, bool srgb, png_bytep* rows) {
+bool png_encode(png_structp png, png_infop info, PngOut* out, int w, int h, int colour, int depth, bool srgb,
+                png_bytep* rows) {
   if (setjmp(png_jmpbuf(png))) return false;
   png_set_write_fn(png, out, png_write_fn, png_flush_fn);
   png_set_compression_level(png, 6);
-  png_set_IHDR(png, info, static_cast<png_uint_32>(w), static_cast<png_uint_32>(h), 8, PNG_COLOR_TYPE_RGB_ALPHA,
-               PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_set_IHDR(png, info, static_cast<png_uint_32>(w), static_cast<png_uint_32>(h), depth, colour, PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   if (srgb) png_set_sRGB_gAMA_and_cHRM(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
   png_write_info(png, info);
+  if (depth == 16) png_set_swap(png);  // PNG is big-endian
   png_write_image(png, rows);
   png_write_end(png, nullptr);
   return true;
 }
 
-}  // namespace
-
-bool encode_png_rgba8(int width, int height, const uint8_t* rgba, bool srgb, std::string* bytes, std::string* error) {
-  if (width <= 0 || height <= 0) {
-    *error = "PNG: an image needs at least one pixel";
+// 1-4 channels of 8 or 16 bits (grey, grey + alpha, RGB, RGBA) as PNG bytes.
+bool encode_png(int width, int height, int channels, int depth, const void* data, bool srgb, std::string* bytes,
+                std::string* error) {
+  static const int kColour[5] = {0, PNG_COLOR_TYPE_GRAY, PNG_COLOR_TYPE_GRAY_ALPHA, PNG_COLOR_TYPE_RGB,
+                                 PNG_COLOR_TYPE_RGB_ALPHA};
+  if (width <= 0 || height <= 0 || channels < 1 || channels > 4 || (depth != 8 && depth != 16)) {
+    *error = "PNG: " + std::to_string(width) + "x" + std::to_string(height) + ", " + std::to_string(channels) +
+             " channels of " + std::to_string(depth) + " bits cannot be written";
     return false;
   }
   PngOut out{bytes};
   bytes->clear();
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &out, png_write_error_fn, png_warning_fn);
   png_infop info = png ? png_create_info_struct(png) : nullptr;
+  const size_t row = static_cast<size_t>(width) * channels * (depth / 8);
   std::vector<png_bytep> rows(static_cast<size_t>(height));
-  for (int y = 0; y < height; ++y) rows[y] = const_cast<png_bytep>(rgba + static_cast<size_t>(y) * width * 4);
-  const bool ok = info && png_encode(png, info, &out, width, height, srgb, rows.data());
+  for (int y = 0; y < height; ++y) rows[y] = const_cast<png_bytep>(static_cast<const uint8_t*>(data) + y * row);
+  const bool ok = info && png_encode(png, info, &out, width, height, kColour[channels], depth, srgb, rows.data());
   if (!ok) *error = std::string("PNG: ") + (info ? out.message : "out of memory");
   png_destroy_write_struct(&png, info ? &info : nullptr);
   return ok;
+}
+
+bool ends_with(const std::string& s, const char* tail) {
+  const size_t n = std::strlen(tail);
+  if (s.size() < n) return false;
+  for (size_t i = 0; i < n; ++i) {
+    if (std::tolower(static_cast<unsigned char>(s[s.size() - n + i])) != tail[i]) return false;
+  }
+  return true;
+}
+
+bool fail(const std::string& what, std::string* error) {
+  *error = what;
+  return false;
+}
+
+bool write_png_file(const std::string& path, const ImageWriteSpec& w, const void* data, std::string* error) {
+  std::string bytes;
+  if (!encode_png(w.width, w.height, w.channels, w.type == PixelType::kUInt8 ? 8 : 16, data, false, &bytes, error)) {
+    return false;
+  }
+  FILE* f = std::fopen(path.c_str(), "wb");
+  if (!f) return fail(std::strerror(errno), error);
+  const bool wrote = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
+  const int err = errno;
+  if (std::fclose(f) != 0 || !wrote) return fail(std::strerror(wrote ? errno : err), error);
+  return true;
+}
+
+bool write_exr_file(const std::string& path, const ImageWriteSpec& w, const void* data, std::string* error) {
+  std::vector<std::string> names = w.channel_names;
+  if (names.empty()) {
+    names = w.channels == 1 ? std::vector<std::string>{"Y"} : std::vector<std::string>{"R", "G", "B", "A"};
+    names.resize(static_cast<size_t>(w.channels));
+  }
+  if (static_cast<int>(names.size()) != w.channels) return fail("EXR: channel names do not match the channels", error);
+  try {
+    Imf::Header header(w.width, w.height);
+    header.compression() = Imf::ZIP_COMPRESSION;
+    const Imf::PixelType type = w.type == PixelType::kFloat ? Imf::FLOAT : Imf::HALF;
+    const size_t size = w.type == PixelType::kFloat ? 4 : 2, px = size * static_cast<size_t>(w.channels);
+    Imf::FrameBuffer fb;
+    for (int c = 0; c < w.channels; ++c) {
+      header.channels().insert(names[c], Imf::Channel(type));
+      char* base = const_cast<char*>(static_cast<const char*>(data)) + c * size;
+      fb.insert(names[c], Imf::Slice(type, base, px, px * w.width));
+    }
+    Imf::OutputFile file(path.c_str(), header, 1);
+    file.setFrameBuffer(fb);
+    file.writePixels(w.height);
+  } catch (const std::exception& e) {
+    std::string what = std::string("EXR: ") + e.what();
+    for (char& c : what) c = c == '\n' ? ' ' : c;
+    return fail(what, error);
+  }
+  return true;
+}
+
+}  // namespace
+
+bool encode_png_rgba8(int width, int height, const uint8_t* rgba, bool srgb, std::string* bytes, std::string* error) {
+  return encode_png(width, height, 4, 8, rgba, srgb, bytes, error);
+}
+
+bool write_direct_image(const std::string& path, const ImageWriteSpec& w, const void* data, bool* handled,
+                        std::string* error) {
+  *handled = false;
+  const bool alpha = w.channels == 2 || w.channels == 4;
+  if (ends_with(path, ".png")) {
+    // OIIO would un-premultiply an alpha channel not marked straight: that stays with it.
+    if ((w.type != PixelType::kUInt8 && w.type != PixelType::kUInt16) || w.channels < 1 || w.channels > 4 ||
+        (alpha && !w.unassociated_alpha)) {
+      return false;
+    }
+    *handled = true;
+    return write_png_file(path, w, data, error);
+  }
+  if (ends_with(path, ".exr")) {
+    if ((w.type != PixelType::kFloat && w.type != PixelType::kHalf) ||
+        (w.channels != 1 && w.channels != 3 && w.channels != 4)) {
+      return false;
+    }
+    *handled = true;
+    return write_exr_file(path, w, data, error);
+  }
+  return false;
 }
 
 std::unique_ptr<ImageReader> open_direct_image(const std::string& path, bool* handled, std::string* error) {

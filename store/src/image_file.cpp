@@ -42,6 +42,10 @@ Status open_image_file(const std::string& path, std::unique_ptr<ImageReader>* ou
 }
 
 Status write_image_file(const std::string& path, const ImageWriteSpec& spec, const void* data) {
+  bool handled = false;
+  std::string direct_error;
+  if (write_direct_image(path, spec, data, &handled, &direct_error)) return Status::ok();
+  if (handled) return Status::io_error(path + ": cannot write the image (" + direct_error + ")");
   ImagePlugin* plugin = nullptr;
   HV_RETURN_IF_ERROR(image_plugin(&plugin));
   std::string error;

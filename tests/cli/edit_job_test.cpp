@@ -46,7 +46,9 @@ TEST(EditJob, KilledAnywhereThenResumedIsBitIdenticalAndResumeAfterTheEndChanges
     return d / (name + ".toml");
   };
   const std::string ref_job = fresh("ref");
+  const auto t0 = std::chrono::steady_clock::now();
   test::RunResult r = test::run_hv("run -q --threads 2 " + ref_job);
+  const double run_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::string store_ref = test::store_digest(d / "ref");
   const std::string out_ref = test::folder_digest(d / "ref-out");
@@ -81,14 +83,14 @@ TEST(EditJob, KilledAnywhereThenResumedIsBitIdenticalAndResumeAfterTheEndChanges
   EXPECT_EQ(test::store_digest(d / "one"), store_ref);
   EXPECT_EQ(test::folder_digest(d / "one-out"), out_ref);
 
-  // Killed at spread-out points (the run takes a second or two), then resumed.
+  // Killed at points spread over the uninterrupted run's time, then resumed.
   int killed = 0;
   for (int i = 0; i < 8; ++i) {
     const std::string name = "k" + std::to_string(i);
     const std::string job = fresh(name);
     const pid_t pid = test::spawn_hv({"run", "-q", "--threads", "2", job});
     ASSERT_GT(pid, 0);
-    std::this_thread::sleep_for(std::chrono::milliseconds(60 + 170 * i));
+    std::this_thread::sleep_for(std::chrono::microseconds(static_cast<int64_t>(1000 * run_ms * (0.05 + 0.11 * i))));
     ::kill(pid, SIGKILL);
     int status = 0;
     ::waitpid(pid, &status, 0);
@@ -98,7 +100,8 @@ TEST(EditJob, KilledAnywhereThenResumedIsBitIdenticalAndResumeAfterTheEndChanges
     EXPECT_EQ(test::store_digest(d / name), store_ref) << name;
     EXPECT_EQ(test::folder_digest(d / (name + "-out")), out_ref) << name;
   }
-  std::printf("[ figures  ] %d of 8 runs killed mid-way, each resumed to the uninterrupted result\n", killed);
+  std::printf("[ figures  ] %d of 8 runs killed mid-way (the whole run: %.0f ms), each resumed to the uninterrupted result\n",
+              killed, run_ms);
   EXPECT_GE(killed, 4);
 }
 

@@ -1,7 +1,7 @@
 // The plugins (store/plugin.h): commands that touch no image or VDB never load OpenImageIO
-// or OpenVDB, nor do an ingest of PNG and EXR footage and a render job; a command that
-// writes other images (hv synth) loads the image plugin, and a missing plugin is one error
-// naming it and where it was looked for.
+// or OpenVDB, nor do hv synth, an ingest of PNG and EXR footage and a render job; a step
+// that needs OIIO (an OpenColorIO display) loads the image plugin, and a missing plugin is
+// one error naming it and where it was looked for.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -29,28 +29,39 @@ std::string loaded_files(const std::string& hv_args) {
   return files;
 }
 
+// A render job whose PNG frames go through an OpenColorIO display: the one step here that
+// needs the image plugin (OIIO's ColorConfig).
+std::string display_job(const ScratchDir& dir) {
+  write_text(dir / "c.ocio", "ocio_profile_version: 2\nroles:\n  default: lin\n  scene_linear: lin\n"
+                             "displays:\n  sRGB:\n    - !<View> {name: Raw, colorspace: lin}\n"
+                             "colorspaces:\n  - !<ColorSpace>\n    name: lin\n");
+  return "[job]\nstore = \"" + dir / "store" + "\"\n\n[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\n"
+         "camera = \"cam0\"\nexr = false\ndisplay = \"sRGB\"\nocio_config = \"" + dir / "c.ocio" + "\"\noutput = \"" +
+         dir / "d-{frame}" + "\"\n";
+}
+
 TEST(Plugins, CommandsWithoutImagesLoadNeitherOpenImageIONorOpenVDB) {
   ScratchDir dir("plugins");
-  const std::string synth = "synth " + dir / "capture" + " --cameras 1 --width 32 --height 24 --frames 2";
-  const std::string with_images = loaded_files(synth);
-  // The check below can fail: an image command does load both the plugin and OIIO.
-  EXPECT_NE(with_images.find("hv_image_oiio.so"), std::string::npos) << with_images;
-  EXPECT_NE(with_images.find("libOpenImageIO"), std::string::npos) << with_images;
-  ASSERT_EQ(run_hv("ingest " + dir / "capture/capture.toml " + dir / "store").exit_code, 0);
-  // PNG and EXR footage is decoded by hv's own readers (store/src/image_direct.h).
-  const std::string ingest = loaded_files("ingest -q " + dir / "capture/capture.toml " + dir / "store2");
-  EXPECT_EQ(ingest.find("libOpenImageIO"), std::string::npos) << "hv ingest loaded:\n" << ingest;
-  EXPECT_EQ(ingest.find("hv_image_oiio"), std::string::npos) << "hv ingest loaded:\n" << ingest;
-  std::printf("hv ingest: %zu shared objects\n", static_cast<size_t>(std::count(ingest.begin(), ingest.end(), '\n')));
-  // Nor does a render job: its PNG frames are encoded with libpng directly, its EXRs with OpenEXR.
+  // PNG and EXR footage is written and decoded by hv's own codecs (store/src/image_direct.h),
+  // rendered PNG frames encoded with libpng directly: none of these loads OIIO.
+  const std::string synth = loaded_files("synth " + dir / "capture" + " --cameras 1 --width 32 --height 24 --frames 2");
+  const std::string ingest = loaded_files("ingest -q " + dir / "capture/capture.toml " + dir / "store");
   write_text(dir / "render.toml", "[job]\nstore = \"" + dir / "store" + "\"\n\n[[step]]\nop = \"ops.slice\"\n\n"
                                   "[[step]]\nop = \"render.splat\"\ncamera = \"cam0\"\noutput = \"" + dir / "f-{frame}" + "\"\n");
   const std::string render = loaded_files("run -q " + dir / "render.toml");
-  EXPECT_EQ(render.find("libOpenImageIO"), std::string::npos) << "hv run loaded:\n" << render;
   EXPECT_TRUE(std::filesystem::exists(dir / "f-1.png") && std::filesystem::exists(dir / "f-1.exr"));
-  std::printf("hv run (slice, render.splat to PNG and EXR): %zu shared objects\n",
-              static_cast<size_t>(std::count(render.begin(), render.end(), '\n')));
+  // The check below can fail: a job that asks for an OpenColorIO display loads the plugin and OIIO.
+  write_text(dir / "display.toml", display_job(dir));
+  const std::string with_plugin = loaded_files("run -q " + dir / "display.toml");
+  EXPECT_NE(with_plugin.find("hv_image_oiio.so"), std::string::npos) << with_plugin;
+  EXPECT_NE(with_plugin.find("libOpenImageIO"), std::string::npos) << with_plugin;
 
+  for (const auto& [what, files] : std::vector<std::pair<std::string, std::string>>{
+           {"synth", synth}, {"ingest", ingest}, {"run (slice, render.splat to PNG and EXR)", render}}) {
+    EXPECT_EQ(files.find("libOpenImageIO"), std::string::npos) << "hv " << what << " loaded:\n" << files;
+    EXPECT_EQ(files.find("hv_image_oiio"), std::string::npos) << "hv " << what;
+    std::printf("hv %s: %zu shared objects\n", what.c_str(), static_cast<size_t>(std::count(files.begin(), files.end(), '\n')));
+  }
   for (const std::string& args : {std::string("--version"), std::string("ops"), "info " + dir / "store",
                                   "check " + dir / "store", "log " + dir / "store"}) {
     const std::string files = loaded_files(args);
@@ -60,7 +71,8 @@ TEST(Plugins, CommandsWithoutImagesLoadNeitherOpenImageIONorOpenVDB) {
     std::printf("hv %s: %zu shared objects\n", args.c_str(),
                 static_cast<size_t>(std::count(files.begin(), files.end(), '\n')));
   }
-  std::printf("hv synth: %zu shared objects\n", static_cast<size_t>(std::count(with_images.begin(), with_images.end(), '\n')));
+  std::printf("hv run with an OpenColorIO display: %zu shared objects\n",
+              static_cast<size_t>(std::count(with_plugin.begin(), with_plugin.end(), '\n')));
 }
 
 TEST(Plugins, AMissingPluginIsOneErrorNamingItAndWhereItWasLookedFor) {
@@ -68,7 +80,10 @@ TEST(Plugins, AMissingPluginIsOneErrorNamingItAndWhereItWasLookedFor) {
   const std::string env = "HV_PLUGIN_DIR=" + dir / "nowhere" + " ";
   // Needing no plugin, these still run.
   EXPECT_EQ(run_command(env + HV_BINARY + " --version").exit_code, 0);
-  const RunResult r = run_command(env + HV_BINARY + " synth " + dir / "capture" + " --cameras 1 --width 32 --height 24 --frames 1");
+  ASSERT_EQ(run_command(env + HV_BINARY + " synth " + dir / "capture" + " --cameras 1 --width 32 --height 24 --frames 1").exit_code, 0);
+  ASSERT_EQ(run_command(env + HV_BINARY + " ingest -q " + dir / "capture/capture.toml " + dir / "store").exit_code, 0);
+  write_text(dir / "display.toml", display_job(dir));
+  const RunResult r = run_command(env + HV_BINARY + " run -q " + dir / "display.toml");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("hv_image_oiio.so"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find(dir / "nowhere"), std::string::npos) << r.output;

@@ -1,6 +1,7 @@
 // hv's own PNG, JPEG and EXR decoders (store/src/image_direct.h) give the pixels
 // OpenImageIO gives for the same file, bit for bit, for every type a caller asks; what they
-// leave to the plugin (alpha PNGs) still opens through open_image_reader.
+// leave to the plugin (alpha PNGs) still opens through open_image_reader; and the files
+// hv's own writers make read back in OIIO as the values written.
 #include "store/src/image_direct.h"
 
 #include <gtest/gtest.h>
@@ -20,14 +21,43 @@ size_t type_size(PixelType t) {
   return t == PixelType::kUInt8 ? 1 : t == PixelType::kUInt16 ? 2 : t == PixelType::kHalf ? 2 : t == PixelType::kDouble ? 8 : 4;
 }
 
-// Writes `values` (of `type`, w x h x ch) to path through the plugin.
+// Writes `values` (of `type`, w x h x ch) to path through the plugin (OIIO's writers: the
+// files other tools make).
 void write(const std::string& path, int w, int h, int ch, PixelType type, const void* values) {
   ImageWriteSpec spec;
   spec.width = w;
   spec.height = h;
   spec.channels = ch;
   spec.type = type;
-  ASSERT_TRUE(write_image_file(path, spec, values).is_ok()) << path;
+  ImagePlugin* plugin = nullptr;
+  ASSERT_TRUE(image_plugin(&plugin).is_ok());
+  std::string err;
+  ASSERT_TRUE(plugin->write_file(path, spec, values, &err)) << path << ": " << err;
+}
+
+// hv's own writer (write_image_file, which takes these formats without the plugin): OIIO
+// reads back exactly the values written.
+void expect_round_trip(const std::string& path, int w, int h, int ch, PixelType type, const void* values) {
+  ImageWriteSpec spec;
+  spec.width = w;
+  spec.height = h;
+  spec.channels = ch;
+  spec.type = type;
+  bool handled = false;
+  std::string err;
+  ASSERT_TRUE(write_direct_image(path, spec, values, &handled, &err)) << path << ": " << err;
+  ASSERT_TRUE(handled);
+  ImagePlugin* plugin = nullptr;
+  ASSERT_TRUE(image_plugin(&plugin).is_ok());
+  std::unique_ptr<ImageReader> in = plugin->open(path, &err);
+  ASSERT_TRUE(in) << err;
+  ASSERT_EQ(in->info().width, w);
+  ASSERT_EQ(in->info().channels, ch);
+  ASSERT_EQ(in->info().type, type);
+  const size_t bytes = static_cast<size_t>(w) * h * ch * type_size(type);
+  std::vector<uint8_t> back(bytes);
+  ASSERT_TRUE(in->read(ch, type, back.data(), &err)) << err;
+  EXPECT_EQ(0, std::memcmp(back.data(), values, bytes)) << path;
 }
 
 // The direct reader and the plugin's agree on the header and on every read.
@@ -98,6 +128,12 @@ TEST(ImageDirect, PngJpegAndExrDecodeAsOpenImageIoDoes) {
     ASSERT_NO_FATAL_FAILURE(expect_same(msr + "/depth-cam0-f000.png", &compared));
   }
   std::printf("[ figures  ] %d reads compared with OpenImageIO's: all bit-identical\n", compared);
+  ASSERT_NO_FATAL_FAILURE(expect_round_trip(d / "w-rgb8.png", w, h, 3, PixelType::kUInt8, rgb8.data()));
+  ASSERT_NO_FATAL_FAILURE(expect_round_trip(d / "w-grey16.png", w, h, 1, PixelType::kUInt16, grey16.data()));
+  ASSERT_NO_FATAL_FAILURE(expect_round_trip(d / "w-depth.exr", w, h, 1, PixelType::kFloat, depth.data()));
+  ASSERT_NO_FATAL_FAILURE(expect_round_trip(d / "w-rgb.exr", w, h, 3, PixelType::kFloat, rgbf.data()));
+  const std::vector<uint16_t> half(w * h * 4, 0x3c00);  // 1.0
+  ASSERT_NO_FATAL_FAILURE(expect_round_trip(d / "w-rgba-half.exr", w, h, 4, PixelType::kHalf, half.data()));
   EXPECT_GE(compared, 30);
 
   // An RGBA PNG (OIIO associates its alpha) is the plugin's; open_image_reader still opens it.
