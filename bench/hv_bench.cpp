@@ -1003,6 +1003,27 @@ struct Bench {
     return Status::ok();
   }
 
+  // A 9-nearest query of every sample on `threads` threads, plain (r2 = 0) or within
+  // squared distance r2 (knn_within); the points found, the seconds into *secs.
+  static uint64_t knn9_queries(const SurfelKdTree& tree, const std::vector<Hypersurfel>& fs, int threads, float r2,
+                               double* secs) {
+    std::atomic<uint64_t> found{0};
+    const auto t0 = Clock::now();
+    tbb::task_arena(threads).execute([&] {
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, fs.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
+        uint32_t idx[9];
+        float d2[9];
+        uint64_t n = 0;
+        for (size_t i = r.begin(); i != r.end(); ++i) {
+          n += r2 > 0 ? knn_within(tree, fs[i].position, 9, r2, idx, d2) : tree.knnSearch(fs[i].position, 9, idx, d2);
+        }
+        found += n;
+      });
+    });
+    *secs = since(t0);
+    return found;
+  }
+
   // nanoflann, as the graph build and the brush use it: k-NN (k = 8 + the point itself)
   // and radius (r_I = 2 cm) queries over every sample of frame 0.
   Status kdtree() {
@@ -1018,32 +1039,14 @@ struct Bench {
     report("kdtree", "build_M_per_s", fs.size() / since(t0) / 1e6, "M/s");
     const float r2 = static_cast<float>(std::pow(0.02 * s->options().units_per_metre, 2));
     for (int t : threads) {
-      std::atomic<uint64_t> found{0};
-      t0 = Clock::now();
-      tbb::task_arena(t).execute([&] {
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, fs.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
-          uint32_t idx[9];
-          float d2[9];
-          uint64_t n = 0;
-          for (size_t i = r.begin(); i != r.end(); ++i) n += tree.knnSearch(fs[i].position, 9, idx, d2);
-          found += n;
-        });
-      });
-      report("kdtree", "knn9_M_queries_per_s_t" + std::to_string(t), fs.size() / since(t0) / 1e6, "M/s");
+      double secs = 0;
+      knn9_queries(tree, fs, t, 0, &secs);
+      report("kdtree", "knn9_M_queries_per_s_t" + std::to_string(t), fs.size() / secs / 1e6, "M/s");
       // The graph cut's query: the same 9 nearest, but only within r_I (knn_within).
-      std::atomic<uint64_t> within{0};
-      t0 = Clock::now();
-      tbb::task_arena(t).execute([&] {
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, fs.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
-          uint32_t idx[9];
-          float d2[9];
-          uint64_t n = 0;
-          for (size_t i = r.begin(); i != r.end(); ++i) n += knn_within(tree, fs[i].position, 9, r2, idx, d2);
-          within += n;
-        });
-      });
-      report("kdtree", "knn9_within_r_M_queries_per_s_t" + std::to_string(t), fs.size() / since(t0) / 1e6, "M/s");
+      const uint64_t within = knn9_queries(tree, fs, t, r2, &secs);
+      report("kdtree", "knn9_within_r_M_queries_per_s_t" + std::to_string(t), fs.size() / secs / 1e6, "M/s");
       if (t == threads.front()) report("kdtree", "knn9_within_r_mean_found", double(within) / fs.size(), "");
+      std::atomic<uint64_t> found{0};
       t0 = Clock::now();
       tbb::task_arena(t).execute([&] {
         tbb::parallel_for(tbb::blocked_range<size_t>(0, fs.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
@@ -1219,15 +1222,8 @@ struct Bench {
     SurfelKdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
     tree.buildIndex();
     for (int t : threads) {
-      const auto t0 = Clock::now();
-      tbb::task_arena(t).execute([&] {
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, fs.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
-          uint32_t idx[9];
-          float d2[9];
-          for (size_t i = r.begin(); i != r.end(); ++i) tree.knnSearch(fs[i].position, 9, idx, d2);
-        });
-      });
-      const double hv_s = since(t0);
+      double hv_s = 0;
+      knn9_queries(tree, fs, t, 0, &hv_s);
       const double o3d_s = open3d_knn_seconds(pts, 9, t);
       const std::string tt = "_t" + std::to_string(t);
       report("open3d/kdtree", "nanoflann_knn9_M_per_s" + tt, fs.size() / hv_s / 1e6, "M/s");

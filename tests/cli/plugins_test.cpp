@@ -32,9 +32,7 @@ std::string loaded_files(const std::string& hv_args) {
 // A render job whose PNG frames go through an OpenColorIO display: the one step here that
 // needs the image plugin (OIIO's ColorConfig).
 std::string display_job(const ScratchDir& dir) {
-  write_text(dir / "c.ocio", "ocio_profile_version: 2\nroles:\n  default: lin\n  scene_linear: lin\n"
-                             "displays:\n  sRGB:\n    - !<View> {name: Raw, colorspace: lin}\n"
-                             "colorspaces:\n  - !<ColorSpace>\n    name: lin\n");
+  write_text(dir / "c.ocio", ocio_config({{"Raw", "lin_rec709"}}, {}));
   return "[job]\nstore = \"" + dir / "store" + "\"\n\n[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\n"
          "camera = \"cam0\"\nexr = false\ndisplay = \"sRGB\"\nocio_config = \"" + dir / "c.ocio" + "\"\noutput = \"" +
          dir / "d-{frame}" + "\"\n";

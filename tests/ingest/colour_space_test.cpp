@@ -14,6 +14,7 @@
 #include "ingest/frame_images.h"
 #include "ingest/synth/synth.h"
 #include "store/colour.h"
+#include "tests/support/synth_store.h"
 #include "tests/support/test_support.h"
 
 namespace hv {
@@ -27,21 +28,21 @@ double mean_level(const FrameImages& im) {
   return s / im.rgb.size();
 }
 
+// A one-camera 64 x 48 synthetic shot at d/cap, and its first colour PNG's pixels.
+void tiny_shot(const test::ScratchDir& d, Capture* cap, std::vector<uint8_t>* px) {
+  ASSERT_TRUE(synthesise(test::synth_options(1, 64, 48, 1), d / "cap", cap).is_ok());
+  auto in = OIIO::ImageInput::open(cap->resolve(cap->cameras[0].colour, 0));
+  ASSERT_TRUE(in);
+  px->resize(64 * 48 * 3);
+  ASSERT_TRUE(in->read_image(0, 0, 0, 3, OIIO::TypeDesc::UINT8, px->data()));
+}
+
 TEST(ColourSpace, LinearExrPlatesGiveTheColoursOfTheirSrgbPngs) {
   test::ScratchDir d("colourspace");
-  SynthOptions o;
-  o.cameras = 1;
-  o.width = 64;
-  o.height = 48;
-  o.frames = 1;
   Capture cap;
-  ASSERT_TRUE(synthesise(o, d / "cap", &cap).is_ok());
+  std::vector<uint8_t> px;
+  ASSERT_NO_FATAL_FAILURE(tiny_shot(d, &cap, &px));
   // The PNG as linear float EXR beside it.
-  const std::string png = cap.resolve(cap.cameras[0].colour, 0);
-  auto in = OIIO::ImageInput::open(png);
-  ASSERT_TRUE(in);
-  std::vector<uint8_t> px(64 * 48 * 3);
-  ASSERT_TRUE(in->read_image(0, 0, 0, 3, OIIO::TypeDesc::UINT8, px.data()));
   std::vector<float> lin(px.size());
   for (size_t i = 0; i < px.size(); ++i) lin[i] = srgb_to_linear(px[i]);
   const std::string exr = d / "cap/plate-0.exr";
@@ -83,32 +84,12 @@ TEST(ColourSpace, LinearExrPlatesGiveTheColoursOfTheirSrgbPngs) {
 
 // A small OpenColorIO config: linear Rec.709 (the samples' space, its scene_linear role),
 // a pure 2.2 gamma, ACEScg primaries and the sRGB curve.
-constexpr const char* kConfig = R"(ocio_profile_version: 2
-environment: {}
-search_path: ""
-roles:
-  default: lin_rec709
-  scene_linear: lin_rec709
-displays:
-  sRGB:
-    - !<View> {name: Raw, colorspace: lin_rec709}
-colorspaces:
-  - !<ColorSpace>
-    name: lin_rec709
-    isdata: false
-  - !<ColorSpace>
-    name: gamma22
-    isdata: false
-    to_scene_reference: !<ExponentTransform> {value: 2.2}
-  - !<ColorSpace>
-    name: acescg
-    isdata: false
-    from_scene_reference: !<MatrixTransform> {matrix: [0.613097, 0.339523, 0.047379, 0, 0.070194, 0.916354, 0.013452, 0, 0.020616, 0.109570, 0.869815, 0, 0, 0, 0, 1]}
-  - !<ColorSpace>
-    name: srgb_texture
-    isdata: false
-    from_scene_reference: !<ExponentWithLinearTransform> {gamma: 2.4, offset: 0.055, direction: inverse}
-)";
+const std::string kConfig = test::ocio_config(
+    {{"Raw", "lin_rec709"}},
+    {{"gamma22", "to_scene_reference: !<ExponentTransform> {value: 2.2}"},
+     {"acescg", "from_scene_reference: !<MatrixTransform> {matrix: [0.613097, 0.339523, 0.047379, 0, 0.070194, "
+                "0.916354, 0.013452, 0, 0.020616, 0.109570, 0.869815, 0, 0, 0, 0, 1]}"},
+     {"srgb_texture", test::kOcioSrgbCurve}});
 
 void write_exr(const std::string& path, const std::vector<float>& rgb, int w, int h) {
   auto out = OIIO::ImageOutput::create(path);
@@ -131,18 +112,9 @@ int max_level_difference(const FrameImages& a, const FrameImages& b) {
 // spaces and unreadable configs are named with the manifest's line.
 TEST(ColourSpace, OpenColorIoPlatesGiveTheColoursOfTheirSrgbPngs) {
   test::ScratchDir d("colourspace-ocio");
-  SynthOptions o;
-  o.cameras = 1;
-  o.width = 64;
-  o.height = 48;
-  o.frames = 1;
   Capture cap;
-  ASSERT_TRUE(synthesise(o, d / "cap", &cap).is_ok());
-  const std::string png = cap.resolve(cap.cameras[0].colour, 0);
-  auto in = OIIO::ImageInput::open(png);
-  ASSERT_TRUE(in);
-  std::vector<uint8_t> px(64 * 48 * 3);
-  ASSERT_TRUE(in->read_image(0, 0, 0, 3, OIIO::TypeDesc::UINT8, px.data()));
+  std::vector<uint8_t> px;
+  ASSERT_NO_FATAL_FAILURE(tiny_shot(d, &cap, &px));
   std::vector<float> gamma(px.size()), aces(px.size());
   const double m[3][3] = {{0.613097, 0.339523, 0.047379}, {0.070194, 0.916354, 0.013452}, {0.020616, 0.109570, 0.869815}};
   for (size_t p = 0; p < px.size() / 3; ++p) {

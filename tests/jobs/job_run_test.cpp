@@ -293,26 +293,11 @@ TEST(JobRun, TheMp4IsTaggedBt709AndDecodesToItsFrames) {
 // config's displays before anything is written.
 TEST(JobRun, PngFramesThroughAnOpenColorIoDisplay) {
   test::ScratchDir d("jobdisplay");
-  test::write_text(d / "studio.ocio", R"(ocio_profile_version: 2
-environment: {}
-search_path: ""
-roles:
-  default: lin_rec709
-  scene_linear: lin_rec709
-displays:
-  sRGB:
-    - !<View> {name: Standard, colorspace: srgb_texture}
-    - !<View> {name: Gamma 1.6, colorspace: gamma16}
-colorspaces:
-  - !<ColorSpace>
-    name: lin_rec709
-  - !<ColorSpace>
-    name: gamma16
-    to_scene_reference: !<ExponentTransform> {value: 1.6}
-  - !<ColorSpace>
-    name: srgb_texture
-    from_scene_reference: !<ExponentWithLinearTransform> {gamma: 2.4, offset: 0.055, direction: inverse}
-)");
+  test::write_text(d / "studio.ocio",
+                   test::ocio_config({{"Standard", "srgb_texture"}, {"Gamma 1.6", "gamma16"}},
+                                     {{"gamma16", "to_scene_reference: !<ExponentTransform> {value: 1.6}"},
+                                      {"srgb_texture", test::kOcioSrgbCurve}}));
+
   auto render = [&](const std::string& out, const std::string& keys) {
     return "[[step]]\nop = \"render.splat\"\ncamera = \"cam1\"\n" + keys + "output = \"" + d / out + "\"\n\n";
   };

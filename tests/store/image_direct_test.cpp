@@ -21,14 +21,19 @@ size_t type_size(PixelType t) {
   return t == PixelType::kUInt8 ? 1 : t == PixelType::kUInt16 ? 2 : t == PixelType::kHalf ? 2 : t == PixelType::kDouble ? 8 : 4;
 }
 
-// Writes `values` (of `type`, w x h x ch) to path through the plugin (OIIO's writers: the
-// files other tools make).
-void write(const std::string& path, int w, int h, int ch, PixelType type, const void* values) {
+ImageWriteSpec spec_of(int w, int h, int ch, PixelType type) {
   ImageWriteSpec spec;
   spec.width = w;
   spec.height = h;
   spec.channels = ch;
   spec.type = type;
+  return spec;
+}
+
+// Writes `values` (of `type`, w x h x ch) to path through the plugin (OIIO's writers: the
+// files other tools make).
+void write(const std::string& path, int w, int h, int ch, PixelType type, const void* values) {
+  const ImageWriteSpec spec = spec_of(w, h, ch, type);
   ImagePlugin* plugin = nullptr;
   ASSERT_TRUE(image_plugin(&plugin).is_ok());
   std::string err;
@@ -38,11 +43,7 @@ void write(const std::string& path, int w, int h, int ch, PixelType type, const 
 // hv's own writer (write_image_file, which takes these formats without the plugin): OIIO
 // reads back exactly the values written.
 void expect_round_trip(const std::string& path, int w, int h, int ch, PixelType type, const void* values) {
-  ImageWriteSpec spec;
-  spec.width = w;
-  spec.height = h;
-  spec.channels = ch;
-  spec.type = type;
+  const ImageWriteSpec spec = spec_of(w, h, ch, type);
   bool handled = false;
   std::string err;
   ASSERT_TRUE(write_direct_image(path, spec, values, &handled, &err)) << path << ": " << err;

@@ -123,4 +123,14 @@ std::string folder_digest(const std::string& dir) {
   return std::to_string(std::hash<std::string>{}(all)) + " (" + std::to_string(files.size()) + " files)";
 }
 
+std::string ocio_config(const std::vector<std::pair<std::string, std::string>>& views,
+                        const std::vector<std::pair<std::string, std::string>>& spaces) {
+  std::string c = "ocio_profile_version: 2\nenvironment: {}\nsearch_path: \"\"\nroles:\n  default: lin_rec709\n"
+                  "  scene_linear: lin_rec709\ndisplays:\n  sRGB:\n";
+  for (const auto& [name, space] : views) c += "    - !<View> {name: " + name + ", colorspace: " + space + "}\n";
+  c += "colorspaces:\n  - !<ColorSpace>\n    name: lin_rec709\n";
+  for (const auto& [name, transform] : spaces) c += "  - !<ColorSpace>\n    name: " + name + "\n    " + transform + "\n";
+  return c;
+}
+
 }  // namespace hv::test

@@ -2,6 +2,7 @@
 // Helpers shared by hv's tests: scratch folders, running the hv binary, store digests.
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "store/store.h"
@@ -45,6 +46,15 @@ std::string folder_digest(const std::string& dir);
 
 std::string read_text(const std::string& path);
 void write_text(const std::string& path, const std::string& text);
+
+// An OpenColorIO config for tests: linear Rec.709 (lin_rec709, its scene_linear role),
+// one display "sRGB" with `views` ({name, colour space}), and the colour spaces `spaces`
+// ({name, its transform line}, e.g. {"gamma22", "to_scene_reference: !<ExponentTransform>
+// {value: 2.2}"}); kOcioSrgbCurve is the sRGB curve's line.
+std::string ocio_config(const std::vector<std::pair<std::string, std::string>>& views,
+                        const std::vector<std::pair<std::string, std::string>>& spaces);
+inline constexpr const char* kOcioSrgbCurve =
+    "from_scene_reference: !<ExponentWithLinearTransform> {gamma: 2.4, offset: 0.055, direction: inverse}";
 std::string shared_data();  // ../shared/data of the checkout
 
 }  // namespace hv::test
