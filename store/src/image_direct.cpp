@@ -348,9 +348,67 @@ class ExrReader : public ImageReader {
   ImageInfo info_;
 };
 
+// OpenEXR reads a file's whole chunk offset table (8 bytes a chunk) when it opens it, so a
+// damaged header claiming a vast data window would have it allocate gigabytes. The table
+// is stored in the file: a file shorter than it is damaged, whatever its header says. The
+// header is walked here (name, type, size, value per attribute) for the data window, the
+// compression (lines a chunk) and the tile size. False with *error when the file cannot
+// hold its table; true when it can, or when the header cannot be walked (OpenEXR then
+// reports it).
+bool exr_offsets_fit(const std::string& path, std::string* error) {
+  FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) return true;
+  std::vector<unsigned char> head(1 << 16);
+  const size_t got = std::fread(head.data(), 1, head.size(), f);
+  std::fseek(f, 0, SEEK_END);
+  const long size = std::ftell(f);
+  std::fclose(f);
+  auto i32 = [&](size_t at) {
+    return static_cast<int32_t>(head[at] | head[at + 1] << 8 | head[at + 2] << 16 | static_cast<uint32_t>(head[at + 3]) << 24);
+  };
+  if (got < 8) return true;
+  size_t at = 8;
+  int64_t ymin = 0, ymax = -1, xmin = 0, xmax = -1, tile_x = 0, tile_y = 0;
+  int lines = 1;
+  bool ended = false;
+  while (at < got) {
+    if (head[at] == 0) {
+      ended = true;
+      ++at;
+      break;
+    }
+    const size_t name_end = std::find(head.begin() + at, head.begin() + got, 0) - head.begin();
+    const size_t type_end = name_end + 1 < got ? std::find(head.begin() + name_end + 1, head.begin() + got, 0) - head.begin() : got;
+    if (type_end + 5 > got) return true;
+    const std::string name(head.begin() + at, head.begin() + name_end);
+    const int32_t n = i32(type_end + 1);
+    const size_t value = type_end + 5;
+    if (n < 0 || value + n > got) return true;
+    if (name == "dataWindow" && n == 16) xmin = i32(value), ymin = i32(value + 4), xmax = i32(value + 8), ymax = i32(value + 12);
+    if (name == "compression" && n == 1) {
+      static const int kLines[10] = {1, 1, 1, 16, 32, 16, 32, 32, 32, 256};  // NO, RLE, ZIPS, ZIP, PIZ, PXR24, B44, B44A, DWAA, DWAB
+      lines = head[value] < 10 ? kLines[head[value]] : 1;
+    }
+    if (name == "tiles" && n >= 8) tile_x = static_cast<uint32_t>(i32(value)), tile_y = static_cast<uint32_t>(i32(value + 4));
+    at = value + static_cast<size_t>(n);
+  }
+  if (!ended || ymax < ymin || xmax < xmin) return true;
+  const int64_t h = ymax - ymin + 1, w = xmax - xmin + 1;
+  const int64_t chunks = tile_x > 0 && tile_y > 0 ? ((w + tile_x - 1) / tile_x) * ((h + tile_y - 1) / tile_y) : (h + lines - 1) / lines;
+  if (static_cast<int64_t>(at) + 8 * chunks <= size) return true;
+  *error = "EXR: the file (" + std::to_string(size) + " bytes) is shorter than the offset table of its " +
+           std::to_string(w) + "x" + std::to_string(h) + " data window: damaged or truncated";
+  return false;
+}
+
 std::unique_ptr<ImageReader> open_exr(const std::string& path, bool* handled, std::string* error) {
   bool tiled = false, deep = false, multipart = false;
-  if (!Imf::isOpenExrFile(path.c_str(), tiled, deep, multipart) || deep || multipart) return nullptr;
+  if (!Imf::isOpenExrFile(path.c_str(), tiled, deep, multipart) || multipart) return nullptr;
+  if (!exr_offsets_fit(path, error)) {  // before OpenEXR (or OIIO, for a deep file) allocates it
+    *handled = true;
+    return nullptr;
+  }
+  if (deep) return nullptr;
   std::unique_ptr<Imf::InputFile> file;
   try {
     file = std::make_unique<Imf::InputFile>(path.c_str(), 1);

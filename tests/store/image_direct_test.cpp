@@ -146,6 +146,19 @@ TEST(ImageDirect, PngJpegAndExrDecodeAsOpenImageIoDoes) {
   EXPECT_FALSE(handled);
   EXPECT_TRUE(open_image_reader(d / "rgba8.png", &err)) << err;
 
+  // An EXR whose header claims a vast data window is damaged, and said to be so before
+  // OpenEXR allocates the offset table the header implies (8 bytes a line: 8 GiB here).
+  std::string exr = test::read_text(d / "depth.exr");
+  const size_t window = exr.find("dataWindow");
+  ASSERT_NE(window, std::string::npos);
+  const int32_t huge = (1 << 30) - 1;
+  std::memcpy(&exr[window + std::strlen("dataWindow") + 1 + std::strlen("box2i") + 1 + 4 + 12], &huge, 4);  // ymax
+  test::write_text(d / "vast.exr", exr);
+  EXPECT_FALSE(open_direct_image(d / "vast.exr", &handled, &err));
+  EXPECT_TRUE(handled);
+  EXPECT_NE(err.find("damaged or truncated"), std::string::npos) << err;
+  std::printf("vast EXR: %s\n", err.c_str());
+
   // A damaged file is this decoder's to report: one line, no crash.
   std::string bytes = test::read_text(d / "rgb8.png");
   test::write_text(d / "cut.png", bytes.substr(0, bytes.size() / 2));
