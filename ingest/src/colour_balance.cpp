@@ -219,6 +219,15 @@ void set_colour_balance(const ColourBalanceReport& report, Capture* capture) {
 
 void apply_colour_balance(const CaptureCamera& camera, FrameImages* images) {
   if (!camera.has_colour_balance()) return;
+  if (!images->linear.empty()) {  // the file's own precision, quantised once
+    for (size_t i = 0; i < images->rgb.size(); ++i) {
+      const int c = static_cast<int>(i % 3);
+      images->rgb[i] =
+          linear_to_srgb8(static_cast<float>(camera.colour_gain[c] * images->linear[i] + camera.colour_offset[c]));
+    }
+    std::vector<float>().swap(images->linear);
+    return;
+  }
   uint8_t lut[3][256];
   for (int c = 0; c < 3; ++c) {
     for (int v = 0; v < 256; ++v) {

@@ -110,7 +110,11 @@ Status load_camera_frame(const Capture& capture, int cam_index, int frame, Frame
   const int cch = in->info().channels >= 3 ? 3 : 1;
   const bool is_float = is_float_type(in->info().type);
   const bool linear = cc.colour_space == ColourSpace::kLinear || (cc.colour_space == ColourSpace::kAuto && is_float);
+  // A colour balance is applied to the file's own precision (apply_colour_balance), not
+  // to its 8-bit quantisation.
+  const bool keep_linear = cc.has_colour_balance();
   out->rgb.resize(n * 3);
+  out->linear.clear();
   if (cc.colour_space == ColourSpace::kOcio) {
     // Any file type, as floats (an integer file's levels over its range), through
     // OpenColorIO to linear light, then encoded as the linear case is.
@@ -120,11 +124,30 @@ Status load_camera_frame(const Capture& capture, int cam_index, int frame, Frame
     float* lin = cch == 3 ? px.data() : rgb.data();
     HV_RETURN_IF_ERROR(ocio_to_linear(capture, cc, lin, n));
     for (size_t i = 0; i < 3 * n; ++i) out->rgb[i] = linear_to_srgb8(lin[i]);
+    if (keep_linear) out->linear.assign(lin, lin + 3 * n);
   } else if (linear) {
     std::vector<float> px(n * cch);
     HV_RETURN_IF_ERROR(read_pixels(*in, cpath, cch, PixelType::kFloat, px.data()));
+    if (keep_linear) out->linear.resize(3 * n);
     for (size_t i = 0; i < n; ++i) {
-      for (int c = 0; c < 3; ++c) out->rgb[3 * i + c] = linear_to_srgb8(px[i * cch + (cch == 3 ? c : 0)]);
+      for (int c = 0; c < 3; ++c) {
+        const float v = px[i * cch + (cch == 3 ? c : 0)];
+        out->rgb[3 * i + c] = linear_to_srgb8(v);
+        if (keep_linear) out->linear[3 * i + c] = v;
+      }
+    }
+  } else if (keep_linear && in->info().type != PixelType::kUInt8) {
+    // sRGB-encoded values of more than 8 bits: their 8-bit levels (which the balance
+    // replaces) and the decoded values at full precision beside them.
+    std::vector<float> px(n * cch);
+    HV_RETURN_IF_ERROR(read_pixels(*in, cpath, cch, PixelType::kFloat, px.data()));
+    out->linear.resize(3 * n);
+    for (size_t i = 0; i < n; ++i) {
+      for (int c = 0; c < 3; ++c) {
+        const float v = std::fmin(std::fmax(px[i * cch + (cch == 3 ? c : 0)], 0.0f), 1.0f);
+        out->rgb[3 * i + c] = static_cast<uint8_t>(v * 255 + 0.5f);
+        out->linear[3 * i + c] = srgb_decode(v);
+      }
     }
   } else if (cch == 3) {
     HV_RETURN_IF_ERROR(read_pixels(*in, cpath, 3, PixelType::kUInt8, out->rgb.data()));

@@ -7,10 +7,7 @@
 namespace hv {
 namespace {
 
-float decode(uint8_t v) {
-  const float s = v / 255.0f;
-  return s <= 0.04045f ? s / 12.92f : std::pow((s + 0.055f) / 1.055f, 2.4f);
-}
+float decode(uint8_t v) { return srgb_decode(v / 255.0f); }
 
 // The 256 levels decoded once: the same floats as decode(), without a pow per call (the
 // splatter converted every sample's colour through it).
@@ -24,6 +21,8 @@ const std::array<float, 256>& decoded() {
 }
 
 }  // namespace
+
+float srgb_decode(float s) { return s <= 0.04045f ? s / 12.92f : std::pow((s + 0.055f) / 1.055f, 2.4f); }
 
 float srgb_to_linear(uint8_t v) { return decoded()[v]; }
 

@@ -3,11 +3,13 @@
 // keys and their errors, and the figure on real footage (MSR Breakdancers).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "ingest/ingest.h"
 #include "ingest/synth/synth.h"
 #include "store/colour.h"
+#include "store/image_file.h"
 #include "tests/support/synth_store.h"
 #include "tests/support/test_support.h"
 
@@ -60,6 +62,52 @@ TEST(ColourBalance, RecoversTheCamerasExposureDifferences) {
   FrameImages p0 = f0;
   apply_colour_balance(plain.cameras[0], &p0);
   EXPECT_EQ(p0.rgb, f0.rgb);
+}
+
+// A colour balance is applied at the file's own precision: a 16-bit PNG plate and a float
+// EXR plate of a dark ramp, with a gain of 1.7, give exactly the levels of the balance
+// computed from the 16-bit (float) values, where the 8-bit quantisation first would be off.
+TEST(ColourBalance, SixteenBitAndFloatPlatesAreBalancedAtTheirOwnPrecision) {
+  test::ScratchDir d("balance-16");
+  Capture cap;
+  ASSERT_TRUE(synthesise(test::synth_options(1, 64, 48, 1), d / "cap", &cap).is_ok());
+  const int n = 64 * 48;
+  std::vector<uint16_t> v16(3 * n);
+  std::vector<float> vf(3 * n);
+  for (int i = 0; i < 3 * n; ++i) {
+    v16[i] = static_cast<uint16_t>((i * 7) % 16384);  // the darkest quarter of the range, where 8 bits are coarse
+    vf[i] = srgb_decode(v16[i] / 65535.0f);           // the same colour as linear light
+  }
+  ImageWriteSpec spec;
+  spec.width = 64;
+  spec.height = 48;
+  spec.channels = 3;
+  spec.type = PixelType::kUInt16;
+  ASSERT_TRUE(write_image_file(d / "cap/plate16.png", spec, v16.data()).is_ok());
+  spec.type = PixelType::kFloat;
+  ASSERT_TRUE(write_image_file(d / "cap/platef.exr", spec, vf.data()).is_ok());
+  const double gain = 1.7;
+  for (const char* plate : {"plate16.png", "platef.exr"}) {
+    Capture c = cap;
+    c.cameras[0].colour = plate;
+    c.cameras[0].colour_gain = {gain, gain, gain};
+    FrameImages im;
+    ASSERT_TRUE(load_camera_frame(c, 0, 0, &im).is_ok());
+    apply_colour_balance(c.cameras[0], &im);
+    EXPECT_TRUE(im.linear.empty()) << "freed once applied";
+    int wrong = 0, wrong_8bit = 0, worst_8bit = 0;
+    for (int i = 0; i < 3 * n; ++i) {
+      const uint8_t want = linear_to_srgb8(static_cast<float>(gain * srgb_decode(v16[i] / 65535.0f)));
+      const uint8_t via8 = linear_to_srgb8(static_cast<float>(gain * srgb_to_linear(static_cast<uint8_t>((v16[i] * 255u + 32767u) / 65535u))));
+      wrong += im.rgb[i] != want;
+      wrong_8bit += via8 != want;
+      worst_8bit = std::max(worst_8bit, std::abs(int(via8) - int(want)));
+    }
+    std::printf("[ figures  ] %s, gain %.1f: %d of %d levels differ from the full-precision balance (through 8 bits "
+                "first: %d, up to %d levels)\n", plate, gain, wrong, 3 * n, wrong_8bit, worst_8bit);
+    EXPECT_LE(wrong, 3 * n / 1000) << plate;  // float rounding at level boundaries alone
+    EXPECT_GT(wrong_8bit, 3 * n / 10) << "the test's ramp must be one where 8 bits first lose";
+  }
 }
 
 TEST(ColourBalance, ManifestKeysRoundTripAndBadValuesNameTheirLine) {
