@@ -8,8 +8,10 @@ namespace hv {
 
 std::string huge_page_tunables(const char* current) {
   const std::string now = current ? current : "";
-  if (now.find("glibc.malloc.hugetlb") != std::string::npos) return "";
-  return now.empty() ? "glibc.malloc.hugetlb=1" : now + ":glibc.malloc.hugetlb=1";
+  if (now.find("glibc.malloc.hugetlb") != std::string::npos) return "";  // done, or the user's choice
+  std::string t = now.empty() ? "glibc.malloc.hugetlb=1" : now + ":glibc.malloc.hugetlb=1";
+  if (now.find("glibc.malloc.mmap_threshold") == std::string::npos) t += ":glibc.malloc.mmap_threshold=1048576";
+  return t;
 }
 
 bool wants_huge_pages(int argc, const char* const* argv) {

@@ -4,8 +4,13 @@
 // the tunable glibc.malloc.hugetlb=1 is set, and reads tunables only at process start, so
 // a command that works on frames re-executes itself once with it set. Where the kernel's
 // THP mode is "madvise", large buffers are then faulted in 2 MiB at a time rather than
-// 4 KiB: docs/PERFORMANCE.md, "Huge pages", has the measured effect. HV_HUGE_PAGES=0, or a
-// GLIBC_TUNABLES that already names glibc.malloc.hugetlb, leaves the process as it is.
+// 4 KiB: docs/PERFORMANCE.md, "Huge pages", has the measured effect. The same exec fixes
+// malloc's mmap threshold at 1 MiB (glibc.malloc.mmap_threshold; glibc otherwise raises it
+// to the largest buffer freed, after which a frame's buffers stay in each thread's arena):
+// large buffers go back to the system when freed, which keeps a frame command's peak
+// under --mem (the ingest memory test: 42-47 MiB above the fixed part before, 29-32
+// after). HV_HUGE_PAGES=0, or a GLIBC_TUNABLES that already names glibc.malloc.hugetlb,
+// leaves the process as it is; one naming mmap_threshold keeps its own.
 
 #include <string>
 

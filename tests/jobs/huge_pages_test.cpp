@@ -8,9 +8,12 @@ namespace hv {
 namespace {
 
 TEST(HugePages, TheTunableIsAddedOnceAndAUsersOwnIsKept) {
-  EXPECT_EQ(huge_page_tunables(nullptr), "glibc.malloc.hugetlb=1");
-  EXPECT_EQ(huge_page_tunables(""), "glibc.malloc.hugetlb=1");
-  EXPECT_EQ(huge_page_tunables("glibc.malloc.arena_max=2"), "glibc.malloc.arena_max=2:glibc.malloc.hugetlb=1");
+  const std::string both = "glibc.malloc.hugetlb=1:glibc.malloc.mmap_threshold=1048576";
+  EXPECT_EQ(huge_page_tunables(nullptr), both);
+  EXPECT_EQ(huge_page_tunables(""), both);
+  EXPECT_EQ(huge_page_tunables("glibc.malloc.arena_max=2"), "glibc.malloc.arena_max=2:" + both);
+  EXPECT_EQ(huge_page_tunables("glibc.malloc.mmap_threshold=65536"),
+            "glibc.malloc.mmap_threshold=65536:glibc.malloc.hugetlb=1") << "the user's threshold stands";
   EXPECT_EQ(huge_page_tunables("glibc.malloc.hugetlb=1"), "") << "already set: no second exec";
   EXPECT_EQ(huge_page_tunables("glibc.malloc.hugetlb=0"), "") << "the user's choice stands";
 }
