@@ -1191,11 +1191,7 @@ struct Bench {
       const std::string store_dir = dir + "/open3d-hv-" + name;
       std::filesystem::remove_all(store_dir);
       std::unique_ptr<Store> store;
-      StoreOptions so;
-      so.grid.fps = cap.fps;
-      so.grid.cell_size = 0.5 * cap.units_per_metre;
-      so.units_per_metre = cap.units_per_metre;
-      HV_RETURN_IF_ERROR(Store::create(Env::posix(), store_dir, so, 1 << 20, &store));
+      HV_RETURN_IF_ERROR(Store::create(Env::posix(), store_dir, store_options_for(cap), 1 << 20, &store));
       IngestOptions opt;
       opt.threads = 2;
       IngestReport r;
@@ -1243,12 +1239,8 @@ struct Bench {
       mo.first_frame = mo.last_frame = 0;
       Capture cap;
       HV_RETURN_IF_ERROR(import_msr(mo, &cap));
-      StoreOptions so;
-      so.grid.cell_size = 0.5 * cap.units_per_metre;
-      so.grid.fps = cap.fps;
-      so.units_per_metre = cap.units_per_metre;
       std::unique_ptr<Store> w;
-      HV_RETURN_IF_ERROR(Store::create(Env::posix(), store_dir, so, 1 << 20, &w));
+      HV_RETURN_IF_ERROR(Store::create(Env::posix(), store_dir, store_options_for(cap), 1 << 20, &w));
       IngestReport r;
       HV_RETURN_IF_ERROR(ingest_capture(cap, w.get(), IngestOptions{}, &r));
     }

@@ -25,7 +25,7 @@ struct Open3dChain {
 };
 
 // The chain over every frame, one PLY a frame into out_dir; normals from the 9 nearest
-// points (Open3D runs them on OpenMP's threads).
+// points (Open3D's own OpenMP threading; the bench does not limit it).
 Open3dChain open3d_rgbd_chain(const std::vector<Open3dFrame>& frames, double depth_scale, double depth_trunc,
                               const std::string& out_dir);
 

@@ -24,12 +24,8 @@ Status ingest_and_slice(const Capture& capture, const std::vector<bool>& keep, i
   }
   used->first_frame = used->last_frame = frame;
   std::filesystem::remove_all(path);
-  StoreOptions so;
-  so.grid.cell_size = 0.5 * capture.units_per_metre;
-  so.grid.fps = capture.fps;
-  so.units_per_metre = capture.units_per_metre;
   std::unique_ptr<Store> store;
-  HV_RETURN_IF_ERROR(Store::create(Env::posix(), path, so, 256 << 20, &store));
+  HV_RETURN_IF_ERROR(Store::create(Env::posix(), path, store_options_for(capture), 256 << 20, &store));
   IngestReport report;
   HV_RETURN_IF_ERROR(ingest_capture(*used, store.get(), options, &report));
   samples->clear();

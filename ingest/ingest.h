@@ -68,6 +68,10 @@ struct IngestReport {
 Status backproject_camera_frame(const Capture& capture, int camera, int frame, const BackprojectOptions& options,
                                 std::vector<Hypersurfel>* out, BackprojectStats* stats);
 
+// The options of a new store for `capture`: its fps and units_per_metre, tiles
+// `cell_metres` on a side (the rest StoreOptions' defaults).
+StoreOptions store_options_for(const Capture& capture, double cell_metres = 0.5);
+
 // Working-set estimate of one frame in flight (all cameras), in bytes.
 size_t frame_working_set_bytes(const Capture& capture);
 

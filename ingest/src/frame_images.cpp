@@ -115,40 +115,26 @@ Status load_camera_frame(const Capture& capture, int cam_index, int frame, Frame
   const bool keep_linear = cc.has_colour_balance();
   out->rgb.resize(n * 3);
   out->linear.clear();
-  if (cc.colour_space == ColourSpace::kOcio) {
-    // Any file type, as floats (an integer file's levels over its range), through
-    // OpenColorIO to linear light, then encoded as the linear case is.
-    std::vector<float> px(n * cch), rgb(cch == 3 ? 0 : n * 3);
+  const bool ocio = cc.colour_space == ColourSpace::kOcio;
+  if (ocio || linear || (keep_linear && in->info().type != PixelType::kUInt8)) {
+    // As floats (an integer file's levels over its range), grey replicated to RGB. Linear
+    // light (through OpenColorIO first for a named space) is encoded with the sRGB curve;
+    // sRGB-encoded values of more than 8 bits kept for a balance are decoded beside their
+    // 8-bit levels (which the balance replaces).
+    std::vector<float> px(n * cch), rgb(3 * n);
     HV_RETURN_IF_ERROR(read_pixels(*in, cpath, cch, PixelType::kFloat, px.data()));
-    for (size_t i = 0; cch == 1 && i < n; ++i) rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = px[i];
-    float* lin = cch == 3 ? px.data() : rgb.data();
-    HV_RETURN_IF_ERROR(ocio_to_linear(capture, cc, lin, n));
-    for (size_t i = 0; i < 3 * n; ++i) out->rgb[i] = linear_to_srgb8(lin[i]);
-    if (keep_linear) out->linear.assign(lin, lin + 3 * n);
-  } else if (linear) {
-    std::vector<float> px(n * cch);
-    HV_RETURN_IF_ERROR(read_pixels(*in, cpath, cch, PixelType::kFloat, px.data()));
-    if (keep_linear) out->linear.resize(3 * n);
-    for (size_t i = 0; i < n; ++i) {
-      for (int c = 0; c < 3; ++c) {
-        const float v = px[i * cch + (cch == 3 ? c : 0)];
-        out->rgb[3 * i + c] = linear_to_srgb8(v);
-        if (keep_linear) out->linear[3 * i + c] = v;
+    for (size_t i = 0; i < 3 * n; ++i) rgb[i] = px[cch == 3 ? i : i / 3];
+    if (ocio) HV_RETURN_IF_ERROR(ocio_to_linear(capture, cc, rgb.data(), n));
+    for (size_t i = 0; i < 3 * n; ++i) {
+      if (ocio || linear) {
+        out->rgb[i] = linear_to_srgb8(rgb[i]);
+      } else {
+        const float v = std::fmin(std::fmax(rgb[i], 0.0f), 1.0f);
+        out->rgb[i] = static_cast<uint8_t>(v * 255 + 0.5f);
+        rgb[i] = srgb_decode(v);
       }
     }
-  } else if (keep_linear && in->info().type != PixelType::kUInt8) {
-    // sRGB-encoded values of more than 8 bits: their 8-bit levels (which the balance
-    // replaces) and the decoded values at full precision beside them.
-    std::vector<float> px(n * cch);
-    HV_RETURN_IF_ERROR(read_pixels(*in, cpath, cch, PixelType::kFloat, px.data()));
-    out->linear.resize(3 * n);
-    for (size_t i = 0; i < n; ++i) {
-      for (int c = 0; c < 3; ++c) {
-        const float v = std::fmin(std::fmax(px[i * cch + (cch == 3 ? c : 0)], 0.0f), 1.0f);
-        out->rgb[3 * i + c] = static_cast<uint8_t>(v * 255 + 0.5f);
-        out->linear[3 * i + c] = srgb_decode(v);
-      }
-    }
+    if (keep_linear) out->linear = std::move(rgb);
   } else if (cch == 3) {
     HV_RETURN_IF_ERROR(read_pixels(*in, cpath, 3, PixelType::kUInt8, out->rgb.data()));
   } else {

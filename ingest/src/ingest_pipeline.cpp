@@ -53,6 +53,14 @@ Status backproject_camera_frame(const Capture& capture, int camera, int frame, c
   return Status::ok();
 }
 
+StoreOptions store_options_for(const Capture& capture, double cell_metres) {
+  StoreOptions so;
+  so.grid.cell_size = cell_metres * capture.units_per_metre;
+  so.grid.fps = capture.fps;
+  so.units_per_metre = capture.units_per_metre;
+  return so;
+}
+
 namespace {
 
 void process_frame(const Capture& capture, const Store& store, const IngestOptions& opt,

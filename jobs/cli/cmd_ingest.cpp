@@ -40,11 +40,8 @@ int run_ingest(const IngestArgs& a) {
       std::fprintf(stderr, "hv ingest: nothing to resume (no store at %s yet); starting the ingest\n",
                    a.store.c_str());
     }
-    StoreOptions so;
-    so.grid.cell_size = a.cell_m * capture.units_per_metre;
+    StoreOptions so = store_options_for(capture, a.cell_m);
     so.grid.cell_frames = a.cell_frames;
-    so.grid.fps = capture.fps;
-    so.units_per_metre = capture.units_per_metre;
     so.zstd_level = a.zstd_level;
     if (!parse_codec(a.codec, &so.codec)) {
       return report_error(cmd, Status::invalid_argument("--codec '" + a.codec + "' (known: zstd, zstd-q16)"));

@@ -7,18 +7,12 @@
 
 #include "store/image_file.h"
 #include "store/oiio/ocio_colour.h"
+#include "store/oiio/one_line.h"
 
 namespace hv {
 namespace {
 
 namespace OIIO = OIIO_NAMESPACE;
-
-// OIIO's messages may span lines; hv's errors are one line each.
-std::string one_line(std::string s) {
-  while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
-  for (size_t p = s.find('\n'); p != std::string::npos; p = s.find('\n', p)) s.replace(p, 1, "; ");
-  return s;
-}
 
 OIIO::TypeDesc to_oiio(PixelType t) {
   switch (t) {

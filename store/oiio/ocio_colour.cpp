@@ -6,11 +6,13 @@
 #include <OpenImageIO/color.h>
 #include <OpenImageIO/strutil.h>
 
-#include <cstdlib>
 #include <algorithm>
+#include <cstdlib>
 #include <map>
 #include <memory>
 #include <mutex>
+
+#include "store/oiio/one_line.h"
 
 namespace hv {
 namespace {
@@ -22,12 +24,6 @@ struct Loaded {
   ColourConfigInfo info;
   std::string error;  // set when the file could not be read
 };
-
-std::string one_line(std::string s) {
-  while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
-  for (size_t p = s.find('\n'); p != std::string::npos; p = s.find('\n', p)) s.replace(p, 1, "; ");
-  return s;
-}
 
 // The configuration named `path`, read on first use.
 const Loaded& load(const std::string& path) {

@@ -10,7 +10,6 @@
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfInputFile.h>
 #include <OpenEXR/ImfOutputFile.h>
-#include <OpenEXR/ImfTestFile.h>
 #include <jpeglib.h>
 #include <png.h>
 
@@ -91,6 +90,37 @@ bool convert(const Native& src, int channels, size_t n, int nchannels, PixelType
   }
 }
 
+bool fail(const std::string& what, std::string* error) {
+  *error = what;
+  return false;
+}
+
+// A library's message as one line.
+std::string one_line(std::string s) {
+  for (char& c : s) c = c == '\n' ? ' ' : c;
+  return s;
+}
+
+// What the three readers share: the header, the channel check and the conversion of the
+// decoded pixels to the type asked for. A reader decodes its file into Native.
+class DecodedReader : public ImageReader {
+ public:
+  explicit DecodedReader(ImageInfo info) : info_(std::move(info)) {}
+  const ImageInfo& info() const override { return info_; }
+  bool read(int nchannels, PixelType as, void* data, std::string* error) override {
+    if (nchannels < 1 || nchannels > info_.channels) return fail("asked for " + std::to_string(nchannels) + " channels", error);
+    Native px;
+    if (!decode(&px, error)) return false;
+    const size_t n = static_cast<size_t>(info_.width) * info_.height;
+    if (!convert(px, info_.channels, n, nchannels, as, data)) return fail("no conversion to the type asked for", error);
+    return true;
+  }
+
+ protected:
+  virtual bool decode(Native* px, std::string* error) = 0;
+  ImageInfo info_;
+};
+
 // ---- PNG (libpng). Every function that calls libpng sets its own setjmp and holds no
 // object with a destructor across it.
 
@@ -143,38 +173,28 @@ bool png_pixels(PngState* st, std::vector<png_bytep>* rows) {
   return true;
 }
 
-class PngReader : public ImageReader {
+class PngReader : public DecodedReader {
  public:
-  PngReader(std::unique_ptr<PngState> st, ImageInfo info) : st_(std::move(st)), info_(std::move(info)) {}
-  const ImageInfo& info() const override { return info_; }
-  bool read(int nchannels, PixelType as, void* data, std::string* error) override {
-    if (nchannels < 1 || nchannels > info_.channels) return fail("asked for " + std::to_string(nchannels) + " channels", error);
-    if (read_) return fail("PNG: read once already", error);
+  PngReader(std::unique_ptr<PngState> st, ImageInfo info) : DecodedReader(std::move(info)), st_(std::move(st)) {}
+
+ private:
+  bool decode(Native* px, std::string* error) override {
+    if (read_) return fail("PNG: read once already", error);  // libpng reads a stream once
     read_ = true;
-    Native px;
-    px.type = info_.type;
+    px->type = info_.type;
     const size_t n = static_cast<size_t>(info_.width) * info_.height, row = static_cast<size_t>(info_.width) * info_.channels;
     std::vector<png_bytep> rows(info_.height);
     if (info_.type == PixelType::kUInt8) {
-      px.u8.resize(n * info_.channels);
-      for (int y = 0; y < info_.height; ++y) rows[y] = px.u8.data() + y * row;
+      px->u8.resize(n * info_.channels);
+      for (int y = 0; y < info_.height; ++y) rows[y] = px->u8.data() + y * row;
     } else {
-      px.u16.resize(n * info_.channels);
-      for (int y = 0; y < info_.height; ++y) rows[y] = reinterpret_cast<png_bytep>(px.u16.data() + y * row);
+      px->u16.resize(n * info_.channels);
+      for (int y = 0; y < info_.height; ++y) rows[y] = reinterpret_cast<png_bytep>(px->u16.data() + y * row);
     }
-    if (!png_pixels(st_.get(), &rows)) return fail(std::string("PNG: ") + st_->message, error);
-    if (!convert(px, info_.channels, n, nchannels, as, data)) return fail("no conversion to the type asked for", error);
-    return true;
-  }
-
- private:
-  static bool fail(const std::string& what, std::string* error) {
-    *error = what;
-    return false;
+    return png_pixels(st_.get(), &rows) || fail(std::string("PNG: ") + st_->message, error);
   }
   std::unique_ptr<PngState> st_;
-  ImageInfo info_;
-  bool read_ = false;  // libpng reads a stream once
+  bool read_ = false;
 };
 
 std::unique_ptr<ImageReader> open_png(const std::string& path, bool* handled, std::string* error) {
@@ -250,38 +270,20 @@ bool jpeg_pixels(JpegState* st, uint8_t* out, size_t row_bytes) {
   return true;
 }
 
-class JpegReader : public ImageReader {
+class JpegReader : public DecodedReader {
  public:
-  JpegReader(std::unique_ptr<JpegState> st, ImageInfo info) : st_(std::move(st)), info_(std::move(info)) {}
-  const ImageInfo& info() const override { return info_; }
-  bool read(int nchannels, PixelType as, void* data, std::string* error) override {
-    if (nchannels < 1 || nchannels > info_.channels) {
-      *error = "asked for " + std::to_string(nchannels) + " channels";
-      return false;
-    }
-    if (read_) {
-      *error = "JPEG: read once already";
-      return false;
-    }
-    read_ = true;
-    Native px;
-    px.type = PixelType::kUInt8;
-    const size_t n = static_cast<size_t>(info_.width) * info_.height;
-    px.u8.resize(n * info_.channels);
-    if (!jpeg_pixels(st_.get(), px.u8.data(), static_cast<size_t>(info_.width) * info_.channels)) {
-      *error = std::string("JPEG: ") + st_->message;
-      return false;
-    }
-    if (!convert(px, info_.channels, n, nchannels, as, data)) {
-      *error = "no conversion to the type asked for";
-      return false;
-    }
-    return true;
-  }
+  JpegReader(std::unique_ptr<JpegState> st, ImageInfo info) : DecodedReader(std::move(info)), st_(std::move(st)) {}
 
  private:
+  bool decode(Native* px, std::string* error) override {
+    if (read_) return fail("JPEG: read once already", error);
+    read_ = true;
+    px->type = PixelType::kUInt8;
+    px->u8.resize(static_cast<size_t>(info_.width) * info_.height * info_.channels);
+    return jpeg_pixels(st_.get(), px->u8.data(), static_cast<size_t>(info_.width) * info_.channels) ||
+           fail(std::string("JPEG: ") + st_->message, error);
+  }
   std::unique_ptr<JpegState> st_;
-  ImageInfo info_;
   bool read_ = false;
 };
 
@@ -308,44 +310,31 @@ std::unique_ptr<ImageReader> open_jpeg(const std::string& path, bool* handled, s
 // ---- EXR (OpenEXR): one channel, or R, G, B (and A) in that order, as OIIO orders them;
 // the data window must be the display window.
 
-class ExrReader : public ImageReader {
+class ExrReader : public DecodedReader {
  public:
   ExrReader(std::unique_ptr<Imf::InputFile> file, std::vector<std::string> names, ImageInfo info)
-      : file_(std::move(file)), names_(std::move(names)), info_(std::move(info)) {}
-  const ImageInfo& info() const override { return info_; }
-  bool read(int nchannels, PixelType as, void* data, std::string* error) override {
-    if (nchannels < 1 || nchannels > info_.channels) {
-      *error = "asked for " + std::to_string(nchannels) + " channels";
-      return false;
-    }
-    Native px;
-    px.type = PixelType::kFloat;
+      : DecodedReader(std::move(info)), file_(std::move(file)), names_(std::move(names)) {}
+
+ private:
+  bool decode(Native* px, std::string* error) override {
+    px->type = PixelType::kFloat;
     const size_t n = static_cast<size_t>(info_.width) * info_.height, ch = names_.size();
-    px.f32.assign(n * ch, 0.0f);
+    px->f32.assign(n * ch, 0.0f);
     try {
       Imf::FrameBuffer fb;
       for (size_t c = 0; c < ch; ++c) {
-        fb.insert(names_[c], Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(px.f32.data() + c), sizeof(float) * ch,
+        fb.insert(names_[c], Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(px->f32.data() + c), sizeof(float) * ch,
                                         sizeof(float) * ch * info_.width));
       }
       file_->setFrameBuffer(fb);
       file_->readPixels(0, info_.height - 1);
     } catch (const std::exception& e) {
-      *error = std::string("EXR: ") + e.what();
-      for (char& c : *error) c = c == '\n' ? ' ' : c;
-      return false;
-    }
-    if (!convert(px, static_cast<int>(ch), n, nchannels, as, data)) {
-      *error = "no conversion to the type asked for";
-      return false;
+      return fail(one_line(std::string("EXR: ") + e.what()), error);
     }
     return true;
   }
-
- private:
   std::unique_ptr<Imf::InputFile> file_;
   std::vector<std::string> names_;
-  ImageInfo info_;
 };
 
 // OpenEXR reads a file's whole chunk offset table (8 bytes a chunk) when it opens it, so a
@@ -354,8 +343,9 @@ class ExrReader : public ImageReader {
 // header is walked here (name, type, size, value per attribute) for the data window, the
 // compression (lines a chunk) and the tile size. False with *error when the file cannot
 // hold its table; true when it can, or when the header cannot be walked (OpenEXR then
-// reports it).
-bool exr_offsets_fit(const std::string& path, std::string* error) {
+// reports it). *deep and *multipart: the version field's flags (a multi-part file's
+// headers are not walked).
+bool exr_offsets_fit(const std::string& path, bool* deep, bool* multipart, std::string* error) {
   FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) return true;
   std::vector<unsigned char> head(1 << 16);
@@ -367,6 +357,8 @@ bool exr_offsets_fit(const std::string& path, std::string* error) {
     return static_cast<int32_t>(head[at] | head[at + 1] << 8 | head[at + 2] << 16 | static_cast<uint32_t>(head[at + 3]) << 24);
   };
   if (got < 8) return true;
+  *deep = i32(4) & 0x800, *multipart = i32(4) & 0x1000;
+  if (*multipart) return true;
   size_t at = 8;
   int64_t ymin = 0, ymax = -1, xmin = 0, xmax = -1, tile_x = 0, tile_y = 0;
   int lines = 1;
@@ -402,13 +394,12 @@ bool exr_offsets_fit(const std::string& path, std::string* error) {
 }
 
 std::unique_ptr<ImageReader> open_exr(const std::string& path, bool* handled, std::string* error) {
-  bool tiled = false, deep = false, multipart = false;
-  if (!Imf::isOpenExrFile(path.c_str(), tiled, deep, multipart) || multipart) return nullptr;
-  if (!exr_offsets_fit(path, error)) {  // before OpenEXR (or OIIO, for a deep file) allocates it
+  bool deep = false, multipart = false;  // open_direct_image checked the magic number
+  if (!exr_offsets_fit(path, &deep, &multipart, error)) {  // before OpenEXR (or OIIO, for a deep file) allocates it
     *handled = true;
     return nullptr;
   }
-  if (deep) return nullptr;
+  if (deep || multipart) return nullptr;
   std::unique_ptr<Imf::InputFile> file;
   try {
     file = std::make_unique<Imf::InputFile>(path.c_str(), 1);
@@ -505,11 +496,6 @@ bool ends_with(const std::string& s, const char* tail) {
   return true;
 }
 
-bool fail(const std::string& what, std::string* error) {
-  *error = what;
-  return false;
-}
-
 bool write_png_file(const std::string& path, const ImageWriteSpec& w, const void* data, std::string* error) {
   std::string bytes;
   if (!encode_png(w.width, w.height, w.channels, w.type == PixelType::kUInt8 ? 8 : 16, data, false, &bytes, error)) {
@@ -545,9 +531,7 @@ bool write_exr_file(const std::string& path, const ImageWriteSpec& w, const void
     file.setFrameBuffer(fb);
     file.writePixels(w.height);
   } catch (const std::exception& e) {
-    std::string what = std::string("EXR: ") + e.what();
-    for (char& c : what) c = c == '\n' ? ' ' : c;
-    return fail(what, error);
+    return fail(one_line(std::string("EXR: ") + e.what()), error);
   }
   return true;
 }
