@@ -7,7 +7,7 @@
 //   tile_read_cold  read every tile with the OS page cache dropped for the segments,
 //                   against a plain read of the same block bytes
 //   tile_read_hot   read every tile twice with a cache that holds them all; times pass 2
-//   codec           bytes per hypersurfel and position error: zstd, zstd-q16 (with and
+//   codec           bytes per hypersurfel and position error: zstd, zstd-q16, lossy (with and
 //                   without the rig's tangent prediction), Draco q14/q16
 //   slice_cold      every frame's time slice, page cache dropped, small tile cache:
 //                   samples/s, and the ratio to a plain read of the same tile bytes
@@ -108,6 +108,7 @@ struct Bench {
   }
   std::string quality_capture;  // --capture: the quality workload's footage ("": the synthetic capture)
   int quality_frame = -1;
+  std::string quality_codec = "zstd";  // --codec: the tile codec of the quality workload's stores
   SplatOptions quality_splat;  // --splat-scale, --lowpass, --cutoff, --colour-power, --view-power, --boundary-alpha, --depth-tolerance
   std::string capture_path() const { return dir + "/capture/capture.toml"; }
   std::string store_path() const { return dir + "/store"; }
@@ -154,6 +155,7 @@ struct Bench {
     }
     QualityOptions o;
     o.frame = quality_frame;
+    if (!parse_codec(quality_codec, &o.codec)) return Status::invalid_argument("--codec '" + quality_codec + "'");
     o.splat = quality_splat;
     std::vector<QualityRow> rows;
     const auto t0 = Clock::now();
@@ -1362,7 +1364,7 @@ struct Bench {
         std::copy(all[i].colour, all[i].colour + 3, pc[i].colour);
       }
       const std::vector<Camera> no_rig;
-      for (TileCodec c : {TileCodec::kZstd, TileCodec::kZstdQ16}) {
+      for (TileCodec c : {TileCodec::kZstd, TileCodec::kZstdQ16, TileCodec::kZstdLossy}) {
         for (int subset = 0; subset < 3; ++subset) {  // all; all without the rig; pos+colour
           const auto& in = subset == 2 ? pc : all;  // pos+colour: zero tangents, nothing to predict
           const std::string name = std::string(codec_name(c)) +
@@ -1424,6 +1426,7 @@ int main(int argc, char** argv) {
   app.add_option("--frames", b.synth.frames, "Synthetic capture: frames")->capture_default_str();
   app.add_option("--threads", b.threads, "Thread counts for ingest, splat, graph and kdtree")->delimiter(',');
   app.add_option("--capture", b.quality_capture, "quality: the capture manifest to score (default: the synthetic capture)");
+  app.add_option("--codec", b.quality_codec, "quality: the tile codec of its stores (zstd, zstd-q16, lossy)");
   app.add_option("--frame", b.quality_frame, "quality: the frame to score (default: the capture's first)");
   app.add_option("--splat-scale", b.quality_splat.splat_scale, "quality: splat_scale")->capture_default_str();
   app.add_option("--lowpass", b.quality_splat.lowpass, "quality: lowpass, px^2")->capture_default_str();

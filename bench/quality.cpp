@@ -15,7 +15,7 @@ namespace {
 // The capture's `frame` from the cameras `keep` says, ingested into a new store at
 // `path`, read back as one time slice.
 Status ingest_and_slice(const Capture& capture, const std::vector<bool>& keep, int frame,
-                        const IngestOptions& options, const std::string& path, Capture* used,
+                        const QualityOptions& options, const std::string& path, Capture* used,
                         std::vector<SliceSample>* samples) {
   *used = capture;
   used->cameras.clear();
@@ -25,9 +25,11 @@ Status ingest_and_slice(const Capture& capture, const std::vector<bool>& keep, i
   used->first_frame = used->last_frame = frame;
   std::filesystem::remove_all(path);
   std::unique_ptr<Store> store;
-  HV_RETURN_IF_ERROR(Store::create(Env::posix(), path, store_options_for(capture), 256 << 20, &store));
+  StoreOptions so = store_options_for(capture);
+  so.codec = options.codec;
+  HV_RETURN_IF_ERROR(Store::create(Env::posix(), path, so, 256 << 20, &store));
   IngestReport report;
-  HV_RETURN_IF_ERROR(ingest_capture(*used, store.get(), options, &report));
+  HV_RETURN_IF_ERROR(ingest_capture(*used, store.get(), options.ingest, &report));
   samples->clear();
   return read_slice(*store, Hyperslice::time_range(frame, frame, capture.fps), 0, samples, nullptr);
 }
@@ -57,7 +59,7 @@ Status leave_one_out(const Capture& capture, const QualityOptions& o, const std:
   }
   Capture all_used;
   std::vector<SliceSample> all_samples;
-  HV_RETURN_IF_ERROR(ingest_and_slice(capture, std::vector<bool>(capture.cameras.size(), true), frame, o.ingest,
+  HV_RETURN_IF_ERROR(ingest_and_slice(capture, std::vector<bool>(capture.cameras.size(), true), frame, o,
                                       scratch + "/all", &all_used, &all_samples));
   for (size_t held = 0; held < capture.cameras.size(); ++held) {
     const Camera& view = capture.cameras[held].camera;
@@ -72,7 +74,7 @@ Status leave_one_out(const Capture& capture, const QualityOptions& o, const std:
     own[held] = true;
     Capture used;
     std::vector<SliceSample> samples;
-    HV_RETURN_IF_ERROR(ingest_and_slice(capture, others, frame, o.ingest, scratch + "/others", &used, &samples));
+    HV_RETURN_IF_ERROR(ingest_and_slice(capture, others, frame, o, scratch + "/others", &used, &samples));
     Image img;
     render(samples, used, view, o, &img);
     PointWarp warp;
@@ -112,7 +114,7 @@ Status leave_one_out(const Capture& capture, const QualityOptions& o, const std:
     // both renders cover: what blending in the other cameras costs at an input view.
     // Against the image as ingest read it (with the camera's colour balance, if any).
     apply_colour_balance(capture.cameras[held], &truth);
-    HV_RETURN_IF_ERROR(ingest_and_slice(capture, own, frame, o.ingest, scratch + "/own", &used, &samples));
+    HV_RETURN_IF_ERROR(ingest_and_slice(capture, own, frame, o, scratch + "/own", &used, &samples));
     render(samples, used, view, o, &img);
     const std::vector<uint8_t> own_rgb = to_srgb8_rgb(img);
     for (size_t i = 0; i < n; ++i) covered[i] = truth.depth[i] > 0 && img.rgba[4 * i + 3] > 0.5f;

@@ -36,6 +36,7 @@ struct QualityOptions {
   SplatOptions splat;         // camera_centres are filled per run
   bool view_dependent = true;
   IngestOptions ingest;
+  TileCodec codec = TileCodec::kZstd;  // of the stores the samples go through
 };
 
 // scratch: a folder for the temporary stores (emptied and reused).

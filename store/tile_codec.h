@@ -18,6 +18,9 @@ namespace hv {
 enum class TileCodec : uint8_t {
   kZstd = 0,     // every attribute lossless: byte-shuffled columns, zstd
   kZstdQ16 = 1,  // as kZstd, but positions quantised to 16 bits per axis inside the tile
+  // Lossy: a sample's position as depth and pixel on its camera's ray, its tangents as
+  // tilt angles wherever the camera predicts them (docs/format/store.md, "Lossy codec").
+  kZstdLossy = 2,
 };
 
 const char* codec_name(TileCodec c);
@@ -46,7 +49,8 @@ EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, con
 Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey& expected_key,
                          const std::string& where, std::vector<Hypersurfel>* out);
 
-// Largest position error (scene units, per axis) the codec introduces on this grid.
+// Largest position error (scene units, per axis) the codec introduces on this grid; for
+// kZstdLossy, along the capturing camera's axis (across it, 1/512 of a pixel's footprint).
 double codec_position_error(const Grid& grid, TileCodec codec);
 
 }  // namespace hv

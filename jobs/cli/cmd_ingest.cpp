@@ -44,7 +44,7 @@ int run_ingest(const IngestArgs& a) {
     so.grid.cell_frames = a.cell_frames;
     so.zstd_level = a.zstd_level;
     if (!parse_codec(a.codec, &so.codec)) {
-      return report_error(cmd, Status::invalid_argument("--codec '" + a.codec + "' (known: zstd, zstd-q16)"));
+      return report_error(cmd, Status::invalid_argument("--codec '" + a.codec + "' (known: zstd, zstd-q16, lossy)"));
     }
     s = Store::create(env, a.store, so, cache_bytes, &store);
     if (!s.is_ok()) return report_error(cmd, s);
@@ -105,7 +105,7 @@ void add_ingest(CLI::App& app, int* rc) {
   cmd->add_flag("--discard-pending", a->discard_pending, "Drop the store's unfinished transaction first");
   cmd->add_option("--cell-size", a->cell_m, "New store: tile edge in metres")->capture_default_str();
   cmd->add_option("--cell-frames", a->cell_frames, "New store: frames per tile")->capture_default_str();
-  cmd->add_option("--codec", a->codec, "New store: tile codec, zstd (lossless) or zstd-q16")->capture_default_str();
+  cmd->add_option("--codec", a->codec, "New store: tile codec: zstd (lossless), zstd-q16 (16-bit positions) or lossy (about half the bytes; docs/format/store.md)")->capture_default_str();
   cmd->add_option("--zstd-level", a->zstd_level, "New store: zstd level (1 fastest; 3+ smaller)")
       ->capture_default_str();
   cmd->add_option("--checkpoint-frames", a->options.checkpoint_frames, "Make progress durable every N frames")

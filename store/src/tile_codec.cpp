@@ -45,6 +45,7 @@ enum class Kind : uint8_t {
   kBasis,      // the camera terms the tangent prediction used (not per sample)
   kSlopes,     // 2 x f32 per sample: the depth slopes g1, g2 of the tangent prediction
   kResiduals,  // 6 x u32 per sample: zigzag(bits(t) - bits(prediction)), shuffled
+  kRay,        // lossy codec: 4 x u32 per sample, the position as its camera sees it
 };
 
 // One attribute column: where it lives in Hypersurfel, its size and lane width.
@@ -81,6 +82,20 @@ const Column kColumnsV3[] = {
 };
 constexpr size_t kNumColumnsV3 = sizeof(kColumnsV3) / sizeof(kColumnsV3[0]);
 
+// Block version 3 with the lossy codec: column 0 holds 16-bit positions only for samples
+// the ray column cannot code, the slopes are 16-bit tilt angles, and the ray column comes
+// last (docs/format/store.md, "Lossy codec").
+const Column kColumnsLossy[] = {
+    {0, offsetof(Hypersurfel, position), 12, 4}, {1, offsetof(Hypersurfel, t), 4, 4},
+    {5, offsetof(Hypersurfel, colour), 3, 1},
+    {6, offsetof(Hypersurfel, flags), 1, 1},     {7, offsetof(Hypersurfel, camera), 2, 2},
+    {8, offsetof(Hypersurfel, label), 4, 4},     {9, offsetof(Hypersurfel, selection), 4, 4},
+    {10, offsetof(Hypersurfel, object), 4, 4},   {11, offsetof(Hypersurfel, id), 8, 8, Kind::kDelta},
+    {14, 0, 0, 1, Kind::kBasis},                 {12, 0, 4, 2, Kind::kSlopes},
+    {13, 0, 24, 4, Kind::kResiduals},            {15, 0, 16, 4, Kind::kRay},
+};
+constexpr size_t kNumColumnsLossy = sizeof(kColumnsLossy) / sizeof(kColumnsLossy[0]);
+
 // ---- Tangent prediction (docs/format/store.md, "Tangent prediction") ----------------
 // Eq. (1): t1 = (d + du) r(u+1, v) - d r(u, v), with r(u+1, v) = r(u, v) + a_u, a_u the first
 // column of R^T K^-1 and d r(u, v) = x - c. So t1 = (g / d)(x - c) + (g + d) a_u with g = du,
@@ -91,8 +106,15 @@ constexpr size_t kNumColumnsV3 = sizeof(kColumnsV3) / sizeof(kColumnsV3[0]);
 struct CameraTerms {
   uint16_t camera = 0;
   double c[3], z[3], a[2][3];  // centre, optical axis, a_u and a_v (world)
+  double r0[3];                // the ray of pixel (0, 0), R^T K^-1 (0, 0, 1): lossy blocks only
+  double to_pixel[3][3];       // (R^T K^-1)^-1: world offset to (u d, v d, d); encoder only
+  double a_norm[2];            // abs(a_u), abs(a_v): lossy codec, not stored
+  void set_norms() {
+    for (int w = 0; w < 2; ++w) a_norm[w] = std::sqrt(a[w][0] * a[w][0] + a[w][1] * a[w][1] + a[w][2] * a[w][2]);
+  }
 };
 constexpr size_t kCameraTermsBytes = 2 + 12 * 8;
+constexpr size_t kLossyCameraTermsBytes = 2 + 15 * 8;  // + r0
 
 CameraTerms camera_terms(uint16_t index, const Camera& cam) {
   CameraTerms ct;
@@ -108,6 +130,12 @@ CameraTerms camera_terms(uint16_t index, const Camera& cam) {
     ct.z[k] = z[k];
     ct.a[0][k] = a(k, 0);
     ct.a[1][k] = a(k, 1);
+    ct.r0[k] = a(k, 2);
+  }
+  ct.set_norms();
+  const Eigen::Matrix3d inv = a.inverse();
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) ct.to_pixel[r][k] = inv(r, k);
   }
   return ct;
 }
@@ -137,6 +165,82 @@ void predict_tangent(const CameraTerms* ct, const float position[3], int which, 
   if (!(std::abs(d) > 0) || !std::isfinite(d) || !std::isfinite(g)) return;
   const double q = g / d, r = g + d;
   for (int k = 0; k < 3; ++k) out[k] = static_cast<float>(q * xc[k] + r * ct->a[which][k]);
+}
+
+// ---- The lossy codec (docs/format/store.md, "Lossy codec") --------------------------
+// A captured sample lies on its pixel's ray, x = c + d r(u, v) (Eq. 1-2 with t1, t2 its
+// neighbours): it is coded as its depth d along the optical axis, in steps of
+// cell_size / kDepthSteps, and its continuous pixel (u, v), in 1 / kPixelSteps of a
+// pixel, as deltas of the previous sample's codes (a row of pixels gives constant deltas).
+// A tangent whose camera predicts it (within kTangentTolerance) keeps only its depth
+// slope, as the tilt angle atan(g / (d |a|)) in kAngleSteps a quarter turn; any other
+// keeps its exact residual bits, as in the lossless codec.
+constexpr double kDepthSteps = 8192;   // 61 µm on 0.5 m tiles: far below depth noise (docs/PERFORMANCE.md, "Codec")
+constexpr double kPixelSteps = 256;
+constexpr double kAngleSteps = 511;  // 0.18 degrees; codes -510..510 (the 90 degrees themselves are left out)
+constexpr double kTangentTolerance = 1.0 / 1024;  // of the tangent's largest component
+constexpr double kCodeLimit = 1 << 30;
+constexpr double kMaxRaySquared = 16;  // |x - c| <= 4 d
+constexpr double kHalfPi = 1.57079632679489661923;
+
+// The codes (depth, u, v) of x as camera `ct` sees it; false if it is not in front of it.
+bool ray_codes(const CameraTerms& ct, double depth_step, const float x[3], int32_t code[3]) {
+  double xc[3], p[3];
+  for (int k = 0; k < 3; ++k) xc[k] = double{x[k]} - ct.c[k];
+  for (int r = 0; r < 3; ++r) p[r] = ct.to_pixel[r][0] * xc[0] + ct.to_pixel[r][1] * xc[1] + ct.to_pixel[r][2] * xc[2];
+  const double d = ct.z[0] * xc[0] + ct.z[1] * xc[1] + ct.z[2] * xc[2];
+  if (!(d > 0) || !(p[2] > 0) || !std::isfinite(d) || !std::isfinite(p[0]) || !std::isfinite(p[1])) return false;
+  // Far off the axis a depth step moves the point |r| steps along the ray: such points
+  // (more than 75 degrees off it; no camera's image reaches there) go as 16-bit.
+  if (xc[0] * xc[0] + xc[1] * xc[1] + xc[2] * xc[2] > kMaxRaySquared * d * d) return false;
+  const double c[3] = {std::round(d / depth_step), std::round(p[0] / p[2] * kPixelSteps),
+                       std::round(p[1] / p[2] * kPixelSteps)};
+  if (!(c[0] >= 1 && c[0] < kCodeLimit && std::abs(c[1]) < kCodeLimit && std::abs(c[2]) < kCodeLimit)) return false;
+  for (int k = 0; k < 3; ++k) code[k] = static_cast<int32_t>(c[k]);
+  return true;
+}
+
+void ray_position(const CameraTerms& ct, double depth_step, const int32_t code[3], float x[3]) {
+  const double d = code[0] * depth_step, u = code[1] / kPixelSteps, v = code[2] / kPixelSteps;
+  for (int k = 0; k < 3; ++k) x[k] = static_cast<float>(ct.c[k] + d * (ct.r0[k] + u * ct.a[0][k] + v * ct.a[1][k]));
+}
+
+// d |a_which| at x: the lateral size of a pixel's step there (0: x is not in front).
+double pixel_step(const CameraTerms& ct, const float x[3], int which) {
+  const double d = ct.z[0] * (double{x[0]} - ct.c[0]) + ct.z[1] * (double{x[1]} - ct.c[1]) +
+                   ct.z[2] * (double{x[2]} - ct.c[2]);
+  return d > 0 && std::isfinite(d) ? d * ct.a_norm[which] : 0.0;
+}
+
+// tan of every tilt code's angle, so decoding calls no tan a sample.
+const double* tilt_tangents() {
+  static const std::vector<double> table = [] {
+    std::vector<double> t(2 * static_cast<size_t>(kAngleSteps) - 1);
+    for (size_t i = 0; i < t.size(); ++i) t[i] = std::tan((static_cast<double>(i) - (kAngleSteps - 1)) / kAngleSteps * kHalfPi);
+    return t;
+  }();
+  return table.data() + static_cast<size_t>(kAngleSteps) - 1;
+}
+
+int16_t angle_code(float g, double step) {
+  if (!(step > 0) || !std::isfinite(g)) return 0;
+  const double q = std::round(std::atan(g / step) / kHalfPi * kAngleSteps);
+  return static_cast<int16_t>(std::clamp(q, -(kAngleSteps - 1), kAngleSteps - 1));
+}
+
+// code in -(kAngleSteps - 1) .. kAngleSteps - 1.
+float angle_slope(int16_t code, double step) {
+  return step > 0 ? static_cast<float>(step * tilt_tangents()[code]) : 0.0f;
+}
+
+// True if `pred` is `t` to within the lossy codec's tolerance.
+bool predicts(const float pred[3], const float t[3]) {
+  const double scale = std::max({std::abs(double{t[0]}), std::abs(double{t[1]}), std::abs(double{t[2]})});
+  if (!std::isfinite(scale)) return false;
+  for (int k = 0; k < 3; ++k) {
+    if (!(std::abs(double{pred[k]} - t[k]) <= kTangentTolerance * scale)) return false;
+  }
+  return true;
 }
 
 // The terms for `camera`, or nullptr: `terms` is sorted by camera, `hint` the last found.
@@ -262,6 +366,7 @@ const char* codec_name(TileCodec c) {
   switch (c) {
     case TileCodec::kZstd: return "zstd";
     case TileCodec::kZstdQ16: return "zstd-q16";
+    case TileCodec::kZstdLossy: return "lossy";
   }
   return "unknown";
 }
@@ -271,6 +376,8 @@ bool parse_codec(const std::string& name, TileCodec* out) {
     *out = TileCodec::kZstd;
   } else if (name == "zstd-q16") {
     *out = TileCodec::kZstdQ16;
+  } else if (name == "lossy") {
+    *out = TileCodec::kZstdLossy;
   } else {
     return false;
   }
@@ -279,8 +386,77 @@ bool parse_codec(const std::string& name, TileCodec* out) {
 
 double codec_position_error(const Grid& grid, TileCodec codec) {
   if (codec == TileCodec::kZstdQ16) return 0.5 * grid.cell_size / 65535.0;
+  if (codec == TileCodec::kZstdLossy) return 0.5 * grid.cell_size / kDepthSteps;
   return 0.0;
 }
+
+namespace {
+
+// The lossy codec's per-sample columns (docs/format/store.md, "Lossy codec"), from the
+// positions as the decoder will see them (`decoded`, filled here).
+struct LossyColumns {
+  std::string q16, slopes, residuals, ray;
+};
+LossyColumns lossy_columns(const Hypersurfel* surfels, size_t n, const Grid& grid, const TileKey& key,
+                           const std::vector<CameraTerms>& terms, std::vector<Hypersurfel>* decoded) {
+  LossyColumns lc;
+  lc.q16.assign(n * 6, '\0');
+  lc.slopes.assign(n * 4, '\0');
+  lc.residuals.assign(n * 24, '\0');
+  lc.ray.assign(n * 16, '\0');
+  const double depth_step = grid.cell_size / kDepthSteps;
+  decoded->assign(surfels, surfels + n);
+  double origin[3];
+  grid.tile_origin(key, origin);
+  int32_t prev[3] = {0, 0, 0};
+  size_t hint = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const Hypersurfel& h = surfels[i];
+    Hypersurfel& out = (*decoded)[i];
+    const CameraTerms* ct = find_terms(terms, h.camera, &hint);
+    int32_t code[3];
+    if (ct && ray_codes(*ct, depth_step, h.position, code)) {
+      put_shuffled32(&lc.ray, 4 * n, i, 1);
+      for (int k = 0; k < 3; ++k) {
+        put_shuffled32(&lc.ray, 4 * n, (k + 1) * n + i, zigzag32(static_cast<uint32_t>(code[k]) - static_cast<uint32_t>(prev[k])));
+        prev[k] = code[k];
+      }
+      ray_position(*ct, depth_step, code, out.position);
+    } else {  // behind its camera, or no camera: 16 bits an axis in the tile, as zstd-q16
+      for (int a = 0; a < 3; ++a) {
+        const double f = (h.position[a] - origin[a]) / grid.cell_size;
+        const auto v = static_cast<uint16_t>(std::lround(std::clamp(f, 0.0, 1.0) * 65535.0));
+        lc.q16[a * n + i] = static_cast<char>(v & 0xff);
+        lc.q16[3 * n + a * n + i] = static_cast<char>(v >> 8);
+        out.position[a] = static_cast<float>(origin[a] + v / 65535.0 * grid.cell_size);
+      }
+    }
+    for (int which = 0; which < 2; ++which) {
+      const float* t = which == 0 ? h.t1 : h.t2;
+      float* t_out = which == 0 ? out.t1 : out.t2;
+      const double step = ct ? pixel_step(*ct, out.position, which) : 0.0;
+      const float g = ct ? tangent_slope(*ct, t) : 0.0f;
+      const int16_t q = angle_code(g, step);
+      const float g_stored = angle_slope(q, step);
+      const uint16_t qu = static_cast<uint16_t>(q);
+      lc.slopes[(which * n + i)] = static_cast<char>(qu & 0xff);
+      lc.slopes[2 * n + which * n + i] = static_cast<char>(qu >> 8);
+      float exact[3], pred[3];
+      predict_tangent(ct, out.position, which, g, exact);
+      predict_tangent(ct, out.position, which, g_stored, pred);
+      const bool predicted = ct && step > 0 && predicts(exact, t);
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t r = predicted ? 0u : float_bits(t[k]) - float_bits(pred[k]);
+        put_shuffled32(&lc.residuals, 6 * n, (3 * which + k) * n + i, zigzag32(r));
+        t_out[k] = bits_float(float_bits(pred[k]) + r);
+      }
+    }
+    derive_normal(&out);
+  }
+  return lc;
+}
+
+}  // namespace
 
 EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, const TileKey& key,
                                const Hypersurfel* surfels, size_t n, const std::vector<Camera>& rig) {
@@ -289,9 +465,6 @@ EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, con
   b.count = static_cast<uint32_t>(n);
   std::vector<uint16_t> cameras;  // the rig cameras the block's samples came from, sorted
   for (size_t i = 0; i < n; ++i) {
-    const float p[4] = {surfels[i].position[0], surfels[i].position[1], surfels[i].position[2],
-                        surfels[i].t};
-    b.bounds.extend(p);
     b.selection_bits |= surfels[i].selection;
     if (surfels[i].camera < rig.size() && (cameras.empty() || cameras.back() != surfels[i].camera)) {
       cameras.push_back(surfels[i].camera);
@@ -301,40 +474,59 @@ EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, con
   cameras.erase(std::unique(cameras.begin(), cameras.end()), cameras.end());
   std::vector<CameraTerms> terms;
   for (uint16_t c : cameras) terms.push_back(camera_terms(c, rig[c]));
+  const bool lossy = codec == TileCodec::kZstdLossy;
+  const Column* columns = lossy ? kColumnsLossy : kColumnsV3;
+  const size_t ncol = lossy ? kNumColumnsLossy : kNumColumnsV3;
 
   // The decoder predicts from the positions it decodes: with zstd-q16, the quantised ones.
-  std::string q16;
+  std::string q16, slopes, residuals, ray;
   std::vector<Hypersurfel> quantised;
   if (codec == TileCodec::kZstdQ16) {
     q16 = gather_q16(surfels, n, grid, key);
     quantised.resize(n);
     scatter_q16(q16, n, grid, key, quantised.data());
   }
-  // Slopes and residuals, lane-major (all g1, then all g2; t1.x ... t2.z), written
-  // straight into the shuffled layout.
-  std::string slopes(n * 8, '\0'), residuals(n * 24, '\0');
-  size_t hint = 0;
-  for (size_t i = 0; i < n; ++i) {
-    const Hypersurfel& h = surfels[i];
-    const float* position = quantised.empty() ? h.position : quantised[i].position;
-    const CameraTerms* ct = find_terms(terms, h.camera, &hint);
-    for (int which = 0; which < 2; ++which) {
-      const float* t = which == 0 ? h.t1 : h.t2;
-      const float g = ct ? tangent_slope(*ct, t) : 0.0f;
-      float pred[3];
-      predict_tangent(ct, position, which, g, pred);
-      put_shuffled32(&slopes, 2 * n, which * n + i, float_bits(g));
-      for (int k = 0; k < 3; ++k) {
-        put_shuffled32(&residuals, 6 * n, (3 * which + k) * n + i, zigzag32(float_bits(t[k]) - float_bits(pred[k])));
+  if (lossy) {
+    LossyColumns lc = lossy_columns(surfels, n, grid, key, terms, &quantised);
+    q16 = std::move(lc.q16);
+    slopes = std::move(lc.slopes);
+    residuals = std::move(lc.residuals);
+    ray = std::move(lc.ray);
+  } else {
+    // Slopes and residuals, lane-major (all g1, then all g2; t1.x ... t2.z), written
+    // straight into the shuffled layout.
+    slopes.assign(n * 8, '\0');
+    residuals.assign(n * 24, '\0');
+    size_t hint = 0;
+    for (size_t i = 0; i < n; ++i) {
+      const Hypersurfel& h = surfels[i];
+      const float* position = quantised.empty() ? h.position : quantised[i].position;
+      const CameraTerms* ct = find_terms(terms, h.camera, &hint);
+      for (int which = 0; which < 2; ++which) {
+        const float* t = which == 0 ? h.t1 : h.t2;
+        const float g = ct ? tangent_slope(*ct, t) : 0.0f;
+        float pred[3];
+        predict_tangent(ct, position, which, g, pred);
+        put_shuffled32(&slopes, 2 * n, which * n + i, float_bits(g));
+        for (int k = 0; k < 3; ++k) {
+          put_shuffled32(&residuals, 6 * n, (3 * which + k) * n + i, zigzag32(float_bits(t[k]) - float_bits(pred[k])));
+        }
       }
     }
+  }
+  // The bounds are of the positions as they decode, so a reader culling by them finds
+  // every sample of a quantising codec too.
+  for (size_t i = 0; i < n; ++i) {
+    const float* x = quantised.empty() ? surfels[i].position : quantised[i].position;
+    const float p[4] = {x[0], x[1], x[2], surfels[i].t};
+    b.bounds.extend(p);
   }
 
   std::string& out = b.bytes;
   put_fixed32(&out, kBlockMagic);
   put_fixed16(&out, kBlockVersion);
   out.push_back(static_cast<char>(codec));
-  out.push_back(static_cast<char>(kNumColumnsV3));
+  out.push_back(static_cast<char>(ncol));
   put_fixed32(&out, static_cast<uint32_t>(key.x));
   put_fixed32(&out, static_cast<uint32_t>(key.y));
   put_fixed32(&out, static_cast<uint32_t>(key.z));
@@ -343,11 +535,11 @@ EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, con
 
   std::string payloads;
   const size_t dir_pos = out.size();
-  out.resize(out.size() + kNumColumnsV3 * 12);
-  for (size_t ci = 0; ci < kNumColumnsV3; ++ci) {
-    const Column& c = kColumnsV3[ci];
+  out.resize(out.size() + ncol * 12);
+  for (size_t ci = 0; ci < ncol; ++ci) {
+    const Column& c = columns[ci];
     std::string raw;
-    if (c.id == 0 && codec == TileCodec::kZstdQ16) {
+    if (c.id == 0 && codec != TileCodec::kZstd) {
       raw = std::move(q16);
     } else if (c.kind == Kind::kDelta) {
       std::string plain(n * 8, '\0');
@@ -360,11 +552,16 @@ EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, con
         for (const double* v : {ct.c, ct.z, ct.a[0], ct.a[1]}) {
           for (int k = 0; k < 3; ++k) put_fixed64(&raw, same_bits<uint64_t>(v[k]));
         }
+        if (lossy) {
+          for (int k = 0; k < 3; ++k) put_fixed64(&raw, same_bits<uint64_t>(ct.r0[k]));
+        }
       }
     } else if (c.kind == Kind::kSlopes) {
       raw = std::move(slopes);
     } else if (c.kind == Kind::kResiduals) {
       raw = std::move(residuals);
+    } else if (c.kind == Kind::kRay) {
+      raw = std::move(ray);
     } else {
       raw = gather_shuffled(surfels, n, c);
     }
@@ -398,7 +595,11 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
   const uint16_t version = decode_fixed16(p + 4);
   if (version < 1 || version > kBlockVersion) return bad("unsupported tile block version");
   const auto codec = static_cast<TileCodec>(static_cast<uint8_t>(p[6]));
-  if (codec != TileCodec::kZstd && codec != TileCodec::kZstdQ16) return bad("unknown codec");
+  if (codec != TileCodec::kZstd && codec != TileCodec::kZstdQ16 && codec != TileCodec::kZstdLossy) {
+    return bad("unknown codec");
+  }
+  const bool lossy = codec == TileCodec::kZstdLossy;
+  if (lossy && version != 3) return bad("the lossy codec in a block before version 3");
   const size_t ncol = static_cast<uint8_t>(p[7]);
   TileKey key{static_cast<int32_t>(decode_fixed32(p + 8)), static_cast<int32_t>(decode_fixed32(p + 12)),
               static_cast<int32_t>(decode_fixed32(p + 16)), static_cast<int32_t>(decode_fixed32(p + 20))};
@@ -406,8 +607,12 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
     return bad("tile block holds " + key.to_string() + ", manifest says " + expected_key.to_string());
   }
   const size_t n = decode_fixed32(p + 24);
-  const Column* columns = version == 3 ? kColumnsV3 : kColumnsV2;
-  const size_t want_ncol = version == 3 ? kNumColumnsV3 : version == 2 ? kNumColumnsV2 : kNumColumnsV1;
+  const Column* columns = lossy ? kColumnsLossy : version == 3 ? kColumnsV3 : kColumnsV2;
+  const size_t want_ncol = lossy ? kNumColumnsLossy
+                           : version == 3 ? kNumColumnsV3
+                           : version == 2 ? kNumColumnsV2
+                                          : kNumColumnsV1;
+  const size_t terms_bytes = lossy ? kLossyCameraTermsBytes : kCameraTermsBytes;
   if (ncol != want_ncol) return bad("unexpected column count");
   if (bytes.size() < kHeader + ncol * 12 + 4) return bad("tile block directory truncated");
   // The directory is checked whole before anything is allocated, so a damaged count
@@ -421,11 +626,11 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
     if (static_cast<uint8_t>(d[0]) != c.id) return bad("unexpected column id");
     const uint64_t raw_size = decode_fixed32(d + 4), comp_size = decode_fixed32(d + 8);
     if (c.kind == Kind::kBasis) {
-      if (raw_size % kCameraTermsBytes != 0 || raw_size > kCameraTermsBytes * 65536) {
+      if (raw_size % terms_bytes != 0 || raw_size > terms_bytes * 65536) {
         return bad("camera terms column has a bad size");
       }
     } else {
-      const uint64_t want = (c.id == 0 && codec == TileCodec::kZstdQ16) ? uint64_t{n} * 6 : uint64_t{n} * c.size;
+      const uint64_t want = (c.id == 0 && codec != TileCodec::kZstd) ? uint64_t{n} * 6 : uint64_t{n} * c.size;
       if (raw_size != want) return bad("column size does not match surfel count");
     }
     if (at + comp_size > bytes.size() - 4) return bad("column payload truncated");
@@ -441,7 +646,7 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
   Hypersurfel* s = out->data() + base;
   std::memset(static_cast<void*>(s), 0, n * sizeof(Hypersurfel));
   std::vector<CameraTerms> terms;
-  std::string slopes, residuals;
+  std::string slopes, residuals, ray;
   // The columns, their sizes as the directory (checked above) states them.
   size_t pos = kHeader + ncol * 12;
   for (size_t ci = 0; ci < ncol; ++ci) {
@@ -452,10 +657,10 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
     std::string raw(raw_size, '\0');
     size_t z = ZSTD_decompressDCtx(decompress_context(), raw.data(), raw.size(), p + pos, comp_size);
     if (ZSTD_isError(z) || z != raw_size) return bad("column does not decompress");
-    if (c.id == 0 && codec == TileCodec::kZstdQ16) {
+    if (c.id == 0 && codec != TileCodec::kZstd) {
       scatter_q16(raw, n, grid, key, s);
     } else if (c.kind == Kind::kBasis) {
-      for (size_t e = 0; e < raw_size; e += kCameraTermsBytes) {
+      for (size_t e = 0; e < raw_size; e += terms_bytes) {
         CameraTerms ct;
         ct.camera = decode_fixed16(raw.data() + e);
         if (!terms.empty() && ct.camera <= terms.back().camera) return bad("camera terms out of order");
@@ -463,19 +668,54 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
         for (double* dst : {ct.c, ct.z, ct.a[0], ct.a[1]}) {
           for (int k = 0; k < 3; ++k, v += 8) dst[k] = same_bits<double>(decode_fixed64(v));
         }
+        if (lossy) {
+          for (int k = 0; k < 3; ++k, v += 8) ct.r0[k] = same_bits<double>(decode_fixed64(v));
+        }
+        ct.set_norms();
         terms.push_back(ct);
       }
     } else if (c.kind == Kind::kSlopes) {
       slopes = std::move(raw);
     } else if (c.kind == Kind::kResiduals) {
       residuals = std::move(raw);
+    } else if (c.kind == Kind::kRay) {
+      ray = std::move(raw);
     } else {
       scatter_shuffled(raw, n, c, s);
       if (c.kind == Kind::kDelta) delta_decode(s, n);
     }
     pos += comp_size;
   }
-  if (version == 3) {  // tangents: prediction from position and camera, plus the residual
+  if (lossy) {  // positions on their camera's rays, tangents from tilt angles (see lossy_columns)
+    const double depth_step = grid.cell_size / kDepthSteps;
+    int32_t prev[3] = {0, 0, 0};
+    size_t hint = 0;
+    for (size_t i = 0; i < n; ++i) {
+      Hypersurfel& h = s[i];
+      const CameraTerms* ct = find_terms(terms, h.camera, &hint);
+      const uint32_t mode = get_shuffled32(ray, 4 * n, i);
+      if (mode > 1 || (mode == 1 && !ct)) return bad("bad ray code of sample " + std::to_string(i));
+      if (mode == 1) {
+        for (int k = 0; k < 3; ++k) {
+          prev[k] = static_cast<int32_t>(static_cast<uint32_t>(prev[k]) + unzigzag32(get_shuffled32(ray, 4 * n, (k + 1) * n + i)));
+        }
+        ray_position(*ct, depth_step, prev, h.position);
+      }
+      for (int which = 0; which < 2; ++which) {
+        float* t = which == 0 ? h.t1 : h.t2;
+        const double step = ct ? pixel_step(*ct, h.position, which) : 0.0;
+        const auto q = static_cast<int16_t>(static_cast<uint8_t>(slopes[which * n + i]) |
+                                            static_cast<uint8_t>(slopes[2 * n + which * n + i]) << 8);
+        if (std::abs(q) >= kAngleSteps) return bad("bad tilt code of sample " + std::to_string(i));
+        float pred[3];
+        predict_tangent(ct, h.position, which, angle_slope(q, step), pred);
+        for (int k = 0; k < 3; ++k) {
+          const uint32_t r = unzigzag32(get_shuffled32(residuals, 6 * n, (3 * which + k) * n + i));
+          t[k] = bits_float(float_bits(pred[k]) + r);
+        }
+      }
+    }
+  } else if (version == 3) {  // tangents: prediction from position and camera, plus the residual
     size_t hint = 0;
     for (size_t i = 0; i < n; ++i) {
       Hypersurfel& h = s[i];

@@ -84,6 +84,72 @@ TEST(Splat, ReRenderingAnInputCameraFromAllCamerasKeepsItsOwnSamplesQuality) {
   }
 }
 
+// The lossy codec (docs/format/store.md, "Lossy codec") at under half the bytes renders
+// the input cameras within 0.5 dB of the lossless store (issue 12), and a view between
+// cameras as the lossless store does.
+TEST(Splat, ALossyStoreRendersAsTheLosslessOneAtUnderHalfItsBytes) {
+  SynthOptions o = test::small_synth(2);
+  o.cameras = 4;
+  o.width = 320;
+  o.height = 240;
+  const test::SynthStore lossless(o), lossy(o, 0.0, TileCodec::kZstdLossy);
+  double bytes[2];
+  std::vector<SliceSample> samples[2];
+  for (int k = 0; k < 2; ++k) {
+    std::unique_ptr<Store> store;
+    ASSERT_TRUE(Store::open(Env::posix(), (k ? lossy : lossless).store, OpenMode::kReadOnly, 256 << 20, &store).is_ok());
+    bytes[k] = store->summary().bytes_per_hypersurfel();
+    ASSERT_TRUE(read_slice(*store, Hyperslice::time_range(1, 1, o.fps), 0, &samples[k], nullptr).is_ok());
+  }
+  ASSERT_EQ(samples[0].size(), samples[1].size());
+  std::printf("[ figures  ] bytes a hypersurfel: %.2f lossless, %.2f lossy\n", bytes[0], bytes[1]);
+  EXPECT_LT(bytes[1], 0.5 * bytes[0]);
+  const test::SynthStore& synth = lossless;
+  const Camera& c1 = synth.capture.cameras[1].camera;
+  const Camera& c2 = synth.capture.cameras[2].camera;
+  CameraPath path;
+  path.intrinsics = c1;
+  for (const Camera* c : {&c1, &c2}) {
+    CameraKey key;
+    key.frame = c == &c1 ? 0 : 1;
+    key.position = c->centre();
+    key.orientation = Eigen::Quaterniond(Eigen::Matrix3d(c->R.transpose()));
+    path.keys.push_back(key);
+  }
+  SplatOptions so;
+  for (const CaptureCamera& cc : synth.capture.cameras) so.camera_centres.push_back(cc.camera.centre());
+  for (int cam : {0, 2}) {
+    FrameImages in;
+    ASSERT_TRUE(load_camera_frame(synth.capture, cam, 1, &in).is_ok());
+    std::vector<uint8_t> mask(in.depth.size());
+    for (size_t i = 0; i < mask.size(); ++i) mask[i] = in.depth[i] > 0;
+    double db[2];
+    Image img[2];
+    for (int k = 0; k < 2; ++k) {
+      SplatStats st;
+      splat_render(samples[k], synth.capture.cameras[cam].camera, so, &img[k], &st);
+      db[k] = psnr(to_rgb8(img[k]), in.rgb, mask);
+    }
+    const double between = psnr(to_rgb8(img[1]), to_rgb8(img[0]), std::vector<uint8_t>(mask.size(), 1));
+    std::printf("[ figures  ] cam%d from all cameras: %.3f dB lossless, %.3f dB lossy; the two renders %.1f dB apart\n",
+                cam, db[0], db[1], between);
+    EXPECT_LE(std::abs(db[1] - db[0]), 0.5);
+  }
+  const Camera mid = path.at(0.5);
+  Image img[2];
+  size_t covered[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    SplatStats st;
+    splat_render(samples[k], mid, so, &img[k], &st);
+    for (size_t i = 0; i < img[k].rgba.size() / 4; ++i) covered[k] += img[k].rgba[4 * i + 3] > 0.5f;
+  }
+  const double mid_db = psnr(to_rgb8(img[1]), to_rgb8(img[0]), std::vector<uint8_t>(img[0].rgba.size() / 4, 1));
+  std::printf("[ figures  ] a view between cam1 and cam2: %zu / %zu pixels covered, lossy vs lossless %.1f dB\n",
+              covered[1], covered[0], mid_db);
+  EXPECT_NEAR(double(covered[1]), double(covered[0]), 0.001 * covered[0]);
+  EXPECT_GE(mid_db, 40.0);
+}
+
 // A virtual camera halfway between two capture cameras: the view weighting and the
 // free-space rule of render/splat.h, which decide per pixel which cameras' samples
 // count, open no holes: coverage of the pixels whose surface some capture camera saw

@@ -4,6 +4,8 @@
 
 #include <zlib.h>
 
+#include <Eigen/Dense>
+
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -198,6 +200,107 @@ TEST(TileCodec, TangentsTheRigCannotPredictAreStillExact) {
     ASSERT_EQ(std::memcmp(out[i].t1, cam[i].t1, 12), 0) << i;
     ASSERT_EQ(std::memcmp(out[i].t2, cam[i].t2, 12), 0) << i;
   }
+}
+
+// The lossy codec (docs/format/store.md, "Lossy codec"): a captured sample keeps its
+// depth along its camera's axis to half a step and its pixel to 1/512, its tangents'
+// tilt to 0.09 degrees (plus the 1/1024 the prediction may miss by); every other field
+// exactly. Encoding what it decoded gives the same block, so a selection or an edit that
+// rewrites a tile loses nothing more.
+TEST(TileCodec, LossyCodecKeepsCapturedSamplesWithinItsStatedErrors) {
+  const Grid g = test_grid();
+  const TileKey key{0, 0, 0, 0};
+  for (bool distortion : {false, true}) {
+    const std::vector<Camera> rig = test_rig(distortion);
+    const auto in = camera_surfels(g, key, rig, 20000, 21);
+    const EncodedBlock b = encode_tile_block(g, TileCodec::kZstdLossy, 1, key, in.data(), in.size(), rig);
+    std::vector<Hypersurfel> out;
+    ASSERT_TRUE(decode_tile_block(b.bytes, g, key, "test", &out).is_ok());
+    ASSERT_EQ(out.size(), in.size());
+    const double depth_bound = codec_position_error(g, TileCodec::kZstdLossy);
+    EXPECT_NEAR(depth_bound, 0.5 * 0.5 / 8192, 1e-12);
+    double worst_depth = 0, worst_lateral_px = 0, worst_tilt_deg = 0, worst_normal_deg = 0, worst_normal_60 = 0;
+    for (size_t i = 0; i < in.size(); ++i) {
+      const Camera& cam = rig[in[i].camera];
+      const Eigen::Matrix3d a = cam.R.transpose() * cam.K.inverse();
+      const Eigen::Vector3d c = cam.centre(), z = cam.R.inverse().col(2);
+      const Eigen::Vector3d xi = Eigen::Vector3f(in[i].position).cast<double>();
+      const Eigen::Vector3d xo = Eigen::Vector3f(out[i].position).cast<double>();
+      const double di = z.dot(xi - c), dout = z.dot(xo - c);
+      worst_depth = std::max(worst_depth, std::abs(dout - di));
+      // Across the ray, in pixels: (u, v) of each on the plane z . r = 1.
+      const Eigen::Vector3d uv_i = a.inverse() * ((xi - c) / di), uv_o = a.inverse() * ((xo - c) / dout);
+      worst_lateral_px = std::max({worst_lateral_px, std::abs(uv_o[0] - uv_i[0]), std::abs(uv_o[1] - uv_i[1])});
+      for (int which = 0; which < 2; ++which) {
+        const Eigen::Vector3d ti = Eigen::Vector3f(which ? in[i].t2 : in[i].t1).cast<double>();
+        const Eigen::Vector3d to = Eigen::Vector3f(which ? out[i].t2 : out[i].t1).cast<double>();
+        const double step = a.col(which).norm();  // a pixel's step at depth 1
+        const double tilt_i = std::atan(z.dot(ti) / (di * step)), tilt_o = std::atan(z.dot(to) / (dout * step));
+        worst_tilt_deg = std::max(worst_tilt_deg, std::abs(tilt_o - tilt_i) * 180 / M_PI);
+      }
+      const Eigen::Vector3f ni(in[i].normal), no(out[i].normal);
+      const double err = std::acos(std::min(1.0f, ni.dot(no))) * 180.0 / M_PI;
+      worst_normal_deg = std::max(worst_normal_deg, err);
+      const double facing = std::abs(ni.cast<double>().dot((xi - c).normalized()));  // cos of the grazing angle
+      if (facing > 0.5) worst_normal_60 = std::max(worst_normal_60, err);
+      Hypersurfel x = out[i];
+      std::copy(in[i].position, in[i].position + 3, x.position);
+      std::copy(in[i].t1, in[i].t1 + 3, x.t1);
+      std::copy(in[i].t2, in[i].t2 + 3, x.t2);
+      std::copy(in[i].normal, in[i].normal + 3, x.normal);
+      ASSERT_EQ(x, in[i]) << "only positions and tangents may change";
+    }
+    std::printf("[ figures  ] lossy codec%s: depth error %.2f um (bound %.2f), across the ray %.5f px, tilt %.4f "
+                "degrees, normals %.3f degrees (%.3f within 60 degrees of the ray)\n",
+                distortion ? " (radial distortion)" : "", worst_depth * 1e6, depth_bound * 1e6, worst_lateral_px,
+                worst_tilt_deg, worst_normal_deg, worst_normal_60);
+    EXPECT_LE(worst_depth, depth_bound + 2e-7);  // + float rounding of the position
+    EXPECT_LE(worst_lateral_px, 1.0 / 512 + 1e-4);
+    EXPECT_LE(worst_tilt_deg, 0.5 * 90.0 / 511 + (distortion ? 0.06 : 1e-3));  // + the prediction's tolerance
+    EXPECT_GT(worst_depth, 0.0) << "the codec should actually quantise";
+    const EncodedBlock again = encode_tile_block(g, TileCodec::kZstdLossy, 1, key, out.data(), out.size(), rig);
+    EXPECT_EQ(again.bytes, b.bytes) << "encoding decoded samples must give the same block";
+    for (size_t i = 0; i < out.size(); ++i) {
+      const float p[4] = {out[i].position[0], out[i].position[1], out[i].position[2], out[i].t};
+      for (int k = 0; k < 4; ++k) {
+        ASSERT_TRUE(b.bounds.lo[k] <= p[k] && p[k] <= b.bounds.hi[k]) << "the block's bounds are of the decoded positions";
+      }
+    }
+  }
+}
+
+// What the lossy codec cannot predict keeps its tangents exactly: random tangents,
+// cameras outside the rig (positions then 16-bit in the tile, as zstd-q16), a sample
+// behind its camera, non-finite values.
+TEST(TileCodec, LossyCodecKeepsWhatTheRigCannotPredict) {
+  const Grid g = test_grid();
+  const TileKey key{2, 0, -1, 1};
+  const std::vector<Camera> rig = test_rig(true);
+  auto in = test::random_surfels(g, key, 3000, 22);  // cameras 0-7, random tangents
+  in[0].t1[0] = std::numeric_limits<float>::infinity();
+  in[1].t2[2] = std::numeric_limits<float>::quiet_NaN();
+  for (Hypersurfel* s : {&in[0], &in[1]}) derive_normal(s);
+  const EncodedBlock b = encode_tile_block(g, TileCodec::kZstdLossy, 3, key, in.data(), in.size(), rig);
+  std::vector<Hypersurfel> out;
+  ASSERT_TRUE(decode_tile_block(b.bytes, g, key, "test", &out).is_ok());
+  ASSERT_EQ(out.size(), in.size());
+  const double q16 = codec_position_error(g, TileCodec::kZstdQ16) + 1e-6;
+  size_t outside_rig = 0;
+  for (size_t i = 0; i < in.size(); ++i) {
+    ASSERT_EQ(std::memcmp(out[i].t1, in[i].t1, 12), 0) << i;
+    ASSERT_EQ(std::memcmp(out[i].t2, in[i].t2, 12), 0) << i;
+    double err = 0;
+    for (int a = 0; a < 3; ++a) err = std::max(err, std::abs(double(out[i].position[a]) - in[i].position[a]));
+    if (in[i].camera >= rig.size()) {
+      ++outside_rig;
+      ASSERT_LE(err, q16) << i;
+    } else {
+      // On its camera's ray (a depth step moves it at most 4 along it: further off the
+      // axis it goes as 16-bit, as behind the camera), to within float rounding.
+      ASSERT_LE(err, 4 * codec_position_error(g, TileCodec::kZstdLossy) + 1e-6) << i;
+    }
+  }
+  EXPECT_GT(outside_rig, 2000u);
 }
 
 // tests/store/data/block-v2.hvblk was written by hv's codec at block version 2 (tangents

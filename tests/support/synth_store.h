@@ -12,13 +12,14 @@ struct SynthStore {
   ScratchDir dir{"synthstore"};
   Capture capture;
   std::string store;
-  explicit SynthStore(const SynthOptions& o, double merge_voxel_m = 0.0) {
+  explicit SynthStore(const SynthOptions& o, double merge_voxel_m = 0.0, TileCodec codec = TileCodec::kZstd) {
     store = dir / "store";
     Status s = synthesise(o, dir / "cap", &capture);
     if (!s.is_ok()) throw std::runtime_error(s.to_string());
     std::unique_ptr<Store> st;
     StoreOptions so;
     so.grid.fps = capture.fps;
+    so.codec = codec;
     s = Store::create(Env::posix(), store, so, 1 << 20, &st);
     IngestOptions io;
     io.merge_voxel_m = merge_voxel_m;
