@@ -2,7 +2,7 @@
 // directory, zstd, delta and shuffle decoding). The checksum is recomputed over the
 // input first when it is at least a header long, so mutations reach the decoder behind
 // it; the raw bytes are decoded too. Seeds: tests/fuzz/corpus/tile (blocks of the seed
-// store, both codecs).
+// store in zstd and zstd-q16; lossy-*.block: the lossy codec with its camera terms).
 #include <zlib.h>
 
 #include <cstring>
