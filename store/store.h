@@ -38,7 +38,8 @@ namespace hv {
 // tile blocks (block version 2), the edit id counter. 4: every version stays readable
 // (the manifest keeps each commit's edit; segments stay until hv compact). 5: tile blocks
 // of version 3 (tangents predicted from the rig), so an older hv refuses the store instead
-// of calling its blocks damaged. 6: the lossy tile codec (codec 2), likewise. Versions 1
+// of calling its blocks damaged. 6: packed block lists in checkpoints and the lossy tile
+// codec (codec 2), likewise. Versions 1
 // to 3 are read (only their latest version), 4 and 5 whole; a writer rewrites the
 // manifest as version 6. docs/format/store.md.
 constexpr int kStoreFormatVersion = 6;

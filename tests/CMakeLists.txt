@@ -13,6 +13,7 @@ target_compile_definitions(hv_test_support PUBLIC
 add_executable(hv_store_tests
   store/env_test.cpp
   store/tile_codec_test.cpp
+  store/block_list_test.cpp
   store/tile_cache_test.cpp
   store/store_test.cpp
   store/version_test.cpp

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "store/log.h"
+#include "store/src/block_list.h"
 #include "store/src/coding.h"
 #include "store/src/manifest_log.h"
 #include "store/src/store_files.h"
@@ -18,12 +19,6 @@ namespace hv {
 namespace {
 
 using json = nlohmann::json;
-
-json block_to_json(const BlockRef& b) {
-  return json::array({b.segment, b.offset, b.size, b.count, b.key.x, b.key.y, b.key.z, b.key.t,
-                      b.bounds.lo[0], b.bounds.lo[1], b.bounds.lo[2], b.bounds.lo[3],
-                      b.bounds.hi[0], b.bounds.hi[1], b.bounds.hi[2], b.bounds.hi[3], b.selection_bits});
-}
 
 BlockRef block_from_json(const json& j) {
   BlockRef b;
@@ -96,9 +91,7 @@ void edit_to_record(const VersionEdit& e, json* cp, bool short_revert) {
     (*cp)["blocks"] = json::array();
     return;
   }
-  json blocks = json::array();
-  for (const BlockRef& b : e.blocks) blocks.push_back(block_to_json(b));
-  (*cp)["blocks"] = blocks;
+  (*cp)["blocks"] = pack_block_list(e.blocks);  // format 6; earlier formats wrote arrays (block_from_json)
   (*cp)["frames"] = e.frames;
   if (e.reset) (*cp)["reset"] = true;
   if (!e.replaced.empty()) (*cp)["replaced"] = keys_to_json(e.replaced);
@@ -113,7 +106,13 @@ void edit_to_record(const VersionEdit& e, json* cp, bool short_revert) {
 Status edit_from_record(const json& rec, const std::string& where, VersionEdit* e) {
   e->revert_to = rec.value("revert_to", uint64_t{0});
   e->reset = rec.value("reset", false);
-  for (const json& b : rec.at("blocks")) e->blocks.push_back(block_from_json(b));
+  const json& blocks = rec.at("blocks");
+  if (blocks.is_string()) {
+    const Status st = unpack_block_list(blocks.get_ref<const std::string&>(), &e->blocks);
+    if (!st.is_ok()) throw json::other_error::create(501, st.message(), nullptr);  // named with the record's offset
+  } else {
+    for (const json& b : blocks) e->blocks.push_back(block_from_json(b));
+  }
   for (const json& f : rec.at("frames")) e->frames.insert(f.get<int32_t>());
   if (rec.contains("replaced")) {
     for (const json& k : rec.at("replaced")) {

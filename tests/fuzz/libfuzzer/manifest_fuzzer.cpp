@@ -1,6 +1,7 @@
 // libFuzzer: a store's manifest replayed by Store::open (read-only, then as writer) and
 // check_store, over the seed store's segments (tests/fuzz/seed_store.h) in memory. Seeds:
-// tests/fuzz/corpus/manifest (the seed store's manifest).
+// tests/fuzz/corpus/manifest (the seed store's manifest as format 5 wrote it, and as format 6 writes it:
+// seed-store-v6.manifest, block lists packed).
 #include <string>
 #include <vector>
 

@@ -1,0 +1,20 @@
+#pragma once
+// A checkpoint record's block references, packed (store format 6; docs/format/store.md,
+// "Block lists"): column by column, integers as zigzag deltas of the previous block's,
+// byte-shuffled, one zstd frame, base64 in the record's JSON. A block a frame of every
+// tile makes the block list most of a manifest; as JSON arrays it was ~165 bytes a block
+// and the open's parse of it most of the open.
+
+#include <string>
+#include <vector>
+
+#include "store/status.h"
+#include "store/version.h"
+
+namespace hv {
+
+std::string pack_block_list(const std::vector<BlockRef>& blocks);
+// Appends to *out. Corruption for anything that is not such a list.
+Status unpack_block_list(const std::string& text, std::vector<BlockRef>* out);
+
+}  // namespace hv
