@@ -256,8 +256,16 @@ class Store {
   struct CommittedEdit {
     uint64_t txn = 0;
     uint64_t version = 0;
-    VersionEdit edit;
+    VersionEdit edit;                 // without its blocks, which are held packed:
+    std::vector<std::string> packed;  // packed block lists (store/src/block_list.h), in order
+    std::set<uint64_t> segments;      // the segments its blocks live in
   };
+  // A committed edit as log_ holds it: its blocks packed, reusing `packed` when those lists
+  // hold exactly them (what the manifest's records or this writer's checkpoints said).
+  static CommittedEdit committed(uint64_t txn, uint64_t version, VersionEdit edit, std::vector<std::string> packed);
+  // The edit with its blocks again.
+  static Status unpacked(const CommittedEdit& c, VersionEdit* out);
+  std::vector<std::string> pending_packed_;  // the pending transaction's checkpoints' block lists
   Version base_;
   std::vector<CommittedEdit> log_;
   std::shared_ptr<const Version> current_ = std::make_shared<Version>();

@@ -151,6 +151,13 @@ std::string pack_block_list(const std::vector<BlockRef>& blocks) {
   return base64_encode(out);
 }
 
+bool block_list_count(const std::string& text, uint64_t* n) {
+  std::string head;
+  if (text.size() < 12 || !base64_decode(text.substr(0, 12), &head) || decode_fixed32(head.data()) != kMagic) return false;
+  *n = decode_fixed32(head.data() + 4);
+  return true;
+}
+
 Status unpack_block_list(const std::string& text, std::vector<BlockRef>* out) {
   auto bad = [&](const std::string& why) { return Status::corruption("the block list " + why); };
   std::string bytes;

@@ -14,6 +14,8 @@
 namespace hv {
 
 std::string pack_block_list(const std::vector<BlockRef>& blocks);
+// The number of references in a packed list, from its header alone (false: no list).
+bool block_list_count(const std::string& text, uint64_t* n);
 // Appends to *out. Corruption for anything that is not such a list.
 Status unpack_block_list(const std::string& text, std::vector<BlockRef>* out);
 

@@ -84,14 +84,15 @@ json keys_to_json(const std::set<TileKey>& keys) {
 // One checkpoint record's share of a transaction's edit (docs/format/store.md).
 // `short_revert`: a revert is written as the number of the version it reads as (replay
 // rebuilds it), which only works while that version is readable.
-void edit_to_record(const VersionEdit& e, json* cp, bool short_revert) {
+// `packed`: the blocks already packed (pack_block_list(e.blocks)), or nullptr.
+void edit_to_record(const VersionEdit& e, json* cp, bool short_revert, const std::string* packed = nullptr) {
   if (e.revert_to && short_revert) {
     (*cp)["revert_to"] = e.revert_to;
     (*cp)["frames"] = json::array();
     (*cp)["blocks"] = json::array();
     return;
   }
-  (*cp)["blocks"] = pack_block_list(e.blocks);  // format 6; earlier formats wrote arrays (block_from_json)
+  (*cp)["blocks"] = packed ? *packed : pack_block_list(e.blocks);  // format 6; earlier formats wrote arrays (block_from_json)
   (*cp)["frames"] = e.frames;
   if (e.reset) (*cp)["reset"] = true;
   if (!e.replaced.empty()) (*cp)["replaced"] = keys_to_json(e.replaced);
@@ -102,13 +103,16 @@ void edit_to_record(const VersionEdit& e, json* cp, bool short_revert) {
 }
 
 // The inverse (a short revert is left to the caller: e->revert_to set, nothing else);
-// throws json::exception on a malformed record.
-Status edit_from_record(const json& rec, const std::string& where, VersionEdit* e) {
+// throws json::exception on a malformed record. *packed: the record's packed block list,
+// or "" for blocks written as arrays.
+Status edit_from_record(const json& rec, const std::string& where, VersionEdit* e, std::string* packed) {
   e->revert_to = rec.value("revert_to", uint64_t{0});
   e->reset = rec.value("reset", false);
   const json& blocks = rec.at("blocks");
+  packed->clear();
   if (blocks.is_string()) {
-    const Status st = unpack_block_list(blocks.get_ref<const std::string&>(), &e->blocks);
+    *packed = blocks.get_ref<const std::string&>();
+    const Status st = unpack_block_list(*packed, &e->blocks);
     if (!st.is_ok()) throw json::other_error::create(501, st.message(), nullptr);  // named with the record's offset
   } else {
     for (const json& b : blocks) e->blocks.push_back(block_from_json(b));
@@ -133,6 +137,28 @@ Status edit_from_record(const json& rec, const std::string& where, VersionEdit* 
 
 
 }  // namespace
+
+Store::CommittedEdit Store::committed(uint64_t txn, uint64_t version, VersionEdit edit, std::vector<std::string> packed) {
+  CommittedEdit c{txn, version, std::move(edit), std::move(packed), {}};
+  uint64_t listed = 0;
+  for (const std::string& p : c.packed) {
+    uint64_t n = 0;
+    listed = block_list_count(p, &n) ? listed + n : ~uint64_t{0};
+  }
+  if (listed != c.edit.blocks.size()) {  // lists that are not exactly these blocks: pack them anew
+    c.packed.clear();
+    if (!c.edit.blocks.empty()) c.packed.push_back(pack_block_list(c.edit.blocks));
+  }
+  for (const BlockRef& b : c.edit.blocks) c.segments.insert(b.segment);
+  c.edit.blocks = std::vector<BlockRef>();  // held packed: about a sixth of the bytes, or less
+  return c;
+}
+
+Status Store::unpacked(const CommittedEdit& c, VersionEdit* out) {
+  *out = c.edit;
+  for (const std::string& p : c.packed) HV_RETURN_IF_ERROR(unpack_block_list(p, &out->blocks));
+  return Status::ok();
+}
 
 Store::Store(Env* env, std::string path, OpenMode mode, size_t cache_bytes)
     : env_(env), path_(std::move(path)), mode_(mode),
@@ -300,6 +326,7 @@ Status Store::load(RepairReport* salvage) {
   struct OpenTxn {
     PendingTxn info;
     VersionEdit edit;  // its checkpoints, merged
+    std::vector<std::string> packed;  // their packed block lists (see Store::committed)
     bool has_history = false;  // a snapshot: it carries the versions before it
     std::vector<StoreVersion> history;
     bool tainted = false;  // salvage: damage fell inside it, so it is not intact
@@ -361,14 +388,18 @@ Status Store::load(RepairReport* salvage) {
           if (it == open.end()) return damaged("checkpoint of a transaction that never began");
           OpenTxn& t = it->second;
           VersionEdit piece;
-          HV_RETURN_IF_ERROR(edit_from_record(rec, mpath, &piece));
+          std::string packed;
+          HV_RETURN_IF_ERROR(edit_from_record(rec, mpath, &piece, &packed));
           if (piece.revert_to && !piece.reset) {  // a short revert: rebuild the version it names
             Version v;
             const Status vs = version_at(piece.revert_to, &v);
             if (!vs.is_ok()) return damaged("a revert to a version that cannot be read: " + vs.message());
             piece = snapshot_of(v);
             piece.revert_to = v.number;
+            packed.clear();
           }
+          if (piece.reset) t.packed.clear();  // as merge() drops the blocks before a reset
+          if (!packed.empty()) t.packed.push_back(std::move(packed));
           for (const BlockRef& b : piece.blocks) next_segment_ = std::max(next_segment_, b.segment + 1);
           t.info.frames_done.insert(piece.frames.begin(), piece.frames.end());
           t.info.progress = rec.at("progress").get<std::string>();
@@ -403,7 +434,7 @@ Status Store::load(RepairReport* salvage) {
             history_.push_back(StoreVersion{version() + 1, t.info.kind, rec.value("note", std::string())});
             apply_edit(t.edit, &work);
             work.number = version();
-            log_.push_back(CommittedEdit{t.info.id, work.number, std::move(t.edit)});
+            log_.push_back(committed(t.info.id, work.number, std::move(t.edit), std::move(t.packed)));
           }
           open.erase(it);
         } else if (type == "txn_abort") {
@@ -457,6 +488,7 @@ Status Store::load(RepairReport* salvage) {
     pending_->blocks = t.edit.blocks.size();
     for (const BlockRef& b : t.edit.blocks) pending_segments_.insert(b.segment);
     pending_edit_ = std::move(t.edit);
+    pending_packed_ = std::move(t.packed);
   }
   return Status::ok();
 }
@@ -507,12 +539,20 @@ Status Store::rewrite_manifest() {
   }
   for (const CommittedEdit& c : log_) {
     const StoreVersion& v = history_.at(c.version - 1);
+    // The edit's fields and its first block list, then a checkpoint a further list (as
+    // they were written: a transaction's checkpoints merge in order).
+    const bool short_revert = c.edit.revert_to >= oldest_readable_version() && c.edit.revert_to;
     json cp = {{"type", "checkpoint"}, {"txn", c.txn}, {"progress", ""}};
-    edit_to_record(c.edit, &cp, c.edit.revert_to >= oldest_readable_version());
+    const std::string none = pack_block_list({});
+    edit_to_record(c.edit, &cp, short_revert, c.packed.empty() ? &none : &c.packed[0]);
     json commit = {{"type", "txn_commit"}, {"txn", c.txn}};
     if (!v.note.empty()) commit["note"] = v.note;
     data += frame_manifest_record(json{{"type", "txn_begin"}, {"txn", c.txn}, {"kind", v.kind}, {"meta", ""}}.dump());
     data += frame_manifest_record(cp.dump());
+    for (size_t i = 1; !short_revert && i < c.packed.size(); ++i) {
+      json more = {{"type", "checkpoint"}, {"txn", c.txn}, {"progress", ""}, {"frames", json::array()}, {"blocks", c.packed[i]}};
+      data += frame_manifest_record(more.dump());
+    }
     data += frame_manifest_record(commit.dump());
   }
   if (pending_) {
@@ -544,9 +584,7 @@ Status Store::rewrite_manifest() {
 std::set<uint64_t> Store::retained_segments() const {
   std::set<uint64_t> live = pending_segments_;
   for (uint64_t id : base_.segments()) live.insert(id);
-  for (const CommittedEdit& c : log_) {
-    for (const BlockRef& b : c.edit.blocks) live.insert(b.segment);
-  }
+  for (const CommittedEdit& c : log_) live.insert(c.segments.begin(), c.segments.end());
   for (uint64_t id : current_->segments()) live.insert(id);
   return live;
 }
@@ -690,8 +728,11 @@ Status Store::checkpoint(const std::vector<int32_t>& frames, const std::string& 
   HV_RETURN_IF_ERROR(close_segment());
   unsynced_.frames.insert(frames.begin(), frames.end());
   json cp = {{"type", "checkpoint"}, {"txn", pending_->id}, {"progress", progress}};
-  edit_to_record(unsynced_, &cp, unsynced_.revert_to != 0);
+  std::string packed = pack_block_list(unsynced_.blocks);
+  edit_to_record(unsynced_, &cp, unsynced_.revert_to != 0, &packed);
   HV_RETURN_IF_ERROR(append_record(cp.dump()));
+  if (unsynced_.reset) pending_packed_.clear();
+  if (!unsynced_.blocks.empty()) pending_packed_.push_back(std::move(packed));
   pending_->blocks += unsynced_.blocks.size();
   pending_->frames_done.insert(frames.begin(), frames.end());
   pending_->progress = progress;
@@ -717,10 +758,11 @@ Status Store::commit_txn() {
     const TileMeta* now = v->tile(k);
     if (!now || now->content != m.content) cache_->erase(k, m.content);
   }
-  log_.push_back(CommittedEdit{pending_->id, v->number, std::move(pending_edit_)});
+  log_.push_back(committed(pending_->id, v->number, std::move(pending_edit_), std::move(pending_packed_)));
   current_ = std::move(v);
   pending_.reset();
   pending_edit_ = VersionEdit{};
+  pending_packed_.clear();
   unsynced_ = VersionEdit{};
   pending_segments_.clear();
   return Status::ok();
@@ -784,6 +826,7 @@ Status Store::abort_txn() {
   for (uint64_t id : pending_segments_) env_->remove_file(segment_path(id));
   pending_.reset();
   pending_edit_ = VersionEdit{};
+  pending_packed_.clear();
   unsynced_ = VersionEdit{};
   pending_segments_.clear();
   return Status::ok();
@@ -813,7 +856,9 @@ Status Store::version_at(uint64_t n, Version* out) const {
   *out = base_;
   for (const CommittedEdit& c : log_) {
     if (c.version > n) break;
-    apply_edit(c.edit, out);
+    VersionEdit e;
+    HV_RETURN_IF_ERROR(unpacked(c, &e));
+    apply_edit(e, out);
     out->number = c.version;
   }
   return Status::ok();
@@ -847,9 +892,7 @@ Status Store::compact(uint64_t keep, CompactReport* report) {
   HV_RETURN_IF_ERROR(version_at(new_base, &base));
   std::set<uint64_t> dropped = base_.segments();
   std::set<uint64_t> kept = base.segments();
-  for (const CommittedEdit& c : log_) {
-    for (const BlockRef& b : c.edit.blocks) (c.version <= new_base ? dropped : kept).insert(b.segment);
-  }
+  for (const CommittedEdit& c : log_) (c.version <= new_base ? dropped : kept).insert(c.segments.begin(), c.segments.end());
   std::set<uint64_t> dead;
   std::set_difference(dropped.begin(), dropped.end(), kept.begin(), kept.end(), std::inserter(dead, dead.end()));
   base_ = std::move(base);
