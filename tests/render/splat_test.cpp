@@ -40,6 +40,20 @@ void four_cameras(int frames, int frame, FourCameras* out) {
                   .is_ok());
 }
 
+// The view halfway between capture cameras a and b (same intrinsics as a).
+Camera halfway(const Camera& a, const Camera& b) {
+  CameraPath path;
+  path.intrinsics = a;
+  for (const Camera* c : {&a, &b}) {
+    CameraKey k;
+    k.frame = c == &a ? 0 : 1;
+    k.position = c->centre();
+    k.orientation = Eigen::Quaterniond(Eigen::Matrix3d(c->R.transpose()));
+    path.keys.push_back(k);
+  }
+  return path.at(0.5);
+}
+
 // An input camera re-rendered from all cameras keeps the quality of its own samples:
 // the view weighting and the free-space rule (render/splat.h) let its own samples decide
 // its view (issue 11: never more than 1 dB below; before them, 5 dB below). Its own
@@ -105,17 +119,6 @@ TEST(Splat, ALossyStoreRendersAsTheLosslessOneAtUnderHalfItsBytes) {
   std::printf("[ figures  ] bytes a hypersurfel: %.2f lossless, %.2f lossy\n", bytes[0], bytes[1]);
   EXPECT_LT(bytes[1], 0.5 * bytes[0]);
   const test::SynthStore& synth = lossless;
-  const Camera& c1 = synth.capture.cameras[1].camera;
-  const Camera& c2 = synth.capture.cameras[2].camera;
-  CameraPath path;
-  path.intrinsics = c1;
-  for (const Camera* c : {&c1, &c2}) {
-    CameraKey key;
-    key.frame = c == &c1 ? 0 : 1;
-    key.position = c->centre();
-    key.orientation = Eigen::Quaterniond(Eigen::Matrix3d(c->R.transpose()));
-    path.keys.push_back(key);
-  }
   SplatOptions so;
   for (const CaptureCamera& cc : synth.capture.cameras) so.camera_centres.push_back(cc.camera.centre());
   for (int cam : {0, 2}) {
@@ -135,7 +138,7 @@ TEST(Splat, ALossyStoreRendersAsTheLosslessOneAtUnderHalfItsBytes) {
                 cam, db[0], db[1], between);
     EXPECT_LE(std::abs(db[1] - db[0]), 0.5);
   }
-  const Camera mid = path.at(0.5);
+  const Camera mid = halfway(synth.capture.cameras[1].camera, synth.capture.cameras[2].camera);
   Image img[2];
   size_t covered[2] = {0, 0};
   for (int k = 0; k < 2; ++k) {
@@ -160,18 +163,7 @@ TEST(Splat, AViewBetweenCamerasHasNoHoles) {
   ASSERT_NO_FATAL_FAILURE(four_cameras(1, 0, &four));
   const test::SynthStore& synth = *four.synth;
   const std::vector<SliceSample>& samples = four.samples;
-  const Camera& c1 = synth.capture.cameras[1].camera;
-  const Camera& c2 = synth.capture.cameras[2].camera;
-  CameraPath path;
-  path.intrinsics = c1;
-  for (const Camera* c : {&c1, &c2}) {
-    CameraKey k;
-    k.frame = c == &c1 ? 0 : 1;
-    k.position = c->centre();
-    k.orientation = Eigen::Quaterniond(Eigen::Matrix3d(c->R.transpose()));
-    path.keys.push_back(k);
-  }
-  const Camera view = path.at(0.5);
+  const Camera view = halfway(synth.capture.cameras[1].camera, synth.capture.cameras[2].camera);
   SplatOptions so;
   Image plain, img;
   SplatStats st;
