@@ -8,7 +8,10 @@
 // likewise d_v (with slope_window > 1, the least-squares slope over that many pixels each
 // side, reached through continuous steps). A pixel with no continuous
 // neighbour along u or along v lies on a sliver or a depth edge and is rejected. A pixel
-// whose surface is seen at more than max_grazing_deg from its viewing ray is rejected.
+// whose surface is seen at more than max_grazing_deg from its viewing ray keeps its
+// footprint on its pixel but has its depth slopes scaled down until the surface turns to
+// that angle (grazing = kClamp, the default: an anisotropy-limited footprint, so a wall
+// every camera sees steeply is still closed), or is rejected (kDrop).
 // A kept pixel with a farther surface, or a hole wider than one pixel, among its four
 // neighbours (inside the image) lies on the near side of a silhouette and is flagged
 // kFlagBoundary: boundary matting renders those samples semi-transparent.
@@ -24,7 +27,8 @@ namespace hv {
 
 struct BackprojectOptions {
   double discontinuity = 0.05;   // relative depth jump that separates two surfaces
-  double max_grazing_deg = 80.0; // steeper surfaces are rejected
+  double max_grazing_deg = 80.0; // steeper surfaces are clamped to it, or rejected
+  enum class Grazing { kClamp, kDrop } grazing = Grazing::kClamp;
   // Pixels on each side the depth slopes (so tangents and normals) are fitted over: 1 is
   // the central difference; 0 chooses by depth encoding (default_slope_window).
   int slope_window = 0;
@@ -38,7 +42,8 @@ struct BackprojectStats {
   uint64_t pixels = 0;
   uint64_t holes = 0;                   // no depth
   uint64_t rejected_discontinuity = 0;  // no continuous neighbour in u or v
-  uint64_t rejected_grazing = 0;
+  uint64_t rejected_grazing = 0;        // kDrop, or no normal at all
+  uint64_t clamped_grazing = 0;         // kClamp: kept, turned to max_grazing_deg
   uint64_t boundary = 0;                // kept, flagged kFlagBoundary
   uint64_t surfels = 0;                 // kept
   void add(const BackprojectStats& o);

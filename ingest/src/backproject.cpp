@@ -11,6 +11,7 @@ void BackprojectStats::add(const BackprojectStats& o) {
   holes += o.holes;
   rejected_discontinuity += o.rejected_discontinuity;
   rejected_grazing += o.rejected_grazing;
+  clamped_grazing += o.clamped_grazing;
   boundary += o.boundary;
   surfels += o.surfels;
 }
@@ -101,35 +102,57 @@ void backproject_view(const Camera& cam, uint16_t camera_index, const FrameImage
       const double dv = window > 1 ? slope(u, row, 0, row_step_v)
                                    : cvp && cvm ? 0.5 * (vp - vm) : cvp ? vp - di : di - vm;
       const double v = cam.v_of_row(row);
-      const Eigen::Vector3d r0 = ray(u, v);
-      const Eigen::Vector3d x = di * r0 + c;                        // x = C^-1 d (u,v,1)^T + c
-      const Eigen::Vector3d t1 = (di + du) * ray(u + 1, v) - di * r0;  // Eq. (1)
-      const Eigen::Vector3d t2 = (di + dv) * ray(u, v + 1) - di * r0;  // Eq. (2)
+      const Eigen::Vector3d r0 = ray(u, v), ru = ray(u + 1, v), rv = ray(u, v + 1);
+      const Eigen::Vector3d x = di * r0 + c;  // x = C^-1 d (u,v,1)^T + c
+      const Eigen::Vector3d view = (c - x).normalized();
       Hypersurfel hs{};
       for (int k = 0; k < 3; ++k) {
         hs.position[k] = static_cast<float>(x[k]);
-        hs.t1[k] = static_cast<float>(t1[k]);
-        hs.t2[k] = static_cast<float>(t2[k]);
         hs.colour[k] = img.rgb[3 * i + k];
       }
-      // Normal = normalise(t1 x t2) from the stored float tangents, turned to face the
-      // camera (the flip is a flag, so the store can derive it again on decode).
-      derive_normal(&hs);
-      const Eigen::Vector3d n(hs.normal[0], hs.normal[1], hs.normal[2]);
-      if (!(n.squaredNorm() > 0)) {
+      // The tangents with the depth slopes scaled by `scale`, Eq. (1)-(2); the normal is
+      // normalise(t1 x t2) from the stored float tangents, turned to face the camera (the
+      // flip is a flag, so the store can derive it again on decode). Returns the cosine of
+      // the angle the surface is seen at (0: no normal).
+      auto with_slopes = [&](double scale) {
+        const Eigen::Vector3d t1 = (di + scale * du) * ru - di * r0;  // Eq. (1)
+        const Eigen::Vector3d t2 = (di + scale * dv) * rv - di * r0;  // Eq. (2)
+        for (int k = 0; k < 3; ++k) {
+          hs.t1[k] = static_cast<float>(t1[k]);
+          hs.t2[k] = static_cast<float>(t2[k]);
+        }
+        hs.flags &= static_cast<uint8_t>(~kFlagNormalFlip);
+        derive_normal(&hs);
+        const Eigen::Vector3d n(hs.normal[0], hs.normal[1], hs.normal[2]);
+        double facing = n.dot(view);
+        if (facing < 0) {
+          hs.flags |= kFlagNormalFlip;
+          derive_normal(&hs);
+          facing = -facing;
+        }
+        return n.squaredNorm() > 0 ? facing : 0.0;
+      };
+      const double facing = with_slopes(1.0);
+      if (!(facing > 0)) {
         ++s.rejected_grazing;
         continue;
-      }
-      const Eigen::Vector3d view = (c - x).normalized();
-      double facing = n.dot(view);
-      if (facing < 0) {
-        hs.flags |= kFlagNormalFlip;
-        derive_normal(&hs);
-        facing = -facing;
       }
       if (facing < cos_grazing) {
-        ++s.rejected_grazing;
-        continue;
+        // Steeper than the limit: drop it, or keep its pixel's footprint with the slopes
+        // scaled down (bisection on the scale) until the surface is seen at the limit.
+        // Its footprint then spans its pixel across the ray but at most 1 / cos(limit)
+        // pixels along the surface, instead of a smear along the ray.
+        if (opt.grazing == BackprojectOptions::Grazing::kDrop || !(with_slopes(0.0) >= cos_grazing)) {
+          ++s.rejected_grazing;
+          continue;
+        }
+        double lo = 0.0, hi = 1.0;  // facing(lo) >= limit > facing(hi)
+        for (int it = 0; it < 24; ++it) {
+          const double mid = 0.5 * (lo + hi);
+          (with_slopes(mid) >= cos_grazing ? lo : hi) = mid;
+        }
+        with_slopes(lo);
+        ++s.clamped_grazing;
       }
       hs.t = time;
       hs.camera = camera_index;

@@ -128,6 +128,7 @@ void process_frame(const Capture& capture, const Store& store, const IngestOptio
 std::string options_digest(const IngestOptions& o) {
   json j = {{"discontinuity", o.backproject.discontinuity},
             {"max_grazing_deg", o.backproject.max_grazing_deg},
+            {"grazing", o.backproject.grazing == BackprojectOptions::Grazing::kDrop ? "drop" : "clamp"},
             {"slope_window", o.backproject.slope_window},
             {"merge_voxel_m", o.merge_voxel_m},
             {"merge_normal_deg", o.merge_normal_deg},
@@ -157,6 +158,7 @@ std::string IngestReport::to_json() const {
             {"holes", backproject.holes},
             {"rejected_discontinuity", backproject.rejected_discontinuity},
             {"rejected_grazing", backproject.rejected_grazing},
+            {"clamped_grazing", backproject.clamped_grazing},
             {"boundary", backproject.boundary},
             {"backprojected", backproject.surfels},
             {"merged_away", cleanup.merged_away},

@@ -163,7 +163,7 @@ TEST(Backproject, SphereNormalsAreRadial) {
   EXPECT_LT(worst_normal, 1.0);
 }
 
-TEST(Backproject, EdgesAreFlaggedSliversAndGrazingSurfacesRejected) {
+TEST(Backproject, EdgesAreFlaggedSliversRejectedAndGrazingSurfacesClampedOrDropped) {
   const Camera cam = test_camera();
   FrameImages img;
   img.width = cam.width;
@@ -190,8 +190,10 @@ TEST(Backproject, EdgesAreFlaggedSliversAndGrazingSurfacesRejected) {
   EXPECT_EQ(st3.boundary, stats.boundary + 2) << "a wider hole is a silhouette on both sides";
   for (const Hypersurfel& s : out) EXPECT_EQ(s.colour[0], 200);
 
-  // A plane seen almost edge-on: pixels whose view ray meets it at more than the default
-  // 80 degrees are rejected, and no kept sample is steeper than that.
+  // A plane seen almost edge-on: pixels whose view ray meets it at more than the limit
+  // (80 degrees) are dropped with grazing = drop; by default they are kept, turned to the
+  // limit, so their footprint spans their pixel but at most 1 / cos(80 degrees) pixels
+  // along the surface. No sample is steeper than the limit either way.
   const Vector3d fwd = cam.R.row(2);
   const Vector3d n0 = (Vector3d(cam.R.row(0)) + 0.05 * fwd).normalized();
   const double k = n0.dot(cam.centre() + 3.0 * fwd);
@@ -199,13 +201,36 @@ TEST(Backproject, EdgesAreFlaggedSliversAndGrazingSurfacesRejected) {
     const double s = (k - n0.dot(o)) / n0.dot(d);
     return s > 0 && s < 50 ? s : -1.0;
   });
-  std::vector<Hypersurfel> out2;
-  BackprojectStats st2;
-  backproject_view(cam, 0, graze, false, 0.0f, BackprojectOptions{}, &out2, &st2);
+  std::vector<Hypersurfel> out2, kept;
+  BackprojectStats st2, st_kept;
+  BackprojectOptions drop;
+  drop.grazing = BackprojectOptions::Grazing::kDrop;
+  backproject_view(cam, 0, graze, false, 0.0f, drop, &out2, &st2);
+  backproject_view(cam, 0, graze, false, 0.0f, BackprojectOptions{}, &kept, &st_kept);
   EXPECT_GT(st2.rejected_grazing, 100u);
-  for (const Hypersurfel& s : out2) {
-    EXPECT_LE(angle_deg(v3(s.normal), cam.centre() - v3(s.position)), 80.0 + 1e-6);
+  EXPECT_EQ(st2.clamped_grazing, 0u);
+  EXPECT_EQ(st_kept.rejected_grazing, 0u);
+  EXPECT_EQ(st_kept.clamped_grazing, st2.rejected_grazing);
+  EXPECT_EQ(kept.size(), out2.size() + st2.rejected_grazing);
+  double longest = 0, steepest = 0;
+  for (const auto* set : {&out2, &kept}) {
+    for (const Hypersurfel& s : *set) {
+      const double a = angle_deg(v3(s.normal), cam.centre() - v3(s.position));
+      EXPECT_LE(a, 80.0 + 1e-3);
+      steepest = std::max(steepest, a);
+    }
   }
+  for (const Hypersurfel& s : kept) {  // each tangent against its pixel's step across the ray
+    const Vector3d x = v3(s.position), c = cam.centre();
+    const double d = (x - c).dot(Vector3d(cam.R.row(2)));
+    const double step = d / cam.K(0, 0);
+    longest = std::max({longest, v3(s.t1).norm() / step, v3(s.t2).norm() / step});
+  }
+  std::printf("[ figures  ] a plane seen edge-on: %llu of %llu pixels steeper than 80 degrees, kept at 80 (steepest "
+              "%.3f); longest tangent %.2f pixel steps (1 / cos 80 = %.2f)\n",
+              static_cast<unsigned long long>(st_kept.clamped_grazing), static_cast<unsigned long long>(st_kept.pixels),
+              steepest, longest, 1 / std::cos(80 * M_PI / 180));
+  EXPECT_LE(longest, 1.05 / std::cos(80 * M_PI / 180));
 }
 
 }  // namespace

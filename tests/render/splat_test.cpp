@@ -210,7 +210,7 @@ TEST(Splat, AViewBetweenCamerasHasNoHoles) {
 // slope_window: BackprojectOptions' (0 here is the central difference; ingest makes it
 // 6 for this footage).
 void msr_frame0(int camera, Capture* cap, FrameImages* im, std::vector<SliceSample>* samples,
-                int slope_window = 0) {
+                int slope_window = 0, BackprojectOptions::Grazing grazing = BackprojectOptions::Grazing::kClamp) {
   MsrImportOptions mo;
   mo.calib_path = test::shared_data() + "/msr_breakdancers_2cam/calibParams-breakdancers-cam0-cam1.txt";
   ASSERT_TRUE(import_msr(mo, cap).is_ok());
@@ -219,6 +219,7 @@ void msr_frame0(int camera, Capture* cap, FrameImages* im, std::vector<SliceSamp
   BackprojectStats bs;
   BackprojectOptions bo;
   bo.slope_window = slope_window;
+  bo.grazing = grazing;
   backproject_view(cap->cameras[camera].camera, static_cast<uint16_t>(camera), *im, true, 0.0f, bo, &surfels, &bs);
   const Hyperslice slice = Hyperslice::time_range(0, 0, cap->fps);
   const size_t first = samples->size();
@@ -257,6 +258,47 @@ TEST(Splat, RealCameraFromAllViewsKeepsItsOwnSamplesQuality) {
               own_db, static_cast<size_t>(std::count(both.begin(), both.end(), 1)));
   EXPECT_GE(all_db, own_db - 1.0);
   EXPECT_GE(own_db, 45.0);
+}
+
+// Real footage: MSR's floor and back wall, 8-bit depth terraces fitted over the slope
+// window, are steeper than 80 degrees to the cameras in streaks. Dropped, they left
+// streaks of holes in every view; kept with their footprint turned to 80 degrees (the
+// default, ingest/backproject.h) the views are closed (issue 11), and the pixels both
+// renders cover are not worse.
+TEST(Splat, RealWallsSeenSteeplyAreClosedNotStreakedWithHoles) {
+  const int window = default_slope_window(true);
+  double coverage[2], db[2];
+  std::vector<uint8_t> covered[2];
+  Capture cap;
+  FrameImages im0, im1;
+  Image img[2];
+  for (int k = 0; k < 2; ++k) {
+    const auto grazing = k ? BackprojectOptions::Grazing::kClamp : BackprojectOptions::Grazing::kDrop;
+    std::vector<SliceSample> all;
+    ASSERT_NO_FATAL_FAILURE(msr_frame0(1, &cap, &im1, &all, window, grazing));
+    ASSERT_NO_FATAL_FAILURE(msr_frame0(0, &cap, &im0, &all, window, grazing));
+    SplatOptions so;
+    for (const CaptureCamera& cc : cap.cameras) so.camera_centres.push_back(cc.camera.centre());
+    SplatStats st;
+    splat_render(all, cap.cameras[1].camera, so, &img[k], &st);
+    covered[k].assign(im1.depth.size(), 0);
+    size_t valid = 0, n = 0;
+    for (size_t i = 0; i < im1.depth.size(); ++i) {
+      valid += im1.depth[i] > 0;
+      covered[k][i] = im1.depth[i] > 0 && img[k].rgba[4 * i + 3] > 0.5f;
+      n += covered[k][i];
+    }
+    coverage[k] = double(n) / valid;
+  }
+  std::vector<uint8_t> both(covered[0].size());
+  for (size_t i = 0; i < both.size(); ++i) both[i] = covered[0][i] && covered[1][i];
+  for (int k = 0; k < 2; ++k) db[k] = psnr(to_rgb8(img[k]), im1.rgb, both);
+  std::printf("[ figures  ] MSR cam1 from both cameras: %.2f %% of its pixels covered with steep surfaces dropped, "
+              "%.2f %% kept at 80 degrees; over the pixels both cover %.3f / %.3f dB\n",
+              100 * coverage[0], 100 * coverage[1], db[0], db[1]);
+  EXPECT_GE(coverage[1], 0.995);
+  EXPECT_GE(coverage[1], coverage[0] + 0.02);
+  EXPECT_GE(db[1], db[0] - 0.1);
 }
 
 TEST(Splat, HeldBackRealCameraBeatsANearestPointForwardWarp) {
