@@ -109,7 +109,7 @@ struct Bench {
   std::string quality_capture;  // --capture: the quality workload's footage ("": the synthetic capture)
   int quality_frame = -1;
   std::string quality_codec = "zstd";  // --codec: the tile codec of the quality workload's stores
-  std::string quality_grazing = "clamp";  // --grazing: the quality workload's ingest (clamp or drop)
+  std::string quality_grazing = "drop";  // --grazing: the quality workload's ingest (drop or clamp)
   SplatOptions quality_splat;  // --splat-scale, --lowpass, --cutoff, --colour-power, --view-power, --boundary-alpha, --depth-tolerance
   std::string capture_path() const { return dir + "/capture/capture.toml"; }
   std::string store_path() const { return dir + "/store"; }
@@ -157,7 +157,7 @@ struct Bench {
     QualityOptions o;
     o.frame = quality_frame;
     if (!parse_codec(quality_codec, &o.codec)) return Status::invalid_argument("--codec '" + quality_codec + "'");
-    if (quality_grazing == "drop") o.ingest.backproject.grazing = BackprojectOptions::Grazing::kDrop;
+    if (quality_grazing == "clamp") o.ingest.backproject.grazing = BackprojectOptions::Grazing::kClamp;
     o.splat = quality_splat;
     std::vector<QualityRow> rows;
     const auto t0 = Clock::now();
@@ -1428,7 +1428,7 @@ int main(int argc, char** argv) {
   app.add_option("--frames", b.synth.frames, "Synthetic capture: frames")->capture_default_str();
   app.add_option("--threads", b.threads, "Thread counts for ingest, splat, graph and kdtree")->delimiter(',');
   app.add_option("--capture", b.quality_capture, "quality: the capture manifest to score (default: the synthetic capture)");
-  app.add_option("--grazing", b.quality_grazing, "quality: steep surfaces at ingest, clamp (default) or drop")
+  app.add_option("--grazing", b.quality_grazing, "quality: steep surfaces at ingest, drop (default) or clamp")
       ->check(CLI::IsMember({"clamp", "drop"}));
   app.add_option("--codec", b.quality_codec, "quality: the tile codec of its stores (zstd, zstd-q16, lossy)");
   app.add_option("--frame", b.quality_frame, "quality: the frame to score (default: the capture's first)");

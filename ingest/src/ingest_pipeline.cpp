@@ -128,12 +128,13 @@ void process_frame(const Capture& capture, const Store& store, const IngestOptio
 std::string options_digest(const IngestOptions& o) {
   json j = {{"discontinuity", o.backproject.discontinuity},
             {"max_grazing_deg", o.backproject.max_grazing_deg},
-            {"grazing", o.backproject.grazing == BackprojectOptions::Grazing::kDrop ? "drop" : "clamp"},
             {"slope_window", o.backproject.slope_window},
             {"merge_voxel_m", o.merge_voxel_m},
             {"merge_normal_deg", o.merge_normal_deg},
             {"outlier_radius_m", o.outlier_radius_m},
             {"outlier_min_neighbours", o.outlier_min_neighbours}};
+  // Only when not the default, so a resume of an ingest that an earlier hv began matches.
+  if (o.backproject.grazing == BackprojectOptions::Grazing::kClamp) j["grazing"] = "clamp";
   return j.dump();
 }
 

@@ -12,7 +12,7 @@ namespace hv::cli {
 int run_ingest(const IngestArgs& a) {
   const char* cmd = "ingest";
   IngestOptions opt = a.options;
-  opt.backproject.grazing = a.grazing == "drop" ? BackprojectOptions::Grazing::kDrop : BackprojectOptions::Grazing::kClamp;
+  opt.backproject.grazing = a.grazing == "clamp" ? BackprojectOptions::Grazing::kClamp : BackprojectOptions::Grazing::kDrop;
   Status s = parse_bytes(a.mem, &opt.mem_bytes);
   if (!s.is_ok()) return report_error(cmd, s.with_context("--mem"));
   Capture capture;
@@ -114,10 +114,10 @@ void add_ingest(CLI::App& app, int* rc) {
   cmd->add_option("--discontinuity", a->options.backproject.discontinuity,
                   "Relative depth jump that separates surfaces")->capture_default_str();
   cmd->add_option("--max-grazing", a->options.backproject.max_grazing_deg,
-                  "Surfaces seen at more than this angle, degrees, are turned to it (--grazing clamp) or dropped")
+                  "Surfaces seen at more than this angle, degrees, are dropped (or turned to it: --grazing clamp)")
       ->capture_default_str();
   cmd->add_option("--grazing", a->grazing,
-                  "Steeper surfaces: clamp (keep, footprint limited to the angle) or drop")
+                  "Steeper surfaces: drop, or clamp (keep them, footprint limited to the angle; docs/ingest.md)")
       ->capture_default_str()
       ->check(CLI::IsMember({"clamp", "drop"}));
   cmd->add_option("--slope-window", a->options.backproject.slope_window,

@@ -210,7 +210,7 @@ TEST(Splat, AViewBetweenCamerasHasNoHoles) {
 // slope_window: BackprojectOptions' (0 here is the central difference; ingest makes it
 // 6 for this footage).
 void msr_frame0(int camera, Capture* cap, FrameImages* im, std::vector<SliceSample>* samples,
-                int slope_window = 0, BackprojectOptions::Grazing grazing = BackprojectOptions::Grazing::kClamp) {
+                int slope_window = 0, BackprojectOptions::Grazing grazing = BackprojectOptions::Grazing::kDrop) {
   MsrImportOptions mo;
   mo.calib_path = test::shared_data() + "/msr_breakdancers_2cam/calibParams-breakdancers-cam0-cam1.txt";
   ASSERT_TRUE(import_msr(mo, cap).is_ok());
@@ -262,9 +262,9 @@ TEST(Splat, RealCameraFromAllViewsKeepsItsOwnSamplesQuality) {
 
 // Real footage: MSR's floor and back wall, 8-bit depth terraces fitted over the slope
 // window, are steeper than 80 degrees to the cameras in streaks. Dropped, they left
-// streaks of holes in every view; kept with their footprint turned to 80 degrees (the
-// default, ingest/backproject.h) the views are closed (issue 11), and the pixels both
-// renders cover are not worse.
+// streaks of holes in every view; kept with their footprint turned to 80 degrees
+// (`--grazing clamp`, ingest/backproject.h) the views are closed (issue 11), and the
+// pixels both renders cover are not worse.
 TEST(Splat, RealWallsSeenSteeplyAreClosedNotStreakedWithHoles) {
   const int window = default_slope_window(true);
   double coverage[2], db[2];
