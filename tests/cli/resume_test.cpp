@@ -81,5 +81,45 @@ TEST(Resume, KillNineThenResumeIsBitIdenticalToAnUninterruptedIngest) {
   EXPECT_EQ(test::store_digest(d / "empty"), clean);
 }
 
+// The same guard for the lossy codec with steep surfaces clamped (both store more than
+// bits: quantised positions and tilts, tangents scaled by bisection): one and two
+// threads, and a killed ingest resumed, write the same store.
+TEST(Resume, LossyClampedIngestIsTheSameAtAnyThreadCountAndAfterAKill) {
+  test::ScratchDir d("resume-lossy");
+  const SynthOptions o = test::synth_options(2, 320, 240, 40);
+  Capture cap;
+  ASSERT_TRUE(synthesise(o, d / "cap", &cap).is_ok());
+  const std::string opts = "--codec lossy --grazing clamp ";
+  test::RunResult r = test::run_hv("ingest -q --threads 2 " + opts + cap.path + " " + d / "two");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = test::run_hv("ingest -q --threads 1 " + opts + cap.path + " " + d / "one");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string two = test::store_digest(d / "two");
+  EXPECT_EQ(test::store_digest(d / "one"), two);
+  const pid_t pid = test::spawn_hv({"ingest", "-q", "--threads", "1", "--checkpoint-frames", "4", "--codec", "lossy",
+                                    "--grazing", "clamp", cap.path, d / "killed"});
+  ASSERT_GT(pid, 0);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (checkpointed(d / "killed") < 8 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "the ingest finished before it could be killed";
+  const long at_kill = checkpointed(d / "killed");
+  EXPECT_LT(at_kill, 40);
+  // The resume names the same options: the store's codec is its own, the grazing mode
+  // is part of the capture's fingerprint.
+  r = test::run_hv("ingest -q --resume --threads 2 --grazing drop " + cap.path + " " + d / "killed");
+  EXPECT_NE(r.exit_code, 0) << "a resume with other ingest options must be refused: " << r.output;
+  EXPECT_NE(r.output.find("other options"), std::string::npos) << r.output;
+  r = test::run_hv("ingest -q --resume --threads 2 " + opts + cap.path + " " + d / "killed");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(test::store_digest(d / "killed"), two);
+  std::printf("[ figures  ] lossy, clamped: killed with %ld of 40 frames checkpointed; resumed, one and two threads: "
+              "the same store\n", at_kill);
+}
+
 }  // namespace
 }  // namespace hv
