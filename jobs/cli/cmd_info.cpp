@@ -25,6 +25,9 @@ std::string summary_json(const StoreSummary& s) {
   j["grid"] = {{"cell_size", s.options.grid.cell_size}, {"cell_frames", s.options.grid.cell_frames}};
   j["units_per_metre"] = s.options.units_per_metre;
   j["codec"] = codec_name(s.options.codec);
+  // The largest position error the codec introduces (lossy: along the capturing camera's
+  // axis; docs/format/store.md), millimetres.
+  j["codec_position_error_mm"] = codec_position_error(s.options.grid, s.options.codec) / s.options.units_per_metre * 1e3;
   j["tiles"] = s.tiles;
   j["blocks"] = s.blocks;
   j["segments"] = s.segments;

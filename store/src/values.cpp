@@ -73,8 +73,11 @@ std::string StoreSummary::to_string() const {
   o << "bounds:          " << bounds.to_string() << "\n"
     << "grid:            cell " << options.grid.cell_size << " units x "
     << options.grid.cell_frames << " frames, " << options.units_per_metre << " units/m\n"
-    << "codec:           " << codec_name(options.codec) << " (zstd level " << options.zstd_level
-    << ")\n"
+    << "codec:           " << codec_name(options.codec) << " (zstd level " << options.zstd_level;
+  const double err_mm = codec_position_error(options.grid, options.codec) / options.units_per_metre * 1e3;
+  if (options.codec == TileCodec::kZstdQ16) o << "; positions to " << err_mm << " mm an axis";
+  if (options.codec == TileCodec::kZstdLossy) o << "; positions to " << err_mm << " mm along the camera's axis";
+  o << ")\n"
     << "tiles:           " << tiles << " (" << blocks << " blocks in " << segments
     << " segments)\n"
     << "hypersurfels:    " << hypersurfels << "\n"
