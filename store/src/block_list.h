@@ -2,8 +2,8 @@
 // A checkpoint record's block references, packed (store format 6; docs/format/store.md,
 // "Block lists"): column by column, integers as zigzag deltas of the previous block's,
 // byte-shuffled, one zstd frame, base64 in the record's JSON. A block a frame of every
-// tile makes the block list most of a manifest; as JSON arrays it was ~165 bytes a block
-// and the open's parse of it most of the open.
+// tile makes the block list most of a manifest; as JSON arrays it was 173-188 bytes a
+// block (docs/PERFORMANCE.md, "Opening a long store") and its parse most of the open.
 
 #include <string>
 #include <vector>

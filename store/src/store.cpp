@@ -150,7 +150,7 @@ Store::CommittedEdit Store::committed(uint64_t txn, uint64_t version, VersionEdi
     if (!c.edit.blocks.empty()) c.packed.push_back(pack_block_list(c.edit.blocks));
   }
   for (const BlockRef& b : c.edit.blocks) c.segments.insert(b.segment);
-  c.edit.blocks = std::vector<BlockRef>();  // held packed: about a sixth of the bytes, or less
+  c.edit.blocks = std::vector<BlockRef>();  // held packed: 28 bytes a block on the synthetic store, not 80
   return c;
 }
 
@@ -537,14 +537,14 @@ Status Store::rewrite_manifest() {
     data += frame_manifest_record(cp.dump());
     data += frame_manifest_record(json{{"type", "txn_commit"}, {"txn", 0}}.dump());
   }
+  const std::string no_blocks = pack_block_list({});
   for (const CommittedEdit& c : log_) {
     const StoreVersion& v = history_.at(c.version - 1);
     // The edit's fields and its first block list, then a checkpoint a further list (as
     // they were written: a transaction's checkpoints merge in order).
     const bool short_revert = c.edit.revert_to >= oldest_readable_version() && c.edit.revert_to;
     json cp = {{"type", "checkpoint"}, {"txn", c.txn}, {"progress", ""}};
-    const std::string none = pack_block_list({});
-    edit_to_record(c.edit, &cp, short_revert, c.packed.empty() ? &none : &c.packed[0]);
+    edit_to_record(c.edit, &cp, short_revert, c.packed.empty() ? &no_blocks : &c.packed[0]);
     json commit = {{"type", "txn_commit"}, {"txn", c.txn}};
     if (!v.note.empty()) commit["note"] = v.note;
     data += frame_manifest_record(json{{"type", "txn_begin"}, {"txn", c.txn}, {"kind", v.kind}, {"meta", ""}}.dump());

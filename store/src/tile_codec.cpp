@@ -262,6 +262,21 @@ uint32_t get_shuffled32(const std::string& col, size_t count, size_t i) {
   for (int b = 0; b < 4; ++b) v |= static_cast<uint32_t>(static_cast<uint8_t>(col[b * count + i])) << (8 * b);
   return v;
 }
+// The same for u16 lanes.
+void put_shuffled16(std::string* col, size_t count, size_t i, uint16_t v) {
+  (*col)[i] = static_cast<char>(v & 0xff);
+  (*col)[count + i] = static_cast<char>(v >> 8);
+}
+uint16_t get_shuffled16(const std::string& col, size_t count, size_t i) {
+  return static_cast<uint16_t>(static_cast<uint8_t>(col[i]) | static_cast<uint8_t>(col[count + i]) << 8);
+}
+
+// zstd-q16 (and the lossy codec's fallback): a coordinate as 16-bit fixed point in its
+// tile, q = round((p - origin) / cell * 65535), and back.
+uint16_t q16_code(float p, double origin, double cell) {
+  return static_cast<uint16_t>(std::lround(std::clamp((p - origin) / cell, 0.0, 1.0) * 65535.0));
+}
+float q16_position(uint16_t q, double origin, double cell) { return static_cast<float>(origin + q / 65535.0 * cell); }
 
 uint32_t zigzag32(uint32_t d) { return (d << 1) ^ static_cast<uint32_t>(static_cast<int32_t>(d) >> 31); }
 uint32_t unzigzag32(uint32_t z) { return (z >> 1) ^ (~(z & 1) + 1); }
@@ -328,20 +343,14 @@ void scatter_shuffled(const std::string& in, size_t n, const Column& c, Hypersur
   }
 }
 
-// Positions as tile-local 16-bit fixed point: q = round((p - origin) / cell * 65535).
+// Positions as tile-local 16-bit fixed point (q16_code), 3n u16 lanes (all x, all y,
+// all z) shuffled: the low bytes of all 3n values first, then the high bytes.
 std::string gather_q16(const Hypersurfel* s, size_t n, const Grid& g, const TileKey& k) {
   double origin[3];
   g.tile_origin(k, origin);
   std::string raw(n * 6, '\0');
   for (int a = 0; a < 3; ++a) {
-    for (size_t i = 0; i < n; ++i) {
-      double f = (s[i].position[a] - origin[a]) / g.cell_size;
-      long q = std::lround(std::clamp(f, 0.0, 1.0) * 65535.0);
-      uint16_t v = static_cast<uint16_t>(q);
-      const size_t scalar = a * n + i;
-      raw[scalar] = static_cast<char>(v & 0xff);
-      raw[3 * n + scalar] = static_cast<char>(v >> 8);  // high bytes after all lows
-    }
+    for (size_t i = 0; i < n; ++i) put_shuffled16(&raw, 3 * n, a * n + i, q16_code(s[i].position[a], origin[a], g.cell_size));
   }
   return raw;
 }
@@ -351,12 +360,7 @@ void scatter_q16(const std::string& raw, size_t n, const Grid& g, const TileKey&
   double origin[3];
   g.tile_origin(k, origin);
   for (int a = 0; a < 3; ++a) {
-    for (size_t i = 0; i < n; ++i) {
-      const size_t scalar = a * n + i;
-      uint16_t v = static_cast<uint16_t>(static_cast<uint8_t>(raw[scalar]) |
-                                         (static_cast<uint8_t>(raw[3 * n + scalar]) << 8));
-      s[i].position[a] = static_cast<float>(origin[a] + v / 65535.0 * g.cell_size);
-    }
+    for (size_t i = 0; i < n; ++i) s[i].position[a] = q16_position(get_shuffled16(raw, 3 * n, a * n + i), origin[a], g.cell_size);
   }
 }
 
@@ -424,11 +428,9 @@ LossyColumns lossy_columns(const Hypersurfel* surfels, size_t n, const Grid& gri
       ray_position(*ct, depth_step, code, out.position);
     } else {  // behind its camera, or no camera: 16 bits an axis in the tile, as zstd-q16
       for (int a = 0; a < 3; ++a) {
-        const double f = (h.position[a] - origin[a]) / grid.cell_size;
-        const auto v = static_cast<uint16_t>(std::lround(std::clamp(f, 0.0, 1.0) * 65535.0));
-        lc.q16[a * n + i] = static_cast<char>(v & 0xff);
-        lc.q16[3 * n + a * n + i] = static_cast<char>(v >> 8);
-        out.position[a] = static_cast<float>(origin[a] + v / 65535.0 * grid.cell_size);
+        const uint16_t q = q16_code(h.position[a], origin[a], grid.cell_size);
+        put_shuffled16(&lc.q16, 3 * n, a * n + i, q);
+        out.position[a] = q16_position(q, origin[a], grid.cell_size);
       }
     }
     for (int which = 0; which < 2; ++which) {
@@ -438,9 +440,7 @@ LossyColumns lossy_columns(const Hypersurfel* surfels, size_t n, const Grid& gri
       const float g = ct ? tangent_slope(*ct, t) : 0.0f;
       const int16_t q = angle_code(g, step);
       const float g_stored = angle_slope(q, step);
-      const uint16_t qu = static_cast<uint16_t>(q);
-      lc.slopes[(which * n + i)] = static_cast<char>(qu & 0xff);
-      lc.slopes[2 * n + which * n + i] = static_cast<char>(qu >> 8);
+      put_shuffled16(&lc.slopes, 2 * n, which * n + i, static_cast<uint16_t>(q));
       float exact[3], pred[3];
       predict_tangent(ct, out.position, which, g, exact);
       predict_tangent(ct, out.position, which, g_stored, pred);
@@ -704,8 +704,7 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
       for (int which = 0; which < 2; ++which) {
         float* t = which == 0 ? h.t1 : h.t2;
         const double step = ct ? pixel_step(*ct, h.position, which) : 0.0;
-        const auto q = static_cast<int16_t>(static_cast<uint8_t>(slopes[which * n + i]) |
-                                            static_cast<uint8_t>(slopes[2 * n + which * n + i]) << 8);
+        const auto q = static_cast<int16_t>(get_shuffled16(slopes, 2 * n, which * n + i));
         if (std::abs(q) >= kAngleSteps) return bad("bad tilt code of sample " + std::to_string(i));
         float pred[3];
         predict_tangent(ct, h.position, which, angle_slope(q, step), pred);

@@ -23,6 +23,21 @@ long checkpointed(const std::string& store) {
   return sum.has_pending ? static_cast<long>(sum.pending.frames_done.size()) : -1;
 }
 
+// Runs `hv args...` and kills it with SIGKILL once `store` has at least `frames` frames
+// checkpointed; returns the frames checkpointed when it died (-1 if it finished first).
+long kill_when_checkpointed(const std::vector<std::string>& args, const std::string& store, long frames) {
+  const pid_t pid = test::spawn_hv(args);
+  if (pid <= 0) return -1;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (checkpointed(store) < frames && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  return WIFSIGNALED(status) ? checkpointed(store) : -1;
+}
+
 TEST(Resume, KillNineThenResumeIsBitIdenticalToAnUninterruptedIngest) {
   test::ScratchDir d("resume");
   const SynthOptions o = test::synth_options(2, 320, 240, 40);
@@ -34,19 +49,9 @@ TEST(Resume, KillNineThenResumeIsBitIdenticalToAnUninterruptedIngest) {
   const std::string clean = test::store_digest(d / "clean");
 
   // Single-threaded with frequent checkpoints so that the kill lands mid-sequence.
-  const pid_t pid = test::spawn_hv({"ingest", "-q", "--threads", "1", "--checkpoint-frames", "4", cap.path, d / "killed"});
-  ASSERT_GT(pid, 0);
-  long seen = -1;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  while ((seen = checkpointed(d / "killed")) < 8 && std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  ::kill(pid, SIGKILL);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  ASSERT_TRUE(WIFSIGNALED(status)) << "the ingest finished before it could be killed";
-  ASSERT_GE(seen, 8);
-  const long at_kill = checkpointed(d / "killed");
+  const long at_kill = kill_when_checkpointed(
+      {"ingest", "-q", "--threads", "1", "--checkpoint-frames", "4", cap.path, d / "killed"}, d / "killed", 8);
+  ASSERT_GE(at_kill, 8) << "the ingest finished before it could be killed, or was killed early";
   std::printf("[ figures  ] killed with %ld of 40 frames checkpointed\n", at_kill);
   EXPECT_LT(at_kill, 40);
   EXPECT_EQ(test::store_hypersurfels(d / "killed"), 0u) << "a killed ingest is invisible";
@@ -96,18 +101,10 @@ TEST(Resume, LossyClampedIngestIsTheSameAtAnyThreadCountAndAfterAKill) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::string two = test::store_digest(d / "two");
   EXPECT_EQ(test::store_digest(d / "one"), two);
-  const pid_t pid = test::spawn_hv({"ingest", "-q", "--threads", "1", "--checkpoint-frames", "4", "--codec", "lossy",
-                                    "--grazing", "clamp", cap.path, d / "killed"});
-  ASSERT_GT(pid, 0);
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  while (checkpointed(d / "killed") < 8 && std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  ::kill(pid, SIGKILL);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  ASSERT_TRUE(WIFSIGNALED(status)) << "the ingest finished before it could be killed";
-  const long at_kill = checkpointed(d / "killed");
+  const long at_kill = kill_when_checkpointed({"ingest", "-q", "--threads", "1", "--checkpoint-frames", "4", "--codec",
+                                               "lossy", "--grazing", "clamp", cap.path, d / "killed"},
+                                              d / "killed", 8);
+  ASSERT_GE(at_kill, 8) << "the ingest finished before it could be killed, or was killed early";
   EXPECT_LT(at_kill, 40);
   // The resume names the same options: the store's codec is its own, the grazing mode
   // is part of the capture's fingerprint.

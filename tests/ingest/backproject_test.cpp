@@ -216,7 +216,7 @@ TEST(Backproject, EdgesAreFlaggedSliversRejectedAndGrazingSurfacesClampedOrDropp
   for (const auto* set : {&out2, &kept}) {
     for (const Hypersurfel& s : *set) {
       const double a = angle_deg(v3(s.normal), cam.centre() - v3(s.position));
-      EXPECT_LE(a, 80.0 + 1e-3);
+      EXPECT_LE(a, 80.0 + 1e-6);
       steepest = std::max(steepest, a);
     }
   }
