@@ -119,9 +119,7 @@ TEST_F(MsrCut, ScreenStrokesCutTheDancerInBothViews) {
     score[c] = iou(cut, masks.at(cam));
   }
   // The best these samples allow: the samples inside both masks (a lasso in each view,
-  // intersected), rendered the same way. Where the depth maps put no dancer sample (a
-  // dark sock against dark trousers, a shirt's shadow merged with the floor), no cut can
-  // reach the mask.
+  // intersected), rendered the same way.
   const std::string lasso = "[[step]]\nop = \"ops.select\"\nname = \"dancer\"\ntool = \"lasso\"\n";
   std::string best = "[job]\nstore = \"" + d / "store" + "\"\n\n";
   for (const char* cam : {"cam0", "cam1"}) {
@@ -153,11 +151,12 @@ TEST_F(MsrCut, ScreenStrokesCutTheDancerInBothViews) {
               cut.at("components").get<unsigned long long>(), cut.at("unseeded_components").get<unsigned long long>(),
               cut.at("unseeded_nodes").get<unsigned long long>(), cut.at("build_seconds").get<double>(),
               cut.at("solve_seconds").get<double>());
-  // Measured 0.873 and 0.838, against bounds of 0.914 and 0.944: the targets of 0.93 and
-  // 0.90 are not reached (docs/selection.md). These keep what is.
-  EXPECT_GE(score[0], 0.86);
-  EXPECT_GE(score[1], 0.825);
-  EXPECT_LT(bound[0], 0.95) << "cam0's depth map lacks dancer samples the mask holds";
+  // Measured 0.906 and 0.895, against bounds of 0.961 and 0.960: the samples hold the
+  // dancer, and the targets of 0.93 and 0.90 are not reached by the cut (docs/selection.md).
+  // These keep what is.
+  EXPECT_GE(score[0], 0.895);
+  EXPECT_GE(score[1], 0.885);
+  for (double b : bound) EXPECT_GT(b, 0.95) << "the depth maps hold the dancer as the masks draw him";
   // Feedback: every stroke's samples, and the arcs each rule dropped.
   ASSERT_EQ(cut.at("object_strokes").size(), 6u);
   ASSERT_EQ(cut.at("background_strokes").size(), 6u);
