@@ -7,7 +7,7 @@
 
 #include "store/image_file.h"
 #include "store/oiio/ocio_colour.h"
-#include "store/oiio/one_line.h"
+#include "store/src/one_line.h"
 
 namespace hv {
 namespace {

@@ -12,7 +12,7 @@
 #include <memory>
 #include <mutex>
 
-#include "store/oiio/one_line.h"
+#include "store/src/one_line.h"
 
 namespace hv {
 namespace {

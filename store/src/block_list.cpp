@@ -55,16 +55,11 @@ bool base64_decode(const std::string& in, std::string* out) {
 }
 
 // Zigzag deltas at a field's own width (modulo 2^(8 width)), so every value comes back.
-uint64_t zigzag(uint64_t d, size_t width) {
-  if (width == 4) {
-    const auto x = static_cast<uint32_t>(d);
-    return (x << 1) ^ static_cast<uint32_t>(static_cast<int32_t>(x) >> 31);
-  }
-  return (d << 1) ^ static_cast<uint64_t>(static_cast<int64_t>(d) >> 63);
+uint64_t delta_code(uint64_t v, uint64_t prev, size_t width) {
+  return width == 4 ? zigzag32(static_cast<uint32_t>(v - prev)) : zigzag64(v - prev);
 }
-uint64_t unzigzag(uint64_t z, size_t width) {
-  const uint64_t d = (z >> 1) ^ (~(z & 1) + 1);
-  return width == 4 ? d & 0xffffffffu : d;
+uint64_t delta_value(uint64_t z, uint64_t prev, size_t width) {
+  return width == 4 ? static_cast<uint32_t>(prev + unzigzag32(static_cast<uint32_t>(z))) : prev + unzigzag64(z);
 }
 
 // The fields of a reference, in column order: width in bytes and whether deltas are kept.
@@ -135,7 +130,7 @@ std::string pack_block_list(const std::vector<BlockRef>& blocks) {
     uint64_t prev = 0;
     for (size_t i = 0; i < n; ++i) {
       const uint64_t v = field(blocks[i], f);
-      const uint64_t x = fd.delta ? zigzag(v - prev, fd.width) : v;
+      const uint64_t x = fd.delta ? delta_code(v, prev, fd.width) : v;
       prev = v;
       for (size_t b = 0; b < fd.width; ++b) raw[at + b * n + i] = static_cast<char>(x >> (8 * b));  // shuffled
     }
@@ -180,7 +175,7 @@ Status unpack_block_list(const std::string& text, std::vector<BlockRef>* out) {
     for (size_t i = 0; i < n; ++i) {
       uint64_t x = 0;
       for (size_t b = 0; b < fd.width; ++b) x |= static_cast<uint64_t>(static_cast<uint8_t>(raw[at + b * n + i])) << (8 * b);
-      const uint64_t v = fd.delta ? (prev + unzigzag(x, fd.width)) & (fd.width == 4 ? 0xffffffffu : ~uint64_t{0}) : x;
+      const uint64_t v = fd.delta ? delta_value(x, prev, fd.width) : x;
       prev = v;
       set_field(&(*out)[base + i], f, v);
     }

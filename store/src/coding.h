@@ -1,5 +1,6 @@
 #pragma once
-// Little-endian fixed-width integer coding for the on-disk formats (docs/format/store.md).
+// Little-endian fixed-width integer coding for the on-disk formats (docs/format/store.md),
+// and the zigzag map that makes small signed deltas small unsigned numbers.
 #include <cstdint>
 #include <cstring>
 #include <string>
@@ -33,5 +34,11 @@ inline void put_fixed16(std::string* dst, uint16_t v) {
   dst->push_back(static_cast<char>(v & 0xff));
   dst->push_back(static_cast<char>(v >> 8));
 }
+
+// Zigzag: 0, -1, 1, -2, ... -> 0, 1, 2, 3, ... (a delta taken modulo 2^32 or 2^64).
+inline uint32_t zigzag32(uint32_t d) { return (d << 1) ^ static_cast<uint32_t>(static_cast<int32_t>(d) >> 31); }
+inline uint32_t unzigzag32(uint32_t z) { return (z >> 1) ^ (~(z & 1) + 1); }
+inline uint64_t zigzag64(uint64_t d) { return (d << 1) ^ static_cast<uint64_t>(static_cast<int64_t>(d) >> 63); }
+inline uint64_t unzigzag64(uint64_t z) { return (z >> 1) ^ (~(z & 1) + 1); }
 
 }  // namespace hv

@@ -22,6 +22,8 @@
 #include <cstring>
 #include <vector>
 
+#include "store/src/one_line.h"
+
 namespace hv {
 namespace {
 
@@ -93,12 +95,6 @@ bool convert(const Native& src, int channels, size_t n, int nchannels, PixelType
 bool fail(const std::string& what, std::string* error) {
   *error = what;
   return false;
-}
-
-// A library's message as one line.
-std::string one_line(std::string s) {
-  for (char& c : s) c = c == '\n' ? ' ' : c;
-  return s;
 }
 
 // What the three readers share: the header, the channel check and the conversion of the

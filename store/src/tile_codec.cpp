@@ -278,9 +278,6 @@ uint16_t q16_code(float p, double origin, double cell) {
 }
 float q16_position(uint16_t q, double origin, double cell) { return static_cast<float>(origin + q / 65535.0 * cell); }
 
-uint32_t zigzag32(uint32_t d) { return (d << 1) ^ static_cast<uint32_t>(static_cast<int32_t>(d) >> 31); }
-uint32_t unzigzag32(uint32_t z) { return (z >> 1) ^ (~(z & 1) + 1); }
-
 // Ids run in scan order within a block (provenance ids grow by a pixel or a few), so
 // their zigzag deltas are small numbers that shuffle into runs of zero bytes.
 void delta_encode(std::string* raw, size_t n) {
@@ -288,8 +285,7 @@ void delta_encode(std::string* raw, size_t n) {
   for (size_t i = 0; i < n; ++i) {
     uint64_t v;
     std::memcpy(&v, raw->data() + 8 * i, 8);
-    const uint64_t d = v - prev;
-    const uint64_t z = (d << 1) ^ static_cast<uint64_t>(static_cast<int64_t>(d) >> 63);
+    const uint64_t z = zigzag64(v - prev);
     std::memcpy(raw->data() + 8 * i, &z, 8);
     prev = v;
   }
@@ -298,8 +294,7 @@ void delta_encode(std::string* raw, size_t n) {
 void delta_decode(Hypersurfel* s, size_t n) {
   uint64_t prev = 0;
   for (size_t i = 0; i < n; ++i) {
-    const uint64_t z = s[i].id;
-    prev += (z >> 1) ^ (~(z & 1) + 1);
+    prev += unzigzag64(s[i].id);
     s[i].id = prev;
   }
 }

@@ -1,5 +1,5 @@
 #pragma once
-// OIIO's and OCIO's messages may span lines; hv's errors are one line each.
+// Libraries' messages (OIIO, OCIO, OpenEXR) may span lines; hv's errors are one line each.
 #include <string>
 
 namespace hv {
