@@ -174,18 +174,25 @@ TEST(TileCodec, TangentsPredictedFromTheRigAreExactAndSmaller) {
   EXPECT_LT(a, b - 10.0) << "the six tangent floats should shrink to about two";
 }
 
+// 3000 samples no rig predicts: cameras 0-7 (test_rig has 2), random tangents, and an
+// infinite, a NaN, a negative-zero and a denormal tangent component.
+std::vector<Hypersurfel> unpredictable_surfels(const Grid& g, const TileKey& key, uint32_t seed) {
+  auto in = test::random_surfels(g, key, 3000, seed);
+  in[0].t1[0] = std::numeric_limits<float>::infinity();
+  in[1].t2[2] = std::numeric_limits<float>::quiet_NaN();
+  in[2].t1[1] = -0.0f;
+  in[3].t2[0] = std::numeric_limits<float>::denorm_min();
+  for (Hypersurfel* s : {&in[0], &in[1], &in[2], &in[3]}) derive_normal(s);
+  return in;
+}
+
 // What the prediction cannot know (a sample moved by an edit, a camera outside the rig,
 // tangents of any value) costs bytes, never bits.
 TEST(TileCodec, TangentsTheRigCannotPredictAreStillExact) {
   const Grid g = test_grid();
   const TileKey key{2, 0, -1, 1};
   const std::vector<Camera> rig = test_rig(true);
-  auto in = test::random_surfels(g, key, 3000, 12);  // cameras 0-7, random tangents
-  in[0].t1[0] = std::numeric_limits<float>::infinity();
-  in[1].t2[2] = std::numeric_limits<float>::quiet_NaN();
-  in[2].t1[1] = -0.0f;
-  in[3].t2[0] = std::numeric_limits<float>::denorm_min();
-  for (Hypersurfel* s : {&in[0], &in[1], &in[2], &in[3]}) derive_normal(s);
+  const auto in = unpredictable_surfels(g, key, 12);
   const EncodedBlock b = encode_tile_block(g, TileCodec::kZstd, 3, key, in.data(), in.size(), rig);
   std::vector<Hypersurfel> out;
   ASSERT_TRUE(decode_tile_block(b.bytes, g, key, "test", &out).is_ok());
@@ -276,10 +283,7 @@ TEST(TileCodec, LossyCodecKeepsWhatTheRigCannotPredict) {
   const Grid g = test_grid();
   const TileKey key{2, 0, -1, 1};
   const std::vector<Camera> rig = test_rig(true);
-  auto in = test::random_surfels(g, key, 3000, 22);  // cameras 0-7, random tangents
-  in[0].t1[0] = std::numeric_limits<float>::infinity();
-  in[1].t2[2] = std::numeric_limits<float>::quiet_NaN();
-  for (Hypersurfel* s : {&in[0], &in[1]}) derive_normal(s);
+  const auto in = unpredictable_surfels(g, key, 22);
   const EncodedBlock b = encode_tile_block(g, TileCodec::kZstdLossy, 3, key, in.data(), in.size(), rig);
   std::vector<Hypersurfel> out;
   ASSERT_TRUE(decode_tile_block(b.bytes, g, key, "test", &out).is_ok());
