@@ -11,7 +11,8 @@
 // Colour is blended with the sharper weights w^colour_power (a Gaussian sqrt(colour_power)
 // narrower), coverage, alpha and depth with w: a pixel's colour comes mostly from the
 // samples nearest it while holes close as wide as before (docs/rendering.md has the
-// measured trade; 1 blends colour with w).
+// measured trade; 1 blends colour with w). For powers that are multiples of 1/4 both
+// weights come from one exp, t = exp(-r^2 / 8): w = t^4, w^colour_power = t^(4 power).
 //
 // Visibility: per pixel, the nearest depth among splats whose core (r <= 1) covers it;
 // splats within depth_tolerance of it form the front layer, the rest the back layer.
@@ -58,7 +59,7 @@ struct SplatOptions {
   // (Sect. 6). Identity for object 0 or ids past the end; all zeros: no capture cameras
   // of this store saw it (pasted from another), so no view weighting.
   std::vector<Eigen::Matrix4d> object_to_capture;
-  double view_power = 2.0;        // view weighting ((a_min + 0.1 deg) / (a + 0.1 deg))^power (below)
+  double view_power = 2.0;        // view weighting ((a_min + 0.1 deg) / (a + 0.1 deg))^power (below), 0 to 8
   double colour_power = 1.25;     // colour is blended with weights w^colour_power (below)
   int threads = 0;                // 0: all cores
   bool keep_nearest_depth = false;  // fill Image::z_nearest (shadow lookups)

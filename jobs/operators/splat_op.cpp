@@ -166,6 +166,9 @@ class SplatOp final : public Operator {
     if (!(s.number("colour_power") >= 1 && s.number("colour_power") <= 4)) {
       return step_error(s, "colour_power", "must be 1 to 4");
     }
+    if (!(s.number("view_power") >= 0 && s.number("view_power") <= 8)) {
+      return step_error(s, "view_power", "must be 0 to 8");
+    }
     return Status::ok();
   }
 

@@ -2,6 +2,7 @@
 
 #include "render/src/float4.h"
 
+#include <oneapi/tbb/enumerable_thread_specific.h>
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/task_arena.h>
 
@@ -24,7 +25,7 @@ struct Projected {
   int x0, y0, x1, y1; // pixel bounding box, inclusive
   float view_a;       // angle at the sample between its capture camera and the view, degrees
                       // (-1: not weighted by view)
-  float view_la;      // log(view_a + kViewEpsDeg)
+  float view_b;       // (view_a + kViewEpsDeg)^-view_power
   float rgb[3];       // linear colour
   float alpha;        // boundary_alpha for kFlagBoundary samples, else 1
   uint32_t label;
@@ -93,43 +94,71 @@ bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, Pro
       const Eigen::Vector3d to_capture = (o.camera_centres[s.camera] - at).normalized();
       const double a = std::acos(std::clamp(to_view.normalized().dot(to_capture), -1.0, 1.0)) * 180.0 / M_PI;
       p->view_a = static_cast<float>(a);
-      p->view_la = static_cast<float>(std::log(a + kViewEpsDeg));
+      p->view_b = static_cast<float>(std::pow(a + kViewEpsDeg, -o.view_power));
     }
   }
   return p->x0 <= p->x1 && p->y0 <= p->y1;
 }
 
-// A tile's front or back layer, one array per sum (pixels in rows of `stride`, a
-// multiple of 4, so four neighbouring pixels of a row are one float4).
+// A tile's front or back layer: for each group of four neighbouring pixels of a row
+// (pixels in rows of `stride`, a multiple of 4), its sums side by side, so adding a
+// splat's fragments to a group touches 160 contiguous bytes instead of ten arrays.
+struct Sums {
+  float4 r, g, b;
+  float4 w, wc, wa, wz, wk;  // geometric, colour and alpha (view-weighted), depth, colour
+  float4 best_w;
+  int4 id;
+};
 struct Layers {
-  std::vector<float> r, g, b;
-  std::vector<float> w, wc, wa, wz, wk;  // geometric, colour and alpha (view-weighted), depth, colour
-  std::vector<float> best_w;
-  std::vector<uint32_t> id;
-  explicit Layers(size_t n) : r(n), g(n), b(n), w(n), wc(n), wa(n), wz(n), wk(n), best_w(n), id(n) {}
+  std::vector<Sums> s;
+  bool used = false;  // s holds this tile's sums (else every sum is zero)
+  // Readies the layer for a tile of n_px pixels; zeroes it now, or at its first add4
+  // (the back layer: most tiles have no fragment behind their visible surface).
+  void reset(size_t n_px, bool now) {
+    used = false;
+    s.resize(n_px / 4);
+    if (now) zero();
+  }
+  void zero() {
+    std::fill(s.begin(), s.end(), Sums{});
+    used = true;
+  }
+  const Sums& at(size_t px) const {
+    static const Sums none{};
+    return used ? s[px / 4] : none;
+  }
   // Adds four pixels' fragments of one splat (w: geometric weight, 0 where none; cw: w
   // times the view weight; kw: the colour weight, w^colour_power times the view weight),
   // each sum in splat order.
   void add4(size_t px, float4 w4, float4 cw4, float4 kw4, const Projected& p) {
-    store4(&r[px], load4(&r[px]) + kw4 * p.rgb[0]);
-    store4(&g[px], load4(&g[px]) + kw4 * p.rgb[1]);
-    store4(&b[px], load4(&b[px]) + kw4 * p.rgb[2]);
-    store4(&wk[px], load4(&wk[px]) + kw4);
-    store4(&wc[px], load4(&wc[px]) + cw4);
-    store4(&w[px], load4(&w[px]) + w4);
-    store4(&wa[px], load4(&wa[px]) + cw4 * p.alpha);
-    store4(&wz[px], load4(&wz[px]) + w4 * p.z);
-    const float4 best = load4(&best_w[px]);
-    const int4 better = w4 > best;
-    store4(&best_w[px], select4(better, w4, best));
-    const int4 ids = load4(&id[px]);
-    store4(&id[px], (better & static_cast<int32_t>(p.label)) | (ids & ~better));
+    if (!used) zero();
+    Sums& q = s[px / 4];
+    q.r += kw4 * p.rgb[0];
+    q.g += kw4 * p.rgb[1];
+    q.b += kw4 * p.rgb[2];
+    q.wk += kw4;
+    q.wc += cw4;
+    q.w += w4;
+    q.wa += cw4 * p.alpha;
+    q.wz += w4 * p.z;
+    const int4 better = w4 > q.best_w;
+    q.best_w = select4(better, w4, q.best_w);
+    q.id = (better & static_cast<int32_t>(p.label)) | (q.id & ~better);
   }
 };
 
 }  // namespace
 
+// One screen tile's per-pixel working arrays, kept by each thread from tile to tile
+// (fresh ones a tile cost a page fault a 4 KiB of them).
+struct TileBuffers {
+  std::vector<float> zmin, zany, amin, zcarve, zfront, back_a, back_z;
+  std::vector<uint32_t> front_lo, front_hi, back_cam;
+  Layers front, back;
+};
+
 struct SplatScratch::Buffers {
+  tbb::enumerable_thread_specific<TileBuffers> tiles;
   std::vector<Projected> proj;
   std::vector<uint8_t> ok;
   std::vector<uint32_t> at;      // per chunk and tile: count, then start
@@ -233,9 +262,13 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
       const int x0 = tx * tpx, y0 = ty * tpx;
       const int x1 = std::min(cam.width, x0 + tpx), y1 = std::min(cam.height, y0 + tpx);
       const size_t n_px = static_cast<size_t>(stride) * (y1 - y0);
-      std::vector<float> zmin(n_px, std::numeric_limits<float>::infinity());
+      constexpr float kInf = std::numeric_limits<float>::infinity();
+      TileBuffers& tb = buf.tiles.local();
+      std::vector<float>& zmin = tb.zmin;
+      zmin.assign(n_px, kInf);
       // keep_nearest_depth: the nearest depth of any splat reaching a pixel, where no core does.
-      std::vector<float> zany(o.keep_nearest_depth ? n_px : 0, std::numeric_limits<float>::infinity());
+      std::vector<float>& zany = tb.zany;
+      zany.assign(o.keep_nearest_depth ? n_px : 0, kInf);
       uint64_t frags = 0;
       // The columns [*xl, *xr] of row y inside the splat's ellipse r^2 <= r2max (a little
       // wider for rounding; callers test r^2 itself) and the tile; false if none.
@@ -252,31 +285,33 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
         *xr = std::min(hi, ri - (static_cast<float>(ri) > r));
         return *xl <= *xr;
       };
-      // Calls fn(pixel, r^2) for the tile's pixels of the splat's ellipse r^2 <= r2max:
-      // the core (r2max = 1) for the depth and view passes.
-      auto visit = [&](const Projected& p, float r2max, auto&& fn) {
+      // Calls fn(first pixel, r^2, lanes inside) for every group of four neighbouring
+      // pixels of a row that meets the splat's ellipse r^2 <= r2max inside the tile (the
+      // core, r2max = 1, for the depth and view passes; the cutoff for accumulation).
+      const float4 lane = {0.0f, 1.0f, 2.0f, 3.0f};
+      auto visit4 = [&](const Projected& p, float r2max, auto&& fn) {
         const int ya = std::max(p.y0, y0), yb = std::min(p.y1, y1 - 1);
         for (int y = ya; y <= yb; ++y) {
           int xl, xr;
           if (!row_span(p, y, r2max, &xl, &xr)) continue;
           const float dy = y - p.v;
-          for (int x = xl; x <= xr; ++x) {
-            const float dx = x - p.u;
-            const float r2 = p.a * dx * dx + 2 * p.b * dx * dy + p.c * dy * dy;
-            fn(static_cast<size_t>(y - y0) * stride + (x - x0), r2);
+          const size_t row = static_cast<size_t>(y - y0) * stride;
+          for (int gx = (xl - x0) & ~3; gx <= xr - x0; gx += 4) {
+            const float4 xs = lane + static_cast<float>(x0 + gx);
+            const float4 dx = xs - p.u;
+            const float4 r2 = p.a * dx * dx + 2 * p.b * dx * dy + p.c * dy * dy;
+            fn(row + gx, r2, (xs >= static_cast<float>(xl)) & (xs <= static_cast<float>(xr)) & (r2 <= r2max));
           }
         }
       };
+      auto min_into = [](float* z, int4 in, float zs) {
+        const float4 old = load4(z);
+        store4(z, select4(in, min4(old, splat4(zs)), old));
+      };
       for (uint32_t i : bin(t)) {
         const Projected& p = proj[i];
-        visit(p, core2, [&](size_t px, float r2) {
-          if (r2 <= core2) zmin[px] = std::min(zmin[px], p.z);
-        });
-        if (!zany.empty()) {
-          visit(p, cut2, [&](size_t px, float r2) {
-            if (r2 <= cut2) zany[px] = std::min(zany[px], p.z);
-          });
-        }
+        visit4(p, core2, [&](size_t px, float4, int4 in) { min_into(&zmin[px], in, p.z); });
+        if (!zany.empty()) visit4(p, cut2, [&](size_t px, float4, int4 in) { min_into(&zany[px], in, p.z); });
       }
       // View weighting: per pixel, the smallest view angle a_min among the splats whose
       // core forms the visible surface; a sample's colour weight is
@@ -284,29 +319,38 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
       // wherever it sees the surface, reproduces its own view, and cameras blend
       // smoothly where they see it about equally well (unstructured lumigraph rendering [4]).
       const bool weighted = !o.camera_centres.empty();
-      std::vector<float> amin(weighted ? n_px : 0, std::numeric_limits<float>::infinity());
+      std::vector<float>& amin = tb.amin;
+      amin.assign(weighted ? n_px : 0, kInf);
       // Free space: samples nearer than zcarve are dropped from the pixel (below).
-      std::vector<float> zcarve(weighted ? n_px : 0, 0.0f);
+      std::vector<float>& zcarve = tb.zcarve;
+      zcarve.assign(weighted ? n_px : 0, 0.0f);
       const float tol = 1.0f + static_cast<float>(o.depth_tolerance);
       if (weighted) {
         // Per pixel: the cameras whose cores form the front surface, and behind it the
         // core of the best-placed camera (smallest view angle) with its depth.
-        std::vector<uint64_t> front_cams(n_px, 0);
-        std::vector<float> back_a(n_px, std::numeric_limits<float>::infinity()), back_z(n_px, 0.0f);
-        std::vector<uint16_t> back_cam(n_px, 0);
+        // The cameras as two 32-bit masks, lo (0-31) and hi (32-63), so four pixels are one int4.
+        std::vector<uint32_t>&front_lo = tb.front_lo, &front_hi = tb.front_hi, &back_cam = tb.back_cam;
+        std::vector<float>&back_a = tb.back_a, &back_z = tb.back_z;
+        front_lo.assign(n_px, 0);
+        front_hi.assign(n_px, 0);
+        back_cam.assign(n_px, 0);
+        back_a.assign(n_px, kInf);
+        back_z.assign(n_px, 0.0f);
         for (uint32_t i : bin(t)) {
           const Projected& p = proj[i];
           if (p.view_a < 0) continue;
-          visit(p, core2, [&](size_t px, float r2) {
-            if (r2 > core2) return;
-            if (p.z <= zmin[px] * tol) {
-              amin[px] = std::min(amin[px], p.view_a);
-              if (p.camera < 64) front_cams[px] |= uint64_t{1} << p.camera;
-            } else if (p.measured_here && p.view_a < back_a[px]) {
-              back_a[px] = p.view_a;
-              back_z[px] = p.z;
-              back_cam[px] = p.camera;
-            }
+          const int32_t bit = p.camera < 64 ? static_cast<int32_t>(uint32_t{1} << (p.camera & 31)) : 0;
+          std::vector<uint32_t>& front_cams = p.camera < 32 ? front_lo : front_hi;
+          visit4(p, core2, [&](size_t px, float4, int4 in) {
+            const int4 front = in & (p.z <= load4(&zmin[px]) * tol);
+            store4(&amin[px], select4(front, min4(load4(&amin[px]), splat4(p.view_a)), load4(&amin[px])));
+            store4(&front_cams[px], load4(&front_cams[px]) | (front & bit));
+            if (!p.measured_here) return;
+            const float4 ba = load4(&back_a[px]);
+            const int4 back = in & ~front & (p.view_a < ba);
+            store4(&back_a[px], select4(back, splat4(p.view_a), ba));
+            store4(&back_z[px], select4(back, splat4(p.z), load4(&back_z[px])));
+            store4(&back_cam[px], (back & static_cast<int32_t>(p.camera)) | (load4(&back_cam[px]) & ~back));
           });
         }
         // A camera that saw the far surface along a line of sight passing within a
@@ -319,9 +363,9 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
           for (int x = x0; x < x1; ++x) {
             const size_t lp = static_cast<size_t>(y - y0) * stride + (x - x0);
             if (!std::isfinite(back_a[lp]) || !std::isfinite(zmin[lp])) continue;
-            const uint16_t c = back_cam[lp];
+            const uint32_t c = back_cam[lp];
             // It saw the front too (a real edge); past 64 cameras that is not tracked: keep.
-            if (c >= 64 || ((front_cams[lp] >> c) & 1)) continue;
+            if (c >= 64 || (((c < 32 ? front_lo[lp] : front_hi[lp]) >> (c & 31)) & 1)) continue;
             const double row = cam.bottom_left_origin ? cam.height - 1 - y : y;
             const Eigen::Vector3d ray = kinv * Eigen::Vector3d(x, row, 1.0);  // z = 1
             const double zf = zmin[lp], zb = back_z[lp];
@@ -336,57 +380,58 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
             amin[lp] = back_a[lp];
           }
         }
-        // a_min as log(a_min + e); +inf where no core formed the surface (no weighting).
-        for (float& a : amin) a = std::isfinite(a) ? static_cast<float>(std::log(a + kViewEpsDeg)) : a;
+        // a_min as (a_min + e)^view_power; +inf where no core formed the surface (no weighting).
+        for (float& a : amin) a = std::isfinite(a) ? static_cast<float>(std::pow(a + kViewEpsDeg, o.view_power)) : a;
       }
       // Accumulation, four pixels of a row at a time: w = exp(-r^2 / 2) inside the cutoff,
       // into the front layer where the splat is within depth_tolerance of the visible
       // surface, else the back layer; the other layer and the pixels outside get zero
       // weights, which leave every sum as it was.
-      Layers front(n_px), back(n_px);
-      const float power = static_cast<float>(o.view_power);
+      std::vector<float>& zfront = tb.zfront;  // the front layer's far bound
+      zfront.resize(n_px);
+      for (size_t k = 0; k < n_px; ++k) zfront[k] = zmin[k] * tol;
+      Layers &front = tb.front, &back = tb.back;
+      front.reset(n_px, true);
+      back.reset(n_px, false);
+      // w = t^4 with t = exp(-r^2 / 8), and w^colour_power for colour_power = q / 4 (q =
+      // 4..16, the default 1.25 among them) is t^q: one exp a fragment; other powers take
+      // a second exp.
+      const double q4 = 4 * o.colour_power;
+      const int quarters = q4 == std::floor(q4) && q4 >= 4 && q4 <= 16 ? static_cast<int>(q4) : 0;
       const float colour_power = static_cast<float>(o.colour_power);
-      const bool sharp = colour_power != 1.0f;
-      const float4 lane = {0.0f, 1.0f, 2.0f, 3.0f};
       const float4 inf4 = splat4(std::numeric_limits<float>::infinity());
+      const float4 zero = splat4(0.0f), one = splat4(1.0f);
       int4 frags4 = {0, 0, 0, 0};  // fragments inside the cutoff, by lane
       for (uint32_t i : bin(t)) {
         const Projected& p = proj[i];
         const bool view_weighted = p.view_a >= 0;
-        const int ya = std::max(p.y0, y0), yb = std::min(p.y1, y1 - 1);
-        for (int y = ya; y <= yb; ++y) {
-          int xl, xr;
-          if (!row_span(p, y, cut2, &xl, &xr)) continue;
-          const float dy = y - p.v;
-          const size_t row = static_cast<size_t>(y - y0) * stride;
-          for (int gx = (xl - x0) & ~3; gx <= xr - x0; gx += 4) {
-            const size_t px = row + gx;
-            const float4 xs = lane + static_cast<float>(x0 + gx);
-            const float4 dx = xs - p.u;
-            const float4 r2 = p.a * dx * dx + 2 * p.b * dx * dy + p.c * dy * dy;
-            int4 in = (xs >= static_cast<float>(xl)) & (xs <= static_cast<float>(xr)) & (r2 <= cut2);
-            frags4 -= in;
-            if (weighted) in &= ~(p.z < load4(&zcarve[px]));
-            const float4 w = select4(in, exp4_nonpositive(-0.5f * r2), splat4(0.0f));
-            float4 cw = w;
-            float4 vwf = splat4(1.0f);
-            if (view_weighted) {  // Sect. 6: ((a_min + e) / (a + e))^p
-              const float4 am = load4(&amin[px]);
-              const float4 vw = exp4_nonpositive(power * min4(splat4(0.0f), am - p.view_la)) + 1e-6f;
-              vwf = select4(am < inf4, vw, splat4(1.0f));
-              cw = w * vwf;
-            }
-            float4 kw = cw;  // colour: w^colour_power, view-weighted
-            if (sharp) kw = select4(in, exp4_nonpositive(-0.5f * colour_power * r2), splat4(0.0f)) * vwf;
-            const int4 in_front = p.z <= load4(&zmin[px]) * tol;
-            const float4 zero = splat4(0.0f);
-            front.add4(px, select4(in_front, w, zero), select4(in_front, cw, zero), select4(in_front, kw, zero), p);
-            const int4 in_back = in & ~in_front;  // rare: behind the surface, at silhouettes
-            if ((in_back[0] | in_back[1] | in_back[2] | in_back[3]) != 0) {
-              back.add4(px, select4(in_back, w, zero), select4(in_back, cw, zero), select4(in_back, kw, zero), p);
-            }
+        visit4(p, cut2, [&](size_t px, float4 r2, int4 in) {
+          frags4 -= in;
+          if (weighted) in &= ~(p.z < load4(&zcarve[px]));
+          // The geometric weight w = t^4 whatever the colour power, so coverage, alpha and
+          // depth are the same bits at every power; the colour weight kw = w^colour_power.
+          const float4 e = exp4_nonpositive(-0.125f * r2), e2 = e * e;
+          const float4 w = select4(in, e2 * e2, zero);
+          float4 kw = w;
+          if (quarters) {
+            for (int k = 4; k < quarters; ++k) kw *= e;
+          } else {
+            kw = select4(in, exp4_nonpositive(-0.5f * colour_power * r2), zero);
           }
-        }
+          float4 cw = w;
+          if (view_weighted) {  // Sect. 6: ((a_min + e) / (a + e))^p, the two powers taken apart
+            const float4 am = load4(&amin[px]);
+            const float4 vwf = select4(am < inf4, min4(one, am * p.view_b) + 1e-6f, one);
+            cw = w * vwf;
+            kw *= vwf;
+          }
+          const int4 in_front = p.z <= load4(&zfront[px]);
+          front.add4(px, select4(in_front, w, zero), select4(in_front, cw, zero), select4(in_front, kw, zero), p);
+          const int4 in_back = in & ~in_front;  // rare: behind the surface, at silhouettes
+          if ((in_back[0] | in_back[1] | in_back[2] | in_back[3]) != 0) {
+            back.add4(px, select4(in_back, w, zero), select4(in_back, cw, zero), select4(in_back, kw, zero), p);
+          }
+        });
       }
       for (int k = 0; k < 4; ++k) frags += static_cast<uint64_t>(frags4[k]);
       // Resolve: front over back, premultiplied.
@@ -394,16 +439,19 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
         for (int x = x0; x < x1; ++x) {
           const size_t lp = static_cast<size_t>(y - y0) * stride + (x - x0);
           const size_t ip = static_cast<size_t>(y) * cam.width + x;
+          const int k4 = static_cast<int>(lp & 3);
+          const Sums& fs = front.at(lp);
+          const Sums& bs = back.at(lp);
           float* dst = &out->rgba[4 * ip];
           auto coverage = [&](float wc) { return static_cast<float>(std::min(1.0, wc / o.coverage_weight)); };
-          const float fwc = front.wc[lp], bwc = back.wc[lp];
+          const float fwc = fs.wc[k4], bwc = bs.wc[k4];
           float af = 0, ab = 0;
-          if (fwc > 0) af = (front.wa[lp] / fwc) * coverage(fwc);
-          if (bwc > 0) ab = (back.wa[lp] / bwc) * coverage(bwc);
+          if (fwc > 0) af = (fs.wa[k4] / fwc) * coverage(fwc);
+          if (bwc > 0) ab = (bs.wa[k4] / bwc) * coverage(bwc);
           const float a = af + (1 - af) * ab;
-          const float fc[3] = {front.r[lp], front.g[lp], front.b[lp]};
-          const float bc[3] = {back.r[lp], back.g[lp], back.b[lp]};
-          const float fk = front.wk[lp], bk = back.wk[lp];  // the colour weights' sums
+          const float fc[3] = {fs.r[k4], fs.g[k4], fs.b[k4]};
+          const float bc[3] = {bs.r[k4], bs.g[k4], bs.b[k4]};
+          const float fk = fs.wk[k4], bk = bs.wk[k4];  // the colour weights' sums
           for (int k = 0; k < 3; ++k) {
             const float cf = fwc > 0 && fk > 0 ? fc[k] / fk : 0, cb = bwc > 0 && bk > 0 ? bc[k] / bk : 0;
             dst[k] = af * cf + (1 - af) * ab * cb;
@@ -413,12 +461,12 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
             const float zn = std::isfinite(zmin[lp]) ? zmin[lp] : zany[lp];
             if (std::isfinite(zn)) out->z_nearest[ip] = zn;
           }
-          if (front.w[lp] > 0) {
-            out->z[ip] = front.wz[lp] / front.w[lp];
-            out->id[ip] = front.id[lp];
-          } else if (back.w[lp] > 0) {
-            out->z[ip] = back.wz[lp] / back.w[lp];
-            out->id[ip] = back.id[lp];
+          if (fs.w[k4] > 0) {
+            out->z[ip] = fs.wz[k4] / fs.w[k4];
+            out->id[ip] = static_cast<uint32_t>(fs.id[k4]);
+          } else if (bs.w[k4] > 0) {
+            out->z[ip] = bs.wz[k4] / bs.w[k4];
+            out->id[ip] = static_cast<uint32_t>(bs.id[k4]);
           }
         }
       }

@@ -398,20 +398,24 @@ TEST(Splat, ColourPowerChangesColourButNotCoverageOrDepth) {
   SplatOptions plain;  // view-weighted, as render.splat renders a capture
   for (const CaptureCamera& cc : synth.capture.cameras) plain.camera_centres.push_back(cc.camera.centre());
   plain.colour_power = 1.0;
-  SplatOptions sharp = plain;
-  sharp.colour_power = 1.25;
   const Camera& cam = synth.capture.cameras[1].camera;
-  Image a, b;
+  Image a;
   splat_render(samples, cam, plain, &a, nullptr);
-  splat_render(samples, cam, sharp, &b, nullptr);
-  size_t colour_differs = 0;
-  for (size_t i = 0; i < a.z.size(); ++i) {
-    ASSERT_EQ(a.rgba[4 * i + 3], b.rgba[4 * i + 3]) << "alpha at pixel " << i;
-    for (int k = 0; k < 3; ++k) colour_differs += a.rgba[4 * i + k] != b.rgba[4 * i + k];
+  // 1.25 is a multiple of 1/4 (its weights come from one exp), 1.3 is not (two).
+  for (double power : {1.25, 1.3}) {
+    SplatOptions sharp = plain;
+    sharp.colour_power = power;
+    Image b;
+    splat_render(samples, cam, sharp, &b, nullptr);
+    size_t colour_differs = 0;
+    for (size_t i = 0; i < a.z.size(); ++i) {
+      ASSERT_EQ(a.rgba[4 * i + 3], b.rgba[4 * i + 3]) << "alpha at pixel " << i << ", colour_power " << power;
+      for (int k = 0; k < 3; ++k) colour_differs += a.rgba[4 * i + k] != b.rgba[4 * i + k];
+    }
+    EXPECT_EQ(a.z, b.z) << "colour_power " << power;
+    EXPECT_EQ(a.id, b.id) << "colour_power " << power;
+    EXPECT_GT(colour_differs, a.z.size() / 10) << "colour_power " << power;
   }
-  EXPECT_EQ(a.z, b.z);
-  EXPECT_EQ(a.id, b.id);
-  EXPECT_GT(colour_differs, a.z.size() / 10);
 }
 
 // A SplatScratch kept across renders (as the job runner keeps one a unit in flight) gives
