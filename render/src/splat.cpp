@@ -22,7 +22,8 @@ struct Projected {
   float a, b, c;      // conic: r^2 = a du^2 + 2 b du dv + c dv^2
   float inv_a;        // 1 / a
   float z;
-  int x0, y0, x1, y1; // pixel bounding box, inclusive
+  int x0, y0, x1, y1; // pixel bounding box of the cutoff ellipse, inclusive
+  float sy;           // sqrt(S_yy): the ellipse r^2 <= R^2 spans rows v -+ R sy
   float view_a;       // angle at the sample between its capture camera and the view, degrees
                       // (-1: not weighted by view)
   float view_b;       // (view_a + kViewEpsDeg)^-view_power
@@ -63,7 +64,9 @@ bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, Pro
   if (lmax > rmax * rmax) S *= (rmax * rmax) / lmax;
   const double d = S.determinant();
   if (!(d > 0)) return false;
-  const double radius = o.cutoff * std::sqrt(std::min(lmax, rmax * rmax));
+  // The ellipse r^2 <= cutoff^2 spans cutoff sqrt(S_xx) columns and cutoff sqrt(S_yy)
+  // rows either side of its centre (a hundredth of a pixel more, for rounding).
+  const double rx = o.cutoff * std::sqrt(S(0, 0)) + 0.01, ry = o.cutoff * std::sqrt(S(1, 1)) + 0.01;
   p->u = static_cast<float>(u);
   p->v = static_cast<float>(v);
   p->a = static_cast<float>(S(1, 1) / d);
@@ -71,10 +74,11 @@ bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, Pro
   p->c = static_cast<float>(S(0, 0) / d);
   p->inv_a = 1.0f / p->a;
   p->z = static_cast<float>(q.z());
-  p->x0 = std::max(0, static_cast<int>(std::ceil(u - radius)));
-  p->x1 = std::min(cam.width - 1, static_cast<int>(std::floor(u + radius)));
-  p->y0 = std::max(0, static_cast<int>(std::ceil(v - radius)));
-  p->y1 = std::min(cam.height - 1, static_cast<int>(std::floor(v + radius)));
+  p->sy = static_cast<float>(std::sqrt(S(1, 1)));
+  p->x0 = std::max(0, static_cast<int>(std::ceil(u - rx)));
+  p->x1 = std::min(cam.width - 1, static_cast<int>(std::floor(u + rx)));
+  p->y0 = std::max(0, static_cast<int>(std::ceil(v - ry)));
+  p->y1 = std::min(cam.height - 1, static_cast<int>(std::floor(v + ry)));
   for (int k = 0; k < 3; ++k) p->rgb[k] = srgb_to_linear(s.colour[k]);
   p->alpha = (s.flags & kFlagBoundary) ? static_cast<float>(o.boundary_alpha) : 1.0f;
   p->label = s.label;
@@ -290,7 +294,12 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
       // core, r2max = 1, for the depth and view passes; the cutoff for accumulation).
       const float4 lane = {0.0f, 1.0f, 2.0f, 3.0f};
       auto visit4 = [&](const Projected& p, float r2max, auto&& fn) {
-        const int ya = std::max(p.y0, y0), yb = std::min(p.y1, y1 - 1);
+        int ya = std::max(p.y0, y0), yb = std::min(p.y1, y1 - 1);
+        if (r2max < cut2) {  // the core: only its own rows
+          const float ry = std::sqrt(r2max) * p.sy + 0.01f;
+          ya = std::max(ya, static_cast<int>(std::ceil(p.v - ry)));
+          yb = std::min(yb, static_cast<int>(std::floor(p.v + ry)));
+        }
         for (int y = ya; y <= yb; ++y) {
           int xl, xr;
           if (!row_span(p, y, r2max, &xl, &xr)) continue;
