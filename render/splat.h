@@ -96,7 +96,8 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& camera,
 
 // splat_render's working memory per sample besides the sample itself: its projection and
 // screen-tile bin entries (a splat meets about 1.3 tiles; 2 counted). Per-pixel memory
-// is the Image's and one screen tile's per thread.
+// is the Image's and one screen tile's per thread (about 0.5 MiB at 64-pixel tiles, kept
+// in the SplatScratch from call to call).
 size_t splat_bytes_per_sample();
 
 }  // namespace hv
