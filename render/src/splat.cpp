@@ -36,6 +36,17 @@ struct Projected {
 
 constexpr double kViewEpsDeg = 0.1;  // keeps the weights finite at a capture camera's own view
 
+// ceil and floor of a float well inside int's range, by conversion (SSE2 has no rounding
+// instruction; std::ceil would be a libm call).
+inline int ceil_to_int(float x) {
+  const int i = static_cast<int>(x);
+  return i + (static_cast<float>(i) < x);
+}
+inline int floor_to_int(float x) {
+  const int i = static_cast<int>(x);
+  return i - (static_cast<float>(i) > x);
+}
+
 bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, Projected* p) {
   const Eigen::Vector3d x(s.position[0], s.position[1], s.position[2]);
   const Eigen::Vector3d q = cam.R * x + cam.t;
@@ -75,10 +86,14 @@ bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, Pro
   p->inv_a = 1.0f / p->a;
   p->z = static_cast<float>(q.z());
   p->sy = static_cast<float>(std::sqrt(S(1, 1)));
-  p->x0 = std::max(0, static_cast<int>(std::ceil(u - rx)));
-  p->x1 = std::min(cam.width - 1, static_cast<int>(std::floor(u + rx)));
-  p->y0 = std::max(0, static_cast<int>(std::ceil(v - ry)));
-  p->y1 = std::min(cam.height - 1, static_cast<int>(std::floor(v + ry)));
+  // Clamped to just outside the image before rounding, so a splat far off screen (u, v
+  // beyond int's range near the camera plane) gets an empty box, not an overflow.
+  if (!std::isfinite(u) || !std::isfinite(v)) return false;
+  auto box = [](double x, int n) { return std::clamp(x, -1.0, static_cast<double>(n)); };
+  p->x0 = std::max(0, static_cast<int>(std::ceil(box(u - rx, cam.width))));
+  p->x1 = std::min(cam.width - 1, static_cast<int>(std::floor(box(u + rx, cam.width))));
+  p->y0 = std::max(0, static_cast<int>(std::ceil(box(v - ry, cam.height))));
+  p->y1 = std::min(cam.height - 1, static_cast<int>(std::floor(box(v + ry, cam.height))));
   for (int k = 0; k < 3; ++k) p->rgb[k] = srgb_to_linear(s.colour[k]);
   p->alpha = (s.flags & kFlagBoundary) ? static_cast<float>(o.boundary_alpha) : 1.0f;
   p->label = s.label;
@@ -282,11 +297,10 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
         if (disc < -1e-3f * p.a * r2max) return false;
         const float half = std::sqrt(std::max(disc, 0.0f)) * p.inv_a + 1e-2f, mid = p.u - p.b * dy * p.inv_a;
         const int lo = std::max(p.x0, x0), hi = std::min(p.x1, x1 - 1);
-        // ceil and floor by conversion (SSE2 has no rounding instruction), inside the box.
+        // Clamped to just outside the box, then rounded inwards.
         const float l = std::clamp(mid - half, lo - 1.0f, hi + 1.0f), r = std::clamp(mid + half, lo - 1.0f, hi + 1.0f);
-        const int li = static_cast<int>(l), ri = static_cast<int>(r);
-        *xl = std::max(lo, li + (static_cast<float>(li) < l));
-        *xr = std::min(hi, ri - (static_cast<float>(ri) > r));
+        *xl = std::max(lo, ceil_to_int(l));
+        *xr = std::min(hi, floor_to_int(r));
         return *xl <= *xr;
       };
       // Calls fn(first pixel, r^2, lanes inside) for every group of four neighbouring
@@ -297,8 +311,8 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
         int ya = std::max(p.y0, y0), yb = std::min(p.y1, y1 - 1);
         if (r2max < cut2) {  // the core: only its own rows
           const float ry = std::sqrt(r2max) * p.sy + 0.01f;
-          ya = std::max(ya, static_cast<int>(std::ceil(p.v - ry)));
-          yb = std::min(yb, static_cast<int>(std::floor(p.v + ry)));
+          ya = std::max(ya, ceil_to_int(p.v - ry));
+          yb = std::min(yb, floor_to_int(p.v + ry));
         }
         for (int y = ya; y <= yb; ++y) {
           int xl, xr;

@@ -6,6 +6,7 @@
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "ops/ops.h"
@@ -494,6 +495,43 @@ TEST(Splat, MattingFadesSilhouettesOverTheBackground) {
   EXPECT_LT(grey_on, grey_off - 20) << "matting blends the edge with the background";
   EXPECT_GT(grey_on, 20 + 20);
   EXPECT_NEAR(a.rgba[4 * edge + 3], 1.0f, 1e-3) << "front over an opaque back stays opaque";
+}
+
+// Samples just in front of the camera plane project far outside the image, beyond
+// int's range (u ~ 1.4e10 px here): they are culled, and the rest of the frame is the
+// same bits as without them.
+TEST(Splat, SamplesAtTheCameraPlaneFarOffScreenAreCulled) {
+  std::vector<SliceSample> s;
+  for (int i = -10; i <= 10; ++i) {
+    for (int j = -10; j <= 10; ++j) {
+      SliceSample a{};
+      a.position[0] = i * 0.01f;
+      a.position[1] = j * 0.01f;
+      a.position[2] = 1.0f;
+      a.cov[0] = a.cov[3] = 1e-4f;
+      a.colour[0] = a.colour[1] = a.colour[2] = 200;
+      s.push_back(a);
+    }
+  }
+  const Camera cam = pinhole(200, 200, 40, look_at(0, Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, -1, 0)));
+  std::vector<SliceSample> with = s;
+  for (float x : {-100.0f, 100.0f}) {
+    for (float y : {-100.0f, 0.0f, 100.0f}) {
+      SliceSample far = s[0];
+      far.position[0] = x;
+      far.position[1] = y;
+      far.position[2] = 2e-6f;  // 2 um in front of the camera
+      with.push_back(far);
+    }
+  }
+  Image a, b;
+  SplatStats st;
+  splat_render(s, cam, SplatOptions{}, &a, nullptr);
+  splat_render(with, cam, SplatOptions{}, &b, &st);
+  EXPECT_EQ(st.culled, 6u);
+  EXPECT_EQ(a.rgba, b.rgba);
+  EXPECT_EQ(a.z, b.z);
+  EXPECT_GT(std::count_if(a.z.begin(), a.z.end(), [](float z) { return z > 0; }), 100);
 }
 
 }  // namespace
