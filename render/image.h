@@ -7,7 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "store/colour.h"  // srgb_to_linear, linear_to_srgb8
+#include "store/colour.h"      // srgb_to_linear, linear_to_srgb8
+#include "store/image_file.h"  // PngCompression
 #include "store/status.h"
 
 namespace hv {
@@ -45,6 +46,6 @@ Status check_display_transform(const DisplayTransform& t);
 Status write_exr(const Image& image, const std::string& path, Env* env = nullptr);
 // display: null or no display, the sRGB curve; else that transform.
 Status write_png(const Image& image, const std::string& path, Env* env = nullptr,
-                 const DisplayTransform* display = nullptr);
+                 const DisplayTransform* display = nullptr, PngCompression compression = PngCompression::kFast);
 
 }  // namespace hv

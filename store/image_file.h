@@ -103,9 +103,15 @@ std::unique_ptr<ImageReader> open_image_reader(const std::string& path, std::str
 // The same as a Status; errors name path.
 Status open_image_file(const std::string& path, std::unique_ptr<ImageReader>* out);
 
-// An 8-bit straight-alpha RGBA image as PNG bytes (libpng directly, zlib level 6; no
-// plugin), with the sRGB chunk when `srgb`; false with a one-line *error.
-bool encode_png_rgba8(int width, int height, const uint8_t* rgba, bool srgb, std::string* bytes, std::string* error);
+// How zlib compresses a PNG's filtered rows. kFast: run-length matches only (Z_RLE), 5-7x
+// faster than kSmall on rendered frames, their files 6 % smaller (synthetic) to 10 %
+// larger (real footage); kSmall: zlib level 6, libpng's default (docs/rendering.md).
+enum class PngCompression { kFast, kSmall };
+
+// An 8-bit straight-alpha RGBA image as PNG bytes (libpng directly; no plugin), with the
+// sRGB chunk when `srgb`; false with a one-line *error.
+bool encode_png_rgba8(int width, int height, const uint8_t* rgba, bool srgb, PngCompression compression,
+                      std::string* bytes, std::string* error);
 
 // data written to path through the plugin; errors name path.
 Status write_image_file(const std::string& path, const ImageWriteSpec& spec, const void* data);

@@ -76,6 +76,8 @@ class SplatOp final : public Operator {
                  {"keyframes", T::kKeyframes, "[]", "path: [{frame, position = [x,y,z], look_at = [x,y,z]}, ...]"},
                  {"exr", T::kBool, "true", "write OUTPUT.exr (R, G, B, A, Z, id; shadow with a light)"},
                  {"png", T::kBool, "true", "write OUTPUT.png (8-bit sRGB + alpha, or the display below)"},
+                 {"png_compression", T::kString, "fast", "'fast' (zlib run-length: 5-7x faster to write, files "
+                                                         "within 10 %) or 'small' (zlib level 6)"},
                  {"display", T::kString, "", "OpenColorIO display for the PNG and MP4 frames ('': the sRGB curve)"},
                  {"view", T::kString, "", "display: its view ('': the display's default)"},
                  {"ocio_config", T::kString, "", "display: the .ocio config ('': job.capture's, else $OCIO's, else "
@@ -154,6 +156,9 @@ class SplatOp final : public Operator {
       }
     }
     if (s.integer("video_crf") < 0 || s.integer("video_crf") > 51) return step_error(s, "video_crf", "must be 0 to 51");
+    if (s.text("png_compression") != "fast" && s.text("png_compression") != "small") {
+      return step_error(s, "png_compression", "must be 'fast' or 'small'");
+    }
     if (s.flag("video") && !s.flag("png")) {
       return step_error(s, "video", "the MP4 is encoded from the PNGs: set png = true");
     }
@@ -228,7 +233,8 @@ class SplatOp final : public Operator {
     }
     if (s.flag("png")) {
       const DisplayTransform display = display_of(s, ctx.capture);
-      HV_RETURN_IF_ERROR(write_png(img, base + ".png", ctx.env, &display));
+      const PngCompression z = s.text("png_compression") == "small" ? PngCompression::kSmall : PngCompression::kFast;
+      HV_RETURN_IF_ERROR(write_png(img, base + ".png", ctx.env, &display, z));
       out->outputs.push_back(base + ".png");
     }
     return Status::ok();

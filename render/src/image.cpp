@@ -112,7 +112,8 @@ Status check_display_transform(const DisplayTransform& t) {
   return display_rgb(t, grey, 1);
 }
 
-Status write_png(const Image& img, const std::string& path, Env* env, const DisplayTransform* display) {
+Status write_png(const Image& img, const std::string& path, Env* env, const DisplayTransform* display,
+                 PngCompression compression) {
   const size_t n = static_cast<size_t>(img.width) * img.height;
   std::vector<uint8_t> px(4 * n);
   auto level = [](float v) { return static_cast<uint8_t>(std::lround(std::fmin(std::fmax(v, 0.0f), 1.0f) * 255)); };
@@ -141,7 +142,7 @@ Status write_png(const Image& img, const std::string& path, Env* env, const Disp
   // made it something else.
   const bool srgb = !display || display->display.empty();
   std::string bytes, error;
-  if (!encode_png_rgba8(img.width, img.height, px.data(), srgb, &bytes, &error)) {
+  if (!encode_png_rgba8(img.width, img.height, px.data(), srgb, compression, &bytes, &error)) {
     return Status::io_error(path + ": cannot encode PNG (" + error + ")");
   }
   return publish_bytes(path, bytes, env);

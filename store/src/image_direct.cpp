@@ -12,6 +12,7 @@
 #include <OpenEXR/ImfOutputFile.h>
 #include <jpeglib.h>
 #include <png.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <cctype>
@@ -446,10 +447,11 @@ void png_write_error_fn(png_structp png, png_const_charp msg) {
 
 // Runs libpng; the rows and structs are the caller's (nothing with a destructor here).
 bool png_encode(png_structp png, png_infop info, PngOut* out, int w, int h, int colour, int depth, bool srgb,
-                png_bytep* rows) {
+                PngCompression compression, png_bytep* rows) {
   if (setjmp(png_jmpbuf(png))) return false;
   png_set_write_fn(png, out, png_write_fn, png_flush_fn);
   png_set_compression_level(png, 6);
+  if (compression == PngCompression::kFast) png_set_compression_strategy(png, Z_RLE);
   png_set_IHDR(png, info, static_cast<png_uint_32>(w), static_cast<png_uint_32>(h), depth, colour, PNG_INTERLACE_NONE,
                PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   if (srgb) png_set_sRGB_gAMA_and_cHRM(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
@@ -461,8 +463,8 @@ bool png_encode(png_structp png, png_infop info, PngOut* out, int w, int h, int 
 }
 
 // 1-4 channels of 8 or 16 bits (grey, grey + alpha, RGB, RGBA) as PNG bytes.
-bool encode_png(int width, int height, int channels, int depth, const void* data, bool srgb, std::string* bytes,
-                std::string* error) {
+bool encode_png(int width, int height, int channels, int depth, const void* data, bool srgb,
+                PngCompression compression, std::string* bytes, std::string* error) {
   static const int kColour[5] = {0, PNG_COLOR_TYPE_GRAY, PNG_COLOR_TYPE_GRAY_ALPHA, PNG_COLOR_TYPE_RGB,
                                  PNG_COLOR_TYPE_RGB_ALPHA};
   if (width <= 0 || height <= 0 || channels < 1 || channels > 4 || (depth != 8 && depth != 16)) {
@@ -477,7 +479,8 @@ bool encode_png(int width, int height, int channels, int depth, const void* data
   const size_t row = static_cast<size_t>(width) * channels * (depth / 8);
   std::vector<png_bytep> rows(static_cast<size_t>(height));
   for (int y = 0; y < height; ++y) rows[y] = const_cast<png_bytep>(static_cast<const uint8_t*>(data) + y * row);
-  const bool ok = info && png_encode(png, info, &out, width, height, kColour[channels], depth, srgb, rows.data());
+  const bool ok =
+      info && png_encode(png, info, &out, width, height, kColour[channels], depth, srgb, compression, rows.data());
   if (!ok) *error = std::string("PNG: ") + (info ? out.message : "out of memory");
   png_destroy_write_struct(&png, info ? &info : nullptr);
   return ok;
@@ -494,7 +497,8 @@ bool ends_with(const std::string& s, const char* tail) {
 
 bool write_png_file(const std::string& path, const ImageWriteSpec& w, const void* data, std::string* error) {
   std::string bytes;
-  if (!encode_png(w.width, w.height, w.channels, w.type == PixelType::kUInt8 ? 8 : 16, data, false, &bytes, error)) {
+  if (!encode_png(w.width, w.height, w.channels, w.type == PixelType::kUInt8 ? 8 : 16, data, false,
+                  PngCompression::kSmall, &bytes, error)) {
     return false;
   }
   FILE* f = std::fopen(path.c_str(), "wb");
@@ -534,8 +538,9 @@ bool write_exr_file(const std::string& path, const ImageWriteSpec& w, const void
 
 }  // namespace
 
-bool encode_png_rgba8(int width, int height, const uint8_t* rgba, bool srgb, std::string* bytes, std::string* error) {
-  return encode_png(width, height, 4, 8, rgba, srgb, bytes, error);
+bool encode_png_rgba8(int width, int height, const uint8_t* rgba, bool srgb, PngCompression compression,
+                      std::string* bytes, std::string* error) {
+  return encode_png(width, height, 4, 8, rgba, srgb, compression, bytes, error);
 }
 
 bool write_direct_image(const std::string& path, const ImageWriteSpec& w, const void* data, bool* handled,

@@ -96,6 +96,8 @@ TEST_F(JobParseTest, SplatKernelKeysOutOfRangeAreNamed) {
   expect_error("fov = 50", "fov = 50\ncolour_power = 0", {"job.toml:19:", "option 'colour_power'", "must be 1 to 4"});
   expect_error("fov = 50", "fov = 50\nview_power = 9", {"job.toml:19:", "option 'view_power'", "must be 0 to 8"});
   expect_error("fov = 50", "fov = 50\nview_power = -1", {"job.toml:19:", "option 'view_power'", "must be 0 to 8"});
+  expect_error("fov = 50", "fov = 50\npng_compression = \"best\"",
+               {"job.toml:19:", "option 'png_compression'", "must be 'fast' or 'small'"});
   Job job;
   std::string ok = kJob;
   ok.replace(ok.find("fov = 50"), 8, "fov = 50\ncutoff = 3\ncolour_power = 1");
