@@ -104,7 +104,7 @@ std::unique_ptr<ImageReader> open_image_reader(const std::string& path, std::str
 Status open_image_file(const std::string& path, std::unique_ptr<ImageReader>* out);
 
 // How zlib compresses a PNG's filtered rows. kFast: run-length matches only (Z_RLE), 5-7x
-// faster than kSmall on rendered frames, their files 6 % smaller (synthetic) to 10 %
+// faster than kSmall on rendered frames, their files up to 6 % smaller (synthetic) to 10 %
 // larger (real footage); kSmall: zlib level 6, libpng's default (docs/rendering.md).
 enum class PngCompression { kFast, kSmall };
 
