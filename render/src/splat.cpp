@@ -47,6 +47,16 @@ inline int floor_to_int(float x) {
   return i - (static_cast<float>(i) > x);
 }
 
+// x^p for x > 0, by products where |p| is a whole number up to 8 (the default 2): the
+// view weights take one a splat and one a pixel (std::pow was 3 % of a render job).
+double view_pow(double x, double p) {
+  const int n = static_cast<int>(std::abs(p));
+  if (n != std::abs(p) || n > 8) return std::pow(x, p);
+  double r = 1;
+  for (int k = 0; k < n; ++k) r *= x;
+  return p < 0 ? 1 / r : r;
+}
+
 bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, Projected* p) {
   const Eigen::Vector3d x(s.position[0], s.position[1], s.position[2]);
   const Eigen::Vector3d q = cam.R * x + cam.t;
@@ -113,7 +123,7 @@ bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, Pro
       const Eigen::Vector3d to_capture = (o.camera_centres[s.camera] - at).normalized();
       const double a = std::acos(std::clamp(to_view.normalized().dot(to_capture), -1.0, 1.0)) * 180.0 / M_PI;
       p->view_a = static_cast<float>(a);
-      p->view_b = static_cast<float>(std::pow(a + kViewEpsDeg, -o.view_power));
+      p->view_b = static_cast<float>(view_pow(a + kViewEpsDeg, -o.view_power));
     }
   }
   return p->x0 <= p->x1 && p->y0 <= p->y1;
@@ -404,7 +414,7 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
           }
         }
         // a_min as (a_min + e)^view_power; +inf where no core formed the surface (no weighting).
-        for (float& a : amin) a = std::isfinite(a) ? static_cast<float>(std::pow(a + kViewEpsDeg, o.view_power)) : a;
+        for (float& a : amin) a = std::isfinite(a) ? static_cast<float>(view_pow(a + kViewEpsDeg, o.view_power)) : a;
       }
       // Accumulation, four pixels of a row at a time: w = exp(-r^2 / 2) inside the cutoff,
       // into the front layer where the splat is within depth_tolerance of the visible
