@@ -318,12 +318,10 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
       // core, r2max = 1, for the depth and view passes; the cutoff for accumulation).
       const float4 lane = {0.0f, 1.0f, 2.0f, 3.0f};
       auto visit4 = [&](const Projected& p, float r2max, auto&& fn) {
-        int ya = std::max(p.y0, y0), yb = std::min(p.y1, y1 - 1);
-        if (r2max < cut2) {  // the core: only its own rows
-          const float ry = std::sqrt(r2max) * p.sy + 0.01f;
-          ya = std::max(ya, ceil_to_int(p.v - ry));
-          yb = std::min(yb, floor_to_int(p.v + ry));
-        }
+        // The ellipse's rows, v -+ sqrt(r2max) sy (the box already bounds the cutoff's).
+        const float ry = std::sqrt(r2max) * p.sy + 0.01f;
+        const int ya = std::max({p.y0, y0, ceil_to_int(p.v - ry)});
+        const int yb = std::min({p.y1, y1 - 1, floor_to_int(p.v + ry)});
         for (int y = ya; y <= yb; ++y) {
           int xl, xr;
           if (!row_span(p, y, r2max, &xl, &xr)) continue;

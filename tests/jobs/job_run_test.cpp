@@ -291,6 +291,32 @@ TEST(JobRun, TheMp4IsTaggedBt709AndDecodesToItsFrames) {
 // that is the sRGB curve gives the default PNG; a 1.6-gamma view gives the EXR's linear
 // colour to the power 1/1.6, to the level. An unknown display is named with the
 // config's displays before anything is written.
+// png_compression reaches the PNG writer: 'fast' (the default) and 'small' hold the same
+// pixels, and their zlib streams say how they were made (the header's FLEVEL: 0 for
+// zlib's run-length strategy, 2 for level 6).
+TEST(JobRun, PngCompressionsHoldTheSamePixels) {
+  test::ScratchDir d("jobpngz");
+  auto render = [&](const std::string& out, const std::string& keys) {
+    return "[[step]]\nop = \"render.splat\"\ncamera = \"cam1\"\nexr = false\n" + keys + "output = \"" + d / out +
+           "\"\n\n";
+  };
+  test::write_text(d / "j.toml", "[job]\nstore = \"" + synth().store + "\"\nframes = [0, 0]\n\n[[step]]\nop = \"ops.slice\"\n\n" +
+                                     render("fast", "") + render("small", "png_compression = \"small\"\n"));
+  test::RunResult r = test::run_hv("run -q " + d / "j.toml");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(rgba8(d / "fast.png"), rgba8(d / "small.png"));
+  // The first IDAT chunk's data starts with the zlib header (0x78, then FLEVEL in bits 6-7).
+  auto zlib_header = [](const std::string& path) {
+    const std::string png = test::read_text(path);
+    const size_t at = png.find("IDAT");
+    return at == std::string::npos || at + 6 > png.size() ? -1 : static_cast<uint8_t>(png[at + 5]);
+  };
+  EXPECT_EQ(zlib_header(d / "fast.png"), 0x01) << "Z_RLE";
+  EXPECT_EQ(zlib_header(d / "small.png"), 0x9c) << "level 6";
+  std::printf("[ figures  ] cam1 PNG: fast %ju bytes, small %ju bytes\n",
+              static_cast<uintmax_t>(fs::file_size(d / "fast.png")), static_cast<uintmax_t>(fs::file_size(d / "small.png")));
+}
+
 TEST(JobRun, PngFramesThroughAnOpenColorIoDisplay) {
   test::ScratchDir d("jobdisplay");
   test::write_text(d / "studio.ocio",

@@ -8,7 +8,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
 
 #include "ops/ops.h"
 #include "render/camera_path.h"
@@ -389,33 +388,6 @@ void frame0_samples(const test::SynthStore& synth, std::vector<SliceSample>* sam
   std::unique_ptr<Store> store;
   ASSERT_TRUE(Store::open(Env::posix(), synth.store, OpenMode::kReadOnly, 64 << 20, &store).is_ok());
   ASSERT_TRUE(read_slice(*store, Hyperslice::time_range(0, 0, 25), 0, samples, nullptr).is_ok());
-}
-
-// Both PNG compressions hold the same pixels (read back through OpenImageIO, as stored);
-// 'fast' (zlib run-length, the default) is the one render.splat writes unless told.
-TEST(Splat, PngCompressionsHoldTheSamePixels) {
-  test::SynthStore synth(test::small_synth(1));
-  std::vector<SliceSample> samples;
-  ASSERT_NO_FATAL_FAILURE(frame0_samples(synth, &samples));
-  Image img;
-  splat_render(samples, synth.capture.cameras[0].camera, SplatOptions{}, &img, nullptr);
-  test::ScratchDir d("png-compression");
-  ASSERT_TRUE(write_png(img, d / "fast.png").is_ok());
-  ASSERT_TRUE(write_png(img, d / "small.png", nullptr, nullptr, PngCompression::kSmall).is_ok());
-  std::vector<uint8_t> px[2];
-  for (int k = 0; k < 2; ++k) {
-    OIIO::ImageSpec config;
-    config.attribute("oiio:UnassociatedAlpha", 1);
-    auto in = OIIO::ImageInput::open(d / (k ? "small.png" : "fast.png"), &config);
-    ASSERT_TRUE(in);
-    px[k].resize(4 * static_cast<size_t>(img.width) * img.height);
-    ASSERT_TRUE(in->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, px[k].data()));
-  }
-  EXPECT_EQ(px[0], px[1]);
-  const auto fast = std::filesystem::file_size(d / "fast.png"), small = std::filesystem::file_size(d / "small.png");
-  std::printf("[ figures  ] %dx%d PNG: fast %ju bytes, small %ju bytes\n", img.width, img.height,
-              static_cast<uintmax_t>(fast), static_cast<uintmax_t>(small));
-  EXPECT_NE(fast, small) << "the two settings compress differently";
 }
 
 // colour_power sharpens colour alone: alpha (coverage, matting), depth and labels are
