@@ -10,6 +10,7 @@
 // Thread-safety: apply_selection() needs the store's single writer.
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <map>
 #include <memory>
 #include <set>
@@ -120,8 +121,18 @@ class SphereRegion : public Region {
   double radius() const { return radius_; }
 
  private:
+  // The dabs of a frame by cell of a grid of side 2 radius, so a sample tests only the dabs
+  // of its own cell: a cell's dabs (input order) are cell_dabs_[first, first + count).
+  struct Cell {
+    int64_t frame, x, y, z;
+    uint32_t first, count;
+  };
+  bool cell_of(int frame, const double* p, Cell* key) const;
+
   std::vector<BrushDab> dabs_;
   std::vector<uint32_t> by_frame_;  // dab indices by frame, in input order within a frame
+  std::vector<Cell> cells_;         // sorted by (frame, x, y, z); empty when radius <= 0
+  std::vector<uint32_t> cell_dabs_;
   double radius_, fps_;
   int strokes_ = 0;
 };

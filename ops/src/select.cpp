@@ -4,6 +4,7 @@
 #include <numeric>
 #include <cmath>
 #include <limits>
+#include <tuple>
 
 #include "store/surfel_kdtree.h"
 
@@ -57,6 +58,50 @@ SphereRegion::SphereRegion(std::vector<BrushDab> dabs, double radius, double fps
   std::iota(by_frame_.begin(), by_frame_.end(), uint32_t{0});
   std::stable_sort(by_frame_.begin(), by_frame_.end(),
                    [&](uint32_t a, uint32_t b) { return dabs_[a].frame < dabs_[b].frame; });
+  if (!(radius_ > 0) || !std::isfinite(radius_)) return;
+  // Each dab goes into every cell its sphere meets (a little widened, so rounding in the
+  // containment test cannot reach a cell it is not in): 8 cells, at most 27.
+  struct Entry {
+    Cell key;
+    uint32_t dab;
+  };
+  std::vector<Entry> entries;
+  const double reach = radius_ * (1 + 1e-6);
+  for (uint32_t i = 0; i < dabs_.size(); ++i) {
+    const BrushDab& d = dabs_[i];
+    const double lo[3] = {d.centre.x() - reach, d.centre.y() - reach, d.centre.z() - reach};
+    const double hi[3] = {d.centre.x() + reach, d.centre.y() + reach, d.centre.z() + reach};
+    Cell a, b;
+    if (!cell_of(d.frame, lo, &a) || !cell_of(d.frame, hi, &b)) continue;  // holds no finite point
+    for (int64_t x = a.x; x <= b.x; ++x) {
+      for (int64_t y = a.y; y <= b.y; ++y) {
+        for (int64_t z = a.z; z <= b.z; ++z) entries.push_back(Entry{Cell{a.frame, x, y, z, 0, 0}, i});
+      }
+    }
+  }
+  auto key = [](const Cell& c) { return std::tie(c.frame, c.x, c.y, c.z); };
+  std::sort(entries.begin(), entries.end(), [&](const Entry& a, const Entry& b) {
+    return key(a.key) != key(b.key) ? key(a.key) < key(b.key) : a.dab < b.dab;
+  });
+  for (const Entry& e : entries) {
+    if (cells_.empty() || key(cells_.back()) != key(e.key)) {
+      cells_.push_back(e.key);
+      cells_.back().first = static_cast<uint32_t>(cell_dabs_.size());
+    }
+    ++cells_.back().count;
+    cell_dabs_.push_back(e.dab);
+  }
+}
+
+bool SphereRegion::cell_of(int frame, const double* p, Cell* c) const {
+  const double side = 2 * radius_, lim = 1e15;
+  double q[3];
+  for (int a = 0; a < 3; ++a) {
+    q[a] = std::floor(p[a] / side);
+    if (!(std::abs(q[a]) < lim)) return false;
+  }
+  *c = Cell{frame, static_cast<int64_t>(q[0]), static_cast<int64_t>(q[1]), static_cast<int64_t>(q[2]), 0, 0};
+  return true;
 }
 
 bool SphereRegion::contains(const Hypersurfel& s) const { return stroke_of(s) >= 0; }
@@ -67,6 +112,18 @@ int SphereRegion::stroke_of(const Hypersurfel& s) const {
   // The first dab of the sample's frame, in input order, whose sphere holds it: the
   // frame's dabs alone (a graph cut asks this of every ROI node, and strokes across a
   // sequence hold hundreds of dabs).
+  if (!cells_.empty()) {
+    Cell c;
+    if (!cell_of(frame, p.data(), &c)) return -1;
+    auto key = [](const Cell& k) { return std::tie(k.frame, k.x, k.y, k.z); };
+    auto it = std::lower_bound(cells_.begin(), cells_.end(), c, [&](const Cell& a, const Cell& b) { return key(a) < key(b); });
+    if (it == cells_.end() || key(*it) != key(c)) return -1;
+    for (uint32_t k = it->first; k < it->first + it->count; ++k) {
+      const BrushDab& d = dabs_[cell_dabs_[k]];
+      if ((p - d.centre).squaredNorm() <= radius_ * radius_) return d.stroke;
+    }
+    return -1;
+  }
   auto first = std::lower_bound(by_frame_.begin(), by_frame_.end(), frame,
                                 [&](uint32_t i, int f) { return dabs_[i].frame < f; });
   for (auto it = first; it != by_frame_.end() && dabs_[*it].frame == frame; ++it) {

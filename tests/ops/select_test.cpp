@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <random>
 
 #include "tests/support/store_builder.h"
 #include "tests/support/synth_store.h"
@@ -132,6 +133,54 @@ TEST_F(SelectTest, SelectionsPersistAndLeaveOtherAttributesBitExact) {
   }
   uint32_t mask;
   EXPECT_FALSE(selection_mask(*store_, "nope", &mask).is_ok());
+}
+
+
+// A sample's stroke is that of the first dab, in input order, of its frame whose sphere
+// holds it: the dab grid (cells of side 2 r) must give what a scan of every dab gives,
+// on sphere boundaries and cell edges too.
+TEST(SphereRegionTest, StrokeOfIsTheFirstDabHoldingTheSampleAsAScanFindsIt) {
+  const double r = 0.125, fps = 25;  // cells of side 0.25: boundaries below are exact in float
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<BrushDab> dabs;
+  for (int i = 0; i < 300; ++i) {
+    dabs.push_back(BrushDab{Eigen::Vector3d(u(rng), u(rng), u(rng)) * 0.6, i % 3, i % 7});
+  }
+  for (int i = -3; i <= 3; ++i) {  // spheres whose surface lies on cell boundaries
+    dabs.push_back(BrushDab{Eigen::Vector3d(i, -i, 2 * i) * 0.125, (i + 3) % 3, 7});
+  }
+  const SphereRegion region(dabs, r, fps);
+  auto scan = [&](const Hypersurfel& h) {
+    const int frame = static_cast<int>(std::lround(h.t * fps));
+    const Eigen::Vector3d p(h.position[0], h.position[1], h.position[2]);
+    for (const BrushDab& d : dabs) {
+      if (d.frame == frame && (p - d.centre).squaredNorm() <= r * r) return d.stroke;
+    }
+    return -1;
+  };
+  std::vector<Hypersurfel> samples;
+  auto add = [&](const Eigen::Vector3d& p, int frame) {
+    Hypersurfel h{};
+    for (int a = 0; a < 3; ++a) h.position[a] = static_cast<float>(p[a]);
+    h.t = static_cast<float>(frame / fps);
+    samples.push_back(h);
+  };
+  for (int i = 0; i < 20000; ++i) add(Eigen::Vector3d(u(rng), u(rng), u(rng)) * 0.7, i % 4);
+  for (const BrushDab& d : dabs) {  // on and just inside each sphere, along every axis
+    for (int a = 0; a < 3; ++a) {
+      for (double s : {-r, r, -r * (1 - 1e-7), r * (1 - 1e-7)}) add(d.centre + Eigen::Vector3d::Unit(a) * s, d.frame);
+    }
+  }
+  add(Eigen::Vector3d(std::nan(""), 0, 0), 1);
+  int held = 0;
+  for (const Hypersurfel& h : samples) {
+    const int want = scan(h);
+    ASSERT_EQ(region.stroke_of(h), want) << h.position[0] << " " << h.position[1] << " " << h.position[2] << " t " << h.t;
+    held += want >= 0;
+  }
+  EXPECT_GT(held, 3000) << "the samples meet the dabs";
+  EXPECT_LT(held, static_cast<int>(samples.size()) - 3000) << "and miss them";
 }
 
 }  // namespace
