@@ -4,8 +4,11 @@
 #include <maxflow.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+#include <tbb/task_group.h>
 
 #include <algorithm>
+#include <functional>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -82,7 +85,7 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
   // An arc's weight, Eq. (6); a negative one is no arc, naming the rule that dropped it.
   constexpr float kDuplicate = -1.0f, kColour = -2.0f, kNormal = -3.0f, kJump = -4.0f;
   auto smooth = [&](const CutNode& a, const CutNode& b) {
-    const double dc = (a.c - b.c).cwiseAbs().mean(), dn = 0.5 * (1.0 - a.n.dot(b.n));
+    const double dc = (a.c() - b.c()).cwiseAbs().mean(), dn = 0.5 * (1.0 - a.n().dot(b.n()));
     if (dc > o.max_colour_diff) return kColour;
     if (dn > o.max_normal_diff) return kNormal;
     return static_cast<float>(std::exp(-dc * dc / (2 * o.eta_c * o.eta_c)) + std::exp(-dn * dn / (2 * o.eta_n * o.eta_n)));
@@ -114,13 +117,15 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
   const int ki = intra_slots(o), kt = inter_slots(o), kg = grid_slots(o), slots = ki + kt + kg;
   std::vector<uint32_t> nbr(n * slots, kNone);  // window indices; intra, inter, then grid
   std::vector<float> w(n * slots, kDuplicate);  // arc weight; < 0: no arc
-  // Neighbours, per frame in parallel over nodes.
-  for (int f = 0; f < frames; ++f) {
+  // Frame f's neighbours, in parallel over its nodes, in the order of its tree's leaves
+  // (neighbouring queries visit the same leaves).
+  auto search = [&](int f) {
     const size_t b = frame_begin_[f], e = frame_begin_[f + 1];
     tbb::parallel_for(tbb::blocked_range<size_t>(b, e, 1024), [&](const tbb::blocked_range<size_t>& r) {
       std::vector<uint32_t> idx(ki + 1);
       std::vector<float> d2(ki + 1);
-      for (size_t i = r.begin(); i != r.end(); ++i) {
+      for (size_t q0 = r.begin(); q0 != r.end(); ++q0) {
+        const size_t i = b + trees[f]->vAcc[q0 - b];
         const CutNode& a = nodes_[i];
         // Intra-frame: the k nearest within r_I (the query returns the node itself too).
         const size_t want = std::min<size_t>(ki + 1, e - b);
@@ -160,47 +165,80 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
         }
       }
     });
-  }
-  trees.clear();
-  // A pair joined twice (an intra pair found from both ends, or one that is also a grid
-  // pair) is one arc: the grid arc, else the intra arc at the lower index.
-  auto grid_pair = [&](size_t i, uint32_t j) {
-    for (int g = ki + kt; g < slots; ++g) {
-      if (nbr[i * slots + g] == j || nbr[static_cast<size_t>(j) * slots + g] == i) return true;
-    }
-    return false;
-  };
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
-    for (size_t i = r.begin(); i != r.end(); ++i) {
-      for (int s = 0; s < ki; ++s) {
-        const uint32_t j = nbr[i * slots + s];
-        if (j == kNone) continue;
-        if (kg > 0 && grid_pair(i, j)) {
-          w[i * slots + s] = kDuplicate;
-          continue;
-        }
-        if (j > i) continue;
-        for (int q = 0; q < ki; ++q) {
-          if (nbr[static_cast<size_t>(j) * slots + q] == i) {
+    // A pair joined twice (an intra pair found from both ends, or one that is also a grid
+    // pair) is one arc: the grid arc, else the intra arc at the lower index. Both ends are
+    // in frame f.
+    auto grid_pair = [&](size_t i, uint32_t j) {
+      for (int g = ki + kt; g < slots; ++g) {
+        if (nbr[i * slots + g] == j || nbr[static_cast<size_t>(j) * slots + g] == i) return true;
+      }
+      return false;
+    };
+    tbb::parallel_for(tbb::blocked_range<size_t>(b, e, 4096), [&](const tbb::blocked_range<size_t>& r) {
+      for (size_t i = r.begin(); i != r.end(); ++i) {
+        for (int s = 0; s < ki; ++s) {
+          const uint32_t j = nbr[i * slots + s];
+          if (j == kNone) continue;
+          if (kg > 0 && grid_pair(i, j)) {
             w[i * slots + s] = kDuplicate;
-            break;
+            continue;
+          }
+          if (j > i) continue;
+          for (int q = 0; q < ki; ++q) {
+            if (nbr[static_cast<size_t>(j) * slots + q] == i) {
+              w[i * slots + s] = kDuplicate;
+              break;
+            }
           }
         }
       }
-    }
-  });
+    });
+  };
+  // Frame f's arcs into libmaxflow's graph, in node order, and into the counts and the
+  // components. Serial, so it runs beside the next frame's search.
   GraphCutStats st;
   Components parts(n);
-  for (size_t i = 0; i < n * slots; ++i) {
-    const size_t s = i % slots;
-    if (w[i] >= 0) {
-      ++(s < static_cast<size_t>(ki) ? st.intra_arcs : s < static_cast<size_t>(ki + kt) ? st.inter_arcs : st.grid_arcs);
-      parts.join(static_cast<uint32_t>(i / slots), nbr[i]);
-    } else if (nbr[i] != kNone) {
-      ++(w[i] == kColour ? st.dropped_colour : w[i] == kNormal ? st.dropped_normal : w[i] == kJump ? st.dropped_jump
-                                                                                                   : st.duplicates);
+  auto commit = [&](int f) {
+    for (size_t i = frame_begin_[f]; i < frame_begin_[f + 1]; ++i) {
+      for (int s = 0; s < slots; ++s) {
+        const float x = w[i * slots + s];
+        const uint32_t j = nbr[i * slots + s];
+        if (x >= 0) {
+          ++(s < ki ? st.intra_arcs : s < ki + kt ? st.inter_arcs : st.grid_arcs);
+          parts.join(static_cast<uint32_t>(i), j);
+          const double cap = (s >= ki && s < ki + kt ? o.lambda_inter : o.lambda_intra) * x;  // lambda_I / lambda_T, Eq. (4)
+          graph_->add_edge(static_cast<int>(i), static_cast<int>(j), cap, cap);
+        } else if (j != kNone) {
+          ++(x == kColour ? st.dropped_colour : x == kNormal ? st.dropped_normal : x == kJump ? st.dropped_jump
+                                                                                         : st.duplicates);
+        }
+      }
     }
+  };
+  tbb::task_group pending;  // the commit of the frame before the one being searched
+  for (int f = 0; f < frames; ++f) {
+    search(f);
+    if (f == 0) {
+      // libmaxflow's arc array is sized from the first frame's arcs a node (it grows, if
+      // short; addresses beyond those written are never touched).
+      const size_t b = frame_begin_[0], e = frame_begin_[1];
+      const size_t made = tbb::parallel_reduce(
+          tbb::blocked_range<size_t>(b * slots, e * slots, 1 << 16), size_t{0},
+          [&](const tbb::blocked_range<size_t>& r, size_t c) {
+            for (size_t i = r.begin(); i != r.end(); ++i) c += w[i] >= 0;
+            return c;
+          },
+          std::plus<size_t>());
+      const double per_node = e > b ? static_cast<double>(made) / (e - b) : ki / 2.0 + kt + kg / 2.0;
+      const size_t guess = static_cast<size_t>(std::ceil(per_node * 1.05 * n)) + 16;
+      graph_ = std::make_unique<Graph>(static_cast<int>(n), static_cast<int>(std::min(guess, n * slots + 16)));
+      graph_->add_node(static_cast<int>(n));
+    }
+    pending.wait();
+    pending.run([&commit, f] { commit(f); });
   }
+  pending.wait();
+  trees.clear();
   // Connected components, and those no stroke reaches (their labels are the GMMs' alone).
   std::vector<uint8_t> seeded(n, 0);
   std::vector<uint32_t> size(n, 0);
@@ -215,16 +253,6 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
     if (!seeded[i]) ++st.unseeded_components, st.unseeded_nodes += size[i];
   }
   edges_ = st.intra_arcs + st.inter_arcs + st.grid_arcs;
-  graph_ = std::make_unique<Graph>(static_cast<int>(n), static_cast<int>(std::max<uint64_t>(1, edges_)));
-  graph_->add_node(static_cast<int>(n));
-  for (size_t i = 0; i < n; ++i) {
-    for (int s = 0; s < slots; ++s) {
-      const float x = w[i * slots + s];
-      if (x < 0) continue;
-      const double cap = (s >= ki && s < ki + kt ? o.lambda_inter : o.lambda_intra) * x;  // lambda_I / lambda_T, Eq. (4)
-      graph_->add_edge(static_cast<int>(i), static_cast<int>(nbr[i * slots + s]), cap, cap);
-    }
-  }
   if (stats) stats->add_arcs(st);
 }
 
@@ -241,7 +269,7 @@ void CutGraph::set_data_terms(const ColourGmm& object, const ColourGmm& backgrou
       } else if (x.gamma < 0) {
         src[i] = 0, snk[i] = kInf;
       } else {
-        const double ds = object.neg_log_likelihood(x.c), dn = background.neg_log_likelihood(x.c);  // Eq. (5)
+        const double ds = object.neg_log_likelihood(x.c()), dn = background.neg_log_likelihood(x.c());  // Eq. (5)
         const double sum = ds + dn > 0 ? ds + dn : 1.0;
         src[i] = dn / sum, snk[i] = ds / sum;
       }

@@ -23,16 +23,21 @@ class Graph;
 
 namespace hv {
 
+// 48 bytes: a window holds a million of these, and the kd-trees read their positions.
 struct CutNode {
   float p[3];
   float t;
-  Eigen::Vector3d c;  // colour in [0,1]
-  Eigen::Vector3d n;
+  float normal[3];
   int frame;
-  int8_t gamma;  // +1 object (S), -1 background (N), 0 unlabelled
-  uint16_t camera;
   uint64_t id;
+  uint8_t colour[3];  // 8-bit, as stored
+  int8_t gamma;       // +1 object (S), -1 background (N), 0 unlabelled
+  uint16_t camera;
+
+  Eigen::Vector3d c() const { return Eigen::Vector3d(colour[0], colour[1], colour[2]) / 255.0; }  // in [0,1]
+  Eigen::Vector3d n() const { return Eigen::Vector3d(normal[0], normal[1], normal[2]); }
 };
+static_assert(sizeof(CutNode) == 48);
 
 // Upper bound on the bytes a window holds per node while it is built and solved, for
 // planning windows under a budget: the node, its neighbour slots, the maxflow node and

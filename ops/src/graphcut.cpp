@@ -62,13 +62,14 @@ Status read_frame(const Store& store, const Region& roi, const Region& object, c
   std::vector<Hypersurfel> s;
   HV_RETURN_IF_ERROR(read_slice_surfels(store, Hyperslice::time_range(frame, frame, store.options().grid.fps),
                                         [&](const Bounds4& b) { return roi.may_touch(b); }, &s, nullptr));
+  if (out->capacity() < out->size() + s.size()) out->reserve(std::max(2 * out->capacity(), out->size() + s.size()));
   for (const Hypersurfel& h : s) {
     if (!roi.contains(h)) continue;
     CutNode n;
     std::copy(h.position, h.position + 3, n.p);
     n.t = h.t;
-    n.c = Eigen::Vector3d(h.colour[0], h.colour[1], h.colour[2]) / 255.0;
-    n.n = Eigen::Vector3d(h.normal[0], h.normal[1], h.normal[2]);
+    std::copy(h.normal, h.normal + 3, n.normal);
+    std::copy(h.colour, h.colour + 3, n.colour);
     n.frame = frame;
     n.gamma = paint(h, object, background, counts);
     n.camera = h.camera;
@@ -129,8 +130,8 @@ Status survey(const Store& store, const Region& roi, const Region& object, const
     total += into->size() - begin;
     for (size_t i = begin; i < into->size(); ++i) {
       const CutNode& n = (*into)[i];
-      if (n.gamma > 0) out->object.add(n.c);
-      if (n.gamma < 0) out->background.add(n.c);
+      if (n.gamma > 0) out->object.add(n.c());
+      if (n.gamma < 0) out->background.add(n.c());
     }
     if (out->whole && total > max_nodes) {
       out->whole = false;
@@ -313,10 +314,10 @@ Status GraphCutSession::refine(const Region& object, const Region& background) {
     std::copy(n.p, n.p + 3, h.position);
     h.t = n.t;
     h.camera = n.camera;
-    for (int a = 0; a < 3; ++a) h.colour[a] = static_cast<uint8_t>(std::lround(n.c[a] * 255.0));
+    std::copy(n.colour, n.colour + 3, h.colour);
     if (n.gamma == 0) n.gamma = paint(h, object, background, nullptr);  // earlier paint stays
-    if (n.gamma > 0) cs.add(n.c);
-    if (n.gamma < 0) cn.add(n.c);
+    if (n.gamma > 0) cs.add(n.c());
+    if (n.gamma < 0) cn.add(n.c());
   }
   HV_RETURN_IF_ERROR(check_seeds(cs, cn, graph_->nodes().size(), options_));
   ColourGmm gs, gn;
@@ -350,7 +351,7 @@ Status gmm_only_select(const Store& store, const Region& roi, const Region& obje
   gn.fit(sv.background.colours(), o.gmm_components);
   selected->clear();
   for (const CutNode& x : sv.nodes) {
-    const bool s = x.gamma > 0 || (x.gamma == 0 && gs.neg_log_likelihood(x.c) < gn.neg_log_likelihood(x.c));
+    const bool s = x.gamma > 0 || (x.gamma == 0 && gs.neg_log_likelihood(x.c()) < gn.neg_log_likelihood(x.c()));
     if (s) selected->push_back(x.id);
   }
   return Status::ok();
