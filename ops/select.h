@@ -26,6 +26,8 @@ enum class SelectMode { kReplace, kAdd, kDifference, kIntersection };
 bool parse_select_mode(const std::string& name, SelectMode* out);
 
 // Which samples a tool marks (before the mode combines them with the old selection).
+// Its const methods may be called from several threads at once (the graph cut asks them
+// of a frame's samples in parallel).
 class Region {
  public:
   virtual ~Region() = default;

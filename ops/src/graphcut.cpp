@@ -3,6 +3,9 @@
 // ops/src/cut_graph.cpp.
 #include "ops/graphcut.h"
 
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -62,16 +65,38 @@ Status read_frame(const Store& store, const Region& roi, const Region& object, c
   std::vector<Hypersurfel> s;
   HV_RETURN_IF_ERROR(read_slice_surfels(store, Hyperslice::time_range(frame, frame, store.options().grid.fps),
                                         [&](const Bounds4& b) { return roi.may_touch(b); }, &s, nullptr));
+  // The regions are asked in parallel chunks (each chunk counting its own strokes); the
+  // nodes go in in reading order.
+  constexpr int8_t kOutside = -2;
+  constexpr size_t kGrain = 8192;
+  std::vector<int8_t> code(s.size());
+  const size_t chunks = (s.size() + kGrain - 1) / kGrain;
+  std::vector<StrokeCounts> part(counts ? chunks : 0);
+  tbb::parallel_for(size_t{0}, chunks, [&](size_t c) {
+    StrokeCounts* pc = counts ? &part[c] : nullptr;
+    if (pc) {
+      pc->object.assign(counts->object.size(), 0);
+      pc->background.assign(counts->background.size(), 0);
+    }
+    for (size_t i = c * kGrain; i < std::min(s.size(), (c + 1) * kGrain); ++i) {
+      code[i] = roi.contains(s[i]) ? paint(s[i], object, background, pc) : kOutside;
+    }
+  });
+  for (const StrokeCounts& pc : part) {
+    for (size_t k = 0; k < pc.object.size(); ++k) counts->object[k] += pc.object[k];
+    for (size_t k = 0; k < pc.background.size(); ++k) counts->background[k] += pc.background[k];
+  }
   if (out->capacity() < out->size() + s.size()) out->reserve(std::max(2 * out->capacity(), out->size() + s.size()));
-  for (const Hypersurfel& h : s) {
-    if (!roi.contains(h)) continue;
+  for (size_t i = 0; i < s.size(); ++i) {
+    if (code[i] == kOutside) continue;
+    const Hypersurfel& h = s[i];
     CutNode n;
     std::copy(h.position, h.position + 3, n.p);
     n.t = h.t;
     std::copy(h.normal, h.normal + 3, n.normal);
     std::copy(h.colour, h.colour + 3, n.colour);
     n.frame = frame;
-    n.gamma = paint(h, object, background, counts);
+    n.gamma = code[i];
     n.camera = h.camera;
     n.id = sample_id(h);
     out->push_back(n);
@@ -212,8 +237,8 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
   st.object_stroke_samples = sv.strokes.object;
   st.background_stroke_samples = sv.strokes.background;
   ColourGmm gs, gn;
-  gs.fit(sv.object.colours(), o.gmm_components);
-  gn.fit(sv.background.colours(), o.gmm_components);
+  tbb::parallel_invoke([&] { gs.fit(sv.object.colours(), o.gmm_components); },
+                       [&] { gn.fit(sv.background.colours(), o.gmm_components); });
   st.build_seconds += since(t0);
   const int frames = o.last_frame - o.first_frame + 1;
   if (sv.whole) {
@@ -295,8 +320,8 @@ Status GraphCutSession::start(const Store& store, const Region& roi, const Regio
   s->stats_.object_seeds = sv.object.count();
   s->stats_.background_seeds = sv.background.count();
   ColourGmm gs, gn;
-  gs.fit(sv.object.colours(), o.gmm_components);
-  gn.fit(sv.background.colours(), o.gmm_components);
+  tbb::parallel_invoke([&] { gs.fit(sv.object.colours(), o.gmm_components); },
+                       [&] { gn.fit(sv.background.colours(), o.gmm_components); });
   s->stats_.build_seconds += since(t0);
   s->graph_ = std::make_unique<CutGraph>(std::move(sv.nodes), std::move(sv.frame_begin));
   solve_window(s->graph_.get(), gs, gn, o, store, &s->stats_);
@@ -321,8 +346,8 @@ Status GraphCutSession::refine(const Region& object, const Region& background) {
   }
   HV_RETURN_IF_ERROR(check_seeds(cs, cn, graph_->nodes().size(), options_));
   ColourGmm gs, gn;
-  gs.fit(cs.colours(), options_.gmm_components);
-  gn.fit(cn.colours(), options_.gmm_components);
+  tbb::parallel_invoke([&] { gs.fit(cs.colours(), options_.gmm_components); },
+                       [&] { gn.fit(cn.colours(), options_.gmm_components); });
   graph_->set_data_terms(gs, gn);
   const auto t1 = Clock::now();
   stats_.flow = graph_->solve(true);
@@ -347,8 +372,8 @@ Status gmm_only_select(const Store& store, const Region& roi, const Region& obje
   Survey sv;
   HV_RETURN_IF_ERROR(survey(store, roi, object, background, whole, std::numeric_limits<uint64_t>::max(), &sv));
   ColourGmm gs, gn;
-  gs.fit(sv.object.colours(), o.gmm_components);
-  gn.fit(sv.background.colours(), o.gmm_components);
+  tbb::parallel_invoke([&] { gs.fit(sv.object.colours(), o.gmm_components); },
+                       [&] { gn.fit(sv.background.colours(), o.gmm_components); });
   selected->clear();
   for (const CutNode& x : sv.nodes) {
     const bool s = x.gamma > 0 || (x.gamma == 0 && gs.neg_log_likelihood(x.c()) < gn.neg_log_likelihood(x.c()));
