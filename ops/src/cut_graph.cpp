@@ -115,8 +115,11 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
     *w = std::abs(da - db) > o.grid_discontinuity * da ? kJump : smooth(a, b);
   };
   const int ki = intra_slots(o), kt = inter_slots(o), kg = grid_slots(o), slots = ki + kt + kg;
-  std::vector<uint32_t> nbr(n * slots, kNone);  // window indices; intra, inter, then grid
-  std::vector<float> w(n * slots, kDuplicate);  // arc weight; < 0: no arc
+  // Window indices (intra, inter, then grid) and arc weights (< 0: no arc), `slots` a
+  // node; each node's are set by its frame's search, so the pages are first touched there,
+  // in parallel.
+  const std::unique_ptr<uint32_t[]> nbr(new uint32_t[n * slots]);
+  const std::unique_ptr<float[]> w(new float[n * slots]);
   // Frame f's neighbours, in parallel over its nodes, in the order of its tree's leaves
   // (neighbouring queries visit the same leaves).
   auto search = [&](int f) {
@@ -127,6 +130,8 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
       for (size_t q0 = r.begin(); q0 != r.end(); ++q0) {
         const size_t i = b + trees[f]->vAcc[q0 - b];
         const CutNode& a = nodes_[i];
+        std::fill(&nbr[i * slots], &nbr[i * slots] + slots, kNone);
+        std::fill(&w[i * slots], &w[i * slots] + slots, kDuplicate);
         // Intra-frame: the k nearest within r_I (the query returns the node itself too).
         const size_t want = std::min<size_t>(ki + 1, e - b);
         size_t got = want > 1 ? knn_within(*trees[f], a.p, want, r_i2, idx.data(), d2.data()) : 0;
@@ -216,11 +221,12 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
     }
   };
   tbb::task_group pending;  // the commit of the frame before the one being searched
+  size_t guess = 0;         // libmaxflow's arc array, made by the first commit
   for (int f = 0; f < frames; ++f) {
     search(f);
     if (f == 0) {
-      // libmaxflow's arc array is sized from the first frame's arcs a node (it grows, if
-      // short; addresses beyond those written are never touched).
+      // The arc array is sized from the first frame's arcs a node (it grows, if short;
+      // addresses beyond those written are never touched).
       const size_t b = frame_begin_[0], e = frame_begin_[1];
       const size_t made = tbb::parallel_reduce(
           tbb::blocked_range<size_t>(b * slots, e * slots, 1 << 16), size_t{0},
@@ -230,14 +236,19 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
           },
           std::plus<size_t>());
       const double per_node = e > b ? static_cast<double>(made) / (e - b) : ki / 2.0 + kt + kg / 2.0;
-      const size_t guess = static_cast<size_t>(std::ceil(per_node * 1.05 * n)) + 16;
-      graph_ = std::make_unique<Graph>(static_cast<int>(n), static_cast<int>(std::min(guess, n * slots + 16)));
-      graph_->add_node(static_cast<int>(n));
+      guess = std::min(static_cast<size_t>(std::ceil(per_node * 1.05 * n)), n * slots) + 16;
     }
     pending.wait();
-    pending.run([&commit, f] { commit(f); });
+    pending.run([&, f] {
+      if (f == 0) {
+        graph_ = std::make_unique<Graph>(static_cast<int>(n), static_cast<int>(guess));
+        if (n > 0) graph_->add_node(static_cast<int>(n));  // clears the node array: beside frame 1's search too
+      }
+      commit(f);
+    });
   }
   pending.wait();
+  if (!graph_) graph_ = std::make_unique<Graph>(static_cast<int>(n), 16);  // a window of no frames
   trees.clear();
   // Connected components, and those no stroke reaches (their labels are the GMMs' alone).
   std::vector<uint8_t> seeded(n, 0);
