@@ -86,7 +86,8 @@ Status read_frame(const Store& store, const Region& roi, const Region& object, c
     for (size_t k = 0; k < pc.object.size(); ++k) counts->object[k] += pc.object[k];
     for (size_t k = 0; k < pc.background.size(); ++k) counts->background[k] += pc.background[k];
   }
-  if (out->capacity() < out->size() + s.size()) out->reserve(std::max(2 * out->capacity(), out->size() + s.size()));
+  const size_t kept = s.size() - static_cast<size_t>(std::count(code.begin(), code.end(), kOutside));
+  if (out->capacity() < out->size() + kept) out->reserve(std::max(2 * out->capacity(), out->size() + kept));
   for (size_t i = 0; i < s.size(); ++i) {
     if (code[i] == kOutside) continue;
     const Hypersurfel& h = s[i];
