@@ -48,6 +48,9 @@ struct RunOptions {
   // store write, no output.
   bool dry_run = false;
   std::function<void(int done, int total)> on_progress;
+  // Progress inside a store-writing step, as the step reports it: `what` is "step N (op):
+  // phase", then `done` of `total` `unit`s. Called from the thread running the step.
+  std::function<void(const std::string& what, long done, long total, const std::string& unit)> on_step_progress;
 };
 
 struct StepReport {

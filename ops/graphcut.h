@@ -99,9 +99,14 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
 // The same, out of core: the labels go to `sink` frame by frame, in increasing frame
 // order, as the windows commit them (the ids of the frame's samples labelled S). An
 // error from the sink stops the cut and is returned.
+// `progress`, if given, hears how far the cut is, from the calling thread: the frames
+// read by the first pass ("reading"), then the frames whose labels are final ("cutting"),
+// `done` of `total` each.
 using CutFrameSink = std::function<Status(int frame, const std::vector<uint64_t>& object_ids)>;
+using CutProgress = std::function<void(const char* phase, int done, int total)>;
 Status graphcut_select(const Store& store, const Region& roi, const Region& object, const Region& background,
-                       const GraphCutOptions& options, const CutFrameSink& sink, GraphCutStats* stats);
+                       const GraphCutOptions& options, const CutFrameSink& sink, GraphCutStats* stats,
+                       const CutProgress& progress = nullptr);
 
 // Interactive refinement over one window held in memory (the ROI must fit
 // max_graph_bytes).

@@ -2,6 +2,8 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <memory>
+#include <string>
 #include <nlohmann/json.hpp>
 
 #include "jobs/cli/commands.h"
@@ -88,6 +90,21 @@ int run_job_command(const RunArgs& a) {
   if (!a.frames.empty()) opt.variant += "--frames=" + std::to_string(job.first_frame) + ":" + std::to_string(job.last_frame) + "\n";
   Progress bar("run", a.quiet);
   opt.on_progress = [&](int done, int total) { bar.update(done, total, "outputs"); };
+  // Each part of a store-writing step (a graph cut's reading, then cutting) gets a bar of
+  // its own, finished when it reaches its total.
+  std::unique_ptr<Progress> step_bar;
+  std::string step_what;
+  opt.on_step_progress = [&](const std::string& what, long done, long total, const std::string& unit) {
+    if (!step_bar || what != step_what) {
+      step_bar = std::make_unique<Progress>(what, a.quiet);
+      step_what = what;
+    }
+    step_bar->update(done, total, unit);
+    if (done == total) {
+      step_bar->finish(std::to_string(total) + " " + unit);
+      step_bar.reset();
+    }
+  };
   RunReport report;
   if (a.dry_run) {
     s = run_job(job, opt, &report);

@@ -163,7 +163,9 @@ class GraphCutOp final : public Operator {
       return w;
     };
     GraphCutStats cut;
-    st = graphcut_select(*store, *roi, *object, *background, o, sink, &cut);
+    CutProgress progress;
+    if (ctx.progress) progress = [&](const char* phase, int done, int total) { ctx.progress(phase, done, total, "frames"); };
+    st = graphcut_select(*store, *roi, *object, *background, o, sink, &cut, progress);
     if (!st.is_ok()) return option_error(s, st, object_refs, background_refs);
     if (cut.intra_arcs + cut.inter_arcs + cut.grid_arcs == 0 && cut.nodes > 1) {
       spdlog::warn("{}: the region of interest's {} samples have no arcs between them, so the cut is by colour alone "

@@ -337,6 +337,13 @@ class Runner {
         spdlog::info("step {} ({}): committed by an earlier run of this job, skipped", s->index + 1, s->op);
       } else {
         writer->set_commit_note(note);
+        ctx.progress = nullptr;
+        if (opt_.on_step_progress) {
+          const std::string what = "step " + std::to_string(s->index + 1) + " (" + s->op + ")";
+          ctx.progress = [this, what](const std::string& phase, long done, long total, const std::string& unit) {
+            opt_.on_step_progress(what + ": " + phase, done, total, unit);
+          };
+        }
         Status ws;  // under --threads, like the per-frame work
         tbb::task_arena arena(opt_.threads > 0 ? opt_.threads : tbb::this_task_arena::max_concurrency());
         arena.execute([&] { ws = op_of(*s).write_store(*s, ctx, &sr); });

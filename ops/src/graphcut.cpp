@@ -141,7 +141,7 @@ struct Survey {
 };
 
 Status survey(const Store& store, const Region& roi, const Region& object, const Region& background,
-              const GraphCutOptions& o, uint64_t max_nodes, Survey* out) {
+              const GraphCutOptions& o, uint64_t max_nodes, Survey* out, const CutProgress& progress = nullptr) {
   std::vector<CutNode> frame;
   uint64_t total = 0;
   out->strokes.object.assign(object.strokes(), 0);
@@ -165,6 +165,7 @@ Status survey(const Store& store, const Region& roi, const Region& object, const
       out->frame_begin.clear();
     }
     if (out->whole) out->frame_begin.push_back(begin);
+    if (progress) progress("reading", f - o.first_frame + 1, o.last_frame - o.first_frame + 1);
   }
   if (out->whole) {
     out->frame_begin.push_back(out->nodes.size());
@@ -193,7 +194,9 @@ void solve_window(CutGraph* g, const ColourGmm& gs, const ColourGmm& gn, const G
 }
 
 // Sends the labels of window frames [a, b] to `sink`; window frame 0 is frame `first`.
-Status emit(const CutGraph& g, int first, int a, int b, const CutFrameSink& sink, GraphCutStats* st) {
+// `done` counts the frames sent so far, of `total`.
+Status emit(const CutGraph& g, int first, int a, int b, const CutFrameSink& sink, GraphCutStats* st,
+            const CutProgress& progress, int* done, int total) {
   std::vector<uint64_t> ids;
   for (int f = a; f <= b; ++f) {
     ids.clear();
@@ -202,6 +205,8 @@ Status emit(const CutGraph& g, int first, int a, int b, const CutFrameSink& sink
     }
     st->selected += ids.size();
     HV_RETURN_IF_ERROR(sink(first + f, ids));
+    ++*done;
+    if (progress) progress("cutting", *done, total);
   }
   return Status::ok();
 }
@@ -226,12 +231,13 @@ bool IdRegion::contains(const Hypersurfel& s) const {
 }
 
 Status graphcut_select(const Store& store, const Region& roi, const Region& object, const Region& background,
-                       const GraphCutOptions& o, const CutFrameSink& sink, GraphCutStats* stats) {
+                       const GraphCutOptions& o, const CutFrameSink& sink, GraphCutStats* stats,
+                       const CutProgress& progress) {
   GraphCutStats st;
   const auto t0 = Clock::now();
   const uint64_t max_nodes = max_nodes_of(o);
   Survey sv;
-  HV_RETURN_IF_ERROR(survey(store, roi, object, background, o, max_nodes, &sv));
+  HV_RETURN_IF_ERROR(survey(store, roi, object, background, o, max_nodes, &sv, progress));
   st.nodes = std::accumulate(sv.per_frame.begin(), sv.per_frame.end(), uint64_t{0});
   st.object_seeds = sv.object.count();
   st.background_seeds = sv.background.count();
@@ -242,10 +248,11 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
                        [&] { gn.fit(sv.background.colours(), o.gmm_components); });
   st.build_seconds += since(t0);
   const int frames = o.last_frame - o.first_frame + 1;
+  int emitted = 0;
   if (sv.whole) {
     CutGraph g(std::move(sv.nodes), std::move(sv.frame_begin));
     solve_window(&g, gs, gn, o, store, &st);
-    HV_RETURN_IF_ERROR(emit(g, o.first_frame, 0, frames - 1, sink, &st));
+    HV_RETURN_IF_ERROR(emit(g, o.first_frame, 0, frames - 1, sink, &st, progress, &emitted, frames));
     if (stats) *stats = st;
     return Status::ok();
   }
@@ -285,7 +292,7 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
     }
     CutGraph g(std::move(nodes), std::move(begin));
     solve_window(&g, gs, gn, o, store, &st);
-    HV_RETURN_IF_ERROR(emit(g, o.first_frame + a, commit_from - a, commit_to - a, sink, &st));
+    HV_RETURN_IF_ERROR(emit(g, o.first_frame + a, commit_from - a, commit_to - a, sink, &st, progress, &emitted, frames));
     if (last) break;
     seam.clear();
     const int s = commit_to - a;

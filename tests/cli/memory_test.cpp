@@ -113,6 +113,21 @@ TEST(Memory, GraphCutLargerThanTheBudgetRunsInWindowsUnderIt) {
   EXPECT_GT(peak_whole, overhead + mem) << "the whole graph must not fit the budget, or the test proves nothing";
   EXPECT_LE(peak, overhead + mem);
   EXPECT_NEAR(n_windowed, n_whole, 0.01 * n_whole);
+  // Without -q the step reports its parts: the frames read, then window by window the
+  // frames cut, each with the time left.
+  r = test::run_hv("run --mem 64M " + d / "big.toml");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string step = "step 1 (ops.select.graphcut): ";
+  EXPECT_NE(r.output.find(step + "reading: 48/48 (100%) frames"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(step + "cutting: 48/48 (100%) frames"), std::string::npos) << r.output;
+  EXPECT_LT(r.output.find(step + "reading: done 48 frames"), r.output.find(step + "cutting: ")) << r.output;
+  int partial = 0;  // lines part-way through the cut, with an estimate
+  for (size_t at = r.output.find(step + "cutting: "); at != std::string::npos; at = r.output.find(step + "cutting: ", at + 1)) {
+    const std::string line = r.output.substr(at, r.output.find('\n', at) - at);
+    partial += line.find("/48 (100%)") == std::string::npos && line.find("done") == std::string::npos &&
+               line.find(", ETA ") != std::string::npos;
+  }
+  EXPECT_GE(partial, 2) << "a windowed cut reports frames as its windows commit them: " << r.output;
 }
 
 }  // namespace
