@@ -49,7 +49,7 @@ struct RunOptions {
   bool dry_run = false;
   std::function<void(int done, int total)> on_progress;
   // Progress inside a store-writing step, as the step reports it: `what` is "step N (op):
-  // phase", then `done` of `total` `unit`s. Called from the thread running the step.
+  // phase", then `done` of `total` `unit`s. Called serially, from one thread at a time.
   std::function<void(const std::string& what, long done, long total, const std::string& unit)> on_step_progress;
 };
 

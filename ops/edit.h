@@ -60,6 +60,9 @@ struct EditOptions {
   std::string select_as;       // kClone / paste: the copies form (or join) this named selection
   size_t buffer_bytes = 64u << 20;  // moved samples held before they are written
   bool replace_all = false;    // paste: the destination's samples and selections go first (a clipboard)
+  // Hears how far the edit is: `done` of the `total` tiles it reads (edit_selection: those
+  // holding the selection; paste_samples: the source's), called serially, as each is done.
+  std::function<void(uint64_t done, uint64_t total)> on_tiles;
 };
 
 struct EditStats {

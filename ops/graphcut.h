@@ -99,7 +99,7 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
 // The same, out of core: the labels go to `sink` frame by frame, in increasing frame
 // order, as the windows commit them (the ids of the frame's samples labelled S). An
 // error from the sink stops the cut and is returned.
-// `progress`, if given, hears how far the cut is, from the calling thread: the frames
+// `progress`, if given, hears how far the cut is, on the calling thread: the frames
 // read by the first pass ("reading"), then the frames whose labels are final ("cutting"),
 // `done` of `total` each.
 using CutFrameSink = std::function<Status(int frame, const std::vector<uint64_t>& object_ids)>;

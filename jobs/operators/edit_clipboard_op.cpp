@@ -37,6 +37,7 @@ class ClipboardOp final : public Operator {
     EditOptions o;
     o.replace_all = true;
     o.buffer_bytes = ctx.mem_bytes / 4;
+    o.on_tiles = tile_progress(ctx, "copying");
     EditStats st;
     // The clipboard records the store's rig in its own transaction first, so pasting it
     // back keeps view-dependent texturing (edit.h: same rig).
@@ -50,6 +51,7 @@ class ClipboardOp final : public Operator {
     if (!r.is_ok()) return r.with_context(s.where("selection"));
     report_edit(st, report);
     if (!cut_) return Status::ok();
+    o.on_tiles = tile_progress(ctx, "deleting");
     r = edit_selection(ctx.store, s.text("selection"), EditAction::kDelete, o, &st);
     return r.is_ok() ? r : r.with_context(s.where("selection"));
   }
@@ -84,6 +86,13 @@ Status check_clipboard_name(const JobStep& s, const std::string& option) {
 void report_edit(const EditStats& st, StepReport* report) {
   report->samples = st.selected;
   report->tiles_read = st.tiles_read;
+}
+
+std::function<void(uint64_t, uint64_t)> tile_progress(const WriteContext& ctx, const std::string& phase) {
+  if (!ctx.progress) return nullptr;
+  return [progress = ctx.progress, phase](uint64_t done, uint64_t total) {
+    progress(phase, static_cast<long>(done), static_cast<long>(total), "tiles");
+  };
 }
 
 }  // namespace hv

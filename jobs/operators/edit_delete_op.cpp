@@ -19,6 +19,7 @@ class DeleteOp final : public Operator {
   Status write_store(const JobStep& s, const WriteContext& ctx, StepReport* report) const override {
     EditOptions o;
     o.buffer_bytes = ctx.mem_bytes / 4;
+    o.on_tiles = tile_progress(ctx, "deleting");
     EditStats st;
     Status r = edit_selection(ctx.store, s.text("selection"), EditAction::kDelete, o, &st);
     if (!r.is_ok()) return r.with_context(s.where("selection"));

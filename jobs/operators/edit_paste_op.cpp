@@ -60,6 +60,7 @@ class PasteOp final : public Operator {
     HV_RETURN_IF_ERROR(animation_of(s, *ctx.store, o.map, &o.animate));
     o.select_as = s.text("select_as");
     o.buffer_bytes = ctx.mem_bytes / 4;
+    o.on_tiles = tile_progress(ctx, "pasting");
     EditStats st;
     r = paste_samples(*source, s.text("selection"), ctx.store, o, &st);
     if (!r.is_ok()) return r.with_context(s.where(s.text("selection").empty() ? option : "selection"));

@@ -34,6 +34,7 @@ class TransformOp final : public Operator {
     HV_RETURN_IF_ERROR(animation_of(s, *ctx.store, o.map, &o.animate));
     o.buffer_bytes = ctx.mem_bytes / 4;
     if (clone_) o.select_as = s.text("select_as");
+    o.on_tiles = tile_progress(ctx, clone_ ? "cloning" : "moving");
     EditStats st;
     Status r = edit_selection(ctx.store, s.text("selection"), clone_ ? EditAction::kClone : EditAction::kTransform, o, &st);
     if (!r.is_ok()) return r.with_context(s.where("selection"));

@@ -51,8 +51,8 @@ struct WriteContext {
   const Capture* capture = nullptr;
   int first = 0, last = 0;           // the job's frames
   const std::vector<JobStep>* steps = nullptr;  // the whole job
-  // How far the step is (`phase` names the part: "reading", "cutting"), `done` of `total`
-  // `unit`s; from the step's calling thread. Empty: nobody listens.
+  // How far the step is (`phase` names the part: "reading", "cutting", "moving"), `done`
+  // of `total` `unit`s; called serially (from one thread at a time). Empty: nobody listens.
   std::function<void(const std::string& phase, long done, long total, const std::string& unit)> progress;
 };
 

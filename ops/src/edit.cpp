@@ -358,6 +358,7 @@ Status edit_selection(Store* store, const std::string& selection, EditAction act
   size_t next = 0;
   Status failed;                  // the serial output stage's
   std::atomic<bool> stop{false};  // what the other stages read
+  uint64_t applied = 0;           // tiles the last stage has applied
   const size_t tokens = 2 * static_cast<size_t>(std::max(1, tbb::this_task_arena::max_concurrency()));
   tbb::parallel_pipeline(
       tokens,
@@ -388,6 +389,7 @@ Status edit_selection(Store* store, const std::string& selection, EditAction act
                                                                if (stop.load()) return;
                                                                failed = apply(w.get());
                                                                if (!failed.is_ok()) stop = true;
+                                                               if (failed.is_ok() && o.on_tiles) o.on_tiles(++applied, keys.size());
                                                              }));
   HV_RETURN_IF_ERROR(failed);
   HV_RETURN_IF_ERROR(txn.commit());
@@ -430,9 +432,12 @@ Status paste_samples(const Store& source, const std::string& selection, Store* d
   const SampleMapper mapper(map, o.animate, dest->options().grid.fps);
   // Capture camera indices mean the same cameras only when both stores hold the same rig.
   const bool same_rig = cameras_to_json(source.rig()) == cameras_to_json(dest->rig());
-  const std::vector<TileKey> keys = source.tile_keys();
+  std::vector<TileKey> keys;  // the tiles that may hold the selection
+  for (const TileKey& k : source.tile_keys()) {
+    if (!mask || (source.tile_meta(k)->selection_bits & mask)) keys.push_back(k);
+  }
+  uint64_t done = 0;
   for (const TileKey& k : keys) {
-    if (mask && !(source.tile_meta(k)->selection_bits & mask)) continue;
     TileCache::Handle h;
     HV_RETURN_IF_ERROR(source.read_tile(k, &h));
     ++st.tiles_read;
@@ -445,6 +450,7 @@ Status paste_samples(const Store& source, const std::string& selection, Store* d
         return txn.object_at(s.object, source, same_rig, map, frame, object);
       }));
     }
+    if (o.on_tiles) o.on_tiles(++done, keys.size());
   }
   HV_RETURN_IF_ERROR(txn.commit());
   if (stats) *stats = st;

@@ -50,6 +50,7 @@ TEST(EditJob, KilledAnywhereThenResumedIsBitIdenticalAndResumeAfterTheEndChanges
   test::RunResult r = test::run_hv("run -q --threads 2 " + ref_job);
   const double run_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output.find(" tiles"), std::string::npos) << "-q prints no progress: " << r.output;
   const std::string store_ref = test::store_digest(d / "ref");
   const std::string out_ref = test::folder_digest(d / "ref-out");
 
@@ -67,10 +68,15 @@ TEST(EditJob, KilledAnywhereThenResumedIsBitIdenticalAndResumeAfterTheEndChanges
   EXPECT_EQ(test::store_digest(d / "ref"), store_ref);
   EXPECT_EQ(test::folder_digest(d / "ref-out"), out_ref);
 
-  // One thread: the same store and frames; --log-level info tells what each step did.
+  // One thread: the same store and frames; --log-level info tells what each step did,
+  // and without -q each edit step reports the tiles it has done.
   const std::string one = fresh("one");
-  r = test::run_hv("run -q --threads 1 --log-level info " + one);
+  r = test::run_hv("run --threads 1 --log-level info " + one);
   ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* line : {"step 2 (edit.clone): cloning: done", "step 3 (edit.transform): moving: done",
+                           "step 4 (edit.delete): deleting: done"}) {
+    EXPECT_NE(r.output.find(line), std::string::npos) << line << " in\n" << r.output;
+  }
   for (const char* line : {"hv info: step 1 (ops.select): store version 2,", "hv info: step 2 (edit.clone): store version 3,",
                            "committed version 3 (edit,",
                            "hv info: 13 units to run (0 done already"}) {
