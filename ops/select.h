@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <set>
@@ -146,10 +147,13 @@ struct SelectStats {
   uint64_t selected = 0;  // samples with the bit set afterwards
 };
 
+// Hears how far a selection is: `done` of the `total` tiles it rewrites.
+using TileProgress = std::function<void(uint64_t done, uint64_t total)>;
+
 // Sets or combines the named selection (created with the next free bit if new; at most
 // 32). Kd-tree range queries (nanoflann) find the samples of each brush dab in a tile.
 Status apply_selection(Store* store, const std::string& name, const Region& region, SelectMode mode,
-                       SelectStats* stats);
+                       SelectStats* stats, const TileProgress& progress = nullptr);
 
 // The same change written in parts, for regions known a piece at a time (a windowed graph
 // cut): apply() each region to the tiles it alone may touch, then commit(). All parts go
@@ -165,7 +169,7 @@ class SelectionEdit {
 
   // Applies `region` to the tiles of time cells [t_lo, t_hi] (TileKey::t), each tile at
   // most once per edit (a tile already applied is skipped).
-  Status apply(const Region& region, int32_t t_lo, int32_t t_hi);
+  Status apply(const Region& region, int32_t t_lo, int32_t t_hi, const TileProgress& progress = nullptr);
   // The tiles never applied see an empty region (which matters for replace and
   // intersection); then the selection table is set and the transaction commits.
   Status commit(SelectStats* stats);

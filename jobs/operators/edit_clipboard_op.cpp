@@ -88,11 +88,4 @@ void report_edit(const EditStats& st, StepReport* report) {
   report->tiles_read = st.tiles_read;
 }
 
-std::function<void(uint64_t, uint64_t)> tile_progress(const WriteContext& ctx, const std::string& phase) {
-  if (!ctx.progress) return nullptr;
-  return [progress = ctx.progress, phase](uint64_t done, uint64_t total) {
-    progress(phase, static_cast<long>(done), static_cast<long>(total), "tiles");
-  };
-}
-
 }  // namespace hv

@@ -2,6 +2,10 @@
 // The job operators, one file each in this folder; operators.cpp lists them all (the one
 // closed list: adding an operator is its file, one line there, a test and the docs).
 
+#include <cstdint>
+#include <functional>
+#include <string>
+
 #include "jobs/src/operator.h"
 
 namespace hv {
@@ -28,5 +32,9 @@ Status need_capture_camera(const JobStep& step, const std::string& option, const
 // InvalidArgument naming the step's option unless it is "" (every sample) or names a
 // selection of the store or of an earlier step.
 Status need_selection(const JobStep& step, const std::string& option, const CheckContext& ctx);
+
+// The step's progress hook as a tile callback of ops/ (tiles done of a total), reporting
+// `phase` ("selecting", "moving", "copying", ...); empty when nobody listens.
+std::function<void(uint64_t, uint64_t)> tile_progress(const WriteContext& ctx, const std::string& phase);
 
 }  // namespace hv

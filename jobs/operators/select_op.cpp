@@ -103,7 +103,7 @@ class SelectOp final : public Operator {
     SelectMode mode;
     parse_select_mode(s.text("mode"), &mode);
     SelectStats st;
-    Status r = apply_selection(store, s.text("name"), *region, mode, &st);
+    Status r = apply_selection(store, s.text("name"), *region, mode, &st, tile_progress(ctx, "selecting"));
     if (!r.is_ok()) return r.with_context(s.where("name"));
     report->samples = st.selected;
     report->tiles_read = st.tiles_visited;

@@ -195,10 +195,11 @@ Status selection_mask(const Store& store, const std::string& name, uint32_t* mas
 }
 
 Status apply_selection(Store* store, const std::string& name, const Region& region, SelectMode mode,
-                       SelectStats* stats) {
+                       SelectStats* stats, const TileProgress& progress) {
   std::unique_ptr<SelectionEdit> edit;
   HV_RETURN_IF_ERROR(SelectionEdit::begin(store, name, mode, &edit));
-  HV_RETURN_IF_ERROR(edit->apply(region, std::numeric_limits<int32_t>::min(), std::numeric_limits<int32_t>::max()));
+  HV_RETURN_IF_ERROR(edit->apply(region, std::numeric_limits<int32_t>::min(), std::numeric_limits<int32_t>::max(),
+                                 progress));
   return edit->commit(stats);
 }
 
@@ -222,15 +223,20 @@ Status SelectionEdit::begin(Store* store, const std::string& name, SelectMode mo
   return Status::ok();
 }
 
-Status SelectionEdit::apply(const Region& region, int32_t t_lo, int32_t t_hi) {
+Status SelectionEdit::apply(const Region& region, int32_t t_lo, int32_t t_hi, const TileProgress& progress) {
   const bool touches_outside = mode_ == SelectMode::kReplace || mode_ == SelectMode::kIntersection;
+  std::vector<std::pair<TileKey, bool>> work;  // the tiles to rewrite; whether the region may touch them
   for (const TileKey& k : store_->tile_keys_in_cells(t_lo, t_hi)) {
     if (!done_.insert(k).second) continue;
     const TileMeta* meta = store_->tile_meta(k);
     const bool touched = region.may_touch(meta->bounds);
     // Outside the region only samples with the bit change (replace, intersection clear it).
     if (!touched && (!touches_outside || !(meta->selection_bits & mask_))) continue;
-    HV_RETURN_IF_ERROR(apply_tile(k, touched ? &region : nullptr));
+    work.emplace_back(k, touched);
+  }
+  for (size_t i = 0; i < work.size(); ++i) {
+    HV_RETURN_IF_ERROR(apply_tile(work[i].first, work[i].second ? &region : nullptr));
+    if (progress) progress(i + 1, work.size());
   }
   return Status::ok();
 }

@@ -69,11 +69,11 @@ TEST(EditJob, KilledAnywhereThenResumedIsBitIdenticalAndResumeAfterTheEndChanges
   EXPECT_EQ(test::folder_digest(d / "ref-out"), out_ref);
 
   // One thread: the same store and frames; --log-level info tells what each step did,
-  // and without -q each edit step reports the tiles it has done.
+  // and without -q each store-writing step reports the tiles it has done.
   const std::string one = fresh("one");
   r = test::run_hv("run --threads 1 --log-level info " + one);
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* line : {"step 2 (edit.clone): cloning: done", "step 3 (edit.transform): moving: done",
+  for (const char* line : {"step 1 (ops.select): selecting: done", "step 2 (edit.clone): cloning: done", "step 3 (edit.transform): moving: done",
                            "step 4 (edit.delete): deleting: done"}) {
     EXPECT_NE(r.output.find(line), std::string::npos) << line << " in\n" << r.output;
   }
