@@ -14,6 +14,9 @@ class Progress {
   // Reports `done` of `total` units; `detail` is appended (e.g. throughput).
   void update(long done, long total, const std::string& detail);
   void finish(const std::string& detail);
+  // Ends a terminal bar's line where the work stopped short, so what is printed next (an
+  // error) starts a line of its own. Nothing in plain mode, or when no bar was drawn.
+  void interrupt();
 
  private:
   std::string label_;
@@ -21,6 +24,7 @@ class Progress {
   bool tty_;
   std::chrono::steady_clock::time_point start_, last_;
   int last_percent_ = -1;
+  bool drawn_ = false;  // a terminal bar's line is open
 };
 
 }  // namespace hv

@@ -132,6 +132,8 @@ int run_job_command(const RunArgs& a) {
       s = s.with_note("what finished is recorded in " + report.journal +
                       " and the store's versions: rerun with --resume to continue");
     }
+    if (step_bar) step_bar->interrupt();
+    bar.interrupt();
     return report_error(cmd, s);
   }
   char detail[128];

@@ -45,6 +45,7 @@ void Progress::update(long done, long total, const std::string& detail) {
                  "##############################", kWidth - fill, "", percent, done, total,
                  detail.c_str(), when.c_str());
     std::fflush(stderr);
+    drawn_ = true;
   } else if (done == total || percent / 10 != last_percent_ / 10 ||
              now - last_ > std::chrono::seconds(10)) {
     // Plain lines for logs: every 10 % or 10 s.
@@ -58,7 +59,13 @@ void Progress::update(long done, long total, const std::string& detail) {
 void Progress::finish(const std::string& detail) {
   if (quiet_) return;
   if (tty_) std::fprintf(stderr, "\n");
+  drawn_ = false;
   std::fprintf(stderr, "%s: done %s\n", label_.c_str(), detail.c_str());
+}
+
+void Progress::interrupt() {
+  if (drawn_) std::fprintf(stderr, "\n");
+  drawn_ = false;
 }
 
 }  // namespace hv
