@@ -25,7 +25,10 @@ int run_check(const std::string& path, bool as_json, bool quiet, bool repair) {
   Status s = check_store(Env::posix(), path, &rep, [&](uint64_t done, uint64_t total) {
     bar.update(static_cast<long>(done), static_cast<long>(total), "blocks");
   });
-  if (!s.is_ok()) return report_error("check", s);
+  if (!s.is_ok()) {
+    bar.interrupt();
+    return report_error("check", s);
+  }
   if (as_json) {
     std::printf("%s\n", rep.to_json().c_str());
   } else {

@@ -74,6 +74,7 @@ int run_ingest(const IngestArgs& a) {
                       (s.is_io_error() ? "free space or fix the disk" : "fix the input") +
                       ", then rerun with --resume to continue");
     }
+    bar.interrupt();
     return report_error(cmd, s);
   }
   const StoreSummary sum = store->summary();

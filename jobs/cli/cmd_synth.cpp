@@ -59,6 +59,7 @@ void add_synth(CLI::App& app, int* rc) {
     Capture capture;
     Status s = synthesise(o, *out, &capture);
     if (!s.is_ok()) {
+      bar.interrupt();
       *rc = report_error("synth", s);
       return;
     }
