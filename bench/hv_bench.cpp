@@ -57,6 +57,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 
@@ -97,6 +98,7 @@ struct Bench {
   std::string dir = "/tmp/hv-bench";
   SynthOptions synth;
   std::vector<int> threads = {1, 2};
+  std::vector<std::string> graph_cases = {"100k", "1M", "5M"};  // --graph-cases
   nlohmann::json results = nlohmann::json::object();
   double ingest_bytes_per_s = 0;
   uint64_t ingest_bytes = 0;
@@ -930,6 +932,7 @@ struct Bench {
       bool whole_room;
     } specs[] = {{"100k", 4, false}, {"1M", 4, true}, {"5M", 16, true}};
     for (const Spec& sp : specs) {
+      if (std::find(graph_cases.begin(), graph_cases.end(), sp.name) == graph_cases.end()) continue;
       CutCase c;
       HV_RETURN_IF_ERROR(make_case(*s, sp.name, sp.frames, sp.whole_room, &c));
       const std::string w = "graph/" + c.name;
@@ -1427,6 +1430,10 @@ int main(int argc, char** argv) {
   app.add_option("--height", b.synth.height, "Synthetic capture: height")->capture_default_str();
   app.add_option("--frames", b.synth.frames, "Synthetic capture: frames")->capture_default_str();
   app.add_option("--threads", b.threads, "Thread counts for ingest, splat, graph and kdtree")->delimiter(',');
+  app.add_option("--graph-cases", b.graph_cases, "graph: the cases to run (100k, 1M, 5M)")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"100k", "1M", "5M"}))
+      ->capture_default_str();
   app.add_option("--capture", b.quality_capture, "quality: the capture manifest to score (default: the synthetic capture)");
   app.add_option("--grazing", b.quality_grazing, "quality: steep surfaces at ingest, drop (default) or clamp")
       ->check(CLI::IsMember({"clamp", "drop"}));
