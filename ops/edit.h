@@ -33,6 +33,7 @@
 #include <map>
 #include <string>
 
+#include "ops/select.h"  // TileProgress
 #include "store/store.h"
 
 namespace hv {
@@ -62,7 +63,7 @@ struct EditOptions {
   bool replace_all = false;    // paste: the destination's samples and selections go first (a clipboard)
   // Hears how far the edit is: `done` of the `total` tiles it reads (edit_selection: those
   // holding the selection; paste_samples: the source's), called serially, as each is done.
-  std::function<void(uint64_t done, uint64_t total)> on_tiles;
+  TileProgress on_tiles;
 };
 
 struct EditStats {

@@ -16,6 +16,7 @@
 #include <memory>
 #include <set>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "store/camera.h"
@@ -129,6 +130,7 @@ class SphereRegion : public Region {
   struct Cell {
     int64_t frame, x, y, z;
     uint32_t first, count;
+    auto key() const { return std::tie(frame, x, y, z); }
   };
   bool cell_of(int frame, const double* p, Cell* key) const;
 

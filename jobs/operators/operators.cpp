@@ -75,7 +75,7 @@ Status need_selection(const JobStep& step, const std::string& option, const Chec
   return step_error(step, option, "no selection '" + name + "' in the store or made by an earlier step");
 }
 
-std::function<void(uint64_t, uint64_t)> tile_progress(const WriteContext& ctx, const std::string& phase) {
+TileProgress tile_progress(const WriteContext& ctx, const std::string& phase) {
   if (!ctx.progress) return nullptr;
   return [progress = ctx.progress, phase](uint64_t done, uint64_t total) {
     progress(phase, static_cast<long>(done), static_cast<long>(total), "tiles");

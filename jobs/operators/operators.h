@@ -2,11 +2,10 @@
 // The job operators, one file each in this folder; operators.cpp lists them all (the one
 // closed list: adding an operator is its file, one line there, a test and the docs).
 
-#include <cstdint>
-#include <functional>
 #include <string>
 
 #include "jobs/src/operator.h"
+#include "ops/select.h"  // TileProgress
 
 namespace hv {
 
@@ -35,6 +34,6 @@ Status need_selection(const JobStep& step, const std::string& option, const Chec
 
 // The step's progress hook as a tile callback of ops/ (tiles done of a total), reporting
 // `phase` ("selecting", "moving", "copying", ...); empty when nobody listens.
-std::function<void(uint64_t, uint64_t)> tile_progress(const WriteContext& ctx, const std::string& phase);
+TileProgress tile_progress(const WriteContext& ctx, const std::string& phase);
 
 }  // namespace hv

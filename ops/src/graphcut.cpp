@@ -194,9 +194,7 @@ void solve_window(CutGraph* g, const ColourGmm& gs, const ColourGmm& gn, const G
 }
 
 // Sends the labels of window frames [a, b] to `sink`; window frame 0 is frame `first`.
-// `done` counts the frames sent so far, of `total`.
-Status emit(const CutGraph& g, int first, int a, int b, const CutFrameSink& sink, GraphCutStats* st,
-            const CutProgress& progress, int* done, int total) {
+Status emit(const CutGraph& g, int first, int a, int b, const CutFrameSink& sink, GraphCutStats* st) {
   std::vector<uint64_t> ids;
   for (int f = a; f <= b; ++f) {
     ids.clear();
@@ -205,8 +203,6 @@ Status emit(const CutGraph& g, int first, int a, int b, const CutFrameSink& sink
     }
     st->selected += ids.size();
     HV_RETURN_IF_ERROR(sink(first + f, ids));
-    ++*done;
-    if (progress) progress("cutting", *done, total);
   }
   return Status::ok();
 }
@@ -248,11 +244,11 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
                        [&] { gn.fit(sv.background.colours(), o.gmm_components); });
   st.build_seconds += since(t0);
   const int frames = o.last_frame - o.first_frame + 1;
-  int emitted = 0;
   if (sv.whole) {
     CutGraph g(std::move(sv.nodes), std::move(sv.frame_begin));
     solve_window(&g, gs, gn, o, store, &st);
-    HV_RETURN_IF_ERROR(emit(g, o.first_frame, 0, frames - 1, sink, &st, progress, &emitted, frames));
+    HV_RETURN_IF_ERROR(emit(g, o.first_frame, 0, frames - 1, sink, &st));
+    if (progress) progress("cutting", frames, frames);
     if (stats) *stats = st;
     return Status::ok();
   }
@@ -292,7 +288,8 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
     }
     CutGraph g(std::move(nodes), std::move(begin));
     solve_window(&g, gs, gn, o, store, &st);
-    HV_RETURN_IF_ERROR(emit(g, o.first_frame + a, commit_from - a, commit_to - a, sink, &st, progress, &emitted, frames));
+    HV_RETURN_IF_ERROR(emit(g, o.first_frame + a, commit_from - a, commit_to - a, sink, &st));
+    if (progress) progress("cutting", commit_to + 1, frames);  // frames [0, commit_to] are final
     if (last) break;
     seam.clear();
     const int s = commit_to - a;

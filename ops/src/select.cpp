@@ -4,7 +4,6 @@
 #include <numeric>
 #include <cmath>
 #include <limits>
-#include <tuple>
 
 #include "store/surfel_kdtree.h"
 
@@ -79,12 +78,11 @@ SphereRegion::SphereRegion(std::vector<BrushDab> dabs, double radius, double fps
       }
     }
   }
-  auto key = [](const Cell& c) { return std::tie(c.frame, c.x, c.y, c.z); };
-  std::sort(entries.begin(), entries.end(), [&](const Entry& a, const Entry& b) {
-    return key(a.key) != key(b.key) ? key(a.key) < key(b.key) : a.dab < b.dab;
+  std::sort(entries.begin(), entries.end(), [](const Entry& a, const Entry& b) {
+    return a.key.key() != b.key.key() ? a.key.key() < b.key.key() : a.dab < b.dab;
   });
   for (const Entry& e : entries) {
-    if (cells_.empty() || key(cells_.back()) != key(e.key)) {
+    if (cells_.empty() || cells_.back().key() != e.key.key()) {
       cells_.push_back(e.key);
       cells_.back().first = static_cast<uint32_t>(cell_dabs_.size());
     }
@@ -115,9 +113,8 @@ int SphereRegion::stroke_of(const Hypersurfel& s) const {
   if (!cells_.empty()) {
     Cell c;
     if (!cell_of(frame, p.data(), &c)) return -1;
-    auto key = [](const Cell& k) { return std::tie(k.frame, k.x, k.y, k.z); };
-    auto it = std::lower_bound(cells_.begin(), cells_.end(), c, [&](const Cell& a, const Cell& b) { return key(a) < key(b); });
-    if (it == cells_.end() || key(*it) != key(c)) return -1;
+    auto it = std::lower_bound(cells_.begin(), cells_.end(), c, [](const Cell& a, const Cell& b) { return a.key() < b.key(); });
+    if (it == cells_.end() || it->key() != c.key()) return -1;
     for (uint32_t k = it->first; k < it->first + it->count; ++k) {
       const BrushDab& d = dabs_[cell_dabs_[k]];
       if ((p - d.centre).squaredNorm() <= radius_ * radius_) return d.stroke;
