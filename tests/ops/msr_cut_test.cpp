@@ -118,8 +118,10 @@ TEST_F(MsrCut, ScreenStrokesCutTheDancerInBothViews) {
     ASSERT_FALSE(cut.empty()) << cam;
     score[c] = iou(cut, masks.at(cam));
   }
-  // The best these samples allow: the samples inside both masks (a lasso in each view,
-  // intersected), rendered the same way.
+  // The lasso bound: the samples inside both masks (a lasso in each view, intersected),
+  // rendered the same way. It is above what a cut in 3D can reach: it counts the wall
+  // samples that cam0's depth puts behind the dancer's sock, which lie inside cam1's
+  // outline too (docs/selection.md, "What the gap to 0.93 is made of").
   const std::string lasso = "[[step]]\nop = \"ops.select\"\nname = \"dancer\"\ntool = \"lasso\"\n";
   std::string best = "[job]\nstore = \"" + d / "store" + "\"\n\n";
   for (const char* cam : {"cam0", "cam1"}) {
@@ -145,15 +147,15 @@ TEST_F(MsrCut, ScreenStrokesCutTheDancerInBothViews) {
   const nlohmann::json j = nlohmann::json::parse(test::read_text(d / "cut.json"));
   const nlohmann::json& cut = j.at("steps").at(0).at("details");
   std::printf("[ figures  ] Breakdancers frame 0, 1 marquee + 12 strokes in cam0: IoU %.3f in cam0, %.3f in cam1 "
-              "against the hand-drawn masks (the best these samples allow: %.3f, %.3f); %llu ROI nodes, %llu selected, %llu components (%llu with %llu nodes "
+              "against the hand-drawn masks (the lasso bound: %.3f, %.3f); %llu ROI nodes, %llu selected, %llu components (%llu with %llu nodes "
               "reached by no stroke), build %.2f s, max-flow %.2f s\n",
               score[0], score[1], bound[0], bound[1], cut.at("roi_nodes").get<unsigned long long>(), cut.at("selected").get<unsigned long long>(),
               cut.at("components").get<unsigned long long>(), cut.at("unseeded_components").get<unsigned long long>(),
               cut.at("unseeded_nodes").get<unsigned long long>(), cut.at("build_seconds").get<double>(),
               cut.at("solve_seconds").get<double>());
-  // Measured 0.906 and 0.895, against bounds of 0.961 and 0.960: the samples hold the
-  // dancer, and the targets of 0.93 and 0.90 are not reached by the cut (docs/selection.md).
-  // These keep what is.
+  // Measured 0.906 and 0.895, against lasso bounds of 0.961 and 0.960 (about 0.95 without
+  // the wall samples under the sock): the targets of 0.93 and 0.90 are not reached by the
+  // cut (docs/selection.md). These keep what is.
   EXPECT_GE(score[0], 0.895);
   EXPECT_GE(score[1], 0.885);
   for (double b : bound) EXPECT_GT(b, 0.95) << "the depth maps hold the dancer as the masks draw him";
