@@ -101,7 +101,7 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
 // error from the sink stops the cut and is returned.
 // `progress`, if given, hears how far the cut is, on the calling thread: the frames
 // read by the first pass ("reading"), then the frames whose labels are final ("cutting"),
-// `done` of `total` each.
+// `done` of `total` each, starting with 0 as the part begins.
 using CutFrameSink = std::function<Status(int frame, const std::vector<uint64_t>& object_ids)>;
 using CutProgress = std::function<void(const char* phase, int done, int total)>;
 Status graphcut_select(const Store& store, const Region& roi, const Region& object, const Region& background,

@@ -146,6 +146,7 @@ Status survey(const Store& store, const Region& roi, const Region& object, const
   uint64_t total = 0;
   out->strokes.object.assign(object.strokes(), 0);
   out->strokes.background.assign(background.strokes(), 0);
+  if (progress) progress("reading", 0, o.last_frame - o.first_frame + 1);  // each part's clock starts with its work
   for (int f = o.first_frame; f <= o.last_frame; ++f) {
     // While the ROI fits one window its frames are read straight into the window's nodes.
     std::vector<CutNode>* into = out->whole ? &out->nodes : &frame;
@@ -239,11 +240,12 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
   st.background_seeds = sv.background.count();
   st.object_stroke_samples = sv.strokes.object;
   st.background_stroke_samples = sv.strokes.background;
+  const int frames = o.last_frame - o.first_frame + 1;
+  if (progress) progress("cutting", 0, frames);
   ColourGmm gs, gn;
   tbb::parallel_invoke([&] { gs.fit(sv.object.colours(), o.gmm_components); },
                        [&] { gn.fit(sv.background.colours(), o.gmm_components); });
   st.build_seconds += since(t0);
-  const int frames = o.last_frame - o.first_frame + 1;
   if (sv.whole) {
     CutGraph g(std::move(sv.nodes), std::move(sv.frame_begin));
     solve_window(&g, gs, gn, o, store, &st);
