@@ -105,6 +105,11 @@ Status read_frame(const Store& store, const Region& roi, const Region& object, c
   return Status::ok();
 }
 
+// The object (S) and background (N) colour models, Eq. (5), fitted side by side.
+void fit_models(const SeedColours& s, const SeedColours& n, int components, ColourGmm* gs, ColourGmm* gn) {
+  tbb::parallel_invoke([&] { gs->fit(s.colours(), components); }, [&] { gn->fit(n.colours(), components); });
+}
+
 Status check_seeds(const SeedColours& s, const SeedColours& n, uint64_t nodes, const GraphCutOptions& o,
                    const StrokeCounts* counts = nullptr) {
   if (nodes == 0) return Status::invalid_argument("roi: the region of interest holds no samples");
@@ -243,8 +248,7 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
   const int frames = o.last_frame - o.first_frame + 1;
   if (progress) progress("cutting", 0, frames);
   ColourGmm gs, gn;
-  tbb::parallel_invoke([&] { gs.fit(sv.object.colours(), o.gmm_components); },
-                       [&] { gn.fit(sv.background.colours(), o.gmm_components); });
+  fit_models(sv.object, sv.background, o.gmm_components, &gs, &gn);
   st.build_seconds += since(t0);
   if (sv.whole) {
     CutGraph g(std::move(sv.nodes), std::move(sv.frame_begin));
@@ -327,8 +331,7 @@ Status GraphCutSession::start(const Store& store, const Region& roi, const Regio
   s->stats_.object_seeds = sv.object.count();
   s->stats_.background_seeds = sv.background.count();
   ColourGmm gs, gn;
-  tbb::parallel_invoke([&] { gs.fit(sv.object.colours(), o.gmm_components); },
-                       [&] { gn.fit(sv.background.colours(), o.gmm_components); });
+  fit_models(sv.object, sv.background, o.gmm_components, &gs, &gn);
   s->stats_.build_seconds += since(t0);
   s->graph_ = std::make_unique<CutGraph>(std::move(sv.nodes), std::move(sv.frame_begin));
   solve_window(s->graph_.get(), gs, gn, o, store, &s->stats_);
@@ -353,8 +356,7 @@ Status GraphCutSession::refine(const Region& object, const Region& background) {
   }
   HV_RETURN_IF_ERROR(check_seeds(cs, cn, graph_->nodes().size(), options_));
   ColourGmm gs, gn;
-  tbb::parallel_invoke([&] { gs.fit(cs.colours(), options_.gmm_components); },
-                       [&] { gn.fit(cn.colours(), options_.gmm_components); });
+  fit_models(cs, cn, options_.gmm_components, &gs, &gn);
   graph_->set_data_terms(gs, gn);
   const auto t1 = Clock::now();
   stats_.flow = graph_->solve(true);
@@ -379,8 +381,7 @@ Status gmm_only_select(const Store& store, const Region& roi, const Region& obje
   Survey sv;
   HV_RETURN_IF_ERROR(survey(store, roi, object, background, whole, std::numeric_limits<uint64_t>::max(), &sv));
   ColourGmm gs, gn;
-  tbb::parallel_invoke([&] { gs.fit(sv.object.colours(), o.gmm_components); },
-                       [&] { gn.fit(sv.background.colours(), o.gmm_components); });
+  fit_models(sv.object, sv.background, o.gmm_components, &gs, &gn);
   selected->clear();
   for (const CutNode& x : sv.nodes) {
     const bool s = x.gamma > 0 || (x.gamma == 0 && gs.neg_log_likelihood(x.c()) < gn.neg_log_likelihood(x.c()));
