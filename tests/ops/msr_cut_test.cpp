@@ -153,11 +153,11 @@ TEST_F(MsrCut, ScreenStrokesCutTheDancerInBothViews) {
               cut.at("components").get<unsigned long long>(), cut.at("unseeded_components").get<unsigned long long>(),
               cut.at("unseeded_nodes").get<unsigned long long>(), cut.at("build_seconds").get<double>(),
               cut.at("solve_seconds").get<double>());
-  // Measured 0.906 and 0.895, against lasso bounds of 0.961 and 0.960 (about 0.95 without
-  // the wall samples under the sock): the targets of 0.93 and 0.90 are not reached by the
-  // cut (docs/selection.md). These keep what is.
-  EXPECT_GE(score[0], 0.895);
-  EXPECT_GE(score[1], 0.885);
+  // Measured 0.921 and 0.911, against lasso bounds of 0.961 and 0.960 (about 0.95 without
+  // the wall samples under the sock). cam1 meets the 0.90; cam0 is short of its
+  // 0.93 (docs/selection.md, "What the gap to 0.93 is made of"), and this keeps what is.
+  EXPECT_GE(score[0], 0.91);
+  EXPECT_GE(score[1], 0.90);
   for (double b : bound) EXPECT_GT(b, 0.95) << "the depth maps hold the dancer as the masks draw him";
   // Feedback: every stroke's samples, and the arcs each rule dropped.
   ASSERT_EQ(cut.at("object_strokes").size(), 6u);
