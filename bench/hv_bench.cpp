@@ -21,7 +21,7 @@
 //   graph_windowed  a 16-frame cut in temporal windows under a 192 MiB graph budget, then
 //                   in one (run it alone: it reports the process's peak RSS)
 //   store_open      open time of 1,000- and 10,000-frame stores (read, writer), and the
-//                   memory an open reader holds
+//                   memory an open reader holds (or, with --store, of a store of yours)
 //   growth          ingest, full-sequence render and windowed cut at 25, 200 and 1,600 frames:
 //                   time(8N) / time(N)
 //   kdtree          nanoflann build, k-NN and radius queries/s over one frame, 1 and 2 threads
@@ -42,6 +42,7 @@
 //   startup         wall time and peak RSS of hv commands that touch no image, beside
 //                   /bin/true, and of a tiny hv synth that loads the image plugin
 #include <fcntl.h>
+#include <malloc.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -109,6 +110,7 @@ struct Bench {
     results[workload][metric] = value;
   }
   std::string quality_capture;  // --capture: the quality workload's footage ("": the synthetic capture)
+  std::string measured_store;   // --store: store_open measures this store's open instead of its own
   int quality_frame = -1;
   std::string quality_codec = "zstd";  // --codec: the tile codec of the quality workload's stores
   std::string quality_grazing = "drop";  // --grazing: the quality workload's ingest (drop or clamp)
@@ -695,7 +697,31 @@ struct Bench {
   // Opening a long store: 1,000 and 10,000 frames written as ingest writes them (50 tiles
   // an 8-frame slab, a block a frame, a commit a slab; 8 small samples a block), then the
   // time and memory of opening it to read and to write, and the manifest's bytes.
+  // The heap an open reader holds (glibc's count of bytes in use, so pages freed and
+  // reused do not hide it), over the blocks and the tile bytes they index: the index's
+  // share of the store (issue 12 asks at most 1 %).
+  Status open_memory(const std::string& w, const std::string& path) {
+    const struct mallinfo2 before = mallinfo2();
+    std::unique_ptr<Store> st;
+    HV_RETURN_IF_ERROR(Store::open(Env::posix(), path, OpenMode::kReadOnly, size_t{16} << 20, &st));
+    const struct mallinfo2 after = mallinfo2();
+    const double held = static_cast<double>(after.uordblks + after.hblkhd) - static_cast<double>(before.uordblks + before.hblkhd);
+    uint64_t blocks = 0, tile_bytes = 0;
+    for (const TileKey& k : st->tile_keys()) {
+      blocks += st->tile_meta(k)->blocks.size();
+      tile_bytes += st->tile_meta(k)->bytes;
+    }
+    report(w, "tiles", static_cast<double>(st->tile_keys().size()), "");
+    report(w, "blocks", static_cast<double>(blocks), "");
+    report(w, "tile_bytes_per_block", static_cast<double>(tile_bytes) / std::max<uint64_t>(1, blocks), "B");
+    report(w, "read_heap_MiB_held", held / 1048576.0, "MiB");
+    report(w, "read_heap_bytes_per_block", held / std::max<uint64_t>(1, blocks), "B");
+    report(w, "read_heap_share_of_tile_bytes", 100.0 * held / std::max<uint64_t>(1, tile_bytes), "%");
+    return Status::ok();
+  }
+
   Status store_open() {
+    if (!measured_store.empty()) return open_memory("store_open/store", measured_store);
     for (int frames : {1000, 10000}) {
       const std::string path = dir + "/open-" + std::to_string(frames);
       const bool made_here = !Store::exists(Env::posix(), path);
@@ -750,7 +776,7 @@ struct Bench {
         report(w, "read_index_bytes_per_block", held / std::max<uint64_t>(1, blocks), "B");
         report(w, "read_index_share_of_store", 100.0 * held / std::max<uint64_t>(1, bytes), "%");
       }
-      report(w, "blocks", static_cast<double>(blocks), "");
+      HV_RETURN_IF_ERROR(open_memory(w, path));
       report(w, "store_MiB", bytes / 1048576.0, "MiB");
       report(w, "manifest_MiB", manifest_bytes / 1048576.0, "MiB");
     }
@@ -1434,6 +1460,7 @@ int main(int argc, char** argv) {
       ->delimiter(',')
       ->check(CLI::IsMember({"100k", "1M", "5M"}))
       ->capture_default_str();
+  app.add_option("--store", b.measured_store, "store_open: measure the open of this store (yours) instead of making its own");
   app.add_option("--capture", b.quality_capture, "quality: the capture manifest to score (default: the synthetic capture)");
   app.add_option("--grazing", b.quality_grazing, "quality: steep surfaces at ingest, drop (default) or clamp")
       ->check(CLI::IsMember({"clamp", "drop"}));
