@@ -241,6 +241,9 @@ class Store {
   void mark_readable();
   std::set<uint64_t> retained_segments() const;  // named by any readable version or the pending txn
   static Status check_no_store_files(Env* env, const std::string& path);
+  // open(), keeping a reader's history when `keep_history` (open_version rebuilds from it).
+  static Status open_keeping(Env* env, const std::string& path, OpenMode mode, size_t cache_bytes, bool keep_history,
+                             std::unique_ptr<Store>* out);
   std::string manifest_path(uint64_t id) const;
   Status open_segment_for_read(uint64_t id, const RandomAccessFile** out) const;
 
@@ -268,6 +271,12 @@ class Store {
   std::vector<std::string> pending_packed_;  // the pending transaction's checkpoints' block lists
   Version base_;
   std::vector<CommittedEdit> log_;
+  // A reader reads current_ only, so it drops what rebuilding another version needs: base_'s
+  // tiles (after hv compact a second copy of the index) and log_'s edits and packed lists,
+  // keeping the segments they name. version_at then refuses.
+  void release_history();
+  bool history_released_ = false;
+  std::set<uint64_t> base_segments_;  // base_.segments() once released
   std::shared_ptr<const Version> current_ = std::make_shared<Version>();
   std::vector<StoreVersion> history_;
   std::set<uint64_t> dead_segments_;  // compact: named in the manifest until removed

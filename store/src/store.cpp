@@ -236,6 +236,11 @@ Status Store::create(Env* env, const std::string& path, const StoreOptions& opti
 
 Status Store::open(Env* env, const std::string& path, OpenMode mode, size_t cache_bytes,
                    std::unique_ptr<Store>* out) {
+  return open_keeping(env, path, mode, cache_bytes, false, out);
+}
+
+Status Store::open_keeping(Env* env, const std::string& path, OpenMode mode, size_t cache_bytes, bool keep_history,
+                           std::unique_ptr<Store>* out) {
   if (!exists(env, path)) {
     HV_RETURN_IF_ERROR(check_no_store_files(env, path));
     return Status::not_found(path + ": no store here (no CURRENT file)");
@@ -252,9 +257,24 @@ Status Store::open(Env* env, const std::string& path, OpenMode mode, size_t cach
     if (s->store_id_.empty()) s->store_id_ = new_store_id();  // a store from before store ids
     HV_RETURN_IF_ERROR(s->rewrite_manifest());
     if (clean) HV_RETURN_IF_ERROR(s->remove_unreferenced_files());
+  } else if (!keep_history) {
+    s->release_history();
   }
   *out = std::move(s);
   return Status::ok();
+}
+
+void Store::release_history() {
+  if (history_released_) return;
+  base_segments_ = base_.segments();
+  Version base;
+  base.number = base_.number;
+  base_ = std::move(base);
+  for (CommittedEdit& c : log_) {
+    c.edit = VersionEdit{};
+    std::vector<std::string>().swap(c.packed);
+  }
+  history_released_ = true;
 }
 
 Status Store::repair(Env* env, const std::string& path, RepairReport* report) {
@@ -271,12 +291,13 @@ Status Store::repair(Env* env, const std::string& path, RepairReport* report) {
 Status Store::open_version(Env* env, const std::string& path, uint64_t version, size_t cache_bytes,
                            std::unique_ptr<Store>* out) {
   std::unique_ptr<Store> s;
-  HV_RETURN_IF_ERROR(open(env, path, OpenMode::kReadOnly, cache_bytes, &s));
+  HV_RETURN_IF_ERROR(open_keeping(env, path, OpenMode::kReadOnly, cache_bytes, true, &s));
   if (version != s->version()) {
     auto v = std::make_shared<Version>();
     HV_RETURN_IF_ERROR(s->version_at(version, v.get()));
     s->current_ = std::move(v);
   }
+  s->release_history();
   *out = std::move(s);
   return Status::ok();
 }
@@ -583,7 +604,7 @@ Status Store::rewrite_manifest() {
 
 std::set<uint64_t> Store::retained_segments() const {
   std::set<uint64_t> live = pending_segments_;
-  for (uint64_t id : base_.segments()) live.insert(id);
+  for (uint64_t id : history_released_ ? base_segments_ : base_.segments()) live.insert(id);
   for (const CommittedEdit& c : log_) live.insert(c.segments.begin(), c.segments.end());
   for (uint64_t id : current_->segments()) live.insert(id);
   return live;
@@ -853,6 +874,7 @@ Status Store::version_at(uint64_t n, Version* out) const {
     return Status::invalid_argument(path_ + ": version " + std::to_string(n) + " was dropped by hv compact (" +
                                     range + ")");
   }
+  if (history_released_) return Status::invalid_argument(path_ + ": opened to read its latest version only");
   *out = base_;
   for (const CommittedEdit& c : log_) {
     if (c.version > n) break;
@@ -931,6 +953,7 @@ Status Store::release_writer() {
   manifest_.reset();
   lock_.reset();
   mode_ = OpenMode::kReadOnly;
+  release_history();
   return Status::ok();
 }
 

@@ -169,6 +169,17 @@ TEST_F(VersionTest, CompactFreesOnlyWhatDroppedVersionsUsedAndTheRestReadsAsBefo
   }
   expect_reads_as(at(3).get(), 3, "version 3 after compact");
   expect_reads_as(at(4).get(), 4, "version 4 after compact");
+  // A reader keeps only the version it reads (not the oldest's tiles nor the log's block
+  // lists: docs/PERFORMANCE.md, "The index's memory"), but still counts the segments
+  // the others name: version 3, now the oldest, reads ingest segments version 4 does not.
+  {
+    auto w = writer();
+    std::unique_ptr<Store> r;
+    ASSERT_TRUE(Store::open(env_.get(), path_, OpenMode::kReadOnly, 8 << 20, &r).is_ok());
+    EXPECT_GT(w->summary().history_bytes, 0u);
+    EXPECT_EQ(r->summary().history_bytes, w->summary().history_bytes);
+    expect_reads_as(r.get(), 4, "a reader after compact");
+  }
   std::unique_ptr<Store> old;
   const Status st = Store::open_version(env_.get(), path_, 2, 8 << 20, &old);
   EXPECT_TRUE(st.is_invalid_argument());
