@@ -288,7 +288,7 @@ struct Bench {
     std::map<uint64_t, std::unique_ptr<RandomAccessFile>> files;
     std::string buf;
     for (const TileKey& k : keys) {
-      for (const BlockRef& b : s->tile_meta(k)->blocks) {
+      for (const TileBlock& b : s->tile_meta(k)->blocks) {
         auto& f = files[b.segment];
         if (!f) {
           char name[32];
@@ -380,7 +380,7 @@ struct Bench {
         const Hyperslice h = Hyperslice::time_range(f, f, fps);
         for (const TileKey& k : s->tile_keys()) {
           if (!h.intersects(s->tile_meta(k)->bounds)) continue;
-          for (const BlockRef& b : s->tile_meta(k)->blocks) {
+          for (const TileBlock& b : s->tile_meta(k)->blocks) {
             if (!h.intersects(b.bounds)) continue;
             plain_bytes += b.size;
             auto& fh = files[b.segment];

@@ -33,13 +33,31 @@ struct BlockRef {
   uint32_t selection_bits = ~uint32_t{0};  // OR of its samples' selection bits (all: unknown)
 };
 
+// A block as a tile's index holds it: a BlockRef without the key (the tile's own) and
+// with a 32-bit segment number (Store refuses to make segment 2^32), 56 bytes against
+// 80, for the index an open store keeps of every block (docs/PERFORMANCE.md, "The
+// index's memory").
+struct TileBlock {
+  uint64_t offset = 0;
+  uint32_t segment = 0;
+  uint32_t size = 0;
+  uint32_t count = 0;
+  uint32_t selection_bits = ~uint32_t{0};
+  Bounds4 bounds;
+  static TileBlock of(const BlockRef& b) {
+    return TileBlock{b.offset, static_cast<uint32_t>(b.segment), b.size, b.count, b.selection_bits, b.bounds};
+  }
+  BlockRef ref(const TileKey& key) const { return BlockRef{key, segment, offset, size, count, bounds, selection_bits}; }
+};
+static_assert(sizeof(TileBlock) == 56);
+
 // FNV-1a over the blocks' (segment, offset): a tile's cache key beside its TileKey. Two
 // versions of a tile share a cache entry only when they consist of the same blocks
 // (segments are immutable, so the same bytes); one block alone is keyed as a tile of it.
-uint64_t content_hash(const std::vector<BlockRef>& blocks);
+uint64_t content_hash(const std::vector<TileBlock>& blocks);
 
 struct TileMeta {
-  std::vector<BlockRef> blocks;
+  std::vector<TileBlock> blocks;
   uint64_t count = 0;
   uint64_t bytes = 0;
   Bounds4 bounds;

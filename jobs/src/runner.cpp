@@ -582,7 +582,7 @@ class Runner {
       const TileMeta* m = store_->tile_meta(k);
       if (!slice.intersects(m->bounds)) continue;
       largest_tile = std::max<uint64_t>(largest_tile, m->count);
-      for (const BlockRef& b : m->blocks) {
+      for (const TileBlock& b : m->blocks) {
         if (slice.intersects(b.bounds)) samples += b.count;
       }
     }

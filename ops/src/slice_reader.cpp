@@ -69,11 +69,11 @@ Status for_each_in_slice(const Store& store, const Hyperslice& slice, const std:
       // A time slice of a tile not cached whole: only the blocks it meets (writers lay a
       // tile out a block a frame), each read and cached as an entry of its own. The
       // tile's samples are its blocks in order, so the samples come in the same order.
-      for (const BlockRef& b : meta->blocks) {
+      for (const TileBlock& b : meta->blocks) {
         if (!slice.intersects(b.bounds)) continue;
         if (selection_mask && !(b.selection_bits & selection_mask)) continue;
         TileCache::Handle bh;
-        HV_RETURN_IF_ERROR(store.read_block_cached(b, &bh));
+        HV_RETURN_IF_ERROR(store.read_block_cached(b.ref(k), &bh));
         st.bytes_read += b.size;
         ++st.blocks_read;
         visit(bh.tile());

@@ -39,7 +39,7 @@ Status check_store(Env* env, const std::string& path, CheckReport* report,
   std::vector<BlockRef> blocks;
   for (const TileKey& k : store->tile_keys()) {
     const TileMeta* m = store->tile_meta(k);
-    blocks.insert(blocks.end(), m->blocks.begin(), m->blocks.end());
+    for (const TileBlock& b : m->blocks) blocks.push_back(b.ref(k));
   }
   blocks.insert(blocks.end(), store->pending_blocks().begin(), store->pending_blocks().end());
 

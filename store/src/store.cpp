@@ -421,7 +421,10 @@ Status Store::load(RepairReport* salvage) {
           }
           if (piece.reset) t.packed.clear();  // as merge() drops the blocks before a reset
           if (!packed.empty()) t.packed.push_back(std::move(packed));
-          for (const BlockRef& b : piece.blocks) next_segment_ = std::max(next_segment_, b.segment + 1);
+          for (const BlockRef& b : piece.blocks) {
+            if (b.segment > std::numeric_limits<uint32_t>::max()) return damaged("a block in segment " + std::to_string(b.segment) + ", beyond 2^32");
+            next_segment_ = std::max(next_segment_, b.segment + 1);
+          }
           t.info.frames_done.insert(piece.frames.begin(), piece.frames.end());
           t.info.progress = rec.at("progress").get<std::string>();
           t.edit.merge(piece);
@@ -704,6 +707,10 @@ Status Store::append_block(const EncodedBlock& block) {
   if (!sticky_error_.is_ok()) return sticky_error_;
   Status s;
   if (!segment_) {
+    // A tile's index holds segment numbers in 32 bits (TileBlock).
+    if (next_segment_ > std::numeric_limits<uint32_t>::max()) {
+      return Status::invalid_argument(path_ + ": segment numbers are used up (2^32); hv compact cannot renumber them");
+    }
     segment_id_ = next_segment_++;
     s = env_->new_writable_file(segment_path(segment_id_), false, &segment_);
     const std::string head = segment_header(store_id_);
@@ -1022,7 +1029,7 @@ Status Store::read_tile(const Version& version, const TileKey& key, TileCache::H
   tile->key = key;
   tile->content = meta->content;
   tile->surfels.reserve(meta->count);
-  for (const BlockRef& b : meta->blocks) HV_RETURN_IF_ERROR(read_block(b, &tile->surfels));
+  for (const TileBlock& b : meta->blocks) HV_RETURN_IF_ERROR(read_block(b.ref(key), &tile->surfels));
   tile->index_time_runs();
   *out = cache_->insert(std::move(tile));
   return Status::ok();
@@ -1034,7 +1041,7 @@ TileCache::Handle Store::cached_tile(const TileKey& key) const {
 }
 
 Status Store::read_block_cached(const BlockRef& block, TileCache::Handle* out) const {
-  const uint64_t content = content_hash({block});
+  const uint64_t content = content_hash({TileBlock::of(block)});
   *out = cache_->lookup(block.key, content);
   if (*out) return Status::ok();
   auto tile = std::make_shared<Tile>();

@@ -7,7 +7,8 @@
 namespace hv {
 namespace {
 
-bool block_order(const BlockRef& a, const BlockRef& b) {
+template <class B>
+bool block_order(const B& a, const B& b) {
   return a.segment != b.segment ? a.segment < b.segment : a.offset < b.offset;
 }
 
@@ -15,7 +16,7 @@ bool block_order(const BlockRef& a, const BlockRef& b) {
 
 // FNV-1a over the block list: two versions of a tile share a cache entry only when they
 // consist of the same blocks (segments are immutable, so the same bytes).
-uint64_t content_hash(const std::vector<BlockRef>& blocks) {
+uint64_t content_hash(const std::vector<TileBlock>& blocks) {
   uint64_t h = 1469598103934665603ull;
   auto mix = [&](uint64_t x) {
     for (int i = 0; i < 8; ++i) {
@@ -23,7 +24,7 @@ uint64_t content_hash(const std::vector<BlockRef>& blocks) {
       h *= 1099511628211ull;
     }
   };
-  for (const BlockRef& b : blocks) {
+  for (const TileBlock& b : blocks) {
     mix(b.segment);
     mix(b.offset);
   }
@@ -33,7 +34,7 @@ uint64_t content_hash(const std::vector<BlockRef>& blocks) {
 std::set<uint64_t> Version::segments() const {
   std::set<uint64_t> s;
   for (const auto& [k, m] : tiles) {
-    for (const BlockRef& b : m.blocks) s.insert(b.segment);
+    for (const TileBlock& b : m.blocks) s.insert(b.segment);
   }
   return s;
 }
@@ -76,7 +77,7 @@ void apply_edit(const VersionEdit& e, Version* v) {
     auto [it, fresh] = v->tiles.try_emplace(b.key);
     if (fresh) fresh_keys.push_back(b.key);
     TileMeta& m = it->second;
-    m.blocks.push_back(b);
+    m.blocks.push_back(TileBlock::of(b));
     m.count += b.count;
     m.bytes += b.size;
     m.bounds.extend(b.bounds);
@@ -85,7 +86,7 @@ void apply_edit(const VersionEdit& e, Version* v) {
   }
   for (const TileKey& k : touched) {
     TileMeta& m = v->tiles[k];
-    std::sort(m.blocks.begin(), m.blocks.end(), block_order);
+    std::sort(m.blocks.begin(), m.blocks.end(), block_order<TileBlock>);
     m.content = content_hash(m.blocks);
   }
   v->frames.insert(e.frames.begin(), e.frames.end());
@@ -116,9 +117,9 @@ VersionEdit snapshot_of(const Version& v) {
   e.reset = true;
   for (const TileKey& k : v.sorted_keys) {
     const TileMeta& m = v.tiles.at(k);
-    e.blocks.insert(e.blocks.end(), m.blocks.begin(), m.blocks.end());
+    for (const TileBlock& b : m.blocks) e.blocks.push_back(b.ref(k));
   }
-  std::sort(e.blocks.begin(), e.blocks.end(), block_order);
+  std::sort(e.blocks.begin(), e.blocks.end(), block_order<BlockRef>);
   e.frames = v.frames;
   e.selections = v.selections;
   e.rig = v.rig;

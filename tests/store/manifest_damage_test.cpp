@@ -300,7 +300,7 @@ TEST_F(ManifestDamageTest, DamagedSegmentsAreFoundByReadsAndByCheck) {
     ASSERT_TRUE(Store::open(env_.get(), path_, OpenMode::kReadOnly, 8 << 20, &s).is_ok());
     std::vector<BlockRef> blocks = s->pending_blocks();
     for (const TileKey& k : s->tile_keys()) {
-      for (const BlockRef& b : s->tile_meta(k)->blocks) blocks.push_back(b);
+      for (const TileBlock& b : s->tile_meta(k)->blocks) blocks.push_back(b.ref(k));
     }
     for (const BlockRef& b : blocks) {
       const std::string name = s->segment_path(b.segment).substr(path_.size() + 1);
