@@ -422,7 +422,9 @@ Status Store::load(RepairReport* salvage) {
           if (piece.reset) t.packed.clear();  // as merge() drops the blocks before a reset
           if (!packed.empty()) t.packed.push_back(std::move(packed));
           for (const BlockRef& b : piece.blocks) {
-            if (b.segment > std::numeric_limits<uint32_t>::max()) return damaged("a block in segment " + std::to_string(b.segment) + ", beyond 2^32");
+            if (b.segment > std::numeric_limits<uint32_t>::max()) {
+              return damaged("a block in segment " + std::to_string(b.segment) + ", beyond 2^32");
+            }
             next_segment_ = std::max(next_segment_, b.segment + 1);
           }
           t.info.frames_done.insert(piece.frames.begin(), piece.frames.end());
