@@ -694,9 +694,6 @@ struct Bench {
     return Status::ok();
   }
 
-  // Opening a long store: 1,000 and 10,000 frames written as ingest writes them (50 tiles
-  // an 8-frame slab, a block a frame, a commit a slab; 8 small samples a block), then the
-  // time and memory of opening it to read and to write, and the manifest's bytes.
   // The heap an open reader holds (glibc's count of bytes in use, so pages freed and
   // reused do not hide it), over the blocks and the tile bytes they index: the index's
   // share of the store (issue 12 asks at most 1 %).
@@ -708,8 +705,9 @@ struct Bench {
     const double held = static_cast<double>(after.uordblks + after.hblkhd) - static_cast<double>(before.uordblks + before.hblkhd);
     uint64_t blocks = 0, tile_bytes = 0;
     for (const TileKey& k : st->tile_keys()) {
-      blocks += st->tile_meta(k)->blocks.size();
-      tile_bytes += st->tile_meta(k)->bytes;
+      const TileMeta* m = st->tile_meta(k);
+      blocks += m->blocks.size();
+      tile_bytes += m->bytes;
     }
     report(w, "tiles", static_cast<double>(st->tile_keys().size()), "");
     report(w, "blocks", static_cast<double>(blocks), "");
@@ -720,12 +718,15 @@ struct Bench {
     return Status::ok();
   }
 
+  // Opening a long store: 1,000 and 10,000 frames written as ingest writes them (50 tiles
+  // an 8-frame slab, a block a frame, a commit a slab; 8 small samples a block), then the
+  // time of opening it to read and to write, the memory a reader holds, and the
+  // manifest's bytes.
   Status store_open() {
     if (!measured_store.empty()) return open_memory("store_open/store", measured_store);
     for (int frames : {1000, 10000}) {
       const std::string path = dir + "/open-" + std::to_string(frames);
-      const bool made_here = !Store::exists(Env::posix(), path);
-      if (made_here) {
+      if (!Store::exists(Env::posix(), path)) {
         std::filesystem::remove_all(path);
         std::unique_ptr<Store> st;
         StoreOptions so;
@@ -750,31 +751,16 @@ struct Bench {
         }
       }
       const std::string w = "store_open/" + std::to_string(frames);
-      uint64_t blocks = 0, bytes = 0, manifest_bytes = 0;
+      uint64_t bytes = 0, manifest_bytes = 0;
       for (const auto& e : std::filesystem::directory_iterator(path)) {
         bytes += e.file_size();
         if (e.path().filename().string().rfind("MANIFEST", 0) == 0) manifest_bytes += e.file_size();
       }
       for (OpenMode mode : {OpenMode::kReadOnly, OpenMode::kWriter}) {
-        const double before = static_cast<double>(rss_bytes());
         std::unique_ptr<Store> st;
         const auto t0 = Clock::now();
         HV_RETURN_IF_ERROR(Store::open(Env::posix(), path, mode, size_t{16} << 20, &st));
-        const double secs = since(t0);
-        const double held = static_cast<double>(rss_bytes()) - before;
-        const bool reader = mode == OpenMode::kReadOnly;
-        report(w, std::string(reader ? "read" : "writer") + "_open_ms", 1e3 * secs, "ms");
-        if (!reader) continue;
-        for (const TileKey& k : st->tile_keys()) blocks += st->tile_meta(k)->blocks.size();
-        // Memory as the growth of the resident set: only the first open of a process that
-        // did not just write the store (freed pages are reused, hiding the rest).
-        if (made_here) {
-          std::printf("store_open: memory held is measured on the next run (this one wrote the store)\n");
-          continue;
-        }
-        report(w, "read_open_MiB_held", held / 1048576.0, "MiB");
-        report(w, "read_index_bytes_per_block", held / std::max<uint64_t>(1, blocks), "B");
-        report(w, "read_index_share_of_store", 100.0 * held / std::max<uint64_t>(1, bytes), "%");
+        report(w, std::string(mode == OpenMode::kReadOnly ? "read" : "writer") + "_open_ms", 1e3 * since(t0), "ms");
       }
       HV_RETURN_IF_ERROR(open_memory(w, path));
       report(w, "store_MiB", bytes / 1048576.0, "MiB");
