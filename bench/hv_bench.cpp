@@ -703,15 +703,17 @@ struct Bench {
     HV_RETURN_IF_ERROR(Store::open(Env::posix(), path, OpenMode::kReadOnly, size_t{16} << 20, &st));
     const struct mallinfo2 after = mallinfo2();
     const double held = static_cast<double>(after.uordblks + after.hblkhd) - static_cast<double>(before.uordblks + before.hblkhd);
-    uint64_t blocks = 0, tile_bytes = 0;
+    uint64_t blocks = 0, tile_bytes = 0, coded = 0;
     for (const TileKey& k : st->tile_keys()) {
       const TileMeta* m = st->tile_meta(k);
       blocks += m->blocks.size();
       tile_bytes += m->bytes;
+      coded += m->blocks.coded_bytes();
     }
     report(w, "tiles", static_cast<double>(st->tile_keys().size()), "");
     report(w, "blocks", static_cast<double>(blocks), "");
     report(w, "tile_bytes_per_block", static_cast<double>(tile_bytes) / std::max<uint64_t>(1, blocks), "B");
+    report(w, "index_coded_bytes_per_block", static_cast<double>(coded) / std::max<uint64_t>(1, blocks), "B");
     report(w, "read_heap_MiB_held", held / 1048576.0, "MiB");
     report(w, "read_heap_bytes_per_block", held / std::max<uint64_t>(1, blocks), "B");
     report(w, "read_heap_share_of_tile_bytes", 100.0 * held / std::max<uint64_t>(1, tile_bytes), "%");

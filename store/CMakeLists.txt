@@ -8,6 +8,7 @@ add_library(hv_store
   src/tile_cache.cpp
   src/store.cpp
   src/block_list.cpp
+  src/tile_blocks.cpp
   src/version.cpp
   src/store_files.cpp
   src/manifest_log.cpp

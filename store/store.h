@@ -151,7 +151,7 @@ class Store {
   // --- reading the visible version ---
   // The visible version, pinned: it reads the same however many commits follow.
   std::shared_ptr<const Version> current() const { return current_; }
-  const std::vector<TileKey>& tile_keys() const { return current_->sorted_keys; }  // sorted (t first)
+  const std::vector<TileKey>& tile_keys() const { return current_->tiles.keys(); }  // sorted (t first)
   const std::set<int32_t>& frames() const { return current_->frames; }  // summary().frames, without file stats
   // The tiles of time cells [t_lo, t_hi] (TileKey::t), sorted: a binary search, not a scan.
   std::vector<TileKey> tile_keys_in_cells(int32_t t_lo, int32_t t_hi) const;

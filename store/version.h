@@ -13,51 +13,17 @@
 #include <optional>
 #include <set>
 #include <string>
-#include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "store/camera.h"
 #include "store/grid.h"
+#include "store/tile_blocks.h"
 
 namespace hv {
 
-// Where one block of a tile lives. A tile's surfels are its blocks concatenated in
-// (segment, offset) order.
-struct BlockRef {
-  TileKey key;
-  uint64_t segment = 0;
-  uint64_t offset = 0;
-  uint32_t size = 0;
-  uint32_t count = 0;
-  Bounds4 bounds;
-  uint32_t selection_bits = ~uint32_t{0};  // OR of its samples' selection bits (all: unknown)
-};
-
-// A block as a tile's index holds it: a BlockRef without the key (the tile's own) and
-// with a 32-bit segment number (Store refuses to make segment 2^32), 56 bytes against
-// 80, for the index an open store keeps of every block (docs/PERFORMANCE.md, "The
-// index's memory").
-struct TileBlock {
-  uint64_t offset = 0;
-  uint32_t segment = 0;
-  uint32_t size = 0;
-  uint32_t count = 0;
-  uint32_t selection_bits = ~uint32_t{0};
-  Bounds4 bounds;
-  static TileBlock of(const BlockRef& b) {
-    return TileBlock{b.offset, static_cast<uint32_t>(b.segment), b.size, b.count, b.selection_bits, b.bounds};
-  }
-  BlockRef ref(const TileKey& key) const { return BlockRef{key, segment, offset, size, count, bounds, selection_bits}; }
-};
-static_assert(sizeof(TileBlock) == 56);
-
-// FNV-1a over the blocks' (segment, offset): a tile's cache key beside its TileKey. Two
-// versions of a tile share a cache entry only when they consist of the same blocks
-// (segments are immutable, so the same bytes); one block alone is keyed as a tile of it.
-uint64_t content_hash(const std::vector<TileBlock>& blocks);
-
 struct TileMeta {
-  std::vector<TileBlock> blocks;
+  TileBlocks blocks;
   uint64_t count = 0;
   uint64_t bytes = 0;
   Bounds4 bounds;
@@ -72,10 +38,45 @@ struct SelectionInfo {
   uint64_t count = 0;
 };
 
+// The tiles of a version in key order (t first): their keys and their entries as two
+// arrays side by side, found by binary search. An open store holds an entry a tile of
+// its whole sequence; a hash map beside a sorted key list took 168 bytes a tile, these
+// take 96 (docs/PERFORMANCE.md, "The index's memory").
+class TileIndex {
+ public:
+  size_t size() const { return keys_.size(); }
+  bool empty() const { return keys_.empty(); }
+  const std::vector<TileKey>& keys() const { return keys_; }
+  const TileKey& key(size_t i) const { return keys_[i]; }
+  const TileMeta& meta(size_t i) const { return metas_[i]; }
+  TileMeta& meta(size_t i) { return metas_[i]; }
+  // The entry's place, or size() when there is none.
+  size_t index_of(const TileKey& key) const;
+  const TileMeta* find(const TileKey& key) const {
+    const size_t i = index_of(key);
+    return i == size() ? nullptr : &metas_[i];
+  }
+  TileMeta* find(const TileKey& key) {
+    const size_t i = index_of(key);
+    return i == size() ? nullptr : &metas_[i];
+  }
+
+  void clear();
+  // Removes these keys' entries; how many there were.
+  size_t erase(const std::set<TileKey>& keys);
+  // Adds entries for keys it does not hold, `fresh` sorted by key: appended when they
+  // all follow its last key (a writer going on in time), else merged in.
+  void insert(std::vector<std::pair<TileKey, TileMeta>>&& fresh);
+  void shrink_to_fit();
+
+ private:
+  std::vector<TileKey> keys_;
+  std::vector<TileMeta> metas_;
+};
+
 struct Version {
   uint64_t number = 0;  // 0: the empty store before its first commit
-  std::unordered_map<TileKey, TileMeta, TileKeyHash> tiles;
-  std::vector<TileKey> sorted_keys;  // tiles' keys, sorted (t first)
+  TileIndex tiles;
   std::set<int32_t> frames;
   std::map<std::string, SelectionInfo> selections;
   std::vector<Camera> rig;
@@ -84,10 +85,7 @@ struct Version {
   std::vector<Eigen::Matrix4d> objects{Eigen::Matrix4d::Identity()};
   uint64_t next_id = 1;  // counter of sample ids made by edits
 
-  const TileMeta* tile(const TileKey& key) const {
-    auto it = tiles.find(key);
-    return it == tiles.end() ? nullptr : &it->second;
-  }
+  const TileMeta* tile(const TileKey& key) const { return tiles.find(key); }
   // The segments its blocks live in.
   std::set<uint64_t> segments() const;
 };
@@ -115,7 +113,7 @@ struct VersionEdit {
 };
 
 // Applies `edit` to `v` in place: replaced tiles lose their blocks, new blocks join
-// their tiles in (segment, offset) order, values are taken. Keeps sorted_keys current.
+// their tiles in (segment, offset) order, values are taken.
 void apply_edit(const VersionEdit& edit, Version* v);
 // The edit that turns an empty store into `v` (the manifest's snapshot, a revert).
 VersionEdit snapshot_of(const Version& v);

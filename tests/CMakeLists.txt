@@ -17,6 +17,7 @@ add_executable(hv_store_tests
   store/tile_cache_test.cpp
   store/store_test.cpp
   store/version_test.cpp
+  store/tile_blocks_test.cpp
   store/fault_injection_test.cpp
   store/corruption_test.cpp
   store/manifest_damage_test.cpp

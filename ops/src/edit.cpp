@@ -285,7 +285,7 @@ Status edit_selection(Store* store, const std::string& selection, EditAction act
   const SampleMapper mapper(o.map, o.animate, store->options().grid.fps);
   const std::shared_ptr<const Version> from = store->current();  // the version the edit started from
   std::vector<TileKey> keys;
-  for (const TileKey& k : from->sorted_keys) {
+  for (const TileKey& k : from->tiles.keys()) {
     if (from->tile(k)->selection_bits & mask) keys.push_back(k);  // the others hold none of the selection
   }
   // Tiles are read, split, mapped and re-encoded in parallel; what needs the order (ids,

@@ -507,6 +507,7 @@ Status Store::load(RepairReport* salvage) {
     log_.clear();
   }
   mark_readable();
+  work.tiles.shrink_to_fit();  // replay grew it by doubling
   current_ = std::make_shared<Version>(std::move(work));
   if (!open.empty()) {
     OpenTxn& t = open.begin()->second;
@@ -784,9 +785,12 @@ Status Store::commit_txn() {
   auto v = std::make_shared<Version>(*current_);
   apply_edit(pending_edit_, v.get());
   v->number = version();
-  for (const auto& [k, m] : current_->tiles) {  // tiles that changed leave the cache
-    const TileMeta* now = v->tile(k);
-    if (!now || now->content != m.content) cache_->erase(k, m.content);
+  // Tiles that changed leave the cache: both indexes walked in key order.
+  for (size_t i = 0, j = 0; i < current_->tiles.size(); ++i) {
+    const TileKey& k = current_->tiles.key(i);
+    while (j < v->tiles.size() && v->tiles.key(j) < k) ++j;
+    const TileMeta& m = current_->tiles.meta(i);
+    if (j == v->tiles.size() || v->tiles.key(j) != k || v->tiles.meta(j).content != m.content) cache_->erase(k, m.content);
   }
   log_.push_back(committed(pending_->id, v->number, std::move(pending_edit_), std::move(pending_packed_)));
   current_ = std::move(v);
@@ -970,7 +974,7 @@ std::vector<TileKey> Store::tile_keys_in_cells(int32_t t_lo, int32_t t_hi) const
   if (t_hi < t_lo) return {};
   constexpr int32_t kMin = std::numeric_limits<int32_t>::min();
   // Keys sort by t first, so a time-cell range is one contiguous run.
-  const std::vector<TileKey>& keys = current_->sorted_keys;
+  const std::vector<TileKey>& keys = current_->tiles.keys();
   const auto lo = std::lower_bound(keys.begin(), keys.end(), TileKey{kMin, kMin, kMin, t_lo});
   const auto hi = t_hi == std::numeric_limits<int32_t>::max()
                       ? keys.end()
@@ -1043,7 +1047,7 @@ TileCache::Handle Store::cached_tile(const TileKey& key) const {
 }
 
 Status Store::read_block_cached(const BlockRef& block, TileCache::Handle* out) const {
-  const uint64_t content = content_hash({TileBlock::of(block)});
+  const uint64_t content = content_hash(std::vector<TileBlock>{TileBlock::of(block)});
   *out = cache_->lookup(block.key, content);
   if (*out) return Status::ok();
   auto tile = std::make_shared<Tile>();
@@ -1061,7 +1065,8 @@ StoreSummary Store::summary() const {
   s.options = options_;
   s.frames = current_->frames;
   const std::set<uint64_t> segs = current_->segments();
-  for (const auto& [k, m] : current_->tiles) {
+  for (size_t i = 0; i < current_->tiles.size(); ++i) {
+    const TileMeta& m = current_->tiles.meta(i);
     ++s.tiles;
     s.blocks += m.blocks.size();
     s.hypersurfels += m.count;

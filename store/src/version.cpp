@@ -2,6 +2,7 @@
 #include "store/version.h"
 
 #include <algorithm>
+#include <map>
 #include <vector>
 
 namespace hv {
@@ -14,27 +15,68 @@ bool block_order(const B& a, const B& b) {
 
 }  // namespace
 
-// FNV-1a over the block list: two versions of a tile share a cache entry only when they
-// consist of the same blocks (segments are immutable, so the same bytes).
-uint64_t content_hash(const std::vector<TileBlock>& blocks) {
-  uint64_t h = 1469598103934665603ull;
-  auto mix = [&](uint64_t x) {
-    for (int i = 0; i < 8; ++i) {
-      h ^= (x >> (8 * i)) & 0xff;
-      h *= 1099511628211ull;
+size_t TileIndex::index_of(const TileKey& key) const {
+  const auto it = std::lower_bound(keys_.begin(), keys_.end(), key);
+  return it != keys_.end() && *it == key ? static_cast<size_t>(it - keys_.begin()) : size();
+}
+
+void TileIndex::clear() {
+  keys_.clear();
+  metas_.clear();
+}
+
+size_t TileIndex::erase(const std::set<TileKey>& gone) {
+  size_t out = 0;
+  for (size_t i = 0; i < keys_.size(); ++i) {
+    if (gone.count(keys_[i])) continue;
+    if (out != i) {
+      keys_[out] = keys_[i];
+      metas_[out] = std::move(metas_[i]);
     }
-  };
-  for (const TileBlock& b : blocks) {
-    mix(b.segment);
-    mix(b.offset);
+    ++out;
   }
-  return h;
+  const size_t erased = keys_.size() - out;
+  keys_.resize(out);
+  metas_.resize(out);
+  return erased;
+}
+
+void TileIndex::insert(std::vector<std::pair<TileKey, TileMeta>>&& fresh) {
+  if (fresh.empty()) return;
+  if (keys_.empty() || keys_.back() < fresh.front().first) {
+    for (auto& [k, m] : fresh) {
+      keys_.push_back(k);
+      metas_.push_back(std::move(m));
+    }
+    return;
+  }
+  std::vector<TileKey> keys;
+  std::vector<TileMeta> metas;
+  keys.reserve(keys_.size() + fresh.size());
+  metas.reserve(keys_.size() + fresh.size());
+  size_t i = 0, j = 0;
+  while (i < keys_.size() || j < fresh.size()) {
+    if (j == fresh.size() || (i < keys_.size() && keys_[i] < fresh[j].first)) {
+      keys.push_back(keys_[i]);
+      metas.push_back(std::move(metas_[i++]));
+    } else {
+      keys.push_back(fresh[j].first);
+      metas.push_back(std::move(fresh[j++].second));
+    }
+  }
+  keys_ = std::move(keys);
+  metas_ = std::move(metas);
+}
+
+void TileIndex::shrink_to_fit() {
+  keys_.shrink_to_fit();
+  metas_.shrink_to_fit();
 }
 
 std::set<uint64_t> Version::segments() const {
   std::set<uint64_t> s;
-  for (const auto& [k, m] : tiles) {
-    for (const TileBlock& b : m.blocks) s.insert(b.segment);
+  for (size_t i = 0; i < tiles.size(); ++i) {
+    for (const TileBlock& b : tiles.meta(i).blocks) s.insert(b.segment);
   }
   return s;
 }
@@ -61,63 +103,45 @@ void apply_edit(const VersionEdit& e, Version* v) {
     *v = Version{};
     v->number = number;
   }
-  // sorted_keys is kept current in place: replaying a long manifest log rebuilt and
+  // The index is kept in key order in place: replaying a long manifest log rebuilt and
   // sorted every key at each transaction, quadratic in the sequence (10,000 frames opened
   // in 5 s: docs/PERFORMANCE.md, "Opening a long store").
-  bool erased = false;
-  for (const TileKey& k : e.replaced) erased |= v->tiles.erase(k) > 0;
-  if (erased && !e.reset) {
-    std::vector<TileKey>& keys = v->sorted_keys;
-    keys.erase(std::remove_if(keys.begin(), keys.end(), [&](const TileKey& k) { return e.replaced.count(k) > 0; }),
-               keys.end());
+  if (!e.reset) v->tiles.erase(e.replaced);
+  std::map<TileKey, std::vector<TileBlock>> added;  // by tile: its list is coded anew once
+  for (const BlockRef& b : e.blocks) added[b.key].push_back(TileBlock::of(b));
+  std::vector<std::pair<TileKey, TileMeta>> fresh;
+  for (auto& [k, more] : added) {
+    TileMeta* m = v->tiles.find(k);
+    if (!m) {
+      fresh.emplace_back(k, TileMeta{});
+      m = &fresh.back().second;
+    }
+    std::vector<TileBlock> blocks = m->blocks.to_vector();
+    for (const TileBlock& b : more) {
+      m->count += b.count;
+      m->bytes += b.size;
+      m->bounds.extend(b.bounds);
+      m->selection_bits |= b.selection_bits;
+      blocks.push_back(b);
+    }
+    std::sort(blocks.begin(), blocks.end(), block_order<TileBlock>);
+    m->blocks = TileBlocks(blocks);
+    m->content = content_hash(m->blocks);
   }
-  std::vector<TileKey> fresh_keys;
-  std::set<TileKey> touched;
-  for (const BlockRef& b : e.blocks) {
-    auto [it, fresh] = v->tiles.try_emplace(b.key);
-    if (fresh) fresh_keys.push_back(b.key);
-    TileMeta& m = it->second;
-    m.blocks.push_back(TileBlock::of(b));
-    m.count += b.count;
-    m.bytes += b.size;
-    m.bounds.extend(b.bounds);
-    m.selection_bits |= b.selection_bits;
-    touched.insert(b.key);
-  }
-  for (const TileKey& k : touched) {
-    TileMeta& m = v->tiles[k];
-    std::sort(m.blocks.begin(), m.blocks.end(), block_order<TileBlock>);
-    m.content = content_hash(m.blocks);
-  }
+  v->tiles.insert(std::move(fresh));
   v->frames.insert(e.frames.begin(), e.frames.end());
   if (e.selections) v->selections = *e.selections;
   if (e.rig) v->rig = *e.rig;
   if (e.objects) v->objects = *e.objects;
   // Ids only ever grow, a revert included: an id is never given to two samples.
   v->next_id = std::max({next_id, v->next_id, e.next_id});
-  if (e.reset) {
-    v->sorted_keys.clear();
-    v->sorted_keys.reserve(v->tiles.size());
-    for (const auto& [k, m] : v->tiles) v->sorted_keys.push_back(k);
-    std::sort(v->sorted_keys.begin(), v->sorted_keys.end());
-  } else if (!fresh_keys.empty()) {
-    // New tiles: sorted, then appended (a writer going on in time) or merged in.
-    std::sort(fresh_keys.begin(), fresh_keys.end());
-    const size_t old = v->sorted_keys.size();
-    v->sorted_keys.insert(v->sorted_keys.end(), fresh_keys.begin(), fresh_keys.end());
-    if (old > 0 && fresh_keys.front() < v->sorted_keys[old - 1]) {
-      std::inplace_merge(v->sorted_keys.begin(), v->sorted_keys.begin() + static_cast<std::ptrdiff_t>(old),
-                         v->sorted_keys.end());
-    }
-  }
 }
 
 VersionEdit snapshot_of(const Version& v) {
   VersionEdit e;
   e.reset = true;
-  for (const TileKey& k : v.sorted_keys) {
-    const TileMeta& m = v.tiles.at(k);
-    for (const TileBlock& b : m.blocks) e.blocks.push_back(b.ref(k));
+  for (size_t i = 0; i < v.tiles.size(); ++i) {
+    for (const TileBlock& b : v.tiles.meta(i).blocks) e.blocks.push_back(b.ref(v.tiles.key(i)));
   }
   std::sort(e.blocks.begin(), e.blocks.end(), block_order<BlockRef>);
   e.frames = v.frames;

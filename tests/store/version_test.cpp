@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <map>
 
 #include "store/fault_injection_env.h"
 #include "store/store.h"
@@ -114,7 +115,7 @@ TEST_F(VersionTest, AReaderKeepsTheVersionItPinnedWhileTheWriterCommits) {
   std::shared_ptr<const Version> pinned = w->current();
   rewrite_tile(w.get(), 2, 90);  // version 5
   std::vector<Hypersurfel> got;
-  for (const TileKey& k : pinned->sorted_keys) {
+  for (const TileKey& k : pinned->tiles.keys()) {
     TileCache::Handle h;
     ASSERT_TRUE(w->read_tile(*pinned, k, &h).is_ok());
     got.insert(got.end(), h.tile().surfels.begin(), h.tile().surfels.end());
@@ -253,49 +254,89 @@ TEST_F(VersionTest, VersionsThatDoNotExistAreRefusedNamingTheRange) {
 namespace hv {
 namespace {
 
-// apply_edit keeps Version::sorted_keys in place (appended, merged, removed) rather than
-// rebuilt from every tile at each transaction: after any mix of edits it is exactly the
-// tiles' keys in order, as a rebuild gives.
-TEST(ApplyEdit, SortedKeysStayTheTilesKeysInOrderThroughEveryKindOfEdit) {
+// apply_edit keeps the tile index in key order in place (appended, merged, removed)
+// rather than rebuilt from every tile at each transaction: after any mix of edits it
+// holds exactly the tiles a plain map of the same edits holds, in order, each with its
+// blocks in (segment, offset) order and their sums.
+TEST(ApplyEdit, TheTileIndexStaysTheTilesInKeyOrderThroughEveryKindOfEdit) {
   auto block = [](int x, int t, uint64_t offset) {
     BlockRef b;
     b.key = TileKey{x, 0, 0, t};
-    b.segment = 1;
+    b.segment = 1 + offset % 2;
     b.offset = offset;
-    b.size = 10;
-    b.count = 1;
+    b.size = 10 + static_cast<uint32_t>(offset);
+    b.count = 1 + static_cast<uint32_t>(offset % 3);
+    const float p[4] = {float(x) + 0.25f * float(offset), 0.5f, -1.0f, float(t)};
+    b.bounds.extend(p);
     return b;
   };
-  auto check = [](const Version& v, const char* after) {
+  std::map<TileKey, std::vector<BlockRef>> model;  // what the index must hold
+  auto apply = [&](const VersionEdit& e, Version* v) {
+    if (e.reset) model.clear();
+    for (const TileKey& k : e.replaced) model.erase(k);
+    for (const BlockRef& b : e.blocks) model[b.key].push_back(b);
+    apply_edit(e, v);
+  };
+  auto check = [&](const Version& v, const char* after) {
     std::vector<TileKey> want;
-    for (const auto& [k, m] : v.tiles) want.push_back(k);
-    std::sort(want.begin(), want.end());
-    EXPECT_EQ(v.sorted_keys, want) << "after " << after;
+    for (const auto& [k, blocks] : model) want.push_back(k);
+    ASSERT_EQ(v.tiles.keys(), want) << "after " << after;
+    for (const auto& [k, blocks] : model) {
+      std::vector<BlockRef> sorted = blocks;
+      std::sort(sorted.begin(), sorted.end(), [](const BlockRef& a, const BlockRef& b) {
+        return a.segment != b.segment ? a.segment < b.segment : a.offset < b.offset;
+      });
+      const TileMeta* m = v.tile(k);
+      ASSERT_NE(m, nullptr) << "after " << after;
+      ASSERT_EQ(m->blocks.size(), sorted.size()) << "after " << after;
+      uint64_t count = 0, bytes = 0;
+      size_t i = 0;
+      for (const TileBlock& b : m->blocks) {
+        const BlockRef& w = sorted[i++];
+        EXPECT_EQ(b.segment, w.segment);
+        EXPECT_EQ(b.offset, w.offset);
+        EXPECT_EQ(b.size, w.size);
+        EXPECT_EQ(b.count, w.count);
+        EXPECT_EQ(b.bounds.lo[0], w.bounds.lo[0]);
+        EXPECT_EQ(b.bounds.hi[3], w.bounds.hi[3]);
+        count += w.count;
+        bytes += w.size;
+      }
+      EXPECT_EQ(m->count, count) << "after " << after;
+      EXPECT_EQ(m->bytes, bytes) << "after " << after;
+      EXPECT_EQ(m->content, content_hash(m->blocks));
+    }
+    EXPECT_EQ(v.tile(TileKey{99, 0, 0, 0}), nullptr);
   };
   Version v;
   uint64_t off = 0;
   VersionEdit later;  // tiles after those already there (a writer going on in time)
   for (int x = 0; x < 5; ++x) later.blocks.push_back(block(4 - x, 3, off++));
-  apply_edit(later, &v);
+  apply(later, &v);
   check(v, "the first tiles");
+  VersionEdit after;  // appended after the last key
+  for (int x = 0; x < 3; ++x) after.blocks.push_back(block(x, 7, off++));
+  apply(after, &v);
+  check(v, "tiles after them");
   VersionEdit earlier;  // tiles before and among them: merged in
   for (int x = 0; x < 5; ++x) earlier.blocks.push_back(block(x, x % 2 ? 1 : 5, off++));
   earlier.blocks.push_back(block(2, 3, off++));  // a block more for a tile already there
-  apply_edit(earlier, &v);
+  earlier.blocks.push_back(block(2, 3, 0));      // and one before its others
+  apply(earlier, &v);
   check(v, "tiles before and among them");
   VersionEdit rewrite;  // one tile replaced and written again, another replaced and gone
   rewrite.replaced = {TileKey{1, 0, 0, 3}, TileKey{3, 0, 0, 1}};
   rewrite.blocks.push_back(block(1, 3, off++));
-  apply_edit(rewrite, &v);
+  apply(rewrite, &v);
   check(v, "a rewrite");
-  EXPECT_EQ(v.tiles.count(TileKey{3, 0, 0, 1}), 0u);
-  EXPECT_EQ(v.tiles.at(TileKey{1, 0, 0, 3}).blocks.size(), 1u);
+  EXPECT_EQ(v.tile(TileKey{3, 0, 0, 1}), nullptr);
+  EXPECT_EQ(v.tile(TileKey{1, 0, 0, 3})->blocks.size(), 1u);
   VersionEdit reset;
   reset.reset = true;
   reset.blocks.push_back(block(9, 0, off++));
-  apply_edit(reset, &v);
+  apply(reset, &v);
   check(v, "a reset");
-  EXPECT_EQ(v.sorted_keys.size(), 1u);
+  EXPECT_EQ(v.tiles.size(), 1u);
 }
 
 }  // namespace
