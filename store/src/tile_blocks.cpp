@@ -4,7 +4,6 @@
 #include "store/tile_blocks.h"
 
 #include <cstring>
-#include <string>
 
 #include "store/src/coding.h"
 
@@ -22,21 +21,26 @@ float from_bits(uint32_t u) {
   return f;
 }
 
-void put_varint(std::string* out, uint64_t v) {
+// LEB128 into a buffer with room for it (10 bytes at most).
+inline uint8_t* put_varint(uint8_t* p, uint64_t v) {
   while (v >= 0x80) {
-    out->push_back(static_cast<char>(v | 0x80));
+    *p++ = static_cast<uint8_t>(v | 0x80);
     v >>= 7;
   }
-  out->push_back(static_cast<char>(v));
+  *p++ = static_cast<uint8_t>(v);
+  return p;
 }
-uint64_t get_varint(const uint8_t** p) {
-  uint64_t v = 0;
-  for (int shift = 0;; shift += 7) {
-    const uint8_t b = *(*p)++;
-    v |= static_cast<uint64_t>(b & 0x7f) << shift;
-    if (!(b & 0x80)) return v;
+inline uint64_t get_varint(const uint8_t*& p) {
+  uint64_t b = *p++;
+  if (b < 0x80) return b;  // most fields: one byte
+  uint64_t v = b & 0x7f;
+  for (int shift = 7;; shift += 7) {
+    b = *p++;
+    v |= (b & 0x7f) << shift;
+    if (b < 0x80) return v;
   }
 }
+inline uint32_t get_delta32(const uint8_t*& p) { return unzigzag32(static_cast<uint32_t>(get_varint(p))); }
 
 // The predictions, shared by the coder and the decoder: the offset from where the block
 // before ends (in the same segment), time's low bound from the two blocks before (a
@@ -53,33 +57,34 @@ uint32_t t_hi_guess(uint32_t t_lo, const TileBlock& prev) {
 }  // namespace
 
 TileBlocks::TileBlocks(const std::vector<TileBlock>& blocks) {
-  std::string out;
-  out.reserve(blocks.size() * 32);
+  constexpr size_t kMostBytesABlock = 13 * 10;
+  std::unique_ptr<uint8_t[]> buf(new uint8_t[blocks.size() * kMostBytesABlock]);
+  uint8_t* p = buf.get();
   TileBlock prev{0, 0, 0, 0, 0, {}};
   for (int a = 0; a < 4; ++a) prev.bounds.lo[a] = prev.bounds.hi[a] = 0;
   uint32_t prev_t = 0;
   for (size_t i = 0; i < blocks.size(); ++i) {
     const TileBlock& b = blocks[i];
-    put_varint(&out, zigzag32(b.segment - prev.segment));
-    put_varint(&out, zigzag64(b.offset - offset_base(b, prev)));
-    put_varint(&out, zigzag32(b.size - prev.size));
-    put_varint(&out, zigzag32(b.count - prev.count));
-    put_varint(&out, b.selection_bits ^ prev.selection_bits);
+    p = put_varint(p, zigzag32(b.segment - prev.segment));
+    p = put_varint(p, zigzag64(b.offset - offset_base(b, prev)));
+    p = put_varint(p, zigzag32(b.size - prev.size));
+    p = put_varint(p, zigzag32(b.count - prev.count));
+    p = put_varint(p, b.selection_bits ^ prev.selection_bits);
     for (int a = 0; a < 3; ++a) {
-      put_varint(&out, zigzag32(bits(b.bounds.lo[a]) - bits(prev.bounds.lo[a])));
-      put_varint(&out, zigzag32(bits(b.bounds.hi[a]) - bits(prev.bounds.hi[a])));
+      p = put_varint(p, zigzag32(bits(b.bounds.lo[a]) - bits(prev.bounds.lo[a])));
+      p = put_varint(p, zigzag32(bits(b.bounds.hi[a]) - bits(prev.bounds.hi[a])));
     }
     const uint32_t t_lo = bits(b.bounds.lo[3]);
-    put_varint(&out, zigzag32(t_lo - t_lo_guess(prev, prev_t)));
-    put_varint(&out, zigzag32(bits(b.bounds.hi[3]) - t_hi_guess(t_lo, prev)));
+    p = put_varint(p, zigzag32(t_lo - t_lo_guess(prev, prev_t)));
+    p = put_varint(p, zigzag32(bits(b.bounds.hi[3]) - t_hi_guess(t_lo, prev)));
     prev_t = i == 0 ? t_lo : bits(prev.bounds.lo[3]);
     prev = b;
   }
   n_ = static_cast<uint32_t>(blocks.size());
-  bytes_ = static_cast<uint32_t>(out.size());
+  bytes_ = static_cast<uint32_t>(p - buf.get());
   if (bytes_) {
     data_.reset(new uint8_t[bytes_]);
-    std::memcpy(data_.get(), out.data(), bytes_);
+    std::memcpy(data_.get(), buf.get(), bytes_);
   }
 }
 
@@ -116,19 +121,21 @@ TileBlocks::iterator& TileBlocks::iterator::operator++() {
 }
 
 void TileBlocks::iterator::decode() {
+  const uint8_t* p = p_;
   TileBlock& b = cur_;
-  b.segment = prev_.segment + unzigzag32(static_cast<uint32_t>(get_varint(&p_)));
-  b.offset = offset_base(b, prev_) + unzigzag64(get_varint(&p_));
-  b.size = prev_.size + unzigzag32(static_cast<uint32_t>(get_varint(&p_)));
-  b.count = prev_.count + unzigzag32(static_cast<uint32_t>(get_varint(&p_)));
-  b.selection_bits = prev_.selection_bits ^ static_cast<uint32_t>(get_varint(&p_));
+  b.segment = prev_.segment + get_delta32(p);
+  b.offset = offset_base(b, prev_) + unzigzag64(get_varint(p));
+  b.size = prev_.size + get_delta32(p);
+  b.count = prev_.count + get_delta32(p);
+  b.selection_bits = prev_.selection_bits ^ static_cast<uint32_t>(get_varint(p));
   for (int a = 0; a < 3; ++a) {
-    b.bounds.lo[a] = from_bits(bits(prev_.bounds.lo[a]) + unzigzag32(static_cast<uint32_t>(get_varint(&p_))));
-    b.bounds.hi[a] = from_bits(bits(prev_.bounds.hi[a]) + unzigzag32(static_cast<uint32_t>(get_varint(&p_))));
+    b.bounds.lo[a] = from_bits(bits(prev_.bounds.lo[a]) + get_delta32(p));
+    b.bounds.hi[a] = from_bits(bits(prev_.bounds.hi[a]) + get_delta32(p));
   }
-  const uint32_t t_lo = t_lo_guess(prev_, prev_t_) + unzigzag32(static_cast<uint32_t>(get_varint(&p_)));
+  const uint32_t t_lo = t_lo_guess(prev_, prev_t_) + get_delta32(p);
   b.bounds.lo[3] = from_bits(t_lo);
-  b.bounds.hi[3] = from_bits(t_hi_guess(t_lo, prev_) + unzigzag32(static_cast<uint32_t>(get_varint(&p_))));
+  b.bounds.hi[3] = from_bits(t_hi_guess(t_lo, prev_) + get_delta32(p));
+  p_ = p;
 }
 
 }  // namespace hv

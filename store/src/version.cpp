@@ -26,8 +26,12 @@ void TileIndex::clear() {
 }
 
 size_t TileIndex::erase(const std::set<TileKey>& gone) {
-  size_t out = 0;
-  for (size_t i = 0; i < keys_.size(); ++i) {
+  // Most edits replace no tile: found by search first, so they cost nothing here.
+  size_t first = size();
+  for (const TileKey& k : gone) first = std::min(first, index_of(k));
+  if (first == size()) return 0;
+  size_t out = first;
+  for (size_t i = first; i < keys_.size(); ++i) {
     if (gone.count(keys_[i])) continue;
     if (out != i) {
       keys_[out] = keys_[i];
@@ -75,8 +79,12 @@ void TileIndex::shrink_to_fit() {
 
 std::set<uint64_t> Version::segments() const {
   std::set<uint64_t> s;
+  uint64_t last = ~uint64_t{0};  // a tile's blocks are in segment order, most in one
   for (size_t i = 0; i < tiles.size(); ++i) {
-    for (const TileBlock& b : tiles.meta(i).blocks) s.insert(b.segment);
+    for (const TileBlock& b : tiles.meta(i).blocks) {
+      if (b.segment != last) s.insert(b.segment);
+      last = b.segment;
+    }
   }
   return s;
 }
