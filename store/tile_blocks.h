@@ -46,7 +46,7 @@ static_assert(sizeof(TileBlock) == 56);
 // integers: each field as its difference from the block before (offsets from where
 // that block ends, bounds as the difference of their float bits, time by a second-order
 // prediction), so every value comes back bit for bit. Read by iterating; changed only
-// by making a new list. 16 bytes and about 26 bytes a block on ingested footage,
+// by making a new list. 16 bytes and about 30 bytes a block on ingested footage,
 // against 56 a block held as TileBlocks.
 class TileBlocks {
  public:
