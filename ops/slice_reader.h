@@ -13,6 +13,11 @@
 
 namespace hv {
 
+// A slice's tiles and blocks are read and decoded in parallel, this many bytes of decoded
+// samples at a time (or one tile, if larger), pinned in the cache until visited: what a
+// reader holds beside its output (the job runner's memory estimate counts it).
+constexpr size_t kSliceReadBatchBytes = size_t{4} << 20;
+
 struct SliceStats {
   uint64_t tiles_total = 0;    // the store's
   uint64_t tiles_read = 0;     // after culling by bounds

@@ -574,7 +574,8 @@ class Runner {
 
   // Upper bound of one unit's memory: the samples of the blocks its slice meets (a block
   // is one frame of one tile for ingested footage), the decoded tiles pinned while they
-  // are read, and what the operator needs besides (an image).
+  // are read (a batch read in parallel, or one tile), and what the operator needs besides
+  // (an image).
   size_t unit_bytes(const Unit& u) const {
     const Hyperslice slice = slice_for(u.slice, u.frame);
     uint64_t samples = 0, largest_tile = 0;
@@ -587,7 +588,8 @@ class Runner {
       }
     }
     const JobStep& step = job_.steps[u.step];
-    return samples * bytes_per_slice_sample() + largest_tile * sizeof(Hypersurfel) + op_of(step).work_bytes(step, capture());
+    return samples * bytes_per_slice_sample() + largest_tile * sizeof(Hypersurfel) + kSliceReadBatchBytes +
+           op_of(step).work_bytes(step, capture());
   }
 
   Status execute() {

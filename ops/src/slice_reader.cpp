@@ -1,5 +1,7 @@
 #include "ops/slice_reader.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -56,34 +58,59 @@ Status for_each_in_slice(const Store& store, const Hyperslice& slice, const std:
       }
     }
   };
+  // What to read, in order: a tile whole (through the cache), or (a time slice of a
+  // tile not cached whole) only the blocks it meets, since writers lay a tile out a block
+  // a frame; each block is read and cached as an entry of its own. A tile's samples are
+  // its blocks in order, so the samples come in the same order either way.
+  struct Read {
+    TileKey key;
+    const TileMeta* meta;
+    TileBlock block;
+    bool whole;  // else `block` alone
+    TileCache::Handle handle;
+    Status status;
+  };
+  std::vector<Read> reads;
   for (const TileKey& k : tiles) {
     const TileMeta* meta = store.tile_meta(k);
     if (!slice.intersects(meta->bounds)) continue;  // tile culling by 4D bounds
     if (keep_tile && !(*keep_tile)(meta->bounds)) continue;
     if (selection_mask && !(meta->selection_bits & selection_mask)) continue;  // none of the selection
     ++st.tiles_read;
-    const bool by_block = in_time && meta->blocks.size() > 1;
-    TileCache::Handle h;
-    if (by_block) h = store.cached_tile(k);
-    if (by_block && !h) {
-      // A time slice of a tile not cached whole: only the blocks it meets (writers lay a
-      // tile out a block a frame), each read and cached as an entry of its own. The
-      // tile's samples are its blocks in order, so the samples come in the same order.
+    // (A tile cached whole is found there again when it is read: read_tile looks first.)
+    if (in_time && meta->blocks.size() > 1 && !store.cached_tile(k)) {
       for (const TileBlock& b : meta->blocks) {
         if (!slice.intersects(b.bounds)) continue;
         if (selection_mask && !(b.selection_bits & selection_mask)) continue;
-        TileCache::Handle bh;
-        HV_RETURN_IF_ERROR(store.read_block_cached(b.ref(k), &bh));
         st.bytes_read += b.size;
         ++st.blocks_read;
-        visit(bh.tile());
+        reads.push_back(Read{k, meta, b, false, {}, Status::ok()});
       }
       continue;
     }
-    if (!h) HV_RETURN_IF_ERROR(store.read_tile(k, &h));
     st.bytes_read += meta->bytes;
     st.blocks_read += meta->blocks.size();
-    visit(h.tile());
+    reads.push_back(Read{k, meta, TileBlock{}, true, {}, Status::ok()});
+  }
+  // Read and decoded in parallel, kSliceReadBatchBytes of samples at a time (or one tile,
+  // if larger), then visited in order: the output does not depend on the thread count,
+  // and an error is the first in order.
+  for (size_t first = 0; first < reads.size();) {
+    size_t last = first, bytes = 0;
+    while (last < reads.size() && (last == first || bytes < kSliceReadBatchBytes)) {
+      bytes += (reads[last].whole ? reads[last].meta->count : reads[last].block.count) * sizeof(Hypersurfel);
+      ++last;
+    }
+    tbb::parallel_for(first, last, [&](size_t i) {
+      Read& r = reads[i];
+      r.status = r.whole ? store.read_tile(r.key, &r.handle) : store.read_block_cached(r.block.ref(r.key), &r.handle);
+    });
+    for (size_t i = first; i < last; ++i) {
+      HV_RETURN_IF_ERROR(reads[i].status);
+      visit(reads[i].handle.tile());
+      reads[i].handle = TileCache::Handle();  // unpinned as soon as it is read
+    }
+    first = last;
   }
   if (stats) stats->add(st);
   return Status::ok();
