@@ -2,6 +2,7 @@
 #include "ops/ops.h"
 
 #include <gtest/gtest.h>
+#include <tbb/task_arena.h>
 
 #include <Eigen/Geometry>
 #include <cstdio>
@@ -111,6 +112,38 @@ TEST(Slice, ATimeSliceOfUncachedTilesReadsOnlyItsFramesBlocksAndTheSameSamples) 
   std::vector<SliceSample> again;
   ASSERT_TRUE(read_slice(*blocks, Hyperslice::time_range(4, 4, fps), 0, &again, nullptr).is_ok());
   EXPECT_GT(blocks->cache().hits(), hits);
+}
+
+// A slice's tiles and blocks are read and decoded in parallel, in batches of
+// kSliceReadBatchBytes, and visited in order: cold, at one thread and at two, a frame, a
+// thick slice over every frame (several batches) and an oblique slice (whole tiles) give
+// the same samples in the same order.
+TEST(Slice, AColdSliceIsTheSameAtOneAndTwoThreads) {
+  const double fps = 25;
+  auto read_all = [&](int threads, std::vector<std::vector<SliceSample>>* out) {
+    auto s = open_store(synth().store);  // a fresh cache: every read is cold
+    auto oblique = Hyperslice::hyperplane(Eigen::Vector4d(0.3, -0.5, 0.2, 0.8), 0.1, 1.0, 1.0);
+    ASSERT_TRUE(oblique.is_ok());
+    const Hyperslice slices[] = {Hyperslice::time_range(2, 2, fps), Hyperslice::time_range(0, 5, fps), oblique.value()};
+    tbb::task_arena arena(threads);
+    arena.execute([&] {
+      for (const Hyperslice& h : slices) {
+        out->emplace_back();
+        ASSERT_TRUE(read_slice(*s, h, 0, &out->back(), nullptr).is_ok());
+      }
+    });
+  };
+  std::vector<std::vector<SliceSample>> one, two;
+  read_all(1, &one);
+  read_all(2, &two);
+  ASSERT_EQ(one.size(), 3u);
+  ASSERT_EQ(two.size(), 3u);
+  EXPECT_GT(one[1].size() * sizeof(Hypersurfel), 2 * kSliceReadBatchBytes) << "the thick slice spans several batches";
+  for (size_t k = 0; k < one.size(); ++k) {
+    ASSERT_GT(one[k].size(), 1000u) << "slice " << k;
+    ASSERT_EQ(one[k].size(), two[k].size()) << "slice " << k;
+    for (size_t i = 0; i < one[k].size(); ++i) ASSERT_TRUE(same_sample(one[k][i], two[k][i])) << "slice " << k << ", sample " << i;
+  }
 }
 
 // A point moving at constant velocity through the plane z = 0 traces a line in the
