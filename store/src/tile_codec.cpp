@@ -326,14 +326,32 @@ std::string shuffle_plain(const std::string& plain, size_t n, size_t width) {
   return out;
 }
 
+// A value's bytes gathered from their planes and stored at once (one store a value, not
+// one a byte in a pass of its own: decoding is most of a cold read).
+template <size_t W>
+void scatter_lane(const char* planes, size_t stride, char* dst, size_t n) {
+  for (size_t i = 0; i < n; ++i) {
+    char v[W];
+    for (size_t b = 0; b < W; ++b) v[b] = planes[b * stride + i];
+    std::memcpy(dst + i * sizeof(Hypersurfel), v, W);
+  }
+}
+
 void scatter_shuffled(const std::string& in, size_t n, const Column& c, Hypersurfel* s) {
   const size_t lanes = c.size / c.width;
   const size_t stride = n * lanes;
   for (size_t l = 0; l < lanes; ++l) {
-    for (size_t b = 0; b < c.width; ++b) {
-      const char* src = &in[b * stride + l * n];
-      auto* dst = reinterpret_cast<char*>(s) + c.offset + l * c.width + b;
-      for (size_t i = 0; i < n; ++i) dst[i * sizeof(Hypersurfel)] = src[i];
+    const char* planes = in.data() + l * n;
+    char* dst = reinterpret_cast<char*>(s) + c.offset + l * c.width;
+    switch (c.width) {
+      case 1: scatter_lane<1>(planes, stride, dst, n); break;
+      case 2: scatter_lane<2>(planes, stride, dst, n); break;
+      case 4: scatter_lane<4>(planes, stride, dst, n); break;
+      case 8: scatter_lane<8>(planes, stride, dst, n); break;
+      default:
+        for (size_t b = 0; b < c.width; ++b) {
+          for (size_t i = 0; i < n; ++i) dst[i * sizeof(Hypersurfel) + b] = planes[b * stride + i];
+        }
     }
   }
 }
