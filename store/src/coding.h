@@ -1,6 +1,7 @@
 #pragma once
 // Little-endian fixed-width integer coding for the on-disk formats (docs/format/store.md),
-// and the zigzag map that makes small signed deltas small unsigned numbers.
+// the bits of floats, and the zigzag map that makes small signed deltas small unsigned
+// numbers.
 #include <cstdint>
 #include <cstring>
 #include <string>
@@ -34,6 +35,17 @@ inline void put_fixed16(std::string* dst, uint16_t v) {
   dst->push_back(static_cast<char>(v & 0xff));
   dst->push_back(static_cast<char>(v >> 8));
 }
+
+// The same bits as another type of the same size (std::bit_cast, C++20).
+template <class To, class From>
+To same_bits(From v) {
+  static_assert(sizeof(To) == sizeof(From), "same size");
+  To out;
+  std::memcpy(&out, &v, sizeof out);
+  return out;
+}
+inline uint32_t float_bits(float f) { return same_bits<uint32_t>(f); }
+inline float bits_float(uint32_t u) { return same_bits<float>(u); }
 
 // Zigzag: 0, -1, 1, -2, ... -> 0, 1, 2, 3, ... (a delta taken modulo 2^32 or 2^64).
 inline uint32_t zigzag32(uint32_t d) { return (d << 1) ^ static_cast<uint32_t>(static_cast<int32_t>(d) >> 31); }

@@ -10,17 +10,6 @@
 namespace hv {
 namespace {
 
-uint32_t bits(float f) {
-  uint32_t u;
-  std::memcpy(&u, &f, 4);
-  return u;
-}
-float from_bits(uint32_t u) {
-  float f;
-  std::memcpy(&f, &u, 4);
-  return f;
-}
-
 // LEB128 into a buffer with room for it (10 bytes at most).
 inline uint8_t* put_varint(uint8_t* p, uint64_t v) {
   while (v >= 0x80) {
@@ -49,9 +38,9 @@ inline uint32_t get_delta32(const uint8_t*& p) { return unzigzag32(static_cast<u
 uint64_t offset_base(const TileBlock& b, const TileBlock& prev) {
   return b.segment == prev.segment ? prev.offset + prev.size : 0;
 }
-uint32_t t_lo_guess(const TileBlock& prev, uint32_t prev_t) { return 2 * bits(prev.bounds.lo[3]) - prev_t; }
+uint32_t t_lo_guess(const TileBlock& prev, uint32_t prev_t) { return 2 * float_bits(prev.bounds.lo[3]) - prev_t; }
 uint32_t t_hi_guess(uint32_t t_lo, const TileBlock& prev) {
-  return t_lo + (bits(prev.bounds.hi[3]) - bits(prev.bounds.lo[3]));
+  return t_lo + (float_bits(prev.bounds.hi[3]) - float_bits(prev.bounds.lo[3]));
 }
 
 }  // namespace
@@ -71,13 +60,13 @@ TileBlocks::TileBlocks(const std::vector<TileBlock>& blocks) {
     p = put_varint(p, zigzag32(b.count - prev.count));
     p = put_varint(p, b.selection_bits ^ prev.selection_bits);
     for (int a = 0; a < 3; ++a) {
-      p = put_varint(p, zigzag32(bits(b.bounds.lo[a]) - bits(prev.bounds.lo[a])));
-      p = put_varint(p, zigzag32(bits(b.bounds.hi[a]) - bits(prev.bounds.hi[a])));
+      p = put_varint(p, zigzag32(float_bits(b.bounds.lo[a]) - float_bits(prev.bounds.lo[a])));
+      p = put_varint(p, zigzag32(float_bits(b.bounds.hi[a]) - float_bits(prev.bounds.hi[a])));
     }
-    const uint32_t t_lo = bits(b.bounds.lo[3]);
+    const uint32_t t_lo = float_bits(b.bounds.lo[3]);
     p = put_varint(p, zigzag32(t_lo - t_lo_guess(prev, prev_t)));
-    p = put_varint(p, zigzag32(bits(b.bounds.hi[3]) - t_hi_guess(t_lo, prev)));
-    prev_t = i == 0 ? t_lo : bits(prev.bounds.lo[3]);
+    p = put_varint(p, zigzag32(float_bits(b.bounds.hi[3]) - t_hi_guess(t_lo, prev)));
+    prev_t = i == 0 ? t_lo : float_bits(prev.bounds.lo[3]);
     prev = b;
   }
   n_ = static_cast<uint32_t>(blocks.size());
@@ -114,7 +103,7 @@ TileBlocks::iterator::iterator(const uint8_t* p, uint32_t i, uint32_t n) : p_(p)
 }
 
 TileBlocks::iterator& TileBlocks::iterator::operator++() {
-  prev_t_ = i_ == 0 ? bits(cur_.bounds.lo[3]) : bits(prev_.bounds.lo[3]);
+  prev_t_ = i_ == 0 ? float_bits(cur_.bounds.lo[3]) : float_bits(prev_.bounds.lo[3]);
   prev_ = cur_;
   if (++i_ < n_) decode();
   return *this;
@@ -129,12 +118,12 @@ void TileBlocks::iterator::decode() {
   b.count = prev_.count + get_delta32(p);
   b.selection_bits = prev_.selection_bits ^ static_cast<uint32_t>(get_varint(p));
   for (int a = 0; a < 3; ++a) {
-    b.bounds.lo[a] = from_bits(bits(prev_.bounds.lo[a]) + get_delta32(p));
-    b.bounds.hi[a] = from_bits(bits(prev_.bounds.hi[a]) + get_delta32(p));
+    b.bounds.lo[a] = bits_float(float_bits(prev_.bounds.lo[a]) + get_delta32(p));
+    b.bounds.hi[a] = bits_float(float_bits(prev_.bounds.hi[a]) + get_delta32(p));
   }
   const uint32_t t_lo = t_lo_guess(prev_, prev_t_) + get_delta32(p);
-  b.bounds.lo[3] = from_bits(t_lo);
-  b.bounds.hi[3] = from_bits(t_hi_guess(t_lo, prev_) + get_delta32(p));
+  b.bounds.lo[3] = bits_float(t_lo);
+  b.bounds.hi[3] = bits_float(t_hi_guess(t_lo, prev_) + get_delta32(p));
   p_ = p;
 }
 

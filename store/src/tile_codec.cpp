@@ -140,17 +140,6 @@ CameraTerms camera_terms(uint16_t index, const Camera& cam) {
   return ct;
 }
 
-// The same bits as another type of the same size (std::bit_cast, C++20).
-template <class To, class From>
-To same_bits(From v) {
-  static_assert(sizeof(To) == sizeof(From), "same size");
-  To out;
-  std::memcpy(&out, &v, sizeof out);
-  return out;
-}
-uint32_t float_bits(float f) { return same_bits<uint32_t>(f); }
-float bits_float(uint32_t u) { return same_bits<float>(u); }
-
 // The slope g of tangent t (which = 0: t1, 1: t2) as stored.
 float tangent_slope(const CameraTerms& ct, const float t[3]) {
   return static_cast<float>(ct.z[0] * double{t[0]} + ct.z[1] * double{t[1]} + ct.z[2] * double{t[2]});

@@ -7,16 +7,11 @@
 #include <limits>
 #include <random>
 
+#include "store/src/coding.h"
 #include "store/tile_blocks.h"
 
 namespace hv {
 namespace {
-
-uint32_t bits(float f) {
-  uint32_t u;
-  std::memcpy(&u, &f, 4);
-  return u;
-}
 
 void expect_same(const std::vector<TileBlock>& want, const TileBlocks& got) {
   ASSERT_EQ(got.size(), want.size());
@@ -29,8 +24,8 @@ void expect_same(const std::vector<TileBlock>& want, const TileBlocks& got) {
     EXPECT_EQ(b.count, w.count);
     EXPECT_EQ(b.selection_bits, w.selection_bits);
     for (int a = 0; a < 4; ++a) {
-      EXPECT_EQ(bits(b.bounds.lo[a]), bits(w.bounds.lo[a])) << "block " << i - 1 << " lo " << a;
-      EXPECT_EQ(bits(b.bounds.hi[a]), bits(w.bounds.hi[a])) << "block " << i - 1 << " hi " << a;
+      EXPECT_EQ(float_bits(b.bounds.lo[a]), float_bits(w.bounds.lo[a])) << "block " << i - 1 << " lo " << a;
+      EXPECT_EQ(float_bits(b.bounds.hi[a]), float_bits(w.bounds.hi[a])) << "block " << i - 1 << " hi " << a;
     }
   }
   EXPECT_EQ(i, want.size());
