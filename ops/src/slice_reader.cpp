@@ -8,22 +8,23 @@
 namespace hv {
 namespace {
 
-// The samples a world time slice of `tiles` should keep, from the tiles' counts and the
-// share of a tile's frames it spans (0 for any other slice): room reserved for them up
-// front, as growing the output instead copied every sample about once more and faulted
-// in twice the pages (docs/PERFORMANCE.md, "Slices").
+// At least the samples a world time slice of `tiles` keeps (0 for any other slice): the
+// counts of the blocks it meets, room reserved for them up front. Growing the output
+// instead copied every sample about once more, faulted in twice the pages and held the
+// old and the new array at once (the share of a tile's frames a slice spans, as this
+// first was, runs short on frames fuller than the tile's mean: docs/PERFORMANCE.md,
+// "Memory").
 size_t expected_samples(const Store& store, const Hyperslice& slice, const std::vector<TileKey>& tiles) {
-  double t0, t1;
-  if (!slice.is_world_time_slice() || !slice.time_bounds(&t0, &t1)) return 0;
-  const Grid& g = store.options().grid;
-  const double frames = std::floor(t1 * g.fps + 1e-6) - std::ceil(t0 * g.fps - 1e-6) + 1;
-  const double share = std::clamp(frames / g.cell_frames, 0.0, 1.0);
-  double expected = 0;
+  if (!slice.is_world_time_slice()) return 0;
+  size_t expected = 0;
   for (const TileKey& k : tiles) {
     const TileMeta* meta = store.tile_meta(k);
-    if (slice.intersects(meta->bounds)) expected += share * meta->count;
+    if (!slice.intersects(meta->bounds)) continue;
+    for (const TileBlock& b : meta->blocks) {
+      if (slice.intersects(b.bounds)) expected += b.count;
+    }
   }
-  return static_cast<size_t>(expected);
+  return expected;
 }
 
 // `tiles`: slice_candidate_tiles(store, slice).

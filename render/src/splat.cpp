@@ -199,7 +199,25 @@ SplatScratch::~SplatScratch() = default;
 SplatScratch::SplatScratch(SplatScratch&&) noexcept = default;
 SplatScratch& SplatScratch::operator=(SplatScratch&&) noexcept = default;
 
-size_t splat_bytes_per_sample() { return sizeof(Projected) + 1 /* ok */ + 2 * sizeof(uint32_t) /* bins */; }
+// With the eighth of room size_for() leaves.
+size_t splat_bytes_per_sample() { return (sizeof(Projected) + 1 /* ok */ + 2 * sizeof(uint32_t) /* bins */) * 9 / 8; }
+
+namespace {
+
+// Sizes a scratch array for `n` entries that are all written anew. One that must grow is
+// freed first and made with an eighth of room to spare, so a frame a little fuller than
+// the one before neither copies the old array nor holds it beside the new one (which
+// took a render job's peak 20 % over --mem: docs/PERFORMANCE.md, "Memory").
+template <class T>
+void size_for(std::vector<T>* v, size_t n) {
+  if (v->capacity() < n) {
+    std::vector<T>().swap(*v);
+    v->reserve(n + n / 8);
+  }
+  v->resize(n);
+}
+
+}  // namespace
 
 void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
                   const SplatOptions& o, Image* out, SplatStats* stats, SplatScratch* scratch) {
@@ -216,8 +234,8 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
   // 1. Project (parallel; every entry is written).
   std::vector<Projected>& proj = buf.proj;
   std::vector<uint8_t>& ok = buf.ok;
-  proj.resize(samples.size());
-  ok.resize(samples.size());
+  size_for(&proj, samples.size());
+  size_for(&ok, samples.size());
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, samples.size(), 4096), [&](const auto& r) {
       for (size_t i = r.begin(); i != r.end(); ++i) {
@@ -257,7 +275,7 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
   }
   tile_begin[n_tiles] = total;
   std::vector<uint32_t>& binned = buf.binned;
-  binned.resize(total);
+  size_for(&binned, total);
   arena.execute([&] {
     tbb::parallel_for(size_t{0}, n_chunks, [&](size_t c) {
       uint32_t* next = &at[c * n_tiles];

@@ -1,7 +1,7 @@
-// Memory is a contract: an ingest whose store is more than 10x --mem, and a graph cut
-// whose region of interest needs more than --mem, stay under --mem plus the fixed
-// overhead of the process (libraries, TBB), measured as the peak RSS of the same command
-// on one tiny frame.
+// Memory is a contract: an ingest whose store is more than 10x --mem, a render of every
+// frame of that store, and a graph cut whose region of interest needs more than --mem,
+// stay under --mem plus the fixed overhead of the process (libraries, TBB), measured as
+// the peak RSS of the same command on one tiny frame.
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -34,7 +34,7 @@ void synthesise_pair(const std::string& dir, int width, int height, int frames, 
   ASSERT_TRUE(synthesise(o, dir + "/tiny", tiny).is_ok());
 }
 
-TEST(Memory, IngestOfAStoreTenTimesTheBudgetStaysUnderIt) {
+TEST(Memory, IngestAndRenderOfAStoreTenTimesTheBudgetStayUnderIt) {
   test::ScratchDir d("memory");
   Capture cap, tcap;
   // About 21 stored bytes a sample: 180 frames of 2 x 320 x 240 make ~560 MB.
@@ -58,6 +58,38 @@ TEST(Memory, IngestOfAStoreTenTimesTheBudgetStaysUnderIt) {
               j.at("frames_in_flight").get<int>());
   EXPECT_GE(on_disk, 10 * mem) << "the data must be many times the budget";
   EXPECT_LE(peak, overhead + mem);
+
+  // The same store rendered, every frame through cam0: the slices are read (in parallel
+  // batches, ops/slice_reader.h), splatted and written one frame a unit, as many units in
+  // flight as the budget allows. Under 56 MiB, not 48: at 48 MiB one unit peaks 46–48 MiB
+  // above the fixed part, too near the line for a test that must not flake
+  // (docs/PERFORMANCE.md, "Memory").
+  const uint64_t render_mem = 56ull << 20;
+  auto render_job = [&](const std::string& store, const std::string& out) {
+    return "[job]\nstore = \"" + store + "\"\n\n[[step]]\nop = \"ops.slice\"\nkind = \"time\"\n\n[[step]]\n" +
+           "op = \"render.splat\"\ncamera = \"cam0\"\nexr = false\noutput = \"" + out + "\"\n";
+  };
+  test::write_text(d / "tiny-render.toml", render_job(d / "t", d / "tiny-frames"));
+  test::write_text(d / "render.toml", render_job(d / "s", d / "frames-{frame:04}"));
+  r = test::run_hv("run -q --summary " + d / "tiny-render.json " + d / "tiny-render.toml");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const uint64_t render_overhead = peak_of(d / "tiny-render.json");
+  r = test::run_hv("run -q --mem 56M --summary " + d / "render.json " + d / "render.toml");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto rj = nlohmann::json::parse(test::read_text(d / "render.json"));
+  const uint64_t render_peak = rj.at("peak_rss_bytes").get<uint64_t>();
+  const auto& splat = rj.at("steps").back();  // the slice is the render's, not a step of its own in the report
+  ASSERT_EQ(splat.at("op").get<std::string>(), "render.splat");
+  std::printf("[ figures  ] render of every frame under --mem 56 MiB: %d frames in %.1f s, %llu samples, peak RSS "
+              "%.1f MiB = fixed %.1f MiB + %.1f MiB, %d unit(s) in flight\n",
+              splat.at("units").get<int>(), splat.at("seconds").get<double>(),
+              static_cast<unsigned long long>(splat.at("samples").get<uint64_t>()), render_peak / 1048576.0,
+              render_overhead / 1048576.0, (render_peak - std::min(render_peak, render_overhead)) / 1048576.0,
+              rj.at("units_in_flight").get<int>());
+  EXPECT_EQ(splat.at("units").get<int>(), 180);
+  EXPECT_EQ(splat.at("outputs").get<int>(), 180);
+  EXPECT_GE(on_disk, 10 * render_mem) << "the data must be many times the budget";
+  EXPECT_LE(render_peak, render_overhead + render_mem);
 }
 
 // The demo's strokes (jobs/cli/cmd_demo.cpp): the figure walks from x = -1.1 at 0.55 m/s.
