@@ -40,16 +40,15 @@ struct SelectionInfo {
 
 // The tiles of a version in key order (t first): their keys and their entries as two
 // arrays side by side, found by binary search. An open store holds an entry a tile of
-// its whole sequence; a hash map beside a sorted key list took 168 bytes a tile, these
-// take 96 (docs/PERFORMANCE.md, "The index's memory").
+// its whole sequence; a hash map beside a sorted key list took 152 bytes a tile (a
+// 128-byte node, its bucket, the key again), these take 96 (docs/PERFORMANCE.md, "The
+// index's memory").
 class TileIndex {
  public:
   size_t size() const { return keys_.size(); }
-  bool empty() const { return keys_.empty(); }
   const std::vector<TileKey>& keys() const { return keys_; }
   const TileKey& key(size_t i) const { return keys_[i]; }
   const TileMeta& meta(size_t i) const { return metas_[i]; }
-  TileMeta& meta(size_t i) { return metas_[i]; }
   // The entry's place, or size() when there is none.
   size_t index_of(const TileKey& key) const;
   const TileMeta* find(const TileKey& key) const {
@@ -61,9 +60,8 @@ class TileIndex {
     return i == size() ? nullptr : &metas_[i];
   }
 
-  void clear();
-  // Removes these keys' entries; how many there were.
-  size_t erase(const std::set<TileKey>& keys);
+  // Removes these keys' entries.
+  void erase(const std::set<TileKey>& keys);
   // Adds entries for keys it does not hold, `fresh` sorted by key: appended when they
   // all follow its last key (a writer going on in time), else merged in.
   void insert(std::vector<std::pair<TileKey, TileMeta>>&& fresh);

@@ -4,6 +4,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <array>
 #include <cinttypes>
 #include <cstdio>
 #include <limits>
@@ -1047,7 +1048,7 @@ TileCache::Handle Store::cached_tile(const TileKey& key) const {
 }
 
 Status Store::read_block_cached(const BlockRef& block, TileCache::Handle* out) const {
-  const uint64_t content = content_hash(std::vector<TileBlock>{TileBlock::of(block)});
+  const uint64_t content = content_hash(std::array<TileBlock, 1>{TileBlock::of(block)});  // no allocation a block
   *out = cache_->lookup(block.key, content);
   if (*out) return Status::ok();
   auto tile = std::make_shared<Tile>();

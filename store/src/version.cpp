@@ -20,16 +20,11 @@ size_t TileIndex::index_of(const TileKey& key) const {
   return it != keys_.end() && *it == key ? static_cast<size_t>(it - keys_.begin()) : size();
 }
 
-void TileIndex::clear() {
-  keys_.clear();
-  metas_.clear();
-}
-
-size_t TileIndex::erase(const std::set<TileKey>& gone) {
+void TileIndex::erase(const std::set<TileKey>& gone) {
   // Most edits replace no tile: found by search first, so they cost nothing here.
   size_t first = size();
   for (const TileKey& k : gone) first = std::min(first, index_of(k));
-  if (first == size()) return 0;
+  if (first == size()) return;
   size_t out = first;
   for (size_t i = first; i < keys_.size(); ++i) {
     if (gone.count(keys_[i])) continue;
@@ -39,10 +34,8 @@ size_t TileIndex::erase(const std::set<TileKey>& gone) {
     }
     ++out;
   }
-  const size_t erased = keys_.size() - out;
   keys_.resize(out);
   metas_.resize(out);
-  return erased;
 }
 
 void TileIndex::insert(std::vector<std::pair<TileKey, TileMeta>>&& fresh) {
@@ -114,7 +107,7 @@ void apply_edit(const VersionEdit& e, Version* v) {
   // The index is kept in key order in place: replaying a long manifest log rebuilt and
   // sorted every key at each transaction, quadratic in the sequence (10,000 frames opened
   // in 5 s: docs/PERFORMANCE.md, "Opening a long store").
-  if (!e.reset) v->tiles.erase(e.replaced);
+  v->tiles.erase(e.replaced);
   std::map<TileKey, std::vector<TileBlock>> added;  // by tile: its list is coded anew once
   for (const BlockRef& b : e.blocks) added[b.key].push_back(TileBlock::of(b));
   std::vector<std::pair<TileKey, TileMeta>> fresh;
