@@ -28,7 +28,10 @@
 // among the cores forming the pixel's visible surface. Free space: where the best-placed
 // camera behind that surface saw the far surface along a line of sight within a pixel
 // of the front's place, and has no sample in the front, the front samples are dropped
-// from the pixel (docs/rendering.md).
+// from the pixel (docs/rendering.md). A cutout (draw_selection) draws the selection's
+// samples alone and keeps the others as that evidence: another camera's samples of the
+// object that overshoot its silhouette stay out of the pixels a camera saw the wall
+// through, as they would in the whole scene.
 //
 // Work is split into screen tiles rendered in parallel (TBB); each tile visits its
 // splats in input order, so the result is the same at any thread count.
@@ -63,6 +66,10 @@ struct SplatOptions {
   double colour_power = 1.25;     // colour is blended with weights w^colour_power (below)
   int threads = 0;                // 0: all cores
   bool keep_nearest_depth = false;  // fill Image::z_nearest (shadow lookups)
+  // Non-zero: a cutout. Only samples with (selection & draw_selection) != 0 are drawn;
+  // the others are evidence of free space alone: behind a drawn surface they take part in
+  // the free-space rule, and they never draw, occlude or weight a pixel.
+  uint32_t draw_selection = 0;
 };
 
 struct SplatStats {

@@ -88,7 +88,7 @@ class SplatOp final : public Operator {
                  {"video_crf", T::kInt, "18", "the MP4's H.264 quality: 0 lossless, 18 visually lossless, 23 ffmpeg's default, 51 worst"},
                  {"view_dependent", T::kBool, "true", "time slices with job.capture: weight colours by capture camera "
                                                       "angle (view-dependent texturing)"},
-                 {"selection", T::kString, "", "render only the samples of this named selection (a cutout)"},
+                 {"selection", T::kString, "", "render only this named selection's samples (a cutout; the rest only keeps free space clear)"},
              }};
     spec_.options.insert(spec_.options.end(), splat_.specs().begin(), splat_.specs().end());
     shadow_.integer("shadow_map_size", &ShadowOptions::map_size, "shadow map texels along each side")
@@ -189,7 +189,6 @@ class SplatOp final : public Operator {
     return need_capture_camera(s, "camera", ctx->capture);
   }
 
-  std::string reads_selection(const JobStep& s) const override { return s.text("selection"); }
 
   size_t work_bytes(const JobStep& s, const Capture* capture) const override {
     const Camera* c = capture ? capture->camera(s.text("camera")) : nullptr;
@@ -207,9 +206,12 @@ class SplatOp final : public Operator {
       for (const CaptureCamera& cc : ctx.capture->cameras) so.camera_centres.push_back(cc.camera.centre());
       so.object_to_capture = ctx.store->objects();
     }
+    // A cutout: the slice holds every sample, the selection's drawn and the rest kept as
+    // evidence of free space (render/splat.h).
+    if (!s.text("selection").empty()) HV_RETURN_IF_ERROR(selection_mask(*ctx.store, s.text("selection"), &so.draw_selection));
     Image img;
     SplatStats st;
-    const Camera cam = render_camera(s, ctx, samples);
+    const Camera cam = render_camera(s, ctx, samples, so.draw_selection);
     so.keep_nearest_depth = !s.text("light").empty();
     splat_render(samples, cam, so, &img, &st, ctx.splat_scratch);
     if (!s.text("light").empty()) {
@@ -226,6 +228,7 @@ class SplatOp final : public Operator {
       apply_shadows(samples, cam, light, shadow_.read(s), so, &img);
     }
     out->fragments = st.fragments;
+    if (so.draw_selection != 0) out->samples = static_cast<int64_t>(st.splats);  // the cutout's, not its evidence
     const std::string base = expand_frame_pattern(s.text("output"), ctx.frame);
     if (s.flag("exr")) {
       HV_RETURN_IF_ERROR(write_exr(img, base + ".exr", ctx.env));
@@ -280,12 +283,14 @@ class SplatOp final : public Operator {
     return l == "spot" ? ShadowLight::Kind::kSpot : l == "point" ? ShadowLight::Kind::kPoint
                                                                  : ShadowLight::Kind::kDirectional;
   }
-  static Camera render_camera(const JobStep& s, const UnitContext& ctx, const std::vector<SliceSample>& samples) {
+  static Camera render_camera(const JobStep& s, const UnitContext& ctx, const std::vector<SliceSample>& samples,
+                              uint32_t drawn) {
     if (view_camera_is_fixed(s)) return view_camera(s, ctx.capture, ctx.first, ctx.last, ctx.frame);
     const int w = s.integer("width") > 0 ? static_cast<int>(s.integer("width")) : 640;
     const int h = s.integer("height") > 0 ? static_cast<int>(s.integer("height")) : 480;
     Bounds4 b;
     for (const SliceSample& x : samples) {
+      if (drawn != 0 && (x.selection & drawn) == 0) continue;
       const float p[4] = {x.position[0], x.position[1], x.position[2], 0};
       b.extend(p);
     }

@@ -39,6 +39,7 @@ void apply_shadows(const std::vector<SliceSample>& samples, const Camera& cam, c
   std::vector<SliceSample> casters;
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e30), hi = -lo;
   for (const SliceSample& s : samples) {
+    if (so.draw_selection != 0 && (s.selection & so.draw_selection) == 0) continue;  // a cutout's evidence
     const Eigen::Vector3d p(s.position[0], s.position[1], s.position[2]);
     lo = lo.cwiseMin(p);
     hi = hi.cwiseMax(p);
@@ -73,6 +74,7 @@ void apply_shadows(const std::vector<SliceSample>& samples, const Camera& cam, c
   ls.camera_centres.clear();  // depth only: no view weighting
   ls.boundary_alpha = 1;
   ls.keep_nearest_depth = false;
+  ls.draw_selection = 0;
   // Only each map's depth is kept: one full render at a time, then 4 bytes a texel.
   std::vector<std::vector<float>> maps(faces.size());
   for (size_t f = 0; f < faces.size(); ++f) {

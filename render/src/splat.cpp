@@ -32,6 +32,7 @@ struct Projected {
   uint32_t label;
   uint16_t camera;
   bool measured_here; // object 0: not moved since its camera saw it
+  bool evidence;      // outside the drawn selection: free-space evidence alone
 };
 
 constexpr double kViewEpsDeg = 0.1;  // keeps the weights finite at a capture camera's own view
@@ -109,6 +110,7 @@ bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, Pro
   p->label = s.label;
   p->camera = s.camera;
   p->measured_here = s.object == 0;
+  p->evidence = o.draw_selection != 0 && (s.selection & o.draw_selection) == 0;
   p->view_a = -1.0f;
   if (!o.camera_centres.empty() && s.camera < o.camera_centres.size()) {
     Eigen::Vector3d to_view = cam.centre() - x, at = x;
@@ -126,6 +128,9 @@ bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, Pro
       p->view_b = static_cast<float>(view_pow(a + kViewEpsDeg, -o.view_power));
     }
   }
+  // Evidence serves the free-space rule only, which needs its view angle and its
+  // measurement where it was captured.
+  if (p->evidence && (p->view_a < 0 || !p->measured_here)) return false;
   return p->x0 <= p->x1 && p->y0 <= p->y1;
 }
 
@@ -284,8 +289,15 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
       }
     });
   });
-  uint64_t culled = 0;
+  uint64_t culled = 0, evidence = 0;
   for (uint8_t k : ok) culled += k == 0;
+  if (o.draw_selection != 0) {  // a cutout's evidence is neither a splat nor culled
+    for (size_t i = 0; i < samples.size(); ++i) {
+      if ((samples[i].selection & o.draw_selection) != 0) continue;
+      ++evidence;
+      culled -= ok[i] == 0;
+    }
+  }
   struct Bin {
     const uint32_t* b;
     const uint32_t* e;
@@ -359,6 +371,7 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
       };
       for (uint32_t i : bin(t)) {
         const Projected& p = proj[i];
+        if (p.evidence) continue;
         visit4(p, core2, [&](size_t px, float4, int4 in) { min_into(&zmin[px], in, p.z); });
         if (!zany.empty()) visit4(p, cut2, [&](size_t px, float4, int4 in) { min_into(&zany[px], in, p.z); });
       }
@@ -391,6 +404,14 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
           const int32_t bit = p.camera < 64 ? static_cast<int32_t>(uint32_t{1} << (p.camera & 31)) : 0;
           std::vector<uint32_t>& front_cams = p.camera < 32 ? front_lo : front_hi;
           visit4(p, core2, [&](size_t px, float4, int4 in) {
+            if (p.evidence) {  // a back candidate alone, behind the drawn surface
+              const float4 ba = load4(&back_a[px]);
+              const int4 back = in & (p.z > load4(&zmin[px]) * tol) & (p.view_a < ba);
+              store4(&back_a[px], select4(back, splat4(p.view_a), ba));
+              store4(&back_z[px], select4(back, splat4(p.z), load4(&back_z[px])));
+              store4(&back_cam[px], (back & static_cast<int32_t>(p.camera)) | (load4(&back_cam[px]) & ~back));
+              return;
+            }
             const int4 front = in & (p.z <= load4(&zmin[px]) * tol);
             store4(&amin[px], select4(front, min4(load4(&amin[px]), splat4(p.view_a)), load4(&amin[px])));
             store4(&front_cams[px], load4(&front_cams[px]) | (front & bit));
@@ -453,6 +474,7 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
       int4 frags4 = {0, 0, 0, 0};  // fragments inside the cutoff, by lane
       for (uint32_t i : bin(t)) {
         const Projected& p = proj[i];
+        if (p.evidence) continue;
         const bool view_weighted = p.view_a >= 0;
         visit4(p, cut2, [&](size_t px, float4 r2, int4 in) {
           frags4 -= in;
@@ -523,7 +545,7 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
     });
   });
   if (stats) {
-    stats->splats += samples.size();
+    stats->splats += samples.size() - evidence;
     stats->culled += culled;
     stats->fragments += fragments.load();
     stats->seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

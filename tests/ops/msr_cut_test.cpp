@@ -153,7 +153,7 @@ TEST_F(MsrCut, ScreenStrokesCutTheDancerInBothViews) {
               cut.at("components").get<unsigned long long>(), cut.at("unseeded_components").get<unsigned long long>(),
               cut.at("unseeded_nodes").get<unsigned long long>(), cut.at("build_seconds").get<double>(),
               cut.at("solve_seconds").get<double>());
-  // Measured 0.921 and 0.911, against lasso bounds of 0.961 and 0.960 (about 0.95 without
+  // Measured 0.924 and 0.912, against lasso bounds of 0.961 and 0.959 (about 0.95 without
   // the wall samples under the sock). cam1 meets the 0.90; cam0 is short of its
   // 0.93 (docs/selection.md, "What the gap to 0.93 is made of"), and this keeps what is.
   EXPECT_GE(score[0], 0.91);

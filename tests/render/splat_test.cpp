@@ -497,6 +497,64 @@ TEST(Splat, MattingFadesSilhouettesOverTheBackground) {
   EXPECT_NEAR(a.rgba[4 * edge + 3], 1.0f, 1e-3) << "front over an opaque back stays opaque";
 }
 
+// A cutout (draw_selection) keeps the rest of the scene as evidence of free space: where
+// another camera's samples of the selected object overshoot its silhouette (stereo
+// depth fattens edges), the camera whose view is rendered saw the wall through those
+// pixels, so they stay empty, as in its image; the wall itself is never drawn.
+TEST(Splat, ACutoutAtACaptureCameraKeepsItsFreeSpace) {
+  const float step = 0.01f;
+  auto sample = [&](float x, float y, float z, uint16_t camera, uint32_t selection) {
+    SliceSample s{};
+    s.position[0] = x, s.position[1] = y, s.position[2] = z;
+    s.cov[0] = s.cov[3] = z * z * step * step;
+    s.colour[0] = s.colour[1] = s.colour[2] = selection ? 250 : 20;
+    s.camera = camera;
+    s.selection = selection;
+    return s;
+  };
+  std::vector<SliceSample> s;
+  for (int i = -20; i <= 20; ++i) {  // the selected square, 0.4 m at 1 m, seen by camera 0
+    for (int j = -20; j <= 20; ++j) s.push_back(sample(i * step, j * step, 1.0f, 0, 1));
+  }
+  for (int i = 21; i <= 23; ++i) {  // camera 1's samples of it, 3 cm past its right edge
+    for (int j = -20; j <= 20; ++j) s.push_back(sample(i * step, j * step, 1.0f, 1, 1));
+  }
+  for (int i = -100; i <= 100; ++i) {  // the wall at 2 m, where camera 0 sees it
+    for (int j = -100; j <= 100; ++j) {
+      if (std::abs(i) > 41 || std::abs(j) > 41) s.push_back(sample(i * step, j * step, 2.0f, 0, 0));
+    }
+  }
+  Camera cam = pinhole(200, 200, 40, look_at(0, Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, -1, 0)));
+  SplatOptions o;
+  o.camera_centres = {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.3, 0, 0)};
+  std::vector<SliceSample> selected;
+  for (const SliceSample& x : s) {
+    if (x.selection) selected.push_back(x);
+  }
+  Image alone, cutout;
+  splat_render(selected, cam, o, &alone, nullptr);
+  o.draw_selection = 1;
+  splat_render(s, cam, o, &cutout, nullptr);
+  auto pixel = [&](double x, double z) {
+    double u, v, d;
+    EXPECT_TRUE(cam.project(Eigen::Vector3d(x, 0.0, z), &u, &v, &d));
+    return static_cast<size_t>(std::lround(v)) * 200 + std::lround(u);
+  };
+  const size_t centre = pixel(0, 1), overshoot = pixel(0.22, 1), wall = pixel(0.8, 2);
+  std::printf("[ figures  ] alpha at the overshoot: %.3f alone, %.3f with the free-space evidence\n",
+              alone.rgba[4 * overshoot + 3], cutout.rgba[4 * overshoot + 3]);
+  EXPECT_GT(alone.rgba[4 * overshoot + 3], 0.9f) << "the selected samples alone draw the overshoot";
+  EXPECT_LT(cutout.rgba[4 * overshoot + 3], 0.05f) << "camera 0 saw the wall there";
+  EXPECT_NEAR(cutout.rgba[4 * centre + 3], 1.0f, 1e-3);
+  EXPECT_EQ(cutout.rgba[4 * wall + 3], 0.0f) << "the evidence is never drawn";
+  for (size_t i = 0; i < alone.rgba.size(); ++i) {
+    if (alone.rgba[i] != cutout.rgba[i] && i / 4 % 200 < 100) {  // left of the centre: nothing to carve
+      ADD_FAILURE() << "pixel " << i / 4 << " differs where no evidence applies";
+      break;
+    }
+  }
+}
+
 // Samples just in front of the camera plane project far outside the image, beyond
 // int's range (u ~ 1.4e10 px here): they are culled, and the rest of the frame is the
 // same bits as without them.
