@@ -113,7 +113,7 @@ struct Bench {
   std::string measured_store;   // --store: store_open measures this store's open instead of its own
   int quality_frame = -1;
   std::string quality_codec = "zstd";  // --codec: the tile codec of the quality workload's stores
-  std::string quality_grazing = "drop";  // --grazing: the quality workload's ingest (drop or clamp)
+  std::string quality_grazing = "clamp";  // --grazing: the quality workload's ingest (clamp or drop)
   SplatOptions quality_splat;  // --splat-scale, --lowpass, --cutoff, --colour-power, --view-power, --boundary-alpha, --depth-tolerance
   std::string capture_path() const { return dir + "/capture/capture.toml"; }
   std::string store_path() const { return dir + "/store"; }
@@ -161,7 +161,8 @@ struct Bench {
     QualityOptions o;
     o.frame = quality_frame;
     if (!parse_codec(quality_codec, &o.codec)) return Status::invalid_argument("--codec '" + quality_codec + "'");
-    if (quality_grazing == "clamp") o.ingest.backproject.grazing = BackprojectOptions::Grazing::kClamp;
+    o.ingest.backproject.grazing =
+        quality_grazing == "drop" ? BackprojectOptions::Grazing::kDrop : BackprojectOptions::Grazing::kClamp;
     o.splat = quality_splat;
     std::vector<QualityRow> rows;
     const auto t0 = Clock::now();
@@ -1450,7 +1451,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--store", b.measured_store, "store_open: measure the open of this store (yours) instead of making its own");
   app.add_option("--capture", b.quality_capture, "quality: the capture manifest to score (default: the synthetic capture)");
-  app.add_option("--grazing", b.quality_grazing, "quality: steep surfaces at ingest, drop (default) or clamp")
+  app.add_option("--grazing", b.quality_grazing, "quality: steep surfaces at ingest, clamp (the default, as hv ingest) or drop")
       ->check(CLI::IsMember({"clamp", "drop"}));
   app.add_option("--codec", b.quality_codec, "quality: the tile codec of its stores (zstd, zstd-q16, lossy)");
   app.add_option("--frame", b.quality_frame, "quality: the frame to score (default: the capture's first)");

@@ -8,11 +8,11 @@
 // likewise d_v (with slope_window > 1, the least-squares slope over that many pixels each
 // side, reached through continuous steps). A pixel with no continuous
 // neighbour along u or along v lies on a sliver or a depth edge and is rejected. A pixel
-// whose surface is seen at more than max_grazing_deg from its viewing ray is rejected
-// (grazing = kDrop, the default), or keeps its footprint on its pixel with its depth
-// slopes scaled down until the surface turns to that angle (kClamp: an anisotropy-limited
-// footprint, so a wall every camera sees steeply is still closed; docs/ingest.md says
-// what it gains and costs).
+// whose surface is seen at more than max_grazing_deg from its viewing ray keeps its
+// footprint on its pixel with its depth slopes scaled down until the surface turns to
+// that angle (kClamp, the default: an anisotropy-limited footprint, so a wall every
+// camera sees steeply is still closed; docs/ingest.md says what it gains and costs), or
+// is rejected (kDrop).
 // A kept pixel with a farther surface, or a hole wider than one pixel, among its four
 // neighbours (inside the image) lies on the near side of a silhouette and is flagged
 // kFlagBoundary: boundary matting renders those samples semi-transparent.
@@ -29,7 +29,7 @@ namespace hv {
 struct BackprojectOptions {
   double discontinuity = 0.05;   // relative depth jump that separates two surfaces
   double max_grazing_deg = 80.0; // steeper surfaces are clamped to it, or rejected
-  enum class Grazing { kDrop, kClamp } grazing = Grazing::kDrop;
+  enum class Grazing { kDrop, kClamp } grazing = Grazing::kClamp;
   // Pixels on each side the depth slopes (so tangents and normals) are fitted over: 1 is
   // the central difference; 0 chooses by depth encoding (default_slope_window).
   int slope_window = 0;

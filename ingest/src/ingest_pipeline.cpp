@@ -133,7 +133,8 @@ std::string options_digest(const IngestOptions& o) {
             {"merge_normal_deg", o.merge_normal_deg},
             {"outlier_radius_m", o.outlier_radius_m},
             {"outlier_min_neighbours", o.outlier_min_neighbours}};
-  // Only when not the default, so a resume of an ingest that an earlier hv began matches.
+  // Only for clamp (the default since 2026-12-21), so an ingest begun by an hv that had
+  // no such option, which dropped them, is still resumed with --grazing drop.
   if (o.backproject.grazing == BackprojectOptions::Grazing::kClamp) j["grazing"] = "clamp";
   return j.dump();
 }
@@ -237,7 +238,9 @@ Status ingest_capture(const Capture& capture, Store* store, const IngestOptions&
         meta.value("fingerprint", std::string()) != fingerprint) {
       return Status::invalid_argument(store->path() + ": the unfinished ingest is of another capture "
                                       "or other options (" + pending->meta + "); resume it with the "
-                                      "same manifest, or run 'hv ingest --discard-pending'");
+                                      "same manifest and options (one without \"grazing\" among them "
+                                      "dropped steep surfaces: --grazing drop), or run 'hv ingest "
+                                      "--discard-pending'");
     }
     done = pending->frames_done;
   } else if (pending) {

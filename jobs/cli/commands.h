@@ -44,7 +44,7 @@ struct IngestArgs {
   double cell_m = 0.5;
   int cell_frames = 8;
   std::string codec = "zstd";
-  std::string grazing = "drop";  // --grazing: drop or clamp (BackprojectOptions::grazing)
+  std::string grazing = "clamp";  // --grazing: drop or clamp (BackprojectOptions::grazing)
   int zstd_level = 1;
   std::string summary;  // JSON file to write, "" = none
   bool quiet = false;

@@ -191,9 +191,9 @@ TEST(Backproject, EdgesAreFlaggedSliversRejectedAndGrazingSurfacesClampedOrDropp
   for (const Hypersurfel& s : out) EXPECT_EQ(s.colour[0], 200);
 
   // A plane seen almost edge-on: pixels whose view ray meets it at more than the limit
-  // (80 degrees) are dropped by default; with grazing = clamp they are kept, turned to the
-  // limit, so their footprint spans their pixel but at most 1 / cos(80 degrees) pixels
-  // along the surface. No sample is steeper than the limit either way.
+  // (80 degrees) are kept by default (grazing = clamp), turned to the limit, so their
+  // footprint spans their pixel but at most 1 / cos(80 degrees) pixels along the surface;
+  // with grazing = drop they are dropped. No sample is steeper than the limit either way.
   const Vector3d fwd = cam.R.row(2);
   const Vector3d n0 = (Vector3d(cam.R.row(0)) + 0.05 * fwd).normalized();
   const double k = n0.dot(cam.centre() + 3.0 * fwd);
@@ -203,10 +203,10 @@ TEST(Backproject, EdgesAreFlaggedSliversRejectedAndGrazingSurfacesClampedOrDropp
   });
   std::vector<Hypersurfel> out2, kept;
   BackprojectStats st2, st_kept;
-  BackprojectOptions clamp;
-  clamp.grazing = BackprojectOptions::Grazing::kClamp;
-  backproject_view(cam, 0, graze, false, 0.0f, BackprojectOptions{}, &out2, &st2);
-  backproject_view(cam, 0, graze, false, 0.0f, clamp, &kept, &st_kept);
+  BackprojectOptions drop;
+  drop.grazing = BackprojectOptions::Grazing::kDrop;
+  backproject_view(cam, 0, graze, false, 0.0f, drop, &out2, &st2);
+  backproject_view(cam, 0, graze, false, 0.0f, BackprojectOptions{}, &kept, &st_kept);
   EXPECT_GT(st2.rejected_grazing, 100u);
   EXPECT_EQ(st2.clamped_grazing, 0u);
   EXPECT_EQ(st_kept.rejected_grazing, 0u);

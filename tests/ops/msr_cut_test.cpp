@@ -153,10 +153,10 @@ TEST_F(MsrCut, ScreenStrokesCutTheDancerInBothViews) {
               cut.at("components").get<unsigned long long>(), cut.at("unseeded_components").get<unsigned long long>(),
               cut.at("unseeded_nodes").get<unsigned long long>(), cut.at("build_seconds").get<double>(),
               cut.at("solve_seconds").get<double>());
-  // Measured 0.924 and 0.912, against lasso bounds of 0.961 and 0.959 (about 0.95 without
+  // Measured 0.926 and 0.914, against lasso bounds of 0.968 and 0.963 (about 0.95 without
   // the wall samples under the sock). cam1 meets the 0.90; cam0 is short of its
   // 0.93 (docs/selection.md, "What the gap to 0.93 is made of"), and this keeps what is.
-  EXPECT_GE(score[0], 0.91);
+  EXPECT_GE(score[0], 0.92);
   EXPECT_GE(score[1], 0.90);
   for (double b : bound) EXPECT_GT(b, 0.95) << "the depth maps hold the dancer as the masks draw him";
   // Feedback: every stroke's samples, and the arcs each rule dropped.
