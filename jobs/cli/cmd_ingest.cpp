@@ -115,10 +115,10 @@ void add_ingest(CLI::App& app, int* rc) {
   cmd->add_option("--discontinuity", a->options.backproject.discontinuity,
                   "Relative depth jump that separates surfaces")->capture_default_str();
   cmd->add_option("--max-grazing", a->options.backproject.max_grazing_deg,
-                  "Surfaces seen at more than this angle, degrees, are dropped (or turned to it: --grazing clamp)")
+                  "Surfaces seen at more than this angle, degrees, are turned to it (or dropped: --grazing drop)")
       ->capture_default_str();
   cmd->add_option("--grazing", a->grazing,
-                  "Steeper surfaces: drop, or clamp (keep them, footprint limited to the angle; docs/ingest.md)")
+                  "Steeper surfaces: clamp (keep them, footprint limited to the angle; docs/ingest.md) or drop")
       ->capture_default_str()
       ->check(CLI::IsMember({"clamp", "drop"}));
   cmd->add_option("--slope-window", a->options.backproject.slope_window,
