@@ -88,7 +88,11 @@ class SplatOp final : public Operator {
                  {"video_crf", T::kInt, "18", "the MP4's H.264 quality: 0 lossless, 18 visually lossless, 23 ffmpeg's default, 51 worst"},
                  {"view_dependent", T::kBool, "true", "time slices with job.capture: weight colours by capture camera "
                                                       "angle (view-dependent texturing)"},
-                 {"selection", T::kString, "", "render only this named selection's samples (a cutout; the rest only keeps free space clear)"},
+                 {"selection", T::kString, "", "render only this named selection's samples (a cutout)"},
+                 {"evidence", T::kBool, "true", "a cutout reads every sample and keeps the rest as evidence of free "
+                                                "space, so other cameras' footprints past its silhouettes stay out "
+                                                "(render/splat.h); false: reads the selection alone, as fast as "
+                                                "its size"},
              }};
     spec_.options.insert(spec_.options.end(), splat_.specs().begin(), splat_.specs().end());
     shadow_.integer("shadow_map_size", &ShadowOptions::map_size, "shadow map texels along each side")
@@ -190,6 +194,10 @@ class SplatOp final : public Operator {
   }
 
 
+  // With evidence a cutout's slice holds every sample (run_unit sorts them); without, the
+  // runner reads the selection alone.
+  std::string reads_selection(const JobStep& s) const override { return s.flag("evidence") ? "" : s.text("selection"); }
+
   size_t work_bytes(const JobStep& s, const Capture* capture) const override {
     const Camera* c = capture ? capture->camera(s.text("camera")) : nullptr;
     const int w = s.integer("width") > 0 ? static_cast<int>(s.integer("width")) : (c ? c->width : 640);
@@ -208,7 +216,9 @@ class SplatOp final : public Operator {
     }
     // A cutout: the slice holds every sample, the selection's drawn and the rest kept as
     // evidence of free space (render/splat.h).
-    if (!s.text("selection").empty()) HV_RETURN_IF_ERROR(selection_mask(*ctx.store, s.text("selection"), &so.draw_selection));
+    if (!s.text("selection").empty() && s.flag("evidence")) {
+      HV_RETURN_IF_ERROR(selection_mask(*ctx.store, s.text("selection"), &so.draw_selection));
+    }
     Image img;
     SplatStats st;
     const Camera cam = render_camera(s, ctx, samples, so.draw_selection);

@@ -94,19 +94,23 @@ std::string strokes() {
   return test::read_text(std::string(HV_SOURCE_DIR) + "/tests/ops/data/breakdancers-f000-strokes.toml");
 }
 
-std::string cut_job(const test::ScratchDir& d, const std::string& strokes) {
+// alone: also the cam0 cutout without the rest of the scene as free-space evidence
+// (render/splat.h), last.
+std::string cut_job(const test::ScratchDir& d, const std::string& strokes, bool alone = false) {
   std::string job = "[job]\nstore = \"" + d / "store" + "\"\n\n[[step]]\nop = \"ops.select.graphcut\"\nname = \"dancer\"\n" +
                     strokes + "\n[[step]]\nop = \"ops.slice\"\nkind = \"time\"\n";
   for (const char* cam : {"cam0", "cam1"}) {
     job += std::string("\n[[step]]\nop = \"render.splat\"\ncamera = \"") + cam +
            "\"\nselection = \"dancer\"\nexr = false\noutput = \"" + d / "cut-" + cam + "\"\n";
   }
+  if (alone) job += "\n[[step]]\nop = \"render.splat\"\ncamera = \"cam0\"\nselection = \"dancer\"\nevidence = false\n"
+         "exr = false\noutput = \"" + d / "alone-cam0" + "\"\n";
   return job;
 }
 
 TEST_F(MsrCut, ScreenStrokesCutTheDancerInBothViews) {
   const test::ScratchDir& d = *dir_;
-  test::write_text(d / "cut.toml", cut_job(d, strokes()));
+  test::write_text(d / "cut.toml", cut_job(d, strokes(), true));
   test::RunResult r = test::run_hv("run -q --summary " + d / "cut.json " + d / "cut.toml");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto masks = dancer_masks();
@@ -118,6 +122,7 @@ TEST_F(MsrCut, ScreenStrokesCutTheDancerInBothViews) {
     ASSERT_FALSE(cut.empty()) << cam;
     score[c] = iou(cut, masks.at(cam));
   }
+  const double alone = iou(cutout_mask(d / "alone-cam0.png"), masks.at("cam0"));
   // The lasso bound: the samples inside both masks (a lasso in each view, intersected),
   // rendered the same way. It is above what a cut in 3D can reach: it counts the wall
   // samples that cam0's depth puts behind the dancer's sock, which lie inside cam1's
@@ -157,6 +162,8 @@ TEST_F(MsrCut, ScreenStrokesCutTheDancerInBothViews) {
   // the wall samples under the sock). cam1 meets the issue's 0.90; cam0 is short of its
   // 0.93 (docs/selection.md, "What the gap to 0.93 is made of"), and this keeps what is.
   EXPECT_GE(score[0], 0.92);
+  std::printf("[ figures  ] the cam0 cutout without the free-space evidence: IoU %.4f, with it %.4f\n", alone, score[0]);
+  EXPECT_GT(score[0], alone + 0.001) << "cam1's samples past cam0's outline are carved";
   EXPECT_GE(score[1], 0.90);
   for (double b : bound) EXPECT_GT(b, 0.95) << "the depth maps hold the dancer as the masks draw him";
   // Feedback: every stroke's samples, and the arcs each rule dropped.
