@@ -89,7 +89,7 @@ class SplatOp final : public Operator {
                  {"view_dependent", T::kBool, "true", "time slices with job.capture: weight colours by capture camera "
                                                       "angle (view-dependent texturing)"},
                  {"selection", T::kString, "", "render only this named selection's samples (a cutout)"},
-                 {"evidence", T::kBool, "true", "a cutout reads every sample and keeps the rest as evidence of free "
+                 {"evidence", T::kBool, "true", "a cutout (view_dependent) reads every sample and keeps the rest as evidence of free "
                                                 "space, so other cameras' footprints past its silhouettes stay out "
                                                 "(render/splat.h); false: reads the selection alone, as fast as "
                                                 "its size"},
@@ -193,10 +193,9 @@ class SplatOp final : public Operator {
     return need_capture_camera(s, "camera", ctx->capture);
   }
 
-
-  // With evidence a cutout's slice holds every sample (run_unit sorts them); without, the
-  // runner reads the selection alone.
-  std::string reads_selection(const JobStep& s) const override { return s.flag("evidence") ? "" : s.text("selection"); }
+  // With evidence a cutout's slice holds every sample (run_unit tells them apart);
+  // without, the runner reads the selection alone.
+  std::string reads_selection(const JobStep& s) const override { return keeps_evidence(s) ? "" : s.text("selection"); }
 
   size_t work_bytes(const JobStep& s, const Capture* capture) const override {
     const Camera* c = capture ? capture->camera(s.text("camera")) : nullptr;
@@ -216,7 +215,7 @@ class SplatOp final : public Operator {
     }
     // A cutout: the slice holds every sample, the selection's drawn and the rest kept as
     // evidence of free space (render/splat.h).
-    if (!s.text("selection").empty() && s.flag("evidence")) {
+    if (!s.text("selection").empty() && keeps_evidence(s)) {
       HV_RETURN_IF_ERROR(selection_mask(*ctx.store, s.text("selection"), &so.draw_selection));
     }
     Image img;
@@ -281,6 +280,9 @@ class SplatOp final : public Operator {
   }
 
  private:
+  // The free-space rule needs the view weighting's capture cameras: without them the
+  // evidence would be read for nothing.
+  static bool keeps_evidence(const JobStep& s) { return s.flag("evidence") && s.flag("view_dependent"); }
   // The step's display transform; the config and working space default to job.capture's.
   static DisplayTransform display_of(const JobStep& s, const Capture* capture) {
     DisplayTransform t{s.text("ocio_config"), s.text("ocio_working_space"), s.text("display"), s.text("view")};
