@@ -70,6 +70,7 @@ struct SplatOptions {
   // the others are evidence of free space alone: behind a drawn surface they take part in
   // the free-space rule, and they never draw, occlude or weight a pixel.
   uint32_t draw_selection = 0;
+  bool draws(const SliceSample& s) const { return draw_selection == 0 || (s.selection & draw_selection) != 0; }
 };
 
 struct SplatStats {

@@ -220,7 +220,7 @@ class SplatOp final : public Operator {
     }
     Image img;
     SplatStats st;
-    const Camera cam = render_camera(s, ctx, samples, so.draw_selection);
+    const Camera cam = render_camera(s, ctx, samples, so);
     so.keep_nearest_depth = !s.text("light").empty();
     splat_render(samples, cam, so, &img, &st, ctx.splat_scratch);
     if (!s.text("light").empty()) {
@@ -237,7 +237,7 @@ class SplatOp final : public Operator {
       apply_shadows(samples, cam, light, shadow_.read(s), so, &img);
     }
     out->fragments = st.fragments;
-    if (so.draw_selection != 0) out->samples = static_cast<int64_t>(st.splats);  // the cutout's, not its evidence
+    if (so.draw_selection != 0) out->samples = st.splats;  // the cutout's, not its evidence
     const std::string base = expand_frame_pattern(s.text("output"), ctx.frame);
     if (s.flag("exr")) {
       HV_RETURN_IF_ERROR(write_exr(img, base + ".exr", ctx.env));
@@ -296,13 +296,13 @@ class SplatOp final : public Operator {
                                                                  : ShadowLight::Kind::kDirectional;
   }
   static Camera render_camera(const JobStep& s, const UnitContext& ctx, const std::vector<SliceSample>& samples,
-                              uint32_t drawn) {
+                              const SplatOptions& so) {
     if (view_camera_is_fixed(s)) return view_camera(s, ctx.capture, ctx.first, ctx.last, ctx.frame);
     const int w = s.integer("width") > 0 ? static_cast<int>(s.integer("width")) : 640;
     const int h = s.integer("height") > 0 ? static_cast<int>(s.integer("height")) : 480;
     Bounds4 b;
     for (const SliceSample& x : samples) {
-      if (drawn != 0 && (x.selection & drawn) == 0) continue;
+      if (!so.draws(x)) continue;
       const float p[4] = {x.position[0], x.position[1], x.position[2], 0};
       b.extend(p);
     }

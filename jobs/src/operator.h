@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
@@ -71,7 +72,7 @@ struct UnitContext {
 struct UnitResult {
   std::vector<std::string> outputs;  // files written
   uint64_t fragments = 0;            // splat-pixel evaluations
-  int64_t samples = -1;              // the samples it used, where not all it was given (a cutout)
+  std::optional<uint64_t> samples;   // the samples it used, where not all it was given (a cutout)
 };
 
 // What a step's after-frames work gets (e.g. encoding a video of the frames).

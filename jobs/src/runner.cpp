@@ -569,7 +569,7 @@ class Runner {
     u->status = op_of(step).run_unit(step, ctx, samples, &r);
     u->outputs = std::move(r.outputs);
     u->fragments = r.fragments;
-    if (r.samples >= 0) u->samples = static_cast<uint64_t>(r.samples);
+    if (r.samples) u->samples = *r.samples;
     u->seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   }
 

@@ -39,7 +39,7 @@ void apply_shadows(const std::vector<SliceSample>& samples, const Camera& cam, c
   std::vector<SliceSample> casters;
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e30), hi = -lo;
   for (const SliceSample& s : samples) {
-    if (so.draw_selection != 0 && (s.selection & so.draw_selection) == 0) continue;  // a cutout's evidence
+    if (!so.draws(s)) continue;  // a cutout's evidence
     const Eigen::Vector3d p(s.position[0], s.position[1], s.position[2]);
     lo = lo.cwiseMin(p);
     hi = hi.cwiseMax(p);

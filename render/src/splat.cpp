@@ -59,6 +59,7 @@ double view_pow(double x, double p) {
 }
 
 bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, Projected* p) {
+  p->evidence = !o.draws(s);  // set first: the counts below read it for culled samples too
   const Eigen::Vector3d x(s.position[0], s.position[1], s.position[2]);
   const Eigen::Vector3d q = cam.R * x + cam.t;
   if (q.z() <= 1e-6) return false;
@@ -110,7 +111,6 @@ bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, Pro
   p->label = s.label;
   p->camera = s.camera;
   p->measured_here = s.object == 0;
-  p->evidence = o.draw_selection != 0 && (s.selection & o.draw_selection) == 0;
   p->view_a = -1.0f;
   if (!o.camera_centres.empty() && s.camera < o.camera_centres.size()) {
     Eigen::Vector3d to_view = cam.centre() - x, at = x;
@@ -289,14 +289,10 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
       }
     });
   });
-  uint64_t culled = 0, evidence = 0;
-  for (uint8_t k : ok) culled += k == 0;
-  if (o.draw_selection != 0) {  // a cutout's evidence is neither a splat nor culled
-    for (size_t i = 0; i < samples.size(); ++i) {
-      if ((samples[i].selection & o.draw_selection) != 0) continue;
-      ++evidence;
-      culled -= ok[i] == 0;
-    }
+  uint64_t culled = 0, evidence = 0;  // a cutout's evidence is neither a splat nor culled
+  for (size_t i = 0; i < proj.size(); ++i) {
+    if (proj[i].evidence) ++evidence;
+    else culled += ok[i] == 0;
   }
   struct Bin {
     const uint32_t* b;
@@ -404,17 +400,11 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
           const int32_t bit = p.camera < 64 ? static_cast<int32_t>(uint32_t{1} << (p.camera & 31)) : 0;
           std::vector<uint32_t>& front_cams = p.camera < 32 ? front_lo : front_hi;
           visit4(p, core2, [&](size_t px, float4, int4 in) {
-            if (p.evidence) {  // a back candidate alone, behind the drawn surface
-              const float4 ba = load4(&back_a[px]);
-              const int4 back = in & (p.z > load4(&zmin[px]) * tol) & (p.view_a < ba);
-              store4(&back_a[px], select4(back, splat4(p.view_a), ba));
-              store4(&back_z[px], select4(back, splat4(p.z), load4(&back_z[px])));
-              store4(&back_cam[px], (back & static_cast<int32_t>(p.camera)) | (load4(&back_cam[px]) & ~back));
-              return;
-            }
             const int4 front = in & (p.z <= load4(&zmin[px]) * tol);
-            store4(&amin[px], select4(front, min4(load4(&amin[px]), splat4(p.view_a)), load4(&amin[px])));
-            store4(&front_cams[px], load4(&front_cams[px]) | (front & bit));
+            if (!p.evidence) {  // evidence is a back candidate alone: it never forms the front
+              store4(&amin[px], select4(front, min4(load4(&amin[px]), splat4(p.view_a)), load4(&amin[px])));
+              store4(&front_cams[px], load4(&front_cams[px]) | (front & bit));
+            }
             if (!p.measured_here) return;
             const float4 ba = load4(&back_a[px]);
             const int4 back = in & ~front & (p.view_a < ba);
