@@ -2,6 +2,7 @@
 #include "store/tile_codec.h"
 
 #include <zlib.h>
+#define ZSTD_STATIC_LINKING_ONLY  // ZSTD_c_literalCompressionMode (zstd 1.5: experimental)
 #include <zstd.h>
 
 #include <Eigen/LU>
@@ -31,6 +32,22 @@ ZstdContexts& zstd_contexts() {
   return contexts;
 }
 ZSTD_CCtx* compress_context() { return zstd_contexts().c; }
+
+// Compresses one column at `level`. A lossless position column's literals are stored as
+// they are, not Huffman-coded: its bytes are the float mantissas' noise, where Huffman
+// gains nothing (8.72 B a sample either way on the synthetic capture, 4.82 / 4.83 on
+// MSR) and took half the column's time (docs/PERFORMANCE.md, "Ingest"). The decoder
+// reads either; if the zstd at hand lacks the parameter, the column is coded as any other.
+std::string compress_column(const std::string& raw, int level, bool huffman_literals) {
+  ZSTD_CCtx* cc = compress_context();
+  ZSTD_CCtx_reset(cc, ZSTD_reset_session_and_parameters);
+  ZSTD_CCtx_setParameter(cc, ZSTD_c_compressionLevel, level);
+  if (!huffman_literals) ZSTD_CCtx_setParameter(cc, ZSTD_c_literalCompressionMode, ZSTD_ps_disable);
+  std::string comp(ZSTD_compressBound(raw.size()), '\0');
+  const size_t z = ZSTD_compress2(cc, comp.data(), comp.size(), raw.data(), raw.size());
+  comp.resize(ZSTD_isError(z) ? 0 : z);
+  return comp;
+}
 ZSTD_DCtx* decompress_context() { return zstd_contexts().d; }
 
 constexpr uint32_t kBlockMagic = 0x31545648;  // "HVT1"
@@ -145,15 +162,30 @@ float tangent_slope(const CameraTerms& ct, const float t[3]) {
   return static_cast<float>(ct.z[0] * double{t[0]} + ct.z[1] * double{t[1]} + ct.z[2] * double{t[2]});
 }
 
-void predict_tangent(const CameraTerms* ct, const float position[3], int which, float g, float out[3]) {
-  out[0] = out[1] = out[2] = 0.0f;
-  if (!ct) return;
+// A sample's offset from its camera and depth, shared by its two tangents' predictions.
+struct SampleRay {
+  const CameraTerms* ct = nullptr;  // null: nothing predicted (no camera, or depth 0 or not finite)
   double xc[3];
-  for (int k = 0; k < 3; ++k) xc[k] = double{position[k]} - ct->c[k];
-  const double d = ct->z[0] * xc[0] + ct->z[1] * xc[1] + ct->z[2] * xc[2];
-  if (!(std::abs(d) > 0) || !std::isfinite(d) || !std::isfinite(g)) return;
-  const double q = g / d, r = g + d;
-  for (int k = 0; k < 3; ++k) out[k] = static_cast<float>(q * xc[k] + r * ct->a[which][k]);
+  double d;
+};
+SampleRay sample_ray(const CameraTerms* ct, const float position[3]) {
+  SampleRay s;
+  if (!ct) return s;
+  for (int k = 0; k < 3; ++k) s.xc[k] = double{position[k]} - ct->c[k];
+  s.d = ct->z[0] * s.xc[0] + ct->z[1] * s.xc[1] + ct->z[2] * s.xc[2];
+  if (std::abs(s.d) > 0 && std::isfinite(s.d)) s.ct = ct;
+  return s;
+}
+
+void predict_tangent(const SampleRay& s, int which, float g, float out[3]) {
+  out[0] = out[1] = out[2] = 0.0f;
+  if (!s.ct || !std::isfinite(g)) return;
+  const double q = g / s.d, r = g + s.d;
+  for (int k = 0; k < 3; ++k) out[k] = static_cast<float>(q * s.xc[k] + r * s.ct->a[which][k]);
+}
+
+void predict_tangent(const CameraTerms* ct, const float position[3], int which, float g, float out[3]) {
+  predict_tangent(sample_ray(ct, position), which, g, out);
 }
 
 // ---- The lossy codec (docs/format/store.md, "Lossy codec") --------------------------
@@ -246,11 +278,6 @@ const CameraTerms* find_terms(const std::vector<CameraTerms>& terms, uint16_t ca
 void put_shuffled32(std::string* col, size_t count, size_t i, uint32_t v) {
   for (int b = 0; b < 4; ++b) (*col)[b * count + i] = static_cast<char>(v >> (8 * b));
 }
-uint32_t get_shuffled32(const std::string& col, size_t count, size_t i) {
-  uint32_t v = 0;
-  for (int b = 0; b < 4; ++b) v |= static_cast<uint32_t>(static_cast<uint8_t>(col[b * count + i])) << (8 * b);
-  return v;
-}
 // The same for u16 lanes.
 void put_shuffled16(std::string* col, size_t count, size_t i, uint16_t v) {
   (*col)[i] = static_cast<char>(v & 0xff);
@@ -288,60 +315,124 @@ void delta_decode(Hypersurfel* s, size_t n) {
   }
 }
 
+// Plain scalars to shuffled ones, the inverse of unshuffle below: `count` scalars of W
+// bytes at in[W * j ...], byte b of scalar j to out[b * count + j]. A loop the compiler
+// vectorises.
+template <size_t W>
+void shuffle(const char* in, size_t count, char* out) {
+  auto* p = reinterpret_cast<uint8_t*>(out);
+  if constexpr (W == 1) {
+    std::memcpy(out, in, count);
+  } else {
+    using U = std::conditional_t<W == 2, uint16_t, std::conditional_t<W == 4, uint32_t, uint64_t>>;
+    for (size_t j = 0; j < count; ++j) {
+      U v;
+      std::memcpy(&v, in + W * j, W);
+      for (size_t b = 0; b < W; ++b) p[b * count + j] = static_cast<uint8_t>(v >> (8 * b));
+    }
+  }
+}
+std::string shuffled(const std::string& plain, size_t width) {
+  std::string out(plain.size(), '\0');
+  switch (width) {
+    case 1: shuffle<1>(plain.data(), plain.size(), out.data()); break;
+    case 2: shuffle<2>(plain.data(), plain.size() / 2, out.data()); break;
+    case 4: shuffle<4>(plain.data(), plain.size() / 4, out.data()); break;
+    case 8: shuffle<8>(plain.data(), plain.size() / 8, out.data()); break;
+  }
+  return out;
+}
+template <class T>
+std::string shuffled(const std::vector<T>& plain) {
+  return shuffled(std::string(reinterpret_cast<const char*>(plain.data()), plain.size() * sizeof(T)), sizeof(T));
+}
+
 // Gathers one column of n surfels into raw bytes, lanes shuffled so that byte k of
-// every scalar lies together (exponents with exponents): zstd then finds the runs.
+// every scalar lies together (exponents with exponents): zstd then finds the runs. The
+// values are gathered lane by lane (all x, then all y, ...) and then shuffled.
 std::string gather_shuffled(const Hypersurfel* s, size_t n, const Column& c) {
   const size_t lanes = c.size / c.width;
-  const size_t stride = n * lanes;  // scalars in the column
-  std::string out(stride * c.width, '\0');
-  // Lane-major (all x, then all y, ...), byte plane by byte plane. The inner loop walks
-  // the surfels in order and writes sequentially, which keeps both sides in cache.
+  std::string plain(n * c.size, '\0');
   for (size_t l = 0; l < lanes; ++l) {
-    for (size_t b = 0; b < c.width; ++b) {
-      char* dst = &out[b * stride + l * n];
-      const auto* src = reinterpret_cast<const char*>(s) + c.offset + l * c.width + b;
-      for (size_t i = 0; i < n; ++i) dst[i] = src[i * sizeof(Hypersurfel)];
-    }
+    char* dst = &plain[l * n * c.width];
+    const auto* src = reinterpret_cast<const char*>(s) + c.offset + l * c.width;
+    for (size_t i = 0; i < n; ++i) std::memcpy(dst + i * c.width, src + i * sizeof(Hypersurfel), c.width);
   }
-  return out;
+  return shuffled(plain, c.width);
 }
 
-// Byte-shuffles n scalars of `width` bytes held contiguously.
-std::string shuffle_plain(const std::string& plain, size_t n, size_t width) {
-  std::string out(plain.size(), '\0');
-  for (size_t b = 0; b < width; ++b) {
-    for (size_t i = 0; i < n; ++i) out[b * n + i] = plain[i * width + b];
-  }
-  return out;
-}
-
-// A value's bytes gathered from their planes and stored at once (one store a value, not
-// one a byte in a pass of its own: decoding is most of a cold read).
+// Shuffled scalars back to plain ones: `count` scalars of W bytes, byte b of scalar j at
+// in[b * count + j], to out[W * j ...]. A loop the compiler vectorises; decoding is most
+// of a cold read.
 template <size_t W>
-void scatter_lane(const char* planes, size_t stride, char* dst, size_t n) {
-  for (size_t i = 0; i < n; ++i) {
-    char v[W];
-    for (size_t b = 0; b < W; ++b) v[b] = planes[b * stride + i];
-    std::memcpy(dst + i * sizeof(Hypersurfel), v, W);
+void unshuffle(const char* in, size_t count, char* out) {
+  const auto* p = reinterpret_cast<const uint8_t*>(in);
+  if constexpr (W == 1) {
+    std::memcpy(out, in, count);
+  } else if constexpr (W == 2) {
+    const uint8_t *p0 = p, *p1 = p + count;
+    for (size_t j = 0; j < count; ++j) {
+      const uint16_t v = static_cast<uint16_t>(p0[j] | p1[j] << 8);
+      std::memcpy(out + 2 * j, &v, 2);
+    }
+  } else if constexpr (W == 4) {
+    const uint8_t *p0 = p, *p1 = p + count, *p2 = p + 2 * count, *p3 = p + 3 * count;
+    for (size_t j = 0; j < count; ++j) {
+      const uint32_t v = uint32_t{p0[j]} | uint32_t{p1[j]} << 8 | uint32_t{p2[j]} << 16 | uint32_t{p3[j]} << 24;
+      std::memcpy(out + 4 * j, &v, 4);
+    }
+  } else {
+    static_assert(W == 8);
+    const uint8_t *p0 = p, *p1 = p + count, *p2 = p + 2 * count, *p3 = p + 3 * count;
+    const uint8_t *p4 = p + 4 * count, *p5 = p + 5 * count, *p6 = p + 6 * count, *p7 = p + 7 * count;
+    for (size_t j = 0; j < count; ++j) {
+      const uint32_t lo = uint32_t{p0[j]} | uint32_t{p1[j]} << 8 | uint32_t{p2[j]} << 16 | uint32_t{p3[j]} << 24;
+      const uint32_t hi = uint32_t{p4[j]} | uint32_t{p5[j]} << 8 | uint32_t{p6[j]} << 16 | uint32_t{p7[j]} << 24;
+      const uint64_t v = uint64_t{lo} | uint64_t{hi} << 32;
+      std::memcpy(out + 8 * j, &v, 8);
+    }
+  }
+}
+void unshuffle32(const std::string& in, size_t count, std::vector<uint32_t>* out) {
+  out->resize(count);
+  unshuffle<4>(in.data(), count, reinterpret_cast<char*>(out->data()));
+}
+void unshuffle16(const std::string& in, size_t count, std::vector<uint16_t>* out) {
+  out->resize(count);
+  unshuffle<2>(in.data(), count, reinterpret_cast<char*>(out->data()));
+}
+
+// A field column's lanes (all x, then all y, ...) unshuffled into `plain`, then stored
+// into the surfels a value at a time.
+template <size_t W>
+void scatter_lanes(const std::string& in, size_t n, size_t lanes, size_t offset, std::string* plain, Hypersurfel* s) {
+  plain->resize(in.size());
+  unshuffle<W>(in.data(), n * lanes, plain->data());
+  for (size_t l = 0; l < lanes; ++l) {
+    const char* src = plain->data() + l * n * W;
+    char* dst = reinterpret_cast<char*>(s) + offset + l * W;
+    for (size_t i = 0; i < n; ++i) std::memcpy(dst + i * sizeof(Hypersurfel), src + i * W, W);
   }
 }
 
-void scatter_shuffled(const std::string& in, size_t n, const Column& c, Hypersurfel* s) {
+// A column's scalars of `width` bytes unshuffled into `out` (lane-major, as gathered).
+void unshuffle_column(const std::string& in, size_t width, std::string* out) {
+  out->resize(in.size());
+  switch (width) {
+    case 1: unshuffle<1>(in.data(), in.size(), out->data()); break;
+    case 2: unshuffle<2>(in.data(), in.size() / 2, out->data()); break;
+    case 4: unshuffle<4>(in.data(), in.size() / 4, out->data()); break;
+    case 8: unshuffle<8>(in.data(), in.size() / 8, out->data()); break;
+  }
+}
+
+void scatter_shuffled(const std::string& in, size_t n, const Column& c, std::string* plain, Hypersurfel* s) {
   const size_t lanes = c.size / c.width;
-  const size_t stride = n * lanes;
-  for (size_t l = 0; l < lanes; ++l) {
-    const char* planes = in.data() + l * n;
-    char* dst = reinterpret_cast<char*>(s) + c.offset + l * c.width;
-    switch (c.width) {
-      case 1: scatter_lane<1>(planes, stride, dst, n); break;
-      case 2: scatter_lane<2>(planes, stride, dst, n); break;
-      case 4: scatter_lane<4>(planes, stride, dst, n); break;
-      case 8: scatter_lane<8>(planes, stride, dst, n); break;
-      default:
-        for (size_t b = 0; b < c.width; ++b) {
-          for (size_t i = 0; i < n; ++i) dst[i * sizeof(Hypersurfel) + b] = planes[b * stride + i];
-        }
-    }
+  switch (c.width) {
+    case 1: scatter_lanes<1>(in, n, lanes, c.offset, plain, s); break;
+    case 2: scatter_lanes<2>(in, n, lanes, c.offset, plain, s); break;
+    case 4: scatter_lanes<4>(in, n, lanes, c.offset, plain, s); break;
+    case 8: scatter_lanes<8>(in, n, lanes, c.offset, plain, s); break;
   }
 }
 
@@ -495,10 +586,8 @@ EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, con
     residuals = std::move(lc.residuals);
     ray = std::move(lc.ray);
   } else {
-    // Slopes and residuals, lane-major (all g1, then all g2; t1.x ... t2.z), written
-    // straight into the shuffled layout.
-    slopes.assign(n * 8, '\0');
-    residuals.assign(n * 24, '\0');
+    // Slopes and residuals, lane-major (all g1, then all g2; t1.x ... t2.z), then shuffled.
+    std::vector<uint32_t> slope_bits(2 * n), residual_bits(6 * n);
     size_t hint = 0;
     for (size_t i = 0; i < n; ++i) {
       const Hypersurfel& h = surfels[i];
@@ -509,12 +598,14 @@ EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, con
         const float g = ct ? tangent_slope(*ct, t) : 0.0f;
         float pred[3];
         predict_tangent(ct, position, which, g, pred);
-        put_shuffled32(&slopes, 2 * n, which * n + i, float_bits(g));
+        slope_bits[which * n + i] = float_bits(g);
         for (int k = 0; k < 3; ++k) {
-          put_shuffled32(&residuals, 6 * n, (3 * which + k) * n + i, zigzag32(float_bits(t[k]) - float_bits(pred[k])));
+          residual_bits[(3 * which + k) * n + i] = zigzag32(float_bits(t[k]) - float_bits(pred[k]));
         }
       }
     }
+    slopes = shuffled(slope_bits);
+    residuals = shuffled(residual_bits);
   }
   // The bounds are of the positions as they decode, so a reader culling by them finds
   // every sample of a quantising codec too.
@@ -547,7 +638,7 @@ EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, con
       std::string plain(n * 8, '\0');
       for (size_t i = 0; i < n; ++i) std::memcpy(&plain[8 * i], reinterpret_cast<const char*>(&surfels[i]) + c.offset, 8);
       delta_encode(&plain, n);
-      raw = shuffle_plain(plain, n, c.width);
+      raw = shuffled(plain, c.width);
     } else if (c.kind == Kind::kBasis) {
       for (const CameraTerms& ct : terms) {
         put_fixed16(&raw, ct.camera);
@@ -567,9 +658,7 @@ EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, con
     } else {
       raw = gather_shuffled(surfels, n, c);
     }
-    std::string comp(ZSTD_compressBound(raw.size()), '\0');
-    size_t z = ZSTD_compressCCtx(compress_context(), comp.data(), comp.size(), raw.data(), raw.size(), level);
-    comp.resize(ZSTD_isError(z) ? 0 : z);
+    const std::string comp = compress_column(raw, level, !(c.id == 0 && codec == TileCodec::kZstd));
     char* d = &out[dir_pos + ci * 12];
     d[0] = static_cast<char>(c.id);
     d[1] = d[2] = d[3] = 0;
@@ -582,6 +671,59 @@ EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, con
                                                 static_cast<uInt>(out.size()))));
   return b;
 }
+
+namespace {
+
+template <class T>
+T load(const std::string& column, size_t i) {
+  T v;
+  std::memcpy(&v, column.data() + i * sizeof(T), sizeof(T));
+  return v;
+}
+
+// Sample i's tangents (block version 3, lossless codecs): its camera's prediction from
+// the stored slope, plus the stored residual; then its normal.
+void lossless_tangents(const SampleRay& sr, const std::vector<uint32_t>& slope_bits,
+                       const std::vector<uint32_t>& residual_bits, size_t n, size_t i, Hypersurfel* h) {
+  for (int which = 0; which < 2; ++which) {
+    float* t = which == 0 ? h->t1 : h->t2;
+    float pred[3];
+    predict_tangent(sr, which, bits_float(slope_bits[which * n + i]), pred);
+    for (int k = 0; k < 3; ++k) t[k] = bits_float(float_bits(pred[k]) + unzigzag32(residual_bits[(3 * which + k) * n + i]));
+  }
+  derive_normal(h);  // not stored: see hypersurfel.h
+}
+
+// Block version 3, lossless (the default): every sample written whole, in one pass over
+// the unshuffled columns (`plain`, by column id), its tangents predicted and its normal
+// derived on the way. Storing each column into the samples in a pass of its own touched
+// every sample's cache lines once a lane (13 times), and was a third of the decoder.
+void assemble_lossless(const std::string (&plain)[16], const std::vector<uint32_t>& slope_bits,
+                       const std::vector<uint32_t>& residual_bits, const std::vector<CameraTerms>& terms,
+                       size_t n, Hypersurfel* s) {
+  const std::string &position = plain[0], &time = plain[1], &colour = plain[5], &flags = plain[6],
+                    &camera = plain[7], &label = plain[8], &selection = plain[9], &object = plain[10], &id = plain[11];
+  uint64_t prev_id = 0;
+  size_t hint = 0;
+  for (size_t i = 0; i < n; ++i) {
+    Hypersurfel h;
+    for (int a = 0; a < 3; ++a) h.position[a] = load<float>(position, a * n + i);
+    h.t = load<float>(time, i);
+    for (int k = 0; k < 3; ++k) h.colour[k] = static_cast<uint8_t>(colour[k * n + i]);
+    h.flags = static_cast<uint8_t>(flags[i]);
+    h.camera = load<uint16_t>(camera, i);
+    h.reserved = 0;
+    h.label = load<uint32_t>(label, i);
+    h.selection = load<uint32_t>(selection, i);
+    h.object = load<uint32_t>(object, i);
+    prev_id += unzigzag64(load<uint64_t>(id, i));
+    h.id = prev_id;
+    lossless_tangents(sample_ray(find_terms(terms, h.camera, &hint), h.position), slope_bits, residual_bits, n, i, &h);
+    s[i] = h;
+  }
+}
+
+}  // namespace
 
 Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey& expected_key,
                          const std::string& where, std::vector<Hypersurfel>* out) {
@@ -644,11 +786,14 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
   }
   if (at != bytes.size() - 4) return bad("trailing bytes in tile block");
   const size_t base = out->size();
-  out->resize(base + n);
+  out->resize(base + n);  // value-initialised: zero, what no column sets (reserved)
   Hypersurfel* s = out->data() + base;
-  std::memset(static_cast<void*>(s), 0, n * sizeof(Hypersurfel));
   std::vector<CameraTerms> terms;
-  std::string slopes, residuals, ray;
+  std::string slopes, residuals, ray, field, plain;
+  // The default codec's samples are assembled whole from unshuffled columns (plains, by
+  // column id); the others store each column into the samples as it comes.
+  const bool sample_major = version == 3 && codec == TileCodec::kZstd;
+  std::string plains[16];
   // The columns, their sizes as the directory (checked above) states them.
   size_t pos = kHeader + ncol * 12;
   for (size_t ci = 0; ci < ncol; ++ci) {
@@ -656,7 +801,11 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
     const Column& c = columns[ci];
     const size_t raw_size = decode_fixed32(d + 4);
     const size_t comp_size = decode_fixed32(d + 8);
-    std::string raw(raw_size, '\0');
+    std::string& raw = c.kind == Kind::kSlopes      ? slopes
+                       : c.kind == Kind::kResiduals ? residuals
+                       : c.kind == Kind::kRay       ? ray
+                                                    : field;
+    raw.resize(raw_size);
     size_t z = ZSTD_decompressDCtx(decompress_context(), raw.data(), raw.size(), p + pos, comp_size);
     if (ZSTD_isError(z) || z != raw_size) return bad("column does not decompress");
     if (c.id == 0 && codec != TileCodec::kZstd) {
@@ -676,14 +825,10 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
         ct.set_norms();
         terms.push_back(ct);
       }
-    } else if (c.kind == Kind::kSlopes) {
-      slopes = std::move(raw);
-    } else if (c.kind == Kind::kResiduals) {
-      residuals = std::move(raw);
-    } else if (c.kind == Kind::kRay) {
-      ray = std::move(raw);
-    } else {
-      scatter_shuffled(raw, n, c, s);
+    } else if (sample_major && (c.kind == Kind::kField || c.kind == Kind::kDelta)) {
+      unshuffle_column(raw, c.width, &plains[c.id]);
+    } else if (c.kind == Kind::kField || c.kind == Kind::kDelta) {
+      scatter_shuffled(raw, n, c, &plain, s);
       if (c.kind == Kind::kDelta) delta_decode(s, n);
     }
     pos += comp_size;
@@ -692,48 +837,50 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
     const double depth_step = grid.cell_size / kDepthSteps;
     int32_t prev[3] = {0, 0, 0};
     size_t hint = 0;
+    std::vector<uint32_t> ray_words, residual_bits;
+    std::vector<uint16_t> tilt_codes;
+    unshuffle32(ray, 4 * n, &ray_words);
+    unshuffle32(residuals, 6 * n, &residual_bits);
+    unshuffle16(slopes, 2 * n, &tilt_codes);
     for (size_t i = 0; i < n; ++i) {
       Hypersurfel& h = s[i];
       const CameraTerms* ct = find_terms(terms, h.camera, &hint);
-      const uint32_t mode = get_shuffled32(ray, 4 * n, i);
+      const uint32_t mode = ray_words[i];
       if (mode > 1 || (mode == 1 && !ct)) return bad("bad ray code of sample " + std::to_string(i));
       if (mode == 1) {
         for (int k = 0; k < 3; ++k) {
-          prev[k] = static_cast<int32_t>(static_cast<uint32_t>(prev[k]) + unzigzag32(get_shuffled32(ray, 4 * n, (k + 1) * n + i)));
+          prev[k] = static_cast<int32_t>(static_cast<uint32_t>(prev[k]) + unzigzag32(ray_words[(k + 1) * n + i]));
         }
         ray_position(*ct, depth_step, prev, h.position);
       }
+      const SampleRay sr = sample_ray(ct, h.position);
       for (int which = 0; which < 2; ++which) {
         float* t = which == 0 ? h.t1 : h.t2;
         const double step = ct ? pixel_step(*ct, h.position, which) : 0.0;
-        const auto q = static_cast<int16_t>(get_shuffled16(slopes, 2 * n, which * n + i));
+        const auto q = static_cast<int16_t>(tilt_codes[which * n + i]);
         if (std::abs(q) >= kAngleSteps) return bad("bad tilt code of sample " + std::to_string(i));
         float pred[3];
-        predict_tangent(ct, h.position, which, angle_slope(q, step), pred);
-        for (int k = 0; k < 3; ++k) {
-          const uint32_t r = unzigzag32(get_shuffled32(residuals, 6 * n, (3 * which + k) * n + i));
-          t[k] = bits_float(float_bits(pred[k]) + r);
-        }
+        predict_tangent(sr, which, angle_slope(q, step), pred);
+        for (int k = 0; k < 3; ++k) t[k] = bits_float(float_bits(pred[k]) + unzigzag32(residual_bits[(3 * which + k) * n + i]));
       }
+      derive_normal(&h);  // not stored: see hypersurfel.h
     }
   } else if (version == 3) {  // tangents: prediction from position and camera, plus the residual
     size_t hint = 0;
+    std::vector<uint32_t> slope_bits, residual_bits;
+    unshuffle32(slopes, 2 * n, &slope_bits);
+    unshuffle32(residuals, 6 * n, &residual_bits);
+    if (sample_major) {
+      assemble_lossless(plains, slope_bits, residual_bits, terms, n, s);
+      return Status::ok();
+    }
     for (size_t i = 0; i < n; ++i) {
       Hypersurfel& h = s[i];
-      const CameraTerms* ct = find_terms(terms, h.camera, &hint);
-      for (int which = 0; which < 2; ++which) {
-        float* t = which == 0 ? h.t1 : h.t2;
-        const float g = bits_float(get_shuffled32(slopes, 2 * n, which * n + i));
-        float pred[3];
-        predict_tangent(ct, h.position, which, g, pred);
-        for (int k = 0; k < 3; ++k) {
-          const uint32_t r = unzigzag32(get_shuffled32(residuals, 6 * n, (3 * which + k) * n + i));
-          t[k] = bits_float(float_bits(pred[k]) + r);
-        }
-      }
+      lossless_tangents(sample_ray(find_terms(terms, h.camera, &hint), h.position), slope_bits, residual_bits, n, i, &h);
     }
+  } else {
+    for (size_t i = 0; i < n; ++i) derive_normal(&s[i]);
   }
-  for (size_t i = 0; i < n; ++i) derive_normal(&s[i]);  // not stored: see hypersurfel.h
   if (version == 1) {
     for (size_t i = 0; i < n; ++i) s[i].id = legacy_sample_id(s[i]);
   }
