@@ -39,10 +39,10 @@ namespace hv {
 // (the manifest keeps each commit's edit; segments stay until hv compact). 5: tile blocks
 // of version 3 (tangents predicted from the rig), so an older hv refuses the store instead
 // of calling its blocks damaged. 6: packed block lists in checkpoints and the lossy tile
-// codec (codec 2), likewise. Versions 1
-// to 3 are read (only their latest version), 4 and 5 whole; a writer rewrites the
-// manifest as version 6. docs/format/store.md.
-constexpr int kStoreFormatVersion = 6;
+// codec (codec 2), likewise. 7: tile blocks of version 4 (sparse tangent residuals),
+// likewise. Versions 1 to 3 are read (only their latest version), 4 to 6 whole; a writer
+// rewrites the manifest as version 7. docs/format/store.md.
+constexpr int kStoreFormatVersion = 7;
 constexpr int kOldestStoreFormatVersion = 1;
 
 struct StoreOptions {

@@ -53,7 +53,8 @@ ZSTD_DCtx* decompress_context() { return zstd_contexts().d; }
 constexpr uint32_t kBlockMagic = 0x31545648;  // "HVT1"
 // 1: normals derived, not stored (column 4 unused). 2: object and id columns.
 // 3: tangents as depth slopes and residuals against their camera's prediction.
-constexpr uint16_t kBlockVersion = 3;
+// 4: the residuals sparse (a lane mask a sample, then the nonzero ones).
+constexpr uint16_t kBlockVersion = 4;
 
 // How a column's raw bytes are made from the samples.
 enum class Kind : uint8_t {
@@ -402,6 +403,75 @@ void unshuffle16(const std::string& in, size_t count, std::vector<uint16_t>* out
   unshuffle<2>(in.data(), count, reinterpret_cast<char*>(out->data()));
 }
 
+// Block version 4's residual column (docs/format/store.md, "Sparse residuals"): a layout
+// byte, then either (1, sparse) a byte a sample, bit l set where its lane l (t1.x, t1.y,
+// t1.z, t2.x, t2.y, t2.z) is not zero, and the values so marked, lane-major (lane 0's of
+// every sample, then lane 1's, ...: like values compress better together), as shuffled
+// u32; or (0, dense) all 6n lanes shuffled, as block version 3 has them. Sparse where at
+// least half the lanes are zero (the default codec's: a prediction exact to the bit;
+// zstd codes 7.5 bytes a sample faster than 24), dense otherwise (zstd-q16's, predicted
+// from quantised positions, are rarely zero). `dense` is lane-major, 6n values.
+constexpr char kDenseResiduals = 0, kSparseResiduals = 1;
+std::string residual_column(const std::vector<uint32_t>& dense, size_t n) {
+  size_t zero = 0;
+  for (uint32_t v : dense) zero += v == 0;
+  if (2 * zero < dense.size()) return std::string(1, kDenseResiduals) + shuffled(dense);
+  std::string mask(n, '\0');
+  std::vector<uint32_t> values(6 * n + 1);
+  size_t at = 0;
+  for (size_t l = 0; l < 6; ++l) {  // without branches: a quarter to a third of the lanes are set
+    for (size_t i = 0; i < n; ++i) {
+      const uint32_t v = dense[l * n + i], set = v != 0;
+      values[at] = v;
+      at += set;
+      mask[i] = static_cast<char>(mask[i] | set << l);
+    }
+  }
+  values.resize(at);
+  return std::string(1, kSparseResiduals) + mask + shuffled(values);
+}
+
+// The inverse; false if the column is damaged (its size, layout byte or masks disagree).
+bool dense_residuals(const std::string& column, size_t n, std::vector<uint32_t>* dense) {
+  if (column.empty()) return false;
+  const std::string_view raw(column.data() + 1, column.size() - 1);
+  if (column[0] == kDenseResiduals) {
+    if (raw.size() != 24 * n) return false;
+    dense->resize(6 * n);
+    unshuffle<4>(raw.data(), 6 * n, reinterpret_cast<char*>(dense->data()));
+    return true;
+  }
+  if (column[0] != kSparseResiduals || raw.size() < n || (raw.size() - n) % 4 != 0) return false;
+  const size_t m = (raw.size() - n) / 4;
+  const auto* mask = reinterpret_cast<const uint8_t*>(raw.data());
+  size_t set = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (mask[i] >> 6) return false;
+    set += static_cast<size_t>(__builtin_popcount(mask[i]));
+  }
+  if (set != m) return false;
+  std::vector<uint32_t> values(m + 1, 0);  // one past the last, read (and masked) by the loop below
+  unshuffle<4>(raw.data() + n, m, reinterpret_cast<char*>(values.data()));
+  dense->resize(6 * n);
+  size_t at = 0;
+  for (size_t l = 0; l < 6; ++l) {
+    for (size_t i = 0; i < n; ++i) {
+      const uint32_t bit = mask[i] >> l & 1u;
+      (*dense)[l * n + i] = values[at] & (0u - bit);
+      at += bit;
+    }
+  }
+  return true;
+}
+
+// The residual column as 6n lane-major values, from either layout (dense shuffled u32
+// before block version 4); false if damaged.
+bool residual_lanes(uint16_t version, const std::string& raw, size_t n, std::vector<uint32_t>* dense) {
+  if (version >= 4) return dense_residuals(raw, n, dense);
+  unshuffle32(raw, 6 * n, dense);
+  return true;
+}
+
 // A field column's lanes (all x, then all y, ...) unshuffled into `plain`, then stored
 // into the surfels a value at a time.
 template <size_t W>
@@ -499,7 +569,7 @@ LossyColumns lossy_columns(const Hypersurfel* surfels, size_t n, const Grid& gri
   LossyColumns lc;
   lc.q16.assign(n * 6, '\0');
   lc.slopes.assign(n * 4, '\0');
-  lc.residuals.assign(n * 24, '\0');
+  std::vector<uint32_t> residual_bits(6 * n);
   lc.ray.assign(n * 16, '\0');
   const double depth_step = grid.cell_size / kDepthSteps;
   decoded->assign(surfels, surfels + n);
@@ -540,12 +610,13 @@ LossyColumns lossy_columns(const Hypersurfel* surfels, size_t n, const Grid& gri
       const bool predicted = ct && step > 0 && predicts(exact, t);
       for (int k = 0; k < 3; ++k) {
         const uint32_t r = predicted ? 0u : float_bits(t[k]) - float_bits(pred[k]);
-        put_shuffled32(&lc.residuals, 6 * n, (3 * which + k) * n + i, zigzag32(r));
+        residual_bits[(3 * which + k) * n + i] = zigzag32(r);
         t_out[k] = bits_float(float_bits(pred[k]) + r);
       }
     }
     derive_normal(&out);
   }
+  lc.residuals = residual_column(residual_bits, n);
   return lc;
 }
 
@@ -605,7 +676,7 @@ EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, con
       }
     }
     slopes = shuffled(slope_bits);
-    residuals = shuffled(residual_bits);
+    residuals = residual_column(residual_bits, n);
   }
   // The bounds are of the positions as they decode, so a reader culling by them finds
   // every sample of a quantising codec too.
@@ -743,7 +814,7 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
     return bad("unknown codec");
   }
   const bool lossy = codec == TileCodec::kZstdLossy;
-  if (lossy && version != 3) return bad("the lossy codec in a block before version 3");
+  if (lossy && version < 3) return bad("the lossy codec in a block before version 3");
   const size_t ncol = static_cast<uint8_t>(p[7]);
   TileKey key{static_cast<int32_t>(decode_fixed32(p + 8)), static_cast<int32_t>(decode_fixed32(p + 12)),
               static_cast<int32_t>(decode_fixed32(p + 16)), static_cast<int32_t>(decode_fixed32(p + 20))};
@@ -751,9 +822,9 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
     return bad("tile block holds " + key.to_string() + ", manifest says " + expected_key.to_string());
   }
   const size_t n = decode_fixed32(p + 24);
-  const Column* columns = lossy ? kColumnsLossy : version == 3 ? kColumnsV3 : kColumnsV2;
+  const Column* columns = lossy ? kColumnsLossy : version >= 3 ? kColumnsV3 : kColumnsV2;
   const size_t want_ncol = lossy ? kNumColumnsLossy
-                           : version == 3 ? kNumColumnsV3
+                           : version >= 3 ? kNumColumnsV3
                            : version == 2 ? kNumColumnsV2
                                           : kNumColumnsV1;
   const size_t terms_bytes = lossy ? kLossyCameraTermsBytes : kCameraTermsBytes;
@@ -773,6 +844,10 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
       if (raw_size % terms_bytes != 0 || raw_size > terms_bytes * 65536) {
         return bad("camera terms column has a bad size");
       }
+    } else if (c.kind == Kind::kResiduals && version >= 4) {  // a layout byte, then at most 25n bytes
+      if (raw_size < uint64_t{n} + 1 || raw_size > uint64_t{n} * 25 + 1) {
+        return bad("residual column size does not match surfel count");
+      }
     } else {
       const uint64_t want = (c.id == 0 && codec != TileCodec::kZstd) ? uint64_t{n} * 6 : uint64_t{n} * c.size;
       if (raw_size != want) return bad("column size does not match surfel count");
@@ -790,9 +865,13 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
   Hypersurfel* s = out->data() + base;
   std::vector<CameraTerms> terms;
   std::string slopes, residuals, ray, field, plain;
+  auto bad_residuals = [&] {
+    out->resize(base);
+    return bad("residual column is damaged (its layout, size or lane masks)");
+  };
   // The default codec's samples are assembled whole from unshuffled columns (plains, by
   // column id); the others store each column into the samples as it comes.
-  const bool sample_major = version == 3 && codec == TileCodec::kZstd;
+  const bool sample_major = version >= 3 && codec == TileCodec::kZstd;
   std::string plains[16];
   // The columns, their sizes as the directory (checked above) states them.
   size_t pos = kHeader + ncol * 12;
@@ -840,7 +919,7 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
     std::vector<uint32_t> ray_words, residual_bits;
     std::vector<uint16_t> tilt_codes;
     unshuffle32(ray, 4 * n, &ray_words);
-    unshuffle32(residuals, 6 * n, &residual_bits);
+    if (!residual_lanes(version, residuals, n, &residual_bits)) return bad_residuals();
     unshuffle16(slopes, 2 * n, &tilt_codes);
     for (size_t i = 0; i < n; ++i) {
       Hypersurfel& h = s[i];
@@ -865,11 +944,11 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
       }
       derive_normal(&h);  // not stored: see hypersurfel.h
     }
-  } else if (version == 3) {  // tangents: prediction from position and camera, plus the residual
+  } else if (version >= 3) {  // tangents: prediction from position and camera, plus the residual
     size_t hint = 0;
     std::vector<uint32_t> slope_bits, residual_bits;
     unshuffle32(slopes, 2 * n, &slope_bits);
-    unshuffle32(residuals, 6 * n, &residual_bits);
+    if (!residual_lanes(version, residuals, n, &residual_bits)) return bad_residuals();
     if (sample_major) {
       assemble_lossless(plains, slope_bits, residual_bits, terms, n, s);
       return Status::ok();

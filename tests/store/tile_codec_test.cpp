@@ -3,16 +3,19 @@
 #include <gtest/gtest.h>
 
 #include <zlib.h>
+#include <zstd.h>
 
 #include <Eigen/Dense>
 
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <random>
 #include <sstream>
 
 #include "tests/support/surfels.h"
+#include "tests/support/test_support.h"
 
 namespace hv {
 namespace {
@@ -322,6 +325,105 @@ TEST(TileCodec, BlockVersion2IsRead) {
   const auto want = test::random_surfels(g, key, 120, 2002);
   ASSERT_EQ(out.size(), want.size());
   for (size_t i = 0; i < want.size(); ++i) ASSERT_EQ(out[i], want[i]) << i;
+}
+
+// tests/store/data/block-v3-{zstd,zstd-q16,lossy}.hvblk were written by hv's codec at
+// block version 3 (tangent residuals as six dense u32 lanes a sample) from
+// camera_surfels(grid, {1, -1, 2, 0}, test_rig(true), 300, seed 3003) at level 1. They
+// read as the same samples as the same input written now (block version 4).
+TEST(TileCodec, BlockVersion3IsRead) {
+  const Grid g = test_grid();
+  const TileKey key{1, -1, 2, 0};
+  const std::vector<Camera> rig = test_rig(true);
+  const auto in = camera_surfels(g, key, rig, 300, 3003);
+  for (TileCodec c : {TileCodec::kZstd, TileCodec::kZstdQ16, TileCodec::kZstdLossy}) {
+    const std::string name = std::string("block-v3-") + codec_name(c) + ".hvblk";
+    const std::string v3 = test::read_text(std::string(HV_SOURCE_DIR) + "/tests/store/data/" + name);
+    ASSERT_GT(v3.size(), 8u) << name;
+    ASSERT_EQ(v3[4], 3) << name << " is a version 3 block";
+    std::vector<Hypersurfel> old_out, new_out;
+    ASSERT_TRUE(decode_tile_block(v3, g, key, name, &old_out).is_ok()) << name;
+    const EncodedBlock now = encode_tile_block(g, c, 1, key, in.data(), in.size(), rig);
+    ASSERT_EQ(now.bytes[4], 4) << "written at block version 4";
+    ASSERT_TRUE(decode_tile_block(now.bytes, g, key, "now", &new_out).is_ok());
+    ASSERT_EQ(old_out.size(), in.size()) << name;
+    for (size_t i = 0; i < in.size(); ++i) {
+      ASSERT_EQ(old_out[i], new_out[i]) << name << " sample " << i;
+      if (c == TileCodec::kZstd) {
+        ASSERT_EQ(old_out[i], in[i]) << name << " sample " << i;
+      }
+    }
+  }
+}
+
+// Block version 4's residual column: a layout byte (1: sparse), lane masks, then the
+// nonzero lanes. A block whose checksum is right but whose column is inconsistent is
+// corruption, and adds nothing.
+TEST(TileCodec, ResidualMasksThatDisagreeWithTheirValuesAreCorruption) {
+  const Grid g = test_grid();
+  const TileKey key{0, 0, 0, 0};
+  const std::vector<Camera> rig = test_rig(false);
+  const auto in = camera_surfels(g, key, rig, 500, 17);
+  const EncodedBlock b = encode_tile_block(g, TileCodec::kZstd, 1, key, in.data(), in.size(), rig);
+  // The block rebuilt with column 13 (the residuals) changed by `edit`, checksum fixed.
+  auto rebuilt = [&](const std::function<void(std::string*)>& edit) {
+    const std::string& src = b.bytes;
+    const size_t ncol = static_cast<uint8_t>(src[7]), header = 28;
+    std::string dir = src.substr(header, ncol * 12), payloads;
+    size_t at = header + ncol * 12;
+    for (size_t ci = 0; ci < ncol; ++ci) {
+      uint32_t raw_size, comp_size;
+      std::memcpy(&raw_size, &dir[ci * 12 + 4], 4);
+      std::memcpy(&comp_size, &dir[ci * 12 + 8], 4);
+      std::string payload = src.substr(at, comp_size);
+      at += comp_size;
+      if (dir[ci * 12] == 13) {
+        std::string raw(raw_size, '\0');
+        EXPECT_EQ(ZSTD_decompress(raw.data(), raw.size(), payload.data(), payload.size()), raw.size());
+        edit(&raw);
+        payload.assign(ZSTD_compressBound(raw.size()), '\0');
+        payload.resize(ZSTD_compress(payload.data(), payload.size(), raw.data(), raw.size(), 1));
+        raw_size = static_cast<uint32_t>(raw.size());
+        comp_size = static_cast<uint32_t>(payload.size());
+        std::memcpy(&dir[ci * 12 + 4], &raw_size, 4);
+        std::memcpy(&dir[ci * 12 + 8], &comp_size, 4);
+      }
+      payloads += payload;
+    }
+    std::string out = src.substr(0, header) + dir + payloads + "0000";
+    const uint32_t crc = static_cast<uint32_t>(crc32(0L, reinterpret_cast<const Bytef*>(out.data()),
+                                                     static_cast<uInt>(out.size() - 4)));
+    std::memcpy(&out[out.size() - 4], &crc, 4);
+    return out;
+  };
+  std::vector<Hypersurfel> out;
+  char layout = -1;
+  ASSERT_TRUE(decode_tile_block(rebuilt([&](std::string* r) { layout = (*r)[0]; }), g, key, "same", &out).is_ok());
+  EXPECT_EQ(layout, 1) << "the default codec's residuals are mostly zero: sparse";
+  ASSERT_EQ(out.size(), in.size());
+  for (size_t i = 0; i < in.size(); ++i) ASSERT_EQ(out[i], in[i]) << i;
+  struct Case {
+    const char* what;
+    std::function<void(std::string*)> edit;
+  } cases[] = {
+      {"a lane marked more or fewer than the values",
+       [](std::string* r) {
+         const auto m = static_cast<uint8_t>((*r)[1]);
+         (*r)[1] = static_cast<char>(m ? m & (m - 1) : 1);
+       }},
+      {"a seventh lane", [](std::string* r) { (*r)[2] = static_cast<char>((*r)[2] | 0x40); }},
+      {"an unknown layout", [](std::string* r) { (*r)[0] = 2; }},
+      {"dense, but not 24 bytes a sample", [](std::string* r) { (*r)[0] = 0; }},
+      {"a value too many", [](std::string* r) { r->append(4, '\1'); }},
+      {"no room for the masks", [&](std::string* r) { r->resize(in.size() - 4); }},
+      {"no layout byte", [&](std::string* r) { r->erase(0, 1); }},
+  };
+  for (const Case& c : cases) {
+    out.clear();
+    const Status s = decode_tile_block(rebuilt(c.edit), g, key, "seg@0", &out);
+    EXPECT_TRUE(s.is_corruption()) << c.what << ": " << s.to_string();
+    EXPECT_TRUE(out.empty()) << c.what;
+  }
 }
 
 TEST(Grid, FrameTimesMapToTheirFramesTile) {

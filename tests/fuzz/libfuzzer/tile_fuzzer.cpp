@@ -2,7 +2,9 @@
 // directory, zstd, delta and shuffle decoding). The checksum is recomputed over the
 // input first when it is at least a header long, so mutations reach the decoder behind
 // it; the raw bytes are decoded too. Seeds: tests/fuzz/corpus/tile (blocks of the seed
-// store in zstd and zstd-q16; lossy-*.block: the lossy codec with its camera terms).
+// store in zstd and zstd-q16; lossy-*.block: the lossy codec with its camera terms; all
+// of block version 3; *-v4-20.block: block version 4, sparse residuals, from 20 samples
+// of tests/store/tile_codec_test.cpp's camera_surfels and test_rig(false), seed 4004).
 #include <zlib.h>
 
 #include <cstring>
