@@ -1254,8 +1254,11 @@ struct Bench {
 
   Status graph_msr() {
     const std::string data = std::string(HV_BENCH_SOURCE_DIR) + "/../shared/data/msr_breakdancers_2cam";
+    // Made anew each run, so it is ingested with this build's defaults and format (a kept
+    // one would be scored as the hv that wrote it ingested it).
     const std::string store_dir = dir + "/msr-store";
-    if (!Store::exists(Env::posix(), store_dir)) {
+    std::filesystem::remove_all(store_dir);
+    {
       MsrImportOptions mo;
       mo.calib_path = data + "/calibParams-breakdancers-cam0-cam1.txt";
       mo.first_frame = mo.last_frame = 0;

@@ -33,6 +33,12 @@ struct SliceStats {
 // tile), else all of them.
 std::vector<TileKey> slice_candidate_tiles(const Store& store, const Hyperslice& slice);
 
+// The samples of the blocks a slice meets among `tiles` (slice_candidate_tiles): an
+// upper bound of what it keeps, from the block index alone. With `largest_tile`, also the
+// sample count of the largest tile it meets.
+uint64_t samples_in_blocks_met(const Store& store, const Hyperslice& slice, const std::vector<TileKey>& tiles,
+                               uint64_t* largest_tile = nullptr);
+
 // The raw hypersurfels of the slice (unprojected), appended to *out.
 Status read_slice_surfels(const Store& store, const Hyperslice& slice, std::vector<Hypersurfel>* out,
                           SliceStats* stats);

@@ -579,15 +579,8 @@ class Runner {
   // (an image).
   size_t unit_bytes(const Unit& u) const {
     const Hyperslice slice = slice_for(u.slice, u.frame);
-    uint64_t samples = 0, largest_tile = 0;
-    for (const TileKey& k : slice_candidate_tiles(*store_, slice)) {
-      const TileMeta* m = store_->tile_meta(k);
-      if (!slice.intersects(m->bounds)) continue;
-      largest_tile = std::max<uint64_t>(largest_tile, m->count);
-      for (const TileBlock& b : m->blocks) {
-        if (slice.intersects(b.bounds)) samples += b.count;
-      }
-    }
+    uint64_t largest_tile = 0;
+    const uint64_t samples = samples_in_blocks_met(*store_, slice, slice_candidate_tiles(*store_, slice), &largest_tile);
     const JobStep& step = job_.steps[u.step];
     return samples * bytes_per_slice_sample() + largest_tile * sizeof(Hypersurfel) + kSliceReadBatchBytes +
            op_of(step).work_bytes(step, capture());

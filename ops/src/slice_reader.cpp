@@ -15,16 +15,7 @@ namespace {
 // first was, runs short on frames fuller than the tile's mean: docs/PERFORMANCE.md,
 // "Memory").
 size_t expected_samples(const Store& store, const Hyperslice& slice, const std::vector<TileKey>& tiles) {
-  if (!slice.is_world_time_slice()) return 0;
-  size_t expected = 0;
-  for (const TileKey& k : tiles) {
-    const TileMeta* meta = store.tile_meta(k);
-    if (!slice.intersects(meta->bounds)) continue;
-    for (const TileBlock& b : meta->blocks) {
-      if (slice.intersects(b.bounds)) expected += b.count;
-    }
-  }
-  return expected;
+  return slice.is_world_time_slice() ? samples_in_blocks_met(store, slice, tiles) : 0;
 }
 
 // `tiles`: slice_candidate_tiles(store, slice).
@@ -118,6 +109,21 @@ Status for_each_in_slice(const Store& store, const Hyperslice& slice, const std:
 }
 
 }  // namespace
+
+uint64_t samples_in_blocks_met(const Store& store, const Hyperslice& slice, const std::vector<TileKey>& tiles,
+                               uint64_t* largest_tile) {
+  uint64_t samples = 0, largest = 0;
+  for (const TileKey& k : tiles) {
+    const TileMeta* meta = store.tile_meta(k);
+    if (!slice.intersects(meta->bounds)) continue;
+    largest = std::max<uint64_t>(largest, meta->count);
+    for (const TileBlock& b : meta->blocks) {
+      if (slice.intersects(b.bounds)) samples += b.count;
+    }
+  }
+  if (largest_tile) *largest_tile = largest;
+  return samples;
+}
 
 std::vector<TileKey> slice_candidate_tiles(const Store& store, const Hyperslice& slice) {
   double t0, t1;
