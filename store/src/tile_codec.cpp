@@ -53,7 +53,8 @@ ZSTD_DCtx* decompress_context() { return zstd_contexts().d; }
 constexpr uint32_t kBlockMagic = 0x31545648;  // "HVT1"
 // 1: normals derived, not stored (column 4 unused). 2: object and id columns.
 // 3: tangents as depth slopes and residuals against their camera's prediction.
-// 4: the residuals sparse (a lane mask a sample, then the nonzero ones).
+// 4: the residuals sparse where at least half are zero (a lane mask a sample, then the
+// nonzero ones).
 constexpr uint16_t kBlockVersion = 4;
 
 // How a column's raw bytes are made from the samples.
@@ -752,7 +753,7 @@ T load(const std::string& column, size_t i) {
   return v;
 }
 
-// Sample i's tangents (block version 3, lossless codecs): its camera's prediction from
+// Sample i's tangents (block versions 3 and 4, lossless codecs): its camera's prediction from
 // the stored slope, plus the stored residual; then its normal.
 void lossless_tangents(const SampleRay& sr, const std::vector<uint32_t>& slope_bits,
                        const std::vector<uint32_t>& residual_bits, size_t n, size_t i, Hypersurfel* h) {
@@ -765,7 +766,7 @@ void lossless_tangents(const SampleRay& sr, const std::vector<uint32_t>& slope_b
   derive_normal(h);  // not stored: see hypersurfel.h
 }
 
-// Block version 3, lossless (the default): every sample written whole, in one pass over
+// Block versions 3 and 4, lossless (the default): every sample written whole, in one pass over
 // the unshuffled columns (`plain`, by column id), its tangents predicted and its normal
 // derived on the way. Storing each column into the samples in a pass of its own touched
 // every sample's cache lines once a lane (13 times), and was a third of the decoder.
@@ -798,7 +799,13 @@ void assemble_lossless(const std::string (&plain)[16], const std::vector<uint32_
 
 Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey& expected_key,
                          const std::string& where, std::vector<Hypersurfel>* out) {
-  auto bad = [&](const std::string& why) { return Status::corruption(where + ": " + why); };
+  // Whatever the decoder found wrong, `out` is left as it came (the samples of a block
+  // found damaged half way are dropped).
+  const size_t base = out->size();
+  auto bad = [&](const std::string& why) {
+    out->resize(base);
+    return Status::corruption(where + ": " + why);
+  };
   constexpr size_t kHeader = 4 + 2 + 1 + 1 + 16 + 4;
   if (bytes.size() < kHeader + 4) return bad("tile block too short");
   const uint32_t stored_crc = decode_fixed32(bytes.data() + bytes.size() - 4);
@@ -860,15 +867,10 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
     at += comp_size;
   }
   if (at != bytes.size() - 4) return bad("trailing bytes in tile block");
-  const size_t base = out->size();
   out->resize(base + n);  // value-initialised: zero, what no column sets (reserved)
   Hypersurfel* s = out->data() + base;
   std::vector<CameraTerms> terms;
   std::string slopes, residuals, ray, field, plain;
-  auto bad_residuals = [&] {
-    out->resize(base);
-    return bad("residual column is damaged (its layout, size or lane masks)");
-  };
   // The default codec's samples are assembled whole from unshuffled columns (plains, by
   // column id); the others store each column into the samples as it comes.
   const bool sample_major = version >= 3 && codec == TileCodec::kZstd;
@@ -919,7 +921,7 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
     std::vector<uint32_t> ray_words, residual_bits;
     std::vector<uint16_t> tilt_codes;
     unshuffle32(ray, 4 * n, &ray_words);
-    if (!residual_lanes(version, residuals, n, &residual_bits)) return bad_residuals();
+    if (!residual_lanes(version, residuals, n, &residual_bits)) return bad("residual column is damaged (its layout, size or lane masks)");
     unshuffle16(slopes, 2 * n, &tilt_codes);
     for (size_t i = 0; i < n; ++i) {
       Hypersurfel& h = s[i];
@@ -948,7 +950,7 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
     size_t hint = 0;
     std::vector<uint32_t> slope_bits, residual_bits;
     unshuffle32(slopes, 2 * n, &slope_bits);
-    if (!residual_lanes(version, residuals, n, &residual_bits)) return bad_residuals();
+    if (!residual_lanes(version, residuals, n, &residual_bits)) return bad("residual column is damaged (its layout, size or lane masks)");
     if (sample_major) {
       assemble_lossless(plains, slope_bits, residual_bits, terms, n, s);
       return Status::ok();
