@@ -186,7 +186,7 @@ struct Layers {
 // One screen tile's per-pixel working arrays, kept by each thread from tile to tile
 // (fresh ones a tile cost a page fault a 4 KiB of them).
 struct TileBuffers {
-  std::vector<float> zmin, zany, amin, zcarve, zfront, back_a, back_z;
+  std::vector<float> zmin, zany, amin, zcarve, zcarve_lo, zfront, back_a, back_z;
   std::vector<uint32_t> front_lo, front_hi, back_cam;
   Layers front, back;
 };
@@ -382,6 +382,9 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
       // Free space: samples nearer than zcarve are dropped from the pixel (below).
       std::vector<float>& zcarve = tb.zcarve;
       zcarve.assign(weighted ? n_px : 0, 0.0f);
+      // Where a pixel's carve has a near end too (no drawn core there): else empty.
+      std::vector<float>& zcarve_lo = tb.zcarve_lo;
+      zcarve_lo.clear();
       const float tol = 1.0f + static_cast<float>(o.depth_tolerance);
       if (weighted) {
         // Per pixel: the cameras whose cores form the front surface, and behind it the
@@ -400,14 +403,20 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
           const int32_t bit = p.camera < 64 ? static_cast<int32_t>(uint32_t{1} << (p.camera & 31)) : 0;
           std::vector<uint32_t>& front_cams = p.camera < 32 ? front_lo : front_hi;
           visit4(p, core2, [&](size_t px, float4, int4 in) {
-            const int4 front = in & (p.z <= load4(&zmin[px]) * tol);
-            if (!p.evidence) {  // evidence is a back candidate alone: it never forms the front
-              store4(&amin[px], select4(front, min4(load4(&amin[px]), splat4(p.view_a)), load4(&amin[px])));
-              store4(&front_cams[px], load4(&front_cams[px]) | (front & bit));
-            }
+            const float4 zm = load4(&zmin[px]);
+            const int4 front = in & (p.z <= zm * tol);
+            // Evidence never forms the front, but on the drawn surface (within
+            // depth_tolerance of it either way) it is weighted as a part of it: a camera
+            // nearer the view that saw that surface unselected there makes the others'
+            // selected samples as faint as in the whole frame. Nearer, it occludes, which a
+            // cutout ignores.
+            const int4 on = p.evidence ? front & (p.z * tol >= zm) : front;
+            store4(&amin[px], select4(on, min4(load4(&amin[px]), splat4(p.view_a)), load4(&amin[px])));
+            store4(&front_cams[px], load4(&front_cams[px]) | (on & bit));
             if (!p.measured_here) return;
             const float4 ba = load4(&back_a[px]);
-            const int4 back = in & ~front & (p.view_a < ba);
+            // Where no drawn core lies (a cutout's evidence alone), evidence is a candidate too.
+            const int4 back = in & ~(front & (zm < splat4(kInf))) & (p.view_a < ba);
             store4(&back_a[px], select4(back, splat4(p.view_a), ba));
             store4(&back_z[px], select4(back, splat4(p.z), load4(&back_z[px])));
             store4(&back_cam[px], (back & static_cast<int32_t>(p.camera)) | (load4(&back_cam[px]) & ~back));
@@ -422,8 +431,30 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
         for (int y = y0; y < y1; ++y) {
           for (int x = x0; x < x1; ++x) {
             const size_t lp = static_cast<size_t>(y - y0) * stride + (x - x0);
-            if (!std::isfinite(back_a[lp]) || !std::isfinite(zmin[lp])) continue;
+            if (!std::isfinite(back_a[lp])) continue;
             const uint32_t c = back_cam[lp];
+            if (!std::isfinite(zmin[lp])) {
+              // No drawn core here, only a cutout's evidence: the drawn splats' outer
+              // footprints reaching this pixel lie where camera c saw through to the
+              // evidence. Its line of sight stays within a pixel of this pixel's ray from
+              // the evidence's depth zb in to z_lo = zb fx g / (1 + fx g), with g its
+              // offset from the ray per unit of depth; splats in [z_lo, zb / tol) are
+              // dropped (at c's own view g = 0: every one nearer).
+              const double row = cam.bottom_left_origin ? cam.height - 1 - y : y;
+              const Eigen::Vector3d ray = kinv * Eigen::Vector3d(x, row, 1.0);
+              const Eigen::Vector3d& a = centres_in_view[c];
+              const double zb = back_z[lp];
+              if (!(zb - a.z() > 1e-9)) continue;
+              const double fg = cam.K(0, 0) * (a.head<2>() - a.z() * ray.head<2>()).norm() / (zb - a.z());
+              const float z_lo = static_cast<float>(std::max(zb * fg / (1 + fg), a.z()));
+              if (!(z_lo < zb / tol)) continue;
+              if (zcarve_lo.empty()) zcarve_lo.assign(n_px, 0.0f);
+              zcarve[lp] = static_cast<float>(zb / tol);
+              zcarve_lo[lp] = z_lo;
+              zmin[lp] = static_cast<float>(zb);  // the evidence is the visible surface, as below
+              amin[lp] = back_a[lp];
+              continue;
+            }
             // It saw the front too (a real edge); past 64 cameras that is not tracked: keep.
             if (c >= 64 || (((c < 32 ? front_lo[lp] : front_hi[lp]) >> (c & 31)) & 1)) continue;
             const double row = cam.bottom_left_origin ? cam.height - 1 - y : y;
@@ -468,7 +499,10 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
         const bool view_weighted = p.view_a >= 0;
         visit4(p, cut2, [&](size_t px, float4 r2, int4 in) {
           frags4 -= in;
-          if (weighted) in &= ~(p.z < load4(&zcarve[px]));
+          if (weighted) {
+            const int4 carved = p.z < load4(&zcarve[px]);
+            in &= zcarve_lo.empty() ? ~carved : ~(carved & (p.z >= load4(&zcarve_lo[px])));
+          }
           // The geometric weight w = t^4 whatever the colour power, so coverage, alpha and
           // depth are the same bits at every power; the colour weight kw = w^colour_power.
           const float4 e = exp4_nonpositive(-0.125f * r2), e2 = e * e;

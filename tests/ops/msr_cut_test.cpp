@@ -126,7 +126,7 @@ TEST_F(MsrCut, ScreenStrokesCutTheDancerInBothViews) {
   // The lasso bound: the samples inside both masks (a lasso in each view, intersected),
   // rendered the same way. It is above what a cut in 3D can reach: it counts the wall
   // samples that cam0's depth puts behind the dancer's sock, which lie inside cam1's
-  // outline too (docs/selection.md, "What the gap to 0.93 is made of").
+  // outline too (docs/selection.md, "What the gap to 0.93 was made of").
   const std::string lasso = "[[step]]\nop = \"ops.select\"\nname = \"dancer\"\ntool = \"lasso\"\n";
   std::string best = "[job]\nstore = \"" + d / "store" + "\"\n\n";
   for (const char* cam : {"cam0", "cam1"}) {
@@ -158,10 +158,12 @@ TEST_F(MsrCut, ScreenStrokesCutTheDancerInBothViews) {
               cut.at("components").get<unsigned long long>(), cut.at("unseeded_components").get<unsigned long long>(),
               cut.at("unseeded_nodes").get<unsigned long long>(), cut.at("build_seconds").get<double>(),
               cut.at("solve_seconds").get<double>());
-  // Measured 0.926 and 0.914, against lasso bounds of 0.968 and 0.963 (about 0.95 without
-  // the wall samples under the sock). cam1 meets the 0.90; cam0 is short of its
-  // 0.93 (docs/selection.md, "What the gap to 0.93 is made of"), and this keeps what is.
-  EXPECT_GE(score[0], 0.92);
+  // Measured 0.932 and 0.917 (the 0.93 and 0.90), against lasso bounds of 0.968
+  // and 0.963 (about 0.95 without the wall samples under the sock; docs/selection.md,
+  // "What the gap to 0.93 was made of"). At its own view a cutout is the camera's samples of the
+  // selection, so these are the cut's own figures: cam0's selected samples, pixel by
+  // pixel, score 0.9316 against its mask.
+  EXPECT_GE(score[0], 0.93);
   std::printf("[ figures  ] the cam0 cutout without the free-space evidence: IoU %.4f, with it %.4f\n", alone, score[0]);
   EXPECT_GT(score[0], alone + 0.001) << "cam1's samples past cam0's outline are carved";
   EXPECT_GE(score[1], 0.90);

@@ -555,6 +555,93 @@ TEST(Splat, ACutoutAtACaptureCameraKeepsItsFreeSpace) {
   }
 }
 
+// At a capture camera's own view a cutout shows that camera's samples of the selection,
+// as its image would be cut (docs/rendering.md, "Cutouts"): another camera's selected
+// samples draw nothing where this camera saw the same surface unselected (the rest of
+// the scene shares the pixels of the surface it lies on), nor where this camera saw
+// through to the wall past the reach of their footprints' cores. From a view far from
+// this camera, where its lines of sight say nothing about that space, the footprints stay.
+TEST(Splat, ACutoutAtACaptureCameraShowsThatCamerasSelection) {
+  const Camera cam = pinhole(200, 200, 40, look_at(0, Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, -1, 0)));
+  const double f = cam.K(0, 0), c = cam.K(0, 2);
+  // A sample at camera 0's pixel (u, v) and depth z, with a footprint of `px` pixels.
+  auto sample = [&](double u, double v, float z, float px, uint16_t camera, uint32_t selection) {
+    SliceSample s{};
+    s.position[0] = static_cast<float>((u - c) / f * z), s.position[1] = static_cast<float>((v - c) / f * z), s.position[2] = z;
+    s.cov[0] = s.cov[3] = static_cast<float>(std::pow(px * z / f, 2));
+    s.colour[0] = s.colour[1] = s.colour[2] = selection ? 250 : 20;
+    s.camera = camera;
+    s.selection = selection;
+    return s;
+  };
+  std::vector<SliceSample> s;
+  // An unselected box 0.4 m in front of the square hides columns 80-90 of rows 110-120
+  // from camera 0, not from camera 1: a cutout ignores it.
+  auto hidden = [](int u, int v) { return u >= 80 && u <= 90 && v >= 110 && v <= 120; };
+  for (int v = 70; v <= 130; ++v) {
+    for (int u = 70; u <= 130; ++u) {  // selected up to column 100
+      s.push_back(hidden(u, v) ? sample(u, v, 0.6f, 1, 0, 0) : sample(u, v, 1.0f, 1, 0, u <= 100));
+    }
+    // Camera 1's samples of the same surface, its selection reaching 12 columns further.
+    for (int u = 72; u <= 112; ++u) s.push_back(sample(u + 0.5, v, 1.0f, 2, 1, 1));
+    // And of the left edge, with footprints of 6 pixels (grazing there): cores reach
+    // column 68 (1 sigma, 2 px at splat_scale 0.35), the outer footprint column 65.
+    s.push_back(sample(70, v, 1.0f, 6 / 0.35f, 1, 1));
+  }
+  for (int v = 0; v < 200; ++v) {  // the wall at 2 m, where camera 0 sees it
+    for (int u = 0; u < 200; ++u) {
+      if (u < 70 || u > 130 || v < 70 || v > 130) s.push_back(sample(u, v, 2.0f, 1, 0, 0));
+    }
+  }
+  std::vector<SliceSample> selected;
+  for (const SliceSample& x : s) {
+    if (x.selection) selected.push_back(x);
+  }
+  SplatOptions o;
+  o.camera_centres = {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.3, 0, 0)};
+  auto render = [&](const Camera& view, bool evidence) {
+    Image out;
+    o.draw_selection = evidence ? 1 : 0;
+    splat_render(evidence ? s : selected, view, o, &out, nullptr);
+    return out;
+  };
+  const Image alone = render(cam, false), cutout = render(cam, true);
+  auto alpha = [](const Image& im, int u, int v) { return im.rgba[4 * (static_cast<size_t>(v) * 200 + u) + 3]; };
+  std::printf("[ figures  ] camera 0's view, alpha alone / as a cutout: its unselected surface under camera 1's "
+              "selection %.3f / %.3f, the wall beside the grazing edge %.3f / %.3f, the selection %.3f / %.3f\n",
+              alpha(alone, 106, 100), alpha(cutout, 106, 100), alpha(alone, 66, 100), alpha(cutout, 66, 100),
+              alpha(alone, 85, 100), alpha(cutout, 85, 100));
+  EXPECT_GT(alpha(alone, 106, 100), 0.9f) << "camera 1's selection covers it";
+  EXPECT_LT(alpha(cutout, 106, 100), 0.05f) << "camera 0 saw it unselected";
+  EXPECT_GT(alpha(alone, 66, 100), 0.5f) << "the outer footprints cover it";
+  EXPECT_EQ(alpha(cutout, 66, 100), 0.0f) << "camera 0 saw the wall through it";
+  EXPECT_NEAR(alpha(cutout, 85, 100), 1.0f, 1e-3);
+  EXPECT_NEAR(alpha(cutout, 85, 115), 1.0f, 1e-3) << "camera 1's selection behind the box";
+  EXPECT_EQ(alpha(cutout, 101, 100) < 0.5f, true) << "the cut is camera 0's: its first unselected column";
+  EXPECT_EQ(alpha(cutout, 100, 100) >= 0.5f, true) << "the cut is camera 0's: its last selected column";
+  for (int u = 60; u < 140; ++u) {  // along a row, every pixel is camera 0's selection
+    EXPECT_EQ(alpha(cutout, u, 100) >= 0.5f, u >= 70 && u <= 100) << "column " << u;
+  }
+  // A view 0.6 m to the side, turned to the square: camera 0's sight lines through the
+  // wall pixels beside the edge pass metres from the footprints there. Along the row
+  // through the square's centre, every pixel left of where the edge's cores end (column
+  // 68 of camera 0) that the footprints cover is drawn as they are.
+  const Camera side = pinhole(200, 200, 40, look_at(0, Eigen::Vector3d(-0.6, 0, 0), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, -1, 0)));
+  const Image side_alone = render(side, false), side_cutout = render(side, true);
+  double u = 0, v = 0, d = 0;
+  ASSERT_TRUE(side.project(Eigen::Vector3d((68 - c) / f, 0, 1), &u, &v, &d));
+  const int sv = static_cast<int>(std::lround(v));
+  int covered = 0;
+  for (int x = 0; x < std::floor(u); ++x) {
+    if (alpha(side_alone, x, sv) < 0.5f) continue;
+    ++covered;
+    EXPECT_EQ(alpha(side_cutout, x, sv), alpha(side_alone, x, sv)) << "camera 0 says nothing about that space: column " << x;
+  }
+  std::printf("[ figures  ] the side view: %d pixels of the row beside the edge covered by the footprints alone, as "
+              "they are in the cutout\n", covered);
+  EXPECT_GE(covered, 3);
+}
+
 // Samples just in front of the camera plane project far outside the image, beyond
 // int's range (u ~ 1.4e10 px here): they are culled, and the rest of the frame is the
 // same bits as without them.
