@@ -27,6 +27,8 @@
 //   kdtree          nanoflann build, k-NN and radius queries/s over one frame, 1 and 2 threads
 //   graph_pcl       PCL's MinCutSegmentation beside hv's cut on one frame's points and seeds:
 //                   seconds and IoU of both (built where libpcl-dev is installed)
+//   splat_msr       EWA splatting of the MSR sample's frame 0 at its cameras' own 1024x768
+//                   views (about 4.6 pixels a splat), beside the forward warp
 //   graph_msr       the Breakdancers cut of tests/ops/msr_cut_test.cpp (its strokes), and PCL's
 //                   MinCutSegmentation with the same stroke samples where PCL is built: seconds
 //                   and IoU on the ROI's samples against the hand-drawn masks' visual hull
@@ -1252,10 +1254,12 @@ struct Bench {
   }
 #endif
 
-  Status graph_msr() {
+  // Frame 0 of the MSR Breakdancers sample (shared/data), both cameras, ingested into
+  // DIR/msr-store with this build's defaults, and opened. Made anew each run, so it is
+  // ingested with this build's defaults and format (a kept one would be scored as the hv
+  // that wrote it ingested it).
+  Status msr_store(std::unique_ptr<Store>* s) {
     const std::string data = std::string(HV_BENCH_SOURCE_DIR) + "/../shared/data/msr_breakdancers_2cam";
-    // Made anew each run, so it is ingested with this build's defaults and format (a kept
-    // one would be scored as the hv that wrote it ingested it).
     const std::string store_dir = dir + "/msr-store";
     std::filesystem::remove_all(store_dir);
     {
@@ -1269,8 +1273,64 @@ struct Bench {
       IngestReport r;
       HV_RETURN_IF_ERROR(ingest_capture(cap, w.get(), IngestOptions{}, &r));
     }
+    return Store::open(Env::posix(), store_dir, OpenMode::kReadOnly, size_t{1} << 30, s);
+  }
+
+  // EWA splatting of real footage at its own resolution: the MSR sample's frame 0 (both
+  // cameras) rendered at each camera's view, 1024x768, plain and view-weighted, at each
+  // of --threads; beside it the nearest-point forward warp of the same samples. A splat
+  // covers about 4.6 pixels here, against 22.7 in `splat`'s magnified synthetic view, so
+  // this measures what a splat costs besides its fragments.
+  Status splat_msr() {
     std::unique_ptr<Store> s;
-    HV_RETURN_IF_ERROR(Store::open(Env::posix(), store_dir, OpenMode::kReadOnly, size_t{1} << 30, &s));
+    HV_RETURN_IF_ERROR(msr_store(&s));
+    std::vector<SliceSample> in;
+    HV_RETURN_IF_ERROR(read_slice(*s, Hyperslice::time_range(0, 0, s->options().grid.fps), 0, &in, nullptr));
+    report("splat_msr", "samples", in.size(), "");
+    SplatScratch scratch;
+    for (const Camera& cam : s->rig()) {
+      double warp_s = 1e30;
+      for (int rep = 0; rep < 3; ++rep) {
+        PointWarp pw;
+        const auto t0 = Clock::now();
+        forward_warp(in, cam, &pw);
+        warp_s = std::min(warp_s, since(t0));
+      }
+      const std::string wf = "splat_msr/" + cam.name + "/warp_floor";
+      report(wf, "splats_per_s", in.size() / warp_s / 1e6, "M/s");
+      {  // warm-up, as splat's
+        Image img;
+        splat_render(in, cam, SplatOptions{}, &img, nullptr, &scratch);
+      }
+      for (int t : threads) {
+        for (bool weighted : {false, true}) {
+          SplatOptions so;
+          so.threads = t;
+          if (weighted) {
+            for (const Camera& c : s->rig()) so.camera_centres.push_back(c.centre());
+          }
+          SplatStats best;  // the best of three
+          for (int rep = 0; rep < 3; ++rep) {
+            Image img;
+            SplatStats st;
+            splat_render(in, cam, so, &img, &st, &scratch);
+            if (rep == 0 || st.seconds < best.seconds) best = st;
+          }
+          const std::string w = "splat_msr/" + cam.name + "/t" + std::to_string(t) + (weighted ? "/view_weighted" : "");
+          report(w, "seconds", best.seconds, "s");
+          report(w, "splats_per_s", in.size() / best.seconds / 1e6, "M/s");
+          report(w, "fragments_per_splat", double(best.fragments) / best.splats, "");
+          report(w, "core_seconds_over_warp_floor", best.seconds * t / warp_s, "x");
+        }
+      }
+    }
+    return Status::ok();
+  }
+
+  Status graph_msr() {
+    const std::string store_dir = dir + "/msr-store";
+    std::unique_ptr<Store> s;
+    HV_RETURN_IF_ERROR(msr_store(&s));
     // The strokes, as a job step.
     const std::string job_path = dir + "/msr-cut.toml";
     {
@@ -1440,14 +1500,14 @@ int main(int argc, char** argv) {
   std::string workloads = "ingest,seq_write,tile_read_cold,tile_read_hot,codec,slice_cold,slice_warm,splat";
   std::string json;
   CLI::App app{"hv_bench: named workloads over hv's stages (docs/PERFORMANCE.md)"};
-  app.add_option("--workloads", workloads, "Comma list: ingest, seq_write, tile_read_cold, tile_read_hot, codec, slice_cold, slice_warm, splat, graph, graph_windowed, kdtree, graph_pcl (with PCL), open3d (with Open3D), graph_msr, render_sequence, growth, store_open, edit, composite, startup, quality")
+  app.add_option("--workloads", workloads, "Comma list: ingest, seq_write, tile_read_cold, tile_read_hot, codec, slice_cold, slice_warm, splat, graph, graph_windowed, kdtree, graph_pcl (with PCL), open3d (with Open3D), splat_msr, graph_msr, render_sequence, growth, store_open, edit, composite, startup, quality")
       ->capture_default_str();
   app.add_option("--dir", b.dir, "Scratch folder (the capture is kept and reused)")->capture_default_str();
   app.add_option("--cameras", b.synth.cameras, "Synthetic capture: cameras")->capture_default_str();
   app.add_option("--width", b.synth.width, "Synthetic capture: width")->capture_default_str();
   app.add_option("--height", b.synth.height, "Synthetic capture: height")->capture_default_str();
   app.add_option("--frames", b.synth.frames, "Synthetic capture: frames")->capture_default_str();
-  app.add_option("--threads", b.threads, "Thread counts for ingest, splat, graph and kdtree")->delimiter(',');
+  app.add_option("--threads", b.threads, "Thread counts for ingest, splat, splat_msr, graph and kdtree")->delimiter(',');
   app.add_option("--graph-cases", b.graph_cases, "graph: the cases to run (100k, 1M, 5M)")
       ->delimiter(',')
       ->check(CLI::IsMember({"100k", "1M", "5M"}))
@@ -1486,6 +1546,7 @@ int main(int argc, char** argv) {
     else if (w == "graph") s = b.graph();
     else if (w == "graph_windowed") s = b.graph_windowed();
     else if (w == "kdtree") s = b.kdtree();
+    else if (w == "splat_msr") s = b.splat_msr();
     else if (w == "growth") s = b.growth();
     else if (w == "store_open") s = b.store_open();
     else if (w == "graph_msr") s = b.graph_msr();
