@@ -31,6 +31,15 @@ inline float4 select4(int4 mask, float4 yes, float4 no) {
   // A cast between vector types of one size keeps the bits (GCC, Clang).
   return (float4)(((int4)yes & mask) | ((int4)no & ~mask));
 }
+// True if any lane of a comparison's mask is set (one movmskps on x86-64).
+inline bool any4(int4 mask) {
+#ifdef __SSE2__
+  return __builtin_ia32_movmskps((float4)mask) != 0;
+#else
+  return (mask[0] | mask[1] | mask[2] | mask[3]) != 0;
+#endif
+}
+
 inline float4 min4(float4 a, float4 b) { return select4(b < a, b, a); }
 inline float4 max4(float4 a, float4 b) { return select4(a < b, b, a); }
 

@@ -23,7 +23,7 @@ struct Projected {
   float inv_a;        // 1 / a
   float z;
   int x0, y0, x1, y1; // pixel bounding box of the cutoff ellipse, inclusive
-  float sy;           // sqrt(S_yy): the ellipse r^2 <= R^2 spans rows v -+ R sy
+  float sx, sy;       // sqrt(S_xx), sqrt(S_yy): the ellipse r^2 <= R^2 spans columns u -+ R sx, rows v -+ R sy
   float view_a;       // angle at the sample between its capture camera and the view, degrees
                       // (-1: not weighted by view)
   float view_b;       // (view_a + kViewEpsDeg)^-view_power
@@ -58,7 +58,24 @@ double view_pow(double x, double p) {
   return p < 0 ? 1 / r : r;
 }
 
-bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, Projected* p) {
+// What project() needs of the view besides the camera, computed once a render.
+struct ViewTerms {
+  Eigen::Vector3d centre;  // the view's centre, cam.centre()
+  double max_lambda;       // (max_radius_px / cutoff)^2: the largest eigenvalue of S unclamped
+  const float* linear;     // srgb_to_linear_table()
+};
+
+// ceil and floor of a value in [-1, n] (box() below) by conversion, as ceil_to_int.
+inline int ceil_small(double x) {
+  const int i = static_cast<int>(x);
+  return i + (static_cast<double>(i) < x);
+}
+inline int floor_small(double x) {
+  const int i = static_cast<int>(x);
+  return i - (static_cast<double>(i) > x);
+}
+
+bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, const ViewTerms& vt, Projected* p) {
   p->evidence = !o.draws(s);  // set first: the counts below read it for culled samples too
   const Eigen::Vector3d x(s.position[0], s.position[1], s.position[2]);
   const Eigen::Vector3d q = cam.R * x + cam.t;
@@ -80,40 +97,44 @@ bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, Pro
   Eigen::Matrix2d S = o.splat_scale * o.splat_scale * (J * V * J.transpose());
   S(0, 0) += o.lowpass;
   S(1, 1) += o.lowpass;
-  // Clamp huge footprints (samples grazing the camera) to max_radius.
-  const double tr = S.trace(), det = S.determinant();
-  const double lmax = 0.5 * tr + std::sqrt(std::max(0.0, 0.25 * tr * tr - det));
-  const double rmax = o.max_radius_px / o.cutoff;
-  if (lmax > rmax * rmax) S *= (rmax * rmax) / lmax;
+  // Clamp huge footprints (samples grazing the camera) to max_radius. The larger
+  // eigenvalue is at most the trace, so below the limit it need not be found.
+  const double tr = S.trace();
+  if (tr > vt.max_lambda) {
+    const double lmax = 0.5 * tr + std::sqrt(std::max(0.0, 0.25 * tr * tr - S.determinant()));
+    if (lmax > vt.max_lambda) S *= vt.max_lambda / lmax;
+  }
   const double d = S.determinant();
   if (!(d > 0)) return false;
   // The ellipse r^2 <= cutoff^2 spans cutoff sqrt(S_xx) columns and cutoff sqrt(S_yy)
   // rows either side of its centre (a hundredth of a pixel more, for rounding).
-  const double rx = o.cutoff * std::sqrt(S(0, 0)) + 0.01, ry = o.cutoff * std::sqrt(S(1, 1)) + 0.01;
+  const double sx = std::sqrt(S(0, 0)), sy = std::sqrt(S(1, 1)), inv_d = 1.0 / d;
+  const double rx = o.cutoff * sx + 0.01, ry = o.cutoff * sy + 0.01;
   p->u = static_cast<float>(u);
   p->v = static_cast<float>(v);
-  p->a = static_cast<float>(S(1, 1) / d);
-  p->b = static_cast<float>(-S(0, 1) / d);
-  p->c = static_cast<float>(S(0, 0) / d);
+  p->a = static_cast<float>(S(1, 1) * inv_d);
+  p->b = static_cast<float>(-S(0, 1) * inv_d);
+  p->c = static_cast<float>(S(0, 0) * inv_d);
   p->inv_a = 1.0f / p->a;
   p->z = static_cast<float>(q.z());
-  p->sy = static_cast<float>(std::sqrt(S(1, 1)));
+  p->sx = static_cast<float>(sx);
+  p->sy = static_cast<float>(sy);
   // Clamped to just outside the image before rounding, so a splat far off screen (u, v
   // beyond int's range near the camera plane) gets an empty box, not an overflow.
   if (!std::isfinite(u) || !std::isfinite(v)) return false;
   auto box = [](double x, int n) { return std::clamp(x, -1.0, static_cast<double>(n)); };
-  p->x0 = std::max(0, static_cast<int>(std::ceil(box(u - rx, cam.width))));
-  p->x1 = std::min(cam.width - 1, static_cast<int>(std::floor(box(u + rx, cam.width))));
-  p->y0 = std::max(0, static_cast<int>(std::ceil(box(v - ry, cam.height))));
-  p->y1 = std::min(cam.height - 1, static_cast<int>(std::floor(box(v + ry, cam.height))));
-  for (int k = 0; k < 3; ++k) p->rgb[k] = srgb_to_linear(s.colour[k]);
+  p->x0 = std::max(0, ceil_small(box(u - rx, cam.width)));
+  p->x1 = std::min(cam.width - 1, floor_small(box(u + rx, cam.width)));
+  p->y0 = std::max(0, ceil_small(box(v - ry, cam.height)));
+  p->y1 = std::min(cam.height - 1, floor_small(box(v + ry, cam.height)));
+  for (int k = 0; k < 3; ++k) p->rgb[k] = vt.linear[s.colour[k]];
   p->alpha = (s.flags & kFlagBoundary) ? static_cast<float>(o.boundary_alpha) : 1.0f;
   p->label = s.label;
   p->camera = s.camera;
   p->measured_here = s.object == 0;
   p->view_a = -1.0f;
   if (!o.camera_centres.empty() && s.camera < o.camera_centres.size()) {
-    Eigen::Vector3d to_view = cam.centre() - x, at = x;
+    Eigen::Vector3d to_view = vt.centre - x, at = x;
     bool known = true;
     if (s.object > 0 && s.object < o.object_to_capture.size()) {  // back to where it was captured
       const Eigen::Matrix4d& m = o.object_to_capture[s.object];
@@ -122,8 +143,10 @@ bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, Pro
       at = m.topLeftCorner<3, 3>() * x + m.topRightCorner<3, 1>();
     }
     if (known) {
-      const Eigen::Vector3d to_capture = (o.camera_centres[s.camera] - at).normalized();
-      const double a = std::acos(std::clamp(to_view.normalized().dot(to_capture), -1.0, 1.0)) * 180.0 / M_PI;
+      const Eigen::Vector3d to_capture = o.camera_centres[s.camera] - at;
+      const double len2 = to_view.squaredNorm() * to_capture.squaredNorm();
+      const double cos_a = len2 > 0 ? to_view.dot(to_capture) / std::sqrt(len2) : 1.0;
+      const double a = std::acos(std::clamp(cos_a, -1.0, 1.0)) * 180.0 / M_PI;
       p->view_a = static_cast<float>(a);
       p->view_b = static_cast<float>(view_pow(a + kViewEpsDeg, -o.view_power));
     }
@@ -241,10 +264,12 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
   std::vector<uint8_t>& ok = buf.ok;
   size_for(&proj, samples.size());
   size_for(&ok, samples.size());
+  const double rmax = o.max_radius_px / o.cutoff;
+  const ViewTerms vt{cam.centre(), rmax * rmax, srgb_to_linear_table()};
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, samples.size(), 4096), [&](const auto& r) {
       for (size_t i = r.begin(); i != r.end(); ++i) {
-        ok[i] = project(samples[i], cam, o, &proj[i]) ? 1 : 0;
+        ok[i] = project(samples[i], cam, o, vt, &proj[i]) ? 1 : 0;
       }
     });
   });
@@ -255,9 +280,18 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
   const size_t n_chunks = (proj.size() + kChunk - 1) / kChunk;
   std::vector<uint32_t>& at = buf.at;
   at.assign(n_chunks * n_tiles, 0);
+  // x / tpx for 0 <= x < 2^16 as (x m) >> 32, m = floor(2^32 / tpx) + 1: exact while
+  // x tpx < 2^32 (the excess x (m - 2^32 / tpx) / 2^32 stays below 1 / tpx), without a
+  // division a splat corner.
+  const uint64_t tile_m = (uint64_t{1} << 32) / static_cast<uint64_t>(tpx) + 1;
+  const bool small = cam.width < (1 << 16) && cam.height < (1 << 16) && tpx < (1 << 16);
+  auto tile_of = [&](int x) {
+    return small ? static_cast<int>((static_cast<uint64_t>(x) * tile_m) >> 32) : x / tpx;
+  };
   auto each_tile = [&](const Projected& p, auto&& fn) {
-    for (int ty = p.y0 / tpx; ty <= p.y1 / tpx; ++ty) {
-      for (int tx = p.x0 / tpx; tx <= p.x1 / tpx; ++tx) fn(static_cast<size_t>(ty) * tiles_x + tx);
+    const int tx0 = tile_of(p.x0), tx1 = tile_of(p.x1), ty1 = tile_of(p.y1);
+    for (int ty = tile_of(p.y0); ty <= ty1; ++ty) {
+      for (int tx = tx0; tx <= tx1; ++tx) fn(static_cast<size_t>(ty) * tiles_x + tx);
     }
   };
   arena.execute([&] {
@@ -344,20 +378,30 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
       // core, r2max = 1, for the depth and view passes; the cutoff for accumulation).
       const float4 lane = {0.0f, 1.0f, 2.0f, 3.0f};
       auto visit4 = [&](const Projected& p, float r2max, auto&& fn) {
-        // The ellipse's rows, v -+ sqrt(r2max) sy (the box already bounds the cutoff's).
-        const float ry = std::sqrt(r2max) * p.sy + 0.01f;
+        // The ellipse's rows and columns, v -+ sqrt(r2max) sy and u -+ sqrt(r2max) sx (the
+        // box already bounds the cutoff's).
+        const float r = std::sqrt(r2max), ry = r * p.sy + 0.01f, rx = r * p.sx + 0.01f;
         const int ya = std::max({p.y0, y0, ceil_to_int(p.v - ry)});
         const int yb = std::min({p.y1, y1 - 1, floor_to_int(p.v + ry)});
+        const int xa = std::max({p.x0, x0, ceil_to_int(p.u - rx)});
+        const int xb = std::min({p.x1, x1 - 1, floor_to_int(p.u + rx)});
+        if (xa > xb) return;
+        // Within one group of four columns, each row's span (a square root) would save
+        // nothing: the group is tested whole, its lanes by r^2 alone, which every pixel
+        // of the span passes and every pixel outside it fails.
+        const bool one_group = ((xa - x0) >> 2) == ((xb - x0) >> 2);
         for (int y = ya; y <= yb; ++y) {
-          int xl, xr;
-          if (!row_span(p, y, r2max, &xl, &xr)) continue;
+          int xl = xa, xr = xb;
+          if (!one_group && !row_span(p, y, r2max, &xl, &xr)) continue;
           const float dy = y - p.v;
           const size_t row = static_cast<size_t>(y - y0) * stride;
           for (int gx = (xl - x0) & ~3; gx <= xr - x0; gx += 4) {
             const float4 xs = lane + static_cast<float>(x0 + gx);
             const float4 dx = xs - p.u;
             const float4 r2 = p.a * dx * dx + 2 * p.b * dx * dy + p.c * dy * dy;
-            fn(row + gx, r2, (xs >= static_cast<float>(xl)) & (xs <= static_cast<float>(xr)) & (r2 <= r2max));
+            const int4 in = (xs >= static_cast<float>(xl)) & (xs <= static_cast<float>(xr)) & (r2 <= r2max);
+            if (one_group && !any4(in)) continue;
+            fn(row + gx, r2, in);
           }
         }
       };
@@ -523,7 +567,7 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
           const int4 in_front = p.z <= load4(&zfront[px]);
           front.add4(px, select4(in_front, w, zero), select4(in_front, cw, zero), select4(in_front, kw, zero), p);
           const int4 in_back = in & ~in_front;  // rare: behind the surface, at silhouettes
-          if ((in_back[0] | in_back[1] | in_back[2] | in_back[3]) != 0) {
+          if (any4(in_back)) {
             back.add4(px, select4(in_back, w, zero), select4(in_back, cw, zero), select4(in_back, kw, zero), p);
           }
         });

@@ -26,6 +26,8 @@ float srgb_decode(float s) { return s <= 0.04045f ? s / 12.92f : std::pow((s + 0
 
 float srgb_to_linear(uint8_t v) { return decoded()[v]; }
 
+const float* srgb_to_linear_table() { return decoded().data(); }
+
 uint8_t linear_to_srgb8(float v) {
   v = std::fmin(std::fmax(v, 0.0f), 1.0f);
   const float s = v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
