@@ -23,6 +23,7 @@ struct Projected {
   float inv_a;        // 1 / a
   float z;
   int x0, y0, x1, y1; // pixel bounding box of the cutoff ellipse, inclusive
+  uint16_t core[4];   // the same of the core (r <= 1): x0, y0, x1, y1 (ViewTerms::core_boxes)
   float sx, sy;       // sqrt(S_xx), sqrt(S_yy): the ellipse r^2 <= R^2 spans columns u -+ R sx, rows v -+ R sy
   float view_a;       // angle at the sample between its capture camera and the view, degrees
                       // (-1: not weighted by view)
@@ -63,6 +64,7 @@ struct ViewTerms {
   Eigen::Vector3d centre;  // the view's centre, cam.centre()
   double max_lambda;       // (max_radius_px / cutoff)^2: the largest eigenvalue of S unclamped
   const float* linear;     // srgb_to_linear_table()
+  bool core_boxes;         // the image fits Projected::core's 16 bits (else the cutoff's box serves)
 };
 
 // ceil and floor of a value in [-1, n] (box() below) by conversion, as ceil_to_int.
@@ -127,6 +129,13 @@ bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, con
   p->x1 = std::min(cam.width - 1, floor_small(box(u + rx, cam.width)));
   p->y0 = std::max(0, ceil_small(box(v - ry, cam.height)));
   p->y1 = std::min(cam.height - 1, floor_small(box(v + ry, cam.height)));
+  if (vt.core_boxes) {  // the core's: 1 sqrt(S_xx) by 1 sqrt(S_yy), a hundredth more
+    const double cx = sx + 0.01, cy = sy + 0.01;
+    p->core[0] = static_cast<uint16_t>(std::max(0, ceil_small(box(u - cx, cam.width))));
+    p->core[1] = static_cast<uint16_t>(std::max(0, ceil_small(box(v - cy, cam.height))));
+    p->core[2] = static_cast<uint16_t>(std::min(cam.width - 1, floor_small(box(u + cx, cam.width))));
+    p->core[3] = static_cast<uint16_t>(std::min(cam.height - 1, floor_small(box(v + cy, cam.height))));
+  }
   for (int k = 0; k < 3; ++k) p->rgb[k] = vt.linear[s.colour[k]];
   p->alpha = (s.flags & kFlagBoundary) ? static_cast<float>(o.boundary_alpha) : 1.0f;
   p->label = s.label;
@@ -265,7 +274,8 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
   size_for(&proj, samples.size());
   size_for(&ok, samples.size());
   const double rmax = o.max_radius_px / o.cutoff;
-  const ViewTerms vt{cam.centre(), rmax * rmax, srgb_to_linear_table()};
+  const bool core_boxes = cam.width <= 65535 && cam.height <= 65535;
+  const ViewTerms vt{cam.centre(), rmax * rmax, srgb_to_linear_table(), core_boxes};
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, samples.size(), 4096), [&](const auto& r) {
       for (size_t i = r.begin(); i != r.end(); ++i) {
@@ -280,11 +290,11 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
   const size_t n_chunks = (proj.size() + kChunk - 1) / kChunk;
   std::vector<uint32_t>& at = buf.at;
   at.assign(n_chunks * n_tiles, 0);
-  // x / tpx for 0 <= x < 2^16 as (x m) >> 32, m = floor(2^32 / tpx) + 1: exact while
+  // x / tpx for a pixel x >= 0 as (x m) >> 32, m = floor(2^32 / tpx) + 1: exact while
   // x tpx < 2^32 (the excess x (m - 2^32 / tpx) / 2^32 stays below 1 / tpx), without a
   // division a splat corner.
   const uint64_t tile_m = (uint64_t{1} << 32) / static_cast<uint64_t>(tpx) + 1;
-  const bool small = cam.width < (1 << 16) && cam.height < (1 << 16) && tpx < (1 << 16);
+  const bool small = static_cast<uint64_t>(std::max(cam.width, cam.height)) * static_cast<uint64_t>(tpx) < (uint64_t{1} << 32);
   auto tile_of = [&](int x) {
     return small ? static_cast<int>((static_cast<uint64_t>(x) * tile_m) >> 32) : x / tpx;
   };
@@ -377,14 +387,13 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
       // pixels of a row that meets the splat's ellipse r^2 <= r2max inside the tile (the
       // core, r2max = 1, for the depth and view passes; the cutoff for accumulation).
       const float4 lane = {0.0f, 1.0f, 2.0f, 3.0f};
-      auto visit4 = [&](const Projected& p, float r2max, auto&& fn) {
-        // The ellipse's rows and columns, v -+ sqrt(r2max) sy and u -+ sqrt(r2max) sx (the
-        // box already bounds the cutoff's).
-        const float r = std::sqrt(r2max), ry = r * p.sy + 0.01f, rx = r * p.sx + 0.01f;
-        const int ya = std::max({p.y0, y0, ceil_to_int(p.v - ry)});
-        const int yb = std::min({p.y1, y1 - 1, floor_to_int(p.v + ry)});
-        const int xa = std::max({p.x0, x0, ceil_to_int(p.u - rx)});
-        const int xb = std::min({p.x1, x1 - 1, floor_to_int(p.u + rx)});
+      auto visit4 = [&](const Projected& p, bool core, auto&& fn) {
+        const float r2max = core ? core2 : cut2;
+        core = core && core_boxes;  // else the cutoff's box holds the core too
+        // The ellipse's box (the core's or the cutoff's) inside the tile: every pixel of
+        // r^2 <= r2max lies in it (those outside fail the r^2 test below).
+        const int ya = std::max(core ? int{p.core[1]} : p.y0, y0), yb = std::min(core ? int{p.core[3]} : p.y1, y1 - 1);
+        const int xa = std::max(core ? int{p.core[0]} : p.x0, x0), xb = std::min(core ? int{p.core[2]} : p.x1, x1 - 1);
         if (xa > xb) return;
         // Within one group of four columns, each row's span (a square root) would save
         // nothing: the group is tested whole, its lanes by r^2 alone, which every pixel
@@ -412,8 +421,8 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
       for (uint32_t i : bin(t)) {
         const Projected& p = proj[i];
         if (p.evidence) continue;
-        visit4(p, core2, [&](size_t px, float4, int4 in) { min_into(&zmin[px], in, p.z); });
-        if (!zany.empty()) visit4(p, cut2, [&](size_t px, float4, int4 in) { min_into(&zany[px], in, p.z); });
+        visit4(p, true, [&](size_t px, float4, int4 in) { min_into(&zmin[px], in, p.z); });
+        if (!zany.empty()) visit4(p, false, [&](size_t px, float4, int4 in) { min_into(&zany[px], in, p.z); });
       }
       // View weighting: per pixel, the smallest view angle a_min among the splats whose
       // core forms the visible surface; a sample's colour weight is
@@ -446,7 +455,7 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
           if (p.view_a < 0) continue;
           const int32_t bit = p.camera < 64 ? static_cast<int32_t>(uint32_t{1} << (p.camera & 31)) : 0;
           std::vector<uint32_t>& front_cams = p.camera < 32 ? front_lo : front_hi;
-          visit4(p, core2, [&](size_t px, float4, int4 in) {
+          visit4(p, true, [&](size_t px, float4, int4 in) {
             const float4 zm = load4(&zmin[px]);
             const int4 front = in & (p.z <= zm * tol);
             // Evidence never forms the front, but on the drawn surface (within
@@ -541,7 +550,7 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
         const Projected& p = proj[i];
         if (p.evidence) continue;
         const bool view_weighted = p.view_a >= 0;
-        visit4(p, cut2, [&](size_t px, float4 r2, int4 in) {
+        visit4(p, false, [&](size_t px, float4 r2, int4 in) {
           frags4 -= in;
           if (weighted) {
             const int4 carved = p.z < load4(&zcarve[px]);

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "ops/ops.h"
 #include "render/camera_path.h"
@@ -453,6 +454,36 @@ TEST(Splat, OneAndManyThreadsRenderBitIdenticalFrames) {
   EXPECT_EQ(a.rgba, b.rgba);
   EXPECT_EQ(a.z, b.z);
   EXPECT_EQ(a.id, b.id);
+}
+
+// An image wider than 65,535 pixels takes the splatter's general path for the cores (their
+// box is the cutoff's, Projected::core holds 16 bits): its first columns are the same
+// bits as the same view at its own 160 columns, view-weighted and plain.
+TEST(Splat, AnImageWiderThanSixteenBitsRendersItsColumnsAsANarrowOne) {
+  test::SynthStore synth(test::small_synth(1));
+  std::vector<SliceSample> samples;
+  ASSERT_NO_FATAL_FAILURE(frame0_samples(synth, &samples));
+  Camera narrow = synth.capture.cameras[1].camera, wide = narrow;
+  wide.width = 70000;
+  for (bool weighted : {false, true}) {
+    SplatOptions o;
+    if (weighted) {
+      for (const CaptureCamera& c : synth.capture.cameras) o.camera_centres.push_back(c.camera.centre());
+    }
+    Image a, b;
+    splat_render(samples, narrow, o, &a, nullptr);
+    splat_render(samples, wide, o, &b, nullptr);
+    size_t drawn = 0, differ = 0;
+    for (int y = 0; y < narrow.height; ++y) {
+      for (int x = 0; x < narrow.width; ++x) {
+        const size_t i = static_cast<size_t>(y) * narrow.width + x, j = static_cast<size_t>(y) * wide.width + x;
+        drawn += a.rgba[4 * i + 3] > 0;
+        differ += std::memcmp(&a.rgba[4 * i], &b.rgba[4 * j], 4 * sizeof(float)) != 0 || a.z[i] != b.z[j] || a.id[i] != b.id[j];
+      }
+    }
+    EXPECT_GT(drawn, size_t(narrow.width) * narrow.height / 2) << weighted;
+    EXPECT_EQ(differ, 0u) << (weighted ? "view-weighted" : "plain");
+  }
 }
 
 TEST(Splat, MattingFadesSilhouettesOverTheBackground) {
