@@ -407,6 +407,51 @@ struct Bench {
     return Status::ok();
   }
 
+  // The splat workloads' rows for one view: the nearest-point forward warp of the same
+  // samples, in the same run (render/point_warp.h: a projection and a depth test a
+  // sample, one thread; the floor for any splatter; best of warp_reps), then splat_render
+  // at each of --threads, plain and with the view weighting and free-space rule of
+  // render.splat's view_dependent default (the capture cameras' centres, render/splat.h),
+  // the best of `reps` renders each, after one untimed render that faults the scratch's
+  // pages in, as a job's frames after its first find them.
+  void splat_rows(const std::string& name, const std::vector<SliceSample>& in, const Camera& cam,
+                  const std::vector<Camera>& rig, int warp_reps, int reps, SplatScratch* scratch) {
+    double warp_s = 1e30;
+    for (int rep = 0; rep < warp_reps; ++rep) {
+      PointWarp pw;
+      const auto t0 = Clock::now();
+      forward_warp(in, cam, &pw);
+      warp_s = std::min(warp_s, since(t0));
+    }
+    report(name + "/warp_floor", "seconds", warp_s, "s");
+    report(name + "/warp_floor", "splats_per_s", in.size() / warp_s / 1e6, "M/s");
+    {
+      Image img;
+      splat_render(in, cam, SplatOptions{}, &img, nullptr, scratch);
+    }
+    for (int t : threads) {
+      for (bool weighted : {false, true}) {
+        SplatOptions so;
+        so.threads = t;
+        if (weighted) {
+          for (const Camera& c : rig) so.camera_centres.push_back(c.centre());
+        }
+        SplatStats best;
+        for (int rep = 0; rep < reps; ++rep) {
+          Image img;
+          SplatStats st;
+          splat_render(in, cam, so, &img, &st, scratch);
+          if (rep == 0 || st.seconds < best.seconds) best = st;
+        }
+        const std::string w = name + "/t" + std::to_string(t) + (weighted ? "/view_weighted" : "");
+        report(w, "seconds", best.seconds, "s");
+        report(w, "splats_per_s", in.size() / best.seconds / 1e6, "M/s");
+        report(w, "fragments_per_splat", double(best.fragments) / in.size(), "");
+        report(w, "core_seconds_over_warp_floor", best.seconds * t / warp_s, "x");
+      }
+    }
+  }
+
   Status splat() {
     std::unique_ptr<Store> s;
     HV_RETURN_IF_ERROR(open_store(size_t{1} << 30, &s));
@@ -423,42 +468,7 @@ struct Bench {
         in[i] = all[i % all.size()];
         in[i].position[0] += 0.0007f * static_cast<float>(i / all.size());  // copies side by side
       }
-      // The floor, in the same run: the nearest-point forward warp of the same samples
-      // (render/point_warp.h: a projection and a depth test a sample, one thread).
-      double warp_s = 1e30;
-      for (int rep = 0; rep < 2; ++rep) {
-        PointWarp pw;
-        const auto t0 = Clock::now();
-        forward_warp(in, cam, &pw);
-        warp_s = std::min(warp_s, since(t0));
-      }
-      const std::string wf = "splat/" + std::to_string(n / 1000000) + "M/warp_floor";
-      report(wf, "seconds", warp_s, "s");
-      report(wf, "splats_per_s", n / warp_s / 1e6, "M/s");
-      {  // warm-up: the scratch's pages, as a job's frames after its first find them
-        Image img;
-        splat_render(in, cam, SplatOptions{}, &img, nullptr, &scratch);
-      }
-      for (int t : threads) {
-        // Plain, and with the view weighting and free-space rule of render.splat's
-        // view_dependent default (the capture cameras' centres, render/splat.h).
-        for (bool weighted : {false, true}) {
-          SplatOptions so;
-          so.threads = t;
-          if (weighted) {
-            for (const Camera& c : s->rig()) so.camera_centres.push_back(c.centre());
-          }
-          Image img;
-          SplatStats st;
-          splat_render(in, cam, so, &img, &st, &scratch);
-          const std::string w = "splat/" + std::to_string(n / 1000000) + "M/t" + std::to_string(t) +
-                                (weighted ? "/view_weighted" : "");
-          report(w, "seconds", st.seconds, "s");
-          report(w, "splats_per_s", n / st.seconds / 1e6, "M/s");
-          report(w, "fragments_per_splat", double(st.fragments) / n, "");
-          report(w, "core_seconds_over_warp_floor", st.seconds * t / warp_s, "x");
-        }
-      }
+      splat_rows("splat/" + std::to_string(n / 1000000) + "M", in, cam, s->rig(), 2, 1, &scratch);
     }
     return Status::ok();
   }
@@ -1288,42 +1298,7 @@ struct Bench {
     HV_RETURN_IF_ERROR(read_slice(*s, Hyperslice::time_range(0, 0, s->options().grid.fps), 0, &in, nullptr));
     report("splat_msr", "samples", in.size(), "");
     SplatScratch scratch;
-    for (const Camera& cam : s->rig()) {
-      double warp_s = 1e30;
-      for (int rep = 0; rep < 3; ++rep) {
-        PointWarp pw;
-        const auto t0 = Clock::now();
-        forward_warp(in, cam, &pw);
-        warp_s = std::min(warp_s, since(t0));
-      }
-      const std::string wf = "splat_msr/" + cam.name + "/warp_floor";
-      report(wf, "splats_per_s", in.size() / warp_s / 1e6, "M/s");
-      {  // warm-up, as splat's
-        Image img;
-        splat_render(in, cam, SplatOptions{}, &img, nullptr, &scratch);
-      }
-      for (int t : threads) {
-        for (bool weighted : {false, true}) {
-          SplatOptions so;
-          so.threads = t;
-          if (weighted) {
-            for (const Camera& c : s->rig()) so.camera_centres.push_back(c.centre());
-          }
-          SplatStats best;  // the best of three
-          for (int rep = 0; rep < 3; ++rep) {
-            Image img;
-            SplatStats st;
-            splat_render(in, cam, so, &img, &st, &scratch);
-            if (rep == 0 || st.seconds < best.seconds) best = st;
-          }
-          const std::string w = "splat_msr/" + cam.name + "/t" + std::to_string(t) + (weighted ? "/view_weighted" : "");
-          report(w, "seconds", best.seconds, "s");
-          report(w, "splats_per_s", in.size() / best.seconds / 1e6, "M/s");
-          report(w, "fragments_per_splat", double(best.fragments) / best.splats, "");
-          report(w, "core_seconds_over_warp_floor", best.seconds * t / warp_s, "x");
-        }
-      }
-    }
+    for (const Camera& cam : s->rig()) splat_rows("splat_msr/" + cam.name, in, cam, s->rig(), 3, 3, &scratch);
     return Status::ok();
   }
 

@@ -38,15 +38,17 @@ struct Projected {
 
 constexpr double kViewEpsDeg = 0.1;  // keeps the weights finite at a capture camera's own view
 
-// ceil and floor of a float well inside int's range, by conversion (SSE2 has no rounding
-// instruction; std::ceil would be a libm call).
-inline int ceil_to_int(float x) {
+// ceil and floor of a float or double well inside int's range, by conversion (SSE2 has
+// no rounding instruction; std::ceil would be a libm call).
+template <class T>
+inline int ceil_to_int(T x) {
   const int i = static_cast<int>(x);
-  return i + (static_cast<float>(i) < x);
+  return i + (static_cast<T>(i) < x);
 }
-inline int floor_to_int(float x) {
+template <class T>
+inline int floor_to_int(T x) {
   const int i = static_cast<int>(x);
-  return i - (static_cast<float>(i) > x);
+  return i - (static_cast<T>(i) > x);
 }
 
 // x^p for x > 0, by products where |p| is a whole number up to 8 (the default 2): the
@@ -66,16 +68,6 @@ struct ViewTerms {
   const float* linear;     // srgb_to_linear_table()
   bool core_boxes;         // the image fits Projected::core's 16 bits (else the cutoff's box serves)
 };
-
-// ceil and floor of a value in [-1, n] (box() below) by conversion, as ceil_to_int.
-inline int ceil_small(double x) {
-  const int i = static_cast<int>(x);
-  return i + (static_cast<double>(i) < x);
-}
-inline int floor_small(double x) {
-  const int i = static_cast<int>(x);
-  return i - (static_cast<double>(i) > x);
-}
 
 bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, const ViewTerms& vt, Projected* p) {
   p->evidence = !o.draws(s);  // set first: the counts below read it for culled samples too
@@ -125,16 +117,16 @@ bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, con
   // beyond int's range near the camera plane) gets an empty box, not an overflow.
   if (!std::isfinite(u) || !std::isfinite(v)) return false;
   auto box = [](double x, int n) { return std::clamp(x, -1.0, static_cast<double>(n)); };
-  p->x0 = std::max(0, ceil_small(box(u - rx, cam.width)));
-  p->x1 = std::min(cam.width - 1, floor_small(box(u + rx, cam.width)));
-  p->y0 = std::max(0, ceil_small(box(v - ry, cam.height)));
-  p->y1 = std::min(cam.height - 1, floor_small(box(v + ry, cam.height)));
+  p->x0 = std::max(0, ceil_to_int(box(u - rx, cam.width)));
+  p->x1 = std::min(cam.width - 1, floor_to_int(box(u + rx, cam.width)));
+  p->y0 = std::max(0, ceil_to_int(box(v - ry, cam.height)));
+  p->y1 = std::min(cam.height - 1, floor_to_int(box(v + ry, cam.height)));
   if (vt.core_boxes) {  // the core's: 1 sqrt(S_xx) by 1 sqrt(S_yy), a hundredth more
     const double cx = sx + 0.01, cy = sy + 0.01;
-    p->core[0] = static_cast<uint16_t>(std::max(0, ceil_small(box(u - cx, cam.width))));
-    p->core[1] = static_cast<uint16_t>(std::max(0, ceil_small(box(v - cy, cam.height))));
-    p->core[2] = static_cast<uint16_t>(std::min(cam.width - 1, floor_small(box(u + cx, cam.width))));
-    p->core[3] = static_cast<uint16_t>(std::min(cam.height - 1, floor_small(box(v + cy, cam.height))));
+    p->core[0] = static_cast<uint16_t>(std::max(0, ceil_to_int(box(u - cx, cam.width))));
+    p->core[1] = static_cast<uint16_t>(std::max(0, ceil_to_int(box(v - cy, cam.height))));
+    p->core[2] = static_cast<uint16_t>(std::min(cam.width - 1, floor_to_int(box(u + cx, cam.width))));
+    p->core[3] = static_cast<uint16_t>(std::min(cam.height - 1, floor_to_int(box(v + cy, cam.height))));
   }
   for (int k = 0; k < 3; ++k) p->rgb[k] = vt.linear[s.colour[k]];
   p->alpha = (s.flags & kFlagBoundary) ? static_cast<float>(o.boundary_alpha) : 1.0f;
