@@ -1264,13 +1264,14 @@ struct Bench {
   }
 #endif
 
+  std::string msr_store_dir() const { return dir + "/msr-store"; }
+
   // Frame 0 of the MSR Breakdancers sample (shared/data), both cameras, ingested into
-  // DIR/msr-store with this build's defaults, and opened. Made anew each run, so it is
-  // ingested with this build's defaults and format (a kept one would be scored as the hv
-  // that wrote it ingested it).
+  // msr_store_dir() and opened. Made anew each run, so it is ingested with this build's
+  // defaults and format (a kept one would be scored as the hv that wrote it ingested it).
   Status msr_store(std::unique_ptr<Store>* s) {
     const std::string data = std::string(HV_BENCH_SOURCE_DIR) + "/../shared/data/msr_breakdancers_2cam";
-    const std::string store_dir = dir + "/msr-store";
+    const std::string store_dir = msr_store_dir();
     std::filesystem::remove_all(store_dir);
     {
       MsrImportOptions mo;
@@ -1303,7 +1304,7 @@ struct Bench {
   }
 
   Status graph_msr() {
-    const std::string store_dir = dir + "/msr-store";
+    const std::string store_dir = msr_store_dir();
     std::unique_ptr<Store> s;
     HV_RETURN_IF_ERROR(msr_store(&s));
     // The strokes, as a job step.

@@ -24,7 +24,6 @@ struct Projected {
   float z;
   int x0, y0, x1, y1; // pixel bounding box of the cutoff ellipse, inclusive
   uint16_t core[4];   // the same of the core (r <= 1): x0, y0, x1, y1 (ViewTerms::core_boxes)
-  float sx, sy;       // sqrt(S_xx), sqrt(S_yy): the ellipse r^2 <= R^2 spans columns u -+ R sx, rows v -+ R sy
   float view_a;       // angle at the sample between its capture camera and the view, degrees
                       // (-1: not weighted by view)
   float view_b;       // (view_a + kViewEpsDeg)^-view_power
@@ -111,8 +110,6 @@ bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, con
   p->c = static_cast<float>(S(0, 0) * inv_d);
   p->inv_a = 1.0f / p->a;
   p->z = static_cast<float>(q.z());
-  p->sx = static_cast<float>(sx);
-  p->sy = static_cast<float>(sy);
   // Clamped to just outside the image before rounding, so a splat far off screen (u, v
   // beyond int's range near the camera plane) gets an empty box, not an overflow.
   if (!std::isfinite(u) || !std::isfinite(v)) return false;
@@ -478,41 +475,36 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
             const size_t lp = static_cast<size_t>(y - y0) * stride + (x - x0);
             if (!std::isfinite(back_a[lp])) continue;
             const uint32_t c = back_cam[lp];
-            if (!std::isfinite(zmin[lp])) {
+            const bool cored = std::isfinite(zmin[lp]);
+            // It saw the front too (a real edge); past 64 cameras that is not tracked: keep.
+            if (cored && (c >= 64 || (((c < 32 ? front_lo[lp] : front_hi[lp]) >> (c & 31)) & 1))) continue;
+            const double row = cam.bottom_left_origin ? cam.height - 1 - y : y;
+            const Eigen::Vector3d ray = kinv * Eigen::Vector3d(x, row, 1.0);  // z = 1
+            const double zb = back_z[lp];
+            const Eigen::Vector3d& a = centres_in_view[c];
+            if (!(zb - a.z() > 1e-9)) continue;
+            if (cored) {
+              const double zf = zmin[lp];
+              if (zf <= a.z()) continue;
+              const double sight = (zf - a.z()) / (zb - a.z());  // along a -> far point, at the front's depth
+              const Eigen::Vector3d at = a + sight * (ray * zb - a);
+              const double off_px = cam.K(0, 0) * (at - ray * zf).head<2>().norm() / zf;
+              if (off_px > 1.0) continue;
+            } else {
               // No drawn core here, only a cutout's evidence: the drawn splats' outer
               // footprints reaching this pixel lie where camera c saw through to the
               // evidence. Its line of sight stays within a pixel of this pixel's ray from
               // the evidence's depth zb in to z_lo = zb fx g / (1 + fx g), with g its
               // offset from the ray per unit of depth; splats in [z_lo, zb / tol) are
               // dropped (at c's own view g = 0: every one nearer).
-              const double row = cam.bottom_left_origin ? cam.height - 1 - y : y;
-              const Eigen::Vector3d ray = kinv * Eigen::Vector3d(x, row, 1.0);
-              const Eigen::Vector3d& a = centres_in_view[c];
-              const double zb = back_z[lp];
-              if (!(zb - a.z() > 1e-9)) continue;
               const double fg = cam.K(0, 0) * (a.head<2>() - a.z() * ray.head<2>()).norm() / (zb - a.z());
               const float z_lo = static_cast<float>(std::max(zb * fg / (1 + fg), a.z()));
               if (!(z_lo < zb / tol)) continue;
               if (zcarve_lo.empty()) zcarve_lo.assign(n_px, 0.0f);
-              zcarve[lp] = static_cast<float>(zb / tol);
               zcarve_lo[lp] = z_lo;
-              zmin[lp] = static_cast<float>(zb);  // the evidence is the visible surface, as below
-              amin[lp] = back_a[lp];
-              continue;
             }
-            // It saw the front too (a real edge); past 64 cameras that is not tracked: keep.
-            if (c >= 64 || (((c < 32 ? front_lo[lp] : front_hi[lp]) >> (c & 31)) & 1)) continue;
-            const double row = cam.bottom_left_origin ? cam.height - 1 - y : y;
-            const Eigen::Vector3d ray = kinv * Eigen::Vector3d(x, row, 1.0);  // z = 1
-            const double zf = zmin[lp], zb = back_z[lp];
-            const Eigen::Vector3d& a = centres_in_view[c];
-            if (!(zb - a.z() > 1e-9) || zf <= a.z()) continue;
-            const double sight = (zf - a.z()) / (zb - a.z());  // along a -> far point, at the front's depth
-            const Eigen::Vector3d at = a + sight * (ray * zb - a);
-            const double off_px = cam.K(0, 0) * (at - ray * zf).head<2>().norm() / zf;
-            if (off_px > 1.0) continue;
-            zcarve[lp] = zb / tol;
-            zmin[lp] = zb;
+            zcarve[lp] = static_cast<float>(zb / tol);
+            zmin[lp] = static_cast<float>(zb);  // the far surface is the visible one
             amin[lp] = back_a[lp];
           }
         }
@@ -538,6 +530,7 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
       const float4 inf4 = splat4(std::numeric_limits<float>::infinity());
       const float4 zero = splat4(0.0f), one = splat4(1.0f);
       int4 frags4 = {0, 0, 0, 0};  // fragments inside the cutoff, by lane
+      const bool carve_lo = !zcarve_lo.empty();  // some pixel's carve has a near end
       for (uint32_t i : bin(t)) {
         const Projected& p = proj[i];
         if (p.evidence) continue;
@@ -546,7 +539,7 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
           frags4 -= in;
           if (weighted) {
             const int4 carved = p.z < load4(&zcarve[px]);
-            in &= zcarve_lo.empty() ? ~carved : ~(carved & (p.z >= load4(&zcarve_lo[px])));
+            in &= carve_lo ? ~(carved & (p.z >= load4(&zcarve_lo[px]))) : ~carved;
           }
           // The geometric weight w = t^4 whatever the colour power, so coverage, alpha and
           // depth are the same bits at every power; the colour weight kw = w^colour_power.

@@ -158,8 +158,8 @@ TEST_F(MsrCut, ScreenStrokesCutTheDancerInBothViews) {
               cut.at("components").get<unsigned long long>(), cut.at("unseeded_components").get<unsigned long long>(),
               cut.at("unseeded_nodes").get<unsigned long long>(), cut.at("build_seconds").get<double>(),
               cut.at("solve_seconds").get<double>());
-  // Measured 0.932 and 0.917 (the 0.93 and 0.90), against lasso bounds of 0.968
-  // and 0.963 (about 0.95 without the wall samples under the sock; docs/selection.md,
+  // Measured 0.932 and 0.917 (the 0.93 and 0.90), against lasso bounds of 0.969
+  // and 0.965 (about 0.95 without the wall samples under the sock; docs/selection.md,
   // "What the gap to 0.93 was made of"). At its own view a cutout is the camera's samples of the
   // selection, so these are the cut's own figures: cam0's selected samples, pixel by
   // pixel, score 0.9316 against its mask.

@@ -648,8 +648,6 @@ TEST(Splat, ACutoutAtACaptureCameraShowsThatCamerasSelection) {
   EXPECT_EQ(alpha(cutout, 66, 100), 0.0f) << "camera 0 saw the wall through it";
   EXPECT_NEAR(alpha(cutout, 85, 100), 1.0f, 1e-3);
   EXPECT_NEAR(alpha(cutout, 85, 115), 1.0f, 1e-3) << "camera 1's selection behind the box";
-  EXPECT_EQ(alpha(cutout, 101, 100) < 0.5f, true) << "the cut is camera 0's: its first unselected column";
-  EXPECT_EQ(alpha(cutout, 100, 100) >= 0.5f, true) << "the cut is camera 0's: its last selected column";
   for (int u = 60; u < 140; ++u) {  // along a row, every pixel is camera 0's selection
     EXPECT_EQ(alpha(cutout, u, 100) >= 0.5f, u >= 70 && u <= 100) << "column " << u;
   }
