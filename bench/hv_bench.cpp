@@ -87,6 +87,7 @@
 #include "ops/media.h"
 #include "render/render.h"
 #include "render/shadow.h"
+#include "store/neighbour_grid.h"
 #include "store/surfel_kdtree.h"
 
 namespace hv::bench {
@@ -1058,8 +1059,9 @@ struct Bench {
     return found;
   }
 
-  // nanoflann, as the graph build and the brush use it: k-NN (k = 8 + the point itself)
-  // and radius (r_I = 2 cm) queries over every sample of frame 0.
+  // k-NN (k = 8 + the point itself) and radius (r_I = 2 cm) queries over every sample of
+  // frame 0: nanoflann, as the brush and colour balance use it, and NeighbourGrid, as the
+  // graph build does.
   Status kdtree() {
     std::unique_ptr<Store> s;
     HV_RETURN_IF_ERROR(open_store(size_t{1} << 30, &s));
@@ -1093,6 +1095,33 @@ struct Bench {
         });
       });
       report("kdtree", "radius2cm_M_queries_per_s_t" + std::to_string(t), fs.size() / since(t0) / 1e6, "M/s");
+      // The graph cut's query as it runs it now: NeighbourGrid, cells of side r_I, a cell's
+      // queries after one another (store/neighbour_grid.h).
+      found = 0;
+      t0 = Clock::now();
+      const NeighbourGrid grid(fs[0].position, sizeof(Hypersurfel), fs.size(), std::sqrt(r2) * (1 + 1e-4));
+      const double grid_secs = since(t0);
+      t0 = Clock::now();
+      tbb::task_arena(t).execute([&] {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, grid.cells(), 256), [&](const tbb::blocked_range<size_t>& r) {
+          NeighbourGrid::Candidates cand;
+          uint32_t idx[9];
+          float d2[9];
+          uint64_t n = 0;
+          for (size_t c = r.begin(); c != r.end(); ++c) {
+            grid.gather(grid.cell(c), 1, &cand);
+            for (size_t g = grid.cell_begin(c); g != grid.cell_begin(c + 1); ++g) {
+              n += cand.knn_within(grid.position(g), 9, r2, idx, d2);
+            }
+          }
+          found += n;
+        });
+      });
+      report("kdtree", "grid_knn9_within_r_M_queries_per_s_t" + std::to_string(t), fs.size() / since(t0) / 1e6, "M/s");
+      if (t == threads.front()) {
+        report("kdtree", "grid_build_M_per_s", fs.size() / grid_secs / 1e6, "M/s");
+        report("kdtree", "grid_knn9_within_r_mean_found", double(found) / fs.size(), "");
+      }
     }
     return Status::ok();
   }

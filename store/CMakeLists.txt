@@ -20,7 +20,8 @@ add_library(hv_store
   src/log.cpp
   src/plugin.cpp
   src/image_file.cpp
-  src/image_direct.cpp)
+  src/image_direct.cpp
+  src/neighbour_grid.cpp)
 target_include_directories(hv_store PUBLIC ${PROJECT_SOURCE_DIR})
 # The tangent prediction must give the same bits in every build that reads a store: no
 # fused multiply-adds (docs/format/store.md, "Tangent prediction").

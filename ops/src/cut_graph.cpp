@@ -12,9 +12,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
-#include <nanoflann.hpp>
-
-#include "store/surfel_kdtree.h"
+#include "store/neighbour_grid.h"
 
 namespace hv {
 namespace {
@@ -22,17 +20,6 @@ namespace {
 constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
 constexpr double kInf = 1e9;
 constexpr size_t kMaxflowNodeBytes = 48, kMaxflowArcBytes = 32;  // libmaxflow's node and arc, 64-bit, double caps
-
-// nanoflann over the nodes of one frame: indices [begin, end).
-struct FrameCloud {
-  const std::vector<CutNode>* nodes;
-  size_t begin, end;
-  size_t kdtree_get_point_count() const { return end - begin; }
-  float kdtree_get_pt(size_t i, size_t d) const { return (*nodes)[begin + i].p[d]; }
-  template <class B>
-  bool kdtree_get_bbox(B&) const { return false; }
-};
-using FrameTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, FrameCloud>, FrameCloud, 3, uint32_t>;
 
 int intra_slots(const GraphCutOptions& o) { return o.k; }
 int inter_slots(const GraphCutOptions& o) { return std::max(1, o.k / 2); }
@@ -60,7 +47,7 @@ class Components {
 size_t cut_bytes_per_node(const GraphCutOptions& o) {
   const size_t slots = intra_slots(o) + inter_slots(o) + grid_slots(o);
   return sizeof(CutNode) + slots * (sizeof(uint32_t) + sizeof(float)) + kMaxflowNodeBytes + 2 * sizeof(double) +
-         slots * 2 * kMaxflowArcBytes + 2 * sizeof(uint32_t) /* kd-tree index */ +
+         slots * 2 * kMaxflowArcBytes + NeighbourGrid::kBytesPerPoint + NeighbourGrid::kBuildBytesPerPoint +
          3 * sizeof(uint32_t) + 1 /* id order, components, their sizes and seeds */;
 }
 
@@ -75,12 +62,16 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
   const int frames = static_cast<int>(frame_begin_.size()) - 1;
   const float r_i2 = static_cast<float>(std::pow(o.r_intra * units_per_metre, 2));
   const float r_t2 = static_cast<float>(std::pow(o.r_inter * units_per_metre, 2));
-  std::vector<FrameCloud> clouds(frames);
-  std::vector<std::unique_ptr<FrameTree>> trees(frames);
+  // A grid a frame, cells of side >= r_I and >= r_T / 2 (so its queries reach one or two
+  // cells each way), shared by the frames so that a cell of one names the same cube in the
+  // next. The margin keeps a pair at exactly the radius within reach despite rounding.
+  const double side = std::max({std::sqrt(double{r_i2}), std::sqrt(double{r_t2}) / 2, 1e-30}) * (1 + 1e-4);
+  const int reach_i = std::max(1, static_cast<int>(std::ceil(std::sqrt(r_i2) / side)));
+  const int reach_t = std::max(1, static_cast<int>(std::ceil(std::sqrt(r_t2) / side)));
+  std::vector<NeighbourGrid> grids(frames);
   tbb::parallel_for(0, frames, [&](int f) {
-    clouds[f] = FrameCloud{&nodes_, frame_begin_[f], frame_begin_[f + 1]};
-    trees[f] = std::make_unique<FrameTree>(3, clouds[f], nanoflann::KDTreeSingleIndexAdaptorParams(16));
-    trees[f]->buildIndex();
+    const size_t b = frame_begin_[f], e = frame_begin_[f + 1];
+    grids[f] = NeighbourGrid(e > b ? nodes_[b].p : nullptr, sizeof(CutNode), e - b, side);
   });
   // An arc's weight, Eq. (6); a negative one is no arc, naming the rule that dropped it.
   constexpr float kDuplicate = -1.0f, kColour = -2.0f, kNormal = -3.0f, kJump = -4.0f;
@@ -120,53 +111,61 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
   // in parallel.
   const std::unique_ptr<uint32_t[]> nbr(new uint32_t[n * slots]);
   const std::unique_ptr<float[]> w(new float[n * slots]);
-  // Frame f's neighbours, in parallel over its nodes, in the order of its tree's leaves
-  // (neighbouring queries visit the same leaves).
+  // Frame f's neighbours, in parallel over the cells of its grid: the candidates of a
+  // cell's nodes in this frame and the next are found once for all of them.
   auto search = [&](int f) {
     const size_t b = frame_begin_[f], e = frame_begin_[f + 1];
-    tbb::parallel_for(tbb::blocked_range<size_t>(b, e, 1024), [&](const tbb::blocked_range<size_t>& r) {
-      std::vector<uint32_t> idx(ki + 1);
-      std::vector<float> d2(ki + 1);
-      for (size_t q0 = r.begin(); q0 != r.end(); ++q0) {
-        const size_t i = b + trees[f]->vAcc[q0 - b];
-        const CutNode& a = nodes_[i];
-        std::fill(&nbr[i * slots], &nbr[i * slots] + slots, kNone);
-        std::fill(&w[i * slots], &w[i * slots] + slots, kDuplicate);
-        // Intra-frame: the k nearest within r_I (the query returns the node itself too).
-        const size_t want = std::min<size_t>(ki + 1, e - b);
-        size_t got = want > 1 ? knn_within(*trees[f], a.p, want, r_i2, idx.data(), d2.data()) : 0;
-        int s = 0;
-        for (size_t q = 0; q < got && s < ki; ++q) {
-          const size_t j = b + idx[q];
-          if (j == i) continue;
-          nbr[i * slots + s] = static_cast<uint32_t>(j);
-          w[i * slots + s] = smooth(a, nodes_[j]);
-          ++s;
-        }
-        // The right and lower pixel of a captured sample (the left and upper are the
-        // other ends of their arcs).
-        if (kg > 0 && !(a.id & kIdMadeByEdit)) {
-          const uint32_t c = static_cast<uint32_t>(a.id >> kIdPixelBits) & (kIdMaxCameras - 1);
-          const uint64_t pixel = a.id & (kIdMaxPixels - 1);
-          const uint64_t width = c < rig.size() ? rig[c].width : 0, height = c < rig.size() ? rig[c].height : 0;
-          if (width > 0 && pixel % width + 1 < width) {
-            grid_arc(a, c, 1, &nbr[i * slots + ki + kt], &w[i * slots + ki + kt]);
+    const bool next = f + 1 < frames && frame_begin_[f + 2] > frame_begin_[f + 1];
+    const NeighbourGrid& grid = grids[f];
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, grid.cells(), 256), [&](const tbb::blocked_range<size_t>& r) {
+      NeighbourGrid::Candidates intra, inter;
+      std::vector<uint32_t> idx(std::max(ki + 1, kt));
+      std::vector<float> d2(idx.size());
+      for (size_t c = r.begin(); c != r.end(); ++c) {
+        const NeighbourGrid::Cell cell = grid.cell(c);
+        grid.gather(cell, reach_i, &intra);
+        if (next) grids[f + 1].gather(cell, reach_t, &inter);
+        for (size_t g = grid.cell_begin(c); g != grid.cell_begin(c + 1); ++g) {
+          const size_t i = b + grid.point(g);
+          const CutNode& a = nodes_[i];
+          std::fill(&nbr[i * slots], &nbr[i * slots] + slots, kNone);
+          std::fill(&w[i * slots], &w[i * slots] + slots, kDuplicate);
+          // Intra-frame: the k nearest within r_I (the query returns the node itself too).
+          const size_t want = std::min<size_t>(ki + 1, e - b);
+          size_t got = want > 1 ? intra.knn_within(a.p, want, r_i2, idx.data(), d2.data()) : 0;
+          int s = 0;
+          for (size_t q = 0; q < got && s < ki; ++q) {
+            const size_t j = b + idx[q];
+            if (j == i) continue;
+            nbr[i * slots + s] = static_cast<uint32_t>(j);
+            w[i * slots + s] = smooth(a, nodes_[j]);
+            ++s;
           }
-          if (width > 0 && pixel / width + 1 < height) {
-            grid_arc(a, c, width, &nbr[i * slots + ki + kt + 1], &w[i * slots + ki + kt + 1]);
+          // The right and lower pixel of a captured sample (the left and upper are the
+          // other ends of their arcs).
+          if (kg > 0 && !(a.id & kIdMadeByEdit)) {
+            const uint32_t c = static_cast<uint32_t>(a.id >> kIdPixelBits) & (kIdMaxCameras - 1);
+            const uint64_t pixel = a.id & (kIdMaxPixels - 1);
+            const uint64_t width = c < rig.size() ? rig[c].width : 0, height = c < rig.size() ? rig[c].height : 0;
+            if (width > 0 && pixel % width + 1 < width) {
+              grid_arc(a, c, 1, &nbr[i * slots + ki + kt], &w[i * slots + ki + kt]);
+            }
+            if (width > 0 && pixel / width + 1 < height) {
+              grid_arc(a, c, width, &nbr[i * slots + ki + kt + 1], &w[i * slots + ki + kt + 1]);
+            }
           }
-        }
-        // Inter-frame: the k/2 nearest within r_T in frame t+1 (t-1 is the other side of
-        // the same arcs).
-        if (f + 1 >= frames || frame_begin_[f + 2] == frame_begin_[f + 1]) continue;
-        const size_t nb = frame_begin_[f + 1];
-        got = knn_within(*trees[f + 1], a.p, std::min<size_t>(kt, frame_begin_[f + 2] - nb), r_t2, idx.data(), d2.data());
-        s = ki;
-        for (size_t q = 0; q < got; ++q) {
-          const size_t j = nb + idx[q];
-          nbr[i * slots + s] = static_cast<uint32_t>(j);
-          w[i * slots + s] = smooth(a, nodes_[j]);
-          ++s;
+          // Inter-frame: the k/2 nearest within r_T in frame t+1 (t-1 is the other side of
+          // the same arcs).
+          if (!next) continue;
+          const size_t nb = frame_begin_[f + 1];
+          got = inter.knn_within(a.p, std::min<size_t>(kt, frame_begin_[f + 2] - nb), r_t2, idx.data(), d2.data());
+          s = ki;
+          for (size_t q = 0; q < got; ++q) {
+            const size_t j = nb + idx[q];
+            nbr[i * slots + s] = static_cast<uint32_t>(j);
+            w[i * slots + s] = smooth(a, nodes_[j]);
+            ++s;
+          }
         }
       }
     });
@@ -224,6 +223,7 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
   size_t guess = 0;         // libmaxflow's arc array, made by the first commit
   for (int f = 0; f < frames; ++f) {
     search(f);
+    grids[f] = NeighbourGrid();  // frame f + 1's search reads only its own and the next
     if (f == 0) {
       // The arc array is sized from the first frame's arcs a node (it grows, if short;
       // addresses beyond those written are never touched).
@@ -249,7 +249,7 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
   }
   pending.wait();
   if (!graph_) graph_ = std::make_unique<Graph>(static_cast<int>(n), 16);  // a window of no frames
-  trees.clear();
+  grids.clear();
   // Connected components, and those no stroke reaches (their labels are the GMMs' alone).
   std::vector<uint8_t> seeded(n, 0);
   std::vector<uint32_t> size(n, 0);

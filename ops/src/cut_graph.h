@@ -23,7 +23,7 @@ class Graph;
 
 namespace hv {
 
-// 48 bytes: a window holds a million of these, and the kd-trees read their positions.
+// 48 bytes: a window holds a million of these, and the neighbour grids copy their positions.
 struct CutNode {
   float p[3];
   float t;
