@@ -42,6 +42,7 @@ find_package(OpenVDB 10 REQUIRED)                  # OpenVDB::openvdb (needs lib
 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MAXFLOW REQUIRED IMPORTED_TARGET maxflow)   # PkgConfig::MAXFLOW (GPL-3.0+)
+pkg_check_modules(DEFLATE REQUIRED IMPORTED_TARGET libdeflate)  # PkgConfig::DEFLATE (store/src/crc.h)
 
 if(HV_BUILD_TESTS)
   find_package(GTest CONFIG REQUIRED)              # GTest::gtest_main

@@ -29,7 +29,7 @@ set_source_files_properties(src/tile_codec.cpp PROPERTIES COMPILE_OPTIONS "-ffp-
 target_link_libraries(hv_store
   PUBLIC hv_warnings Eigen3::Eigen nanoflann::nanoflann  # nanoflann: store/surfel_kdtree.h
          spdlog::spdlog                                # store/log.h
-  PRIVATE zstd::libzstd_shared ZLIB::ZLIB nlohmann_json::nlohmann_json
+  PRIVATE zstd::libzstd_shared ZLIB::ZLIB PkgConfig::DEFLATE nlohmann_json::nlohmann_json
           OpenEXR::OpenEXR PNG::PNG JPEG::JPEG)             # src/image_direct.cpp
 
 # The image plugin (store/plugin.h): the one object that links OpenImageIO, dlopen()ed by

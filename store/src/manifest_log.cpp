@@ -1,12 +1,11 @@
 // Manifest record framing and the torn-tail rule (store/src/manifest_log.h).
 #include "store/src/manifest_log.h"
 
-#include <zlib.h>
-
 #include <algorithm>
 #include <nlohmann/json.hpp>
 
 #include "store/src/coding.h"
+#include "store/src/crc.h"
 
 namespace hv {
 namespace {
@@ -14,7 +13,7 @@ namespace {
 constexpr size_t kHeader = 8;
 
 uint32_t crc_of(std::string_view s) {
-  return static_cast<uint32_t>(crc32(0L, reinterpret_cast<const Bytef*>(s.data()), static_cast<uInt>(s.size())));
+  return crc32_of(s.data(), s.size());
 }
 
 bool all_zero(std::string_view s) {

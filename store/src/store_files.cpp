@@ -1,12 +1,12 @@
 // Store folder file names and their small fixed formats (store/src/store_files.h).
 #include "store/src/store_files.h"
 
-#include <zlib.h>
-
 #include <algorithm>
 #include <cinttypes>
 #include <cstdio>
 #include <random>
+
+#include "store/src/crc.h"
 
 namespace hv {
 
@@ -37,7 +37,7 @@ std::string manifest_name(uint64_t id) {
 
 namespace {
 uint32_t crc_of(const std::string& s) {
-  return static_cast<uint32_t>(crc32(0L, reinterpret_cast<const Bytef*>(s.data()), static_cast<uInt>(s.size())));
+  return crc32_of(s.data(), s.size());
 }
 }  // namespace
 

@@ -1,7 +1,6 @@
 // Tile block encoding: docs/format/store.md, section "Tile block".
 #include "store/tile_codec.h"
 
-#include <zlib.h>
 #define ZSTD_STATIC_LINKING_ONLY  // ZSTD_c_literalCompressionMode (zstd 1.5: experimental)
 #include <zstd.h>
 
@@ -13,6 +12,7 @@
 #include <cstring>
 
 #include "store/src/coding.h"
+#include "store/src/crc.h"
 
 namespace hv {
 namespace {
@@ -285,7 +285,7 @@ void put_shuffled16(std::string* col, size_t count, size_t i, uint16_t v) {
   (*col)[i] = static_cast<char>(v & 0xff);
   (*col)[count + i] = static_cast<char>(v >> 8);
 }
-uint16_t get_shuffled16(const std::string& col, size_t count, size_t i) {
+uint16_t get_shuffled16(std::string_view col, size_t count, size_t i) {
   return static_cast<uint16_t>(static_cast<uint8_t>(col[i]) | static_cast<uint8_t>(col[count + i]) << 8);
 }
 
@@ -395,12 +395,19 @@ void unshuffle(const char* in, size_t count, char* out) {
     }
   }
 }
-void unshuffle32(const std::string& in, size_t count, std::vector<uint32_t>* out) {
-  out->resize(count);
+// Sizes a decode buffer to at least n: the buffers are never shrunk, so one that held a
+// larger block is not zero-filled again (resize fills whatever it adds).
+template <class C>
+void grow_to(C* c, size_t n) {
+  if (c->size() < n) c->resize(n);
+}
+
+void unshuffle32(std::string_view in, size_t count, std::vector<uint32_t>* out) {
+  grow_to(out, count);
   unshuffle<4>(in.data(), count, reinterpret_cast<char*>(out->data()));
 }
-void unshuffle16(const std::string& in, size_t count, std::vector<uint16_t>* out) {
-  out->resize(count);
+void unshuffle16(std::string_view in, size_t count, std::vector<uint16_t>* out) {
+  grow_to(out, count);
   unshuffle<2>(in.data(), count, reinterpret_cast<char*>(out->data()));
 }
 
@@ -433,12 +440,13 @@ std::string residual_column(const std::vector<uint32_t>& dense, size_t n) {
 }
 
 // The inverse; false if the column is damaged (its size, layout byte or masks disagree).
-bool dense_residuals(const std::string& column, size_t n, std::vector<uint32_t>* dense) {
+bool dense_residuals(std::string_view column, size_t n, std::vector<uint32_t>* dense,
+                     std::vector<uint32_t>* scratch) {
   if (column.empty()) return false;
   const std::string_view raw(column.data() + 1, column.size() - 1);
   if (column[0] == kDenseResiduals) {
     if (raw.size() != 24 * n) return false;
-    dense->resize(6 * n);
+    grow_to(dense, 6 * n);
     unshuffle<4>(raw.data(), 6 * n, reinterpret_cast<char*>(dense->data()));
     return true;
   }
@@ -451,9 +459,11 @@ bool dense_residuals(const std::string& column, size_t n, std::vector<uint32_t>*
     set += static_cast<size_t>(__builtin_popcount(mask[i]));
   }
   if (set != m) return false;
-  std::vector<uint32_t> values(m + 1, 0);  // one past the last, read (and masked) by the loop below
+  std::vector<uint32_t>& values = *scratch;
+  grow_to(&values, m + 1);
+  values[m] = 0;  // one past the last, read (and masked) by the loop below
   unshuffle<4>(raw.data() + n, m, reinterpret_cast<char*>(values.data()));
-  dense->resize(6 * n);
+  grow_to(dense, 6 * n);
   size_t at = 0;
   for (size_t l = 0; l < 6; ++l) {
     for (size_t i = 0; i < n; ++i) {
@@ -467,8 +477,9 @@ bool dense_residuals(const std::string& column, size_t n, std::vector<uint32_t>*
 
 // The residual column as 6n lane-major values, from either layout (dense shuffled u32
 // before block version 4); false if damaged.
-bool residual_lanes(uint16_t version, const std::string& raw, size_t n, std::vector<uint32_t>* dense) {
-  if (version >= 4) return dense_residuals(raw, n, dense);
+bool residual_lanes(uint16_t version, std::string_view raw, size_t n, std::vector<uint32_t>* dense,
+                    std::vector<uint32_t>* scratch) {
+  if (version >= 4) return dense_residuals(raw, n, dense, scratch);
   unshuffle32(raw, 6 * n, dense);
   return true;
 }
@@ -476,8 +487,8 @@ bool residual_lanes(uint16_t version, const std::string& raw, size_t n, std::vec
 // A field column's lanes (all x, then all y, ...) unshuffled into `plain`, then stored
 // into the surfels a value at a time.
 template <size_t W>
-void scatter_lanes(const std::string& in, size_t n, size_t lanes, size_t offset, std::string* plain, Hypersurfel* s) {
-  plain->resize(in.size());
+void scatter_lanes(std::string_view in, size_t n, size_t lanes, size_t offset, std::string* plain, Hypersurfel* s) {
+  grow_to(plain, in.size());
   unshuffle<W>(in.data(), n * lanes, plain->data());
   for (size_t l = 0; l < lanes; ++l) {
     const char* src = plain->data() + l * n * W;
@@ -487,8 +498,8 @@ void scatter_lanes(const std::string& in, size_t n, size_t lanes, size_t offset,
 }
 
 // A column's scalars of `width` bytes unshuffled into `out` (lane-major, as gathered).
-void unshuffle_column(const std::string& in, size_t width, std::string* out) {
-  out->resize(in.size());
+void unshuffle_column(std::string_view in, size_t width, std::string* out) {
+  grow_to(out, in.size());
   switch (width) {
     case 1: unshuffle<1>(in.data(), in.size(), out->data()); break;
     case 2: unshuffle<2>(in.data(), in.size() / 2, out->data()); break;
@@ -497,7 +508,7 @@ void unshuffle_column(const std::string& in, size_t width, std::string* out) {
   }
 }
 
-void scatter_shuffled(const std::string& in, size_t n, const Column& c, std::string* plain, Hypersurfel* s) {
+void scatter_shuffled(std::string_view in, size_t n, const Column& c, std::string* plain, Hypersurfel* s) {
   const size_t lanes = c.size / c.width;
   switch (c.width) {
     case 1: scatter_lanes<1>(in, n, lanes, c.offset, plain, s); break;
@@ -519,7 +530,7 @@ std::string gather_q16(const Hypersurfel* s, size_t n, const Grid& g, const Tile
   return raw;
 }
 
-void scatter_q16(const std::string& raw, size_t n, const Grid& g, const TileKey& k,
+void scatter_q16(std::string_view raw, size_t n, const Grid& g, const TileKey& k,
                  Hypersurfel* s) {
   double origin[3];
   g.tile_origin(k, origin);
@@ -739,8 +750,7 @@ EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, con
     payloads += comp;
   }
   out += payloads;
-  put_fixed32(&out, static_cast<uint32_t>(crc32(0L, reinterpret_cast<const Bytef*>(out.data()),
-                                                static_cast<uInt>(out.size()))));
+  put_fixed32(&out, crc32_of(out.data(), out.size()));
   return b;
 }
 
@@ -795,6 +805,32 @@ void assemble_lossless(const std::string (&plain)[16], const std::vector<uint32_
   }
 }
 
+// The decoder's buffers, one set a thread, so that a block reuses the memory of the last
+// instead of allocating it and zero-filling it (std::string::resize and vector::resize
+// fill what they add; a warm buffer is only refilled past the largest size it held). The
+// field columns get a buffer each, as their sizes differ. Released after a block that
+// leaves more than kMaxScratchBytes held.
+struct DecodeScratch {
+  static constexpr size_t kMaxScratchBytes = size_t{16} << 20;
+  std::vector<CameraTerms> terms;
+  std::string slopes, residuals, ray, plain, field[16], plains[16];
+  std::vector<uint32_t> slope_bits, residual_bits, ray_words, values;
+  std::vector<uint16_t> tilt_codes;
+
+  size_t bytes() const {
+    size_t b = terms.capacity() * sizeof(CameraTerms) + slopes.capacity() + residuals.capacity() + ray.capacity() +
+               plain.capacity() + tilt_codes.capacity() * 2 +
+               (slope_bits.capacity() + residual_bits.capacity() + ray_words.capacity() + values.capacity()) * 4;
+    for (int i = 0; i < 16; ++i) b += field[i].capacity() + plains[i].capacity();
+    return b;
+  }
+};
+
+DecodeScratch& decode_scratch() {
+  thread_local DecodeScratch scratch;
+  return scratch;
+}
+
 }  // namespace
 
 Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey& expected_key,
@@ -809,8 +845,7 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
   constexpr size_t kHeader = 4 + 2 + 1 + 1 + 16 + 4;
   if (bytes.size() < kHeader + 4) return bad("tile block too short");
   const uint32_t stored_crc = decode_fixed32(bytes.data() + bytes.size() - 4);
-  const uint32_t crc = static_cast<uint32_t>(crc32(
-      0L, reinterpret_cast<const Bytef*>(bytes.data()), static_cast<uInt>(bytes.size() - 4)));
+  const uint32_t crc = crc32_of(bytes.data(), bytes.size() - 4);
   if (crc != stored_crc) return bad("tile block checksum mismatch");
   const char* p = bytes.data();
   if (decode_fixed32(p) != kBlockMagic) return bad("bad tile block magic");
@@ -869,12 +904,21 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
   if (at != bytes.size() - 4) return bad("trailing bytes in tile block");
   out->resize(base + n);  // value-initialised: zero, what no column sets (reserved)
   Hypersurfel* s = out->data() + base;
-  std::vector<CameraTerms> terms;
-  std::string slopes, residuals, ray, field, plain;
+  DecodeScratch& scratch = decode_scratch();
+  struct Release {  // a scratch grown past its bound by a large block is not kept
+    DecodeScratch& s;
+    ~Release() {
+      if (s.bytes() > DecodeScratch::kMaxScratchBytes) s = DecodeScratch();
+    }
+  } release{scratch};
+  std::vector<CameraTerms>& terms = scratch.terms;
+  terms.clear();
+  std::string& plain = scratch.plain;
+  std::string_view slopes, residuals, ray;  // those columns, decompressed (in the scratch)
   // The default codec's samples are assembled whole from unshuffled columns (plains, by
   // column id); the others store each column into the samples as it comes.
   const bool sample_major = version >= 3 && codec == TileCodec::kZstd;
-  std::string plains[16];
+  std::string(&plains)[16] = scratch.plains;
   // The columns, their sizes as the directory (checked above) states them.
   size_t pos = kHeader + ncol * 12;
   for (size_t ci = 0; ci < ncol; ++ci) {
@@ -882,15 +926,19 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
     const Column& c = columns[ci];
     const size_t raw_size = decode_fixed32(d + 4);
     const size_t comp_size = decode_fixed32(d + 8);
-    std::string& raw = c.kind == Kind::kSlopes      ? slopes
-                       : c.kind == Kind::kResiduals ? residuals
-                       : c.kind == Kind::kRay       ? ray
-                                                    : field;
-    raw.resize(raw_size);
-    size_t z = ZSTD_decompressDCtx(decompress_context(), raw.data(), raw.size(), p + pos, comp_size);
+    std::string& raw = c.kind == Kind::kSlopes      ? scratch.slopes
+                       : c.kind == Kind::kResiduals ? scratch.residuals
+                       : c.kind == Kind::kRay       ? scratch.ray
+                                                    : scratch.field[c.id];
+    grow_to(&raw, raw_size);
+    size_t z = ZSTD_decompressDCtx(decompress_context(), raw.data(), raw_size, p + pos, comp_size);
     if (ZSTD_isError(z) || z != raw_size) return bad("column does not decompress");
+    const std::string_view column(raw.data(), raw_size);
+    if (c.kind == Kind::kSlopes) slopes = column;
+    if (c.kind == Kind::kResiduals) residuals = column;
+    if (c.kind == Kind::kRay) ray = column;
     if (c.id == 0 && codec != TileCodec::kZstd) {
-      scatter_q16(raw, n, grid, key, s);
+      scatter_q16(column, n, grid, key, s);
     } else if (c.kind == Kind::kBasis) {
       for (size_t e = 0; e < raw_size; e += terms_bytes) {
         CameraTerms ct;
@@ -907,9 +955,9 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
         terms.push_back(ct);
       }
     } else if (sample_major && (c.kind == Kind::kField || c.kind == Kind::kDelta)) {
-      unshuffle_column(raw, c.width, &plains[c.id]);
+      unshuffle_column(column, c.width, &plains[c.id]);
     } else if (c.kind == Kind::kField || c.kind == Kind::kDelta) {
-      scatter_shuffled(raw, n, c, &plain, s);
+      scatter_shuffled(column, n, c, &plain, s);
       if (c.kind == Kind::kDelta) delta_decode(s, n);
     }
     pos += comp_size;
@@ -918,10 +966,10 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
     const double depth_step = grid.cell_size / kDepthSteps;
     int32_t prev[3] = {0, 0, 0};
     size_t hint = 0;
-    std::vector<uint32_t> ray_words, residual_bits;
-    std::vector<uint16_t> tilt_codes;
+    std::vector<uint32_t> &ray_words = scratch.ray_words, &residual_bits = scratch.residual_bits;
+    std::vector<uint16_t>& tilt_codes = scratch.tilt_codes;
     unshuffle32(ray, 4 * n, &ray_words);
-    if (!residual_lanes(version, residuals, n, &residual_bits)) return bad("residual column is damaged (its layout, size or lane masks)");
+    if (!residual_lanes(version, residuals, n, &residual_bits, &scratch.values)) return bad("residual column is damaged (its layout, size or lane masks)");
     unshuffle16(slopes, 2 * n, &tilt_codes);
     for (size_t i = 0; i < n; ++i) {
       Hypersurfel& h = s[i];
@@ -948,9 +996,9 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
     }
   } else if (version >= 3) {  // tangents: prediction from position and camera, plus the residual
     size_t hint = 0;
-    std::vector<uint32_t> slope_bits, residual_bits;
+    std::vector<uint32_t> &slope_bits = scratch.slope_bits, &residual_bits = scratch.residual_bits;
     unshuffle32(slopes, 2 * n, &slope_bits);
-    if (!residual_lanes(version, residuals, n, &residual_bits)) return bad("residual column is damaged (its layout, size or lane masks)");
+    if (!residual_lanes(version, residuals, n, &residual_bits, &scratch.values)) return bad("residual column is damaged (its layout, size or lane masks)");
     if (sample_major) {
       assemble_lossless(plains, slope_bits, residual_bits, terms, n, s);
       return Status::ok();
