@@ -24,8 +24,10 @@ add_library(hv_store
   src/neighbour_grid.cpp)
 target_include_directories(hv_store PUBLIC ${PROJECT_SOURCE_DIR})
 # The tangent prediction must give the same bits in every build that reads a store: no
-# fused multiply-adds (docs/format/store.md, "Tangent prediction").
-set_source_files_properties(src/tile_codec.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+# fused multiply-adds (docs/format/store.md, "Tangent prediction"). Neither errno from sqrt
+# nor floating-point traps are asked for, so the decoder's normal loop (a square root and a
+# division under a condition) is vectorised: the same IEEE operations, the same values.
+set_source_files_properties(src/tile_codec.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-fno-math-errno;-fno-trapping-math")
 target_link_libraries(hv_store
   PUBLIC hv_warnings Eigen3::Eigen nanoflann::nanoflann  # nanoflann: store/surfel_kdtree.h
          spdlog::spdlog                                # store/log.h

@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <cstring>
 
+#include "store/src/byte_shuffle.h"
 #include "store/src/coding.h"
 #include "store/src/crc.h"
 
@@ -317,23 +318,6 @@ void delta_decode(Hypersurfel* s, size_t n) {
   }
 }
 
-// Plain scalars to shuffled ones, the inverse of unshuffle below: `count` scalars of W
-// bytes at in[W * j ...], byte b of scalar j to out[b * count + j]. A loop the compiler
-// vectorises.
-template <size_t W>
-void shuffle(const char* in, size_t count, char* out) {
-  auto* p = reinterpret_cast<uint8_t*>(out);
-  if constexpr (W == 1) {
-    std::memcpy(out, in, count);
-  } else {
-    using U = std::conditional_t<W == 2, uint16_t, std::conditional_t<W == 4, uint32_t, uint64_t>>;
-    for (size_t j = 0; j < count; ++j) {
-      U v;
-      std::memcpy(&v, in + W * j, W);
-      for (size_t b = 0; b < W; ++b) p[b * count + j] = static_cast<uint8_t>(v >> (8 * b));
-    }
-  }
-}
 std::string shuffled(const std::string& plain, size_t width) {
   std::string out(plain.size(), '\0');
   switch (width) {
@@ -363,38 +347,6 @@ std::string gather_shuffled(const Hypersurfel* s, size_t n, const Column& c) {
   return shuffled(plain, c.width);
 }
 
-// Shuffled scalars back to plain ones: `count` scalars of W bytes, byte b of scalar j at
-// in[b * count + j], to out[W * j ...]. A loop the compiler vectorises; decoding is most
-// of a cold read.
-template <size_t W>
-void unshuffle(const char* in, size_t count, char* out) {
-  const auto* p = reinterpret_cast<const uint8_t*>(in);
-  if constexpr (W == 1) {
-    std::memcpy(out, in, count);
-  } else if constexpr (W == 2) {
-    const uint8_t *p0 = p, *p1 = p + count;
-    for (size_t j = 0; j < count; ++j) {
-      const uint16_t v = static_cast<uint16_t>(p0[j] | p1[j] << 8);
-      std::memcpy(out + 2 * j, &v, 2);
-    }
-  } else if constexpr (W == 4) {
-    const uint8_t *p0 = p, *p1 = p + count, *p2 = p + 2 * count, *p3 = p + 3 * count;
-    for (size_t j = 0; j < count; ++j) {
-      const uint32_t v = uint32_t{p0[j]} | uint32_t{p1[j]} << 8 | uint32_t{p2[j]} << 16 | uint32_t{p3[j]} << 24;
-      std::memcpy(out + 4 * j, &v, 4);
-    }
-  } else {
-    static_assert(W == 8);
-    const uint8_t *p0 = p, *p1 = p + count, *p2 = p + 2 * count, *p3 = p + 3 * count;
-    const uint8_t *p4 = p + 4 * count, *p5 = p + 5 * count, *p6 = p + 6 * count, *p7 = p + 7 * count;
-    for (size_t j = 0; j < count; ++j) {
-      const uint32_t lo = uint32_t{p0[j]} | uint32_t{p1[j]} << 8 | uint32_t{p2[j]} << 16 | uint32_t{p3[j]} << 24;
-      const uint32_t hi = uint32_t{p4[j]} | uint32_t{p5[j]} << 8 | uint32_t{p6[j]} << 16 | uint32_t{p7[j]} << 24;
-      const uint64_t v = uint64_t{lo} | uint64_t{hi} << 32;
-      std::memcpy(out + 8 * j, &v, 8);
-    }
-  }
-}
 // Sizes a decode buffer to at least n: the buffers are never shrunk, so one that held a
 // larger block is not zero-filled again (resize fills whatever it adds).
 template <class C>
@@ -777,31 +729,84 @@ void lossless_tangents(const SampleRay& sr, const std::vector<uint32_t>& slope_b
 }
 
 // Block versions 3 and 4, lossless (the default): every sample written whole, in one pass over
-// the unshuffled columns (`plain`, by column id), its tangents predicted and its normal
-// derived on the way. Storing each column into the samples in a pass of its own touched
-// every sample's cache lines once a lane (13 times), and was a third of the decoder.
+// the unshuffled columns (`plain`, by column id). Storing each column into the samples in a
+// pass of its own touched every sample's cache lines once a lane (13 times), and was a third
+// of the decoder. The tangents and normals are computed first, kChunk samples at a time, in
+// arrays a lane each, by loops the compiler vectorises (SSE2 doubles and floats: the same
+// IEEE operations in the same order as predict_tangent and derive_normal, contraction off,
+// so the same bits; tile_codec_test compares every decoded sample).
 void assemble_lossless(const std::string (&plain)[16], const std::vector<uint32_t>& slope_bits,
                        const std::vector<uint32_t>& residual_bits, const std::vector<CameraTerms>& terms,
                        size_t n, Hypersurfel* s) {
   const std::string &position = plain[0], &time = plain[1], &colour = plain[5], &flags = plain[6],
                     &camera = plain[7], &label = plain[8], &selection = plain[9], &object = plain[10], &id = plain[11];
+  constexpr size_t kChunk = 128;
+  // A chunk's samples, lane-major: offset from the camera, depth, the camera's a_u and a_v
+  // (zero, with the offset, where nothing is predicted), then the tangents' bits and the
+  // normals.
+  double xc[3][kChunk], depth[kChunk], axis[2][3][kChunk];
+  uint32_t predicted[kChunk], tangent[2][3][kChunk];  // predicted: all ones or zero
+  float sign[kChunk], pred[3][kChunk], normal[3][kChunk];
   uint64_t prev_id = 0;
   size_t hint = 0;
-  for (size_t i = 0; i < n; ++i) {
-    Hypersurfel h;
-    for (int a = 0; a < 3; ++a) h.position[a] = load<float>(position, a * n + i);
-    h.t = load<float>(time, i);
-    for (int k = 0; k < 3; ++k) h.colour[k] = static_cast<uint8_t>(colour[k * n + i]);
-    h.flags = static_cast<uint8_t>(flags[i]);
-    h.camera = load<uint16_t>(camera, i);
-    h.reserved = 0;
-    h.label = load<uint32_t>(label, i);
-    h.selection = load<uint32_t>(selection, i);
-    h.object = load<uint32_t>(object, i);
-    prev_id += unzigzag64(load<uint64_t>(id, i));
-    h.id = prev_id;
-    lossless_tangents(sample_ray(find_terms(terms, h.camera, &hint), h.position), slope_bits, residual_bits, n, i, &h);
-    s[i] = h;
+  for (size_t c0 = 0; c0 < n; c0 += kChunk) {
+    const size_t m = std::min(kChunk, n - c0);
+    for (size_t j = 0; j < m; ++j) {  // sample_ray, a sample at a time (its camera's terms)
+      const size_t i = c0 + j;
+      const CameraTerms* ct = find_terms(terms, load<uint16_t>(camera, i), &hint);
+      double d = 1;
+      for (int k = 0; k < 3; ++k) xc[k][j] = ct ? double{load<float>(position, k * n + i)} - ct->c[k] : 0.0;
+      if (ct) d = ct->z[0] * xc[0][j] + ct->z[1] * xc[1][j] + ct->z[2] * xc[2][j];
+      const bool ok = ct && std::abs(d) > 0 && std::isfinite(d);
+      predicted[j] = ok ? ~0u : 0u;
+      depth[j] = ok ? d : 1.0;
+      for (int w = 0; w < 2; ++w) {
+        for (int k = 0; k < 3; ++k) axis[w][k][j] = ok ? ct->a[w][k] : 0.0;
+      }
+      sign[j] = (static_cast<uint8_t>(flags[i]) & kFlagNormalFlip) ? -1.0f : 1.0f;
+    }
+    for (int w = 0; w < 2; ++w) {  // predict_tangent, then the residual
+      const uint32_t* slope = slope_bits.data() + w * n + c0;
+      for (size_t j = 0; j < m; ++j) {
+        const double g = bits_float(slope[j]);
+        const double q = g / depth[j], r = g + depth[j];
+        for (int k = 0; k < 3; ++k) pred[k][j] = static_cast<float>(q * xc[k][j] + r * axis[w][k][j]);
+      }
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t* res = residual_bits.data() + (3 * w + k) * n + c0;
+        for (size_t j = 0; j < m; ++j) {  // no prediction (0.0f) without a camera term or a finite slope
+          const uint32_t finite = 0u - static_cast<uint32_t>((slope[j] & 0x7f800000u) != 0x7f800000u);
+          tangent[w][k][j] = (float_bits(pred[k][j]) & predicted[j] & finite) + unzigzag32(res[j]);
+        }
+      }
+    }
+    for (size_t j = 0; j < m; ++j) {  // derive_normal
+      const float a0 = bits_float(tangent[0][0][j]), a1 = bits_float(tangent[0][1][j]), a2 = bits_float(tangent[0][2][j]);
+      const float b0 = bits_float(tangent[1][0][j]), b1 = bits_float(tangent[1][1][j]), b2 = bits_float(tangent[1][2][j]);
+      const float n0 = a1 * b2 - a2 * b1, n1 = a2 * b0 - a0 * b2, n2 = a0 * b1 - a1 * b0;
+      const float len = __builtin_sqrtf(n0 * n0 + n1 * n1 + n2 * n2);
+      const float f = len > 0 ? sign[j] / len : 0.0f;
+      normal[0][j] = n0 * f, normal[1][j] = n1 * f, normal[2][j] = n2 * f;
+    }
+    for (size_t j = 0; j < m; ++j) {
+      const size_t i = c0 + j;
+      Hypersurfel h;
+      for (int a = 0; a < 3; ++a) h.position[a] = load<float>(position, a * n + i);
+      h.t = load<float>(time, i);
+      for (int k = 0; k < 3; ++k) {
+        h.t1[k] = bits_float(tangent[0][k][j]), h.t2[k] = bits_float(tangent[1][k][j]), h.normal[k] = normal[k][j];
+        h.colour[k] = static_cast<uint8_t>(colour[k * n + i]);
+      }
+      h.flags = static_cast<uint8_t>(flags[i]);
+      h.camera = load<uint16_t>(camera, i);
+      h.reserved = 0;
+      h.label = load<uint32_t>(label, i);
+      h.selection = load<uint32_t>(selection, i);
+      h.object = load<uint32_t>(object, i);
+      prev_id += unzigzag64(load<uint64_t>(id, i));
+      h.id = prev_id;
+      s[i] = h;
+    }
   }
 }
 

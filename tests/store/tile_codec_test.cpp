@@ -201,8 +201,19 @@ TEST(TileCodec, TangentsTheRigCannotPredictAreStillExact) {
   ASSERT_TRUE(decode_tile_block(b.bytes, g, key, "test", &out).is_ok());
   ASSERT_EQ(out.size(), in.size());
   EXPECT_EQ(std::memcmp(out.data(), in.data(), in.size() * sizeof(Hypersurfel)), 0);
+  // A captured sample (its camera predicts) whose tangent is not finite: its slope is not
+  // either, and nothing is predicted from it.
+  auto cam = camera_surfels(g, TileKey{0, 0, 0, 0}, rig, 2000, 13);
+  auto odd = cam;
+  odd[5].t1[0] = std::numeric_limits<float>::infinity();
+  odd[6].t2[1] = std::numeric_limits<float>::quiet_NaN();
+  for (Hypersurfel* s : {&odd[5], &odd[6]}) derive_normal(s);
+  const EncodedBlock c = encode_tile_block(g, TileCodec::kZstd, 3, TileKey{0, 0, 0, 0}, odd.data(), odd.size(), rig);
+  out.clear();
+  ASSERT_TRUE(decode_tile_block(c.bytes, g, c.key, "test", &out).is_ok());
+  ASSERT_EQ(out.size(), odd.size());
+  EXPECT_EQ(std::memcmp(out.data(), odd.data(), odd.size() * sizeof(Hypersurfel)), 0);
   // And q16 keeps the tangents exact too (only positions are quantised).
-  const auto cam = camera_surfels(g, TileKey{0, 0, 0, 0}, rig, 2000, 13);
   const EncodedBlock q = encode_tile_block(g, TileCodec::kZstdQ16, 3, TileKey{0, 0, 0, 0}, cam.data(), cam.size(), rig);
   out.clear();
   ASSERT_TRUE(decode_tile_block(q.bytes, g, q.key, "test", &out).is_ok());
