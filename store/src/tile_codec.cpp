@@ -39,15 +39,18 @@ ZSTD_CCtx* compress_context() { return zstd_contexts().c; }
 // gains nothing (8.72 B a sample either way on the synthetic capture, 4.82 / 4.83 on
 // MSR) and took half the column's time (docs/PERFORMANCE.md, "Ingest"). The decoder
 // reads either; if the zstd at hand lacks the parameter, the column is coded as any other.
-std::string compress_column(const std::string& raw, int level, bool huffman_literals) {
+// Appends the compressed bytes to *out and returns how many (`comp` is scratch).
+size_t compress_column(std::string_view raw, int level, bool huffman_literals, std::string* comp, std::string* out) {
   ZSTD_CCtx* cc = compress_context();
   ZSTD_CCtx_reset(cc, ZSTD_reset_session_and_parameters);
   ZSTD_CCtx_setParameter(cc, ZSTD_c_compressionLevel, level);
   if (!huffman_literals) ZSTD_CCtx_setParameter(cc, ZSTD_c_literalCompressionMode, ZSTD_ps_disable);
-  std::string comp(ZSTD_compressBound(raw.size()), '\0');
-  const size_t z = ZSTD_compress2(cc, comp.data(), comp.size(), raw.data(), raw.size());
-  comp.resize(ZSTD_isError(z) ? 0 : z);
-  return comp;
+  const size_t bound = ZSTD_compressBound(raw.size());
+  if (comp->size() < bound) comp->resize(bound);
+  const size_t z = ZSTD_compress2(cc, comp->data(), bound, raw.data(), raw.size());
+  const size_t got = ZSTD_isError(z) ? 0 : z;
+  out->append(comp->data(), got);
+  return got;
 }
 ZSTD_DCtx* decompress_context() { return zstd_contexts().d; }
 
@@ -299,13 +302,13 @@ float q16_position(uint16_t q, double origin, double cell) { return static_cast<
 
 // Ids run in scan order within a block (provenance ids grow by a pixel or a few), so
 // their zigzag deltas are small numbers that shuffle into runs of zero bytes.
-void delta_encode(std::string* raw, size_t n) {
+void delta_encode(char* raw, size_t n) {
   uint64_t prev = 0;
   for (size_t i = 0; i < n; ++i) {
     uint64_t v;
-    std::memcpy(&v, raw->data() + 8 * i, 8);
+    std::memcpy(&v, raw + 8 * i, 8);
     const uint64_t z = zigzag64(v - prev);
-    std::memcpy(raw->data() + 8 * i, &z, 8);
+    std::memcpy(raw + 8 * i, &z, 8);
     prev = v;
   }
 }
@@ -318,40 +321,71 @@ void delta_decode(Hypersurfel* s, size_t n) {
   }
 }
 
-std::string shuffled(const std::string& plain, size_t width) {
-  std::string out(plain.size(), '\0');
-  switch (width) {
-    case 1: shuffle<1>(plain.data(), plain.size(), out.data()); break;
-    case 2: shuffle<2>(plain.data(), plain.size() / 2, out.data()); break;
-    case 4: shuffle<4>(plain.data(), plain.size() / 4, out.data()); break;
-    case 8: shuffle<8>(plain.data(), plain.size() / 8, out.data()); break;
-  }
-  return out;
-}
-template <class T>
-std::string shuffled(const std::vector<T>& plain) {
-  return shuffled(std::string(reinterpret_cast<const char*>(plain.data()), plain.size() * sizeof(T)), sizeof(T));
-}
-
-// Gathers one column of n surfels into raw bytes, lanes shuffled so that byte k of
-// every scalar lies together (exponents with exponents): zstd then finds the runs. The
-// values are gathered lane by lane (all x, then all y, ...) and then shuffled.
-std::string gather_shuffled(const Hypersurfel* s, size_t n, const Column& c) {
-  const size_t lanes = c.size / c.width;
-  std::string plain(n * c.size, '\0');
-  for (size_t l = 0; l < lanes; ++l) {
-    char* dst = &plain[l * n * c.width];
-    const auto* src = reinterpret_cast<const char*>(s) + c.offset + l * c.width;
-    for (size_t i = 0; i < n; ++i) std::memcpy(dst + i * c.width, src + i * sizeof(Hypersurfel), c.width);
-  }
-  return shuffled(plain, c.width);
-}
-
-// Sizes a decode buffer to at least n: the buffers are never shrunk, so one that held a
+// Sizes a scratch buffer to at least n: the buffers are never shrunk, so one that held a
 // larger block is not zero-filled again (resize fills whatever it adds).
 template <class C>
 void grow_to(C* c, size_t n) {
   if (c->size() < n) c->resize(n);
+}
+
+// `bytes` bytes of scalars `width` wide at `in`, shuffled into out[0, bytes).
+void shuffle_bytes(const char* in, size_t bytes, size_t width, char* out) {
+  switch (width) {
+    case 1: shuffle<1>(in, bytes, out); break;
+    case 2: shuffle<2>(in, bytes / 2, out); break;
+    case 4: shuffle<4>(in, bytes / 4, out); break;
+    case 8: shuffle<8>(in, bytes / 8, out); break;
+  }
+}
+std::string shuffled(const char* in, size_t bytes, size_t width) {
+  std::string out(bytes, '\0');
+  shuffle_bytes(in, bytes, width, out.data());
+  return out;
+}
+template <class T>
+std::string shuffled(const std::vector<T>& plain) {
+  return shuffled(reinterpret_cast<const char*>(plain.data()), plain.size() * sizeof(T), sizeof(T));
+}
+
+// The encoder's buffers, one set a thread (as the decoder's, below): a column's gathered
+// scalars, them shuffled, and its compressed bytes; never shrunk (a fresh std::string of n
+// bytes is zero-filled before it is overwritten), dropped past kMaxBytes.
+struct EncodeScratch {
+  static constexpr size_t kMaxBytes = size_t{16} << 20;
+  std::string plain, shuffled, comp;
+  size_t bytes() const { return plain.capacity() + shuffled.capacity() + comp.capacity(); }
+};
+EncodeScratch& encode_scratch() {
+  thread_local EncodeScratch scratch;
+  return scratch;
+}
+
+// n scalars W wide, one a surfel from src (a field of the first), packed into dst.
+template <size_t W>
+void gather_lane(const char* src, size_t n, char* dst) {
+  for (size_t i = 0; i < n; ++i) std::memcpy(dst + i * W, src + i * sizeof(Hypersurfel), W);
+}
+
+// Gathers one column of n surfels into raw bytes, lanes shuffled so that byte k of
+// every scalar lies together (exponents with exponents): zstd then finds the runs. The
+// values are gathered lane by lane (all x, then all y, ...) into the scratch and then
+// shuffled; the view is of the scratch.
+std::string_view gather_shuffled(const Hypersurfel* s, size_t n, const Column& c, EncodeScratch* scratch) {
+  const size_t lanes = c.size / c.width, bytes = n * c.size;
+  grow_to(&scratch->plain, bytes);
+  grow_to(&scratch->shuffled, bytes);
+  for (size_t l = 0; l < lanes; ++l) {
+    char* dst = scratch->plain.data() + l * n * c.width;
+    const char* src = reinterpret_cast<const char*>(s) + c.offset + l * c.width;
+    switch (c.width) {
+      case 1: gather_lane<1>(src, n, dst); break;
+      case 2: gather_lane<2>(src, n, dst); break;
+      case 4: gather_lane<4>(src, n, dst); break;
+      case 8: gather_lane<8>(src, n, dst); break;
+    }
+  }
+  shuffle_bytes(scratch->plain.data(), bytes, c.width, scratch->shuffled.data());
+  return std::string_view(scratch->shuffled.data(), bytes);
 }
 
 void unshuffle32(std::string_view in, size_t count, std::vector<uint32_t>* out) {
@@ -661,47 +695,56 @@ EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, con
   put_fixed32(&out, static_cast<uint32_t>(key.t));
   put_fixed32(&out, b.count);
 
-  std::string payloads;
+  EncodeScratch& scratch = encode_scratch();
+  struct Release {  // a scratch grown past its bound by a large block is not kept
+    EncodeScratch& s;
+    ~Release() {
+      if (s.bytes() > EncodeScratch::kMaxBytes) s = EncodeScratch();
+    }
+  } release{scratch};
+  // The payloads follow the directory; each column's sizes go into it as it is written.
   const size_t dir_pos = out.size();
   out.resize(out.size() + ncol * 12);
+  std::string basis;
   for (size_t ci = 0; ci < ncol; ++ci) {
     const Column& c = columns[ci];
-    std::string raw;
+    std::string_view raw;
     if (c.id == 0 && codec != TileCodec::kZstd) {
-      raw = std::move(q16);
+      raw = q16;
     } else if (c.kind == Kind::kDelta) {
-      std::string plain(n * 8, '\0');
-      for (size_t i = 0; i < n; ++i) std::memcpy(&plain[8 * i], reinterpret_cast<const char*>(&surfels[i]) + c.offset, 8);
-      delta_encode(&plain, n);
-      raw = shuffled(plain, c.width);
+      grow_to(&scratch.plain, n * 8);
+      grow_to(&scratch.shuffled, n * 8);
+      gather_lane<8>(reinterpret_cast<const char*>(surfels) + c.offset, n, scratch.plain.data());
+      delta_encode(scratch.plain.data(), n);
+      shuffle_bytes(scratch.plain.data(), n * 8, c.width, scratch.shuffled.data());
+      raw = std::string_view(scratch.shuffled.data(), n * 8);
     } else if (c.kind == Kind::kBasis) {
       for (const CameraTerms& ct : terms) {
-        put_fixed16(&raw, ct.camera);
+        put_fixed16(&basis, ct.camera);
         for (const double* v : {ct.c, ct.z, ct.a[0], ct.a[1]}) {
-          for (int k = 0; k < 3; ++k) put_fixed64(&raw, same_bits<uint64_t>(v[k]));
+          for (int k = 0; k < 3; ++k) put_fixed64(&basis, same_bits<uint64_t>(v[k]));
         }
         if (lossy) {
-          for (int k = 0; k < 3; ++k) put_fixed64(&raw, same_bits<uint64_t>(ct.r0[k]));
+          for (int k = 0; k < 3; ++k) put_fixed64(&basis, same_bits<uint64_t>(ct.r0[k]));
         }
       }
+      raw = basis;
     } else if (c.kind == Kind::kSlopes) {
-      raw = std::move(slopes);
+      raw = slopes;
     } else if (c.kind == Kind::kResiduals) {
-      raw = std::move(residuals);
+      raw = residuals;
     } else if (c.kind == Kind::kRay) {
-      raw = std::move(ray);
+      raw = ray;
     } else {
-      raw = gather_shuffled(surfels, n, c);
+      raw = gather_shuffled(surfels, n, c, &scratch);
     }
-    const std::string comp = compress_column(raw, level, !(c.id == 0 && codec == TileCodec::kZstd));
+    const size_t comp = compress_column(raw, level, !(c.id == 0 && codec == TileCodec::kZstd), &scratch.comp, &out);
     char* d = &out[dir_pos + ci * 12];
     d[0] = static_cast<char>(c.id);
     d[1] = d[2] = d[3] = 0;
     encode_fixed32(d + 4, static_cast<uint32_t>(raw.size()));
-    encode_fixed32(d + 8, static_cast<uint32_t>(comp.size()));
-    payloads += comp;
+    encode_fixed32(d + 8, static_cast<uint32_t>(comp));
   }
-  out += payloads;
   put_fixed32(&out, crc32_of(out.data(), out.size()));
   return b;
 }
