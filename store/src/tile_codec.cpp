@@ -347,6 +347,22 @@ std::string shuffled(const std::vector<T>& plain) {
   return shuffled(reinterpret_cast<const char*>(plain.data()), plain.size() * sizeof(T), sizeof(T));
 }
 
+// Drops a thread's scratch when the block it served left more than S::kMaxBytes held, so
+// one large block does not keep its memory for the thread's life.
+template <class S>
+class ReleaseIfLarge {
+ public:
+  explicit ReleaseIfLarge(S& s) : s_(s) {}
+  ReleaseIfLarge(const ReleaseIfLarge&) = delete;
+  ReleaseIfLarge& operator=(const ReleaseIfLarge&) = delete;
+  ~ReleaseIfLarge() {
+    if (s_.bytes() > S::kMaxBytes) s_ = S();
+  }
+
+ private:
+  S& s_;
+};
+
 // The encoder's buffers, one set a thread (as the decoder's, below): a column's gathered
 // scalars, them shuffled, and its compressed bytes; never shrunk (a fresh std::string of n
 // bytes is zero-filled before it is overwritten), dropped past kMaxBytes.
@@ -696,12 +712,7 @@ EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, con
   put_fixed32(&out, b.count);
 
   EncodeScratch& scratch = encode_scratch();
-  struct Release {  // a scratch grown past its bound by a large block is not kept
-    EncodeScratch& s;
-    ~Release() {
-      if (s.bytes() > EncodeScratch::kMaxBytes) s = EncodeScratch();
-    }
-  } release{scratch};
+  const ReleaseIfLarge<EncodeScratch> release(scratch);
   // The payloads follow the directory; each column's sizes go into it as it is written.
   const size_t dir_pos = out.size();
   out.resize(out.size() + ncol * 12);
@@ -857,9 +868,9 @@ void assemble_lossless(const std::string (&plain)[16], const std::vector<uint32_
 // instead of allocating it and zero-filling it (std::string::resize and vector::resize
 // fill what they add; a warm buffer is only refilled past the largest size it held). The
 // field columns get a buffer each, as their sizes differ. Released after a block that
-// leaves more than kMaxScratchBytes held.
+// leaves more than kMaxBytes held.
 struct DecodeScratch {
-  static constexpr size_t kMaxScratchBytes = size_t{16} << 20;
+  static constexpr size_t kMaxBytes = size_t{16} << 20;
   std::vector<CameraTerms> terms;
   std::string slopes, residuals, ray, plain, field[16], plains[16];
   std::vector<uint32_t> slope_bits, residual_bits, ray_words, values;
@@ -953,12 +964,7 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
   out->resize(base + n);  // value-initialised: zero, what no column sets (reserved)
   Hypersurfel* s = out->data() + base;
   DecodeScratch& scratch = decode_scratch();
-  struct Release {  // a scratch grown past its bound by a large block is not kept
-    DecodeScratch& s;
-    ~Release() {
-      if (s.bytes() > DecodeScratch::kMaxScratchBytes) s = DecodeScratch();
-    }
-  } release{scratch};
+  const ReleaseIfLarge<DecodeScratch> release(scratch);
   std::vector<CameraTerms>& terms = scratch.terms;
   terms.clear();
   std::string& plain = scratch.plain;
