@@ -74,7 +74,7 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
     grids[f] = NeighbourGrid(e > b ? nodes_[b].p : nullptr, sizeof(CutNode), e - b, side);
   });
   // An arc's weight, Eq. (6); a negative one is no arc, naming the rule that dropped it.
-  constexpr float kDuplicate = -1.0f, kColour = -2.0f, kNormal = -3.0f, kJump = -4.0f;
+  constexpr float kDuplicate = -1.0f, kColour = -2.0f, kNormal = -3.0f, kJump = -4.0f, kPending = -5.0f;
   auto smooth = [&](const CutNode& a, const CutNode& b) {
     const double dc = (a.c() - b.c()).cwiseAbs().mean(), dn = 0.5 * (1.0 - a.n().dot(b.n()));
     if (dc > o.max_colour_diff) return kColour;
@@ -138,7 +138,7 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
             const size_t j = b + idx[q];
             if (j == i) continue;
             nbr[i * slots + s] = static_cast<uint32_t>(j);
-            w[i * slots + s] = smooth(a, nodes_[j]);
+            w[i * slots + s] = kPending;  // weighed once the pair is known to be one arc
             ++s;
           }
           // The right and lower pixel of a captured sample (the left and upper are the
@@ -171,7 +171,8 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
     });
     // A pair joined twice (an intra pair found from both ends, or one that is also a grid
     // pair) is one arc: the grid arc, else the intra arc at the lower index. Both ends are
-    // in frame f.
+    // in frame f. Only the arcs kept are weighed here: Eq. (6)'s two exponentials were a
+    // quarter of the build's instructions, and a mutual pair's were computed at both ends.
     auto grid_pair = [&](size_t i, uint32_t j) {
       for (int g = ki + kt; g < slots; ++g) {
         if (nbr[i * slots + g] == j || nbr[static_cast<size_t>(j) * slots + g] == i) return true;
@@ -183,17 +184,20 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
         for (int s = 0; s < ki; ++s) {
           const uint32_t j = nbr[i * slots + s];
           if (j == kNone) continue;
+          float& x = w[i * slots + s];
           if (kg > 0 && grid_pair(i, j)) {
-            w[i * slots + s] = kDuplicate;
+            x = kDuplicate;
             continue;
           }
-          if (j > i) continue;
-          for (int q = 0; q < ki; ++q) {
-            if (nbr[static_cast<size_t>(j) * slots + q] == i) {
-              w[i * slots + s] = kDuplicate;
-              break;
+          if (j < i) {
+            for (int q = 0; q < ki; ++q) {
+              if (nbr[static_cast<size_t>(j) * slots + q] == i) {
+                x = kDuplicate;
+                break;
+              }
             }
           }
+          if (x == kPending) x = smooth(nodes_[i], nodes_[j]);
         }
       }
     });
