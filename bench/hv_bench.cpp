@@ -115,6 +115,7 @@ struct Bench {
   std::string quality_capture;  // --capture: the quality workload's footage ("": the synthetic capture)
   std::string measured_store;   // --store: store_open measures this store's open instead of its own
   int quality_frame = -1;
+  double quality_depth_error = -1;  // --depth-error: every camera's, else the capture's
   std::string quality_codec = "zstd";  // --codec: the tile codec of the quality workload's stores
   std::string quality_grazing = "clamp";  // --grazing: the quality workload's ingest (clamp or drop)
   SplatOptions quality_splat;  // --splat-scale, --lowpass, --cutoff, --colour-power, --view-power, --boundary-alpha, --depth-tolerance
@@ -167,6 +168,9 @@ struct Bench {
     o.ingest.backproject.grazing =
         quality_grazing == "drop" ? BackprojectOptions::Grazing::kDrop : BackprojectOptions::Grazing::kClamp;
     o.splat = quality_splat;
+    if (quality_depth_error >= 0) {
+      for (CaptureCamera& cc : cap.cameras) cc.depth_error = quality_depth_error;
+    }
     std::vector<QualityRow> rows;
     const auto t0 = Clock::now();
     HV_RETURN_IF_ERROR(leave_one_out(cap, o, dir + "/quality", &rows));
@@ -1530,6 +1534,9 @@ int main(int argc, char** argv) {
   app.add_option("--view-power", b.quality_splat.view_power, "quality: view_power")->capture_default_str();
   app.add_option("--boundary-alpha", b.quality_splat.boundary_alpha, "quality: boundary_alpha")->capture_default_str();
   app.add_option("--depth-tolerance", b.quality_splat.depth_tolerance, "quality: depth_tolerance")->capture_default_str();
+  app.add_option("--depth-error", b.quality_depth_error,
+                 "quality: every camera's depth_error (the depth's std-dev a unit of distance; default: the capture's)")
+      ->check(CLI::Range(0.0, 0.5));
   app.add_option("--json", json, "Also write every figure to this JSON file");
   CLI11_PARSE(app, argc, argv);
   std::filesystem::create_directories(b.dir);

@@ -38,8 +38,12 @@ void render(const std::vector<SliceSample>& samples, const Capture& used, const 
             const QualityOptions& o, Image* img) {
   SplatOptions so = o.splat;
   so.camera_centres.clear();
+  so.depth_error.clear();
   if (o.view_dependent) {
-    for (const CaptureCamera& cc : used.cameras) so.camera_centres.push_back(cc.camera.centre());
+    for (const CaptureCamera& cc : used.cameras) {
+      so.camera_centres.push_back(cc.camera.centre());
+      so.depth_error.push_back(cc.depth_error);
+    }
   }
   SplatStats st;
   splat_render(samples, view, so, img, &st);

@@ -62,6 +62,12 @@ struct SplatOptions {
   // (Sect. 6). Identity for object 0 or ids past the end; all zeros: no capture cameras
   // of this store saw it (pasted from another), so no view weighting.
   std::vector<Eigen::Matrix4d> object_to_capture;
+  // By capture camera, beside camera_centres: the standard deviation of its depth as a
+  // fraction of the distance along its ray (capture.md's depth_error; empty or 0: depth
+  // trusted). A sample's footprint gains that uncertainty along its capture ray, as the
+  // view sees it: nothing at the capture camera's own view, where the ray is a point,
+  // and the colour spread along the epipolar line elsewhere (docs/rendering.md).
+  std::vector<double> depth_error;
   double view_power = 2.0;        // view weighting ((a_min + 0.1 deg) / (a + 0.1 deg))^power (below), 0 to 8
   double colour_power = 1.25;     // colour is blended with weights w^colour_power (below)
   int threads = 0;                // 0: all cores

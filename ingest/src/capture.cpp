@@ -166,7 +166,7 @@ Status parse_camera(const std::string& file, const toml::table& t, int index, Ca
   HV_RETURN_IF_ERROR(check_keys(file, t, where,
                                 {"name", "width", "height", "K", "distortion", "world_to_camera",
                                  "position", "orientation", "origin", "colour", "colour_space", "colour_gain",
-                                 "colour_offset", "depth", "ids", "depth_encoding"}));
+                                 "colour_offset", "depth", "ids", "depth_encoding", "depth_error"}));
   Reader r(file, t, where);
   Camera& cam = cc->camera;
   cam.name = "cam" + std::to_string(index);
@@ -242,6 +242,11 @@ Status parse_camera(const std::string& file, const toml::table& t, int index, Ca
     }
   }
   HV_RETURN_IF_ERROR(r.string("depth", &cc->depth, true));
+  HV_RETURN_IF_ERROR(r.number("depth_error", &cc->depth_error, false));
+  if (!(cc->depth_error >= 0 && cc->depth_error <= 0.5)) {
+    return Status::invalid_argument(r.at("depth_error") + ": '" + r.name("depth_error") +
+                                    "' must be in [0, 0.5] (the depth's standard deviation as a fraction of the distance)");
+  }
   HV_RETURN_IF_ERROR(r.string("ids", &cc->ids, false));
   for (const char* key : {"colour", "depth", "ids"}) {
     const std::string& p = key[0] == 'c' ? cc->colour : key[0] == 'd' ? cc->depth : cc->ids;
@@ -397,9 +402,12 @@ std::string Capture::resolve(const std::string& pattern, int frame) const {
 std::string Capture::fingerprint() const {
   // FNV-1a over the canonical TOML form plus the folder the files are read from, made
   // canonical too: the same manifest named by another spelling of its path is the same.
+  // depth_error is the renderer's alone: ingest makes the same store with any.
+  Capture c = *this;
+  for (CaptureCamera& cc : c.cameras) cc.depth_error = 0;
   std::error_code ec;
   std::filesystem::path folder = std::filesystem::weakly_canonical(std::filesystem::absolute(dir, ec), ec);
-  const std::string text = capture_to_toml(*this) + "\n#dir=" + (ec ? dir : folder.string());
+  const std::string text = capture_to_toml(c) + "\n#dir=" + (ec ? dir : folder.string());
   uint64_t h = 1469598103934665603ull;
   for (unsigned char c : text) h = (h ^ c) * 1099511628211ull;
   char b[24];
@@ -532,6 +540,7 @@ std::string capture_to_toml(const Capture& c) {
         << fmt_double(cc.colour_offset[2]) << "]\n";
     }
     o << "depth = \"" << cc.depth << "\"\n";
+    if (cc.depth_error > 0) o << "depth_error = " << fmt_double(cc.depth_error) << "\n";
     if (!cc.ids.empty()) o << "ids = \"" << cc.ids << "\"\n";
     o << "depth_encoding = { kind = \"" << cc.encoding.kind_name() << "\"";
     if (cc.encoding.kind == DepthEncoding::Kind::kPng16) o << ", scale = " << fmt_double(cc.encoding.scale);

@@ -87,7 +87,7 @@ class SplatOp final : public Operator {
                  {"video", T::kBool, "false", "after the last frame, encode the PNGs to an MP4 with ffmpeg, if installed"},
                  {"video_crf", T::kInt, "18", "the MP4's H.264 quality: 0 lossless, 18 visually lossless, 23 ffmpeg's default, 51 worst"},
                  {"view_dependent", T::kBool, "true", "time slices with job.capture: weight colours by capture camera "
-                                                      "angle (view-dependent texturing)"},
+                                                      "angle (view-dependent texturing), and spread samples by its cameras' depth_error"},
                  {"selection", T::kString, "", "render only this named selection's samples (a cutout)"},
                  {"evidence", T::kBool, "true", "a cutout (view_dependent) reads every sample and keeps the rest as evidence of free "
                                                 "space, so other cameras' footprints past its silhouettes stay out "
@@ -210,7 +210,10 @@ class SplatOp final : public Operator {
     SplatOptions so = splat_.read(s);
     so.threads = 1;  // units run in parallel already; one thread each keeps them apart
     if (s.flag("view_dependent") && ctx.capture && ctx.per_frame_slice) {
-      for (const CaptureCamera& cc : ctx.capture->cameras) so.camera_centres.push_back(cc.camera.centre());
+      for (const CaptureCamera& cc : ctx.capture->cameras) {
+        so.camera_centres.push_back(cc.camera.centre());
+        so.depth_error.push_back(cc.depth_error);
+      }
       so.object_to_capture = ctx.store->objects();
     }
     // A cutout: the slice holds every sample, the selection's drawn and the rest kept as

@@ -65,6 +65,9 @@ struct ViewTerms {
   Eigen::Vector3d centre;  // the view's centre, cam.centre()
   double max_lambda;       // (max_radius_px / cutoff)^2: the largest eigenvalue of S unclamped
   const float* linear;     // srgb_to_linear_table()
+  // By object id, where depth_error is given: the linear part of object_to_capture's
+  // inverse, which takes a capture ray back to the object's place (identity past the end).
+  std::vector<Eigen::Matrix3d> capture_to_object;
   bool core_boxes;         // the image fits Projected::core's 16 bits (else the cutoff's box serves)
 };
 
@@ -88,6 +91,22 @@ bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, con
   Eigen::Matrix3d V;
   V << s.cov[0], s.cov[1], s.cov[2], s.cov[1], s.cov[3], s.cov[4], s.cov[2], s.cov[4], s.cov[5];
   Eigen::Matrix2d S = o.splat_scale * o.splat_scale * (J * V * J.transpose());
+  // The capture camera's depth error e: the point lies along r = x - c with std-dev e |r|,
+  // which adds e^2 (J r)(J r)^T to its screen covariance (the footprint of Eq. 7 widened
+  // by the position's uncertainty; J r = 0 at the capture camera's own view).
+  if (s.camera < o.depth_error.size() && o.depth_error[s.camera] > 0 && s.camera < o.camera_centres.size()) {
+    Eigen::Vector3d r = x - o.camera_centres[s.camera];
+    bool known = true;
+    if (s.object > 0 && s.object < o.object_to_capture.size()) {  // the ray where it was captured, moved here
+      const Eigen::Matrix4d& m = o.object_to_capture[s.object];
+      known = m(3, 3) != 0;
+      r = vt.capture_to_object[s.object] * (m.topLeftCorner<3, 3>() * x + m.topRightCorner<3, 1>() - o.camera_centres[s.camera]);
+    }
+    if (known) {
+      const Eigen::Vector2d g = J * r;
+      S += (o.depth_error[s.camera] * o.depth_error[s.camera]) * (g * g.transpose());
+    }
+  }
   S(0, 0) += o.lowpass;
   S(1, 1) += o.lowpass;
   // Clamp huge footprints (samples grazing the camera) to max_radius. The larger
@@ -264,7 +283,13 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
   size_for(&ok, samples.size());
   const double rmax = o.max_radius_px / o.cutoff;
   const bool core_boxes = cam.width <= 65535 && cam.height <= 65535;
-  const ViewTerms vt{cam.centre(), rmax * rmax, srgb_to_linear_table(), core_boxes};
+  ViewTerms vt{cam.centre(), rmax * rmax, srgb_to_linear_table(), {}, core_boxes};
+  if (!o.depth_error.empty()) {
+    for (const Eigen::Matrix4d& m : o.object_to_capture) {
+      const Eigen::Matrix3d a = m.topLeftCorner<3, 3>();
+      vt.capture_to_object.push_back(m(3, 3) != 0 && a.determinant() != 0 ? Eigen::Matrix3d(a.inverse()) : Eigen::Matrix3d::Zero());
+    }
+  }
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, samples.size(), 4096), [&](const auto& r) {
       for (size_t i = r.begin(); i != r.end(); ++i) {

@@ -89,6 +89,25 @@ TEST_F(CaptureTest, WrittenManifestReadsBackIdentically) {
   EXPECT_EQ(c.fingerprint(), d.fingerprint());
 }
 
+// depth_error (the renderer's, docs/format/capture.md) is written back as read, is not
+// part of the fingerprint a resumed ingest checks, and out of [0, 0.5] names its line.
+TEST_F(CaptureTest, DepthErrorRoundTripsAndABadOneNamesItsLine) {
+  Capture c, d;
+  ASSERT_TRUE(load(kValid, &c).is_ok());
+  EXPECT_EQ(c.cameras[0].depth_error, 0.0);
+  const std::string before = c.fingerprint();
+  c.cameras[1].depth_error = 0.0125;
+  ASSERT_TRUE(save_capture(c, dir_ / "copy.toml").is_ok());
+  ASSERT_TRUE(load_capture(dir_ / "copy.toml", &d).is_ok());
+  EXPECT_EQ(d.cameras[1].depth_error, 0.0125);
+  EXPECT_EQ(d.cameras[0].depth_error, 0.0);
+  EXPECT_EQ(c.fingerprint(), before) << "ingest makes the same store with any depth_error";
+  const std::string ok = "depth = \"b/d-{frame:04}.png\"";
+  expect_error(ok, ok + "\ndepth_error = -0.01", {"capture.toml:27:", "'camera[1].depth_error' must be in [0, 0.5]"});
+  expect_error(ok, ok + "\ndepth_error = 0.6", {"capture.toml:27:", "camera[1].depth_error"});
+  expect_error(ok, ok + "\ndepth_error = \"1%\"", {"capture.toml:27:", "must be a number"});
+}
+
 TEST_F(CaptureTest, MisspeltKeyIsNamedWithLineAndSuggestion) {
   expect_error("width = 64\nheight = 48\nK = [[50.0, 0.0, 31.5]", "widht = 64\nheight = 48\nK = [[50.0, 0.0, 31.5]",
                {"capture.toml:9:1", "unknown key 'camera[0].widht'", "did you mean 'camera[0].width'"});

@@ -339,6 +339,94 @@ TEST(Splat, HeldBackRealCameraBeatsANearestPointForwardWarp) {
   EXPECT_GT(splat_db, warp_db);
 }
 
+// A capture camera's depth_error widens a sample's footprint along its capture ray as
+// the view sees it: from a view 0.5 m to the capture camera's side (a horizontal
+// epipolar line) a 1-pixel sample at 2 m with 2 % depth error spreads across about 1.4 px
+// more sigma in columns and not at all in rows; at the capture camera's own view, where
+// the ray is a point, the render is as without it, and so is a sample pasted from
+// another store (no capture camera of this one saw it).
+TEST(Splat, DepthErrorSpreadsASampleAlongItsCaptureRayAsTheViewSeesIt) {
+  const Camera own = pinhole(200, 200, 40, look_at(0, Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, -1, 0)));
+  const Camera side = pinhole(200, 200, 40, look_at(0, Eigen::Vector3d(0.5, 0, 0), Eigen::Vector3d(0.5, 0, 1), Eigen::Vector3d(0, -1, 0)));
+  const double f = own.K(0, 0);
+  SliceSample a{};
+  a.position[2] = 2.0f;
+  a.cov[0] = a.cov[3] = static_cast<float>(std::pow(2.0 / f, 2));  // 1 px
+  a.colour[0] = a.colour[1] = a.colour[2] = 200;
+  SplatOptions plain, spread;
+  plain.camera_centres = spread.camera_centres = {Eigen::Vector3d(0, 0, 0)};
+  spread.depth_error = {0.02};
+  // Pixels with any coverage along the row and the column through the splat's centre.
+  auto extent = [](const Image& im, double u, double v) {
+    int across = 0, down = 0;
+    for (int x = 0; x < im.width; ++x) across += im.rgba[4 * (static_cast<size_t>(std::lround(v)) * im.width + x) + 3] > 0;
+    for (int y = 0; y < im.height; ++y) down += im.rgba[4 * (static_cast<size_t>(y) * im.width + std::lround(u)) + 3] > 0;
+    return std::pair<int, int>(across, down);
+  };
+  double u = 0, v = 0, d = 0;
+  ASSERT_TRUE(side.project(Eigen::Vector3d(0, 0, 2), &u, &v, &d));
+  Image im[4];
+  splat_render({a}, side, plain, &im[0], nullptr);
+  splat_render({a}, side, spread, &im[1], nullptr);
+  splat_render({a}, own, plain, &im[2], nullptr);
+  splat_render({a}, own, spread, &im[3], nullptr);
+  const auto [w0, h0] = extent(im[0], u, v);
+  const auto [w1, h1] = extent(im[1], u, v);
+  // sigma_u^2 = 0.35^2 + 0.1 without; + (0.02 f 0.5 2 / 2^2)^2 with (J r = f b z / z^2).
+  const double s0 = std::sqrt(0.35 * 0.35 + 0.1), s1 = std::sqrt(s0 * s0 + std::pow(0.02 * f * 0.5 * 2 / 4, 2));
+  std::printf("[ figures  ] a 1-px sample seen 0.5 m aside: %d x %d px covered, with 2 %% depth error %d x %d "
+              "(cutoff widths %.1f / %.1f px)\n", w0, h0, w1, h1, 2 * 2.5 * s0, 2 * 2.5 * s1);
+  EXPECT_NEAR(w0, 2 * 2.5 * s0, 1.0);
+  EXPECT_NEAR(w1, 2 * 2.5 * s1, 1.0);
+  EXPECT_EQ(h1, h0) << "the epipolar line is horizontal";
+  float worst = 0;
+  for (size_t i = 0; i < im[2].rgba.size(); ++i) worst = std::max(worst, std::abs(im[2].rgba[i] - im[3].rgba[i]));
+  EXPECT_LT(worst, 1e-6f) << "the capture camera's own view";
+  // Pasted from another store: object_to_capture all zeros, no capture ray known.
+  a.object = 1;
+  spread.object_to_capture = {Eigen::Matrix4d::Identity(), Eigen::Matrix4d::Zero()};
+  plain.object_to_capture = spread.object_to_capture;
+  splat_render({a}, side, plain, &im[0], nullptr);
+  splat_render({a}, side, spread, &im[1], nullptr);
+  EXPECT_EQ(im[0].rgba, im[1].rgba);
+}
+
+// Real footage: MSR's 8-bit stereo depth is uncertain by about 1 % (hv capture
+// import-msr writes depth_error = 0.01). Spreading cam0's samples by it raises cam1 seen
+// from cam0 alone (issue 11: +4.85 dB over the forward warp through ingest), and leaves
+// cam0's own view as it was.
+TEST(Splat, RealDepthErrorRaisesAHeldBackViewAndLeavesTheOwnViewAsItWas) {
+  Capture cap;
+  FrameImages im0, im1;
+  std::vector<SliceSample> samples;
+  ASSERT_NO_FATAL_FAILURE(msr_frame0(0, &cap, &im0, &samples, default_slope_window(true)));
+  ASSERT_TRUE(load_camera_frame(cap, 1, 0, &im1).is_ok());
+  EXPECT_EQ(cap.cameras[0].depth_error, 0.01) << "import-msr's";
+  SplatOptions plain, spread;
+  for (const CaptureCamera& cc : cap.cameras) {
+    plain.camera_centres.push_back(cc.camera.centre());
+    spread.depth_error.push_back(cc.depth_error);
+  }
+  spread.camera_centres = plain.camera_centres;
+  double db[2][2];  // [view: cam1, cam0][plain, spread]
+  for (int view = 0; view < 2; ++view) {
+    const Camera& cam = cap.cameras[1 - view].camera;
+    const FrameImages& truth = view ? im0 : im1;
+    Image img[2];
+    splat_render(samples, cam, plain, &img[0], nullptr);
+    splat_render(samples, cam, spread, &img[1], nullptr);
+    std::vector<uint8_t> both(truth.depth.size());
+    for (size_t i = 0; i < both.size(); ++i) {
+      both[i] = truth.depth[i] > 0 && img[0].rgba[4 * i + 3] > 0.5f && img[1].rgba[4 * i + 3] > 0.5f;
+    }
+    for (int k = 0; k < 2; ++k) db[view][k] = psnr(to_rgb8(img[k]), truth.rgb, both);
+  }
+  std::printf("[ figures  ] MSR from cam0's samples: cam1 %.3f dB, with 1 %% depth error %.3f dB; cam0 itself "
+              "%.3f / %.3f dB\n", db[0][0], db[0][1], db[1][0], db[1][1]);
+  EXPECT_GE(db[0][1], db[0][0] + 0.25);
+  EXPECT_NEAR(db[1][1], db[1][0], 0.005);
+}
+
 // The PNG's partial-alpha pixels (boundary matting) carry the colour the EXR does:
 // straight alpha, un-premultiplied in linear light, then encoded. MSR cam0 re-rendered
 // from its own samples and written as PNG is read back as stored and compared with its
