@@ -75,11 +75,22 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
   });
   // An arc's weight, Eq. (6); a negative one is no arc, naming the rule that dropped it.
   constexpr float kDuplicate = -1.0f, kColour = -2.0f, kNormal = -3.0f, kJump = -4.0f, kPending = -5.0f;
+  // Its colour term by the colour distance's 766 values (the mean of three 8-bit
+  // differences is their sum / 765), so an arc takes one exponential, not two.
+  constexpr int kColourSteps = 3 * 255 + 1;
+  std::vector<double> colour_term(kColourSteps);
+  std::vector<uint8_t> colour_far(kColourSteps);
+  for (int d = 0; d < kColourSteps; ++d) {
+    const double dc = d / 765.0;
+    colour_far[d] = dc > o.max_colour_diff;
+    colour_term[d] = std::exp(-dc * dc / (2 * o.eta_c * o.eta_c));
+  }
   auto smooth = [&](const CutNode& a, const CutNode& b) {
-    const double dc = (a.c() - b.c()).cwiseAbs().mean(), dn = 0.5 * (1.0 - a.n().dot(b.n()));
-    if (dc > o.max_colour_diff) return kColour;
+    const int d = std::abs(a.colour[0] - b.colour[0]) + std::abs(a.colour[1] - b.colour[1]) + std::abs(a.colour[2] - b.colour[2]);
+    if (colour_far[d]) return kColour;
+    const double dn = 0.5 * (1.0 - a.n().dot(b.n()));
     if (dn > o.max_normal_diff) return kNormal;
-    return static_cast<float>(std::exp(-dc * dc / (2 * o.eta_c * o.eta_c)) + std::exp(-dn * dn / (2 * o.eta_n * o.eta_n)));
+    return static_cast<float>(colour_term[d] + std::exp(-dn * dn / (2 * o.eta_n * o.eta_n)));
   };
   // Pixel-grid neighbours: captured samples by provenance id (frame, camera, pixel).
   std::vector<uint32_t> by_id;
