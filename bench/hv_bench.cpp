@@ -418,9 +418,11 @@ struct Bench {
   // at each of --threads, plain and with the view weighting and free-space rule of
   // render.splat's view_dependent default (the capture cameras' centres, render/splat.h),
   // the best of `reps` renders each, after one untimed render that faults the scratch's
-  // pages in, as a job's frames after its first find them.
+  // pages in, as a job's frames after its first find them. With `depth_error` (by rig
+  // camera, the capture's) a third row adds it to the view weighting, as a job does.
   void splat_rows(const std::string& name, const std::vector<SliceSample>& in, const Camera& cam,
-                  const std::vector<Camera>& rig, int warp_reps, int reps, SplatScratch* scratch) {
+                  const std::vector<Camera>& rig, int warp_reps, int reps, SplatScratch* scratch,
+                  const std::vector<double>& depth_error = {}) {
     double warp_s = 1e30;
     for (int rep = 0; rep < warp_reps; ++rep) {
       PointWarp pw;
@@ -435,12 +437,14 @@ struct Bench {
       splat_render(in, cam, SplatOptions{}, &img, nullptr, scratch);
     }
     for (int t : threads) {
-      for (bool weighted : {false, true}) {
+      for (int variant = 0; variant < (depth_error.empty() ? 2 : 3); ++variant) {
+        const bool weighted = variant > 0;
         SplatOptions so;
         so.threads = t;
         if (weighted) {
           for (const Camera& c : rig) so.camera_centres.push_back(c.centre());
         }
+        if (variant == 2) so.depth_error = depth_error;
         SplatStats best;
         for (int rep = 0; rep < reps; ++rep) {
           Image img;
@@ -448,7 +452,7 @@ struct Bench {
           splat_render(in, cam, so, &img, &st, scratch);
           if (rep == 0 || st.seconds < best.seconds) best = st;
         }
-        const std::string w = name + "/t" + std::to_string(t) + (weighted ? "/view_weighted" : "");
+        const std::string w = name + "/t" + std::to_string(t) + (variant == 2 ? "/view_weighted_depth_error" : weighted ? "/view_weighted" : "");
         report(w, "seconds", best.seconds, "s");
         report(w, "splats_per_s", in.size() / best.seconds / 1e6, "M/s");
         report(w, "fragments_per_splat", double(best.fragments) / in.size(), "");
@@ -1302,7 +1306,8 @@ struct Bench {
   // Frame 0 of the MSR Breakdancers sample (shared/data), both cameras, ingested into
   // msr_store_dir() and opened. Made anew each run, so it is ingested with this build's
   // defaults and format (a kept one would be scored as the hv that wrote it ingested it).
-  Status msr_store(std::unique_ptr<Store>* s) {
+  // `depth_error`, if given, gets the capture's by camera.
+  Status msr_store(std::unique_ptr<Store>* s, std::vector<double>* depth_error = nullptr) {
     const std::string data = std::string(HV_BENCH_SOURCE_DIR) + "/../shared/data/msr_breakdancers_2cam";
     const std::string store_dir = msr_store_dir();
     std::filesystem::remove_all(store_dir);
@@ -1312,6 +1317,9 @@ struct Bench {
       mo.first_frame = mo.last_frame = 0;
       Capture cap;
       HV_RETURN_IF_ERROR(import_msr(mo, &cap));
+      for (const CaptureCamera& cc : cap.cameras) {
+        if (depth_error) depth_error->push_back(cc.depth_error);
+      }
       std::unique_ptr<Store> w;
       HV_RETURN_IF_ERROR(Store::create(Env::posix(), store_dir, store_options_for(cap), 1 << 20, &w));
       IngestReport r;
@@ -1327,12 +1335,15 @@ struct Bench {
   // this measures what a splat costs besides its fragments.
   Status splat_msr() {
     std::unique_ptr<Store> s;
-    HV_RETURN_IF_ERROR(msr_store(&s));
+    std::vector<double> depth_error;
+    HV_RETURN_IF_ERROR(msr_store(&s, &depth_error));
     std::vector<SliceSample> in;
     HV_RETURN_IF_ERROR(read_slice(*s, Hyperslice::time_range(0, 0, s->options().grid.fps), 0, &in, nullptr));
     report("splat_msr", "samples", in.size(), "");
     SplatScratch scratch;
-    for (const Camera& cam : s->rig()) splat_rows("splat_msr/" + cam.name, in, cam, s->rig(), 3, 3, &scratch);
+    for (const Camera& cam : s->rig()) {
+      splat_rows("splat_msr/" + cam.name, in, cam, s->rig(), 3, 3, &scratch, depth_error);
+    }
     return Status::ok();
   }
 
