@@ -6,6 +6,8 @@
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -382,6 +384,25 @@ TEST(Splat, DepthErrorSpreadsASampleAlongItsCaptureRayAsTheViewSeesIt) {
   float worst = 0;
   for (size_t i = 0; i < im[2].rgba.size(); ++i) worst = std::max(worst, std::abs(im[2].rgba[i] - im[3].rgba[i]));
   EXPECT_LT(worst, 1e-6f) << "the capture camera's own view";
+  // An object turned 90 degrees about x around the sample (a ball's footprint, the same
+  // turned): its capture ray is vertical where it stands now, and so is its spread.
+  SliceSample ball = a;
+  ball.cov[5] = ball.cov[0];
+  ball.object = 1;
+  Eigen::Matrix4d back = Eigen::Matrix4d::Identity();  // now -> captured: turned back, about (0, 0, 2)
+  back.topLeftCorner<3, 3>() = Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  back.topRightCorner<3, 1>() = Eigen::Vector3d(0, 0, 2) - back.topLeftCorner<3, 3>() * Eigen::Vector3d(0, 0, 2);
+  plain.object_to_capture = spread.object_to_capture = {Eigen::Matrix4d::Identity(), back};
+  splat_render({ball}, side, plain, &im[0], nullptr);
+  splat_render({ball}, side, spread, &im[1], nullptr);
+  const auto [bw0, bh0] = extent(im[0], u, v);
+  const auto [bw1, bh1] = extent(im[1], u, v);
+  std::printf("[ figures  ] the same turned 90 degrees about x: %d x %d px, with the depth error %d x %d\n", bw0, bh0,
+              bw1, bh1);
+  // (The centre row is half a pixel off the splat's centre, where a taller ellipse is a
+  // little wider: at most a pixel.)
+  EXPECT_LE(bw1, bw0 + 1) << "its capture ray is vertical now";
+  EXPECT_GE(bh1, bh0 + 10);
   // Pasted from another store: object_to_capture all zeros, no capture ray known.
   a.object = 1;
   spread.object_to_capture = {Eigen::Matrix4d::Identity(), Eigen::Matrix4d::Zero()};
