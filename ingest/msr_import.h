@@ -22,6 +22,10 @@ struct MsrImportOptions {
   double max_z = 120.0;
   double fps = 15.0;
   double units_per_metre = 10.0;  // undocumented by MSR; see docs/format/capture.md
+  // Each camera's depth_error: MSR's depth is stereo, 8 bits over inverse depth, about 1 %
+  // of the distance (leave-one-out on Breakdancers, 0.5 % to 2 %: docs/rendering.md,
+  // "Depth error").
+  double depth_error = 0.01;
   std::string colour_pattern = "cam{cam}/color-cam{cam}-f{frame:03}.jpg";
   std::string depth_pattern = "cam{cam}/depth-cam{cam}-f{frame:03}.png";
 };

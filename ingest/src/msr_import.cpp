@@ -13,11 +13,6 @@
 namespace hv {
 namespace {
 
-// The MSR sequences' depth is stereo, 8 bits over inverse depth: about 1 % of the
-// distance, a few quantisation steps at the dancers (leave-one-out on Breakdancers, 0.5 %
-// to 2 %: docs/rendering.md, "Depth error").
-constexpr double kMsrDepthError = 0.01;
-
 std::string replace_all(std::string s, const std::string& from, const std::string& to) {
   for (size_t p = s.find(from); p != std::string::npos; p = s.find(from, p + to.size())) {
     s.replace(p, from.size(), to);
@@ -101,7 +96,7 @@ Status import_msr(const MsrImportOptions& opt, Capture* out) {
     cc.encoding.min_z = opt.min_z;
     cc.encoding.max_z = opt.max_z;
     cc.encoding.world_z = true;
-    cc.depth_error = kMsrDepthError;
+    cc.depth_error = opt.depth_error;
     by_index[index] = cc;
   }
   std::vector<int> keep = opt.cameras;

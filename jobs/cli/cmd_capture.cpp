@@ -106,6 +106,10 @@ void add_capture(CLI::App& app, int* rc) {
   msr->add_option("--fps", opt->fps, "Frame rate")->capture_default_str();
   msr->add_option("--units-per-metre", opt->units_per_metre, "Scene units per metre (MSR leaves it undocumented)")
       ->capture_default_str();
+  msr->add_option("--depth-error", opt->depth_error,
+                  "Each camera's depth_error: the depth's std-dev as a fraction of distance (0: trusted)")
+      ->check(CLI::Range(0.0, 0.5))
+      ->capture_default_str();
   msr->add_option("-o,--output", *out, "Manifest to write")->capture_default_str();
   msr->callback([=] {
     if (!frames->empty()) {
