@@ -35,7 +35,6 @@ class NeighbourGrid {
   uint32_t point(size_t k) const { return index_[k]; }
   Cell cell(size_t c) const;
   const float* position(size_t k) const { return &xyz_[3 * k]; }
-  size_t bytes() const;
 
   // The points of this grid in the cells at most `reach` from a cell along each axis: the
   // candidates of every query in that cell of a grid of the same side whose radius is at
@@ -47,8 +46,8 @@ class NeighbourGrid {
     size_t size() const;
     // The k nearest candidates at squared distance <= r2 of p, a point in the cell
     // gathered, into idx / d2 (room for k each, the constructor's point numbers); returns
-    // how many. Distances are summed as
-    // nanoflann's L2_Simple_Adaptor sums them, so the two agree to the bit.
+    // how many. Distances are summed as nanoflann's L2_Simple_Adaptor sums them, so the
+    // two agree to the bit.
     size_t knn_within(const float* p, size_t k, float r2, uint32_t* idx, float* d2) const;
 
    private:

@@ -182,8 +182,8 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
     });
     // A pair joined twice (an intra pair found from both ends, or one that is also a grid
     // pair) is one arc: the grid arc, else the intra arc at the lower index. Both ends are
-    // in frame f. Only the arcs kept are weighed here: Eq. (6)'s two exponentials were a
-    // quarter of the build's instructions, and a mutual pair's were computed at both ends.
+    // in frame f. Only the arcs kept are weighed, here (in the search a mutual pair was
+    // weighed at both ends, and Eq. (6)'s exponentials were a quarter of the build).
     auto grid_pair = [&](size_t i, uint32_t j) {
       for (int g = ki + kt; g < slots; ++g) {
         if (nbr[i * slots + g] == j || nbr[static_cast<size_t>(j) * slots + g] == i) return true;

@@ -65,8 +65,8 @@ struct ViewTerms {
   Eigen::Vector3d centre;  // the view's centre, cam.centre()
   double max_lambda;       // (max_radius_px / cutoff)^2: the largest eigenvalue of S unclamped
   const float* linear;     // srgb_to_linear_table()
-  // By object id, where depth_error is given: the linear part of object_to_capture's
-  // inverse, which takes a capture ray back to the object's place (identity past the end).
+  // By object id, beside object_to_capture where depth_error is given: the inverse of its
+  // linear part, which takes a capture ray back to the object's place.
   std::vector<Eigen::Matrix3d> capture_to_object;
   bool core_boxes;         // the image fits Projected::core's 16 bits (else the cutoff's box serves)
 };
@@ -91,21 +91,20 @@ bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, con
   Eigen::Matrix3d V;
   V << s.cov[0], s.cov[1], s.cov[2], s.cov[1], s.cov[3], s.cov[4], s.cov[2], s.cov[4], s.cov[5];
   Eigen::Matrix2d S = o.splat_scale * o.splat_scale * (J * V * J.transpose());
+  // Where the sample was captured, for the view weighting and the depth error: its place,
+  // or a moved object's taken back through object_to_capture (`back`; all zeros: pasted
+  // from another store, seen by none of its capture cameras).
+  const Eigen::Matrix4d* back = s.object > 0 && s.object < o.object_to_capture.size() ? &o.object_to_capture[s.object] : nullptr;
+  const bool captured = s.camera < o.camera_centres.size() && (!back || (*back)(3, 3) != 0);
+  const Eigen::Vector3d at = captured && back ? Eigen::Vector3d(back->topLeftCorner<3, 3>() * x + back->topRightCorner<3, 1>()) : x;
   // The capture camera's depth error e: the point lies along r = x - c with std-dev e |r|,
   // which adds e^2 (J r)(J r)^T to its screen covariance (the footprint of Eq. 7 widened
-  // by the position's uncertainty; J r = 0 at the capture camera's own view).
-  if (s.camera < o.depth_error.size() && o.depth_error[s.camera] > 0 && s.camera < o.camera_centres.size()) {
-    Eigen::Vector3d r = x - o.camera_centres[s.camera];
-    bool known = true;
-    if (s.object > 0 && s.object < o.object_to_capture.size()) {  // the ray where it was captured, moved here
-      const Eigen::Matrix4d& m = o.object_to_capture[s.object];
-      known = m(3, 3) != 0;
-      r = vt.capture_to_object[s.object] * (m.topLeftCorner<3, 3>() * x + m.topRightCorner<3, 1>() - o.camera_centres[s.camera]);
-    }
-    if (known) {
-      const Eigen::Vector2d g = J * r;
-      S += (o.depth_error[s.camera] * o.depth_error[s.camera]) * (g * g.transpose());
-    }
+  // by the position's uncertainty; J r = 0 at the capture camera's own view). A moved
+  // object's ray is the one it was captured along, moved here.
+  if (captured && s.camera < o.depth_error.size() && o.depth_error[s.camera] > 0) {
+    const Eigen::Vector3d ray = at - o.camera_centres[s.camera];
+    const Eigen::Vector2d g = J * (back ? Eigen::Vector3d(vt.capture_to_object[s.object] * ray) : ray);
+    S += (o.depth_error[s.camera] * o.depth_error[s.camera]) * (g * g.transpose());
   }
   S(0, 0) += o.lowpass;
   S(1, 1) += o.lowpass;
@@ -150,23 +149,15 @@ bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, con
   p->camera = s.camera;
   p->measured_here = s.object == 0;
   p->view_a = -1.0f;
-  if (!o.camera_centres.empty() && s.camera < o.camera_centres.size()) {
-    Eigen::Vector3d to_view = vt.centre - x, at = x;
-    bool known = true;
-    if (s.object > 0 && s.object < o.object_to_capture.size()) {  // back to where it was captured
-      const Eigen::Matrix4d& m = o.object_to_capture[s.object];
-      known = m(3, 3) != 0;
-      to_view = m.topLeftCorner<3, 3>() * to_view;
-      at = m.topLeftCorner<3, 3>() * x + m.topRightCorner<3, 1>();
-    }
-    if (known) {
-      const Eigen::Vector3d to_capture = o.camera_centres[s.camera] - at;
-      const double len2 = to_view.squaredNorm() * to_capture.squaredNorm();
-      const double cos_a = len2 > 0 ? to_view.dot(to_capture) / std::sqrt(len2) : 1.0;
-      const double a = std::acos(std::clamp(cos_a, -1.0, 1.0)) * 180.0 / M_PI;
-      p->view_a = static_cast<float>(a);
-      p->view_b = static_cast<float>(view_pow(a + kViewEpsDeg, -o.view_power));
-    }
+  if (captured) {  // the angle where it was captured
+    const Eigen::Vector3d to_view = back ? Eigen::Vector3d(back->topLeftCorner<3, 3>() * (vt.centre - x))
+                                         : Eigen::Vector3d(vt.centre - x);
+    const Eigen::Vector3d to_capture = o.camera_centres[s.camera] - at;
+    const double len2 = to_view.squaredNorm() * to_capture.squaredNorm();
+    const double cos_a = len2 > 0 ? to_view.dot(to_capture) / std::sqrt(len2) : 1.0;
+    const double a = std::acos(std::clamp(cos_a, -1.0, 1.0)) * 180.0 / M_PI;
+    p->view_a = static_cast<float>(a);
+    p->view_b = static_cast<float>(view_pow(a + kViewEpsDeg, -o.view_power));
   }
   // Evidence serves the free-space rule only, which needs its view angle and its
   // measurement where it was captured.

@@ -78,12 +78,6 @@ NeighbourGrid::Cell NeighbourGrid::cell(size_t c) const {
   return Cell{cell_x_[c], static_cast<int32_t>(key & kLimit), static_cast<int32_t>(key >> kBits)};
 }
 
-size_t NeighbourGrid::bytes() const {
-  return xyz_.capacity() * sizeof(float) + (index_.capacity() + cell_begin_.capacity() + row_begin_.capacity() +
-                                            slots_.capacity()) * sizeof(uint32_t) +
-         cell_x_.capacity() * sizeof(int32_t) + row_key_.capacity() * sizeof(uint64_t);
-}
-
 size_t NeighbourGrid::find_row(uint64_t key) const {
   for (uint64_t s = slot_of(key, mask_);; s = (s + 1) & mask_) {
     const uint32_t r = slots_[s];
@@ -167,21 +161,19 @@ size_t NeighbourGrid::Candidates::knn_within(const float* p, size_t k, float r2,
       while (lo < hi && gyz + gap[0][reach + cell_x[lo] - at_.x] > bound) ++lo;
       while (hi > lo && gyz + gap[0][reach + cell_x[hi - 1] - at_.x] > bound) --hi;
     }
-    {
-      const float* q = xyz + 3 * size_t{cell_begin[lo]};
-      for (uint32_t j = cell_begin[lo], e = cell_begin[hi]; j < e; ++j, q += 3) {
-        const float dx = px - q[0], dy = py - q[1], dz = pz - q[2];
-        const float d = dx * dx + dy * dy + dz * dz;  // as L2_Simple_Adaptor: ((0 + dx^2) + dy^2) + dz^2
-        if (!(d <= r2)) continue;
-        const uint32_t i = index[j];
-        if (n == k && !(d < d2[k - 1] || (d == d2[k - 1] && i < idx[k - 1]))) continue;
-        size_t at = n < k ? n++ : k - 1;  // a full set drops its farthest
-        for (; at > 0 && (d2[at - 1] > d || (d2[at - 1] == d && idx[at - 1] > i)); --at) {
-          idx[at] = idx[at - 1], d2[at] = d2[at - 1];
-        }
-        idx[at] = i, d2[at] = d;
-        if (n == k) bound = d2[k - 1] * kSlack;
+    const float* q = xyz + 3 * size_t{cell_begin[lo]};
+    for (uint32_t j = cell_begin[lo], e = cell_begin[hi]; j < e; ++j, q += 3) {
+      const float dx = px - q[0], dy = py - q[1], dz = pz - q[2];
+      const float d = dx * dx + dy * dy + dz * dz;  // as L2_Simple_Adaptor: ((0 + dx^2) + dy^2) + dz^2
+      if (!(d <= r2)) continue;
+      const uint32_t i = index[j];
+      if (n == k && !(d < d2[k - 1] || (d == d2[k - 1] && i < idx[k - 1]))) continue;
+      size_t at = n < k ? n++ : k - 1;  // a full set drops its farthest
+      for (; at > 0 && (d2[at - 1] > d || (d2[at - 1] == d && idx[at - 1] > i)); --at) {
+        idx[at] = idx[at - 1], d2[at] = d2[at - 1];
       }
+      idx[at] = i, d2[at] = d;
+      if (n == k) bound = d2[k - 1] * kSlack;
     }
   }
   return n;
