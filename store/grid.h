@@ -34,10 +34,12 @@ struct Bounds4 {
   float lo[4] = {INFINITY, INFINITY, INFINITY, INFINITY};
   float hi[4] = {-INFINITY, -INFINITY, -INFINITY, -INFINITY};
   bool empty() const { return lo[0] > hi[0]; }
+  // A NaN coordinate leaves the box as it was, as std::fmin / std::fmax would (which are
+  // calls into libm on x86-64 without -ffast-math: 2 % of an ingest, once a sample).
   void extend(const float p[4]) {
     for (int i = 0; i < 4; ++i) {
-      lo[i] = std::fmin(lo[i], p[i]);
-      hi[i] = std::fmax(hi[i], p[i]);
+      lo[i] = p[i] < lo[i] ? p[i] : lo[i];
+      hi[i] = p[i] > hi[i] ? p[i] : hi[i];
     }
   }
   void extend(const Bounds4& b) {

@@ -118,7 +118,17 @@ void process_frame(const Capture& capture, const Store& store, const IngestOptio
   size_t a = 0;
   for (uint32_t b : by_key) {
     tile.clear();
-    for (uint32_t j = 0; j < count[b]; ++j) tile.push_back(samples[order[a + j]]);
+    // The frame's samples are read out of order (a tile's pixels are runs of its rows):
+    // each one's two cache lines are asked for a few samples ahead.
+    constexpr uint32_t kAhead = 8;
+    for (uint32_t j = 0; j < count[b]; ++j) {
+      if (j + kAhead < count[b]) {
+        const char* ahead = reinterpret_cast<const char*>(&samples[order[a + j + kAhead]]);
+        __builtin_prefetch(ahead);
+        __builtin_prefetch(ahead + sizeof(Hypersurfel) - 1);
+      }
+      tile.push_back(samples[order[a + j]]);
+    }
     work->blocks.push_back(encode_tile_block(grid, store.options().codec, store.options().zstd_level, keys[b],
                                              tile.data(), tile.size(), rig));
     a += count[b];
