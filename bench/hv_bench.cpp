@@ -1,5 +1,7 @@
 // hv_bench: named workloads over hv's stages, printing figures (after LevelDB's
 // db_bench). Each workload prints "name  metric  value  unit" lines; --json writes all.
+// --compare runs the workloads that measure hv beside a peer or a limit on the same
+// frames and ends with those ratios together (issue 12's side-by-side list).
 //
 //   ingest          synthesise a capture once, ingest it at 1 and 2 threads:
 //                   pixels/s, surfels/s, MB/s written, bytes per hypersurfel
@@ -11,7 +13,8 @@
 //                   without the rig's tangent prediction), Draco q14/q16
 //   slice_cold      every frame's time slice, page cache dropped, small tile cache:
 //                   samples/s, and the ratio to a plain read of the same tile bytes
-//   slice_warm      the same with every tile in the cache (second pass)
+//   slice_warm      the same with every tile in the cache (second pass), against a memcpy
+//                   of the decoded samples of the blocks the slices meet
 //   splat           EWA splatting at 1024x768 of 1M and 10M splats, 1 and 2 threads, beside the
 //                   nearest-point forward warp of the same samples (the floor)
 //   graph           4D graph-cut object selection at about 100k, 1M and 5M nodes, 1 and 2
@@ -50,6 +53,7 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <tuple>
@@ -111,7 +115,13 @@ struct Bench {
     std::printf("%-16s %-34s %14.3f %s\n", workload.c_str(), metric.c_str(), value, unit.c_str());
     std::fflush(stdout);
     results[workload][metric] = value;
+    if (unit == "x") ratios.push_back({workload, metric, value});
   }
+  struct Ratio {
+    std::string workload, metric;
+    double value;
+  };
+  std::vector<Ratio> ratios;  // every figure in "x": hv beside a peer or a limit, printed again by --compare
   std::string quality_capture;  // --capture: the quality workload's footage ("": the synthetic capture)
   std::string measured_store;   // --store: store_open measures this store's open instead of its own
   int quality_frame = -1;
@@ -376,6 +386,34 @@ struct Bench {
     report(w, "tiles_read_per_frame", double(st.tiles_read) / sum.frames.size(), "");
     report(w, "blocks_read_per_frame", double(st.blocks_read) / sum.frames.size(), "");
     report(w, "tile_MB_read_per_s", st.bytes_read / secs / 1e6, "MB/s");
+    if (warm) {
+      // Peer: a memcpy of the decoded samples of the blocks each frame's slice meets (the
+      // bytes it scans in the cache) into one reused buffer: the floor for a warm slice.
+      std::vector<uint64_t> frame_bytes;
+      for (int f : sum.frames) {
+        const Hyperslice h = Hyperslice::time_range(f, f, fps);
+        uint64_t bytes = 0;
+        for (const TileKey& k : s->tile_keys()) {
+          if (!h.intersects(s->tile_meta(k)->bounds)) continue;
+          for (const TileBlock& b : s->tile_meta(k)->blocks) {
+            if (h.intersects(b.bounds)) bytes += uint64_t{b.count} * sizeof(Hypersurfel);
+          }
+        }
+        frame_bytes.push_back(bytes);
+      }
+      const uint64_t largest = frame_bytes.empty() ? 0 : *std::max_element(frame_bytes.begin(), frame_bytes.end());
+      std::vector<char> from(largest, 1), to(largest, 0);  // both written once: no page faults timed
+      uint64_t copied = 0;
+      const auto t1 = Clock::now();
+      for (uint64_t bytes : frame_bytes) {
+        std::memcpy(to.data(), from.data(), bytes);
+        copied += bytes;
+      }
+      const double copy = since(t1);
+      if (largest > 0 && to[largest / 2] != 1) return Status::corruption("slice_warm: the memcpy peer copied nothing");
+      report(w, "memcpy_same_decoded_bytes_MB_per_s", copied / copy / 1e6, "MB/s");
+      report(w, "slice_time_over_memcpy_time", secs / copy, "x");
+    }
     if (!warm) {
       // Peer: a plain read of the same bytes (the blocks the slices read), page cache
       // dropped the same way.
@@ -1125,7 +1163,9 @@ struct Bench {
           found += n;
         });
       });
-      report("kdtree", "grid_knn9_within_r_M_queries_per_s_t" + std::to_string(t), fs.size() / since(t0) / 1e6, "M/s");
+      const double grid_query_secs = since(t0);
+      report("kdtree", "grid_knn9_within_r_M_queries_per_s_t" + std::to_string(t), fs.size() / grid_query_secs / 1e6, "M/s");
+      report("kdtree", "grid_speedup_over_nanoflann_within_r_t" + std::to_string(t), secs / grid_query_secs, "x");
       if (t == threads.front()) {
         report("kdtree", "grid_build_M_per_s", fs.size() / grid_secs / 1e6, "M/s");
         report("kdtree", "grid_knn9_within_r_mean_found", double(found) / fs.size(), "");
@@ -1176,6 +1216,7 @@ struct Bench {
     report("graph_pcl", "hv_iou", hv_iou, "");
     report("graph_pcl", "pcl_seconds", pcl_s, "s");
     report("graph_pcl", "pcl_iou", pcl_iou, "");
+    report("graph_pcl", "hv_speedup_over_pcl", pcl_s / (st.build_seconds + st.solve_seconds), "x");
     return Status::ok();
   }
 #endif
@@ -1548,8 +1589,23 @@ int main(int argc, char** argv) {
   app.add_option("--depth-error", b.quality_depth_error,
                  "quality: every camera's depth_error (the depth's std-dev a unit of distance; default: the capture's)")
       ->check(CLI::Range(0.0, 0.5));
+  bool compare = false;
+  app.add_flag("--compare", compare,
+               "Run the side-by-side workloads on the same frames (ingest and a plain sequential write; cold slices "
+               "and a plain read of their bytes; warm slices and a memcpy of the decoded bytes; splatting and the "
+               "nearest-point forward warp; the graph cut's neighbour grid and nanoflann; PCL and Open3D where built) "
+               "and end with their ratios; --workloads, if given too, replaces the list");
   app.add_option("--json", json, "Also write every figure to this JSON file");
   CLI11_PARSE(app, argc, argv);
+  if (compare && app.count("--workloads") == 0) {
+    workloads = "ingest,seq_write,slice_cold,slice_warm,splat,kdtree";
+#ifdef HV_BENCH_HAVE_PCL
+    workloads += ",graph_pcl";
+#endif
+#ifdef HV_BENCH_HAVE_OPEN3D
+    workloads += ",open3d";
+#endif
+  }
   std::filesystem::create_directories(b.dir);
   std::stringstream ss(workloads);
   std::string w;
@@ -1588,6 +1644,12 @@ int main(int argc, char** argv) {
     }
   }
   std::printf("%-16s %-34s %14.1f %s\n", "process", "peak_rss", hv::peak_rss_bytes() / 1048576.0, "MiB");
+  if (compare) {
+    // The ratios again, together: each is hv's figure beside its peer's in this run (the
+    // metric's name says which over which), so machines and days compare by ratio.
+    std::printf("\nside by side, this run, this machine:\n");
+    for (const auto& r : b.ratios) std::printf("  %-28s %-44s %10.3f x\n", r.workload.c_str(), r.metric.c_str(), r.value);
+  }
   if (!json.empty()) {
     std::ofstream f(json);
     f << b.results.dump(2) << "\n";
