@@ -7,6 +7,7 @@
 #include <Eigen/LU>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstring>
@@ -441,6 +442,14 @@ std::string residual_column(const std::vector<uint32_t>& dense, size_t n) {
   return std::string(1, kSparseResiduals) + mask + shuffled(values);
 }
 
+// The bits set in a 6-bit mask (__builtin_popcount is a call into libgcc without
+// -mpopcnt: 1.3 % of a cold slice).
+constexpr auto kBitsSet = [] {
+  std::array<uint8_t, 64> bits{};
+  for (int m = 0; m < 64; ++m) bits[m] = static_cast<uint8_t>((m & 1) + (m >> 1 & 1) + (m >> 2 & 1) + (m >> 3 & 1) + (m >> 4 & 1) + (m >> 5 & 1));
+  return bits;
+}();
+
 // The inverse; false if the column is damaged (its size, layout byte or masks disagree).
 bool dense_residuals(std::string_view column, size_t n, std::vector<uint32_t>* dense,
                      std::vector<uint32_t>* scratch) {
@@ -458,7 +467,7 @@ bool dense_residuals(std::string_view column, size_t n, std::vector<uint32_t>* d
   size_t set = 0;
   for (size_t i = 0; i < n; ++i) {
     if (mask[i] >> 6) return false;
-    set += static_cast<size_t>(__builtin_popcount(mask[i]));
+    set += kBitsSet[mask[i]];
   }
   if (set != m) return false;
   std::vector<uint32_t>& values = *scratch;
