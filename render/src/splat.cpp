@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <numeric>
 
 namespace hv {
 namespace {
@@ -309,12 +310,26 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
       for (int tx = tx0; tx <= tx1; ++tx) fn(static_cast<size_t>(ty) * tiles_x + tx);
     }
   };
+  // Per chunk, beside the tile counts: the culled samples and a cutout's evidence (which
+  // is neither a splat nor culled), counted here rather than in a serial pass over every
+  // projected splat (a tenth of a 1 M render at 2 threads).
+  std::vector<uint64_t> chunk_culled(n_chunks, 0), chunk_evidence(n_chunks, 0);
   arena.execute([&] {
     tbb::parallel_for(size_t{0}, n_chunks, [&](size_t c) {
       uint32_t* count = &at[c * n_tiles];
+      uint64_t culled = 0, evidence = 0;
       for (size_t i = c * kChunk; i < std::min(proj.size(), (c + 1) * kChunk); ++i) {
-        if (ok[i]) each_tile(proj[i], [&](size_t t) { ++count[t]; });
+        if (ok[i]) {
+          each_tile(proj[i], [&](size_t t) { ++count[t]; });
+        } else if (proj[i].evidence) {
+          ++evidence;
+        } else {
+          ++culled;
+        }
+        evidence += ok[i] && proj[i].evidence;
       }
+      chunk_culled[c] = culled;
+      chunk_evidence[c] = evidence;
     });
   });
   std::vector<size_t> tile_begin(n_tiles + 1, 0);
@@ -338,11 +353,8 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
       }
     });
   });
-  uint64_t culled = 0, evidence = 0;  // a cutout's evidence is neither a splat nor culled
-  for (size_t i = 0; i < proj.size(); ++i) {
-    if (proj[i].evidence) ++evidence;
-    else culled += ok[i] == 0;
-  }
+  const uint64_t culled = std::accumulate(chunk_culled.begin(), chunk_culled.end(), uint64_t{0});
+  const uint64_t evidence = std::accumulate(chunk_evidence.begin(), chunk_evidence.end(), uint64_t{0});
   struct Bin {
     const uint32_t* b;
     const uint32_t* e;
