@@ -99,9 +99,35 @@ Status observe(const std::string& store, std::string* out) {
 
 constexpr int kPoints = 52;  // kill points per run (each costs a run and a resume)
 
+// The threads this process runs now (/proc/self/status), 0 if unknown.
+int threads_now() {
+  std::FILE* f = std::fopen("/proc/self/status", "r");
+  if (!f) return 0;
+  char line[256];
+  int n = 0;
+  while (std::fgets(line, sizeof(line), f)) {
+    if (std::sscanf(line, "Threads: %d", &n) == 1) break;
+  }
+  std::fclose(f);
+  return n;
+}
+
+// The threads before any test ran: those the libraries start as they load (log4cplus's
+// pool, through OpenVDB), which a child never needs.
+const int kThreadsAtStart = threads_now();
+
 class CrashLoop : public ::testing::Test {
  protected:
   void SetUp() override {
+    // A child forked from a process whose earlier tests started thread pools (TBB's,
+    // OpenEXR's) inherits the pools without their threads and can wait on them for ever:
+    // run after such tests in one process, this test would hang, so it says why and
+    // skips instead. ctest runs every test in a process of its own, where it runs.
+    if (threads_now() > kThreadsAtStart) {
+      GTEST_SKIP() << "earlier tests in this process started threads (" << threads_now() << " now, "
+                   << kThreadsAtStart << " at start); run the crash loops alone, e.g. with "
+                      "--gtest_filter='CrashLoop.*', or through ctest";
+    }
     o_ = test::synth_options(2, 64, 48, 8);
     ChildResult r = in_child([&](std::string*) {
       Capture cap;
