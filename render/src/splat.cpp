@@ -259,7 +259,16 @@ void size_for(std::vector<T>* v, size_t n) {
 void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
                   const SplatOptions& o, Image* out, SplatStats* stats, SplatScratch* scratch) {
   const auto start = std::chrono::steady_clock::now();
-  out->resize(cam.width, cam.height);
+  // Sized, not cleared: the tiles' resolve writes every pixel's colour, depth and id (a
+  // serial clear of a 1024 x 768 frame's 19 MB took as long as that).
+  out->width = cam.width;
+  out->height = cam.height;
+  const size_t n_image = static_cast<size_t>(cam.width) * cam.height;
+  out->rgba.resize(4 * n_image);
+  out->z.resize(n_image);
+  out->id.resize(n_image);
+  out->shadow.clear();
+  out->z_nearest.clear();
   if (o.keep_nearest_depth) out->z_nearest.assign(static_cast<size_t>(cam.width) * cam.height, 0.0f);
   const int tpx = std::max(8, o.tile_px);
   const int tiles_x = (cam.width + tpx - 1) / tpx, tiles_y = (cam.height + tpx - 1) / tpx;
@@ -628,6 +637,9 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
           } else if (bs.w[k4] > 0) {
             out->z[ip] = bs.wz[k4] / bs.w[k4];
             out->id[ip] = static_cast<uint32_t>(bs.id[k4]);
+          } else {
+            out->z[ip] = 0;  // empty (Image)
+            out->id[ip] = 0;
           }
         }
       }
