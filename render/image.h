@@ -22,7 +22,10 @@ struct Image {
   std::vector<uint32_t> id;    // label of the front surface; 0 = empty
   std::vector<float> shadow;   // empty: no light; else how much shadow darkened each pixel (0..1)
   std::vector<float> z_nearest;  // empty unless asked for: the nearest splat core's depth (else any splat's; 0: none)
-  void resize(int w, int h);
+  void resize(int w, int h);  // every pixel empty: colour, depth and id zero
+  // Sized for a writer that sets every pixel's colour, depth and id (the splatter's
+  // resolve): their values are left as they were, not cleared. shadow and z_nearest empty.
+  void size_for_overwrite(int w, int h);
   // 8-bit straight (un-premultiplied) sRGB of pixel i, channel c (0..2).
   uint8_t srgb8(size_t i, int c) const;
 };

@@ -9,6 +9,7 @@
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfOutputFile.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -55,15 +56,22 @@ Status display_rgb(const DisplayTransform& t, float* rgb, size_t pixels) {
 
 }  // namespace
 
-void Image::resize(int w, int h) {
+void Image::size_for_overwrite(int w, int h) {
   width = w;
   height = h;
   const size_t n = static_cast<size_t>(w) * h;
-  rgba.assign(4 * n, 0.0f);
-  z.assign(n, 0.0f);
-  id.assign(n, 0);
+  rgba.resize(4 * n);
+  z.resize(n);
+  id.resize(n);
   shadow.clear();
   z_nearest.clear();
+}
+
+void Image::resize(int w, int h) {
+  size_for_overwrite(w, h);
+  std::fill(rgba.begin(), rgba.end(), 0.0f);
+  std::fill(z.begin(), z.end(), 0.0f);
+  std::fill(id.begin(), id.end(), 0u);
 }
 
 uint8_t Image::srgb8(size_t i, int c) const {

@@ -259,16 +259,9 @@ void size_for(std::vector<T>* v, size_t n) {
 void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
                   const SplatOptions& o, Image* out, SplatStats* stats, SplatScratch* scratch) {
   const auto start = std::chrono::steady_clock::now();
-  // Sized, not cleared: the tiles' resolve writes every pixel's colour, depth and id (a
-  // serial clear of a 1024 x 768 frame's 19 MB took as long as that).
-  out->width = cam.width;
-  out->height = cam.height;
-  const size_t n_image = static_cast<size_t>(cam.width) * cam.height;
-  out->rgba.resize(4 * n_image);
-  out->z.resize(n_image);
-  out->id.resize(n_image);
-  out->shadow.clear();
-  out->z_nearest.clear();
+  // Not cleared: the tiles' resolve writes every pixel (a clear was a serial pass over
+  // 19 MB at 1024 x 768).
+  out->size_for_overwrite(cam.width, cam.height);
   if (o.keep_nearest_depth) out->z_nearest.assign(static_cast<size_t>(cam.width) * cam.height, 0.0f);
   const int tpx = std::max(8, o.tile_px);
   const int tiles_x = (cam.width + tpx - 1) / tpx, tiles_y = (cam.height + tpx - 1) / tpx;
@@ -319,23 +312,18 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
       for (int tx = tx0; tx <= tx1; ++tx) fn(static_cast<size_t>(ty) * tiles_x + tx);
     }
   };
-  // Per chunk, beside the tile counts: the culled samples and a cutout's evidence (which
-  // is neither a splat nor culled), counted here rather than in a serial pass over every
-  // projected splat (a tenth of a 1 M render at 2 threads).
+  // Per chunk, beside the tile counts: a cutout's evidence (neither a splat nor culled)
+  // and the culled samples, counted here rather than in a serial pass over every
+  // projected splat.
   std::vector<uint64_t> chunk_culled(n_chunks, 0), chunk_evidence(n_chunks, 0);
   arena.execute([&] {
     tbb::parallel_for(size_t{0}, n_chunks, [&](size_t c) {
       uint32_t* count = &at[c * n_tiles];
       uint64_t culled = 0, evidence = 0;
       for (size_t i = c * kChunk; i < std::min(proj.size(), (c + 1) * kChunk); ++i) {
-        if (ok[i]) {
-          each_tile(proj[i], [&](size_t t) { ++count[t]; });
-        } else if (proj[i].evidence) {
-          ++evidence;
-        } else {
-          ++culled;
-        }
-        evidence += ok[i] && proj[i].evidence;
+        if (proj[i].evidence) ++evidence;
+        else culled += ok[i] == 0;
+        if (ok[i]) each_tile(proj[i], [&](size_t t) { ++count[t]; });
       }
       chunk_culled[c] = culled;
       chunk_evidence[c] = evidence;

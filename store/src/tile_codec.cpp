@@ -446,7 +446,7 @@ std::string residual_column(const std::vector<uint32_t>& dense, size_t n) {
 // -mpopcnt: 1.3 % of a cold slice).
 constexpr auto kBitsSet = [] {
   std::array<uint8_t, 64> bits{};
-  for (int m = 0; m < 64; ++m) bits[m] = static_cast<uint8_t>((m & 1) + (m >> 1 & 1) + (m >> 2 & 1) + (m >> 3 & 1) + (m >> 4 & 1) + (m >> 5 & 1));
+  for (int m = 0; m < 64; ++m) bits[m] = static_cast<uint8_t>(__builtin_popcount(m));  // at compile time
   return bits;
 }();
 
