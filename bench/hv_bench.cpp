@@ -107,6 +107,7 @@ struct Bench {
   SynthOptions synth;
   std::vector<int> threads = {1, 2};
   std::vector<std::string> graph_cases = {"100k", "1M", "5M"};  // --graph-cases
+  int slice_passes = 1;  // --slice-passes: slice_warm's timed passes over every frame
   nlohmann::json results = nlohmann::json::object();
   double ingest_bytes_per_s = 0;
   uint64_t ingest_bytes = 0;
@@ -378,13 +379,14 @@ struct Bench {
     samples = 0;
     st = SliceStats{};
     const auto t0 = Clock::now();
-    HV_RETURN_IF_ERROR(pass(&samples, &st));
+    for (int k = 0; k < (warm ? slice_passes : 1); ++k) HV_RETURN_IF_ERROR(pass(&samples, &st));
     const double secs = since(t0);
     const std::string w = warm ? "slice_warm" : "slice_cold";
     report(w, "frames", sum.frames.size(), "");
     report(w, "samples_per_s", samples / secs / 1e6, "M/s");
-    report(w, "tiles_read_per_frame", double(st.tiles_read) / sum.frames.size(), "");
-    report(w, "blocks_read_per_frame", double(st.blocks_read) / sum.frames.size(), "");
+    const double frames_read = double(sum.frames.size()) * (warm ? slice_passes : 1);
+    report(w, "tiles_read_per_frame", st.tiles_read / frames_read, "");
+    report(w, "blocks_read_per_frame", st.blocks_read / frames_read, "");
     report(w, "tile_MB_read_per_s", st.bytes_read / secs / 1e6, "MB/s");
     if (warm) {
       // Peer: a memcpy of the decoded samples of the blocks each frame's slice meets (the
@@ -405,9 +407,11 @@ struct Bench {
       std::vector<char> from(largest, 1), to(largest, 0);  // both written once: no page faults timed
       uint64_t copied = 0;
       const auto t1 = Clock::now();
-      for (uint64_t bytes : frame_bytes) {
-        std::memcpy(to.data(), from.data(), bytes);
-        copied += bytes;
+      for (int k = 0; k < slice_passes; ++k) {  // as many passes as the slice's
+        for (uint64_t bytes : frame_bytes) {
+          std::memcpy(to.data(), from.data(), bytes);
+          copied += bytes;
+        }
       }
       const double copy = since(t1);
       if (largest > 0 && to[largest / 2] != 1) return Status::corruption("slice_warm: the memcpy peer copied nothing");
@@ -1569,6 +1573,9 @@ int main(int argc, char** argv) {
   app.add_option("--height", b.synth.height, "Synthetic capture: height")->capture_default_str();
   app.add_option("--frames", b.synth.frames, "Synthetic capture: frames")->capture_default_str();
   app.add_option("--threads", b.threads, "Thread counts for ingest, splat, splat_msr, graph and kdtree")->delimiter(',');
+  app.add_option("--slice-passes", b.slice_passes, "slice_warm: timed passes over every frame (one is about 0.2 s; more steady the figure on a noisy machine)")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
   app.add_option("--graph-cases", b.graph_cases, "graph: the cases to run (100k, 1M, 5M)")
       ->delimiter(',')
       ->check(CLI::IsMember({"100k", "1M", "5M"}))

@@ -22,7 +22,7 @@ struct SliceStats {
   uint64_t tiles_total = 0;    // the store's
   uint64_t tiles_read = 0;     // after culling by bounds
   uint64_t samples_scanned = 0;
-  uint64_t samples_kept = 0;
+  uint64_t samples_kept = 0;     // appended to the output (inside the slice, and selected)
   uint64_t bytes_read = 0;     // compressed bytes of the tiles read (of their blocks read)
   uint64_t blocks_read = 0;    // a time slice of a tile not cached whole reads only its blocks
   void add(const SliceStats& o);

@@ -173,6 +173,8 @@ class Store {
   // One block through the cache, as an entry of its own (keyed as a tile of that block
   // alone): a time slice of a tile not cached whole reads only the blocks it meets.
   Status read_block_cached(const BlockRef& block, TileCache::Handle* out) const;
+  // That block's entry if the cache holds it, else an empty handle (no read).
+  TileCache::Handle cached_block(const BlockRef& block) const;
   TileCache& cache() const { return *cache_; }
 
   // --- writing (writer only) ---

@@ -18,38 +18,47 @@ size_t expected_samples(const Store& store, const Hyperslice& slice, const std::
   return slice.is_world_time_slice() ? samples_in_blocks_met(store, slice, tiles) : 0;
 }
 
-// `tiles`: slice_candidate_tiles(store, slice).
-template <class Fn>
-Status for_each_in_slice(const Store& store, const Hyperslice& slice, const std::vector<TileKey>& tiles,
-                         const TileFilter* keep_tile, SliceStats* stats, Fn&& fn, uint32_t selection_mask = 0) {
+// Calls fn(first, last) for each run [first, last) of a tile's samples that the slice
+// keeps (`keep` tests each sample besides), in order.
+template <class Keep, class Fn>
+void for_each_kept_run(const Hyperslice& slice, bool in_time, const Tile& tile, const Keep& keep, Fn&& fn) {
+  const std::vector<Hypersurfel>& surfels = tile.surfels;
+  const std::vector<uint32_t>& runs = tile.time_runs;
+  auto each = [&](uint32_t b, uint32_t e, auto&& contains) {
+    for (uint32_t i = b; i < e;) {
+      while (i < e && !(contains(surfels[i]) && keep(surfels[i]))) ++i;
+      uint32_t j = i;
+      while (j < e && contains(surfels[j]) && keep(surfels[j])) ++j;
+      if (i < j) fn(i, j);
+      i = j;
+    }
+  };
+  const uint32_t n = static_cast<uint32_t>(surfels.size());
+  if (in_time && !runs.empty()) {
+    // contains_in_time() reads only t: one test a run of equal t (Tile::time_runs).
+    for (size_t r = 0; r + 1 < runs.size(); ++r) {
+      if (slice.contains_in_time(surfels[runs[r]])) each(runs[r], runs[r + 1], [](const Hypersurfel&) { return true; });
+    }
+  } else if (in_time) {
+    each(0, n, [&](const Hypersurfel& s) { return slice.contains_in_time(s); });
+  } else {
+    each(0, n, [&](const Hypersurfel& s) { return slice.contains(s); });
+  }
+}
+
+// Appends to *out, for every sample of the slice among `tiles` (slice_candidate_tiles)
+// that `keep` accepts, emit(sample, &entry), in tile order and then stored order.
+// Tiles and blocks are read and decoded in parallel a batch at a time; each batch's kept
+// samples are counted, the output grown by them at once and filled in parallel, each
+// read at its own offset: the same output at any thread count, and an error is the first
+// in order (the reads before it appended).
+template <class T, class Keep, class Emit>
+Status gather_slice(const Store& store, const Hyperslice& slice, const std::vector<TileKey>& tiles,
+                    const TileFilter* keep_tile, uint32_t selection_mask, SliceStats* stats, const Keep& keep,
+                    const Emit& emit, std::vector<T>* out) {
   SliceStats st;
   st.tiles_total = store.tile_keys().size();
   const bool in_time = slice.is_world_time_slice();
-  auto visit = [&](const Tile& tile) {
-    const std::vector<Hypersurfel>& surfels = tile.surfels;
-    st.samples_scanned += surfels.size();
-    const std::vector<uint32_t>& runs = tile.time_runs;
-    if (in_time && !runs.empty()) {
-      // contains_in_time() reads only t: one test a run of equal t (Tile::time_runs).
-      for (size_t r = 0; r + 1 < runs.size(); ++r) {
-        if (!slice.contains_in_time(surfels[runs[r]])) continue;
-        st.samples_kept += runs[r + 1] - runs[r];
-        for (uint32_t i = runs[r]; i < runs[r + 1]; ++i) fn(surfels[i]);
-      }
-    } else if (in_time) {
-      for (const Hypersurfel& s : surfels) {
-        if (!slice.contains_in_time(s)) continue;
-        ++st.samples_kept;
-        fn(s);
-      }
-    } else {
-      for (const Hypersurfel& s : surfels) {
-        if (!slice.contains(s)) continue;
-        ++st.samples_kept;
-        fn(s);
-      }
-    }
-  };
   // What to read, in order: a tile whole (through the cache), or (a time slice of a
   // tile not cached whole) only the blocks it meets, since writers lay a tile out a block
   // a frame; each block is read and cached as an entry of its own. A tile's samples are
@@ -61,6 +70,8 @@ Status for_each_in_slice(const Store& store, const Hyperslice& slice, const std:
     bool whole;  // else `block` alone
     TileCache::Handle handle;
     Status status;
+    uint64_t kept = 0;  // samples the slice keeps of it
+    size_t at = 0;      // where they go in *out
   };
   std::vector<Read> reads;
   for (const TileKey& k : tiles) {
@@ -84,29 +95,63 @@ Status for_each_in_slice(const Store& store, const Hyperslice& slice, const std:
     st.blocks_read += meta->blocks.size();
     reads.push_back(Read{k, meta, TileBlock{}, true, {}, Status::ok()});
   }
-  // Read and decoded in parallel, kSliceReadBatchBytes of samples at a time (or one tile,
-  // if larger), then visited in order: the output does not depend on the thread count,
-  // and an error is the first in order.
-  for (size_t first = 0; first < reads.size();) {
+  Status status = Status::ok();
+  std::vector<size_t> misses;
+  for (size_t first = 0; first < reads.size() && status.is_ok();) {
     size_t last = first, bytes = 0;
     while (last < reads.size() && (last == first || bytes < kSliceReadBatchBytes)) {
       bytes += (reads[last].whole ? reads[last].meta->count : reads[last].block.count) * sizeof(Hypersurfel);
       ++last;
     }
-    tbb::parallel_for(first, last, [&](size_t i) {
+    // Cache hits are taken here, one thread: a lookup is a short critical section, and
+    // two threads looking up a warm slice's blocks contended for the cache's mutex.
+    misses.clear();
+    for (size_t i = first; i < last; ++i) {
       Read& r = reads[i];
+      r.handle = r.whole ? store.cached_tile(r.key) : store.cached_block(r.block.ref(r.key));
+      if (!r.handle) misses.push_back(i);
+    }
+    tbb::parallel_for(size_t{0}, misses.size(), [&](size_t m) {
+      Read& r = reads[misses[m]];
       r.status = r.whole ? store.read_tile(r.key, &r.handle) : store.read_block_cached(r.block.ref(r.key), &r.handle);
     });
-    for (size_t i = first; i < last; ++i) {
-      HV_RETURN_IF_ERROR(reads[i].status);
-      visit(reads[i].handle.tile());
-      reads[i].handle = TileCache::Handle();  // unpinned as soon as it is read
+    tbb::parallel_for(first, last, [&](size_t i) {
+      Read& r = reads[i];
+      if (r.status.is_ok()) {
+        for_each_kept_run(slice, in_time, r.handle.tile(), keep, [&](uint32_t b, uint32_t e) { r.kept += e - b; });
+      }
+    });
+    size_t end = out->size(), ok = first;
+    for (; ok < last; ++ok) {
+      Read& r = reads[ok];
+      if (!r.status.is_ok()) {
+        status = r.status;
+        break;
+      }
+      st.samples_scanned += r.handle.tile().surfels.size();
+      st.samples_kept += r.kept;
+      r.at = end;
+      end += r.kept;
     }
+    out->resize(end);
+    tbb::parallel_for(first, ok, [&](size_t i) {
+      Read& r = reads[i];
+      const std::vector<Hypersurfel>& surfels = r.handle.tile().surfels;
+      T* dst = out->data() + r.at;
+      for_each_kept_run(slice, in_time, r.handle.tile(), keep, [&](uint32_t b, uint32_t e) {
+        for (uint32_t j = b; j < e; ++j) emit(surfels[j], dst++);
+      });
+      r.handle = TileCache::Handle();  // unpinned as soon as it is read
+    });
+    for (size_t i = ok; i < last; ++i) reads[i].handle = TileCache::Handle();
     first = last;
   }
   if (stats) stats->add(st);
-  return Status::ok();
+  return status;
 }
+
+const auto keep_all = [](const Hypersurfel&) { return true; };
+const auto copy_surfel = [](const Hypersurfel& s, Hypersurfel* o) { *o = s; };
 
 }  // namespace
 
@@ -147,13 +192,13 @@ Status read_slice_surfels(const Store& store, const Hyperslice& slice, std::vect
                           SliceStats* stats) {
   const std::vector<TileKey> tiles = slice_candidate_tiles(store, slice);
   out->reserve(out->size() + expected_samples(store, slice, tiles));
-  return for_each_in_slice(store, slice, tiles, nullptr, stats, [&](const Hypersurfel& s) { out->push_back(s); });
+  return gather_slice(store, slice, tiles, nullptr, 0, stats, keep_all, copy_surfel, out);
 }
 
 Status read_slice_surfels(const Store& store, const Hyperslice& slice, const TileFilter& keep_tile,
                           std::vector<Hypersurfel>* out, SliceStats* stats) {
   const std::vector<TileKey> tiles = slice_candidate_tiles(store, slice);
-  return for_each_in_slice(store, slice, tiles, &keep_tile, stats, [&](const Hypersurfel& s) { out->push_back(s); });
+  return gather_slice(store, slice, tiles, &keep_tile, 0, stats, keep_all, copy_surfel, out);
 }
 
 Status read_slice(const Store& store, const Hyperslice& slice, uint32_t selection_mask,
@@ -162,15 +207,13 @@ Status read_slice(const Store& store, const Hyperslice& slice, uint32_t selectio
   const bool in_time = slice.is_world_time_slice();
   const std::vector<TileKey> tiles = slice_candidate_tiles(store, slice);
   if (selection_mask == 0) out->reserve(out->size() + expected_samples(store, slice, tiles));
-  return for_each_in_slice(store, slice, tiles, nullptr, stats, [&](const Hypersurfel& s) {
-    if (selection_mask != 0 && (s.selection & selection_mask) == 0) return;
-    out->emplace_back();
-    if (in_time) {
-      slice.project_in_time(s, &out->back());
-    } else {
-      slice.project(s, dt, &out->back());
-    }
-  }, selection_mask);
+  auto selected = [selection_mask](const Hypersurfel& s) { return selection_mask == 0 || (s.selection & selection_mask) != 0; };
+  if (in_time) {
+    return gather_slice(store, slice, tiles, nullptr, selection_mask, stats, selected,
+                        [&](const Hypersurfel& s, SliceSample* o) { slice.project_in_time(s, o); }, out);
+  }
+  return gather_slice(store, slice, tiles, nullptr, selection_mask, stats, selected,
+                      [&](const Hypersurfel& s, SliceSample* o) { slice.project(s, dt, o); }, out);
 }
 
 }  // namespace hv

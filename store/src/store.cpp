@@ -1047,8 +1047,15 @@ TileCache::Handle Store::cached_tile(const TileKey& key) const {
   return meta ? cache_->lookup(key, meta->content) : TileCache::Handle();
 }
 
+// A block's cache entry is keyed by its tile's key and the block's own content hash.
+static uint64_t block_content(const BlockRef& block) {
+  return content_hash(std::array<TileBlock, 1>{TileBlock::of(block)});  // no allocation a block
+}
+
+TileCache::Handle Store::cached_block(const BlockRef& block) const { return cache_->lookup(block.key, block_content(block)); }
+
 Status Store::read_block_cached(const BlockRef& block, TileCache::Handle* out) const {
-  const uint64_t content = content_hash(std::array<TileBlock, 1>{TileBlock::of(block)});  // no allocation a block
+  const uint64_t content = block_content(block);
   *out = cache_->lookup(block.key, content);
   if (*out) return Status::ok();
   auto tile = std::make_shared<Tile>();
