@@ -25,11 +25,13 @@ void for_each_kept_run(const Hyperslice& slice, bool in_time, const Tile& tile, 
   const std::vector<Hypersurfel>& surfels = tile.surfels;
   const std::vector<uint32_t>& runs = tile.time_runs;
   auto each = [&](uint32_t b, uint32_t e, auto&& contains) {
+    auto kept = [&](uint32_t i) { return contains(surfels[i]) && keep(surfels[i]); };
     for (uint32_t i = b; i < e;) {
-      while (i < e && !(contains(surfels[i]) && keep(surfels[i]))) ++i;
-      uint32_t j = i;
-      while (j < e && contains(surfels[j]) && keep(surfels[j])) ++j;
-      if (i < j) fn(i, j);
+      while (i < e && !kept(i)) ++i;
+      if (i == e) break;
+      uint32_t j = i + 1;
+      while (j < e && kept(j)) ++j;
+      fn(i, j);
       i = j;
     }
   };

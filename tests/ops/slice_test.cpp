@@ -118,10 +118,11 @@ TEST(Slice, ATimeSliceOfUncachedTilesReadsOnlyItsFramesBlocksAndTheSameSamples) 
 // kSliceReadBatchBytes, and visited in order: cold, at one thread and at two, a frame, a
 // thick slice over every frame (several batches) and an oblique slice (whole tiles) give
 // the same samples in the same order.
-TEST(Slice, AColdSliceIsTheSameAtOneAndTwoThreads) {
+TEST(Slice, AColdAndAWarmSliceAreTheSameAtOneAndTwoThreads) {
   const double fps = 25;
+  // Each slice read twice: cold (a fresh cache), then warm (every tile or block a hit).
   auto read_all = [&](int threads, std::vector<std::vector<SliceSample>>* out) {
-    auto s = open_store(synth().store);  // a fresh cache: every read is cold
+    auto s = open_store(synth().store);
     auto oblique = Hyperslice::hyperplane(Eigen::Vector4d(0.3, -0.5, 0.2, 0.8), 0.1, 1.0, 1.0);
     ASSERT_TRUE(oblique.is_ok());
     const Hyperslice slices[] = {Hyperslice::time_range(2, 2, fps), Hyperslice::time_range(0, 5, fps), oblique.value()};
@@ -130,6 +131,12 @@ TEST(Slice, AColdSliceIsTheSameAtOneAndTwoThreads) {
       for (const Hyperslice& h : slices) {
         out->emplace_back();
         ASSERT_TRUE(read_slice(*s, h, 0, &out->back(), nullptr).is_ok());
+        std::vector<SliceSample> warm(3);  // appended to, after what it holds
+        const uint64_t hits = s->cache().hits();
+        ASSERT_TRUE(read_slice(*s, h, 0, &warm, nullptr).is_ok());
+        EXPECT_GT(s->cache().hits(), hits) << "the second read is served by the cache";
+        ASSERT_EQ(warm.size(), out->back().size() + 3);
+        for (size_t i = 0; i < out->back().size(); ++i) ASSERT_TRUE(same_sample(warm[3 + i], out->back()[i])) << "warm sample " << i;
       }
     });
   };
