@@ -24,6 +24,7 @@ add_executable(hv_store_tests
   store/surfel_kdtree_test.cpp
   store/neighbour_grid_test.cpp
   store/byte_shuffle_test.cpp
+  store/colour_test.cpp
   store/image_direct_test.cpp)
 target_link_libraries(hv_store_tests PRIVATE hv_test_support hv_warnings ZLIB::ZLIB zstd::libzstd_shared GTest::gtest_main)
 gtest_discover_tests(hv_store_tests DISCOVERY_TIMEOUT 60)
