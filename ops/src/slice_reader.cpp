@@ -8,16 +8,6 @@
 namespace hv {
 namespace {
 
-// At least the samples a world time slice of `tiles` keeps (0 for any other slice): the
-// counts of the blocks it meets, room reserved for them up front. Growing the output
-// instead copied every sample about once more, faulted in twice the pages and held the
-// old and the new array at once (the share of a tile's frames a slice spans, as this
-// first was, runs short on frames fuller than the tile's mean: docs/PERFORMANCE.md,
-// "Memory").
-size_t expected_samples(const Store& store, const Hyperslice& slice, const std::vector<TileKey>& tiles) {
-  return slice.is_world_time_slice() ? samples_in_blocks_met(store, slice, tiles) : 0;
-}
-
 // Calls fn(first, last) for each run [first, last) of a tile's samples that the slice
 // keeps (`keep` tests each sample besides), in order.
 template <class Keep, class Fn>
@@ -54,10 +44,14 @@ void for_each_kept_run(const Hyperslice& slice, bool in_time, const Tile& tile, 
 // samples are counted, the output grown by them at once and filled in parallel, each
 // read at its own offset: the same output at any thread count, and an error is the first
 // in order (the reads before it appended).
+// With `reserve`, room for what a world time slice may keep (the counts of the blocks
+// it meets) is reserved once the reads are planned: growing the output instead copied
+// every sample about once more, faulted in twice the pages and held the old and the new
+// array at once (docs/PERFORMANCE.md, "Memory").
 template <class T, class Keep, class Emit>
 Status gather_slice(const Store& store, const Hyperslice& slice, const std::vector<TileKey>& tiles,
-                    const TileFilter* keep_tile, uint32_t selection_mask, SliceStats* stats, const Keep& keep,
-                    const Emit& emit, std::vector<T>* out) {
+                    const TileFilter* keep_tile, uint32_t selection_mask, bool reserve, SliceStats* stats,
+                    const Keep& keep, const Emit& emit, std::vector<T>* out) {
   SliceStats st;
   st.tiles_total = store.tile_keys().size();
   const bool in_time = slice.is_world_time_slice();
@@ -76,6 +70,8 @@ Status gather_slice(const Store& store, const Hyperslice& slice, const std::vect
     size_t at = 0;      // where they go in *out
   };
   std::vector<Read> reads;
+  uint64_t room = 0;  // the samples of the blocks met, with `reserve`
+  reserve = reserve && in_time;
   for (const TileKey& k : tiles) {
     const TileMeta* meta = store.tile_meta(k);
     if (!slice.intersects(meta->bounds)) continue;  // tile culling by 4D bounds
@@ -89,14 +85,19 @@ Status gather_slice(const Store& store, const Hyperslice& slice, const std::vect
         if (selection_mask && !(b.selection_bits & selection_mask)) continue;
         st.bytes_read += b.size;
         ++st.blocks_read;
+        room += b.count;
         reads.push_back(Read{k, meta, b, false, {}, Status::ok()});
       }
       continue;
+    }
+    if (reserve) {
+      for (const TileBlock& b : meta->blocks) room += slice.intersects(b.bounds) ? b.count : 0;
     }
     st.bytes_read += meta->bytes;
     st.blocks_read += meta->blocks.size();
     reads.push_back(Read{k, meta, TileBlock{}, true, {}, Status::ok()});
   }
+  if (reserve) out->reserve(out->size() + room);
   Status status = Status::ok();
   std::vector<size_t> misses;
   for (size_t first = 0; first < reads.size() && status.is_ok();) {
@@ -193,14 +194,13 @@ void SliceStats::add(const SliceStats& o) {
 Status read_slice_surfels(const Store& store, const Hyperslice& slice, std::vector<Hypersurfel>* out,
                           SliceStats* stats) {
   const std::vector<TileKey> tiles = slice_candidate_tiles(store, slice);
-  out->reserve(out->size() + expected_samples(store, slice, tiles));
-  return gather_slice(store, slice, tiles, nullptr, 0, stats, keep_all, copy_surfel, out);
+  return gather_slice(store, slice, tiles, nullptr, 0, true, stats, keep_all, copy_surfel, out);
 }
 
 Status read_slice_surfels(const Store& store, const Hyperslice& slice, const TileFilter& keep_tile,
                           std::vector<Hypersurfel>* out, SliceStats* stats) {
   const std::vector<TileKey> tiles = slice_candidate_tiles(store, slice);
-  return gather_slice(store, slice, tiles, &keep_tile, 0, stats, keep_all, copy_surfel, out);
+  return gather_slice(store, slice, tiles, &keep_tile, 0, false, stats, keep_all, copy_surfel, out);
 }
 
 Status read_slice(const Store& store, const Hyperslice& slice, uint32_t selection_mask,
@@ -208,13 +208,12 @@ Status read_slice(const Store& store, const Hyperslice& slice, uint32_t selectio
   const double dt = 1.0 / store.options().grid.fps;
   const bool in_time = slice.is_world_time_slice();
   const std::vector<TileKey> tiles = slice_candidate_tiles(store, slice);
-  if (selection_mask == 0) out->reserve(out->size() + expected_samples(store, slice, tiles));
   auto selected = [selection_mask](const Hypersurfel& s) { return selection_mask == 0 || (s.selection & selection_mask) != 0; };
   if (in_time) {
-    return gather_slice(store, slice, tiles, nullptr, selection_mask, stats, selected,
+    return gather_slice(store, slice, tiles, nullptr, selection_mask, selection_mask == 0, stats, selected,
                         [&](const Hypersurfel& s, SliceSample* o) { slice.project_in_time(s, o); }, out);
   }
-  return gather_slice(store, slice, tiles, nullptr, selection_mask, stats, selected,
+  return gather_slice(store, slice, tiles, nullptr, selection_mask, selection_mask == 0, stats, selected,
                       [&](const Hypersurfel& s, SliceSample* o) { slice.project(s, dt, o); }, out);
 }
 
