@@ -208,7 +208,7 @@ class SplatOp final : public Operator {
   Status run_unit(const JobStep& s, const UnitContext& ctx, const std::vector<SliceSample>& samples,
                   UnitResult* out) const override {
     SplatOptions so = splat_.read(s);
-    so.threads = 1;  // units run in parallel already; one thread each keeps them apart
+    so.threads = ctx.threads;  // the unit's share of the run's threads (the same pixels at any count)
     if (s.flag("view_dependent") && ctx.capture && ctx.per_frame_slice) {
       for (const CaptureCamera& cc : ctx.capture->cameras) {
         so.camera_centres.push_back(cc.camera.centre());

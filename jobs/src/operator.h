@@ -67,6 +67,10 @@ struct UnitContext {
   int first = 0, last = 0;
   int frame = 0;                     // this unit's output frame
   SplatScratch* splat_scratch = nullptr;  // the renderer's working memory, kept across units
+  // Threads the unit may use for its own work: the run's, shared among the units in
+  // flight (all of them when the budget lets one unit run at a time). Outputs do not
+  // depend on it.
+  int threads = 1;
 };
 
 struct UnitResult {

@@ -565,6 +565,7 @@ class Runner {
     ctx.last = last_;
     ctx.frame = u->frame;
     ctx.splat_scratch = &buffer.b.splat;
+    ctx.threads = unit_threads_;
     UnitResult r;
     u->status = op_of(step).run_unit(step, ctx, samples, &r);
     u->outputs = std::move(r.outputs);
@@ -603,6 +604,7 @@ class Runner {
     const int threads = opt_.threads > 0 ? opt_.threads : tbb::this_task_arena::max_concurrency();
     const size_t tokens = std::max<size_t>(1, std::min<size_t>(budget / worst, 2 * threads));
     report_->units_in_flight = static_cast<int>(tokens);
+    unit_threads_ = std::max(1, threads / static_cast<int>(tokens));
     spdlog::info("{} units to run ({} done already, in {}), {} in flight, {:.1f} MiB each at most", todo.size(),
                  report_->units_skipped, report_->journal, tokens, worst / 1048576.0);
     std::atomic<bool> failed{false};
@@ -725,6 +727,7 @@ class Runner {
   Capture capture_;
   bool have_capture_ = false;
   size_t cache_bytes_ = 0;
+  int unit_threads_ = 1;  // a unit's share of the threads (UnitContext::threads)
   int first_ = 0, last_ = 0;
   double fps_ = 25;
   std::vector<Unit> units_;
