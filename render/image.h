@@ -46,7 +46,9 @@ Status check_display_transform(const DisplayTransform& t);
 
 // Atomic writes (temp file + rename): a killed job never leaves a torn frame.
 // env: where the finished file is published (null: the POSIX Env).
-Status write_exr(const Image& image, const std::string& path, Env* env = nullptr);
+// threads > 1 compresses that many blocks of scanlines at once (OpenEXR's thread pool,
+// grown to it on first use); the file's bytes are the same at any count.
+Status write_exr(const Image& image, const std::string& path, Env* env = nullptr, int threads = 1);
 // display: null or no display, the sRGB curve; else that transform.
 Status write_png(const Image& image, const std::string& path, Env* env = nullptr,
                  const DisplayTransform* display = nullptr, PngCompression compression = PngCompression::kFast);

@@ -17,6 +17,9 @@ namespace {
 
 constexpr int64_t kMaxImageSide = 16384;
 constexpr size_t kBytesPerPixel = 4 * 4 + 4 + 4 + 24;  // the image (RGBA, Z, id) and the writers' rows
+// An EXR compressed on more than one thread: OpenEXR's scanline blocks in flight and its
+// threads' heaps (measured: 4-6 MiB more at 1024 x 768, docs/PERFORMANCE.md).
+constexpr size_t kExrThreadsBytesPerPixel = 8;
 
 // "a/b/frame-{frame:04}" -> printf-style "a/b/frame-%04d" for ffmpeg, and "a/b/frame" for
 // the video's own name.
@@ -202,7 +205,9 @@ class SplatOp final : public Operator {
     const int w = s.integer("width") > 0 ? static_cast<int>(s.integer("width")) : (c ? c->width : 640);
     const int h = s.integer("height") > 0 ? static_cast<int>(s.integer("height")) : (c ? c->height : 480);
     const size_t shadow = s.text("light").empty() ? 0 : shadow_work_bytes(shadow_.read(s), light_kind(s));
-    return static_cast<size_t>(w) * h * (kBytesPerPixel + (shadow ? sizeof(float) : 0)) + shadow;
+    return static_cast<size_t>(w) * h *
+               (kBytesPerPixel + (s.flag("exr") ? kExrThreadsBytesPerPixel : 0) + (shadow ? sizeof(float) : 0)) +
+           shadow;
   }
 
   Status run_unit(const JobStep& s, const UnitContext& ctx, const std::vector<SliceSample>& samples,
@@ -243,7 +248,7 @@ class SplatOp final : public Operator {
     if (so.draw_selection != 0) out->samples = st.splats;  // the cutout's, not its evidence
     const std::string base = expand_frame_pattern(s.text("output"), ctx.frame);
     if (s.flag("exr")) {
-      HV_RETURN_IF_ERROR(write_exr(img, base + ".exr", ctx.env));
+      HV_RETURN_IF_ERROR(write_exr(img, base + ".exr", ctx.env, ctx.threads));
       out->outputs.push_back(base + ".exr");
     }
     if (s.flag("png")) {

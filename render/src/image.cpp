@@ -8,11 +8,13 @@
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfThreading.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <mutex>
 
 #include "store/image_file.h"
 
@@ -79,8 +81,21 @@ uint8_t Image::srgb8(size_t i, int c) const {
   return a > 0 ? linear_to_srgb8(rgba[4 * i + c] / a) : 0;
 }
 
-Status write_exr(const Image& img, const std::string& path, Env* env) {
+namespace {
+
+// OpenEXR's global pool holds at least n threads (it is grown, never shrunk: writers on
+// other threads may be using it).
+void exr_pool_at_least(int n) {
+  static std::mutex mu;
+  std::lock_guard<std::mutex> l(mu);
+  if (Imf::globalThreadCount() < n) Imf::setGlobalThreadCount(n);
+}
+
+}  // namespace
+
+Status write_exr(const Image& img, const std::string& path, Env* env, int threads) {
   std::string bytes;
+  if (threads > 1) exr_pool_at_least(threads);
   try {
     Imf::Header header(img.width, img.height);
     header.compression() = Imf::ZIP_COMPRESSION;
@@ -106,7 +121,7 @@ Status write_exr(const Image& img, const std::string& path, Env* env) {
                                      sizeof(float), sizeof(float) * img.width));
     }
     StringOStream stream(&bytes);
-    Imf::OutputFile file(stream, header);
+    Imf::OutputFile file(stream, header, threads > 1 ? threads : 0);
     file.setFrameBuffer(fb);
     file.writePixels(img.height);
   } catch (const std::exception& e) {
