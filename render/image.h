@@ -46,9 +46,15 @@ Status check_display_transform(const DisplayTransform& t);
 
 // Atomic writes (temp file + rename): a killed job never leaves a torn frame.
 // env: where the finished file is published (null: the POSIX Env).
+// An EXR's lossless compression, as Nuke's Write node names them: zip (16 scanlines a
+// block, the default), zips (one), piz (wavelet), rle, none.
+enum class ExrCompression { kZip, kZips, kPiz, kRle, kNone };
+// "zip", "zips", "piz", "rle" or "none"; false for any other name.
+bool exr_compression_named(const std::string& name, ExrCompression* out);
 // threads > 1 compresses that many blocks of scanlines at once (OpenEXR's thread pool,
 // grown to it on first use); the file's bytes are the same at any count.
-Status write_exr(const Image& image, const std::string& path, Env* env = nullptr, int threads = 1);
+Status write_exr(const Image& image, const std::string& path, Env* env = nullptr, int threads = 1,
+                 ExrCompression compression = ExrCompression::kZip);
 // display: null or no display, the sRGB curve; else that transform.
 Status write_png(const Image& image, const std::string& path, Env* env = nullptr,
                  const DisplayTransform* display = nullptr, PngCompression compression = PngCompression::kFast);

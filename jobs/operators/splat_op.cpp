@@ -78,6 +78,9 @@ class SplatOp final : public Operator {
                  {"orbit_degrees", T::kVector, "[-60, 60]", "orbit: start and end angle (0 = +z)", false, 2},
                  {"keyframes", T::kKeyframes, "[]", "path: [{frame, position = [x,y,z], look_at = [x,y,z]}, ...]"},
                  {"exr", T::kBool, "true", "write OUTPUT.exr (R, G, B, A, Z, id; shadow with a light)"},
+                 {"exr_compression", T::kString, "zip", "exr: lossless, 'zip' (16 scanlines a block), 'zips' "
+                                                        "(one), 'piz', 'rle' (several times faster to write, "
+                                                        "files about 30 % larger) or 'none'"},
                  {"png", T::kBool, "true", "write OUTPUT.png (8-bit sRGB + alpha, or the display below)"},
                  {"png_compression", T::kString, "fast", "'fast' (zlib run-length: 5-7x faster to write, files "
                                                          "within 10 %) or 'small' (zlib level 6)"},
@@ -163,6 +166,10 @@ class SplatOp final : public Operator {
       }
     }
     if (s.integer("video_crf") < 0 || s.integer("video_crf") > 51) return step_error(s, "video_crf", "must be 0 to 51");
+    ExrCompression exr_compression;
+    if (!exr_compression_named(s.text("exr_compression"), &exr_compression)) {
+      return step_error(s, "exr_compression", "must be 'zip', 'zips', 'piz', 'rle' or 'none'");
+    }
     if (s.text("png_compression") != "fast" && s.text("png_compression") != "small") {
       return step_error(s, "png_compression", "must be 'fast' or 'small'");
     }
@@ -248,7 +255,9 @@ class SplatOp final : public Operator {
     if (so.draw_selection != 0) out->samples = st.splats;  // the cutout's, not its evidence
     const std::string base = expand_frame_pattern(s.text("output"), ctx.frame);
     if (s.flag("exr")) {
-      HV_RETURN_IF_ERROR(write_exr(img, base + ".exr", ctx.env, ctx.threads));
+      ExrCompression c = ExrCompression::kZip;
+      exr_compression_named(s.text("exr_compression"), &c);  // checked with the job
+      HV_RETURN_IF_ERROR(write_exr(img, base + ".exr", ctx.env, ctx.threads, c));
       out->outputs.push_back(base + ".exr");
     }
     if (s.flag("png")) {

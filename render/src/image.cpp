@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <cstring>
 #include <mutex>
+#include <utility>
 
 #include "store/image_file.h"
 
@@ -93,12 +94,33 @@ void exr_pool_at_least(int n) {
 
 }  // namespace
 
-Status write_exr(const Image& img, const std::string& path, Env* env, int threads) {
+bool exr_compression_named(const std::string& name, ExrCompression* out) {
+  static const std::pair<const char*, ExrCompression> kNames[] = {{"zip", ExrCompression::kZip},
+                                                                  {"zips", ExrCompression::kZips},
+                                                                  {"piz", ExrCompression::kPiz},
+                                                                  {"rle", ExrCompression::kRle},
+                                                                  {"none", ExrCompression::kNone}};
+  for (const auto& [n, c] : kNames) {
+    if (name == n) {
+      *out = c;
+      return true;
+    }
+  }
+  return false;
+}
+
+Status write_exr(const Image& img, const std::string& path, Env* env, int threads, ExrCompression compression) {
   std::string bytes;
   if (threads > 1) exr_pool_at_least(threads);
   try {
     Imf::Header header(img.width, img.height);
-    header.compression() = Imf::ZIP_COMPRESSION;
+    switch (compression) {
+      case ExrCompression::kZip: header.compression() = Imf::ZIP_COMPRESSION; break;
+      case ExrCompression::kZips: header.compression() = Imf::ZIPS_COMPRESSION; break;
+      case ExrCompression::kPiz: header.compression() = Imf::PIZ_COMPRESSION; break;
+      case ExrCompression::kRle: header.compression() = Imf::RLE_COMPRESSION; break;
+      case ExrCompression::kNone: header.compression() = Imf::NO_COMPRESSION; break;
+    }
     // Scene-linear light in Rec.709 / sRGB primaries, D65 white (OpenEXR's defaults,
     // written out so Nuke and OCIO-aware readers need not assume them).
     Imf::addChromaticities(header, Imf::Chromaticities());

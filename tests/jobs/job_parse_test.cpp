@@ -98,6 +98,8 @@ TEST_F(JobParseTest, SplatKernelKeysOutOfRangeAreNamed) {
   expect_error("fov = 50", "fov = 50\nview_power = -1", {"job.toml:19:", "option 'view_power'", "must be 0 to 8"});
   expect_error("fov = 50", "fov = 50\npng_compression = \"best\"",
                {"job.toml:19:", "option 'png_compression'", "must be 'fast' or 'small'"});
+  expect_error("fov = 50", "fov = 50\nexr_compression = \"dwaa\"",
+               {"job.toml:19:", "option 'exr_compression'", "must be 'zip', 'zips', 'piz', 'rle' or 'none'"});
   Job job;
   std::string ok = kJob;
   ok.replace(ok.find("fov = 50"), 8, "fov = 50\ncutoff = 3\ncolour_power = 1");

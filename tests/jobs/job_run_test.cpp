@@ -317,6 +317,32 @@ TEST(JobRun, PngCompressionsHoldTheSamePixels) {
               static_cast<uintmax_t>(fs::file_size(d / "fast.png")), static_cast<uintmax_t>(fs::file_size(d / "small.png")));
 }
 
+// exr_compression reaches the EXR writer: the frame says its compression and holds the
+// same floats as the default zip's.
+TEST(JobRun, ExrCompressionReachesTheFrame) {
+  test::ScratchDir d("jobexrz");
+  auto render = [&](const std::string& out, const std::string& keys) {
+    return "[[step]]\nop = \"render.splat\"\ncamera = \"cam1\"\npng = false\n" + keys + "output = \"" + d / out +
+           "\"\n\n";
+  };
+  test::write_text(d / "j.toml", "[job]\nstore = \"" + synth().store + "\"\nframes = [0, 0]\n\n[[step]]\nop = \"ops.slice\"\n\n" +
+                                     render("zip", "") + render("rle", "exr_compression = \"rle\"\n"));
+  test::RunResult r = test::run_hv("run -q " + d / "j.toml");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::vector<float> px[2];
+  const char* names[2] = {"zip", "rle"};
+  for (int k = 0; k < 2; ++k) {
+    auto in = OIIO::ImageInput::open(d / (std::string(names[k]) + ".exr"));
+    ASSERT_TRUE(in) << names[k];
+    EXPECT_EQ(in->spec().get_string_attribute("compression"), names[k]);
+    px[k].resize(in->spec().image_pixels() * in->spec().nchannels);
+    ASSERT_TRUE(in->read_image(0, 0, 0, in->spec().nchannels, OIIO::TypeDesc::FLOAT, px[k].data()));
+  }
+  EXPECT_GT(px[0].size(), 0u);
+  EXPECT_EQ(px[0], px[1]);
+  EXPECT_NE(test::read_text(d / "zip.exr"), test::read_text(d / "rle.exr"));
+}
+
 TEST(JobRun, PngFramesThroughAnOpenColorIoDisplay) {
   test::ScratchDir d("jobdisplay");
   test::write_text(d / "studio.ocio",

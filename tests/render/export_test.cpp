@@ -62,6 +62,38 @@ TEST(Export, ExrFramesSayTheirPrimariesAndKeepPremultipliedLinearLight) {
   for (int i = 0; i < 8; ++i) EXPECT_EQ(got[i], px[i]) << "stored as rendered, premultiplied";
 }
 
+// Every lossless compression a render offers gives back the rendered floats exactly,
+// says its name in the header, and writes the same bytes on one thread and on two.
+TEST(Export, ExrCompressionsAreLosslessAndTheSameAtAnyThreadCount) {
+  test::ScratchDir d("exr-compression");
+  Image img;
+  img.resize(97, 41);  // not a whole number of 16-scanline blocks
+  for (size_t i = 0; i < img.rgba.size(); ++i) img.rgba[i] = std::sin(0.37f * i) * 0.5f + 0.5f;
+  for (size_t i = 0; i < img.z.size(); ++i) img.z[i] = 1.0f + 0.01f * i, img.id[i] = static_cast<uint32_t>(i % 7);
+  const std::pair<const char*, const char*> kinds[] = {{"zip", "zip"}, {"zips", "zips"}, {"piz", "piz"}, {"rle", "rle"}, {"none", "none"}};
+  for (const auto& [name, oiio_name] : kinds) {
+    ExrCompression c;
+    ASSERT_TRUE(exr_compression_named(name, &c)) << name;
+    const std::string one = d / (std::string(name) + "-1.exr"), two = d / (std::string(name) + "-2.exr");
+    ASSERT_TRUE(write_exr(img, one, nullptr, 1, c).is_ok()) << name;
+    ASSERT_TRUE(write_exr(img, two, nullptr, 2, c).is_ok()) << name;
+    EXPECT_EQ(test::read_text(one), test::read_text(two)) << name << ": one thread and two";
+    auto in = OIIO::ImageInput::open(one);
+    ASSERT_TRUE(in) << name;
+    EXPECT_EQ(in->spec().get_string_attribute("compression"), oiio_name);
+    ASSERT_EQ(in->spec().nchannels, 6);
+    std::vector<float> got(static_cast<size_t>(97) * 41 * 6);
+    ASSERT_TRUE(in->read_image(0, 0, 0, 6, OIIO::TypeDesc::FLOAT, got.data())) << name;
+    for (size_t p = 0; p < img.z.size(); ++p) {
+      for (int k = 0; k < 4; ++k) ASSERT_EQ(got[6 * p + k], img.rgba[4 * p + k]) << name << " pixel " << p;
+      ASSERT_EQ(got[6 * p + 4], img.z[p]) << name << " pixel " << p;
+      ASSERT_EQ(got[6 * p + 5], static_cast<float>(img.id[p])) << name << " pixel " << p;
+    }
+  }
+  ExrCompression c;
+  EXPECT_FALSE(exr_compression_named("dwaa", &c)) << "lossy kinds are not offered";
+}
+
 TEST(Export, PlyIsBinaryWithTheDeclaredVerticesAndProperties) {
   test::ScratchDir d("ply");
   const auto s = samples(123);
