@@ -8,6 +8,14 @@
 namespace hv {
 namespace {
 
+// The samples of a tile's blocks that meet the slice: an upper bound of what it keeps
+// of the tile (a block is one frame of one tile for ingested footage).
+uint64_t samples_in_blocks_met(const TileMeta& meta, const Hyperslice& slice) {
+  uint64_t n = 0;
+  for (const TileBlock& b : meta.blocks) n += slice.intersects(b.bounds) ? b.count : 0;
+  return n;
+}
+
 // Calls fn(first, last) for each run [first, last) of a tile's samples that the slice
 // keeps (`keep` tests each sample besides), in order.
 template <class Keep, class Fn>
@@ -85,14 +93,12 @@ Status gather_slice(const Store& store, const Hyperslice& slice, const std::vect
         if (selection_mask && !(b.selection_bits & selection_mask)) continue;
         st.bytes_read += b.size;
         ++st.blocks_read;
-        room += b.count;
+        room += b.count;  // what samples_in_blocks_met counts of this tile, in this walk
         reads.push_back(Read{k, meta, b, false, {}, Status::ok()});
       }
       continue;
     }
-    if (reserve) {
-      for (const TileBlock& b : meta->blocks) room += slice.intersects(b.bounds) ? b.count : 0;
-    }
+    if (reserve) room += samples_in_blocks_met(*meta, slice);
     st.bytes_read += meta->bytes;
     st.blocks_read += meta->blocks.size();
     reads.push_back(Read{k, meta, TileBlock{}, true, {}, Status::ok()});
@@ -165,9 +171,7 @@ uint64_t samples_in_blocks_met(const Store& store, const Hyperslice& slice, cons
     const TileMeta* meta = store.tile_meta(k);
     if (!slice.intersects(meta->bounds)) continue;
     largest = std::max<uint64_t>(largest, meta->count);
-    for (const TileBlock& b : meta->blocks) {
-      if (slice.intersects(b.bounds)) samples += b.count;
-    }
+    samples += samples_in_blocks_met(*meta, slice);
   }
   if (largest_tile) *largest_tile = largest;
   return samples;
