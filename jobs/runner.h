@@ -32,6 +32,9 @@ struct RunOptions {
   int shard = 0, shards = 1;
   uint64_t version = 0;  // read this earlier store version (jobs without store writes); 0: the latest
   std::string journal;  // "" = JOB[.VARIANT].journal (JOB[.VARIANT].shard-i-of-N.journal when sharded)
+  // The caller's JSON summary file, if any: the runner does not write it, but checks it
+  // with the outputs (not inside a store, not another output's file) before anything runs.
+  std::string summary;
   // What else makes this run differ from another of the same job file (its --set values
   // and --frames, as text): runs that differ get their own default journal, named by a
   // hash of it, so two runs with different outputs do not refuse each other.

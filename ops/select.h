@@ -191,8 +191,13 @@ class SelectionEdit {
   bool open_ = true;
 };
 
+// A selection name: 1 to 255 bytes of UTF-8 without control characters (quotes,
+// backslashes and non-ASCII are fine: names are stored through the JSON library and read
+// back exactly). InvalidArgument saying why, with the name shown escaped and shortened.
+Status check_selection_name(const std::string& name);
+
 // Adds `name` to a selection table with the lowest free bit, unless it is there already.
-// InvalidArgument when all 32 bits are in use.
+// InvalidArgument when all 32 bits are in use or the name is not one (check_selection_name).
 Status add_selection_name(std::map<std::string, SelectionInfo>* table, const std::string& name);
 
 // The bit mask of a named selection; InvalidArgument naming the known ones if absent.

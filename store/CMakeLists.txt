@@ -14,6 +14,7 @@ add_library(hv_store
   src/manifest_log.cpp
   src/check.cpp
   src/toml_text.cpp
+  src/json_text.cpp
   src/values.cpp
   src/camera.cpp
   src/colour.cpp

@@ -1,6 +1,7 @@
 #pragma once
 // check_store: fsck for a store (hv check). Replays the manifest, verifies every block
-// the store names (visible and pending) against its checksum and the manifest, checks
+// the store names (of every readable version, so that undo works, and of the pending
+// transaction) against its checksum and the manifest, checks
 // every segment header, and lists the files no version names. Reads only: nothing in
 // the store is written or removed.
 #include <cstdint>
@@ -16,6 +17,7 @@ namespace hv {
 struct CheckReport {
   std::vector<std::string> problems;  // damage, each naming the file and offset
   std::vector<std::string> notes;     // not damage: a torn tail, unreferenced or kept files
+  uint64_t versions_checked = 0;
   uint64_t segments_checked = 0;
   uint64_t blocks_checked = 0;
   uint64_t samples_checked = 0;

@@ -42,7 +42,7 @@ namespace hv {
 // codec (codec 2), likewise. 7: tile blocks of version 4 (sparse tangent residuals),
 // likewise. Versions 1 to 3 are read (only their latest version), 4 to 6 whole; a writer
 // rewrites the manifest as version 7. docs/format/store.md.
-constexpr int kStoreFormatVersion = 7;
+constexpr int kStoreFormatVersion = 8;
 constexpr int kOldestStoreFormatVersion = 1;
 
 struct StoreOptions {
@@ -74,9 +74,11 @@ struct StoreVersion {
 
 // What Store::compact() did.
 struct CompactReport {
+  bool dry_run = false;                          // nothing was changed: what compact would free
   uint64_t oldest_before = 0, oldest_after = 0;  // the oldest readable version
   uint64_t segments_removed = 0;
   uint64_t bytes_freed = 0;
+  uint64_t samples_freed = 0;  // hypersurfels in the removed segments (only dropped versions read them)
 };
 
 struct StoreSummary {
@@ -137,6 +139,10 @@ class Store {
   // exist or that hv compact dropped.
   static Status open_version(Env* env, const std::string& path, uint64_t version, size_t cache_bytes,
                              std::unique_ptr<Store>* out);
+  // Opens read-only keeping every readable version's history (version_at, compact's
+  // dry run); takes no lock and writes nothing.
+  static Status open_with_history(Env* env, const std::string& path, size_t cache_bytes,
+                                  std::unique_ptr<Store>* out);
 
   // hv check --repair: replays a damaged manifest, skipping damaged bytes and records
   // and every transaction that damage fell inside, and writes what is intact as a new
@@ -225,7 +231,8 @@ class Store {
   Status revert_to(uint64_t n);
   // Drops every version older than the newest `keep` (keep >= 1) and removes the segments
   // only they used; the remaining versions read exactly as before. Writer, no pending txn.
-  Status compact(uint64_t keep, CompactReport* report);
+  // dry_run: only reports what it would drop and free (any mode; nothing is written).
+  Status compact(uint64_t keep, CompactReport* report, bool dry_run = false);
   // A writer with no pending transaction becomes a reader of the version it committed
   // last, releasing the lock (a job's later steps read on without reopening).
   Status release_writer();
@@ -240,6 +247,11 @@ class Store {
   Status unreferenced_segments(std::set<uint64_t>* out) const;
   bool manifest_of_this_store(const std::string& file) const;
   bool is_debris_segment(uint64_t id) const;
+  // Sealed segments of this store whose transaction the manifest never saw begin
+  // (id, txn): evidence of records lost from the manifest's end; refuse_lost_records()
+  // makes an open fail on them (Corruption) unless a repair named them orphans.
+  Status lost_record_segments(std::vector<std::pair<uint64_t, uint64_t>>* out) const;
+  Status refuse_lost_records() const;
   void mark_readable();
   std::set<uint64_t> retained_segments() const;  // named by any readable version or the pending txn
   static Status check_no_store_files(Env* env, const std::string& path);
@@ -282,6 +294,7 @@ class Store {
   std::shared_ptr<const Version> current_ = std::make_shared<Version>();
   std::vector<StoreVersion> history_;
   std::set<uint64_t> dead_segments_;  // compact: named in the manifest until removed
+  std::set<uint64_t> orphans_;        // repair: segments whose records were lost, kept unread
 
   // Pending transaction: the edit checkpointed so far, and what was added since.
   std::unique_ptr<PendingTxn> pending_;

@@ -71,6 +71,8 @@ add_executable(hv_render_tests
   render/camera_path_test.cpp
   jobs/job_parse_test.cpp
   jobs/job_run_test.cpp
+  jobs/edit_contract_test.cpp
+  jobs/output_paths_test.cpp
   jobs/farm_test.cpp
   jobs/crash_loop_test.cpp
   jobs/io_fault_test.cpp

@@ -17,6 +17,7 @@
 #include <toml++/toml.h>
 
 #include "store/did_you_mean.h"
+#include "store/json_text.h"
 #include "store/toml_text.h"
 
 namespace hv {
@@ -497,20 +498,27 @@ Status load_capture(const std::string& path, Capture* out) {
   return Status::ok();
 }
 
+// A TOML basic string: JSON's escapes are TOML's, and DEL, which TOML forbids raw.
+static std::string toml_quoted(const std::string& text) {
+  std::string q = json_quoted(text), out;
+  for (char ch : q) out += ch == '\x7f' ? std::string("\\u007F") : std::string(1, ch);
+  return out;
+}
+
 std::string capture_to_toml(const Capture& c) {
   std::ostringstream o;
   o << "# hv capture manifest (docs/format/capture.md)\n"
     << "format = 1\n"
-    << "name = \"" << c.name << "\"\n"
+    << "name = " << toml_quoted(c.name) << "\n"
     << "fps = " << fmt_double(c.fps) << "\n"
     << "frames = [" << c.first_frame << ", " << c.last_frame << "]\n"
     << "units_per_metre = " << fmt_double(c.units_per_metre) << "\n";
-  if (!c.ocio_config.empty()) o << "ocio_config = \"" << c.ocio_config << "\"\n";
-  if (!c.ocio_working_space.empty()) o << "ocio_working_space = \"" << c.ocio_working_space << "\"\n";
+  if (!c.ocio_config.empty()) o << "ocio_config = " << toml_quoted(c.ocio_config) << "\n";
+  if (!c.ocio_working_space.empty()) o << "ocio_working_space = " << toml_quoted(c.ocio_working_space) << "\n";
   for (const CaptureCamera& cc : c.cameras) {
     const Camera& cam = cc.camera;
     o << "\n[[camera]]\n"
-      << "name = \"" << cam.name << "\"\n"
+      << "name = " << toml_quoted(cam.name) << "\n"
       << "width = " << cam.width << "\nheight = " << cam.height << "\n"
       << "K = [";
     for (int i = 0; i < 3; ++i) {
@@ -528,20 +536,20 @@ std::string capture_to_toml(const Capture& c) {
     }
     o << "]\n"
       << "origin = \"" << (cam.bottom_left_origin ? "bottom-left" : "top-left") << "\"\n"
-      << "colour = \"" << cc.colour << "\"\n"
+      << "colour = " << toml_quoted(cc.colour) << "\n"
       << (cc.colour_space == ColourSpace::kAuto     ? std::string()
           : cc.colour_space == ColourSpace::kSrgb   ? std::string("colour_space = \"srgb\"\n")
           : cc.colour_space == ColourSpace::kLinear ? std::string("colour_space = \"linear\"\n")
-                                                    : "colour_space = \"" + cc.ocio_space + "\"\n");
+                                                    : "colour_space = " + toml_quoted(cc.ocio_space) + "\n");
     if (cc.has_colour_balance()) {
       o << "colour_gain = [" << fmt_double(cc.colour_gain[0]) << ", " << fmt_double(cc.colour_gain[1]) << ", "
         << fmt_double(cc.colour_gain[2]) << "]\n"
         << "colour_offset = [" << fmt_double(cc.colour_offset[0]) << ", " << fmt_double(cc.colour_offset[1]) << ", "
         << fmt_double(cc.colour_offset[2]) << "]\n";
     }
-    o << "depth = \"" << cc.depth << "\"\n";
+    o << "depth = " << toml_quoted(cc.depth) << "\n";
     if (cc.depth_error > 0) o << "depth_error = " << fmt_double(cc.depth_error) << "\n";
-    if (!cc.ids.empty()) o << "ids = \"" << cc.ids << "\"\n";
+    if (!cc.ids.empty()) o << "ids = " << toml_quoted(cc.ids) << "\n";
     o << "depth_encoding = { kind = \"" << cc.encoding.kind_name() << "\"";
     if (cc.encoding.kind == DepthEncoding::Kind::kPng16) o << ", scale = " << fmt_double(cc.encoding.scale);
     if (cc.encoding.kind == DepthEncoding::Kind::kMsrInverse8) {

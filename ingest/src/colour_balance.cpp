@@ -10,6 +10,7 @@
 
 #include "ingest/ingest.h"
 #include "store/colour.h"
+#include "store/json_text.h"
 #include "store/surfel_kdtree.h"
 
 namespace hv {
@@ -82,7 +83,7 @@ std::string ColourBalanceReport::to_json() const {
     << ", \"seconds\": " << seconds << ", \"cameras\": [";
   for (size_t i = 0; i < cameras.size(); ++i) {
     const CameraBalance& c = cameras[i];
-    o << (i ? ", " : "") << "{\"name\": \"" << c.camera << "\", \"pairs\": " << c.pairs << ", \"gain\": [" << c.gain[0]
+    o << (i ? ", " : "") << "{\"name\": " << json_quoted(c.camera) << ", \"pairs\": " << c.pairs << ", \"gain\": [" << c.gain[0]
       << ", " << c.gain[1] << ", " << c.gain[2] << "], \"offset\": [" << c.offset[0] << ", " << c.offset[1] << ", "
       << c.offset[2] << "]}";
   }

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "jobs/cli/commands.h"
+#include "jobs/src/output_paths.h"
 #include "jobs/progress.h"
 #include "jobs/resources.h"
 
@@ -22,6 +23,12 @@ int run_ingest(const IngestArgs& a) {
   // Report bad input before the store is touched: every file present, right size and depth.
   s = check_capture_files(capture, capture.first_frame, capture.last_frame);
   if (!s.is_ok()) return report_error(cmd, s);
+
+  // The summary may not land in the store it describes (docs/reliability.md).
+  if (!a.summary.empty()) {
+    s = OutputPaths({a.store}).claim({a.summary, "--summary"});
+    if (!s.is_ok()) return report_error(cmd, s);
+  }
 
   Env* env = Env::posix();
   std::unique_ptr<Store> store;
@@ -102,7 +109,9 @@ void add_ingest(CLI::App& app, int* rc) {
   cmd->add_option("MANIFEST", a->manifest, "Capture manifest (docs/format/capture.md)")->required();
   cmd->add_option("STORE", a->store, "Store folder (created if absent)")->required();
   cmd->add_option("--mem", a->mem, "Memory budget for frames in flight (e.g. 512M, 2G)")->capture_default_str();
-  cmd->add_option("--threads", a->options.threads, "Worker threads (0: all cores)")->capture_default_str();
+  cmd->add_option("--threads", a->options.threads, "Worker threads (0: all cores)")
+      ->check(CLI::Range(0, 4096))
+      ->capture_default_str();
   cmd->add_flag("--resume", a->options.resume, "Continue the store's unfinished ingest of this capture");
   cmd->add_flag("--discard-pending", a->discard_pending, "Drop the store's unfinished transaction first");
   cmd->add_option("--cell-size", a->cell_m, "New store: tile edge in metres")->capture_default_str();

@@ -63,6 +63,7 @@ int run_job_command(const RunArgs& a) {
   opt.resume = a.resume;
   opt.version = a.version;
   opt.journal = a.journal;
+  opt.summary = a.summary;
   if (!a.shard.empty()) {
     int used = 0;
     if (std::sscanf(a.shard.c_str(), "%d/%d%n", &opt.shard, &opt.shards, &used) != 2 ||
@@ -161,7 +162,9 @@ void add_run(CLI::App& app, int* rc) {
   cmd->add_option("JOB", a->job, "Job file (TOML); - reads it from stdin")->required();
   cmd->add_option("--set", a->set, "Set a job variable: NAME=VALUE (repeatable)");
   cmd->add_option("--mem", a->mem, "Memory budget (tile cache + outputs in flight; a graph cut takes half for its windows)")->capture_default_str();
-  cmd->add_option("--threads", a->threads, "Worker threads (0: all cores)")->capture_default_str();
+  cmd->add_option("--threads", a->threads, "Worker threads (0: all cores)")
+      ->check(CLI::Range(0, 4096))
+      ->capture_default_str();
   cmd->add_flag("--resume", a->resume, "Skip outputs the journal records as finished");
   cmd->add_option("--shard", a->shard, "Run part i of N (by frame range), e.g. 0/4");
   cmd->add_option("--version", a->version,

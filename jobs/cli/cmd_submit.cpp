@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <array>
+#include <cctype>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -13,6 +14,8 @@
 
 #include "jobs/cli/commands.h"
 #include "jobs/job.h"
+#include "jobs/resources.h"
+#include "jobs/runner.h"
 #include "jobs/src/spawn.h"
 
 namespace hv::cli {
@@ -45,11 +48,16 @@ std::string self_path() {
   return ec ? std::string("hv") : p.string();
 }
 
+// What a task asks Slurm for: hv's --mem budget plus what the process holds beyond it
+// (code, libraries, thread stacks), in MiB.
+constexpr size_t kTaskOverheadMiB = 128;
+
 Status write_script(const std::string& path, const std::string& name, const std::string& log,
-                    const std::string& body, const SubmitArgs& a) {
+                    const std::string& body, const SubmitArgs& a, size_t mem_bytes) {
   std::ofstream f(path);
   f << "#!/bin/bash\n# Written by hv submit; run by sbatch.\n#SBATCH --job-name=" << name << "\n#SBATCH --output=" << log
     << "\n#SBATCH --open-mode=append\n#SBATCH --ntasks=1\n";  // append: a requeued task's log keeps the first try
+  f << "#SBATCH --mem=" << (mem_bytes + (size_t{1} << 20) - 1) / (size_t{1} << 20) + kTaskOverheadMiB << "M\n";
   if (a.threads > 0) f << "#SBATCH --cpus-per-task=" << a.threads << "\n";
   f << "set -eu\n" << body << "\n";
   f.close();
@@ -87,6 +95,31 @@ int submit(const SubmitArgs& a) {
   if (!s.is_ok()) return report_error(cmd, s);
   bool writes = false;
   for (const JobStep& st : parsed.steps) writes = writes || operator_writes_store(st.op);
+  // Planned as the farm will run it, every check of hv run included (the store, the
+  // outputs, the largest unit against --mem), so a job that would fail in shard 0 fails here.
+  RunOptions plan;
+  s = parse_bytes(a.mem, &plan.mem_bytes);
+  if (!s.is_ok()) return report_error(cmd, s.with_context("--mem"));
+  plan.dry_run = true;
+  plan.shards = a.shards;
+  for (const auto& [k, v] : vars) plan.variant += k + "=" + v + "\n";
+  if (!a.frames.empty()) {
+    parsed.first_frame = first;
+    parsed.last_frame = last;
+    parsed.frames_loc = FileLoc{"--frames " + a.frames, 0, 0};
+    plan.variant += "--frames=" + std::to_string(first) + ":" + std::to_string(last) + "\n";
+  }
+  {
+    RunReport planned;
+    s = run_job(parsed, plan, &planned);
+    if (!s.is_ok()) return report_error(cmd, s);
+  }
+  // Slurm job names from the job file's ("shot12-shards"), so a queue of several reads.
+  std::string stem = std::filesystem::path(job).stem().string();
+  for (char& c : stem) {
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' && c != '.') c = '_';
+  }
+  if (stem.size() > 40) stem.resize(40);
 
   const std::string dir = absolute(a.plan_dir.empty() ? job + ".farm" : a.plan_dir);
   std::error_code ec;
@@ -102,11 +135,11 @@ int submit(const SubmitArgs& a) {
   // A requeued or preempted shard resumes from its own journal.
   for (const auto& [file, name, log, body] :
        std::vector<std::array<std::string, 4>>{
-           {"writes.sh", "hv-writes", "writes-%j.out", "exec " + common + " --writes-only"},
-           {"shards.sh", "hv-shards", "shard-%a-%A.out", "exec " + common + " --shard \"${SLURM_ARRAY_TASK_ID}/" + n + "\" --resume"},
-           {"finalize.sh", "hv-finalize", "finalize-%j.out",
+           {"writes.sh", "hv-" + stem + "-writes", "writes-%j.out", "exec " + common + " --writes-only"},
+           {"shards.sh", "hv-" + stem + "-shards", "shard-%a-%A.out", "exec " + common + " --shard \"${SLURM_ARRAY_TASK_ID}/" + n + "\" --resume"},
+           {"finalize.sh", "hv-" + stem + "-finalize", "finalize-%j.out",
             "exec " + common + " --finalize " + n + " --summary " + quote(dir + "/summary.json")}}) {
-    s = write_script(dir + "/" + file, name, dir + "/logs/" + log, body, a);
+    s = write_script(dir + "/" + file, name, dir + "/logs/" + log, body, a, plan.mem_bytes);
     if (!s.is_ok()) return report_error(cmd, s);
   }
   std::vector<std::string> base = {"sbatch", "--parsable", "--requeue"};
@@ -114,6 +147,7 @@ int submit(const SubmitArgs& a) {
   base.insert(base.end(), a.slurm_opts.begin(), a.slurm_opts.end());
   // Each task once: submitted, or with --dry-run printed, its id then a placeholder that
   // the later tasks' dependencies name.
+  std::vector<std::vector<std::string>> dry_commands;  // --dry-run --json
   auto task = [&](const std::vector<std::string>& extra, const std::string& script, const char* placeholder,
                   std::string* id) -> Status {
     std::vector<std::string> argv = base;
@@ -122,7 +156,11 @@ int submit(const SubmitArgs& a) {
     if (!a.dry_run) return sbatch(argv, id);
     std::string t;
     for (const std::string& w : argv) t += (t.empty() ? "" : " ") + w;
-    std::printf("%s\n", t.c_str());
+    if (a.json) {
+      dry_commands.push_back(argv);
+    } else {
+      std::printf("%s\n", t.c_str());
+    }
     *id = placeholder;
     return Status::ok();
   };
@@ -132,14 +170,24 @@ int submit(const SubmitArgs& a) {
     if (!s.is_ok()) return report_error(cmd, s);
   }
   std::vector<std::string> shard_extra = {"--array=0-" + std::to_string(a.shards - 1)};
-  if (writes) shard_extra.push_back("--dependency=afterok:" + writes_id);
+  // A task whose dependency failed is cancelled, not left pending for ever.
+  if (writes) {
+    shard_extra.push_back("--dependency=afterok:" + writes_id);
+    shard_extra.push_back("--kill-on-invalid-dep=yes");
+  }
   s = task(shard_extra, "shards.sh", "SHARDS", &shards_id);
   if (!s.is_ok()) {
     return report_error(cmd, writes ? s.with_context("the shards (writes job " + writes_id + " is queued)") : s);
   }
-  s = task({"--dependency=afterok:" + shards_id}, "finalize.sh", "FINALIZE", &finalize_id);
+  s = task({"--dependency=afterok:" + shards_id, "--kill-on-invalid-dep=yes"}, "finalize.sh", "FINALIZE", &finalize_id);
   if (!s.is_ok()) return report_error(cmd, s.with_context("the finalize task (shards job " + shards_id + " is queued)"));
   if (a.dry_run) {
+    if (a.json) {
+      std::printf("%s\n", nlohmann::json{{"plan", dir}, {"shards", a.shards}, {"job", job}, {"dry_run", true},
+                                         {"sbatch", dry_commands}}
+                              .dump(2)
+                              .c_str());
+    }
     std::fprintf(stderr, "hv submit: dry run: the plan is in %s; nothing submitted\n", dir.c_str());
     return 0;
   }
@@ -170,7 +218,8 @@ void add_submit(CLI::App& app, int* rc) {
   cmd->add_option("--set", a->set, "Set a job variable: NAME=VALUE (repeatable), as for hv run");
   cmd->add_option("--frames", a->frames, "Frame range A-B or A:B, as for hv run");
   cmd->add_option("--mem", a->mem, "Memory budget of each task (hv run --mem)")->capture_default_str();
-  cmd->add_option("--threads", a->threads, "Threads per task (and --cpus-per-task); 0: the node's");
+  cmd->add_option("--threads", a->threads, "Threads per task (and --cpus-per-task); 0: the node's")
+      ->check(CLI::Range(0, 4096));
   cmd->add_option("--partition", a->partition, "Slurm partition");
   cmd->add_option("--slurm-opt", a->slurm_opts, "Extra sbatch option, e.g. --slurm-opt=--time=2:00:00 (repeatable)")
       ->allow_extra_args(false);

@@ -38,7 +38,9 @@ void add_synth(CLI::App& app, int* rc) {
   cmd->add_option("--exposure-spread", opt->exposure_spread,
                   "Cameras' exposures spread over 1 -/+ this (first to last camera), for colour balance")
       ->capture_default_str();
-  cmd->add_option("--threads", opt->threads, "Worker threads (0: all cores)")->capture_default_str();
+  cmd->add_option("--threads", opt->threads, "Worker threads (0: all cores)")
+      ->check(CLI::Range(0, 4096))
+      ->capture_default_str();
   auto quiet = std::make_shared<bool>(false);
   cmd->add_flag("-q,--quiet", *quiet, "No progress output");
   auto props = std::make_shared<bool>(false);

@@ -35,7 +35,7 @@ class MeshOp final : public Operator {
   }
 
   Status check_inputs(const JobStep& s, CheckContext* ctx) const override {
-    if (!s.text("select_as").empty()) ctx->selections.insert(s.text("select_as"));
+    HV_RETURN_IF_ERROR(add_new_selection(s, "select_as", true, ctx));
     LoadedMesh mesh;  // read before anything runs: one clear error, nothing written
     std::string texture;
     HV_RETURN_IF_ERROR(load(s, &mesh, &texture));

@@ -127,7 +127,7 @@ class QuadOp final : public Operator {
   }
 
   Status check_inputs(const JobStep& s, CheckContext* ctx) const override {
-    if (!s.text("select_as").empty()) ctx->selections.insert(s.text("select_as"));
+    HV_RETURN_IF_ERROR(add_new_selection(s, "select_as", true, ctx));
     // The media must be there before anything runs (one clear error, nothing written).
     if (!video_) {
       Status r = check_rgb_image(s.text("image"));

@@ -34,10 +34,11 @@ class ClipboardOp final : public Operator {
                                         : Store::create(env, path, ctx.store->options(), ctx.cache_bytes / 4, &clip);
     if (!r.is_ok()) return r.with_context(s.where("clipboard"));
     clip->set_commit_note(s.op + " of '" + s.text("selection") + "' from " + ctx.store->path());
-    EditOptions o;
-    o.replace_all = true;
-    o.buffer_bytes = ctx.mem_bytes / 4;
-    o.on_tiles = tile_progress(ctx, "copying");
+    // The clipboard's content is replaced; the job's own store (below) never is.
+    EditOptions into_clipboard;
+    into_clipboard.replace_all = true;
+    into_clipboard.buffer_bytes = ctx.mem_bytes / 4;
+    into_clipboard.on_tiles = tile_progress(ctx, "copying");
     EditStats st;
     // The clipboard records the store's rig in its own transaction first, so pasting it
     // back keeps view-dependent texturing (edit.h: same rig).
@@ -47,12 +48,16 @@ class ClipboardOp final : public Operator {
       if (r.is_ok()) r = clip->commit_txn();
       if (!r.is_ok()) return r.with_context(s.where("clipboard"));
     }
-    r = paste_samples(*ctx.store, s.text("selection"), clip.get(), o, &st);
+    r = paste_samples(*ctx.store, s.text("selection"), clip.get(), into_clipboard, &st);
     if (!r.is_ok()) return r.with_context(s.where("selection"));
     report_edit(st, report);
     if (!cut_) return Status::ok();
-    o.on_tiles = tile_progress(ctx, "deleting");
-    r = edit_selection(ctx.store, s.text("selection"), EditAction::kDelete, o, &st);
+    // Then the selection alone leaves the job's store: every other sample and selection
+    // stays (tests/jobs/edit_contract_test.cpp).
+    EditOptions from_store;
+    from_store.buffer_bytes = ctx.mem_bytes / 4;
+    from_store.on_tiles = tile_progress(ctx, "deleting");
+    r = edit_selection(ctx.store, s.text("selection"), EditAction::kDelete, from_store, &st);
     return r.is_ok() ? r : r.with_context(s.where("selection"));
   }
 

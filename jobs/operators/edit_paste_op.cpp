@@ -38,11 +38,15 @@ class PasteOp final : public Operator {
     return check_transform_options(s);
   }
   Status check_inputs(const JobStep& s, CheckContext* ctx) const override {
-    if (!s.text("select_as").empty()) ctx->selections.insert(s.text("select_as"));
+    HV_RETURN_IF_ERROR(add_new_selection(s, "select_as", true, ctx));
     if (!s.text("from").empty() && !Store::exists(Env::posix(), s.text("from"))) {
       return step_error(s, "from", "no store at '" + s.text("from") + "'");
     }
     return Status::ok();
+  }
+  std::vector<std::string> other_stores(const JobStep& s) const override {
+    if (s.text("from").empty()) return {};
+    return {s.text("from")};
   }
   Status write_store(const JobStep& s, const WriteContext& ctx, StepReport* report) const override {
     const bool clip = !s.text("clipboard").empty();

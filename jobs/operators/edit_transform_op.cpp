@@ -25,7 +25,7 @@ class TransformOp final : public Operator {
   Status check_inputs(const JobStep& s, CheckContext* ctx) const override {
     HV_RETURN_IF_ERROR(need_selection(s, "selection", *ctx));
     HV_RETURN_IF_ERROR(need_selection(s, "follow", *ctx));
-    if (clone_ && !s.text("select_as").empty()) ctx->selections.insert(s.text("select_as"));
+    if (clone_) HV_RETURN_IF_ERROR(add_new_selection(s, "select_as", true, ctx));
     return Status::ok();
   }
   Status write_store(const JobStep& s, const WriteContext& ctx, StepReport* report) const override {

@@ -35,6 +35,10 @@ class ExportPointsOp final : public Operator {
 
   std::string reads_selection(const JobStep& s) const override { return s.text("selection"); }
 
+  std::vector<std::string> output_files(const JobStep& s, int frame) const override {
+    return {expand_frame_pattern(s.text("output"), frame)};
+  }
+
   Status run_unit(const JobStep& s, const UnitContext& ctx, const std::vector<SliceSample>& samples,
                   UnitResult* out) const override {
     const std::string path = expand_frame_pattern(s.text("output"), ctx.frame);

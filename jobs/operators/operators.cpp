@@ -75,6 +75,15 @@ Status need_selection(const JobStep& step, const std::string& option, const Chec
   return step_error(step, option, "no selection '" + name + "' in the store or made by an earlier step");
 }
 
+Status add_new_selection(const JobStep& step, const std::string& option, bool optional, CheckContext* ctx) {
+  const std::string& name = step.text(option);
+  if (optional && name.empty()) return Status::ok();
+  const Status s = check_selection_name(name);
+  if (!s.is_ok()) return step_error(step, option, s.message());
+  ctx->selections.insert(name);
+  return Status::ok();
+}
+
 TileProgress tile_progress(const WriteContext& ctx, const std::string& phase) {
   if (!ctx.progress) return nullptr;
   return [progress = ctx.progress, phase](uint64_t done, uint64_t total) {

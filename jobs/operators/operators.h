@@ -32,6 +32,11 @@ Status need_capture_camera(const JobStep& step, const std::string& option, const
 // selection of the store or of an earlier step.
 Status need_selection(const JobStep& step, const std::string& option, const CheckContext& ctx);
 
+// A step that makes (or joins) the selection named by `option`: checks that it is a
+// selection name (ops check_selection_name) and adds it to ctx->selections. `optional`:
+// "" means none (select_as).
+Status add_new_selection(const JobStep& step, const std::string& option, bool optional, CheckContext* ctx);
+
 // The step's progress hook as a tile callback of ops/ (tiles done of a total), reporting
 // `phase` ("selecting", "moving", "copying", ...); empty when nobody listens.
 TileProgress tile_progress(const WriteContext& ctx, const std::string& phase);

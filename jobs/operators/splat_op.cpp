@@ -269,6 +269,21 @@ class SplatOp final : public Operator {
     return Status::ok();
   }
 
+  std::vector<std::string> output_files(const JobStep& s, int frame) const override {
+    const std::string base = expand_frame_pattern(s.text("output"), frame);
+    std::vector<std::string> files;
+    if (s.flag("exr")) files.push_back(base + ".exr");
+    if (s.flag("png")) files.push_back(base + ".png");
+    return files;
+  }
+
+  std::vector<std::string> finish_files(const JobStep& s) const override {
+    if (!s.flag("video") || !s.flag("png")) return {};
+    std::string pattern, stem;
+    video_names(s.text("output"), &pattern, &stem);
+    return {stem + ".mp4"};
+  }
+
   Status after_frames(const JobStep& s, const FinishContext& ctx, StepReport* report) const override {
     if (!s.flag("video") || !s.flag("png") || ctx.shards > 1 || !ctx.per_frame_slice) return Status::ok();
     if (run_program({"ffmpeg", "-version"}, true) != 0) {

@@ -121,6 +121,13 @@ class Operator {
   virtual Status run_unit(const JobStep&, const UnitContext&, const std::vector<SliceSample>&, UnitResult*) const {
     return Status::invalid_argument("not a per-frame operator");
   }
+  // kPerFrame: the files the unit at `frame` writes, and those after_frames writes (an
+  // MP4). The runner checks them all before anything runs: none inside a store, no two
+  // the same file (jobs/src/output_paths.h).
+  virtual std::vector<std::string> output_files(const JobStep&, int /*frame*/) const { return {}; }
+  virtual std::vector<std::string> finish_files(const JobStep&) const { return {}; }
+  // The stores the step reads or writes besides the job's own (a paste's `from`).
+  virtual std::vector<std::string> other_stores(const JobStep&) const { return {}; }
   // After every unit of the step succeeded (unsharded runs only).
   virtual Status after_frames(const JobStep&, const FinishContext&, StepReport*) const { return Status::ok(); }
 

@@ -17,6 +17,7 @@
 
 #include "ingest/capture.h"
 #include "jobs/resources.h"
+#include "jobs/src/output_paths.h"
 #include "jobs/src/operator.h"
 #include "ops/ops.h"
 #include "render/render.h"
@@ -153,6 +154,35 @@ class Runner {
       HV_RETURN_IF_ERROR(op.check_inputs(step, &ctx));
       if (op.phase() == OperatorPhase::kSlice) ctx.slice = &step;
     }
+    return check_output_paths();
+  }
+
+  // Every file the run writes besides the store, for every frame of the job (all shards'):
+  // none inside a store the job reads or writes, no two the same (docs/reliability.md).
+  Status check_output_paths() const {
+    std::vector<std::string> stores = {job_.store};
+    for (const JobStep& step : job_.steps) {
+      for (const std::string& other : op_of(step).other_stores(step)) stores.push_back(other);
+    }
+    OutputPaths paths(stores);
+    HV_RETURN_IF_ERROR(paths.claim({journal_path(), opt_.journal.empty() ? "the job's journal" : "--journal"}));
+    HV_RETURN_IF_ERROR(paths.claim({opt_.summary, "--summary"}));
+    const JobStep* slice = nullptr;
+    for (const JobStep& step : job_.steps) {
+      const Operator& op = op_of(step);
+      if (op.phase() == OperatorPhase::kSlice) slice = &step;
+      if (op.phase() != OperatorPhase::kPerFrame) continue;
+      const bool per_frame = slice && op_of(*slice).per_frame(*slice);
+      const std::string who = step.loc.to_string() + ": step " + std::to_string(step.index + 1) + " (" + step.op + ")";
+      for (int f = first_; f <= (per_frame ? last_ : first_); ++f) {
+        for (const std::string& file : op.output_files(step, f)) {
+          HV_RETURN_IF_ERROR(paths.claim({file, who + " option 'output' at frame " + std::to_string(f)}));
+        }
+      }
+      for (const std::string& file : op.finish_files(step)) {
+        HV_RETURN_IF_ERROR(paths.claim({file, who + " option 'video'"}));
+      }
+    }
     return Status::ok();
   }
 
@@ -182,6 +212,14 @@ class Runner {
     }
     report_->units_total += static_cast<int>(units_.size());  // after the store writes' units
     return Status::ok();
+  }
+
+  // The frame of a step's first planned unit (this shard's first), or the job's first.
+  int per_frame_unit_frame(int step) const {
+    for (const Unit& u : units_) {
+      if (u.step == step) return u.frame;
+    }
+    return first_;
   }
 
   bool per_frame_slice(int slice) const { return op_of(job_.steps[slice]).per_frame(job_.steps[slice]); }
@@ -387,18 +425,21 @@ class Runner {
     HV_RETURN_IF_ERROR(plan());
     for (StepReport& sr : report_->steps) {
       const JobStep& s = job_.steps[sr.index];
-      if (op_of(s).phase() == OperatorPhase::kPerFrame && s.options.count("output") && sr.units > 0) {
-        sr.first_output = expand_frame_pattern(s.text("output"), first_);
-      }
+      // This shard's first output (a per-frame step's units start at its first frame).
+      const int f = per_frame_unit_frame(sr.index);
+      const std::vector<std::string> files = op_of(s).output_files(s, f);
+      if (op_of(s).phase() == OperatorPhase::kPerFrame && !files.empty() && sr.units > 0) sr.first_output = files.front();
     }
     for (const Unit& u : units_) {
       if (done_.count(unit_key(u.step, u.frame))) {
         ++report_->units_skipped;
         step_report(u.step).skipped++;
       }
-      report_->unit_bytes_max = std::max(report_->unit_bytes_max, unit_bytes(u));
     }
-    return check_unit_budget(report_->unit_bytes_max);
+    const Unit* worst = largest_unit(units_.begin(), units_.end(), [](const Unit& u) { return &u; });
+    if (!worst) return Status::ok();
+    report_->unit_bytes_max = unit_bytes(*worst);
+    return check_unit_budget(*worst);
   }
 
   // The report of a store-writing step that is not run here: done already, or (a dry run)
@@ -415,11 +456,31 @@ class Runner {
   }
 
   // One unit of `worst` bytes must fit the budget --mem leaves for work.
-  Status check_unit_budget(size_t worst) const {
+  Status check_unit_budget(const Unit& u) const {
     const size_t budget = opt_.mem_bytes - cache_bytes_;
+    const size_t worst = unit_bytes(u);
     if (worst <= budget) return Status::ok();
-    return Status::invalid_argument("--mem " + format_bytes(opt_.mem_bytes) + " leaves " + format_bytes(budget) +
-                                    " for work, but one output needs up to " + format_bytes(worst) + "; raise --mem");
+    const JobStep& s = job_.steps[u.step];
+    // The smallest --mem that fits it: a quarter goes to the cache.
+    const size_t need = (worst + (worst + 2) / 3 + (size_t{1} << 20) - 1) & ~((size_t{1} << 20) - 1);
+    return Status::invalid_argument(s.loc.to_string() + ": step " + std::to_string(s.index + 1) + " (" + s.op +
+                                    "): --mem " + format_bytes(opt_.mem_bytes) + " leaves " + format_bytes(budget) +
+                                    " for work, but its output for frame " + std::to_string(u.frame) +
+                                    " needs up to " + format_bytes(worst) + "; raise --mem (to at least " +
+                                    format_bytes(need) + ")");
+  }
+
+  // The unit needing the most memory of a range (null if empty).
+  template <class It, class Get>
+  const Unit* largest_unit(It begin, It end, Get get) const {
+    const Unit* worst = nullptr;
+    size_t most = 0;
+    for (It it = begin; it != end; ++it) {
+      const Unit* u = get(*it);
+      const size_t b = unit_bytes(*u);
+      if (!worst || b > most) worst = u, most = b;
+    }
+    return worst;
   }
 
   // A sharded or finalizing run reads the store and never writes it (shards run at once):
@@ -551,8 +612,8 @@ class Runner {
     if (!u->status.is_ok()) return;
     u->samples = samples.size();
     u->tiles_read = ss.tiles_read;
-    if (step.options.count("output")) {
-      u->status = ensure_parent(expand_frame_pattern(step.text("output"), u->frame));
+    for (const std::string& file : op_of(step).output_files(step, u->frame)) {
+      u->status = ensure_parent(file);
       if (!u->status.is_ok()) return;
     }
     UnitContext ctx;
@@ -597,9 +658,9 @@ class Runner {
         todo.push_back(&u);
       }
     }
-    size_t worst = 1;
-    for (Unit* u : todo) worst = std::max(worst, unit_bytes(*u));
-    if (!todo.empty()) HV_RETURN_IF_ERROR(check_unit_budget(worst));
+    const Unit* largest = largest_unit(todo.begin(), todo.end(), [](Unit* u) { return u; });
+    if (largest) HV_RETURN_IF_ERROR(check_unit_budget(*largest));
+    const size_t worst = std::max<size_t>(1, largest ? unit_bytes(*largest) : 1);
     const size_t budget = opt_.mem_bytes - cache_bytes_;
     const int threads = opt_.threads > 0 ? opt_.threads : tbb::this_task_arena::max_concurrency();
     const size_t tokens = std::max<size_t>(1, std::min<size_t>(budget / worst, 2 * threads));

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "ops/select.h"
+#include "store/json_text.h"
 
 namespace hv {
 namespace {
@@ -278,10 +279,11 @@ Status edit_selection(Store* store, const std::string& selection, EditAction act
   EditStats st;
   uint32_t mask = 0;
   HV_RETURN_IF_ERROR(selection_mask(*store, selection, &mask));
+  // replace_all empties the store first: only a paste into a clipboard means that.
+  if (o.replace_all) return Status::invalid_argument("edit_selection: replace_all is a paste option");
   const char* names[] = {"delete", "transform", "clone"};
   EditTxn txn(store, o, &st);
-  HV_RETURN_IF_ERROR(txn.begin(std::string("{\"action\":\"") + names[static_cast<int>(action)] +
-                               "\",\"selection\":\"" + selection + "\"}"));
+  HV_RETURN_IF_ERROR(txn.begin(json_text({{"action", names[static_cast<int>(action)]}, {"selection", selection}})));
   const SampleMapper mapper(o.map, o.animate, store->options().grid.fps);
   const std::shared_ptr<const Version> from = store->current();  // the version the edit started from
   std::vector<TileKey> keys;
@@ -424,8 +426,7 @@ Status paste_samples(const Store& source, const std::string& selection, Store* d
   uint32_t mask = 0;
   if (!selection.empty()) HV_RETURN_IF_ERROR(selection_mask(source, selection, &mask));
   EditTxn txn(dest, o, &st);
-  HV_RETURN_IF_ERROR(txn.begin("{\"action\":\"paste\",\"from\":\"" + source.path() + "\",\"selection\":\"" +
-                               selection + "\"}"));
+  HV_RETURN_IF_ERROR(txn.begin(json_text({{"action", "paste"}, {"from", source.path()}, {"selection", selection}})));
   // Source scene units to the destination's, then the map.
   const double units = dest->options().units_per_metre / source.options().units_per_metre;
   const Affine4 map = o.map.after(Affine4{units_scale(units), Eigen::Vector4d::Zero()});

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "store/json_text.h"
 #include "store/surfel_kdtree.h"
 
 namespace hv {
@@ -168,8 +169,49 @@ bool SphereRegion::may_touch(const Bounds4& b) const {
   return false;
 }
 
+namespace {
+
+// The length of the UTF-8 character starting at s[i] (1 to 4), or 0 if it is not one.
+size_t utf8_length(const std::string& s, size_t i) {
+  const auto b = [&](size_t k) { return static_cast<unsigned char>(s[k]); };
+  const unsigned char c = b(i);
+  size_t n = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xe ? 3 : (c >> 3) == 0x1e ? 4 : 0;
+  if (n == 0 || i + n > s.size() || (n == 2 && c < 0xc2)) return 0;
+  for (size_t k = 1; k < n; ++k) {
+    if ((b(i + k) >> 6) != 0x2) return 0;
+  }
+  if (n == 3 && c == 0xe0 && b(i + 1) < 0xa0) return 0;  // overlong
+  if (n == 3 && c == 0xed && b(i + 1) >= 0xa0) return 0;  // surrogates
+  if (n == 4 && ((c == 0xf0 && b(i + 1) < 0x90) || c > 0xf4 || (c == 0xf4 && b(i + 1) >= 0x90))) return 0;
+  return n;
+}
+
+}  // namespace
+
+Status check_selection_name(const std::string& name) {
+  std::string shown = name.size() > 48 ? name.substr(0, 48) : name;
+  shown = json_quoted(shown) + (shown.size() < name.size() ? "..." : "");  // a cut character shows as U+FFFD
+  const auto bad = [&](const std::string& why) {
+    return Status::invalid_argument(shown + " is not a selection name: " + why);
+  };
+  if (name.empty()) return bad("it is empty");
+  if (name.size() > 255) return bad("it is " + std::to_string(name.size()) + " bytes long (at most 255)");
+  for (size_t i = 0; i < name.size();) {
+    const size_t n = utf8_length(name, i);
+    if (n == 0) return bad("byte " + std::to_string(i) + " is not UTF-8");
+    const unsigned char c = static_cast<unsigned char>(name[i]);
+    if (n == 1 && (c < 0x20 || c == 0x7f)) return bad("it holds a control character (byte " + std::to_string(i) + ")");
+    if (n == 2 && c == 0xc2 && static_cast<unsigned char>(name[i + 1]) < 0xa0) {
+      return bad("it holds a control character (byte " + std::to_string(i) + ")");
+    }
+    i += n;
+  }
+  return Status::ok();
+}
+
 Status add_selection_name(std::map<std::string, SelectionInfo>* table, const std::string& name) {
   if (table->count(name)) return Status::ok();
+  HV_RETURN_IF_ERROR(check_selection_name(name));
   uint32_t used = 0;
   for (const auto& [n, info] : *table) used |= 1u << info.bit;
   int bit = 0;
@@ -215,7 +257,7 @@ Status SelectionEdit::begin(Store* store, const std::string& name, SelectMode mo
   // A selection killed half-way left its transaction pending: it is forgotten, not resumed
   // (the job recomputes the whole selection).
   if (store->pending_txn() && store->pending_txn()->kind == "select") HV_RETURN_IF_ERROR(store->abort_txn());
-  HV_RETURN_IF_ERROR(store->begin_txn("select", "{\"selection\":\"" + name + "\"}"));
+  HV_RETURN_IF_ERROR(store->begin_txn("select", json_text({{"selection", name}})));
   out->reset(new SelectionEdit(store, std::move(sel), name, mode));
   return Status::ok();
 }

@@ -13,6 +13,7 @@ std::string CheckReport::to_json() const {
   nlohmann::json j = {{"ok", ok()},
                       {"problems", problems},
                       {"notes", notes},
+                      {"versions_checked", versions_checked},
                       {"segments_checked", segments_checked},
                       {"blocks_checked", blocks_checked},
                       {"samples_checked", samples_checked},
@@ -24,9 +25,12 @@ Status check_store(Env* env, const std::string& path, CheckReport* report,
                    const std::function<void(uint64_t, uint64_t)>& progress) {
   *report = CheckReport{};
   std::unique_ptr<Store> store;
-  Status s = Store::open(env, path, OpenMode::kReadOnly, 1 << 20, &store);
+  // With every readable version's history: undo must work too, so each version's blocks
+  // are checked, not only the latest's.
+  Status s = Store::open_with_history(env, path, 1 << 20, &store);
   if (!s.is_ok()) {
-    if (s.is_io_error()) return s;
+    // No store at all is not a damaged one (hv info says the same).
+    if (s.is_io_error() || s.is_not_found()) return s;
     report->problems.push_back(s.message());
     return Status::ok();
   }
@@ -36,12 +40,33 @@ Status check_store(Env* env, const std::string& path, CheckReport* report,
                             " bytes at offset " + std::to_string(sum.torn_tail_offset) +
                             " are an append a crash interrupted (ignored; the next writer drops them)");
   }
+  // Every block of every readable version (each once), then the pending transaction's.
   std::vector<BlockRef> blocks;
-  for (const TileKey& k : store->tile_keys()) {
-    const TileMeta* m = store->tile_meta(k);
-    for (const TileBlock& b : m->blocks) blocks.push_back(b.ref(k));
+  std::set<std::pair<uint64_t, uint64_t>> seen;
+  const auto add = [&](const BlockRef& b) {
+    if (seen.emplace(b.segment, b.offset).second) blocks.push_back(b);
+  };
+  const uint64_t oldest = store->oldest_readable_version();
+  for (uint64_t n = oldest; n >= 1 && n <= store->version(); ++n) {
+    Version v;
+    const Status vs = store->version_at(n, &v);
+    if (!vs.is_ok()) {
+      report->problems.push_back(vs.message());
+      continue;
+    }
+    for (size_t i = 0; i < v.tiles.size(); ++i) {
+      for (const TileBlock& b : v.tiles.meta(i).blocks) add(b.ref(v.tiles.key(i)));
+    }
+    ++report->versions_checked;
   }
-  blocks.insert(blocks.end(), store->pending_blocks().begin(), store->pending_blocks().end());
+  for (const TileKey& k : store->tile_keys()) {  // the latest (also when it has no versions yet)
+    for (const TileBlock& b : store->tile_meta(k)->blocks) add(b.ref(k));
+  }
+  for (const BlockRef& b : store->pending_blocks()) add(b);
+  if (oldest > 1) {
+    report->notes.push_back("versions 1 to " + std::to_string(oldest - 1) +
+                            " were dropped by hv compact and are not checked (nothing reads them)");
+  }
 
   std::set<uint64_t> referenced;
   for (const BlockRef& b : blocks) referenced.insert(b.segment);

@@ -8,6 +8,7 @@
 #include <cinttypes>
 #include <cstdio>
 #include <limits>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "store/log.h"
@@ -240,6 +241,10 @@ Status Store::open(Env* env, const std::string& path, OpenMode mode, size_t cach
   return open_keeping(env, path, mode, cache_bytes, false, out);
 }
 
+Status Store::open_with_history(Env* env, const std::string& path, size_t cache_bytes, std::unique_ptr<Store>* out) {
+  return open_keeping(env, path, OpenMode::kReadOnly, cache_bytes, true, out);
+}
+
 Status Store::open_keeping(Env* env, const std::string& path, OpenMode mode, size_t cache_bytes, bool keep_history,
                            std::unique_ptr<Store>* out) {
   if (!exists(env, path)) {
@@ -252,6 +257,7 @@ Status Store::open_keeping(Env* env, const std::string& path, OpenMode mode, siz
   }
   // Replay first: a damaged store is refused before any file is written or removed.
   HV_RETURN_IF_ERROR(s->load());
+  HV_RETURN_IF_ERROR(s->refuse_lost_records());
   if (mode == OpenMode::kWriter) {
     // After a torn tail (a crash mid-append) nothing is collected at this open.
     const bool clean = s->torn_bytes_ == 0;
@@ -283,6 +289,16 @@ Status Store::repair(Env* env, const std::string& path, RepairReport* report) {
   std::unique_ptr<Store> s(new Store(env, path, OpenMode::kWriter, 1 << 20));
   HV_RETURN_IF_ERROR(env->lock_file(join_path(path, kLockFile), &s->lock_));
   HV_RETURN_IF_ERROR(s->load(report));
+  // Segments of transactions whose records the manifest lost: kept, unread, and named in
+  // the new manifest as orphans so the store opens again (nothing is removed).
+  std::vector<std::pair<uint64_t, uint64_t>> lost;
+  HV_RETURN_IF_ERROR(s->lost_record_segments(&lost));
+  for (const auto& [id, txn] : lost) {
+    s->orphans_.insert(id);
+    report->dropped.push_back("transaction " + std::to_string(txn) + ": its records are missing from the manifest "
+                              "(after version " + std::to_string(s->version()) + "); its segment " +
+                              segment_name(id) + " is kept, unread: rerun the job or ingest that made it");
+  }
   if (s->store_id_.empty()) s->store_id_ = new_store_id();
   HV_RETURN_IF_ERROR(s->rewrite_manifest());  // no garbage collection: nothing is removed
   report->manifest_written = s->manifest_file();
@@ -356,6 +372,10 @@ Status Store::load(RepairReport* salvage) {
   std::map<uint64_t, OpenTxn> open;
   Version work;  // the latest version, as replay builds it
   bool have_header = false;
+  // Salvage: the first committed transaction dropped. Every later one read the store it
+  // left (an edit starts from the latest version, rewrites tiles that hold its samples),
+  // so each is dropped too: what is kept is a prefix of the history, whole.
+  std::optional<uint64_t> first_dropped;
   auto drop = [&](const OpenTxn& t, const std::string& why) {
     salvage->dropped.push_back("transaction " + std::to_string(t.info.id) + " ('" + t.info.kind + "', " +
                                std::to_string(t.edit.blocks.size()) + " blocks, " +
@@ -395,6 +415,10 @@ Status Store::load(RepairReport* salvage) {
             return damaged("the grid is not positive");
           }
           next_segment_ = std::max(next_segment_, rec.value("next_segment", uint64_t{1}));
+          next_txn_ = std::max(next_txn_, rec.value("next_txn", uint64_t{1}));
+          if (rec.contains("orphans")) {
+            for (const json& o : rec.at("orphans")) orphans_.insert(o.get<uint64_t>());
+          }
           store_id_ = rec.value("store_id", std::string());
           have_header = true;
         } else if (type == "txn_begin") {
@@ -447,6 +471,13 @@ Status Store::load(RepairReport* salvage) {
           OpenTxn& t = it->second;
           if (t.tainted) {
             drop(t, "committed, but damage fell inside it");
+            if (!first_dropped) first_dropped = t.info.id;
+            open.erase(it);
+            return Status::ok();
+          }
+          if (first_dropped) {
+            drop(t, "committed after transaction " + std::to_string(*first_dropped) +
+                        ", which was dropped, so it may read or replace what that one wrote");
             open.erase(it);
             return Status::ok();
           }
@@ -500,10 +531,16 @@ Status Store::load(RepairReport* salvage) {
       drop(open.begin()->second, "unfinished, and a later one began");
       open.erase(open.begin());
     }
+    if (first_dropped && !open.empty()) {
+      drop(open.begin()->second, "unfinished, and it began after transaction " + std::to_string(*first_dropped) +
+                                     ", which was dropped");
+      open.clear();
+    }
   }
   if (open.size() > 1) return Status::corruption(mpath + ": damaged: more than one unfinished transaction");
-  // Before format 4 a commit removed the segments it made dead: only the latest version reads.
-  if (format_read_ < 4 || salvage) {
+  // Before format 4 a commit removed the segments it made dead: only the latest version
+  // reads. (A repair keeps every version it kept readable.)
+  if (format_read_ < 4) {
     base_ = work;
     log_.clear();
   }
@@ -546,7 +583,9 @@ Status Store::rewrite_manifest() {
                  {"units_per_metre", options_.units_per_metre},
                  {"codec", codec_name(options_.codec)},
                  {"zstd_level", options_.zstd_level},
-                 {"next_segment", next_segment_}};
+                 {"next_segment", next_segment_},
+                 {"next_txn", next_txn_}};
+  if (!orphans_.empty()) header["orphans"] = orphans_;
   data += frame_manifest_record(header.dump());
   // The oldest readable version as a snapshot, then every later commit's edit as it was:
   // the rewrite keeps every version readable (docs/format/store.md, "Versions").
@@ -644,6 +683,41 @@ bool Store::manifest_of_this_store(const std::string& file) const {
   return h.is_object() && h.value("type", "") == "header" && h.value("store_id", "") == store_id_;
 }
 
+Status Store::lost_record_segments(std::vector<std::pair<uint64_t, uint64_t>>* out) const {
+  // A transaction's begin record is durable before it opens a segment, and records are
+  // fsynced one by one, so a crash leaves only transactions the manifest knows. A sealed
+  // segment of this store written by a transaction the manifest never saw begin means
+  // whole records were lost from its end (a cut or restored manifest), not a crash.
+  out->clear();
+  if (store_id_.empty()) return Status::ok();
+  std::set<uint64_t> unref;
+  HV_RETURN_IF_ERROR(unreferenced_segments(&unref));
+  for (uint64_t id : unref) {
+    if (orphans_.count(id) || dead_segments_.count(id)) continue;
+    SegmentEnds ends;
+    if (!read_segment_ends(env_, segment_path(id), &ends).is_ok()) continue;
+    if (ends.sealed && ends.store_id == store_id_ && ends.txn >= 0 && static_cast<uint64_t>(ends.txn) >= next_txn_) {
+      out->emplace_back(id, static_cast<uint64_t>(ends.txn));
+    }
+  }
+  return Status::ok();
+}
+
+Status Store::refuse_lost_records() const {
+  std::vector<std::pair<uint64_t, uint64_t>> lost;
+  HV_RETURN_IF_ERROR(lost_record_segments(&lost));
+  if (lost.empty()) return Status::ok();
+  std::string segs;
+  for (size_t i = 0; i < lost.size() && i < 4; ++i) segs += (i ? ", " : "") + segment_name(lost[i].first);
+  if (lost.size() > 4) segs += " and " + std::to_string(lost.size() - 4) + " more";
+  return Status::corruption(path_ + ": damaged store: " + segs + " (sealed, written by transaction " +
+                            std::to_string(lost.front().second) + ") belong to transactions " +
+                            manifest_name(manifest_id_) + " never saw begin: whole records after version " +
+                            std::to_string(version()) +
+                            " are missing from the manifest (lost commits); hv check --repair keeps the store as "
+                            "the manifest has it and sets those segments aside");
+}
+
 bool Store::is_debris_segment(uint64_t id) const {
   // Ours, and never sealed: a writer was killed while filling it, before any checkpoint
   // could name its blocks. A sealed segment no version names is not collected: its
@@ -717,7 +791,7 @@ Status Store::append_block(const EncodedBlock& block) {
     }
     segment_id_ = next_segment_++;
     s = env_->new_writable_file(segment_path(segment_id_), false, &segment_);
-    const std::string head = segment_header(store_id_);
+    const std::string head = segment_header(store_id_, pending_->id);
     if (s.is_ok()) s = segment_->append(head);
     segment_size_ = head.size();
     pending_segments_.insert(segment_id_);
@@ -912,9 +986,10 @@ Status Store::revert_to(uint64_t n) {
   return Status::ok();
 }
 
-Status Store::compact(uint64_t keep, CompactReport* report) {
+Status Store::compact(uint64_t keep, CompactReport* report, bool dry_run) {
   *report = CompactReport{};
-  if (mode_ != OpenMode::kWriter) return Status::invalid_argument(path_ + ": opened read-only");
+  report->dry_run = dry_run;
+  if (mode_ != OpenMode::kWriter && !dry_run) return Status::invalid_argument(path_ + ": opened read-only");
   if (pending_) {
     return Status::busy(path_ + ": an unfinished '" + pending_->kind +
                         "' transaction is pending (resume or discard it first)");
@@ -931,6 +1006,27 @@ Status Store::compact(uint64_t keep, CompactReport* report) {
   for (const CommittedEdit& c : log_) (c.version <= new_base ? dropped : kept).insert(c.segments.begin(), c.segments.end());
   std::set<uint64_t> dead;
   std::set_difference(dropped.begin(), dropped.end(), kept.begin(), kept.end(), std::inserter(dead, dead.end()));
+  // What goes: the samples of the dropped versions' blocks in dead segments, each block once.
+  std::set<std::pair<uint64_t, uint64_t>> counted;
+  for (uint64_t n = report->oldest_before; n < new_base; ++n) {
+    Version old;
+    HV_RETURN_IF_ERROR(version_at(n, &old));
+    for (size_t i = 0; i < old.tiles.size(); ++i) {
+      for (const TileBlock& b : old.tiles.meta(i).blocks) {
+        if (dead.count(b.segment) && counted.emplace(b.segment, b.offset).second) report->samples_freed += b.count;
+      }
+    }
+  }
+  if (dry_run) {
+    for (uint64_t id : dead) {
+      uint64_t size = 0;
+      if (!env_->file_size(segment_path(id), &size).is_ok()) continue;
+      ++report->segments_removed;
+      report->bytes_freed += size;
+    }
+    report->oldest_after = new_base;
+    return Status::ok();
+  }
   base_ = std::move(base);
   log_.erase(std::remove_if(log_.begin(), log_.end(), [&](const CommittedEdit& c) { return c.version <= new_base; }),
              log_.end());

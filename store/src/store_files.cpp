@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cinttypes>
+#include <cstdint>
 #include <cstdio>
 #include <random>
 
@@ -71,8 +72,10 @@ std::string new_store_id() {
   return b;
 }
 
-std::string segment_header(const std::string& store_id) {
-  return std::string(kSegmentMagicV2, kSegmentMagicSize) + store_id;
+std::string segment_header(const std::string& store_id, uint64_t txn) {
+  std::string h = std::string(kSegmentMagicV3, kSegmentMagicSize) + store_id;
+  for (int i = 0; i < 8; ++i) h.push_back(static_cast<char>((txn >> (8 * i)) & 0xff));
+  return h;
 }
 
 std::string segment_seal(uint64_t size_before) {
@@ -86,9 +89,22 @@ bool is_sealed(std::string_view tail, uint64_t file_size) {
          tail == segment_seal(file_size - kSegmentSealSize);
 }
 
-Status parse_segment_header(const std::string& path, std::string_view head, std::string* store_id) {
+Status parse_segment_header(const std::string& path, std::string_view head, std::string* store_id, int64_t* txn) {
   store_id->clear();
+  if (txn) *txn = -1;
   if (head.size() >= kSegmentMagicSize && head.substr(0, kSegmentMagicSize) == kSegmentMagicV1) {
+    return Status::ok();
+  }
+  if (head.size() >= kSegmentHeaderMaxSize && head.substr(0, kSegmentMagicSize) == kSegmentMagicV3) {
+    *store_id = std::string(head.substr(kSegmentMagicSize, kStoreIdSize));
+    uint64_t t = 0;
+    for (int i = 0; i < 8; ++i) {
+      t |= uint64_t{static_cast<unsigned char>(head[kSegmentMagicSize + kStoreIdSize + i])} << (8 * i);
+    }
+    if (t > static_cast<uint64_t>(INT64_MAX)) {
+      return Status::corruption(path + ": damaged at offset 24: a transaction id beyond 2^63");
+    }
+    if (txn) *txn = static_cast<int64_t>(t);
     return Status::ok();
   }
   if (head.size() >= kSegmentMagicSize + kStoreIdSize && head.substr(0, kSegmentMagicSize) == kSegmentMagicV2) {
@@ -104,8 +120,8 @@ Status read_segment_ends(Env* env, const std::string& file, SegmentEnds* out) {
   HV_RETURN_IF_ERROR(env->file_size(file, &out->size));
   HV_RETURN_IF_ERROR(env->new_random_access_file(file, &f));
   std::string head, tail;
-  HV_RETURN_IF_ERROR(f->read(0, std::min<uint64_t>(out->size, kSegmentMagicSize + kStoreIdSize), &head));
-  HV_RETURN_IF_ERROR(parse_segment_header(file, head, &out->store_id));
+  HV_RETURN_IF_ERROR(f->read(0, std::min<uint64_t>(out->size, kSegmentHeaderMaxSize), &head));
+  HV_RETURN_IF_ERROR(parse_segment_header(file, head, &out->store_id, &out->txn));
   if (out->size >= kSegmentSealSize) {
     HV_RETURN_IF_ERROR(f->read(out->size - kSegmentSealSize, kSegmentSealSize, &tail));
     out->sealed = is_sealed(tail, out->size);

@@ -98,9 +98,37 @@ TEST(StoreVersionsCli, ReadRevertCompactRoundTrip) {
   const uint64_t history = json::parse(r.output).at("history_bytes").get<uint64_t>();
   EXPECT_GT(history, 0u) << "the select rewrote every tile";
   const uint64_t before = segment_bytes(store);
+  // --dry-run says what compact will free and changes nothing: the select (version 2)
+  // rewrote every tile, so its samples are what only dropped versions read.
+  r = test::run_hv("info --json --version 2 " + store);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const uint64_t v2_samples = json::parse(r.output).at("hypersurfels").get<uint64_t>();
+  const std::string files_before = test::folder_digest(store);
+  r = test::run_hv("compact --dry-run --json --keep 2 " + store);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const json dry = json::parse(r.output);
+  EXPECT_TRUE(dry.at("dry_run").get<bool>());
+  EXPECT_EQ(dry.at("samples_freed").get<uint64_t>(), v2_samples);
+  EXPECT_EQ(dry.at("versions_dropped").get<int>(), 3);
+  r = test::run_hv("compact --dry-run --keep 2 " + store);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("versions 1 to 3 would be dropped, 4 to 5 kept; 1 segment to remove (" +
+                          std::to_string(v2_samples) + " samples only they read)"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("--dry-run changed nothing"), std::string::npos) << r.output;
+  EXPECT_EQ(test::folder_digest(store), files_before) << "a dry run changed the store's files";
+  r = test::run_hv("compact --keep 0 " + store);
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_LT(r.output.size(), 300u) << r.output;
+  EXPECT_EQ(test::folder_digest(store), files_before);
+
   r = test::run_hv("compact --json --keep 2 " + store);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const json rep = json::parse(r.output);
+  for (const char* k : {"oldest_after", "segments_removed", "bytes_freed", "samples_freed", "versions_dropped"}) {
+    EXPECT_EQ(rep.at(k), dry.at(k)) << k << ": the dry run said otherwise";
+  }
   EXPECT_EQ(rep.at("oldest_after").get<int>(), 4);
   EXPECT_GT(rep.at("bytes_freed").get<uint64_t>(), 0u);
   EXPECT_LE(rep.at("bytes_freed").get<uint64_t>(), history);
