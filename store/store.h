@@ -252,6 +252,8 @@ class Store {
   // makes an open fail on them (Corruption) unless a repair named them orphans.
   Status lost_record_segments(std::vector<std::pair<uint64_t, uint64_t>>* out) const;
   Status refuse_lost_records() const;
+  // The error for a segment a version names that is not there (`where`: file @offset).
+  Status missing_segment(const std::string& where) const;
   void mark_readable();
   std::set<uint64_t> retained_segments() const;  // named by any readable version or the pending txn
   static Status check_no_store_files(Env* env, const std::string& path);

@@ -47,6 +47,7 @@ add_executable(hv_cli_tests
   cli/memory_test.cpp
   cli/demo_test.cpp
   cli/damaged_store_test.cpp
+  cli/recovery_test.cpp
   cli/capture_cli_test.cpp
   cli/edit_job_test.cpp
   cli/versions_cli_test.cpp

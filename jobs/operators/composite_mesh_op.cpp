@@ -60,7 +60,7 @@ class MeshOp final : public Operator {
                                static_cast<uint8_t>(s.vec("colour")[2])};
     MediaMeshStats st;
     Status r = insert_media_mesh(ctx.store, mesh.mesh, colour, texture_path.empty() ? nullptr : &texture, mo, o, &st);
-    if (!r.is_ok()) return r.with_context(s.where("mesh"));
+    if (!r.is_ok()) return step_status(s, "mesh", r);
     report->samples = st.samples;
     return Status::ok();
   }

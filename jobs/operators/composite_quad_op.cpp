@@ -235,7 +235,7 @@ class QuadOp final : public Operator {
     }
     MediaQuadStats st;
     Status r = insert_media_quad(ctx.store, quad, mo, image_at, o, &st);
-    if (!r.is_ok()) return r.with_context(s.where(video_ ? "video" : "image"));
+    if (!r.is_ok()) return step_status(s, video_ ? "video" : "image", r);
     report->samples = st.samples;
     return Status::ok();
   }

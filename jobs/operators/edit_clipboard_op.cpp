@@ -32,7 +32,7 @@ class ClipboardOp final : public Operator {
     Env* env = ctx.env;
     Status r = Store::exists(env, path) ? Store::open(env, path, OpenMode::kWriter, ctx.cache_bytes / 4, &clip)
                                         : Store::create(env, path, ctx.store->options(), ctx.cache_bytes / 4, &clip);
-    if (!r.is_ok()) return r.with_context(s.where("clipboard"));
+    if (!r.is_ok()) return step_status(s, "clipboard", r);
     clip->set_commit_note(s.op + " of '" + s.text("selection") + "' from " + ctx.store->path());
     // The clipboard's content is replaced; the job's own store (below) never is.
     EditOptions into_clipboard;
@@ -46,10 +46,10 @@ class ClipboardOp final : public Operator {
       r = clip->begin_txn("rig", "{}");
       if (r.is_ok()) r = clip->set_rig(ctx.store->rig());
       if (r.is_ok()) r = clip->commit_txn();
-      if (!r.is_ok()) return r.with_context(s.where("clipboard"));
+      if (!r.is_ok()) return step_status(s, "clipboard", r);
     }
     r = paste_samples(*ctx.store, s.text("selection"), clip.get(), into_clipboard, &st);
-    if (!r.is_ok()) return r.with_context(s.where("selection"));
+    if (!r.is_ok()) return step_status(s, "selection", r);
     report_edit(st, report);
     if (!cut_) return Status::ok();
     // Then the selection alone leaves the job's store: every other sample and selection
@@ -58,7 +58,7 @@ class ClipboardOp final : public Operator {
     from_store.buffer_bytes = ctx.mem_bytes / 4;
     from_store.on_tiles = tile_progress(ctx, "deleting");
     r = edit_selection(ctx.store, s.text("selection"), EditAction::kDelete, from_store, &st);
-    return r.is_ok() ? r : r.with_context(s.where("selection"));
+    return r.is_ok() ? r : step_status(s, "selection", r);
   }
 
  private:

@@ -22,7 +22,7 @@ class DeleteOp final : public Operator {
     o.on_tiles = tile_progress(ctx, "deleting");
     EditStats st;
     Status r = edit_selection(ctx.store, s.text("selection"), EditAction::kDelete, o, &st);
-    if (!r.is_ok()) return r.with_context(s.where("selection"));
+    if (!r.is_ok()) return step_status(s, "selection", r);
     report_edit(st, report);
     return Status::ok();
   }

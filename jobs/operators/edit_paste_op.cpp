@@ -58,7 +58,7 @@ class PasteOp final : public Operator {
     }
     std::unique_ptr<Store> source;
     Status r = Store::open(ctx.env, path, OpenMode::kReadOnly, ctx.cache_bytes / 4, &source);
-    if (!r.is_ok()) return r.with_context(s.where(option));
+    if (!r.is_ok()) return step_status(s, option, r);
     EditOptions o;
     o.map = transform_of(s, ctx.store->options().grid.fps);
     HV_RETURN_IF_ERROR(animation_of(s, *ctx.store, o.map, &o.animate));
@@ -67,7 +67,7 @@ class PasteOp final : public Operator {
     o.on_tiles = tile_progress(ctx, "pasting");
     EditStats st;
     r = paste_samples(*source, s.text("selection"), ctx.store, o, &st);
-    if (!r.is_ok()) return r.with_context(s.where(s.text("selection").empty() ? option : "selection"));
+    if (!r.is_ok()) return step_status(s, s.text("selection").empty() ? option : "selection", r);
     report_edit(st, report);
     return Status::ok();
   }

@@ -37,7 +37,7 @@ class TransformOp final : public Operator {
     o.on_tiles = tile_progress(ctx, clone_ ? "cloning" : "moving");
     EditStats st;
     Status r = edit_selection(ctx.store, s.text("selection"), clone_ ? EditAction::kClone : EditAction::kTransform, o, &st);
-    if (!r.is_ok()) return r.with_context(s.where("selection"));
+    if (!r.is_ok()) return step_status(s, "selection", r);
     report_edit(st, report);
     return Status::ok();
   }

@@ -151,7 +151,7 @@ class GraphCutOp final : public Operator {
     parse_select_mode(s.text("mode"), &mode);
     std::unique_ptr<SelectionEdit> edit;
     Status st = SelectionEdit::begin(store, s.text("name"), mode, &edit);
-    if (!st.is_ok()) return st.with_context(s.where("name"));
+    if (!st.is_ok()) return step_status(s, "name", st);
     const Grid& grid = store->options().grid;
     std::vector<uint64_t> slab_ids;
     auto sink = [&](int frame, const std::vector<uint64_t>& ids) {
@@ -188,7 +188,7 @@ class GraphCutOp final : public Operator {
     }
     SelectStats sel;
     st = edit->commit(&sel);
-    if (!st.is_ok()) return st.with_context(s.where("name"));
+    if (!st.is_ok()) return step_status(s, "name", st);
     report->samples = sel.selected;
     report->tiles_read = sel.tiles_visited;
     report->seconds = cut.build_seconds + cut.solve_seconds;
@@ -269,7 +269,7 @@ class GraphCutOp final : public Operator {
     const std::string& m = st.message();
     const size_t colon = m.find(": ");
     std::string opt = colon == std::string::npos ? "" : m.substr(0, colon);
-    if (opt != "object" && opt != "background" && opt != "roi") return st.with_context(s.where("name"));
+    if (opt != "object" && opt != "background" && opt != "roi") return step_status(s, "name", st);
     std::string rest = m.substr(colon + 2);
     const std::vector<StrokeRef>& refs = opt == "object" ? object : background;
     size_t stroke = 0;

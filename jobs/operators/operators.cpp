@@ -56,6 +56,12 @@ Status step_error(const JobStep& step, const std::string& option, const std::str
   return Status::invalid_argument(step.where(option) + ": " + message);
 }
 
+Status step_status(const JobStep& step, const std::string& option, const Status& s) {
+  if (s.is_ok()) return s;
+  if (s.is_invalid_argument() || s.is_not_found()) return s.with_context(step.where(option));
+  return s.with_context(step.loc.to_string() + ": step " + std::to_string(step.index + 1) + " (" + step.op + ")");
+}
+
 Status need_capture_camera(const JobStep& step, const std::string& option, const Capture* capture) {
   const std::string& name = step.text(option);
   if (!capture) {

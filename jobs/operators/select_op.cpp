@@ -104,7 +104,7 @@ class SelectOp final : public Operator {
     parse_select_mode(s.text("mode"), &mode);
     SelectStats st;
     Status r = apply_selection(store, s.text("name"), *region, mode, &st, tile_progress(ctx, "selecting"));
-    if (!r.is_ok()) return r.with_context(s.where("name"));
+    if (!r.is_ok()) return step_status(s, "name", r);
     report->samples = st.selected;
     report->tiles_read = st.tiles_visited;
     return Status::ok();

@@ -91,6 +91,10 @@ struct FinishContext {
 
 // The user error "file:line:col: step N (op) option 'o': message".
 Status step_error(const JobStep& step, const std::string& option, const std::string& message);
+// A failure of a step's work, in context: an error in what the option gave (invalid
+// argument, not found) names the option; a store, I/O, busy or memory error names only
+// the step, keeps its class (exit code) and says nothing of the option.
+Status step_status(const JobStep& step, const std::string& option, const Status& s);
 
 class Operator {
  public:

@@ -115,6 +115,11 @@ class Runner {
       have_capture_ = true;
     }
     const StoreSummary sum = store_->summary();
+    if (sum.frames.empty() && sum.has_pending) {  // an ingest in progress (or killed): not the job's fault
+      return Status::busy(job_.store + ": the store holds no committed frames yet: an unfinished '" +
+                          sum.pending.kind + "' transaction is pending (another hv still writing it, or a killed "
+                          "one to resume with hv ingest --resume)");
+    }
     if (sum.frames.empty()) return Status::invalid_argument(job_.store + ": the store holds no frames");
     first_ = job_.first_frame >= 0 ? job_.first_frame : *sum.frames.begin();
     last_ = job_.last_frame >= 0 ? job_.last_frame : *sum.frames.rbegin();

@@ -1098,16 +1098,30 @@ Status Store::open_segment_for_read(uint64_t id, const RandomAccessFile** out) c
   return Status::ok();
 }
 
+Status Store::missing_segment(const std::string& where) const {
+  // A reader whose store was compacted under it (hv compact dropped the version it reads)
+  // finds a newer manifest live: not damage, and the reader is told what happened.
+  std::string current;
+  uint64_t live = 0;
+  if (mode_ == OpenMode::kReadOnly && env_->read_file(join_path(path_, kCurrentFile), &current).is_ok() &&
+      decode_current(path_, current, &live).is_ok() && live != manifest_id_) {
+    return Status::busy(where + ": the segment is gone: another hv rewrote the store while this one read version " +
+                        std::to_string(current_->number) + " (hv compact dropped it, or a writer committed and " +
+                        "compacted); rerun, and give hv compact a --keep that spares versions still being read");
+  }
+  return Status::corruption(where + ": damaged store: the segment the manifest names is missing");
+}
+
 Status Store::read_block(const BlockRef& b, std::vector<Hypersurfel>* out) const {
   const std::string where = segment_path(b.segment) + " @" + std::to_string(b.offset);
   const RandomAccessFile* f = nullptr;
   Status s = open_segment_for_read(b.segment, &f);
-  if (s.is_not_found()) {
-    return Status::corruption(where + ": damaged store: the segment the manifest names is missing");
-  }
+  if (s.is_not_found()) return missing_segment(where);
   HV_RETURN_IF_ERROR(s);
   uint64_t size = 0;
-  HV_RETURN_IF_ERROR(env_->file_size(segment_path(b.segment), &size));
+  s = env_->file_size(segment_path(b.segment), &size);
+  if (s.is_not_found()) return missing_segment(where);
+  HV_RETURN_IF_ERROR(s);
   if (b.offset + b.size > size) {
     return Status::corruption(where + ": damaged: the block needs bytes up to " + std::to_string(b.offset + b.size) +
                               " but the segment has " + std::to_string(size) + " (truncated)");

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "store/version.h"
 #include "tests/support/synth_store.h"
 #include "tests/support/test_support.h"
 
@@ -98,11 +99,23 @@ TEST(StoreVersionsCli, ReadRevertCompactRoundTrip) {
   const uint64_t history = json::parse(r.output).at("history_bytes").get<uint64_t>();
   EXPECT_GT(history, 0u) << "the select rewrote every tile";
   const uint64_t before = segment_bytes(store);
-  // --dry-run says what compact will free and changes nothing: the select (version 2)
-  // rewrote every tile, so its samples are what only dropped versions read.
-  r = test::run_hv("info --json --version 2 " + store);
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  const uint64_t v2_samples = json::parse(r.output).at("hypersurfels").get<uint64_t>();
+  // --dry-run says what compact will free and changes nothing. What only the dropped
+  // versions read: the blocks of version 2 (the select's rewritten tiles) in segments
+  // that neither version 1 nor 3 (read by 4 and 5) names.
+  uint64_t v2_samples = 0;
+  {
+    std::unique_ptr<Store> s;
+    ASSERT_TRUE(Store::open_with_history(Env::posix(), store, 1 << 20, &s).is_ok());
+    Version v[4];
+    for (int n = 1; n <= 3; ++n) ASSERT_TRUE(s->version_at(n, &v[n]).is_ok());
+    const std::set<uint64_t> s1 = v[1].segments(), s3 = v[3].segments();
+    for (size_t i = 0; i < v[2].tiles.size(); ++i) {
+      for (const TileBlock& b : v[2].tiles.meta(i).blocks) {
+        if (!s1.count(b.segment) && !s3.count(b.segment)) v2_samples += b.count;
+      }
+    }
+  }
+  ASSERT_GT(v2_samples, 1000u);
   const std::string files_before = test::folder_digest(store);
   r = test::run_hv("compact --dry-run --json --keep 2 " + store);
   ASSERT_EQ(r.exit_code, 0) << r.output;

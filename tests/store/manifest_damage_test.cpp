@@ -193,8 +193,36 @@ TEST_F(ManifestDamageTest, EveryFlippedBitOfEveryRecordIsReportedAsDamage) {
   EXPECT_EQ(damaged_, static_cast<int>(scan_.records.size()) * 15);
 }
 
+// The records kept by a cut at boundary k are 0..k-1. A transaction whose begin record is
+// not among them but whose sealed segment is on disk was lost, not torn: a crash cannot
+// lose a begin record that is already durable. The first boundary that keeps every
+// segment-writing transaction's begin is the first that reads as a torn tail.
+size_t first_boundary_keeping_every_begin(const Files& files, const ManifestScan& scan) {
+  std::map<uint64_t, size_t> begin_at;  // txn -> record index
+  for (size_t i = 0; i < scan.records.size(); ++i) {
+    const std::string p(scan.records[i].payload);
+    if (p.find("\"txn_begin\"") == std::string::npos) continue;
+    const size_t t = p.find("\"txn\":");
+    begin_at[std::stoull(p.substr(t + 6))] = i;
+  }
+  size_t need = 0;
+  for (const auto& [name, data] : files) {
+    if (name.size() < 6 || name.compare(name.size() - 6, 6, ".hvseg") != 0 || data.size() < 32) continue;
+    EXPECT_EQ(data.substr(0, 8), "HVSEG003") << name;
+    uint64_t txn = 0;
+    for (int i = 0; i < 8; ++i) txn |= uint64_t{static_cast<unsigned char>(data[24 + i])} << (8 * i);
+    EXPECT_TRUE(begin_at.count(txn)) << name << " of transaction " << txn;
+    need = std::max(need, begin_at[txn] + 1);
+  }
+  return need;
+}
+
 TEST_F(ManifestDamageTest, TruncationIsATornTailThatReadsAsTheStateBeforeIt) {
   const std::string mname = manifest_.substr(manifest_.find_last_of('/') + 1);
+  // Before `keep_all`, a cut loses a transaction whose segment is there: damage.
+  const size_t keep_all = first_boundary_keeping_every_begin(files_, scan_);
+  ASSERT_EQ(keep_all, scan_.records.size() - 1) << "the pending ingest's begin is the last segment writer's";
+  int lost = 0;
   for (size_t r = 0; r < scan_.records.size(); ++r) {
     const size_t at = boundaries_[r], end = boundaries_[r + 1];
     const size_t len = end - at - 8;
@@ -209,11 +237,15 @@ TEST_F(ManifestDamageTest, TruncationIsATornTailThatReadsAsTheStateBeforeIt) {
       const std::string what = "cut at " + std::to_string(size) + " (record " + std::to_string(r) + ")";
       if (boundary == 0) {
         expect_damaged(mname, false, what);  // not even the header survived
+      } else if (boundary < keep_all) {
+        expect_damaged("lost commits", false, what);  // whole records gone, their segments say so
+        ++lost;
       } else {
         expect_reads_as(states_[boundary], what);
       }
     }
   }
+  EXPECT_GT(lost, 70);
   // Zeros where the file grew but its data never came: at the end, and over the last payload.
   restore(files_);
   put(manifest_, good_ + std::string(100, '\0'));
@@ -223,24 +255,33 @@ TEST_F(ManifestDamageTest, TruncationIsATornTailThatReadsAsTheStateBeforeIt) {
   std::fill(zeroed.end() - 10, zeroed.end(), '\0');
   put(manifest_, zeroed);
   expect_reads_as(states_[states_.size() - 2], "zeros over the last record's end");
-  EXPECT_GT(torn_, 8 * static_cast<int>(scan_.records.size()) - 10);
+  EXPECT_GE(torn_, 1 + 8 + 2) << "the cut after the last begin, those in the last record, and the zeros";
 }
 
 TEST_F(ManifestDamageTest, ATruncatedManifestLosesNoSegmentEvenAfterTheWriterMovesOn) {
-  // A copy cut at a record boundary reads as an older version; the segments that the
-  // lost records named are sealed, so no later open removes them (hv check lists them).
+  // A copy cut at a record boundary that lost whole transactions is damage (their
+  // segments name transactions the manifest never saw begin): check fails, writers
+  // refuse. Repair keeps the manifest's state and names those segments orphans; then the
+  // store opens, later writers move on, and no open removes any segment (hv check lists
+  // each unreferenced one).
   restore(files_);
   put(manifest_, good_.substr(0, boundaries_[2]));  // header + the first txn_begin
   const auto segs = segments(snapshot());
   ASSERT_FALSE(segs.empty());
+  expect_damaged("lost commits", false, "cut after the first begin");
+  CheckReport rep;
+  ASSERT_TRUE(check_store(env_.get(), path_, &rep).is_ok());
+  EXPECT_FALSE(rep.ok());
+  RepairReport repair;
+  ASSERT_TRUE(Store::repair(env_.get(), path_, &repair).is_ok());
+  EXPECT_EQ(repair.dropped.size(), 2u) << "the select's and the pending ingest's segments (txns 2 and 4)";
   for (int i = 0; i < 2; ++i) {
     std::unique_ptr<Store> w;
     ASSERT_TRUE(Store::open(env_.get(), path_, OpenMode::kWriter, 8 << 20, &w).is_ok());
   }
   EXPECT_EQ(segments(snapshot()), segs);
-  CheckReport rep;
   ASSERT_TRUE(check_store(env_.get(), path_, &rep).is_ok());
-  EXPECT_TRUE(rep.ok());
+  EXPECT_TRUE(rep.ok()) << rep.to_json();
   EXPECT_EQ(rep.notes.size(), segs.size()) << "each unreferenced segment is listed";
 }
 
@@ -377,18 +418,23 @@ TEST_F(ManifestDamageTest, RepairKeepsEveryIntactTransactionAndRemovesNothing) {
   EXPECT_NE(rep.dropped[0].find("transaction 4"), std::string::npos) << rep.dropped[0];
   EXPECT_FALSE(rep.damage.empty());
 
-  // Damage in the first ingest's second checkpoint: that transaction goes; the later
-  // edit (tile 0 rewritten, the selection) and the pending ingest are intact and stay.
+  // Damage in the first ingest's second checkpoint: that transaction goes, and so does
+  // everything after it, which read the store it left: the edit (it rewrote tile 0 from
+  // the ingest's samples) and the pending ingest. What stays is a prefix of the history.
   flip(3, 30);
   repaired_state(&rep);
-  ASSERT_EQ(rep.dropped.size(), 1u);
+  ASSERT_EQ(rep.dropped.size(), 3u);
   EXPECT_NE(rep.dropped[0].find("transaction 1 ('ingest'"), std::string::npos) << rep.dropped[0];
+  EXPECT_NE(rep.dropped[1].find("transaction 2 ('select'"), std::string::npos) << rep.dropped[1];
+  EXPECT_NE(rep.dropped[1].find("committed after transaction 1, which was dropped"), std::string::npos)
+      << rep.dropped[1];
+  EXPECT_NE(rep.dropped[2].find("transaction 4 ('ingest'"), std::string::npos) << rep.dropped[2];
   std::unique_ptr<Store> s;
   ASSERT_TRUE(Store::open(env_.get(), path_, OpenMode::kReadOnly, 8 << 20, &s).is_ok());
-  EXPECT_EQ(s->summary().hypersurfels, 150u) << "only the edit's tile";
-  EXPECT_EQ(s->summary().selections.count("figure"), 1u);
-  ASSERT_TRUE(s->summary().has_pending);
-  EXPECT_EQ(s->summary().pending.frames_done, (std::set<int32_t>{5}));
+  EXPECT_EQ(s->summary().hypersurfels, 0u) << "nothing built on the dropped ingest stays";
+  EXPECT_EQ(s->summary().selections.count("figure"), 0u);
+  EXPECT_FALSE(s->summary().has_pending);
+  EXPECT_EQ(s->version(), 0u);
   s.reset();
   CheckReport check;
   ASSERT_TRUE(check_store(env_.get(), path_, &check).is_ok());
