@@ -186,6 +186,59 @@ TEST_F(Farm, SubmitRunsTheJobOnSlurmAndARequeuedShardCompletes) {
   EXPECT_EQ(done + already, total);
 }
 
+// hv submit plans the job as the farm will run it before it writes or submits anything:
+// a job that would fail in a shard (too little --mem for one frame; an output inside the
+// store) fails here, naming the step; the scripts ask Slurm for the memory, are named
+// after the job, and a task whose dependency failed is cancelled rather than left pending.
+TEST_F(Farm, SubmitChecksThePlanFirstAndWritesWhatSlurmNeeds) {
+  const std::string store = store_copy("plan.hv");
+  const std::string plan = d_ / "plan";
+  test::RunResult r = test::run_hv("submit " + job_ + " --shards 3 --dry-run --json --mem 700M --set store=" + store +
+                                   " --set out=" + d_ / "out" + " --plan-dir " + plan);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto dry = nlohmann::json::parse(r.output.substr(r.output.find('{'), r.output.rfind('}') - r.output.find('{') + 1));
+  ASSERT_EQ(dry.at("sbatch").size(), 3u) << r.output;
+  const auto has = [](const nlohmann::json& argv, const std::string& word) {
+    for (const auto& w : argv) {
+      if (w.get<std::string>() == word) return true;
+    }
+    return false;
+  };
+  EXPECT_TRUE(has(dry.at("sbatch")[1], "--kill-on-invalid-dep=yes")) << dry.dump();
+  EXPECT_TRUE(has(dry.at("sbatch")[2], "--kill-on-invalid-dep=yes")) << dry.dump();
+  for (const char* script : {"writes.sh", "shards.sh", "finalize.sh"}) {
+    const std::string text = test::read_text(plan + "/" + script);
+    EXPECT_NE(text.find("#SBATCH --mem=828M\n"), std::string::npos) << script << ": 700 MiB + 128\n" << text;
+  }
+  EXPECT_NE(test::read_text(plan + "/shards.sh").find("#SBATCH --job-name=hv-job-shards\n"), std::string::npos);
+  EXPECT_TRUE(fs::exists(store + "/CURRENT"));
+  // Too little memory for one frame: refused before any script is written.
+  fs::remove_all(plan);
+  r = test::run_hv("submit " + job_ + " --shards 3 --dry-run --mem 2M --set store=" + store + " --set out=" + d_ / "out" +
+                   " --plan-dir " + plan);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("step 4 (render.splat): --mem 2.0 MiB leaves"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("raise --mem (to at least"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(plan)) << "nothing written for a job that cannot run";
+  // An output inside the store.
+  r = test::run_hv("submit " + job_ + " --shards 3 --dry-run --set store=" + store + " --set out=" + store + "/r" +
+                   " --plan-dir " + plan);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("lies inside the store"), std::string::npos) << r.output;
+
+  if (!std::getenv("SLURM_CONF") || test::run_command("command -v sbatch").exit_code != 0) {
+    GTEST_SKIP() << "no Slurm cluster: the failed-dependency half is skipped";
+  }
+  // Every task fails (the nodes' hv is /bin/false): the finalize task is cancelled, not
+  // left pending for ever.
+  r = test::run_hv("submit " + job_ + " --shards 2 --json --hv /bin/false --set store=" + store + " --set out=" +
+                   d_ / "out" + " --plan-dir " + plan);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto ids = nlohmann::json::parse(r.output.substr(r.output.find('{')));
+  EXPECT_TRUE(wait_for_jobs({ids.at("writes"), ids.at("array"), ids.at("finalize")}, 120))
+      << "a task stayed queued after its dependency failed";
+}
+
 TEST_F(Farm, RunsWithOtherVariablesKeepTheirOwnJournals) {
   const std::string s = store_copy("s.hv");
   // Two read-only renders of one store to two folders, both resumable.
