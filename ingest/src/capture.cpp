@@ -491,6 +491,15 @@ Status load_capture(const std::string& path, Capture* out) {
                                       ", more than " + std::to_string(kIdMaxPixels) +
                                       " pixels (sample ids hold 25 bits of pixel index)");
     }
+    // Jobs, strokes and renders name cameras: two of one name would be one camera to them.
+    for (size_t k = 0; k < c.cameras.size(); ++k) {
+      if (c.cameras[k].camera.name == cc.camera.name) {
+        const toml::node* name = n.as_table()->get("name");
+        return Status::invalid_argument(loc(path, name ? name->source() : n.source()) + ": camera[" +
+                                        std::to_string(index) + "] is named '" + cc.camera.name +
+                                        "', as camera[" + std::to_string(k) + "] is; give each camera its own name");
+      }
+    }
     c.cameras.push_back(std::move(cc));
     ++index;
   }

@@ -114,6 +114,7 @@ class GraphCutOp final : public Operator {
 
   Status check_inputs(const JobStep& s, CheckContext* ctx) const override {
     HV_RETURN_IF_ERROR(add_new_selection(s, "name", false, ctx));
+    HV_RETURN_IF_ERROR(check_step_frames(s, "frames", *ctx));
     HV_RETURN_IF_ERROR(check_strokes(s, "roi_marquees", 4, *ctx));
     for (const char* o : {"object_strokes", "background_strokes"}) HV_RETURN_IF_ERROR(check_strokes(s, o, 0, *ctx));
     std::vector<std::pair<std::string, size_t>> screen;  // options in pixels, with their stride

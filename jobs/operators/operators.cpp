@@ -1,6 +1,8 @@
 // The closed list of job operators, and what jobs/job.h derives from it.
 #include "jobs/operators/operators.h"
 
+#include <cmath>
+
 namespace hv {
 
 const std::vector<const Operator*>& operators() {
@@ -87,6 +89,22 @@ Status add_new_selection(const JobStep& step, const std::string& option, bool op
   const Status s = check_selection_name(name);
   if (!s.is_ok()) return step_error(step, option, s.message());
   ctx->selections.insert(name);
+  return Status::ok();
+}
+
+Status check_step_frames(const JobStep& step, const std::string& option, const CheckContext& ctx) {
+  const auto& fr = step.vec(option);
+  for (size_t i = 0; i < fr.size() && i < 2; ++i) {
+    if (fr[i] < 0) continue;  // -1: the job's
+    if (fr[i] < ctx.first || fr[i] > ctx.last || fr[i] != std::floor(fr[i])) {
+      return step_error(step, option, "frame " + std::to_string(static_cast<long long>(fr[i])) +
+                                          " is not one of the job's frames " + std::to_string(ctx.first) + ".." +
+                                          std::to_string(ctx.last));
+    }
+  }
+  if (fr.size() == 2 && fr[0] >= 0 && fr[1] >= 0 && fr[1] < fr[0]) {
+    return step_error(step, option, "the last frame is before the first");
+  }
   return Status::ok();
 }
 

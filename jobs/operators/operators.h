@@ -37,6 +37,10 @@ Status need_selection(const JobStep& step, const std::string& option, const Chec
 // "" means none (select_as).
 Status add_new_selection(const JobStep& step, const std::string& option, bool optional, CheckContext* ctx);
 
+// InvalidArgument naming the step's option unless its [first, last] frames (-1: the
+// job's) lie within the job's frames.
+Status check_step_frames(const JobStep& step, const std::string& option, const CheckContext& ctx);
+
 // The step's progress hook as a tile callback of ops/ (tiles done of a total), reporting
 // `phase` ("selecting", "moving", "copying", ...); empty when nobody listens.
 TileProgress tile_progress(const WriteContext& ctx, const std::string& phase);

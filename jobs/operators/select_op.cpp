@@ -65,6 +65,7 @@ class SelectOp final : public Operator {
 
   Status check_inputs(const JobStep& s, CheckContext* ctx) const override {
     HV_RETURN_IF_ERROR(add_new_selection(s, "name", false, ctx));
+    HV_RETURN_IF_ERROR(check_step_frames(s, "frames", *ctx));
     const std::string& tool = s.text("tool");
     if (tool == "spheres") return Status::ok();
     HV_RETURN_IF_ERROR(need_capture_camera(s, "camera", ctx->capture));

@@ -8,7 +8,11 @@
 #include <CGAL/Simple_cartesian.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 
 namespace hv {
 namespace {
@@ -19,7 +23,60 @@ bool is_obj(const std::string& path) {
   return ext == ".obj";
 }
 
+// tinyobjloader reads leniently: "v zz 1 0" becomes (0, 1, 0) and a face of two
+// vertices is dropped. hv refuses such a file first, naming the line.
+Status check_obj_lines(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return Status::io_error(path + ": cannot read");
+  std::string line;
+  for (int n = 1; std::getline(in, line); ++n) {
+    std::istringstream words(line);
+    std::string kind, w;
+    words >> kind;
+    const auto at = [&](const std::string& why) { return Status::invalid_argument(path + ":" + std::to_string(n) + ": " + why); };
+    if (kind == "v" || kind == "vt" || kind == "vn") {
+      int count = 0;
+      while (words >> w) {
+        if (w[0] == '#') break;
+        char* end = nullptr;
+        const double x = std::strtod(w.c_str(), &end);
+        if (end != w.c_str() + w.size()) return at("'" + w.substr(0, 40) + "' is not a number (" + kind + " line)");
+        if (!std::isfinite(x)) return at("'" + w.substr(0, 40) + "' is not a finite number (" + kind + " line)");
+        ++count;
+      }
+      const bool ok = kind == "v" ? (count == 3 || count == 4 || count == 6 || count == 7)
+                      : kind == "vt" ? (count >= 1 && count <= 3)
+                                     : count == 3;
+      if (!ok) return at("a '" + kind + "' line with " + std::to_string(count) + " numbers");
+    } else if (kind == "f") {
+      int count = 0;
+      while (words >> w) {
+        if (w[0] == '#') break;
+        // v, v/vt, v//vn or v/vt/vn, each a non-zero integer (negative: relative)
+        size_t i = 0;
+        for (int part = 0; part < 3 && i <= w.size(); ++part) {
+          const size_t j = w.find('/', i);
+          const std::string num = w.substr(i, j == std::string::npos ? std::string::npos : j - i);
+          if (!(num.empty() && part > 0)) {
+            char* end = nullptr;
+            const long v = std::strtol(num.c_str(), &end, 10);
+            if (num.empty() || end != num.c_str() + num.size() || v == 0) {
+              return at("'" + w.substr(0, 40) + "' is not a face vertex (v, v/vt, v//vn or v/vt/vn)");
+            }
+          }
+          if (j == std::string::npos) break;
+          i = j + 1;
+        }
+        ++count;
+      }
+      if (count < 3) return at("a face needs at least 3 vertices; this one has " + std::to_string(count));
+    }
+  }
+  return Status::ok();
+}
+
 Status load_obj(const std::string& path, LoadedMesh* out) {
+  HV_RETURN_IF_ERROR(check_obj_lines(path));
   tinyobj::ObjReaderConfig config;
   config.triangulate = true;  // a fan per polygon, as for the other formats
   config.vertex_color = false;
@@ -103,6 +160,11 @@ Status load_triangle_mesh(const std::string& path, LoadedMesh* out) {
   *out = LoadedMesh{};
   HV_RETURN_IF_ERROR(is_obj(path) ? load_obj(path, out) : load_soup(path, out));
   if (out->mesh.triangles.empty()) return Status::invalid_argument(path + ": the mesh has no faces");
+  for (size_t v = 0; v < out->mesh.vertices.size(); ++v) {
+    if (!out->mesh.vertices[v].allFinite()) {
+      return Status::invalid_argument(path + ": vertex " + std::to_string(v) + " is not finite (nan or inf)");
+    }
+  }
   return Status::ok();
 }
 

@@ -152,7 +152,9 @@ class Runner {
       // One output per frame after a time slice: each needs its own name.
       if (op.phase() == OperatorPhase::kPerFrame && step.options.count("output") &&
           op_of(*ctx.slice).per_frame(*ctx.slice) && last_ > first_ && !has_frame_field(step.text("output"))) {
-        return Status::invalid_argument(step.where("output") + ": '" + step.text("output") + "' has no {frame} field, "
+        const std::string& out = step.text("output");
+        return Status::invalid_argument(step.where("output") + ": '" + (out.size() > 200 ? out.substr(0, 200) + "..." : out) +
+                                        "' has no {frame} field, "
                                         "but the step writes one output per frame (" +
                                         std::to_string(last_ - first_ + 1) + " frames); add {frame} or {frame:04}");
       }

@@ -160,5 +160,47 @@ TEST_F(BadInputTest, UnparsableMemoryBudget) {
   EXPECT_EQ(test::store_digest(dir_ / "store"), *digest_);
 }
 
+TEST_F(BadInputTest, TwoCamerasOfOneName) {
+  edit_manifest("name = \"cam1\"", "name = \"cam0\"");
+  expect_failure({"b.toml:", "camera[1] is named 'cam0', as camera[0] is"});
+}
+
+TEST_F(BadInputTest, NegativeThreads) {
+  const test::RunResult r = test::run_hv("ingest --threads -1 " + cap("b.toml") + " " + dir_ / "store");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--threads"), std::string::npos) << r.output;
+  EXPECT_EQ(test::store_digest(dir_ / "store"), *digest_);
+}
+
+// A mesh the OBJ reader would take leniently: each a clear error naming the line, and
+// nothing composited.
+TEST_F(BadInputTest, CorruptMeshes) {
+  for (const auto& [obj, words] : std::vector<std::pair<std::string, std::string>>{
+           {"v zz 1 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "m.obj:1: 'zz' is not a number (v line)"},
+           {"v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "m.obj:1: 'nan' is not a finite number (v line)"},
+           {"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n", "m.obj:4: a face needs at least 3 vertices; this one has 2"},
+           {"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n", "m.obj:4: 'x' is not a face vertex"},
+           {"v 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "m.obj:1: a 'v' line with 2 numbers"}}) {
+    test::write_text(dir_ / "m.obj", obj);
+    test::write_text(dir_ / "j.toml", "[job]\nstore = \"" + dir_ / "store" + "\"\n\n[[step]]\nop = \"composite.mesh\"\n"
+                                      "mesh = \"" + dir_ / "m.obj" + "\"\nspacing = 0.05\n");
+    const test::RunResult r = test::run_hv("run -q " + dir_ / "j.toml");
+    EXPECT_EQ(r.exit_code, 1) << obj << r.output;
+    EXPECT_NE(r.output.find(words), std::string::npos) << obj << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+    EXPECT_EQ(test::store_digest(dir_ / "store"), *digest_);
+  }
+}
+
+TEST_F(BadInputTest, ASelectionsFramesOutsideTheJob) {
+  test::write_text(dir_ / "j.toml", "[job]\nstore = \"" + dir_ / "store" + "\"\n\n[[step]]\nop = \"ops.select\"\n"
+                                    "name = \"a\"\ntool = \"marquee\"\ncamera = \"cam0\"\nrect = [0, 0, 10, 10]\n"
+                                    "frames = [0, 40]\n");
+  const test::RunResult r = test::run_hv("run -q " + dir_ / "j.toml");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("option 'frames': frame 40 is not one of the job's frames 0.."), std::string::npos) << r.output;
+  EXPECT_EQ(test::store_digest(dir_ / "store"), *digest_);
+}
+
 }  // namespace
 }  // namespace hv
