@@ -48,6 +48,7 @@ add_executable(hv_cli_tests
   cli/demo_test.cpp
   cli/damaged_store_test.cpp
   cli/recovery_test.cpp
+  cli/docs_commands_test.cpp
   cli/capture_cli_test.cpp
   cli/edit_job_test.cpp
   cli/versions_cli_test.cpp
@@ -56,7 +57,7 @@ add_executable(hv_cli_tests
   cli/disk_full_test.cpp
   cli/plugins_test.cpp)
 target_link_libraries(hv_cli_tests PRIVATE hv_test_support hv_ingest hv_ops hv_jobs hv_warnings
-  OpenImageIO::OpenImageIO GTest::gtest_main)
+  OpenImageIO::OpenImageIO tomlplusplus::tomlplusplus GTest::gtest_main)
 add_dependencies(hv_cli_tests hv)
 gtest_discover_tests(hv_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 

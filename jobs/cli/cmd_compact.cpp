@@ -35,14 +35,14 @@ int run_compact(const std::string& path, uint64_t keep, bool dry_run, bool as_js
     std::printf("%s: nothing to drop (versions %llu to %llu are kept)\n", path.c_str(), u(rep.oldest_before),
                 u(store->version()));
   } else {
-    const std::string range = rep.oldest_after - 1 == rep.oldest_before
-                                  ? "version " + std::to_string(rep.oldest_before)
-                                  : "versions " + std::to_string(rep.oldest_before) + " to " +
-                                        std::to_string(rep.oldest_after - 1);
+    const auto range = [](uint64_t a, uint64_t b) {
+      return a == b ? "version " + std::to_string(a) : "versions " + std::to_string(a) + " to " + std::to_string(b);
+    };
     const bool one = rep.oldest_after - 1 == rep.oldest_before;
-    std::printf("%s: %s %s, %llu to %llu kept; %llu segment%s %s (%llu samples only %s read), %.1f MiB %s\n",
-                path.c_str(), range.c_str(), dry_run ? "would be dropped" : "dropped", u(rep.oldest_after),
-                u(store->version()), u(rep.segments_removed), rep.segments_removed == 1 ? "" : "s",
+    std::printf("%s: %s %s, %s kept; %llu segment%s %s (%llu samples only %s read), %.1f MiB %s\n", path.c_str(),
+                range(rep.oldest_before, rep.oldest_after - 1).c_str(), dry_run ? "would be dropped" : "dropped",
+                range(rep.oldest_after, store->version()).c_str(), u(rep.segments_removed),
+                rep.segments_removed == 1 ? "" : "s",
                 dry_run ? "to remove" : "removed", u(rep.samples_freed), one ? "it" : "they",
                 rep.bytes_freed / 1048576.0, dry_run ? "would be freed; --dry-run changed nothing" : "freed");
   }

@@ -125,7 +125,7 @@ TEST(StoreVersionsCli, ReadRevertCompactRoundTrip) {
   EXPECT_EQ(dry.at("versions_dropped").get<int>(), 3);
   r = test::run_hv("compact --dry-run --keep 2 " + store);
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("versions 1 to 3 would be dropped, 4 to 5 kept; 1 segment to remove (" +
+  EXPECT_NE(r.output.find("versions 1 to 3 would be dropped, versions 4 to 5 kept; 1 segment to remove (" +
                           std::to_string(v2_samples) + " samples only they read)"),
             std::string::npos)
       << r.output;

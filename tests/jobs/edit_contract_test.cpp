@@ -1,4 +1,4 @@
-// The edit contract (docs/reliability.md, "An edit changes only what it documents"): for
+// The edit contract (docs/reliability.md, promise 10): for
 // every store-writing operator, run as a job step on a store holding the edited selection,
 // two other named selections (one overlapping it) and samples outside all of them, exactly
 // the samples the operator documents change; every other sample is bit-identical (ids
