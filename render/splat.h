@@ -52,6 +52,13 @@ struct SplatOptions {
   double lowpass = 0.1;           // l: low-pass filter variance, px^2
   double cutoff = 2.5;            // splat extent in standard deviations (docs/rendering.md)
   double depth_tolerance = 0.03;  // front layer: z <= z_min (1 + tolerance)
+  // The visible surface at a pixel is the nearest splat whose ellipse r <= surface_radius
+  // (standard deviations) covers it: its "core" (docs/rendering.md, "Visible surface").
+  // Samples lie 1 / splat_scale = 2.9 standard deviations apart, so a core of 1 left gaps
+  // between a magnified surface's splats, through which farther cores won the pixel (a
+  // sphere seen 1.9 px a sample showed its far side at 65 % of its pixels); from 2.02 (half
+  // a grid's diagonal) a regularly sampled surface has none.
+  double surface_radius = 2.0;
   double boundary_alpha = 0.75;   // alpha of kFlagBoundary samples (1 disables matting)
   double coverage_weight = 0.5;   // weight sum at which a layer is fully opaque
   double max_radius_px = 64;      // larger splats are clamped (near-camera samples)

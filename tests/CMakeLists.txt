@@ -70,6 +70,7 @@ add_executable(hv_render_tests
   ops/edit_test.cpp
   render/splat_test.cpp
   render/export_test.cpp
+  render/shadow_test.cpp
   render/camera_path_test.cpp
   jobs/job_parse_test.cpp
   jobs/job_run_test.cpp

@@ -55,6 +55,8 @@ class SplatOp final : public Operator {
         .number("colour_power", &SplatOptions::colour_power,
                 "colour blend weights w^colour_power: sharper colour, same coverage (1: w)")
         .number("depth_tolerance", &SplatOptions::depth_tolerance, "relative depth window of the visible surface")
+        .number("surface_radius", &SplatOptions::surface_radius,
+                "standard deviations of a splat that form the visible surface (no see-through gaps from 2)")
         .number("boundary_alpha", &SplatOptions::boundary_alpha,
                 "alpha of silhouette samples (boundary matting; 1 = off)")
         .number("view_power", &SplatOptions::view_power,
@@ -181,6 +183,9 @@ class SplatOp final : public Operator {
     }
     if (!(s.number("cutoff") >= 1 && s.number("cutoff") <= 4)) {
       return step_error(s, "cutoff", "must be 1 to 4 standard deviations");
+    }
+    if (!(s.number("surface_radius") >= 0.5 && s.number("surface_radius") <= s.number("cutoff"))) {
+      return step_error(s, "surface_radius", "must be from 0.5 standard deviations to the cutoff");
     }
     if (!(s.number("colour_power") >= 1 && s.number("colour_power") <= 4)) {
       return step_error(s, "colour_power", "must be 1 to 4");

@@ -26,6 +26,17 @@ Camera light_camera(const Eigen::Vector3d& eye, const Eigen::Vector3d& dir, doub
   return c;
 }
 
+// The depth of the nearest surface a pixel shows, from its front layer's depth `z` and
+// the nearest core's `zn` (0: none). At a silhouette the front layer's blended depth lies
+// between the surfaces, so the core's is nearer; where a magnified surface's cores leave
+// gaps its outer footprints still form the front layer, and a core seen through a gap is
+// farther than the layer's depth: that surface is not the one the pixel shows.
+float nearest_surface(float z, float zn) {
+  if (!(zn > 0)) return z;
+  if (!(z > 0)) return zn;
+  return std::min(z, zn);
+}
+
 }  // namespace
 
 size_t shadow_work_bytes(const ShadowOptions& o, ShadowLight::Kind kind) {
@@ -72,8 +83,14 @@ void apply_shadows(const std::vector<SliceSample>& samples, const Camera& cam, c
   }
   SplatOptions ls = so;
   ls.camera_centres.clear();  // depth only: no view weighting
+  // The map's depth is its front layer's: splats within depth_tolerance of the nearest,
+  // a share of the depth. A directional light's camera stands 100 scene radii away, so
+  // that share would be 100 times the scene's size there and the front layer would take
+  // in the far side of every caster (a sphere's average depth lies inside it: the lit half
+  // shadowed itself). Its tolerance is the same share of the scene's radius instead.
+  if (light.kind == ShadowLight::Kind::kDirectional) ls.depth_tolerance = so.depth_tolerance / 100;
   ls.boundary_alpha = 1;
-  ls.keep_nearest_depth = false;
+  ls.keep_nearest_depth = true;
   ls.draw_selection = 0;
   // Only each map's depth is kept: one full render at a time, then 4 bytes a texel.
   std::vector<std::vector<float>> maps(faces.size());
@@ -83,7 +100,7 @@ void apply_shadows(const std::vector<SliceSample>& samples, const Camera& cam, c
     // A caster covers a texel where its splats' coverage reaches one half: their Gaussian
     // tails beyond its edge would otherwise grow every shadow by a splat radius.
     for (size_t i = 0; i < map.z.size(); ++i) {
-      if (map.rgba[4 * i + 3] < 0.5f) map.z[i] = 0;
+      map.z[i] = map.rgba[4 * i + 3] < 0.5f ? 0 : nearest_surface(map.z[i], map.z_nearest[i]);
     }
     maps[f] = std::move(map.z);
   }
@@ -98,19 +115,71 @@ void apply_shadows(const std::vector<SliceSample>& samples, const Camera& cam, c
   const Eigen::Matrix3d Kinv = cam.K.inverse();
   const int n = o.pcf_radius;
   const int taps = (2 * n + 1) * (2 * n + 1);
+  // The depth the view shows at a pixel (0: nothing), and the point it is in the scene.
+  auto depth_at = [&](int x, int y) -> float {
+    if (x < 0 || y < 0 || x >= view->width || y >= view->height) return 0;
+    const size_t i = static_cast<size_t>(y) * view->width + x;
+    return nearest_surface(view->z[i], view->z_nearest.size() == pixels ? view->z_nearest[i] : 0.0f);
+  };
+  auto point_at = [&](int x, int y, float z) {
+    return Eigen::Vector3d(cam.R.transpose() * (z * (Kinv * Eigen::Vector3d(x, cam.v_of_row(y), 1.0)) - cam.t));
+  };
+  // A point in a light face's texels and depth: (u, v, z).
+  auto in_light = [](const Camera& lc, const Eigen::Vector3d& X) {
+    const Eigen::Vector3d q = lc.R * X + lc.t;
+    return Eigen::Vector3d(lc.K(0, 0) * q.x() / q.z() + lc.K(0, 2), lc.K(1, 1) * q.y() / q.z() + lc.K(1, 2), q.z());
+  };
   for (int y = 0; y < view->height; ++y) {
     for (int x = 0; x < view->width; ++x) {
       const size_t i = static_cast<size_t>(y) * view->width + x;
-      const float z = view->z_nearest.size() == pixels && view->z_nearest[i] > 0 ? view->z_nearest[i] : view->z[i];
+      const float z = depth_at(x, y);
       if (!(z > 0)) continue;
       // The surface the pixel shows, back in the scene (as the splatter projected it).
-      const Eigen::Vector3d X = cam.R.transpose() * (z * (Kinv * Eigen::Vector3d(x, cam.v_of_row(y), 1.0)) - cam.t);
+      const Eigen::Vector3d X = point_at(x, y, z);
       const size_t face = face_of(X);
       const Camera& lc = faces[face];
       const std::vector<float>& map = maps[face];
       const Eigen::Vector3d lq = lc.R * X + lc.t;
       if (lq.z() <= 0) continue;
-      const double lu = lc.K(0, 0) * lq.x() / lq.z() + lc.K(0, 2), lv = lc.K(1, 1) * lq.y() / lq.z() + lc.K(1, 2);
+      const Eigen::Vector3d L = in_light(lc, X);
+      const double lu = L.x(), lv = L.y();
+      // Slope-scaled bias: a map texel holds its splats' depth over the texel's width, so a
+      // surface slanted to the light differs from the map by its slope across a texel or
+      // two, and would shadow itself (acne). The slope is the receiver's: its light depth's
+      // change per texel along u and v, from the view's neighbouring pixels on the same
+      // surface (on each axis the one nearer in depth; none across a depth edge).
+      double slope = 0;
+      {
+        Eigen::Vector3d d[2];
+        bool ok = true;
+        for (int axis = 0; axis < 2 && ok; ++axis) {
+          double best = 0;
+          bool found = false;
+          for (int sgn : {1, -1}) {
+            const int nx = x + (axis == 0 ? sgn : 0), ny = y + (axis == 1 ? sgn : 0);
+            const float zn = depth_at(nx, ny);
+            if (!(zn > 0) || std::abs(zn - z) > 0.05f * z) continue;  // another surface
+            if (found && std::abs(zn - z) >= best) continue;
+            const Eigen::Vector3d Xn = point_at(nx, ny, zn);
+            if (!((lc.R * Xn + lc.t).z() > 0)) continue;
+            d[axis] = (in_light(lc, Xn) - L) * sgn;
+            best = std::abs(zn - z);
+            found = true;
+          }
+          ok = found;
+        }
+        if (ok) {
+          // [du dv] per view pixel along x and y, solved for the depth's change per texel.
+          const double a = d[0].x(), b = d[0].y(), c = d[1].x(), e = d[1].y();
+          const double det = a * e - b * c;
+          if (std::abs(det) > 1e-9) {
+            const double dzdu = (d[0].z() * e - d[1].z() * b) / det, dzdv = (a * d[1].z() - c * d[0].z()) / det;
+            // Edge-on to the light (a silhouette, a terminator) the slope is unbounded:
+            // held to ten times the fixed bias a texel.
+            if (std::isfinite(dzdu) && std::isfinite(dzdv)) slope = std::min(std::abs(dzdu) + std::abs(dzdv), 10 * o.bias);
+          }
+        }
+      }
       const int tu = static_cast<int>(std::lround(lu)), tv = static_cast<int>(std::lround(lv));
       int dark = 0;
       for (int dy = -n; dy <= n; ++dy) {
@@ -118,7 +187,7 @@ void apply_shadows(const std::vector<SliceSample>& samples, const Camera& cam, c
           const int u = tu + dx, v = tv + dy;
           if (u < 0 || v < 0 || u >= lc.width || v >= lc.height) continue;
           const float mz = map[static_cast<size_t>(v) * lc.width + u];
-          dark += mz > 0 && lq.z() - mz > o.bias;
+          dark += mz > 0 && lq.z() - mz > o.bias + slope;  // Williams [26], slope-scaled
         }
       }
       if (dark == 0) continue;

@@ -137,8 +137,8 @@ bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, con
   p->x1 = std::min(cam.width - 1, floor_to_int(box(u + rx, cam.width)));
   p->y0 = std::max(0, ceil_to_int(box(v - ry, cam.height)));
   p->y1 = std::min(cam.height - 1, floor_to_int(box(v + ry, cam.height)));
-  if (vt.core_boxes) {  // the core's: 1 sqrt(S_xx) by 1 sqrt(S_yy), a hundredth more
-    const double cx = sx + 0.01, cy = sy + 0.01;
+  if (vt.core_boxes) {  // the core's: surface_radius sqrt(S_xx) by sqrt(S_yy), a hundredth more
+    const double cx = o.surface_radius * sx + 0.01, cy = o.surface_radius * sy + 0.01;
     p->core[0] = static_cast<uint16_t>(std::max(0, ceil_to_int(box(u - cx, cam.width))));
     p->core[1] = static_cast<uint16_t>(std::max(0, ceil_to_int(box(v - cy, cam.height))));
     p->core[2] = static_cast<uint16_t>(std::min(cam.width - 1, floor_to_int(box(u + cx, cam.width))));
@@ -366,7 +366,8 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
   for (const Eigen::Vector3d& c : o.camera_centres) centres_in_view.push_back(cam.R * c + cam.t);
 
   // 3. Each tile: depth pass, then accumulation into front and back layers.
-  const float core2 = 1.0f, cut2 = static_cast<float>(o.cutoff * o.cutoff);
+  const float core2 = static_cast<float>(o.surface_radius * o.surface_radius),
+              cut2 = static_cast<float>(o.cutoff * o.cutoff);
   const int stride = (tpx + 3) & ~3;  // a tile's pixel rows in its arrays
   std::atomic<uint64_t> fragments{0};
   arena.execute([&] {

@@ -444,7 +444,10 @@ TEST(Splat, RealDepthErrorRaisesAHeldBackViewAndLeavesTheOwnViewAsItWas) {
   }
   std::printf("[ figures  ] MSR from cam0's samples: cam1 %.3f dB, with 1 %% depth error %.3f dB; cam0 itself "
               "%.3f / %.3f dB\n", db[0][0], db[0][1], db[1][0], db[1][1]);
-  EXPECT_GE(db[0][1], db[0][0] + 0.25);
+  // +0.33 dB when the visible surface was a splat's 1-sigma core (30.979 -> 31.306 dB);
+  // from 2 sigma (surface_radius) cam1 without the depth error rose to 31.116 dB and the
+  // depth error still adds +0.21 (31.327 dB).
+  EXPECT_GE(db[0][1], db[0][0] + 0.15);
   EXPECT_NEAR(db[1][1], db[1][0], 0.005);
 }
 
@@ -687,9 +690,13 @@ TEST(Splat, ACutoutAtACaptureCameraKeepsItsFreeSpace) {
   EXPECT_LT(cutout.rgba[4 * overshoot + 3], 0.05f) << "camera 0 saw the wall there";
   EXPECT_NEAR(cutout.rgba[4 * centre + 3], 1.0f, 1e-3);
   EXPECT_EQ(cutout.rgba[4 * wall + 3], 0.0f) << "the evidence is never drawn";
+  // Left of the centre nothing is carved, but for the faintest fringe of the square's
+  // corners (alpha < 0.25 alone): there camera 0, whose view this is, saw the wall past
+  // the square's tail, and the second rule leaves it empty as camera 0's image is.
   for (size_t i = 0; i < alone.rgba.size(); ++i) {
-    if (alone.rgba[i] != cutout.rgba[i] && i / 4 % 200 < 100) {  // left of the centre: nothing to carve
-      ADD_FAILURE() << "pixel " << i / 4 << " differs where no evidence applies";
+    const size_t px = i / 4;
+    if (alone.rgba[i] != cutout.rgba[i] && px % 200 < 100 && alone.rgba[4 * px + 3] >= 0.25f) {
+      ADD_FAILURE() << "pixel " << px << " differs where no evidence applies";
       break;
     }
   }
