@@ -483,6 +483,7 @@ struct Bench {
         const bool weighted = variant > 0;
         SplatOptions so;
         so.threads = t;
+        so.surface_radius = quality_splat.surface_radius;
         if (weighted) {
           for (const Camera& c : rig) so.camera_centres.push_back(c.centre());
         }
@@ -681,6 +682,7 @@ struct Bench {
     for (int t : threads) {
       SplatOptions so;
       so.threads = t;
+      so.surface_radius = quality_splat.surface_radius;
       so.keep_nearest_depth = true;
       Image img;
       SplatStats st;
@@ -1593,6 +1595,9 @@ int main(int argc, char** argv) {
   app.add_option("--view-power", b.quality_splat.view_power, "quality: view_power")->capture_default_str();
   app.add_option("--boundary-alpha", b.quality_splat.boundary_alpha, "quality: boundary_alpha")->capture_default_str();
   app.add_option("--depth-tolerance", b.quality_splat.depth_tolerance, "quality: depth_tolerance")->capture_default_str();
+  app.add_option("--surface-radius", b.quality_splat.surface_radius,
+                 "quality, splat, splat_msr: surface_radius, standard deviations")
+      ->capture_default_str();
   app.add_option("--depth-error", b.quality_depth_error,
                  "quality: every camera's depth_error (the depth's std-dev a unit of distance; default: the capture's)")
       ->check(CLI::Range(0.0, 0.5));

@@ -3,11 +3,14 @@
 // shadows onto the scene. A shadow map is splatted from the light with the same EWA
 // z-buffer as the view (render/splat.h), holding only the casters (by default the
 // samples of edited or inserted objects, object != 0: the captured footage carries its
-// own shadows already); a point light has a cube map of six. Each pixel of the rendered view is taken back to the scene by
-// its nearest depth (Image::z_nearest: at a silhouette the blended depth would lie
-// between the surfaces) and looked up in the map; percentage-closer filtering over the
-// texels around it gives the fraction in shadow, which darkens the pixel by `strength`
-// and is kept in Image::shadow (the EXR's `shadow` channel) for grading.
+// own shadows already); a point light has a cube map of six. Map and view take a pixel's
+// depth as its nearest surface (the nearer of the blended front layer's and the nearest
+// core's: at a silhouette the blended depth lies between the surfaces). Each pixel of the
+// view is taken back to the scene by it and looked up in the map; percentage-closer
+// filtering over the texels around it, with a slope-scaled bias (the receiver's light
+// depth change per texel and per view pixel; no acne), gives the fraction in shadow,
+// which darkens the pixel by `strength` and is kept in Image::shadow (the EXR's `shadow`
+// channel) for grading.
 // Plain functions; thread-safe (no shared state).
 
 #include <Eigen/Core>
