@@ -8,7 +8,8 @@ target_link_libraries(hv_test_support PUBLIC hv_store GTest::gtest)
 target_compile_definitions(hv_test_support PUBLIC
   HV_BINARY="$<TARGET_FILE:hv>"
   HV_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
-  HV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  HV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  HV_BUILD_DIR="${PROJECT_BINARY_DIR}")
 
 add_executable(hv_store_tests
   store/env_test.cpp
@@ -49,6 +50,7 @@ add_executable(hv_cli_tests
   cli/damaged_store_test.cpp
   cli/recovery_test.cpp
   cli/docs_commands_test.cpp
+  cli/install_test.cpp
   cli/capture_cli_test.cpp
   cli/edit_job_test.cpp
   cli/versions_cli_test.cpp

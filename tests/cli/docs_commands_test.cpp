@@ -243,6 +243,9 @@ TEST_F(DocsCommands, EveryBlockOfReadmeAndDocsRunsOrParses) {
   run_doc("docs/farm.md", [&](const std::string& dir) {
     small_store(dir, "shot.hv");
     fs::copy_file(src_ + "/docs/examples/render.toml", dir + "/render.toml");
+    fs::remove(dir + "/build/hv");
+    fs::remove(dir + "/build");
+    fs::create_directory_symlink(HV_BUILD_DIR, dir + "/build");  // `cmake --install build`
   });
   for (const char* doc : {"docs/architecture.md", "docs/cli.md", "docs/compositing.md", "docs/dependencies.md",
                           "docs/ingest.md", "docs/reliability.md", "docs/rendering.md", "docs/selection.md",
