@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "store/camera.h"
 #include "store/colour.h"      // srgb_to_linear, linear_to_srgb8
 #include "store/image_file.h"  // PngCompression
 #include "store/status.h"
@@ -53,8 +54,20 @@ enum class ExrCompression { kZip, kZips, kPiz, kRle, kNone };
 bool exr_compression_named(const std::string& name, ExrCompression* out);
 // threads > 1 compresses that many blocks of scanlines at once (OpenEXR's thread pool,
 // grown to it on first use); the file's bytes are the same at any count.
+// What an EXR's header says of its render, with OpenEXR's standard attributes, so a
+// compositor can line 3D elements up with it: `camera` (null: none) as worldToCamera
+// (x right, y up, z into the view) and worldToNDC ((0, 0) the display window's top-left
+// corner, (1, 1) its bottom-right), `fps` (0: none) as framesPerSecond (24000/1001 and the
+// other NTSC rates exactly).
+struct ExrMetadata {
+  const Camera* camera = nullptr;
+  double fps = 0;
+};
 Status write_exr(const Image& image, const std::string& path, Env* env = nullptr, int threads = 1,
-                 ExrCompression compression = ExrCompression::kZip);
+                 ExrCompression compression = ExrCompression::kZip, const ExrMetadata& meta = {});
+// A frame rate as a rational: N * 1000 / 1001 exactly for the NTSC rates (23.976, 29.97,
+// 59.94 ...), else the nearest fraction with a denominator up to 1000.
+void frame_rate_rational(double fps, int64_t* num, int64_t* den);
 // display: null or no display, the sRGB curve; else that transform.
 Status write_png(const Image& image, const std::string& path, Env* env = nullptr,
                  const DisplayTransform* display = nullptr, PngCompression compression = PngCompression::kFast);

@@ -262,7 +262,10 @@ class SplatOp final : public Operator {
     if (s.flag("exr")) {
       ExrCompression c = ExrCompression::kZip;
       exr_compression_named(s.text("exr_compression"), &c);  // checked with the job
-      HV_RETURN_IF_ERROR(write_exr(img, base + ".exr", ctx.env, ctx.threads, c));
+      ExrMetadata meta;
+      meta.camera = &cam;
+      meta.fps = ctx.store->options().grid.fps;
+      HV_RETURN_IF_ERROR(write_exr(img, base + ".exr", ctx.env, ctx.threads, c, meta));
       out->outputs.push_back(base + ".exr");
     }
     if (s.flag("png")) {
@@ -298,9 +301,13 @@ class SplatOp final : public Operator {
     std::string pattern, stem;
     video_names(s.text("output"), &pattern, &stem);
     const std::string mp4 = stem + ".mp4";
+    // The rate as a fraction (24000/1001, not 23.976000's 2997/125).
+    int64_t rn = 0, rd = 1;
+    frame_rate_rational(ctx.fps, &rn, &rd);
+    const std::string rate = std::to_string(rn) + "/" + std::to_string(rd);
     // No shell: every argument is passed as it is (a ' or $ in a path is just a character).
     const std::vector<std::string> argv = {
-        "ffmpeg", "-y", "-loglevel", "error", "-framerate", std::to_string(ctx.fps), "-start_number",
+        "ffmpeg", "-y", "-loglevel", "error", "-framerate", rate, "-start_number",
         std::to_string(ctx.first), "-i", pattern + ".png", "-frames:v", std::to_string(ctx.last - ctx.first + 1),
         // sRGB frames to BT.709 Y'CbCr, tagged as such (players assume BT.709 for HD and
         // would shift colours of an untagged BT.601 stream); transfer: the sRGB curve.

@@ -3,6 +3,7 @@
 #include "render/output_file.h"
 
 #include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfRational.h>
 #include <OpenEXR/ImfChromaticities.h>
 #include <OpenEXR/ImfStandardAttributes.h>
 #include <OpenEXR/ImfFrameBuffer.h>
@@ -10,10 +11,12 @@
 #include <OpenEXR/ImfOutputFile.h>
 #include <OpenEXR/ImfThreading.h>
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <mutex>
 #include <utility>
 
@@ -109,7 +112,65 @@ bool exr_compression_named(const std::string& name, ExrCompression* out) {
   return false;
 }
 
-Status write_exr(const Image& img, const std::string& path, Env* env, int threads, ExrCompression compression) {
+void frame_rate_rational(double fps, int64_t* num, int64_t* den) {
+  *num = 0;
+  *den = 1;
+  if (!(fps > 0) || !std::isfinite(fps)) return;
+  const double ntsc = std::round(fps * 1.001);
+  if (std::abs(fps - ntsc * 1000.0 / 1001.0) < 5e-4 && std::abs(fps - std::round(fps)) > 1e-6) {
+    *num = static_cast<int64_t>(ntsc) * 1000;
+    *den = 1001;
+    return;
+  }
+  double best = 1e30;
+  for (int64_t d = 1; d <= 1000; ++d) {
+    const int64_t n = std::llround(fps * static_cast<double>(d));
+    const double err = std::abs(static_cast<double>(n) / static_cast<double>(d) - fps);
+    if (err < best - 1e-12) {
+      best = err;
+      *num = n;
+      *den = d;
+    }
+    if (err < 1e-9) break;
+  }
+}
+
+namespace {
+
+// A column-vector 4x4 map as OpenEXR's row-vector M44f (p' = p M).
+Imath::M44f exr_matrix(const Eigen::Matrix4d& m) {
+  Imath::M44f out;
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j) out[i][j] = static_cast<float>(m(j, i));
+  }
+  return out;
+}
+
+void add_camera_attributes(const Camera& cam, Imf::Header* header) {
+  Eigen::Matrix4d Rt = Eigen::Matrix4d::Identity();
+  Rt.topLeftCorner<3, 3>() = cam.R;
+  Rt.topRightCorner<3, 1>() = cam.t;
+  // hv's camera space is x right, y down, z forward (OpenCV); OpenEXR's is y up.
+  Eigen::Matrix4d flip = Eigen::Matrix4d::Identity();
+  flip(1, 1) = -1;
+  Imf::addWorldToCamera(*header, exr_matrix(flip * Rt));
+  // Pixel (column u, row r) covers [u - 0.5, u + 0.5] x [r - 0.5, r + 0.5]; NDC is
+  // ((u + 0.5) / W, (r + 0.5) / H) after the divide by depth. Rows count from the top of
+  // the written image; a bottom-left camera's v counts from its bottom.
+  const Eigen::Matrix<double, 3, 4> P = cam.K * Rt.topRows<3>();
+  Eigen::Matrix4d ndc = Eigen::Matrix4d::Zero();
+  ndc.row(0) = (P.row(0) + 0.5 * P.row(2)) / cam.width;
+  ndc.row(1) = cam.bottom_left_origin ? Eigen::Matrix<double, 1, 4>((cam.height - 0.5) * P.row(2) - P.row(1)) / cam.height
+                                      : Eigen::Matrix<double, 1, 4>(P.row(1) + 0.5 * P.row(2)) / cam.height;
+  ndc.row(2) = P.row(2);
+  ndc.row(3) = P.row(2);
+  Imf::addWorldToNDC(*header, exr_matrix(ndc));
+}
+
+}  // namespace
+
+Status write_exr(const Image& img, const std::string& path, Env* env, int threads, ExrCompression compression,
+                 const ExrMetadata& meta) {
   std::string bytes;
   if (threads > 1) exr_pool_at_least(threads);
   try {
@@ -124,6 +185,12 @@ Status write_exr(const Image& img, const std::string& path, Env* env, int thread
     // Scene-linear light in Rec.709 / sRGB primaries, D65 white (OpenEXR's defaults,
     // written out so Nuke and OCIO-aware readers need not assume them).
     Imf::addChromaticities(header, Imf::Chromaticities());
+    if (meta.camera) add_camera_attributes(*meta.camera, &header);
+    if (meta.fps > 0) {
+      int64_t n = 0, d = 1;
+      frame_rate_rational(meta.fps, &n, &d);
+      Imf::addFramesPerSecond(header, Imf::Rational(static_cast<int>(n), static_cast<unsigned>(d)));
+    }
     for (const char* c : {"R", "G", "B", "A", "Z", "id"}) header.channels().insert(c, Imf::Channel(Imf::FLOAT));
     if (!img.shadow.empty()) header.channels().insert("shadow", Imf::Channel(Imf::FLOAT));
     std::vector<float> ids(img.id.begin(), img.id.end());  // Nuke reads float id channels
@@ -134,8 +201,13 @@ Status write_exr(const Image& img, const std::string& path, Env* env, int thread
     fb.insert("G", Imf::Slice(Imf::FLOAT, base + 4, px, row));
     fb.insert("B", Imf::Slice(Imf::FLOAT, base + 8, px, row));
     fb.insert("A", Imf::Slice(Imf::FLOAT, base + 12, px, row));
-    fb.insert("Z", Imf::Slice(Imf::FLOAT, const_cast<char*>(reinterpret_cast<const char*>(img.z.data())),
-                              sizeof(float), sizeof(float) * img.width));
+    // Z where nothing was drawn is +inf (far), as renderers write it: 0 would read as
+    // nearest in a depth-of-field or depth merge.
+    std::vector<float> z(img.z);
+    for (float& v : z) {
+      if (!(v > 0)) v = std::numeric_limits<float>::infinity();
+    }
+    fb.insert("Z", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(z.data()), sizeof(float), sizeof(float) * img.width));
     fb.insert("id", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(ids.data()), sizeof(float),
                                sizeof(float) * img.width));
     if (!img.shadow.empty()) {

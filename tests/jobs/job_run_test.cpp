@@ -766,3 +766,27 @@ TEST(JobSelect, GraphCutFromAMarqueeAndScreenStrokes) {
 
 }  // namespace
 }  // namespace hv
+
+namespace hv {
+namespace {
+
+// A 23.976 fps store's MP4 runs at exactly 24000/1001 (not the 2997/125 that the
+// rate's decimal text rounds to).
+TEST(JobRun, AnNtscRateVideoIsWrittenAtItsExactRate) {
+  if (test::run_command("command -v ffprobe").exit_code != 0) GTEST_SKIP() << "no ffprobe";
+  SynthOptions o = test::synth_options(2, 64, 48, 3);
+  o.fps = 24000.0 / 1001;
+  test::SynthStore s(o);
+  test::ScratchDir d("ntsc");
+  test::write_text(d / "j.toml", "[job]\nstore = \"" + s.store + "\"\n\n[[step]]\nop = \"ops.slice\"\n\n"
+                                 "[[step]]\nop = \"render.splat\"\ncamera = \"cam0\"\nvideo = true\nexr = false\n"
+                                 "output = \"" + d / "f-{frame}" + "\"\n");
+  test::RunResult r = test::run_hv("run -q " + d / "j.toml");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = test::run_command("ffprobe -v error -select_streams v -show_entries stream=r_frame_rate -of csv=p=0 '" +
+                        d / "f.mp4" + "'");
+  EXPECT_EQ(r.output, "24000/1001\n") << r.output;
+}
+
+}  // namespace
+}  // namespace hv

@@ -2,6 +2,9 @@
 // Draco (draco::Decoder), OpenVDB points (openvdb::io::File).
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
+#include <algorithm>
 #include <cmath>
 
 #include <OpenImageIO/imageio.h>
@@ -36,6 +39,78 @@ std::vector<SliceSample> samples(size_t n) {
     s[i].time = 0.5f;
   }
   return s;
+}
+
+TEST(Export, FrameRatesAreWrittenAsExactFractions) {
+  const auto rate = [](double fps) {
+    int64_t n = 0, d = 0;
+    frame_rate_rational(fps, &n, &d);
+    return std::to_string(n) + "/" + std::to_string(d);
+  };
+  EXPECT_EQ(rate(24000.0 / 1001), "24000/1001");
+  EXPECT_EQ(rate(23.976), "24000/1001");
+  EXPECT_EQ(rate(29.97), "30000/1001");
+  EXPECT_EQ(rate(59.94), "60000/1001");
+  EXPECT_EQ(rate(25), "25/1");
+  EXPECT_EQ(rate(12.5), "25/2");
+  EXPECT_EQ(rate(15), "15/1");
+}
+
+// An EXR says where its camera was (OpenEXR's worldToCamera and worldToNDC), its frame
+// rate, and writes Z = +inf where nothing was drawn.
+TEST(Export, ExrFramesCarryTheirCameraFrameRateAndAFarZWhereEmpty) {
+  test::ScratchDir d("exr-camera");
+  Camera cam;
+  cam.width = 40;
+  cam.height = 30;
+  cam.K << 50, 0, 19.5, 0, 50, 14.5, 0, 0, 1;
+  cam.R = Eigen::AngleAxisd(0.3, Eigen::Vector3d(0, 1, 0)).toRotationMatrix();
+  cam.t = Eigen::Vector3d(0.1, -0.2, 0.5);
+  Image img;
+  img.resize(40, 30);
+  img.z.assign(40 * 30, 0.0f);
+  img.z[5] = 2.0f;
+  img.rgba[4 * 5 + 3] = 1.0f;
+  ExrMetadata meta;
+  meta.camera = &cam;
+  meta.fps = 24000.0 / 1001;
+  ASSERT_TRUE(write_exr(img, d / "f.exr", nullptr, 1, ExrCompression::kZip, meta).is_ok());
+  auto in = OIIO::ImageInput::open(d / "f.exr");
+  ASSERT_TRUE(in);
+  const OIIO::ImageSpec& spec = in->spec();
+  const OIIO::ParamValue* w2c = spec.find_attribute("worldToCamera");
+  const OIIO::ParamValue* w2n = spec.find_attribute("worldToNDC");
+  const OIIO::ParamValue* fps = spec.find_attribute("FramesPerSecond");
+  ASSERT_TRUE(w2c && w2n && fps) << "worldToCamera, worldToNDC and the frame rate";
+  const float* m = static_cast<const float*>(w2c->data());
+  const float* n = static_cast<const float*>(w2n->data());
+  const int* r = static_cast<const int*>(fps->data());
+  EXPECT_EQ(r[0], 24000);
+  EXPECT_EQ(r[1], 1001);
+  // A world point: in OpenEXR's camera space (y up) and at the pixel hv projects it to.
+  const Eigen::Vector3d X(0.3, 0.2, 2.5);
+  const Eigen::Vector3d c = cam.R * X + cam.t;
+  double u = 0, v = 0, depth = 0;
+  ASSERT_TRUE(cam.project(X, &u, &v, &depth));
+  const double row[4] = {X.x(), X.y(), X.z(), 1};
+  double pc[4] = {0, 0, 0, 0}, pn[4] = {0, 0, 0, 0};
+  for (int j = 0; j < 4; ++j) {
+    for (int i = 0; i < 4; ++i) {
+      pc[j] += row[i] * m[4 * i + j];
+      pn[j] += row[i] * n[4 * i + j];
+    }
+  }
+  EXPECT_NEAR(pc[0], c.x(), 1e-5);
+  EXPECT_NEAR(pc[1], -c.y(), 1e-5) << "y up";
+  EXPECT_NEAR(pc[2], c.z(), 1e-5) << "z into the view";
+  EXPECT_NEAR(pn[0] / pn[3], (u + 0.5) / 40, 1e-5);
+  EXPECT_NEAR(pn[1] / pn[3], (v + 0.5) / 30, 1e-5);
+  std::vector<float> z(40 * 30);
+  const int cz = static_cast<int>(std::find(spec.channelnames.begin(), spec.channelnames.end(), "Z") -
+                                  spec.channelnames.begin());
+  ASSERT_TRUE(in->read_image(0, 0, cz, cz + 1, OIIO::TypeDesc::FLOAT, z.data()));
+  EXPECT_EQ(z[5], 2.0f);
+  EXPECT_TRUE(std::isinf(z[0]) && z[0] > 0) << "nothing drawn: far";
 }
 
 // A rendered EXR frame holds premultiplied scene-linear light and says its primaries:
