@@ -25,6 +25,7 @@ add_library(hv_jobs
   operators/composite_quad_op.cpp
   operators/composite_mesh_op.cpp
   src/media_input.cpp
+  src/mask_input.cpp
   src/mesh_input.cpp)
 target_include_directories(hv_jobs PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hv_jobs

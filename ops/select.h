@@ -68,6 +68,25 @@ class AllOfRegion : public Region {
 
 // A marquee (4 corners) or lasso (any simple polygon) in the image of `camera`, in pixel
 // coordinates (column, row from the top), for samples with frame in [first, last].
+// A matte painted in a capture camera, one per frame (a roto mask): a sample is inside
+// where its pixel in that camera is inside the matte of the sample's frame, extruded
+// through the camera as the marquee is (hidden surfaces too); frames without a matte
+// hold nothing.
+class MaskRegion : public Region {
+ public:
+  // masks[f - first_frame]: camera.width x camera.height bits, row 0 on top, pixel i bit
+  // i % 64 of word i / 64, set inside (one bit a pixel a frame in memory).
+  MaskRegion(Camera camera, int first_frame, std::vector<std::vector<uint64_t>> masks, double fps);
+  bool contains(const Hypersurfel& s) const override;
+  bool may_touch(const Bounds4& b) const override;
+
+ private:
+  Camera camera_;
+  int first_;
+  std::vector<std::vector<uint64_t>> masks_;
+  double fps_;
+};
+
 class ScreenRegion : public Region {
  public:
   ScreenRegion(Camera camera, std::vector<Eigen::Vector2d> polygon, int first_frame, int last_frame, double fps);

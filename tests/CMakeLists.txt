@@ -77,6 +77,7 @@ add_executable(hv_render_tests
   jobs/job_parse_test.cpp
   jobs/job_run_test.cpp
   jobs/edit_contract_test.cpp
+  jobs/mask_select_test.cpp
   jobs/output_paths_test.cpp
   jobs/farm_test.cpp
   jobs/crash_loop_test.cpp

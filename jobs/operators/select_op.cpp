@@ -1,5 +1,6 @@
 // ops.select: the basic selection tools (paper Sect. 4.1) writing a named selection.
 #include "jobs/operators/operators.h"
+#include "jobs/src/mask_input.h"
 #include "jobs/src/screen_strokes.h"
 #include "ops/ops.h"
 
@@ -13,13 +14,18 @@ class SelectOp final : public Operator {
     spec_ = {"ops.select",
              "Set or combine a named selection with a basic tool (Sect. 4.1): marquee or lasso in a camera's view "
              "(extruded through the scene, hidden surfaces included), the 3D paintbrush (sphere centres from the "
-             "rendered z-buffer) or explicit spheres. Changes the store; selection steps run first, in order.",
+             "rendered z-buffer), explicit spheres, or a matte painted in a capture camera (a roto mask image "
+             "per frame). Changes the store; selection steps run first, in order.",
              {
                  {"name", T::kString, "", "the selection to create or change", true},
                  {"mode", T::kString, "replace", "replace, add, difference or intersection"},
-                 {"tool", T::kString, "marquee", "marquee, lasso, brush or spheres"},
-                 {"camera", T::kString, "", "marquee/lasso/brush: the capture camera the region is drawn in"},
-                 {"frames", T::kVector, "[-1, -1]", "marquee/lasso: first and last frame (-1: the job's)", false, 2},
+                 {"tool", T::kString, "marquee", "marquee, lasso, brush, spheres or mask"},
+                 {"camera", T::kString, "", "marquee/lasso/brush/mask: the capture camera the region is drawn in"},
+                 {"frames", T::kVector, "[-1, -1]", "marquee/lasso/mask: first and last frame (-1: the job's)", false, 2},
+                 {"mask", T::kString, "",
+                  "mask: the matte's image per frame in the camera's view, {frame} / {frame:04} expand (alpha, or "
+                  "the first channel of an image without one)"},
+                 {"mask_threshold", T::kDouble, "0.5", "mask: inside where the matte reaches this (0-1)"},
                  {"rect", T::kVector, "[0, 0, 0, 0]", "marquee: x0, y0, x1, y1 in pixels", false, 4},
                  {"polygon", T::kVector, "[]", "lasso: x0, y0, x1, y1, ... (at least 3 points)"},
                  {"stroke", T::kVector, "[]", "brush: screen points x0, y0, x1, y1, ..."},
@@ -54,8 +60,12 @@ class SelectOp final : public Operator {
     } else if (tool == "spheres") {
       const auto& p = s.vec("spheres");
       HV_RETURN_IF_ERROR(need("spheres", !p.empty() && p.size() % 4 == 0, "spheres = [x, y, z, frame, ...] (groups of 4)"));
+    } else if (tool == "mask") {
+      HV_RETURN_IF_ERROR(need("mask", !s.text("mask").empty(), "a mask needs mask = \"roto/cam0-{frame:04}.png\""));
+      const double t = s.number("mask_threshold");
+      HV_RETURN_IF_ERROR(need("mask_threshold", t > 0 && t <= 1, "must be in (0, 1]"));
     } else {
-      return step_error(s, "tool", "must be marquee, lasso, brush or spheres, not '" + tool + "'");
+      return step_error(s, "tool", "must be marquee, lasso, brush, spheres or mask, not '" + tool + "'");
     }
     if (tool != "spheres" && s.text("camera").empty()) {
       return step_error(s, "camera", "a " + tool + " is drawn in a capture camera's view");
@@ -69,6 +79,12 @@ class SelectOp final : public Operator {
     const std::string& tool = s.text("tool");
     if (tool == "spheres") return Status::ok();
     HV_RETURN_IF_ERROR(need_capture_camera(s, "camera", ctx->capture));
+    if (tool == "mask") {  // every frame's matte there and of the camera's size, before anything runs
+      const auto& fr = s.vec("frames");
+      const int a = fr[0] >= 0 ? static_cast<int>(fr[0]) : ctx->first, b = fr[1] >= 0 ? static_cast<int>(fr[1]) : ctx->last;
+      const Status m = check_masks(s.text("mask"), a, b, *ctx->capture->camera(s.text("camera")));
+      return m.is_ok() ? m : step_error(s, "mask", m.message());
+    }
     const std::string option = tool == "brush" ? "stroke" : tool == "lasso" ? "polygon" : "rect";
     return check_screen_points(s, option, 2, *ctx->capture->camera(s.text("camera")));
   }
@@ -91,6 +107,14 @@ class SelectOp final : public Operator {
         for (size_t i = 0; i + 1 < p.size(); i += 2) poly.emplace_back(p[i], p[i + 1]);
       }
       region = std::make_unique<ScreenRegion>(cam, poly, a, b, fps);
+    } else if (tool == "mask") {
+      const Camera& cam = *ctx.capture->camera(s.text("camera"));
+      const auto& fr = s.vec("frames");
+      const int a = frame_or(static_cast<int64_t>(fr[0]), ctx.first), b = frame_or(static_cast<int64_t>(fr[1]), ctx.last);
+      std::vector<std::vector<uint64_t>> masks;
+      const Status m = load_masks(s.text("mask"), a, b, cam, s.number("mask_threshold"), &masks);
+      if (!m.is_ok()) return step_status(s, "mask", m);
+      region = std::make_unique<MaskRegion>(cam, a, std::move(masks), fps);
     } else {
       std::vector<BrushDab> dabs;
       if (tool == "brush") {

@@ -52,6 +52,24 @@ bool ScreenRegion::contains(const Hypersurfel& s) const {
 
 bool ScreenRegion::may_touch(const Bounds4& b) const { return !(b.hi[3] < t0_ || b.lo[3] > t1_); }
 
+MaskRegion::MaskRegion(Camera camera, int first, std::vector<std::vector<uint64_t>> masks, double fps)
+    : camera_(std::move(camera)), first_(first), masks_(std::move(masks)), fps_(fps) {}
+
+bool MaskRegion::contains(const Hypersurfel& s) const {
+  const long k = std::lround(s.t * fps_) - first_;  // the sample's frame, as ingest wrote t = f / fps
+  if (k < 0 || k >= static_cast<long>(masks_.size())) return false;
+  double u, v, z;
+  if (!camera_.project(Eigen::Vector3d(s.position[0], s.position[1], s.position[2]), &u, &v, &z)) return false;
+  const long x = std::lround(u), y = std::lround(camera_.row_of_v(v));  // the pixel whose centre is nearest
+  if (x < 0 || y < 0 || x >= camera_.width || y >= camera_.height) return false;
+  const size_t i = static_cast<size_t>(y) * camera_.width + x;
+  return (masks_[k][i / 64] >> (i % 64)) & 1u;
+}
+
+bool MaskRegion::may_touch(const Bounds4& b) const {
+  return !(b.hi[3] < (first_ - 0.5) / fps_ || b.lo[3] > (first_ + static_cast<double>(masks_.size()) - 0.5) / fps_);
+}
+
 SphereRegion::SphereRegion(std::vector<BrushDab> dabs, double radius, double fps)
     : dabs_(std::move(dabs)), by_frame_(dabs_.size()), radius_(radius), fps_(fps) {
   for (const BrushDab& d : dabs_) strokes_ = std::max(strokes_, d.stroke + 1);
