@@ -39,7 +39,8 @@ TEST(Install, TheInstalledTreeRunsWithTheBuildTreeOutOfSight) {
     GTEST_SKIP() << "unshare -rm is not allowed here: the build tree cannot be hidden";
   }
   r = test::run_command("env -u LD_LIBRARY_PATH -u HV_PLUGIN_DIR unshare -rm sh -c \"mount -t tmpfs none '" HV_BUILD_DIR
-                        "' && " + demo + "\"");
+                        "' || exit 97; " + demo + "\"");
+  if (r.exit_code == 97) GTEST_SKIP() << "cannot mount a tmpfs in a user namespace here: " << r.output;
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_TRUE(fs::exists(d / "demo/renders/spacetime-slice.png")) << r.output;
   EXPECT_TRUE(fs::exists(d / "demo/renders/points")) << r.output;
