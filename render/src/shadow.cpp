@@ -174,10 +174,9 @@ void apply_shadows(const std::vector<SliceSample>& samples, const Camera& cam, c
           const double det = a * e - b * c;
           if (std::abs(det) > 1e-9) {
             const double dzdu = (d[0].z() * e - d[1].z() * b) / det, dzdv = (a * d[1].z() - c * d[0].z()) / det;
-            // Edge-on to the light (a silhouette, a terminator) the slope is unbounded:
-            // held to ten times the fixed bias a texel.
             // The view's depth is its splats' over a pixel too: the light depth's change
-            // across one view pixel counts as well.
+            // across one view pixel counts as well. Edge-on to the light (a silhouette, a
+            // terminator) the slope is unbounded: held to ten times the fixed bias.
             const double per_px = std::abs(d[0].z()) + std::abs(d[1].z());
             if (std::isfinite(dzdu) && std::isfinite(dzdv)) {
               slope = std::min(std::abs(dzdu) + std::abs(dzdv) + per_px, 10 * o.bias);
