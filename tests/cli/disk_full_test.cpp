@@ -132,6 +132,8 @@ TEST(DiskFull, IngestEditAndRenderStopCleanlyAndResumeOnceThereIsRoom) {
     EXPECT_NE(out.find("No space left on device"), std::string::npos) << run << ": " << out;
     EXPECT_EQ(out.find('|'), out.size() - 1) << run << ": not one line: " << out;
     EXPECT_EQ(out.rfind("hv ", 0), 0u) << run << ": " << out;
+    // A full disk is not a fault of the job file: no option is named (docs/reliability.md, 9).
+    EXPECT_EQ(out.find("option '"), std::string::npos) << run << ": " << out;
     EXPECT_EQ(got[key + "-resume.rc"], "0") << run << " --resume: " << got[key + "-resume.out"];
     std::printf("[ figures  ] %s on a full disk: exit %s: %s\n", run, got[key + ".rc"].c_str(), out.c_str());
   }
