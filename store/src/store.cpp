@@ -707,6 +707,35 @@ Status Store::refuse_lost_records() const {
   std::vector<std::pair<uint64_t, uint64_t>> lost;
   HV_RETURN_IF_ERROR(lost_record_segments(&lost));
   if (lost.empty()) return Status::ok();
+  // A writer working beside this open (readers take no lock) may have begun a transaction
+  // since the replay and sealed its first segment: its begin record was durable before
+  // that segment existed, so the live manifest, read again now, names it.
+  {
+    std::string current, data;
+    uint64_t live = 0;
+    const std::string cpath = join_path(path_, kCurrentFile);
+    ManifestScan scan;
+    if (env_->read_file(cpath, &current).is_ok() && decode_current(cpath, current, &live).is_ok() &&
+        env_->read_file(manifest_path(live), &data).is_ok() && scan_manifest(manifest_path(live), data, &scan).is_ok()) {
+      std::set<uint64_t> begun;
+      uint64_t next = 0;
+      for (const ManifestRecord& r : scan.records) {
+        const json rec = json::parse(r.payload.begin(), r.payload.end(), nullptr, false);
+        if (!rec.is_object()) continue;
+        const std::string type = rec.value("type", std::string());
+        if (type == "txn_begin" && rec.contains("txn") && rec["txn"].is_number_unsigned()) {
+          begun.insert(rec["txn"].get<uint64_t>());
+        }
+        if (type == "header" && rec.contains("next_txn") && rec["next_txn"].is_number_unsigned()) {
+          next = rec["next_txn"].get<uint64_t>();
+        }
+      }
+      lost.erase(std::remove_if(lost.begin(), lost.end(),
+                                [&](const auto& l) { return l.second < next || begun.count(l.second); }),
+                 lost.end());
+    }
+  }
+  if (lost.empty()) return Status::ok();
   std::string segs;
   for (size_t i = 0; i < lost.size() && i < 4; ++i) segs += (i ? ", " : "") + segment_name(lost[i].first);
   if (lost.size() > 4) segs += " and " + std::to_string(lost.size() - 4) + " more";

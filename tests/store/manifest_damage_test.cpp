@@ -470,3 +470,78 @@ TEST(ManifestLog, ANumberOutOfRangeIsDamageNotACrash) {
 
 }  // namespace
 }  // namespace hv
+
+namespace hv {
+namespace {
+
+// Reads of a manifest give, once, the bytes it had before (a reader whose replay raced
+// a writer that then began a transaction and sealed its first segment).
+class StaleOnceEnv : public Env {
+ public:
+  StaleOnceEnv(Env* base, std::string file, std::string stale) : base_(base), file_(std::move(file)), stale_(std::move(stale)) {}
+  Status new_writable_file(const std::string& p, bool a, std::unique_ptr<WritableFile>* o) override {
+    return base_->new_writable_file(p, a, o);
+  }
+  Status new_random_access_file(const std::string& p, std::unique_ptr<RandomAccessFile>* o) override {
+    return base_->new_random_access_file(p, o);
+  }
+  Status read_file(const std::string& p, std::string* out) override {
+    if (p == file_ && !used_) {
+      used_ = true;
+      *out = stale_;
+      return Status::ok();
+    }
+    return base_->read_file(p, out);
+  }
+  bool file_exists(const std::string& p) override { return base_->file_exists(p); }
+  Status file_size(const std::string& p, uint64_t* s) override { return base_->file_size(p, s); }
+  Status list_dir(const std::string& p, std::vector<std::string>* n) override { return base_->list_dir(p, n); }
+  Status create_dirs(const std::string& p) override { return base_->create_dirs(p); }
+  Status remove_file(const std::string& p) override { return base_->remove_file(p); }
+  Status rename_file(const std::string& a, const std::string& b) override { return base_->rename_file(a, b); }
+  Status sync_file(const std::string& p) override { return base_->sync_file(p); }
+  Status sync_dir(const std::string& p) override { return base_->sync_dir(p); }
+  Status lock_file(const std::string& p, std::unique_ptr<FileLock>* l) override { return base_->lock_file(p, l); }
+
+ private:
+  Env* base_;
+  std::string file_, stale_;
+  bool used_ = false;
+};
+
+// A reader that replayed the manifest just before a writer began a transaction and
+// sealed its first segment sees a sealed segment of a transaction its replay did not
+// know: the live manifest, read again, names it, so the store opens (as it was when
+// replayed), and it is not called damaged. A cut manifest that lost it still is.
+TEST(LostCommits, ASegmentOfAWriterWorkingBesideTheOpenIsNotLostCommits) {
+  std::unique_ptr<Env> mem = new_mem_env();
+  std::unique_ptr<Store> w;
+  ASSERT_TRUE(Store::create(mem.get(), "/s", test::small_options(), 8 << 20, &w).is_ok());
+  ASSERT_TRUE(w->begin_txn("ingest", "{}").is_ok());
+  ASSERT_TRUE(test::write_frame(w.get(), 0, 2, 1).is_ok());
+  ASSERT_TRUE(w->commit_txn().is_ok());
+  const std::string manifest = w->manifest_file();
+  std::string before;
+  ASSERT_TRUE(mem->read_file(manifest, &before).is_ok());
+  // The writer goes on: a new transaction with a sealed segment, not committed yet.
+  ASSERT_TRUE(w->begin_txn("ingest", "{}").is_ok());
+  ASSERT_TRUE(test::write_frame(w.get(), 1, 2, 2).is_ok());
+  StaleOnceEnv racing(mem.get(), manifest, before);
+  std::unique_ptr<Store> r;
+  const Status s = Store::open(&racing, "/s", OpenMode::kReadOnly, 8 << 20, &r);
+  ASSERT_TRUE(s.is_ok()) << s.to_string();
+  EXPECT_EQ(r->summary().frames, (std::set<int32_t>{0}));
+  // The same bytes as the store's own manifest, with no writer to name the transaction:
+  // lost commits.
+  w.reset();
+  std::unique_ptr<WritableFile> f;
+  ASSERT_TRUE(mem->new_writable_file(manifest, false, &f).is_ok());
+  ASSERT_TRUE(f->append(before).is_ok());
+  f->close();
+  const Status cut = Store::open(mem.get(), "/s", OpenMode::kReadOnly, 8 << 20, &r);
+  EXPECT_TRUE(cut.is_corruption()) << cut.to_string();
+  EXPECT_NE(cut.message().find("lost commits"), std::string::npos) << cut.message();
+}
+
+}  // namespace
+}  // namespace hv
