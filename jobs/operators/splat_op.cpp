@@ -18,8 +18,9 @@ namespace {
 constexpr int64_t kMaxImageSide = 16384;
 constexpr size_t kBytesPerPixel = 4 * 4 + 4 + 4 + 24;  // the image (RGBA, Z, id) and the writers' rows
 // An EXR compressed on more than one thread: OpenEXR's scanline blocks in flight and its
-// threads' heaps (measured: 4-6 MiB more at 1024 x 768, docs/PERFORMANCE.md).
-constexpr size_t kExrThreadsBytesPerPixel = 8;
+// threads' heaps (measured: 4-6 MiB more at 1024 x 768, docs/PERFORMANCE.md), and the
+// copy of Z the writer makes to write +inf where nothing was drawn (4 bytes).
+constexpr size_t kExrThreadsBytesPerPixel = 8 + sizeof(float);
 
 // "a/b/frame-{frame:04}" -> printf-style "a/b/frame-%04d" for ffmpeg, and "a/b/frame" for
 // the video's own name.

@@ -94,8 +94,12 @@ class Runner {
 
  private:
   Status open_inputs() {
-    // The store's cache gets a quarter of the budget; units in flight share the rest.
-    cache_bytes_ = opt_.mem_bytes / 4;
+    // The units in flight share three quarters of the budget (work_bytes()); the store's
+    // cache gets the last quarter less a twentieth of the budget, kept for the allocator's
+    // own slack (blocks it keeps after they are freed, per-thread arenas): a render of
+    // every frame under --mem 56 MiB peaked within 0.1 MiB of the budget without it on a
+    // loaded machine.
+    cache_bytes_ = opt_.mem_bytes / 4 - opt_.mem_bytes / 20;
     Status s = opt_.version ? Store::open_version(env_, job_.store, opt_.version, cache_bytes_, &store_)
                             : Store::open(env_, job_.store, OpenMode::kReadOnly, cache_bytes_, &store_);
     if (!s.is_ok()) return s.with_context(job_.path + ": job.store" + (opt_.version ? " (--version)" : ""));
@@ -464,7 +468,7 @@ class Runner {
 
   // One unit of `worst` bytes must fit the budget --mem leaves for work.
   Status check_unit_budget(const Unit& u) const {
-    const size_t budget = opt_.mem_bytes - cache_bytes_;
+    const size_t budget = work_bytes();
     const size_t worst = unit_bytes(u);
     if (worst <= budget) return Status::ok();
     const JobStep& s = job_.steps[u.step];
@@ -668,7 +672,7 @@ class Runner {
     const Unit* largest = largest_unit(todo.begin(), todo.end(), [](Unit* u) { return u; });
     if (largest) HV_RETURN_IF_ERROR(check_unit_budget(*largest));
     const size_t worst = std::max<size_t>(1, largest ? unit_bytes(*largest) : 1);
-    const size_t budget = opt_.mem_bytes - cache_bytes_;
+    const size_t budget = work_bytes();
     const int threads = opt_.threads > 0 ? opt_.threads : tbb::this_task_arena::max_concurrency();
     const size_t tokens = std::max<size_t>(1, std::min<size_t>(budget / worst, 2 * threads));
     report_->units_in_flight = static_cast<int>(tokens);
@@ -795,6 +799,8 @@ class Runner {
   Capture capture_;
   bool have_capture_ = false;
   size_t cache_bytes_ = 0;
+  // What the units in flight may use together: three quarters of --mem.
+  size_t work_bytes() const { return opt_.mem_bytes - opt_.mem_bytes / 4; }
   int unit_threads_ = 1;  // a unit's share of the threads (UnitContext::threads)
   int first_ = 0, last_ = 0;
   double fps_ = 25;
