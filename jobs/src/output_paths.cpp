@@ -35,8 +35,6 @@ OutputPaths::OutputPaths(const std::vector<std::string>& stores) {
   }
 }
 
-bool OutputPaths::inside(const std::string& path, const std::string& dir) { return under(resolve(path), resolve(dir)); }
-
 std::string OutputPaths::resolved(const std::string& path) {
   // Outputs of one step differ in their file names: resolve each folder once.
   const fs::path p(path);

@@ -27,10 +27,6 @@ class OutputPaths {
   // written by OTHER" (the first claim of that file).
   Status claim(const OutputClaim& c);
 
-  // Whether `path` is `dir` or lies under it, both made absolute and normal, symbolic
-  // links of their existing parts resolved.
-  static bool inside(const std::string& path, const std::string& dir);
-
  private:
   std::string resolved(const std::string& path);
 

@@ -211,12 +211,10 @@ TEST_F(RecoveryTest, ACutInsideTheLastRecordIsATornTailNotDamage) {
   // as the state before it, and nothing is lost that was committed.
   const std::string man = manifest();
   const std::string data = test::read_text(man);
-  size_t size = 0;
   ManifestScan scan;
   ASSERT_TRUE(scan_manifest(man, data, &scan).is_ok());
   const ManifestRecord& last = scan.records.back();
   test::write_text(man, data.substr(0, last.offset + 8 + last.payload.size() / 2));
-  (void)size;
   test::RunResult r = test::run_hv("info --json " + store_);
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(test::store_digest(store_), version_digests_[2]) << "the clone's commit was torn: version 2";
