@@ -36,7 +36,7 @@ include(hv_dependencies)
 
 # Warning bundle shared by every hv target.
 add_library(hv_warnings INTERFACE)
-target_compile_options(hv_warnings INTERFACE -Wall -Wextra -Wpedantic)
+target_compile_options(hv_warnings INTERFACE -Wall -Wextra -Wpedantic -Werror=unused-result)  # Status is [[nodiscard]]
 
 # One library per stage; data flows ingest -> store -> ops -> render, jobs/ orchestrates.
 add_subdirectory(store)

@@ -274,7 +274,7 @@ struct Bench {
     }
     HV_RETURN_IF_ERROR(f->sync());
     const double s = since(t0);
-    f->close();
+    HV_RETURN_IF_ERROR(f->close());
     std::filesystem::remove(path);
     report("seq_write", "MB_per_s", ingest_bytes / s / 1e6, "MB/s");
     report("seq_write", "ingest_over_seq_write", ingest_bytes_per_s / (ingest_bytes / s), "x");

@@ -82,7 +82,7 @@ std::unique_ptr<Store> long_store(Env* env, int frames) {
   std::unique_ptr<Store> store;
   StoreOptions so;
   if (!Store::create(env, "/s", so, size_t{1} << 30, &store).is_ok()) return nullptr;
-  store->begin_txn("bench", "{}");
+  if (!store->begin_txn("bench", "{}").is_ok()) return nullptr;
   const Grid& g = so.grid;
   for (int slab = 0; slab * g.cell_frames < frames; ++slab) {
     for (int x = 0; x < 50; ++x) {
@@ -94,7 +94,7 @@ std::unique_ptr<Store> long_store(Env* env, int frames) {
         s[i].position[1] = s[i].position[2] = 0.1f;
         s[i].t = static_cast<float>((slab * g.cell_frames + i) / g.fps);
       }
-      store->append_block(encode_tile_block(g, so.codec, 1, key, s.data(), s.size()));
+      if (!store->append_block(encode_tile_block(g, so.codec, 1, key, s.data(), s.size())).is_ok()) return nullptr;
     }
   }
   if (!store->commit_txn().is_ok()) return nullptr;
@@ -135,7 +135,9 @@ void BM_SingleFrameSlice(benchmark::State& state) {
   int f = 0;
   for (auto _ : state) {
     out.clear();
-    read_slice_surfels(*store, Hyperslice::time_range(f, f, store->options().grid.fps), &out, nullptr);
+    if (!read_slice_surfels(*store, Hyperslice::time_range(f, f, store->options().grid.fps), &out, nullptr).is_ok()) {
+      return state.SkipWithError("read");
+    }
     f = (f + 7919) % frames;
     benchmark::DoNotOptimize(out.data());
   }

@@ -73,6 +73,9 @@ const OperatorSpec* find_operator(const std::string& name);
 // Whether the operator changes the store (selections, edits, compositing): such steps run
 // first, once, unsharded.
 bool operator_writes_store(const std::string& name);
+// Whether every declared default of `spec` parses as its option's type (a test runs it over
+// the registry; a step of an operator whose default does not parse fails to load, loudly).
+Status check_operator_defaults(const OperatorSpec& spec);
 std::string option_type_name(OptionType t);
 
 struct JobStep {

@@ -9,9 +9,9 @@
 
 namespace hv {
 
-enum class StatusCode { kOk, kNotFound, kCorruption, kIOError, kInvalidArgument, kBusy };
+enum class StatusCode { kOk, kNotFound, kCorruption, kIOError, kInvalidArgument, kBusy, kOutOfMemory };
 
-class Status {
+class [[nodiscard]] Status {
  public:
   Status() = default;
   static Status ok() { return Status(); }
@@ -22,6 +22,11 @@ class Status {
     return Status(StatusCode::kInvalidArgument, std::move(msg));
   }
   static Status busy(std::string msg) { return Status(StatusCode::kBusy, std::move(msg)); }
+  // The machine refused an allocation (std::bad_alloc) while doing `what`.
+  static Status out_of_memory(const std::string& what) {
+    return Status(StatusCode::kOutOfMemory, what + ": out of memory: the machine refused an allocation "
+                                                   "(free memory, or lower --mem or --threads)");
+  }
 
   bool is_ok() const { return code_ == StatusCode::kOk; }
   explicit operator bool() const { return is_ok(); }
@@ -32,6 +37,7 @@ class Status {
   bool is_io_error() const { return code_ == StatusCode::kIOError; }
   bool is_invalid_argument() const { return code_ == StatusCode::kInvalidArgument; }
   bool is_busy() const { return code_ == StatusCode::kBusy; }
+  bool is_out_of_memory() const { return code_ == StatusCode::kOutOfMemory; }
 
   // Returns a copy whose message is "context: message" (keeps the code).
   Status with_context(const std::string& context) const {
@@ -44,6 +50,9 @@ class Status {
     return Status(code_, msg_ + " (" + note + ")");
   }
   std::string to_string() const;
+  // Says that dropping this status is deliberate: a best-effort clean-up (a temporary file, a
+  // close on an error path) whose failure changes nothing the caller promises.
+  void ignore_error() const {}
 
  private:
   Status(StatusCode code, std::string msg) : code_(code), msg_(std::move(msg)) {}
@@ -53,7 +62,7 @@ class Status {
 
 // A value or the Status saying why there is none.
 template <class T>
-class Result {
+class [[nodiscard]] Result {
  public:
   Result(T value) : value_(std::move(value)) {}  // NOLINT(google-explicit-constructor)
   Result(Status status) : status_(std::move(status)) {}  // NOLINT(google-explicit-constructor)

@@ -10,6 +10,7 @@
 #include <memory>
 #include <vector>
 
+#include "store/base/hash.h"
 #include "store/grid.h"
 
 namespace hv {
@@ -102,18 +103,9 @@ static_assert(sizeof(TileBlocks) == 16);
 // (segments are immutable, so the same bytes); one block alone is keyed as a tile of it.
 template <class Blocks>
 uint64_t content_hash(const Blocks& blocks) {
-  uint64_t h = 1469598103934665603ull;
-  auto mix = [&](uint64_t x) {
-    for (int i = 0; i < 8; ++i) {
-      h ^= (x >> (8 * i)) & 0xff;
-      h *= 1099511628211ull;
-    }
-  };
-  for (const TileBlock& b : blocks) {
-    mix(b.segment);
-    mix(b.offset);
-  }
-  return h;
+  Fnv1a h;
+  for (const TileBlock& b : blocks) h.u64(b.segment).u64(b.offset);
+  return h.value();
 }
 
 }  // namespace hv

@@ -18,6 +18,7 @@ add_executable(hv_store_tests
   store/tile_cache_test.cpp
   store/store_test.cpp
   store/version_test.cpp
+  store/ordered_pipeline_test.cpp
   store/tile_blocks_test.cpp
   store/fault_injection_test.cpp
   store/corruption_test.cpp
@@ -27,7 +28,7 @@ add_executable(hv_store_tests
   store/byte_shuffle_test.cpp
   store/colour_test.cpp
   store/image_direct_test.cpp)
-target_link_libraries(hv_store_tests PRIVATE hv_test_support hv_warnings ZLIB::ZLIB zstd::libzstd_shared GTest::gtest_main)
+target_link_libraries(hv_store_tests PRIVATE hv_test_support hv_warnings ZLIB::ZLIB zstd::libzstd_shared TBB::tbb GTest::gtest_main)
 gtest_discover_tests(hv_store_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(hv_ingest_tests

@@ -16,6 +16,7 @@
 #include <sstream>
 #include <toml++/toml.h>
 
+#include "store/base/hash.h"
 #include "store/did_you_mean.h"
 #include "store/json_text.h"
 #include "store/toml_text.h"
@@ -409,11 +410,7 @@ std::string Capture::fingerprint() const {
   std::error_code ec;
   std::filesystem::path folder = std::filesystem::weakly_canonical(std::filesystem::absolute(dir, ec), ec);
   const std::string text = capture_to_toml(c) + "\n#dir=" + (ec ? dir : folder.string());
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : text) h = (h ^ c) * 1099511628211ull;
-  char b[24];
-  std::snprintf(b, sizeof(b), "%016llx", static_cast<unsigned long long>(h));
-  return b;
+  return fnv1a_hex(text);
 }
 
 std::string Capture::to_string() const {

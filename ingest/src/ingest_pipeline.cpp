@@ -1,11 +1,6 @@
 // The streaming ingest pipeline: serial frame source -> parallel per-frame work ->
-// serial, in-order store writer (oneTBB parallel_pipeline, after examples/
-// parallel_pipeline/square). A failing frame records the first error and stops the
-// source; no exception leaves a stage.
-#include <oneapi/tbb/parallel_pipeline.h>
-
-#include <numeric>
-#include <unordered_map>
+// serial, in-order store writer (store/base/ordered_pipeline.h). A failing frame records
+// the first error and stops the source; no exception leaves a stage.
 #include <oneapi/tbb/task_arena.h>
 
 #include <algorithm>
@@ -14,8 +9,10 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <numeric>
+#include <unordered_map>
 
 #include "ingest/ingest.h"
+#include "store/base/ordered_pipeline.h"
 
 namespace hv {
 namespace {
@@ -293,9 +290,6 @@ Status ingest_capture(const Capture& capture, Store* store, const IngestOptions&
   for (const CaptureCamera& cc : capture.cameras) rig.push_back(cc.camera);
   HV_RETURN_IF_ERROR(store->set_rig(rig));
 
-  std::atomic<bool> failed{false};
-  Status first_error;
-  size_t next = 0;
   std::vector<int32_t> batch;
   IngestProgress progress;
   progress.frames_total = static_cast<int>(todo.size());
@@ -303,70 +297,47 @@ Status ingest_capture(const Capture& capture, Store* store, const IngestOptions&
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   };
 
-  tbb::task_arena arena(threads);
-  arena.execute([&] {
-    tbb::parallel_pipeline(
-        tokens,
-        tbb::make_filter<void, std::shared_ptr<FrameWork>>(
-            tbb::filter_mode::serial_in_order,
-            [&](tbb::flow_control& fc) -> std::shared_ptr<FrameWork> {
-              if (next >= todo.size() || failed.load()) {
-                fc.stop();
-                return nullptr;
-              }
-              auto w = std::make_shared<FrameWork>();
-              w->frame = todo[next++];
-              return w;
-            }) &
-            tbb::make_filter<std::shared_ptr<FrameWork>, std::shared_ptr<FrameWork>>(
-                tbb::filter_mode::parallel,
-                [&](std::shared_ptr<FrameWork> w) {
-                  if (!failed.load()) {
-                    try {
-                      process_frame(capture, *store, opt, w.get());
-                    } catch (const std::exception& e) {
-                      w->status = Status::io_error("frame " + std::to_string(w->frame) + ": " + e.what());
-                    }
-                  }
-                  return w;
-                }) &
-            tbb::make_filter<std::shared_ptr<FrameWork>, void>(
-                tbb::filter_mode::serial_in_order, [&](std::shared_ptr<FrameWork> w) {
-                  if (failed.load()) return;
-                  Status s = w->status;
-                  for (size_t i = 0; s.is_ok() && i < w->blocks.size(); ++i) {
-                    s = store->append_block(w->blocks[i]);
-                    report->bytes_written += w->blocks[i].bytes.size();
-                  }
-                  if (s.is_ok()) {
-                    report->backproject.add(w->bp);
-                    report->cleanup.add(w->cleanup);
-                    report->surfels_written += w->surfels;
-                    report->blocks_written += w->blocks.size();
-                    ++report->frames_ingested;
-                    batch.push_back(w->frame);
-                    const bool batch_end = (w->frame - capture.first_frame + 1) % opt.checkpoint_frames == 0 ||
-                                           w->frame == todo.back();
-                    if (batch_end) {
-                      json p = {{"frames_done", done.size() + report->frames_ingested},
-                                {"last_frame", w->frame}};
-                      s = store->checkpoint(batch, p.dump());
-                      batch.clear();
-                    }
-                  }
-                  if (!s.is_ok()) {
-                    first_error = s;
-                    failed.store(true);
-                    return;
-                  }
-                  progress.frames_done = report->frames_ingested;
-                  progress.surfels = report->surfels_written;
-                  progress.seconds = elapsed();
-                  if (opt.on_progress) opt.on_progress(progress);
-                }));
-  });
+  using Work = std::shared_ptr<FrameWork>;
+  OrderedPipeline<Work> pipe;
+  pipe.tokens = tokens;
+  pipe.threads = threads;
+  pipe.make = [&](size_t i) {
+    auto w = std::make_shared<FrameWork>();
+    w->frame = todo[i];
+    return w;
+  };
+  pipe.work = [&](Work& w) {
+    process_frame(capture, *store, opt, w.get());
+    return w->status;
+  };
+  pipe.label = [](const Work& w) { return "frame " + std::to_string(w->frame); };
+  pipe.finish = [&](Work& w) {
+    for (const EncodedBlock& block : w->blocks) {
+      HV_RETURN_IF_ERROR(store->append_block(block));
+      report->bytes_written += block.bytes.size();
+    }
+    report->backproject.add(w->bp);
+    report->cleanup.add(w->cleanup);
+    report->surfels_written += w->surfels;
+    report->blocks_written += w->blocks.size();
+    ++report->frames_ingested;
+    batch.push_back(w->frame);
+    const bool batch_end =
+        (w->frame - capture.first_frame + 1) % opt.checkpoint_frames == 0 || w->frame == todo.back();
+    if (batch_end) {
+      json p = {{"frames_done", done.size() + report->frames_ingested}, {"last_frame", w->frame}};
+      HV_RETURN_IF_ERROR(store->checkpoint(batch, p.dump()));
+      batch.clear();
+    }
+    progress.frames_done = report->frames_ingested;
+    progress.surfels = report->surfels_written;
+    progress.seconds = elapsed();
+    if (opt.on_progress) opt.on_progress(progress);
+    return Status::ok();
+  };
+  const Status piped = run_ordered(todo.size(), pipe);
   report->seconds = elapsed();
-  if (failed.load()) return first_error;
+  HV_RETURN_IF_ERROR(piped);
   // The commit records what it ingested, so a resume of a finished ingest knows it is done.
   store->set_commit_note(txn_meta);
   const Status committed = store->commit_txn();

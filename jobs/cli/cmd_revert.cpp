@@ -21,7 +21,11 @@ int run_revert(const std::string& path, uint64_t to, bool as_json) {
   if (s.is_ok()) {
     store->set_commit_note(nlohmann::json{{"op", "revert"}, {"to", to}, {"from", from}}.dump());
     s = store->revert_to(to);
-    s = s.is_ok() ? store->commit_txn() : (store->abort_txn(), s);
+    if (s.is_ok()) {
+      s = store->commit_txn();
+    } else {
+      store->abort_txn().ignore_error();  // the revert's error is the one to report
+    }
   }
   if (!s.is_ok()) return report_error("revert", s);
   if (as_json) {

@@ -1,5 +1,6 @@
 // hv: out-of-core editing of 3D video (GPL-3.0-or-later). Entry point of the CLI.
 #include <cstdio>
+#include <new>
 
 #include "jobs/cli/commands.h"
 #include "jobs/src/huge_pages.h"
@@ -13,6 +14,7 @@ int exit_code(const Status& s) {
     case StatusCode::kIOError: return 3;
     case StatusCode::kBusy: return 4;
     case StatusCode::kCorruption: return 5;
+    case StatusCode::kOutOfMemory: return 6;
     default: return 1;
   }
 }
@@ -41,8 +43,8 @@ int main(int argc, char** argv) {
   app.add_option("--log-level", log_level,
                  "What to log on stderr: error, warn (default), info (steps, commits, cuts) or debug (units, segments)")
       ->check(CLI::IsMember(hv::log_levels()))
-      ->each([](const std::string& level) { hv::set_log_level(level); });
-  hv::set_log_level("warn");
+      ->each([](const std::string& level) { hv::set_log_level(level).ignore_error(); });  // IsMember checked it
+  hv::set_log_level("warn").ignore_error();
   int rc = 0;
   hv::cli::add_synth(app, &rc);
   hv::cli::add_capture(app, &rc);
@@ -74,6 +76,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s: error: %s (%s --help lists the options)\n", command.c_str(), e.what(),
                  command.c_str());
     return 2;
+  } catch (const std::bad_alloc&) {  // outside the pipelines, which report it as a Status
+    return hv::cli::report_error(argc > 1 ? argv[1] : "", hv::Status::out_of_memory("hv"));
   }
   return rc;
 }

@@ -316,7 +316,7 @@ class SplatOp final : public Operator {
         "-crf", std::to_string(s.integer("video_crf")), "-pix_fmt", "yuv420p", "-colorspace", "bt709", "-color_primaries", "bt709", "-color_trc", "iec61966-2-1",
         "-color_range", "tv", "-f", "mp4", mp4 + ".tmp"};
     if (run_program(argv, false) != 0) {
-      ctx.env->remove_file(mp4 + ".tmp");
+      ctx.env->remove_file(mp4 + ".tmp").ignore_error();
       return step_error(s, "video", "ffmpeg failed to encode " + mp4);
     }
     HV_RETURN_IF_ERROR(publish_output(mp4 + ".tmp", mp4, ctx.env));

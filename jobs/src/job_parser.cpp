@@ -178,23 +178,33 @@ Status convert(const std::string& file, const OptionSpec& spec, const toml::node
   return Status::ok();
 }
 
-// Parses a declared default (it is TOML too).
-OptionValue default_value(const OptionSpec& spec) {
-  OptionValue v;
-  v.type = spec.type;
-  if (spec.default_text.empty()) return v;
-  toml::table t;
+// Parses a declared default (it is TOML too); a default that does not parse is the
+// operator's bug, reported as one rather than read as zero.
+Status default_value(const std::string& op, const OptionSpec& spec, OptionValue* v) {
+  *v = OptionValue();
+  v->type = spec.type;
+  if (spec.default_text.empty()) return Status::ok();
   const std::string text = "v = " + (spec.type == OptionType::kString ? "\"" + spec.default_text + "\"" : spec.default_text);
+  Status s;
   try {
-    t = toml::parse(text);
-    convert("<default>", spec, *t.get("v"), spec.name, &v);
-  } catch (...) {
+    toml::table t = toml::parse(text);
+    s = convert("<default>", spec, *t.get("v"), spec.name, v);
+  } catch (const toml::parse_error& e) {
+    s = Status::invalid_argument(std::string(e.description()));
   }
-  v.set = false;
-  return v;
+  v->set = false;
+  return s.with_context(op + "'s declared default for '" + spec.name + "' (" + spec.default_text + ")");
 }
 
 }  // namespace
+
+Status check_operator_defaults(const OperatorSpec& spec) {
+  for (const OptionSpec& o : spec.options) {
+    OptionValue v;
+    HV_RETURN_IF_ERROR(default_value(spec.name, o, &v));
+  }
+  return Status::ok();
+}
 
 std::string FileLoc::to_string() const {
   if (line == 0) return file;  // a command-line option, e.g. --frames
@@ -314,7 +324,7 @@ Status parse_job(const std::string& file, const std::map<std::string, std::strin
                                                     " (hv ops lists them)");
     }
     step.op = spec->name;
-    for (const OptionSpec& o : spec->options) step.options[o.name] = default_value(o);
+    for (const OptionSpec& o : spec->options) HV_RETURN_IF_ERROR(default_value(spec->name, o, &step.options[o.name]));
     std::vector<std::string> names;
     for (const OptionSpec& o : spec->options) names.push_back(o.name);
     for (const auto& [k, v] : *st) {

@@ -1,7 +1,6 @@
 // The job runner (jobs/runner.h).
 #include "jobs/runner.h"
 
-#include <oneapi/tbb/parallel_pipeline.h>
 #include <oneapi/tbb/task_arena.h>
 
 #include <atomic>
@@ -21,6 +20,8 @@
 #include "jobs/src/operator.h"
 #include "ops/ops.h"
 #include "render/render.h"
+#include "store/base/hash.h"
+#include "store/base/ordered_pipeline.h"
 #include "store/log.h"
 #include "store/store.h"
 
@@ -48,13 +49,7 @@ struct Unit {
 
 std::string unit_key(int step, int frame) { return std::to_string(step) + ":" + std::to_string(frame); }
 
-std::string fnv(const std::string& text) {
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : text) h = (h ^ c) * 1099511628211ull;
-  char b[24];
-  std::snprintf(b, sizeof(b), "%016llx", static_cast<unsigned long long>(h));
-  return b;
-}
+std::string fnv(const std::string& text) { return fnv1a_hex(text); }
 
 Status ensure_parent(const std::string& path) {
   const std::filesystem::path parent = std::filesystem::path(path).parent_path();
@@ -601,11 +596,11 @@ class Runner {
     return json{{"job", job_.path}, {"run", run_id_}, {"step", s.index + 1}, {"op", s.op}, {"options", options}}.dump();
   }
 
-  uint32_t mask_of(const JobStep& s) const {
-    uint32_t mask = 0;
+  // The selection bits a step's slice keeps (0: every sample); a selection the store lacks is an error.
+  Status mask_of(const JobStep& s, uint32_t* mask) const {
+    *mask = 0;
     const std::string name = op_of(s).reads_selection(s);
-    if (!name.empty()) selection_mask(*store_, name, &mask);
-    return mask;
+    return name.empty() ? Status::ok() : selection_mask(*store_, name, mask);
   }
 
   Hyperslice slice_for(int slice_step, int frame) const {
@@ -619,7 +614,9 @@ class Runner {
     UnitBuffers buffer(this);
     std::vector<SliceSample>& samples = buffer.b.samples;
     SliceStats ss;
-    u->status = read_slice(*store_, slice_for(u->slice, u->frame), mask_of(step), &samples, &ss);
+    uint32_t mask = 0;
+    u->status = mask_of(step, &mask);
+    if (u->status.is_ok()) u->status = read_slice(*store_, slice_for(u->slice, u->frame), mask, &samples, &ss);
     if (!u->status.is_ok()) return;
     u->samples = samples.size();
     u->tiles_read = ss.tiles_read;
@@ -679,58 +676,38 @@ class Runner {
     unit_threads_ = std::max(1, threads / static_cast<int>(tokens));
     spdlog::info("{} units to run ({} done already, in {}), {} in flight, {:.1f} MiB each at most", todo.size(),
                  report_->units_skipped, report_->journal, tokens, worst / 1048576.0);
-    std::atomic<bool> failed{false};
-    Status first_error;
-    size_t next = 0;
     int finished = 0;
-    tbb::task_arena arena(threads);
-    arena.execute([&] {
-      tbb::parallel_pipeline(
-          tokens,
-          tbb::make_filter<void, Unit*>(tbb::filter_mode::serial_in_order,
-                                        [&](tbb::flow_control& fc) -> Unit* {
-                                          if (next >= todo.size() || failed.load()) {
-                                            fc.stop();
-                                            return nullptr;
-                                          }
-                                          return todo[next++];
-                                        }) &
-              tbb::make_filter<Unit*, Unit*>(tbb::filter_mode::parallel,
-                                             [&](Unit* u) {
-                                               if (failed.load()) return u;
-                                               try {
-                                                 process(u);
-                                               } catch (const std::exception& e) {
-                                                 u->status = Status::io_error(e.what());
-                                               }
-                                               return u;
-                                             }) &
-              tbb::make_filter<Unit*, void>(tbb::filter_mode::serial_in_order, [&](Unit* u) {
-                if (failed.load()) return;
-                Status s = u->status;
-                if (s.is_ok()) s = journal_->append(unit_key(u->step, u->frame) + "\n");
-                if (s.is_ok()) s = journal_->sync();
-                if (!s.is_ok()) {
-                  first_error = s.with_context("step " + std::to_string(u->step + 1) + " (" + job_.steps[u->step].op +
-                                               ") frame " + std::to_string(u->frame));
-                  failed.store(true);
-                  return;
-                }
-                spdlog::debug("step {} ({}) frame {}: {} samples, {} tiles read, {:.3f} s", u->step + 1,
-                              job_.steps[u->step].op, u->frame, u->samples, u->tiles_read, u->seconds);
-                StepReport& sr = step_report(u->step);
-                sr.samples += u->samples;
-                sr.tiles_read += u->tiles_read;
-                sr.fragments += u->fragments;
-                sr.seconds += u->seconds;
-                sr.outputs.insert(sr.outputs.end(), u->outputs.begin(), u->outputs.end());
-                ++report_->units_done;
-                ++finished;
-                if (opt_.on_progress) opt_.on_progress(finished, static_cast<int>(todo.size()));
-              }));
-    });
-    if (failed.load()) return first_error;
-    return Status::ok();
+    auto where = [&](const Unit* u) {
+      return "step " + std::to_string(u->step + 1) + " (" + job_.steps[u->step].op + ") frame " +
+             std::to_string(u->frame);
+    };
+    OrderedPipeline<Unit*> pipe;
+    pipe.tokens = tokens;
+    pipe.threads = threads;
+    pipe.make = [&](size_t i) { return todo[i]; };
+    pipe.work = [&](Unit*& u) {
+      process(u);
+      return u->status.with_context(where(u));
+    };
+    pipe.label = [&](Unit* const& u) { return where(u); };
+    pipe.finish = [&](Unit*& u) {
+      Status s = journal_->append(unit_key(u->step, u->frame) + "\n");
+      if (s.is_ok()) s = journal_->sync();
+      HV_RETURN_IF_ERROR(s.with_context(where(u)));
+      spdlog::debug("step {} ({}) frame {}: {} samples, {} tiles read, {:.3f} s", u->step + 1,
+                    job_.steps[u->step].op, u->frame, u->samples, u->tiles_read, u->seconds);
+      StepReport& sr = step_report(u->step);
+      sr.samples += u->samples;
+      sr.tiles_read += u->tiles_read;
+      sr.fragments += u->fragments;
+      sr.seconds += u->seconds;
+      sr.outputs.insert(sr.outputs.end(), u->outputs.begin(), u->outputs.end());
+      ++report_->units_done;
+      ++finished;
+      if (opt_.on_progress) opt_.on_progress(finished, static_cast<int>(todo.size()));
+      return Status::ok();
+    };
+    return run_ordered(todo.size(), pipe);
   }
 
   StepReport& step_report(int step) {

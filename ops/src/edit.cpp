@@ -3,7 +3,6 @@
 
 #include <Eigen/LU>
 #include <oneapi/tbb/parallel_for.h>
-#include <oneapi/tbb/parallel_pipeline.h>
 #include <oneapi/tbb/task_arena.h>
 
 #include <algorithm>
@@ -16,6 +15,7 @@
 #include <vector>
 
 #include "ops/select.h"
+#include "store/base/ordered_pipeline.h"
 #include "store/json_text.h"
 
 namespace hv {
@@ -121,7 +121,7 @@ class EditTxn {
  public:
   EditTxn(Store* store, const EditOptions& o, EditStats* st) : store_(store), opt_(o), st_(st) {}
   ~EditTxn() {
-    if (open_) store_->abort_txn();
+    if (open_) store_->abort_txn().ignore_error();
   }
 
   Status begin(const std::string& what) {
@@ -357,43 +357,26 @@ Status edit_selection(Store* store, const std::string& selection, EditAction act
     }
     return Status::ok();
   };
-  size_t next = 0;
-  Status failed;                  // the serial output stage's
-  std::atomic<bool> stop{false};  // what the other stages read
-  uint64_t applied = 0;           // tiles the last stage has applied
-  const size_t tokens = 2 * static_cast<size_t>(std::max(1, tbb::this_task_arena::max_concurrency()));
-  tbb::parallel_pipeline(
-      tokens,
-      tbb::make_filter<void, std::shared_ptr<TileWork>>(
-          tbb::filter_mode::serial_in_order,
-          [&](tbb::flow_control& fc) -> std::shared_ptr<TileWork> {
-            if (next >= keys.size() || stop.load()) {
-              fc.stop();
-              return nullptr;
-            }
-            auto w = std::make_shared<TileWork>();
-            w->key = keys[next++];
-            return w;
-          }) &
-          tbb::make_filter<std::shared_ptr<TileWork>, std::shared_ptr<TileWork>>(
-              tbb::filter_mode::parallel,
-              [&](std::shared_ptr<TileWork> w) {
-                if (stop.load()) return w;
-                try {
-                  process(w.get());
-                } catch (const std::exception& e) {  // no exception leaves a stage
-                  w->status = Status::io_error("editing tile " + w->key.to_string() + ": " + e.what());
-                }
-                return w;
-              }) &
-          tbb::make_filter<std::shared_ptr<TileWork>, void>(tbb::filter_mode::serial_in_order,
-                                                             [&](std::shared_ptr<TileWork> w) {
-                                                               if (stop.load()) return;
-                                                               failed = apply(w.get());
-                                                               if (!failed.is_ok()) stop = true;
-                                                               if (failed.is_ok() && o.on_tiles) o.on_tiles(++applied, keys.size());
-                                                             }));
-  HV_RETURN_IF_ERROR(failed);
+  uint64_t applied = 0;  // tiles the last stage has applied
+  using Work = std::shared_ptr<TileWork>;
+  OrderedPipeline<Work> pipe;
+  pipe.tokens = 2 * static_cast<size_t>(std::max(1, tbb::this_task_arena::max_concurrency()));
+  pipe.make = [&](size_t i) {
+    auto w = std::make_shared<TileWork>();
+    w->key = keys[i];
+    return w;
+  };
+  pipe.work = [&](Work& w) {
+    process(w.get());
+    return Status::ok();  // its status is apply's to report, in order
+  };
+  pipe.label = [](const Work& w) { return "editing tile " + w->key.to_string(); };
+  pipe.finish = [&](Work& w) {
+    HV_RETURN_IF_ERROR(apply(w.get()));
+    if (o.on_tiles) o.on_tiles(++applied, keys.size());
+    return Status::ok();
+  };
+  HV_RETURN_IF_ERROR(run_ordered(keys.size(), pipe));
   HV_RETURN_IF_ERROR(txn.commit());
   if (stats) *stats = st;
   return Status::ok();

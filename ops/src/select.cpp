@@ -265,7 +265,7 @@ SelectionEdit::SelectionEdit(Store* store, std::map<std::string, SelectionInfo> 
     : store_(store), table_(std::move(table)), name_(std::move(name)), mode_(mode), mask_(1u << table_[name_].bit) {}
 
 SelectionEdit::~SelectionEdit() {
-  if (open_) store_->abort_txn();
+  if (open_) store_->abort_txn().ignore_error();
 }
 
 Status SelectionEdit::begin(Store* store, const std::string& name, SelectMode mode,

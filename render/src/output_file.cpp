@@ -9,12 +9,12 @@ Status publish_output(const std::string& tmp, const std::string& path, Env* env)
   if (!env) env = Env::posix();
   Status s = env->sync_file(tmp);
   if (!s.is_ok()) {
-    env->remove_file(tmp);
+    env->remove_file(tmp).ignore_error();
     return s.with_context(path + ": cannot make the finished file durable");
   }
   s = env->rename_file(tmp, path);
   if (!s.is_ok()) {
-    env->remove_file(tmp);
+    env->remove_file(tmp).ignore_error();
     return s.with_context(path + ": cannot rename the finished file into place");
   }
   s = env->sync_dir(dir_name(path));

@@ -33,7 +33,7 @@ Status fsync_path(const std::string& path, int flags, const char* kind) {
 class PosixWritableFile : public WritableFile {
  public:
   PosixWritableFile(std::string path, int fd) : path_(std::move(path)), fd_(fd) {}
-  ~PosixWritableFile() override { close(); }
+  ~PosixWritableFile() override { close().ignore_error(); }
   Status append(std::string_view data) override {
     const char* p = data.data();
     size_t left = data.size();
@@ -217,7 +217,7 @@ Status write_file_atomic(Env* env, const std::string& path, std::string_view dat
   if (s.is_ok()) s = c;
   if (s.is_ok()) s = env->rename_file(tmp, path);
   if (s.is_ok()) s = env->sync_dir(dir_name(path));
-  if (!s.is_ok()) env->remove_file(tmp);
+  if (!s.is_ok()) env->remove_file(tmp).ignore_error();
   return s;
 }
 

@@ -74,7 +74,7 @@ Status FaultInjectionEnv::new_writable_file(const std::string& path, bool append
     count_op_locked();
     bool existed = base_->file_exists(path);
     uint64_t size = 0;
-    if (existed && append) base_->file_size(path, &size);
+    if (existed && append) base_->file_size(path, &size).ignore_error();
     FileState& st = files_[path];
     if (!append) {
       st.size = 0;
@@ -94,7 +94,7 @@ Status FaultInjectionEnv::new_writable_file(const std::string& path, bool append
 
 Status FaultInjectionEnv::on_append(const std::string& path, std::string_view data, WritableFile* base) {
   std::lock_guard<std::mutex> l(mu_);
-  count_op_locked([&] { base->append(data.substr(0, data.size() / 2)); });
+  count_op_locked([&] { base->append(data.substr(0, data.size() / 2)).ignore_error(); });  // the torn half
   ++appends_;
   if (appends_left_ == 0) {
     if (write_fault_ == WriteFault::kIO) return Status::io_error(path + ": write: Input/output error (injected)");
@@ -178,7 +178,7 @@ Status FaultInjectionEnv::sync_dir(const std::string& dir) {
 Status FaultInjectionEnv::drop_unsynced_data() {
   std::lock_guard<std::mutex> l(mu_);
   for (const std::string& p : unsynced_new_entries_) {
-    base_->remove_file(p);
+    base_->remove_file(p).ignore_error();
     files_.erase(p);
   }
   unsynced_new_entries_.clear();

@@ -10,6 +10,7 @@ std::string Status::to_string() const {
     case StatusCode::kIOError: return "I/O error: " + msg_;
     case StatusCode::kInvalidArgument: return "invalid argument: " + msg_;
     case StatusCode::kBusy: return "busy: " + msg_;
+    case StatusCode::kOutOfMemory: return msg_;  // it says so itself
   }
   return msg_;
 }

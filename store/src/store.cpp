@@ -167,8 +167,8 @@ Store::Store(Env* env, std::string path, OpenMode mode, size_t cache_bytes)
       cache_(std::make_unique<TileCache>(cache_bytes)) {}
 
 Store::~Store() {
-  if (segment_) segment_->close();
-  if (manifest_) manifest_->close();
+  if (segment_) segment_->close().ignore_error();
+  if (manifest_) manifest_->close().ignore_error();
 }
 
 std::string Store::segment_path(uint64_t id) const { return join_path(path_, segment_name(id)); }
@@ -229,7 +229,7 @@ Status Store::create(Env* env, const std::string& path, const StoreOptions& opti
   for (const std::string& n : names) {
     uint64_t id = 0;
     if ((parse_numbered(n, "MANIFEST-", "", &id) && id != s->manifest_id_) || n == kCurrentTmpFile) {
-      env->remove_file(join_path(path, n));
+      env->remove_file(join_path(path, n)).ignore_error();
     }
   }
   *out = std::move(s);
@@ -638,8 +638,8 @@ Status Store::rewrite_manifest() {
   if (s.is_ok()) s = env_->sync_dir(path_);  // the new manifest exists before CURRENT names it
   if (s.is_ok()) s = write_file_atomic(env_, join_path(path_, kCurrentFile), encode_current(new_id));
   if (!s.is_ok()) {
-    f->close();
-    env_->remove_file(mpath);
+    f->close().ignore_error();
+    env_->remove_file(mpath).ignore_error();
     return s.with_context(path_ + ": writing manifest");
   }
   manifest_ = std::move(f);
@@ -765,7 +765,7 @@ Status Store::remove_unreferenced_files() {
   std::set<uint64_t> unref;
   HV_RETURN_IF_ERROR(unreferenced_segments(&unref));
   for (uint64_t id : unref) {
-    if (dead_segments_.count(id) || is_debris_segment(id)) env_->remove_file(segment_path(id));
+    if (dead_segments_.count(id) || is_debris_segment(id)) env_->remove_file(segment_path(id)).ignore_error();
   }
   dead_segments_.clear();  // gone: the next manifest need not name them
   std::vector<std::string> names;
@@ -777,9 +777,9 @@ Status Store::remove_unreferenced_files() {
     // header says (a format 1 store's has no store id).
     if (parse_numbered(n, "MANIFEST-", "", &id) && id != manifest_id_ &&
         (id == replayed_manifest_id_ || manifest_of_this_store(file))) {
-      env_->remove_file(file);
+      env_->remove_file(file).ignore_error();
     } else if (n == kCurrentTmpFile) {
-      env_->remove_file(file);
+      env_->remove_file(file).ignore_error();
     }
   }
   return Status::ok();
@@ -957,11 +957,11 @@ Status Store::set_selections(const std::map<std::string, SelectionInfo>& selecti
 Status Store::abort_txn() {
   if (!pending_) return Status::ok();
   if (segment_) {
-    segment_->close();
+    segment_->close().ignore_error();
     segment_.reset();
   }
   HV_RETURN_IF_ERROR(append_record(json{{"type", "txn_abort"}, {"txn", pending_->id}}.dump()));
-  for (uint64_t id : pending_segments_) env_->remove_file(segment_path(id));
+  for (uint64_t id : pending_segments_) env_->remove_file(segment_path(id)).ignore_error();
   pending_.reset();
   pending_edit_ = VersionEdit{};
   pending_packed_.clear();
@@ -1065,7 +1065,7 @@ Status Store::compact(uint64_t keep, CompactReport* report, bool dry_run) {
   dead_segments_ = dead;
   const uint64_t old_manifest = manifest_id_;
   HV_RETURN_IF_ERROR(rewrite_manifest());
-  env_->remove_file(manifest_path(old_manifest));
+  env_->remove_file(manifest_path(old_manifest)).ignore_error();
   for (uint64_t id : dead) {
     {
       std::lock_guard<std::mutex> l(files_mu_);
@@ -1086,9 +1086,9 @@ Status Store::compact(uint64_t keep, CompactReport* report, bool dry_run) {
 Status Store::release_writer() {
   if (mode_ != OpenMode::kWriter) return Status::ok();
   if (pending_) return Status::busy(path_ + ": an unfinished '" + pending_->kind + "' transaction is pending");
-  if (segment_) segment_->close();
+  if (segment_) segment_->close().ignore_error();
   segment_.reset();
-  if (manifest_) manifest_->close();
+  if (manifest_) manifest_->close().ignore_error();
   manifest_.reset();
   lock_.reset();
   mode_ = OpenMode::kReadOnly;

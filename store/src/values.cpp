@@ -2,6 +2,7 @@
 #include <cstring>
 #include <sstream>
 
+#include "store/base/hash.h"
 #include "store/grid.h"
 #include "store/hypersurfel.h"
 #include "store/store.h"
@@ -46,15 +47,7 @@ std::string Hypersurfel::to_string() const {
 }
 
 uint64_t legacy_sample_id(const Hypersurfel& s) {
-  uint64_t h = 1469598103934665603ull;
-  auto eat = [&](const void* p, size_t n) {
-    const auto* b = static_cast<const unsigned char*>(p);
-    for (size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
-  };
-  eat(s.position, sizeof(s.position));
-  eat(&s.t, sizeof(s.t));
-  eat(&s.camera, sizeof(s.camera));
-  return h;
+  return Fnv1a().bytes(s.position, sizeof(s.position)).bytes(&s.t, sizeof(s.t)).bytes(&s.camera, sizeof(s.camera)).value();
 }
 
 bool operator==(const Hypersurfel& a, const Hypersurfel& b) {

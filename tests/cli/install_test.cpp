@@ -27,7 +27,9 @@ TEST(Install, TheInstalledTreeRunsWithTheBuildTreeOutOfSight) {
     if (!e.is_regular_file() || (f.find("/bin/") == std::string::npos && f.find(".so") == std::string::npos)) continue;
     const test::RunResult dyn = test::run_command("readelf -d '" + f + "' | grep -E 'RUNPATH|RPATH'");
     EXPECT_EQ(dyn.output.find(HV_BUILD_DIR), std::string::npos) << f << ": " << dyn.output;
-    if (!dyn.output.empty()) EXPECT_NE(dyn.output.find("$ORIGIN"), std::string::npos) << f << ": " << dyn.output;
+    if (!dyn.output.empty()) {
+      EXPECT_NE(dyn.output.find("$ORIGIN"), std::string::npos) << f << ": " << dyn.output;
+    }
   }
   // The demo, then a VDB export of its store (the OpenVDB plugin, lib/hv/hv_vdb.so).
   test::write_text(d / "vdb.toml", "[job]\nstore = \"" + d / "demo/store" + "\"\n\n[[step]]\nop = \"ops.slice\"\n\n"

@@ -247,14 +247,14 @@ int main(int argc, char** argv) {
     const std::string path = "/s";
     std::unique_ptr<Env> base = seed_store(path);  // seed_store() is deterministic
     std::vector<std::string> names;
-    base->list_dir(path, &names);
+    seed_ok(base->list_dir(path, &names));
     std::string mname, good;
     for (const std::string& n : names) {
       if (n.rfind("MANIFEST-", 0) == 0) mname = n;
     }
-    base->read_file(path + "/" + mname, &good);
+    seed_ok(base->read_file(path + "/" + mname, &good));
     ManifestScan scan;
-    scan_manifest(mname, good, &scan);
+    seed_ok(scan_manifest(mname, good, &scan));
     for (const bool reframe : {false, true}) {
       Tally t;
       t.target = reframe ? "store-replay" : "store-bytes";
@@ -286,16 +286,16 @@ int main(int argc, char** argv) {
             // Each input starts from the seed store: a writer's open may have rewritten it.
             std::unique_ptr<Env> env = seed_store(path);
             std::unique_ptr<WritableFile> w;
-            env->new_writable_file(path + "/" + mname, false, &w);
-            w->append(batch[i]);
-            w->close();
+            seed_ok(env->new_writable_file(path + "/" + mname, false, &w));
+            seed_ok(w->append(batch[i]));
+            seed_ok(w->close());
             std::unique_ptr<Store> s;
             const bool ok = Store::open(env.get(), path, OpenMode::kReadOnly, 1 << 20, &s).is_ok();
             CheckReport rep;
-            check_store(env.get(), path, &rep);
+            check_store(env.get(), path, &rep).ignore_error();  // damage is the point: it must not crash
             s.reset();
             std::unique_ptr<Store> wr;
-            Store::open(env.get(), path, OpenMode::kWriter, 1 << 20, &wr);
+            Store::open(env.get(), path, OpenMode::kWriter, 1 << 20, &wr).ignore_error();  // likewise
             return ok;
           },
           batch.size(), timeout);

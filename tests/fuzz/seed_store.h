@@ -2,6 +2,8 @@
 // The small store the store fuzz targets start from (hv_fuzz and the libFuzzer
 // harnesses): in memory, deterministic, holding every kind of manifest record (an
 // ingest with checkpoints, a select, an aborted and a pending transaction).
+#include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <string>
 #include <vector>
@@ -12,6 +14,13 @@
 
 namespace hv {
 
+// The seed is fixed: a step of it that fails is a bug of the store, not an input.
+inline void seed_ok(const Status& s) {
+  if (s.is_ok()) return;
+  std::fprintf(stderr, "seed_store: %s\n", s.to_string().c_str());
+  std::abort();
+}
+
 inline std::unique_ptr<Env> seed_store(const std::string& path) {
   auto env = new_mem_env();
   StoreOptions so;
@@ -19,7 +28,7 @@ inline std::unique_ptr<Env> seed_store(const std::string& path) {
   so.grid.cell_frames = 4;
   so.grid.fps = 25;
   std::unique_ptr<Store> s;
-  Store::create(env.get(), path, so, 1 << 20, &s);
+  seed_ok(Store::create(env.get(), path, so, 1 << 20, &s));
   auto frame = [&](int f) {
     for (int i = 0; i < 2; ++i) {
       std::vector<Hypersurfel> v(20);
@@ -32,22 +41,22 @@ inline std::unique_ptr<Env> seed_store(const std::string& path) {
         derive_normal(&v[k]);
       }
       const TileKey key{i, 0, 0, f / 4};
-      s->append_block(encode_tile_block(so.grid, so.codec, 1, key, v.data(), v.size()));
+      seed_ok(s->append_block(encode_tile_block(so.grid, so.codec, 1, key, v.data(), v.size())));
     }
-    s->checkpoint({f}, "{}");
+    seed_ok(s->checkpoint({f}, "{}"));
   };
-  s->begin_txn("ingest", "{}");
+  seed_ok(s->begin_txn("ingest", "{}"));
   frame(0);
   frame(1);
-  s->commit_txn();
-  s->begin_txn("select", "{}");
-  s->replace_tile(TileKey{0, 0, 0, 0});
-  s->set_selections({{"a", SelectionInfo{0, 3}}});
-  s->checkpoint({}, "{}");
-  s->commit_txn();
-  s->begin_txn("ingest", "{}");
-  s->abort_txn();
-  s->begin_txn("ingest", "{}");
+  seed_ok(s->commit_txn());
+  seed_ok(s->begin_txn("select", "{}"));
+  seed_ok(s->replace_tile(TileKey{0, 0, 0, 0}));
+  seed_ok(s->set_selections({{"a", SelectionInfo{0, 3}}}));
+  seed_ok(s->checkpoint({}, "{}"));
+  seed_ok(s->commit_txn());
+  seed_ok(s->begin_txn("ingest", "{}"));
+  seed_ok(s->abort_txn());
+  seed_ok(s->begin_txn("ingest", "{}"));
   frame(5);
   return env;
 }

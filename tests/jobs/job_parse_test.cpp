@@ -251,5 +251,28 @@ TEST_F(JobParseTest, OperatorDocsAreUpToDate) {
       << "regenerate with: build/hv ops --markdown > docs/format/operators.md";
 }
 
+// Every declared default of every operator parses as its option's type, and one that does
+// not is an error naming the operator, the option and the text, not a silent zero.
+TEST(OperatorDefaults, EveryDeclaredDefaultParses) {
+  ASSERT_GT(operator_registry().size(), 10u);
+  for (const OperatorSpec& op : operator_registry()) {
+    const Status s = check_operator_defaults(op);
+    EXPECT_TRUE(s.is_ok()) << s.to_string();
+  }
+}
+
+TEST(OperatorDefaults, ABadDefaultFailsLoudly) {
+  for (const auto& [type, text] : std::vector<std::pair<OptionType, std::string>>{
+           {OptionType::kDouble, "0.3.5"}, {OptionType::kInt, "2.5"}, {OptionType::kBool, "yes"},
+           {OptionType::kVector, "[1, 2"}, {OptionType::kDouble, "\"0.5\""}}) {
+    OperatorSpec op{"test.op", "", {OptionSpec{"radius", type, text, ""}}};
+    const Status s = check_operator_defaults(op);
+    ASSERT_FALSE(s.is_ok()) << text;
+    EXPECT_NE(s.message().find("test.op"), std::string::npos) << s.message();
+    EXPECT_NE(s.message().find("'radius'"), std::string::npos) << s.message();
+    EXPECT_NE(s.message().find(text), std::string::npos) << s.message();
+  }
+}
+
 }  // namespace
 }  // namespace hv

@@ -24,7 +24,7 @@ class CorruptionTest : public ::testing::Test {
   }
   std::string file_named(const std::string& prefix_or_suffix) {
     std::vector<std::string> names;
-    Env::posix()->list_dir(path_, &names);
+    EXPECT_TRUE(Env::posix()->list_dir(path_, &names).is_ok());
     for (const std::string& n : names) {
       if (n.find(prefix_or_suffix) != std::string::npos) return path_ + "/" + n;
     }

@@ -53,10 +53,10 @@ TEST_P(EnvTest, AppendModeKeepsContent) {
   std::unique_ptr<WritableFile> f;
   ASSERT_TRUE(env_->new_writable_file(join_path(dir_, "b"), false, &f).is_ok());
   ASSERT_TRUE(f->append("one").is_ok());
-  f->close();
+  ASSERT_TRUE(f->close().is_ok());
   ASSERT_TRUE(env_->new_writable_file(join_path(dir_, "b"), true, &f).is_ok());
   ASSERT_TRUE(f->append("two").is_ok());
-  f->close();
+  ASSERT_TRUE(f->close().is_ok());
   std::string data;
   ASSERT_TRUE(env_->read_file(join_path(dir_, "b"), &data).is_ok());
   EXPECT_EQ(data, "onetwo");

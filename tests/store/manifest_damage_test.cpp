@@ -105,15 +105,15 @@ class ManifestDamageTest : public ::testing::Test {
   }
   void restore(const Files& f) {
     std::vector<std::string> names;
-    env_->list_dir(path_, &names);
-    for (const std::string& n : names) env_->remove_file(path_ + "/" + n);
+    ASSERT_TRUE(env_->list_dir(path_, &names).is_ok());
+    for (const std::string& n : names) ASSERT_TRUE(env_->remove_file(path_ + "/" + n).is_ok());
     for (const auto& [n, data] : f) put(path_ + "/" + n, data);
   }
   void put(const std::string& file, const std::string& data) {
     std::unique_ptr<WritableFile> w;
     ASSERT_TRUE(env_->new_writable_file(file, false, &w).is_ok());
     ASSERT_TRUE(w->append(data).is_ok());
-    w->close();
+    ASSERT_TRUE(w->close().is_ok());
   }
   static std::vector<std::string> segments(const Files& f) {
     std::vector<std::string> out;
@@ -316,7 +316,7 @@ TEST_F(ManifestDamageTest, EveryFlipAndCutOfCurrentIsDamageOrTheSameStore) {
 
   // No CURRENT at all: the folder's store files make it a damaged store, not a new one.
   restore(files_);
-  env_->remove_file(path_ + "/CURRENT");
+  ASSERT_TRUE(env_->remove_file(path_ + "/CURRENT").is_ok());
   const Files before = snapshot();
   std::unique_ptr<Store> s;
   EXPECT_TRUE(Store::open(env_.get(), path_, OpenMode::kReadOnly, 1 << 20, &s).is_corruption());
@@ -366,7 +366,7 @@ TEST_F(ManifestDamageTest, DamagedSegmentsAreFoundByReadsAndByCheck) {
     for (const Case& c : cases) {
       restore(files_);
       if (c.remove) {
-        env_->remove_file(path_ + "/" + seg);
+        ASSERT_TRUE(env_->remove_file(path_ + "/" + seg).is_ok());
       } else {
         put(path_ + "/" + seg, c.bytes);
       }
@@ -442,7 +442,7 @@ TEST_F(ManifestDamageTest, RepairKeepsEveryIntactTransactionAndRemovesNothing) {
 
   // Without CURRENT, the newest manifest is repaired: here, all of it.
   restore(files_);
-  env_->remove_file(path_ + "/CURRENT");
+  ASSERT_TRUE(env_->remove_file(path_ + "/CURRENT").is_ok());
   EXPECT_EQ(repaired_state(&rep), states_.back());
 
   // No header: nothing can be salvaged, and nothing is touched.
@@ -537,7 +537,7 @@ TEST(LostCommits, ASegmentOfAWriterWorkingBesideTheOpenIsNotLostCommits) {
   std::unique_ptr<WritableFile> f;
   ASSERT_TRUE(mem->new_writable_file(manifest, false, &f).is_ok());
   ASSERT_TRUE(f->append(before).is_ok());
-  f->close();
+  ASSERT_TRUE(f->close().is_ok());
   const Status cut = Store::open(mem.get(), "/s", OpenMode::kReadOnly, 8 << 20, &r);
   EXPECT_TRUE(cut.is_corruption()) << cut.to_string();
   EXPECT_NE(cut.message().find("lost commits"), std::string::npos) << cut.message();

@@ -88,12 +88,12 @@ TEST_F(StoreTest, AbortRemovesTheTransactionsSegments) {
   ASSERT_TRUE(write_frame(s.get(), 0, 2, 1).is_ok());
   ASSERT_TRUE(s->commit_txn().is_ok());
   std::vector<std::string> before;
-  env_->list_dir(path_, &before);
+  ASSERT_TRUE(env_->list_dir(path_, &before).is_ok());
   ASSERT_TRUE(s->begin_txn("ingest", "{}").is_ok());
   ASSERT_TRUE(write_frame(s.get(), 1, 2, 2).is_ok());
   ASSERT_TRUE(s->abort_txn().is_ok());
   std::vector<std::string> after;
-  env_->list_dir(path_, &after);
+  ASSERT_TRUE(env_->list_dir(path_, &after).is_ok());
   EXPECT_EQ(after.size(), before.size()) << "the aborted segment must be deleted";
   s.reset();
   auto r = open();
@@ -135,8 +135,8 @@ TEST_F(StoreTest, WriterOpenRemovesOnlyItsOwnOrphanSegments) {
   auto put = [&](const std::string& name, const std::string& bytes) {
     std::unique_ptr<WritableFile> f;
     ASSERT_TRUE(env_->new_writable_file(path_ + "/" + name, false, &f).is_ok());
-    f->append(bytes);
-    f->close();
+    ASSERT_TRUE(f->append(bytes).is_ok());
+    ASSERT_TRUE(f->close().is_ok());
   };
   put("000099.hvseg", "HVSEG002" + id + " partial");         // what a killed writer leaves
   put("000098.hvseg", "HVSEG002ffffffffffffffff partial");  // another store's: not ours to delete

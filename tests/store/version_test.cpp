@@ -71,7 +71,7 @@ class VersionTest : public ::testing::Test {
   }
   uint64_t segment_bytes() {
     std::vector<std::string> names;
-    env_->list_dir(path_, &names);
+    EXPECT_TRUE(env_->list_dir(path_, &names).is_ok());
     uint64_t total = 0;
     for (const std::string& n : names) {
       uint64_t size = 0;

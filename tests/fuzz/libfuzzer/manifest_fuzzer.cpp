@@ -13,13 +13,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string path = "/s";
   std::unique_ptr<hv::Env> env = hv::seed_store(path);
   std::vector<std::string> names;
-  env->list_dir(path, &names);
+  hv::seed_ok(env->list_dir(path, &names));
   for (const std::string& n : names) {
     if (n.rfind("MANIFEST-", 0) != 0) continue;
     std::unique_ptr<hv::WritableFile> w;
-    env->new_writable_file(path + "/" + n, false, &w);
-    w->append(std::string_view(reinterpret_cast<const char*>(data), size));
-    w->close();
+    hv::seed_ok(env->new_writable_file(path + "/" + n, false, &w));
+    hv::seed_ok(w->append(std::string_view(reinterpret_cast<const char*>(data), size)));
+    hv::seed_ok(w->close());
   }
   std::unique_ptr<hv::Store> store;
   if (hv::Store::open(env.get(), path, hv::OpenMode::kReadOnly, 1 << 20, &store).is_ok()) {
