@@ -62,11 +62,16 @@ struct GraphCutOptions {
   double grid_discontinuity = 0.05;
 };
 
+// The part of a cut's input an error is about, so that a front end names its own option or
+// stroke: the error's message says what is wrong with it without naming it.
+enum class CutPart { kNone, kRoi, kObject, kBackground };
+
 struct GraphCutStats {
   uint64_t nodes = 0, object_seeds = 0, background_seeds = 0;
-  // Samples in the ROI under each stroke (Region::stroke_of); a stroke with none is an
-  // error ("object: stroke 2 touches no sample ...").
+  // Samples in the ROI under each stroke (Region::stroke_of). A stroke with none adds no
+  // seed (a front end warns); only a side with no seed at all is an error.
   std::vector<uint64_t> object_stroke_samples, background_stroke_samples;
+  CutPart failed_part = CutPart::kNone;  // with an error: the input it is about
   uint64_t intra_arcs = 0, inter_arcs = 0, grid_arcs = 0;  // arcs made, by kind
   // Neighbour pairs left without an arc, by the rule that dropped them (a pair found twice
   // is one arc: the duplicates).
@@ -91,8 +96,8 @@ size_t graphcut_bytes_per_node(const GraphCutOptions& options);
 uint64_t sample_id(const Hypersurfel& s);
 
 // Computes the object labels; *selected receives the ids of the samples labelled S.
-// Errors (no S or no N sample, an empty ROI, fewer samples than GMM components) name the
-// option at fault: "roi", "object", "background".
+// Errors (no S or no N sample, an empty ROI, fewer samples than GMM components, a ROI too
+// large for the memory) set stats->failed_part to the input at fault.
 Status graphcut_select(const Store& store, const Region& roi, const Region& object, const Region& background,
                        const GraphCutOptions& options, std::vector<uint64_t>* selected, GraphCutStats* stats);
 
@@ -114,13 +119,15 @@ class CutGraph;
 class GraphCutSession {
  public:
   // Builds the graph and solves it once.
+  // `failed`, if given, receives the part of the input an error is about.
   static Status start(const Store& store, const Region& roi, const Region& object, const Region& background,
-                      const GraphCutOptions& options, std::unique_ptr<GraphCutSession>* out);
+                      const GraphCutOptions& options, std::unique_ptr<GraphCutSession>* out,
+                      CutPart* failed = nullptr);
   ~GraphCutSession();
   // Adds strokes (samples they touch become hard constraints), refits both GMMs on all
   // strokes so far and solves again, reusing the graph and the search trees. The regions
   // see each node's position, time, camera and colour (not its other attributes).
-  Status refine(const Region& object, const Region& background);
+  Status refine(const Region& object, const Region& background, CutPart* failed = nullptr);
   void selected(std::vector<uint64_t>* ids) const;
   const GraphCutStats& stats() const { return stats_; }  // solve_seconds: the last solve
 

@@ -207,7 +207,7 @@ class SelectionEdit {
   std::set<TileKey> done_;
   int64_t delta_ = 0;
   SelectStats stats_;
-  bool open_ = true;
+  Store::Txn txn_;  // aborted if never committed
 };
 
 // A selection name: 1 to 255 bytes of UTF-8 without control characters (quotes,

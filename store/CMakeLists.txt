@@ -12,6 +12,7 @@ add_library(hv_store
   src/version.cpp
   src/store_files.cpp
   src/manifest_log.cpp
+  src/manifest_record.cpp
   src/check.cpp
   src/toml_text.cpp
   src/json_text.cpp

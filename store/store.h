@@ -167,7 +167,8 @@ class Store {
   // Reads and verifies one block (no cache), appending its samples: Corruption if the
   // segment is missing or short, or the block fails its checks.
   Status read_block(const BlockRef& block, std::vector<Hypersurfel>* out) const;
-  const std::vector<BlockRef>& pending_blocks() const { return pending_edit_.blocks; }
+  // The pending transaction's checkpointed blocks (none without one).
+  const std::vector<BlockRef>& pending_blocks() const;
   std::string segment_path(uint64_t id) const;
   std::string manifest_file() const { return manifest_path(manifest_id_); }
   // Reads a whole tile of the visible version (through the cache) and returns it pinned.
@@ -184,7 +185,32 @@ class Store {
   TileCache& cache() const { return *cache_; }
 
   // --- writing (writer only) ---
-  const PendingTxn* pending_txn() const { return pending_ ? &*pending_ : nullptr; }
+  // A transaction as a handle: begin() opens one, commit() or abort() ends it, and one that
+  // goes out of scope still open is aborted (its segments removed), so every error return
+  // leaves the store at its last committed version. Ingest keeps a failed transaction
+  // pending for --resume, so it uses begin_txn() and commit_txn() instead.
+  class Txn {
+   public:
+    Txn() = default;
+    Txn(Txn&& o) noexcept : store_(o.store_) { o.store_ = nullptr; }
+    Txn& operator=(Txn&& o) noexcept;
+    Txn(const Txn&) = delete;
+    Txn& operator=(const Txn&) = delete;
+    ~Txn() { end(); }
+    bool is_open() const { return store_ != nullptr; }
+    // Commits (Store::commit_txn); on failure the transaction stays open, to be aborted.
+    Status commit();
+    Status abort();
+
+   private:
+    friend class Store;
+    explicit Txn(Store* store) : store_(store) {}
+    void end();  // aborts if still open
+    Store* store_ = nullptr;
+  };
+  // begin_txn() as a handle; the handle must not outlive the store.
+  Status begin(const std::string& kind, const std::string& meta, Txn* out);
+  const PendingTxn* pending_txn() const { return pending_ ? &pending_->info : nullptr; }
   // Starts a transaction. Busy if one is pending (resume or abort it first).
   Status begin_txn(const std::string& kind, const std::string& meta);
   // Appends an encoded block to the current segment; not durable until checkpoint().
@@ -284,7 +310,6 @@ class Store {
   static CommittedEdit committed(uint64_t txn, uint64_t version, VersionEdit edit, std::vector<std::string> packed);
   // The edit with its blocks again.
   static Status unpacked(const CommittedEdit& c, VersionEdit* out);
-  std::vector<std::string> pending_packed_;  // the pending transaction's checkpoints' block lists
   Version base_;
   std::vector<CommittedEdit> log_;
   // A reader reads current_ only, so it drops what rebuilding another version needs: base_'s
@@ -298,11 +323,15 @@ class Store {
   std::set<uint64_t> dead_segments_;  // compact: named in the manifest until removed
   std::set<uint64_t> orphans_;        // repair: segments whose records were lost, kept unread
 
-  // Pending transaction: the edit checkpointed so far, and what was added since.
-  std::unique_ptr<PendingTxn> pending_;
-  VersionEdit pending_edit_;
-  VersionEdit unsynced_;
-  std::set<uint64_t> pending_segments_;
+  // The pending transaction, all of it: one reset() forgets it (commit, abort).
+  struct Pending {
+    PendingTxn info;
+    VersionEdit edit;                 // checkpointed so far
+    VersionEdit unsynced;             // added since the last checkpoint
+    std::vector<std::string> packed;  // the checkpoints' block lists
+    std::set<uint64_t> segments;      // the segments it wrote
+  };
+  std::unique_ptr<Pending> pending_;
   std::string commit_note_;
   uint64_t pending_next_id() const;
 

@@ -19,6 +19,7 @@ add_executable(hv_store_tests
   store/store_test.cpp
   store/version_test.cpp
   store/ordered_pipeline_test.cpp
+  store/manifest_record_test.cpp
   store/tile_blocks_test.cpp
   store/fault_injection_test.cpp
   store/corruption_test.cpp

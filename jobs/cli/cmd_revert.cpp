@@ -17,15 +17,12 @@ int run_revert(const std::string& path, uint64_t to, bool as_json) {
                      "' transaction is pending; finish it (hv run --resume, hv ingest) or discard it first");
   }
   const uint64_t from = s.is_ok() ? store->version() : 0;
-  if (s.is_ok()) s = store->begin_txn("revert", "");
+  hv::Store::Txn txn;  // aborted unless committed
+  if (s.is_ok()) s = store->begin("revert", "", &txn);
   if (s.is_ok()) {
     store->set_commit_note(nlohmann::json{{"op", "revert"}, {"to", to}, {"from", from}}.dump());
     s = store->revert_to(to);
-    if (s.is_ok()) {
-      s = store->commit_txn();
-    } else {
-      store->abort_txn().ignore_error();  // the revert's error is the one to report
-    }
+    if (s.is_ok()) s = txn.commit();
   }
   if (!s.is_ok()) return report_error("revert", s);
   if (as_json) {

@@ -43,9 +43,10 @@ class ClipboardOp final : public Operator {
     // The clipboard records the store's rig in its own transaction first, so pasting it
     // back keeps view-dependent texturing (edit.h: same rig).
     if (clip->rig().empty() && !ctx.store->rig().empty()) {
-      r = clip->begin_txn("rig", "{}");
+      Store::Txn txn;  // aborted unless committed
+      r = clip->begin("rig", "{}", &txn);
       if (r.is_ok()) r = clip->set_rig(ctx.store->rig());
-      if (r.is_ok()) r = clip->commit_txn();
+      if (r.is_ok()) r = txn.commit();
       if (!r.is_ok()) return step_status(s, "clipboard", r);
     }
     r = paste_samples(*ctx.store, s.text("selection"), clip.get(), into_clipboard, &st);

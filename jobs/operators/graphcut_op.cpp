@@ -167,7 +167,8 @@ class GraphCutOp final : public Operator {
     CutProgress progress;
     if (ctx.progress) progress = [&](const char* phase, int done, int total) { ctx.progress(phase, done, total, "frames"); };
     st = graphcut_select(*store, *roi, *object, *background, o, sink, &cut, progress);
-    if (!st.is_ok()) return option_error(s, st, object_refs, background_refs);
+    if (!st.is_ok()) return option_error(s, st, cut.failed_part);
+    warn_unseeded(s, cut, object_refs, background_refs);
     if (cut.intra_arcs + cut.inter_arcs + cut.grid_arcs == 0 && cut.nodes > 1) {
       spdlog::warn("{}: the region of interest's {} samples have no arcs between them, so the cut is by colour alone "
                    "(raise r_intra and r_inter above the sample spacing, or loosen max_colour_diff and "
@@ -229,8 +230,10 @@ class GraphCutOp final : public Operator {
   struct StrokeRef {
     std::string option;
     size_t index = kWhole;
+    bool hit = true;  // a table stroke: whether it hit a surface in its view
     static constexpr size_t kWhole = static_cast<size_t>(-1);
     std::string name() const { return index == kWhole ? option : option + "[" + std::to_string(index) + "]"; }
+    std::string where(const JobStep& s) const { return index == kWhole ? s.where(option) : stroke_where(s, option, index); }
   };
 
   // The strokes of one side (object or background), numbered in order: the sphere
@@ -255,42 +258,51 @@ class GraphCutOp final : public Operator {
     const auto& strokes = s.at(tables).strokes;
     for (size_t i = 0; i < strokes.size(); ++i) {
       const Camera view = stroke_camera(strokes[i], ctx.capture, *ctx.steps, ctx.first, ctx.last);
+      const size_t before = dabs.size();
       HV_RETURN_IF_ERROR(stroke_dabs(store, s, tables, i, view, static_cast<int>(refs->size()), &zbuffer, &dabs));
-      refs->push_back({tables, i});
+      refs->push_back({tables, i, dabs.size() > before});
+      if (dabs.size() == before) {
+        spdlog::warn("{}: the stroke hits no surface in its view at frame {}; it is skipped",
+                     stroke_where(s, tables, i), strokes[i].frame);
+      }
     }
     *out = std::make_unique<SphereRegion>(dabs, s.number("radius") * store.options().units_per_metre,
                                           store.options().grid.fps);
     return Status::ok();
   }
 
-  // The cut's message starts with the option at fault ("object: ...", "object: stroke 2
-  // ..."): name the step's option, or the stroke.
-  static Status option_error(const JobStep& s, const Status& st, const std::vector<StrokeRef>& object,
-                             const std::vector<StrokeRef>& background) {
-    const std::string& m = st.message();
-    const size_t colon = m.find(": ");
-    std::string opt = colon == std::string::npos ? "" : m.substr(0, colon);
-    if (opt != "object" && opt != "background" && opt != "roi") return step_status(s, "name", st);
-    std::string rest = m.substr(colon + 2);
-    const std::vector<StrokeRef>& refs = opt == "object" ? object : background;
-    size_t stroke = 0;
-    if (opt != "roi" && std::sscanf(rest.c_str(), "stroke %zu", &stroke) == 1 && stroke < refs.size()) {
-      const StrokeRef& r = refs[stroke];
-      const std::string why = rest.substr(rest.find(' ', 7));
-      if (r.index != StrokeRef::kWhole) return Status::invalid_argument(stroke_where(s, r.option, r.index) + why);
-      return step_error(s, r.option, r.name() + why);
-    }
+  // The cut's error is about one part of its input (CutPart): name that part as the step
+  // spells it, the first of its options the step gives.
+  static Status option_error(const JobStep& s, const Status& st, CutPart part) {
     auto first_given = [&](std::initializer_list<const char*> options) {
       for (const char* o : options) {
         const OptionValue& v = s.at(o);
         if (!v.v.empty() || !v.strokes.empty()) return std::string(o);
       }
-      return opt;
+      return std::string(*options.begin());
     };
-    if (opt == "object") opt = first_given({"object_strokes", "object_stroke", "object"});
-    if (opt == "background") opt = first_given({"background_strokes", "background_stroke", "background"});
-    if (opt == "roi") opt = first_given({"roi_marquees", "roi_rect", "roi"});
-    return step_error(s, opt, rest);
+    switch (part) {
+      case CutPart::kObject: return step_error(s, first_given({"object", "object_stroke", "object_strokes"}), st.message());
+      case CutPart::kBackground:
+        return step_error(s, first_given({"background", "background_stroke", "background_strokes"}), st.message());
+      case CutPart::kRoi: return step_error(s, first_given({"roi", "roi_rect", "roi_marquees"}), st.message());
+      case CutPart::kNone: break;
+    }
+    return step_status(s, "name", st);
+  }
+
+  // Strokes that add no seed are skipped, each with a warning naming it: one that hits no
+  // surface in its view (said as it is read), one whose samples all lie outside the ROI.
+  static void warn_unseeded(const JobStep& s, const GraphCutStats& cut, const std::vector<StrokeRef>& object,
+                            const std::vector<StrokeRef>& background) {
+    for (const auto& [refs, n] : {std::pair{&object, &cut.object_stroke_samples},
+                                  std::pair{&background, &cut.background_stroke_samples}}) {
+      for (size_t i = 0; i < refs->size(); ++i) {
+        const StrokeRef& r = (*refs)[i];
+        if (!r.hit || (i < n->size() && (*n)[i] > 0)) continue;
+        spdlog::warn("{}: touches no sample in the region of interest; it is skipped", r.where(s));
+      }
+    }
   }
 
   // The run summary's figures of a cut ("details").

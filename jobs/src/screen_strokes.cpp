@@ -97,7 +97,6 @@ Status stroke_dabs(const Store& store, const JobStep& s, const std::string& opti
   const int frame = static_cast<int>(k.frame);
   HV_RETURN_IF_ERROR(zbuffer_of(store, cam, (k.view ? "view " + std::to_string(k.view) : k.camera) + " @ " +
                                                std::to_string(frame), frame, zb));
-  const size_t before = dabs->size();
   double step = 1.0;  // pixels to the next centre: half the last sphere's projected radius
   auto dab = [&](double x, double y) {
     const int u = static_cast<int>(std::lround(x)), row = static_cast<int>(std::lround(y));
@@ -113,11 +112,7 @@ Status stroke_dabs(const Store& store, const JobStep& s, const std::string& opti
     for (double a = step; a < len; a += step) dab(p[i - 2] + dx * a / len, p[i - 1] + dy * a / len);
     dab(p[i], p[i + 1]);
   }
-  if (dabs->size() == before) {
-    return Status::invalid_argument(stroke_where(s, option, index) + ": the stroke hits no surface in its view at frame " +
-                                    std::to_string(frame));
-  }
-  return Status::ok();
+  return Status::ok();  // a stroke over no surface adds no dab: the caller warns and skips it
 }
 
 Status brush_dabs(const Store& store, const JobStep& s, const std::string& option, size_t stride, int frame,

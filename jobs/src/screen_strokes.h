@@ -44,8 +44,8 @@ struct StrokeZBuffer {
 
 // A table stroke's sphere centres, numbered `stroke` (BrushDab::stroke): the 3D
 // paintbrush along its polyline, a centre every half a sphere's projected radius, each on
-// the front surface under it (as brush_dabs). Points over no surface are skipped; a
-// stroke over none is an error naming it.
+// the front surface under it (as brush_dabs). Points over no surface are skipped, and a
+// stroke over none adds no dab (the graph cut warns and goes on without it).
 Status stroke_dabs(const Store& store, const JobStep& step, const std::string& option, size_t index,
                    const Camera& cam, int stroke, StrokeZBuffer* zbuffer, std::vector<BrushDab>* dabs);
 

@@ -120,15 +120,11 @@ Status append_blocks(Store* store, const std::vector<EncodedBlock>& blocks, Edit
 class EditTxn {
  public:
   EditTxn(Store* store, const EditOptions& o, EditStats* st) : store_(store), opt_(o), st_(st) {}
-  ~EditTxn() {
-    if (open_) store_->abort_txn().ignore_error();
-  }
 
   Status begin(const std::string& what) {
     // An edit killed half-way left its transaction pending: it is forgotten (rerun whole).
     if (store_->pending_txn() && store_->pending_txn()->kind == "edit") HV_RETURN_IF_ERROR(store_->abort_txn());
-    HV_RETURN_IF_ERROR(store_->begin_txn("edit", what));
-    open_ = true;
+    HV_RETURN_IF_ERROR(store_->begin("edit", what, &txn_));
     table_ = opt_.replace_all ? std::map<std::string, SelectionInfo>{} : store_->selections();
     if (opt_.replace_all) {
       for (const TileKey& k : store_->tile_keys()) HV_RETURN_IF_ERROR(store_->replace_tile(k));
@@ -191,8 +187,7 @@ class EditTxn {
     HV_RETURN_IF_ERROR(store_->set_selections(table_));
     std::sort(new_frames_.begin(), new_frames_.end());
     HV_RETURN_IF_ERROR(store_->checkpoint(new_frames_, ""));
-    HV_RETURN_IF_ERROR(store_->commit_txn());
-    open_ = false;
+    HV_RETURN_IF_ERROR(txn_.commit());
     st_->frames_added = static_cast<int>(new_frames_.size());
     return Status::ok();
   }
@@ -228,7 +223,7 @@ class EditTxn {
   Store* store_;
   const EditOptions& opt_;
   EditStats* st_;
-  bool open_ = false;
+  Store::Txn txn_;  // aborted if the edit fails
   std::map<std::string, SelectionInfo> table_;
   uint32_t select_as_bit_ = 0;
   int64_t delta_[32] = {};

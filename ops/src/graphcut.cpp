@@ -110,25 +110,26 @@ void fit_models(const SeedColours& s, const SeedColours& n, int components, Colo
   tbb::parallel_invoke([&] { gs->fit(s.colours(), components); }, [&] { gn->fit(n.colours(), components); });
 }
 
+// An error about one part of the cut's input (CutPart), said in `*failed` if given.
+Status input_error(CutPart part, const std::string& why, CutPart* failed) {
+  if (failed) *failed = part;
+  return Status::invalid_argument(why);
+}
+
+// Each side needs seeds; a stroke that touches no sample adds none and is no error.
 Status check_seeds(const SeedColours& s, const SeedColours& n, uint64_t nodes, const GraphCutOptions& o,
-                   const StrokeCounts* counts = nullptr) {
-  if (nodes == 0) return Status::invalid_argument("roi: the region of interest holds no samples");
-  for (const auto& [side, c] : {std::pair<const char*, const std::vector<uint64_t>*>{"object", counts ? &counts->object : nullptr},
-                                {"background", counts ? &counts->background : nullptr}}) {
-    for (size_t i = 0; c && c->size() > 1 && i < c->size(); ++i) {  // one stroke: the message below
-      if ((*c)[i] == 0) {
-        return Status::invalid_argument(std::string(side) + ": stroke " + std::to_string(i) +
-                                        " touches no sample in the region of interest");
-      }
-    }
+                   CutPart* failed) {
+  if (nodes == 0) return input_error(CutPart::kRoi, "the region of interest holds no samples", failed);
+  if (s.count() == 0) {
+    return input_error(CutPart::kObject, "no object stroke touches a sample in the region of interest", failed);
   }
-  if (s.count() == 0) return Status::invalid_argument("object: no object stroke touches a sample in the region of interest");
-  if (n.count() == 0) return Status::invalid_argument("background: no background stroke touches a sample in the region of interest");
-  for (auto [count, which] : {std::pair<uint64_t, const char*>{s.count(), "object"}, {n.count(), "background"}}) {
+  if (n.count() == 0) {
+    return input_error(CutPart::kBackground, "no background stroke touches a sample in the region of interest", failed);
+  }
+  for (auto [count, part] : {std::pair<uint64_t, CutPart>{s.count(), CutPart::kObject}, {n.count(), CutPart::kBackground}}) {
     if (count < static_cast<uint64_t>(o.gmm_components)) {
-      return Status::invalid_argument(std::string(which) + ": the strokes cover " + std::to_string(count) +
-                                      " samples, fewer than the " + std::to_string(o.gmm_components) +
-                                      " GMM components");
+      return input_error(part, "the strokes cover " + std::to_string(count) + " samples, fewer than the " +
+                                   std::to_string(o.gmm_components) + " GMM components", failed);
     }
   }
   return Status::ok();
@@ -143,6 +144,7 @@ struct Survey {
   bool whole = true;
   std::vector<CutNode> nodes;
   std::vector<size_t> frame_begin;
+  CutPart failed = CutPart::kNone;  // with an error: the input it is about
 };
 
 Status survey(const Store& store, const Region& roi, const Region& object, const Region& background,
@@ -177,7 +179,7 @@ Status survey(const Store& store, const Region& roi, const Region& object, const
     out->frame_begin.push_back(out->nodes.size());
     out->nodes.shrink_to_fit();  // the window's budget counts each node once
   }
-  return check_seeds(out->object, out->background, total, o, &out->strokes);
+  return check_seeds(out->object, out->background, total, o, &out->failed);
 }
 
 uint64_t max_nodes_of(const GraphCutOptions& o) {
@@ -239,7 +241,11 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
   const auto t0 = Clock::now();
   const uint64_t max_nodes = max_nodes_of(o);
   Survey sv;
-  HV_RETURN_IF_ERROR(survey(store, roi, object, background, o, max_nodes, &sv, progress));
+  const Status surveyed = survey(store, roi, object, background, o, max_nodes, &sv, progress);
+  if (!surveyed.is_ok()) {
+    if (stats) stats->failed_part = sv.failed;
+    return surveyed;
+  }
   st.nodes = std::accumulate(sv.per_frame.begin(), sv.per_frame.end(), uint64_t{0});
   st.object_seeds = sv.object.count();
   st.background_seeds = sv.background.count();
@@ -272,10 +278,12 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
     if (commit_to < commit_from) {
       const int need_to = std::min(frames - 1, commit_from + o.window_overlap);
       const uint64_t need = std::accumulate(sv.per_frame.begin() + a, sv.per_frame.begin() + need_to + 1, uint64_t{0});
-      return Status::invalid_argument("roi: a graph-cut window may hold " + std::to_string(max_nodes) + " nodes (" +
-                                      std::to_string(o.max_graph_bytes >> 20) + " MiB), but frames " +
-                                      std::to_string(o.first_frame + a) + "-" + std::to_string(o.first_frame + need_to) +
-                                      " need " + std::to_string(need) + "; give the job more --mem");
+      return input_error(CutPart::kRoi,
+                         "a graph-cut window may hold " + std::to_string(max_nodes) + " nodes (" +
+                             std::to_string(o.max_graph_bytes >> 20) + " MiB), but frames " +
+                             std::to_string(o.first_frame + a) + "-" + std::to_string(o.first_frame + need_to) +
+                             " need " + std::to_string(need) + "; give the job more --mem",
+                         stats ? &stats->failed_part : nullptr);
     }
     std::vector<CutNode> nodes;
     std::vector<size_t> begin;
@@ -288,7 +296,7 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
     if (has_seam) {
       // The seam: the previous window's labels, as hard constraints.
       if (begin[1] - begin[0] != seam.size()) {
-        return Status::corruption("roi: frame " + std::to_string(o.first_frame + a) + " read differently twice");
+        return Status::corruption("frame " + std::to_string(o.first_frame + a) + " read differently twice");
       }
       for (size_t i = 0; i < seam.size(); ++i) nodes[i].gamma = seam[i];
     }
@@ -317,13 +325,17 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
 }
 
 Status GraphCutSession::start(const Store& store, const Region& roi, const Region& object, const Region& background,
-                              const GraphCutOptions& o, std::unique_ptr<GraphCutSession>* out) {
+                              const GraphCutOptions& o, std::unique_ptr<GraphCutSession>* out, CutPart* failed) {
   const auto t0 = Clock::now();
   Survey sv;
-  HV_RETURN_IF_ERROR(survey(store, roi, object, background, o, max_nodes_of(o), &sv));
+  const Status surveyed = survey(store, roi, object, background, o, max_nodes_of(o), &sv);
+  if (!surveyed.is_ok()) {
+    if (failed) *failed = sv.failed;
+    return surveyed;
+  }
   if (!sv.whole) {
-    return Status::invalid_argument("roi: the region of interest does not fit one graph-cut window of " +
-                                    std::to_string(o.max_graph_bytes >> 20) + " MiB");
+    return input_error(CutPart::kRoi, "the region of interest does not fit one graph-cut window of " +
+                                          std::to_string(o.max_graph_bytes >> 20) + " MiB", failed);
   }
   std::unique_ptr<GraphCutSession> s(new GraphCutSession());
   s->options_ = o;
@@ -341,7 +353,7 @@ Status GraphCutSession::start(const Store& store, const Region& roi, const Regio
 
 GraphCutSession::~GraphCutSession() = default;
 
-Status GraphCutSession::refine(const Region& object, const Region& background) {
+Status GraphCutSession::refine(const Region& object, const Region& background, CutPart* failed) {
   const auto t0 = Clock::now();
   SeedColours cs, cn;
   for (CutNode& n : graph_->nodes()) {
@@ -354,7 +366,7 @@ Status GraphCutSession::refine(const Region& object, const Region& background) {
     if (n.gamma > 0) cs.add(n.c());
     if (n.gamma < 0) cn.add(n.c());
   }
-  HV_RETURN_IF_ERROR(check_seeds(cs, cn, graph_->nodes().size(), options_));
+  HV_RETURN_IF_ERROR(check_seeds(cs, cn, graph_->nodes().size(), options_, failed));
   ColourGmm gs, gn;
   fit_models(cs, cn, options_.gmm_components, &gs, &gn);
   graph_->set_data_terms(gs, gn);

@@ -264,9 +264,7 @@ SelectionEdit::SelectionEdit(Store* store, std::map<std::string, SelectionInfo> 
                              SelectMode mode)
     : store_(store), table_(std::move(table)), name_(std::move(name)), mode_(mode), mask_(1u << table_[name_].bit) {}
 
-SelectionEdit::~SelectionEdit() {
-  if (open_) store_->abort_txn().ignore_error();
-}
+SelectionEdit::~SelectionEdit() = default;  // txn_ aborts an edit never committed
 
 Status SelectionEdit::begin(Store* store, const std::string& name, SelectMode mode,
                             std::unique_ptr<SelectionEdit>* out) {
@@ -275,8 +273,10 @@ Status SelectionEdit::begin(Store* store, const std::string& name, SelectMode mo
   // A selection killed half-way left its transaction pending: it is forgotten, not resumed
   // (the job recomputes the whole selection).
   if (store->pending_txn() && store->pending_txn()->kind == "select") HV_RETURN_IF_ERROR(store->abort_txn());
-  HV_RETURN_IF_ERROR(store->begin_txn("select", json_text({{"selection", name}})));
+  Store::Txn txn;
+  HV_RETURN_IF_ERROR(store->begin("select", json_text({{"selection", name}}), &txn));
   out->reset(new SelectionEdit(store, std::move(sel), name, mode));
+  (*out)->txn_ = std::move(txn);
   return Status::ok();
 }
 
@@ -348,8 +348,7 @@ Status SelectionEdit::commit(SelectStats* stats) {
   info.count = static_cast<uint64_t>(static_cast<int64_t>(info.count) + delta_);
   stats_.selected = info.count;
   HV_RETURN_IF_ERROR(store_->set_selections(table_));
-  HV_RETURN_IF_ERROR(store_->commit_txn());
-  open_ = false;
+  HV_RETURN_IF_ERROR(txn_.commit());
   if (stats) *stats = stats_;
   return Status::ok();
 }

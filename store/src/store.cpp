@@ -15,129 +15,13 @@
 #include "store/src/block_list.h"
 #include "store/src/coding.h"
 #include "store/src/manifest_log.h"
+#include "store/src/manifest_record.h"
 #include "store/src/store_files.h"
 
 namespace hv {
 namespace {
 
 using json = nlohmann::json;
-
-BlockRef block_from_json(const json& j) {
-  BlockRef b;
-  b.segment = j.at(0).get<uint64_t>();
-  b.offset = j.at(1).get<uint64_t>();
-  b.size = j.at(2).get<uint32_t>();
-  b.count = j.at(3).get<uint32_t>();
-  b.key = TileKey{j.at(4).get<int32_t>(), j.at(5).get<int32_t>(), j.at(6).get<int32_t>(),
-                  j.at(7).get<int32_t>()};
-  for (int i = 0; i < 4; ++i) {
-    b.bounds.lo[i] = j.at(8 + i).get<float>();
-    b.bounds.hi[i] = j.at(12 + i).get<float>();
-  }
-  b.selection_bits = j.size() > 16 ? j.at(16).get<uint32_t>() : ~uint32_t{0};  // unknown before format 3
-  return b;
-}
-
-json objects_to_json(const std::vector<Eigen::Matrix4d>& v) {
-  json a = json::array();
-  for (const Eigen::Matrix4d& m : v) a.push_back(std::vector<double>(m.data(), m.data() + 16));  // column-major
-  return a;
-}
-
-std::vector<Eigen::Matrix4d> objects_from_json(const json& a) {
-  std::vector<Eigen::Matrix4d> v;
-  for (const json& j : a) {
-    const auto d = j.get<std::vector<double>>();
-    if (d.size() != 16) throw json::other_error::create(501, "an object matrix has 16 numbers", nullptr);
-    Eigen::Matrix4d m;
-    for (int i = 0; i < 16; ++i) m.data()[i] = d[i];
-    v.push_back(m);
-  }
-  return v;
-}
-
-json history_to_json(const std::vector<StoreVersion>& h) {
-  json a = json::array();
-  for (const StoreVersion& v : h) a.push_back(json::array({v.version, v.kind, v.note}));
-  return a;
-}
-
-json selections_to_json(const std::map<std::string, SelectionInfo>& m) {
-  json j = json::object();
-  for (const auto& [name, info] : m) j[name] = json::array({info.bit, info.count});
-  return j;
-}
-
-std::map<std::string, SelectionInfo> selections_from_json(const json& j) {
-  std::map<std::string, SelectionInfo> m;
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    m[it.key()] = SelectionInfo{it.value().at(0).get<int>(), it.value().at(1).get<uint64_t>()};
-  }
-  return m;
-}
-
-json keys_to_json(const std::set<TileKey>& keys) {
-  json j = json::array();
-  for (const TileKey& k : keys) j.push_back(json::array({k.x, k.y, k.z, k.t}));
-  return j;
-}
-
-
-// One checkpoint record's share of a transaction's edit (docs/format/store.md).
-// `short_revert`: a revert is written as the number of the version it reads as (replay
-// rebuilds it), which only works while that version is readable.
-// `packed`: the blocks already packed (pack_block_list(e.blocks)), or nullptr.
-void edit_to_record(const VersionEdit& e, json* cp, bool short_revert, const std::string* packed = nullptr) {
-  if (e.revert_to && short_revert) {
-    (*cp)["revert_to"] = e.revert_to;
-    (*cp)["frames"] = json::array();
-    (*cp)["blocks"] = json::array();
-    return;
-  }
-  (*cp)["blocks"] = packed ? *packed : pack_block_list(e.blocks);  // format 6; earlier formats wrote arrays (block_from_json)
-  (*cp)["frames"] = e.frames;
-  if (e.reset) (*cp)["reset"] = true;
-  if (!e.replaced.empty()) (*cp)["replaced"] = keys_to_json(e.replaced);
-  if (e.selections) (*cp)["selections"] = selections_to_json(*e.selections);
-  if (e.next_id) (*cp)["next_id"] = e.next_id;
-  if (e.rig) (*cp)["rig"] = cameras_to_json(*e.rig);
-  if (e.objects) (*cp)["objects"] = objects_to_json(*e.objects);
-}
-
-// The inverse (a short revert is left to the caller: e->revert_to set, nothing else);
-// throws json::exception on a malformed record. *packed: the record's packed block list,
-// or "" for blocks written as arrays.
-Status edit_from_record(const json& rec, const std::string& where, VersionEdit* e, std::string* packed) {
-  e->revert_to = rec.value("revert_to", uint64_t{0});
-  e->reset = rec.value("reset", false);
-  const json& blocks = rec.at("blocks");
-  packed->clear();
-  if (blocks.is_string()) {
-    *packed = blocks.get_ref<const std::string&>();
-    const Status st = unpack_block_list(*packed, &e->blocks);
-    if (!st.is_ok()) throw json::other_error::create(501, st.message(), nullptr);  // named with the record's offset
-  } else {
-    for (const json& b : blocks) e->blocks.push_back(block_from_json(b));
-  }
-  for (const json& f : rec.at("frames")) e->frames.insert(f.get<int32_t>());
-  if (rec.contains("replaced")) {
-    for (const json& k : rec.at("replaced")) {
-      e->replaced.insert(TileKey{k.at(0).get<int32_t>(), k.at(1).get<int32_t>(), k.at(2).get<int32_t>(),
-                                 k.at(3).get<int32_t>()});
-    }
-  }
-  if (rec.contains("selections")) e->selections = selections_from_json(rec.at("selections"));
-  if (rec.contains("next_id")) e->next_id = rec.at("next_id").get<uint64_t>();
-  if (rec.contains("objects")) e->objects = objects_from_json(rec.at("objects"));
-  if (rec.contains("rig")) {
-    std::vector<Camera> rig;
-    HV_RETURN_IF_ERROR(cameras_from_json(rec.at("rig").get<std::string>(), where, &rig));
-    e->rig = std::move(rig);
-  }
-  return Status::ok();
-}
-
-
 }  // namespace
 
 Store::CommittedEdit Store::committed(uint64_t txn, uint64_t version, VersionEdit edit, std::vector<std::string> packed) {
@@ -388,126 +272,108 @@ Status Store::load(RepairReport* salvage) {
     auto damaged = [&](const std::string& what) {
       return Status::corruption(mpath + ": damaged at offset " + std::to_string(r.offset) + ": " + what);
     };
-    json rec = json::parse(r.payload.begin(), r.payload.end(), nullptr, false);
-    Status st = [&]() -> Status {
-      if (rec.is_discarded() || !rec.is_object()) return damaged("the record is not a JSON object");
-      try {
-        const std::string type = rec.at("type").get<std::string>();
-        if (type != "header" && !have_header) return damaged("the first record is not the header");
-        if (type == "header") {
-          if (have_header) return damaged("a second header record");
-          const int fmt = rec.at("format").get<int>();
-          if (fmt < kOldestStoreFormatVersion || fmt > kStoreFormatVersion) {
-            return Status::invalid_argument(mpath + ": store format " + std::to_string(fmt) +
-                                            " is not supported (this hv reads formats " +
-                                            std::to_string(kOldestStoreFormatVersion) + " to " +
-                                            std::to_string(kStoreFormatVersion) + ")");
-          }
-          format_read_ = fmt;
-          const json& g = rec.at("grid");
-          options_.grid.cell_size = g.at("cell_size").get<double>();
-          options_.grid.cell_frames = g.at("cell_frames").get<int32_t>();
-          options_.grid.fps = g.at("fps").get<double>();
-          options_.units_per_metre = rec.at("units_per_metre").get<double>();
-          if (!parse_codec(rec.at("codec").get<std::string>(), &options_.codec)) return damaged("unknown codec");
-          options_.zstd_level = rec.at("zstd_level").get<int>();
-          if (!(options_.grid.cell_size > 0) || options_.grid.cell_frames <= 0 || !(options_.grid.fps > 0)) {
-            return damaged("the grid is not positive");
-          }
-          next_segment_ = std::max(next_segment_, rec.value("next_segment", uint64_t{1}));
-          next_txn_ = std::max(next_txn_, rec.value("next_txn", uint64_t{1}));
-          if (rec.contains("orphans")) {
-            for (const json& o : rec.at("orphans")) orphans_.insert(o.get<uint64_t>());
-          }
-          store_id_ = rec.value("store_id", std::string());
-          have_header = true;
-        } else if (type == "txn_begin") {
-          const uint64_t id = rec.at("txn").get<uint64_t>();
-          if (open.count(id)) return damaged("txn " + std::to_string(id) + " begins twice");
-          OpenTxn& t = open[id];
-          t.info.id = id;
-          t.info.kind = rec.at("kind").get<std::string>();
-          t.info.meta = rec.at("meta").get<std::string>();
-          next_txn_ = std::max(next_txn_, id + 1);
-        } else if (type == "checkpoint") {
-          auto it = open.find(rec.at("txn").get<uint64_t>());
-          if (it == open.end()) return damaged("checkpoint of a transaction that never began");
-          OpenTxn& t = it->second;
-          VersionEdit piece;
-          std::string packed;
-          HV_RETURN_IF_ERROR(edit_from_record(rec, mpath, &piece, &packed));
-          if (piece.revert_to && !piece.reset) {  // a short revert: rebuild the version it names
-            Version v;
-            const Status vs = version_at(piece.revert_to, &v);
-            if (!vs.is_ok()) return damaged("a revert to a version that cannot be read: " + vs.message());
-            piece = snapshot_of(v);
-            piece.revert_to = v.number;
-            packed.clear();
-          }
-          if (piece.reset) t.packed.clear();  // as merge() drops the blocks before a reset
-          if (!packed.empty()) t.packed.push_back(std::move(packed));
-          for (const BlockRef& b : piece.blocks) {
-            if (b.segment > std::numeric_limits<uint32_t>::max()) {
-              return damaged("a block in segment " + std::to_string(b.segment) + ", beyond 2^32");
-            }
-            next_segment_ = std::max(next_segment_, b.segment + 1);
-          }
-          t.info.frames_done.insert(piece.frames.begin(), piece.frames.end());
-          t.info.progress = rec.at("progress").get<std::string>();
-          t.edit.merge(piece);
-          if (rec.contains("history")) {
-            t.has_history = true;
-            for (const json& h : rec.at("history")) {
-              t.history.push_back(StoreVersion{h.at(0).get<uint64_t>(), h.at(1).get<std::string>(),
-                                               h.at(2).get<std::string>()});
-            }
-          }
-          if (rec.contains("dead")) {
-            for (const json& d : rec.at("dead")) dead_segments_.insert(d.get<uint64_t>());
-          }
-        } else if (type == "txn_commit") {
-          auto it = open.find(rec.at("txn").get<uint64_t>());
-          if (it == open.end()) return damaged("commit of a transaction that never began");
-          OpenTxn& t = it->second;
-          if (t.tainted) {
-            drop(t, "committed, but damage fell inside it");
-            if (!first_dropped) first_dropped = t.info.id;
-            open.erase(it);
-            return Status::ok();
-          }
-          if (first_dropped) {
-            drop(t, "committed after transaction " + std::to_string(*first_dropped) +
-                        ", which was dropped, so it may read or replace what that one wrote");
-            open.erase(it);
-            return Status::ok();
-          }
-          if (t.has_history) {  // the snapshot: the oldest readable version
-            t.edit.reset = true;
-            apply_edit(t.edit, &work);
-            history_ = t.history;
-            work.number = version();
-            base_ = work;
-            log_.clear();
-          } else {
-            history_.push_back(StoreVersion{version() + 1, t.info.kind, rec.value("note", std::string())});
-            apply_edit(t.edit, &work);
-            work.number = version();
-            log_.push_back(committed(t.info.id, work.number, std::move(t.edit), std::move(t.packed)));
-          }
-          open.erase(it);
-        } else if (type == "txn_abort") {
-          if (!open.erase(rec.at("txn").get<uint64_t>())) return damaged("abort of a transaction that never began");
-        } else {
-          return damaged("unknown record type '" + type + "'");
+    ManifestRecordValue record;
+    Status st = decode_record(r.payload, mpath, &record);
+    if (!st.is_ok()) st = st.is_corruption() ? damaged(st.message()) : st;
+    if (st.is_ok()) st = [&]() -> Status {
+      if (!std::holds_alternative<HeaderRecord>(record) && !have_header) return damaged("the first record is not the header");
+      if (const auto* h = std::get_if<HeaderRecord>(&record)) {
+        if (have_header) return damaged("a second header record");
+        if (h->format < kOldestStoreFormatVersion || h->format > kStoreFormatVersion) {
+          return Status::invalid_argument(mpath + ": store format " + std::to_string(h->format) +
+                                          " is not supported (this hv reads formats " +
+                                          std::to_string(kOldestStoreFormatVersion) + " to " +
+                                          std::to_string(kStoreFormatVersion) + ")");
         }
-      } catch (const json::exception& e) {
-        return damaged(std::string("malformed record: ") + e.what());
+        format_read_ = h->format;
+        options_.grid = h->grid;
+        options_.units_per_metre = h->units_per_metre;
+        options_.codec = h->codec;
+        options_.zstd_level = h->zstd_level;
+        if (!(options_.grid.cell_size > 0) || options_.grid.cell_frames <= 0 || !(options_.grid.fps > 0)) {
+          return damaged("the grid is not positive");
+        }
+        next_segment_ = std::max(next_segment_, h->next_segment);
+        next_txn_ = std::max(next_txn_, h->next_txn);
+        orphans_.insert(h->orphans.begin(), h->orphans.end());
+        store_id_ = h->store_id;
+        have_header = true;
+      } else if (const auto* b = std::get_if<BeginRecord>(&record)) {
+        if (open.count(b->txn)) return damaged("txn " + std::to_string(b->txn) + " begins twice");
+        OpenTxn& t = open[b->txn];
+        t.info.id = b->txn;
+        t.info.kind = b->kind;
+        t.info.meta = b->meta;
+        next_txn_ = std::max(next_txn_, b->txn + 1);
+      } else if (auto* c = std::get_if<CheckpointRecord>(&record)) {
+        auto it = open.find(c->txn);
+        if (it == open.end()) return damaged("checkpoint of a transaction that never began");
+        OpenTxn& t = it->second;
+        VersionEdit& piece = c->edit;
+        std::string& packed = c->packed;
+        if (c->short_revert) {  // rebuild the version it names
+          Version v;
+          const Status vs = version_at(piece.revert_to, &v);
+          if (!vs.is_ok()) return damaged("a revert to a version that cannot be read: " + vs.message());
+          piece = snapshot_of(v);
+          piece.revert_to = v.number;
+          packed.clear();
+        }
+        if (piece.reset) t.packed.clear();  // as merge() drops the blocks before a reset
+        if (!packed.empty()) t.packed.push_back(std::move(packed));
+        for (const BlockRef& blk : piece.blocks) {
+          if (blk.segment > std::numeric_limits<uint32_t>::max()) {
+            return damaged("a block in segment " + std::to_string(blk.segment) + ", beyond 2^32");
+          }
+          next_segment_ = std::max(next_segment_, blk.segment + 1);
+        }
+        t.info.frames_done.insert(piece.frames.begin(), piece.frames.end());
+        t.info.progress = c->progress;
+        t.edit.merge(piece);
+        if (c->history) {
+          t.has_history = true;
+          t.history.insert(t.history.end(), c->history->begin(), c->history->end());
+        }
+        dead_segments_.insert(c->dead.begin(), c->dead.end());
+      } else if (const auto* cm = std::get_if<CommitRecord>(&record)) {
+        auto it = open.find(cm->txn);
+        if (it == open.end()) return damaged("commit of a transaction that never began");
+        OpenTxn& t = it->second;
+        if (t.tainted) {
+          drop(t, "committed, but damage fell inside it");
+          if (!first_dropped) first_dropped = t.info.id;
+          open.erase(it);
+          return Status::ok();
+        }
+        if (first_dropped) {
+          drop(t, "committed after transaction " + std::to_string(*first_dropped) +
+                      ", which was dropped, so it may read or replace what that one wrote");
+          open.erase(it);
+          return Status::ok();
+        }
+        if (t.has_history) {  // the snapshot: the oldest readable version
+          t.edit.reset = true;
+          apply_edit(t.edit, &work);
+          history_ = t.history;
+          work.number = version();
+          base_ = work;
+          log_.clear();
+        } else {
+          history_.push_back(StoreVersion{version() + 1, t.info.kind, cm->note});
+          apply_edit(t.edit, &work);
+          work.number = version();
+          log_.push_back(committed(t.info.id, work.number, std::move(t.edit), std::move(t.packed)));
+        }
+        open.erase(it);
+      } else if (const auto* ab = std::get_if<AbortRecord>(&record)) {
+        if (!open.erase(ab->txn)) return damaged("abort of a transaction that never began");
       }
       return Status::ok();
     }();
     if (!st.is_ok()) {
       if (!salvage) return st;
       salvage->damage.push_back(st.message() + "; the record was skipped");
+      const json rec = json::parse(r.payload.begin(), r.payload.end(), nullptr, false);
       if (rec.is_object() && rec.contains("txn") && rec["txn"].is_number_unsigned()) {
         auto it = open.find(rec["txn"].get<uint64_t>());
         if (it != open.end()) it->second.tainted = true;
@@ -549,11 +415,12 @@ Status Store::load(RepairReport* salvage) {
   current_ = std::make_shared<Version>(std::move(work));
   if (!open.empty()) {
     OpenTxn& t = open.begin()->second;
-    pending_ = std::make_unique<PendingTxn>(t.info);
-    pending_->blocks = t.edit.blocks.size();
-    for (const BlockRef& b : t.edit.blocks) pending_segments_.insert(b.segment);
-    pending_edit_ = std::move(t.edit);
-    pending_packed_ = std::move(t.packed);
+    pending_ = std::make_unique<Pending>();
+    pending_->info = t.info;
+    pending_->info.blocks = t.edit.blocks.size();
+    for (const BlockRef& b : t.edit.blocks) pending_->segments.insert(b.segment);
+    pending_->edit = std::move(t.edit);
+    pending_->packed = std::move(t.packed);
   }
   return Status::ok();
 }
@@ -573,62 +440,62 @@ Status Store::rewrite_manifest() {
   }
   const uint64_t new_id = manifest_id_ + 1;
   std::string data;
-  json header = {{"type", "header"},
-                 {"format", kStoreFormatVersion},
-                 {"store_id", store_id_},
-                 {"grid",
-                  {{"cell_size", options_.grid.cell_size},
-                   {"cell_frames", options_.grid.cell_frames},
-                   {"fps", options_.grid.fps}}},
-                 {"units_per_metre", options_.units_per_metre},
-                 {"codec", codec_name(options_.codec)},
-                 {"zstd_level", options_.zstd_level},
-                 {"next_segment", next_segment_},
-                 {"next_txn", next_txn_}};
-  if (!orphans_.empty()) header["orphans"] = orphans_;
-  data += frame_manifest_record(header.dump());
+  auto add = [&](const ManifestRecordValue& r) { data += frame_manifest_record(encode_record(r)); };
+  HeaderRecord header;
+  header.store_id = store_id_;
+  header.grid = options_.grid;
+  header.units_per_metre = options_.units_per_metre;
+  header.codec = options_.codec;
+  header.zstd_level = options_.zstd_level;
+  header.next_segment = next_segment_;
+  header.next_txn = next_txn_;
+  header.orphans = orphans_;
+  add(header);
   // The oldest readable version as a snapshot, then every later commit's edit as it was:
   // the rewrite keeps every version readable (docs/format/store.md, "Versions").
   const VersionEdit base = snapshot_of(base_);
   if (base_.number > 0 || !base.blocks.empty() || !base.frames.empty() || !base.selections->empty() ||
       base.next_id > 1 || !dead_segments_.empty()) {
-    json cp = {{"type", "checkpoint"}, {"txn", 0}, {"progress", ""}};
-    edit_to_record(base, &cp, false);
-    std::vector<StoreVersion> before;
+    CheckpointRecord cp;
+    cp.edit = base;
+    cp.history.emplace();
     for (const StoreVersion& v : history_) {
-      if (v.version <= base_.number) before.push_back(v);
+      if (v.version <= base_.number) cp.history->push_back(v);
     }
-    cp["history"] = history_to_json(before);
-    if (!dead_segments_.empty()) cp["dead"] = dead_segments_;
-    data += frame_manifest_record(json{{"type", "txn_begin"}, {"txn", 0}, {"kind", "snapshot"}, {"meta", ""}}.dump());
-    data += frame_manifest_record(cp.dump());
-    data += frame_manifest_record(json{{"type", "txn_commit"}, {"txn", 0}}.dump());
+    cp.dead = dead_segments_;
+    add(BeginRecord{0, "snapshot", ""});
+    add(cp);
+    add(CommitRecord{0, ""});
   }
   const std::string no_blocks = pack_block_list({});
   for (const CommittedEdit& c : log_) {
     const StoreVersion& v = history_.at(c.version - 1);
     // The edit's fields and its first block list, then a checkpoint a further list (as
     // they were written: a transaction's checkpoints merge in order).
-    const bool short_revert = c.edit.revert_to >= oldest_readable_version() && c.edit.revert_to;
-    json cp = {{"type", "checkpoint"}, {"txn", c.txn}, {"progress", ""}};
-    edit_to_record(c.edit, &cp, short_revert, c.packed.empty() ? &no_blocks : &c.packed[0]);
-    json commit = {{"type", "txn_commit"}, {"txn", c.txn}};
-    if (!v.note.empty()) commit["note"] = v.note;
-    data += frame_manifest_record(json{{"type", "txn_begin"}, {"txn", c.txn}, {"kind", v.kind}, {"meta", ""}}.dump());
-    data += frame_manifest_record(cp.dump());
-    for (size_t i = 1; !short_revert && i < c.packed.size(); ++i) {
-      json more = {{"type", "checkpoint"}, {"txn", c.txn}, {"progress", ""}, {"frames", json::array()}, {"blocks", c.packed[i]}};
-      data += frame_manifest_record(more.dump());
+    CheckpointRecord cp;
+    cp.txn = c.txn;
+    cp.edit = c.edit;
+    cp.short_revert = c.edit.revert_to >= oldest_readable_version() && c.edit.revert_to;
+    cp.packed = c.packed.empty() ? no_blocks : c.packed[0];
+    add(BeginRecord{c.txn, v.kind, ""});
+    add(cp);
+    for (size_t i = 1; !cp.short_revert && i < c.packed.size(); ++i) {
+      CheckpointRecord more;
+      more.txn = c.txn;
+      more.packed = c.packed[i];
+      add(more);
     }
-    data += frame_manifest_record(commit.dump());
+    add(CommitRecord{c.txn, v.note});
   }
   if (pending_) {
-    data += frame_manifest_record(json{{"type", "txn_begin"}, {"txn", pending_->id}, {"kind", pending_->kind},
-                              {"meta", pending_->meta}}.dump());
-    json cp = {{"type", "checkpoint"}, {"txn", pending_->id}, {"progress", pending_->progress}};
+    add(BeginRecord{pending_->info.id, pending_->info.kind, pending_->info.meta});
+    CheckpointRecord cp;
+    cp.txn = pending_->info.id;
+    cp.progress = pending_->info.progress;
     // frames_done is the union of the checkpoints' frames, which the edit holds already.
-    edit_to_record(pending_edit_, &cp, pending_edit_.revert_to >= oldest_readable_version());
-    data += frame_manifest_record(cp.dump());
+    cp.edit = pending_->edit;
+    cp.short_revert = pending_->edit.revert_to >= oldest_readable_version();
+    add(cp);
   }
   const std::string mpath = manifest_path(new_id);
   std::unique_ptr<WritableFile> f;
@@ -649,7 +516,8 @@ Status Store::rewrite_manifest() {
 }
 
 std::set<uint64_t> Store::retained_segments() const {
-  std::set<uint64_t> live = pending_segments_;
+  std::set<uint64_t> live;
+  if (pending_) live = pending_->segments;
   for (uint64_t id : history_released_ ? base_segments_ : base_.segments()) live.insert(id);
   for (const CommittedEdit& c : log_) live.insert(c.segments.begin(), c.segments.end());
   for (uint64_t id : current_->segments()) live.insert(id);
@@ -679,8 +547,10 @@ bool Store::manifest_of_this_store(const std::string& file) const {
   if (len > size - 8 || len > (1u << 24) || !f->read(0, 8 + len, &head).is_ok()) return false;
   ManifestScan scan;
   if (!scan_manifest(file, head, &scan).is_ok() || scan.records.size() != 1) return false;
-  json h = json::parse(scan.records[0].payload.begin(), scan.records[0].payload.end(), nullptr, false);
-  return h.is_object() && h.value("type", "") == "header" && h.value("store_id", "") == store_id_;
+  ManifestRecordValue h;
+  if (!decode_record(scan.records[0].payload, file, &h).is_ok()) return false;
+  const auto* header = std::get_if<HeaderRecord>(&h);
+  return header && header->store_id == store_id_;
 }
 
 Status Store::lost_record_segments(std::vector<std::pair<uint64_t, uint64_t>>* out) const {
@@ -720,15 +590,10 @@ Status Store::refuse_lost_records() const {
       std::set<uint64_t> begun;
       uint64_t next = 0;
       for (const ManifestRecord& r : scan.records) {
-        const json rec = json::parse(r.payload.begin(), r.payload.end(), nullptr, false);
-        if (!rec.is_object()) continue;
-        const std::string type = rec.value("type", std::string());
-        if (type == "txn_begin" && rec.contains("txn") && rec["txn"].is_number_unsigned()) {
-          begun.insert(rec["txn"].get<uint64_t>());
-        }
-        if (type == "header" && rec.contains("next_txn") && rec["next_txn"].is_number_unsigned()) {
-          next = rec["next_txn"].get<uint64_t>();
-        }
+        ManifestRecordValue rec;
+        if (!decode_record(r.payload, manifest_path(live), &rec).is_ok()) continue;
+        if (const auto* b = std::get_if<BeginRecord>(&rec)) begun.insert(b->txn);
+        if (const auto* h = std::get_if<HeaderRecord>(&rec)) next = h->next_txn;
       }
       lost.erase(std::remove_if(lost.begin(), lost.end(),
                                 [&](const auto& l) { return l.second < next || begun.count(l.second); }),
@@ -796,17 +661,56 @@ Status Store::append_record(const std::string& payload) {
 Status Store::begin_txn(const std::string& kind, const std::string& meta) {
   if (mode_ != OpenMode::kWriter) return Status::invalid_argument(path_ + ": opened read-only");
   if (pending_) {
-    return Status::busy(path_ + ": an unfinished '" + pending_->kind + "' transaction is pending");
+    return Status::busy(path_ + ": an unfinished '" + pending_->info.kind + "' transaction is pending");
   }
-  auto t = std::make_unique<PendingTxn>();
-  t->id = next_txn_;
-  t->kind = kind;
-  t->meta = meta;
-  HV_RETURN_IF_ERROR(append_record(
-      json{{"type", "txn_begin"}, {"txn", t->id}, {"kind", kind}, {"meta", meta}}.dump()));
+  auto t = std::make_unique<Pending>();
+  t->info.id = next_txn_;
+  t->info.kind = kind;
+  t->info.meta = meta;
+  HV_RETURN_IF_ERROR(append_record(encode_record(BeginRecord{t->info.id, kind, meta})));
   ++next_txn_;
   pending_ = std::move(t);
   return Status::ok();
+}
+
+Status Store::begin(const std::string& kind, const std::string& meta, Txn* out) {
+  HV_RETURN_IF_ERROR(begin_txn(kind, meta));
+  *out = Txn(this);
+  return Status::ok();
+}
+
+Store::Txn& Store::Txn::operator=(Txn&& o) noexcept {
+  if (this != &o) {
+    end();
+    store_ = o.store_;
+    o.store_ = nullptr;
+  }
+  return *this;
+}
+
+Status Store::Txn::commit() {
+  if (!store_) return Status::invalid_argument("commit of a transaction that is not open");
+  HV_RETURN_IF_ERROR(store_->commit_txn());
+  store_ = nullptr;
+  return Status::ok();
+}
+
+Status Store::Txn::abort() {
+  if (!store_) return Status::ok();
+  Store* s = store_;
+  store_ = nullptr;
+  return s->abort_txn();
+}
+
+void Store::Txn::end() {
+  // An error path's abort: if it fails too (the disk is gone), the next writer's open
+  // forgets the transaction and removes its segments all the same.
+  abort().ignore_error();
+}
+
+const std::vector<BlockRef>& Store::pending_blocks() const {
+  static const std::vector<BlockRef> kNone;
+  return pending_ ? pending_->edit.blocks : kNone;
 }
 
 Status Store::append_block(const EncodedBlock& block) {
@@ -820,10 +724,10 @@ Status Store::append_block(const EncodedBlock& block) {
     }
     segment_id_ = next_segment_++;
     s = env_->new_writable_file(segment_path(segment_id_), false, &segment_);
-    const std::string head = segment_header(store_id_, pending_->id);
+    const std::string head = segment_header(store_id_, pending_->info.id);
     if (s.is_ok()) s = segment_->append(head);
     segment_size_ = head.size();
-    pending_segments_.insert(segment_id_);
+    pending_->segments.insert(segment_id_);
   }
   if (s.is_ok()) s = segment_->append(block.bytes);
   if (!s.is_ok()) {
@@ -838,7 +742,7 @@ Status Store::append_block(const EncodedBlock& block) {
   ref.count = block.count;
   ref.bounds = block.bounds;
   ref.selection_bits = block.selection_bits;
-  unsynced_.blocks.push_back(ref);
+  pending_->unsynced.blocks.push_back(ref);
   segment_size_ += block.bytes.size();
   return Status::ok();
 }
@@ -861,33 +765,35 @@ Status Store::checkpoint(const std::vector<int32_t>& frames, const std::string& 
   if (!sticky_error_.is_ok()) return sticky_error_;
   // Order matters: blocks durable first, then the record naming them (LevelDB LogAndApply).
   HV_RETURN_IF_ERROR(close_segment());
-  unsynced_.frames.insert(frames.begin(), frames.end());
-  json cp = {{"type", "checkpoint"}, {"txn", pending_->id}, {"progress", progress}};
-  std::string packed = pack_block_list(unsynced_.blocks);
-  edit_to_record(unsynced_, &cp, unsynced_.revert_to != 0, &packed);
-  HV_RETURN_IF_ERROR(append_record(cp.dump()));
-  if (unsynced_.reset) pending_packed_.clear();
-  if (!unsynced_.blocks.empty()) pending_packed_.push_back(std::move(packed));
-  pending_->blocks += unsynced_.blocks.size();
-  pending_->frames_done.insert(frames.begin(), frames.end());
-  pending_->progress = progress;
-  pending_edit_.merge(unsynced_);
-  unsynced_ = VersionEdit{};
+  pending_->unsynced.frames.insert(frames.begin(), frames.end());
+  CheckpointRecord cp;
+  cp.txn = pending_->info.id;
+  cp.progress = progress;
+  cp.edit = pending_->unsynced;  // a copy: merged into the pending edit once durable
+  cp.short_revert = pending_->unsynced.revert_to != 0;
+  cp.packed = pack_block_list(pending_->unsynced.blocks);
+  HV_RETURN_IF_ERROR(append_record(encode_record(cp)));
+  std::string& packed = cp.packed;
+  if (pending_->unsynced.reset) pending_->packed.clear();
+  if (!pending_->unsynced.blocks.empty()) pending_->packed.push_back(std::move(packed));
+  pending_->info.blocks += pending_->unsynced.blocks.size();
+  pending_->info.frames_done.insert(frames.begin(), frames.end());
+  pending_->info.progress = progress;
+  pending_->edit.merge(pending_->unsynced);
+  pending_->unsynced = VersionEdit{};
   return Status::ok();
 }
 
 Status Store::commit_txn() {
   if (!pending_) return Status::invalid_argument(path_ + ": commit outside a transaction");
-  if (segment_ || !unsynced_.empty()) HV_RETURN_IF_ERROR(checkpoint({}, pending_->progress));
-  json commit = {{"type", "txn_commit"}, {"txn", pending_->id}};
-  if (!commit_note_.empty()) commit["note"] = commit_note_;
-  HV_RETURN_IF_ERROR(append_record(commit.dump()));
+  if (segment_ || !pending_->unsynced.empty()) HV_RETURN_IF_ERROR(checkpoint({}, pending_->info.progress));
+  HV_RETURN_IF_ERROR(append_record(encode_record(CommitRecord{pending_->info.id, commit_note_})));
   // Durable: the new version is published. The old one's segments stay (hv compact).
-  history_.push_back(StoreVersion{version() + 1, pending_->kind, commit_note_});
-  spdlog::info("{}: committed version {} ({}, {} blocks, {} frames)", path_, version(), pending_->kind,
-               pending_->blocks, pending_->frames_done.size());
+  history_.push_back(StoreVersion{version() + 1, pending_->info.kind, commit_note_});
+  spdlog::info("{}: committed version {} ({}, {} blocks, {} frames)", path_, version(), pending_->info.kind,
+               pending_->info.blocks, pending_->info.frames_done.size());
   auto v = std::make_shared<Version>(*current_);
-  apply_edit(pending_edit_, v.get());
+  apply_edit(pending_->edit, v.get());
   v->number = version();
   // Tiles that changed leave the cache: both indexes walked in key order.
   for (size_t i = 0, j = 0; i < current_->tiles.size(); ++i) {
@@ -896,25 +802,21 @@ Status Store::commit_txn() {
     const TileMeta& m = current_->tiles.meta(i);
     if (j == v->tiles.size() || v->tiles.key(j) != k || v->tiles.meta(j).content != m.content) cache_->erase(k, m.content);
   }
-  log_.push_back(committed(pending_->id, v->number, std::move(pending_edit_), std::move(pending_packed_)));
+  log_.push_back(committed(pending_->info.id, v->number, std::move(pending_->edit), std::move(pending_->packed)));
   current_ = std::move(v);
   pending_.reset();
-  pending_edit_ = VersionEdit{};
-  pending_packed_.clear();
-  unsynced_ = VersionEdit{};
-  pending_segments_.clear();
   return Status::ok();
 }
 
 Status Store::replace_tile(const TileKey& key) {
   if (!pending_) return Status::invalid_argument(path_ + ": replace_tile outside a transaction");
-  if (!pending_edit_.replaced.count(key)) unsynced_.replaced.insert(key);
+  if (!pending_->edit.replaced.count(key)) pending_->unsynced.replaced.insert(key);
   return Status::ok();
 }
 
 const std::vector<Eigen::Matrix4d>& Store::objects() const {
-  if (pending_ && unsynced_.objects) return *unsynced_.objects;
-  if (pending_ && pending_edit_.objects) return *pending_edit_.objects;
+  if (pending_ && pending_->unsynced.objects) return *pending_->unsynced.objects;
+  if (pending_ && pending_->edit.objects) return *pending_->edit.objects;
   return current_->objects;
 }
 
@@ -923,20 +825,20 @@ Status Store::add_object(const Eigen::Matrix4d& to_capture, uint32_t* id) {
   std::vector<Eigen::Matrix4d> objs = objects();
   *id = static_cast<uint32_t>(objs.size());
   objs.push_back(to_capture);
-  unsynced_.objects = std::move(objs);
+  pending_->unsynced.objects = std::move(objs);
   return Status::ok();
 }
 
 Status Store::set_rig(const std::vector<Camera>& cameras) {
   if (!pending_) return Status::invalid_argument(path_ + ": set_rig outside a transaction");
-  unsynced_.rig = cameras;
+  pending_->unsynced.rig = cameras;
   return Status::ok();
 }
 
 void Store::set_commit_note(const std::string& note) { commit_note_ = note; }
 
 uint64_t Store::pending_next_id() const {
-  return std::max({current_->next_id, pending_edit_.next_id, unsynced_.next_id});
+  return std::max({current_->next_id, pending_->edit.next_id, pending_->unsynced.next_id});
 }
 
 Status Store::allocate_ids(uint64_t n, uint64_t* first) {
@@ -944,13 +846,13 @@ Status Store::allocate_ids(uint64_t n, uint64_t* first) {
   const uint64_t next = pending_next_id();
   if (n > (kIdMadeByEdit - 1) - next) return Status::invalid_argument(path_ + ": sample ids exhausted");
   *first = kIdMadeByEdit | next;
-  if (n > 0) unsynced_.next_id = next + n;
+  if (n > 0) pending_->unsynced.next_id = next + n;
   return Status::ok();
 }
 
 Status Store::set_selections(const std::map<std::string, SelectionInfo>& selections) {
   if (!pending_) return Status::invalid_argument(path_ + ": set_selections outside a transaction");
-  unsynced_.selections = selections;
+  pending_->unsynced.selections = selections;
   return Status::ok();
 }
 
@@ -960,13 +862,9 @@ Status Store::abort_txn() {
     segment_->close().ignore_error();
     segment_.reset();
   }
-  HV_RETURN_IF_ERROR(append_record(json{{"type", "txn_abort"}, {"txn", pending_->id}}.dump()));
-  for (uint64_t id : pending_segments_) env_->remove_file(segment_path(id)).ignore_error();
+  HV_RETURN_IF_ERROR(append_record(encode_record(AbortRecord{pending_->info.id})));
+  for (uint64_t id : pending_->segments) env_->remove_file(segment_path(id)).ignore_error();
   pending_.reset();
-  pending_edit_ = VersionEdit{};
-  pending_packed_.clear();
-  unsynced_ = VersionEdit{};
-  pending_segments_.clear();
   return Status::ok();
 }
 
@@ -1005,13 +903,13 @@ Status Store::version_at(uint64_t n, Version* out) const {
 
 Status Store::revert_to(uint64_t n) {
   if (!pending_) return Status::invalid_argument(path_ + ": revert_to outside a transaction");
-  if (!pending_edit_.empty() || !unsynced_.empty() || segment_) {
+  if (!pending_->edit.empty() || !pending_->unsynced.empty() || segment_) {
     return Status::invalid_argument(path_ + ": revert_to in a transaction that has written already");
   }
   Version v;
   HV_RETURN_IF_ERROR(version_at(n, &v));
-  unsynced_ = snapshot_of(v);
-  unsynced_.revert_to = n;
+  pending_->unsynced = snapshot_of(v);
+  pending_->unsynced.revert_to = n;
   return Status::ok();
 }
 
@@ -1020,7 +918,7 @@ Status Store::compact(uint64_t keep, CompactReport* report, bool dry_run) {
   report->dry_run = dry_run;
   if (mode_ != OpenMode::kWriter && !dry_run) return Status::invalid_argument(path_ + ": opened read-only");
   if (pending_) {
-    return Status::busy(path_ + ": an unfinished '" + pending_->kind +
+    return Status::busy(path_ + ": an unfinished '" + pending_->info.kind +
                         "' transaction is pending (resume or discard it first)");
   }
   if (keep == 0) return Status::invalid_argument(path_ + ": compact must keep at least the latest version");
@@ -1085,7 +983,7 @@ Status Store::compact(uint64_t keep, CompactReport* report, bool dry_run) {
 
 Status Store::release_writer() {
   if (mode_ != OpenMode::kWriter) return Status::ok();
-  if (pending_) return Status::busy(path_ + ": an unfinished '" + pending_->kind + "' transaction is pending");
+  if (pending_) return Status::busy(path_ + ": an unfinished '" + pending_->info.kind + "' transaction is pending");
   if (segment_) segment_->close().ignore_error();
   segment_.reset();
   if (manifest_) manifest_->close().ignore_error();
@@ -1232,7 +1130,7 @@ StoreSummary Store::summary() const {
   }
   if (pending_) {
     s.has_pending = true;
-    s.pending = *pending_;
+    s.pending = pending_->info;
   }
   s.selections = current_->selections;
   s.version = version();

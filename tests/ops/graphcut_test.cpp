@@ -145,19 +145,30 @@ TEST(GraphCut, FourStrokesSelectTheFigureBetterThanColourAlone) {
   EXPECT_GT(cut_iou, gmm_iou + 0.05) << "the graph must beat colour alone clearly";
 }
 
+// The part of the input at fault comes back as a value (GraphCutStats::failed_part), so a
+// front end names its own option; the message says what is wrong.
 TEST(GraphCut, MissingStrokesAreNamed) {
   std::unique_ptr<Store> store;
   ASSERT_TRUE(Store::open(Env::posix(), scene().store, OpenMode::kReadOnly, 256 << 20, &store).is_ok());
   Strokes s = make_strokes(*store);
   std::vector<uint64_t> out;
+  GraphCutStats st;
   const SphereRegion nowhere(std::vector<BrushDab>{BrushDab{Eigen::Vector3d(50, 50, 50), 0}}, 0.1, 25);
-  Status r = graphcut_select(*store, *s.roi, nowhere, *s.background, s.options, &out, nullptr);
-  EXPECT_NE(r.message().find("object: no object stroke"), std::string::npos) << r.to_string();
-  r = graphcut_select(*store, *s.roi, *s.object, nowhere, s.options, &out, nullptr);
-  EXPECT_NE(r.message().find("background: no background stroke"), std::string::npos) << r.to_string();
+  Status r = graphcut_select(*store, *s.roi, nowhere, *s.background, s.options, &out, &st);
+  EXPECT_NE(r.message().find("no object stroke"), std::string::npos) << r.to_string();
+  EXPECT_EQ(st.failed_part, CutPart::kObject);
+  r = graphcut_select(*store, *s.roi, *s.object, nowhere, s.options, &out, &st);
+  EXPECT_NE(r.message().find("no background stroke"), std::string::npos) << r.to_string();
+  EXPECT_EQ(st.failed_part, CutPart::kBackground);
   const ScreenRegion empty = ScreenRegion::marquee(scene().capture.cameras[1].camera, 0, 0, 10, 10, 90, 99, 25);
-  r = graphcut_select(*store, empty, *s.object, *s.background, s.options, &out, nullptr);
-  EXPECT_NE(r.message().find("roi:"), std::string::npos) << r.to_string();
+  r = graphcut_select(*store, empty, *s.object, *s.background, s.options, &out, &st);
+  EXPECT_NE(r.message().find("holds no samples"), std::string::npos) << r.to_string();
+  EXPECT_EQ(st.failed_part, CutPart::kRoi);
+  CutPart failed = CutPart::kNone;
+  std::unique_ptr<GraphCutSession> session;
+  r = GraphCutSession::start(*store, *s.roi, nowhere, *s.background, s.options, &session, &failed);
+  EXPECT_FALSE(r.is_ok());
+  EXPECT_EQ(failed, CutPart::kObject);
   std::vector<Hypersurfel> f0;
   ASSERT_TRUE(read_slice_surfels(*store, Hyperslice::time_range(0, 0, 25), &f0, nullptr).is_ok());
   const Hypersurfel* one = nullptr;
@@ -167,8 +178,9 @@ TEST(GraphCut, MissingStrokesAreNamed) {
   ASSERT_NE(one, nullptr);
   const SphereRegion tiny(std::vector<BrushDab>{BrushDab{Eigen::Vector3d(one->position[0], one->position[1], one->position[2]), 0}},
                           1e-5, 25);
-  r = graphcut_select(*store, *s.roi, tiny, *s.background, s.options, &out, nullptr);
+  r = graphcut_select(*store, *s.roi, tiny, *s.background, s.options, &out, &st);
   EXPECT_NE(r.message().find("fewer than the 5 GMM components"), std::string::npos) << r.to_string();
+  EXPECT_EQ(st.failed_part, CutPart::kObject);
 }
 
 // Twelve frames, strokes only in the first four: later windows learn the figure only
@@ -241,7 +253,8 @@ TEST(GraphCut, WindowedCutIsTheWholeCutWhenTheRoiFitsAndFollowsTheFigureWhenItDo
   EXPECT_LE(diff, 0.01);
   // Too small for even a seam, the overlap and one new frame: refused, naming the ROI.
   r = cut(sw.nodes * per_node / 12, 1, &windowed, &sn);
-  EXPECT_NE(r.message().find("roi: a graph-cut window may hold"), std::string::npos) << r.to_string();
+  EXPECT_NE(r.message().find("a graph-cut window may hold"), std::string::npos) << r.to_string();
+  EXPECT_EQ(sn.failed_part, CutPart::kRoi);
 }
 
 TEST(GraphCut, RefinementReusesTheGraphAndAgreesWithAFreshCut) {

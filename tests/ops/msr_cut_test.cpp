@@ -196,12 +196,9 @@ TEST_F(MsrCut, BadStrokesAndEmptyRegionsAreNamedAndWriteNothing) {
        "", "background_strokes[0]: no capture camera 'cam7'"},
       {"a view that is no render step", roi + object + "background_strokes = [{view = 1, points = [350, 665]}]\n", "",
        "background_strokes[0]: view = 1 must be the number of a render step"},
-      {"a stroke on empty pixels", roi + object + "background_strokes = [{view = 5, points = [320, 240, 330, 250]}]\n",
-       away, "background_strokes[0]: the stroke hits no surface in its view"},
-      {"a stroke outside the region of interest",
-       roi + object + "background_strokes = [{camera = \"cam0\", points = [350, 665]}, {camera = \"cam0\", points = "
-                      "[100, 100]}]\n",
-       "", "background_strokes[1] touches no sample in the region of interest"},
+      {"a side whose only stroke is on empty pixels",
+       roi + object + "background_strokes = [{view = 5, points = [320, 240, 330, 250]}]\n", away,
+       "option 'background_strokes': no background stroke touches a sample in the region of interest"},
       {"a region of interest that holds no samples",
        "roi_marquees = [{camera = \"cam0\", points = [0, 0, 40, 40]}, {camera = \"cam1\", points = [980, 720, 1020, "
        "760]}]\n" + object + background,
@@ -212,10 +209,36 @@ TEST_F(MsrCut, BadStrokesAndEmptyRegionsAreNamedAndWriteNothing) {
     test::RunResult r = test::run_hv("run -q " + d / "bad.toml");
     EXPECT_EQ(r.exit_code, 1) << c.name << ": " << r.output;
     EXPECT_NE(r.output.find(c.expect), std::string::npos) << c.name << ": " << r.output;
-    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << c.name << ": one line\n" << r.output;
+    // One error line (and, for the stroke on empty pixels, the warning that skipped it).
+    const bool skipped = c.extra == away;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), skipped ? 2 : 1) << c.name << "\n" << r.output;
+    if (skipped) {
+      EXPECT_NE(r.output.find("background_strokes[0]: the stroke hits no surface in its view at frame 0; it is skipped"),
+                std::string::npos) << r.output;
+    }
     EXPECT_EQ(test::store_digest(d / "store"), before) << c.name;
     std::remove((d / "bad.toml.journal").c_str());
   }
+}
+
+// Strokes that add no seed are skipped with a warning naming each, and the cut runs on the
+// others: one over pixels with no surface in its view, one outside the region of interest.
+TEST_F(MsrCut, StrokesThatAddNoSeedAreSkippedWithAWarning) {
+  const test::ScratchDir& d = *dir_;
+  const std::string away = "\n[[step]]\nop = \"render.splat\"\ncamera = \"matrix\"\nworld_to_camera = [-1, 0, 0, 0, 0, 1, 0, "
+                           "0, 0, 0, -1, 0]\noutput = \"" + d / "away" + "\"\n";
+  const std::string strokes =
+      "roi_marquees = [{camera = \"cam0\", points = [340, 320, 700, 690]}]\n"
+      "object_strokes = [{camera = \"cam0\", points = [430, 450]}, {view = 5, points = [320, 240, 330, 250]}]\n"
+      "background_strokes = [{camera = \"cam0\", points = [350, 665]}, {camera = \"cam0\", points = [100, 100]}]\n";
+  test::write_text(d / "skip.toml", cut_job(d, strokes) + away);
+  test::RunResult r = test::run_hv("run -q " + d / "skip.toml");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("object_strokes[1]: the stroke hits no surface in its view at frame 0; it is skipped"),
+            std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("background_strokes[1]: touches no sample in the region of interest; it is skipped"),
+            std::string::npos) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 2) << r.output;
 }
 
 // The cause of the failure on this footage, isolated: 8-bit inverse depth puts
