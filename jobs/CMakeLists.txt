@@ -9,6 +9,7 @@ add_library(hv_jobs
   src/view_camera.cpp
   src/transform_options.cpp
   src/runner.cpp
+  src/journal.cpp
   src/output_paths.cpp
   src/huge_pages.cpp
   operators/operators.cpp

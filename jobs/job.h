@@ -59,6 +59,7 @@ struct OptionSpec {
   std::string help;
   bool required = false;
   size_t vector_size = 0;    // kVector: exact length, 0 = any
+  std::vector<std::string> choices = {};  // kString: the values it may take (empty: any)
 };
 
 struct OperatorSpec {

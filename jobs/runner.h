@@ -65,7 +65,6 @@ struct StepReport {
   uint64_t tiles_read = 0;
   uint64_t fragments = 0; // splat-pixel evaluations
   double seconds = 0;     // summed over units (parallel units overlap)
-  int windows = 0;        // ops.select.graphcut: temporal windows the cut took
   std::string details;    // a JSON object of the operator's own figures ("": none), the summary's "details"
   std::vector<std::string> outputs;  // files written by this run
   std::string first_output;          // dry runs: the step's first output ("" if it writes none)

@@ -52,6 +52,12 @@ Status check_display_transform(const DisplayTransform& t);
 enum class ExrCompression { kZip, kZips, kPiz, kRle, kNone };
 // "zip", "zips", "piz", "rle" or "none"; false for any other name.
 bool exr_compression_named(const std::string& name, ExrCompression* out);
+// How a render's frame files are compressed (render.splat's exr_compression and
+// png_compression; the defaults of write_exr and write_png).
+struct FrameCompression {
+  ExrCompression exr = ExrCompression::kZip;
+  PngCompression png = PngCompression::kFast;
+};
 // threads > 1 compresses that many blocks of scanlines at once (OpenEXR's thread pool,
 // grown to it on first use); the file's bytes are the same at any count.
 // What an EXR's header says of its render, with OpenEXR's standard attributes, so a
@@ -64,12 +70,12 @@ struct ExrMetadata {
   double fps = 0;
 };
 Status write_exr(const Image& image, const std::string& path, Env* env = nullptr, int threads = 1,
-                 ExrCompression compression = ExrCompression::kZip, const ExrMetadata& meta = {});
+                 ExrCompression compression = FrameCompression{}.exr, const ExrMetadata& meta = {});
 // A frame rate as a rational: N * 1000 / 1001 exactly for the NTSC rates (23.976, 29.97,
 // 59.94 ...), else the nearest fraction with a denominator up to 1000.
 void frame_rate_rational(double fps, int64_t* num, int64_t* den);
 // display: null or no display, the sRGB curve; else that transform.
 Status write_png(const Image& image, const std::string& path, Env* env = nullptr,
-                 const DisplayTransform* display = nullptr, PngCompression compression = PngCompression::kFast);
+                 const DisplayTransform* display = nullptr, PngCompression compression = FrameCompression{}.png);
 
 }  // namespace hv

@@ -19,6 +19,10 @@ class ExportPointsOp final : public Operator {
              }};
   }
   OperatorPhase phase() const override { return OperatorPhase::kPerFrame; }
+  // The file is encoded in memory before it is published (its rows, the encoder's copy):
+  // budgeted as a render's per-sample working set, the bound export units ran under when
+  // the runner charged every unit the splatter's.
+  size_t work_bytes_per_sample(const JobStep&) const override { return splat_bytes_per_sample(); }
 
   Status check_step(const JobStep& s) const override {
     const std::string& fmt = s.text("format");

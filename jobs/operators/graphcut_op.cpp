@@ -194,7 +194,6 @@ class GraphCutOp final : public Operator {
     report->samples = sel.selected;
     report->tiles_read = sel.tiles_visited;
     report->seconds = cut.build_seconds + cut.solve_seconds;
-    report->windows = cut.windows;
     report->details = details(cut, object_refs, background_refs).dump();
     return Status::ok();
   }

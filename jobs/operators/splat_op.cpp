@@ -46,6 +46,11 @@ void video_names(const std::string& studio_pattern, std::string* printf_pattern,
   *stem = s + pattern.substr(e + 1);
 }
 
+// The splatter's working memory, kept across a run's units (render/splat.h).
+struct SplatUnitScratch : UnitScratch {
+  SplatScratch splat;
+};
+
 class SplatOp final : public Operator {
  public:
   SplatOp() {
@@ -72,8 +77,10 @@ class SplatOp final : public Operator {
                   "matrix: intrinsics, row-major 3x3, pixels", false, 9},
                  {"world_to_camera", T::kVector, "[1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0]",
                   "matrix: pose [R|t], row-major 3x4 (x right, y down, z forward)", false, 12},
-                 {"width", T::kInt, "0", "image width (0: the capture camera's, else 640)"},
-                 {"height", T::kInt, "0", "image height (0: the capture camera's, else 480)"},
+                 {"width", T::kInt, "0",
+                  "image width (0: the capture camera's, else " + std::to_string(kDefaultViewWidth) + ")"},
+                 {"height", T::kInt, "0",
+                  "image height (0: the capture camera's, else " + std::to_string(kDefaultViewHeight) + ")"},
                  {"fov", T::kDouble, "60", "horizontal field of view of virtual cameras, degrees"},
                  {"orbit_centre", T::kVector, "[0, 1, -1]", "orbit: point looked at", false, 3},
                  {"orbit_radius", T::kDouble, "3.5", "orbit: distance from the centre"},
@@ -81,12 +88,7 @@ class SplatOp final : public Operator {
                  {"orbit_degrees", T::kVector, "[-60, 60]", "orbit: start and end angle (0 = +z)", false, 2},
                  {"keyframes", T::kKeyframes, "[]", "path: [{frame, position = [x,y,z], look_at = [x,y,z]}, ...]"},
                  {"exr", T::kBool, "true", "write OUTPUT.exr (R, G, B, A, Z, id; shadow with a light)"},
-                 {"exr_compression", T::kString, "zip", "exr: lossless, 'zip' (16 scanlines a block), 'zips' "
-                                                        "(one), 'piz', 'rle' (several times faster to write, "
-                                                        "files about 30 % larger) or 'none'"},
                  {"png", T::kBool, "true", "write OUTPUT.png (8-bit sRGB + alpha, or the display below)"},
-                 {"png_compression", T::kString, "fast", "'fast' (zlib run-length: 5-7x faster to write, files "
-                                                         "within 10 %) or 'small' (zlib level 6)"},
                  {"display", T::kString, "", "OpenColorIO display for the PNG and MP4 frames ('': the sRGB curve)"},
                  {"view", T::kString, "", "display: its view ('': the display's default)"},
                  {"ocio_config", T::kString, "", "display: the .ocio config ('': job.capture's, else $OCIO's, else "
@@ -103,6 +105,21 @@ class SplatOp final : public Operator {
                                                 "(render/splat.h); false: reads the selection alone, as fast as "
                                                 "its size"},
              }};
+    files_
+        .choice("exr_compression", &FrameCompression::exr,
+                {{"zip", ExrCompression::kZip}, {"zips", ExrCompression::kZips}, {"piz", ExrCompression::kPiz},
+                 {"rle", ExrCompression::kRle}, {"none", ExrCompression::kNone}},
+                "exr: lossless, 'zip' (16 scanlines a block), 'zips' (one), 'piz', 'rle' (several times faster "
+                "to write, files about 30 % larger) or 'none'")
+        .choice("png_compression", &FrameCompression::png,
+                {{"fast", PngCompression::kFast}, {"small", PngCompression::kSmall}},
+                "'fast' (zlib run-length: 5-7x faster to write, files within 10 %) or 'small' (zlib level 6)");
+    // After exr and png, as before the binding (docs/format/operators.md keeps its order).
+    for (const OptionSpec& o : files_.specs()) {
+      const char* after = o.name == "exr_compression" ? "exr" : "png";
+      auto at = std::find_if(spec_.options.begin(), spec_.options.end(), [&](const OptionSpec& x) { return x.name == after; });
+      spec_.options.insert(at + 1, o);
+    }
     spec_.options.insert(spec_.options.end(), splat_.specs().begin(), splat_.specs().end());
     shadow_.integer("shadow_map_size", &ShadowOptions::map_size, "shadow map texels along each side")
         .number("shadow_bias", &ShadowOptions::bias, "how far (scene units) a receiver must lie behind a caster")
@@ -110,22 +127,31 @@ class SplatOp final : public Operator {
                  "percentage-closer filter radius in texels (0: hard edges)")
         .flag("shadow_all_cast", &ShadowOptions::all_cast,
               "every sample casts (default: only edited and inserted objects; the footage has its own shadows)");
-    const ShadowLight light;
-    const std::vector<OptionSpec> lights = {
-        {"light", T::kString, "", "shadow mapping (Sect. 5): '' (none), 'directional', 'spot' or 'point'"},
-        {"light_direction", T::kVector, "[0, -1, 0]", "light: where its light travels (spot: the cone's axis)", false,
-         3},
-        {"light_position", T::kVector, "[0, 3, 0]", "spot and point: where the light is (scene units)", false, 3},
-        {"spot_angle", T::kDouble, shortest_number_text(light.spot_angle_deg), "spot: half-angle of its cone, degrees"},
-        {"shadow_strength", T::kDouble, shortest_number_text(light.strength),
-         "how much of its light a fully shadowed pixel loses (0..1)"},
-        {"light_colour", T::kVector, "[1, 1, 1]",
-         "the light's colour, linear RGB 0..1: a shadow removes strength x colour of each channel", false, 3},
-    };
-    spec_.options.insert(spec_.options.end(), lights.begin(), lights.end());
+    OptionSpec light{"light", T::kString, "", "shadow mapping (Sect. 5): '' (none), 'directional', 'spot' or 'point'"};
+    light.choices = {"", "directional", "spot", "point"};
+    spec_.options.push_back(light);
+    light_.vec3("light_direction", &ShadowLight::direction, "light: where its light travels (spot: the cone's axis)")
+        .vec3("light_position", &ShadowLight::position, "spot and point: where the light is (scene units)")
+        .number("spot_angle", &ShadowLight::spot_angle_deg, "spot: half-angle of its cone, degrees")
+        .number("shadow_strength", &ShadowLight::strength, "how much of its light a fully shadowed pixel loses (0..1)")
+        .vec3("light_colour", &ShadowLight::colour,
+              "the light's colour, linear RGB 0..1: a shadow removes strength x colour of each channel");
+    spec_.options.insert(spec_.options.end(), light_.specs().begin(), light_.specs().end());
     spec_.options.insert(spec_.options.end(), shadow_.specs().begin(), shadow_.specs().end());
   }
   OperatorPhase phase() const override { return OperatorPhase::kPerFrame; }
+
+  size_t work_bytes_per_sample(const JobStep&) const override { return splat_bytes_per_sample(); }
+  std::unique_ptr<UnitScratch> new_scratch() const override { return std::make_unique<SplatUnitScratch>(); }
+
+  bool has_view(const JobStep& s) const override { return view_camera_is_fixed(s); }
+  bool view(const JobStep& s, const Capture* capture, int first, int last, int frame, Camera* out) const override {
+    const std::string& name = s.text("camera");
+    if (!view_camera_is_fixed(s)) return false;
+    if (name != "orbit" && name != "path" && name != "matrix" && (!capture || !capture->camera(name))) return false;
+    *out = view_camera(s, capture, first, last, frame);
+    return true;
+  }
 
   Status check_step(const JobStep& s) const override {
     if (s.text("camera") == "path" && s.at("keyframes").keys.empty()) {
@@ -143,11 +169,7 @@ class SplatOp final : public Operator {
                                        " pixels, not " + std::to_string(s.integer(side)));
       }
     }
-    const std::string& light = s.text("light");
-    if (!light.empty() && light != "directional" && light != "spot" && light != "point") {
-      return step_error(s, "light", "'" + light + "' is not a light: '', 'directional', 'spot' or 'point'");
-    }
-    if (!light.empty()) {
+    if (!s.text("light").empty()) {  // the parser checked its name
       if (Eigen::Vector3d(s.vec("light_direction")[0], s.vec("light_direction")[1], s.vec("light_direction")[2])
               .norm() == 0) {
         return step_error(s, "light_direction", "must not be zero");
@@ -169,13 +191,6 @@ class SplatOp final : public Operator {
       }
     }
     if (s.integer("video_crf") < 0 || s.integer("video_crf") > 51) return step_error(s, "video_crf", "must be 0 to 51");
-    ExrCompression exr_compression;
-    if (!exr_compression_named(s.text("exr_compression"), &exr_compression)) {
-      return step_error(s, "exr_compression", "must be 'zip', 'zips', 'piz', 'rle' or 'none'");
-    }
-    if (s.text("png_compression") != "fast" && s.text("png_compression") != "small") {
-      return step_error(s, "png_compression", "must be 'fast' or 'small'");
-    }
     if (s.flag("video") && !s.flag("png")) {
       return step_error(s, "video", "the MP4 is encoded from the PNGs: set png = true");
     }
@@ -215,8 +230,8 @@ class SplatOp final : public Operator {
 
   size_t work_bytes(const JobStep& s, const Capture* capture) const override {
     const Camera* c = capture ? capture->camera(s.text("camera")) : nullptr;
-    const int w = s.integer("width") > 0 ? static_cast<int>(s.integer("width")) : (c ? c->width : 640);
-    const int h = s.integer("height") > 0 ? static_cast<int>(s.integer("height")) : (c ? c->height : 480);
+    int w = 0, h = 0;
+    view_size(s, c ? c->width : kDefaultViewWidth, c ? c->height : kDefaultViewHeight, &w, &h);
     const size_t shadow = s.text("light").empty() ? 0 : shadow_work_bytes(shadow_.read(s), light_kind(s));
     return static_cast<size_t>(w) * h *
                (kBytesPerPixel + (s.flag("exr") ? kExrThreadsBytesPerPixel : 0) + (shadow ? sizeof(float) : 0)) +
@@ -243,36 +258,26 @@ class SplatOp final : public Operator {
     SplatStats st;
     const Camera cam = render_camera(s, ctx, samples, so);
     so.keep_nearest_depth = !s.text("light").empty();
-    splat_render(samples, cam, so, &img, &st, ctx.splat_scratch);
+    splat_render(samples, cam, so, &img, &st, ctx.scratch ? &static_cast<SplatUnitScratch*>(ctx.scratch)->splat : nullptr);
     if (!s.text("light").empty()) {
-      ShadowLight light;
+      ShadowLight light = light_.read(s);
       light.kind = light_kind(s);
-      const auto& d = s.vec("light_direction");
-      const auto& p = s.vec("light_position");
-      light.direction = Eigen::Vector3d(d[0], d[1], d[2]);
-      light.position = Eigen::Vector3d(p[0], p[1], p[2]);
-      light.spot_angle_deg = s.number("spot_angle");
-      light.strength = s.number("shadow_strength");
-      const auto& c = s.vec("light_colour");
-      light.colour = Eigen::Vector3d(c[0], c[1], c[2]);
       apply_shadows(samples, cam, light, shadow_.read(s), so, &img);
     }
     out->fragments = st.fragments;
     if (so.draw_selection != 0) out->samples = st.splats;  // the cutout's, not its evidence
     const std::string base = expand_frame_pattern(s.text("output"), ctx.frame);
+    const FrameCompression files = files_.read(s);
     if (s.flag("exr")) {
-      ExrCompression c = ExrCompression::kZip;
-      exr_compression_named(s.text("exr_compression"), &c);  // checked with the job
       ExrMetadata meta;
       meta.camera = &cam;
       meta.fps = ctx.store->options().grid.fps;
-      HV_RETURN_IF_ERROR(write_exr(img, base + ".exr", ctx.env, ctx.threads, c, meta));
+      HV_RETURN_IF_ERROR(write_exr(img, base + ".exr", ctx.env, ctx.threads, files.exr, meta));
       out->outputs.push_back(base + ".exr");
     }
     if (s.flag("png")) {
       const DisplayTransform display = display_of(s, ctx.capture);
-      const PngCompression z = s.text("png_compression") == "small" ? PngCompression::kSmall : PngCompression::kFast;
-      HV_RETURN_IF_ERROR(write_png(img, base + ".png", ctx.env, &display, z));
+      HV_RETURN_IF_ERROR(write_png(img, base + ".png", ctx.env, &display, files.png));
       out->outputs.push_back(base + ".png");
     }
     return Status::ok();
@@ -343,8 +348,8 @@ class SplatOp final : public Operator {
   static Camera render_camera(const JobStep& s, const UnitContext& ctx, const std::vector<SliceSample>& samples,
                               const SplatOptions& so) {
     if (view_camera_is_fixed(s)) return view_camera(s, ctx.capture, ctx.first, ctx.last, ctx.frame);
-    const int w = s.integer("width") > 0 ? static_cast<int>(s.integer("width")) : 640;
-    const int h = s.integer("height") > 0 ? static_cast<int>(s.integer("height")) : 480;
+    int w = 0, h = 0;
+    view_size(s, kDefaultViewWidth, kDefaultViewHeight, &w, &h);
     Bounds4 b;
     for (const SliceSample& x : samples) {
       if (!so.draws(x)) continue;
@@ -358,6 +363,8 @@ class SplatOp final : public Operator {
 
   OptionBinding<SplatOptions> splat_;
   OptionBinding<ShadowOptions> shadow_;
+  OptionBinding<ShadowLight> light_;
+  OptionBinding<FrameCompression> files_;
 };
 
 }  // namespace

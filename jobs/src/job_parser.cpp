@@ -73,6 +73,12 @@ Status convert(const std::string& file, const OptionSpec& spec, const toml::node
       return bad("a number");
     case OptionType::kString:
       if (auto s = n.value_exact<std::string>()) {
+        if (!spec.choices.empty() && std::find(spec.choices.begin(), spec.choices.end(), *s) == spec.choices.end()) {
+          std::string list;
+          for (const std::string& c : spec.choices) list += (list.empty() ? "'" : ", '") + c + "'";
+          return error(at, what + " must be one of " + list + ", not '" + *s + "'" +
+                                                     suggest(*s, spec.choices));
+        }
         v->s = *s;
         return Status::ok();
       }

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <set>
 #include <string>
@@ -21,7 +22,11 @@
 
 namespace hv {
 
-class SplatScratch;  // render/splat.h
+// An operator's working memory for its units, kept across the units of a run (fresh
+// buffers would fault their pages in again every frame); Operator::new_scratch makes it.
+struct UnitScratch {
+  virtual ~UnitScratch() = default;
+};
 
 enum class OperatorPhase {
   kStoreWrite,  // changes the store: runs once, in job order, before any output, as one
@@ -66,7 +71,7 @@ struct UnitContext {
   bool per_frame_slice = true;       // the slice moves with the output frame
   int first = 0, last = 0;
   int frame = 0;                     // this unit's output frame
-  SplatScratch* splat_scratch = nullptr;  // the renderer's working memory, kept across units
+  UnitScratch* scratch = nullptr;    // the operator's own (new_scratch), kept across its units
   // Threads the unit may use for its own work: the run's, shared among the units in
   // flight (all of them when the budget lets one unit run at a time). Outputs do not
   // depend on it.
@@ -122,6 +127,10 @@ class Operator {
   // needs beyond its slice samples (an image), and the unit itself.
   virtual std::string reads_selection(const JobStep&) const { return ""; }
   virtual size_t work_bytes(const JobStep&, const Capture*) const { return 0; }
+  // The unit's memory per slice sample beyond the sample itself (a render's projection).
+  virtual size_t work_bytes_per_sample(const JobStep&) const { return 0; }
+  // Working memory its units reuse (counted in work_bytes); null: none.
+  virtual std::unique_ptr<UnitScratch> new_scratch() const { return nullptr; }
   virtual Status run_unit(const JobStep&, const UnitContext&, const std::vector<SliceSample>&, UnitResult*) const {
     return Status::invalid_argument("not a per-frame operator");
   }
@@ -130,6 +139,16 @@ class Operator {
   // the same file (jobs/src/output_paths.h).
   virtual std::vector<std::string> output_files(const JobStep&, int /*frame*/) const { return {}; }
   virtual std::vector<std::string> finish_files(const JobStep&) const { return {}; }
+  // The camera a step views through at output `frame` of a job over frames [first, last],
+  // for strokes painted on its view (and any front end showing it): false for a step that
+  // views through none, or through one known only from its slice (a render's "auto").
+  // `capture` holds the job's capture cameras (null: none).
+  virtual bool view(const JobStep&, const Capture* /*capture*/, int /*first*/, int /*last*/, int /*frame*/,
+                    Camera* /*out*/) const {
+    return false;
+  }
+  // Whether view() answers for this step (checked before the capture is at hand).
+  virtual bool has_view(const JobStep&) const { return false; }
   // The stores the step reads or writes besides the job's own (a paste's `from`).
   virtual std::vector<std::string> other_stores(const JobStep&) const { return {}; }
   // After every unit of the step succeeded (unsharded runs only).

@@ -3,6 +3,8 @@
 // set. The default `hv ops` and docs/format/operators.md show is the struct's own
 // default, so each default is written once; read() fills a struct from a parsed step.
 
+#include <Eigen/Core>
+
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -41,6 +43,34 @@ class OptionBinding {
   OptionBinding& flag(const std::string& name, bool Opts::*field, const std::string& help) {
     return add({name, OptionType::kBool, Opts{}.*field ? "true" : "false", help},
                [=](const JobStep& s, Opts* o) { o->*field = s.flag(name); });
+  }
+  // A point or direction, [x, y, z].
+  OptionBinding& vec3(const std::string& name, Eigen::Vector3d Opts::*field, const std::string& help) {
+    const Eigen::Vector3d d = Opts{}.*field;
+    OptionSpec spec{name, OptionType::kVector,
+                    "[" + shortest_number_text(d[0]) + ", " + shortest_number_text(d[1]) + ", " +
+                        shortest_number_text(d[2]) + "]",
+                    help};
+    spec.vector_size = 3;
+    return add(spec, [=](const JobStep& s, Opts* o) {
+      const std::vector<double>& v = s.vec(name);
+      o->*field = Eigen::Vector3d(v[0], v[1], v[2]);
+    });
+  }
+  // One of a few named values (the parser refuses any other name, suggesting the nearest).
+  template <class E>
+  OptionBinding& choice(const std::string& name, E Opts::*field, const std::vector<std::pair<std::string, E>>& names,
+                        const std::string& help) {
+    OptionSpec spec{name, OptionType::kString, "", help};
+    for (const auto& [n, e] : names) {
+      spec.choices.push_back(n);
+      if (spec.default_text.empty() && e == Opts{}.*field) spec.default_text = n;
+    }
+    return add(spec, [=](const JobStep& s, Opts* o) {
+      for (const auto& [n, e] : names) {
+        if (n == s.text(name)) o->*field = e;
+      }
+    });
   }
 
   // The bound options' specs, in declaration order.

@@ -8,6 +8,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -16,6 +18,7 @@
 
 #include "ingest/capture.h"
 #include "jobs/resources.h"
+#include "jobs/src/journal.h"
 #include "jobs/src/output_paths.h"
 #include "jobs/src/operator.h"
 #include "ops/ops.h"
@@ -31,10 +34,6 @@ namespace {
 using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
-// Working set of a unit: per slice sample the sample and the splatter's projection and bin
-// entries; per output pixel the image (RGBA, Z, id) and the writers' rows.
-size_t bytes_per_slice_sample() { return sizeof(SliceSample) + splat_bytes_per_sample(); }
-
 struct Unit {
   Unit(int step_, int slice_, int frame_) : step(step_), slice(slice_), frame(frame_) {}
   int step = 0;   // index into job.steps
@@ -49,7 +48,6 @@ struct Unit {
 
 std::string unit_key(int step, int frame) { return std::to_string(step) + ":" + std::to_string(frame); }
 
-std::string fnv(const std::string& text) { return fnv1a_hex(text); }
 
 Status ensure_parent(const std::string& path) {
   const std::filesystem::path parent = std::filesystem::path(path).parent_path();
@@ -230,16 +228,8 @@ class Runner {
 
   bool per_frame_slice(int slice) const { return op_of(job_.steps[slice]).per_frame(job_.steps[slice]); }
 
-  // JOB[.VARIANT]: the default journals' stem, VARIANT a hash of the --set values. A job
-  // piped in (parse_job's "<stdin>") is named by its text, which holds those values
-  // already, in the working folder.
-  std::string journal_stem() const {
-    if (job_.path == "<stdin>") return "hv-stdin-" + fnv(job_.text).substr(0, 8);
-    return job_.path + (opt_.variant.empty() ? "" : "." + fnv(opt_.variant).substr(0, 8));
-  }
-  std::string shard_journal(int shard, int shards) const {
-    return journal_stem() + ".shard-" + std::to_string(shard) + "-of-" + std::to_string(shards) + ".journal";
-  }
+  std::string journal_stem() const { return Journal::stem(job_.path, job_.text, opt_.variant); }
+  std::string shard_journal(int shard, int shards) const { return Journal::shard_path(journal_stem(), shard, shards); }
   std::string journal_path() const {
     if (!opt_.journal.empty()) return opt_.journal;
     if (opt_.shards > 1) return shard_journal(opt_.shard, opt_.shards);
@@ -248,92 +238,25 @@ class Runner {
 
   // The journal's first line names this run (store-writing steps record it with their
   // versions, so --resume knows which it already committed); it is written and synced
-  // before anything else happens.
+  // before anything else happens. A finalizing run continues the journal the farm's
+  // store-writing task began.
   Status begin_journal() {
-    const std::string path = journal_path();
-    report_->journal = path;
-    Env* env = env_;
-    std::string text;
-    // A finalizing run continues the journal the farm's store-writing task began.
-    if ((opt_.resume || opt_.finalize_shards > 0) && env->file_exists(path)) HV_RETURN_IF_ERROR(env->read_file(path, &text));
-    // A last line without its newline was torn by a kill: it is cut off before the
-    // journal grows (a torn run line leaves nothing, and the run starts over).
-    if (const size_t whole = whole_lines(text); whole != text.size()) {
-      text.resize(whole);
-      if (!text.empty()) HV_RETURN_IF_ERROR(write_file_atomic(env, path, text));
-    }
-    if (!text.empty()) {
-      std::istringstream in(text);
-      std::string line;
-      std::getline(in, line);
-      const std::string tag = "# hv job run ";
-      if (line.rfind(tag, 0) != 0 || line.size() == tag.size()) {
-        return Status::invalid_argument(path + ": not a journal of this hv (its first line should name the run); "
-                                        "run without --resume to start over");
-      }
-      run_id_ = line.substr(tag.size());
-      while (std::getline(in, line)) journal_lines_.push_back(line);
-      resumed_ = true;
-      return env->new_writable_file(path, true, &journal_);
-    }
-    run_id_ = fnv(job_.text + "|" + path + "|" +
-                  std::to_string(std::chrono::system_clock::now().time_since_epoch().count()) + "|" +
-                  std::to_string(::getpid()));
-    HV_RETURN_IF_ERROR(env->new_writable_file(path, false, &journal_));
-    HV_RETURN_IF_ERROR(journal_->append("# hv job run " + run_id_ + "\n"));
-    return journal_->sync();
-  }
-
-  // The length of text's complete lines: a last line without its newline was torn by a kill.
-  static size_t whole_lines(const std::string& text) {
-    const size_t nl = text.rfind('\n');
-    return nl == std::string::npos ? 0 : nl + 1;
-  }
-
-  // A journal's complete lines (a torn last one, without its newline, is not done): its
-  // run line, its header and the units it lists. Empty strings where the file is short.
-  struct JournalLines {
-    std::string run, header;
-    std::vector<std::string> units;
-  };
-  static Status read_journal(Env* env, const std::string& path, JournalLines* out) {
-    std::string text;
-    HV_RETURN_IF_ERROR(env->read_file(path, &text));
-    text.resize(whole_lines(text));
-    std::istringstream in(text);
-    std::getline(in, out->run);
-    std::getline(in, out->header);
-    for (std::string line; std::getline(in, line);) {
-      if (!line.empty()) out->units.push_back(line);
-    }
+    report_->journal = journal_path();
+    HV_RETURN_IF_ERROR(journal_.begin(env_, report_->journal, opt_.resume || opt_.finalize_shards > 0, job_.text));
+    run_id_ = journal_.run_id();
     return Status::ok();
   }
 
-  // After the store writes: the fingerprint of the job text and the store's visible
-  // version, then one line per finished unit.
-  // The header of shard i/N's journal: the job text, the store version it reads and the shard.
+  // The header of shard i/N's journal (written after the store writes): the job text, the
+  // store version its frames read and the shard.
   std::string journal_header(int shard, int shards) const {
     const StoreSummary sum = store_->summary();
-    return "# hv job journal " + fnv(job_.text + "|" + std::to_string(sum.hypersurfels) + "|" +
+    return "# hv job journal " + fnv1a_hex(job_.text + "|" + std::to_string(sum.hypersurfels) + "|" +
                                      std::to_string(sum.blocks) + "|v" + std::to_string(sum.viewing) + "|" +
                                      std::to_string(shard) + "/" + std::to_string(shards));
   }
 
-  Status open_journal() {
-    const std::string header = journal_header(opt_.shard, opt_.shards);
-    if (resumed_ && !journal_lines_.empty()) {
-      if (journal_lines_[0] != header) {
-        return Status::invalid_argument(report_->journal + ": this journal belongs to another version of the job or "
-                                        "the store; run without --resume to start over");
-      }
-      for (size_t i = 1; i < journal_lines_.size(); ++i) {
-        if (!journal_lines_[i].empty()) done_.insert(journal_lines_[i]);  // a torn last line matches nothing
-      }
-      return Status::ok();
-    }
-    HV_RETURN_IF_ERROR(journal_->append(header + "\n"));
-    return journal_->sync();
-  }
+  Status open_journal() { return journal_.open(journal_header(opt_.shard, opt_.shards), &done_); }
 
   // Store-writing steps run first, in job order, through one writer; each is one store
   // transaction whose commit note names the job, this run and the step. On --resume a
@@ -419,10 +342,9 @@ class Runner {
     report_->journal = journal_path();
     std::set<std::string> done_notes;
     for (const StoreVersion& v : store_->history()) done_notes.insert(v.note);
-    JournalLines j;
-    if (env_->file_exists(report_->journal)) HV_RETURN_IF_ERROR(read_journal(env_, report_->journal, &j));
-    const std::string tag = "# hv job run ";
-    if (j.run.rfind(tag, 0) == 0) run_id_ = j.run.substr(tag.size());
+    Journal::Lines j;
+    if (env_->file_exists(report_->journal)) HV_RETURN_IF_ERROR(Journal::read(env_, report_->journal, &j));
+    run_id_ = j.run_id();
     if (j.header == journal_header(opt_.shard, opt_.shards)) done_.insert(j.units.begin(), j.units.end());
     for (const JobStep& s : job_.steps) {
       if (op_of(s).phase() != OperatorPhase::kStoreWrite) continue;
@@ -526,8 +448,8 @@ class Runner {
                                         ": it has not run; run it (hv run " + job_.path + " --shard " +
                                         std::to_string(i) + "/" + std::to_string(n) + " --resume), then finalize");
       }
-      JournalLines j;
-      HV_RETURN_IF_ERROR(read_journal(env_, path, &j));
+      Journal::Lines j;
+      HV_RETURN_IF_ERROR(Journal::read(env_, path, &j));
       if (j.header != journal_header(i, n)) {
         return Status::invalid_argument(path + ": shard " + std::to_string(i) + "/" + std::to_string(n) +
                                         " ran another version of the job or the store (or has not begun its "
@@ -553,15 +475,14 @@ class Runner {
           (missing_count > 1 ? " (and " + std::to_string(missing_count - 1) + " more units)" : "") +
           "; rerun the unfinished shards with --resume, then finalize");
     }
+    std::vector<std::string> added;
     for (const Unit& u : units_) {
       const std::string key = unit_key(u.step, u.frame);
       ++report_->units_skipped;
       step_report(u.step).skipped++;
-      if (done_.count(key)) continue;
-      HV_RETURN_IF_ERROR(journal_->append(key + "\n"));
-      done_.insert(key);
+      if (done_.insert(key).second) added.push_back(key);
     }
-    return journal_->sync();
+    return journal_.append_all(added);
   }
 
   // What `hv log` shows of the version a step makes: the job, this run (the journal's
@@ -633,7 +554,9 @@ class Runner {
     ctx.first = first_;
     ctx.last = last_;
     ctx.frame = u->frame;
-    ctx.splat_scratch = &buffer.b.splat;
+    auto [at, fresh] = buffer.b.scratch.try_emplace(&op_of(step));
+    if (fresh) at->second = op_of(step).new_scratch();
+    ctx.scratch = at->second.get();
     ctx.threads = unit_threads_;
     UnitResult r;
     u->status = op_of(step).run_unit(step, ctx, samples, &r);
@@ -652,8 +575,9 @@ class Runner {
     uint64_t largest_tile = 0;
     const uint64_t samples = samples_in_blocks_met(*store_, slice, slice_candidate_tiles(*store_, slice), &largest_tile);
     const JobStep& step = job_.steps[u.step];
-    return samples * bytes_per_slice_sample() + largest_tile * sizeof(Hypersurfel) + kSliceReadBatchBytes +
-           op_of(step).work_bytes(step, capture());
+    const Operator& op = op_of(step);
+    return samples * (sizeof(SliceSample) + op.work_bytes_per_sample(step)) + largest_tile * sizeof(Hypersurfel) +
+           kSliceReadBatchBytes + op.work_bytes(step, capture());
   }
 
   Status execute() {
@@ -691,9 +615,7 @@ class Runner {
     };
     pipe.label = [&](Unit* const& u) { return where(u); };
     pipe.finish = [&](Unit*& u) {
-      Status s = journal_->append(unit_key(u->step, u->frame) + "\n");
-      if (s.is_ok()) s = journal_->sync();
-      HV_RETURN_IF_ERROR(s.with_context(where(u)));
+      HV_RETURN_IF_ERROR(journal_.append(unit_key(u->step, u->frame)).with_context(where(u)));
       spdlog::debug("step {} ({}) frame {}: {} samples, {} tiles read, {:.3f} s", u->step + 1,
                     job_.steps[u->step].op, u->frame, u->samples, u->tiles_read, u->seconds);
       StepReport& sr = step_report(u->step);
@@ -747,7 +669,7 @@ class Runner {
   // them (unit_bytes).
   struct Buffers {
     std::vector<SliceSample> samples;
-    SplatScratch splat;
+    std::map<const Operator*, std::unique_ptr<UnitScratch>> scratch;  // each operator's (new_scratch)
   };
   struct UnitBuffers {
     explicit UnitBuffers(const Runner* r) : runner(r) {
@@ -783,10 +705,8 @@ class Runner {
   double fps_ = 25;
   std::vector<Unit> units_;
   std::set<std::string> done_;
-  std::unique_ptr<WritableFile> journal_;
-  std::string run_id_;
-  bool resumed_ = false;
-  std::vector<std::string> journal_lines_;  // of a resumed journal, after the run line
+  Journal journal_;
+  std::string run_id_;  // the journal's, or (a dry run) the one a journal there names
 };
 
 }  // namespace
@@ -805,7 +725,6 @@ std::string RunReport::to_json() const {
     j["steps"].push_back({{"step", s.index + 1}, {"op", s.op}, {"units", s.units}, {"skipped", s.skipped},
                           {"samples", s.samples}, {"tiles_read", s.tiles_read}, {"fragments", s.fragments},
                           {"seconds", s.seconds}, {"outputs", s.outputs.size()}});
-    if (s.windows > 0) j["steps"].back()["windows"] = s.windows;
     if (!s.details.empty()) j["steps"].back()["details"] = json::parse(s.details);
   }
   return j.dump(2);

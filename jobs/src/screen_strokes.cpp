@@ -5,7 +5,6 @@
 #include <set>
 
 #include "jobs/operators/operators.h"
-#include "jobs/src/view_camera.h"
 #include "render/render.h"
 
 namespace hv {
@@ -46,7 +45,10 @@ std::string stroke_where(const JobStep& s, const std::string& option, size_t ind
 Camera stroke_camera(const JobStroke& k, const Capture* capture, const std::vector<JobStep>& steps, int first,
                      int last) {
   if (k.view == 0) return *capture->camera(k.camera);
-  return view_camera(steps[k.view - 1], capture, first, last, static_cast<int>(k.frame));
+  const JobStep& v = steps[k.view - 1];
+  Camera c;
+  find_operator_impl(v.op)->view(v, capture, first, last, static_cast<int>(k.frame), &c);  // check_strokes checked it
+  return c;
 }
 
 Status check_strokes(const JobStep& s, const std::string& option, size_t corners, const CheckContext& ctx) {
@@ -59,15 +61,16 @@ Status check_strokes(const JobStep& s, const std::string& option, size_t corners
     }
     if (k.view > 0) {
       const size_t v = static_cast<size_t>(k.view);
-      if (!ctx.steps || v > ctx.steps->size() || !view_camera_is_fixed((*ctx.steps)[v - 1])) {
+      const JobStep* r = ctx.steps && v <= ctx.steps->size() ? &(*ctx.steps)[v - 1] : nullptr;
+      const Operator* op = r ? find_operator_impl(r->op) : nullptr;
+      if (!op || !op->has_view(*r)) {
         return Status::invalid_argument(at + ": view = " + std::to_string(v) + " must be the number of a render step "
                                         "of this job whose camera is a capture camera, orbit, path or matrix");
       }
-      const JobStep& r = (*ctx.steps)[v - 1];
-      const std::string& name = r.text("camera");
-      if (name != "orbit" && name != "path" && name != "matrix" && (!ctx.capture || !ctx.capture->camera(name))) {
-        return Status::invalid_argument(at + ": view = " + std::to_string(v) + " renders through camera '" + name +
-                                        "', which the capture does not hold");
+      Camera c;
+      if (!op->view(*r, ctx.capture, ctx.first, ctx.last, static_cast<int>(k.frame), &c)) {
+        return Status::invalid_argument(at + ": view = " + std::to_string(v) + " renders through camera '" +
+                                        r->text("camera") + "', which the capture does not hold");
       }
     } else if (!ctx.capture || !ctx.capture->camera(k.camera)) {
       return Status::invalid_argument(at + ": no capture camera '" + k.camera + "'" +

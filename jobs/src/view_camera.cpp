@@ -4,6 +4,12 @@
 #include "render/camera_path.h"
 
 namespace hv {
+
+void view_size(const JobStep& s, int fallback_width, int fallback_height, int* width, int* height) {
+  *width = s.integer("width") > 0 ? static_cast<int>(s.integer("width")) : fallback_width;
+  *height = s.integer("height") > 0 ? static_cast<int>(s.integer("height")) : fallback_height;
+}
+
 namespace {
 
 Camera matrix_camera(const JobStep& s) {
@@ -11,8 +17,7 @@ Camera matrix_camera(const JobStep& s) {
   const auto& p = s.vec("world_to_camera");
   Camera c;
   c.name = "matrix";
-  c.width = s.integer("width") > 0 ? static_cast<int>(s.integer("width")) : 640;
-  c.height = s.integer("height") > 0 ? static_cast<int>(s.integer("height")) : 480;
+  view_size(s, kDefaultViewWidth, kDefaultViewHeight, &c.width, &c.height);
   for (int i = 0; i < 9; ++i) c.K(i / 3, i % 3) = k[i];
   for (int i = 0; i < 12; ++i) {
     if (i % 4 == 3) {
@@ -27,7 +32,7 @@ Camera matrix_camera(const JobStep& s) {
 }  // namespace
 
 bool view_camera_is_fixed(const JobStep& s) {
-  return s.options.count("camera") && s.options.count("orbit_centre") && s.text("camera") != "auto";
+  return s.text("camera") != "auto";
 }
 
 Camera view_camera(const JobStep& s, const Capture* capture, int first, int last, int frame) {
@@ -50,8 +55,8 @@ Camera view_camera(const JobStep& s, const Capture* capture, int first, int last
     }
     return c;
   }
-  w = w > 0 ? w : 640;
-  h = h > 0 ? h : 480;
+  w = w > 0 ? w : kDefaultViewWidth;
+  h = h > 0 ? h : kDefaultViewHeight;
   Camera intr = pinhole(w, h, s.number("fov"), CameraKey{});
   if (name == "orbit") {
     const auto& c = s.vec("orbit_centre");

@@ -12,8 +12,15 @@
 
 namespace hv {
 
-// Whether `step`'s camera is known before its slice is read: every camera but "auto"
-// (which frames the slice's bounds).
+// A render step's image size where neither the step nor a capture camera gives one.
+constexpr int kDefaultViewWidth = 640, kDefaultViewHeight = 480;
+
+// The step's width and height, each `fallback_*` where the step gives none (0).
+void view_size(const JobStep& step, int fallback_width, int fallback_height, int* width, int* height);
+
+// Whether a render step's camera is known before its slice is read: every camera but
+// "auto" (which frames the slice's bounds). Other steps ask the step's operator
+// (Operator::view), which render.splat answers with these two.
 bool view_camera_is_fixed(const JobStep& step);
 
 // `step`'s camera at output `frame` of a job over frames [first, last] (orbits and paths

@@ -137,11 +137,11 @@ TEST(Memory, GraphCutLargerThanTheBudgetRunsInWindowsUnderIt) {
   const double n_whole = sw.at("samples").get<double>(), n_windowed = sn.at("samples").get<double>();
   std::printf("[ figures  ] graph cut over %d frames: one window, peak RSS %.1f MiB, %.0f selected, %.1f s; "
               "--mem 64 MiB: %d windows, peak RSS %.1f MiB = fixed %.1f MiB + %.1f MiB, %.0f selected, %.1f s\n",
-              frames, peak_whole / 1048576.0, n_whole, sw.at("seconds").get<double>(), sn.at("windows").get<int>(),
+              frames, peak_whole / 1048576.0, n_whole, sw.at("seconds").get<double>(), sn.at("details").at("windows").get<int>(),
               peak / 1048576.0, overhead / 1048576.0, (peak - std::min(peak, overhead)) / 1048576.0, n_windowed,
               sn.at("seconds").get<double>());
-  EXPECT_EQ(sw.at("windows").get<int>(), 1);
-  EXPECT_GT(sn.at("windows").get<int>(), 2);
+  EXPECT_EQ(sw.at("details").at("windows").get<int>(), 1);
+  EXPECT_GT(sn.at("details").at("windows").get<int>(), 2);
   EXPECT_GT(peak_whole, overhead + mem) << "the whole graph must not fit the budget, or the test proves nothing";
   EXPECT_LE(peak, overhead + mem);
   EXPECT_NEAR(n_windowed, n_whole, 0.01 * n_whole);

@@ -96,10 +96,14 @@ TEST_F(JobParseTest, SplatKernelKeysOutOfRangeAreNamed) {
   expect_error("fov = 50", "fov = 50\ncolour_power = 0", {"job.toml:19:", "option 'colour_power'", "must be 1 to 4"});
   expect_error("fov = 50", "fov = 50\nview_power = 9", {"job.toml:19:", "option 'view_power'", "must be 0 to 8"});
   expect_error("fov = 50", "fov = 50\nview_power = -1", {"job.toml:19:", "option 'view_power'", "must be 0 to 8"});
+  // Named values are checked by the parser, at the value, with the nearest name.
   expect_error("fov = 50", "fov = 50\npng_compression = \"best\"",
-               {"job.toml:19:", "option 'png_compression'", "must be 'fast' or 'small'"});
+               {"job.toml:19:19", "option 'png_compression' must be one of 'fast', 'small', not 'best'"});
   expect_error("fov = 50", "fov = 50\nexr_compression = \"dwaa\"",
-               {"job.toml:19:", "option 'exr_compression'", "must be 'zip', 'zips', 'piz', 'rle' or 'none'"});
+               {"job.toml:19:19", "option 'exr_compression' must be one of 'zip', 'zips', 'piz', 'rle', 'none', not 'dwaa'"});
+  expect_error("fov = 50", "fov = 50\nexr_compression = \"zipp\"", {"job.toml:19:19", "did you mean 'zip'"});
+  expect_error("fov = 50", "fov = 50\nlight = \"sun\"",
+               {"job.toml:19:9", "option 'light' must be one of '', 'directional', 'spot', 'point', not 'sun'"});
   Job job;
   std::string ok = kJob;
   ok.replace(ok.find("fov = 50"), 8, "fov = 50\ncutoff = 3\ncolour_power = 1");

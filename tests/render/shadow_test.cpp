@@ -182,8 +182,12 @@ TEST(Shadow, AMagnifiedSurfaceShowsItsNearSideNotWhatIsBehindIt) {
     std::printf("[ figures  ] surface_radius %.1f: %d of %d pixels of the sphere show a point inside it\n", radius,
                 farther, shown);
     ASSERT_GT(shown, 15000);
-    if (radius == 2.0) EXPECT_EQ(farther, 0) << "the default shows the near side everywhere";
-    if (radius == 1.0) EXPECT_GT(farther, shown / 4) << "the old core: see-through (the test can fail)";
+    if (radius == 2.0) {
+      EXPECT_EQ(farther, 0) << "the default shows the near side everywhere";
+    }
+    if (radius == 1.0) {
+      EXPECT_GT(farther, shown / 4) << "the old core: see-through (the test can fail)";
+    }
   }
 }
 
