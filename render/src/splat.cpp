@@ -256,6 +256,361 @@ void size_for(std::vector<T>* v, size_t n) {
 
 }  // namespace
 
+namespace {
+
+// What every screen tile of a frame reads: the projected splats binned by tile, the view
+// and the options (splat_render's phases 1 and 2 make them).
+struct FrameTiles {
+  const Camera& cam;
+  const SplatOptions& o;
+  const std::vector<Projected>& proj;
+  const std::vector<uint32_t>& binned;
+  const std::vector<size_t>& tile_begin;
+  int tpx, tiles_x;
+  int stride;  // a tile's pixel rows in its arrays
+  bool core_boxes;
+  float core2, cut2;
+  Eigen::Matrix3d kinv;                         // the view's inverse intrinsics
+  std::vector<Eigen::Vector3d> centres_in_view;  // the capture cameras', for the free-space rule
+};
+
+// Phase 3 of splat_render for one screen tile, in its four passes over the tile's buffers:
+// the depth of the visible surface, the view weights and the free-space rule, the
+// accumulation into front and back layers, and the resolve of front over back.
+class TileRender {
+ public:
+  TileRender(const FrameTiles& f, size_t t, TileBuffers* tb)
+      : f_(f), cam(f.cam), o(f.o), proj(f.proj), stride(f.stride), core_boxes(f.core_boxes), core2(f.core2),
+        cut2(f.cut2), t_(t), tb(*tb), zmin(tb->zmin), zany(tb->zany), amin(tb->amin), zcarve(tb->zcarve),
+        zcarve_lo(tb->zcarve_lo) {
+    const int tx = static_cast<int>(t % f.tiles_x), ty = static_cast<int>(t / f.tiles_x);
+    x0 = tx * f.tpx;
+    y0 = ty * f.tpx;
+    x1 = std::min(cam.width, x0 + f.tpx);
+    y1 = std::min(cam.height, y0 + f.tpx);
+    n_px = static_cast<size_t>(stride) * (y1 - y0);
+  }
+  // The splats binned to this tile, in input order.
+  struct Bin {
+    const uint32_t* b;
+    const uint32_t* e;
+    const uint32_t* begin() const { return b; }
+    const uint32_t* end() const { return e; }
+  };
+  Bin bin() const { return Bin{f_.binned.data() + f_.tile_begin[t_], f_.binned.data() + f_.tile_begin[t_ + 1]}; }
+
+  // zmin: the nearest core per pixel; zany (keep_nearest_depth): the nearest of any splat.
+  void depth_pass() {
+    // Locals, as the passes were written before they were methods: the compiler keeps them in
+    // registers across the vector stores (members would be reloaded through this).
+    const std::vector<Projected>& proj = this->proj;
+    std::vector<float>&zmin = this->zmin, &zany = this->zany;
+    const size_t n_px = this->n_px;
+    zmin.assign(n_px, kInf);
+    zany.assign(o.keep_nearest_depth ? n_px : 0, kInf);
+    for (uint32_t i : bin()) {
+      const Projected& p = proj[i];
+      if (p.evidence) continue;
+      visit4(p, true, [&](size_t px, float4, int4 in) { min_into(&zmin[px], in, p.z); });
+      if (!zany.empty()) visit4(p, false, [&](size_t px, float4, int4 in) { min_into(&zany[px], in, p.z); });
+    }
+  }
+
+  // a_min per pixel, and the free-space rule (view-weighted renders only).
+  void view_pass() {
+    // Locals, as the passes were written before they were methods: the compiler keeps them in
+    // registers across the vector stores (members would be reloaded through this).
+    const std::vector<Projected>& proj = this->proj;
+    std::vector<float>&zmin = this->zmin, &amin = this->amin, &zcarve = this->zcarve, &zcarve_lo = this->zcarve_lo;
+    const bool weighted = this->weighted;
+    const float tol = this->tol;
+    const int x0 = this->x0, y0 = this->y0, x1 = this->x1, y1 = this->y1, stride = this->stride;
+    const size_t n_px = this->n_px;
+    // View weighting: per pixel, the smallest view angle a_min among the splats whose
+    // core forms the visible surface; a sample's colour weight is
+    // ((a_min + e) / (a + e))^view_power, so the camera nearest the view dominates
+    // wherever it sees the surface, reproduces its own view, and cameras blend
+    // smoothly where they see it about equally well (unstructured lumigraph rendering [4]).
+    amin.assign(weighted ? n_px : 0, kInf);
+    zcarve.assign(weighted ? n_px : 0, 0.0f);
+    zcarve_lo.clear();
+    if (weighted) {
+      // Per pixel: the cameras whose cores form the front surface, and behind it the
+      // core of the best-placed camera (smallest view angle) with its depth.
+      // The cameras as two 32-bit masks, lo (0-31) and hi (32-63), so four pixels are one int4.
+      std::vector<uint32_t>&front_lo = tb.front_lo, &front_hi = tb.front_hi, &back_cam = tb.back_cam;
+      std::vector<float>&back_a = tb.back_a, &back_z = tb.back_z;
+      front_lo.assign(n_px, 0);
+      front_hi.assign(n_px, 0);
+      back_cam.assign(n_px, 0);
+      back_a.assign(n_px, kInf);
+      back_z.assign(n_px, 0.0f);
+      for (uint32_t i : bin()) {
+        const Projected& p = proj[i];
+        if (p.view_a < 0) continue;
+        const int32_t bit = p.camera < 64 ? static_cast<int32_t>(uint32_t{1} << (p.camera & 31)) : 0;
+        std::vector<uint32_t>& front_cams = p.camera < 32 ? front_lo : front_hi;
+        visit4(p, true, [&](size_t px, float4, int4 in) {
+          const float4 zm = load4(&zmin[px]);
+          const int4 front = in & (p.z <= zm * tol);
+          // Evidence never forms the front, but on the drawn surface (within
+          // depth_tolerance of it either way) it is weighted as a part of it: a camera
+          // nearer the view that saw that surface unselected there makes the others'
+          // selected samples as faint as in the whole frame. Nearer, it occludes, which a
+          // cutout ignores.
+          const int4 on = p.evidence ? front & (p.z * tol >= zm) : front;
+          store4(&amin[px], select4(on, min4(load4(&amin[px]), splat4(p.view_a)), load4(&amin[px])));
+          store4(&front_cams[px], load4(&front_cams[px]) | (on & bit));
+          if (!p.measured_here) return;
+          const float4 ba = load4(&back_a[px]);
+          // Where no drawn core lies (a cutout's evidence alone), evidence is a candidate too.
+          const int4 back = in & ~(front & (zm < splat4(kInf))) & (p.view_a < ba);
+          store4(&back_a[px], select4(back, splat4(p.view_a), ba));
+          store4(&back_z[px], select4(back, splat4(p.z), load4(&back_z[px])));
+          store4(&back_cam[px], (back & static_cast<int32_t>(p.camera)) | (load4(&back_cam[px]) & ~back));
+        });
+      }
+      // A camera that saw the far surface along a line of sight passing within a
+      // pixel of the front surface's place, and saw nothing there itself, measured that
+      // place as empty: the front surface there is a footprint overshooting a
+      // silhouette (or a flying pixel), and the far surface is the visible one. At an
+      // input camera's own view its lines of sight are the view's rays, so its own
+      // measurements decide every pixel it saw.
+      for (int y = y0; y < y1; ++y) {
+        for (int x = x0; x < x1; ++x) {
+          const size_t lp = static_cast<size_t>(y - y0) * stride + (x - x0);
+          if (!std::isfinite(back_a[lp])) continue;
+          const uint32_t c = back_cam[lp];
+          const bool cored = std::isfinite(zmin[lp]);
+          // It saw the front too (a real edge); past 64 cameras that is not tracked: keep.
+          if (cored && (c >= 64 || (((c < 32 ? front_lo[lp] : front_hi[lp]) >> (c & 31)) & 1))) continue;
+          const double row = cam.bottom_left_origin ? cam.height - 1 - y : y;
+          const Eigen::Vector3d ray = f_.kinv * Eigen::Vector3d(x, row, 1.0);  // z = 1
+          const double zb = back_z[lp];
+          const Eigen::Vector3d& a = f_.centres_in_view[c];
+          if (!(zb - a.z() > 1e-9)) continue;
+          if (cored) {
+            const double zf = zmin[lp];
+            if (zf <= a.z()) continue;
+            const double sight = (zf - a.z()) / (zb - a.z());  // along a -> far point, at the front's depth
+            const Eigen::Vector3d at = a + sight * (ray * zb - a);
+            const double off_px = cam.K(0, 0) * (at - ray * zf).head<2>().norm() / zf;
+            if (off_px > 1.0) continue;
+          } else {
+            // No drawn core here, only a cutout's evidence: the drawn splats' outer
+            // footprints reaching this pixel lie where camera c saw through to the
+            // evidence. Its line of sight stays within a pixel of this pixel's ray from
+            // the evidence's depth zb in to z_lo = zb fx g / (1 + fx g), with g its
+            // offset from the ray per unit of depth; splats in [z_lo, zb / tol) are
+            // dropped (at c's own view g = 0: every one nearer).
+            const double fg = cam.K(0, 0) * (a.head<2>() - a.z() * ray.head<2>()).norm() / (zb - a.z());
+            const float z_lo = static_cast<float>(std::max(zb * fg / (1 + fg), a.z()));
+            if (!(z_lo < zb / tol)) continue;
+            if (zcarve_lo.empty()) zcarve_lo.assign(n_px, 0.0f);
+            zcarve_lo[lp] = z_lo;
+          }
+          zcarve[lp] = static_cast<float>(zb / tol);
+          zmin[lp] = static_cast<float>(zb);  // the far surface is the visible one
+          amin[lp] = back_a[lp];
+        }
+      }
+      // a_min as (a_min + e)^view_power; +inf where no core formed the surface (no weighting).
+      for (float& a : amin) a = std::isfinite(a) ? static_cast<float>(view_pow(a + kViewEpsDeg, o.view_power)) : a;
+    }
+  }
+
+  void accumulate() {
+    // Locals, as the passes were written before they were methods: the compiler keeps them in
+    // registers across the vector stores (members would be reloaded through this).
+    const std::vector<Projected>& proj = this->proj;
+    const std::vector<float>&zmin = this->zmin, &amin = this->amin, &zcarve = this->zcarve, &zcarve_lo = this->zcarve_lo;
+    const bool weighted = this->weighted;
+    const float tol = this->tol;
+    const size_t n_px = this->n_px;
+    // Accumulation, four pixels of a row at a time: w = exp(-r^2 / 2) inside the cutoff,
+    // into the front layer where the splat is within depth_tolerance of the visible
+    // surface, else the back layer; the other layer and the pixels outside get zero
+    // weights, which leave every sum as it was.
+    std::vector<float>& zfront = tb.zfront;  // the front layer's far bound
+    zfront.resize(n_px);
+    for (size_t k = 0; k < n_px; ++k) zfront[k] = zmin[k] * tol;
+    Layers &front = tb.front, &back = tb.back;
+    front.reset(n_px, true);
+    back.reset(n_px, false);
+    // w = t^4 with t = exp(-r^2 / 8), and w^colour_power for colour_power = q / 4 (q =
+    // 4..16, the default 1.25 among them) is t^q: one exp a fragment; other powers take
+    // a second exp.
+    const double q4 = 4 * o.colour_power;
+    const int quarters = q4 == std::floor(q4) && q4 >= 4 && q4 <= 16 ? static_cast<int>(q4) : 0;
+    const float colour_power = static_cast<float>(o.colour_power);
+    const float4 inf4 = splat4(std::numeric_limits<float>::infinity());
+    const float4 zero = splat4(0.0f), one = splat4(1.0f);
+    int4 frags4 = {0, 0, 0, 0};  // fragments inside the cutoff, by lane
+    const bool carve_lo = !zcarve_lo.empty();  // some pixel's carve has a near end
+    for (uint32_t i : bin()) {
+      const Projected& p = proj[i];
+      if (p.evidence) continue;
+      const bool view_weighted = p.view_a >= 0;
+      visit4(p, false, [&](size_t px, float4 r2, int4 in) {
+        frags4 -= in;
+        if (weighted) {
+          const int4 carved = p.z < load4(&zcarve[px]);
+          in &= carve_lo ? ~(carved & (p.z >= load4(&zcarve_lo[px]))) : ~carved;
+        }
+        // The geometric weight w = t^4 whatever the colour power, so coverage, alpha and
+        // depth are the same bits at every power; the colour weight kw = w^colour_power.
+        const float4 e = exp4_nonpositive(-0.125f * r2), e2 = e * e;
+        const float4 w = select4(in, e2 * e2, zero);
+        float4 kw = w;
+        if (quarters) {
+          for (int k = 4; k < quarters; ++k) kw *= e;
+        } else {
+          kw = select4(in, exp4_nonpositive(-0.5f * colour_power * r2), zero);
+        }
+        float4 cw = w;
+        if (view_weighted) {  // Sect. 6: ((a_min + e) / (a + e))^p, the two powers taken apart
+          const float4 am = load4(&amin[px]);
+          const float4 vwf = select4(am < inf4, min4(one, am * p.view_b) + 1e-6f, one);
+          cw = w * vwf;
+          kw *= vwf;
+        }
+        const int4 in_front = p.z <= load4(&zfront[px]);
+        front.add4(px, select4(in_front, w, zero), select4(in_front, cw, zero), select4(in_front, kw, zero), p);
+        const int4 in_back = in & ~in_front;  // rare: behind the surface, at silhouettes
+        if (any4(in_back)) {
+          back.add4(px, select4(in_back, w, zero), select4(in_back, cw, zero), select4(in_back, kw, zero), p);
+        }
+      });
+    }
+    for (int k = 0; k < 4; ++k) frags_ += static_cast<uint64_t>(frags4[k]);
+  }
+
+  void resolve(Image* out) const {
+    // Locals, as the passes were written before they were methods: the compiler keeps them in
+    // registers across the vector stores (members would be reloaded through this).
+    const std::vector<float>&zmin = this->zmin, &zany = this->zany;
+    const int x0 = this->x0, y0 = this->y0, x1 = this->x1, y1 = this->y1, stride = this->stride;
+    // Resolve: front over back, premultiplied.
+    for (int y = y0; y < y1; ++y) {
+      for (int x = x0; x < x1; ++x) {
+        const size_t lp = static_cast<size_t>(y - y0) * stride + (x - x0);
+        const size_t ip = static_cast<size_t>(y) * cam.width + x;
+        const int k4 = static_cast<int>(lp & 3);
+        const Sums& fs = tb.front.at(lp);
+        const Sums& bs = tb.back.at(lp);
+        float* dst = &out->rgba[4 * ip];
+        auto coverage = [&](float wc) { return static_cast<float>(std::min(1.0, wc / o.coverage_weight)); };
+        const float fwc = fs.wc[k4], bwc = bs.wc[k4];
+        float af = 0, ab = 0;
+        if (fwc > 0) af = (fs.wa[k4] / fwc) * coverage(fwc);
+        if (bwc > 0) ab = (bs.wa[k4] / bwc) * coverage(bwc);
+        const float a = af + (1 - af) * ab;
+        const float fc[3] = {fs.r[k4], fs.g[k4], fs.b[k4]};
+        const float bc[3] = {bs.r[k4], bs.g[k4], bs.b[k4]};
+        const float fk = fs.wk[k4], bk = bs.wk[k4];  // the colour weights' sums
+        for (int k = 0; k < 3; ++k) {
+          const float cf = fwc > 0 && fk > 0 ? fc[k] / fk : 0, cb = bwc > 0 && bk > 0 ? bc[k] / bk : 0;
+          dst[k] = af * cf + (1 - af) * ab * cb;
+        }
+        dst[3] = a;
+        if (!zany.empty()) {
+          const float zn = std::isfinite(zmin[lp]) ? zmin[lp] : zany[lp];
+          if (std::isfinite(zn)) out->z_nearest[ip] = zn;
+        }
+        if (fs.w[k4] > 0) {
+          out->z[ip] = fs.wz[k4] / fs.w[k4];
+          out->id[ip] = static_cast<uint32_t>(fs.id[k4]);
+        } else if (bs.w[k4] > 0) {
+          out->z[ip] = bs.wz[k4] / bs.w[k4];
+          out->id[ip] = static_cast<uint32_t>(bs.id[k4]);
+        } else {
+          out->z[ip] = 0;  // empty (Image)
+          out->id[ip] = 0;
+        }
+      }
+    }
+  }
+
+  uint64_t fragments() const { return frags_; }
+
+ private:
+  static void min_into(float* z, int4 in, float zs) {
+    const float4 old = load4(z);
+    store4(z, select4(in, min4(old, splat4(zs)), old));
+  }
+  // The columns [*xl, *xr] of row y inside the splat's ellipse r^2 <= r2max (a little
+  // wider for rounding; callers test r^2 itself) and the tile; false if none.
+  bool row_span(const Projected& p, int y, float r2max, int* xl, int* xr) const {
+    const float dy = y - p.v;
+    const float disc = p.b * p.b * dy * dy - p.a * (p.c * dy * dy - r2max);
+    if (disc < -1e-3f * p.a * r2max) return false;
+    const float half = std::sqrt(std::max(disc, 0.0f)) * p.inv_a + 1e-2f, mid = p.u - p.b * dy * p.inv_a;
+    const int lo = std::max(p.x0, x0), hi = std::min(p.x1, x1 - 1);
+    // Clamped to just outside the box, then rounded inwards.
+    const float l = std::clamp(mid - half, lo - 1.0f, hi + 1.0f), r = std::clamp(mid + half, lo - 1.0f, hi + 1.0f);
+    *xl = std::max(lo, ceil_to_int(l));
+    *xr = std::min(hi, floor_to_int(r));
+    return *xl <= *xr;
+  }
+  // Calls fn(first pixel, r^2, lanes inside) for every group of four neighbouring
+  // pixels of a row that meets the splat's ellipse r^2 <= r2max inside the tile (the
+  // core, r2max = 1, for the depth and view passes; the cutoff for accumulation).
+  template <class Fn>
+  void visit4(const Projected& p, bool core, Fn&& fn) const {
+    // The tile's bounds as locals: fn's vector stores could alias members, forcing reloads.
+    const int x0 = this->x0, y0 = this->y0, x1 = this->x1, y1 = this->y1, stride = this->stride;
+    const float4 lane = {0.0f, 1.0f, 2.0f, 3.0f};
+    const float r2max = core ? core2 : cut2;
+    core = core && core_boxes;  // else the cutoff's box holds the core too
+    // The ellipse's box (the core's or the cutoff's) inside the tile: every pixel of
+    // r^2 <= r2max lies in it (those outside fail the r^2 test below).
+    const int ya = std::max(core ? int{p.core[1]} : p.y0, y0), yb = std::min(core ? int{p.core[3]} : p.y1, y1 - 1);
+    const int xa = std::max(core ? int{p.core[0]} : p.x0, x0), xb = std::min(core ? int{p.core[2]} : p.x1, x1 - 1);
+    if (xa > xb) return;
+    // Within one group of four columns, each row's span (a square root) would save
+    // nothing: the group is tested whole, its lanes by r^2 alone, which every pixel
+    // of the span passes and every pixel outside it fails.
+    const bool one_group = ((xa - x0) >> 2) == ((xb - x0) >> 2);
+    for (int y = ya; y <= yb; ++y) {
+      int xl = xa, xr = xb;
+      if (!one_group && !row_span(p, y, r2max, &xl, &xr)) continue;
+      const float dy = y - p.v;
+      const size_t row = static_cast<size_t>(y - y0) * stride;
+      for (int gx = (xl - x0) & ~3; gx <= xr - x0; gx += 4) {
+        const float4 xs = lane + static_cast<float>(x0 + gx);
+        const float4 dx = xs - p.u;
+        const float4 r2 = p.a * dx * dx + 2 * p.b * dx * dy + p.c * dy * dy;
+        const int4 in = (xs >= static_cast<float>(xl)) & (xs <= static_cast<float>(xr)) & (r2 <= r2max);
+        if (one_group && !any4(in)) continue;
+        fn(row + gx, r2, in);
+      }
+    }
+  }
+
+  static constexpr float kInf = std::numeric_limits<float>::infinity();
+  const FrameTiles& f_;
+  const Camera& cam;
+  const SplatOptions& o;
+  const std::vector<Projected>& proj;
+  const int stride;
+  const bool core_boxes;
+  const float core2, cut2;
+  const size_t t_;
+  TileBuffers& tb;
+  std::vector<float>& zmin;       // the visible surface's depth
+  std::vector<float>& zany;       // keep_nearest_depth: any splat's nearest, where no core is
+  std::vector<float>& amin;       // view weighting: (a_min + e)^view_power
+  std::vector<float>& zcarve;     // free space: samples nearer are dropped from the pixel
+  std::vector<float>& zcarve_lo;  // where a pixel's carve has a near end too (else empty)
+  const bool weighted = !o.camera_centres.empty();
+  const float tol = 1.0f + static_cast<float>(o.depth_tolerance);
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  size_t n_px = 0;
+  uint64_t frags_ = 0;
+};
+
+}  // namespace
+
 void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
                   const SplatOptions& o, Image* out, SplatStats* stats, SplatScratch* scratch) {
   const auto start = std::chrono::steady_clock::now();
@@ -352,287 +707,31 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
   });
   const uint64_t culled = std::accumulate(chunk_culled.begin(), chunk_culled.end(), uint64_t{0});
   const uint64_t evidence = std::accumulate(chunk_evidence.begin(), chunk_evidence.end(), uint64_t{0});
-  struct Bin {
-    const uint32_t* b;
-    const uint32_t* e;
-    const uint32_t* begin() const { return b; }
-    const uint32_t* end() const { return e; }
-  };
-  auto bin = [&](size_t t) { return Bin{binned.data() + tile_begin[t], binned.data() + tile_begin[t + 1]}; };
-  // The view's inverse intrinsics and the capture cameras' centres in view coordinates,
-  // for the free-space rule.
-  const Eigen::Matrix3d kinv = cam.K.inverse();
+  // 3. Each tile: its depth pass, view weights, accumulation and resolve (TileRender).
   std::vector<Eigen::Vector3d> centres_in_view;
   for (const Eigen::Vector3d& c : o.camera_centres) centres_in_view.push_back(cam.R * c + cam.t);
-
-  // 3. Each tile: depth pass, then accumulation into front and back layers.
-  const float core2 = static_cast<float>(o.surface_radius * o.surface_radius),
-              cut2 = static_cast<float>(o.cutoff * o.cutoff);
-  const int stride = (tpx + 3) & ~3;  // a tile's pixel rows in its arrays
+  const FrameTiles frame{cam,
+                         o,
+                         proj,
+                         binned,
+                         tile_begin,
+                         tpx,
+                         tiles_x,
+                         (tpx + 3) & ~3,
+                         core_boxes,
+                         static_cast<float>(o.surface_radius * o.surface_radius),
+                         static_cast<float>(o.cutoff * o.cutoff),
+                         cam.K.inverse(),
+                         std::move(centres_in_view)};
   std::atomic<uint64_t> fragments{0};
   arena.execute([&] {
     tbb::parallel_for(size_t{0}, n_tiles, [&](size_t t) {
-      const int tx = static_cast<int>(t % tiles_x), ty = static_cast<int>(t / tiles_x);
-      const int x0 = tx * tpx, y0 = ty * tpx;
-      const int x1 = std::min(cam.width, x0 + tpx), y1 = std::min(cam.height, y0 + tpx);
-      const size_t n_px = static_cast<size_t>(stride) * (y1 - y0);
-      constexpr float kInf = std::numeric_limits<float>::infinity();
-      TileBuffers& tb = buf.tiles.local();
-      std::vector<float>& zmin = tb.zmin;
-      zmin.assign(n_px, kInf);
-      // keep_nearest_depth: the nearest depth of any splat reaching a pixel, where no core does.
-      std::vector<float>& zany = tb.zany;
-      zany.assign(o.keep_nearest_depth ? n_px : 0, kInf);
-      uint64_t frags = 0;
-      // The columns [*xl, *xr] of row y inside the splat's ellipse r^2 <= r2max (a little
-      // wider for rounding; callers test r^2 itself) and the tile; false if none.
-      auto row_span = [&](const Projected& p, int y, float r2max, int* xl, int* xr) {
-        const float dy = y - p.v;
-        const float disc = p.b * p.b * dy * dy - p.a * (p.c * dy * dy - r2max);
-        if (disc < -1e-3f * p.a * r2max) return false;
-        const float half = std::sqrt(std::max(disc, 0.0f)) * p.inv_a + 1e-2f, mid = p.u - p.b * dy * p.inv_a;
-        const int lo = std::max(p.x0, x0), hi = std::min(p.x1, x1 - 1);
-        // Clamped to just outside the box, then rounded inwards.
-        const float l = std::clamp(mid - half, lo - 1.0f, hi + 1.0f), r = std::clamp(mid + half, lo - 1.0f, hi + 1.0f);
-        *xl = std::max(lo, ceil_to_int(l));
-        *xr = std::min(hi, floor_to_int(r));
-        return *xl <= *xr;
-      };
-      // Calls fn(first pixel, r^2, lanes inside) for every group of four neighbouring
-      // pixels of a row that meets the splat's ellipse r^2 <= r2max inside the tile (the
-      // core, r2max = 1, for the depth and view passes; the cutoff for accumulation).
-      const float4 lane = {0.0f, 1.0f, 2.0f, 3.0f};
-      auto visit4 = [&](const Projected& p, bool core, auto&& fn) {
-        const float r2max = core ? core2 : cut2;
-        core = core && core_boxes;  // else the cutoff's box holds the core too
-        // The ellipse's box (the core's or the cutoff's) inside the tile: every pixel of
-        // r^2 <= r2max lies in it (those outside fail the r^2 test below).
-        const int ya = std::max(core ? int{p.core[1]} : p.y0, y0), yb = std::min(core ? int{p.core[3]} : p.y1, y1 - 1);
-        const int xa = std::max(core ? int{p.core[0]} : p.x0, x0), xb = std::min(core ? int{p.core[2]} : p.x1, x1 - 1);
-        if (xa > xb) return;
-        // Within one group of four columns, each row's span (a square root) would save
-        // nothing: the group is tested whole, its lanes by r^2 alone, which every pixel
-        // of the span passes and every pixel outside it fails.
-        const bool one_group = ((xa - x0) >> 2) == ((xb - x0) >> 2);
-        for (int y = ya; y <= yb; ++y) {
-          int xl = xa, xr = xb;
-          if (!one_group && !row_span(p, y, r2max, &xl, &xr)) continue;
-          const float dy = y - p.v;
-          const size_t row = static_cast<size_t>(y - y0) * stride;
-          for (int gx = (xl - x0) & ~3; gx <= xr - x0; gx += 4) {
-            const float4 xs = lane + static_cast<float>(x0 + gx);
-            const float4 dx = xs - p.u;
-            const float4 r2 = p.a * dx * dx + 2 * p.b * dx * dy + p.c * dy * dy;
-            const int4 in = (xs >= static_cast<float>(xl)) & (xs <= static_cast<float>(xr)) & (r2 <= r2max);
-            if (one_group && !any4(in)) continue;
-            fn(row + gx, r2, in);
-          }
-        }
-      };
-      auto min_into = [](float* z, int4 in, float zs) {
-        const float4 old = load4(z);
-        store4(z, select4(in, min4(old, splat4(zs)), old));
-      };
-      for (uint32_t i : bin(t)) {
-        const Projected& p = proj[i];
-        if (p.evidence) continue;
-        visit4(p, true, [&](size_t px, float4, int4 in) { min_into(&zmin[px], in, p.z); });
-        if (!zany.empty()) visit4(p, false, [&](size_t px, float4, int4 in) { min_into(&zany[px], in, p.z); });
-      }
-      // View weighting: per pixel, the smallest view angle a_min among the splats whose
-      // core forms the visible surface; a sample's colour weight is
-      // ((a_min + e) / (a + e))^view_power, so the camera nearest the view dominates
-      // wherever it sees the surface, reproduces its own view, and cameras blend
-      // smoothly where they see it about equally well (unstructured lumigraph rendering [4]).
-      const bool weighted = !o.camera_centres.empty();
-      std::vector<float>& amin = tb.amin;
-      amin.assign(weighted ? n_px : 0, kInf);
-      // Free space: samples nearer than zcarve are dropped from the pixel (below).
-      std::vector<float>& zcarve = tb.zcarve;
-      zcarve.assign(weighted ? n_px : 0, 0.0f);
-      // Where a pixel's carve has a near end too (no drawn core there): else empty.
-      std::vector<float>& zcarve_lo = tb.zcarve_lo;
-      zcarve_lo.clear();
-      const float tol = 1.0f + static_cast<float>(o.depth_tolerance);
-      if (weighted) {
-        // Per pixel: the cameras whose cores form the front surface, and behind it the
-        // core of the best-placed camera (smallest view angle) with its depth.
-        // The cameras as two 32-bit masks, lo (0-31) and hi (32-63), so four pixels are one int4.
-        std::vector<uint32_t>&front_lo = tb.front_lo, &front_hi = tb.front_hi, &back_cam = tb.back_cam;
-        std::vector<float>&back_a = tb.back_a, &back_z = tb.back_z;
-        front_lo.assign(n_px, 0);
-        front_hi.assign(n_px, 0);
-        back_cam.assign(n_px, 0);
-        back_a.assign(n_px, kInf);
-        back_z.assign(n_px, 0.0f);
-        for (uint32_t i : bin(t)) {
-          const Projected& p = proj[i];
-          if (p.view_a < 0) continue;
-          const int32_t bit = p.camera < 64 ? static_cast<int32_t>(uint32_t{1} << (p.camera & 31)) : 0;
-          std::vector<uint32_t>& front_cams = p.camera < 32 ? front_lo : front_hi;
-          visit4(p, true, [&](size_t px, float4, int4 in) {
-            const float4 zm = load4(&zmin[px]);
-            const int4 front = in & (p.z <= zm * tol);
-            // Evidence never forms the front, but on the drawn surface (within
-            // depth_tolerance of it either way) it is weighted as a part of it: a camera
-            // nearer the view that saw that surface unselected there makes the others'
-            // selected samples as faint as in the whole frame. Nearer, it occludes, which a
-            // cutout ignores.
-            const int4 on = p.evidence ? front & (p.z * tol >= zm) : front;
-            store4(&amin[px], select4(on, min4(load4(&amin[px]), splat4(p.view_a)), load4(&amin[px])));
-            store4(&front_cams[px], load4(&front_cams[px]) | (on & bit));
-            if (!p.measured_here) return;
-            const float4 ba = load4(&back_a[px]);
-            // Where no drawn core lies (a cutout's evidence alone), evidence is a candidate too.
-            const int4 back = in & ~(front & (zm < splat4(kInf))) & (p.view_a < ba);
-            store4(&back_a[px], select4(back, splat4(p.view_a), ba));
-            store4(&back_z[px], select4(back, splat4(p.z), load4(&back_z[px])));
-            store4(&back_cam[px], (back & static_cast<int32_t>(p.camera)) | (load4(&back_cam[px]) & ~back));
-          });
-        }
-        // A camera that saw the far surface along a line of sight passing within a
-        // pixel of the front surface's place, and saw nothing there itself, measured that
-        // place as empty: the front surface there is a footprint overshooting a
-        // silhouette (or a flying pixel), and the far surface is the visible one. At an
-        // input camera's own view its lines of sight are the view's rays, so its own
-        // measurements decide every pixel it saw.
-        for (int y = y0; y < y1; ++y) {
-          for (int x = x0; x < x1; ++x) {
-            const size_t lp = static_cast<size_t>(y - y0) * stride + (x - x0);
-            if (!std::isfinite(back_a[lp])) continue;
-            const uint32_t c = back_cam[lp];
-            const bool cored = std::isfinite(zmin[lp]);
-            // It saw the front too (a real edge); past 64 cameras that is not tracked: keep.
-            if (cored && (c >= 64 || (((c < 32 ? front_lo[lp] : front_hi[lp]) >> (c & 31)) & 1))) continue;
-            const double row = cam.bottom_left_origin ? cam.height - 1 - y : y;
-            const Eigen::Vector3d ray = kinv * Eigen::Vector3d(x, row, 1.0);  // z = 1
-            const double zb = back_z[lp];
-            const Eigen::Vector3d& a = centres_in_view[c];
-            if (!(zb - a.z() > 1e-9)) continue;
-            if (cored) {
-              const double zf = zmin[lp];
-              if (zf <= a.z()) continue;
-              const double sight = (zf - a.z()) / (zb - a.z());  // along a -> far point, at the front's depth
-              const Eigen::Vector3d at = a + sight * (ray * zb - a);
-              const double off_px = cam.K(0, 0) * (at - ray * zf).head<2>().norm() / zf;
-              if (off_px > 1.0) continue;
-            } else {
-              // No drawn core here, only a cutout's evidence: the drawn splats' outer
-              // footprints reaching this pixel lie where camera c saw through to the
-              // evidence. Its line of sight stays within a pixel of this pixel's ray from
-              // the evidence's depth zb in to z_lo = zb fx g / (1 + fx g), with g its
-              // offset from the ray per unit of depth; splats in [z_lo, zb / tol) are
-              // dropped (at c's own view g = 0: every one nearer).
-              const double fg = cam.K(0, 0) * (a.head<2>() - a.z() * ray.head<2>()).norm() / (zb - a.z());
-              const float z_lo = static_cast<float>(std::max(zb * fg / (1 + fg), a.z()));
-              if (!(z_lo < zb / tol)) continue;
-              if (zcarve_lo.empty()) zcarve_lo.assign(n_px, 0.0f);
-              zcarve_lo[lp] = z_lo;
-            }
-            zcarve[lp] = static_cast<float>(zb / tol);
-            zmin[lp] = static_cast<float>(zb);  // the far surface is the visible one
-            amin[lp] = back_a[lp];
-          }
-        }
-        // a_min as (a_min + e)^view_power; +inf where no core formed the surface (no weighting).
-        for (float& a : amin) a = std::isfinite(a) ? static_cast<float>(view_pow(a + kViewEpsDeg, o.view_power)) : a;
-      }
-      // Accumulation, four pixels of a row at a time: w = exp(-r^2 / 2) inside the cutoff,
-      // into the front layer where the splat is within depth_tolerance of the visible
-      // surface, else the back layer; the other layer and the pixels outside get zero
-      // weights, which leave every sum as it was.
-      std::vector<float>& zfront = tb.zfront;  // the front layer's far bound
-      zfront.resize(n_px);
-      for (size_t k = 0; k < n_px; ++k) zfront[k] = zmin[k] * tol;
-      Layers &front = tb.front, &back = tb.back;
-      front.reset(n_px, true);
-      back.reset(n_px, false);
-      // w = t^4 with t = exp(-r^2 / 8), and w^colour_power for colour_power = q / 4 (q =
-      // 4..16, the default 1.25 among them) is t^q: one exp a fragment; other powers take
-      // a second exp.
-      const double q4 = 4 * o.colour_power;
-      const int quarters = q4 == std::floor(q4) && q4 >= 4 && q4 <= 16 ? static_cast<int>(q4) : 0;
-      const float colour_power = static_cast<float>(o.colour_power);
-      const float4 inf4 = splat4(std::numeric_limits<float>::infinity());
-      const float4 zero = splat4(0.0f), one = splat4(1.0f);
-      int4 frags4 = {0, 0, 0, 0};  // fragments inside the cutoff, by lane
-      const bool carve_lo = !zcarve_lo.empty();  // some pixel's carve has a near end
-      for (uint32_t i : bin(t)) {
-        const Projected& p = proj[i];
-        if (p.evidence) continue;
-        const bool view_weighted = p.view_a >= 0;
-        visit4(p, false, [&](size_t px, float4 r2, int4 in) {
-          frags4 -= in;
-          if (weighted) {
-            const int4 carved = p.z < load4(&zcarve[px]);
-            in &= carve_lo ? ~(carved & (p.z >= load4(&zcarve_lo[px]))) : ~carved;
-          }
-          // The geometric weight w = t^4 whatever the colour power, so coverage, alpha and
-          // depth are the same bits at every power; the colour weight kw = w^colour_power.
-          const float4 e = exp4_nonpositive(-0.125f * r2), e2 = e * e;
-          const float4 w = select4(in, e2 * e2, zero);
-          float4 kw = w;
-          if (quarters) {
-            for (int k = 4; k < quarters; ++k) kw *= e;
-          } else {
-            kw = select4(in, exp4_nonpositive(-0.5f * colour_power * r2), zero);
-          }
-          float4 cw = w;
-          if (view_weighted) {  // Sect. 6: ((a_min + e) / (a + e))^p, the two powers taken apart
-            const float4 am = load4(&amin[px]);
-            const float4 vwf = select4(am < inf4, min4(one, am * p.view_b) + 1e-6f, one);
-            cw = w * vwf;
-            kw *= vwf;
-          }
-          const int4 in_front = p.z <= load4(&zfront[px]);
-          front.add4(px, select4(in_front, w, zero), select4(in_front, cw, zero), select4(in_front, kw, zero), p);
-          const int4 in_back = in & ~in_front;  // rare: behind the surface, at silhouettes
-          if (any4(in_back)) {
-            back.add4(px, select4(in_back, w, zero), select4(in_back, cw, zero), select4(in_back, kw, zero), p);
-          }
-        });
-      }
-      for (int k = 0; k < 4; ++k) frags += static_cast<uint64_t>(frags4[k]);
-      // Resolve: front over back, premultiplied.
-      for (int y = y0; y < y1; ++y) {
-        for (int x = x0; x < x1; ++x) {
-          const size_t lp = static_cast<size_t>(y - y0) * stride + (x - x0);
-          const size_t ip = static_cast<size_t>(y) * cam.width + x;
-          const int k4 = static_cast<int>(lp & 3);
-          const Sums& fs = front.at(lp);
-          const Sums& bs = back.at(lp);
-          float* dst = &out->rgba[4 * ip];
-          auto coverage = [&](float wc) { return static_cast<float>(std::min(1.0, wc / o.coverage_weight)); };
-          const float fwc = fs.wc[k4], bwc = bs.wc[k4];
-          float af = 0, ab = 0;
-          if (fwc > 0) af = (fs.wa[k4] / fwc) * coverage(fwc);
-          if (bwc > 0) ab = (bs.wa[k4] / bwc) * coverage(bwc);
-          const float a = af + (1 - af) * ab;
-          const float fc[3] = {fs.r[k4], fs.g[k4], fs.b[k4]};
-          const float bc[3] = {bs.r[k4], bs.g[k4], bs.b[k4]};
-          const float fk = fs.wk[k4], bk = bs.wk[k4];  // the colour weights' sums
-          for (int k = 0; k < 3; ++k) {
-            const float cf = fwc > 0 && fk > 0 ? fc[k] / fk : 0, cb = bwc > 0 && bk > 0 ? bc[k] / bk : 0;
-            dst[k] = af * cf + (1 - af) * ab * cb;
-          }
-          dst[3] = a;
-          if (!zany.empty()) {
-            const float zn = std::isfinite(zmin[lp]) ? zmin[lp] : zany[lp];
-            if (std::isfinite(zn)) out->z_nearest[ip] = zn;
-          }
-          if (fs.w[k4] > 0) {
-            out->z[ip] = fs.wz[k4] / fs.w[k4];
-            out->id[ip] = static_cast<uint32_t>(fs.id[k4]);
-          } else if (bs.w[k4] > 0) {
-            out->z[ip] = bs.wz[k4] / bs.w[k4];
-            out->id[ip] = static_cast<uint32_t>(bs.id[k4]);
-          } else {
-            out->z[ip] = 0;  // empty (Image)
-            out->id[ip] = 0;
-          }
-        }
-      }
-      fragments += frags;
+      TileRender tile(frame, t, &buf.tiles.local());
+      tile.depth_pass();
+      tile.view_pass();
+      tile.accumulate();
+      tile.resolve(out);
+      fragments += tile.fragments();
     });
   });
   if (stats) {
