@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "store/camera.h"
@@ -50,7 +51,9 @@ Status check_display_transform(const DisplayTransform& t);
 // An EXR's lossless compression, as Nuke's Write node names them: zip (16 scanlines a
 // block, the default), zips (one), piz (wavelet), rle, none.
 enum class ExrCompression { kZip, kZips, kPiz, kRle, kNone };
-// "zip", "zips", "piz", "rle" or "none"; false for any other name.
+// Their names, in that order ("zip", "zips", "piz", "rle", "none").
+const std::vector<std::pair<std::string, ExrCompression>>& exr_compression_names();
+// The compression of that name; false for any other name.
 bool exr_compression_named(const std::string& name, ExrCompression* out);
 // How a render's frame files are compressed (render.splat's exr_compression and
 // png_compression; the defaults of write_exr and write_png).

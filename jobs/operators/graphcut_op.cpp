@@ -273,18 +273,21 @@ class GraphCutOp final : public Operator {
   // The cut's error is about one part of its input (CutPart): name that part as the step
   // spells it, the first of its options the step gives.
   static Status option_error(const JobStep& s, const Status& st, CutPart part) {
-    auto first_given = [&](std::initializer_list<const char*> options) {
-      for (const char* o : options) {
+    // The views' tables first, then the camera's points, then the sphere centres (the
+    // plain name, also where the step gives none of them).
+    auto first_given = [&](const std::string& side, const char* points, const char* tables) {
+      for (const char* o : {tables, points}) {
         const OptionValue& v = s.at(o);
         if (!v.v.empty() || !v.strokes.empty()) return std::string(o);
       }
-      return std::string(*options.begin());
+      return side;
     };
     switch (part) {
-      case CutPart::kObject: return step_error(s, first_given({"object", "object_stroke", "object_strokes"}), st.message());
+      case CutPart::kObject:
+        return step_error(s, first_given("object", "object_stroke", "object_strokes"), st.message());
       case CutPart::kBackground:
-        return step_error(s, first_given({"background", "background_stroke", "background_strokes"}), st.message());
-      case CutPart::kRoi: return step_error(s, first_given({"roi", "roi_rect", "roi_marquees"}), st.message());
+        return step_error(s, first_given("background", "background_stroke", "background_strokes"), st.message());
+      case CutPart::kRoi: return step_error(s, first_given("roi", "roi_rect", "roi_marquees"), st.message());
       case CutPart::kNone: break;
     }
     return step_status(s, "name", st);

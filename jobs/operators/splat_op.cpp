@@ -67,6 +67,13 @@ class SplatOp final : public Operator {
                 "alpha of silhouette samples (boundary matting; 1 = off)")
         .number("view_power", &SplatOptions::view_power,
                 "view-dependent texturing: how sharply the camera nearest the view dominates (0: plain blend)");
+    files_
+        .choice("exr_compression", &FrameCompression::exr, exr_compression_names(),
+                "exr: lossless, 'zip' (16 scanlines a block), 'zips' (one), 'piz', 'rle' (several times faster "
+                "to write, files about 30 % larger) or 'none'")
+        .choice("png_compression", &FrameCompression::png,
+                {{"fast", PngCompression::kFast}, {"small", PngCompression::kSmall}},
+                "'fast' (zlib run-length: 5-7x faster to write, files within 10 %) or 'small' (zlib level 6)");
     spec_ = {"render.splat",
              "Render the current slice with EWA splatting and boundary matting (Sect. 6) to EXR/PNG frames.",
              {
@@ -88,7 +95,9 @@ class SplatOp final : public Operator {
                  {"orbit_degrees", T::kVector, "[-60, 60]", "orbit: start and end angle (0 = +z)", false, 2},
                  {"keyframes", T::kKeyframes, "[]", "path: [{frame, position = [x,y,z], look_at = [x,y,z]}, ...]"},
                  {"exr", T::kBool, "true", "write OUTPUT.exr (R, G, B, A, Z, id; shadow with a light)"},
+                 files_.specs()[0],  // exr_compression
                  {"png", T::kBool, "true", "write OUTPUT.png (8-bit sRGB + alpha, or the display below)"},
+                 files_.specs()[1],  // png_compression
                  {"display", T::kString, "", "OpenColorIO display for the PNG and MP4 frames ('': the sRGB curve)"},
                  {"view", T::kString, "", "display: its view ('': the display's default)"},
                  {"ocio_config", T::kString, "", "display: the .ocio config ('': job.capture's, else $OCIO's, else "
@@ -105,21 +114,6 @@ class SplatOp final : public Operator {
                                                 "(render/splat.h); false: reads the selection alone, as fast as "
                                                 "its size"},
              }};
-    files_
-        .choice("exr_compression", &FrameCompression::exr,
-                {{"zip", ExrCompression::kZip}, {"zips", ExrCompression::kZips}, {"piz", ExrCompression::kPiz},
-                 {"rle", ExrCompression::kRle}, {"none", ExrCompression::kNone}},
-                "exr: lossless, 'zip' (16 scanlines a block), 'zips' (one), 'piz', 'rle' (several times faster "
-                "to write, files about 30 % larger) or 'none'")
-        .choice("png_compression", &FrameCompression::png,
-                {{"fast", PngCompression::kFast}, {"small", PngCompression::kSmall}},
-                "'fast' (zlib run-length: 5-7x faster to write, files within 10 %) or 'small' (zlib level 6)");
-    // After exr and png, as before the binding (docs/format/operators.md keeps its order).
-    for (const OptionSpec& o : files_.specs()) {
-      const char* after = o.name == "exr_compression" ? "exr" : "png";
-      auto at = std::find_if(spec_.options.begin(), spec_.options.end(), [&](const OptionSpec& x) { return x.name == after; });
-      spec_.options.insert(at + 1, o);
-    }
     spec_.options.insert(spec_.options.end(), splat_.specs().begin(), splat_.specs().end());
     shadow_.integer("shadow_map_size", &ShadowOptions::map_size, "shadow map texels along each side")
         .number("shadow_bias", &ShadowOptions::bias, "how far (scene units) a receiver must lie behind a caster")

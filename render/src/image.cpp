@@ -97,13 +97,17 @@ void exr_pool_at_least(int n) {
 
 }  // namespace
 
+const std::vector<std::pair<std::string, ExrCompression>>& exr_compression_names() {
+  static const std::vector<std::pair<std::string, ExrCompression>> kNames = {{"zip", ExrCompression::kZip},
+                                                                             {"zips", ExrCompression::kZips},
+                                                                             {"piz", ExrCompression::kPiz},
+                                                                             {"rle", ExrCompression::kRle},
+                                                                             {"none", ExrCompression::kNone}};
+  return kNames;
+}
+
 bool exr_compression_named(const std::string& name, ExrCompression* out) {
-  static const std::pair<const char*, ExrCompression> kNames[] = {{"zip", ExrCompression::kZip},
-                                                                  {"zips", ExrCompression::kZips},
-                                                                  {"piz", ExrCompression::kPiz},
-                                                                  {"rle", ExrCompression::kRle},
-                                                                  {"none", ExrCompression::kNone}};
-  for (const auto& [n, c] : kNames) {
+  for (const auto& [n, c] : exr_compression_names()) {
     if (name == n) {
       *out = c;
       return true;

@@ -301,8 +301,7 @@ class TileRender {
 
   // zmin: the nearest core per pixel; zany (keep_nearest_depth): the nearest of any splat.
   void depth_pass() {
-    // Locals, as the passes were written before they were methods: the compiler keeps them in
-    // registers across the vector stores (members would be reloaded through this).
+    // The members a pass uses, as locals: the passes read as they did before they were methods.
     const std::vector<Projected>& proj = this->proj;
     std::vector<float>&zmin = this->zmin, &zany = this->zany;
     const size_t n_px = this->n_px;
@@ -318,8 +317,7 @@ class TileRender {
 
   // a_min per pixel, and the free-space rule (view-weighted renders only).
   void view_pass() {
-    // Locals, as the passes were written before they were methods: the compiler keeps them in
-    // registers across the vector stores (members would be reloaded through this).
+    // The members a pass uses, as locals: the passes read as they did before they were methods.
     const std::vector<Projected>& proj = this->proj;
     std::vector<float>&zmin = this->zmin, &amin = this->amin, &zcarve = this->zcarve, &zcarve_lo = this->zcarve_lo;
     const bool weighted = this->weighted;
@@ -420,8 +418,7 @@ class TileRender {
   }
 
   void accumulate() {
-    // Locals, as the passes were written before they were methods: the compiler keeps them in
-    // registers across the vector stores (members would be reloaded through this).
+    // The members a pass uses, as locals: the passes read as they did before they were methods.
     const std::vector<Projected>& proj = this->proj;
     const std::vector<float>&zmin = this->zmin, &amin = this->amin, &zcarve = this->zcarve, &zcarve_lo = this->zcarve_lo;
     const bool weighted = this->weighted;
@@ -486,8 +483,7 @@ class TileRender {
   }
 
   void resolve(Image* out) const {
-    // Locals, as the passes were written before they were methods: the compiler keeps them in
-    // registers across the vector stores (members would be reloaded through this).
+    // The members a pass uses, as locals: the passes read as they did before they were methods.
     const std::vector<float>&zmin = this->zmin, &zany = this->zany;
     const int x0 = this->x0, y0 = this->y0, x1 = this->x1, y1 = this->y1, stride = this->stride;
     // Resolve: front over back, premultiplied.
@@ -557,7 +553,8 @@ class TileRender {
   // core, r2max = 1, for the depth and view passes; the cutoff for accumulation).
   template <class Fn>
   void visit4(const Projected& p, bool core, Fn&& fn) const {
-    // The tile's bounds as locals: fn's vector stores could alias members, forcing reloads.
+    // The tile's bounds as locals, as the lambda this was held them (fn's integer-vector
+    // stores may alias int members).
     const int x0 = this->x0, y0 = this->y0, x1 = this->x1, y1 = this->y1, stride = this->stride;
     const float4 lane = {0.0f, 1.0f, 2.0f, 3.0f};
     const float r2max = core ? core2 : cut2;

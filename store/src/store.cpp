@@ -453,11 +453,11 @@ Status Store::rewrite_manifest() {
   add(header);
   // The oldest readable version as a snapshot, then every later commit's edit as it was:
   // the rewrite keeps every version readable (docs/format/store.md, "Versions").
-  const VersionEdit base = snapshot_of(base_);
+  VersionEdit base = snapshot_of(base_);
   if (base_.number > 0 || !base.blocks.empty() || !base.frames.empty() || !base.selections->empty() ||
       base.next_id > 1 || !dead_segments_.empty()) {
     CheckpointRecord cp;
-    cp.edit = base;
+    cp.edit = std::move(base);
     cp.history.emplace();
     for (const StoreVersion& v : history_) {
       if (v.version <= base_.number) cp.history->push_back(v);
@@ -769,10 +769,12 @@ Status Store::checkpoint(const std::vector<int32_t>& frames, const std::string& 
   CheckpointRecord cp;
   cp.txn = pending_->info.id;
   cp.progress = progress;
-  cp.edit = pending_->unsynced;  // a copy: merged into the pending edit once durable
   cp.short_revert = pending_->unsynced.revert_to != 0;
   cp.packed = pack_block_list(pending_->unsynced.blocks);
-  HV_RETURN_IF_ERROR(append_record(encode_record(cp)));
+  cp.edit = std::move(pending_->unsynced);  // lent to the record, and back: no copy of its blocks
+  const std::string record = encode_record(cp);
+  pending_->unsynced = std::move(cp.edit);
+  HV_RETURN_IF_ERROR(append_record(record));
   std::string& packed = cp.packed;
   if (pending_->unsynced.reset) pending_->packed.clear();
   if (!pending_->unsynced.blocks.empty()) pending_->packed.push_back(std::move(packed));
