@@ -10,6 +10,9 @@ add_library(hv_jobs
   src/transform_options.cpp
   src/runner.cpp
   src/journal.cpp
+  src/history.cpp
+  src/operators_json.cpp
+  src/rig_capture.cpp
   src/output_paths.cpp
   src/huge_pages.cpp
   operators/operators.cpp
@@ -41,7 +44,27 @@ file(READ ${PROJECT_SOURCE_DIR}/docs/examples/select-figure.toml HV_SELECT_FIGUR
 file(READ ${PROJECT_SOURCE_DIR}/docs/examples/fig10-12.toml HV_FIG10_12_TOML)
 configure_file(cli/example_jobs.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/example_jobs.cpp @ONLY)
 
+# hv serve (jobs/serve/): the editor page over the same library; its page files are built
+# into the binary, so an installed hv serves them with nothing else to copy.
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # PkgConfig::HTTPLIB (Debian's compiled cpp-httplib)
+set(_page ${CMAKE_CURRENT_SOURCE_DIR}/serve/page)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_page}/index.html ${_page}/editor.js ${_page}/editor.css)
+file(READ ${_page}/index.html HV_PAGE_INDEX)
+file(READ ${_page}/editor.js HV_PAGE_JS)
+file(READ ${_page}/editor.css HV_PAGE_CSS)
+configure_file(serve/page_files.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/page_files.cpp @ONLY)
+add_library(hv_serve
+  serve/preview.cpp
+  serve/editor_job.cpp
+  serve/server.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/page_files.cpp)
+target_include_directories(hv_serve PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(hv_serve
+  PUBLIC hv_jobs hv_warnings
+  PRIVATE hv_ops hv_render hv_ingest TBB::tbb PkgConfig::HTTPLIB nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus)
+
 add_executable(hv
+  cli/cmd_serve.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/example_jobs.cpp
   cli/demo_shot.cpp
   cli/main.cpp
@@ -56,5 +79,5 @@ add_executable(hv
   cli/cmd_demo.cpp
   cli/cmd_run.cpp
   cli/cmd_submit.cpp)
-target_link_libraries(hv PRIVATE hv_jobs hv_ingest hv_render CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(hv PRIVATE hv_jobs hv_serve hv_ingest hv_render CLI11::CLI11 nlohmann_json::nlohmann_json)
 set_target_properties(hv PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -78,6 +78,9 @@ bool operator_writes_store(const std::string& name);
 // the registry; a step of an operator whose default does not parse fails to load, loudly).
 Status check_operator_defaults(const OperatorSpec& spec);
 std::string option_type_name(OptionType t);
+// The registry as JSON (hv ops --json; hv serve's option forms): name, help and options
+// (name, type, default, required, help; size and choices where declared).
+std::string operators_json();
 
 struct JobStep {
   std::string op;
@@ -108,5 +111,8 @@ struct Job {
 // vars: command-line variables (--set name=value); they override the file's [vars].
 // `path` "-" reads the job from stdin (named "<stdin>" in messages).
 Status parse_job(const std::string& path, const std::map<std::string, std::string>& vars, Job* out);
+// The same for a job held in memory (a front end's), named `path` in messages.
+Status parse_job_text(const std::string& path, const std::string& text, const std::map<std::string, std::string>& vars,
+                      Job* out);
 
 }  // namespace hv

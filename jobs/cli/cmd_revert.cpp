@@ -4,33 +4,23 @@
 #include <nlohmann/json.hpp>
 
 #include "jobs/cli/commands.h"
-#include "store/store.h"
+#include "jobs/history.h"
+#include "store/env.h"
 
 namespace hv::cli {
 namespace {
 
 int run_revert(const std::string& path, uint64_t to, bool as_json) {
-  std::unique_ptr<Store> store;
-  Status s = Store::open(Env::posix(), path, OpenMode::kWriter, 1 << 20, &store);
-  if (s.is_ok() && store->pending_txn()) {
-    s = Status::busy(path + ": an unfinished '" + store->pending_txn()->kind +
-                     "' transaction is pending; finish it (hv run --resume, hv ingest) or discard it first");
-  }
-  const uint64_t from = s.is_ok() ? store->version() : 0;
-  hv::Store::Txn txn;  // aborted unless committed
-  if (s.is_ok()) s = store->begin("revert", "", &txn);
-  if (s.is_ok()) {
-    store->set_commit_note(nlohmann::json{{"op", "revert"}, {"to", to}, {"from", from}}.dump());
-    s = store->revert_to(to);
-    if (s.is_ok()) s = txn.commit();
-  }
+  RevertResult r;
+  const Status s = revert_store(Env::posix(), path, to, &r);
   if (!s.is_ok()) return report_error("revert", s);
+  const uint64_t from = r.previous;
   if (as_json) {
-    std::printf("%s\n", nlohmann::json{{"store", path}, {"version", store->version()}, {"reads_as", to},
+    std::printf("%s\n", nlohmann::json{{"store", path}, {"version", r.version}, {"reads_as", to},
                                        {"previous", from}}.dump(2).c_str());
   } else {
     std::printf("%s: version %llu reads as version %llu (undo with: hv revert %s %llu)\n", path.c_str(),
-                static_cast<unsigned long long>(store->version()), static_cast<unsigned long long>(to), path.c_str(),
+                static_cast<unsigned long long>(r.version), static_cast<unsigned long long>(to), path.c_str(),
                 static_cast<unsigned long long>(from));
   }
   return 0;

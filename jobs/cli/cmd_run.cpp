@@ -198,19 +198,7 @@ void add_run(CLI::App& app, int* rc) {
       return;
     }
     if (*as_json) {
-      nlohmann::json all = nlohmann::json::array();
-      for (const OperatorSpec& op : operator_registry()) {
-        nlohmann::json options = nlohmann::json::array();
-        for (const OptionSpec& o : op.options) {
-          nlohmann::json opt = {{"name", o.name}, {"type", option_type_name(o.type)}, {"default", o.default_text},
-                                {"required", o.required}, {"help", o.help}};
-          if (o.vector_size) opt["size"] = o.vector_size;
-          if (!o.choices.empty()) opt["choices"] = o.choices;
-          options.push_back(opt);
-        }
-        all.push_back({{"name", op.name}, {"help", op.help}, {"options", options}});
-      }
-      std::printf("%s\n", all.dump(2).c_str());
+      std::printf("%s\n", operators_json().c_str());
       *rc = 0;
       return;
     }

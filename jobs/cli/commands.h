@@ -28,6 +28,7 @@ void add_revert(CLI::App& app, int* rc);   // hv revert
 void add_compact(CLI::App& app, int* rc);  // hv compact
 void add_demo(CLI::App& app, int* rc);
 void add_run(CLI::App& app, int* rc);  // hv run and hv ops
+void add_serve(CLI::App& app, int* rc);  // hv serve
 
 }  // namespace hv::cli
 

@@ -57,6 +57,7 @@ int main(int argc, char** argv) {
   hv::cli::add_demo(app, &rc);
   hv::cli::add_run(app, &rc);
   hv::cli::add_submit(app, &rc);
+  hv::cli::add_serve(app, &rc);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

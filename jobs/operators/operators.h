@@ -5,6 +5,7 @@
 #include <string>
 
 #include "jobs/src/operator.h"
+#include "render/image.h"
 #include "ops/select.h"  // TileProgress
 
 namespace hv {
@@ -23,6 +24,11 @@ const Operator* edit_paste_operator();      // edit.paste
 const Operator* composite_image_operator(); // composite.image
 const Operator* composite_video_operator(); // composite.video
 const Operator* composite_mesh_operator();  // composite.mesh
+
+// A render.splat step's image of a unit's samples and the camera it looked through: the
+// pixels its run_unit writes to EXR/PNG, for a front end that shows them (hv serve).
+Status render_splat_image(const JobStep& step, const UnitContext& ctx, const std::vector<SliceSample>& samples,
+                          Image* image, Camera* camera);
 
 // InvalidArgument naming the step's option unless it names a camera of `capture` (null:
 // the job has no job.capture).

@@ -232,8 +232,10 @@ class SplatOp final : public Operator {
            shadow;
   }
 
-  Status run_unit(const JobStep& s, const UnitContext& ctx, const std::vector<SliceSample>& samples,
-                  UnitResult* out) const override {
+  // The frame's image (and the camera it was seen through), as run_unit writes it; a
+  // front end shows the same pixels (render_splat_image).
+  Status render_image(const JobStep& s, const UnitContext& ctx, const std::vector<SliceSample>& samples, Image* img,
+                      Camera* cam_out, SplatStats* st, bool* cutout) const {
     SplatOptions so = splat_.read(s);
     so.threads = ctx.threads;  // the unit's share of the run's threads (the same pixels at any count)
     if (s.flag("view_dependent") && ctx.capture && ctx.per_frame_slice) {
@@ -248,18 +250,28 @@ class SplatOp final : public Operator {
     if (!s.text("selection").empty() && keeps_evidence(s)) {
       HV_RETURN_IF_ERROR(selection_mask(*ctx.store, s.text("selection"), &so.draw_selection));
     }
-    Image img;
-    SplatStats st;
     const Camera cam = render_camera(s, ctx, samples, so);
     so.keep_nearest_depth = !s.text("light").empty();
-    splat_render(samples, cam, so, &img, &st, ctx.scratch ? &static_cast<SplatUnitScratch*>(ctx.scratch)->splat : nullptr);
+    splat_render(samples, cam, so, img, st, ctx.scratch ? &static_cast<SplatUnitScratch*>(ctx.scratch)->splat : nullptr);
     if (!s.text("light").empty()) {
       ShadowLight light = light_.read(s);
       light.kind = light_kind(s);
-      apply_shadows(samples, cam, light, shadow_.read(s), so, &img);
+      apply_shadows(samples, cam, light, shadow_.read(s), so, img);
     }
+    *cam_out = cam;
+    *cutout = so.draw_selection != 0;
+    return Status::ok();
+  }
+
+  Status run_unit(const JobStep& s, const UnitContext& ctx, const std::vector<SliceSample>& samples,
+                  UnitResult* out) const override {
+    Image img;
+    SplatStats st;
+    Camera cam;
+    bool cutout = false;
+    HV_RETURN_IF_ERROR(render_image(s, ctx, samples, &img, &cam, &st, &cutout));
     out->fragments = st.fragments;
-    if (so.draw_selection != 0) out->samples = st.splats;  // the cutout's, not its evidence
+    if (cutout) out->samples = st.splats;  // the cutout's, not its evidence
     const std::string base = expand_frame_pattern(s.text("output"), ctx.frame);
     const FrameCompression files = files_.read(s);
     if (s.flag("exr")) {
@@ -366,6 +378,13 @@ class SplatOp final : public Operator {
 const Operator* splat_operator() {
   static const SplatOp op;
   return &op;
+}
+
+Status render_splat_image(const JobStep& step, const UnitContext& ctx, const std::vector<SliceSample>& samples,
+                          Image* image, Camera* camera) {
+  SplatStats st;
+  bool cutout = false;
+  return static_cast<const SplatOp*>(splat_operator())->render_image(step, ctx, samples, image, camera, &st, &cutout);
 }
 
 }  // namespace hv

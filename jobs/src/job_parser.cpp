@@ -237,8 +237,11 @@ Status parse_job(const std::string& file, const std::map<std::string, std::strin
     if (!f) return Status::not_found(file + ": cannot open job file");
     ss << f.rdbuf();
   }
-  const std::string path = file == "-" ? "<stdin>" : file;
-  const std::string raw = ss.str();
+  return parse_job_text(file == "-" ? "<stdin>" : file, ss.str(), cli_vars, out);
+}
+
+Status parse_job_text(const std::string& path, const std::string& raw, const std::map<std::string, std::string>& cli_vars,
+                      Job* out) {
 
   // Pass 1: the [vars] table alone (its values may use other variables), then the whole
   // text with every variable substituted, TOML-aware (jobs/src/substitute.h).

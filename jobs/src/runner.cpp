@@ -19,6 +19,7 @@
 #include "ingest/capture.h"
 #include "jobs/resources.h"
 #include "jobs/src/journal.h"
+#include "jobs/src/rig_capture.h"
 #include "jobs/src/output_paths.h"
 #include "jobs/src/operator.h"
 #include "ops/ops.h"
@@ -100,15 +101,7 @@ class Runner {
       s = load_capture(job_.capture, &capture_);
       if (!s.is_ok()) return s.with_context(job_.path + ": job.capture");
       have_capture_ = true;
-    } else if (!store_->rig().empty()) {  // the cameras the store recorded at ingest
-      capture_.path = job_.store + " (its capture rig)";
-      capture_.fps = store_->options().grid.fps;
-      capture_.units_per_metre = store_->options().units_per_metre;
-      for (const Camera& c : store_->rig()) {
-        CaptureCamera cc;
-        cc.camera = c;
-        capture_.cameras.push_back(cc);
-      }
+    } else if (capture_from_rig(*store_, job_.store, &capture_)) {  // the cameras the store recorded at ingest
       have_capture_ = true;
     }
     const StoreSummary sum = store_->summary();

@@ -1,0 +1,461 @@
+// hv serve's editor page (docs/serve.md). Every view is rendered by the server with hv's
+// own splatter; every action the page applies is a job step, run by hv's job runner.
+'use strict';
+
+const token = new URLSearchParams(location.search).get('token') || '';
+const $ = (id) => document.getElementById(id);
+
+const ui = {
+  state: null,
+  frame: 0,
+  camera: 'virtual',
+  virtual: null,        // {eye, target, fov}
+  strokes: [],          // {role: object|background|roi, view, frame, points}
+  drawing: null,
+  dragging: null,
+  lastView: null,       // the view the shown image was rendered with
+  rendering: false,
+  again: false,
+  playing: null,
+};
+
+async function api(path, body) {
+  const init = { method: body === undefined ? 'GET' : 'POST', headers: { 'X-HV-Token': token } };
+  if (body !== undefined) {
+    init.headers['Content-Type'] = 'application/json';
+    init.body = JSON.stringify(body);
+  }
+  const res = await fetch(path, init);
+  if (!res.ok) {
+    let msg = res.status + ' ' + res.statusText;
+    try { msg = (await res.json()).error; } catch (e) { /* not JSON */ }
+    throw new Error(msg);
+  }
+  return res;
+}
+const apiJson = async (path, body) => (await api(path, body)).json();
+
+function say(text, isError) {
+  const m = $('message');
+  m.textContent = text;
+  m.className = isError ? 'error' : '';
+}
+
+// --- busy indicator: shown with the step's name when something takes over 0.3 s
+let busyTimer = null, progressTimer = null;
+function busy(what) {
+  clearTimeout(busyTimer);
+  busyTimer = setTimeout(() => {
+    $('spinner-what').textContent = what;
+    $('spinner').hidden = false;
+    progressTimer = setInterval(async () => {
+      try {
+        const p = await apiJson('/api/progress');
+        if (p.busy && p.what) {
+          $('spinner-what').textContent = p.what + (p.total ? ` ${p.done}/${p.total} ${p.unit || ''}` : '');
+        }
+      } catch (e) { /* the action's own request reports errors */ }
+    }, 250);
+  }, 300);
+}
+function idle() {
+  clearTimeout(busyTimer);
+  clearInterval(progressTimer);
+  $('spinner').hidden = true;
+}
+
+// --- cameras: x right, y down, z forward (render.splat's matrix camera)
+const sub = (a, b) => [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+const add = (a, b) => [a[0] + b[0], a[1] + b[1], a[2] + b[2]];
+const mul = (a, s) => [a[0] * s, a[1] * s, a[2] * s];
+const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+const norm = (a) => mul(a, 1 / Math.hypot(a[0], a[1], a[2]));
+
+function basis(v) {
+  const f = norm(sub(v.target, v.eye));
+  let r = cross(f, [0, 1, 0]);
+  if (Math.hypot(...r) < 1e-6) r = [1, 0, 0];
+  r = norm(r);
+  const d = cross(f, r);
+  return { f, r, d };
+}
+
+function captureCamera(name) { return ui.state.cameras.find((c) => c.name === name); }
+
+function viewSize(aspectW, aspectH) {
+  const w = Number($('size').value);
+  return [w, Math.max(1, Math.round(w * aspectH / aspectW))];
+}
+
+// The view to render: a capture camera at the page's size, or the virtual camera.
+function currentView(scale) {
+  scale = scale || 1;
+  if (ui.camera !== 'virtual') {
+    const c = captureCamera(ui.camera);
+    const [w, h] = viewSize(c.width, c.height);
+    return { camera: c.name, width: Math.round(w * scale), height: Math.round(h * scale) };
+  }
+  const c0 = ui.state.cameras[0];
+  const [w0, h0] = c0 ? viewSize(c0.width, c0.height) : viewSize(4, 3);
+  const w = Math.round(w0 * scale), h = Math.round(h0 * scale);
+  const v = ui.virtual;
+  const { r, d, f } = basis(v);
+  const R = [r, d, f];
+  const t = R.map((row) => -dot(row, v.eye));
+  const fpx = (w / 2) / Math.tan((v.fov * Math.PI / 180) / 2);
+  const K = [fpx, 0, (w - 1) / 2, 0, fpx, (h - 1) / 2, 0, 0, 1];
+  const Rt = [r[0], r[1], r[2], t[0], d[0], d[1], d[2], t[1], f[0], f[1], f[2], t[2]];
+  return { K: K.map(round6), world_to_camera: Rt.map(round6), width: w, height: h };
+}
+const round6 = (x) => Math.round(x * 1e6) / 1e6;
+
+// The virtual camera starts where a capture camera is, looking at the scene's centre.
+function virtualFrom(camName) {
+  const b = ui.state.bounds;
+  const centre = [(b[0] + b[3]) / 2, (b[1] + b[4]) / 2, (b[2] + b[5]) / 2];
+  const c = captureCamera(camName);
+  if (!c) return { eye: add(centre, [0, 1, 4]), target: centre, fov: 60 };
+  const M = c.world_to_camera;
+  const R = [[M[0], M[1], M[2]], [M[4], M[5], M[6]], [M[8], M[9], M[10]]];
+  const t = [M[3], M[7], M[11]];
+  const eye = [0, 1, 2].map((i) => -(R[0][i] * t[0] + R[1][i] * t[1] + R[2][i] * t[2]));
+  const fwd = [R[2][0], R[2][1], R[2][2]];
+  const dist = Math.max(0.5, dot(sub(centre, eye), fwd));
+  const fov = 2 * Math.atan((c.width / 2) / c.K[0]) * 180 / Math.PI;
+  return { eye, target: add(eye, mul(fwd, dist)), fov };
+}
+
+// --- rendering
+function sameView(a, b) { return JSON.stringify(a) === JSON.stringify(b); }
+
+async function render(scale) {
+  if (ui.rendering) { ui.again = scale || 1; return; }
+  ui.rendering = true;
+  const view = currentView(scale);
+  const sel = $('selection').value;
+  let mode = $('mode').value;
+  if ((mode === 'selection' || mode === 'mask') && !sel) mode = 'plain';
+  const body = { frame: ui.frame, view, mode };
+  if (mode === 'selection' || mode === 'mask') body.selection = sel;
+  try {
+    const res = await api('/api/view', body);
+    const blob = await res.blob();
+    const img = $('view');
+    const url = URL.createObjectURL(blob);
+    await new Promise((ok) => { img.onload = ok; img.src = url; });
+    const full = currentView(1);
+    img.style.width = full.width + 'px';
+    img.style.height = full.height + 'px';
+    ui.lastView = scale && scale !== 1 ? null : view;
+    $('render-ms').textContent = `${res.headers.get('X-HV-Render-Ms')} ms`;
+    sizePaint(full.width, full.height);
+    drawStrokes();
+  } catch (e) {
+    say('view: ' + e.message, true);
+  } finally {
+    ui.rendering = false;
+    if (ui.again) { const s = ui.again; ui.again = false; render(s); }
+  }
+}
+
+// --- painting
+function sizePaint(w, h) {
+  const c = $('paint');
+  if (c.width !== w || c.height !== h) { c.width = w; c.height = h; }
+}
+const colours = { object: '#ff4040', background: '#4090ff', roi: '#40ff70' };
+
+function drawStrokes() {
+  const c = $('paint'), g = c.getContext('2d');
+  g.clearRect(0, 0, c.width, c.height);
+  const view = currentView(1);
+  const all = ui.drawing ? ui.strokes.concat([ui.drawing]) : ui.strokes;
+  for (const s of all) {
+    if (!sameView(s.view, view) || s.frame !== ui.frame) continue;
+    g.strokeStyle = colours[s.role];
+    g.lineWidth = 3;
+    g.beginPath();
+    if (s.role === 'roi') {
+      const [x0, y0, x1, y1] = s.points;
+      g.rect(Math.min(x0, x1), Math.min(y0, y1), Math.abs(x1 - x0), Math.abs(y1 - y0));
+    } else {
+      for (let i = 0; i < s.points.length; i += 2) {
+        if (i === 0) g.moveTo(s.points[0], s.points[1]); else g.lineTo(s.points[i], s.points[i + 1]);
+      }
+    }
+    g.stroke();
+  }
+  const n = (role) => ui.strokes.filter((s) => s.role === role).length;
+  $('strokes-info').textContent = `${n('object')} object, ${n('background')} background strokes, ${n('roi')} region marquees`;
+}
+
+function tool() { return document.querySelector('input[name=tool]:checked').value; }
+
+function pixelOf(ev) {
+  const r = $('paint').getBoundingClientRect();
+  const v = currentView(1);
+  const x = Math.min(v.width - 1, Math.max(0, Math.round((ev.clientX - r.left) * v.width / r.width)));
+  const y = Math.min(v.height - 1, Math.max(0, Math.round((ev.clientY - r.top) * v.height / r.height)));
+  return [x, y];
+}
+
+function onDown(ev) {
+  ev.preventDefault();
+  $('paint').setPointerCapture(ev.pointerId);
+  const t = tool();
+  if (t === 'orbit') {
+    if (ui.camera !== 'virtual') {  // orbiting leaves the capture camera for the virtual one
+      ui.virtual = virtualFrom(ui.camera);
+      ui.camera = 'virtual';
+      $('camera').value = 'virtual';
+    }
+    ui.dragging = { x: ev.clientX, y: ev.clientY, pan: ev.shiftKey || ev.button === 2 };
+    return;
+  }
+  const p = pixelOf(ev);
+  ui.drawing = { role: t, view: currentView(1), frame: ui.frame, points: t === 'roi' ? [p[0], p[1], p[0], p[1]] : [p[0], p[1]] };
+  drawStrokes();
+}
+
+function onMove(ev) {
+  if (ui.dragging) {
+    const dx = ev.clientX - ui.dragging.x, dy = ev.clientY - ui.dragging.y;
+    ui.dragging.x = ev.clientX; ui.dragging.y = ev.clientY;
+    const v = ui.virtual;
+    const { r, d } = basis(v);
+    if (ui.dragging.pan) {
+      const s = Math.hypot(...sub(v.eye, v.target)) * 0.002;
+      const m = add(mul(r, -dx * s), mul(d, -dy * s));
+      v.eye = add(v.eye, m); v.target = add(v.target, m);
+    } else {  // orbit about the target: yaw about the world's up, pitch about the view's right
+      let o = sub(v.eye, v.target);
+      o = rotate(o, [0, 1, 0], -dx * 0.008);
+      const o2 = rotate(o, r, -dy * 0.008);
+      if (Math.abs(norm(o2)[1]) < 0.98) o = o2;
+      v.eye = add(v.target, o);
+    }
+    render(0.5);
+    return;
+  }
+  if (!ui.drawing) return;
+  const p = pixelOf(ev);
+  if (ui.drawing.role === 'roi') { ui.drawing.points[2] = p[0]; ui.drawing.points[3] = p[1]; }
+  else {
+    const n = ui.drawing.points.length;
+    if (Math.hypot(p[0] - ui.drawing.points[n - 2], p[1] - ui.drawing.points[n - 1]) >= 2) ui.drawing.points.push(p[0], p[1]);
+  }
+  drawStrokes();
+}
+
+function onUp() {
+  if (ui.dragging) { ui.dragging = null; render(1); return; }
+  if (!ui.drawing) return;
+  const s = ui.drawing;
+  ui.drawing = null;
+  if (s.role === 'roi') {
+    const [x0, y0, x1, y1] = s.points;
+    s.points = [Math.min(x0, x1), Math.min(y0, y1), Math.max(x0, x1), Math.max(y0, y1)];
+    if (s.points[2] - s.points[0] < 2 || s.points[3] - s.points[1] < 2) { drawStrokes(); return; }
+  }
+  ui.strokes.push(s);
+  drawStrokes();
+}
+
+function rotate(v, axis, angle) {  // Rodrigues
+  const k = norm(axis), c = Math.cos(angle), s = Math.sin(angle);
+  return add(add(mul(v, c), mul(cross(k, v), s)), mul(k, dot(k, v) * (1 - c)));
+}
+
+function onWheel(ev) {
+  ev.preventDefault();
+  if (ui.camera !== 'virtual') { ui.virtual = virtualFrom(ui.camera); ui.camera = 'virtual'; $('camera').value = 'virtual'; }
+  const v = ui.virtual;
+  const o = sub(v.eye, v.target);
+  v.eye = add(v.target, mul(o, Math.pow(1.1, Math.sign(ev.deltaY))));
+  render(0.5);
+  clearTimeout(ui.wheelTimer);
+  ui.wheelTimer = setTimeout(() => render(1), 200);
+}
+
+// --- actions: each is a job step, applied by the server's job runner
+async function applySteps(steps, what, errorBox) {
+  $(errorBox).textContent = '';
+  busy(what);
+  try {
+    const out = await apiJson('/api/apply', { steps });
+    setState(out.state);
+    say(`${what}: done in ${out.seconds.toFixed(2)} s (store version ${out.version})`);
+    return out;
+  } catch (e) {
+    $(errorBox).textContent = e.message;
+    say(what + ' failed: the store is unchanged', true);
+    return null;
+  } finally {
+    idle();
+  }
+}
+
+function strokesOf(role) {
+  return ui.strokes.filter((s) => s.role === role).map((s) => ({ view: s.view, frame: s.frame, points: s.points }));
+}
+
+async function cut() {
+  const name = $('cut-name').value.trim();
+  const first = Number($('cut-first').value), last = Number($('cut-last').value);
+  const options = {
+    name, mode: 'replace', frames: [first, last], radius: Number($('cut-radius').value),
+    object_strokes: strokesOf('object'), background_strokes: strokesOf('background'),
+  };
+  if ($('cut-grid').checked) options.grid_arcs = true;
+  const roi = strokesOf('roi');
+  if (roi.length) options.roi_marquees = roi;
+  const n = (r) => ui.strokes.filter((s) => s.role === r).length;
+  const comment = `Graph cut '${name}' (hv serve): ${n('object')} object and ${n('background')} background strokes, ` +
+      `${n('roi')} region marquees, frames ${first}-${last}.`;
+  const out = await applySteps([{ op: 'ops.select.graphcut', options, comment }], 'cut', 'cut-error');
+  if (out) {
+    $('selection').value = name;
+    $('mode').value = 'selection';
+    render(1);
+  }
+}
+
+function numbers(text, n) {
+  const v = text.split(/[ ,]+/).filter((x) => x !== '').map(Number);
+  if (v.length !== n || v.some((x) => !Number.isFinite(x))) throw new Error(`give ${n} numbers`);
+  return v;
+}
+
+async function edit(kind) {
+  const sel = $('selection').value;
+  if (!sel) { $('edit-error').textContent = 'cut or select something first'; return; }
+  let step;
+  try {
+    const translate = numbers($('edit-translate').value, 3);
+    const turn = Number($('edit-rotate').value), shift = Number($('edit-shift').value), scale = Number($('edit-scale').value);
+    if (kind === 'delete') step = { op: 'edit.delete', options: { selection: sel }, comment: `Delete '${sel}' (hv serve).` };
+    else if (kind === 'clone') {
+      step = { op: 'edit.clone', options: { selection: sel, select_as: sel + '-clone', translate, rotate: [0, turn, 0], time_shift: shift },
+               comment: `Clone '${sel}' moved by ${translate.join(', ')} (hv serve).` };
+    } else {
+      step = { op: 'edit.transform', options: { selection: sel, translate, rotate: [0, turn, 0], time_shift: shift, time_scale: scale },
+               comment: `Move '${sel}' by ${translate.join(', ')}, turn ${turn} deg, shift ${shift} frames, slow ${scale}x (hv serve).` };
+    }
+  } catch (e) { $('edit-error').textContent = e.message; return; }
+  if (await applySteps([step], kind, 'edit-error')) render(1);
+}
+
+async function history(which) {
+  busy(which);
+  try {
+    const out = await apiJson('/api/' + which, {});
+    setState(out.state);
+    say(`${which}: store version ${out.version} reads as version ${out.reads_as}`);
+    render(1);
+  } catch (e) { say(which + ': ' + e.message, true); } finally { idle(); }
+}
+
+async function save() {
+  try {
+    const out = await apiJson('/api/save', {});
+    say(`saved ${out.saved} (replay: hv run ${out.saved} --set store=COPY)`);
+  } catch (e) { say('save: ' + e.message, true); }
+}
+
+// --- state
+async function setState(s) {
+  ui.state = s;
+  $('store-name').textContent = s.store + '  (version ' + s.version + ')';
+  const fr = $('frame');
+  fr.min = s.frames[0]; fr.max = s.frames[1];
+  if (ui.frame < s.frames[0] || ui.frame > s.frames[1]) ui.frame = s.frames[0];
+  fr.value = ui.frame;
+  $('frame-label').textContent = `frame ${ui.frame} (${s.frames[0]}-${s.frames[1]})`;
+  const sel = $('selection'), keep = sel.value;
+  sel.innerHTML = '';
+  sel.append(new Option('(none)', ''));
+  for (const x of s.selections) sel.append(new Option(`${x.name} (${x.samples})`, x.name));
+  sel.value = s.selections.some((x) => x.name === keep) ? keep : '';
+  $('undo').disabled = !s.can_undo;
+  $('redo').disabled = !s.can_redo;
+  const h = $('history');
+  h.innerHTML = '';
+  for (const v of s.history) {
+    const li = document.createElement('li');
+    const what = v.note && v.note.op ? v.note.op : v.kind;
+    li.textContent = `v${v.version} ${what}`;
+    h.append(li);
+  }
+  h.scrollTop = h.scrollHeight;
+  try { $('job-text').textContent = await (await api('/api/job')).text(); } catch (e) { /* shown elsewhere */ }
+}
+
+function setFrame(f) {
+  const s = ui.state;
+  ui.frame = Math.min(s.frames[1], Math.max(s.frames[0], f));
+  $('frame').value = ui.frame;
+  $('frame-label').textContent = `frame ${ui.frame} (${s.frames[0]}-${s.frames[1]})`;
+  render(1);
+}
+
+function play() {
+  if (ui.playing) { clearInterval(ui.playing); ui.playing = null; $('play').textContent = '\u25B6'; return; }
+  $('play').textContent = '\u275A\u275A';
+  ui.playing = setInterval(() => {
+    if (ui.rendering) return;
+    setFrame(ui.frame >= ui.state.frames[1] ? ui.state.frames[0] : ui.frame + 1);
+  }, 40);
+}
+
+async function start() {
+  const s = await apiJson('/api/state');
+  const cam = $('camera');
+  for (const c of s.cameras) cam.append(new Option(`${c.name} (capture)`, c.name));
+  cam.append(new Option('virtual (orbit)', 'virtual'));
+  ui.state = s;
+  ui.camera = s.cameras.length ? s.cameras[0].name : 'virtual';
+  cam.value = ui.camera;
+  ui.virtual = virtualFrom(ui.camera);
+  ui.frame = s.frames[0];
+  $('cut-first').value = s.frames[0];
+  $('cut-last').value = s.frames[0];
+  await setState(s);
+  const paint = $('paint');
+  paint.addEventListener('pointerdown', onDown);
+  paint.addEventListener('pointermove', onMove);
+  paint.addEventListener('pointerup', onUp);
+  paint.addEventListener('contextmenu', (e) => e.preventDefault());
+  paint.addEventListener('wheel', onWheel, { passive: false });
+  cam.addEventListener('change', () => { ui.camera = cam.value; if (ui.camera === 'virtual' && !ui.virtual) ui.virtual = virtualFrom(''); render(1); });
+  for (const id of ['size', 'mode', 'selection']) $(id).addEventListener('change', () => render(1));
+  $('frame').addEventListener('input', () => setFrame(Number($('frame').value)));
+  $('play').addEventListener('click', play);
+  $('cut').addEventListener('click', cut);
+  $('clear-strokes').addEventListener('click', () => { ui.strokes = []; drawStrokes(); });
+  $('edit-delete').addEventListener('click', () => edit('delete'));
+  $('edit-clone').addEventListener('click', () => edit('clone'));
+  $('edit-transform').addEventListener('click', () => edit('transform'));
+  $('undo').addEventListener('click', () => history('undo'));
+  $('redo').addEventListener('click', () => history('redo'));
+  $('save').addEventListener('click', save);
+  document.addEventListener('keydown', (e) => {
+    if (e.target.tagName === 'INPUT' && e.target.type !== 'radio' && e.target.type !== 'range') return;
+    const pick = (v) => { document.querySelector(`input[name=tool][value=${v}]`).checked = true; };
+    if ((e.ctrlKey || e.metaKey) && e.key.toLowerCase() === 'z') { e.preventDefault(); history(e.shiftKey ? 'redo' : 'undo'); }
+    else if ((e.ctrlKey || e.metaKey) && e.key.toLowerCase() === 'y') { e.preventDefault(); history('redo'); }
+    else if ((e.ctrlKey || e.metaKey) && e.key.toLowerCase() === 's') { e.preventDefault(); save(); }
+    else if (e.key === 'ArrowLeft') setFrame(ui.frame - 1);
+    else if (e.key === 'ArrowRight') setFrame(ui.frame + 1);
+    else if (e.key === ' ') { e.preventDefault(); play(); }
+    else if (e.key === 'o') pick('orbit');
+    else if (e.key === 'f') pick('object');
+    else if (e.key === 'b') pick('background');
+    else if (e.key === 'r') pick('roi');
+    else if (e.key === 'c') cut();
+  });
+  render(1);
+  say('Paint object (F), background (B) and a region (R) on any view and frame, then Cut (C). Orbit (O): drag, shift-drag pans, wheel zooms.');
+}
+
+start().catch((e) => say('could not load the store: ' + e.message, true));

@@ -1,0 +1,195 @@
+// hv serve's views of the store (jobs/serve/preview.h).
+#include "jobs/serve/preview.h"
+
+#include <chrono>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <tbb/task_arena.h>
+
+#include "jobs/job.h"
+#include "jobs/operators/operators.h"
+#include "jobs/src/rig_capture.h"
+#include "ops/select.h"
+#include "ops/slice_reader.h"
+#include "render/image.h"
+#include "store/env.h"
+
+namespace hv {
+namespace {
+
+std::string numbers(const std::vector<double>& v) {
+  std::string out = "[";
+  for (size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + nlohmann::json(v[i]).dump();
+  return out + "]";
+}
+
+// An 8-bit grey or colour picture as an opaque image for write_png.
+Image picture(int w, int h) {
+  Image img;
+  img.resize(w, h);
+  for (size_t i = 0; i < img.rgba.size(); i += 4) img.rgba[i + 3] = 1;
+  return img;
+}
+
+float linear_of_srgb8(int c) {
+  const double v = c / 255.0;
+  return static_cast<float>(v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4));
+}
+
+}  // namespace
+
+bool view_mode_named(const std::string& name, ViewMode* out) {
+  if (name == "plain") *out = ViewMode::kPlain;
+  else if (name == "selection") *out = ViewMode::kSelection;
+  else if (name == "mask") *out = ViewMode::kMask;
+  else if (name == "depth") *out = ViewMode::kDepth;
+  else if (name == "ids") *out = ViewMode::kIds;
+  else return false;
+  return true;
+}
+
+std::string view_step_toml(const ViewSpec& v, const std::string& output) {
+  std::string t = "[[step]]\nop = \"render.splat\"\noutput = " + nlohmann::json(output).dump() + "\n";
+  if (v.camera.empty()) {
+    t += "camera = \"matrix\"\nK = " + numbers(v.K) + "\nworld_to_camera = " + numbers(v.world_to_camera) + "\n";
+  } else {
+    t += "camera = " + nlohmann::json(v.camera).dump() + "\n";
+  }
+  if (v.width) t += "width = " + std::to_string(v.width) + "\n";
+  if (v.height) t += "height = " + std::to_string(v.height) + "\n";
+  return t + "exr = false\n";
+}
+
+Status Preview::open(const std::string& store_path, size_t cache_bytes, size_t slice_bytes,
+                     std::unique_ptr<Preview>* out) {
+  std::unique_ptr<Preview> p(new Preview());
+  p->path_ = store_path;
+  p->cache_bytes_ = cache_bytes;
+  p->slice_bytes_ = slice_bytes;
+  HV_RETURN_IF_ERROR(p->reopen());
+  *out = std::move(p);
+  return Status::ok();
+}
+
+Status Preview::reopen() {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::unique_ptr<Store> s;
+  HV_RETURN_IF_ERROR(Store::open(Env::posix(), path_, OpenMode::kReadOnly, cache_bytes_, &s));
+  if (s->frames().empty()) return Status::invalid_argument(path_ + ": the store holds no frames");
+  store_ = std::move(s);
+  has_capture_ = capture_from_rig(*store_, path_, &capture_);
+  slice_frame_ = -1;
+  samples_.clear();
+  samples_.shrink_to_fit();
+  return Status::ok();
+}
+
+uint64_t Preview::version() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return store_->version();
+}
+
+Status Preview::load_slice(int frame, const JobStep& slice_step) {
+  if (frame == slice_frame_ && slice_version_ == store_->version()) return Status::ok();
+  samples_.clear();
+  slice_frame_ = -1;
+  SliceStats st;
+  const Hyperslice hs = slice_operator()->slice(slice_step, frame, store_->options().grid.fps, capture());
+  HV_RETURN_IF_ERROR(read_slice(*store_, hs, 0, &samples_, &st));
+  if (samples_.size() * sizeof(SliceSample) > slice_bytes_) {
+    const size_t need = samples_.size() * sizeof(SliceSample);
+    samples_.clear();
+    samples_.shrink_to_fit();
+    return Status::out_of_memory("frame " + std::to_string(frame) + " holds " + std::to_string(need >> 20) +
+                                 " MiB of samples, more than --mem leaves the view (" +
+                                 std::to_string(slice_bytes_ >> 20) + " MiB): give hv serve more --mem");
+  }
+  slice_frame_ = frame;
+  slice_version_ = store_->version();
+  return Status::ok();
+}
+
+Status Preview::render_png(const ViewSpec& view, int frame, ViewMode mode, const std::string& selection,
+                           std::string* png, double* seconds) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::lock_guard<std::mutex> lock(mu_);
+  if (!store_->frames().count(frame)) {
+    return Status::invalid_argument("frame " + std::to_string(frame) + " is not in the store (" +
+                                    std::to_string(*store_->frames().begin()) + ".." +
+                                    std::to_string(*store_->frames().rbegin()) + ")");
+  }
+  if (!view.camera.empty() && !(capture() && capture()->camera(view.camera))) {
+    return Status::invalid_argument("no capture camera '" + view.camera + "'" +
+                                    (capture() ? " (" + capture()->camera_names() + ")" : " (the store has no rig)"));
+  }
+  uint32_t bit = 0;
+  if (mode == ViewMode::kSelection || mode == ViewMode::kMask) {
+    if (selection.empty()) return Status::invalid_argument("this view mode needs a selection");
+    HV_RETURN_IF_ERROR(selection_mask(*store_, selection, &bit));
+  }
+  // The steps exactly as a job file gives them: the parser fills every default.
+  Job job;
+  const std::string text = "[job]\nstore = " + nlohmann::json(path_).dump() + "\n[[step]]\nop = \"ops.slice\"\n" +
+                           view_step_toml(view, "view");
+  HV_RETURN_IF_ERROR(parse_job_text("<view>", text, {}, &job));
+  HV_RETURN_IF_ERROR(load_slice(frame, job.steps[0]));
+  const std::vector<SliceSample>* samples = &samples_;
+  std::vector<SliceSample> changed;
+  if (mode == ViewMode::kSelection || mode == ViewMode::kMask) {
+    changed = samples_;
+    for (SliceSample& s : changed) {
+      const bool in = (s.selection & bit) != 0;
+      if (mode == ViewMode::kMask) {
+        s.label = in ? 1 : 2;
+      } else if (in) {  // the overlay: half way to red
+        s.colour[0] = static_cast<uint8_t>((s.colour[0] + 255) / 2);
+        s.colour[1] = static_cast<uint8_t>(s.colour[1] / 2);
+        s.colour[2] = static_cast<uint8_t>(s.colour[2] / 2);
+      }
+    }
+    samples = &changed;
+  }
+  UnitContext ctx;
+  ctx.store = store_.get();
+  ctx.capture = capture();
+  ctx.slice = &job.steps[0];
+  ctx.per_frame_slice = true;
+  ctx.first = *store_->frames().begin();
+  ctx.last = *store_->frames().rbegin();
+  ctx.frame = frame;
+  ctx.threads = tbb::this_task_arena::max_concurrency();
+  Image img;
+  Camera cam;
+  HV_RETURN_IF_ERROR(render_splat_image(job.steps[1], ctx, *samples, &img, &cam));
+  if (mode == ViewMode::kMask || mode == ViewMode::kDepth || mode == ViewMode::kIds) {
+    Image out = picture(img.width, img.height);
+    float znear = INFINITY, zfar = 0;
+    for (float z : img.z) {
+      if (z > 0) znear = std::min(znear, z), zfar = std::max(zfar, z);
+    }
+    for (size_t i = 0; i < img.id.size(); ++i) {
+      float* p = &out.rgba[4 * i];
+      if (mode == ViewMode::kMask) {
+        p[0] = p[1] = p[2] = img.id[i] == 1 && img.rgba[4 * i + 3] >= 0.5f ? 1.f : 0.f;
+      } else if (mode == ViewMode::kDepth) {
+        const float z = img.z[i];
+        const float g = z > 0 ? 1.f - 0.85f * (z - znear) / std::max(1e-6f, zfar - znear) : 0.f;
+        p[0] = p[1] = p[2] = linear_of_srgb8(static_cast<int>(std::lround(255 * g)));
+      } else if (img.id[i] != 0) {  // a colour per label, from its bits
+        const uint32_t h = img.id[i] * 2654435761u;
+        p[0] = linear_of_srgb8(64 + (h >> 24) % 192);
+        p[1] = linear_of_srgb8(64 + (h >> 16) % 192);
+        p[2] = linear_of_srgb8(64 + (h >> 8) % 192);
+      }
+    }
+    img = std::move(out);
+  }
+  std::unique_ptr<Env> mem = new_mem_env();
+  FrameCompression files;
+  HV_RETURN_IF_ERROR(write_png(img, "/view.png", mem.get(), nullptr, files.png));
+  HV_RETURN_IF_ERROR(mem->read_file("/view.png", png));
+  if (seconds) *seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return Status::ok();
+}
+
+}  // namespace hv

@@ -1,0 +1,69 @@
+#pragma once
+// What hv serve shows: a frame of the store through a capture camera or a virtual one,
+// rendered by render.splat's own code (the pixels `hv run` writes for the same step), as
+// PNG bytes, plain or as one of the editor's views (selection overlay, selection mask,
+// depth, object ids). Holds the store open read-only with a tile cache and the last
+// frame's slice, both inside the memory it is given.
+
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "ingest/capture.h"
+#include "jobs/job.h"
+#include "ops/slice.h"
+#include "store/status.h"
+#include "store/store.h"
+
+namespace hv {
+
+// A view as a render.splat step gives it: a capture camera by name (its intrinsics
+// rescaled to width x height), or a virtual camera by matrices (camera = "matrix").
+struct ViewSpec {
+  std::string camera;                  // a capture camera's name; "" = the matrices below
+  std::vector<double> K;               // 9, row-major, pixels of width x height
+  std::vector<double> world_to_camera; // 12, row-major [R|t] (x right, y down, z forward)
+  int width = 0, height = 0;           // 0 with a capture camera: its own size
+};
+
+enum class ViewMode { kPlain, kSelection, kMask, kDepth, kIds };
+bool view_mode_named(const std::string& name, ViewMode* out);
+
+// The render.splat step (TOML text, one [[step]] table) that renders `view`, writing
+// `output`: the page's views, written into the job so strokes can name them.
+std::string view_step_toml(const ViewSpec& view, const std::string& output);
+
+class Preview {
+ public:
+  // cache_bytes: the store's tile cache; slice_bytes: the most the kept slice may hold.
+  static Status open(const std::string& store_path, size_t cache_bytes, size_t slice_bytes,
+                     std::unique_ptr<Preview>* out);
+  // After a write by someone else (an Apply, an undo): reads the latest version.
+  Status reopen();
+
+  // frame: a store frame; selection: the named selection the overlay and mask show.
+  Status render_png(const ViewSpec& view, int frame, ViewMode mode, const std::string& selection,
+                    std::string* png, double* seconds = nullptr);
+
+  const Store& store() const { return *store_; }
+  const Capture* capture() const { return has_capture_ ? &capture_ : nullptr; }
+  uint64_t version() const;
+
+ private:
+  Preview() = default;
+  Status load_slice(int frame, const JobStep& slice_step);
+
+  std::string path_;
+  size_t cache_bytes_ = 0, slice_bytes_ = 0;
+  std::unique_ptr<Store> store_;
+  Capture capture_;
+  bool has_capture_ = false;
+  mutable std::mutex mu_;  // one render at a time (the cache and the kept slice)
+  int slice_frame_ = -1;
+  uint64_t slice_version_ = 0;
+  std::vector<SliceSample> samples_;
+};
+
+}  // namespace hv

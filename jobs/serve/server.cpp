@@ -1,0 +1,424 @@
+// hv serve's HTTP server (jobs/serve/server.h), on cpp-httplib.
+#include "jobs/serve/server.h"
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <random>
+
+#include "jobs/history.h"
+#include "jobs/job.h"
+#include "jobs/runner.h"
+#include "jobs/serve/editor_job.h"
+#include "jobs/serve/preview.h"
+#include "store/env.h"
+#include "store/log.h"
+
+// Last: it brings <resolv.h>, whose `_res` macro breaks Eigen headers included after it.
+#include <httplib.h>
+
+namespace hv {
+namespace {
+
+using json = nlohmann::json;
+
+std::string random_token() {
+  std::random_device rd;  // /dev/urandom on Linux
+  static const char* hex = "0123456789abcdef";
+  std::string t;
+  for (int i = 0; i < 32; ++i) t += hex[rd() % 16];
+  return t;
+}
+
+bool same_token(const std::string& a, const std::string& b) {  // constant time
+  if (a.size() != b.size()) return false;
+  unsigned char d = 0;
+  for (size_t i = 0; i < a.size(); ++i) d |= static_cast<unsigned char>(a[i] ^ b[i]);
+  return d == 0;
+}
+
+int http_status(const Status& s) {
+  switch (s.code()) {
+    case StatusCode::kInvalidArgument:
+    case StatusCode::kNotFound: return 400;
+    case StatusCode::kBusy: return 409;
+    case StatusCode::kOutOfMemory: return 507;
+    default: return 500;
+  }
+}
+
+std::string code_name(const Status& s) {
+  switch (s.code()) {
+    case StatusCode::kInvalidArgument: return "invalid_argument";
+    case StatusCode::kNotFound: return "not_found";
+    case StatusCode::kBusy: return "busy";
+    case StatusCode::kOutOfMemory: return "out_of_memory";
+    case StatusCode::kCorruption: return "damaged";
+    case StatusCode::kIOError: return "io_error";
+    default: return "error";
+  }
+}
+
+void send_error(httplib::Response& res, const Status& s) {
+  res.status = http_status(s);
+  res.set_content(json{{"error", s.message()}, {"code", code_name(s)}}.dump(), "application/json");
+}
+
+void send_json(httplib::Response& res, const json& j) { res.set_content(j.dump(), "application/json"); }
+
+// A request body: a JSON object whose keys are all in `known`.
+Status body_of(const httplib::Request& req, const std::vector<std::string>& known, json* out) {
+  json j = json::parse(req.body, nullptr, false);
+  if (j.is_discarded()) return Status::invalid_argument("the request body is not JSON");
+  if (!j.is_object()) return Status::invalid_argument("the request body must be a JSON object");
+  for (const auto& [k, v] : j.items()) {
+    if (std::find(known.begin(), known.end(), k) == known.end()) {
+      std::string list;
+      for (const std::string& n : known) list += (list.empty() ? "" : ", ") + n;
+      return Status::invalid_argument("unknown key '" + k + "' (" + list + ")");
+    }
+  }
+  *out = std::move(j);
+  return Status::ok();
+}
+
+Status view_from_json(const json& v, ViewSpec* out) {
+  if (!v.is_object()) return Status::invalid_argument("'view' must be an object");
+  for (const auto& [k, x] : v.items()) {
+    if (k != "camera" && k != "K" && k != "world_to_camera" && k != "width" && k != "height") {
+      return Status::invalid_argument("view: unknown key '" + k + "' (camera, K, world_to_camera, width, height)");
+    }
+  }
+  try {
+    if (v.contains("camera")) out->camera = v["camera"].get<std::string>();
+    if (v.contains("K")) out->K = v["K"].get<std::vector<double>>();
+    if (v.contains("world_to_camera")) out->world_to_camera = v["world_to_camera"].get<std::vector<double>>();
+    out->width = v.value("width", 0);
+    out->height = v.value("height", 0);
+  } catch (const json::exception& e) {
+    return Status::invalid_argument(std::string("view: ") + e.what());
+  }
+  if (out->camera.empty() && (out->K.size() != 9 || out->world_to_camera.size() != 12)) {
+    return Status::invalid_argument("view: a camera name, or K (9 numbers) and world_to_camera (12 numbers)");
+  }
+  if (out->width < 0 || out->height < 0 || out->width > 8192 || out->height > 8192 ||
+      (out->camera.empty() && (out->width == 0 || out->height == 0))) {
+    return Status::invalid_argument("view: width and height must be 1 to 8192 pixels (0: a capture camera's own)");
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
+struct EditorServer::Impl {
+  ServeOptions opt;
+  httplib::Server http;
+  int port = 0;
+  std::unique_ptr<Preview> preview;
+  std::unique_ptr<EditorJob> job;
+  std::mutex write_mu;  // one Apply, undo or redo at a time
+  std::mutex job_mu;    // the editor job's state
+  std::mutex progress_mu;
+  json progress = json{{"busy", false}};
+  std::string temp_dir;
+
+  std::vector<std::string> allowed_hosts() const {
+    const std::string p = ":" + std::to_string(port);
+    std::vector<std::string> h = {"127.0.0.1" + p, "localhost" + p, "[::1]" + p};
+    if (opt.bind != "127.0.0.1") h.push_back((opt.bind.find(':') != std::string::npos ? "[" + opt.bind + "]" : opt.bind) + p);
+    return h;
+  }
+
+  // Refuses requests without the token, or from another Host or Origin.
+  httplib::Server::HandlerResponse guard(const httplib::Request& req, httplib::Response& res) const {
+    const std::vector<std::string> hosts = allowed_hosts();
+    const std::string host = req.get_header_value("Host");
+    if (std::find(hosts.begin(), hosts.end(), host) == hosts.end()) {
+      res.status = 403;
+      res.set_content(json{{"error", "refused: Host '" + host + "' is not the served address"}, {"code", "forbidden"}}.dump(),
+                      "application/json");
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    if (req.has_header("Origin")) {
+      const std::string origin = req.get_header_value("Origin");
+      bool ok = false;
+      for (const std::string& h : hosts) ok = ok || origin == "http://" + h;
+      if (!ok) {
+        res.status = 403;
+        res.set_content(json{{"error", "refused: Origin '" + origin + "' is not the served page"}, {"code", "forbidden"}}.dump(),
+                        "application/json");
+        return httplib::Server::HandlerResponse::Handled;
+      }
+    }
+    const std::string token = req.has_header("X-HV-Token") ? req.get_header_value("X-HV-Token") : req.get_param_value("token");
+    if (!same_token(token, opt.token)) {
+      res.status = 403;
+      res.set_content(json{{"error", "refused: no valid session token (open the URL hv serve printed)"}, {"code", "forbidden"}}.dump(),
+                      "application/json");
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    return httplib::Server::HandlerResponse::Unhandled;
+  }
+
+  json state() {
+    std::lock_guard<std::mutex> lock(job_mu);
+    const Store& s = preview->store();
+    json cams = json::array();
+    if (const Capture* c = preview->capture()) {
+      for (const CaptureCamera& cc : c->cameras) {
+        const Camera& k = cc.camera;
+        json K = json::array(), Rt = json::array();
+        for (int r = 0; r < 3; ++r) {
+          for (int q = 0; q < 3; ++q) K.push_back(k.K(r, q));
+          for (int q = 0; q < 3; ++q) Rt.push_back(k.R(r, q));
+          Rt.push_back(k.t(r));
+        }
+        cams.push_back({{"name", k.name}, {"width", k.width}, {"height", k.height}, {"K", K},
+                        {"world_to_camera", Rt}, {"bottom_left_origin", k.bottom_left_origin}});
+      }
+    }
+    json sels = json::array();
+    for (const auto& [name, info] : s.selections()) sels.push_back({{"name", name}, {"samples", info.count}});
+    json history = json::array();
+    for (const StoreVersion& v : s.history()) {
+      json note = json::parse(v.note, nullptr, false);
+      history.push_back({{"version", v.version}, {"kind", v.kind}, {"note", note.is_discarded() ? json(v.note) : note}});
+    }
+    const StoreSummary sum = s.summary();
+    return json{{"store", opt.store},
+                {"job", job->path()},
+                {"frames", {*s.frames().begin(), *s.frames().rbegin()}},
+                {"fps", s.options().grid.fps},
+                {"units_per_metre", s.options().units_per_metre},
+                {"bounds", {sum.bounds.lo[0], sum.bounds.lo[1], sum.bounds.lo[2], sum.bounds.hi[0], sum.bounds.hi[1], sum.bounds.hi[2]}},
+                {"cameras", cams},
+                {"selections", sels},
+                {"version", s.version()},
+                {"history", history},
+                {"can_undo", job->can_undo()},
+                {"can_redo", job->can_redo()},
+                {"steps", job->steps_json()}};
+  }
+
+  void set_progress(const json& p) {
+    std::lock_guard<std::mutex> lock(progress_mu);
+    progress = p;
+  }
+
+  Status apply(const json& steps, json* result) {
+    std::unique_lock<std::mutex> w(write_mu, std::try_to_lock);
+    if (!w.owns_lock()) return Status::busy("another action is still running; wait for it to finish");
+    std::string text;
+    json resolved;
+    {
+      std::lock_guard<std::mutex> lock(job_mu);
+      HV_RETURN_IF_ERROR(job->prepare(steps, preview->capture(), &text, &resolved));
+    }
+    Job parsed;
+    HV_RETURN_IF_ERROR(parse_job_text("<editor>", text, {}, &parsed));
+    const uint64_t before = preview->version();
+    RunOptions ro;
+    ro.mem_bytes = opt.mem_bytes;
+    ro.writes_only = true;
+    ro.journal = temp_dir + "/apply.journal";
+    std::filesystem::remove(ro.journal);
+    ro.on_step_progress = [this](const std::string& what, long done, long total, const std::string& unit) {
+      set_progress(json{{"busy", true}, {"what", what}, {"done", done}, {"total", total}, {"unit", unit}});
+    };
+    set_progress(json{{"busy", true}, {"what", "applying " + std::to_string(steps.size()) + " step(s)"}});
+    RunReport report;
+    const Status s = run_job(parsed, ro, &report);
+    std::error_code ec;
+    std::filesystem::remove(ro.journal, ec);
+    set_progress(json{{"busy", false}});
+    HV_RETURN_IF_ERROR(preview->reopen());
+    if (!s.is_ok()) return s;
+    const uint64_t after = preview->version();
+    json details = json::array();
+    for (const StepReport& r : report.steps) {
+      details.push_back({{"op", r.op}, {"seconds", r.seconds},
+                         {"details", r.details.empty() ? json() : json::parse(r.details, nullptr, false)}});
+    }
+    {
+      std::lock_guard<std::mutex> lock(job_mu);
+      job->commit(resolved, before, after);
+    }
+    *result = json{{"version", after}, {"steps", details}, {"seconds", report.seconds}};
+    return Status::ok();
+  }
+
+  Status undo_redo(bool undo, json* result) {
+    std::unique_lock<std::mutex> w(write_mu, std::try_to_lock);
+    if (!w.owns_lock()) return Status::busy("another action is still running; wait for it to finish");
+    uint64_t to = 0;
+    {
+      std::lock_guard<std::mutex> lock(job_mu);
+      if (undo ? !job->can_undo() : !job->can_redo()) {
+        return Status::invalid_argument(undo ? "nothing to undo" : "nothing to redo");
+      }
+      to = undo ? job->undo_target() : job->redo_target();
+    }
+    RevertResult r;
+    HV_RETURN_IF_ERROR(revert_store(Env::posix(), opt.store, to, &r));
+    HV_RETURN_IF_ERROR(preview->reopen());
+    {
+      std::lock_guard<std::mutex> lock(job_mu);
+      if (undo) job->undone();
+      else job->redone();
+    }
+    *result = json{{"version", r.version}, {"reads_as", to}};
+    return Status::ok();
+  }
+
+  void routes() {
+    http.set_payload_max_length(opt.max_body_bytes);
+    http.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) { return guard(req, res); });
+    for (const PageFile* f = page_files(); f->name; ++f) {
+      const std::string path = std::string("/") + (std::string(f->name) == "index.html" ? "" : f->name);
+      http.Get(path, [this, f](const httplib::Request&, httplib::Response& res) {
+        std::string text = f->text;
+        for (size_t p = text.find("@TOKEN@"); p != std::string::npos; p = text.find("@TOKEN@", p)) {
+          text.replace(p, 7, opt.token);
+        }
+        res.set_header("Cache-Control", "no-store");
+        res.set_header("Content-Security-Policy", "default-src 'self'; img-src 'self' blob:; style-src 'self'");
+        res.set_content(text, f->type);
+      });
+    }
+    http.Get("/api/state", [this](const httplib::Request&, httplib::Response& res) { send_json(res, state()); });
+    http.Get("/api/ops", [](const httplib::Request&, httplib::Response& res) {
+      res.set_content(operators_json(), "application/json");
+    });
+    http.Get("/api/job", [this](const httplib::Request&, httplib::Response& res) {
+      std::lock_guard<std::mutex> lock(job_mu);
+      res.set_content(job->toml(), "text/plain; charset=utf-8");
+    });
+    http.Get("/api/progress", [this](const httplib::Request&, httplib::Response& res) {
+      std::lock_guard<std::mutex> lock(progress_mu);
+      send_json(res, progress);
+    });
+    http.Post("/api/view", [this](const httplib::Request& req, httplib::Response& res) {
+      json b;
+      Status s = body_of(req, {"frame", "view", "mode", "selection"}, &b);
+      ViewSpec view;
+      ViewMode mode = ViewMode::kPlain;
+      int frame = 0;
+      std::string selection;
+      if (s.is_ok()) s = view_from_json(b.value("view", json()), &view);
+      if (s.is_ok()) {
+        if (!b.contains("frame") || !b["frame"].is_number_integer()) s = Status::invalid_argument("'frame' must be an integer");
+        else frame = b["frame"].get<int>();
+      }
+      if (s.is_ok() && b.contains("mode") && (!b["mode"].is_string() || !view_mode_named(b["mode"].get<std::string>(), &mode))) {
+        s = Status::invalid_argument("'mode' must be plain, selection, mask, depth or ids");
+      }
+      if (s.is_ok() && b.contains("selection")) {
+        if (!b["selection"].is_string()) s = Status::invalid_argument("'selection' must be a string");
+        else selection = b["selection"].get<std::string>();
+      }
+      std::string png;
+      double seconds = 0;
+      if (s.is_ok()) s = preview->render_png(view, frame, mode, selection, &png, &seconds);
+      if (!s.is_ok()) return send_error(res, s);
+      res.set_header("X-HV-Render-Ms", std::to_string(static_cast<int>(seconds * 1000 + 0.5)));
+      res.set_header("Cache-Control", "no-store");
+      res.set_content(png, "image/png");
+    });
+    http.Post("/api/apply", [this](const httplib::Request& req, httplib::Response& res) {
+      json b, out;
+      Status s = body_of(req, {"steps"}, &b);
+      if (s.is_ok()) s = apply(b.value("steps", json()), &out);
+      if (!s.is_ok()) return send_error(res, s);
+      out["state"] = state();
+      send_json(res, out);
+    });
+    for (const bool undo : {true, false}) {
+      http.Post(undo ? "/api/undo" : "/api/redo", [this, undo](const httplib::Request& req, httplib::Response& res) {
+        json b, out;
+        Status s = body_of(req, {}, &b);
+        if (s.is_ok()) s = undo_redo(undo, &out);
+        if (!s.is_ok()) return send_error(res, s);
+        out["state"] = state();
+        send_json(res, out);
+      });
+    }
+    http.Post("/api/save", [this](const httplib::Request& req, httplib::Response& res) {
+      json b;
+      Status s = body_of(req, {}, &b);
+      if (s.is_ok()) {
+        std::lock_guard<std::mutex> lock(job_mu);
+        s = job->save(Env::posix());
+      }
+      if (!s.is_ok()) return send_error(res, s);
+      send_json(res, json{{"saved", job->path()}});
+    });
+    http.set_exception_handler([](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
+      Status s = Status::io_error("internal error");
+      try {
+        std::rethrow_exception(ep);
+      } catch (const std::bad_alloc&) {
+        s = Status::out_of_memory("the request");
+      } catch (const std::exception& e) {
+        s = Status::io_error(std::string("internal error: ") + e.what());
+      }
+      send_error(res, s);
+    });
+  }
+};
+
+EditorServer::EditorServer() : impl_(new Impl) {}
+EditorServer::~EditorServer() {
+  if (impl_ && !impl_->temp_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::remove_all(impl_->temp_dir, ec);
+  }
+}
+
+Status EditorServer::create(const ServeOptions& options, std::unique_ptr<EditorServer>* out) {
+  std::unique_ptr<EditorServer> s(new EditorServer());
+  Impl& m = *s->impl_;
+  m.opt = options;
+  if (m.opt.token.empty()) m.opt.token = random_token();
+  // The view's tile cache gets a quarter of --mem and its kept slice another quarter; an
+  // Apply runs under the whole budget as hv run does, while views wait for it.
+  HV_RETURN_IF_ERROR(Preview::open(m.opt.store, m.opt.mem_bytes / 4, m.opt.mem_bytes / 4, &m.preview));
+  std::filesystem::path job_path(m.opt.job);
+  const std::string views = (job_path.parent_path() / (job_path.stem().string() + "-views")).string();
+  m.job = std::make_unique<EditorJob>(m.opt.store, m.opt.job, views);
+  if (m.opt.job_exists) HV_RETURN_IF_ERROR(m.job->load(m.opt.job));
+  char tmpl[] = "/tmp/hv-serve-XXXXXX";
+  if (!mkdtemp(tmpl)) return Status::io_error("cannot make a temporary folder in /tmp");
+  m.temp_dir = tmpl;
+  m.routes();
+  *out = std::move(s);
+  return Status::ok();
+}
+
+Status EditorServer::bind(int* port) {
+  Impl& m = *impl_;
+  if (m.opt.port == 0) {
+    m.port = m.http.bind_to_any_port(m.opt.bind);
+    if (m.port <= 0) return Status::io_error("cannot listen on " + m.opt.bind + " (any port)");
+  } else {
+    if (!m.http.bind_to_port(m.opt.bind, m.opt.port)) {
+      return Status::io_error("cannot listen on " + m.opt.bind + ":" + std::to_string(m.opt.port) +
+                              " (in use? leave --port out for a free one)");
+    }
+    m.port = m.opt.port;
+  }
+  *port = m.port;
+  return Status::ok();
+}
+
+std::string EditorServer::url() const {
+  const std::string host = impl_->opt.bind == "0.0.0.0" || impl_->opt.bind == "::" ? "127.0.0.1" : impl_->opt.bind;
+  return "http://" + (host.find(':') != std::string::npos ? "[" + host + "]" : host) + ":" +
+         std::to_string(impl_->port) + "/?token=" + impl_->opt.token;
+}
+
+void EditorServer::run() { impl_->http.listen_after_bind(); }
+void EditorServer::stop() { impl_->http.stop(); }
+
+}  // namespace hv
