@@ -49,7 +49,7 @@ add_subdirectory(jobs)
 # PREFIX/lib (CMAKE_INSTALL_LIBDIR) and its plugins in PREFIX/lib/hv (where hv looks), each
 # finding the others by a RUNPATH relative to itself, so the tree can be copied anywhere.
 include(GNUInstallDirs)
-set(_hv_libs hv_store hv_ingest hv_ops hv_render hv_jobs)
+set(_hv_libs hv_store hv_ingest hv_ops hv_render hv_jobs hv_serve)
 set(_hv_plugins hv_image_oiio hv_vdb)
 set_target_properties(hv PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 set_target_properties(${_hv_libs} PROPERTIES INSTALL_RPATH "$ORIGIN")

@@ -43,6 +43,7 @@ find_package(OpenVDB 10 REQUIRED)                  # OpenVDB::openvdb (needs lib
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MAXFLOW REQUIRED IMPORTED_TARGET maxflow)   # PkgConfig::MAXFLOW (GPL-3.0+)
 pkg_check_modules(DEFLATE REQUIRED IMPORTED_TARGET libdeflate)  # PkgConfig::DEFLATE (store/src/crc.h)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # PkgConfig::HTTPLIB (hv serve; Debian builds it as a library)
 
 if(HV_BUILD_TESTS)
   find_package(GTest CONFIG REQUIRED)              # GTest::gtest_main

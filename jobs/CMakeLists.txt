@@ -46,7 +46,6 @@ configure_file(cli/example_jobs.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/example_jobs.
 
 # hv serve (jobs/serve/): the editor page over the same library; its page files are built
 # into the binary, so an installed hv serves them with nothing else to copy.
-pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # PkgConfig::HTTPLIB (Debian's compiled cpp-httplib)
 set(_page ${CMAKE_CURRENT_SOURCE_DIR}/serve/page)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_page}/index.html ${_page}/editor.js ${_page}/editor.css)
 file(READ ${_page}/index.html HV_PAGE_INDEX)

@@ -38,6 +38,13 @@ float linear_of_srgb8(int c) {
 
 }  // namespace
 
+void label_colour(uint32_t label, uint8_t rgb[3]) {
+  const uint32_t h = label * 2654435761u;  // Knuth's multiplicative hash: near labels far apart
+  rgb[0] = static_cast<uint8_t>(64 + (h >> 24) % 192);
+  rgb[1] = static_cast<uint8_t>(64 + (h >> 16) % 192);
+  rgb[2] = static_cast<uint8_t>(64 + (h >> 8) % 192);
+}
+
 bool view_mode_named(const std::string& name, ViewMode* out) {
   if (name == "plain") *out = ViewMode::kPlain;
   else if (name == "selection") *out = ViewMode::kSelection;
@@ -175,11 +182,10 @@ Status Preview::render_png(const ViewSpec& view, int frame, ViewMode mode, const
         const float z = img.z[i];
         const float g = z > 0 ? 1.f - 0.85f * (z - znear) / std::max(1e-6f, zfar - znear) : 0.f;
         p[0] = p[1] = p[2] = linear_of_srgb8(static_cast<int>(std::lround(255 * g)));
-      } else if (img.id[i] != 0) {  // a colour per label, from its bits
-        const uint32_t h = img.id[i] * 2654435761u;
-        p[0] = linear_of_srgb8(64 + (h >> 24) % 192);
-        p[1] = linear_of_srgb8(64 + (h >> 16) % 192);
-        p[2] = linear_of_srgb8(64 + (h >> 8) % 192);
+      } else if (img.id[i] != 0 && img.rgba[4 * i + 3] >= 0.5f) {
+        uint8_t c[3];
+        label_colour(img.id[i], c);
+        for (int k = 0; k < 3; ++k) p[k] = linear_of_srgb8(c[k]);
       }
     }
     img = std::move(out);

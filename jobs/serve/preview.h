@@ -30,6 +30,8 @@ struct ViewSpec {
 
 enum class ViewMode { kPlain, kSelection, kMask, kDepth, kIds };
 bool view_mode_named(const std::string& name, ViewMode* out);
+// The colour the object-id view gives a label (8-bit sRGB; black: nothing drawn).
+void label_colour(uint32_t label, uint8_t rgb[3]);
 
 // The render.splat step (TOML text, one [[step]] table) that renders `view`, writing
 // `output`: the page's views, written into the job so strokes can name them.

@@ -1,0 +1,337 @@
+// hv serve (jobs/serve/): the requests the editor page makes, against a served store on
+// an ephemeral loopback port: views rendered by render.splat's own code (the bytes hv run
+// writes), strokes painted on capture and virtual views, the graph cut, undo and redo,
+// the saved job replayed by the job runner on a fresh store (bit-identical), and the
+// refusals (no token, wrong Host or Origin, malformed or unknown input, a busy store).
+#include <gtest/gtest.h>
+
+#include <OpenImageIO/imageio.h>
+
+#include <filesystem>
+#include <thread>
+
+#include <Eigen/Geometry>
+
+#include "jobs/job.h"
+#include "jobs/runner.h"
+#include "jobs/serve/preview.h"
+#include "jobs/serve/server.h"
+#include "nlohmann/json.hpp"
+#include "tests/support/synth_store.h"
+
+#include <httplib.h>  // last: its <resolv.h> breaks Eigen headers included after it
+
+namespace hv {
+namespace {
+
+using json = nlohmann::json;
+namespace fs = std::filesystem;
+
+const SynthOptions kSynth = test::synth_options(3, 160, 120, 2);
+
+struct Served {
+  std::unique_ptr<EditorServer> server;
+  std::thread thread;
+  int port = 0;
+  std::string token = "0123456789abcdef0123456789abcdef";
+  Served(const std::string& store, const std::string& job, size_t max_body = size_t{4} << 20) {
+    ServeOptions o;
+    o.store = store;
+    o.job = job;
+    o.job_exists = fs::exists(job);
+    o.token = token;
+    o.mem_bytes = size_t{256} << 20;
+    o.max_body_bytes = max_body;
+    Status s = EditorServer::create(o, &server);
+    if (!s.is_ok()) throw std::runtime_error(s.to_string());
+    s = server->bind(&port);
+    if (!s.is_ok()) throw std::runtime_error(s.to_string());
+    thread = std::thread([this] { server->run(); });
+  }
+  ~Served() {
+    server->stop();
+    thread.join();
+  }
+  httplib::Headers headers() const { return {{"X-HV-Token", token}}; }
+  httplib::Result post(const std::string& path, const json& body) {
+    httplib::Client c("127.0.0.1", port);
+    return c.Post(path.c_str(), headers(), body.dump(), "application/json");
+  }
+  json state() {
+    httplib::Client c("127.0.0.1", port);
+    auto r = c.Get("/api/state", headers());
+    return json::parse(r->body);
+  }
+};
+
+// Decodes a PNG (RGBA 8-bit).
+std::vector<uint8_t> decode_png(const std::string& bytes, const std::string& dir, int* w, int* h) {
+  const std::string f = dir + "/decode.png";
+  test::write_text(f, bytes);
+  auto in = OIIO::ImageInput::open(f);
+  EXPECT_TRUE(in);
+  if (!in) return {};
+  *w = in->spec().width;
+  *h = in->spec().height;
+  std::vector<uint8_t> px(static_cast<size_t>(*w) * *h * 4, 255);
+  EXPECT_TRUE(in->read_image(0, 0, 0, in->spec().nchannels == 4 ? 4 : 3, OIIO::TypeDesc::UINT8, px.data(),
+                             4));
+  return px;
+}
+
+// Pixels of the figure (ground truth) in an object-id view.
+std::vector<bool> figure_pixels(const std::vector<uint8_t>& ids, int w, int h) {
+  uint8_t c[3];
+  label_colour(kSynthFigure, c);
+  std::vector<bool> m(static_cast<size_t>(w) * h);
+  for (size_t i = 0; i < m.size(); ++i) m[i] = ids[4 * i] == c[0] && ids[4 * i + 1] == c[1] && ids[4 * i + 2] == c[2];
+  return m;
+}
+
+double iou(const std::vector<bool>& a, const std::vector<bool>& b) {
+  size_t i = 0, u = 0;
+  for (size_t k = 0; k < a.size(); ++k) i += a[k] && b[k], u += a[k] || b[k];
+  return u ? double(i) / u : 0;
+}
+
+// A virtual camera looking at `target` from `eye` (x right, y down, z forward), w x h.
+json virtual_view(Eigen::Vector3d eye, Eigen::Vector3d target, int w, int h) {
+  const Eigen::Vector3d f = (target - eye).normalized();
+  const Eigen::Vector3d r = f.cross(Eigen::Vector3d(0, 1, 0)).normalized();
+  const Eigen::Vector3d d = f.cross(r);
+  const double fpx = (w / 2.0) / std::tan(30 * M_PI / 180);
+  json Rt = json::array();
+  for (const Eigen::Vector3d& row : {r, d, f}) {
+    for (int k = 0; k < 3; ++k) Rt.push_back(row[k]);
+    Rt.push_back(-row.dot(eye));
+  }
+  return json{{"K", {fpx, 0, (w - 1) / 2.0, 0, fpx, (h - 1) / 2.0, 0, 0, 1}}, {"world_to_camera", Rt},
+              {"width", w}, {"height", h}};
+}
+
+// Strokes a user would paint on the figure in `view` (from the ground truth: the figure's
+// box in that view): a ROI marquee around it, an object line down its middle and
+// background lines beside it.
+json strokes_on(const json& view, const std::vector<bool>& fig, int w, int h, json* roi, json* object,
+                json* background) {
+  int x0 = w, x1 = -1, y0 = h, y1 = -1;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      if (fig[y * w + x]) x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+    }
+  }
+  EXPECT_GT(x1, x0);
+  const int mx = (x0 + x1) / 2, bw = x1 - x0, bh = y1 - y0;
+  auto clampx = [&](int x) { return std::clamp(x, 0, w - 1); };
+  auto clampy = [&](int y) { return std::clamp(y, 0, h - 1); };
+  roi->push_back({{"view", view}, {"frame", 0},
+                  {"points", {clampx(x0 - bw * 3 / 5), clampy(y0 - bh / 6), clampx(x1 + bw * 3 / 5), clampy(y1 + bh / 8)}}});
+  // The object line: the figure's pixels down the middle column.
+  json pts = json::array();
+  for (int y = y0 + bh / 6; y <= y1 - bh / 6; y += 2) {
+    if (fig[y * w + mx]) pts.push_back(mx), pts.push_back(y);
+  }
+  object->push_back({{"view", view}, {"frame", 0}, {"points", pts}});
+  // Background: a line each side of it, and one over the floor at its feet.
+  const int left = clampx(x0 - bw / 4), right = clampx(x1 + bw / 4), floor = clampy(y1 + bh / 16);
+  for (int x : {left, right}) background->push_back({{"view", view}, {"frame", 0}, {"points", {x, clampy(y0), x, floor}}});
+  background->push_back({{"view", view}, {"frame", 0}, {"points", {left, floor, right, floor}}});
+  return json();
+}
+
+class ServeTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { synth_ = new test::SynthStore(kSynth); }
+  static void TearDownTestSuite() {
+    delete synth_;
+    synth_ = nullptr;
+  }
+  // A fresh copy of the synthetic store (each test edits its own).
+  std::string fresh_store(const std::string& name) {
+    const std::string to = dir_ / name;
+    fs::copy(synth_->store, to, fs::copy_options::recursive);
+    return to;
+  }
+  static test::SynthStore* synth_;
+  test::ScratchDir dir_{"serve"};
+};
+test::SynthStore* ServeTest::synth_ = nullptr;
+
+TEST_F(ServeTest, RefusesRequestsWithoutTheTokenOrFromAnotherHostOrOrigin) {
+  const std::string store = fresh_store("s");
+  Served sv(store, dir_ / "edit.toml", 64 << 10);
+  httplib::Client c("127.0.0.1", sv.port);
+  EXPECT_EQ(c.Get("/api/state")->status, 403);
+  EXPECT_EQ(c.Get("/api/state", {{"X-HV-Token", "0123456789abcdef0123456789abcdeX"}})->status, 403);
+  EXPECT_EQ(c.Get("/?token=wrong")->status, 403);
+  EXPECT_EQ(c.Get(("/?token=" + sv.token).c_str())->status, 200);
+  auto wrong_host = c.Get("/api/state", {{"X-HV-Token", sv.token}, {"Host", "attacker.example:" + std::to_string(sv.port)}});
+  EXPECT_EQ(wrong_host->status, 403);
+  EXPECT_NE(wrong_host->body.find("Host"), std::string::npos);
+  auto wrong_origin = c.Post("/api/undo", {{"X-HV-Token", sv.token}, {"Origin", "http://attacker.example"}}, "{}",
+                             "application/json");
+  EXPECT_EQ(wrong_origin->status, 403);
+  // Only its own page: no file outside it, however the path is spelt.
+  for (const char* p : {"/../../etc/passwd", "/%2e%2e/%2e%2e/etc/passwd", "/store/MANIFEST", "/editor.js/../../x"}) {
+    auto r = c.Get((std::string(p) + "?token=" + sv.token).c_str());
+    EXPECT_EQ(r->status, 404) << p;
+  }
+  // Bad bodies: one clear error each, nothing written.
+  const uint64_t v0 = sv.state()["version"];
+  auto r = sv.post("/api/apply", json::parse("{}"));
+  EXPECT_EQ(r->status, 400);
+  httplib::Client c2("127.0.0.1", sv.port);
+  auto malformed = c2.Post("/api/apply", sv.headers(), "{\"steps\": [", "application/json");
+  EXPECT_EQ(malformed->status, 400);
+  EXPECT_NE(malformed->body.find("not JSON"), std::string::npos);
+  auto unknown = sv.post("/api/apply", {{"steps", json::array()}, {"stpes", 1}});
+  EXPECT_EQ(unknown->status, 400);
+  EXPECT_NE(unknown->body.find("unknown key 'stpes'"), std::string::npos);
+  auto bad_op = sv.post("/api/apply", {{"steps", {{{"op", "ops.select.graphcutt"}, {"options", {{"name", "x"}}}}}}});
+  EXPECT_EQ(bad_op->status, 400);
+  auto bad_option = sv.post("/api/apply", {{"steps", {{{"op", "edit.delete"}, {"options", {{"selection", "x"}, {"selecton", "y"}}}}}}});
+  EXPECT_EQ(bad_option->status, 400);
+  EXPECT_NE(bad_option->body.find("unknown option 'selecton'"), std::string::npos) << bad_option->body;
+  auto no_selection = sv.post("/api/apply", {{"steps", {{{"op", "edit.delete"}, {"options", {{"selection", "nope"}}}}}}});
+  EXPECT_EQ(no_selection->status, 400) << no_selection->body;
+  const json cam0 = {{"camera", "cam0"}};
+  auto outside = sv.post("/api/apply", {{"steps", {{{"op", "ops.select.graphcut"},
+      {"options", {{"name", "x"}, {"roi", {-9, -9, -9, 9, 9, 9}},
+                   {"object_strokes", {{{"view", cam0}, {"frame", 0}, {"points", {500, 10}}}}},
+                   {"background_strokes", {{{"view", cam0}, {"frame", 0}, {"points", {5, 10}}}}}}}}}}});
+  EXPECT_EQ(outside->status, 400);
+  EXPECT_NE(outside->body.find("object_strokes"), std::string::npos) << outside->body;
+  EXPECT_EQ(sv.post("/api/view", {{"frame", 99}, {"view", cam0}})->status, 400);
+  EXPECT_EQ(sv.post("/api/view", {{"frame", 0}, {"view", {{"camera", "cam7"}}}})->status, 400);
+  EXPECT_EQ(sv.post("/api/view", {{"frame", 0}, {"view", cam0}, {"mode", "x-ray"}})->status, 400);
+  EXPECT_EQ(sv.post("/api/undo", json::object())->status, 400);  // nothing to undo
+  const std::string huge(100 << 10, ' ');
+  auto big = c2.Post("/api/apply", sv.headers(), "{\"steps\": []" + huge + "}", "application/json");
+  EXPECT_EQ(big->status, 413);
+  EXPECT_EQ(sv.state()["version"], v0);
+  EXPECT_EQ(test::store_digest(store), test::store_digest(synth_->store));
+  // A burst of requests, some dropped by the client mid-way: the server goes on serving.
+  for (int i = 0; i < 40; ++i) {
+    httplib::Client burst("127.0.0.1", sv.port);
+    burst.set_read_timeout(0, 1000);  // 1 ms: most give up before the view is rendered
+    burst.Post("/api/view", sv.headers(), json{{"frame", i % 2}, {"view", cam0}}.dump(), "application/json");
+  }
+  EXPECT_EQ(sv.post("/api/view", {{"frame", 0}, {"view", cam0}})->status, 200);
+}
+
+TEST_F(ServeTest, AViewIsTheBytesHvRunWritesForTheSameStep) {
+  const std::string store = fresh_store("s");
+  Served sv(store, dir_ / "edit.toml");
+  const json view = {{"camera", "cam1"}, {"width", 240}, {"height", 180}};
+  auto r = sv.post("/api/view", {{"frame", 1}, {"view", view}});
+  ASSERT_EQ(r->status, 200) << r->body;
+  EXPECT_EQ(r->get_header_value("Content-Type"), "image/png");
+  const std::string job = dir_ / "render.toml";
+  test::write_text(job, "[job]\nstore = \"" + store + "\"\n[[step]]\nop = \"ops.slice\"\n" +
+                            view_step_toml(ViewSpec{"cam1", {}, {}, 240, 180}, dir_ / "out-{frame}"));
+  Job parsed;
+  ASSERT_TRUE(parse_job(job, {}, &parsed).is_ok());
+  RunOptions ro;
+  ro.mem_bytes = size_t{256} << 20;
+  RunReport rep;
+  ASSERT_TRUE(run_job(parsed, ro, &rep).is_ok());
+  EXPECT_EQ(r->body, test::read_text(dir_ / "out-1.png"));
+}
+
+TEST_F(ServeTest, PaintCutUndoRedoSaveAndTheJobReplaysBitIdentically) {
+  const std::string store = fresh_store("s");
+  const std::string job = dir_ / "edit.toml";
+  json mask_view_png;
+  std::string shown_mask, shown_render;
+  const json virt = virtual_view({0.6, 1.6, 1.4}, {-1.1, 0.9, -0.6}, 200, 150);
+  {
+    Served sv(store, job);
+    // Strokes in two views: a capture camera at another size than its own, and a virtual one.
+    const json cam = {{"camera", "cam0"}, {"width", 240}, {"height", 180}};
+    json roi = json::array(), object = json::array(), background = json::array();
+    std::map<std::string, std::vector<bool>> truth;
+    for (const json& v : {cam, virt}) {
+      auto ids = sv.post("/api/view", {{"frame", 0}, {"view", v}, {"mode", "ids"}});
+      ASSERT_EQ(ids->status, 200) << ids->body;
+      int w = 0, h = 0;
+      const std::vector<uint8_t> px = decode_png(ids->body, dir_.path(), &w, &h);
+      truth[v.dump()] = figure_pixels(px, w, h);
+      strokes_on(v, truth[v.dump()], w, h, &roi, &object, &background);
+    }
+    const uint64_t v0 = sv.state()["version"];
+    auto cut = sv.post("/api/apply", {{"steps", {{{"op", "ops.select.graphcut"},
+        {"comment", "the figure, painted in cam0 and a virtual view"},
+        {"options", {{"name", "fig"}, {"frames", {0, 1}}, {"roi_marquees", roi}, {"object_strokes", object},
+                     {"background_strokes", background}}}}}}});
+    ASSERT_EQ(cut->status, 200) << cut->body;
+    const json out = json::parse(cut->body);
+    EXPECT_EQ(out["version"], v0 + 1);
+    for (const json& v : {cam, virt}) {
+      auto m = sv.post("/api/view", {{"frame", 0}, {"view", v}, {"mode", "mask"}, {"selection", "fig"}});
+      ASSERT_EQ(m->status, 200);
+      int w = 0, h = 0;
+      const std::vector<uint8_t> px = decode_png(m->body, dir_.path(), &w, &h);
+      std::vector<bool> sel(static_cast<size_t>(w) * h);
+      for (size_t i = 0; i < sel.size(); ++i) sel[i] = px[4 * i] > 127;
+      const double q = iou(sel, truth[v.dump()]);
+      std::printf("[ figures  ] hv serve cut, view %s: IoU %.4f against the ground truth\n",
+                  v.contains("camera") ? "cam0" : "virtual", q);
+      EXPECT_GE(q, 0.9);
+    }
+    // Undo and redo walk the store's versions; the cut's selection goes and comes back.
+    ASSERT_EQ(sv.post("/api/undo", json::object())->status, 200);
+    json s = sv.state();
+    EXPECT_TRUE(s["selections"].empty() || s["selections"][0]["name"] != "fig");
+    EXPECT_FALSE(s["can_undo"]);
+    EXPECT_EQ(test::store_digest(store), test::store_digest(synth_->store));
+    ASSERT_EQ(sv.post("/api/redo", json::object())->status, 200);
+    s = sv.state();
+    ASSERT_EQ(s["selections"].size(), 1u);
+    EXPECT_EQ(s["selections"][0]["name"], "fig");
+    // A clone of it, then save.
+    auto clone = sv.post("/api/apply", {{"steps", {{{"op", "edit.clone"},
+        {"options", {{"selection", "fig"}, {"select_as", "twin"}, {"translate", {1.0, 0, 0}}}}}}}});
+    ASSERT_EQ(clone->status, 200) << clone->body;
+    ASSERT_EQ(sv.post("/api/save", json::object())->status, 200);
+    shown_mask = sv.post("/api/view", {{"frame", 1}, {"view", virt}, {"mode", "mask"}, {"selection", "fig"}})->body;
+    shown_render = sv.post("/api/view", {{"frame", 1}, {"view", virt}})->body;
+  }
+  // The saved job: readable TOML, its comment, view steps the strokes name.
+  const std::string text = test::read_text(job);
+  EXPECT_NE(text.find("# the figure, painted in cam0 and a virtual view"), std::string::npos) << text;
+  EXPECT_NE(text.find("camera = \"matrix\""), std::string::npos);
+  // hv run on a fresh copy of the original store: the same store, bit for bit, and the
+  // view steps render what the page showed.
+  const std::string replay = fresh_store("replay");
+  const test::RunResult r = test::run_hv("run " + job + " --set store=" + replay + " --mem 256M -q");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(test::store_digest(replay), test::store_digest(store));
+  const std::string views = dir_ / "edit-views";
+  ASSERT_TRUE(fs::exists(views + "/view-2-0001.png")) << test::folder_digest(views);
+  EXPECT_EQ(test::read_text(views + "/view-2-0001.png"), shown_render);
+  // And the page opens the saved job again: its steps are there, and more append.
+  {
+    Served sv(store, job);
+    const json s = sv.state();
+    EXPECT_EQ(s["steps"].size(), 5u) << s["steps"].dump();  // the slice, 2 views, the cut, the clone
+  }
+}
+
+TEST_F(ServeTest, ABusyStoreIsReportedAndNothingChanges) {
+  const std::string store = fresh_store("s");
+  Served sv(store, dir_ / "edit.toml");
+  std::unique_ptr<Store> writer;  // another hv holding the store's writer lock
+  ASSERT_TRUE(Store::open(Env::posix(), store, OpenMode::kWriter, 1 << 20, &writer).is_ok());
+  auto r = sv.post("/api/apply", {{"steps", {{{"op", "ops.select"},
+      {"options", {{"name", "box"}, {"tool", "spheres"}, {"spheres", {0, 1, 0, 0}}, {"radius", 0.5}}}}}}});
+  EXPECT_EQ(r->status, 409) << r->body;
+  EXPECT_EQ(json::parse(r->body)["code"], "busy");
+  writer.reset();
+  EXPECT_EQ(test::store_digest(store), test::store_digest(synth_->store));
+  r = sv.post("/api/apply", {{"steps", {{{"op", "ops.select"},
+      {"options", {{"name", "box"}, {"tool", "spheres"}, {"spheres", {0, 1, 0, 0}}, {"radius", 0.5}}}}}}});
+  EXPECT_EQ(r->status, 200) << r->body;
+}
+
+}  // namespace
+}  // namespace hv
