@@ -16,6 +16,8 @@
 //   Any other ```toml block must be TOML.
 // - The example jobs in docs/examples parse, and the commands in their header comments
 //   (lines "#   hv ..." or "#   cp ...") run as the sh blocks do.
+// - `hv serve ...` (or build/hv serve) serves until stopped: it runs in the background
+//   until it prints its URL (at most 20 s), is stopped with SIGTERM and must exit 0.
 // Two commands are not run here and the test says so: README's ./scripts/test.sh (this
 // test's own caller) and ./scripts/demo.sh (the build, then `hv demo`, which the Demo
 // tests run).
@@ -138,7 +140,13 @@ class DocsCommands : public ::testing::Test {
         return;
       }
     }
-    const test::RunResult r = shell(dir, command);
+    std::string cmd = command;
+    if (cmd.rfind("hv serve ", 0) == 0 || cmd.rfind("build/hv serve ", 0) == 0) {  // serves until stopped
+      cmd = "log=$(mktemp); " + cmd + " > \"$log\" 2>&1 & pid=$!\n"
+            "for i in $(seq 200); do grep -q 'token=' \"$log\" && break; kill -0 $pid 2>/dev/null || break; sleep 0.1; done\n"
+            "kill -TERM $pid 2>/dev/null || true; rc=0; wait $pid || rc=$?; cat \"$log\"; grep -q 'token=' \"$log\"; exit $rc";
+    }
+    const test::RunResult r = shell(dir, cmd);
     ++commands_run_;
     EXPECT_EQ(r.exit_code, 0) << where << ": `" << command << "` failed:\n" << r.output.substr(0, 4000);
     const std::string got = shape(r.output);
@@ -247,6 +255,7 @@ TEST_F(DocsCommands, EveryBlockOfReadmeAndDocsRunsOrParses) {
     fs::remove(dir + "/build");
     fs::create_directory_symlink(HV_BUILD_DIR, dir + "/build");  // `cmake --install build`
   });
+  run_doc("docs/serve.md", [&](const std::string& dir) { small_store(dir, "scene.hv"); });
   for (const char* doc : {"docs/architecture.md", "docs/cli.md", "docs/compositing.md", "docs/dependencies.md",
                           "docs/ingest.md", "docs/reliability.md", "docs/rendering.md", "docs/selection.md",
                           "docs/synth.md", "docs/PERFORMANCE.md", "docs/format/capture.md", "docs/format/job.md",
@@ -255,7 +264,7 @@ TEST_F(DocsCommands, EveryBlockOfReadmeAndDocsRunsOrParses) {
   }
   // Every doc is covered: a new one must be added above.
   std::set<std::string> covered = {"README.md", "docs/editing.md", "docs/farm.md", "docs/architecture.md", "docs/cli.md",
-                                   "docs/compositing.md", "docs/dependencies.md", "docs/ingest.md",
+                                   "docs/compositing.md", "docs/dependencies.md", "docs/ingest.md", "docs/serve.md",
                                    "docs/reliability.md", "docs/rendering.md", "docs/selection.md", "docs/synth.md",
                                    "docs/PERFORMANCE.md", "docs/format/capture.md", "docs/format/job.md",
                                    "docs/format/operators.md", "docs/format/store.md"};
