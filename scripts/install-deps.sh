@@ -15,22 +15,37 @@ PACKAGES=(
   libmaxflow-dev libnanoflann-dev libzstd-dev zlib1g-dev libdeflate-dev libpng-dev libjpeg62-turbo-dev
   openimageio-tools
   ffmpeg                       # MP4s of rendered sequences (optional at run time)
+  chromium fonts-dejavu-core   # the browser test of hv serve's page (tests/browser), headless
 )
+
+# The browser test's driver: puppeteer-core from npm, pinned by tests/browser's lock file.
+# It drives the chromium above and downloads no browser of its own.
+browser_driver() {
+  [ -d tests/browser/node_modules/puppeteer-core ] && return 0
+  if ! command -v npm >/dev/null; then
+    $SUDO apt-get -o DPkg::Lock::Timeout=600 install -y -q --no-install-recommends npm
+  fi
+  echo "install-deps: npm ci in tests/browser (puppeteer-core)"
+  npm ci --prefix tests/browser --no-audit --no-fund --loglevel=error
+}
 
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 
+cd "$(dirname "$0")/.."
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO="sudo"
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#PACKAGES[@]} packages present"
+  browser_driver
   exit 0
 fi
 
 echo "install-deps: installing ${#missing[@]} packages: ${missing[*]}"
-SUDO=""
-[ "$(id -u)" -eq 0 ] || SUDO="sudo"
 export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -q
 # --no-install-recommends: recommends would add ~42 desktop packages (GL, GTK, Qt) we never use.
 $SUDO apt-get -o DPkg::Lock::Timeout=600 install -y -q --no-install-recommends "${missing[@]}"
+browser_driver

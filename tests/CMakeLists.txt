@@ -100,3 +100,14 @@ target_link_libraries(hv_fuzz PRIVATE hv_test_support hv_jobs hv_ingest hv_store
 add_test(NAME Fuzz.ParsersSurviveMutations
   COMMAND hv_fuzz --inputs 1500 --seed 1 --timeout 5 --findings ${CMAKE_BINARY_DIR}/fuzz-findings)
 set_tests_properties(Fuzz.ParsersSurviveMutations PROPERTIES TIMEOUT 300)
+
+# hv serve's page in Debian's headless chromium, driven by puppeteer-core (tests/browser,
+# installed by scripts/install-deps.sh): exit 77, a skip that says why, where either is missing.
+find_program(HV_NODE node)
+if(HV_NODE)
+  add_test(NAME Browser.EditorPage
+    COMMAND ${HV_NODE} ${PROJECT_SOURCE_DIR}/tests/browser/editor_test.mjs $<TARGET_FILE:hv> ${CMAKE_BINARY_DIR}/browser-shots)
+  set_tests_properties(Browser.EditorPage PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+else()
+  message(STATUS "tests: no node; the browser test of hv serve's page is left out (scripts/install-deps.sh installs it)")
+endif()

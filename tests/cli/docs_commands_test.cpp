@@ -142,7 +142,7 @@ class DocsCommands : public ::testing::Test {
     }
     std::string cmd = command;
     if (cmd.rfind("hv serve ", 0) == 0 || cmd.rfind("build/hv serve ", 0) == 0) {  // serves until stopped
-      cmd = "log=$(mktemp); " + cmd + " > \"$log\" 2>&1 & pid=$!\n"
+      cmd = "log=$(mktemp)\n{ exec " + cmd + "\n} > \"$log\" 2>&1 & pid=$!\n"  // a trailing # comment ends at the newline
             "for i in $(seq 200); do grep -q 'token=' \"$log\" && break; kill -0 $pid 2>/dev/null || break; sleep 0.1; done\n"
             "kill -TERM $pid 2>/dev/null || true; rc=0; wait $pid || rc=$?; cat \"$log\"; grep -q 'token=' \"$log\"; exit $rc";
     }
