@@ -2,6 +2,7 @@
 #include "jobs/serve/editor_job.h"
 
 #include <filesystem>
+#include <map>
 #include <fstream>
 #include <sstream>
 #include <toml++/toml.h>
@@ -156,7 +157,12 @@ EditorJob::EditorJob(std::string store_path, std::string job_path, std::string v
 
 Status EditorJob::load(const std::string& job_path) {
   Job job;  // checked as hv run checks it (the store is checked by the caller)
-  HV_RETURN_IF_ERROR(parse_job(job_path, {{"store", store_path_}}, &job));
+  std::ifstream in(job_path, std::ios::binary);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::map<std::string, std::string> vars;  // a job of hv serve's names its store ${store}
+  if (text.str().find("${store}") != std::string::npos) vars["store"] = store_path_;
+  HV_RETURN_IF_ERROR(parse_job(job_path, vars, &job));
   toml::table root;
   try {
     root = toml::parse(job.text, job_path);
@@ -264,6 +270,36 @@ Status EditorJob::prepare(const json& steps, const Capture* capture, std::string
   return Status::ok();
 }
 
+Status EditorJob::prepare_render(const json& s, std::string* run_toml, json* resolved) const {
+  if (!s.is_object()) return Status::invalid_argument("'step' must be an object {op, options, comment}");
+  for (const auto& [k, v] : s.items()) {
+    if (k != "op" && k != "options" && k != "comment") {
+      return Status::invalid_argument("step: unknown key '" + k + "' (op, options, comment)");
+    }
+  }
+  const std::string op = s.contains("op") && s["op"].is_string() ? s["op"].get<std::string>() : "";
+  if (op != "render.splat" && op != "export.points") {
+    return Status::invalid_argument("step.op: the render panel runs render.splat or export.points, not '" + op + "'");
+  }
+  if (!s.contains("options") || !s["options"].is_object() || !s["options"].contains("output") ||
+      !s["options"]["output"].is_string()) {
+    return Status::invalid_argument("step.options.output: must be a string (a path under the job's folder)");
+  }
+  const std::string out = s["options"]["output"].get<std::string>();
+  const std::filesystem::path rel(out);
+  bool up = false;
+  for (const auto& part : rel) up = up || part == "..";
+  if (out.empty() || rel.is_absolute() || up) {
+    return Status::invalid_argument("step.options.output: '" + out +
+                                    "' must be a relative path inside the job's folder, without '..'");
+  }
+  json step = s;
+  step["options"]["output"] = (std::filesystem::path(job_path_).parent_path() / rel).lexically_normal().string();
+  *run_toml = "[job]\nstore = " + toml_string(store_path_) + "\n\n[[step]]\nop = \"ops.slice\"\n\n" + step_toml(step);
+  *resolved = step;
+  return Status::ok();
+}
+
 void EditorJob::commit(const json& resolved, uint64_t before, uint64_t after) {
   Action a;
   for (const json& s : resolved.at("steps")) a.steps.push_back(s);
@@ -289,10 +325,10 @@ std::vector<json> EditorJob::all_steps() const {
   std::vector<json> views;
   for (const Action& a : actions_) views.insert(views.end(), a.views.begin(), a.views.end());
   const int first_view = static_cast<int>(loaded_.size()) + 2;  // after the loaded steps and a slice
-  if (!views.empty()) {
+  if (!views.empty() || !renders_.empty()) {
     steps.push_back(json{{"op", "ops.slice"},
                          {"options", json::object()},
-                         {"comment", "The views the strokes below were painted on (hv serve)."}});
+                         {"comment", "A time slice: the views the strokes below were painted on, and the renders at the end (hv serve)."}});
   }
   for (size_t k = 0; k < views.size(); ++k) {
     json v = views[k];
@@ -302,6 +338,7 @@ std::vector<json> EditorJob::all_steps() const {
   for (const Action& a : actions_) {
     for (const json& s : a.steps) steps.push_back(number_views(s, first_view));
   }
+  steps.insert(steps.end(), renders_.begin(), renders_.end());
   return steps;
 }
 

@@ -30,6 +30,11 @@ class EditorJob {
   // nothing changes until commit() with the same steps.
   Status prepare(const nlohmann::json& steps, const Capture* capture, std::string* apply_toml,
                  nlohmann::json* resolved);
+  // A render step of the page's render panel (render.splat or export.points): checked
+  // like the others, its output put under the job file's folder (a relative path without
+  // ".."; the job holds it resolved). `*toml` is a job of a time slice and this step.
+  Status prepare_render(const nlohmann::json& step, std::string* run_toml, nlohmann::json* resolved) const;
+  void commit_render(const nlohmann::json& resolved) { renders_.push_back(resolved); }
   // Records prepared steps as applied, with the store versions before and after.
   void commit(const nlohmann::json& resolved, uint64_t version_before, uint64_t version_after);
 
@@ -62,6 +67,7 @@ class EditorJob {
   std::string store_path_, job_path_, views_dir_;
   std::vector<nlohmann::json> loaded_;  // steps of the job file opened with --job
   std::vector<Action> actions_, redo_;
+  std::vector<nlohmann::json> renders_;  // the render panel's steps, in the order run
 };
 
 // One step (JSON {op, options, comment}) as a TOML [[step]] table; `options` values are

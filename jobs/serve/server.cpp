@@ -220,7 +220,7 @@ struct EditorServer::Impl {
     HV_RETURN_IF_ERROR(parse_job_text("<editor>", text, {}, &parsed));
     const uint64_t before = preview->version();
     RunOptions ro;
-    ro.mem_bytes = opt.mem_bytes;
+    ro.mem_bytes = apply_bytes();
     ro.writes_only = true;
     ro.journal = temp_dir + "/apply.journal";
     std::filesystem::remove(ro.journal);
@@ -248,6 +248,49 @@ struct EditorServer::Impl {
     *result = json{{"version", after}, {"steps", details}, {"seconds", report.seconds}};
     return Status::ok();
   }
+
+  // The render panel's step, run as hv run runs it (every frame of the store), then kept
+  // in the job.
+  Status render(const json& step, json* result) {
+    std::unique_lock<std::mutex> w(write_mu, std::try_to_lock);
+    if (!w.owns_lock()) return Status::busy("another action is still running; wait for it to finish");
+    std::string text;
+    json resolved;
+    {
+      std::lock_guard<std::mutex> lock(job_mu);
+      HV_RETURN_IF_ERROR(job->prepare_render(step, &text, &resolved));
+    }
+    Job parsed;
+    HV_RETURN_IF_ERROR(parse_job_text("<render>", text, {}, &parsed));
+    RunOptions ro;
+    ro.mem_bytes = apply_bytes();
+    ro.journal = temp_dir + "/render.journal";
+    std::error_code ec;
+    std::filesystem::remove(ro.journal, ec);
+    const std::string what = "rendering " + resolved["options"]["output"].get<std::string>();
+    ro.on_progress = [this, what](int done, int total) {
+      set_progress(json{{"busy", true}, {"what", what}, {"done", done}, {"total", total}, {"unit", "frames"}});
+    };
+    set_progress(json{{"busy", true}, {"what", what}});
+    RunReport report;
+    const Status s = run_job(parsed, ro, &report);
+    std::filesystem::remove(ro.journal, ec);
+    set_progress(json{{"busy", false}});
+    if (!s.is_ok()) return s;
+    json outputs = json::array();
+    for (const StepReport& r : report.steps) {
+      for (const std::string& o : r.outputs) outputs.push_back(o);
+    }
+    {
+      std::lock_guard<std::mutex> lock(job_mu);
+      job->commit_render(resolved);
+    }
+    *result = json{{"outputs", outputs}, {"seconds", report.seconds}};
+    return Status::ok();
+  }
+
+  // The memory an Apply or a render runs under: --mem less what the views hold.
+  size_t apply_bytes() const { return opt.mem_bytes - opt.mem_bytes / 4; }
 
   Status undo_redo(bool undo, json* result) {
     std::unique_lock<std::mutex> w(write_mu, std::try_to_lock);
@@ -334,6 +377,14 @@ struct EditorServer::Impl {
       out["state"] = state();
       send_json(res, out);
     });
+    http.Post("/api/render", [this](const httplib::Request& req, httplib::Response& res) {
+      json b, out;
+      Status s = body_of(req, {"step"}, &b);
+      if (s.is_ok()) s = render(b.value("step", json()), &out);
+      if (!s.is_ok()) return send_error(res, s);
+      out["state"] = state();
+      send_json(res, out);
+    });
     for (const bool undo : {true, false}) {
       http.Post(undo ? "/api/undo" : "/api/redo", [this, undo](const httplib::Request& req, httplib::Response& res) {
         json b, out;
@@ -381,9 +432,10 @@ Status EditorServer::create(const ServeOptions& options, std::unique_ptr<EditorS
   Impl& m = *s->impl_;
   m.opt = options;
   if (m.opt.token.empty()) m.opt.token = random_token();
-  // The view's tile cache gets a quarter of --mem and its kept slice another quarter; an
-  // Apply runs under the whole budget as hv run does, while views wait for it.
-  HV_RETURN_IF_ERROR(Preview::open(m.opt.store, m.opt.mem_bytes / 4, m.opt.mem_bytes / 4, &m.preview));
+  // --mem: the views hold a quarter (an eighth for their tile cache, an eighth for the
+  // frame they show and its overlay copy); an Apply or a render runs under the rest, as
+  // hv run --mem would.
+  HV_RETURN_IF_ERROR(Preview::open(m.opt.store, m.opt.mem_bytes / 8, m.opt.mem_bytes / 16, &m.preview));
   std::filesystem::path job_path(m.opt.job);
   const std::string views = (job_path.parent_path() / (job_path.stem().string() + "-views")).string();
   m.job = std::make_unique<EditorJob>(m.opt.store, m.opt.job, views);

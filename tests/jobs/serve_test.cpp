@@ -317,6 +317,38 @@ TEST_F(ServeTest, PaintCutUndoRedoSaveAndTheJobReplaysBitIdentically) {
   }
 }
 
+TEST_F(ServeTest, TheRenderPanelRunsARenderStepUnderTheJobsFolderAndKeepsIt) {
+  const std::string store = fresh_store("s");
+  const std::string job = dir_ / "edit.toml";
+  Served sv(store, job);
+  const json virt = virtual_view({0.6, 1.6, 1.4}, {-1.1, 0.9, -0.6}, 96, 72);
+  json options = virt;
+  options["camera"] = "matrix";
+  options["output"] = "renders/f-{frame:04}";
+  options["exr"] = false;
+  auto r = sv.post("/api/render", {{"step", {{"op", "render.splat"}, {"options", options}, {"comment", "a render"}}}});
+  ASSERT_EQ(r->status, 200) << r->body;
+  EXPECT_EQ(json::parse(r->body)["outputs"].size(), 2u);  // both frames
+  EXPECT_TRUE(fs::exists(dir_ / "renders/f-0001.png"));
+  // The same pixels the view shows.
+  EXPECT_EQ(test::read_text(dir_ / "renders/f-0001.png"), sv.post("/api/view", {{"frame", 1}, {"view", virt}})->body);
+  for (const char* bad : {"/tmp/elsewhere-{frame}", "../up-{frame}", "renders/../../up-{frame}", ""}) {
+    options["output"] = bad;
+    auto refused = sv.post("/api/render", {{"step", {{"op", "render.splat"}, {"options", options}}}});
+    EXPECT_EQ(refused->status, 400) << bad;
+    EXPECT_NE(refused->body.find("output"), std::string::npos) << refused->body;
+  }
+  options["output"] = "renders/g-{frame}";
+  auto edit = sv.post("/api/render", {{"step", {{"op", "edit.delete"}, {"options", {{"selection", "x"}}}}}});
+  EXPECT_EQ(edit->status, 400);
+  ASSERT_EQ(sv.post("/api/save", json::object())->status, 200);
+  const std::string text = test::read_text(job);
+  EXPECT_NE(text.find("# a render"), std::string::npos) << text;
+  EXPECT_NE(text.find("renders/f-{frame:04}"), std::string::npos) << text;
+  Job parsed;
+  EXPECT_TRUE(parse_job(job, {{"store", store}}, &parsed).is_ok());
+}
+
 TEST_F(ServeTest, ABusyStoreIsReportedAndNothingChanges) {
   const std::string store = fresh_store("s");
   Served sv(store, dir_ / "edit.toml");

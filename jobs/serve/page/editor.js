@@ -363,6 +363,104 @@ async function save() {
   } catch (e) { say('save: ' + e.message, true); }
 }
 
+// --- the render panel: a render.splat step through the current view, or a camera path
+// through the keyframes set while scrubbing
+const keys = [];
+function addKey() {
+  if (ui.camera !== 'virtual') { ui.virtual = virtualFrom(ui.camera); ui.camera = 'virtual'; $('camera').value = 'virtual'; }
+  const v = ui.virtual;
+  const k = { frame: ui.frame, position: v.eye.map(round6), look_at: v.target.map(round6) };
+  const at = keys.findIndex((x) => x.frame === ui.frame);
+  if (at >= 0) keys[at] = k; else keys.push(k);
+  keys.sort((a, b) => a.frame - b.frame);
+  showKeys();
+}
+function showKeys() {
+  $('render-keys').textContent = keys.length ? `camera path: keyframes at frames ${keys.map((k) => k.frame).join(', ')}` : 'camera: the current view';
+}
+
+async function renderRun() {
+  const view = currentView(1);
+  const options = { output: $('render-output').value.trim(), png: $('render-png').checked, exr: $('render-exr').checked,
+                    video: $('render-video').checked, width: view.width, height: view.height };
+  if (keys.length) Object.assign(options, { camera: 'path', keyframes: keys, fov: round6(ui.virtual.fov) });
+  else if (view.camera) options.camera = view.camera;
+  else Object.assign(options, { camera: 'matrix', K: view.K, world_to_camera: view.world_to_camera });
+  const sel = $('render-selection').value.trim();
+  if (sel) options.selection = sel;
+  const comment = keys.length ? `Render along a camera path of ${keys.length} keyframes (hv serve).` : 'Render the view shown in hv serve.';
+  $('render-error').textContent = '';
+  busy('rendering');
+  try {
+    const out = await apiJson('/api/render', { step: { op: 'render.splat', options, comment } });
+    setState(out.state);
+    say(`render: ${out.outputs.length} files in ${out.seconds.toFixed(1)} s, e.g. ${out.outputs[0] || ''}`);
+  } catch (e) {
+    $('render-error').textContent = e.message;
+    say('render failed', true);
+  } finally { idle(); }
+}
+
+// --- any store-writing step, its form made from the operator registry (hv ops --json)
+let registry = [];
+function opForm() {
+  const op = registry.find((o) => o.name === $('op-name').value);
+  const form = $('op-form');
+  form.innerHTML = '';
+  if (!op) return;
+  $('op-help').textContent = op.help;
+  for (const o of op.options) {
+    if (o.type === 'strokes' || o.type === 'keyframes') continue;  // painted with the tools above
+    const label = document.createElement('label');
+    const name = document.createElement('span');
+    name.textContent = o.name + (o.required ? ' *' : '');
+    name.title = o.help;
+    let input;
+    if (o.choices) {
+      input = document.createElement('select');
+      for (const c of o.choices) input.append(new Option(c === '' ? '(none)' : c, c));
+      input.value = o.default;
+    } else if (o.type === 'bool') {
+      input = document.createElement('input');
+      input.type = 'checkbox';
+      input.checked = o.default === 'true';
+    } else {
+      input = document.createElement('input');
+      input.placeholder = o.default;
+    }
+    input.dataset.option = o.name;
+    input.dataset.type = o.type;
+    input.title = o.help;
+    label.append(name, input);
+    form.append(label);
+  }
+}
+function opValue(input) {
+  const t = input.dataset.type;
+  if (t === 'bool') return input.checked;
+  const text = input.value.trim();
+  if (t === 'int' || t === 'number') {
+    const v = Number(text);
+    if (!Number.isFinite(v)) throw new Error(`${input.dataset.option}: not a number`);
+    return v;
+  }
+  if (t === 'array') return JSON.parse(text.startsWith('[') ? text : `[${text}]`);
+  return text;
+}
+async function opApply() {
+  const op = $('op-name').value;
+  const options = {};
+  try {
+    for (const input of $('op-form').querySelectorAll('[data-option]')) {
+      const o = registry.find((x) => x.name === op).options.find((x) => x.name === input.dataset.option);
+      if (input.dataset.type === 'bool' ? input.checked === (o.default === 'true') :
+          (input.tagName === 'SELECT' ? input.value === o.default : input.value.trim() === '')) continue;
+      options[input.dataset.option] = opValue(input);
+    }
+  } catch (e) { $('op-error').textContent = e.message; return; }
+  if (await applySteps([{ op, options, comment: `${op} from the page's step form (hv serve).` }], op, 'op-error')) render(1);
+}
+
 // --- state
 async function setState(s) {
   ui.state = s;
@@ -439,6 +537,16 @@ async function start() {
   $('undo').addEventListener('click', () => history('undo'));
   $('redo').addEventListener('click', () => history('redo'));
   $('save').addEventListener('click', save);
+  $('render-key').addEventListener('click', addKey);
+  $('render-clear').addEventListener('click', () => { keys.length = 0; showKeys(); });
+  $('render-run').addEventListener('click', renderRun);
+  showKeys();
+  registry = await apiJson('/api/ops');
+  const writes = ['ops.select', 'ops.select.graphcut', 'edit.', 'composite.'];
+  for (const o of registry) if (writes.some((w) => o.name === w || (w.endsWith('.') && o.name.startsWith(w)))) $('op-name').append(new Option(o.name, o.name));
+  $('op-name').addEventListener('change', opForm);
+  opForm();
+  $('op-apply').addEventListener('click', opApply);
   document.addEventListener('keydown', (e) => {
     if (e.target.tagName === 'INPUT' && e.target.type !== 'radio' && e.target.type !== 'range') return;
     const pick = (v) => { document.querySelector(`input[name=tool][value=${v}]`).checked = true; };
@@ -453,6 +561,7 @@ async function start() {
     else if (e.key === 'b') pick('background');
     else if (e.key === 'r') pick('roi');
     else if (e.key === 'c') cut();
+    else if (e.key === 'k') addKey();
   });
   render(1);
   say('Paint object (F), background (B) and a region (R) on any view and frame, then Cut (C). Orbit (O): drag, shift-drag pans, wheel zooms.');
