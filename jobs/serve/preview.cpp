@@ -165,6 +165,8 @@ Status Preview::render_png(const ViewSpec& view, int frame, ViewMode mode, const
   ctx.last = *store_->frames().rbegin();
   ctx.frame = frame;
   ctx.threads = tbb::this_task_arena::max_concurrency();
+  if (!scratch_) scratch_ = splat_operator()->new_scratch();
+  ctx.scratch = scratch_.get();
   Image img;
   Camera cam;
   HV_RETURN_IF_ERROR(render_splat_image(job.steps[1], ctx, *samples, &img, &cam));

@@ -13,6 +13,7 @@
 
 #include "ingest/capture.h"
 #include "jobs/job.h"
+#include "jobs/src/operator.h"
 #include "ops/slice.h"
 #include "store/status.h"
 #include "store/store.h"
@@ -66,6 +67,7 @@ class Preview {
   int slice_frame_ = -1;
   uint64_t slice_version_ = 0;
   std::vector<SliceSample> samples_;
+  std::unique_ptr<UnitScratch> scratch_;  // the splatter's buffers, kept between views
 };
 
 }  // namespace hv
