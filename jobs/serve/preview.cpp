@@ -96,8 +96,8 @@ uint64_t Preview::version() const {
   return store_->version();
 }
 
-Status Preview::load_slice(int frame, const JobStep& slice_step) {
-  if (frame == slice_frame_ && slice_version_ == store_->version()) return Status::ok();
+Status Preview::load_slice(int frame, const JobStep& slice_step, const std::string& key) {
+  if (frame == slice_frame_ && key == slice_key_ && slice_version_ == store_->version()) return Status::ok();
   samples_.clear();
   slice_frame_ = -1;
   SliceStats st;
@@ -107,27 +107,48 @@ Status Preview::load_slice(int frame, const JobStep& slice_step) {
     const size_t need = samples_.size() * sizeof(SliceSample);
     samples_.clear();
     samples_.shrink_to_fit();
-    return Status::out_of_memory("frame " + std::to_string(frame) + " holds " + std::to_string(need >> 20) +
-                                 " MiB of samples, more than --mem leaves the view (" +
-                                 std::to_string(slice_bytes_ >> 20) + " MiB): give hv serve more --mem");
+    return Status::out_of_memory("the view's slice holds " + std::to_string(need >> 20) +
+                                 " MiB of samples, more than --mem leaves it (" + std::to_string(slice_bytes_ >> 20) +
+                                 " MiB): give hv serve more --mem (the views hold an eighth of it)");
   }
   slice_frame_ = frame;
+  slice_key_ = key;
   slice_version_ = store_->version();
   return Status::ok();
 }
 
 Status Preview::render_png(const ViewSpec& view, int frame, ViewMode mode, const std::string& selection,
                            std::string* png, double* seconds) {
-  const auto t0 = std::chrono::steady_clock::now();
   std::lock_guard<std::mutex> lock(mu_);
+  if (!view.camera.empty() && !(capture() && capture()->camera(view.camera))) {
+    return Status::invalid_argument("no capture camera '" + view.camera + "'" +
+                                    (capture() ? " (" + capture()->camera_names() + ")" : " (the store has no rig)"));
+  }
+  return render_steps("[[step]]\nop = \"ops.slice\"\n" + view_step_toml(view, "view"), frame, mode, selection, png,
+                      seconds);
+}
+
+Status Preview::render_line_slice_png(const LineSliceSpec& line, int width, int height, ViewMode mode,
+                                      const std::string& selection, std::string* png, double* seconds) {
+  auto num = [](double v) { return nlohmann::json(v).dump(); };
+  const std::string text = "[[step]]\nop = \"ops.slice\"\nkind = \"line\"\ncamera = " +
+                           nlohmann::json(line.camera).dump() + "\nfrom = [" + num(line.from[0]) + ", " +
+                           num(line.from[1]) + "]\nto = [" + num(line.to[0]) + ", " + num(line.to[1]) +
+                           "]\nthickness = " + num(line.thickness) + "\ntime_scale = " + num(line.time_scale) +
+                           "\n[[step]]\nop = \"render.splat\"\noutput = \"view\"\ncamera = \"auto\"\nwidth = " +
+                           std::to_string(width) + "\nheight = " + std::to_string(height) + "\nexr = false\n";
+  std::lock_guard<std::mutex> lock(mu_);
+  return render_steps(text, *store_->frames().begin(), mode, selection, png, seconds);
+}
+
+// Called with mu_ held.
+Status Preview::render_steps(const std::string& steps, int frame, ViewMode mode, const std::string& selection,
+                             std::string* png, double* seconds) {
+  const auto t0 = std::chrono::steady_clock::now();
   if (!store_->frames().count(frame)) {
     return Status::invalid_argument("frame " + std::to_string(frame) + " is not in the store (" +
                                     std::to_string(*store_->frames().begin()) + ".." +
                                     std::to_string(*store_->frames().rbegin()) + ")");
-  }
-  if (!view.camera.empty() && !(capture() && capture()->camera(view.camera))) {
-    return Status::invalid_argument("no capture camera '" + view.camera + "'" +
-                                    (capture() ? " (" + capture()->camera_names() + ")" : " (the store has no rig)"));
   }
   uint32_t bit = 0;
   if (mode == ViewMode::kSelection || mode == ViewMode::kMask) {
@@ -136,10 +157,21 @@ Status Preview::render_png(const ViewSpec& view, int frame, ViewMode mode, const
   }
   // The steps exactly as a job file gives them: the parser fills every default.
   Job job;
-  const std::string text = "[job]\nstore = " + nlohmann::json(path_).dump() + "\n[[step]]\nop = \"ops.slice\"\n" +
-                           view_step_toml(view, "view");
-  HV_RETURN_IF_ERROR(parse_job_text("<view>", text, {}, &job));
-  HV_RETURN_IF_ERROR(load_slice(frame, job.steps[0]));
+  HV_RETURN_IF_ERROR(parse_job_text("<view>", "[job]\nstore = " + nlohmann::json(path_).dump() + "\n" + steps, {}, &job));
+  // Checked against the store and its cameras as a job's steps are (a camera's matrices,
+  // a line's end points, a cutout's selection).
+  CheckContext check;
+  check.store = store_.get();
+  check.capture = capture();
+  check.first = *store_->frames().begin();
+  check.last = *store_->frames().rbegin();
+  check.steps = &job.steps;
+  for (const auto& [name, info] : store_->selections()) check.selections.insert(name);
+  for (const JobStep& st : job.steps) {
+    HV_RETURN_IF_ERROR(find_operator_impl(st.op)->check_inputs(st, &check));
+    if (find_operator_impl(st.op)->phase() == OperatorPhase::kSlice) check.slice = &st;
+  }
+  HV_RETURN_IF_ERROR(load_slice(frame, job.steps[0], steps.substr(0, steps.find("[[step]]", 1))));
   const std::vector<SliceSample>* samples = &samples_;
   std::vector<SliceSample> changed;
   if (mode == ViewMode::kSelection || mode == ViewMode::kMask) {
@@ -160,7 +192,7 @@ Status Preview::render_png(const ViewSpec& view, int frame, ViewMode mode, const
   ctx.store = store_.get();
   ctx.capture = capture();
   ctx.slice = &job.steps[0];
-  ctx.per_frame_slice = true;
+  ctx.per_frame_slice = slice_operator()->per_frame(job.steps[0]);
   ctx.first = *store_->frames().begin();
   ctx.last = *store_->frames().rbegin();
   ctx.frame = frame;

@@ -29,6 +29,15 @@ struct ViewSpec {
   int width = 0, height = 0;           // 0 with a capture camera: its own size
 };
 
+// The oblique space-time slice of a line drawn in a capture camera's view (Sect. 3.2,
+// ops.slice kind = "line"), shown through a camera that frames it (render.splat "auto").
+struct LineSliceSpec {
+  std::string camera;          // the capture camera the line is drawn in
+  double from[2] = {0, 0}, to[2] = {0, 0};  // pixels of that camera's own image
+  double thickness = 0.02;     // scene units
+  double time_scale = 1.0;     // scene units per second
+};
+
 enum class ViewMode { kPlain, kSelection, kMask, kDepth, kIds };
 bool view_mode_named(const std::string& name, ViewMode* out);
 // The colour the object-id view gives a label (8-bit sRGB; black: nothing drawn).
@@ -49,6 +58,9 @@ class Preview {
   // frame: a store frame; selection: the named selection the overlay and mask show.
   Status render_png(const ViewSpec& view, int frame, ViewMode mode, const std::string& selection,
                     std::string* png, double* seconds = nullptr);
+  // The space-time slice of `line`, width x height, in `mode`.
+  Status render_line_slice_png(const LineSliceSpec& line, int width, int height, ViewMode mode,
+                               const std::string& selection, std::string* png, double* seconds = nullptr);
 
   const Store& store() const { return *store_; }
   const Capture* capture() const { return has_capture_ ? &capture_ : nullptr; }
@@ -56,7 +68,10 @@ class Preview {
 
  private:
   Preview() = default;
-  Status load_slice(int frame, const JobStep& slice_step);
+  Status load_slice(int frame, const JobStep& slice_step, const std::string& key);
+  // The job text's two steps (a slice, a render), checked as a job's are, rendered.
+  Status render_steps(const std::string& text, int frame, ViewMode mode, const std::string& selection,
+                      std::string* png, double* seconds);
 
   std::string path_;
   size_t cache_bytes_ = 0, slice_bytes_ = 0;
@@ -65,6 +80,7 @@ class Preview {
   bool has_capture_ = false;
   mutable std::mutex mu_;  // one render at a time (the cache and the kept slice)
   int slice_frame_ = -1;
+  std::string slice_key_;  // the slice step the kept samples are of
   uint64_t slice_version_ = 0;
   std::vector<SliceSample> samples_;
   std::unique_ptr<UnitScratch> scratch_;  // the splatter's buffers, kept between views

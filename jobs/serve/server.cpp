@@ -369,6 +369,47 @@ struct EditorServer::Impl {
       res.set_header("Cache-Control", "no-store");
       res.set_content(png, "image/png");
     });
+    // The oblique space-time slice of a line drawn in a capture camera's view (Sect. 3.2).
+    http.Post("/api/slice_view", [this](const httplib::Request& req, httplib::Response& res) {
+      json b;
+      Status s = body_of(req, {"slice", "width", "height", "mode", "selection"}, &b);
+      LineSliceSpec line;
+      int w = 0, h = 0;
+      ViewMode mode = ViewMode::kPlain;
+      std::string selection;
+      if (s.is_ok()) {
+        try {
+          const json& l = b.at("slice");
+          for (const auto& [k, v] : l.items()) {
+            if (k != "camera" && k != "from" && k != "to" && k != "thickness" && k != "time_scale") {
+              throw std::runtime_error("slice: unknown key '" + k + "' (camera, from, to, thickness, time_scale)");
+            }
+          }
+          line.camera = l.at("camera").get<std::string>();
+          const auto from = l.at("from").get<std::vector<double>>(), to = l.at("to").get<std::vector<double>>();
+          if (from.size() != 2 || to.size() != 2) throw std::runtime_error("slice: from and to are [column, row]");
+          line.from[0] = from[0], line.from[1] = from[1], line.to[0] = to[0], line.to[1] = to[1];
+          line.thickness = l.value("thickness", line.thickness);
+          line.time_scale = l.value("time_scale", line.time_scale);
+          w = b.at("width").get<int>();
+          h = b.at("height").get<int>();
+          if (w < 1 || h < 1 || w > 8192 || h > 8192) throw std::runtime_error("width and height must be 1 to 8192");
+          if (b.contains("mode") && !view_mode_named(b["mode"].get<std::string>(), &mode)) {
+            throw std::runtime_error("'mode' must be plain, selection, mask, depth or ids");
+          }
+          selection = b.value("selection", "");
+        } catch (const std::exception& e) {
+          s = Status::invalid_argument(e.what());
+        }
+      }
+      std::string png;
+      double seconds = 0;
+      if (s.is_ok()) s = preview->render_line_slice_png(line, w, h, mode, selection, &png, &seconds);
+      if (!s.is_ok()) return send_error(res, s);
+      res.set_header("X-HV-Render-Ms", std::to_string(static_cast<int>(seconds * 1000 + 0.5)));
+      res.set_header("Cache-Control", "no-store");
+      res.set_content(png, "image/png");
+    });
     http.Post("/api/apply", [this](const httplib::Request& req, httplib::Response& res) {
       json b, out;
       Status s = body_of(req, {"steps"}, &b);

@@ -165,6 +165,22 @@ try {
   check(iou1 >= 0.95, `the overlay covers the figure in cam0 (IoU ${iou1.toFixed(4)} >= 0.95)`);
   check(iou2 >= 0.95, `the overlay covers the figure in the virtual view (IoU ${iou2.toFixed(4)} >= 0.95)`);
 
+  // The space-time slice of a line drawn across the figure's legs in cam0 (Sect. 3.2).
+  {
+    await tool('slice');
+    let lx0 = truth1.w, lx1 = -1, ly0 = truth1.h, ly1 = -1;
+    for (let y = 0; y < truth1.h; y++) for (let x = 0; x < truth1.w; x++) {
+      if (truth1.m[y * truth1.w + x]) { lx0 = Math.min(lx0, x); lx1 = Math.max(lx1, x); ly0 = Math.min(ly0, y); ly1 = Math.max(ly1, y); }
+    }
+    const ly = Math.round(ly0 + (ly1 - ly0) * 0.8);
+    await drag([Math.max(0, lx0 - 120), ly, Math.min(truth1.w - 1, lx1 + 120), ly]);
+    await page.waitForFunction(() => !document.getElementById('slice-panel').hidden &&
+                                     document.getElementById('slice-view').complete &&
+                                     document.getElementById('slice-view').naturalWidth > 0, { timeout: 20000 });
+    check(true, 'a line drawn in cam0 shows its space-time slice');
+    await shot('5b-spacetime-slice');
+  }
+
   // A refinement stroke: background over the floor just below the figure's box, cut again.
   await tool('background');
   let bx0 = truth1.w, bx1 = -1, by1 = -1;

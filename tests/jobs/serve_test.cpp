@@ -236,6 +236,24 @@ TEST_F(ServeTest, AViewIsTheBytesHvRunWritesForTheSameStep) {
   RunReport rep;
   ASSERT_TRUE(run_job(parsed, ro, &rep).is_ok());
   EXPECT_EQ(r->body, test::read_text(dir_ / "out-1.png"));
+  // The space-time slice of a line drawn in cam0 (Sect. 3.2): the bytes of the same steps in a job.
+  auto sl = sv.post("/api/slice_view", {{"slice", {{"camera", "cam0"}, {"from", {10, 60}}, {"to", {150, 60}}}},
+                                        {"width", 160}, {"height", 80}});
+  ASSERT_EQ(sl->status, 200) << sl->body;
+  const std::string slice_job = dir_ / "slice.toml";
+  test::write_text(slice_job, "[job]\nstore = \"" + store + "\"\n[[step]]\nop = \"ops.slice\"\nkind = \"line\"\n"
+                              "camera = \"cam0\"\nfrom = [10, 60]\nto = [150, 60]\n[[step]]\nop = \"render.splat\"\n"
+                              "camera = \"auto\"\nwidth = 160\nheight = 80\nexr = false\noutput = \"" +
+                              (dir_ / "slice") + "\"\n");
+  Job sj;
+  ASSERT_TRUE(parse_job(slice_job, {}, &sj).is_ok());
+  RunReport srep;
+  ASSERT_TRUE(run_job(sj, ro, &srep).is_ok());
+  EXPECT_EQ(sl->body, test::read_text(dir_ / "slice.png"));
+  EXPECT_EQ(sv.post("/api/slice_view", {{"slice", {{"camera", "cam9"}, {"from", {10, 60}}, {"to", {150, 60}}}},
+                                        {"width", 160}, {"height", 80}})->status, 400);
+  EXPECT_EQ(sv.post("/api/slice_view", {{"slice", {{"camera", "cam0"}, {"from", {10, 60}}}}, {"width", 160},
+                                        {"height", 80}})->status, 400);
 }
 
 TEST_F(ServeTest, PaintCutUndoRedoSaveAndTheJobReplaysBitIdentically) {

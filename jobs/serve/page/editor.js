@@ -164,13 +164,14 @@ function sizePaint(w, h) {
   const c = $('paint');
   if (c.width !== w || c.height !== h) { c.width = w; c.height = h; }
 }
-const colours = { object: '#ff4040', background: '#4090ff', roi: '#40ff70' };
+const colours = { object: '#ff4040', background: '#4090ff', roi: '#40ff70', slice: '#ffd24a' };
 
 function drawStrokes() {
   const c = $('paint'), g = c.getContext('2d');
   g.clearRect(0, 0, c.width, c.height);
   const view = currentView(1);
-  const all = ui.drawing ? ui.strokes.concat([ui.drawing]) : ui.strokes;
+  let all = ui.drawing ? ui.strokes.concat([ui.drawing]) : ui.strokes;
+  if (ui.sliceLine) all = all.concat([ui.sliceLine]);
   for (const s of all) {
     if (!sameView(s.view, view) || s.frame !== ui.frame) continue;
     g.strokeStyle = colours[s.role];
@@ -214,7 +215,9 @@ function onDown(ev) {
     return;
   }
   const p = pixelOf(ev);
-  ui.drawing = { role: t, view: currentView(1), frame: ui.frame, points: t === 'roi' ? [p[0], p[1], p[0], p[1]] : [p[0], p[1]] };
+  if (t === 'slice' && ui.camera === 'virtual') { say('draw the slice line on a capture camera\'s view (Sect. 3.2)', true); return; }
+  ui.drawing = { role: t, view: currentView(1), frame: ui.frame,
+                 points: t === 'roi' || t === 'slice' ? [p[0], p[1], p[0], p[1]] : [p[0], p[1]] };
   drawStrokes();
 }
 
@@ -240,7 +243,7 @@ function onMove(ev) {
   }
   if (!ui.drawing) return;
   const p = pixelOf(ev);
-  if (ui.drawing.role === 'roi') { ui.drawing.points[2] = p[0]; ui.drawing.points[3] = p[1]; }
+  if (ui.drawing.role === 'roi' || ui.drawing.role === 'slice') { ui.drawing.points[2] = p[0]; ui.drawing.points[3] = p[1]; }
   else {
     const n = ui.drawing.points.length;
     if (Math.hypot(p[0] - ui.drawing.points[n - 2], p[1] - ui.drawing.points[n - 1]) >= 2) ui.drawing.points.push(p[0], p[1]);
@@ -253,6 +256,7 @@ function onUp() {
   if (!ui.drawing) return;
   const s = ui.drawing;
   ui.drawing = null;
+  if (s.role === 'slice') { ui.sliceLine = s; drawStrokes(); showSlice(); return; }
   if (s.role === 'roi') {
     const [x0, y0, x1, y1] = s.points;
     s.points = [Math.min(x0, x1), Math.min(y0, y1), Math.max(x0, x1), Math.max(y0, y1)];
@@ -276,6 +280,34 @@ function onWheel(ev) {
   render(0.5);
   clearTimeout(ui.wheelTimer);
   ui.wheelTimer = setTimeout(() => render(1), 200);
+}
+
+// The oblique space-time slice of the line (Sect. 3.2): the line in the capture camera's
+// own pixels, rendered through a camera that frames the slice.
+async function showSlice() {
+  const s = ui.sliceLine;
+  if (!s) return;
+  const c = captureCamera(s.view.camera);
+  const k = c.width / s.view.width;
+  const [x0, y0, x1, y1] = s.points.map((v) => round6(v * k));
+  if (Math.hypot(x1 - x0, y1 - y0) < 2) return;
+  const sel = $('selection').value;
+  let mode = $('mode').value;
+  if ((mode === 'selection' || mode === 'mask') && !sel) mode = 'plain';
+  // Time as space: the sequence's length as deep as half the scene is wide.
+  const st = ui.state, b = st.bounds;
+  const seconds = (st.frames[1] - st.frames[0] + 1) / st.fps;
+  const timeScale = round6(0.5 * Math.max(b[3] - b[0], b[5] - b[2], 1e-3) / seconds);
+  const body = { slice: { camera: c.name, from: [x0, y0], to: [x1, y1], time_scale: timeScale }, width: currentView(1).width, height: Math.round(currentView(1).height / 2), mode };
+  if (mode === 'selection' || mode === 'mask') body.selection = sel;
+  busy('space-time slice');
+  try {
+    const blob = await (await api('/api/slice_view', body)).blob();
+    $('slice-view').src = URL.createObjectURL(blob);
+    $('slice-panel').hidden = false;
+    $('slice-caption').textContent = `The space-time slice of the line from (${x0}, ${y0}) to (${x1}, ${y1}) in ${c.name}: ` +
+        `along the line across, time into the picture at ${timeScale} scene units a second (ops.slice kind = "line").`;
+  } catch (e) { say('slice: ' + e.message, true); } finally { idle(); }
 }
 
 // --- actions: each is a job step, applied by the server's job runner
@@ -560,6 +592,7 @@ async function start() {
     else if (e.key === 'f') pick('object');
     else if (e.key === 'b') pick('background');
     else if (e.key === 'r') pick('roi');
+    else if (e.key === 's') pick('slice');
     else if (e.key === 'c') cut();
     else if (e.key === 'k') addKey();
   });
