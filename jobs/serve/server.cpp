@@ -207,6 +207,31 @@ struct EditorServer::Impl {
     progress = p;
   }
 
+  // A job of the page's, run by the job runner as hv run runs it (writes_only: its store
+  // writes alone), under the Apply budget, its progress shown as `what`.
+  Status run_editor_job(const std::string& name, const std::string& text, bool writes_only, const std::string& what,
+                        RunReport* report) {
+    Job parsed;
+    HV_RETURN_IF_ERROR(parse_job_text(name, text, {}, &parsed));
+    RunOptions ro;
+    ro.mem_bytes = apply_bytes();
+    ro.writes_only = writes_only;
+    ro.journal = temp_dir + "/run.journal";
+    std::error_code ec;
+    std::filesystem::remove(ro.journal, ec);
+    ro.on_step_progress = [this](const std::string& phase, long done, long total, const std::string& unit) {
+      set_progress(json{{"busy", true}, {"what", phase}, {"done", done}, {"total", total}, {"unit", unit}});
+    };
+    ro.on_progress = [this, what](int done, int total) {
+      set_progress(json{{"busy", true}, {"what", what}, {"done", done}, {"total", total}, {"unit", "frames"}});
+    };
+    set_progress(json{{"busy", true}, {"what", what}});
+    const Status s = run_job(parsed, ro, report);
+    std::filesystem::remove(ro.journal, ec);
+    set_progress(json{{"busy", false}});
+    return s;
+  }
+
   Status apply(const json& steps, json* result) {
     std::unique_lock<std::mutex> w(write_mu, std::try_to_lock);
     if (!w.owns_lock()) return Status::busy("another action is still running; wait for it to finish");
@@ -216,23 +241,9 @@ struct EditorServer::Impl {
       std::lock_guard<std::mutex> lock(job_mu);
       HV_RETURN_IF_ERROR(job->prepare(steps, preview->capture(), &text, &resolved));
     }
-    Job parsed;
-    HV_RETURN_IF_ERROR(parse_job_text("<editor>", text, {}, &parsed));
     const uint64_t before = preview->version();
-    RunOptions ro;
-    ro.mem_bytes = apply_bytes();
-    ro.writes_only = true;
-    ro.journal = temp_dir + "/apply.journal";
-    std::filesystem::remove(ro.journal);
-    ro.on_step_progress = [this](const std::string& what, long done, long total, const std::string& unit) {
-      set_progress(json{{"busy", true}, {"what", what}, {"done", done}, {"total", total}, {"unit", unit}});
-    };
-    set_progress(json{{"busy", true}, {"what", "applying " + std::to_string(steps.size()) + " step(s)"}});
     RunReport report;
-    const Status s = run_job(parsed, ro, &report);
-    std::error_code ec;
-    std::filesystem::remove(ro.journal, ec);
-    set_progress(json{{"busy", false}});
+    const Status s = run_editor_job("<editor>", text, true, "applying " + std::to_string(steps.size()) + " step(s)", &report);
     HV_RETURN_IF_ERROR(preview->reopen());
     if (!s.is_ok()) return s;
     const uint64_t after = preview->version();
@@ -260,23 +271,9 @@ struct EditorServer::Impl {
       std::lock_guard<std::mutex> lock(job_mu);
       HV_RETURN_IF_ERROR(job->prepare_render(step, &text, &resolved));
     }
-    Job parsed;
-    HV_RETURN_IF_ERROR(parse_job_text("<render>", text, {}, &parsed));
-    RunOptions ro;
-    ro.mem_bytes = apply_bytes();
-    ro.journal = temp_dir + "/render.journal";
-    std::error_code ec;
-    std::filesystem::remove(ro.journal, ec);
-    const std::string what = "rendering " + resolved["options"]["output"].get<std::string>();
-    ro.on_progress = [this, what](int done, int total) {
-      set_progress(json{{"busy", true}, {"what", what}, {"done", done}, {"total", total}, {"unit", "frames"}});
-    };
-    set_progress(json{{"busy", true}, {"what", what}});
     RunReport report;
-    const Status s = run_job(parsed, ro, &report);
-    std::filesystem::remove(ro.journal, ec);
-    set_progress(json{{"busy", false}});
-    if (!s.is_ok()) return s;
+    HV_RETURN_IF_ERROR(run_editor_job("<render>", text, false,
+                                      "rendering " + resolved["options"]["output"].get<std::string>(), &report));
     json outputs = json::array();
     for (const StepReport& r : report.steps) {
       for (const std::string& o : r.outputs) outputs.push_back(o);
