@@ -181,6 +181,21 @@ try {
     await shot('5b-spacetime-slice');
   }
 
+  // The basic marquee (Sect. 4.1) around the figure's box in cam0: a selection of its own.
+  {
+    await tool('marquee');
+    await page.$eval('#sel-name', (e) => { e.value = 'box'; });
+    let bx0 = truth1.w, bx1 = -1, by0 = truth1.h, by1 = -1;
+    for (let y = 0; y < truth1.h; y++) for (let x = 0; x < truth1.w; x++) {
+      if (truth1.m[y * truth1.w + x]) { bx0 = Math.min(bx0, x); bx1 = Math.max(bx1, x); by0 = Math.min(by0, y); by1 = Math.max(by1, y); }
+    }
+    await drag([bx0, by0, bx1, by1]);
+    await page.waitForFunction(() => ui.state.selections.some((s) => s.name === 'box' && s.samples > 0), { timeout: 60000 });
+    check(true, 'a marquee on cam0 makes the selection "box"');
+    await page.select('#selection', 'object');
+    await settle();
+  }
+
   // A refinement stroke: background over the floor just below the figure's box, cut again.
   await tool('background');
   let bx0 = truth1.w, bx1 = -1, by1 = -1;
@@ -190,7 +205,7 @@ try {
   const fy = Math.min(truth1.h - 1, by1 + 3);
   await drag([Math.max(0, bx0 - 10), fy, Math.min(truth1.w - 1, bx1 + 10), fy]);
   await page.click('#cut');
-  await page.waitForFunction(() => document.getElementById('history').children.length >= 3, { timeout: 60000 });
+  await page.waitForFunction(() => document.getElementById('history').children.length >= 4, { timeout: 60000 });
   await settle();
   const refined = await pixels('mask', 'object');
   const changed = refined.m.reduce((n, x, i) => n + (x !== sel1.m[i] ? 1 : 0), 0);
@@ -226,11 +241,12 @@ try {
   fs.cpSync(path.join(work, 'original'), path.join(work, 'replay'), { recursive: true });
   run('run', 'edit.toml', '--set', 'store=replay', '-q');
   const info = JSON.parse(run('info', '--json', 'replay'));
-  const replayed = Object.entries(info.selections || {}).map(([k, v]) => [k, v.count ?? v.hypersurfels ?? v]);
   console.log('[ figures  ] selections: page', JSON.stringify(counts), 'replay', JSON.stringify(info.selections));
-  const want = counts.find(([n]) => n === 'object');
-  const json = JSON.stringify(info);
-  check(want && json.includes(`${want[1]}`), `the replayed store's selection 'object' has the page's ${want && want[1]} samples`);
+  for (const [name, samples] of counts) {
+    const got = info.selections && info.selections[name] ? info.selections[name].count : undefined;
+    check(got === samples, `the replayed store's selection '${name}' has the page's ${samples} samples (${got})`);
+  }
+  check(counts.length === Object.keys(info.selections || {}).length, 'the replay has the page\'s selections and no other');
   const views = fs.readdirSync(path.join(work, 'edit-views')).sort();
   const file = views.find((f) => f.startsWith('view-2-') && f.endsWith('0000.png'));
   check(!!file, 'the replay rendered the virtual view the strokes were painted on: ' + views.join(' '));

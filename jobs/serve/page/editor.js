@@ -164,7 +164,9 @@ function sizePaint(w, h) {
   const c = $('paint');
   if (c.width !== w || c.height !== h) { c.width = w; c.height = h; }
 }
-const colours = { object: '#ff4040', background: '#4090ff', roi: '#40ff70', slice: '#ffd24a' };
+const colours = { object: '#ff4040', background: '#4090ff', roi: '#40ff70', slice: '#ffd24a',
+                  marquee: '#ffffff', lasso: '#ffffff', brush: '#ffffff' };
+const selectTools = ['marquee', 'lasso', 'brush'];
 
 function drawStrokes() {
   const c = $('paint'), g = c.getContext('2d');
@@ -177,7 +179,7 @@ function drawStrokes() {
     g.strokeStyle = colours[s.role];
     g.lineWidth = 3;
     g.beginPath();
-    if (s.role === 'roi') {
+    if (s.role === 'roi' || s.role === 'marquee') {
       const [x0, y0, x1, y1] = s.points;
       g.rect(Math.min(x0, x1), Math.min(y0, y1), Math.abs(x1 - x0), Math.abs(y1 - y0));
     } else {
@@ -215,9 +217,12 @@ function onDown(ev) {
     return;
   }
   const p = pixelOf(ev);
-  if (t === 'slice' && ui.camera === 'virtual') { say('draw the slice line on a capture camera\'s view (Sect. 3.2)', true); return; }
+  if ((t === 'slice' || selectTools.includes(t)) && ui.camera === 'virtual') {
+    say(`draw the ${t === 'slice' ? 'slice line' : t} on a capture camera's view`, true);
+    return;
+  }
   ui.drawing = { role: t, view: currentView(1), frame: ui.frame,
-                 points: t === 'roi' || t === 'slice' ? [p[0], p[1], p[0], p[1]] : [p[0], p[1]] };
+                 points: t === 'roi' || t === 'slice' || t === 'marquee' ? [p[0], p[1], p[0], p[1]] : [p[0], p[1]] };
   drawStrokes();
 }
 
@@ -243,7 +248,7 @@ function onMove(ev) {
   }
   if (!ui.drawing) return;
   const p = pixelOf(ev);
-  if (ui.drawing.role === 'roi' || ui.drawing.role === 'slice') { ui.drawing.points[2] = p[0]; ui.drawing.points[3] = p[1]; }
+  if (['roi', 'slice', 'marquee'].includes(ui.drawing.role)) { ui.drawing.points[2] = p[0]; ui.drawing.points[3] = p[1]; }
   else {
     const n = ui.drawing.points.length;
     if (Math.hypot(p[0] - ui.drawing.points[n - 2], p[1] - ui.drawing.points[n - 1]) >= 2) ui.drawing.points.push(p[0], p[1]);
@@ -257,6 +262,7 @@ function onUp() {
   const s = ui.drawing;
   ui.drawing = null;
   if (s.role === 'slice') { ui.sliceLine = s; drawStrokes(); showSlice(); return; }
+  if (selectTools.includes(s.role)) { drawStrokes(); select(s); return; }
   if (s.role === 'roi') {
     const [x0, y0, x1, y1] = s.points;
     s.points = [Math.min(x0, x1), Math.min(y0, y1), Math.max(x0, x1), Math.max(y0, y1)];
@@ -280,6 +286,35 @@ function onWheel(ev) {
   render(0.5);
   clearTimeout(ui.wheelTimer);
   ui.wheelTimer = setTimeout(() => render(1), 200);
+}
+
+// The basic tools (Sect. 4.1, ops.select): a marquee, lasso or brush drawn on a capture
+// camera's view, in that camera's own pixels; applied at once.
+async function select(s) {
+  const c = captureCamera(s.view.camera);
+  const k = c.width / s.view.width;
+  const px = s.points.map((v) => round6(v * k));
+  const name = $('sel-name').value.trim(), mode = $('sel-mode').value;
+  const frames = [Number($('sel-first').value), Number($('sel-last').value)];
+  const options = { name, mode, tool: s.role, camera: c.name };
+  if (s.role === 'marquee') {
+    options.rect = [Math.min(px[0], px[2]), Math.min(px[1], px[3]), Math.max(px[0], px[2]), Math.max(px[1], px[3])];
+    options.frames = frames;
+  } else if (s.role === 'lasso') {
+    if (px.length < 6) { $('sel-error').textContent = 'a lasso needs at least 3 points'; return; }
+    options.polygon = px;
+    options.frames = frames;
+  } else {
+    options.stroke = px;
+    options.frame = s.frame;
+    options.radius = Number($('sel-radius').value);
+  }
+  const comment = `${s.role} (${mode}) '${name}' drawn on ${c.name}${s.role === 'brush' ? ' at frame ' + s.frame : ', frames ' + frames.join('-')} (hv serve).`;
+  if (await applySteps([{ op: 'ops.select', options, comment }], 'select', 'sel-error')) {
+    $('selection').value = name;
+    if ($('mode').value === 'plain') $('mode').value = 'selection';
+    render(1);
+  }
 }
 
 // The oblique space-time slice of the line (Sect. 3.2): the line in the capture camera's
@@ -550,6 +585,8 @@ async function start() {
   ui.frame = s.frames[0];
   $('cut-first').value = s.frames[0];
   $('cut-last').value = s.frames[0];
+  $('sel-first').value = s.frames[0];
+  $('sel-last').value = s.frames[1];
   await setState(s);
   const paint = $('paint');
   paint.addEventListener('pointerdown', onDown);
@@ -593,6 +630,9 @@ async function start() {
     else if (e.key === 'b') pick('background');
     else if (e.key === 'r') pick('roi');
     else if (e.key === 's') pick('slice');
+    else if (e.key === 'm') pick('marquee');
+    else if (e.key === 'l') pick('lasso');
+    else if (e.key === 'p') pick('brush');
     else if (e.key === 'c') cut();
     else if (e.key === 'k') addKey();
   });
