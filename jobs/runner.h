@@ -51,6 +51,10 @@ struct RunOptions {
   // store write, no output.
   bool dry_run = false;
   std::function<void(int done, int total)> on_progress;
+  // Asked before each store-writing step and each unit: true stops the run, which returns
+  // Busy "cancelled" (finished units stay journalled, so --resume goes on; a step that
+  // had begun finishes, or leaves the store as it was). Empty: never.
+  std::function<bool()> cancelled;
   // Progress inside a store-writing step, as the step reports it: `what` is "step N (op):
   // phase", then `done` of `total` `unit`s. Called serially, from one thread at a time.
   std::function<void(const std::string& what, long done, long total, const std::string& unit)> on_step_progress;

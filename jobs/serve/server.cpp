@@ -121,6 +121,7 @@ struct EditorServer::Impl {
   std::mutex write_mu;  // one Apply, undo or redo at a time
   std::mutex job_mu;    // the editor job's state
   std::mutex progress_mu;
+  std::atomic<bool> cancel{false};  // the page asked to stop what runs
   json progress = json{{"busy", false}};
   std::string temp_dir;
 
@@ -222,10 +223,11 @@ struct EditorServer::Impl {
     ro.on_step_progress = [this](const std::string& phase, long done, long total, const std::string& unit) {
       set_progress(json{{"busy", true}, {"what", phase}, {"done", done}, {"total", total}, {"unit", unit}});
     };
+    ro.cancelled = [this] { return cancel.load(); };
     ro.on_progress = [this, what](int done, int total) {
       set_progress(json{{"busy", true}, {"what", what}, {"done", done}, {"total", total}, {"unit", "frames"}});
     };
-    set_progress(json{{"busy", true}, {"what", what}});
+    set_progress(json{{"busy", true}, {"what", what}, {"cancellable", true}});
     const Status s = run_job(parsed, ro, report);
     std::filesystem::remove(ro.journal, ec);
     set_progress(json{{"busy", false}});
@@ -243,8 +245,17 @@ struct EditorServer::Impl {
     }
     const uint64_t before = preview->version();
     RunReport report;
+    cancel = false;
     const Status s = run_editor_job("<editor>", text, true, "applying " + std::to_string(steps.size()) + " step(s)", &report);
     HV_RETURN_IF_ERROR(preview->reopen());
+    if (cancel.exchange(false)) {  // what committed before the cancel is taken back: the store as it was
+      if (preview->version() != before) {
+        RevertResult r;
+        HV_RETURN_IF_ERROR(revert_store(Env::posix(), opt.store, before, &r));
+        HV_RETURN_IF_ERROR(preview->reopen());
+      }
+      return Status::busy("cancelled: the store reads as it did before (version " + std::to_string(before) + ")");
+    }
     if (!s.is_ok()) return s;
     const uint64_t after = preview->version();
     json details = json::array();
@@ -272,8 +283,11 @@ struct EditorServer::Impl {
       HV_RETURN_IF_ERROR(job->prepare_render(step, &text, &resolved));
     }
     RunReport report;
-    HV_RETURN_IF_ERROR(run_editor_job("<render>", text, false,
-                                      "rendering " + resolved["options"]["output"].get<std::string>(), &report));
+    cancel = false;
+    const Status s = run_editor_job("<render>", text, false, "rendering " + resolved["options"]["output"].get<std::string>(),
+                                    &report);
+    if (cancel.exchange(false)) return Status::busy("cancelled: the frames rendered so far are kept");
+    HV_RETURN_IF_ERROR(s);
     json outputs = json::array();
     for (const StepReport& r : report.steps) {
       for (const std::string& o : r.outputs) outputs.push_back(o);
@@ -422,6 +436,15 @@ struct EditorServer::Impl {
       if (!s.is_ok()) return send_error(res, s);
       out["state"] = state();
       send_json(res, out);
+    });
+    http.Post("/api/cancel", [this](const httplib::Request& req, httplib::Response& res) {
+      json b;
+      Status s = body_of(req, {}, &b);
+      if (!s.is_ok()) return send_error(res, s);
+      std::lock_guard<std::mutex> lock(progress_mu);
+      const bool running = progress.value("busy", false);
+      if (running) cancel = true;
+      send_json(res, json{{"cancelling", running}});
     });
     for (const bool undo : {true, false}) {
       http.Post(undo ? "/api/undo" : "/api/redo", [this, undo](const httplib::Request& req, httplib::Response& res) {

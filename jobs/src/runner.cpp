@@ -284,6 +284,7 @@ class Runner {
     ctx.last = last_;
     ctx.steps = &job_.steps;
     for (const JobStep* s : writes) {
+      if (opt_.cancelled && opt_.cancelled()) return Status::busy("cancelled before step " + std::to_string(s->index + 1));
       const auto t0 = Clock::now();
       StepReport sr;
       sr.index = s->index;
@@ -603,6 +604,7 @@ class Runner {
     pipe.threads = threads;
     pipe.make = [&](size_t i) { return todo[i]; };
     pipe.work = [&](Unit*& u) {
+      if (opt_.cancelled && opt_.cancelled()) return Status::busy("cancelled").with_context(where(u));
       process(u);
       return u->status.with_context(where(u));
     };

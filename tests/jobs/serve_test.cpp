@@ -367,6 +367,74 @@ TEST_F(ServeTest, TheRenderPanelRunsARenderStepUnderTheJobsFolderAndKeepsIt) {
   EXPECT_TRUE(parse_job(job, {{"store", store}}, &parsed).is_ok());
 }
 
+// The runner's cancel hook, which the page's Cancel sets: asked before each store write and
+// each unit, it stops the run with nothing written.
+TEST_F(ServeTest, ACancelledRunWritesNothing) {
+  const std::string store = fresh_store("s");
+  const std::string job = dir_ / "cancel.toml";
+  test::write_text(job, "[job]\nstore = \"" + store + "\"\n[[step]]\nop = \"ops.select\"\nname = \"b\"\n"
+                        "tool = \"spheres\"\nspheres = [0, 1, 0, 0]\nradius = 0.5\n[[step]]\nop = \"ops.slice\"\n"
+                        "[[step]]\nop = \"render.splat\"\ncamera = \"cam0\"\nexr = false\noutput = \"" +
+                        (dir_ / "c-{frame}") + "\"\n");
+  Job parsed;
+  ASSERT_TRUE(parse_job(job, {}, &parsed).is_ok());
+  RunOptions ro;
+  ro.mem_bytes = size_t{256} << 20;
+  ro.cancelled = [] { return true; };
+  ro.journal = dir_ / "cancel.journal";
+  RunReport rep;
+  const Status s = run_job(parsed, ro, &rep);
+  EXPECT_TRUE(s.is_busy()) << s.to_string();
+  EXPECT_NE(s.message().find("cancelled"), std::string::npos);
+  EXPECT_EQ(test::store_digest(store), test::store_digest(synth_->store));
+  EXPECT_FALSE(fs::exists(dir_ / "c-0.png"));
+  // Cancelled after the store write, before the frames: the write stays (it committed),
+  // no frame is written, and --resume does the rest.
+  fs::remove(dir_ / "cancel.journal");
+  int asked = 0;
+  ro.cancelled = [&asked] { return ++asked > 1; };
+  EXPECT_TRUE(run_job(parsed, ro, &rep).is_busy());
+  EXPECT_FALSE(fs::exists(dir_ / "c-0.png"));
+  ro.cancelled = nullptr;
+  ro.resume = true;
+  RunReport rest;
+  ASSERT_TRUE(run_job(parsed, ro, &rest).is_ok());
+  EXPECT_EQ(rest.units_skipped, 1);  // the selection, committed before the cancel
+  EXPECT_TRUE(fs::exists(dir_ / "c-1.png"));
+  // The page's Cancel while a cut runs: either it came in time, and the store reads as it
+  // did, or the cut had finished. Nothing else.
+  const std::string store2 = fresh_store("s2");
+  Served sv(store2, dir_ / "edit.toml");
+  const json cam0 = {{"camera", "cam0"}};
+  json result;
+  std::thread cut([&] {
+    auto r = sv.post("/api/apply", {{"steps", {{{"op", "ops.select.graphcut"},
+        {"options", {{"name", "fig"}, {"roi", {-9, -9, -9, 9, 9, 9}},
+                     {"object", {-1.1, 1.2, -0.6, 0}}, {"background", {-1.8, 0.02, -0.6, 0, 0.5, 0.02, -1.0, 0}},
+                     {"radius", 0.1}}}}}}});
+    result = json{{"status", r->status}, {"body", json::parse(r->body)}};
+  });
+  bool asked_to_cancel = false;
+  for (int i = 0; i < 3000 && !asked_to_cancel; ++i) {
+    httplib::Client c("127.0.0.1", sv.port);
+    auto p = c.Get("/api/progress", sv.headers());
+    if (p && json::parse(p->body).value("busy", false)) {
+      asked_to_cancel = json::parse(sv.post("/api/cancel", json::object())->body)["cancelling"];
+    }
+    if (!asked_to_cancel) std::this_thread::sleep_for(std::chrono::microseconds(500));
+  }
+  cut.join();
+  std::printf("[ figures  ] cancel during a cut: asked %d, answer %d %s\n", asked_to_cancel, result["status"].get<int>(),
+              result["body"].value("error", "").c_str());
+  if (result["status"] == 409) {
+    EXPECT_NE(result["body"]["error"].get<std::string>().find("cancelled"), std::string::npos);
+    EXPECT_EQ(test::store_digest(store2), test::store_digest(synth_->store));
+    EXPECT_FALSE(sv.state()["can_undo"]);
+  } else {
+    EXPECT_EQ(result["status"], 200) << result.dump();
+  }
+}
+
 TEST_F(ServeTest, ABusyStoreIsReportedAndNothingChanges) {
   const std::string store = fresh_store("s");
   Served sv(store, dir_ / "edit.toml");

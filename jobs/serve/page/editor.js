@@ -54,6 +54,7 @@ function busy(what) {
         if (p.busy && p.what) {
           $('spinner-what').textContent = p.what + (p.total ? ` ${p.done}/${p.total} ${p.unit || ''}` : '');
         }
+        $('cancel').hidden = !(p.busy && p.cancellable);
       } catch (e) { /* the action's own request reports errors */ }
     }, 250);
   }, 300);
@@ -62,6 +63,13 @@ function idle() {
   clearTimeout(busyTimer);
   clearInterval(progressTimer);
   $('spinner').hidden = true;
+  $('cancel').hidden = true;
+}
+async function cancelRunning() {
+  try {
+    const out = await apiJson('/api/cancel', {});
+    if (out.cancelling) $('spinner-what').textContent = 'cancelling...';
+  } catch (e) { say('cancel: ' + e.message, true); }
 }
 
 // --- cameras: x right, y down, z forward (render.splat's matrix camera)
@@ -606,6 +614,7 @@ async function start() {
   $('undo').addEventListener('click', () => history('undo'));
   $('redo').addEventListener('click', () => history('redo'));
   $('save').addEventListener('click', save);
+  $('cancel').addEventListener('click', cancelRunning);
   $('render-key').addEventListener('click', addKey);
   $('render-clear').addEventListener('click', () => { keys.length = 0; showKeys(); });
   $('render-run').addEventListener('click', renderRun);
@@ -622,6 +631,7 @@ async function start() {
     if ((e.ctrlKey || e.metaKey) && e.key.toLowerCase() === 'z') { e.preventDefault(); history(e.shiftKey ? 'redo' : 'undo'); }
     else if ((e.ctrlKey || e.metaKey) && e.key.toLowerCase() === 'y') { e.preventDefault(); history('redo'); }
     else if ((e.ctrlKey || e.metaKey) && e.key.toLowerCase() === 's') { e.preventDefault(); save(); }
+    else if (e.key === 'Escape') cancelRunning();
     else if (e.key === 'ArrowLeft') setFrame(ui.frame - 1);
     else if (e.key === 'ArrowRight') setFrame(ui.frame + 1);
     else if (e.key === ' ') { e.preventDefault(); play(); }
