@@ -1,4 +1,6 @@
 // hv serve: the interactive editor as a local web page (jobs/serve/server.h, docs/serve.md).
+#include <malloc.h>
+
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -23,6 +25,11 @@ void on_signal(int) {
 }
 
 int run_serve(const ServeArgs& a) {
+  // Requests run on the HTTP library's pool of threads, and glibc gives each thread that
+  // allocates its own arena, which keeps what a view freed for that thread alone: a
+  // session of 49 views, a cut and a render under --mem 256M peaked at 342 MiB (28 MiB of them fixed) with the
+  // default arenas, 198 MiB with two (tests/jobs/serve_test.cpp, ServeMemory).
+  mallopt(M_ARENA_MAX, 2);
   ServeOptions o;
   o.store = a.store;
   Status s = parse_bytes(a.mem, &o.mem_bytes);

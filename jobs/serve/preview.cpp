@@ -102,15 +102,18 @@ Status Preview::load_slice(int frame, const JobStep& slice_step, const std::stri
   slice_frame_ = -1;
   SliceStats st;
   const Hyperslice hs = slice_operator()->slice(slice_step, frame, store_->options().grid.fps, capture());
-  HV_RETURN_IF_ERROR(read_slice(*store_, hs, 0, &samples_, &st));
-  if (samples_.size() * sizeof(SliceSample) > slice_bytes_) {
-    const size_t need = samples_.size() * sizeof(SliceSample);
-    samples_.clear();
+  // Refused before it is read when the blocks it meets could hold more than its share
+  // (the bound the runner plans a unit's memory with).
+  uint64_t largest_tile = 0;
+  const size_t need =
+      samples_in_blocks_met(*store_, hs, slice_candidate_tiles(*store_, hs), &largest_tile) * sizeof(SliceSample);
+  if (need > slice_bytes_) {
     samples_.shrink_to_fit();
-    return Status::out_of_memory("the view's slice holds " + std::to_string(need >> 20) +
+    return Status::invalid_argument("the view's slice may hold " + std::to_string(need >> 20) +
                                  " MiB of samples, more than --mem leaves it (" + std::to_string(slice_bytes_ >> 20) +
-                                 " MiB): give hv serve more --mem (the views hold an eighth of it)");
+                                 " MiB): give hv serve more --mem (a frame may take an eighth of it)");
   }
+  HV_RETURN_IF_ERROR(read_slice(*store_, hs, 0, &samples_, &st));
   slice_frame_ = frame;
   slice_key_ = key;
   slice_version_ = store_->version();

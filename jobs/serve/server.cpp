@@ -300,8 +300,8 @@ struct EditorServer::Impl {
     return Status::ok();
   }
 
-  // The memory an Apply or a render runs under: --mem less what the views hold.
-  size_t apply_bytes() const { return opt.mem_bytes - opt.mem_bytes / 4; }
+  // The memory an Apply or a render runs under: half of --mem (the views hold the rest).
+  size_t apply_bytes() const { return opt.mem_bytes / 2; }
 
   Status undo_redo(bool undo, json* result) {
     std::unique_lock<std::mutex> w(write_mu, std::try_to_lock);
@@ -493,10 +493,10 @@ Status EditorServer::create(const ServeOptions& options, std::unique_ptr<EditorS
   Impl& m = *s->impl_;
   m.opt = options;
   if (m.opt.token.empty()) m.opt.token = random_token();
-  // --mem: the views hold a quarter (an eighth for their tile cache, an eighth for the
-  // frame they show and its overlay copy); an Apply or a render runs under the rest, as
-  // hv run --mem would.
-  HV_RETURN_IF_ERROR(Preview::open(m.opt.store, m.opt.mem_bytes / 8, m.opt.mem_bytes / 16, &m.preview));
+  // --mem: the views hold up to three eighths (an eighth each for their tile cache, the
+  // frame they show and its overlay copy) and the image; an Apply or a render runs under
+  // half, as hv run --mem would.
+  HV_RETURN_IF_ERROR(Preview::open(m.opt.store, m.opt.mem_bytes / 8, m.opt.mem_bytes / 8, &m.preview));
   std::filesystem::path job_path(m.opt.job);
   const std::string views = (job_path.parent_path() / (job_path.stem().string() + "-views")).string();
   m.job = std::make_unique<EditorJob>(m.opt.store, m.opt.job, views);

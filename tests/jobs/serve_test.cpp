@@ -8,6 +8,10 @@
 #include <OpenImageIO/imageio.h>
 
 #include <filesystem>
+#include <fstream>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <thread>
 
 #include <Eigen/Geometry>
@@ -449,6 +453,100 @@ TEST_F(ServeTest, ABusyStoreIsReportedAndNothingChanges) {
   r = sv.post("/api/apply", {{"steps", {{{"op", "ops.select"},
       {"options", {{"name", "box"}, {"tool", "spheres"}, {"spheres", {0, 1, 0, 0}}, {"radius", 0.5}}}}}}});
   EXPECT_EQ(r->status, 200) << r->body;
+}
+
+// `hv serve` as its own process (the memory test measures its peak RSS): started on a free
+// port, its URL read from its output.
+struct ServeProcess {
+  pid_t pid = -1;
+  int port = 0;
+  std::string token;
+  ServeProcess(const std::string& store, const std::string& job, const std::string& mem) {
+    int fd[2];
+    if (pipe(fd) != 0) throw std::runtime_error("pipe");
+    pid = fork();
+    if (pid == 0) {
+      dup2(fd[1], 1);
+      close(fd[0]);
+      execl(HV_BINARY, "hv", "serve", store.c_str(), "--job", job.c_str(), "--mem", mem.c_str(),
+            static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    close(fd[1]);
+    std::string out;
+    char buf[256];
+    for (ssize_t n; out.find('\n') == std::string::npos && (n = read(fd[0], buf, sizeof buf)) > 0;) out.append(buf, n);
+    close(fd[0]);
+    const size_t p = out.find("127.0.0.1:"), t = out.find("token=");
+    if (p == std::string::npos || t == std::string::npos) throw std::runtime_error("hv serve printed: " + out);
+    port = std::stoi(out.substr(p + 10));
+    token = out.substr(t + 6, 32);
+  }
+  ~ServeProcess() {
+    kill(pid, SIGTERM);
+    int st = 0;
+    waitpid(pid, &st, 0);
+  }
+  uint64_t peak_rss() const {  // VmHWM
+    std::ifstream f("/proc/" + std::to_string(pid) + "/status");
+    for (std::string l; std::getline(f, l);) {
+      if (l.rfind("VmHWM:", 0) == 0) return std::stoull(l.substr(6)) * 1024;
+    }
+    return 0;
+  }
+  httplib::Result post(const std::string& path, const json& body) const {
+    httplib::Client c("127.0.0.1", port);
+    c.set_read_timeout(300);
+    return c.Post(path.c_str(), {{"X-HV-Token", token}}, body.dump(), "application/json");
+  }
+};
+
+// Memory is a contract: a session of views of every frame, a drag, a cut and a render of
+// every frame, on a store whose decoded samples are several times --mem, stays under
+// --mem plus the fixed overhead of the process (the same server's peak after one view of
+// a one-frame store).
+TEST(ServeMemory, ASessionStaysUnderTheBudget) {
+  test::ScratchDir d("serve-memory");
+  test::SynthStore big(test::synth_options(2, 320, 240, 40));
+  test::SynthStore tiny(test::synth_options(2, 64, 48, 1));
+  const json cam0 = {{"camera", "cam0"}, {"width", 640}, {"height", 480}};
+  uint64_t overhead = 0;
+  {
+    ServeProcess sv(tiny.store, d / "tiny.toml", "1G");
+    ASSERT_EQ(sv.post("/api/view", {{"frame", 0}, {"view", cam0}})->status, 200);
+    overhead = sv.peak_rss();
+  }
+  const uint64_t mem = 192ull << 20;
+  ServeProcess sv(big.store, d / "edit.toml", "192M");
+  for (int f = 0; f < 40; ++f) {
+    auto r = sv.post("/api/view", {{"frame", f}, {"view", cam0}});
+    ASSERT_EQ(r->status, 200) << r->body;
+  }
+  const uint64_t after_views = sv.peak_rss();
+  for (int i = 0; i < 8; ++i) {
+    json v = virtual_view({0.4 * i - 1.0, 1.6, 1.4}, {-1.1, 0.9, -0.6}, 640, 480);
+    ASSERT_EQ(sv.post("/api/view", {{"frame", 20}, {"view", v}})->status, 200);
+  }
+  auto cut = sv.post("/api/apply", {{"steps", {{{"op", "ops.select.graphcut"},
+      // The figure's first frames (it walks +x at 0.55 m/s from x = -1.1), in windows.
+      {"options", {{"name", "fig"}, {"roi", {-1.7, 0.0, -1.0, -0.4, 2.0, -0.2}}, {"frames", {0, 11}},
+                   {"object", {-1.1, 1.2, -0.6, 0, -1.1, 1.6, -0.6, 0, -1.1, 0.5, -0.6, 0}},
+                   {"background", {-1.6, 0.02, -0.6, 0, -0.6, 0.02, -0.9, 0, -1.1, 0.02, -0.3, 0}},
+                   {"radius", 0.08}}}}}}});
+  ASSERT_EQ(cut->status, 200) << cut->body;
+  const uint64_t after_cut = sv.peak_rss();
+  ASSERT_EQ(sv.post("/api/view", {{"frame", 5}, {"view", cam0}, {"mode", "selection"}, {"selection", "fig"}})->status, 200);
+  json render = {{"camera", "cam1"}, {"output", "frames/f-{frame:04}"}, {"exr", false}};
+  ASSERT_EQ(sv.post("/api/render", {{"step", {{"op", "render.splat"}, {"options", render}}}})->status, 200);
+  const uint64_t peak = sv.peak_rss();
+  std::printf("[ figures  ] peak RSS after the views %.1f MiB, after the cut %.1f MiB, after the render %.1f MiB\n",
+              after_views / 1048576.0, after_cut / 1048576.0, peak / 1048576.0);
+  const uint64_t decoded = test::store_hypersurfels(big.store) * sizeof(Hypersurfel);
+  std::printf("[ figures  ] hv serve --mem 192 MiB: 49 views, a 12-frame cut, a 40-frame render: peak RSS %.1f MiB = "
+              "fixed %.1f MiB + %.1f MiB; the store decodes to %.1f MiB\n",
+              peak / 1048576.0, overhead / 1048576.0, (peak - std::min(peak, overhead)) / 1048576.0, decoded / 1048576.0);
+  EXPECT_GE(decoded, 2 * mem) << "the data must be several times the budget";
+  EXPECT_LE(peak, overhead + mem);
 }
 
 }  // namespace
