@@ -121,14 +121,14 @@ Status Preview::load_slice(int frame, const JobStep& slice_step, const std::stri
 }
 
 Status Preview::render_png(const ViewSpec& view, int frame, ViewMode mode, const std::string& selection,
-                           std::string* png, double* seconds) {
+                           std::string* png, double* seconds, size_t draft_samples) {
   std::lock_guard<std::mutex> lock(mu_);
   if (!view.camera.empty() && !(capture() && capture()->camera(view.camera))) {
     return Status::invalid_argument("no capture camera '" + view.camera + "'" +
                                     (capture() ? " (" + capture()->camera_names() + ")" : " (the store has no rig)"));
   }
   return render_steps("[[step]]\nop = \"ops.slice\"\n" + view_step_toml(view, "view"), frame, mode, selection, png,
-                      seconds);
+                      seconds, draft_samples);
 }
 
 Status Preview::render_line_slice_png(const LineSliceSpec& line, int width, int height, ViewMode mode,
@@ -146,7 +146,7 @@ Status Preview::render_line_slice_png(const LineSliceSpec& line, int width, int 
 
 // Called with mu_ held.
 Status Preview::render_steps(const std::string& steps, int frame, ViewMode mode, const std::string& selection,
-                             std::string* png, double* seconds) {
+                             std::string* png, double* seconds, size_t draft_samples) {
   const auto t0 = std::chrono::steady_clock::now();
   if (!store_->frames().count(frame)) {
     return Status::invalid_argument("frame " + std::to_string(frame) + " is not in the store (" +
@@ -177,8 +177,15 @@ Status Preview::render_steps(const std::string& steps, int frame, ViewMode mode,
   HV_RETURN_IF_ERROR(load_slice(frame, job.steps[0], steps.substr(0, steps.find("[[step]]", 1))));
   const std::vector<SliceSample>* samples = &samples_;
   std::vector<SliceSample> changed;
+  if (draft_samples > 0 && samples_.size() > draft_samples) {  // every k-th sample, sqrt(k) times wider
+    const size_t stride = (samples_.size() + draft_samples - 1) / draft_samples;
+    changed.reserve(samples_.size() / stride + 1);
+    for (size_t i = 0; i < samples_.size(); i += stride) changed.push_back(samples_[i]);
+    job.steps[1].options.at("splat_scale").d *= std::sqrt(static_cast<double>(stride));
+    samples = &changed;
+  }
   if (mode == ViewMode::kSelection || mode == ViewMode::kMask) {
-    changed = samples_;
+    if (samples != &changed) changed = samples_;
     for (SliceSample& s : changed) {
       const bool in = (s.selection & bit) != 0;
       if (mode == ViewMode::kMask) {

@@ -56,8 +56,10 @@ class Preview {
   Status reopen();
 
   // frame: a store frame; selection: the named selection the overlay and mask show.
+  // draft_samples > 0: a draft while the camera moves, from at most about that many of the
+  // frame's samples (every k-th, their splats sqrt(k) times wider), not what hv run writes.
   Status render_png(const ViewSpec& view, int frame, ViewMode mode, const std::string& selection,
-                    std::string* png, double* seconds = nullptr);
+                    std::string* png, double* seconds = nullptr, size_t draft_samples = 0);
   // The space-time slice of `line`, width x height, in `mode`.
   Status render_line_slice_png(const LineSliceSpec& line, int width, int height, ViewMode mode,
                                const std::string& selection, std::string* png, double* seconds = nullptr);
@@ -71,7 +73,7 @@ class Preview {
   Status load_slice(int frame, const JobStep& slice_step, const std::string& key);
   // The job text's two steps (a slice, a render), checked as a job's are, rendered.
   Status render_steps(const std::string& text, int frame, ViewMode mode, const std::string& selection,
-                      std::string* png, double* seconds);
+                      std::string* png, double* seconds, size_t draft_samples = 0);
 
   std::string path_;
   size_t cache_bytes_ = 0, slice_bytes_ = 0;

@@ -355,7 +355,7 @@ struct EditorServer::Impl {
     });
     http.Post("/api/view", [this](const httplib::Request& req, httplib::Response& res) {
       json b;
-      Status s = body_of(req, {"frame", "view", "mode", "selection"}, &b);
+      Status s = body_of(req, {"frame", "view", "mode", "selection", "draft"}, &b);
       ViewSpec view;
       ViewMode mode = ViewMode::kPlain;
       int frame = 0;
@@ -374,7 +374,10 @@ struct EditorServer::Impl {
       }
       std::string png;
       double seconds = 0;
-      if (s.is_ok()) s = preview->render_png(view, frame, mode, selection, &png, &seconds);
+      // A draft while the camera moves: from about opt.draft_samples of the frame's samples.
+      const bool draft = s.is_ok() && b.contains("draft") && b["draft"].is_boolean() && b["draft"].get<bool>();
+      if (s.is_ok() && b.contains("draft") && !b["draft"].is_boolean()) s = Status::invalid_argument("'draft' must be true or false");
+      if (s.is_ok()) s = preview->render_png(view, frame, mode, selection, &png, &seconds, draft ? opt.draft_samples : 0);
       if (!s.is_ok()) return send_error(res, s);
       res.set_header("X-HV-Render-Ms", std::to_string(static_cast<int>(seconds * 1000 + 0.5)));
       res.set_header("Cache-Control", "no-store");

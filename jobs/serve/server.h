@@ -27,6 +27,9 @@ struct ServeOptions {
   size_t mem_bytes = size_t{1} << 30;
   std::string token;              // "" = a random one
   size_t max_body_bytes = size_t{4} << 20;
+  // A view asked for as a draft (while the camera moves) splats at most about this many
+  // of the frame's samples: 300,000 keep a drag of the MSR footage near 55 ms.
+  size_t draft_samples = 300000;
 };
 
 class EditorServer {

@@ -46,6 +46,7 @@ struct Served {
     o.token = token;
     o.mem_bytes = size_t{256} << 20;
     o.max_body_bytes = max_body;
+    o.draft_samples = 20000;  // below a frame of the test store
     Status s = EditorServer::create(o, &server);
     if (!s.is_ok()) throw std::runtime_error(s.to_string());
     s = server->bind(&port);
@@ -240,6 +241,11 @@ TEST_F(ServeTest, AViewIsTheBytesHvRunWritesForTheSameStep) {
   RunReport rep;
   ASSERT_TRUE(run_job(parsed, ro, &rep).is_ok());
   EXPECT_EQ(r->body, test::read_text(dir_ / "out-1.png"));
+  // A draft while the camera moves: from fewer samples, so not the job's bytes (and said so).
+  auto draft = sv.post("/api/view", {{"frame", 1}, {"view", view}, {"draft", true}});
+  ASSERT_EQ(draft->status, 200);
+  EXPECT_EQ(draft->body == r->body, false) << "a draft is made of fewer samples";
+  EXPECT_EQ(sv.post("/api/view", {{"frame", 1}, {"view", view}, {"draft", "yes"}})->status, 400);
   // The space-time slice of a line drawn in cam0 (Sect. 3.2): the bytes of the same steps in a job.
   auto sl = sv.post("/api/slice_view", {{"slice", {{"camera", "cam0"}, {"from", {10, 60}}, {"to", {150, 60}}}},
                                         {"width", 160}, {"height", 80}});

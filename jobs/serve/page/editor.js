@@ -146,6 +146,7 @@ async function render(scale) {
   if ((mode === 'selection' || mode === 'mask') && !sel) mode = 'plain';
   const body = { frame: ui.frame, view, mode };
   if (mode === 'selection' || mode === 'mask') body.selection = sel;
+  if (scale && scale !== 1) body.draft = true;  // while the camera moves: half size, fewer samples
   try {
     const res = await api('/api/view', body);
     const blob = await res.blob();
