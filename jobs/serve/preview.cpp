@@ -1,6 +1,7 @@
 // hv serve's views of the store (jobs/serve/preview.h).
 #include "jobs/serve/preview.h"
 
+#include <Eigen/LU>
 #include <chrono>
 #include <cmath>
 #include <nlohmann/json.hpp>
@@ -9,6 +10,7 @@
 #include "jobs/job.h"
 #include "jobs/operators/operators.h"
 #include "jobs/src/rig_capture.h"
+#include "jobs/src/transform_options.h"
 #include "ops/select.h"
 #include "ops/slice_reader.h"
 #include "render/image.h"
@@ -145,8 +147,81 @@ Status Preview::render_line_slice_png(const LineSliceSpec& line, int width, int 
 }
 
 // Called with mu_ held.
+Status Preview::render_edit_preview_png(const ViewSpec& view, int frame, const std::string& step_toml, std::string* png,
+                                       double* seconds) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Job job;
+  HV_RETURN_IF_ERROR(parse_job_text("<preview>", "[job]\nstore = " + nlohmann::json(path_).dump() + "\n" + step_toml, {}, &job));
+  const JobStep& step = job.steps.at(0);
+  if (step.op != "edit.delete" && step.op != "edit.transform" && step.op != "edit.clone") {
+    return Status::invalid_argument("a preview is of edit.delete, edit.transform or edit.clone, not " + step.op);
+  }
+  CheckContext check;
+  check.store = store_.get();
+  check.capture = capture();
+  check.first = *store_->frames().begin();
+  check.last = *store_->frames().rbegin();
+  check.steps = &job.steps;
+  for (const auto& [name, info] : store_->selections()) check.selections.insert(name);
+  HV_RETURN_IF_ERROR(find_operator_impl(step.op)->check_inputs(step, &check));
+  uint32_t bit = 0;
+  HV_RETURN_IF_ERROR(selection_mask(*store_, step.text("selection"), &bit));
+  const double fps = store_->options().grid.fps;
+  Affine4 map;
+  if (step.op != "edit.delete") {
+    if ((step.options.count("keyframes") && !step.vec("keyframes").empty()) ||
+        (step.options.count("follow") && !step.text("follow").empty())) {
+      return Status::invalid_argument("no preview of keyframed or followed animation: Apply shows it (and Undo takes it back)");
+    }
+    map = transform_of(step, fps);
+    if (map.A.block<1, 3>(3, 0).norm() > 0 || map.A.block<3, 1>(0, 3).norm() > 0 || !(map.A(3, 3) > 0)) {
+      return Status::invalid_argument("no preview of a map that mixes space and time: Apply shows it (and Undo takes it back)");
+    }
+  }
+  if (!store_->frames().count(frame)) {
+    return Status::invalid_argument("frame " + std::to_string(frame) + " is not in the store");
+  }
+  // The frame's samples (kept), less the selection's where it moves away.
+  Job slice_job;
+  HV_RETURN_IF_ERROR(parse_job_text("<preview>", "[job]\nstore = \"x\"\n[[step]]\nop = \"ops.slice\"\n", {}, &slice_job));
+  HV_RETURN_IF_ERROR(load_slice(frame, slice_job.steps[0], "[[step]]\nop = \"ops.slice\"\n"));
+  std::vector<SliceSample> shown;
+  shown.reserve(samples_.size());
+  for (const SliceSample& x : samples_) {
+    if (step.op == "edit.clone" || !(x.selection & bit)) shown.push_back(x);
+  }
+  if (step.op != "edit.delete") {
+    // The selection's samples the map brings to this frame: t = A33 t_src + b_t.
+    const double t = frame / fps, t_src = (t - map.b[3]) / map.A(3, 3);
+    const int src = static_cast<int>(std::lround(t_src * fps));
+    if (store_->frames().count(src)) {
+      std::vector<SliceSample> moved;
+      SliceStats st;
+      HV_RETURN_IF_ERROR(read_slice(*store_, slice_operator()->slice(slice_job.steps[0], src, fps, capture()), bit,
+                                    &moved, &st));
+      const Eigen::Matrix3d A = map.A.topLeftCorner<3, 3>();
+      const Eigen::Matrix3d N = A.inverse().transpose();
+      for (SliceSample x : moved) {
+        const Eigen::Vector3d p = A * Eigen::Vector3d(x.position[0], x.position[1], x.position[2]) + map.b.head<3>();
+        Eigen::Matrix3d V;
+        V << x.cov[0], x.cov[1], x.cov[2], x.cov[1], x.cov[3], x.cov[4], x.cov[2], x.cov[4], x.cov[5];
+        V = A * V * A.transpose();  // V' = A V A^T (Sect. 5)
+        const Eigen::Vector3d n = (N * Eigen::Vector3d(x.normal[0], x.normal[1], x.normal[2])).normalized();
+        for (int k = 0; k < 3; ++k) x.position[k] = static_cast<float>(p[k]), x.normal[k] = static_cast<float>(n[k]);
+        const float c[6] = {float(V(0, 0)), float(V(0, 1)), float(V(0, 2)), float(V(1, 1)), float(V(1, 2)), float(V(2, 2))};
+        std::copy(c, c + 6, x.cov);
+        x.time = static_cast<float>(t);
+        shown.push_back(x);
+      }
+    }
+  }
+  return render_steps("[[step]]\nop = \"ops.slice\"\n" + view_step_toml(view, "view"), frame, ViewMode::kPlain, "",
+                      png, seconds, 0, &shown);
+}
+
 Status Preview::render_steps(const std::string& steps, int frame, ViewMode mode, const std::string& selection,
-                             std::string* png, double* seconds, size_t draft_samples) {
+                             std::string* png, double* seconds, size_t draft_samples,
+                             const std::vector<SliceSample>* replace) {
   const auto t0 = std::chrono::steady_clock::now();
   if (!store_->frames().count(frame)) {
     return Status::invalid_argument("frame " + std::to_string(frame) + " is not in the store (" +
@@ -175,17 +250,18 @@ Status Preview::render_steps(const std::string& steps, int frame, ViewMode mode,
     if (find_operator_impl(st.op)->phase() == OperatorPhase::kSlice) check.slice = &st;
   }
   HV_RETURN_IF_ERROR(load_slice(frame, job.steps[0], steps.substr(0, steps.find("[[step]]", 1))));
-  const std::vector<SliceSample>* samples = &samples_;
+  const std::vector<SliceSample>* samples = replace ? replace : &samples_;
   std::vector<SliceSample> changed;
-  if (draft_samples > 0 && samples_.size() > draft_samples) {  // every k-th sample, sqrt(k) times wider
-    const size_t stride = (samples_.size() + draft_samples - 1) / draft_samples;
-    changed.reserve(samples_.size() / stride + 1);
-    for (size_t i = 0; i < samples_.size(); i += stride) changed.push_back(samples_[i]);
+  if (draft_samples > 0 && samples->size() > draft_samples) {  // every k-th sample, sqrt(k) times wider
+    const std::vector<SliceSample>& all = *samples;
+    const size_t stride = (all.size() + draft_samples - 1) / draft_samples;
+    changed.reserve(all.size() / stride + 1);
+    for (size_t i = 0; i < all.size(); i += stride) changed.push_back(all[i]);
     job.steps[1].options.at("splat_scale").d *= std::sqrt(static_cast<double>(stride));
     samples = &changed;
   }
   if (mode == ViewMode::kSelection || mode == ViewMode::kMask) {
-    if (samples != &changed) changed = samples_;
+    if (samples != &changed) changed = *samples;
     for (SliceSample& s : changed) {
       const bool in = (s.selection & bit) != 0;
       if (mode == ViewMode::kMask) {

@@ -60,6 +60,13 @@ class Preview {
   // frame's samples (every k-th, their splats sqrt(k) times wider), not what hv run writes.
   Status render_png(const ViewSpec& view, int frame, ViewMode mode, const std::string& selection,
                     std::string* png, double* seconds = nullptr, size_t draft_samples = 0);
+  // What an edit step (edit.delete, edit.transform, edit.clone: `step_toml`, one [[step]])
+  // would show in `view` at `frame`, before it is applied: the frame's samples with the
+  // selection's removed (delete, transform) and its samples mapped into this frame added
+  // (transform, clone; read from the frame the map brings here). A preview: keyframed or
+  // followed animation and maps that mix space into time are refused (Apply shows them).
+  Status render_edit_preview_png(const ViewSpec& view, int frame, const std::string& step_toml, std::string* png,
+                                 double* seconds = nullptr);
   // The space-time slice of `line`, width x height, in `mode`.
   Status render_line_slice_png(const LineSliceSpec& line, int width, int height, ViewMode mode,
                                const std::string& selection, std::string* png, double* seconds = nullptr);
@@ -73,7 +80,8 @@ class Preview {
   Status load_slice(int frame, const JobStep& slice_step, const std::string& key);
   // The job text's two steps (a slice, a render), checked as a job's are, rendered.
   Status render_steps(const std::string& text, int frame, ViewMode mode, const std::string& selection,
-                      std::string* png, double* seconds, size_t draft_samples = 0);
+                      std::string* png, double* seconds, size_t draft_samples = 0,
+                      const std::vector<SliceSample>* replace = nullptr);
 
   std::string path_;
   size_t cache_bytes_ = 0, slice_bytes_ = 0;

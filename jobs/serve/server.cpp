@@ -383,6 +383,31 @@ struct EditorServer::Impl {
       res.set_header("Cache-Control", "no-store");
       res.set_content(png, "image/png");
     });
+    // An edit's result before it is applied (Preview::render_edit_preview_png).
+    http.Post("/api/preview_edit", [this](const httplib::Request& req, httplib::Response& res) {
+      json b;
+      Status s = body_of(req, {"frame", "view", "step"}, &b);
+      ViewSpec view;
+      if (s.is_ok()) s = view_from_json(b.value("view", json()), &view);
+      if (s.is_ok() && !(b.contains("frame") && b["frame"].is_number_integer())) {
+        s = Status::invalid_argument("'frame' must be an integer");
+      }
+      if (s.is_ok() && !(b.contains("step") && b["step"].is_object() && b["step"].contains("op") &&
+                         b["step"]["op"].is_string())) {
+        s = Status::invalid_argument("'step' must be an object {op, options}");
+      }
+      std::string png;
+      double seconds = 0;
+      if (s.is_ok()) {
+        json step = b["step"];
+        step.erase("comment");
+        s = preview->render_edit_preview_png(view, b["frame"].get<int>(), step_toml(step), &png, &seconds);
+      }
+      if (!s.is_ok()) return send_error(res, s);
+      res.set_header("X-HV-Render-Ms", std::to_string(static_cast<int>(seconds * 1000 + 0.5)));
+      res.set_header("Cache-Control", "no-store");
+      res.set_content(png, "image/png");
+    });
     // The oblique space-time slice of a line drawn in a capture camera's view (Sect. 3.2).
     http.Post("/api/slice_view", [this](const httplib::Request& req, httplib::Response& res) {
       json b;

@@ -217,6 +217,11 @@ try {
   await page.$eval('#edit-translate', (e) => { e.value = '1.2, 0, 0'; });
   const before = await page.evaluate(() => ui.state.version);
   await page.click('#edit-clone');
+  await page.waitForFunction(() => !document.getElementById('edit-confirm').hidden, { timeout: 20000 });
+  await settle();
+  check(await page.evaluate((v) => ui.state.version === v, before), 'the clone is shown before anything is written');
+  await shot('7a-clone-preview');
+  await page.click('#edit-apply');
   await page.waitForFunction((v) => ui.state.version > v, { timeout: 60000 }, before);
   await settle();
   check(await page.evaluate(() => ui.state.selections.some((s) => s.name === 'object-clone')), 'the clone is a selection');

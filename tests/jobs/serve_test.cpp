@@ -316,10 +316,37 @@ TEST_F(ServeTest, PaintCutUndoRedoSaveAndTheJobReplaysBitIdentically) {
     s = sv.state();
     ASSERT_EQ(s["selections"].size(), 1u);
     EXPECT_EQ(s["selections"][0]["name"], "fig");
-    // A clone of it, then save.
-    auto clone = sv.post("/api/apply", {{"steps", {{{"op", "edit.clone"},
-        {"options", {{"selection", "fig"}, {"select_as", "twin"}, {"translate", {1.0, 0, 0}}}}}}}});
+    // A clone of it: first its preview, which writes nothing and shows what Apply then
+    // makes (to within a few pixels: the moved samples meet the splatter in another order).
+    const json clone_step = {{"op", "edit.clone"},
+                             {"options", {{"selection", "fig"}, {"select_as", "twin"}, {"translate", {1.0, 0, 0}}}}};
+    const std::string before_preview = test::store_digest(store);
+    auto preview = sv.post("/api/preview_edit", {{"frame", 1}, {"view", cam}, {"step", clone_step}});
+    ASSERT_EQ(preview->status, 200) << preview->body;
+    EXPECT_EQ(test::store_digest(store), before_preview);
+    json mixed = clone_step;
+    mixed["options"]["spacetime_axis"] = "x";
+    mixed["options"]["spacetime_degrees"] = 30;
+    EXPECT_EQ(sv.post("/api/preview_edit", {{"frame", 1}, {"view", cam}, {"step", mixed}})->status, 400);
+    EXPECT_EQ(sv.post("/api/preview_edit", {{"frame", 1}, {"view", cam}, {"step", {{"op", "ops.slice"}}}})->status, 400);
+    auto clone = sv.post("/api/apply", {{"steps", {clone_step}}});
     ASSERT_EQ(clone->status, 200) << clone->body;
+    {
+      int w = 0, h = 0, w2 = 0, h2 = 0;
+      const std::vector<uint8_t> a = decode_png(preview->body, dir_.path(), &w, &h);
+      const std::vector<uint8_t> b =
+          decode_png(sv.post("/api/view", {{"frame", 1}, {"view", cam}})->body, dir_.path(), &w2, &h2);
+      ASSERT_EQ(a.size(), b.size());
+      size_t off = 0;
+      for (size_t i = 0; i < a.size(); i += 4) {
+        int d = 0;
+        for (int k = 0; k < 3; ++k) d = std::max(d, std::abs(int(a[i + k]) - int(b[i + k])));
+        off += d > 16;
+      }
+      std::printf("[ figures  ] the clone's preview against the applied clone: %.2f %% of pixels differ by more than 16\n",
+                  100.0 * off / (a.size() / 4));
+      EXPECT_LT(off, a.size() / 4 / 50);  // under 2 %
+    }
     ASSERT_EQ(sv.post("/api/save", json::object())->status, 200);
     shown_mask = sv.post("/api/view", {{"frame", 1}, {"view", virt}, {"mode", "mask"}, {"selection", "fig"}})->body;
     shown_render = sv.post("/api/view", {{"frame", 1}, {"view", virt}})->body;

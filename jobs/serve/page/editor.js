@@ -144,11 +144,15 @@ async function render(scale) {
   const sel = $('selection').value;
   let mode = $('mode').value;
   if ((mode === 'selection' || mode === 'mask') && !sel) mode = 'plain';
-  const body = { frame: ui.frame, view, mode };
+  let path = '/api/view', body = { frame: ui.frame, view, mode };
   if (mode === 'selection' || mode === 'mask') body.selection = sel;
   if (scale && scale !== 1) body.draft = true;  // while the camera moves: half size, fewer samples
+  if (ui.pendingEdit) {  // an edit's result, before it is applied
+    path = '/api/preview_edit';
+    body = { frame: ui.frame, view, step: { op: ui.pendingEdit.op, options: ui.pendingEdit.options } };
+  }
   try {
-    const res = await api('/api/view', body);
+    const res = await api(path, body);
     const blob = await res.blob();
     const img = $('view');
     const url = URL.createObjectURL(blob);
@@ -161,7 +165,7 @@ async function render(scale) {
     sizePaint(full.width, full.height);
     drawStrokes();
   } catch (e) {
-    say('view: ' + e.message, true);
+    say((ui.pendingEdit ? 'preview (Apply still applies it): ' : 'view: ') + e.message, true);
   } finally {
     ui.rendering = false;
     if (ui.again) { const s = ui.again; ui.again = false; render(s); }
@@ -419,7 +423,27 @@ async function edit(kind) {
                comment: `Move '${sel}' by ${translate.join(', ')}, turn ${turn} deg, shift ${shift} frames, slow ${scale}x (hv serve).` };
     }
   } catch (e) { $('edit-error').textContent = e.message; return; }
-  if (await applySteps([step], kind, 'edit-error')) render(1);
+  // Shown first: the page renders the edit's result (scrub and orbit to look), then Apply
+  // commits it or Discard drops it.
+  ui.pendingEdit = step;
+  $('edit-what').textContent = `preview of ${step.op}`;
+  $('edit-confirm').hidden = false;
+  say(`Preview of ${step.op} '${sel}': Apply commits it, Discard drops it (scrub and orbit to look)`);
+  render(1);
+}
+
+async function editApply() {
+  const step = ui.pendingEdit;
+  ui.pendingEdit = null;
+  $('edit-confirm').hidden = true;
+  if (step && await applySteps([step], step.op, 'edit-error')) render(1);
+}
+
+function editDiscard() {
+  ui.pendingEdit = null;
+  $('edit-confirm').hidden = true;
+  say('the edit was discarded; the store is unchanged');
+  render(1);
 }
 
 async function history(which) {
@@ -612,6 +636,8 @@ async function start() {
   $('edit-delete').addEventListener('click', () => edit('delete'));
   $('edit-clone').addEventListener('click', () => edit('clone'));
   $('edit-transform').addEventListener('click', () => edit('transform'));
+  $('edit-apply').addEventListener('click', editApply);
+  $('edit-discard').addEventListener('click', editDiscard);
   $('undo').addEventListener('click', () => history('undo'));
   $('redo').addEventListener('click', () => history('redo'));
   $('save').addEventListener('click', save);
