@@ -16,6 +16,7 @@ namespace {
 
 struct ServeArgs {
   std::string store, job, bind = "127.0.0.1", mem = "1G";
+  std::vector<std::string> allow_hosts;
   int port = 0;
 };
 
@@ -35,6 +36,7 @@ int run_serve(const ServeArgs& a) {
   Status s = parse_bytes(a.mem, &o.mem_bytes);
   if (!s.is_ok()) return report_error("serve", s.with_context("--mem"));
   o.bind = a.bind;
+  o.allow_hosts = a.allow_hosts;
   o.port = a.port;
   namespace fs = std::filesystem;
   if (!a.job.empty()) {
@@ -80,6 +82,9 @@ void add_serve(CLI::App& app, int* rc) {
                                    "(default: a new STORE-edit.toml next to the store)");
   cmd->add_option("--port", a->port, "Port (0: a free one)")->capture_default_str()->check(CLI::Range(0, 65535));
   cmd->add_option("--bind", a->bind, "Address to listen on (anything but 127.0.0.1 prints a warning)")->capture_default_str();
+  cmd->add_option("--allow-host", a->allow_hosts,
+                  "Another name the page is opened by (its Host header), e.g. this machine's name with "
+                  "--bind 0.0.0.0 (which allows its host name itself); repeatable");
   cmd->add_option("--mem", a->mem, "Memory budget: the views' tile cache and frame, and each Apply as hv run --mem")
       ->capture_default_str();
   cmd->callback([=] { *rc = run_serve(*a); });

@@ -7,6 +7,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <unistd.h>
 
 #include "jobs/history.h"
 #include "jobs/job.h"
@@ -129,6 +130,11 @@ struct EditorServer::Impl {
     const std::string p = ":" + std::to_string(port);
     std::vector<std::string> h = {"127.0.0.1" + p, "localhost" + p, "[::1]" + p};
     if (opt.bind != "127.0.0.1") h.push_back((opt.bind.find(':') != std::string::npos ? "[" + opt.bind + "]" : opt.bind) + p);
+    for (const std::string& name : opt.allow_hosts) h.push_back(name + p);
+    if (opt.bind == "0.0.0.0" || opt.bind == "::") {
+      char name[256] = {};
+      if (gethostname(name, sizeof name - 1) == 0 && name[0]) h.push_back(std::string(name) + p);
+    }
     return h;
   }
 

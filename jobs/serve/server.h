@@ -13,6 +13,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "store/status.h"
 
@@ -23,6 +24,9 @@ struct ServeOptions {
   std::string job;                // the editor's job file ("" = STORE's folder/STORE-NAME-edit.toml)
   bool job_exists = false;        // open the job's steps (--job), else start a new job there
   std::string bind = "127.0.0.1";
+  // Other names the page may be reached by (Host headers), e.g. the machine's name when
+  // bound to 0.0.0.0 (then its host name is allowed too); loopback names always are.
+  std::vector<std::string> allow_hosts;
   int port = 0;                   // 0: a free port
   size_t mem_bytes = size_t{1} << 30;
   std::string token;              // "" = a random one

@@ -38,8 +38,10 @@ struct Served {
   std::thread thread;
   int port = 0;
   std::string token = "0123456789abcdef0123456789abcdef";
-  Served(const std::string& store, const std::string& job, size_t max_body = size_t{4} << 20) {
+  Served(const std::string& store, const std::string& job, size_t max_body = size_t{4} << 20,
+         std::vector<std::string> allow_hosts = {}) {
     ServeOptions o;
+    o.allow_hosts = std::move(allow_hosts);
     o.store = store;
     o.job = job;
     o.job_exists = fs::exists(job);
@@ -164,7 +166,7 @@ test::SynthStore* ServeTest::synth_ = nullptr;
 
 TEST_F(ServeTest, RefusesRequestsWithoutTheTokenOrFromAnotherHostOrOrigin) {
   const std::string store = fresh_store("s");
-  Served sv(store, dir_ / "edit.toml", 64 << 10);
+  Served sv(store, dir_ / "edit.toml", 64 << 10, {"studio-ws"});
   httplib::Client c("127.0.0.1", sv.port);
   EXPECT_EQ(c.Get("/api/state")->status, 403);
   EXPECT_EQ(c.Get("/api/state", {{"X-HV-Token", "0123456789abcdef0123456789abcdeX"}})->status, 403);
@@ -173,6 +175,9 @@ TEST_F(ServeTest, RefusesRequestsWithoutTheTokenOrFromAnotherHostOrOrigin) {
   auto wrong_host = c.Get("/api/state", {{"X-HV-Token", sv.token}, {"Host", "attacker.example:" + std::to_string(sv.port)}});
   EXPECT_EQ(wrong_host->status, 403);
   EXPECT_NE(wrong_host->body.find("Host"), std::string::npos);
+  // A name given with --allow-host is the served address too (and only with its port).
+  EXPECT_EQ(c.Get("/api/state", {{"X-HV-Token", sv.token}, {"Host", "studio-ws:" + std::to_string(sv.port)}})->status, 200);
+  EXPECT_EQ(c.Get("/api/state", {{"X-HV-Token", sv.token}, {"Host", "studio-ws:1"}})->status, 403);
   auto wrong_origin = c.Post("/api/undo", {{"X-HV-Token", sv.token}, {"Origin", "http://attacker.example"}}, "{}",
                              "application/json");
   EXPECT_EQ(wrong_origin->status, 403);
