@@ -19,6 +19,7 @@ add_library(hv_jobs
   operators/slice_op.cpp
   operators/select_op.cpp
   operators/graphcut_op.cpp
+  operators/select_rename_op.cpp
   operators/splat_op.cpp
   operators/export_points_op.cpp
   operators/edit_delete_op.cpp

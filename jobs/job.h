@@ -78,8 +78,9 @@ bool operator_writes_store(const std::string& name);
 // the registry; a step of an operator whose default does not parse fails to load, loudly).
 Status check_operator_defaults(const OperatorSpec& spec);
 std::string option_type_name(OptionType t);
-// The registry as JSON (hv ops --json; hv serve's option forms): name, help and options
-// (name, type, default, required, help; size and choices where declared).
+// The registry as JSON (hv ops --json; hv serve's option forms): name, help, whether it
+// writes the store, and options (name, type, default, required, help; size and choices
+// where declared).
 std::string operators_json();
 
 struct JobStep {

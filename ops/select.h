@@ -219,6 +219,10 @@ Status check_selection_name(const std::string& name);
 // InvalidArgument when all 32 bits are in use or the name is not one (check_selection_name).
 Status add_selection_name(std::map<std::string, SelectionInfo>* table, const std::string& name);
 
+// Renames selection `from` to `to` (its bit and samples unchanged) as one store
+// transaction. InvalidArgument when `from` is absent, `to` is taken or not a name.
+Status rename_selection(Store* store, const std::string& from, const std::string& to);
+
 // The bit mask of a named selection; InvalidArgument naming the known ones if absent.
 Status selection_mask(const Store& store, const std::string& name, uint32_t* mask);
 

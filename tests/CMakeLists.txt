@@ -85,7 +85,8 @@ add_executable(hv_render_tests
   jobs/crash_loop_test.cpp
   jobs/io_fault_test.cpp
   jobs/huge_pages_test.cpp
-  jobs/serve_test.cpp)
+  jobs/serve_test.cpp
+  jobs/select_rename_test.cpp)
 target_link_libraries(hv_render_tests PRIVATE hv_test_support hv_ingest hv_ops hv_render hv_jobs hv_serve PkgConfig::HTTPLIB hv_warnings
   OpenImageIO::OpenImageIO OpenVDB::openvdb draco::draco nlohmann_json::nlohmann_json GTest::gtest_main)
 add_dependencies(hv_render_tests hv)

@@ -191,7 +191,7 @@ void add_run(CLI::App& app, int* rc) {
   auto md = std::make_shared<bool>(false);
   auto as_json = std::make_shared<bool>(false);
   ops->add_flag("--markdown", *md, "Print as Markdown (docs/format/operators.md)");
-  ops->add_flag("--json", *as_json, "Print as JSON: name, help and options (type, default, required, help)");
+  ops->add_flag("--json", *as_json, "Print as JSON: name, help, writes_store and options (type, default, required, help)");
   ops->callback([=] {
     if (*md) {
       std::printf("%s", operators_markdown().c_str());

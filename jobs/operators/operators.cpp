@@ -7,7 +7,8 @@ namespace hv {
 
 const std::vector<const Operator*>& operators() {
   static const std::vector<const Operator*> all = {
-      slice_operator(),         select_operator(),         graphcut_operator(),   splat_operator(),
+      slice_operator(),         select_operator(),         graphcut_operator(),   select_rename_operator(),
+      splat_operator(),
       export_points_operator(), edit_delete_operator(),    edit_transform_operator(), edit_clone_operator(),
       edit_copy_operator(),     edit_cut_operator(),       edit_paste_operator(),     composite_image_operator(),
       composite_video_operator(), composite_mesh_operator(),

@@ -13,6 +13,7 @@ namespace hv {
 const Operator* slice_operator();          // ops.slice
 const Operator* select_operator();         // ops.select
 const Operator* graphcut_operator();       // ops.select.graphcut
+const Operator* select_rename_operator();  // ops.select.rename
 const Operator* splat_operator();          // render.splat
 const Operator* export_points_operator();  // export.points
 const Operator* edit_delete_operator();     // edit.delete

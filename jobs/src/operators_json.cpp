@@ -16,7 +16,8 @@ std::string operators_json() {
       if (!o.choices.empty()) opt["choices"] = o.choices;
       options.push_back(opt);
     }
-    all.push_back({{"name", op.name}, {"help", op.help}, {"options", options}});
+    all.push_back({{"name", op.name}, {"help", op.help}, {"writes_store", operator_writes_store(op.name)},
+                   {"options", options}});
   }
   return all.dump(2);
 }

@@ -353,4 +353,21 @@ Status SelectionEdit::commit(SelectStats* stats) {
   return Status::ok();
 }
 
+Status rename_selection(Store* store, const std::string& from, const std::string& to) {
+  HV_RETURN_IF_ERROR(check_selection_name(to));
+  std::map<std::string, SelectionInfo> table = store->selections();
+  auto it = table.find(from);
+  if (it == table.end()) {
+    uint32_t mask = 0;
+    return selection_mask(*store, from, &mask);  // the error that lists the known ones
+  }
+  if (table.count(to)) return Status::invalid_argument("the store has a selection '" + to + "' already");
+  Store::Txn txn;  // aborted unless committed
+  HV_RETURN_IF_ERROR(store->begin("select", "", &txn));
+  table[to] = it->second;
+  table.erase(from);
+  HV_RETURN_IF_ERROR(store->set_selections(table));
+  return txn.commit();
+}
+
 }  // namespace hv

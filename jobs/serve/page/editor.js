@@ -647,8 +647,7 @@ async function start() {
   $('render-run').addEventListener('click', renderRun);
   showKeys();
   registry = await apiJson('/api/ops');
-  const writes = ['ops.select', 'ops.select.graphcut', 'edit.', 'composite.'];
-  for (const o of registry) if (writes.some((w) => o.name === w || (w.endsWith('.') && o.name.startsWith(w)))) $('op-name').append(new Option(o.name, o.name));
+  for (const o of registry) if (o.writes_store) $('op-name').append(new Option(o.name, o.name));
   $('op-name').addEventListener('change', opForm);
   opForm();
   $('op-apply').addEventListener('click', opApply);
