@@ -147,6 +147,23 @@ Status Preview::render_line_slice_png(const LineSliceSpec& line, int width, int 
 }
 
 // Called with mu_ held.
+// Checked against the store and its cameras as a job's steps are, in order (a camera's
+// matrices, a line's end points, a cutout's or an edit's selection).
+Status Preview::check_steps(const Job& job) const {
+  CheckContext check;
+  check.store = store_.get();
+  check.capture = capture();
+  check.first = *store_->frames().begin();
+  check.last = *store_->frames().rbegin();
+  check.steps = &job.steps;
+  for (const auto& [name, info] : store_->selections()) check.selections.insert(name);
+  for (const JobStep& st : job.steps) {
+    HV_RETURN_IF_ERROR(find_operator_impl(st.op)->check_inputs(st, &check));
+    if (find_operator_impl(st.op)->phase() == OperatorPhase::kSlice) check.slice = &st;
+  }
+  return Status::ok();
+}
+
 Status Preview::render_edit_preview_png(const ViewSpec& view, int frame, const std::string& step_toml, std::string* png,
                                        double* seconds) {
   std::lock_guard<std::mutex> lock(mu_);
@@ -156,14 +173,7 @@ Status Preview::render_edit_preview_png(const ViewSpec& view, int frame, const s
   if (step.op != "edit.delete" && step.op != "edit.transform" && step.op != "edit.clone") {
     return Status::invalid_argument("a preview is of edit.delete, edit.transform or edit.clone, not " + step.op);
   }
-  CheckContext check;
-  check.store = store_.get();
-  check.capture = capture();
-  check.first = *store_->frames().begin();
-  check.last = *store_->frames().rbegin();
-  check.steps = &job.steps;
-  for (const auto& [name, info] : store_->selections()) check.selections.insert(name);
-  HV_RETURN_IF_ERROR(find_operator_impl(step.op)->check_inputs(step, &check));
+  HV_RETURN_IF_ERROR(check_steps(job));
   uint32_t bit = 0;
   HV_RETURN_IF_ERROR(selection_mask(*store_, step.text("selection"), &bit));
   const double fps = store_->options().grid.fps;
@@ -236,19 +246,7 @@ Status Preview::render_steps(const std::string& steps, int frame, ViewMode mode,
   // The steps exactly as a job file gives them: the parser fills every default.
   Job job;
   HV_RETURN_IF_ERROR(parse_job_text("<view>", "[job]\nstore = " + nlohmann::json(path_).dump() + "\n" + steps, {}, &job));
-  // Checked against the store and its cameras as a job's steps are (a camera's matrices,
-  // a line's end points, a cutout's selection).
-  CheckContext check;
-  check.store = store_.get();
-  check.capture = capture();
-  check.first = *store_->frames().begin();
-  check.last = *store_->frames().rbegin();
-  check.steps = &job.steps;
-  for (const auto& [name, info] : store_->selections()) check.selections.insert(name);
-  for (const JobStep& st : job.steps) {
-    HV_RETURN_IF_ERROR(find_operator_impl(st.op)->check_inputs(st, &check));
-    if (find_operator_impl(st.op)->phase() == OperatorPhase::kSlice) check.slice = &st;
-  }
+  HV_RETURN_IF_ERROR(check_steps(job));
   HV_RETURN_IF_ERROR(load_slice(frame, job.steps[0], steps.substr(0, steps.find("[[step]]", 1))));
   const std::vector<SliceSample>* samples = replace ? replace : &samples_;
   std::vector<SliceSample> changed;

@@ -78,6 +78,7 @@ class Preview {
  private:
   Preview() = default;
   Status load_slice(int frame, const JobStep& slice_step, const std::string& key);
+  Status check_steps(const Job& job) const;
   // The job text's two steps (a slice, a render), checked as a job's are, rendered.
   Status render_steps(const std::string& text, int frame, ViewMode mode, const std::string& selection,
                       std::string* png, double* seconds, size_t draft_samples = 0,

@@ -69,6 +69,12 @@ void send_error(httplib::Response& res, const Status& s) {
 
 void send_json(httplib::Response& res, const json& j) { res.set_content(j.dump(), "application/json"); }
 
+void send_png(httplib::Response& res, const std::string& png, double seconds) {
+  res.set_header("X-HV-Render-Ms", std::to_string(static_cast<int>(seconds * 1000 + 0.5)));
+  res.set_header("Cache-Control", "no-store");
+  res.set_content(png, "image/png");
+}
+
 // A request body: a JSON object whose keys are all in `known`.
 Status body_of(const httplib::Request& req, const std::vector<std::string>& known, json* out) {
   json j = json::parse(req.body, nullptr, false);
@@ -385,9 +391,7 @@ struct EditorServer::Impl {
       if (s.is_ok() && b.contains("draft") && !b["draft"].is_boolean()) s = Status::invalid_argument("'draft' must be true or false");
       if (s.is_ok()) s = preview->render_png(view, frame, mode, selection, &png, &seconds, draft ? opt.draft_samples : 0);
       if (!s.is_ok()) return send_error(res, s);
-      res.set_header("X-HV-Render-Ms", std::to_string(static_cast<int>(seconds * 1000 + 0.5)));
-      res.set_header("Cache-Control", "no-store");
-      res.set_content(png, "image/png");
+      send_png(res, png, seconds);
     });
     // An edit's result before it is applied (Preview::render_edit_preview_png).
     http.Post("/api/preview_edit", [this](const httplib::Request& req, httplib::Response& res) {
@@ -410,9 +414,7 @@ struct EditorServer::Impl {
         s = preview->render_edit_preview_png(view, b["frame"].get<int>(), step_toml(step), &png, &seconds);
       }
       if (!s.is_ok()) return send_error(res, s);
-      res.set_header("X-HV-Render-Ms", std::to_string(static_cast<int>(seconds * 1000 + 0.5)));
-      res.set_header("Cache-Control", "no-store");
-      res.set_content(png, "image/png");
+      send_png(res, png, seconds);
     });
     // The oblique space-time slice of a line drawn in a capture camera's view (Sect. 3.2).
     http.Post("/api/slice_view", [this](const httplib::Request& req, httplib::Response& res) {
@@ -451,26 +453,22 @@ struct EditorServer::Impl {
       double seconds = 0;
       if (s.is_ok()) s = preview->render_line_slice_png(line, w, h, mode, selection, &png, &seconds);
       if (!s.is_ok()) return send_error(res, s);
-      res.set_header("X-HV-Render-Ms", std::to_string(static_cast<int>(seconds * 1000 + 0.5)));
-      res.set_header("Cache-Control", "no-store");
-      res.set_content(png, "image/png");
+      send_png(res, png, seconds);
     });
-    http.Post("/api/apply", [this](const httplib::Request& req, httplib::Response& res) {
-      json b, out;
-      Status s = body_of(req, {"steps"}, &b);
-      if (s.is_ok()) s = apply(b.value("steps", json()), &out);
-      if (!s.is_ok()) return send_error(res, s);
-      out["state"] = state();
-      send_json(res, out);
-    });
-    http.Post("/api/render", [this](const httplib::Request& req, httplib::Response& res) {
-      json b, out;
-      Status s = body_of(req, {"step"}, &b);
-      if (s.is_ok()) s = render(b.value("step", json()), &out);
-      if (!s.is_ok()) return send_error(res, s);
-      out["state"] = state();
-      send_json(res, out);
-    });
+    // An action that changes the store or the job: its body's one key, its result and the
+    // state after it.
+    auto action = [this](const char* path, const char* key, Status (Impl::*run)(const json&, json*)) {
+      http.Post(path, [this, key, run](const httplib::Request& req, httplib::Response& res) {
+        json b, out;
+        Status s = body_of(req, {key}, &b);
+        if (s.is_ok()) s = (this->*run)(b.value(key, json()), &out);
+        if (!s.is_ok()) return send_error(res, s);
+        out["state"] = state();
+        send_json(res, out);
+      });
+    };
+    action("/api/apply", "steps", &Impl::apply);
+    action("/api/render", "step", &Impl::render);
     http.Post("/api/cancel", [this](const httplib::Request& req, httplib::Response& res) {
       json b;
       Status s = body_of(req, {}, &b);

@@ -95,6 +95,15 @@ std::vector<bool> figure_pixels(const std::vector<uint8_t>& ids, int w, int h) {
   return m;
 }
 
+// A job file written at `path` and parsed.
+Job job_at(const std::string& path, const std::string& text) {
+  test::write_text(path, text);
+  Job job;
+  const Status s = parse_job(path, {}, &job);
+  EXPECT_TRUE(s.is_ok()) << s.to_string();
+  return job;
+}
+
 double iou(const std::vector<bool>& a, const std::vector<bool>& b) {
   size_t i = 0, u = 0;
   for (size_t k = 0; k < a.size(); ++k) i += a[k] && b[k], u += a[k] || b[k];
@@ -255,13 +264,11 @@ TEST_F(ServeTest, AViewIsTheBytesHvRunWritesForTheSameStep) {
   auto sl = sv.post("/api/slice_view", {{"slice", {{"camera", "cam0"}, {"from", {10, 60}}, {"to", {150, 60}}}},
                                         {"width", 160}, {"height", 80}});
   ASSERT_EQ(sl->status, 200) << sl->body;
-  const std::string slice_job = dir_ / "slice.toml";
-  test::write_text(slice_job, "[job]\nstore = \"" + store + "\"\n[[step]]\nop = \"ops.slice\"\nkind = \"line\"\n"
-                              "camera = \"cam0\"\nfrom = [10, 60]\nto = [150, 60]\n[[step]]\nop = \"render.splat\"\n"
-                              "camera = \"auto\"\nwidth = 160\nheight = 80\nexr = false\noutput = \"" +
-                              (dir_ / "slice") + "\"\n");
-  Job sj;
-  ASSERT_TRUE(parse_job(slice_job, {}, &sj).is_ok());
+  const Job sj = job_at(dir_ / "slice.toml",
+                        "[job]\nstore = \"" + store + "\"\n[[step]]\nop = \"ops.slice\"\nkind = \"line\"\n"
+                        "camera = \"cam0\"\nfrom = [10, 60]\nto = [150, 60]\n[[step]]\nop = \"render.splat\"\n"
+                        "camera = \"auto\"\nwidth = 160\nheight = 80\nexr = false\noutput = \"" +
+                            (dir_ / "slice") + "\"\n");
   RunReport srep;
   ASSERT_TRUE(run_job(sj, ro, &srep).is_ok());
   EXPECT_EQ(sl->body, test::read_text(dir_ / "slice.png"));
@@ -413,13 +420,11 @@ TEST_F(ServeTest, TheRenderPanelRunsARenderStepUnderTheJobsFolderAndKeepsIt) {
 // each unit, it stops the run with nothing written.
 TEST_F(ServeTest, ACancelledRunWritesNothing) {
   const std::string store = fresh_store("s");
-  const std::string job = dir_ / "cancel.toml";
-  test::write_text(job, "[job]\nstore = \"" + store + "\"\n[[step]]\nop = \"ops.select\"\nname = \"b\"\n"
-                        "tool = \"spheres\"\nspheres = [0, 1, 0, 0]\nradius = 0.5\n[[step]]\nop = \"ops.slice\"\n"
-                        "[[step]]\nop = \"render.splat\"\ncamera = \"cam0\"\nexr = false\noutput = \"" +
-                        (dir_ / "c-{frame}") + "\"\n");
-  Job parsed;
-  ASSERT_TRUE(parse_job(job, {}, &parsed).is_ok());
+  const Job parsed = job_at(dir_ / "cancel.toml",
+                            "[job]\nstore = \"" + store + "\"\n[[step]]\nop = \"ops.select\"\nname = \"b\"\n"
+                            "tool = \"spheres\"\nspheres = [0, 1, 0, 0]\nradius = 0.5\n[[step]]\nop = \"ops.slice\"\n"
+                            "[[step]]\nop = \"render.splat\"\ncamera = \"cam0\"\nexr = false\noutput = \"" +
+                                (dir_ / "c-{frame}") + "\"\n");
   RunOptions ro;
   ro.mem_bytes = size_t{256} << 20;
   ro.cancelled = [] { return true; };
