@@ -96,32 +96,6 @@ bool same_view(const ViewSpec& a, const ViewSpec& b) {
          a.height == b.height;
 }
 
-Status view_of(const json& v, ViewSpec* out) {
-  if (!v.is_object()) return Status::invalid_argument("a stroke's view must be an object");
-  for (const auto& [k, x] : v.items()) {
-    if (k != "camera" && k != "K" && k != "world_to_camera" && k != "width" && k != "height") {
-      return Status::invalid_argument("a stroke's view has no key '" + k +
-                                      "' (camera, K, world_to_camera, width, height)");
-    }
-  }
-  try {
-    if (v.contains("camera")) out->camera = v.at("camera").get<std::string>();
-    if (v.contains("K")) out->K = v.at("K").get<std::vector<double>>();
-    if (v.contains("world_to_camera")) out->world_to_camera = v.at("world_to_camera").get<std::vector<double>>();
-    if (v.contains("width")) out->width = v.at("width").get<int>();
-    if (v.contains("height")) out->height = v.at("height").get<int>();
-  } catch (const json::exception& e) {
-    return Status::invalid_argument(std::string("a stroke's view: ") + e.what());
-  }
-  if (out->camera.empty() && (out->K.size() != 9 || out->world_to_camera.size() != 12)) {
-    return Status::invalid_argument("a stroke's view needs a camera name, or K (9 numbers) and world_to_camera (12)");
-  }
-  if (out->width < 0 || out->height < 0 || out->width > 16384 || out->height > 16384) {
-    return Status::invalid_argument("a stroke's view: width and height must be 0 to 16384");
-  }
-  return Status::ok();
-}
-
 // Replaces {"$view": k} placeholders by step numbers: view k is step `first_view + k`.
 json number_views(const json& step, int first_view) {
   json out = step;
@@ -138,6 +112,32 @@ json number_views(const json& step, int first_view) {
 }
 
 }  // namespace
+
+Status view_from_json(const json& v, ViewSpec* out) {
+  if (!v.is_object()) return Status::invalid_argument("'view' must be an object");
+  for (const auto& [k, x] : v.items()) {
+    if (k != "camera" && k != "K" && k != "world_to_camera" && k != "width" && k != "height") {
+      return Status::invalid_argument("view: unknown key '" + k + "' (camera, K, world_to_camera, width, height)");
+    }
+  }
+  try {
+    if (v.contains("camera")) out->camera = v["camera"].get<std::string>();
+    if (v.contains("K")) out->K = v["K"].get<std::vector<double>>();
+    if (v.contains("world_to_camera")) out->world_to_camera = v["world_to_camera"].get<std::vector<double>>();
+    out->width = v.value("width", 0);
+    out->height = v.value("height", 0);
+  } catch (const json::exception& e) {
+    return Status::invalid_argument(std::string("view: ") + e.what());
+  }
+  if (out->camera.empty() && (out->K.size() != 9 || out->world_to_camera.size() != 12)) {
+    return Status::invalid_argument("view: a camera name, or K (9 numbers) and world_to_camera (12 numbers)");
+  }
+  if (out->width < 0 || out->height < 0 || out->width > 8192 || out->height > 8192 ||
+      (out->camera.empty() && (out->width == 0 || out->height == 0))) {
+    return Status::invalid_argument("view: width and height must be 1 to 8192 pixels (0: a capture camera's own)");
+  }
+  return Status::ok();
+}
 
 std::string step_toml(const json& step) {
   std::string out;
@@ -156,13 +156,14 @@ EditorJob::EditorJob(std::string store_path, std::string job_path, std::string v
     : store_path_(std::move(store_path)), job_path_(std::move(job_path)), views_dir_(std::move(views_dir)) {}
 
 Status EditorJob::load(const std::string& job_path) {
-  Job job;  // checked as hv run checks it (the store is checked by the caller)
   std::ifstream in(job_path, std::ios::binary);
+  if (!in) return Status::not_found(job_path + ": cannot open job file");
   std::stringstream text;
   text << in.rdbuf();
   std::map<std::string, std::string> vars;  // a job of hv serve's names its store ${store}
   if (text.str().find("${store}") != std::string::npos) vars["store"] = store_path_;
-  HV_RETURN_IF_ERROR(parse_job(job_path, vars, &job));
+  Job job;  // checked as hv run checks it (the store is checked by the caller)
+  HV_RETURN_IF_ERROR(parse_job_text(job_path, text.str(), vars, &job));
   toml::table root;
   try {
     root = toml::parse(job.text, job_path);
@@ -185,8 +186,7 @@ Status EditorJob::load(const std::string& job_path) {
   return Status::ok();
 }
 
-int EditorJob::view_number(const ViewSpec& view, const Capture*, std::vector<json>* steps,
-                           std::vector<json>* added) const {
+int EditorJob::view_number(const ViewSpec& view, std::vector<json>* added) const {
   int k = 0;
   for (const Action& a : actions_) {
     for (const json& v : a.views) {
@@ -198,7 +198,6 @@ int EditorJob::view_number(const ViewSpec& view, const Capture*, std::vector<jso
     if (same_view(v.at("$spec").get<ViewSpec>(), view)) return k;
     ++k;
   }
-  (void)steps;
   json step = json::object();
   step["$spec"] = view;
   added->push_back(step);
@@ -238,7 +237,7 @@ Status EditorJob::prepare(const json& steps, const Capture* capture, std::string
         json& stroke = value[j];
         if (!stroke.is_object() || !stroke.contains("view") || !stroke["view"].is_object()) continue;
         ViewSpec v;
-        const Status vs = view_of(stroke["view"], &v);
+        const Status vs = view_from_json(stroke["view"], &v);
         if (!vs.is_ok()) return Status::invalid_argument(at + ".options." + name + "[" + std::to_string(j) + "]: " + vs.message());
         const Camera* cam = capture && !v.camera.empty() ? capture->camera(v.camera) : nullptr;
         if (!v.camera.empty() && !cam) {
@@ -250,7 +249,7 @@ Status EditorJob::prepare(const json& steps, const Capture* capture, std::string
           stroke["camera"] = v.camera;
           continue;
         }
-        stroke["view"] = json{{"$view", view_number(v, capture, nullptr, &added)}};
+        stroke["view"] = json{{"$view", view_number(v, &added)}};
       }
     }
     out.push_back(step);

@@ -60,8 +60,7 @@ class EditorJob {
     uint64_t version_before = 0, version_after = 0;
   };
   // The 1-based step number of `view` in the whole job, adding its step if new.
-  int view_number(const ViewSpec& view, const Capture* capture, std::vector<nlohmann::json>* steps,
-                  std::vector<nlohmann::json>* added) const;
+  int view_number(const ViewSpec& view, std::vector<nlohmann::json>* added) const;
   std::vector<nlohmann::json> all_steps() const;
 
   std::string store_path_, job_path_, views_dir_;
@@ -69,6 +68,10 @@ class EditorJob {
   std::vector<Action> actions_, redo_;
   std::vector<nlohmann::json> renders_;  // the render panel's steps, in the order run
 };
+
+// A view as the page sends it ({camera} with an optional width and height, or K,
+// world_to_camera, width and height), checked strictly: unknown keys, wrong types, sizes.
+Status view_from_json(const nlohmann::json& v, ViewSpec* out);
 
 // One step (JSON {op, options, comment}) as a TOML [[step]] table; `options` values are
 // JSON scalars, arrays and objects (inline tables).

@@ -87,10 +87,16 @@ Status Preview::reopen() {
   if (s->frames().empty()) return Status::invalid_argument(path_ + ": the store holds no frames");
   store_ = std::move(s);
   has_capture_ = capture_from_rig(*store_, path_, &capture_);
+  bounds_ = store_->summary().bounds;
   slice_frame_ = -1;
   samples_.clear();
   samples_.shrink_to_fit();
   return Status::ok();
+}
+
+void Preview::read(const std::function<void(const Store&, const Capture*, const Bounds4&)>& fn) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  fn(*store_, capture(), bounds_);
 }
 
 uint64_t Preview::version() const {

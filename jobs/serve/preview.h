@@ -6,6 +6,7 @@
 // frame's slice, both inside the memory it is given.
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -71,7 +72,10 @@ class Preview {
   Status render_line_slice_png(const LineSliceSpec& line, int width, int height, ViewMode mode,
                                const std::string& selection, std::string* png, double* seconds = nullptr);
 
-  const Store& store() const { return *store_; }
+  // Calls `fn` with the store, its capture rig (null: none) and its bounds, while no
+  // reopen() can swap them (a state request during an Apply).
+  void read(const std::function<void(const Store&, const Capture*, const Bounds4&)>& fn) const;
+  // The rig: stable between reopen()s, which only the writer (an Apply, undo) calls.
   const Capture* capture() const { return has_capture_ ? &capture_ : nullptr; }
   uint64_t version() const;
 
@@ -89,6 +93,7 @@ class Preview {
   std::unique_ptr<Store> store_;
   Capture capture_;
   bool has_capture_ = false;
+  Bounds4 bounds_;  // of the version opened (StoreSummary's, read once a reopen)
   mutable std::mutex mu_;  // one render at a time (the cache and the kept slice)
   int slice_frame_ = -1;
   std::string slice_key_;  // the slice step the kept samples are of

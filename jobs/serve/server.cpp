@@ -91,32 +91,6 @@ Status body_of(const httplib::Request& req, const std::vector<std::string>& know
   return Status::ok();
 }
 
-Status view_from_json(const json& v, ViewSpec* out) {
-  if (!v.is_object()) return Status::invalid_argument("'view' must be an object");
-  for (const auto& [k, x] : v.items()) {
-    if (k != "camera" && k != "K" && k != "world_to_camera" && k != "width" && k != "height") {
-      return Status::invalid_argument("view: unknown key '" + k + "' (camera, K, world_to_camera, width, height)");
-    }
-  }
-  try {
-    if (v.contains("camera")) out->camera = v["camera"].get<std::string>();
-    if (v.contains("K")) out->K = v["K"].get<std::vector<double>>();
-    if (v.contains("world_to_camera")) out->world_to_camera = v["world_to_camera"].get<std::vector<double>>();
-    out->width = v.value("width", 0);
-    out->height = v.value("height", 0);
-  } catch (const json::exception& e) {
-    return Status::invalid_argument(std::string("view: ") + e.what());
-  }
-  if (out->camera.empty() && (out->K.size() != 9 || out->world_to_camera.size() != 12)) {
-    return Status::invalid_argument("view: a camera name, or K (9 numbers) and world_to_camera (12 numbers)");
-  }
-  if (out->width < 0 || out->height < 0 || out->width > 8192 || out->height > 8192 ||
-      (out->camera.empty() && (out->width == 0 || out->height == 0))) {
-    return Status::invalid_argument("view: width and height must be 1 to 8192 pixels (0: a capture camera's own)");
-  }
-  return Status::ok();
-}
-
 }  // namespace
 
 struct EditorServer::Impl {
@@ -177,10 +151,14 @@ struct EditorServer::Impl {
 
   json state() {
     std::lock_guard<std::mutex> lock(job_mu);
-    const Store& s = preview->store();
-    json cams = json::array();
-    if (const Capture* c = preview->capture()) {
-      for (const CaptureCamera& cc : c->cameras) {
+    json out = json{{"store", opt.store},
+                    {"job", job->path()},
+                    {"can_undo", job->can_undo()},
+                    {"can_redo", job->can_redo()},
+                    {"steps", job->steps_json()}};
+    preview->read([&](const Store& s, const Capture* c, const Bounds4& b) {
+      json cams = json::array();
+      for (const CaptureCamera& cc : c ? c->cameras : std::vector<CaptureCamera>()) {
         const Camera& k = cc.camera;
         json K = json::array(), Rt = json::array();
         for (int r = 0; r < 3; ++r) {
@@ -191,28 +169,23 @@ struct EditorServer::Impl {
         cams.push_back({{"name", k.name}, {"width", k.width}, {"height", k.height}, {"K", K},
                         {"world_to_camera", Rt}, {"bottom_left_origin", k.bottom_left_origin}});
       }
-    }
-    json sels = json::array();
-    for (const auto& [name, info] : s.selections()) sels.push_back({{"name", name}, {"samples", info.count}});
-    json history = json::array();
-    for (const StoreVersion& v : s.history()) {
-      json note = json::parse(v.note, nullptr, false);
-      history.push_back({{"version", v.version}, {"kind", v.kind}, {"note", note.is_discarded() ? json(v.note) : note}});
-    }
-    const StoreSummary sum = s.summary();
-    return json{{"store", opt.store},
-                {"job", job->path()},
-                {"frames", {*s.frames().begin(), *s.frames().rbegin()}},
-                {"fps", s.options().grid.fps},
-                {"units_per_metre", s.options().units_per_metre},
-                {"bounds", {sum.bounds.lo[0], sum.bounds.lo[1], sum.bounds.lo[2], sum.bounds.hi[0], sum.bounds.hi[1], sum.bounds.hi[2]}},
-                {"cameras", cams},
-                {"selections", sels},
-                {"version", s.version()},
-                {"history", history},
-                {"can_undo", job->can_undo()},
-                {"can_redo", job->can_redo()},
-                {"steps", job->steps_json()}};
+      json sels = json::array();
+      for (const auto& [name, info] : s.selections()) sels.push_back({{"name", name}, {"samples", info.count}});
+      json history = json::array();
+      for (const StoreVersion& v : s.history()) {
+        json note = json::parse(v.note, nullptr, false);
+        history.push_back({{"version", v.version}, {"kind", v.kind}, {"note", note.is_discarded() ? json(v.note) : note}});
+      }
+      out["frames"] = {*s.frames().begin(), *s.frames().rbegin()};
+      out["fps"] = s.options().grid.fps;
+      out["units_per_metre"] = s.options().units_per_metre;
+      out["bounds"] = {b.lo[0], b.lo[1], b.lo[2], b.hi[0], b.hi[1], b.hi[2]};
+      out["cameras"] = cams;
+      out["selections"] = sels;
+      out["version"] = s.version();
+      out["history"] = history;
+    });
+    return out;
   }
 
   void set_progress(const json& p) {

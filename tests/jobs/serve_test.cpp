@@ -142,12 +142,21 @@ json strokes_on(const json& view, const std::vector<bool>& fig, int w, int h, js
   auto clampy = [&](int y) { return std::clamp(y, 0, h - 1); };
   roi->push_back({{"view", view}, {"frame", 0},
                   {"points", {clampx(x0 - bw * 3 / 5), clampy(y0 - bh / 6), clampx(x1 + bw * 3 / 5), clampy(y1 + bh / 8)}}});
-  // The object line: the figure's pixels down the middle column.
-  json pts = json::array();
-  for (int y = y0 + bh / 6; y <= y1 - bh / 6; y += 2) {
-    if (fig[y * w + mx]) pts.push_back(mx), pts.push_back(y);
+  // Object lines: the figure's pixels down three columns (a line each run of them).
+  for (int x : {x0 + bw * 3 / 10, mx, x0 + bw * 7 / 10}) {
+    json pts = json::array();
+    for (int y = y0 + bh / 10; y <= y1 - bh / 10; y += 2) {
+      if (fig[y * w + x]) {
+        pts.push_back(x), pts.push_back(y);
+      } else if (pts.size() >= 4) {
+        object->push_back({{"view", view}, {"frame", 0}, {"points", pts}});
+        pts = json::array();
+      } else {
+        pts = json::array();
+      }
+    }
+    if (pts.size() >= 4) object->push_back({{"view", view}, {"frame", 0}, {"points", pts}});
   }
-  object->push_back({{"view", view}, {"frame", 0}, {"points", pts}});
   // Background: a line each side of it, and one over the floor at its feet.
   const int left = clampx(x0 - bw / 4), right = clampx(x1 + bw / 4), floor = clampy(y1 + bh / 16);
   for (int x : {left, right}) background->push_back({{"view", view}, {"frame", 0}, {"points", {x, clampy(y0), x, floor}}});
