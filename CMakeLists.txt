@@ -49,14 +49,14 @@ add_subdirectory(jobs)
 # PREFIX/lib (CMAKE_INSTALL_LIBDIR) and its plugins in PREFIX/lib/hv (where hv looks), each
 # finding the others by a RUNPATH relative to itself, so the tree can be copied anywhere.
 include(GNUInstallDirs)
-set(_hv_libs hv_store hv_ingest hv_ops hv_render hv_jobs hv_serve)
+set(_hv_libs hv_base hv_model hv_image hv_spatial hv_store hv_system hv_ingest hv_ops hv_render hv_jobs hv_serve)
 set(_hv_plugins hv_image_oiio hv_vdb)
 set_target_properties(hv PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 set_target_properties(${_hv_libs} PROPERTIES INSTALL_RPATH "$ORIGIN")
 set_target_properties(${_hv_plugins} PROPERTIES INSTALL_RPATH "$ORIGIN/../../${CMAKE_INSTALL_LIBDIR}")
 install(TARGETS hv RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS ${_hv_libs} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(TARGETS ${_hv_plugins} LIBRARY DESTINATION lib/hv)  # store/src/plugin.cpp: BIN/../lib/hv
+install(TARGETS ${_hv_plugins} LIBRARY DESTINATION lib/hv)  # store/base/plugin.cpp: BIN/../lib/hv
 install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR} PATTERN "images" EXCLUDE)
 install(FILES README.md COPYING DESTINATION ${CMAKE_INSTALL_DOCDIR})
 

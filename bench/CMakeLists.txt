@@ -5,7 +5,7 @@ target_include_directories(hv_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(hv_bench PRIVATE HV_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HV_BENCH_HV="$<TARGET_FILE:hv>"
   HV_BENCH_TIME_PROCESS="$<TARGET_FILE:hv_time_process>")
 add_dependencies(hv_bench hv hv_time_process)
-target_link_libraries(hv_bench PRIVATE hv_ingest hv_ops hv_render hv_jobs hv_warnings draco::draco TBB::tbb
+target_link_libraries(hv_bench PRIVATE hv_spatial hv_image hv_ingest hv_ops hv_render hv_jobs hv_warnings draco::draco TBB::tbb
   nanoflann::nanoflann)
 
 # The graph_pcl workload puts PCL's MinCutSegmentation beside hv's cut where libpcl-dev is
@@ -52,4 +52,4 @@ add_executable(hv_time_process time_process.cpp)
 
 add_executable(hv_micro_bench micro_bench.cpp)
 target_include_directories(hv_micro_bench PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(hv_micro_bench PRIVATE hv_ingest hv_ops hv_warnings benchmark::benchmark_main)
+target_link_libraries(hv_micro_bench PRIVATE hv_spatial hv_ingest hv_ops hv_warnings benchmark::benchmark_main)

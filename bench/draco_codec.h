@@ -4,7 +4,7 @@
 #include <cstddef>
 #include <vector>
 
-#include "store/hypersurfel.h"
+#include "store/model/hypersurfel.h"
 
 namespace hv::bench {
 

@@ -77,22 +77,22 @@
 #endif
 #include "bench/quality.h"
 #include "ingest/frame_images.h"
-#include "store/image_file.h"
+#include "store/image/image_file.h"
 #include "bench/startup.h"
 #include "ingest/ingest.h"
 #include "ingest/msr_import.h"
 #include "jobs/job.h"
-#include "jobs/src/screen_strokes.h"
+#include "jobs/operators/support/screen_strokes.h"
 #include "ingest/synth/synth.h"
-#include "jobs/resources.h"
+#include "jobs/system/resources.h"
 #include "jobs/runner.h"
-#include "jobs/src/huge_pages.h"
+#include "jobs/system/huge_pages.h"
 #include "ops/ops.h"
 #include "ops/media.h"
 #include "render/render.h"
 #include "render/shadow.h"
-#include "store/neighbour_grid.h"
-#include "store/surfel_kdtree.h"
+#include "store/spatial/neighbour_grid.h"
+#include "store/spatial/surfel_kdtree.h"
 
 namespace hv::bench {
 namespace {
@@ -1148,7 +1148,7 @@ struct Bench {
       });
       report("kdtree", "radius2cm_M_queries_per_s_t" + std::to_string(t), fs.size() / since(t0) / 1e6, "M/s");
       // The graph cut's query as it runs it now: NeighbourGrid, cells of side r_I, a cell's
-      // queries after one another (store/neighbour_grid.h).
+      // queries after one another (store/spatial/neighbour_grid.h).
       found = 0;
       t0 = Clock::now();
       const NeighbourGrid grid(fs[0].position, sizeof(Hypersurfel), fs.size(), std::sqrt(r2) * (1 + 1e-4));
@@ -1561,7 +1561,7 @@ struct Bench {
 
 int main(int argc, char** argv) {
   // Large allocations on transparent huge pages, as hv's frame commands run
-  // (jobs/src/huge_pages.h); HV_HUGE_PAGES=0 measures without.
+  // (jobs/system/huge_pages.h); HV_HUGE_PAGES=0 measures without.
   hv::reexec_with_huge_pages(argv);
   hv::bench::Bench b;
   std::string workloads = "ingest,seq_write,tile_read_cold,tile_read_hot,codec,slice_cold,slice_warm,splat";

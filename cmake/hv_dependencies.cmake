@@ -26,12 +26,12 @@ find_package(Eigen3 3.4 CONFIG REQUIRED NO_MODULE) # Eigen3::Eigen
 find_package(nlohmann_json 3.11 CONFIG REQUIRED)   # nlohmann_json::nlohmann_json
 find_package(tomlplusplus 3 CONFIG REQUIRED)       # tomlplusplus::tomlplusplus
 find_package(CLI11 2 CONFIG REQUIRED)              # CLI11::CLI11
-find_package(spdlog 1.10 CONFIG REQUIRED)          # spdlog::spdlog (store/log.h: --log-level)
+find_package(spdlog 1.10 CONFIG REQUIRED)          # spdlog::spdlog (store/base/log.h: --log-level)
 find_package(nanoflann CONFIG REQUIRED)            # nanoflann::nanoflann
 find_package(zstd CONFIG REQUIRED)                 # zstd::libzstd_shared
 find_package(ZLIB REQUIRED)                        # ZLIB::ZLIB (crc32 checksums)
-find_package(PNG REQUIRED)                         # PNG::PNG (store/src/image_direct.cpp)
-find_package(JPEG REQUIRED)                        # JPEG::JPEG (store/src/image_direct.cpp)
+find_package(PNG REQUIRED)                         # PNG::PNG (store/image/png.cpp)
+find_package(JPEG REQUIRED)                        # JPEG::JPEG (store/image/jpeg.cpp)
 find_package(Threads REQUIRED)
 include(CGAL_TBB_support)                          # CGAL::TBB_support (after TBB)
 include(CGAL_Eigen3_support)                       # CGAL::Eigen3_support (after Eigen3)

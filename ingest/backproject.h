@@ -18,11 +18,12 @@
 // kFlagBoundary: boundary matting renders those samples semi-transparent.
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
-#include "store/camera.h"
+#include "store/model/camera.h"
 #include "ingest/frame_images.h"
-#include "store/hypersurfel.h"
+#include "store/model/hypersurfel.h"
 
 namespace hv {
 
@@ -34,6 +35,10 @@ struct BackprojectOptions {
   // the central difference; 0 chooses by depth encoding (default_slope_window).
   int slope_window = 0;
 };
+
+// BackprojectOptions::Grazing by name ("drop", "clamp"), as `hv ingest --grazing` takes it.
+const char* grazing_name(BackprojectOptions::Grazing g);
+bool parse_grazing(const std::string& name, BackprojectOptions::Grazing* out);
 
 // The slope window for a depth encoding: 6 for 8-bit inverse depth (MSR), whose levels
 // are flat terraces several pixels wide on a sloping surface; 1 otherwise.

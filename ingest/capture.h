@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "store/camera.h"
-#include "store/status.h"
+#include "store/model/camera.h"
+#include "store/base/status.h"
 
 namespace hv {
 

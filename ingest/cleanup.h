@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "store/hypersurfel.h"
+#include "store/model/hypersurfel.h"
 
 namespace hv {
 

@@ -14,7 +14,7 @@
 #include <string>
 
 #include "ingest/backproject.h"
-#include "store/camera.h"
+#include "store/model/camera.h"
 #include "ingest/capture.h"
 #include "ingest/cleanup.h"
 #include "ingest/colour_balance.h"
@@ -70,7 +70,8 @@ Status backproject_camera_frame(const Capture& capture, int camera, int frame, c
 
 // The options of a new store for `capture`: its fps and units_per_metre, tiles
 // `cell_metres` on a side (the rest StoreOptions' defaults).
-StoreOptions store_options_for(const Capture& capture, double cell_metres = 0.5);
+constexpr double kDefaultCellMetres = 0.5;  // hv ingest --cell-size
+StoreOptions store_options_for(const Capture& capture, double cell_metres = kDefaultCellMetres);
 
 // Working-set estimate of one frame in flight (all cameras), in bytes.
 size_t frame_working_set_bytes(const Capture& capture);

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "ingest/capture.h"
-#include "store/status.h"
+#include "store/base/status.h"
 
 namespace hv {
 

@@ -1,25 +1,24 @@
 # jobs/: job files, the job runner, and the hv command line.
+add_subdirectory(system)
+
 add_library(hv_jobs
-  src/resources.cpp
-  src/progress.cpp
   src/job_parser.cpp
   src/substitute.cpp
-  src/spawn.cpp
-  src/screen_strokes.cpp
-  src/view_camera.cpp
-  src/transform_options.cpp
+  operators/support/screen_strokes.cpp
+  operators/support/view_camera.cpp
+  operators/support/transform_options.cpp
   src/runner.cpp
   src/journal.cpp
   src/history.cpp
   src/operators_json.cpp
   src/rig_capture.cpp
   src/output_paths.cpp
-  src/huge_pages.cpp
   operators/operators.cpp
   operators/slice_op.cpp
   operators/select_op.cpp
   operators/graphcut_op.cpp
   operators/select_rename_op.cpp
+  operators/selection_target.cpp
   operators/splat_op.cpp
   operators/export_points_op.cpp
   operators/edit_delete_op.cpp
@@ -28,15 +27,11 @@ add_library(hv_jobs
   operators/edit_paste_op.cpp
   operators/composite_ops.cpp
   operators/composite_quad_op.cpp
-  operators/composite_mesh_op.cpp
-  src/media_input.cpp
-  src/mask_input.cpp
-  src/mesh_input.cpp)
+  operators/composite_mesh_op.cpp)
 target_include_directories(hv_jobs PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hv_jobs
-  PUBLIC hv_store hv_warnings
-  PRIVATE hv_ingest hv_ops hv_render TBB::tbb tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
-          CGAL::CGAL tinyobjloader::tinyobjloader)
+  PUBLIC hv_store hv_system hv_warnings
+  PRIVATE hv_ingest hv_ops hv_render TBB::tbb tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
 
 # The example jobs hv demo --shot runs, built in from docs/examples (one source of truth).
 set(_examples ${PROJECT_SOURCE_DIR}/docs/examples/select-figure.toml ${PROJECT_SOURCE_DIR}/docs/examples/fig10-12.toml)

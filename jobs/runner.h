@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "jobs/job.h"
-#include "store/status.h"
+#include "store/base/status.h"
 
 namespace hv {
 

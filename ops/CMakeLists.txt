@@ -11,4 +11,4 @@ add_library(hv_ops
   src/media_texture.cpp
   src/media_mesh.cpp)
 target_include_directories(hv_ops PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(hv_ops PUBLIC hv_store hv_warnings PRIVATE nanoflann::nanoflann PkgConfig::MAXFLOW TBB::tbb)
+target_link_libraries(hv_ops PUBLIC hv_store hv_warnings PRIVATE hv_spatial PkgConfig::MAXFLOW TBB::tbb)

@@ -60,6 +60,10 @@ struct GraphCutOptions {
   // on one layer; the grid joins the layers of a surface.
   bool grid_arcs = false;
   double grid_discontinuity = 0.05;
+  // Asked between the cut's parts (each frame read, each window's graph built, each
+  // window solved; one max-flow itself runs to its end); true stops the cut with
+  // Status::busy("cancelled ..."), having written nothing. Empty: never.
+  std::function<bool()> cancelled;
 };
 
 // The part of a cut's input an error is about, so that a front end names its own option or

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "ops/edit.h"
+#include "store/model/media.h"
 
 namespace hv {
 
@@ -37,12 +38,6 @@ struct MediaQuad {
   // The quad through four corners: top-left, top-right, bottom-right, bottom-left. False
   // when they are not a parallelogram (to 1 % of its size) or it has no area.
   static bool from_corners(const Eigen::Vector3d corners[4], MediaQuad* out);
-};
-
-// An 8-bit sRGB image, rows from the top.
-struct RgbImage {
-  int width = 0, height = 0;
-  std::vector<uint8_t> rgb;  // 3 per pixel
 };
 
 // Default labels of media samples: 2^23 + object id, above any capture's labels and still
@@ -69,15 +64,6 @@ struct MediaQuadStats {
 Status insert_media_quad(Store* dest, const MediaQuad& quad, const MediaQuadOptions& media,
                          const std::function<Status(int frame, std::shared_ptr<const RgbImage>* out)>& frame_image,
                          const EditOptions& options, MediaQuadStats* stats);
-
-// A triangle mesh (composite.mesh): vertices in scene units, counter-clockwise faces
-// seen from outside, and optionally texture coordinates, one triple per triangle (OBJ's
-// convention: u along the image's rows, v up from its bottom edge; repeats outside [0, 1]).
-struct TriangleMesh {
-  std::vector<Eigen::Vector3d> vertices;
-  std::vector<std::array<uint32_t, 3>> triangles;
-  std::vector<std::array<Eigen::Vector2d, 3>> uv;  // empty, or one per triangle
-};
 
 struct MediaMeshStats {
   uint32_t object = 0;

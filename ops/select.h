@@ -17,14 +17,17 @@
 #include <set>
 #include <string>
 #include <tuple>
+#include <utility>
 #include <vector>
 
-#include "store/camera.h"
+#include "store/model/camera.h"
 #include "store/store.h"
 
 namespace hv {
 
 enum class SelectMode { kReplace, kAdd, kDifference, kIntersection };
+// The modes by name, in the order the help lists them: replace, add, difference, intersection.
+const std::vector<std::pair<std::string, SelectMode>>& select_mode_names();
 bool parse_select_mode(const std::string& name, SelectMode* out);
 
 // Which samples a tool marks (before the mode combines them with the old selection).

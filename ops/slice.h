@@ -17,10 +17,10 @@
 #include <string>
 #include <vector>
 
-#include "store/camera.h"
-#include "store/grid.h"
-#include "store/hypersurfel.h"
-#include "store/status.h"
+#include "store/model/camera.h"
+#include "store/model/grid.h"
+#include "store/model/hypersurfel.h"
+#include "store/base/status.h"
 
 namespace hv {
 

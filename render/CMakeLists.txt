@@ -13,13 +13,13 @@ add_library(hv_render
   src/point_warp.cpp)
 target_include_directories(hv_render PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hv_render
-  PUBLIC hv_ops hv_warnings
+  PUBLIC hv_ops hv_image hv_warnings
   PRIVATE TBB::tbb OpenEXR::OpenEXR draco::draco)
 # The splatter's weights (render/src/float4.h) are the same bits in every lane and on
 # every machine only if no multiply-add is fused.
 set_source_files_properties(src/splat.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 
-# The VDB plugin (store/plugin.h, render/src/vdb_plugin.h): the one object that links
+# The VDB plugin (store/base/plugin.h, render/src/vdb_plugin.h): the one object that links
 # OpenVDB, dlopen()ed by write_vdb_points on first use.
 add_library(hv_vdb MODULE vdb/vdb_points_plugin.cpp)
 target_include_directories(hv_vdb PRIVATE ${PROJECT_SOURCE_DIR})

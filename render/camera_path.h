@@ -6,9 +6,9 @@
 #include <Eigen/Geometry>
 #include <vector>
 
-#include "store/camera.h"
-#include "store/grid.h"
-#include "store/status.h"
+#include "store/model/camera.h"
+#include "store/model/grid.h"
+#include "store/base/status.h"
 
 namespace hv {
 

@@ -8,10 +8,10 @@
 #include <utility>
 #include <vector>
 
-#include "store/camera.h"
-#include "store/colour.h"      // srgb_to_linear, linear_to_srgb8
-#include "store/image_file.h"  // PngCompression
-#include "store/status.h"
+#include "store/model/camera.h"
+#include "store/model/colour.h"      // srgb_to_linear, linear_to_srgb8
+#include "store/image/image_file.h"  // PngCompression
+#include "store/base/status.h"
 
 namespace hv {
 

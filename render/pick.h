@@ -6,7 +6,7 @@
 #include <Eigen/Core>
 
 #include "render/image.h"
-#include "store/camera.h"
+#include "store/model/camera.h"
 
 namespace hv {
 

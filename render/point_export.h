@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "ops/slice.h"
-#include "store/status.h"
+#include "store/base/status.h"
 
 namespace hv {
 

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "ops/slice.h"
-#include "store/camera.h"
+#include "store/model/camera.h"
 
 namespace hv {
 

@@ -43,7 +43,7 @@
 
 #include "ops/slice.h"
 #include "render/image.h"
-#include "store/camera.h"
+#include "store/model/camera.h"
 
 namespace hv {
 

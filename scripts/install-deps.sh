@@ -11,6 +11,7 @@ PACKAGES=(
   nlohmann-json3-dev libtomlplusplus-dev libcli11-dev libspdlog-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev     # the libFuzzer harnesses under ASan + UBSan (scripts/fuzz.sh)
+  clang-format-14              # the layout check (scripts/format.sh --check)
   libcpp-httplib-dev           # hv serve
   libmaxflow-dev libnanoflann-dev libzstd-dev zlib1g-dev libdeflate-dev libpng-dev libjpeg62-turbo-dev
   openimageio-tools

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "store/env.h"
-#include "store/status.h"
+#include "store/base/status.h"
 
 namespace hv {
 

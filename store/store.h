@@ -23,11 +23,11 @@
 #include <unordered_map>
 #include <vector>
 
-#include "store/camera.h"
+#include "store/model/camera.h"
 #include "store/env.h"
-#include "store/grid.h"
-#include "store/hypersurfel.h"
-#include "store/status.h"
+#include "store/model/grid.h"
+#include "store/model/hypersurfel.h"
+#include "store/base/status.h"
 #include "store/tile_cache.h"
 #include "store/tile_codec.h"
 #include "store/version.h"
@@ -265,7 +265,9 @@ class Store {
 
  private:
   Store(Env* env, std::string path, OpenMode mode, size_t cache_bytes);
+  class Replay;  // store/src/manifest_replay.h
   Status load(RepairReport* salvage = nullptr);
+  Status locate_manifest(RepairReport* salvage, uint64_t* mid) const;
   Status rewrite_manifest();
   Status append_record(const std::string& json);
   Status close_segment();

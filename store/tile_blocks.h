@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "store/base/hash.h"
-#include "store/grid.h"
+#include "store/model/grid.h"
 
 namespace hv {
 

@@ -11,8 +11,8 @@
 #include <unordered_map>
 #include <vector>
 
-#include "store/grid.h"
-#include "store/hypersurfel.h"
+#include "store/model/grid.h"
+#include "store/model/hypersurfel.h"
 
 namespace hv {
 

@@ -16,8 +16,8 @@
 #include <utility>
 #include <vector>
 
-#include "store/camera.h"
-#include "store/grid.h"
+#include "store/model/camera.h"
+#include "store/model/grid.h"
 #include "store/tile_blocks.h"
 
 namespace hv {

@@ -29,7 +29,7 @@ add_executable(hv_store_tests
   store/byte_shuffle_test.cpp
   store/colour_test.cpp
   store/image_direct_test.cpp)
-target_link_libraries(hv_store_tests PRIVATE hv_test_support hv_warnings ZLIB::ZLIB zstd::libzstd_shared TBB::tbb GTest::gtest_main)
+target_link_libraries(hv_store_tests PRIVATE hv_test_support hv_image hv_spatial hv_warnings ZLIB::ZLIB zstd::libzstd_shared TBB::tbb GTest::gtest_main)
 gtest_discover_tests(hv_store_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(hv_ingest_tests
@@ -65,17 +65,30 @@ target_link_libraries(hv_cli_tests PRIVATE hv_test_support hv_ingest hv_ops hv_j
 add_dependencies(hv_cli_tests hv)
 gtest_discover_tests(hv_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 
-add_executable(hv_render_tests
+# One binary a stage: ops/, render/ and jobs/ tests each link what their stage needs.
+add_executable(hv_ops_tests
   ops/slice_test.cpp
   ops/select_test.cpp
   ops/graphcut_test.cpp
   ops/msr_cut_test.cpp
   ops/view_strokes_test.cpp
-  ops/edit_test.cpp
+  ops/edit_test.cpp)
+target_link_libraries(hv_ops_tests PRIVATE hv_test_support hv_ingest hv_ops hv_render hv_jobs hv_warnings
+  OpenImageIO::OpenImageIO GTest::gtest_main)
+add_dependencies(hv_ops_tests hv)
+gtest_discover_tests(hv_ops_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+add_executable(hv_render_tests
   render/splat_test.cpp
   render/export_test.cpp
   render/shadow_test.cpp
-  render/camera_path_test.cpp
+  render/camera_path_test.cpp)
+target_link_libraries(hv_render_tests PRIVATE hv_test_support hv_ingest hv_ops hv_render hv_jobs hv_warnings
+  OpenImageIO::OpenImageIO OpenVDB::openvdb draco::draco GTest::gtest_main)
+add_dependencies(hv_render_tests hv)
+gtest_discover_tests(hv_render_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+add_executable(hv_jobs_tests
   jobs/job_parse_test.cpp
   jobs/job_run_test.cpp
   jobs/edit_contract_test.cpp
@@ -87,10 +100,10 @@ add_executable(hv_render_tests
   jobs/huge_pages_test.cpp
   jobs/serve_test.cpp
   jobs/select_rename_test.cpp)
-target_link_libraries(hv_render_tests PRIVATE hv_test_support hv_ingest hv_ops hv_render hv_jobs hv_serve PkgConfig::HTTPLIB hv_warnings
-  OpenImageIO::OpenImageIO OpenVDB::openvdb draco::draco nlohmann_json::nlohmann_json GTest::gtest_main)
-add_dependencies(hv_render_tests hv)
-gtest_discover_tests(hv_render_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+target_link_libraries(hv_jobs_tests PRIVATE hv_test_support hv_ingest hv_ops hv_render hv_jobs hv_serve PkgConfig::HTTPLIB hv_warnings
+  OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json GTest::gtest_main)
+add_dependencies(hv_jobs_tests hv)
+gtest_discover_tests(hv_jobs_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
 # hv_fuzz: mutation fuzzing of the job, capture-manifest and store-manifest parsers
 # (docs/reliability.md). The test runs a bounded, seeded batch; longer runs by hand.
@@ -112,3 +125,7 @@ if(HV_NODE)
 else()
   message(STATUS "tests: no node; the browser test of hv serve's page is left out (scripts/install-deps.sh installs it)")
 endif()
+
+# The include direction between the floors (docs/architecture.md, "Floors").
+add_test(NAME Structure.Floors
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/tests/structure/check_floors.cmake)

@@ -181,4 +181,18 @@ void backproject_view(const Camera& cam, uint16_t camera_index, const FrameImage
   stats->add(s);
 }
 
+const char* grazing_name(BackprojectOptions::Grazing g) {
+  return g == BackprojectOptions::Grazing::kClamp ? "clamp" : "drop";
+}
+
+bool parse_grazing(const std::string& name, BackprojectOptions::Grazing* out) {
+  for (auto g : {BackprojectOptions::Grazing::kDrop, BackprojectOptions::Grazing::kClamp}) {
+    if (name == grazing_name(g)) {
+      *out = g;
+      return true;
+    }
+  }
+  return false;
+}
+
 }  // namespace hv

@@ -1,6 +1,6 @@
 // Capture manifest reading and writing (docs/format/capture.md).
 #include "ingest/capture.h"
-#include "store/hypersurfel.h"
+#include "store/model/hypersurfel.h"
 
 #include <Eigen/Geometry>
 #include <cctype>
@@ -17,9 +17,9 @@
 #include <toml++/toml.h>
 
 #include "store/base/hash.h"
-#include "store/did_you_mean.h"
-#include "store/json_text.h"
-#include "store/toml_text.h"
+#include "store/base/did_you_mean.h"
+#include "store/base/json_text.h"
+#include "store/base/toml_text.h"
 
 namespace hv {
 namespace {
@@ -452,7 +452,7 @@ Status load_capture(const std::string& path, Capture* out) {
   std::vector<double> fr;
   HV_RETURN_IF_ERROR(r.matrix("frames", 1, 2, &fr));
   // Range first: converting a float outside int's range is undefined behaviour.
-  // Sample ids carry the frame in 28 bits (store/hypersurfel.h).
+  // Sample ids carry the frame in 28 bits (store/model/hypersurfel.h).
   constexpr double kMaxFrame = static_cast<double>(kIdMaxFrames - 1);
   const bool in_range = fr[0] >= 0 && fr[1] >= 0 && fr[0] <= kMaxFrame && fr[1] <= kMaxFrame;
   c.first_frame = in_range ? static_cast<int>(fr[0]) : -1;

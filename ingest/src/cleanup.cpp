@@ -4,7 +4,7 @@
 #include <cmath>
 #include <unordered_map>
 
-#include "store/surfel_kdtree.h"
+#include "store/spatial/surfel_kdtree.h"
 
 namespace hv {
 namespace {

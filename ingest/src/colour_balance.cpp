@@ -9,9 +9,9 @@
 #include <sstream>
 
 #include "ingest/ingest.h"
-#include "store/colour.h"
-#include "store/json_text.h"
-#include "store/surfel_kdtree.h"
+#include "store/model/colour.h"
+#include "store/base/json_text.h"
+#include "store/spatial/surfel_kdtree.h"
 
 namespace hv {
 namespace {

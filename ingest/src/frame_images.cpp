@@ -5,8 +5,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include "store/colour.h"
-#include "store/image_file.h"
+#include "store/model/colour.h"
+#include "store/image/image_file.h"
 
 namespace hv {
 namespace {

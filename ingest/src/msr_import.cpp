@@ -8,7 +8,7 @@
 #include <map>
 #include <sstream>
 
-#include "store/image_file.h"
+#include "store/image/image_file.h"
 
 namespace hv {
 namespace {

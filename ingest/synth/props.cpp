@@ -11,7 +11,7 @@
 #include <functional>
 #include <vector>
 
-#include "store/image_file.h"
+#include "store/image/image_file.h"
 
 namespace hv {
 namespace {

@@ -7,7 +7,7 @@
 
 #include <string>
 
-#include "store/status.h"
+#include "store/base/status.h"
 
 namespace hv {
 

@@ -11,7 +11,7 @@
 #include <cmath>
 #include <mutex>
 
-#include "store/image_file.h"
+#include "store/image/image_file.h"
 
 namespace hv {
 namespace {

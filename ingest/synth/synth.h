@@ -11,7 +11,7 @@
 #include <string>
 
 #include "ingest/capture.h"
-#include "store/status.h"
+#include "store/base/status.h"
 
 namespace hv {
 

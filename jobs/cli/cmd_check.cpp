@@ -3,7 +3,7 @@
 #include <cstdio>
 
 #include "jobs/cli/commands.h"
-#include "jobs/progress.h"
+#include "jobs/system/progress.h"
 #include "store/check.h"
 
 namespace hv::cli {

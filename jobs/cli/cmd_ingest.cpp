@@ -5,15 +5,17 @@
 
 #include "jobs/cli/commands.h"
 #include "jobs/src/output_paths.h"
-#include "jobs/progress.h"
-#include "jobs/resources.h"
+#include "jobs/system/progress.h"
+#include "jobs/system/resources.h"
 
 namespace hv::cli {
 
 int run_ingest(const IngestArgs& a) {
   const char* cmd = "ingest";
   IngestOptions opt = a.options;
-  opt.backproject.grazing = a.grazing == "clamp" ? BackprojectOptions::Grazing::kClamp : BackprojectOptions::Grazing::kDrop;
+  if (!parse_grazing(a.grazing, &opt.backproject.grazing)) {
+    return report_error(cmd, Status::invalid_argument("--grazing '" + a.grazing + "' (known: clamp, drop)"));
+  }
   Status s = parse_bytes(a.mem, &opt.mem_bytes);
   if (!s.is_ok()) return report_error(cmd, s.with_context("--mem"));
   Capture capture;
@@ -129,7 +131,8 @@ void add_ingest(CLI::App& app, int* rc) {
   cmd->add_option("--grazing", a->grazing,
                   "Steeper surfaces: clamp (keep them, footprint limited to the angle; docs/ingest.md) or drop")
       ->capture_default_str()
-      ->check(CLI::IsMember({"clamp", "drop"}));
+      ->check(CLI::IsMember(std::vector<std::string>{grazing_name(BackprojectOptions::Grazing::kClamp),
+                                                        grazing_name(BackprojectOptions::Grazing::kDrop)}));
   cmd->add_option("--slope-window", a->options.backproject.slope_window,
                   "Pixels each side that depth slopes (normals) are fitted over; 0: 6 for 8-bit depth, else 1")
       ->capture_default_str()

@@ -8,8 +8,8 @@
 
 #include "jobs/cli/commands.h"
 #include "jobs/job.h"
-#include "jobs/progress.h"
-#include "jobs/resources.h"
+#include "jobs/system/progress.h"
+#include "jobs/system/resources.h"
 #include "jobs/runner.h"
 
 namespace hv::cli {

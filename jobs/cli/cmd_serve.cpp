@@ -1,15 +1,19 @@
 // hv serve: the interactive editor as a local web page (jobs/serve/server.h, docs/serve.md).
 #include <malloc.h>
+#include <pthread.h>
+#include <signal.h>
+#include <unistd.h>
 
+#include <atomic>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <thread>
 
 #include "jobs/cli/commands.h"
-#include "jobs/resources.h"
+#include "jobs/system/resources.h"
 #include "jobs/serve/server.h"
-#include "store/log.h"
+#include "store/base/log.h"
 
 namespace hv::cli {
 namespace {
@@ -19,11 +23,6 @@ struct ServeArgs {
   std::vector<std::string> allow_hosts;
   int port = 0;
 };
-
-EditorServer* g_server = nullptr;
-void on_signal(int) {
-  if (g_server) g_server->stop();
-}
 
 int run_serve(const ServeArgs& a) {
   // Requests run on the HTTP library's pool of threads, and glibc gives each thread that
@@ -63,11 +62,23 @@ int run_serve(const ServeArgs& a) {
   std::printf("hv serve: %s\n  store: %s\n  job:   %s (%s; Save writes it)\n  Ctrl+C stops\n",
               server->url().c_str(), o.store.c_str(), o.job.c_str(), o.job_exists ? "its steps are opened" : "new");
   std::fflush(stdout);
-  g_server = server.get();
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  // Ctrl+C and SIGTERM are taken by one thread that waits for them (blocked in every
+  // other, which inherit the mask), so stopping runs as ordinary code, not in a handler.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  std::atomic<bool> stopped_itself{false};
+  std::thread waiter([&] {
+    int sig = 0;
+    sigwait(&stop_signals, &sig);
+    if (!stopped_itself) server->stop();
+  });
   server->run();
-  g_server = nullptr;
+  stopped_itself = true;
+  kill(getpid(), SIGTERM);  // wakes the waiter if the server stopped on its own
+  waiter.join();
   return 0;
 }
 

@@ -14,9 +14,9 @@
 
 #include "jobs/cli/commands.h"
 #include "jobs/job.h"
-#include "jobs/resources.h"
+#include "jobs/system/resources.h"
 #include "jobs/runner.h"
-#include "jobs/src/spawn.h"
+#include "jobs/system/spawn.h"
 
 namespace hv::cli {
 namespace {
@@ -32,7 +32,7 @@ struct SubmitArgs {
 };
 
 // One shell word: single-quoted, a ' inside as '\''. The scripts are read by bash on the
-// nodes; everything hv itself runs gets its arguments as a vector (jobs/src/spawn.h).
+// nodes; everything hv itself runs gets its arguments as a vector (jobs/system/spawn.h).
 std::string quote(const std::string& s) {
   std::string o = "'";
   for (char c : s) o += c == '\'' ? std::string("'\\''") : std::string(1, c);

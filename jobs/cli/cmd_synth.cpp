@@ -4,7 +4,7 @@
 #include "ingest/synth/props.h"
 #include "ingest/synth/synth.h"
 #include "jobs/cli/commands.h"
-#include "jobs/progress.h"
+#include "jobs/system/progress.h"
 
 namespace hv::cli {
 

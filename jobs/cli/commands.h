@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "store/status.h"
+#include "store/base/status.h"
 
 namespace hv::cli {
 
@@ -42,11 +42,12 @@ struct IngestArgs {
   std::string store;
   std::string mem = "1G";
   bool discard_pending = false;
-  double cell_m = 0.5;
-  int cell_frames = 8;
-  std::string codec = "zstd";
-  std::string grazing = "clamp";  // --grazing: drop or clamp (BackprojectOptions::grazing)
-  int zstd_level = 1;
+  // A new store's options, their defaults the library's own.
+  double cell_m = kDefaultCellMetres;
+  int cell_frames = Grid{}.cell_frames;
+  std::string codec = codec_name(StoreOptions{}.codec);
+  std::string grazing = grazing_name(BackprojectOptions{}.grazing);  // --grazing: drop or clamp
+  int zstd_level = StoreOptions{}.zstd_level;
   std::string summary;  // JSON file to write, "" = none
   bool quiet = false;
   IngestOptions options;

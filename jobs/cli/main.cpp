@@ -3,8 +3,8 @@
 #include <new>
 
 #include "jobs/cli/commands.h"
-#include "jobs/src/huge_pages.h"
-#include "store/log.h"
+#include "jobs/system/huge_pages.h"
+#include "store/base/log.h"
 
 namespace hv::cli {
 
@@ -27,7 +27,7 @@ int report_error(const std::string& command, const Status& s) {
 }  // namespace hv::cli
 
 int main(int argc, char** argv) {
-  if (hv::wants_huge_pages(argc, argv)) hv::reexec_with_huge_pages(argv);  // jobs/src/huge_pages.h
+  if (hv::wants_huge_pages(argc, argv)) hv::reexec_with_huge_pages(argv);  // jobs/system/huge_pages.h
   CLI::App app{
       "hv: post-production of 3D video as an out-of-core batch processor.\n"
       "Captures (calibrated depth + colour) are ingested into a spacetime tile store of\n"

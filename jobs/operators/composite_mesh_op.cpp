@@ -1,8 +1,8 @@
 // composite.mesh: a triangle mesh (OBJ with its texture, OFF, PLY, STL) sampled into the
 // job's store as a new object (paper Sect. 5, "Compositing").
 #include "jobs/operators/composite_ops.h"
-#include "jobs/src/media_input.h"
-#include "jobs/src/mesh_input.h"
+#include "ingest/media/media_input.h"
+#include "ingest/media/mesh_input.h"
 
 namespace hv {
 namespace {

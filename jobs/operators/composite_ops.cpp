@@ -1,7 +1,7 @@
 // The compositing operators' shared options (jobs/operators/composite_ops.h).
 #include "jobs/operators/composite_ops.h"
 
-#include "jobs/src/transform_options.h"
+#include "jobs/operators/support/transform_options.h"
 
 namespace hv {
 

@@ -13,9 +13,9 @@
 
 #include "ingest/capture.h"  // expand_frame_pattern
 #include "jobs/operators/composite_ops.h"
-#include "jobs/src/media_input.h"
+#include "ingest/media/media_input.h"
 #include "jobs/src/option_binding.h"  // shortest_number_text
-#include "jobs/src/spawn.h"
+#include "jobs/system/spawn.h"
 
 namespace hv {
 namespace {

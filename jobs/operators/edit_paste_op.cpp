@@ -1,7 +1,7 @@
 // edit.paste: a clipboard, or the samples of another store (compositing of scenes, paper
 // Sect. 5), into the job's store under a 4D transform, with new ids.
 #include "jobs/operators/edit_ops.h"
-#include "jobs/src/transform_options.h"
+#include "jobs/operators/support/transform_options.h"
 
 namespace hv {
 namespace {

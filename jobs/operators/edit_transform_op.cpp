@@ -1,7 +1,7 @@
 // edit.transform and edit.clone: a 4D affine map of a named selection (paper Sect. 5),
 // moving it, or adding a mapped copy with new ids.
 #include "jobs/operators/edit_ops.h"
-#include "jobs/src/transform_options.h"
+#include "jobs/operators/support/transform_options.h"
 
 namespace hv {
 namespace {

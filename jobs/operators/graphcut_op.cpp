@@ -4,9 +4,10 @@
 
 #include "jobs/operators/operators.h"
 #include "jobs/src/option_binding.h"
-#include "jobs/src/screen_strokes.h"
+#include "jobs/operators/support/screen_strokes.h"
+#include "jobs/operators/selection_target.h"
 #include "ops/ops.h"
-#include "store/log.h"
+#include "store/base/log.h"
 
 namespace hv {
 namespace {
@@ -39,8 +40,6 @@ class GraphCutOp final : public Operator {
              "interest (green) as a box, or marquees in one or more views, over a frame range; the labels go to a "
              "named selection. A ROI too big for --mem is cut in overlapping temporal windows.",
              {
-                 {"name", T::kString, "", "the selection to write", true},
-                 {"mode", T::kString, "replace", "replace, add, difference or intersection"},
                  {"roi", T::kVector, "[]", "region of interest as a box: x0, y0, z0, x1, y1, z1 (scene units)"},
                  {"roi_rect", T::kVector, "[]", "region of interest as a marquee in camera: x0, y0, x1, y1 in pixels, "
                                                 "extruded through the scene"},
@@ -62,15 +61,13 @@ class GraphCutOp final : public Operator {
                  {"depth", T::kString, "nearest", "screen strokes: sphere depth from the z-buffer: nearest or median"},
                  {"radius", T::kDouble, "0.05", "stroke sphere radius, metres"},
              }};
+    const std::vector<OptionSpec> target = selection_target_options("the selection to write");
+    spec_.options.insert(spec_.options.begin(), target.begin(), target.end());
     spec_.options.insert(spec_.options.end(), cut_.specs().begin(), cut_.specs().end());
   }
   OperatorPhase phase() const override { return OperatorPhase::kStoreWrite; }
 
   Status check_step(const JobStep& s) const override {
-    SelectMode mode;
-    if (!parse_select_mode(s.text("mode"), &mode)) {
-      return step_error(s, "mode", "must be replace, add, difference or intersection");
-    }
     auto groups = [&](const char* opt, size_t n, const char* what) {
       return s.vec(opt).size() % n == 0
                  ? Status::ok()
@@ -138,6 +135,7 @@ class GraphCutOp final : public Operator {
     const Camera* cam = ctx.capture ? ctx.capture->camera(s.text("camera")) : nullptr;
     const auto& fr = s.vec("frames");
     GraphCutOptions o = cut_.read(s);
+    o.cancelled = ctx.cancelled;
     o.first_frame = frame_or(static_cast<int64_t>(fr[0]), ctx.first);
     o.last_frame = frame_or(static_cast<int64_t>(fr[1]), ctx.last);
     // The tile cache has its quarter of --mem; the graph gets half; the rest is the frame
@@ -148,8 +146,7 @@ class GraphCutOp final : public Operator {
     std::vector<StrokeRef> object_refs, background_refs;
     HV_RETURN_IF_ERROR(stroke_region(*store, s, ctx, "object", cam, &object, &object_refs));
     HV_RETURN_IF_ERROR(stroke_region(*store, s, ctx, "background", cam, &background, &background_refs));
-    SelectMode mode;
-    parse_select_mode(s.text("mode"), &mode);
+    const SelectMode mode = selection_mode(s);
     std::unique_ptr<SelectionEdit> edit;
     Status st = SelectionEdit::begin(store, s.text("name"), mode, &edit);
     if (!st.is_ok()) return step_status(s, "name", st);

@@ -5,14 +5,33 @@
 
 namespace hv {
 
+// The closed list of operators, one line each (its factory, defined in its file), in the
+// order `hv ops` lists them.
+#define HV_OPERATORS(X) \
+  X(slice_operator)              /* ops.slice */ \
+  X(select_operator)             /* ops.select */ \
+  X(graphcut_operator)           /* ops.select.graphcut */ \
+  X(select_rename_operator)      /* ops.select.rename */ \
+  X(splat_operator)              /* render.splat */ \
+  X(export_points_operator)      /* export.points */ \
+  X(edit_delete_operator)        /* edit.delete */ \
+  X(edit_transform_operator)     /* edit.transform */ \
+  X(edit_clone_operator)         /* edit.clone */ \
+  X(edit_copy_operator)          /* edit.copy */ \
+  X(edit_cut_operator)           /* edit.cut */ \
+  X(edit_paste_operator)         /* edit.paste */ \
+  X(composite_image_operator)    /* composite.image */ \
+  X(composite_video_operator)    /* composite.video */ \
+  X(composite_mesh_operator)     /* composite.mesh */
+
+#define HV_DECLARE_OPERATOR(factory) const Operator* factory();
+HV_OPERATORS(HV_DECLARE_OPERATOR)
+#undef HV_DECLARE_OPERATOR
+
 const std::vector<const Operator*>& operators() {
-  static const std::vector<const Operator*> all = {
-      slice_operator(),         select_operator(),         graphcut_operator(),   select_rename_operator(),
-      splat_operator(),
-      export_points_operator(), edit_delete_operator(),    edit_transform_operator(), edit_clone_operator(),
-      edit_copy_operator(),     edit_cut_operator(),       edit_paste_operator(),     composite_image_operator(),
-      composite_video_operator(), composite_mesh_operator(),
-  };
+#define HV_LIST_OPERATOR(factory) factory(),
+  static const std::vector<const Operator*> all = {HV_OPERATORS(HV_LIST_OPERATOR)};
+#undef HV_LIST_OPERATOR
   return all;
 }
 

@@ -1,6 +1,6 @@
 #pragma once
-// The job operators, one file each in this folder; operators.cpp lists them all (the one
-// closed list: adding an operator is its file, one line there, a test and the docs).
+// What the job operators (one file each in this folder) share. operators.cpp lists them
+// all: the one closed list, so adding an operator is its file, one line there and its test.
 
 #include <string>
 
@@ -9,22 +9,6 @@
 #include "ops/select.h"  // TileProgress
 
 namespace hv {
-
-const Operator* slice_operator();          // ops.slice
-const Operator* select_operator();         // ops.select
-const Operator* graphcut_operator();       // ops.select.graphcut
-const Operator* select_rename_operator();  // ops.select.rename
-const Operator* splat_operator();          // render.splat
-const Operator* export_points_operator();  // export.points
-const Operator* edit_delete_operator();     // edit.delete
-const Operator* edit_transform_operator();  // edit.transform
-const Operator* edit_clone_operator();      // edit.clone
-const Operator* edit_copy_operator();       // edit.copy
-const Operator* edit_cut_operator();        // edit.cut
-const Operator* edit_paste_operator();      // edit.paste
-const Operator* composite_image_operator(); // composite.image
-const Operator* composite_video_operator(); // composite.video
-const Operator* composite_mesh_operator();  // composite.mesh
 
 // A render.splat step's image of a unit's samples and the camera it looked through: the
 // pixels its run_unit writes to EXR/PNG, for a front end that shows them (hv serve).

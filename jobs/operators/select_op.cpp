@@ -1,7 +1,8 @@
 // ops.select: the basic selection tools (paper Sect. 4.1) writing a named selection.
 #include "jobs/operators/operators.h"
-#include "jobs/src/mask_input.h"
-#include "jobs/src/screen_strokes.h"
+#include "ingest/media/mask_input.h"
+#include "jobs/operators/support/screen_strokes.h"
+#include "jobs/operators/selection_target.h"
 #include "ops/ops.h"
 
 namespace hv {
@@ -17,10 +18,11 @@ class SelectOp final : public Operator {
              "rendered z-buffer), explicit spheres, or a matte painted in a capture camera (a roto mask image "
              "per frame). Changes the store; selection steps run first, in order.",
              {
-                 {"name", T::kString, "", "the selection to create or change", true},
-                 {"mode", T::kString, "replace", "replace, add, difference or intersection"},
                  {"tool", T::kString, "marquee", "marquee, lasso, brush, spheres or mask"},
                  {"camera", T::kString, "", "marquee/lasso/brush/mask: the capture camera the region is drawn in"},
+                 {"view", T::kInt, "0",
+                  "marquee/lasso/brush: instead of a capture camera, the number of a render step of this job (1: "
+                  "its first step) whose camera, at `frame`, the region is drawn in (a virtual view)"},
                  {"frames", T::kVector, "[-1, -1]", "marquee/lasso/mask: first and last frame (-1: the job's)", false, 2},
                  {"mask", T::kString, "",
                   "mask: the matte's image per frame in the camera's view, {frame} / {frame:04} expand (alpha, or "
@@ -29,20 +31,18 @@ class SelectOp final : public Operator {
                  {"rect", T::kVector, "[0, 0, 0, 0]", "marquee: x0, y0, x1, y1 in pixels", false, 4},
                  {"polygon", T::kVector, "[]", "lasso: x0, y0, x1, y1, ... (at least 3 points)"},
                  {"stroke", T::kVector, "[]", "brush: screen points x0, y0, x1, y1, ..."},
-                 {"frame", T::kInt, "-1", "brush: the frame the stroke is painted on (-1: the job's first)"},
+                 {"frame", T::kInt, "-1", "brush, and a region drawn in a view: the frame it is drawn on (-1: the job's first)"},
                  {"radius", T::kDouble, "0.05", "brush/spheres: sphere radius, metres"},
                  {"depth", T::kString, "nearest",
                   "brush: sphere depth from the z-buffer: nearest or median over the footprint"},
                  {"spheres", T::kVector, "[]", "spheres: x, y, z, frame, ... (scene units)"},
              }};
+    const std::vector<OptionSpec> target = selection_target_options("the selection to create or change");
+    spec_.options.insert(spec_.options.begin(), target.begin(), target.end());
   }
   OperatorPhase phase() const override { return OperatorPhase::kStoreWrite; }
 
   Status check_step(const JobStep& s) const override {
-    SelectMode mode;
-    if (!parse_select_mode(s.text("mode"), &mode)) {
-      return step_error(s, "mode", "must be replace, add, difference or intersection");
-    }
     const std::string& tool = s.text("tool");
     auto need = [&](const std::string& opt, bool ok, const std::string& what) {
       return ok ? Status::ok() : step_error(s, opt, what);
@@ -67,8 +67,12 @@ class SelectOp final : public Operator {
     } else {
       return step_error(s, "tool", "must be marquee, lasso, brush, spheres or mask, not '" + tool + "'");
     }
-    if (tool != "spheres" && s.text("camera").empty()) {
-      return step_error(s, "camera", "a " + tool + " is drawn in a capture camera's view");
+    if (s.integer("view") != 0 && (tool == "spheres" || tool == "mask")) {
+      return step_error(s, "view", "a " + tool + " is not drawn in a view (leave view out)");
+    }
+    if (s.integer("view") < 0) return step_error(s, "view", "must be 0 (a capture camera) or a render step's number");
+    if (tool != "spheres" && s.integer("view") == 0 && s.text("camera").empty()) {
+      return step_error(s, "camera", "a " + tool + " is drawn in a capture camera's view (camera) or a render step's (view)");
     }
     return need("radius", s.number("radius") > 0, "must be > 0");
   }
@@ -78,7 +82,12 @@ class SelectOp final : public Operator {
     HV_RETURN_IF_ERROR(check_step_frames(s, "frames", *ctx));
     const std::string& tool = s.text("tool");
     if (tool == "spheres") return Status::ok();
-    HV_RETURN_IF_ERROR(need_capture_camera(s, "camera", ctx->capture));
+    const JobStroke k = drawn_in(s, ctx->first);
+    if (k.view == 0) {
+      HV_RETURN_IF_ERROR(need_capture_camera(s, "camera", ctx->capture));
+    } else {
+      HV_RETURN_IF_ERROR(check_stroke_view(k, s.where("view"), *ctx));
+    }
     if (tool == "mask") {  // every frame's matte there and of the camera's size, before anything runs
       const auto& fr = s.vec("frames");
       const int a = fr[0] >= 0 ? static_cast<int>(fr[0]) : ctx->first, b = fr[1] >= 0 ? static_cast<int>(fr[1]) : ctx->last;
@@ -86,7 +95,22 @@ class SelectOp final : public Operator {
       return m.is_ok() ? m : step_error(s, "mask", m.message());
     }
     const std::string option = tool == "brush" ? "stroke" : tool == "lasso" ? "polygon" : "rect";
-    return check_screen_points(s, option, 2, *ctx->capture->camera(s.text("camera")));
+    return check_screen_points(s, option, 2, stroke_camera(k, ctx->capture, steps_or_none(ctx->steps), ctx->first, ctx->last));
+  }
+
+  static const std::vector<JobStep>& steps_or_none(const std::vector<JobStep>* steps) {
+    static const std::vector<JobStep> none;
+    return steps ? *steps : none;
+  }
+
+  // Where a marquee, lasso or brush is drawn: a capture camera, or render step `view`'s
+  // camera at `frame`, as a table stroke says it (jobs/operators/support/screen_strokes.h).
+  static JobStroke drawn_in(const JobStep& s, int first) {
+    JobStroke k;
+    k.camera = s.text("camera");
+    k.view = s.integer("view");
+    k.frame = frame_or(s.integer("frame"), first);
+    return k;
   }
 
   Status write_store(const JobStep& s, const WriteContext& ctx, StepReport* report) const override {
@@ -94,8 +118,9 @@ class SelectOp final : public Operator {
     const double fps = store->options().grid.fps;
     const std::string& tool = s.text("tool");
     std::unique_ptr<Region> region;
+    const JobStroke drawn = drawn_in(s, ctx.first);
     if (tool == "marquee" || tool == "lasso") {
-      const Camera& cam = *ctx.capture->camera(s.text("camera"));
+      const Camera cam = stroke_camera(drawn, ctx.capture, steps_or_none(ctx.steps), ctx.first, ctx.last);
       const auto& fr = s.vec("frames");
       const int a = frame_or(static_cast<int64_t>(fr[0]), ctx.first), b = frame_or(static_cast<int64_t>(fr[1]), ctx.last);
       std::vector<Eigen::Vector2d> poly;
@@ -118,15 +143,14 @@ class SelectOp final : public Operator {
     } else {
       std::vector<BrushDab> dabs;
       if (tool == "brush") {
-        HV_RETURN_IF_ERROR(brush_dabs(*store, s, "stroke", 2, frame_or(s.integer("frame"), ctx.first),
-                                      *ctx.capture->camera(s.text("camera")), &dabs));
+        HV_RETURN_IF_ERROR(brush_dabs(*store, s, "stroke", 2, static_cast<int>(drawn.frame),
+                                      stroke_camera(drawn, ctx.capture, steps_or_none(ctx.steps), ctx.first, ctx.last), &dabs));
       } else {
         dabs = sphere_dabs(s.vec("spheres"));
       }
       region = std::make_unique<SphereRegion>(dabs, s.number("radius") * store->options().units_per_metre, fps);
     }
-    SelectMode mode;
-    parse_select_mode(s.text("mode"), &mode);
+    const SelectMode mode = selection_mode(s);
     SelectStats st;
     Status r = apply_selection(store, s.text("name"), *region, mode, &st, tile_progress(ctx, "selecting"));
     if (!r.is_ok()) return step_status(s, "name", r);

@@ -5,12 +5,12 @@
 
 #include "jobs/operators/operators.h"
 #include "jobs/src/option_binding.h"
-#include "jobs/src/spawn.h"
-#include "jobs/src/view_camera.h"
+#include "jobs/system/spawn.h"
+#include "jobs/operators/support/view_camera.h"
 #include "render/render.h"
 #include "render/shadow.h"
 #include "store/env.h"
-#include "store/log.h"
+#include "store/base/log.h"
 
 namespace hv {
 namespace {

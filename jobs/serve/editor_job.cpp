@@ -100,7 +100,11 @@ bool same_view(const ViewSpec& a, const ViewSpec& b) {
 json number_views(const json& step, int first_view) {
   json out = step;
   if (!out.contains("options")) return out;
-  for (auto& [name, value] : out["options"].items()) {
+  json& options = out["options"];
+  if (options.contains("view") && options["view"].is_object()) {
+    options["view"] = first_view + options["view"].at("$view").get<int>();
+  }
+  for (auto& [name, value] : options.items()) {
     if (!value.is_array()) continue;
     for (json& stroke : value) {
       if (stroke.is_object() && stroke.contains("view") && stroke["view"].is_object()) {
@@ -231,25 +235,36 @@ Status EditorJob::prepare(const json& steps, const Capture* capture, std::string
     }
     json step = s;
     if (!step.contains("options")) step["options"] = json::object();
-    for (auto& [name, value] : step["options"].items()) {
+    // A view the page drew in, {camera} or {K, world_to_camera, width, height}: a capture
+    // camera at its own size stays that camera; any other becomes a render step of the job
+    // (numbered when the job is written) whose camera the points are in.
+    auto resolve_view = [&](json* holder, const std::string& where) -> Status {
+      ViewSpec v;
+      const Status vs = view_from_json((*holder)["view"], &v);
+      if (!vs.is_ok()) return Status::invalid_argument(where + ": " + vs.message());
+      const Camera* cam = capture && !v.camera.empty() ? capture->camera(v.camera) : nullptr;
+      if (!v.camera.empty() && !cam) {
+        return Status::invalid_argument(where + ": no capture camera '" + v.camera + "'" +
+                                        (capture ? " (" + capture->camera_names() + ")" : ""));
+      }
+      if (cam && (v.width == 0 || v.width == cam->width) && (v.height == 0 || v.height == cam->height)) {
+        holder->erase("view");  // the capture camera's own pixels
+        (*holder)["camera"] = v.camera;
+        return Status::ok();
+      }
+      (*holder)["view"] = json{{"$view", view_number(v, &added)}};
+      return Status::ok();
+    };
+    json& options = step["options"];
+    if (options.contains("view") && options["view"].is_object()) {  // ops.select drawn in a view
+      HV_RETURN_IF_ERROR(resolve_view(&options, at + ".options.view"));
+    }
+    for (auto& [name, value] : options.items()) {
       if (!value.is_array()) continue;
       for (size_t j = 0; j < value.size(); ++j) {
         json& stroke = value[j];
         if (!stroke.is_object() || !stroke.contains("view") || !stroke["view"].is_object()) continue;
-        ViewSpec v;
-        const Status vs = view_from_json(stroke["view"], &v);
-        if (!vs.is_ok()) return Status::invalid_argument(at + ".options." + name + "[" + std::to_string(j) + "]: " + vs.message());
-        const Camera* cam = capture && !v.camera.empty() ? capture->camera(v.camera) : nullptr;
-        if (!v.camera.empty() && !cam) {
-          return Status::invalid_argument(at + ".options." + name + "[" + std::to_string(j) + "]: no capture camera '" +
-                                          v.camera + "'" + (capture ? " (" + capture->camera_names() + ")" : ""));
-        }
-        if (cam && (v.width == 0 || v.width == cam->width) && (v.height == 0 || v.height == cam->height)) {
-          stroke.erase("view");  // the capture camera's own pixels
-          stroke["camera"] = v.camera;
-          continue;
-        }
-        stroke["view"] = json{{"$view", view_number(v, &added)}};
+        HV_RETURN_IF_ERROR(resolve_view(&stroke, at + ".options." + name + "[" + std::to_string(j) + "]"));
       }
     }
     out.push_back(step);

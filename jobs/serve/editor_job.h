@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "jobs/serve/preview.h"
-#include "store/status.h"
+#include "store/base/status.h"
 
 namespace hv {
 

@@ -10,7 +10,7 @@
 #include "jobs/job.h"
 #include "jobs/operators/operators.h"
 #include "jobs/src/rig_capture.h"
-#include "jobs/src/transform_options.h"
+#include "jobs/operators/support/transform_options.h"
 #include "ops/select.h"
 #include "ops/slice_reader.h"
 #include "render/image.h"
@@ -109,7 +109,7 @@ Status Preview::load_slice(int frame, const JobStep& slice_step, const std::stri
   samples_.clear();
   slice_frame_ = -1;
   SliceStats st;
-  const Hyperslice hs = slice_operator()->slice(slice_step, frame, store_->options().grid.fps, capture());
+  const Hyperslice hs = find_operator_impl("ops.slice")->slice(slice_step, frame, store_->options().grid.fps, capture());
   // Refused before it is read when the blocks it meets could hold more than its share
   // (the bound the runner plans a unit's memory with).
   uint64_t largest_tile = 0;
@@ -213,7 +213,7 @@ Status Preview::render_edit_preview_png(const ViewSpec& view, int frame, const s
     if (store_->frames().count(src)) {
       std::vector<SliceSample> moved;
       SliceStats st;
-      HV_RETURN_IF_ERROR(read_slice(*store_, slice_operator()->slice(slice_job.steps[0], src, fps, capture()), bit,
+      HV_RETURN_IF_ERROR(read_slice(*store_, find_operator_impl("ops.slice")->slice(slice_job.steps[0], src, fps, capture()), bit,
                                     &moved, &st));
       const Eigen::Matrix3d A = map.A.topLeftCorner<3, 3>();
       const Eigen::Matrix3d N = A.inverse().transpose();
@@ -282,12 +282,12 @@ Status Preview::render_steps(const std::string& steps, int frame, ViewMode mode,
   ctx.store = store_.get();
   ctx.capture = capture();
   ctx.slice = &job.steps[0];
-  ctx.per_frame_slice = slice_operator()->per_frame(job.steps[0]);
+  ctx.per_frame_slice = find_operator_impl("ops.slice")->per_frame(job.steps[0]);
   ctx.first = *store_->frames().begin();
   ctx.last = *store_->frames().rbegin();
   ctx.frame = frame;
   ctx.threads = tbb::this_task_arena::max_concurrency();
-  if (!scratch_) scratch_ = splat_operator()->new_scratch();
+  if (!scratch_) scratch_ = find_operator_impl("render.splat")->new_scratch();
   ctx.scratch = scratch_.get();
   Image img;
   Camera cam;

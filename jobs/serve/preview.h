@@ -16,7 +16,7 @@
 #include "jobs/job.h"
 #include "jobs/src/operator.h"
 #include "ops/slice.h"
-#include "store/status.h"
+#include "store/base/status.h"
 #include "store/store.h"
 
 namespace hv {

@@ -2,6 +2,8 @@
 #include "jobs/serve/server.h"
 
 #include <atomic>
+#include <chrono>
+#include <condition_variable>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -15,7 +17,7 @@
 #include "jobs/serve/editor_job.h"
 #include "jobs/serve/preview.h"
 #include "store/env.h"
-#include "store/log.h"
+#include "store/base/log.h"
 
 // Last: it brings <resolv.h>, whose `_res` macro breaks Eigen headers included after it.
 #include <httplib.h>
@@ -102,6 +104,10 @@ struct EditorServer::Impl {
   std::mutex write_mu;  // one Apply, undo or redo at a time
   std::mutex job_mu;    // the editor job's state
   std::mutex progress_mu;
+  std::condition_variable progress_cv;  // progress changed, or the server stops
+  uint64_t progress_seq = 0;            // counts the changes
+  bool stopping = false;
+  std::atomic<int> event_streams{0};
   std::atomic<bool> cancel{false};  // the page asked to stop what runs
   json progress = json{{"busy", false}};
   std::string temp_dir;
@@ -189,8 +195,56 @@ struct EditorServer::Impl {
   }
 
   void set_progress(const json& p) {
-    std::lock_guard<std::mutex> lock(progress_mu);
-    progress = p;
+    {
+      std::lock_guard<std::mutex> lock(progress_mu);
+      progress = p;
+      ++progress_seq;
+    }
+    progress_cv.notify_all();
+  }
+
+  // At most this many /api/events streams at once: each holds one of the server's threads.
+  static constexpr int kMaxEventStreams = 4;
+
+  // /api/events: the progress as server-sent events, one `data:` line of JSON (as
+  // /api/progress gives it) each time it changes, the latest only when changes come faster
+  // than the page reads them, and a comment every 10 s so a lost page is noticed.
+  void event_stream(httplib::Response& res) {
+    if (event_streams.fetch_add(1) >= kMaxEventStreams) {
+      --event_streams;
+      return send_error(res, Status::busy("too many progress streams are open (at most " +
+                                          std::to_string(kMaxEventStreams) + ")"));
+    }
+    res.set_header("Cache-Control", "no-store");
+    uint64_t seen = ~uint64_t{0};
+    res.set_chunked_content_provider(
+        "text/event-stream",
+        [this, seen](size_t, httplib::DataSink& sink) mutable {
+          std::unique_lock<std::mutex> lock(progress_mu);
+          progress_cv.wait_for(lock, std::chrono::seconds(10), [&] { return stopping || progress_seq != seen; });
+          if (stopping) {
+            lock.unlock();
+            sink.done();
+            return true;
+          }
+          std::string event = ": still here\n\n";
+          if (progress_seq != seen) {
+            seen = progress_seq;
+            event = "data: " + progress.dump() + "\n\n";
+          }
+          lock.unlock();
+          return sink.is_writable() && sink.write(event.data(), event.size());
+        },
+        [this](bool) { --event_streams; });
+  }
+
+  void stop() {
+    {
+      std::lock_guard<std::mutex> lock(progress_mu);
+      stopping = true;
+    }
+    progress_cv.notify_all();
+    http.stop();
   }
 
   // A job of the page's, run by the job runner as hv run runs it (writes_only: its store
@@ -206,11 +260,13 @@ struct EditorServer::Impl {
     std::error_code ec;
     std::filesystem::remove(ro.journal, ec);
     ro.on_step_progress = [this](const std::string& phase, long done, long total, const std::string& unit) {
-      set_progress(json{{"busy", true}, {"what", phase}, {"done", done}, {"total", total}, {"unit", unit}});
+      set_progress(json{{"busy", true}, {"what", phase}, {"done", done}, {"total", total}, {"unit", unit},
+                        {"cancellable", true}});
     };
     ro.cancelled = [this] { return cancel.load(); };
     ro.on_progress = [this, what](int done, int total) {
-      set_progress(json{{"busy", true}, {"what", what}, {"done", done}, {"total", total}, {"unit", "frames"}});
+      set_progress(json{{"busy", true}, {"what", what}, {"done", done}, {"total", total}, {"unit", "frames"},
+                        {"cancellable", true}});
     };
     set_progress(json{{"busy", true}, {"what", what}, {"cancellable", true}});
     const Status s = run_job(parsed, ro, report);
@@ -338,6 +394,7 @@ struct EditorServer::Impl {
       std::lock_guard<std::mutex> lock(progress_mu);
       send_json(res, progress);
     });
+    http.Get("/api/events", [this](const httplib::Request&, httplib::Response& res) { event_stream(res); });
     http.Post("/api/view", [this](const httplib::Request& req, httplib::Response& res) {
       json b;
       Status s = body_of(req, {"frame", "view", "mode", "selection", "draft"}, &b);
@@ -537,6 +594,6 @@ std::string EditorServer::url() const {
 }
 
 void EditorServer::run() { impl_->http.listen_after_bind(); }
-void EditorServer::stop() { impl_->http.stop(); }
+void EditorServer::stop() { impl_->stop(); }
 
 }  // namespace hv

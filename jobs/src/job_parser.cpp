@@ -12,8 +12,8 @@
 #include "jobs/job.h"
 #include "jobs/src/operator.h"
 #include "jobs/src/substitute.h"
-#include "store/did_you_mean.h"
-#include "store/toml_text.h"
+#include "store/base/did_you_mean.h"
+#include "store/base/toml_text.h"
 
 namespace hv {
 namespace {

@@ -60,6 +60,9 @@ struct WriteContext {
   // How far the step is (`phase` names the part: "reading", "cutting", "moving"), `done`
   // of `total` `unit`s; called serially (from one thread at a time). Empty: nobody listens.
   std::function<void(const std::string& phase, long done, long total, const std::string& unit)> progress;
+  // Whether the run was asked to stop (RunOptions::cancelled): a long step may ask it
+  // between its parts and return Status::busy, having written nothing. Empty: never.
+  std::function<bool()> cancelled;
 };
 
 // What a per-frame unit gets.

@@ -17,7 +17,7 @@
 #include <unistd.h>
 
 #include "ingest/capture.h"
-#include "jobs/resources.h"
+#include "jobs/system/resources.h"
 #include "jobs/src/journal.h"
 #include "jobs/src/rig_capture.h"
 #include "jobs/src/output_paths.h"
@@ -26,7 +26,7 @@
 #include "render/render.h"
 #include "store/base/hash.h"
 #include "store/base/ordered_pipeline.h"
-#include "store/log.h"
+#include "store/base/log.h"
 #include "store/store.h"
 
 namespace hv {
@@ -283,6 +283,7 @@ class Runner {
     ctx.first = first_;
     ctx.last = last_;
     ctx.steps = &job_.steps;
+    ctx.cancelled = opt_.cancelled;
     for (const JobStep* s : writes) {
       if (opt_.cancelled && opt_.cancelled()) return Status::busy("cancelled before step " + std::to_string(s->index + 1));
       const auto t0 = Clock::now();

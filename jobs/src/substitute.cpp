@@ -3,8 +3,8 @@
 
 #include <vector>
 
-#include "store/did_you_mean.h"
-#include "store/toml_text.h"
+#include "store/base/did_you_mean.h"
+#include "store/base/toml_text.h"
 
 namespace hv {
 namespace {

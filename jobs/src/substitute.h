@@ -12,7 +12,7 @@
 #include <set>
 #include <string>
 
-#include "store/status.h"
+#include "store/base/status.h"
 
 namespace hv {
 

@@ -12,7 +12,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
-#include "store/neighbour_grid.h"
+#include "store/spatial/neighbour_grid.h"
 
 namespace hv {
 namespace {

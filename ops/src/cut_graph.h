@@ -14,7 +14,7 @@
 
 #include "ops/graphcut.h"
 #include "ops/src/gmm.h"
-#include "store/camera.h"
+#include "store/model/camera.h"
 
 namespace maxflow {
 template <typename captype, typename tcaptype, typename flowtype>

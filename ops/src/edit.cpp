@@ -16,7 +16,7 @@
 
 #include "ops/select.h"
 #include "store/base/ordered_pipeline.h"
-#include "store/json_text.h"
+#include "store/base/json_text.h"
 
 namespace hv {
 namespace {

@@ -147,6 +147,12 @@ struct Survey {
   CutPart failed = CutPart::kNone;  // with an error: the input it is about
 };
 
+// Busy "cancelled" when the cut's caller asks it to stop (GraphCutOptions::cancelled).
+Status check_cancelled(const GraphCutOptions& o) {
+  return o.cancelled && o.cancelled() ? Status::busy("cancelled: the graph cut was stopped before it finished")
+                                      : Status::ok();
+}
+
 Status survey(const Store& store, const Region& roi, const Region& object, const Region& background,
               const GraphCutOptions& o, uint64_t max_nodes, Survey* out, const CutProgress& progress = nullptr) {
   std::vector<CutNode> frame;
@@ -159,6 +165,7 @@ Status survey(const Store& store, const Region& roi, const Region& object, const
     std::vector<CutNode>* into = out->whole ? &out->nodes : &frame;
     if (!out->whole) frame.clear();
     const size_t begin = into->size();
+    HV_RETURN_IF_ERROR(check_cancelled(o));
     HV_RETURN_IF_ERROR(read_frame(store, roi, object, background, f, into, &out->strokes));
     out->per_frame.push_back(into->size() - begin);
     total += into->size() - begin;
@@ -187,11 +194,13 @@ uint64_t max_nodes_of(const GraphCutOptions& o) {
 }
 
 // Builds and solves one window, adding to `st`.
-void solve_window(CutGraph* g, const ColourGmm& gs, const ColourGmm& gn, const GraphCutOptions& o,
-                  const Store& store, GraphCutStats* st) {
+Status solve_window(CutGraph* g, const ColourGmm& gs, const ColourGmm& gn, const GraphCutOptions& o,
+                    const Store& store, GraphCutStats* st) {
+  HV_RETURN_IF_ERROR(check_cancelled(o));
   const auto t0 = Clock::now();
   g->build(o, store.options().units_per_metre, store.rig(), st);
   g->set_data_terms(gs, gn);
+  HV_RETURN_IF_ERROR(check_cancelled(o));
   const auto t1 = Clock::now();
   st->flow += g->solve(false);
   st->build_seconds += std::chrono::duration<double>(t1 - t0).count();
@@ -199,6 +208,7 @@ void solve_window(CutGraph* g, const ColourGmm& gs, const ColourGmm& gn, const G
   ++st->windows;
   st->max_window_nodes = std::max<uint64_t>(st->max_window_nodes, g->nodes().size());
   st->max_window_bytes = std::max(st->max_window_bytes, g->bytes());
+  return check_cancelled(o);
 }
 
 // Sends the labels of window frames [a, b] to `sink`; window frame 0 is frame `first`.
@@ -258,7 +268,7 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
   st.build_seconds += since(t0);
   if (sv.whole) {
     CutGraph g(std::move(sv.nodes), std::move(sv.frame_begin));
-    solve_window(&g, gs, gn, o, store, &st);
+    HV_RETURN_IF_ERROR(solve_window(&g, gs, gn, o, store, &st));
     HV_RETURN_IF_ERROR(emit(g, o.first_frame, 0, frames - 1, sink, &st));
     if (progress) progress("cutting", frames, frames);
     if (stats) *stats = st;
@@ -301,7 +311,7 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
       for (size_t i = 0; i < seam.size(); ++i) nodes[i].gamma = seam[i];
     }
     CutGraph g(std::move(nodes), std::move(begin));
-    solve_window(&g, gs, gn, o, store, &st);
+    HV_RETURN_IF_ERROR(solve_window(&g, gs, gn, o, store, &st));
     HV_RETURN_IF_ERROR(emit(g, o.first_frame + a, commit_from - a, commit_to - a, sink, &st));
     if (progress) progress("cutting", commit_to + 1, frames);  // frames [0, commit_to] are final
     if (last) break;
@@ -346,7 +356,7 @@ Status GraphCutSession::start(const Store& store, const Region& roi, const Regio
   fit_models(sv.object, sv.background, o.gmm_components, &gs, &gn);
   s->stats_.build_seconds += since(t0);
   s->graph_ = std::make_unique<CutGraph>(std::move(sv.nodes), std::move(sv.frame_begin));
-  solve_window(s->graph_.get(), gs, gn, o, store, &s->stats_);
+  HV_RETURN_IF_ERROR(solve_window(s->graph_.get(), gs, gn, o, store, &s->stats_));
   *out = std::move(s);
   return Status::ok();
 }

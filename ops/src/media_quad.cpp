@@ -5,7 +5,7 @@
 
 #include "ops/media.h"
 #include "ops/src/media_texture.h"
-#include "store/colour.h"
+#include "store/model/colour.h"
 
 namespace hv {
 

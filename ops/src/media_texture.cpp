@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "store/colour.h"
+#include "store/model/colour.h"
 
 namespace hv {
 

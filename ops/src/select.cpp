@@ -5,8 +5,8 @@
 #include <cmath>
 #include <limits>
 
-#include "store/json_text.h"
-#include "store/surfel_kdtree.h"
+#include "store/base/json_text.h"
+#include "store/spatial/surfel_kdtree.h"
 
 namespace hv {
 namespace {
@@ -25,13 +25,22 @@ bool inside(const std::vector<Eigen::Vector2d>& poly, double x, double y) {
 
 }  // namespace
 
+const std::vector<std::pair<std::string, SelectMode>>& select_mode_names() {
+  static const std::vector<std::pair<std::string, SelectMode>> names = {{"replace", SelectMode::kReplace},
+                                                                         {"add", SelectMode::kAdd},
+                                                                         {"difference", SelectMode::kDifference},
+                                                                         {"intersection", SelectMode::kIntersection}};
+  return names;
+}
+
 bool parse_select_mode(const std::string& name, SelectMode* out) {
-  if (name == "replace") *out = SelectMode::kReplace;
-  else if (name == "add") *out = SelectMode::kAdd;
-  else if (name == "difference") *out = SelectMode::kDifference;
-  else if (name == "intersection") *out = SelectMode::kIntersection;
-  else return false;
-  return true;
+  for (const auto& [n, mode] : select_mode_names()) {
+    if (n == name) {
+      *out = mode;
+      return true;
+    }
+  }
+  return false;
 }
 
 ScreenRegion::ScreenRegion(Camera camera, std::vector<Eigen::Vector2d> polygon, int first, int last, double fps)

@@ -20,7 +20,7 @@
 #include <mutex>
 #include <utility>
 
-#include "store/image_file.h"
+#include "store/image/image_file.h"
 
 namespace hv {
 namespace {
@@ -258,7 +258,7 @@ Status write_png(const Image& img, const std::string& path, Env* env, const Disp
   }
   for (size_t i = 0; i < n; ++i) px[4 * i + 3] = level(img.rgba[4 * i + 3]);
   // px is straight alpha (un-premultiplied in linear light, then encoded), as PNG holds
-  // it. Encoded by libpng directly (store/image_file.h), so a render job does not
+  // it. Encoded by libpng directly (store/image/image_file.h), so a render job does not
   // load OpenImageIO; the sRGB chunk says what the colour is, unless a display transform
   // made it something else.
   const bool srgb = !display || display->display.empty();

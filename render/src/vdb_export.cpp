@@ -5,8 +5,8 @@
 #include "render/output_file.h"
 #include "render/point_export.h"
 #include "render/src/vdb_plugin.h"
-#include "store/colour.h"
-#include "store/plugin.h"
+#include "store/model/colour.h"
+#include "store/base/plugin.h"
 
 namespace hv {
 namespace {

@@ -1,6 +1,6 @@
 #pragma once
 // The VDB plugin's interface (render/vdb/vdb_points_plugin.cpp, built as hv_vdb.so and
-// loaded by write_vdb_points on first use, store/plugin.h): OpenVDB alone has ~69,000
+// loaded by write_vdb_points on first use, store/base/plugin.h): OpenVDB alone has ~69,000
 // symbol relocations, most of what every hv process spent starting before it moved here.
 #include <cstddef>
 #include <cstdint>

@@ -16,7 +16,7 @@
 #include <new>
 #include <string>
 
-#include "store/status.h"
+#include "store/base/status.h"
 
 namespace hv {
 

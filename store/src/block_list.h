@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "store/status.h"
+#include "store/base/status.h"
 #include "store/version.h"
 
 namespace hv {

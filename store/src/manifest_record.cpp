@@ -3,7 +3,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "store/camera.h"
+#include "store/model/camera.h"
 #include "store/src/block_list.h"
 
 namespace hv {

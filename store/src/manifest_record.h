@@ -14,8 +14,8 @@
 #include <variant>
 #include <vector>
 
-#include "store/grid.h"
-#include "store/status.h"
+#include "store/model/grid.h"
+#include "store/base/status.h"
 #include "store/store.h"
 #include "store/tile_codec.h"
 #include "store/version.h"

@@ -11,11 +11,12 @@
 #include <optional>
 #include <nlohmann/json.hpp>
 
-#include "store/log.h"
+#include "store/base/log.h"
 #include "store/src/block_list.h"
 #include "store/src/coding.h"
 #include "store/src/manifest_log.h"
 #include "store/src/manifest_record.h"
+#include "store/src/manifest_replay.h"
 #include "store/src/store_files.h"
 
 namespace hv {
@@ -203,33 +204,36 @@ Status Store::open_version(Env* env, const std::string& path, uint64_t version, 
   return Status::ok();
 }
 
-Status Store::load(RepairReport* salvage) {
+// The manifest CURRENT names; a repair without a usable CURRENT takes the folder's newest.
+Status Store::locate_manifest(RepairReport* salvage, uint64_t* mid) const {
   const std::string cpath = join_path(path_, kCurrentFile);
   std::string current;
-  uint64_t mid = 0;
   Status cs = env_->read_file(cpath, &current);
-  if (cs.is_ok()) cs = decode_current(cpath, current, &mid);
-  if (!cs.is_ok() && salvage) {
-    // Without a usable CURRENT, the newest manifest in the folder is the best guess.
-    std::vector<std::string> names;
-    HV_RETURN_IF_ERROR(env_->list_dir(path_, &names));
-    bool found = false;
-    for (const std::string& n : names) {
-      uint64_t id = 0;
-      if (parse_numbered(n, "MANIFEST-", "", &id) && (!found || id > mid)) mid = id, found = true;
-    }
-    if (!found) return Status::corruption(path_ + ": cannot repair: no manifest in the folder");
-    salvage->damage.push_back(cs.message() + "; repaired from " + manifest_name(mid) + ", the newest manifest");
-  } else {
-    HV_RETURN_IF_ERROR(cs);
+  if (cs.is_ok()) cs = decode_current(cpath, current, mid);
+  if (cs.is_ok() || !salvage) return cs;
+  std::vector<std::string> names;
+  HV_RETURN_IF_ERROR(env_->list_dir(path_, &names));
+  bool found = false;
+  for (const std::string& n : names) {
+    uint64_t id = 0;
+    if (parse_numbered(n, "MANIFEST-", "", &id) && (!found || id > *mid)) *mid = id, found = true;
   }
+  if (!found) return Status::corruption(path_ + ": cannot repair: no manifest in the folder");
+  salvage->damage.push_back(cs.message() + "; repaired from " + manifest_name(*mid) + ", the newest manifest");
+  return Status::ok();
+}
+
+Status Store::load(RepairReport* salvage) {
+  uint64_t mid = 0;
+  HV_RETURN_IF_ERROR(locate_manifest(salvage, &mid));
   manifest_id_ = mid;
   replayed_manifest_id_ = mid;
   const std::string mpath = manifest_path(mid);
   std::string data;
   Status rs = env_->read_file(mpath, &data);
   if (rs.is_not_found()) {
-    return Status::corruption(cpath + ": damaged store: it names " + manifest_name(mid) + ", which is missing");
+    return Status::corruption(join_path(path_, kCurrentFile) + ": damaged store: it names " + manifest_name(mid) +
+                              ", which is missing");
   }
   HV_RETURN_IF_ERROR(rs.with_context("reading manifest"));
   ManifestScan scan;
@@ -245,184 +249,16 @@ Status Store::load(RepairReport* salvage) {
   torn_offset_ = scan.torn_offset;
   torn_bytes_ = scan.torn_bytes;
 
-  struct OpenTxn {
-    PendingTxn info;
-    VersionEdit edit;  // its checkpoints, merged
-    std::vector<std::string> packed;  // their packed block lists (see Store::committed)
-    bool has_history = false;  // a snapshot: it carries the versions before it
-    std::vector<StoreVersion> history;
-    bool tainted = false;  // salvage: damage fell inside it, so it is not intact
-  };
-  std::map<uint64_t, OpenTxn> open;
-  Version work;  // the latest version, as replay builds it
-  bool have_header = false;
-  // Salvage: the first committed transaction dropped. Every later one read the store it
-  // left (an edit starts from the latest version, rewrites tiles that hold its samples),
-  // so each is dropped too: what is kept is a prefix of the history, whole.
-  std::optional<uint64_t> first_dropped;
-  auto drop = [&](const OpenTxn& t, const std::string& why) {
-    salvage->dropped.push_back("transaction " + std::to_string(t.info.id) + " ('" + t.info.kind + "', " +
-                               std::to_string(t.edit.blocks.size()) + " blocks, " +
-                               std::to_string(t.info.frames_done.size()) + " frames): " + why);
-  };
+  Replay replay(this, mpath, salvage);
   for (const ManifestRecord& r : scan.records) {
-    if (r.after_damage) {
-      for (auto& [id, t] : open) t.tainted = true;
-    }
-    auto damaged = [&](const std::string& what) {
-      return Status::corruption(mpath + ": damaged at offset " + std::to_string(r.offset) + ": " + what);
-    };
-    ManifestRecordValue record;
-    Status st = decode_record(r.payload, mpath, &record);
-    if (!st.is_ok()) st = st.is_corruption() ? damaged(st.message()) : st;
-    if (st.is_ok()) st = [&]() -> Status {
-      if (!std::holds_alternative<HeaderRecord>(record) && !have_header) return damaged("the first record is not the header");
-      if (const auto* h = std::get_if<HeaderRecord>(&record)) {
-        if (have_header) return damaged("a second header record");
-        if (h->format < kOldestStoreFormatVersion || h->format > kStoreFormatVersion) {
-          return Status::invalid_argument(mpath + ": store format " + std::to_string(h->format) +
-                                          " is not supported (this hv reads formats " +
-                                          std::to_string(kOldestStoreFormatVersion) + " to " +
-                                          std::to_string(kStoreFormatVersion) + ")");
-        }
-        format_read_ = h->format;
-        options_.grid = h->grid;
-        options_.units_per_metre = h->units_per_metre;
-        options_.codec = h->codec;
-        options_.zstd_level = h->zstd_level;
-        if (!(options_.grid.cell_size > 0) || options_.grid.cell_frames <= 0 || !(options_.grid.fps > 0)) {
-          return damaged("the grid is not positive");
-        }
-        next_segment_ = std::max(next_segment_, h->next_segment);
-        next_txn_ = std::max(next_txn_, h->next_txn);
-        orphans_.insert(h->orphans.begin(), h->orphans.end());
-        store_id_ = h->store_id;
-        have_header = true;
-      } else if (const auto* b = std::get_if<BeginRecord>(&record)) {
-        if (open.count(b->txn)) return damaged("txn " + std::to_string(b->txn) + " begins twice");
-        OpenTxn& t = open[b->txn];
-        t.info.id = b->txn;
-        t.info.kind = b->kind;
-        t.info.meta = b->meta;
-        next_txn_ = std::max(next_txn_, b->txn + 1);
-      } else if (auto* c = std::get_if<CheckpointRecord>(&record)) {
-        auto it = open.find(c->txn);
-        if (it == open.end()) return damaged("checkpoint of a transaction that never began");
-        OpenTxn& t = it->second;
-        VersionEdit& piece = c->edit;
-        std::string& packed = c->packed;
-        if (c->short_revert) {  // rebuild the version it names
-          Version v;
-          const Status vs = version_at(piece.revert_to, &v);
-          if (!vs.is_ok()) return damaged("a revert to a version that cannot be read: " + vs.message());
-          piece = snapshot_of(v);
-          piece.revert_to = v.number;
-          packed.clear();
-        }
-        if (piece.reset) t.packed.clear();  // as merge() drops the blocks before a reset
-        if (!packed.empty()) t.packed.push_back(std::move(packed));
-        for (const BlockRef& blk : piece.blocks) {
-          if (blk.segment > std::numeric_limits<uint32_t>::max()) {
-            return damaged("a block in segment " + std::to_string(blk.segment) + ", beyond 2^32");
-          }
-          next_segment_ = std::max(next_segment_, blk.segment + 1);
-        }
-        t.info.frames_done.insert(piece.frames.begin(), piece.frames.end());
-        t.info.progress = c->progress;
-        t.edit.merge(piece);
-        if (c->history) {
-          t.has_history = true;
-          t.history.insert(t.history.end(), c->history->begin(), c->history->end());
-        }
-        dead_segments_.insert(c->dead.begin(), c->dead.end());
-      } else if (const auto* cm = std::get_if<CommitRecord>(&record)) {
-        auto it = open.find(cm->txn);
-        if (it == open.end()) return damaged("commit of a transaction that never began");
-        OpenTxn& t = it->second;
-        if (t.tainted) {
-          drop(t, "committed, but damage fell inside it");
-          if (!first_dropped) first_dropped = t.info.id;
-          open.erase(it);
-          return Status::ok();
-        }
-        if (first_dropped) {
-          drop(t, "committed after transaction " + std::to_string(*first_dropped) +
-                      ", which was dropped, so it may read or replace what that one wrote");
-          open.erase(it);
-          return Status::ok();
-        }
-        if (t.has_history) {  // the snapshot: the oldest readable version
-          t.edit.reset = true;
-          apply_edit(t.edit, &work);
-          history_ = t.history;
-          work.number = version();
-          base_ = work;
-          log_.clear();
-        } else {
-          history_.push_back(StoreVersion{version() + 1, t.info.kind, cm->note});
-          apply_edit(t.edit, &work);
-          work.number = version();
-          log_.push_back(committed(t.info.id, work.number, std::move(t.edit), std::move(t.packed)));
-        }
-        open.erase(it);
-      } else if (const auto* ab = std::get_if<AbortRecord>(&record)) {
-        if (!open.erase(ab->txn)) return damaged("abort of a transaction that never began");
-      }
-      return Status::ok();
-    }();
+    if (r.after_damage) replay.taint_open();
+    const Status st = replay.apply(r);
     if (!st.is_ok()) {
       if (!salvage) return st;
-      salvage->damage.push_back(st.message() + "; the record was skipped");
-      const json rec = json::parse(r.payload.begin(), r.payload.end(), nullptr, false);
-      if (rec.is_object() && rec.contains("txn") && rec["txn"].is_number_unsigned()) {
-        auto it = open.find(rec["txn"].get<uint64_t>());
-        if (it != open.end()) it->second.tainted = true;
-      }
+      replay.skip(r, st);
     }
   }
-  if (!have_header) return Status::corruption(mpath + ": damaged: no header record");
-  if (salvage) {
-    if (!scan.damage.empty() && scan.damage.back().second == data.size()) {
-      for (auto& [id, t] : open) t.tainted = true;  // damage after the last intact record
-    }
-    for (auto it = open.begin(); it != open.end();) {
-      if (it->second.tainted) {
-        drop(it->second, "unfinished, and damage fell inside it");
-        it = open.erase(it);
-      } else {
-        ++it;
-      }
-    }
-    while (open.size() > 1) {  // keep the newest unfinished transaction
-      drop(open.begin()->second, "unfinished, and a later one began");
-      open.erase(open.begin());
-    }
-    if (first_dropped && !open.empty()) {
-      drop(open.begin()->second, "unfinished, and it began after transaction " + std::to_string(*first_dropped) +
-                                     ", which was dropped");
-      open.clear();
-    }
-  }
-  if (open.size() > 1) return Status::corruption(mpath + ": damaged: more than one unfinished transaction");
-  // Before format 4 a commit removed the segments it made dead: only the latest version
-  // reads. (A repair keeps every version it kept readable.)
-  if (format_read_ < 4) {
-    base_ = work;
-    log_.clear();
-  }
-  mark_readable();
-  work.tiles.shrink_to_fit();  // replay grew it by doubling
-  current_ = std::make_shared<Version>(std::move(work));
-  if (!open.empty()) {
-    OpenTxn& t = open.begin()->second;
-    pending_ = std::make_unique<Pending>();
-    pending_->info = t.info;
-    pending_->info.blocks = t.edit.blocks.size();
-    for (const BlockRef& b : t.edit.blocks) pending_->segments.insert(b.segment);
-    pending_->edit = std::move(t.edit);
-    pending_->packed = std::move(t.packed);
-  }
-  return Status::ok();
+  return replay.finish(!scan.damage.empty() && scan.damage.back().second == data.size());
 }
 
 void Store::mark_readable() {

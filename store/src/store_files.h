@@ -6,7 +6,7 @@
 #include <string_view>
 
 #include "store/env.h"
-#include "store/status.h"
+#include "store/base/status.h"
 
 namespace hv {
 

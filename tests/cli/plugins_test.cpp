@@ -1,4 +1,4 @@
-// The plugins (store/plugin.h): commands that touch no image or VDB never load OpenImageIO
+// The plugins (store/base/plugin.h): commands that touch no image or VDB never load OpenImageIO
 // or OpenVDB, nor do hv synth, an ingest of PNG and EXR footage and a render job; a step
 // that needs OIIO (an OpenColorIO display) loads the image plugin, and a missing plugin is
 // one error naming it and where it was looked for.
@@ -40,7 +40,7 @@ std::string display_job(const ScratchDir& dir) {
 
 TEST(Plugins, CommandsWithoutImagesLoadNeitherOpenImageIONorOpenVDB) {
   ScratchDir dir("plugins");
-  // PNG and EXR footage is written and decoded by hv's own codecs (store/src/image_direct.h),
+  // PNG and EXR footage is written and decoded by hv's own codecs (store/image/image_direct.h),
   // rendered PNG frames encoded with libpng directly: none of these loads OIIO.
   const std::string synth = loaded_files("synth " + dir / "capture" + " --cameras 1 --width 32 --height 24 --frames 2");
   const std::string ingest = loaded_files("ingest -q " + dir / "capture/capture.toml " + dir / "store");

@@ -8,8 +8,8 @@
 
 #include "ingest/ingest.h"
 #include "ingest/synth/synth.h"
-#include "store/colour.h"
-#include "store/image_file.h"
+#include "store/model/colour.h"
+#include "store/image/image_file.h"
 #include "tests/support/synth_store.h"
 #include "tests/support/test_support.h"
 

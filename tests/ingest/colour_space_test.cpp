@@ -13,7 +13,7 @@
 #include "ingest/capture.h"
 #include "ingest/frame_images.h"
 #include "ingest/synth/synth.h"
-#include "store/colour.h"
+#include "store/model/colour.h"
 #include "tests/support/synth_store.h"
 #include "tests/support/test_support.h"
 

@@ -1,8 +1,8 @@
-// The huge-page re-exec's decisions (jobs/src/huge_pages.h); every CLI test that runs a
+// The huge-page re-exec's decisions (jobs/system/huge_pages.h); every CLI test that runs a
 // frame command goes through the re-exec itself.
 #include <gtest/gtest.h>
 
-#include "jobs/src/huge_pages.h"
+#include "jobs/system/huge_pages.h"
 
 namespace hv {
 namespace {

@@ -393,6 +393,85 @@ TEST_F(ServeTest, PaintCutUndoRedoSaveAndTheJobReplaysBitIdentically) {
   }
 }
 
+// The basic tools on a virtual view (ops.select view = the view's render step), and the
+// progress of the Apply arriving as server-sent events (/api/events).
+TEST_F(ServeTest, AMarqueeOnAVirtualViewSelectsWhatItEnclosesAndProgressStreams) {
+  const std::string store = fresh_store("s");
+  const std::string job = dir_ / "edit.toml";
+  const json virt = virtual_view({0.6, 1.6, 1.4}, {-1.1, 0.9, -0.6}, 200, 150);
+  int w = 0, h = 0;
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  std::string shown_mask;
+  {
+    Served sv(store, job);
+    auto ids = sv.post("/api/view", {{"frame", 0}, {"view", virt}, {"mode", "ids"}});
+    ASSERT_EQ(ids->status, 200) << ids->body;
+    const std::vector<uint8_t> id_px = decode_png(ids->body, dir_.path(), &w, &h);
+    const std::vector<bool> fig = figure_pixels(id_px, w, h);
+    x0 = w, y0 = h, x1 = -1, y1 = -1;
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        if (fig[y * w + x]) x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+      }
+    }
+    ASSERT_GT(x1 - x0, 8);
+    // Progress as the page reads it: events until the Apply has started and ended.
+    std::vector<json> events;
+    std::thread listen([&] {
+      httplib::Client c("127.0.0.1", sv.port);
+      c.set_read_timeout(60, 0);
+      std::string buf;
+      bool saw_busy = false;
+      c.Get("/api/events", sv.headers(), [&](const char* data, size_t n) {
+        buf.append(data, n);
+        for (size_t e = buf.find("\n\n"); e != std::string::npos; e = buf.find("\n\n")) {
+          const std::string ev = buf.substr(0, e);
+          buf.erase(0, e + 2);
+          if (ev.rfind("data: ", 0) != 0) continue;
+          events.push_back(json::parse(ev.substr(6)));
+          saw_busy = saw_busy || events.back().value("busy", false);
+          if (saw_busy && !events.back().value("busy", true)) return false;  // it ended
+        }
+        return true;
+      });
+    });
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the stream is open
+    auto r = sv.post("/api/apply", {{"steps", {{{"op", "ops.select"}, {"comment", "a marquee on a virtual view"},
+        {"options", {{"name", "box"}, {"tool", "marquee"}, {"view", virt}, {"frame", 0}, {"frames", {0, 1}},
+                     {"rect", {x0, y0, x1, y1}}}}}}}});
+    ASSERT_TRUE(r) << httplib::to_string(r.error());
+    ASSERT_EQ(r->status, 200) << r->body;
+    listen.join();
+    ASSERT_GE(events.size(), 2u);
+    EXPECT_TRUE(std::any_of(events.begin(), events.end(), [](const json& e) { return e.value("busy", false); }));
+    EXPECT_FALSE(events.back().value("busy", true));
+    // What the marquee encloses in its view is selected, hidden surfaces included; what
+    // lies outside it is not (a splat's rim of 2 pixels aside).
+    shown_mask = sv.post("/api/view", {{"frame", 0}, {"view", virt}, {"mode", "mask"}, {"selection", "box"}})->body;
+    const std::vector<uint8_t> px = decode_png(shown_mask, dir_.path(), &w, &h);
+    size_t in = 0, in_sel = 0, out = 0, out_sel = 0;
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        const bool sel = px[4 * (static_cast<size_t>(y) * w + x)] > 127;
+        if (x >= x0 + 2 && x <= x1 - 2 && y >= y0 + 2 && y <= y1 - 2) in++, in_sel += sel;
+        if (x < x0 - 3 || x > x1 + 3 || y < y0 - 3 || y > y1 + 3) out++, out_sel += sel;
+      }
+    }
+    std::printf("[ figures  ] marquee on a virtual view: %.2f %% of its inside selected, %.3f %% of its outside\n",
+                100.0 * in_sel / in, 100.0 * out_sel / out);
+    EXPECT_GE(in_sel, in * 98 / 100);
+    EXPECT_LE(out_sel, out / 200);
+    ASSERT_EQ(sv.post("/api/save", json::object())->status, 200);
+  }
+  // The saved step names the view's render step, and hv run replays it bit for bit.
+  const std::string text = test::read_text(job);
+  EXPECT_NE(text.find("view = 2"), std::string::npos) << text;
+  const std::string replay = fresh_store("replay");
+  const test::RunResult run = test::run_hv("run " + job + " --set store=" + replay + " --mem 256M -q");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_EQ(test::store_digest(replay), test::store_digest(store));
+}
+
 TEST_F(ServeTest, TheRenderPanelRunsARenderStepUnderTheJobsFolderAndKeepsIt) {
   const std::string store = fresh_store("s");
   const std::string job = dir_ / "edit.toml";
@@ -457,6 +536,42 @@ TEST_F(ServeTest, ACancelledRunWritesNothing) {
   ASSERT_TRUE(run_job(parsed, ro, &rest).is_ok());
   EXPECT_EQ(rest.units_skipped, 1);  // the selection, committed before the cancel
   EXPECT_TRUE(fs::exists(dir_ / "c-1.png"));
+  // Cancelled inside a graph cut (the runner asks once before the step, the cut between
+  // its parts): the step stops, its transaction is aborted, the store reads as it did.
+  {
+    const std::string store1 = fresh_store("s1");
+    const Job cut_job = job_at(dir_ / "cut.toml",
+                               "[job]\nstore = \"" + store1 + "\"\n[[step]]\nop = \"ops.select.graphcut\"\nname = \"fig\"\n"
+                               "roi = [-2.0, 0.0, -1.3, 1.0, 2.0, 0.1]\n"
+                               "object = [-1.1, 1.2, -0.6, 0, -1.1, 1.6, -0.6, 0, -1.1, 0.5, -0.6, 0]\n"
+                               "background = [-1.8, 0.02, -0.6, 0, 0.0, 0.02, -0.6, 0, -0.5, 0.02, -1.0, 0]\n"
+                               "radius = 0.08\n");
+    // Checks: the runner's before the step (1), the cut's before each of the 2 frames it
+    // reads (2, 3), before its graph is built (4), before the max-flow (5), after it (6).
+    for (int at : {2, 3, 4, 5, 6}) {
+      int calls = 0;
+      RunOptions co;
+      co.mem_bytes = size_t{256} << 20;
+      co.journal = dir_ / "cut.journal";
+      fs::remove(co.journal);
+      co.cancelled = [&calls, at] { return ++calls >= at; };
+      RunReport cr;
+      const Status cs = run_job(cut_job, co, &cr);
+      EXPECT_TRUE(cs.is_busy()) << at << ": " << cs.to_string();
+      EXPECT_NE(cs.message().find("graph cut was stopped"), std::string::npos) << cs.to_string();
+      EXPECT_EQ(test::store_digest(store1), test::store_digest(synth_->store));
+    }
+    int calls = 0;  // and uncancelled, the same job cuts
+    RunOptions co;
+    co.mem_bytes = size_t{256} << 20;
+    co.journal = dir_ / "cut.journal";
+    fs::remove(co.journal);
+    co.cancelled = [&calls] { return ++calls > 1000; };
+    RunReport cr;
+    const Status cs = run_job(cut_job, co, &cr);
+    EXPECT_TRUE(cs.is_ok()) << cs.to_string();
+    EXPECT_EQ(calls, 6);
+  }
   // The page's Cancel while a cut runs: either it came in time, and the store reads as it
   // did, or the cut had finished. Nothing else.
   const std::string store2 = fresh_store("s2");

@@ -1,6 +1,6 @@
-// The sRGB encoder by tables (store/colour.h): the same 8-bit code as the curve itself
+// The sRGB encoder by tables (store/model/colour.h): the same 8-bit code as the curve itself
 // for every float a frame can hold, and the standard's values.
-#include "store/colour.h"
+#include "store/model/colour.h"
 
 #include <gtest/gtest.h>
 

@@ -1,8 +1,8 @@
-// hv's own PNG, JPEG and EXR decoders (store/src/image_direct.h) give the pixels
+// hv's own PNG, JPEG and EXR decoders (store/image/image_direct.h) give the pixels
 // OpenImageIO gives for the same file, bit for bit, for every type a caller asks; what they
 // leave to the plugin (alpha PNGs) still opens through open_image_reader; and the files
 // hv's own writers make read back in OIIO as the values written.
-#include "store/src/image_direct.h"
+#include "store/image/image_direct.h"
 
 #include <gtest/gtest.h>
 

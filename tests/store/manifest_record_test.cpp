@@ -7,7 +7,7 @@
 
 #include <cstring>
 
-#include "store/camera.h"
+#include "store/model/camera.h"
 #include "store/src/block_list.h"
 
 namespace hv {

@@ -1,7 +1,7 @@
-// NeighbourGrid (store/neighbour_grid.h) answers the bounded k-NN query exactly: the same
+// NeighbourGrid (store/spatial/neighbour_grid.h) answers the bounded k-NN query exactly: the same
 // points, distances and order (equal distances by lower index) as a scan of every point,
 // and the same points as nanoflann where no two distances tie.
-#include "store/neighbour_grid.h"
+#include "store/spatial/neighbour_grid.h"
 
 #include <gtest/gtest.h>
 
@@ -12,7 +12,7 @@
 #include <utility>
 #include <vector>
 
-#include "store/surfel_kdtree.h"
+#include "store/spatial/surfel_kdtree.h"
 
 namespace hv {
 namespace {

@@ -1,6 +1,6 @@
-// knn_within (store/surfel_kdtree.h) returns exactly what nanoflann's plain k-NN query
+// knn_within (store/spatial/surfel_kdtree.h) returns exactly what nanoflann's plain k-NN query
 // filtered by the radius returns: the same points in the same order, ties included.
-#include "store/surfel_kdtree.h"
+#include "store/spatial/surfel_kdtree.h"
 
 #include <gtest/gtest.h>
 

@@ -4,8 +4,8 @@
 #include <random>
 #include <vector>
 
-#include "store/grid.h"
-#include "store/hypersurfel.h"
+#include "store/model/grid.h"
+#include "store/model/hypersurfel.h"
 
 namespace hv::test {
 

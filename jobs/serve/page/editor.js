@@ -41,27 +41,31 @@ function say(text, isError) {
   m.className = isError ? 'error' : '';
 }
 
-// --- busy indicator: shown with the step's name when something takes over 0.3 s
-let busyTimer = null, progressTimer = null;
+// --- busy indicator: shown with the step's name when something takes over 0.3 s; the
+// server's progress arrives as server-sent events (/api/events) while it is shown.
+let busyTimer = null, progressEvents = null;
+function showProgress(p) {
+  if (p.busy && p.what) {
+    $('spinner-what').textContent = p.what + (p.total ? ` ${p.done}/${p.total} ${p.unit || ''}` : '');
+  }
+  $('cancel').hidden = !(p.busy && p.cancellable);
+}
 function busy(what) {
   clearTimeout(busyTimer);
   busyTimer = setTimeout(() => {
     $('spinner-what').textContent = what;
     $('spinner').hidden = false;
-    progressTimer = setInterval(async () => {
-      try {
-        const p = await apiJson('/api/progress');
-        if (p.busy && p.what) {
-          $('spinner-what').textContent = p.what + (p.total ? ` ${p.done}/${p.total} ${p.unit || ''}` : '');
-        }
-        $('cancel').hidden = !(p.busy && p.cancellable);
-      } catch (e) { /* the action's own request reports errors */ }
-    }, 250);
+    if (progressEvents) progressEvents.close();
+    progressEvents = new EventSource('/api/events?token=' + encodeURIComponent(token));
+    progressEvents.onmessage = (e) => { try { showProgress(JSON.parse(e.data)); } catch (err) { /* a partial event */ } };
+    // The action's own request reports errors; a lost stream only stops the updates.
+    progressEvents.onerror = () => { if (progressEvents) progressEvents.close(); progressEvents = null; };
   }, 300);
 }
 function idle() {
   clearTimeout(busyTimer);
-  clearInterval(progressTimer);
+  if (progressEvents) progressEvents.close();
+  progressEvents = null;
   $('spinner').hidden = true;
   $('cancel').hidden = true;
 }
@@ -230,8 +234,8 @@ function onDown(ev) {
     return;
   }
   const p = pixelOf(ev);
-  if ((t === 'slice' || selectTools.includes(t)) && ui.camera === 'virtual') {
-    say(`draw the ${t === 'slice' ? 'slice line' : t} on a capture camera's view`, true);
+  if (t === 'slice' && ui.camera === 'virtual') {
+    say('draw the slice line on a capture camera\'s view', true);
     return;
   }
   ui.drawing = { role: t, view: currentView(1), frame: ui.frame,
@@ -301,15 +305,17 @@ function onWheel(ev) {
   ui.wheelTimer = setTimeout(() => render(1), 200);
 }
 
-// The basic tools (Sect. 4.1, ops.select): a marquee, lasso or brush drawn on a capture
-// camera's view, in that camera's own pixels; applied at once.
+// The basic tools (Sect. 4.1, ops.select): a marquee, lasso or brush drawn on a view and
+// applied at once. On a capture camera's view the points go in that camera's own pixels;
+// on a virtual view, in the view's, and the view becomes a render step of the job that
+// the select step names (view), as strokes do.
 async function select(s) {
-  const c = captureCamera(s.view.camera);
-  const k = c.width / s.view.width;
+  const c = s.view.camera ? captureCamera(s.view.camera) : null;
+  const k = c ? c.width / s.view.width : 1;
   const px = s.points.map((v) => round6(v * k));
   const name = $('sel-name').value.trim(), mode = $('sel-mode').value;
   const frames = [Number($('sel-first').value), Number($('sel-last').value)];
-  const options = { name, mode, tool: s.role, camera: c.name };
+  const options = c ? { name, mode, tool: s.role, camera: c.name } : { name, mode, tool: s.role, view: s.view, frame: s.frame };
   if (s.role === 'marquee') {
     options.rect = [Math.min(px[0], px[2]), Math.min(px[1], px[3]), Math.max(px[0], px[2]), Math.max(px[1], px[3])];
     options.frames = frames;
@@ -322,7 +328,8 @@ async function select(s) {
     options.frame = s.frame;
     options.radius = Number($('sel-radius').value);
   }
-  const comment = `${s.role} (${mode}) '${name}' drawn on ${c.name}${s.role === 'brush' ? ' at frame ' + s.frame : ', frames ' + frames.join('-')} (hv serve).`;
+  const where = c ? c.name : `a virtual view at frame ${s.frame}`;
+  const comment = `${s.role} (${mode}) '${name}' drawn on ${where}${s.role === 'brush' ? (c ? ' at frame ' + s.frame : '') : ', frames ' + frames.join('-')} (hv serve).`;
   if (await applySteps([{ op: 'ops.select', options, comment }], 'select', 'sel-error')) {
     $('selection').value = name;
     if ($('mode').value === 'plain') $('mode').value = 'selection';
