@@ -14,7 +14,8 @@ std::unique_ptr<draco::PointCloud> build(const std::vector<Hypersurfel>& s, bool
   draco::PointCloudBuilder b;
   b.Start(static_cast<draco::PointIndex::ValueType>(s.size()));
   const int pos = b.AddAttribute(draco::GeometryAttribute::POSITION, 3, draco::DT_FLOAT32);
-  const int nrm = normals ? b.AddAttribute(draco::GeometryAttribute::NORMAL, 3, draco::DT_FLOAT32) : -1;
+  const int nrm =
+      normals ? b.AddAttribute(draco::GeometryAttribute::NORMAL, 3, draco::DT_FLOAT32) : -1;
   const int col = b.AddAttribute(draco::GeometryAttribute::COLOR, 3, draco::DT_UINT8);
   for (size_t i = 0; i < s.size(); ++i) {
     const draco::PointIndex p(static_cast<uint32_t>(i));
@@ -62,11 +63,13 @@ DracoResult draco_encode(const std::vector<Hypersurfel>& s, int position_bits, i
   draco::Decoder dec;
   auto out = dec.DecodePointCloudFromBuffer(&db);
   if (!out.ok()) return r;
-  const draco::PointAttribute* pa = out.value()->GetNamedAttribute(draco::GeometryAttribute::POSITION);
+  const draco::PointAttribute* pa =
+      out.value()->GetNamedAttribute(draco::GeometryAttribute::POSITION);
   for (size_t i = 0; i < s.size(); ++i) {
     float p[3];
     pa->GetMappedValue(draco::PointIndex(static_cast<uint32_t>(i)), p);
-    for (int a = 0; a < 3; ++a) r.max_pos_error = std::max(r.max_pos_error, std::abs(double(p[a]) - s[i].position[a]));
+    for (int a = 0; a < 3; ++a)
+      r.max_pos_error = std::max(r.max_pos_error, std::abs(double(p[a]) - s[i].position[a]));
   }
   return r;
 }

@@ -48,25 +48,23 @@
 //                   /bin/true, and of a tiny hv synth that loads the image plugin
 #include <fcntl.h>
 #include <malloc.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <map>
-#include <tuple>
 #include <nlohmann/json.hpp>
 #include <sstream>
-
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
-
-#include <algorithm>
-#include <atomic>
-#include <cmath>
+#include <tuple>
 
 #include "bench/draco_codec.h"
 #ifdef HV_BENCH_HAVE_OPEN3D
@@ -76,21 +74,21 @@
 #include "bench/pcl_mincut.h"
 #endif
 #include "bench/quality.h"
-#include "ingest/frame_images.h"
-#include "store/image/image_file.h"
 #include "bench/startup.h"
+#include "ingest/frame_images.h"
 #include "ingest/ingest.h"
 #include "ingest/msr_import.h"
+#include "ingest/synth/synth.h"
 #include "jobs/job.h"
 #include "jobs/operators/support/screen_strokes.h"
-#include "ingest/synth/synth.h"
-#include "jobs/system/resources.h"
 #include "jobs/runner.h"
 #include "jobs/system/huge_pages.h"
-#include "ops/ops.h"
+#include "jobs/system/resources.h"
 #include "ops/media.h"
+#include "ops/ops.h"
 #include "render/render.h"
 #include "render/shadow.h"
+#include "store/image/image_file.h"
 #include "store/spatial/neighbour_grid.h"
 #include "store/spatial/surfel_kdtree.h"
 
@@ -99,8 +97,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 struct Bench {
   std::string dir = "/tmp/hv-bench";
@@ -112,7 +111,8 @@ struct Bench {
   double ingest_bytes_per_s = 0;
   uint64_t ingest_bytes = 0;
 
-  void report(const std::string& workload, const std::string& metric, double value, const std::string& unit) {
+  void report(const std::string& workload, const std::string& metric, double value,
+              const std::string& unit) {
     std::printf("%-16s %-34s %14.3f %s\n", workload.c_str(), metric.c_str(), value, unit.c_str());
     std::fflush(stdout);
     results[workload][metric] = value;
@@ -122,14 +122,18 @@ struct Bench {
     std::string workload, metric;
     double value;
   };
-  std::vector<Ratio> ratios;  // every figure in "x": hv beside a peer or a limit, printed again by --compare
-  std::string quality_capture;  // --capture: the quality workload's footage ("": the synthetic capture)
-  std::string measured_store;   // --store: store_open measures this store's open instead of its own
+  std::vector<Ratio>
+      ratios;  // every figure in "x": hv beside a peer or a limit, printed again by --compare
+  std::string
+      quality_capture;  // --capture: the quality workload's footage ("": the synthetic capture)
+  std::string measured_store;  // --store: store_open measures this store's open instead of its own
   int quality_frame = -1;
-  double quality_depth_error = -1;  // --depth-error: every camera's, else the capture's
+  double quality_depth_error = -1;     // --depth-error: every camera's, else the capture's
   std::string quality_codec = "zstd";  // --codec: the tile codec of the quality workload's stores
-  std::string quality_grazing = "clamp";  // --grazing: the quality workload's ingest (clamp or drop)
-  SplatOptions quality_splat;  // --splat-scale, --lowpass, --cutoff, --colour-power, --view-power, --boundary-alpha, --depth-tolerance
+  std::string quality_grazing =
+      "clamp";                 // --grazing: the quality workload's ingest (clamp or drop)
+  SplatOptions quality_splat;  // --splat-scale, --lowpass, --cutoff, --colour-power, --view-power,
+                               // --boundary-alpha, --depth-tolerance
   std::string capture_path() const { return dir + "/capture/capture.toml"; }
   std::string store_path() const { return dir + "/store"; }
 
@@ -175,9 +179,10 @@ struct Bench {
     }
     QualityOptions o;
     o.frame = quality_frame;
-    if (!parse_codec(quality_codec, &o.codec)) return Status::invalid_argument("--codec '" + quality_codec + "'");
-    o.ingest.backproject.grazing =
-        quality_grazing == "drop" ? BackprojectOptions::Grazing::kDrop : BackprojectOptions::Grazing::kClamp;
+    if (!parse_codec(quality_codec, &o.codec))
+      return Status::invalid_argument("--codec '" + quality_codec + "'");
+    o.ingest.backproject.grazing = quality_grazing == "drop" ? BackprojectOptions::Grazing::kDrop
+                                                             : BackprojectOptions::Grazing::kClamp;
     o.splat = quality_splat;
     if (quality_depth_error >= 0) {
       for (CaptureCamera& cc : cap.cameras) cc.depth_error = quality_depth_error;
@@ -228,8 +233,8 @@ struct Bench {
     std::filesystem::remove_all(small);
     std::vector<StartupFigure> figs;
     std::string err;
-    if (!time_processes({{hv, "synth", small + "/capture", "--cameras", "1", "--width", "32", "--height", "24",
-                          "--frames", "2"},
+    if (!time_processes({{hv, "synth", small + "/capture", "--cameras", "1", "--width", "32",
+                          "--height", "24", "--frames", "2"},
                          {hv, "ingest", small + "/capture/capture.toml", small + "/store"}},
                         1, &figs, &err)) {
       return Status::io_error(err);
@@ -246,8 +251,8 @@ struct Bench {
       return Status::io_error(err);
     }
     std::filesystem::remove_all(small + "/capture");
-    if (!time_processes({{hv, "synth", small + "/capture", "--cameras", "1", "--width", "32", "--height", "24",
-                          "--frames", "2"}},
+    if (!time_processes({{hv, "synth", small + "/capture", "--cameras", "1", "--width", "32",
+                          "--height", "24", "--frames", "2"}},
                         5, &figs, &err)) {
       return Status::io_error(err);
     }
@@ -270,7 +275,8 @@ struct Bench {
     for (size_t i = 0; i < chunk.size(); ++i) chunk[i] = static_cast<char>(i * 2654435761u >> 13);
     const auto t0 = Clock::now();
     for (uint64_t done = 0; done < ingest_bytes; done += chunk.size()) {
-      HV_RETURN_IF_ERROR(f->append(std::string_view(chunk).substr(0, std::min<uint64_t>(chunk.size(), ingest_bytes - done))));
+      HV_RETURN_IF_ERROR(f->append(std::string_view(chunk).substr(
+          0, std::min<uint64_t>(chunk.size(), ingest_bytes - done))));
     }
     HV_RETURN_IF_ERROR(f->sync());
     const double s = since(t0);
@@ -311,7 +317,8 @@ struct Bench {
         auto& f = files[b.segment];
         if (!f) {
           char name[32];
-          std::snprintf(name, sizeof(name), "/%06llu.hvseg", static_cast<unsigned long long>(b.segment));
+          std::snprintf(name, sizeof(name), "/%06llu.hvseg",
+                        static_cast<unsigned long long>(b.segment));
           HV_RETURN_IF_ERROR(Env::posix()->new_random_access_file(store_path() + name, &f));
         }
         HV_RETURN_IF_ERROR(f->read(b.offset, b.size, &buf));
@@ -374,8 +381,10 @@ struct Bench {
     };
     uint64_t samples = 0;
     SliceStats st;
-    if (warm) HV_RETURN_IF_ERROR(pass(&samples, &st));
-    else drop_page_cache();
+    if (warm)
+      HV_RETURN_IF_ERROR(pass(&samples, &st));
+    else
+      drop_page_cache();
     samples = 0;
     st = SliceStats{};
     const auto t0 = Clock::now();
@@ -403,8 +412,10 @@ struct Bench {
         }
         frame_bytes.push_back(bytes);
       }
-      const uint64_t largest = frame_bytes.empty() ? 0 : *std::max_element(frame_bytes.begin(), frame_bytes.end());
-      std::vector<char> from(largest, 1), to(largest, 0);  // both written once: no page faults timed
+      const uint64_t largest =
+          frame_bytes.empty() ? 0 : *std::max_element(frame_bytes.begin(), frame_bytes.end());
+      std::vector<char> from(largest, 1),
+          to(largest, 0);  // both written once: no page faults timed
       uint64_t copied = 0;
       const auto t1 = Clock::now();
       for (int k = 0; k < slice_passes; ++k) {  // as many passes as the slice's
@@ -414,7 +425,8 @@ struct Bench {
         }
       }
       const double copy = since(t1);
-      if (largest > 0 && to[largest / 2] != 1) return Status::corruption("slice_warm: the memcpy peer copied nothing");
+      if (largest > 0 && to[largest / 2] != 1)
+        return Status::corruption("slice_warm: the memcpy peer copied nothing");
       report(w, "memcpy_same_decoded_bytes_MB_per_s", copied / copy / 1e6, "MB/s");
       report(w, "slice_time_over_memcpy_time", secs / copy, "x");
     }
@@ -436,7 +448,8 @@ struct Bench {
             auto& fh = files[b.segment];
             if (!fh) {
               char name[32];
-              std::snprintf(name, sizeof(name), "/%06llu.hvseg", static_cast<unsigned long long>(b.segment));
+              std::snprintf(name, sizeof(name), "/%06llu.hvseg",
+                            static_cast<unsigned long long>(b.segment));
               HV_RETURN_IF_ERROR(Env::posix()->new_random_access_file(store_path() + name, &fh));
             }
             HV_RETURN_IF_ERROR(fh->read(b.offset, b.size, &buf));
@@ -445,8 +458,8 @@ struct Bench {
       }
       const double plain = since(t1);
       if (plain_bytes != st.bytes_read) {
-        return Status::corruption("slice_cold: the peer read " + std::to_string(plain_bytes) + " bytes, the slices " +
-                                  std::to_string(st.bytes_read));
+        return Status::corruption("slice_cold: the peer read " + std::to_string(plain_bytes) +
+                                  " bytes, the slices " + std::to_string(st.bytes_read));
       }
       report(w, "plain_read_same_bytes_MB_per_s", plain_bytes / plain / 1e6, "MB/s");
       report(w, "slice_time_over_plain_read_time", secs / plain, "x");
@@ -495,7 +508,10 @@ struct Bench {
           splat_render(in, cam, so, &img, &st, scratch);
           if (rep == 0 || st.seconds < best.seconds) best = st;
         }
-        const std::string w = name + "/t" + std::to_string(t) + (variant == 2 ? "/view_weighted_depth_error" : weighted ? "/view_weighted" : "");
+        const std::string w = name + "/t" + std::to_string(t) +
+                              (variant == 2 ? "/view_weighted_depth_error"
+                               : weighted   ? "/view_weighted"
+                                            : "");
         report(w, "seconds", best.seconds, "s");
         report(w, "splats_per_s", in.size() / best.seconds / 1e6, "M/s");
         report(w, "fragments_per_splat", double(best.fragments) / in.size(), "");
@@ -509,10 +525,13 @@ struct Bench {
     HV_RETURN_IF_ERROR(open_store(size_t{1} << 30, &s));
     std::vector<SliceSample> all;
     const StoreSummary sum = s->summary();
-    HV_RETURN_IF_ERROR(read_slice(*s, Hyperslice::time_range(*sum.frames.begin(), *sum.frames.rbegin(),
-                                                            s->options().grid.fps), 0, &all, nullptr));
-    const Camera cam = pinhole(1024, 768, 60, look_at(0, Eigen::Vector3d(1.5, 1.8, 2.2), Eigen::Vector3d(0, 1, -1),
-                                                      Eigen::Vector3d(0, 1, 0)));
+    HV_RETURN_IF_ERROR(read_slice(
+        *s,
+        Hyperslice::time_range(*sum.frames.begin(), *sum.frames.rbegin(), s->options().grid.fps), 0,
+        &all, nullptr));
+    const Camera cam = pinhole(1024, 768, 60,
+                               look_at(0, Eigen::Vector3d(1.5, 1.8, 2.2), Eigen::Vector3d(0, 1, -1),
+                                       Eigen::Vector3d(0, 1, 0)));
     SplatScratch scratch;  // kept from render to render, as a render job keeps it
     for (size_t n : {size_t{1000000}, size_t{10000000}}) {
       std::vector<SliceSample> in(n);
@@ -550,8 +569,8 @@ struct Bench {
       std::unique_ptr<Store> s;
       HV_RETURN_IF_ERROR(Store::open(Env::posix(), work, OpenMode::kWriter, 256 << 20, &s));
       const float x_max = xs[static_cast<size_t>(fraction * (xs.size() - 1))];
-      const BoxRegion block(Eigen::Vector3d(-1e9, -1e9, -1e9), Eigen::Vector3d(x_max, 1e9, 1e9), 0, 1 << 27,
-                            s->options().grid.fps);
+      const BoxRegion block(Eigen::Vector3d(-1e9, -1e9, -1e9), Eigen::Vector3d(x_max, 1e9, 1e9), 0,
+                            1 << 27, s->options().grid.fps);
       const auto t_sel = Clock::now();
       SelectStats ss;
       HV_RETURN_IF_ERROR(apply_selection(s.get(), "block", block, SelectMode::kReplace, &ss));
@@ -604,7 +623,8 @@ struct Bench {
       img->width = w;
       img->height = h;
       img->rgb.resize(3 * static_cast<size_t>(w) * h);
-      for (size_t i = 0; i < img->rgb.size(); ++i) img->rgb[i] = static_cast<uint8_t>((i * 7 + seed * 13) ^ (i >> 9));
+      for (size_t i = 0; i < img->rgb.size(); ++i)
+        img->rgb[i] = static_cast<uint8_t>((i * 7 + seed * 13) ^ (i >> 9));
       return img;
     };
     struct Case {
@@ -616,8 +636,8 @@ struct Bench {
                  {"composite/video", 320, 240, 100, 1.0, 0.003125, true}};
     for (const Case& c : cases) {
       MediaQuad q;
-      MediaQuad::from_centre(Eigen::Vector3d(0, 1.5, -2.9), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, 1, 0), c.width_m,
-                             c.width_m * c.h / c.w, &q);
+      MediaQuad::from_centre(Eigen::Vector3d(0, 1.5, -2.9), Eigen::Vector3d(0, 0, 1),
+                             Eigen::Vector3d(0, 1, 0), c.width_m, c.width_m * c.h / c.w, &q);
       MediaQuadOptions mo;
       mo.spacing_m = c.spacing_m;
       mo.first_frame = 0;
@@ -645,12 +665,15 @@ struct Bench {
       for (int i = 0; i <= n; ++i) {
         for (int j = 0; j <= n; ++j) {
           const double th = M_PI * i / n, ph = 2 * M_PI * j / n;
-          mesh.vertices.emplace_back(0.8 + 0.3 * std::sin(th) * std::cos(ph), 0.3 + 0.3 * std::cos(th),
+          mesh.vertices.emplace_back(0.8 + 0.3 * std::sin(th) * std::cos(ph),
+                                     0.3 + 0.3 * std::cos(th),
                                      -1.5 + 0.3 * std::sin(th) * std::sin(ph));
         }
       }
       auto at = [&](int i, int j) { return static_cast<uint32_t>(i * (n + 1) + j); };
-      auto uv = [&](int i, int j) { return Eigen::Vector2d(static_cast<double>(j) / n, 1 - static_cast<double>(i) / n); };
+      auto uv = [&](int i, int j) {
+        return Eigen::Vector2d(static_cast<double>(j) / n, 1 - static_cast<double>(i) / n);
+      };
       for (int i = 0; i < n; ++i) {
         for (int j = 0; j < n; ++j) {
           mesh.triangles.push_back({at(i, j), at(i + 1, j), at(i + 1, j + 1)});
@@ -667,7 +690,8 @@ struct Bench {
       const uint8_t grey[3] = {200, 200, 200};
       MediaMeshStats st;
       const auto t0 = Clock::now();
-      HV_RETURN_IF_ERROR(insert_media_mesh(s.get(), mesh, grey, texture.get(), mo, EditOptions{}, &st));
+      HV_RETURN_IF_ERROR(
+          insert_media_mesh(s.get(), mesh, grey, texture.get(), mo, EditOptions{}, &st));
       const double secs = since(t0);
       report("composite/mesh", "triangles", static_cast<double>(mesh.triangles.size()), "");
       report("composite/mesh", "samples", static_cast<double>(st.samples), "");
@@ -676,9 +700,11 @@ struct Bench {
     }
     // A frame with both quads and the sphere, rendered with and without shadows.
     std::vector<SliceSample> frame;
-    HV_RETURN_IF_ERROR(read_slice(*s, Hyperslice::time_range(12, 12, s->options().grid.fps), 0, &frame, nullptr));
-    const Camera cam = pinhole(1024, 768, 60, look_at(0, Eigen::Vector3d(1.5, 1.8, 2.2), Eigen::Vector3d(0, 1, -1),
-                                                      Eigen::Vector3d(0, 1, 0)));
+    HV_RETURN_IF_ERROR(
+        read_slice(*s, Hyperslice::time_range(12, 12, s->options().grid.fps), 0, &frame, nullptr));
+    const Camera cam = pinhole(1024, 768, 60,
+                               look_at(0, Eigen::Vector3d(1.5, 1.8, 2.2), Eigen::Vector3d(0, 1, -1),
+                                       Eigen::Vector3d(0, 1, 0)));
     for (int t : threads) {
       SplatOptions so;
       so.threads = t;
@@ -709,14 +735,15 @@ struct Bench {
 
   // A render.splat job of the default orbit over every frame of `store` (PNGs only):
   // job file PREFIX-job.toml, frames PREFIX-out/, a fresh journal PREFIX-job.journal.
-  Status run_orbit_render(const std::string& store, int width, int height, const std::string& prefix,
-                          RunOptions ro, RunReport* rr) {
+  Status run_orbit_render(const std::string& store, int width, int height,
+                          const std::string& prefix, RunOptions ro, RunReport* rr) {
     const std::string job = prefix + "-job.toml";
     {
       std::ofstream f(job);
-      f << "[job]\nstore = \"" << store << "\"\n\n[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\n"
-        << "camera = \"orbit\"\nwidth = " << width << "\nheight = " << height << "\nexr = false\noutput = \""
-        << prefix << "-out/f-{frame:04}\"\n";
+      f << "[job]\nstore = \"" << store
+        << "\"\n\n[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\n"
+        << "camera = \"orbit\"\nwidth = " << width << "\nheight = " << height
+        << "\nexr = false\noutput = \"" << prefix << "-out/f-{frame:04}\"\n";
     }
     Job j;
     HV_RETURN_IF_ERROR(parse_job(job, {}, &j));
@@ -768,7 +795,8 @@ struct Bench {
     std::unique_ptr<Store> st;
     HV_RETURN_IF_ERROR(Store::open(Env::posix(), path, OpenMode::kReadOnly, size_t{16} << 20, &st));
     const struct mallinfo2 after = mallinfo2();
-    const double held = static_cast<double>(after.uordblks + after.hblkhd) - static_cast<double>(before.uordblks + before.hblkhd);
+    const double held = static_cast<double>(after.uordblks + after.hblkhd) -
+                        static_cast<double>(before.uordblks + before.hblkhd);
     uint64_t blocks = 0, tile_bytes = 0, coded = 0;
     for (const TileKey& k : st->tile_keys()) {
       const TileMeta* m = st->tile_meta(k);
@@ -778,11 +806,14 @@ struct Bench {
     }
     report(w, "tiles", static_cast<double>(st->tile_keys().size()), "");
     report(w, "blocks", static_cast<double>(blocks), "");
-    report(w, "tile_bytes_per_block", static_cast<double>(tile_bytes) / std::max<uint64_t>(1, blocks), "B");
-    report(w, "index_coded_bytes_per_block", static_cast<double>(coded) / std::max<uint64_t>(1, blocks), "B");
+    report(w, "tile_bytes_per_block",
+           static_cast<double>(tile_bytes) / std::max<uint64_t>(1, blocks), "B");
+    report(w, "index_coded_bytes_per_block",
+           static_cast<double>(coded) / std::max<uint64_t>(1, blocks), "B");
     report(w, "read_heap_MiB_held", held / 1048576.0, "MiB");
     report(w, "read_heap_bytes_per_block", held / std::max<uint64_t>(1, blocks), "B");
-    report(w, "read_heap_share_of_tile_bytes", 100.0 * held / std::max<uint64_t>(1, tile_bytes), "%");
+    report(w, "read_heap_share_of_tile_bytes", 100.0 * held / std::max<uint64_t>(1, tile_bytes),
+           "%");
     return Status::ok();
   }
 
@@ -812,7 +843,8 @@ struct Bench {
                 b[k].t = static_cast<float>((slab * g.cell_frames + i) / g.fps);
                 b[k].id = (static_cast<uint64_t>(slab * g.cell_frames + i) << 32) | (x * 8 + k);
               }
-              HV_RETURN_IF_ERROR(st->append_block(encode_tile_block(g, so.codec, 1, key, b.data(), b.size())));
+              HV_RETURN_IF_ERROR(
+                  st->append_block(encode_tile_block(g, so.codec, 1, key, b.data(), b.size())));
             }
           }
           HV_RETURN_IF_ERROR(st->commit_txn());
@@ -828,7 +860,8 @@ struct Bench {
         std::unique_ptr<Store> st;
         const auto t0 = Clock::now();
         HV_RETURN_IF_ERROR(Store::open(Env::posix(), path, mode, size_t{16} << 20, &st));
-        report(w, std::string(mode == OpenMode::kReadOnly ? "read" : "writer") + "_open_ms", 1e3 * since(t0), "ms");
+        report(w, std::string(mode == OpenMode::kReadOnly ? "read" : "writer") + "_open_ms",
+               1e3 * since(t0), "ms");
       }
       HV_RETURN_IF_ERROR(open_memory(w, path));
       report(w, "store_MiB", bytes / 1048576.0, "MiB");
@@ -882,14 +915,16 @@ struct Bench {
       std::filesystem::remove_all(base + "/render-out");
       if (frames <= 200) {
         std::unique_ptr<Store> st;
-        HV_RETURN_IF_ERROR(Store::open(Env::posix(), sdir, OpenMode::kReadOnly, size_t{16} << 20, &st));
+        HV_RETURN_IF_ERROR(
+            Store::open(Env::posix(), sdir, OpenMode::kReadOnly, size_t{16} << 20, &st));
         CutCase c;
         HV_RETURN_IF_ERROR(make_case(*st, "growth", frames, false, &c));
         c.options.max_graph_bytes = size_t{64} << 20;
         std::vector<uint64_t> sel;
         GraphCutStats gs;
         const auto t0 = Clock::now();
-        HV_RETURN_IF_ERROR(graphcut_select(*st, *c.roi, *c.object, *c.background, c.options, &sel, &gs));
+        HV_RETURN_IF_ERROR(
+            graphcut_select(*st, *c.roi, *c.object, *c.background, c.options, &sel, &gs));
         const double cut_s = since(t0);
         secs["windowed_cut"][frames] = cut_s;
         secs["windowed_cut_us_per_node"][frames] = 1e6 * cut_s / std::max<double>(1, gs.nodes);
@@ -899,13 +934,15 @@ struct Bench {
       for (const auto& [step, by] : secs) {
         if (!by.count(frames)) continue;
         const bool per_node = step.find("per_node") != std::string::npos;
-        report("growth/" + std::to_string(frames), per_node ? step : step + "_seconds", by.at(frames), per_node ? "us" : "s");
+        report("growth/" + std::to_string(frames), per_node ? step : step + "_seconds",
+               by.at(frames), per_node ? "us" : "s");
       }
     }
     for (const auto& [step, by] : secs) {
       for (int n : {25, 200}) {
         if (by.count(n) && by.count(8 * n)) {
-          report("growth/" + step, "time_" + std::to_string(8 * n) + "_over_" + std::to_string(n), by.at(8 * n) / by.at(n), "x");
+          report("growth/" + step, "time_" + std::to_string(8 * n) + "_over_" + std::to_string(n),
+                 by.at(8 * n) / by.at(n), "x");
         }
       }
     }
@@ -922,7 +959,8 @@ struct Bench {
     std::unique_ptr<SphereRegion> object, background;
     GraphCutOptions options;
   };
-  Status make_case(const Store& s, const std::string& name, int frames, bool whole_room, CutCase* c) {
+  Status make_case(const Store& s, const std::string& name, int frames, bool whole_room,
+                   CutCase* c) {
     const double fps = s.options().grid.fps;
     c->name = name;
     c->frames = frames;
@@ -937,7 +975,9 @@ struct Bench {
         const Eigen::Vector3d p(h.position[0], h.position[1], h.position[2]);
         lo = lo.cwiseMin(p);
         hi = hi.cwiseMax(p);
-        auto& b = bins.try_emplace(static_cast<int>(std::floor(p.y() / 0.1)), Eigen::Vector3d::Zero(), 0).first->second;
+        auto& b =
+            bins.try_emplace(static_cast<int>(std::floor(p.y() / 0.1)), Eigen::Vector3d::Zero(), 0)
+                .first->second;
         b.first += p;
         ++b.second;
       }
@@ -954,7 +994,8 @@ struct Bench {
         for (const Hypersurfel& h : fs) {
           if (h.label == kSynthFigure) continue;
           const Eigen::Vector3d p(h.position[0], h.position[1], h.position[2]);
-          auto key = std::make_tuple(int(std::floor(p.x() / 0.5)), int(std::floor(p.y() / 0.5)), int(std::floor(p.z() / 0.5)));
+          auto key = std::make_tuple(int(std::floor(p.x() / 0.5)), int(std::floor(p.y() / 0.5)),
+                                     int(std::floor(p.z() / 0.5)));
           auto& b = cells.try_emplace(key, Eigen::Vector3d::Zero(), 0).first->second;
           b.first += p;
           ++b.second;
@@ -991,10 +1032,12 @@ struct Bench {
     uint64_t inter = 0, uni = 0;
     for (int f = 0; f < c.frames; ++f) {
       std::vector<Hypersurfel> fs;
-      HV_RETURN_IF_ERROR(read_slice_surfels(s, Hyperslice::time_range(f, f, s.options().grid.fps), &fs, nullptr));
+      HV_RETURN_IF_ERROR(
+          read_slice_surfels(s, Hyperslice::time_range(f, f, s.options().grid.fps), &fs, nullptr));
       for (const Hypersurfel& h : fs) {
         if (!c.roi->contains(h)) continue;
-        const bool truth = h.label == kSynthFigure, got = std::binary_search(ids.begin(), ids.end(), sample_id(h));
+        const bool truth = h.label == kSynthFigure,
+                   got = std::binary_search(ids.begin(), ids.end(), sample_id(h));
         inter += truth && got;
         uni += truth || got;
       }
@@ -1020,7 +1063,9 @@ struct Bench {
       for (int t : threads) {
         GraphCutStats st;
         Status r;
-        tbb::task_arena(t).execute([&] { r = graphcut_select(*s, *c.roi, *c.object, *c.background, c.options, &sel, &st); });
+        tbb::task_arena(t).execute([&] {
+          r = graphcut_select(*s, *c.roi, *c.object, *c.background, c.options, &sel, &st);
+        });
         HV_RETURN_IF_ERROR(r);
         const std::string tt = "_t" + std::to_string(t);
         if (t == threads.front()) {
@@ -1035,7 +1080,8 @@ struct Bench {
       HV_RETURN_IF_ERROR(case_iou(*s, c, sel, &iou));
       report(w, "iou", iou, "");
       report(w, "selected", sel.size(), "");
-      report(w, "selection_digest", ids_digest(sel) % 1000000, "");  // the same labels give the same digest
+      report(w, "selection_digest", ids_digest(sel) % 1000000,
+             "");  // the same labels give the same digest
       if (sp.frames > 4) continue;
       // Refinement (Fig. 6): the first frame's object stroke and the background first, the
       // last frame's object stroke added.
@@ -1043,10 +1089,12 @@ struct Bench {
       for (const BrushDab& d : c.object->dabs()) (d.frame ? o2 : o1).push_back(d);
       const double fps = s->options().grid.fps;
       std::unique_ptr<GraphCutSession> session;
-      HV_RETURN_IF_ERROR(GraphCutSession::start(*s, *c.roi, SphereRegion(o1, c.object->radius(), fps),
-                                                SphereRegion(b1, c.background->radius(), fps), c.options, &session));
+      HV_RETURN_IF_ERROR(GraphCutSession::start(
+          *s, *c.roi, SphereRegion(o1, c.object->radius(), fps),
+          SphereRegion(b1, c.background->radius(), fps), c.options, &session));
       const GraphCutStats first = session->stats();
-      HV_RETURN_IF_ERROR(session->refine(SphereRegion(o2, c.object->radius(), fps), SphereRegion(b2, c.background->radius(), fps)));
+      HV_RETURN_IF_ERROR(session->refine(SphereRegion(o2, c.object->radius(), fps),
+                                         SphereRegion(b2, c.background->radius(), fps)));
       report(w, "first_cut_s", first.build_seconds + first.solve_seconds, "s");
       report(w, "refine_s", session->stats().build_seconds + session->stats().solve_seconds, "s");
     }
@@ -1070,7 +1118,8 @@ struct Bench {
     const size_t peak = peak_rss_bytes();
     c.options.max_graph_bytes = 0;
     t0 = Clock::now();
-    HV_RETURN_IF_ERROR(graphcut_select(*s, *c.roi, *c.object, *c.background, c.options, &whole, &sw));
+    HV_RETURN_IF_ERROR(
+        graphcut_select(*s, *c.roi, *c.object, *c.background, c.options, &whole, &sw));
     const double whole_secs = since(t0);
     double iou = 0, whole_iou = 0;
     HV_RETURN_IF_ERROR(case_iou(*s, c, sel, &iou));
@@ -1092,20 +1141,22 @@ struct Bench {
 
   // A 9-nearest query of every sample on `threads` threads, plain (r2 = 0) or within
   // squared distance r2 (knn_within); the points found, the seconds into *secs.
-  static uint64_t knn9_queries(const SurfelKdTree& tree, const std::vector<Hypersurfel>& fs, int threads, float r2,
-                               double* secs) {
+  static uint64_t knn9_queries(const SurfelKdTree& tree, const std::vector<Hypersurfel>& fs,
+                               int threads, float r2, double* secs) {
     std::atomic<uint64_t> found{0};
     const auto t0 = Clock::now();
     tbb::task_arena(threads).execute([&] {
-      tbb::parallel_for(tbb::blocked_range<size_t>(0, fs.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
-        uint32_t idx[9];
-        float d2[9];
-        uint64_t n = 0;
-        for (size_t i = r.begin(); i != r.end(); ++i) {
-          n += r2 > 0 ? knn_within(tree, fs[i].position, 9, r2, idx, d2) : tree.knnSearch(fs[i].position, 9, idx, d2);
-        }
-        found += n;
-      });
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, fs.size(), 4096),
+                        [&](const tbb::blocked_range<size_t>& r) {
+                          uint32_t idx[9];
+                          float d2[9];
+                          uint64_t n = 0;
+                          for (size_t i = r.begin(); i != r.end(); ++i) {
+                            n += r2 > 0 ? knn_within(tree, fs[i].position, 9, r2, idx, d2)
+                                        : tree.knnSearch(fs[i].position, 9, idx, d2);
+                          }
+                          found += n;
+                        });
     });
     *secs = since(t0);
     return found;
@@ -1118,7 +1169,8 @@ struct Bench {
     std::unique_ptr<Store> s;
     HV_RETURN_IF_ERROR(open_store(size_t{1} << 30, &s));
     std::vector<Hypersurfel> fs;
-    HV_RETURN_IF_ERROR(read_slice_surfels(*s, Hyperslice::time_range(0, 0, s->options().grid.fps), &fs, nullptr));
+    HV_RETURN_IF_ERROR(
+        read_slice_surfels(*s, Hyperslice::time_range(0, 0, s->options().grid.fps), &fs, nullptr));
     const SurfelCloud cloud{fs};
     auto t0 = Clock::now();
     SurfelKdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
@@ -1132,46 +1184,56 @@ struct Bench {
       report("kdtree", "knn9_M_queries_per_s_t" + std::to_string(t), fs.size() / secs / 1e6, "M/s");
       // The graph cut's query: the same 9 nearest, but only within r_I (knn_within).
       const uint64_t within = knn9_queries(tree, fs, t, r2, &secs);
-      report("kdtree", "knn9_within_r_M_queries_per_s_t" + std::to_string(t), fs.size() / secs / 1e6, "M/s");
-      if (t == threads.front()) report("kdtree", "knn9_within_r_mean_found", double(within) / fs.size(), "");
+      report("kdtree", "knn9_within_r_M_queries_per_s_t" + std::to_string(t),
+             fs.size() / secs / 1e6, "M/s");
+      if (t == threads.front())
+        report("kdtree", "knn9_within_r_mean_found", double(within) / fs.size(), "");
       std::atomic<uint64_t> found{0};
       t0 = Clock::now();
       tbb::task_arena(t).execute([&] {
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, fs.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
-          std::vector<std::pair<uint32_t, float>> hits;
-          nanoflann::SearchParams params;
-          params.sorted = false;
-          uint64_t n = 0;
-          for (size_t i = r.begin(); i != r.end(); ++i) n += tree.radiusSearch(fs[i].position, r2, hits, params);
-          found += n;
-        });
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, fs.size(), 4096),
+                          [&](const tbb::blocked_range<size_t>& r) {
+                            std::vector<std::pair<uint32_t, float>> hits;
+                            nanoflann::SearchParams params;
+                            params.sorted = false;
+                            uint64_t n = 0;
+                            for (size_t i = r.begin(); i != r.end(); ++i)
+                              n += tree.radiusSearch(fs[i].position, r2, hits, params);
+                            found += n;
+                          });
       });
-      report("kdtree", "radius2cm_M_queries_per_s_t" + std::to_string(t), fs.size() / since(t0) / 1e6, "M/s");
+      report("kdtree", "radius2cm_M_queries_per_s_t" + std::to_string(t),
+             fs.size() / since(t0) / 1e6, "M/s");
       // The graph cut's query as it runs it now: NeighbourGrid, cells of side r_I, a cell's
       // queries after one another (store/spatial/neighbour_grid.h).
       found = 0;
       t0 = Clock::now();
-      const NeighbourGrid grid(fs[0].position, sizeof(Hypersurfel), fs.size(), std::sqrt(r2) * (1 + 1e-4));
+      const NeighbourGrid grid(fs[0].position, sizeof(Hypersurfel), fs.size(),
+                               std::sqrt(r2) * (1 + 1e-4));
       const double grid_secs = since(t0);
       t0 = Clock::now();
       tbb::task_arena(t).execute([&] {
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, grid.cells(), 256), [&](const tbb::blocked_range<size_t>& r) {
-          NeighbourGrid::Candidates cand;
-          uint32_t idx[9];
-          float d2[9];
-          uint64_t n = 0;
-          for (size_t c = r.begin(); c != r.end(); ++c) {
-            grid.gather(grid.cell(c), 1, &cand);
-            for (size_t g = grid.cell_begin(c); g != grid.cell_begin(c + 1); ++g) {
-              n += cand.knn_within(grid.position(g), 9, r2, idx, d2);
-            }
-          }
-          found += n;
-        });
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, grid.cells(), 256),
+                          [&](const tbb::blocked_range<size_t>& r) {
+                            NeighbourGrid::Candidates cand;
+                            uint32_t idx[9];
+                            float d2[9];
+                            uint64_t n = 0;
+                            for (size_t c = r.begin(); c != r.end(); ++c) {
+                              grid.gather(grid.cell(c), 1, &cand);
+                              for (size_t g = grid.cell_begin(c); g != grid.cell_begin(c + 1);
+                                   ++g) {
+                                n += cand.knn_within(grid.position(g), 9, r2, idx, d2);
+                              }
+                            }
+                            found += n;
+                          });
       });
       const double grid_query_secs = since(t0);
-      report("kdtree", "grid_knn9_within_r_M_queries_per_s_t" + std::to_string(t), fs.size() / grid_query_secs / 1e6, "M/s");
-      report("kdtree", "grid_speedup_over_nanoflann_within_r_t" + std::to_string(t), secs / grid_query_secs, "x");
+      report("kdtree", "grid_knn9_within_r_M_queries_per_s_t" + std::to_string(t),
+             fs.size() / grid_query_secs / 1e6, "M/s");
+      report("kdtree", "grid_speedup_over_nanoflann_within_r_t" + std::to_string(t),
+             secs / grid_query_secs, "x");
       if (t == threads.front()) {
         report("kdtree", "grid_build_M_per_s", fs.size() / grid_secs / 1e6, "M/s");
         report("kdtree", "grid_knn9_within_r_mean_found", double(found) / fs.size(), "");
@@ -1195,7 +1257,8 @@ struct Bench {
     double hv_iou = 0;
     HV_RETURN_IF_ERROR(case_iou(*s, c, sel, &hv_iou));
     std::vector<Hypersurfel> fs;
-    HV_RETURN_IF_ERROR(read_slice_surfels(*s, Hyperslice::time_range(0, 0, s->options().grid.fps), &fs, nullptr));
+    HV_RETURN_IF_ERROR(
+        read_slice_surfels(*s, Hyperslice::time_range(0, 0, s->options().grid.fps), &fs, nullptr));
     PclCutInput in;
     std::vector<uint64_t> ids;
     for (const Hypersurfel& h : fs) {
@@ -1203,8 +1266,10 @@ struct Bench {
       const int i = static_cast<int>(in.points.size());
       in.points.push_back({h.position[0], -h.position[2], h.position[1]});
       ids.push_back(sample_id(h));
-      if (c.object->contains(h)) in.object.push_back(i);
-      else if (c.background->contains(h)) in.background.push_back(i);
+      if (c.object->contains(h))
+        in.object.push_back(i);
+      else if (c.background->contains(h))
+        in.background.push_back(i);
     }
     const double upm = s->options().units_per_metre;
     in.radius = 0.3 * upm;
@@ -1240,7 +1305,8 @@ struct Bench {
   Status open3d() {
     Capture synth_cap;
     HV_RETURN_IF_ERROR(ensure_capture(&synth_cap));
-    const std::string data = std::string(HV_BENCH_SOURCE_DIR) + "/../shared/data/msr_breakdancers_2cam";
+    const std::string data =
+        std::string(HV_BENCH_SOURCE_DIR) + "/../shared/data/msr_breakdancers_2cam";
     std::vector<std::pair<std::string, Capture>> caps = {{"synthetic", synth_cap}};
     if (std::filesystem::exists(data)) {
       MsrImportOptions mo;
@@ -1269,13 +1335,14 @@ struct Bench {
             for (int u = 0; u < cam.width; ++u) {
               const size_t i = static_cast<size_t>(row) * cam.width + u;
               double z = im.depth[i];
-              if (cc.encoding.world_z && z > 0) {  // camera z of a world-z depth (ingest/src/backproject.cpp)
+              if (cc.encoding.world_z &&
+                  z > 0) {  // camera z of a world-z depth (ingest/src/backproject.cpp)
                 const Eigen::Vector3d r = c_inv * Eigen::Vector3d(u, cam.v_of_row(row), 1.0);
                 z = std::abs(r.z()) > 1e-12 ? (z - cam.centre().z()) / r.z() : 0;
               }
               const double metres = z / cap.units_per_metre;
-              mm[cam.bottom_left_origin ? (cam.height - 1 - row) * cam.width + u : i] = static_cast<uint16_t>(
-                  std::clamp(std::lround(metres * 1000), 0L, 65535L));
+              mm[cam.bottom_left_origin ? (cam.height - 1 - row) * cam.width + u : i] =
+                  static_cast<uint16_t>(std::clamp(std::lround(metres * 1000), 0L, 65535L));
             }
           }
           Open3dFrame of;
@@ -1290,7 +1357,8 @@ struct Bench {
           of.width = cam.width;
           of.height = cam.height;
           Eigen::Matrix3d K = cam.K;
-          if (cam.bottom_left_origin) K(1, 1) = -K(1, 1), K(1, 2) = cam.height - 1 - K(1, 2);  // rows from the top
+          if (cam.bottom_left_origin)
+            K(1, 1) = -K(1, 1), K(1, 2) = cam.height - 1 - K(1, 2);  // rows from the top
           for (int r = 0; r < 3; ++r) {
             for (int k = 0; k < 3; ++k) of.K[r * 3 + k] = K(r, k);
           }
@@ -1305,11 +1373,13 @@ struct Bench {
         }
       }
       const Open3dChain o3d = open3d_rgbd_chain(frames, 1000.0, 1000.0, o3d_dir);
-      // hv's ingest of the same frames, 2 threads (PLY export is a job step; ingest writes the store).
+      // hv's ingest of the same frames, 2 threads (PLY export is a job step; ingest writes the
+      // store).
       const std::string store_dir = dir + "/open3d-hv-" + name;
       std::filesystem::remove_all(store_dir);
       std::unique_ptr<Store> store;
-      HV_RETURN_IF_ERROR(Store::create(Env::posix(), store_dir, store_options_for(cap), 1 << 20, &store));
+      HV_RETURN_IF_ERROR(
+          Store::create(Env::posix(), store_dir, store_options_for(cap), 1 << 20, &store));
       IngestOptions opt;
       opt.threads = 2;
       IngestReport r;
@@ -1329,7 +1399,8 @@ struct Bench {
     std::unique_ptr<Store> s;
     HV_RETURN_IF_ERROR(open_store(size_t{1} << 30, &s));
     std::vector<Hypersurfel> fs;
-    HV_RETURN_IF_ERROR(read_slice_surfels(*s, Hyperslice::time_range(0, 0, s->options().grid.fps), &fs, nullptr));
+    HV_RETURN_IF_ERROR(
+        read_slice_surfels(*s, Hyperslice::time_range(0, 0, s->options().grid.fps), &fs, nullptr));
     std::vector<std::array<float, 3>> pts;
     for (const Hypersurfel& h : fs) pts.push_back({h.position[0], h.position[1], h.position[2]});
     const SurfelCloud cloud{fs};
@@ -1355,7 +1426,8 @@ struct Bench {
   // defaults and format (a kept one would be scored as the hv that wrote it ingested it).
   // `depth_error`, if given, gets the capture's by camera.
   Status msr_store(std::unique_ptr<Store>* s, std::vector<double>* depth_error = nullptr) {
-    const std::string data = std::string(HV_BENCH_SOURCE_DIR) + "/../shared/data/msr_breakdancers_2cam";
+    const std::string data =
+        std::string(HV_BENCH_SOURCE_DIR) + "/../shared/data/msr_breakdancers_2cam";
     const std::string store_dir = msr_store_dir();
     std::filesystem::remove_all(store_dir);
     {
@@ -1368,7 +1440,8 @@ struct Bench {
         if (depth_error) depth_error->push_back(cc.depth_error);
       }
       std::unique_ptr<Store> w;
-      HV_RETURN_IF_ERROR(Store::create(Env::posix(), store_dir, store_options_for(cap), 1 << 20, &w));
+      HV_RETURN_IF_ERROR(
+          Store::create(Env::posix(), store_dir, store_options_for(cap), 1 << 20, &w));
       IngestReport r;
       HV_RETURN_IF_ERROR(ingest_capture(cap, w.get(), IngestOptions{}, &r));
     }
@@ -1385,7 +1458,8 @@ struct Bench {
     std::vector<double> depth_error;
     HV_RETURN_IF_ERROR(msr_store(&s, &depth_error));
     std::vector<SliceSample> in;
-    HV_RETURN_IF_ERROR(read_slice(*s, Hyperslice::time_range(0, 0, s->options().grid.fps), 0, &in, nullptr));
+    HV_RETURN_IF_ERROR(
+        read_slice(*s, Hyperslice::time_range(0, 0, s->options().grid.fps), 0, &in, nullptr));
     report("splat_msr", "samples", in.size(), "");
     SplatScratch scratch;
     for (const Camera& cam : s->rig()) {
@@ -1401,11 +1475,13 @@ struct Bench {
     // The strokes, as a job step.
     const std::string job_path = dir + "/msr-cut.toml";
     {
-      std::ifstream in(std::string(HV_BENCH_SOURCE_DIR) + "/tests/ops/data/breakdancers-f000-strokes.toml");
+      std::ifstream in(std::string(HV_BENCH_SOURCE_DIR) +
+                       "/tests/ops/data/breakdancers-f000-strokes.toml");
       std::stringstream frag;
       frag << in.rdbuf();
       std::ofstream out(job_path);
-      out << "[job]\nstore = \"" << store_dir << "\"\n\n[[step]]\nop = \"ops.select.graphcut\"\nname = \"dancer\"\n"
+      out << "[job]\nstore = \"" << store_dir
+          << "\"\n\n[[step]]\nop = \"ops.select.graphcut\"\nname = \"dancer\"\n"
           << frag.str();
     }
     Job job;
@@ -1421,7 +1497,8 @@ struct Bench {
       std::vector<BrushDab> dabs;
       StrokeZBuffer zb;
       for (size_t i = 0; i < step.at(options[k]).strokes.size(); ++i) {
-        HV_RETURN_IF_ERROR(stroke_dabs(*s, step, options[k], i, cam0, static_cast<int>(i), &zb, &dabs));
+        HV_RETURN_IF_ERROR(
+            stroke_dabs(*s, step, options[k], i, cam0, static_cast<int>(i), &zb, &dabs));
       }
       side[k] = std::make_unique<SphereRegion>(dabs, step.number("radius") * upm, fps);
     }
@@ -1432,7 +1509,8 @@ struct Bench {
     HV_RETURN_IF_ERROR(graphcut_select(*s, roi, *side[0], *side[1], o, &hv_sel, &st));
     // Ground truth: the ROI's samples inside the dancer's mask in both cameras.
     std::vector<std::unique_ptr<Region>> masks;
-    std::ifstream mf(std::string(HV_BENCH_SOURCE_DIR) + "/tests/ops/data/breakdancers-f000-dancer.txt");
+    std::ifstream mf(std::string(HV_BENCH_SOURCE_DIR) +
+                     "/tests/ops/data/breakdancers-f000-dancer.txt");
     for (std::string line; std::getline(mf, line);) {
       if (line.empty() || line[0] == '#') continue;
       std::istringstream in(line);
@@ -1447,7 +1525,8 @@ struct Bench {
         if (c.name == name) masks.push_back(std::make_unique<ScreenRegion>(c, poly, 0, 0, fps));
       }
     }
-    if (masks.size() != 2) return Status::invalid_argument("graph_msr: the masks file needs cam0 and cam1");
+    if (masks.size() != 2)
+      return Status::invalid_argument("graph_msr: the masks file needs cam0 and cam1");
     const AllOfRegion truth(std::move(masks));
     std::vector<Hypersurfel> fs;
     HV_RETURN_IF_ERROR(read_slice_surfels(*s, Hyperslice::time_range(0, 0, fps), &fs, nullptr));
@@ -1458,7 +1537,8 @@ struct Bench {
     auto iou = [&](std::vector<uint64_t> ids) {
       std::sort(ids.begin(), ids.end());
       std::vector<uint64_t> both;
-      std::set_intersection(ids.begin(), ids.end(), truth_ids.begin(), truth_ids.end(), std::back_inserter(both));
+      std::set_intersection(ids.begin(), ids.end(), truth_ids.begin(), truth_ids.end(),
+                            std::back_inserter(both));
       return static_cast<double>(both.size()) / (ids.size() + truth_ids.size() - both.size());
     };
     std::sort(truth_ids.begin(), truth_ids.end());
@@ -1474,11 +1554,13 @@ struct Bench {
       const int i = static_cast<int>(in.points.size());
       in.points.push_back({h.position[0], -h.position[2], h.position[1]});
       ids.push_back(sample_id(h));
-      if (side[0]->contains(h)) in.object.push_back(i);
-      else if (side[1]->contains(h)) in.background.push_back(i);
+      if (side[0]->contains(h))
+        in.object.push_back(i);
+      else if (side[1]->contains(h))
+        in.background.push_back(i);
     }
-    in.radius = 1.0 * upm;   // the dancer is about 2 m across
-    in.sigma = 0.02 * upm;   // hv's r_I
+    in.radius = 1.0 * upm;  // the dancer is about 2 m across
+    in.sigma = 0.02 * upm;  // hv's r_I
     std::vector<int> fg;
     const double pcl_s = pcl_min_cut(in, &fg);
     std::vector<uint64_t> pcl_sel;
@@ -1517,28 +1599,34 @@ struct Bench {
       for (TileCodec c : {TileCodec::kZstd, TileCodec::kZstdQ16, TileCodec::kZstdLossy}) {
         for (int subset = 0; subset < 3; ++subset) {  // all; all without the rig; pos+colour
           const auto& in = subset == 2 ? pc : all;  // pos+colour: zero tangents, nothing to predict
-          const std::string name = std::string(codec_name(c)) +
-                                   (subset == 2 ? "/pos+colour" : subset == 1 ? "/all_no_rig" : "/all");
+          const std::string name = std::string(codec_name(c)) + (subset == 2   ? "/pos+colour"
+                                                                 : subset == 1 ? "/all_no_rig"
+                                                                               : "/all");
           auto t0 = Clock::now();
-          const EncodedBlock b = encode_tile_block(g, c, 3, k, in.data(), in.size(), subset == 0 ? s->rig() : no_rig);
+          const EncodedBlock b =
+              encode_tile_block(g, c, 3, k, in.data(), in.size(), subset == 0 ? s->rig() : no_rig);
           acc[name].enc += since(t0);
           std::vector<Hypersurfel> out;
           t0 = Clock::now();
           HV_RETURN_IF_ERROR(decode_tile_block(b.bytes, g, k, "bench", &out));
           acc[name].dec += since(t0);
           acc[name].bytes += b.bytes.size();
-          if (c == TileCodec::kZstd && std::memcmp(out.data(), in.data(), in.size() * sizeof(Hypersurfel)) != 0) {
+          if (c == TileCodec::kZstd &&
+              std::memcmp(out.data(), in.data(), in.size() * sizeof(Hypersurfel)) != 0) {
             return Status::corruption("codec: " + name + " did not decode to its input");
           }
           for (size_t i = 0; i < in.size(); ++i) {
-            for (int a = 0; a < 3; ++a) acc[name].err = std::max(acc[name].err, std::abs(double(out[i].position[a]) - in[i].position[a]));
+            for (int a = 0; a < 3; ++a)
+              acc[name].err =
+                  std::max(acc[name].err, std::abs(double(out[i].position[a]) - in[i].position[a]));
           }
         }
       }
       for (int bits : {14, 16}) {
         for (int with_normals = 0; with_normals < 2; ++with_normals) {
           const DracoResult r = draco_encode(with_normals ? all : pc, bits, with_normals ? 10 : 0);
-          Acc& a = acc["draco-q" + std::to_string(bits) + (with_normals ? "/pos+normal(q10)+colour" : "/pos+colour")];
+          Acc& a = acc["draco-q" + std::to_string(bits) +
+                       (with_normals ? "/pos+normal(q10)+colour" : "/pos+colour")];
           a.bytes += r.bytes;
           a.err = std::max(a.err, r.max_pos_error);
           a.enc += r.encode_seconds;
@@ -1548,7 +1636,8 @@ struct Bench {
     }
     for (const auto& [name, a] : acc) {
       report("codec/" + name, "bytes_per_hypersurfel", a.bytes / n, "B");
-      report("codec/" + name, "max_position_error_mm", a.err / s->options().units_per_metre * 1e3, "mm");
+      report("codec/" + name, "max_position_error_mm", a.err / s->options().units_per_metre * 1e3,
+             "mm");
       report("codec/" + name, "encode_M_per_s", n / a.enc / 1e6, "M/s");
       report("codec/" + name, "decode_M_per_s", n / a.dec / 1e6, "M/s");
     }
@@ -1564,48 +1653,74 @@ int main(int argc, char** argv) {
   // (jobs/system/huge_pages.h); HV_HUGE_PAGES=0 measures without.
   hv::reexec_with_huge_pages(argv);
   hv::bench::Bench b;
-  std::string workloads = "ingest,seq_write,tile_read_cold,tile_read_hot,codec,slice_cold,slice_warm,splat";
+  std::string workloads =
+      "ingest,seq_write,tile_read_cold,tile_read_hot,codec,slice_cold,slice_warm,splat";
   std::string json;
   CLI::App app{"hv_bench: named workloads over hv's stages (docs/PERFORMANCE.md)"};
-  app.add_option("--workloads", workloads, "Comma list: ingest, seq_write, tile_read_cold, tile_read_hot, codec, slice_cold, slice_warm, splat, graph, graph_windowed, kdtree, graph_pcl (with PCL), open3d (with Open3D), splat_msr, graph_msr, render_sequence, growth, store_open, edit, composite, startup, quality")
+  app.add_option("--workloads", workloads,
+                 "Comma list: ingest, seq_write, tile_read_cold, tile_read_hot, codec, slice_cold, "
+                 "slice_warm, splat, graph, graph_windowed, kdtree, graph_pcl (with PCL), open3d "
+                 "(with Open3D), splat_msr, graph_msr, render_sequence, growth, store_open, edit, "
+                 "composite, startup, quality")
       ->capture_default_str();
-  app.add_option("--dir", b.dir, "Scratch folder (the capture is kept and reused)")->capture_default_str();
+  app.add_option("--dir", b.dir, "Scratch folder (the capture is kept and reused)")
+      ->capture_default_str();
   app.add_option("--cameras", b.synth.cameras, "Synthetic capture: cameras")->capture_default_str();
   app.add_option("--width", b.synth.width, "Synthetic capture: width")->capture_default_str();
   app.add_option("--height", b.synth.height, "Synthetic capture: height")->capture_default_str();
   app.add_option("--frames", b.synth.frames, "Synthetic capture: frames")->capture_default_str();
-  app.add_option("--threads", b.threads, "Thread counts for ingest, splat, splat_msr, graph and kdtree")->delimiter(',');
-  app.add_option("--slice-passes", b.slice_passes, "slice_warm: timed passes over every frame (one is about 0.2 s; more steady the figure on a noisy machine)")
+  app.add_option("--threads", b.threads,
+                 "Thread counts for ingest, splat, splat_msr, graph and kdtree")
+      ->delimiter(',');
+  app.add_option("--slice-passes", b.slice_passes,
+                 "slice_warm: timed passes over every frame (one is about 0.2 s; more steady the "
+                 "figure on a noisy machine)")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
   app.add_option("--graph-cases", b.graph_cases, "graph: the cases to run (100k, 1M, 5M)")
       ->delimiter(',')
       ->check(CLI::IsMember({"100k", "1M", "5M"}))
       ->capture_default_str();
-  app.add_option("--store", b.measured_store, "store_open: measure the open of this store (yours) instead of making its own");
-  app.add_option("--capture", b.quality_capture, "quality: the capture manifest to score (default: the synthetic capture)");
-  app.add_option("--grazing", b.quality_grazing, "quality: steep surfaces at ingest, clamp (the default, as hv ingest) or drop")
+  app.add_option("--store", b.measured_store,
+                 "store_open: measure the open of this store (yours) instead of making its own");
+  app.add_option("--capture", b.quality_capture,
+                 "quality: the capture manifest to score (default: the synthetic capture)");
+  app.add_option("--grazing", b.quality_grazing,
+                 "quality: steep surfaces at ingest, clamp (the default, as hv ingest) or drop")
       ->check(CLI::IsMember({"clamp", "drop"}));
-  app.add_option("--codec", b.quality_codec, "quality: the tile codec of its stores (zstd, zstd-q16, lossy)");
-  app.add_option("--frame", b.quality_frame, "quality: the frame to score (default: the capture's first)");
-  app.add_option("--splat-scale", b.quality_splat.splat_scale, "quality: splat_scale")->capture_default_str();
-  app.add_option("--lowpass", b.quality_splat.lowpass, "quality: lowpass, px^2")->capture_default_str();
-  app.add_option("--cutoff", b.quality_splat.cutoff, "quality: cutoff, standard deviations")->capture_default_str();
-  app.add_option("--colour-power", b.quality_splat.colour_power, "quality: colour_power")->capture_default_str();
-  app.add_option("--view-power", b.quality_splat.view_power, "quality: view_power")->capture_default_str();
-  app.add_option("--boundary-alpha", b.quality_splat.boundary_alpha, "quality: boundary_alpha")->capture_default_str();
-  app.add_option("--depth-tolerance", b.quality_splat.depth_tolerance, "quality: depth_tolerance")->capture_default_str();
+  app.add_option("--codec", b.quality_codec,
+                 "quality: the tile codec of its stores (zstd, zstd-q16, lossy)");
+  app.add_option("--frame", b.quality_frame,
+                 "quality: the frame to score (default: the capture's first)");
+  app.add_option("--splat-scale", b.quality_splat.splat_scale, "quality: splat_scale")
+      ->capture_default_str();
+  app.add_option("--lowpass", b.quality_splat.lowpass, "quality: lowpass, px^2")
+      ->capture_default_str();
+  app.add_option("--cutoff", b.quality_splat.cutoff, "quality: cutoff, standard deviations")
+      ->capture_default_str();
+  app.add_option("--colour-power", b.quality_splat.colour_power, "quality: colour_power")
+      ->capture_default_str();
+  app.add_option("--view-power", b.quality_splat.view_power, "quality: view_power")
+      ->capture_default_str();
+  app.add_option("--boundary-alpha", b.quality_splat.boundary_alpha, "quality: boundary_alpha")
+      ->capture_default_str();
+  app.add_option("--depth-tolerance", b.quality_splat.depth_tolerance, "quality: depth_tolerance")
+      ->capture_default_str();
   app.add_option("--surface-radius", b.quality_splat.surface_radius,
                  "quality, splat, splat_msr: surface_radius, standard deviations")
       ->capture_default_str();
   app.add_option("--depth-error", b.quality_depth_error,
-                 "quality: every camera's depth_error (the depth's std-dev a unit of distance; default: the capture's)")
+                 "quality: every camera's depth_error (the depth's std-dev a unit of distance; "
+                 "default: the capture's)")
       ->check(CLI::Range(0.0, 0.5));
   bool compare = false;
   app.add_flag("--compare", compare,
-               "Run the side-by-side workloads on the same frames (ingest and a plain sequential write; cold slices "
-               "and a plain read of their bytes; warm slices and a memcpy of the decoded bytes; splatting and the "
-               "nearest-point forward warp; the graph cut's neighbour grid and nanoflann; PCL and Open3D where built) "
+               "Run the side-by-side workloads on the same frames (ingest and a plain sequential "
+               "write; cold slices "
+               "and a plain read of their bytes; warm slices and a memcpy of the decoded bytes; "
+               "splatting and the "
+               "nearest-point forward warp; the graph cut's neighbour grid and nanoflann; PCL and "
+               "Open3D where built) "
                "and end with their ratios; --workloads, if given too, replaces the list");
   app.add_option("--json", json, "Also write every figure to this JSON file");
   CLI11_PARSE(app, argc, argv);
@@ -1623,44 +1738,69 @@ int main(int argc, char** argv) {
   std::string w;
   while (std::getline(ss, w, ',')) {
     hv::Status s;
-    if (w == "ingest") s = b.ingest();
-    else if (w == "seq_write") s = b.seq_write();
-    else if (w == "tile_read_cold") s = b.tile_read_cold();
-    else if (w == "tile_read_hot") s = b.tile_read_hot();
-    else if (w == "codec") s = b.codec();
-    else if (w == "slice_cold") s = b.slices(false);
-    else if (w == "slice_warm") s = b.slices(true);
-    else if (w == "splat") s = b.splat();
-    else if (w == "render_sequence") s = b.render_sequence();
-    else if (w == "edit") s = b.edit();
-    else if (w == "composite") s = b.composite();
-    else if (w == "graph") s = b.graph();
-    else if (w == "graph_windowed") s = b.graph_windowed();
-    else if (w == "kdtree") s = b.kdtree();
-    else if (w == "splat_msr") s = b.splat_msr();
-    else if (w == "growth") s = b.growth();
-    else if (w == "store_open") s = b.store_open();
-    else if (w == "graph_msr") s = b.graph_msr();
-    else if (w == "startup") s = b.startup();
-    else if (w == "quality") s = b.quality();
+    if (w == "ingest")
+      s = b.ingest();
+    else if (w == "seq_write")
+      s = b.seq_write();
+    else if (w == "tile_read_cold")
+      s = b.tile_read_cold();
+    else if (w == "tile_read_hot")
+      s = b.tile_read_hot();
+    else if (w == "codec")
+      s = b.codec();
+    else if (w == "slice_cold")
+      s = b.slices(false);
+    else if (w == "slice_warm")
+      s = b.slices(true);
+    else if (w == "splat")
+      s = b.splat();
+    else if (w == "render_sequence")
+      s = b.render_sequence();
+    else if (w == "edit")
+      s = b.edit();
+    else if (w == "composite")
+      s = b.composite();
+    else if (w == "graph")
+      s = b.graph();
+    else if (w == "graph_windowed")
+      s = b.graph_windowed();
+    else if (w == "kdtree")
+      s = b.kdtree();
+    else if (w == "splat_msr")
+      s = b.splat_msr();
+    else if (w == "growth")
+      s = b.growth();
+    else if (w == "store_open")
+      s = b.store_open();
+    else if (w == "graph_msr")
+      s = b.graph_msr();
+    else if (w == "startup")
+      s = b.startup();
+    else if (w == "quality")
+      s = b.quality();
 #ifdef HV_BENCH_HAVE_PCL
-    else if (w == "graph_pcl") s = b.graph_pcl();
+    else if (w == "graph_pcl")
+      s = b.graph_pcl();
 #endif
 #ifdef HV_BENCH_HAVE_OPEN3D
-    else if (w == "open3d") s = b.open3d();
+    else if (w == "open3d")
+      s = b.open3d();
 #endif
-    else s = hv::Status::invalid_argument("unknown workload '" + w + "'");
+    else
+      s = hv::Status::invalid_argument("unknown workload '" + w + "'");
     if (!s.is_ok()) {
       std::fprintf(stderr, "hv_bench %s: %s\n", w.c_str(), s.to_string().c_str());
       return 1;
     }
   }
-  std::printf("%-16s %-34s %14.1f %s\n", "process", "peak_rss", hv::peak_rss_bytes() / 1048576.0, "MiB");
+  std::printf("%-16s %-34s %14.1f %s\n", "process", "peak_rss", hv::peak_rss_bytes() / 1048576.0,
+              "MiB");
   if (compare) {
     // The ratios again, together: each is hv's figure beside its peer's in this run (the
     // metric's name says which over which), so machines and days compare by ratio.
     std::printf("\nside by side, this run, this machine:\n");
-    for (const auto& r : b.ratios) std::printf("  %-28s %-44s %10.3f x\n", r.workload.c_str(), r.metric.c_str(), r.value);
+    for (const auto& r : b.ratios)
+      std::printf("  %-28s %-44s %10.3f x\n", r.workload.c_str(), r.metric.c_str(), r.value);
   }
   if (!json.empty()) {
     std::ofstream f(json);

@@ -94,7 +94,8 @@ std::unique_ptr<Store> long_store(Env* env, int frames) {
         s[i].position[1] = s[i].position[2] = 0.1f;
         s[i].t = static_cast<float>((slab * g.cell_frames + i) / g.fps);
       }
-      if (!store->append_block(encode_tile_block(g, so.codec, 1, key, s.data(), s.size())).is_ok()) return nullptr;
+      if (!store->append_block(encode_tile_block(g, so.codec, 1, key, s.data(), s.size())).is_ok())
+        return nullptr;
     }
   }
   if (!store->commit_txn().is_ok()) return nullptr;
@@ -113,17 +114,27 @@ void BM_FrameTileLookup(benchmark::State& state, bool indexed) {
   for (auto _ : state) {
     const Hyperslice slice = Hyperslice::time_range(f, f, store->options().grid.fps);
     if (indexed) {
-      for (const TileKey& k : slice_candidate_tiles(*store, slice)) found += slice.intersects(store->tile_meta(k)->bounds);
+      for (const TileKey& k : slice_candidate_tiles(*store, slice))
+        found += slice.intersects(store->tile_meta(k)->bounds);
     } else {
-      for (const TileKey& k : store->tile_keys()) found += slice.intersects(store->tile_meta(k)->bounds);
+      for (const TileKey& k : store->tile_keys())
+        found += slice.intersects(store->tile_meta(k)->bounds);
     }
     f = (f + 7919) % frames;
   }
   benchmark::DoNotOptimize(found);
   state.counters["tiles"] = static_cast<double>(store->tile_keys().size());
 }
-BENCHMARK_CAPTURE(BM_FrameTileLookup, scan, false)->Arg(100)->Arg(1000)->Arg(10000)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_FrameTileLookup, indexed, true)->Arg(100)->Arg(1000)->Arg(10000)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_FrameTileLookup, scan, false)
+    ->Arg(100)
+    ->Arg(1000)
+    ->Arg(10000)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_FrameTileLookup, indexed, true)
+    ->Arg(100)
+    ->Arg(1000)
+    ->Arg(10000)
+    ->Unit(benchmark::kMicrosecond);
 
 // One frame's whole slice read from that store, every tile in the cache.
 void BM_SingleFrameSlice(benchmark::State& state) {
@@ -135,7 +146,9 @@ void BM_SingleFrameSlice(benchmark::State& state) {
   int f = 0;
   for (auto _ : state) {
     out.clear();
-    if (!read_slice_surfels(*store, Hyperslice::time_range(f, f, store->options().grid.fps), &out, nullptr).is_ok()) {
+    if (!read_slice_surfels(*store, Hyperslice::time_range(f, f, store->options().grid.fps), &out,
+                            nullptr)
+             .is_ok()) {
       return state.SkipWithError("read");
     }
     f = (f + 7919) % frames;

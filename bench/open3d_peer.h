@@ -26,8 +26,8 @@ struct Open3dChain {
 
 // The chain over every frame, one PLY a frame into out_dir; normals from the 9 nearest
 // points (Open3D's own OpenMP threading; the bench does not limit it).
-Open3dChain open3d_rgbd_chain(const std::vector<Open3dFrame>& frames, double depth_scale, double depth_trunc,
-                              const std::string& out_dir);
+Open3dChain open3d_rgbd_chain(const std::vector<Open3dFrame>& frames, double depth_scale,
+                              double depth_trunc, const std::string& out_dir);
 
 // Seconds for a k-NN query of every point over Open3D's KDTreeFlann (built first,
 // untimed), on `threads` threads.

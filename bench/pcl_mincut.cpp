@@ -11,7 +11,8 @@ namespace hv::bench {
 double pcl_min_cut(const PclCutInput& in, std::vector<int>* object) {
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
   for (const auto& p : in.points) cloud->push_back(pcl::PointXYZ(p[0], p[1], p[2]));
-  pcl::PointCloud<pcl::PointXYZ>::Ptr fg(new pcl::PointCloud<pcl::PointXYZ>), bg(new pcl::PointCloud<pcl::PointXYZ>);
+  pcl::PointCloud<pcl::PointXYZ>::Ptr fg(new pcl::PointCloud<pcl::PointXYZ>),
+      bg(new pcl::PointCloud<pcl::PointXYZ>);
   for (int i : in.object) fg->push_back((*cloud)[i]);
   for (int i : in.background) bg->push_back((*cloud)[i]);
   const auto t0 = std::chrono::steady_clock::now();

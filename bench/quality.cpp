@@ -58,13 +58,14 @@ Status leave_one_out(const Capture& capture, const QualityOptions& o, const std:
   }
   const int frame = o.frame < 0 ? capture.first_frame : o.frame;
   if (frame < capture.first_frame || frame > capture.last_frame) {
-    return Status::invalid_argument("frame " + std::to_string(frame) + " is outside the capture's " +
-                                    std::to_string(capture.first_frame) + ".." + std::to_string(capture.last_frame));
+    return Status::invalid_argument(
+        "frame " + std::to_string(frame) + " is outside the capture's " +
+        std::to_string(capture.first_frame) + ".." + std::to_string(capture.last_frame));
   }
   Capture all_used;
   std::vector<SliceSample> all_samples;
-  HV_RETURN_IF_ERROR(ingest_and_slice(capture, std::vector<bool>(capture.cameras.size(), true), frame, o,
-                                      scratch + "/all", &all_used, &all_samples));
+  HV_RETURN_IF_ERROR(ingest_and_slice(capture, std::vector<bool>(capture.cameras.size(), true),
+                                      frame, o, scratch + "/all", &all_used, &all_samples));
   for (size_t held = 0; held < capture.cameras.size(); ++held) {
     const Camera& view = capture.cameras[held].camera;
     QualityRow row;
@@ -78,7 +79,8 @@ Status leave_one_out(const Capture& capture, const QualityOptions& o, const std:
     own[held] = true;
     Capture used;
     std::vector<SliceSample> samples;
-    HV_RETURN_IF_ERROR(ingest_and_slice(capture, others, frame, o, scratch + "/others", &used, &samples));
+    HV_RETURN_IF_ERROR(
+        ingest_and_slice(capture, others, frame, o, scratch + "/others", &used, &samples));
     Image img;
     render(samples, used, view, o, &img);
     PointWarp warp;

@@ -25,7 +25,8 @@ bool time_processes(const std::vector<std::vector<std::string>>& commands, int r
     }
     FILE* p = ::popen(line.c_str(), "r");
     long rss_kib = 0;
-    const bool read = p && std::fscanf(p, "%lf %lf %ld", &fig.median_ms, &fig.min_ms, &rss_kib) == 3;
+    const bool read =
+        p && std::fscanf(p, "%lf %lf %ld", &fig.median_ms, &fig.min_ms, &rss_kib) == 3;
     const int status = p ? ::pclose(p) : -1;
     if (!read || status != 0) {
       *error = fig.command + ": did not run to a clean exit";

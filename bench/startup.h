@@ -8,10 +8,10 @@
 namespace hv::bench {
 
 struct StartupFigure {
-  std::string command;      // as run, e.g. "hv --version"
-  double median_ms = 0;     // wall time of spawn to exit, median of the runs
+  std::string command;   // as run, e.g. "hv --version"
+  double median_ms = 0;  // wall time of spawn to exit, median of the runs
   double min_ms = 0;
-  double max_rss_mib = 0;   // the child's peak resident set, largest over the runs
+  double max_rss_mib = 0;  // the child's peak resident set, largest over the runs
 };
 
 // Runs each argv `runs` times through hv_time_process (stdout and stderr to /dev/null);

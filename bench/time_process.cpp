@@ -39,7 +39,8 @@ int main(int argc, char** argv) {
     int status = 0;
     rusage use{};
     wait4(pid, &status, 0, &use);
-    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
       std::fprintf(stderr, "hv_time_process: %s exited with status %d\n", argv[2], status);
       return 1;

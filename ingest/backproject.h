@@ -21,15 +21,15 @@
 #include <string>
 #include <vector>
 
-#include "store/model/camera.h"
 #include "ingest/frame_images.h"
+#include "store/model/camera.h"
 #include "store/model/hypersurfel.h"
 
 namespace hv {
 
 struct BackprojectOptions {
-  double discontinuity = 0.05;   // relative depth jump that separates two surfaces
-  double max_grazing_deg = 80.0; // steeper surfaces are clamped to it, or rejected
+  double discontinuity = 0.05;    // relative depth jump that separates two surfaces
+  double max_grazing_deg = 80.0;  // steeper surfaces are clamped to it, or rejected
   enum class Grazing { kDrop, kClamp } grazing = Grazing::kClamp;
   // Pixels on each side the depth slopes (so tangents and normals) are fitted over: 1 is
   // the central difference; 0 chooses by depth encoding (default_slope_window).

@@ -8,16 +8,16 @@
 #include <string>
 #include <vector>
 
-#include "store/model/camera.h"
 #include "store/base/status.h"
+#include "store/model/camera.h"
 
 namespace hv {
 
 struct DepthEncoding {
   enum class Kind {
-    kExrMetres,   // float EXR, metres; 0 = no depth
-    kPng16,       // 16-bit PNG/PGM, `scale` levels per metre; 0 = no depth
-    kMsrInverse8, // MSR 3D video 8-bit inverse depth between min_z and max_z (scene units)
+    kExrMetres,    // float EXR, metres; 0 = no depth
+    kPng16,        // 16-bit PNG/PGM, `scale` levels per metre; 0 = no depth
+    kMsrInverse8,  // MSR 3D video 8-bit inverse depth between min_z and max_z (scene units)
   };
   Kind kind = Kind::kExrMetres;
   double scale = 1000.0;
@@ -35,7 +35,7 @@ struct CaptureCamera {
   Camera camera;
   std::string colour;  // file patterns relative to the manifest's folder; {frame} or {frame:04}
   std::string depth;
-  std::string ids;     // optional per-pixel object ids (ground truth); empty if none
+  std::string ids;  // optional per-pixel object ids (ground truth); empty if none
   DepthEncoding encoding;
   ColourSpace colour_space = ColourSpace::kAuto;
   std::string ocio_space;       // kOcio: the colour space's name in the capture's config
@@ -47,7 +47,8 @@ struct CaptureCamera {
   // trusted); the renderer spreads a sample's colour by it where other views see it.
   double depth_error = 0;
   bool has_colour_balance() const {
-    return colour_gain != std::array<double, 3>{1, 1, 1} || colour_offset != std::array<double, 3>{0, 0, 0};
+    return colour_gain != std::array<double, 3>{1, 1, 1} ||
+           colour_offset != std::array<double, 3>{0, 0, 0};
   }
 };
 

@@ -14,15 +14,17 @@ namespace hv {
 
 struct FrameImages {
   int width = 0, height = 0;
-  std::vector<uint8_t> rgb;    // row-major from the top row, 3 bytes per pixel
-  std::vector<float> depth;    // scene units, camera z or world z per the encoding; 0 = none
-  std::vector<uint32_t> ids;   // empty when the camera has no ids pattern
+  std::vector<uint8_t> rgb;   // row-major from the top row, 3 bytes per pixel
+  std::vector<float> depth;   // scene units, camera z or world z per the encoding; 0 = none
+  std::vector<uint32_t> ids;  // empty when the camera has no ids pattern
   // For a camera with a colour balance whose file holds more than 8 bits (16-bit, half or
   // float, linear light, an OpenColorIO space): its colour in linear light before
   // quantisation, 3 floats a pixel, so the balance quantises once (apply_colour_balance
   // frees it); else empty.
   std::vector<float> linear;
-  size_t bytes() const { return rgb.size() + depth.size() * 4 + ids.size() * 4 + linear.size() * 4; }
+  size_t bytes() const {
+    return rgb.size() + depth.size() * 4 + ids.size() * 4 + linear.size() * 4;
+  }
 };
 
 // Reads and checks colour, depth (and ids) of camera `cam` at `frame`. Every error names

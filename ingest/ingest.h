@@ -14,12 +14,12 @@
 #include <string>
 
 #include "ingest/backproject.h"
-#include "store/model/camera.h"
 #include "ingest/capture.h"
 #include "ingest/cleanup.h"
 #include "ingest/colour_balance.h"
 #include "ingest/frame_images.h"
 #include "ingest/msr_import.h"
+#include "store/model/camera.h"
 #include "store/store.h"
 
 namespace hv {
@@ -37,21 +37,21 @@ struct IngestOptions {
   int checkpoint_frames = 8;           // durable progress every this many frames
   bool resume = false;                 // continue the store's unfinished ingest
   BackprojectOptions backproject;
-  double merge_voxel_m = 0.0;          // cross-camera redundancy reduction voxel, 0 = off
+  double merge_voxel_m = 0.0;  // cross-camera redundancy reduction voxel, 0 = off
   double merge_normal_deg = 30.0;
-  double outlier_radius_m = 0.0;       // outlier removal radius, 0 = off
+  double outlier_radius_m = 0.0;  // outlier removal radius, 0 = off
   int outlier_min_neighbours = 4;
   std::function<void(const IngestProgress&)> on_progress;  // called from the writer stage
 };
 
 struct IngestReport {
-  int frames_total = 0;       // frames in the capture
-  int frames_resumed = 0;     // already done by an earlier, interrupted run
+  int frames_total = 0;            // frames in the capture
+  int frames_resumed = 0;          // already done by an earlier, interrupted run
   bool nothing_to_resume = false;  // --resume, but the run was killed before its transaction began
   bool already_complete = false;   // --resume, but this ingest had committed already: nothing done
-  int frames_ingested = 0;    // done by this run
-  int frames_in_flight = 0;   // pipeline tokens the budget allowed
-  size_t frame_bytes = 0;     // estimated working set of one frame
+  int frames_ingested = 0;         // done by this run
+  int frames_in_flight = 0;        // pipeline tokens the budget allowed
+  size_t frame_bytes = 0;          // estimated working set of one frame
   BackprojectStats backproject;
   CleanupStats cleanup;
   uint64_t surfels_written = 0;
@@ -65,8 +65,9 @@ struct IngestReport {
 // manifest's colour_gain / colour_offset), back-projected with `options` (a slope window
 // of 0 chosen by the depth encoding), appended to *out. Ids hold camera and pixel; the
 // caller adds the frame (provenance_id).
-Status backproject_camera_frame(const Capture& capture, int camera, int frame, const BackprojectOptions& options,
-                                std::vector<Hypersurfel>* out, BackprojectStats* stats);
+Status backproject_camera_frame(const Capture& capture, int camera, int frame,
+                                const BackprojectOptions& options, std::vector<Hypersurfel>* out,
+                                BackprojectStats* stats);
 
 // The options of a new store for `capture`: its fps and units_per_metre, tiles
 // `cell_metres` on a side (the rest StoreOptions' defaults).

@@ -13,12 +13,12 @@
 namespace hv {
 
 struct MsrImportOptions {
-  std::string calib_path;     // calibParams-*.txt
-  std::string image_root;     // folder holding cam0/, cam1/, ... (default: the calib's folder)
-  std::vector<int> cameras;   // camera indices to keep; empty = all in the calibration
-  int first_frame = -1;       // -1: detect the frames present for every kept camera
+  std::string calib_path;    // calibParams-*.txt
+  std::string image_root;    // folder holding cam0/, cam1/, ... (default: the calib's folder)
+  std::vector<int> cameras;  // camera indices to keep; empty = all in the calibration
+  int first_frame = -1;      // -1: detect the frames present for every kept camera
   int last_frame = -1;
-  double min_z = 44.0;        // Breakdancers; Ballet uses 42 / 130
+  double min_z = 44.0;  // Breakdancers; Ballet uses 42 / 130
   double max_z = 120.0;
   double fps = 15.0;
   double units_per_metre = 10.0;  // undocumented by MSR; see docs/format/capture.md

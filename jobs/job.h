@@ -58,7 +58,7 @@ struct OptionSpec {
   std::string default_text;  // "" with required = true: must be given
   std::string help;
   bool required = false;
-  size_t vector_size = 0;    // kVector: exact length, 0 = any
+  size_t vector_size = 0;                 // kVector: exact length, 0 = any
   std::vector<std::string> choices = {};  // kString: the values it may take (empty: any)
 };
 
@@ -101,19 +101,19 @@ struct JobStep {
 struct Job {
   std::string path;
   std::string store;
-  std::string capture;       // optional: cameras referred to by name
-  int first_frame = -1;      // -1: the store's frames
+  std::string capture;   // optional: cameras referred to by name
+  int first_frame = -1;  // -1: the store's frames
   int last_frame = -1;
-  FileLoc frames_loc;        // of job.frames, when given
+  FileLoc frames_loc;  // of job.frames, when given
   std::vector<JobStep> steps;
-  std::string text;          // the job file after substitution (for fingerprints)
+  std::string text;  // the job file after substitution (for fingerprints)
 };
 
 // vars: command-line variables (--set name=value); they override the file's [vars].
 // `path` "-" reads the job from stdin (named "<stdin>" in messages).
 Status parse_job(const std::string& path, const std::map<std::string, std::string>& vars, Job* out);
 // The same for a job held in memory (a front end's), named `path` in messages.
-Status parse_job_text(const std::string& path, const std::string& text, const std::map<std::string, std::string>& vars,
-                      Job* out);
+Status parse_job_text(const std::string& path, const std::string& text,
+                      const std::map<std::string, std::string>& vars, Job* out);
 
 }  // namespace hv

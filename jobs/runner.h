@@ -30,8 +30,10 @@ struct RunOptions {
   int threads = 0;
   bool resume = false;
   int shard = 0, shards = 1;
-  uint64_t version = 0;  // read this earlier store version (jobs without store writes); 0: the latest
-  std::string journal;  // "" = JOB[.VARIANT].journal (JOB[.VARIANT].shard-i-of-N.journal when sharded)
+  uint64_t version =
+      0;  // read this earlier store version (jobs without store writes); 0: the latest
+  std::string
+      journal;  // "" = JOB[.VARIANT].journal (JOB[.VARIANT].shard-i-of-N.journal when sharded)
   // The caller's JSON summary file, if any: the runner does not write it, but checks it
   // with the outputs (not inside a store, not another output's file) before anything runs.
   std::string summary;
@@ -57,19 +59,21 @@ struct RunOptions {
   std::function<bool()> cancelled;
   // Progress inside a store-writing step, as the step reports it: `what` is "step N (op):
   // phase", then `done` of `total` `unit`s. Called serially, from one thread at a time.
-  std::function<void(const std::string& what, long done, long total, const std::string& unit)> on_step_progress;
+  std::function<void(const std::string& what, long done, long total, const std::string& unit)>
+      on_step_progress;
 };
 
 struct StepReport {
   int index = 0;
   std::string op;
-  int units = 0;          // this shard's units of the step
-  int skipped = 0;        // already done (resume)
-  uint64_t samples = 0;   // slice samples rendered or exported
+  int units = 0;         // this shard's units of the step
+  int skipped = 0;       // already done (resume)
+  uint64_t samples = 0;  // slice samples rendered or exported
   uint64_t tiles_read = 0;
-  uint64_t fragments = 0; // splat-pixel evaluations
-  double seconds = 0;     // summed over units (parallel units overlap)
-  std::string details;    // a JSON object of the operator's own figures ("": none), the summary's "details"
+  uint64_t fragments = 0;  // splat-pixel evaluations
+  double seconds = 0;      // summed over units (parallel units overlap)
+  std::string
+      details;  // a JSON object of the operator's own figures ("": none), the summary's "details"
   std::vector<std::string> outputs;  // files written by this run
   std::string first_output;          // dry runs: the step's first output ("" if it writes none)
 };

@@ -54,13 +54,14 @@ enum class EditAction {
 };
 
 struct EditOptions {
-  Affine4 map;                 // kTransform, kClone
+  Affine4 map;  // kTransform, kClone
   // Animated maps (content trajectory scripting, Sect. 7): when set, a sample that `map`
   // sends to frame g is then moved by animate(g) (keyframes, a followed trajectory).
   std::function<Affine4(int64_t frame)> animate;
-  std::string select_as;       // kClone / paste: the copies form (or join) this named selection
+  std::string select_as;  // kClone / paste: the copies form (or join) this named selection
   size_t buffer_bytes = 64u << 20;  // moved samples held before they are written
-  bool replace_all = false;    // paste: the destination's samples and selections go first (a clipboard)
+  bool replace_all =
+      false;  // paste: the destination's samples and selections go first (a clipboard)
   // Hears how far the edit is: `done` of the `total` tiles it reads (edit_selection: those
   // holding the selection; paste_samples: the source's), called serially, as each is done.
   TileProgress on_tiles;
@@ -79,25 +80,27 @@ struct EditStats {
 
 // Applies `action` to the samples of the named selection. InvalidArgument if the
 // selection does not exist.
-Status edit_selection(Store* store, const std::string& selection, EditAction action, const EditOptions& options,
-                      EditStats* stats);
+Status edit_selection(Store* store, const std::string& selection, EditAction action,
+                      const EditOptions& options, EditStats* stats);
 
 // The centroid of a named selection at each frame that holds some of it.
-Status selection_centroids(const Store& store, const std::string& selection, std::map<int64_t, Eigen::Vector3d>* out);
+Status selection_centroids(const Store& store, const std::string& selection,
+                           std::map<int64_t, Eigen::Vector3d>* out);
 
 // Pastes the samples of `source` (those of its selection `selection`, or all if "") into
 // `dest`, mapped by options.map after converting the source's scene units to the dest's
 // (units_per_metre), with new ids. The copies carry no selection bits but
 // options.select_as. `source` may be `dest` itself.
-Status paste_samples(const Store& source, const std::string& selection, Store* dest, const EditOptions& options,
-                     EditStats* stats);
+Status paste_samples(const Store& source, const std::string& selection, Store* dest,
+                     const EditOptions& options, EditStats* stats);
 
 // Inserts new samples (compositing media, ops/media.h): produce(emit) calls emit once per
 // sample, its time a store frame's; each is mapped by options.map and options.animate,
 // and gets a new id, options.select_as and one new object (`*object`, whose to-capture
 // map is all zeros: no capture camera saw it). One store transaction; `what` is its meta.
 using SampleSink = std::function<Status(const Hypersurfel&)>;
-Status insert_samples(Store* dest, const std::string& what, const std::function<Status(const SampleSink&)>& produce,
+Status insert_samples(Store* dest, const std::string& what,
+                      const std::function<Status(const SampleSink&)>& produce,
                       const EditOptions& options, uint32_t* object, EditStats* stats);
 
 }  // namespace hv

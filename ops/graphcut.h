@@ -75,7 +75,7 @@ struct GraphCutStats {
   // Samples in the ROI under each stroke (Region::stroke_of). A stroke with none adds no
   // seed (a front end warns); only a side with no seed at all is an error.
   std::vector<uint64_t> object_stroke_samples, background_stroke_samples;
-  CutPart failed_part = CutPart::kNone;  // with an error: the input it is about
+  CutPart failed_part = CutPart::kNone;                    // with an error: the input it is about
   uint64_t intra_arcs = 0, inter_arcs = 0, grid_arcs = 0;  // arcs made, by kind
   // Neighbour pairs left without an arc, by the rule that dropped them (a pair found twice
   // is one arc: the duplicates).
@@ -102,8 +102,9 @@ uint64_t sample_id(const Hypersurfel& s);
 // Computes the object labels; *selected receives the ids of the samples labelled S.
 // Errors (no S or no N sample, an empty ROI, fewer samples than GMM components, a ROI too
 // large for the memory) set stats->failed_part to the input at fault.
-Status graphcut_select(const Store& store, const Region& roi, const Region& object, const Region& background,
-                       const GraphCutOptions& options, std::vector<uint64_t>* selected, GraphCutStats* stats);
+Status graphcut_select(const Store& store, const Region& roi, const Region& object,
+                       const Region& background, const GraphCutOptions& options,
+                       std::vector<uint64_t>* selected, GraphCutStats* stats);
 
 // The same, out of core: the labels go to `sink` frame by frame, in increasing frame
 // order, as the windows commit them (the ids of the frame's samples labelled S). An
@@ -113,8 +114,9 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
 // `done` of `total` each, starting with 0 as the part begins.
 using CutFrameSink = std::function<Status(int frame, const std::vector<uint64_t>& object_ids)>;
 using CutProgress = std::function<void(const char* phase, int done, int total)>;
-Status graphcut_select(const Store& store, const Region& roi, const Region& object, const Region& background,
-                       const GraphCutOptions& options, const CutFrameSink& sink, GraphCutStats* stats,
+Status graphcut_select(const Store& store, const Region& roi, const Region& object,
+                       const Region& background, const GraphCutOptions& options,
+                       const CutFrameSink& sink, GraphCutStats* stats,
                        const CutProgress& progress = nullptr);
 
 // Interactive refinement over one window held in memory (the ROI must fit
@@ -124,9 +126,9 @@ class GraphCutSession {
  public:
   // Builds the graph and solves it once.
   // `failed`, if given, receives the part of the input an error is about.
-  static Status start(const Store& store, const Region& roi, const Region& object, const Region& background,
-                      const GraphCutOptions& options, std::unique_ptr<GraphCutSession>* out,
-                      CutPart* failed = nullptr);
+  static Status start(const Store& store, const Region& roi, const Region& object,
+                      const Region& background, const GraphCutOptions& options,
+                      std::unique_ptr<GraphCutSession>* out, CutPart* failed = nullptr);
   ~GraphCutSession();
   // Adds strokes (samples they touch become hard constraints), refits both GMMs on all
   // strokes so far and solves again, reusing the graph and the search trees. The regions
@@ -154,7 +156,8 @@ class IdRegion : public Region {
 };
 
 // Colour-only baseline (no graph): each ROI sample goes to the GMM it is likelier under.
-Status gmm_only_select(const Store& store, const Region& roi, const Region& object, const Region& background,
-                       const GraphCutOptions& options, std::vector<uint64_t>* selected);
+Status gmm_only_select(const Store& store, const Region& roi, const Region& object,
+                       const Region& background, const GraphCutOptions& options,
+                       std::vector<uint64_t>* selected);
 
 }  // namespace hv

@@ -33,8 +33,8 @@ struct MediaQuad {
   // (towards the viewer) with `up` projected onto its plane as the image's up. Fails
   // (naming nothing; the caller names the options) for a zero or parallel normal and up
   // or a size that is not positive.
-  static bool from_centre(const Eigen::Vector3d& centre, const Eigen::Vector3d& normal, const Eigen::Vector3d& up,
-                          double width, double height, MediaQuad* out);
+  static bool from_centre(const Eigen::Vector3d& centre, const Eigen::Vector3d& normal,
+                          const Eigen::Vector3d& up, double width, double height, MediaQuad* out);
   // The quad through four corners: top-left, top-right, bottom-right, bottom-left. False
   // when they are not a parallelogram (to 1 % of its size) or it has no area.
   static bool from_corners(const Eigen::Vector3d corners[4], MediaQuad* out);
@@ -45,29 +45,31 @@ struct MediaQuad {
 constexpr uint32_t kMediaLabelBase = 1u << 23;
 
 struct MediaQuadOptions {
-  double spacing_m = 0.01;         // about this far apart where options.map puts them (metres; scene units via units_per_metre)
+  double spacing_m = 0.01;  // about this far apart where options.map puts them (metres; scene units
+                            // via units_per_metre)
   int first_frame = 0, last_frame = 0;  // store frames the quad is shown on
-  uint32_t label = 0;              // the samples' label (the EXR id channel); 0: kMediaLabelBase + object id
+  uint32_t label = 0;  // the samples' label (the EXR id channel); 0: kMediaLabelBase + object id
   size_t max_samples_per_frame = size_t{1} << 24;
 };
 
 struct MediaQuadStats {
-  int nu = 0, nv = 0;      // samples along right and down
-  uint32_t object = 0;     // the object the samples form
-  uint64_t samples = 0;    // written, all frames
+  int nu = 0, nv = 0;    // samples along right and down
+  uint32_t object = 0;   // the object the samples form
+  uint64_t samples = 0;  // written, all frames
 };
 
 // Inserts the quad on every frame of [first_frame, last_frame]: frame_image(f) gives the
 // image shown at store frame f (a still: the same one every time; a video: its frame).
 // Samples get new ids, object `stats->object`, and options.select_as; options.map and
 // options.animate move the quad as they move edited samples. One store transaction.
-Status insert_media_quad(Store* dest, const MediaQuad& quad, const MediaQuadOptions& media,
-                         const std::function<Status(int frame, std::shared_ptr<const RgbImage>* out)>& frame_image,
-                         const EditOptions& options, MediaQuadStats* stats);
+Status insert_media_quad(
+    Store* dest, const MediaQuad& quad, const MediaQuadOptions& media,
+    const std::function<Status(int frame, std::shared_ptr<const RgbImage>* out)>& frame_image,
+    const EditOptions& options, MediaQuadStats* stats);
 
 struct MediaMeshStats {
   uint32_t object = 0;
-  uint64_t samples = 0;    // written, all frames
+  uint64_t samples = 0;  // written, all frames
   uint64_t per_frame = 0;
 };
 
@@ -79,7 +81,8 @@ struct MediaMeshStats {
 // light over the sub-triangle's texture footprint when a texture is given (the mesh must
 // then have uv: InvalidArgument otherwise), else `colour` (sRGB). Deterministic; ids,
 // object, label and options.map / options.animate as insert_media_quad.
-Status insert_media_mesh(Store* dest, const TriangleMesh& mesh, const uint8_t colour[3], const RgbImage* texture,
-                         const MediaQuadOptions& media, const EditOptions& options, MediaMeshStats* stats);
+Status insert_media_mesh(Store* dest, const TriangleMesh& mesh, const uint8_t colour[3],
+                         const RgbImage* texture, const MediaQuadOptions& media,
+                         const EditOptions& options, MediaMeshStats* stats);
 
 }  // namespace hv

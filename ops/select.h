@@ -40,7 +40,8 @@ class Region {
   virtual bool may_touch(const Bounds4& b) const = 0;  // conservative tile culling
   // Sets hit[i] for the samples of one tile inside the region (hit is zeroed, sized
   // like tile). The default asks contains() of every sample.
-  virtual void mark(const std::vector<Hypersurfel>& tile, double fps, std::vector<uint8_t>* hit) const;
+  virtual void mark(const std::vector<Hypersurfel>& tile, double fps,
+                    std::vector<uint8_t>* hit) const;
   // A region painted as several strokes: how many, and the first stroke holding a sample
   // (-1: none), so a tool can count each stroke's samples. One stroke by default.
   virtual int strokes() const { return 1; }
@@ -92,9 +93,10 @@ class MaskRegion : public Region {
 
 class ScreenRegion : public Region {
  public:
-  ScreenRegion(Camera camera, std::vector<Eigen::Vector2d> polygon, int first_frame, int last_frame, double fps);
-  static ScreenRegion marquee(const Camera& camera, double x0, double y0, double x1, double y1, int first,
-                              int last, double fps);
+  ScreenRegion(Camera camera, std::vector<Eigen::Vector2d> polygon, int first_frame, int last_frame,
+               double fps);
+  static ScreenRegion marquee(const Camera& camera, double x0, double y0, double x1, double y1,
+                              int first, int last, double fps);
   bool contains(const Hypersurfel& s) const override;
   bool may_touch(const Bounds4& b) const override;
 
@@ -107,7 +109,8 @@ class ScreenRegion : public Region {
 // An axis-aligned box of space over a frame range (a region of interest).
 class BoxRegion : public Region {
  public:
-  BoxRegion(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, int first_frame, int last_frame, double fps)
+  BoxRegion(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, int first_frame, int last_frame,
+            double fps)
       : lo_(lo), hi_(hi), t0_((first_frame - 0.5) / fps), t1_((last_frame + 0.5) / fps) {}
   bool contains(const Hypersurfel& s) const override {
     if (s.t < t0_ || s.t > t1_) return false;
@@ -142,7 +145,8 @@ class SphereRegion : public Region {
   int strokes() const override { return strokes_; }
   int stroke_of(const Hypersurfel& s) const override;
   // kd-tree (nanoflann) radius queries around every dab centre.
-  void mark(const std::vector<Hypersurfel>& tile, double fps, std::vector<uint8_t>* hit) const override;
+  void mark(const std::vector<Hypersurfel>& tile, double fps,
+            std::vector<uint8_t>* hit) const override;
   const std::vector<BrushDab>& dabs() const { return dabs_; }
   double radius() const { return radius_; }
 
@@ -186,20 +190,23 @@ Status apply_selection(Store* store, const std::string& name, const Region& regi
 // by begin(); any other pending transaction is reported (Busy).
 class SelectionEdit {
  public:
-  static Status begin(Store* store, const std::string& name, SelectMode mode, std::unique_ptr<SelectionEdit>* out);
+  static Status begin(Store* store, const std::string& name, SelectMode mode,
+                      std::unique_ptr<SelectionEdit>* out);
   ~SelectionEdit();
   SelectionEdit(const SelectionEdit&) = delete;
   SelectionEdit& operator=(const SelectionEdit&) = delete;
 
   // Applies `region` to the tiles of time cells [t_lo, t_hi] (TileKey::t), each tile at
   // most once per edit (a tile already applied is skipped).
-  Status apply(const Region& region, int32_t t_lo, int32_t t_hi, const TileProgress& progress = nullptr);
+  Status apply(const Region& region, int32_t t_lo, int32_t t_hi,
+               const TileProgress& progress = nullptr);
   // The tiles never applied see an empty region (which matters for replace and
   // intersection); then the selection table is set and the transaction commits.
   Status commit(SelectStats* stats);
 
  private:
-  SelectionEdit(Store* store, std::map<std::string, SelectionInfo> table, std::string name, SelectMode mode);
+  SelectionEdit(Store* store, std::map<std::string, SelectionInfo> table, std::string name,
+                SelectMode mode);
   Status apply_tile(const TileKey& key, const Region* region);
 
   Store* store_;

@@ -17,34 +17,34 @@
 #include <string>
 #include <vector>
 
+#include "store/base/status.h"
 #include "store/model/camera.h"
 #include "store/model/grid.h"
 #include "store/model/hypersurfel.h"
-#include "store/base/status.h"
 
 namespace hv {
 
 // One sample of a slice, ready to splat: a 3D Gaussian with colour.
 struct SliceSample {
-  float position[3];   // p' = P R p
-  float cov[6];        // V' (symmetric 3x3): xx, xy, xz, yy, yz, zz
-  float normal[3];     // spatial normal rotated by R (meaningful for time slices)
+  float position[3];  // p' = P R p
+  float cov[6];       // V' (symmetric 3x3): xx, xy, xz, yy, yz, zz
+  float normal[3];    // spatial normal rotated by R (meaningful for time slices)
   uint8_t colour[3];
   uint8_t flags;
-  uint16_t camera;     // capture camera of the sample (view-dependent texturing)
+  uint16_t camera;  // capture camera of the sample (view-dependent texturing)
   uint32_t label;
   uint32_t selection;
-  uint32_t object;     // edited object (Hypersurfel::object)
-  float time;          // the sample's t, seconds
+  uint32_t object;  // edited object (Hypersurfel::object)
+  float time;       // the sample's t, seconds
 };
 
 struct Hyperslice {
-  Eigen::Vector4d n = Eigen::Vector4d(0, 0, 0, 1);  // unit normal in scaled spacetime
-  double d = 0;             // offset: n . p = d
-  double thickness = 0;     // dd of Eq. (3)
-  double time_scale = 1.0;  // s: scene units per second
-  Eigen::Matrix4d R = Eigen::Matrix4d::Identity();  // rows e1, e2, e3, n
-  Eigen::Vector4d origin = Eigen::Vector4d::Zero(); // subtracted before R (keeps p' small)
+  Eigen::Vector4d n = Eigen::Vector4d(0, 0, 0, 1);   // unit normal in scaled spacetime
+  double d = 0;                                      // offset: n . p = d
+  double thickness = 0;                              // dd of Eq. (3)
+  double time_scale = 1.0;                           // s: scene units per second
+  Eigen::Matrix4d R = Eigen::Matrix4d::Identity();   // rows e1, e2, e3, n
+  Eigen::Vector4d origin = Eigen::Vector4d::Zero();  // subtracted before R (keeps p' small)
 
   // The frames [first, last] of a store with this fps: a time slice with in/out points.
   static Hyperslice time_range(int first_frame, int last_frame, double fps);
@@ -72,7 +72,8 @@ struct Hyperslice {
   // (contains_in_time, project_in_time: the same results, bit for bit).
   bool is_world_time_slice() const;
   bool contains_in_time(const Hypersurfel& s) const {
-    return std::abs(time_scale * static_cast<double>(s.t) - d) <= thickness;  // Eq. (3), n = (0, 0, 0, 1)
+    return std::abs(time_scale * static_cast<double>(s.t) - d) <=
+           thickness;  // Eq. (3), n = (0, 0, 0, 1)
   }
   void project_in_time(const Hypersurfel& s, SliceSample* out) const;
   std::string to_string() const;

@@ -19,12 +19,12 @@ namespace hv {
 constexpr size_t kSliceReadBatchBytes = size_t{4} << 20;
 
 struct SliceStats {
-  uint64_t tiles_total = 0;    // the store's
-  uint64_t tiles_read = 0;     // after culling by bounds
+  uint64_t tiles_total = 0;  // the store's
+  uint64_t tiles_read = 0;   // after culling by bounds
   uint64_t samples_scanned = 0;
-  uint64_t samples_kept = 0;     // appended to the output (inside the slice, and selected)
-  uint64_t bytes_read = 0;     // compressed bytes of the tiles read (of their blocks read)
-  uint64_t blocks_read = 0;    // a time slice of a tile not cached whole reads only its blocks
+  uint64_t samples_kept = 0;  // appended to the output (inside the slice, and selected)
+  uint64_t bytes_read = 0;    // compressed bytes of the tiles read (of their blocks read)
+  uint64_t blocks_read = 0;   // a time slice of a tile not cached whole reads only its blocks
   void add(const SliceStats& o);
 };
 
@@ -36,12 +36,12 @@ std::vector<TileKey> slice_candidate_tiles(const Store& store, const Hyperslice&
 // The samples of the blocks a slice meets among `tiles` (slice_candidate_tiles): an
 // upper bound of what it keeps, from the block index alone. With `largest_tile`, also the
 // sample count of the largest tile it meets.
-uint64_t samples_in_blocks_met(const Store& store, const Hyperslice& slice, const std::vector<TileKey>& tiles,
-                               uint64_t* largest_tile = nullptr);
+uint64_t samples_in_blocks_met(const Store& store, const Hyperslice& slice,
+                               const std::vector<TileKey>& tiles, uint64_t* largest_tile = nullptr);
 
 // The raw hypersurfels of the slice (unprojected), appended to *out.
-Status read_slice_surfels(const Store& store, const Hyperslice& slice, std::vector<Hypersurfel>* out,
-                          SliceStats* stats);
+Status read_slice_surfels(const Store& store, const Hyperslice& slice,
+                          std::vector<Hypersurfel>* out, SliceStats* stats);
 // The same, reading only the tiles whose bounds `keep_tile` also accepts (e.g. a region's
 // culling, Region::may_touch).
 using TileFilter = std::function<bool(const Bounds4&)>;

@@ -6,9 +6,9 @@
 #include <Eigen/Geometry>
 #include <vector>
 
+#include "store/base/status.h"
 #include "store/model/camera.h"
 #include "store/model/grid.h"
-#include "store/base/status.h"
 
 namespace hv {
 
@@ -42,6 +42,7 @@ struct CameraPath {
 // thinnest axis) with the next axis to the right and the one after up. For slices whose
 // 3D space is not the world's, e.g. an x-t slice (view_axis 1: along the line to the
 // right, time up).
-Camera frame_bounds(const Bounds4& bounds, int width, int height, double hfov_deg, int view_axis = -1);
+Camera frame_bounds(const Bounds4& bounds, int width, int height, double hfov_deg,
+                    int view_axis = -1);
 
 }  // namespace hv

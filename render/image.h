@@ -1,17 +1,18 @@
 #pragma once
 // A rendered frame: premultiplied linear RGBA, camera depth Z (0 where nothing was hit)
 // and the object id (label) of the nearest surface. Writers: EXR with the channels Nuke
-// expects (R, G, B, A, Z, id, and shadow when a light is set), PNG (straight sRGB RGBA, 8-bit). Plain value.
+// expects (R, G, B, A, Z, id, and shadow when a light is set), PNG (straight sRGB RGBA, 8-bit).
+// Plain value.
 
 #include <cstdint>
 #include <string>
 #include <utility>
 #include <vector>
 
-#include "store/model/camera.h"
-#include "store/model/colour.h"      // srgb_to_linear, linear_to_srgb8
-#include "store/image/image_file.h"  // PngCompression
 #include "store/base/status.h"
+#include "store/image/image_file.h"  // PngCompression
+#include "store/model/camera.h"
+#include "store/model/colour.h"  // srgb_to_linear, linear_to_srgb8
 
 namespace hv {
 
@@ -19,19 +20,19 @@ class Env;
 
 struct Image {
   int width = 0, height = 0;
-  std::vector<float> rgba;     // 4 per pixel, linear, premultiplied by alpha
-  std::vector<float> z;        // camera-space depth of the front surface; 0 = empty
-  std::vector<uint32_t> id;    // label of the front surface; 0 = empty
-  std::vector<float> shadow;   // empty: no light; else how much shadow darkened each pixel (0..1)
-  std::vector<float> z_nearest;  // empty unless asked for: the nearest splat core's depth (else any splat's; 0: none)
-  void resize(int w, int h);  // every pixel empty: colour, depth and id zero
+  std::vector<float> rgba;       // 4 per pixel, linear, premultiplied by alpha
+  std::vector<float> z;          // camera-space depth of the front surface; 0 = empty
+  std::vector<uint32_t> id;      // label of the front surface; 0 = empty
+  std::vector<float> shadow;     // empty: no light; else how much shadow darkened each pixel (0..1)
+  std::vector<float> z_nearest;  // empty unless asked for: the nearest splat core's depth (else any
+                                 // splat's; 0: none)
+  void resize(int w, int h);     // every pixel empty: colour, depth and id zero
   // Sized for a writer that sets every pixel's colour, depth and id (the splatter's
   // resolve): their values are left as they were, not cleared. shadow and z_nearest empty.
   void size_for_overwrite(int w, int h);
   // 8-bit straight (un-premultiplied) sRGB of pixel i, channel c (0..2).
   uint8_t srgb8(size_t i, int c) const;
 };
-
 
 // An OpenColorIO display transform for the 8-bit frames (render.splat's display keys):
 // straight linear colour, from the config's working space to `display` through `view`.
@@ -79,6 +80,7 @@ Status write_exr(const Image& image, const std::string& path, Env* env = nullptr
 void frame_rate_rational(double fps, int64_t* num, int64_t* den);
 // display: null or no display, the sRGB curve; else that transform.
 Status write_png(const Image& image, const std::string& path, Env* env = nullptr,
-                 const DisplayTransform* display = nullptr, PngCompression compression = FrameCompression{}.png);
+                 const DisplayTransform* display = nullptr,
+                 PngCompression compression = FrameCompression{}.png);
 
 }  // namespace hv

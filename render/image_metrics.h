@@ -13,11 +13,12 @@ namespace hv {
 std::vector<uint8_t> to_srgb8_rgb(const Image& image);
 
 // PSNR over the masked pixels' RGB values (peak 255); 0 with no pixel, 99 when equal.
-double psnr_rgb8(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b, const std::vector<uint8_t>& mask);
+double psnr_rgb8(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b,
+                 const std::vector<uint8_t>& mask);
 
 // SSIM (Wang et al. 2004; 11x11 Gaussian, sigma 1.5) on luma (0.299, 0.587, 0.114),
 // each window's statistics weighted over the masked pixels only, averaged over them.
-double masked_ssim(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b, const std::vector<uint8_t>& mask,
-                   int width, int height);
+double masked_ssim(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b,
+                   const std::vector<uint8_t>& mask, int width, int height);
 
 }  // namespace hv

@@ -14,10 +14,12 @@ namespace hv {
 class Env;
 
 // env: where the finished file is published (null: the POSIX Env).
-Status write_ply(const std::vector<SliceSample>& samples, const std::string& path, Env* env = nullptr);
+Status write_ply(const std::vector<SliceSample>& samples, const std::string& path,
+                 Env* env = nullptr);
 // position_bits: Draco position quantisation (normals use 10 bits).
-Status write_draco(const std::vector<SliceSample>& samples, const std::string& path, int position_bits = 16,
-                   Env* env = nullptr);
-Status write_vdb_points(const std::vector<SliceSample>& samples, const std::string& path, Env* env = nullptr);
+Status write_draco(const std::vector<SliceSample>& samples, const std::string& path,
+                   int position_bits = 16, Env* env = nullptr);
+Status write_vdb_points(const std::vector<SliceSample>& samples, const std::string& path,
+                        Env* env = nullptr);
 
 }  // namespace hv

@@ -59,11 +59,12 @@ struct SplatOptions {
   // sphere seen 1.9 px a sample showed its far side at 65 % of its pixels); from 2.02 (half
   // a grid's diagonal) a regularly sampled surface has none.
   double surface_radius = 2.0;
-  double boundary_alpha = 0.75;   // alpha of kFlagBoundary samples (1 disables matting)
-  double coverage_weight = 0.5;   // weight sum at which a layer is fully opaque
-  double max_radius_px = 64;      // larger splats are clamped (near-camera samples)
-  int tile_px = 64;               // screen tiles rendered in parallel
-  std::vector<Eigen::Vector3d> camera_centres;  // capture cameras by index; empty: no view weighting
+  double boundary_alpha = 0.75;  // alpha of kFlagBoundary samples (1 disables matting)
+  double coverage_weight = 0.5;  // weight sum at which a layer is fully opaque
+  double max_radius_px = 64;     // larger splats are clamped (near-camera samples)
+  int tile_px = 64;              // screen tiles rendered in parallel
+  std::vector<Eigen::Vector3d>
+      camera_centres;  // capture cameras by index; empty: no view weighting
   // By object id (SliceSample::object): the map from an edited object's place back to
   // where it was captured, so a rotated object is weighted by its original orientation
   // (Sect. 6). Identity for object 0 or ids past the end; all zeros: no capture cameras
@@ -75,21 +76,24 @@ struct SplatOptions {
   // view sees it: nothing at the capture camera's own view, where the ray is a point,
   // and the colour spread along the epipolar line elsewhere (docs/rendering.md).
   std::vector<double> depth_error;
-  double view_power = 2.0;        // view weighting ((a_min + 0.1 deg) / (a + 0.1 deg))^power (below), 0 to 8
-  double colour_power = 1.25;     // colour is blended with weights w^colour_power (below)
-  int threads = 0;                // 0: all cores
+  double view_power =
+      2.0;  // view weighting ((a_min + 0.1 deg) / (a + 0.1 deg))^power (below), 0 to 8
+  double colour_power = 1.25;       // colour is blended with weights w^colour_power (below)
+  int threads = 0;                  // 0: all cores
   bool keep_nearest_depth = false;  // fill Image::z_nearest (shadow lookups)
   // Non-zero: a cutout. Only samples with (selection & draw_selection) != 0 are drawn;
   // the others are evidence of free space alone: behind a drawn surface they take part in
   // the free-space rule, and they never draw, occlude or weight a pixel.
   uint32_t draw_selection = 0;
-  bool draws(const SliceSample& s) const { return draw_selection == 0 || (s.selection & draw_selection) != 0; }
+  bool draws(const SliceSample& s) const {
+    return draw_selection == 0 || (s.selection & draw_selection) != 0;
+  }
 };
 
 struct SplatStats {
   uint64_t splats = 0;
-  uint64_t culled = 0;        // behind the camera or outside the image
-  uint64_t fragments = 0;     // splat-pixel evaluations
+  uint64_t culled = 0;     // behind the camera or outside the image
+  uint64_t fragments = 0;  // splat-pixel evaluations
   double seconds = 0;
 };
 
@@ -113,7 +117,8 @@ class SplatScratch {
 // Renders `samples` (positions in the camera's world) into `out` (resized to the camera).
 // `scratch`: working memory to reuse (nullptr: allocated for this call).
 void splat_render(const std::vector<SliceSample>& samples, const Camera& camera,
-                  const SplatOptions& options, Image* out, SplatStats* stats, SplatScratch* scratch = nullptr);
+                  const SplatOptions& options, Image* out, SplatStats* stats,
+                  SplatScratch* scratch = nullptr);
 
 // splat_render's working memory per sample besides the sample itself: its projection and
 // screen-tile bin entries (a splat meets about 1.3 tiles; 2 counted). Per-pixel memory

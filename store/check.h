@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "store/env.h"
 #include "store/base/status.h"
+#include "store/env.h"
 
 namespace hv {
 

@@ -104,8 +104,8 @@ class FaultInjectionEnv : public Env {
   };
   Env* base_;
   std::mutex mu_;
-  std::map<std::string, FileState> files_;       // files written through this Env
-  std::set<std::string> unsynced_new_entries_;   // created/renamed-to, dir not synced
+  std::map<std::string, FileState> files_;      // files written through this Env
+  std::set<std::string> unsynced_new_entries_;  // created/renamed-to, dir not synced
   // Counts a file operation; at the chosen one, calls torn (if any) and kills the process.
   void count_op_locked(const std::function<void()>& torn = {});
   // Counts a sync; whether it is to fail.

@@ -23,11 +23,11 @@
 #include <unordered_map>
 #include <vector>
 
-#include "store/model/camera.h"
+#include "store/base/status.h"
 #include "store/env.h"
+#include "store/model/camera.h"
 #include "store/model/grid.h"
 #include "store/model/hypersurfel.h"
-#include "store/base/status.h"
 #include "store/tile_cache.h"
 #include "store/tile_codec.h"
 #include "store/version.h"
@@ -57,8 +57,8 @@ enum class OpenMode { kReadOnly, kWriter };
 // The unfinished transaction a writer left behind (killed, or failed on bad input).
 struct PendingTxn {
   uint64_t id = 0;
-  std::string kind;   // e.g. "ingest"
-  std::string meta;   // JSON text chosen by the writer (ingest: capture fingerprint)
+  std::string kind;  // e.g. "ingest"
+  std::string meta;  // JSON text chosen by the writer (ingest: capture fingerprint)
   std::set<int32_t> frames_done;
   std::string progress;  // JSON text of the last checkpoint
   uint64_t blocks = 0;
@@ -78,7 +78,8 @@ struct CompactReport {
   uint64_t oldest_before = 0, oldest_after = 0;  // the oldest readable version
   uint64_t segments_removed = 0;
   uint64_t bytes_freed = 0;
-  uint64_t samples_freed = 0;  // hypersurfels in the removed segments (only dropped versions read them)
+  uint64_t samples_freed =
+      0;  // hypersurfels in the removed segments (only dropped versions read them)
 };
 
 struct StoreSummary {
@@ -94,14 +95,14 @@ struct StoreSummary {
   bool has_pending = false;
   PendingTxn pending;
   std::map<std::string, SelectionInfo> selections;
-  uint64_t version = 0;              // the latest committed version (hv log)
-  uint64_t viewing = 0;              // the version read (Store::open_version), or the latest
-  uint64_t oldest_version = 0;       // the oldest readable one (hv compact moves it)
-  uint64_t history_bytes = 0;        // segment bytes only earlier versions need (hv compact frees them)
+  uint64_t version = 0;         // the latest committed version (hv log)
+  uint64_t viewing = 0;         // the version read (Store::open_version), or the latest
+  uint64_t oldest_version = 0;  // the oldest readable one (hv compact moves it)
+  uint64_t history_bytes = 0;   // segment bytes only earlier versions need (hv compact frees them)
   std::vector<std::string> cameras;  // names of the recorded capture rig
-  std::string store_id;            // 16 hex digits; "" for a store never opened by a writer since ids
-  uint64_t torn_tail_offset = 0;   // an interrupted append at the manifest's end, ignored
-  uint64_t torn_tail_bytes = 0;    // (0: none)
+  std::string store_id;  // 16 hex digits; "" for a store never opened by a writer since ids
+  uint64_t torn_tail_offset = 0;  // an interrupted append at the manifest's end, ignored
+  uint64_t torn_tail_bytes = 0;   // (0: none)
   double bytes_per_hypersurfel() const {
     return hypersurfels ? static_cast<double>(bytes_on_disk) / hypersurfels : 0.0;
   }
@@ -137,8 +138,8 @@ class Store {
   // Opens read-only, reading version `version` (1 = the first commit) instead of the
   // latest. InvalidArgument, naming the readable range, for a version that does not
   // exist or that hv compact dropped.
-  static Status open_version(Env* env, const std::string& path, uint64_t version, size_t cache_bytes,
-                             std::unique_ptr<Store>* out);
+  static Status open_version(Env* env, const std::string& path, uint64_t version,
+                             size_t cache_bytes, std::unique_ptr<Store>* out);
   // Opens read-only keeping every readable version's history (version_at, compact's
   // dry run); takes no lock and writes nothing.
   static Status open_with_history(Env* env, const std::string& path, size_t cache_bytes,
@@ -157,8 +158,12 @@ class Store {
   // --- reading the visible version ---
   // The visible version, pinned: it reads the same however many commits follow.
   std::shared_ptr<const Version> current() const { return current_; }
-  const std::vector<TileKey>& tile_keys() const { return current_->tiles.keys(); }  // sorted (t first)
-  const std::set<int32_t>& frames() const { return current_->frames; }  // summary().frames, without file stats
+  const std::vector<TileKey>& tile_keys() const {
+    return current_->tiles.keys();
+  }  // sorted (t first)
+  const std::set<int32_t>& frames() const {
+    return current_->frames;
+  }  // summary().frames, without file stats
   // The tiles of time cells [t_lo, t_hi] (TileKey::t), sorted: a binary search, not a scan.
   std::vector<TileKey> tile_keys_in_cells(int32_t t_lo, int32_t t_hi) const;
   // The tiles that may hold samples with time in [t0, t1] seconds, sorted.
@@ -172,7 +177,9 @@ class Store {
   std::string segment_path(uint64_t id) const;
   std::string manifest_file() const { return manifest_path(manifest_id_); }
   // Reads a whole tile of the visible version (through the cache) and returns it pinned.
-  Status read_tile(const TileKey& key, TileCache::Handle* out) const { return read_tile(*current_, key, out); }
+  Status read_tile(const TileKey& key, TileCache::Handle* out) const {
+    return read_tile(*current_, key, out);
+  }
   // The same for a version pinned earlier (current()).
   Status read_tile(const Version& version, const TileKey& key, TileCache::Handle* out) const;
   // The visible version's tile if the cache holds it whole, else an empty handle (no read).
@@ -286,8 +293,8 @@ class Store {
   std::set<uint64_t> retained_segments() const;  // named by any readable version or the pending txn
   static Status check_no_store_files(Env* env, const std::string& path);
   // open(), keeping a reader's history when `keep_history` (open_version rebuilds from it).
-  static Status open_keeping(Env* env, const std::string& path, OpenMode mode, size_t cache_bytes, bool keep_history,
-                             std::unique_ptr<Store>* out);
+  static Status open_keeping(Env* env, const std::string& path, OpenMode mode, size_t cache_bytes,
+                             bool keep_history, std::unique_ptr<Store>* out);
   std::string manifest_path(uint64_t id) const;
   Status open_segment_for_read(uint64_t id, const RandomAccessFile** out) const;
 
@@ -309,7 +316,8 @@ class Store {
   };
   // A committed edit as log_ holds it: its blocks packed, reusing `packed` when those lists
   // hold exactly them (what the manifest's records or this writer's checkpoints said).
-  static CommittedEdit committed(uint64_t txn, uint64_t version, VersionEdit edit, std::vector<std::string> packed);
+  static CommittedEdit committed(uint64_t txn, uint64_t version, VersionEdit edit,
+                                 std::vector<std::string> packed);
   // The edit with its blocks again.
   static Status unpacked(const CommittedEdit& c, VersionEdit* out);
   Version base_;
@@ -338,7 +346,8 @@ class Store {
   uint64_t pending_next_id() const;
 
   std::string store_id_;
-  int format_read_ = kStoreFormatVersion;  // of the manifest replayed (a writer rewrites it current)
+  int format_read_ =
+      kStoreFormatVersion;  // of the manifest replayed (a writer rewrites it current)
   uint64_t torn_offset_ = 0;
   uint64_t torn_bytes_ = 0;
 

@@ -37,9 +37,12 @@ struct TileBlock {
   uint32_t selection_bits = ~uint32_t{0};
   Bounds4 bounds;
   static TileBlock of(const BlockRef& b) {
-    return TileBlock{b.offset, static_cast<uint32_t>(b.segment), b.size, b.count, b.selection_bits, b.bounds};
+    return TileBlock{b.offset, static_cast<uint32_t>(b.segment), b.size, b.count, b.selection_bits,
+                     b.bounds};
   }
-  BlockRef ref(const TileKey& key) const { return BlockRef{key, segment, offset, size, count, bounds, selection_bits}; }
+  BlockRef ref(const TileKey& key) const {
+    return BlockRef{key, segment, offset, size, count, bounds, selection_bits};
+  }
 };
 static_assert(sizeof(TileBlock) == 56);
 
@@ -73,8 +76,8 @@ class TileBlocks {
     const uint8_t* p_ = nullptr;
     uint32_t i_ = 0, n_ = 0;
     TileBlock cur_;
-    TileBlock prev_;         // the block before cur_ (all zero before the first)
-    uint32_t prev_t_ = 0;    // the float bits of the time bound before prev_'s
+    TileBlock prev_;       // the block before cur_ (all zero before the first)
+    uint32_t prev_t_ = 0;  // the float bits of the time bound before prev_'s
   };
 
   TileBlocks() = default;

@@ -25,7 +25,8 @@ struct Tile {
   // not indexed (scan every sample).
   std::vector<uint32_t> time_runs;
   size_t charge() const {
-    return sizeof(Tile) + surfels.capacity() * sizeof(Hypersurfel) + time_runs.capacity() * sizeof(uint32_t);
+    return sizeof(Tile) + surfels.capacity() * sizeof(Hypersurfel) +
+           time_runs.capacity() * sizeof(uint32_t);
   }
   // Fills time_runs from surfels (t compared bit for bit, so NaN times end a run).
   void index_time_runs();
@@ -89,7 +90,9 @@ class TileCache {
     bool operator==(const Key& o) const { return tile == o.tile && content == o.content; }
   };
   struct KeyHash {
-    size_t operator()(const Key& k) const { return TileKeyHash()(k.tile) ^ (k.content * 0x9e3779b97f4a7c15ull); }
+    size_t operator()(const Key& k) const {
+      return TileKeyHash()(k.tile) ^ (k.content * 0x9e3779b97f4a7c15ull);
+    }
   };
   const size_t capacity_;
   mutable std::mutex mu_;

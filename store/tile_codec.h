@@ -8,10 +8,10 @@
 #include <string_view>
 #include <vector>
 
+#include "store/base/status.h"
 #include "store/model/camera.h"
 #include "store/model/grid.h"
 #include "store/model/hypersurfel.h"
-#include "store/base/status.h"
 
 namespace hv {
 

@@ -27,8 +27,9 @@ struct TileMeta {
   uint64_t count = 0;
   uint64_t bytes = 0;
   Bounds4 bounds;
-  uint32_t selection_bits = 0;  // OR of its blocks': a tile without a selection's bit holds none of it
-  uint64_t content = 0;         // a hash of the block list: the tile cache's key beside the TileKey
+  uint32_t selection_bits =
+      0;                 // OR of its blocks': a tile without a selection's bit holds none of it
+  uint64_t content = 0;  // a hash of the block list: the tile cache's key beside the TileKey
 };
 
 // A named selection (paper Sect. 4): one bit of Hypersurfel::selection, with the number
@@ -89,10 +90,10 @@ struct Version {
 };
 
 struct VersionEdit {
-  bool reset = false;  // the edit starts from an empty version (a snapshot, a revert)
-  std::vector<BlockRef> blocks;   // new blocks, appended to their tiles
-  std::set<TileKey> replaced;     // tiles whose old blocks go (an edit rewrites whole tiles)
-  std::set<int32_t> frames;       // frames the version gains
+  bool reset = false;            // the edit starts from an empty version (a snapshot, a revert)
+  std::vector<BlockRef> blocks;  // new blocks, appended to their tiles
+  std::set<TileKey> replaced;    // tiles whose old blocks go (an edit rewrites whole tiles)
+  std::set<int32_t> frames;      // frames the version gains
   // Values the version takes, when set.
   std::optional<std::map<std::string, SelectionInfo>> selections;
   std::optional<std::vector<Camera>> rig;
@@ -103,8 +104,8 @@ struct VersionEdit {
   uint64_t revert_to = 0;
 
   bool empty() const {
-    return !reset && blocks.empty() && replaced.empty() && frames.empty() && !selections && !rig && !objects &&
-           next_id == 0;
+    return !reset && blocks.empty() && replaced.empty() && frames.empty() && !selections && !rig &&
+           !objects && next_id == 0;
   }
   // Appends a later piece of the same transaction (checkpoints accumulate).
   void merge(const VersionEdit& later);

@@ -5,8 +5,8 @@
 #include <string>
 #include <vector>
 
-#include "store/model/camera.h"
 #include "store/base/status.h"
+#include "store/model/camera.h"
 
 namespace hv {
 
@@ -16,8 +16,8 @@ namespace hv {
 // image with one (2 or 4 channels), else its first channel, as 0..1. Rows are the image's
 // as shown (row 0 on top), as the camera's pixels are. NotFound naming a missing file,
 // InvalidArgument naming one of another size.
-Status load_masks(const std::string& pattern, int first, int last, const Camera& camera, double threshold,
-                  std::vector<std::vector<uint64_t>>* out);
+Status load_masks(const std::string& pattern, int first, int last, const Camera& camera,
+                  double threshold, std::vector<std::vector<uint64_t>>* out);
 // The same checks on the headers only (before anything runs).
 Status check_masks(const std::string& pattern, int first, int last, const Camera& camera);
 

@@ -3,8 +3,8 @@
 
 #include <filesystem>
 
-#include "store/model/colour.h"
 #include "store/image/image_file.h"
+#include "store/model/colour.h"
 
 namespace hv {
 namespace {
@@ -12,7 +12,8 @@ namespace {
 // Opens `path` and reads its header: a file with pixels, or the error naming it.
 Status open_image(const std::string& path, std::unique_ptr<ImageReader>* in) {
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) return Status::not_found(path + ": no such image file");
+  if (!std::filesystem::is_regular_file(path, ec))
+    return Status::not_found(path + ": no such image file");
   ImagePlugin* plugin = nullptr;
   HV_RETURN_IF_ERROR(image_plugin(&plugin));
   std::string err;

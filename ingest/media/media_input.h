@@ -3,8 +3,8 @@
 // composite_quad_op.cpp): any image OpenImageIO reads, as 8-bit sRGB.
 #include <string>
 
-#include "store/model/media.h"
 #include "store/base/status.h"
+#include "store/model/media.h"
 
 namespace hv {
 

@@ -4,14 +4,15 @@
 // CGAL's polygon-soup readers; polygons fanned into triangles.
 #include <string>
 
-#include "store/model/media.h"
 #include "store/base/status.h"
+#include "store/model/media.h"
 
 namespace hv {
 
 struct LoadedMesh {
-  TriangleMesh mesh;     // mesh.uv filled only when every face has texture coordinates
-  std::string texture;   // the diffuse map (map_Kd) of the first material naming one, as a path; "" if none
+  TriangleMesh mesh;  // mesh.uv filled only when every face has texture coordinates
+  std::string
+      texture;  // the diffuse map (map_Kd) of the first material naming one, as a path; "" if none
   size_t faces_without_uv = 0;  // OBJ faces with no vt (mesh.uv is empty when > 0)
 };
 

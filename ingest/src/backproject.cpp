@@ -57,7 +57,9 @@ void backproject_view(const Camera& cam, uint16_t camera_index, const FrameImage
     if (u < 0 || u >= w || row < 0 || row >= h) return 0.0f;
     return d[static_cast<size_t>(row) * w + u];
   };
-  auto continuous = [&](float a, float b) { return b > 0 && std::abs(b - a) <= opt.discontinuity * a; };
+  auto continuous = [&](float a, float b) {
+    return b > 0 && std::abs(b - a) <= opt.discontinuity * a;
+  };
   // The least-squares depth slope along (du, dr) over the pixels up to `window` steps on
   // each side that continuous steps reach (window 1 would be the central difference, or
   // the one-sided one at an edge). Quantised depth (8-bit levels) is flat between steps:
@@ -98,9 +100,14 @@ void backproject_view(const Camera& cam, uint16_t camera_index, const FrameImage
       // Directional derivatives of the depth map: central where both sides are the same
       // surface (halves the effect of depth noise), one-sided at an edge; over a wider
       // window, the least-squares slope.
-      const double du = window > 1 ? slope(u, row, 1, 0) : cup && cum ? 0.5 * (up - um) : cup ? up - di : di - um;
-      const double dv = window > 1 ? slope(u, row, 0, row_step_v)
-                                   : cvp && cvm ? 0.5 * (vp - vm) : cvp ? vp - di : di - vm;
+      const double du = window > 1   ? slope(u, row, 1, 0)
+                        : cup && cum ? 0.5 * (up - um)
+                        : cup        ? up - di
+                                     : di - um;
+      const double dv = window > 1   ? slope(u, row, 0, row_step_v)
+                        : cvp && cvm ? 0.5 * (vp - vm)
+                        : cvp        ? vp - di
+                                     : di - vm;
       const double v = cam.v_of_row(row);
       const Eigen::Vector3d r0 = ray(u, v), ru = ray(u + 1, v), rv = ray(u, v + 1);
       const Eigen::Vector3d x = di * r0 + c;  // x = C^-1 d (u,v,1)^T + c
@@ -142,7 +149,8 @@ void backproject_view(const Camera& cam, uint16_t camera_index, const FrameImage
         // scaled down (bisection on the scale) until the surface is seen at the limit.
         // Its footprint then spans its pixel across the ray but at most 1 / cos(limit)
         // pixels along the surface, instead of a smear along the ray.
-        if (opt.grazing == BackprojectOptions::Grazing::kDrop || !(with_slopes(0.0) >= cos_grazing)) {
+        if (opt.grazing == BackprojectOptions::Grazing::kDrop ||
+            !(with_slopes(0.0) >= cos_grazing)) {
           ++s.rejected_grazing;
           continue;
         }

@@ -1,6 +1,7 @@
 // Capture manifest reading and writing (docs/format/capture.md).
 #include "ingest/capture.h"
-#include "store/model/hypersurfel.h"
+
+#include <toml++/toml.h>
 
 #include <Eigen/Geometry>
 #include <cctype>
@@ -14,12 +15,12 @@
 #include <map>
 #include <set>
 #include <sstream>
-#include <toml++/toml.h>
 
-#include "store/base/hash.h"
 #include "store/base/did_you_mean.h"
+#include "store/base/hash.h"
 #include "store/base/json_text.h"
 #include "store/base/toml_text.h"
+#include "store/model/hypersurfel.h"
 
 namespace hv {
 namespace {
@@ -63,7 +64,8 @@ class Reader {
     }
     if (auto v = n->value<double>()) {
       *out = *v;
-      if (!std::isfinite(*out)) return Status::invalid_argument(at(key) + ": '" + name(key) + "' is not finite");
+      if (!std::isfinite(*out))
+        return Status::invalid_argument(at(key) + ": '" + name(key) + "' is not finite");
       return Status::ok();
     }
     return Status::invalid_argument(at(key) + ": '" + name(key) + "' must be a number");
@@ -98,10 +100,12 @@ class Reader {
   // A rows x cols array of numbers (rows == 1: a flat array of cols numbers).
   Status matrix(const std::string& key, int rows, int cols, std::vector<double>* out) const {
     const toml::node* n = node(key);
-    const std::string shape = rows == 1 ? std::to_string(cols) + " numbers"
-                                        : std::to_string(rows) + " rows of " + std::to_string(cols) + " numbers";
+    const std::string shape =
+        rows == 1 ? std::to_string(cols) + " numbers"
+                  : std::to_string(rows) + " rows of " + std::to_string(cols) + " numbers";
     auto bad = [&] {
-      return Status::invalid_argument(at(key) + ": '" + name(key) + "' must be an array of " + shape);
+      return Status::invalid_argument(at(key) + ": '" + name(key) + "' must be an array of " +
+                                      shape);
     };
     if (!n) return Status::invalid_argument(at(key) + ": missing key '" + name(key) + "'");
     const toml::array* a = n->as_array();
@@ -141,7 +145,8 @@ Status parse_encoding(const std::string& file, const toml::table& t, const std::
   } else if (kind == "png16") {
     e->kind = DepthEncoding::Kind::kPng16;
     HV_RETURN_IF_ERROR(r.number("scale", &e->scale, true));
-    if (!(e->scale > 0)) return Status::invalid_argument(r.at("scale") + ": '" + r.name("scale") + "' must be > 0");
+    if (!(e->scale > 0))
+      return Status::invalid_argument(r.at("scale") + ": '" + r.name("scale") + "' must be > 0");
   } else if (kind == "msr-inverse8") {
     e->kind = DepthEncoding::Kind::kMsrInverse8;
     HV_RETURN_IF_ERROR(r.number("min_z", &e->min_z, true));
@@ -157,7 +162,8 @@ Status parse_encoding(const std::string& file, const toml::table& t, const std::
   std::string z = "camera";
   HV_RETURN_IF_ERROR(r.string("z", &z, false));
   if (z != "camera" && z != "world") {
-    return Status::invalid_argument(r.at("z") + ": '" + r.name("z") + "' must be \"camera\" or \"world\"");
+    return Status::invalid_argument(r.at("z") + ": '" + r.name("z") +
+                                    "' must be \"camera\" or \"world\"");
   }
   e->world_z = z == "world";
   return Status::ok();
@@ -165,10 +171,11 @@ Status parse_encoding(const std::string& file, const toml::table& t, const std::
 
 Status parse_camera(const std::string& file, const toml::table& t, int index, CaptureCamera* cc) {
   const std::string where = "camera[" + std::to_string(index) + "].";
-  HV_RETURN_IF_ERROR(check_keys(file, t, where,
-                                {"name", "width", "height", "K", "distortion", "world_to_camera",
-                                 "position", "orientation", "origin", "colour", "colour_space", "colour_gain",
-                                 "colour_offset", "depth", "ids", "depth_encoding", "depth_error"}));
+  HV_RETURN_IF_ERROR(
+      check_keys(file, t, where,
+                 {"name", "width", "height", "K", "distortion", "world_to_camera", "position",
+                  "orientation", "origin", "colour", "colour_space", "colour_gain", "colour_offset",
+                  "depth", "ids", "depth_encoding", "depth_error"}));
   Reader r(file, t, where);
   Camera& cam = cc->camera;
   cam.name = "cam" + std::to_string(index);
@@ -186,8 +193,9 @@ Status parse_camera(const std::string& file, const toml::table& t, int index, Ca
   const bool has_rt = r.node("world_to_camera") != nullptr;
   const bool has_pose = r.node("position") || r.node("orientation");
   if (has_rt == has_pose) {
-    return Status::invalid_argument(r.at("name") + ": " + where +
-                                    " give exactly one pose: world_to_camera, or position + orientation");
+    return Status::invalid_argument(
+        r.at("name") + ": " + where +
+        " give exactly one pose: world_to_camera, or position + orientation");
   }
   if (has_rt) {
     HV_RETURN_IF_ERROR(r.matrix("world_to_camera", 3, 4, &m));
@@ -216,14 +224,17 @@ Status parse_camera(const std::string& file, const toml::table& t, int index, Ca
   }
   cam.bottom_left_origin = origin == "bottom-left";
   const std::string cam_name = where.substr(0, where.size() - 1);
-  HV_RETURN_IF_ERROR(cam.validate(r.at("K") + ": " + cam_name,
-                                  r.at(has_rt ? "world_to_camera" : "orientation") + ": " + cam_name));
+  HV_RETURN_IF_ERROR(
+      cam.validate(r.at("K") + ": " + cam_name,
+                   r.at(has_rt ? "world_to_camera" : "orientation") + ": " + cam_name));
   HV_RETURN_IF_ERROR(r.string("colour", &cc->colour, true));
   std::string space = "auto";
   HV_RETURN_IF_ERROR(r.string("colour_space", &space, false));
   if (space.empty()) {
-    return Status::invalid_argument(r.at("colour_space") + ": '" + where + "colour_space' must be \"auto\", "
-                                    "\"srgb\", \"linear\" or a colour space of the OpenColorIO config, not empty");
+    return Status::invalid_argument(
+        r.at("colour_space") + ": '" + where +
+        "colour_space' must be \"auto\", "
+        "\"srgb\", \"linear\" or a colour space of the OpenColorIO config, not empty");
   }
   cc->colour_space = space == "srgb"     ? ColourSpace::kSrgb
                      : space == "linear" ? ColourSpace::kLinear
@@ -238,7 +249,8 @@ Status parse_camera(const std::string& file, const toml::table& t, int index, Ca
     for (int c = 0; c < 3; ++c) {
       if (gain ? !(m[c] > 0 && m[c] <= 100) : !(m[c] >= -1 && m[c] <= 1)) {
         return Status::invalid_argument(r.at(key) + ": '" + r.name(key) + "' must hold 3 numbers " +
-                                        (gain ? "in (0, 100]" : "in [-1, 1]") + " (red, green, blue, linear light)");
+                                        (gain ? "in (0, 100]" : "in [-1, 1]") +
+                                        " (red, green, blue, linear light)");
       }
       (gain ? cc->colour_gain : cc->colour_offset)[c] = m[c];
     }
@@ -246,8 +258,9 @@ Status parse_camera(const std::string& file, const toml::table& t, int index, Ca
   HV_RETURN_IF_ERROR(r.string("depth", &cc->depth, true));
   HV_RETURN_IF_ERROR(r.number("depth_error", &cc->depth_error, false));
   if (!(cc->depth_error >= 0 && cc->depth_error <= 0.5)) {
-    return Status::invalid_argument(r.at("depth_error") + ": '" + r.name("depth_error") +
-                                    "' must be in [0, 0.5] (the depth's standard deviation as a fraction of the distance)");
+    return Status::invalid_argument(
+        r.at("depth_error") + ": '" + r.name("depth_error") +
+        "' must be in [0, 0.5] (the depth's standard deviation as a fraction of the distance)");
   }
   HV_RETURN_IF_ERROR(r.string("ids", &cc->ids, false));
   for (const char* key : {"colour", "depth", "ids"}) {
@@ -256,7 +269,8 @@ Status parse_camera(const std::string& file, const toml::table& t, int index, Ca
   }
   const toml::node* enc = r.node("depth_encoding");
   if (!enc || !enc->as_table()) {
-    return Status::invalid_argument(r.at("depth_encoding") + ": missing table '" + where + "depth_encoding'");
+    return Status::invalid_argument(r.at("depth_encoding") + ": missing table '" + where +
+                                    "depth_encoding'");
   }
   return parse_encoding(file, *enc->as_table(), where + "depth_encoding.", &cc->encoding);
 }
@@ -273,9 +287,12 @@ std::string fmt_double(double v) {
 
 const char* DepthEncoding::kind_name() const {
   switch (kind) {
-    case Kind::kExrMetres: return "exr-metres";
-    case Kind::kPng16: return "png16";
-    case Kind::kMsrInverse8: return "msr-inverse8";
+    case Kind::kExrMetres:
+      return "exr-metres";
+    case Kind::kPng16:
+      return "png16";
+    case Kind::kMsrInverse8:
+      return "msr-inverse8";
   }
   return "?";
 }
@@ -300,21 +317,27 @@ bool parse_frame_field(const std::string& pattern, size_t i, int* width, size_t*
 }  // namespace
 
 Status check_frame_pattern(const std::string& pattern, const std::string& where) {
-  for (size_t i = pattern.find("{frame"); i != std::string::npos; i = pattern.find("{frame", i + 1)) {
+  for (size_t i = pattern.find("{frame"); i != std::string::npos;
+       i = pattern.find("{frame", i + 1)) {
     int width = 0;
     size_t end = 0;
     if (!parse_frame_field(pattern, i, &width, &end)) {
       const size_t close = pattern.find('}', i);
-      const std::string field = pattern.substr(i, close == std::string::npos ? 12 : std::min<size_t>(close - i + 1, 24));
-      return Status::invalid_argument(where + ": bad frame field '" + field + "' (use {frame}, or {frame:N} / {frame:0N} "
-                                      "with N from 1 to " + std::to_string(kMaxFrameWidth) + ")");
+      const std::string field =
+          pattern.substr(i, close == std::string::npos ? 12 : std::min<size_t>(close - i + 1, 24));
+      return Status::invalid_argument(where + ": bad frame field '" + field +
+                                      "' (use {frame}, or {frame:N} / {frame:0N} "
+                                      "with N from 1 to " +
+                                      std::to_string(kMaxFrameWidth) + ")");
     }
   }
   return Status::ok();
 }
 
 std::string canonical_frame_pattern(const std::string& p) {
-  auto field = [](int width) { return width > 1 ? "{frame:0" + std::to_string(width) + "}" : std::string("{frame}"); };
+  auto field = [](int width) {
+    return width > 1 ? "{frame:0" + std::to_string(width) + "}" : std::string("{frame}");
+  };
   auto digit = [&](size_t k) { return k < p.size() && p[k] >= '0' && p[k] <= '9'; };
   std::string out;
   size_t i = 0;
@@ -342,7 +365,8 @@ std::string canonical_frame_pattern(const std::string& p) {
       size_t k = i + 2;
       int width = 0;
       if (digit(k) && p[k] != '0') width = p[k++] - '0';
-      const bool word = k < p.size() && (std::isalnum(static_cast<unsigned char>(p[k])) || p[k] == '_');
+      const bool word =
+          k < p.size() && (std::isalnum(static_cast<unsigned char>(p[k])) || p[k] == '_');
       if (!word) {  // $FOO is not a frame field
         out += field(width);
         i = k;
@@ -408,7 +432,8 @@ std::string Capture::fingerprint() const {
   Capture c = *this;
   for (CaptureCamera& cc : c.cameras) cc.depth_error = 0;
   std::error_code ec;
-  std::filesystem::path folder = std::filesystem::weakly_canonical(std::filesystem::absolute(dir, ec), ec);
+  std::filesystem::path folder =
+      std::filesystem::weakly_canonical(std::filesystem::absolute(dir, ec), ec);
   const std::string text = capture_to_toml(c) + "\n#dir=" + (ec ? dir : folder.string());
   return fnv1a_hex(text);
 }
@@ -437,8 +462,8 @@ Status load_capture(const std::string& path, Capture* out) {
   const size_t slash = path.find_last_of('/');
   c.dir = slash == std::string::npos ? "." : path.substr(0, slash);
   HV_RETURN_IF_ERROR(check_keys(path, root, "",
-                                {"format", "name", "fps", "frames", "units_per_metre", "ocio_config",
-                                 "ocio_working_space", "camera"}));
+                                {"format", "name", "fps", "frames", "units_per_metre",
+                                 "ocio_config", "ocio_working_space", "camera"}));
   Reader r(path, root, "");
   int format = 1;
   HV_RETURN_IF_ERROR(r.integer("format", &format, false));
@@ -457,10 +482,11 @@ Status load_capture(const std::string& path, Capture* out) {
   const bool in_range = fr[0] >= 0 && fr[1] >= 0 && fr[0] <= kMaxFrame && fr[1] <= kMaxFrame;
   c.first_frame = in_range ? static_cast<int>(fr[0]) : -1;
   c.last_frame = in_range ? static_cast<int>(fr[1]) : -1;
-  if (!in_range || fr[0] != c.first_frame || fr[1] != c.last_frame || c.last_frame < c.first_frame) {
-    return Status::invalid_argument(r.at("frames") +
-                                    ": 'frames' must be [first, last] integers with 0 <= first <= last <= " +
-                                    std::to_string(kIdMaxFrames - 1));
+  if (!in_range || fr[0] != c.first_frame || fr[1] != c.last_frame ||
+      c.last_frame < c.first_frame) {
+    return Status::invalid_argument(
+        r.at("frames") + ": 'frames' must be [first, last] integers with 0 <= first <= last <= " +
+        std::to_string(kIdMaxFrames - 1));
   }
   HV_RETURN_IF_ERROR(r.number("units_per_metre", &c.units_per_metre, false));
   if (!(c.units_per_metre > 0)) {
@@ -475,26 +501,31 @@ Status load_capture(const std::string& path, Capture* out) {
   }
   if (cams->size() > kIdMaxCameras) {
     return Status::invalid_argument(loc(path, (*cams)[kIdMaxCameras].source()) + ": more than " +
-                                    std::to_string(kIdMaxCameras) + " cameras (sample ids hold 10 bits of camera)");
+                                    std::to_string(kIdMaxCameras) +
+                                    " cameras (sample ids hold 10 bits of camera)");
   }
   int index = 0;
   for (const toml::node& n : *cams) {
-    if (!n.as_table()) return Status::invalid_argument(loc(path, n.source()) + ": camera must be a table");
+    if (!n.as_table())
+      return Status::invalid_argument(loc(path, n.source()) + ": camera must be a table");
     CaptureCamera cc;
     HV_RETURN_IF_ERROR(parse_camera(path, *n.as_table(), index, &cc));
-    if (static_cast<uint64_t>(cc.camera.width) * static_cast<uint64_t>(cc.camera.height) > kIdMaxPixels) {
-      return Status::invalid_argument(loc(path, n.source()) + ": camera " + cc.camera.name + " is " +
-                                      std::to_string(cc.camera.width) + "x" + std::to_string(cc.camera.height) +
-                                      ", more than " + std::to_string(kIdMaxPixels) +
+    if (static_cast<uint64_t>(cc.camera.width) * static_cast<uint64_t>(cc.camera.height) >
+        kIdMaxPixels) {
+      return Status::invalid_argument(loc(path, n.source()) + ": camera " + cc.camera.name +
+                                      " is " + std::to_string(cc.camera.width) + "x" +
+                                      std::to_string(cc.camera.height) + ", more than " +
+                                      std::to_string(kIdMaxPixels) +
                                       " pixels (sample ids hold 25 bits of pixel index)");
     }
     // Jobs, strokes and renders name cameras: two of one name would be one camera to them.
     for (size_t k = 0; k < c.cameras.size(); ++k) {
       if (c.cameras[k].camera.name == cc.camera.name) {
         const toml::node* name = n.as_table()->get("name");
-        return Status::invalid_argument(loc(path, name ? name->source() : n.source()) + ": camera[" +
-                                        std::to_string(index) + "] is named '" + cc.camera.name +
-                                        "', as camera[" + std::to_string(k) + "] is; give each camera its own name");
+        return Status::invalid_argument(loc(path, name ? name->source() : n.source()) +
+                                        ": camera[" + std::to_string(index) + "] is named '" +
+                                        cc.camera.name + "', as camera[" + std::to_string(k) +
+                                        "] is; give each camera its own name");
       }
     }
     c.cameras.push_back(std::move(cc));
@@ -520,7 +551,8 @@ std::string capture_to_toml(const Capture& c) {
     << "frames = [" << c.first_frame << ", " << c.last_frame << "]\n"
     << "units_per_metre = " << fmt_double(c.units_per_metre) << "\n";
   if (!c.ocio_config.empty()) o << "ocio_config = " << toml_quoted(c.ocio_config) << "\n";
-  if (!c.ocio_working_space.empty()) o << "ocio_working_space = " << toml_quoted(c.ocio_working_space) << "\n";
+  if (!c.ocio_working_space.empty())
+    o << "ocio_working_space = " << toml_quoted(c.ocio_working_space) << "\n";
   for (const CaptureCamera& cc : c.cameras) {
     const Camera& cam = cc.camera;
     o << "\n[[camera]]\n"
@@ -543,23 +575,26 @@ std::string capture_to_toml(const Capture& c) {
     o << "]\n"
       << "origin = \"" << (cam.bottom_left_origin ? "bottom-left" : "top-left") << "\"\n"
       << "colour = " << toml_quoted(cc.colour) << "\n"
-      << (cc.colour_space == ColourSpace::kAuto     ? std::string()
-          : cc.colour_space == ColourSpace::kSrgb   ? std::string("colour_space = \"srgb\"\n")
-          : cc.colour_space == ColourSpace::kLinear ? std::string("colour_space = \"linear\"\n")
-                                                    : "colour_space = " + toml_quoted(cc.ocio_space) + "\n");
+      << (cc.colour_space == ColourSpace::kAuto   ? std::string()
+          : cc.colour_space == ColourSpace::kSrgb ? std::string("colour_space = \"srgb\"\n")
+          : cc.colour_space == ColourSpace::kLinear
+              ? std::string("colour_space = \"linear\"\n")
+              : "colour_space = " + toml_quoted(cc.ocio_space) + "\n");
     if (cc.has_colour_balance()) {
-      o << "colour_gain = [" << fmt_double(cc.colour_gain[0]) << ", " << fmt_double(cc.colour_gain[1]) << ", "
-        << fmt_double(cc.colour_gain[2]) << "]\n"
-        << "colour_offset = [" << fmt_double(cc.colour_offset[0]) << ", " << fmt_double(cc.colour_offset[1]) << ", "
-        << fmt_double(cc.colour_offset[2]) << "]\n";
+      o << "colour_gain = [" << fmt_double(cc.colour_gain[0]) << ", "
+        << fmt_double(cc.colour_gain[1]) << ", " << fmt_double(cc.colour_gain[2]) << "]\n"
+        << "colour_offset = [" << fmt_double(cc.colour_offset[0]) << ", "
+        << fmt_double(cc.colour_offset[1]) << ", " << fmt_double(cc.colour_offset[2]) << "]\n";
     }
     o << "depth = " << toml_quoted(cc.depth) << "\n";
     if (cc.depth_error > 0) o << "depth_error = " << fmt_double(cc.depth_error) << "\n";
     if (!cc.ids.empty()) o << "ids = " << toml_quoted(cc.ids) << "\n";
     o << "depth_encoding = { kind = \"" << cc.encoding.kind_name() << "\"";
-    if (cc.encoding.kind == DepthEncoding::Kind::kPng16) o << ", scale = " << fmt_double(cc.encoding.scale);
+    if (cc.encoding.kind == DepthEncoding::Kind::kPng16)
+      o << ", scale = " << fmt_double(cc.encoding.scale);
     if (cc.encoding.kind == DepthEncoding::Kind::kMsrInverse8) {
-      o << ", min_z = " << fmt_double(cc.encoding.min_z) << ", max_z = " << fmt_double(cc.encoding.max_z);
+      o << ", min_z = " << fmt_double(cc.encoding.min_z)
+        << ", max_z = " << fmt_double(cc.encoding.max_z);
     }
     o << ", z = \"" << (cc.encoding.world_z ? "world" : "camera") << "\" }\n";
   }
@@ -574,7 +609,8 @@ Status save_capture(const Capture& capture, const std::string& path) {
     f << capture_to_toml(capture);
     if (!f) return Status::io_error(path + ": write failed");
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) return Status::io_error(path + ": rename failed");
+  if (std::rename(tmp.c_str(), path.c_str()) != 0)
+    return Status::io_error(path + ": rename failed");
   return Status::ok();
 }
 

@@ -26,7 +26,6 @@ float footprint(const Hypersurfel& s) {
   return std::sqrt(cx * cx + cy * cy + cz * cz);
 }
 
-
 }  // namespace
 
 void reduce_redundancy(std::vector<Hypersurfel>* frame, double voxel, double normal_deg,
@@ -56,7 +55,8 @@ void reduce_redundancy(std::vector<Hypersurfel>* frame, double voxel, double nor
       for (size_t b = a + 1; b < members.size(); ++b) {
         if (cluster[b] >= 0) continue;
         const Hypersurfel& o = s[members[b]];
-        const float dot = seed.normal[0] * o.normal[0] + seed.normal[1] * o.normal[1] + seed.normal[2] * o.normal[2];
+        const float dot = seed.normal[0] * o.normal[0] + seed.normal[1] * o.normal[1] +
+                          seed.normal[2] * o.normal[2];
         if (dot >= cos_n) {
           cluster[b] = static_cast<int>(a);
           multi |= o.camera != seed.camera;

@@ -9,8 +9,8 @@
 #include <sstream>
 
 #include "ingest/ingest.h"
-#include "store/model/colour.h"
 #include "store/base/json_text.h"
+#include "store/model/colour.h"
 #include "store/spatial/surfel_kdtree.h"
 
 namespace hv {
@@ -24,21 +24,22 @@ struct Pair {
 
 // The frame's samples of every camera, back-projected as ingest does (with the balance
 // the capture already has).
-Status frame_samples(const Capture& capture, int frame, std::vector<std::vector<Hypersurfel>>* out) {
+Status frame_samples(const Capture& capture, int frame,
+                     std::vector<std::vector<Hypersurfel>>* out) {
   out->assign(capture.cameras.size(), {});
   BackprojectStats stats;
   for (size_t c = 0; c < capture.cameras.size(); ++c) {
-    HV_RETURN_IF_ERROR(backproject_camera_frame(capture, static_cast<int>(c), frame, BackprojectOptions{},
-                                                &(*out)[c], &stats));
+    HV_RETURN_IF_ERROR(backproject_camera_frame(capture, static_cast<int>(c), frame,
+                                                BackprojectOptions{}, &(*out)[c], &stats));
   }
   return Status::ok();
 }
 
 // Pairs every stride-th sample (in pixel order, both ways) of camera a with its nearest
 // sample of camera b on the same surface.
-void pair_cameras(const std::vector<Hypersurfel>& sa, const std::vector<Hypersurfel>& sb, const SurfelKdTree& tb,
-                  const Camera& cam_a, uint16_t a, uint16_t b, const ColourBalanceOptions& o, double radius,
-                  std::vector<Pair>* out) {
+void pair_cameras(const std::vector<Hypersurfel>& sa, const std::vector<Hypersurfel>& sb,
+                  const SurfelKdTree& tb, const Camera& cam_a, uint16_t a, uint16_t b,
+                  const ColourBalanceOptions& o, double radius, std::vector<Pair>* out) {
   const float r2 = static_cast<float>(radius * radius);
   const float min_dot = static_cast<float>(std::cos(o.max_normal_deg * M_PI / 180));
   const int stride = std::max(1, o.stride);
@@ -51,7 +52,8 @@ void pair_cameras(const std::vector<Hypersurfel>& sa, const std::vector<Hypersur
     if (knn_within(tb, s.position, 1, r2, &j, &d2) == 0) continue;
     const Hypersurfel& t = sb[j];
     if (t.flags & kFlagBoundary) continue;
-    if (s.normal[0] * t.normal[0] + s.normal[1] * t.normal[1] + s.normal[2] * t.normal[2] < min_dot) continue;
+    if (s.normal[0] * t.normal[0] + s.normal[1] * t.normal[1] + s.normal[2] * t.normal[2] < min_dot)
+      continue;
     Pair p{a, b, {}, {}};
     for (int c = 0; c < 3; ++c) {
       p.ca[c] = srgb_to_linear(s.colour[c]);
@@ -79,41 +81,46 @@ double rms_levels(const std::vector<Pair>& pairs, const std::vector<CameraBalanc
 
 std::string ColourBalanceReport::to_json() const {
   std::ostringstream o;
-  o << "{\"pairs\": " << pairs << ", \"rms_levels_before\": " << rms_before << ", \"rms_levels_after\": " << rms_after
-    << ", \"seconds\": " << seconds << ", \"cameras\": [";
+  o << "{\"pairs\": " << pairs << ", \"rms_levels_before\": " << rms_before
+    << ", \"rms_levels_after\": " << rms_after << ", \"seconds\": " << seconds
+    << ", \"cameras\": [";
   for (size_t i = 0; i < cameras.size(); ++i) {
     const CameraBalance& c = cameras[i];
-    o << (i ? ", " : "") << "{\"name\": " << json_quoted(c.camera) << ", \"pairs\": " << c.pairs << ", \"gain\": [" << c.gain[0]
-      << ", " << c.gain[1] << ", " << c.gain[2] << "], \"offset\": [" << c.offset[0] << ", " << c.offset[1] << ", "
-      << c.offset[2] << "]}";
+    o << (i ? ", " : "") << "{\"name\": " << json_quoted(c.camera) << ", \"pairs\": " << c.pairs
+      << ", \"gain\": [" << c.gain[0] << ", " << c.gain[1] << ", " << c.gain[2]
+      << "], \"offset\": [" << c.offset[0] << ", " << c.offset[1] << ", " << c.offset[2] << "]}";
   }
   o << "]}";
   return o.str();
 }
 
-Status estimate_colour_balance(const Capture& capture, const ColourBalanceOptions& o, ColourBalanceReport* report) {
+Status estimate_colour_balance(const Capture& capture, const ColourBalanceOptions& o,
+                               ColourBalanceReport* report) {
   const auto start = std::chrono::steady_clock::now();
   const size_t n = capture.cameras.size();
-  if (n < 2) return Status::invalid_argument(capture.path + ": colour balance needs at least 2 cameras");
+  if (n < 2)
+    return Status::invalid_argument(capture.path + ": colour balance needs at least 2 cameras");
   int ref = -1;
   if (!o.reference.empty()) {
     for (size_t c = 0; c < n; ++c) {
       if (capture.cameras[c].camera.name == o.reference) ref = static_cast<int>(c);
     }
     if (ref < 0) {
-      return Status::invalid_argument("reference camera '" + o.reference + "' is not in " + capture.path +
-                                      " (cameras: " + capture.camera_names() + ")");
+      return Status::invalid_argument("reference camera '" + o.reference + "' is not in " +
+                                      capture.path + " (cameras: " + capture.camera_names() + ")");
     }
   }
   std::vector<int> frames = o.frames;
   if (frames.empty()) {
-    frames = {capture.first_frame, (capture.first_frame + capture.last_frame) / 2, capture.last_frame};
+    frames = {capture.first_frame, (capture.first_frame + capture.last_frame) / 2,
+              capture.last_frame};
     frames.erase(std::unique(frames.begin(), frames.end()), frames.end());
   }
   for (int f : frames) {
     if (f < capture.first_frame || f > capture.last_frame) {
-      return Status::invalid_argument("frame " + std::to_string(f) + " is outside " + capture.path + "'s frames " +
-                                      std::to_string(capture.first_frame) + ".." + std::to_string(capture.last_frame));
+      return Status::invalid_argument("frame " + std::to_string(f) + " is outside " + capture.path +
+                                      "'s frames " + std::to_string(capture.first_frame) + ".." +
+                                      std::to_string(capture.last_frame));
     }
   }
   const double radius = o.radius_m * capture.units_per_metre;
@@ -126,7 +133,8 @@ Status estimate_colour_balance(const Capture& capture, const ColourBalanceOption
     std::vector<std::unique_ptr<SurfelKdTree>> trees;
     for (size_t c = 0; c < n; ++c) {
       clouds.push_back(SurfelCloud{samples[c]});
-      trees.push_back(std::make_unique<SurfelKdTree>(3, clouds.back(), nanoflann::KDTreeSingleIndexAdaptorParams(16)));
+      trees.push_back(std::make_unique<SurfelKdTree>(
+          3, clouds.back(), nanoflann::KDTreeSingleIndexAdaptorParams(16)));
       trees.back()->buildIndex();
     }
     // Every ordered pair of cameras, in parallel; gathered in a fixed order.
@@ -134,8 +142,8 @@ Status estimate_colour_balance(const Capture& capture, const ColourBalanceOption
     tbb::parallel_for(size_t{0}, n * n, [&](size_t k) {
       const size_t a = k / n, b = k % n;
       if (a == b) return;
-      pair_cameras(samples[a], samples[b], *trees[b], capture.cameras[a].camera, static_cast<uint16_t>(a),
-                   static_cast<uint16_t>(b), o, radius, &found[k]);
+      pair_cameras(samples[a], samples[b], *trees[b], capture.cameras[a].camera,
+                   static_cast<uint16_t>(a), static_cast<uint16_t>(b), o, radius, &found[k]);
     });
     for (const std::vector<Pair>& v : found) pairs.insert(pairs.end(), v.begin(), v.end());
   }
@@ -149,8 +157,9 @@ Status estimate_colour_balance(const Capture& capture, const ColourBalanceOption
     if (report->cameras[c].pairs == 0) {
       return Status::invalid_argument(capture.path + ": camera '" + capture.cameras[c].camera.name +
                                       "' shares no surface with another camera in frames " +
-                                      std::to_string(frames.front()) + ".." + std::to_string(frames.back()) +
-                                      " (within " + std::to_string(o.radius_m) + " m): nothing to balance it by");
+                                      std::to_string(frames.front()) + ".." +
+                                      std::to_string(frames.back()) + " (within " +
+                                      std::to_string(o.radius_m) + " m): nothing to balance it by");
     }
   }
   report->pairs = pairs.size();
@@ -160,8 +169,10 @@ Status estimate_colour_balance(const Capture& capture, const ColourBalanceOption
   // pairs (weighted by their pair counts) with their mean 0 (or the reference's 0). The
   // offsets likewise from the medians of g_b c_b - g_a c_a, after the gains. Dark pairs
   // (below 2 % linear) say little about a gain and are left out of it.
-  auto solve = [&](const std::vector<std::vector<std::vector<double>>>& diffs, std::vector<double>* x) {
-    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
+  auto solve = [&](const std::vector<std::vector<std::vector<double>>>& diffs,
+                   std::vector<double>* x) {
+    Eigen::MatrixXd A =
+        Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
     Eigen::VectorXd rhs = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n));
     for (size_t a = 0; a < n; ++a) {
       for (size_t b = 0; b < n; ++b) {
@@ -187,7 +198,8 @@ Status estimate_colour_balance(const Capture& capture, const ColourBalanceOption
   for (int ch = 0; ch < 3; ++ch) {
     std::vector<std::vector<std::vector<double>>> diffs(n, std::vector<std::vector<double>>(n));
     for (const Pair& p : pairs) {
-      if (p.ca[ch] > 0.02f && p.cb[ch] > 0.02f) diffs[p.a][p.b].push_back(std::log(p.cb[ch]) - std::log(p.ca[ch]));
+      if (p.ca[ch] > 0.02f && p.cb[ch] > 0.02f)
+        diffs[p.a][p.b].push_back(std::log(p.cb[ch]) - std::log(p.ca[ch]));
     }
     std::vector<double> log_gain;
     solve(diffs, &log_gain);
@@ -195,7 +207,8 @@ Status estimate_colour_balance(const Capture& capture, const ColourBalanceOption
       for (auto& d : row) d.clear();
     }
     for (const Pair& p : pairs) {
-      diffs[p.a][p.b].push_back(std::exp(log_gain[p.b]) * p.cb[ch] - std::exp(log_gain[p.a]) * p.ca[ch]);
+      diffs[p.a][p.b].push_back(std::exp(log_gain[p.b]) * p.cb[ch] -
+                                std::exp(log_gain[p.a]) * p.ca[ch]);
     }
     std::vector<double> offset;
     solve(diffs, &offset);
@@ -223,8 +236,8 @@ void apply_colour_balance(const CaptureCamera& camera, FrameImages* images) {
   if (!images->linear.empty()) {  // the file's own precision, quantised once
     for (size_t i = 0; i < images->rgb.size(); ++i) {
       const int c = static_cast<int>(i % 3);
-      images->rgb[i] =
-          linear_to_srgb8(static_cast<float>(camera.colour_gain[c] * images->linear[i] + camera.colour_offset[c]));
+      images->rgb[i] = linear_to_srgb8(
+          static_cast<float>(camera.colour_gain[c] * images->linear[i] + camera.colour_offset[c]));
     }
     std::vector<float>().swap(images->linear);
     return;
@@ -233,7 +246,8 @@ void apply_colour_balance(const CaptureCamera& camera, FrameImages* images) {
   for (int c = 0; c < 3; ++c) {
     for (int v = 0; v < 256; ++v) {
       lut[c][v] = linear_to_srgb8(
-          static_cast<float>(camera.colour_gain[c] * srgb_to_linear(static_cast<uint8_t>(v)) + camera.colour_offset[c]));
+          static_cast<float>(camera.colour_gain[c] * srgb_to_linear(static_cast<uint8_t>(v)) +
+                             camera.colour_offset[c]));
     }
   }
   for (size_t i = 0; i < images->rgb.size(); ++i) images->rgb[i] = lut[i % 3][images->rgb[i]];

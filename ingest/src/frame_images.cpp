@@ -5,8 +5,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include "store/model/colour.h"
 #include "store/image/image_file.h"
+#include "store/model/colour.h"
 
 namespace hv {
 namespace {
@@ -39,29 +39,34 @@ Status check_depth_format(const std::string& path, const ImageInfo& spec,
   switch (enc.kind) {
     case DepthEncoding::Kind::kExrMetres:
       if (f != PixelType::kFloat && f != PixelType::kHalf) {
-        return Status::invalid_argument(path + ": depth encoding exr-metres needs a float or half "
-                                        "image, this one is " + spec.type_name);
+        return Status::invalid_argument(path +
+                                        ": depth encoding exr-metres needs a float or half "
+                                        "image, this one is " +
+                                        spec.type_name);
       }
       break;
     case DepthEncoding::Kind::kPng16:
       if (f != PixelType::kUInt16) {
-        return Status::invalid_argument(path + ": depth encoding png16 needs a 16-bit image, this "
-                                        "one is " + spec.type_name +
-                                        " (wrong bit depth)");
+        return Status::invalid_argument(path +
+                                        ": depth encoding png16 needs a 16-bit image, this "
+                                        "one is " +
+                                        spec.type_name + " (wrong bit depth)");
       }
       break;
     case DepthEncoding::Kind::kMsrInverse8:
       if (f != PixelType::kUInt8) {
-        return Status::invalid_argument(path + ": depth encoding msr-inverse8 needs an 8-bit image, "
-                                        "this one is " + spec.type_name +
-                                        " (wrong bit depth)");
+        return Status::invalid_argument(path +
+                                        ": depth encoding msr-inverse8 needs an 8-bit image, "
+                                        "this one is " +
+                                        spec.type_name + " (wrong bit depth)");
       }
       break;
   }
   return Status::ok();
 }
 
-Status read_pixels(ImageReader& in, const std::string& path, int nchannels, PixelType type, void* data) {
+Status read_pixels(ImageReader& in, const std::string& path, int nchannels, PixelType type,
+                   void* data) {
   std::string err;
   if (!in.read(nchannels, type, data, &err)) {
     return Status::invalid_argument(path + ": image is truncated or corrupt (" + err + ")");
@@ -76,18 +81,23 @@ Status ocio_to_linear(const Capture& capture, const CaptureCamera& cc, float* rg
   HV_RETURN_IF_ERROR(image_plugin(&plugin));
   ColourConfigInfo info;
   std::string working, err;
-  const Status ws = ocio_working_space(capture.ocio_config_file(), capture.ocio_working_space, &info, &working);
+  const Status ws =
+      ocio_working_space(capture.ocio_config_file(), capture.ocio_working_space, &info, &working);
   if (!ws.is_ok()) {
-    return Status::invalid_argument((capture.ocio_config_at.empty() ? capture.path : capture.ocio_config_at) + ": " +
-                                    ws.message());
+    return Status::invalid_argument(
+        (capture.ocio_config_at.empty() ? capture.path : capture.ocio_config_at) + ": " +
+        ws.message());
   }
-  if (plugin->convert_colour(capture.ocio_config_file(), cc.ocio_space, working, rgb, pixels, &err)) return Status::ok();
+  if (plugin->convert_colour(capture.ocio_config_file(), cc.ocio_space, working, rgb, pixels, &err))
+    return Status::ok();
   std::string spaces;
-  for (size_t i = 0; i < info.spaces.size() && i < 24; ++i) spaces += (i ? ", " : "") + info.spaces[i];
+  for (size_t i = 0; i < info.spaces.size() && i < 24; ++i)
+    spaces += (i ? ", " : "") + info.spaces[i];
   if (info.spaces.size() > 24) spaces += ", ...";
-  return Status::invalid_argument((cc.colour_space_at.empty() ? capture.path : cc.colour_space_at) + ": camera '" +
-                                  cc.camera.name + "' colour_space \"" + cc.ocio_space + "\": " + err +
-                                  "; the OpenColorIO config " + info.name + " has: " + spaces +
+  return Status::invalid_argument((cc.colour_space_at.empty() ? capture.path : cc.colour_space_at) +
+                                  ": camera '" + cc.camera.name + "' colour_space \"" +
+                                  cc.ocio_space + "\": " + err + "; the OpenColorIO config " +
+                                  info.name + " has: " + spaces +
                                   " (or use \"auto\", \"srgb\", \"linear\")");
 }
 
@@ -109,7 +119,8 @@ Status load_camera_frame(const Capture& capture, int cam_index, int frame, Frame
   HV_RETURN_IF_ERROR(check_size(cpath, in->info(), cam));
   const int cch = in->info().channels >= 3 ? 3 : 1;
   const bool is_float = is_float_type(in->info().type);
-  const bool linear = cc.colour_space == ColourSpace::kLinear || (cc.colour_space == ColourSpace::kAuto && is_float);
+  const bool linear = cc.colour_space == ColourSpace::kLinear ||
+                      (cc.colour_space == ColourSpace::kAuto && is_float);
   // A colour balance is applied to the file's own precision (apply_colour_balance), not
   // to its 8-bit quantisation.
   const bool keep_linear = cc.has_colour_balance();
@@ -140,7 +151,8 @@ Status load_camera_frame(const Capture& capture, int cam_index, int frame, Frame
   } else {
     std::vector<uint8_t> grey(n);
     HV_RETURN_IF_ERROR(read_pixels(*in, cpath, 1, PixelType::kUInt8, grey.data()));
-    for (size_t i = 0; i < n; ++i) out->rgb[3 * i] = out->rgb[3 * i + 1] = out->rgb[3 * i + 2] = grey[i];
+    for (size_t i = 0; i < n; ++i)
+      out->rgb[3 * i] = out->rgb[3 * i + 1] = out->rgb[3 * i + 2] = grey[i];
   }
   in.reset();
 
@@ -157,10 +169,11 @@ Status load_camera_frame(const Capture& capture, int cam_index, int frame, Frame
     for (size_t i = 0; i < n; ++i) {
       const float d = out->depth[i];
       if (!std::isfinite(d) || d < 0) {
-        return Status::invalid_argument(dpath + ": depth at pixel (" + std::to_string(i % cam.width) +
-                                        ", " + std::to_string(i / cam.width) + ") is " +
-                                        std::to_string(d) + "; depth must be finite and >= 0 "
-                                        "(0 marks a hole)");
+        return Status::invalid_argument(
+            dpath + ": depth at pixel (" + std::to_string(i % cam.width) + ", " +
+            std::to_string(i / cam.width) + ") is " + std::to_string(d) +
+            "; depth must be finite and >= 0 "
+            "(0 marks a hole)");
       }
       out->depth[i] = static_cast<float>(d * upm);
     }
@@ -173,7 +186,8 @@ Status load_camera_frame(const Capture& capture, int cam_index, int frame, Frame
     HV_RETURN_IF_ERROR(read_pixels(*in, dpath, 1, PixelType::kUInt8, raw.data()));
     // MSR DepthLevelToZ: Z = 1 / ((d/255)(1/MinZ - 1/MaxZ) + 1/MaxZ), already scene units.
     const double a = 1.0 / enc.min_z - 1.0 / enc.max_z, b = 1.0 / enc.max_z;
-    for (size_t i = 0; i < n; ++i) out->depth[i] = static_cast<float>(1.0 / (raw[i] / 255.0 * a + b));
+    for (size_t i = 0; i < n; ++i)
+      out->depth[i] = static_cast<float>(1.0 / (raw[i] / 255.0 * a + b));
   }
   in.reset();
 
@@ -186,7 +200,9 @@ Status load_camera_frame(const Capture& capture, int cam_index, int frame, Frame
     HV_RETURN_IF_ERROR(read_pixels(*in, ipath, 1, PixelType::kUInt32, out->ids.data()));
     // OIIO normalises integer images to the full range of the requested type; undo it.
     const PixelType f = in->info().type;
-    const uint32_t div = f == PixelType::kUInt8 ? 0x01010101u : f == PixelType::kUInt16 ? 0x00010001u : 1u;
+    const uint32_t div = f == PixelType::kUInt8    ? 0x01010101u
+                         : f == PixelType::kUInt16 ? 0x00010001u
+                                                   : 1u;
     for (uint32_t& v : out->ids) v /= div;
     in.reset();
   }

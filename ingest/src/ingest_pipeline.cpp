@@ -35,8 +35,9 @@ struct FrameWork {
 
 }  // namespace
 
-Status backproject_camera_frame(const Capture& capture, int camera, int frame, const BackprojectOptions& options,
-                                std::vector<Hypersurfel>* out, BackprojectStats* stats) {
+Status backproject_camera_frame(const Capture& capture, int camera, int frame,
+                                const BackprojectOptions& options, std::vector<Hypersurfel>* out,
+                                BackprojectStats* stats) {
   const CaptureCamera& cc = capture.cameras[camera];
   FrameImages images;
   HV_RETURN_IF_ERROR(load_camera_frame(capture, camera, frame, &images));
@@ -72,7 +73,8 @@ void process_frame(const Capture& capture, const Store& store, const IngestOptio
   const uint64_t frame_id = provenance_id(static_cast<uint64_t>(frame), 0, 0);
   for (size_t c = 0; c < capture.cameras.size(); ++c) {
     const size_t first = samples.size();
-    work->status = backproject_camera_frame(capture, static_cast<int>(c), frame, opt.backproject, &samples, &work->bp);
+    work->status = backproject_camera_frame(capture, static_cast<int>(c), frame, opt.backproject,
+                                            &samples, &work->bp);
     if (!work->status.is_ok()) return;
     for (size_t i = first; i < samples.size(); ++i) samples[i].id |= frame_id;
   }
@@ -87,7 +89,7 @@ void process_frame(const Capture& capture, const Store& store, const IngestOptio
   // encoded, so the frame is never held twice.
   const Grid& grid = store.options().grid;
   std::unordered_map<TileKey, uint32_t, TileKeyHash> bucket_of;
-  std::vector<TileKey> keys;          // by bucket
+  std::vector<TileKey> keys;  // by bucket
   std::vector<uint32_t> bucket(samples.size()), count;
   TileKey last;
   uint32_t last_bucket = UINT32_MAX;
@@ -103,7 +105,8 @@ void process_frame(const Capture& capture, const Store& store, const IngestOptio
   }
   std::vector<uint32_t> by_key(keys.size());  // buckets in key order
   std::iota(by_key.begin(), by_key.end(), uint32_t{0});
-  std::sort(by_key.begin(), by_key.end(), [&](uint32_t a, uint32_t b) { return keys[a] < keys[b]; });
+  std::sort(by_key.begin(), by_key.end(),
+            [&](uint32_t a, uint32_t b) { return keys[a] < keys[b]; });
   std::vector<uint32_t> start(keys.size());
   uint32_t at = 0;
   for (uint32_t b : by_key) start[b] = at, at += count[b];
@@ -126,8 +129,9 @@ void process_frame(const Capture& capture, const Store& store, const IngestOptio
       }
       tile.push_back(samples[order[a + j]]);
     }
-    work->blocks.push_back(encode_tile_block(grid, store.options().codec, store.options().zstd_level, keys[b],
-                                             tile.data(), tile.size(), rig));
+    work->blocks.push_back(encode_tile_block(grid, store.options().codec,
+                                             store.options().zstd_level, keys[b], tile.data(),
+                                             tile.size(), rig));
     a += count[b];
   }
 }
@@ -184,14 +188,16 @@ namespace {
 
 // What an ingest transaction records: its input's fingerprint, the capture and its frames.
 std::string meta_of(const Capture& capture, const std::string& fingerprint) {
-  json meta = {{"fingerprint", fingerprint}, {"capture", capture.path},
+  json meta = {{"fingerprint", fingerprint},
+               {"capture", capture.path},
                {"frames", {capture.first_frame, capture.last_frame}}};
   return meta.dump();
 }
 
 // Whether the store's history holds a committed ingest of exactly this input, whose
 // frames the store still holds.
-bool finished_ingest_of(const Store& store, const std::string& fingerprint, const Capture& capture) {
+bool finished_ingest_of(const Store& store, const std::string& fingerprint,
+                        const Capture& capture) {
   bool found = false;
   for (const StoreVersion& v : store.history()) {
     if (v.kind != "ingest") continue;
@@ -243,17 +249,22 @@ Status ingest_capture(const Capture& capture, Store* store, const IngestOptions&
     json meta = json::parse(pending->meta, nullptr, false);
     if (pending->kind != "ingest" || meta.is_discarded() ||
         meta.value("fingerprint", std::string()) != fingerprint) {
-      return Status::invalid_argument(store->path() + ": the unfinished ingest is of another capture "
-                                      "or other options (" + pending->meta + "); resume it with the "
-                                      "same manifest and options (one without \"grazing\" among them "
-                                      "dropped steep surfaces: --grazing drop), or run 'hv ingest "
-                                      "--discard-pending'");
+      return Status::invalid_argument(
+          store->path() +
+          ": the unfinished ingest is of another capture "
+          "or other options (" +
+          pending->meta +
+          "); resume it with the "
+          "same manifest and options (one without \"grazing\" among them "
+          "dropped steep surfaces: --grazing drop), or run 'hv ingest "
+          "--discard-pending'");
     }
     done = pending->frames_done;
   } else if (pending) {
-    return Status::busy(store->path() + ": the store has an unfinished '" + pending->kind +
-                        "' (" + std::to_string(pending->frames_done.size()) +
-                        " frames done); pass --resume to continue it or --discard-pending to drop it");
+    return Status::busy(
+        store->path() + ": the store has an unfinished '" + pending->kind + "' (" +
+        std::to_string(pending->frames_done.size()) +
+        " frames done); pass --resume to continue it or --discard-pending to drop it");
   }
   const StoreSummary before = store->summary();
   for (int f = capture.first_frame; f <= capture.last_frame; ++f) {
@@ -269,13 +280,16 @@ Status ingest_capture(const Capture& capture, Store* store, const IngestOptions&
   const size_t per_frame = frame_working_set_bytes(capture);
   report->frame_bytes = per_frame;
   if (opt.mem_bytes < per_frame) {
-    return Status::invalid_argument("--mem " + std::to_string(opt.mem_bytes) + " bytes is below one "
-                                    "frame's working set of " + std::to_string(per_frame) +
-                                    " bytes (" + std::to_string(capture.cameras.size()) +
+    return Status::invalid_argument("--mem " + std::to_string(opt.mem_bytes) +
+                                    " bytes is below one "
+                                    "frame's working set of " +
+                                    std::to_string(per_frame) + " bytes (" +
+                                    std::to_string(capture.cameras.size()) +
                                     " cameras); raise --mem");
   }
   const int threads = opt.threads > 0 ? opt.threads : tbb::this_task_arena::max_concurrency();
-  const size_t tokens = std::max<size_t>(1, std::min<size_t>(opt.mem_bytes / per_frame, 2 * threads));
+  const size_t tokens =
+      std::max<size_t>(1, std::min<size_t>(opt.mem_bytes / per_frame, 2 * threads));
   report->frames_in_flight = static_cast<int>(tokens);
 
   // Bad input is reported before any work: every file present, right size and bit depth.
@@ -322,8 +336,8 @@ Status ingest_capture(const Capture& capture, Store* store, const IngestOptions&
     report->blocks_written += w->blocks.size();
     ++report->frames_ingested;
     batch.push_back(w->frame);
-    const bool batch_end =
-        (w->frame - capture.first_frame + 1) % opt.checkpoint_frames == 0 || w->frame == todo.back();
+    const bool batch_end = (w->frame - capture.first_frame + 1) % opt.checkpoint_frames == 0 ||
+                           w->frame == todo.back();
     if (batch_end) {
       json p = {{"frames_done", done.size() + report->frames_ingested}, {"last_frame", w->frame}};
       HV_RETURN_IF_ERROR(store->checkpoint(batch, p.dump()));

@@ -56,15 +56,16 @@ Status import_msr(const MsrImportOptions& opt, Capture* out) {
   constexpr size_t kBlock = 24;
   if (tokens.empty() || tokens.size() % kBlock != 0) {
     const int ln = tokens.empty() ? 1 : tokens.back().line;
-    return Status::invalid_argument(opt.calib_path + ":" + std::to_string(ln) +
-                                    ": expected blocks of 24 numbers (index, 3x3 K, k1 k2, 3x4 [R|t]); got " +
-                                    std::to_string(tokens.size()) + " numbers");
+    return Status::invalid_argument(
+        opt.calib_path + ":" + std::to_string(ln) +
+        ": expected blocks of 24 numbers (index, 3x3 K, k1 k2, 3x4 [R|t]); got " +
+        std::to_string(tokens.size()) + " numbers");
   }
-  const std::string root = absolute(opt.image_root.empty()
-                                        ? (opt.calib_path.find('/') == std::string::npos
-                                               ? std::string(".")
-                                               : opt.calib_path.substr(0, opt.calib_path.find_last_of('/')))
-                                        : opt.image_root);
+  const std::string root = absolute(
+      opt.image_root.empty() ? (opt.calib_path.find('/') == std::string::npos
+                                    ? std::string(".")
+                                    : opt.calib_path.substr(0, opt.calib_path.find_last_of('/')))
+                             : opt.image_root);
   Capture c;
   c.name = "msr";
   c.dir = root;
@@ -106,7 +107,8 @@ Status import_msr(const MsrImportOptions& opt, Capture* out) {
   for (int i : keep) {
     auto it = by_index.find(i);
     if (it == by_index.end()) {
-      return Status::invalid_argument(opt.calib_path + ": no camera " + std::to_string(i) + " in the calibration");
+      return Status::invalid_argument(opt.calib_path + ": no camera " + std::to_string(i) +
+                                      " in the calibration");
     }
     c.cameras.push_back(it->second);
   }
@@ -128,7 +130,8 @@ Status import_msr(const MsrImportOptions& opt, Capture* out) {
     int f = 0;
     while (f < 1000 && !present(f)) ++f;
     if (f == 1000) {
-      return Status::not_found(root + ": no frame has colour and depth for every camera (looked for " +
+      return Status::not_found(root +
+                               ": no frame has colour and depth for every camera (looked for " +
                                c.resolve(c.cameras[0].colour, 0) + ")");
     }
     c.first_frame = f;

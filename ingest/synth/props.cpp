@@ -3,7 +3,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -37,7 +36,8 @@ struct ObjBuilder {
   // i / (rows - 1)) scaled into the texture box [u0, u1] x [v0, v1], stitched into
   // triangles facing away from `inside(i, j)` (a point inside the part near that cell).
   void grid(int rows, int cols, const std::function<Vector3d(int, int)>& at,
-            const std::function<Vector3d(int, int)>& inside, double u0, double u1, double v0, double v1) {
+            const std::function<Vector3d(int, int)>& inside, double u0, double u1, double v0,
+            double v1) {
     const int base = static_cast<int>(v.size());
     for (int i = 0; i < rows; ++i) {
       for (int j = 0; j < cols; ++j) {
@@ -63,10 +63,12 @@ struct ObjBuilder {
   }
 
   // A tube of radius radius(s) around the curve centre(s), s in [0, 1].
-  void tube(const std::function<Vector3d(double)>& centre, const std::function<double(double)>& radius, int along,
-            int around, double u0, double u1, double v0, double v1) {
+  void tube(const std::function<Vector3d(double)>& centre,
+            const std::function<double(double)>& radius, int along, int around, double u0,
+            double u1, double v0, double v1) {
     auto frame = [&](double s, Vector3d* n, Vector3d* b) {
-      const Vector3d t = (centre(std::min(1.0, s + 1e-3)) - centre(std::max(0.0, s - 1e-3))).normalized();
+      const Vector3d t =
+          (centre(std::min(1.0, s + 1e-3)) - centre(std::max(0.0, s - 1e-3))).normalized();
       *n = t.cross(Vector3d::UnitZ()).normalized();
       if (n->squaredNorm() < 0.5) *n = t.cross(Vector3d::UnitX()).normalized();
       *b = t.cross(*n);
@@ -82,7 +84,8 @@ struct ObjBuilder {
         [&](int i, int) { return centre((i + 0.5) / (along - 1)); }, u0, u1, v0, v1);
   }
 
-  Status write(const std::string& obj, const std::string& mtl_name, const std::string& texture_name) const {
+  Status write(const std::string& obj, const std::string& mtl_name,
+               const std::string& texture_name) const {
     std::ofstream out(obj);
     out << "# hv synth --props: a procedural teapot\nmtllib " << mtl_name << "\nusemtl porcelain\n";
     char line[128];
@@ -94,7 +97,9 @@ struct ObjBuilder {
       std::snprintf(line, sizeof(line), "vt %.6f %.6f\n", t.x(), t.y());
       out << line;
     }
-    for (const auto& t : f) out << "f " << t[0] << '/' << t[1] << ' ' << t[2] << '/' << t[3] << ' ' << t[4] << '/' << t[5] << '\n';
+    for (const auto& t : f)
+      out << "f " << t[0] << '/' << t[1] << ' ' << t[2] << '/' << t[3] << ' ' << t[4] << '/' << t[5]
+          << '\n';
     const std::string mtl = (std::filesystem::path(obj).parent_path() / mtl_name).string();
     std::ofstream m(mtl);
     m << "newmtl porcelain\nKd 1 1 1\nmap_Kd " << texture_name << '\n';
@@ -116,9 +121,11 @@ Status write_teapot(const std::string& dir, std::string* path) {
       n, around + 1,
       [&](int i, int j) {
         const double a = 2 * M_PI * j / around;
-        return Vector3d(kProfile[i].x() * std::cos(a), kProfile[i].y(), -kProfile[i].x() * std::sin(a));
+        return Vector3d(kProfile[i].x() * std::cos(a), kProfile[i].y(),
+                        -kProfile[i].x() * std::sin(a));
       },
-      [](int, int) { return Vector3d(0, 0.45, 0); }, 0.0, 0.75, 0.0, 1.0);  // the profile is star-shaped about it
+      [](int, int) { return Vector3d(0, 0.45, 0); }, 0.0, 0.75, 0.0,
+      1.0);  // the profile is star-shaped about it
   // The spout: from inside the body on +x, up and out.
   b.tube([](double s) { return Vector3d(0.35 + 0.45 * s, 0.18 + 0.42 * s * s + 0.1 * s, 0); },
          [](double s) { return 0.11 - 0.06 * s; }, 12, 16, 0.75, 1.0, 0.0, 0.5);
@@ -171,9 +178,11 @@ Status write_poster(const std::string& path) {
         p[0] = 255, p[1] = 220, p[2] = 90;
       } else if (sea) {
         const bool glint = std::abs(dx) < 0.06 * w * (1 - (fy - 0.66) * 2) && (y / 4) % 2 == 0;
-        p[0] = glint ? 240 : 20, p[1] = glint ? 180 : 50, p[2] = glint ? 80 : static_cast<uint8_t>(90 + 80 * fy);
+        p[0] = glint ? 240 : 20, p[1] = glint ? 180 : 50,
+        p[2] = glint ? 80 : static_cast<uint8_t>(90 + 80 * fy);
       } else {
-        p[0] = static_cast<uint8_t>(250 - 60 * fy), p[1] = static_cast<uint8_t>(120 + 80 * fy), p[2] = static_cast<uint8_t>(60 + 120 * fy);
+        p[0] = static_cast<uint8_t>(250 - 60 * fy), p[1] = static_cast<uint8_t>(120 + 80 * fy),
+        p[2] = static_cast<uint8_t>(60 + 120 * fy);
       }
     }
   }
@@ -191,7 +200,8 @@ Status write_clip(const std::string& dir, int frames) {
       for (int x = 0; x < w; ++x) {
         uint8_t* p = &rgb[3 * (static_cast<size_t>(y) * w + x)];
         const bool ball = (x - cx) * (x - cx) + (y - cy) * (y - cy) < 14 * 14;
-        p[0] = ball ? 250 : 20, p[1] = ball ? 240 : static_cast<uint8_t>(70 + y), p[2] = ball ? 60 : 200;
+        p[0] = ball ? 250 : 20, p[1] = ball ? 240 : static_cast<uint8_t>(70 + y),
+        p[2] = ball ? 60 : 200;
       }
     }
     char name[64];

@@ -12,9 +12,9 @@
 namespace hv {
 
 struct SynthProps {
-  std::string teapot;   // DIR/teapot.obj (with teapot.mtl and teapot.png beside it)
-  std::string poster;   // DIR/poster.png
-  std::string clip;     // DIR/clip/frame-{frame:04}.png, frames 0 to clip_frames - 1
+  std::string teapot;  // DIR/teapot.obj (with teapot.mtl and teapot.png beside it)
+  std::string poster;  // DIR/poster.png
+  std::string clip;    // DIR/clip/frame-{frame:04}.png, frames 0 to clip_frames - 1
   int clip_frames = 0;
 };
 

@@ -7,8 +7,8 @@
 
 #include <Eigen/Geometry>
 #include <atomic>
-#include <filesystem>
 #include <cmath>
+#include <filesystem>
 #include <mutex>
 
 #include "store/image/image_file.h"
@@ -145,24 +145,45 @@ Figure figure_at(double time) {
   const Vector3d hip = f.root + Vector3d(0, 0.92 + 0.03 * std::sin(2 * ph), 0);
   const Vector3d neck = hip + Vector3d(0.04 * std::sin(ph), 0.55, 0);
   int k = 0;
-  f.a[k] = hip; f.b[k] = neck; f.r[k] = 0.16; ++k;  // torso
+  f.a[k] = hip;
+  f.b[k] = neck;
+  f.r[k] = 0.16;
+  ++k;  // torso
   for (int side = -1; side <= 1; side += 2) {
     const double swing = 0.55 * std::sin(ph + (side > 0 ? 0 : M_PI));
     const Vector3d shoulder = neck + Vector3d(0.2 * side, -0.05, 0);
-    const Vector3d elbow = shoulder + Vector3d(0.03 * side, -0.3 * std::cos(swing), 0.3 * std::sin(swing));
+    const Vector3d elbow =
+        shoulder + Vector3d(0.03 * side, -0.3 * std::cos(swing), 0.3 * std::sin(swing));
     const double bend = 0.4 + 0.35 * std::sin(ph + 1.0 + (side > 0 ? 0 : M_PI));
-    const Vector3d wrist = elbow + Vector3d(0.0, -0.27 * std::cos(swing + bend), 0.27 * std::sin(swing + bend));
-    f.a[k] = shoulder; f.b[k] = elbow; f.r[k] = 0.055; ++k;
-    f.a[k] = elbow; f.b[k] = wrist; f.r[k] = 0.045; ++k;
+    const Vector3d wrist =
+        elbow + Vector3d(0.0, -0.27 * std::cos(swing + bend), 0.27 * std::sin(swing + bend));
+    f.a[k] = shoulder;
+    f.b[k] = elbow;
+    f.r[k] = 0.055;
+    ++k;
+    f.a[k] = elbow;
+    f.b[k] = wrist;
+    f.r[k] = 0.045;
+    ++k;
     const double leg = 0.45 * std::sin(ph + (side > 0 ? M_PI : 0));
     const Vector3d h2 = hip + Vector3d(0.1 * side, 0, 0);
     const Vector3d knee = h2 + Vector3d(0, -0.45 * std::cos(leg), 0.45 * std::sin(leg));
     const double kb = std::max(0.0, 0.6 * std::sin(ph + 0.8 + (side > 0 ? M_PI : 0)));
-    const Vector3d ankle = knee + Vector3d(0, -0.42 * std::cos(leg - kb), 0.42 * std::sin(leg - kb));
-    f.a[k] = h2; f.b[k] = knee; f.r[k] = 0.075; ++k;
-    f.a[k] = knee; f.b[k] = ankle; f.r[k] = 0.06; ++k;
+    const Vector3d ankle =
+        knee + Vector3d(0, -0.42 * std::cos(leg - kb), 0.42 * std::sin(leg - kb));
+    f.a[k] = h2;
+    f.b[k] = knee;
+    f.r[k] = 0.075;
+    ++k;
+    f.a[k] = knee;
+    f.b[k] = ankle;
+    f.r[k] = 0.06;
+    ++k;
   }
-  f.a[k] = neck; f.b[k] = neck + Vector3d(0, 0.06, 0); f.r[k] = 0.05; ++k;  // neck
+  f.a[k] = neck;
+  f.b[k] = neck + Vector3d(0, 0.06, 0);
+  f.r[k] = 0.05;
+  ++k;  // neck
   f.head = neck + Vector3d(0, 0.2, 0);
   f.head_r = 0.12;
   return f;
@@ -195,8 +216,8 @@ void trace_lounge(double time, const Vector3d& o, const Vector3d& d, Hit* hit) {
     hit->id = id;
   };
   const Vector3d kGreen(0.15, 0.30, 0.22), kLeaf(0.12, 0.35, 0.10), kTerracotta(0.50, 0.24, 0.15);
-  const Vector3d sofa[4][2] = {{{-1.6, 0.0, -2.4}, {0.2, 0.45, -1.6}},    // seat
-                               {{-1.6, 0.45, -2.4}, {0.2, 0.95, -2.15}},  // back
+  const Vector3d sofa[4][2] = {{{-1.6, 0.0, -2.4}, {0.2, 0.45, -1.6}},     // seat
+                               {{-1.6, 0.45, -2.4}, {0.2, 0.95, -2.15}},   // back
                                {{-1.6, 0.45, -2.15}, {-1.4, 0.65, -1.6}},  // arms
                                {{0.0, 0.45, -2.15}, {0.2, 0.65, -1.6}}};
   for (const auto& b : sofa) {
@@ -205,18 +226,21 @@ void trace_lounge(double time, const Vector3d& o, const Vector3d& d, Hit* hit) {
       take(n, kGreen * (0.8 + 0.4 * grain(p.x() * 9 + p.z() * 5, p.y() * 9, 21)), kSynthSofa);
     }
   }
-  if (box(o, d, Vector3d(1.4, 0, -2.3), Vector3d(1.8, 0.4, -1.9), &t, &n) && t < hit->t) take(n, kTerracotta, kSynthPlant);
+  if (box(o, d, Vector3d(1.4, 0, -2.3), Vector3d(1.8, 0.4, -1.9), &t, &n) && t < hit->t)
+    take(n, kTerracotta, kSynthPlant);
   const Vector3d leaves(1.6, 0.85, -2.1);
   if (sphere(o, d, leaves, 0.4, &t) && t < hit->t) {
     const Vector3d p = o + t * d;
-    take((p - leaves).normalized(), kLeaf * (0.6 + 0.8 * grain(p.x() * 14, p.y() * 14 + p.z() * 7, 23)), kSynthPlant);
+    take((p - leaves).normalized(),
+         kLeaf * (0.6 + 0.8 * grain(p.x() * 14, p.y() * 14 + p.z() * 7, 23)), kSynthPlant);
   }
   // The ball rolls along +x at 0.8 m/s without slipping: its halves turn with it.
   const double r = 0.2;
   const Vector3d bc(-1.0 + 0.8 * time, r, -0.8);
   if (sphere(o, d, bc, r, &t) && t < hit->t) {
     const Vector3d p = o + t * d;
-    const Vector3d q = Eigen::AngleAxisd(0.8 * time / r, Vector3d::UnitZ()) * (p - bc);  // back to its pose at 0
+    const Vector3d q =
+        Eigen::AngleAxisd(0.8 * time / r, Vector3d::UnitZ()) * (p - bc);  // back to its pose at 0
     take((p - bc).normalized(), q.x() > 0 ? kPale : kTerracotta, kSynthRoller);
   }
 }
@@ -233,8 +257,10 @@ void trace(SynthScene scene, double time, const Vector3d& o, const Vector3d& d, 
       hit->t = t;
       hit->n = Vector3d(0, 1, 0);
       const int plank = static_cast<int>(std::floor(p.z() / 0.22));
-      const Vector3d base = lounge ? (plank % 2 ? Vector3d(0.40, 0.38, 0.34) : Vector3d(0.28, 0.27, 0.25))
-                            : (plank % 3 == 0) ? kBrown : (plank % 3 == 1 ? kBeige : Vector3d(0.5 * (kBeige + kBrown)));
+      const Vector3d base =
+          lounge             ? (plank % 2 ? Vector3d(0.40, 0.38, 0.34) : Vector3d(0.28, 0.27, 0.25))
+          : (plank % 3 == 0) ? kBrown
+                             : (plank % 3 == 1 ? kBeige : Vector3d(0.5 * (kBeige + kBrown)));
       hit->albedo = base * (0.8 + 0.35 * grain(p.x() * 6, p.z() * 30, 11));
       hit->id = kSynthFloor;
     }
@@ -257,7 +283,8 @@ void trace(SynthScene scene, double time, const Vector3d& o, const Vector3d& d, 
     hit->n[w.axis] = d[w.axis] > 0 ? -1 : 1;
     const double s = w.axis == 2 ? p.x() : p.z();
     const bool stripe = std::fmod(std::abs(s) + 10.0, 0.6) < 0.12;
-    const Vector3d wall = lounge ? Vector3d(0.55, 0.30, 0.20) : kBlueGrey;  // the lounge: terracotta, cream
+    const Vector3d wall =
+        lounge ? Vector3d(0.55, 0.30, 0.20) : kBlueGrey;  // the lounge: terracotta, cream
     const Vector3d line = lounge ? Vector3d(0.72, 0.66, 0.52) : kPale;
     hit->albedo = (stripe ? line : wall) * (0.9 + 0.2 * grain(s * 10, p.y() * 10, 13));
     hit->id = kSynthWalls;
@@ -276,7 +303,8 @@ void trace(SynthScene scene, double time, const Vector3d& o, const Vector3d& d, 
   }
   for (int i = 0; i < 4; ++i) {
     const double x = i % 2 ? -1.2 : -2.2, z = i / 2 ? -1.7 : -2.3;
-    if (box(o, d, Vector3d(x - 0.04, 0, z - 0.04), Vector3d(x + 0.04, 0.7, z + 0.04), &t, &n) && t < hit->t) {
+    if (box(o, d, Vector3d(x - 0.04, 0, z - 0.04), Vector3d(x + 0.04, 0.7, z + 0.04), &t, &n) &&
+        t < hit->t) {
       hit->t = t;
       hit->n = n;
       hit->albedo = kBrown;
@@ -332,8 +360,8 @@ Camera make_camera(const SynthOptions& o, int index) {
   cam.height = o.height;
   const double f = 0.9 * o.width;
   cam.K << f, 0, (o.width - 1) / 2.0, 0, f, (o.height - 1) / 2.0, 0, 0, 1;
-  const double a = o.cameras == 1 ? 0.0
-                                  : (-o.arc_deg / 2 + o.arc_deg * index / (o.cameras - 1)) * M_PI / 180.0;
+  const double a =
+      o.cameras == 1 ? 0.0 : (-o.arc_deg / 2 + o.arc_deg * index / (o.cameras - 1)) * M_PI / 180.0;
   const Vector3d target(0.0, 0.9, -0.9);
   const Vector3d centre = target + Vector3d(3.6 * std::sin(a), 0.8, 3.6 * std::cos(a));
   const Vector3d fwd = (target - centre).normalized();
@@ -346,8 +374,8 @@ Camera make_camera(const SynthOptions& o, int index) {
   return cam;
 }
 
-Status write_image(const std::string& path, int w, int h, int ch, PixelType type,
-                   const void* data, const char* channel_name) {
+Status write_image(const std::string& path, int w, int h, int ch, PixelType type, const void* data,
+                   const char* channel_name) {
   ImageWriteSpec spec;
   spec.width = w;
   spec.height = h;
@@ -402,7 +430,8 @@ void add_flying_pixels(const SynthOptions& o, uint64_t seed, std::vector<float>*
 uint32_t synth_trace(double time, const double origin[3], const double dir[3], double* dist,
                      double normal[3], double albedo[3], SynthScene scene) {
   Hit hit;
-  trace(scene, time, Vector3d(origin[0], origin[1], origin[2]), Vector3d(dir[0], dir[1], dir[2]).normalized(), &hit);
+  trace(scene, time, Vector3d(origin[0], origin[1], origin[2]),
+        Vector3d(dir[0], dir[1], dir[2]).normalized(), &hit);
   if (hit.id == kSynthNone) return kSynthNone;
   *dist = hit.t;
   for (int i = 0; i < 3; ++i) {
@@ -414,7 +443,8 @@ uint32_t synth_trace(double time, const double origin[3], const double dir[3], d
 
 Status synthesise(const SynthOptions& o, const std::string& out_dir, Capture* capture) {
   if (o.cameras < 1 || o.width < 8 || o.height < 8 || o.frames < 1 || !(o.fps > 0)) {
-    return Status::invalid_argument("synth: need cameras >= 1, width/height >= 8, frames >= 1, fps > 0");
+    return Status::invalid_argument(
+        "synth: need cameras >= 1, width/height >= 8, frames >= 1, fps > 0");
   }
   const bool eight_bit = o.depth_8bit_near > 0 || o.depth_8bit_far > 0;
   if (eight_bit && !(o.depth_8bit_near > 0 && o.depth_8bit_far > o.depth_8bit_near)) {
@@ -424,7 +454,8 @@ Status synthesise(const SynthOptions& o, const std::string& out_dir, Capture* ca
     return Status::invalid_argument("synth: --flying-pixels is a share of the edge pixels, 0 to 1");
   }
   Capture c;
-  c.name = std::string(o.scene == SynthScene::kLounge ? "synth-lounge" : "synth") + "-seed" + std::to_string(o.seed);
+  c.name = std::string(o.scene == SynthScene::kLounge ? "synth-lounge" : "synth") + "-seed" +
+           std::to_string(o.seed);
   c.path = out_dir + "/capture.toml";
   c.dir = out_dir;
   c.fps = o.fps;
@@ -440,7 +471,8 @@ Status synthesise(const SynthOptions& o, const std::string& out_dir, Capture* ca
     cc.colour = cc.camera.name + "/colour-{frame:04}.png";
     cc.depth = cc.camera.name + (eight_bit ? "/depth-{frame:04}.png" : "/depth-{frame:04}.exr");
     cc.ids = cc.camera.name + "/ids-{frame:04}.png";
-    cc.encoding.kind = eight_bit ? DepthEncoding::Kind::kMsrInverse8 : DepthEncoding::Kind::kExrMetres;
+    cc.encoding.kind =
+        eight_bit ? DepthEncoding::Kind::kMsrInverse8 : DepthEncoding::Kind::kExrMetres;
     cc.encoding.min_z = o.depth_8bit_near;
     cc.encoding.max_z = o.depth_8bit_far;
     const std::string d = out_dir + "/" + cc.camera.name;
@@ -494,19 +526,21 @@ Status synthesise(const SynthOptions& o, const std::string& out_dir, Capture* ca
           depth[i] = hole || !(z > 0) ? 0.0f : static_cast<float>(z);
         }
       }
-      if (o.flying_pixels > 0) add_flying_pixels(o, mix(o.seed ^ 0xF1F1ull ^ static_cast<uint64_t>(job)), &depth);
+      if (o.flying_pixels > 0)
+        add_flying_pixels(o, mix(o.seed ^ 0xF1F1ull ^ static_cast<uint64_t>(job)), &depth);
       const std::string base = out_dir + "/" + cam.name;
       char name[64];
       std::snprintf(name, sizeof(name), "%04d", frame);
       Status s = write_image(base + "/colour-" + name + ".png", o.width, o.height, 3,
                              PixelType::kUInt8, rgb.data(), nullptr);
       if (s.is_ok() && eight_bit) {
-        const std::vector<uint8_t> levels = inverse_depth_8bit(depth, o.depth_8bit_near, o.depth_8bit_far);
+        const std::vector<uint8_t> levels =
+            inverse_depth_8bit(depth, o.depth_8bit_near, o.depth_8bit_far);
         s = write_image(base + "/depth-" + name + ".png", o.width, o.height, 1, PixelType::kUInt8,
                         levels.data(), nullptr);
       } else if (s.is_ok()) {
-        s = write_image(base + "/depth-" + name + ".exr", o.width, o.height, 1,
-                        PixelType::kFloat, depth.data(), "Z");
+        s = write_image(base + "/depth-" + name + ".exr", o.width, o.height, 1, PixelType::kFloat,
+                        depth.data(), "Z");
       }
       if (s.is_ok()) {
         s = write_image(base + "/ids-" + name + ".png", o.width, o.height, 1, PixelType::kUInt8,

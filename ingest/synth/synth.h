@@ -1,8 +1,8 @@
 #pragma once
 // hv synth: deterministic synthetic capture of a procedural room (floor, walls, a table,
-// a ball) with a walking, textured figure (or of a second scene, the lounge, below) whose limbs swing non-rigidly, seen by N
-// calibrated cameras on an arc. Ray-cast into depth EXR (metres, camera z), colour PNG
-// and a ground-truth object-id PNG per camera and frame, plus capture.toml.
+// a ball) with a walking, textured figure (or of a second scene, the lounge, below) whose limbs
+// swing non-rigidly, seen by N calibrated cameras on an arc. Ray-cast into depth EXR (metres,
+// camera z), colour PNG and a ground-truth object-id PNG per camera and frame, plus capture.toml.
 // The palette is shared between figure and room, so colour alone does not separate them.
 // Output depends only on the options (any thread count gives identical files).
 
@@ -23,7 +23,7 @@ enum SynthObject : uint32_t {
   kSynthTable = 3,
   kSynthBall = 4,
   kSynthFigure = 5,
-  kSynthSofa = 6,    // the lounge's
+  kSynthSofa = 6,  // the lounge's
   kSynthPlant = 7,
   kSynthRoller = 8,  // the lounge's rolling ball
 };
@@ -41,10 +41,10 @@ struct SynthOptions {
   int height = 240;
   int frames = 24;
   double fps = 25.0;
-  double arc_deg = 100.0;       // cameras spread over this arc, facing the room
+  double arc_deg = 100.0;        // cameras spread over this arc, facing the room
   double depth_noise = 0.0005;   // sigma of depth noise in metres at 1 m (grows with z^2)
-  double colour_noise = 2.0;    // sigma of colour noise, 8-bit levels
-  double hole_fraction = 0.002; // share of pixels with no depth
+  double colour_noise = 2.0;     // sigma of colour noise, 8-bit levels
+  double hole_fraction = 0.002;  // share of pixels with no depth
   // Depth as real footage gives it. depth_8bit_near/far (metres, both > 0): 8-bit inverse
   // depth between those planes, MSR's encoding (msr-inverse8, camera z): about 2.6 cm
   // steps at 3.5 m for 1.5 to 8 m; a hole is written as the far plane, since 8-bit depth has
@@ -56,7 +56,7 @@ struct SynthOptions {
   // Camera i of n records linear light times 1 + exposure_spread (2 i / (n - 1) - 1):
   // neighbouring cameras' exposures differ, as real rigs' do (colour balance tests).
   double exposure_spread = 0;
-  int threads = 0;              // 0: all cores
+  int threads = 0;  // 0: all cores
   // Called after each image set (one camera, one frame) is written, from one thread at a
   // time: images done and in all.
   std::function<void(int done, int total)> on_progress;

@@ -17,12 +17,14 @@ void rebase_patterns(const std::string& dest, Capture* c) {
   namespace fs = std::filesystem;
   std::error_code ec;
   const fs::path parent = fs::path(dest).parent_path();
-  const fs::path base = fs::weakly_canonical(fs::absolute(parent.empty() ? fs::path(".") : parent, ec), ec);
+  const fs::path base =
+      fs::weakly_canonical(fs::absolute(parent.empty() ? fs::path(".") : parent, ec), ec);
   if (ec) return;
   for (CaptureCamera& cc : c->cameras) {
     for (std::string* p : {&cc.colour, &cc.depth, &cc.ids}) {
       if (p->empty()) continue;
-      const fs::path abs = fs::weakly_canonical(fs::path(*p).is_absolute() ? fs::path(*p) : fs::path(c->dir) / *p, ec);
+      const fs::path abs = fs::weakly_canonical(
+          fs::path(*p).is_absolute() ? fs::path(*p) : fs::path(c->dir) / *p, ec);
       const fs::path rel = abs.lexically_relative(base);
       if (!ec && !rel.empty()) *p = rel.string();
     }
@@ -31,10 +33,11 @@ void rebase_patterns(const std::string& dest, Capture* c) {
 }
 
 void add_capture_balance(CLI::App& cap, int* rc) {
-  auto* bal = cap.add_subcommand(
-      "balance",
-      "Estimate each camera's colour gain and offset from the surfaces cameras share, and write them into "
-      "the manifest (colour_gain, colour_offset); ingest applies them (docs/ingest.md, \"Colour balance\")");
+  auto* bal = cap.add_subcommand("balance",
+                                 "Estimate each camera's colour gain and offset from the surfaces "
+                                 "cameras share, and write them into "
+                                 "the manifest (colour_gain, colour_offset); ingest applies them "
+                                 "(docs/ingest.md, \"Colour balance\")");
   auto path = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>();
   auto json = std::make_shared<std::string>();
@@ -42,9 +45,11 @@ void add_capture_balance(CLI::App& cap, int* rc) {
   auto opt = std::make_shared<ColourBalanceOptions>();
   bal->add_option("CAPTURE", *path, "Capture manifest")->required();
   bal->add_option("-o,--output", *out, "Manifest to write (default: CAPTURE itself)");
-  bal->add_option("--frames", opt->frames, "Frames to pair samples in (default: first, middle, last)")
+  bal->add_option("--frames", opt->frames,
+                  "Frames to pair samples in (default: first, middle, last)")
       ->delimiter(',');
-  bal->add_option("--reference", opt->reference, "Camera kept as it is (default: the cameras' mean)");
+  bal->add_option("--reference", opt->reference,
+                  "Camera kept as it is (default: the cameras' mean)");
   bal->add_option("--radius", opt->radius_m, "Pairing distance, metres")->capture_default_str();
   bal->add_option("--json", *json, "Also write the gains, offsets and figures to this JSON file");
   bal->add_flag("--dry-run", *dry, "Print the balance, write nothing");
@@ -74,40 +79,54 @@ void add_capture_balance(CLI::App& cap, int* rc) {
       *rc = report_error("capture balance", s);
       return;
     }
-    std::printf("%-12s %9s  %-26s %s\n", "camera", "pairs", "gain (r, g, b)", "offset (r, g, b), linear");
+    std::printf("%-12s %9s  %-26s %s\n", "camera", "pairs", "gain (r, g, b)",
+                "offset (r, g, b), linear");
     for (const CameraBalance& b : report.cameras) {
       std::printf("%-12s %9llu  %.4f %.4f %.4f      %+.4f %+.4f %+.4f\n", b.camera.c_str(),
-                  static_cast<unsigned long long>(b.pairs), b.gain[0], b.gain[1], b.gain[2], b.offset[0], b.offset[1],
-                  b.offset[2]);
+                  static_cast<unsigned long long>(b.pairs), b.gain[0], b.gain[1], b.gain[2],
+                  b.offset[0], b.offset[1], b.offset[2]);
     }
-    std::printf("paired samples differ by %.2f levels RMS as captured, %.2f balanced (%llu pairs, %.1f s)%s%s\n",
-                report.rms_before, report.rms_after, static_cast<unsigned long long>(report.pairs), report.seconds,
-                *dry ? "" : "; wrote ", *dry ? "" : dest.c_str());
+    std::printf(
+        "paired samples differ by %.2f levels RMS as captured, %.2f balanced (%llu pairs, %.1f "
+        "s)%s%s\n",
+        report.rms_before, report.rms_after, static_cast<unsigned long long>(report.pairs),
+        report.seconds, *dry ? "" : "; wrote ", *dry ? "" : dest.c_str());
   });
 }
 
 }  // namespace
 
 void add_capture(CLI::App& app, int* rc) {
-  auto* cap = app.add_subcommand("capture", "Capture manifests: import other layouts, balance the cameras' colour");
+  auto* cap = app.add_subcommand(
+      "capture", "Capture manifests: import other layouts, balance the cameras' colour");
   cap->require_subcommand(1);
-  auto* msr = cap->add_subcommand("import-msr", "Write a manifest for MSR 3D video footage (calibParams + camC/ folders)");
+  auto* msr = cap->add_subcommand(
+      "import-msr", "Write a manifest for MSR 3D video footage (calibParams + camC/ folders)");
   auto opt = std::make_shared<MsrImportOptions>();
   auto out = std::make_shared<std::string>("capture.toml");
   auto frames = std::make_shared<std::string>();
-  msr->add_option("CALIB", opt->calib_path, "calibParams-*.txt file")->required()->check(CLI::ExistingFile);
-  msr->add_option("--images", opt->image_root, "Folder holding cam0/, cam1/ ... (default: CALIB's folder)");
-  msr->add_option("--cameras", opt->cameras, "Camera indices to keep (default: all)")->delimiter(',');
-  msr->add_option("--frames", *frames, "Frame range FIRST:LAST (default: every frame all cameras have)");
-  msr->add_option("--min-z", opt->min_z, "MinZ of the depth quantisation (Breakdancers 44, Ballet 42)")
+  msr->add_option("CALIB", opt->calib_path, "calibParams-*.txt file")
+      ->required()
+      ->check(CLI::ExistingFile);
+  msr->add_option("--images", opt->image_root,
+                  "Folder holding cam0/, cam1/ ... (default: CALIB's folder)");
+  msr->add_option("--cameras", opt->cameras, "Camera indices to keep (default: all)")
+      ->delimiter(',');
+  msr->add_option("--frames", *frames,
+                  "Frame range FIRST:LAST (default: every frame all cameras have)");
+  msr->add_option("--min-z", opt->min_z,
+                  "MinZ of the depth quantisation (Breakdancers 44, Ballet 42)")
       ->capture_default_str();
-  msr->add_option("--max-z", opt->max_z, "MaxZ of the depth quantisation (Breakdancers 120, Ballet 130)")
+  msr->add_option("--max-z", opt->max_z,
+                  "MaxZ of the depth quantisation (Breakdancers 120, Ballet 130)")
       ->capture_default_str();
   msr->add_option("--fps", opt->fps, "Frame rate")->capture_default_str();
-  msr->add_option("--units-per-metre", opt->units_per_metre, "Scene units per metre (MSR leaves it undocumented)")
+  msr->add_option("--units-per-metre", opt->units_per_metre,
+                  "Scene units per metre (MSR leaves it undocumented)")
       ->capture_default_str();
-  msr->add_option("--depth-error", opt->depth_error,
-                  "Each camera's depth_error: the depth's std-dev as a fraction of distance (0: trusted)")
+  msr->add_option(
+         "--depth-error", opt->depth_error,
+         "Each camera's depth_error: the depth's std-dev as a fraction of distance (0: trusted)")
       ->check(CLI::Range(0.0, 0.5))
       ->capture_default_str();
   msr->add_option("-o,--output", *out, "Manifest to write")->capture_default_str();
@@ -115,8 +134,8 @@ void add_capture(CLI::App& app, int* rc) {
     if (!frames->empty()) {
       if (std::sscanf(frames->c_str(), "%d:%d", &opt->first_frame, &opt->last_frame) != 2 ||
           opt->first_frame < 0 || opt->last_frame < opt->first_frame) {
-        *rc = report_error("capture import-msr",
-                           Status::invalid_argument("--frames '" + *frames + "' must be FIRST:LAST"));
+        *rc = report_error("capture import-msr", Status::invalid_argument("--frames '" + *frames +
+                                                                          "' must be FIRST:LAST"));
         return;
       }
     }

@@ -14,8 +14,9 @@ int run_repair(const std::string& path) {
   for (const std::string& d : rep.damage) std::printf("skipped: %s\n", d.c_str());
   for (const std::string& d : rep.dropped) std::printf("dropped: %s\n", d.c_str());
   if (!s.is_ok()) return report_error("check", s.with_context("cannot repair"));
-  std::printf("%s: repaired; %s is the live manifest now (the damaged one and every segment were kept)\n",
-              path.c_str(), rep.manifest_written.c_str());
+  std::printf(
+      "%s: repaired; %s is the live manifest now (the damaged one and every segment were kept)\n",
+      path.c_str(), rep.manifest_written.c_str());
   return 0;
 }
 
@@ -32,8 +33,9 @@ int run_check(const std::string& path, bool as_json, bool quiet, bool repair) {
   if (as_json) {
     std::printf("%s\n", rep.to_json().c_str());
   } else {
-    bar.finish(std::to_string(rep.blocks_checked) + " blocks, " + std::to_string(rep.samples_checked) +
-               " hypersurfels in " + std::to_string(rep.segments_checked) + " segments");
+    bar.finish(std::to_string(rep.blocks_checked) + " blocks, " +
+               std::to_string(rep.samples_checked) + " hypersurfels in " +
+               std::to_string(rep.segments_checked) + " segments");
     for (const std::string& n : rep.notes) std::printf("note: %s\n", n.c_str());
     for (const std::string& p : rep.problems) std::printf("damaged: %s\n", p.c_str());
     std::printf("%s: %s\n", path.c_str(),
@@ -52,14 +54,15 @@ int run_check(const std::string& path, bool as_json, bool quiet, bool repair) {
     }
   }
   if (!as_json) {
-    std::fprintf(stderr, "hv check: error: %s is damaged (%zu problems, listed above)\n", path.c_str(),
-                 rep.problems.size());
+    std::fprintf(stderr, "hv check: error: %s is damaged (%zu problems, listed above)\n",
+                 path.c_str(), rep.problems.size());
   }
   return exit_code(Status::corruption(""));
 }
 
 void add_check(CLI::App& app, int* rc) {
-  auto* cmd = app.add_subcommand("check", "Verify a store: replay its manifest, read and checksum every block");
+  auto* cmd = app.add_subcommand(
+      "check", "Verify a store: replay its manifest, read and checksum every block");
   auto path = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
   auto quiet = std::make_shared<bool>(false);

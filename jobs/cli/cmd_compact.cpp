@@ -32,19 +32,21 @@ int run_compact(const std::string& path, uint64_t keep, bool dry_run, bool as_js
                             .dump(2)
                             .c_str());
   } else if (!dropped) {
-    std::printf("%s: nothing to drop (versions %llu to %llu are kept)\n", path.c_str(), u(rep.oldest_before),
-                u(store->version()));
+    std::printf("%s: nothing to drop (versions %llu to %llu are kept)\n", path.c_str(),
+                u(rep.oldest_before), u(store->version()));
   } else {
     const auto range = [](uint64_t a, uint64_t b) {
-      return a == b ? "version " + std::to_string(a) : "versions " + std::to_string(a) + " to " + std::to_string(b);
+      return a == b ? "version " + std::to_string(a)
+                    : "versions " + std::to_string(a) + " to " + std::to_string(b);
     };
     const bool one = rep.oldest_after - 1 == rep.oldest_before;
-    std::printf("%s: %s %s, %s kept; %llu segment%s %s (%llu samples only %s read), %.1f MiB %s\n", path.c_str(),
-                range(rep.oldest_before, rep.oldest_after - 1).c_str(), dry_run ? "would be dropped" : "dropped",
+    std::printf("%s: %s %s, %s kept; %llu segment%s %s (%llu samples only %s read), %.1f MiB %s\n",
+                path.c_str(), range(rep.oldest_before, rep.oldest_after - 1).c_str(),
+                dry_run ? "would be dropped" : "dropped",
                 range(rep.oldest_after, store->version()).c_str(), u(rep.segments_removed),
-                rep.segments_removed == 1 ? "" : "s",
-                dry_run ? "to remove" : "removed", u(rep.samples_freed), one ? "it" : "they",
-                rep.bytes_freed / 1048576.0, dry_run ? "would be freed; --dry-run changed nothing" : "freed");
+                rep.segments_removed == 1 ? "" : "s", dry_run ? "to remove" : "removed",
+                u(rep.samples_freed), one ? "it" : "they", rep.bytes_freed / 1048576.0,
+                dry_run ? "would be freed; --dry-run changed nothing" : "freed");
   }
   return 0;
 }
@@ -53,7 +55,8 @@ int run_compact(const std::string& path, uint64_t keep, bool dry_run, bool as_js
 
 void add_compact(CLI::App& app, int* rc) {
   auto* cmd = app.add_subcommand(
-      "compact", "Drop versions older than the newest --keep and free the disk space only they used");
+      "compact",
+      "Drop versions older than the newest --keep and free the disk space only they used");
   auto store = std::make_shared<std::string>();
   auto keep = std::make_shared<uint64_t>(1);
   auto as_json = std::make_shared<bool>(false);

@@ -1,7 +1,7 @@
 // hv demo: the main job on its embedded default footage (synthesise, ingest, summarise).
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <cmath>
 #include <fstream>
 
 #include "ingest/synth/synth.h"
@@ -21,15 +21,19 @@ std::string demo_job(int width, int height, int frames, double fps) {
   auto figure_x = [&](int f) { return -1.1 + 0.55 * f / fps; };
   const int mid = frames / 2, last = frames - 1;
   auto num = [](double v) { return std::to_string(v); };
-  const std::string object = num(figure_x(0)) + ", 1.25, -0.6, 0, " + num(figure_x(0)) + ", 0.7, -0.6, 0, " +
-                             num(figure_x(last)) + ", 1.25, " + num(-0.6 + 0.15 * std::sin(0.7 * last / fps)) + ", " +
+  const std::string object = num(figure_x(0)) + ", 1.25, -0.6, 0, " + num(figure_x(0)) +
+                             ", 0.7, -0.6, 0, " + num(figure_x(last)) + ", 1.25, " +
+                             num(-0.6 + 0.15 * std::sin(0.7 * last / fps)) + ", " +
                              std::to_string(last);
-  const std::string background = num(figure_x(mid) + 0.5) + ", 0.0, -0.6, " + std::to_string(mid) + ", " +
-                                 num(figure_x(mid) - 0.5) + ", 0.0, -0.3, " + std::to_string(mid);
-  const std::string roi = num(figure_x(0) - 0.5) + ", -0.1, -1.2, " + num(figure_x(last) + 0.5) + ", 2.0, 0.0";
+  const std::string background = num(figure_x(mid) + 0.5) + ", 0.0, -0.6, " + std::to_string(mid) +
+                                 ", " + num(figure_x(mid) - 0.5) + ", 0.0, -0.3, " +
+                                 std::to_string(mid);
+  const std::string roi =
+      num(figure_x(0) - 0.5) + ", -0.1, -1.2, " + num(figure_x(last) + 0.5) + ", 2.0, 0.0";
   // The ball rests at (1.5, 0.35, -1.4), radius 0.35 m, all along: one sphere a frame.
   std::string ball;
-  for (int f = 0; f < frames; ++f) ball += std::string(f ? ", " : "") + "1.5, 0.35, -1.4, " + std::to_string(f);
+  for (int f = 0; f < frames; ++f)
+    ball += std::string(f ? ", " : "") + "1.5, 0.35, -1.4, " + std::to_string(f);
   const int half_second = static_cast<int>(std::lround(fps / 2));
   return R"(# hv demo job (written by 'hv demo'; run it again with: hv run demo-job.toml)
 [vars]
@@ -43,9 +47,12 @@ capture = "${root}/capture/capture.toml"
 [[step]]
 op = "ops.select.graphcut"
 name = "figure"
-roi = [)" + roi + R"(]
-object = [)" + object + R"(]
-background = [)" + background + R"(]
+roi = [)" +
+         roi + R"(]
+object = [)" +
+         object + R"(]
+background = [)" +
+         background + R"(]
 radius = 0.08
 
 # Editing (Sect. 5, docs/editing.md): a twin of the figure that walks the other way, half
@@ -55,8 +62,10 @@ op = "edit.clone"
 selection = "figure"
 select_as = "twin"
 scale = [-1, 1, 1]
-pivot = [)" + num(figure_x(mid)) + R"(, 0, 0]
-time_shift = )" + std::to_string(half_second) + R"(
+pivot = [)" +
+         num(figure_x(mid)) + R"(, 0, 0]
+time_shift = )" +
+         std::to_string(half_second) + R"(
 translate = [0, 0, 0.5]
 
 [[step]]
@@ -64,7 +73,8 @@ op = "ops.select"
 name = "ball"
 tool = "spheres"
 radius = 0.37
-spheres = [)" + ball + R"(]
+spheres = [)" +
+         ball + R"(]
 
 [[step]]
 op = "edit.delete"
@@ -101,8 +111,10 @@ output = "${root}/renders/points/frame-{frame:04}.ply"
 op = "ops.slice"
 kind = "line"
 camera = "cam1"
-from = [4, )" + std::to_string(height * 11 / 20) + R"(]
-to = [)" + std::to_string(width - 5) + ", " + std::to_string(height * 11 / 20) + R"(]
+from = [4, )" +
+         std::to_string(height * 11 / 20) + R"(]
+to = [)" +
+         std::to_string(width - 5) + ", " + std::to_string(height * 11 / 20) + R"(]
 thickness = 0.03
 time_scale = 2.0
 
@@ -118,23 +130,28 @@ output = "${root}/renders/spacetime-slice"
 }  // namespace
 
 void add_demo(CLI::App& app, int* rc) {
-  auto* cmd = app.add_subcommand("demo", "End-to-end run on synthetic footage: synth -> ingest -> info -> render job");
+  auto* cmd = app.add_subcommand(
+      "demo", "End-to-end run on synthetic footage: synth -> ingest -> info -> render job");
   auto dir = std::make_shared<std::string>("hv-demo");
   auto synth = std::make_shared<SynthOptions>();
   auto ingest = std::make_shared<IngestArgs>();
   ingest->options.merge_voxel_m = 0.01;
-  cmd->add_option("--dir", *dir, "Working folder (capture/ and store/ are written inside)")->capture_default_str();
+  cmd->add_option("--dir", *dir, "Working folder (capture/ and store/ are written inside)")
+      ->capture_default_str();
   cmd->add_option("--frames", synth->frames, "Frames to synthesise")->capture_default_str();
   cmd->add_option("--cameras", synth->cameras, "Cameras")->capture_default_str();
   cmd->add_option("--width", synth->width, "Image width")->capture_default_str();
   cmd->add_option("--height", synth->height, "Image height")->capture_default_str();
   cmd->add_option("--mem", ingest->mem, "Memory budget")->capture_default_str();
-  cmd->add_option("--merge-voxel", ingest->options.merge_voxel_m, "Redundancy reduction voxel, metres")
+  cmd->add_option("--merge-voxel", ingest->options.merge_voxel_m,
+                  "Redundancy reduction voxel, metres")
       ->capture_default_str();
   auto shot = std::make_shared<bool>(false);
   cmd->add_flag("--shot", *shot,
-                "Make the compositing shot of the paper's Fig. 10-12 instead (docs/examples/fig10-12.toml): the "
-                "room's figure pasted into a second capture with a clone, a poster, a video and a teapot, shadows "
+                "Make the compositing shot of the paper's Fig. 10-12 instead "
+                "(docs/examples/fig10-12.toml): the "
+                "room's figure pasted into a second capture with a clone, a poster, a video and a "
+                "teapot, shadows "
                 "and a camera path (DIR/shot/)");
   cmd->callback([=] {
     if (*shot) {
@@ -145,8 +162,8 @@ void add_demo(CLI::App& app, int* rc) {
     std::error_code ec;
     std::filesystem::create_directories(*dir, ec);
     std::filesystem::remove_all(store_dir, ec);  // the demo always starts from scratch
-    std::fprintf(stderr, "hv demo: 1/4 synthesising %d cameras x %d frames into %s\n", synth->cameras,
-                 synth->frames, cap_dir.c_str());
+    std::fprintf(stderr, "hv demo: 1/4 synthesising %d cameras x %d frames into %s\n",
+                 synth->cameras, synth->frames, cap_dir.c_str());
     Capture capture;
     Status s = synthesise(*synth, cap_dir, &capture);
     if (!s.is_ok()) {
@@ -160,7 +177,8 @@ void add_demo(CLI::App& app, int* rc) {
     a.summary = *dir + "/ingest-summary.json";
     *rc = run_ingest(a);
     if (*rc != 0) return;
-    std::fprintf(stderr, "hv demo: 3/4 store summary (also: hv info %s --json)\n", store_dir.c_str());
+    std::fprintf(stderr, "hv demo: 3/4 store summary (also: hv info %s --json)\n",
+                 store_dir.c_str());
     *rc = print_info(store_dir, false);
     if (*rc != 0) return;
     const std::string job = *dir + "/demo-job.toml";
@@ -168,7 +186,8 @@ void add_demo(CLI::App& app, int* rc) {
       std::ofstream f(job);
       f << demo_job(synth->width, synth->height, synth->frames, synth->fps);
     }
-    std::fprintf(stderr, "hv demo: 4/4 running %s: fly-around, point clouds, space-time slice\n", job.c_str());
+    std::fprintf(stderr, "hv demo: 4/4 running %s: fly-around, point clouds, space-time slice\n",
+                 job.c_str());
     RunArgs r;
     r.job = job;
     r.set = {"root=" + *dir};
@@ -183,7 +202,9 @@ void add_demo(CLI::App& app, int* rc) {
       std::printf("video:           %s/renders/flyaround/frame.mp4\n", dir->c_str());
     }
     std::printf("point clouds:    %s/renders/points/frame-####.ply\n", dir->c_str());
-    std::printf("cutout:          %s/renders/cutout/frame-####.exr|png (graph-cut selection 'figure')\n", dir->c_str());
+    std::printf(
+        "cutout:          %s/renders/cutout/frame-####.exr|png (graph-cut selection 'figure')\n",
+        dir->c_str());
     std::printf("space-time:      %s/renders/spacetime-slice.exr|png\n", dir->c_str());
     std::printf("summaries:       %s, %s\n", a.summary.c_str(), r.summary.c_str());
   });

@@ -15,19 +15,22 @@ std::string summary_json(const StoreSummary& s) {
   if (!s.frames.empty()) {
     j["first_frame"] = *s.frames.begin();
     j["last_frame"] = *s.frames.rbegin();
-    j["time_range_s"] = {*s.frames.begin() / s.options.grid.fps, *s.frames.rbegin() / s.options.grid.fps};
+    j["time_range_s"] = {*s.frames.begin() / s.options.grid.fps,
+                         *s.frames.rbegin() / s.options.grid.fps};
   }
   j["fps"] = s.options.grid.fps;
   if (!s.bounds.empty()) {
     j["bounds"] = {{"min", {s.bounds.lo[0], s.bounds.lo[1], s.bounds.lo[2], s.bounds.lo[3]}},
                    {"max", {s.bounds.hi[0], s.bounds.hi[1], s.bounds.hi[2], s.bounds.hi[3]}}};
   }
-  j["grid"] = {{"cell_size", s.options.grid.cell_size}, {"cell_frames", s.options.grid.cell_frames}};
+  j["grid"] = {{"cell_size", s.options.grid.cell_size},
+               {"cell_frames", s.options.grid.cell_frames}};
   j["units_per_metre"] = s.options.units_per_metre;
   j["codec"] = codec_name(s.options.codec);
   // The largest position error the codec introduces (lossy: along the capturing camera's
   // axis; docs/format/store.md), millimetres.
-  j["codec_position_error_mm"] = codec_position_error(s.options.grid, s.options.codec) / s.options.units_per_metre * 1e3;
+  j["codec_position_error_mm"] =
+      codec_position_error(s.options.grid, s.options.codec) / s.options.units_per_metre * 1e3;
   j["tiles"] = s.tiles;
   j["blocks"] = s.blocks;
   j["segments"] = s.segments;
@@ -40,9 +43,11 @@ std::string summary_json(const StoreSummary& s) {
   j["history_bytes"] = s.history_bytes;
   j["cameras"] = s.cameras;
   j["selections"] = nlohmann::json::object();
-  for (const auto& [name, info] : s.selections) j["selections"][name] = {{"bit", info.bit}, {"count", info.count}};
+  for (const auto& [name, info] : s.selections)
+    j["selections"][name] = {{"bit", info.bit}, {"count", info.count}};
   if (s.has_pending) {
-    j["pending"] = {{"kind", s.pending.kind}, {"frames_checkpointed", s.pending.frames_done.size()},
+    j["pending"] = {{"kind", s.pending.kind},
+                    {"frames_checkpointed", s.pending.frames_done.size()},
                     {"blocks", s.pending.blocks}};
   } else {
     j["pending"] = nullptr;
@@ -66,7 +71,8 @@ int print_info(const std::string& path, bool as_json, uint64_t version) {
 }
 
 void add_info(CLI::App& app, int* rc) {
-  auto* cmd = app.add_subcommand("info", "Summarise a store: frames, bounds, tiles, hypersurfels, bytes");
+  auto* cmd =
+      app.add_subcommand("info", "Summarise a store: frames, bounds, tiles, hypersurfels, bytes");
   auto path = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
   auto version = std::make_shared<uint64_t>(0);

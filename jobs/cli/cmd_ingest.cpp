@@ -14,7 +14,8 @@ int run_ingest(const IngestArgs& a) {
   const char* cmd = "ingest";
   IngestOptions opt = a.options;
   if (!parse_grazing(a.grazing, &opt.backproject.grazing)) {
-    return report_error(cmd, Status::invalid_argument("--grazing '" + a.grazing + "' (known: clamp, drop)"));
+    return report_error(
+        cmd, Status::invalid_argument("--grazing '" + a.grazing + "' (known: clamp, drop)"));
   }
   Status s = parse_bytes(a.mem, &opt.mem_bytes);
   if (!s.is_ok()) return report_error(cmd, s.with_context("--mem"));
@@ -43,18 +44,21 @@ int run_ingest(const IngestArgs& a) {
     if (a.discard_pending && store->pending_txn()) {
       s = store->abort_txn();
       if (!s.is_ok()) return report_error(cmd, s);
-      std::fprintf(stderr, "hv ingest: discarded the unfinished transaction of %s\n", a.store.c_str());
+      std::fprintf(stderr, "hv ingest: discarded the unfinished transaction of %s\n",
+                   a.store.c_str());
     }
   } else {
     if (opt.resume && !a.quiet) {
-      std::fprintf(stderr, "hv ingest: nothing to resume (no store at %s yet); starting the ingest\n",
+      std::fprintf(stderr,
+                   "hv ingest: nothing to resume (no store at %s yet); starting the ingest\n",
                    a.store.c_str());
     }
     StoreOptions so = store_options_for(capture, a.cell_m);
     so.grid.cell_frames = a.cell_frames;
     so.zstd_level = a.zstd_level;
     if (!parse_codec(a.codec, &so.codec)) {
-      return report_error(cmd, Status::invalid_argument("--codec '" + a.codec + "' (known: zstd, zstd-q16, lossy)"));
+      return report_error(cmd, Status::invalid_argument("--codec '" + a.codec +
+                                                        "' (known: zstd, zstd-q16, lossy)"));
     }
     s = Store::create(env, a.store, so, cache_bytes, &store);
     if (!s.is_ok()) return report_error(cmd, s);
@@ -63,16 +67,19 @@ int run_ingest(const IngestArgs& a) {
   Progress bar("ingest", a.quiet);
   opt.on_progress = [&](const IngestProgress& p) {
     char detail[96];
-    std::snprintf(detail, sizeof(detail), "frames, %.1fM surfels, %.1f s", p.surfels / 1e6, p.seconds);
+    std::snprintf(detail, sizeof(detail), "frames, %.1fM surfels, %.1f s", p.surfels / 1e6,
+                  p.seconds);
     bar.update(p.frames_done, p.frames_total, detail);
   };
   IngestReport report;
   s = ingest_capture(capture, store.get(), opt, &report);
   if (s.is_ok() && report.already_complete && !a.quiet) {
-    std::fprintf(stderr, "hv ingest: %s already holds this whole ingest; nothing to resume\n", a.store.c_str());
+    std::fprintf(stderr, "hv ingest: %s already holds this whole ingest; nothing to resume\n",
+                 a.store.c_str());
   }
   if (s.is_ok() && report.nothing_to_resume && !created && !a.quiet) {
-    std::fprintf(stderr, "hv ingest: %s has no unfinished ingest to resume; started this one\n", a.store.c_str());
+    std::fprintf(stderr, "hv ingest: %s has no unfinished ingest to resume; started this one\n",
+                 a.store.c_str());
   }
   if (!s.is_ok()) {
     // One line (docs/cli.md): the error, then what is kept and how to go on.
@@ -106,46 +113,66 @@ int run_ingest(const IngestArgs& a) {
 }
 
 void add_ingest(CLI::App& app, int* rc) {
-  auto* cmd = app.add_subcommand("ingest", "Back-project a capture into hypersurfels in a tile store");
+  auto* cmd =
+      app.add_subcommand("ingest", "Back-project a capture into hypersurfels in a tile store");
   auto a = std::make_shared<IngestArgs>();
   cmd->add_option("MANIFEST", a->manifest, "Capture manifest (docs/format/capture.md)")->required();
   cmd->add_option("STORE", a->store, "Store folder (created if absent)")->required();
-  cmd->add_option("--mem", a->mem, "Memory budget for frames in flight (e.g. 512M, 2G)")->capture_default_str();
+  cmd->add_option("--mem", a->mem, "Memory budget for frames in flight (e.g. 512M, 2G)")
+      ->capture_default_str();
   cmd->add_option("--threads", a->options.threads, "Worker threads (0: all cores)")
       ->check(CLI::Range(0, 4096))
       ->capture_default_str();
-  cmd->add_flag("--resume", a->options.resume, "Continue the store's unfinished ingest of this capture");
-  cmd->add_flag("--discard-pending", a->discard_pending, "Drop the store's unfinished transaction first");
-  cmd->add_option("--cell-size", a->cell_m, "New store: tile edge in metres")->capture_default_str();
-  cmd->add_option("--cell-frames", a->cell_frames, "New store: frames per tile")->capture_default_str();
-  cmd->add_option("--codec", a->codec, "New store: tile codec: zstd (lossless), zstd-q16 (16-bit positions) or lossy (about half the bytes; docs/format/store.md)")->capture_default_str();
+  cmd->add_flag("--resume", a->options.resume,
+                "Continue the store's unfinished ingest of this capture");
+  cmd->add_flag("--discard-pending", a->discard_pending,
+                "Drop the store's unfinished transaction first");
+  cmd->add_option("--cell-size", a->cell_m, "New store: tile edge in metres")
+      ->capture_default_str();
+  cmd->add_option("--cell-frames", a->cell_frames, "New store: frames per tile")
+      ->capture_default_str();
+  cmd->add_option("--codec", a->codec,
+                  "New store: tile codec: zstd (lossless), zstd-q16 (16-bit positions) or lossy "
+                  "(about half the bytes; docs/format/store.md)")
+      ->capture_default_str();
   cmd->add_option("--zstd-level", a->zstd_level, "New store: zstd level (1 fastest; 3+ smaller)")
       ->capture_default_str();
-  cmd->add_option("--checkpoint-frames", a->options.checkpoint_frames, "Make progress durable every N frames")
+  cmd->add_option("--checkpoint-frames", a->options.checkpoint_frames,
+                  "Make progress durable every N frames")
       ->capture_default_str();
   cmd->add_option("--discontinuity", a->options.backproject.discontinuity,
-                  "Relative depth jump that separates surfaces")->capture_default_str();
+                  "Relative depth jump that separates surfaces")
+      ->capture_default_str();
   cmd->add_option("--max-grazing", a->options.backproject.max_grazing_deg,
-                  "Surfaces seen at more than this angle, degrees, are turned to it (or dropped: --grazing drop)")
+                  "Surfaces seen at more than this angle, degrees, are turned to it (or dropped: "
+                  "--grazing drop)")
       ->capture_default_str();
   cmd->add_option("--grazing", a->grazing,
-                  "Steeper surfaces: clamp (keep them, footprint limited to the angle; docs/ingest.md) or drop")
+                  "Steeper surfaces: clamp (keep them, footprint limited to the angle; "
+                  "docs/ingest.md) or drop")
       ->capture_default_str()
-      ->check(CLI::IsMember(std::vector<std::string>{grazing_name(BackprojectOptions::Grazing::kClamp),
-                                                        grazing_name(BackprojectOptions::Grazing::kDrop)}));
+      ->check(CLI::IsMember(
+          std::vector<std::string>{grazing_name(BackprojectOptions::Grazing::kClamp),
+                                   grazing_name(BackprojectOptions::Grazing::kDrop)}));
   cmd->add_option("--slope-window", a->options.backproject.slope_window,
-                  "Pixels each side that depth slopes (normals) are fitted over; 0: 6 for 8-bit depth, else 1")
+                  "Pixels each side that depth slopes (normals) are fitted over; 0: 6 for 8-bit "
+                  "depth, else 1")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--merge-voxel", a->options.merge_voxel_m,
-                  "Cross-camera redundancy reduction voxel, metres (0: off)")->capture_default_str();
-  cmd->add_option("--merge-normal", a->options.merge_normal_deg, "Normal tolerance of a merge cluster, degrees")
+                  "Cross-camera redundancy reduction voxel, metres (0: off)")
       ->capture_default_str();
-  cmd->add_option("--outlier-radius", a->options.outlier_radius_m, "Outlier removal radius, metres (0: off)")
+  cmd->add_option("--merge-normal", a->options.merge_normal_deg,
+                  "Normal tolerance of a merge cluster, degrees")
       ->capture_default_str();
-  cmd->add_option("--outlier-min", a->options.outlier_min_neighbours, "Neighbours needed within the radius")
+  cmd->add_option("--outlier-radius", a->options.outlier_radius_m,
+                  "Outlier removal radius, metres (0: off)")
       ->capture_default_str();
-  cmd->add_option("--summary", a->summary, "Write a JSON summary (counts, timings, peak RSS) to this file");
+  cmd->add_option("--outlier-min", a->options.outlier_min_neighbours,
+                  "Neighbours needed within the radius")
+      ->capture_default_str();
+  cmd->add_option("--summary", a->summary,
+                  "Write a JSON summary (counts, timings, peak RSS) to this file");
   cmd->add_flag("-q,--quiet", a->quiet, "No progress output");
   cmd->callback([=] { *rc = run_ingest(*a); });
 }

@@ -41,7 +41,8 @@ int run_log(const std::string& path, bool as_json) {
     }
     if (!v.readable) what += "  [dropped by hv compact]";
     if (v.version == store->version()) what += "  (latest)";
-    std::printf("%6llu  %-8s %s\n", static_cast<unsigned long long>(v.version), v.kind.c_str(), what.c_str());
+    std::printf("%6llu  %-8s %s\n", static_cast<unsigned long long>(v.version), v.kind.c_str(),
+                what.c_str());
   }
   if (as_json) std::printf("%s\n", all.dump(2).c_str());
   return 0;
@@ -50,7 +51,8 @@ int run_log(const std::string& path, bool as_json) {
 }  // namespace
 
 void add_log(CLI::App& app, int* rc) {
-  auto* cmd = app.add_subcommand("log", "List a store's versions, oldest first, with the job step that made each");
+  auto* cmd = app.add_subcommand(
+      "log", "List a store's versions, oldest first, with the job step that made each");
   auto store = std::make_shared<std::string>();
   auto as_json = std::make_shared<bool>(false);
   cmd->add_option("STORE", *store, "Store folder")->required();

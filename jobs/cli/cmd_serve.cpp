@@ -11,8 +11,8 @@
 #include <thread>
 
 #include "jobs/cli/commands.h"
-#include "jobs/system/resources.h"
 #include "jobs/serve/server.h"
+#include "jobs/system/resources.h"
 #include "store/base/log.h"
 
 namespace hv::cli {
@@ -27,8 +27,8 @@ struct ServeArgs {
 int run_serve(const ServeArgs& a) {
   // Requests run on the HTTP library's pool of threads, and glibc gives each thread that
   // allocates its own arena, which keeps what a view freed for that thread alone: a
-  // session of 49 views, a cut and a render under --mem 256M peaked at 342 MiB (28 MiB of them fixed) with the
-  // default arenas, 198 MiB with two (tests/jobs/serve_test.cpp, ServeMemory).
+  // session of 49 views, a cut and a render under --mem 256M peaked at 342 MiB (28 MiB of them
+  // fixed) with the default arenas, 198 MiB with two (tests/jobs/serve_test.cpp, ServeMemory).
   mallopt(M_ARENA_MAX, 2);
   ServeOptions o;
   o.store = a.store;
@@ -45,7 +45,8 @@ int run_serve(const ServeArgs& a) {
     const fs::path store = fs::absolute(a.store).lexically_normal();
     const fs::path base = (store.has_filename() ? store : store.parent_path());
     for (int i = 1; i < 1000 && o.job.empty(); ++i) {
-      const fs::path p = base.parent_path() / (base.filename().string() + "-edit" + (i > 1 ? "-" + std::to_string(i) : "") + ".toml");
+      const fs::path p = base.parent_path() / (base.filename().string() + "-edit" +
+                                               (i > 1 ? "-" + std::to_string(i) : "") + ".toml");
       if (!fs::exists(p)) o.job = p.string();
     }
   }
@@ -56,11 +57,15 @@ int run_serve(const ServeArgs& a) {
   s = server->bind(&port);
   if (!s.is_ok()) return report_error("serve", s);
   if (a.bind != "127.0.0.1" && a.bind != "localhost" && a.bind != "::1") {
-    std::fprintf(stderr, "hv serve: warning: listening on %s, not only this machine: anyone who can reach it "
-                         "and has the URL's token can edit the store\n", a.bind.c_str());
+    std::fprintf(
+        stderr,
+        "hv serve: warning: listening on %s, not only this machine: anyone who can reach it "
+        "and has the URL's token can edit the store\n",
+        a.bind.c_str());
   }
   std::printf("hv serve: %s\n  store: %s\n  job:   %s (%s; Save writes it)\n  Ctrl+C stops\n",
-              server->url().c_str(), o.store.c_str(), o.job.c_str(), o.job_exists ? "its steps are opened" : "new");
+              server->url().c_str(), o.store.c_str(), o.job.c_str(),
+              o.job_exists ? "its steps are opened" : "new");
   std::fflush(stdout);
   // Ctrl+C and SIGTERM are taken by one thread that waits for them (blocked in every
   // other, which inherit the mask), so stopping runs as ordinary code, not in a handler.
@@ -86,17 +91,26 @@ int run_serve(const ServeArgs& a) {
 
 void add_serve(CLI::App& app, int* rc) {
   auto a = std::make_shared<ServeArgs>();
-  auto* cmd = app.add_subcommand("serve", "The interactive editor as a local web page: look, paint strokes, cut, edit, "
-                                          "undo; every action is a step of a job file that hv run replays");
+  auto* cmd = app.add_subcommand(
+      "serve",
+      "The interactive editor as a local web page: look, paint strokes, cut, edit, "
+      "undo; every action is a step of a job file that hv run replays");
   cmd->add_option("STORE", a->store, "Store folder")->required();
-  cmd->add_option("--job", a->job, "The job file the page saves into; an existing one's steps are opened "
-                                   "(default: a new STORE-edit.toml next to the store)");
-  cmd->add_option("--port", a->port, "Port (0: a free one)")->capture_default_str()->check(CLI::Range(0, 65535));
-  cmd->add_option("--bind", a->bind, "Address to listen on (anything but 127.0.0.1 prints a warning)")->capture_default_str();
-  cmd->add_option("--allow-host", a->allow_hosts,
-                  "Another name the page is opened by (its Host header), e.g. this machine's name with "
-                  "--bind 0.0.0.0 (which allows its host name itself); repeatable");
-  cmd->add_option("--mem", a->mem, "Memory budget: the views' tile cache and frame, and each Apply as hv run --mem")
+  cmd->add_option("--job", a->job,
+                  "The job file the page saves into; an existing one's steps are opened "
+                  "(default: a new STORE-edit.toml next to the store)");
+  cmd->add_option("--port", a->port, "Port (0: a free one)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 65535));
+  cmd->add_option("--bind", a->bind,
+                  "Address to listen on (anything but 127.0.0.1 prints a warning)")
+      ->capture_default_str();
+  cmd->add_option(
+      "--allow-host", a->allow_hosts,
+      "Another name the page is opened by (its Host header), e.g. this machine's name with "
+      "--bind 0.0.0.0 (which allows its host name itself); repeatable");
+  cmd->add_option("--mem", a->mem,
+                  "Memory budget: the views' tile cache and frame, and each Apply as hv run --mem")
       ->capture_default_str();
   cmd->callback([=] { *rc = run_serve(*a); });
 }

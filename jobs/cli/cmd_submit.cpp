@@ -14,8 +14,8 @@
 
 #include "jobs/cli/commands.h"
 #include "jobs/job.h"
-#include "jobs/system/resources.h"
 #include "jobs/runner.h"
+#include "jobs/system/resources.h"
 #include "jobs/system/spawn.h"
 
 namespace hv::cli {
@@ -39,7 +39,9 @@ std::string quote(const std::string& s) {
   return o + "'";
 }
 
-std::string absolute(const std::string& p) { return std::filesystem::absolute(p).lexically_normal().string(); }
+std::string absolute(const std::string& p) {
+  return std::filesystem::absolute(p).lexically_normal().string();
+}
 
 // The path of the running hv (the nodes run the same binary from the shared file system).
 std::string self_path() {
@@ -55,14 +57,18 @@ constexpr size_t kTaskOverheadMiB = 128;
 Status write_script(const std::string& path, const std::string& name, const std::string& log,
                     const std::string& body, const SubmitArgs& a, size_t mem_bytes) {
   std::ofstream f(path);
-  f << "#!/bin/bash\n# Written by hv submit; run by sbatch.\n#SBATCH --job-name=" << name << "\n#SBATCH --output=" << log
-    << "\n#SBATCH --open-mode=append\n#SBATCH --ntasks=1\n";  // append: a requeued task's log keeps the first try
-  f << "#SBATCH --mem=" << (mem_bytes + (size_t{1} << 20) - 1) / (size_t{1} << 20) + kTaskOverheadMiB << "M\n";
+  f << "#!/bin/bash\n# Written by hv submit; run by sbatch.\n#SBATCH --job-name=" << name
+    << "\n#SBATCH --output=" << log
+    << "\n#SBATCH --open-mode=append\n#SBATCH --ntasks=1\n";  // append: a requeued task's log keeps
+                                                              // the first try
+  f << "#SBATCH --mem="
+    << (mem_bytes + (size_t{1} << 20) - 1) / (size_t{1} << 20) + kTaskOverheadMiB << "M\n";
   if (a.threads > 0) f << "#SBATCH --cpus-per-task=" << a.threads << "\n";
   f << "set -eu\n" << body << "\n";
   f.close();
   if (!f) return Status::io_error(path + ": cannot write");
-  std::filesystem::permissions(path, std::filesystem::perms::owner_all | std::filesystem::perms::group_read |
+  std::filesystem::permissions(path, std::filesystem::perms::owner_all |
+                                         std::filesystem::perms::group_read |
                                          std::filesystem::perms::others_read);
   return Status::ok();
 }
@@ -73,7 +79,8 @@ Status sbatch(const std::vector<std::string>& argv, std::string* id) {
   const int rc = run_program_capture(argv, &out);
   while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
   if (rc != 0) {
-    return Status::io_error("sbatch failed (exit " + std::to_string(rc) + ")" + (out.empty() ? "" : ": " + out));
+    return Status::io_error("sbatch failed (exit " + std::to_string(rc) + ")" +
+                            (out.empty() ? "" : ": " + out));
   }
   *id = out.substr(0, out.find(';'));  // "id" or "id;cluster"
   return Status::ok();
@@ -81,12 +88,14 @@ Status sbatch(const std::vector<std::string>& argv, std::string* id) {
 
 int submit(const SubmitArgs& a) {
   const char* cmd = "submit";
-  if (a.shards < 1) return report_error(cmd, Status::invalid_argument("--shards must be at least 1"));
+  if (a.shards < 1)
+    return report_error(cmd, Status::invalid_argument("--shards must be at least 1"));
   std::map<std::string, std::string> vars;
   if (Status v = parse_set_values(a.set, &vars); !v.is_ok()) return report_error(cmd, v);
   int first = 0, last = 0;
   if (!a.frames.empty() && !parse_frame_range(a.frames, &first, &last)) {
-    return report_error(cmd, Status::invalid_argument("--frames '" + a.frames + "' must be A-B, A:B or A"));
+    return report_error(
+        cmd, Status::invalid_argument("--frames '" + a.frames + "' must be A-B, A:B or A"));
   }
   // The job is parsed here so a bad one fails now, not on the farm.
   const std::string job = absolute(a.job);
@@ -124,7 +133,9 @@ int submit(const SubmitArgs& a) {
   const std::string dir = absolute(a.plan_dir.empty() ? job + ".farm" : a.plan_dir);
   std::error_code ec;
   std::filesystem::create_directories(dir + "/logs", ec);
-  if (ec) return report_error(cmd, Status::io_error(dir + ": cannot create the plan folder (" + ec.message() + ")"));
+  if (ec)
+    return report_error(
+        cmd, Status::io_error(dir + ": cannot create the plan folder (" + ec.message() + ")"));
   const std::string hv = a.hv.empty() ? self_path() : a.hv;
   std::string common = quote(hv) + " run " + quote(job);
   for (const std::string& kv : a.set) common += " --set " + quote(kv);
@@ -133,12 +144,14 @@ int submit(const SubmitArgs& a) {
   if (a.threads > 0) common += " --threads " + std::to_string(a.threads);
   const std::string n = std::to_string(a.shards);
   // A requeued or preempted shard resumes from its own journal.
-  for (const auto& [file, name, log, body] :
-       std::vector<std::array<std::string, 4>>{
-           {"writes.sh", "hv-" + stem + "-writes", "writes-%j.out", "exec " + common + " --writes-only"},
-           {"shards.sh", "hv-" + stem + "-shards", "shard-%a-%A.out", "exec " + common + " --shard \"${SLURM_ARRAY_TASK_ID}/" + n + "\" --resume"},
+  for (const auto& [file, name, log, body] : std::vector<std::array<std::string, 4>>{
+           {"writes.sh", "hv-" + stem + "-writes", "writes-%j.out",
+            "exec " + common + " --writes-only"},
+           {"shards.sh", "hv-" + stem + "-shards", "shard-%a-%A.out",
+            "exec " + common + " --shard \"${SLURM_ARRAY_TASK_ID}/" + n + "\" --resume"},
            {"finalize.sh", "hv-" + stem + "-finalize", "finalize-%j.out",
-            "exec " + common + " --finalize " + n + " --summary " + quote(dir + "/summary.json")}}) {
+            "exec " + common + " --finalize " + n + " --summary " +
+                quote(dir + "/summary.json")}}) {
     s = write_script(dir + "/" + file, name, dir + "/logs/" + log, body, a, plan.mem_bytes);
     if (!s.is_ok()) return report_error(cmd, s);
   }
@@ -148,8 +161,8 @@ int submit(const SubmitArgs& a) {
   // Each task once: submitted, or with --dry-run printed, its id then a placeholder that
   // the later tasks' dependencies name.
   std::vector<std::vector<std::string>> dry_commands;  // --dry-run --json
-  auto task = [&](const std::vector<std::string>& extra, const std::string& script, const char* placeholder,
-                  std::string* id) -> Status {
+  auto task = [&](const std::vector<std::string>& extra, const std::string& script,
+                  const char* placeholder, std::string* id) -> Status {
     std::vector<std::string> argv = base;
     argv.insert(argv.end(), extra.begin(), extra.end());
     argv.push_back(dir + "/" + script);
@@ -177,13 +190,20 @@ int submit(const SubmitArgs& a) {
   }
   s = task(shard_extra, "shards.sh", "SHARDS", &shards_id);
   if (!s.is_ok()) {
-    return report_error(cmd, writes ? s.with_context("the shards (writes job " + writes_id + " is queued)") : s);
+    return report_error(
+        cmd, writes ? s.with_context("the shards (writes job " + writes_id + " is queued)") : s);
   }
-  s = task({"--dependency=afterok:" + shards_id, "--kill-on-invalid-dep=yes"}, "finalize.sh", "FINALIZE", &finalize_id);
-  if (!s.is_ok()) return report_error(cmd, s.with_context("the finalize task (shards job " + shards_id + " is queued)"));
+  s = task({"--dependency=afterok:" + shards_id, "--kill-on-invalid-dep=yes"}, "finalize.sh",
+           "FINALIZE", &finalize_id);
+  if (!s.is_ok())
+    return report_error(
+        cmd, s.with_context("the finalize task (shards job " + shards_id + " is queued)"));
   if (a.dry_run) {
     if (a.json) {
-      std::printf("%s\n", nlohmann::json{{"plan", dir}, {"shards", a.shards}, {"job", job}, {"dry_run", true},
+      std::printf("%s\n", nlohmann::json{{"plan", dir},
+                                         {"shards", a.shards},
+                                         {"job", job},
+                                         {"dry_run", true},
                                          {"sbatch", dry_commands}}
                               .dump(2)
                               .c_str());
@@ -200,8 +220,9 @@ int submit(const SubmitArgs& a) {
   } else {
     if (writes) std::printf("writes:   %s (the store-writing steps, once)\n", writes_id.c_str());
     std::printf("shards:   %s (array 0-%d)\n", shards_id.c_str(), a.shards - 1);
-    std::printf("finalize: %s (after every shard succeeds: journals merged, MP4s, %s/summary.json)\n",
-                finalize_id.c_str(), dir.c_str());
+    std::printf(
+        "finalize: %s (after every shard succeeds: journals merged, MP4s, %s/summary.json)\n",
+        finalize_id.c_str(), dir.c_str());
     std::printf("plan:     %s (scripts; logs/)\n", dir.c_str());
   }
   return 0;
@@ -210,22 +231,27 @@ int submit(const SubmitArgs& a) {
 }  // namespace
 
 void add_submit(CLI::App& app, int* rc) {
-  auto* cmd = app.add_subcommand("submit", "Run a job on a Slurm farm: store writes once, frame shards as an array, "
-                                           "then a finalize task (docs/farm.md)");
+  auto* cmd =
+      app.add_subcommand("submit",
+                         "Run a job on a Slurm farm: store writes once, frame shards as an array, "
+                         "then a finalize task (docs/farm.md)");
   auto a = std::make_shared<SubmitArgs>();
   cmd->add_option("JOB", a->job, "Job file (TOML)")->required();
   cmd->add_option("--shards", a->shards, "Number of frame shards (array tasks)")->required();
   cmd->add_option("--set", a->set, "Set a job variable: NAME=VALUE (repeatable), as for hv run");
   cmd->add_option("--frames", a->frames, "Frame range A-B or A:B, as for hv run");
-  cmd->add_option("--mem", a->mem, "Memory budget of each task (hv run --mem)")->capture_default_str();
+  cmd->add_option("--mem", a->mem, "Memory budget of each task (hv run --mem)")
+      ->capture_default_str();
   cmd->add_option("--threads", a->threads, "Threads per task (and --cpus-per-task); 0: the node's")
       ->check(CLI::Range(0, 4096));
   cmd->add_option("--partition", a->partition, "Slurm partition");
-  cmd->add_option("--slurm-opt", a->slurm_opts, "Extra sbatch option, e.g. --slurm-opt=--time=2:00:00 (repeatable)")
+  cmd->add_option("--slurm-opt", a->slurm_opts,
+                  "Extra sbatch option, e.g. --slurm-opt=--time=2:00:00 (repeatable)")
       ->allow_extra_args(false);
   cmd->add_option("--plan-dir", a->plan_dir, "Where the scripts and logs go (default: JOB.farm/)");
   cmd->add_option("--hv", a->hv, "hv as the nodes run it (default: this hv's absolute path)");
-  cmd->add_flag("--dry-run", a->dry_run, "Write the plan and print the sbatch commands; submit nothing");
+  cmd->add_flag("--dry-run", a->dry_run,
+                "Write the plan and print the sbatch commands; submit nothing");
   cmd->add_flag("--json", a->json, "Print the job ids as JSON");
   cmd->callback([=] { *rc = submit(*a); });
 }

@@ -22,12 +22,12 @@ void add_synth(CLI::App& app, int* rc);
 void add_capture(CLI::App& app, int* rc);
 void add_ingest(CLI::App& app, int* rc);
 void add_info(CLI::App& app, int* rc);
-void add_check(CLI::App& app, int* rc);  // hv check
-void add_log(CLI::App& app, int* rc);    // hv log
+void add_check(CLI::App& app, int* rc);    // hv check
+void add_log(CLI::App& app, int* rc);      // hv log
 void add_revert(CLI::App& app, int* rc);   // hv revert
 void add_compact(CLI::App& app, int* rc);  // hv compact
 void add_demo(CLI::App& app, int* rc);
-void add_run(CLI::App& app, int* rc);  // hv run and hv ops
+void add_run(CLI::App& app, int* rc);    // hv run and hv ops
 void add_serve(CLI::App& app, int* rc);  // hv serve
 
 }  // namespace hv::cli
@@ -76,9 +76,9 @@ struct RunArgs {
   uint64_t version = 0;  // read this earlier store version (read-only jobs); 0: the latest
   std::string journal;
   std::string summary;
-  std::string frames;     // --frames A-B or A:B (or A): overrides job.frames
+  std::string frames;  // --frames A-B or A:B (or A): overrides job.frames
   bool writes_only = false;
-  int finalize = 0;       // --finalize N
+  int finalize = 0;  // --finalize N
   bool dry_run = false;
   bool quiet = false;
 };
@@ -86,7 +86,8 @@ int run_job_command(const RunArgs& args);
 // hv submit (jobs/cli/cmd_submit.cpp).
 void add_submit(CLI::App& app, int* rc);
 // --set NAME=VALUE values (hv run, hv submit) into *vars; InvalidArgument naming a bad one.
-Status parse_set_values(const std::vector<std::string>& set, std::map<std::string, std::string>* vars);
+Status parse_set_values(const std::vector<std::string>& set,
+                        std::map<std::string, std::string>* vars);
 // "A-B", "A:B" or "A" as a frame range; false if it is none of them or B < A.
 bool parse_frame_range(const std::string& text, int* first, int* last);
 

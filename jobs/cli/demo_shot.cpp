@@ -19,8 +19,10 @@ int capture_and_ingest(const std::string& dir, const std::string& name, const Sy
   const std::string cap = dir + "/" + name, store = dir + "/" + name + ".hv";
   std::error_code ec;
   std::filesystem::remove_all(store, ec);
-  std::fprintf(stderr, "hv demo: %d/5 synthesising the %s (%d cameras x %d frames) into %s, ingesting into %s\n", step,
-               name.c_str(), synth.cameras, synth.frames, cap.c_str(), store.c_str());
+  std::fprintf(
+      stderr,
+      "hv demo: %d/5 synthesising the %s (%d cameras x %d frames) into %s, ingesting into %s\n",
+      step, name.c_str(), synth.cameras, synth.frames, cap.c_str(), store.c_str());
   Capture capture;
   Status s = synthesise(synth, cap, &capture);
   if (!s.is_ok()) return report_error("demo", s);
@@ -32,8 +34,8 @@ int capture_and_ingest(const std::string& dir, const std::string& name, const Sy
   return run_ingest(a);
 }
 
-int run_example(const std::string& dir, const std::string& file, const char* text, std::vector<std::string> set,
-                const std::string& mem, int step, const char* what) {
+int run_example(const std::string& dir, const std::string& file, const char* text,
+                std::vector<std::string> set, const std::string& mem, int step, const char* what) {
   const std::string job = dir + "/" + file;
   {
     std::ofstream f(job);
@@ -59,30 +61,36 @@ int run_demo_shot(const std::string& dir, const SynthOptions& synth, const Inges
   lounge.scene = SynthScene::kLounge;
   if (int rc = capture_and_ingest(dir, "room", room, ingest, 1)) return rc;
   if (int rc = capture_and_ingest(dir, "lounge", lounge, ingest, 2)) return rc;
-  std::fprintf(stderr, "hv demo: 3/5 writing the props (teapot, poster, clip) into %s/lounge/props\n", dir.c_str());
+  std::fprintf(stderr,
+               "hv demo: 3/5 writing the props (teapot, poster, clip) into %s/lounge/props\n",
+               dir.c_str());
   SynthProps props;
   Status s = write_synth_props(dir + "/lounge/props", &props);
   if (!s.is_ok()) return report_error("demo", s);
-  if (int rc = run_example(dir, "select-figure.toml", kSelectFigureJob, {"store=" + dir + "/room.hv"}, ingest.mem, 4,
-                           "the room's walking figure by 4D graph cut")) {
+  if (int rc =
+          run_example(dir, "select-figure.toml", kSelectFigureJob, {"store=" + dir + "/room.hv"},
+                      ingest.mem, 4, "the room's walking figure by 4D graph cut")) {
     return rc;
   }
   const std::string out = dir + "/shot";
   std::filesystem::remove_all(out, ec);
-  if (int rc = run_example(dir, "fig10-12.toml", kFig10To12Job,
-                           {"room=" + dir + "/room.hv", "store=" + dir + "/lounge.hv", "props=" + dir + "/lounge/props",
-                            "out=" + out},
-                           ingest.mem, 5, "paste, clone, poster, video, teapot, shadows, camera path")) {
+  if (int rc =
+          run_example(dir, "fig10-12.toml", kFig10To12Job,
+                      {"room=" + dir + "/room.hv", "store=" + dir + "/lounge.hv",
+                       "props=" + dir + "/lounge/props", "out=" + out},
+                      ingest.mem, 5, "paste, clone, poster, video, teapot, shadows, camera path")) {
     return rc;
   }
   char frame[32];
   std::snprintf(frame, sizeof(frame), "/shot-%04d.png", synth.frames / 2);
-  std::printf("\nstores:          %s/room.hv, %s/lounge.hv (hv log %s/lounge.hv: the edits)\n", dir.c_str(), dir.c_str(),
-              dir.c_str());
+  std::printf("\nstores:          %s/room.hv, %s/lounge.hv (hv log %s/lounge.hv: the edits)\n",
+              dir.c_str(), dir.c_str(), dir.c_str());
   std::printf("shot:            %s/shot-####.exr|png (EXR: RGBA, Z, id, shadow)\n", out.c_str());
   std::printf("a frame:         %s%s\n", out.c_str(), frame);
-  if (std::filesystem::exists(out + "/shot.mp4")) std::printf("video:           %s/shot.mp4\n", out.c_str());
-  std::printf("jobs:            %s/select-figure.toml, %s/fig10-12.toml\n", dir.c_str(), dir.c_str());
+  if (std::filesystem::exists(out + "/shot.mp4"))
+    std::printf("video:           %s/shot.mp4\n", out.c_str());
+  std::printf("jobs:            %s/select-figure.toml, %s/fig10-12.toml\n", dir.c_str(),
+              dir.c_str());
   return 0;
 }
 

@@ -10,12 +10,18 @@ namespace hv::cli {
 
 int exit_code(const Status& s) {
   switch (s.code()) {
-    case StatusCode::kOk: return 0;
-    case StatusCode::kIOError: return 3;
-    case StatusCode::kBusy: return 4;
-    case StatusCode::kCorruption: return 5;
-    case StatusCode::kOutOfMemory: return 6;
-    default: return 1;
+    case StatusCode::kOk:
+      return 0;
+    case StatusCode::kIOError:
+      return 3;
+    case StatusCode::kBusy:
+      return 4;
+    case StatusCode::kCorruption:
+      return 5;
+    case StatusCode::kOutOfMemory:
+      return 6;
+    default:
+      return 1;
   }
 }
 
@@ -27,23 +33,28 @@ int report_error(const std::string& command, const Status& s) {
 }  // namespace hv::cli
 
 int main(int argc, char** argv) {
-  if (hv::wants_huge_pages(argc, argv)) hv::reexec_with_huge_pages(argv);  // jobs/system/huge_pages.h
+  if (hv::wants_huge_pages(argc, argv))
+    hv::reexec_with_huge_pages(argv);  // jobs/system/huge_pages.h
   CLI::App app{
       "hv: post-production of 3D video as an out-of-core batch processor.\n"
       "Captures (calibrated depth + colour) are ingested into a spacetime tile store of\n"
       "4D hypersurfels. Run 'hv demo' for an end-to-end run on synthetic footage.",
       "hv"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "hv 0.1.0 (store format " + std::to_string(hv::kStoreFormatVersion) + ", reads " +
+  app.set_version_flag("--version", "hv 0.1.0 (store format " +
+                                        std::to_string(hv::kStoreFormatVersion) + ", reads " +
                                         std::to_string(hv::kOldestStoreFormatVersion) + " to " +
                                         std::to_string(hv::kStoreFormatVersion) + ")");
   // Any command: hv --log-level info run JOB, or hv run JOB --log-level info.
   app.fallthrough();
   std::string log_level = "warn";
   app.add_option("--log-level", log_level,
-                 "What to log on stderr: error, warn (default), info (steps, commits, cuts) or debug (units, segments)")
+                 "What to log on stderr: error, warn (default), info (steps, commits, cuts) or "
+                 "debug (units, segments)")
       ->check(CLI::IsMember(hv::log_levels()))
-      ->each([](const std::string& level) { hv::set_log_level(level).ignore_error(); });  // IsMember checked it
+      ->each([](const std::string& level) {
+        hv::set_log_level(level).ignore_error();
+      });  // IsMember checked it
   hv::set_log_level("warn").ignore_error();
   int rc = 0;
   hv::cli::add_synth(app, &rc);

@@ -1,8 +1,8 @@
 // composite.mesh: a triangle mesh (OBJ with its texture, OFF, PLY, STL) sampled into the
 // job's store as a new object (paper Sect. 5, "Compositing").
-#include "jobs/operators/composite_ops.h"
 #include "ingest/media/media_input.h"
 #include "ingest/media/mesh_input.h"
+#include "jobs/operators/composite_ops.h"
 
 namespace hv {
 namespace {
@@ -12,16 +12,22 @@ class MeshOp final : public Operator {
   MeshOp() {
     using T = OptionType;
     spec_ = {"composite.mesh",
-             "Insert a triangle mesh (OBJ, OFF, PLY or STL) into the scene (Sect. 5, compositing), sampled on its "
-             "surface over a frame range, coloured by its texture (an OBJ's texture coordinates) or in one colour, "
-             "placed and animated by the transform options. The samples form a new object (its own label, "
+             "Insert a triangle mesh (OBJ, OFF, PLY or STL) into the scene (Sect. 5, compositing), "
+             "sampled on its "
+             "surface over a frame range, coloured by its texture (an OBJ's texture coordinates) "
+             "or in one colour, "
+             "placed and animated by the transform options. The samples form a new object (its own "
+             "label, "
              "selectable, transformable). One store transaction.",
              {
-                 {"mesh", T::kString, "", "the mesh file (by its extension: .obj, .off, .ply, .stl)", true},
+                 {"mesh", T::kString, "",
+                  "the mesh file (by its extension: .obj, .off, .ply, .stl)", true},
                  {"texture", T::kString, "",
-                  "an image mapped by the mesh's texture coordinates (\"\": the OBJ material's map_Kd, if any; "
+                  "an image mapped by the mesh's texture coordinates (\"\": the OBJ material's "
+                  "map_Kd, if any; "
                   "\"none\": colour only)"},
-                 {"colour", T::kVector, "[200, 200, 200]", "its colour without a texture, 8-bit sRGB", false, 3},
+                 {"colour", T::kVector, "[200, 200, 200]",
+                  "its colour without a texture, 8-bit sRGB", false, 3},
              }};
     add_media_options(&spec_.options);
   }
@@ -41,7 +47,10 @@ class MeshOp final : public Operator {
     HV_RETURN_IF_ERROR(load(s, &mesh, &texture));
     if (texture.empty()) return Status::ok();
     Status r = check_rgb_image(texture);
-    return r.is_ok() ? r : Status::invalid_argument(s.where(s.text("texture").empty() ? "mesh" : "texture") + ": " + r.message());
+    return r.is_ok()
+               ? r
+               : Status::invalid_argument(s.where(s.text("texture").empty() ? "mesh" : "texture") +
+                                          ": " + r.message());
   }
 
   Status write_store(const JobStep& s, const WriteContext& ctx, StepReport* report) const override {
@@ -56,10 +65,12 @@ class MeshOp final : public Operator {
     MediaQuadOptions mo;
     EditOptions o;
     HV_RETURN_IF_ERROR(read_media_options(s, ctx, &mo, &o));
-    const uint8_t colour[3] = {static_cast<uint8_t>(s.vec("colour")[0]), static_cast<uint8_t>(s.vec("colour")[1]),
+    const uint8_t colour[3] = {static_cast<uint8_t>(s.vec("colour")[0]),
+                               static_cast<uint8_t>(s.vec("colour")[1]),
                                static_cast<uint8_t>(s.vec("colour")[2])};
     MediaMeshStats st;
-    Status r = insert_media_mesh(ctx.store, mesh.mesh, colour, texture_path.empty() ? nullptr : &texture, mo, o, &st);
+    Status r = insert_media_mesh(ctx.store, mesh.mesh, colour,
+                                 texture_path.empty() ? nullptr : &texture, mo, o, &st);
     if (!r.is_ok()) return step_status(s, "mesh", r);
     report->samples = st.samples;
     return Status::ok();
@@ -73,13 +84,17 @@ class MeshOp final : public Operator {
     if (!r.is_ok()) return Status::invalid_argument(s.where("mesh") + ": " + r.message());
     const std::string& asked = s.text("texture");
     *texture = asked == "none" ? "" : asked.empty() ? mesh->texture : asked;
-    if (texture->empty() || mesh->mesh.uv.size() == mesh->mesh.triangles.size()) return Status::ok();
+    if (texture->empty() || mesh->mesh.uv.size() == mesh->mesh.triangles.size())
+      return Status::ok();
     const std::string why = mesh->faces_without_uv
                                 ? std::to_string(mesh->faces_without_uv) + " of its " +
-                                      std::to_string(mesh->mesh.triangles.size()) + " faces have no texture coordinates (vt)"
+                                      std::to_string(mesh->mesh.triangles.size()) +
+                                      " faces have no texture coordinates (vt)"
                                 : "it has no texture coordinates (only OBJ files carry them here)";
-    return Status::invalid_argument(s.where(asked.empty() ? "mesh" : "texture") + ": " + s.text("mesh") + ": " +
-                                    "a texture (" + *texture + ") is given but " + why + "; give texture = \"none\" "
+    return Status::invalid_argument(s.where(asked.empty() ? "mesh" : "texture") + ": " +
+                                    s.text("mesh") + ": " + "a texture (" + *texture +
+                                    ") is given but " + why +
+                                    "; give texture = \"none\" "
                                     "to use colour");
   }
 };

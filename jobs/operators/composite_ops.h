@@ -15,6 +15,7 @@ void add_media_options(std::vector<OptionSpec>* options);
 // Checks them (follow is refused: insert with select_as, then transform with follow).
 Status check_media_options(const JobStep& step);
 // The frame range, spacing and label, and the map, animation and selection, for `ctx`'s store.
-Status read_media_options(const JobStep& step, const WriteContext& ctx, MediaQuadOptions* media, EditOptions* edit);
+Status read_media_options(const JobStep& step, const WriteContext& ctx, MediaQuadOptions* media,
+                          EditOptions* edit);
 
 }  // namespace hv

@@ -14,15 +14,21 @@ class ClipboardOp final : public Operator {
   explicit ClipboardOp(bool cut) : cut_(cut) {
     using T = OptionType;
     spec_.name = cut ? "edit.cut" : "edit.copy";
-    spec_.help = cut ? "Cut a named selection into a named clipboard kept with the store (STORE/clipboard/NAME), "
-                       "then delete it from the store; edit.paste puts it back, here or in another store."
-                     : "Copy a named selection into a named clipboard kept with the store (STORE/clipboard/NAME), "
-                       "replacing what the clipboard held; edit.paste puts it into this store or another.";
-    spec_.options = {{"selection", T::kString, "", "the selection to copy", true},
-                     {"clipboard", T::kString, "", "the clipboard's name (letters, digits, - _ .)", true}};
+    spec_.help =
+        cut ? "Cut a named selection into a named clipboard kept with the store "
+              "(STORE/clipboard/NAME), "
+              "then delete it from the store; edit.paste puts it back, here or in another store."
+            : "Copy a named selection into a named clipboard kept with the store "
+              "(STORE/clipboard/NAME), "
+              "replacing what the clipboard held; edit.paste puts it into this store or another.";
+    spec_.options = {
+        {"selection", T::kString, "", "the selection to copy", true},
+        {"clipboard", T::kString, "", "the clipboard's name (letters, digits, - _ .)", true}};
   }
   OperatorPhase phase() const override { return OperatorPhase::kStoreWrite; }
-  Status check_step(const JobStep& s) const override { return check_clipboard_name(s, "clipboard"); }
+  Status check_step(const JobStep& s) const override {
+    return check_clipboard_name(s, "clipboard");
+  }
   Status check_inputs(const JobStep& s, CheckContext* ctx) const override {
     return need_selection(s, "selection", *ctx);
   }
@@ -30,8 +36,9 @@ class ClipboardOp final : public Operator {
     const std::string path = clipboard_path(ctx.store->path(), s.text("clipboard"));
     std::unique_ptr<Store> clip;
     Env* env = ctx.env;
-    Status r = Store::exists(env, path) ? Store::open(env, path, OpenMode::kWriter, ctx.cache_bytes / 4, &clip)
-                                        : Store::create(env, path, ctx.store->options(), ctx.cache_bytes / 4, &clip);
+    Status r = Store::exists(env, path)
+                   ? Store::open(env, path, OpenMode::kWriter, ctx.cache_bytes / 4, &clip)
+                   : Store::create(env, path, ctx.store->options(), ctx.cache_bytes / 4, &clip);
     if (!r.is_ok()) return step_status(s, "clipboard", r);
     clip->set_commit_note(s.op + " of '" + s.text("selection") + "' from " + ctx.store->path());
     // The clipboard's content is replaced; the job's own store (below) never is.
@@ -85,8 +92,10 @@ std::string clipboard_path(const std::string& store, const std::string& name) {
 Status check_clipboard_name(const JobStep& s, const std::string& option) {
   const std::string& n = s.text(option);
   bool ok = !n.empty() && n != "." && n != "..";
-  for (char c : n) ok = ok && (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.');
-  return ok ? Status::ok() : step_error(s, option, "'" + n + "' is not a clipboard name (letters, digits, - _ .)");
+  for (char c : n)
+    ok = ok && (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.');
+  return ok ? Status::ok()
+            : step_error(s, option, "'" + n + "' is not a clipboard name (letters, digits, - _ .)");
 }
 
 void report_edit(const EditStats& st, StepReport* report) {

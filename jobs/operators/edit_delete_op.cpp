@@ -8,7 +8,8 @@ class DeleteOp final : public Operator {
  public:
   DeleteOp() {
     spec_ = {"edit.delete",
-             "Delete the samples of a named selection (Sect. 5). One store transaction: a failed or killed step "
+             "Delete the samples of a named selection (Sect. 5). One store transaction: a failed "
+             "or killed step "
              "leaves the store as it was; the version it makes is listed by hv log.",
              {{"selection", OptionType::kString, "", "the selection to delete", true}}};
   }
@@ -26,7 +27,6 @@ class DeleteOp final : public Operator {
     report_edit(st, report);
     return Status::ok();
   }
-
 };
 
 }  // namespace

@@ -10,30 +10,36 @@ class PasteOp final : public Operator {
  public:
   PasteOp() {
     using T = OptionType;
-    spec_ = {"edit.paste",
-             "Paste a clipboard of this store, or the samples of another store (another capture: compositing), "
-             "into the job's store under a 4D transform. Pasted samples get new ids and join select_as; scene "
-             "units are converted. One store transaction.",
-             {
-                 {"clipboard", T::kString, "", "a clipboard of the job's store (edit.copy / edit.cut)"},
-                 {"from", T::kString, "", "instead: another store's folder"},
-                 {"selection", T::kString, "", "from: paste only this selection of that store (default: all of it)"},
-                 {"select_as", T::kString, "", "the pasted samples form (or join) this selection"},
-             }};
+    spec_ = {
+        "edit.paste",
+        "Paste a clipboard of this store, or the samples of another store (another capture: "
+        "compositing), "
+        "into the job's store under a 4D transform. Pasted samples get new ids and join select_as; "
+        "scene "
+        "units are converted. One store transaction.",
+        {
+            {"clipboard", T::kString, "", "a clipboard of the job's store (edit.copy / edit.cut)"},
+            {"from", T::kString, "", "instead: another store's folder"},
+            {"selection", T::kString, "",
+             "from: paste only this selection of that store (default: all of it)"},
+            {"select_as", T::kString, "", "the pasted samples form (or join) this selection"},
+        }};
     add_transform_options(&spec_.options);
   }
   OperatorPhase phase() const override { return OperatorPhase::kStoreWrite; }
   Status check_step(const JobStep& s) const override {
     if (s.text("clipboard").empty() == s.text("from").empty()) {
-      return step_error(s, "clipboard", "give one source: clipboard = \"NAME\" or from = \"other.hv\"");
+      return step_error(s, "clipboard",
+                        "give one source: clipboard = \"NAME\" or from = \"other.hv\"");
     }
     if (!s.text("clipboard").empty()) HV_RETURN_IF_ERROR(check_clipboard_name(s, "clipboard"));
     if (!s.text("clipboard").empty() && !s.text("selection").empty()) {
       return step_error(s, "selection", "a clipboard is pasted whole; selection goes with from");
     }
     if (!s.text("follow").empty()) {
-      return step_error(s, "follow", "follow is for edit.transform and edit.clone: paste, then transform the "
-                                     "pasted selection with follow");
+      return step_error(s, "follow",
+                        "follow is for edit.transform and edit.clone: paste, then transform the "
+                        "pasted selection with follow");
     }
     return check_transform_options(s);
   }
@@ -50,11 +56,13 @@ class PasteOp final : public Operator {
   }
   Status write_store(const JobStep& s, const WriteContext& ctx, StepReport* report) const override {
     const bool clip = !s.text("clipboard").empty();
-    const std::string path = clip ? clipboard_path(ctx.store->path(), s.text("clipboard")) : s.text("from");
+    const std::string path =
+        clip ? clipboard_path(ctx.store->path(), s.text("clipboard")) : s.text("from");
     const std::string option = clip ? "clipboard" : "from";
     if (clip && !Store::exists(ctx.env, path)) {
-      return step_error(s, option, "no clipboard '" + s.text("clipboard") + "' in " + ctx.store->path() +
-                                       " (edit.copy or edit.cut makes one)");
+      return step_error(s, option,
+                        "no clipboard '" + s.text("clipboard") + "' in " + ctx.store->path() +
+                            " (edit.copy or edit.cut makes one)");
     }
     std::unique_ptr<Store> source;
     Status r = Store::open(ctx.env, path, OpenMode::kReadOnly, ctx.cache_bytes / 4, &source);
@@ -71,7 +79,6 @@ class PasteOp final : public Operator {
     report_edit(st, report);
     return Status::ok();
   }
-
 };
 
 }  // namespace

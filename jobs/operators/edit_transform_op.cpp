@@ -11,13 +11,19 @@ class TransformOp final : public Operator {
   explicit TransformOp(bool clone) : clone_(clone) {
     using T = OptionType;
     spec_.name = clone ? "edit.clone" : "edit.transform";
-    spec_.help = clone ? "Clone a named selection (copy and paste in one step, Sect. 5): mapped copies with new ids "
-                         "join select_as; the originals stay. One store transaction."
-                       : "Move a named selection by a 4D affine map (Sect. 5): translate, rotate, scale or mirror about "
-                         "a pivot, shift or scale time, rotate a space axis into time. Tangents and the Eq. 3 "
-                         "covariance follow (V' = A V A^T); ids stay. One store transaction.";
+    spec_.help =
+        clone
+            ? "Clone a named selection (copy and paste in one step, Sect. 5): mapped copies with "
+              "new ids "
+              "join select_as; the originals stay. One store transaction."
+            : "Move a named selection by a 4D affine map (Sect. 5): translate, rotate, scale or "
+              "mirror about "
+              "a pivot, shift or scale time, rotate a space axis into time. Tangents and the Eq. 3 "
+              "covariance follow (V' = A V A^T); ids stay. One store transaction.";
     spec_.options = {{"selection", T::kString, "", "the selection to map", true}};
-    if (clone) spec_.options.push_back({"select_as", T::kString, "", "the copies form (or join) this selection"});
+    if (clone)
+      spec_.options.push_back(
+          {"select_as", T::kString, "", "the copies form (or join) this selection"});
     add_transform_options(&spec_.options);
   }
   OperatorPhase phase() const override { return OperatorPhase::kStoreWrite; }
@@ -36,7 +42,8 @@ class TransformOp final : public Operator {
     if (clone_) o.select_as = s.text("select_as");
     o.on_tiles = tile_progress(ctx, clone_ ? "cloning" : "moving");
     EditStats st;
-    Status r = edit_selection(ctx.store, s.text("selection"), clone_ ? EditAction::kClone : EditAction::kTransform, o, &st);
+    Status r = edit_selection(ctx.store, s.text("selection"),
+                              clone_ ? EditAction::kClone : EditAction::kTransform, o, &st);
     if (!r.is_ok()) return step_status(s, "selection", r);
     report_edit(st, report);
     return Status::ok();

@@ -10,9 +10,11 @@ class ExportPointsOp final : public Operator {
   ExportPointsOp() {
     using T = OptionType;
     spec_ = {"export.points",
-             "Write the current slice as a point cloud: PLY (Blender, CloudCompare), Draco or OpenVDB points (Houdini).",
+             "Write the current slice as a point cloud: PLY (Blender, CloudCompare), Draco or "
+             "OpenVDB points (Houdini).",
              {
-                 {"output", T::kString, "", "output path with extension; {frame} / {frame:04} expand", true},
+                 {"output", T::kString, "",
+                  "output path with extension; {frame} / {frame:04} expand", true},
                  {"format", T::kString, "ply", "ply, drc or vdb"},
                  {"draco_bits", T::kInt, "16", "drc: position quantisation bits"},
                  {"selection", T::kString, "", "export only the samples of this named selection"},
@@ -29,7 +31,8 @@ class ExportPointsOp final : public Operator {
     if (fmt != "ply" && fmt != "drc" && fmt != "vdb") {
       return step_error(s, "format", "must be ply, drc or vdb, not '" + fmt + "'");
     }
-    if (s.integer("draco_bits") < 1 || s.integer("draco_bits") > 30) return step_error(s, "draco_bits", "must be 1 to 30");
+    if (s.integer("draco_bits") < 1 || s.integer("draco_bits") > 30)
+      return step_error(s, "draco_bits", "must be 1 to 30");
     return Status::ok();
   }
 
@@ -50,14 +53,14 @@ class ExportPointsOp final : public Operator {
     if (fmt == "ply") {
       HV_RETURN_IF_ERROR(write_ply(samples, path, ctx.env));
     } else if (fmt == "drc") {
-      HV_RETURN_IF_ERROR(write_draco(samples, path, static_cast<int>(s.integer("draco_bits")), ctx.env));
+      HV_RETURN_IF_ERROR(
+          write_draco(samples, path, static_cast<int>(s.integer("draco_bits")), ctx.env));
     } else {
       HV_RETURN_IF_ERROR(write_vdb_points(samples, path, ctx.env));
     }
     out->outputs.push_back(path);
     return Status::ok();
   }
-
 };
 
 }  // namespace

@@ -3,9 +3,9 @@
 #include <nlohmann/json.hpp>
 
 #include "jobs/operators/operators.h"
-#include "jobs/src/option_binding.h"
-#include "jobs/operators/support/screen_strokes.h"
 #include "jobs/operators/selection_target.h"
+#include "jobs/operators/support/screen_strokes.h"
+#include "jobs/src/option_binding.h"
 #include "ops/ops.h"
 #include "store/base/log.h"
 
@@ -25,40 +25,60 @@ class GraphCutOp final : public Operator {
                 "no arc between samples whose normals differ more ((1 - n.n')/2)")
         .number("eta_c", &GraphCutOptions::eta_c, "Eq. 6 colour deviation")
         .number("eta_n", &GraphCutOptions::eta_n, "Eq. 6 normal deviation")
-        .number("lambda_intra", &GraphCutOptions::lambda_intra, "weight of intra-frame arcs (lambda_I, Eq. 4)")
-        .number("lambda_inter", &GraphCutOptions::lambda_inter, "weight of inter-frame arcs (lambda_T, Eq. 4)")
+        .number("lambda_intra", &GraphCutOptions::lambda_intra,
+                "weight of intra-frame arcs (lambda_I, Eq. 4)")
+        .number("lambda_inter", &GraphCutOptions::lambda_inter,
+                "weight of inter-frame arcs (lambda_T, Eq. 4)")
         .integer("components", &GraphCutOptions::gmm_components, "Gaussians per colour model (K)")
         .integer("window_overlap", &GraphCutOptions::window_overlap,
                  "out of core: frames each temporal window re-solves past its seam")
         .flag("grid_arcs", &GraphCutOptions::grid_arcs,
-              "also join captured samples of neighbouring pixels of one camera (joins the layers of quantised depth)")
-        .number("grid_discontinuity", &GraphCutOptions::grid_discontinuity,
-                "grid arcs: relative depth jump that separates surfaces (as ingest's --discontinuity)");
+              "also join captured samples of neighbouring pixels of one camera (joins the layers "
+              "of quantised depth)")
+        .number(
+            "grid_discontinuity", &GraphCutOptions::grid_discontinuity,
+            "grid arcs: relative depth jump that separates surfaces (as ingest's --discontinuity)");
     spec_ = {"ops.select.graphcut",
-             "4D graph-cut object selection (Sect. 4.2-4.4): object (red) and background (blue) strokes painted on "
-             "views (capture cameras, or render steps' cameras at a frame), or as sphere centres, and a region of "
-             "interest (green) as a box, or marquees in one or more views, over a frame range; the labels go to a "
+             "4D graph-cut object selection (Sect. 4.2-4.4): object (red) and background (blue) "
+             "strokes painted on "
+             "views (capture cameras, or render steps' cameras at a frame), or as sphere centres, "
+             "and a region of "
+             "interest (green) as a box, or marquees in one or more views, over a frame range; the "
+             "labels go to a "
              "named selection. A ROI too big for --mem is cut in overlapping temporal windows.",
              {
-                 {"roi", T::kVector, "[]", "region of interest as a box: x0, y0, z0, x1, y1, z1 (scene units)"},
-                 {"roi_rect", T::kVector, "[]", "region of interest as a marquee in camera: x0, y0, x1, y1 in pixels, "
-                                                "extruded through the scene"},
-                 {"frames", T::kVector, "[-1, -1]", "first and last frame of the region of interest (-1: the job's)",
-                  false, 2},
-                 {"camera", T::kString, "", "the capture camera of roi_rect, object_stroke and background_stroke"},
-                 {"object", T::kVector, "[]", "object strokes as sphere centres: x, y, z, frame, ... (scene units)"},
-                 {"background", T::kVector, "[]", "background strokes as sphere centres: x, y, z, frame, ..."},
-                 {"object_stroke", T::kVector, "[]", "object strokes painted in camera: x, y, frame, ... (pixels); "
-                                                     "each point's sphere sits on the surface under it"},
-                 {"background_stroke", T::kVector, "[]", "background strokes painted in camera: x, y, frame, ... (pixels)"},
+                 {"roi", T::kVector, "[]",
+                  "region of interest as a box: x0, y0, z0, x1, y1, z1 (scene units)"},
+                 {"roi_rect", T::kVector, "[]",
+                  "region of interest as a marquee in camera: x0, y0, x1, y1 in pixels, "
+                  "extruded through the scene"},
+                 {"frames", T::kVector, "[-1, -1]",
+                  "first and last frame of the region of interest (-1: the job's)", false, 2},
+                 {"camera", T::kString, "",
+                  "the capture camera of roi_rect, object_stroke and background_stroke"},
+                 {"object", T::kVector, "[]",
+                  "object strokes as sphere centres: x, y, z, frame, ... (scene units)"},
+                 {"background", T::kVector, "[]",
+                  "background strokes as sphere centres: x, y, z, frame, ..."},
+                 {"object_stroke", T::kVector, "[]",
+                  "object strokes painted in camera: x, y, frame, ... (pixels); "
+                  "each point's sphere sits on the surface under it"},
+                 {"background_stroke", T::kVector, "[]",
+                  "background strokes painted in camera: x, y, frame, ... (pixels)"},
                  {"object_strokes", T::kStrokes, "[]",
-                  "object strokes painted on views, each its own: [{camera = \"cam0\" (or view = N, the camera of "
-                  "render step N), frame = 0, points = [x, y, x, y, ...]}, ...]; a polyline in pixels, brushed along"},
-                 {"background_strokes", T::kStrokes, "[]", "background strokes painted on views, as object_strokes"},
+                  "object strokes painted on views, each its own: [{camera = \"cam0\" (or view = "
+                  "N, the camera of "
+                  "render step N), frame = 0, points = [x, y, x, y, ...]}, ...]; a polyline in "
+                  "pixels, brushed along"},
+                 {"background_strokes", T::kStrokes, "[]",
+                  "background strokes painted on views, as object_strokes"},
                  {"roi_marquees", T::kStrokes, "[]",
-                  "region of interest as marquees drawn in one or more views: [{camera (or view, frame), points = "
-                  "[x0, y0, x1, y1]}, ...], each extruded through its view; the ROI is what all of them hold"},
-                 {"depth", T::kString, "nearest", "screen strokes: sphere depth from the z-buffer: nearest or median"},
+                  "region of interest as marquees drawn in one or more views: [{camera (or view, "
+                  "frame), points = "
+                  "[x0, y0, x1, y1]}, ...], each extruded through its view; the ROI is what all of "
+                  "them hold"},
+                 {"depth", T::kString, "nearest",
+                  "screen strokes: sphere depth from the z-buffer: nearest or median"},
                  {"radius", T::kDouble, "0.05", "stroke sphere radius, metres"},
              }};
     const std::vector<OptionSpec> target = selection_target_options("the selection to write");
@@ -69,35 +89,46 @@ class GraphCutOp final : public Operator {
 
   Status check_step(const JobStep& s) const override {
     auto groups = [&](const char* opt, size_t n, const char* what) {
-      return s.vec(opt).size() % n == 0
-                 ? Status::ok()
-                 : step_error(s, opt, std::string("strokes are ") + what + " (groups of " + std::to_string(n) + ")");
+      return s.vec(opt).size() % n == 0 ? Status::ok()
+                                        : step_error(s, opt,
+                                                     std::string("strokes are ") + what +
+                                                         " (groups of " + std::to_string(n) + ")");
     };
-    for (const char* opt : {"object", "background"}) HV_RETURN_IF_ERROR(groups(opt, 4, "x, y, z, frame, ..."));
-    for (const char* opt : {"object_stroke", "background_stroke"}) HV_RETURN_IF_ERROR(groups(opt, 3, "x, y, frame, ..."));
+    for (const char* opt : {"object", "background"})
+      HV_RETURN_IF_ERROR(groups(opt, 4, "x, y, z, frame, ..."));
+    for (const char* opt : {"object_stroke", "background_stroke"})
+      HV_RETURN_IF_ERROR(groups(opt, 3, "x, y, frame, ..."));
     for (const std::string side : {"object", "background"}) {
-      if (s.vec(side).empty() && s.vec(side + "_stroke").empty() && s.at(side + "_strokes").strokes.empty()) {
-        return step_error(s, side, "the cut needs " + side + " strokes: " + side + "_strokes = [{camera, frame, "
-                                       "points = [x, y, ...]}, ...], " + side + " = [x, y, z, frame, ...] or " + side +
-                                       "_stroke = [x, y, frame, ...] with camera");
+      if (s.vec(side).empty() && s.vec(side + "_stroke").empty() &&
+          s.at(side + "_strokes").strokes.empty()) {
+        return step_error(s, side,
+                          "the cut needs " + side + " strokes: " + side +
+                              "_strokes = [{camera, frame, "
+                              "points = [x, y, ...]}, ...], " +
+                              side + " = [x, y, z, frame, ...] or " + side +
+                              "_stroke = [x, y, frame, ...] with camera");
       }
     }
     const auto& r = s.vec("roi");
     const auto& q = s.vec("roi_rect");
     if (r.empty() + q.empty() + s.at("roi_marquees").strokes.empty() != 2) {
-      return step_error(s, "roi", "give the region of interest once: roi = [x0, y0, z0, x1, y1, z1], roi_rect = "
-                                  "[x0, y0, x1, y1] with camera, or roi_marquees = [{camera, points = [x0, y0, x1, "
-                                  "y1]}, ...]");
+      return step_error(
+          s, "roi",
+          "give the region of interest once: roi = [x0, y0, z0, x1, y1, z1], roi_rect = "
+          "[x0, y0, x1, y1] with camera, or roi_marquees = [{camera, points = [x0, y0, x1, "
+          "y1]}, ...]");
     }
     if (!r.empty() && (r.size() != 6 || !(r[3] > r[0] && r[4] > r[1] && r[5] > r[2]))) {
-      return step_error(s, "roi", "the box is [x0, y0, z0, x1, y1, z1] with x1 > x0, y1 > y0, z1 > z0");
+      return step_error(s, "roi",
+                        "the box is [x0, y0, z0, x1, y1, z1] with x1 > x0, y1 > y0, z1 > z0");
     }
     if (!q.empty() && (q.size() != 4 || !(q[2] > q[0] && q[3] > q[1]))) {
       return step_error(s, "roi_rect", "the marquee is [x0, y0, x1, y1] with x1 > x0, y1 > y0");
     }
     if ((!q.empty() || !s.vec("object_stroke").empty() || !s.vec("background_stroke").empty()) &&
         s.text("camera").empty()) {
-      return step_error(s, "camera", "roi_rect and screen strokes need camera = \"<capture camera>\"");
+      return step_error(s, "camera",
+                        "roi_rect and screen strokes need camera = \"<capture camera>\"");
     }
     if (s.text("depth") != "nearest" && s.text("depth") != "median") {
       return step_error(s, "depth", "must be nearest or median");
@@ -113,7 +144,8 @@ class GraphCutOp final : public Operator {
     HV_RETURN_IF_ERROR(add_new_selection(s, "name", false, ctx));
     HV_RETURN_IF_ERROR(check_step_frames(s, "frames", *ctx));
     HV_RETURN_IF_ERROR(check_strokes(s, "roi_marquees", 4, *ctx));
-    for (const char* o : {"object_strokes", "background_strokes"}) HV_RETURN_IF_ERROR(check_strokes(s, o, 0, *ctx));
+    for (const char* o : {"object_strokes", "background_strokes"})
+      HV_RETURN_IF_ERROR(check_strokes(s, o, 0, *ctx));
     std::vector<std::pair<std::string, size_t>> screen;  // options in pixels, with their stride
     if (!s.vec("roi_rect").empty()) screen.emplace_back("roi_rect", 2);
     for (const char* o : {"object_stroke", "background_stroke"}) {
@@ -122,7 +154,8 @@ class GraphCutOp final : public Operator {
     if (screen.empty()) return Status::ok();
     HV_RETURN_IF_ERROR(need_capture_camera(s, "camera", ctx->capture));
     const Camera* cam = ctx->capture->camera(s.text("camera"));
-    for (const auto& [option, stride] : screen) HV_RETURN_IF_ERROR(check_screen_points(s, option, stride, *cam));
+    for (const auto& [option, stride] : screen)
+      HV_RETURN_IF_ERROR(check_screen_points(s, option, stride, *cam));
     return Status::ok();
   }
 
@@ -145,7 +178,8 @@ class GraphCutOp final : public Operator {
     std::unique_ptr<SphereRegion> object, background;
     std::vector<StrokeRef> object_refs, background_refs;
     HV_RETURN_IF_ERROR(stroke_region(*store, s, ctx, "object", cam, &object, &object_refs));
-    HV_RETURN_IF_ERROR(stroke_region(*store, s, ctx, "background", cam, &background, &background_refs));
+    HV_RETURN_IF_ERROR(
+        stroke_region(*store, s, ctx, "background", cam, &background, &background_refs));
     const SelectMode mode = selection_mode(s);
     std::unique_ptr<SelectionEdit> edit;
     Status st = SelectionEdit::begin(store, s.text("name"), mode, &edit);
@@ -162,27 +196,38 @@ class GraphCutOp final : public Operator {
     };
     GraphCutStats cut;
     CutProgress progress;
-    if (ctx.progress) progress = [&](const char* phase, int done, int total) { ctx.progress(phase, done, total, "frames"); };
+    if (ctx.progress)
+      progress = [&](const char* phase, int done, int total) {
+        ctx.progress(phase, done, total, "frames");
+      };
     st = graphcut_select(*store, *roi, *object, *background, o, sink, &cut, progress);
     if (!st.is_ok()) return option_error(s, st, cut.failed_part);
     warn_unseeded(s, cut, object_refs, background_refs);
     if (cut.intra_arcs + cut.inter_arcs + cut.grid_arcs == 0 && cut.nodes > 1) {
-      spdlog::warn("{}: the region of interest's {} samples have no arcs between them, so the cut is by colour alone "
-                   "(raise r_intra and r_inter above the sample spacing, or loosen max_colour_diff and "
-                   "max_normal_diff)", s.where("name"), cut.nodes);
+      spdlog::warn(
+          "{}: the region of interest's {} samples have no arcs between them, so the cut is by "
+          "colour alone "
+          "(raise r_intra and r_inter above the sample spacing, or loosen max_colour_diff and "
+          "max_normal_diff)",
+          s.where("name"), cut.nodes);
     }
-    spdlog::info("step {} ({}): {} nodes in the ROI, {} object and {} background seeds; arcs: {} intra-frame, {} "
-                 "inter-frame, {} pixel-grid; dropped: {} by colour, {} by normal, {} by depth jump; {} components, "
-                 "{} with {} nodes reached by no stroke; {} selected, {} windows, build {:.2f} s, max-flow {:.2f} s",
-                 s.index + 1, s.op, cut.nodes, cut.object_seeds, cut.background_seeds, cut.intra_arcs, cut.inter_arcs,
-                 cut.grid_arcs, cut.dropped_colour, cut.dropped_normal, cut.dropped_jump, cut.components,
-                 cut.unseeded_components, cut.unseeded_nodes, cut.selected, cut.windows, cut.build_seconds,
-                 cut.solve_seconds);
-    for (const auto& [side, refs, n] : {std::tuple{"object", &object_refs, &cut.object_stroke_samples},
-                                        std::tuple{"background", &background_refs, &cut.background_stroke_samples}}) {
+    spdlog::info(
+        "step {} ({}): {} nodes in the ROI, {} object and {} background seeds; arcs: {} "
+        "intra-frame, {} "
+        "inter-frame, {} pixel-grid; dropped: {} by colour, {} by normal, {} by depth jump; {} "
+        "components, "
+        "{} with {} nodes reached by no stroke; {} selected, {} windows, build {:.2f} s, max-flow "
+        "{:.2f} s",
+        s.index + 1, s.op, cut.nodes, cut.object_seeds, cut.background_seeds, cut.intra_arcs,
+        cut.inter_arcs, cut.grid_arcs, cut.dropped_colour, cut.dropped_normal, cut.dropped_jump,
+        cut.components, cut.unseeded_components, cut.unseeded_nodes, cut.selected, cut.windows,
+        cut.build_seconds, cut.solve_seconds);
+    for (const auto& [side, refs, n] :
+         {std::tuple{"object", &object_refs, &cut.object_stroke_samples},
+          std::tuple{"background", &background_refs, &cut.background_stroke_samples}}) {
       for (size_t i = 0; i < refs->size() && i < n->size(); ++i) {
-        spdlog::info("step {} ({}): {} stroke {}: {} samples in the ROI", s.index + 1, s.op, side, (*refs)[i].name(),
-                     (*n)[i]);
+        spdlog::info("step {} ({}): {} stroke {}: {} samples in the ROI", s.index + 1, s.op, side,
+                     (*refs)[i].name(), (*n)[i]);
       }
     }
     SelectStats sel;
@@ -198,12 +243,14 @@ class GraphCutOp final : public Operator {
  private:
   // The region of interest: a box, a marquee in camera, or the marquees of roi_marquees
   // intersected, over the cut's frames.
-  static std::unique_ptr<Region> roi_region(const JobStep& s, const WriteContext& ctx, const Camera* cam,
-                                            const GraphCutOptions& o, double fps) {
+  static std::unique_ptr<Region> roi_region(const JobStep& s, const WriteContext& ctx,
+                                            const Camera* cam, const GraphCutOptions& o,
+                                            double fps) {
     if (!s.vec("roi").empty()) {
       const auto& r = s.vec("roi");
-      return std::make_unique<BoxRegion>(Eigen::Vector3d(r[0], r[1], r[2]), Eigen::Vector3d(r[3], r[4], r[5]),
-                                         o.first_frame, o.last_frame, fps);
+      return std::make_unique<BoxRegion>(Eigen::Vector3d(r[0], r[1], r[2]),
+                                         Eigen::Vector3d(r[3], r[4], r[5]), o.first_frame,
+                                         o.last_frame, fps);
     }
     if (!s.vec("roi_rect").empty()) {
       const auto& r = s.vec("roi_rect");
@@ -228,14 +275,19 @@ class GraphCutOp final : public Operator {
     size_t index = kWhole;
     bool hit = true;  // a table stroke: whether it hit a surface in its view
     static constexpr size_t kWhole = static_cast<size_t>(-1);
-    std::string name() const { return index == kWhole ? option : option + "[" + std::to_string(index) + "]"; }
-    std::string where(const JobStep& s) const { return index == kWhole ? s.where(option) : stroke_where(s, option, index); }
+    std::string name() const {
+      return index == kWhole ? option : option + "[" + std::to_string(index) + "]";
+    }
+    std::string where(const JobStep& s) const {
+      return index == kWhole ? s.where(option) : stroke_where(s, option, index);
+    }
   };
 
   // The strokes of one side (object or background), numbered in order: the sphere
   // centres, the screen points painted in camera, then each table stroke.
-  static Status stroke_region(const Store& store, const JobStep& s, const WriteContext& ctx, const std::string& side,
-                              const Camera* cam, std::unique_ptr<SphereRegion>* out, std::vector<StrokeRef>* refs) {
+  static Status stroke_region(const Store& store, const JobStep& s, const WriteContext& ctx,
+                              const std::string& side, const Camera* cam,
+                              std::unique_ptr<SphereRegion>* out, std::vector<StrokeRef>* refs) {
     std::vector<BrushDab> dabs = sphere_dabs(s.vec(side));
     auto number_from = [&](size_t first, const std::string& option) {
       if (first == dabs.size()) return;
@@ -255,15 +307,16 @@ class GraphCutOp final : public Operator {
     for (size_t i = 0; i < strokes.size(); ++i) {
       const Camera view = stroke_camera(strokes[i], ctx.capture, *ctx.steps, ctx.first, ctx.last);
       const size_t before = dabs.size();
-      HV_RETURN_IF_ERROR(stroke_dabs(store, s, tables, i, view, static_cast<int>(refs->size()), &zbuffer, &dabs));
+      HV_RETURN_IF_ERROR(
+          stroke_dabs(store, s, tables, i, view, static_cast<int>(refs->size()), &zbuffer, &dabs));
       refs->push_back({tables, i, dabs.size() > before});
       if (dabs.size() == before) {
         spdlog::warn("{}: the stroke hits no surface in its view at frame {}; it is skipped",
                      stroke_where(s, tables, i), strokes[i].frame);
       }
     }
-    *out = std::make_unique<SphereRegion>(dabs, s.number("radius") * store.options().units_per_metre,
-                                          store.options().grid.fps);
+    *out = std::make_unique<SphereRegion>(
+        dabs, s.number("radius") * store.options().units_per_metre, store.options().grid.fps);
     return Status::ok();
   }
 
@@ -281,18 +334,23 @@ class GraphCutOp final : public Operator {
     };
     switch (part) {
       case CutPart::kObject:
-        return step_error(s, first_given("object", "object_stroke", "object_strokes"), st.message());
+        return step_error(s, first_given("object", "object_stroke", "object_strokes"),
+                          st.message());
       case CutPart::kBackground:
-        return step_error(s, first_given("background", "background_stroke", "background_strokes"), st.message());
-      case CutPart::kRoi: return step_error(s, first_given("roi", "roi_rect", "roi_marquees"), st.message());
-      case CutPart::kNone: break;
+        return step_error(s, first_given("background", "background_stroke", "background_strokes"),
+                          st.message());
+      case CutPart::kRoi:
+        return step_error(s, first_given("roi", "roi_rect", "roi_marquees"), st.message());
+      case CutPart::kNone:
+        break;
     }
     return step_status(s, "name", st);
   }
 
   // Strokes that add no seed are skipped, each with a warning naming it: one that hits no
   // surface in its view (said as it is read), one whose samples all lie outside the ROI.
-  static void warn_unseeded(const JobStep& s, const GraphCutStats& cut, const std::vector<StrokeRef>& object,
+  static void warn_unseeded(const JobStep& s, const GraphCutStats& cut,
+                            const std::vector<StrokeRef>& object,
                             const std::vector<StrokeRef>& background) {
     for (const auto& [refs, n] : {std::pair{&object, &cut.object_stroke_samples},
                                   std::pair{&background, &cut.background_stroke_samples}}) {
@@ -310,7 +368,8 @@ class GraphCutOp final : public Operator {
     using nlohmann::json;
     auto strokes = [](const std::vector<StrokeRef>& refs, const std::vector<uint64_t>& n) {
       json a = json::array();
-      for (size_t i = 0; i < refs.size() && i < n.size(); ++i) a.push_back({{"stroke", refs[i].name()}, {"samples", n[i]}});
+      for (size_t i = 0; i < refs.size() && i < n.size(); ++i)
+        a.push_back({{"stroke", refs[i].name()}, {"samples", n[i]}});
       return a;
     };
     return json{{"roi_nodes", c.nodes},
@@ -319,8 +378,11 @@ class GraphCutOp final : public Operator {
                 {"object_strokes", strokes(object, c.object_stroke_samples)},
                 {"background_strokes", strokes(background, c.background_stroke_samples)},
                 {"arcs", {{"intra", c.intra_arcs}, {"inter", c.inter_arcs}, {"grid", c.grid_arcs}}},
-                {"dropped", {{"colour", c.dropped_colour}, {"normal", c.dropped_normal}, {"depth_jump", c.dropped_jump},
-                             {"duplicate", c.duplicates}}},
+                {"dropped",
+                 {{"colour", c.dropped_colour},
+                  {"normal", c.dropped_normal},
+                  {"depth_jump", c.dropped_jump},
+                  {"duplicate", c.duplicates}}},
                 {"components", c.components},
                 {"unseeded_components", c.unseeded_components},
                 {"unseeded_nodes", c.unseeded_nodes},

@@ -7,22 +7,22 @@ namespace hv {
 
 // The closed list of operators, one line each (its factory, defined in its file), in the
 // order `hv ops` lists them.
-#define HV_OPERATORS(X) \
-  X(slice_operator)              /* ops.slice */ \
-  X(select_operator)             /* ops.select */ \
-  X(graphcut_operator)           /* ops.select.graphcut */ \
-  X(select_rename_operator)      /* ops.select.rename */ \
-  X(splat_operator)              /* render.splat */ \
-  X(export_points_operator)      /* export.points */ \
-  X(edit_delete_operator)        /* edit.delete */ \
-  X(edit_transform_operator)     /* edit.transform */ \
-  X(edit_clone_operator)         /* edit.clone */ \
-  X(edit_copy_operator)          /* edit.copy */ \
-  X(edit_cut_operator)           /* edit.cut */ \
-  X(edit_paste_operator)         /* edit.paste */ \
-  X(composite_image_operator)    /* composite.image */ \
-  X(composite_video_operator)    /* composite.video */ \
-  X(composite_mesh_operator)     /* composite.mesh */
+#define HV_OPERATORS(X)                                 \
+  X(slice_operator)           /* ops.slice */           \
+  X(select_operator)          /* ops.select */          \
+  X(graphcut_operator)        /* ops.select.graphcut */ \
+  X(select_rename_operator)   /* ops.select.rename */   \
+  X(splat_operator)           /* render.splat */        \
+  X(export_points_operator)   /* export.points */       \
+  X(edit_delete_operator)     /* edit.delete */         \
+  X(edit_transform_operator)  /* edit.transform */      \
+  X(edit_clone_operator)      /* edit.clone */          \
+  X(edit_copy_operator)       /* edit.copy */           \
+  X(edit_cut_operator)        /* edit.cut */            \
+  X(edit_paste_operator)      /* edit.paste */          \
+  X(composite_image_operator) /* composite.image */     \
+  X(composite_video_operator) /* composite.video */     \
+  X(composite_mesh_operator)  /* composite.mesh */
 
 #define HV_DECLARE_OPERATOR(factory) const Operator* factory();
 HV_OPERATORS(HV_DECLARE_OPERATOR)
@@ -63,13 +63,20 @@ const OperatorSpec* find_operator(const std::string& name) {
 
 std::string option_type_name(OptionType t) {
   switch (t) {
-    case OptionType::kBool: return "bool";
-    case OptionType::kInt: return "int";
-    case OptionType::kDouble: return "number";
-    case OptionType::kString: return "string";
-    case OptionType::kVector: return "array";
-    case OptionType::kKeyframes: return "keyframes";
-    case OptionType::kStrokes: return "strokes";
+    case OptionType::kBool:
+      return "bool";
+    case OptionType::kInt:
+      return "int";
+    case OptionType::kDouble:
+      return "number";
+    case OptionType::kString:
+      return "string";
+    case OptionType::kVector:
+      return "array";
+    case OptionType::kKeyframes:
+      return "keyframes";
+    case OptionType::kStrokes:
+      return "strokes";
   }
   return "?";
 }
@@ -81,18 +88,20 @@ Status step_error(const JobStep& step, const std::string& option, const std::str
 Status step_status(const JobStep& step, const std::string& option, const Status& s) {
   if (s.is_ok()) return s;
   if (s.is_invalid_argument() || s.is_not_found()) return s.with_context(step.where(option));
-  return s.with_context(step.loc.to_string() + ": step " + std::to_string(step.index + 1) + " (" + step.op + ")");
+  return s.with_context(step.loc.to_string() + ": step " + std::to_string(step.index + 1) + " (" +
+                        step.op + ")");
 }
 
 Status need_capture_camera(const JobStep& step, const std::string& option, const Capture* capture) {
   const std::string& name = step.text(option);
   if (!capture) {
-    return Status::invalid_argument(step.where(option) + ": camera '" + name +
-                                    "' is a capture camera, so the job needs job.capture = \"capture.toml\"");
+    return Status::invalid_argument(
+        step.where(option) + ": camera '" + name +
+        "' is a capture camera, so the job needs job.capture = \"capture.toml\"");
   }
   if (!capture->camera(name)) {
-    return Status::invalid_argument(step.where(option) + ": no camera '" + name + "' in " + capture->path +
-                                    " (it has " + capture->camera_names() + ")");
+    return Status::invalid_argument(step.where(option) + ": no camera '" + name + "' in " +
+                                    capture->path + " (it has " + capture->camera_names() + ")");
   }
   return Status::ok();
 }
@@ -100,10 +109,12 @@ Status need_capture_camera(const JobStep& step, const std::string& option, const
 Status need_selection(const JobStep& step, const std::string& option, const CheckContext& ctx) {
   const std::string& name = step.text(option);
   if (name.empty() || ctx.selections.count(name)) return Status::ok();
-  return step_error(step, option, "no selection '" + name + "' in the store or made by an earlier step");
+  return step_error(step, option,
+                    "no selection '" + name + "' in the store or made by an earlier step");
 }
 
-Status add_new_selection(const JobStep& step, const std::string& option, bool optional, CheckContext* ctx) {
+Status add_new_selection(const JobStep& step, const std::string& option, bool optional,
+                         CheckContext* ctx) {
   const std::string& name = step.text(option);
   if (optional && name.empty()) return Status::ok();
   const Status s = check_selection_name(name);
@@ -117,9 +128,10 @@ Status check_step_frames(const JobStep& step, const std::string& option, const C
   for (size_t i = 0; i < fr.size() && i < 2; ++i) {
     if (fr[i] < 0) continue;  // -1: the job's
     if (fr[i] < ctx.first || fr[i] > ctx.last || fr[i] != std::floor(fr[i])) {
-      return step_error(step, option, "frame " + std::to_string(static_cast<long long>(fr[i])) +
-                                          " is not one of the job's frames " + std::to_string(ctx.first) + ".." +
-                                          std::to_string(ctx.last));
+      return step_error(step, option,
+                        "frame " + std::to_string(static_cast<long long>(fr[i])) +
+                            " is not one of the job's frames " + std::to_string(ctx.first) + ".." +
+                            std::to_string(ctx.last));
     }
   }
   if (fr.size() == 2 && fr[0] >= 0 && fr[1] >= 0 && fr[1] < fr[0]) {

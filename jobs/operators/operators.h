@@ -5,15 +5,15 @@
 #include <string>
 
 #include "jobs/src/operator.h"
-#include "render/image.h"
 #include "ops/select.h"  // TileProgress
+#include "render/image.h"
 
 namespace hv {
 
 // A render.splat step's image of a unit's samples and the camera it looked through: the
 // pixels its run_unit writes to EXR/PNG, for a front end that shows them (hv serve).
-Status render_splat_image(const JobStep& step, const UnitContext& ctx, const std::vector<SliceSample>& samples,
-                          Image* image, Camera* camera);
+Status render_splat_image(const JobStep& step, const UnitContext& ctx,
+                          const std::vector<SliceSample>& samples, Image* image, Camera* camera);
 
 // InvalidArgument naming the step's option unless it names a camera of `capture` (null:
 // the job has no job.capture).
@@ -26,7 +26,8 @@ Status need_selection(const JobStep& step, const std::string& option, const Chec
 // A step that makes (or joins) the selection named by `option`: checks that it is a
 // selection name (ops check_selection_name) and adds it to ctx->selections. `optional`:
 // "" means none (select_as).
-Status add_new_selection(const JobStep& step, const std::string& option, bool optional, CheckContext* ctx);
+Status add_new_selection(const JobStep& step, const std::string& option, bool optional,
+                         CheckContext* ctx);
 
 // InvalidArgument naming the step's option unless its [first, last] frames (-1: the
 // job's) lie within the job's frames.

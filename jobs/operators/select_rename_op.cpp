@@ -21,7 +21,8 @@ class RenameOp final : public Operator {
     HV_RETURN_IF_ERROR(need_selection(s, "selection", *ctx));
     const Status name = check_selection_name(s.text("to"));
     if (!name.is_ok()) return step_error(s, "to", name.message());
-    if (ctx->selections.count(s.text("to"))) return step_error(s, "to", "there is a selection '" + s.text("to") + "' already");
+    if (ctx->selections.count(s.text("to")))
+      return step_error(s, "to", "there is a selection '" + s.text("to") + "' already");
     ctx->selections.erase(s.text("selection"));
     ctx->selections.insert(s.text("to"));
     return Status::ok();

@@ -4,7 +4,8 @@
 namespace hv {
 
 std::vector<OptionSpec> selection_target_options(const std::string& name_help) {
-  OptionSpec mode{"mode", OptionType::kString, "replace", "replace, add, difference or intersection"};
+  OptionSpec mode{"mode", OptionType::kString, "replace",
+                  "replace, add, difference or intersection"};
   for (const auto& [name, m] : select_mode_names()) mode.choices.push_back(name);
   return {{"name", OptionType::kString, "", name_help, true}, mode};
 }

@@ -1,11 +1,12 @@
 // The job hv serve builds (jobs/serve/editor_job.h).
 #include "jobs/serve/editor_job.h"
 
-#include <filesystem>
-#include <map>
-#include <fstream>
-#include <sstream>
 #include <toml++/toml.h>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
 
 #include "jobs/job.h"
 #include "store/env.h"
@@ -15,7 +16,10 @@ namespace hv {
 using json = nlohmann::json;
 
 void to_json(json& j, const ViewSpec& v) {
-  j = json{{"camera", v.camera}, {"K", v.K}, {"world_to_camera", v.world_to_camera}, {"width", v.width},
+  j = json{{"camera", v.camera},
+           {"K", v.K},
+           {"world_to_camera", v.world_to_camera},
+           {"width", v.width},
            {"height", v.height}};
 }
 void from_json(const json& j, ViewSpec& v) {
@@ -42,10 +46,13 @@ std::string toml_string(const std::string& s) {
 
 std::string toml_value(const json& v) {
   switch (v.type()) {
-    case json::value_t::string: return toml_string(v.get<std::string>());
-    case json::value_t::boolean: return v.get<bool>() ? "true" : "false";
+    case json::value_t::string:
+      return toml_string(v.get<std::string>());
+    case json::value_t::boolean:
+      return v.get<bool>() ? "true" : "false";
     case json::value_t::number_integer:
-    case json::value_t::number_unsigned: return v.dump();
+    case json::value_t::number_unsigned:
+      return v.dump();
     case json::value_t::number_float: {
       std::string d = v.dump();  // shortest round-trip; TOML wants a point or an exponent
       if (d.find_first_of(".eE") == std::string::npos && d.find("inf") == std::string::npos &&
@@ -68,7 +75,8 @@ std::string toml_value(const json& v) {
       }
       return out + "}";
     }
-    default: return "\"\"";
+    default:
+      return "\"\"";
   }
 }
 
@@ -92,8 +100,8 @@ json json_of(const toml::node& n) {
 }
 
 bool same_view(const ViewSpec& a, const ViewSpec& b) {
-  return a.camera == b.camera && a.K == b.K && a.world_to_camera == b.world_to_camera && a.width == b.width &&
-         a.height == b.height;
+  return a.camera == b.camera && a.K == b.K && a.world_to_camera == b.world_to_camera &&
+         a.width == b.width && a.height == b.height;
 }
 
 // Replaces {"$view": k} placeholders by step numbers: view k is step `first_view + k`.
@@ -121,24 +129,28 @@ Status view_from_json(const json& v, ViewSpec* out) {
   if (!v.is_object()) return Status::invalid_argument("'view' must be an object");
   for (const auto& [k, x] : v.items()) {
     if (k != "camera" && k != "K" && k != "world_to_camera" && k != "width" && k != "height") {
-      return Status::invalid_argument("view: unknown key '" + k + "' (camera, K, world_to_camera, width, height)");
+      return Status::invalid_argument("view: unknown key '" + k +
+                                      "' (camera, K, world_to_camera, width, height)");
     }
   }
   try {
     if (v.contains("camera")) out->camera = v["camera"].get<std::string>();
     if (v.contains("K")) out->K = v["K"].get<std::vector<double>>();
-    if (v.contains("world_to_camera")) out->world_to_camera = v["world_to_camera"].get<std::vector<double>>();
+    if (v.contains("world_to_camera"))
+      out->world_to_camera = v["world_to_camera"].get<std::vector<double>>();
     out->width = v.value("width", 0);
     out->height = v.value("height", 0);
   } catch (const json::exception& e) {
     return Status::invalid_argument(std::string("view: ") + e.what());
   }
   if (out->camera.empty() && (out->K.size() != 9 || out->world_to_camera.size() != 12)) {
-    return Status::invalid_argument("view: a camera name, or K (9 numbers) and world_to_camera (12 numbers)");
+    return Status::invalid_argument(
+        "view: a camera name, or K (9 numbers) and world_to_camera (12 numbers)");
   }
   if (out->width < 0 || out->height < 0 || out->width > 8192 || out->height > 8192 ||
       (out->camera.empty() && (out->width == 0 || out->height == 0))) {
-    return Status::invalid_argument("view: width and height must be 1 to 8192 pixels (0: a capture camera's own)");
+    return Status::invalid_argument(
+        "view: width and height must be 1 to 8192 pixels (0: a capture camera's own)");
   }
   return Status::ok();
 }
@@ -151,13 +163,16 @@ std::string step_toml(const json& step) {
   }
   out += "[[step]]\nop = " + toml_string(step.value("op", "")) + "\n";
   if (step.contains("options")) {
-    for (const auto& [k, v] : step["options"].items()) out += (bare_key(k) ? k : toml_string(k)) + " = " + toml_value(v) + "\n";
+    for (const auto& [k, v] : step["options"].items())
+      out += (bare_key(k) ? k : toml_string(k)) + " = " + toml_value(v) + "\n";
   }
   return out;
 }
 
 EditorJob::EditorJob(std::string store_path, std::string job_path, std::string views_dir)
-    : store_path_(std::move(store_path)), job_path_(std::move(job_path)), views_dir_(std::move(views_dir)) {}
+    : store_path_(std::move(store_path)),
+      job_path_(std::move(job_path)),
+      views_dir_(std::move(views_dir)) {}
 
 Status EditorJob::load(const std::string& job_path) {
   std::ifstream in(job_path, std::ios::binary);
@@ -180,8 +195,10 @@ Status EditorJob::load(const std::string& job_path) {
       json step = json::object();
       json options = json::object();
       for (const auto& [k, v] : *n.as_table()) {
-        if (k.str() == "op") step["op"] = json_of(v);
-        else options[std::string(k.str())] = json_of(v);
+        if (k.str() == "op")
+          step["op"] = json_of(v);
+        else
+          options[std::string(k.str())] = json_of(v);
       }
       step["options"] = options;
       loaded_.push_back(step);
@@ -208,20 +225,24 @@ int EditorJob::view_number(const ViewSpec& view, std::vector<json>* added) const
   return k;
 }
 
-Status EditorJob::prepare(const json& steps, const Capture* capture, std::string* apply_toml, json* resolved) {
-  if (!steps.is_array() || steps.empty()) return Status::invalid_argument("'steps' must be a non-empty array");
+Status EditorJob::prepare(const json& steps, const Capture* capture, std::string* apply_toml,
+                          json* resolved) {
+  if (!steps.is_array() || steps.empty())
+    return Status::invalid_argument("'steps' must be a non-empty array");
   std::vector<json> added;  // views new with these steps
   json out = json::array();
   for (size_t i = 0; i < steps.size(); ++i) {
     const json& s = steps[i];
     const std::string at = "steps[" + std::to_string(i) + "]";
-    if (!s.is_object()) return Status::invalid_argument(at + ": must be an object {op, options, comment}");
+    if (!s.is_object())
+      return Status::invalid_argument(at + ": must be an object {op, options, comment}");
     for (const auto& [k, v] : s.items()) {
       if (k != "op" && k != "options" && k != "comment") {
         return Status::invalid_argument(at + ": unknown key '" + k + "' (op, options, comment)");
       }
     }
-    if (!s.contains("op") || !s["op"].is_string()) return Status::invalid_argument(at + ".op: must be a string");
+    if (!s.contains("op") || !s["op"].is_string())
+      return Status::invalid_argument(at + ".op: must be a string");
     if (s.contains("comment") && !s["comment"].is_string()) {
       return Status::invalid_argument(at + ".comment: must be a string");
     }
@@ -229,9 +250,10 @@ Status EditorJob::prepare(const json& steps, const Capture* capture, std::string
       return Status::invalid_argument(at + ".options: must be an object");
     }
     if (!operator_writes_store(s["op"].get<std::string>())) {
-      return Status::invalid_argument(at + ".op: '" + s["op"].get<std::string>() +
-                                      "' does not change the store (the page applies selection, edit and "
-                                      "compositing steps; renders go in the render panel's job)");
+      return Status::invalid_argument(
+          at + ".op: '" + s["op"].get<std::string>() +
+          "' does not change the store (the page applies selection, edit and "
+          "compositing steps; renders go in the render panel's job)");
     }
     json step = s;
     if (!step.contains("options")) step["options"] = json::object();
@@ -247,7 +269,8 @@ Status EditorJob::prepare(const json& steps, const Capture* capture, std::string
         return Status::invalid_argument(where + ": no capture camera '" + v.camera + "'" +
                                         (capture ? " (" + capture->camera_names() + ")" : ""));
       }
-      if (cam && (v.width == 0 || v.width == cam->width) && (v.height == 0 || v.height == cam->height)) {
+      if (cam && (v.width == 0 || v.width == cam->width) &&
+          (v.height == 0 || v.height == cam->height)) {
         holder->erase("view");  // the capture camera's own pixels
         (*holder)["camera"] = v.camera;
         return Status::ok();
@@ -263,8 +286,10 @@ Status EditorJob::prepare(const json& steps, const Capture* capture, std::string
       if (!value.is_array()) continue;
       for (size_t j = 0; j < value.size(); ++j) {
         json& stroke = value[j];
-        if (!stroke.is_object() || !stroke.contains("view") || !stroke["view"].is_object()) continue;
-        HV_RETURN_IF_ERROR(resolve_view(&stroke, at + ".options." + name + "[" + std::to_string(j) + "]"));
+        if (!stroke.is_object() || !stroke.contains("view") || !stroke["view"].is_object())
+          continue;
+        HV_RETURN_IF_ERROR(
+            resolve_view(&stroke, at + ".options." + name + "[" + std::to_string(j) + "]"));
       }
     }
     out.push_back(step);
@@ -276,7 +301,9 @@ Status EditorJob::prepare(const json& steps, const Capture* capture, std::string
   std::string t = "[job]\nstore = " + toml_string(store_path_) + "\n\n";
   if (!views.empty()) t += "[[step]]\nop = \"ops.slice\"\n\n";
   for (size_t k = 0; k < views.size(); ++k) {
-    t += view_step_toml(views[k].at("$spec").get<ViewSpec>(), views_dir_ + "/view-" + std::to_string(k + 1) + "-{frame:04}") + "\n";
+    t += view_step_toml(views[k].at("$spec").get<ViewSpec>(),
+                        views_dir_ + "/view-" + std::to_string(k + 1) + "-{frame:04}") +
+         "\n";
   }
   for (const json& s : out) t += step_toml(number_views(s, 2)) + "\n";
   *apply_toml = t;
@@ -285,7 +312,8 @@ Status EditorJob::prepare(const json& steps, const Capture* capture, std::string
 }
 
 Status EditorJob::prepare_render(const json& s, std::string* run_toml, json* resolved) const {
-  if (!s.is_object()) return Status::invalid_argument("'step' must be an object {op, options, comment}");
+  if (!s.is_object())
+    return Status::invalid_argument("'step' must be an object {op, options, comment}");
   for (const auto& [k, v] : s.items()) {
     if (k != "op" && k != "options" && k != "comment") {
       return Status::invalid_argument("step: unknown key '" + k + "' (op, options, comment)");
@@ -293,23 +321,28 @@ Status EditorJob::prepare_render(const json& s, std::string* run_toml, json* res
   }
   const std::string op = s.contains("op") && s["op"].is_string() ? s["op"].get<std::string>() : "";
   if (op != "render.splat" && op != "export.points") {
-    return Status::invalid_argument("step.op: the render panel runs render.splat or export.points, not '" + op + "'");
+    return Status::invalid_argument(
+        "step.op: the render panel runs render.splat or export.points, not '" + op + "'");
   }
   if (!s.contains("options") || !s["options"].is_object() || !s["options"].contains("output") ||
       !s["options"]["output"].is_string()) {
-    return Status::invalid_argument("step.options.output: must be a string (a path under the job's folder)");
+    return Status::invalid_argument(
+        "step.options.output: must be a string (a path under the job's folder)");
   }
   const std::string out = s["options"]["output"].get<std::string>();
   const std::filesystem::path rel(out);
   bool up = false;
   for (const auto& part : rel) up = up || part == "..";
   if (out.empty() || rel.is_absolute() || up) {
-    return Status::invalid_argument("step.options.output: '" + out +
-                                    "' must be a relative path inside the job's folder, without '..'");
+    return Status::invalid_argument(
+        "step.options.output: '" + out +
+        "' must be a relative path inside the job's folder, without '..'");
   }
   json step = s;
-  step["options"]["output"] = (std::filesystem::path(job_path_).parent_path() / rel).lexically_normal().string();
-  *run_toml = "[job]\nstore = " + toml_string(store_path_) + "\n\n[[step]]\nop = \"ops.slice\"\n\n" + step_toml(step);
+  step["options"]["output"] =
+      (std::filesystem::path(job_path_).parent_path() / rel).lexically_normal().string();
+  *run_toml = "[job]\nstore = " + toml_string(store_path_) +
+              "\n\n[[step]]\nop = \"ops.slice\"\n\n" + step_toml(step);
   *resolved = step;
   return Status::ok();
 }
@@ -338,11 +371,14 @@ std::vector<json> EditorJob::all_steps() const {
   std::vector<json> steps = loaded_;
   std::vector<json> views;
   for (const Action& a : actions_) views.insert(views.end(), a.views.begin(), a.views.end());
-  const int first_view = static_cast<int>(loaded_.size()) + 2;  // after the loaded steps and a slice
+  const int first_view =
+      static_cast<int>(loaded_.size()) + 2;  // after the loaded steps and a slice
   if (!views.empty() || !renders_.empty()) {
     steps.push_back(json{{"op", "ops.slice"},
                          {"options", json::object()},
-                         {"comment", "A time slice: the views the strokes below were painted on, and the renders at the end (hv serve)."}});
+                         {"comment",
+                          "A time slice: the views the strokes below were painted on, and the "
+                          "renders at the end (hv serve)."}});
   }
   for (size_t k = 0; k < views.size(); ++k) {
     json v = views[k];
@@ -363,9 +399,12 @@ json EditorJob::steps_json() const {
 }
 
 std::string EditorJob::toml() const {
-  std::string t = "# Written by hv serve (docs/serve.md): every action of the editor is a step.\n"
-                  "# Replay on a copy of the store: hv run " + std::filesystem::path(job_path_).filename().string() +
-                  " --set store=COPY\n[vars]\nstore = " + toml_string(store_path_) + "\n\n[job]\nstore = \"${store}\"\n\n";
+  std::string t =
+      "# Written by hv serve (docs/serve.md): every action of the editor is a step.\n"
+      "# Replay on a copy of the store: hv run " +
+      std::filesystem::path(job_path_).filename().string() +
+      " --set store=COPY\n[vars]\nstore = " + toml_string(store_path_) +
+      "\n\n[job]\nstore = \"${store}\"\n\n";
   for (const json& s : all_steps()) {
     if (s.contains("$spec")) {
       t += view_step_toml(s.at("$spec").get<ViewSpec>(), s.at("$output").get<std::string>()) + "\n";

@@ -33,7 +33,8 @@ class EditorJob {
   // A render step of the page's render panel (render.splat or export.points): checked
   // like the others, its output put under the job file's folder (a relative path without
   // ".."; the job holds it resolved). `*toml` is a job of a time slice and this step.
-  Status prepare_render(const nlohmann::json& step, std::string* run_toml, nlohmann::json* resolved) const;
+  Status prepare_render(const nlohmann::json& step, std::string* run_toml,
+                        nlohmann::json* resolved) const;
   void commit_render(const nlohmann::json& resolved) { renders_.push_back(resolved); }
   // Records prepared steps as applied, with the store versions before and after.
   void commit(const nlohmann::json& resolved, uint64_t version_before, uint64_t version_after);

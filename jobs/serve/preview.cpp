@@ -1,16 +1,17 @@
 // hv serve's views of the store (jobs/serve/preview.h).
 #include "jobs/serve/preview.h"
 
+#include <tbb/task_arena.h>
+
 #include <Eigen/LU>
 #include <chrono>
 #include <cmath>
 #include <nlohmann/json.hpp>
-#include <tbb/task_arena.h>
 
 #include "jobs/job.h"
 #include "jobs/operators/operators.h"
-#include "jobs/src/rig_capture.h"
 #include "jobs/operators/support/transform_options.h"
+#include "jobs/src/rig_capture.h"
 #include "ops/select.h"
 #include "ops/slice_reader.h"
 #include "render/image.h"
@@ -48,19 +49,27 @@ void label_colour(uint32_t label, uint8_t rgb[3]) {
 }
 
 bool view_mode_named(const std::string& name, ViewMode* out) {
-  if (name == "plain") *out = ViewMode::kPlain;
-  else if (name == "selection") *out = ViewMode::kSelection;
-  else if (name == "mask") *out = ViewMode::kMask;
-  else if (name == "depth") *out = ViewMode::kDepth;
-  else if (name == "ids") *out = ViewMode::kIds;
-  else return false;
+  if (name == "plain")
+    *out = ViewMode::kPlain;
+  else if (name == "selection")
+    *out = ViewMode::kSelection;
+  else if (name == "mask")
+    *out = ViewMode::kMask;
+  else if (name == "depth")
+    *out = ViewMode::kDepth;
+  else if (name == "ids")
+    *out = ViewMode::kIds;
+  else
+    return false;
   return true;
 }
 
 std::string view_step_toml(const ViewSpec& v, const std::string& output) {
-  std::string t = "[[step]]\nop = \"render.splat\"\noutput = " + nlohmann::json(output).dump() + "\n";
+  std::string t =
+      "[[step]]\nop = \"render.splat\"\noutput = " + nlohmann::json(output).dump() + "\n";
   if (v.camera.empty()) {
-    t += "camera = \"matrix\"\nK = " + numbers(v.K) + "\nworld_to_camera = " + numbers(v.world_to_camera) + "\n";
+    t += "camera = \"matrix\"\nK = " + numbers(v.K) +
+         "\nworld_to_camera = " + numbers(v.world_to_camera) + "\n";
   } else {
     t += "camera = " + nlohmann::json(v.camera).dump() + "\n";
   }
@@ -94,7 +103,8 @@ Status Preview::reopen() {
   return Status::ok();
 }
 
-void Preview::read(const std::function<void(const Store&, const Capture*, const Bounds4&)>& fn) const {
+void Preview::read(
+    const std::function<void(const Store&, const Capture*, const Bounds4&)>& fn) const {
   std::lock_guard<std::mutex> lock(mu_);
   fn(*store_, capture(), bounds_);
 }
@@ -105,21 +115,25 @@ uint64_t Preview::version() const {
 }
 
 Status Preview::load_slice(int frame, const JobStep& slice_step, const std::string& key) {
-  if (frame == slice_frame_ && key == slice_key_ && slice_version_ == store_->version()) return Status::ok();
+  if (frame == slice_frame_ && key == slice_key_ && slice_version_ == store_->version())
+    return Status::ok();
   samples_.clear();
   slice_frame_ = -1;
   SliceStats st;
-  const Hyperslice hs = find_operator_impl("ops.slice")->slice(slice_step, frame, store_->options().grid.fps, capture());
+  const Hyperslice hs = find_operator_impl("ops.slice")
+                            ->slice(slice_step, frame, store_->options().grid.fps, capture());
   // Refused before it is read when the blocks it meets could hold more than its share
   // (the bound the runner plans a unit's memory with).
   uint64_t largest_tile = 0;
   const size_t need =
-      samples_in_blocks_met(*store_, hs, slice_candidate_tiles(*store_, hs), &largest_tile) * sizeof(SliceSample);
+      samples_in_blocks_met(*store_, hs, slice_candidate_tiles(*store_, hs), &largest_tile) *
+      sizeof(SliceSample);
   if (need > slice_bytes_) {
     samples_.shrink_to_fit();
-    return Status::invalid_argument("the view's slice may hold " + std::to_string(need >> 20) +
-                                 " MiB of samples, more than --mem leaves it (" + std::to_string(slice_bytes_ >> 20) +
-                                 " MiB): give hv serve more --mem (a frame may take an eighth of it)");
+    return Status::invalid_argument(
+        "the view's slice may hold " + std::to_string(need >> 20) +
+        " MiB of samples, more than --mem leaves it (" + std::to_string(slice_bytes_ >> 20) +
+        " MiB): give hv serve more --mem (a frame may take an eighth of it)");
   }
   HV_RETURN_IF_ERROR(read_slice(*store_, hs, 0, &samples_, &st));
   slice_frame_ = frame;
@@ -128,26 +142,30 @@ Status Preview::load_slice(int frame, const JobStep& slice_step, const std::stri
   return Status::ok();
 }
 
-Status Preview::render_png(const ViewSpec& view, int frame, ViewMode mode, const std::string& selection,
-                           std::string* png, double* seconds, size_t draft_samples) {
+Status Preview::render_png(const ViewSpec& view, int frame, ViewMode mode,
+                           const std::string& selection, std::string* png, double* seconds,
+                           size_t draft_samples) {
   std::lock_guard<std::mutex> lock(mu_);
   if (!view.camera.empty() && !(capture() && capture()->camera(view.camera))) {
-    return Status::invalid_argument("no capture camera '" + view.camera + "'" +
-                                    (capture() ? " (" + capture()->camera_names() + ")" : " (the store has no rig)"));
+    return Status::invalid_argument(
+        "no capture camera '" + view.camera + "'" +
+        (capture() ? " (" + capture()->camera_names() + ")" : " (the store has no rig)"));
   }
-  return render_steps("[[step]]\nop = \"ops.slice\"\n" + view_step_toml(view, "view"), frame, mode, selection, png,
-                      seconds, draft_samples);
+  return render_steps("[[step]]\nop = \"ops.slice\"\n" + view_step_toml(view, "view"), frame, mode,
+                      selection, png, seconds, draft_samples);
 }
 
-Status Preview::render_line_slice_png(const LineSliceSpec& line, int width, int height, ViewMode mode,
-                                      const std::string& selection, std::string* png, double* seconds) {
+Status Preview::render_line_slice_png(const LineSliceSpec& line, int width, int height,
+                                      ViewMode mode, const std::string& selection, std::string* png,
+                                      double* seconds) {
   auto num = [](double v) { return nlohmann::json(v).dump(); };
-  const std::string text = "[[step]]\nop = \"ops.slice\"\nkind = \"line\"\ncamera = " +
-                           nlohmann::json(line.camera).dump() + "\nfrom = [" + num(line.from[0]) + ", " +
-                           num(line.from[1]) + "]\nto = [" + num(line.to[0]) + ", " + num(line.to[1]) +
-                           "]\nthickness = " + num(line.thickness) + "\ntime_scale = " + num(line.time_scale) +
-                           "\n[[step]]\nop = \"render.splat\"\noutput = \"view\"\ncamera = \"auto\"\nwidth = " +
-                           std::to_string(width) + "\nheight = " + std::to_string(height) + "\nexr = false\n";
+  const std::string text =
+      "[[step]]\nop = \"ops.slice\"\nkind = \"line\"\ncamera = " +
+      nlohmann::json(line.camera).dump() + "\nfrom = [" + num(line.from[0]) + ", " +
+      num(line.from[1]) + "]\nto = [" + num(line.to[0]) + ", " + num(line.to[1]) +
+      "]\nthickness = " + num(line.thickness) + "\ntime_scale = " + num(line.time_scale) +
+      "\n[[step]]\nop = \"render.splat\"\noutput = \"view\"\ncamera = \"auto\"\nwidth = " +
+      std::to_string(width) + "\nheight = " + std::to_string(height) + "\nexr = false\n";
   std::lock_guard<std::mutex> lock(mu_);
   return render_steps(text, *store_->frames().begin(), mode, selection, png, seconds);
 }
@@ -170,14 +188,17 @@ Status Preview::check_steps(const Job& job) const {
   return Status::ok();
 }
 
-Status Preview::render_edit_preview_png(const ViewSpec& view, int frame, const std::string& step_toml, std::string* png,
-                                       double* seconds) {
+Status Preview::render_edit_preview_png(const ViewSpec& view, int frame,
+                                        const std::string& step_toml, std::string* png,
+                                        double* seconds) {
   std::lock_guard<std::mutex> lock(mu_);
   Job job;
-  HV_RETURN_IF_ERROR(parse_job_text("<preview>", "[job]\nstore = " + nlohmann::json(path_).dump() + "\n" + step_toml, {}, &job));
+  HV_RETURN_IF_ERROR(parse_job_text(
+      "<preview>", "[job]\nstore = " + nlohmann::json(path_).dump() + "\n" + step_toml, {}, &job));
   const JobStep& step = job.steps.at(0);
   if (step.op != "edit.delete" && step.op != "edit.transform" && step.op != "edit.clone") {
-    return Status::invalid_argument("a preview is of edit.delete, edit.transform or edit.clone, not " + step.op);
+    return Status::invalid_argument(
+        "a preview is of edit.delete, edit.transform or edit.clone, not " + step.op);
   }
   HV_RETURN_IF_ERROR(check_steps(job));
   uint32_t bit = 0;
@@ -187,11 +208,14 @@ Status Preview::render_edit_preview_png(const ViewSpec& view, int frame, const s
   if (step.op != "edit.delete") {
     if ((step.options.count("keyframes") && !step.vec("keyframes").empty()) ||
         (step.options.count("follow") && !step.text("follow").empty())) {
-      return Status::invalid_argument("no preview of keyframed or followed animation: Apply shows it (and Undo takes it back)");
+      return Status::invalid_argument(
+          "no preview of keyframed or followed animation: Apply shows it (and Undo takes it back)");
     }
     map = transform_of(step, fps);
-    if (map.A.block<1, 3>(3, 0).norm() > 0 || map.A.block<3, 1>(0, 3).norm() > 0 || !(map.A(3, 3) > 0)) {
-      return Status::invalid_argument("no preview of a map that mixes space and time: Apply shows it (and Undo takes it back)");
+    if (map.A.block<1, 3>(3, 0).norm() > 0 || map.A.block<3, 1>(0, 3).norm() > 0 ||
+        !(map.A(3, 3) > 0)) {
+      return Status::invalid_argument(
+          "no preview of a map that mixes space and time: Apply shows it (and Undo takes it back)");
     }
   }
   if (!store_->frames().count(frame)) {
@@ -199,7 +223,8 @@ Status Preview::render_edit_preview_png(const ViewSpec& view, int frame, const s
   }
   // The frame's samples (kept), less the selection's where it moves away.
   Job slice_job;
-  HV_RETURN_IF_ERROR(parse_job_text("<preview>", "[job]\nstore = \"x\"\n[[step]]\nop = \"ops.slice\"\n", {}, &slice_job));
+  HV_RETURN_IF_ERROR(parse_job_text(
+      "<preview>", "[job]\nstore = \"x\"\n[[step]]\nop = \"ops.slice\"\n", {}, &slice_job));
   HV_RETURN_IF_ERROR(load_slice(frame, slice_job.steps[0], "[[step]]\nop = \"ops.slice\"\n"));
   std::vector<SliceSample> shown;
   shown.reserve(samples_.size());
@@ -213,31 +238,37 @@ Status Preview::render_edit_preview_png(const ViewSpec& view, int frame, const s
     if (store_->frames().count(src)) {
       std::vector<SliceSample> moved;
       SliceStats st;
-      HV_RETURN_IF_ERROR(read_slice(*store_, find_operator_impl("ops.slice")->slice(slice_job.steps[0], src, fps, capture()), bit,
-                                    &moved, &st));
+      HV_RETURN_IF_ERROR(read_slice(
+          *store_, find_operator_impl("ops.slice")->slice(slice_job.steps[0], src, fps, capture()),
+          bit, &moved, &st));
       const Eigen::Matrix3d A = map.A.topLeftCorner<3, 3>();
       const Eigen::Matrix3d N = A.inverse().transpose();
       for (SliceSample x : moved) {
-        const Eigen::Vector3d p = A * Eigen::Vector3d(x.position[0], x.position[1], x.position[2]) + map.b.head<3>();
+        const Eigen::Vector3d p =
+            A * Eigen::Vector3d(x.position[0], x.position[1], x.position[2]) + map.b.head<3>();
         Eigen::Matrix3d V;
-        V << x.cov[0], x.cov[1], x.cov[2], x.cov[1], x.cov[3], x.cov[4], x.cov[2], x.cov[4], x.cov[5];
+        V << x.cov[0], x.cov[1], x.cov[2], x.cov[1], x.cov[3], x.cov[4], x.cov[2], x.cov[4],
+            x.cov[5];
         V = A * V * A.transpose();  // V' = A V A^T (Sect. 5)
-        const Eigen::Vector3d n = (N * Eigen::Vector3d(x.normal[0], x.normal[1], x.normal[2])).normalized();
-        for (int k = 0; k < 3; ++k) x.position[k] = static_cast<float>(p[k]), x.normal[k] = static_cast<float>(n[k]);
-        const float c[6] = {float(V(0, 0)), float(V(0, 1)), float(V(0, 2)), float(V(1, 1)), float(V(1, 2)), float(V(2, 2))};
+        const Eigen::Vector3d n =
+            (N * Eigen::Vector3d(x.normal[0], x.normal[1], x.normal[2])).normalized();
+        for (int k = 0; k < 3; ++k)
+          x.position[k] = static_cast<float>(p[k]), x.normal[k] = static_cast<float>(n[k]);
+        const float c[6] = {float(V(0, 0)), float(V(0, 1)), float(V(0, 2)),
+                            float(V(1, 1)), float(V(1, 2)), float(V(2, 2))};
         std::copy(c, c + 6, x.cov);
         x.time = static_cast<float>(t);
         shown.push_back(x);
       }
     }
   }
-  return render_steps("[[step]]\nop = \"ops.slice\"\n" + view_step_toml(view, "view"), frame, ViewMode::kPlain, "",
-                      png, seconds, 0, &shown);
+  return render_steps("[[step]]\nop = \"ops.slice\"\n" + view_step_toml(view, "view"), frame,
+                      ViewMode::kPlain, "", png, seconds, 0, &shown);
 }
 
-Status Preview::render_steps(const std::string& steps, int frame, ViewMode mode, const std::string& selection,
-                             std::string* png, double* seconds, size_t draft_samples,
-                             const std::vector<SliceSample>* replace) {
+Status Preview::render_steps(const std::string& steps, int frame, ViewMode mode,
+                             const std::string& selection, std::string* png, double* seconds,
+                             size_t draft_samples, const std::vector<SliceSample>* replace) {
   const auto t0 = std::chrono::steady_clock::now();
   if (!store_->frames().count(frame)) {
     return Status::invalid_argument("frame " + std::to_string(frame) + " is not in the store (" +
@@ -251,12 +282,14 @@ Status Preview::render_steps(const std::string& steps, int frame, ViewMode mode,
   }
   // The steps exactly as a job file gives them: the parser fills every default.
   Job job;
-  HV_RETURN_IF_ERROR(parse_job_text("<view>", "[job]\nstore = " + nlohmann::json(path_).dump() + "\n" + steps, {}, &job));
+  HV_RETURN_IF_ERROR(parse_job_text(
+      "<view>", "[job]\nstore = " + nlohmann::json(path_).dump() + "\n" + steps, {}, &job));
   HV_RETURN_IF_ERROR(check_steps(job));
   HV_RETURN_IF_ERROR(load_slice(frame, job.steps[0], steps.substr(0, steps.find("[[step]]", 1))));
   const std::vector<SliceSample>* samples = replace ? replace : &samples_;
   std::vector<SliceSample> changed;
-  if (draft_samples > 0 && samples->size() > draft_samples) {  // every k-th sample, sqrt(k) times wider
+  if (draft_samples > 0 &&
+      samples->size() > draft_samples) {  // every k-th sample, sqrt(k) times wider
     const std::vector<SliceSample>& all = *samples;
     const size_t stride = (all.size() + draft_samples - 1) / draft_samples;
     changed.reserve(all.size() / stride + 1);
@@ -318,7 +351,8 @@ Status Preview::render_steps(const std::string& steps, int frame, ViewMode mode,
   FrameCompression files;
   HV_RETURN_IF_ERROR(write_png(img, "/view.png", mem.get(), nullptr, files.png));
   HV_RETURN_IF_ERROR(mem->read_file("/view.png", png));
-  if (seconds) *seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (seconds)
+    *seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return Status::ok();
 }
 

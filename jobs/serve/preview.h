@@ -24,19 +24,19 @@ namespace hv {
 // A view as a render.splat step gives it: a capture camera by name (its intrinsics
 // rescaled to width x height), or a virtual camera by matrices (camera = "matrix").
 struct ViewSpec {
-  std::string camera;                  // a capture camera's name; "" = the matrices below
-  std::vector<double> K;               // 9, row-major, pixels of width x height
-  std::vector<double> world_to_camera; // 12, row-major [R|t] (x right, y down, z forward)
-  int width = 0, height = 0;           // 0 with a capture camera: its own size
+  std::string camera;                   // a capture camera's name; "" = the matrices below
+  std::vector<double> K;                // 9, row-major, pixels of width x height
+  std::vector<double> world_to_camera;  // 12, row-major [R|t] (x right, y down, z forward)
+  int width = 0, height = 0;            // 0 with a capture camera: its own size
 };
 
 // The oblique space-time slice of a line drawn in a capture camera's view (Sect. 3.2,
 // ops.slice kind = "line"), shown through a camera that frames it (render.splat "auto").
 struct LineSliceSpec {
-  std::string camera;          // the capture camera the line is drawn in
+  std::string camera;                       // the capture camera the line is drawn in
   double from[2] = {0, 0}, to[2] = {0, 0};  // pixels of that camera's own image
-  double thickness = 0.02;     // scene units
-  double time_scale = 1.0;     // scene units per second
+  double thickness = 0.02;                  // scene units
+  double time_scale = 1.0;                  // scene units per second
 };
 
 enum class ViewMode { kPlain, kSelection, kMask, kDepth, kIds };
@@ -66,11 +66,12 @@ class Preview {
   // selection's removed (delete, transform) and its samples mapped into this frame added
   // (transform, clone; read from the frame the map brings here). A preview: keyframed or
   // followed animation and maps that mix space into time are refused (Apply shows them).
-  Status render_edit_preview_png(const ViewSpec& view, int frame, const std::string& step_toml, std::string* png,
-                                 double* seconds = nullptr);
+  Status render_edit_preview_png(const ViewSpec& view, int frame, const std::string& step_toml,
+                                 std::string* png, double* seconds = nullptr);
   // The space-time slice of `line`, width x height, in `mode`.
   Status render_line_slice_png(const LineSliceSpec& line, int width, int height, ViewMode mode,
-                               const std::string& selection, std::string* png, double* seconds = nullptr);
+                               const std::string& selection, std::string* png,
+                               double* seconds = nullptr);
 
   // Calls `fn` with the store, its capture rig (null: none) and its bounds, while no
   // reopen() can swap them (a state request during an Apply).
@@ -84,16 +85,16 @@ class Preview {
   Status load_slice(int frame, const JobStep& slice_step, const std::string& key);
   Status check_steps(const Job& job) const;
   // The job text's two steps (a slice, a render), checked as a job's are, rendered.
-  Status render_steps(const std::string& text, int frame, ViewMode mode, const std::string& selection,
-                      std::string* png, double* seconds, size_t draft_samples = 0,
-                      const std::vector<SliceSample>* replace = nullptr);
+  Status render_steps(const std::string& text, int frame, ViewMode mode,
+                      const std::string& selection, std::string* png, double* seconds,
+                      size_t draft_samples = 0, const std::vector<SliceSample>* replace = nullptr);
 
   std::string path_;
   size_t cache_bytes_ = 0, slice_bytes_ = 0;
   std::unique_ptr<Store> store_;
   Capture capture_;
   bool has_capture_ = false;
-  Bounds4 bounds_;  // of the version opened (StoreSummary's, read once a reopen)
+  Bounds4 bounds_;         // of the version opened (StoreSummary's, read once a reopen)
   mutable std::mutex mu_;  // one render at a time (the cache and the kept slice)
   int slice_frame_ = -1;
   std::string slice_key_;  // the slice step the kept samples are of

@@ -1,6 +1,8 @@
 // hv serve's HTTP server (jobs/serve/server.h), on cpp-httplib.
 #include "jobs/serve/server.h"
 
+#include <unistd.h>
+
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -9,15 +11,14 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <random>
-#include <unistd.h>
 
 #include "jobs/history.h"
 #include "jobs/job.h"
 #include "jobs/runner.h"
 #include "jobs/serve/editor_job.h"
 #include "jobs/serve/preview.h"
-#include "store/env.h"
 #include "store/base/log.h"
+#include "store/env.h"
 
 // Last: it brings <resolv.h>, whose `_res` macro breaks Eigen headers included after it.
 #include <httplib.h>
@@ -45,22 +46,33 @@ bool same_token(const std::string& a, const std::string& b) {  // constant time
 int http_status(const Status& s) {
   switch (s.code()) {
     case StatusCode::kInvalidArgument:
-    case StatusCode::kNotFound: return 400;
-    case StatusCode::kBusy: return 409;
-    case StatusCode::kOutOfMemory: return 507;
-    default: return 500;
+    case StatusCode::kNotFound:
+      return 400;
+    case StatusCode::kBusy:
+      return 409;
+    case StatusCode::kOutOfMemory:
+      return 507;
+    default:
+      return 500;
   }
 }
 
 std::string code_name(const Status& s) {
   switch (s.code()) {
-    case StatusCode::kInvalidArgument: return "invalid_argument";
-    case StatusCode::kNotFound: return "not_found";
-    case StatusCode::kBusy: return "busy";
-    case StatusCode::kOutOfMemory: return "out_of_memory";
-    case StatusCode::kCorruption: return "damaged";
-    case StatusCode::kIOError: return "io_error";
-    default: return "error";
+    case StatusCode::kInvalidArgument:
+      return "invalid_argument";
+    case StatusCode::kNotFound:
+      return "not_found";
+    case StatusCode::kBusy:
+      return "busy";
+    case StatusCode::kOutOfMemory:
+      return "out_of_memory";
+    case StatusCode::kCorruption:
+      return "damaged";
+    case StatusCode::kIOError:
+      return "io_error";
+    default:
+      return "error";
   }
 }
 
@@ -69,7 +81,9 @@ void send_error(httplib::Response& res, const Status& s) {
   res.set_content(json{{"error", s.message()}, {"code", code_name(s)}}.dump(), "application/json");
 }
 
-void send_json(httplib::Response& res, const json& j) { res.set_content(j.dump(), "application/json"); }
+void send_json(httplib::Response& res, const json& j) {
+  res.set_content(j.dump(), "application/json");
+}
 
 void send_png(httplib::Response& res, const std::string& png, double seconds) {
   res.set_header("X-HV-Render-Ms", std::to_string(static_cast<int>(seconds * 1000 + 0.5)));
@@ -115,7 +129,8 @@ struct EditorServer::Impl {
   std::vector<std::string> allowed_hosts() const {
     const std::string p = ":" + std::to_string(port);
     std::vector<std::string> h = {"127.0.0.1" + p, "localhost" + p, "[::1]" + p};
-    if (opt.bind != "127.0.0.1") h.push_back((opt.bind.find(':') != std::string::npos ? "[" + opt.bind + "]" : opt.bind) + p);
+    if (opt.bind != "127.0.0.1")
+      h.push_back((opt.bind.find(':') != std::string::npos ? "[" + opt.bind + "]" : opt.bind) + p);
     for (const std::string& name : opt.allow_hosts) h.push_back(name + p);
     if (opt.bind == "0.0.0.0" || opt.bind == "::") {
       char name[256] = {};
@@ -125,12 +140,15 @@ struct EditorServer::Impl {
   }
 
   // Refuses requests without the token, or from another Host or Origin.
-  httplib::Server::HandlerResponse guard(const httplib::Request& req, httplib::Response& res) const {
+  httplib::Server::HandlerResponse guard(const httplib::Request& req,
+                                         httplib::Response& res) const {
     const std::vector<std::string> hosts = allowed_hosts();
     const std::string host = req.get_header_value("Host");
     if (std::find(hosts.begin(), hosts.end(), host) == hosts.end()) {
       res.status = 403;
-      res.set_content(json{{"error", "refused: Host '" + host + "' is not the served address"}, {"code", "forbidden"}}.dump(),
+      res.set_content(json{{"error", "refused: Host '" + host + "' is not the served address"},
+                           {"code", "forbidden"}}
+                          .dump(),
                       "application/json");
       return httplib::Server::HandlerResponse::Handled;
     }
@@ -140,16 +158,22 @@ struct EditorServer::Impl {
       for (const std::string& h : hosts) ok = ok || origin == "http://" + h;
       if (!ok) {
         res.status = 403;
-        res.set_content(json{{"error", "refused: Origin '" + origin + "' is not the served page"}, {"code", "forbidden"}}.dump(),
+        res.set_content(json{{"error", "refused: Origin '" + origin + "' is not the served page"},
+                             {"code", "forbidden"}}
+                            .dump(),
                         "application/json");
         return httplib::Server::HandlerResponse::Handled;
       }
     }
-    const std::string token = req.has_header("X-HV-Token") ? req.get_header_value("X-HV-Token") : req.get_param_value("token");
+    const std::string token = req.has_header("X-HV-Token") ? req.get_header_value("X-HV-Token")
+                                                           : req.get_param_value("token");
     if (!same_token(token, opt.token)) {
       res.status = 403;
-      res.set_content(json{{"error", "refused: no valid session token (open the URL hv serve printed)"}, {"code", "forbidden"}}.dump(),
-                      "application/json");
+      res.set_content(
+          json{{"error", "refused: no valid session token (open the URL hv serve printed)"},
+               {"code", "forbidden"}}
+              .dump(),
+          "application/json");
       return httplib::Server::HandlerResponse::Handled;
     }
     return httplib::Server::HandlerResponse::Unhandled;
@@ -172,15 +196,22 @@ struct EditorServer::Impl {
           for (int q = 0; q < 3; ++q) Rt.push_back(k.R(r, q));
           Rt.push_back(k.t(r));
         }
-        cams.push_back({{"name", k.name}, {"width", k.width}, {"height", k.height}, {"K", K},
-                        {"world_to_camera", Rt}, {"bottom_left_origin", k.bottom_left_origin}});
+        cams.push_back({{"name", k.name},
+                        {"width", k.width},
+                        {"height", k.height},
+                        {"K", K},
+                        {"world_to_camera", Rt},
+                        {"bottom_left_origin", k.bottom_left_origin}});
       }
       json sels = json::array();
-      for (const auto& [name, info] : s.selections()) sels.push_back({{"name", name}, {"samples", info.count}});
+      for (const auto& [name, info] : s.selections())
+        sels.push_back({{"name", name}, {"samples", info.count}});
       json history = json::array();
       for (const StoreVersion& v : s.history()) {
         json note = json::parse(v.note, nullptr, false);
-        history.push_back({{"version", v.version}, {"kind", v.kind}, {"note", note.is_discarded() ? json(v.note) : note}});
+        history.push_back({{"version", v.version},
+                           {"kind", v.kind},
+                           {"note", note.is_discarded() ? json(v.note) : note}});
       }
       out["frames"] = {*s.frames().begin(), *s.frames().rbegin()};
       out["fps"] = s.options().grid.fps;
@@ -221,7 +252,8 @@ struct EditorServer::Impl {
         "text/event-stream",
         [this, seen](size_t, httplib::DataSink& sink) mutable {
           std::unique_lock<std::mutex> lock(progress_mu);
-          progress_cv.wait_for(lock, std::chrono::seconds(10), [&] { return stopping || progress_seq != seen; });
+          progress_cv.wait_for(lock, std::chrono::seconds(10),
+                               [&] { return stopping || progress_seq != seen; });
           if (stopping) {
             lock.unlock();
             sink.done();
@@ -249,8 +281,8 @@ struct EditorServer::Impl {
 
   // A job of the page's, run by the job runner as hv run runs it (writes_only: its store
   // writes alone), under the Apply budget, its progress shown as `what`.
-  Status run_editor_job(const std::string& name, const std::string& text, bool writes_only, const std::string& what,
-                        RunReport* report) {
+  Status run_editor_job(const std::string& name, const std::string& text, bool writes_only,
+                        const std::string& what, RunReport* report) {
     Job parsed;
     HV_RETURN_IF_ERROR(parse_job_text(name, text, {}, &parsed));
     RunOptions ro;
@@ -259,13 +291,22 @@ struct EditorServer::Impl {
     ro.journal = temp_dir + "/run.journal";
     std::error_code ec;
     std::filesystem::remove(ro.journal, ec);
-    ro.on_step_progress = [this](const std::string& phase, long done, long total, const std::string& unit) {
-      set_progress(json{{"busy", true}, {"what", phase}, {"done", done}, {"total", total}, {"unit", unit},
+    ro.on_step_progress = [this](const std::string& phase, long done, long total,
+                                 const std::string& unit) {
+      set_progress(json{{"busy", true},
+                        {"what", phase},
+                        {"done", done},
+                        {"total", total},
+                        {"unit", unit},
                         {"cancellable", true}});
     };
     ro.cancelled = [this] { return cancel.load(); };
     ro.on_progress = [this, what](int done, int total) {
-      set_progress(json{{"busy", true}, {"what", what}, {"done", done}, {"total", total}, {"unit", "frames"},
+      set_progress(json{{"busy", true},
+                        {"what", what},
+                        {"done", done},
+                        {"total", total},
+                        {"unit", "frames"},
                         {"cancellable", true}});
     };
     set_progress(json{{"busy", true}, {"what", what}, {"cancellable", true}});
@@ -277,7 +318,8 @@ struct EditorServer::Impl {
 
   Status apply(const json& steps, json* result) {
     std::unique_lock<std::mutex> w(write_mu, std::try_to_lock);
-    if (!w.owns_lock()) return Status::busy("another action is still running; wait for it to finish");
+    if (!w.owns_lock())
+      return Status::busy("another action is still running; wait for it to finish");
     std::string text;
     json resolved;
     {
@@ -287,22 +329,27 @@ struct EditorServer::Impl {
     const uint64_t before = preview->version();
     RunReport report;
     cancel = false;
-    const Status s = run_editor_job("<editor>", text, true, "applying " + std::to_string(steps.size()) + " step(s)", &report);
+    const Status s = run_editor_job(
+        "<editor>", text, true, "applying " + std::to_string(steps.size()) + " step(s)", &report);
     HV_RETURN_IF_ERROR(preview->reopen());
-    if (cancel.exchange(false)) {  // what committed before the cancel is taken back: the store as it was
+    if (cancel.exchange(
+            false)) {  // what committed before the cancel is taken back: the store as it was
       if (preview->version() != before) {
         RevertResult r;
         HV_RETURN_IF_ERROR(revert_store(Env::posix(), opt.store, before, &r));
         HV_RETURN_IF_ERROR(preview->reopen());
       }
-      return Status::busy("cancelled: the store reads as it did before (version " + std::to_string(before) + ")");
+      return Status::busy("cancelled: the store reads as it did before (version " +
+                          std::to_string(before) + ")");
     }
     if (!s.is_ok()) return s;
     const uint64_t after = preview->version();
     json details = json::array();
     for (const StepReport& r : report.steps) {
-      details.push_back({{"op", r.op}, {"seconds", r.seconds},
-                         {"details", r.details.empty() ? json() : json::parse(r.details, nullptr, false)}});
+      details.push_back(
+          {{"op", r.op},
+           {"seconds", r.seconds},
+           {"details", r.details.empty() ? json() : json::parse(r.details, nullptr, false)}});
     }
     {
       std::lock_guard<std::mutex> lock(job_mu);
@@ -316,7 +363,8 @@ struct EditorServer::Impl {
   // in the job.
   Status render(const json& step, json* result) {
     std::unique_lock<std::mutex> w(write_mu, std::try_to_lock);
-    if (!w.owns_lock()) return Status::busy("another action is still running; wait for it to finish");
+    if (!w.owns_lock())
+      return Status::busy("another action is still running; wait for it to finish");
     std::string text;
     json resolved;
     {
@@ -325,9 +373,11 @@ struct EditorServer::Impl {
     }
     RunReport report;
     cancel = false;
-    const Status s = run_editor_job("<render>", text, false, "rendering " + resolved["options"]["output"].get<std::string>(),
-                                    &report);
-    if (cancel.exchange(false)) return Status::busy("cancelled: the frames rendered so far are kept");
+    const Status s =
+        run_editor_job("<render>", text, false,
+                       "rendering " + resolved["options"]["output"].get<std::string>(), &report);
+    if (cancel.exchange(false))
+      return Status::busy("cancelled: the frames rendered so far are kept");
     HV_RETURN_IF_ERROR(s);
     json outputs = json::array();
     for (const StepReport& r : report.steps) {
@@ -346,7 +396,8 @@ struct EditorServer::Impl {
 
   Status undo_redo(bool undo, json* result) {
     std::unique_lock<std::mutex> w(write_mu, std::try_to_lock);
-    if (!w.owns_lock()) return Status::busy("another action is still running; wait for it to finish");
+    if (!w.owns_lock())
+      return Status::busy("another action is still running; wait for it to finish");
     uint64_t to = 0;
     {
       std::lock_guard<std::mutex> lock(job_mu);
@@ -360,8 +411,10 @@ struct EditorServer::Impl {
     HV_RETURN_IF_ERROR(preview->reopen());
     {
       std::lock_guard<std::mutex> lock(job_mu);
-      if (undo) job->undone();
-      else job->redone();
+      if (undo)
+        job->undone();
+      else
+        job->redone();
     }
     *result = json{{"version", r.version}, {"reads_as", to}};
     return Status::ok();
@@ -369,20 +422,24 @@ struct EditorServer::Impl {
 
   void routes() {
     http.set_payload_max_length(opt.max_body_bytes);
-    http.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) { return guard(req, res); });
+    http.set_pre_routing_handler(
+        [this](const httplib::Request& req, httplib::Response& res) { return guard(req, res); });
     for (const PageFile* f = page_files(); f->name; ++f) {
-      const std::string path = std::string("/") + (std::string(f->name) == "index.html" ? "" : f->name);
+      const std::string path =
+          std::string("/") + (std::string(f->name) == "index.html" ? "" : f->name);
       http.Get(path, [this, f](const httplib::Request&, httplib::Response& res) {
         std::string text = f->text;
         for (size_t p = text.find("@TOKEN@"); p != std::string::npos; p = text.find("@TOKEN@", p)) {
           text.replace(p, 7, opt.token);
         }
         res.set_header("Cache-Control", "no-store");
-        res.set_header("Content-Security-Policy", "default-src 'self'; img-src 'self' blob:; style-src 'self'");
+        res.set_header("Content-Security-Policy",
+                       "default-src 'self'; img-src 'self' blob:; style-src 'self'");
         res.set_content(text, f->type);
       });
     }
-    http.Get("/api/state", [this](const httplib::Request&, httplib::Response& res) { send_json(res, state()); });
+    http.Get("/api/state",
+             [this](const httplib::Request&, httplib::Response& res) { send_json(res, state()); });
     http.Get("/api/ops", [](const httplib::Request&, httplib::Response& res) {
       res.set_content(operators_json(), "application/json");
     });
@@ -394,7 +451,8 @@ struct EditorServer::Impl {
       std::lock_guard<std::mutex> lock(progress_mu);
       send_json(res, progress);
     });
-    http.Get("/api/events", [this](const httplib::Request&, httplib::Response& res) { event_stream(res); });
+    http.Get("/api/events",
+             [this](const httplib::Request&, httplib::Response& res) { event_stream(res); });
     http.Post("/api/view", [this](const httplib::Request& req, httplib::Response& res) {
       json b;
       Status s = body_of(req, {"frame", "view", "mode", "selection", "draft"}, &b);
@@ -404,22 +462,31 @@ struct EditorServer::Impl {
       std::string selection;
       if (s.is_ok()) s = view_from_json(b.value("view", json()), &view);
       if (s.is_ok()) {
-        if (!b.contains("frame") || !b["frame"].is_number_integer()) s = Status::invalid_argument("'frame' must be an integer");
-        else frame = b["frame"].get<int>();
+        if (!b.contains("frame") || !b["frame"].is_number_integer())
+          s = Status::invalid_argument("'frame' must be an integer");
+        else
+          frame = b["frame"].get<int>();
       }
-      if (s.is_ok() && b.contains("mode") && (!b["mode"].is_string() || !view_mode_named(b["mode"].get<std::string>(), &mode))) {
+      if (s.is_ok() && b.contains("mode") &&
+          (!b["mode"].is_string() || !view_mode_named(b["mode"].get<std::string>(), &mode))) {
         s = Status::invalid_argument("'mode' must be plain, selection, mask, depth or ids");
       }
       if (s.is_ok() && b.contains("selection")) {
-        if (!b["selection"].is_string()) s = Status::invalid_argument("'selection' must be a string");
-        else selection = b["selection"].get<std::string>();
+        if (!b["selection"].is_string())
+          s = Status::invalid_argument("'selection' must be a string");
+        else
+          selection = b["selection"].get<std::string>();
       }
       std::string png;
       double seconds = 0;
       // A draft while the camera moves: from about opt.draft_samples of the frame's samples.
-      const bool draft = s.is_ok() && b.contains("draft") && b["draft"].is_boolean() && b["draft"].get<bool>();
-      if (s.is_ok() && b.contains("draft") && !b["draft"].is_boolean()) s = Status::invalid_argument("'draft' must be true or false");
-      if (s.is_ok()) s = preview->render_png(view, frame, mode, selection, &png, &seconds, draft ? opt.draft_samples : 0);
+      const bool draft =
+          s.is_ok() && b.contains("draft") && b["draft"].is_boolean() && b["draft"].get<bool>();
+      if (s.is_ok() && b.contains("draft") && !b["draft"].is_boolean())
+        s = Status::invalid_argument("'draft' must be true or false");
+      if (s.is_ok())
+        s = preview->render_png(view, frame, mode, selection, &png, &seconds,
+                                draft ? opt.draft_samples : 0);
       if (!s.is_ok()) return send_error(res, s);
       send_png(res, png, seconds);
     });
@@ -441,7 +508,8 @@ struct EditorServer::Impl {
       if (s.is_ok()) {
         json step = b["step"];
         step.erase("comment");
-        s = preview->render_edit_preview_png(view, b["frame"].get<int>(), step_toml(step), &png, &seconds);
+        s = preview->render_edit_preview_png(view, b["frame"].get<int>(), step_toml(step), &png,
+                                             &seconds);
       }
       if (!s.is_ok()) return send_error(res, s);
       send_png(res, png, seconds);
@@ -458,19 +526,24 @@ struct EditorServer::Impl {
         try {
           const json& l = b.at("slice");
           for (const auto& [k, v] : l.items()) {
-            if (k != "camera" && k != "from" && k != "to" && k != "thickness" && k != "time_scale") {
-              throw std::runtime_error("slice: unknown key '" + k + "' (camera, from, to, thickness, time_scale)");
+            if (k != "camera" && k != "from" && k != "to" && k != "thickness" &&
+                k != "time_scale") {
+              throw std::runtime_error("slice: unknown key '" + k +
+                                       "' (camera, from, to, thickness, time_scale)");
             }
           }
           line.camera = l.at("camera").get<std::string>();
-          const auto from = l.at("from").get<std::vector<double>>(), to = l.at("to").get<std::vector<double>>();
-          if (from.size() != 2 || to.size() != 2) throw std::runtime_error("slice: from and to are [column, row]");
+          const auto from = l.at("from").get<std::vector<double>>(),
+                     to = l.at("to").get<std::vector<double>>();
+          if (from.size() != 2 || to.size() != 2)
+            throw std::runtime_error("slice: from and to are [column, row]");
           line.from[0] = from[0], line.from[1] = from[1], line.to[0] = to[0], line.to[1] = to[1];
           line.thickness = l.value("thickness", line.thickness);
           line.time_scale = l.value("time_scale", line.time_scale);
           w = b.at("width").get<int>();
           h = b.at("height").get<int>();
-          if (w < 1 || h < 1 || w > 8192 || h > 8192) throw std::runtime_error("width and height must be 1 to 8192");
+          if (w < 1 || h < 1 || w > 8192 || h > 8192)
+            throw std::runtime_error("width and height must be 1 to 8192");
           if (b.contains("mode") && !view_mode_named(b["mode"].get<std::string>(), &mode)) {
             throw std::runtime_error("'mode' must be plain, selection, mask, depth or ids");
           }
@@ -481,13 +554,15 @@ struct EditorServer::Impl {
       }
       std::string png;
       double seconds = 0;
-      if (s.is_ok()) s = preview->render_line_slice_png(line, w, h, mode, selection, &png, &seconds);
+      if (s.is_ok())
+        s = preview->render_line_slice_png(line, w, h, mode, selection, &png, &seconds);
       if (!s.is_ok()) return send_error(res, s);
       send_png(res, png, seconds);
     });
     // An action that changes the store or the job: its body's one key, its result and the
     // state after it.
-    auto action = [this](const char* path, const char* key, Status (Impl::*run)(const json&, json*)) {
+    auto action = [this](const char* path, const char* key,
+                         Status (Impl::*run)(const json&, json*)) {
       http.Post(path, [this, key, run](const httplib::Request& req, httplib::Response& res) {
         json b, out;
         Status s = body_of(req, {key}, &b);
@@ -509,14 +584,15 @@ struct EditorServer::Impl {
       send_json(res, json{{"cancelling", running}});
     });
     for (const bool undo : {true, false}) {
-      http.Post(undo ? "/api/undo" : "/api/redo", [this, undo](const httplib::Request& req, httplib::Response& res) {
-        json b, out;
-        Status s = body_of(req, {}, &b);
-        if (s.is_ok()) s = undo_redo(undo, &out);
-        if (!s.is_ok()) return send_error(res, s);
-        out["state"] = state();
-        send_json(res, out);
-      });
+      http.Post(undo ? "/api/undo" : "/api/redo",
+                [this, undo](const httplib::Request& req, httplib::Response& res) {
+                  json b, out;
+                  Status s = body_of(req, {}, &b);
+                  if (s.is_ok()) s = undo_redo(undo, &out);
+                  if (!s.is_ok()) return send_error(res, s);
+                  out["state"] = state();
+                  send_json(res, out);
+                });
     }
     http.Post("/api/save", [this](const httplib::Request& req, httplib::Response& res) {
       json b;
@@ -528,17 +604,18 @@ struct EditorServer::Impl {
       if (!s.is_ok()) return send_error(res, s);
       send_json(res, json{{"saved", job->path()}});
     });
-    http.set_exception_handler([](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
-      Status s = Status::io_error("internal error");
-      try {
-        std::rethrow_exception(ep);
-      } catch (const std::bad_alloc&) {
-        s = Status::out_of_memory("the request");
-      } catch (const std::exception& e) {
-        s = Status::io_error(std::string("internal error: ") + e.what());
-      }
-      send_error(res, s);
-    });
+    http.set_exception_handler(
+        [](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
+          Status s = Status::io_error("internal error");
+          try {
+            std::rethrow_exception(ep);
+          } catch (const std::bad_alloc&) {
+            s = Status::out_of_memory("the request");
+          } catch (const std::exception& e) {
+            s = Status::io_error(std::string("internal error: ") + e.what());
+          }
+          send_error(res, s);
+        });
   }
 };
 
@@ -558,9 +635,11 @@ Status EditorServer::create(const ServeOptions& options, std::unique_ptr<EditorS
   // --mem: the views hold up to three eighths (an eighth each for their tile cache, the
   // frame they show and its overlay copy) and the image; an Apply or a render runs under
   // half, as hv run --mem would.
-  HV_RETURN_IF_ERROR(Preview::open(m.opt.store, m.opt.mem_bytes / 8, m.opt.mem_bytes / 8, &m.preview));
+  HV_RETURN_IF_ERROR(
+      Preview::open(m.opt.store, m.opt.mem_bytes / 8, m.opt.mem_bytes / 8, &m.preview));
   std::filesystem::path job_path(m.opt.job);
-  const std::string views = (job_path.parent_path() / (job_path.stem().string() + "-views")).string();
+  const std::string views =
+      (job_path.parent_path() / (job_path.stem().string() + "-views")).string();
   m.job = std::make_unique<EditorJob>(m.opt.store, m.opt.job, views);
   if (m.opt.job_exists) HV_RETURN_IF_ERROR(m.job->load(m.opt.job));
   char tmpl[] = "/tmp/hv-serve-XXXXXX";
@@ -588,7 +667,8 @@ Status EditorServer::bind(int* port) {
 }
 
 std::string EditorServer::url() const {
-  const std::string host = impl_->opt.bind == "0.0.0.0" || impl_->opt.bind == "::" ? "127.0.0.1" : impl_->opt.bind;
+  const std::string host =
+      impl_->opt.bind == "0.0.0.0" || impl_->opt.bind == "::" ? "127.0.0.1" : impl_->opt.bind;
   return "http://" + (host.find(':') != std::string::npos ? "[" + host + "]" : host) + ":" +
          std::to_string(impl_->port) + "/?token=" + impl_->opt.token;
 }

@@ -20,16 +20,16 @@
 namespace hv {
 
 struct ServeOptions {
-  std::string store;              // the store folder
-  std::string job;                // the editor's job file ("" = STORE's folder/STORE-NAME-edit.toml)
-  bool job_exists = false;        // open the job's steps (--job), else start a new job there
+  std::string store;        // the store folder
+  std::string job;          // the editor's job file ("" = STORE's folder/STORE-NAME-edit.toml)
+  bool job_exists = false;  // open the job's steps (--job), else start a new job there
   std::string bind = "127.0.0.1";
   // Other names the page may be reached by (Host headers), e.g. the machine's name when
   // bound to 0.0.0.0 (then its host name is allowed too); loopback names always are.
   std::vector<std::string> allow_hosts;
-  int port = 0;                   // 0: a free port
+  int port = 0;  // 0: a free port
   size_t mem_bytes = size_t{1} << 30;
-  std::string token;              // "" = a random one
+  std::string token;  // "" = a random one
   size_t max_body_bytes = size_t{4} << 20;
   // A view asked for as a draft (while the camera moves) splats at most about this many
   // of the frame's samples: 300,000 keep a drag of the MSR footage near 55 ms.

@@ -10,10 +10,12 @@ namespace hv {
 
 Status revert_store(Env* env, const std::string& path, uint64_t to, RevertResult* out) {
   std::unique_ptr<Store> store;
-  HV_RETURN_IF_ERROR(Store::open(env ? env : Env::posix(), path, OpenMode::kWriter, 1 << 20, &store));
+  HV_RETURN_IF_ERROR(
+      Store::open(env ? env : Env::posix(), path, OpenMode::kWriter, 1 << 20, &store));
   if (store->pending_txn()) {
-    return Status::busy(path + ": an unfinished '" + store->pending_txn()->kind +
-                        "' transaction is pending; finish it (hv run --resume, hv ingest) or discard it first");
+    return Status::busy(
+        path + ": an unfinished '" + store->pending_txn()->kind +
+        "' transaction is pending; finish it (hv run --resume, hv ingest) or discard it first");
   }
   const uint64_t from = store->version();
   Store::Txn txn;  // aborted unless committed

@@ -1,12 +1,13 @@
 // Job file parsing and validation (docs/format/job.md). Every user error names
 // file:line:col (after pbrt-v4's FileLoc / ReportUnused).
+#include <toml++/toml.h>
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iostream>
 #include <set>
 #include <sstream>
-#include <toml++/toml.h>
 
 #include "ingest/capture.h"
 #include "jobs/job.h"
@@ -43,8 +44,8 @@ Status parse_toml(const std::string& file, const std::string& text, toml::table*
   return Status::ok();
 }
 
-Status convert(const std::string& file, const OptionSpec& spec, const toml::node& n, const std::string& what,
-               OptionValue* v) {
+Status convert(const std::string& file, const OptionSpec& spec, const toml::node& n,
+               const std::string& what, OptionValue* v) {
   const FileLoc at = loc_of(file, n.source());
   v->loc = at;
   v->set = true;
@@ -73,11 +74,12 @@ Status convert(const std::string& file, const OptionSpec& spec, const toml::node
       return bad("a number");
     case OptionType::kString:
       if (auto s = n.value_exact<std::string>()) {
-        if (!spec.choices.empty() && std::find(spec.choices.begin(), spec.choices.end(), *s) == spec.choices.end()) {
+        if (!spec.choices.empty() &&
+            std::find(spec.choices.begin(), spec.choices.end(), *s) == spec.choices.end()) {
           std::string list;
           for (const std::string& c : spec.choices) list += (list.empty() ? "'" : ", '") + c + "'";
           return error(at, what + " must be one of " + list + ", not '" + *s + "'" +
-                                                     suggest(*s, spec.choices));
+                               suggest(*s, spec.choices));
         }
         v->s = *s;
         return Status::ok();
@@ -85,8 +87,9 @@ Status convert(const std::string& file, const OptionSpec& spec, const toml::node
       return bad("a string");
     case OptionType::kVector: {
       const toml::array* a = n.as_array();
-      const std::string need = spec.vector_size ? "an array of " + std::to_string(spec.vector_size) + " numbers"
-                                                : "an array of numbers";
+      const std::string need = spec.vector_size
+                                   ? "an array of " + std::to_string(spec.vector_size) + " numbers"
+                                   : "an array of numbers";
       if (!a || (spec.vector_size && a->size() != spec.vector_size)) return bad(need);
       v->v.clear();
       for (const toml::node& e : *a) {
@@ -103,32 +106,39 @@ Status convert(const std::string& file, const OptionSpec& spec, const toml::node
       for (const toml::node& e : *a) {
         const toml::table* t = e.as_table();
         const FileLoc kat = loc_of(file, e.source());
-        if (!t) return error(kat, what + ": each keyframe must be a table {frame, position, look_at}");
+        if (!t)
+          return error(kat, what + ": each keyframe must be a table {frame, position, look_at}");
         JobKeyframe k;
         for (const auto& [key, val] : *t) {
           const std::string name(key.str());
           if (name == "frame") {
             auto f = val.value<double>();
-            if (!f || !std::isfinite(*f)) return error(loc_of(file, val.source()), what + ".frame must be a finite number");
+            if (!f || !std::isfinite(*f))
+              return error(loc_of(file, val.source()), what + ".frame must be a finite number");
             k.frame = *f;
           } else if (name == "position" || name == "look_at") {
             const toml::array* p = val.as_array();
             std::vector<double>& dst = name == "position" ? k.position : k.look_at;
-            if (!p || p->size() != 3) return error(loc_of(file, val.source()), what + "." + name + " must be [x, y, z]");
+            if (!p || p->size() != 3)
+              return error(loc_of(file, val.source()), what + "." + name + " must be [x, y, z]");
             for (const toml::node& c : *p) {
               auto d = c.value<double>();
-              if (!d || !std::isfinite(*d)) return error(loc_of(file, c.source()), what + "." + name + " must be [x, y, z]");
+              if (!d || !std::isfinite(*d))
+                return error(loc_of(file, c.source()), what + "." + name + " must be [x, y, z]");
               dst.push_back(*d);
             }
           } else {
-            return error(loc_of(file, key.source()), "unknown key '" + name + "' in a keyframe" +
-                                                         suggest(name, {"frame", "position", "look_at"}));
+            return error(loc_of(file, key.source()),
+                         "unknown key '" + name + "' in a keyframe" +
+                             suggest(name, {"frame", "position", "look_at"}));
           }
         }
-        if (k.position.empty() || k.look_at.empty()) return error(kat, what + ": a keyframe needs position and look_at");
+        if (k.position.empty() || k.look_at.empty())
+          return error(kat, what + ": a keyframe needs position and look_at");
         v->keys.push_back(k);
       }
-      std::sort(v->keys.begin(), v->keys.end(), [](const auto& a, const auto& b) { return a.frame < b.frame; });
+      std::sort(v->keys.begin(), v->keys.end(),
+                [](const auto& a, const auto& b) { return a.frame < b.frame; });
       return Status::ok();
     }
     case OptionType::kStrokes: {
@@ -141,7 +151,8 @@ Status convert(const std::string& file, const OptionSpec& spec, const toml::node
         k.loc = loc_of(file, e.source());
         // "... option 'object_strokes'" -> "... option 'object_strokes[2]'"
         std::string item = what;
-        item.insert(item.size() - (item.back() == '\'' ? 1 : 0), "[" + std::to_string(v->strokes.size()) + "]");
+        item.insert(item.size() - (item.back() == '\'' ? 1 : 0),
+                    "[" + std::to_string(v->strokes.size()) + "]");
         if (!t) return error(k.loc, item + ": must be a table {camera or view, frame, points}");
         for (const auto& [key, val] : *t) {
           const std::string name(key.str());
@@ -153,8 +164,9 @@ Status convert(const std::string& file, const OptionSpec& spec, const toml::node
           } else if (name == "view" || name == "frame") {
             auto i = val.value_exact<int64_t>();
             if (!i || *i < (name == "view" ? 1 : 0) || *i > kMaxJobInt) {
-              return error(vat, item + ": " + name + (name == "view" ? " must be a step number (1, 2, ...)"
-                                                                     : " must be a frame number (>= 0)"));
+              return error(vat, item + ": " + name +
+                                    (name == "view" ? " must be a step number (1, 2, ...)"
+                                                    : " must be a frame number (>= 0)"));
             }
             (name == "view" ? k.view : k.frame) = *i;
           } else if (name == "points") {
@@ -164,16 +176,21 @@ Status convert(const std::string& file, const OptionSpec& spec, const toml::node
             }
             for (const toml::node& c : *p) {
               auto d = c.value<double>();
-              if (!d || !std::isfinite(*d)) return error(loc_of(file, c.source()), item + ": points must be numbers");
+              if (!d || !std::isfinite(*d))
+                return error(loc_of(file, c.source()), item + ": points must be numbers");
               k.points.push_back(*d);
             }
           } else {
-            return error(loc_of(file, key.source()), "unknown key '" + name + "' in " + item +
-                                                         suggest(name, {"camera", "view", "frame", "points"}));
+            return error(loc_of(file, key.source()),
+                         "unknown key '" + name + "' in " + item +
+                             suggest(name, {"camera", "view", "frame", "points"}));
           }
         }
         if (k.camera.empty() == (k.view == 0)) {
-          return error(k.loc, item + ": needs camera = \"<capture camera>\" or view = <render step number>, not both");
+          return error(
+              k.loc,
+              item +
+                  ": needs camera = \"<capture camera>\" or view = <render step number>, not both");
         }
         if (k.points.empty()) return error(k.loc, item + ": needs points = [x, y, ...]");
         v->strokes.push_back(std::move(k));
@@ -190,7 +207,9 @@ Status default_value(const std::string& op, const OptionSpec& spec, OptionValue*
   *v = OptionValue();
   v->type = spec.type;
   if (spec.default_text.empty()) return Status::ok();
-  const std::string text = "v = " + (spec.type == OptionType::kString ? "\"" + spec.default_text + "\"" : spec.default_text);
+  const std::string text =
+      "v = " +
+      (spec.type == OptionType::kString ? "\"" + spec.default_text + "\"" : spec.default_text);
   Status s;
   try {
     toml::table t = toml::parse(text);
@@ -199,7 +218,8 @@ Status default_value(const std::string& op, const OptionSpec& spec, OptionValue*
     s = Status::invalid_argument(std::string(e.description()));
   }
   v->set = false;
-  return s.with_context(op + "'s declared default for '" + spec.name + "' (" + spec.default_text + ")");
+  return s.with_context(op + "'s declared default for '" + spec.name + "' (" + spec.default_text +
+                        ")");
 }
 
 }  // namespace
@@ -225,10 +245,12 @@ double JobStep::number(const std::string& name) const {
 std::string JobStep::where(const std::string& option) const {
   auto it = options.find(option);
   const FileLoc& l = (it != options.end() && it->second.set) ? it->second.loc : loc;
-  return l.to_string() + ": step " + std::to_string(index + 1) + " (" + op + ") option '" + option + "'";
+  return l.to_string() + ": step " + std::to_string(index + 1) + " (" + op + ") option '" + option +
+         "'";
 }
 
-Status parse_job(const std::string& file, const std::map<std::string, std::string>& cli_vars, Job* out) {
+Status parse_job(const std::string& file, const std::map<std::string, std::string>& cli_vars,
+                 Job* out) {
   std::stringstream ss;
   if (file == "-") {  // a job piped in: named <stdin> in messages
     ss << std::cin.rdbuf();
@@ -240,9 +262,8 @@ Status parse_job(const std::string& file, const std::map<std::string, std::strin
   return parse_job_text(file == "-" ? "<stdin>" : file, ss.str(), cli_vars, out);
 }
 
-Status parse_job_text(const std::string& path, const std::string& raw, const std::map<std::string, std::string>& cli_vars,
-                      Job* out) {
-
+Status parse_job_text(const std::string& path, const std::string& raw,
+                      const std::map<std::string, std::string>& cli_vars, Job* out) {
   // Pass 1: the [vars] table alone (its values may use other variables), then the whole
   // text with every variable substituted, TOML-aware (jobs/src/substitute.h).
   std::map<std::string, std::string> vars;
@@ -276,8 +297,8 @@ Status parse_job_text(const std::string& path, const std::string& raw, const std
     if (declared.count(k) || used.count(k)) continue;
     std::vector<std::string> known(declared.begin(), declared.end());
     known.insert(known.end(), used.begin(), used.end());
-    return Status::invalid_argument("--set " + k + ": " + path + " has no variable '" + k + "'" + suggest(k, known) +
-                                    (known.empty() ? " (it uses none)" : ""));
+    return Status::invalid_argument("--set " + k + ": " + path + " has no variable '" + k + "'" +
+                                    suggest(k, known) + (known.empty() ? " (it uses none)" : ""));
   }
   toml::table root;
   HV_RETURN_IF_ERROR(parse_toml(path, job.text, &root));
@@ -285,7 +306,8 @@ Status parse_job_text(const std::string& path, const std::string& raw, const std
   for (const auto& [k, v] : root) {
     const std::string key(k.str());
     if (key != "job" && key != "vars" && key != "step") {
-      return error(loc_of(path, k.source()), "unknown table '" + key + "'" + suggest(key, {"job", "vars", "step"}));
+      return error(loc_of(path, k.source()),
+                   "unknown table '" + key + "'" + suggest(key, {"job", "vars", "step"}));
     }
   }
   const toml::table* jt = root["job"].as_table();
@@ -302,19 +324,22 @@ Status parse_job_text(const std::string& path, const std::string& raw, const std
       auto fa = a && a->size() == 2 ? (*a)[0].value_exact<int64_t>() : std::optional<int64_t>();
       auto fb = a && a->size() == 2 ? (*a)[1].value_exact<int64_t>() : std::optional<int64_t>();
       if (!fa || !fb || *fa < 0 || *fb < *fa || *fb > kMaxJobInt) {
-        return error(at, "job.frames must be [first, last] integers with 0 <= first <= last <= 1e9");
+        return error(at,
+                     "job.frames must be [first, last] integers with 0 <= first <= last <= 1e9");
       }
       job.first_frame = static_cast<int>(*fa);
       job.last_frame = static_cast<int>(*fb);
       job.frames_loc = at;
     } else {
-      return error(loc_of(path, k.source()), "unknown key 'job." + key + "'" + suggest(key, {"store", "capture", "frames"}));
+      return error(loc_of(path, k.source()),
+                   "unknown key 'job." + key + "'" + suggest(key, {"store", "capture", "frames"}));
     }
   }
   if (job.store.empty()) return error(loc_of(path, jt->source()), "job.store is required");
 
   const toml::array* steps = root["step"].as_array();
-  if (!steps || steps->empty()) return error(FileLoc{path, 1, 1}, "no [[step]] tables: a job needs at least one step");
+  if (!steps || steps->empty())
+    return error(FileLoc{path, 1, 1}, "no [[step]] tables: a job needs at least one step");
   bool have_slice = false;
   for (const toml::node& sn : *steps) {
     const toml::table* st = sn.as_table();
@@ -324,35 +349,45 @@ Status parse_job_text(const std::string& path, const std::string& raw, const std
     if (!st) return error(step.loc, "each [[step]] must be a table");
     const toml::node* opn = st->get("op");
     auto opname = opn ? opn->value_exact<std::string>() : std::optional<std::string>();
-    if (!opname) return error(step.loc, "step " + std::to_string(step.index + 1) + " needs op = \"<operator>\"");
+    if (!opname)
+      return error(step.loc,
+                   "step " + std::to_string(step.index + 1) + " needs op = \"<operator>\"");
     const OperatorSpec* spec = find_operator(*opname);
     if (!spec) {
       std::vector<std::string> names;
       for (const OperatorSpec& o : operator_registry()) names.push_back(o.name);
-      return error(loc_of(path, opn->source()), "unknown operator '" + *opname + "'" + suggest(*opname, names) +
-                                                    " (hv ops lists them)");
+      return error(
+          loc_of(path, opn->source()),
+          "unknown operator '" + *opname + "'" + suggest(*opname, names) + " (hv ops lists them)");
     }
     step.op = spec->name;
-    for (const OptionSpec& o : spec->options) HV_RETURN_IF_ERROR(default_value(spec->name, o, &step.options[o.name]));
+    for (const OptionSpec& o : spec->options)
+      HV_RETURN_IF_ERROR(default_value(spec->name, o, &step.options[o.name]));
     std::vector<std::string> names;
     for (const OptionSpec& o : spec->options) names.push_back(o.name);
     for (const auto& [k, v] : *st) {
       const std::string key(k.str());
       if (key == "op") continue;
-      auto it = std::find_if(spec->options.begin(), spec->options.end(), [&](const OptionSpec& o) { return o.name == key; });
+      auto it = std::find_if(spec->options.begin(), spec->options.end(),
+                             [&](const OptionSpec& o) { return o.name == key; });
       if (it == spec->options.end()) {
-        return error(loc_of(path, k.source()), "step " + std::to_string(step.index + 1) + " (" + step.op +
-                                                   "): unknown option '" + key + "'" + suggest(key, names));
+        return error(loc_of(path, k.source()), "step " + std::to_string(step.index + 1) + " (" +
+                                                   step.op + "): unknown option '" + key + "'" +
+                                                   suggest(key, names));
       }
-      HV_RETURN_IF_ERROR(convert(path, *it, v, "step " + std::to_string(step.index + 1) + " (" + step.op +
-                                                   ") option '" + key + "'", &step.options[key]));
+      HV_RETURN_IF_ERROR(convert(
+          path, *it, v,
+          "step " + std::to_string(step.index + 1) + " (" + step.op + ") option '" + key + "'",
+          &step.options[key]));
     }
     for (const OptionSpec& o : spec->options) {
       if (o.required && !step.options[o.name].set) {
-        return error(step.loc, "step " + std::to_string(step.index + 1) + " (" + step.op + ") needs option '" + o.name + "'");
+        return error(step.loc, "step " + std::to_string(step.index + 1) + " (" + step.op +
+                                   ") needs option '" + o.name + "'");
       }
     }
-    if (step.options.count("output")) HV_RETURN_IF_ERROR(check_frame_pattern(step.text("output"), step.where("output")));
+    if (step.options.count("output"))
+      HV_RETURN_IF_ERROR(check_frame_pattern(step.text("output"), step.where("output")));
     // Step-level semantics that need no store; a per-frame step works on a slice.
     const Operator* op = find_operator_impl(step.op);
     if (op->phase() == OperatorPhase::kSlice) have_slice = true;

@@ -21,7 +21,8 @@ size_t whole_lines(const std::string& text) {
 
 }  // namespace
 
-std::string Journal::stem(const std::string& job_path, const std::string& job_text, const std::string& variant) {
+std::string Journal::stem(const std::string& job_path, const std::string& job_text,
+                          const std::string& variant) {
   if (job_path == "<stdin>") return "hv-stdin-" + fnv1a_hex(job_text).substr(0, 8);
   return job_path + (variant.empty() ? "" : "." + fnv1a_hex(variant).substr(0, 8));
 }
@@ -30,7 +31,9 @@ std::string Journal::shard_path(const std::string& stem, int shard, int shards) 
   return stem + ".shard-" + std::to_string(shard) + "-of-" + std::to_string(shards) + ".journal";
 }
 
-std::string Journal::Lines::run_id() const { return run.rfind(kRunTag, 0) == 0 ? run.substr(kRunTag.size()) : ""; }
+std::string Journal::Lines::run_id() const {
+  return run.rfind(kRunTag, 0) == 0 ? run.substr(kRunTag.size()) : "";
+}
 
 Status Journal::read(Env* env, const std::string& path, Lines* out) {
   std::string text;
@@ -45,7 +48,8 @@ Status Journal::read(Env* env, const std::string& path, Lines* out) {
   return Status::ok();
 }
 
-Status Journal::begin(Env* env, const std::string& path, bool continue_existing, const std::string& seed) {
+Status Journal::begin(Env* env, const std::string& path, bool continue_existing,
+                      const std::string& seed) {
   path_ = path;
   std::string text;
   if (continue_existing && env->file_exists(path)) HV_RETURN_IF_ERROR(env->read_file(path, &text));
@@ -60,8 +64,10 @@ Status Journal::begin(Env* env, const std::string& path, bool continue_existing,
     std::string line;
     std::getline(in, line);
     if (line.rfind(kRunTag, 0) != 0 || line.size() == kRunTag.size()) {
-      return Status::invalid_argument(path + ": not a journal of this hv (its first line should name the run); "
-                                      "run without --resume to start over");
+      return Status::invalid_argument(
+          path +
+          ": not a journal of this hv (its first line should name the run); "
+          "run without --resume to start over");
     }
     run_id_ = line.substr(kRunTag.size());
     while (std::getline(in, line)) lines_.push_back(line);
@@ -69,8 +75,8 @@ Status Journal::begin(Env* env, const std::string& path, bool continue_existing,
     return env->new_writable_file(path, true, &file_);
   }
   run_id_ = fnv1a_hex(seed + "|" + path + "|" +
-                      std::to_string(std::chrono::system_clock::now().time_since_epoch().count()) + "|" +
-                      std::to_string(::getpid()));
+                      std::to_string(std::chrono::system_clock::now().time_since_epoch().count()) +
+                      "|" + std::to_string(::getpid()));
   HV_RETURN_IF_ERROR(env->new_writable_file(path, false, &file_));
   HV_RETURN_IF_ERROR(file_->append(kRunTag + run_id_ + "\n"));
   return file_->sync();
@@ -79,7 +85,8 @@ Status Journal::begin(Env* env, const std::string& path, bool continue_existing,
 Status Journal::open(const std::string& header, std::set<std::string>* done) {
   if (resumed_ && !lines_.empty()) {
     if (lines_[0] != header) {
-      return Status::invalid_argument(path_ + ": this journal belongs to another version of the job or "
+      return Status::invalid_argument(path_ +
+                                      ": this journal belongs to another version of the job or "
                                       "the store; run without --resume to start over");
     }
     for (size_t i = 1; i < lines_.size(); ++i) {

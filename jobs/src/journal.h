@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "store/env.h"
 #include "store/base/status.h"
+#include "store/env.h"
 
 namespace hv {
 
@@ -20,7 +20,8 @@ class Journal {
  public:
   // JOB[.VARIANT]: the default journals' stem, VARIANT a hash of the --set values. A job
   // piped in ("<stdin>") is named by its text, which holds those values already.
-  static std::string stem(const std::string& job_path, const std::string& job_text, const std::string& variant);
+  static std::string stem(const std::string& job_path, const std::string& job_text,
+                          const std::string& variant);
   // Shard i/N's journal beside the job.
   static std::string shard_path(const std::string& stem, int shard, int shards);
 

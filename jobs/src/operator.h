@@ -44,22 +44,24 @@ struct CheckContext {
   int shards = 1;
   std::set<std::string> selections;  // the store's, plus those earlier steps make
   const JobStep* slice = nullptr;    // the slice step in force, if any
-  const std::vector<JobStep>* steps = nullptr;  // the whole job (a stroke painted on a render step's view)
+  const std::vector<JobStep>* steps =
+      nullptr;  // the whole job (a stroke painted on a render step's view)
 };
 
 // What a store-writing step gets: the store, open as its writer. The step writes its
 // change as one transaction (the runner has set the commit's note).
 struct WriteContext {
   Store* store = nullptr;
-  Env* env = nullptr;                // every other file the step touches (a clipboard store)
-  size_t cache_bytes = 0;            // the store's tile cache
-  size_t mem_bytes = 0;              // the job's whole budget (--mem)
+  Env* env = nullptr;      // every other file the step touches (a clipboard store)
+  size_t cache_bytes = 0;  // the store's tile cache
+  size_t mem_bytes = 0;    // the job's whole budget (--mem)
   const Capture* capture = nullptr;
-  int first = 0, last = 0;           // the job's frames
+  int first = 0, last = 0;                      // the job's frames
   const std::vector<JobStep>* steps = nullptr;  // the whole job
   // How far the step is (`phase` names the part: "reading", "cutting", "moving"), `done`
   // of `total` `unit`s; called serially (from one thread at a time). Empty: nobody listens.
-  std::function<void(const std::string& phase, long done, long total, const std::string& unit)> progress;
+  std::function<void(const std::string& phase, long done, long total, const std::string& unit)>
+      progress;
   // Whether the run was asked to stop (RunOptions::cancelled): a long step may ask it
   // between its parts and return Status::busy, having written nothing. Empty: never.
   std::function<bool()> cancelled;
@@ -68,13 +70,13 @@ struct WriteContext {
 // What a per-frame unit gets.
 struct UnitContext {
   const Store* store = nullptr;
-  Env* env = nullptr;                // where outputs are published
+  Env* env = nullptr;  // where outputs are published
   const Capture* capture = nullptr;
-  const JobStep* slice = nullptr;    // the slice step in force
-  bool per_frame_slice = true;       // the slice moves with the output frame
+  const JobStep* slice = nullptr;  // the slice step in force
+  bool per_frame_slice = true;     // the slice moves with the output frame
   int first = 0, last = 0;
-  int frame = 0;                     // this unit's output frame
-  UnitScratch* scratch = nullptr;    // the operator's own (new_scratch), kept across its units
+  int frame = 0;                   // this unit's output frame
+  UnitScratch* scratch = nullptr;  // the operator's own (new_scratch), kept across its units
   // Threads the unit may use for its own work: the run's, shared among the units in
   // flight (all of them when the budget lets one unit run at a time). Outputs do not
   // depend on it.
@@ -89,7 +91,7 @@ struct UnitResult {
 
 // What a step's after-frames work gets (e.g. encoding a video of the frames).
 struct FinishContext {
-  Env* env = nullptr;                // where outputs are published
+  Env* env = nullptr;  // where outputs are published
   const JobStep* slice = nullptr;
   bool per_frame_slice = true;
   int first = 0, last = 0;
@@ -134,7 +136,8 @@ class Operator {
   virtual size_t work_bytes_per_sample(const JobStep&) const { return 0; }
   // Working memory its units reuse (counted in work_bytes); null: none.
   virtual std::unique_ptr<UnitScratch> new_scratch() const { return nullptr; }
-  virtual Status run_unit(const JobStep&, const UnitContext&, const std::vector<SliceSample>&, UnitResult*) const {
+  virtual Status run_unit(const JobStep&, const UnitContext&, const std::vector<SliceSample>&,
+                          UnitResult*) const {
     return Status::invalid_argument("not a per-frame operator");
   }
   // kPerFrame: the files the unit at `frame` writes, and those after_frames writes (an
@@ -146,8 +149,8 @@ class Operator {
   // for strokes painted on its view (and any front end showing it): false for a step that
   // views through none, or through one known only from its slice (a render's "auto").
   // `capture` holds the job's capture cameras (null: none).
-  virtual bool view(const JobStep&, const Capture* /*capture*/, int /*first*/, int /*last*/, int /*frame*/,
-                    Camera* /*out*/) const {
+  virtual bool view(const JobStep&, const Capture* /*capture*/, int /*first*/, int /*last*/,
+                    int /*frame*/, Camera* /*out*/) const {
     return false;
   }
   // Whether view() answers for this step (checked before the capture is at hand).
@@ -155,7 +158,9 @@ class Operator {
   // The stores the step reads or writes besides the job's own (a paste's `from`).
   virtual std::vector<std::string> other_stores(const JobStep&) const { return {}; }
   // After every unit of the step succeeded (unsharded runs only).
-  virtual Status after_frames(const JobStep&, const FinishContext&, StepReport*) const { return Status::ok(); }
+  virtual Status after_frames(const JobStep&, const FinishContext&, StepReport*) const {
+    return Status::ok();
+  }
 
  protected:
   OperatorSpec spec_;

@@ -4,11 +4,10 @@
 // default, so each default is written once; read() fills a struct from a parsed step.
 
 #include <Eigen/Core>
-
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <cstdlib>
+#include <cstring>
 #include <functional>
 #include <string>
 #include <vector>
@@ -45,7 +44,8 @@ class OptionBinding {
                [=](const JobStep& s, Opts* o) { o->*field = s.flag(name); });
   }
   // A point or direction, [x, y, z].
-  OptionBinding& vec3(const std::string& name, Eigen::Vector3d Opts::*field, const std::string& help) {
+  OptionBinding& vec3(const std::string& name, Eigen::Vector3d Opts::*field,
+                      const std::string& help) {
     const Eigen::Vector3d d = Opts{}.*field;
     OptionSpec spec{name, OptionType::kVector,
                     "[" + shortest_number_text(d[0]) + ", " + shortest_number_text(d[1]) + ", " +
@@ -59,7 +59,8 @@ class OptionBinding {
   }
   // One of a few named values (the parser refuses any other name, suggesting the nearest).
   template <class E>
-  OptionBinding& choice(const std::string& name, E Opts::*field, const std::vector<std::pair<std::string, E>>& names,
+  OptionBinding& choice(const std::string& name, E Opts::*field,
+                        const std::vector<std::pair<std::string, E>>& names,
                         const std::string& help) {
     OptionSpec spec{name, OptionType::kString, "", help};
     for (const auto& [n, e] : names) {

@@ -21,11 +21,14 @@ std::string resolve(const std::string& path) {
 bool under(const std::string& path, const std::string& dir) {
   if (path == dir) return true;
   if (dir == "/") return true;
-  return path.size() > dir.size() && path.compare(0, dir.size(), dir) == 0 && path[dir.size()] == '/';
+  return path.size() > dir.size() && path.compare(0, dir.size(), dir) == 0 &&
+         path[dir.size()] == '/';
 }
 
 // A path in a message: at most 200 characters, so a huge name gives a short line.
-std::string shown(const std::string& path) { return path.size() <= 200 ? path : path.substr(0, 200) + "..."; }
+std::string shown(const std::string& path) {
+  return path.size() <= 200 ? path : path.substr(0, 200) + "...";
+}
 
 }  // namespace
 
@@ -40,7 +43,8 @@ std::string OutputPaths::resolved(const std::string& path) {
   const fs::path p(path);
   const std::string parent = p.parent_path().string();
   auto it = parents_.find(parent);
-  if (it == parents_.end()) it = parents_.emplace(parent, resolve(parent.empty() ? "." : parent)).first;
+  if (it == parents_.end())
+    it = parents_.emplace(parent, resolve(parent.empty() ? "." : parent)).first;
   const std::string name = p.filename().string();
   if (name.empty() || name == "." || name == "..") return resolve(path);
   return it->second == "/" ? "/" + name : it->second + "/" + name;
@@ -55,14 +59,15 @@ Status OutputPaths::claim(const OutputClaim& c) {
   const std::string r = resolved(c.path);
   for (const auto& [dir, given] : stores_) {
     if (under(r, dir)) {
-      return Status::invalid_argument(c.who + ": " + shown(c.path) + " lies inside the store " + given +
-                                      " (an output there could replace the store's own files); write it elsewhere");
+      return Status::invalid_argument(
+          c.who + ": " + shown(c.path) + " lies inside the store " + given +
+          " (an output there could replace the store's own files); write it elsewhere");
     }
   }
   const auto [it, fresh] = claims_.emplace(r, c.who);
   if (!fresh) {
-    return Status::invalid_argument(c.who + ": " + shown(c.path) + " is also written by " + it->second +
-                                    "; give each its own name");
+    return Status::invalid_argument(c.who + ": " + shown(c.path) + " is also written by " +
+                                    it->second + "; give each its own name");
   }
   return Status::ok();
 }

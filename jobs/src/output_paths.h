@@ -31,8 +31,8 @@ class OutputPaths {
   std::string resolved(const std::string& path);
 
   std::vector<std::pair<std::string, std::string>> stores_;  // resolved, as given
-  std::map<std::string, std::string> parents_;  // parent folder as given -> resolved
-  std::map<std::string, std::string> claims_;   // resolved path -> who
+  std::map<std::string, std::string> parents_;               // parent folder as given -> resolved
+  std::map<std::string, std::string> claims_;                // resolved path -> who
 };
 
 }  // namespace hv

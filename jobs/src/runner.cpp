@@ -2,6 +2,7 @@
 #include "jobs/runner.h"
 
 #include <oneapi/tbb/task_arena.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
@@ -14,19 +15,18 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
-#include <unistd.h>
 
 #include "ingest/capture.h"
-#include "jobs/system/resources.h"
 #include "jobs/src/journal.h"
-#include "jobs/src/rig_capture.h"
-#include "jobs/src/output_paths.h"
 #include "jobs/src/operator.h"
+#include "jobs/src/output_paths.h"
+#include "jobs/src/rig_capture.h"
+#include "jobs/system/resources.h"
 #include "ops/ops.h"
 #include "render/render.h"
 #include "store/base/hash.h"
-#include "store/base/ordered_pipeline.h"
 #include "store/base/log.h"
+#include "store/base/ordered_pipeline.h"
 #include "store/store.h"
 
 namespace hv {
@@ -47,15 +47,17 @@ struct Unit {
   double seconds = 0;
 };
 
-std::string unit_key(int step, int frame) { return std::to_string(step) + ":" + std::to_string(frame); }
-
+std::string unit_key(int step, int frame) {
+  return std::to_string(step) + ":" + std::to_string(frame);
+}
 
 Status ensure_parent(const std::string& path) {
   const std::filesystem::path parent = std::filesystem::path(path).parent_path();
   if (parent.empty()) return Status::ok();
   std::error_code ec;
   std::filesystem::create_directories(parent, ec);
-  if (ec) return Status::io_error(parent.string() + ": cannot create output folder: " + ec.message());
+  if (ec)
+    return Status::io_error(parent.string() + ": cannot create output folder: " + ec.message());
   return Status::ok();
 }
 
@@ -94,30 +96,37 @@ class Runner {
     // every frame under --mem 56 MiB peaked within 0.1 MiB of the budget without it on a
     // loaded machine.
     cache_bytes_ = opt_.mem_bytes / 4 - opt_.mem_bytes / 20;
-    Status s = opt_.version ? Store::open_version(env_, job_.store, opt_.version, cache_bytes_, &store_)
-                            : Store::open(env_, job_.store, OpenMode::kReadOnly, cache_bytes_, &store_);
-    if (!s.is_ok()) return s.with_context(job_.path + ": job.store" + (opt_.version ? " (--version)" : ""));
+    Status s = opt_.version
+                   ? Store::open_version(env_, job_.store, opt_.version, cache_bytes_, &store_)
+                   : Store::open(env_, job_.store, OpenMode::kReadOnly, cache_bytes_, &store_);
+    if (!s.is_ok())
+      return s.with_context(job_.path + ": job.store" + (opt_.version ? " (--version)" : ""));
     if (!job_.capture.empty()) {
       s = load_capture(job_.capture, &capture_);
       if (!s.is_ok()) return s.with_context(job_.path + ": job.capture");
       have_capture_ = true;
-    } else if (capture_from_rig(*store_, job_.store, &capture_)) {  // the cameras the store recorded at ingest
+    } else if (capture_from_rig(*store_, job_.store,
+                                &capture_)) {  // the cameras the store recorded at ingest
       have_capture_ = true;
     }
     const StoreSummary sum = store_->summary();
-    if (sum.frames.empty() && sum.has_pending) {  // an ingest in progress (or killed): not the job's fault
-      return Status::busy(job_.store + ": the store holds no committed frames yet: an unfinished '" +
-                          sum.pending.kind + "' transaction is pending (another hv still writing it, or a killed "
+    if (sum.frames.empty() &&
+        sum.has_pending) {  // an ingest in progress (or killed): not the job's fault
+      return Status::busy(job_.store +
+                          ": the store holds no committed frames yet: an unfinished '" +
+                          sum.pending.kind +
+                          "' transaction is pending (another hv still writing it, or a killed "
                           "one to resume with hv ingest --resume)");
     }
-    if (sum.frames.empty()) return Status::invalid_argument(job_.store + ": the store holds no frames");
+    if (sum.frames.empty())
+      return Status::invalid_argument(job_.store + ": the store holds no frames");
     first_ = job_.first_frame >= 0 ? job_.first_frame : *sum.frames.begin();
     last_ = job_.last_frame >= 0 ? job_.last_frame : *sum.frames.rbegin();
     if (job_.first_frame >= 0 && (first_ < *sum.frames.begin() || last_ > *sum.frames.rbegin())) {
-      return Status::invalid_argument(job_.frames_loc.to_string() + ": job.frames [" + std::to_string(first_) + ", " +
-                                      std::to_string(last_) + "] reaches beyond the store's frames " +
-                                      std::to_string(*sum.frames.begin()) + ".." +
-                                      std::to_string(*sum.frames.rbegin()));
+      return Status::invalid_argument(
+          job_.frames_loc.to_string() + ": job.frames [" + std::to_string(first_) + ", " +
+          std::to_string(last_) + "] reaches beyond the store's frames " +
+          std::to_string(*sum.frames.begin()) + ".." + std::to_string(*sum.frames.rbegin()));
     }
     fps_ = store_->options().grid.fps;
     return Status::ok();
@@ -141,12 +150,14 @@ class Runner {
       const Operator& op = op_of(step);
       // One output per frame after a time slice: each needs its own name.
       if (op.phase() == OperatorPhase::kPerFrame && step.options.count("output") &&
-          op_of(*ctx.slice).per_frame(*ctx.slice) && last_ > first_ && !has_frame_field(step.text("output"))) {
+          op_of(*ctx.slice).per_frame(*ctx.slice) && last_ > first_ &&
+          !has_frame_field(step.text("output"))) {
         const std::string& out = step.text("output");
-        return Status::invalid_argument(step.where("output") + ": '" + (out.size() > 200 ? out.substr(0, 200) + "..." : out) +
-                                        "' has no {frame} field, "
-                                        "but the step writes one output per frame (" +
-                                        std::to_string(last_ - first_ + 1) + " frames); add {frame} or {frame:04}");
+        return Status::invalid_argument(
+            step.where("output") + ": '" + (out.size() > 200 ? out.substr(0, 200) + "..." : out) +
+            "' has no {frame} field, "
+            "but the step writes one output per frame (" +
+            std::to_string(last_ - first_ + 1) + " frames); add {frame} or {frame:04}");
       }
       HV_RETURN_IF_ERROR(op.check_inputs(step, &ctx));
       if (op.phase() == OperatorPhase::kSlice) ctx.slice = &step;
@@ -162,7 +173,8 @@ class Runner {
       for (const std::string& other : op_of(step).other_stores(step)) stores.push_back(other);
     }
     OutputPaths paths(stores);
-    HV_RETURN_IF_ERROR(paths.claim({journal_path(), opt_.journal.empty() ? "the job's journal" : "--journal"}));
+    HV_RETURN_IF_ERROR(
+        paths.claim({journal_path(), opt_.journal.empty() ? "the job's journal" : "--journal"}));
     HV_RETURN_IF_ERROR(paths.claim({opt_.summary, "--summary"}));
     const JobStep* slice = nullptr;
     for (const JobStep& step : job_.steps) {
@@ -170,10 +182,12 @@ class Runner {
       if (op.phase() == OperatorPhase::kSlice) slice = &step;
       if (op.phase() != OperatorPhase::kPerFrame) continue;
       const bool per_frame = slice && op_of(*slice).per_frame(*slice);
-      const std::string who = step.loc.to_string() + ": step " + std::to_string(step.index + 1) + " (" + step.op + ")";
+      const std::string who =
+          step.loc.to_string() + ": step " + std::to_string(step.index + 1) + " (" + step.op + ")";
       for (int f = first_; f <= (per_frame ? last_ : first_); ++f) {
         for (const std::string& file : op.output_files(step, f)) {
-          HV_RETURN_IF_ERROR(paths.claim({file, who + " option 'output' at frame " + std::to_string(f)}));
+          HV_RETURN_IF_ERROR(
+              paths.claim({file, who + " option 'output' at frame " + std::to_string(f)}));
         }
       }
       for (const std::string& file : op.finish_files(step)) {
@@ -190,7 +204,8 @@ class Runner {
 
   Status plan() {
     int slice = -1;
-    const int lo = shard_first(opt_.shard, opt_.shards), hi = shard_first(opt_.shard + 1, opt_.shards) - 1;
+    const int lo = shard_first(opt_.shard, opt_.shards),
+              hi = shard_first(opt_.shard + 1, opt_.shards) - 1;
     for (const JobStep& step : job_.steps) {
       const Operator& op = op_of(step);
       if (op.phase() == OperatorPhase::kSlice) slice = step.index;
@@ -219,10 +234,14 @@ class Runner {
     return first_;
   }
 
-  bool per_frame_slice(int slice) const { return op_of(job_.steps[slice]).per_frame(job_.steps[slice]); }
+  bool per_frame_slice(int slice) const {
+    return op_of(job_.steps[slice]).per_frame(job_.steps[slice]);
+  }
 
   std::string journal_stem() const { return Journal::stem(job_.path, job_.text, opt_.variant); }
-  std::string shard_journal(int shard, int shards) const { return Journal::shard_path(journal_stem(), shard, shards); }
+  std::string shard_journal(int shard, int shards) const {
+    return Journal::shard_path(journal_stem(), shard, shards);
+  }
   std::string journal_path() const {
     if (!opt_.journal.empty()) return opt_.journal;
     if (opt_.shards > 1) return shard_journal(opt_.shard, opt_.shards);
@@ -235,7 +254,8 @@ class Runner {
   // store-writing task began.
   Status begin_journal() {
     report_->journal = journal_path();
-    HV_RETURN_IF_ERROR(journal_.begin(env_, report_->journal, opt_.resume || opt_.finalize_shards > 0, job_.text));
+    HV_RETURN_IF_ERROR(
+        journal_.begin(env_, report_->journal, opt_.resume || opt_.finalize_shards > 0, job_.text));
     run_id_ = journal_.run_id();
     return Status::ok();
   }
@@ -244,9 +264,10 @@ class Runner {
   // store version its frames read and the shard.
   std::string journal_header(int shard, int shards) const {
     const StoreSummary sum = store_->summary();
-    return "# hv job journal " + fnv1a_hex(job_.text + "|" + std::to_string(sum.hypersurfels) + "|" +
-                                     std::to_string(sum.blocks) + "|v" + std::to_string(sum.viewing) + "|" +
-                                     std::to_string(shard) + "/" + std::to_string(shards));
+    return "# hv job journal " +
+           fnv1a_hex(job_.text + "|" + std::to_string(sum.hypersurfels) + "|" +
+                     std::to_string(sum.blocks) + "|v" + std::to_string(sum.viewing) + "|" +
+                     std::to_string(shard) + "/" + std::to_string(shards));
   }
 
   Status open_journal() { return journal_.open(journal_header(opt_.shard, opt_.shards), &done_); }
@@ -264,10 +285,11 @@ class Runner {
     if (opt_.shards > 1 || opt_.finalize_shards > 0) return check_store_writes_done(writes);
     if (opt_.version) {
       const JobStep& w = *writes.front();
-      return Status::invalid_argument(w.loc.to_string() + ": step " + std::to_string(w.index + 1) + " (" + w.op +
-                                      ") writes the store, and --version reads an earlier version read-only; "
-                                      "make it the latest first (hv revert " + job_.store + " " +
-                                      std::to_string(opt_.version) + ")");
+      return Status::invalid_argument(
+          w.loc.to_string() + ": step " + std::to_string(w.index + 1) + " (" + w.op +
+          ") writes the store, and --version reads an earlier version read-only; "
+          "make it the latest first (hv revert " +
+          job_.store + " " + std::to_string(opt_.version) + ")");
     }
     store_.reset();
     std::unique_ptr<Store> writer;
@@ -285,7 +307,8 @@ class Runner {
     ctx.steps = &job_.steps;
     ctx.cancelled = opt_.cancelled;
     for (const JobStep* s : writes) {
-      if (opt_.cancelled && opt_.cancelled()) return Status::busy("cancelled before step " + std::to_string(s->index + 1));
+      if (opt_.cancelled && opt_.cancelled())
+        return Status::busy("cancelled before step " + std::to_string(s->index + 1));
       const auto t0 = Clock::now();
       StepReport sr;
       sr.index = s->index;
@@ -296,24 +319,27 @@ class Runner {
       if (opt_.resume && done.count(note)) {
         sr.skipped = 1;
         ++report_->units_skipped;
-        spdlog::info("step {} ({}): committed by an earlier run of this job, skipped", s->index + 1, s->op);
+        spdlog::info("step {} ({}): committed by an earlier run of this job, skipped", s->index + 1,
+                     s->op);
       } else {
         writer->set_commit_note(note);
         ctx.progress = nullptr;
         if (opt_.on_step_progress) {
           const std::string what = "step " + std::to_string(s->index + 1) + " (" + s->op + ")";
-          ctx.progress = [this, what](const std::string& phase, long done, long total, const std::string& unit) {
+          ctx.progress = [this, what](const std::string& phase, long done, long total,
+                                      const std::string& unit) {
             opt_.on_step_progress(what + ": " + phase, done, total, unit);
           };
         }
         Status ws;  // under --threads, like the per-frame work
-        tbb::task_arena arena(opt_.threads > 0 ? opt_.threads : tbb::this_task_arena::max_concurrency());
+        tbb::task_arena arena(opt_.threads > 0 ? opt_.threads
+                                               : tbb::this_task_arena::max_concurrency());
         arena.execute([&] { ws = op_of(*s).write_store(*s, ctx, &sr); });
         HV_RETURN_IF_ERROR(ws);
         ++report_->units_done;
         if (sr.seconds == 0) sr.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-        spdlog::info("step {} ({}): store version {}, {} samples, {} tiles read, {:.2f} s", s->index + 1, s->op,
-                     writer->version(), sr.samples, sr.tiles_read, sr.seconds);
+        spdlog::info("step {} ({}): store version {}, {} samples, {} tiles read, {:.2f} s",
+                     s->index + 1, s->op, writer->version(), sr.samples, sr.tiles_read, sr.seconds);
       }
       report_->steps.push_back(sr);
     }
@@ -338,9 +364,11 @@ class Runner {
     std::set<std::string> done_notes;
     for (const StoreVersion& v : store_->history()) done_notes.insert(v.note);
     Journal::Lines j;
-    if (env_->file_exists(report_->journal)) HV_RETURN_IF_ERROR(Journal::read(env_, report_->journal, &j));
+    if (env_->file_exists(report_->journal))
+      HV_RETURN_IF_ERROR(Journal::read(env_, report_->journal, &j));
     run_id_ = j.run_id();
-    if (j.header == journal_header(opt_.shard, opt_.shards)) done_.insert(j.units.begin(), j.units.end());
+    if (j.header == journal_header(opt_.shard, opt_.shards))
+      done_.insert(j.units.begin(), j.units.end());
     for (const JobStep& s : job_.steps) {
       if (op_of(s).phase() != OperatorPhase::kStoreWrite) continue;
       report_write_step(s, !run_id_.empty() && done_notes.count(step_note(s)));
@@ -351,7 +379,8 @@ class Runner {
       // This shard's first output (a per-frame step's units start at its first frame).
       const int f = per_frame_unit_frame(sr.index);
       const std::vector<std::string> files = op_of(s).output_files(s, f);
-      if (op_of(s).phase() == OperatorPhase::kPerFrame && !files.empty() && sr.units > 0) sr.first_output = files.front();
+      if (op_of(s).phase() == OperatorPhase::kPerFrame && !files.empty() && sr.units > 0)
+        sr.first_output = files.front();
     }
     for (const Unit& u : units_) {
       if (done_.count(unit_key(u.step, u.frame))) {
@@ -359,7 +388,8 @@ class Runner {
         step_report(u.step).skipped++;
       }
     }
-    const Unit* worst = largest_unit(units_.begin(), units_.end(), [](const Unit& u) { return &u; });
+    const Unit* worst =
+        largest_unit(units_.begin(), units_.end(), [](const Unit& u) { return &u; });
     if (!worst) return Status::ok();
     report_->unit_bytes_max = unit_bytes(*worst);
     return check_unit_budget(*worst);
@@ -385,12 +415,13 @@ class Runner {
     if (worst <= budget) return Status::ok();
     const JobStep& s = job_.steps[u.step];
     // The smallest --mem that fits it: a quarter goes to the cache.
-    const size_t need = (worst + (worst + 2) / 3 + (size_t{1} << 20) - 1) & ~((size_t{1} << 20) - 1);
-    return Status::invalid_argument(s.loc.to_string() + ": step " + std::to_string(s.index + 1) + " (" + s.op +
-                                    "): --mem " + format_bytes(opt_.mem_bytes) + " leaves " + format_bytes(budget) +
-                                    " for work, but its output for frame " + std::to_string(u.frame) +
-                                    " needs up to " + format_bytes(worst) + "; raise --mem (to at least " +
-                                    format_bytes(need) + ")");
+    const size_t need =
+        (worst + (worst + 2) / 3 + (size_t{1} << 20) - 1) & ~((size_t{1} << 20) - 1);
+    return Status::invalid_argument(
+        s.loc.to_string() + ": step " + std::to_string(s.index + 1) + " (" + s.op + "): --mem " +
+        format_bytes(opt_.mem_bytes) + " leaves " + format_bytes(budget) +
+        " for work, but its output for frame " + std::to_string(u.frame) + " needs up to " +
+        format_bytes(worst) + "; raise --mem (to at least " + format_bytes(need) + ")");
   }
 
   // The unit needing the most memory of a range (null if empty).
@@ -421,10 +452,13 @@ class Runner {
       json note = json::parse(step_note(*s));
       note.erase("run");
       if (!done.count(note.dump())) {
-        return Status::invalid_argument(
-            s->where("op") + ": step " + std::to_string(s->index + 1) + " (" + s->op + ") changes the store and "
-            "has not run yet; shards only read it: run 'hv run " + job_.path + " --writes-only' (with the same "
-            "--set values) first, or let 'hv submit' plan it");
+        return Status::invalid_argument(s->where("op") + ": step " + std::to_string(s->index + 1) +
+                                        " (" + s->op +
+                                        ") changes the store and "
+                                        "has not run yet; shards only read it: run 'hv run " +
+                                        job_.path +
+                                        " --writes-only' (with the same "
+                                        "--set values) first, or let 'hv submit' plan it");
       }
       report_write_step(*s, true);
     }
@@ -439,16 +473,18 @@ class Runner {
     for (int i = 0; i < n; ++i) {
       const std::string path = shard_journal(i, n);
       if (!env_->file_exists(path)) {
-        return Status::invalid_argument(path + ": no journal of shard " + std::to_string(i) + "/" + std::to_string(n) +
-                                        ": it has not run; run it (hv run " + job_.path + " --shard " +
-                                        std::to_string(i) + "/" + std::to_string(n) + " --resume), then finalize");
+        return Status::invalid_argument(path + ": no journal of shard " + std::to_string(i) + "/" +
+                                        std::to_string(n) + ": it has not run; run it (hv run " +
+                                        job_.path + " --shard " + std::to_string(i) + "/" +
+                                        std::to_string(n) + " --resume), then finalize");
       }
       Journal::Lines j;
       HV_RETURN_IF_ERROR(Journal::read(env_, path, &j));
       if (j.header != journal_header(i, n)) {
-        return Status::invalid_argument(path + ": shard " + std::to_string(i) + "/" + std::to_string(n) +
-                                        " ran another version of the job or the store (or has not begun its "
-                                        "frames); rerun it, then finalize");
+        return Status::invalid_argument(
+            path + ": shard " + std::to_string(i) + "/" + std::to_string(n) +
+            " ran another version of the job or the store (or has not begun its "
+            "frames); rerun it, then finalize");
       }
       merged.insert(j.units.begin(), j.units.end());
     }
@@ -460,8 +496,9 @@ class Runner {
       if (missing_count++ == 0) {
         int owner = 0;  // the shard whose range holds the frame
         while (owner + 1 < n && u.frame >= shard_first(owner + 1, n)) ++owner;
-        missing = "shard " + std::to_string(owner) + "/" + std::to_string(n) + " has not finished step " +
-                  std::to_string(u.step + 1) + " (" + job_.steps[u.step].op + ") frame " + std::to_string(u.frame);
+        missing = "shard " + std::to_string(owner) + "/" + std::to_string(n) +
+                  " has not finished step " + std::to_string(u.step + 1) + " (" +
+                  job_.steps[u.step].op + ") frame " + std::to_string(u.frame);
       }
     }
     if (missing_count > 0) {
@@ -487,32 +524,51 @@ class Runner {
     for (const auto& [name, v] : s.options) {
       if (!v.set) continue;
       switch (v.type) {
-        case OptionType::kBool: options[name] = v.b; break;
-        case OptionType::kInt: options[name] = v.i; break;
-        case OptionType::kDouble: options[name] = v.d; break;
-        case OptionType::kString: options[name] = v.s; break;
-        case OptionType::kVector: options[name] = v.v; break;
+        case OptionType::kBool:
+          options[name] = v.b;
+          break;
+        case OptionType::kInt:
+          options[name] = v.i;
+          break;
+        case OptionType::kDouble:
+          options[name] = v.d;
+          break;
+        case OptionType::kString:
+          options[name] = v.s;
+          break;
+        case OptionType::kVector:
+          options[name] = v.v;
+          break;
         case OptionType::kKeyframes:
           options[name] = json::array();
           for (const JobKeyframe& k : v.keys) {
-            options[name].push_back({{"frame", k.frame}, {"position", k.position}, {"look_at", k.look_at}});
+            options[name].push_back(
+                {{"frame", k.frame}, {"position", k.position}, {"look_at", k.look_at}});
           }
           break;
         case OptionType::kStrokes:
           options[name] = json::array();
           for (const JobStroke& k : v.strokes) {
             json t = {{"frame", k.frame}, {"points", k.points}};
-            if (k.view) t["view"] = k.view;
-            else t["camera"] = k.camera;
+            if (k.view)
+              t["view"] = k.view;
+            else
+              t["camera"] = k.camera;
             options[name].push_back(t);
           }
           break;
       }
     }
-    return json{{"job", job_.path}, {"run", run_id_}, {"step", s.index + 1}, {"op", s.op}, {"options", options}}.dump();
+    return json{{"job", job_.path},
+                {"run", run_id_},
+                {"step", s.index + 1},
+                {"op", s.op},
+                {"options", options}}
+        .dump();
   }
 
-  // The selection bits a step's slice keeps (0: every sample); a selection the store lacks is an error.
+  // The selection bits a step's slice keeps (0: every sample); a selection the store lacks is an
+  // error.
   Status mask_of(const JobStep& s, uint32_t* mask) const {
     *mask = 0;
     const std::string name = op_of(s).reads_selection(s);
@@ -532,7 +588,8 @@ class Runner {
     SliceStats ss;
     uint32_t mask = 0;
     u->status = mask_of(step, &mask);
-    if (u->status.is_ok()) u->status = read_slice(*store_, slice_for(u->slice, u->frame), mask, &samples, &ss);
+    if (u->status.is_ok())
+      u->status = read_slice(*store_, slice_for(u->slice, u->frame), mask, &samples, &ss);
     if (!u->status.is_ok()) return;
     u->samples = samples.size();
     u->tiles_read = ss.tiles_read;
@@ -568,11 +625,13 @@ class Runner {
   size_t unit_bytes(const Unit& u) const {
     const Hyperslice slice = slice_for(u.slice, u.frame);
     uint64_t largest_tile = 0;
-    const uint64_t samples = samples_in_blocks_met(*store_, slice, slice_candidate_tiles(*store_, slice), &largest_tile);
+    const uint64_t samples =
+        samples_in_blocks_met(*store_, slice, slice_candidate_tiles(*store_, slice), &largest_tile);
     const JobStep& step = job_.steps[u.step];
     const Operator& op = op_of(step);
-    return samples * (sizeof(SliceSample) + op.work_bytes_per_sample(step)) + largest_tile * sizeof(Hypersurfel) +
-           kSliceReadBatchBytes + op.work_bytes(step, capture());
+    return samples * (sizeof(SliceSample) + op.work_bytes_per_sample(step)) +
+           largest_tile * sizeof(Hypersurfel) + kSliceReadBatchBytes +
+           op.work_bytes(step, capture());
   }
 
   Status execute() {
@@ -593,8 +652,8 @@ class Runner {
     const size_t tokens = std::max<size_t>(1, std::min<size_t>(budget / worst, 2 * threads));
     report_->units_in_flight = static_cast<int>(tokens);
     unit_threads_ = std::max(1, threads / static_cast<int>(tokens));
-    spdlog::info("{} units to run ({} done already, in {}), {} in flight, {:.1f} MiB each at most", todo.size(),
-                 report_->units_skipped, report_->journal, tokens, worst / 1048576.0);
+    spdlog::info("{} units to run ({} done already, in {}), {} in flight, {:.1f} MiB each at most",
+                 todo.size(), report_->units_skipped, report_->journal, tokens, worst / 1048576.0);
     int finished = 0;
     auto where = [&](const Unit* u) {
       return "step " + std::to_string(u->step + 1) + " (" + job_.steps[u->step].op + ") frame " +
@@ -605,7 +664,8 @@ class Runner {
     pipe.threads = threads;
     pipe.make = [&](size_t i) { return todo[i]; };
     pipe.work = [&](Unit*& u) {
-      if (opt_.cancelled && opt_.cancelled()) return Status::busy("cancelled").with_context(where(u));
+      if (opt_.cancelled && opt_.cancelled())
+        return Status::busy("cancelled").with_context(where(u));
       process(u);
       return u->status.with_context(where(u));
     };
@@ -665,7 +725,8 @@ class Runner {
   // them (unit_bytes).
   struct Buffers {
     std::vector<SliceSample> samples;
-    std::map<const Operator*, std::unique_ptr<UnitScratch>> scratch;  // each operator's (new_scratch)
+    std::map<const Operator*, std::unique_ptr<UnitScratch>>
+        scratch;  // each operator's (new_scratch)
   };
   struct UnitBuffers {
     explicit UnitBuffers(const Runner* r) : runner(r) {
@@ -718,9 +779,15 @@ std::string RunReport::to_json() const {
   j["journal"] = journal;
   j["steps"] = json::array();
   for (const StepReport& s : steps) {
-    j["steps"].push_back({{"step", s.index + 1}, {"op", s.op}, {"units", s.units}, {"skipped", s.skipped},
-                          {"samples", s.samples}, {"tiles_read", s.tiles_read}, {"fragments", s.fragments},
-                          {"seconds", s.seconds}, {"outputs", s.outputs.size()}});
+    j["steps"].push_back({{"step", s.index + 1},
+                          {"op", s.op},
+                          {"units", s.units},
+                          {"skipped", s.skipped},
+                          {"samples", s.samples},
+                          {"tiles_read", s.tiles_read},
+                          {"fragments", s.fragments},
+                          {"seconds", s.seconds},
+                          {"outputs", s.outputs.size()}});
     if (!s.details.empty()) j["steps"].back()["details"] = json::parse(s.details);
   }
   return j.dump(2);
@@ -732,7 +799,8 @@ Status run_job(const Job& job, const RunOptions& options, RunReport* report) {
     return Status::invalid_argument("--shard must be i/N with 0 <= i < N");
   }
   if ((options.writes_only || options.finalize_shards > 0) && options.shards > 1) {
-    return Status::invalid_argument("--writes-only and --finalize are runs of the whole job: no --shard");
+    return Status::invalid_argument(
+        "--writes-only and --finalize are runs of the whole job: no --shard");
   }
   if (options.writes_only && options.finalize_shards > 0) {
     return Status::invalid_argument("--writes-only and --finalize are separate tasks; give one");

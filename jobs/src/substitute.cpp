@@ -14,11 +14,21 @@ std::string escape_basic(const std::string& v) {
   std::string o;
   for (unsigned char c : v) {
     switch (c) {
-      case '"': o += "\\\""; break;
-      case '\\': o += "\\\\"; break;
-      case '\n': o += "\\n"; break;
-      case '\t': o += "\\t"; break;
-      case '\r': o += "\\r"; break;
+      case '"':
+        o += "\\\"";
+        break;
+      case '\\':
+        o += "\\\\";
+        break;
+      case '\n':
+        o += "\\n";
+        break;
+      case '\t':
+        o += "\\t";
+        break;
+      case '\r':
+        o += "\\r";
+        break;
       default:
         if (c < 0x20 || c == 0x7f) {
           char b[8];
@@ -36,12 +46,14 @@ std::string unknown(const std::string& name, const std::map<std::string, std::st
   std::vector<std::string> known;
   for (const auto& [k, v] : vars) known.push_back(k);
   const std::string best = closest_name(name, known);
-  return "unknown variable '${" + name + "}'" + (best.empty() ? "" : " (did you mean '" + best + "'?)") +
-         "; set it with --set " + name + "=VALUE or in [vars]";
+  return "unknown variable '${" + name + "}'" +
+         (best.empty() ? "" : " (did you mean '" + best + "'?)") + "; set it with --set " + name +
+         "=VALUE or in [vars]";
 }
 
-Status expand_one(const std::string& where, const std::string& name, std::map<std::string, std::string>* vars,
-                  std::map<std::string, int>* state, std::vector<std::string>* stack) {
+Status expand_one(const std::string& where, const std::string& name,
+                  std::map<std::string, std::string>* vars, std::map<std::string, int>* state,
+                  std::vector<std::string>* stack) {
   int& st = (*state)[name];
   if (st == 2) return Status::ok();
   if (st == 1) {
@@ -51,7 +63,8 @@ Status expand_one(const std::string& where, const std::string& name, std::map<st
       if (s == name) on = true;
       if (on) chain += s + " -> ";
     }
-    return Status::invalid_argument(where + ": variable '" + name + "' refers to itself (" + chain + name + ")");
+    return Status::invalid_argument(where + ": variable '" + name + "' refers to itself (" + chain +
+                                    name + ")");
   }
   st = 1;
   stack->push_back(name);
@@ -106,15 +119,18 @@ Status substitute_vars(const std::string& file, const std::string& text,
       const std::string name =
           close == std::string::npos || text[close] != '}' ? "" : text.substr(i + 2, close - i - 2);
       auto it = vars.find(name);
-      if (name.empty() || it == vars.end()) return Status::invalid_argument(at() + ": " + unknown(name, vars));
+      if (name.empty() || it == vars.end())
+        return Status::invalid_argument(at() + ": " + unknown(name, vars));
       used->insert(name);
       const std::string& v = it->second;
       if (in == In::kBasic || in == In::kMlBasic) {
         *out += escape_basic(v);
       } else if (in == In::kLiteral || in == In::kMlLiteral) {
-        if (v.find('\'') != std::string::npos || (in == In::kLiteral && v.find('\n') != std::string::npos)) {
-          return Status::invalid_argument(at() + ": the value of '${" + name +
-                                          "}' cannot stand in a literal ('...') string; use a \"...\" string");
+        if (v.find('\'') != std::string::npos ||
+            (in == In::kLiteral && v.find('\n') != std::string::npos)) {
+          return Status::invalid_argument(
+              at() + ": the value of '${" + name +
+              "}' cannot stand in a literal ('...') string; use a \"...\" string");
         }
         *out += v;
       } else {
@@ -122,7 +138,8 @@ Status substitute_vars(const std::string& file, const std::string& text,
       }
       if (out->size() > kMaxExpandedJobBytes) {
         return Status::invalid_argument(at() + ": the job expands to more than " +
-                                        std::to_string(kMaxExpandedJobBytes >> 20) + " MiB of text");
+                                        std::to_string(kMaxExpandedJobBytes >> 20) +
+                                        " MiB of text");
       }
       pos.col += static_cast<int>(close + 1 - i);
       i = close + 1;
@@ -147,7 +164,8 @@ std::string vars_table_text(const std::string& text) {
     const size_t first = line.find_first_not_of(" \t");
     if (first != std::string::npos && line[first] == '[') {
       const size_t close = line.find(']', first);
-      std::string name = close == std::string::npos ? "" : line.substr(first + 1, close - first - 1);
+      std::string name =
+          close == std::string::npos ? "" : line.substr(first + 1, close - first - 1);
       const size_t s = name.find_first_not_of(" \t"), e = name.find_last_not_of(" \t");
       name = s == std::string::npos ? "" : name.substr(s, e - s + 1);
       in_vars = name == "vars";

@@ -7,8 +7,11 @@
 namespace hv {
 
 Progress::Progress(std::string label, bool quiet)
-    : label_(std::move(label)), quiet_(quiet), tty_(::isatty(STDERR_FILENO) != 0),
-      start_(std::chrono::steady_clock::now()), last_(start_) {}
+    : label_(std::move(label)),
+      quiet_(quiet),
+      tty_(::isatty(STDERR_FILENO) != 0),
+      start_(std::chrono::steady_clock::now()),
+      last_(start_) {}
 
 namespace {
 
@@ -17,9 +20,11 @@ std::string duration_text(double s) {
   if (s < 60) {
     std::snprintf(b, sizeof(b), "%.0f s", s);
   } else if (s < 3600) {
-    std::snprintf(b, sizeof(b), "%d min %02d s", static_cast<int>(s / 60), static_cast<int>(s) % 60);
+    std::snprintf(b, sizeof(b), "%d min %02d s", static_cast<int>(s / 60),
+                  static_cast<int>(s) % 60);
   } else {
-    std::snprintf(b, sizeof(b), "%d h %02d min", static_cast<int>(s / 3600), static_cast<int>(s / 60) % 60);
+    std::snprintf(b, sizeof(b), "%d h %02d min", static_cast<int>(s / 3600),
+                  static_cast<int>(s / 60) % 60);
   }
   return b;
 }
@@ -49,8 +54,8 @@ void Progress::update(long done, long total, const std::string& detail) {
   } else if (done == total || percent / 10 != last_percent_ / 10 ||
              now - last_ > std::chrono::seconds(10)) {
     // Plain lines for logs: every 10 % or 10 s.
-    std::fprintf(stderr, "%s: %ld/%ld (%d%%) %s, %s\n", label_.c_str(), done, total, percent, detail.c_str(),
-                 when.c_str());
+    std::fprintf(stderr, "%s: %ld/%ld (%d%%) %s, %s\n", label_.c_str(), done, total, percent,
+                 detail.c_str(), when.c_str());
     last_ = now;
   }
   last_percent_ = percent;

@@ -39,8 +39,10 @@ int spawn_and_wait(const std::vector<std::string>& argv, bool quiet, std::string
       char buf[4096];
       ssize_t n;
       while ((n = read(pipe_fd[0], buf, sizeof(buf))) != 0) {
-        if (n > 0) out->append(buf, static_cast<size_t>(n));
-        else if (errno != EINTR) break;
+        if (n > 0)
+          out->append(buf, static_cast<size_t>(n));
+        else if (errno != EINTR)
+          break;
       }
     }
     close(pipe_fd[0]);
@@ -55,7 +57,9 @@ int spawn_and_wait(const std::vector<std::string>& argv, bool quiet, std::string
 
 }  // namespace
 
-int run_program(const std::vector<std::string>& argv, bool quiet) { return spawn_and_wait(argv, quiet, nullptr); }
+int run_program(const std::vector<std::string>& argv, bool quiet) {
+  return spawn_and_wait(argv, quiet, nullptr);
+}
 
 int run_program_capture(const std::vector<std::string>& argv, std::string* out) {
   out->clear();

@@ -8,10 +8,11 @@
 #include <tbb/task_group.h>
 
 #include <algorithm>
-#include <functional>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <numeric>
+
 #include "store/spatial/neighbour_grid.h"
 
 namespace hv {
@@ -19,16 +20,21 @@ namespace {
 
 constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
 constexpr double kInf = 1e9;
-constexpr size_t kMaxflowNodeBytes = 48, kMaxflowArcBytes = 32;  // libmaxflow's node and arc, 64-bit, double caps
+constexpr size_t kMaxflowNodeBytes = 48,
+                 kMaxflowArcBytes = 32;  // libmaxflow's node and arc, 64-bit, double caps
 
 int intra_slots(const GraphCutOptions& o) { return o.k; }
 int inter_slots(const GraphCutOptions& o) { return std::max(1, o.k / 2); }
-int grid_slots(const GraphCutOptions& o) { return o.grid_arcs ? 2 : 0; }  // the right and lower pixel
+int grid_slots(const GraphCutOptions& o) {
+  return o.grid_arcs ? 2 : 0;
+}  // the right and lower pixel
 
 // Union-find over node indices, for counting the graph's connected components.
 class Components {
  public:
-  explicit Components(size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), uint32_t{0}); }
+  explicit Components(size_t n) : parent_(n) {
+    std::iota(parent_.begin(), parent_.end(), uint32_t{0});
+  }
   uint32_t find(uint32_t i) {
     while (parent_[i] != i) i = parent_[i] = parent_[parent_[i]];
     return i;
@@ -46,9 +52,10 @@ class Components {
 
 size_t cut_bytes_per_node(const GraphCutOptions& o) {
   const size_t slots = intra_slots(o) + inter_slots(o) + grid_slots(o);
-  return sizeof(CutNode) + slots * (sizeof(uint32_t) + sizeof(float)) + kMaxflowNodeBytes + 2 * sizeof(double) +
-         slots * 2 * kMaxflowArcBytes + NeighbourGrid::kBytesPerPoint + NeighbourGrid::kBuildBytesPerPoint +
-         3 * sizeof(uint32_t) + 1 /* id order, components, their sizes and seeds */;
+  return sizeof(CutNode) + slots * (sizeof(uint32_t) + sizeof(float)) + kMaxflowNodeBytes +
+         2 * sizeof(double) + slots * 2 * kMaxflowArcBytes + NeighbourGrid::kBytesPerPoint +
+         NeighbourGrid::kBuildBytesPerPoint + 3 * sizeof(uint32_t) +
+         1 /* id order, components, their sizes and seeds */;
 }
 
 CutGraph::CutGraph(std::vector<CutNode> nodes, std::vector<size_t> frame_begin)
@@ -56,8 +63,8 @@ CutGraph::CutGraph(std::vector<CutNode> nodes, std::vector<size_t> frame_begin)
 
 CutGraph::~CutGraph() = default;
 
-void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std::vector<Camera>& rig,
-                     GraphCutStats* stats) {
+void CutGraph::build(const GraphCutOptions& o, double units_per_metre,
+                     const std::vector<Camera>& rig, GraphCutStats* stats) {
   const size_t n = nodes_.size();
   const int frames = static_cast<int>(frame_begin_.size()) - 1;
   const float r_i2 = static_cast<float>(std::pow(o.r_intra * units_per_metre, 2));
@@ -65,7 +72,8 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
   // A grid a frame, cells of side >= r_I and >= r_T / 2 (so its queries reach one or two
   // cells each way), shared by the frames so that a cell of one names the same cube in the
   // next. The margin keeps a pair at exactly the radius within reach despite rounding.
-  const double side = std::max({std::sqrt(double{r_i2}), std::sqrt(double{r_t2}) / 2, 1e-30}) * (1 + 1e-4);
+  const double side =
+      std::max({std::sqrt(double{r_i2}), std::sqrt(double{r_t2}) / 2, 1e-30}) * (1 + 1e-4);
   const int reach_i = std::max(1, static_cast<int>(std::ceil(std::sqrt(r_i2) / side)));
   const int reach_t = std::max(1, static_cast<int>(std::ceil(std::sqrt(r_t2) / side)));
   std::vector<NeighbourGrid> grids(frames);
@@ -74,7 +82,8 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
     grids[f] = NeighbourGrid(e > b ? nodes_[b].p : nullptr, sizeof(CutNode), e - b, side);
   });
   // An arc's weight, Eq. (6); a negative one is no arc, naming the rule that dropped it.
-  constexpr float kDuplicate = -1.0f, kColour = -2.0f, kNormal = -3.0f, kJump = -4.0f, kPending = -5.0f;
+  constexpr float kDuplicate = -1.0f, kColour = -2.0f, kNormal = -3.0f, kJump = -4.0f,
+                  kPending = -5.0f;
   // Its colour term by the colour distance's 766 values (the mean of three 8-bit
   // differences is their sum / 765), so an arc takes one exponential, not two.
   constexpr int kColourSteps = 3 * 255 + 1;
@@ -86,7 +95,8 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
     colour_term[d] = std::exp(-dc * dc / (2 * o.eta_c * o.eta_c));
   }
   auto smooth = [&](const CutNode& a, const CutNode& b) {
-    const int d = std::abs(a.colour[0] - b.colour[0]) + std::abs(a.colour[1] - b.colour[1]) + std::abs(a.colour[2] - b.colour[2]);
+    const int d = std::abs(a.colour[0] - b.colour[0]) + std::abs(a.colour[1] - b.colour[1]) +
+                  std::abs(a.colour[2] - b.colour[2]);
     if (colour_far[d]) return kColour;
     const double dn = 0.5 * (1.0 - a.n().dot(b.n()));
     if (dn > o.max_normal_diff) return kNormal;
@@ -97,10 +107,12 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
   if (o.grid_arcs) {
     by_id.resize(n);
     std::iota(by_id.begin(), by_id.end(), uint32_t{0});
-    std::sort(by_id.begin(), by_id.end(), [&](uint32_t a, uint32_t b) { return nodes_[a].id < nodes_[b].id; });
+    std::sort(by_id.begin(), by_id.end(),
+              [&](uint32_t a, uint32_t b) { return nodes_[a].id < nodes_[b].id; });
   }
   auto node_of_id = [&](uint64_t id) {
-    auto it = std::lower_bound(by_id.begin(), by_id.end(), id, [&](uint32_t a, uint64_t v) { return nodes_[a].id < v; });
+    auto it = std::lower_bound(by_id.begin(), by_id.end(), id,
+                               [&](uint32_t a, uint64_t v) { return nodes_[a].id < v; });
     return it != by_id.end() && nodes_[*it].id == id ? *it : kNone;
   };
   // The arc from captured sample a to the sample of the pixel `step` ids on (same frame
@@ -128,58 +140,62 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
     const size_t b = frame_begin_[f], e = frame_begin_[f + 1];
     const bool next = f + 1 < frames && frame_begin_[f + 2] > frame_begin_[f + 1];
     const NeighbourGrid& grid = grids[f];
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, grid.cells(), 256), [&](const tbb::blocked_range<size_t>& r) {
-      NeighbourGrid::Candidates intra, inter;
-      std::vector<uint32_t> idx(std::max(ki + 1, kt));
-      std::vector<float> d2(idx.size());
-      for (size_t c = r.begin(); c != r.end(); ++c) {
-        const NeighbourGrid::Cell cell = grid.cell(c);
-        grid.gather(cell, reach_i, &intra);
-        if (next) grids[f + 1].gather(cell, reach_t, &inter);
-        for (size_t g = grid.cell_begin(c); g != grid.cell_begin(c + 1); ++g) {
-          const size_t i = b + grid.point(g);
-          const CutNode& a = nodes_[i];
-          std::fill(&nbr[i * slots], &nbr[i * slots] + slots, kNone);
-          std::fill(&w[i * slots], &w[i * slots] + slots, kDuplicate);
-          // Intra-frame: the k nearest within r_I (the query returns the node itself too).
-          const size_t want = std::min<size_t>(ki + 1, e - b);
-          size_t got = want > 1 ? intra.knn_within(a.p, want, r_i2, idx.data(), d2.data()) : 0;
-          int s = 0;
-          for (size_t q = 0; q < got && s < ki; ++q) {
-            const size_t j = b + idx[q];
-            if (j == i) continue;
-            nbr[i * slots + s] = static_cast<uint32_t>(j);
-            w[i * slots + s] = kPending;  // weighed once the pair is known to be one arc
-            ++s;
-          }
-          // The right and lower pixel of a captured sample (the left and upper are the
-          // other ends of their arcs).
-          if (kg > 0 && !(a.id & kIdMadeByEdit)) {
-            const uint32_t c = static_cast<uint32_t>(a.id >> kIdPixelBits) & (kIdMaxCameras - 1);
-            const uint64_t pixel = a.id & (kIdMaxPixels - 1);
-            const uint64_t width = c < rig.size() ? rig[c].width : 0, height = c < rig.size() ? rig[c].height : 0;
-            if (width > 0 && pixel % width + 1 < width) {
-              grid_arc(a, c, 1, &nbr[i * slots + ki + kt], &w[i * slots + ki + kt]);
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, grid.cells(), 256), [&](const tbb::blocked_range<size_t>& r) {
+          NeighbourGrid::Candidates intra, inter;
+          std::vector<uint32_t> idx(std::max(ki + 1, kt));
+          std::vector<float> d2(idx.size());
+          for (size_t c = r.begin(); c != r.end(); ++c) {
+            const NeighbourGrid::Cell cell = grid.cell(c);
+            grid.gather(cell, reach_i, &intra);
+            if (next) grids[f + 1].gather(cell, reach_t, &inter);
+            for (size_t g = grid.cell_begin(c); g != grid.cell_begin(c + 1); ++g) {
+              const size_t i = b + grid.point(g);
+              const CutNode& a = nodes_[i];
+              std::fill(&nbr[i * slots], &nbr[i * slots] + slots, kNone);
+              std::fill(&w[i * slots], &w[i * slots] + slots, kDuplicate);
+              // Intra-frame: the k nearest within r_I (the query returns the node itself too).
+              const size_t want = std::min<size_t>(ki + 1, e - b);
+              size_t got = want > 1 ? intra.knn_within(a.p, want, r_i2, idx.data(), d2.data()) : 0;
+              int s = 0;
+              for (size_t q = 0; q < got && s < ki; ++q) {
+                const size_t j = b + idx[q];
+                if (j == i) continue;
+                nbr[i * slots + s] = static_cast<uint32_t>(j);
+                w[i * slots + s] = kPending;  // weighed once the pair is known to be one arc
+                ++s;
+              }
+              // The right and lower pixel of a captured sample (the left and upper are the
+              // other ends of their arcs).
+              if (kg > 0 && !(a.id & kIdMadeByEdit)) {
+                const uint32_t c =
+                    static_cast<uint32_t>(a.id >> kIdPixelBits) & (kIdMaxCameras - 1);
+                const uint64_t pixel = a.id & (kIdMaxPixels - 1);
+                const uint64_t width = c < rig.size() ? rig[c].width : 0,
+                               height = c < rig.size() ? rig[c].height : 0;
+                if (width > 0 && pixel % width + 1 < width) {
+                  grid_arc(a, c, 1, &nbr[i * slots + ki + kt], &w[i * slots + ki + kt]);
+                }
+                if (width > 0 && pixel / width + 1 < height) {
+                  grid_arc(a, c, width, &nbr[i * slots + ki + kt + 1], &w[i * slots + ki + kt + 1]);
+                }
+              }
+              // Inter-frame: the k/2 nearest within r_T in frame t+1 (t-1 is the other side of
+              // the same arcs).
+              if (!next) continue;
+              const size_t nb = frame_begin_[f + 1];
+              got = inter.knn_within(a.p, std::min<size_t>(kt, frame_begin_[f + 2] - nb), r_t2,
+                                     idx.data(), d2.data());
+              s = ki;
+              for (size_t q = 0; q < got; ++q) {
+                const size_t j = nb + idx[q];
+                nbr[i * slots + s] = static_cast<uint32_t>(j);
+                w[i * slots + s] = smooth(a, nodes_[j]);
+                ++s;
+              }
             }
-            if (width > 0 && pixel / width + 1 < height) {
-              grid_arc(a, c, width, &nbr[i * slots + ki + kt + 1], &w[i * slots + ki + kt + 1]);
-            }
           }
-          // Inter-frame: the k/2 nearest within r_T in frame t+1 (t-1 is the other side of
-          // the same arcs).
-          if (!next) continue;
-          const size_t nb = frame_begin_[f + 1];
-          got = inter.knn_within(a.p, std::min<size_t>(kt, frame_begin_[f + 2] - nb), r_t2, idx.data(), d2.data());
-          s = ki;
-          for (size_t q = 0; q < got; ++q) {
-            const size_t j = nb + idx[q];
-            nbr[i * slots + s] = static_cast<uint32_t>(j);
-            w[i * slots + s] = smooth(a, nodes_[j]);
-            ++s;
-          }
-        }
-      }
-    });
+        });
     // A pair joined twice (an intra pair found from both ends, or one that is also a grid
     // pair) is one arc: the grid arc, else the intra arc at the lower index. Both ends are
     // in frame f. Only the arcs kept are weighed, here (in the search a mutual pair was
@@ -190,28 +206,29 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
       }
       return false;
     };
-    tbb::parallel_for(tbb::blocked_range<size_t>(b, e, 4096), [&](const tbb::blocked_range<size_t>& r) {
-      for (size_t i = r.begin(); i != r.end(); ++i) {
-        for (int s = 0; s < ki; ++s) {
-          const uint32_t j = nbr[i * slots + s];
-          if (j == kNone) continue;
-          float& x = w[i * slots + s];
-          if (kg > 0 && grid_pair(i, j)) {
-            x = kDuplicate;
-            continue;
-          }
-          if (j < i) {
-            for (int q = 0; q < ki; ++q) {
-              if (nbr[static_cast<size_t>(j) * slots + q] == i) {
-                x = kDuplicate;
-                break;
-              }
-            }
-          }
-          if (x == kPending) x = smooth(nodes_[i], nodes_[j]);
-        }
-      }
-    });
+    tbb::parallel_for(tbb::blocked_range<size_t>(b, e, 4096),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                        for (size_t i = r.begin(); i != r.end(); ++i) {
+                          for (int s = 0; s < ki; ++s) {
+                            const uint32_t j = nbr[i * slots + s];
+                            if (j == kNone) continue;
+                            float& x = w[i * slots + s];
+                            if (kg > 0 && grid_pair(i, j)) {
+                              x = kDuplicate;
+                              continue;
+                            }
+                            if (j < i) {
+                              for (int q = 0; q < ki; ++q) {
+                                if (nbr[static_cast<size_t>(j) * slots + q] == i) {
+                                  x = kDuplicate;
+                                  break;
+                                }
+                              }
+                            }
+                            if (x == kPending) x = smooth(nodes_[i], nodes_[j]);
+                          }
+                        }
+                      });
   };
   // Frame f's arcs into libmaxflow's graph, in node order, and into the counts and the
   // components. Serial, so it runs beside the next frame's search.
@@ -225,11 +242,14 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
         if (x >= 0) {
           ++(s < ki ? st.intra_arcs : s < ki + kt ? st.inter_arcs : st.grid_arcs);
           parts.join(static_cast<uint32_t>(i), j);
-          const double cap = (s >= ki && s < ki + kt ? o.lambda_inter : o.lambda_intra) * x;  // lambda_I / lambda_T, Eq. (4)
+          const double cap = (s >= ki && s < ki + kt ? o.lambda_inter : o.lambda_intra) *
+                             x;  // lambda_I / lambda_T, Eq. (4)
           graph_->add_edge(static_cast<int>(i), static_cast<int>(j), cap, cap);
         } else if (j != kNone) {
-          ++(x == kColour ? st.dropped_colour : x == kNormal ? st.dropped_normal : x == kJump ? st.dropped_jump
-                                                                                         : st.duplicates);
+          ++(x == kColour   ? st.dropped_colour
+             : x == kNormal ? st.dropped_normal
+             : x == kJump   ? st.dropped_jump
+                            : st.duplicates);
         }
       }
     }
@@ -250,14 +270,17 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre, const std
             return c;
           },
           std::plus<size_t>());
-      const double per_node = e > b ? static_cast<double>(made) / (e - b) : ki / 2.0 + kt + kg / 2.0;
+      const double per_node =
+          e > b ? static_cast<double>(made) / (e - b) : ki / 2.0 + kt + kg / 2.0;
       guess = std::min(static_cast<size_t>(std::ceil(per_node * 1.05 * n)), n * slots) + 16;
     }
     pending.wait();
     pending.run([&, f] {
       if (f == 0) {
         graph_ = std::make_unique<Graph>(static_cast<int>(n), static_cast<int>(guess));
-        if (n > 0) graph_->add_node(static_cast<int>(n));  // clears the node array: beside frame 1's search too
+        if (n > 0)
+          graph_->add_node(
+              static_cast<int>(n));  // clears the node array: beside frame 1's search too
       }
       commit(f);
     });
@@ -287,20 +310,22 @@ void CutGraph::set_data_terms(const ColourGmm& object, const ColourGmm& backgrou
   std::vector<double> src(n), snk(n);
   // The source is S. A node cut to the sink side (N) pays its source capacity, so
   // cap_source = E_D(p = N) and cap_sink = E_D(p = S) (Sect. 4.4's table).
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
-    for (size_t i = r.begin(); i != r.end(); ++i) {
-      const CutNode& x = nodes_[i];
-      if (x.gamma > 0) {
-        src[i] = kInf, snk[i] = 0;
-      } else if (x.gamma < 0) {
-        src[i] = 0, snk[i] = kInf;
-      } else {
-        const double ds = object.neg_log_likelihood(x.c()), dn = background.neg_log_likelihood(x.c());  // Eq. (5)
-        const double sum = ds + dn > 0 ? ds + dn : 1.0;
-        src[i] = dn / sum, snk[i] = ds / sum;
-      }
-    }
-  });
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096),
+                    [&](const tbb::blocked_range<size_t>& r) {
+                      for (size_t i = r.begin(); i != r.end(); ++i) {
+                        const CutNode& x = nodes_[i];
+                        if (x.gamma > 0) {
+                          src[i] = kInf, snk[i] = 0;
+                        } else if (x.gamma < 0) {
+                          src[i] = 0, snk[i] = kInf;
+                        } else {
+                          const double ds = object.neg_log_likelihood(x.c()),
+                                       dn = background.neg_log_likelihood(x.c());  // Eq. (5)
+                          const double sum = ds + dn > 0 ? ds + dn : 1.0;
+                          src[i] = dn / sum, snk[i] = ds / sum;
+                        }
+                      }
+                    });
   if (source_.empty()) {
     for (size_t i = 0; i < n; ++i) graph_->add_tweights(static_cast<int>(i), src[i], snk[i]);
   } else {
@@ -324,10 +349,13 @@ double CutGraph::solve(bool reuse) {
   return flow;
 }
 
-bool CutGraph::is_object(size_t i) const { return graph_->what_segment(static_cast<int>(i)) == Graph::SOURCE; }
+bool CutGraph::is_object(size_t i) const {
+  return graph_->what_segment(static_cast<int>(i)) == Graph::SOURCE;
+}
 
 size_t CutGraph::bytes() const {
-  return nodes_.capacity() * sizeof(CutNode) + (source_.capacity() + sink_.capacity()) * sizeof(double) +
+  return nodes_.capacity() * sizeof(CutNode) +
+         (source_.capacity() + sink_.capacity()) * sizeof(double) +
          (graph_ ? nodes_.size() * kMaxflowNodeBytes + 2 * edges_ * kMaxflowArcBytes : 0);
 }
 

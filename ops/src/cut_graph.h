@@ -34,7 +34,9 @@ struct CutNode {
   int8_t gamma;       // +1 object (S), -1 background (N), 0 unlabelled
   uint16_t camera;
 
-  Eigen::Vector3d c() const { return Eigen::Vector3d(colour[0], colour[1], colour[2]) / 255.0; }  // in [0,1]
+  Eigen::Vector3d c() const {
+    return Eigen::Vector3d(colour[0], colour[1], colour[2]) / 255.0;
+  }  // in [0,1]
   Eigen::Vector3d n() const { return Eigen::Vector3d(normal[0], normal[1], normal[2]); }
 };
 static_assert(sizeof(CutNode) == 48);
@@ -54,7 +56,8 @@ class CutGraph {
   // captured samples of neighbouring pixels of one camera (`rig`, indexed as
   // Hypersurfel::camera) where depth is continuous; Eq. (6) weights. Adds the arcs made,
   // those each rule dropped and the graph's connected components to `stats`.
-  void build(const GraphCutOptions& o, double units_per_metre, const std::vector<Camera>& rig, GraphCutStats* stats);
+  void build(const GraphCutOptions& o, double units_per_metre, const std::vector<Camera>& rig,
+             GraphCutStats* stats);
   // Sets the t-links from the GMMs and the nodes' gamma (Eq. 5 normalised, the table of
   // Sect. 4.4; hard constraints for labelled nodes). A later call changes only the t-links
   // that differ, marking their nodes for the next solve.

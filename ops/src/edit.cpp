@@ -1,13 +1,13 @@
 // Editing (ops/edit.h).
 #include "ops/edit.h"
 
-#include <Eigen/LU>
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/task_arena.h>
 
+#include <Eigen/LU>
 #include <algorithm>
-#include <cmath>
 #include <atomic>
+#include <cmath>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -15,8 +15,8 @@
 #include <vector>
 
 #include "ops/select.h"
-#include "store/base/ordered_pipeline.h"
 #include "store/base/json_text.h"
+#include "store/base/ordered_pipeline.h"
 
 namespace hv {
 namespace {
@@ -26,7 +26,10 @@ namespace {
 class SampleMapper {
  public:
   SampleMapper(const Affine4& m, std::function<Affine4(int64_t)> animate, double fps)
-      : base_(prepare(m)), animate_(std::move(animate)), fps_(fps), half_(std::abs(m.A(3, 3)) * 0.5 / fps) {}
+      : base_(prepare(m)),
+        animate_(std::move(animate)),
+        fps_(fps),
+        half_(std::abs(m.A(3, 3)) * 0.5 / fps) {}
 
   // Calls emit(sample, frame) for each frame the mapped sample lands on, in frame order.
   template <class Emit>
@@ -34,11 +37,13 @@ class SampleMapper {
     const Eigen::Vector4d p(s.position[0], s.position[1], s.position[2], s.t);
     const Eigen::Vector4d q = base_.m.A * p + base_.m.b;  // p' = A p + b
     // The frames whose time lies in the image of [t - dt/2, t + dt/2).
-    const double lo = std::ceil((q[3] - half_) * fps_ - 1e-6), hi = std::ceil((q[3] + half_) * fps_ - 1e-6) - 1;
+    const double lo = std::ceil((q[3] - half_) * fps_ - 1e-6),
+                 hi = std::ceil((q[3] + half_) * fps_ - 1e-6) - 1;
     if (hi < lo) return Status::ok();  // lands between frames: dropped
     if (!(lo >= 0 && hi < static_cast<double>(kIdMaxFrames))) {
       return Status::invalid_argument("the map sends a sample to time " + std::to_string(q[3]) +
-                                      " s, outside the store's frame range 0.." + std::to_string(kIdMaxFrames - 1));
+                                      " s, outside the store's frame range 0.." +
+                                      std::to_string(kIdMaxFrames - 1));
     }
     for (int64_t g = static_cast<int64_t>(lo); g <= static_cast<int64_t>(hi); ++g) {
       Hypersurfel o = s;
@@ -93,14 +98,17 @@ class SampleMapper {
 };
 
 // A tile's samples as one encoded block per frame, in the order given (stable by time).
-std::vector<EncodedBlock> encode_blocks(const Store& store, const TileKey& key, std::vector<Hypersurfel>* v) {
+std::vector<EncodedBlock> encode_blocks(const Store& store, const TileKey& key,
+                                        std::vector<Hypersurfel>* v) {
   const StoreOptions& so = store.options();
-  std::stable_sort(v->begin(), v->end(), [](const Hypersurfel& a, const Hypersurfel& b) { return a.t < b.t; });
+  std::stable_sort(v->begin(), v->end(),
+                   [](const Hypersurfel& a, const Hypersurfel& b) { return a.t < b.t; });
   std::vector<EncodedBlock> out;
   for (size_t a = 0; a < v->size();) {
     size_t b = a;
     while (b < v->size() && (*v)[b].t == (*v)[a].t) ++b;
-    out.push_back(encode_tile_block(so.grid, so.codec, so.zstd_level, key, v->data() + a, b - a, store.rig()));
+    out.push_back(encode_tile_block(so.grid, so.codec, so.zstd_level, key, v->data() + a, b - a,
+                                    store.rig()));
     a = b;
   }
   return out;
@@ -114,7 +122,6 @@ Status append_blocks(Store* store, const std::vector<EncodedBlock>& blocks, Edit
   return Status::ok();
 }
 
-
 // The edit's transaction, with what it changes besides blocks: selection counts, new
 // frames, and the buffer of mapped samples by destination tile.
 class EditTxn {
@@ -123,7 +130,8 @@ class EditTxn {
 
   Status begin(const std::string& what) {
     // An edit killed half-way left its transaction pending: it is forgotten (rerun whole).
-    if (store_->pending_txn() && store_->pending_txn()->kind == "edit") HV_RETURN_IF_ERROR(store_->abort_txn());
+    if (store_->pending_txn() && store_->pending_txn()->kind == "edit")
+      HV_RETURN_IF_ERROR(store_->abort_txn());
     HV_RETURN_IF_ERROR(store_->begin("edit", what, &txn_));
     table_ = opt_.replace_all ? std::map<std::string, SelectionInfo>{} : store_->selections();
     if (opt_.replace_all) {
@@ -141,8 +149,8 @@ class EditTxn {
 
   // The object a mapped sample of object `old` becomes where `map` (then options.animate,
   // when set) sends it to `frame` (object_for below).
-  Status object_at(uint32_t old, const Store& source, bool same_rig, const Affine4& map, int64_t frame,
-                   uint32_t* out) {
+  Status object_at(uint32_t old, const Store& source, bool same_rig, const Affine4& map,
+                   int64_t frame, uint32_t* out) {
     if (!opt_.animate) return object_for(old, source, same_rig, map, -1, out);
     return object_for(old, source, same_rig, opt_.animate(frame).after(map), frame, out);
   }
@@ -171,8 +179,9 @@ class EditTxn {
     std::vector<std::pair<const TileKey, std::vector<Hypersurfel>>*> tiles;
     for (auto& kv : buffer_) tiles.push_back(&kv);
     std::vector<std::vector<EncodedBlock>> encoded(tiles.size());
-    tbb::parallel_for(size_t{0}, tiles.size(),
-                      [&](size_t i) { encoded[i] = encode_blocks(*store_, tiles[i]->first, &tiles[i]->second); });
+    tbb::parallel_for(size_t{0}, tiles.size(), [&](size_t i) {
+      encoded[i] = encode_blocks(*store_, tiles[i]->first, &tiles[i]->second);
+    });
     for (const auto& blocks : encoded) HV_RETURN_IF_ERROR(append_blocks(store_, blocks, st_));
     buffer_.clear();
     buffered_ = 0;
@@ -199,8 +208,8 @@ class EditTxn {
   // rotated object keeps its original orientation for view-dependent texturing). All
   // zeros stays all zeros (unknown cameras). `source` holds the old object's entry;
   // !same_rig: its cameras are not this store's.
-  Status object_for(uint32_t old, const Store& source, bool same_rig, const Affine4& map, int64_t frame,
-                    uint32_t* out) {
+  Status object_for(uint32_t old, const Store& source, bool same_rig, const Affine4& map,
+                    int64_t frame, uint32_t* out) {
     const std::pair<uint32_t, int64_t> key(old, frame);
     auto it = objects_.find(key);
     if (it != objects_.end()) {
@@ -208,13 +217,15 @@ class EditTxn {
       return Status::ok();
     }
     const auto& table = source.objects();
-    const Eigen::Matrix4d old_to_capture =
-        !same_rig ? Eigen::Matrix4d::Zero() : old < table.size() ? table[old] : Eigen::Matrix4d::Identity();
+    const Eigen::Matrix4d old_to_capture = !same_rig            ? Eigen::Matrix4d::Zero()
+                                           : old < table.size() ? table[old]
+                                                                : Eigen::Matrix4d::Identity();
     Eigen::Matrix4d inv = Eigen::Matrix4d::Identity();  // the spatial map, inverted
     const Eigen::Matrix3d S = map.A.topLeftCorner<3, 3>();
     inv.topLeftCorner<3, 3>() = S.inverse();
     inv.topRightCorner<3, 1>() = -S.inverse() * map.b.head<3>();
-    const Eigen::Matrix4d m = old_to_capture(3, 3) == 0 ? Eigen::Matrix4d::Zero() : Eigen::Matrix4d(old_to_capture * inv);
+    const Eigen::Matrix4d m =
+        old_to_capture(3, 3) == 0 ? Eigen::Matrix4d::Zero() : Eigen::Matrix4d(old_to_capture * inv);
     HV_RETURN_IF_ERROR(store_->add_object(m, out));
     objects_[key] = *out;
     return Status::ok();
@@ -231,15 +242,16 @@ class EditTxn {
   std::vector<int32_t> new_frames_;
   std::map<TileKey, std::vector<Hypersurfel>> buffer_;
   size_t buffered_ = 0;
-  std::map<std::pair<uint32_t, int64_t>, uint32_t> objects_;  // (old object, frame or -1) -> the one made of it
+  std::map<std::pair<uint32_t, int64_t>, uint32_t>
+      objects_;  // (old object, frame or -1) -> the one made of it
 };
-
 
 // A sample copied in (paste, media): mapped; each copy gets a new id and the select_as
 // selection.
 // `set_object`, when given, picks each copy's object by the frame it lands on.
-Status add_copy(EditTxn& txn, Store* dest, const SampleMapper& mapper, const Hypersurfel& src, EditStats* st,
-                const std::function<Status(int64_t frame, uint32_t* object)>& set_object = nullptr) {
+Status add_copy(
+    EditTxn& txn, Store* dest, const SampleMapper& mapper, const Hypersurfel& src, EditStats* st,
+    const std::function<Status(int64_t frame, uint32_t* object)>& set_object = nullptr) {
   bool landed = false;
   HV_RETURN_IF_ERROR(mapper.map(src, [&](Hypersurfel m, int64_t frame) -> Status {
     landed = true;
@@ -269,21 +281,25 @@ Affine4 Affine4::inverse() const {
 
 bool Affine4::invertible() const { return std::abs(A.determinant()) > 1e-12; }
 
-Status edit_selection(Store* store, const std::string& selection, EditAction action, const EditOptions& o,
-                      EditStats* stats) {
+Status edit_selection(Store* store, const std::string& selection, EditAction action,
+                      const EditOptions& o, EditStats* stats) {
   EditStats st;
   uint32_t mask = 0;
   HV_RETURN_IF_ERROR(selection_mask(*store, selection, &mask));
   // replace_all empties the store first: only a paste into a clipboard means that.
-  if (o.replace_all) return Status::invalid_argument("edit_selection: replace_all is a paste option");
+  if (o.replace_all)
+    return Status::invalid_argument("edit_selection: replace_all is a paste option");
   const char* names[] = {"delete", "transform", "clone"};
   EditTxn txn(store, o, &st);
-  HV_RETURN_IF_ERROR(txn.begin(json_text({{"action", names[static_cast<int>(action)]}, {"selection", selection}})));
+  HV_RETURN_IF_ERROR(txn.begin(
+      json_text({{"action", names[static_cast<int>(action)]}, {"selection", selection}})));
   const SampleMapper mapper(o.map, o.animate, store->options().grid.fps);
-  const std::shared_ptr<const Version> from = store->current();  // the version the edit started from
+  const std::shared_ptr<const Version> from =
+      store->current();  // the version the edit started from
   std::vector<TileKey> keys;
   for (const TileKey& k : from->tiles.keys()) {
-    if (from->tile(k)->selection_bits & mask) keys.push_back(k);  // the others hold none of the selection
+    if (from->tile(k)->selection_bits & mask)
+      keys.push_back(k);  // the others hold none of the selection
   }
   // Tiles are read, split, mapped and re-encoded in parallel; what needs the order (ids,
   // objects, counts, the store's appends) runs serially in tile order, so the store is
@@ -377,7 +393,8 @@ Status edit_selection(Store* store, const std::string& selection, EditAction act
   return Status::ok();
 }
 
-Status selection_centroids(const Store& store, const std::string& selection, std::map<int64_t, Eigen::Vector3d>* out) {
+Status selection_centroids(const Store& store, const std::string& selection,
+                           std::map<int64_t, Eigen::Vector3d>* out) {
   uint32_t mask = 0;
   HV_RETURN_IF_ERROR(selection_mask(store, selection, &mask));
   std::map<int64_t, std::pair<Eigen::Vector3d, uint64_t>> sums;
@@ -398,13 +415,14 @@ Status selection_centroids(const Store& store, const std::string& selection, std
   return Status::ok();
 }
 
-Status paste_samples(const Store& source, const std::string& selection, Store* dest, const EditOptions& o,
-                     EditStats* stats) {
+Status paste_samples(const Store& source, const std::string& selection, Store* dest,
+                     const EditOptions& o, EditStats* stats) {
   EditStats st;
   uint32_t mask = 0;
   if (!selection.empty()) HV_RETURN_IF_ERROR(selection_mask(source, selection, &mask));
   EditTxn txn(dest, o, &st);
-  HV_RETURN_IF_ERROR(txn.begin(json_text({{"action", "paste"}, {"from", source.path()}, {"selection", selection}})));
+  HV_RETURN_IF_ERROR(txn.begin(
+      json_text({{"action", "paste"}, {"from", source.path()}, {"selection", selection}})));
   // Source scene units to the destination's, then the map.
   const double units = dest->options().units_per_metre / source.options().units_per_metre;
   const Affine4 map = o.map.after(Affine4{units_scale(units), Eigen::Vector4d::Zero()});
@@ -425,9 +443,10 @@ Status paste_samples(const Store& source, const std::string& selection, Store* d
       ++st.selected;
       Hypersurfel src = s;
       src.selection = 0;
-      HV_RETURN_IF_ERROR(add_copy(txn, dest, mapper, src, &st, [&](int64_t frame, uint32_t* object) {
-        return txn.object_at(s.object, source, same_rig, map, frame, object);
-      }));
+      HV_RETURN_IF_ERROR(
+          add_copy(txn, dest, mapper, src, &st, [&](int64_t frame, uint32_t* object) {
+            return txn.object_at(s.object, source, same_rig, map, frame, object);
+          }));
     }
     if (o.on_tiles) o.on_tiles(++done, keys.size());
   }
@@ -436,8 +455,9 @@ Status paste_samples(const Store& source, const std::string& selection, Store* d
   return Status::ok();
 }
 
-Status insert_samples(Store* dest, const std::string& what, const std::function<Status(const SampleSink&)>& produce,
-                      const EditOptions& o, uint32_t* object, EditStats* stats) {
+Status insert_samples(Store* dest, const std::string& what,
+                      const std::function<Status(const SampleSink&)>& produce, const EditOptions& o,
+                      uint32_t* object, EditStats* stats) {
   EditStats st;
   EditTxn txn(dest, o, &st);
   HV_RETURN_IF_ERROR(txn.begin(what));

@@ -21,7 +21,9 @@ namespace hv {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 // The colours the GMMs are fitted to: every stroke sample, or every m-th once there are
 // more than kMax (m doubling), in reading order; so a whole and a windowed cut fit the same.
@@ -52,7 +54,8 @@ struct StrokeCounts {
 
 // Hard-constraint paint of a sample: object paint wins a tie. Counts the strokes holding
 // it into `counts`, if given.
-int8_t paint(const Hypersurfel& h, const Region& object, const Region& background, StrokeCounts* counts) {
+int8_t paint(const Hypersurfel& h, const Region& object, const Region& background,
+             StrokeCounts* counts) {
   const int so = object.stroke_of(h), sb = so >= 0 && !counts ? -1 : background.stroke_of(h);
   if (counts && so >= 0) ++counts->object[so];
   if (counts && sb >= 0) ++counts->background[sb];
@@ -60,11 +63,13 @@ int8_t paint(const Hypersurfel& h, const Region& object, const Region& backgroun
 }
 
 // Appends the ROI's samples of `frame` as nodes; only tiles the ROI may touch are read.
-Status read_frame(const Store& store, const Region& roi, const Region& object, const Region& background, int frame,
-                  std::vector<CutNode>* out, StrokeCounts* counts = nullptr) {
+Status read_frame(const Store& store, const Region& roi, const Region& object,
+                  const Region& background, int frame, std::vector<CutNode>* out,
+                  StrokeCounts* counts = nullptr) {
   std::vector<Hypersurfel> s;
-  HV_RETURN_IF_ERROR(read_slice_surfels(store, Hyperslice::time_range(frame, frame, store.options().grid.fps),
-                                        [&](const Bounds4& b) { return roi.may_touch(b); }, &s, nullptr));
+  HV_RETURN_IF_ERROR(read_slice_surfels(
+      store, Hyperslice::time_range(frame, frame, store.options().grid.fps),
+      [&](const Bounds4& b) { return roi.may_touch(b); }, &s, nullptr));
   // The regions are asked in parallel chunks (each chunk counting its own strokes); the
   // nodes go in in reading order.
   constexpr int8_t kOutside = -2;
@@ -86,8 +91,10 @@ Status read_frame(const Store& store, const Region& roi, const Region& object, c
     for (size_t k = 0; k < pc.object.size(); ++k) counts->object[k] += pc.object[k];
     for (size_t k = 0; k < pc.background.size(); ++k) counts->background[k] += pc.background[k];
   }
-  const size_t kept = s.size() - static_cast<size_t>(std::count(code.begin(), code.end(), kOutside));
-  if (out->capacity() < out->size() + kept) out->reserve(std::max(2 * out->capacity(), out->size() + kept));
+  const size_t kept =
+      s.size() - static_cast<size_t>(std::count(code.begin(), code.end(), kOutside));
+  if (out->capacity() < out->size() + kept)
+    out->reserve(std::max(2 * out->capacity(), out->size() + kept));
   for (size_t i = 0; i < s.size(); ++i) {
     if (code[i] == kOutside) continue;
     const Hypersurfel& h = s[i];
@@ -106,8 +113,10 @@ Status read_frame(const Store& store, const Region& roi, const Region& object, c
 }
 
 // The object (S) and background (N) colour models, Eq. (5), fitted side by side.
-void fit_models(const SeedColours& s, const SeedColours& n, int components, ColourGmm* gs, ColourGmm* gn) {
-  tbb::parallel_invoke([&] { gs->fit(s.colours(), components); }, [&] { gn->fit(n.colours(), components); });
+void fit_models(const SeedColours& s, const SeedColours& n, int components, ColourGmm* gs,
+                ColourGmm* gn) {
+  tbb::parallel_invoke([&] { gs->fit(s.colours(), components); },
+                       [&] { gn->fit(n.colours(), components); });
 }
 
 // An error about one part of the cut's input (CutPart), said in `*failed` if given.
@@ -117,19 +126,26 @@ Status input_error(CutPart part, const std::string& why, CutPart* failed) {
 }
 
 // Each side needs seeds; a stroke that touches no sample adds none and is no error.
-Status check_seeds(const SeedColours& s, const SeedColours& n, uint64_t nodes, const GraphCutOptions& o,
-                   CutPart* failed) {
-  if (nodes == 0) return input_error(CutPart::kRoi, "the region of interest holds no samples", failed);
+Status check_seeds(const SeedColours& s, const SeedColours& n, uint64_t nodes,
+                   const GraphCutOptions& o, CutPart* failed) {
+  if (nodes == 0)
+    return input_error(CutPart::kRoi, "the region of interest holds no samples", failed);
   if (s.count() == 0) {
-    return input_error(CutPart::kObject, "no object stroke touches a sample in the region of interest", failed);
+    return input_error(CutPart::kObject,
+                       "no object stroke touches a sample in the region of interest", failed);
   }
   if (n.count() == 0) {
-    return input_error(CutPart::kBackground, "no background stroke touches a sample in the region of interest", failed);
+    return input_error(CutPart::kBackground,
+                       "no background stroke touches a sample in the region of interest", failed);
   }
-  for (auto [count, part] : {std::pair<uint64_t, CutPart>{s.count(), CutPart::kObject}, {n.count(), CutPart::kBackground}}) {
+  for (auto [count, part] : {std::pair<uint64_t, CutPart>{s.count(), CutPart::kObject},
+                             {n.count(), CutPart::kBackground}}) {
     if (count < static_cast<uint64_t>(o.gmm_components)) {
-      return input_error(part, "the strokes cover " + std::to_string(count) + " samples, fewer than the " +
-                                   std::to_string(o.gmm_components) + " GMM components", failed);
+      return input_error(part,
+                         "the strokes cover " + std::to_string(count) +
+                             " samples, fewer than the " + std::to_string(o.gmm_components) +
+                             " GMM components",
+                         failed);
     }
   }
   return Status::ok();
@@ -149,17 +165,21 @@ struct Survey {
 
 // Busy "cancelled" when the cut's caller asks it to stop (GraphCutOptions::cancelled).
 Status check_cancelled(const GraphCutOptions& o) {
-  return o.cancelled && o.cancelled() ? Status::busy("cancelled: the graph cut was stopped before it finished")
-                                      : Status::ok();
+  return o.cancelled && o.cancelled()
+             ? Status::busy("cancelled: the graph cut was stopped before it finished")
+             : Status::ok();
 }
 
 Status survey(const Store& store, const Region& roi, const Region& object, const Region& background,
-              const GraphCutOptions& o, uint64_t max_nodes, Survey* out, const CutProgress& progress = nullptr) {
+              const GraphCutOptions& o, uint64_t max_nodes, Survey* out,
+              const CutProgress& progress = nullptr) {
   std::vector<CutNode> frame;
   uint64_t total = 0;
   out->strokes.object.assign(object.strokes(), 0);
   out->strokes.background.assign(background.strokes(), 0);
-  if (progress) progress("reading", 0, o.last_frame - o.first_frame + 1);  // each part's clock starts with its work
+  if (progress)
+    progress("reading", 0,
+             o.last_frame - o.first_frame + 1);  // each part's clock starts with its work
   for (int f = o.first_frame; f <= o.last_frame; ++f) {
     // While the ROI fits one window its frames are read straight into the window's nodes.
     std::vector<CutNode>* into = out->whole ? &out->nodes : &frame;
@@ -190,7 +210,8 @@ Status survey(const Store& store, const Region& roi, const Region& object, const
 }
 
 uint64_t max_nodes_of(const GraphCutOptions& o) {
-  return o.max_graph_bytes == 0 ? std::numeric_limits<uint64_t>::max() : o.max_graph_bytes / graphcut_bytes_per_node(o);
+  return o.max_graph_bytes == 0 ? std::numeric_limits<uint64_t>::max()
+                                : o.max_graph_bytes / graphcut_bytes_per_node(o);
 }
 
 // Builds and solves one window, adding to `st`.
@@ -212,7 +233,8 @@ Status solve_window(CutGraph* g, const ColourGmm& gs, const ColourGmm& gn, const
 }
 
 // Sends the labels of window frames [a, b] to `sink`; window frame 0 is frame `first`.
-Status emit(const CutGraph& g, int first, int a, int b, const CutFrameSink& sink, GraphCutStats* st) {
+Status emit(const CutGraph& g, int first, int a, int b, const CutFrameSink& sink,
+            GraphCutStats* st) {
   std::vector<uint64_t> ids;
   for (int f = a; f <= b; ++f) {
     ids.clear();
@@ -231,22 +253,26 @@ size_t graphcut_bytes_per_node(const GraphCutOptions& o) { return cut_bytes_per_
 
 void GraphCutStats::add_arcs(const GraphCutStats& o) {
   intra_arcs += o.intra_arcs, inter_arcs += o.inter_arcs, grid_arcs += o.grid_arcs;
-  dropped_colour += o.dropped_colour, dropped_normal += o.dropped_normal, dropped_jump += o.dropped_jump;
+  dropped_colour += o.dropped_colour, dropped_normal += o.dropped_normal,
+      dropped_jump += o.dropped_jump;
   duplicates += o.duplicates;
-  components += o.components, unseeded_components += o.unseeded_components, unseeded_nodes += o.unseeded_nodes;
+  components += o.components, unseeded_components += o.unseeded_components,
+      unseeded_nodes += o.unseeded_nodes;
 }
 
 uint64_t sample_id(const Hypersurfel& s) { return s.id; }
 
-IdRegion::IdRegion(std::vector<uint64_t> ids) : ids_(std::move(ids)) { std::sort(ids_.begin(), ids_.end()); }
+IdRegion::IdRegion(std::vector<uint64_t> ids) : ids_(std::move(ids)) {
+  std::sort(ids_.begin(), ids_.end());
+}
 
 bool IdRegion::contains(const Hypersurfel& s) const {
   return std::binary_search(ids_.begin(), ids_.end(), sample_id(s));
 }
 
-Status graphcut_select(const Store& store, const Region& roi, const Region& object, const Region& background,
-                       const GraphCutOptions& o, const CutFrameSink& sink, GraphCutStats* stats,
-                       const CutProgress& progress) {
+Status graphcut_select(const Store& store, const Region& roi, const Region& object,
+                       const Region& background, const GraphCutOptions& o, const CutFrameSink& sink,
+                       GraphCutStats* stats, const CutProgress& progress) {
   GraphCutStats st;
   const auto t0 = Clock::now();
   const uint64_t max_nodes = max_nodes_of(o);
@@ -287,12 +313,14 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
     const int commit_from = has_seam ? a + 1 : a;
     if (commit_to < commit_from) {
       const int need_to = std::min(frames - 1, commit_from + o.window_overlap);
-      const uint64_t need = std::accumulate(sv.per_frame.begin() + a, sv.per_frame.begin() + need_to + 1, uint64_t{0});
+      const uint64_t need = std::accumulate(sv.per_frame.begin() + a,
+                                            sv.per_frame.begin() + need_to + 1, uint64_t{0});
       return input_error(CutPart::kRoi,
                          "a graph-cut window may hold " + std::to_string(max_nodes) + " nodes (" +
                              std::to_string(o.max_graph_bytes >> 20) + " MiB), but frames " +
-                             std::to_string(o.first_frame + a) + "-" + std::to_string(o.first_frame + need_to) +
-                             " need " + std::to_string(need) + "; give the job more --mem",
+                             std::to_string(o.first_frame + a) + "-" +
+                             std::to_string(o.first_frame + need_to) + " need " +
+                             std::to_string(need) + "; give the job more --mem",
                          stats ? &stats->failed_part : nullptr);
     }
     std::vector<CutNode> nodes;
@@ -306,7 +334,8 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
     if (has_seam) {
       // The seam: the previous window's labels, as hard constraints.
       if (begin[1] - begin[0] != seam.size()) {
-        return Status::corruption("frame " + std::to_string(o.first_frame + a) + " read differently twice");
+        return Status::corruption("frame " + std::to_string(o.first_frame + a) +
+                                  " read differently twice");
       }
       for (size_t i = 0; i < seam.size(); ++i) nodes[i].gamma = seam[i];
     }
@@ -317,7 +346,8 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
     if (last) break;
     seam.clear();
     const int s = commit_to - a;
-    for (size_t i = g.frame_begin()[s]; i < g.frame_begin()[s + 1]; ++i) seam.push_back(g.is_object(i) ? 1 : -1);
+    for (size_t i = g.frame_begin()[s]; i < g.frame_begin()[s + 1]; ++i)
+      seam.push_back(g.is_object(i) ? 1 : -1);
     a = commit_to;
     has_seam = true;
   }
@@ -325,17 +355,22 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
   return Status::ok();
 }
 
-Status graphcut_select(const Store& store, const Region& roi, const Region& object, const Region& background,
-                       const GraphCutOptions& o, std::vector<uint64_t>* selected, GraphCutStats* stats) {
+Status graphcut_select(const Store& store, const Region& roi, const Region& object,
+                       const Region& background, const GraphCutOptions& o,
+                       std::vector<uint64_t>* selected, GraphCutStats* stats) {
   selected->clear();
-  return graphcut_select(store, roi, object, background, o, [&](int, const std::vector<uint64_t>& ids) {
-    selected->insert(selected->end(), ids.begin(), ids.end());
-    return Status::ok();
-  }, stats);
+  return graphcut_select(
+      store, roi, object, background, o,
+      [&](int, const std::vector<uint64_t>& ids) {
+        selected->insert(selected->end(), ids.begin(), ids.end());
+        return Status::ok();
+      },
+      stats);
 }
 
-Status GraphCutSession::start(const Store& store, const Region& roi, const Region& object, const Region& background,
-                              const GraphCutOptions& o, std::unique_ptr<GraphCutSession>* out, CutPart* failed) {
+Status GraphCutSession::start(const Store& store, const Region& roi, const Region& object,
+                              const Region& background, const GraphCutOptions& o,
+                              std::unique_ptr<GraphCutSession>* out, CutPart* failed) {
   const auto t0 = Clock::now();
   Survey sv;
   const Status surveyed = survey(store, roi, object, background, o, max_nodes_of(o), &sv);
@@ -344,8 +379,10 @@ Status GraphCutSession::start(const Store& store, const Region& roi, const Regio
     return surveyed;
   }
   if (!sv.whole) {
-    return input_error(CutPart::kRoi, "the region of interest does not fit one graph-cut window of " +
-                                          std::to_string(o.max_graph_bytes >> 20) + " MiB", failed);
+    return input_error(CutPart::kRoi,
+                       "the region of interest does not fit one graph-cut window of " +
+                           std::to_string(o.max_graph_bytes >> 20) + " MiB",
+                       failed);
   }
   std::unique_ptr<GraphCutSession> s(new GraphCutSession());
   s->options_ = o;
@@ -396,17 +433,20 @@ void GraphCutSession::selected(std::vector<uint64_t>* ids) const {
   }
 }
 
-Status gmm_only_select(const Store& store, const Region& roi, const Region& object, const Region& background,
-                       const GraphCutOptions& o, std::vector<uint64_t>* selected) {
+Status gmm_only_select(const Store& store, const Region& roi, const Region& object,
+                       const Region& background, const GraphCutOptions& o,
+                       std::vector<uint64_t>* selected) {
   GraphCutOptions whole = o;
   whole.max_graph_bytes = 0;
   Survey sv;
-  HV_RETURN_IF_ERROR(survey(store, roi, object, background, whole, std::numeric_limits<uint64_t>::max(), &sv));
+  HV_RETURN_IF_ERROR(
+      survey(store, roi, object, background, whole, std::numeric_limits<uint64_t>::max(), &sv));
   ColourGmm gs, gn;
   fit_models(sv.object, sv.background, o.gmm_components, &gs, &gn);
   selected->clear();
   for (const CutNode& x : sv.nodes) {
-    const bool s = x.gamma > 0 || (x.gamma == 0 && gs.neg_log_likelihood(x.c()) < gn.neg_log_likelihood(x.c()));
+    const bool s = x.gamma > 0 ||
+                   (x.gamma == 0 && gs.neg_log_likelihood(x.c()) < gn.neg_log_likelihood(x.c()));
     if (s) selected->push_back(x.id);
   }
   return Status::ok();

@@ -9,8 +9,9 @@
 
 namespace hv {
 
-bool MediaQuad::from_centre(const Eigen::Vector3d& centre, const Eigen::Vector3d& normal, const Eigen::Vector3d& up,
-                            double width, double height, MediaQuad* out) {
+bool MediaQuad::from_centre(const Eigen::Vector3d& centre, const Eigen::Vector3d& normal,
+                            const Eigen::Vector3d& up, double width, double height,
+                            MediaQuad* out) {
   if (!(width > 0) || !(height > 0) || normal.norm() == 0) return false;
   const Eigen::Vector3d n = normal.normalized();
   const Eigen::Vector3d u = up - up.dot(n) * n;  // up, in the quad's plane
@@ -34,27 +35,32 @@ bool MediaQuad::from_corners(const Eigen::Vector3d c[4], MediaQuad* out) {
   return true;
 }
 
-Status insert_media_quad(Store* dest, const MediaQuad& quad, const MediaQuadOptions& m,
-                         const std::function<Status(int frame, std::shared_ptr<const RgbImage>* out)>& frame_image,
-                         const EditOptions& o, MediaQuadStats* stats) {
+Status insert_media_quad(
+    Store* dest, const MediaQuad& quad, const MediaQuadOptions& m,
+    const std::function<Status(int frame, std::shared_ptr<const RgbImage>* out)>& frame_image,
+    const EditOptions& o, MediaQuadStats* stats) {
   MediaQuadStats st;
   const double spacing = m.spacing_m * dest->options().units_per_metre;
   if (!(spacing > 0)) return Status::invalid_argument("spacing must be positive");
-  const Eigen::Matrix3d L = o.map.A.topLeftCorner<3, 3>();  // spacing is where the map puts the quad
+  const Eigen::Matrix3d L =
+      o.map.A.topLeftCorner<3, 3>();  // spacing is where the map puts the quad
   st.nu = std::max(1, static_cast<int>(std::lround((L * quad.right).norm() / spacing)));
   st.nv = std::max(1, static_cast<int>(std::lround((L * quad.down).norm() / spacing)));
   if (static_cast<size_t>(st.nu) * st.nv > m.max_samples_per_frame) {
-    return Status::invalid_argument("the quad needs " + std::to_string(st.nu) + " x " + std::to_string(st.nv) +
+    return Status::invalid_argument("the quad needs " + std::to_string(st.nu) + " x " +
+                                    std::to_string(st.nv) +
                                     " samples a frame at this spacing (at most " +
                                     std::to_string(m.max_samples_per_frame) + "); raise spacing");
   }
-  if (m.last_frame < m.first_frame || m.first_frame < 0) return Status::invalid_argument("the frame range is empty");
+  if (m.last_frame < m.first_frame || m.first_frame < 0)
+    return Status::invalid_argument("the frame range is empty");
   const Eigen::Vector3d t1 = quad.right / st.nu, t2 = quad.down / st.nv;
   const double fps = dest->options().grid.fps;
-  uint32_t object = 0;  // insert_samples makes the object before it calls the producer: the label can name it
+  uint32_t object =
+      0;  // insert_samples makes the object before it calls the producer: the label can name it
   auto produce = [&](const SampleSink& emit) -> Status {
-    std::shared_ptr<const RgbImage> shown;            // the image the colours below are of
-    std::vector<uint8_t> colours;                     // 3 per sample
+    std::shared_ptr<const RgbImage> shown;  // the image the colours below are of
+    std::vector<uint8_t> colours;           // 3 per sample
     for (int f = m.first_frame; f <= m.last_frame; ++f) {
       std::shared_ptr<const RgbImage> img;
       HV_RETURN_IF_ERROR(frame_image(f, &img));
@@ -65,11 +71,14 @@ Status insert_media_quad(Store* dest, const MediaQuad& quad, const MediaQuadOpti
       if (img != shown) {  // a still is sampled once, a video once per frame it changes
         const std::vector<float> lin = linear_pixels(*img);
         colours.resize(3 * static_cast<size_t>(st.nu) * st.nv);
-        const double sx = static_cast<double>(img->width) / st.nu, sy = static_cast<double>(img->height) / st.nv;
+        const double sx = static_cast<double>(img->width) / st.nu,
+                     sy = static_cast<double>(img->height) / st.nv;
         for (int j = 0; j < st.nv; ++j) {
           for (int i = 0; i < st.nu; ++i) {
-            const Eigen::Vector3f c = box_average(*img, lin, i * sx, (i + 1) * sx, j * sy, (j + 1) * sy);
-            for (int k = 0; k < 3; ++k) colours[3 * (static_cast<size_t>(j) * st.nu + i) + k] = linear_to_srgb8(c[k]);
+            const Eigen::Vector3f c =
+                box_average(*img, lin, i * sx, (i + 1) * sx, j * sy, (j + 1) * sy);
+            for (int k = 0; k < 3; ++k)
+              colours[3 * (static_cast<size_t>(j) * st.nu + i) + k] = linear_to_srgb8(c[k]);
           }
         }
         shown = img;
@@ -86,8 +95,9 @@ Status insert_media_quad(Store* dest, const MediaQuad& quad, const MediaQuadOpti
           }
           h.t = static_cast<float>(f / fps);  // as ingest writes frame times
           h.label = m.label ? m.label : kMediaLabelBase + object;
-          h.flags = kFlagNormalFlip;          // right x down points away from the viewer
-          if (i == 0 || j == 0 || i == st.nu - 1 || j == st.nv - 1) h.flags |= kFlagBoundary;  // matted edge
+          h.flags = kFlagNormalFlip;  // right x down points away from the viewer
+          if (i == 0 || j == 0 || i == st.nu - 1 || j == st.nv - 1)
+            h.flags |= kFlagBoundary;  // matted edge
           derive_normal(&h);
           HV_RETURN_IF_ERROR(emit(h));
         }

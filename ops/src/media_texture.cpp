@@ -14,8 +14,8 @@ std::vector<float> linear_pixels(const RgbImage& img) {
   return lin;
 }
 
-Eigen::Vector3f box_average(const RgbImage& img, const std::vector<float>& lin, double x0, double x1, double y0,
-                            double y1) {
+Eigen::Vector3f box_average(const RgbImage& img, const std::vector<float>& lin, double x0,
+                            double x1, double y0, double y1) {
   auto px = [&](int x, int y) {
     x = std::clamp(x, 0, img.width - 1);
     y = std::clamp(y, 0, img.height - 1);

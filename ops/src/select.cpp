@@ -1,9 +1,9 @@
 #include "ops/select.h"
 
 #include <algorithm>
-#include <numeric>
 #include <cmath>
 #include <limits>
+#include <numeric>
 
 #include "store/base/json_text.h"
 #include "store/spatial/surfel_kdtree.h"
@@ -17,19 +17,20 @@ bool inside(const std::vector<Eigen::Vector2d>& poly, double x, double y) {
   for (size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
     const Eigen::Vector2d& a = poly[i];
     const Eigen::Vector2d& b = poly[j];
-    if ((a.y() > y) != (b.y() > y) && x < (b.x() - a.x()) * (y - a.y()) / (b.y() - a.y()) + a.x()) in = !in;
+    if ((a.y() > y) != (b.y() > y) && x < (b.x() - a.x()) * (y - a.y()) / (b.y() - a.y()) + a.x())
+      in = !in;
   }
   return in;
 }
 
-
 }  // namespace
 
 const std::vector<std::pair<std::string, SelectMode>>& select_mode_names() {
-  static const std::vector<std::pair<std::string, SelectMode>> names = {{"replace", SelectMode::kReplace},
-                                                                         {"add", SelectMode::kAdd},
-                                                                         {"difference", SelectMode::kDifference},
-                                                                         {"intersection", SelectMode::kIntersection}};
+  static const std::vector<std::pair<std::string, SelectMode>> names = {
+      {"replace", SelectMode::kReplace},
+      {"add", SelectMode::kAdd},
+      {"difference", SelectMode::kDifference},
+      {"intersection", SelectMode::kIntersection}};
   return names;
 }
 
@@ -43,11 +44,15 @@ bool parse_select_mode(const std::string& name, SelectMode* out) {
   return false;
 }
 
-ScreenRegion::ScreenRegion(Camera camera, std::vector<Eigen::Vector2d> polygon, int first, int last, double fps)
-    : camera_(std::move(camera)), polygon_(std::move(polygon)), t0_((first - 0.5) / fps), t1_((last + 0.5) / fps) {}
+ScreenRegion::ScreenRegion(Camera camera, std::vector<Eigen::Vector2d> polygon, int first, int last,
+                           double fps)
+    : camera_(std::move(camera)),
+      polygon_(std::move(polygon)),
+      t0_((first - 0.5) / fps),
+      t1_((last + 0.5) / fps) {}
 
-ScreenRegion ScreenRegion::marquee(const Camera& camera, double x0, double y0, double x1, double y1, int first,
-                                   int last, double fps) {
+ScreenRegion ScreenRegion::marquee(const Camera& camera, double x0, double y0, double x1, double y1,
+                                   int first, int last, double fps) {
   return ScreenRegion(camera, {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}}, first, last, fps);
 }
 
@@ -55,28 +60,34 @@ bool ScreenRegion::contains(const Hypersurfel& s) const {
   if (s.t < t0_ || s.t > t1_) return false;
   double u, v, z;
   // Extruded through the camera: every depth along the region's rays, hidden ones too.
-  if (!camera_.project(Eigen::Vector3d(s.position[0], s.position[1], s.position[2]), &u, &v, &z)) return false;
+  if (!camera_.project(Eigen::Vector3d(s.position[0], s.position[1], s.position[2]), &u, &v, &z))
+    return false;
   return inside(polygon_, u, camera_.row_of_v(v));
 }
 
 bool ScreenRegion::may_touch(const Bounds4& b) const { return !(b.hi[3] < t0_ || b.lo[3] > t1_); }
 
-MaskRegion::MaskRegion(Camera camera, int first, std::vector<std::vector<uint64_t>> masks, double fps)
+MaskRegion::MaskRegion(Camera camera, int first, std::vector<std::vector<uint64_t>> masks,
+                       double fps)
     : camera_(std::move(camera)), first_(first), masks_(std::move(masks)), fps_(fps) {}
 
 bool MaskRegion::contains(const Hypersurfel& s) const {
-  const long k = std::lround(s.t * fps_) - first_;  // the sample's frame, as ingest wrote t = f / fps
+  const long k =
+      std::lround(s.t * fps_) - first_;  // the sample's frame, as ingest wrote t = f / fps
   if (k < 0 || k >= static_cast<long>(masks_.size())) return false;
   double u, v, z;
-  if (!camera_.project(Eigen::Vector3d(s.position[0], s.position[1], s.position[2]), &u, &v, &z)) return false;
-  const long x = std::lround(u), y = std::lround(camera_.row_of_v(v));  // the pixel whose centre is nearest
+  if (!camera_.project(Eigen::Vector3d(s.position[0], s.position[1], s.position[2]), &u, &v, &z))
+    return false;
+  const long x = std::lround(u),
+             y = std::lround(camera_.row_of_v(v));  // the pixel whose centre is nearest
   if (x < 0 || y < 0 || x >= camera_.width || y >= camera_.height) return false;
   const size_t i = static_cast<size_t>(y) * camera_.width + x;
   return (masks_[k][i / 64] >> (i % 64)) & 1u;
 }
 
 bool MaskRegion::may_touch(const Bounds4& b) const {
-  return !(b.hi[3] < (first_ - 0.5) / fps_ || b.lo[3] > (first_ + static_cast<double>(masks_.size()) - 0.5) / fps_);
+  return !(b.hi[3] < (first_ - 0.5) / fps_ ||
+           b.lo[3] > (first_ + static_cast<double>(masks_.size()) - 0.5) / fps_);
 }
 
 SphereRegion::SphereRegion(std::vector<BrushDab> dabs, double radius, double fps)
@@ -102,7 +113,8 @@ SphereRegion::SphereRegion(std::vector<BrushDab> dabs, double radius, double fps
     if (!cell_of(d.frame, lo, &a) || !cell_of(d.frame, hi, &b)) continue;  // holds no finite point
     for (int64_t x = a.x; x <= b.x; ++x) {
       for (int64_t y = a.y; y <= b.y; ++y) {
-        for (int64_t z = a.z; z <= b.z; ++z) entries.push_back(Entry{Cell{a.frame, x, y, z, 0, 0}, i});
+        for (int64_t z = a.z; z <= b.z; ++z)
+          entries.push_back(Entry{Cell{a.frame, x, y, z, 0, 0}, i});
       }
     }
   }
@@ -126,7 +138,9 @@ bool SphereRegion::cell_of(int frame, const double* p, Cell* c) const {
     q[a] = std::floor(p[a] / side);
     if (!(std::abs(q[a]) < lim)) return false;
   }
-  *c = Cell{frame, static_cast<int64_t>(q[0]), static_cast<int64_t>(q[1]), static_cast<int64_t>(q[2]), 0, 0};
+  *c = Cell{
+      frame, static_cast<int64_t>(q[0]), static_cast<int64_t>(q[1]), static_cast<int64_t>(q[2]), 0,
+      0};
   return true;
 }
 
@@ -141,7 +155,8 @@ int SphereRegion::stroke_of(const Hypersurfel& s) const {
   if (!cells_.empty()) {
     Cell c;
     if (!cell_of(frame, p.data(), &c)) return -1;
-    auto it = std::lower_bound(cells_.begin(), cells_.end(), c, [](const Cell& a, const Cell& b) { return a.key() < b.key(); });
+    auto it = std::lower_bound(cells_.begin(), cells_.end(), c,
+                               [](const Cell& a, const Cell& b) { return a.key() < b.key(); });
     if (it == cells_.end() || it->key() != c.key()) return -1;
     for (uint32_t k = it->first; k < it->first + it->count; ++k) {
       const BrushDab& d = dabs_[cell_dabs_[k]];
@@ -162,7 +177,8 @@ void Region::mark(const std::vector<Hypersurfel>& tile, double, std::vector<uint
   for (size_t i = 0; i < tile.size(); ++i) (*hit)[i] = contains(tile[i]) ? 1 : 0;
 }
 
-void SphereRegion::mark(const std::vector<Hypersurfel>& tile, double fps, std::vector<uint8_t>* hit) const {
+void SphereRegion::mark(const std::vector<Hypersurfel>& tile, double fps,
+                        std::vector<uint8_t>* hit) const {
   // The brush: kd-tree radius queries around every dab centre (Sect. 4.1, 6).
   SurfelCloud cloud{tile};
   SurfelKdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
@@ -188,7 +204,8 @@ bool SphereRegion::may_touch(const Bounds4& b) const {
     if (t < b.lo[3] - 0.5 / fps_ || t > b.hi[3] + 0.5 / fps_) continue;
     double dist2 = 0;  // sphere-box distance
     for (int i = 0; i < 3; ++i) {
-      const double c = std::clamp(d.centre[i], static_cast<double>(b.lo[i]), static_cast<double>(b.hi[i]));
+      const double c =
+          std::clamp(d.centre[i], static_cast<double>(b.lo[i]), static_cast<double>(b.hi[i]));
       dist2 += (c - d.centre[i]) * (c - d.centre[i]);
     }
     if (dist2 <= radius_ * radius_) return true;
@@ -207,9 +224,10 @@ size_t utf8_length(const std::string& s, size_t i) {
   for (size_t k = 1; k < n; ++k) {
     if ((b(i + k) >> 6) != 0x2) return 0;
   }
-  if (n == 3 && c == 0xe0 && b(i + 1) < 0xa0) return 0;  // overlong
+  if (n == 3 && c == 0xe0 && b(i + 1) < 0xa0) return 0;   // overlong
   if (n == 3 && c == 0xed && b(i + 1) >= 0xa0) return 0;  // surrogates
-  if (n == 4 && ((c == 0xf0 && b(i + 1) < 0x90) || c > 0xf4 || (c == 0xf4 && b(i + 1) >= 0x90))) return 0;
+  if (n == 4 && ((c == 0xf0 && b(i + 1) < 0x90) || c > 0xf4 || (c == 0xf4 && b(i + 1) >= 0x90)))
+    return 0;
   return n;
 }
 
@@ -217,17 +235,20 @@ size_t utf8_length(const std::string& s, size_t i) {
 
 Status check_selection_name(const std::string& name) {
   std::string shown = name.size() > 48 ? name.substr(0, 48) : name;
-  shown = json_quoted(shown) + (shown.size() < name.size() ? "..." : "");  // a cut character shows as U+FFFD
+  shown = json_quoted(shown) +
+          (shown.size() < name.size() ? "..." : "");  // a cut character shows as U+FFFD
   const auto bad = [&](const std::string& why) {
     return Status::invalid_argument(shown + " is not a selection name: " + why);
   };
   if (name.empty()) return bad("it is empty");
-  if (name.size() > 255) return bad("it is " + std::to_string(name.size()) + " bytes long (at most 255)");
+  if (name.size() > 255)
+    return bad("it is " + std::to_string(name.size()) + " bytes long (at most 255)");
   for (size_t i = 0; i < name.size();) {
     const size_t n = utf8_length(name, i);
     if (n == 0) return bad("byte " + std::to_string(i) + " is not UTF-8");
     const unsigned char c = static_cast<unsigned char>(name[i]);
-    if (n == 1 && (c < 0x20 || c == 0x7f)) return bad("it holds a control character (byte " + std::to_string(i) + ")");
+    if (n == 1 && (c < 0x20 || c == 0x7f))
+      return bad("it holds a control character (byte " + std::to_string(i) + ")");
     if (n == 2 && c == 0xc2 && static_cast<unsigned char>(name[i + 1]) < 0xa0) {
       return bad("it holds a control character (byte " + std::to_string(i) + ")");
     }
@@ -243,7 +264,8 @@ Status add_selection_name(std::map<std::string, SelectionInfo>* table, const std
   for (const auto& [n, info] : *table) used |= 1u << info.bit;
   int bit = 0;
   while (bit < 32 && (used >> bit & 1u)) ++bit;
-  if (bit == 32) return Status::invalid_argument("selection '" + name + "': all 32 selection bits are in use");
+  if (bit == 32)
+    return Status::invalid_argument("selection '" + name + "': all 32 selection bits are in use");
   (*table)[name] = SelectionInfo{bit, 0};
   return Status::ok();
 }
@@ -264,14 +286,18 @@ Status apply_selection(Store* store, const std::string& name, const Region& regi
                        SelectStats* stats, const TileProgress& progress) {
   std::unique_ptr<SelectionEdit> edit;
   HV_RETURN_IF_ERROR(SelectionEdit::begin(store, name, mode, &edit));
-  HV_RETURN_IF_ERROR(edit->apply(region, std::numeric_limits<int32_t>::min(), std::numeric_limits<int32_t>::max(),
-                                 progress));
+  HV_RETURN_IF_ERROR(edit->apply(region, std::numeric_limits<int32_t>::min(),
+                                 std::numeric_limits<int32_t>::max(), progress));
   return edit->commit(stats);
 }
 
-SelectionEdit::SelectionEdit(Store* store, std::map<std::string, SelectionInfo> table, std::string name,
-                             SelectMode mode)
-    : store_(store), table_(std::move(table)), name_(std::move(name)), mode_(mode), mask_(1u << table_[name_].bit) {}
+SelectionEdit::SelectionEdit(Store* store, std::map<std::string, SelectionInfo> table,
+                             std::string name, SelectMode mode)
+    : store_(store),
+      table_(std::move(table)),
+      name_(std::move(name)),
+      mode_(mode),
+      mask_(1u << table_[name_].bit) {}
 
 SelectionEdit::~SelectionEdit() = default;  // txn_ aborts an edit never committed
 
@@ -281,7 +307,8 @@ Status SelectionEdit::begin(Store* store, const std::string& name, SelectMode mo
   HV_RETURN_IF_ERROR(add_selection_name(&sel, name));
   // A selection killed half-way left its transaction pending: it is forgotten, not resumed
   // (the job recomputes the whole selection).
-  if (store->pending_txn() && store->pending_txn()->kind == "select") HV_RETURN_IF_ERROR(store->abort_txn());
+  if (store->pending_txn() && store->pending_txn()->kind == "select")
+    HV_RETURN_IF_ERROR(store->abort_txn());
   Store::Txn txn;
   HV_RETURN_IF_ERROR(store->begin("select", json_text({{"selection", name}}), &txn));
   out->reset(new SelectionEdit(store, std::move(sel), name, mode));
@@ -289,9 +316,11 @@ Status SelectionEdit::begin(Store* store, const std::string& name, SelectMode mo
   return Status::ok();
 }
 
-Status SelectionEdit::apply(const Region& region, int32_t t_lo, int32_t t_hi, const TileProgress& progress) {
+Status SelectionEdit::apply(const Region& region, int32_t t_lo, int32_t t_hi,
+                            const TileProgress& progress) {
   const bool touches_outside = mode_ == SelectMode::kReplace || mode_ == SelectMode::kIntersection;
-  std::vector<std::pair<TileKey, bool>> work;  // the tiles to rewrite; whether the region may touch them
+  std::vector<std::pair<TileKey, bool>>
+      work;  // the tiles to rewrite; whether the region may touch them
   for (const TileKey& k : store_->tile_keys_in_cells(t_lo, t_hi)) {
     if (!done_.insert(k).second) continue;
     const TileMeta* meta = store_->tile_meta(k);
@@ -320,10 +349,18 @@ Status SelectionEdit::apply_tile(const TileKey& k, const Region* region) {
     const bool was = (out[i].selection & mask_) != 0;
     bool now = was;
     switch (mode_) {
-      case SelectMode::kReplace: now = hit[i]; break;
-      case SelectMode::kAdd: now = was || hit[i]; break;
-      case SelectMode::kDifference: now = was && !hit[i]; break;
-      case SelectMode::kIntersection: now = was && hit[i]; break;
+      case SelectMode::kReplace:
+        now = hit[i];
+        break;
+      case SelectMode::kAdd:
+        now = was || hit[i];
+        break;
+      case SelectMode::kDifference:
+        now = was && !hit[i];
+        break;
+      case SelectMode::kIntersection:
+        now = was && hit[i];
+        break;
     }
     stats_.samples_in_region += hit[i];
     if (now != was) {
@@ -339,7 +376,8 @@ Status SelectionEdit::apply_tile(const TileKey& k, const Region* region) {
   for (size_t a = 0; a < out.size();) {
     size_t b = a;
     while (b < out.size() && out[b].t == out[a].t) ++b;
-    HV_RETURN_IF_ERROR(store_->append_block(encode_tile_block(so.grid, so.codec, so.zstd_level, k, out.data() + a, b - a, store_->rig())));
+    HV_RETURN_IF_ERROR(store_->append_block(encode_tile_block(
+        so.grid, so.codec, so.zstd_level, k, out.data() + a, b - a, store_->rig())));
     a = b;
   }
   ++stats_.tiles_rewritten;
@@ -370,7 +408,8 @@ Status rename_selection(Store* store, const std::string& from, const std::string
     uint32_t mask = 0;
     return selection_mask(*store, from, &mask);  // the error that lists the known ones
   }
-  if (table.count(to)) return Status::invalid_argument("the store has a selection '" + to + "' already");
+  if (table.count(to))
+    return Status::invalid_argument("the store has a selection '" + to + "' already");
   Store::Txn txn;  // aborted unless committed
   HV_RETURN_IF_ERROR(store->begin("select", "", &txn));
   table[to] = it->second;

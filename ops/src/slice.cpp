@@ -49,7 +49,8 @@ Hyperslice Hyperslice::time_range(int first, int last, double fps) {
 
 Result<Hyperslice> Hyperslice::hyperplane(const Eigen::Vector4d& n, double d, double thickness,
                                           double time_scale) {
-  if (!(n.norm() > 1e-9) || !n.allFinite()) return Status::invalid_argument("slice normal must be non-zero");
+  if (!(n.norm() > 1e-9) || !n.allFinite())
+    return Status::invalid_argument("slice normal must be non-zero");
   if (!(thickness >= 0)) return Status::invalid_argument("slice thickness must be >= 0");
   if (!(time_scale > 0)) return Status::invalid_argument("time_scale must be > 0");
   Hyperslice h;
@@ -65,7 +66,8 @@ Result<Hyperslice> Hyperslice::hyperplane(const Eigen::Vector4d& n, double d, do
 Result<Hyperslice> Hyperslice::from_screen_line(const Camera& cam, const Eigen::Vector2d& a,
                                                 const Eigen::Vector2d& b, double thickness,
                                                 double time_scale) {
-  if ((a - b).norm() < 1.0) return Status::invalid_argument("the slice line must be at least one pixel long");
+  if ((a - b).norm() < 1.0)
+    return Status::invalid_argument("the slice line must be at least one pixel long");
   if (!(time_scale > 0)) return Status::invalid_argument("time_scale must be > 0");
   const Eigen::Vector3d c = cam.centre();
   const Eigen::Vector3d ra = cam.ray(a.x(), cam.v_of_row(a.y())).normalized();
@@ -73,8 +75,8 @@ Result<Hyperslice> Hyperslice::from_screen_line(const Camera& cam, const Eigen::
   Eigen::Vector3d n3 = ra.cross(rb);  // t1: in the image plane, orthogonal to the line
   if (n3.norm() < 1e-12) return Status::invalid_argument("the slice line's end points coincide");
   n3.normalize();
-  const Eigen::Vector3d along = (rb - ra).normalized();          // t3: along the line
-  const Eigen::Vector3d into = n3.cross(along).normalized();     // t2: into the view
+  const Eigen::Vector3d along = (rb - ra).normalized();       // t3: along the line
+  const Eigen::Vector3d into = n3.cross(along).normalized();  // t2: into the view
   Hyperslice h;
   h.n = Eigen::Vector4d(n3.x(), n3.y(), n3.z(), 0);
   h.d = n3.dot(c);  // the plane holds the camera centre and both rays
@@ -121,8 +123,9 @@ void Hyperslice::project(const Hypersurfel& s, double dt, SliceSample* out) cons
   T.col(1) << s.t2[0], s.t2[1], s.t2[2], 0;
   T.col(2) << 0, 0, 0, time_scale * dt;
   const Eigen::Matrix<double, 3, 3> PT = (R * T).topRows<3>();  // P R (t1 t2 t4)
-  const Eigen::Matrix3d V = PT * PT.transpose();                 // V' = P R V R^T P^T
-  const Eigen::Vector3d nr = (R * Eigen::Vector4d(s.normal[0], s.normal[1], s.normal[2], 0)).head<3>();
+  const Eigen::Matrix3d V = PT * PT.transpose();                // V' = P R V R^T P^T
+  const Eigen::Vector3d nr =
+      (R * Eigen::Vector4d(s.normal[0], s.normal[1], s.normal[2], 0)).head<3>();
   for (int i = 0; i < 3; ++i) {
     out->position[i] = static_cast<float>(q[i]);
     out->normal[i] = static_cast<float>(nr[i]);
@@ -164,7 +167,8 @@ void Hyperslice::project_in_time(const Hypersurfel& s, SliceSample* out) const {
 
 std::string Hyperslice::to_string() const {
   std::ostringstream o;
-  o << "Hyperslice{n=(" << n.transpose() << ") d=" << d << " dd=" << thickness << " s=" << time_scale << "}";
+  o << "Hyperslice{n=(" << n.transpose() << ") d=" << d << " dd=" << thickness
+    << " s=" << time_scale << "}";
   return o.str();
 }
 

@@ -19,7 +19,8 @@ uint64_t samples_in_blocks_met(const TileMeta& meta, const Hyperslice& slice) {
 // Calls fn(first, last) for each run [first, last) of a tile's samples that the slice
 // keeps (`keep` tests each sample besides), in order.
 template <class Keep, class Fn>
-void for_each_kept_run(const Hyperslice& slice, bool in_time, const Tile& tile, const Keep& keep, Fn&& fn) {
+void for_each_kept_run(const Hyperslice& slice, bool in_time, const Tile& tile, const Keep& keep,
+                       Fn&& fn) {
   const std::vector<Hypersurfel>& surfels = tile.surfels;
   const std::vector<uint32_t>& runs = tile.time_runs;
   auto each = [&](uint32_t b, uint32_t e, auto&& contains) {
@@ -37,7 +38,8 @@ void for_each_kept_run(const Hyperslice& slice, bool in_time, const Tile& tile, 
   if (in_time && !runs.empty()) {
     // contains_in_time() reads only t: one test a run of equal t (Tile::time_runs).
     for (size_t r = 0; r + 1 < runs.size(); ++r) {
-      if (slice.contains_in_time(surfels[runs[r]])) each(runs[r], runs[r + 1], [](const Hypersurfel&) { return true; });
+      if (slice.contains_in_time(surfels[runs[r]]))
+        each(runs[r], runs[r + 1], [](const Hypersurfel&) { return true; });
     }
   } else if (in_time) {
     each(0, n, [&](const Hypersurfel& s) { return slice.contains_in_time(s); });
@@ -58,8 +60,8 @@ void for_each_kept_run(const Hyperslice& slice, bool in_time, const Tile& tile, 
 // array at once (docs/PERFORMANCE.md, "Memory").
 template <class T, class Keep, class Emit>
 Status gather_slice(const Store& store, const Hyperslice& slice, const std::vector<TileKey>& tiles,
-                    const TileFilter* keep_tile, uint32_t selection_mask, bool reserve, SliceStats* stats,
-                    const Keep& keep, const Emit& emit, std::vector<T>* out) {
+                    const TileFilter* keep_tile, uint32_t selection_mask, bool reserve,
+                    SliceStats* stats, const Keep& keep, const Emit& emit, std::vector<T>* out) {
   SliceStats st;
   st.tiles_total = store.tile_keys().size();
   const bool in_time = slice.is_world_time_slice();
@@ -84,7 +86,8 @@ Status gather_slice(const Store& store, const Hyperslice& slice, const std::vect
     const TileMeta* meta = store.tile_meta(k);
     if (!slice.intersects(meta->bounds)) continue;  // tile culling by 4D bounds
     if (keep_tile && !(*keep_tile)(meta->bounds)) continue;
-    if (selection_mask && !(meta->selection_bits & selection_mask)) continue;  // none of the selection
+    if (selection_mask && !(meta->selection_bits & selection_mask))
+      continue;  // none of the selection
     ++st.tiles_read;
     // (A tile cached whole is found there again when it is read: read_tile looks first.)
     if (in_time && meta->blocks.size() > 1 && !store.cached_tile(k)) {
@@ -109,7 +112,8 @@ Status gather_slice(const Store& store, const Hyperslice& slice, const std::vect
   for (size_t first = 0; first < reads.size() && status.is_ok();) {
     size_t last = first, bytes = 0;
     while (last < reads.size() && (last == first || bytes < kSliceReadBatchBytes)) {
-      bytes += (reads[last].whole ? reads[last].meta->count : reads[last].block.count) * sizeof(Hypersurfel);
+      bytes += (reads[last].whole ? reads[last].meta->count : reads[last].block.count) *
+               sizeof(Hypersurfel);
       ++last;
     }
     // Cache hits are taken here, one thread: a lookup is a short critical section, and
@@ -122,12 +126,14 @@ Status gather_slice(const Store& store, const Hyperslice& slice, const std::vect
     }
     tbb::parallel_for(size_t{0}, misses.size(), [&](size_t m) {
       Read& r = reads[misses[m]];
-      r.status = r.whole ? store.read_tile(r.key, &r.handle) : store.read_block_cached(r.block.ref(r.key), &r.handle);
+      r.status = r.whole ? store.read_tile(r.key, &r.handle)
+                         : store.read_block_cached(r.block.ref(r.key), &r.handle);
     });
     tbb::parallel_for(first, last, [&](size_t i) {
       Read& r = reads[i];
       if (r.status.is_ok()) {
-        for_each_kept_run(slice, in_time, r.handle.tile(), keep, [&](uint32_t b, uint32_t e) { r.kept += e - b; });
+        for_each_kept_run(slice, in_time, r.handle.tile(), keep,
+                          [&](uint32_t b, uint32_t e) { r.kept += e - b; });
       }
     });
     size_t end = out->size(), ok = first;
@@ -164,8 +170,8 @@ const auto copy_surfel = [](const Hypersurfel& s, Hypersurfel* o) { *o = s; };
 
 }  // namespace
 
-uint64_t samples_in_blocks_met(const Store& store, const Hyperslice& slice, const std::vector<TileKey>& tiles,
-                               uint64_t* largest_tile) {
+uint64_t samples_in_blocks_met(const Store& store, const Hyperslice& slice,
+                               const std::vector<TileKey>& tiles, uint64_t* largest_tile) {
   uint64_t samples = 0, largest = 0;
   for (const TileKey& k : tiles) {
     const TileMeta* meta = store.tile_meta(k);
@@ -195,8 +201,8 @@ void SliceStats::add(const SliceStats& o) {
   blocks_read += o.blocks_read;
 }
 
-Status read_slice_surfels(const Store& store, const Hyperslice& slice, std::vector<Hypersurfel>* out,
-                          SliceStats* stats) {
+Status read_slice_surfels(const Store& store, const Hyperslice& slice,
+                          std::vector<Hypersurfel>* out, SliceStats* stats) {
   const std::vector<TileKey> tiles = slice_candidate_tiles(store, slice);
   return gather_slice(store, slice, tiles, nullptr, 0, true, stats, keep_all, copy_surfel, out);
 }
@@ -212,13 +218,17 @@ Status read_slice(const Store& store, const Hyperslice& slice, uint32_t selectio
   const double dt = 1.0 / store.options().grid.fps;
   const bool in_time = slice.is_world_time_slice();
   const std::vector<TileKey> tiles = slice_candidate_tiles(store, slice);
-  auto selected = [selection_mask](const Hypersurfel& s) { return selection_mask == 0 || (s.selection & selection_mask) != 0; };
+  auto selected = [selection_mask](const Hypersurfel& s) {
+    return selection_mask == 0 || (s.selection & selection_mask) != 0;
+  };
   if (in_time) {
-    return gather_slice(store, slice, tiles, nullptr, selection_mask, selection_mask == 0, stats, selected,
-                        [&](const Hypersurfel& s, SliceSample* o) { slice.project_in_time(s, o); }, out);
+    return gather_slice(
+        store, slice, tiles, nullptr, selection_mask, selection_mask == 0, stats, selected,
+        [&](const Hypersurfel& s, SliceSample* o) { slice.project_in_time(s, o); }, out);
   }
-  return gather_slice(store, slice, tiles, nullptr, selection_mask, selection_mask == 0, stats, selected,
-                      [&](const Hypersurfel& s, SliceSample* o) { slice.project(s, dt, o); }, out);
+  return gather_slice(
+      store, slice, tiles, nullptr, selection_mask, selection_mask == 0, stats, selected,
+      [&](const Hypersurfel& s, SliceSample* o) { slice.project(s, dt, o); }, out);
 }
 
 }  // namespace hv

@@ -49,8 +49,8 @@ Camera CameraPath::at(double frame) const {
     const CameraKey& a = keys[i - 1];
     const CameraKey& b = keys[i];
     const double s = (frame - a.frame) / (b.frame - a.frame);
-    k.position = (1 - s) * a.position + s * b.position;         // lerp
-    k.orientation = a.orientation.slerp(s, b.orientation);      // slerp
+    k.position = (1 - s) * a.position + s * b.position;     // lerp
+    k.orientation = a.orientation.slerp(s, b.orientation);  // slerp
   }
   c.R = k.orientation.toRotationMatrix().transpose();
   c.t = -c.R * k.position;
@@ -66,7 +66,8 @@ CameraPath CameraPath::orbit(const Camera& intrinsics, const Eigen::Vector3d& ce
   for (int i = 0; i < count; ++i) {
     const double s = static_cast<double>(i) / (count - 1);
     const double a = (start_deg + s * (end_deg - start_deg)) * M_PI / 180.0;
-    const Eigen::Vector3d pos = centre + Eigen::Vector3d(radius * std::sin(a), height, radius * std::cos(a));
+    const Eigen::Vector3d pos =
+        centre + Eigen::Vector3d(radius * std::sin(a), height, radius * std::cos(a));
     p.keys.push_back(look_at(first + s * (last - first), pos, centre, Eigen::Vector3d(0, 1, 0)));
   }
   return p;

@@ -8,10 +8,12 @@
 
 namespace hv {
 namespace {
-Status write_encoded(const draco::PointCloud& pc, const std::string& path, int position_bits, Env* env);
+Status write_encoded(const draco::PointCloud& pc, const std::string& path, int position_bits,
+                     Env* env);
 }  // namespace
 
-Status write_draco(const std::vector<SliceSample>& samples, const std::string& path, int position_bits, Env* env) {
+Status write_draco(const std::vector<SliceSample>& samples, const std::string& path,
+                   int position_bits, Env* env) {
   draco::PointCloudBuilder b;
   b.Start(static_cast<draco::PointIndex::ValueType>(samples.size()));
   // An empty cloud (an empty frame of a slice or selection) is written with no
@@ -36,7 +38,8 @@ Status write_draco(const std::vector<SliceSample>& samples, const std::string& p
 
 namespace {
 
-Status write_encoded(const draco::PointCloud& pc, const std::string& path, int position_bits, Env* env) {
+Status write_encoded(const draco::PointCloud& pc, const std::string& path, int position_bits,
+                     Env* env) {
   draco::Encoder enc;
   if (pc.num_points() > 0) {
     enc.SetAttributeQuantization(draco::GeometryAttribute::POSITION, position_bits);

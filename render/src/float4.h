@@ -49,7 +49,7 @@ inline float4 max4(float4 a, float4 b) { return select4(a < b, b, a); }
 inline float4 exp4_nonpositive(float4 x) {
   x = max4(x, splat4(-80.0f));
   const float4 y = x * 1.44269504088896341f;  // log2 e
-  const float4 magic = splat4(12582912.0f);    // 1.5 2^23: adding it rounds to an integer
+  const float4 magic = splat4(12582912.0f);   // 1.5 2^23: adding it rounds to an integer
   const float4 k = (y + magic) - magic;
   const float4 g = (y - k) * 0.693147180559945309f;
   float4 p = 1.0f + g * (1.0f / 6.0f);

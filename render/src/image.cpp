@@ -1,14 +1,13 @@
 // Frame writers: OpenEXR directly (named channels, zip), PNG through the image plugin.
 #include "render/image.h"
-#include "render/output_file.h"
 
 #include <OpenEXR/ImfChannelList.h>
-#include <OpenEXR/ImfRational.h>
 #include <OpenEXR/ImfChromaticities.h>
-#include <OpenEXR/ImfStandardAttributes.h>
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfRational.h>
+#include <OpenEXR/ImfStandardAttributes.h>
 #include <OpenEXR/ImfThreading.h>
 
 #include <Eigen/Core>
@@ -20,6 +19,7 @@
 #include <mutex>
 #include <utility>
 
+#include "render/output_file.h"
 #include "store/image/image_file.h"
 
 namespace hv {
@@ -50,14 +50,16 @@ Status display_rgb(const DisplayTransform& t, float* rgb, size_t pixels) {
   ImagePlugin* plugin = nullptr;
   HV_RETURN_IF_ERROR(image_plugin(&plugin));
   std::string err;
-  if (plugin->display_colour(t.config, working, t.display, t.view, rgb, pixels, &err)) return Status::ok();
+  if (plugin->display_colour(t.config, working, t.display, t.view, rgb, pixels, &err))
+    return Status::ok();
   std::string displays;
   for (const std::string& d : info.displays) displays += (displays.empty() ? "" : ", ") + d;
-  return Status::invalid_argument(err + "; the OpenColorIO config " + info.name + " has the displays: " +
-                                  (displays.empty() ? "none" : displays) +
-                                  (t.config.empty() && info.name == "built-in"
-                                       ? " (OIIO's built-in set has none: name a config with ocio_config or $OCIO)"
-                                       : ""));
+  return Status::invalid_argument(
+      err + "; the OpenColorIO config " + info.name +
+      " has the displays: " + (displays.empty() ? "none" : displays) +
+      (t.config.empty() && info.name == "built-in"
+           ? " (OIIO's built-in set has none: name a config with ocio_config or $OCIO)"
+           : ""));
 }
 
 }  // namespace
@@ -98,11 +100,12 @@ void exr_pool_at_least(int n) {
 }  // namespace
 
 const std::vector<std::pair<std::string, ExrCompression>>& exr_compression_names() {
-  static const std::vector<std::pair<std::string, ExrCompression>> kNames = {{"zip", ExrCompression::kZip},
-                                                                             {"zips", ExrCompression::kZips},
-                                                                             {"piz", ExrCompression::kPiz},
-                                                                             {"rle", ExrCompression::kRle},
-                                                                             {"none", ExrCompression::kNone}};
+  static const std::vector<std::pair<std::string, ExrCompression>> kNames = {
+      {"zip", ExrCompression::kZip},
+      {"zips", ExrCompression::kZips},
+      {"piz", ExrCompression::kPiz},
+      {"rle", ExrCompression::kRle},
+      {"none", ExrCompression::kNone}};
   return kNames;
 }
 
@@ -164,8 +167,10 @@ void add_camera_attributes(const Camera& cam, Imf::Header* header) {
   const Eigen::Matrix<double, 3, 4> P = cam.K * Rt.topRows<3>();
   Eigen::Matrix4d ndc = Eigen::Matrix4d::Zero();
   ndc.row(0) = (P.row(0) + 0.5 * P.row(2)) / cam.width;
-  ndc.row(1) = cam.bottom_left_origin ? Eigen::Matrix<double, 1, 4>((cam.height - 0.5) * P.row(2) - P.row(1)) / cam.height
-                                      : Eigen::Matrix<double, 1, 4>(P.row(1) + 0.5 * P.row(2)) / cam.height;
+  ndc.row(1) =
+      cam.bottom_left_origin
+          ? Eigen::Matrix<double, 1, 4>((cam.height - 0.5) * P.row(2) - P.row(1)) / cam.height
+          : Eigen::Matrix<double, 1, 4>(P.row(1) + 0.5 * P.row(2)) / cam.height;
   ndc.row(2) = P.row(2);
   ndc.row(3) = P.row(2);
   Imf::addWorldToNDC(*header, exr_matrix(ndc));
@@ -173,18 +178,28 @@ void add_camera_attributes(const Camera& cam, Imf::Header* header) {
 
 }  // namespace
 
-Status write_exr(const Image& img, const std::string& path, Env* env, int threads, ExrCompression compression,
-                 const ExrMetadata& meta) {
+Status write_exr(const Image& img, const std::string& path, Env* env, int threads,
+                 ExrCompression compression, const ExrMetadata& meta) {
   std::string bytes;
   if (threads > 1) exr_pool_at_least(threads);
   try {
     Imf::Header header(img.width, img.height);
     switch (compression) {
-      case ExrCompression::kZip: header.compression() = Imf::ZIP_COMPRESSION; break;
-      case ExrCompression::kZips: header.compression() = Imf::ZIPS_COMPRESSION; break;
-      case ExrCompression::kPiz: header.compression() = Imf::PIZ_COMPRESSION; break;
-      case ExrCompression::kRle: header.compression() = Imf::RLE_COMPRESSION; break;
-      case ExrCompression::kNone: header.compression() = Imf::NO_COMPRESSION; break;
+      case ExrCompression::kZip:
+        header.compression() = Imf::ZIP_COMPRESSION;
+        break;
+      case ExrCompression::kZips:
+        header.compression() = Imf::ZIPS_COMPRESSION;
+        break;
+      case ExrCompression::kPiz:
+        header.compression() = Imf::PIZ_COMPRESSION;
+        break;
+      case ExrCompression::kRle:
+        header.compression() = Imf::RLE_COMPRESSION;
+        break;
+      case ExrCompression::kNone:
+        header.compression() = Imf::NO_COMPRESSION;
+        break;
     }
     // Scene-linear light in Rec.709 / sRGB primaries, D65 white (OpenEXR's defaults,
     // written out so Nuke and OCIO-aware readers need not assume them).
@@ -195,7 +210,8 @@ Status write_exr(const Image& img, const std::string& path, Env* env, int thread
       frame_rate_rational(meta.fps, &n, &d);
       Imf::addFramesPerSecond(header, Imf::Rational(static_cast<int>(n), static_cast<unsigned>(d)));
     }
-    for (const char* c : {"R", "G", "B", "A", "Z", "id"}) header.channels().insert(c, Imf::Channel(Imf::FLOAT));
+    for (const char* c : {"R", "G", "B", "A", "Z", "id"})
+      header.channels().insert(c, Imf::Channel(Imf::FLOAT));
     if (!img.shadow.empty()) header.channels().insert("shadow", Imf::Channel(Imf::FLOAT));
     std::vector<float> ids(img.id.begin(), img.id.end());  // Nuke reads float id channels
     Imf::FrameBuffer fb;
@@ -211,12 +227,15 @@ Status write_exr(const Image& img, const std::string& path, Env* env, int thread
     for (float& v : z) {
       if (!(v > 0)) v = std::numeric_limits<float>::infinity();
     }
-    fb.insert("Z", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(z.data()), sizeof(float), sizeof(float) * img.width));
+    fb.insert("Z", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(z.data()), sizeof(float),
+                              sizeof(float) * img.width));
     fb.insert("id", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(ids.data()), sizeof(float),
                                sizeof(float) * img.width));
     if (!img.shadow.empty()) {
-      fb.insert("shadow", Imf::Slice(Imf::FLOAT, const_cast<char*>(reinterpret_cast<const char*>(img.shadow.data())),
-                                     sizeof(float), sizeof(float) * img.width));
+      fb.insert("shadow",
+                Imf::Slice(Imf::FLOAT,
+                           const_cast<char*>(reinterpret_cast<const char*>(img.shadow.data())),
+                           sizeof(float), sizeof(float) * img.width));
     }
     StringOStream stream(&bytes);
     Imf::OutputFile file(stream, header, threads > 1 ? threads : 0);
@@ -233,11 +252,13 @@ Status check_display_transform(const DisplayTransform& t) {
   return display_rgb(t, grey, 1);
 }
 
-Status write_png(const Image& img, const std::string& path, Env* env, const DisplayTransform* display,
-                 PngCompression compression) {
+Status write_png(const Image& img, const std::string& path, Env* env,
+                 const DisplayTransform* display, PngCompression compression) {
   const size_t n = static_cast<size_t>(img.width) * img.height;
   std::vector<uint8_t> px(4 * n);
-  auto level = [](float v) { return static_cast<uint8_t>(std::lround(std::fmin(std::fmax(v, 0.0f), 1.0f) * 255)); };
+  auto level = [](float v) {
+    return static_cast<uint8_t>(std::lround(std::fmin(std::fmax(v, 0.0f), 1.0f) * 255));
+  };
   if (display && !display->display.empty()) {
     // Un-premultiplied in linear light first, as the sRGB path is, then the display's transform.
     std::vector<float> rgb(3 * n, 0.0f);

@@ -14,7 +14,8 @@ std::vector<uint8_t> to_srgb8_rgb(const Image& img) {
   return out;
 }
 
-double psnr_rgb8(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b, const std::vector<uint8_t>& mask) {
+double psnr_rgb8(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b,
+                 const std::vector<uint8_t>& mask) {
   double se = 0;
   size_t n = 0;
   for (size_t i = 0; i < mask.size(); ++i) {
@@ -29,8 +30,8 @@ double psnr_rgb8(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b, c
   return se == 0 ? 99.0 : 10 * std::log10(255.0 * 255.0 / (se / n));
 }
 
-double masked_ssim(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b, const std::vector<uint8_t>& mask,
-                   int width, int height) {
+double masked_ssim(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b,
+                   const std::vector<uint8_t>& mask, int width, int height) {
   const size_t n = static_cast<size_t>(width) * height;
   std::vector<float> ya(n), yb(n);
   for (size_t i = 0; i < n; ++i) {

@@ -22,7 +22,8 @@ Status publish_output(const std::string& tmp, const std::string& path, Env* env)
 }
 
 Status publish_bytes(const std::string& path, std::string_view bytes, Env* env) {
-  return write_file_atomic(env ? env : Env::posix(), path, bytes).with_context(path + ": cannot write the output");
+  return write_file_atomic(env ? env : Env::posix(), path, bytes)
+      .with_context(path + ": cannot write the output");
 }
 
 }  // namespace hv

@@ -7,7 +7,8 @@
 
 namespace hv {
 
-bool pick_depth(const Image& z, const Camera& cam, int u, int row, double radius, PickDepth mode, float* depth) {
+bool pick_depth(const Image& z, const Camera& cam, int u, int row, double radius, PickDepth mode,
+                float* depth) {
   if (u < 0 || row < 0 || u >= z.width || row >= z.height) return false;
   const size_t pix = static_cast<size_t>(row) * z.width + u;
   const float z0 = z.z[pix];

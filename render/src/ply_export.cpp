@@ -8,7 +8,8 @@ namespace hv {
 
 Status write_ply(const std::vector<SliceSample>& samples, const std::string& path, Env* env) {
   std::string out =
-      "ply\nformat binary_little_endian 1.0\ncomment written by hv (hyperslice export)\nelement vertex " +
+      "ply\nformat binary_little_endian 1.0\ncomment written by hv (hyperslice export)\nelement "
+      "vertex " +
       std::to_string(samples.size()) +
       "\nproperty float x\nproperty float y\nproperty float z\n"
       "property float nx\nproperty float ny\nproperty float nz\n"

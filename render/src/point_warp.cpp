@@ -14,7 +14,8 @@ void forward_warp(const std::vector<SliceSample>& samples, const Camera& cam, Po
   out->z.assign(n, INFINITY);
   for (const SliceSample& p : samples) {
     double u, v, d;
-    if (!cam.project(Eigen::Vector3d(p.position[0], p.position[1], p.position[2]), &u, &v, &d)) continue;
+    if (!cam.project(Eigen::Vector3d(p.position[0], p.position[1], p.position[2]), &u, &v, &d))
+      continue;
     const long col = std::lround(u), row = std::lround(cam.row_of_v(v));
     if (col < 0 || col >= cam.width || row < 0 || row >= cam.height) continue;
     const size_t i = static_cast<size_t>(row) * cam.width + col;

@@ -12,7 +12,8 @@ namespace {
 // A pinhole camera at `eye` looking along `dir`, `size` x `size` texels, focal length f.
 Camera light_camera(const Eigen::Vector3d& eye, const Eigen::Vector3d& dir, double f, int size) {
   const Eigen::Vector3d z = dir.normalized();
-  const Eigen::Vector3d helper = std::abs(z.y()) < 0.9 ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d helper =
+      std::abs(z.y()) < 0.9 ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitX();
   const Eigen::Vector3d x = helper.cross(z).normalized();  // camera x right, y down, z forward
   const Eigen::Vector3d y = z.cross(x);
   Camera c;
@@ -42,11 +43,13 @@ float nearest_surface(float z, float zn) {
 size_t shadow_work_bytes(const ShadowOptions& o, ShadowLight::Kind kind) {
   const size_t faces = kind == ShadowLight::Kind::kPoint ? 6 : 1;
   const size_t texels = static_cast<size_t>(o.map_size) * o.map_size;
-  return texels * (sizeof(float) * 6 + sizeof(uint32_t)) + faces * texels * sizeof(float);  // one render, the depths
+  return texels * (sizeof(float) * 6 + sizeof(uint32_t)) +
+         faces * texels * sizeof(float);  // one render, the depths
 }
 
-void apply_shadows(const std::vector<SliceSample>& samples, const Camera& cam, const ShadowLight& light,
-                   const ShadowOptions& o, const SplatOptions& so, Image* view) {
+void apply_shadows(const std::vector<SliceSample>& samples, const Camera& cam,
+                   const ShadowLight& light, const ShadowOptions& o, const SplatOptions& so,
+                   Image* view) {
   std::vector<SliceSample> casters;
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e30), hi = -lo;
   for (const SliceSample& s : samples) {
@@ -71,7 +74,8 @@ void apply_shadows(const std::vector<SliceSample>& samples, const Camera& cam, c
                                  0.5 * (o.map_size - 1) * dist / r, o.map_size));
   } else if (light.kind == ShadowLight::Kind::kSpot) {
     const double half = std::clamp(light.spot_angle_deg, 1.0, 85.0) * M_PI / 180;
-    faces.push_back(light_camera(light.position, light.direction, 0.5 * (o.map_size - 1) / std::tan(half), o.map_size));
+    faces.push_back(light_camera(light.position, light.direction,
+                                 0.5 * (o.map_size - 1) / std::tan(half), o.map_size));
   } else {
     for (int axis = 0; axis < 3; ++axis) {
       for (double sign : {1.0, -1.0}) {
@@ -119,15 +123,18 @@ void apply_shadows(const std::vector<SliceSample>& samples, const Camera& cam, c
   auto depth_at = [&](int x, int y) -> float {
     if (x < 0 || y < 0 || x >= view->width || y >= view->height) return 0;
     const size_t i = static_cast<size_t>(y) * view->width + x;
-    return nearest_surface(view->z[i], view->z_nearest.size() == pixels ? view->z_nearest[i] : 0.0f);
+    return nearest_surface(view->z[i],
+                           view->z_nearest.size() == pixels ? view->z_nearest[i] : 0.0f);
   };
   auto point_at = [&](int x, int y, float z) {
-    return Eigen::Vector3d(cam.R.transpose() * (z * (Kinv * Eigen::Vector3d(x, cam.v_of_row(y), 1.0)) - cam.t));
+    return Eigen::Vector3d(cam.R.transpose() *
+                           (z * (Kinv * Eigen::Vector3d(x, cam.v_of_row(y), 1.0)) - cam.t));
   };
   // A point in a light face's texels and depth: (u, v, z).
   auto in_light = [](const Camera& lc, const Eigen::Vector3d& X) {
     const Eigen::Vector3d q = lc.R * X + lc.t;
-    return Eigen::Vector3d(lc.K(0, 0) * q.x() / q.z() + lc.K(0, 2), lc.K(1, 1) * q.y() / q.z() + lc.K(1, 2), q.z());
+    return Eigen::Vector3d(lc.K(0, 0) * q.x() / q.z() + lc.K(0, 2),
+                           lc.K(1, 1) * q.y() / q.z() + lc.K(1, 2), q.z());
   };
   for (int y = 0; y < view->height; ++y) {
     for (int x = 0; x < view->width; ++x) {
@@ -173,7 +180,8 @@ void apply_shadows(const std::vector<SliceSample>& samples, const Camera& cam, c
           const double a = d[0].x(), b = d[0].y(), c = d[1].x(), e = d[1].y();
           const double det = a * e - b * c;
           if (std::abs(det) > 1e-9) {
-            const double dzdu = (d[0].z() * e - d[1].z() * b) / det, dzdv = (a * d[1].z() - c * d[0].z()) / det;
+            const double dzdu = (d[0].z() * e - d[1].z() * b) / det,
+                         dzdv = (a * d[1].z() - c * d[0].z()) / det;
             // The view's depth is its splats' over a pixel too: the light depth's change
             // across one view pixel counts as well. Edge-on to the light (a silhouette, a
             // terminator) the slope is unbounded: held to ten times the fixed bias.
@@ -197,7 +205,8 @@ void apply_shadows(const std::vector<SliceSample>& samples, const Camera& cam, c
       if (dark == 0) continue;
       const float k = static_cast<float>(light.strength * dark / taps);
       view->shadow[i] = k;
-      for (int c = 0; c < 3; ++c) view->rgba[4 * i + c] *= 1.0f - k * static_cast<float>(light.colour[c]);
+      for (int c = 0; c < 3; ++c)
+        view->rgba[4 * i + c] *= 1.0f - k * static_cast<float>(light.colour[c]);
     }
   }
 }

@@ -1,7 +1,5 @@
 #include "render/splat.h"
 
-#include "render/src/float4.h"
-
 #include <oneapi/tbb/enumerable_thread_specific.h>
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/task_arena.h>
@@ -14,26 +12,28 @@
 #include <limits>
 #include <numeric>
 
+#include "render/src/float4.h"
+
 namespace hv {
 namespace {
 
 // A splat after projection: screen centre, inverse screen covariance (conic), depth.
 struct Projected {
-  float u, v;         // pixel coordinates (column, row from the top)
-  float a, b, c;      // conic: r^2 = a du^2 + 2 b du dv + c dv^2
-  float inv_a;        // 1 / a
+  float u, v;     // pixel coordinates (column, row from the top)
+  float a, b, c;  // conic: r^2 = a du^2 + 2 b du dv + c dv^2
+  float inv_a;    // 1 / a
   float z;
-  int x0, y0, x1, y1; // pixel bounding box of the cutoff ellipse, inclusive
-  uint16_t core[4];   // the same of the core (r <= 1): x0, y0, x1, y1 (ViewTerms::core_boxes)
-  float view_a;       // angle at the sample between its capture camera and the view, degrees
-                      // (-1: not weighted by view)
-  float view_b;       // (view_a + kViewEpsDeg)^-view_power
-  float rgb[3];       // linear colour
-  float alpha;        // boundary_alpha for kFlagBoundary samples, else 1
+  int x0, y0, x1, y1;  // pixel bounding box of the cutoff ellipse, inclusive
+  uint16_t core[4];    // the same of the core (r <= 1): x0, y0, x1, y1 (ViewTerms::core_boxes)
+  float view_a;        // angle at the sample between its capture camera and the view, degrees
+                       // (-1: not weighted by view)
+  float view_b;        // (view_a + kViewEpsDeg)^-view_power
+  float rgb[3];        // linear colour
+  float alpha;         // boundary_alpha for kFlagBoundary samples, else 1
   uint32_t label;
   uint16_t camera;
-  bool measured_here; // object 0: not moved since its camera saw it
-  bool evidence;      // outside the drawn selection: free-space evidence alone
+  bool measured_here;  // object 0: not moved since its camera saw it
+  bool evidence;       // outside the drawn selection: free-space evidence alone
 };
 
 constexpr double kViewEpsDeg = 0.1;  // keeps the weights finite at a capture camera's own view
@@ -69,10 +69,11 @@ struct ViewTerms {
   // By object id, beside object_to_capture where depth_error is given: the inverse of its
   // linear part, which takes a capture ray back to the object's place.
   std::vector<Eigen::Matrix3d> capture_to_object;
-  bool core_boxes;         // the image fits Projected::core's 16 bits (else the cutoff's box serves)
+  bool core_boxes;  // the image fits Projected::core's 16 bits (else the cutoff's box serves)
 };
 
-bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, const ViewTerms& vt, Projected* p) {
+bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, const ViewTerms& vt,
+             Projected* p) {
   p->evidence = !o.draws(s);  // set first: the counts below read it for culled samples too
   const Eigen::Vector3d x(s.position[0], s.position[1], s.position[2]);
   const Eigen::Vector3d q = cam.R * x + cam.t;
@@ -95,16 +96,22 @@ bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, con
   // Where the sample was captured, for the view weighting and the depth error: its place,
   // or a moved object's taken back through object_to_capture (`back`; all zeros: pasted
   // from another store, seen by none of its capture cameras).
-  const Eigen::Matrix4d* back = s.object > 0 && s.object < o.object_to_capture.size() ? &o.object_to_capture[s.object] : nullptr;
+  const Eigen::Matrix4d* back = s.object > 0 && s.object < o.object_to_capture.size()
+                                    ? &o.object_to_capture[s.object]
+                                    : nullptr;
   const bool captured = s.camera < o.camera_centres.size() && (!back || (*back)(3, 3) != 0);
-  const Eigen::Vector3d at = captured && back ? Eigen::Vector3d(back->topLeftCorner<3, 3>() * x + back->topRightCorner<3, 1>()) : x;
+  const Eigen::Vector3d at =
+      captured && back
+          ? Eigen::Vector3d(back->topLeftCorner<3, 3>() * x + back->topRightCorner<3, 1>())
+          : x;
   // The capture camera's depth error e: the point lies along r = x - c with std-dev e |r|,
   // which adds e^2 (J r)(J r)^T to its screen covariance (the footprint of Eq. 7 widened
   // by the position's uncertainty; J r = 0 at the capture camera's own view). A moved
   // object's ray is the one it was captured along, moved here.
   if (captured && s.camera < o.depth_error.size() && o.depth_error[s.camera] > 0) {
     const Eigen::Vector3d ray = at - o.camera_centres[s.camera];
-    const Eigen::Vector2d g = J * (back ? Eigen::Vector3d(vt.capture_to_object[s.object] * ray) : ray);
+    const Eigen::Vector2d g =
+        J * (back ? Eigen::Vector3d(vt.capture_to_object[s.object] * ray) : ray);
     S += (o.depth_error[s.camera] * o.depth_error[s.camera]) * (g * g.transpose());
   }
   S(0, 0) += o.lowpass;
@@ -141,8 +148,10 @@ bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, con
     const double cx = o.surface_radius * sx + 0.01, cy = o.surface_radius * sy + 0.01;
     p->core[0] = static_cast<uint16_t>(std::max(0, ceil_to_int(box(u - cx, cam.width))));
     p->core[1] = static_cast<uint16_t>(std::max(0, ceil_to_int(box(v - cy, cam.height))));
-    p->core[2] = static_cast<uint16_t>(std::min(cam.width - 1, floor_to_int(box(u + cx, cam.width))));
-    p->core[3] = static_cast<uint16_t>(std::min(cam.height - 1, floor_to_int(box(v + cy, cam.height))));
+    p->core[2] =
+        static_cast<uint16_t>(std::min(cam.width - 1, floor_to_int(box(u + cx, cam.width))));
+    p->core[3] =
+        static_cast<uint16_t>(std::min(cam.height - 1, floor_to_int(box(v + cy, cam.height))));
   }
   for (int k = 0; k < 3; ++k) p->rgb[k] = vt.linear[s.colour[k]];
   p->alpha = (s.flags & kFlagBoundary) ? static_cast<float>(o.boundary_alpha) : 1.0f;
@@ -151,8 +160,9 @@ bool project(const SliceSample& s, const Camera& cam, const SplatOptions& o, con
   p->measured_here = s.object == 0;
   p->view_a = -1.0f;
   if (captured) {  // the angle where it was captured
-    const Eigen::Vector3d to_view = back ? Eigen::Vector3d(back->topLeftCorner<3, 3>() * (vt.centre - x))
-                                         : Eigen::Vector3d(vt.centre - x);
+    const Eigen::Vector3d to_view =
+        back ? Eigen::Vector3d(back->topLeftCorner<3, 3>() * (vt.centre - x))
+             : Eigen::Vector3d(vt.centre - x);
     const Eigen::Vector3d to_capture = o.camera_centres[s.camera] - at;
     const double len2 = to_view.squaredNorm() * to_capture.squaredNorm();
     const double cos_a = len2 > 0 ? to_view.dot(to_capture) / std::sqrt(len2) : 1.0;
@@ -237,7 +247,9 @@ SplatScratch::SplatScratch(SplatScratch&&) noexcept = default;
 SplatScratch& SplatScratch::operator=(SplatScratch&&) noexcept = default;
 
 // With the eighth of room size_for() leaves.
-size_t splat_bytes_per_sample() { return (sizeof(Projected) + 1 /* ok */ + 2 * sizeof(uint32_t) /* bins */) * 9 / 8; }
+size_t splat_bytes_per_sample() {
+  return (sizeof(Projected) + 1 /* ok */ + 2 * sizeof(uint32_t) /* bins */) * 9 / 8;
+}
 
 namespace {
 
@@ -270,7 +282,7 @@ struct FrameTiles {
   int stride;  // a tile's pixel rows in its arrays
   bool core_boxes;
   float core2, cut2;
-  Eigen::Matrix3d kinv;                         // the view's inverse intrinsics
+  Eigen::Matrix3d kinv;                          // the view's inverse intrinsics
   std::vector<Eigen::Vector3d> centres_in_view;  // the capture cameras', for the free-space rule
 };
 
@@ -280,8 +292,20 @@ struct FrameTiles {
 class TileRender {
  public:
   TileRender(const FrameTiles& f, size_t t, TileBuffers* tb)
-      : f_(f), cam(f.cam), o(f.o), proj(f.proj), stride(f.stride), core_boxes(f.core_boxes), core2(f.core2),
-        cut2(f.cut2), t_(t), tb(*tb), zmin(tb->zmin), zany(tb->zany), amin(tb->amin), zcarve(tb->zcarve),
+      : f_(f),
+        cam(f.cam),
+        o(f.o),
+        proj(f.proj),
+        stride(f.stride),
+        core_boxes(f.core_boxes),
+        core2(f.core2),
+        cut2(f.cut2),
+        t_(t),
+        tb(*tb),
+        zmin(tb->zmin),
+        zany(tb->zany),
+        amin(tb->amin),
+        zcarve(tb->zcarve),
         zcarve_lo(tb->zcarve_lo) {
     const int tx = static_cast<int>(t % f.tiles_x), ty = static_cast<int>(t / f.tiles_x);
     x0 = tx * f.tpx;
@@ -297,7 +321,9 @@ class TileRender {
     const uint32_t* begin() const { return b; }
     const uint32_t* end() const { return e; }
   };
-  Bin bin() const { return Bin{f_.binned.data() + f_.tile_begin[t_], f_.binned.data() + f_.tile_begin[t_ + 1]}; }
+  Bin bin() const {
+    return Bin{f_.binned.data() + f_.tile_begin[t_], f_.binned.data() + f_.tile_begin[t_ + 1]};
+  }
 
   // zmin: the nearest core per pixel; zany (keep_nearest_depth): the nearest of any splat.
   void depth_pass() {
@@ -311,7 +337,8 @@ class TileRender {
       const Projected& p = proj[i];
       if (p.evidence) continue;
       visit4(p, true, [&](size_t px, float4, int4 in) { min_into(&zmin[px], in, p.z); });
-      if (!zany.empty()) visit4(p, false, [&](size_t px, float4, int4 in) { min_into(&zany[px], in, p.z); });
+      if (!zany.empty())
+        visit4(p, false, [&](size_t px, float4, int4 in) { min_into(&zany[px], in, p.z); });
     }
   }
 
@@ -319,7 +346,8 @@ class TileRender {
   void view_pass() {
     // The members a pass uses, as locals: the passes read as they did before they were methods.
     const std::vector<Projected>& proj = this->proj;
-    std::vector<float>&zmin = this->zmin, &amin = this->amin, &zcarve = this->zcarve, &zcarve_lo = this->zcarve_lo;
+    std::vector<float>&zmin = this->zmin, &amin = this->amin, &zcarve = this->zcarve,
+    &zcarve_lo = this->zcarve_lo;
     const bool weighted = this->weighted;
     const float tol = this->tol;
     const int x0 = this->x0, y0 = this->y0, x1 = this->x1, y1 = this->y1, stride = this->stride;
@@ -336,7 +364,8 @@ class TileRender {
       // Per pixel: the cameras whose cores form the front surface, and behind it the
       // core of the best-placed camera (smallest view angle) with its depth.
       // The cameras as two 32-bit masks, lo (0-31) and hi (32-63), so four pixels are one int4.
-      std::vector<uint32_t>&front_lo = tb.front_lo, &front_hi = tb.front_hi, &back_cam = tb.back_cam;
+      std::vector<uint32_t>&front_lo = tb.front_lo, &front_hi = tb.front_hi,
+      &back_cam = tb.back_cam;
       std::vector<float>&back_a = tb.back_a, &back_z = tb.back_z;
       front_lo.assign(n_px, 0);
       front_hi.assign(n_px, 0);
@@ -346,7 +375,8 @@ class TileRender {
       for (uint32_t i : bin()) {
         const Projected& p = proj[i];
         if (p.view_a < 0) continue;
-        const int32_t bit = p.camera < 64 ? static_cast<int32_t>(uint32_t{1} << (p.camera & 31)) : 0;
+        const int32_t bit =
+            p.camera < 64 ? static_cast<int32_t>(uint32_t{1} << (p.camera & 31)) : 0;
         std::vector<uint32_t>& front_cams = p.camera < 32 ? front_lo : front_hi;
         visit4(p, true, [&](size_t px, float4, int4 in) {
           const float4 zm = load4(&zmin[px]);
@@ -357,7 +387,8 @@ class TileRender {
           // selected samples as faint as in the whole frame. Nearer, it occludes, which a
           // cutout ignores.
           const int4 on = p.evidence ? front & (p.z * tol >= zm) : front;
-          store4(&amin[px], select4(on, min4(load4(&amin[px]), splat4(p.view_a)), load4(&amin[px])));
+          store4(&amin[px],
+                 select4(on, min4(load4(&amin[px]), splat4(p.view_a)), load4(&amin[px])));
           store4(&front_cams[px], load4(&front_cams[px]) | (on & bit));
           if (!p.measured_here) return;
           const float4 ba = load4(&back_a[px]);
@@ -365,7 +396,8 @@ class TileRender {
           const int4 back = in & ~(front & (zm < splat4(kInf))) & (p.view_a < ba);
           store4(&back_a[px], select4(back, splat4(p.view_a), ba));
           store4(&back_z[px], select4(back, splat4(p.z), load4(&back_z[px])));
-          store4(&back_cam[px], (back & static_cast<int32_t>(p.camera)) | (load4(&back_cam[px]) & ~back));
+          store4(&back_cam[px],
+                 (back & static_cast<int32_t>(p.camera)) | (load4(&back_cam[px]) & ~back));
         });
       }
       // A camera that saw the far surface along a line of sight passing within a
@@ -381,7 +413,8 @@ class TileRender {
           const uint32_t c = back_cam[lp];
           const bool cored = std::isfinite(zmin[lp]);
           // It saw the front too (a real edge); past 64 cameras that is not tracked: keep.
-          if (cored && (c >= 64 || (((c < 32 ? front_lo[lp] : front_hi[lp]) >> (c & 31)) & 1))) continue;
+          if (cored && (c >= 64 || (((c < 32 ? front_lo[lp] : front_hi[lp]) >> (c & 31)) & 1)))
+            continue;
           const double row = cam.bottom_left_origin ? cam.height - 1 - y : y;
           const Eigen::Vector3d ray = f_.kinv * Eigen::Vector3d(x, row, 1.0);  // z = 1
           const double zb = back_z[lp];
@@ -390,7 +423,8 @@ class TileRender {
           if (cored) {
             const double zf = zmin[lp];
             if (zf <= a.z()) continue;
-            const double sight = (zf - a.z()) / (zb - a.z());  // along a -> far point, at the front's depth
+            const double sight =
+                (zf - a.z()) / (zb - a.z());  // along a -> far point, at the front's depth
             const Eigen::Vector3d at = a + sight * (ray * zb - a);
             const double off_px = cam.K(0, 0) * (at - ray * zf).head<2>().norm() / zf;
             if (off_px > 1.0) continue;
@@ -401,7 +435,8 @@ class TileRender {
             // the evidence's depth zb in to z_lo = zb fx g / (1 + fx g), with g its
             // offset from the ray per unit of depth; splats in [z_lo, zb / tol) are
             // dropped (at c's own view g = 0: every one nearer).
-            const double fg = cam.K(0, 0) * (a.head<2>() - a.z() * ray.head<2>()).norm() / (zb - a.z());
+            const double fg =
+                cam.K(0, 0) * (a.head<2>() - a.z() * ray.head<2>()).norm() / (zb - a.z());
             const float z_lo = static_cast<float>(std::max(zb * fg / (1 + fg), a.z()));
             if (!(z_lo < zb / tol)) continue;
             if (zcarve_lo.empty()) zcarve_lo.assign(n_px, 0.0f);
@@ -413,14 +448,16 @@ class TileRender {
         }
       }
       // a_min as (a_min + e)^view_power; +inf where no core formed the surface (no weighting).
-      for (float& a : amin) a = std::isfinite(a) ? static_cast<float>(view_pow(a + kViewEpsDeg, o.view_power)) : a;
+      for (float& a : amin)
+        a = std::isfinite(a) ? static_cast<float>(view_pow(a + kViewEpsDeg, o.view_power)) : a;
     }
   }
 
   void accumulate() {
     // The members a pass uses, as locals: the passes read as they did before they were methods.
     const std::vector<Projected>& proj = this->proj;
-    const std::vector<float>&zmin = this->zmin, &amin = this->amin, &zcarve = this->zcarve, &zcarve_lo = this->zcarve_lo;
+    const std::vector<float>&zmin = this->zmin, &amin = this->amin, &zcarve = this->zcarve,
+          &zcarve_lo = this->zcarve_lo;
     const bool weighted = this->weighted;
     const float tol = this->tol;
     const size_t n_px = this->n_px;
@@ -442,7 +479,7 @@ class TileRender {
     const float colour_power = static_cast<float>(o.colour_power);
     const float4 inf4 = splat4(std::numeric_limits<float>::infinity());
     const float4 zero = splat4(0.0f), one = splat4(1.0f);
-    int4 frags4 = {0, 0, 0, 0};  // fragments inside the cutoff, by lane
+    int4 frags4 = {0, 0, 0, 0};                // fragments inside the cutoff, by lane
     const bool carve_lo = !zcarve_lo.empty();  // some pixel's carve has a near end
     for (uint32_t i : bin()) {
       const Projected& p = proj[i];
@@ -472,10 +509,12 @@ class TileRender {
           kw *= vwf;
         }
         const int4 in_front = p.z <= load4(&zfront[px]);
-        front.add4(px, select4(in_front, w, zero), select4(in_front, cw, zero), select4(in_front, kw, zero), p);
+        front.add4(px, select4(in_front, w, zero), select4(in_front, cw, zero),
+                   select4(in_front, kw, zero), p);
         const int4 in_back = in & ~in_front;  // rare: behind the surface, at silhouettes
         if (any4(in_back)) {
-          back.add4(px, select4(in_back, w, zero), select4(in_back, cw, zero), select4(in_back, kw, zero), p);
+          back.add4(px, select4(in_back, w, zero), select4(in_back, cw, zero),
+                    select4(in_back, kw, zero), p);
         }
       });
     }
@@ -495,7 +534,9 @@ class TileRender {
         const Sums& fs = tb.front.at(lp);
         const Sums& bs = tb.back.at(lp);
         float* dst = &out->rgba[4 * ip];
-        auto coverage = [&](float wc) { return static_cast<float>(std::min(1.0, wc / o.coverage_weight)); };
+        auto coverage = [&](float wc) {
+          return static_cast<float>(std::min(1.0, wc / o.coverage_weight));
+        };
         const float fwc = fs.wc[k4], bwc = bs.wc[k4];
         float af = 0, ab = 0;
         if (fwc > 0) af = (fs.wa[k4] / fwc) * coverage(fwc);
@@ -505,7 +546,8 @@ class TileRender {
         const float bc[3] = {bs.r[k4], bs.g[k4], bs.b[k4]};
         const float fk = fs.wk[k4], bk = bs.wk[k4];  // the colour weights' sums
         for (int k = 0; k < 3; ++k) {
-          const float cf = fwc > 0 && fk > 0 ? fc[k] / fk : 0, cb = bwc > 0 && bk > 0 ? bc[k] / bk : 0;
+          const float cf = fwc > 0 && fk > 0 ? fc[k] / fk : 0,
+                      cb = bwc > 0 && bk > 0 ? bc[k] / bk : 0;
           dst[k] = af * cf + (1 - af) * ab * cb;
         }
         dst[3] = a;
@@ -540,10 +582,12 @@ class TileRender {
     const float dy = y - p.v;
     const float disc = p.b * p.b * dy * dy - p.a * (p.c * dy * dy - r2max);
     if (disc < -1e-3f * p.a * r2max) return false;
-    const float half = std::sqrt(std::max(disc, 0.0f)) * p.inv_a + 1e-2f, mid = p.u - p.b * dy * p.inv_a;
+    const float half = std::sqrt(std::max(disc, 0.0f)) * p.inv_a + 1e-2f,
+                mid = p.u - p.b * dy * p.inv_a;
     const int lo = std::max(p.x0, x0), hi = std::min(p.x1, x1 - 1);
     // Clamped to just outside the box, then rounded inwards.
-    const float l = std::clamp(mid - half, lo - 1.0f, hi + 1.0f), r = std::clamp(mid + half, lo - 1.0f, hi + 1.0f);
+    const float l = std::clamp(mid - half, lo - 1.0f, hi + 1.0f),
+                r = std::clamp(mid + half, lo - 1.0f, hi + 1.0f);
     *xl = std::max(lo, ceil_to_int(l));
     *xr = std::min(hi, floor_to_int(r));
     return *xl <= *xr;
@@ -561,8 +605,10 @@ class TileRender {
     core = core && core_boxes;  // else the cutoff's box holds the core too
     // The ellipse's box (the core's or the cutoff's) inside the tile: every pixel of
     // r^2 <= r2max lies in it (those outside fail the r^2 test below).
-    const int ya = std::max(core ? int{p.core[1]} : p.y0, y0), yb = std::min(core ? int{p.core[3]} : p.y1, y1 - 1);
-    const int xa = std::max(core ? int{p.core[0]} : p.x0, x0), xb = std::min(core ? int{p.core[2]} : p.x1, x1 - 1);
+    const int ya = std::max(core ? int{p.core[1]} : p.y0, y0),
+              yb = std::min(core ? int{p.core[3]} : p.y1, y1 - 1);
+    const int xa = std::max(core ? int{p.core[0]} : p.x0, x0),
+              xb = std::min(core ? int{p.core[2]} : p.x1, x1 - 1);
     if (xa > xb) return;
     // Within one group of four columns, each row's span (a square root) would save
     // nothing: the group is tested whole, its lanes by r^2 alone, which every pixel
@@ -577,7 +623,8 @@ class TileRender {
         const float4 xs = lane + static_cast<float>(x0 + gx);
         const float4 dx = xs - p.u;
         const float4 r2 = p.a * dx * dx + 2 * p.b * dx * dy + p.c * dy * dy;
-        const int4 in = (xs >= static_cast<float>(xl)) & (xs <= static_cast<float>(xr)) & (r2 <= r2max);
+        const int4 in =
+            (xs >= static_cast<float>(xl)) & (xs <= static_cast<float>(xr)) & (r2 <= r2max);
         if (one_group && !any4(in)) continue;
         fn(row + gx, r2, in);
       }
@@ -608,13 +655,14 @@ class TileRender {
 
 }  // namespace
 
-void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
-                  const SplatOptions& o, Image* out, SplatStats* stats, SplatScratch* scratch) {
+void splat_render(const std::vector<SliceSample>& samples, const Camera& cam, const SplatOptions& o,
+                  Image* out, SplatStats* stats, SplatScratch* scratch) {
   const auto start = std::chrono::steady_clock::now();
   // Not cleared: the tiles' resolve writes every pixel (a clear was a serial pass over
   // 19 MB at 1024 x 768).
   out->size_for_overwrite(cam.width, cam.height);
-  if (o.keep_nearest_depth) out->z_nearest.assign(static_cast<size_t>(cam.width) * cam.height, 0.0f);
+  if (o.keep_nearest_depth)
+    out->z_nearest.assign(static_cast<size_t>(cam.width) * cam.height, 0.0f);
   const int tpx = std::max(8, o.tile_px);
   const int tiles_x = (cam.width + tpx - 1) / tpx, tiles_y = (cam.height + tpx - 1) / tpx;
   tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
@@ -633,7 +681,9 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
   if (!o.depth_error.empty()) {
     for (const Eigen::Matrix4d& m : o.object_to_capture) {
       const Eigen::Matrix3d a = m.topLeftCorner<3, 3>();
-      vt.capture_to_object.push_back(m(3, 3) != 0 && a.determinant() != 0 ? Eigen::Matrix3d(a.inverse()) : Eigen::Matrix3d::Zero());
+      vt.capture_to_object.push_back(m(3, 3) != 0 && a.determinant() != 0
+                                         ? Eigen::Matrix3d(a.inverse())
+                                         : Eigen::Matrix3d::Zero());
     }
   }
   arena.execute([&] {
@@ -654,7 +704,9 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
   // x tpx < 2^32 (the excess x (m - 2^32 / tpx) / 2^32 stays below 1 / tpx), without a
   // division a splat corner.
   const uint64_t tile_m = (uint64_t{1} << 32) / static_cast<uint64_t>(tpx) + 1;
-  const bool small = static_cast<uint64_t>(std::max(cam.width, cam.height)) * static_cast<uint64_t>(tpx) < (uint64_t{1} << 32);
+  const bool small =
+      static_cast<uint64_t>(std::max(cam.width, cam.height)) * static_cast<uint64_t>(tpx) <
+      (uint64_t{1} << 32);
   auto tile_of = [&](int x) {
     return small ? static_cast<int>((static_cast<uint64_t>(x) * tile_m) >> 32) : x / tpx;
   };
@@ -673,8 +725,10 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
       uint32_t* count = &at[c * n_tiles];
       uint64_t culled = 0, evidence = 0;
       for (size_t i = c * kChunk; i < std::min(proj.size(), (c + 1) * kChunk); ++i) {
-        if (proj[i].evidence) ++evidence;
-        else culled += ok[i] == 0;
+        if (proj[i].evidence)
+          ++evidence;
+        else
+          culled += ok[i] == 0;
         if (ok[i]) each_tile(proj[i], [&](size_t t) { ++count[t]; });
       }
       chunk_culled[c] = culled;
@@ -698,12 +752,14 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
     tbb::parallel_for(size_t{0}, n_chunks, [&](size_t c) {
       uint32_t* next = &at[c * n_tiles];
       for (size_t i = c * kChunk; i < std::min(proj.size(), (c + 1) * kChunk); ++i) {
-        if (ok[i]) each_tile(proj[i], [&](size_t t) { binned[next[t]++] = static_cast<uint32_t>(i); });
+        if (ok[i])
+          each_tile(proj[i], [&](size_t t) { binned[next[t]++] = static_cast<uint32_t>(i); });
       }
     });
   });
   const uint64_t culled = std::accumulate(chunk_culled.begin(), chunk_culled.end(), uint64_t{0});
-  const uint64_t evidence = std::accumulate(chunk_evidence.begin(), chunk_evidence.end(), uint64_t{0});
+  const uint64_t evidence =
+      std::accumulate(chunk_evidence.begin(), chunk_evidence.end(), uint64_t{0});
   // 3. Each tile: its depth pass, view weights, accumulation and resolve (TileRender).
   std::vector<Eigen::Vector3d> centres_in_view;
   for (const Eigen::Vector3d& c : o.camera_centres) centres_in_view.push_back(cam.R * c + cam.t);
@@ -735,7 +791,8 @@ void splat_render(const std::vector<SliceSample>& samples, const Camera& cam,
     stats->splats += samples.size() - evidence;
     stats->culled += culled;
     stats->fragments += fragments.load();
-    stats->seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    stats->seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
 }
 

@@ -5,8 +5,8 @@
 #include "render/output_file.h"
 #include "render/point_export.h"
 #include "render/src/vdb_plugin.h"
-#include "store/model/colour.h"
 #include "store/base/plugin.h"
+#include "store/model/colour.h"
 
 namespace hv {
 namespace {
@@ -26,7 +26,8 @@ Status vdb_plugin(VdbEncodePointsFn* out) {
 
 }  // namespace
 
-Status write_vdb_points(const std::vector<SliceSample>& samples, const std::string& path, Env* env) {
+Status write_vdb_points(const std::vector<SliceSample>& samples, const std::string& path,
+                        Env* env) {
   VdbEncodePointsFn encode = nullptr;
   HV_RETURN_IF_ERROR(vdb_plugin(&encode).with_context(path));
   const size_t n = samples.size();
@@ -36,7 +37,8 @@ Status write_vdb_points(const std::vector<SliceSample>& samples, const std::stri
     const SliceSample& s = samples[i];
     for (int c = 0; c < 3; ++c) {
       positions[3 * i + c] = s.position[c];
-      // Cd in linear light: Houdini (and OpenVDB's own conventions) read it so; the samples are sRGB.
+      // Cd in linear light: Houdini (and OpenVDB's own conventions) read it so; the samples are
+      // sRGB.
       colours[3 * i + c] = srgb_to_linear(s.colour[c]);
       normals[3 * i + c] = s.normal[c];
     }
@@ -51,7 +53,8 @@ Status write_vdb_points(const std::vector<SliceSample>& samples, const std::stri
   columns.times = times.data();
   columns.labels = labels.data();
   std::string bytes, error;
-  if (!encode(columns, &bytes, &error)) return Status::io_error(path + ": OpenVDB write failed: " + error);
+  if (!encode(columns, &bytes, &error))
+    return Status::io_error(path + ": OpenVDB write failed: " + error);
   return publish_bytes(path, bytes, env);
 }
 

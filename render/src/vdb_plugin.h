@@ -12,15 +12,16 @@ namespace hv {
 struct VdbPointColumns {
   size_t count = 0;
   const float* positions = nullptr;
-  const float* colours = nullptr;  // linear light ("Cd")
-  const float* normals = nullptr;  // "N"
-  const float* times = nullptr;    // "time", seconds
-  const int32_t* labels = nullptr; // "label"
+  const float* colours = nullptr;   // linear light ("Cd")
+  const float* normals = nullptr;   // "N"
+  const float* times = nullptr;     // "time", seconds
+  const int32_t* labels = nullptr;  // "label"
 };
 
 // The plugin's entry point: the points as one OpenVDB PointDataGrid "points", encoded
 // into *bytes; false with a one-line *error.
-using VdbEncodePointsFn = bool (*)(const VdbPointColumns& points, std::string* bytes, std::string* error);
+using VdbEncodePointsFn = bool (*)(const VdbPointColumns& points, std::string* bytes,
+                                   std::string* error);
 constexpr const char* kVdbPluginFile = "hv_vdb.so";
 constexpr const char* kVdbEncodePointsEntry = "hv_vdb_encode_points_v1";
 

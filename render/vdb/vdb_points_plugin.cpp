@@ -10,9 +10,8 @@
 
 #include "render/src/vdb_plugin.h"
 
-extern "C" __attribute__((visibility("default"))) bool hv_vdb_encode_points_v1(const hv::VdbPointColumns& in,
-                                                                               std::string* bytes,
-                                                                               std::string* error) {
+extern "C" __attribute__((visibility("default"))) bool hv_vdb_encode_points_v1(
+    const hv::VdbPointColumns& in, std::string* bytes, std::string* error) {
   openvdb::initialize();
   using namespace openvdb;
   const size_t n = in.count;

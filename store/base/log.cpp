@@ -26,7 +26,8 @@ Status set_log_level(const std::string& level) {
   // spdlog's from_str maps every unknown name to "off": only the documented names are taken.
   const auto& known = log_levels();
   if (std::find(known.begin(), known.end(), level) == known.end()) {
-    return Status::invalid_argument("--log-level '" + level + "' (one of error, warn, info, debug)");
+    return Status::invalid_argument("--log-level '" + level +
+                                    "' (one of error, warn, info, debug)");
   }
   static const bool installed = [] {
     auto logger = spdlog::stderr_logger_mt("hv");

@@ -23,10 +23,10 @@ namespace hv {
 template <class Item>
 struct OrderedPipeline {
   size_t tokens = 1;
-  int threads = 0;                               // a task arena of this many; 0: the caller's arena
-  std::function<Item(size_t)> make;              // serial, in order
-  std::function<Status(Item&)> work;             // parallel
-  std::function<Status(Item&)> finish;           // serial, in order; only after a work that succeeded
+  int threads = 0;                      // a task arena of this many; 0: the caller's arena
+  std::function<Item(size_t)> make;     // serial, in order
+  std::function<Status(Item&)> work;    // parallel
+  std::function<Status(Item&)> finish;  // serial, in order; only after a work that succeeded
   std::function<std::string(const Item&)> label;  // names an item in an exception's message
 };
 
@@ -61,7 +61,8 @@ Status run_ordered(size_t count, const OrderedPipeline<Item>& p) {
                                       }) &
             tbb::make_filter<Slot*, Slot*>(tbb::filter_mode::parallel,
                                            [&](Slot* s) {
-                                             if (!failed.load()) s->status = guarded(p.work, s->item);
+                                             if (!failed.load())
+                                               s->status = guarded(p.work, s->item);
                                              return s;
                                            }) &
             tbb::make_filter<Slot*, void>(tbb::filter_mode::serial_in_order, [&](Slot* s) {

@@ -51,7 +51,8 @@ Status load_plugin_entry(const std::string& file, const std::string& entry, void
     if (!handle) return Status::io_error("cannot load the plugin " + path + ": " + dlerror());
     *out = dlsym(handle, entry.c_str());
     if (!*out) {
-      return Status::io_error("the plugin " + path + " has no " + entry + " (a plugin of another hv version?)");
+      return Status::io_error("the plugin " + path + " has no " + entry +
+                              " (a plugin of another hv version?)");
     }
     return Status::ok();
   }

@@ -9,14 +9,24 @@
 
 namespace hv {
 
-enum class StatusCode { kOk, kNotFound, kCorruption, kIOError, kInvalidArgument, kBusy, kOutOfMemory };
+enum class StatusCode {
+  kOk,
+  kNotFound,
+  kCorruption,
+  kIOError,
+  kInvalidArgument,
+  kBusy,
+  kOutOfMemory
+};
 
 class [[nodiscard]] Status {
  public:
   Status() = default;
   static Status ok() { return Status(); }
   static Status not_found(std::string msg) { return Status(StatusCode::kNotFound, std::move(msg)); }
-  static Status corruption(std::string msg) { return Status(StatusCode::kCorruption, std::move(msg)); }
+  static Status corruption(std::string msg) {
+    return Status(StatusCode::kCorruption, std::move(msg));
+  }
   static Status io_error(std::string msg) { return Status(StatusCode::kIOError, std::move(msg)); }
   static Status invalid_argument(std::string msg) {
     return Status(StatusCode::kInvalidArgument, std::move(msg));
@@ -24,8 +34,10 @@ class [[nodiscard]] Status {
   static Status busy(std::string msg) { return Status(StatusCode::kBusy, std::move(msg)); }
   // The machine refused an allocation (std::bad_alloc) while doing `what`.
   static Status out_of_memory(const std::string& what) {
-    return Status(StatusCode::kOutOfMemory, what + ": out of memory: the machine refused an allocation "
-                                                   "(free memory, or lower --mem or --threads)");
+    return Status(StatusCode::kOutOfMemory,
+                  what +
+                      ": out of memory: the machine refused an allocation "
+                      "(free memory, or lower --mem or --threads)");
   }
 
   bool is_ok() const { return code_ == StatusCode::kOk; }
@@ -64,7 +76,7 @@ class [[nodiscard]] Status {
 template <class T>
 class [[nodiscard]] Result {
  public:
-  Result(T value) : value_(std::move(value)) {}  // NOLINT(google-explicit-constructor)
+  Result(T value) : value_(std::move(value)) {}          // NOLINT(google-explicit-constructor)
   Result(Status status) : status_(std::move(status)) {}  // NOLINT(google-explicit-constructor)
   bool is_ok() const { return value_.has_value(); }
   explicit operator bool() const { return is_ok(); }
@@ -83,8 +95,8 @@ class [[nodiscard]] Result {
 
 }  // namespace hv
 
-#define HV_RETURN_IF_ERROR(expr)          \
-  do {                                    \
-    ::hv::Status _hv_s = (expr);          \
-    if (!_hv_s.is_ok()) return _hv_s;     \
+#define HV_RETURN_IF_ERROR(expr)      \
+  do {                                \
+    ::hv::Status _hv_s = (expr);      \
+    if (!_hv_s.is_ok()) return _hv_s; \
   } while (0)

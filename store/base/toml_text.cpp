@@ -88,12 +88,15 @@ Status check_toml_text(const std::string& file, std::string_view text) {
     const std::string where = pos.at(file);
     if (c == 0) return Status::invalid_argument(where + ": a NUL byte (not a text file?)");
     if (c >= 0x80 && in == TomlContext::kValue) {
-      return Status::invalid_argument(where + ": a non-ASCII character outside a string or comment "
+      return Status::invalid_argument(where +
+                                      ": a non-ASCII character outside a string or comment "
                                       "(TOML keys and values may hold one only inside quotes)");
     }
     if (c >= 0x80) {  // one whole character, inside a string or a comment
       const size_t len = utf8_length(text, i);
-      if (len == 0) return Status::invalid_argument(where + ": not valid UTF-8 (a TOML file must be UTF-8 text)");
+      if (len == 0)
+        return Status::invalid_argument(where +
+                                        ": not valid UTF-8 (a TOML file must be UTF-8 text)");
       i += len;
       ++pos.col;
       continue;

@@ -15,8 +15,10 @@ bool convert(const Native& src, int channels, size_t n, int nchannels, PixelType
     }
   };
   auto to_float = [&](float* dst) {
-    if (src.type == PixelType::kUInt8) each([&](size_t i) { return src.u8[i] * (1.0f / 255); }, dst);
-    if (src.type == PixelType::kUInt16) each([&](size_t i) { return src.u16[i] * (1.0f / 65535); }, dst);
+    if (src.type == PixelType::kUInt8)
+      each([&](size_t i) { return src.u8[i] * (1.0f / 255); }, dst);
+    if (src.type == PixelType::kUInt16)
+      each([&](size_t i) { return src.u16[i] * (1.0f / 65535); }, dst);
     if (src.type == PixelType::kFloat) each([&](size_t i) { return src.f32[i]; }, dst);
   };
   switch (as) {
@@ -27,25 +29,31 @@ bool convert(const Native& src, int channels, size_t n, int nchannels, PixelType
       auto* dst = static_cast<uint8_t*>(out);
       if (src.type == PixelType::kUInt8) each([&](size_t i) { return src.u8[i]; }, dst);
       if (src.type == PixelType::kUInt16) {
-        each([&](size_t i) { return static_cast<uint8_t>((src.u16[i] * 255u + 32767u) / 65535u); }, dst);
+        each([&](size_t i) { return static_cast<uint8_t>((src.u16[i] * 255u + 32767u) / 65535u); },
+             dst);
       }
       if (src.type == PixelType::kFloat) {
-        each([&](size_t i) {
-          const float v = src.f32[i];
-          return static_cast<uint8_t>((v > 0 ? (v < 1 ? v : 1.0f) : 0.0f) * 255 + 0.5f);
-        }, dst);
+        each(
+            [&](size_t i) {
+              const float v = src.f32[i];
+              return static_cast<uint8_t>((v > 0 ? (v < 1 ? v : 1.0f) : 0.0f) * 255 + 0.5f);
+            },
+            dst);
       }
       return true;
     }
     case PixelType::kUInt16: {
       auto* dst = static_cast<uint16_t*>(out);
-      if (src.type == PixelType::kUInt8) each([&](size_t i) { return static_cast<uint16_t>(src.u8[i] * 257u); }, dst);
+      if (src.type == PixelType::kUInt8)
+        each([&](size_t i) { return static_cast<uint16_t>(src.u8[i] * 257u); }, dst);
       if (src.type == PixelType::kUInt16) each([&](size_t i) { return src.u16[i]; }, dst);
       if (src.type == PixelType::kFloat) {
-        each([&](size_t i) {
-          const float v = src.f32[i];
-          return static_cast<uint16_t>((v > 0 ? (v < 1 ? v : 1.0f) : 0.0f) * 65535 + 0.5f);
-        }, dst);
+        each(
+            [&](size_t i) {
+              const float v = src.f32[i];
+              return static_cast<uint16_t>((v > 0 ? (v < 1 ? v : 1.0f) : 0.0f) * 65535 + 0.5f);
+            },
+            dst);
       }
       return true;
     }
@@ -54,7 +62,8 @@ bool convert(const Native& src, int channels, size_t n, int nchannels, PixelType
       std::vector<float> f(m);
       to_float(f.data());
       auto* dst = static_cast<uint32_t*>(out);
-      for (size_t i = 0; i < m; ++i) dst[i] = static_cast<uint32_t>(static_cast<double>(f[i]) * 4294967295.0 + 0.5);
+      for (size_t i = 0; i < m; ++i)
+        dst[i] = static_cast<uint32_t>(static_cast<double>(f[i]) * 4294967295.0 + 0.5);
       return true;
     }
     default:

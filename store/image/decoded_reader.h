@@ -38,11 +38,13 @@ class DecodedReader : public ImageReader {
   explicit DecodedReader(ImageInfo info) : info_(std::move(info)) {}
   const ImageInfo& info() const override { return info_; }
   bool read(int nchannels, PixelType as, void* data, std::string* error) override {
-    if (nchannels < 1 || nchannels > info_.channels) return fail("asked for " + std::to_string(nchannels) + " channels", error);
+    if (nchannels < 1 || nchannels > info_.channels)
+      return fail("asked for " + std::to_string(nchannels) + " channels", error);
     Native px;
     if (!decode(&px, error)) return false;
     const size_t n = static_cast<size_t>(info_.width) * info_.height;
-    if (!convert(px, info_.channels, n, nchannels, as, data)) return fail("no conversion to the type asked for", error);
+    if (!convert(px, info_.channels, n, nchannels, as, data))
+      return fail("no conversion to the type asked for", error);
     return true;
   }
 
@@ -61,7 +63,9 @@ std::unique_ptr<ImageReader> open_exr(const std::string& path, bool* handled, st
 bool encode_png(int width, int height, int channels, int depth, const void* data, bool srgb,
                 PngCompression compression, std::string* bytes, std::string* error);
 // The files `write_direct_image` writes, one format each; false with a one-line *error.
-bool write_png_file(const std::string& path, const ImageWriteSpec& w, const void* data, std::string* error);
-bool write_exr_file(const std::string& path, const ImageWriteSpec& w, const void* data, std::string* error);
+bool write_png_file(const std::string& path, const ImageWriteSpec& w, const void* data,
+                    std::string* error);
+bool write_exr_file(const std::string& path, const ImageWriteSpec& w, const void* data,
+                    std::string* error);
 
 }  // namespace hv::image_direct

@@ -32,8 +32,8 @@ class ExrReader : public DecodedReader {
     try {
       Imf::FrameBuffer fb;
       for (size_t c = 0; c < ch; ++c) {
-        fb.insert(names_[c], Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(px->f32.data() + c), sizeof(float) * ch,
-                                        sizeof(float) * ch * info_.width));
+        fb.insert(names_[c], Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(px->f32.data() + c),
+                                        sizeof(float) * ch, sizeof(float) * ch * info_.width));
       }
       file_->setFrameBuffer(fb);
       file_->readPixels(0, info_.height - 1);
@@ -63,7 +63,8 @@ bool exr_offsets_fit(const std::string& path, bool* deep, bool* multipart, std::
   const long size = std::ftell(f);
   std::fclose(f);
   auto i32 = [&](size_t at) {
-    return static_cast<int32_t>(head[at] | head[at + 1] << 8 | head[at + 2] << 16 | static_cast<uint32_t>(head[at + 3]) << 24);
+    return static_cast<int32_t>(head[at] | head[at + 1] << 8 | head[at + 2] << 16 |
+                                static_cast<uint32_t>(head[at + 3]) << 24);
   };
   if (got < 8) return true;
   *deep = i32(4) & 0x800, *multipart = i32(4) & 0x1000;
@@ -79,26 +80,36 @@ bool exr_offsets_fit(const std::string& path, bool* deep, bool* multipart, std::
       break;
     }
     const size_t name_end = std::find(head.begin() + at, head.begin() + got, 0) - head.begin();
-    const size_t type_end = name_end + 1 < got ? std::find(head.begin() + name_end + 1, head.begin() + got, 0) - head.begin() : got;
+    const size_t type_end =
+        name_end + 1 < got
+            ? std::find(head.begin() + name_end + 1, head.begin() + got, 0) - head.begin()
+            : got;
     if (type_end + 5 > got) return true;
     const std::string name(head.begin() + at, head.begin() + name_end);
     const int32_t n = i32(type_end + 1);
     const size_t value = type_end + 5;
     if (n < 0 || value + n > got) return true;
-    if (name == "dataWindow" && n == 16) xmin = i32(value), ymin = i32(value + 4), xmax = i32(value + 8), ymax = i32(value + 12);
+    if (name == "dataWindow" && n == 16)
+      xmin = i32(value), ymin = i32(value + 4), xmax = i32(value + 8), ymax = i32(value + 12);
     if (name == "compression" && n == 1) {
-      static const int kLines[10] = {1, 1, 1, 16, 32, 16, 32, 32, 32, 256};  // NO, RLE, ZIPS, ZIP, PIZ, PXR24, B44, B44A, DWAA, DWAB
+      static const int kLines[10] = {
+          1,  1,  1,  16, 32,
+          16, 32, 32, 32, 256};  // NO, RLE, ZIPS, ZIP, PIZ, PXR24, B44, B44A, DWAA, DWAB
       lines = head[value] < 10 ? kLines[head[value]] : 1;
     }
-    if (name == "tiles" && n >= 8) tile_x = static_cast<uint32_t>(i32(value)), tile_y = static_cast<uint32_t>(i32(value + 4));
+    if (name == "tiles" && n >= 8)
+      tile_x = static_cast<uint32_t>(i32(value)), tile_y = static_cast<uint32_t>(i32(value + 4));
     at = value + static_cast<size_t>(n);
   }
   if (!ended || ymax < ymin || xmax < xmin) return true;
   const int64_t h = ymax - ymin + 1, w = xmax - xmin + 1;
-  const int64_t chunks = tile_x > 0 && tile_y > 0 ? ((w + tile_x - 1) / tile_x) * ((h + tile_y - 1) / tile_y) : (h + lines - 1) / lines;
+  const int64_t chunks = tile_x > 0 && tile_y > 0
+                             ? ((w + tile_x - 1) / tile_x) * ((h + tile_y - 1) / tile_y)
+                             : (h + lines - 1) / lines;
   if (static_cast<int64_t>(at) + 8 * chunks <= size) return true;
-  *error = "EXR: the file (" + std::to_string(size) + " bytes) is shorter than the offset table of its " +
-           std::to_string(w) + "x" + std::to_string(h) + " data window: damaged or truncated";
+  *error = "EXR: the file (" + std::to_string(size) +
+           " bytes) is shorter than the offset table of its " + std::to_string(w) + "x" +
+           std::to_string(h) + " data window: damaged or truncated";
   return false;
 }
 
@@ -106,7 +117,8 @@ bool exr_offsets_fit(const std::string& path, bool* deep, bool* multipart, std::
 
 std::unique_ptr<ImageReader> open_exr(const std::string& path, bool* handled, std::string* error) {
   bool deep = false, multipart = false;  // open_direct_image checked the magic number
-  if (!exr_offsets_fit(path, &deep, &multipart, error)) {  // before OpenEXR (or OIIO, for a deep file) allocates it
+  if (!exr_offsets_fit(path, &deep, &multipart,
+                       error)) {  // before OpenEXR (or OIIO, for a deep file) allocates it
     *handled = true;
     return nullptr;
   }
@@ -118,7 +130,8 @@ std::unique_ptr<ImageReader> open_exr(const std::string& path, bool* handled, st
     return nullptr;  // the plugin reports a damaged header in its own words
   }
   const Imf::Header& h = file->header();
-  if (h.dataWindow() != h.displayWindow() || h.dataWindow().min.x != 0 || h.dataWindow().min.y != 0) return nullptr;
+  if (h.dataWindow() != h.displayWindow() || h.dataWindow().min.x != 0 || h.dataWindow().min.y != 0)
+    return nullptr;
   std::vector<std::string> names;
   Imf::PixelType type = Imf::FLOAT;
   bool mixed = false;
@@ -128,7 +141,8 @@ std::unique_ptr<ImageReader> open_exr(const std::string& path, bool* handled, st
     names.push_back(it.name());
     if (it.channel().xSampling != 1 || it.channel().ySampling != 1) return nullptr;
   }
-  const bool rgb = names == std::vector<std::string>{"B", "G", "R"}, rgba = names == std::vector<std::string>{"A", "B", "G", "R"};
+  const bool rgb = names == std::vector<std::string>{"B", "G", "R"},
+             rgba = names == std::vector<std::string>{"A", "B", "G", "R"};
   if (mixed || type == Imf::UINT || !(names.size() == 1 || rgb || rgba)) return nullptr;
   if (rgb) names = {"R", "G", "B"};
   if (rgba) names = {"R", "G", "B", "A"};
@@ -143,18 +157,22 @@ std::unique_ptr<ImageReader> open_exr(const std::string& path, bool* handled, st
   return std::make_unique<ExrReader>(std::move(file), std::move(names), info);
 }
 
-bool write_exr_file(const std::string& path, const ImageWriteSpec& w, const void* data, std::string* error) {
+bool write_exr_file(const std::string& path, const ImageWriteSpec& w, const void* data,
+                    std::string* error) {
   std::vector<std::string> names = w.channel_names;
   if (names.empty()) {
-    names = w.channels == 1 ? std::vector<std::string>{"Y"} : std::vector<std::string>{"R", "G", "B", "A"};
+    names = w.channels == 1 ? std::vector<std::string>{"Y"}
+                            : std::vector<std::string>{"R", "G", "B", "A"};
     names.resize(static_cast<size_t>(w.channels));
   }
-  if (static_cast<int>(names.size()) != w.channels) return fail("EXR: channel names do not match the channels", error);
+  if (static_cast<int>(names.size()) != w.channels)
+    return fail("EXR: channel names do not match the channels", error);
   try {
     Imf::Header header(w.width, w.height);
     header.compression() = Imf::ZIP_COMPRESSION;
     const Imf::PixelType type = w.type == PixelType::kFloat ? Imf::FLOAT : Imf::HALF;
-    const size_t size = w.type == PixelType::kFloat ? 4 : 2, px = size * static_cast<size_t>(w.channels);
+    const size_t size = w.type == PixelType::kFloat ? 4 : 2,
+                 px = size * static_cast<size_t>(w.channels);
     Imf::FrameBuffer fb;
     for (int c = 0; c < w.channels; ++c) {
       header.channels().insert(names[c], Imf::Channel(type));

@@ -23,19 +23,19 @@ bool ends_with(const std::string& s, const char* tail) {
 
 }  // namespace
 
-bool encode_png_rgba8(int width, int height, const uint8_t* rgba, bool srgb, PngCompression compression,
-                      std::string* bytes, std::string* error) {
+bool encode_png_rgba8(int width, int height, const uint8_t* rgba, bool srgb,
+                      PngCompression compression, std::string* bytes, std::string* error) {
   return image_direct::encode_png(width, height, 4, 8, rgba, srgb, compression, bytes, error);
 }
 
-bool write_direct_image(const std::string& path, const ImageWriteSpec& w, const void* data, bool* handled,
-                        std::string* error) {
+bool write_direct_image(const std::string& path, const ImageWriteSpec& w, const void* data,
+                        bool* handled, std::string* error) {
   *handled = false;
   const bool alpha = w.channels == 2 || w.channels == 4;
   if (ends_with(path, ".png")) {
     // OIIO would un-premultiply an alpha channel not marked straight: that stays with it.
-    if ((w.type != PixelType::kUInt8 && w.type != PixelType::kUInt16) || w.channels < 1 || w.channels > 4 ||
-        (alpha && !w.unassociated_alpha)) {
+    if ((w.type != PixelType::kUInt8 && w.type != PixelType::kUInt16) || w.channels < 1 ||
+        w.channels > 4 || (alpha && !w.unassociated_alpha)) {
       return false;
     }
     *handled = true;
@@ -52,7 +52,8 @@ bool write_direct_image(const std::string& path, const ImageWriteSpec& w, const 
   return false;
 }
 
-std::unique_ptr<ImageReader> open_direct_image(const std::string& path, bool* handled, std::string* error) {
+std::unique_ptr<ImageReader> open_direct_image(const std::string& path, bool* handled,
+                                               std::string* error) {
   *handled = false;
   unsigned char magic[4] = {0, 0, 0, 0};
   FILE* f = std::fopen(path.c_str(), "rb");
@@ -60,9 +61,12 @@ std::unique_ptr<ImageReader> open_direct_image(const std::string& path, bool* ha
   const size_t got = std::fread(magic, 1, 4, f);
   std::fclose(f);
   if (got < 4) return nullptr;
-  if (magic[0] == 0x89 && magic[1] == 'P' && magic[2] == 'N' && magic[3] == 'G') return image_direct::open_png(path, handled, error);
-  if (magic[0] == 0xFF && magic[1] == 0xD8 && magic[2] == 0xFF) return image_direct::open_jpeg(path, handled, error);
-  if (magic[0] == 0x76 && magic[1] == 0x2F && magic[2] == 0x31 && magic[3] == 0x01) return image_direct::open_exr(path, handled, error);
+  if (magic[0] == 0x89 && magic[1] == 'P' && magic[2] == 'N' && magic[3] == 'G')
+    return image_direct::open_png(path, handled, error);
+  if (magic[0] == 0xFF && magic[1] == 0xD8 && magic[2] == 0xFF)
+    return image_direct::open_jpeg(path, handled, error);
+  if (magic[0] == 0x76 && magic[1] == 0x2F && magic[2] == 0x31 && magic[3] == 0x01)
+    return image_direct::open_exr(path, handled, error);
   return nullptr;
 }
 

@@ -20,12 +20,13 @@ namespace hv {
 // A reader of path if it is a file this reads (by its first bytes), else null with
 // *handled false (ask the plugin). Null with *handled true and a one-line *error: the
 // file is this format but cannot be decoded.
-std::unique_ptr<ImageReader> open_direct_image(const std::string& path, bool* handled, std::string* error);
+std::unique_ptr<ImageReader> open_direct_image(const std::string& path, bool* handled,
+                                               std::string* error);
 
 // Writes path (.png: 8/16-bit, 1-4 channels, alpha only when marked straight; .exr: float
 // or half, 1, 3 or 4 channels, zip) without the plugin; *handled false: not one of those,
 // ask the plugin. False with *handled true and a one-line *error: it could not be written.
-bool write_direct_image(const std::string& path, const ImageWriteSpec& spec, const void* data, bool* handled,
-                        std::string* error);
+bool write_direct_image(const std::string& path, const ImageWriteSpec& spec, const void* data,
+                        bool* handled, std::string* error);
 
 }  // namespace hv

@@ -55,8 +55,8 @@ Status write_image_file(const std::string& path, const ImageWriteSpec& spec, con
   return Status::ok();
 }
 
-Status ocio_working_space(const std::string& config, const std::string& named, ColourConfigInfo* info,
-                          std::string* working) {
+Status ocio_working_space(const std::string& config, const std::string& named,
+                          ColourConfigInfo* info, std::string* working) {
   ImagePlugin* plugin = nullptr;
   HV_RETURN_IF_ERROR(image_plugin(&plugin));
   std::string err;
@@ -65,9 +65,10 @@ Status ocio_working_space(const std::string& config, const std::string& named, C
   }
   *working = named.empty() ? info->scene_linear : named;
   if (working->empty()) {
-    return Status::invalid_argument("the OpenColorIO config " + info->name +
-                                    " has no scene_linear role; set 'ocio_working_space' to its name for linear "
-                                    "light in Rec.709 primaries");
+    return Status::invalid_argument(
+        "the OpenColorIO config " + info->name +
+        " has no scene_linear role; set 'ocio_working_space' to its name for linear "
+        "light in Rec.709 primaries");
   }
   return Status::ok();
 }

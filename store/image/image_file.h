@@ -61,9 +61,9 @@ struct ImageWriteSpec {
 // file, or "" for the one $OCIO names, else OIIO's built-in set ("linear", "sRGB",
 // "Rec709"...).
 struct ColourConfigInfo {
-  std::string name;                 // the file, or "built-in"
-  std::vector<std::string> spaces;  // its colour spaces
-  std::string scene_linear;         // the space of its scene_linear role; "" if it has none
+  std::string name;                   // the file, or "built-in"
+  std::vector<std::string> spaces;    // its colour spaces
+  std::string scene_linear;           // the space of its scene_linear role; "" if it has none
   std::vector<std::string> displays;  // its displays, the default first
 };
 
@@ -81,15 +81,18 @@ class ImagePlugin {
                       std::string* bytes, std::string* error) = 0;
   // The configuration `config` ("" as above); false with a one-line *error when it
   // cannot be read. Configurations are read once a process and kept.
-  virtual bool colour_config(const std::string& config, ColourConfigInfo* out, std::string* error) = 0;
+  virtual bool colour_config(const std::string& config, ColourConfigInfo* out,
+                             std::string* error) = 0;
   // `pixels` RGB triples converted in place from colour space `from` to `to` of
   // `config`; false with a one-line *error naming a space the config lacks.
-  virtual bool convert_colour(const std::string& config, const std::string& from, const std::string& to,
-                              float* rgb, size_t pixels, std::string* error) = 0;
+  virtual bool convert_colour(const std::string& config, const std::string& from,
+                              const std::string& to, float* rgb, size_t pixels,
+                              std::string* error) = 0;
   // The same through the config's display transform: from colour space `from` to
   // `display` seen through `view` ("" = the display's default view).
-  virtual bool display_colour(const std::string& config, const std::string& from, const std::string& display,
-                              const std::string& view, float* rgb, size_t pixels, std::string* error) = 0;
+  virtual bool display_colour(const std::string& config, const std::string& from,
+                              const std::string& display, const std::string& view, float* rgb,
+                              size_t pixels, std::string* error) = 0;
 };
 
 // The plugin, loaded on the first call (later calls return the same one or the same error).
@@ -110,8 +113,8 @@ enum class PngCompression { kFast, kSmall };
 
 // An 8-bit straight-alpha RGBA image as PNG bytes (libpng directly; no plugin), with the
 // sRGB chunk when `srgb`; false with a one-line *error.
-bool encode_png_rgba8(int width, int height, const uint8_t* rgba, bool srgb, PngCompression compression,
-                      std::string* bytes, std::string* error);
+bool encode_png_rgba8(int width, int height, const uint8_t* rgba, bool srgb,
+                      PngCompression compression, std::string* bytes, std::string* error);
 
 // data written to path through the plugin; errors name path.
 Status write_image_file(const std::string& path, const ImageWriteSpec& spec, const void* data);
@@ -119,7 +122,7 @@ Status write_image_file(const std::string& path, const ImageWriteSpec& spec, con
 // The working space of OpenColorIO config `config` ("" as ColourConfigInfo says): the
 // space `named`, else the config's scene_linear role; the message says which is missing
 // (callers put the key's location in front).
-Status ocio_working_space(const std::string& config, const std::string& named, ColourConfigInfo* info,
-                          std::string* working);
+Status ocio_working_space(const std::string& config, const std::string& named,
+                          ColourConfigInfo* info, std::string* working);
 
 }  // namespace hv

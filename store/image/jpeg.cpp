@@ -4,10 +4,10 @@
 // jpeglib.h uses FILE and size_t without including their headers: it comes after them.
 #include <jpeglib.h>
 
-#include <csetjmp>
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <csetjmp>
 #include <cstdio>
 #include <cstring>
 #include <vector>
@@ -69,7 +69,8 @@ bool jpeg_pixels(JpegState* st, uint8_t* out, size_t row_bytes) {
 
 class JpegReader : public DecodedReader {
  public:
-  JpegReader(std::unique_ptr<JpegState> st, ImageInfo info) : DecodedReader(std::move(info)), st_(std::move(st)) {}
+  JpegReader(std::unique_ptr<JpegState> st, ImageInfo info)
+      : DecodedReader(std::move(info)), st_(std::move(st)) {}
 
  private:
   bool decode(Native* px, std::string* error) override {
@@ -77,7 +78,8 @@ class JpegReader : public DecodedReader {
     read_ = true;
     px->type = PixelType::kUInt8;
     px->u8.resize(static_cast<size_t>(info_.width) * info_.height * info_.channels);
-    return jpeg_pixels(st_.get(), px->u8.data(), static_cast<size_t>(info_.width) * info_.channels) ||
+    return jpeg_pixels(st_.get(), px->u8.data(),
+                       static_cast<size_t>(info_.width) * info_.channels) ||
            fail(std::string("JPEG: ") + st_->message, error);
   }
   std::unique_ptr<JpegState> st_;

@@ -3,10 +3,10 @@
 #include <png.h>
 #include <zlib.h>
 
-#include <csetjmp>
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <csetjmp>
 #include <cstdio>
 #include <cstring>
 #include <vector>
@@ -48,8 +48,8 @@ int png_header(PngState* st, png_uint_32* w, png_uint_32* h, int* depth, int* ch
   png_get_IHDR(st->png, st->info, w, h, depth, &colour, &interlace, nullptr, nullptr);
   // OIIO expands palettes and transparency to RGB(A) and associates alpha: those, and
   // low bit depths, stay with it.
-  if ((colour != PNG_COLOR_TYPE_GRAY && colour != PNG_COLOR_TYPE_RGB) || (*depth != 8 && *depth != 16) ||
-      png_get_valid(st->png, st->info, PNG_INFO_tRNS)) {
+  if ((colour != PNG_COLOR_TYPE_GRAY && colour != PNG_COLOR_TYPE_RGB) ||
+      (*depth != 8 && *depth != 16) || png_get_valid(st->png, st->info, PNG_INFO_tRNS)) {
     return 2;
   }
   if (*depth == 16) png_set_swap(st->png);  // PNG is big-endian
@@ -68,21 +68,24 @@ bool png_pixels(PngState* st, std::vector<png_bytep>* rows) {
 
 class PngReader : public DecodedReader {
  public:
-  PngReader(std::unique_ptr<PngState> st, ImageInfo info) : DecodedReader(std::move(info)), st_(std::move(st)) {}
+  PngReader(std::unique_ptr<PngState> st, ImageInfo info)
+      : DecodedReader(std::move(info)), st_(std::move(st)) {}
 
  private:
   bool decode(Native* px, std::string* error) override {
     if (read_) return fail("PNG: read once already", error);  // libpng reads a stream once
     read_ = true;
     px->type = info_.type;
-    const size_t n = static_cast<size_t>(info_.width) * info_.height, row = static_cast<size_t>(info_.width) * info_.channels;
+    const size_t n = static_cast<size_t>(info_.width) * info_.height,
+                 row = static_cast<size_t>(info_.width) * info_.channels;
     std::vector<png_bytep> rows(info_.height);
     if (info_.type == PixelType::kUInt8) {
       px->u8.resize(n * info_.channels);
       for (int y = 0; y < info_.height; ++y) rows[y] = px->u8.data() + y * row;
     } else {
       px->u16.resize(n * info_.channels);
-      for (int y = 0; y < info_.height; ++y) rows[y] = reinterpret_cast<png_bytep>(px->u16.data() + y * row);
+      for (int y = 0; y < info_.height; ++y)
+        rows[y] = reinterpret_cast<png_bytep>(px->u16.data() + y * row);
     }
     return png_pixels(st_.get(), &rows) || fail(std::string("PNG: ") + st_->message, error);
   }
@@ -100,19 +103,20 @@ void png_write_fn(png_structp png, png_bytep data, png_size_t n) {
 }
 void png_flush_fn(png_structp) {}
 void png_write_error_fn(png_structp png, png_const_charp msg) {
-  std::snprintf(static_cast<PngOut*>(png_get_error_ptr(png))->message, sizeof(PngOut::message), "%s", msg);
+  std::snprintf(static_cast<PngOut*>(png_get_error_ptr(png))->message, sizeof(PngOut::message),
+                "%s", msg);
   png_longjmp(png, 1);
 }
 
 // Runs libpng; the rows and structs are the caller's (nothing with a destructor here).
-bool png_encode(png_structp png, png_infop info, PngOut* out, int w, int h, int colour, int depth, bool srgb,
-                PngCompression compression, png_bytep* rows) {
+bool png_encode(png_structp png, png_infop info, PngOut* out, int w, int h, int colour, int depth,
+                bool srgb, PngCompression compression, png_bytep* rows) {
   if (setjmp(png_jmpbuf(png))) return false;
   png_set_write_fn(png, out, png_write_fn, png_flush_fn);
   png_set_compression_level(png, 6);
   if (compression == PngCompression::kFast) png_set_compression_strategy(png, Z_RLE);
-  png_set_IHDR(png, info, static_cast<png_uint_32>(w), static_cast<png_uint_32>(h), depth, colour, PNG_INTERLACE_NONE,
-               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_set_IHDR(png, info, static_cast<png_uint_32>(w), static_cast<png_uint_32>(h), depth, colour,
+               PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   if (srgb) png_set_sRGB_gAMA_and_cHRM(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
   png_write_info(png, info);
   if (depth == 16) png_set_swap(png);  // PNG is big-endian
@@ -148,28 +152,32 @@ std::unique_ptr<ImageReader> open_png(const std::string& path, bool* handled, st
 // 1-4 channels of 8 or 16 bits (grey, grey + alpha, RGB, RGBA) as PNG bytes.
 bool encode_png(int width, int height, int channels, int depth, const void* data, bool srgb,
                 PngCompression compression, std::string* bytes, std::string* error) {
-  static const int kColour[5] = {0, PNG_COLOR_TYPE_GRAY, PNG_COLOR_TYPE_GRAY_ALPHA, PNG_COLOR_TYPE_RGB,
-                                 PNG_COLOR_TYPE_RGB_ALPHA};
+  static const int kColour[5] = {0, PNG_COLOR_TYPE_GRAY, PNG_COLOR_TYPE_GRAY_ALPHA,
+                                 PNG_COLOR_TYPE_RGB, PNG_COLOR_TYPE_RGB_ALPHA};
   if (width <= 0 || height <= 0 || channels < 1 || channels > 4 || (depth != 8 && depth != 16)) {
-    *error = "PNG: " + std::to_string(width) + "x" + std::to_string(height) + ", " + std::to_string(channels) +
-             " channels of " + std::to_string(depth) + " bits cannot be written";
+    *error = "PNG: " + std::to_string(width) + "x" + std::to_string(height) + ", " +
+             std::to_string(channels) + " channels of " + std::to_string(depth) +
+             " bits cannot be written";
     return false;
   }
   PngOut out{bytes};
   bytes->clear();
-  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &out, png_write_error_fn, png_warning_fn);
+  png_structp png =
+      png_create_write_struct(PNG_LIBPNG_VER_STRING, &out, png_write_error_fn, png_warning_fn);
   png_infop info = png ? png_create_info_struct(png) : nullptr;
   const size_t row = static_cast<size_t>(width) * channels * (depth / 8);
   std::vector<png_bytep> rows(static_cast<size_t>(height));
-  for (int y = 0; y < height; ++y) rows[y] = const_cast<png_bytep>(static_cast<const uint8_t*>(data) + y * row);
-  const bool ok =
-      info && png_encode(png, info, &out, width, height, kColour[channels], depth, srgb, compression, rows.data());
+  for (int y = 0; y < height; ++y)
+    rows[y] = const_cast<png_bytep>(static_cast<const uint8_t*>(data) + y * row);
+  const bool ok = info && png_encode(png, info, &out, width, height, kColour[channels], depth, srgb,
+                                     compression, rows.data());
   if (!ok) *error = std::string("PNG: ") + (info ? out.message : "out of memory");
   png_destroy_write_struct(&png, info ? &info : nullptr);
   return ok;
 }
 
-bool write_png_file(const std::string& path, const ImageWriteSpec& w, const void* data, std::string* error) {
+bool write_png_file(const std::string& path, const ImageWriteSpec& w, const void* data,
+                    std::string* error) {
   std::string bytes;
   if (!encode_png(w.width, w.height, w.channels, w.type == PixelType::kUInt8 ? 8 : 16, data, false,
                   PngCompression::kSmall, &bytes, error)) {

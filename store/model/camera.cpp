@@ -1,11 +1,10 @@
 #include "store/model/camera.h"
 
-#include <nlohmann/json.hpp>
-#include <stdexcept>
-
 #include <Eigen/LU>
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <sstream>
+#include <stdexcept>
 
 namespace hv {
 
@@ -49,13 +48,15 @@ Status Camera::validate(const std::string& where, const std::string& where_pose)
     return Status::invalid_argument(where + ": image size must be positive (got " +
                                     std::to_string(width) + "x" + std::to_string(height) + ")");
   }
-  if (!K.allFinite()) return Status::invalid_argument(where + ": calibration holds a non-finite number");
+  if (!K.allFinite())
+    return Status::invalid_argument(where + ": calibration holds a non-finite number");
   if (!R.allFinite() || !t.allFinite()) {
     return Status::invalid_argument(where_pose + ": calibration holds a non-finite number");
   }
   if (!(K(0, 0) > 0) || !(K(1, 1) > 0) || std::abs(K.determinant()) < 1e-12 ||
       K.row(2) != Eigen::RowVector3d(0, 0, 1)) {
-    return Status::invalid_argument(where + ".K: intrinsic matrix is singular or malformed "
+    return Status::invalid_argument(where +
+                                    ".K: intrinsic matrix is singular or malformed "
                                     "(need fx, fy > 0 and last row 0 0 1)");
   }
   const double orth = (R * R.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
@@ -85,14 +86,23 @@ namespace hv {
 std::string cameras_to_json(const std::vector<Camera>& cameras) {
   nlohmann::json a = nlohmann::json::array();
   for (const Camera& c : cameras) {
-    std::vector<double> K(c.K.data(), c.K.data() + 9), R(c.R.data(), c.R.data() + 9);  // column-major
-    a.push_back({{"name", c.name}, {"width", c.width}, {"height", c.height}, {"K", K}, {"k1", c.k1}, {"k2", c.k2},
-                 {"R", R}, {"t", {c.t[0], c.t[1], c.t[2]}}, {"bottom_left_origin", c.bottom_left_origin}});
+    std::vector<double> K(c.K.data(), c.K.data() + 9),
+        R(c.R.data(), c.R.data() + 9);  // column-major
+    a.push_back({{"name", c.name},
+                 {"width", c.width},
+                 {"height", c.height},
+                 {"K", K},
+                 {"k1", c.k1},
+                 {"k2", c.k2},
+                 {"R", R},
+                 {"t", {c.t[0], c.t[1], c.t[2]}},
+                 {"bottom_left_origin", c.bottom_left_origin}});
   }
   return a.dump();
 }
 
-Status cameras_from_json(const std::string& text, const std::string& where, std::vector<Camera>* out) {
+Status cameras_from_json(const std::string& text, const std::string& where,
+                         std::vector<Camera>* out) {
   out->clear();
   const nlohmann::json a = nlohmann::json::parse(text, nullptr, false);
   try {
@@ -105,7 +115,8 @@ Status cameras_from_json(const std::string& text, const std::string& where, std:
       const auto K = j.at("K").get<std::vector<double>>();
       const auto R = j.at("R").get<std::vector<double>>();
       const auto t = j.at("t").get<std::vector<double>>();
-      if (K.size() != 9 || R.size() != 9 || t.size() != 3) throw std::runtime_error("bad matrix size");
+      if (K.size() != 9 || R.size() != 9 || t.size() != 3)
+        throw std::runtime_error("bad matrix size");
       for (int i = 0; i < 9; ++i) {
         c.K.data()[i] = K[i];
         c.R.data()[i] = R[i];

@@ -48,6 +48,7 @@ struct Camera {
 // Cameras as JSON text and back (the capture rig a store records at ingest). Corruption
 // naming `where` when the text is not such a list.
 std::string cameras_to_json(const std::vector<Camera>& cameras);
-Status cameras_from_json(const std::string& text, const std::string& where, std::vector<Camera>* out);
+Status cameras_from_json(const std::string& text, const std::string& where,
+                         std::vector<Camera>* out);
 
 }  // namespace hv

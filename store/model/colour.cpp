@@ -24,7 +24,9 @@ const std::array<float, 256>& decoded() {
 
 }  // namespace
 
-float srgb_decode(float s) { return s <= 0.04045f ? s / 12.92f : std::pow((s + 0.055f) / 1.055f, 2.4f); }
+float srgb_decode(float s) {
+  return s <= 0.04045f ? s / 12.92f : std::pow((s + 0.055f) / 1.055f, 2.4f);
+}
 
 float srgb_to_linear(uint8_t v) { return decoded()[v]; }
 
@@ -45,7 +47,8 @@ namespace {
 // (`start`); none spans more than one level, so one step finishes it. The tables are made
 // from the curve itself: the same code for every float.
 struct Srgb8Table {
-  std::array<float, 257> least;  // least[k]: the smallest float in [0, 1] coded k or more; least[256] = +inf
+  std::array<float, 257>
+      least;  // least[k]: the smallest float in [0, 1] coded k or more; least[256] = +inf
   std::array<uint8_t, (0x3f800000u >> 16) + 1> start;
 };
 
@@ -63,13 +66,16 @@ const Srgb8Table& srgb8_table() {
       uint32_t lo = 0, hi = 0x3f800000u;  // the code of 1.0f is 255 >= k
       while (lo < hi) {
         const uint32_t mid = lo + (hi - lo) / 2;
-        if (linear_to_srgb8_by_curve(from_bits(mid)) >= k) hi = mid;
-        else lo = mid + 1;
+        if (linear_to_srgb8_by_curve(from_bits(mid)) >= k)
+          hi = mid;
+        else
+          lo = mid + 1;
       }
       t.least[k] = from_bits(lo);
     }
     t.least[256] = std::numeric_limits<float>::infinity();
-    for (uint32_t i = 0; i < t.start.size(); ++i) t.start[i] = linear_to_srgb8_by_curve(from_bits(i << 16));
+    for (uint32_t i = 0; i < t.start.size(); ++i)
+      t.start[i] = linear_to_srgb8_by_curve(from_bits(i << 16));
     return t;
   }();
   return table;
@@ -84,7 +90,7 @@ uint8_t linear_to_srgb8(float v) {
   std::memcpy(&bits, &v, sizeof bits);
   const Srgb8Table& t = srgb8_table();
   unsigned k = t.start[bits >> 16];
-  k += v >= t.least[k + 1];          // without a branch: a bucket spans at most one level
+  k += v >= t.least[k + 1];         // without a branch: a bucket spans at most one level
   while (v >= t.least[k + 1]) ++k;  // (so this is never taken; exact whatever pow is)
   return static_cast<uint8_t>(k);
 }

@@ -40,14 +40,18 @@ std::string Bounds4::to_string() const {
 std::string Hypersurfel::to_string() const {
   std::ostringstream o;
   o << "Hypersurfel{p=(" << position[0] << "," << position[1] << "," << position[2] << "," << t
-    << ") n=(" << normal[0] << "," << normal[1] << "," << normal[2] << ") rgb=("
-    << int(colour[0]) << "," << int(colour[1]) << "," << int(colour[2]) << ") cam=" << camera
+    << ") n=(" << normal[0] << "," << normal[1] << "," << normal[2] << ") rgb=(" << int(colour[0])
+    << "," << int(colour[1]) << "," << int(colour[2]) << ") cam=" << camera
     << " flags=" << int(flags) << " label=" << label << "}";
   return o.str();
 }
 
 uint64_t legacy_sample_id(const Hypersurfel& s) {
-  return Fnv1a().bytes(s.position, sizeof(s.position)).bytes(&s.t, sizeof(s.t)).bytes(&s.camera, sizeof(s.camera)).value();
+  return Fnv1a()
+      .bytes(s.position, sizeof(s.position))
+      .bytes(&s.t, sizeof(s.t))
+      .bytes(&s.camera, sizeof(s.camera))
+      .value();
 }
 
 bool operator==(const Hypersurfel& a, const Hypersurfel& b) {

@@ -25,7 +25,8 @@ uint64_t slot_of(uint64_t key, uint64_t mask) { return (key * 0x9E3779B97F4A7C15
 
 }  // namespace
 
-NeighbourGrid::NeighbourGrid(const float* xyz, size_t stride_bytes, size_t n, double side) : side_(side) {
+NeighbourGrid::NeighbourGrid(const float* xyz, size_t stride_bytes, size_t n, double side)
+    : side_(side) {
   const double inv = 1.0 / side;
   const char* base = reinterpret_cast<const char*>(xyz);
   auto at = [&](size_t i) { return reinterpret_cast<const float*>(base + i * stride_bytes); };
@@ -33,7 +34,8 @@ NeighbourGrid::NeighbourGrid(const float* xyz, size_t stride_bytes, size_t n, do
   std::vector<std::pair<uint64_t, uint32_t>> order(n);
   for (size_t i = 0; i < n; ++i) {
     const float* p = at(i);
-    const uint64_t key = row_key(coordinate(p[1], inv), coordinate(p[2], inv)) << kBits | coordinate(p[0], inv);
+    const uint64_t key =
+        row_key(coordinate(p[1], inv), coordinate(p[2], inv)) << kBits | coordinate(p[0], inv);
     order[i] = {key, static_cast<uint32_t>(i)};
   }
   std::sort(order.begin(), order.end());
@@ -42,7 +44,8 @@ NeighbourGrid::NeighbourGrid(const float* xyz, size_t stride_bytes, size_t n, do
     cells += k == 0 || order[k].first != order[k - 1].first;
     rows += k == 0 || order[k].first >> kBits != order[k - 1].first >> kBits;
   }
-  cell_x_.reserve(cells), cell_begin_.reserve(cells + 1), row_key_.reserve(rows), row_begin_.reserve(rows + 1);
+  cell_x_.reserve(cells), cell_begin_.reserve(cells + 1), row_key_.reserve(rows),
+      row_begin_.reserve(rows + 1);
   xyz_.resize(3 * n);
   index_.resize(n);
   uint64_t last = ~uint64_t{0};
@@ -73,7 +76,9 @@ NeighbourGrid::NeighbourGrid(const float* xyz, size_t stride_bytes, size_t n, do
 }
 
 NeighbourGrid::Cell NeighbourGrid::cell(size_t c) const {
-  const size_t row = std::upper_bound(row_begin_.begin(), row_begin_.end(), static_cast<uint32_t>(c)) - row_begin_.begin() - 1;
+  const size_t row =
+      std::upper_bound(row_begin_.begin(), row_begin_.end(), static_cast<uint32_t>(c)) -
+      row_begin_.begin() - 1;
   const uint64_t key = row_key_[row];
   return Cell{cell_x_[c], static_cast<int32_t>(key & kLimit), static_cast<int32_t>(key >> kBits)};
 }
@@ -88,16 +93,19 @@ size_t NeighbourGrid::find_row(uint64_t key) const {
 
 void NeighbourGrid::gather(Cell c, int reach, Candidates* out) const {
   const int32_t x0 = c.x - reach, x1 = c.x + reach;
-  const bool same_rows = out->grid_ == this && out->reach_ == reach && out->at_.y == c.y && out->at_.z == c.z &&
-                         out->at_.x <= c.x;
+  const bool same_rows = out->grid_ == this && out->reach_ == reach && out->at_.y == c.y &&
+                         out->at_.z == c.z && out->at_.x <= c.x;
   if (!same_rows) {
     out->grid_ = this, out->reach_ = reach;
     out->runs_.clear();
     for (int32_t z = c.z - reach; z <= c.z + reach; ++z) {
       for (int32_t y = c.y - reach; y <= c.y + reach; ++y) {
-        const size_t row = z < 0 || y < 0 || z > kLimit || y > kLimit || index_.empty() ? SIZE_MAX : find_row(row_key(y, z));
+        const size_t row = z < 0 || y < 0 || z > kLimit || y > kLimit || index_.empty()
+                               ? SIZE_MAX
+                               : find_row(row_key(y, z));
         if (row == SIZE_MAX) continue;
-        out->runs_.push_back({static_cast<uint32_t>(row), y - c.y, z - c.z, row_begin_[row], row_begin_[row]});
+        out->runs_.push_back(
+            {static_cast<uint32_t>(row), y - c.y, z - c.z, row_begin_[row], row_begin_[row]});
       }
     }
   }
@@ -117,7 +125,8 @@ size_t NeighbourGrid::Candidates::size() const {
   return n;
 }
 
-size_t NeighbourGrid::Candidates::knn_within(const float* p, size_t k, float r2, uint32_t* idx, float* d2) const {
+size_t NeighbourGrid::Candidates::knn_within(const float* p, size_t k, float r2, uint32_t* idx,
+                                             float* d2) const {
   if (k == 0 || grid_ == nullptr) return 0;
   const NeighbourGrid& g = *grid_;
   const float px = p[0], py = p[1], pz = p[2];
@@ -140,7 +149,8 @@ size_t NeighbourGrid::Candidates::knn_within(const float* p, size_t k, float r2,
       const double below = std::max(0.0, v - lo), above = std::max(0.0, lo + side - v);
       gap[a][reach] = 0;
       for (int d = 1; d <= reach; ++d) {
-        const double b = edge ? 0.0 : std::max(0.0, below - (d - 1) * side), u = edge ? 0.0 : std::max(0.0, above + (d - 1) * side);
+        const double b = edge ? 0.0 : std::max(0.0, below - (d - 1) * side),
+                     u = edge ? 0.0 : std::max(0.0, above + (d - 1) * side);
         gap[a][reach - d] = b * b, gap[a][reach + d] = u * u;
       }
     }
@@ -164,7 +174,8 @@ size_t NeighbourGrid::Candidates::knn_within(const float* p, size_t k, float r2,
     const float* q = xyz + 3 * size_t{cell_begin[lo]};
     for (uint32_t j = cell_begin[lo], e = cell_begin[hi]; j < e; ++j, q += 3) {
       const float dx = px - q[0], dy = py - q[1], dz = pz - q[2];
-      const float d = dx * dx + dy * dy + dz * dz;  // as L2_Simple_Adaptor: ((0 + dx^2) + dy^2) + dz^2
+      const float d =
+          dx * dx + dy * dy + dz * dz;  // as L2_Simple_Adaptor: ((0 + dx^2) + dy^2) + dz^2
       if (!(d <= r2)) continue;
       const uint32_t i = index[j];
       if (n == k && !(d < d2[k - 1] || (d == d2[k - 1] && i < idx[k - 1]))) continue;

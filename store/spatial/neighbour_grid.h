@@ -54,7 +54,7 @@ class NeighbourGrid {
     friend class NeighbourGrid;
     struct Run {
       uint32_t row;
-      int32_t dy, dz;  // the row's offset from the cell gathered
+      int32_t dy, dz;   // the row's offset from the cell gathered
       uint32_t lo, hi;  // its cells [lo, hi) within reach along x
     };
     const NeighbourGrid* grid_ = nullptr;
@@ -66,16 +66,17 @@ class NeighbourGrid {
 
   // Bytes a point a grid holds at most (a cell and a row of its own, the row table at a
   // quarter full), and more while it is built (the sort), for budgets.
-  static constexpr size_t kBytesPerPoint = 3 * sizeof(float) + sizeof(uint32_t) + 2 * sizeof(uint32_t) +
-                                           sizeof(uint64_t) + sizeof(uint32_t) + 4 * sizeof(uint32_t);
+  static constexpr size_t kBytesPerPoint = 3 * sizeof(float) + sizeof(uint32_t) +
+                                           2 * sizeof(uint32_t) + sizeof(uint64_t) +
+                                           sizeof(uint32_t) + 4 * sizeof(uint32_t);
   static constexpr size_t kBuildBytesPerPoint = 16;
 
  private:
   size_t find_row(uint64_t key) const;
 
   double side_ = 1;
-  std::vector<float> xyz_;          // positions in grid order
-  std::vector<uint32_t> index_;     // grid position -> point number
+  std::vector<float> xyz_;            // positions in grid order
+  std::vector<uint32_t> index_;       // grid position -> point number
   std::vector<uint32_t> cell_begin_;  // per cell, then the end
   std::vector<int32_t> cell_x_;       // per cell
   std::vector<uint64_t> row_key_;     // per row of cells (y, z), rows in (z, y) order

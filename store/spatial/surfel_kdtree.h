@@ -5,12 +5,11 @@
 // Header-only (nanoflann); the tree refers to the vector, which must outlive it.
 // Thread-safety: queries on a built tree may run concurrently.
 
-#include <nanoflann.hpp>
-
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <nanoflann.hpp>
 #include <vector>
 
 #include "store/model/hypersurfel.h"
@@ -22,10 +21,13 @@ struct SurfelCloud {
   size_t kdtree_get_point_count() const { return s.size(); }
   float kdtree_get_pt(size_t i, size_t dim) const { return s[i].position[dim]; }
   template <class B>
-  bool kdtree_get_bbox(B&) const { return false; }
+  bool kdtree_get_bbox(B&) const {
+    return false;
+  }
 };
-using SurfelKdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, SurfelCloud>,
-                                                         SurfelCloud, 3, uint32_t>;
+using SurfelKdTree =
+    nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, SurfelCloud>,
+                                        SurfelCloud, 3, uint32_t>;
 
 // A nanoflann result set holding the k nearest points at squared distance <= r2, nearest
 // first (equal distances in the order found, as nanoflann's KNNResultSet). Starting the
@@ -36,7 +38,10 @@ class KnnWithinResult {
   using DistanceType = float;
   using IndexType = uint32_t;
   KnnWithinResult(size_t k, float r2, uint32_t* idx, float* d2)
-      : idx_(idx), d2_(d2), k_(k), bound_(std::nextafter(r2, std::numeric_limits<float>::infinity())) {}
+      : idx_(idx),
+        d2_(d2),
+        k_(k),
+        bound_(std::nextafter(r2, std::numeric_limits<float>::infinity())) {}
   size_t size() const { return n_; }
   bool full() const { return n_ == k_; }
   float worstDist() const { return n_ == k_ ? d2_[k_ - 1] : bound_; }

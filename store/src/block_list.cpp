@@ -59,7 +59,8 @@ uint64_t delta_code(uint64_t v, uint64_t prev, size_t width) {
   return width == 4 ? zigzag32(static_cast<uint32_t>(v - prev)) : zigzag64(v - prev);
 }
 uint64_t delta_value(uint64_t z, uint64_t prev, size_t width) {
-  return width == 4 ? static_cast<uint32_t>(prev + unzigzag32(static_cast<uint32_t>(z))) : prev + unzigzag64(z);
+  return width == 4 ? static_cast<uint32_t>(prev + unzigzag32(static_cast<uint32_t>(z)))
+                    : prev + unzigzag64(z);
 }
 
 // The fields of a reference, in column order: width in bytes and whether deltas are kept.
@@ -88,30 +89,58 @@ uint64_t bits(T v) {
 
 uint64_t field(const BlockRef& b, size_t f) {
   switch (f) {
-    case 0: return b.segment;
-    case 1: return b.offset;
-    case 2: return b.size;
-    case 3: return b.count;
-    case 4: return static_cast<uint32_t>(b.key.x);
-    case 5: return static_cast<uint32_t>(b.key.y);
-    case 6: return static_cast<uint32_t>(b.key.z);
-    case 7: return static_cast<uint32_t>(b.key.t);
-    case 16: return b.selection_bits;
-    default: return f < 12 ? bits(b.bounds.lo[f - 8]) : bits(b.bounds.hi[f - 12]);
+    case 0:
+      return b.segment;
+    case 1:
+      return b.offset;
+    case 2:
+      return b.size;
+    case 3:
+      return b.count;
+    case 4:
+      return static_cast<uint32_t>(b.key.x);
+    case 5:
+      return static_cast<uint32_t>(b.key.y);
+    case 6:
+      return static_cast<uint32_t>(b.key.z);
+    case 7:
+      return static_cast<uint32_t>(b.key.t);
+    case 16:
+      return b.selection_bits;
+    default:
+      return f < 12 ? bits(b.bounds.lo[f - 8]) : bits(b.bounds.hi[f - 12]);
   }
 }
 
 void set_field(BlockRef* b, size_t f, uint64_t v) {
   switch (f) {
-    case 0: b->segment = v; break;
-    case 1: b->offset = v; break;
-    case 2: b->size = static_cast<uint32_t>(v); break;
-    case 3: b->count = static_cast<uint32_t>(v); break;
-    case 4: b->key.x = static_cast<int32_t>(static_cast<uint32_t>(v)); break;
-    case 5: b->key.y = static_cast<int32_t>(static_cast<uint32_t>(v)); break;
-    case 6: b->key.z = static_cast<int32_t>(static_cast<uint32_t>(v)); break;
-    case 7: b->key.t = static_cast<int32_t>(static_cast<uint32_t>(v)); break;
-    case 16: b->selection_bits = static_cast<uint32_t>(v); break;
+    case 0:
+      b->segment = v;
+      break;
+    case 1:
+      b->offset = v;
+      break;
+    case 2:
+      b->size = static_cast<uint32_t>(v);
+      break;
+    case 3:
+      b->count = static_cast<uint32_t>(v);
+      break;
+    case 4:
+      b->key.x = static_cast<int32_t>(static_cast<uint32_t>(v));
+      break;
+    case 5:
+      b->key.y = static_cast<int32_t>(static_cast<uint32_t>(v));
+      break;
+    case 6:
+      b->key.z = static_cast<int32_t>(static_cast<uint32_t>(v));
+      break;
+    case 7:
+      b->key.t = static_cast<int32_t>(static_cast<uint32_t>(v));
+      break;
+    case 16:
+      b->selection_bits = static_cast<uint32_t>(v);
+      break;
     default: {
       const auto u = static_cast<uint32_t>(v);
       std::memcpy(f < 12 ? &b->bounds.lo[f - 8] : &b->bounds.hi[f - 12], &u, 4);
@@ -132,7 +161,8 @@ std::string pack_block_list(const std::vector<BlockRef>& blocks) {
       const uint64_t v = field(blocks[i], f);
       const uint64_t x = fd.delta ? delta_code(v, prev, fd.width) : v;
       prev = v;
-      for (size_t b = 0; b < fd.width; ++b) raw[at + b * n + i] = static_cast<char>(x >> (8 * b));  // shuffled
+      for (size_t b = 0; b < fd.width; ++b)
+        raw[at + b * n + i] = static_cast<char>(x >> (8 * b));  // shuffled
     }
     at += fd.width * n;
   }
@@ -148,7 +178,9 @@ std::string pack_block_list(const std::vector<BlockRef>& blocks) {
 
 bool block_list_count(const std::string& text, uint64_t* n) {
   std::string head;
-  if (text.size() < 12 || !base64_decode(text.substr(0, 12), &head) || decode_fixed32(head.data()) != kMagic) return false;
+  if (text.size() < 12 || !base64_decode(text.substr(0, 12), &head) ||
+      decode_fixed32(head.data()) != kMagic)
+    return false;
   *n = decode_fixed32(head.data() + 4);
   return true;
 }
@@ -162,7 +194,8 @@ Status unpack_block_list(const std::string& text, std::vector<BlockRef>* out) {
   const uint64_t raw_size = n * kBytesPerBlock;
   const char* z = bytes.data() + 8;
   const size_t zn = bytes.size() - 8;
-  if (ZSTD_getFrameContentSize(z, zn) != raw_size || raw_size > zn * 32768ull) return bad("has a bad size");
+  if (ZSTD_getFrameContentSize(z, zn) != raw_size || raw_size > zn * 32768ull)
+    return bad("has a bad size");
   std::string raw(raw_size, '\0');
   const size_t got = ZSTD_decompress(raw.data(), raw.size(), z, zn);
   if (ZSTD_isError(got) || got != raw_size) return bad("does not decompress");
@@ -174,7 +207,8 @@ Status unpack_block_list(const std::string& text, std::vector<BlockRef>* out) {
     uint64_t prev = 0;
     for (size_t i = 0; i < n; ++i) {
       uint64_t x = 0;
-      for (size_t b = 0; b < fd.width; ++b) x |= static_cast<uint64_t>(static_cast<uint8_t>(raw[at + b * n + i])) << (8 * b);
+      for (size_t b = 0; b < fd.width; ++b)
+        x |= static_cast<uint64_t>(static_cast<uint8_t>(raw[at + b * n + i])) << (8 * b);
       const uint64_t v = fd.delta ? delta_value(x, prev, fd.width) : x;
       prev = v;
       set_field(&(*out)[base + i], f, v);

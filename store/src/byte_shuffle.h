@@ -72,7 +72,8 @@ size_t shuffle_sse2(const char* in, size_t count, char* out) {
       for (int b = 0; b < 4; ++b) store(o[b] + j, p[b]);
     } else {
       __m128i e[4], d[4], ee[2], ed[2], de[2], dd[2], p[8];
-      for (int k = 0; k < 4; ++k) split(load(q + 32 * k), load(q + 32 * k + 16), &e[k], &d[k]);  // 0 2 4 6 / 1 3 5 7
+      for (int k = 0; k < 4; ++k)
+        split(load(q + 32 * k), load(q + 32 * k + 16), &e[k], &d[k]);  // 0 2 4 6 / 1 3 5 7
       for (int k = 0; k < 2; ++k) {
         split(e[2 * k], e[2 * k + 1], &ee[k], &ed[k]);  // 0 4 / 2 6
         split(d[2 * k], d[2 * k + 1], &de[k], &dd[k]);  // 1 5 / 3 7
@@ -98,8 +99,10 @@ size_t unshuffle_sse2(const char* in, size_t count, char* out) {
       const __m128i b0 = load(i[0] + j), b1 = load(i[1] + j);
       store(q, _mm_unpacklo_epi8(b0, b1)), store(q + 16, _mm_unpackhi_epi8(b0, b1));
     } else if constexpr (W == 4) {
-      const __m128i b0 = load(i[0] + j), b1 = load(i[1] + j), b2 = load(i[2] + j), b3 = load(i[3] + j);
-      const __m128i lo01 = _mm_unpacklo_epi8(b0, b1), hi01 = _mm_unpackhi_epi8(b0, b1);  // scalars 0-7 / 8-15
+      const __m128i b0 = load(i[0] + j), b1 = load(i[1] + j), b2 = load(i[2] + j),
+                    b3 = load(i[3] + j);
+      const __m128i lo01 = _mm_unpacklo_epi8(b0, b1),
+                    hi01 = _mm_unpackhi_epi8(b0, b1);  // scalars 0-7 / 8-15
       const __m128i lo23 = _mm_unpacklo_epi8(b2, b3), hi23 = _mm_unpackhi_epi8(b2, b3);
       store(q, _mm_unpacklo_epi16(lo01, lo23)), store(q + 16, _mm_unpackhi_epi16(lo01, lo23));
       store(q + 32, _mm_unpacklo_epi16(hi01, hi23)), store(q + 48, _mm_unpackhi_epi16(hi01, hi23));
@@ -110,7 +113,8 @@ size_t unshuffle_sse2(const char* in, size_t count, char* out) {
         h[2 * k] = _mm_unpacklo_epi8(b[2 * k], b[2 * k + 1]);
         h[2 * k + 1] = _mm_unpackhi_epi8(b[2 * k], b[2 * k + 1]);
       }
-      for (int k = 0; k < 2; ++k) {  // bytes 0-3 (k = 0) and 4-7 (k = 1) of scalars 0-3, 4-7, 8-11, 12-15
+      for (int k = 0; k < 2;
+           ++k) {  // bytes 0-3 (k = 0) and 4-7 (k = 1) of scalars 0-3, 4-7, 8-11, 12-15
         w[4 * k] = _mm_unpacklo_epi16(h[4 * k], h[4 * k + 2]);
         w[4 * k + 1] = _mm_unpackhi_epi16(h[4 * k], h[4 * k + 2]);
         w[4 * k + 2] = _mm_unpacklo_epi16(h[4 * k + 1], h[4 * k + 3]);
@@ -143,7 +147,8 @@ void shuffle(const char* in, size_t count, char* out) {
   if constexpr (W == 1) {
     std::memcpy(out, in, count);
   } else {
-    shuffle_detail::shuffle_tail<W>(in, shuffle_detail::shuffle_sse2<W>(in, count, out), count, out);
+    shuffle_detail::shuffle_tail<W>(in, shuffle_detail::shuffle_sse2<W>(in, count, out), count,
+                                    out);
   }
 }
 
@@ -153,7 +158,8 @@ void unshuffle(const char* in, size_t count, char* out) {
   if constexpr (W == 1) {
     std::memcpy(out, in, count);
   } else {
-    shuffle_detail::unshuffle_tail<W>(in, shuffle_detail::unshuffle_sse2<W>(in, count, out), count, out);
+    shuffle_detail::unshuffle_tail<W>(in, shuffle_detail::unshuffle_sse2<W>(in, count, out), count,
+                                      out);
   }
 }
 

@@ -36,9 +36,10 @@ Status check_store(Env* env, const std::string& path, CheckReport* report,
   }
   const StoreSummary sum = store->summary();
   if (sum.torn_tail_bytes) {
-    report->notes.push_back(store->manifest_file() + ": " + std::to_string(sum.torn_tail_bytes) +
-                            " bytes at offset " + std::to_string(sum.torn_tail_offset) +
-                            " are an append a crash interrupted (ignored; the next writer drops them)");
+    report->notes.push_back(
+        store->manifest_file() + ": " + std::to_string(sum.torn_tail_bytes) + " bytes at offset " +
+        std::to_string(sum.torn_tail_offset) +
+        " are an append a crash interrupted (ignored; the next writer drops them)");
   }
   // Every block of every readable version (each once), then the pending transaction's.
   std::vector<BlockRef> blocks;
@@ -74,10 +75,11 @@ Status check_store(Env* env, const std::string& path, CheckReport* report,
     const std::string file = store->segment_path(id);
     SegmentEnds ends;
     Status hs = read_segment_ends(env, file, &ends);
-    if (hs.is_not_found()) hs = Status::corruption(file + ": damaged store: the segment the manifest names is missing");
+    if (hs.is_not_found())
+      hs = Status::corruption(file + ": damaged store: the segment the manifest names is missing");
     if (hs.is_ok() && !ends.store_id.empty() && ends.store_id != sum.store_id) {
-      hs = Status::corruption(file + ": damaged at offset 8: the segment belongs to store " + ends.store_id + ", not " +
-                              sum.store_id);
+      hs = Status::corruption(file + ": damaged at offset 8: the segment belongs to store " +
+                              ends.store_id + ", not " + sum.store_id);
     }
     if (!hs.is_ok()) report->problems.push_back(hs.message());
     ++report->segments_checked;
@@ -105,10 +107,11 @@ Status check_store(Env* env, const std::string& path, CheckReport* report,
     SegmentEnds ends;
     const bool sealed = read_segment_ends(env, file, &ends).is_ok() && ends.sealed;
     const uint64_t size = ends.size;
-    report->notes.push_back(file + ": no version names this segment (" + std::to_string(size) + " bytes); " +
-                            (sealed ? "it was finished, so it is kept: a checkpoint the manifest no longer has "
-                                      "may name it"
-                                    : "unfinished, left by a killed writer: the next writer removes it"));
+    report->notes.push_back(
+        file + ": no version names this segment (" + std::to_string(size) + " bytes); " +
+        (sealed ? "it was finished, so it is kept: a checkpoint the manifest no longer has "
+                  "may name it"
+                : "unfinished, left by a killed writer: the next writer removes it"));
   }
   return Status::ok();
 }

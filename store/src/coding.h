@@ -48,9 +48,13 @@ inline uint32_t float_bits(float f) { return same_bits<uint32_t>(f); }
 inline float bits_float(uint32_t u) { return same_bits<float>(u); }
 
 // Zigzag: 0, -1, 1, -2, ... -> 0, 1, 2, 3, ... (a delta taken modulo 2^32 or 2^64).
-inline uint32_t zigzag32(uint32_t d) { return (d << 1) ^ static_cast<uint32_t>(static_cast<int32_t>(d) >> 31); }
+inline uint32_t zigzag32(uint32_t d) {
+  return (d << 1) ^ static_cast<uint32_t>(static_cast<int32_t>(d) >> 31);
+}
 inline uint32_t unzigzag32(uint32_t z) { return (z >> 1) ^ (~(z & 1) + 1); }
-inline uint64_t zigzag64(uint64_t d) { return (d << 1) ^ static_cast<uint64_t>(static_cast<int64_t>(d) >> 63); }
+inline uint64_t zigzag64(uint64_t d) {
+  return (d << 1) ^ static_cast<uint64_t>(static_cast<int64_t>(d) >> 63);
+}
 inline uint64_t unzigzag64(uint64_t z) { return (z >> 1) ^ (~(z & 1) + 1); }
 
 }  // namespace hv

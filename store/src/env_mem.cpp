@@ -105,7 +105,8 @@ class MemEnv : public Env {
     names->clear();
     const std::string prefix = path.back() == '/' ? path : path + "/";
     for (const auto& [p, f] : files_) {
-      if (p.compare(0, prefix.size(), prefix) == 0 && p.find('/', prefix.size()) == std::string::npos) {
+      if (p.compare(0, prefix.size(), prefix) == 0 &&
+          p.find('/', prefix.size()) == std::string::npos) {
         names->push_back(p.substr(prefix.size()));
       }
     }

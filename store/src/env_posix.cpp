@@ -170,7 +170,9 @@ class PosixEnv : public Env {
     return Status::ok();
   }
   Status sync_file(const std::string& path) override { return fsync_path(path, O_RDONLY, ""); }
-  Status sync_dir(const std::string& dir) override { return fsync_path(dir, O_RDONLY | O_DIRECTORY, " dir"); }
+  Status sync_dir(const std::string& dir) override {
+    return fsync_path(dir, O_RDONLY | O_DIRECTORY, " dir");
+  }
   Status lock_file(const std::string& path, std::unique_ptr<FileLock>* lock) override {
     int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
     if (fd < 0) return posix_error("open lock", path, errno);

@@ -7,7 +7,8 @@ namespace {
 
 class FaultRandomAccessFile : public RandomAccessFile {
  public:
-  FaultRandomAccessFile(FaultInjectionEnv* env, std::string path, std::unique_ptr<RandomAccessFile> base)
+  FaultRandomAccessFile(FaultInjectionEnv* env, std::string path,
+                        std::unique_ptr<RandomAccessFile> base)
       : env_(env), path_(std::move(path)), base_(std::move(base)) {}
   Status read(uint64_t offset, size_t n, std::string* out) const override {
     HV_RETURN_IF_ERROR(env_->on_read(path_));
@@ -24,7 +25,9 @@ class FaultWritableFile : public WritableFile {
  public:
   FaultWritableFile(FaultInjectionEnv* env, std::string path, std::unique_ptr<WritableFile> base)
       : env_(env), path_(std::move(path)), base_(std::move(base)) {}
-  Status append(std::string_view data) override { return env_->on_append(path_, data, base_.get()); }
+  Status append(std::string_view data) override {
+    return env_->on_append(path_, data, base_.get());
+  }
   Status sync() override {
     HV_RETURN_IF_ERROR(env_->on_sync(path_));
     return base_->sync();
@@ -53,7 +56,8 @@ bool FaultInjectionEnv::sync_fails_locked() {
   return false;
 }
 
-Status FaultInjectionEnv::new_random_access_file(const std::string& path, std::unique_ptr<RandomAccessFile>* out) {
+Status FaultInjectionEnv::new_random_access_file(const std::string& path,
+                                                 std::unique_ptr<RandomAccessFile>* out) {
   std::unique_ptr<RandomAccessFile> base;
   HV_RETURN_IF_ERROR(base_->new_random_access_file(path, &base));
   *out = std::make_unique<FaultRandomAccessFile>(this, path, std::move(base));
@@ -92,20 +96,24 @@ Status FaultInjectionEnv::new_writable_file(const std::string& path, bool append
   return Status::ok();
 }
 
-Status FaultInjectionEnv::on_append(const std::string& path, std::string_view data, WritableFile* base) {
+Status FaultInjectionEnv::on_append(const std::string& path, std::string_view data,
+                                    WritableFile* base) {
   std::lock_guard<std::mutex> l(mu_);
-  count_op_locked([&] { base->append(data.substr(0, data.size() / 2)).ignore_error(); });  // the torn half
+  count_op_locked(
+      [&] { base->append(data.substr(0, data.size() / 2)).ignore_error(); });  // the torn half
   ++appends_;
   if (appends_left_ == 0) {
-    if (write_fault_ == WriteFault::kIO) return Status::io_error(path + ": write: Input/output error (injected)");
+    if (write_fault_ == WriteFault::kIO)
+      return Status::io_error(path + ": write: Input/output error (injected)");
     size_t kept = 0;
     if (write_fault_ == WriteFault::kShortWrite) {
       kept = data.size() / 2;
       HV_RETURN_IF_ERROR(base->append(data.substr(0, kept)));
     }
     files_[path].size += kept;
-    return Status::io_error(path + ": write: No space left on device (injected" +
-                            (kept ? ", after a short write of " + std::to_string(kept) + " bytes)" : ")"));
+    return Status::io_error(
+        path + ": write: No space left on device (injected" +
+        (kept ? ", after a short write of " + std::to_string(kept) + " bytes)" : ")"));
   }
   if (appends_left_ > 0) --appends_left_;
   files_[path].size += data.size();
@@ -116,7 +124,8 @@ Status FaultInjectionEnv::sync_file(const std::string& path) {
   {
     std::lock_guard<std::mutex> l(mu_);
     count_op_locked();
-    if (sync_fails_locked()) return Status::io_error(path + ": fsync: Input/output error (injected)");
+    if (sync_fails_locked())
+      return Status::io_error(path + ": fsync: Input/output error (injected)");
     auto it = files_.find(path);
     if (it != files_.end()) it->second.synced = it->second.size;
   }
@@ -163,7 +172,8 @@ Status FaultInjectionEnv::sync_dir(const std::string& dir) {
   {
     std::lock_guard<std::mutex> l(mu_);
     count_op_locked();
-    if (sync_fails_locked()) return Status::io_error(dir + ": fsync: Input/output error (injected)");
+    if (sync_fails_locked())
+      return Status::io_error(dir + ": fsync: Input/output error (injected)");
     for (auto it = unsynced_new_entries_.begin(); it != unsynced_new_entries_.end();) {
       if (dir_name(*it) == dir) {
         it = unsynced_new_entries_.erase(it);

@@ -12,9 +12,7 @@ namespace {
 
 constexpr size_t kHeader = 8;
 
-uint32_t crc_of(std::string_view s) {
-  return crc32_of(s.data(), s.size());
-}
+uint32_t crc_of(std::string_view s) { return crc32_of(s.data(), s.size()); }
 
 bool all_zero(std::string_view s) {
   return std::all_of(s.begin(), s.end(), [](char c) { return c == 0; });
@@ -41,7 +39,8 @@ bool is_json_prefix(std::string_view text) {
     // the input ran out; anything earlier is a byte that no JSON text could hold.
     return e.byte == text.size() + 1;
   } catch (const nlohmann::json::exception&) {
-    return false;  // whole tokens no record holds (a number out of range, 1E666): damage, not a prefix
+    return false;  // whole tokens no record holds (a number out of range, 1E666): damage, not a
+                   // prefix
   }
 }
 
@@ -66,16 +65,17 @@ Status scan_manifest(const std::string& path, std::string_view data, ManifestSca
       out->torn_bytes = rest.size();
       return Status::ok();
     };
-    if (all_zero(rest)) return torn();             // the file grew, its data never came
-    if (rest.size() < kHeader) return torn();      // the header itself was cut short
+    if (all_zero(rest)) return torn();         // the file grew, its data never came
+    if (rest.size() < kHeader) return torn();  // the header itself was cut short
     const uint32_t len = decode_fixed32(rest.data());
     const uint32_t crc = decode_fixed32(rest.data() + 4);
     const std::string_view avail = rest.substr(kHeader);
     if (len > avail.size()) {
       if (is_json_prefix(avail) || is_prefix_then_zeros(avail)) return torn();
-      return damaged(pos, "the record declares " + std::to_string(len) + " bytes but " +
-                              std::to_string(avail.size()) +
-                              " remain and they are not the start of one record (a damaged length)");
+      return damaged(pos,
+                     "the record declares " + std::to_string(len) + " bytes but " +
+                         std::to_string(avail.size()) +
+                         " remain and they are not the start of one record (a damaged length)");
     }
     const std::string_view payload = avail.substr(0, len);
     const bool last = kHeader + len == rest.size();
@@ -115,7 +115,8 @@ void salvage_manifest(std::string_view data, ManifestScan* out) {
   while (pos < data.size()) {
     const size_t n = intact_record_at(data, pos);
     if (n) {
-      out->records.push_back(ManifestRecord{pos, data.substr(pos + kHeader, n - kHeader), after_damage});
+      out->records.push_back(
+          ManifestRecord{pos, data.substr(pos + kHeader, n - kHeader), after_damage});
       after_damage = false;
       pos += n;
       continue;

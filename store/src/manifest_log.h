@@ -20,8 +20,8 @@
 namespace hv {
 
 struct ManifestRecord {
-  uint64_t offset = 0;       // of the record's header in the file
-  std::string_view payload;  // JSON text (points into the scanned bytes)
+  uint64_t offset = 0;        // of the record's header in the file
+  std::string_view payload;   // JSON text (points into the scanned bytes)
   bool after_damage = false;  // salvage_manifest: damaged bytes were skipped just before it
 };
 

@@ -23,13 +23,15 @@ BlockRef block_from_json(const json& j) {
     b.bounds.lo[i] = j.at(8 + i).get<float>();
     b.bounds.hi[i] = j.at(12 + i).get<float>();
   }
-  b.selection_bits = j.size() > 16 ? j.at(16).get<uint32_t>() : ~uint32_t{0};  // unknown before format 3
+  b.selection_bits =
+      j.size() > 16 ? j.at(16).get<uint32_t>() : ~uint32_t{0};  // unknown before format 3
   return b;
 }
 
 json objects_to_json(const std::vector<Eigen::Matrix4d>& v) {
   json a = json::array();
-  for (const Eigen::Matrix4d& m : v) a.push_back(std::vector<double>(m.data(), m.data() + 16));  // column-major
+  for (const Eigen::Matrix4d& m : v)
+    a.push_back(std::vector<double>(m.data(), m.data() + 16));  // column-major
   return a;
 }
 
@@ -37,7 +39,8 @@ std::vector<Eigen::Matrix4d> objects_from_json(const json& a) {
   std::vector<Eigen::Matrix4d> v;
   for (const json& j : a) {
     const auto d = j.get<std::vector<double>>();
-    if (d.size() != 16) throw json::other_error::create(501, "an object matrix has 16 numbers", nullptr);
+    if (d.size() != 16)
+      throw json::other_error::create(501, "an object matrix has 16 numbers", nullptr);
     Eigen::Matrix4d m;
     for (int i = 0; i < 16; ++i) m.data()[i] = d[i];
     v.push_back(m);
@@ -71,19 +74,22 @@ json keys_to_json(const std::set<TileKey>& keys) {
   return j;
 }
 
-
 // One checkpoint record's share of a transaction's edit (docs/format/store.md).
 // `short_revert`: a revert is written as the number of the version it reads as (replay
 // rebuilds it), which only works while that version is readable.
 // `packed`: the blocks already packed (pack_block_list(e.blocks)), or nullptr.
-void edit_to_record(const VersionEdit& e, json* cp, bool short_revert, const std::string* packed = nullptr) {
+void edit_to_record(const VersionEdit& e, json* cp, bool short_revert,
+                    const std::string* packed = nullptr) {
   if (e.revert_to && short_revert) {
     (*cp)["revert_to"] = e.revert_to;
     (*cp)["frames"] = json::array();
     (*cp)["blocks"] = json::array();
     return;
   }
-  (*cp)["blocks"] = packed ? *packed : pack_block_list(e.blocks);  // format 6; earlier formats wrote arrays (block_from_json)
+  (*cp)["blocks"] =
+      packed
+          ? *packed
+          : pack_block_list(e.blocks);  // format 6; earlier formats wrote arrays (block_from_json)
   (*cp)["frames"] = e.frames;
   if (e.reset) (*cp)["reset"] = true;
   if (!e.replaced.empty()) (*cp)["replaced"] = keys_to_json(e.replaced);
@@ -94,9 +100,10 @@ void edit_to_record(const VersionEdit& e, json* cp, bool short_revert, const std
 }
 
 // The inverse (a short revert is left to the caller: e->revert_to set, nothing else);
-// json::exception from a malformed field is decode_record's to turn into Corruption. *packed: the record's packed block list,
-// or "" for blocks written as arrays.
-Status edit_from_record(const json& rec, const std::string& where, VersionEdit* e, std::string* packed) {
+// json::exception from a malformed field is decode_record's to turn into Corruption. *packed: the
+// record's packed block list, or "" for blocks written as arrays.
+Status edit_from_record(const json& rec, const std::string& where, VersionEdit* e,
+                        std::string* packed) {
   e->revert_to = rec.value("revert_to", uint64_t{0});
   e->reset = rec.value("reset", false);
   const json& blocks = rec.at("blocks");
@@ -104,15 +111,17 @@ Status edit_from_record(const json& rec, const std::string& where, VersionEdit* 
   if (blocks.is_string()) {
     *packed = blocks.get_ref<const std::string&>();
     const Status st = unpack_block_list(*packed, &e->blocks);
-    if (!st.is_ok()) return Status::corruption("malformed record: " + st.message());  // named with the record's offset
+    if (!st.is_ok())
+      return Status::corruption("malformed record: " +
+                                st.message());  // named with the record's offset
   } else {
     for (const json& b : blocks) e->blocks.push_back(block_from_json(b));
   }
   for (const json& f : rec.at("frames")) e->frames.insert(f.get<int32_t>());
   if (rec.contains("replaced")) {
     for (const json& k : rec.at("replaced")) {
-      e->replaced.insert(TileKey{k.at(0).get<int32_t>(), k.at(1).get<int32_t>(), k.at(2).get<int32_t>(),
-                                 k.at(3).get<int32_t>()});
+      e->replaced.insert(TileKey{k.at(0).get<int32_t>(), k.at(1).get<int32_t>(),
+                                 k.at(2).get<int32_t>(), k.at(3).get<int32_t>()});
     }
   }
   if (rec.contains("selections")) e->selections = selections_from_json(rec.at("selections"));
@@ -126,27 +135,32 @@ Status edit_from_record(const json& rec, const std::string& where, VersionEdit* 
   return Status::ok();
 }
 
-
 std::vector<StoreVersion> history_from_json(const json& a) {
   std::vector<StoreVersion> h;
-  for (const json& v : a) h.push_back(StoreVersion{v.at(0).get<uint64_t>(), v.at(1).get<std::string>(), v.at(2).get<std::string>()});
+  for (const json& v : a)
+    h.push_back(StoreVersion{v.at(0).get<uint64_t>(), v.at(1).get<std::string>(),
+                             v.at(2).get<std::string>()});
   return h;
 }
 
 json encode(const HeaderRecord& h) {
-  json j = {{"type", "header"},
-            {"format", h.format},
-            {"store_id", h.store_id},
-            {"grid", {{"cell_size", h.grid.cell_size}, {"cell_frames", h.grid.cell_frames}, {"fps", h.grid.fps}}},
-            {"units_per_metre", h.units_per_metre},
-            {"codec", codec_name(h.codec)},
-            {"zstd_level", h.zstd_level},
-            {"next_segment", h.next_segment},
-            {"next_txn", h.next_txn}};
+  json j = {
+      {"type", "header"},
+      {"format", h.format},
+      {"store_id", h.store_id},
+      {"grid",
+       {{"cell_size", h.grid.cell_size}, {"cell_frames", h.grid.cell_frames}, {"fps", h.grid.fps}}},
+      {"units_per_metre", h.units_per_metre},
+      {"codec", codec_name(h.codec)},
+      {"zstd_level", h.zstd_level},
+      {"next_segment", h.next_segment},
+      {"next_txn", h.next_txn}};
   if (!h.orphans.empty()) j["orphans"] = h.orphans;
   return j;
 }
-json encode(const BeginRecord& b) { return {{"type", "txn_begin"}, {"txn", b.txn}, {"kind", b.kind}, {"meta", b.meta}}; }
+json encode(const BeginRecord& b) {
+  return {{"type", "txn_begin"}, {"txn", b.txn}, {"kind", b.kind}, {"meta", b.meta}};
+}
 json encode(const CheckpointRecord& c) {
   json j = {{"type", "checkpoint"}, {"txn", c.txn}, {"progress", c.progress}};
   edit_to_record(c.edit, &j, c.short_revert, c.packed.empty() ? nullptr : &c.packed);
@@ -175,7 +189,8 @@ Status decode_json(const json& rec, const std::string& where, ManifestRecordValu
     h.grid.cell_frames = g.at("cell_frames").get<int32_t>();
     h.grid.fps = g.at("fps").get<double>();
     h.units_per_metre = rec.at("units_per_metre").get<double>();
-    if (!parse_codec(rec.at("codec").get<std::string>(), &h.codec)) return Status::corruption("unknown codec");
+    if (!parse_codec(rec.at("codec").get<std::string>(), &h.codec))
+      return Status::corruption("unknown codec");
     h.zstd_level = rec.at("zstd_level").get<int>();
     h.next_segment = rec.value("next_segment", uint64_t{1});
     h.next_txn = rec.value("next_txn", uint64_t{1});
@@ -185,7 +200,8 @@ Status decode_json(const json& rec, const std::string& where, ManifestRecordValu
     h.store_id = rec.value("store_id", std::string());
     *out = std::move(h);
   } else if (type == "txn_begin") {
-    *out = BeginRecord{rec.at("txn").get<uint64_t>(), rec.at("kind").get<std::string>(), rec.at("meta").get<std::string>()};
+    *out = BeginRecord{rec.at("txn").get<uint64_t>(), rec.at("kind").get<std::string>(),
+                       rec.at("meta").get<std::string>()};
   } else if (type == "checkpoint") {
     CheckpointRecord c;
     c.txn = rec.at("txn").get<uint64_t>();
@@ -211,9 +227,9 @@ Status decode_json(const json& rec, const std::string& where, ManifestRecordValu
 
 bool HeaderRecord::operator==(const HeaderRecord& o) const {
   return format == o.format && store_id == o.store_id && grid.cell_size == o.grid.cell_size &&
-         grid.cell_frames == o.grid.cell_frames && grid.fps == o.grid.fps && units_per_metre == o.units_per_metre &&
-         codec == o.codec && zstd_level == o.zstd_level && next_segment == o.next_segment && next_txn == o.next_txn &&
-         orphans == o.orphans;
+         grid.cell_frames == o.grid.cell_frames && grid.fps == o.grid.fps &&
+         units_per_metre == o.units_per_metre && codec == o.codec && zstd_level == o.zstd_level &&
+         next_segment == o.next_segment && next_txn == o.next_txn && orphans == o.orphans;
 }
 
 std::string encode_record(const ManifestRecordValue& record) {
@@ -222,7 +238,8 @@ std::string encode_record(const ManifestRecordValue& record) {
 
 Status decode_record(std::string_view payload, const std::string& where, ManifestRecordValue* out) {
   const json rec = json::parse(payload.begin(), payload.end(), nullptr, false);
-  if (rec.is_discarded() || !rec.is_object()) return Status::corruption("the record is not a JSON object");
+  if (rec.is_discarded() || !rec.is_object())
+    return Status::corruption("the record is not a JSON object");
   try {
     return decode_json(rec, where, out);
   } catch (const json::exception& e) {

@@ -14,8 +14,8 @@
 #include <variant>
 #include <vector>
 
-#include "store/model/grid.h"
 #include "store/base/status.h"
+#include "store/model/grid.h"
 #include "store/store.h"
 #include "store/tile_codec.h"
 #include "store/version.h"
@@ -29,8 +29,8 @@ struct HeaderRecord {
   double units_per_metre = 1.0;
   TileCodec codec = TileCodec::kZstd;
   int zstd_level = 1;
-  uint64_t next_segment = 1;  // above every segment number used (format 8; 1 when absent)
-  uint64_t next_txn = 1;      // above every transaction id used (format 8; 1 when absent)
+  uint64_t next_segment = 1;   // above every segment number used (format 8; 1 when absent)
+  uint64_t next_txn = 1;       // above every transaction id used (format 8; 1 when absent)
   std::set<uint64_t> orphans;  // a repair's: segments whose records were lost
 
   bool operator==(const HeaderRecord& o) const;
@@ -40,7 +40,9 @@ struct BeginRecord {
   uint64_t txn = 0;
   std::string kind;
   std::string meta;  // the writer's JSON text (ingest: the capture's fingerprint)
-  bool operator==(const BeginRecord& o) const { return txn == o.txn && kind == o.kind && meta == o.meta; }
+  bool operator==(const BeginRecord& o) const {
+    return txn == o.txn && kind == o.kind && meta == o.meta;
+  }
 };
 
 // One checkpoint: a piece of its transaction's VersionEdit, made durable.
@@ -56,7 +58,7 @@ struct CheckpointRecord {
   // arrays (formats 1 to 5).
   std::string packed;
   std::optional<std::vector<StoreVersion>> history;  // a snapshot's: the versions before it
-  std::set<uint64_t> dead;                           // a snapshot's: compacted segments not yet removed
+  std::set<uint64_t> dead;  // a snapshot's: compacted segments not yet removed
 };
 
 struct CommitRecord {
@@ -70,7 +72,8 @@ struct AbortRecord {
   bool operator==(const AbortRecord& o) const { return txn == o.txn; }
 };
 
-using ManifestRecordValue = std::variant<HeaderRecord, BeginRecord, CheckpointRecord, CommitRecord, AbortRecord>;
+using ManifestRecordValue =
+    std::variant<HeaderRecord, BeginRecord, CheckpointRecord, CommitRecord, AbortRecord>;
 
 // The record's JSON text (one record's payload).
 std::string encode_record(const ManifestRecordValue& record);

@@ -13,7 +13,8 @@ Store::Replay::Replay(Store* store, std::string mpath, RepairReport* salvage)
     : store_(store), mpath_(std::move(mpath)), salvage_(salvage) {}
 
 Status Store::Replay::damaged(const ManifestRecord& r, const std::string& what) const {
-  return Status::corruption(mpath_ + ": damaged at offset " + std::to_string(r.offset) + ": " + what);
+  return Status::corruption(mpath_ + ": damaged at offset " + std::to_string(r.offset) + ": " +
+                            what);
 }
 
 void Store::Replay::taint_open() {
@@ -24,7 +25,8 @@ Status Store::Replay::apply(const ManifestRecord& r) {
   ManifestRecordValue record;
   Status st = decode_record(r.payload, mpath_, &record);
   if (!st.is_ok()) return st.is_corruption() ? damaged(r, st.message()) : st;
-  if (!std::holds_alternative<HeaderRecord>(record) && !have_header_) return damaged(r, "the first record is not the header");
+  if (!std::holds_alternative<HeaderRecord>(record) && !have_header_)
+    return damaged(r, "the first record is not the header");
   if (const auto* h = std::get_if<HeaderRecord>(&record)) return header(r, *h);
   if (const auto* b = std::get_if<BeginRecord>(&record)) return begin(r, *b);
   if (auto* c = std::get_if<CheckpointRecord>(&record)) return checkpoint(r, c);
@@ -49,7 +51,8 @@ Status Store::Replay::header(const ManifestRecord& r, const HeaderRecord& h) {
   s.options_.units_per_metre = h.units_per_metre;
   s.options_.codec = h.codec;
   s.options_.zstd_level = h.zstd_level;
-  if (!(s.options_.grid.cell_size > 0) || s.options_.grid.cell_frames <= 0 || !(s.options_.grid.fps > 0)) {
+  if (!(s.options_.grid.cell_size > 0) || s.options_.grid.cell_frames <= 0 ||
+      !(s.options_.grid.fps > 0)) {
     return damaged(r, "the grid is not positive");
   }
   s.next_segment_ = std::max(s.next_segment_, h.next_segment);
@@ -79,7 +82,8 @@ Status Store::Replay::checkpoint(const ManifestRecord& r, CheckpointRecord* c) {
   if (c->short_revert) {  // rebuild the version it names
     Version v;
     const Status vs = store_->version_at(piece.revert_to, &v);
-    if (!vs.is_ok()) return damaged(r, "a revert to a version that cannot be read: " + vs.message());
+    if (!vs.is_ok())
+      return damaged(r, "a revert to a version that cannot be read: " + vs.message());
     piece = snapshot_of(v);
     piece.revert_to = v.number;
     packed.clear();
@@ -138,15 +142,16 @@ Status Store::Replay::commit(const ManifestRecord& r, const CommitRecord& cm) {
 }
 
 void Store::Replay::drop(const OpenTxn& t, const std::string& why) {
-  salvage_->dropped.push_back("transaction " + std::to_string(t.info.id) + " ('" + t.info.kind + "', " +
-                              std::to_string(t.edit.blocks.size()) + " blocks, " +
+  salvage_->dropped.push_back("transaction " + std::to_string(t.info.id) + " ('" + t.info.kind +
+                              "', " + std::to_string(t.edit.blocks.size()) + " blocks, " +
                               std::to_string(t.info.frames_done.size()) + " frames): " + why);
 }
 
 void Store::Replay::skip(const ManifestRecord& r, const Status& why) {
   salvage_->damage.push_back(why.message() + "; the record was skipped");
   // The transaction the record belongs to, if its JSON still says, is no longer intact.
-  const nlohmann::json rec = nlohmann::json::parse(r.payload.begin(), r.payload.end(), nullptr, false);
+  const nlohmann::json rec =
+      nlohmann::json::parse(r.payload.begin(), r.payload.end(), nullptr, false);
   if (rec.is_object() && rec.contains("txn") && rec["txn"].is_number_unsigned()) {
     auto it = open_.find(rec["txn"].get<uint64_t>());
     if (it != open_.end()) it->second.tainted = true;
@@ -168,8 +173,8 @@ void Store::Replay::settle_unfinished(bool damage_at_end) {
     open_.erase(open_.begin());
   }
   if (first_dropped_ && !open_.empty()) {
-    drop(open_.begin()->second, "unfinished, and it began after transaction " + std::to_string(*first_dropped_) +
-                                    ", which was dropped");
+    drop(open_.begin()->second, "unfinished, and it began after transaction " +
+                                    std::to_string(*first_dropped_) + ", which was dropped");
     open_.clear();
   }
 }
@@ -177,7 +182,8 @@ void Store::Replay::settle_unfinished(bool damage_at_end) {
 Status Store::Replay::finish(bool damage_at_end) {
   if (!have_header_) return Status::corruption(mpath_ + ": damaged: no header record");
   if (salvage_) settle_unfinished(damage_at_end);
-  if (open_.size() > 1) return Status::corruption(mpath_ + ": damaged: more than one unfinished transaction");
+  if (open_.size() > 1)
+    return Status::corruption(mpath_ + ": damaged: more than one unfinished transaction");
   Store& s = *store_;
   // Before format 4 a commit removed the segments it made dead: only the latest version
   // reads. (A repair keeps every version it kept readable.)

@@ -8,8 +8,8 @@
 #include <cinttypes>
 #include <cstdio>
 #include <limits>
-#include <optional>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "store/base/log.h"
 #include "store/src/block_list.h"
@@ -25,7 +25,8 @@ namespace {
 using json = nlohmann::json;
 }  // namespace
 
-Store::CommittedEdit Store::committed(uint64_t txn, uint64_t version, VersionEdit edit, std::vector<std::string> packed) {
+Store::CommittedEdit Store::committed(uint64_t txn, uint64_t version, VersionEdit edit,
+                                      std::vector<std::string> packed) {
   CommittedEdit c{txn, version, std::move(edit), std::move(packed), {}};
   uint64_t listed = 0;
   for (const std::string& p : c.packed) {
@@ -37,7 +38,8 @@ Store::CommittedEdit Store::committed(uint64_t txn, uint64_t version, VersionEdi
     if (!c.edit.blocks.empty()) c.packed.push_back(pack_block_list(c.edit.blocks));
   }
   for (const BlockRef& b : c.edit.blocks) c.segments.insert(b.segment);
-  c.edit.blocks = std::vector<BlockRef>();  // held packed: 28 bytes a block on the synthetic store, not 80
+  c.edit.blocks =
+      std::vector<BlockRef>();  // held packed: 28 bytes a block on the synthetic store, not 80
   return c;
 }
 
@@ -48,7 +50,9 @@ Status Store::unpacked(const CommittedEdit& c, VersionEdit* out) {
 }
 
 Store::Store(Env* env, std::string path, OpenMode mode, size_t cache_bytes)
-    : env_(env), path_(std::move(path)), mode_(mode),
+    : env_(env),
+      path_(std::move(path)),
+      mode_(mode),
       cache_(std::make_unique<TileCache>(cache_bytes)) {}
 
 Store::~Store() {
@@ -88,9 +92,10 @@ Status Store::check_no_store_files(Env* env, const std::string& path) {
   std::string list;
   for (size_t i = 0; i < found.size() && i < 3; ++i) list += (i ? ", " : "") + found[i];
   if (found.size() > 3) list += ", ... (" + std::to_string(found.size()) + " files)";
-  return Status::corruption(join_path(path, kCurrentFile) +
-                            ": damaged store: CURRENT is missing but the folder holds store files (" + list +
-                            "); nothing was changed (hv check " + path + " reports what is there)");
+  return Status::corruption(
+      join_path(path, kCurrentFile) +
+      ": damaged store: CURRENT is missing but the folder holds store files (" + list +
+      "); nothing was changed (hv check " + path + " reports what is there)");
 }
 
 Status Store::create(Env* env, const std::string& path, const StoreOptions& options,
@@ -99,7 +104,8 @@ Status Store::create(Env* env, const std::string& path, const StoreOptions& opti
     return Status::invalid_argument(path + ": a store already exists here");
   }
   if (!(options.grid.cell_size > 0) || options.grid.cell_frames <= 0 || !(options.grid.fps > 0)) {
-    return Status::invalid_argument(path + ": grid cell size, cell frames and fps must be positive");
+    return Status::invalid_argument(path +
+                                    ": grid cell size, cell frames and fps must be positive");
   }
   HV_RETURN_IF_ERROR(check_no_store_files(env, path));
   HV_RETURN_IF_ERROR(env->create_dirs(path));
@@ -113,7 +119,8 @@ Status Store::create(Env* env, const std::string& path, const StoreOptions& opti
   HV_RETURN_IF_ERROR(env->list_dir(path, &names));
   for (const std::string& n : names) {
     uint64_t id = 0;
-    if ((parse_numbered(n, "MANIFEST-", "", &id) && id != s->manifest_id_) || n == kCurrentTmpFile) {
+    if ((parse_numbered(n, "MANIFEST-", "", &id) && id != s->manifest_id_) ||
+        n == kCurrentTmpFile) {
       env->remove_file(join_path(path, n)).ignore_error();
     }
   }
@@ -126,12 +133,13 @@ Status Store::open(Env* env, const std::string& path, OpenMode mode, size_t cach
   return open_keeping(env, path, mode, cache_bytes, false, out);
 }
 
-Status Store::open_with_history(Env* env, const std::string& path, size_t cache_bytes, std::unique_ptr<Store>* out) {
+Status Store::open_with_history(Env* env, const std::string& path, size_t cache_bytes,
+                                std::unique_ptr<Store>* out) {
   return open_keeping(env, path, OpenMode::kReadOnly, cache_bytes, true, out);
 }
 
-Status Store::open_keeping(Env* env, const std::string& path, OpenMode mode, size_t cache_bytes, bool keep_history,
-                           std::unique_ptr<Store>* out) {
+Status Store::open_keeping(Env* env, const std::string& path, OpenMode mode, size_t cache_bytes,
+                           bool keep_history, std::unique_ptr<Store>* out) {
   if (!exists(env, path)) {
     HV_RETURN_IF_ERROR(check_no_store_files(env, path));
     return Status::not_found(path + ": no store here (no CURRENT file)");
@@ -180,9 +188,11 @@ Status Store::repair(Env* env, const std::string& path, RepairReport* report) {
   HV_RETURN_IF_ERROR(s->lost_record_segments(&lost));
   for (const auto& [id, txn] : lost) {
     s->orphans_.insert(id);
-    report->dropped.push_back("transaction " + std::to_string(txn) + ": its records are missing from the manifest "
-                              "(after version " + std::to_string(s->version()) + "); its segment " +
-                              segment_name(id) + " is kept, unread: rerun the job or ingest that made it");
+    report->dropped.push_back("transaction " + std::to_string(txn) +
+                              ": its records are missing from the manifest "
+                              "(after version " +
+                              std::to_string(s->version()) + "); its segment " + segment_name(id) +
+                              " is kept, unread: rerun the job or ingest that made it");
   }
   if (s->store_id_.empty()) s->store_id_ = new_store_id();
   HV_RETURN_IF_ERROR(s->rewrite_manifest());  // no garbage collection: nothing is removed
@@ -219,7 +229,8 @@ Status Store::locate_manifest(RepairReport* salvage, uint64_t* mid) const {
     if (parse_numbered(n, "MANIFEST-", "", &id) && (!found || id > *mid)) *mid = id, found = true;
   }
   if (!found) return Status::corruption(path_ + ": cannot repair: no manifest in the folder");
-  salvage->damage.push_back(cs.message() + "; repaired from " + manifest_name(*mid) + ", the newest manifest");
+  salvage->damage.push_back(cs.message() + "; repaired from " + manifest_name(*mid) +
+                            ", the newest manifest");
   return Status::ok();
 }
 
@@ -232,16 +243,16 @@ Status Store::load(RepairReport* salvage) {
   std::string data;
   Status rs = env_->read_file(mpath, &data);
   if (rs.is_not_found()) {
-    return Status::corruption(join_path(path_, kCurrentFile) + ": damaged store: it names " + manifest_name(mid) +
-                              ", which is missing");
+    return Status::corruption(join_path(path_, kCurrentFile) + ": damaged store: it names " +
+                              manifest_name(mid) + ", which is missing");
   }
   HV_RETURN_IF_ERROR(rs.with_context("reading manifest"));
   ManifestScan scan;
   if (salvage) {
     salvage_manifest(data, &scan);
     for (const auto& [lo, hi] : scan.damage) {
-      salvage->damage.push_back(mpath + ": bytes " + std::to_string(lo) + ".." + std::to_string(hi) +
-                                " are damaged and were skipped");
+      salvage->damage.push_back(mpath + ": bytes " + std::to_string(lo) + ".." +
+                                std::to_string(hi) + " are damaged and were skipped");
     }
   } else {
     HV_RETURN_IF_ERROR(scan_manifest(mpath, data, &scan));
@@ -290,8 +301,8 @@ Status Store::rewrite_manifest() {
   // The oldest readable version as a snapshot, then every later commit's edit as it was:
   // the rewrite keeps every version readable (docs/format/store.md, "Versions").
   VersionEdit base = snapshot_of(base_);
-  if (base_.number > 0 || !base.blocks.empty() || !base.frames.empty() || !base.selections->empty() ||
-      base.next_id > 1 || !dead_segments_.empty()) {
+  if (base_.number > 0 || !base.blocks.empty() || !base.frames.empty() ||
+      !base.selections->empty() || base.next_id > 1 || !dead_segments_.empty()) {
     CheckpointRecord cp;
     cp.edit = std::move(base);
     cp.history.emplace();
@@ -339,7 +350,8 @@ Status Store::rewrite_manifest() {
   Status s = f->append(data);
   if (s.is_ok()) s = f->sync();
   if (s.is_ok()) s = env_->sync_dir(path_);  // the new manifest exists before CURRENT names it
-  if (s.is_ok()) s = write_file_atomic(env_, join_path(path_, kCurrentFile), encode_current(new_id));
+  if (s.is_ok())
+    s = write_file_atomic(env_, join_path(path_, kCurrentFile), encode_current(new_id));
   if (!s.is_ok()) {
     f->close().ignore_error();
     env_->remove_file(mpath).ignore_error();
@@ -377,7 +389,8 @@ bool Store::manifest_of_this_store(const std::string& file) const {
   std::unique_ptr<RandomAccessFile> f;
   uint64_t size = 0;
   std::string head;
-  if (!env_->file_size(file, &size).is_ok() || !env_->new_random_access_file(file, &f).is_ok()) return false;
+  if (!env_->file_size(file, &size).is_ok() || !env_->new_random_access_file(file, &f).is_ok())
+    return false;
   if (size < 8 || !f->read(0, 8, &head).is_ok()) return false;
   const uint64_t len = decode_fixed32(head.data());
   if (len > size - 8 || len > (1u << 24) || !f->read(0, 8 + len, &head).is_ok()) return false;
@@ -402,7 +415,8 @@ Status Store::lost_record_segments(std::vector<std::pair<uint64_t, uint64_t>>* o
     if (orphans_.count(id) || dead_segments_.count(id)) continue;
     SegmentEnds ends;
     if (!read_segment_ends(env_, segment_path(id), &ends).is_ok()) continue;
-    if (ends.sealed && ends.store_id == store_id_ && ends.txn >= 0 && static_cast<uint64_t>(ends.txn) >= next_txn_) {
+    if (ends.sealed && ends.store_id == store_id_ && ends.txn >= 0 &&
+        static_cast<uint64_t>(ends.txn) >= next_txn_) {
       out->emplace_back(id, static_cast<uint64_t>(ends.txn));
     }
   }
@@ -422,7 +436,8 @@ Status Store::refuse_lost_records() const {
     const std::string cpath = join_path(path_, kCurrentFile);
     ManifestScan scan;
     if (env_->read_file(cpath, &current).is_ok() && decode_current(cpath, current, &live).is_ok() &&
-        env_->read_file(manifest_path(live), &data).is_ok() && scan_manifest(manifest_path(live), data, &scan).is_ok()) {
+        env_->read_file(manifest_path(live), &data).is_ok() &&
+        scan_manifest(manifest_path(live), data, &scan).is_ok()) {
       std::set<uint64_t> begun;
       uint64_t next = 0;
       for (const ManifestRecord& r : scan.records) {
@@ -431,21 +446,24 @@ Status Store::refuse_lost_records() const {
         if (const auto* b = std::get_if<BeginRecord>(&rec)) begun.insert(b->txn);
         if (const auto* h = std::get_if<HeaderRecord>(&rec)) next = h->next_txn;
       }
-      lost.erase(std::remove_if(lost.begin(), lost.end(),
-                                [&](const auto& l) { return l.second < next || begun.count(l.second); }),
-                 lost.end());
+      lost.erase(
+          std::remove_if(lost.begin(), lost.end(),
+                         [&](const auto& l) { return l.second < next || begun.count(l.second); }),
+          lost.end());
     }
   }
   if (lost.empty()) return Status::ok();
   std::string segs;
-  for (size_t i = 0; i < lost.size() && i < 4; ++i) segs += (i ? ", " : "") + segment_name(lost[i].first);
+  for (size_t i = 0; i < lost.size() && i < 4; ++i)
+    segs += (i ? ", " : "") + segment_name(lost[i].first);
   if (lost.size() > 4) segs += " and " + std::to_string(lost.size() - 4) + " more";
-  return Status::corruption(path_ + ": damaged store: " + segs + " (sealed, written by transaction " +
-                            std::to_string(lost.front().second) + ") belong to transactions " +
-                            manifest_name(manifest_id_) + " never saw begin: whole records after version " +
-                            std::to_string(version()) +
-                            " are missing from the manifest (lost commits); hv check --repair keeps the store as "
-                            "the manifest has it and sets those segments aside");
+  return Status::corruption(
+      path_ + ": damaged store: " + segs + " (sealed, written by transaction " +
+      std::to_string(lost.front().second) + ") belong to transactions " +
+      manifest_name(manifest_id_) + " never saw begin: whole records after version " +
+      std::to_string(version()) +
+      " are missing from the manifest (lost commits); hv check --repair keeps the store as "
+      "the manifest has it and sets those segments aside");
 }
 
 bool Store::is_debris_segment(uint64_t id) const {
@@ -457,7 +475,6 @@ bool Store::is_debris_segment(uint64_t id) const {
          ends.store_id == store_id_ && !ends.sealed;
 }
 
-
 Status Store::remove_unreferenced_files() {
   // Runs only after a clean replay (Store::open), and removes only what this store wrote
   // (its name pattern and its store id inside) and no version names: unsealed segments
@@ -466,7 +483,8 @@ Status Store::remove_unreferenced_files() {
   std::set<uint64_t> unref;
   HV_RETURN_IF_ERROR(unreferenced_segments(&unref));
   for (uint64_t id : unref) {
-    if (dead_segments_.count(id) || is_debris_segment(id)) env_->remove_file(segment_path(id)).ignore_error();
+    if (dead_segments_.count(id) || is_debris_segment(id))
+      env_->remove_file(segment_path(id)).ignore_error();
   }
   dead_segments_.clear();  // gone: the next manifest need not name them
   std::vector<std::string> names;
@@ -490,14 +508,16 @@ Status Store::append_record(const std::string& payload) {
   if (!sticky_error_.is_ok()) return sticky_error_;
   Status s = manifest_->append(frame_manifest_record(payload));
   if (s.is_ok()) s = manifest_->sync();
-  if (!s.is_ok()) sticky_error_ = s.with_context(path_ + ": manifest write failed; reopen the store");
+  if (!s.is_ok())
+    sticky_error_ = s.with_context(path_ + ": manifest write failed; reopen the store");
   return s.is_ok() ? s : sticky_error_;
 }
 
 Status Store::begin_txn(const std::string& kind, const std::string& meta) {
   if (mode_ != OpenMode::kWriter) return Status::invalid_argument(path_ + ": opened read-only");
   if (pending_) {
-    return Status::busy(path_ + ": an unfinished '" + pending_->info.kind + "' transaction is pending");
+    return Status::busy(path_ + ": an unfinished '" + pending_->info.kind +
+                        "' transaction is pending");
   }
   auto t = std::make_unique<Pending>();
   t->info.id = next_txn_;
@@ -556,7 +576,8 @@ Status Store::append_block(const EncodedBlock& block) {
   if (!segment_) {
     // A tile's index holds segment numbers in 32 bits (TileBlock).
     if (next_segment_ > std::numeric_limits<uint32_t>::max()) {
-      return Status::invalid_argument(path_ + ": segment numbers are used up (2^32); hv compact cannot renumber them");
+      return Status::invalid_argument(
+          path_ + ": segment numbers are used up (2^32); hv compact cannot renumber them");
     }
     segment_id_ = next_segment_++;
     s = env_->new_writable_file(segment_path(segment_id_), false, &segment_);
@@ -585,7 +606,8 @@ Status Store::append_block(const EncodedBlock& block) {
 
 Status Store::close_segment() {
   if (!segment_) return Status::ok();
-  spdlog::debug("{}: sealing segment {} ({} bytes)", path_, segment_path(segment_id_), segment_size_);
+  spdlog::debug("{}: sealing segment {} ({} bytes)", path_, segment_path(segment_id_),
+                segment_size_);
   Status s = segment_->append(segment_seal(segment_size_));
   if (s.is_ok()) s = segment_->sync();
   Status c = segment_->close();
@@ -624,12 +646,13 @@ Status Store::checkpoint(const std::vector<int32_t>& frames, const std::string& 
 
 Status Store::commit_txn() {
   if (!pending_) return Status::invalid_argument(path_ + ": commit outside a transaction");
-  if (segment_ || !pending_->unsynced.empty()) HV_RETURN_IF_ERROR(checkpoint({}, pending_->info.progress));
+  if (segment_ || !pending_->unsynced.empty())
+    HV_RETURN_IF_ERROR(checkpoint({}, pending_->info.progress));
   HV_RETURN_IF_ERROR(append_record(encode_record(CommitRecord{pending_->info.id, commit_note_})));
   // Durable: the new version is published. The old one's segments stay (hv compact).
   history_.push_back(StoreVersion{version() + 1, pending_->info.kind, commit_note_});
-  spdlog::info("{}: committed version {} ({}, {} blocks, {} frames)", path_, version(), pending_->info.kind,
-               pending_->info.blocks, pending_->info.frames_done.size());
+  spdlog::info("{}: committed version {} ({}, {} blocks, {} frames)", path_, version(),
+               pending_->info.kind, pending_->info.blocks, pending_->info.frames_done.size());
   auto v = std::make_shared<Version>(*current_);
   apply_edit(pending_->edit, v.get());
   v->number = version();
@@ -638,9 +661,11 @@ Status Store::commit_txn() {
     const TileKey& k = current_->tiles.key(i);
     while (j < v->tiles.size() && v->tiles.key(j) < k) ++j;
     const TileMeta& m = current_->tiles.meta(i);
-    if (j == v->tiles.size() || v->tiles.key(j) != k || v->tiles.meta(j).content != m.content) cache_->erase(k, m.content);
+    if (j == v->tiles.size() || v->tiles.key(j) != k || v->tiles.meta(j).content != m.content)
+      cache_->erase(k, m.content);
   }
-  log_.push_back(committed(pending_->info.id, v->number, std::move(pending_->edit), std::move(pending_->packed)));
+  log_.push_back(committed(pending_->info.id, v->number, std::move(pending_->edit),
+                           std::move(pending_->packed)));
   current_ = std::move(v);
   pending_.reset();
   return Status::ok();
@@ -682,7 +707,8 @@ uint64_t Store::pending_next_id() const {
 Status Store::allocate_ids(uint64_t n, uint64_t* first) {
   if (!pending_) return Status::invalid_argument(path_ + ": allocate_ids outside a transaction");
   const uint64_t next = pending_next_id();
-  if (n > (kIdMadeByEdit - 1) - next) return Status::invalid_argument(path_ + ": sample ids exhausted");
+  if (n > (kIdMadeByEdit - 1) - next)
+    return Status::invalid_argument(path_ + ": sample ids exhausted");
   *first = kIdMadeByEdit | next;
   if (n > 0) pending_->unsynced.next_id = next + n;
   return Status::ok();
@@ -716,18 +742,20 @@ uint64_t Store::oldest_readable_version() const {
 Status Store::version_at(uint64_t n, Version* out) const {
   const uint64_t oldest = oldest_readable_version();
   const std::string range = history_.empty() ? "it has no versions"
-                            : oldest == version() ? "version " + std::to_string(oldest) + " is the only one readable"
-                                                  : "versions " + std::to_string(oldest) + " to " +
-                                                        std::to_string(version()) + " are readable";
+                            : oldest == version()
+                                ? "version " + std::to_string(oldest) + " is the only one readable"
+                                : "versions " + std::to_string(oldest) + " to " +
+                                      std::to_string(version()) + " are readable";
   if (n > version() || n == 0) {
-    return Status::invalid_argument(path_ + ": no version " + std::to_string(n) + " (" + range + "; hv log " +
-                                    path_ + " lists them)");
+    return Status::invalid_argument(path_ + ": no version " + std::to_string(n) + " (" + range +
+                                    "; hv log " + path_ + " lists them)");
   }
   if (n < oldest) {
-    return Status::invalid_argument(path_ + ": version " + std::to_string(n) + " was dropped by hv compact (" +
-                                    range + ")");
+    return Status::invalid_argument(path_ + ": version " + std::to_string(n) +
+                                    " was dropped by hv compact (" + range + ")");
   }
-  if (history_released_) return Status::invalid_argument(path_ + ": opened to read its latest version only");
+  if (history_released_)
+    return Status::invalid_argument(path_ + ": opened to read its latest version only");
   *out = base_;
   for (const CommittedEdit& c : log_) {
     if (c.version > n) break;
@@ -742,7 +770,8 @@ Status Store::version_at(uint64_t n, Version* out) const {
 Status Store::revert_to(uint64_t n) {
   if (!pending_) return Status::invalid_argument(path_ + ": revert_to outside a transaction");
   if (!pending_->edit.empty() || !pending_->unsynced.empty() || segment_) {
-    return Status::invalid_argument(path_ + ": revert_to in a transaction that has written already");
+    return Status::invalid_argument(path_ +
+                                    ": revert_to in a transaction that has written already");
   }
   Version v;
   HV_RETURN_IF_ERROR(version_at(n, &v));
@@ -754,23 +783,28 @@ Status Store::revert_to(uint64_t n) {
 Status Store::compact(uint64_t keep, CompactReport* report, bool dry_run) {
   *report = CompactReport{};
   report->dry_run = dry_run;
-  if (mode_ != OpenMode::kWriter && !dry_run) return Status::invalid_argument(path_ + ": opened read-only");
+  if (mode_ != OpenMode::kWriter && !dry_run)
+    return Status::invalid_argument(path_ + ": opened read-only");
   if (pending_) {
     return Status::busy(path_ + ": an unfinished '" + pending_->info.kind +
                         "' transaction is pending (resume or discard it first)");
   }
-  if (keep == 0) return Status::invalid_argument(path_ + ": compact must keep at least the latest version");
+  if (keep == 0)
+    return Status::invalid_argument(path_ + ": compact must keep at least the latest version");
   report->oldest_before = report->oldest_after = oldest_readable_version();
   const uint64_t latest = version();
-  if (latest < keep || latest - keep + 1 <= report->oldest_before) return Status::ok();  // nothing to drop
+  if (latest < keep || latest - keep + 1 <= report->oldest_before)
+    return Status::ok();  // nothing to drop
   const uint64_t new_base = latest - keep + 1;
   Version base;
   HV_RETURN_IF_ERROR(version_at(new_base, &base));
   std::set<uint64_t> dropped = base_.segments();
   std::set<uint64_t> kept = base.segments();
-  for (const CommittedEdit& c : log_) (c.version <= new_base ? dropped : kept).insert(c.segments.begin(), c.segments.end());
+  for (const CommittedEdit& c : log_)
+    (c.version <= new_base ? dropped : kept).insert(c.segments.begin(), c.segments.end());
   std::set<uint64_t> dead;
-  std::set_difference(dropped.begin(), dropped.end(), kept.begin(), kept.end(), std::inserter(dead, dead.end()));
+  std::set_difference(dropped.begin(), dropped.end(), kept.begin(), kept.end(),
+                      std::inserter(dead, dead.end()));
   // What goes: the samples of the dropped versions' blocks in dead segments, each block once.
   std::set<std::pair<uint64_t, uint64_t>> counted;
   for (uint64_t n = report->oldest_before; n < new_base; ++n) {
@@ -778,7 +812,8 @@ Status Store::compact(uint64_t keep, CompactReport* report, bool dry_run) {
     HV_RETURN_IF_ERROR(version_at(n, &old));
     for (size_t i = 0; i < old.tiles.size(); ++i) {
       for (const TileBlock& b : old.tiles.meta(i).blocks) {
-        if (dead.count(b.segment) && counted.emplace(b.segment, b.offset).second) report->samples_freed += b.count;
+        if (dead.count(b.segment) && counted.emplace(b.segment, b.offset).second)
+          report->samples_freed += b.count;
       }
     }
   }
@@ -793,7 +828,8 @@ Status Store::compact(uint64_t keep, CompactReport* report, bool dry_run) {
     return Status::ok();
   }
   base_ = std::move(base);
-  log_.erase(std::remove_if(log_.begin(), log_.end(), [&](const CommittedEdit& c) { return c.version <= new_base; }),
+  log_.erase(std::remove_if(log_.begin(), log_.end(),
+                            [&](const CommittedEdit& c) { return c.version <= new_base; }),
              log_.end());
   mark_readable();
   // The new manifest names the dead segments before they go, so a compact killed half-way
@@ -821,7 +857,9 @@ Status Store::compact(uint64_t keep, CompactReport* report, bool dry_run) {
 
 Status Store::release_writer() {
   if (mode_ != OpenMode::kWriter) return Status::ok();
-  if (pending_) return Status::busy(path_ + ": an unfinished '" + pending_->info.kind + "' transaction is pending");
+  if (pending_)
+    return Status::busy(path_ + ": an unfinished '" + pending_->info.kind +
+                        "' transaction is pending");
   if (segment_) segment_->close().ignore_error();
   segment_.reset();
   if (manifest_) manifest_->close().ignore_error();
@@ -846,7 +884,8 @@ std::vector<TileKey> Store::tile_keys_in_cells(int32_t t_lo, int32_t t_hi) const
 
 std::vector<TileKey> Store::tile_keys_in_time(double t0, double t1) const {
   const Grid& g = options_.grid;
-  return tile_keys_in_cells(g.cell_of_frame(g.frame_of_time(t0)), g.cell_of_frame(g.frame_of_time(t1)));
+  return tile_keys_in_cells(g.cell_of_frame(g.frame_of_time(t0)),
+                            g.cell_of_frame(g.frame_of_time(t1)));
 }
 
 const TileMeta* Store::tile_meta(const TileKey& key) const { return current_->tile(key); }
@@ -868,11 +907,13 @@ Status Store::missing_segment(const std::string& where) const {
   // finds a newer manifest live: not damage, and the reader is told what happened.
   std::string current;
   uint64_t live = 0;
-  if (mode_ == OpenMode::kReadOnly && env_->read_file(join_path(path_, kCurrentFile), &current).is_ok() &&
+  if (mode_ == OpenMode::kReadOnly &&
+      env_->read_file(join_path(path_, kCurrentFile), &current).is_ok() &&
       decode_current(path_, current, &live).is_ok() && live != manifest_id_) {
-    return Status::busy(where + ": the segment is gone: another hv rewrote the store while this one read version " +
-                        std::to_string(current_->number) + " (hv compact dropped it, or a writer committed and " +
-                        "compacted); rerun, and give hv compact a --keep that spares versions still being read");
+    return Status::busy(
+        where + ": the segment is gone: another hv rewrote the store while this one read version " +
+        std::to_string(current_->number) + " (hv compact dropped it, or a writer committed and " +
+        "compacted); rerun, and give hv compact a --keep that spares versions still being read");
   }
   return Status::corruption(where + ": damaged store: the segment the manifest names is missing");
 }
@@ -888,15 +929,17 @@ Status Store::read_block(const BlockRef& b, std::vector<Hypersurfel>* out) const
   if (s.is_not_found()) return missing_segment(where);
   HV_RETURN_IF_ERROR(s);
   if (b.offset + b.size > size) {
-    return Status::corruption(where + ": damaged: the block needs bytes up to " + std::to_string(b.offset + b.size) +
-                              " but the segment has " + std::to_string(size) + " (truncated)");
+    return Status::corruption(where + ": damaged: the block needs bytes up to " +
+                              std::to_string(b.offset + b.size) + " but the segment has " +
+                              std::to_string(size) + " (truncated)");
   }
   std::string bytes;
   HV_RETURN_IF_ERROR(f->read(b.offset, b.size, &bytes));
   const size_t before = out->size();
   HV_RETURN_IF_ERROR(decode_tile_block(bytes, options_.grid, b.key, where, out));
   if (out->size() - before != b.count) {
-    return Status::corruption(where + ": damaged: the block holds " + std::to_string(out->size() - before) +
+    return Status::corruption(where + ": damaged: the block holds " +
+                              std::to_string(out->size() - before) +
                               " samples, the manifest says " + std::to_string(b.count));
   }
   return Status::ok();
@@ -911,7 +954,8 @@ Status Store::read_tile(const Version& version, const TileKey& key, TileCache::H
   tile->key = key;
   tile->content = meta->content;
   tile->surfels.reserve(meta->count);
-  for (const TileBlock& b : meta->blocks) HV_RETURN_IF_ERROR(read_block(b.ref(key), &tile->surfels));
+  for (const TileBlock& b : meta->blocks)
+    HV_RETURN_IF_ERROR(read_block(b.ref(key), &tile->surfels));
   tile->index_time_runs();
   *out = cache_->insert(std::move(tile));
   return Status::ok();
@@ -927,7 +971,9 @@ static uint64_t block_content(const BlockRef& block) {
   return content_hash(std::array<TileBlock, 1>{TileBlock::of(block)});  // no allocation a block
 }
 
-TileCache::Handle Store::cached_block(const BlockRef& block) const { return cache_->lookup(block.key, block_content(block)); }
+TileCache::Handle Store::cached_block(const BlockRef& block) const {
+  return cache_->lookup(block.key, block_content(block));
+}
 
 Status Store::read_block_cached(const BlockRef& block, TileCache::Handle* out) const {
   const uint64_t content = block_content(block);
@@ -964,7 +1010,8 @@ StoreSummary Store::summary() const {
   if (env_->file_size(manifest_path(manifest_id_), &msize).is_ok()) s.bytes_on_disk += msize;
   for (uint64_t id : retained_segments()) {
     uint64_t size = 0;
-    if (!segs.count(id) && env_->file_size(segment_path(id), &size).is_ok()) s.history_bytes += size;
+    if (!segs.count(id) && env_->file_size(segment_path(id), &size).is_ok())
+      s.history_bytes += size;
   }
   if (pending_) {
     s.has_pending = true;

@@ -16,8 +16,10 @@ bool parse_numbered(const std::string& name, const std::string& prefix, const st
   if (name.size() <= prefix.size() + suffix.size()) return false;
   if (name.compare(0, prefix.size(), prefix) != 0) return false;
   if (name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) return false;
-  const std::string digits = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
-  if (digits.empty() || digits.size() > 18 || digits.find_first_not_of("0123456789") != std::string::npos) {
+  const std::string digits =
+      name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
+  if (digits.empty() || digits.size() > 18 ||
+      digits.find_first_not_of("0123456789") != std::string::npos) {
     return false;
   }
   *id = std::stoull(digits);
@@ -37,9 +39,7 @@ std::string manifest_name(uint64_t id) {
 }
 
 namespace {
-uint32_t crc_of(const std::string& s) {
-  return crc32_of(s.data(), s.size());
-}
+uint32_t crc_of(const std::string& s) { return crc32_of(s.data(), s.size()); }
 }  // namespace
 
 std::string encode_current(uint64_t manifest_id) {
@@ -56,7 +56,8 @@ Status decode_current(const std::string& path, const std::string& text, uint64_t
   const size_t nl = text.find('\n');
   const std::string line = text.substr(0, nl);
   const std::string rest = nl == std::string::npos ? "" : text.substr(nl + 1);
-  if (!parse_numbered(line, "MANIFEST-", "", manifest_id)) return bad("its first line is not MANIFEST-NNNNNN");
+  if (!parse_numbered(line, "MANIFEST-", "", manifest_id))
+    return bad("its first line is not MANIFEST-NNNNNN");
   if (rest.empty()) return Status::ok();  // a store written before CURRENT had a checksum
   char want[32];
   std::snprintf(want, sizeof(want), "crc32=%08x\n", crc_of(line));
@@ -89,17 +90,20 @@ bool is_sealed(std::string_view tail, uint64_t file_size) {
          tail == segment_seal(file_size - kSegmentSealSize);
 }
 
-Status parse_segment_header(const std::string& path, std::string_view head, std::string* store_id, int64_t* txn) {
+Status parse_segment_header(const std::string& path, std::string_view head, std::string* store_id,
+                            int64_t* txn) {
   store_id->clear();
   if (txn) *txn = -1;
   if (head.size() >= kSegmentMagicSize && head.substr(0, kSegmentMagicSize) == kSegmentMagicV1) {
     return Status::ok();
   }
-  if (head.size() >= kSegmentHeaderMaxSize && head.substr(0, kSegmentMagicSize) == kSegmentMagicV3) {
+  if (head.size() >= kSegmentHeaderMaxSize &&
+      head.substr(0, kSegmentMagicSize) == kSegmentMagicV3) {
     *store_id = std::string(head.substr(kSegmentMagicSize, kStoreIdSize));
     uint64_t t = 0;
     for (int i = 0; i < 8; ++i) {
-      t |= uint64_t{static_cast<unsigned char>(head[kSegmentMagicSize + kStoreIdSize + i])} << (8 * i);
+      t |= uint64_t{static_cast<unsigned char>(head[kSegmentMagicSize + kStoreIdSize + i])}
+           << (8 * i);
     }
     if (t > static_cast<uint64_t>(INT64_MAX)) {
       return Status::corruption(path + ": damaged at offset 24: a transaction id beyond 2^63");
@@ -107,7 +111,8 @@ Status parse_segment_header(const std::string& path, std::string_view head, std:
     if (txn) *txn = static_cast<int64_t>(t);
     return Status::ok();
   }
-  if (head.size() >= kSegmentMagicSize + kStoreIdSize && head.substr(0, kSegmentMagicSize) == kSegmentMagicV2) {
+  if (head.size() >= kSegmentMagicSize + kStoreIdSize &&
+      head.substr(0, kSegmentMagicSize) == kSegmentMagicV2) {
     *store_id = std::string(head.substr(kSegmentMagicSize, kStoreIdSize));
     return Status::ok();
   }

@@ -5,8 +5,8 @@
 #include <string>
 #include <string_view>
 
-#include "store/env.h"
 #include "store/base/status.h"
+#include "store/env.h"
 
 namespace hv {
 
@@ -15,7 +15,7 @@ inline constexpr char kLockFile[] = "LOCK";
 inline constexpr char kCurrentTmpFile[] = "CURRENT.tmp";  // write_file_atomic's temp name
 inline constexpr char kSegmentMagicV1[] = "HVSEG001";     // 8 bytes, then blocks
 inline constexpr char kSegmentMagicV2[] = "HVSEG002";     // 8 bytes, store id (16), blocks
-inline constexpr char kSegmentMagicV3[] = "HVSEG003";     // 8 bytes, store id (16), txn (u64), blocks
+inline constexpr char kSegmentMagicV3[] = "HVSEG003";  // 8 bytes, store id (16), txn (u64), blocks
 inline constexpr size_t kSegmentMagicSize = 8;
 inline constexpr size_t kStoreIdSize = 16;  // lowercase hex of 64 random bits
 

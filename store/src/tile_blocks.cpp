@@ -29,7 +29,9 @@ inline uint64_t get_varint(const uint8_t*& p) {
     if (b < 0x80) return v;
   }
 }
-inline uint32_t get_delta32(const uint8_t*& p) { return unzigzag32(static_cast<uint32_t>(get_varint(p))); }
+inline uint32_t get_delta32(const uint8_t*& p) {
+  return unzigzag32(static_cast<uint32_t>(get_varint(p)));
+}
 
 // The predictions, shared by the coder and the decoder: the offset from where the block
 // before ends (in the same segment), time's low bound from the two blocks before (a
@@ -38,7 +40,9 @@ inline uint32_t get_delta32(const uint8_t*& p) { return unzigzag32(static_cast<u
 uint64_t offset_base(const TileBlock& b, const TileBlock& prev) {
   return b.segment == prev.segment ? prev.offset + prev.size : 0;
 }
-uint32_t t_lo_guess(const TileBlock& prev, uint32_t prev_t) { return 2 * float_bits(prev.bounds.lo[3]) - prev_t; }
+uint32_t t_lo_guess(const TileBlock& prev, uint32_t prev_t) {
+  return 2 * float_bits(prev.bounds.lo[3]) - prev_t;
+}
 uint32_t t_hi_guess(uint32_t t_lo, const TileBlock& prev) {
   return t_lo + (float_bits(prev.bounds.hi[3]) - float_bits(prev.bounds.lo[3]));
 }

@@ -5,7 +5,6 @@
 #include <zstd.h>
 
 #include <Eigen/LU>
-
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -41,7 +40,8 @@ ZSTD_CCtx* compress_context() { return zstd_contexts().c; }
 // MSR) and took half the column's time (docs/PERFORMANCE.md, "Ingest"). The decoder
 // reads either; if the zstd at hand lacks the parameter, the column is coded as any other.
 // Appends the compressed bytes to *out and returns how many (`comp` is scratch).
-size_t compress_column(std::string_view raw, int level, bool huffman_literals, std::string* comp, std::string* out) {
+size_t compress_column(std::string_view raw, int level, bool huffman_literals, std::string* comp,
+                       std::string* out) {
   ZSTD_CCtx* cc = compress_context();
   ZSTD_CCtx_reset(cc, ZSTD_reset_session_and_parameters);
   ZSTD_CCtx_setParameter(cc, ZSTD_c_compressionLevel, level);
@@ -83,12 +83,17 @@ struct Column {
 
 // Block versions 1 and 2 (read only): tangents as plain floats.
 const Column kColumnsV2[] = {
-    {0, offsetof(Hypersurfel, position), 12, 4}, {1, offsetof(Hypersurfel, t), 4, 4},
-    {2, offsetof(Hypersurfel, t1), 12, 4},       {3, offsetof(Hypersurfel, t2), 12, 4},
+    {0, offsetof(Hypersurfel, position), 12, 4},
+    {1, offsetof(Hypersurfel, t), 4, 4},
+    {2, offsetof(Hypersurfel, t1), 12, 4},
+    {3, offsetof(Hypersurfel, t2), 12, 4},
     {5, offsetof(Hypersurfel, colour), 3, 1},
-    {6, offsetof(Hypersurfel, flags), 1, 1},     {7, offsetof(Hypersurfel, camera), 2, 2},
-    {8, offsetof(Hypersurfel, label), 4, 4},     {9, offsetof(Hypersurfel, selection), 4, 4},
-    {10, offsetof(Hypersurfel, object), 4, 4},   {11, offsetof(Hypersurfel, id), 8, 8, Kind::kDelta},
+    {6, offsetof(Hypersurfel, flags), 1, 1},
+    {7, offsetof(Hypersurfel, camera), 2, 2},
+    {8, offsetof(Hypersurfel, label), 4, 4},
+    {9, offsetof(Hypersurfel, selection), 4, 4},
+    {10, offsetof(Hypersurfel, object), 4, 4},
+    {11, offsetof(Hypersurfel, id), 8, 8, Kind::kDelta},
 };
 constexpr size_t kNumColumnsV1 = 9;  // block version 1: no object, no id
 constexpr size_t kNumColumnsV2 = sizeof(kColumnsV2) / sizeof(kColumnsV2[0]);
@@ -96,12 +101,17 @@ constexpr size_t kNumColumnsV2 = sizeof(kColumnsV2) / sizeof(kColumnsV2[0]);
 // Block version 3 (written). The tangent columns come after position and camera, which
 // their prediction reads.
 const Column kColumnsV3[] = {
-    {0, offsetof(Hypersurfel, position), 12, 4}, {1, offsetof(Hypersurfel, t), 4, 4},
+    {0, offsetof(Hypersurfel, position), 12, 4},
+    {1, offsetof(Hypersurfel, t), 4, 4},
     {5, offsetof(Hypersurfel, colour), 3, 1},
-    {6, offsetof(Hypersurfel, flags), 1, 1},     {7, offsetof(Hypersurfel, camera), 2, 2},
-    {8, offsetof(Hypersurfel, label), 4, 4},     {9, offsetof(Hypersurfel, selection), 4, 4},
-    {10, offsetof(Hypersurfel, object), 4, 4},   {11, offsetof(Hypersurfel, id), 8, 8, Kind::kDelta},
-    {14, 0, 0, 1, Kind::kBasis},                 {12, 0, 8, 4, Kind::kSlopes},
+    {6, offsetof(Hypersurfel, flags), 1, 1},
+    {7, offsetof(Hypersurfel, camera), 2, 2},
+    {8, offsetof(Hypersurfel, label), 4, 4},
+    {9, offsetof(Hypersurfel, selection), 4, 4},
+    {10, offsetof(Hypersurfel, object), 4, 4},
+    {11, offsetof(Hypersurfel, id), 8, 8, Kind::kDelta},
+    {14, 0, 0, 1, Kind::kBasis},
+    {12, 0, 8, 4, Kind::kSlopes},
     {13, 0, 24, 4, Kind::kResiduals},
 };
 constexpr size_t kNumColumnsV3 = sizeof(kColumnsV3) / sizeof(kColumnsV3[0]);
@@ -110,13 +120,19 @@ constexpr size_t kNumColumnsV3 = sizeof(kColumnsV3) / sizeof(kColumnsV3[0]);
 // the ray column cannot code, the slopes are 16-bit tilt angles, and the ray column comes
 // last (docs/format/store.md, "Lossy codec").
 const Column kColumnsLossy[] = {
-    {0, offsetof(Hypersurfel, position), 12, 4}, {1, offsetof(Hypersurfel, t), 4, 4},
+    {0, offsetof(Hypersurfel, position), 12, 4},
+    {1, offsetof(Hypersurfel, t), 4, 4},
     {5, offsetof(Hypersurfel, colour), 3, 1},
-    {6, offsetof(Hypersurfel, flags), 1, 1},     {7, offsetof(Hypersurfel, camera), 2, 2},
-    {8, offsetof(Hypersurfel, label), 4, 4},     {9, offsetof(Hypersurfel, selection), 4, 4},
-    {10, offsetof(Hypersurfel, object), 4, 4},   {11, offsetof(Hypersurfel, id), 8, 8, Kind::kDelta},
-    {14, 0, 0, 1, Kind::kBasis},                 {12, 0, 4, 2, Kind::kSlopes},
-    {13, 0, 24, 4, Kind::kResiduals},            {15, 0, 16, 4, Kind::kRay},
+    {6, offsetof(Hypersurfel, flags), 1, 1},
+    {7, offsetof(Hypersurfel, camera), 2, 2},
+    {8, offsetof(Hypersurfel, label), 4, 4},
+    {9, offsetof(Hypersurfel, selection), 4, 4},
+    {10, offsetof(Hypersurfel, object), 4, 4},
+    {11, offsetof(Hypersurfel, id), 8, 8, Kind::kDelta},
+    {14, 0, 0, 1, Kind::kBasis},
+    {12, 0, 4, 2, Kind::kSlopes},
+    {13, 0, 24, 4, Kind::kResiduals},
+    {15, 0, 16, 4, Kind::kRay},
 };
 constexpr size_t kNumColumnsLossy = sizeof(kColumnsLossy) / sizeof(kColumnsLossy[0]);
 
@@ -134,7 +150,8 @@ struct CameraTerms {
   double to_pixel[3][3];       // (R^T K^-1)^-1: world offset to (u d, v d, d); encoder only
   double a_norm[2];            // abs(a_u), abs(a_v): lossy codec, not stored
   void set_norms() {
-    for (int w = 0; w < 2; ++w) a_norm[w] = std::sqrt(a[w][0] * a[w][0] + a[w][1] * a[w][1] + a[w][2] * a[w][2]);
+    for (int w = 0; w < 2; ++w)
+      a_norm[w] = std::sqrt(a[w][0] * a[w][0] + a[w][1] * a[w][1] + a[w][2] * a[w][2]);
   }
 };
 constexpr size_t kCameraTermsBytes = 2 + 12 * 8;
@@ -166,7 +183,8 @@ CameraTerms camera_terms(uint16_t index, const Camera& cam) {
 
 // The slope g of tangent t (which = 0: t1, 1: t2) as stored.
 float tangent_slope(const CameraTerms& ct, const float t[3]) {
-  return static_cast<float>(ct.z[0] * double{t[0]} + ct.z[1] * double{t[1]} + ct.z[2] * double{t[2]});
+  return static_cast<float>(ct.z[0] * double{t[0]} + ct.z[1] * double{t[1]} +
+                            ct.z[2] * double{t[2]});
 }
 
 // A sample's offset from its camera and depth, shared by its two tangents' predictions.
@@ -191,7 +209,8 @@ void predict_tangent(const SampleRay& s, int which, float g, float out[3]) {
   for (int k = 0; k < 3; ++k) out[k] = static_cast<float>(q * s.xc[k] + r * s.ct->a[which][k]);
 }
 
-void predict_tangent(const CameraTerms* ct, const float position[3], int which, float g, float out[3]) {
+void predict_tangent(const CameraTerms* ct, const float position[3], int which, float g,
+                     float out[3]) {
   predict_tangent(sample_ray(ct, position), which, g, out);
 }
 
@@ -203,9 +222,11 @@ void predict_tangent(const CameraTerms* ct, const float position[3], int which, 
 // A tangent whose camera predicts it (within kTangentTolerance) keeps only its depth
 // slope, as the tilt angle atan(g / (d |a|)) in kAngleSteps a quarter turn; any other
 // keeps its exact residual bits, as in the lossless codec.
-constexpr double kDepthSteps = 8192;   // 61 µm on 0.5 m tiles: far below depth noise (docs/PERFORMANCE.md, "Codec")
+constexpr double kDepthSteps =
+    8192;  // 61 µm on 0.5 m tiles: far below depth noise (docs/PERFORMANCE.md, "Codec")
 constexpr double kPixelSteps = 256;
-constexpr double kAngleSteps = 511;  // 0.18 degrees; codes -510..510 (the 90 degrees themselves are left out)
+constexpr double kAngleSteps =
+    511;  // 0.18 degrees; codes -510..510 (the 90 degrees themselves are left out)
 constexpr double kTangentTolerance = 1.0 / 1024;  // of the tangent's largest component
 constexpr double kCodeLimit = 1 << 30;
 constexpr double kMaxRaySquared = 16;  // |x - c| <= 4 d
@@ -215,22 +236,27 @@ constexpr double kHalfPi = 1.57079632679489661923;
 bool ray_codes(const CameraTerms& ct, double depth_step, const float x[3], int32_t code[3]) {
   double xc[3], p[3];
   for (int k = 0; k < 3; ++k) xc[k] = double{x[k]} - ct.c[k];
-  for (int r = 0; r < 3; ++r) p[r] = ct.to_pixel[r][0] * xc[0] + ct.to_pixel[r][1] * xc[1] + ct.to_pixel[r][2] * xc[2];
+  for (int r = 0; r < 3; ++r)
+    p[r] = ct.to_pixel[r][0] * xc[0] + ct.to_pixel[r][1] * xc[1] + ct.to_pixel[r][2] * xc[2];
   const double d = ct.z[0] * xc[0] + ct.z[1] * xc[1] + ct.z[2] * xc[2];
-  if (!(d > 0) || !(p[2] > 0) || !std::isfinite(d) || !std::isfinite(p[0]) || !std::isfinite(p[1])) return false;
+  if (!(d > 0) || !(p[2] > 0) || !std::isfinite(d) || !std::isfinite(p[0]) || !std::isfinite(p[1]))
+    return false;
   // Far off the axis a depth step moves the point |r| steps along the ray: such points
   // (more than 75 degrees off it; no camera's image reaches there) go as 16-bit.
   if (xc[0] * xc[0] + xc[1] * xc[1] + xc[2] * xc[2] > kMaxRaySquared * d * d) return false;
   const double c[3] = {std::round(d / depth_step), std::round(p[0] / p[2] * kPixelSteps),
                        std::round(p[1] / p[2] * kPixelSteps)};
-  if (!(c[0] >= 1 && c[0] < kCodeLimit && std::abs(c[1]) < kCodeLimit && std::abs(c[2]) < kCodeLimit)) return false;
+  if (!(c[0] >= 1 && c[0] < kCodeLimit && std::abs(c[1]) < kCodeLimit &&
+        std::abs(c[2]) < kCodeLimit))
+    return false;
   for (int k = 0; k < 3; ++k) code[k] = static_cast<int32_t>(c[k]);
   return true;
 }
 
 void ray_position(const CameraTerms& ct, double depth_step, const int32_t code[3], float x[3]) {
   const double d = code[0] * depth_step, u = code[1] / kPixelSteps, v = code[2] / kPixelSteps;
-  for (int k = 0; k < 3; ++k) x[k] = static_cast<float>(ct.c[k] + d * (ct.r0[k] + u * ct.a[0][k] + v * ct.a[1][k]));
+  for (int k = 0; k < 3; ++k)
+    x[k] = static_cast<float>(ct.c[k] + d * (ct.r0[k] + u * ct.a[0][k] + v * ct.a[1][k]));
 }
 
 // d |a_which| at x: the lateral size of a pixel's step there (0: x is not in front).
@@ -244,7 +270,8 @@ double pixel_step(const CameraTerms& ct, const float x[3], int which) {
 const double* tilt_tangents() {
   static const std::vector<double> table = [] {
     std::vector<double> t(2 * static_cast<size_t>(kAngleSteps) - 1);
-    for (size_t i = 0; i < t.size(); ++i) t[i] = std::tan((static_cast<double>(i) - (kAngleSteps - 1)) / kAngleSteps * kHalfPi);
+    for (size_t i = 0; i < t.size(); ++i)
+      t[i] = std::tan((static_cast<double>(i) - (kAngleSteps - 1)) / kAngleSteps * kHalfPi);
     return t;
   }();
   return table.data() + static_cast<size_t>(kAngleSteps) - 1;
@@ -263,7 +290,8 @@ float angle_slope(int16_t code, double step) {
 
 // True if `pred` is `t` to within the lossy codec's tolerance.
 bool predicts(const float pred[3], const float t[3]) {
-  const double scale = std::max({std::abs(double{t[0]}), std::abs(double{t[1]}), std::abs(double{t[2]})});
+  const double scale =
+      std::max({std::abs(double{t[0]}), std::abs(double{t[1]}), std::abs(double{t[2]})});
   if (!std::isfinite(scale)) return false;
   for (int k = 0; k < 3; ++k) {
     if (!(std::abs(double{pred[k]} - t[k]) <= kTangentTolerance * scale)) return false;
@@ -272,7 +300,8 @@ bool predicts(const float pred[3], const float t[3]) {
 }
 
 // The terms for `camera`, or nullptr: `terms` is sorted by camera, `hint` the last found.
-const CameraTerms* find_terms(const std::vector<CameraTerms>& terms, uint16_t camera, size_t* hint) {
+const CameraTerms* find_terms(const std::vector<CameraTerms>& terms, uint16_t camera,
+                              size_t* hint) {
   if (*hint < terms.size() && terms[*hint].camera == camera) return &terms[*hint];
   auto it = std::lower_bound(terms.begin(), terms.end(), camera,
                              [](const CameraTerms& t, uint16_t c) { return t.camera < c; });
@@ -291,7 +320,8 @@ void put_shuffled16(std::string* col, size_t count, size_t i, uint16_t v) {
   (*col)[count + i] = static_cast<char>(v >> 8);
 }
 uint16_t get_shuffled16(std::string_view col, size_t count, size_t i) {
-  return static_cast<uint16_t>(static_cast<uint8_t>(col[i]) | static_cast<uint8_t>(col[count + i]) << 8);
+  return static_cast<uint16_t>(static_cast<uint8_t>(col[i]) | static_cast<uint8_t>(col[count + i])
+                                                                  << 8);
 }
 
 // zstd-q16 (and the lossy codec's fallback): a coordinate as 16-bit fixed point in its
@@ -299,7 +329,9 @@ uint16_t get_shuffled16(std::string_view col, size_t count, size_t i) {
 uint16_t q16_code(float p, double origin, double cell) {
   return static_cast<uint16_t>(std::lround(std::clamp((p - origin) / cell, 0.0, 1.0) * 65535.0));
 }
-float q16_position(uint16_t q, double origin, double cell) { return static_cast<float>(origin + q / 65535.0 * cell); }
+float q16_position(uint16_t q, double origin, double cell) {
+  return static_cast<float>(origin + q / 65535.0 * cell);
+}
 
 // Ids run in scan order within a block (provenance ids grow by a pixel or a few), so
 // their zigzag deltas are small numbers that shuffle into runs of zero bytes.
@@ -332,10 +364,18 @@ void grow_to(C* c, size_t n) {
 // `bytes` bytes of scalars `width` wide at `in`, shuffled into out[0, bytes).
 void shuffle_bytes(const char* in, size_t bytes, size_t width, char* out) {
   switch (width) {
-    case 1: shuffle<1>(in, bytes, out); break;
-    case 2: shuffle<2>(in, bytes / 2, out); break;
-    case 4: shuffle<4>(in, bytes / 4, out); break;
-    case 8: shuffle<8>(in, bytes / 8, out); break;
+    case 1:
+      shuffle<1>(in, bytes, out);
+      break;
+    case 2:
+      shuffle<2>(in, bytes / 2, out);
+      break;
+    case 4:
+      shuffle<4>(in, bytes / 4, out);
+      break;
+    case 8:
+      shuffle<8>(in, bytes / 8, out);
+      break;
   }
 }
 std::string shuffled(const char* in, size_t bytes, size_t width) {
@@ -387,7 +427,8 @@ void gather_lane(const char* src, size_t n, char* dst) {
 // every scalar lies together (exponents with exponents): zstd then finds the runs. The
 // values are gathered lane by lane (all x, then all y, ...) into the scratch and then
 // shuffled; the view is of the scratch.
-std::string_view gather_shuffled(const Hypersurfel* s, size_t n, const Column& c, EncodeScratch* scratch) {
+std::string_view gather_shuffled(const Hypersurfel* s, size_t n, const Column& c,
+                                 EncodeScratch* scratch) {
   const size_t lanes = c.size / c.width, bytes = n * c.size;
   grow_to(&scratch->plain, bytes);
   grow_to(&scratch->shuffled, bytes);
@@ -395,10 +436,18 @@ std::string_view gather_shuffled(const Hypersurfel* s, size_t n, const Column& c
     char* dst = scratch->plain.data() + l * n * c.width;
     const char* src = reinterpret_cast<const char*>(s) + c.offset + l * c.width;
     switch (c.width) {
-      case 1: gather_lane<1>(src, n, dst); break;
-      case 2: gather_lane<2>(src, n, dst); break;
-      case 4: gather_lane<4>(src, n, dst); break;
-      case 8: gather_lane<8>(src, n, dst); break;
+      case 1:
+        gather_lane<1>(src, n, dst);
+        break;
+      case 2:
+        gather_lane<2>(src, n, dst);
+        break;
+      case 4:
+        gather_lane<4>(src, n, dst);
+        break;
+      case 8:
+        gather_lane<8>(src, n, dst);
+        break;
     }
   }
   shuffle_bytes(scratch->plain.data(), bytes, c.width, scratch->shuffled.data());
@@ -446,7 +495,8 @@ std::string residual_column(const std::vector<uint32_t>& dense, size_t n) {
 // -mpopcnt: 1.3 % of a cold slice).
 constexpr auto kBitsSet = [] {
   std::array<uint8_t, 64> bits{};
-  for (int m = 0; m < 64; ++m) bits[m] = static_cast<uint8_t>(__builtin_popcount(m));  // at compile time
+  for (int m = 0; m < 64; ++m)
+    bits[m] = static_cast<uint8_t>(__builtin_popcount(m));  // at compile time
   return bits;
 }();
 
@@ -498,7 +548,8 @@ bool residual_lanes(uint16_t version, std::string_view raw, size_t n, std::vecto
 // A field column's lanes (all x, then all y, ...) unshuffled into `plain`, then stored
 // into the surfels a value at a time.
 template <size_t W>
-void scatter_lanes(std::string_view in, size_t n, size_t lanes, size_t offset, std::string* plain, Hypersurfel* s) {
+void scatter_lanes(std::string_view in, size_t n, size_t lanes, size_t offset, std::string* plain,
+                   Hypersurfel* s) {
   grow_to(plain, in.size());
   unshuffle<W>(in.data(), n * lanes, plain->data());
   for (size_t l = 0; l < lanes; ++l) {
@@ -512,20 +563,37 @@ void scatter_lanes(std::string_view in, size_t n, size_t lanes, size_t offset, s
 void unshuffle_column(std::string_view in, size_t width, std::string* out) {
   grow_to(out, in.size());
   switch (width) {
-    case 1: unshuffle<1>(in.data(), in.size(), out->data()); break;
-    case 2: unshuffle<2>(in.data(), in.size() / 2, out->data()); break;
-    case 4: unshuffle<4>(in.data(), in.size() / 4, out->data()); break;
-    case 8: unshuffle<8>(in.data(), in.size() / 8, out->data()); break;
+    case 1:
+      unshuffle<1>(in.data(), in.size(), out->data());
+      break;
+    case 2:
+      unshuffle<2>(in.data(), in.size() / 2, out->data());
+      break;
+    case 4:
+      unshuffle<4>(in.data(), in.size() / 4, out->data());
+      break;
+    case 8:
+      unshuffle<8>(in.data(), in.size() / 8, out->data());
+      break;
   }
 }
 
-void scatter_shuffled(std::string_view in, size_t n, const Column& c, std::string* plain, Hypersurfel* s) {
+void scatter_shuffled(std::string_view in, size_t n, const Column& c, std::string* plain,
+                      Hypersurfel* s) {
   const size_t lanes = c.size / c.width;
   switch (c.width) {
-    case 1: scatter_lanes<1>(in, n, lanes, c.offset, plain, s); break;
-    case 2: scatter_lanes<2>(in, n, lanes, c.offset, plain, s); break;
-    case 4: scatter_lanes<4>(in, n, lanes, c.offset, plain, s); break;
-    case 8: scatter_lanes<8>(in, n, lanes, c.offset, plain, s); break;
+    case 1:
+      scatter_lanes<1>(in, n, lanes, c.offset, plain, s);
+      break;
+    case 2:
+      scatter_lanes<2>(in, n, lanes, c.offset, plain, s);
+      break;
+    case 4:
+      scatter_lanes<4>(in, n, lanes, c.offset, plain, s);
+      break;
+    case 8:
+      scatter_lanes<8>(in, n, lanes, c.offset, plain, s);
+      break;
   }
 }
 
@@ -536,17 +604,19 @@ std::string gather_q16(const Hypersurfel* s, size_t n, const Grid& g, const Tile
   g.tile_origin(k, origin);
   std::string raw(n * 6, '\0');
   for (int a = 0; a < 3; ++a) {
-    for (size_t i = 0; i < n; ++i) put_shuffled16(&raw, 3 * n, a * n + i, q16_code(s[i].position[a], origin[a], g.cell_size));
+    for (size_t i = 0; i < n; ++i)
+      put_shuffled16(&raw, 3 * n, a * n + i, q16_code(s[i].position[a], origin[a], g.cell_size));
   }
   return raw;
 }
 
-void scatter_q16(std::string_view raw, size_t n, const Grid& g, const TileKey& k,
-                 Hypersurfel* s) {
+void scatter_q16(std::string_view raw, size_t n, const Grid& g, const TileKey& k, Hypersurfel* s) {
   double origin[3];
   g.tile_origin(k, origin);
   for (int a = 0; a < 3; ++a) {
-    for (size_t i = 0; i < n; ++i) s[i].position[a] = q16_position(get_shuffled16(raw, 3 * n, a * n + i), origin[a], g.cell_size);
+    for (size_t i = 0; i < n; ++i)
+      s[i].position[a] =
+          q16_position(get_shuffled16(raw, 3 * n, a * n + i), origin[a], g.cell_size);
   }
 }
 
@@ -554,9 +624,12 @@ void scatter_q16(std::string_view raw, size_t n, const Grid& g, const TileKey& k
 
 const char* codec_name(TileCodec c) {
   switch (c) {
-    case TileCodec::kZstd: return "zstd";
-    case TileCodec::kZstdQ16: return "zstd-q16";
-    case TileCodec::kZstdLossy: return "lossy";
+    case TileCodec::kZstd:
+      return "zstd";
+    case TileCodec::kZstdQ16:
+      return "zstd-q16";
+    case TileCodec::kZstdLossy:
+      return "lossy";
   }
   return "unknown";
 }
@@ -587,8 +660,9 @@ namespace {
 struct LossyColumns {
   std::string q16, slopes, residuals, ray;
 };
-LossyColumns lossy_columns(const Hypersurfel* surfels, size_t n, const Grid& grid, const TileKey& key,
-                           const std::vector<CameraTerms>& terms, std::vector<Hypersurfel>* decoded) {
+LossyColumns lossy_columns(const Hypersurfel* surfels, size_t n, const Grid& grid,
+                           const TileKey& key, const std::vector<CameraTerms>& terms,
+                           std::vector<Hypersurfel>* decoded) {
   LossyColumns lc;
   lc.q16.assign(n * 6, '\0');
   lc.slopes.assign(n * 4, '\0');
@@ -608,7 +682,8 @@ LossyColumns lossy_columns(const Hypersurfel* surfels, size_t n, const Grid& gri
     if (ct && ray_codes(*ct, depth_step, h.position, code)) {
       put_shuffled32(&lc.ray, 4 * n, i, 1);
       for (int k = 0; k < 3; ++k) {
-        put_shuffled32(&lc.ray, 4 * n, (k + 1) * n + i, zigzag32(static_cast<uint32_t>(code[k]) - static_cast<uint32_t>(prev[k])));
+        put_shuffled32(&lc.ray, 4 * n, (k + 1) * n + i,
+                       zigzag32(static_cast<uint32_t>(code[k]) - static_cast<uint32_t>(prev[k])));
         prev[k] = code[k];
       }
       ray_position(*ct, depth_step, code, out.position);
@@ -646,14 +721,16 @@ LossyColumns lossy_columns(const Hypersurfel* surfels, size_t n, const Grid& gri
 }  // namespace
 
 EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, const TileKey& key,
-                               const Hypersurfel* surfels, size_t n, const std::vector<Camera>& rig) {
+                               const Hypersurfel* surfels, size_t n,
+                               const std::vector<Camera>& rig) {
   EncodedBlock b;
   b.key = key;
   b.count = static_cast<uint32_t>(n);
   std::vector<uint16_t> cameras;  // the rig cameras the block's samples came from, sorted
   for (size_t i = 0; i < n; ++i) {
     b.selection_bits |= surfels[i].selection;
-    if (surfels[i].camera < rig.size() && (cameras.empty() || cameras.back() != surfels[i].camera)) {
+    if (surfels[i].camera < rig.size() &&
+        (cameras.empty() || cameras.back() != surfels[i].camera)) {
       cameras.push_back(surfels[i].camera);
     }
   }
@@ -758,7 +835,8 @@ EncodedBlock encode_tile_block(const Grid& grid, TileCodec codec, int level, con
     } else {
       raw = gather_shuffled(surfels, n, c, &scratch);
     }
-    const size_t comp = compress_column(raw, level, !(c.id == 0 && codec == TileCodec::kZstd), &scratch.comp, &out);
+    const size_t comp =
+        compress_column(raw, level, !(c.id == 0 && codec == TileCodec::kZstd), &scratch.comp, &out);
     char* d = &out[dir_pos + ci * 12];
     d[0] = static_cast<char>(c.id);
     d[1] = d[2] = d[3] = 0;
@@ -781,12 +859,14 @@ T load(const std::string& column, size_t i) {
 // Sample i's tangents (block versions 3 and 4, lossless codecs): its camera's prediction from
 // the stored slope, plus the stored residual; then its normal.
 void lossless_tangents(const SampleRay& sr, const std::vector<uint32_t>& slope_bits,
-                       const std::vector<uint32_t>& residual_bits, size_t n, size_t i, Hypersurfel* h) {
+                       const std::vector<uint32_t>& residual_bits, size_t n, size_t i,
+                       Hypersurfel* h) {
   for (int which = 0; which < 2; ++which) {
     float* t = which == 0 ? h->t1 : h->t2;
     float pred[3];
     predict_tangent(sr, which, bits_float(slope_bits[which * n + i]), pred);
-    for (int k = 0; k < 3; ++k) t[k] = bits_float(float_bits(pred[k]) + unzigzag32(residual_bits[(3 * which + k) * n + i]));
+    for (int k = 0; k < 3; ++k)
+      t[k] = bits_float(float_bits(pred[k]) + unzigzag32(residual_bits[(3 * which + k) * n + i]));
   }
   derive_normal(h);  // not stored: see hypersurfel.h
 }
@@ -799,10 +879,11 @@ void lossless_tangents(const SampleRay& sr, const std::vector<uint32_t>& slope_b
 // IEEE operations in the same order as predict_tangent and derive_normal, contraction off,
 // so the same bits; tile_codec_test compares every decoded sample).
 void assemble_lossless(const std::string (&plain)[16], const std::vector<uint32_t>& slope_bits,
-                       const std::vector<uint32_t>& residual_bits, const std::vector<CameraTerms>& terms,
-                       size_t n, Hypersurfel* s) {
+                       const std::vector<uint32_t>& residual_bits,
+                       const std::vector<CameraTerms>& terms, size_t n, Hypersurfel* s) {
   const std::string &position = plain[0], &time = plain[1], &colour = plain[5], &flags = plain[6],
-                    &camera = plain[7], &label = plain[8], &selection = plain[9], &object = plain[10], &id = plain[11];
+                    &camera = plain[7], &label = plain[8], &selection = plain[9],
+                    &object = plain[10], &id = plain[11];
   constexpr size_t kChunk = 128;
   // A chunk's samples, lane-major: offset from the camera, depth, the camera's a_u and a_v
   // (zero, with the offset, where nothing is predicted), then the tangents' bits and the
@@ -818,7 +899,8 @@ void assemble_lossless(const std::string (&plain)[16], const std::vector<uint32_
       const size_t i = c0 + j;
       const CameraTerms* ct = find_terms(terms, load<uint16_t>(camera, i), &hint);
       double d = 1;
-      for (int k = 0; k < 3; ++k) xc[k][j] = ct ? double{load<float>(position, k * n + i)} - ct->c[k] : 0.0;
+      for (int k = 0; k < 3; ++k)
+        xc[k][j] = ct ? double{load<float>(position, k * n + i)} - ct->c[k] : 0.0;
       if (ct) d = ct->z[0] * xc[0][j] + ct->z[1] * xc[1][j] + ct->z[2] * xc[2][j];
       const bool ok = ct && std::abs(d) > 0 && std::isfinite(d);
       predicted[j] = ok ? ~0u : 0u;
@@ -833,19 +915,24 @@ void assemble_lossless(const std::string (&plain)[16], const std::vector<uint32_
       for (size_t j = 0; j < m; ++j) {
         const double g = bits_float(slope[j]);
         const double q = g / depth[j], r = g + depth[j];
-        for (int k = 0; k < 3; ++k) pred[k][j] = static_cast<float>(q * xc[k][j] + r * axis[w][k][j]);
+        for (int k = 0; k < 3; ++k)
+          pred[k][j] = static_cast<float>(q * xc[k][j] + r * axis[w][k][j]);
       }
       for (int k = 0; k < 3; ++k) {
         const uint32_t* res = residual_bits.data() + (3 * w + k) * n + c0;
-        for (size_t j = 0; j < m; ++j) {  // no prediction (0.0f) without a camera term or a finite slope
-          const uint32_t finite = 0u - static_cast<uint32_t>((slope[j] & 0x7f800000u) != 0x7f800000u);
+        for (size_t j = 0; j < m;
+             ++j) {  // no prediction (0.0f) without a camera term or a finite slope
+          const uint32_t finite =
+              0u - static_cast<uint32_t>((slope[j] & 0x7f800000u) != 0x7f800000u);
           tangent[w][k][j] = (float_bits(pred[k][j]) & predicted[j] & finite) + unzigzag32(res[j]);
         }
       }
     }
     for (size_t j = 0; j < m; ++j) {  // derive_normal
-      const float a0 = bits_float(tangent[0][0][j]), a1 = bits_float(tangent[0][1][j]), a2 = bits_float(tangent[0][2][j]);
-      const float b0 = bits_float(tangent[1][0][j]), b1 = bits_float(tangent[1][1][j]), b2 = bits_float(tangent[1][2][j]);
+      const float a0 = bits_float(tangent[0][0][j]), a1 = bits_float(tangent[0][1][j]),
+                  a2 = bits_float(tangent[0][2][j]);
+      const float b0 = bits_float(tangent[1][0][j]), b1 = bits_float(tangent[1][1][j]),
+                  b2 = bits_float(tangent[1][2][j]);
       const float n0 = a1 * b2 - a2 * b1, n1 = a2 * b0 - a0 * b2, n2 = a0 * b1 - a1 * b0;
       const float len = __builtin_sqrtf(n0 * n0 + n1 * n1 + n2 * n2);
       const float f = len > 0 ? sign[j] / len : 0.0f;
@@ -857,7 +944,8 @@ void assemble_lossless(const std::string (&plain)[16], const std::vector<uint32_
       for (int a = 0; a < 3; ++a) h.position[a] = load<float>(position, a * n + i);
       h.t = load<float>(time, i);
       for (int k = 0; k < 3; ++k) {
-        h.t1[k] = bits_float(tangent[0][k][j]), h.t2[k] = bits_float(tangent[1][k][j]), h.normal[k] = normal[k][j];
+        h.t1[k] = bits_float(tangent[0][k][j]), h.t2[k] = bits_float(tangent[1][k][j]),
+        h.normal[k] = normal[k][j];
         h.colour[k] = static_cast<uint8_t>(colour[k * n + i]);
       }
       h.flags = static_cast<uint8_t>(flags[i]);
@@ -886,9 +974,11 @@ struct DecodeScratch {
   std::vector<uint16_t> tilt_codes;
 
   size_t bytes() const {
-    size_t b = terms.capacity() * sizeof(CameraTerms) + slopes.capacity() + residuals.capacity() + ray.capacity() +
-               plain.capacity() + tilt_codes.capacity() * 2 +
-               (slope_bits.capacity() + residual_bits.capacity() + ray_words.capacity() + values.capacity()) * 4;
+    size_t b = terms.capacity() * sizeof(CameraTerms) + slopes.capacity() + residuals.capacity() +
+               ray.capacity() + plain.capacity() + tilt_codes.capacity() * 2 +
+               (slope_bits.capacity() + residual_bits.capacity() + ray_words.capacity() +
+                values.capacity()) *
+                   4;
     for (int i = 0; i < 16; ++i) b += field[i].capacity() + plains[i].capacity();
     return b;
   }
@@ -926,14 +1016,16 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
   const bool lossy = codec == TileCodec::kZstdLossy;
   if (lossy && version < 3) return bad("the lossy codec in a block before version 3");
   const size_t ncol = static_cast<uint8_t>(p[7]);
-  TileKey key{static_cast<int32_t>(decode_fixed32(p + 8)), static_cast<int32_t>(decode_fixed32(p + 12)),
-              static_cast<int32_t>(decode_fixed32(p + 16)), static_cast<int32_t>(decode_fixed32(p + 20))};
+  TileKey key{
+      static_cast<int32_t>(decode_fixed32(p + 8)), static_cast<int32_t>(decode_fixed32(p + 12)),
+      static_cast<int32_t>(decode_fixed32(p + 16)), static_cast<int32_t>(decode_fixed32(p + 20))};
   if (key != expected_key) {
-    return bad("tile block holds " + key.to_string() + ", manifest says " + expected_key.to_string());
+    return bad("tile block holds " + key.to_string() + ", manifest says " +
+               expected_key.to_string());
   }
   const size_t n = decode_fixed32(p + 24);
   const Column* columns = lossy ? kColumnsLossy : version >= 3 ? kColumnsV3 : kColumnsV2;
-  const size_t want_ncol = lossy ? kNumColumnsLossy
+  const size_t want_ncol = lossy          ? kNumColumnsLossy
                            : version >= 3 ? kNumColumnsV3
                            : version == 2 ? kNumColumnsV2
                                           : kNumColumnsV1;
@@ -954,12 +1046,14 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
       if (raw_size % terms_bytes != 0 || raw_size > terms_bytes * 65536) {
         return bad("camera terms column has a bad size");
       }
-    } else if (c.kind == Kind::kResiduals && version >= 4) {  // a layout byte, then at most 25n bytes
+    } else if (c.kind == Kind::kResiduals &&
+               version >= 4) {  // a layout byte, then at most 25n bytes
       if (raw_size < uint64_t{n} + 1 || raw_size > uint64_t{n} * 25 + 1) {
         return bad("residual column size does not match surfel count");
       }
     } else {
-      const uint64_t want = (c.id == 0 && codec != TileCodec::kZstd) ? uint64_t{n} * 6 : uint64_t{n} * c.size;
+      const uint64_t want =
+          (c.id == 0 && codec != TileCodec::kZstd) ? uint64_t{n} * 6 : uint64_t{n} * c.size;
       if (raw_size != want) return bad("column size does not match surfel count");
     }
     if (at + comp_size > bytes.size() - 4) return bad("column payload truncated");
@@ -1006,7 +1100,8 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
       for (size_t e = 0; e < raw_size; e += terms_bytes) {
         CameraTerms ct;
         ct.camera = decode_fixed16(raw.data() + e);
-        if (!terms.empty() && ct.camera <= terms.back().camera) return bad("camera terms out of order");
+        if (!terms.empty() && ct.camera <= terms.back().camera)
+          return bad("camera terms out of order");
         const char* v = raw.data() + e + 2;
         for (double* dst : {ct.c, ct.z, ct.a[0], ct.a[1]}) {
           for (int k = 0; k < 3; ++k, v += 8) dst[k] = same_bits<double>(decode_fixed64(v));
@@ -1029,10 +1124,11 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
     const double depth_step = grid.cell_size / kDepthSteps;
     int32_t prev[3] = {0, 0, 0};
     size_t hint = 0;
-    std::vector<uint32_t> &ray_words = scratch.ray_words, &residual_bits = scratch.residual_bits;
+    std::vector<uint32_t>&ray_words = scratch.ray_words, &residual_bits = scratch.residual_bits;
     std::vector<uint16_t>& tilt_codes = scratch.tilt_codes;
     unshuffle32(ray, 4 * n, &ray_words);
-    if (!residual_lanes(version, residuals, n, &residual_bits, &scratch.values)) return bad("residual column is damaged (its layout, size or lane masks)");
+    if (!residual_lanes(version, residuals, n, &residual_bits, &scratch.values))
+      return bad("residual column is damaged (its layout, size or lane masks)");
     unshuffle16(slopes, 2 * n, &tilt_codes);
     for (size_t i = 0; i < n; ++i) {
       Hypersurfel& h = s[i];
@@ -1041,7 +1137,8 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
       if (mode > 1 || (mode == 1 && !ct)) return bad("bad ray code of sample " + std::to_string(i));
       if (mode == 1) {
         for (int k = 0; k < 3; ++k) {
-          prev[k] = static_cast<int32_t>(static_cast<uint32_t>(prev[k]) + unzigzag32(ray_words[(k + 1) * n + i]));
+          prev[k] = static_cast<int32_t>(static_cast<uint32_t>(prev[k]) +
+                                         unzigzag32(ray_words[(k + 1) * n + i]));
         }
         ray_position(*ct, depth_step, prev, h.position);
       }
@@ -1053,22 +1150,26 @@ Status decode_tile_block(std::string_view bytes, const Grid& grid, const TileKey
         if (std::abs(q) >= kAngleSteps) return bad("bad tilt code of sample " + std::to_string(i));
         float pred[3];
         predict_tangent(sr, which, angle_slope(q, step), pred);
-        for (int k = 0; k < 3; ++k) t[k] = bits_float(float_bits(pred[k]) + unzigzag32(residual_bits[(3 * which + k) * n + i]));
+        for (int k = 0; k < 3; ++k)
+          t[k] =
+              bits_float(float_bits(pred[k]) + unzigzag32(residual_bits[(3 * which + k) * n + i]));
       }
       derive_normal(&h);  // not stored: see hypersurfel.h
     }
   } else if (version >= 3) {  // tangents: prediction from position and camera, plus the residual
     size_t hint = 0;
-    std::vector<uint32_t> &slope_bits = scratch.slope_bits, &residual_bits = scratch.residual_bits;
+    std::vector<uint32_t>&slope_bits = scratch.slope_bits, &residual_bits = scratch.residual_bits;
     unshuffle32(slopes, 2 * n, &slope_bits);
-    if (!residual_lanes(version, residuals, n, &residual_bits, &scratch.values)) return bad("residual column is damaged (its layout, size or lane masks)");
+    if (!residual_lanes(version, residuals, n, &residual_bits, &scratch.values))
+      return bad("residual column is damaged (its layout, size or lane masks)");
     if (sample_major) {
       assemble_lossless(plains, slope_bits, residual_bits, terms, n, s);
       return Status::ok();
     }
     for (size_t i = 0; i < n; ++i) {
       Hypersurfel& h = s[i];
-      lossless_tangents(sample_ray(find_terms(terms, h.camera, &hint), h.position), slope_bits, residual_bits, n, i, &h);
+      lossless_tangents(sample_ray(find_terms(terms, h.camera, &hint), h.position), slope_bits,
+                        residual_bits, n, i, &h);
     }
   } else {
     for (size_t i = 0; i < n; ++i) derive_normal(&s[i]);

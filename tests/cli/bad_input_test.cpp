@@ -1,8 +1,7 @@
 // Bad input through the hv binary: a clear message naming the file and key or line, a
 // non-zero exit, and the store exactly as it was.
-#include <gtest/gtest.h>
-
 #include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -28,9 +27,14 @@ class BadInputTest : public ::testing::Test {
     Capture cap;
     ASSERT_TRUE(synthesise(o, *base_ / "cap", &cap).is_ok());
     const std::string toml = test::read_text(cap.path);
-    test::write_text(*base_ / "cap/a.toml", std::regex_replace(toml, std::regex("frames = \\[0, 5\\]"), "frames = [0, 2]"));
-    test::write_text(*base_ / "cap/b.toml", std::regex_replace(toml, std::regex("frames = \\[0, 5\\]"), "frames = [3, 5]"));
-    const test::RunResult r = test::run_hv("ingest -q " + *base_ / "cap/a.toml" + " " + *base_ / "store");
+    test::write_text(
+        *base_ / "cap/a.toml",
+        std::regex_replace(toml, std::regex("frames = \\[0, 5\\]"), "frames = [0, 2]"));
+    test::write_text(
+        *base_ / "cap/b.toml",
+        std::regex_replace(toml, std::regex("frames = \\[0, 5\\]"), "frames = [3, 5]"));
+    const test::RunResult r =
+        test::run_hv("ingest -q " + *base_ / "cap/a.toml" + " " + *base_ / "store");
     ASSERT_EQ(r.exit_code, 0) << r.output;
     digest_ = new std::string(test::store_digest(*base_ / "store"));
   }
@@ -54,7 +58,8 @@ class BadInputTest : public ::testing::Test {
   void expect_failure(const std::vector<std::string>& needles, int code = 1) {
     const test::RunResult r = test::run_hv("ingest -q " + cap("b.toml") + " " + dir_ / "store");
     EXPECT_EQ(r.exit_code, code) << r.output;
-    for (const std::string& n : needles) EXPECT_NE(r.output.find(n), std::string::npos) << "'" << n << "' not in: " << r.output;
+    for (const std::string& n : needles)
+      EXPECT_NE(r.output.find(n), std::string::npos) << "'" << n << "' not in: " << r.output;
     // libpng prints its own "libpng error:" line straight to stderr; everything else is ours.
     std::string ours;
     for (size_t a = 0, b; a < r.output.size(); a = b + 1) {
@@ -73,7 +78,8 @@ class BadInputTest : public ::testing::Test {
     d[d.size() / 2] = poison;
     auto out = OIIO::ImageOutput::create(file);
     OIIO::ImageSpec spec(w, h, 1, OIIO::TypeDesc::FLOAT);
-    ASSERT_TRUE(out->open(file, spec) && out->write_image(OIIO::TypeDesc::FLOAT, d.data()) && out->close());
+    ASSERT_TRUE(out->open(file, spec) && out->write_image(OIIO::TypeDesc::FLOAT, d.data()) &&
+                out->close());
   }
   static test::ScratchDir* base_;
   static std::string* digest_;
@@ -99,7 +105,8 @@ TEST_F(BadInputTest, MismatchedImageSize) {
 }
 
 TEST_F(BadInputTest, WrongBitDepth) {
-  edit_manifest("depth_encoding = { kind = \"exr-metres\"", "depth_encoding = { kind = \"png16\", scale = 1000.0");
+  edit_manifest("depth_encoding = { kind = \"exr-metres\"",
+                "depth_encoding = { kind = \"png16\", scale = 1000.0");
   edit_manifest("cam0/depth-{frame:04}.exr", "cam0/colour-{frame:04}.png");  // an 8-bit image
   expect_failure({"cam0/colour-0003.png", "16-bit", "wrong bit depth"});
 }
@@ -139,7 +146,8 @@ TEST_F(BadInputTest, SingularIntrinsics) {
 
 TEST_F(BadInputTest, UnknownDepthEncoding) {
   edit_manifest("kind = \"exr-metres\"", "kind = \"exr-millimetres\"");
-  expect_failure({"b.toml:", "unknown depth encoding 'exr-millimetres'", "camera[0].depth_encoding.kind"});
+  expect_failure(
+      {"b.toml:", "unknown depth encoding 'exr-millimetres'", "camera[0].depth_encoding.kind"});
 }
 
 TEST_F(BadInputTest, MisspeltManifestKey) {
@@ -154,7 +162,8 @@ TEST_F(BadInputTest, StoreLockedByAnotherWriter) {
 }
 
 TEST_F(BadInputTest, UnparsableMemoryBudget) {
-  const test::RunResult r = test::run_hv("ingest --mem 12Q " + cap("b.toml") + " " + dir_ / "store");
+  const test::RunResult r =
+      test::run_hv("ingest --mem 12Q " + cap("b.toml") + " " + dir_ / "store");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("--mem"), std::string::npos) << r.output;
   EXPECT_EQ(test::store_digest(dir_ / "store"), *digest_);
@@ -166,7 +175,8 @@ TEST_F(BadInputTest, TwoCamerasOfOneName) {
 }
 
 TEST_F(BadInputTest, NegativeThreads) {
-  const test::RunResult r = test::run_hv("ingest --threads -1 " + cap("b.toml") + " " + dir_ / "store");
+  const test::RunResult r =
+      test::run_hv("ingest --threads -1 " + cap("b.toml") + " " + dir_ / "store");
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("--threads"), std::string::npos) << r.output;
   EXPECT_EQ(test::store_digest(dir_ / "store"), *digest_);
@@ -177,13 +187,17 @@ TEST_F(BadInputTest, NegativeThreads) {
 TEST_F(BadInputTest, CorruptMeshes) {
   for (const auto& [obj, words] : std::vector<std::pair<std::string, std::string>>{
            {"v zz 1 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "m.obj:1: 'zz' is not a number (v line)"},
-           {"v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "m.obj:1: 'nan' is not a finite number (v line)"},
-           {"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n", "m.obj:4: a face needs at least 3 vertices; this one has 2"},
+           {"v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+            "m.obj:1: 'nan' is not a finite number (v line)"},
+           {"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n",
+            "m.obj:4: a face needs at least 3 vertices; this one has 2"},
            {"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n", "m.obj:4: 'x' is not a face vertex"},
            {"v 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "m.obj:1: a 'v' line with 2 numbers"}}) {
     test::write_text(dir_ / "m.obj", obj);
-    test::write_text(dir_ / "j.toml", "[job]\nstore = \"" + dir_ / "store" + "\"\n\n[[step]]\nop = \"composite.mesh\"\n"
-                                      "mesh = \"" + dir_ / "m.obj" + "\"\nspacing = 0.05\n");
+    test::write_text(dir_ / "j.toml", "[job]\nstore = \"" + dir_ / "store" +
+                                          "\"\n\n[[step]]\nop = \"composite.mesh\"\n"
+                                          "mesh = \"" +
+                                          dir_ / "m.obj" + "\"\nspacing = 0.05\n");
     const test::RunResult r = test::run_hv("run -q " + dir_ / "j.toml");
     EXPECT_EQ(r.exit_code, 1) << obj << r.output;
     EXPECT_NE(r.output.find(words), std::string::npos) << obj << r.output;
@@ -193,12 +207,17 @@ TEST_F(BadInputTest, CorruptMeshes) {
 }
 
 TEST_F(BadInputTest, ASelectionsFramesOutsideTheJob) {
-  test::write_text(dir_ / "j.toml", "[job]\nstore = \"" + dir_ / "store" + "\"\n\n[[step]]\nop = \"ops.select\"\n"
-                                    "name = \"a\"\ntool = \"marquee\"\ncamera = \"cam0\"\nrect = [0, 0, 10, 10]\n"
-                                    "frames = [0, 40]\n");
+  test::write_text(
+      dir_ / "j.toml",
+      "[job]\nstore = \"" + dir_ / "store" +
+          "\"\n\n[[step]]\nop = \"ops.select\"\n"
+          "name = \"a\"\ntool = \"marquee\"\ncamera = \"cam0\"\nrect = [0, 0, 10, 10]\n"
+          "frames = [0, 40]\n");
   const test::RunResult r = test::run_hv("run -q " + dir_ / "j.toml");
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("option 'frames': frame 40 is not one of the job's frames 0.."), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("option 'frames': frame 40 is not one of the job's frames 0.."),
+            std::string::npos)
+      << r.output;
   EXPECT_EQ(test::store_digest(dir_ / "store"), *digest_);
 }
 

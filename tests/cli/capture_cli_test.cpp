@@ -27,7 +27,8 @@ TEST(CaptureCli, ImportMsrWritesRelativePathsAndTheCaptureMoves) {
     }
   }
   fs::copy(data + "/calibParams-breakdancers-cam0-cam1.txt", d / "farm/calib.txt");
-  test::RunResult r = test::run_hv("capture import-msr " + d / "farm/calib.txt" + " -o " + d / "farm/bd.toml");
+  test::RunResult r =
+      test::run_hv("capture import-msr " + d / "farm/calib.txt" + " -o " + d / "farm/bd.toml");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::string toml = test::read_text(d / "farm/bd.toml");
   EXPECT_NE(toml.find("colour = \"cam0/color-cam0-f{frame:03}.jpg\""), std::string::npos) << toml;
@@ -39,8 +40,9 @@ TEST(CaptureCli, ImportMsrWritesRelativePathsAndTheCaptureMoves) {
 
 TEST(CaptureCli, BalanceWritesTheManifestAndIngestAppliesIt) {
   test::ScratchDir d("balancecli");
-  test::RunResult r = test::run_hv("synth -q " + d / "cap" +
-                                   " --cameras 3 --width 96 --height 72 --frames 1 --exposure-spread 0.1");
+  test::RunResult r =
+      test::run_hv("synth -q " + d / "cap" +
+                   " --cameras 3 --width 96 --height 72 --frames 1 --exposure-spread 0.1");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::string cap = d / "cap/capture.toml";
   const std::string original = test::read_text(cap);
@@ -56,7 +58,8 @@ TEST(CaptureCli, BalanceWritesTheManifestAndIngestAppliesIt) {
   EXPECT_EQ(test::read_text(cap), original);
   // Into another folder: the image patterns still find the frames.
   fs::create_directories(d / "elsewhere");
-  r = test::run_hv("capture balance " + cap + " -o " + d / "elsewhere/balanced.toml --json " + d / "bal.json");
+  r = test::run_hv("capture balance " + cap + " -o " + d / "elsewhere/balanced.toml --json " +
+                   d / "bal.json");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::string balanced = test::read_text(d / "elsewhere/balanced.toml");
   EXPECT_NE(balanced.find("colour_gain = ["), std::string::npos) << balanced;
@@ -66,7 +69,8 @@ TEST(CaptureCli, BalanceWritesTheManifestAndIngestAppliesIt) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   r = test::run_hv("ingest -q " + cap + " " + d / "plain-store");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_EQ(test::store_hypersurfels(d / "balanced-store"), test::store_hypersurfels(d / "plain-store"));
+  EXPECT_EQ(test::store_hypersurfels(d / "balanced-store"),
+            test::store_hypersurfels(d / "plain-store"));
   EXPECT_NE(test::store_digest(d / "balanced-store"), test::store_digest(d / "plain-store"))
       << "the balance changed no colour";
 }

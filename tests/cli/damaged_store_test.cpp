@@ -17,7 +17,8 @@ namespace fs = std::filesystem;
 
 std::map<std::string, std::string> files_of(const std::string& dir) {
   std::map<std::string, std::string> f;
-  for (const auto& e : fs::directory_iterator(dir)) f[e.path().filename()] = test::read_text(e.path());
+  for (const auto& e : fs::directory_iterator(dir))
+    f[e.path().filename()] = test::read_text(e.path());
   return f;
 }
 
@@ -28,8 +29,8 @@ class DamagedStoreTest : public ::testing::Test {
     const SynthOptions o = test::synth_options(2, 64, 48, 8);
     Capture cap;
     ASSERT_TRUE(synthesise(o, *base_ / "cap", &cap).is_ok());
-    const test::RunResult r =
-        test::run_hv("ingest -q --checkpoint-frames 2 " + *base_ / "cap/capture.toml" + " " + *base_ / "store");
+    const test::RunResult r = test::run_hv("ingest -q --checkpoint-frames 2 " +
+                                           *base_ / "cap/capture.toml" + " " + *base_ / "store");
     ASSERT_EQ(r.exit_code, 0) << r.output;
   }
   static void TearDownTestSuite() { delete base_; }
@@ -75,9 +76,11 @@ TEST_F(DamagedStoreTest, AFlippedRecordLengthIsDamageAndTheResumingWriterDeletes
 
   test::RunResult r = test::run_hv("info " + store_);
   EXPECT_EQ(r.exit_code, 5) << r.output;
-  EXPECT_NE(r.output.find("hv info: error: " + man + ": damaged at offset " + std::to_string(at)), std::string::npos)
+  EXPECT_NE(r.output.find("hv info: error: " + man + ": damaged at offset " + std::to_string(at)),
+            std::string::npos)
       << r.output;
-  r = test::run_hv("ingest -q " + *base_ / "cap/capture.toml" + " " + store_ + " --checkpoint-frames 2 --resume");
+  r = test::run_hv("ingest -q " + *base_ / "cap/capture.toml" + " " + store_ +
+                   " --checkpoint-frames 2 --resume");
   EXPECT_EQ(r.exit_code, 5) << r.output;
   EXPECT_NE(r.output.find("damaged"), std::string::npos) << r.output;
   EXPECT_EQ(files_of(store_), before) << "a writer opened on a damaged store must not touch a file";
@@ -100,7 +103,8 @@ TEST_F(DamagedStoreTest, RepairThenResumeGivesBackTheStore) {
   EXPECT_NE(r.output.find("ok after repair"), std::string::npos) << r.output;
   EXPECT_TRUE(fs::exists(man)) << "the damaged manifest is kept";
   // The ingest's transaction was dropped whole; ingesting again gives the same store.
-  r = test::run_hv("ingest -q --resume --checkpoint-frames 2 " + *base_ / "cap/capture.toml" + " " + store_);
+  r = test::run_hv("ingest -q --resume --checkpoint-frames 2 " + *base_ / "cap/capture.toml" + " " +
+                   store_);
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(test::store_digest(store_), good);
 }
@@ -130,7 +134,8 @@ TEST_F(DamagedStoreTest, AStoreWithoutCurrentIsDamagedAndIngestDoesNotStartOverI
   EXPECT_NE(r.output.find("CURRENT is missing"), std::string::npos) << r.output;
   r = test::run_hv("ingest -q " + *base_ / "cap/capture.toml" + " " + store_);
   EXPECT_EQ(r.exit_code, 5) << r.output;
-  EXPECT_EQ(files_of(store_), before) << "creating a store over a damaged one must not remove its segments";
+  EXPECT_EQ(files_of(store_), before)
+      << "creating a store over a damaged one must not remove its segments";
 }
 
 }  // namespace

@@ -22,7 +22,6 @@
 // test's own caller) and ./scripts/demo.sh (the build, then `hv demo`, which the Demo
 // tests run).
 #include <gtest/gtest.h>
-
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -45,8 +44,8 @@ namespace fs = std::filesystem;
 
 struct Block {
   std::string file;
-  int line = 0;        // of the opening fence
-  std::string info;    // "sh", "toml", "toml capture", ""
+  int line = 0;      // of the opening fence
+  std::string info;  // "sh", "toml", "toml capture", ""
   std::vector<std::string> lines;
 };
 
@@ -119,7 +118,8 @@ class DocsCommands : public ::testing::Test {
     fs::create_symlink(HV_BINARY, dir + "/bin/hv");
     fs::create_directory_symlink(src_ + "/docs", dir + "/docs");
     const std::string msr = test::shared_data() + "/msr_breakdancers_2cam";
-    fs::create_symlink(msr + "/calibParams-breakdancers-cam0-cam1.txt", dir + "/calibParams-breakdancers-cam0-cam1.txt");
+    fs::create_symlink(msr + "/calibParams-breakdancers-cam0-cam1.txt",
+                       dir + "/calibParams-breakdancers-cam0-cam1.txt");
     fs::create_directory_symlink(msr + "/cam0", dir + "/cam0");
     fs::create_directory_symlink(msr + "/cam1", dir + "/cam1");
     return dir;
@@ -127,7 +127,8 @@ class DocsCommands : public ::testing::Test {
 
   test::RunResult shell(const std::string& dir, const std::string& command) {
     const std::string script = dir + "/.cmd.sh";
-    test::write_text(script, "set -e\ncd '" + dir + "'\nexport PATH='" + dir + "/bin':\"$PATH\"\n" + command + "\n");
+    test::write_text(script, "set -e\ncd '" + dir + "'\nexport PATH='" + dir + "/bin':\"$PATH\"\n" +
+                                 command + "\n");
     return test::run_command("bash '" + script + "'");
   }
 
@@ -135,24 +136,33 @@ class DocsCommands : public ::testing::Test {
            const std::vector<std::string>& expected = {}) {
     for (const char* skipped : {"./scripts/test.sh", "./scripts/demo.sh"}) {
       if (command.find(skipped) != std::string::npos) {
-        std::printf("[ skipped  ] %s: %s (test.sh runs this test; demo.sh is the build and hv demo, which the "
-                    "Demo tests run)\n", where.c_str(), skipped);
+        std::printf(
+            "[ skipped  ] %s: %s (test.sh runs this test; demo.sh is the build and hv demo, which "
+            "the "
+            "Demo tests run)\n",
+            where.c_str(), skipped);
         return;
       }
     }
     std::string cmd = command;
-    if (cmd.rfind("hv serve ", 0) == 0 || cmd.rfind("build/hv serve ", 0) == 0) {  // serves until stopped
-      cmd = "log=$(mktemp)\n{ exec " + cmd + "\n} > \"$log\" 2>&1 & pid=$!\n"  // a trailing # comment ends at the newline
-            "for i in $(seq 200); do grep -q 'token=' \"$log\" && break; kill -0 $pid 2>/dev/null || break; sleep 0.1; done\n"
-            "kill -TERM $pid 2>/dev/null || true; rc=0; wait $pid || rc=$?; cat \"$log\"; grep -q 'token=' \"$log\"; exit $rc";
+    if (cmd.rfind("hv serve ", 0) == 0 ||
+        cmd.rfind("build/hv serve ", 0) == 0) {  // serves until stopped
+      cmd = "log=$(mktemp)\n{ exec " + cmd +
+            "\n} > \"$log\" 2>&1 & pid=$!\n"  // a trailing # comment ends at the newline
+            "for i in $(seq 200); do grep -q 'token=' \"$log\" && break; kill -0 $pid 2>/dev/null "
+            "|| break; sleep 0.1; done\n"
+            "kill -TERM $pid 2>/dev/null || true; rc=0; wait $pid || rc=$?; cat \"$log\"; grep -q "
+            "'token=' \"$log\"; exit $rc";
     }
     const test::RunResult r = shell(dir, cmd);
     ++commands_run_;
-    EXPECT_EQ(r.exit_code, 0) << where << ": `" << command << "` failed:\n" << r.output.substr(0, 4000);
+    EXPECT_EQ(r.exit_code, 0) << where << ": `" << command << "` failed:\n"
+                              << r.output.substr(0, 4000);
     const std::string got = shape(r.output);
     for (const std::string& want : expected) {
       EXPECT_NE(got.find(shape(want)), std::string::npos)
-          << where << ": `" << command << "` did not print, digits aside:\n  " << want << "\nit printed:\n"
+          << where << ": `" << command << "` did not print, digits aside:\n  " << want
+          << "\nit printed:\n"
           << r.output.substr(0, 4000);
     }
   }
@@ -175,12 +185,14 @@ class DocsCommands : public ::testing::Test {
       const std::string path = d_ / "job-block.toml";
       test::write_text(path, text);
       Job job;
-      std::map<std::string, std::string> vars;  // those the block uses (hv refuses a --set it does not)
+      std::map<std::string, std::string>
+          vars;  // those the block uses (hv refuses a --set it does not)
       for (const char* v : {"out", "store"}) {
         if (text.find("${" + std::string(v) + "}") != std::string::npos) vars[v] = "doc";
       }
       const Status s = parse_job(path, vars, &job);
-      EXPECT_TRUE(s.is_ok()) << where << ": the job does not parse: " << s.to_string() << "\n" << text;
+      EXPECT_TRUE(s.is_ok()) << where << ": the job does not parse: " << s.to_string() << "\n"
+                             << text;
       return;
     }
     try {
@@ -191,7 +203,8 @@ class DocsCommands : public ::testing::Test {
   }
 
   // Runs a doc's sh blocks and transcripts in its folder, and checks its TOML blocks.
-  void run_doc(const std::string& doc, const std::function<void(const std::string&)>& fixture = nullptr) {
+  void run_doc(const std::string& doc,
+               const std::function<void(const std::string&)>& fixture = nullptr) {
     const std::vector<Block> blocks = blocks_of(src_ + "/" + doc, doc);
     bool runs = false;
     for (const Block& b : blocks) {
@@ -202,7 +215,8 @@ class DocsCommands : public ::testing::Test {
     if (runs && fixture) fixture(dir);
     for (const Block& b : blocks) {
       if (b.info == "sh") {
-        for (const auto& [line, cmd] : commands_of(b)) run(dir, doc + ":" + std::to_string(line), cmd);
+        for (const auto& [line, cmd] : commands_of(b))
+          run(dir, doc + ":" + std::to_string(line), cmd);
       } else if (b.info.rfind("toml", 0) == 0) {
         check_toml(b);
       } else if (b.info.empty()) {
@@ -213,7 +227,8 @@ class DocsCommands : public ::testing::Test {
           for (size_t k = i + 1; k < b.lines.size() && b.lines[k].rfind("$ ", 0) != 0; ++k) {
             if (b.lines[k].find("...") == std::string::npos) expected.push_back(b.lines[k]);
           }
-          run(dir, doc + ":" + std::to_string(b.line + 1 + static_cast<int>(i)), b.lines[i].substr(2), expected);
+          run(dir, doc + ":" + std::to_string(b.line + 1 + static_cast<int>(i)),
+              b.lines[i].substr(2), expected);
         }
       }
     }
@@ -221,13 +236,18 @@ class DocsCommands : public ::testing::Test {
 
   // A small synthetic store at DIR/NAME (2 cameras, 64 x 48, 6 frames).
   void small_store(const std::string& dir, const std::string& name) {
-    ASSERT_EQ(shell(dir, "hv synth -q --cameras 2 --width 64 --height 48 --frames 6 " + name + "-capture && "
-                         "hv ingest -q " + name + "-capture/capture.toml " + name).exit_code, 0);
+    ASSERT_EQ(shell(dir, "hv synth -q --cameras 2 --width 64 --height 48 --frames 6 " + name +
+                             "-capture && "
+                             "hv ingest -q " +
+                             name + "-capture/capture.toml " + name)
+                  .exit_code,
+              0);
   }
 
   std::set<std::string> docs_files() const {
     std::set<std::string> out;
-    for (const auto& e : fs::recursive_directory_iterator(src_ + "/docs")) out.insert(e.path().string());
+    for (const auto& e : fs::recursive_directory_iterator(src_ + "/docs"))
+      out.insert(e.path().string());
     return out;
   }
 };
@@ -239,14 +259,17 @@ TEST_F(DocsCommands, EveryBlockOfReadmeAndDocsRunsOrParses) {
   // clone) made by a job.toml, and a render.toml.
   run_doc("docs/editing.md", [&](const std::string& dir) {
     small_store(dir, "scene.hv");
-    test::write_text(dir + "/job.toml",
-                     "[job]\nstore = \"scene.hv\"\n\n[[step]]\nop = \"ops.select\"\nname = \"fig\"\ntool = \"spheres\"\n"
-                     "radius = 0.45\nspheres = [-1.1, 1.0, -0.6, 0]\n\n[[step]]\nop = \"edit.clone\"\n"
-                     "selection = \"fig\"\nselect_as = \"twin\"\ntime_shift = 2\n");
+    test::write_text(
+        dir + "/job.toml",
+        "[job]\nstore = \"scene.hv\"\n\n[[step]]\nop = \"ops.select\"\nname = \"fig\"\ntool = "
+        "\"spheres\"\n"
+        "radius = 0.45\nspheres = [-1.1, 1.0, -0.6, 0]\n\n[[step]]\nop = \"edit.clone\"\n"
+        "selection = \"fig\"\nselect_as = \"twin\"\ntime_shift = 2\n");
     ASSERT_EQ(shell(dir, "hv run -q job.toml").exit_code, 0);
-    test::write_text(dir + "/render.toml", "[job]\nstore = \"scene.hv\"\n\n[[step]]\nop = \"ops.slice\"\n\n"
-                                           "[[step]]\nop = \"render.splat\"\ncamera = \"cam0\"\n"
-                                           "output = \"renders/f-{frame}\"\n");
+    test::write_text(dir + "/render.toml",
+                     "[job]\nstore = \"scene.hv\"\n\n[[step]]\nop = \"ops.slice\"\n\n"
+                     "[[step]]\nop = \"render.splat\"\ncamera = \"cam0\"\n"
+                     "output = \"renders/f-{frame}\"\n");
   });
   run_doc("docs/farm.md", [&](const std::string& dir) {
     small_store(dir, "shot.hv");
@@ -256,25 +279,40 @@ TEST_F(DocsCommands, EveryBlockOfReadmeAndDocsRunsOrParses) {
     fs::create_directory_symlink(HV_BUILD_DIR, dir + "/build");  // `cmake --install build`
   });
   run_doc("docs/serve.md", [&](const std::string& dir) { small_store(dir, "scene.hv"); });
-  for (const char* doc : {"docs/architecture.md", "docs/cli.md", "docs/compositing.md", "docs/dependencies.md",
-                          "docs/ingest.md", "docs/reliability.md", "docs/rendering.md", "docs/selection.md",
-                          "docs/synth.md", "docs/PERFORMANCE.md", "docs/format/capture.md", "docs/format/job.md",
-                          "docs/format/operators.md", "docs/format/store.md"}) {
+  for (const char* doc :
+       {"docs/architecture.md", "docs/cli.md", "docs/compositing.md", "docs/dependencies.md",
+        "docs/ingest.md", "docs/reliability.md", "docs/rendering.md", "docs/selection.md",
+        "docs/synth.md", "docs/PERFORMANCE.md", "docs/format/capture.md", "docs/format/job.md",
+        "docs/format/operators.md", "docs/format/store.md"}) {
     run_doc(doc);
   }
   // Every doc is covered: a new one must be added above.
-  std::set<std::string> covered = {"README.md", "docs/editing.md", "docs/farm.md", "docs/architecture.md", "docs/cli.md",
-                                   "docs/compositing.md", "docs/dependencies.md", "docs/ingest.md", "docs/serve.md",
-                                   "docs/reliability.md", "docs/rendering.md", "docs/selection.md", "docs/synth.md",
-                                   "docs/PERFORMANCE.md", "docs/format/capture.md", "docs/format/job.md",
-                                   "docs/format/operators.md", "docs/format/store.md"};
+  std::set<std::string> covered = {"README.md",
+                                   "docs/editing.md",
+                                   "docs/farm.md",
+                                   "docs/architecture.md",
+                                   "docs/cli.md",
+                                   "docs/compositing.md",
+                                   "docs/dependencies.md",
+                                   "docs/ingest.md",
+                                   "docs/serve.md",
+                                   "docs/reliability.md",
+                                   "docs/rendering.md",
+                                   "docs/selection.md",
+                                   "docs/synth.md",
+                                   "docs/PERFORMANCE.md",
+                                   "docs/format/capture.md",
+                                   "docs/format/job.md",
+                                   "docs/format/operators.md",
+                                   "docs/format/store.md"};
   for (const auto& e : fs::recursive_directory_iterator(src_ + "/docs")) {
     if (e.path().extension() != ".md") continue;
     const std::string rel = fs::relative(e.path(), src_).string();
     EXPECT_TRUE(covered.count(rel)) << rel << " is not run by this test";
   }
   EXPECT_EQ(docs_files(), before) << "a documented command wrote into docs/";
-  std::printf("[ figures  ] %d documented commands run, %d TOML blocks parsed\n", commands_run_, blocks_parsed_);
+  std::printf("[ figures  ] %d documented commands run, %d TOML blocks parsed\n", commands_run_,
+              blocks_parsed_);
   EXPECT_GE(commands_run_, 25);
 }
 
@@ -295,7 +333,8 @@ TEST_F(DocsCommands, TheExampleJobsParseAndTheirHeadersRun) {
     std::map<std::string, std::string> vars;
     const std::string text = test::read_text(e.path().string());
     for (const char* v : {"store", "room", "props", "out"}) {
-      if (text.find("${" + std::string(v) + "}") != std::string::npos) vars[v] = std::string(v) + ".hv";
+      if (text.find("${" + std::string(v) + "}") != std::string::npos)
+        vars[v] = std::string(v) + ".hv";
     }
     const Status s = parse_job(e.path().string(), vars, &job);
     EXPECT_TRUE(s.is_ok()) << name << ": " << s.to_string();
@@ -305,7 +344,8 @@ TEST_F(DocsCommands, TheExampleJobsParseAndTheirHeadersRun) {
     int at = 0;
     for (int n = 1; std::getline(in, line); ++n) {
       if (line.rfind("#   ", 0) != 0) {
-        if (!cur.empty()) ADD_FAILURE() << name << ":" << at << ": a continued command runs off its comment";
+        if (!cur.empty())
+          ADD_FAILURE() << name << ":" << at << ": a continued command runs off its comment";
         cur.clear();
         continue;
       }

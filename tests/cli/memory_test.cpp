@@ -4,9 +4,8 @@
 // the peak RSS of the same command on one tiny frame.
 #include <gtest/gtest.h>
 
-#include <nlohmann/json.hpp>
-
 #include <cmath>
+#include <nlohmann/json.hpp>
 
 #include "ingest/synth/synth.h"
 #include "tests/support/test_support.h"
@@ -20,8 +19,8 @@ uint64_t peak_of(const std::string& summary) {
 
 // Synthetic footage of 2 cameras at `dir`/`name`, and a 64x48 copy of it over
 // `tiny_frames` frames at `dir`/`name`-tiny (the fixed overhead's run).
-void synthesise_pair(const std::string& dir, int width, int height, int frames, int tiny_frames, Capture* cap,
-                     Capture* tiny) {
+void synthesise_pair(const std::string& dir, int width, int height, int frames, int tiny_frames,
+                     Capture* cap, Capture* tiny) {
   SynthOptions o;
   o.cameras = 2;
   o.width = width;
@@ -40,22 +39,26 @@ TEST(Memory, IngestAndRenderOfAStoreTenTimesTheBudgetStayUnderIt) {
   // About 21 stored bytes a sample: 180 frames of 2 x 320 x 240 make ~560 MB.
   ASSERT_NO_FATAL_FAILURE(synthesise_pair(d.path(), 320, 240, 180, 1, &cap, &tcap));
 
-  test::RunResult r = test::run_hv("ingest -q --summary " + d / "tiny.json" + " " + tcap.path + " " + d / "t");
+  test::RunResult r =
+      test::run_hv("ingest -q --summary " + d / "tiny.json" + " " + tcap.path + " " + d / "t");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const uint64_t overhead = peak_of(d / "tiny.json");
 
   const uint64_t mem = 48ull << 20;
-  r = test::run_hv("ingest -q --mem 48M --summary " + d / "big.json" + " " + cap.path + " " + d / "s");
+  r = test::run_hv("ingest -q --mem 48M --summary " + d / "big.json" + " " + cap.path + " " +
+                   d / "s");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto j = nlohmann::json::parse(test::read_text(d / "big.json"));
   const uint64_t peak = j.at("peak_rss_bytes").get<uint64_t>();
   const uint64_t on_disk = j.at("store").at("bytes_on_disk").get<uint64_t>();
   const uint64_t raw = j.at("surfels_written").get<uint64_t>() * sizeof(Hypersurfel);
-  std::printf("[ figures  ] --mem %llu MiB: peak RSS %.1f MiB = fixed %.1f MiB + %.1f MiB; store %.1f MiB on disk "
-              "(%.1f MiB decoded), %d frame(s) in flight\n",
-              static_cast<unsigned long long>(mem >> 20), peak / 1048576.0, overhead / 1048576.0,
-              (peak - std::min(peak, overhead)) / 1048576.0, on_disk / 1048576.0, raw / 1048576.0,
-              j.at("frames_in_flight").get<int>());
+  std::printf(
+      "[ figures  ] --mem %llu MiB: peak RSS %.1f MiB = fixed %.1f MiB + %.1f MiB; store %.1f MiB "
+      "on disk "
+      "(%.1f MiB decoded), %d frame(s) in flight\n",
+      static_cast<unsigned long long>(mem >> 20), peak / 1048576.0, overhead / 1048576.0,
+      (peak - std::min(peak, overhead)) / 1048576.0, on_disk / 1048576.0, raw / 1048576.0,
+      j.at("frames_in_flight").get<int>());
   EXPECT_GE(on_disk, 10 * mem) << "the data must be many times the budget";
   EXPECT_LE(peak, overhead + mem);
 
@@ -66,7 +69,8 @@ TEST(Memory, IngestAndRenderOfAStoreTenTimesTheBudgetStayUnderIt) {
   // (docs/PERFORMANCE.md, "Memory").
   const uint64_t render_mem = 56ull << 20;
   auto render_job = [&](const std::string& store, const std::string& out) {
-    return "[job]\nstore = \"" + store + "\"\n\n[[step]]\nop = \"ops.slice\"\nkind = \"time\"\n\n[[step]]\n" +
+    return "[job]\nstore = \"" + store +
+           "\"\n\n[[step]]\nop = \"ops.slice\"\nkind = \"time\"\n\n[[step]]\n" +
            "op = \"render.splat\"\ncamera = \"cam0\"\nexr = false\noutput = \"" + out + "\"\n";
   };
   test::write_text(d / "tiny-render.toml", render_job(d / "t", d / "tiny-frames"));
@@ -78,14 +82,18 @@ TEST(Memory, IngestAndRenderOfAStoreTenTimesTheBudgetStayUnderIt) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto rj = nlohmann::json::parse(test::read_text(d / "render.json"));
   const uint64_t render_peak = rj.at("peak_rss_bytes").get<uint64_t>();
-  const auto& splat = rj.at("steps").back();  // the slice is the render's, not a step of its own in the report
+  const auto& splat =
+      rj.at("steps").back();  // the slice is the render's, not a step of its own in the report
   ASSERT_EQ(splat.at("op").get<std::string>(), "render.splat");
-  std::printf("[ figures  ] render of every frame under --mem 56 MiB: %d frames in %.1f s, %llu samples, peak RSS "
-              "%.1f MiB = fixed %.1f MiB + %.1f MiB, %d unit(s) in flight\n",
-              splat.at("units").get<int>(), splat.at("seconds").get<double>(),
-              static_cast<unsigned long long>(splat.at("samples").get<uint64_t>()), render_peak / 1048576.0,
-              render_overhead / 1048576.0, (render_peak - std::min(render_peak, render_overhead)) / 1048576.0,
-              rj.at("units_in_flight").get<int>());
+  std::printf(
+      "[ figures  ] render of every frame under --mem 56 MiB: %d frames in %.1f s, %llu samples, "
+      "peak RSS "
+      "%.1f MiB = fixed %.1f MiB + %.1f MiB, %d unit(s) in flight\n",
+      splat.at("units").get<int>(), splat.at("seconds").get<double>(),
+      static_cast<unsigned long long>(splat.at("samples").get<uint64_t>()), render_peak / 1048576.0,
+      render_overhead / 1048576.0,
+      (render_peak - std::min(render_peak, render_overhead)) / 1048576.0,
+      rj.at("units_in_flight").get<int>());
   EXPECT_EQ(splat.at("units").get<int>(), 180);
   EXPECT_EQ(splat.at("outputs").get<int>(), 180);
   EXPECT_GE(on_disk, 10 * render_mem) << "the data must be many times the budget";
@@ -100,12 +108,16 @@ TEST(Memory, IngestAndRenderOfAStoreTenTimesTheBudgetStayUnderIt) {
 std::string graphcut_job(const std::string& store, int frames, double fps, double radius) {
   auto x = [&](int f) { return std::to_string(-1.1 + 0.55 * f / fps); };
   const int last = frames - 1, mid = frames / 2;
-  return "[job]\nstore = \"" + store + "\"\n\n[[step]]\nop = \"ops.select.graphcut\"\nname = \"figure\"\n" +
-         "roi = [" + std::to_string(-1.1 - 0.5) + ", -0.1, -1.2, " + std::to_string(-1.1 + 0.55 * last / fps + 0.5) +
-         ", 2.0, 0.0]\nobject = [" + x(0) + ", 1.25, -0.6, 0, " + x(0) + ", 0.7, -0.6, 0, " + x(last) + ", 1.25, " +
-         std::to_string(-0.6 + 0.15 * std::sin(0.7 * last / fps)) + ", " + std::to_string(last) + "]\n" +
-         "background = [" + std::to_string(-1.1 + 0.55 * mid / fps + 0.5) + ", 0.0, -0.6, " + std::to_string(mid) + ", " +
-         std::to_string(-1.1 + 0.55 * mid / fps - 0.5) + ", 0.0, -0.3, " + std::to_string(mid) + "]\nradius = " + std::to_string(radius) + "\ngrid_arcs = false\n";
+  return "[job]\nstore = \"" + store +
+         "\"\n\n[[step]]\nop = \"ops.select.graphcut\"\nname = \"figure\"\n" + "roi = [" +
+         std::to_string(-1.1 - 0.5) + ", -0.1, -1.2, " +
+         std::to_string(-1.1 + 0.55 * last / fps + 0.5) + ", 2.0, 0.0]\nobject = [" + x(0) +
+         ", 1.25, -0.6, 0, " + x(0) + ", 0.7, -0.6, 0, " + x(last) + ", 1.25, " +
+         std::to_string(-0.6 + 0.15 * std::sin(0.7 * last / fps)) + ", " + std::to_string(last) +
+         "]\n" + "background = [" + std::to_string(-1.1 + 0.55 * mid / fps + 0.5) +
+         ", 0.0, -0.6, " + std::to_string(mid) + ", " +
+         std::to_string(-1.1 + 0.55 * mid / fps - 0.5) + ", 0.0, -0.3, " + std::to_string(mid) +
+         "]\nradius = " + std::to_string(radius) + "\ngrid_arcs = false\n";
 }
 
 TEST(Memory, GraphCutLargerThanTheBudgetRunsInWindowsUnderIt) {
@@ -113,7 +125,8 @@ TEST(Memory, GraphCutLargerThanTheBudgetRunsInWindowsUnderIt) {
   const int frames = 48, tiny_frames = 2;
   Capture cap, tcap;
   ASSERT_NO_FATAL_FAILURE(synthesise_pair(d.path(), 160, 120, frames, tiny_frames, &cap, &tcap));
-  for (const auto& [c, s] : {std::pair<std::string, std::string>{cap.path, "s"}, {tcap.path, "t"}}) {
+  for (const auto& [c, s] :
+       {std::pair<std::string, std::string>{cap.path, "s"}, {tcap.path, "t"}}) {
     test::RunResult r = test::run_hv("ingest -q " + c + " " + d / s);
     ASSERT_EQ(r.exit_code, 0) << r.output;
   }
@@ -134,15 +147,20 @@ TEST(Memory, GraphCutLargerThanTheBudgetRunsInWindowsUnderIt) {
   const uint64_t peak = windowed.at("peak_rss_bytes").get<uint64_t>();
   const auto& sw = whole.at("steps").at(0);
   const auto& sn = windowed.at("steps").at(0);
-  const double n_whole = sw.at("samples").get<double>(), n_windowed = sn.at("samples").get<double>();
-  std::printf("[ figures  ] graph cut over %d frames: one window, peak RSS %.1f MiB, %.0f selected, %.1f s; "
-              "--mem 64 MiB: %d windows, peak RSS %.1f MiB = fixed %.1f MiB + %.1f MiB, %.0f selected, %.1f s\n",
-              frames, peak_whole / 1048576.0, n_whole, sw.at("seconds").get<double>(), sn.at("details").at("windows").get<int>(),
-              peak / 1048576.0, overhead / 1048576.0, (peak - std::min(peak, overhead)) / 1048576.0, n_windowed,
-              sn.at("seconds").get<double>());
+  const double n_whole = sw.at("samples").get<double>(),
+               n_windowed = sn.at("samples").get<double>();
+  std::printf(
+      "[ figures  ] graph cut over %d frames: one window, peak RSS %.1f MiB, %.0f selected, %.1f "
+      "s; "
+      "--mem 64 MiB: %d windows, peak RSS %.1f MiB = fixed %.1f MiB + %.1f MiB, %.0f selected, "
+      "%.1f s\n",
+      frames, peak_whole / 1048576.0, n_whole, sw.at("seconds").get<double>(),
+      sn.at("details").at("windows").get<int>(), peak / 1048576.0, overhead / 1048576.0,
+      (peak - std::min(peak, overhead)) / 1048576.0, n_windowed, sn.at("seconds").get<double>());
   EXPECT_EQ(sw.at("details").at("windows").get<int>(), 1);
   EXPECT_GT(sn.at("details").at("windows").get<int>(), 2);
-  EXPECT_GT(peak_whole, overhead + mem) << "the whole graph must not fit the budget, or the test proves nothing";
+  EXPECT_GT(peak_whole, overhead + mem)
+      << "the whole graph must not fit the budget, or the test proves nothing";
   EXPECT_LE(peak, overhead + mem);
   EXPECT_NEAR(n_windowed, n_whole, 0.01 * n_whole);
   // Without -q the step reports its parts: the frames read, then window by window the
@@ -152,12 +170,14 @@ TEST(Memory, GraphCutLargerThanTheBudgetRunsInWindowsUnderIt) {
   const std::string step = "step 1 (ops.select.graphcut): ";
   EXPECT_NE(r.output.find(step + "reading: 48/48 (100%) frames"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find(step + "cutting: 48/48 (100%) frames"), std::string::npos) << r.output;
-  EXPECT_LT(r.output.find(step + "reading: done 48 frames"), r.output.find(step + "cutting: ")) << r.output;
+  EXPECT_LT(r.output.find(step + "reading: done 48 frames"), r.output.find(step + "cutting: "))
+      << r.output;
   int partial = 0;  // lines part-way through the cut, with an estimate
-  for (size_t at = r.output.find(step + "cutting: "); at != std::string::npos; at = r.output.find(step + "cutting: ", at + 1)) {
+  for (size_t at = r.output.find(step + "cutting: "); at != std::string::npos;
+       at = r.output.find(step + "cutting: ", at + 1)) {
     const std::string line = r.output.substr(at, r.output.find('\n', at) - at);
-    partial += line.find("/48 (100%)") == std::string::npos && line.find("done") == std::string::npos &&
-               line.find(", ETA ") != std::string::npos;
+    partial += line.find("/48 (100%)") == std::string::npos &&
+               line.find("done") == std::string::npos && line.find(", ETA ") != std::string::npos;
   }
   EXPECT_GE(partial, 2) << "a windowed cut reports frames as its windows commit them: " << r.output;
 }

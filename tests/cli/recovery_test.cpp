@@ -7,10 +7,9 @@
 // segments aside so the job can be rerun; an empty folder is "no store", not damage.
 #include <gtest/gtest.h>
 
-#include <nlohmann/json.hpp>
-
 #include <filesystem>
 #include <map>
+#include <nlohmann/json.hpp>
 
 #include "ingest/synth/synth.h"
 #include "store/src/manifest_log.h"
@@ -39,21 +38,24 @@ class RecoveryTest : public ::testing::Test {
     const SynthOptions o = test::synth_options(2, 64, 48, 6);
     Capture cap;
     ASSERT_TRUE(synthesise(o, *base_ / "cap", &cap).is_ok());
-    test::RunResult r =
-        test::run_hv("ingest -q --checkpoint-frames 2 " + *base_ / "cap/capture.toml" + " " + *base_ / "store");
+    test::RunResult r = test::run_hv("ingest -q --checkpoint-frames 2 " +
+                                     *base_ / "cap/capture.toml" + " " + *base_ / "store");
     ASSERT_EQ(r.exit_code, 0) << r.output;
     ingest_digest_ = new std::string(test::store_digest(*base_ / "store"));
     test::write_text(*base_ / "job.toml", job_text(*base_ / "store"));
     r = test::run_hv("run -q " + *base_ / "job.toml");
     ASSERT_EQ(r.exit_code, 0) << r.output;
-    for (uint64_t v = 1; v <= 3; ++v) version_digests_[v] = test::store_digest(*base_ / "store", Env::posix(), v);
+    for (uint64_t v = 1; v <= 3; ++v)
+      version_digests_[v] = test::store_digest(*base_ / "store", Env::posix(), v);
   }
   static void TearDownTestSuite() { delete base_; }
   // A select of everything at every frame (every block rewritten: the ingest's blocks
   // are then read by version 1 alone), then a clone of it.
   static std::string job_text(const std::string& store) {
-    return "[job]\nstore = \"" + store + "\"\n\n[[step]]\nop = \"ops.select\"\nname = \"all\"\ntool = \"spheres\"\n"
-           "radius = 100\nspheres = [0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 2, 0, 0, 0, 3, 0, 0, 0, 4, 0, 0, 0, 5]\n\n[[step]]\nop = \"edit.clone\"\nselection = \"all\"\n"
+    return "[job]\nstore = \"" + store +
+           "\"\n\n[[step]]\nop = \"ops.select\"\nname = \"all\"\ntool = \"spheres\"\n"
+           "radius = 100\nspheres = [0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 2, 0, 0, 0, 3, 0, 0, 0, 4, "
+           "0, 0, 0, 5]\n\n[[step]]\nop = \"edit.clone\"\nselection = \"all\"\n"
            "select_as = \"twin\"\ntranslate = [0, 0, 2]\n";
   }
   void SetUp() override {
@@ -67,7 +69,8 @@ class RecoveryTest : public ::testing::Test {
     return "";
   }
   // The offset of the first record of `type` (and of transaction `txn` if >= 0).
-  size_t record_at(const std::string& data, const std::string& type, int64_t txn = -1, size_t* size = nullptr) {
+  size_t record_at(const std::string& data, const std::string& type, int64_t txn = -1,
+                   size_t* size = nullptr) {
     ManifestScan scan;
     EXPECT_TRUE(scan_manifest("m", data, &scan).is_ok());
     for (const ManifestRecord& r : scan.records) {
@@ -105,15 +108,18 @@ TEST_F(RecoveryTest, RepairDropsEveryTransactionAfterADroppedOneAndReingestGives
   EXPECT_NE(r.output.find("committed, but damage fell inside it"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("('select', "), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("('edit', "), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("which was dropped, so it may read or replace what that one wrote"), std::string::npos)
+  EXPECT_NE(r.output.find("which was dropped, so it may read or replace what that one wrote"),
+            std::string::npos)
       << r.output;
   // Nothing of the select or clone survives to be counted twice after a re-ingest.
   r = test::run_hv("log --json " + store_);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(json::parse(r.output).size(), 0u) << r.output;
-  r = test::run_hv("ingest -q --checkpoint-frames 2 " + *base_ / "cap/capture.toml" + " " + store_ + " --resume");
+  r = test::run_hv("ingest -q --checkpoint-frames 2 " + *base_ / "cap/capture.toml" + " " + store_ +
+                   " --resume");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_EQ(test::store_digest(store_), *ingest_digest_) << "repair + re-ingest is the ingest, bit for bit";
+  EXPECT_EQ(test::store_digest(store_), *ingest_digest_)
+      << "repair + re-ingest is the ingest, bit for bit";
   // And the job reruns to the same three versions.
   r = test::run_hv("run -q " + dir_ / "job.toml");
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -126,13 +132,15 @@ TEST_F(RecoveryTest, RepairAfterADamagedCurrentKeepsEveryVersion) {
   EXPECT_EQ(r.exit_code, 5) << r.output;
   r = test::run_hv("check --repair " + store_);
   EXPECT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_EQ(r.output.find("dropped:"), std::string::npos) << "nothing needed dropping: " << r.output;
+  EXPECT_EQ(r.output.find("dropped:"), std::string::npos)
+      << "nothing needed dropping: " << r.output;
   r = test::run_hv("log --json " + store_);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const json log = json::parse(r.output);
   ASSERT_EQ(log.size(), 3u) << r.output;
   for (const json& v : log) EXPECT_TRUE(v.at("readable").get<bool>()) << v.dump();
-  for (uint64_t v = 1; v <= 3; ++v) EXPECT_EQ(test::store_digest(store_, Env::posix(), v), version_digests_[v]) << v;
+  for (uint64_t v = 1; v <= 3; ++v)
+    EXPECT_EQ(test::store_digest(store_, Env::posix(), v), version_digests_[v]) << v;
 }
 
 TEST_F(RecoveryTest, CheckReadsTheBlocksOnlyAnEarlierVersionUses) {
@@ -161,7 +169,8 @@ TEST_F(RecoveryTest, CheckReadsTheBlocksOnlyAnEarlierVersionUses) {
   EXPECT_EQ(r.exit_code, 5) << r.output;
   EXPECT_NE(r.output.find(seg), std::string::npos) << r.output;
   r = test::run_hv("check --json " + store_);
-  EXPECT_EQ(json::parse(r.output.substr(r.output.find('{'))).at("versions_checked").get<int>(), 3) << r.output;
+  EXPECT_EQ(json::parse(r.output.substr(r.output.find('{'))).at("versions_checked").get<int>(), 3)
+      << r.output;
 }
 
 TEST_F(RecoveryTest, AManifestThatLostWholeCommitsIsDamageAndRepairSetsTheirSegmentsAside) {
@@ -181,7 +190,8 @@ TEST_F(RecoveryTest, AManifestThatLostWholeCommitsIsDamageAndRepairSetsTheirSegm
   const auto before = files_of(store_);
   test::RunResult r = test::run_hv("info " + store_);
   EXPECT_EQ(r.exit_code, 5) << r.output;
-  EXPECT_NE(r.output.find("never saw begin: whole records after version 2 are missing from the manifest (lost commits)"),
+  EXPECT_NE(r.output.find("never saw begin: whole records after version 2 are missing from the "
+                          "manifest (lost commits)"),
             std::string::npos)
       << r.output;
   r = test::run_hv("run -q " + dir_ / "job.toml");
@@ -191,7 +201,9 @@ TEST_F(RecoveryTest, AManifestThatLostWholeCommitsIsDamageAndRepairSetsTheirSegm
   EXPECT_EQ(r.exit_code, 5) << r.output;
   r = test::run_hv("check --repair " + store_);
   EXPECT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("its records are missing from the manifest (after version 2)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("its records are missing from the manifest (after version 2)"),
+            std::string::npos)
+      << r.output;
   for (const auto& [name, bytes] : before) {
     if (name.size() > 6 && name.substr(name.size() - 6) == ".hvseg") {
       EXPECT_TRUE(fs::exists(store_ + "/" + name)) << "repair removed " << name;
@@ -217,7 +229,8 @@ TEST_F(RecoveryTest, ACutInsideTheLastRecordIsATornTailNotDamage) {
   test::write_text(man, data.substr(0, last.offset + 8 + last.payload.size() / 2));
   test::RunResult r = test::run_hv("info --json " + store_);
   EXPECT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_EQ(test::store_digest(store_), version_digests_[2]) << "the clone's commit was torn: version 2";
+  EXPECT_EQ(test::store_digest(store_), version_digests_[2])
+      << "the clone's commit was torn: version 2";
 }
 
 TEST_F(RecoveryTest, AReaderWhoseVersionIsCompactedAwayIsToldSoNotCalledDamaged) {
@@ -232,7 +245,8 @@ TEST_F(RecoveryTest, AReaderWhoseVersionIsCompactedAwayIsToldSoNotCalledDamaged)
     if (!failed.is_ok()) break;
   }
   EXPECT_TRUE(failed.is_busy()) << failed.to_string();
-  EXPECT_NE(failed.message().find("another hv rewrote the store while this one read version 1"), std::string::npos)
+  EXPECT_NE(failed.message().find("another hv rewrote the store while this one read version 1"),
+            std::string::npos)
       << failed.message();
 }
 

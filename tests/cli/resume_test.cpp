@@ -25,7 +25,8 @@ long checkpointed(const std::string& store) {
 
 // Runs `hv args...` and kills it with SIGKILL once `store` has at least `frames` frames
 // checkpointed; returns the frames checkpointed when it died (-1 if it finished first).
-long kill_when_checkpointed(const std::vector<std::string>& args, const std::string& store, long frames) {
+long kill_when_checkpointed(const std::vector<std::string>& args, const std::string& store,
+                            long frames) {
   const pid_t pid = test::spawn_hv(args);
   if (pid <= 0) return -1;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
@@ -50,7 +51,8 @@ TEST(Resume, KillNineThenResumeIsBitIdenticalToAnUninterruptedIngest) {
 
   // Single-threaded with frequent checkpoints so that the kill lands mid-sequence.
   const long at_kill = kill_when_checkpointed(
-      {"ingest", "-q", "--threads", "1", "--checkpoint-frames", "4", cap.path, d / "killed"}, d / "killed", 8);
+      {"ingest", "-q", "--threads", "1", "--checkpoint-frames", "4", cap.path, d / "killed"},
+      d / "killed", 8);
   ASSERT_GE(at_kill, 8) << "the ingest finished before it could be killed, or was killed early";
   std::printf("[ figures  ] killed with %ld of 40 frames checkpointed\n", at_kill);
   EXPECT_LT(at_kill, 40);
@@ -62,9 +64,11 @@ TEST(Resume, KillNineThenResumeIsBitIdenticalToAnUninterruptedIngest) {
 
   // The same manifest by another spelling of its path is the same capture.
   const std::string respelt = d / "cap/../cap/./capture.toml";
-  r = test::run_hv("ingest --resume --threads 2 --summary " + d / "sum.json" + " " + respelt + " " + d / "killed");
+  r = test::run_hv("ingest --resume --threads 2 --summary " + d / "sum.json" + " " + respelt + " " +
+                   d / "killed");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(test::read_text(d / "sum.json").find("\"frames_resumed\": " + std::to_string(at_kill)), std::string::npos);
+  EXPECT_NE(test::read_text(d / "sum.json").find("\"frames_resumed\": " + std::to_string(at_kill)),
+            std::string::npos);
   EXPECT_EQ(test::store_digest(d / "killed"), clean);
 
   // Killed before the store existed, or before the ingest's transaction began: --resume
@@ -101,21 +105,26 @@ TEST(Resume, LossyClampedIngestIsTheSameAtAnyThreadCountAndAfterAKill) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::string two = test::store_digest(d / "two");
   EXPECT_EQ(test::store_digest(d / "one"), two);
-  const long at_kill = kill_when_checkpointed({"ingest", "-q", "--threads", "1", "--checkpoint-frames", "4", "--codec",
-                                               "lossy", "--grazing", "clamp", cap.path, d / "killed"},
-                                              d / "killed", 8);
+  const long at_kill =
+      kill_when_checkpointed({"ingest", "-q", "--threads", "1", "--checkpoint-frames", "4",
+                              "--codec", "lossy", "--grazing", "clamp", cap.path, d / "killed"},
+                             d / "killed", 8);
   ASSERT_GE(at_kill, 8) << "the ingest finished before it could be killed, or was killed early";
   EXPECT_LT(at_kill, 40);
   // The resume names the same options: the store's codec is its own, the grazing mode
   // is part of the capture's fingerprint.
-  r = test::run_hv("ingest -q --resume --threads 2 --grazing drop " + cap.path + " " + d / "killed");
+  r = test::run_hv("ingest -q --resume --threads 2 --grazing drop " + cap.path + " " +
+                   d / "killed");
   EXPECT_NE(r.exit_code, 0) << "a resume with other ingest options must be refused: " << r.output;
   EXPECT_NE(r.output.find("other options"), std::string::npos) << r.output;
   r = test::run_hv("ingest -q --resume --threads 2 " + opts + cap.path + " " + d / "killed");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(test::store_digest(d / "killed"), two);
-  std::printf("[ figures  ] lossy, clamped: killed with %ld of 40 frames checkpointed; resumed, one and two threads: "
-              "the same store\n", at_kill);
+  std::printf(
+      "[ figures  ] lossy, clamped: killed with %ld of 40 frames checkpointed; resumed, one and "
+      "two threads: "
+      "the same store\n",
+      at_kill);
 }
 
 }  // namespace

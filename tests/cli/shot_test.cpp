@@ -11,8 +11,8 @@
 
 #include "ingest/synth/props.h"
 #include "ops/edit.h"
-#include "ops/select.h"
 #include "ops/media.h"
+#include "ops/select.h"
 #include "tests/support/synth_store.h"
 #include "tests/support/test_support.h"
 
@@ -41,23 +41,27 @@ TEST(Shot, TheCompositingShotRunsAndShowsWhatItComposes) {
   o.scene = SynthScene::kLounge;
   test::SynthStore lounge(o);
   const std::string examples = std::string(HV_SOURCE_DIR) + "/docs/examples";
-  test::RunResult r = test::run_hv("run -q " + examples + "/select-figure.toml --set store=" + room.store +
-                                   " --journal " + d / "select.journal");
+  test::RunResult r =
+      test::run_hv("run -q " + examples + "/select-figure.toml --set store=" + room.store +
+                   " --journal " + d / "select.journal");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   SynthProps props;
   ASSERT_TRUE(write_synth_props(d / "props", &props).is_ok());
-  r = test::run_hv("run -q " + examples + "/fig10-12.toml --set room=" + room.store + " --set store=" + lounge.store +
-                   " --set props=" + d / "props" + " --set out=" + d / "out" + " --journal " + d / "shot.journal");
+  r = test::run_hv("run -q " + examples + "/fig10-12.toml --set room=" + room.store +
+                   " --set store=" + lounge.store + " --set props=" + d / "props" +
+                   " --set out=" + d / "out" + " --journal " + d / "shot.journal");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   // hv log: the paste, the clone and the two media steps, in order.
   r = test::run_hv("log --json " + lounge.store);
   const auto log = nlohmann::json::parse(r.output);
   std::vector<std::string> ops;
   for (const auto& v : log) {
-    if (v.at("note").is_object() && v.at("note").contains("op")) ops.push_back(v.at("note").value("op", ""));
+    if (v.at("note").is_object() && v.at("note").contains("op"))
+      ops.push_back(v.at("note").value("op", ""));
   }
-  EXPECT_EQ(ops, (std::vector<std::string>{"ops.select.graphcut", "edit.paste", "edit.clone", "composite.image",
-                                            "composite.video", "composite.mesh", "edit.transform", "edit.delete"}));
+  EXPECT_EQ(ops, (std::vector<std::string>{"ops.select.graphcut", "edit.paste", "edit.clone",
+                                           "composite.image", "composite.video", "composite.mesh",
+                                           "edit.transform", "edit.delete"}));
   // Every frame, as EXR and PNG; the middle one shows the actor (label 5), the poster
   // and the screen (their own labels, from kMediaLabelBase), and shadows.
   for (int f = 0; f < 8; ++f) {
@@ -84,12 +88,15 @@ TEST(Shot, TheCompositingShotRunsAndShowsWhatItComposes) {
   // The teapot is the last object inserted: the largest media label.
   ASSERT_EQ(media_labels.size(), 3u) << "the poster, the screen and the teapot";
   const uint32_t teapot = media_labels.rbegin()->first;
-  std::printf("shot frame 4: %d actor pixels, %d media pixels, %d teapot pixels, %d ball pixels, %d shadowed\n", actor,
-              media, media_labels[teapot], ball, shaded);
+  std::printf(
+      "shot frame 4: %d actor pixels, %d media pixels, %d teapot pixels, %d ball pixels, %d "
+      "shadowed\n",
+      actor, media, media_labels[teapot], ball, shaded);
   EXPECT_GT(actor, 500) << "the pasted figure and its clone";
   EXPECT_GT(media, 500);
   EXPECT_GT(media_labels[teapot], 100);
-  EXPECT_LE(ball, media_labels[teapot] / 50) << "the ball is cut out (a few boundary samples at most)";
+  EXPECT_LE(ball, media_labels[teapot] / 50)
+      << "the ball is cut out (a few boundary samples at most)";
   EXPECT_GT(shaded, 100) << "the inserted objects' shadows on the lounge floor";
   // Its texture shows: blue bands and dots on white porcelain (linear blue channel).
   int blue = 0, white = 0;
@@ -111,7 +118,9 @@ TEST(Shot, TheCompositingShotRunsAndShowsWhatItComposes) {
   std::unique_ptr<Store> st;
   ASSERT_TRUE(Store::open(Env::posix(), lounge.store, OpenMode::kReadOnly, 1 << 24, &st).is_ok());
   std::unique_ptr<Store> before_delete;
-  ASSERT_TRUE(Store::open_version(Env::posix(), lounge.store, st->summary().viewing - 1, 1 << 24, &before_delete).is_ok());
+  ASSERT_TRUE(Store::open_version(Env::posix(), lounge.store, st->summary().viewing - 1, 1 << 24,
+                                  &before_delete)
+                  .is_ok());
   std::map<int64_t, Eigen::Vector3d> ball_path;
   ASSERT_TRUE(selection_centroids(*before_delete, "ball", &ball_path).is_ok());
   ASSERT_EQ(ball_path.size(), 8u);
@@ -122,7 +131,9 @@ TEST(Shot, TheCompositingShotRunsAndShowsWhatItComposes) {
     TileCache::Handle h;
     ASSERT_TRUE(st->read_tile(k, &h).is_ok());
     for (const Hypersurfel& x : h.tile().surfels) {
-      if (x.selection & mask) samples[st->options().grid.frame_of_time(x.t)].emplace_back(x.position[0], x.position[1], x.position[2]);
+      if (x.selection & mask)
+        samples[st->options().grid.frame_of_time(x.t)].emplace_back(x.position[0], x.position[1],
+                                                                    x.position[2]);
     }
   }
   // Frames 0-12: the clone's time shift made 8-12, where the ball has gone and the
@@ -142,15 +153,21 @@ TEST(Shot, TheCompositingShotRunsAndShowsWhatItComposes) {
     axis /= n;
     if (frame == 0) axis0 = axis;
     const int64_t f = std::min<int64_t>(frame, 7);
-    worst_place = std::max(worst_place, Eigen::Vector2d(axis.x() - (-1.0 + 0.8 * f / o.fps), axis.z() + 0.8).norm());
+    worst_place = std::max(
+        worst_place, Eigen::Vector2d(axis.x() - (-1.0 + 0.8 * f / o.fps), axis.z() + 0.8).norm());
     const Eigen::Vector3d moved = axis - axis0, ball_moved = ball_path[f] - ball_path[0];
-    worst_follow = std::max(worst_follow, Eigen::Vector2d(moved.x() - ball_moved.x(), moved.z() - ball_moved.z()).norm());
+    worst_follow =
+        std::max(worst_follow,
+                 Eigen::Vector2d(moved.x() - ball_moved.x(), moved.z() - ball_moved.z()).norm());
     if (frame > 7) continue;
     sf += f, sx += ball_path[f].x(), sff += f * f, sfx += f * ball_path[f].x();
   }
   const double speed = (8 * sfx - sf * sx) / (8 * sff - sf * sf) * o.fps;
-  std::printf("teapot's axis: follows the cut ball's centroid to %.4f m, at most %.3f m from the ball's centre; the "
-              "cut ball's centroid %.3f m/s along x (the ball 0.8)\n", worst_follow, worst_place, speed);
+  std::printf(
+      "teapot's axis: follows the cut ball's centroid to %.4f m, at most %.3f m from the ball's "
+      "centre; the "
+      "cut ball's centroid %.3f m/s along x (the ball 0.8)\n",
+      worst_follow, worst_place, speed);
   EXPECT_LT(worst_follow, 0.01);
   EXPECT_NEAR(speed, 0.8, 0.12);
   EXPECT_LT(worst_place, 0.25);

@@ -25,11 +25,13 @@ uint64_t segment_bytes(const std::string& dir) {
 }
 
 std::string render_job(const std::string& store, const std::string& out) {
-  return "[job]\nstore = \"" + store + "\"\n\n[[step]]\nop = \"ops.slice\"\n\n"
-         "[[step]]\nop = \"render.splat\"\ncamera = \"orbit\"\nwidth = 64\nheight = 48\nexr = false\n"
-         "output = \"" + out + "/f-{frame:03}\"\n";
+  return "[job]\nstore = \"" + store +
+         "\"\n\n[[step]]\nop = \"ops.slice\"\n\n"
+         "[[step]]\nop = \"render.splat\"\ncamera = \"orbit\"\nwidth = 64\nheight = 48\nexr = "
+         "false\n"
+         "output = \"" +
+         out + "/f-{frame:03}\"\n";
 }
-
 
 TEST(StoreVersionsCli, ReadRevertCompactRoundTrip) {
   test::ScratchDir d("versions");
@@ -42,12 +44,18 @@ TEST(StoreVersionsCli, ReadRevertCompactRoundTrip) {
   // Versions 2 (select) and 3 (delete the figure, which walks from x = -1.1 at 0.55 m/s).
   std::string spheres;
   for (int f = 0; f < o.frames; ++f) {
-    spheres += (f ? ", " : "") + std::to_string(-1.1 + 0.55 * f / o.fps) + ", 1.0, -0.6, " + std::to_string(f);
+    spheres += (f ? ", " : "") + std::to_string(-1.1 + 0.55 * f / o.fps) + ", 1.0, -0.6, " +
+               std::to_string(f);
   }
-  test::write_text(d / "edit.toml", "[job]\nstore = \"" + store + "\"\n\n"
-                   "[[step]]\nop = \"ops.select\"\nname = \"fig\"\ntool = \"spheres\"\nradius = 0.45\n"
-                   "spheres = [" + spheres + "]\n\n"
-                   "[[step]]\nop = \"edit.delete\"\nselection = \"fig\"\n");
+  test::write_text(
+      d / "edit.toml",
+      "[job]\nstore = \"" + store +
+          "\"\n\n"
+          "[[step]]\nop = \"ops.select\"\nname = \"fig\"\ntool = \"spheres\"\nradius = 0.45\n"
+          "spheres = [" +
+          spheres +
+          "]\n\n"
+          "[[step]]\nop = \"edit.delete\"\nselection = \"fig\"\n");
   test::RunResult r = test::run_hv("run -q " + d / "edit.toml");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::string v3 = test::store_digest(store);
@@ -68,7 +76,9 @@ TEST(StoreVersionsCli, ReadRevertCompactRoundTrip) {
   std::filesystem::create_directories(d / "sharded");
   test::write_text(d / "sharded.toml", render_job(store, d / "sharded"));
   for (const char* shard : {"0/2", "1/2"}) {
-    ASSERT_EQ((r = test::run_hv(std::string("run -q --shard ") + shard + " " + d / "sharded.toml")).exit_code, 0)
+    ASSERT_EQ((r = test::run_hv(std::string("run -q --shard ") + shard + " " + d / "sharded.toml"))
+                  .exit_code,
+              0)
         << r.output;
   }
   EXPECT_EQ(test::folder_digest(d / "sharded"), test::folder_digest(d / "latest"));
@@ -90,7 +100,8 @@ TEST(StoreVersionsCli, ReadRevertCompactRoundTrip) {
   EXPECT_EQ(test::store_digest(store), v3);
   r = test::run_hv("revert " + store + " 9");
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("no version 9 (versions 1 to 5 are readable"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("no version 9 (versions 1 to 5 are readable"), std::string::npos)
+      << r.output;
 
   // hv info tells the history bytes; hv compact --keep 2 frees them all (versions 4 and
   // 5 read as 1 and 3, so they keep the ingest's and the delete's segments).
@@ -125,8 +136,9 @@ TEST(StoreVersionsCli, ReadRevertCompactRoundTrip) {
   EXPECT_EQ(dry.at("versions_dropped").get<int>(), 3);
   r = test::run_hv("compact --dry-run --keep 2 " + store);
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("versions 1 to 3 would be dropped, versions 4 to 5 kept; 1 segment to remove (" +
-                          std::to_string(v2_samples) + " samples only they read)"),
+  EXPECT_NE(r.output.find(
+                "versions 1 to 3 would be dropped, versions 4 to 5 kept; 1 segment to remove (" +
+                std::to_string(v2_samples) + " samples only they read)"),
             std::string::npos)
       << r.output;
   EXPECT_NE(r.output.find("--dry-run changed nothing"), std::string::npos) << r.output;
@@ -139,7 +151,8 @@ TEST(StoreVersionsCli, ReadRevertCompactRoundTrip) {
   r = test::run_hv("compact --json --keep 2 " + store);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const json rep = json::parse(r.output);
-  for (const char* k : {"oldest_after", "segments_removed", "bytes_freed", "samples_freed", "versions_dropped"}) {
+  for (const char* k :
+       {"oldest_after", "segments_removed", "bytes_freed", "samples_freed", "versions_dropped"}) {
     EXPECT_EQ(rep.at(k), dry.at(k)) << k << ": the dry run said otherwise";
   }
   EXPECT_EQ(rep.at("oldest_after").get<int>(), 4);
@@ -150,7 +163,8 @@ TEST(StoreVersionsCli, ReadRevertCompactRoundTrip) {
   EXPECT_EQ(test::store_digest(store, Env::posix(), 5), v3);
   r = test::run_hv("info --version 2 " + store);
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("version 2 was dropped by hv compact (versions 4 to 5 are readable)"), std::string::npos)
+  EXPECT_NE(r.output.find("version 2 was dropped by hv compact (versions 4 to 5 are readable)"),
+            std::string::npos)
       << r.output;
 
   // hv log still lists all five, and says which were dropped.

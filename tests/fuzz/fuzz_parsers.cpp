@@ -1,4 +1,5 @@
-// hv_fuzz (tests/fuzz/): a mutation fuzzer for hv's parsers of untrusted files (docs/reliability.md).
+// hv_fuzz (tests/fuzz/): a mutation fuzzer for hv's parsers of untrusted files
+// (docs/reliability.md).
 //
 // Targets: job files (parse_job), capture manifests (load_capture), and a store's
 // manifest (replay through Store::open, read-only and as writer, then check_store),
@@ -7,7 +8,8 @@
 // forked child under alarm(): a signal is a crash, the alarm a hang; either is saved to
 // --findings and makes the run fail. Deterministic for a given --seed.
 //
-//   build/tests/hv_fuzz --target all --inputs 5000 --seed 1 --timeout 2 --findings build/fuzz-findings
+//   build/tests/hv_fuzz --target all --inputs 5000 --seed 1 --timeout 2 --findings
+//   build/fuzz-findings
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -38,17 +40,72 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 // Tokens that mean something to TOML or to hv: where mutations find the edge cases.
-const std::vector<std::string> kDictionary = {
-    "{frame}", "{frame:04}", "{frame:99999}", "{frame:2147483647}", "{frame:", "${", "${out}", "${root}", "}",
-    "${x}${x}${x}", "[[step]]", "[[camera]]", "[vars]", "[job]", "\"\"\"", "'''", "=", "[", "]", "{", "#", "\\",
-    "\"", "'", "\n", "\t", ",", ".", "op = \"render.splat\"", "op = \"export.points\"", "op = \"ops.slice\"",
-    "op = \"ops.select.graphcut\"", "op = \"ops.select\"", "format = \"drc\"", "kind = \"line\"", "camera = \"matrix\"",
-    "width = ", "height = ", "frames = ", "true", "false", "nan", "inf", "-inf", "-0", "1e308", "-1e308", "3.4e38",
-    "2147483648", "-2147483649", "9223372036854775807", "99999999999999999999", "0x7fffffff", "1e-320",
-    "[0, 3.4e38]", "[]", "[[]]", "{ kind = \"png16\" }", "K = [[0.0, 0.0, 0.0]]", "\xff\xfe", "\xc3\xa9"};
+const std::vector<std::string> kDictionary = {"{frame}",
+                                              "{frame:04}",
+                                              "{frame:99999}",
+                                              "{frame:2147483647}",
+                                              "{frame:",
+                                              "${",
+                                              "${out}",
+                                              "${root}",
+                                              "}",
+                                              "${x}${x}${x}",
+                                              "[[step]]",
+                                              "[[camera]]",
+                                              "[vars]",
+                                              "[job]",
+                                              "\"\"\"",
+                                              "'''",
+                                              "=",
+                                              "[",
+                                              "]",
+                                              "{",
+                                              "#",
+                                              "\\",
+                                              "\"",
+                                              "'",
+                                              "\n",
+                                              "\t",
+                                              ",",
+                                              ".",
+                                              "op = \"render.splat\"",
+                                              "op = \"export.points\"",
+                                              "op = \"ops.slice\"",
+                                              "op = \"ops.select.graphcut\"",
+                                              "op = \"ops.select\"",
+                                              "format = \"drc\"",
+                                              "kind = \"line\"",
+                                              "camera = \"matrix\"",
+                                              "width = ",
+                                              "height = ",
+                                              "frames = ",
+                                              "true",
+                                              "false",
+                                              "nan",
+                                              "inf",
+                                              "-inf",
+                                              "-0",
+                                              "1e308",
+                                              "-1e308",
+                                              "3.4e38",
+                                              "2147483648",
+                                              "-2147483649",
+                                              "9223372036854775807",
+                                              "99999999999999999999",
+                                              "0x7fffffff",
+                                              "1e-320",
+                                              "[0, 3.4e38]",
+                                              "[]",
+                                              "[[]]",
+                                              "{ kind = \"png16\" }",
+                                              "K = [[0.0, 0.0, 0.0]]",
+                                              "\xff\xfe",
+                                              "\xc3\xa9"};
 
-const std::vector<std::string> kNumbers = {"0", "-1", "1e308", "-1e308", "3.4e38", "nan", "inf", "2147483648",
-                                           "-2147483649", "9223372036854775807", "1e-320", "0.5", "65536", "1e9"};
+const std::vector<std::string> kNumbers = {
+    "0",      "-1",  "1e308",      "-1e308",      "3.4e38",
+    "nan",    "inf", "2147483648", "-2147483649", "9223372036854775807",
+    "1e-320", "0.5", "65536",      "1e9"};
 
 class Mutator {
  public:
@@ -77,7 +134,8 @@ class Mutator {
           const size_t d = s.find_first_of("0123456789", at);
           if (d == std::string::npos) break;
           const size_t e = s.find_first_not_of("0123456789.eE+-", d);
-          s.replace(d, (e == std::string::npos ? s.size() : e) - d, kNumbers[below(kNumbers.size())]);
+          s.replace(d, (e == std::string::npos ? s.size() : e) - d,
+                    kNumbers[below(kNumbers.size())]);
           break;
         }
         case 6: {  // duplicate a line, or splice in one from another seed
@@ -85,8 +143,9 @@ class Mutator {
           if (from.empty()) break;
           const size_t a = from.rfind('\n', below(from.size()));
           const size_t b = from.find('\n', a == std::string::npos ? 0 : a + 1);
-          const std::string line = from.substr(a == std::string::npos ? 0 : a + 1,
-                                               (b == std::string::npos ? from.size() : b) - (a == std::string::npos ? 0 : a + 1));
+          const std::string line = from.substr(
+              a == std::string::npos ? 0 : a + 1,
+              (b == std::string::npos ? from.size() : b) - (a == std::string::npos ? 0 : a + 1));
           const size_t nl = s.find('\n', at);
           s.insert(nl == std::string::npos ? s.size() : nl + 1, line + "\n");
           break;
@@ -165,7 +224,8 @@ std::vector<Result> run_isolated(Fn fn, size_t n, int timeout_s) {
 }
 
 // A store whose manifest holds every record kind (as tests/store/manifest_damage_test).
-void record(Tally* t, Outcome o, double ms, const std::string& input, const std::string& findings, const char* ext) {
+void record(Tally* t, Outcome o, double ms, const std::string& input, const std::string& findings,
+            const char* ext) {
   ++t->inputs;
   t->ms.push_back(ms);
   t->total_ms += ms;
@@ -175,7 +235,8 @@ void record(Tally* t, Outcome o, double ms, const std::string& input, const std:
   if (o == Outcome::kCrash || o == Outcome::kHang) {
     (o == Outcome::kCrash ? t->crashes : t->hangs)++;
     fs::create_directories(findings);
-    const std::string f = findings + "/" + t->target + (o == Outcome::kCrash ? "-crash-" : "-hang-") +
+    const std::string f = findings + "/" + t->target +
+                          (o == Outcome::kCrash ? "-crash-" : "-hang-") +
                           std::to_string(t->inputs) + ext;
     test::write_text(f, input);
     std::fprintf(stderr, "hv_fuzz: %s: %s, input saved to %s\n", t->target.c_str(),
@@ -187,9 +248,11 @@ void print(const Tally& t) {
   std::vector<double> ms = t.ms;
   std::sort(ms.begin(), ms.end());
   const double p99 = ms.empty() ? 0 : ms[std::min(ms.size() - 1, ms.size() * 99 / 100)];
-  std::printf("%-14s inputs %6ld  accepted %6ld  rejected %6ld  crashes %ld  hangs %ld  mean %.2f ms  p99 %.2f ms  max %.1f ms\n",
-              t.target.c_str(), t.inputs, t.accepted, t.rejected, t.crashes, t.hangs,
-              t.inputs ? t.total_ms / t.inputs : 0.0, p99, t.max_ms);
+  std::printf(
+      "%-14s inputs %6ld  accepted %6ld  rejected %6ld  crashes %ld  hangs %ld  mean %.2f ms  p99 "
+      "%.2f ms  max %.1f ms\n",
+      t.target.c_str(), t.inputs, t.accepted, t.rejected, t.crashes, t.hangs,
+      t.inputs ? t.total_ms / t.inputs : 0.0, p99, t.max_ms);
 }
 
 }  // namespace
@@ -197,17 +260,21 @@ void print(const Tally& t) {
 
 int main(int argc, char** argv) {
   using namespace hv;
-  CLI::App app{"hv_fuzz: mutation fuzzing of hv's job, capture-manifest and store-manifest parsers"};
-  std::string target = "all", corpus = std::string(HV_SOURCE_DIR) + "/tests/fuzz/corpus", findings = "fuzz-findings";
+  CLI::App app{
+      "hv_fuzz: mutation fuzzing of hv's job, capture-manifest and store-manifest parsers"};
+  std::string target = "all", corpus = std::string(HV_SOURCE_DIR) + "/tests/fuzz/corpus",
+              findings = "fuzz-findings";
   long inputs = 2000;
   uint64_t seed = 1;
   int timeout = 5;
   app.add_option("--target", target, "job, capture, store or all")->capture_default_str();
   app.add_option("--inputs", inputs, "Mutated inputs per target")->capture_default_str();
   app.add_option("--seed", seed, "Random seed (runs are deterministic)")->capture_default_str();
-  app.add_option("--timeout", timeout, "Seconds one input may take before it counts as a hang")->capture_default_str();
+  app.add_option("--timeout", timeout, "Seconds one input may take before it counts as a hang")
+      ->capture_default_str();
   app.add_option("--corpus", corpus, "Seed folder with job/ and capture/")->capture_default_str();
-  app.add_option("--findings", findings, "Where crashing and hanging inputs are saved")->capture_default_str();
+  app.add_option("--findings", findings, "Where crashing and hanging inputs are saved")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
   const std::string scratch = fs::temp_directory_path() / ("hv_fuzz-" + std::to_string(getpid()));
@@ -216,7 +283,8 @@ int main(int argc, char** argv) {
   Mutator mut(seed);
   auto load_seeds = [&](const std::string& dir) {
     std::vector<std::string> seeds;
-    for (const auto& e : fs::directory_iterator(corpus + "/" + dir)) seeds.push_back(test::read_text(e.path()));
+    for (const auto& e : fs::directory_iterator(corpus + "/" + dir))
+      seeds.push_back(test::read_text(e.path()));
     std::sort(seeds.begin(), seeds.end());
     return seeds;
   };
@@ -240,7 +308,8 @@ int main(int argc, char** argv) {
           return load_capture(file, &c).is_ok();
         },
         batch.size(), timeout);
-    for (size_t i = 0; i < results.size(); ++i) record(&t, results[i].outcome, results[i].ms, batch[i], findings, ".toml");
+    for (size_t i = 0; i < results.size(); ++i)
+      record(&t, results[i].outcome, results[i].ms, batch[i], findings, ".toml");
     tallies.push_back(t);
   }
   if (target == "all" || target == "store") {
@@ -273,9 +342,15 @@ int main(int argc, char** argv) {
           for (int k = 0; k < n && !input.empty(); ++k) {
             const size_t at = mut.below(input.size());
             switch (mut.below(3)) {
-              case 0: input[at] ^= static_cast<char>(1 << mut.below(8)); break;
-              case 1: input.resize(at); break;
-              default: input.insert(at, std::string(1 + mut.below(64), static_cast<char>(mut.below(2) ? 0 : mut.below(256))));
+              case 0:
+                input[at] ^= static_cast<char>(1 << mut.below(8));
+                break;
+              case 1:
+                input.resize(at);
+                break;
+              default:
+                input.insert(at, std::string(1 + mut.below(64),
+                                             static_cast<char>(mut.below(2) ? 0 : mut.below(256))));
             }
           }
         }
@@ -292,10 +367,12 @@ int main(int argc, char** argv) {
             std::unique_ptr<Store> s;
             const bool ok = Store::open(env.get(), path, OpenMode::kReadOnly, 1 << 20, &s).is_ok();
             CheckReport rep;
-            check_store(env.get(), path, &rep).ignore_error();  // damage is the point: it must not crash
+            check_store(env.get(), path, &rep)
+                .ignore_error();  // damage is the point: it must not crash
             s.reset();
             std::unique_ptr<Store> wr;
-            Store::open(env.get(), path, OpenMode::kWriter, 1 << 20, &wr).ignore_error();  // likewise
+            Store::open(env.get(), path, OpenMode::kWriter, 1 << 20, &wr)
+                .ignore_error();  // likewise
             return ok;
           },
           batch.size(), timeout);
@@ -311,7 +388,8 @@ int main(int argc, char** argv) {
     print(t);
     bad += t.crashes + t.hangs;
   }
-  std::printf("seed %llu, %.1f s in all; %ld crashes or hangs\n", static_cast<unsigned long long>(seed),
+  std::printf("seed %llu, %.1f s in all; %ld crashes or hangs\n",
+              static_cast<unsigned long long>(seed),
               std::chrono::duration<double>(Clock::now() - t0).count(), bad);
   return bad ? 1 : 0;
 }

@@ -38,7 +38,9 @@ FrameImages render(const Camera& cam, bool world_z,
     for (int u = 0; u < cam.width; ++u) {
       const Vector3d r = cam.ray(u, cam.v_of_row(row));  // x = d r + c
       const double s = hit(c, r);
-      if (s > 0) img.depth[static_cast<size_t>(row) * cam.width + u] = static_cast<float>(world_z ? (c + s * r).z() : s);
+      if (s > 0)
+        img.depth[static_cast<size_t>(row) * cam.width + u] =
+            static_cast<float>(world_z ? (c + s * r).z() : s);
     }
   }
   return img;
@@ -121,8 +123,11 @@ TEST(Backproject, TangentsFollowEquationOneAndTwoLiterally) {
   backproject_view(cam, 0, img, false, 0.0f, BackprojectOptions{}, &out, &stats);
   const Eigen::Matrix3d c_inv = cam.R.transpose() * cam.K.inverse();
   const int u = 40, row = 30;
-  const auto d = [&](int uu, int rr) { return double(img.depth[static_cast<size_t>(rr) * cam.width + uu]); };
-  const double du = 0.5 * (d(u + 1, row) - d(u - 1, row)), dv = 0.5 * (d(u, row + 1) - d(u, row - 1));
+  const auto d = [&](int uu, int rr) {
+    return double(img.depth[static_cast<size_t>(rr) * cam.width + uu]);
+  };
+  const double du = 0.5 * (d(u + 1, row) - d(u - 1, row)),
+               dv = 0.5 * (d(u, row + 1) - d(u, row - 1));
   // Eq. (1): t1 = C^-1 (d (1,0,0)^T + d_u (u+1, v, 1)^T); Eq. (2) likewise.
   const Vector3d t1 = c_inv * (d(u, row) * Vector3d(1, 0, 0) + du * Vector3d(u + 1, row, 1));
   const Vector3d t2 = c_inv * (d(u, row) * Vector3d(0, 1, 0) + dv * Vector3d(u, row + 1, 1));
@@ -171,7 +176,8 @@ TEST(Backproject, EdgesAreFlaggedSliversRejectedAndGrazingSurfacesClampedOrDropp
   img.rgb.assign(static_cast<size_t>(cam.width) * cam.height * 3, 200);
   img.depth.assign(static_cast<size_t>(cam.width) * cam.height, 2.0f);
   for (int row = 0; row < cam.height; ++row) {
-    for (int u = cam.width / 2; u < cam.width; ++u) img.depth[row * cam.width + u] = 3.0f;  // a step
+    for (int u = cam.width / 2; u < cam.width; ++u)
+      img.depth[row * cam.width + u] = 3.0f;  // a step
   }
   img.depth[10 * cam.width + 10] = 0.0f;  // a hole
   img.depth[20 * cam.width + 20] = 5.0f;  // a one-pixel island: no continuous neighbour
@@ -226,10 +232,13 @@ TEST(Backproject, EdgesAreFlaggedSliversRejectedAndGrazingSurfacesClampedOrDropp
     const double step = d / cam.K(0, 0);
     longest = std::max({longest, v3(s.t1).norm() / step, v3(s.t2).norm() / step});
   }
-  std::printf("[ figures  ] a plane seen edge-on: %llu of %llu pixels steeper than 80 degrees, kept at 80 (steepest "
-              "%.3f); longest tangent %.2f pixel steps (1 / cos 80 = %.2f)\n",
-              static_cast<unsigned long long>(st_kept.clamped_grazing), static_cast<unsigned long long>(st_kept.pixels),
-              steepest, longest, 1 / std::cos(80 * M_PI / 180));
+  std::printf(
+      "[ figures  ] a plane seen edge-on: %llu of %llu pixels steeper than 80 degrees, kept at 80 "
+      "(steepest "
+      "%.3f); longest tangent %.2f pixel steps (1 / cos 80 = %.2f)\n",
+      static_cast<unsigned long long>(st_kept.clamped_grazing),
+      static_cast<unsigned long long>(st_kept.pixels), steepest, longest,
+      1 / std::cos(80 * M_PI / 180));
   EXPECT_LE(longest, 1.05 / std::cos(80 * M_PI / 180));
 }
 

@@ -76,7 +76,8 @@ TEST_F(CaptureTest, ValidManifestLoads) {
   // position + orientation (camera -> world) gives centre = position.
   EXPECT_LT((c.cameras[1].camera.centre() - Eigen::Vector3d(1, 2, 3)).norm(), 1e-12);
   // 90 degrees about y: the camera looks along world +x.
-  EXPECT_LT((Eigen::Vector3d(c.cameras[1].camera.R.row(2)) - Eigen::Vector3d(1, 0, 0)).norm(), 1e-9);
+  EXPECT_LT((Eigen::Vector3d(c.cameras[1].camera.R.row(2)) - Eigen::Vector3d(1, 0, 0)).norm(),
+            1e-9);
 }
 
 TEST_F(CaptureTest, WrittenManifestReadsBackIdentically) {
@@ -103,20 +104,25 @@ TEST_F(CaptureTest, DepthErrorRoundTripsAndABadOneNamesItsLine) {
   EXPECT_EQ(d.cameras[0].depth_error, 0.0);
   EXPECT_EQ(c.fingerprint(), before) << "ingest makes the same store with any depth_error";
   const std::string ok = "depth = \"b/d-{frame:04}.png\"";
-  expect_error(ok, ok + "\ndepth_error = -0.01", {"capture.toml:27:", "'camera[1].depth_error' must be in [0, 0.5]"});
+  expect_error(ok, ok + "\ndepth_error = -0.01",
+               {"capture.toml:27:", "'camera[1].depth_error' must be in [0, 0.5]"});
   expect_error(ok, ok + "\ndepth_error = 0.6", {"capture.toml:27:", "camera[1].depth_error"});
   expect_error(ok, ok + "\ndepth_error = \"1%\"", {"capture.toml:27:", "must be a number"});
 }
 
 TEST_F(CaptureTest, MisspeltKeyIsNamedWithLineAndSuggestion) {
-  expect_error("width = 64\nheight = 48\nK = [[50.0, 0.0, 31.5]", "widht = 64\nheight = 48\nK = [[50.0, 0.0, 31.5]",
-               {"capture.toml:9:1", "unknown key 'camera[0].widht'", "did you mean 'camera[0].width'"});
-  expect_error("units_per_metre", "units_per_meter", {"capture.toml:5:", "did you mean 'units_per_metre'"});
+  expect_error(
+      "width = 64\nheight = 48\nK = [[50.0, 0.0, 31.5]",
+      "widht = 64\nheight = 48\nK = [[50.0, 0.0, 31.5]",
+      {"capture.toml:9:1", "unknown key 'camera[0].widht'", "did you mean 'camera[0].width'"});
+  expect_error("units_per_metre", "units_per_meter",
+               {"capture.toml:5:", "did you mean 'units_per_metre'"});
 }
 
 TEST_F(CaptureTest, UnknownDepthEncodingIsNamed) {
-  expect_error("kind = \"png16\"", "kind = \"png8\"", {"capture.toml:15:", "unknown depth encoding 'png8'",
-                                                        "camera[0].depth_encoding.kind"});
+  expect_error(
+      "kind = \"png16\"", "kind = \"png8\"",
+      {"capture.toml:15:", "unknown depth encoding 'png8'", "camera[0].depth_encoding.kind"});
 }
 
 TEST_F(CaptureTest, SingularIntrinsicsAreRejected) {
@@ -124,10 +130,13 @@ TEST_F(CaptureTest, SingularIntrinsicsAreRejected) {
 }
 
 TEST_F(CaptureTest, NonRotationPoseIsRejected) {
-  expect_error("[[1.0, 0.0, 0.0, 0.1]", "[[2.0, 0.0, 0.0, 0.1]", {"capture.toml:12:", "camera[0]", "not a rotation"});
-  expect_error("[[1.0, 0.0, 0.0, 0.1], [0.0, 1.0, 0.0, 0.2]", "[[0.0, 1.0, 0.0, 0.1], [1.0, 0.0, 0.0, 0.2]",
+  expect_error("[[1.0, 0.0, 0.0, 0.1]", "[[2.0, 0.0, 0.0, 0.1]",
+               {"capture.toml:12:", "camera[0]", "not a rotation"});
+  expect_error("[[1.0, 0.0, 0.0, 0.1], [0.0, 1.0, 0.0, 0.2]",
+               "[[0.0, 1.0, 0.0, 0.1], [1.0, 0.0, 0.0, 0.2]",
                {"not a rotation", "det R = -1"});  // a reflection
-  expect_error("orientation = [0.7071067811865476", "orientation = [0.9", {"not a unit quaternion"});
+  expect_error("orientation = [0.7071067811865476", "orientation = [0.9",
+               {"not a unit quaternion"});
 }
 
 TEST_F(CaptureTest, StructuralErrorsAreNamed) {
@@ -150,13 +159,19 @@ TEST(FramePattern, ExpandsWidths) {
 }
 
 TEST_F(CaptureTest, HugeNumbersAndUnboundedFrameFieldsAreErrorsNotUndefinedBehaviour) {
-  expect_error("frames = [2, 5]", "frames = [0, 3.4e38]", {"capture.toml:4:", "'frames'", "<= 268435455"});
+  expect_error("frames = [2, 5]", "frames = [0, 3.4e38]",
+               {"capture.toml:4:", "'frames'", "<= 268435455"});
   expect_error("frames = [2, 5]", "frames = [-1e300, 5]", {"capture.toml:4:", "'frames'"});
-  expect_error("width = 64", "width = 99999999999", {"capture.toml:", "'camera[0].width' is out of range"});
-  expect_error("a/c-{frame:03}.png", "a/c-{frame:32}.png", {"capture.toml:", "'camera[0].colour'", "bad frame field '{frame:32}'"});
-  expect_error("a/d-{frame}.png", "a/d-{frame:2147483647}.png", {"'camera[0].depth'", "bad frame field"});
-  expect_error("a/d-{frame}.png", "a/d-{frame:x}.png", {"'camera[0].depth'", "bad frame field '{frame:x}'"});
-  expect_error("name = \"t\"", "name = \"t\" \xc2\xa0", {"capture.toml:2:", "non-ASCII character outside a string"});
+  expect_error("width = 64", "width = 99999999999",
+               {"capture.toml:", "'camera[0].width' is out of range"});
+  expect_error("a/c-{frame:03}.png", "a/c-{frame:32}.png",
+               {"capture.toml:", "'camera[0].colour'", "bad frame field '{frame:32}'"});
+  expect_error("a/d-{frame}.png", "a/d-{frame:2147483647}.png",
+               {"'camera[0].depth'", "bad frame field"});
+  expect_error("a/d-{frame}.png", "a/d-{frame:x}.png",
+               {"'camera[0].depth'", "bad frame field '{frame:x}'"});
+  expect_error("name = \"t\"", "name = \"t\" \xc2\xa0",
+               {"capture.toml:2:", "non-ASCII character outside a string"});
   expect_error("name = \"t\"", "name = \"t\xed\xa0\x80\"", {"capture.toml:2:", "not valid UTF-8"});
   EXPECT_EQ(expand_frame_pattern("{frame:10}", 7), "0000000007");
   EXPECT_EQ(expand_frame_pattern("{frame:010}", 7), "0000000007");

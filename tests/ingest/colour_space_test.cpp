@@ -62,10 +62,15 @@ TEST(ColourSpace, LinearExrPlatesGiveTheColoursOfTheirSrgbPngs) {
   Capture c3 = cap;
   c3.cameras[0].colour_space = ColourSpace::kLinear;
   ASSERT_TRUE(load_camera_frame(c3, 0, 0, &png_as_linear).is_ok());
-  std::printf("mean level: PNG %.1f, linear EXR %.1f, the EXR taken as sRGB %.1f, the PNG taken as linear %.1f\n",
-              mean_level(from_png), mean_level(from_exr), mean_level(exr_as_srgb), mean_level(png_as_linear));
-  EXPECT_LT(mean_level(exr_as_srgb), 0.7 * mean_level(from_png)) << "linear values shown as if encoded: darker";
-  EXPECT_GT(mean_level(png_as_linear), 1.2 * mean_level(from_png)) << "encoded values taken as linear: brighter";
+  std::printf(
+      "mean level: PNG %.1f, linear EXR %.1f, the EXR taken as sRGB %.1f, the PNG taken as linear "
+      "%.1f\n",
+      mean_level(from_png), mean_level(from_exr), mean_level(exr_as_srgb),
+      mean_level(png_as_linear));
+  EXPECT_LT(mean_level(exr_as_srgb), 0.7 * mean_level(from_png))
+      << "linear values shown as if encoded: darker";
+  EXPECT_GT(mean_level(png_as_linear), 1.2 * mean_level(from_png))
+      << "encoded values taken as linear: brighter";
 
   // The key round-trips through the manifest writer, and a wrong value is named.
   ASSERT_TRUE(save_capture(c2, d / "c2.toml").is_ok());
@@ -77,19 +82,23 @@ TEST(ColourSpace, LinearExrPlatesGiveTheColoursOfTheirSrgbPngs) {
   test::write_text(d / "c3.toml", text);
   const Status s = load_capture(d / "c3.toml", &back);
   ASSERT_FALSE(s.is_ok());
-  EXPECT_NE(s.message().find("colour_space' must be \"auto\", \"srgb\", \"linear\" or a colour space of the OpenColorIO config"),
-            std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("colour_space' must be \"auto\", \"srgb\", \"linear\" or a colour "
+                             "space of the OpenColorIO config"),
+            std::string::npos)
+      << s.message();
   EXPECT_NE(s.message().find("c3.toml:"), std::string::npos) << s.message();
 }
 
 // A small OpenColorIO config: linear Rec.709 (the samples' space, its scene_linear role),
 // a pure 2.2 gamma, ACEScg primaries and the sRGB curve.
-const std::string kConfig = test::ocio_config(
-    {{"Raw", "lin_rec709"}},
-    {{"gamma22", "to_scene_reference: !<ExponentTransform> {value: 2.2}"},
-     {"acescg", "from_scene_reference: !<MatrixTransform> {matrix: [0.613097, 0.339523, 0.047379, 0, 0.070194, "
-                "0.916354, 0.013452, 0, 0.020616, 0.109570, 0.869815, 0, 0, 0, 0, 1]}"},
-     {"srgb_texture", test::kOcioSrgbCurve}});
+const std::string kConfig =
+    test::ocio_config({{"Raw", "lin_rec709"}},
+                      {{"gamma22", "to_scene_reference: !<ExponentTransform> {value: 2.2}"},
+                       {"acescg",
+                        "from_scene_reference: !<MatrixTransform> {matrix: [0.613097, 0.339523, "
+                        "0.047379, 0, 0.070194, "
+                        "0.916354, 0.013452, 0, 0.020616, 0.109570, 0.869815, 0, 0, 0, 0, 1]}"},
+                       {"srgb_texture", test::kOcioSrgbCurve}});
 
 void write_exr(const std::string& path, const std::vector<float>& rgb, int w, int h) {
   auto out = OIIO::ImageOutput::create(path);
@@ -102,7 +111,8 @@ int max_level_difference(const FrameImages& a, const FrameImages& b) {
   int worst = 255;
   if (a.rgb.size() != b.rgb.size()) return worst;
   worst = 0;
-  for (size_t i = 0; i < a.rgb.size(); ++i) worst = std::max(worst, std::abs(int(a.rgb[i]) - int(b.rgb[i])));
+  for (size_t i = 0; i < a.rgb.size(); ++i)
+    worst = std::max(worst, std::abs(int(a.rgb[i]) - int(b.rgb[i])));
   return worst;
 }
 
@@ -116,7 +126,9 @@ TEST(ColourSpace, OpenColorIoPlatesGiveTheColoursOfTheirSrgbPngs) {
   std::vector<uint8_t> px;
   ASSERT_NO_FATAL_FAILURE(tiny_shot(d, &cap, &px));
   std::vector<float> gamma(px.size()), aces(px.size());
-  const double m[3][3] = {{0.613097, 0.339523, 0.047379}, {0.070194, 0.916354, 0.013452}, {0.020616, 0.109570, 0.869815}};
+  const double m[3][3] = {{0.613097, 0.339523, 0.047379},
+                          {0.070194, 0.916354, 0.013452},
+                          {0.020616, 0.109570, 0.869815}};
   for (size_t p = 0; p < px.size() / 3; ++p) {
     double lin[3];
     for (int c = 0; c < 3; ++c) lin[c] = srgb_to_linear(px[3 * p + c]);
@@ -146,8 +158,10 @@ TEST(ColourSpace, OpenColorIoPlatesGiveTheColoursOfTheirSrgbPngs) {
     ASSERT_TRUE(s.is_ok()) << s.message();
     ASSERT_TRUE(check_capture_files(c, 0, 0).is_ok());
     const int diff = max_level_difference(got, from_png);
-    std::printf("[ figures  ] %s plate read as OpenColorIO '%s': at most %d level(s) from the sRGB PNG's samples\n",
-                p.file ? p.file : "the PNG", p.space, diff);
+    std::printf(
+        "[ figures  ] %s plate read as OpenColorIO '%s': at most %d level(s) from the sRGB PNG's "
+        "samples\n",
+        p.file ? p.file : "the PNG", p.space, diff);
     EXPECT_LE(diff, 1) << p.space;
   }
   // Without a config (and without $OCIO) OIIO's built-in names serve.
@@ -178,7 +192,8 @@ TEST(ColourSpace, OpenColorIoPlatesGiveTheColoursOfTheirSrgbPngs) {
   std::printf("unknown space: %s\n", s.message().c_str());
   EXPECT_NE(s.message().find("bad-space.toml:"), std::string::npos) << s.message();
   EXPECT_NE(s.message().find("ACEScct"), std::string::npos) << s.message();
-  EXPECT_NE(s.message().find("gamma22, acescg"), std::string::npos) << "the config's spaces are listed: " << s.message();
+  EXPECT_NE(s.message().find("gamma22, acescg"), std::string::npos)
+      << "the config's spaces are listed: " << s.message();
   FrameImages none;
   EXPECT_FALSE(load_camera_frame(back, 0, 0, &none).is_ok());
 

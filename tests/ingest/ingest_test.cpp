@@ -1,9 +1,8 @@
 // The ingest pipeline end to end on synthetic footage, through the library.
 #include "ingest/ingest.h"
 
-#include <gtest/gtest.h>
-
 #include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
 
 #include <filesystem>
 
@@ -66,7 +65,8 @@ TEST(Ingest, EverySampleLandsInItsTileWithItsLabel) {
     for (const Hypersurfel& x : h.tile().surfels) {
       ASSERT_EQ(s->options().grid.key_of(x.position, x.t), k) << x.to_string();
       labels.insert(x.label);
-      const float len = std::sqrt(x.normal[0] * x.normal[0] + x.normal[1] * x.normal[1] + x.normal[2] * x.normal[2]);
+      const float len = std::sqrt(x.normal[0] * x.normal[0] + x.normal[1] * x.normal[1] +
+                                  x.normal[2] * x.normal[2]);
       ASSERT_NEAR(len, 1.0f, 1e-4f);
       ++n;
     }
@@ -99,8 +99,10 @@ TEST(Ingest, RedundancyReductionAndOutlierRemovalAreMeasured) {
   ASSERT_TRUE(ingest_into(d / "plain", plain, &a).is_ok());
   ASSERT_TRUE(ingest_into(d / "clean", clean, &b).is_ok());
   EXPECT_EQ(a.cleanup.merged_away + a.cleanup.outliers_removed, 0u);
-  EXPECT_GT(b.cleanup.merged_away, a.surfels_written / 20) << "two overlapping cameras share surfaces";
-  EXPECT_EQ(b.surfels_written + b.cleanup.merged_away + b.cleanup.outliers_removed, a.surfels_written);
+  EXPECT_GT(b.cleanup.merged_away, a.surfels_written / 20)
+      << "two overlapping cameras share surfaces";
+  EXPECT_EQ(b.surfels_written + b.cleanup.merged_away + b.cleanup.outliers_removed,
+            a.surfels_written);
   std::printf("[ figures  ] merge 10 cm: %llu of %llu samples dropped; outliers: %llu\n",
               static_cast<unsigned long long>(b.cleanup.merged_away),
               static_cast<unsigned long long>(a.surfels_written),
@@ -122,7 +124,8 @@ TEST(Ingest, NaNDepthMidSequenceLeavesStoreAsItWasAndResumeFinishesIt) {
     img.depth[100] = NAN;
     auto out = OIIO::ImageOutput::create(victim);
     OIIO::ImageSpec spec(img.width, img.height, 1, OIIO::TypeDesc::FLOAT);
-    ASSERT_TRUE(out->open(victim, spec) && out->write_image(OIIO::TypeDesc::FLOAT, img.depth.data()) && out->close());
+    ASSERT_TRUE(out->open(victim, spec) &&
+                out->write_image(OIIO::TypeDesc::FLOAT, img.depth.data()) && out->close());
   }
   IngestOptions opt;
   opt.checkpoint_frames = 2;

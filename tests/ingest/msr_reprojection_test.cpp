@@ -29,7 +29,8 @@ Reprojection reproject(const Capture& cap, bool world_z) {
   size_t n = 0;
   for (const Hypersurfel& h : s) {
     double u, v, z;
-    if (!cam1.project(Eigen::Vector3d(h.position[0], h.position[1], h.position[2]), &u, &v, &z)) continue;
+    if (!cam1.project(Eigen::Vector3d(h.position[0], h.position[1], h.position[2]), &u, &v, &z))
+      continue;
     const long col = std::lround(u), row = std::lround(cam1.row_of_v(v));
     if (col < 0 || col >= cam1.width || row < 0 || row >= cam1.height) continue;
     const uint8_t* c1 = &im1.rgb[3 * (static_cast<size_t>(row) * cam1.width + col)];
@@ -56,9 +57,10 @@ TEST(MsrReprojection, Cam0IntoCam1ColourErrorIsSmall) {
 
   const Reprojection right = reproject(cap, true);
   const Reprojection wrong = reproject(cap, false);  // world z taken as camera depth
-  std::printf("[ figures  ] MSR cam0->cam1 mean abs RGB error: %.3f (coverage %.1f%%); "
-              "ignoring the world-z convention: %.3f\n",
-              right.mae, 100 * right.coverage, wrong.mae);
+  std::printf(
+      "[ figures  ] MSR cam0->cam1 mean abs RGB error: %.3f (coverage %.1f%%); "
+      "ignoring the world-z convention: %.3f\n",
+      right.mae, 100 * right.coverage, wrong.mae);
   EXPECT_LE(right.mae, 6.5);
   EXPECT_GT(right.coverage, 0.9);
   EXPECT_GT(wrong.mae, right.mae + 1.0) << "the test must tell the conventions apart";

@@ -5,7 +5,6 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
-
 #include <set>
 
 #include "ingest/ingest.h"
@@ -41,7 +40,8 @@ TEST(Synth, SameSeedSameBytesAnyThreadCount) {
   Capture cc;
   test::ScratchDir c("synth-c");
   ASSERT_TRUE(synthesise(o, c.path(), &cc).is_ok());
-  EXPECT_NE(test::read_text(a / "cam0/colour-0003.png"), test::read_text(c / "cam0/colour-0003.png"));
+  EXPECT_NE(test::read_text(a / "cam0/colour-0003.png"),
+            test::read_text(c / "cam0/colour-0003.png"));
 }
 
 TEST(Synth, DepthMatchesTheSceneAndTheFigureMoves) {
@@ -103,17 +103,20 @@ TEST(Synth, ColourAloneDoesNotSeparateTheFigure) {
   std::set<int> room;
   for (size_t i = 0; i < img.ids.size(); ++i) {
     if (img.ids[i] != kSynthFigure && img.ids[i] != kSynthNone) {
-      room.insert((img.rgb[3 * i] / 8) << 10 | (img.rgb[3 * i + 1] / 8) << 5 | img.rgb[3 * i + 2] / 8);
+      room.insert((img.rgb[3 * i] / 8) << 10 | (img.rgb[3 * i + 1] / 8) << 5 |
+                  img.rgb[3 * i + 2] / 8);
     }
   }
   size_t figure = 0, shared = 0;
   for (size_t i = 0; i < img.ids.size(); ++i) {
     if (img.ids[i] != kSynthFigure) continue;
     ++figure;
-    shared += room.count((img.rgb[3 * i] / 8) << 10 | (img.rgb[3 * i + 1] / 8) << 5 | img.rgb[3 * i + 2] / 8);
+    shared += room.count((img.rgb[3 * i] / 8) << 10 | (img.rgb[3 * i + 1] / 8) << 5 |
+                         img.rgb[3 * i + 2] / 8);
   }
   ASSERT_GT(figure, 200u);
-  std::printf("[ figures  ] %.1f%% of figure pixels share a colour bin with the room\n", 100.0 * shared / figure);
+  std::printf("[ figures  ] %.1f%% of figure pixels share a colour bin with the room\n",
+              100.0 * shared / figure);
   EXPECT_GT(double(shared) / figure, 0.6);
 }
 
@@ -138,7 +141,8 @@ TEST(Synth, TheLoungeHoldsASofaAPlantAndARollingBall) {
   EXPECT_EQ(hit(1, {-1.0, 2, -0.8}, down), kSynthFloor) << "a second later it has rolled on";
   EXPECT_EQ(hit(1, {-0.2, 2, -0.8}, down), kSynthRoller);
   // Nothing of the room's furniture or figure: the room's table and figure rays hit the floor.
-  EXPECT_EQ(hit(0, {-1.3, 2, -2.0}, down), kSynthSofa) << "the sofa stands where the room's table did";
+  EXPECT_EQ(hit(0, {-1.3, 2, -2.0}, down), kSynthSofa)
+      << "the sofa stands where the room's table did";
   EXPECT_EQ(hit(0, {-1.1, 2.5, -0.6}, down), kSynthFloor);
   // And the room is unchanged by it.
   double o3[3] = {-1.3, 2, -2.0}, d3[3] = {0, -1, 0}, n[3], a[3];

@@ -41,7 +41,7 @@ namespace fs = std::filesystem;
 struct ChildResult {
   bool killed = false;  // by SIGKILL
   int exit_code = -1;
-  std::string text;     // what the child wrote to its pipe
+  std::string text;  // what the child wrote to its pipe
 };
 
 // Runs body in a forked child; body's string is sent back, its status is the exit code.
@@ -64,7 +64,8 @@ ChildResult in_child(const std::function<Status(std::string*)>& body) {
   ::close(fds[1]);
   ChildResult r;
   char buf[4096];
-  for (ssize_t n; (n = ::read(fds[0], buf, sizeof(buf))) > 0;) r.text.append(buf, static_cast<size_t>(n));
+  for (ssize_t n; (n = ::read(fds[0], buf, sizeof(buf))) > 0;)
+    r.text.append(buf, static_cast<size_t>(n));
   ::close(fds[0]);
   int status = 0;
   ::waitpid(pid, &status, 0);
@@ -125,7 +126,8 @@ class CrashLoop : public ::testing::Test {
     // skips instead. ctest runs every test in a process of its own, where it runs.
     if (threads_now() > kThreadsAtStart) {
       GTEST_SKIP() << "earlier tests in this process started threads (" << threads_now() << " now, "
-                   << kThreadsAtStart << " at start); run the crash loops alone, e.g. with "
+                   << kThreadsAtStart
+                   << " at start); run the crash loops alone, e.g. with "
                       "--gtest_filter='CrashLoop.*', or through ctest";
     }
     o_ = test::synth_options(2, 64, 48, 8);
@@ -139,7 +141,8 @@ class CrashLoop : public ::testing::Test {
   // A fresh copy of the base store (ingested once per test).
   std::string copy_base(const std::string& name) {
     if (!fs::exists(d_ / "base")) {
-      ChildResult r = in_child([&](std::string*) { return test::ingest_into(cap_, d_ / "base", Env::posix(), false); });
+      ChildResult r = in_child(
+          [&](std::string*) { return test::ingest_into(cap_, d_ / "base", Env::posix(), false); });
       EXPECT_EQ(r.exit_code, 0) << r.text;
     }
     fs::remove_all(d_ / name);
@@ -198,11 +201,14 @@ TEST_F(CrashLoop, IngestKilledAtEveryFewOperationsResumesToTheSameStore) {
   int resumed = 0;
   const int killed = loop(
       points, [&](long k) { return d_ / ("k" + std::to_string(k)); },
-      [&](Env* env, const std::string& store) { return test::ingest_into(cap_, store, env, false); },
+      [&](Env* env, const std::string& store) {
+        return test::ingest_into(cap_, store, env, false);
+      },
       [&](const std::string& store, long k) {
         ChildResult seen = in_child([&](std::string* out) { return observe(store, out); });
         ASSERT_EQ(seen.exit_code, 0) << "kill at op " << k << ": " << seen.text;
-        EXPECT_TRUE(states.count(seen.text)) << "kill at op " << k << ": the store opens as a state no run makes";
+        EXPECT_TRUE(states.count(seen.text))
+            << "kill at op " << k << ": the store opens as a state no run makes";
         ChildResult again = in_child([&](std::string* out) {
           HV_RETURN_IF_ERROR(test::ingest_into(cap_, store, Env::posix(), true));
           *out = test::store_digest(store);
@@ -213,9 +219,11 @@ TEST_F(CrashLoop, IngestKilledAtEveryFewOperationsResumesToTheSameStore) {
         resumed += again.text == want;
         fs::remove_all(store);
       });
-  std::printf("[ figures  ] ingest: %ld file operations; killed at %zu points (%d really killed), %d resumed "
-              "bit-identical; %zu states a run passes through\n",
-              ops, points.size(), killed, resumed, states.size());
+  std::printf(
+      "[ figures  ] ingest: %ld file operations; killed at %zu points (%d really killed), %d "
+      "resumed "
+      "bit-identical; %zu states a run passes through\n",
+      ops, points.size(), killed, resumed, states.size());
   EXPECT_GE(killed, 50);
 }
 
@@ -224,12 +232,17 @@ TEST_F(CrashLoop, IngestKilledAtEveryFewOperationsResumesToTheSameStore) {
 std::string edit_job(const std::string& store, double fps, int frames) {
   std::string spheres;
   for (int f = 0; f < frames; ++f) {
-    spheres += (f ? ", " : "") + std::to_string(-1.1 + 0.55 * f / fps) + ", 1.0, -0.6, " + std::to_string(f);
+    spheres += (f ? ", " : "") + std::to_string(-1.1 + 0.55 * f / fps) + ", 1.0, -0.6, " +
+               std::to_string(f);
   }
-  return "[job]\nstore = \"" + store + "\"\n\n"
-         "[[step]]\nop = \"ops.select\"\nname = \"fig\"\ntool = \"spheres\"\nradius = 0.45\nspheres = [" +
-         spheres + "]\n\n"
-         "[[step]]\nop = \"edit.clone\"\nselection = \"fig\"\nselect_as = \"twin\"\ntime_shift = 2\n"
+  return "[job]\nstore = \"" + store +
+         "\"\n\n"
+         "[[step]]\nop = \"ops.select\"\nname = \"fig\"\ntool = \"spheres\"\nradius = "
+         "0.45\nspheres = [" +
+         spheres +
+         "]\n\n"
+         "[[step]]\nop = \"edit.clone\"\nselection = \"fig\"\nselect_as = \"twin\"\ntime_shift = "
+         "2\n"
          "translate = [0.5, 0, 0]\n\n"
          "[[step]]\nop = \"edit.transform\"\nselection = \"twin\"\nrotate = [0, 20, 0]\n\n"
          "[[step]]\nop = \"edit.delete\"\nselection = \"fig\"\n";
@@ -256,7 +269,8 @@ TEST_F(CrashLoop, EditJobKilledAnywhereOpensAsACommittedStepAndResumesToTheSameS
       [&](const std::string& name, long k) {
         ChildResult seen = in_child([&](std::string* out) { return observe(d_ / name, out); });
         ASSERT_EQ(seen.exit_code, 0) << "kill at op " << k << ": " << seen.text;
-        EXPECT_TRUE(states.count(seen.text)) << "kill at op " << k << ": the store opens as a state no run makes";
+        EXPECT_TRUE(states.count(seen.text))
+            << "kill at op " << k << ": the store opens as a state no run makes";
         ChildResult again = in_child([&](std::string* out) {
           HV_RETURN_IF_ERROR(run_named(name, Env::posix(), true));
           *out = test::store_digest(d_ / name);
@@ -267,9 +281,11 @@ TEST_F(CrashLoop, EditJobKilledAnywhereOpensAsACommittedStepAndResumesToTheSameS
         resumed += again.text == want;
         fs::remove_all(d_ / name);
       });
-  std::printf("[ figures  ] edit job: %ld file operations; killed at %zu points (%d really killed), %d resumed "
-              "bit-identical\n",
-              ops, points.size(), killed, resumed);
+  std::printf(
+      "[ figures  ] edit job: %ld file operations; killed at %zu points (%d really killed), %d "
+      "resumed "
+      "bit-identical\n",
+      ops, points.size(), killed, resumed);
   EXPECT_GE(killed, 50);
 }
 
@@ -294,16 +310,19 @@ TEST_F(CrashLoop, RenderJobKilledAnywhereLeavesTheStoreAndResumesToTheSameFrames
       [&](Env* env, const std::string& name) { return run_named(name, env, false); },
       [&](const std::string& name, long k) {
         EXPECT_EQ(test::store_digest(store), base) << "kill at op " << k << " changed the store";
-        ChildResult again = in_child([&](std::string*) { return run_named(name, Env::posix(), true); });
+        ChildResult again =
+            in_child([&](std::string*) { return run_named(name, Env::posix(), true); });
         ASSERT_EQ(again.exit_code, 0) << "resume after a kill at op " << k << ": " << again.text;
         const std::string got = test::folder_digest(d_ / (name + "-out"));
         EXPECT_EQ(got, want) << "resume after a kill at op " << k;
         resumed += got == want;
         fs::remove_all(d_ / (name + "-out"));
       });
-  std::printf("[ figures  ] render job: %ld file operations; killed at %zu points (%d really killed), %d resumed "
-              "to identical frames\n",
-              ops, points.size(), killed, resumed);
+  std::printf(
+      "[ figures  ] render job: %ld file operations; killed at %zu points (%d really killed), %d "
+      "resumed "
+      "to identical frames\n",
+      ops, points.size(), killed, resumed);
   EXPECT_GE(killed, 50);
 }
 

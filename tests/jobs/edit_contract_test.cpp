@@ -5,9 +5,8 @@
 // included), every other selection keeps its members and its count; the source of a cut
 // or copy and the destination of a paste change only as documented; and a cut followed by
 // a paste of its clipboard at the same place gives back the original samples.
-#include <gtest/gtest.h>
-
 #include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstring>
@@ -31,7 +30,9 @@ namespace fs = std::filesystem;
 
 using Samples = std::map<uint64_t, Hypersurfel>;  // by id
 
-bool same_bytes(const Hypersurfel& a, const Hypersurfel& b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+bool same_bytes(const Hypersurfel& a, const Hypersurfel& b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
 
 // A sample's content without what an edit documents it may give anew (id, selection
 // bits, object): what a cut and a paste at the same place must give back.
@@ -85,8 +86,8 @@ void expect_counts_true(const StoreState& s, const std::string& what) {
 }
 
 // The samples of `before` that are not in `changed` are in `after`, bit for bit.
-void expect_untouched(const StoreState& before, const StoreState& after, const std::set<uint64_t>& changed,
-                      const std::string& what) {
+void expect_untouched(const StoreState& before, const StoreState& after,
+                      const std::set<uint64_t>& changed, const std::string& what) {
   size_t missing = 0, differ = 0;
   for (const auto& [id, h] : before.samples) {
     if (changed.count(id)) continue;
@@ -102,8 +103,9 @@ void expect_untouched(const StoreState& before, const StoreState& after, const s
 }
 
 // The selection table is the same (names and bits), each count moved by `delta`.
-void expect_table(const StoreState& before, const StoreState& after, const std::map<std::string, int64_t>& delta,
-                  const std::set<std::string>& added, const std::string& what) {
+void expect_table(const StoreState& before, const StoreState& after,
+                  const std::map<std::string, int64_t>& delta, const std::set<std::string>& added,
+                  const std::string& what) {
   for (const auto& [name, info] : before.selections) {
     auto it = after.selections.find(name);
     ASSERT_NE(it, after.selections.end()) << what << ": selection '" << name << "' lost";
@@ -113,7 +115,8 @@ void expect_table(const StoreState& before, const StoreState& after, const std::
         << what << ": selection '" << name << "' count";
   }
   for (const auto& [name, info] : after.selections) {
-    EXPECT_TRUE(before.selections.count(name) || added.count(name)) << what << ": new selection '" << name << "'";
+    EXPECT_TRUE(before.selections.count(name) || added.count(name))
+        << what << ": new selection '" << name << "'";
   }
   expect_counts_true(after, what);
 }
@@ -147,14 +150,17 @@ class EditContract : public ::testing::Test {
     test::ScratchDir dir{"editcontract"};
     std::string store = dir / "base";
     std::string fig_centres, bg_centres, ball_centres;
-    Eigen::Vector3d fig_lo = Eigen::Vector3d::Constant(1e9), fig_hi = Eigen::Vector3d::Constant(-1e9);
+    Eigen::Vector3d fig_lo = Eigen::Vector3d::Constant(1e9),
+                    fig_hi = Eigen::Vector3d::Constant(-1e9);
     Base() {
       fs::copy(synth.store, store, fs::copy_options::recursive);
       std::unique_ptr<Store> s;
       EXPECT_TRUE(Store::open(Env::posix(), store, OpenMode::kReadOnly, 64 << 20, &s).is_ok());
       for (int f = 0; f < 4; ++f) {
         std::vector<Hypersurfel> v;
-        EXPECT_TRUE(read_slice_surfels(*s, Hyperslice::time_range(f, f, synth.capture.fps), &v, nullptr).is_ok());
+        EXPECT_TRUE(
+            read_slice_surfels(*s, Hyperslice::time_range(f, f, synth.capture.fps), &v, nullptr)
+                .is_ok());
         Eigen::Vector3d cf = Eigen::Vector3d::Zero(), cb = Eigen::Vector3d::Zero();
         int nf = 0, nb = 0;
         for (const Hypersurfel& h : v) {
@@ -172,7 +178,8 @@ class EditContract : public ::testing::Test {
         cb /= std::max(nb, 1);
         const std::string fr = ", " + std::to_string(f);
         fig_centres += (f ? ", " : "") + vec3(cf) + fr;
-        bg_centres += (f ? ", " : "") + vec3(Eigen::Vector3d(cf.x() + 0.25, 0.0, cf.z())) + fr;  // the floor beside it
+        bg_centres += (f ? ", " : "") + vec3(Eigen::Vector3d(cf.x() + 0.25, 0.0, cf.z())) +
+                      fr;  // the floor beside it
         ball_centres += (f ? ", " : "") + vec3(cb) + fr;
       }
       s.reset();
@@ -180,12 +187,18 @@ class EditContract : public ::testing::Test {
       // 0.6: it takes the figure's near leg and some floor.
       const std::string near = shifted(fig_centres, 0.5, -0.6);
       test::write_text(dir / "base.toml",
-                       "[job]\nstore = \"" + store + "\"\n\n"
-                       "[[step]]\nop = \"ops.select\"\nname = \"fig\"\ntool = \"spheres\"\nradius = 0.5\nspheres = [" +
-                           fig_centres + "]\n\n"
-                       "[[step]]\nop = \"ops.select\"\nname = \"near\"\ntool = \"spheres\"\nradius = 0.6\nspheres = [" +
-                           near + "]\n\n"
-                       "[[step]]\nop = \"ops.select\"\nname = \"ball\"\ntool = \"spheres\"\nradius = 0.3\nspheres = [" +
+                       "[job]\nstore = \"" + store +
+                           "\"\n\n"
+                           "[[step]]\nop = \"ops.select\"\nname = \"fig\"\ntool = "
+                           "\"spheres\"\nradius = 0.5\nspheres = [" +
+                           fig_centres +
+                           "]\n\n"
+                           "[[step]]\nop = \"ops.select\"\nname = \"near\"\ntool = "
+                           "\"spheres\"\nradius = 0.6\nspheres = [" +
+                           near +
+                           "]\n\n"
+                           "[[step]]\nop = \"ops.select\"\nname = \"ball\"\ntool = "
+                           "\"spheres\"\nradius = 0.3\nspheres = [" +
                            ball_centres + "]\n");
       const test::RunResult r = test::run_hv("run -q " + dir / "base.toml");
       EXPECT_EQ(r.exit_code, 0) << r.output;
@@ -203,8 +216,8 @@ class EditContract : public ::testing::Test {
       }
       std::string out;
       for (size_t k = 0; k + 3 < v.size(); k += 4) {
-        out += (k ? ", " : "") + std::to_string(v[k] + dx) + ", " + std::to_string(v[k + 1] + dy) + ", " +
-               std::to_string(v[k + 2]) + ", " + std::to_string(static_cast<int>(v[k + 3]));
+        out += (k ? ", " : "") + std::to_string(v[k] + dx) + ", " + std::to_string(v[k + 1] + dy) +
+               ", " + std::to_string(v[k + 2]) + ", " + std::to_string(static_cast<int>(v[k + 3]));
       }
       return out;
     }
@@ -223,7 +236,8 @@ class EditContract : public ::testing::Test {
     before_ = read_state(store_);
     // The fixture is what the contract needs: overlapping and disjoint selections, and
     // samples outside every one.
-    const auto fig = members(before_, "fig"), near = members(before_, "near"), ball = members(before_, "ball");
+    const auto fig = members(before_, "fig"), near = members(before_, "near"),
+               ball = members(before_, "ball");
     size_t overlap = 0, outside = 0;
     for (uint64_t id : fig) overlap += near.count(id);
     for (const auto& [id, h] : before_.samples) outside += h.selection == 0;
@@ -251,11 +265,13 @@ TEST_F(EditContract, DeleteRemovesTheSelectionAndNothingElse) {
   const StoreState after = read_state(store_);
   const auto fig = members(before_, "fig");
   expect_untouched(before_, after, fig, "delete");
-  for (uint64_t id : fig) EXPECT_FALSE(after.samples.count(id)) << "deleted sample " << id << " still there";
+  for (uint64_t id : fig)
+    EXPECT_FALSE(after.samples.count(id)) << "deleted sample " << id << " still there";
   EXPECT_EQ(after.samples.size(), before_.samples.size() - fig.size());
   int64_t overlap = 0;
   for (uint64_t id : members(before_, "near")) overlap += fig.count(id);
-  expect_table(before_, after, {{"fig", -static_cast<int64_t>(fig.size())}, {"near", -overlap}}, {}, "delete");
+  expect_table(before_, after, {{"fig", -static_cast<int64_t>(fig.size())}, {"near", -overlap}}, {},
+               "delete");
 }
 
 // Cut: the store loses exactly the selection (as a delete); the clipboard holds exactly it;
@@ -265,16 +281,19 @@ TEST_F(EditContract, CutIsADeleteIntoAClipboardAndPastingItBackRestoresTheSample
   const StoreState after = read_state(store_);
   const auto fig = members(before_, "fig");
   expect_untouched(before_, after, fig, "cut");
-  EXPECT_EQ(after.samples.size(), before_.samples.size() - fig.size()) << "the cut took more than its selection";
+  EXPECT_EQ(after.samples.size(), before_.samples.size() - fig.size())
+      << "the cut took more than its selection";
   int64_t overlap = 0;
   for (uint64_t id : members(before_, "near")) overlap += fig.count(id);
-  expect_table(before_, after, {{"fig", -static_cast<int64_t>(fig.size())}, {"near", -overlap}}, {}, "cut");
+  expect_table(before_, after, {{"fig", -static_cast<int64_t>(fig.size())}, {"near", -overlap}}, {},
+               "cut");
   // The clipboard: the selection's samples, content for content.
   const StoreState clip = read_state(store_ + "/clipboard/actor");
   std::multiset<std::string> got;
   for (const auto& [id, h] : clip.samples) got.insert(content(h));
-  EXPECT_TRUE(got == contents_of(before_, fig)) << "the clipboard holds " << clip.samples.size() << " samples, the "
-                                                << "selection " << fig.size();
+  EXPECT_TRUE(got == contents_of(before_, fig))
+      << "the clipboard holds " << clip.samples.size() << " samples, the "
+      << "selection " << fig.size();
 
   // Paste it back where it was: the store's samples are the original ones again.
   ASSERT_EQ(run("[[step]]\nop = \"edit.paste\"\nclipboard = \"actor\"\nselect_as = \"fig\"\n"), 0);
@@ -312,7 +331,8 @@ TEST_F(EditContract, PasteFromAnotherStoreAddsExactlyItsSamplesAndLeavesTheSourc
   const std::string other = base().dir / "other";
   const std::string other_digest = test::store_digest(other);
   const uint64_t other_samples = test::store_hypersurfels(other);
-  ASSERT_EQ(run("[[step]]\nop = \"edit.paste\"\nfrom = \"" + other + "\"\nselect_as = \"pasted\"\n"
+  ASSERT_EQ(run("[[step]]\nop = \"edit.paste\"\nfrom = \"" + other +
+                "\"\nselect_as = \"pasted\"\n"
                 "translate = [0, 0, 0.25]\n"),
             0);
   const StoreState after = read_state(store_);
@@ -331,7 +351,8 @@ TEST_F(EditContract, PasteFromAnotherStoreAddsExactlyItsSamplesAndLeavesTheSourc
 // Clone: every original stays bit for bit; the copies are the selection moved by the map,
 // with new ids, in select_as alone.
 TEST_F(EditContract, CloneAddsMovedCopiesAndChangesNoOriginal) {
-  ASSERT_EQ(run("[[step]]\nop = \"edit.clone\"\nselection = \"fig\"\nselect_as = \"twin\"\ntranslate = [0.5, 0, 0]\n"),
+  ASSERT_EQ(run("[[step]]\nop = \"edit.clone\"\nselection = \"fig\"\nselect_as = "
+                "\"twin\"\ntranslate = [0.5, 0, 0]\n"),
             0);
   const StoreState after = read_state(store_);
   expect_untouched(before_, after, {}, "clone");
@@ -355,7 +376,8 @@ TEST_F(EditContract, CloneAddsMovedCopiesAndChangesNoOriginal) {
 // Transform: the selection's samples keep their ids and selections and move by the map;
 // nothing else changes.
 TEST_F(EditContract, TransformMovesTheSelectionAloneAndKeepsItsIds) {
-  ASSERT_EQ(run("[[step]]\nop = \"edit.transform\"\nselection = \"ball\"\ntranslate = [0, 0.1, 0]\n"), 0);
+  ASSERT_EQ(
+      run("[[step]]\nop = \"edit.transform\"\nselection = \"ball\"\ntranslate = [0, 0.1, 0]\n"), 0);
   const StoreState after = read_state(store_);
   const auto ball = members(before_, "ball");
   expect_untouched(before_, after, ball, "transform");
@@ -377,12 +399,15 @@ TEST_F(EditContract, TransformMovesTheSelectionAloneAndKeepsItsIds) {
 // ops.select and the graph cut: only the named selection's bit changes, on any sample.
 TEST_F(EditContract, SelectAndGraphCutChangeOnlyTheirOwnBit) {
   for (const std::string& step :
-       {std::string("[[step]]\nop = \"ops.select\"\nname = \"ball\"\ntool = \"spheres\"\nradius = 0.6\nspheres = [" +
+       {std::string("[[step]]\nop = \"ops.select\"\nname = \"ball\"\ntool = \"spheres\"\nradius = "
+                    "0.6\nspheres = [" +
                     base().fig_centres + "]\n"),
-        "[[step]]\nop = \"ops.select.graphcut\"\nname = \"near\"\nradius = 0.12\nr_intra = 0.06\nr_inter = 0.1\n"
-        "roi = [" + vec3(base().fig_lo - Eigen::Vector3d::Constant(0.3)) + ", " +
-            vec3(base().fig_hi + Eigen::Vector3d::Constant(0.3)) + "]\nobject = [" + base().fig_centres +
-            "]\nbackground = [" + base().bg_centres + "]\n"}) {
+        "[[step]]\nop = \"ops.select.graphcut\"\nname = \"near\"\nradius = 0.12\nr_intra = "
+        "0.06\nr_inter = 0.1\n"
+        "roi = [" +
+            vec3(base().fig_lo - Eigen::Vector3d::Constant(0.3)) + ", " +
+            vec3(base().fig_hi + Eigen::Vector3d::Constant(0.3)) + "]\nobject = [" +
+            base().fig_centres + "]\nbackground = [" + base().bg_centres + "]\n"}) {
     fs::remove_all(store_);
     fs::copy(base().store, store_, fs::copy_options::recursive);
     ASSERT_EQ(run(step), 0);
@@ -398,7 +423,8 @@ TEST_F(EditContract, SelectAndGraphCutChangeOnlyTheirOwnBit) {
       changed += (a.selection & bit) != (b.selection & bit);
       a.selection &= ~bit;
       b.selection &= ~bit;
-      EXPECT_TRUE(same_bytes(a, b)) << step << ": sample " << id << " changed beyond its '" << name << "' bit";
+      EXPECT_TRUE(same_bytes(a, b))
+          << step << ": sample " << id << " changed beyond its '" << name << "' bit";
       if (!same_bytes(a, b)) break;
     }
     EXPECT_GT(changed, 100u) << step << ": the step should have changed its selection";
@@ -430,12 +456,15 @@ TEST_F(EditContract, CompositeStepsOnlyAddTheirOwnSamples) {
   fs::create_directories(d_ / "v");
   for (int i = 0; i < 2; ++i) write_png(d_ / ("v/f-" + std::to_string(i) + ".png"), 16, 12, i);
   test::write_text(d_ / "tri.obj", "v -0.3 0.5 -1\nv 0.3 0.5 -1\nv 0 0.9 -1\nf 1 2 3\n");
-  const std::string quad = "centre = [0, 1, -1.5]\nnormal = [0, 0, 1]\nsize = [0.6, 0.45]\nspacing = 0.02\n";
+  const std::string quad =
+      "centre = [0, 1, -1.5]\nnormal = [0, 0, 1]\nsize = [0.6, 0.45]\nspacing = 0.02\n";
   for (const std::string& step :
-       {"[[step]]\nop = \"composite.image\"\nimage = \"" + d_ / "img.png" + "\"\n" + quad + "select_as = \"poster\"\n",
+       {"[[step]]\nop = \"composite.image\"\nimage = \"" + d_ / "img.png" + "\"\n" + quad +
+            "select_as = \"poster\"\n",
         "[[step]]\nop = \"composite.video\"\nvideo = \"" + d_ / "v/f-{frame}.png" + "\"\n" + quad +
             "select_as = \"poster\"\n",
-        "[[step]]\nop = \"composite.mesh\"\nmesh = \"" + d_ / "tri.obj" + "\"\nspacing = 0.02\nselect_as = \"poster\"\n"}) {
+        "[[step]]\nop = \"composite.mesh\"\nmesh = \"" + d_ / "tri.obj" +
+            "\"\nspacing = 0.02\nselect_as = \"poster\"\n"}) {
     fs::remove_all(store_);
     fs::copy(base().store, store_, fs::copy_options::recursive);
     ASSERT_EQ(run(step), 0);
@@ -457,7 +486,8 @@ TEST_F(EditContract, CompositeStepsOnlyAddTheirOwnSamples) {
 // store (the manifest, hv info --json, hv log); control characters, 256 bytes and broken
 // UTF-8 are refused before anything is written.
 TEST_F(EditContract, SelectionNamesRoundTripOrAreRefusedBeforeAnythingIsWritten) {
-  const std::string names[] = {"say \"hi\"", "back\\slash", "Grüße 日本", std::string(255, 'n'), "a'b{c}[d]"};
+  const std::string names[] = {"say \"hi\"", "back\\slash", "Grüße 日本", std::string(255, 'n'),
+                               "a'b{c}[d]"};
   for (const std::string& name : names) {
     // The name as a TOML basic string.
     std::string toml;
@@ -465,24 +495,30 @@ TEST_F(EditContract, SelectionNamesRoundTripOrAreRefusedBeforeAnythingIsWritten)
     fs::remove_all(store_);
     fs::copy(base().store, store_, fs::copy_options::recursive);
     ASSERT_EQ(run("[[step]]\nop = \"edit.clone\"\nselection = \"ball\"\nselect_as = \"" + toml +
-                  "\"\ntranslate = [0, 0, 0.3]\n\n[[step]]\nop = \"edit.delete\"\nselection = \"" + toml + "\"\n"),
+                  "\"\ntranslate = [0, 0, 0.3]\n\n[[step]]\nop = \"edit.delete\"\nselection = \"" +
+                  toml + "\"\n"),
               0);
     const StoreState after = read_state(store_);  // the manifest reads back
     ASSERT_TRUE(after.selections.count(name)) << name;
     EXPECT_EQ(after.selections.at(name).count, 0u);
-    EXPECT_EQ(after.digest, before_.digest) << "clone then delete of the clone gives the store back";
+    EXPECT_EQ(after.digest, before_.digest)
+        << "clone then delete of the clone gives the store back";
     const test::RunResult info = test::run_hv("info --json " + store_);
     EXPECT_EQ(info.exit_code, 0) << info.output;
     EXPECT_EQ(test::run_hv("log " + store_).exit_code, 0);
     EXPECT_EQ(test::run_hv("check " + store_).exit_code, 0);
   }
-  for (const auto& [toml, why] : std::vector<std::pair<std::string, std::string>>{
-           {"a\\nb", "control character"}, {std::string(256, 'x'), "256 bytes long"}, {"", "it is empty"},
-           {"tab\\there", "control character"}}) {
+  for (const auto& [toml, why] :
+       std::vector<std::pair<std::string, std::string>>{{"a\\nb", "control character"},
+                                                        {std::string(256, 'x'), "256 bytes long"},
+                                                        {"", "it is empty"},
+                                                        {"tab\\there", "control character"}}) {
     fs::remove_all(store_);
     fs::copy(base().store, store_, fs::copy_options::recursive);
-    test::write_text(d_ / "j.toml", "[job]\nstore = \"" + store_ + "\"\n\n[[step]]\nop = \"ops.select\"\nname = \"" +
-                                        toml + "\"\ntool = \"spheres\"\nradius = 0.3\nspheres = [0, 0, 0, 0]\n");
+    test::write_text(d_ / "j.toml",
+                     "[job]\nstore = \"" + store_ +
+                         "\"\n\n[[step]]\nop = \"ops.select\"\nname = \"" + toml +
+                         "\"\ntool = \"spheres\"\nradius = 0.3\nspheres = [0, 0, 0, 0]\n");
     const test::RunResult r = test::run_hv("run -q " + d_ / "j.toml");
     EXPECT_EQ(r.exit_code, 1) << r.output;
     EXPECT_NE(r.output.find("option 'name'"), std::string::npos) << r.output;

@@ -1,12 +1,10 @@
 // Job files: every user error names file:line:col, misspelt keys are errors, variables.
-#include "jobs/job.h"
-
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <nlohmann/json.hpp>
 
-#include <chrono>
-
+#include "jobs/job.h"
 #include "tests/support/test_support.h"
 
 namespace hv {
@@ -34,11 +32,13 @@ fov = 50
 
 class JobParseTest : public ::testing::Test {
  protected:
-  Status parse(const std::string& text, Job* job, std::map<std::string, std::string> vars = {{"store", "/s"}}) {
+  Status parse(const std::string& text, Job* job,
+               std::map<std::string, std::string> vars = {{"store", "/s"}}) {
     test::write_text(path_, text);
     return parse_job(path_, vars, job);
   }
-  void expect_error(const std::string& from, const std::string& to, const std::vector<std::string>& needles) {
+  void expect_error(const std::string& from, const std::string& to,
+                    const std::vector<std::string>& needles) {
     std::string t = kJob;
     const size_t p = t.find(from);
     ASSERT_NE(p, std::string::npos) << from;
@@ -46,7 +46,8 @@ class JobParseTest : public ::testing::Test {
     Job job;
     Status s = parse(t, &job);
     ASSERT_FALSE(s.is_ok()) << "accepted: " << to;
-    for (const std::string& n : needles) EXPECT_NE(s.message().find(n), std::string::npos) << "'" << n << "' not in " << s.message();
+    for (const std::string& n : needles)
+      EXPECT_NE(s.message().find(n), std::string::npos) << "'" << n << "' not in " << s.message();
   }
   test::ScratchDir dir_{"jobparse"};
   const std::string path_ = dir_ / "job.toml";
@@ -77,33 +78,46 @@ TEST_F(JobParseTest, UnknownOperatorIsNamedWithItsPosition) {
 }
 
 TEST_F(JobParseTest, MisspeltOptionIsAnError) {
-  expect_error("fov = 50", "fvo = 50", {"job.toml:18:1", "unknown option 'fvo'", "did you mean 'fov'"});
+  expect_error("fov = 50", "fvo = 50",
+               {"job.toml:18:1", "unknown option 'fvo'", "did you mean 'fov'"});
   expect_error("[job]", "[jbo]", {"job.toml:4:", "unknown table 'jbo'"});
-  expect_error("frames = [0, 9]", "frame = [0, 9]", {"job.toml:6:1", "unknown key 'job.frame'", "did you mean 'frames'"});
+  expect_error("frames = [0, 9]", "frame = [0, 9]",
+               {"job.toml:6:1", "unknown key 'job.frame'", "did you mean 'frames'"});
 }
 
 TEST_F(JobParseTest, WrongTypesAndMissingOptionsAreNamed) {
   expect_error("fov = 50", "fov = \"wide\"", {"job.toml:18:7", "option 'fov' must be a number"});
   expect_error("in = -1", "in = 0.5", {"job.toml:11:6", "option 'in' must be an integer"});
-  expect_error("output = \"${out}/frame-{frame:04}\"\n", "", {"job.toml:14:", "needs option 'output'"});
-  expect_error("kind = \"time\"", "kind = \"diagonal\"", {"job.toml:10:8", "must be time, hyperplane or line"});
+  expect_error("output = \"${out}/frame-{frame:04}\"\n", "",
+               {"job.toml:14:", "needs option 'output'"});
+  expect_error("kind = \"time\"", "kind = \"diagonal\"",
+               {"job.toml:10:8", "must be time, hyperplane or line"});
   expect_error("in = -1\nout = 1", "in = 1\nout = -1", {"job.toml:12:", "out must be >= in"});
 }
 
 // The splat kernel's keys are range-checked where they are written.
 TEST_F(JobParseTest, SplatKernelKeysOutOfRangeAreNamed) {
-  expect_error("fov = 50", "fov = 50\ncutoff = 0.5", {"job.toml:19:", "option 'cutoff'", "must be 1 to 4 standard deviations"});
-  expect_error("fov = 50", "fov = 50\ncolour_power = 0", {"job.toml:19:", "option 'colour_power'", "must be 1 to 4"});
-  expect_error("fov = 50", "fov = 50\nview_power = 9", {"job.toml:19:", "option 'view_power'", "must be 0 to 8"});
-  expect_error("fov = 50", "fov = 50\nview_power = -1", {"job.toml:19:", "option 'view_power'", "must be 0 to 8"});
+  expect_error("fov = 50", "fov = 50\ncutoff = 0.5",
+               {"job.toml:19:", "option 'cutoff'", "must be 1 to 4 standard deviations"});
+  expect_error("fov = 50", "fov = 50\ncolour_power = 0",
+               {"job.toml:19:", "option 'colour_power'", "must be 1 to 4"});
+  expect_error("fov = 50", "fov = 50\nview_power = 9",
+               {"job.toml:19:", "option 'view_power'", "must be 0 to 8"});
+  expect_error("fov = 50", "fov = 50\nview_power = -1",
+               {"job.toml:19:", "option 'view_power'", "must be 0 to 8"});
   // Named values are checked by the parser, at the value, with the nearest name.
-  expect_error("fov = 50", "fov = 50\npng_compression = \"best\"",
-               {"job.toml:19:19", "option 'png_compression' must be one of 'fast', 'small', not 'best'"});
-  expect_error("fov = 50", "fov = 50\nexr_compression = \"dwaa\"",
-               {"job.toml:19:19", "option 'exr_compression' must be one of 'zip', 'zips', 'piz', 'rle', 'none', not 'dwaa'"});
-  expect_error("fov = 50", "fov = 50\nexr_compression = \"zipp\"", {"job.toml:19:19", "did you mean 'zip'"});
+  expect_error(
+      "fov = 50", "fov = 50\npng_compression = \"best\"",
+      {"job.toml:19:19", "option 'png_compression' must be one of 'fast', 'small', not 'best'"});
+  expect_error(
+      "fov = 50", "fov = 50\nexr_compression = \"dwaa\"",
+      {"job.toml:19:19",
+       "option 'exr_compression' must be one of 'zip', 'zips', 'piz', 'rle', 'none', not 'dwaa'"});
+  expect_error("fov = 50", "fov = 50\nexr_compression = \"zipp\"",
+               {"job.toml:19:19", "did you mean 'zip'"});
   expect_error("fov = 50", "fov = 50\nlight = \"sun\"",
-               {"job.toml:19:9", "option 'light' must be one of '', 'directional', 'spot', 'point', not 'sun'"});
+               {"job.toml:19:9",
+                "option 'light' must be one of '', 'directional', 'spot', 'point', not 'sun'"});
   Job job;
   std::string ok = kJob;
   ok.replace(ok.find("fov = 50"), 8, "fov = 50\ncutoff = 3\ncolour_power = 1");
@@ -114,26 +128,39 @@ TEST_F(JobParseTest, SplatKernelKeysOutOfRangeAreNamed) {
 
 // Strokes painted on views (ops.select.graphcut): each key checked where it is.
 TEST_F(JobParseTest, StrokeTablesAreCheckedKeyByKey) {
-  const std::string head = "[job]\nstore = \"${store}\"\n\n[[step]]\nop = \"ops.select.graphcut\"\nname = \"n\"\n"
-                           "roi = [0, 0, 0, 1, 1, 1]\nbackground = [0, 0, 0, 0]\n";
+  const std::string head =
+      "[job]\nstore = \"${store}\"\n\n[[step]]\nop = \"ops.select.graphcut\"\nname = \"n\"\n"
+      "roi = [0, 0, 0, 1, 1, 1]\nbackground = [0, 0, 0, 0]\n";
   auto fails = [&](const std::string& strokes, const std::vector<std::string>& needles) {
     Job job;
     Status s = parse(head + "object_strokes = " + strokes + "\n", &job);
     ASSERT_FALSE(s.is_ok()) << "accepted: " << strokes;
-    for (const std::string& n : needles) EXPECT_NE(s.message().find(n), std::string::npos) << s.message();
+    for (const std::string& n : needles)
+      EXPECT_NE(s.message().find(n), std::string::npos) << s.message();
   };
-  fails("[{camera = \"cam0\", points = [1, 2], colour = 3}]", {"job.toml:9:", "unknown key 'colour' in step 1 (ops.select.graphcut) option 'object_strokes[0]'"});
-  fails("[{camera = \"cam0\", view = 2, points = [1, 2]}]", {"option 'object_strokes[0]': needs camera", "not both"});
+  fails("[{camera = \"cam0\", points = [1, 2], colour = 3}]",
+        {"job.toml:9:",
+         "unknown key 'colour' in step 1 (ops.select.graphcut) option 'object_strokes[0]'"});
+  fails("[{camera = \"cam0\", view = 2, points = [1, 2]}]",
+        {"option 'object_strokes[0]': needs camera", "not both"});
   fails("[{points = [1, 2]}]", {"option 'object_strokes[0]': needs camera"});
-  fails("[{camera = \"cam0\", points = [1, 2, 3]}]", {"job.toml:9:", "option 'object_strokes[0]': points must be [x, y, x, y, ...]"});
-  fails("[{camera = \"cam0\", points = [1, 2]}, {camera = \"cam0\"}]", {"option 'object_strokes[1]': needs points"});
-  fails("[{view = 0, points = [1, 2]}]", {"option 'object_strokes[0]': view must be a step number"});
-  fails("[{camera = \"cam0\", frame = -1, points = [1, 2]}]", {"option 'object_strokes[0]': frame must be a frame number"});
+  fails("[{camera = \"cam0\", points = [1, 2, 3]}]",
+        {"job.toml:9:", "option 'object_strokes[0]': points must be [x, y, x, y, ...]"});
+  fails("[{camera = \"cam0\", points = [1, 2]}, {camera = \"cam0\"}]",
+        {"option 'object_strokes[1]': needs points"});
+  fails("[{view = 0, points = [1, 2]}]",
+        {"option 'object_strokes[0]': view must be a step number"});
+  fails("[{camera = \"cam0\", frame = -1, points = [1, 2]}]",
+        {"option 'object_strokes[0]': frame must be a frame number"});
   fails("[[1, 2]]", {"option 'object_strokes[0]': must be a table"});
-  fails("{camera = \"cam0\"}", {"option 'object_strokes' must be an array of {camera or view, frame, points} tables"});
+  fails("{camera = \"cam0\"}",
+        {"option 'object_strokes' must be an array of {camera or view, frame, points} tables"});
   Job job;
-  ASSERT_TRUE(parse(head + "object_strokes = [{camera = \"cam0\", frame = 3, points = [1, 2, 5.5, 6]}, {view = 4, "
-                           "points = [7, 8]}]\n", &job).is_ok());
+  ASSERT_TRUE(parse(head + "object_strokes = [{camera = \"cam0\", frame = 3, points = [1, 2, 5.5, "
+                           "6]}, {view = 4, "
+                           "points = [7, 8]}]\n",
+                    &job)
+                  .is_ok());
   const auto& k = job.steps[0].at("object_strokes").strokes;
   ASSERT_EQ(k.size(), 2u);
   EXPECT_EQ(k[0].camera, "cam0");
@@ -144,8 +171,10 @@ TEST_F(JobParseTest, StrokeTablesAreCheckedKeyByKey) {
 }
 
 TEST_F(JobParseTest, UnknownVariableAndMissingSliceAreNamed) {
-  expect_error("\"${out}/frame", "\"${outdir}/frame", {"job.toml:17:11", "unknown variable '${outdir}'", "--set outdir="});
-  expect_error("op = \"ops.slice\"\nkind = \"time\"\nin = -1\nout = 1", "op = \"export.points\"\noutput = \"x.ply\"",
+  expect_error("\"${out}/frame", "\"${outdir}/frame",
+               {"job.toml:17:11", "unknown variable '${outdir}'", "--set outdir="});
+  expect_error("op = \"ops.slice\"\nkind = \"time\"\nin = -1\nout = 1",
+               "op = \"export.points\"\noutput = \"x.ply\"",
                {"job.toml:8:", "no slice to work on"});
   Job job;
   EXPECT_TRUE(parse_job(dir_ / "missing.toml", {}, &job).is_not_found());
@@ -171,7 +200,9 @@ op = "export.points"
 output = "${out}/${name}-{frame}.ply"
 )";
   Job job;
-  Status s = parse(text, &job, {{"store", "C:\\temp\\s"}, {"first", "2"}, {"last", "5"}, {"name", "say \"hi\""}});
+  Status s =
+      parse(text, &job,
+            {{"store", "C:\\temp\\s"}, {"first", "2"}, {"last", "5"}, {"name", "say \"hi\""}});
   ASSERT_TRUE(s.is_ok()) << s.to_string();
   EXPECT_EQ(job.store, "C:\\temp\\s") << "a backslash stays a backslash";
   EXPECT_EQ(job.first_frame, 2);
@@ -183,13 +214,16 @@ TEST_F(JobParseTest, SelfReferringVariablesAreCyclesNotHangs) {
   Job job;
   Status s = parse("[vars]\nout = \"${out}${out}\"\n[job]\nstore = \"${out}\"\n", &job);
   ASSERT_FALSE(s.is_ok());
-  EXPECT_NE(s.message().find("variable 'out' refers to itself (out -> out)"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("variable 'out' refers to itself (out -> out)"), std::string::npos)
+      << s.message();
   s = parse("[vars]\na = \"${b}\"\nb = \"x${a}\"\n[job]\nstore = \"${a}\"\n", &job);
   ASSERT_FALSE(s.is_ok());
   EXPECT_NE(s.message().find("refers to itself (a -> b -> a)"), std::string::npos) << s.message();
   // Doubling ten times over 2,000 references: bounded, refused quickly.
   std::string vars = "[vars]\nv0 = \"" + std::string(1000, 'x') + "\"\n";
-  for (int i = 1; i <= 10; ++i) vars += "v" + std::to_string(i) + " = \"${v" + std::to_string(i - 1) + "}${v" + std::to_string(i - 1) + "}\"\n";
+  for (int i = 1; i <= 10; ++i)
+    vars += "v" + std::to_string(i) + " = \"${v" + std::to_string(i - 1) + "}${v" +
+            std::to_string(i - 1) + "}\"\n";
   std::string refs;
   for (int i = 0; i < 2000; ++i) refs += "${v10}";
   const auto t0 = std::chrono::steady_clock::now();
@@ -203,14 +237,16 @@ TEST_F(JobParseTest, NumbersOutOfRangeAndBadFrameFieldsAreNamed) {
   expect_error("fov = 50", "fov = nan", {"job.toml:18:7", "must be a finite number"});
   expect_error("in = -1", "in = -99999999999", {"job.toml:11:6", "between -1e9 and 1e9"});
   expect_error("frames = [0, 9]", "frames = [0, 99999999999]", {"job.toml:6:10", "<= 1e9"});
-  expect_error("frame-{frame:04}", "frame-{frame:32}", {"job.toml:17:", "option 'output'", "bad frame field '{frame:32}'"});
+  expect_error("frame-{frame:04}", "frame-{frame:32}",
+               {"job.toml:17:", "option 'output'", "bad frame field '{frame:32}'"});
   expect_error("frame-{frame:04}", "frame-{frame:2147483647}", {"bad frame field"});
   expect_error("fov = 50", "video = true\npng = false", {"option 'video'", "set png = true"});
 }
 
 TEST_F(JobParseTest, NonAsciiOutsideStringsAndBadUtf8AreErrorsBeforeToml) {
   // Debian's toml++ reaches __builtin_unreachable on some of these (hv_fuzz under UBSan).
-  expect_error("fov = 50", "fov = 50 \xc3\xa9", {"job.toml:18:10", "non-ASCII character outside a string"});
+  expect_error("fov = 50", "fov = 50 \xc3\xa9",
+               {"job.toml:18:10", "non-ASCII character outside a string"});
   expect_error("fov = 50", "caf\xc3\xa9 = 50", {"job.toml:18:4", "non-ASCII"});
   expect_error("frame-{frame:04}", "frame-{frame:04}\xfb", {"job.toml:17:", "not valid UTF-8"});
   Job job;
@@ -266,9 +302,12 @@ TEST(OperatorDefaults, EveryDeclaredDefaultParses) {
 }
 
 TEST(OperatorDefaults, ABadDefaultFailsLoudly) {
-  for (const auto& [type, text] : std::vector<std::pair<OptionType, std::string>>{
-           {OptionType::kDouble, "0.3.5"}, {OptionType::kInt, "2.5"}, {OptionType::kBool, "yes"},
-           {OptionType::kVector, "[1, 2"}, {OptionType::kDouble, "\"0.5\""}}) {
+  for (const auto& [type, text] :
+       std::vector<std::pair<OptionType, std::string>>{{OptionType::kDouble, "0.3.5"},
+                                                       {OptionType::kInt, "2.5"},
+                                                       {OptionType::kBool, "yes"},
+                                                       {OptionType::kVector, "[1, 2"},
+                                                       {OptionType::kDouble, "\"0.5\""}}) {
     OperatorSpec op{"test.op", "", {OptionSpec{"radius", type, text, ""}}};
     const Status s = check_operator_defaults(op);
     ASSERT_FALSE(s.is_ok()) << text;

@@ -1,16 +1,15 @@
 // hv run end to end: kill -9 + --resume and sharded runs give bit-identical outputs;
 // golden images; the memory budget is honoured or refused clearly.
+#include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 
-#include <chrono>
 #include <algorithm>
+#include <chrono>
 #include <filesystem>
 #include <map>
 #include <thread>
-
-#include <OpenImageIO/imageio.h>
 
 #include "ops/ops.h"
 #include "tests/support/synth_store.h"
@@ -33,8 +32,10 @@ test::SynthStore& synth() {
 std::string write_job(const std::string& dir) {
   const std::string job = dir + "/job.toml";
   test::write_text(job, R"([job]
-store = ")" + synth().store + R"("
-capture = ")" + synth().capture.path + R"("
+store = ")" + synth().store +
+                            R"("
+capture = ")" + synth().capture.path +
+                            R"("
 
 [[step]]
 op = "ops.slice"
@@ -94,7 +95,8 @@ double mean_abs_diff(const std::vector<uint8_t>& a, const std::vector<uint8_t>& 
 std::map<std::string, std::string> tree(const std::string& root) {
   std::map<std::string, std::string> out;
   for (const auto& e : fs::recursive_directory_iterator(root)) {
-    if (e.is_regular_file()) out[fs::relative(e.path(), root).string()] = test::read_text(e.path().string());
+    if (e.is_regular_file())
+      out[fs::relative(e.path(), root).string()] = test::read_text(e.path().string());
   }
   return out;
 }
@@ -102,12 +104,15 @@ std::map<std::string, std::string> tree(const std::string& root) {
 TEST(JobRun, ShardedRunsTogetherEqualAnUnshardedRun) {
   test::ScratchDir d("shards");
   const std::string job = write_job(d.path());
-  test::RunResult r = test::run_hv("run -q " + job + " --set out=" + d / "whole" + " --summary " + d / "sum.json");
+  test::RunResult r =
+      test::run_hv("run -q " + job + " --set out=" + d / "whole" + " --summary " + d / "sum.json");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto whole = tree(d / "whole");
-  EXPECT_EQ(whole.size(), 12u * 2 + 12u * 2 + 12u + 2) << "cam1 + orbit (exr, png) + ply per frame, xt (exr, png)";
+  EXPECT_EQ(whole.size(), 12u * 2 + 12u * 2 + 12u + 2)
+      << "cam1 + orbit (exr, png) + ply per frame, xt (exr, png)";
   for (int i = 0; i < 3; ++i) {
-    r = test::run_hv("run -q " + job + " --shard " + std::to_string(i) + "/3 --set out=" + d / "sharded");
+    r = test::run_hv("run -q " + job + " --shard " + std::to_string(i) +
+                     "/3 --set out=" + d / "sharded");
     ASSERT_EQ(r.exit_code, 0) << r.output;
   }
   EXPECT_EQ(tree(d / "sharded"), whole);
@@ -119,11 +124,13 @@ TEST(JobRun, CaptureCamerasComeFromTheStoreWhenTheJobNamesNoCapture) {
   test::ScratchDir d("rig");
   auto job = [&](bool capture) {
     const std::string path = d / (capture ? "with.toml" : "without.toml");
-    test::write_text(path, "[job]\nstore = \"" + synth().store + "\"\n" +
-                               (capture ? "capture = \"" + synth().capture.path + "\"\n" : std::string()) +
-                               "frames = [2, 3]\n\n[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\n"
-                               "camera = \"cam1\"\nexr = false\noutput = \"" + d / (capture ? "with" : "without") +
-                               "/f-{frame}\"\n");
+    test::write_text(
+        path,
+        "[job]\nstore = \"" + synth().store + "\"\n" +
+            (capture ? "capture = \"" + synth().capture.path + "\"\n" : std::string()) +
+            "frames = [2, 3]\n\n[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\n"
+            "camera = \"cam1\"\nexr = false\noutput = \"" +
+            d / (capture ? "with" : "without") + "/f-{frame}\"\n");
     return path;
   };
   test::RunResult r = test::run_hv("run -q " + job(true));
@@ -142,20 +149,23 @@ TEST(JobRun, CaptureCamerasComeFromTheStoreWhenTheJobNamesNoCapture) {
 TEST(JobRun, KillNineThenResumeRedoesOnlyTheRestBitIdentically) {
   test::ScratchDir d("jobresume");
   const std::string job = write_job(d.path());
-  test::RunResult r = test::run_hv("run -q " + job + " --set out=" + d / "clean" + " --journal " + d / "clean.journal");
+  test::RunResult r = test::run_hv("run -q " + job + " --set out=" + d / "clean" + " --journal " +
+                                   d / "clean.journal");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto clean = tree(d / "clean");
 
   const std::string journal = d / "killed.journal";
-  const pid_t pid =
-      test::spawn_hv({"run", "-q", "--threads", "1", job, "--set", "out=" + d / "killed", "--journal", journal});
+  const pid_t pid = test::spawn_hv(
+      {"run", "-q", "--threads", "1", job, "--set", "out=" + d / "killed", "--journal", journal});
   ASSERT_GT(pid, 0);
   auto lines = [&] {
     const std::string t = test::read_text(journal);
-    return static_cast<long>(std::count(t.begin(), t.end(), '\n')) - 2;  // minus the run and fingerprint lines
+    return static_cast<long>(std::count(t.begin(), t.end(), '\n')) -
+           2;  // minus the run and fingerprint lines
   };
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (lines() < 10 && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  while (lines() < 10 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
   ::kill(pid, SIGKILL);
   int status = 0;
   ::waitpid(pid, &status, 0);
@@ -163,13 +173,14 @@ TEST(JobRun, KillNineThenResumeRedoesOnlyTheRestBitIdentically) {
   const long done = lines();
   std::printf("[ figures  ] killed after %ld of 37 outputs\n", done);
   ASSERT_LT(done, 37);
-  r = test::run_hv("run " + job + " --resume --set out=" + d / "killed" + " --journal " + journal + " --summary " +
-                   d / "sum.json");
+  r = test::run_hv("run " + job + " --resume --set out=" + d / "killed" + " --journal " + journal +
+                   " --summary " + d / "sum.json");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::string sum = test::read_text(d / "sum.json");
   EXPECT_NE(sum.find("\"units_skipped\": " + std::to_string(done)), std::string::npos) << sum;
   auto got = tree(d / "killed");
-  for (auto it = got.begin(); it != got.end();) {  // a temp file a killed writer left is not an output
+  for (auto it = got.begin();
+       it != got.end();) {  // a temp file a killed writer left is not an output
     it = it->first.find(".tmp") != std::string::npos ? got.erase(it) : std::next(it);
   }
   EXPECT_EQ(got, clean);
@@ -188,10 +199,12 @@ TEST(JobRun, GoldenImagesMatchTheReferences) {
     std::string flat = name;
     std::replace(flat.begin(), flat.end(), '/', '-');
     const std::string want = ref + "/" + flat;
-    if (std::getenv("HV_UPDATE_GOLDEN")) fs::copy_file(got, want, fs::copy_options::overwrite_existing);
+    if (std::getenv("HV_UPDATE_GOLDEN"))
+      fs::copy_file(got, want, fs::copy_options::overwrite_existing);
     int wa = 0, wb = 0;
     const auto pa = rgba8(got, &wa), pb = rgba8(want, &wb);
-    ASSERT_FALSE(pb.empty()) << want << " (regenerate with HV_UPDATE_GOLDEN=1 after checking the image)";
+    ASSERT_FALSE(pb.empty()) << want
+                             << " (regenerate with HV_UPDATE_GOLDEN=1 after checking the image)";
     ASSERT_EQ(wa, wb);
     ASSERT_EQ(pa.size(), pb.size());
     EXPECT_LE(mean_abs_diff(pa, pb), 1.0) << name;
@@ -215,7 +228,8 @@ TEST(JobRun, BadJobsAndSmallBudgetsFailClearly) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("job.toml:11:10"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("no camera 'cam9'"), std::string::npos) << r.output;
-  text.replace(text.find("camera = \"cam9\""), 15, "camera = \"matrix\"\nK = [0, 0, 0, 0, 0, 0, 0, 0, 1]");
+  text.replace(text.find("camera = \"cam9\""), 15,
+               "camera = \"matrix\"\nK = [0, 0, 0, 0, 0, 0, 0, 0, 1]");
   test::write_text(job, text);
   r = test::run_hv("run -q " + job + " --set out=" + d / "o");
   EXPECT_EQ(r.exit_code, 1);
@@ -223,7 +237,8 @@ TEST(JobRun, BadJobsAndSmallBudgetsFailClearly) {
   EXPECT_NE(r.output.find("singular"), std::string::npos) << r.output;
   // A non-rotation pose is named by its own option, not by K.
   text.replace(text.find("K = [0, 0, 0, 0, 0, 0, 0, 0, 1]"), 31,
-               "K = [100, 0, 48, 0, 100, 36, 0, 0, 1]\nworld_to_camera = [2, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0]");
+               "K = [100, 0, 48, 0, 100, 36, 0, 0, 1]\nworld_to_camera = [2, 0, 0, 0, 0, 1, 0, 0, "
+               "0, 0, 1, 0]");
   test::write_text(job, text);
   r = test::run_hv("run -q " + job + " --set out=" + d / "o");
   EXPECT_EQ(r.exit_code, 1);
@@ -233,13 +248,17 @@ TEST(JobRun, BadJobsAndSmallBudgetsFailClearly) {
 }
 
 TEST(JobRun, VideoPathsWithQuotesDollarsAndPercentsNeedNoShell) {
-  if (std::system("ffmpeg -version >/dev/null 2>&1") != 0) GTEST_SKIP() << "ffmpeg is not installed";
+  if (std::system("ffmpeg -version >/dev/null 2>&1") != 0)
+    GTEST_SKIP() << "ffmpeg is not installed";
   test::ScratchDir d("jobvideo");
   const std::string out = d / "it's $HOME 100%";
   const std::string job = d / "v.toml";
-  test::write_text(job, "[job]\nstore = \"" + synth().store + "\"\nframes = [0, 2]\n\n[[step]]\nop = \"ops.slice\"\n\n"
-                        "[[step]]\nop = \"render.splat\"\ncamera = \"orbit\"\nwidth = 64\nheight = 48\nexr = false\n"
-                        "video = true\noutput = \"" + out + "/f-{frame:03}\"\n");
+  test::write_text(job, "[job]\nstore = \"" + synth().store +
+                            "\"\nframes = [0, 2]\n\n[[step]]\nop = \"ops.slice\"\n\n"
+                            "[[step]]\nop = \"render.splat\"\ncamera = \"orbit\"\nwidth = "
+                            "64\nheight = 48\nexr = false\n"
+                            "video = true\noutput = \"" +
+                            out + "/f-{frame:03}\"\n");
   const test::RunResult r = test::run_hv("run -q " + job);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_TRUE(fs::exists(out + "/f-002.png"));
@@ -253,22 +272,32 @@ TEST(JobRun, TheMp4IsTaggedBt709AndDecodesToItsFrames) {
   }
   test::ScratchDir d("jobmp4");
   const std::string job = d / "v.toml";
-  test::write_text(job, "[job]\nstore = \"" + synth().store + "\"\nframes = [0, 1]\n\n[[step]]\nop = \"ops.slice\"\n\n"
-                        "[[step]]\nop = \"render.splat\"\ncamera = \"cam1\"\nexr = false\n"
-                        "video = true\noutput = \"" + d / "f-{frame:03}" + "\"\n");
+  test::write_text(job, "[job]\nstore = \"" + synth().store +
+                            "\"\nframes = [0, 1]\n\n[[step]]\nop = \"ops.slice\"\n\n"
+                            "[[step]]\nop = \"render.splat\"\ncamera = \"cam1\"\nexr = false\n"
+                            "video = true\noutput = \"" +
+                            d / "f-{frame:03}" + "\"\n");
   test::RunResult r = test::run_hv("run -q " + job);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   ASSERT_TRUE(fs::exists(d / "f.mp4")) << r.output;
   const std::string probe = d / "probe.txt";
-  ASSERT_EQ(std::system(("ffprobe -v error -select_streams v:0 -show_entries "
-                         "stream=color_space,color_primaries,color_transfer,color_range -of default=nw=1 '" +
-                         d / "f.mp4" + "' > '" + probe + "'").c_str()), 0);
+  ASSERT_EQ(
+      std::system(
+          ("ffprobe -v error -select_streams v:0 -show_entries "
+           "stream=color_space,color_primaries,color_transfer,color_range -of default=nw=1 '" +
+           d / "f.mp4" + "' > '" + probe + "'")
+              .c_str()),
+      0);
   const std::string tags = test::read_text(probe);
-  for (const char* t : {"color_space=bt709", "color_primaries=bt709", "color_transfer=iec61966-2-1", "color_range=tv"}) {
+  for (const char* t : {"color_space=bt709", "color_primaries=bt709", "color_transfer=iec61966-2-1",
+                        "color_range=tv"}) {
     EXPECT_NE(tags.find(t), std::string::npos) << t << " in " << tags;
   }
   // Decoded by ffmpeg (which reads the tags), frame 0 is the PNG to within the codec's loss.
-  ASSERT_EQ(std::system(("ffmpeg -v error -y -i '" + d / "f.mp4" + "' -frames:v 1 -pix_fmt rgba '" + d / "back.png" + "'").c_str()), 0);
+  ASSERT_EQ(std::system(("ffmpeg -v error -y -i '" + d / "f.mp4" + "' -frames:v 1 -pix_fmt rgba '" +
+                         d / "back.png" + "'")
+                            .c_str()),
+            0);
   const auto png = rgba8(d / "f-000.png");
   const auto back = rgba8(d / "back.png");
   ASSERT_FALSE(png.empty());
@@ -297,11 +326,13 @@ TEST(JobRun, TheMp4IsTaggedBt709AndDecodesToItsFrames) {
 TEST(JobRun, PngCompressionsHoldTheSamePixels) {
   test::ScratchDir d("jobpngz");
   auto render = [&](const std::string& out, const std::string& keys) {
-    return "[[step]]\nop = \"render.splat\"\ncamera = \"cam1\"\nexr = false\n" + keys + "output = \"" + d / out +
-           "\"\n\n";
+    return "[[step]]\nop = \"render.splat\"\ncamera = \"cam1\"\nexr = false\n" + keys +
+           "output = \"" + d / out + "\"\n\n";
   };
-  test::write_text(d / "j.toml", "[job]\nstore = \"" + synth().store + "\"\nframes = [0, 0]\n\n[[step]]\nop = \"ops.slice\"\n\n" +
-                                     render("fast", "") + render("small", "png_compression = \"small\"\n"));
+  test::write_text(d / "j.toml", "[job]\nstore = \"" + synth().store +
+                                     "\"\nframes = [0, 0]\n\n[[step]]\nop = \"ops.slice\"\n\n" +
+                                     render("fast", "") +
+                                     render("small", "png_compression = \"small\"\n"));
   test::RunResult r = test::run_hv("run -q " + d / "j.toml");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(rgba8(d / "fast.png"), rgba8(d / "small.png"));
@@ -314,7 +345,8 @@ TEST(JobRun, PngCompressionsHoldTheSamePixels) {
   EXPECT_EQ(zlib_header(d / "fast.png"), 0x01) << "Z_RLE";
   EXPECT_EQ(zlib_header(d / "small.png"), 0x9c) << "level 6";
   std::printf("[ figures  ] cam1 PNG: fast %ju bytes, small %ju bytes\n",
-              static_cast<uintmax_t>(fs::file_size(d / "fast.png")), static_cast<uintmax_t>(fs::file_size(d / "small.png")));
+              static_cast<uintmax_t>(fs::file_size(d / "fast.png")),
+              static_cast<uintmax_t>(fs::file_size(d / "small.png")));
 }
 
 // exr_compression reaches the EXR writer: the frame says its compression and holds the
@@ -322,11 +354,13 @@ TEST(JobRun, PngCompressionsHoldTheSamePixels) {
 TEST(JobRun, ExrCompressionReachesTheFrame) {
   test::ScratchDir d("jobexrz");
   auto render = [&](const std::string& out, const std::string& keys) {
-    return "[[step]]\nop = \"render.splat\"\ncamera = \"cam1\"\npng = false\n" + keys + "output = \"" + d / out +
-           "\"\n\n";
+    return "[[step]]\nop = \"render.splat\"\ncamera = \"cam1\"\npng = false\n" + keys +
+           "output = \"" + d / out + "\"\n\n";
   };
-  test::write_text(d / "j.toml", "[job]\nstore = \"" + synth().store + "\"\nframes = [0, 0]\n\n[[step]]\nop = \"ops.slice\"\n\n" +
-                                     render("zip", "") + render("rle", "exr_compression = \"rle\"\n"));
+  test::write_text(d / "j.toml", "[job]\nstore = \"" + synth().store +
+                                     "\"\nframes = [0, 0]\n\n[[step]]\nop = \"ops.slice\"\n\n" +
+                                     render("zip", "") +
+                                     render("rle", "exr_compression = \"rle\"\n"));
   test::RunResult r = test::run_hv("run -q " + d / "j.toml");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   std::vector<float> px[2];
@@ -345,18 +379,23 @@ TEST(JobRun, ExrCompressionReachesTheFrame) {
 
 TEST(JobRun, PngFramesThroughAnOpenColorIoDisplay) {
   test::ScratchDir d("jobdisplay");
-  test::write_text(d / "studio.ocio",
-                   test::ocio_config({{"Standard", "srgb_texture"}, {"Gamma 1.6", "gamma16"}},
-                                     {{"gamma16", "to_scene_reference: !<ExponentTransform> {value: 1.6}"},
-                                      {"srgb_texture", test::kOcioSrgbCurve}}));
+  test::write_text(
+      d / "studio.ocio",
+      test::ocio_config({{"Standard", "srgb_texture"}, {"Gamma 1.6", "gamma16"}},
+                        {{"gamma16", "to_scene_reference: !<ExponentTransform> {value: 1.6}"},
+                         {"srgb_texture", test::kOcioSrgbCurve}}));
 
   auto render = [&](const std::string& out, const std::string& keys) {
-    return "[[step]]\nop = \"render.splat\"\ncamera = \"cam1\"\n" + keys + "output = \"" + d / out + "\"\n\n";
+    return "[[step]]\nop = \"render.splat\"\ncamera = \"cam1\"\n" + keys + "output = \"" + d / out +
+           "\"\n\n";
   };
   const std::string cfg = "ocio_config = \"" + d / "studio.ocio" + "\"\n";
-  test::write_text(d / "j.toml", "[job]\nstore = \"" + synth().store + "\"\nframes = [0, 0]\n\n[[step]]\nop = \"ops.slice\"\n\n" +
-                                     render("a", "") + render("b", "exr = false\ndisplay = \"sRGB\"\nview = \"Standard\"\n" + cfg) +
-                                     render("c", "exr = false\ndisplay = \"sRGB\"\nview = \"Gamma 1.6\"\n" + cfg));
+  test::write_text(
+      d / "j.toml",
+      "[job]\nstore = \"" + synth().store +
+          "\"\nframes = [0, 0]\n\n[[step]]\nop = \"ops.slice\"\n\n" + render("a", "") +
+          render("b", "exr = false\ndisplay = \"sRGB\"\nview = \"Standard\"\n" + cfg) +
+          render("c", "exr = false\ndisplay = \"sRGB\"\nview = \"Gamma 1.6\"\n" + cfg));
   test::RunResult r = test::run_hv("run -q " + d / "j.toml");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto a = rgba8(d / "a.png"), b = rgba8(d / "b.png"), c = rgba8(d / "c.png");
@@ -373,22 +412,27 @@ TEST(JobRun, PngFramesThroughAnOpenColorIoDisplay) {
     if (a[i + 3] != 255) continue;
     ++covered;
     for (int k = 0; k < 3; ++k) {
-      const int want = static_cast<int>(std::lround(std::clamp(std::pow(lin[i + k] / lin[i + 3], 1 / 1.6f), 0.0f, 1.0f) * 255));
+      const int want = static_cast<int>(
+          std::lround(std::clamp(std::pow(lin[i + k] / lin[i + 3], 1 / 1.6f), 0.0f, 1.0f) * 255));
       worst_b = std::max(worst_b, std::abs(int(b[i + k]) - int(a[i + k])));
       worst_c = std::max(worst_c, std::abs(int(c[i + k]) - want));
       moved += std::abs(int(c[i + k]) - int(a[i + k]));
       most_moved = std::max(most_moved, std::abs(int(c[i + k]) - int(a[i + k])));
     }
   }
-  std::printf("[ figures  ] display sRGB / Standard: at most %d level(s) from the default PNG; Gamma 1.6: at most %d "
-              "from the EXR's colour^(1/1.6), %.2f levels from the sRGB PNG on average, %d at most (%d covered pixels)\n",
-              worst_b, worst_c, moved / (3.0 * covered), most_moved, covered);
+  std::printf(
+      "[ figures  ] display sRGB / Standard: at most %d level(s) from the default PNG; Gamma 1.6: "
+      "at most %d "
+      "from the EXR's colour^(1/1.6), %.2f levels from the sRGB PNG on average, %d at most (%d "
+      "covered pixels)\n",
+      worst_b, worst_c, moved / (3.0 * covered), most_moved, covered);
   ASSERT_GT(covered, 1000);
   EXPECT_LE(worst_b, 1);
   EXPECT_LE(worst_c, 1);
   EXPECT_GT(moved / (3.0 * covered), 5.0) << "the gamma view is not the sRGB curve";
 
-  test::write_text(d / "bad.toml", "[job]\nstore = \"" + synth().store + "\"\nframes = [0, 0]\n\n[[step]]\nop = \"ops.slice\"\n\n" +
+  test::write_text(d / "bad.toml", "[job]\nstore = \"" + synth().store +
+                                       "\"\nframes = [0, 0]\n\n[[step]]\nop = \"ops.slice\"\n\n" +
                                        render("x", "display = \"P3\"\n" + cfg));
   r = test::run_hv("run -q " + d / "bad.toml");
   EXPECT_NE(r.exit_code, 0);
@@ -398,7 +442,8 @@ TEST(JobRun, PngFramesThroughAnOpenColorIoDisplay) {
   EXPECT_NE(r.output.find("has the displays: sRGB"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(d / "x.png"));
   EXPECT_FALSE(fs::exists(d / "x.exr")) << "refused before any output";
-  test::write_text(d / "view.toml", "[job]\nstore = \"" + synth().store + "\"\n\n[[step]]\nop = \"ops.slice\"\n\n" +
+  test::write_text(d / "view.toml", "[job]\nstore = \"" + synth().store +
+                                        "\"\n\n[[step]]\nop = \"ops.slice\"\n\n" +
                                         render("y", "view = \"Standard\"\n"));
   r = test::run_hv("run -q " + d / "view.toml");
   EXPECT_NE(r.exit_code, 0);
@@ -411,19 +456,26 @@ TEST(JobRun, StudioFramePatternsAreFrameFields) {
   test::ScratchDir d("jobpatterns");
   std::string steps;
   for (const char* out : {"a-####", "b-%04d", "c.$F4", "d-%d"}) {
-    steps += "[[step]]\nop = \"render.splat\"\ncamera = \"cam1\"\nexr = false\nwidth = 32\nheight = 24\n"
-             "output = \"" + d / out + "\"\n\n";
+    steps +=
+        "[[step]]\nop = \"render.splat\"\ncamera = \"cam1\"\nexr = false\nwidth = 32\nheight = 24\n"
+        "output = \"" +
+        d / out + "\"\n\n";
   }
-  test::write_text(d / "p.toml", "[job]\nstore = \"" + synth().store + "\"\nframes = [0, 2]\n\n"
-                                  "[[step]]\nop = \"ops.slice\"\n\n" + steps);
+  test::write_text(d / "p.toml", "[job]\nstore = \"" + synth().store +
+                                     "\"\nframes = [0, 2]\n\n"
+                                     "[[step]]\nop = \"ops.slice\"\n\n" +
+                                     steps);
   test::RunResult r = test::run_hv("run -q " + d / "p.toml");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   for (const char* f : {"a-0002.png", "b-0002.png", "c.0002.png", "d-2.png", "a-0000.png"}) {
     EXPECT_TRUE(fs::exists(d / f)) << f;
   }
-  test::write_text(d / "q.toml", "[job]\nstore = \"" + synth().store + "\"\nframes = [0, 2]\n\n"
-                                  "[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\n"
-                                  "camera = \"cam1\"\noutput = \"" + d / "$FOO-100%" + "\"\n");
+  test::write_text(d / "q.toml",
+                   "[job]\nstore = \"" + synth().store +
+                       "\"\nframes = [0, 2]\n\n"
+                       "[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\n"
+                       "camera = \"cam1\"\noutput = \"" +
+                       d / "$FOO-100%" + "\"\n");
   r = test::run_hv("run -q " + d / "q.toml");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("has no {frame} field"), std::string::npos) << r.output;
@@ -432,15 +484,20 @@ TEST(JobRun, StudioFramePatternsAreFrameFields) {
 TEST(JobRun, FramesAndOutputsThatCannotWorkAreRefusedBeforeAnythingRuns) {
   test::ScratchDir d("jobframes");
   const std::string job = d / "f.toml";
-  auto run = [&](const std::string& frames, const std::string& output, const std::string& extra = "") {
-    test::write_text(job, "[job]\nstore = \"" + synth().store + "\"\n" + frames +
-                              "\n\n[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"export.points\"\noutput = \"" +
-                              d / output + "\"\n" + extra);
+  auto run = [&](const std::string& frames, const std::string& output,
+                 const std::string& extra = "") {
+    test::write_text(
+        job,
+        "[job]\nstore = \"" + synth().store + "\"\n" + frames +
+            "\n\n[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"export.points\"\noutput = \"" +
+            d / output + "\"\n" + extra);
     return test::run_hv("run -q " + job);
   };
   test::RunResult r = run("frames = [0, 99]", "p-{frame}.ply");  // the store holds 0..11
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find("f.toml:3:10: job.frames [0, 99] reaches beyond the store's frames 0..11"), std::string::npos)
+  EXPECT_NE(
+      r.output.find("f.toml:3:10: job.frames [0, 99] reaches beyond the store's frames 0..11"),
+      std::string::npos)
       << r.output;
   r = run("frames = [0, 3]", "points.ply");  // four outputs, one name
   EXPECT_EQ(r.exit_code, 1);
@@ -455,13 +512,17 @@ TEST(JobRun, FramesAndOutputsThatCannotWorkAreRefusedBeforeAnythingRuns) {
   r = run("frames = [0, 1]", "p-{frame}.drc", "format = \"drc\"\nselection = \"nothing\"\n");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("no selection 'nothing'"), std::string::npos) << r.output;
-  r = run("frames = [0, 0]", "p.ply", "[[step]]\nop = \"render.splat\"\ncamera = \"orbit\"\nwidth = -5\noutput = \"x\"\n");
+  r = run("frames = [0, 0]", "p.ply",
+          "[[step]]\nop = \"render.splat\"\ncamera = \"orbit\"\nwidth = -5\noutput = \"x\"\n");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find("option 'width': must be 0 (the capture camera's) or 1 to 16384 pixels, not -5"),
-            std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(
+                "option 'width': must be 0 (the capture camera's) or 1 to 16384 pixels, not -5"),
+            std::string::npos)
+      << r.output;
   r = test::run_hv("run -q " + job + " --set outt=x");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find("--set outt: " + job + " has no variable 'outt'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--set outt: " + job + " has no variable 'outt'"), std::string::npos)
+      << r.output;
 }
 
 TEST(JobRun, AMatrixCameraEqualsTheCaptureCameraItCopies) {
@@ -469,14 +530,20 @@ TEST(JobRun, AMatrixCameraEqualsTheCaptureCameraItCopies) {
   const Camera& c = synth().capture.cameras[2].camera;
   std::string k, p;
   for (int i = 0; i < 9; ++i) k += (i ? ", " : "") + std::to_string(c.K(i / 3, i % 3));
-  for (int i = 0; i < 12; ++i) p += (i ? ", " : "") + std::to_string(i % 4 == 3 ? c.t(i / 4) : c.R(i / 4, i % 4));
+  for (int i = 0; i < 12; ++i)
+    p += (i ? ", " : "") + std::to_string(i % 4 == 3 ? c.t(i / 4) : c.R(i / 4, i % 4));
   const std::string job = d / "m.toml";
-  test::write_text(job, "[job]\nstore = \"" + synth().store + "\"\ncapture = \"" + synth().capture.path +
-                            "\"\nframes = [3, 3]\n\n[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\n"
-                            "camera = \"cam2\"\nexr = false\noutput = \"" + d / "a" + "\"\n\n[[step]]\nop = \"render.splat\"\n"
-                            "camera = \"matrix\"\nwidth = " + std::to_string(c.width) + "\nheight = " + std::to_string(c.height) +
-                            "\nK = [" + k + "]\nworld_to_camera = [" + p + "]\nexr = false\nview_dependent = false\noutput = \"" +
-                            d / "b" + "\"\n");
+  test::write_text(
+      job,
+      "[job]\nstore = \"" + synth().store + "\"\ncapture = \"" + synth().capture.path +
+          "\"\nframes = [3, 3]\n\n[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\n"
+          "camera = \"cam2\"\nexr = false\noutput = \"" +
+          d / "a" +
+          "\"\n\n[[step]]\nop = \"render.splat\"\n"
+          "camera = \"matrix\"\nwidth = " +
+          std::to_string(c.width) + "\nheight = " + std::to_string(c.height) + "\nK = [" + k +
+          "]\nworld_to_camera = [" + p + "]\nexr = false\nview_dependent = false\noutput = \"" +
+          d / "b" + "\"\n");
   test::RunResult r = test::run_hv("run -q " + job);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   // The only differences: view-dependent weights (on for cam2) and printing K to 6 digits.
@@ -506,15 +573,21 @@ TEST(JobSelect, BrushOnTheFigureSelectsTheFigureAndTheCutoutShowsOnlyIt) {
   }
   ASSERT_GT(n, 20u);
   const int u = static_cast<int>(su / n), v = static_cast<int>(sv / n);
-  ASSERT_EQ(img.ids[static_cast<size_t>(v) * img.width + u], kSynthFigure) << "the blob's centre is on the figure";
+  ASSERT_EQ(img.ids[static_cast<size_t>(v) * img.width + u], kSynthFigure)
+      << "the blob's centre is on the figure";
   for (const char* depth : {"nearest", "median"}) {
     const std::string job = d / (std::string(depth) + ".toml");
-    test::write_text(job, "[job]\nstore = \"" + d / "store" + "\"\ncapture = \"" + synth().capture.path +
-                              "\"\nframes = [4, 4]\n\n[[step]]\nop = \"ops.select\"\nname = \"fig\"\ntool = \"brush\"\n"
-                              "camera = \"cam0\"\nframe = 4\nradius = 0.15\ndepth = \"" + depth + "\"\nstroke = [" +
-                              std::to_string(u) + ", " + std::to_string(v) + "]\n\n[[step]]\nop = \"ops.slice\"\n\n"
-                              "[[step]]\nop = \"render.splat\"\ncamera = \"cam0\"\nselection = \"fig\"\nexr = false\n"
-                              "output = \"" + d / ("cut-" + std::string(depth)) + "\"\n");
+    test::write_text(
+        job,
+        "[job]\nstore = \"" + d / "store" + "\"\ncapture = \"" + synth().capture.path +
+            "\"\nframes = [4, 4]\n\n[[step]]\nop = \"ops.select\"\nname = \"fig\"\ntool = "
+            "\"brush\"\n"
+            "camera = \"cam0\"\nframe = 4\nradius = 0.15\ndepth = \"" +
+            depth + "\"\nstroke = [" + std::to_string(u) + ", " + std::to_string(v) +
+            "]\n\n[[step]]\nop = \"ops.slice\"\n\n"
+            "[[step]]\nop = \"render.splat\"\ncamera = \"cam0\"\nselection = \"fig\"\nexr = false\n"
+            "output = \"" +
+            d / ("cut-" + std::string(depth)) + "\"\n");
     test::RunResult r = test::run_hv("run -q " + job);
     ASSERT_EQ(r.exit_code, 0) << r.output;
     std::unique_ptr<Store> s;
@@ -529,7 +602,8 @@ TEST(JobSelect, BrushOnTheFigureSelectsTheFigureAndTheCutoutShowsOnlyIt) {
       ++sel;
       fig += h.label == kSynthFigure;
     }
-    std::printf("[ figures  ] brush (%s depth): %zu samples selected, %.1f%% on the figure\n", depth, sel, 100.0 * fig / sel);
+    std::printf("[ figures  ] brush (%s depth): %zu samples selected, %.1f%% on the figure\n",
+                depth, sel, 100.0 * fig / sel);
     EXPECT_GT(sel, 30u);
     EXPECT_GT(double(fig) / sel, 0.9);
     const auto px = rgba8(d / ("cut-" + std::string(depth) + ".png"));
@@ -548,27 +622,45 @@ TEST(JobSelect, BadStrokesAndSelectionsAreNamed) {
   // A copy of the capture whose cam0 looks straight up from 10 m: its strokes hit nothing.
   std::string cap = test::read_text(synth().capture.path);
   const size_t w2c = cap.find("world_to_camera = ");
-  cap.replace(w2c, cap.find('\n', w2c) - w2c,
-              "world_to_camera = [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0], [0.0, 1.0, 0.0, -10.0]]");
+  cap.replace(
+      w2c, cap.find('\n', w2c) - w2c,
+      "world_to_camera = [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0], [0.0, 1.0, 0.0, -10.0]]");
   test::write_text(d / "sky.toml", cap);
-  auto run = [&](const std::string& select, const std::string& render_sel, std::string capture = "") {
+  auto run = [&](const std::string& select, const std::string& render_sel,
+                 std::string capture = "") {
     if (capture.empty()) capture = synth().capture.path;
     test::write_text(job, "[job]\nstore = \"" + d / "store" + "\"\ncapture = \"" + capture +
-                              "\"\n\n" + select + "\n[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\n"
-                              "camera = \"cam0\"\n" + render_sel + "output = \"" + d / "o-{frame}" + "\"\n");
+                              "\"\n\n" + select +
+                              "\n[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\n"
+                              "camera = \"cam0\"\n" +
+                              render_sel + "output = \"" + d / "o-{frame}" + "\"\n");
     return test::run_hv("run -q " + job);
   };
-  auto r = run("[[step]]\nop = \"ops.select\"\nname = \"a\"\ntool = \"brush\"\ncamera = \"cam0\"\nstroke = [500, 10]\n", "");
+  auto r =
+      run("[[step]]\nop = \"ops.select\"\nname = \"a\"\ntool = \"brush\"\ncamera = "
+          "\"cam0\"\nstroke = [500, 10]\n",
+          "");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find("option 'stroke': point (500.000000, 10.000000) is outside cam0"), std::string::npos) << r.output;
-  r = run("[[step]]\nop = \"ops.select\"\nname = \"a\"\ntool = \"brush\"\ncamera = \"cam0\"\nframe = 0\nstroke = [40, 30]\n", "",
-          d / "sky.toml");
+  EXPECT_NE(r.output.find("option 'stroke': point (500.000000, 10.000000) is outside cam0"),
+            std::string::npos)
+      << r.output;
+  r =
+      run("[[step]]\nop = \"ops.select\"\nname = \"a\"\ntool = \"brush\"\ncamera = \"cam0\"\nframe "
+          "= 0\nstroke = [40, 30]\n",
+          "", d / "sky.toml");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("hits no surface"), std::string::npos) << r.output;
-  r = run("[[step]]\nop = \"ops.select\"\nname = \"a\"\ntool = \"brush\"\ncamera = \"cam0\"\nframe = 50\nstroke = [5, 5]\n", "");
+  r =
+      run("[[step]]\nop = \"ops.select\"\nname = \"a\"\ntool = \"brush\"\ncamera = \"cam0\"\nframe "
+          "= 50\nstroke = [5, 5]\n",
+          "");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find("option 'frame': frame 50 is not in the store"), std::string::npos) << r.output;
-  r = run("[[step]]\nop = \"ops.select\"\nname = \"a\"\ntool = \"lasso\"\ncamera = \"cam0\"\npolygon = [1, 1, 5, 5]\n", "");
+  EXPECT_NE(r.output.find("option 'frame': frame 50 is not in the store"), std::string::npos)
+      << r.output;
+  r =
+      run("[[step]]\nop = \"ops.select\"\nname = \"a\"\ntool = \"lasso\"\ncamera = "
+          "\"cam0\"\npolygon = [1, 1, 5, 5]\n",
+          "");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("at least 3 points"), std::string::npos) << r.output;
   r = run("", "selection = \"ghost\"\n");
@@ -601,20 +693,23 @@ TEST(JobSelect, GraphCutStepWritesTheObjectSelection) {
       ++n;
     }
     c /= n;
-    object += (object.empty() ? "" : ", ") + std::to_string(c.x()) + ", " + std::to_string(c.y()) + ", " +
-              std::to_string(c.z()) + ", " + std::to_string(f);
-    background += (background.empty() ? "" : ", ") + std::to_string(c.x() + 0.25) + ", 0.0, " + std::to_string(c.z()) +
-                  ", " + std::to_string(f);
+    object += (object.empty() ? "" : ", ") + std::to_string(c.x()) + ", " + std::to_string(c.y()) +
+              ", " + std::to_string(c.z()) + ", " + std::to_string(f);
+    background += (background.empty() ? "" : ", ") + std::to_string(c.x() + 0.25) + ", 0.0, " +
+                  std::to_string(c.z()) + ", " + std::to_string(f);
   }
   s.reset();
   lo -= Eigen::Vector3d::Constant(0.3);
   hi += Eigen::Vector3d::Constant(0.3);
   const std::string job = d / "gc.toml";
-  test::write_text(job, "[job]\nstore = \"" + d / "store" + "\"\nframes = [0, 7]\n\n[[step]]\nop = \"ops.select.graphcut\"\n"
-                            "name = \"figure\"\nradius = 0.12\nr_intra = 0.06\nr_inter = 0.1\nroi = [" +
-                            std::to_string(lo.x()) + ", " + std::to_string(lo.y()) + ", " + std::to_string(lo.z()) + ", " +
-                            std::to_string(hi.x()) + ", " + std::to_string(hi.y()) + ", " + std::to_string(hi.z()) +
-                            "]\nobject = [" + object + "]\nbackground = [" + background + "]\n");
+  test::write_text(
+      job, "[job]\nstore = \"" + d / "store" +
+               "\"\nframes = [0, 7]\n\n[[step]]\nop = \"ops.select.graphcut\"\n"
+               "name = \"figure\"\nradius = 0.12\nr_intra = 0.06\nr_inter = 0.1\nroi = [" +
+               std::to_string(lo.x()) + ", " + std::to_string(lo.y()) + ", " +
+               std::to_string(lo.z()) + ", " + std::to_string(hi.x()) + ", " +
+               std::to_string(hi.y()) + ", " + std::to_string(hi.z()) + "]\nobject = [" + object +
+               "]\nbackground = [" + background + "]\n");
   // Replayed from the job file, at 1 and at 2 threads, on two copies: bit-identical.
   fs::copy(d / "store", d / "store2", fs::copy_options::recursive);
   test::RunResult r = test::run_hv("run -q --threads 1 " + job);
@@ -639,8 +734,8 @@ TEST(JobSelect, GraphCutStepWritesTheObjectSelection) {
       fig += truth;
     }
   }
-  std::printf("[ figures  ] graph-cut job on 96x72 footage: precision %.3f, recall %.3f\n", double(fig_sel) / sel,
-              double(fig_sel) / fig);
+  std::printf("[ figures  ] graph-cut job on 96x72 footage: precision %.3f, recall %.3f\n",
+              double(fig_sel) / sel, double(fig_sel) / fig);
   EXPECT_GT(double(fig_sel) / sel, 0.9);
   // The quality figure is tests/ops/graphcut_test.cpp's (320x240); this footage is 96x72
   // and the strokes are two dabs, so only the wiring and a sane result are checked here.
@@ -648,13 +743,16 @@ TEST(JobSelect, GraphCutStepWritesTheObjectSelection) {
   // Bad strokes name the step's option.
   std::string text = test::read_text(job);
   text.replace(text.find("object = ["), 10, "object = [50, 50, 50, 0, ");
-  text.replace(text.find("object = [50, 50, 50, 0, "), std::string("object = [50, 50, 50, 0, ").size(), "object = [50, 50, 50, 0]\nxobject = [");
+  text.replace(text.find("object = [50, 50, 50, 0, "),
+               std::string("object = [50, 50, 50, 0, ").size(),
+               "object = [50, 50, 50, 0]\nxobject = [");
   const size_t x = text.find("xobject");
   text.erase(x, text.find('\n', x) - x + 1);
   test::write_text(job, text);
   r = test::run_hv("run -q " + job);
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find("option 'object': no object stroke touches a sample"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("option 'object': no object stroke touches a sample"), std::string::npos)
+      << r.output;
 }
 
 // Screen-space input for the cut, as a user gives it: a marquee ROI and strokes painted in
@@ -667,7 +765,8 @@ TEST(JobSelect, GraphCutFromAMarqueeAndScreenStrokes) {
   int x0 = 1 << 20, y0 = 1 << 20, x1 = -1, y1 = -1;
   std::string object, background;
   auto add = [](std::string* list, int x, int y, int f) {
-    *list += (list->empty() ? "" : ", ") + std::to_string(x) + ", " + std::to_string(y) + ", " + std::to_string(f);
+    *list += (list->empty() ? "" : ", ") + std::to_string(x) + ", " + std::to_string(y) + ", " +
+             std::to_string(f);
   };
   for (int f = 0; f < 8; ++f) {
     FrameImages img;
@@ -678,7 +777,8 @@ TEST(JobSelect, GraphCutFromAMarqueeAndScreenStrokes) {
     for (int y = 0; y < img.height; ++y) {
       for (int x = 0; x < w; ++x) {
         if (id(x, y) != kSynthFigure) continue;
-        fx0 = std::min(fx0, x), fx1 = std::max(fx1, x), fy0 = std::min(fy0, y), fy1 = std::max(fy1, y);
+        fx0 = std::min(fx0, x), fx1 = std::max(fx1, x), fy0 = std::min(fy0, y),
+        fy1 = std::max(fy1, y);
       }
     }
     ASSERT_GE(fx1, 0) << "the figure is in cam1's view at frame " << f;
@@ -712,15 +812,17 @@ TEST(JobSelect, GraphCutFromAMarqueeAndScreenStrokes) {
     }
   }
   const std::string job = d / "gc.toml";
-  const std::string head = "[job]\nstore = \"" + d / "store" + "\"\ncapture = \"" + cap.path +
-                           "\"\nframes = [0, 7]\n\n[[step]]\nop = \"ops.select.graphcut\"\nname = \"figure\"\n"
-                           "camera = \"cam1\"\nradius = 0.06\ndepth = \"median\"\nr_intra = 0.06\nr_inter = 0.1\n";
+  const std::string head =
+      "[job]\nstore = \"" + d / "store" + "\"\ncapture = \"" + cap.path +
+      "\"\nframes = [0, 7]\n\n[[step]]\nop = \"ops.select.graphcut\"\nname = \"figure\"\n"
+      "camera = \"cam1\"\nradius = 0.06\ndepth = \"median\"\nr_intra = 0.06\nr_inter = 0.1\n";
   // (At 160x120 samples lie ~3 cm apart on the far wall, beyond the paper's r_I = 2 cm, so
   // the radii grow; and a grazing floor needs the median depth: the nearest one lifts
   // the sphere off it.)
-  const std::string roi = "roi_rect = [" + std::to_string(x0 - 6) + ", " + std::to_string(y0 - 6) + ", " +
-                          std::to_string(x1 + 6) + ", " + std::to_string(y1 + 6) + "]\n";
-  test::write_text(job, head + roi + "object_stroke = [" + object + "]\nbackground_stroke = [" + background + "]\n");
+  const std::string roi = "roi_rect = [" + std::to_string(x0 - 6) + ", " + std::to_string(y0 - 6) +
+                          ", " + std::to_string(x1 + 6) + ", " + std::to_string(y1 + 6) + "]\n";
+  test::write_text(job, head + roi + "object_stroke = [" + object + "]\nbackground_stroke = [" +
+                            background + "]\n");
   test::RunResult r = test::run_hv("run -q --summary " + d / "gc.json" + " " + job);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   std::unique_ptr<Store> s;
@@ -730,15 +832,19 @@ TEST(JobSelect, GraphCutFromAMarqueeAndScreenStrokes) {
   size_t sel = 0, hit = 0, fig = 0;
   for (int f = 0; f <= 7; ++f) {
     std::vector<Hypersurfel> fs;
-    ASSERT_TRUE(read_slice_surfels(*s, Hyperslice::time_range(f, f, cap.fps), &fs, nullptr).is_ok());
+    ASSERT_TRUE(
+        read_slice_surfels(*s, Hyperslice::time_range(f, f, cap.fps), &fs, nullptr).is_ok());
     for (const Hypersurfel& h : fs) {
       const bool in = (h.selection & mask) != 0, truth = h.label == kSynthFigure;
       sel += in, hit += in && truth, fig += truth;
     }
   }
   const double iou = double(hit) / (sel + fig - hit);
-  std::printf("[ figures  ] graph cut from a cam1 marquee and screen strokes (160x120, 8 frames): precision %.3f, "
-              "recall %.3f, IoU %.3f\n", double(hit) / sel, double(hit) / fig, iou);
+  std::printf(
+      "[ figures  ] graph cut from a cam1 marquee and screen strokes (160x120, 8 frames): "
+      "precision %.3f, "
+      "recall %.3f, IoU %.3f\n",
+      double(hit) / sel, double(hit) / fig, iou);
   // All paint is in cam1, so what the marquee takes in behind the figure, hidden from cam1
   // (the wall and the table as cam0 and cam2 see them), gets none: those samples are 70 %
   // of the false positives. The paper's user turns the view and paints them (Fig. 6); a
@@ -759,7 +865,8 @@ TEST(JobSelect, GraphCutFromAMarqueeAndScreenStrokes) {
         "option 'object_stroke': strokes are x, y, frame, ... (groups of 3)");
   fails("object_stroke = [" + object + "]\nbackground_stroke = [" + background + "]\n",
         "option 'roi': give the region of interest once");
-  fails(roi + "object_stroke = [" + object + "]\n", "option 'background': the cut needs background strokes");
+  fails(roi + "object_stroke = [" + object + "]\n",
+        "option 'background': the cut needs background strokes");
   fails(roi + "object_stroke = [10, 10, 50]\nbackground_stroke = [" + background + "]\n",
         "option 'object_stroke': frame 50 is not in the store");
 }
@@ -778,13 +885,18 @@ TEST(JobRun, AnNtscRateVideoIsWrittenAtItsExactRate) {
   o.fps = 24000.0 / 1001;
   test::SynthStore s(o);
   test::ScratchDir d("ntsc");
-  test::write_text(d / "j.toml", "[job]\nstore = \"" + s.store + "\"\n\n[[step]]\nop = \"ops.slice\"\n\n"
-                                 "[[step]]\nop = \"render.splat\"\ncamera = \"cam0\"\nvideo = true\nexr = false\n"
-                                 "output = \"" + d / "f-{frame}" + "\"\n");
+  test::write_text(
+      d / "j.toml",
+      "[job]\nstore = \"" + s.store +
+          "\"\n\n[[step]]\nop = \"ops.slice\"\n\n"
+          "[[step]]\nop = \"render.splat\"\ncamera = \"cam0\"\nvideo = true\nexr = false\n"
+          "output = \"" +
+          d / "f-{frame}" + "\"\n");
   test::RunResult r = test::run_hv("run -q " + d / "j.toml");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  r = test::run_command("ffprobe -v error -select_streams v -show_entries stream=r_frame_rate -of csv=p=0 '" +
-                        d / "f.mp4" + "'");
+  r = test::run_command(
+      "ffprobe -v error -select_streams v -show_entries stream=r_frame_rate -of csv=p=0 '" +
+      d / "f.mp4" + "'");
   EXPECT_EQ(r.output, "24000/1001\n") << r.output;
 }
 

@@ -4,9 +4,8 @@
 // at their frame. Checked against the ground truth: the camera's own samples of the
 // figure are the selection's in its view, pixel for pixel; the cutout renders the matte;
 // a missing frame or a matte of another size is one clear error and nothing is written.
-#include <gtest/gtest.h>
-
 #include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
 
 #include <filesystem>
 
@@ -48,11 +47,16 @@ TEST(MaskSelect, ARotoMatteInACaptureCameraSelectsWhatItCovers) {
     write_grey_png(d / name, w, h, m);
     mattes.push_back(m);
   }
-  const std::string head = "[job]\nstore = \"" + d / "store" + "\"\n\n[[step]]\nop = \"ops.select\"\nname = \"fig\"\n"
+  const std::string head = "[job]\nstore = \"" + d / "store" +
+                           "\"\n\n[[step]]\nop = \"ops.select\"\nname = \"fig\"\n"
                            "tool = \"mask\"\ncamera = \"cam1\"\n";
-  test::write_text(d / "j.toml", head + "mask = \"" + d / "roto/cam1-{frame:04}.png" + "\"\n\n"
-                                 "[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\ncamera = \"cam1\"\n"
-                                 "selection = \"fig\"\nexr = false\noutput = \"" + d / "cut/f-{frame}" + "\"\n");
+  test::write_text(
+      d / "j.toml",
+      head + "mask = \"" + d / "roto/cam1-{frame:04}.png" +
+          "\"\n\n"
+          "[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = \"render.splat\"\ncamera = \"cam1\"\n"
+          "selection = \"fig\"\nexr = false\noutput = \"" +
+          d / "cut/f-{frame}" + "\"\n");
   test::RunResult r = test::run_hv("run -q " + d / "j.toml");
   ASSERT_EQ(r.exit_code, 0) << r.output;
 
@@ -68,8 +72,9 @@ TEST(MaskSelect, ARotoMatteInACaptureCameraSelectsWhatItCovers) {
     selected += sel;
     const long f = std::lround(x.t * cap.fps);
     double u, v, z;
-    if (sel && (!c1.project(Eigen::Vector3d(x.position[0], x.position[1], x.position[2]), &u, &v, &z) ||
-                mattes[f][std::lround(c1.row_of_v(v)) * w + std::lround(u)] == 0)) {
+    if (sel &&
+        (!c1.project(Eigen::Vector3d(x.position[0], x.position[1], x.position[2]), &u, &v, &z) ||
+         mattes[f][std::lround(c1.row_of_v(v)) * w + std::lround(u)] == 0)) {
       ++outside;  // every selected sample lies inside the matte in the camera's view
     }
     if (x.camera != cam || (x.id & kIdMadeByEdit)) continue;
@@ -79,8 +84,10 @@ TEST(MaskSelect, ARotoMatteInACaptureCameraSelectsWhatItCovers) {
     uni += in || sel;
   }
   const double iou = uni ? static_cast<double>(inter) / uni : 0;
-  std::printf("[ figures  ] mask selection: %zu samples; cam1's own samples against the matte IoU %.4f; %zu outside it\n",
-              selected, iou, outside);
+  std::printf(
+      "[ figures  ] mask selection: %zu samples; cam1's own samples against the matte IoU %.4f; "
+      "%zu outside it\n",
+      selected, iou, outside);
   EXPECT_GE(iou, 0.99);
   EXPECT_EQ(outside, 0u);
   // The cutout seen from the camera is the matte.
@@ -96,8 +103,10 @@ TEST(MaskSelect, ARotoMatteInACaptureCameraSelectsWhatItCovers) {
       u2 += a || m;
     }
     const double cut_iou = u2 ? static_cast<double>(i2) / u2 : 0;
-    std::printf("[ figures  ] frame %d: the cutout's alpha against the matte IoU %.4f\n", f, cut_iou);
-    EXPECT_GE(cut_iou, 0.95) << f;  // its silhouette is matted: 0.969 to 0.991 measured at 160 x 120
+    std::printf("[ figures  ] frame %d: the cutout's alpha against the matte IoU %.4f\n", f,
+                cut_iou);
+    EXPECT_GE(cut_iou, 0.95)
+        << f;  // its silhouette is matted: 0.969 to 0.991 measured at 160 x 120
   }
 
   // Bad mattes: refused before anything is written.
@@ -106,12 +115,15 @@ TEST(MaskSelect, ARotoMatteInACaptureCameraSelectsWhatItCovers) {
   test::write_text(d / "bad.toml", head + "mask = \"" + d / "roto/cam1-{frame:04}.png" + "\"\n");
   r = test::run_hv("run -q " + d / "bad.toml");
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("option 'mask': " + d / "roto/cam1-0002.png: no such mask image"), std::string::npos)
+  EXPECT_NE(r.output.find("option 'mask': " + d / "roto/cam1-0002.png: no such mask image"),
+            std::string::npos)
       << r.output;
-  write_grey_png(d / "roto/cam1-0002.png", w / 2, h, std::vector<uint8_t>(static_cast<size_t>(w / 2) * h, 0));
+  write_grey_png(d / "roto/cam1-0002.png", w / 2, h,
+                 std::vector<uint8_t>(static_cast<size_t>(w / 2) * h, 0));
   r = test::run_hv("run -q " + d / "bad.toml");
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("the mask is 80x120, camera cam1 is 160x120"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("the mask is 80x120, camera cam1 is 160x120"), std::string::npos)
+      << r.output;
   EXPECT_EQ(test::store_digest(d / "store"), digest);
 }
 

@@ -22,7 +22,9 @@ Status run_text(const std::string& dir, const std::string& store, const std::str
   return run_job(job, ro, &rep);
 }
 
-const char* kSpheres = "[[step]]\nop = \"ops.select\"\nname = \"NAME\"\ntool = \"spheres\"\nspheres = [X, 1, -0.6, 0]\nradius = 0.4\n";
+const char* kSpheres =
+    "[[step]]\nop = \"ops.select\"\nname = \"NAME\"\ntool = \"spheres\"\nspheres = [X, 1, -0.6, "
+    "0]\nradius = 0.4\n";
 
 std::string spheres(const std::string& name, const std::string& x) {
   std::string t = kSpheres;
@@ -55,12 +57,15 @@ TEST(SelectRename, RenamesKeepingBitAndSamplesAndRefusesBadNames) {
   EXPECT_EQ(test::store_digest(s.store), digest);  // the samples are untouched
 
   // A later step of the same job may use the new name.
-  EXPECT_TRUE(run_text(d.path(), s.store,
-                       "[[step]]\nop = \"ops.select.rename\"\nselection = \"figure\"\nto = \"fig\"\n"
-                       "[[step]]\nop = \"edit.delete\"\nselection = \"fig\"\n").is_ok());
-  for (const char* bad : {"[[step]]\nop = \"ops.select.rename\"\nselection = \"b\"\nto = \"b\"\n",       // taken
-                          "[[step]]\nop = \"ops.select.rename\"\nselection = \"nope\"\nto = \"c\"\n",    // absent
-                          "[[step]]\nop = \"ops.select.rename\"\nselection = \"b\"\nto = \"\"\n"}) {     // no name
+  EXPECT_TRUE(
+      run_text(d.path(), s.store,
+               "[[step]]\nop = \"ops.select.rename\"\nselection = \"figure\"\nto = \"fig\"\n"
+               "[[step]]\nop = \"edit.delete\"\nselection = \"fig\"\n")
+          .is_ok());
+  for (const char* bad :
+       {"[[step]]\nop = \"ops.select.rename\"\nselection = \"b\"\nto = \"b\"\n",     // taken
+        "[[step]]\nop = \"ops.select.rename\"\nselection = \"nope\"\nto = \"c\"\n",  // absent
+        "[[step]]\nop = \"ops.select.rename\"\nselection = \"b\"\nto = \"\"\n"}) {   // no name
     const std::string before = test::store_digest(s.store);
     const Status r = run_text(d.path(), s.store, bad);
     EXPECT_TRUE(r.is_invalid_argument()) << bad << r.to_string();

@@ -3,18 +3,16 @@
 // writes), strokes painted on capture and virtual views, the graph cut, undo and redo,
 // the saved job replayed by the job runner on a fresh store (bit-identical), and the
 // refusals (no token, wrong Host or Origin, malformed or unknown input, a busy store).
-#include <gtest/gtest.h>
-
 #include <OpenImageIO/imageio.h>
-
-#include <filesystem>
-#include <fstream>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
-#include <thread>
 
 #include <Eigen/Geometry>
+#include <filesystem>
+#include <fstream>
+#include <thread>
 
 #include "jobs/job.h"
 #include "jobs/runner.h"
@@ -23,7 +21,8 @@
 #include "nlohmann/json.hpp"
 #include "tests/support/synth_store.h"
 
-#include <httplib.h>  // last: its <resolv.h> breaks Eigen headers included after it
+// Last: it brings <resolv.h>, whose `_res` macro breaks Eigen headers included after it.
+#include <httplib.h>
 
 namespace hv {
 namespace {
@@ -81,8 +80,8 @@ std::vector<uint8_t> decode_png(const std::string& bytes, const std::string& dir
   *w = in->spec().width;
   *h = in->spec().height;
   std::vector<uint8_t> px(static_cast<size_t>(*w) * *h * 4, 255);
-  EXPECT_TRUE(in->read_image(0, 0, 0, in->spec().nchannels == 4 ? 4 : 3, OIIO::TypeDesc::UINT8, px.data(),
-                             4));
+  EXPECT_TRUE(in->read_image(0, 0, 0, in->spec().nchannels == 4 ? 4 : 3, OIIO::TypeDesc::UINT8,
+                             px.data(), 4));
   return px;
 }
 
@@ -91,7 +90,8 @@ std::vector<bool> figure_pixels(const std::vector<uint8_t>& ids, int w, int h) {
   uint8_t c[3];
   label_colour(kSynthFigure, c);
   std::vector<bool> m(static_cast<size_t>(w) * h);
-  for (size_t i = 0; i < m.size(); ++i) m[i] = ids[4 * i] == c[0] && ids[4 * i + 1] == c[1] && ids[4 * i + 2] == c[2];
+  for (size_t i = 0; i < m.size(); ++i)
+    m[i] = ids[4 * i] == c[0] && ids[4 * i + 1] == c[1] && ids[4 * i + 2] == c[2];
   return m;
 }
 
@@ -121,27 +121,33 @@ json virtual_view(Eigen::Vector3d eye, Eigen::Vector3d target, int w, int h) {
     for (int k = 0; k < 3; ++k) Rt.push_back(row[k]);
     Rt.push_back(-row.dot(eye));
   }
-  return json{{"K", {fpx, 0, (w - 1) / 2.0, 0, fpx, (h - 1) / 2.0, 0, 0, 1}}, {"world_to_camera", Rt},
-              {"width", w}, {"height", h}};
+  return json{{"K", {fpx, 0, (w - 1) / 2.0, 0, fpx, (h - 1) / 2.0, 0, 0, 1}},
+              {"world_to_camera", Rt},
+              {"width", w},
+              {"height", h}};
 }
 
 // Strokes a user would paint on the figure in `view` (from the ground truth: the figure's
 // box in that view): a ROI marquee around it, an object line down its middle and
 // background lines beside it.
-json strokes_on(const json& view, const std::vector<bool>& fig, int w, int h, json* roi, json* object,
-                json* background) {
+json strokes_on(const json& view, const std::vector<bool>& fig, int w, int h, json* roi,
+                json* object, json* background) {
   int x0 = w, x1 = -1, y0 = h, y1 = -1;
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
-      if (fig[y * w + x]) x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+      if (fig[y * w + x])
+        x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
     }
   }
   EXPECT_GT(x1, x0);
   const int mx = (x0 + x1) / 2, bw = x1 - x0, bh = y1 - y0;
   auto clampx = [&](int x) { return std::clamp(x, 0, w - 1); };
   auto clampy = [&](int y) { return std::clamp(y, 0, h - 1); };
-  roi->push_back({{"view", view}, {"frame", 0},
-                  {"points", {clampx(x0 - bw * 3 / 5), clampy(y0 - bh / 6), clampx(x1 + bw * 3 / 5), clampy(y1 + bh / 8)}}});
+  roi->push_back({{"view", view},
+                  {"frame", 0},
+                  {"points",
+                   {clampx(x0 - bw * 3 / 5), clampy(y0 - bh / 6), clampx(x1 + bw * 3 / 5),
+                    clampy(y1 + bh / 8)}}});
   // Object lines: the figure's pixels down three columns (a line each run of them).
   for (int x : {x0 + bw * 3 / 10, mx, x0 + bw * 7 / 10}) {
     json pts = json::array();
@@ -159,7 +165,8 @@ json strokes_on(const json& view, const std::vector<bool>& fig, int w, int h, js
   }
   // Background: a line each side of it, and one over the floor at its feet.
   const int left = clampx(x0 - bw / 4), right = clampx(x1 + bw / 4), floor = clampy(y1 + bh / 16);
-  for (int x : {left, right}) background->push_back({{"view", view}, {"frame", 0}, {"points", {x, clampy(y0), x, floor}}});
+  for (int x : {left, right})
+    background->push_back({{"view", view}, {"frame", 0}, {"points", {x, clampy(y0), x, floor}}});
   background->push_back({{"view", view}, {"frame", 0}, {"points", {left, floor, right, floor}}});
   return json();
 }
@@ -190,17 +197,23 @@ TEST_F(ServeTest, RefusesRequestsWithoutTheTokenOrFromAnotherHostOrOrigin) {
   EXPECT_EQ(c.Get("/api/state", {{"X-HV-Token", "0123456789abcdef0123456789abcdeX"}})->status, 403);
   EXPECT_EQ(c.Get("/?token=wrong")->status, 403);
   EXPECT_EQ(c.Get(("/?token=" + sv.token).c_str())->status, 200);
-  auto wrong_host = c.Get("/api/state", {{"X-HV-Token", sv.token}, {"Host", "attacker.example:" + std::to_string(sv.port)}});
+  auto wrong_host = c.Get("/api/state", {{"X-HV-Token", sv.token},
+                                         {"Host", "attacker.example:" + std::to_string(sv.port)}});
   EXPECT_EQ(wrong_host->status, 403);
   EXPECT_NE(wrong_host->body.find("Host"), std::string::npos);
   // A name given with --allow-host is the served address too (and only with its port).
-  EXPECT_EQ(c.Get("/api/state", {{"X-HV-Token", sv.token}, {"Host", "studio-ws:" + std::to_string(sv.port)}})->status, 200);
+  EXPECT_EQ(c.Get("/api/state",
+                  {{"X-HV-Token", sv.token}, {"Host", "studio-ws:" + std::to_string(sv.port)}})
+                ->status,
+            200);
   EXPECT_EQ(c.Get("/api/state", {{"X-HV-Token", sv.token}, {"Host", "studio-ws:1"}})->status, 403);
-  auto wrong_origin = c.Post("/api/undo", {{"X-HV-Token", sv.token}, {"Origin", "http://attacker.example"}}, "{}",
-                             "application/json");
+  auto wrong_origin =
+      c.Post("/api/undo", {{"X-HV-Token", sv.token}, {"Origin", "http://attacker.example"}}, "{}",
+             "application/json");
   EXPECT_EQ(wrong_origin->status, 403);
   // Only its own page: no file outside it, however the path is spelt.
-  for (const char* p : {"/../../etc/passwd", "/%2e%2e/%2e%2e/etc/passwd", "/store/MANIFEST", "/editor.js/../../x"}) {
+  for (const char* p : {"/../../etc/passwd", "/%2e%2e/%2e%2e/etc/passwd", "/store/MANIFEST",
+                        "/editor.js/../../x"}) {
     auto r = c.Get((std::string(p) + "?token=" + sv.token).c_str());
     EXPECT_EQ(r->status, 404) << p;
   }
@@ -215,18 +228,28 @@ TEST_F(ServeTest, RefusesRequestsWithoutTheTokenOrFromAnotherHostOrOrigin) {
   auto unknown = sv.post("/api/apply", {{"steps", json::array()}, {"stpes", 1}});
   EXPECT_EQ(unknown->status, 400);
   EXPECT_NE(unknown->body.find("unknown key 'stpes'"), std::string::npos);
-  auto bad_op = sv.post("/api/apply", {{"steps", {{{"op", "ops.select.graphcutt"}, {"options", {{"name", "x"}}}}}}});
+  auto bad_op = sv.post(
+      "/api/apply", {{"steps", {{{"op", "ops.select.graphcutt"}, {"options", {{"name", "x"}}}}}}});
   EXPECT_EQ(bad_op->status, 400);
-  auto bad_option = sv.post("/api/apply", {{"steps", {{{"op", "edit.delete"}, {"options", {{"selection", "x"}, {"selecton", "y"}}}}}}});
+  auto bad_option = sv.post(
+      "/api/apply",
+      {{"steps", {{{"op", "edit.delete"}, {"options", {{"selection", "x"}, {"selecton", "y"}}}}}}});
   EXPECT_EQ(bad_option->status, 400);
-  EXPECT_NE(bad_option->body.find("unknown option 'selecton'"), std::string::npos) << bad_option->body;
-  auto no_selection = sv.post("/api/apply", {{"steps", {{{"op", "edit.delete"}, {"options", {{"selection", "nope"}}}}}}});
+  EXPECT_NE(bad_option->body.find("unknown option 'selecton'"), std::string::npos)
+      << bad_option->body;
+  auto no_selection = sv.post(
+      "/api/apply", {{"steps", {{{"op", "edit.delete"}, {"options", {{"selection", "nope"}}}}}}});
   EXPECT_EQ(no_selection->status, 400) << no_selection->body;
   const json cam0 = {{"camera", "cam0"}};
-  auto outside = sv.post("/api/apply", {{"steps", {{{"op", "ops.select.graphcut"},
-      {"options", {{"name", "x"}, {"roi", {-9, -9, -9, 9, 9, 9}},
-                   {"object_strokes", {{{"view", cam0}, {"frame", 0}, {"points", {500, 10}}}}},
-                   {"background_strokes", {{{"view", cam0}, {"frame", 0}, {"points", {5, 10}}}}}}}}}}});
+  auto outside = sv.post(
+      "/api/apply",
+      {{"steps",
+        {{{"op", "ops.select.graphcut"},
+          {"options",
+           {{"name", "x"},
+            {"roi", {-9, -9, -9, 9, 9, 9}},
+            {"object_strokes", {{{"view", cam0}, {"frame", 0}, {"points", {500, 10}}}}},
+            {"background_strokes", {{{"view", cam0}, {"frame", 0}, {"points", {5, 10}}}}}}}}}}});
   EXPECT_EQ(outside->status, 400);
   EXPECT_NE(outside->body.find("object_strokes"), std::string::npos) << outside->body;
   EXPECT_EQ(sv.post("/api/view", {{"frame", 99}, {"view", cam0}})->status, 400);
@@ -242,7 +265,8 @@ TEST_F(ServeTest, RefusesRequestsWithoutTheTokenOrFromAnotherHostOrOrigin) {
   for (int i = 0; i < 40; ++i) {
     httplib::Client burst("127.0.0.1", sv.port);
     burst.set_read_timeout(0, 1000);  // 1 ms: most give up before the view is rendered
-    burst.Post("/api/view", sv.headers(), json{{"frame", i % 2}, {"view", cam0}}.dump(), "application/json");
+    burst.Post("/api/view", sv.headers(), json{{"frame", i % 2}, {"view", cam0}}.dump(),
+               "application/json");
   }
   EXPECT_EQ(sv.post("/api/view", {{"frame", 0}, {"view", cam0}})->status, 200);
 }
@@ -255,8 +279,9 @@ TEST_F(ServeTest, AViewIsTheBytesHvRunWritesForTheSameStep) {
   ASSERT_EQ(r->status, 200) << r->body;
   EXPECT_EQ(r->get_header_value("Content-Type"), "image/png");
   const std::string job = dir_ / "render.toml";
-  test::write_text(job, "[job]\nstore = \"" + store + "\"\n[[step]]\nop = \"ops.slice\"\n" +
-                            view_step_toml(ViewSpec{"cam1", {}, {}, 240, 180}, dir_ / "out-{frame}"));
+  test::write_text(job,
+                   "[job]\nstore = \"" + store + "\"\n[[step]]\nop = \"ops.slice\"\n" +
+                       view_step_toml(ViewSpec{"cam1", {}, {}, 240, 180}, dir_ / "out-{frame}"));
   Job parsed;
   ASSERT_TRUE(parse_job(job, {}, &parsed).is_ok());
   RunOptions ro;
@@ -270,21 +295,32 @@ TEST_F(ServeTest, AViewIsTheBytesHvRunWritesForTheSameStep) {
   EXPECT_EQ(draft->body == r->body, false) << "a draft is made of fewer samples";
   EXPECT_EQ(sv.post("/api/view", {{"frame", 1}, {"view", view}, {"draft", "yes"}})->status, 400);
   // The space-time slice of a line drawn in cam0 (Sect. 3.2): the bytes of the same steps in a job.
-  auto sl = sv.post("/api/slice_view", {{"slice", {{"camera", "cam0"}, {"from", {10, 60}}, {"to", {150, 60}}}},
-                                        {"width", 160}, {"height", 80}});
+  auto sl = sv.post("/api/slice_view",
+                    {{"slice", {{"camera", "cam0"}, {"from", {10, 60}}, {"to", {150, 60}}}},
+                     {"width", 160},
+                     {"height", 80}});
   ASSERT_EQ(sl->status, 200) << sl->body;
-  const Job sj = job_at(dir_ / "slice.toml",
-                        "[job]\nstore = \"" + store + "\"\n[[step]]\nop = \"ops.slice\"\nkind = \"line\"\n"
-                        "camera = \"cam0\"\nfrom = [10, 60]\nto = [150, 60]\n[[step]]\nop = \"render.splat\"\n"
-                        "camera = \"auto\"\nwidth = 160\nheight = 80\nexr = false\noutput = \"" +
-                            (dir_ / "slice") + "\"\n");
+  const Job sj = job_at(
+      dir_ / "slice.toml",
+      "[job]\nstore = \"" + store +
+          "\"\n[[step]]\nop = \"ops.slice\"\nkind = \"line\"\n"
+          "camera = \"cam0\"\nfrom = [10, 60]\nto = [150, 60]\n[[step]]\nop = \"render.splat\"\n"
+          "camera = \"auto\"\nwidth = 160\nheight = 80\nexr = false\noutput = \"" +
+          (dir_ / "slice") + "\"\n");
   RunReport srep;
   ASSERT_TRUE(run_job(sj, ro, &srep).is_ok());
   EXPECT_EQ(sl->body, test::read_text(dir_ / "slice.png"));
-  EXPECT_EQ(sv.post("/api/slice_view", {{"slice", {{"camera", "cam9"}, {"from", {10, 60}}, {"to", {150, 60}}}},
-                                        {"width", 160}, {"height", 80}})->status, 400);
-  EXPECT_EQ(sv.post("/api/slice_view", {{"slice", {{"camera", "cam0"}, {"from", {10, 60}}}}, {"width", 160},
-                                        {"height", 80}})->status, 400);
+  EXPECT_EQ(sv.post("/api/slice_view",
+                    {{"slice", {{"camera", "cam9"}, {"from", {10, 60}}, {"to", {150, 60}}}},
+                     {"width", 160},
+                     {"height", 80}})
+                ->status,
+            400);
+  EXPECT_EQ(
+      sv.post("/api/slice_view",
+              {{"slice", {{"camera", "cam0"}, {"from", {10, 60}}}}, {"width", 160}, {"height", 80}})
+          ->status,
+      400);
 }
 
 TEST_F(ServeTest, PaintCutUndoRedoSaveAndTheJobReplaysBitIdentically) {
@@ -308,15 +344,22 @@ TEST_F(ServeTest, PaintCutUndoRedoSaveAndTheJobReplaysBitIdentically) {
       strokes_on(v, truth[v.dump()], w, h, &roi, &object, &background);
     }
     const uint64_t v0 = sv.state()["version"];
-    auto cut = sv.post("/api/apply", {{"steps", {{{"op", "ops.select.graphcut"},
-        {"comment", "the figure, painted in cam0 and a virtual view"},
-        {"options", {{"name", "fig"}, {"frames", {0, 1}}, {"roi_marquees", roi}, {"object_strokes", object},
-                     {"background_strokes", background}}}}}}});
+    auto cut =
+        sv.post("/api/apply", {{"steps",
+                                {{{"op", "ops.select.graphcut"},
+                                  {"comment", "the figure, painted in cam0 and a virtual view"},
+                                  {"options",
+                                   {{"name", "fig"},
+                                    {"frames", {0, 1}},
+                                    {"roi_marquees", roi},
+                                    {"object_strokes", object},
+                                    {"background_strokes", background}}}}}}});
     ASSERT_EQ(cut->status, 200) << cut->body;
     const json out = json::parse(cut->body);
     EXPECT_EQ(out["version"], v0 + 1);
     for (const json& v : {cam, virt}) {
-      auto m = sv.post("/api/view", {{"frame", 0}, {"view", v}, {"mode", "mask"}, {"selection", "fig"}});
+      auto m =
+          sv.post("/api/view", {{"frame", 0}, {"view", v}, {"mode", "mask"}, {"selection", "fig"}});
       ASSERT_EQ(m->status, 200);
       int w = 0, h = 0;
       const std::vector<uint8_t> px = decode_png(m->body, dir_.path(), &w, &h);
@@ -339,24 +382,30 @@ TEST_F(ServeTest, PaintCutUndoRedoSaveAndTheJobReplaysBitIdentically) {
     EXPECT_EQ(s["selections"][0]["name"], "fig");
     // A clone of it: first its preview, which writes nothing and shows what Apply then
     // makes (to within a few pixels: the moved samples meet the splatter in another order).
-    const json clone_step = {{"op", "edit.clone"},
-                             {"options", {{"selection", "fig"}, {"select_as", "twin"}, {"translate", {1.0, 0, 0}}}}};
+    const json clone_step = {
+        {"op", "edit.clone"},
+        {"options", {{"selection", "fig"}, {"select_as", "twin"}, {"translate", {1.0, 0, 0}}}}};
     const std::string before_preview = test::store_digest(store);
-    auto preview = sv.post("/api/preview_edit", {{"frame", 1}, {"view", cam}, {"step", clone_step}});
+    auto preview =
+        sv.post("/api/preview_edit", {{"frame", 1}, {"view", cam}, {"step", clone_step}});
     ASSERT_EQ(preview->status, 200) << preview->body;
     EXPECT_EQ(test::store_digest(store), before_preview);
     json mixed = clone_step;
     mixed["options"]["spacetime_axis"] = "x";
     mixed["options"]["spacetime_degrees"] = 30;
-    EXPECT_EQ(sv.post("/api/preview_edit", {{"frame", 1}, {"view", cam}, {"step", mixed}})->status, 400);
-    EXPECT_EQ(sv.post("/api/preview_edit", {{"frame", 1}, {"view", cam}, {"step", {{"op", "ops.slice"}}}})->status, 400);
+    EXPECT_EQ(sv.post("/api/preview_edit", {{"frame", 1}, {"view", cam}, {"step", mixed}})->status,
+              400);
+    EXPECT_EQ(
+        sv.post("/api/preview_edit", {{"frame", 1}, {"view", cam}, {"step", {{"op", "ops.slice"}}}})
+            ->status,
+        400);
     auto clone = sv.post("/api/apply", {{"steps", {clone_step}}});
     ASSERT_EQ(clone->status, 200) << clone->body;
     {
       int w = 0, h = 0, w2 = 0, h2 = 0;
       const std::vector<uint8_t> a = decode_png(preview->body, dir_.path(), &w, &h);
-      const std::vector<uint8_t> b =
-          decode_png(sv.post("/api/view", {{"frame", 1}, {"view", cam}})->body, dir_.path(), &w2, &h2);
+      const std::vector<uint8_t> b = decode_png(
+          sv.post("/api/view", {{"frame", 1}, {"view", cam}})->body, dir_.path(), &w2, &h2);
       ASSERT_EQ(a.size(), b.size());
       size_t off = 0;
       for (size_t i = 0; i < a.size(); i += 4) {
@@ -364,22 +413,28 @@ TEST_F(ServeTest, PaintCutUndoRedoSaveAndTheJobReplaysBitIdentically) {
         for (int k = 0; k < 3; ++k) d = std::max(d, std::abs(int(a[i + k]) - int(b[i + k])));
         off += d > 16;
       }
-      std::printf("[ figures  ] the clone's preview against the applied clone: %.2f %% of pixels differ by more than 16\n",
-                  100.0 * off / (a.size() / 4));
+      std::printf(
+          "[ figures  ] the clone's preview against the applied clone: %.2f %% of pixels differ by "
+          "more than 16\n",
+          100.0 * off / (a.size() / 4));
       EXPECT_LT(off, a.size() / 4 / 50);  // under 2 %
     }
     ASSERT_EQ(sv.post("/api/save", json::object())->status, 200);
-    shown_mask = sv.post("/api/view", {{"frame", 1}, {"view", virt}, {"mode", "mask"}, {"selection", "fig"}})->body;
+    shown_mask =
+        sv.post("/api/view", {{"frame", 1}, {"view", virt}, {"mode", "mask"}, {"selection", "fig"}})
+            ->body;
     shown_render = sv.post("/api/view", {{"frame", 1}, {"view", virt}})->body;
   }
   // The saved job: readable TOML, its comment, view steps the strokes name.
   const std::string text = test::read_text(job);
-  EXPECT_NE(text.find("# the figure, painted in cam0 and a virtual view"), std::string::npos) << text;
+  EXPECT_NE(text.find("# the figure, painted in cam0 and a virtual view"), std::string::npos)
+      << text;
   EXPECT_NE(text.find("camera = \"matrix\""), std::string::npos);
   // hv run on a fresh copy of the original store: the same store, bit for bit, and the
   // view steps render what the page showed.
   const std::string replay = fresh_store("replay");
-  const test::RunResult r = test::run_hv("run " + job + " --set store=" + replay + " --mem 256M -q");
+  const test::RunResult r =
+      test::run_hv("run " + job + " --set store=" + replay + " --mem 256M -q");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(test::store_digest(replay), test::store_digest(store));
   const std::string views = dir_ / "edit-views";
@@ -389,7 +444,8 @@ TEST_F(ServeTest, PaintCutUndoRedoSaveAndTheJobReplaysBitIdentically) {
   {
     Served sv(store, job);
     const json s = sv.state();
-    EXPECT_EQ(s["steps"].size(), 5u) << s["steps"].dump();  // the slice, 2 views, the cut, the clone
+    EXPECT_EQ(s["steps"].size(), 5u)
+        << s["steps"].dump();  // the slice, 2 views, the cut, the clone
   }
 }
 
@@ -411,7 +467,8 @@ TEST_F(ServeTest, AMarqueeOnAVirtualViewSelectsWhatItEnclosesAndProgressStreams)
     x0 = w, y0 = h, x1 = -1, y1 = -1;
     for (int y = 0; y < h; ++y) {
       for (int x = 0; x < w; ++x) {
-        if (fig[y * w + x]) x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+        if (fig[y * w + x])
+          x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
       }
     }
     ASSERT_GT(x1 - x0, 8);
@@ -436,18 +493,28 @@ TEST_F(ServeTest, AMarqueeOnAVirtualViewSelectsWhatItEnclosesAndProgressStreams)
       });
     });
     std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the stream is open
-    auto r = sv.post("/api/apply", {{"steps", {{{"op", "ops.select"}, {"comment", "a marquee on a virtual view"},
-        {"options", {{"name", "box"}, {"tool", "marquee"}, {"view", virt}, {"frame", 0}, {"frames", {0, 1}},
-                     {"rect", {x0, y0, x1, y1}}}}}}}});
+    auto r = sv.post("/api/apply", {{"steps",
+                                     {{{"op", "ops.select"},
+                                       {"comment", "a marquee on a virtual view"},
+                                       {"options",
+                                        {{"name", "box"},
+                                         {"tool", "marquee"},
+                                         {"view", virt},
+                                         {"frame", 0},
+                                         {"frames", {0, 1}},
+                                         {"rect", {x0, y0, x1, y1}}}}}}}});
     ASSERT_TRUE(r) << httplib::to_string(r.error());
     ASSERT_EQ(r->status, 200) << r->body;
     listen.join();
     ASSERT_GE(events.size(), 2u);
-    EXPECT_TRUE(std::any_of(events.begin(), events.end(), [](const json& e) { return e.value("busy", false); }));
+    EXPECT_TRUE(std::any_of(events.begin(), events.end(),
+                            [](const json& e) { return e.value("busy", false); }));
     EXPECT_FALSE(events.back().value("busy", true));
     // What the marquee encloses in its view is selected, hidden surfaces included; what
     // lies outside it is not (a splat's rim of 2 pixels aside).
-    shown_mask = sv.post("/api/view", {{"frame", 0}, {"view", virt}, {"mode", "mask"}, {"selection", "box"}})->body;
+    shown_mask =
+        sv.post("/api/view", {{"frame", 0}, {"view", virt}, {"mode", "mask"}, {"selection", "box"}})
+            ->body;
     const std::vector<uint8_t> px = decode_png(shown_mask, dir_.path(), &w, &h);
     size_t in = 0, in_sel = 0, out = 0, out_sel = 0;
     for (int y = 0; y < h; ++y) {
@@ -457,8 +524,10 @@ TEST_F(ServeTest, AMarqueeOnAVirtualViewSelectsWhatItEnclosesAndProgressStreams)
         if (x < x0 - 3 || x > x1 + 3 || y < y0 - 3 || y > y1 + 3) out++, out_sel += sel;
       }
     }
-    std::printf("[ figures  ] marquee on a virtual view: %.2f %% of its inside selected, %.3f %% of its outside\n",
-                100.0 * in_sel / in, 100.0 * out_sel / out);
+    std::printf(
+        "[ figures  ] marquee on a virtual view: %.2f %% of its inside selected, %.3f %% of its "
+        "outside\n",
+        100.0 * in_sel / in, 100.0 * out_sel / out);
     EXPECT_GE(in_sel, in * 98 / 100);
     EXPECT_LE(out_sel, out / 200);
     ASSERT_EQ(sv.post("/api/save", json::object())->status, 200);
@@ -467,7 +536,8 @@ TEST_F(ServeTest, AMarqueeOnAVirtualViewSelectsWhatItEnclosesAndProgressStreams)
   const std::string text = test::read_text(job);
   EXPECT_NE(text.find("view = 2"), std::string::npos) << text;
   const std::string replay = fresh_store("replay");
-  const test::RunResult run = test::run_hv("run " + job + " --set store=" + replay + " --mem 256M -q");
+  const test::RunResult run =
+      test::run_hv("run " + job + " --set store=" + replay + " --mem 256M -q");
   ASSERT_EQ(run.exit_code, 0) << run.output;
   EXPECT_EQ(test::store_digest(replay), test::store_digest(store));
 }
@@ -481,20 +551,26 @@ TEST_F(ServeTest, TheRenderPanelRunsARenderStepUnderTheJobsFolderAndKeepsIt) {
   options["camera"] = "matrix";
   options["output"] = "renders/f-{frame:04}";
   options["exr"] = false;
-  auto r = sv.post("/api/render", {{"step", {{"op", "render.splat"}, {"options", options}, {"comment", "a render"}}}});
+  auto r =
+      sv.post("/api/render",
+              {{"step", {{"op", "render.splat"}, {"options", options}, {"comment", "a render"}}}});
   ASSERT_EQ(r->status, 200) << r->body;
   EXPECT_EQ(json::parse(r->body)["outputs"].size(), 2u);  // both frames
   EXPECT_TRUE(fs::exists(dir_ / "renders/f-0001.png"));
   // The same pixels the view shows.
-  EXPECT_EQ(test::read_text(dir_ / "renders/f-0001.png"), sv.post("/api/view", {{"frame", 1}, {"view", virt}})->body);
-  for (const char* bad : {"/tmp/elsewhere-{frame}", "../up-{frame}", "renders/../../up-{frame}", ""}) {
+  EXPECT_EQ(test::read_text(dir_ / "renders/f-0001.png"),
+            sv.post("/api/view", {{"frame", 1}, {"view", virt}})->body);
+  for (const char* bad :
+       {"/tmp/elsewhere-{frame}", "../up-{frame}", "renders/../../up-{frame}", ""}) {
     options["output"] = bad;
-    auto refused = sv.post("/api/render", {{"step", {{"op", "render.splat"}, {"options", options}}}});
+    auto refused =
+        sv.post("/api/render", {{"step", {{"op", "render.splat"}, {"options", options}}}});
     EXPECT_EQ(refused->status, 400) << bad;
     EXPECT_NE(refused->body.find("output"), std::string::npos) << refused->body;
   }
   options["output"] = "renders/g-{frame}";
-  auto edit = sv.post("/api/render", {{"step", {{"op", "edit.delete"}, {"options", {{"selection", "x"}}}}}});
+  auto edit = sv.post("/api/render",
+                      {{"step", {{"op", "edit.delete"}, {"options", {{"selection", "x"}}}}}});
   EXPECT_EQ(edit->status, 400);
   ASSERT_EQ(sv.post("/api/save", json::object())->status, 200);
   const std::string text = test::read_text(job);
@@ -508,11 +584,13 @@ TEST_F(ServeTest, TheRenderPanelRunsARenderStepUnderTheJobsFolderAndKeepsIt) {
 // each unit, it stops the run with nothing written.
 TEST_F(ServeTest, ACancelledRunWritesNothing) {
   const std::string store = fresh_store("s");
-  const Job parsed = job_at(dir_ / "cancel.toml",
-                            "[job]\nstore = \"" + store + "\"\n[[step]]\nop = \"ops.select\"\nname = \"b\"\n"
-                            "tool = \"spheres\"\nspheres = [0, 1, 0, 0]\nradius = 0.5\n[[step]]\nop = \"ops.slice\"\n"
-                            "[[step]]\nop = \"render.splat\"\ncamera = \"cam0\"\nexr = false\noutput = \"" +
-                                (dir_ / "c-{frame}") + "\"\n");
+  const Job parsed = job_at(
+      dir_ / "cancel.toml",
+      "[job]\nstore = \"" + store +
+          "\"\n[[step]]\nop = \"ops.select\"\nname = \"b\"\n"
+          "tool = \"spheres\"\nspheres = [0, 1, 0, 0]\nradius = 0.5\n[[step]]\nop = \"ops.slice\"\n"
+          "[[step]]\nop = \"render.splat\"\ncamera = \"cam0\"\nexr = false\noutput = \"" +
+          (dir_ / "c-{frame}") + "\"\n");
   RunOptions ro;
   ro.mem_bytes = size_t{256} << 20;
   ro.cancelled = [] { return true; };
@@ -540,12 +618,14 @@ TEST_F(ServeTest, ACancelledRunWritesNothing) {
   // its parts): the step stops, its transaction is aborted, the store reads as it did.
   {
     const std::string store1 = fresh_store("s1");
-    const Job cut_job = job_at(dir_ / "cut.toml",
-                               "[job]\nstore = \"" + store1 + "\"\n[[step]]\nop = \"ops.select.graphcut\"\nname = \"fig\"\n"
-                               "roi = [-2.0, 0.0, -1.3, 1.0, 2.0, 0.1]\n"
-                               "object = [-1.1, 1.2, -0.6, 0, -1.1, 1.6, -0.6, 0, -1.1, 0.5, -0.6, 0]\n"
-                               "background = [-1.8, 0.02, -0.6, 0, 0.0, 0.02, -0.6, 0, -0.5, 0.02, -1.0, 0]\n"
-                               "radius = 0.08\n");
+    const Job cut_job =
+        job_at(dir_ / "cut.toml",
+               "[job]\nstore = \"" + store1 +
+                   "\"\n[[step]]\nop = \"ops.select.graphcut\"\nname = \"fig\"\n"
+                   "roi = [-2.0, 0.0, -1.3, 1.0, 2.0, 0.1]\n"
+                   "object = [-1.1, 1.2, -0.6, 0, -1.1, 1.6, -0.6, 0, -1.1, 0.5, -0.6, 0]\n"
+                   "background = [-1.8, 0.02, -0.6, 0, 0.0, 0.02, -0.6, 0, -0.5, 0.02, -1.0, 0]\n"
+                   "radius = 0.08\n");
     // Checks: the runner's before the step (1), the cut's before each of the 2 frames it
     // reads (2, 3), before its graph is built (4), before the max-flow (5), after it (6).
     for (int at : {2, 3, 4, 5, 6}) {
@@ -579,10 +659,14 @@ TEST_F(ServeTest, ACancelledRunWritesNothing) {
   const json cam0 = {{"camera", "cam0"}};
   json result;
   std::thread cut([&] {
-    auto r = sv.post("/api/apply", {{"steps", {{{"op", "ops.select.graphcut"},
-        {"options", {{"name", "fig"}, {"roi", {-9, -9, -9, 9, 9, 9}},
-                     {"object", {-1.1, 1.2, -0.6, 0}}, {"background", {-1.8, 0.02, -0.6, 0, 0.5, 0.02, -1.0, 0}},
-                     {"radius", 0.1}}}}}}});
+    auto r = sv.post("/api/apply", {{"steps",
+                                     {{{"op", "ops.select.graphcut"},
+                                       {"options",
+                                        {{"name", "fig"},
+                                         {"roi", {-9, -9, -9, 9, 9, 9}},
+                                         {"object", {-1.1, 1.2, -0.6, 0}},
+                                         {"background", {-1.8, 0.02, -0.6, 0, 0.5, 0.02, -1.0, 0}},
+                                         {"radius", 0.1}}}}}}});
     result = json{{"status", r->status}, {"body", json::parse(r->body)}};
   });
   bool asked_to_cancel = false;
@@ -595,8 +679,8 @@ TEST_F(ServeTest, ACancelledRunWritesNothing) {
     if (!asked_to_cancel) std::this_thread::sleep_for(std::chrono::microseconds(500));
   }
   cut.join();
-  std::printf("[ figures  ] cancel during a cut: asked %d, answer %d %s\n", asked_to_cancel, result["status"].get<int>(),
-              result["body"].value("error", "").c_str());
+  std::printf("[ figures  ] cancel during a cut: asked %d, answer %d %s\n", asked_to_cancel,
+              result["status"].get<int>(), result["body"].value("error", "").c_str());
   if (result["status"] == 409) {
     EXPECT_NE(result["body"]["error"].get<std::string>().find("cancelled"), std::string::npos);
     EXPECT_EQ(test::store_digest(store2), test::store_digest(synth_->store));
@@ -611,14 +695,22 @@ TEST_F(ServeTest, ABusyStoreIsReportedAndNothingChanges) {
   Served sv(store, dir_ / "edit.toml");
   std::unique_ptr<Store> writer;  // another hv holding the store's writer lock
   ASSERT_TRUE(Store::open(Env::posix(), store, OpenMode::kWriter, 1 << 20, &writer).is_ok());
-  auto r = sv.post("/api/apply", {{"steps", {{{"op", "ops.select"},
-      {"options", {{"name", "box"}, {"tool", "spheres"}, {"spheres", {0, 1, 0, 0}}, {"radius", 0.5}}}}}}});
+  auto r = sv.post(
+      "/api/apply",
+      {{"steps",
+        {{{"op", "ops.select"},
+          {"options",
+           {{"name", "box"}, {"tool", "spheres"}, {"spheres", {0, 1, 0, 0}}, {"radius", 0.5}}}}}}});
   EXPECT_EQ(r->status, 409) << r->body;
   EXPECT_EQ(json::parse(r->body)["code"], "busy");
   writer.reset();
   EXPECT_EQ(test::store_digest(store), test::store_digest(synth_->store));
-  r = sv.post("/api/apply", {{"steps", {{{"op", "ops.select"},
-      {"options", {{"name", "box"}, {"tool", "spheres"}, {"spheres", {0, 1, 0, 0}}, {"radius", 0.5}}}}}}});
+  r = sv.post(
+      "/api/apply",
+      {{"steps",
+        {{{"op", "ops.select"},
+          {"options",
+           {{"name", "box"}, {"tool", "spheres"}, {"spheres", {0, 1, 0, 0}}, {"radius", 0.5}}}}}}});
   EXPECT_EQ(r->status, 200) << r->body;
 }
 
@@ -642,10 +734,12 @@ struct ServeProcess {
     close(fd[1]);
     std::string out;
     char buf[256];
-    for (ssize_t n; out.find('\n') == std::string::npos && (n = read(fd[0], buf, sizeof buf)) > 0;) out.append(buf, n);
+    for (ssize_t n; out.find('\n') == std::string::npos && (n = read(fd[0], buf, sizeof buf)) > 0;)
+      out.append(buf, n);
     close(fd[0]);
     const size_t p = out.find("127.0.0.1:"), t = out.find("token=");
-    if (p == std::string::npos || t == std::string::npos) throw std::runtime_error("hv serve printed: " + out);
+    if (p == std::string::npos || t == std::string::npos)
+      throw std::runtime_error("hv serve printed: " + out);
     port = std::stoi(out.substr(p + 10));
     token = out.substr(t + 6, 32);
   }
@@ -694,24 +788,40 @@ TEST(ServeMemory, ASessionStaysUnderTheBudget) {
     json v = virtual_view({0.4 * i - 1.0, 1.6, 1.4}, {-1.1, 0.9, -0.6}, 640, 480);
     ASSERT_EQ(sv.post("/api/view", {{"frame", 20}, {"view", v}})->status, 200);
   }
-  auto cut = sv.post("/api/apply", {{"steps", {{{"op", "ops.select.graphcut"},
-      // The figure's first frames (it walks +x at 0.55 m/s from x = -1.1), in windows.
-      {"options", {{"name", "fig"}, {"roi", {-1.7, 0.0, -1.0, -0.4, 2.0, -0.2}}, {"frames", {0, 11}},
-                   {"object", {-1.1, 1.2, -0.6, 0, -1.1, 1.6, -0.6, 0, -1.1, 0.5, -0.6, 0}},
-                   {"background", {-1.6, 0.02, -0.6, 0, -0.6, 0.02, -0.9, 0, -1.1, 0.02, -0.3, 0}},
-                   {"radius", 0.08}}}}}}});
+  auto cut =
+      sv.post("/api/apply",
+              {{"steps",
+                {{{"op", "ops.select.graphcut"},
+                  // The figure's first frames (it walks +x at 0.55 m/s from x = -1.1), in windows.
+                  {"options",
+                   {{"name", "fig"},
+                    {"roi", {-1.7, 0.0, -1.0, -0.4, 2.0, -0.2}},
+                    {"frames", {0, 11}},
+                    {"object", {-1.1, 1.2, -0.6, 0, -1.1, 1.6, -0.6, 0, -1.1, 0.5, -0.6, 0}},
+                    {"background", {-1.6, 0.02, -0.6, 0, -0.6, 0.02, -0.9, 0, -1.1, 0.02, -0.3, 0}},
+                    {"radius", 0.08}}}}}}});
   ASSERT_EQ(cut->status, 200) << cut->body;
   const uint64_t after_cut = sv.peak_rss();
-  ASSERT_EQ(sv.post("/api/view", {{"frame", 5}, {"view", cam0}, {"mode", "selection"}, {"selection", "fig"}})->status, 200);
+  ASSERT_EQ(sv.post("/api/view",
+                    {{"frame", 5}, {"view", cam0}, {"mode", "selection"}, {"selection", "fig"}})
+                ->status,
+            200);
   json render = {{"camera", "cam1"}, {"output", "frames/f-{frame:04}"}, {"exr", false}};
-  ASSERT_EQ(sv.post("/api/render", {{"step", {{"op", "render.splat"}, {"options", render}}}})->status, 200);
+  ASSERT_EQ(
+      sv.post("/api/render", {{"step", {{"op", "render.splat"}, {"options", render}}}})->status,
+      200);
   const uint64_t peak = sv.peak_rss();
-  std::printf("[ figures  ] peak RSS after the views %.1f MiB, after the cut %.1f MiB, after the render %.1f MiB\n",
-              after_views / 1048576.0, after_cut / 1048576.0, peak / 1048576.0);
+  std::printf(
+      "[ figures  ] peak RSS after the views %.1f MiB, after the cut %.1f MiB, after the render "
+      "%.1f MiB\n",
+      after_views / 1048576.0, after_cut / 1048576.0, peak / 1048576.0);
   const uint64_t decoded = test::store_hypersurfels(big.store) * sizeof(Hypersurfel);
-  std::printf("[ figures  ] hv serve --mem 192 MiB: 49 views, a 12-frame cut, a 40-frame render: peak RSS %.1f MiB = "
-              "fixed %.1f MiB + %.1f MiB; the store decodes to %.1f MiB\n",
-              peak / 1048576.0, overhead / 1048576.0, (peak - std::min(peak, overhead)) / 1048576.0, decoded / 1048576.0);
+  std::printf(
+      "[ figures  ] hv serve --mem 192 MiB: 49 views, a 12-frame cut, a 40-frame render: peak RSS "
+      "%.1f MiB = "
+      "fixed %.1f MiB + %.1f MiB; the store decodes to %.1f MiB\n",
+      peak / 1048576.0, overhead / 1048576.0, (peak - std::min(peak, overhead)) / 1048576.0,
+      decoded / 1048576.0);
   EXPECT_GE(decoded, 2 * mem) << "the data must be several times the budget";
   EXPECT_LE(peak, overhead + mem);
 }

@@ -1,8 +1,6 @@
 // Editing (Sect. 5) on a synthetic capture whose figure is selected by its ground-truth
 // label: transform and inverse, time shift against the original frames, delete and paste
 // back, clone ids, translation against a moved camera, paste into another store.
-#include "ops/ops.h"
-
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -14,6 +12,7 @@
 
 #include "jobs/job.h"
 #include "jobs/src/operator.h"
+#include "ops/ops.h"
 #include "render/render.h"
 #include "tests/support/store_builder.h"
 #include "tests/support/synth_store.h"
@@ -38,7 +37,8 @@ class LabelRegion : public Region {
 
 std::map<uint64_t, Hypersurfel> by_id(const Store& s) {
   std::map<uint64_t, Hypersurfel> m;
-  for (const Hypersurfel& h : test::all_surfels(s)) EXPECT_TRUE(m.emplace(h.id, h).second) << "duplicate id " << h.id;
+  for (const Hypersurfel& h : test::all_surfels(s))
+    EXPECT_TRUE(m.emplace(h.id, h).second) << "duplicate id " << h.id;
   return m;
 }
 
@@ -46,9 +46,12 @@ class EditTest : public ::testing::Test {
  protected:
   void SetUp() override {
     std::filesystem::copy(synth().store, dir_ / "store", std::filesystem::copy_options::recursive);
-    ASSERT_TRUE(Store::open(Env::posix(), dir_ / "store", OpenMode::kWriter, 64 << 20, &store_).is_ok());
+    ASSERT_TRUE(
+        Store::open(Env::posix(), dir_ / "store", OpenMode::kWriter, 64 << 20, &store_).is_ok());
     SelectStats st;
-    ASSERT_TRUE(apply_selection(store_.get(), "figure", LabelRegion(kSynthFigure), SelectMode::kReplace, &st).is_ok());
+    ASSERT_TRUE(apply_selection(store_.get(), "figure", LabelRegion(kSynthFigure),
+                                SelectMode::kReplace, &st)
+                    .is_ok());
     figure_ = st.selected;
     ASSERT_GT(figure_, 5000u);
     before_ = by_id(*store_);
@@ -60,7 +63,9 @@ class EditTest : public ::testing::Test {
       EXPECT_TRUE(selection_mask(s, selection, &mask).is_ok());
     }
     std::vector<SliceSample> samples;
-    EXPECT_TRUE(read_slice(s, Hyperslice::time_range(frame, frame, s.options().grid.fps), mask, &samples, nullptr).is_ok());
+    EXPECT_TRUE(read_slice(s, Hyperslice::time_range(frame, frame, s.options().grid.fps), mask,
+                           &samples, nullptr)
+                    .is_ok());
     Image img;
     SplatOptions o;
     o.threads = 1;
@@ -75,7 +80,8 @@ class EditTest : public ::testing::Test {
 
 Affine4 some_map(double fps) {
   Affine4 m;
-  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.5, Eigen::Vector3d(0.3, 1, 0.2).normalized()).toRotationMatrix();
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(0.5, Eigen::Vector3d(0.3, 1, 0.2).normalized()).toRotationMatrix();
   m.A.topLeftCorner<3, 3>() = R * Eigen::Vector3d(1.5, 0.8, -1).asDiagonal();  // with a mirror
   m.b = Eigen::Vector4d(0.4, -0.2, 0.7, 3 / fps);
   return m;
@@ -122,16 +128,20 @@ TEST_F(EditTest, TransformThenItsInverseGivesBackTheSamples) {
   }
   EXPECT_LE(worst, tol);
   EXPECT_EQ(moved_apart, figure_);
-  std::printf("transform + inverse: %llu samples, largest position error %.2e scene units (tolerance %.1e)\n",
-              static_cast<unsigned long long>(figure_), worst, tol);
+  std::printf(
+      "transform + inverse: %llu samples, largest position error %.2e scene units (tolerance "
+      "%.1e)\n",
+      static_cast<unsigned long long>(figure_), worst, tol);
 }
 
 TEST_F(EditTest, TimeShiftRendersFrameFAsTheOriginalFrameFMinusK) {
   const int k = 2;
   test::ScratchDir orig_dir("edit-orig");
-  std::filesystem::copy(dir_ / "store", orig_dir / "store", std::filesystem::copy_options::recursive);
+  std::filesystem::copy(dir_ / "store", orig_dir / "store",
+                        std::filesystem::copy_options::recursive);
   std::unique_ptr<Store> orig;
-  ASSERT_TRUE(Store::open(Env::posix(), orig_dir / "store", OpenMode::kReadOnly, 64 << 20, &orig).is_ok());
+  ASSERT_TRUE(
+      Store::open(Env::posix(), orig_dir / "store", OpenMode::kReadOnly, 64 << 20, &orig).is_ok());
   EditOptions o;
   o.map.b[3] = k / store_->options().grid.fps;
   ASSERT_TRUE(edit_selection(store_.get(), "figure", EditAction::kTransform, o, nullptr).is_ok());
@@ -141,7 +151,8 @@ TEST_F(EditTest, TimeShiftRendersFrameFAsTheOriginalFrameFMinusK) {
     size_t covered = 0;
     for (size_t i = 0; i < a.z.size(); ++i) covered += a.z[i] > 0;
     EXPECT_GT(covered, 500u) << f;
-    EXPECT_TRUE(a.rgba == b.rgba && a.z == b.z && a.id == b.id) << "frame " << f << " differs from original " << f - k;
+    EXPECT_TRUE(a.rgba == b.rgba && a.z == b.z && a.id == b.id)
+        << "frame " << f << " differs from original " << f - k;
   }
   // Frames before the shift hold no figure any more.
   const Image empty = render(*store_, 0, cam(1), "figure");
@@ -151,13 +162,15 @@ TEST_F(EditTest, TimeShiftRendersFrameFAsTheOriginalFrameFMinusK) {
 TEST_F(EditTest, DeleteDropsExactlyTheSelectionAndPasteBringsItBack) {
   // Keep the figure in a clipboard store first (what edit.copy does).
   std::unique_ptr<Store> clip;
-  ASSERT_TRUE(Store::create(Env::posix(), dir_ / "clip", store_->options(), 16 << 20, &clip).is_ok());
+  ASSERT_TRUE(
+      Store::create(Env::posix(), dir_ / "clip", store_->options(), 16 << 20, &clip).is_ok());
   EditOptions copy;
   copy.replace_all = true;
   EditStats st;
   ASSERT_TRUE(paste_samples(*store_, "figure", clip.get(), copy, &st).is_ok());
   EXPECT_EQ(clip->summary().hypersurfels, figure_);
-  ASSERT_TRUE(edit_selection(store_.get(), "figure", EditAction::kDelete, EditOptions{}, &st).is_ok());
+  ASSERT_TRUE(
+      edit_selection(store_.get(), "figure", EditAction::kDelete, EditOptions{}, &st).is_ok());
   EXPECT_EQ(store_->summary().hypersurfels, before_.size() - figure_);
   EXPECT_EQ(store_->selections().at("figure").count, 0u);
   const auto after = by_id(*store_);
@@ -201,7 +214,8 @@ TEST_F(EditTest, ClonesGetUniqueIdsAndDisjointSelections) {
   EXPECT_EQ(t.at("figure").count, figure_);
   EXPECT_EQ(t.at("clone1").count, figure_);
   EXPECT_EQ(t.at("clone2").count, figure_);
-  const uint32_t f = 1u << t.at("figure").bit, c1 = 1u << t.at("clone1").bit, c2 = 1u << t.at("clone2").bit;
+  const uint32_t f = 1u << t.at("figure").bit, c1 = 1u << t.at("clone1").bit,
+                 c2 = 1u << t.at("clone2").bit;
   size_t both = 0;
   for (const auto& [id, h] : all) {
     const int n = ((h.selection & f) != 0) + ((h.selection & c1) != 0) + ((h.selection & c2) != 0);
@@ -213,8 +227,11 @@ TEST_F(EditTest, ClonesGetUniqueIdsAndDisjointSelections) {
 TEST_F(EditTest, TranslateRendersAsTheOriginalSeenFromAnOppositelyMovedCamera) {
   std::unique_ptr<Store> orig_copy;
   test::ScratchDir orig_dir("edit-orig");
-  std::filesystem::copy(dir_ / "store", orig_dir / "store", std::filesystem::copy_options::recursive);
-  ASSERT_TRUE(Store::open(Env::posix(), orig_dir / "store", OpenMode::kReadOnly, 64 << 20, &orig_copy).is_ok());
+  std::filesystem::copy(dir_ / "store", orig_dir / "store",
+                        std::filesystem::copy_options::recursive);
+  ASSERT_TRUE(
+      Store::open(Env::posix(), orig_dir / "store", OpenMode::kReadOnly, 64 << 20, &orig_copy)
+          .is_ok());
   const Eigen::Vector3d d(0.3, 0.1, -0.2);
   EditOptions o;
   o.map.b.head<3>() = d;
@@ -282,7 +299,8 @@ TEST_F(EditTest, AFigurePastedBehindTheSofaIsHiddenWhereTheGroundTruthDepthSaysS
   std::unique_ptr<Store> dest;
   ASSERT_TRUE(Store::open(Env::posix(), lounge.store, OpenMode::kWriter, 64 << 20, &dest).is_ok());
   EditOptions o;
-  o.map.b = Eigen::Vector4d(0.3, 0, -2.15, 0);  // from z = -0.6 to just before the back wall, behind the sofa
+  o.map.b = Eigen::Vector4d(0.3, 0, -2.15,
+                            0);  // from z = -0.6 to just before the back wall, behind the sofa
   o.select_as = "guest";
   ASSERT_TRUE(paste_samples(*store_, "figure", dest.get(), o, nullptr).is_ok());
   const int frame = 3;
@@ -300,7 +318,9 @@ TEST_F(EditTest, AFigurePastedBehindTheSofaIsHiddenWhereTheGroundTruthDepthSaysS
       const Eigen::Vector3d d = (c_inv * Eigen::Vector3d(x, c.v_of_row(y), 1)).normalized();
       const Eigen::Vector3d o3 = c.centre();
       double dist = 0, n[3], alb[3];
-      if (synth_trace(frame / so.fps, o3.data(), d.data(), &dist, n, alb, SynthScene::kLounge) == kSynthNone) continue;
+      if (synth_trace(frame / so.fps, o3.data(), d.data(), &dist, n, alb, SynthScene::kLounge) ==
+          kSynthNone)
+        continue;
       const double gt = dist * d.dot(fwd);  // camera z
       const bool behind = guest.z[i] > gt * 1.05, in_front = guest.z[i] < gt * 0.95;
       if (!behind && !in_front) continue;  // too close to call
@@ -309,8 +329,10 @@ TEST_F(EditTest, AFigurePastedBehindTheSofaIsHiddenWhereTheGroundTruthDepthSaysS
       agree += (all.id[i] == kSynthFigure) == in_front;
     }
   }
-  std::printf("pasted figure behind the sofa: %d pixels hidden by ground truth, %d shown; the render agrees on %.4f\n",
-              hidden, shown, total ? static_cast<double>(agree) / total : 0.0);
+  std::printf(
+      "pasted figure behind the sofa: %d pixels hidden by ground truth, %d shown; the render "
+      "agrees on %.4f\n",
+      hidden, shown, total ? static_cast<double>(agree) / total : 0.0);
   EXPECT_GT(hidden, 100) << "the sofa must hide part of the figure for the test to mean anything";
   EXPECT_GT(shown, 100);
   EXPECT_GE(static_cast<double>(agree) / total, 0.97);
@@ -318,17 +340,21 @@ TEST_F(EditTest, AFigurePastedBehindTheSofaIsHiddenWhereTheGroundTruthDepthSaysS
 
 TEST_F(EditTest, AnimatedCloneFollowsAnotherSelectionsPathAndSpins) {
   SelectStats ss;
-  ASSERT_TRUE(apply_selection(store_.get(), "ball", LabelRegion(kSynthBall), SelectMode::kReplace, &ss).is_ok());
+  ASSERT_TRUE(
+      apply_selection(store_.get(), "ball", LabelRegion(kSynthBall), SelectMode::kReplace, &ss)
+          .is_ok());
   std::map<int64_t, Eigen::Vector3d> fig, ball;
   ASSERT_TRUE(selection_centroids(*store_, "figure", &fig).is_ok());
   ASSERT_TRUE(selection_centroids(*store_, "ball", &ball).is_ok());
   ASSERT_EQ(fig.size(), 6u);
-  // The ball's clone rides on the walking figure's centroid, raised 1 m, spinning 30 degrees a frame.
+  // The ball's clone rides on the walking figure's centroid, raised 1 m, spinning 30 degrees a
+  // frame.
   EditOptions o;
   o.select_as = "rider";
   o.animate = [&](int64_t g) {
     const Eigen::Vector3d t = fig.at(g) - ball.at(g) + Eigen::Vector3d(0, 1, 0);
-    const Eigen::Matrix3d R = Eigen::AngleAxisd(g * 30 * M_PI / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    const Eigen::Matrix3d R =
+        Eigen::AngleAxisd(g * 30 * M_PI / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
     const Eigen::Vector3d c = ball.at(g);
     Affine4 a;
     a.A.topLeftCorner<3, 3>() = R;
@@ -340,8 +366,10 @@ TEST_F(EditTest, AnimatedCloneFollowsAnotherSelectionsPathAndSpins) {
   ASSERT_TRUE(selection_centroids(*store_, "rider", &rider).is_ok());
   ASSERT_EQ(rider.size(), fig.size());
   double worst = 0;
-  for (const auto& [f, c] : rider) worst = std::max(worst, (c - fig.at(f) - Eigen::Vector3d(0, 1, 0)).norm());
-  std::printf("animated clone: centroid off the followed path by at most %.2e scene units\n", worst);
+  for (const auto& [f, c] : rider)
+    worst = std::max(worst, (c - fig.at(f) - Eigen::Vector3d(0, 1, 0)).norm());
+  std::printf("animated clone: centroid off the followed path by at most %.2e scene units\n",
+              worst);
   EXPECT_LT(worst, 1e-4);
   EXPECT_EQ(store_->selections().at("rider").count, ss.selected);
   // Its transformation attribute follows the animation: each frame's copies are an object
@@ -384,13 +412,16 @@ double psnr(const Image& a, const Image& b) {
 // so it renders as the original seen from the camera rotated the other way.
 TEST_F(EditTest, RotatedObjectIsTexturedByItsOriginalOrientation) {
   test::ScratchDir orig_dir("edit-orig");
-  std::filesystem::copy(dir_ / "store", orig_dir / "store", std::filesystem::copy_options::recursive);
+  std::filesystem::copy(dir_ / "store", orig_dir / "store",
+                        std::filesystem::copy_options::recursive);
   std::unique_ptr<Store> orig;
-  ASSERT_TRUE(Store::open(Env::posix(), orig_dir / "store", OpenMode::kReadOnly, 64 << 20, &orig).is_ok());
+  ASSERT_TRUE(
+      Store::open(Env::posix(), orig_dir / "store", OpenMode::kReadOnly, 64 << 20, &orig).is_ok());
   std::map<int64_t, Eigen::Vector3d> c;
   ASSERT_TRUE(selection_centroids(*store_, "figure", &c).is_ok());
   const Eigen::Vector3d pivot = c.at(3);
-  const Eigen::Matrix3d R = Eigen::AngleAxisd(M_PI * 0.6, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(M_PI * 0.6, Eigen::Vector3d::UnitY()).toRotationMatrix();
   EditOptions o;
   o.map.A.topLeftCorner<3, 3>() = R;
   o.map.b.head<3>() = pivot - R * pivot;
@@ -416,8 +447,11 @@ TEST_F(EditTest, RotatedObjectIsTexturedByItsOriginalOrientation) {
   const Image want = render_vdt(*orig, turned, true);
   const double with = psnr(render_vdt(*store_, view, true), want);
   const double without = psnr(render_vdt(*store_, view, false), want);
-  std::printf("rotated object vs original from the turned camera, view-dependent: %.1f dB with its transformation "
-              "attribute, %.1f dB without\n", with, without);
+  std::printf(
+      "rotated object vs original from the turned camera, view-dependent: %.1f dB with its "
+      "transformation "
+      "attribute, %.1f dB without\n",
+      with, without);
   EXPECT_GE(with, 45.0);
   EXPECT_GT(with, without + 3.0);
 }
@@ -425,10 +459,14 @@ TEST_F(EditTest, RotatedObjectIsTexturedByItsOriginalOrientation) {
 // The same through a job step (edit.clone with follow and linear keyframes).
 TEST_F(EditTest, JobCloneStepFollowsWithKeyframedOffsets) {
   SelectStats ss;
-  ASSERT_TRUE(apply_selection(store_.get(), "ball", LabelRegion(kSynthBall), SelectMode::kReplace, &ss).is_ok());
-  test::write_text(dir_ / "job.toml", "[job]\nstore = \"" + dir_ / "store" + "\"\n\n[[step]]\nop = \"edit.clone\"\n"
-                   "selection = \"figure\"\nselect_as = \"rider\"\nfollow = \"ball\"\ninterpolation = \"linear\"\n"
-                   "keyframes = [1, 0, 0.5, 0, 0,  5, 0.8, 0.5, 0, 0]\n");
+  ASSERT_TRUE(
+      apply_selection(store_.get(), "ball", LabelRegion(kSynthBall), SelectMode::kReplace, &ss)
+          .is_ok());
+  test::write_text(dir_ / "job.toml", "[job]\nstore = \"" + dir_ / "store" +
+                                          "\"\n\n[[step]]\nop = \"edit.clone\"\n"
+                                          "selection = \"figure\"\nselect_as = \"rider\"\nfollow = "
+                                          "\"ball\"\ninterpolation = \"linear\"\n"
+                                          "keyframes = [1, 0, 0.5, 0, 0,  5, 0.8, 0.5, 0, 0]\n");
   Job job;
   ASSERT_TRUE(parse_job(dir_ / "job.toml", {}, &job).is_ok());
   WriteContext ctx;

@@ -1,14 +1,12 @@
 // 4D graph-cut object selection against ground truth (Sect. 4.2-4.4): IoU of the figure
 // from four strokes on noisy synthetic footage, beside a colour-only GMM baseline.
-#include "ops/ops.h"
-
 #include <gtest/gtest.h>
-
 #include <tbb/task_arena.h>
 
 #include <map>
 #include <unordered_set>
 
+#include "ops/ops.h"
 #include "tests/support/synth_store.h"
 
 namespace hv {
@@ -52,13 +50,14 @@ Strokes make_strokes(const Store& store, const Capture& cap, int last_frame) {
       y1 = std::max<double>(y1, i / img.width);
     }
   }
-  s.roi = std::make_unique<ScreenRegion>(ScreenRegion::marquee(cap.cameras[1].camera, x0 - 12, y0 - 12, x1 + 12,
-                                                               y1 + 12, 0, last_frame, cap.fps));
+  s.roi = std::make_unique<ScreenRegion>(ScreenRegion::marquee(
+      cap.cameras[1].camera, x0 - 12, y0 - 12, x1 + 12, y1 + 12, 0, last_frame, cap.fps));
   {
     Eigen::Vector3d lo(1e9, 1e9, 1e9), hi(-1e9, -1e9, -1e9);
     for (int f = 0; f <= last_frame; ++f) {
       std::vector<Hypersurfel> fs;
-      EXPECT_TRUE(read_slice_surfels(store, Hyperslice::time_range(f, f, cap.fps), &fs, nullptr).is_ok());
+      EXPECT_TRUE(
+          read_slice_surfels(store, Hyperslice::time_range(f, f, cap.fps), &fs, nullptr).is_ok());
       for (const Hypersurfel& h : fs) {
         if (h.label != kSynthFigure) continue;
         for (int a = 0; a < 3; ++a) {
@@ -75,11 +74,17 @@ Strokes make_strokes(const Store& store, const Capture& cap, int last_frame) {
   // `label` (within [lo, hi] on `cut_axis`) that the ROI holds at `frame`.
   auto stroke = [&](int frame, uint32_t label, int axis, int cut_axis, double lo, double hi) {
     std::vector<Hypersurfel> fs;
-    EXPECT_TRUE(read_slice_surfels(store, Hyperslice::time_range(frame, frame, cap.fps), &fs, nullptr).is_ok());
+    EXPECT_TRUE(
+        read_slice_surfels(store, Hyperslice::time_range(frame, frame, cap.fps), &fs, nullptr)
+            .is_ok());
     std::map<int, std::pair<Eigen::Vector3d, int>> bins;
     for (const Hypersurfel& h : fs) {
-      if (h.label != label || h.position[cut_axis] < lo || h.position[cut_axis] > hi || !s.roi->contains(h)) continue;
-      auto it = bins.try_emplace(static_cast<int>(std::floor(h.position[axis] / 0.1)), Eigen::Vector3d::Zero(), 0).first;
+      if (h.label != label || h.position[cut_axis] < lo || h.position[cut_axis] > hi ||
+          !s.roi->contains(h))
+        continue;
+      auto it = bins.try_emplace(static_cast<int>(std::floor(h.position[axis] / 0.1)),
+                                 Eigen::Vector3d::Zero(), 0)
+                    .first;
       auto& b = it->second;
       b.first += Eigen::Vector3d(h.position[0], h.position[1], h.position[2]);
       ++b.second;
@@ -97,9 +102,11 @@ Strokes make_strokes(const Store& store, const Capture& cap, int last_frame) {
   // Object: head to feet at frame 0 and at frame 3. Background: along and across the
   // floor's planks around the feet at frames 1 and 2.
   s.object = std::make_unique<SphereRegion>(
-      join(stroke(0, kSynthFigure, 1, 0, -10, 10), stroke(3, kSynthFigure, 1, 0, -10, 10)), 0.06, cap.fps);
+      join(stroke(0, kSynthFigure, 1, 0, -10, 10), stroke(3, kSynthFigure, 1, 0, -10, 10)), 0.06,
+      cap.fps);
   s.background = std::make_unique<SphereRegion>(
-      join(stroke(1, kSynthFloor, 0, 1, -1, 0.05), stroke(2, kSynthFloor, 2, 1, -1, 0.05)), 0.08, cap.fps);
+      join(stroke(1, kSynthFloor, 0, 1, -1, 0.05), stroke(2, kSynthFloor, 2, 1, -1, 0.05)), 0.08,
+      cap.fps);
   s.options.first_frame = 0;
   s.options.last_frame = last_frame;
   return s;
@@ -107,7 +114,8 @@ Strokes make_strokes(const Store& store, const Capture& cap, int last_frame) {
 
 Strokes make_strokes(const Store& store) { return make_strokes(store, scene().capture, 3); }
 
-double iou(const Store& store, const Region& roi, const std::vector<uint64_t>& sel, size_t* nodes, int frames = 4) {
+double iou(const Store& store, const Region& roi, const std::vector<uint64_t>& sel, size_t* nodes,
+           int frames = 4) {
   std::unordered_set<uint64_t> chosen(sel.begin(), sel.end());
   size_t inter = 0, uni = 0;
   *nodes = 0;
@@ -127,20 +135,25 @@ double iou(const Store& store, const Region& roi, const std::vector<uint64_t>& s
 
 TEST(GraphCut, FourStrokesSelectTheFigureBetterThanColourAlone) {
   std::unique_ptr<Store> store;
-  ASSERT_TRUE(Store::open(Env::posix(), scene().store, OpenMode::kReadOnly, 256 << 20, &store).is_ok());
+  ASSERT_TRUE(
+      Store::open(Env::posix(), scene().store, OpenMode::kReadOnly, 256 << 20, &store).is_ok());
   Strokes s = make_strokes(*store);
   std::vector<uint64_t> cut, gmm;
   GraphCutStats st;
   Status r = graphcut_select(*store, s.region(), *s.object, *s.background, s.options, &cut, &st);
   ASSERT_TRUE(r.is_ok()) << r.to_string();
-  ASSERT_TRUE(gmm_only_select(*store, s.region(), *s.object, *s.background, s.options, &gmm).is_ok());
+  ASSERT_TRUE(
+      gmm_only_select(*store, s.region(), *s.object, *s.background, s.options, &gmm).is_ok());
   size_t nodes = 0;
-  const double cut_iou = iou(*store, s.region(), cut, &nodes), gmm_iou = iou(*store, s.region(), gmm, &nodes);
-  std::printf("[ figures  ] graph cut: IoU %.4f (%llu nodes, %llu + %llu seeds, %llu intra + %llu inter arcs, "
-              "build %.2f s, solve %.2f s); colour-only GMM: IoU %.4f\n",
-              cut_iou, (unsigned long long)st.nodes, (unsigned long long)st.object_seeds,
-              (unsigned long long)st.background_seeds, (unsigned long long)st.intra_arcs,
-              (unsigned long long)st.inter_arcs, st.build_seconds, st.solve_seconds, gmm_iou);
+  const double cut_iou = iou(*store, s.region(), cut, &nodes),
+               gmm_iou = iou(*store, s.region(), gmm, &nodes);
+  std::printf(
+      "[ figures  ] graph cut: IoU %.4f (%llu nodes, %llu + %llu seeds, %llu intra + %llu inter "
+      "arcs, "
+      "build %.2f s, solve %.2f s); colour-only GMM: IoU %.4f\n",
+      cut_iou, (unsigned long long)st.nodes, (unsigned long long)st.object_seeds,
+      (unsigned long long)st.background_seeds, (unsigned long long)st.intra_arcs,
+      (unsigned long long)st.inter_arcs, st.build_seconds, st.solve_seconds, gmm_iou);
   EXPECT_GE(cut_iou, 0.97);
   EXPECT_GT(cut_iou, gmm_iou + 0.05) << "the graph must beat colour alone clearly";
 }
@@ -149,18 +162,21 @@ TEST(GraphCut, FourStrokesSelectTheFigureBetterThanColourAlone) {
 // front end names its own option; the message says what is wrong.
 TEST(GraphCut, MissingStrokesAreNamed) {
   std::unique_ptr<Store> store;
-  ASSERT_TRUE(Store::open(Env::posix(), scene().store, OpenMode::kReadOnly, 256 << 20, &store).is_ok());
+  ASSERT_TRUE(
+      Store::open(Env::posix(), scene().store, OpenMode::kReadOnly, 256 << 20, &store).is_ok());
   Strokes s = make_strokes(*store);
   std::vector<uint64_t> out;
   GraphCutStats st;
-  const SphereRegion nowhere(std::vector<BrushDab>{BrushDab{Eigen::Vector3d(50, 50, 50), 0}}, 0.1, 25);
+  const SphereRegion nowhere(std::vector<BrushDab>{BrushDab{Eigen::Vector3d(50, 50, 50), 0}}, 0.1,
+                             25);
   Status r = graphcut_select(*store, *s.roi, nowhere, *s.background, s.options, &out, &st);
   EXPECT_NE(r.message().find("no object stroke"), std::string::npos) << r.to_string();
   EXPECT_EQ(st.failed_part, CutPart::kObject);
   r = graphcut_select(*store, *s.roi, *s.object, nowhere, s.options, &out, &st);
   EXPECT_NE(r.message().find("no background stroke"), std::string::npos) << r.to_string();
   EXPECT_EQ(st.failed_part, CutPart::kBackground);
-  const ScreenRegion empty = ScreenRegion::marquee(scene().capture.cameras[1].camera, 0, 0, 10, 10, 90, 99, 25);
+  const ScreenRegion empty =
+      ScreenRegion::marquee(scene().capture.cameras[1].camera, 0, 0, 10, 10, 90, 99, 25);
   r = graphcut_select(*store, empty, *s.object, *s.background, s.options, &out, &st);
   EXPECT_NE(r.message().find("holds no samples"), std::string::npos) << r.to_string();
   EXPECT_EQ(st.failed_part, CutPart::kRoi);
@@ -176,10 +192,13 @@ TEST(GraphCut, MissingStrokesAreNamed) {
     if (h.label == kSynthFigure && s.roi->contains(h)) one = &h;
   }
   ASSERT_NE(one, nullptr);
-  const SphereRegion tiny(std::vector<BrushDab>{BrushDab{Eigen::Vector3d(one->position[0], one->position[1], one->position[2]), 0}},
-                          1e-5, 25);
+  const SphereRegion tiny(
+      std::vector<BrushDab>{
+          BrushDab{Eigen::Vector3d(one->position[0], one->position[1], one->position[2]), 0}},
+      1e-5, 25);
   r = graphcut_select(*store, *s.roi, tiny, *s.background, s.options, &out, &st);
-  EXPECT_NE(r.message().find("fewer than the 5 GMM components"), std::string::npos) << r.to_string();
+  EXPECT_NE(r.message().find("fewer than the 5 GMM components"), std::string::npos)
+      << r.to_string();
   EXPECT_EQ(st.failed_part, CutPart::kObject);
 }
 
@@ -209,13 +228,15 @@ double disagreement(std::vector<uint64_t> a, std::vector<uint64_t> b) {
 
 TEST(GraphCut, WindowedCutIsTheWholeCutWhenTheRoiFitsAndFollowsTheFigureWhenItDoesNot) {
   std::unique_ptr<Store> store;
-  ASSERT_TRUE(Store::open(Env::posix(), long_scene().store, OpenMode::kReadOnly, 256 << 20, &store).is_ok());
+  ASSERT_TRUE(Store::open(Env::posix(), long_scene().store, OpenMode::kReadOnly, 256 << 20, &store)
+                  .is_ok());
   Strokes s = make_strokes(*store, long_scene().capture, 11);
   auto cut = [&](size_t max_bytes, int threads, std::vector<uint64_t>* ids, GraphCutStats* st) {
     GraphCutOptions o = s.options;
     o.max_graph_bytes = max_bytes;
     Status r;
-    tbb::task_arena(threads).execute([&] { r = graphcut_select(*store, s.region(), *s.object, *s.background, o, ids, st); });
+    tbb::task_arena(threads).execute(
+        [&] { r = graphcut_select(*store, s.region(), *s.object, *s.background, o, ids, st); });
     return r;
   };
   std::vector<uint64_t> whole, fits, windowed, windowed1;
@@ -240,11 +261,13 @@ TEST(GraphCut, WindowedCutIsTheWholeCutWhenTheRoiFitsAndFollowsTheFigureWhenItDo
   const double iou_whole = iou(*store, s.region(), whole, &nodes, 12);
   const double iou_windowed = iou(*store, s.region(), windowed, &nodes, 12);
   const double diff = disagreement(whole, windowed);
-  std::printf("[ figures  ] 12 frames, strokes in frames 0-3: whole cut IoU %.4f (%llu nodes, %.0f MiB); "
-              "%d windows of at most %llu nodes (%.1f MiB, budget %.1f MiB) IoU %.4f, %.2f %% of labels differ\n",
-              iou_whole, (unsigned long long)sw.nodes, sw.max_window_bytes / 1048576.0, sn.windows,
-              (unsigned long long)sn.max_window_nodes, sn.max_window_bytes / 1048576.0, budget / 1048576.0,
-              iou_windowed, 100 * diff);
+  std::printf(
+      "[ figures  ] 12 frames, strokes in frames 0-3: whole cut IoU %.4f (%llu nodes, %.0f MiB); "
+      "%d windows of at most %llu nodes (%.1f MiB, budget %.1f MiB) IoU %.4f, %.2f %% of labels "
+      "differ\n",
+      iou_whole, (unsigned long long)sw.nodes, sw.max_window_bytes / 1048576.0, sn.windows,
+      (unsigned long long)sn.max_window_nodes, sn.max_window_bytes / 1048576.0, budget / 1048576.0,
+      iou_windowed, 100 * diff);
   EXPECT_GE(sn.windows, 4);
   EXPECT_LE(sn.max_window_bytes, budget);
   EXPECT_EQ(sn.nodes, sw.nodes);
@@ -259,7 +282,8 @@ TEST(GraphCut, WindowedCutIsTheWholeCutWhenTheRoiFitsAndFollowsTheFigureWhenItDo
 
 TEST(GraphCut, RefinementReusesTheGraphAndAgreesWithAFreshCut) {
   std::unique_ptr<Store> store;
-  ASSERT_TRUE(Store::open(Env::posix(), scene().store, OpenMode::kReadOnly, 256 << 20, &store).is_ok());
+  ASSERT_TRUE(
+      Store::open(Env::posix(), scene().store, OpenMode::kReadOnly, 256 << 20, &store).is_ok());
   Strokes s = make_strokes(*store);
   // Round 1: the strokes of frames 0 (object) and 2 (background); round 2 adds frames 3 and
   // 1 (whose background stroke lies outside the box ROI).
@@ -281,15 +305,20 @@ TEST(GraphCut, RefinementReusesTheGraphAndAgreesWithAFreshCut) {
   session->selected(&refined);
   const GraphCutStats st2 = session->stats();
   GraphCutStats sf;
-  ASSERT_TRUE(graphcut_select(*store, s.region(), *s.object, *s.background, s.options, &fresh, &sf).is_ok());
+  ASSERT_TRUE(graphcut_select(*store, s.region(), *s.object, *s.background, s.options, &fresh, &sf)
+                  .is_ok());
   size_t nodes = 0;
-  const double iou1 = iou(*store, s.region(), first, &nodes), iou2 = iou(*store, s.region(), refined, &nodes);
+  const double iou1 = iou(*store, s.region(), first, &nodes),
+               iou2 = iou(*store, s.region(), refined, &nodes);
   const double diff = disagreement(refined, fresh);
-  std::printf("[ figures  ] refinement: 2 strokes IoU %.4f (build %.2f s, solve %.3f s); +2 strokes IoU %.4f "
-              "(t-links %.3f s, solve %.3f s reusing the trees); fresh cut with all 4: build %.2f s, solve %.3f s; "
-              "refined vs fresh: %.4f %% of labels differ\n",
-              iou1, st1.build_seconds, st1.solve_seconds, iou2, st2.build_seconds, st2.solve_seconds,
-              sf.build_seconds, sf.solve_seconds, 100 * diff);
+  std::printf(
+      "[ figures  ] refinement: 2 strokes IoU %.4f (build %.2f s, solve %.3f s); +2 strokes IoU "
+      "%.4f "
+      "(t-links %.3f s, solve %.3f s reusing the trees); fresh cut with all 4: build %.2f s, solve "
+      "%.3f s; "
+      "refined vs fresh: %.4f %% of labels differ\n",
+      iou1, st1.build_seconds, st1.solve_seconds, iou2, st2.build_seconds, st2.solve_seconds,
+      sf.build_seconds, sf.solve_seconds, 100 * diff);
   EXPECT_EQ(st2.object_seeds, sf.object_seeds);
   EXPECT_EQ(st2.background_seeds, sf.background_seeds);
   EXPECT_LE(diff, 0.001) << "the refined cut must be the fresh cut of all strokes";

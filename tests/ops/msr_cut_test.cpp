@@ -2,9 +2,8 @@
 // MSR Breakdancers sample): one marquee and screen strokes in cam0's image, the cutout
 // rendered in cam0 and cam1 and scored against a hand-drawn mask of the dancer
 // (tests/ops/data/breakdancers-f000-dancer.txt).
-#include <gtest/gtest.h>
-
 #include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -51,7 +50,9 @@ bool inside(const std::vector<std::pair<double, double>>& poly, double x, double
 // The alpha channel of a cutout PNG, as a mask (alpha >= 0.5).
 std::vector<uint8_t> cutout_mask(const std::string& path) {
   auto in = OIIO::ImageInput::open(path);
-  if (!in || in->spec().width != kWidth || in->spec().height != kHeight || in->spec().nchannels != 4) return {};
+  if (!in || in->spec().width != kWidth || in->spec().height != kHeight ||
+      in->spec().nchannels != 4)
+    return {};
   std::vector<uint8_t> px(static_cast<size_t>(kWidth) * kHeight * 4);
   if (!in->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, px.data())) return {};
   std::vector<uint8_t> m(static_cast<size_t>(kWidth) * kHeight);
@@ -77,7 +78,8 @@ class MsrCut : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new test::ScratchDir("msrcut");
     const std::string data = test::shared_data() + "/msr_breakdancers_2cam";
-    test::RunResult r = test::run_hv("capture import-msr " + data + "/calibParams-breakdancers-cam0-cam1.txt --frames 0:0 -o " +
+    test::RunResult r = test::run_hv("capture import-msr " + data +
+                                     "/calibParams-breakdancers-cam0-cam1.txt --frames 0:0 -o " +
                                      *dir_ / "capture.toml");
     ASSERT_EQ(r.exit_code, 0) << r.output;
     r = test::run_hv("ingest -q " + *dir_ / "capture.toml " + *dir_ / "store");
@@ -91,20 +93,26 @@ test::ScratchDir* MsrCut::dir_ = nullptr;
 // The strokes (tests/ops/data/breakdancers-f000-strokes.toml): one marquee and 12 strokes
 // in cam0's image, as a user paints them.
 std::string strokes() {
-  return test::read_text(std::string(HV_SOURCE_DIR) + "/tests/ops/data/breakdancers-f000-strokes.toml");
+  return test::read_text(std::string(HV_SOURCE_DIR) +
+                         "/tests/ops/data/breakdancers-f000-strokes.toml");
 }
 
 // alone: also the cam0 cutout without the rest of the scene as free-space evidence
 // (render/splat.h), last.
 std::string cut_job(const test::ScratchDir& d, const std::string& strokes, bool alone = false) {
-  std::string job = "[job]\nstore = \"" + d / "store" + "\"\n\n[[step]]\nop = \"ops.select.graphcut\"\nname = \"dancer\"\n" +
-                    strokes + "\n[[step]]\nop = \"ops.slice\"\nkind = \"time\"\n";
+  std::string job = "[job]\nstore = \"" + d / "store" +
+                    "\"\n\n[[step]]\nop = \"ops.select.graphcut\"\nname = \"dancer\"\n" + strokes +
+                    "\n[[step]]\nop = \"ops.slice\"\nkind = \"time\"\n";
   for (const char* cam : {"cam0", "cam1"}) {
     job += std::string("\n[[step]]\nop = \"render.splat\"\ncamera = \"") + cam +
            "\"\nselection = \"dancer\"\nexr = false\noutput = \"" + d / "cut-" + cam + "\"\n";
   }
-  if (alone) job += "\n[[step]]\nop = \"render.splat\"\ncamera = \"cam0\"\nselection = \"dancer\"\nevidence = false\n"
-         "exr = false\noutput = \"" + d / "alone-cam0" + "\"\n";
+  if (alone)
+    job +=
+        "\n[[step]]\nop = \"render.splat\"\ncamera = \"cam0\"\nselection = \"dancer\"\nevidence = "
+        "false\n"
+        "exr = false\noutput = \"" +
+        d / "alone-cam0" + "\"\n";
   return job;
 }
 
@@ -131,7 +139,8 @@ TEST_F(MsrCut, ScreenStrokesCutTheDancerInBothViews) {
   std::string best = "[job]\nstore = \"" + d / "store" + "\"\n\n";
   for (const char* cam : {"cam0", "cam1"}) {
     std::string poly;
-    for (const auto& [x, y] : masks.at(cam)) poly += (poly.empty() ? "" : ", ") + std::to_string(x) + ", " + std::to_string(y);
+    for (const auto& [x, y] : masks.at(cam))
+      poly += (poly.empty() ? "" : ", ") + std::to_string(x) + ", " + std::to_string(y);
     best += lasso + "camera = \"" + cam + "\"\npolygon = [" + poly + "]\n" +
             (std::string(cam) == "cam1" ? "mode = \"intersection\"\n" : "") + "\n";
   }
@@ -151,23 +160,30 @@ TEST_F(MsrCut, ScreenStrokesCutTheDancerInBothViews) {
   }
   const nlohmann::json j = nlohmann::json::parse(test::read_text(d / "cut.json"));
   const nlohmann::json& cut = j.at("steps").at(0).at("details");
-  std::printf("[ figures  ] Breakdancers frame 0, 1 marquee + 12 strokes in cam0: IoU %.3f in cam0, %.3f in cam1 "
-              "against the hand-drawn masks (the lasso bound: %.3f, %.3f); %llu ROI nodes, %llu selected, %llu components (%llu with %llu nodes "
-              "reached by no stroke), build %.2f s, max-flow %.2f s\n",
-              score[0], score[1], bound[0], bound[1], cut.at("roi_nodes").get<unsigned long long>(), cut.at("selected").get<unsigned long long>(),
-              cut.at("components").get<unsigned long long>(), cut.at("unseeded_components").get<unsigned long long>(),
-              cut.at("unseeded_nodes").get<unsigned long long>(), cut.at("build_seconds").get<double>(),
-              cut.at("solve_seconds").get<double>());
+  std::printf(
+      "[ figures  ] Breakdancers frame 0, 1 marquee + 12 strokes in cam0: IoU %.3f in cam0, %.3f "
+      "in cam1 "
+      "against the hand-drawn masks (the lasso bound: %.3f, %.3f); %llu ROI nodes, %llu selected, "
+      "%llu components (%llu with %llu nodes "
+      "reached by no stroke), build %.2f s, max-flow %.2f s\n",
+      score[0], score[1], bound[0], bound[1], cut.at("roi_nodes").get<unsigned long long>(),
+      cut.at("selected").get<unsigned long long>(), cut.at("components").get<unsigned long long>(),
+      cut.at("unseeded_components").get<unsigned long long>(),
+      cut.at("unseeded_nodes").get<unsigned long long>(), cut.at("build_seconds").get<double>(),
+      cut.at("solve_seconds").get<double>());
   // Measured 0.932 and 0.917 (the issue's 0.93 and 0.90), against lasso bounds of 0.969
   // and 0.965 (about 0.95 without the wall samples under the sock; docs/selection.md,
   // "What the gap to 0.93 was made of"). At its own view a cutout is the camera's samples of the
   // selection, so these are the cut's own figures: cam0's selected samples, pixel by
   // pixel, score 0.9316 against its mask.
   EXPECT_GE(score[0], 0.93);
-  std::printf("[ figures  ] the cam0 cutout without the free-space evidence: IoU %.4f, with it %.4f\n", alone, score[0]);
+  std::printf(
+      "[ figures  ] the cam0 cutout without the free-space evidence: IoU %.4f, with it %.4f\n",
+      alone, score[0]);
   EXPECT_GT(score[0], alone + 0.001) << "cam1's samples past cam0's outline are carved";
   EXPECT_GE(score[1], 0.90);
-  for (double b : bound) EXPECT_GT(b, 0.95) << "the depth maps hold the dancer as the masks draw him";
+  for (double b : bound)
+    EXPECT_GT(b, 0.95) << "the depth maps hold the dancer as the masks draw him";
   // Feedback: every stroke's samples, and the arcs each rule dropped.
   ASSERT_EQ(cut.at("object_strokes").size(), 6u);
   ASSERT_EQ(cut.at("background_strokes").size(), 6u);
@@ -184,24 +200,33 @@ TEST_F(MsrCut, BadStrokesAndEmptyRegionsAreNamedAndWriteNothing) {
   const test::ScratchDir& d = *dir_;
   const std::string before = test::store_digest(d / "store");
   const std::string object = "object_strokes = [{camera = \"cam0\", points = [430, 450]}]\n";
-  const std::string background = "background_strokes = [{camera = \"cam0\", points = [350, 665]}]\n";
+  const std::string background =
+      "background_strokes = [{camera = \"cam0\", points = [350, 665]}]\n";
   const std::string roi = "roi_marquees = [{camera = \"cam0\", points = [340, 320, 700, 690]}]\n";
   // A view that looks away from the scene (world z grows into it).
-  const std::string away = "\n[[step]]\nop = \"render.splat\"\ncamera = \"matrix\"\nworld_to_camera = [-1, 0, 0, 0, 0, 1, 0, "
-                           "0, 0, 0, -1, 0]\noutput = \"" + d / "away" + "\"\n";
+  const std::string away =
+      "\n[[step]]\nop = \"render.splat\"\ncamera = \"matrix\"\nworld_to_camera = [-1, 0, 0, 0, 0, "
+      "1, 0, "
+      "0, 0, 0, -1, 0]\noutput = \"" +
+      d / "away" + "\"\n";
   struct Case {
     std::string name, strokes, extra, expect;
   } cases[] = {
-      {"a stroke camera that does not exist", roi + object + "background_strokes = [{camera = \"cam7\", points = [350, 665]}]\n",
-       "", "background_strokes[0]: no capture camera 'cam7'"},
-      {"a view that is no render step", roi + object + "background_strokes = [{view = 1, points = [350, 665]}]\n", "",
+      {"a stroke camera that does not exist",
+       roi + object + "background_strokes = [{camera = \"cam7\", points = [350, 665]}]\n", "",
+       "background_strokes[0]: no capture camera 'cam7'"},
+      {"a view that is no render step",
+       roi + object + "background_strokes = [{view = 1, points = [350, 665]}]\n", "",
        "background_strokes[0]: view = 1 must be the number of a render step"},
       {"a side whose only stroke is on empty pixels",
        roi + object + "background_strokes = [{view = 5, points = [320, 240, 330, 250]}]\n", away,
-       "option 'background_strokes': no background stroke touches a sample in the region of interest"},
+       "option 'background_strokes': no background stroke touches a sample in the region of "
+       "interest"},
       {"a region of interest that holds no samples",
-       "roi_marquees = [{camera = \"cam0\", points = [0, 0, 40, 40]}, {camera = \"cam1\", points = [980, 720, 1020, "
-       "760]}]\n" + object + background,
+       "roi_marquees = [{camera = \"cam0\", points = [0, 0, 40, 40]}, {camera = \"cam1\", points = "
+       "[980, 720, 1020, "
+       "760]}]\n" +
+           object + background,
        "", "option 'roi_marquees': the region of interest holds no samples"},
   };
   for (const Case& c : cases) {
@@ -211,10 +236,13 @@ TEST_F(MsrCut, BadStrokesAndEmptyRegionsAreNamedAndWriteNothing) {
     EXPECT_NE(r.output.find(c.expect), std::string::npos) << c.name << ": " << r.output;
     // One error line (and, for the stroke on empty pixels, the warning that skipped it).
     const bool skipped = c.extra == away;
-    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), skipped ? 2 : 1) << c.name << "\n" << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), skipped ? 2 : 1) << c.name << "\n"
+                                                                                   << r.output;
     if (skipped) {
-      EXPECT_NE(r.output.find("background_strokes[0]: the stroke hits no surface in its view at frame 0; it is skipped"),
-                std::string::npos) << r.output;
+      EXPECT_NE(r.output.find("background_strokes[0]: the stroke hits no surface in its view at "
+                              "frame 0; it is skipped"),
+                std::string::npos)
+          << r.output;
     }
     EXPECT_EQ(test::store_digest(d / "store"), before) << c.name;
     std::remove((d / "bad.toml.journal").c_str());
@@ -225,19 +253,30 @@ TEST_F(MsrCut, BadStrokesAndEmptyRegionsAreNamedAndWriteNothing) {
 // others: one over pixels with no surface in its view, one outside the region of interest.
 TEST_F(MsrCut, StrokesThatAddNoSeedAreSkippedWithAWarning) {
   const test::ScratchDir& d = *dir_;
-  const std::string away = "\n[[step]]\nop = \"render.splat\"\ncamera = \"matrix\"\nworld_to_camera = [-1, 0, 0, 0, 0, 1, 0, "
-                           "0, 0, 0, -1, 0]\noutput = \"" + d / "away" + "\"\n";
+  const std::string away =
+      "\n[[step]]\nop = \"render.splat\"\ncamera = \"matrix\"\nworld_to_camera = [-1, 0, 0, 0, 0, "
+      "1, 0, "
+      "0, 0, 0, -1, 0]\noutput = \"" +
+      d / "away" + "\"\n";
   const std::string strokes =
       "roi_marquees = [{camera = \"cam0\", points = [340, 320, 700, 690]}]\n"
-      "object_strokes = [{camera = \"cam0\", points = [430, 450]}, {view = 5, points = [320, 240, 330, 250]}]\n"
-      "background_strokes = [{camera = \"cam0\", points = [350, 665]}, {camera = \"cam0\", points = [100, 100]}]\n";
+      "object_strokes = [{camera = \"cam0\", points = [430, 450]}, {view = 5, points = [320, 240, "
+      "330, 250]}]\n"
+      "background_strokes = [{camera = \"cam0\", points = [350, 665]}, {camera = \"cam0\", points "
+      "= [100, 100]}]\n";
   test::write_text(d / "skip.toml", cut_job(d, strokes) + away);
   test::RunResult r = test::run_hv("run -q " + d / "skip.toml");
   EXPECT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("object_strokes[1]: the stroke hits no surface in its view at frame 0; it is skipped"),
-            std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("background_strokes[1]: touches no sample in the region of interest; it is skipped"),
-            std::string::npos) << r.output;
+  EXPECT_NE(
+      r.output.find(
+          "object_strokes[1]: the stroke hits no surface in its view at frame 0; it is skipped"),
+      std::string::npos)
+      << r.output;
+  EXPECT_NE(
+      r.output.find(
+          "background_strokes[1]: touches no sample in the region of interest; it is skipped"),
+      std::string::npos)
+      << r.output;
   EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 2) << r.output;
 }
 
@@ -248,7 +287,8 @@ TEST_F(MsrCut, StrokesThatAddNoSeedAreSkippedWithAWarning) {
 // into thousands of components no stroke reaches, and the cut is far worse.
 TEST_F(MsrCut, WithoutGridArcsAndSlopeWindowTheGraphFallsApart) {
   const test::ScratchDir& d = *dir_;
-  test::RunResult r = test::run_hv("ingest -q --slope-window 1 " + d / "capture.toml " + d / "store-w1");
+  test::RunResult r =
+      test::run_hv("ingest -q --slope-window 1 " + d / "capture.toml " + d / "store-w1");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   std::string paper = strokes();
   paper.replace(paper.find("grid_arcs = true"), 16, "grid_arcs = false");
@@ -257,12 +297,16 @@ TEST_F(MsrCut, WithoutGridArcsAndSlopeWindowTheGraphFallsApart) {
   test::write_text(d / "paper.toml", job);
   r = test::run_hv("run -q --summary " + d / "paper.json " + d / "paper.toml");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  const nlohmann::json cut = nlohmann::json::parse(test::read_text(d / "paper.json")).at("steps").at(0).at("details");
+  const nlohmann::json cut =
+      nlohmann::json::parse(test::read_text(d / "paper.json")).at("steps").at(0).at("details");
   const double cam0 = iou(cutout_mask(d / "cut-cam0.png"), dancer_masks().at("cam0"));
-  std::printf("[ figures  ] the paper's 3D-kNN graph on central-difference normals: %llu components, %llu nodes "
-              "reached by no stroke, %llu arcs dropped by the normal rule; IoU %.3f in cam0\n",
-              cut.at("components").get<unsigned long long>(), cut.at("unseeded_nodes").get<unsigned long long>(),
-              cut.at("dropped").at("normal").get<unsigned long long>(), cam0);
+  std::printf(
+      "[ figures  ] the paper's 3D-kNN graph on central-difference normals: %llu components, %llu "
+      "nodes "
+      "reached by no stroke, %llu arcs dropped by the normal rule; IoU %.3f in cam0\n",
+      cut.at("components").get<unsigned long long>(),
+      cut.at("unseeded_nodes").get<unsigned long long>(),
+      cut.at("dropped").at("normal").get<unsigned long long>(), cam0);
   EXPECT_GT(cut.at("components").get<uint64_t>(), 1000u);
   EXPECT_LT(cam0, 0.85);
 }

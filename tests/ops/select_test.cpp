@@ -1,12 +1,11 @@
 // Basic selection tools (Sect. 4.1) against brute force: marquee/lasso extruded through
 // a camera, spheres by kd-tree, the four modes, persistence in the store.
-#include "ops/ops.h"
-
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <random>
 
+#include "ops/ops.h"
 #include "tests/support/store_builder.h"
 #include "tests/support/synth_store.h"
 
@@ -22,14 +21,16 @@ class SelectTest : public ::testing::Test {
  protected:
   void SetUp() override {
     std::filesystem::copy(synth().store, dir_ / "store", std::filesystem::copy_options::recursive);
-    ASSERT_TRUE(Store::open(Env::posix(), dir_ / "store", OpenMode::kWriter, 64 << 20, &store_).is_ok());
+    ASSERT_TRUE(
+        Store::open(Env::posix(), dir_ / "store", OpenMode::kWriter, 64 << 20, &store_).is_ok());
   }
   // The selection bit of every sample, in store order.
   std::vector<bool> bits(const std::string& name) {
     uint32_t mask = 0;
     EXPECT_TRUE(selection_mask(*store_, name, &mask).is_ok());
     std::vector<bool> out;
-    for (const Hypersurfel& h : test::all_surfels(*store_)) out.push_back((h.selection & mask) != 0);
+    for (const Hypersurfel& h : test::all_surfels(*store_))
+      out.push_back((h.selection & mask) != 0);
     return out;
   }
   std::vector<bool> truth(const Region& r) {
@@ -51,8 +52,10 @@ TEST_F(SelectTest, MarqueeSelectsEverySampleProjectingIntoItHiddenOnesToo) {
   const auto all = test::all_surfels(*store_);
   for (size_t i = 0; i < all.size(); ++i) {
     double u, v, z;
-    const bool in_rect = cam(0).project(Eigen::Vector3d(all[i].position[0], all[i].position[1], all[i].position[2]), &u, &v, &z) &&
-                         u >= 40 && u <= 100 && v >= 20 && v <= 110;
+    const bool in_rect =
+        cam(0).project(Eigen::Vector3d(all[i].position[0], all[i].position[1], all[i].position[2]),
+                       &u, &v, &z) &&
+        u >= 40 && u <= 100 && v >= 20 && v <= 110;
     const int f = static_cast<int>(std::lround(all[i].t * 25));
     ASSERT_EQ(got[i], in_rect && f >= 1 && f <= 2) << i;
     n += got[i];
@@ -93,7 +96,8 @@ TEST_F(SelectTest, SpheresByKdTreeEqualBruteForceAndTouchFewTiles) {
   // Dabs on two samples of frame 2.
   std::vector<BrushDab> dabs;
   for (const Hypersurfel& h : all) {
-    if (std::lround(h.t * 25) == 2 && dabs.size() < 2 && (dabs.empty() || std::abs(h.position[0] - dabs[0].centre.x()) > 1.0)) {
+    if (std::lround(h.t * 25) == 2 && dabs.size() < 2 &&
+        (dabs.empty() || std::abs(h.position[0] - dabs[0].centre.x()) > 1.0)) {
       dabs.push_back(BrushDab{Eigen::Vector3d(h.position[0], h.position[1], h.position[2]), 2});
     }
   }
@@ -105,7 +109,8 @@ TEST_F(SelectTest, SpheresByKdTreeEqualBruteForceAndTouchFewTiles) {
   EXPECT_EQ(got, want);
   const size_t n = std::count(got.begin(), got.end(), true);
   EXPECT_GT(n, 50u);
-  EXPECT_LT(st.tiles_rewritten * 10, store_->tile_keys().size()) << "only the tiles under the brush are rewritten";
+  EXPECT_LT(st.tiles_rewritten * 10, store_->tile_keys().size())
+      << "only the tiles under the brush are rewritten";
   for (size_t i = 0; i < all.size(); ++i) {
     if (!got[i]) continue;
     const Eigen::Vector3d p(all[i].position[0], all[i].position[1], all[i].position[2]);
@@ -115,12 +120,17 @@ TEST_F(SelectTest, SpheresByKdTreeEqualBruteForceAndTouchFewTiles) {
 
 TEST_F(SelectTest, SelectionsPersistAndLeaveOtherAttributesBitExact) {
   const auto before = test::all_surfels(*store_);
-  ASSERT_TRUE(apply_selection(store_.get(), "x", ScreenRegion::marquee(cam(2), 0, 0, 80, 60, 0, 3, 25),
-                              SelectMode::kReplace, nullptr).is_ok());
-  ASSERT_TRUE(apply_selection(store_.get(), "y", ScreenRegion::marquee(cam(2), 60, 40, 150, 110, 0, 3, 25),
-                              SelectMode::kReplace, nullptr).is_ok());
+  ASSERT_TRUE(apply_selection(store_.get(), "x",
+                              ScreenRegion::marquee(cam(2), 0, 0, 80, 60, 0, 3, 25),
+                              SelectMode::kReplace, nullptr)
+                  .is_ok());
+  ASSERT_TRUE(apply_selection(store_.get(), "y",
+                              ScreenRegion::marquee(cam(2), 60, 40, 150, 110, 0, 3, 25),
+                              SelectMode::kReplace, nullptr)
+                  .is_ok());
   store_.reset();
-  ASSERT_TRUE(Store::open(Env::posix(), dir_ / "store", OpenMode::kReadOnly, 64 << 20, &store_).is_ok());
+  ASSERT_TRUE(
+      Store::open(Env::posix(), dir_ / "store", OpenMode::kReadOnly, 64 << 20, &store_).is_ok());
   ASSERT_EQ(store_->selections().size(), 2u);
   EXPECT_NE(store_->selections().at("x").bit, store_->selections().at("y").bit);
   const auto after = test::all_surfels(*store_);
@@ -134,7 +144,6 @@ TEST_F(SelectTest, SelectionsPersistAndLeaveOtherAttributesBitExact) {
   uint32_t mask;
   EXPECT_FALSE(selection_mask(*store_, "nope", &mask).is_ok());
 }
-
 
 // A sample's stroke is that of the first dab, in input order, of its frame whose sphere
 // holds it: the dab grid (cells of side 2 r) must give what a scan of every dab gives,
@@ -169,14 +178,16 @@ TEST(SphereRegionTest, StrokeOfIsTheFirstDabHoldingTheSampleAsAScanFindsIt) {
   for (int i = 0; i < 20000; ++i) add(Eigen::Vector3d(u(rng), u(rng), u(rng)) * 0.7, i % 4);
   for (const BrushDab& d : dabs) {  // on and just inside each sphere, along every axis
     for (int a = 0; a < 3; ++a) {
-      for (double s : {-r, r, -r * (1 - 1e-7), r * (1 - 1e-7)}) add(d.centre + Eigen::Vector3d::Unit(a) * s, d.frame);
+      for (double s : {-r, r, -r * (1 - 1e-7), r * (1 - 1e-7)})
+        add(d.centre + Eigen::Vector3d::Unit(a) * s, d.frame);
     }
   }
   add(Eigen::Vector3d(std::nan(""), 0, 0), 1);
   int held = 0;
   for (const Hypersurfel& h : samples) {
     const int want = scan(h);
-    ASSERT_EQ(region.stroke_of(h), want) << h.position[0] << " " << h.position[1] << " " << h.position[2] << " t " << h.t;
+    ASSERT_EQ(region.stroke_of(h), want)
+        << h.position[0] << " " << h.position[1] << " " << h.position[2] << " t " << h.t;
     held += want >= 0;
   }
   EXPECT_GT(held, 3000) << "the samples meet the dabs";

@@ -1,6 +1,4 @@
 // Hyperslicing (Sect. 3.1): time slices, thick slices, oblique x-t slices, covariances.
-#include "ops/ops.h"
-
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
@@ -9,6 +7,7 @@
 #include <cstring>
 #include <random>
 
+#include "ops/ops.h"
 #include "tests/support/store_builder.h"
 #include "tests/support/synth_store.h"
 
@@ -41,7 +40,9 @@ TEST(Slice, TimeSliceAtFrameReturnsExactlyThatFramesSamples) {
   for (int f : {0, 3, 5}) {
     std::vector<Hypersurfel> got;
     SliceStats st;
-    ASSERT_TRUE(read_slice_surfels(*store, Hyperslice::time_range(f, f, store->options().grid.fps), &got, &st).is_ok());
+    ASSERT_TRUE(read_slice_surfels(*store, Hyperslice::time_range(f, f, store->options().grid.fps),
+                                   &got, &st)
+                    .is_ok());
     const auto want = frames_of(*store, f, f);
     ASSERT_GT(want.size(), 1000u);
     ASSERT_EQ(got.size(), want.size()) << "frame " << f;
@@ -52,7 +53,9 @@ TEST(Slice, TimeSliceAtFrameReturnsExactlyThatFramesSamples) {
 TEST(Slice, ThickSliceIsTheUnionOfItsFrames) {
   auto store = open_store(synth().store);
   std::vector<Hypersurfel> got;
-  ASSERT_TRUE(read_slice_surfels(*store, Hyperslice::time_range(1, 3, store->options().grid.fps), &got, nullptr).is_ok());
+  ASSERT_TRUE(read_slice_surfels(*store, Hyperslice::time_range(1, 3, store->options().grid.fps),
+                                 &got, nullptr)
+                  .is_ok());
   size_t sum = 0;
   for (int f = 1; f <= 3; ++f) sum += frames_of(*store, f, f).size();
   EXPECT_EQ(got.size(), sum);
@@ -69,16 +72,19 @@ TEST(Slice, OnlyTilesMeetingTheSlabAreRead) {
   ASSERT_TRUE(read_slice_surfels(*store, slab.value(), &got, &st).is_ok());
   EXPECT_LT(st.tiles_read * 4, st.tiles_total) << st.tiles_read << " of " << st.tiles_total;
   size_t want = 0;
-  for (const Hypersurfel& h : test::all_surfels(*store)) want += std::abs(h.position[0] - 0.25f) <= 0.01f;
+  for (const Hypersurfel& h : test::all_surfels(*store))
+    want += std::abs(h.position[0] - 0.25f) <= 0.01f;
   EXPECT_EQ(got.size(), want) << "culling must not lose samples";
   EXPECT_GT(want, 0u);
 }
 
 bool same_sample(const SliceSample& a, const SliceSample& b) {
-  return std::memcmp(a.position, b.position, sizeof a.position) == 0 && std::memcmp(a.cov, b.cov, sizeof a.cov) == 0 &&
-         std::memcmp(a.normal, b.normal, sizeof a.normal) == 0 && std::memcmp(a.colour, b.colour, 3) == 0 &&
-         a.flags == b.flags && a.camera == b.camera && a.label == b.label && a.selection == b.selection &&
-         a.object == b.object && std::memcmp(&a.time, &b.time, 4) == 0;
+  return std::memcmp(a.position, b.position, sizeof a.position) == 0 &&
+         std::memcmp(a.cov, b.cov, sizeof a.cov) == 0 &&
+         std::memcmp(a.normal, b.normal, sizeof a.normal) == 0 &&
+         std::memcmp(a.colour, b.colour, 3) == 0 && a.flags == b.flags && a.camera == b.camera &&
+         a.label == b.label && a.selection == b.selection && a.object == b.object &&
+         std::memcmp(&a.time, &b.time, 4) == 0;
 }
 
 // A time slice of tiles the cache does not hold whole reads only the blocks of its
@@ -97,15 +103,19 @@ TEST(Slice, ATimeSliceOfUncachedTilesReadsOnlyItsFramesBlocksAndTheSameSamples) 
     SliceStats sa, sb;
     ASSERT_TRUE(read_slice(*blocks, Hyperslice::time_range(f, f, fps), 0, &a, &sa).is_ok());
     ASSERT_TRUE(read_slice(*whole, Hyperslice::time_range(f, f, fps), 0, &b, &sb).is_ok());
-    std::printf("frame %d: %llu blocks, %llu bytes read, against %llu and %llu for whole tiles\n", f,
-                static_cast<unsigned long long>(sa.blocks_read), static_cast<unsigned long long>(sa.bytes_read),
-                static_cast<unsigned long long>(sb.blocks_read), static_cast<unsigned long long>(sb.bytes_read));
+    std::printf("frame %d: %llu blocks, %llu bytes read, against %llu and %llu for whole tiles\n",
+                f, static_cast<unsigned long long>(sa.blocks_read),
+                static_cast<unsigned long long>(sa.bytes_read),
+                static_cast<unsigned long long>(sb.blocks_read),
+                static_cast<unsigned long long>(sb.bytes_read));
     EXPECT_EQ(sa.tiles_read, sb.tiles_read);
-    EXPECT_LT(sa.bytes_read * 4, sb.bytes_read) << "6 frames a tile: a frame's blocks are about a sixth";
+    EXPECT_LT(sa.bytes_read * 4, sb.bytes_read)
+        << "6 frames a tile: a frame's blocks are about a sixth";
     EXPECT_EQ(sa.samples_kept, sb.samples_kept);
     ASSERT_EQ(a.size(), b.size());
     ASSERT_GT(a.size(), 1000u);
-    for (size_t i = 0; i < a.size(); ++i) ASSERT_TRUE(same_sample(a[i], b[i])) << "frame " << f << ", sample " << i;
+    for (size_t i = 0; i < a.size(); ++i)
+      ASSERT_TRUE(same_sample(a[i], b[i])) << "frame " << f << ", sample " << i;
   }
   // Read again, the blocks come from the cache.
   const size_t hits = blocks->cache().hits();
@@ -125,7 +135,8 @@ TEST(Slice, AColdAndAWarmSliceAreTheSameAtOneAndTwoThreads) {
     auto s = open_store(synth().store);
     auto oblique = Hyperslice::hyperplane(Eigen::Vector4d(0.3, -0.5, 0.2, 0.8), 0.1, 1.0, 1.0);
     ASSERT_TRUE(oblique.is_ok());
-    const Hyperslice slices[] = {Hyperslice::time_range(2, 2, fps), Hyperslice::time_range(0, 5, fps), oblique.value()};
+    const Hyperslice slices[] = {Hyperslice::time_range(2, 2, fps),
+                                 Hyperslice::time_range(0, 5, fps), oblique.value()};
     tbb::task_arena arena(threads);
     arena.execute([&] {
       for (const Hyperslice& h : slices) {
@@ -136,7 +147,8 @@ TEST(Slice, AColdAndAWarmSliceAreTheSameAtOneAndTwoThreads) {
         ASSERT_TRUE(read_slice(*s, h, 0, &warm, nullptr).is_ok());
         EXPECT_GT(s->cache().hits(), hits) << "the second read is served by the cache";
         ASSERT_EQ(warm.size(), out->back().size() + 3);
-        for (size_t i = 0; i < out->back().size(); ++i) ASSERT_TRUE(same_sample(warm[3 + i], out->back()[i])) << "warm sample " << i;
+        for (size_t i = 0; i < out->back().size(); ++i)
+          ASSERT_TRUE(same_sample(warm[3 + i], out->back()[i])) << "warm sample " << i;
       }
     });
   };
@@ -145,11 +157,13 @@ TEST(Slice, AColdAndAWarmSliceAreTheSameAtOneAndTwoThreads) {
   read_all(2, &two);
   ASSERT_EQ(one.size(), 3u);
   ASSERT_EQ(two.size(), 3u);
-  EXPECT_GT(one[1].size() * sizeof(Hypersurfel), 2 * kSliceReadBatchBytes) << "the thick slice spans several batches";
+  EXPECT_GT(one[1].size() * sizeof(Hypersurfel), 2 * kSliceReadBatchBytes)
+      << "the thick slice spans several batches";
   for (size_t k = 0; k < one.size(); ++k) {
     ASSERT_GT(one[k].size(), 1000u) << "slice " << k;
     ASSERT_EQ(one[k].size(), two[k].size()) << "slice " << k;
-    for (size_t i = 0; i < one[k].size(); ++i) ASSERT_TRUE(same_sample(one[k][i], two[k][i])) << "slice " << k << ", sample " << i;
+    for (size_t i = 0; i < one[k].size(); ++i)
+      ASSERT_TRUE(same_sample(one[k][i], two[k][i])) << "slice " << k << ", sample " << i;
   }
 }
 
@@ -181,7 +195,10 @@ TEST(Slice, ObliqueXtSliceShowsAMovingObjectsTrajectory) {
     }
     std::map<TileKey, std::vector<Hypersurfel>> bins;
     for (const Hypersurfel& h : pts) bins[s->options().grid.key_of(h.position, h.t)].push_back(h);
-    for (auto& [k, b] : bins) ASSERT_TRUE(s->append_block(encode_tile_block(s->options().grid, TileCodec::kZstd, 1, k, b.data(), b.size())).is_ok());
+    for (auto& [k, b] : bins)
+      ASSERT_TRUE(s->append_block(encode_tile_block(s->options().grid, TileCodec::kZstd, 1, k,
+                                                    b.data(), b.size()))
+                      .is_ok());
     ASSERT_TRUE(s->checkpoint({f}, "{}").is_ok());
   }
   ASSERT_TRUE(s->commit_txn().is_ok());
@@ -218,7 +235,8 @@ TEST(Slice, ScreenLineSliceContainsTheCameraAndBothRays) {
     const Eigen::Vector3d x = cam.centre() + 4.0 * cam.ray(q.x(), q.y());
     EXPECT_NEAR(n.dot(x), s.d, 1e-9) << "points on the drawn line's rays lie in the slice";
   }
-  EXPECT_LT((s.R * s.R.transpose() - Eigen::Matrix4d::Identity()).norm(), 1e-9) << "R is a rotation";
+  EXPECT_LT((s.R * s.R.transpose() - Eigen::Matrix4d::Identity()).norm(), 1e-9)
+      << "R is a rotation";
   EXPECT_EQ(s.R.row(2), Eigen::RowVector4d(0, 0, 0, 1)) << "t4: time is the third slice axis";
   EXPECT_FALSE(Hyperslice::from_screen_line(cam, a, a, 0.02, 1.0).is_ok());
 }
@@ -245,7 +263,8 @@ TEST(Slice, CovarianceProjectionMatchesMonteCarlo) {
   for (int i = 0; i < n; ++i) {
     const double a = g(rng), b = g(rng), c = g(rng);
     Hypersurfel x = h;
-    for (int k = 0; k < 3; ++k) x.position[k] = static_cast<float>(h.position[k] + a * t1[k] + b * t2[k]);
+    for (int k = 0; k < 3; ++k)
+      x.position[k] = static_cast<float>(h.position[k] + a * t1[k] + b * t2[k]);
     x.t = static_cast<float>(h.t + c * dt);
     SliceSample p;
     slice.value().project(x, dt, &p);
@@ -256,9 +275,11 @@ TEST(Slice, CovarianceProjectionMatchesMonteCarlo) {
   for (const auto& p : pts) cov += (p - mean) * (p - mean).transpose();
   cov /= n - 1;
   Eigen::Matrix3d v;
-  v << out.cov[0], out.cov[1], out.cov[2], out.cov[1], out.cov[3], out.cov[4], out.cov[2], out.cov[4], out.cov[5];
+  v << out.cov[0], out.cov[1], out.cov[2], out.cov[1], out.cov[3], out.cov[4], out.cov[2],
+      out.cov[4], out.cov[5];
   EXPECT_LT((cov - v).norm() / v.norm(), 0.02) << "analytic\n" << v << "\nMonte Carlo\n" << cov;
-  EXPECT_LT((mean - Eigen::Vector3d(out.position[0], out.position[1], out.position[2])).norm(), 1e-3);
+  EXPECT_LT((mean - Eigen::Vector3d(out.position[0], out.position[1], out.position[2])).norm(),
+            1e-3);
 }
 
 }  // namespace

@@ -7,7 +7,8 @@ namespace hv {
 namespace {
 
 TEST(CameraPath, LookAtFacesTheTargetWithImageDownAlongWorldDown) {
-  const CameraKey k = look_at(0, Eigen::Vector3d(0, 1, 3), Eigen::Vector3d(0, 1, 0), Eigen::Vector3d(0, 1, 0));
+  const CameraKey k =
+      look_at(0, Eigen::Vector3d(0, 1, 3), Eigen::Vector3d(0, 1, 0), Eigen::Vector3d(0, 1, 0));
   const Camera c = pinhole(640, 480, 60, k);
   double u, v, d;
   ASSERT_TRUE(c.project(Eigen::Vector3d(0, 1, 0), &u, &v, &d));
@@ -22,21 +23,26 @@ TEST(CameraPath, LookAtFacesTheTargetWithImageDownAlongWorldDown) {
 TEST(CameraPath, InterpolatesPositionsLinearlyAndOrientationsBySlerp) {
   CameraPath p;
   p.intrinsics = pinhole(64, 48, 60, CameraKey{});
-  p.keys.push_back(look_at(0, Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, -1, 0)));
-  p.keys.push_back(look_at(10, Eigen::Vector3d(2, 0, 0), Eigen::Vector3d(3, 0, 0), Eigen::Vector3d(0, -1, 0)));
+  p.keys.push_back(
+      look_at(0, Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, -1, 0)));
+  p.keys.push_back(
+      look_at(10, Eigen::Vector3d(2, 0, 0), Eigen::Vector3d(3, 0, 0), Eigen::Vector3d(0, -1, 0)));
   const Camera mid = p.at(5);
   EXPECT_LT((mid.centre() - Eigen::Vector3d(1, 0, 0)).norm(), 1e-12) << "lerp of positions";
   // Half-way between looking along +z and along +x: along (1, 0, 1)/sqrt 2.
   const Eigen::Vector3d fwd = mid.R.row(2).transpose();
   EXPECT_LT((fwd - Eigen::Vector3d(1, 0, 1).normalized()).norm(), 1e-9) << "slerp of orientations";
-  EXPECT_LT((p.at(-3).centre() - Eigen::Vector3d(0, 0, 0)).norm(), 1e-12) << "clamped before the first key";
-  EXPECT_LT((p.at(99).centre() - Eigen::Vector3d(2, 0, 0)).norm(), 1e-12) << "clamped after the last key";
+  EXPECT_LT((p.at(-3).centre() - Eigen::Vector3d(0, 0, 0)).norm(), 1e-12)
+      << "clamped before the first key";
+  EXPECT_LT((p.at(99).centre() - Eigen::Vector3d(2, 0, 0)).norm(), 1e-12)
+      << "clamped after the last key";
   EXPECT_LT((mid.R * mid.R.transpose() - Eigen::Matrix3d::Identity()).norm(), 1e-12);
 }
 
 TEST(CameraPath, OrbitKeepsItsRadiusAndLooksAtTheCentre) {
   const Eigen::Vector3d centre(0, 1, -1);
-  const CameraPath p = CameraPath::orbit(pinhole(64, 48, 50, CameraKey{}), centre, 3.0, 0.5, -60, 60, 0, 23);
+  const CameraPath p =
+      CameraPath::orbit(pinhole(64, 48, 50, CameraKey{}), centre, 3.0, 0.5, -60, 60, 0, 23);
   for (double f : {0.0, 7.3, 11.5, 23.0}) {
     const Camera c = p.at(f);
     const Eigen::Vector3d o = c.centre() - centre;

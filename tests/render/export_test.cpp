@@ -1,18 +1,15 @@
 // Point exports read back with each format's own library: PLY (parsed per its header),
 // Draco (draco::Decoder), OpenVDB points (openvdb::io::File).
-#include <gtest/gtest.h>
-
-#include <Eigen/Geometry>
-
-#include <algorithm>
-#include <cmath>
-
 #include <OpenImageIO/imageio.h>
 #include <draco/compression/decode.h>
+#include <gtest/gtest.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/points/PointCount.h>
 #include <openvdb/points/PointDataGrid.h>
 
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -106,8 +103,9 @@ TEST(Export, ExrFramesCarryTheirCameraFrameRateAndAFarZWhereEmpty) {
   EXPECT_NEAR(pn[0] / pn[3], (u + 0.5) / 40, 1e-5);
   EXPECT_NEAR(pn[1] / pn[3], (v + 0.5) / 30, 1e-5);
   std::vector<float> z(40 * 30);
-  const int cz = static_cast<int>(std::find(spec.channelnames.begin(), spec.channelnames.end(), "Z") -
-                                  spec.channelnames.begin());
+  const int cz =
+      static_cast<int>(std::find(spec.channelnames.begin(), spec.channelnames.end(), "Z") -
+                       spec.channelnames.begin());
   ASSERT_TRUE(in->read_image(0, 0, cz, cz + 1, OIIO::TypeDesc::FLOAT, z.data()));
   EXPECT_EQ(z[5], 2.0f);
   EXPECT_TRUE(std::isinf(z[0]) && z[0] > 0) << "nothing drawn: far";
@@ -120,7 +118,8 @@ TEST(Export, ExrFramesSayTheirPrimariesAndKeepPremultipliedLinearLight) {
   test::ScratchDir d("exr-chroma");
   Image img;
   img.resize(2, 1);
-  const float px[8] = {0.5f, 0.25f, 0.125f, 1.0f, 0.1f, 0.05f, 0.02f, 0.5f};  // the second half covered
+  const float px[8] = {0.5f, 0.25f, 0.125f, 1.0f,
+                       0.1f, 0.05f, 0.02f,  0.5f};  // the second half covered
   std::copy(px, px + 8, img.rgba.begin());
   img.z = {2.0f, 3.0f};
   ASSERT_TRUE(write_exr(img, d / "f.exr").is_ok());
@@ -144,12 +143,15 @@ TEST(Export, ExrCompressionsAreLosslessAndTheSameAtAnyThreadCount) {
   Image img;
   img.resize(97, 41);  // not a whole number of 16-scanline blocks
   for (size_t i = 0; i < img.rgba.size(); ++i) img.rgba[i] = std::sin(0.37f * i) * 0.5f + 0.5f;
-  for (size_t i = 0; i < img.z.size(); ++i) img.z[i] = 1.0f + 0.01f * i, img.id[i] = static_cast<uint32_t>(i % 7);
-  const std::pair<const char*, const char*> kinds[] = {{"zip", "zip"}, {"zips", "zips"}, {"piz", "piz"}, {"rle", "rle"}, {"none", "none"}};
+  for (size_t i = 0; i < img.z.size(); ++i)
+    img.z[i] = 1.0f + 0.01f * i, img.id[i] = static_cast<uint32_t>(i % 7);
+  const std::pair<const char*, const char*> kinds[] = {
+      {"zip", "zip"}, {"zips", "zips"}, {"piz", "piz"}, {"rle", "rle"}, {"none", "none"}};
   for (const auto& [name, oiio_name] : kinds) {
     ExrCompression c;
     ASSERT_TRUE(exr_compression_named(name, &c)) << name;
-    const std::string one = d / (std::string(name) + "-1.exr"), two = d / (std::string(name) + "-2.exr");
+    const std::string one = d / (std::string(name) + "-1.exr"),
+                      two = d / (std::string(name) + "-2.exr");
     ASSERT_TRUE(write_exr(img, one, nullptr, 1, c).is_ok()) << name;
     ASSERT_TRUE(write_exr(img, two, nullptr, 2, c).is_ok()) << name;
     EXPECT_EQ(test::read_text(one), test::read_text(two)) << name << ": one thread and two";
@@ -160,7 +162,8 @@ TEST(Export, ExrCompressionsAreLosslessAndTheSameAtAnyThreadCount) {
     std::vector<float> got(static_cast<size_t>(97) * 41 * 6);
     ASSERT_TRUE(in->read_image(0, 0, 0, 6, OIIO::TypeDesc::FLOAT, got.data())) << name;
     for (size_t p = 0; p < img.z.size(); ++p) {
-      for (int k = 0; k < 4; ++k) ASSERT_EQ(got[6 * p + k], img.rgba[4 * p + k]) << name << " pixel " << p;
+      for (int k = 0; k < 4; ++k)
+        ASSERT_EQ(got[6 * p + k], img.rgba[4 * p + k]) << name << " pixel " << p;
       ASSERT_EQ(got[6 * p + 4], img.z[p]) << name << " pixel " << p;
       ASSERT_EQ(got[6 * p + 5], static_cast<float>(img.id[p])) << name << " pixel " << p;
     }
@@ -211,7 +214,8 @@ TEST(Export, DracoDecodesToTheSamePoints) {
   auto pc = decode_drc(d / "a.drc");
   ASSERT_TRUE(pc.ok()) << pc.status().error_msg_string();
   ASSERT_EQ(pc.value()->num_points(), 500u);
-  const draco::PointAttribute* pos = pc.value()->GetNamedAttribute(draco::GeometryAttribute::POSITION);
+  const draco::PointAttribute* pos =
+      pc.value()->GetNamedAttribute(draco::GeometryAttribute::POSITION);
   const draco::PointAttribute* col = pc.value()->GetNamedAttribute(draco::GeometryAttribute::COLOR);
   ASSERT_TRUE(pos && col);
   for (uint32_t i = 0; i < 500; ++i) {
@@ -239,7 +243,8 @@ TEST(Export, OpenVdbPointsCarryPositionsColoursAndLabels) {
   auto leaf = grid->tree().cbeginLeaf();
   ASSERT_TRUE(leaf);
   const auto& desc = leaf->attributeSet().descriptor();
-  for (const char* a : {"P", "Cd", "N", "time", "label"}) EXPECT_NE(desc.find(a), openvdb::points::AttributeSet::INVALID_POS) << a;
+  for (const char* a : {"P", "Cd", "N", "time", "label"})
+    EXPECT_NE(desc.find(a), openvdb::points::AttributeSet::INVALID_POS) << a;
   // Every exported position is found again (world space = voxel + index offset), with its
   // colour as linear-light Cd (what Houdini reads), not the samples' sRGB bytes.
   double max_err = 0, max_cd_err = 0;
@@ -248,7 +253,8 @@ TEST(Export, OpenVdbPointsCarryPositionsColoursAndLabels) {
     openvdb::points::AttributeHandle<openvdb::Vec3f> ph(leaf->constAttributeArray("P"));
     openvdb::points::AttributeHandle<openvdb::Vec3f> cd(leaf->constAttributeArray("Cd"));
     for (auto idx = leaf->beginIndexOn(); idx; ++idx) {
-      const openvdb::Vec3d w = grid->transform().indexToWorld(ph.get(*idx) + idx.getCoord().asVec3d());
+      const openvdb::Vec3d w =
+          grid->transform().indexToWorld(ph.get(*idx) + idx.getCoord().asVec3d());
       double best = 1e9;
       const SliceSample* near = nullptr;
       for (const SliceSample& x : s) {

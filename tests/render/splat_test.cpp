@@ -1,19 +1,17 @@
 // EWA splatting quality with real numbers: re-rendering an input camera (synthetic), a
 // held-back real camera (MSR Breakdancers) against a nearest-point forward warp, and
 // thread-count independence.
-#include "render/render.h"
-
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 
 #include "ops/ops.h"
 #include "render/camera_path.h"
+#include "render/render.h"
 #include "tests/support/synth_store.h"
 
 namespace hv {
@@ -21,7 +19,8 @@ namespace {
 
 namespace OIIO = OIIO_NAMESPACE;
 
-double psnr(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b, const std::vector<uint8_t>& mask) {
+double psnr(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b,
+            const std::vector<uint8_t>& mask) {
   return psnr_rgb8(a, b, mask);
 }
 std::vector<uint8_t> to_rgb8(const Image& img) { return to_srgb8_rgb(img); }
@@ -39,8 +38,10 @@ void four_cameras(int frames, int frame, FourCameras* out) {
   out->options.height = 240;
   out->synth = std::make_unique<test::SynthStore>(out->options);
   std::unique_ptr<Store> store;
-  ASSERT_TRUE(Store::open(Env::posix(), out->synth->store, OpenMode::kReadOnly, 256 << 20, &store).is_ok());
-  ASSERT_TRUE(read_slice(*store, Hyperslice::time_range(frame, frame, out->options.fps), 0, &out->samples, nullptr)
+  ASSERT_TRUE(
+      Store::open(Env::posix(), out->synth->store, OpenMode::kReadOnly, 256 << 20, &store).is_ok());
+  ASSERT_TRUE(read_slice(*store, Hyperslice::time_range(frame, frame, out->options.fps), 0,
+                         &out->samples, nullptr)
                   .is_ok());
 }
 
@@ -70,7 +71,8 @@ TEST(Splat, ReRenderingAnInputCameraFromAllCamerasKeepsItsOwnSamplesQuality) {
   const std::vector<SliceSample>& samples = four.samples;
   for (int cam : {0, 2}) {
     SplatOptions so;  // defaults, plus view-dependent texturing from the capture cameras
-    for (const CaptureCamera& cc : synth.capture.cameras) so.camera_centres.push_back(cc.camera.centre());
+    for (const CaptureCamera& cc : synth.capture.cameras)
+      so.camera_centres.push_back(cc.camera.centre());
     std::vector<SliceSample> own;
     for (const SliceSample& s : samples) {
       if (s.camera == cam) own.push_back(s);
@@ -89,12 +91,16 @@ TEST(Splat, ReRenderingAnInputCameraFromAllCamerasKeepsItsOwnSamplesQuality) {
       both[i] = mask[i] && img.rgba[4 * i + 3] > 0.5f && own_img.rgba[4 * i + 3] > 0.5f;
     }
     const double db = psnr(to_rgb8(img), in.rgb, mask);
-    const double all_db = psnr(to_rgb8(img), in.rgb, both), own_db = psnr(to_rgb8(own_img), in.rgb, both);
+    const double all_db = psnr(to_rgb8(img), in.rgb, both),
+                 own_db = psnr(to_rgb8(own_img), in.rgb, both);
     const size_t valid = static_cast<size_t>(std::count(mask.begin(), mask.end(), 1));
-    std::printf("[ figures  ] synthetic cam%d re-rendered from all 4 cameras: PSNR %.2f dB over %zu valid pixels "
-                "(%.1f%% covered); over the %zu both cover, %.2f dB from all cameras, %.2f from its own samples\n",
-                cam, db, valid, 100.0 * covered / valid,
-                static_cast<size_t>(std::count(both.begin(), both.end(), 1)), all_db, own_db);
+    std::printf(
+        "[ figures  ] synthetic cam%d re-rendered from all 4 cameras: PSNR %.2f dB over %zu valid "
+        "pixels "
+        "(%.1f%% covered); over the %zu both cover, %.2f dB from all cameras, %.2f from its own "
+        "samples\n",
+        cam, db, valid, 100.0 * covered / valid,
+        static_cast<size_t>(std::count(both.begin(), both.end(), 1)), all_db, own_db);
     EXPECT_GE(db, 41.0);
     EXPECT_GE(own_db, 42.0);
     EXPECT_GE(all_db, own_db - 1.0);
@@ -115,16 +121,20 @@ TEST(Splat, ALossyStoreRendersAsTheLosslessOneAtUnderHalfItsBytes) {
   std::vector<SliceSample> samples[2];
   for (int k = 0; k < 2; ++k) {
     std::unique_ptr<Store> store;
-    ASSERT_TRUE(Store::open(Env::posix(), (k ? lossy : lossless).store, OpenMode::kReadOnly, 256 << 20, &store).is_ok());
+    ASSERT_TRUE(Store::open(Env::posix(), (k ? lossy : lossless).store, OpenMode::kReadOnly,
+                            256 << 20, &store)
+                    .is_ok());
     bytes[k] = store->summary().bytes_per_hypersurfel();
-    ASSERT_TRUE(read_slice(*store, Hyperslice::time_range(1, 1, o.fps), 0, &samples[k], nullptr).is_ok());
+    ASSERT_TRUE(
+        read_slice(*store, Hyperslice::time_range(1, 1, o.fps), 0, &samples[k], nullptr).is_ok());
   }
   ASSERT_EQ(samples[0].size(), samples[1].size());
   std::printf("[ figures  ] bytes a hypersurfel: %.2f lossless, %.2f lossy\n", bytes[0], bytes[1]);
   EXPECT_LT(bytes[1], 0.5 * bytes[0]);
   const test::SynthStore& synth = lossless;
   SplatOptions so;
-  for (const CaptureCamera& cc : synth.capture.cameras) so.camera_centres.push_back(cc.camera.centre());
+  for (const CaptureCamera& cc : synth.capture.cameras)
+    so.camera_centres.push_back(cc.camera.centre());
   for (int cam : {0, 2}) {
     FrameImages in;
     ASSERT_TRUE(load_camera_frame(synth.capture, cam, 1, &in).is_ok());
@@ -137,9 +147,12 @@ TEST(Splat, ALossyStoreRendersAsTheLosslessOneAtUnderHalfItsBytes) {
       splat_render(samples[k], synth.capture.cameras[cam].camera, so, &img[k], &st);
       db[k] = psnr(to_rgb8(img[k]), in.rgb, mask);
     }
-    const double between = psnr(to_rgb8(img[1]), to_rgb8(img[0]), std::vector<uint8_t>(mask.size(), 1));
-    std::printf("[ figures  ] cam%d from all cameras: %.3f dB lossless, %.3f dB lossy; the two renders %.1f dB apart\n",
-                cam, db[0], db[1], between);
+    const double between =
+        psnr(to_rgb8(img[1]), to_rgb8(img[0]), std::vector<uint8_t>(mask.size(), 1));
+    std::printf(
+        "[ figures  ] cam%d from all cameras: %.3f dB lossless, %.3f dB lossy; the two renders "
+        "%.1f dB apart\n",
+        cam, db[0], db[1], between);
     EXPECT_LE(std::abs(db[1] - db[0]), 0.5);
   }
   const Camera mid = halfway(synth.capture.cameras[1].camera, synth.capture.cameras[2].camera);
@@ -150,9 +163,12 @@ TEST(Splat, ALossyStoreRendersAsTheLosslessOneAtUnderHalfItsBytes) {
     splat_render(samples[k], mid, so, &img[k], &st);
     for (size_t i = 0; i < img[k].rgba.size() / 4; ++i) covered[k] += img[k].rgba[4 * i + 3] > 0.5f;
   }
-  const double mid_db = psnr(to_rgb8(img[1]), to_rgb8(img[0]), std::vector<uint8_t>(img[0].rgba.size() / 4, 1));
-  std::printf("[ figures  ] a view between cam1 and cam2: %zu / %zu pixels covered, lossy vs lossless %.1f dB\n",
-              covered[1], covered[0], mid_db);
+  const double mid_db =
+      psnr(to_rgb8(img[1]), to_rgb8(img[0]), std::vector<uint8_t>(img[0].rgba.size() / 4, 1));
+  std::printf(
+      "[ figures  ] a view between cam1 and cam2: %zu / %zu pixels covered, lossy vs lossless %.1f "
+      "dB\n",
+      covered[1], covered[0], mid_db);
   EXPECT_NEAR(double(covered[1]), double(covered[0]), 0.001 * covered[0]);
   EXPECT_GE(mid_db, 40.0);
 }
@@ -172,7 +188,8 @@ TEST(Splat, AViewBetweenCamerasHasNoHoles) {
   Image plain, img;
   SplatStats st;
   splat_render(samples, view, so, &plain, &st);
-  for (const CaptureCamera& cc : synth.capture.cameras) so.camera_centres.push_back(cc.camera.centre());
+  for (const CaptureCamera& cc : synth.capture.cameras)
+    so.camera_centres.push_back(cc.camera.centre());
   splat_render(samples, view, so, &img, &st);
   // Ground truth: the scene ray-cast through each pixel, kept where a capture camera
   // sees the same point within ingest's grazing limit (80 degrees; the rest is
@@ -181,7 +198,8 @@ TEST(Splat, AViewBetweenCamerasHasNoHoles) {
   for (int y = 2; y + 2 < view.height; ++y) {
     for (int x = 2; x + 2 < view.width; ++x) {
       const Eigen::Vector3d origin = view.centre();
-      const Eigen::Vector3d dir = (view.R.transpose() * view.K.inverse() * Eigen::Vector3d(x, y, 1)).normalized();
+      const Eigen::Vector3d dir =
+          (view.R.transpose() * view.K.inverse() * Eigen::Vector3d(x, y, 1)).normalized();
       double t = 0, n[3], a[3];
       if (synth_trace(0.0, origin.data(), dir.data(), &t, n, a) == 0) continue;
       const Eigen::Vector3d hit = origin + t * dir;
@@ -189,7 +207,8 @@ TEST(Splat, AViewBetweenCamerasHasNoHoles) {
       for (const CaptureCamera& cc : synth.capture.cameras) {
         const Eigen::Vector3d from = cc.camera.centre(), to = (hit - from).normalized();
         double tc = 0;
-        if (synth_trace(0.0, from.data(), to.data(), &tc, n, a) != 0 && std::abs(tc - (hit - from).norm()) < 0.01 &&
+        if (synth_trace(0.0, from.data(), to.data(), &tc, n, a) != 0 &&
+            std::abs(tc - (hit - from).norm()) < 0.01 &&
             std::abs(to.dot(Eigen::Vector3d(n[0], n[1], n[2]))) > std::cos(80 * M_PI / 180)) {
           by_some = true;
           break;
@@ -202,8 +221,11 @@ TEST(Splat, AViewBetweenCamerasHasNoHoles) {
       covered_plain += plain.rgba[4 * i + 3] > 0.5f;
     }
   }
-  std::printf("[ figures  ] view halfway between cam1 and cam2: %zu of %zu pixels seen by a capture camera covered "
-              "(%.3f%%; the plain blend %.3f%%)\n", covered, seen, 100.0 * covered / seen, 100.0 * covered_plain / seen);
+  std::printf(
+      "[ figures  ] view halfway between cam1 and cam2: %zu of %zu pixels seen by a capture camera "
+      "covered "
+      "(%.3f%%; the plain blend %.3f%%)\n",
+      covered, seen, 100.0 * covered / seen, 100.0 * covered_plain / seen);
   ASSERT_GT(seen, static_cast<size_t>(view.width * view.height / 2));
   EXPECT_GE(covered + seen / 1000, covered_plain);
   EXPECT_GT(double(covered) / seen, 0.985);
@@ -214,9 +236,11 @@ TEST(Splat, AViewBetweenCamerasHasNoHoles) {
 // slope_window: BackprojectOptions' (0 here is the central difference; ingest makes it
 // 6 for this footage).
 void msr_frame0(int camera, Capture* cap, FrameImages* im, std::vector<SliceSample>* samples,
-                int slope_window = 0, BackprojectOptions::Grazing grazing = BackprojectOptions::Grazing::kDrop) {
+                int slope_window = 0,
+                BackprojectOptions::Grazing grazing = BackprojectOptions::Grazing::kDrop) {
   MsrImportOptions mo;
-  mo.calib_path = test::shared_data() + "/msr_breakdancers_2cam/calibParams-breakdancers-cam0-cam1.txt";
+  mo.calib_path =
+      test::shared_data() + "/msr_breakdancers_2cam/calibParams-breakdancers-cam0-cam1.txt";
   ASSERT_TRUE(import_msr(mo, cap).is_ok());
   ASSERT_TRUE(load_camera_frame(*cap, camera, 0, im).is_ok());
   std::vector<Hypersurfel> surfels;
@@ -224,11 +248,13 @@ void msr_frame0(int camera, Capture* cap, FrameImages* im, std::vector<SliceSamp
   BackprojectOptions bo;
   bo.slope_window = slope_window;
   bo.grazing = grazing;
-  backproject_view(cap->cameras[camera].camera, static_cast<uint16_t>(camera), *im, true, 0.0f, bo, &surfels, &bs);
+  backproject_view(cap->cameras[camera].camera, static_cast<uint16_t>(camera), *im, true, 0.0f, bo,
+                   &surfels, &bs);
   const Hyperslice slice = Hyperslice::time_range(0, 0, cap->fps);
   const size_t first = samples->size();
   samples->resize(first + surfels.size());
-  for (size_t i = 0; i < surfels.size(); ++i) slice.project(surfels[i], 1.0 / cap->fps, &(*samples)[first + i]);
+  for (size_t i = 0; i < surfels.size(); ++i)
+    slice.project(surfels[i], 1.0 / cap->fps, &(*samples)[first + i]);
 }
 
 void msr_cam0_frame0(Capture* cap, FrameImages* im0, std::vector<SliceSample>* samples) {
@@ -255,11 +281,15 @@ TEST(Splat, RealCameraFromAllViewsKeepsItsOwnSamplesQuality) {
   splat_render(own, cam1, so, &from_own, &st);
   std::vector<uint8_t> both(im1.depth.size());
   for (size_t i = 0; i < both.size(); ++i) {
-    both[i] = im1.depth[i] > 0 && from_all.rgba[4 * i + 3] > 0.5f && from_own.rgba[4 * i + 3] > 0.5f;
+    both[i] =
+        im1.depth[i] > 0 && from_all.rgba[4 * i + 3] > 0.5f && from_own.rgba[4 * i + 3] > 0.5f;
   }
-  const double all_db = psnr(to_rgb8(from_all), im1.rgb, both), own_db = psnr(to_rgb8(from_own), im1.rgb, both);
-  std::printf("[ figures  ] MSR cam1 from both cameras %.2f dB, from its own samples %.2f dB (%zu pixels)\n", all_db,
-              own_db, static_cast<size_t>(std::count(both.begin(), both.end(), 1)));
+  const double all_db = psnr(to_rgb8(from_all), im1.rgb, both),
+               own_db = psnr(to_rgb8(from_own), im1.rgb, both);
+  std::printf(
+      "[ figures  ] MSR cam1 from both cameras %.2f dB, from its own samples %.2f dB (%zu "
+      "pixels)\n",
+      all_db, own_db, static_cast<size_t>(std::count(both.begin(), both.end(), 1)));
   EXPECT_GE(all_db, own_db - 1.0);
   EXPECT_GE(own_db, 45.0);
 }
@@ -277,7 +307,8 @@ TEST(Splat, RealWallsSeenSteeplyAreClosedNotStreakedWithHoles) {
   FrameImages im0, im1;
   Image img[2];
   for (int k = 0; k < 2; ++k) {
-    const auto grazing = k ? BackprojectOptions::Grazing::kClamp : BackprojectOptions::Grazing::kDrop;
+    const auto grazing =
+        k ? BackprojectOptions::Grazing::kClamp : BackprojectOptions::Grazing::kDrop;
     std::vector<SliceSample> all;
     ASSERT_NO_FATAL_FAILURE(msr_frame0(1, &cap, &im1, &all, window, grazing));
     ASSERT_NO_FATAL_FAILURE(msr_frame0(0, &cap, &im0, &all, window, grazing));
@@ -297,9 +328,11 @@ TEST(Splat, RealWallsSeenSteeplyAreClosedNotStreakedWithHoles) {
   std::vector<uint8_t> both(covered[0].size());
   for (size_t i = 0; i < both.size(); ++i) both[i] = covered[0][i] && covered[1][i];
   for (int k = 0; k < 2; ++k) db[k] = psnr(to_rgb8(img[k]), im1.rgb, both);
-  std::printf("[ figures  ] MSR cam1 from both cameras: %.2f %% of its pixels covered with steep surfaces dropped, "
-              "%.2f %% kept at 80 degrees; over the pixels both cover %.3f / %.3f dB\n",
-              100 * coverage[0], 100 * coverage[1], db[0], db[1]);
+  std::printf(
+      "[ figures  ] MSR cam1 from both cameras: %.2f %% of its pixels covered with steep surfaces "
+      "dropped, "
+      "%.2f %% kept at 80 degrees; over the pixels both cover %.3f / %.3f dB\n",
+      100 * coverage[0], 100 * coverage[1], db[0], db[1]);
   EXPECT_GE(coverage[1], 0.995);
   EXPECT_GE(coverage[1], coverage[0] + 0.02);
   EXPECT_GE(db[1], db[0] - 0.1);
@@ -335,9 +368,10 @@ TEST(Splat, HeldBackRealCameraBeatsANearestPointForwardWarp) {
   }
   const double splat_db = psnr(to_rgb8(img), im1.rgb, mask);
   const double warp_db = psnr(warp, im1.rgb, mask);
-  std::printf("[ figures  ] MSR cam1 from cam0: EWA splatting %.2f dB, nearest-point forward warp %.2f dB "
-              "(%zu pixels, %zu of them cracks in the warp)\n",
-              splat_db, warp_db, static_cast<size_t>(std::count(mask.begin(), mask.end(), 1)), cracks);
+  std::printf(
+      "[ figures  ] MSR cam1 from cam0: EWA splatting %.2f dB, nearest-point forward warp %.2f dB "
+      "(%zu pixels, %zu of them cracks in the warp)\n",
+      splat_db, warp_db, static_cast<size_t>(std::count(mask.begin(), mask.end(), 1)), cracks);
   EXPECT_GT(splat_db, warp_db);
 }
 
@@ -348,8 +382,12 @@ TEST(Splat, HeldBackRealCameraBeatsANearestPointForwardWarp) {
 // the ray is a point, the render is as without it, and so is a sample pasted from
 // another store (no capture camera of this one saw it).
 TEST(Splat, DepthErrorSpreadsASampleAlongItsCaptureRayAsTheViewSeesIt) {
-  const Camera own = pinhole(200, 200, 40, look_at(0, Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, -1, 0)));
-  const Camera side = pinhole(200, 200, 40, look_at(0, Eigen::Vector3d(0.5, 0, 0), Eigen::Vector3d(0.5, 0, 1), Eigen::Vector3d(0, -1, 0)));
+  const Camera own = pinhole(
+      200, 200, 40,
+      look_at(0, Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, -1, 0)));
+  const Camera side = pinhole(200, 200, 40,
+                              look_at(0, Eigen::Vector3d(0.5, 0, 0), Eigen::Vector3d(0.5, 0, 1),
+                                      Eigen::Vector3d(0, -1, 0)));
   const double f = own.K(0, 0);
   SliceSample a{};
   a.position[2] = 2.0f;
@@ -361,8 +399,10 @@ TEST(Splat, DepthErrorSpreadsASampleAlongItsCaptureRayAsTheViewSeesIt) {
   // Pixels with any coverage along the row and the column through the splat's centre.
   auto extent = [](const Image& im, double u, double v) {
     int across = 0, down = 0;
-    for (int x = 0; x < im.width; ++x) across += im.rgba[4 * (static_cast<size_t>(std::lround(v)) * im.width + x) + 3] > 0;
-    for (int y = 0; y < im.height; ++y) down += im.rgba[4 * (static_cast<size_t>(y) * im.width + std::lround(u)) + 3] > 0;
+    for (int x = 0; x < im.width; ++x)
+      across += im.rgba[4 * (static_cast<size_t>(std::lround(v)) * im.width + x) + 3] > 0;
+    for (int y = 0; y < im.height; ++y)
+      down += im.rgba[4 * (static_cast<size_t>(y) * im.width + std::lround(u)) + 3] > 0;
     return std::pair<int, int>(across, down);
   };
   double u = 0, v = 0, d = 0;
@@ -375,30 +415,39 @@ TEST(Splat, DepthErrorSpreadsASampleAlongItsCaptureRayAsTheViewSeesIt) {
   const auto [w0, h0] = extent(im[0], u, v);
   const auto [w1, h1] = extent(im[1], u, v);
   // sigma_u^2 = 0.35^2 + 0.1 without; + (0.02 f 0.5 2 / 2^2)^2 with (J r = f b z / z^2).
-  const double s0 = std::sqrt(0.35 * 0.35 + 0.1), s1 = std::sqrt(s0 * s0 + std::pow(0.02 * f * 0.5 * 2 / 4, 2));
-  std::printf("[ figures  ] a 1-px sample seen 0.5 m aside: %d x %d px covered, with 2 %% depth error %d x %d "
-              "(cutoff widths %.1f / %.1f px)\n", w0, h0, w1, h1, 2 * 2.5 * s0, 2 * 2.5 * s1);
+  const double s0 = std::sqrt(0.35 * 0.35 + 0.1),
+               s1 = std::sqrt(s0 * s0 + std::pow(0.02 * f * 0.5 * 2 / 4, 2));
+  std::printf(
+      "[ figures  ] a 1-px sample seen 0.5 m aside: %d x %d px covered, with 2 %% depth error %d x "
+      "%d "
+      "(cutoff widths %.1f / %.1f px)\n",
+      w0, h0, w1, h1, 2 * 2.5 * s0, 2 * 2.5 * s1);
   EXPECT_NEAR(w0, 2 * 2.5 * s0, 1.0);
   EXPECT_NEAR(w1, 2 * 2.5 * s1, 1.0);
   EXPECT_EQ(h1, h0) << "the epipolar line is horizontal";
   float worst = 0;
-  for (size_t i = 0; i < im[2].rgba.size(); ++i) worst = std::max(worst, std::abs(im[2].rgba[i] - im[3].rgba[i]));
+  for (size_t i = 0; i < im[2].rgba.size(); ++i)
+    worst = std::max(worst, std::abs(im[2].rgba[i] - im[3].rgba[i]));
   EXPECT_LT(worst, 1e-6f) << "the capture camera's own view";
   // An object turned 90 degrees about x around the sample (a ball's footprint, the same
   // turned): its capture ray is vertical where it stands now, and so is its spread.
   SliceSample ball = a;
   ball.cov[5] = ball.cov[0];
   ball.object = 1;
-  Eigen::Matrix4d back = Eigen::Matrix4d::Identity();  // now -> captured: turned back, about (0, 0, 2)
-  back.topLeftCorner<3, 3>() = Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
-  back.topRightCorner<3, 1>() = Eigen::Vector3d(0, 0, 2) - back.topLeftCorner<3, 3>() * Eigen::Vector3d(0, 0, 2);
+  Eigen::Matrix4d back =
+      Eigen::Matrix4d::Identity();  // now -> captured: turned back, about (0, 0, 2)
+  back.topLeftCorner<3, 3>() =
+      Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  back.topRightCorner<3, 1>() =
+      Eigen::Vector3d(0, 0, 2) - back.topLeftCorner<3, 3>() * Eigen::Vector3d(0, 0, 2);
   plain.object_to_capture = spread.object_to_capture = {Eigen::Matrix4d::Identity(), back};
   splat_render({ball}, side, plain, &im[0], nullptr);
   splat_render({ball}, side, spread, &im[1], nullptr);
   const auto [bw0, bh0] = extent(im[0], u, v);
   const auto [bw1, bh1] = extent(im[1], u, v);
-  std::printf("[ figures  ] the same turned 90 degrees about x: %d x %d px, with the depth error %d x %d\n", bw0, bh0,
-              bw1, bh1);
+  std::printf(
+      "[ figures  ] the same turned 90 degrees about x: %d x %d px, with the depth error %d x %d\n",
+      bw0, bh0, bw1, bh1);
   // (The centre row is half a pixel off the splat's centre, where a taller ellipse is a
   // little wider: at most a pixel.)
   EXPECT_LE(bw1, bw0 + 1) << "its capture ray is vertical now";
@@ -438,12 +487,16 @@ TEST(Splat, RealDepthErrorRaisesAHeldBackViewAndLeavesTheOwnViewAsItWas) {
     splat_render(samples, cam, spread, &img[1], nullptr);
     std::vector<uint8_t> both(truth.depth.size());
     for (size_t i = 0; i < both.size(); ++i) {
-      both[i] = truth.depth[i] > 0 && img[0].rgba[4 * i + 3] > 0.5f && img[1].rgba[4 * i + 3] > 0.5f;
+      both[i] =
+          truth.depth[i] > 0 && img[0].rgba[4 * i + 3] > 0.5f && img[1].rgba[4 * i + 3] > 0.5f;
     }
     for (int k = 0; k < 2; ++k) db[view][k] = psnr(to_rgb8(img[k]), truth.rgb, both);
   }
-  std::printf("[ figures  ] MSR from cam0's samples: cam1 %.3f dB, with 1 %% depth error %.3f dB; cam0 itself "
-              "%.3f / %.3f dB\n", db[0][0], db[0][1], db[1][0], db[1][1]);
+  std::printf(
+      "[ figures  ] MSR from cam0's samples: cam1 %.3f dB, with 1 %% depth error %.3f dB; cam0 "
+      "itself "
+      "%.3f / %.3f dB\n",
+      db[0][0], db[0][1], db[1][0], db[1][1]);
   // +0.33 dB when the visible surface was a splat's 1-sigma core (30.979 -> 31.306 dB);
   // from 2 sigma (surface_radius) cam1 without the depth error rose to 31.116 dB and the
   // depth error still adds +0.21 (31.327 dB).
@@ -486,9 +539,11 @@ TEST(Splat, PngPartialAlphaPixelsKeepTheInputsBrightness) {
     ++n[band];
   }
   for (int b = 0; b < 5; ++b) err[b] = n[b] ? err[b] / n[b] : 0;
-  std::printf("[ figures  ] MSR cam0 from its own samples, PNG: mean brightness error by alpha band (levels): "
-              "<0.25 %+.1f (%d px), <0.5 %+.1f (%d), <0.75 %+.1f (%d), <1 %+.1f (%d), 1 %+.1f (%d)\n",
-              err[0], n[0], err[1], n[1], err[2], n[2], err[3], n[3], err[4], n[4]);
+  std::printf(
+      "[ figures  ] MSR cam0 from its own samples, PNG: mean brightness error by alpha band "
+      "(levels): "
+      "<0.25 %+.1f (%d px), <0.5 %+.1f (%d), <0.75 %+.1f (%d), <1 %+.1f (%d), 1 %+.1f (%d)\n",
+      err[0], n[0], err[1], n[1], err[2], n[2], err[3], n[3], err[4], n[4]);
   ASSERT_GT(n[4], cam0.width * cam0.height / 2);
   for (int b = 0; b < 4; ++b) {
     ASSERT_GT(n[b], 100) << "band " << b << ": too few pixels to measure";
@@ -499,7 +554,8 @@ TEST(Splat, PngPartialAlphaPixelsKeepTheInputsBrightness) {
 // Frame 0's time slice of a synthetic store.
 void frame0_samples(const test::SynthStore& synth, std::vector<SliceSample>* samples) {
   std::unique_ptr<Store> store;
-  ASSERT_TRUE(Store::open(Env::posix(), synth.store, OpenMode::kReadOnly, 64 << 20, &store).is_ok());
+  ASSERT_TRUE(
+      Store::open(Env::posix(), synth.store, OpenMode::kReadOnly, 64 << 20, &store).is_ok());
   ASSERT_TRUE(read_slice(*store, Hyperslice::time_range(0, 0, 25), 0, samples, nullptr).is_ok());
 }
 
@@ -510,7 +566,8 @@ TEST(Splat, ColourPowerChangesColourButNotCoverageOrDepth) {
   std::vector<SliceSample> samples;
   ASSERT_NO_FATAL_FAILURE(frame0_samples(synth, &samples));
   SplatOptions plain;  // view-weighted, as render.splat renders a capture
-  for (const CaptureCamera& cc : synth.capture.cameras) plain.camera_centres.push_back(cc.camera.centre());
+  for (const CaptureCamera& cc : synth.capture.cameras)
+    plain.camera_centres.push_back(cc.camera.centre());
   plain.colour_power = 1.0;
   const Camera& cam = synth.capture.cameras[1].camera;
   Image a;
@@ -523,7 +580,8 @@ TEST(Splat, ColourPowerChangesColourButNotCoverageOrDepth) {
     splat_render(samples, cam, sharp, &b, nullptr);
     size_t colour_differs = 0;
     for (size_t i = 0; i < a.z.size(); ++i) {
-      ASSERT_EQ(a.rgba[4 * i + 3], b.rgba[4 * i + 3]) << "alpha at pixel " << i << ", colour_power " << power;
+      ASSERT_EQ(a.rgba[4 * i + 3], b.rgba[4 * i + 3])
+          << "alpha at pixel " << i << ", colour_power " << power;
       for (int k = 0; k < 3; ++k) colour_differs += a.rgba[4 * i + k] != b.rgba[4 * i + k];
     }
     EXPECT_EQ(a.z, b.z) << "colour_power " << power;
@@ -544,8 +602,10 @@ TEST(Splat, AReusedScratchRendersTheSameFrames) {
     for (const std::vector<SliceSample>* samples : {&all, &half}) {
       Image fresh, reused;
       splat_render(*samples, synth.capture.cameras[cam].camera, SplatOptions{}, &fresh, nullptr);
-      splat_render(*samples, synth.capture.cameras[cam].camera, SplatOptions{}, &reused, nullptr, &scratch);
-      EXPECT_EQ(fresh.rgba, reused.rgba) << "camera " << cam << ", " << samples->size() << " samples";
+      splat_render(*samples, synth.capture.cameras[cam].camera, SplatOptions{}, &reused, nullptr,
+                   &scratch);
+      EXPECT_EQ(fresh.rgba, reused.rgba)
+          << "camera " << cam << ", " << samples->size() << " samples";
       EXPECT_EQ(fresh.z, reused.z);
       EXPECT_EQ(fresh.id, reused.id);
     }
@@ -580,7 +640,8 @@ TEST(Splat, AnImageWiderThanSixteenBitsRendersItsColumnsAsANarrowOne) {
   for (bool weighted : {false, true}) {
     SplatOptions o;
     if (weighted) {
-      for (const CaptureCamera& c : synth.capture.cameras) o.camera_centres.push_back(c.camera.centre());
+      for (const CaptureCamera& c : synth.capture.cameras)
+        o.camera_centres.push_back(c.camera.centre());
     }
     Image a, b;
     splat_render(samples, narrow, o, &a, nullptr);
@@ -588,9 +649,11 @@ TEST(Splat, AnImageWiderThanSixteenBitsRendersItsColumnsAsANarrowOne) {
     size_t drawn = 0, differ = 0;
     for (int y = 0; y < narrow.height; ++y) {
       for (int x = 0; x < narrow.width; ++x) {
-        const size_t i = static_cast<size_t>(y) * narrow.width + x, j = static_cast<size_t>(y) * wide.width + x;
+        const size_t i = static_cast<size_t>(y) * narrow.width + x,
+                     j = static_cast<size_t>(y) * wide.width + x;
         drawn += a.rgba[4 * i + 3] > 0;
-        differ += std::memcmp(&a.rgba[4 * i], &b.rgba[4 * j], 4 * sizeof(float)) != 0 || a.z[i] != b.z[j] || a.id[i] != b.id[j];
+        differ += std::memcmp(&a.rgba[4 * i], &b.rgba[4 * j], 4 * sizeof(float)) != 0 ||
+                  a.z[i] != b.z[j] || a.id[i] != b.id[j];
       }
     }
     EXPECT_GT(drawn, size_t(narrow.width) * narrow.height / 2) << weighted;
@@ -601,7 +664,8 @@ TEST(Splat, AnImageWiderThanSixteenBitsRendersItsColumnsAsANarrowOne) {
 TEST(Splat, MattingFadesSilhouettesOverTheBackground) {
   // Two parallel layers: a small square in front of a large one. The front square's
   // edge samples are boundary-flagged; with matting their pixels mix both colours.
-  auto layer = [](float z, int half_steps, uint8_t grey, bool flag_edges, std::vector<SliceSample>* out) {
+  auto layer = [](float z, int half_steps, uint8_t grey, bool flag_edges,
+                  std::vector<SliceSample>* out) {
     const float step = 0.01f;
     for (int i = -half_steps; i <= half_steps; ++i) {
       for (int j = -half_steps; j <= half_steps; ++j) {
@@ -621,20 +685,25 @@ TEST(Splat, MattingFadesSilhouettesOverTheBackground) {
   std::vector<SliceSample> s;
   layer(1.0f, 20, 250, true, &s);   // 0.4 m square at 1 m
   layer(2.0f, 100, 20, false, &s);  // 2 m square at 2 m
-  Camera cam = pinhole(200, 200, 40, look_at(0, Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, -1, 0)));
+  Camera cam = pinhole(
+      200, 200, 40,
+      look_at(0, Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, -1, 0)));
   SplatOptions on, off;
   off.boundary_alpha = 1.0;
   Image a, b;
   splat_render(s, cam, on, &a, nullptr);
   splat_render(s, cam, off, &b, nullptr);
   double u, v, d;
-  ASSERT_TRUE(cam.project(Eigen::Vector3d(0.2, 0.0, 1.0), &u, &v, &d));  // the front square's right edge
+  ASSERT_TRUE(
+      cam.project(Eigen::Vector3d(0.2, 0.0, 1.0), &u, &v, &d));  // the front square's right edge
   const size_t edge = static_cast<size_t>(std::lround(v)) * 200 + std::lround(u);
   const size_t centre = 100 * 200 + 100;
   EXPECT_EQ(a.id[centre], 250u);
   EXPECT_NEAR(a.rgba[4 * centre + 3], 1.0f, 1e-3);
   const int grey_on = a.srgb8(edge, 0), grey_off = b.srgb8(edge, 0);
-  std::printf("[ figures  ] silhouette pixel grey: %d with matting, %d without (front 250, back 20)\n", grey_on, grey_off);
+  std::printf(
+      "[ figures  ] silhouette pixel grey: %d with matting, %d without (front 250, back 20)\n",
+      grey_on, grey_off);
   EXPECT_LT(grey_on, grey_off - 20) << "matting blends the edge with the background";
   EXPECT_GT(grey_on, 20 + 20);
   EXPECT_NEAR(a.rgba[4 * edge + 3], 1.0f, 1e-3) << "front over an opaque back stays opaque";
@@ -667,7 +736,9 @@ TEST(Splat, ACutoutAtACaptureCameraKeepsItsFreeSpace) {
       if (std::abs(i) > 41 || std::abs(j) > 41) s.push_back(sample(i * step, j * step, 2.0f, 0, 0));
     }
   }
-  Camera cam = pinhole(200, 200, 40, look_at(0, Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, -1, 0)));
+  Camera cam = pinhole(
+      200, 200, 40,
+      look_at(0, Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, -1, 0)));
   SplatOptions o;
   o.camera_centres = {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.3, 0, 0)};
   std::vector<SliceSample> selected;
@@ -684,8 +755,9 @@ TEST(Splat, ACutoutAtACaptureCameraKeepsItsFreeSpace) {
     return static_cast<size_t>(std::lround(v)) * 200 + std::lround(u);
   };
   const size_t centre = pixel(0, 1), overshoot = pixel(0.22, 1), wall = pixel(0.8, 2);
-  std::printf("[ figures  ] alpha at the overshoot: %.3f alone, %.3f with the free-space evidence\n",
-              alone.rgba[4 * overshoot + 3], cutout.rgba[4 * overshoot + 3]);
+  std::printf(
+      "[ figures  ] alpha at the overshoot: %.3f alone, %.3f with the free-space evidence\n",
+      alone.rgba[4 * overshoot + 3], cutout.rgba[4 * overshoot + 3]);
   EXPECT_GT(alone.rgba[4 * overshoot + 3], 0.9f) << "the selected samples alone draw the overshoot";
   EXPECT_LT(cutout.rgba[4 * overshoot + 3], 0.05f) << "camera 0 saw the wall there";
   EXPECT_NEAR(cutout.rgba[4 * centre + 3], 1.0f, 1e-3);
@@ -709,12 +781,15 @@ TEST(Splat, ACutoutAtACaptureCameraKeepsItsFreeSpace) {
 // through to the wall past the reach of their footprints' cores. From a view far from
 // this camera, where its lines of sight say nothing about that space, the footprints stay.
 TEST(Splat, ACutoutAtACaptureCameraShowsThatCamerasSelection) {
-  const Camera cam = pinhole(200, 200, 40, look_at(0, Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, -1, 0)));
+  const Camera cam = pinhole(
+      200, 200, 40,
+      look_at(0, Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, -1, 0)));
   const double f = cam.K(0, 0), c = cam.K(0, 2);
   // A sample at camera 0's pixel (u, v) and depth z, with a footprint of `px` pixels.
   auto sample = [&](double u, double v, float z, float px, uint16_t camera, uint32_t selection) {
     SliceSample s{};
-    s.position[0] = static_cast<float>((u - c) / f * z), s.position[1] = static_cast<float>((v - c) / f * z), s.position[2] = z;
+    s.position[0] = static_cast<float>((u - c) / f * z),
+    s.position[1] = static_cast<float>((v - c) / f * z), s.position[2] = z;
     s.cov[0] = s.cov[3] = static_cast<float>(std::pow(px * z / f, 2));
     s.colour[0] = s.colour[1] = s.colour[2] = selection ? 250 : 20;
     s.camera = camera;
@@ -753,11 +828,16 @@ TEST(Splat, ACutoutAtACaptureCameraShowsThatCamerasSelection) {
     return out;
   };
   const Image alone = render(cam, false), cutout = render(cam, true);
-  auto alpha = [](const Image& im, int u, int v) { return im.rgba[4 * (static_cast<size_t>(v) * 200 + u) + 3]; };
-  std::printf("[ figures  ] camera 0's view, alpha alone / as a cutout: its unselected surface under camera 1's "
-              "selection %.3f / %.3f, the wall beside the grazing edge %.3f / %.3f, the selection %.3f / %.3f\n",
-              alpha(alone, 106, 100), alpha(cutout, 106, 100), alpha(alone, 66, 100), alpha(cutout, 66, 100),
-              alpha(alone, 85, 100), alpha(cutout, 85, 100));
+  auto alpha = [](const Image& im, int u, int v) {
+    return im.rgba[4 * (static_cast<size_t>(v) * 200 + u) + 3];
+  };
+  std::printf(
+      "[ figures  ] camera 0's view, alpha alone / as a cutout: its unselected surface under "
+      "camera 1's "
+      "selection %.3f / %.3f, the wall beside the grazing edge %.3f / %.3f, the selection %.3f / "
+      "%.3f\n",
+      alpha(alone, 106, 100), alpha(cutout, 106, 100), alpha(alone, 66, 100),
+      alpha(cutout, 66, 100), alpha(alone, 85, 100), alpha(cutout, 85, 100));
   EXPECT_GT(alpha(alone, 106, 100), 0.9f) << "camera 1's selection covers it";
   EXPECT_LT(alpha(cutout, 106, 100), 0.05f) << "camera 0 saw it unselected";
   EXPECT_GT(alpha(alone, 66, 100), 0.5f) << "the outer footprints cover it";
@@ -771,7 +851,9 @@ TEST(Splat, ACutoutAtACaptureCameraShowsThatCamerasSelection) {
   // wall pixels beside the edge pass metres from the footprints there. Along the row
   // through the square's centre, every pixel left of where the edge's cores end (column
   // 68 of camera 0) that the footprints cover is drawn as they are.
-  const Camera side = pinhole(200, 200, 40, look_at(0, Eigen::Vector3d(-0.6, 0, 0), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, -1, 0)));
+  const Camera side = pinhole(
+      200, 200, 40,
+      look_at(0, Eigen::Vector3d(-0.6, 0, 0), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, -1, 0)));
   const Image side_alone = render(side, false), side_cutout = render(side, true);
   double u = 0, v = 0, d = 0;
   ASSERT_TRUE(side.project(Eigen::Vector3d((68 - c) / f, 0, 1), &u, &v, &d));
@@ -780,10 +862,14 @@ TEST(Splat, ACutoutAtACaptureCameraShowsThatCamerasSelection) {
   for (int x = 0; x < std::floor(u); ++x) {
     if (alpha(side_alone, x, sv) < 0.5f) continue;
     ++covered;
-    EXPECT_EQ(alpha(side_cutout, x, sv), alpha(side_alone, x, sv)) << "camera 0 says nothing about that space: column " << x;
+    EXPECT_EQ(alpha(side_cutout, x, sv), alpha(side_alone, x, sv))
+        << "camera 0 says nothing about that space: column " << x;
   }
-  std::printf("[ figures  ] the side view: %d pixels of the row beside the edge covered by the footprints alone, as "
-              "they are in the cutout\n", covered);
+  std::printf(
+      "[ figures  ] the side view: %d pixels of the row beside the edge covered by the footprints "
+      "alone, as "
+      "they are in the cutout\n",
+      covered);
   EXPECT_GE(covered, 3);
 }
 
@@ -803,7 +889,9 @@ TEST(Splat, SamplesAtTheCameraPlaneFarOffScreenAreCulled) {
       s.push_back(a);
     }
   }
-  const Camera cam = pinhole(200, 200, 40, look_at(0, Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, -1, 0)));
+  const Camera cam = pinhole(
+      200, 200, 40,
+      look_at(0, Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, -1, 0)));
   std::vector<SliceSample> with = s;
   for (float x : {-100.0f, 100.0f}) {
     for (float y : {-100.0f, 0.0f, 100.0f}) {

@@ -12,8 +12,9 @@ namespace hv {
 namespace {
 
 bool same(const BlockRef& a, const BlockRef& b) {
-  return a.key == b.key && a.segment == b.segment && a.offset == b.offset && a.size == b.size && a.count == b.count &&
-         std::memcmp(&a.bounds, &b.bounds, sizeof a.bounds) == 0 && a.selection_bits == b.selection_bits;
+  return a.key == b.key && a.segment == b.segment && a.offset == b.offset && a.size == b.size &&
+         a.count == b.count && std::memcmp(&a.bounds, &b.bounds, sizeof a.bounds) == 0 &&
+         a.selection_bits == b.selection_bits;
 }
 
 // Every field comes back exactly, whatever its value: keys far apart and negative,
@@ -30,9 +31,11 @@ TEST(BlockList, EveryReferenceComesBackExactly) {
       b.offset = i % 1000 == 0 ? 16 : offset;
       offset = b.offset + b.size;
       b.count = static_cast<uint32_t>(rng());
-      b.key = TileKey{static_cast<int32_t>(rng()), -static_cast<int32_t>(i % 9), static_cast<int32_t>(i % 3), INT32_MIN + static_cast<int32_t>(i)};
+      b.key = TileKey{static_cast<int32_t>(rng()), -static_cast<int32_t>(i % 9),
+                      static_cast<int32_t>(i % 3), INT32_MIN + static_cast<int32_t>(i)};
       for (int k = 0; k < 4; ++k) {
-        b.bounds.lo[k] = static_cast<float>(std::ldexp(static_cast<double>(rng() % 100000) - 50000, -10));
+        b.bounds.lo[k] =
+            static_cast<float>(std::ldexp(static_cast<double>(rng() % 100000) - 50000, -10));
         b.bounds.hi[k] = b.bounds.lo[k] + 0.5f;
       }
       b.selection_bits = i % 2 ? ~uint32_t{0} : static_cast<uint32_t>(rng());
@@ -45,7 +48,9 @@ TEST(BlockList, EveryReferenceComesBackExactly) {
     ASSERT_TRUE(st.is_ok()) << n << ": " << st.to_string();
     ASSERT_EQ(out.size(), n + 1);
     for (size_t i = 0; i < n; ++i) ASSERT_TRUE(same(out[i + 1], in[i])) << i;
-    if (n == 5000) std::printf("[ figures  ] %zu references: %.1f bytes a reference packed\n", n, double(text.size()) / n);
+    if (n == 5000)
+      std::printf("[ figures  ] %zu references: %.1f bytes a reference packed\n", n,
+                  double(text.size()) / n);
   }
 }
 
@@ -54,8 +59,8 @@ TEST(BlockList, DamagedListsAreCorruption) {
   std::vector<BlockRef> in(50);
   for (size_t i = 0; i < in.size(); ++i) in[i].offset = 100 * i;
   const std::string good = pack_block_list(in);
-  std::vector<std::string> bad = {"", "A", "!!!!", good.substr(0, good.size() - 4), good + "AAAA",
-                                  "AAAAAAAAAAAA"};
+  std::vector<std::string> bad = {
+      "", "A", "!!!!", good.substr(0, good.size() - 4), good + "AAAA", "AAAAAAAAAAAA"};
   for (size_t i = 0; i < good.size(); i += 7) {  // one character changed
     std::string t = good;
     t[i] = t[i] == 'A' ? 'B' : 'A';

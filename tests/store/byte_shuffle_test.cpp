@@ -28,9 +28,11 @@ void check(size_t count, std::mt19937* rng) {
     for (size_t b = 0; b < W; ++b) want[b * count + j] = plain[W * j + b];
   }
   shuffle<W>(plain.data(), count, got.data());
-  ASSERT_EQ(first_difference(got, want), want.size()) << "shuffle, width " << W << ", count " << count;
+  ASSERT_EQ(first_difference(got, want), want.size())
+      << "shuffle, width " << W << ", count " << count;
   unshuffle<W>(got.data(), count, back.data());
-  ASSERT_EQ(first_difference(back, plain), plain.size()) << "unshuffle, width " << W << ", count " << count;
+  ASSERT_EQ(first_difference(back, plain), plain.size())
+      << "unshuffle, width " << W << ", count " << count;
 }
 
 TEST(ByteShuffle, EveryWidthAndCountGivesTheFormatsBytes) {

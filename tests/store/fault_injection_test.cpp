@@ -1,10 +1,9 @@
 // Crash consistency: power cuts (dropping unsynced data) and failing disks at every
 // point of a transaction leave a store that opens as the last committed version.
 // After LevelDB's db/fault_injection_test.cc.
-#include "store/fault_injection_env.h"
-
 #include <gtest/gtest.h>
 
+#include "store/fault_injection_env.h"
 #include "tests/support/store_builder.h"
 #include "tests/support/test_support.h"
 
@@ -43,7 +42,8 @@ TEST_F(FaultInjectionTest, PowerCutBeforeCheckpointLosesOnlyTheUnsyncedTransacti
     const Grid& g = s->options().grid;
     auto surfels = test::random_surfels(g, TileKey{0, 0, 0, 0}, 100, 9);
     ASSERT_TRUE(s->append_block(encode_tile_block(g, TileCodec::kZstd, 3, TileKey{0, 0, 0, 0},
-                                                  surfels.data(), surfels.size())).is_ok());
+                                                  surfels.data(), surfels.size()))
+                    .is_ok());
     ASSERT_TRUE(env_.drop_unsynced_data().is_ok());  // the machine dies here
   }
   EXPECT_EQ(digest(&env_, path_), committed_);

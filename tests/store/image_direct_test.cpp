@@ -18,7 +18,11 @@ namespace hv {
 namespace {
 
 size_t type_size(PixelType t) {
-  return t == PixelType::kUInt8 ? 1 : t == PixelType::kUInt16 ? 2 : t == PixelType::kHalf ? 2 : t == PixelType::kDouble ? 8 : 4;
+  return t == PixelType::kUInt8    ? 1
+         : t == PixelType::kUInt16 ? 2
+         : t == PixelType::kHalf   ? 2
+         : t == PixelType::kDouble ? 8
+                                   : 4;
 }
 
 ImageWriteSpec spec_of(int w, int h, int ch, PixelType type) {
@@ -42,7 +46,8 @@ void write(const std::string& path, int w, int h, int ch, PixelType type, const 
 
 // hv's own writer (write_image_file, which takes these formats without the plugin): OIIO
 // reads back exactly the values written.
-void expect_round_trip(const std::string& path, int w, int h, int ch, PixelType type, const void* values) {
+void expect_round_trip(const std::string& path, int w, int h, int ch, PixelType type,
+                       const void* values) {
   const ImageWriteSpec spec = spec_of(w, h, ch, type);
   bool handled = false;
   std::string err;
@@ -78,17 +83,21 @@ void expect_same(const std::string& path, int* compared) {
   ASSERT_EQ(a.channels, b.channels) << path;
   ASSERT_EQ(a.type, b.type) << path;
   EXPECT_EQ(a.type_name, b.type_name) << path;
-  for (PixelType as : {PixelType::kUInt8, PixelType::kUInt16, PixelType::kUInt32, PixelType::kFloat}) {
-    if (as == PixelType::kUInt32 && is_float_type(a.type)) continue;  // left to the plugin (no caller asks)
+  for (PixelType as :
+       {PixelType::kUInt8, PixelType::kUInt16, PixelType::kUInt32, PixelType::kFloat}) {
+    if (as == PixelType::kUInt32 && is_float_type(a.type))
+      continue;  // left to the plugin (no caller asks)
     for (int ch = 1; ch <= a.channels; ++ch) {
       const size_t bytes = static_cast<size_t>(a.width) * a.height * ch * type_size(as);
       std::vector<uint8_t> x(bytes), y(bytes);
       // A PNG or JPEG stream reads once: a fresh reader for each read.
-      std::unique_ptr<ImageReader> d = open_direct_image(path, &handled, &err), o = plugin->open(path, &err);
+      std::unique_ptr<ImageReader> d = open_direct_image(path, &handled, &err),
+                                   o = plugin->open(path, &err);
       ASSERT_TRUE(d && o);
       ASSERT_TRUE(d->read(ch, as, x.data(), &err)) << path << ": " << err;
       ASSERT_TRUE(o->read(ch, as, y.data(), &err)) << path << ": " << err;
-      ASSERT_EQ(0, std::memcmp(x.data(), y.data(), bytes)) << path << " read as type " << int(as) << ", " << ch << " channels";
+      ASSERT_EQ(0, std::memcmp(x.data(), y.data(), bytes))
+          << path << " read as type " << int(as) << ", " << ch << " channels";
       ++*compared;
     }
   }
@@ -102,11 +111,14 @@ TEST(ImageDirect, PngJpegAndExrDecodeAsOpenImageIoDoes) {
   for (auto& v : rgb8) v = static_cast<uint8_t>(rng());
   for (size_t i = 0; i < grey8.size(); ++i) grey8[i] = static_cast<uint8_t>(i);
   std::vector<uint16_t> grey16(w * h), rgb16(w * h * 3);
-  for (size_t i = 0; i < grey16.size(); ++i) grey16[i] = static_cast<uint16_t>(i);  // every 16-bit level once
+  for (size_t i = 0; i < grey16.size(); ++i)
+    grey16[i] = static_cast<uint16_t>(i);  // every 16-bit level once
   for (auto& v : rgb16) v = static_cast<uint16_t>(rng());
   std::vector<float> depth(w * h), rgbf(w * h * 3), rgbaf(w * h * 4);
-  for (size_t i = 0; i < depth.size(); ++i) depth[i] = i % 7 == 0 ? 0.0f : 0.5f + 1e-4f * static_cast<float>(i);
-  for (size_t i = 0; i < rgbf.size(); ++i) rgbf[i] = -0.1f + 1.3f * static_cast<float>(rng() % 100000) / 1e5f;
+  for (size_t i = 0; i < depth.size(); ++i)
+    depth[i] = i % 7 == 0 ? 0.0f : 0.5f + 1e-4f * static_cast<float>(i);
+  for (size_t i = 0; i < rgbf.size(); ++i)
+    rgbf[i] = -0.1f + 1.3f * static_cast<float>(rng() % 100000) / 1e5f;
   for (size_t i = 0; i < rgbaf.size(); ++i) rgbaf[i] = static_cast<float>(rng() % 1000) / 999.0f;
   write(d / "rgb8.png", w, h, 3, PixelType::kUInt8, rgb8.data());
   write(d / "grey8.png", w, h, 1, PixelType::kUInt8, grey8.data());
@@ -116,10 +128,11 @@ TEST(ImageDirect, PngJpegAndExrDecodeAsOpenImageIoDoes) {
   write(d / "grey.jpg", w, h, 1, PixelType::kUInt8, grey8.data());
   write(d / "depth.exr", w, h, 1, PixelType::kFloat, depth.data());
   write(d / "rgb.exr", w, h, 3, PixelType::kFloat, rgbf.data());
-  write(d / "rgba-half.exr", w, h, 4, PixelType::kHalf, std::vector<uint16_t>(w * h * 4, 0x3800).data());  // 0.5
+  write(d / "rgba-half.exr", w, h, 4, PixelType::kHalf,
+        std::vector<uint16_t>(w * h * 4, 0x3800).data());  // 0.5
   int compared = 0;
-  for (const char* f : {"rgb8.png", "grey8.png", "grey16.png", "rgb16.png", "rgb.jpg", "grey.jpg", "depth.exr", "rgb.exr",
-                        "rgba-half.exr"}) {
+  for (const char* f : {"rgb8.png", "grey8.png", "grey16.png", "rgb16.png", "rgb.jpg", "grey.jpg",
+                        "depth.exr", "rgb.exr", "rgba-half.exr"}) {
     ASSERT_NO_FATAL_FAILURE(expect_same(d / f, &compared));
   }
   // The real footage's files: MSR's JPEG colour and 8-bit PNG depth.
@@ -129,12 +142,17 @@ TEST(ImageDirect, PngJpegAndExrDecodeAsOpenImageIoDoes) {
     ASSERT_NO_FATAL_FAILURE(expect_same(msr + "/depth-cam0-f000.png", &compared));
   }
   std::printf("[ figures  ] %d reads compared with OpenImageIO's: all bit-identical\n", compared);
-  ASSERT_NO_FATAL_FAILURE(expect_round_trip(d / "w-rgb8.png", w, h, 3, PixelType::kUInt8, rgb8.data()));
-  ASSERT_NO_FATAL_FAILURE(expect_round_trip(d / "w-grey16.png", w, h, 1, PixelType::kUInt16, grey16.data()));
-  ASSERT_NO_FATAL_FAILURE(expect_round_trip(d / "w-depth.exr", w, h, 1, PixelType::kFloat, depth.data()));
-  ASSERT_NO_FATAL_FAILURE(expect_round_trip(d / "w-rgb.exr", w, h, 3, PixelType::kFloat, rgbf.data()));
+  ASSERT_NO_FATAL_FAILURE(
+      expect_round_trip(d / "w-rgb8.png", w, h, 3, PixelType::kUInt8, rgb8.data()));
+  ASSERT_NO_FATAL_FAILURE(
+      expect_round_trip(d / "w-grey16.png", w, h, 1, PixelType::kUInt16, grey16.data()));
+  ASSERT_NO_FATAL_FAILURE(
+      expect_round_trip(d / "w-depth.exr", w, h, 1, PixelType::kFloat, depth.data()));
+  ASSERT_NO_FATAL_FAILURE(
+      expect_round_trip(d / "w-rgb.exr", w, h, 3, PixelType::kFloat, rgbf.data()));
   const std::vector<uint16_t> half(w * h * 4, 0x3c00);  // 1.0
-  ASSERT_NO_FATAL_FAILURE(expect_round_trip(d / "w-rgba-half.exr", w, h, 4, PixelType::kHalf, half.data()));
+  ASSERT_NO_FATAL_FAILURE(
+      expect_round_trip(d / "w-rgba-half.exr", w, h, 4, PixelType::kHalf, half.data()));
   EXPECT_GE(compared, 30);
 
   // An RGBA PNG (OIIO associates its alpha) is the plugin's; open_image_reader still opens it.
@@ -152,7 +170,8 @@ TEST(ImageDirect, PngJpegAndExrDecodeAsOpenImageIoDoes) {
   const size_t window = exr.find("dataWindow");
   ASSERT_NE(window, std::string::npos);
   const int32_t huge = (1 << 30) - 1;
-  std::memcpy(&exr[window + std::strlen("dataWindow") + 1 + std::strlen("box2i") + 1 + 4 + 12], &huge, 4);  // ymax
+  std::memcpy(&exr[window + std::strlen("dataWindow") + 1 + std::strlen("box2i") + 1 + 4 + 12],
+              &huge, 4);  // ymax
   test::write_text(d / "vast.exr", exr);
   EXPECT_FALSE(open_direct_image(d / "vast.exr", &handled, &err));
   EXPECT_TRUE(handled);

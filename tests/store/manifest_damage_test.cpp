@@ -39,7 +39,8 @@ std::string state_of(const Store& s) {
   o << std::hex << h << std::dec << " n=" << all.size() << " frames=";
   for (int32_t f : sum.frames) o << f << ",";
   o << " sel=";
-  for (const auto& [name, info] : sum.selections) o << name << ":" << info.bit << ":" << info.count << ",";
+  for (const auto& [name, info] : sum.selections)
+    o << name << ":" << info.bit << ":" << info.count << ",";
   if (sum.has_pending) {
     o << " pending=" << sum.pending.kind << ":" << sum.pending.blocks << ":";
     for (int32_t f : sum.pending.frames_done) o << f << ",";
@@ -72,7 +73,9 @@ class ManifestDamageTest : public ::testing::Test {
       auto surfels = test::random_surfels(g, key, 150, 77);
       for (Hypersurfel& h : surfels) h.t = 0;
       ASSERT_TRUE(s->replace_tile(key).is_ok());
-      ASSERT_TRUE(s->append_block(encode_tile_block(g, s->options().codec, 3, key, surfels.data(), surfels.size())).is_ok());
+      ASSERT_TRUE(s->append_block(encode_tile_block(g, s->options().codec, 3, key, surfels.data(),
+                                                    surfels.size()))
+                      .is_ok());
       ASSERT_TRUE(s->set_selections({{"figure", SelectionInfo{0, 150}}}).is_ok());
       step(s->checkpoint({}, "{}"));
     }
@@ -84,8 +87,10 @@ class ManifestDamageTest : public ::testing::Test {
     s.reset();
     ASSERT_TRUE(env_->read_file(manifest_, &good_).is_ok());
     ASSERT_TRUE(scan_manifest(manifest_, good_, &scan_).is_ok());
-    ASSERT_EQ(scan_.records.size() + 1, boundaries_.size()) << "each step above appends exactly one record";
-    for (size_t i = 0; i < scan_.records.size(); ++i) ASSERT_EQ(scan_.records[i].offset, boundaries_[i]);
+    ASSERT_EQ(scan_.records.size() + 1, boundaries_.size())
+        << "each step above appends exactly one record";
+    for (size_t i = 0; i < scan_.records.size(); ++i)
+      ASSERT_EQ(scan_.records[i].offset, boundaries_[i]);
     files_ = snapshot();
   }
 
@@ -148,7 +153,8 @@ class ManifestDamageTest : public ::testing::Test {
     for (OpenMode mode : {OpenMode::kReadOnly, OpenMode::kWriter}) {
       std::unique_ptr<Store> s;
       Status st = Store::open(env_.get(), path_, mode, 8 << 20, &s);
-      ASSERT_TRUE(st.is_corruption()) << what << ": " << (st.is_ok() ? "opened as " + state_of(*s) : st.to_string());
+      ASSERT_TRUE(st.is_corruption())
+          << what << ": " << (st.is_ok() ? "opened as " + state_of(*s) : st.to_string());
       EXPECT_NE(st.message().find(file), std::string::npos) << what << ": " << st.message();
       if (offset) {
         EXPECT_NE(st.message().find("offset"), std::string::npos) << what << ": " << st.message();
@@ -174,9 +180,11 @@ TEST_F(ManifestDamageTest, EveryFlippedBitOfEveryRecordIsReportedAsDamage) {
     const size_t at = scan_.records[r].offset;
     const size_t len = scan_.records[r].payload.size();
     std::vector<std::pair<size_t, int>> flips = {
-        {at + 0, 0}, {at + 0, 3}, {at + 1, 7}, {at + 2, 1}, {at + 3, 6}, {at + 3, 0},  // length
-        {at + 4, 0}, {at + 5, 4}, {at + 7, 7},                                          // CRC
-        {at + 8, 0}, {at + 8 + len / 2, 2}, {at + 8 + len - 1, 0}, {at + 8 + len - 1, 6}};  // payload
+        {at + 0, 0},          {at + 0, 3},           {at + 1, 7},
+        {at + 2, 1},          {at + 3, 6},           {at + 3, 0},  // length
+        {at + 4, 0},          {at + 5, 4},           {at + 7, 7},  // CRC
+        {at + 8, 0},          {at + 8 + len / 2, 2}, {at + 8 + len - 1, 0},
+        {at + 8 + len - 1, 6}};  // payload
     const size_t type = good_.find("\"type\":\"", at + 8);
     ASSERT_LT(type, at + 8 + len);
     flips.push_back({type + 8, 0});  // the type's first letter
@@ -186,8 +194,9 @@ TEST_F(ManifestDamageTest, EveryFlippedBitOfEveryRecordIsReportedAsDamage) {
       bad[byte] = static_cast<char>(bad[byte] ^ (1 << bit));
       restore(files_);
       put(manifest_, bad);
-      expect_damaged(mname, true, "record " + std::to_string(r) + ", byte " + std::to_string(byte) + " bit " +
-                                      std::to_string(bit));
+      expect_damaged(mname, true,
+                     "record " + std::to_string(r) + ", byte " + std::to_string(byte) + " bit " +
+                         std::to_string(bit));
     }
   }
   EXPECT_EQ(damaged_, static_cast<int>(scan_.records.size()) * 15);
@@ -207,10 +216,12 @@ size_t first_boundary_keeping_every_begin(const Files& files, const ManifestScan
   }
   size_t need = 0;
   for (const auto& [name, data] : files) {
-    if (name.size() < 6 || name.compare(name.size() - 6, 6, ".hvseg") != 0 || data.size() < 32) continue;
+    if (name.size() < 6 || name.compare(name.size() - 6, 6, ".hvseg") != 0 || data.size() < 32)
+      continue;
     EXPECT_EQ(data.substr(0, 8), "HVSEG003") << name;
     uint64_t txn = 0;
-    for (int i = 0; i < 8; ++i) txn |= uint64_t{static_cast<unsigned char>(data[24 + i])} << (8 * i);
+    for (int i = 0; i < 8; ++i)
+      txn |= uint64_t{static_cast<unsigned char>(data[24 + i])} << (8 * i);
     EXPECT_TRUE(begin_at.count(txn)) << name << " of transaction " << txn;
     need = std::max(need, begin_at[txn] + 1);
   }
@@ -221,20 +232,23 @@ TEST_F(ManifestDamageTest, TruncationIsATornTailThatReadsAsTheStateBeforeIt) {
   const std::string mname = manifest_.substr(manifest_.find_last_of('/') + 1);
   // Before `keep_all`, a cut loses a transaction whose segment is there: damage.
   const size_t keep_all = first_boundary_keeping_every_begin(files_, scan_);
-  ASSERT_EQ(keep_all, scan_.records.size() - 1) << "the pending ingest's begin is the last segment writer's";
+  ASSERT_EQ(keep_all, scan_.records.size() - 1)
+      << "the pending ingest's begin is the last segment writer's";
   int lost = 0;
   for (size_t r = 0; r < scan_.records.size(); ++r) {
     const size_t at = boundaries_[r], end = boundaries_[r + 1];
     const size_t len = end - at - 8;
     // At the record's end, and inside it: in the header, at the payload's start, middle, end.
     std::vector<std::pair<size_t, size_t>> cuts = {{end, r + 1}};  // {size, boundary it reads as}
-    for (size_t in : {size_t{1}, size_t{4}, size_t{7}, size_t{8}, size_t{9}, 8 + len / 2, 8 + len - 1}) {
+    for (size_t in :
+         {size_t{1}, size_t{4}, size_t{7}, size_t{8}, size_t{9}, 8 + len / 2, 8 + len - 1}) {
       cuts.push_back({at + in, r});
     }
     for (const auto& [size, boundary] : cuts) {
       restore(files_);
       put(manifest_, good_.substr(0, size));
-      const std::string what = "cut at " + std::to_string(size) + " (record " + std::to_string(r) + ")";
+      const std::string what =
+          "cut at " + std::to_string(size) + " (record " + std::to_string(r) + ")";
       if (boundary == 0) {
         expect_damaged(mname, false, what);  // not even the header survived
       } else if (boundary < keep_all) {
@@ -255,7 +269,8 @@ TEST_F(ManifestDamageTest, TruncationIsATornTailThatReadsAsTheStateBeforeIt) {
   std::fill(zeroed.end() - 10, zeroed.end(), '\0');
   put(manifest_, zeroed);
   expect_reads_as(states_[states_.size() - 2], "zeros over the last record's end");
-  EXPECT_GE(torn_, 1 + 8 + 2) << "the cut after the last begin, those in the last record, and the zeros";
+  EXPECT_GE(torn_, 1 + 8 + 2)
+      << "the cut after the last begin, those in the last record, and the zeros";
 }
 
 TEST_F(ManifestDamageTest, ATruncatedManifestLosesNoSegmentEvenAfterTheWriterMovesOn) {
@@ -274,7 +289,8 @@ TEST_F(ManifestDamageTest, ATruncatedManifestLosesNoSegmentEvenAfterTheWriterMov
   EXPECT_FALSE(rep.ok());
   RepairReport repair;
   ASSERT_TRUE(Store::repair(env_.get(), path_, &repair).is_ok());
-  EXPECT_EQ(repair.dropped.size(), 2u) << "the select's and the pending ingest's segments (txns 2 and 4)";
+  EXPECT_EQ(repair.dropped.size(), 2u)
+      << "the select's and the pending ingest's segments (txns 2 and 4)";
   for (int i = 0; i < 2; ++i) {
     std::unique_ptr<Store> w;
     ASSERT_TRUE(Store::open(env_.get(), path_, OpenMode::kWriter, 8 << 20, &w).is_ok());
@@ -310,7 +326,8 @@ TEST_F(ManifestDamageTest, EveryFlipAndCutOfCurrentIsDamageOrTheSameStore) {
       try_current(bad, "CURRENT byte " + std::to_string(i) + " bit " + std::to_string(bit));
     }
   }
-  for (size_t n = 0; n < current.size(); ++n) try_current(current.substr(0, n), "CURRENT cut at " + std::to_string(n));
+  for (size_t n = 0; n < current.size(); ++n)
+    try_current(current.substr(0, n), "CURRENT cut at " + std::to_string(n));
   EXPECT_GT(damaged, 8 * static_cast<int>(current.size()));
   EXPECT_GE(same, 1) << "the line without its checksum (an older store's CURRENT) still reads";
 
@@ -426,7 +443,8 @@ TEST_F(ManifestDamageTest, RepairKeepsEveryIntactTransactionAndRemovesNothing) {
   ASSERT_EQ(rep.dropped.size(), 3u);
   EXPECT_NE(rep.dropped[0].find("transaction 1 ('ingest'"), std::string::npos) << rep.dropped[0];
   EXPECT_NE(rep.dropped[1].find("transaction 2 ('select'"), std::string::npos) << rep.dropped[1];
-  EXPECT_NE(rep.dropped[1].find("committed after transaction 1, which was dropped"), std::string::npos)
+  EXPECT_NE(rep.dropped[1].find("committed after transaction 1, which was dropped"),
+            std::string::npos)
       << rep.dropped[1];
   EXPECT_NE(rep.dropped[2].find("transaction 4 ('ingest'"), std::string::npos) << rep.dropped[2];
   std::unique_ptr<Store> s;
@@ -478,11 +496,14 @@ namespace {
 // a writer that then began a transaction and sealed its first segment).
 class StaleOnceEnv : public Env {
  public:
-  StaleOnceEnv(Env* base, std::string file, std::string stale) : base_(base), file_(std::move(file)), stale_(std::move(stale)) {}
-  Status new_writable_file(const std::string& p, bool a, std::unique_ptr<WritableFile>* o) override {
+  StaleOnceEnv(Env* base, std::string file, std::string stale)
+      : base_(base), file_(std::move(file)), stale_(std::move(stale)) {}
+  Status new_writable_file(const std::string& p, bool a,
+                           std::unique_ptr<WritableFile>* o) override {
     return base_->new_writable_file(p, a, o);
   }
-  Status new_random_access_file(const std::string& p, std::unique_ptr<RandomAccessFile>* o) override {
+  Status new_random_access_file(const std::string& p,
+                                std::unique_ptr<RandomAccessFile>* o) override {
     return base_->new_random_access_file(p, o);
   }
   Status read_file(const std::string& p, std::string* out) override {
@@ -495,13 +516,19 @@ class StaleOnceEnv : public Env {
   }
   bool file_exists(const std::string& p) override { return base_->file_exists(p); }
   Status file_size(const std::string& p, uint64_t* s) override { return base_->file_size(p, s); }
-  Status list_dir(const std::string& p, std::vector<std::string>* n) override { return base_->list_dir(p, n); }
+  Status list_dir(const std::string& p, std::vector<std::string>* n) override {
+    return base_->list_dir(p, n);
+  }
   Status create_dirs(const std::string& p) override { return base_->create_dirs(p); }
   Status remove_file(const std::string& p) override { return base_->remove_file(p); }
-  Status rename_file(const std::string& a, const std::string& b) override { return base_->rename_file(a, b); }
+  Status rename_file(const std::string& a, const std::string& b) override {
+    return base_->rename_file(a, b);
+  }
   Status sync_file(const std::string& p) override { return base_->sync_file(p); }
   Status sync_dir(const std::string& p) override { return base_->sync_dir(p); }
-  Status lock_file(const std::string& p, std::unique_ptr<FileLock>* l) override { return base_->lock_file(p, l); }
+  Status lock_file(const std::string& p, std::unique_ptr<FileLock>* l) override {
+    return base_->lock_file(p, l);
+  }
 
  private:
   Env* base_;

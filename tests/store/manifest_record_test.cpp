@@ -45,7 +45,8 @@ CheckpointRecord full_checkpoint() {
   for (int i = 0; i < 7; ++i) e.blocks.push_back(block(i));
   e.replaced = {TileKey{0, 0, 0, 0}, TileKey{-3, 2, 1, 9}};
   e.frames = {0, 1, 2, 1001};
-  e.selections = std::map<std::string, SelectionInfo>{{"figure", {0, 1234}}, {"ball \"b\" \\ é", {5, 7}}};
+  e.selections =
+      std::map<std::string, SelectionInfo>{{"figure", {0, 1234}}, {"ball \"b\" \\ é", {5, 7}}};
   Camera cam;
   cam.name = "cam0";
   cam.width = 64;
@@ -120,7 +121,8 @@ TEST(ManifestRecord, HeaderBeginCommitAndAbortRoundTrip) {
 
   const BeginRecord b{12, "edit", R"({"what":"delete \"ball\""})"};
   EXPECT_EQ(std::get<BeginRecord>(round_trip(b)), b);
-  for (const CommitRecord& c : {CommitRecord{12, ""}, CommitRecord{12, R"({"op":"revert","to":2})"}}) {
+  for (const CommitRecord& c :
+       {CommitRecord{12, ""}, CommitRecord{12, R"({"op":"revert","to":2})"}}) {
     EXPECT_EQ(std::get<CommitRecord>(round_trip(c)), c);
   }
   EXPECT_EQ(std::get<AbortRecord>(round_trip(AbortRecord{77})), AbortRecord{77});
@@ -175,10 +177,12 @@ TEST(ManifestRecord, AShortRevertIsItsVersionNumberAlone) {
 // Stores of formats 1 to 5 wrote blocks as arrays of numbers and no next_txn: they decode.
 TEST(ManifestRecord, OlderLayoutsDecode) {
   ManifestRecordValue v;
-  ASSERT_TRUE(decode_record(R"({"type":"header","format":1,"grid":{"cell_size":0.5,"cell_frames":8,"fps":25},)"
-                            R"("units_per_metre":1,"codec":"zstd","zstd_level":1})",
-                            "M", &v)
-                  .is_ok());
+  ASSERT_TRUE(
+      decode_record(
+          R"({"type":"header","format":1,"grid":{"cell_size":0.5,"cell_frames":8,"fps":25},)"
+          R"("units_per_metre":1,"codec":"zstd","zstd_level":1})",
+          "M", &v)
+          .is_ok());
   const auto& h = std::get<HeaderRecord>(v);
   EXPECT_EQ(h.format, 1);
   EXPECT_EQ(h.store_id, "");
@@ -206,7 +210,8 @@ TEST(ManifestRecord, TextThatIsNotARecordIsCorruptionSayingWhy) {
       {R"({"type": "txn_merge", "txn": 1})", "unknown record type 'txn_merge'"},
       {R"({"type": "txn_begin", "txn": 1, "kind": 5, "meta": ""})", "malformed record"},
       {R"({"type": "txn_commit", "txn": "one"})", "malformed record"},
-      {R"({"type": "checkpoint", "txn": 1, "progress": "", "frames": [], "blocks": "@@@"})", "malformed record"},
+      {R"({"type": "checkpoint", "txn": 1, "progress": "", "frames": [], "blocks": "@@@"})",
+       "malformed record"},
       {R"({"type": "header", "format": 8, "grid": {"cell_size": 0.5, "cell_frames": 8, "fps": 25},)"
        R"( "units_per_metre": 1, "codec": "lz77", "zstd_level": 1})",
        "unknown codec"},

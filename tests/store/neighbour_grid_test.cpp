@@ -23,7 +23,8 @@ struct Point {
 };
 
 // The k nearest within r2 by scanning every point: (distance, index) order.
-std::vector<std::pair<float, uint32_t>> scan(const std::vector<Point>& pts, const float* q, size_t k, float r2) {
+std::vector<std::pair<float, uint32_t>> scan(const std::vector<Point>& pts, const float* q,
+                                             size_t k, float r2) {
   std::vector<std::pair<float, uint32_t>> all;
   for (size_t i = 0; i < pts.size(); ++i) {
     const float dx = q[0] - pts[i].p[0], dy = q[1] - pts[i].p[1], dz = q[2] - pts[i].p[2];
@@ -58,11 +59,13 @@ std::vector<Point> cloud(size_t n, float side) {
     pts.push_back(a);
     if (i % 13 == 0) pts.push_back(a);
   }
-  for (float far : {3e6f, -3e6f}) pts.push_back(Point{{far, 0.0f, far}, 0.0f}), pts.push_back(Point{{far, 0.01f, far}, 0.0f});
+  for (float far : {3e6f, -3e6f})
+    pts.push_back(Point{{far, 0.0f, far}, 0.0f}), pts.push_back(Point{{far, 0.01f, far}, 0.0f});
   return pts;
 }
 
-void expect_exact(const std::vector<Point>& pts, double side, int reach, float r, size_t k, const char* what) {
+void expect_exact(const std::vector<Point>& pts, double side, int reach, float r, size_t k,
+                  const char* what) {
   const NeighbourGrid grid(pts[0].p, sizeof(Point), pts.size(), side);
   ASSERT_EQ(grid.size(), pts.size());
   NeighbourGrid::Candidates cand;
@@ -85,7 +88,8 @@ void expect_exact(const std::vector<Point>& pts, double side, int reach, float r
       ++queries, found += got;
     }
   }
-  std::printf("%s: %zu queries, %zu cells, %zu found, %zu equal distances\n", what, queries, grid.cells(), found, ties);
+  std::printf("%s: %zu queries, %zu cells, %zu found, %zu equal distances\n", what, queries,
+              grid.cells(), found, ties);
   EXPECT_EQ(queries, pts.size());
   EXPECT_GT(ties, queries / 10);  // the ties were exercised
 }
@@ -104,7 +108,8 @@ TEST(NeighbourGrid, FindsWhatNanoflannFinds) {
   std::uniform_real_distribution<float> u(-0.3f, 0.3f);
   std::vector<Hypersurfel> a(20000), b(20000);
   for (auto* v : {&a, &b}) {
-    for (Hypersurfel& h : *v) h.position[0] = u(rng), h.position[1] = u(rng), h.position[2] = 0.1f * u(rng);
+    for (Hypersurfel& h : *v)
+      h.position[0] = u(rng), h.position[1] = u(rng), h.position[2] = 0.1f * u(rng);
   }
   const SurfelCloud cb{b};
   SurfelKdTree tree(3, cb, nanoflann::KDTreeSingleIndexAdaptorParams(16));

@@ -16,7 +16,8 @@
 namespace hv {
 namespace {
 
-OrderedPipeline<size_t> pipeline(int threads, std::vector<size_t>* finished, std::atomic<size_t>* made) {
+OrderedPipeline<size_t> pipeline(int threads, std::vector<size_t>* finished,
+                                 std::atomic<size_t>* made) {
   OrderedPipeline<size_t> p;
   p.tokens = 8;
   p.threads = threads;
@@ -59,7 +60,9 @@ TEST(OrderedPipeline, TheFirstErrorStopsTheSourceAndIsReturned) {
 
   finished.clear();
   p = pipeline(2, &finished, &made);
-  p.finish = [&](size_t& i) { return i == 10 ? Status::io_error("disk full") : (finished.push_back(i), Status::ok()); };
+  p.finish = [&](size_t& i) {
+    return i == 10 ? Status::io_error("disk full") : (finished.push_back(i), Status::ok());
+  };
   EXPECT_TRUE(run_ordered(1000, p).is_io_error());
   EXPECT_EQ(finished.size(), 10u);
 }

@@ -138,7 +138,7 @@ TEST_F(StoreTest, WriterOpenRemovesOnlyItsOwnOrphanSegments) {
     ASSERT_TRUE(f->append(bytes).is_ok());
     ASSERT_TRUE(f->close().is_ok());
   };
-  put("000099.hvseg", "HVSEG002" + id + " partial");         // what a killed writer leaves
+  put("000099.hvseg", "HVSEG002" + id + " partial");        // what a killed writer leaves
   put("000098.hvseg", "HVSEG002ffffffffffffffff partial");  // another store's: not ours to delete
   put("000097.hvseg", "HVSEG001 partial");                  // no store id: kept
   put("notes.tmp", "a user's file");
@@ -190,8 +190,8 @@ TEST(StoreFormat1, IsReadAndAWriterCarriesItForward) {
       auto s = test::random_surfels(g, TileKey{i, 0, 0, 0}, 200 + 10 * i, (frame + 1) * 977 + i);
       for (Hypersurfel& h : s) {
         h.t = static_cast<float>(frame / g.fps);
-        h.object = 0;                   // version 1 blocks hold neither objects
-        h.id = legacy_sample_id(h);     // nor ids: they read with the legacy hash
+        h.object = 0;                // version 1 blocks hold neither objects
+        h.id = legacy_sample_id(h);  // nor ids: they read with the legacy hash
       }
       want.insert(want.end(), s.begin(), s.end());
     }
@@ -224,7 +224,8 @@ TEST(StoreFormat1, IsReadAndAWriterCarriesItForward) {
   EXPECT_EQ(s->summary().hypersurfels, want.size() + 200);
   EXPECT_EQ(s->summary().frames.size(), 3u);
   EXPECT_TRUE(std::filesystem::exists(path + "/000001.hvseg")) << "format 1 segments stay";
-  EXPECT_FALSE(std::filesystem::exists(path + "/MANIFEST-000001")) << "the superseded manifest goes";
+  EXPECT_FALSE(std::filesystem::exists(path + "/MANIFEST-000001"))
+      << "the superseded manifest goes";
 }
 
 }  // namespace

@@ -19,7 +19,8 @@ std::vector<Hypersurfel> cloud(size_t n) {
   for (size_t i = 0; i < n; ++i) {
     Hypersurfel h{};
     const bool far = i % 4 == 0;
-    for (int d = 0; d < 3; ++d) h.position[d] = far ? sparse(rng) : d == 2 ? 0.001f * dense(rng) : dense(rng);
+    for (int d = 0; d < 3; ++d)
+      h.position[d] = far ? sparse(rng) : d == 2 ? 0.001f * dense(rng) : dense(rng);
     s.push_back(h);
     if (i % 10 == 0) s.push_back(h);
   }
@@ -51,8 +52,10 @@ TEST(KnnWithin, SameAsFilteredKnn) {
       ++queries, found += nb, short_answers += nb < k;
     }
   }
-  std::printf("knn_within: %zu queries, %zu points found, %zu answers short of k (points beyond the radius)\n",
-              queries, found, short_answers);
+  std::printf(
+      "knn_within: %zu queries, %zu points found, %zu answers short of k (points beyond the "
+      "radius)\n",
+      queries, found, short_answers);
   EXPECT_GT(short_answers, queries / 10);  // the sparse points: the bound was exercised
   EXPECT_LT(short_answers, queries);
   EXPECT_EQ(knn_within(tree, s[0].position, 0, r2, nullptr, nullptr), 0u);

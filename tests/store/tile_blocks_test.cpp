@@ -1,5 +1,7 @@
 // TileBlocks (store/tile_blocks.h): a tile's block list as the index holds it, coded by
 // differences; every value must come back bit for bit, whatever the values are.
+#include "store/tile_blocks.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,7 +10,6 @@
 #include <random>
 
 #include "store/src/coding.h"
-#include "store/tile_blocks.h"
 
 namespace hv {
 namespace {
@@ -24,8 +25,10 @@ void expect_same(const std::vector<TileBlock>& want, const TileBlocks& got) {
     EXPECT_EQ(b.count, w.count);
     EXPECT_EQ(b.selection_bits, w.selection_bits);
     for (int a = 0; a < 4; ++a) {
-      EXPECT_EQ(float_bits(b.bounds.lo[a]), float_bits(w.bounds.lo[a])) << "block " << i - 1 << " lo " << a;
-      EXPECT_EQ(float_bits(b.bounds.hi[a]), float_bits(w.bounds.hi[a])) << "block " << i - 1 << " hi " << a;
+      EXPECT_EQ(float_bits(b.bounds.lo[a]), float_bits(w.bounds.lo[a]))
+          << "block " << i - 1 << " lo " << a;
+      EXPECT_EQ(float_bits(b.bounds.hi[a]), float_bits(w.bounds.hi[a]))
+          << "block " << i - 1 << " hi " << a;
     }
   }
   EXPECT_EQ(i, want.size());
@@ -57,15 +60,23 @@ TEST(TileBlocks, IngestedBlocksComeBackExactlyInAThirdOfTheirBytes) {
   const TileBlocks coded(v);
   expect_same(v, coded);
   EXPECT_EQ(coded.to_vector().size(), v.size());
-  std::printf("[ figures  ] 8 ingested blocks: %zu bytes coded, %.1f a block, against %zu a TileBlock\n",
-              coded.coded_bytes(), double(coded.coded_bytes()) / 8, sizeof(TileBlock));
+  std::printf(
+      "[ figures  ] 8 ingested blocks: %zu bytes coded, %.1f a block, against %zu a TileBlock\n",
+      coded.coded_bytes(), double(coded.coded_bytes()) / 8, sizeof(TileBlock));
   EXPECT_LT(coded.coded_bytes(), 8 * sizeof(TileBlock) / 2);
 }
 
 TEST(TileBlocks, AnyValuesComeBackExactly) {
   std::mt19937_64 rng(7);
-  const float specials[] = {0.0f, -0.0f, INFINITY, -INFINITY, std::numeric_limits<float>::denorm_min(),
-                            std::numeric_limits<float>::max(), -std::numeric_limits<float>::max(), 1e-30f, -3.5f};
+  const float specials[] = {0.0f,
+                            -0.0f,
+                            INFINITY,
+                            -INFINITY,
+                            std::numeric_limits<float>::denorm_min(),
+                            std::numeric_limits<float>::max(),
+                            -std::numeric_limits<float>::max(),
+                            1e-30f,
+                            -3.5f};
   for (int trial = 0; trial < 200; ++trial) {
     std::vector<TileBlock> v(rng() % 20);
     for (TileBlock& b : v) {
@@ -75,8 +86,12 @@ TEST(TileBlocks, AnyValuesComeBackExactly) {
       b.count = static_cast<uint32_t>(rng());
       b.selection_bits = static_cast<uint32_t>(rng());
       for (int a = 0; a < 4; ++a) {
-        b.bounds.lo[a] = rng() % 3 ? std::ldexp(float(rng() % 100000) - 50000.0f, int(rng() % 40) - 20) : specials[rng() % 9];
-        b.bounds.hi[a] = rng() % 3 ? std::ldexp(float(rng() % 100000) - 50000.0f, int(rng() % 40) - 20) : specials[rng() % 9];
+        b.bounds.lo[a] = rng() % 3
+                             ? std::ldexp(float(rng() % 100000) - 50000.0f, int(rng() % 40) - 20)
+                             : specials[rng() % 9];
+        b.bounds.hi[a] = rng() % 3
+                             ? std::ldexp(float(rng() % 100000) - 50000.0f, int(rng() % 40) - 20)
+                             : specials[rng() % 9];
       }
     }
     const TileBlocks coded(v);

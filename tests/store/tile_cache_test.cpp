@@ -18,7 +18,7 @@ TEST(TileCache, EvictsLeastRecentlyUsedByBytes) {
   for (int i = 0; i < 3; ++i) cache.insert(make_tile(i, 100));
   EXPECT_EQ(cache.usage(), 3 * one);
   { auto h = cache.lookup(TileKey{0, 0, 0, 0}); }  // 0 is now most recent
-  cache.insert(make_tile(3, 100));                  // evicts 1, the least recent
+  cache.insert(make_tile(3, 100));                 // evicts 1, the least recent
   EXPECT_TRUE(cache.lookup(TileKey{0, 0, 0, 0}));
   EXPECT_FALSE(cache.lookup(TileKey{1, 0, 0, 0}));
   EXPECT_TRUE(cache.lookup(TileKey{2, 0, 0, 0}));

@@ -1,12 +1,10 @@
 #include "store/tile_codec.h"
 
 #include <gtest/gtest.h>
-
 #include <zlib.h>
 #include <zstd.h>
 
 #include <Eigen/Dense>
-
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -53,7 +51,8 @@ TEST(TileCodec, Q16PositionsWithinStatedErrorOtherAttributesExact) {
   EXPECT_NEAR(codec_position_error(g, TileCodec::kZstdQ16), 0.5 * 0.5 / 65535, 1e-12);
   double worst = 0;
   for (size_t i = 0; i < in.size(); ++i) {
-    for (int a = 0; a < 3; ++a) worst = std::max(worst, std::abs(double(out[i].position[a]) - in[i].position[a]));
+    for (int a = 0; a < 3; ++a)
+      worst = std::max(worst, std::abs(double(out[i].position[a]) - in[i].position[a]));
     Hypersurfel x = out[i];
     std::copy(in[i].position, in[i].position + 3, x.position);
     ASSERT_EQ(x, in[i]) << "only positions may change";
@@ -84,7 +83,8 @@ TEST(TileCodec, WrongKeyAndTruncationAreCorruption) {
   const EncodedBlock b = encode_tile_block(g, TileCodec::kZstd, 3, key, in.data(), in.size());
   std::vector<Hypersurfel> out;
   EXPECT_TRUE(decode_tile_block(b.bytes, g, TileKey{0, 2, 0, 0}, "x", &out).is_corruption());
-  EXPECT_TRUE(decode_tile_block(b.bytes.substr(0, b.bytes.size() / 2), g, key, "x", &out).is_corruption());
+  EXPECT_TRUE(
+      decode_tile_block(b.bytes.substr(0, b.bytes.size() / 2), g, key, "x", &out).is_corruption());
   EXPECT_TRUE(decode_tile_block("", g, key, "x", &out).is_corruption());
 }
 
@@ -99,8 +99,8 @@ TEST(TileCodec, AHugeSurfelCountWithAValidChecksumIsCorruptionNotAnAllocation) {
   std::string bad = b.bytes;
   const uint32_t n = 0xFFFFFFF0u;
   std::memcpy(&bad[24], &n, 4);  // the count, after magic, version, codec, columns and key
-  const uint32_t crc = static_cast<uint32_t>(crc32(0L, reinterpret_cast<const Bytef*>(bad.data()),
-                                                   static_cast<uInt>(bad.size() - 4)));
+  const uint32_t crc = static_cast<uint32_t>(
+      crc32(0L, reinterpret_cast<const Bytef*>(bad.data()), static_cast<uInt>(bad.size() - 4)));
   std::memcpy(&bad[bad.size() - 4], &crc, 4);
   std::vector<Hypersurfel> out;
   const Status s = decode_tile_block(bad, g, key, "seg@0", &out);
@@ -118,7 +118,8 @@ std::vector<Camera> test_rig(bool distortion) {
     c.height = 240;
     c.K << 300.0 + 7 * i, -0.65, 160.2, 0, 301.5, 119.7, 0, 0, 1;
     const double a = 0.3 * i;
-    c.R << std::cos(a), -0.0058, std::sin(a), 0.004, 0.99996, 0.0072, -std::sin(a), -0.0058, std::cos(a);
+    c.R << std::cos(a), -0.0058, std::sin(a), 0.004, 0.99996, 0.0072, -std::sin(a), -0.0058,
+        std::cos(a);
     c.t = Eigen::Vector3d(0.1 * i - 0.2, 0.05, 0.3);
   }
   if (distortion) rig[1].k1 = -0.05;
@@ -127,11 +128,12 @@ std::vector<Camera> test_rig(bool distortion) {
 
 // n samples back-projected as ingest does (Eq. 1-2 in ingest/src/backproject.cpp): pixel,
 // depth and depth slopes drawn at random, every other attribute as random_surfels.
-std::vector<Hypersurfel> camera_surfels(const Grid& g, const TileKey& key, const std::vector<Camera>& rig,
-                                        size_t n, uint32_t seed) {
+std::vector<Hypersurfel> camera_surfels(const Grid& g, const TileKey& key,
+                                        const std::vector<Camera>& rig, size_t n, uint32_t seed) {
   std::vector<Hypersurfel> out = test::random_surfels(g, key, n, seed);
   std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> px(0, 319), py(0, 239), depth(0.8, 4.0), slope(-0.02, 0.02);
+  std::uniform_real_distribution<double> px(0, 319), py(0, 239), depth(0.8, 4.0),
+      slope(-0.02, 0.02);
   for (Hypersurfel& s : out) {
     s.camera = static_cast<uint16_t>(rng() % rig.size());
     const Camera& cam = rig[s.camera];
@@ -151,7 +153,8 @@ std::vector<Hypersurfel> camera_surfels(const Grid& g, const TileKey& key, const
   return out;
 }
 
-size_t decode_and_compare(const EncodedBlock& b, const Grid& g, const std::vector<Hypersurfel>& in) {
+size_t decode_and_compare(const EncodedBlock& b, const Grid& g,
+                          const std::vector<Hypersurfel>& in) {
   std::vector<Hypersurfel> out;
   EXPECT_TRUE(decode_tile_block(b.bytes, g, b.key, "test", &out).is_ok());
   EXPECT_EQ(out.size(), in.size());
@@ -167,7 +170,8 @@ TEST(TileCodec, TangentsPredictedFromTheRigAreExactAndSmaller) {
   const TileKey key{0, 0, 0, 0};
   const std::vector<Camera> rig = test_rig(false);
   const auto in = camera_surfels(g, key, rig, 20000, 11);
-  const EncodedBlock with = encode_tile_block(g, TileCodec::kZstd, 1, key, in.data(), in.size(), rig);
+  const EncodedBlock with =
+      encode_tile_block(g, TileCodec::kZstd, 1, key, in.data(), in.size(), rig);
   const EncodedBlock without = encode_tile_block(g, TileCodec::kZstd, 1, key, in.data(), in.size());
   EXPECT_EQ(decode_and_compare(with, g, in), in.size());
   EXPECT_EQ(decode_and_compare(without, g, in), in.size());
@@ -208,13 +212,15 @@ TEST(TileCodec, TangentsTheRigCannotPredictAreStillExact) {
   odd[5].t1[0] = std::numeric_limits<float>::infinity();
   odd[6].t2[1] = std::numeric_limits<float>::quiet_NaN();
   for (Hypersurfel* s : {&odd[5], &odd[6]}) derive_normal(s);
-  const EncodedBlock c = encode_tile_block(g, TileCodec::kZstd, 3, TileKey{0, 0, 0, 0}, odd.data(), odd.size(), rig);
+  const EncodedBlock c =
+      encode_tile_block(g, TileCodec::kZstd, 3, TileKey{0, 0, 0, 0}, odd.data(), odd.size(), rig);
   out.clear();
   ASSERT_TRUE(decode_tile_block(c.bytes, g, c.key, "test", &out).is_ok());
   ASSERT_EQ(out.size(), odd.size());
   EXPECT_EQ(std::memcmp(out.data(), odd.data(), odd.size() * sizeof(Hypersurfel)), 0);
   // And q16 keeps the tangents exact too (only positions are quantised).
-  const EncodedBlock q = encode_tile_block(g, TileCodec::kZstdQ16, 3, TileKey{0, 0, 0, 0}, cam.data(), cam.size(), rig);
+  const EncodedBlock q = encode_tile_block(g, TileCodec::kZstdQ16, 3, TileKey{0, 0, 0, 0},
+                                           cam.data(), cam.size(), rig);
   out.clear();
   ASSERT_TRUE(decode_tile_block(q.bytes, g, q.key, "test", &out).is_ok());
   for (size_t i = 0; i < cam.size(); ++i) {
@@ -234,13 +240,15 @@ TEST(TileCodec, LossyCodecKeepsCapturedSamplesWithinItsStatedErrors) {
   for (bool distortion : {false, true}) {
     const std::vector<Camera> rig = test_rig(distortion);
     const auto in = camera_surfels(g, key, rig, 20000, 21);
-    const EncodedBlock b = encode_tile_block(g, TileCodec::kZstdLossy, 1, key, in.data(), in.size(), rig);
+    const EncodedBlock b =
+        encode_tile_block(g, TileCodec::kZstdLossy, 1, key, in.data(), in.size(), rig);
     std::vector<Hypersurfel> out;
     ASSERT_TRUE(decode_tile_block(b.bytes, g, key, "test", &out).is_ok());
     ASSERT_EQ(out.size(), in.size());
     const double depth_bound = codec_position_error(g, TileCodec::kZstdLossy);
     EXPECT_NEAR(depth_bound, 0.5 * 0.5 / 8192, 1e-12);
-    double worst_depth = 0, worst_lateral_px = 0, worst_tilt_deg = 0, worst_normal_deg = 0, worst_normal_60 = 0;
+    double worst_depth = 0, worst_lateral_px = 0, worst_tilt_deg = 0, worst_normal_deg = 0,
+           worst_normal_60 = 0;
     for (size_t i = 0; i < in.size(); ++i) {
       const Camera& cam = rig[in[i].camera];
       const Eigen::Matrix3d a = cam.R.transpose() * cam.K.inverse();
@@ -250,19 +258,23 @@ TEST(TileCodec, LossyCodecKeepsCapturedSamplesWithinItsStatedErrors) {
       const double di = z.dot(xi - c), dout = z.dot(xo - c);
       worst_depth = std::max(worst_depth, std::abs(dout - di));
       // Across the ray, in pixels: (u, v) of each on the plane z . r = 1.
-      const Eigen::Vector3d uv_i = a.inverse() * ((xi - c) / di), uv_o = a.inverse() * ((xo - c) / dout);
-      worst_lateral_px = std::max({worst_lateral_px, std::abs(uv_o[0] - uv_i[0]), std::abs(uv_o[1] - uv_i[1])});
+      const Eigen::Vector3d uv_i = a.inverse() * ((xi - c) / di),
+                            uv_o = a.inverse() * ((xo - c) / dout);
+      worst_lateral_px =
+          std::max({worst_lateral_px, std::abs(uv_o[0] - uv_i[0]), std::abs(uv_o[1] - uv_i[1])});
       for (int which = 0; which < 2; ++which) {
         const Eigen::Vector3d ti = Eigen::Vector3f(which ? in[i].t2 : in[i].t1).cast<double>();
         const Eigen::Vector3d to = Eigen::Vector3f(which ? out[i].t2 : out[i].t1).cast<double>();
         const double step = a.col(which).norm();  // a pixel's step at depth 1
-        const double tilt_i = std::atan(z.dot(ti) / (di * step)), tilt_o = std::atan(z.dot(to) / (dout * step));
+        const double tilt_i = std::atan(z.dot(ti) / (di * step)),
+                     tilt_o = std::atan(z.dot(to) / (dout * step));
         worst_tilt_deg = std::max(worst_tilt_deg, std::abs(tilt_o - tilt_i) * 180 / M_PI);
       }
       const Eigen::Vector3f ni(in[i].normal), no(out[i].normal);
       const double err = std::acos(std::min(1.0f, ni.dot(no))) * 180.0 / M_PI;
       worst_normal_deg = std::max(worst_normal_deg, err);
-      const double facing = std::abs(ni.cast<double>().dot((xi - c).normalized()));  // cos of the grazing angle
+      const double facing =
+          std::abs(ni.cast<double>().dot((xi - c).normalized()));  // cos of the grazing angle
       if (facing > 0.5) worst_normal_60 = std::max(worst_normal_60, err);
       Hypersurfel x = out[i];
       std::copy(in[i].position, in[i].position + 3, x.position);
@@ -271,20 +283,25 @@ TEST(TileCodec, LossyCodecKeepsCapturedSamplesWithinItsStatedErrors) {
       std::copy(in[i].normal, in[i].normal + 3, x.normal);
       ASSERT_EQ(x, in[i]) << "only positions and tangents may change";
     }
-    std::printf("[ figures  ] lossy codec%s: depth error %.2f um (bound %.2f), across the ray %.5f px, tilt %.4f "
-                "degrees, normals %.3f degrees (%.3f within 60 degrees of the ray)\n",
-                distortion ? " (radial distortion)" : "", worst_depth * 1e6, depth_bound * 1e6, worst_lateral_px,
-                worst_tilt_deg, worst_normal_deg, worst_normal_60);
+    std::printf(
+        "[ figures  ] lossy codec%s: depth error %.2f um (bound %.2f), across the ray %.5f px, "
+        "tilt %.4f "
+        "degrees, normals %.3f degrees (%.3f within 60 degrees of the ray)\n",
+        distortion ? " (radial distortion)" : "", worst_depth * 1e6, depth_bound * 1e6,
+        worst_lateral_px, worst_tilt_deg, worst_normal_deg, worst_normal_60);
     EXPECT_LE(worst_depth, depth_bound + 2e-7);  // + float rounding of the position
     EXPECT_LE(worst_lateral_px, 1.0 / 512 + 1e-4);
-    EXPECT_LE(worst_tilt_deg, 0.5 * 90.0 / 511 + (distortion ? 0.06 : 1e-3));  // + the prediction's tolerance
+    EXPECT_LE(worst_tilt_deg,
+              0.5 * 90.0 / 511 + (distortion ? 0.06 : 1e-3));  // + the prediction's tolerance
     EXPECT_GT(worst_depth, 0.0) << "the codec should actually quantise";
-    const EncodedBlock again = encode_tile_block(g, TileCodec::kZstdLossy, 1, key, out.data(), out.size(), rig);
+    const EncodedBlock again =
+        encode_tile_block(g, TileCodec::kZstdLossy, 1, key, out.data(), out.size(), rig);
     EXPECT_EQ(again.bytes, b.bytes) << "encoding decoded samples must give the same block";
     for (size_t i = 0; i < out.size(); ++i) {
       const float p[4] = {out[i].position[0], out[i].position[1], out[i].position[2], out[i].t};
       for (int k = 0; k < 4; ++k) {
-        ASSERT_TRUE(b.bounds.lo[k] <= p[k] && p[k] <= b.bounds.hi[k]) << "the block's bounds are of the decoded positions";
+        ASSERT_TRUE(b.bounds.lo[k] <= p[k] && p[k] <= b.bounds.hi[k])
+            << "the block's bounds are of the decoded positions";
       }
     }
   }
@@ -298,7 +315,8 @@ TEST(TileCodec, LossyCodecKeepsWhatTheRigCannotPredict) {
   const TileKey key{2, 0, -1, 1};
   const std::vector<Camera> rig = test_rig(true);
   const auto in = unpredictable_surfels(g, key, 22);
-  const EncodedBlock b = encode_tile_block(g, TileCodec::kZstdLossy, 3, key, in.data(), in.size(), rig);
+  const EncodedBlock b =
+      encode_tile_block(g, TileCodec::kZstdLossy, 3, key, in.data(), in.size(), rig);
   std::vector<Hypersurfel> out;
   ASSERT_TRUE(decode_tile_block(b.bytes, g, key, "test", &out).is_ok());
   ASSERT_EQ(out.size(), in.size());
@@ -308,7 +326,8 @@ TEST(TileCodec, LossyCodecKeepsWhatTheRigCannotPredict) {
     ASSERT_EQ(std::memcmp(out[i].t1, in[i].t1, 12), 0) << i;
     ASSERT_EQ(std::memcmp(out[i].t2, in[i].t2, 12), 0) << i;
     double err = 0;
-    for (int a = 0; a < 3; ++a) err = std::max(err, std::abs(double(out[i].position[a]) - in[i].position[a]));
+    for (int a = 0; a < 3; ++a)
+      err = std::max(err, std::abs(double(out[i].position[a]) - in[i].position[a]));
     if (in[i].camera >= rig.size()) {
       ++outside_rig;
       ASSERT_LE(err, q16) << i;
@@ -326,7 +345,8 @@ TEST(TileCodec, LossyCodecKeepsWhatTheRigCannotPredict) {
 TEST(TileCodec, BlockVersion2IsRead) {
   const Grid g = test_grid();
   const TileKey key{1, -1, 2, 0};
-  std::ifstream f(std::string(HV_SOURCE_DIR) + "/tests/store/data/block-v2.hvblk", std::ios::binary);
+  std::ifstream f(std::string(HV_SOURCE_DIR) + "/tests/store/data/block-v2.hvblk",
+                  std::ios::binary);
   ASSERT_TRUE(f.good());
   std::stringstream bytes;
   bytes << f.rdbuf();
@@ -349,7 +369,8 @@ TEST(TileCodec, BlockVersion3IsRead) {
   const auto in = camera_surfels(g, key, rig, 300, 3003);
   for (TileCodec c : {TileCodec::kZstd, TileCodec::kZstdQ16, TileCodec::kZstdLossy}) {
     const std::string name = std::string("block-v3-") + codec_name(c) + ".hvblk";
-    const std::string v3 = test::read_text(std::string(HV_SOURCE_DIR) + "/tests/store/data/" + name);
+    const std::string v3 =
+        test::read_text(std::string(HV_SOURCE_DIR) + "/tests/store/data/" + name);
     ASSERT_GT(v3.size(), 8u) << name;
     ASSERT_EQ(v3[4], 3) << name << " is a version 3 block";
     std::vector<Hypersurfel> old_out, new_out;
@@ -390,7 +411,8 @@ TEST(TileCodec, ResidualMasksThatDisagreeWithTheirValuesAreCorruption) {
       at += comp_size;
       if (dir[ci * 12] == 13) {
         std::string raw(raw_size, '\0');
-        EXPECT_EQ(ZSTD_decompress(raw.data(), raw.size(), payload.data(), payload.size()), raw.size());
+        EXPECT_EQ(ZSTD_decompress(raw.data(), raw.size(), payload.data(), payload.size()),
+                  raw.size());
         edit(&raw);
         payload.assign(ZSTD_compressBound(raw.size()), '\0');
         payload.resize(ZSTD_compress(payload.data(), payload.size(), raw.data(), raw.size(), 1));
@@ -402,14 +424,16 @@ TEST(TileCodec, ResidualMasksThatDisagreeWithTheirValuesAreCorruption) {
       payloads += payload;
     }
     std::string out = src.substr(0, header) + dir + payloads + "0000";
-    const uint32_t crc = static_cast<uint32_t>(crc32(0L, reinterpret_cast<const Bytef*>(out.data()),
-                                                     static_cast<uInt>(out.size() - 4)));
+    const uint32_t crc = static_cast<uint32_t>(
+        crc32(0L, reinterpret_cast<const Bytef*>(out.data()), static_cast<uInt>(out.size() - 4)));
     std::memcpy(&out[out.size() - 4], &crc, 4);
     return out;
   };
   std::vector<Hypersurfel> out;
   char layout = -1;
-  ASSERT_TRUE(decode_tile_block(rebuilt([&](std::string* r) { layout = (*r)[0]; }), g, key, "same", &out).is_ok());
+  ASSERT_TRUE(
+      decode_tile_block(rebuilt([&](std::string* r) { layout = (*r)[0]; }), g, key, "same", &out)
+          .is_ok());
   EXPECT_EQ(layout, 1) << "the default codec's residuals are mostly zero: sparse";
   ASSERT_EQ(out.size(), in.size());
   for (size_t i = 0; i < in.size(); ++i) ASSERT_EQ(out[i], in[i]) << i;

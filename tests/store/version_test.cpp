@@ -52,7 +52,8 @@ class VersionTest : public ::testing::Test {
       const TileKey key{i, 0, 0, 0};
       auto surfels = random_surfels(g, key, 120, seed + i);
       ASSERT_TRUE(s->replace_tile(key).is_ok());
-      ASSERT_TRUE(s->append_block(encode_tile_block(g, s->options().codec, 3, key, surfels.data(), surfels.size()))
+      ASSERT_TRUE(s->append_block(encode_tile_block(g, s->options().codec, 3, key, surfels.data(),
+                                                    surfels.size()))
                       .is_ok());
     }
     commit(s);
@@ -75,7 +76,8 @@ class VersionTest : public ::testing::Test {
     uint64_t total = 0;
     for (const std::string& n : names) {
       uint64_t size = 0;
-      if (n.size() > 6 && n.substr(n.size() - 6) == ".hvseg" && env_->file_size(path_ + "/" + n, &size).is_ok()) {
+      if (n.size() > 6 && n.substr(n.size() - 6) == ".hvseg" &&
+          env_->file_size(path_ + "/" + n, &size).is_ok()) {
         total += size;
       }
     }
@@ -157,14 +159,16 @@ TEST_F(VersionTest, CompactFreesOnlyWhatDroppedVersionsUsedAndTheRestReadsAsBefo
     ASSERT_TRUE(Store::open(env_.get(), path_, OpenMode::kReadOnly, 8 << 20, &r).is_ok());
     history_bytes = r->summary().history_bytes;
   }
-  EXPECT_GT(history_bytes, 0u) << "every tile of frames 0-3 was rewritten: their ingest segments are history";
+  EXPECT_GT(history_bytes, 0u)
+      << "every tile of frames 0-3 was rewritten: their ingest segments are history";
   CompactReport rep;
   {
     auto w = writer();
     ASSERT_TRUE(w->compact(2, &rep).is_ok());
     EXPECT_EQ(rep.oldest_before, 1u);
     EXPECT_EQ(rep.oldest_after, 3u);
-    EXPECT_EQ(rep.segments_removed, 0u) << "version 3 still reads every segment versions 1 and 2 used";
+    EXPECT_EQ(rep.segments_removed, 0u)
+        << "version 3 still reads every segment versions 1 and 2 used";
     EXPECT_EQ(segment_bytes(), before);
     expect_reads_as(w.get(), 4, "the writer after compact");
   }

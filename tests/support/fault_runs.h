@@ -34,7 +34,8 @@ inline Status ingest_into(const Capture& cap, const std::string& store, Env* env
 }
 
 // Runs the job file at job_path through env, on 2 threads, journalling to `journal`.
-inline Status run_job_file(const std::string& job_path, Env* env, bool resume, const std::string& journal) {
+inline Status run_job_file(const std::string& job_path, Env* env, bool resume,
+                           const std::string& journal) {
   Job job;
   HV_RETURN_IF_ERROR(parse_job(job_path, {}, &job));
   RunOptions ro;
@@ -60,13 +61,15 @@ inline std::set<std::string> state_digests(const std::string& store) {
   }
   std::unique_ptr<Store> s;
   if (!Store::open(Env::posix(), store, OpenMode::kReadOnly, 1 << 20, &s).is_ok()) return out;
-  for (const StoreVersion& v : s->history()) out.insert(store_digest(store, Env::posix(), v.version));
+  for (const StoreVersion& v : s->history())
+    out.insert(store_digest(store, Env::posix(), v.version));
   return out;
 }
 
 // "no store", or the store's digest.
 inline std::string digest_or_none(const std::string& store) {
-  return std::filesystem::exists(std::filesystem::path(store) / "CURRENT") ? store_digest(store) : "no store";
+  return std::filesystem::exists(std::filesystem::path(store) / "CURRENT") ? store_digest(store)
+                                                                           : "no store";
 }
 
 // A render job over frames [0, last]: PNG and EXR frames at 48 x 36 and PLY points.
@@ -74,8 +77,11 @@ inline std::string render_job(const std::string& store, const std::string& out, 
   return "[job]\nstore = \"" + store + "\"\nframes = [0, " + std::to_string(last) +
          "]\n\n[[step]]\nop = \"ops.slice\"\n\n"
          "[[step]]\nop = \"render.splat\"\ncamera = \"orbit\"\nwidth = 48\nheight = 36\n"
-         "output = \"" + out + "/f-{frame:03}\"\n\n"
-         "[[step]]\nop = \"export.points\"\nformat = \"ply\"\noutput = \"" + out + "/p-{frame:03}.ply\"\n";
+         "output = \"" +
+         out +
+         "/f-{frame:03}\"\n\n"
+         "[[step]]\nop = \"export.points\"\nformat = \"ply\"\noutput = \"" +
+         out + "/p-{frame:03}.ply\"\n";
 }
 
 }  // namespace hv::test

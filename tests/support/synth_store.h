@@ -12,7 +12,8 @@ struct SynthStore {
   ScratchDir dir{"synthstore"};
   Capture capture;
   std::string store;
-  explicit SynthStore(const SynthOptions& o, double merge_voxel_m = 0.0, TileCodec codec = TileCodec::kZstd) {
+  explicit SynthStore(const SynthOptions& o, double merge_voxel_m = 0.0,
+                      TileCodec codec = TileCodec::kZstd) {
     store = dir / "store";
     Status s = synthesise(o, dir / "cap", &capture);
     if (!s.is_ok()) throw std::runtime_error(s.to_string());

@@ -1,17 +1,17 @@
 #include "tests/support/test_support.h"
 
-#include <gtest/gtest.h>
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
-#include <functional>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 
 extern char** environ;
@@ -33,7 +33,9 @@ ScratchDir::~ScratchDir() {
   if (!std::getenv("HV_KEEP_TEST_FILES")) std::filesystem::remove_all(path_, ec);
 }
 
-RunResult run_hv(const std::string& args) { return run_command(std::string(HV_BINARY) + " " + args); }
+RunResult run_hv(const std::string& args) {
+  return run_command(std::string(HV_BINARY) + " " + args);
+}
 
 RunResult run_command(const std::string& command) {
   RunResult r;
@@ -120,16 +122,20 @@ std::string folder_digest(const std::string& dir) {
   std::sort(files.begin(), files.end());
   std::string all;
   for (const auto& f : files) all += f.filename().string() + ":" + read_text(f.string()) + "|";
-  return std::to_string(std::hash<std::string>{}(all)) + " (" + std::to_string(files.size()) + " files)";
+  return std::to_string(std::hash<std::string>{}(all)) + " (" + std::to_string(files.size()) +
+         " files)";
 }
 
 std::string ocio_config(const std::vector<std::pair<std::string, std::string>>& views,
                         const std::vector<std::pair<std::string, std::string>>& spaces) {
-  std::string c = "ocio_profile_version: 2\nenvironment: {}\nsearch_path: \"\"\nroles:\n  default: lin_rec709\n"
-                  "  scene_linear: lin_rec709\ndisplays:\n  sRGB:\n";
-  for (const auto& [name, space] : views) c += "    - !<View> {name: " + name + ", colorspace: " + space + "}\n";
+  std::string c =
+      "ocio_profile_version: 2\nenvironment: {}\nsearch_path: \"\"\nroles:\n  default: lin_rec709\n"
+      "  scene_linear: lin_rec709\ndisplays:\n  sRGB:\n";
+  for (const auto& [name, space] : views)
+    c += "    - !<View> {name: " + name + ", colorspace: " + space + "}\n";
   c += "colorspaces:\n  - !<ColorSpace>\n    name: lin_rec709\n";
-  for (const auto& [name, transform] : spaces) c += "  - !<ColorSpace>\n    name: " + name + "\n    " + transform + "\n";
+  for (const auto& [name, transform] : spaces)
+    c += "  - !<ColorSpace>\n    name: " + name + "\n    " + transform + "\n";
   return c;
 }
 

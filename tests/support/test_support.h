@@ -54,7 +54,8 @@ void write_text(const std::string& path, const std::string& text);
 std::string ocio_config(const std::vector<std::pair<std::string, std::string>>& views,
                         const std::vector<std::pair<std::string, std::string>>& spaces);
 inline constexpr const char* kOcioSrgbCurve =
-    "from_scene_reference: !<ExponentWithLinearTransform> {gamma: 2.4, offset: 0.055, direction: inverse}";
+    "from_scene_reference: !<ExponentWithLinearTransform> {gamma: 2.4, offset: 0.055, direction: "
+    "inverse}";
 std::string shared_data();  // ../shared/data of the checkout
 
 }  // namespace hv::test

@@ -14,14 +14,15 @@
 namespace hv {
 
 // Screen points (x, y[, frame]) of `option`, every `stride` numbers, must lie in `cam`'s image.
-Status check_screen_points(const JobStep& step, const std::string& option, size_t stride, const Camera& cam);
+Status check_screen_points(const JobStep& step, const std::string& option, size_t stride,
+                           const Camera& cam);
 
 // The 3D paintbrush (Sect. 4.1): each screen point's sphere centre is the front surface
 // under it in a render of its frame (step option "depth": nearest or median; "radius" in
 // metres). `option` holds (x, y) pairs painted on `frame`, or (x, y, frame) triples when
 // stride is 3.
-Status brush_dabs(const Store& store, const JobStep& step, const std::string& option, size_t stride, int frame,
-                  const Camera& cam, std::vector<BrushDab>* dabs);
+Status brush_dabs(const Store& store, const JobStep& step, const std::string& option, size_t stride,
+                  int frame, const Camera& cam, std::vector<BrushDab>* dabs);
 
 // Table strokes ({camera or view, frame, points}, JobStroke) of a strokes option.
 //
@@ -30,15 +31,16 @@ std::string stroke_where(const JobStep& step, const std::string& option, size_t 
 
 // The camera a stroke is painted in: a capture camera, or the camera of render step
 // `view` of the job at the stroke's frame (an orbit, a path, matrices; not "auto").
-Camera stroke_camera(const JobStroke& stroke, const Capture* capture, const std::vector<JobStep>& steps, int first,
-                     int last);
+Camera stroke_camera(const JobStroke& stroke, const Capture* capture,
+                     const std::vector<JobStep>& steps, int first, int last);
 // That a stroke's camera exists (a capture camera, or `view`, a render step of the job
 // that looks through a camera, at the stroke's frame) and its frame is the store's;
 // InvalidArgument starting with `at` otherwise.
 Status check_stroke_view(const JobStroke& stroke, const std::string& at, const CheckContext& ctx);
 // check_inputs of a strokes option: each stroke's camera exists and its points lie in
 // that camera's image; `corners` 4: each stroke is a marquee [x0, y0, x1, y1].
-Status check_strokes(const JobStep& step, const std::string& option, size_t corners, const CheckContext& ctx);
+Status check_strokes(const JobStep& step, const std::string& option, size_t corners,
+                     const CheckContext& ctx);
 
 // The z-buffer of the last view and frame strokes were painted on.
 struct StrokeZBuffer {
@@ -51,7 +53,8 @@ struct StrokeZBuffer {
 // the front surface under it (as brush_dabs). Points over no surface are skipped, and a
 // stroke over none adds no dab (the graph cut warns and goes on without it).
 Status stroke_dabs(const Store& store, const JobStep& step, const std::string& option, size_t index,
-                   const Camera& cam, int stroke, StrokeZBuffer* zbuffer, std::vector<BrushDab>* dabs);
+                   const Camera& cam, int stroke, StrokeZBuffer* zbuffer,
+                   std::vector<BrushDab>* dabs);
 
 // Sphere centres given as x, y, z, frame, ...
 std::vector<BrushDab> sphere_dabs(const std::vector<double>& v);

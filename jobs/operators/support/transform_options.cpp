@@ -14,57 +14,76 @@ namespace hv {
 void add_transform_options(std::vector<OptionSpec>* o) {
   using T = OptionType;
   const std::vector<OptionSpec> specs = {
-      {"translate", T::kVector, "[0, 0, 0]", "move by dx, dy, dz (scene units), applied last", false, 3},
-      {"rotate", T::kVector, "[0, 0, 0]", "rotate about the pivot by these degrees about x, then y, then z", false, 3},
+      {"translate", T::kVector, "[0, 0, 0]", "move by dx, dy, dz (scene units), applied last",
+       false, 3},
+      {"rotate", T::kVector, "[0, 0, 0]",
+       "rotate about the pivot by these degrees about x, then y, then z", false, 3},
       {"scale", T::kVector, "[1, 1, 1]", "scale about the pivot per axis (-1 mirrors)", false, 3},
-      {"pivot", T::kVector, "[0, 0, 0]", "centre of rotation, scale and space-time rotation (scene units)", false, 3},
+      {"pivot", T::kVector, "[0, 0, 0]",
+       "centre of rotation, scale and space-time rotation (scene units)", false, 3},
       {"time_shift", T::kInt, "0", "move in time by this many frames (later: positive)"},
-      {"time_shift_seconds", T::kDouble, "0", "move in time by this many seconds (added to time_shift)"},
-      {"time_scale", T::kDouble, "1", "play at 1/time_scale speed about pivot_frame: 2 = twice as slow, 0.5 = twice "
-                                      "as fast (frames repeat or drop)"},
-      {"pivot_frame", T::kInt, "0", "the frame that time_scale and spacetime_degrees keep in place"},
-      {"spacetime_axis", T::kString, "", "x, y or z: rotate between this space axis and time (Sect. 5: lay a "
-                                         "movement out in space)"},
+      {"time_shift_seconds", T::kDouble, "0",
+       "move in time by this many seconds (added to time_shift)"},
+      {"time_scale", T::kDouble, "1",
+       "play at 1/time_scale speed about pivot_frame: 2 = twice as slow, 0.5 = twice "
+       "as fast (frames repeat or drop)"},
+      {"pivot_frame", T::kInt, "0",
+       "the frame that time_scale and spacetime_degrees keep in place"},
+      {"spacetime_axis", T::kString, "",
+       "x, y or z: rotate between this space axis and time (Sect. 5: lay a "
+       "movement out in space)"},
       {"spacetime_degrees", T::kDouble, "0", "angle of the space-time rotation"},
-      {"spacetime_units", T::kDouble, "1", "scene units per second that relate time to space in that rotation"},
-      {"matrix", T::kVector, "[]", "instead of all the above: a 4x5 row-major [A | b] over (x, y, z, t seconds)"},
-      {"keyframes", T::kVector, "[]", "animation after the map: frame, dx, dy, dz, spin_degrees, ... (groups of 5, "
-                                      "output frames): a path and a spin about spin_axis through the moved pivot"},
+      {"spacetime_units", T::kDouble, "1",
+       "scene units per second that relate time to space in that rotation"},
+      {"matrix", T::kVector, "[]",
+       "instead of all the above: a 4x5 row-major [A | b] over (x, y, z, t seconds)"},
+      {"keyframes", T::kVector, "[]",
+       "animation after the map: frame, dx, dy, dz, spin_degrees, ... (groups of 5, "
+       "output frames): a path and a spin about spin_axis through the moved pivot"},
       {"spin_axis", T::kVector, "[0, 1, 0]", "keyframes: the axis of the spin", false, 3},
       {"interpolation", T::kString, "smooth", "keyframes: linear, or smooth (Catmull-Rom)"},
-      {"follow", T::kString, "", "a selection whose per-frame centroid the moved samples' centroid follows (plus "
-                                 "translate and keyframes): e.g. an object along a juggled ball's path"},
+      {"follow", T::kString, "",
+       "a selection whose per-frame centroid the moved samples' centroid follows (plus "
+       "translate and keyframes): e.g. an object along a juggled ball's path"},
   };
   o->insert(o->end(), specs.begin(), specs.end());
 }
 
 Status check_transform_options(const JobStep& s) {
   const auto& m = s.vec("matrix");
-  if (!m.empty() && m.size() != 20) return step_error(s, "matrix", "a 4x5 [A | b] has 20 numbers, not " + std::to_string(m.size()));
+  if (!m.empty() && m.size() != 20)
+    return step_error(s, "matrix", "a 4x5 [A | b] has 20 numbers, not " + std::to_string(m.size()));
   const std::string& axis = s.text("spacetime_axis");
   if (!axis.empty() && axis != "x" && axis != "y" && axis != "z") {
     return step_error(s, "spacetime_axis", "must be x, y or z, not '" + axis + "'");
   }
   if (axis.empty() && s.number("spacetime_degrees") != 0) {
-    return step_error(s, "spacetime_axis", "spacetime_degrees needs spacetime_axis = \"x\", \"y\" or \"z\"");
+    return step_error(s, "spacetime_axis",
+                      "spacetime_degrees needs spacetime_axis = \"x\", \"y\" or \"z\"");
   }
   if (!(s.number("spacetime_units") > 0)) return step_error(s, "spacetime_units", "must be > 0");
   if (!(s.number("time_scale") > 0)) return step_error(s, "time_scale", "must be > 0");
   for (double v : s.vec("scale")) {
-    if (v == 0) return step_error(s, "scale", "a scale of 0 flattens the selection; use -1 to mirror");
+    if (v == 0)
+      return step_error(s, "scale", "a scale of 0 flattens the selection; use -1 to mirror");
   }
   const auto& k = s.vec("keyframes");
-  if (k.size() % 5 != 0) return step_error(s, "keyframes", "keyframes are frame, dx, dy, dz, spin_degrees, ... (groups of 5)");
+  if (k.size() % 5 != 0)
+    return step_error(s, "keyframes",
+                      "keyframes are frame, dx, dy, dz, spin_degrees, ... (groups of 5)");
   for (size_t i = 5; i < k.size(); i += 5) {
     if (!(k[i] > k[i - 5])) return step_error(s, "keyframes", "keyframe frames must increase");
   }
   if (s.text("interpolation") != "linear" && s.text("interpolation") != "smooth") {
-    return step_error(s, "interpolation", "must be linear or smooth, not '" + s.text("interpolation") + "'");
+    return step_error(s, "interpolation",
+                      "must be linear or smooth, not '" + s.text("interpolation") + "'");
   }
-  if (Eigen::Vector3d(s.vec("spin_axis")[0], s.vec("spin_axis")[1], s.vec("spin_axis")[2]).norm() == 0) {
+  if (Eigen::Vector3d(s.vec("spin_axis")[0], s.vec("spin_axis")[1], s.vec("spin_axis")[2]).norm() ==
+      0) {
     return step_error(s, "spin_axis", "must not be zero");
   }
-  if (!transform_of(s, 25).invertible()) return step_error(s, m.empty() ? "scale" : "matrix", "the map is not invertible");
+  if (!transform_of(s, 25).invertible())
+    return step_error(s, m.empty() ? "scale" : "matrix", "the map is not invertible");
   return Status::ok();
 }
 
@@ -87,7 +106,8 @@ Affine4 transform_of(const JobStep& s, double fps) {
                              Eigen::AngleAxisd(rot[1] * kDeg, Eigen::Vector3d::UnitY()) *
                              Eigen::AngleAxisd(rot[0] * kDeg, Eigen::Vector3d::UnitX()))
                                 .toRotationMatrix();
-  const Eigen::Vector4d pivot(pv[0], pv[1], pv[2], static_cast<double>(s.integer("pivot_frame")) / fps);
+  const Eigen::Vector4d pivot(pv[0], pv[1], pv[2],
+                              static_cast<double>(s.integer("pivot_frame")) / fps);
   // About the pivot: scale, rotate, then the space-time rotation and the time scale.
   Eigen::Matrix4d L = Eigen::Matrix4d::Identity();
   L.topLeftCorner<3, 3>() = R * Eigen::Vector3d(sc[0], sc[1], sc[2]).asDiagonal();
@@ -96,7 +116,8 @@ Affine4 transform_of(const JobStep& s, double fps) {
   L = T * L;
   const std::string& axis = s.text("spacetime_axis");
   if (!axis.empty()) {
-    // A rotation in the (axis, u t) plane, u = spacetime_units: x' = c x - s u t, u t' = s x + c t u.
+    // A rotation in the (axis, u t) plane, u = spacetime_units: x' = c x - s u t, u t' = s x + c t
+    // u.
     const int a = axis == "x" ? 0 : axis == "y" ? 1 : 2;
     const double th = s.number("spacetime_degrees") * kDeg, u = s.number("spacetime_units");
     Eigen::Matrix4d G = Eigen::Matrix4d::Identity();
@@ -108,8 +129,9 @@ Affine4 transform_of(const JobStep& s, double fps) {
   }
   out.A = L;
   out.b = pivot - L * pivot;
-  out.b += Eigen::Vector4d(tr[0], tr[1], tr[2],
-                           static_cast<double>(s.integer("time_shift")) / fps + s.number("time_shift_seconds"));
+  out.b += Eigen::Vector4d(
+      tr[0], tr[1], tr[2],
+      static_cast<double>(s.integer("time_shift")) / fps + s.number("time_shift_seconds"));
   return out;
 }
 
@@ -179,11 +201,13 @@ Status animation_of(const JobStep& s, const Store& store, const Affine4& base,
   if (!follow.empty()) {
     Status r = selection_centroids(store, follow, followed.get());
     if (!r.is_ok()) return step_error(s, "follow", r.message());
-    if (followed->empty()) return step_error(s, "follow", "selection '" + follow + "' holds no samples");
+    if (followed->empty())
+      return step_error(s, "follow", "selection '" + follow + "' holds no samples");
     std::map<int64_t, Eigen::Vector3d> self;
     r = selection_centroids(store, s.text("selection"), &self);
     if (!r.is_ok()) return step_error(s, "selection", r.message());
-    if (self.empty()) return step_error(s, "selection", "selection '" + s.text("selection") + "' holds no samples");
+    if (self.empty())
+      return step_error(s, "selection", "selection '" + s.text("selection") + "' holds no samples");
     for (const auto& [f, c] : self) {
       const Eigen::Vector4d q = base.A * Eigen::Vector4d(c[0], c[1], c[2], f / fps) + base.b;
       (*own)[static_cast<int64_t>(std::llround(q[3] * fps))] = q.head<3>();
@@ -191,7 +215,9 @@ Status animation_of(const JobStep& s, const Store& store, const Affine4& base,
   }
   const auto& pv = s.vec("pivot");
   const Eigen::Vector4d moved_pivot = base.A * Eigen::Vector4d(pv[0], pv[1], pv[2], 0) + base.b;
-  const Eigen::Vector3d axis = Eigen::Vector3d(s.vec("spin_axis")[0], s.vec("spin_axis")[1], s.vec("spin_axis")[2]).normalized();
+  const Eigen::Vector3d axis =
+      Eigen::Vector3d(s.vec("spin_axis")[0], s.vec("spin_axis")[1], s.vec("spin_axis")[2])
+          .normalized();
   *out = [=](int64_t g) {
     Eigen::Vector3d t = Eigen::Vector3d::Zero();
     double spin = 0;

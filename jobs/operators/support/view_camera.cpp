@@ -31,9 +31,7 @@ Camera matrix_camera(const JobStep& s) {
 
 }  // namespace
 
-bool view_camera_is_fixed(const JobStep& s) {
-  return s.text("camera") != "auto";
-}
+bool view_camera_is_fixed(const JobStep& s) { return s.text("camera") != "auto"; }
 
 Camera view_camera(const JobStep& s, const Capture* capture, int first, int last, int frame) {
   const std::string& name = s.text("camera");
@@ -68,8 +66,9 @@ Camera view_camera(const JobStep& s, const Capture* capture, int first, int last
   CameraPath path;
   path.intrinsics = intr;
   for (const JobKeyframe& k : s.at("keyframes").keys) {
-    path.keys.push_back(look_at(k.frame, Eigen::Vector3d(k.position[0], k.position[1], k.position[2]),
-                                Eigen::Vector3d(k.look_at[0], k.look_at[1], k.look_at[2]), Eigen::Vector3d(0, 1, 0)));
+    path.keys.push_back(look_at(
+        k.frame, Eigen::Vector3d(k.position[0], k.position[1], k.position[2]),
+        Eigen::Vector3d(k.look_at[0], k.look_at[1], k.look_at[2]), Eigen::Vector3d(0, 1, 0)));
   }
   return path.at(frame);
 }

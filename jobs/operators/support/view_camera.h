@@ -16,7 +16,8 @@ namespace hv {
 constexpr int kDefaultViewWidth = 640, kDefaultViewHeight = 480;
 
 // The step's width and height, each `fallback_*` where the step gives none (0).
-void view_size(const JobStep& step, int fallback_width, int fallback_height, int* width, int* height);
+void view_size(const JobStep& step, int fallback_width, int fallback_height, int* width,
+               int* height);
 
 // Whether a render step's camera is known before its slice is read: every camera but
 // "auto" (which frames the slice's bounds). Other steps ask the step's operator

@@ -5,9 +5,9 @@
 
 #include <cstring>
 
+#include "store/base/one_line.h"
 #include "store/image/image_file.h"
 #include "store/image/oiio/ocio_colour.h"
-#include "store/base/one_line.h"
 
 namespace hv {
 namespace {
@@ -16,13 +16,20 @@ namespace OIIO = OIIO_NAMESPACE;
 
 OIIO::TypeDesc to_oiio(PixelType t) {
   switch (t) {
-    case PixelType::kUInt8: return OIIO::TypeDesc::UINT8;
-    case PixelType::kUInt16: return OIIO::TypeDesc::UINT16;
-    case PixelType::kUInt32: return OIIO::TypeDesc::UINT32;
-    case PixelType::kHalf: return OIIO::TypeDesc::HALF;
-    case PixelType::kFloat: return OIIO::TypeDesc::FLOAT;
-    case PixelType::kDouble: return OIIO::TypeDesc::DOUBLE;
-    case PixelType::kOther: break;
+    case PixelType::kUInt8:
+      return OIIO::TypeDesc::UINT8;
+    case PixelType::kUInt16:
+      return OIIO::TypeDesc::UINT16;
+    case PixelType::kUInt32:
+      return OIIO::TypeDesc::UINT32;
+    case PixelType::kHalf:
+      return OIIO::TypeDesc::HALF;
+    case PixelType::kFloat:
+      return OIIO::TypeDesc::FLOAT;
+    case PixelType::kDouble:
+      return OIIO::TypeDesc::DOUBLE;
+    case PixelType::kOther:
+      break;
   }
   return OIIO::TypeDesc::UNKNOWN;
 }
@@ -93,8 +100,8 @@ class OiioPlugin : public ImagePlugin {
     return true;
   }
 
-  bool encode(const std::string& format, const ImageWriteSpec& w, const void* data, std::string* bytes,
-              std::string* error) override {
+  bool encode(const std::string& format, const ImageWriteSpec& w, const void* data,
+              std::string* bytes, std::string* error) override {
     std::vector<unsigned char> buf;
     OIIO::Filesystem::IOVecOutput memory(buf);
     auto out = OIIO::ImageOutput::create(format);
@@ -107,17 +114,19 @@ class OiioPlugin : public ImagePlugin {
     return true;
   }
 
-  bool colour_config(const std::string& config, ColourConfigInfo* out, std::string* error) override {
+  bool colour_config(const std::string& config, ColourConfigInfo* out,
+                     std::string* error) override {
     return ocio_config_info(config, out, error);
   }
 
-  bool convert_colour(const std::string& config, const std::string& from, const std::string& to, float* rgb,
-                      size_t pixels, std::string* error) override {
+  bool convert_colour(const std::string& config, const std::string& from, const std::string& to,
+                      float* rgb, size_t pixels, std::string* error) override {
     return ocio_convert(config, from, to, rgb, pixels, error);
   }
 
-  bool display_colour(const std::string& config, const std::string& from, const std::string& display,
-                      const std::string& view, float* rgb, size_t pixels, std::string* error) override {
+  bool display_colour(const std::string& config, const std::string& from,
+                      const std::string& display, const std::string& view, float* rgb,
+                      size_t pixels, std::string* error) override {
     return ocio_display(config, from, display, view, rgb, pixels, error);
   }
 };

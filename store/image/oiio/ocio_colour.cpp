@@ -78,14 +78,15 @@ void apply(const OIIO::ColorProcessorHandle& p, float* rgb, size_t pixels) {
   constexpr size_t kRow = 1 << 16;
   for (size_t at = 0; at < pixels; at += kRow) {
     const int n = static_cast<int>(std::min(kRow, pixels - at));
-    p->apply(rgb + 3 * at, n, 1, 3, sizeof(float), 3 * sizeof(float), static_cast<OIIO::stride_t>(n) * 3 * sizeof(float));
+    p->apply(rgb + 3 * at, n, 1, 3, sizeof(float), 3 * sizeof(float),
+             static_cast<OIIO::stride_t>(n) * 3 * sizeof(float));
   }
 }
 
 }  // namespace
 
-bool ocio_convert(const std::string& config, const std::string& from, const std::string& to, float* rgb,
-                  size_t pixels, std::string* error) {
+bool ocio_convert(const std::string& config, const std::string& from, const std::string& to,
+                  float* rgb, size_t pixels, std::string* error) {
   const Loaded& c = load(config);
   if (!c.error.empty()) {
     *error = c.error;
@@ -93,7 +94,8 @@ bool ocio_convert(const std::string& config, const std::string& from, const std:
   }
   OIIO::ColorProcessorHandle p = c.config->createColorProcessor(from, to);
   if (!p) {
-    *error = "no conversion from '" + from + "' to '" + to + "' (" + one_line(c.config->geterror()) + ")";
+    *error = "no conversion from '" + from + "' to '" + to + "' (" +
+             one_line(c.config->geterror()) + ")";
     return false;
   }
   apply(p, rgb, pixels);
@@ -111,8 +113,8 @@ bool ocio_display(const std::string& config, const std::string& from, const std:
   const std::string v = view.empty() ? (def ? def : "") : view;
   OIIO::ColorProcessorHandle p = c.config->createDisplayTransform(display, v, from);
   if (!p) {
-    *error = "no display transform from '" + from + "' to display '" + display + "', view '" + v + "' (" +
-             one_line(c.config->geterror()) + ")";
+    *error = "no display transform from '" + from + "' to display '" + display + "', view '" + v +
+             "' (" + one_line(c.config->geterror()) + ")";
     return false;
   }
   apply(p, rgb, pixels);

@@ -9,8 +9,8 @@
 namespace hv {
 
 bool ocio_config_info(const std::string& config, ColourConfigInfo* out, std::string* error);
-bool ocio_convert(const std::string& config, const std::string& from, const std::string& to, float* rgb,
-                  size_t pixels, std::string* error);
+bool ocio_convert(const std::string& config, const std::string& from, const std::string& to,
+                  float* rgb, size_t pixels, std::string* error);
 bool ocio_display(const std::string& config, const std::string& from, const std::string& display,
                   const std::string& view, float* rgb, size_t pixels, std::string* error);
 

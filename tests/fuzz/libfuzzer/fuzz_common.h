@@ -12,7 +12,8 @@ namespace hv::fuzz {
 
 inline const std::string& scratch() {
   static const std::string dir = [] {
-    const std::string d = std::filesystem::temp_directory_path() / ("hv-libfuzzer-" + std::to_string(::getpid()));
+    const std::string d =
+        std::filesystem::temp_directory_path() / ("hv-libfuzzer-" + std::to_string(::getpid()));
     std::filesystem::create_directories(d);
     return d;
   }();
@@ -21,8 +22,8 @@ inline const std::string& scratch() {
 
 inline std::string write_input(const std::string& name, const uint8_t* data, size_t size) {
   const std::string path = scratch() + "/" + name;
-  std::ofstream(path, std::ios::binary | std::ios::trunc).write(reinterpret_cast<const char*>(data),
-                                                                static_cast<std::streamsize>(size));
+  std::ofstream(path, std::ios::binary | std::ios::trunc)
+      .write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
   return path;
 }
 

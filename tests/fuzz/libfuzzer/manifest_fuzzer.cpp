@@ -1,7 +1,7 @@
 // libFuzzer: a store's manifest replayed by Store::open (read-only, then as writer) and
 // check_store, over the seed store's segments (tests/fuzz/seed_store.h) in memory. Seeds:
-// tests/fuzz/corpus/manifest (the seed store's manifest as format 5 wrote it, and as format 6 writes it:
-// seed-store-v6.manifest, block lists packed).
+// tests/fuzz/corpus/manifest (the seed store's manifest as format 5 wrote it, and as format 6
+// writes it: seed-store-v6.manifest, block lists packed).
 #include <string>
 #include <vector>
 
@@ -31,6 +31,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   store.reset();
   hv::CheckReport rep;
   (void)hv::check_store(env.get(), path, &rep);
-  if (hv::Store::open(env.get(), path, hv::OpenMode::kWriter, 1 << 20, &store).is_ok()) store.reset();
+  if (hv::Store::open(env.get(), path, hv::OpenMode::kWriter, 1 << 20, &store).is_ok())
+    store.reset();
   return 0;
 }

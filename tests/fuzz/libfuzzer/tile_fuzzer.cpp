@@ -22,8 +22,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::vector<hv::Hypersurfel> out;
   (void)hv::decode_tile_block(bytes, grid, hv::TileKey{0, 0, 0, 0}, "fuzz", &out);
   if (bytes.size() >= 8) {  // the last 4 bytes are the CRC of the rest (tile_codec.cpp)
-    const uint32_t crc = static_cast<uint32_t>(
-        crc32(0L, reinterpret_cast<const Bytef*>(bytes.data()), static_cast<uInt>(bytes.size() - 4)));
+    const uint32_t crc = static_cast<uint32_t>(crc32(
+        0L, reinterpret_cast<const Bytef*>(bytes.data()), static_cast<uInt>(bytes.size() - 4)));
     std::memcpy(&bytes[bytes.size() - 4], &crc, 4);
     out.clear();
     (void)hv::decode_tile_block(bytes, grid, hv::TileKey{0, 0, 0, 0}, "fuzz", &out);
