@@ -155,6 +155,34 @@ Status Preview::render_png(const ViewSpec& view, int frame, ViewMode mode,
                       selection, png, seconds, draft_samples);
 }
 
+Status Preview::selection_centre(const std::string& selection, int frame, double centre[3],
+                                 uint64_t* samples) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (!store_->frames().count(frame)) {
+    return Status::invalid_argument("frame " + std::to_string(frame) + " is not in the store");
+  }
+  uint32_t bit = 0;
+  HV_RETURN_IF_ERROR(selection_mask(*store_, selection, &bit));
+  Job slice_job;
+  HV_RETURN_IF_ERROR(parse_job_text(
+      "<preview>", "[job]\nstore = \"x\"\n[[step]]\nop = \"ops.slice\"\n", {}, &slice_job));
+  HV_RETURN_IF_ERROR(load_slice(frame, slice_job.steps[0], "[[step]]\nop = \"ops.slice\"\n"));
+  double sum[3] = {0, 0, 0};
+  uint64_t n = 0;
+  for (const SliceSample& x : samples_) {
+    if (!(x.selection & bit)) continue;
+    for (int k = 0; k < 3; ++k) sum[k] += x.position[k];
+    ++n;
+  }
+  if (n == 0) {
+    return Status::invalid_argument("selection '" + selection + "' has no samples at frame " +
+                                    std::to_string(frame));
+  }
+  for (int k = 0; k < 3; ++k) centre[k] = sum[k] / static_cast<double>(n);
+  *samples = n;
+  return Status::ok();
+}
+
 Status Preview::render_line_slice_png(const LineSliceSpec& line, int width, int height,
                                       ViewMode mode, const std::string& selection, std::string* png,
                                       double* seconds) {

@@ -73,6 +73,12 @@ class Preview {
                                const std::string& selection, std::string* png,
                                double* seconds = nullptr);
 
+  // The centre (mean position, scene units) of `selection`'s samples at `frame`, and how
+  // many there are: where the page's transform handles sit and what they turn about.
+  // InvalidArgument naming the selection or the frame when it has none there.
+  Status selection_centre(const std::string& selection, int frame, double centre[3],
+                          uint64_t* samples);
+
   // Calls `fn` with the store, its capture rig (null: none) and its bounds, while no
   // reopen() can swap them (a state request during an Apply).
   void read(const std::function<void(const Store&, const Capture*, const Bounds4&)>& fn) const;

@@ -490,6 +490,24 @@ struct EditorServer::Impl {
       if (!s.is_ok()) return send_error(res, s);
       send_png(res, png, seconds);
     });
+    // Where a selection is at a frame (the page's transform handles).
+    http.Post("/api/selection_centre", [this](const httplib::Request& req, httplib::Response& res) {
+      json b;
+      Status s = body_of(req, {"selection", "frame"}, &b);
+      if (s.is_ok() && !(b.contains("selection") && b["selection"].is_string())) {
+        s = Status::invalid_argument("'selection' must be a string");
+      }
+      if (s.is_ok() && !(b.contains("frame") && b["frame"].is_number_integer())) {
+        s = Status::invalid_argument("'frame' must be an integer");
+      }
+      double c[3] = {0, 0, 0};
+      uint64_t n = 0;
+      if (s.is_ok())
+        s = preview->selection_centre(b["selection"].get<std::string>(), b["frame"].get<int>(), c,
+                                      &n);
+      if (!s.is_ok()) return send_error(res, s);
+      send_json(res, json{{"centre", {c[0], c[1], c[2]}}, {"samples", n}});
+    });
     // An edit's result before it is applied (Preview::render_edit_preview_png).
     http.Post("/api/preview_edit", [this](const httplib::Request& req, httplib::Response& res) {
       json b;

@@ -2,7 +2,8 @@
 // open the page on a synthetic store, paint a region marquee and strokes on the walking
 // figure with mouse events in two views (a capture camera and an orbited virtual camera),
 // press Cut, check the overlay against the ground-truth ids (IoU), add a refinement stroke
-// and check the overlay changes, apply a clone and undo it, save the job, then replay the
+// and check the overlay changes, apply a clone and undo it, drag the transform handles
+// (an arrow moves along its axis, the ring turns; previews only), save the job, then replay the
 // job with `hv run` on a fresh copy of the store and check that the selection and a view
 // are what the page showed, bit for bit. A screenshot of each stage goes to OUT/.
 //
@@ -231,6 +232,45 @@ try {
   await settle();
   check(await page.evaluate(() => ui.state.can_redo), 'undo: the clone is gone and can be redone');
   await shot('8-undone');
+
+  // The transform handles (Move handles, G): the x arrow dragged along itself moves the
+  // selection along x alone, by the arrow's length in scene units per its length on
+  // screen; the ring turns it about its centre; both are shown before anything is written.
+  {
+    await page.$eval('#edit-translate', (e) => { e.value = '0, 0, 0'; });
+    await tool('handles');
+    await page.waitForFunction(() => ui.handles && ui.handles.selection === 'object', { timeout: 20000 });
+    const g = await page.evaluate(() => { const h = handleGeometry(); return { c: h.pc, x: h.axes[0], ring: h.ring, L: h.L, centre: ui.handles.centre }; });
+    const v0 = await page.evaluate(() => ui.state.version);
+    const d = [g.x[0] - g.c[0], g.x[1] - g.c[1]], len = Math.hypot(d[0], d[1]);
+    const from = [g.x[0] - d[0] / len * 3, g.x[1] - d[1] / len * 3];
+    await drag([from[0], from[1], from[0] + d[0] / len * 40, from[1] + d[1] / len * 40]);
+    await page.waitForFunction(() => !document.getElementById('edit-confirm').hidden, { timeout: 20000 });
+    await settle();
+    const t = await page.evaluate(() => numbers(document.getElementById('edit-translate').value, 3));
+    const expect = 40 / len * g.L;
+    console.log(`[ figures  ] the x arrow dragged 40 px: Move by ${t.join(', ')} (expected about ${expect.toFixed(3)} along x)`);
+    check(t[0] > 0.6 * expect && t[0] < 1.4 * expect && Math.abs(t[1]) < 1e-9 && Math.abs(t[2]) < 1e-9,
+          'the x arrow moves the selection along x alone, as far as it was dragged');
+    const pending = await page.evaluate(() => ui.pendingEdit);
+    check(pending && pending.op === 'edit.transform' && pending.options.pivot.every((x, i) => Math.abs(x - g.centre[i]) < 1e-5),
+          'the move is an edit.transform about the selection\'s centre, shown as a preview');
+    check(await page.evaluate((v) => ui.state.version === v, v0), 'the handles write nothing until Apply');
+    await shot('9-handles-move');
+    const ring = await page.evaluate(() => handleGeometry().ring);  // where the move put it
+    const r0 = ring[15], r1 = ring[21];  // 112.5 to 157.5 degrees: away from every arrow
+    await drag([r0[0], r0[1], (r0[0] + r1[0]) / 2, (r0[1] + r1[1]) / 2, r1[0], r1[1]]);
+    await settle();
+    const turn = await page.evaluate(() => Number(document.getElementById('edit-rotate').value));
+    console.log(`[ figures  ] the ring dragged over an eighth of its round: turn ${turn} degrees (about 45 expected)`);
+    check(Math.abs(Math.abs(turn) - 45) < 15, 'the ring turns the selection about y by the angle dragged');
+    await page.waitForFunction(() => !document.getElementById('edit-confirm').hidden, { timeout: 20000 });
+    await settle();
+    await shot('9b-handles-turn');
+    await page.click('#edit-discard');
+    await tool('orbit');
+    await settle();
+  }
 
   // Save; what the page shows of the virtual view, to compare with the replay.
   await page.click('#save');

@@ -530,6 +530,19 @@ TEST_F(ServeTest, AMarqueeOnAVirtualViewSelectsWhatItEnclosesAndProgressStreams)
         100.0 * in_sel / in, 100.0 * out_sel / out);
     EXPECT_GE(in_sel, in * 98 / 100);
     EXPECT_LE(out_sel, out / 200);
+    // Where the transform handles sit: the selection's centre at a frame, inside the store.
+    auto centre = sv.post("/api/selection_centre", {{"selection", "box"}, {"frame", 0}});
+    ASSERT_EQ(centre->status, 200) << centre->body;
+    const json c = json::parse(centre->body);
+    const json bounds = sv.state()["bounds"];
+    EXPECT_GT(c["samples"].get<uint64_t>(), 0u);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_GE(c["centre"][k].get<double>(), bounds[k].get<double>());
+      EXPECT_LE(c["centre"][k].get<double>(), bounds[k + 3].get<double>());
+    }
+    EXPECT_EQ(sv.post("/api/selection_centre", {{"selection", "nope"}, {"frame", 0}})->status, 400);
+    EXPECT_EQ(sv.post("/api/selection_centre", {{"selection", "box"}, {"frame", 99}})->status, 400);
+    EXPECT_EQ(sv.post("/api/selection_centre", {{"selection", "box"}})->status, 400);
     ASSERT_EQ(sv.post("/api/save", json::object())->status, 200);
   }
   // The saved step names the view's render step, and hv run replays it bit for bit.

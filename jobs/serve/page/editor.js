@@ -206,8 +206,151 @@ function drawStrokes() {
     }
     g.stroke();
   }
+  if (tool() === 'handles') drawHandles(g);
   const n = (role) => ui.strokes.filter((s) => s.role === role).length;
   $('strokes-info').textContent = `${n('object')} object, ${n('background')} background strokes, ${n('roi')} region marquees`;
+}
+
+// --- on-screen transform handles (the Move handles tool): at the selection's centre in
+// this frame, arrows along x, y and z and a ring about y; dragging one sets Move by or
+// Turn (about the centre), and the edit's result is shown, as the typed values are.
+const axisColours = ['#ff5a5a', '#5ad25a', '#5a8cff'];
+// Projects a scene point into the page's view: [x, y, depth] in its pixels, or null.
+function projector() {
+  const v = currentView(1);
+  let K = v.K, Rt = v.world_to_camera, s = 1, flipH = 0;
+  if (v.camera) {
+    const c = captureCamera(v.camera);
+    K = c.K; Rt = c.world_to_camera; s = v.width / c.width; flipH = c.bottom_left_origin ? c.height : 0;
+  }
+  const project = (p) => {
+    const x = Rt[0] * p[0] + Rt[1] * p[1] + Rt[2] * p[2] + Rt[3];
+    const y = Rt[4] * p[0] + Rt[5] * p[1] + Rt[6] * p[2] + Rt[7];
+    const z = Rt[8] * p[0] + Rt[9] * p[1] + Rt[10] * p[2] + Rt[11];
+    if (!(z > 1e-6)) return null;
+    let u = (K[0] * x + K[1] * y + K[2] * z) / z, w = (K[4] * y + K[5] * z) / z;
+    if (flipH) w = flipH - 1 - w;
+    return [(u + 0.5) * s - 0.5, (w + 0.5) * s - 0.5, z];
+  };
+  return { project, fx: K[0] * s, right: [Rt[0], Rt[1], Rt[2]], down: [Rt[4], Rt[5], Rt[6]] };
+}
+
+// The handles' geometry in the view: the centre moved by Move by, arrow ends, the ring.
+function handleGeometry() {
+  if (!ui.handles) return null;
+  let t;
+  try { t = numbers($('edit-translate').value, 3); } catch (e) { return null; }
+  const pr = projector();
+  const c = add(ui.handles.centre, t);
+  const pc = pr.project(c);
+  if (!pc) return null;
+  const L = 70 * pc[2] / pr.fx;  // about 70 pixels long at the centre's depth
+  const axes = [[1, 0, 0], [0, 1, 0], [0, 0, 1]].map((e) => pr.project(add(c, mul(e, L))));
+  const ring = [];
+  for (let i = 0; i <= 48; ++i) {  // angle a about +y takes x to (cos a, 0, -sin a)
+    const a = i / 48 * 2 * Math.PI;
+    ring.push(pr.project(add(c, mul([Math.cos(a), 0, -Math.sin(a)], L * 0.8))));
+  }
+  return { pr, c, pc, L, axes, ring };
+}
+
+function drawHandles(g) {
+  const h = handleGeometry();
+  if (!h) return;
+  g.lineWidth = 2;
+  g.strokeStyle = '#ffd24a';
+  g.beginPath();
+  h.ring.forEach((p, i) => { if (p) (i ? g.lineTo(p[0], p[1]) : g.moveTo(p[0], p[1])); });
+  g.stroke();
+  h.axes.forEach((p, i) => {
+    if (!p) return;
+    g.strokeStyle = axisColours[i];
+    g.lineWidth = 3;
+    g.beginPath(); g.moveTo(h.pc[0], h.pc[1]); g.lineTo(p[0], p[1]); g.stroke();
+    g.fillStyle = axisColours[i];
+    g.beginPath(); g.arc(p[0], p[1], 5, 0, 2 * Math.PI); g.fill();
+  });
+  g.fillStyle = '#ffffff';
+  g.beginPath(); g.arc(h.pc[0], h.pc[1], 6, 0, 2 * Math.PI); g.fill();
+}
+
+// The angle (degrees) of the ring's point nearest the screen point p: the turn that
+// brings the ring's 0 there, whatever the ring looks like from this view.
+function ringAngle(h, p) {
+  let best = 0, bd = Infinity;
+  for (let a = 0; a < 360; a += 0.5) {
+    const r = a * Math.PI / 180;
+    const q = h.pr.project(add(h.c, mul([Math.cos(r), 0, -Math.sin(r)], h.L * 0.8)));
+    if (!q) continue;
+    const d = Math.hypot(q[0] - p[0], q[1] - p[1]);
+    if (d < bd) { bd = d; best = a; }
+  }
+  return best;
+}
+
+function distToSegment(p, a, b) {
+  const ab = [b[0] - a[0], b[1] - a[1]], ap = [p[0] - a[0], p[1] - a[1]];
+  const t = Math.max(0, Math.min(1, (ap[0] * ab[0] + ap[1] * ab[1]) / Math.max(1e-9, ab[0] * ab[0] + ab[1] * ab[1])));
+  return Math.hypot(ap[0] - t * ab[0], ap[1] - t * ab[1]);
+}
+
+// Where the selection is: asked of the server when the tool is picked, the frame or the
+// selection changes; its centre is also the pivot the turn is about.
+async function loadHandles() {
+  const sel = $('selection').value;
+  ui.handles = null;
+  if (!sel || tool() !== 'handles') { drawStrokes(); return; }
+  try {
+    const out = await apiJson('/api/selection_centre', { selection: sel, frame: ui.frame });
+    ui.handles = { centre: out.centre, selection: sel };
+    $('edit-pivot').value = out.centre.map((x) => round6(x)).join(', ');
+  } catch (e) { $('edit-error').textContent = e.message; }
+  drawStrokes();
+}
+
+// A press on a handle starts its drag: the handle nearest the press (the centre, an
+// arrow, the ring), within a few pixels; null when the press is on none.
+function grabHandle(p) {
+  const h = handleGeometry();
+  if (!h) return null;
+  const t0 = numbers($('edit-translate').value, 3), turn0 = Number($('edit-rotate').value) || 0;
+  let best = { d: 9 - 3, grab: null };  // the centre: within 9 pixels (its 3-pixel bonus below)
+  const offer = (d, grab) => { if (d < best.d) best = { d, grab }; };
+  offer(Math.hypot(p[0] - h.pc[0], p[1] - h.pc[1]) - 3, { kind: 'plane', from: p, t0, h });
+  for (let i = 0; i < 3; ++i) {
+    if (h.axes[i]) offer(distToSegment(p, h.pc, h.axes[i]), { kind: 'axis', axis: i, from: p, t0, h });
+  }
+  for (let i = 0; i + 1 < h.ring.length; ++i) {
+    if (!h.ring[i] || !h.ring[i + 1]) continue;
+    offer(distToSegment(p, h.ring[i], h.ring[i + 1]), { kind: 'ring', from: p, turn0, a0: ringAngle(h, p), h });
+  }
+  return best.grab;
+}
+
+function dragHandle(g, p) {
+  const h = g.h;
+  if (g.kind === 'axis') {
+    const e = h.axes[g.axis];
+    const d = [e[0] - h.pc[0], e[1] - h.pc[1]], len = Math.hypot(d[0], d[1]);
+    if (len < 1) return;
+    const along = ((p[0] - g.from[0]) * d[0] + (p[1] - g.from[1]) * d[1]) / (len * len) * h.L;
+    const t = g.t0.slice();
+    t[g.axis] += along;
+    $('edit-translate').value = t.map(round6).join(', ');
+  } else if (g.kind === 'plane') {  // across the view at the centre's depth
+    const k = h.pc[2] / h.pr.fx;
+    const m = add(mul(h.pr.right, (p[0] - g.from[0]) * k), mul(h.pr.down, (p[1] - g.from[1]) * k));
+    $('edit-translate').value = add(g.t0, m).map(round6).join(', ');
+  } else {  // round the ring: the angle it has turned, followed past 180 degrees
+    const a = ringAngle(h, p);
+    let da = a - (g.last !== undefined ? g.last : g.a0);
+    if (da > 180) da -= 360;
+    if (da < -180) da += 360;
+    g.turned = (g.turned || 0) + da;
+    g.last = a;
+    $('edit-rotate').value = Math.round((g.turn0 + g.turned) * 10) / 10;
+  }
+  drawStrokes();
 }
 
 function tool() { return document.querySelector('input[name=tool]:checked').value; }
@@ -234,6 +377,11 @@ function onDown(ev) {
     return;
   }
   const p = pixelOf(ev);
+  if (t === 'handles') {
+    ui.handleDrag = grabHandle(p);
+    if (!ui.handleDrag) say(ui.handles ? 'drag an arrow, the ring or the centre' : 'pick a selection to move first', !ui.handles);
+    return;
+  }
   if (t === 'slice' && ui.camera === 'virtual') {
     say('draw the slice line on a capture camera\'s view', true);
     return;
@@ -263,6 +411,7 @@ function onMove(ev) {
     render(0.5);
     return;
   }
+  if (ui.handleDrag) { dragHandle(ui.handleDrag, pixelOf(ev)); return; }
   if (!ui.drawing) return;
   const p = pixelOf(ev);
   if (['roi', 'slice', 'marquee'].includes(ui.drawing.role)) { ui.drawing.points[2] = p[0]; ui.drawing.points[3] = p[1]; }
@@ -275,6 +424,7 @@ function onMove(ev) {
 
 function onUp() {
   if (ui.dragging) { ui.dragging = null; render(1); return; }
+  if (ui.handleDrag) { ui.handleDrag = null; edit('transform'); return; }
   if (!ui.drawing) return;
   const s = ui.drawing;
   ui.drawing = null;
@@ -419,15 +569,15 @@ async function edit(kind) {
   if (!sel) { $('edit-error').textContent = 'cut or select something first'; return; }
   let step;
   try {
-    const translate = numbers($('edit-translate').value, 3);
+    const translate = numbers($('edit-translate').value, 3), pivot = numbers($('edit-pivot').value, 3);
     const turn = Number($('edit-rotate').value), shift = Number($('edit-shift').value), scale = Number($('edit-scale').value);
     if (kind === 'delete') step = { op: 'edit.delete', options: { selection: sel }, comment: `Delete '${sel}' (hv serve).` };
     else if (kind === 'clone') {
-      step = { op: 'edit.clone', options: { selection: sel, select_as: sel + '-clone', translate, rotate: [0, turn, 0], time_shift: shift },
-               comment: `Clone '${sel}' moved by ${translate.join(', ')} (hv serve).` };
+      step = { op: 'edit.clone', options: { selection: sel, select_as: sel + '-clone', translate, rotate: [0, turn, 0], pivot, time_shift: shift },
+               comment: `Clone '${sel}' moved by ${translate.join(', ')}, turned ${turn} deg about ${pivot.join(', ')} (hv serve).` };
     } else {
-      step = { op: 'edit.transform', options: { selection: sel, translate, rotate: [0, turn, 0], time_shift: shift, time_scale: scale },
-               comment: `Move '${sel}' by ${translate.join(', ')}, turn ${turn} deg, shift ${shift} frames, slow ${scale}x (hv serve).` };
+      step = { op: 'edit.transform', options: { selection: sel, translate, rotate: [0, turn, 0], pivot, time_shift: shift, time_scale: scale },
+               comment: `Move '${sel}' by ${translate.join(', ')}, turn ${turn} deg about ${pivot.join(', ')}, shift ${shift} frames, slow ${scale}x (hv serve).` };
     }
   } catch (e) { $('edit-error').textContent = e.message; return; }
   // Shown first: the page renders the edit's result (scrub and orbit to look), then Apply
@@ -443,7 +593,14 @@ async function editApply() {
   const step = ui.pendingEdit;
   ui.pendingEdit = null;
   $('edit-confirm').hidden = true;
-  if (step && await applySteps([step], step.op, 'edit-error')) render(1);
+  if (step && await applySteps([step], step.op, 'edit-error')) {
+    if (step.op === 'edit.transform') {  // the selection is where it was moved: the handles start again there
+      $('edit-translate').value = '0, 0, 0';
+      $('edit-rotate').value = '0';
+      loadHandles();
+    }
+    render(1);
+  }
 }
 
 function editDiscard() {
@@ -602,6 +759,7 @@ function setFrame(f) {
   $('frame').value = ui.frame;
   $('frame-label').textContent = `frame ${ui.frame} (${s.frames[0]}-${s.frames[1]})`;
   render(1);
+  if (tool() === 'handles' && !ui.playing) loadHandles();
 }
 
 function play() {
@@ -636,6 +794,16 @@ async function start() {
   paint.addEventListener('wheel', onWheel, { passive: false });
   cam.addEventListener('change', () => { ui.camera = cam.value; if (ui.camera === 'virtual' && !ui.virtual) ui.virtual = virtualFrom(''); render(1); });
   for (const id of ['size', 'mode', 'selection']) $(id).addEventListener('change', () => render(1));
+  $('selection').addEventListener('change', loadHandles);
+  for (const r of document.querySelectorAll('input[name=tool]')) r.addEventListener('change', loadHandles);
+  $('edit-centre').addEventListener('click', async () => {
+    const sel = $('selection').value;
+    if (!sel) { $('edit-error').textContent = 'pick a selection first'; return; }
+    try {
+      const out = await apiJson('/api/selection_centre', { selection: sel, frame: ui.frame });
+      $('edit-pivot').value = out.centre.map((x) => round6(x)).join(', ');
+    } catch (e) { $('edit-error').textContent = e.message; }
+  });
   $('frame').addEventListener('input', () => setFrame(Number($('frame').value)));
   $('play').addEventListener('click', play);
   $('cut').addEventListener('click', cut);
@@ -676,6 +844,7 @@ async function start() {
     else if (e.key === 'm') pick('marquee');
     else if (e.key === 'l') pick('lasso');
     else if (e.key === 'p') pick('brush');
+    else if (e.key === 'g') { pick('handles'); loadHandles(); }
     else if (e.key === 'c') cut();
     else if (e.key === 'k') addKey();
   });
