@@ -31,6 +31,7 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <memory>
 #include <string>
 
 #include "ops/select.h"  // TileProgress
@@ -76,6 +77,24 @@ struct EditStats {
   uint64_t dropped = 0;          // mapped samples that landed on no frame (|A_tt| < 1)
   uint64_t bytes_written = 0;    // encoded block bytes
   int frames_added = 0;          // frames the store did not have before
+};
+
+// Where an edit sends samples: edit_selection's own map and animation, which a front end's
+// preview uses to show what the edit will write. Thread-safe.
+class EditMapper {
+ public:
+  EditMapper(const Affine4& map, std::function<Affine4(int64_t frame)> animate, double fps);
+  ~EditMapper();
+  // For each store frame the mapped sample lands on, in frame order, emit(mapped, frame):
+  // the sample as the edit writes it (position, tangents and normal mapped, V' = A V A^T;
+  // its time the frame's). InvalidArgument when the map sends it outside the frames a
+  // store can hold.
+  Status map(const Hypersurfel& sample,
+             const std::function<Status(const Hypersurfel&, int64_t frame)>& emit) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 // Applies `action` to the samples of the named selection. InvalidArgument if the

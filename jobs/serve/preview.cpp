@@ -6,6 +6,7 @@
 #include <Eigen/LU>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "jobs/job.h"
@@ -216,6 +217,45 @@ Status Preview::check_steps(const Job& job) const {
   return Status::ok();
 }
 
+// The store frames whose samples `map` can bring to `frame`: its time row applied to the
+// store's bounds at each time (a map that mixes space into time gathers several frames).
+// At most kPreviewSourceFrames of them are read: a map that gathers more has no preview.
+Status Preview::source_frames(const Affine4& map, int frame, int* first, int* last) const {
+  constexpr int kPreviewSourceFrames = 64;
+  const double fps = store_->options().grid.fps;
+  const double a_t = map.A(3, 3);
+  if (!(std::abs(a_t) > 1e-9)) {
+    return Status::invalid_argument(
+        "no preview of a map that sends every time to one instant: Apply shows it (and Undo "
+        "takes it back)");
+  }
+  // The spatial part of the mapped time over the store's bounds (zero without mixing).
+  double smin = 0, smax = 0;
+  if (map.A.block<1, 3>(3, 0).norm() > 0) {
+    smin = std::numeric_limits<double>::infinity(), smax = -smin;
+    for (int c = 0; c < 8; ++c) {
+      const Eigen::Vector3d x((c & 1) ? bounds_.hi[0] : bounds_.lo[0],
+                              (c & 2) ? bounds_.hi[1] : bounds_.lo[1],
+                              (c & 4) ? bounds_.hi[2] : bounds_.lo[2]);
+      const double v = map.A.block<1, 3>(3, 0).dot(x);
+      smin = std::min(smin, v), smax = std::max(smax, v);
+    }
+  }
+  // q_t = a_t t + s + b_t lands on `frame` within half its mapped frame time.
+  const double half = std::abs(a_t) * 0.5 / fps, at = frame / fps;
+  double t0 = (at - half - map.b[3] - smax) / a_t, t1 = (at + half - map.b[3] - smin) / a_t;
+  if (t0 > t1) std::swap(t0, t1);
+  *first = std::max(*store_->frames().begin(), static_cast<int>(std::floor(t0 * fps)) - 1);
+  *last = std::min(*store_->frames().rbegin(), static_cast<int>(std::ceil(t1 * fps)) + 1);
+  if (*last - *first + 1 > kPreviewSourceFrames) {
+    return Status::invalid_argument(
+        "no preview: the map gathers frames " + std::to_string(*first) + "-" +
+        std::to_string(*last) + " into this one (a preview reads at most " +
+        std::to_string(kPreviewSourceFrames) + "); Apply shows it (and Undo takes it back)");
+  }
+  return Status::ok();
+}
+
 Status Preview::render_edit_preview_png(const ViewSpec& view, int frame,
                                         const std::string& step_toml, std::string* png,
                                         double* seconds) {
@@ -232,20 +272,6 @@ Status Preview::render_edit_preview_png(const ViewSpec& view, int frame,
   uint32_t bit = 0;
   HV_RETURN_IF_ERROR(selection_mask(*store_, step.text("selection"), &bit));
   const double fps = store_->options().grid.fps;
-  Affine4 map;
-  if (step.op != "edit.delete") {
-    if ((step.options.count("keyframes") && !step.vec("keyframes").empty()) ||
-        (step.options.count("follow") && !step.text("follow").empty())) {
-      return Status::invalid_argument(
-          "no preview of keyframed or followed animation: Apply shows it (and Undo takes it back)");
-    }
-    map = transform_of(step, fps);
-    if (map.A.block<1, 3>(3, 0).norm() > 0 || map.A.block<3, 1>(0, 3).norm() > 0 ||
-        !(map.A(3, 3) > 0)) {
-      return Status::invalid_argument(
-          "no preview of a map that mixes space and time: Apply shows it (and Undo takes it back)");
-    }
-  }
   if (!store_->frames().count(frame)) {
     return Status::invalid_argument("frame " + std::to_string(frame) + " is not in the store");
   }
@@ -260,33 +286,32 @@ Status Preview::render_edit_preview_png(const ViewSpec& view, int frame,
     if (step.op == "edit.clone" || !(x.selection & bit)) shown.push_back(x);
   }
   if (step.op != "edit.delete") {
-    // The selection's samples the map brings to this frame: t = A33 t_src + b_t.
-    const double t = frame / fps, t_src = (t - map.b[3]) / map.A(3, 3);
-    const int src = static_cast<int>(std::lround(t_src * fps));
-    if (store_->frames().count(src)) {
-      std::vector<SliceSample> moved;
+    // The selection's samples the edit brings to this frame, mapped by the edit's own map
+    // and animation (ops/edit.h, EditMapper), read from every frame that can land here.
+    const Affine4 map = transform_of(step, fps);
+    std::function<Affine4(int64_t)> animate;
+    HV_RETURN_IF_ERROR(animation_of(step, *store_, map, &animate));
+    int first = 0, last = 0;
+    HV_RETURN_IF_ERROR(source_frames(map, frame, &first, &last));
+    const EditMapper mapper(map, animate, fps);
+    const Hyperslice here = Hyperslice::time_range(frame, frame, fps);
+    std::vector<Hypersurfel> from;
+    for (int f = first; f <= last; ++f) {
+      if (!store_->frames().count(f)) continue;
+      from.clear();
       SliceStats st;
-      HV_RETURN_IF_ERROR(read_slice(
-          *store_, find_operator_impl("ops.slice")->slice(slice_job.steps[0], src, fps, capture()),
-          bit, &moved, &st));
-      const Eigen::Matrix3d A = map.A.topLeftCorner<3, 3>();
-      const Eigen::Matrix3d N = A.inverse().transpose();
-      for (SliceSample x : moved) {
-        const Eigen::Vector3d p =
-            A * Eigen::Vector3d(x.position[0], x.position[1], x.position[2]) + map.b.head<3>();
-        Eigen::Matrix3d V;
-        V << x.cov[0], x.cov[1], x.cov[2], x.cov[1], x.cov[3], x.cov[4], x.cov[2], x.cov[4],
-            x.cov[5];
-        V = A * V * A.transpose();  // V' = A V A^T (Sect. 5)
-        const Eigen::Vector3d n =
-            (N * Eigen::Vector3d(x.normal[0], x.normal[1], x.normal[2])).normalized();
-        for (int k = 0; k < 3; ++k)
-          x.position[k] = static_cast<float>(p[k]), x.normal[k] = static_cast<float>(n[k]);
-        const float c[6] = {float(V(0, 0)), float(V(0, 1)), float(V(0, 2)),
-                            float(V(1, 1)), float(V(1, 2)), float(V(2, 2))};
-        std::copy(c, c + 6, x.cov);
-        x.time = static_cast<float>(t);
-        shown.push_back(x);
+      HV_RETURN_IF_ERROR(
+          read_slice_surfels(*store_, Hyperslice::time_range(f, f, fps), &from, &st));
+      for (const Hypersurfel& x : from) {
+        if (!(x.selection & bit)) continue;
+        HV_RETURN_IF_ERROR(mapper.map(x, [&](const Hypersurfel& o, int64_t g) {
+          if (g == frame) {
+            SliceSample p;
+            here.project(o, 1.0 / fps, &p);
+            shown.push_back(p);
+          }
+          return Status::ok();
+        }));
       }
     }
   }

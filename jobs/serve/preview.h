@@ -15,6 +15,7 @@
 #include "ingest/capture.h"
 #include "jobs/job.h"
 #include "jobs/src/operator.h"
+#include "ops/edit.h"
 #include "ops/slice.h"
 #include "store/base/status.h"
 #include "store/store.h"
@@ -64,8 +65,10 @@ class Preview {
   // What an edit step (edit.delete, edit.transform, edit.clone: `step_toml`, one [[step]])
   // would show in `view` at `frame`, before it is applied: the frame's samples with the
   // selection's removed (delete, transform) and its samples mapped into this frame added
-  // (transform, clone; read from the frame the map brings here). A preview: keyframed or
-  // followed animation and maps that mix space into time are refused (Apply shows them).
+  // (transform, clone), mapped by the edit's own map and animation (keyframes, follow) from
+  // every frame that lands here: a map that mixes space into time gathers several. One
+  // that gathers more than 64 frames, or sends all time to one instant, is refused (Apply
+  // shows it).
   Status render_edit_preview_png(const ViewSpec& view, int frame, const std::string& step_toml,
                                  std::string* png, double* seconds = nullptr);
   // The space-time slice of `line`, width x height, in `mode`.
@@ -90,6 +93,7 @@ class Preview {
   Preview() = default;
   Status load_slice(int frame, const JobStep& slice_step, const std::string& key);
   Status check_steps(const Job& job) const;
+  Status source_frames(const Affine4& map, int frame, int* first, int* last) const;
   // The job text's two steps (a slice, a render), checked as a job's are, rendered.
   Status render_steps(const std::string& text, int frame, ViewMode mode,
                       const std::string& selection, std::string* png, double* seconds,

@@ -475,4 +475,18 @@ Status insert_samples(Store* dest, const std::string& what,
   return Status::ok();
 }
 
+struct EditMapper::Impl {
+  SampleMapper mapper;
+};
+
+EditMapper::EditMapper(const Affine4& map, std::function<Affine4(int64_t frame)> animate,
+                       double fps)
+    : impl_(new Impl{SampleMapper(map, std::move(animate), fps)}) {}
+EditMapper::~EditMapper() = default;
+
+Status EditMapper::map(const Hypersurfel& sample,
+                       const std::function<Status(const Hypersurfel&, int64_t frame)>& emit) const {
+  return impl_->mapper.map(sample, [&](const Hypersurfel& o, int64_t g) { return emit(o, g); });
+}
+
 }  // namespace hv

@@ -555,6 +555,72 @@ TEST_F(ServeTest, AMarqueeOnAVirtualViewSelectsWhatItEnclosesAndProgressStreams)
   EXPECT_EQ(test::store_digest(replay), test::store_digest(store));
 }
 
+// The preview of maps that mix space into time and of keyframed animation: the edit's own
+// mapper, from every frame that lands on the one shown, so it shows what Apply writes.
+TEST_F(ServeTest, APreviewOfAMixingOrAnimatedEditShowsWhatApplyWrites) {
+  const std::string store = fresh_store("s");
+  Served sv(store, dir_ / "edit.toml");
+  auto sel = sv.post("/api/apply", {{"steps",
+                                     {{{"op", "ops.select"},
+                                       {"options",
+                                        {{"name", "fig"},
+                                         {"tool", "spheres"},
+                                         {"radius", 0.35},
+                                         {"spheres",
+                                          {-1.1, 1.2, -0.6, 0, -1.1, 0.5, -0.6, 0, -1.1, 1.2, -0.6,
+                                           1, -1.1, 0.5, -0.6, 1}}}}}}}});
+  ASSERT_EQ(sel->status, 200) << sel->body;
+  const json cam = {{"camera", "cam0"}};
+  // t' = t + 0.02 x + 0.06 s (frames of one instant spread over about two), moved 0.5 in x.
+  const json mixing = {
+      {"op", "edit.transform"},
+      {"options", {{"selection", "fig"}, {"matrix", {1, 0, 0, 0, 0.5, 0,    1, 0, 0, 0,
+                                                     0, 0, 1, 0, 0,   0.02, 0, 0, 1, 0.06}}}}};
+  const json animated = {{"op", "edit.clone"},
+                         {"options",
+                          {{"selection", "fig"},
+                           {"select_as", "twin"},
+                           {"translate", {0.8, 0, 0}},
+                           {"keyframes", {0, 0, 0, 0, 0, 1, 0.4, 0, 0, 40}}}}};
+  for (const json& step : {mixing, animated}) {
+    auto preview = sv.post("/api/preview_edit", {{"frame", 1}, {"view", cam}, {"step", step}});
+    ASSERT_EQ(preview->status, 200) << preview->body;
+    const std::string before = sv.post("/api/view", {{"frame", 1}, {"view", cam}})->body;
+    ASSERT_EQ(sv.post("/api/apply", {{"steps", {step}}})->status, 200);
+    const std::string after = sv.post("/api/view", {{"frame", 1}, {"view", cam}})->body;
+    int w = 0, h = 0;
+    const std::vector<uint8_t> p = decode_png(preview->body, dir_.path(), &w, &h);
+    const std::vector<uint8_t> a = decode_png(after, dir_.path(), &w, &h);
+    const std::vector<uint8_t> b = decode_png(before, dir_.path(), &w, &h);
+    ASSERT_EQ(p.size(), a.size());
+    size_t off = 0, changed = 0;
+    for (size_t i = 0; i < p.size(); i += 4) {
+      int d = 0, e = 0;
+      for (int k = 0; k < 3; ++k) {
+        d = std::max(d, std::abs(int(p[i + k]) - int(a[i + k])));
+        e = std::max(e, std::abs(int(b[i + k]) - int(a[i + k])));
+      }
+      off += d > 16;
+      changed += e > 16;
+    }
+    std::printf(
+        "[ figures  ] %s preview against the applied edit: %.2f %% of pixels differ by more than "
+        "16 "
+        "(the edit changed %.2f %%)\n",
+        step["op"].get<std::string>().c_str(), 100.0 * off / (p.size() / 4),
+        100.0 * changed / (p.size() / 4));
+    EXPECT_GT(changed, p.size() / 4 / 100);  // the edit shows: over 1 % of the view changes
+    EXPECT_LT(off * 10, changed);            // and the preview has it: within a tenth of that
+    ASSERT_EQ(sv.post("/api/undo", json::object())->status, 200);
+  }
+  // A map that gathers more frames than a preview reads, or sends every time to one
+  // instant, is refused with the reason; Apply would still run it.
+  json flat = mixing;
+  flat["options"]["matrix"] = {1, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0.04};
+  auto refused = sv.post("/api/preview_edit", {{"frame", 1}, {"view", cam}, {"step", flat}});
+  EXPECT_EQ(refused->status, 400) << refused->body;
+}
+
 TEST_F(ServeTest, TheRenderPanelRunsARenderStepUnderTheJobsFolderAndKeepsIt) {
   const std::string store = fresh_store("s");
   const std::string job = dir_ / "edit.toml";
