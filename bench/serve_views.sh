@@ -16,27 +16,28 @@ cd "$work"
 "$hv" serve store --mem 1G > serve.log 2>&1 & pid=$!
 for _ in $(seq 100); do grep -q token= serve.log && break; sleep 0.1; done
 url=$(grep -o 'http://[^ ]*' serve.log); base=${url%%/\?*}; token=${url##*token=}
-view() {  # frame, view JSON -> "server_ms client_ms"
+view() {  # frame, view JSON[, extra JSON members] -> "server_ms client_ms"
   local t0 t1 ms
   t0=$(date +%s%N)
   ms=$(curl -s -D - -o /dev/null -H "X-HV-Token: $token" -X POST \
-    -d "{\"frame\":$1,\"view\":$2}" "$base/api/view" | tr -d '\r' | awk -F': ' '/X-HV-Render-Ms/{print $2}')
+    -d "{\"frame\":$1,\"view\":$2${3:+,$3}}" "$base/api/view" | tr -d '\r' | awk -F': ' '/X-HV-Render-Ms/{print $2}')
   t1=$(date +%s%N)
   echo "$ms $(( (t1 - t0) / 1000000 ))"
 }
 median() { sort -n | awk '{a[NR]=$1} END {print (NR % 2) ? a[(NR+1)/2] : (a[NR/2] + a[NR/2+1]) / 2}'; }
 cam='{"camera":"cam0","width":640,"height":480}'
-virt() {  # a virtual camera at angle $1 degrees about the room's centre
-  python3 - "$1" <<'PY'
+virt() {  # a virtual camera at angle $1 degrees about the room's centre ($2: size scale, 1)
+  python3 - "$1" "${2:-1}" <<'PY'
 import json, math, sys
+s = float(sys.argv[2]); w, h = round(640 * s), round(480 * s)
 a = math.radians(float(sys.argv[1])); eye = [3.5 * math.sin(a), 1.8, -1 + 3.5 * math.cos(a)]; tgt = [0, 1, -1]
 f = [t - e for t, e in zip(tgt, eye)]; n = math.sqrt(sum(x * x for x in f)); f = [x / n for x in f]
 r = [f[1] * 0 - f[2] * 1, f[2] * 0 - f[0] * 0, f[0] * 1 - f[1] * 0]; n = math.sqrt(sum(x * x for x in r)); r = [x / n for x in r]
 d = [f[1] * r[2] - f[2] * r[1], f[2] * r[0] - f[0] * r[2], f[0] * r[1] - f[1] * r[0]]
 rt = [] 
 for row in (r, d, f): rt += row + [-sum(x * e for x, e in zip(row, eye))]
-fp = 320 / math.tan(math.radians(30))
-print(json.dumps({"K": [fp, 0, 319.5, 0, fp, 239.5, 0, 0, 1], "world_to_camera": rt, "width": 640, "height": 480}))
+fp = (w / 2) / math.tan(math.radians(30))
+print(json.dumps({"K": [fp, 0, (w - 1) / 2, 0, fp, (h - 1) / 2, 0, 0, 1], "world_to_camera": rt, "width": w, "height": h}))
 PY
 }
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), $(date -u +%F)"
@@ -49,6 +50,9 @@ for name in cam0 virtual; do
     echo "scrub $name ($pass, 24 frames): server median $(cut -d' ' -f1 times | median) ms, request median $(cut -d' ' -f2 times | median) ms"
   done
 done
+: > times
+for f in $(seq 0 23); do view "$f" "$(virt 20 0.5)" '"draft":true' >> times; done
+echo "scrub virtual, half-size drafts as the page asks while the slider moves (24 frames): server median $(cut -d' ' -f1 times | median) ms, request median $(cut -d' ' -f2 times | median) ms"
 : > times
 for a in $(seq 0 3 69); do view 12 "$(virt "$a")" >> times; done
 echo "drag (frame 12, 24 virtual cameras): server median $(cut -d' ' -f1 times | median) ms, request median $(cut -d' ' -f2 times | median) ms"

@@ -316,10 +316,16 @@ struct EditorServer::Impl {
     return s;
   }
 
+  // One write at a time (an Apply, a render, an undo or redo): busy while another runs.
+  Status take_write(std::unique_lock<std::mutex>* w) {
+    *w = std::unique_lock<std::mutex>(write_mu, std::try_to_lock);
+    return w->owns_lock() ? Status::ok()
+                          : Status::busy("another action is still running; wait for it to finish");
+  }
+
   Status apply(const json& steps, json* result) {
-    std::unique_lock<std::mutex> w(write_mu, std::try_to_lock);
-    if (!w.owns_lock())
-      return Status::busy("another action is still running; wait for it to finish");
+    std::unique_lock<std::mutex> w;
+    HV_RETURN_IF_ERROR(take_write(&w));
     std::string text;
     json resolved;
     {
@@ -362,9 +368,8 @@ struct EditorServer::Impl {
   // The render panel's step, run as hv run runs it (every frame of the store), then kept
   // in the job.
   Status render(const json& step, json* result) {
-    std::unique_lock<std::mutex> w(write_mu, std::try_to_lock);
-    if (!w.owns_lock())
-      return Status::busy("another action is still running; wait for it to finish");
+    std::unique_lock<std::mutex> w;
+    HV_RETURN_IF_ERROR(take_write(&w));
     std::string text;
     json resolved;
     {
@@ -395,9 +400,8 @@ struct EditorServer::Impl {
   size_t apply_bytes() const { return opt.mem_bytes / 2; }
 
   Status undo_redo(bool undo, json* result) {
-    std::unique_lock<std::mutex> w(write_mu, std::try_to_lock);
-    if (!w.owns_lock())
-      return Status::busy("another action is still running; wait for it to finish");
+    std::unique_lock<std::mutex> w;
+    HV_RETURN_IF_ERROR(take_write(&w));
     uint64_t to = 0;
     {
       std::lock_guard<std::mutex> lock(job_mu);

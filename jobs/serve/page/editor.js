@@ -753,12 +753,20 @@ async function setState(s) {
   try { $('job-text').textContent = await (await api('/api/job')).text(); } catch (e) { /* shown elsewhere */ }
 }
 
-function setFrame(f) {
+// scale: 0.5 while the slider moves (a half-size draft, as while the camera moves; the
+// full view follows when it rests).
+function setFrame(f, scale) {
   const s = ui.state;
   ui.frame = Math.min(s.frames[1], Math.max(s.frames[0], f));
   $('frame').value = ui.frame;
   $('frame-label').textContent = `frame ${ui.frame} (${s.frames[0]}-${s.frames[1]})`;
-  render(1);
+  clearTimeout(ui.scrubTimer);
+  if (scale && scale !== 1) {
+    render(scale);
+    ui.scrubTimer = setTimeout(() => render(1), 200);
+  } else {
+    render(1);
+  }
   if (tool() === 'handles' && !ui.playing) loadHandles();
 }
 
@@ -804,7 +812,7 @@ async function start() {
       $('edit-pivot').value = out.centre.map((x) => round6(x)).join(', ');
     } catch (e) { $('edit-error').textContent = e.message; }
   });
-  $('frame').addEventListener('input', () => setFrame(Number($('frame').value)));
+  $('frame').addEventListener('input', () => setFrame(Number($('frame').value), 0.5));
   $('play').addEventListener('click', play);
   $('cut').addEventListener('click', cut);
   $('clear-strokes').addEventListener('click', () => { ui.strokes = []; drawStrokes(); });
