@@ -185,7 +185,7 @@ struct Bench {
                                                              : BackprojectOptions::Grazing::kClamp;
     o.splat = quality_splat;
     if (quality_depth_error >= 0) {
-      for (CaptureCamera& cc : cap.cameras) cc.depth_error = quality_depth_error;
+      for (CaptureCamera& cc : cap.cameras) cc.camera.depth_error = quality_depth_error;
     }
     std::vector<QualityRow> rows;
     const auto t0 = Clock::now();
@@ -1437,7 +1437,7 @@ struct Bench {
       Capture cap;
       HV_RETURN_IF_ERROR(import_msr(mo, &cap));
       for (const CaptureCamera& cc : cap.cameras) {
-        if (depth_error) depth_error->push_back(cc.depth_error);
+        if (depth_error) depth_error->push_back(cc.camera.depth_error);
       }
       std::unique_ptr<Store> w;
       HV_RETURN_IF_ERROR(

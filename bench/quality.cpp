@@ -42,7 +42,7 @@ void render(const std::vector<SliceSample>& samples, const Capture& used, const 
   if (o.view_dependent) {
     for (const CaptureCamera& cc : used.cameras) {
       so.camera_centres.push_back(cc.camera.centre());
-      so.depth_error.push_back(cc.depth_error);
+      so.depth_error.push_back(cc.camera.depth_error);
     }
   }
   SplatStats st;

@@ -43,9 +43,6 @@ struct CaptureCamera {
   // Colour balance in linear light, c' = gain c + offset (ingest/colour_balance.h).
   std::array<double, 3> colour_gain{1, 1, 1};
   std::array<double, 3> colour_offset{0, 0, 0};
-  // Standard deviation of the depth as a fraction of the distance along the ray (0:
-  // trusted); the renderer spreads a sample's colour by it where other views see it.
-  double depth_error = 0;
   bool has_colour_balance() const {
     return colour_gain != std::array<double, 3>{1, 1, 1} ||
            colour_offset != std::array<double, 3>{0, 0, 0};

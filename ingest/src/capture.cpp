@@ -256,8 +256,8 @@ Status parse_camera(const std::string& file, const toml::table& t, int index, Ca
     }
   }
   HV_RETURN_IF_ERROR(r.string("depth", &cc->depth, true));
-  HV_RETURN_IF_ERROR(r.number("depth_error", &cc->depth_error, false));
-  if (!(cc->depth_error >= 0 && cc->depth_error <= 0.5)) {
+  HV_RETURN_IF_ERROR(r.number("depth_error", &cc->camera.depth_error, false));
+  if (!(cc->camera.depth_error >= 0 && cc->camera.depth_error <= 0.5)) {
     return Status::invalid_argument(
         r.at("depth_error") + ": '" + r.name("depth_error") +
         "' must be in [0, 0.5] (the depth's standard deviation as a fraction of the distance)");
@@ -428,9 +428,10 @@ std::string Capture::resolve(const std::string& pattern, int frame) const {
 std::string Capture::fingerprint() const {
   // FNV-1a over the canonical TOML form plus the folder the files are read from, made
   // canonical too: the same manifest named by another spelling of its path is the same.
-  // depth_error is the renderer's alone: ingest makes the same store with any.
+  // depth_error is the renderer's alone: ingest makes the same samples with any (the rig
+  // it records carries it, for renders without the manifest).
   Capture c = *this;
-  for (CaptureCamera& cc : c.cameras) cc.depth_error = 0;
+  for (CaptureCamera& cc : c.cameras) cc.camera.depth_error = 0;
   std::error_code ec;
   std::filesystem::path folder =
       std::filesystem::weakly_canonical(std::filesystem::absolute(dir, ec), ec);
@@ -587,7 +588,8 @@ std::string capture_to_toml(const Capture& c) {
         << fmt_double(cc.colour_offset[1]) << ", " << fmt_double(cc.colour_offset[2]) << "]\n";
     }
     o << "depth = " << toml_quoted(cc.depth) << "\n";
-    if (cc.depth_error > 0) o << "depth_error = " << fmt_double(cc.depth_error) << "\n";
+    if (cc.camera.depth_error > 0)
+      o << "depth_error = " << fmt_double(cc.camera.depth_error) << "\n";
     if (!cc.ids.empty()) o << "ids = " << toml_quoted(cc.ids) << "\n";
     o << "depth_encoding = { kind = \"" << cc.encoding.kind_name() << "\"";
     if (cc.encoding.kind == DepthEncoding::Kind::kPng16)

@@ -97,7 +97,7 @@ Status import_msr(const MsrImportOptions& opt, Capture* out) {
     cc.encoding.min_z = opt.min_z;
     cc.encoding.max_z = opt.max_z;
     cc.encoding.world_z = true;
-    cc.depth_error = opt.depth_error;
+    cc.camera.depth_error = opt.depth_error;
     by_index[index] = cc;
   }
   std::vector<int> keep = opt.cameras;

@@ -297,7 +297,7 @@ class SplatOp final : public Operator {
     if (s.flag("view_dependent") && ctx.capture && ctx.per_frame_slice) {
       for (const CaptureCamera& cc : ctx.capture->cameras) {
         so.camera_centres.push_back(cc.camera.centre());
-        so.depth_error.push_back(cc.depth_error);
+        so.depth_error.push_back(cc.camera.depth_error);
       }
       so.object_to_capture = ctx.store->objects();
     }

@@ -97,6 +97,7 @@ std::string cameras_to_json(const std::vector<Camera>& cameras) {
                  {"R", R},
                  {"t", {c.t[0], c.t[1], c.t[2]}},
                  {"bottom_left_origin", c.bottom_left_origin}});
+    if (c.depth_error > 0) a.back()["depth_error"] = c.depth_error;  // absent: 0 (older stores)
   }
   return a.dump();
 }
@@ -125,6 +126,8 @@ Status cameras_from_json(const std::string& text, const std::string& where,
       c.k1 = j.at("k1").get<double>();
       c.k2 = j.at("k2").get<double>();
       c.bottom_left_origin = j.at("bottom_left_origin").get<bool>();
+      c.depth_error = j.value("depth_error", 0.0);
+      if (!(c.depth_error >= 0)) throw std::runtime_error("depth_error is negative");
       out->push_back(std::move(c));
     }
   } catch (const std::exception& e) {

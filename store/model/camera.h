@@ -23,6 +23,10 @@ struct Camera {
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
   Eigen::Vector3d t = Eigen::Vector3d::Zero();
   bool bottom_left_origin = false;
+  // The depth's standard deviation as a fraction of the distance along the ray (0:
+  // trusted): a property of the camera's depth that the store's rig records with it, so
+  // the renderer spreads a sample's colour by it with or without the capture manifest.
+  double depth_error = 0.0;
 
   Eigen::Vector3d centre() const { return -R.transpose() * t; }  // c = -R^T t
   // Calibration v for a given image row (rows always counted from the top in memory).

@@ -95,13 +95,13 @@ TEST_F(CaptureTest, WrittenManifestReadsBackIdentically) {
 TEST_F(CaptureTest, DepthErrorRoundTripsAndABadOneNamesItsLine) {
   Capture c, d;
   ASSERT_TRUE(load(kValid, &c).is_ok());
-  EXPECT_EQ(c.cameras[0].depth_error, 0.0);
+  EXPECT_EQ(c.cameras[0].camera.depth_error, 0.0);
   const std::string before = c.fingerprint();
-  c.cameras[1].depth_error = 0.0125;
+  c.cameras[1].camera.depth_error = 0.0125;
   ASSERT_TRUE(save_capture(c, dir_ / "copy.toml").is_ok());
   ASSERT_TRUE(load_capture(dir_ / "copy.toml", &d).is_ok());
-  EXPECT_EQ(d.cameras[1].depth_error, 0.0125);
-  EXPECT_EQ(d.cameras[0].depth_error, 0.0);
+  EXPECT_EQ(d.cameras[1].camera.depth_error, 0.0125);
+  EXPECT_EQ(d.cameras[0].camera.depth_error, 0.0);
   EXPECT_EQ(c.fingerprint(), before) << "ingest makes the same store with any depth_error";
   const std::string ok = "depth = \"b/d-{frame:04}.png\"";
   expect_error(ok, ok + "\ndepth_error = -0.01",

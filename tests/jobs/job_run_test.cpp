@@ -144,6 +144,30 @@ TEST(JobRun, CaptureCamerasComeFromTheStoreWhenTheJobNamesNoCapture) {
   }
   r = test::run_hv("info " + synth().store);
   EXPECT_NE(r.output.find("cameras:"), std::string::npos) << r.output;
+  // A capture whose cameras declare a depth_error (the renderer spreads samples by it):
+  // the rig carries it too, so the store renders the same without the manifest, and not
+  // as the capture without depth_error does.
+  Capture cap;
+  ASSERT_TRUE(load_capture(synth().capture.path, &cap).is_ok());
+  for (CaptureCamera& cc : cap.cameras) cc.camera.depth_error = 0.03;
+  const std::string manifest = synth().capture.dir + "/capture-depth-error.toml";
+  test::write_text(manifest, capture_to_toml(cap));
+  const std::string store = d / "err.hv";
+  r = test::run_hv("ingest -q " + manifest + " " + store);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (bool with : {true, false}) {
+    const std::string path = d / (with ? "err-with.toml" : "err-without.toml");
+    test::write_text(path, "[job]\nstore = \"" + store + "\"\n" +
+                               (with ? "capture = \"" + manifest + "\"\n" : std::string()) +
+                               "frames = [2, 2]\n\n[[step]]\nop = \"ops.slice\"\n\n[[step]]\nop = "
+                               "\"render.splat\"\ncamera = \"cam1\"\nexr = false\noutput = \"" +
+                               d / (with ? "err-with" : "err-without") + "/f-{frame}\"\n");
+    r = test::run_hv("run -q " + path);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  const std::string with_err = test::read_text(d / "err-with/f-2.png");
+  EXPECT_EQ(with_err, test::read_text(d / "err-without/f-2.png"));
+  EXPECT_NE(with_err, test::read_text(d / "with/f-2.png")) << "depth_error changes the render";
 }
 
 TEST(JobRun, KillNineThenResumeRedoesOnlyTheRestBitIdentically) {

@@ -471,11 +471,11 @@ TEST(Splat, RealDepthErrorRaisesAHeldBackViewAndLeavesTheOwnViewAsItWas) {
   std::vector<SliceSample> samples;
   ASSERT_NO_FATAL_FAILURE(msr_frame0(0, &cap, &im0, &samples, default_slope_window(true)));
   ASSERT_TRUE(load_camera_frame(cap, 1, 0, &im1).is_ok());
-  EXPECT_EQ(cap.cameras[0].depth_error, 0.01) << "import-msr's";
+  EXPECT_EQ(cap.cameras[0].camera.depth_error, 0.01) << "import-msr's";
   SplatOptions plain, spread;
   for (const CaptureCamera& cc : cap.cameras) {
     plain.camera_centres.push_back(cc.camera.centre());
-    spread.depth_error.push_back(cc.depth_error);
+    spread.depth_error.push_back(cc.camera.depth_error);
   }
   spread.camera_centres = plain.camera_centres;
   double db[2][2];  // [view: cam1, cam0][plain, spread]
