@@ -60,6 +60,9 @@ struct OptionSpec {
   bool required = false;
   size_t vector_size = 0;                 // kVector: exact length, 0 = any
   std::vector<std::string> choices = {};  // kString: the values it may take (empty: any)
+  // kString: a path whose {frame} / {frame:04} fields expand per frame (an output), checked
+  // as such when the job is read, and asked for a {frame} field where a step writes one per frame.
+  bool frame_pattern = false;
 };
 
 struct OperatorSpec {

@@ -13,8 +13,14 @@ class ExportPointsOp final : public Operator {
              "Write the current slice as a point cloud: PLY (Blender, CloudCompare), Draco or "
              "OpenVDB points (Houdini).",
              {
-                 {"output", T::kString, "",
-                  "output path with extension; {frame} / {frame:04} expand", true},
+                 {"output",
+                  T::kString,
+                  "",
+                  "output path with extension; {frame} / {frame:04} expand",
+                  true,
+                  0,
+                  {},
+                  /*frame_pattern=*/true},
                  {"format", T::kString, "ply", "ply, drc or vdb"},
                  {"draco_bits", T::kInt, "16", "drc: position quantisation bits"},
                  {"selection", T::kString, "", "export only the samples of this named selection"},

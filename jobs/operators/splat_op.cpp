@@ -90,8 +90,14 @@ class SplatOp final : public Operator {
         "Render the current slice with EWA splatting and boundary matting (Sect. 6) to EXR/PNG "
         "frames.",
         {
-            {"output", T::kString, "", "output path without extension; {frame} / {frame:04} expand",
-             true},
+            {"output",
+             T::kString,
+             "",
+             "output path without extension; {frame} / {frame:04} expand",
+             true,
+             0,
+             {},
+             /*frame_pattern=*/true},
             {"camera", T::kString, "cam0",
              "a capture camera's name, 'orbit', 'path' (keyframes), 'matrix' "
              "(K and world_to_camera below) or 'auto' (frames the slice's bounds)"},

@@ -386,8 +386,10 @@ Status parse_job_text(const std::string& path, const std::string& raw,
                                    ") needs option '" + o.name + "'");
       }
     }
-    if (step.options.count("output"))
-      HV_RETURN_IF_ERROR(check_frame_pattern(step.text("output"), step.where("output")));
+    for (const OptionSpec& o : spec->options) {
+      if (o.frame_pattern && step.options.count(o.name))
+        HV_RETURN_IF_ERROR(check_frame_pattern(step.text(o.name), step.where(o.name)));
+    }
     // Step-level semantics that need no store; a per-frame step works on a slice.
     const Operator* op = find_operator_impl(step.op);
     if (op->phase() == OperatorPhase::kSlice) have_slice = true;

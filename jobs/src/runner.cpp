@@ -23,7 +23,6 @@
 #include "jobs/src/rig_capture.h"
 #include "jobs/system/resources.h"
 #include "ops/ops.h"
-#include "render/render.h"
 #include "store/base/hash.h"
 #include "store/base/log.h"
 #include "store/base/ordered_pipeline.h"
@@ -149,12 +148,15 @@ class Runner {
     for (const JobStep& step : job_.steps) {
       const Operator& op = op_of(step);
       // One output per frame after a time slice: each needs its own name.
-      if (op.phase() == OperatorPhase::kPerFrame && step.options.count("output") &&
-          op_of(*ctx.slice).per_frame(*ctx.slice) && last_ > first_ &&
-          !has_frame_field(step.text("output"))) {
-        const std::string& out = step.text("output");
+      for (const OptionSpec& o : op.spec().options) {
+        if (!(o.frame_pattern && op.phase() == OperatorPhase::kPerFrame &&
+              step.options.count(o.name) && op_of(*ctx.slice).per_frame(*ctx.slice) &&
+              last_ > first_ && !has_frame_field(step.text(o.name)))) {
+          continue;
+        }
+        const std::string& out = step.text(o.name);
         return Status::invalid_argument(
-            step.where("output") + ": '" + (out.size() > 200 ? out.substr(0, 200) + "..." : out) +
+            step.where(o.name) + ": '" + (out.size() > 200 ? out.substr(0, 200) + "..." : out) +
             "' has no {frame} field, "
             "but the step writes one output per frame (" +
             std::to_string(last_ - first_ + 1) + " frames); add {frame} or {frame:04}");
