@@ -37,14 +37,19 @@ class SampleMapper {
     const Eigen::Vector4d p(s.position[0], s.position[1], s.position[2], s.t);
     const Eigen::Vector4d q = base_.m.A * p + base_.m.b;  // p' = A p + b
     // The frames whose time lies in the image of [t - dt/2, t + dt/2).
-    const double lo = std::ceil((q[3] - half_) * fps_ - 1e-6),
-                 hi = std::ceil((q[3] + half_) * fps_ - 1e-6) - 1;
+    double lo = std::ceil((q[3] - half_) * fps_ - 1e-6),
+           hi = std::ceil((q[3] + half_) * fps_ - 1e-6) - 1;
     if (hi < lo) return Status::ok();  // lands between frames: dropped
-    if (!(lo >= 0 && hi < static_cast<double>(kIdMaxFrames))) {
+    // A spread that reaches past either end of the frames a store can hold keeps the
+    // frames inside (slow motion about frame 0 spreads frame 0 over frames -1 and 0);
+    // a sample wholly outside them is an error.
+    if (!(hi >= 0 && lo < static_cast<double>(kIdMaxFrames))) {
       return Status::invalid_argument("the map sends a sample to time " + std::to_string(q[3]) +
                                       " s, outside the store's frame range 0.." +
                                       std::to_string(kIdMaxFrames - 1));
     }
+    lo = std::max(lo, 0.0);
+    hi = std::min(hi, static_cast<double>(kIdMaxFrames - 1));
     for (int64_t g = static_cast<int64_t>(lo); g <= static_cast<int64_t>(hi); ++g) {
       Hypersurfel o = s;
       Eigen::Vector3d x = q.head<3>();
