@@ -3,7 +3,7 @@
 
 #include <tbb/task_arena.h>
 
-#include <Eigen/LU>
+#include <Eigen/Core>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -156,6 +156,16 @@ Status Preview::render_png(const ViewSpec& view, int frame, ViewMode mode,
                       selection, png, seconds, draft_samples);
 }
 
+// Called with mu_ held: the frame's time slice as a view keeps it (the same key, so a view
+// of the frame and an edit's preview or the handles' centre share one read).
+Status Preview::load_time_slice(int frame) {
+  static const char* kStep = "[[step]]\nop = \"ops.slice\"\n";
+  Job job;
+  HV_RETURN_IF_ERROR(
+      parse_job_text("<preview>", std::string("[job]\nstore = \"x\"\n") + kStep, {}, &job));
+  return load_slice(frame, job.steps[0], kStep);
+}
+
 Status Preview::selection_centre(const std::string& selection, int frame, double centre[3],
                                  uint64_t* samples) {
   std::lock_guard<std::mutex> lock(mu_);
@@ -164,10 +174,7 @@ Status Preview::selection_centre(const std::string& selection, int frame, double
   }
   uint32_t bit = 0;
   HV_RETURN_IF_ERROR(selection_mask(*store_, selection, &bit));
-  Job slice_job;
-  HV_RETURN_IF_ERROR(parse_job_text(
-      "<preview>", "[job]\nstore = \"x\"\n[[step]]\nop = \"ops.slice\"\n", {}, &slice_job));
-  HV_RETURN_IF_ERROR(load_slice(frame, slice_job.steps[0], "[[step]]\nop = \"ops.slice\"\n"));
+  HV_RETURN_IF_ERROR(load_time_slice(frame));
   double sum[3] = {0, 0, 0};
   uint64_t n = 0;
   for (const SliceSample& x : samples_) {
@@ -245,8 +252,10 @@ Status Preview::source_frames(const Affine4& map, int frame, int* first, int* la
   const double half = std::abs(a_t) * 0.5 / fps, at = frame / fps;
   double t0 = (at - half - map.b[3] - smax) / a_t, t1 = (at + half - map.b[3] - smin) / a_t;
   if (t0 > t1) std::swap(t0, t1);
-  *first = std::max(*store_->frames().begin(), static_cast<int>(std::floor(t0 * fps)) - 1);
-  *last = std::min(*store_->frames().rbegin(), static_cast<int>(std::ceil(t1 * fps)) + 1);
+  // Frames whose time lies in [t0, t1] (the window already holds the half-frame the
+  // mapper rounds by; 1e-6 of a frame for the rounding of the division).
+  *first = std::max(*store_->frames().begin(), static_cast<int>(std::ceil(t0 * fps - 1e-6)));
+  *last = std::min(*store_->frames().rbegin(), static_cast<int>(std::floor(t1 * fps + 1e-6)));
   if (*last - *first + 1 > kPreviewSourceFrames) {
     return Status::invalid_argument(
         "no preview: the map gathers frames " + std::to_string(*first) + "-" +
@@ -276,10 +285,7 @@ Status Preview::render_edit_preview_png(const ViewSpec& view, int frame,
     return Status::invalid_argument("frame " + std::to_string(frame) + " is not in the store");
   }
   // The frame's samples (kept), less the selection's where it moves away.
-  Job slice_job;
-  HV_RETURN_IF_ERROR(parse_job_text(
-      "<preview>", "[job]\nstore = \"x\"\n[[step]]\nop = \"ops.slice\"\n", {}, &slice_job));
-  HV_RETURN_IF_ERROR(load_slice(frame, slice_job.steps[0], "[[step]]\nop = \"ops.slice\"\n"));
+  HV_RETURN_IF_ERROR(load_time_slice(frame));
   std::vector<SliceSample> shown;
   shown.reserve(samples_.size());
   for (const SliceSample& x : samples_) {

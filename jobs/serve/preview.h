@@ -92,6 +92,7 @@ class Preview {
  private:
   Preview() = default;
   Status load_slice(int frame, const JobStep& slice_step, const std::string& key);
+  Status load_time_slice(int frame);
   Status check_steps(const Job& job) const;
   Status source_frames(const Affine4& map, int frame, int* first, int* last) const;
   // The job text's two steps (a slice, a render), checked as a job's are, rendered.

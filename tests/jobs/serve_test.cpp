@@ -582,7 +582,11 @@ TEST_F(ServeTest, APreviewOfAMixingOrAnimatedEditShowsWhatApplyWrites) {
                            {"select_as", "twin"},
                            {"translate", {0.8, 0, 0}},
                            {"keyframes", {0, 0, 0, 0, 0, 1, 0.4, 0, 0, 40}}}}};
-  for (const json& step : {mixing, animated}) {
+  // Slow motion: each source frame lands on two (the preview's frame 1 shows frame 0's).
+  const json slow = {
+      {"op", "edit.transform"},
+      {"options", {{"selection", "fig"}, {"time_scale", 2}, {"translate", {0.6, 0, 0}}}}};
+  for (const json& step : {mixing, animated, slow}) {
     auto preview = sv.post("/api/preview_edit", {{"frame", 1}, {"view", cam}, {"step", step}});
     ASSERT_EQ(preview->status, 200) << preview->body;
     const std::string before = sv.post("/api/view", {{"frame", 1}, {"view", cam}})->body;
