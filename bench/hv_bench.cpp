@@ -1085,16 +1085,16 @@ struct Bench {
       if (sp.frames > 4) continue;
       // Refinement (Fig. 6): the first frame's object stroke and the background first, the
       // last frame's object stroke added.
-      std::vector<BrushDab> o1, o2, b1 = c.background->dabs(), b2;
-      for (const BrushDab& d : c.object->dabs()) (d.frame ? o2 : o1).push_back(d);
+      std::vector<BrushDab> o1, b1 = c.background->dabs();
+      for (const BrushDab& d : c.object->dabs())
+        if (!d.frame) o1.push_back(d);
       const double fps = s->options().grid.fps;
       std::unique_ptr<GraphCutSession> session;
       HV_RETURN_IF_ERROR(GraphCutSession::start(
           *s, *c.roi, SphereRegion(o1, c.object->radius(), fps),
           SphereRegion(b1, c.background->radius(), fps), c.options, &session));
       const GraphCutStats first = session->stats();
-      HV_RETURN_IF_ERROR(session->refine(SphereRegion(o2, c.object->radius(), fps),
-                                         SphereRegion(b2, c.background->radius(), fps)));
+      HV_RETURN_IF_ERROR(session->refine(*c.object, *c.background));  // all the strokes
       report(w, "first_cut_s", first.build_seconds + first.solve_seconds, "s");
       report(w, "refine_s", session->stats().build_seconds + session->stats().solve_seconds, "s");
     }

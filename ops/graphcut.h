@@ -22,8 +22,9 @@
 // by the next, with more of the future in view. The GMMs are fitted once, on the strokes
 // of the whole ROI, so a ROI that fits is one window and its cut is the whole-graph cut.
 //
-// Refinement (Fig. 6): a GraphCutSession keeps its graph; more strokes change only
-// t-links, and max-flow restarts from the previous search trees.
+// Refinement (Fig. 6): a GraphCutSession keeps its graph; other strokes change only
+// t-links, and max-flow restarts from the previous search trees. Its labels are a fresh
+// cut's, bit for bit.
 //
 // Threads: neighbour search and data terms run under TBB; the result does not depend on
 // the thread count.
@@ -119,26 +120,40 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
                        const CutFrameSink& sink, GraphCutStats* stats,
                        const CutProgress& progress = nullptr);
 
-// Interactive refinement over one window held in memory (the ROI must fit
-// max_graph_bytes).
+// Interactive refinement (Fig. 6) over one window held in memory. A refinement re-cuts
+// the same graph with another set of strokes, reusing its search trees, and labels
+// exactly as a fresh graphcut_select of the same ROI and strokes does (the capacities are
+// whole quanta, so the labels do not depend on how the maximum flow was found).
 class CutGraph;
 class GraphCutSession {
  public:
-  // Builds the graph and solves it once.
-  // `failed`, if given, receives the part of the input an error is about.
+  // Builds the graph and solves it once: the labels of graphcut_select when the ROI fits
+  // one window (max_graph_bytes); a ROI that does not is OutOfMemory (failed = kRoi).
+  // `failed`, if given, receives the part of the input an error is about; `progress`
+  // hears the survey as graphcut_select's does.
   static Status start(const Store& store, const Region& roi, const Region& object,
                       const Region& background, const GraphCutOptions& options,
-                      std::unique_ptr<GraphCutSession>* out, CutPart* failed = nullptr);
+                      std::unique_ptr<GraphCutSession>* out, CutPart* failed = nullptr,
+                      const CutProgress& progress = nullptr);
   ~GraphCutSession();
-  // Adds strokes (samples they touch become hard constraints), refits both GMMs on all
-  // strokes so far and solves again, reusing the graph and the search trees. The regions
-  // see each node's position, time, camera and colour (not its other attributes).
+  // Cuts again with these strokes, all of them (strokes of an earlier cut that are not
+  // given again no longer hold): each node is painted anew, both GMMs are refitted on the
+  // seeds and the changed t-links are solved from the previous search trees. The regions
+  // see each node's position, time, normal, camera, colour and id. On an error the
+  // session is in no state to use again.
   Status refine(const Region& object, const Region& background, CutPart* failed = nullptr);
   void selected(std::vector<uint64_t>* ids) const;
-  const GraphCutStats& stats() const { return stats_; }  // solve_seconds: the last solve
+  // The labels frame by frame, in increasing frame order, as graphcut_select's sink hears them.
+  Status labels(const CutFrameSink& sink) const;
+  // The last cut's figures; solve_seconds, build_seconds (the t-links and GMMs of a
+  // refinement) and the stroke counts are the last cut's own.
+  const GraphCutStats& stats() const { return stats_; }
+  const GraphCutOptions& options() const { return options_; }
+  size_t bytes() const;  // what the session holds
 
  private:
   GraphCutSession() = default;
+  void count_selected();
   std::unique_ptr<CutGraph> graph_;
   GraphCutOptions options_;
   GraphCutStats stats_;

@@ -19,7 +19,15 @@ namespace hv {
 namespace {
 
 constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
-constexpr double kInf = 1e9;
+// Capacities are whole numbers of quanta (2^-20 of an energy unit) held in doubles, so
+// max-flow adds and subtracts them exactly: the labels (the nodes that cannot reach the
+// sink in the residual graph, the same for every maximum flow) then do not depend on how
+// the flow was found, and a refinement that reuses the search trees labels exactly as a
+// fresh cut does. A hard constraint is 2^30 units: above any cut the graph can have (a
+// cut of all t-links costs at most one unit a node), and three of them still exact.
+constexpr double kQuanta = 1048576.0;  // 2^20 a unit
+constexpr double kInf = 1073741824.0 * kQuanta;
+double quantised(double energy) { return std::round(energy * kQuanta); }
 constexpr size_t kMaxflowNodeBytes = 48,
                  kMaxflowArcBytes = 32;  // libmaxflow's node and arc, 64-bit, double caps
 
@@ -242,8 +250,8 @@ void CutGraph::build(const GraphCutOptions& o, double units_per_metre,
         if (x >= 0) {
           ++(s < ki ? st.intra_arcs : s < ki + kt ? st.inter_arcs : st.grid_arcs);
           parts.join(static_cast<uint32_t>(i), j);
-          const double cap = (s >= ki && s < ki + kt ? o.lambda_inter : o.lambda_intra) *
-                             x;  // lambda_I / lambda_T, Eq. (4)
+          const double cap = quantised((s >= ki && s < ki + kt ? o.lambda_inter : o.lambda_intra) *
+                                       x);  // lambda_I / lambda_T, Eq. (4)
           graph_->add_edge(static_cast<int>(i), static_cast<int>(j), cap, cap);
         } else if (j != kNone) {
           ++(x == kColour   ? st.dropped_colour
@@ -322,7 +330,7 @@ void CutGraph::set_data_terms(const ColourGmm& object, const ColourGmm& backgrou
                           const double ds = object.neg_log_likelihood(x.c()),
                                        dn = background.neg_log_likelihood(x.c());  // Eq. (5)
                           const double sum = ds + dn > 0 ? ds + dn : 1.0;
-                          src[i] = dn / sum, snk[i] = ds / sum;
+                          src[i] = quantised(dn / sum), snk[i] = quantised(ds / sum);
                         }
                       }
                     });
@@ -346,7 +354,7 @@ void CutGraph::set_data_terms(const ColourGmm& object, const ColourGmm& backgrou
 double CutGraph::solve(bool reuse) {
   const double flow = graph_->maxflow(reuse && solved_);  // Boykov-Kolmogorov
   solved_ = true;
-  return flow;
+  return flow / kQuanta;
 }
 
 bool CutGraph::is_object(size_t i) const {

@@ -62,6 +62,29 @@ int8_t paint(const Hypersurfel& h, const Region& object, const Region& backgroun
   return so >= 0 ? 1 : sb >= 0 ? -1 : 0;
 }
 
+// code[i] = paint_one(i, counts of the chunk) for i < n, in parallel chunks each counting
+// its own strokes, which are then added to `counts` (if given) in chunk order.
+template <typename PaintOne>
+void paint_chunks(size_t n, const PaintOne& paint_one, StrokeCounts* counts, int8_t* code) {
+  constexpr size_t kGrain = 8192;
+  const size_t chunks = (n + kGrain - 1) / kGrain;
+  std::vector<StrokeCounts> part(counts ? chunks : 0);
+  tbb::parallel_for(size_t{0}, chunks, [&](size_t c) {
+    StrokeCounts* pc = counts ? &part[c] : nullptr;
+    if (pc) {
+      pc->object.assign(counts->object.size(), 0);
+      pc->background.assign(counts->background.size(), 0);
+    }
+    for (size_t i = c * kGrain; i < std::min(n, (c + 1) * kGrain); ++i) code[i] = paint_one(i, pc);
+  });
+  for (const StrokeCounts& pc : part) {
+    for (size_t k = 0; k < pc.object.size(); ++k) counts->object[k] += pc.object[k];
+    for (size_t k = 0; k < pc.background.size(); ++k) counts->background[k] += pc.background[k];
+  }
+}
+
+constexpr int8_t kOutside = -2;  // read_frame: a sample outside the ROI
+
 // Appends the ROI's samples of `frame` as nodes; only tiles the ROI may touch are read.
 Status read_frame(const Store& store, const Region& roi, const Region& object,
                   const Region& background, int frame, std::vector<CutNode>* out,
@@ -70,27 +93,13 @@ Status read_frame(const Store& store, const Region& roi, const Region& object,
   HV_RETURN_IF_ERROR(read_slice_surfels(
       store, Hyperslice::time_range(frame, frame, store.options().grid.fps),
       [&](const Bounds4& b) { return roi.may_touch(b); }, &s, nullptr));
-  // The regions are asked in parallel chunks (each chunk counting its own strokes); the
-  // nodes go in in reading order.
-  constexpr int8_t kOutside = -2;
-  constexpr size_t kGrain = 8192;
   std::vector<int8_t> code(s.size());
-  const size_t chunks = (s.size() + kGrain - 1) / kGrain;
-  std::vector<StrokeCounts> part(counts ? chunks : 0);
-  tbb::parallel_for(size_t{0}, chunks, [&](size_t c) {
-    StrokeCounts* pc = counts ? &part[c] : nullptr;
-    if (pc) {
-      pc->object.assign(counts->object.size(), 0);
-      pc->background.assign(counts->background.size(), 0);
-    }
-    for (size_t i = c * kGrain; i < std::min(s.size(), (c + 1) * kGrain); ++i) {
-      code[i] = roi.contains(s[i]) ? paint(s[i], object, background, pc) : kOutside;
-    }
-  });
-  for (const StrokeCounts& pc : part) {
-    for (size_t k = 0; k < pc.object.size(); ++k) counts->object[k] += pc.object[k];
-    for (size_t k = 0; k < pc.background.size(); ++k) counts->background[k] += pc.background[k];
-  }
+  paint_chunks(
+      s.size(),
+      [&](size_t i, StrokeCounts* pc) {
+        return roi.contains(s[i]) ? paint(s[i], object, background, pc) : kOutside;
+      },
+      counts, code.data());
   const size_t kept =
       s.size() - static_cast<size_t>(std::count(code.begin(), code.end(), kOutside));
   if (out->capacity() < out->size() + kept)
@@ -370,30 +379,35 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
 
 Status GraphCutSession::start(const Store& store, const Region& roi, const Region& object,
                               const Region& background, const GraphCutOptions& o,
-                              std::unique_ptr<GraphCutSession>* out, CutPart* failed) {
+                              std::unique_ptr<GraphCutSession>* out, CutPart* failed,
+                              const CutProgress& progress) {
   const auto t0 = Clock::now();
   Survey sv;
-  const Status surveyed = survey(store, roi, object, background, o, max_nodes_of(o), &sv);
+  const Status surveyed = survey(store, roi, object, background, o, max_nodes_of(o), &sv, progress);
   if (!surveyed.is_ok()) {
     if (failed) *failed = sv.failed;
     return surveyed;
   }
   if (!sv.whole) {
-    return input_error(CutPart::kRoi,
-                       "the region of interest does not fit one graph-cut window of " +
-                           std::to_string(o.max_graph_bytes >> 20) + " MiB",
-                       failed);
+    if (failed) *failed = CutPart::kRoi;
+    return Status::out_of_memory("the region of interest does not fit one graph-cut window of " +
+                                 std::to_string(o.max_graph_bytes >> 20) + " MiB");
   }
   std::unique_ptr<GraphCutSession> s(new GraphCutSession());
   s->options_ = o;
-  s->stats_.nodes = sv.nodes.size();
-  s->stats_.object_seeds = sv.object.count();
-  s->stats_.background_seeds = sv.background.count();
+  GraphCutStats& st = s->stats_;
+  st.nodes = sv.nodes.size();
+  st.object_seeds = sv.object.count();
+  st.background_seeds = sv.background.count();
+  st.object_stroke_samples = sv.strokes.object;
+  st.background_stroke_samples = sv.strokes.background;
+  if (progress) progress("cutting", 0, o.last_frame - o.first_frame + 1);
   ColourGmm gs, gn;
   fit_models(sv.object, sv.background, o.gmm_components, &gs, &gn);
-  s->stats_.build_seconds += since(t0);
+  st.build_seconds += since(t0);
   s->graph_ = std::make_unique<CutGraph>(std::move(sv.nodes), std::move(sv.frame_begin));
-  HV_RETURN_IF_ERROR(solve_window(s->graph_.get(), gs, gn, o, store, &s->stats_));
+  HV_RETURN_IF_ERROR(solve_window(s->graph_.get(), gs, gn, o, store, &st));
+  s->count_selected();
   *out = std::move(s);
   return Status::ok();
 }
@@ -402,18 +416,33 @@ GraphCutSession::~GraphCutSession() = default;
 
 Status GraphCutSession::refine(const Region& object, const Region& background, CutPart* failed) {
   const auto t0 = Clock::now();
-  SeedColours cs, cn;
-  for (CutNode& n : graph_->nodes()) {
-    Hypersurfel h{};  // what a region may test: position, time, camera, colour
-    std::copy(n.p, n.p + 3, h.position);
-    h.t = n.t;
-    h.camera = n.camera;
-    std::copy(n.colour, n.colour + 3, h.colour);
-    if (n.gamma == 0) n.gamma = paint(h, object, background, nullptr);  // earlier paint stays
-    if (n.gamma > 0) cs.add(n.c());
-    if (n.gamma < 0) cn.add(n.c());
+  std::vector<CutNode>& nodes = graph_->nodes();
+  // Every node painted anew by these strokes alone, as the survey paints what it reads.
+  StrokeCounts counts;
+  counts.object.assign(object.strokes(), 0);
+  counts.background.assign(background.strokes(), 0);
+  std::vector<int8_t> code(nodes.size());
+  paint_chunks(
+      nodes.size(),
+      [&](size_t i, StrokeCounts* pc) {
+        const CutNode& n = nodes[i];
+        Hypersurfel h{};  // what a region may test: all the node keeps of its sample
+        std::copy(n.p, n.p + 3, h.position);
+        h.t = n.t;
+        std::copy(n.normal, n.normal + 3, h.normal);
+        std::copy(n.colour, n.colour + 3, h.colour);
+        h.camera = n.camera;
+        h.id = n.id;
+        return paint(h, object, background, pc);
+      },
+      &counts, code.data());
+  SeedColours cs, cn;  // in reading order, as the survey adds them
+  for (size_t i = 0; i < nodes.size(); ++i) {
+    if (code[i] > 0) cs.add(nodes[i].c());
+    if (code[i] < 0) cn.add(nodes[i].c());
   }
-  HV_RETURN_IF_ERROR(check_seeds(cs, cn, graph_->nodes().size(), options_, failed));
+  HV_RETURN_IF_ERROR(check_seeds(cs, cn, nodes.size(), options_, failed));
+  for (size_t i = 0; i < nodes.size(); ++i) nodes[i].gamma = code[i];
   ColourGmm gs, gn;
   fit_models(cs, cn, options_.gmm_components, &gs, &gn);
   graph_->set_data_terms(gs, gn);
@@ -423,7 +452,15 @@ Status GraphCutSession::refine(const Region& object, const Region& background, C
   stats_.solve_seconds = since(t1);
   stats_.object_seeds = cs.count();
   stats_.background_seeds = cn.count();
+  stats_.object_stroke_samples = std::move(counts.object);
+  stats_.background_stroke_samples = std::move(counts.background);
+  count_selected();
   return Status::ok();
+}
+
+void GraphCutSession::count_selected() {
+  stats_.selected = 0;
+  for (size_t i = 0; i < graph_->nodes().size(); ++i) stats_.selected += graph_->is_object(i);
 }
 
 void GraphCutSession::selected(std::vector<uint64_t>* ids) const {
@@ -432,6 +469,14 @@ void GraphCutSession::selected(std::vector<uint64_t>* ids) const {
     if (graph_->is_object(i)) ids->push_back(graph_->nodes()[i].id);
   }
 }
+
+Status GraphCutSession::labels(const CutFrameSink& sink) const {
+  GraphCutStats st;  // emit's count, already in stats_
+  return emit(*graph_, options_.first_frame, 0, options_.last_frame - options_.first_frame, sink,
+              &st);
+}
+
+size_t GraphCutSession::bytes() const { return graph_->bytes(); }
 
 Status gmm_only_select(const Store& store, const Region& roi, const Region& object,
                        const Region& background, const GraphCutOptions& o,

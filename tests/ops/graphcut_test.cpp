@@ -4,6 +4,7 @@
 #include <tbb/task_arena.h>
 
 #include <map>
+#include <random>
 #include <unordered_set>
 
 #include "ops/ops.h"
@@ -280,7 +281,7 @@ TEST(GraphCut, WindowedCutIsTheWholeCutWhenTheRoiFitsAndFollowsTheFigureWhenItDo
   EXPECT_EQ(sn.failed_part, CutPart::kRoi);
 }
 
-TEST(GraphCut, RefinementReusesTheGraphAndAgreesWithAFreshCut) {
+TEST(GraphCut, RefinementReusesTheGraphAndLabelsAsAFreshCut) {
   std::unique_ptr<Store> store;
   ASSERT_TRUE(
       Store::open(Env::posix(), scene().store, OpenMode::kReadOnly, 256 << 20, &store).is_ok());
@@ -292,21 +293,28 @@ TEST(GraphCut, RefinementReusesTheGraphAndAgreesWithAFreshCut) {
   for (const BrushDab& d : s.background->dabs()) (d.frame == 2 ? b1 : b2).push_back(d);
   ASSERT_FALSE(o2.empty());
   ASSERT_FALSE(b2.empty());
-  const SphereRegion obj1(o1, s.object->radius(), 25), obj2(o2, s.object->radius(), 25);
-  const SphereRegion bg1(b1, s.background->radius(), 25), bg2(b2, s.background->radius(), 25);
+  const SphereRegion obj1(o1, s.object->radius(), 25);
+  const SphereRegion bg1(b1, s.background->radius(), 25);
   std::unique_ptr<GraphCutSession> session;
   Status r = GraphCutSession::start(*store, s.region(), obj1, bg1, s.options, &session);
   ASSERT_TRUE(r.is_ok()) << r.to_string();
   std::vector<uint64_t> first, refined, fresh;
   session->selected(&first);
   const GraphCutStats st1 = session->stats();
-  r = session->refine(obj2, bg2);
+  // The first cut is graphcut_select's of its strokes.
+  std::vector<uint64_t> fresh1;
+  ASSERT_TRUE(graphcut_select(*store, s.region(), obj1, bg1, s.options, &fresh1, nullptr).is_ok());
+  EXPECT_EQ(first, fresh1);
+  r = session->refine(*s.object, *s.background);  // all four strokes
   ASSERT_TRUE(r.is_ok()) << r.to_string();
   session->selected(&refined);
   const GraphCutStats st2 = session->stats();
   GraphCutStats sf;
   ASSERT_TRUE(graphcut_select(*store, s.region(), *s.object, *s.background, s.options, &fresh, &sf)
                   .is_ok());
+  EXPECT_EQ(st2.object_stroke_samples, sf.object_stroke_samples);
+  EXPECT_EQ(st2.background_stroke_samples, sf.background_stroke_samples);
+  EXPECT_EQ(st2.selected, sf.selected);
   size_t nodes = 0;
   const double iou1 = iou(*store, s.region(), first, &nodes),
                iou2 = iou(*store, s.region(), refined, &nodes);
@@ -321,8 +329,47 @@ TEST(GraphCut, RefinementReusesTheGraphAndAgreesWithAFreshCut) {
       sf.build_seconds, sf.solve_seconds, 100 * diff);
   EXPECT_EQ(st2.object_seeds, sf.object_seeds);
   EXPECT_EQ(st2.background_seeds, sf.background_seeds);
-  EXPECT_LE(diff, 0.001) << "the refined cut must be the fresh cut of all strokes";
+  EXPECT_EQ(refined, fresh) << "the refined cut must be the fresh cut of all strokes, bit for bit";
   EXPECT_GE(iou2, 0.97);
+  // Taking strokes back (the first ones again, then the object strokes swapped for the
+  // background's and back) re-cuts as freshly: no paint of an earlier cut stays.
+  std::vector<uint64_t> again;
+  ASSERT_TRUE(session->refine(obj1, bg1).is_ok());
+  session->selected(&again);
+  EXPECT_EQ(again, first);
+  const SphereRegion obj_b(b1, s.object->radius(), 25), bg_o(o1, s.object->radius(), 25);
+  std::vector<uint64_t> swapped, swapped_fresh;
+  ASSERT_TRUE(session->refine(obj_b, bg_o).is_ok());
+  session->selected(&swapped);
+  ASSERT_TRUE(
+      graphcut_select(*store, s.region(), obj_b, bg_o, s.options, &swapped_fresh, nullptr).is_ok());
+  EXPECT_EQ(swapped, swapped_fresh);
+  EXPECT_NE(swapped, first);
+  ASSERT_TRUE(session->refine(*s.object, *s.background).is_ok());
+  session->selected(&again);
+  EXPECT_EQ(again, fresh);
+  // Random halves of the dabs, one after another on the same session: each refinement is
+  // the fresh cut of its strokes.
+  std::mt19937 rng(7);
+  for (int round = 0; round < 4; ++round) {
+    std::vector<BrushDab> ro, rb;
+    for (const BrushDab& d : s.object->dabs())
+      if (rng() % 2) ro.push_back(d);
+    for (const BrushDab& d : s.background->dabs())
+      if (rng() % 2) rb.push_back(d);
+    const SphereRegion obj_r(ro, s.object->radius(), 25), bg_r(rb, s.object->radius(), 25);
+    std::vector<uint64_t> a, b;
+    const Status fr = graphcut_select(*store, s.region(), obj_r, bg_r, s.options, &b, nullptr);
+    const Status rr = session->refine(obj_r, bg_r);
+    ASSERT_EQ(fr.is_ok(), rr.is_ok()) << fr.to_string() << " / " << rr.to_string();
+    if (!rr.is_ok()) {
+      ASSERT_TRUE(
+          GraphCutSession::start(*store, s.region(), obj1, bg1, s.options, &session).is_ok());
+      continue;
+    }
+    session->selected(&a);
+    EXPECT_EQ(a, b) << "round " << round << ": " << ro.size() << " + " << rb.size() << " dabs";
+  }
 }
 
 }  // namespace
