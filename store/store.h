@@ -256,6 +256,8 @@ class Store {
   // Every committed version, oldest first (a store's first commit is version 1).
   const std::vector<StoreVersion>& history() const { return history_; }
   uint64_t version() const { return history_.empty() ? 0 : history_.back().version; }
+  // The store's identity (16 hex digits), kept by copies; "" before a writer has opened it.
+  const std::string& store_id() const { return store_id_; }
   uint64_t oldest_readable_version() const;
   // Version `n` as it was committed (n from oldest_readable_version() to version()).
   Status version_at(uint64_t n, Version* out) const;

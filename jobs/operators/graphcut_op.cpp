@@ -1,7 +1,9 @@
 // ops.select.graphcut: 4D graph-cut object selection (paper Sect. 4.2-4.4).
 #include <cstdio>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
+#include "jobs/cut_sessions.h"
 #include "jobs/operators/operators.h"
 #include "jobs/operators/selection_target.h"
 #include "jobs/operators/support/screen_strokes.h"
@@ -175,11 +177,25 @@ class GraphCutOp final : public Operator {
     // being read and the labels of one tile slab.
     o.max_graph_bytes = ctx.mem_bytes / 2;
     const std::unique_ptr<Region> roi = roi_region(s, ctx, cam, o, fps);
+    // A front end's kept session refines when only the strokes changed (its labels are a
+    // fresh cut's), and its z-buffers serve the strokes again; otherwise a session is
+    // started where the ROI fits one window.
+    std::unique_ptr<GraphCutSession> session;
+    std::unique_ptr<StrokeZBuffer> zbuffer;
+    std::string key;
+    if (ctx.cut_sessions) {
+      key = session_key(s, ctx, cam, o);
+      ctx.cut_sessions->take(key + at_version(*store), &session, &zbuffer);
+    }
+    const bool refined = session != nullptr;
+    if (!zbuffer) zbuffer = std::make_unique<StrokeZBuffer>(ctx.mem_bytes / 8);
     std::unique_ptr<SphereRegion> object, background;
     std::vector<StrokeRef> object_refs, background_refs;
-    HV_RETURN_IF_ERROR(stroke_region(*store, s, ctx, "object", cam, &object, &object_refs));
     HV_RETURN_IF_ERROR(
-        stroke_region(*store, s, ctx, "background", cam, &background, &background_refs));
+        stroke_region(*store, s, ctx, "object", cam, zbuffer.get(), &object, &object_refs));
+    HV_RETURN_IF_ERROR(stroke_region(*store, s, ctx, "background", cam, zbuffer.get(), &background,
+                                     &background_refs));
+    if (!ctx.cut_sessions) zbuffer.reset();  // nobody keeps them: the graph gets their memory
     const SelectMode mode = selection_mode(s);
     std::unique_ptr<SelectionEdit> edit;
     Status st = SelectionEdit::begin(store, s.text("name"), mode, &edit);
@@ -200,7 +216,28 @@ class GraphCutOp final : public Operator {
       progress = [&](const char* phase, int done, int total) {
         ctx.progress(phase, done, total, "frames");
       };
-    st = graphcut_select(*store, *roi, *object, *background, o, sink, &cut, progress);
+    if (ctx.cut_sessions) {
+      if (refined) {
+        st = session->refine(*object, *background, &cut.failed_part);
+        if (!st.is_ok()) session.reset();
+        if (progress) progress("cutting", 0, o.last_frame - o.first_frame + 1);
+      } else {
+        st = GraphCutSession::start(*store, *roi, *object, *background, o, &session,
+                                    &cut.failed_part, progress);
+      }
+      if (st.is_ok()) {
+        cut = session->stats();
+        st = session->labels(sink);
+        if (progress)
+          progress("cutting", o.last_frame - o.first_frame + 1, o.last_frame - o.first_frame + 1);
+      } else if (st.is_out_of_memory() && !refined) {  // more than one window: cut as hv run does
+        session.reset();
+        cut = GraphCutStats();
+        st = graphcut_select(*store, *roi, *object, *background, o, sink, &cut, progress);
+      }
+    } else {
+      st = graphcut_select(*store, *roi, *object, *background, o, sink, &cut, progress);
+    }
     if (!st.is_ok()) return option_error(s, st, cut.failed_part);
     warn_unseeded(s, cut, object_refs, background_refs);
     if (cut.intra_arcs + cut.inter_arcs + cut.grid_arcs == 0 && cut.nodes > 1) {
@@ -233,10 +270,14 @@ class GraphCutOp final : public Operator {
     SelectStats sel;
     st = edit->commit(&sel);
     if (!st.is_ok()) return step_status(s, "name", st);
+    if (session)
+      ctx.cut_sessions->keep(key + at_version(*store), std::move(session), std::move(zbuffer));
     report->samples = sel.selected;
     report->tiles_read = sel.tiles_visited;
     report->seconds = cut.build_seconds + cut.solve_seconds;
-    report->details = details(cut, object_refs, background_refs).dump();
+    nlohmann::json d = details(cut, object_refs, background_refs);
+    d["graph_kept"] = refined;  // refined the graph of the cut before (hv serve)
+    report->details = d.dump();
     return Status::ok();
   }
 
@@ -267,7 +308,34 @@ class GraphCutOp final : public Operator {
     return std::make_unique<AllOfRegion>(std::move(parts));
   }
 
-  // A stroke as the job names it: its option and its index there.
+  // Everything the cut's graph depends on but its strokes (and the selection it writes):
+  // the options as resolved, the ROI's cameras, the frames and the graph budget.
+  static std::string session_key(const JobStep& s, const WriteContext& ctx, const Camera* cam,
+                                 const GraphCutOptions& o) {
+    std::ostringstream k;
+    k.precision(17);
+    for (const auto& [name, v] : s.options) {
+      if (name.rfind("object", 0) == 0 || name.rfind("background", 0) == 0 || name == "radius" ||
+          name == "depth" || name == "name" || name == "mode")
+        continue;  // the strokes' (brushed anew by a refinement) and the selection's
+      k << name << '=' << v.b << ',' << v.i << ',' << v.d << ',' << v.s << ',';
+      for (double x : v.v) k << x << ' ';
+      for (const JobStroke& m : v.strokes) {
+        k << '{' << m.frame << ':';
+        k << camera_key(stroke_camera(m, ctx.capture, *ctx.steps, ctx.first, ctx.last)) << ';';
+        for (double x : m.points) k << x << ' ';
+        k << '}';
+      }
+      k << '\n';
+    }
+    if (cam) k << camera_key(*cam) << ';';
+    k << o.first_frame << '-' << o.last_frame << ' ' << o.max_graph_bytes << '\n';
+    return k.str();
+  }
+  static std::string at_version(const Store& store) {
+    return "store " + store.store_id() + " v" + std::to_string(store.version());
+  }
+
   // A stroke as the job names it: a table of a strokes option, or all the points of a
   // list option (sphere centres, screen points) together.
   struct StrokeRef {
@@ -286,7 +354,7 @@ class GraphCutOp final : public Operator {
   // The strokes of one side (object or background), numbered in order: the sphere
   // centres, the screen points painted in camera, then each table stroke.
   static Status stroke_region(const Store& store, const JobStep& s, const WriteContext& ctx,
-                              const std::string& side, const Camera* cam,
+                              const std::string& side, const Camera* cam, StrokeZBuffer* zbuffer,
                               std::unique_ptr<SphereRegion>* out, std::vector<StrokeRef>* refs) {
     std::vector<BrushDab> dabs = sphere_dabs(s.vec(side));
     auto number_from = [&](size_t first, const std::string& option) {
@@ -302,13 +370,12 @@ class GraphCutOp final : public Operator {
       number_from(first, points);
     }
     const std::string tables = side + "_strokes";
-    StrokeZBuffer zbuffer;
     const auto& strokes = s.at(tables).strokes;
     for (size_t i = 0; i < strokes.size(); ++i) {
       const Camera view = stroke_camera(strokes[i], ctx.capture, *ctx.steps, ctx.first, ctx.last);
       const size_t before = dabs.size();
       HV_RETURN_IF_ERROR(
-          stroke_dabs(store, s, tables, i, view, static_cast<int>(refs->size()), &zbuffer, &dabs));
+          stroke_dabs(store, s, tables, i, view, static_cast<int>(refs->size()), zbuffer, &dabs));
       refs->push_back({tables, i, dabs.size() > before});
       if (dabs.size() == before) {
         spdlog::warn("{}: the stroke hits no surface in its view at frame {}; it is skipped",

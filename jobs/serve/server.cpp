@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <random>
 
+#include "jobs/cut_sessions.h"
 #include "jobs/history.h"
 #include "jobs/job.h"
 #include "jobs/runner.h"
@@ -116,7 +117,10 @@ struct EditorServer::Impl {
   std::unique_ptr<Preview> preview;
   std::unique_ptr<EditorJob> job;
   std::mutex write_mu;  // one Apply, undo or redo at a time
-  std::mutex job_mu;    // the editor job's state
+  // The last cut's graph, kept for the next cut that changes only its strokes; dropped by
+  // every other write (the memory is the Apply's: at most a quarter of --mem).
+  CutSessions cut_sessions;
+  std::mutex job_mu;  // the editor job's state
   std::mutex progress_mu;
   std::condition_variable progress_cv;  // progress changed, or the server stops
   uint64_t progress_seq = 0;            // counts the changes
@@ -282,11 +286,12 @@ struct EditorServer::Impl {
   // A job of the page's, run by the job runner as hv run runs it (writes_only: its store
   // writes alone), under the Apply budget, its progress shown as `what`.
   Status run_editor_job(const std::string& name, const std::string& text, bool writes_only,
-                        const std::string& what, RunReport* report) {
+                        const std::string& what, RunReport* report, bool cut = false) {
     Job parsed;
     HV_RETURN_IF_ERROR(parse_job_text(name, text, {}, &parsed));
     RunOptions ro;
     ro.mem_bytes = apply_bytes();
+    if (cut) ro.cut_sessions = &cut_sessions;
     ro.writes_only = writes_only;
     ro.journal = temp_dir + "/run.journal";
     std::error_code ec;
@@ -317,15 +322,20 @@ struct EditorServer::Impl {
   }
 
   // One write at a time (an Apply, a render, an undo or redo): busy while another runs.
-  Status take_write(std::unique_lock<std::mutex>* w) {
+  // Any write but a lone cut drops the kept cut session first, whose memory it may need.
+  Status take_write(std::unique_lock<std::mutex>* w, bool lone_cut = false) {
     *w = std::unique_lock<std::mutex>(write_mu, std::try_to_lock);
-    return w->owns_lock() ? Status::ok()
-                          : Status::busy("another action is still running; wait for it to finish");
+    if (!w->owns_lock())
+      return Status::busy("another action is still running; wait for it to finish");
+    if (!lone_cut) cut_sessions.clear();
+    return Status::ok();
   }
 
   Status apply(const json& steps, json* result) {
     std::unique_lock<std::mutex> w;
-    HV_RETURN_IF_ERROR(take_write(&w));
+    const bool lone_cut = steps.is_array() && steps.size() == 1 && steps[0].is_object() &&
+                          steps[0].value("op", json()) == "ops.select.graphcut";
+    HV_RETURN_IF_ERROR(take_write(&w, lone_cut));
     std::string text;
     json resolved;
     {
@@ -335,8 +345,9 @@ struct EditorServer::Impl {
     const uint64_t before = preview->version();
     RunReport report;
     cancel = false;
-    const Status s = run_editor_job(
-        "<editor>", text, true, "applying " + std::to_string(steps.size()) + " step(s)", &report);
+    const Status s =
+        run_editor_job("<editor>", text, true,
+                       "applying " + std::to_string(steps.size()) + " step(s)", &report, lone_cut);
     HV_RETURN_IF_ERROR(preview->reopen());
     if (cancel.exchange(
             false)) {  // what committed before the cancel is taken back: the store as it was

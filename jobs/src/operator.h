@@ -22,6 +22,8 @@
 
 namespace hv {
 
+class CutSessions;
+
 // An operator's working memory for its units, kept across the units of a run (fresh
 // buffers would fault their pages in again every frame); Operator::new_scratch makes it.
 struct UnitScratch {
@@ -65,6 +67,8 @@ struct WriteContext {
   // Whether the run was asked to stop (RunOptions::cancelled): a long step may ask it
   // between its parts and return Status::busy, having written nothing. Empty: never.
   std::function<bool()> cancelled;
+  // A front end's kept graph-cut session (RunOptions::cut_sessions); null: none.
+  CutSessions* cut_sessions = nullptr;
 };
 
 // What a per-frame unit gets.

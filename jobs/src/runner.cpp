@@ -308,6 +308,7 @@ class Runner {
     ctx.last = last_;
     ctx.steps = &job_.steps;
     ctx.cancelled = opt_.cancelled;
+    ctx.cut_sessions = opt_.cut_sessions;
     for (const JobStep* s : writes) {
       if (opt_.cancelled && opt_.cancelled())
         return Status::busy("cancelled before step " + std::to_string(s->index + 1));

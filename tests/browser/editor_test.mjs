@@ -166,6 +166,28 @@ try {
   check(iou1 >= 0.95, `the overlay covers the figure in cam0 (IoU ${iou1.toFixed(4)} >= 0.95)`);
   check(iou2 >= 0.95, `the overlay covers the figure in the virtual view (IoU ${iou2.toFixed(4)} >= 0.95)`);
 
+  // A refinement stroke: background over the floor just below the figure's box, cut again.
+  await tool('background');
+  let bx0 = truth1.w, bx1 = -1, by1 = -1;
+  for (let y = 0; y < truth1.h; y++) for (let x = 0; x < truth1.w; x++) {
+    if (truth1.m[y * truth1.w + x]) { bx0 = Math.min(bx0, x); bx1 = Math.max(bx1, x); by1 = Math.max(by1, y); }
+  }
+  const fy = Math.min(truth1.h - 1, by1 + 3);
+  await drag([Math.max(0, bx0 - 10), fy, Math.min(truth1.w - 1, bx1 + 10), fy]);
+  const cutFrom = await page.evaluate(() => ui.state.version);
+  await page.click('#cut');
+  await page.waitForFunction((v) => ui.state.version > v && /cut: done/.test(document.getElementById('message').textContent) ||
+                                    /cut failed/.test(document.getElementById('message').textContent), { timeout: 60000 }, cutFrom);
+  const refineMessage = await page.$eval('#message', (e) => e.textContent);
+  console.log(`[ figures  ] the refinement: ${refineMessage}`);
+  check(/graph of the cut before, refined/.test(refineMessage), 'a cut that adds a stroke refines the kept graph: ' + refineMessage);
+  await settle();
+  const refined = await pixels('mask', 'object');
+  const changed = refined.m.reduce((n, x, i) => n + (x !== sel1.m[i] ? 1 : 0), 0);
+  console.log(`[ figures  ] the refinement stroke changed ${changed} pixels of the overlay; IoU now ${iou(refined.m, truth1.m).toFixed(4)}`);
+  check(changed > 0, 'a refinement stroke changes the overlay');
+  await shot('6-refined');
+
   // The space-time slice of a line drawn across the figure's legs in cam0 (Sect. 3.2).
   {
     await tool('slice');
@@ -197,22 +219,6 @@ try {
     await settle();
   }
 
-  // A refinement stroke: background over the floor just below the figure's box, cut again.
-  await tool('background');
-  let bx0 = truth1.w, bx1 = -1, by1 = -1;
-  for (let y = 0; y < truth1.h; y++) for (let x = 0; x < truth1.w; x++) {
-    if (truth1.m[y * truth1.w + x]) { bx0 = Math.min(bx0, x); bx1 = Math.max(bx1, x); by1 = Math.max(by1, y); }
-  }
-  const fy = Math.min(truth1.h - 1, by1 + 3);
-  await drag([Math.max(0, bx0 - 10), fy, Math.min(truth1.w - 1, bx1 + 10), fy]);
-  await page.click('#cut');
-  await page.waitForFunction(() => document.getElementById('history').children.length >= 4, { timeout: 60000 });
-  await settle();
-  const refined = await pixels('mask', 'object');
-  const changed = refined.m.reduce((n, x, i) => n + (x !== sel1.m[i] ? 1 : 0), 0);
-  console.log(`[ figures  ] the refinement stroke changed ${changed} pixels of the overlay; IoU now ${iou(refined.m, truth1.m).toFixed(4)}`);
-  check(changed > 0, 'a refinement stroke changes the overlay');
-  await shot('6-refined');
 
   // Clone, then undo it.
   await page.$eval('#edit-translate', (e) => { e.value = '1.2, 0, 0'; });

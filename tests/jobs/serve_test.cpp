@@ -344,19 +344,45 @@ TEST_F(ServeTest, PaintCutUndoRedoSaveAndTheJobReplaysBitIdentically) {
       strokes_on(v, truth[v.dump()], w, h, &roi, &object, &background);
     }
     const uint64_t v0 = sv.state()["version"];
-    auto cut =
-        sv.post("/api/apply", {{"steps",
-                                {{{"op", "ops.select.graphcut"},
-                                  {"comment", "the figure, painted in cam0 and a virtual view"},
-                                  {"options",
-                                   {{"name", "fig"},
-                                    {"frames", {0, 1}},
-                                    {"roi_marquees", roi},
-                                    {"object_strokes", object},
-                                    {"background_strokes", background}}}}}}});
+    auto cut_with = [&](const json& bg, const json& extra) {
+      json options = {{"name", "fig"},
+                      {"frames", {0, 1}},
+                      {"roi_marquees", roi},
+                      {"object_strokes", object},
+                      {"background_strokes", bg}};
+      options.update(extra);
+      return sv.post("/api/apply",
+                     {{"steps",
+                       {{{"op", "ops.select.graphcut"},
+                         {"comment", "the figure, painted in cam0 and a virtual view"},
+                         {"options", options}}}}});
+    };
+    // A cut, then one that changes only its strokes (a background stroke taken back): it
+    // refines the kept graph, as does one with another brush radius. One that changes
+    // anything else (k) builds the graph again. The replay below cuts each afresh and must write
+    // the same store.
+    auto graph_kept = [](const httplib::Result& r) {
+      return json::parse(r->body)["steps"][0]["details"]["graph_kept"];
+    };
+    json fewer = background;
+    fewer.erase(fewer.begin());
+    for (const auto& [bg, extra, kept] :
+         {std::tuple{fewer, json::object(), false}, std::tuple{background, json::object(), true},
+          std::tuple{background, json{{"radius", 0.04}}, true},
+          std::tuple{background, json{{"k", 6}}, false}}) {
+      auto c = cut_with(bg, extra);
+      ASSERT_EQ(c->status, 200) << c->body;
+      EXPECT_EQ(graph_kept(c), kept) << c->body;
+      const json d = json::parse(c->body)["steps"][0];
+      std::printf("[ figures  ] hv serve cut %s: the cut %.3f s of the Apply's %.3f s\n",
+                  kept ? "refining the kept graph" : "building its graph",
+                  d["seconds"].get<double>(), json::parse(c->body)["seconds"].get<double>());
+    }
+    auto cut = cut_with(background, json::object());  // the cut shown below
     ASSERT_EQ(cut->status, 200) << cut->body;
     const json out = json::parse(cut->body);
-    EXPECT_EQ(out["version"], v0 + 1);
+    EXPECT_FALSE(graph_kept(cut));
+    EXPECT_EQ(out["version"], v0 + 5);
     for (const json& v : {cam, virt}) {
       auto m =
           sv.post("/api/view", {{"frame", 0}, {"view", v}, {"mode", "mask"}, {"selection", "fig"}});
@@ -370,13 +396,13 @@ TEST_F(ServeTest, PaintCutUndoRedoSaveAndTheJobReplaysBitIdentically) {
                   v.contains("camera") ? "cam0" : "virtual", q);
       EXPECT_GE(q, 0.9);
     }
-    // Undo and redo walk the store's versions; the cut's selection goes and comes back.
-    ASSERT_EQ(sv.post("/api/undo", json::object())->status, 200);
+    // Undo and redo walk the store's versions; the cuts' selection goes and comes back.
+    for (int i = 0; i < 5; ++i) ASSERT_EQ(sv.post("/api/undo", json::object())->status, 200);
     json s = sv.state();
     EXPECT_TRUE(s["selections"].empty() || s["selections"][0]["name"] != "fig");
     EXPECT_FALSE(s["can_undo"]);
     EXPECT_EQ(test::store_digest(store), test::store_digest(synth_->store));
-    ASSERT_EQ(sv.post("/api/redo", json::object())->status, 200);
+    for (int i = 0; i < 5; ++i) ASSERT_EQ(sv.post("/api/redo", json::object())->status, 200);
     s = sv.state();
     ASSERT_EQ(s["selections"].size(), 1u);
     EXPECT_EQ(s["selections"][0]["name"], "fig");
@@ -444,8 +470,8 @@ TEST_F(ServeTest, PaintCutUndoRedoSaveAndTheJobReplaysBitIdentically) {
   {
     Served sv(store, job);
     const json s = sv.state();
-    EXPECT_EQ(s["steps"].size(), 5u)
-        << s["steps"].dump();  // the slice, 2 views, the cut, the clone
+    EXPECT_EQ(s["steps"].size(), 9u)
+        << s["steps"].dump();  // the slice, 2 views, the 5 cuts, the clone
   }
 }
 

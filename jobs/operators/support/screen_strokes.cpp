@@ -1,8 +1,10 @@
 // Screen-space input of selection steps (jobs/operators/support/screen_strokes.h).
 #include "jobs/operators/support/screen_strokes.h"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
+#include <sstream>
 
 #include "jobs/operators/operators.h"
 #include "render/render.h"
@@ -25,20 +27,47 @@ Status check_screen_points(const JobStep& step, const std::string& option, size_
 
 namespace {
 
-// The z-buffer of `frame` seen by `cam`, rendered unless it is the one held.
-Status zbuffer_of(const Store& store, const Camera& cam, const std::string& key, int frame,
-                  StrokeZBuffer* zb) {
-  if (zb->key == key) return Status::ok();
-  std::vector<SliceSample> samples;
-  HV_RETURN_IF_ERROR(read_slice(
-      store, Hyperslice::time_range(frame, frame, store.options().grid.fps), 0, &samples, nullptr));
-  zb->z = Image{};
-  splat_render(samples, cam, SplatOptions{}, &zb->z, nullptr);
-  zb->key = key;
-  return Status::ok();
+size_t image_bytes(const Image& z) {
+  return z.rgba.capacity() * sizeof(float) + z.z.capacity() * sizeof(float) +
+         z.id.capacity() * sizeof(uint32_t);
 }
 
 }  // namespace
+
+std::string camera_key(const Camera& c) {
+  std::ostringstream k;
+  k.precision(17);
+  k << c.width << 'x' << c.height << ' ' << c.K.reshaped().transpose() << ' ' << c.k1 << ' ' << c.k2
+    << ' ' << c.R.reshaped().transpose() << ' ' << c.t.transpose() << ' ' << c.bottom_left_origin;
+  return k.str();
+}
+
+Status StrokeZBuffer::get(const Store& store, const Camera& cam, int frame, const Image** out) {
+  const std::string key = camera_key(cam) + " @ " + std::to_string(frame);
+  for (size_t i = 0; i < held_.size(); ++i) {
+    if (held_[i].key != key) continue;
+    std::rotate(held_.begin() + i, held_.begin() + i + 1, held_.end());  // now the most recent
+    *out = &held_.back().z;
+    return Status::ok();
+  }
+  std::vector<SliceSample> samples;
+  HV_RETURN_IF_ERROR(read_slice(
+      store, Hyperslice::time_range(frame, frame, store.options().grid.fps), 0, &samples, nullptr));
+  Held h{key, Image{}};
+  splat_render(samples, cam, SplatOptions{}, &h.z, nullptr);
+  std::vector<uint32_t>().swap(h.z.id);  // picking reads depth and alpha alone
+  ++renders_;
+  held_.push_back(std::move(h));
+  while (held_.size() > 1 && bytes() > max_bytes_) held_.erase(held_.begin());
+  *out = &held_.back().z;
+  return Status::ok();
+}
+
+size_t StrokeZBuffer::bytes() const {
+  size_t b = 0;
+  for (const Held& h : held_) b += image_bytes(h.z);
+  return b;
+}
 
 std::string stroke_where(const JobStep& s, const std::string& option, size_t index) {
   return s.at(option).strokes[index].loc.to_string() + ": step " + std::to_string(s.index + 1) +
@@ -120,15 +149,13 @@ Status stroke_dabs(const Store& store, const JobStep& s, const std::string& opti
   const double radius = s.number("radius") * store.options().units_per_metre;
   const PickDepth mode = s.text("depth") == "median" ? PickDepth::kMedian : PickDepth::kNearest;
   const int frame = static_cast<int>(k.frame);
-  HV_RETURN_IF_ERROR(zbuffer_of(
-      store, cam,
-      (k.view ? "view " + std::to_string(k.view) : k.camera) + " @ " + std::to_string(frame), frame,
-      zb));
+  const Image* z = nullptr;
+  HV_RETURN_IF_ERROR(zb->get(store, cam, frame, &z));
   double step = 1.0;  // pixels to the next centre: half the last sphere's projected radius
   auto dab = [&](double x, double y) {
     const int u = static_cast<int>(std::lround(x)), row = static_cast<int>(std::lround(y));
     float depth = 0;
-    if (!pick_depth(zb->z, cam, u, row, radius, mode, &depth)) return;
+    if (!pick_depth(*z, cam, u, row, radius, mode, &depth)) return;
     dabs->push_back(BrushDab{pick_point(cam, u, row, depth), frame, stroke});
     step = std::max(1.0, 0.5 * cam.K(0, 0) * radius / depth);
   };

@@ -42,11 +42,30 @@ Status check_stroke_view(const JobStroke& stroke, const std::string& at, const C
 Status check_strokes(const JobStep& step, const std::string& option, size_t corners,
                      const CheckContext& ctx);
 
-// The z-buffer of the last view and frame strokes were painted on.
-struct StrokeZBuffer {
-  std::string key;
-  Image z;
+// The z-buffers strokes were painted on, by view (the camera itself, not its name) and
+// frame: each rendered once, the most recently used kept within `max_bytes` (the last one
+// always). The frame's samples alone make a z-buffer, so it holds for any store version
+// that changed nothing but selections (a front end keeps it with its cut session).
+class StrokeZBuffer {
+ public:
+  explicit StrokeZBuffer(size_t max_bytes = 0) : max_bytes_(max_bytes) {}
+  // The z-buffer of `frame` seen by `cam`, rendered unless it is held.
+  Status get(const Store& store, const Camera& cam, int frame, const Image** out);
+  size_t bytes() const;
+  int renders() const { return renders_; }  // z-buffers rendered so far
+
+ private:
+  struct Held {
+    std::string key;
+    Image z;
+  };
+  std::vector<Held> held_;  // most recently used last
+  size_t max_bytes_;
+  int renders_ = 0;
 };
+
+// Every number of a camera, as text (a key: two cameras that see alike have the same).
+std::string camera_key(const Camera& cam);
 
 // A table stroke's sphere centres, numbered `stroke` (BrushDab::stroke): the 3D
 // paintbrush along its polyline, a centre every half a sphere's projected radius, each on

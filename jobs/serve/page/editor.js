@@ -552,6 +552,9 @@ async function cut() {
       `${n('roi')} region marquees, frames ${first}-${last}.`;
   const out = await applySteps([{ op: 'ops.select.graphcut', options, comment }], 'cut', 'cut-error');
   if (out) {
+    const d = (out.steps[0] || {}).details || {};
+    say(`cut: done in ${out.seconds.toFixed(2)} s, ${d.selected} of ${d.roi_nodes} samples selected` +
+        (d.graph_kept ? ' (the graph of the cut before, refined)' : '') + ` (store version ${out.version})`);
     $('selection').value = name;
     $('mode').value = 'selection';
     render(1);
