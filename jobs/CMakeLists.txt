@@ -10,7 +10,7 @@ add_library(hv_jobs
   src/runner.cpp
   src/journal.cpp
   src/history.cpp
-  src/cut_sessions.cpp
+  operators/support/cut_sessions.cpp
   src/operators_json.cpp
   src/rig_capture.cpp
   src/output_paths.cpp

@@ -62,8 +62,8 @@ struct RunOptions {
   // phase", then `done` of `total` `unit`s. Called serially, from one thread at a time.
   std::function<void(const std::string& what, long done, long total, const std::string& unit)>
       on_step_progress;
-  // A front end's graph-cut session kept between its runs (jobs/cut_sessions.h): a cut
-  // that only changes the strokes of the one before refines its graph. Null: none.
+  // A front end's graph-cut session kept between its runs (jobs/operators/support/cut_sessions.h):
+  // a cut that only changes the strokes of the one before refines its graph. Null: none.
   CutSessions* cut_sessions = nullptr;
 };
 

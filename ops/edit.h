@@ -81,6 +81,13 @@ struct EditStats {
 
 // Where an edit sends samples: edit_selection's own map and animation, which a front end's
 // preview uses to show what the edit will write. Thread-safe.
+// The object_to_capture matrix (render/splat.h) an edit gives the object a sample of
+// object `old` of `source` joins when `map` (its spatial part) moves it: where its capture
+// camera saw it, or all zeros when none of the edited store's cameras did (`same_rig`
+// false: another rig; or the sample was already so).
+Eigen::Matrix4d moved_object_to_capture(const Store& source, uint32_t old, bool same_rig,
+                                        const Affine4& map);
+
 class EditMapper {
  public:
   EditMapper(const Affine4& map, std::function<Affine4(int64_t frame)> animate, double fps);

@@ -3,9 +3,9 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "jobs/cut_sessions.h"
 #include "jobs/operators/operators.h"
 #include "jobs/operators/selection_target.h"
+#include "jobs/operators/support/cut_sessions.h"
 #include "jobs/operators/support/screen_strokes.h"
 #include "jobs/src/option_binding.h"
 #include "ops/ops.h"

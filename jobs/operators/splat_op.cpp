@@ -306,6 +306,9 @@ class SplatOp final : public Operator {
         so.depth_error.push_back(cc.camera.depth_error);
       }
       so.object_to_capture = ctx.store->objects();
+      if (ctx.more_objects)
+        so.object_to_capture.insert(so.object_to_capture.end(), ctx.more_objects->begin(),
+                                    ctx.more_objects->end());
     }
     // A cutout: the slice holds every sample, the selection's drawn and the rest kept as
     // evidence of free space (render/splat.h).

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "jobs/job.h"
+#include "jobs/operators/edit_ops.h"
 #include "jobs/operators/operators.h"
 #include "jobs/operators/support/transform_options.h"
 #include "jobs/src/rig_capture.h"
@@ -224,26 +225,30 @@ Status Preview::check_steps(const Job& job) const {
   return Status::ok();
 }
 
-// The store frames whose samples `map` can bring to `frame`: its time row applied to the
-// store's bounds at each time (a map that mixes space into time gathers several frames).
-// At most kPreviewSourceFrames of them are read: a map that gathers more has no preview.
-Status Preview::source_frames(const Affine4& map, int frame, int* first, int* last) const {
+// The frames of `from` (this store, or the one a paste reads) whose samples `map` can
+// bring to this store's `frame`: its time row applied to their bounds at each time (a map
+// that mixes space into time gathers several frames). At most kPreviewSourceFrames of
+// them are read: a map that gathers more has no preview.
+Status Preview::source_frames(const Affine4& map, int frame, const Store& from,
+                              const Bounds4& from_bounds, int* first, int* last) const {
   constexpr int kPreviewSourceFrames = 64;
-  const double fps = store_->options().grid.fps;
+  const double fps = store_->options().grid.fps, from_fps = from.options().grid.fps;
   const double a_t = map.A(3, 3);
   if (!(std::abs(a_t) > 1e-9)) {
     return Status::invalid_argument(
         "no preview of a map that sends every time to one instant: Apply shows it (and Undo "
         "takes it back)");
   }
-  // The spatial part of the mapped time over the store's bounds (zero without mixing).
+  if (from.frames().empty())
+    return Status::invalid_argument("no preview: the source holds no samples");
+  // The spatial part of the mapped time over the source's bounds (zero without mixing).
   double smin = 0, smax = 0;
   if (map.A.block<1, 3>(3, 0).norm() > 0) {
     smin = std::numeric_limits<double>::infinity(), smax = -smin;
     for (int c = 0; c < 8; ++c) {
-      const Eigen::Vector3d x((c & 1) ? bounds_.hi[0] : bounds_.lo[0],
-                              (c & 2) ? bounds_.hi[1] : bounds_.lo[1],
-                              (c & 4) ? bounds_.hi[2] : bounds_.lo[2]);
+      const Eigen::Vector3d x((c & 1) ? from_bounds.hi[0] : from_bounds.lo[0],
+                              (c & 2) ? from_bounds.hi[1] : from_bounds.lo[1],
+                              (c & 4) ? from_bounds.hi[2] : from_bounds.lo[2]);
       const double v = map.A.block<1, 3>(3, 0).dot(x);
       smin = std::min(smin, v), smax = std::max(smax, v);
     }
@@ -252,10 +257,10 @@ Status Preview::source_frames(const Affine4& map, int frame, int* first, int* la
   const double half = std::abs(a_t) * 0.5 / fps, at = frame / fps;
   double t0 = (at - half - map.b[3] - smax) / a_t, t1 = (at + half - map.b[3] - smin) / a_t;
   if (t0 > t1) std::swap(t0, t1);
-  // Frames whose time lies in [t0, t1] (the window already holds the half-frame the
-  // mapper rounds by; 1e-6 of a frame for the rounding of the division).
-  *first = std::max(*store_->frames().begin(), static_cast<int>(std::ceil(t0 * fps - 1e-6)));
-  *last = std::min(*store_->frames().rbegin(), static_cast<int>(std::floor(t1 * fps + 1e-6)));
+  // Source frames whose time lies in [t0, t1] (the window already holds the half-frame
+  // the mapper rounds by; 1e-6 of a frame for the rounding of the division).
+  *first = std::max(*from.frames().begin(), static_cast<int>(std::ceil(t0 * from_fps - 1e-6)));
+  *last = std::min(*from.frames().rbegin(), static_cast<int>(std::floor(t1 * from_fps + 1e-6)));
   if (*last - *first + 1 > kPreviewSourceFrames) {
     return Status::invalid_argument(
         "no preview: the map gathers frames " + std::to_string(*first) + "-" +
@@ -273,47 +278,95 @@ Status Preview::render_edit_preview_png(const ViewSpec& view, int frame,
   HV_RETURN_IF_ERROR(parse_job_text(
       "<preview>", "[job]\nstore = " + nlohmann::json(path_).dump() + "\n" + step_toml, {}, &job));
   const JobStep& step = job.steps.at(0);
-  if (step.op != "edit.delete" && step.op != "edit.transform" && step.op != "edit.clone") {
+  const std::string& op = step.op;
+  const bool paste = op == "edit.paste";
+  if (op != "edit.delete" && op != "edit.cut" && op != "edit.transform" && op != "edit.clone" &&
+      !paste) {
     return Status::invalid_argument(
-        "a preview is of edit.delete, edit.transform or edit.clone, not " + step.op);
+        "a preview is of edit.delete, edit.cut, edit.transform, edit.clone or edit.paste, not " +
+        op);
   }
   HV_RETURN_IF_ERROR(check_steps(job));
-  uint32_t bit = 0;
-  HV_RETURN_IF_ERROR(selection_mask(*store_, step.text("selection"), &bit));
+  uint32_t bit = 0;  // the selection the edit takes away or moves
+  if (!paste) HV_RETURN_IF_ERROR(selection_mask(*store_, step.text("selection"), &bit));
   const double fps = store_->options().grid.fps;
   if (!store_->frames().count(frame)) {
     return Status::invalid_argument("frame " + std::to_string(frame) + " is not in the store");
   }
-  // The frame's samples (kept), less the selection's where it moves away.
+  // The frame's samples (kept), less the selection's where it goes away.
   HV_RETURN_IF_ERROR(load_time_slice(frame));
+  const bool removes = op == "edit.delete" || op == "edit.cut" || op == "edit.transform";
   std::vector<SliceSample> shown;
   shown.reserve(samples_.size());
   for (const SliceSample& x : samples_) {
-    if (step.op == "edit.clone" || !(x.selection & bit)) shown.push_back(x);
+    if (!removes || !(x.selection & bit)) shown.push_back(x);
   }
-  if (step.op != "edit.delete") {
-    // The selection's samples the edit brings to this frame, mapped by the edit's own map
-    // and animation (ops/edit.h, EditMapper), read from every frame that can land here.
-    const Affine4 map = transform_of(step, fps);
+  if (op == "edit.transform" || op == "edit.clone" || paste) {
+    // The samples the edit brings to this frame, mapped by the edit's own map and
+    // animation (ops/edit.h, EditMapper), read from every frame that can land here: of
+    // this store's selection, or of the store a paste reads (its clipboard, or `from`,
+    // in its scene units).
+    Affine4 map = transform_of(step, fps);
     std::function<Affine4(int64_t)> animate;
     HV_RETURN_IF_ERROR(animation_of(step, *store_, map, &animate));
+    const Store* from = store_.get();
+    Bounds4 from_bounds = bounds_;
+    std::unique_ptr<Store> other;
+    uint32_t mask = bit;
+    if (paste) {
+      const bool clip = !step.text("clipboard").empty();
+      const std::string source =
+          clip ? clipboard_path(path_, step.text("clipboard")) : step.text("from");
+      if (clip && !Store::exists(Env::posix(), source)) {
+        return Status::invalid_argument("no clipboard '" + step.text("clipboard") + "' in " +
+                                        path_ + " (Copy or Cut makes one)");
+      }
+      HV_RETURN_IF_ERROR(
+          Store::open(Env::posix(), source, OpenMode::kReadOnly, cache_bytes_ / 4, &other));
+      mask = 0;
+      if (!step.text("selection").empty())
+        HV_RETURN_IF_ERROR(selection_mask(*other, step.text("selection"), &mask));
+      Affine4 units;  // its scene units to this store's, then the map (as paste_samples)
+      units.A.topLeftCorner<3, 3>() *=
+          store_->options().units_per_metre / other->options().units_per_metre;
+      map = map.after(units);
+      from = other.get();
+      from_bounds = other->summary().bounds;
+    }
     int first = 0, last = 0;
-    HV_RETURN_IF_ERROR(source_frames(map, frame, &first, &last));
+    HV_RETURN_IF_ERROR(source_frames(map, frame, *from, from_bounds, &first, &last));
     const EditMapper mapper(map, animate, fps);
+    // The objects Apply adds for the mapped samples (one per object and, when animated,
+    // per frame), after the store's: the render weighs their views as it will then.
+    const bool same_rig = !paste || cameras_to_json(from->rig()) == cameras_to_json(store_->rig());
+    std::map<uint32_t, uint32_t> moved;  // a source object -> its object here (this frame)
+    more_objects_.clear();
+    auto object_here = [&](uint32_t old) {
+      auto [it, added] = moved.emplace(
+          old, static_cast<uint32_t>(store_->objects().size() + more_objects_.size()));
+      if (added) {
+        more_objects_.push_back(moved_object_to_capture(*from, old, same_rig,
+                                                        animate ? animate(frame).after(map) : map));
+      }
+      return it->second;
+    };
     const Hyperslice here = Hyperslice::time_range(frame, frame, fps);
-    std::vector<Hypersurfel> from;
+    const double from_fps = from->options().grid.fps;
+    std::vector<Hypersurfel> samples;
     for (int f = first; f <= last; ++f) {
-      if (!store_->frames().count(f)) continue;
-      from.clear();
+      if (!from->frames().count(f)) continue;
+      samples.clear();
       SliceStats st;
       HV_RETURN_IF_ERROR(
-          read_slice_surfels(*store_, Hyperslice::time_range(f, f, fps), &from, &st));
-      for (const Hypersurfel& x : from) {
-        if (!(x.selection & bit)) continue;
+          read_slice_surfels(*from, Hyperslice::time_range(f, f, from_fps), &samples, &st));
+      for (Hypersurfel x : samples) {
+        if (mask && !(x.selection & mask)) continue;
+        if (paste) x.selection = 0;  // pasted samples join no selection of this store's
         HV_RETURN_IF_ERROR(mapper.map(x, [&](const Hypersurfel& o, int64_t g) {
           if (g == frame) {
             SliceSample p;
             here.project(o, 1.0 / fps, &p);
+            p.object = object_here(x.object);
             shown.push_back(p);
           }
           return Status::ok();
@@ -321,8 +374,10 @@ Status Preview::render_edit_preview_png(const ViewSpec& view, int frame,
       }
     }
   }
-  return render_steps("[[step]]\nop = \"ops.slice\"\n" + view_step_toml(view, "view"), frame,
-                      ViewMode::kPlain, "", png, seconds, 0, &shown);
+  const Status r = render_steps("[[step]]\nop = \"ops.slice\"\n" + view_step_toml(view, "view"),
+                                frame, ViewMode::kPlain, "", png, seconds, 0, &shown);
+  more_objects_.clear();
+  return r;
 }
 
 Status Preview::render_steps(const std::string& steps, int frame, ViewMode mode,
@@ -372,6 +427,7 @@ Status Preview::render_steps(const std::string& steps, int frame, ViewMode mode,
   }
   UnitContext ctx;
   ctx.store = store_.get();
+  ctx.more_objects = &more_objects_;
   ctx.capture = capture();
   ctx.slice = &job.steps[0];
   ctx.per_frame_slice = find_operator_impl("ops.slice")->per_frame(job.steps[0]);

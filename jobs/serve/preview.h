@@ -94,7 +94,8 @@ class Preview {
   Status load_slice(int frame, const JobStep& slice_step, const std::string& key);
   Status load_time_slice(int frame);
   Status check_steps(const Job& job) const;
-  Status source_frames(const Affine4& map, int frame, int* first, int* last) const;
+  Status source_frames(const Affine4& map, int frame, const Store& from, const Bounds4& from_bounds,
+                       int* first, int* last) const;
   // The job text's two steps (a slice, a render), checked as a job's are, rendered.
   Status render_steps(const std::string& text, int frame, ViewMode mode,
                       const std::string& selection, std::string* png, double* seconds,
@@ -111,7 +112,8 @@ class Preview {
   std::string slice_key_;  // the slice step the kept samples are of
   uint64_t slice_version_ = 0;
   std::vector<SliceSample> samples_;
-  std::unique_ptr<UnitScratch> scratch_;  // the splatter's buffers, kept between views
+  std::unique_ptr<UnitScratch> scratch_;       // the splatter's buffers, kept between views
+  std::vector<Eigen::Matrix4d> more_objects_;  // an edit preview's objects (render_steps)
 };
 
 }  // namespace hv

@@ -12,9 +12,9 @@
 #include <nlohmann/json.hpp>
 #include <random>
 
-#include "jobs/cut_sessions.h"
 #include "jobs/history.h"
 #include "jobs/job.h"
+#include "jobs/operators/support/cut_sessions.h"
 #include "jobs/runner.h"
 #include "jobs/serve/editor_job.h"
 #include "jobs/serve/preview.h"

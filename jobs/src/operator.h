@@ -74,6 +74,9 @@ struct WriteContext {
 // What a per-frame unit gets.
 struct UnitContext {
   const Store* store = nullptr;
+  // Objects after the store's own (Store::objects), for samples a caller made itself (an
+  // edit's preview: the objects its Apply would add); null: none.
+  const std::vector<Eigen::Matrix4d>* more_objects = nullptr;
   Env* env = nullptr;  // where outputs are published
   const Capture* capture = nullptr;
   const JobStep* slice = nullptr;  // the slice step in force

@@ -221,17 +221,8 @@ class EditTxn {
       *out = it->second;
       return Status::ok();
     }
-    const auto& table = source.objects();
-    const Eigen::Matrix4d old_to_capture = !same_rig            ? Eigen::Matrix4d::Zero()
-                                           : old < table.size() ? table[old]
-                                                                : Eigen::Matrix4d::Identity();
-    Eigen::Matrix4d inv = Eigen::Matrix4d::Identity();  // the spatial map, inverted
-    const Eigen::Matrix3d S = map.A.topLeftCorner<3, 3>();
-    inv.topLeftCorner<3, 3>() = S.inverse();
-    inv.topRightCorner<3, 1>() = -S.inverse() * map.b.head<3>();
-    const Eigen::Matrix4d m =
-        old_to_capture(3, 3) == 0 ? Eigen::Matrix4d::Zero() : Eigen::Matrix4d(old_to_capture * inv);
-    HV_RETURN_IF_ERROR(store_->add_object(m, out));
+    HV_RETURN_IF_ERROR(
+        store_->add_object(moved_object_to_capture(source, old, same_rig, map), out));
     objects_[key] = *out;
     return Status::ok();
   }
@@ -418,6 +409,20 @@ Status selection_centroids(const Store& store, const std::string& selection,
   out->clear();
   for (const auto& [f, sn] : sums) (*out)[f] = sn.first / static_cast<double>(sn.second);
   return Status::ok();
+}
+
+Eigen::Matrix4d moved_object_to_capture(const Store& source, uint32_t old, bool same_rig,
+                                        const Affine4& map) {
+  const auto& table = source.objects();
+  const Eigen::Matrix4d old_to_capture = !same_rig            ? Eigen::Matrix4d::Zero()
+                                         : old < table.size() ? table[old]
+                                                              : Eigen::Matrix4d::Identity();
+  if (old_to_capture(3, 3) == 0) return Eigen::Matrix4d::Zero();
+  Eigen::Matrix4d inv = Eigen::Matrix4d::Identity();  // the spatial map, inverted
+  const Eigen::Matrix3d S = map.A.topLeftCorner<3, 3>();
+  inv.topLeftCorner<3, 3>() = S.inverse();
+  inv.topRightCorner<3, 1>() = -S.inverse() * map.b.head<3>();
+  return old_to_capture * inv;
 }
 
 Status paste_samples(const Store& source, const std::string& selection, Store* dest,

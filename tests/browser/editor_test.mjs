@@ -237,6 +237,26 @@ try {
   await page.waitForFunction(() => !ui.state.selections.some((s) => s.name === 'object-clone'), { timeout: 60000 });
   await settle();
   check(await page.evaluate(() => ui.state.can_redo), 'undo: the clone is gone and can be redone');
+
+  // Copy the figure into the clipboard, then paste it moved: shown first, then a selection.
+  {
+    await page.click('#edit-copy');  // the clipboard is written; the store's version stays
+    await page.waitForFunction(() => /copy: done|copy failed/.test(document.getElementById('message').textContent), { timeout: 60000 });
+    check(/copy: done/.test(await page.$eval('#message', (e) => e.textContent)), 'Copy writes the clipboard');
+    const v1 = await page.evaluate(() => ui.state.version);
+    await page.$eval('#edit-translate', (e) => { e.value = '-1.2, 0, 0'; });
+    await page.click('#edit-paste');
+    await page.waitForFunction(() => !document.getElementById('edit-confirm').hidden, { timeout: 20000 });
+    await settle();
+    check(await page.evaluate((v) => ui.state.version === v, v1), 'the paste is shown before anything is written');
+    await shot('7b-paste-preview');
+    await page.click('#edit-apply');
+    await page.waitForFunction((v) => ui.state.version > v, { timeout: 60000 }, v1);
+    await settle();
+    check(await page.evaluate(() => ui.state.selections.some((s) => s.name === 'pasted' && s.samples > 0)), 'copy and paste make the selection "pasted"');
+    check(await page.$eval('#edit-confirm', (e) => getComputedStyle(e).display === 'none'), 'after Apply the Apply / Discard row is gone from the page');
+    await shot('7c-pasted');
+  }
   await shot('8-undone');
 
   // The transform handles (Move handles, G): the x arrow dragged along itself moves the

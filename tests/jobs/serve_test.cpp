@@ -583,6 +583,46 @@ TEST_F(ServeTest, AMarqueeOnAVirtualViewSelectsWhatItEnclosesAndProgressStreams)
 
 // The preview of maps that mix space into time and of keyframed animation: the edit's own
 // mapper, from every frame that lands on the one shown, so it shows what Apply writes.
+// An edit's preview at frame 1 through cam0, then the edit applied: the view after it
+// differs from the preview in under a hundredth of the pixels the edit changed (by more than
+// 16 levels), and the edit changes over 1 % of the view.
+void expect_preview_shows_apply(Served& sv, const json& step, const std::string& dir) {
+  const json cam = {{"camera", "cam0"}};
+  auto preview = sv.post("/api/preview_edit", {{"frame", 1}, {"view", cam}, {"step", step}});
+  ASSERT_EQ(preview->status, 200) << preview->body;
+  const std::string before = sv.post("/api/view", {{"frame", 1}, {"view", cam}})->body;
+  auto applied = sv.post("/api/apply", {{"steps", {step}}});
+  ASSERT_EQ(applied->status, 200) << applied->body;
+  const std::string after = sv.post("/api/view", {{"frame", 1}, {"view", cam}})->body;
+  int w = 0, h = 0;
+  const std::vector<uint8_t> p = decode_png(preview->body, dir, &w, &h);
+  const std::vector<uint8_t> a = decode_png(after, dir, &w, &h);
+  const std::vector<uint8_t> b = decode_png(before, dir, &w, &h);
+  ASSERT_EQ(p.size(), a.size());
+  if (getenv("HV_DUMP")) {
+    static int n = 0;
+    std::ofstream(std::string("/tmp/pv") + std::to_string(n) + "-preview.png") << preview->body;
+    std::ofstream(std::string("/tmp/pv") + std::to_string(n++) + "-after.png") << after;
+  }
+  size_t off = 0, changed = 0;
+  for (size_t i = 0; i < p.size(); i += 4) {
+    int d = 0, e = 0;
+    for (int k = 0; k < 3; ++k) {
+      d = std::max(d, std::abs(int(p[i + k]) - int(a[i + k])));
+      e = std::max(e, std::abs(int(b[i + k]) - int(a[i + k])));
+    }
+    off += d > 16;
+    changed += e > 16;
+  }
+  std::printf(
+      "[ figures  ] %s preview against the applied edit: %.2f %% of pixels differ by more than "
+      "16 (the edit changed %.2f %%)\n",
+      step["op"].get<std::string>().c_str(), 100.0 * off / (p.size() / 4),
+      100.0 * changed / (p.size() / 4));
+  EXPECT_GT(changed, p.size() / 4 / 100);  // the edit shows: over 1 % of the view changes
+  EXPECT_LT(off * 100, changed);           // and the preview has it: within a hundredth of that
+}
+
 TEST_F(ServeTest, APreviewOfAMixingOrAnimatedEditShowsWhatApplyWrites) {
   const std::string store = fresh_store("s");
   Served sv(store, dir_ / "edit.toml");
@@ -613,34 +653,7 @@ TEST_F(ServeTest, APreviewOfAMixingOrAnimatedEditShowsWhatApplyWrites) {
       {"op", "edit.transform"},
       {"options", {{"selection", "fig"}, {"time_scale", 2}, {"translate", {0.6, 0, 0}}}}};
   for (const json& step : {mixing, animated, slow}) {
-    auto preview = sv.post("/api/preview_edit", {{"frame", 1}, {"view", cam}, {"step", step}});
-    ASSERT_EQ(preview->status, 200) << preview->body;
-    const std::string before = sv.post("/api/view", {{"frame", 1}, {"view", cam}})->body;
-    ASSERT_EQ(sv.post("/api/apply", {{"steps", {step}}})->status, 200);
-    const std::string after = sv.post("/api/view", {{"frame", 1}, {"view", cam}})->body;
-    int w = 0, h = 0;
-    const std::vector<uint8_t> p = decode_png(preview->body, dir_.path(), &w, &h);
-    const std::vector<uint8_t> a = decode_png(after, dir_.path(), &w, &h);
-    const std::vector<uint8_t> b = decode_png(before, dir_.path(), &w, &h);
-    ASSERT_EQ(p.size(), a.size());
-    size_t off = 0, changed = 0;
-    for (size_t i = 0; i < p.size(); i += 4) {
-      int d = 0, e = 0;
-      for (int k = 0; k < 3; ++k) {
-        d = std::max(d, std::abs(int(p[i + k]) - int(a[i + k])));
-        e = std::max(e, std::abs(int(b[i + k]) - int(a[i + k])));
-      }
-      off += d > 16;
-      changed += e > 16;
-    }
-    std::printf(
-        "[ figures  ] %s preview against the applied edit: %.2f %% of pixels differ by more than "
-        "16 "
-        "(the edit changed %.2f %%)\n",
-        step["op"].get<std::string>().c_str(), 100.0 * off / (p.size() / 4),
-        100.0 * changed / (p.size() / 4));
-    EXPECT_GT(changed, p.size() / 4 / 100);  // the edit shows: over 1 % of the view changes
-    EXPECT_LT(off * 10, changed);            // and the preview has it: within a tenth of that
+    expect_preview_shows_apply(sv, step, dir_.path());
     ASSERT_EQ(sv.post("/api/undo", json::object())->status, 200);
   }
   // A map that gathers more frames than a preview reads, or sends every time to one
@@ -649,6 +662,64 @@ TEST_F(ServeTest, APreviewOfAMixingOrAnimatedEditShowsWhatApplyWrites) {
   flat["options"]["matrix"] = {1, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0.04};
   auto refused = sv.post("/api/preview_edit", {{"frame", 1}, {"view", cam}, {"step", flat}});
   EXPECT_EQ(refused->status, 400) << refused->body;
+}
+
+// Copy, cut and paste, here and from another store: a cut and a paste are previewed
+// (the paste's samples read from the clipboard or the other store, in its units) and
+// Apply writes what the preview showed; the saved job replays bit for bit.
+TEST_F(ServeTest, CopyCutAndPasteShowTheirResultFirstAndReplay) {
+  const std::string store = fresh_store("s"), other = fresh_store("other");
+  const std::string job = dir_ / "clip.toml";
+  {
+    Served sv(store, job);
+    auto sel = sv.post("/api/apply", {{"steps",
+                                       {{{"op", "ops.select"},
+                                         {"options",
+                                          {{"name", "fig"},
+                                           {"tool", "spheres"},
+                                           {"radius", 0.35},
+                                           {"spheres",
+                                            {-1.1, 1.2, -0.6, 0, -1.1, 0.5, -0.6, 0, -1.1, 1.2,
+                                             -0.6, 1, -1.1, 0.5, -0.6, 1}}}}}}}});
+    ASSERT_EQ(sel->status, 200) << sel->body;
+    auto copy = sv.post(
+        "/api/apply",
+        {{"steps",
+          {{{"op", "edit.copy"}, {"options", {{"selection", "fig"}, {"clipboard", "cb"}}}}}}});
+    ASSERT_EQ(copy->status, 200) << copy->body;
+    // No clipboard of that name: the preview says so, and nothing is written.
+    auto none = sv.post("/api/preview_edit",
+                        {{"frame", 1},
+                         {"view", {{"camera", "cam0"}}},
+                         {"step", {{"op", "edit.paste"}, {"options", {{"clipboard", "nope"}}}}}});
+    EXPECT_EQ(none->status, 400);
+    EXPECT_NE(none->body.find("no clipboard 'nope'"), std::string::npos) << none->body;
+    const json cut = {{"op", "edit.cut"},
+                      {"options", {{"selection", "fig"}, {"clipboard", "cb2"}}}};
+    const json paste = {{"op", "edit.paste"},
+                        {"options",
+                         {{"clipboard", "cb"},
+                          {"select_as", "pasted"},
+                          {"translate", {0.9, 0, 0}},
+                          {"time_shift", 1}}}};
+    const json from = {{"op", "edit.paste"},
+                       {"options",
+                        {{"from", other},
+                         {"selection", ""},
+                         {"select_as", "room"},
+                         {"translate", {0, 0, 0.7}},
+                         {"rotate", {0, 20, 0}}}}};
+    expect_preview_shows_apply(sv, cut, dir_.path());
+    ASSERT_EQ(sv.post("/api/undo", json::object())->status, 200);
+    expect_preview_shows_apply(sv, paste, dir_.path());
+    expect_preview_shows_apply(sv, from, dir_.path());
+    ASSERT_EQ(sv.post("/api/save", json::object())->status, 200);
+  }
+  const std::string replay = fresh_store("replay");
+  const test::RunResult r =
+      test::run_hv("run " + job + " --set store=" + replay + " --mem 256M -q");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(test::store_digest(replay), test::store_digest(store));
 }
 
 TEST_F(ServeTest, TheRenderPanelRunsARenderStepUnderTheJobsFolderAndKeepsIt) {

@@ -569,12 +569,23 @@ function numbers(text, n) {
 
 async function edit(kind) {
   const sel = $('selection').value;
-  if (!sel) { $('edit-error').textContent = 'cut or select something first'; return; }
+  if (!sel && kind !== 'paste') { $('edit-error').textContent = 'cut or select something first'; return; }
   let step;
   try {
     const translate = numbers($('edit-translate').value, 3), pivot = numbers($('edit-pivot').value, 3);
     const turn = Number($('edit-rotate').value), shift = Number($('edit-shift').value), scale = Number($('edit-scale').value);
+    const clipboard = $('edit-clipboard').value.trim(), from = $('edit-from').value.trim();
+    if (kind === 'copy') {  // nothing to see: applied at once
+      await applySteps([{ op: 'edit.copy', options: { selection: sel, clipboard }, comment: `Copy '${sel}' into clipboard '${clipboard}' (hv serve).` }], 'copy', 'edit-error');
+      return;
+    }
     if (kind === 'delete') step = { op: 'edit.delete', options: { selection: sel }, comment: `Delete '${sel}' (hv serve).` };
+    else if (kind === 'cut') step = { op: 'edit.cut', options: { selection: sel, clipboard }, comment: `Cut '${sel}' into clipboard '${clipboard}' (hv serve).` };
+    else if (kind === 'paste') {
+      const source = from ? { from } : { clipboard };
+      step = { op: 'edit.paste', options: { ...source, select_as: 'pasted', translate, rotate: [0, turn, 0], pivot, time_shift: shift, time_scale: scale },
+               comment: `Paste ${from ? 'the store ' + from : "clipboard '" + clipboard + "'"} as 'pasted', moved by ${translate.join(', ')}, turned ${turn} deg about ${pivot.join(', ')}, shifted ${shift} frames (hv serve).` };
+    }
     else if (kind === 'clone') {
       step = { op: 'edit.clone', options: { selection: sel, select_as: sel + '-clone', translate, rotate: [0, turn, 0], pivot, time_shift: shift },
                comment: `Clone '${sel}' moved by ${translate.join(', ')}, turned ${turn} deg about ${pivot.join(', ')} (hv serve).` };
@@ -588,7 +599,8 @@ async function edit(kind) {
   ui.pendingEdit = step;
   $('edit-what').textContent = `preview of ${step.op}`;
   $('edit-confirm').hidden = false;
-  say(`Preview of ${step.op} '${sel}': Apply commits it, Discard drops it (scrub and orbit to look)`);
+  const what = step.op === 'edit.paste' ? (step.options.from || `clipboard '${step.options.clipboard}'`) : `'${sel}'`;
+  say(`Preview of ${step.op} ${what}: Apply commits it, Discard drops it (scrub and orbit to look)`);
   render(1);
 }
 
@@ -822,6 +834,7 @@ async function start() {
   $('edit-delete').addEventListener('click', () => edit('delete'));
   $('edit-clone').addEventListener('click', () => edit('clone'));
   $('edit-transform').addEventListener('click', () => edit('transform'));
+  for (const k of ['copy', 'cut', 'paste']) $('edit-' + k).addEventListener('click', () => edit(k));
   $('edit-apply').addEventListener('click', editApply);
   $('edit-discard').addEventListener('click', editDiscard);
   $('undo').addEventListener('click', () => history('undo'));

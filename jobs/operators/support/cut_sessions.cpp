@@ -1,5 +1,5 @@
-// The graph-cut session a front end keeps between runs (jobs/cut_sessions.h).
-#include "jobs/cut_sessions.h"
+// The graph-cut session a front end keeps between runs (jobs/operators/support/cut_sessions.h).
+#include "jobs/operators/support/cut_sessions.h"
 
 #include "jobs/operators/support/screen_strokes.h"
 #include "ops/graphcut.h"
