@@ -583,6 +583,20 @@ TEST_F(ServeTest, AMarqueeOnAVirtualViewSelectsWhatItEnclosesAndProgressStreams)
 
 // The preview of maps that mix space into time and of keyframed animation: the edit's own
 // mapper, from every frame that lands on the one shown, so it shows what Apply writes.
+// The selection "fig": spheres about the walking figure at frames 0 and 1.
+void select_figure(Served& sv) {
+  auto sel = sv.post("/api/apply", {{"steps",
+                                     {{{"op", "ops.select"},
+                                       {"options",
+                                        {{"name", "fig"},
+                                         {"tool", "spheres"},
+                                         {"radius", 0.35},
+                                         {"spheres",
+                                          {-1.1, 1.2, -0.6, 0, -1.1, 0.5, -0.6, 0, -1.1, 1.2, -0.6,
+                                           1, -1.1, 0.5, -0.6, 1}}}}}}}});
+  ASSERT_EQ(sel->status, 200) << sel->body;
+}
+
 // An edit's preview at frame 1 through cam0, then the edit applied: the view after it
 // differs from the preview in under a hundredth of the pixels the edit changed (by more than
 // 16 levels), and the edit changes over 1 % of the view.
@@ -626,16 +640,7 @@ void expect_preview_shows_apply(Served& sv, const json& step, const std::string&
 TEST_F(ServeTest, APreviewOfAMixingOrAnimatedEditShowsWhatApplyWrites) {
   const std::string store = fresh_store("s");
   Served sv(store, dir_ / "edit.toml");
-  auto sel = sv.post("/api/apply", {{"steps",
-                                     {{{"op", "ops.select"},
-                                       {"options",
-                                        {{"name", "fig"},
-                                         {"tool", "spheres"},
-                                         {"radius", 0.35},
-                                         {"spheres",
-                                          {-1.1, 1.2, -0.6, 0, -1.1, 0.5, -0.6, 0, -1.1, 1.2, -0.6,
-                                           1, -1.1, 0.5, -0.6, 1}}}}}}}});
-  ASSERT_EQ(sel->status, 200) << sel->body;
+  select_figure(sv);
   const json cam = {{"camera", "cam0"}};
   // t' = t + 0.02 x + 0.06 s (frames of one instant spread over about two), moved 0.5 in x.
   const json mixing = {
@@ -672,16 +677,7 @@ TEST_F(ServeTest, CopyCutAndPasteShowTheirResultFirstAndReplay) {
   const std::string job = dir_ / "clip.toml";
   {
     Served sv(store, job);
-    auto sel = sv.post("/api/apply", {{"steps",
-                                       {{{"op", "ops.select"},
-                                         {"options",
-                                          {{"name", "fig"},
-                                           {"tool", "spheres"},
-                                           {"radius", 0.35},
-                                           {"spheres",
-                                            {-1.1, 1.2, -0.6, 0, -1.1, 0.5, -0.6, 0, -1.1, 1.2,
-                                             -0.6, 1, -1.1, 0.5, -0.6, 1}}}}}}}});
-    ASSERT_EQ(sel->status, 200) << sel->body;
+    select_figure(sv);
     auto copy = sv.post(
         "/api/apply",
         {{"steps",
