@@ -407,6 +407,7 @@ Status GraphCutSession::start(const Store& store, const Region& roi, const Regio
   st.build_seconds += since(t0);
   s->graph_ = std::make_unique<CutGraph>(std::move(sv.nodes), std::move(sv.frame_begin));
   HV_RETURN_IF_ERROR(solve_window(s->graph_.get(), gs, gn, o, store, &st));
+  s->options_.cancelled = nullptr;  // the caller's, which may not outlive this call
   s->count_selected();
   *out = std::move(s);
   return Status::ok();
