@@ -113,12 +113,16 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
 // `progress`, if given, hears how far the cut is, on the calling thread: the frames
 // read by the first pass ("reading"), then the frames whose labels are final ("cutting"),
 // `done` of `total` each, starting with 0 as the part begins.
+// `keep`, if given, receives the cut's graph as a session to refine (GraphCutSession)
+// when the ROI fits one window, and null when it is cut in windows.
+class GraphCutSession;
 using CutFrameSink = std::function<Status(int frame, const std::vector<uint64_t>& object_ids)>;
 using CutProgress = std::function<void(const char* phase, int done, int total)>;
 Status graphcut_select(const Store& store, const Region& roi, const Region& object,
                        const Region& background, const GraphCutOptions& options,
                        const CutFrameSink& sink, GraphCutStats* stats,
-                       const CutProgress& progress = nullptr);
+                       const CutProgress& progress = nullptr,
+                       std::unique_ptr<GraphCutSession>* keep = nullptr);
 
 // Interactive refinement (Fig. 6) over one window held in memory. A refinement re-cuts
 // the same graph with another set of strokes, reusing its search trees, and labels
@@ -135,6 +139,9 @@ class GraphCutSession {
                       const Region& background, const GraphCutOptions& options,
                       std::unique_ptr<GraphCutSession>* out, CutPart* failed = nullptr,
                       const CutProgress& progress = nullptr);
+  // A solved graph with the options and figures of its cut (graphcut_select's `keep`).
+  GraphCutSession(std::unique_ptr<CutGraph> graph, const GraphCutOptions& options,
+                  const GraphCutStats& stats);
   ~GraphCutSession();
   // Cuts again with these strokes, all of them (strokes of an earlier cut that are not
   // given again no longer hold): each node is painted anew, both GMMs are refitted on the
@@ -148,11 +155,8 @@ class GraphCutSession {
   // The last cut's figures; solve_seconds, build_seconds (the t-links and GMMs of a
   // refinement) and the stroke counts are the last cut's own.
   const GraphCutStats& stats() const { return stats_; }
-  const GraphCutOptions& options() const { return options_; }
-  size_t bytes() const;  // what the session holds
 
  private:
-  GraphCutSession() = default;
   void count_selected();
   std::unique_ptr<CutGraph> graph_;
   GraphCutOptions options_;

@@ -178,8 +178,7 @@ class GraphCutOp final : public Operator {
     o.max_graph_bytes = ctx.mem_bytes / 2;
     const std::unique_ptr<Region> roi = roi_region(s, ctx, cam, o, fps);
     // A front end's kept session refines when only the strokes changed (its labels are a
-    // fresh cut's), and its z-buffers serve the strokes again; otherwise a session is
-    // started where the ROI fits one window.
+    // fresh cut's), and its z-buffers serve the strokes again.
     std::unique_ptr<GraphCutSession> session;
     std::unique_ptr<StrokeZBuffer> zbuffer;
     std::string key;
@@ -216,27 +215,18 @@ class GraphCutOp final : public Operator {
       progress = [&](const char* phase, int done, int total) {
         ctx.progress(phase, done, total, "frames");
       };
-    if (ctx.cut_sessions) {
-      if (refined) {
-        st = session->refine(*object, *background, &cut.failed_part);
-        if (!st.is_ok()) session.reset();
-        if (progress) progress("cutting", 0, o.last_frame - o.first_frame + 1);
-      } else {
-        st = GraphCutSession::start(*store, *roi, *object, *background, o, &session,
-                                    &cut.failed_part, progress);
-      }
+    if (refined) {
+      st = session->refine(*object, *background, &cut.failed_part);
       if (st.is_ok()) {
         cut = session->stats();
         st = session->labels(sink);
-        if (progress)
-          progress("cutting", o.last_frame - o.first_frame + 1, o.last_frame - o.first_frame + 1);
-      } else if (st.is_out_of_memory() && !refined) {  // more than one window: cut as hv run does
-        session.reset();
-        cut = GraphCutStats();
-        st = graphcut_select(*store, *roi, *object, *background, o, sink, &cut, progress);
+        const int frames = o.last_frame - o.first_frame + 1;
+        if (progress) progress("cutting", frames, frames);
       }
-    } else {
-      st = graphcut_select(*store, *roi, *object, *background, o, sink, &cut, progress);
+      if (!st.is_ok()) session.reset();
+    } else {  // a front end keeps the graph where the ROI fits one window
+      st = graphcut_select(*store, *roi, *object, *background, o, sink, &cut, progress,
+                           ctx.cut_sessions ? &session : nullptr);
     }
     if (!st.is_ok()) return option_error(s, st, cut.failed_part);
     warn_unseeded(s, cut, object_refs, background_refs);

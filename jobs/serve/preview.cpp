@@ -297,6 +297,7 @@ Status Preview::render_edit_preview_png(const ViewSpec& view, int frame,
   HV_RETURN_IF_ERROR(load_time_slice(frame));
   const bool removes = op == "edit.delete" || op == "edit.cut" || op == "edit.transform";
   std::vector<SliceSample> shown;
+  std::vector<Eigen::Matrix4d> more_objects;  // the objects Apply adds (below)
   shown.reserve(samples_.size());
   for (const SliceSample& x : samples_) {
     if (!removes || !(x.selection & bit)) shown.push_back(x);
@@ -340,13 +341,12 @@ Status Preview::render_edit_preview_png(const ViewSpec& view, int frame,
     // per frame), after the store's: the render weighs their views as it will then.
     const bool same_rig = !paste || cameras_to_json(from->rig()) == cameras_to_json(store_->rig());
     std::map<uint32_t, uint32_t> moved;  // a source object -> its object here (this frame)
-    more_objects_.clear();
     auto object_here = [&](uint32_t old) {
-      auto [it, added] = moved.emplace(
-          old, static_cast<uint32_t>(store_->objects().size() + more_objects_.size()));
+      auto [it, added] =
+          moved.emplace(old, static_cast<uint32_t>(store_->objects().size() + more_objects.size()));
       if (added) {
-        more_objects_.push_back(moved_object_to_capture(*from, old, same_rig,
-                                                        animate ? animate(frame).after(map) : map));
+        more_objects.push_back(moved_object_to_capture(*from, old, same_rig,
+                                                       animate ? animate(frame).after(map) : map));
       }
       return it->second;
     };
@@ -374,15 +374,14 @@ Status Preview::render_edit_preview_png(const ViewSpec& view, int frame,
       }
     }
   }
-  const Status r = render_steps("[[step]]\nop = \"ops.slice\"\n" + view_step_toml(view, "view"),
-                                frame, ViewMode::kPlain, "", png, seconds, 0, &shown);
-  more_objects_.clear();
-  return r;
+  return render_steps("[[step]]\nop = \"ops.slice\"\n" + view_step_toml(view, "view"), frame,
+                      ViewMode::kPlain, "", png, seconds, 0, &shown, &more_objects);
 }
 
 Status Preview::render_steps(const std::string& steps, int frame, ViewMode mode,
                              const std::string& selection, std::string* png, double* seconds,
-                             size_t draft_samples, const std::vector<SliceSample>* replace) {
+                             size_t draft_samples, const std::vector<SliceSample>* replace,
+                             const std::vector<Eigen::Matrix4d>* more_objects) {
   const auto t0 = std::chrono::steady_clock::now();
   if (!store_->frames().count(frame)) {
     return Status::invalid_argument("frame " + std::to_string(frame) + " is not in the store (" +
@@ -427,7 +426,7 @@ Status Preview::render_steps(const std::string& steps, int frame, ViewMode mode,
   }
   UnitContext ctx;
   ctx.store = store_.get();
-  ctx.more_objects = &more_objects_;
+  ctx.more_objects = more_objects;
   ctx.capture = capture();
   ctx.slice = &job.steps[0];
   ctx.per_frame_slice = find_operator_impl("ops.slice")->per_frame(job.steps[0]);

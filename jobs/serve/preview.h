@@ -96,10 +96,13 @@ class Preview {
   Status check_steps(const Job& job) const;
   Status source_frames(const Affine4& map, int frame, const Store& from, const Bounds4& from_bounds,
                        int* first, int* last) const;
-  // The job text's two steps (a slice, a render), checked as a job's are, rendered.
+  // The job text's two steps (a slice, a render), checked as a job's are, rendered;
+  // `replace`, if given, instead of the slice's samples, and `more_objects` after the
+  // store's objects (those an edit's Apply would add for its moved samples).
   Status render_steps(const std::string& text, int frame, ViewMode mode,
                       const std::string& selection, std::string* png, double* seconds,
-                      size_t draft_samples = 0, const std::vector<SliceSample>* replace = nullptr);
+                      size_t draft_samples = 0, const std::vector<SliceSample>* replace = nullptr,
+                      const std::vector<Eigen::Matrix4d>* more_objects = nullptr);
 
   std::string path_;
   size_t cache_bytes_ = 0, slice_bytes_ = 0;
@@ -112,8 +115,7 @@ class Preview {
   std::string slice_key_;  // the slice step the kept samples are of
   uint64_t slice_version_ = 0;
   std::vector<SliceSample> samples_;
-  std::unique_ptr<UnitScratch> scratch_;       // the splatter's buffers, kept between views
-  std::vector<Eigen::Matrix4d> more_objects_;  // an edit preview's objects (render_steps)
+  std::unique_ptr<UnitScratch> scratch_;  // the splatter's buffers, kept between views
 };
 
 }  // namespace hv

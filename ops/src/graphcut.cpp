@@ -279,9 +279,15 @@ bool IdRegion::contains(const Hypersurfel& s) const {
   return std::binary_search(ids_.begin(), ids_.end(), sample_id(s));
 }
 
-Status graphcut_select(const Store& store, const Region& roi, const Region& object,
-                       const Region& background, const GraphCutOptions& o, const CutFrameSink& sink,
-                       GraphCutStats* stats, const CutProgress& progress) {
+namespace {
+
+// graphcut_select, and GraphCutSession::start (`whole_only`: a ROI that needs windows is
+// OutOfMemory, found by the survey before any window is built).
+Status cut_roi(const Store& store, const Region& roi, const Region& object,
+               const Region& background, const GraphCutOptions& o, const CutFrameSink& sink,
+               GraphCutStats* stats, const CutProgress& progress,
+               std::unique_ptr<GraphCutSession>* keep, bool whole_only) {
+  if (keep) keep->reset();
   GraphCutStats st;
   const auto t0 = Clock::now();
   const uint64_t max_nodes = max_nodes_of(o);
@@ -290,6 +296,11 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
   if (!surveyed.is_ok()) {
     if (stats) stats->failed_part = sv.failed;
     return surveyed;
+  }
+  if (!sv.whole && whole_only) {
+    if (stats) stats->failed_part = CutPart::kRoi;
+    return Status::out_of_memory("the region of interest does not fit one graph-cut window of " +
+                                 std::to_string(o.max_graph_bytes >> 20) + " MiB");
   }
   st.nodes = std::accumulate(sv.per_frame.begin(), sv.per_frame.end(), uint64_t{0});
   st.object_seeds = sv.object.count();
@@ -302,11 +313,12 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
   fit_models(sv.object, sv.background, o.gmm_components, &gs, &gn);
   st.build_seconds += since(t0);
   if (sv.whole) {
-    CutGraph g(std::move(sv.nodes), std::move(sv.frame_begin));
-    HV_RETURN_IF_ERROR(solve_window(&g, gs, gn, o, store, &st));
-    HV_RETURN_IF_ERROR(emit(g, o.first_frame, 0, frames - 1, sink, &st));
+    auto g = std::make_unique<CutGraph>(std::move(sv.nodes), std::move(sv.frame_begin));
+    HV_RETURN_IF_ERROR(solve_window(g.get(), gs, gn, o, store, &st));
+    HV_RETURN_IF_ERROR(emit(*g, o.first_frame, 0, frames - 1, sink, &st));
     if (progress) progress("cutting", frames, frames);
     if (stats) *stats = st;
+    if (keep) *keep = std::make_unique<GraphCutSession>(std::move(g), o, st);
     return Status::ok();
   }
   // Windows [a, b] in ROI frame indices; the first commits [a, b - overlap], the others
@@ -364,6 +376,15 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
   return Status::ok();
 }
 
+}  // namespace
+
+Status graphcut_select(const Store& store, const Region& roi, const Region& object,
+                       const Region& background, const GraphCutOptions& o, const CutFrameSink& sink,
+                       GraphCutStats* stats, const CutProgress& progress,
+                       std::unique_ptr<GraphCutSession>* keep) {
+  return cut_roi(store, roi, object, background, o, sink, stats, progress, keep, false);
+}
+
 Status graphcut_select(const Store& store, const Region& roi, const Region& object,
                        const Region& background, const GraphCutOptions& o,
                        std::vector<uint64_t>* selected, GraphCutStats* stats) {
@@ -377,40 +398,22 @@ Status graphcut_select(const Store& store, const Region& roi, const Region& obje
       stats);
 }
 
+GraphCutSession::GraphCutSession(std::unique_ptr<CutGraph> graph, const GraphCutOptions& options,
+                                 const GraphCutStats& stats)
+    : graph_(std::move(graph)), options_(options), stats_(stats) {
+  options_.cancelled = nullptr;  // the caller's, which may not outlive the cut
+}
+
 Status GraphCutSession::start(const Store& store, const Region& roi, const Region& object,
                               const Region& background, const GraphCutOptions& o,
                               std::unique_ptr<GraphCutSession>* out, CutPart* failed,
                               const CutProgress& progress) {
-  const auto t0 = Clock::now();
-  Survey sv;
-  const Status surveyed = survey(store, roi, object, background, o, max_nodes_of(o), &sv, progress);
-  if (!surveyed.is_ok()) {
-    if (failed) *failed = sv.failed;
-    return surveyed;
-  }
-  if (!sv.whole) {
-    if (failed) *failed = CutPart::kRoi;
-    return Status::out_of_memory("the region of interest does not fit one graph-cut window of " +
-                                 std::to_string(o.max_graph_bytes >> 20) + " MiB");
-  }
-  std::unique_ptr<GraphCutSession> s(new GraphCutSession());
-  s->options_ = o;
-  GraphCutStats& st = s->stats_;
-  st.nodes = sv.nodes.size();
-  st.object_seeds = sv.object.count();
-  st.background_seeds = sv.background.count();
-  st.object_stroke_samples = sv.strokes.object;
-  st.background_stroke_samples = sv.strokes.background;
-  if (progress) progress("cutting", 0, o.last_frame - o.first_frame + 1);
-  ColourGmm gs, gn;
-  fit_models(sv.object, sv.background, o.gmm_components, &gs, &gn);
-  st.build_seconds += since(t0);
-  s->graph_ = std::make_unique<CutGraph>(std::move(sv.nodes), std::move(sv.frame_begin));
-  HV_RETURN_IF_ERROR(solve_window(s->graph_.get(), gs, gn, o, store, &st));
-  s->options_.cancelled = nullptr;  // the caller's, which may not outlive this call
-  s->count_selected();
-  *out = std::move(s);
-  return Status::ok();
+  GraphCutStats st;
+  const Status r = cut_roi(
+      store, roi, object, background, o,
+      [](int, const std::vector<uint64_t>&) { return Status::ok(); }, &st, progress, out, true);
+  if (!r.is_ok() && failed) *failed = st.failed_part;
+  return r;
 }
 
 GraphCutSession::~GraphCutSession() = default;
@@ -476,8 +479,6 @@ Status GraphCutSession::labels(const CutFrameSink& sink) const {
   return emit(*graph_, options_.first_frame, 0, options_.last_frame - options_.first_frame, sink,
               &st);
 }
-
-size_t GraphCutSession::bytes() const { return graph_->bytes(); }
 
 Status gmm_only_select(const Store& store, const Region& roi, const Region& object,
                        const Region& background, const GraphCutOptions& o,

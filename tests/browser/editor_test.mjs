@@ -244,7 +244,7 @@ try {
     await page.waitForFunction(() => /copy: done|copy failed/.test(document.getElementById('message').textContent), { timeout: 60000 });
     check(/copy: done/.test(await page.$eval('#message', (e) => e.textContent)), 'Copy writes the clipboard');
     const v1 = await page.evaluate(() => ui.state.version);
-    await page.$eval('#edit-translate', (e) => { e.value = '-1.2, 0, 0'; });
+    await page.$eval('#edit-translate', (e) => { e.value = '1.2, 0, 0'; });
     await page.click('#edit-paste');
     await page.waitForFunction(() => !document.getElementById('edit-confirm').hidden, { timeout: 20000 });
     await settle();
@@ -255,7 +255,11 @@ try {
     await settle();
     check(await page.evaluate(() => ui.state.selections.some((s) => s.name === 'pasted' && s.samples > 0)), 'copy and paste make the selection "pasted"');
     check(await page.$eval('#edit-confirm', (e) => getComputedStyle(e).display === 'none'), 'after Apply the Apply / Discard row is gone from the page');
+    await page.select('#selection', 'pasted');  // the pasted copy overlaid, beside the figure
+    await settle();
     await shot('7c-pasted');
+    await page.select('#selection', 'object');
+    await settle();
   }
   await shot('8-undone');
 

@@ -351,6 +351,7 @@ TEST(GraphCut, RefinementReusesTheGraphAndLabelsAsAFreshCut) {
   // Random halves of the dabs, one after another on the same session: each refinement is
   // the fresh cut of its strokes.
   std::mt19937 rng(7);
+  int compared = 0;
   for (int round = 0; round < 4; ++round) {
     std::vector<BrushDab> ro, rb;
     for (const BrushDab& d : s.object->dabs())
@@ -369,7 +370,9 @@ TEST(GraphCut, RefinementReusesTheGraphAndLabelsAsAFreshCut) {
     }
     session->selected(&a);
     EXPECT_EQ(a, b) << "round " << round << ": " << ro.size() << " + " << rb.size() << " dabs";
+    ++compared;
   }
+  EXPECT_GE(compared, 3) << "most random halves seed both sides";
 }
 
 }  // namespace

@@ -15,11 +15,6 @@ void CutSessions::clear() {
   take("", &session, &zbuffer);
 }
 
-size_t CutSessions::bytes() const {
-  std::lock_guard<std::mutex> lock(mu_);
-  return (session_ ? session_->bytes() : 0) + (zbuffer_ ? zbuffer_->bytes() : 0);
-}
-
 void CutSessions::take(const std::string& key, std::unique_ptr<GraphCutSession>* session,
                        std::unique_ptr<StrokeZBuffer>* zbuffer) {
   std::unique_ptr<GraphCutSession> s;

@@ -9,7 +9,6 @@
 // --mem) and the z-buffers its strokes were painted on (an eighth); a front end clears
 // it before any other work that needs that memory.
 
-#include <cstddef>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -26,8 +25,7 @@ class CutSessions {
   CutSessions(const CutSessions&) = delete;
   CutSessions& operator=(const CutSessions&) = delete;
 
-  void clear();          // drops the kept session
-  size_t bytes() const;  // what the kept session holds (0: none)
+  void clear();  // drops the kept session
 
   // For ops.select.graphcut. `key` names every input of the cut but its strokes, with
   // the store's id and version: take hands over the session and the strokes' z-buffers
@@ -39,7 +37,7 @@ class CutSessions {
             std::unique_ptr<StrokeZBuffer> zbuffer);
 
  private:
-  mutable std::mutex mu_;
+  std::mutex mu_;
   std::string key_;
   std::unique_ptr<GraphCutSession> session_;
   std::unique_ptr<StrokeZBuffer> zbuffer_;

@@ -56,7 +56,6 @@ Status StrokeZBuffer::get(const Store& store, const Camera& cam, int frame, cons
   Held h{key, Image{}};
   splat_render(samples, cam, SplatOptions{}, &h.z, nullptr);
   std::vector<uint32_t>().swap(h.z.id);  // picking reads depth and alpha alone
-  ++renders_;
   held_.push_back(std::move(h));
   while (held_.size() > 1 && bytes() > max_bytes_) held_.erase(held_.begin());
   *out = &held_.back().z;

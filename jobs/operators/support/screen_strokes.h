@@ -52,7 +52,6 @@ class StrokeZBuffer {
   // The z-buffer of `frame` seen by `cam`, rendered unless it is held.
   Status get(const Store& store, const Camera& cam, int frame, const Image** out);
   size_t bytes() const;
-  int renders() const { return renders_; }  // z-buffers rendered so far
 
  private:
   struct Held {
@@ -61,7 +60,6 @@ class StrokeZBuffer {
   };
   std::vector<Held> held_;  // most recently used last
   size_t max_bytes_;
-  int renders_ = 0;
 };
 
 // Every number of a camera, as text (a key: two cameras that see alike have the same).
