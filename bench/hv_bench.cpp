@@ -128,18 +128,31 @@ struct Bench {
       quality_capture;  // --capture: the quality workload's footage ("": the synthetic capture)
   std::string measured_store;  // --store: store_open measures this store's open instead of its own
   int quality_frame = -1;
+  std::string quality_dump;            // --dump: the scored views' PNGs
+  std::string quality_truth;           // --truth: ground-truth views to score too
   double quality_depth_error = -1;     // --depth-error: every camera's, else the capture's
   std::string quality_codec = "zstd";  // --codec: the tile codec of the quality workload's stores
   std::string quality_grazing =
       "clamp";                 // --grazing: the quality workload's ingest (clamp or drop)
   SplatOptions quality_splat;  // --splat-scale, --lowpass, --cutoff, --colour-power, --view-power,
                                // --boundary-alpha, --depth-tolerance
-  std::string capture_path() const { return dir + "/capture/capture.toml"; }
+  // The synthetic capture's folder: one per --supersample, each kept and reused.
+  std::string capture_dir() const {
+    return dir +
+           (synth.supersample > 1 ? "/capture-ss" + std::to_string(synth.supersample) : "/capture");
+  }
+  std::string capture_path() const { return capture_dir() + "/capture.toml"; }
   std::string store_path() const { return dir + "/store"; }
 
+  // With its ground-truth views (midway, above, dolly: hv synth --truth-views).
   Status ensure_capture(Capture* cap) {
-    if (std::filesystem::exists(capture_path())) return load_capture(capture_path(), cap);
-    return synthesise(synth, dir + "/capture", cap);
+    if (std::filesystem::exists(capture_path()) &&
+        std::filesystem::exists(capture_dir() + "/truth/views.toml")) {
+      return load_capture(capture_path(), cap);
+    }
+    SynthOptions o = synth;
+    o.truth_views = {"midway", "above", "dolly"};
+    return synthesise(o, capture_dir(), cap);
   }
 
   Status ingest() {
@@ -177,8 +190,16 @@ struct Bench {
     } else {
       HV_RETURN_IF_ERROR(load_capture(quality_capture, &cap));
     }
+    // Its truth views: --truth, else the manifest hv synth --truth-views writes beside it.
+    Capture truth;
+    const std::string truth_path =
+        !quality_truth.empty() ? quality_truth : cap.dir + "/truth/views.toml";
+    const bool with_truth = !quality_truth.empty() || std::filesystem::exists(truth_path);
+    if (with_truth) HV_RETURN_IF_ERROR(load_capture(truth_path, &truth));
     QualityOptions o;
+    o.truth_views = with_truth ? &truth : nullptr;
     o.frame = quality_frame;
+    o.dump_dir = quality_dump;
     if (!parse_codec(quality_codec, &o.codec))
       return Status::invalid_argument("--codec '" + quality_codec + "'");
     o.ingest.backproject.grazing = quality_grazing == "drop" ? BackprojectOptions::Grazing::kDrop
@@ -190,36 +211,73 @@ struct Bench {
     std::vector<QualityRow> rows;
     const auto t0 = Clock::now();
     HV_RETURN_IF_ERROR(leave_one_out(cap, o, dir + "/quality", &rows));
-    double psnr = 0, warp = 0, ssim = 0, warp_ssim = 0, own = 0, cover = 0, all = 0;
+    // Leave-one-out rows under quality/CAMERA and their mean under quality/mean; truth
+    // views under quality/truth/VIEW and quality/truth_mean. Objects under ROW/OBJECT.
+    struct Mean {
+      double psnr = 0, warp = 0, ssim = 0, warp_ssim = 0, own = 0, cover = 0, all = 0;
+      double worst_object = 99, worst_coverage = 1;
+      size_t rows = 0, see_through = 0;
+    } loo, tv;
     for (const QualityRow& r : rows) {
-      const std::string w = "quality/" + r.camera;
+      const std::string w = (r.truth_view ? "quality/truth/" : "quality/") + r.camera;
       report(w, "psnr_loo", r.psnr, "dB");
       report(w, "psnr_forward_warp", r.warp_psnr, "dB");
       report(w, "psnr_margin_over_warp", r.psnr - r.warp_psnr, "dB");
       report(w, "ssim_loo", r.ssim, "");
       report(w, "ssim_forward_warp", r.warp_ssim, "");
       report(w, "coverage_loo", 100 * r.coverage, "%");
+      report(w, "coverage_seen", 100 * r.coverage_seen, "%");
       report(w, "coverage_forward_warp", 100 * r.warp_coverage, "%");
       report(w, "compared_px", static_cast<double>(r.compared_px), "px");
       report(w, "psnr_loo_all_covered", r.psnr_covered, "dB");
-      report(w, "psnr_own_samples", r.own_psnr, "dB");
-      report(w, "psnr_all_cameras", r.all_psnr, "dB");
-      all += r.all_psnr / rows.size();
-      psnr += r.psnr / rows.size();
-      warp += r.warp_psnr / rows.size();
-      ssim += r.ssim / rows.size();
-      warp_ssim += r.warp_ssim / rows.size();
-      own += r.own_psnr / rows.size();
-      cover += 100 * r.coverage / rows.size();
+      if (!r.truth_view) {
+        report(w, "psnr_own_samples", r.own_psnr, "dB");
+        report(w, "psnr_all_cameras", r.all_psnr, "dB");
+      }
+      Mean& m = r.truth_view ? tv : loo;
+      for (const ObjectQuality& q : r.objects) {
+        const std::string ow = w + "/" + synth_object_name(q.id);
+        report(ow, "psnr_loo", q.psnr, "dB");
+        report(ow, "psnr_forward_warp", q.warp_psnr, "dB");
+        report(ow, "ssim_loo", q.ssim, "");
+        report(ow, "coverage_loo", 100 * q.coverage, "%");
+        report(ow, "coverage_seen", 100 * q.coverage_seen, "%");
+        report(ow, "compared_px", static_cast<double>(q.compared_px), "px");
+        if (q.seen_px >= 100) m.worst_coverage = std::min(m.worst_coverage, q.coverage_seen);
+        report(ow, "see_through_px", static_cast<double>(q.wrong_id_px), "px");
+        if (q.compared_px >= 100) m.worst_object = std::min(m.worst_object, q.psnr);
+        m.see_through += q.wrong_id_px;
+      }
+      m.all += r.all_psnr;
+      m.psnr += r.psnr;
+      m.warp += r.warp_psnr;
+      m.ssim += r.ssim;
+      m.warp_ssim += r.warp_ssim;
+      m.own += r.own_psnr;
+      m.cover += 100 * r.coverage;
+      ++m.rows;
     }
-    report("quality/mean", "psnr_loo", psnr, "dB");
-    report("quality/mean", "psnr_forward_warp", warp, "dB");
-    report("quality/mean", "psnr_margin_over_warp", psnr - warp, "dB");
-    report("quality/mean", "ssim_loo", ssim, "");
-    report("quality/mean", "ssim_forward_warp", warp_ssim, "");
-    report("quality/mean", "coverage_loo", cover, "%");
-    report("quality/mean", "psnr_own_samples", own, "dB");
-    report("quality/mean", "psnr_all_cameras", all, "dB");
+    for (const Mean* mp : {&loo, &tv}) {
+      const Mean& m = *mp;
+      const char* name = mp == &loo ? "quality/mean" : "quality/truth_mean";
+      if (m.rows == 0) continue;
+      const double k = 1.0 / m.rows;
+      report(name, "psnr_loo", m.psnr * k, "dB");
+      report(name, "psnr_forward_warp", m.warp * k, "dB");
+      report(name, "psnr_margin_over_warp", (m.psnr - m.warp) * k, "dB");
+      report(name, "ssim_loo", m.ssim * k, "");
+      report(name, "ssim_forward_warp", m.warp_ssim * k, "");
+      report(name, "coverage_loo", m.cover * k, "%");
+      if (mp == &loo) {
+        report(name, "psnr_own_samples", m.own * k, "dB");
+        report(name, "psnr_all_cameras", m.all * k, "dB");
+      }
+      if (m.worst_object < 99) {
+        report(name, "worst_object_psnr", m.worst_object, "dB");
+        report(name, "see_through_px", static_cast<double>(m.see_through), "px");
+        report(name, "worst_object_coverage_seen", 100 * m.worst_coverage, "%");
+      }
+    }
     report("quality/mean", "seconds", since(t0), "s");
     return Status::ok();
   }
@@ -1685,6 +1743,16 @@ int main(int argc, char** argv) {
                  "store_open: measure the open of this store (yours) instead of making its own");
   app.add_option("--capture", b.quality_capture,
                  "quality: the capture manifest to score (default: the synthetic capture)");
+  app.add_option("--truth", b.quality_truth,
+                 "quality: a manifest of ground-truth views to score too, each rendered from "
+                 "every camera (default: truth/views.toml beside the capture, if there)");
+  app.add_option("--supersample", b.synth.supersample,
+                 "Synthetic capture: colour integrated over an N x N grid of rays a pixel "
+                 "(hv synth --supersample)")
+      ->check(CLI::Range(1, 16))
+      ->capture_default_str();
+  app.add_option("--dump", b.quality_dump,
+                 "quality: write each scored view's render, truth and forward warp as PNGs here");
   app.add_option("--grazing", b.quality_grazing,
                  "quality: steep surfaces at ingest, clamp (the default, as hv ingest) or drop")
       ->check(CLI::IsMember({"clamp", "drop"}));

@@ -49,6 +49,166 @@ void render(const std::vector<SliceSample>& samples, const Capture& used, const 
   splat_render(samples, view, so, img, &st);
 }
 
+// 8-bit RGB (alpha 1) as an Image, for write_png.
+Image rgb8_image(const std::vector<uint8_t>& rgb, int width, int height) {
+  Image img;
+  img.resize(width, height);
+  for (size_t i = 0; i < rgb.size() / 3; ++i) {
+    for (int c = 0; c < 3; ++c) img.rgba[4 * i + c] = srgb_to_linear(rgb[3 * i + c]);
+    img.rgba[4 * i + 3] = 1;
+  }
+  return img;
+}
+
+// The pixels of `view` whose true surface point (from `truth`'s depth) some camera of
+// `used` measured at `frame`: it projects within a pixel of a depth of that camera within
+// 2 % of its own. What a render from those cameras can be asked to cover.
+Status seen_by(const Capture& used, int frame, const Camera& view, const FrameImages& truth,
+               std::vector<uint8_t>* seen) {
+  const int w = truth.width, h = truth.height;
+  seen->assign(static_cast<size_t>(w) * h, 0);
+  const Eigen::Vector3d c = view.centre();
+  for (size_t k = 0; k < used.cameras.size(); ++k) {
+    const Camera& cam = used.cameras[k].camera;
+    FrameImages other;
+    HV_RETURN_IF_ERROR(load_camera_frame(used, static_cast<int>(k), frame, &other));
+    for (int r = 0; r < h; ++r) {
+      for (int col = 0; col < w; ++col) {
+        const size_t i = static_cast<size_t>(r) * w + col;
+        if ((*seen)[i] || !(truth.depth[i] > 0)) continue;
+        const Eigen::Vector3d x = truth.depth[i] * view.ray(col, view.v_of_row(r)) + c;
+        double u, v, z;
+        if (!cam.project(x, &u, &v, &z)) continue;
+        const int pu = static_cast<int>(std::lround(u)),
+                  pr = static_cast<int>(std::lround(cam.row_of_v(v)));
+        for (int dr = -1; dr <= 1 && !(*seen)[i]; ++dr) {
+          for (int dc = -1; dc <= 1 && !(*seen)[i]; ++dc) {
+            const int rr = pr + dr, cc = pu + dc;
+            if (rr < 0 || rr >= cam.height || cc < 0 || cc >= cam.width) continue;
+            const float d = other.depth[static_cast<size_t>(rr) * cam.width + cc];
+            (*seen)[i] = d > 0 && std::abs(d - z) <= 0.02 * z;
+          }
+        }
+      }
+    }
+  }
+  return Status::ok();
+}
+
+// Per-object figures of a render against a view's truth (ids, colour, depth).
+std::vector<ObjectQuality> score_objects(const FrameImages& truth, const Image& img,
+                                         const std::vector<uint8_t>& rgb, const PointWarp& warp,
+                                         const std::vector<uint8_t>& compared,
+                                         const std::vector<uint8_t>& seen) {
+  std::vector<ObjectQuality> out;
+  if (truth.ids.empty()) return out;
+  const int w = truth.width, h = truth.height;
+  std::vector<uint32_t> labels(truth.ids.begin(), truth.ids.end());
+  std::sort(labels.begin(), labels.end());
+  labels.erase(std::unique(labels.begin(), labels.end()), labels.end());
+  for (uint32_t id : labels) {
+    if (id == 0) continue;
+    ObjectQuality q;
+    q.id = id;
+    std::vector<uint8_t> mine(truth.ids.size(), 0);
+    size_t covered = 0, seen_px = 0, seen_covered = 0;
+    for (int r = 0; r < h; ++r) {
+      for (int c = 0; c < w; ++c) {
+        const size_t i = static_cast<size_t>(r) * w + c;
+        if (truth.ids[i] != id || truth.depth[i] <= 0) continue;
+        ++q.valid_px;
+        const bool cov = img.rgba[4 * i + 3] > 0.5f;
+        covered += cov;
+        seen_px += seen[i];
+        seen_covered += seen[i] && cov;
+        mine[i] = compared[i];
+        q.compared_px += compared[i];
+        // Inside the silhouette (no other true id among the 8 neighbours), a covered pixel
+        // showing another object's id is that object seen through this one.
+        bool rim = false;
+        for (int dr = -1; dr <= 1 && !rim; ++dr)
+          for (int dc = -1; dc <= 1 && !rim; ++dc) {
+            const int rr = std::clamp(r + dr, 0, h - 1), cc = std::clamp(c + dc, 0, w - 1);
+            rim = truth.ids[static_cast<size_t>(rr) * w + cc] != id;
+          }
+        if (cov && !rim && img.id[i] != 0 && img.id[i] != id && img.z[i] > 1.05f * truth.depth[i])
+          ++q.wrong_id_px;
+      }
+    }
+    q.coverage = q.valid_px ? double(covered) / q.valid_px : 0;
+    q.seen_px = seen_px;
+    q.coverage_seen = seen_px ? double(seen_covered) / seen_px : 1;
+    q.psnr = psnr_rgb8(rgb, truth.rgb, mine);
+    q.warp_psnr = psnr_rgb8(warp.rgb, truth.rgb, mine);
+    q.ssim = masked_ssim(rgb, truth.rgb, mine, w, h);
+    out.push_back(q);
+  }
+  return out;
+}
+
+// Renders `samples` into `view` and scores the render and the forward warp against
+// `truth` (the figures of QualityRow up to psnr_covered, and the objects); `img` keeps
+// the render.
+Status score_view(const std::vector<SliceSample>& samples, const Capture& used, int frame,
+                  const Camera& view, const FrameImages& truth, const QualityOptions& o, Image* out,
+                  QualityRow* row_out) {
+  QualityRow& row = *row_out;
+  Image& img = *out;
+  const size_t n = truth.depth.size();
+  render(samples, used, view, o, &img);
+  PointWarp warp;
+  forward_warp(samples, view, &warp);
+  const std::vector<uint8_t> rgb = to_srgb8_rgb(img);
+
+  // Valid: the camera measured depth there. Compared: also covered by the render and
+  // inside the warp's footprint once its one-pixel cracks are closed (5 of 3x3 hit).
+  std::vector<uint8_t> covered(n, 0), compared(n, 0);
+  size_t hits = 0, cover = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const bool valid = truth.depth[i] > 0;
+    row.valid_px += valid;
+    covered[i] = valid && img.rgba[4 * i + 3] > 0.5f;
+    cover += covered[i];
+    hits += valid && warp.hit[i];
+  }
+  for (int r = 1; r + 1 < view.height; ++r) {
+    for (int c = 1; c + 1 < view.width; ++c) {
+      const size_t i = static_cast<size_t>(r) * view.width + c;
+      int around = 0;
+      for (int dr = -1; dr <= 1; ++dr)
+        for (int dc = -1; dc <= 1; ++dc) around += warp.hit[i + dr * view.width + dc];
+      compared[i] = covered[i] && around >= 5;
+    }
+  }
+  row.coverage = row.valid_px ? double(cover) / row.valid_px : 0;
+  row.warp_coverage = row.valid_px ? double(hits) / row.valid_px : 0;
+  row.compared_px = static_cast<size_t>(std::count(compared.begin(), compared.end(), 1));
+  row.psnr = psnr_rgb8(rgb, truth.rgb, compared);
+  row.warp_psnr = psnr_rgb8(warp.rgb, truth.rgb, compared);
+  row.ssim = masked_ssim(rgb, truth.rgb, compared, view.width, view.height);
+  row.warp_ssim = masked_ssim(warp.rgb, truth.rgb, compared, view.width, view.height);
+  row.psnr_covered = psnr_rgb8(rgb, truth.rgb, covered);
+  std::vector<uint8_t> seen;
+  HV_RETURN_IF_ERROR(seen_by(used, frame, view, truth, &seen));
+  size_t seen_px = 0, seen_covered = 0;
+  for (size_t i = 0; i < n; ++i) {
+    seen_px += seen[i];
+    seen_covered += seen[i] && covered[i];
+  }
+  row.coverage_seen = seen_px ? double(seen_covered) / seen_px : 1;
+  row.objects = score_objects(truth, img, rgb, warp, compared, seen);
+  if (!o.dump_dir.empty()) {
+    std::filesystem::create_directories(o.dump_dir);
+    const std::string base = o.dump_dir + "/" + view.name;
+    HV_RETURN_IF_ERROR(write_png(img, base + "-render.png"));
+    HV_RETURN_IF_ERROR(
+        write_png(rgb8_image(truth.rgb, view.width, view.height), base + "-truth.png"));
+    HV_RETURN_IF_ERROR(
+        write_png(rgb8_image(warp.rgb, view.width, view.height), base + "-warp.png"));
+  }
+  return Status::ok();
+}
+
 }  // namespace
 
 Status leave_one_out(const Capture& capture, const QualityOptions& o, const std::string& scratch,
@@ -82,40 +242,7 @@ Status leave_one_out(const Capture& capture, const QualityOptions& o, const std:
     HV_RETURN_IF_ERROR(
         ingest_and_slice(capture, others, frame, o, scratch + "/others", &used, &samples));
     Image img;
-    render(samples, used, view, o, &img);
-    PointWarp warp;
-    forward_warp(samples, view, &warp);
-    const std::vector<uint8_t> rgb = to_srgb8_rgb(img);
-
-    // Valid: the camera measured depth there. Compared: also covered by the render and
-    // inside the warp's footprint once its one-pixel cracks are closed (5 of 3x3 hit).
-    std::vector<uint8_t> covered(n, 0), compared(n, 0);
-    size_t hits = 0, cover = 0;
-    for (size_t i = 0; i < n; ++i) {
-      const bool valid = truth.depth[i] > 0;
-      row.valid_px += valid;
-      covered[i] = valid && img.rgba[4 * i + 3] > 0.5f;
-      cover += covered[i];
-      hits += valid && warp.hit[i];
-    }
-    for (int r = 1; r + 1 < view.height; ++r) {
-      for (int c = 1; c + 1 < view.width; ++c) {
-        const size_t i = static_cast<size_t>(r) * view.width + c;
-        int around = 0;
-        for (int dr = -1; dr <= 1; ++dr)
-          for (int dc = -1; dc <= 1; ++dc) around += warp.hit[i + dr * view.width + dc];
-        compared[i] = covered[i] && around >= 5;
-      }
-    }
-    row.coverage = row.valid_px ? double(cover) / row.valid_px : 0;
-    row.warp_coverage = row.valid_px ? double(hits) / row.valid_px : 0;
-    row.compared_px = static_cast<size_t>(std::count(compared.begin(), compared.end(), 1));
-    row.psnr = psnr_rgb8(rgb, truth.rgb, compared);
-    row.warp_psnr = psnr_rgb8(warp.rgb, truth.rgb, compared);
-    row.ssim = masked_ssim(rgb, truth.rgb, compared, view.width, view.height);
-    row.warp_ssim = masked_ssim(warp.rgb, truth.rgb, compared, view.width, view.height);
-    row.psnr_covered = psnr_rgb8(rgb, truth.rgb, covered);
-
+    HV_RETURN_IF_ERROR(score_view(samples, used, frame, view, truth, o, &img, &row));
     // The camera from its own samples and from every camera's, over the valid pixels
     // both renders cover: what blending in the other cameras costs at an input view.
     // Against the image as ingest read it (with the camera's colour balance, if any).
@@ -123,12 +250,31 @@ Status leave_one_out(const Capture& capture, const QualityOptions& o, const std:
     HV_RETURN_IF_ERROR(ingest_and_slice(capture, own, frame, o, scratch + "/own", &used, &samples));
     render(samples, used, view, o, &img);
     const std::vector<uint8_t> own_rgb = to_srgb8_rgb(img);
+    std::vector<uint8_t> covered(n, 0);
     for (size_t i = 0; i < n; ++i) covered[i] = truth.depth[i] > 0 && img.rgba[4 * i + 3] > 0.5f;
     render(all_samples, all_used, view, o, &img);
     for (size_t i = 0; i < n; ++i) covered[i] = covered[i] && img.rgba[4 * i + 3] > 0.5f;
     row.own_psnr = psnr_rgb8(own_rgb, truth.rgb, covered);
     row.all_psnr = psnr_rgb8(to_srgb8_rgb(img), truth.rgb, covered);
     rows->push_back(row);
+  }
+  // Views no capture camera had (hv synth --truth-views), from every camera's samples.
+  if (o.truth_views) {
+    const Capture& tv = *o.truth_views;
+    if (frame < tv.first_frame || frame > tv.last_frame) {
+      return Status::invalid_argument(tv.path + ": has no frame " + std::to_string(frame));
+    }
+    for (size_t v = 0; v < tv.cameras.size(); ++v) {
+      QualityRow row;
+      row.camera = tv.cameras[v].camera.name;
+      row.truth_view = true;
+      FrameImages truth;
+      HV_RETURN_IF_ERROR(load_camera_frame(tv, static_cast<int>(v), frame, &truth));
+      Image img;
+      HV_RETURN_IF_ERROR(
+          score_view(all_samples, all_used, frame, tv.cameras[v].camera, truth, o, &img, &row));
+      rows->push_back(row);
+    }
   }
   std::filesystem::remove_all(scratch + "/others");
   std::filesystem::remove_all(scratch + "/own");

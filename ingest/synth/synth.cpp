@@ -353,17 +353,21 @@ uint8_t to_srgb8(double linear) {
   return static_cast<uint8_t>(std::lround(s * 255.0));
 }
 
-Camera make_camera(const SynthOptions& o, int index) {
+// The rig's camera at arc position `pos` (0 .. cameras - 1; between two integers, a view
+// midway along the arc), `raise` metres higher and `dolly` of the way to the target.
+Camera rig_camera(const SynthOptions& o, double pos, const std::string& name, double raise = 0,
+                  double dolly = 0) {
   Camera cam;
-  cam.name = "cam" + std::to_string(index);
+  cam.name = name;
   cam.width = o.width;
   cam.height = o.height;
   const double f = 0.9 * o.width;
   cam.K << f, 0, (o.width - 1) / 2.0, 0, f, (o.height - 1) / 2.0, 0, 0, 1;
   const double a =
-      o.cameras == 1 ? 0.0 : (-o.arc_deg / 2 + o.arc_deg * index / (o.cameras - 1)) * M_PI / 180.0;
+      o.cameras == 1 ? 0.0 : (-o.arc_deg / 2 + o.arc_deg * pos / (o.cameras - 1)) * M_PI / 180.0;
   const Vector3d target(0.0, 0.9, -0.9);
-  const Vector3d centre = target + Vector3d(3.6 * std::sin(a), 0.8, 3.6 * std::cos(a));
+  const Vector3d centre =
+      target + (1 - dolly) * Vector3d(3.6 * std::sin(a), 0.8 + raise, 3.6 * std::cos(a));
   const Vector3d fwd = (target - centre).normalized();
   const Vector3d right = fwd.cross(Vector3d(0, 1, 0)).normalized();
   const Vector3d down = fwd.cross(right);
@@ -372,6 +376,27 @@ Camera make_camera(const SynthOptions& o, int index) {
   cam.R.row(2) = fwd;
   cam.t = -cam.R * centre;
   return cam;
+}
+
+Camera make_camera(const SynthOptions& o, int index) {
+  return rig_camera(o, index, "cam" + std::to_string(index));
+}
+
+// The truth views of one kind (synth.h, SynthOptions::truth_views); false for an unknown kind.
+bool truth_cameras(const SynthOptions& o, const std::string& kind, std::vector<Camera>* out) {
+  const double middle = (o.cameras - 1) / 2.0;
+  if (kind == "midway") {
+    for (int i = 0; i + 1 < o.cameras; ++i) {
+      out->push_back(rig_camera(o, i + 0.5, "mid" + std::to_string(i) + std::to_string(i + 1)));
+    }
+  } else if (kind == "above") {
+    out->push_back(rig_camera(o, middle, "above", 1.6));
+  } else if (kind == "dolly") {
+    out->push_back(rig_camera(o, middle, "dolly", 0, 0.4));
+  } else {
+    return false;
+  }
+  return true;
 }
 
 Status write_image(const std::string& path, int w, int h, int ch, PixelType type, const void* data,
@@ -423,6 +448,92 @@ void add_flying_pixels(const SynthOptions& o, uint64_t seed, std::vector<float>*
       }
     }
   }
+}
+
+// One image set of camera `cam_i` (-1: a truth view: no noise, no holes, float depth,
+// exposure 1) at `frame`, into `base`/colour-NNNN.png, depth-NNNN.exr (or .png) and
+// ids-NNNN.png.
+Status render_view(const SynthOptions& o, const Camera& cam, int cam_i, int frame,
+                   const std::string& base) {
+  const bool truth = cam_i < 0;
+  const bool eight_bit = !truth && (o.depth_8bit_near > 0 || o.depth_8bit_far > 0);
+  const Vector3d light = Vector3d(0.4, 1.0, 0.6).normalized();
+  const double time = frame / o.fps;
+  const Vector3d centre = cam.centre();
+  const Eigen::Matrix3d c_inv = cam.R.transpose() * cam.K.inverse();
+  const size_t n = static_cast<size_t>(o.width) * o.height;
+  std::vector<uint8_t> rgb(n * 3), ids(n);
+  std::vector<float> depth(n);
+  const double exposure = truth || o.cameras < 2
+                              ? 1.0
+                              : 1.0 + o.exposure_spread * (2.0 * cam_i / (o.cameras - 1) - 1.0);
+  const double colour_noise = truth ? 0.0 : o.colour_noise;
+  const int ss = std::max(1, o.supersample);
+  for (int row = 0; row < o.height; ++row) {
+    for (int u = 0; u < o.width; ++u) {
+      const size_t i = static_cast<size_t>(row) * o.width + u;
+      const uint64_t h = mix(o.seed ^ mix(static_cast<uint64_t>(cam_i) << 40 ^
+                                          static_cast<uint64_t>(frame) << 24 ^ i));
+      const Vector3d dir = (c_inv * Vector3d(u, row, 1.0)).normalized();
+      Hit hit;
+      trace(o.scene, time, centre, dir, &hit);
+      // Colour: the centre ray's, or the mean over an ss x ss grid of rays across the
+      // pixel (a sensor integrates light over its area; nothing hit counts as black).
+      Vector3d lin = Vector3d::Zero();
+      if (ss > 1) {
+        for (int sy = 0; sy < ss; ++sy) {
+          for (int sx = 0; sx < ss; ++sx) {
+            const Vector3d at(u - 0.5 + (sx + 0.5) / ss, row - 0.5 + (sy + 0.5) / ss, 1.0);
+            Hit sub;
+            trace(o.scene, time, centre, (c_inv * at).normalized(), &sub);
+            if (sub.id != kSynthNone)
+              lin += sub.albedo * (0.35 + 0.65 * std::max(0.0, sub.n.dot(light)));
+          }
+        }
+        lin /= ss * ss;
+      }
+      if (hit.id == kSynthNone) {
+        depth[i] = 0;
+        if (ss > 1) {
+          for (int k = 0; k < 3; ++k) rgb[3 * i + k] = to_srgb8(exposure * lin[k]);
+        }
+        continue;
+      }
+      const double shade = 0.35 + 0.65 * std::max(0.0, hit.n.dot(light));
+      for (int k = 0; k < 3; ++k) {
+        const double noise = colour_noise * gaussian(h + 1 + k) / 255.0;
+        const double l = ss > 1 ? exposure * lin[k] : exposure * hit.albedo[k] * shade;
+        rgb[3 * i + k] = to_srgb8(l + noise);
+      }
+      ids[i] = static_cast<uint8_t>(hit.id);
+      double z = hit.t * dir.dot(cam.R.row(2).transpose());  // camera z
+      if (!truth) z += o.depth_noise * z * z * gaussian(h + 7);
+      const bool hole = !truth && uniform(mix(h + 11)) < o.hole_fraction;
+      depth[i] = hole || !(z > 0) ? 0.0f : static_cast<float>(z);
+    }
+  }
+  if (!truth && o.flying_pixels > 0) {
+    const int job = frame * o.cameras + cam_i;  // as before truth views were added
+    add_flying_pixels(o, mix(o.seed ^ 0xF1F1ull ^ static_cast<uint64_t>(job)), &depth);
+  }
+  char name[64];
+  std::snprintf(name, sizeof(name), "%04d", frame);
+  Status s = write_image(base + "/colour-" + name + ".png", o.width, o.height, 3, PixelType::kUInt8,
+                         rgb.data(), nullptr);
+  if (s.is_ok() && eight_bit) {
+    const std::vector<uint8_t> levels =
+        inverse_depth_8bit(depth, o.depth_8bit_near, o.depth_8bit_far);
+    s = write_image(base + "/depth-" + name + ".png", o.width, o.height, 1, PixelType::kUInt8,
+                    levels.data(), nullptr);
+  } else if (s.is_ok()) {
+    s = write_image(base + "/depth-" + name + ".exr", o.width, o.height, 1, PixelType::kFloat,
+                    depth.data(), "Z");
+  }
+  if (s.is_ok()) {
+    s = write_image(base + "/ids-" + name + ".png", o.width, o.height, 1, PixelType::kUInt8,
+                    ids.data(), nullptr);
+  }
+  return s;
 }
 
 }  // namespace
@@ -482,70 +593,45 @@ Status synthesise(const SynthOptions& o, const std::string& out_dir, Capture* ca
     c.cameras.push_back(cc);
   }
 
-  const Vector3d light = Vector3d(0.4, 1.0, 0.6).normalized();
+  // The truth views (no noise, no holes, float depth), in truth/NAME/, and their manifest.
+  Capture truth = c;
+  truth.name = c.name + "-truth";
+  truth.dir = out_dir + "/truth";
+  truth.path = truth.dir + "/views.toml";
+  truth.cameras.clear();
+  for (const std::string& kind : o.truth_views) {
+    std::vector<Camera> cams;
+    if (!truth_cameras(o, kind, &cams)) {
+      return Status::invalid_argument("synth: --truth-views: unknown kind '" + kind +
+                                      "' (midway, above or dolly)");
+    }
+    for (Camera& cam : cams) {
+      CaptureCamera cc;
+      cc.camera = cam;
+      cc.colour = cam.name + "/colour-{frame:04}.png";
+      cc.depth = cam.name + "/depth-{frame:04}.exr";
+      cc.ids = cam.name + "/ids-{frame:04}.png";
+      std::filesystem::create_directories(truth.dir + "/" + cam.name, ec);
+      if (ec) return Status::io_error(truth.dir + "/" + cam.name + ": cannot create folder");
+      truth.cameras.push_back(cc);
+    }
+  }
+
   std::mutex err_mu;
   Status first_error;
   std::atomic<bool> failed{false};
-  const int jobs = o.cameras * o.frames;
+  const int views = o.cameras + static_cast<int>(truth.cameras.size());
+  const int jobs = views * o.frames;
   int written = 0;  // under err_mu
   tbb::task_arena arena(o.threads > 0 ? o.threads : tbb::task_arena::automatic);
   arena.execute([&] {
     tbb::parallel_for(0, jobs, [&](int job) {
       if (failed.load()) return;
-      const int cam_i = job % o.cameras, frame = job / o.cameras;
-      const Camera& cam = c.cameras[cam_i].camera;
-      const double time = frame / o.fps;
-      const Vector3d centre = cam.centre();
-      const Eigen::Matrix3d c_inv = cam.R.transpose() * cam.K.inverse();
-      const size_t n = static_cast<size_t>(o.width) * o.height;
-      std::vector<uint8_t> rgb(n * 3), ids(n);
-      std::vector<float> depth(n);
-      const double exposure =
-          1.0 + (o.cameras > 1 ? o.exposure_spread * (2.0 * cam_i / (o.cameras - 1) - 1.0) : 0.0);
-      for (int row = 0; row < o.height; ++row) {
-        for (int u = 0; u < o.width; ++u) {
-          const size_t i = static_cast<size_t>(row) * o.width + u;
-          const uint64_t h = mix(o.seed ^ mix(static_cast<uint64_t>(cam_i) << 40 ^
-                                              static_cast<uint64_t>(frame) << 24 ^ i));
-          const Vector3d dir = (c_inv * Vector3d(u, row, 1.0)).normalized();
-          Hit hit;
-          trace(o.scene, time, centre, dir, &hit);
-          if (hit.id == kSynthNone) {
-            depth[i] = 0;
-            continue;
-          }
-          const double shade = 0.35 + 0.65 * std::max(0.0, hit.n.dot(light));
-          for (int k = 0; k < 3; ++k) {
-            const double noise = o.colour_noise * gaussian(h + 1 + k) / 255.0;
-            rgb[3 * i + k] = to_srgb8(exposure * hit.albedo[k] * shade + noise);
-          }
-          ids[i] = static_cast<uint8_t>(hit.id);
-          double z = hit.t * dir.dot(cam.R.row(2).transpose());  // camera z
-          z += o.depth_noise * z * z * gaussian(h + 7);
-          const bool hole = uniform(mix(h + 11)) < o.hole_fraction;
-          depth[i] = hole || !(z > 0) ? 0.0f : static_cast<float>(z);
-        }
-      }
-      if (o.flying_pixels > 0)
-        add_flying_pixels(o, mix(o.seed ^ 0xF1F1ull ^ static_cast<uint64_t>(job)), &depth);
-      const std::string base = out_dir + "/" + cam.name;
-      char name[64];
-      std::snprintf(name, sizeof(name), "%04d", frame);
-      Status s = write_image(base + "/colour-" + name + ".png", o.width, o.height, 3,
-                             PixelType::kUInt8, rgb.data(), nullptr);
-      if (s.is_ok() && eight_bit) {
-        const std::vector<uint8_t> levels =
-            inverse_depth_8bit(depth, o.depth_8bit_near, o.depth_8bit_far);
-        s = write_image(base + "/depth-" + name + ".png", o.width, o.height, 1, PixelType::kUInt8,
-                        levels.data(), nullptr);
-      } else if (s.is_ok()) {
-        s = write_image(base + "/depth-" + name + ".exr", o.width, o.height, 1, PixelType::kFloat,
-                        depth.data(), "Z");
-      }
-      if (s.is_ok()) {
-        s = write_image(base + "/ids-" + name + ".png", o.width, o.height, 1, PixelType::kUInt8,
-                        ids.data(), nullptr);
-      }
+      const int view = job % views, frame = job / views;
+      const bool is_truth = view >= o.cameras;
+      const CaptureCamera& cc = is_truth ? truth.cameras[view - o.cameras] : c.cameras[view];
+      const Status s = render_view(o, cc.camera, is_truth ? -1 : view, frame,
+                                   (is_truth ? truth.dir : out_dir) + "/" + cc.camera.name);
       std::lock_guard<std::mutex> l(err_mu);
       if (!s.is_ok() && !failed.exchange(true)) first_error = s;
       ++written;
@@ -554,8 +640,15 @@ Status synthesise(const SynthOptions& o, const std::string& out_dir, Capture* ca
   });
   if (failed.load()) return first_error;
   HV_RETURN_IF_ERROR(save_capture(c, c.path));
+  if (!truth.cameras.empty()) HV_RETURN_IF_ERROR(save_capture(truth, truth.path));
   *capture = std::move(c);
   return Status::ok();
+}
+
+std::string synth_object_name(uint32_t id) {
+  static const char* const kNames[] = {"none",   "floor", "walls", "table", "ball",
+                                       "figure", "sofa",  "plant", "roller"};
+  return id < std::size(kNames) ? kNames[id] : "id " + std::to_string(id);
 }
 
 }  // namespace hv

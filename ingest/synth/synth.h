@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "ingest/capture.h"
 #include "store/base/status.h"
@@ -27,6 +28,9 @@ enum SynthObject : uint32_t {
   kSynthPlant = 7,
   kSynthRoller = 8,  // the lounge's rolling ball
 };
+
+// "floor", "walls", ... for an id above; "id N" for any other.
+std::string synth_object_name(uint32_t id);
 
 // The room: floor, blue-grey walls, a table, a ball and the walking figure. The lounge:
 // other floor and wall colours, a sofa, a potted plant and a ball rolling across the
@@ -56,6 +60,16 @@ struct SynthOptions {
   // Camera i of n records linear light times 1 + exposure_spread (2 i / (n - 1) - 1):
   // neighbouring cameras' exposures differ, as real rigs' do (colour balance tests).
   double exposure_spread = 0;
+  // Colour integrated over each pixel on a supersample x supersample grid of rays (a
+  // sensor's box filter: edges anti-aliased, mixed pixels at silhouettes, as real footage
+  // has them); 1: the pixel centre's ray alone. Depth and ids are always the centre ray's.
+  int supersample = 1;
+  // Ground-truth views that are not part of the capture, each at every frame, written to
+  // OUT/truth/NAME/ (colour, float depth, ids; no noise, no holes, exposure 1) with their
+  // manifest OUT/truth/views.toml (the capture format): "midway" (midN(N+1), halfway along
+  // the arc between neighbouring cameras), "above" (over the rig's middle, 1.6 m higher),
+  // "dolly" (the rig's middle moved 40 % of the way to the room's centre).
+  std::vector<std::string> truth_views;
   int threads = 0;  // 0: all cores
   // Called after each image set (one camera, one frame) is written, from one thread at a
   // time: images done and in all.

@@ -47,6 +47,18 @@ void add_synth(CLI::App& app, int* rc) {
          "--exposure-spread", opt->exposure_spread,
          "Cameras' exposures spread over 1 -/+ this (first to last camera), for colour balance")
       ->capture_default_str();
+  cmd->add_option("--supersample", opt->supersample,
+                  "Colour integrated over an N x N grid of rays a pixel, as a sensor integrates "
+                  "light (anti-aliased edges, mixed silhouette pixels); depth and ids stay the "
+                  "pixel centre's")
+      ->check(CLI::Range(1, 16))
+      ->capture_default_str();
+  cmd->add_option("--truth-views", opt->truth_views,
+                  "Also write ground-truth views no camera of the capture has, at every frame, "
+                  "into OUT_DIR/truth/ with their manifest truth/views.toml: midway (between "
+                  "neighbouring cameras), above (over the rig), dolly (closer in); comma list")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"midway", "above", "dolly"}));
   cmd->add_option("--threads", opt->threads, "Worker threads (0: all cores)")
       ->check(CLI::Range(0, 4096))
       ->capture_default_str();
@@ -78,6 +90,16 @@ void add_synth(CLI::App& app, int* rc) {
     }
     std::printf("wrote %s: %d cameras, %d frames of %dx%d\n", capture.path.c_str(), opt->cameras,
                 opt->frames, opt->width, opt->height);
+    if (!o.truth_views.empty()) {
+      Capture truth;
+      s = load_capture(*out + "/truth/views.toml", &truth);
+      if (!s.is_ok()) {
+        *rc = report_error("synth", s);
+        return;
+      }
+      std::printf("wrote %s: %zu ground-truth views (%s)\n", truth.path.c_str(),
+                  truth.cameras.size(), truth.camera_names().c_str());
+    }
     if (*props) {
       SynthProps p;
       s = write_synth_props(*out + "/props", &p);
