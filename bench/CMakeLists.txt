@@ -1,11 +1,17 @@
 # bench/: the workload CLI (hv_bench, after LevelDB's db_bench) and Google Benchmark
 # micro-benchmarks. Figures go to docs/PERFORMANCE.md with the command that made them.
-add_executable(hv_bench hv_bench.cpp draco_codec.cpp startup.cpp quality.cpp)
+# The quality workload's scoring (leave-one-out and ground-truth views), also linked by
+# the render tests (tests/render/novel_view_test.cpp).
+add_library(hv_quality STATIC quality.cpp)
+target_include_directories(hv_quality PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(hv_quality PUBLIC hv_ingest hv_ops hv_render PRIVATE hv_warnings)
+
+add_executable(hv_bench hv_bench.cpp draco_codec.cpp startup.cpp)
 target_include_directories(hv_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(hv_bench PRIVATE HV_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HV_BENCH_HV="$<TARGET_FILE:hv>"
   HV_BENCH_TIME_PROCESS="$<TARGET_FILE:hv_time_process>")
 add_dependencies(hv_bench hv hv_time_process)
-target_link_libraries(hv_bench PRIVATE hv_spatial hv_image hv_ingest hv_ops hv_render hv_jobs hv_warnings draco::draco TBB::tbb
+target_link_libraries(hv_bench PRIVATE hv_quality hv_spatial hv_image hv_ingest hv_ops hv_render hv_jobs hv_warnings draco::draco TBB::tbb
   nanoflann::nanoflann)
 
 # The graph_pcl workload puts PCL's MinCutSegmentation beside hv's cut where libpcl-dev is

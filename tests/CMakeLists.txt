@@ -82,8 +82,9 @@ add_executable(hv_render_tests
   render/splat_test.cpp
   render/export_test.cpp
   render/shadow_test.cpp
-  render/camera_path_test.cpp)
-target_link_libraries(hv_render_tests PRIVATE hv_test_support hv_ingest hv_ops hv_render hv_jobs hv_warnings
+  render/camera_path_test.cpp
+  render/novel_view_test.cpp)
+target_link_libraries(hv_render_tests PRIVATE hv_test_support hv_quality hv_ingest hv_ops hv_render hv_jobs hv_warnings
   OpenImageIO::OpenImageIO OpenVDB::openvdb draco::draco GTest::gtest_main)
 add_dependencies(hv_render_tests hv)
 gtest_discover_tests(hv_render_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
