@@ -60,39 +60,57 @@ Image rgb8_image(const std::vector<uint8_t>& rgb, int width, int height) {
   return img;
 }
 
-// The pixels of `view` whose true surface point (from `truth`'s depth) some camera of
-// `used` measured at `frame`: it projects within a pixel of a depth of that camera within
-// 2 % of its own. What a render from those cameras can be asked to cover.
-Status seen_by(const Capture& used, int frame, const Camera& view, const FrameImages& truth,
-               std::vector<uint8_t>* seen) {
+// A frame's depth as camera z (ingest reads world-z encodings as world z).
+void to_camera_z(const CaptureCamera& cc, FrameImages* f) {
+  if (!cc.encoding.world_z) return;
+  const Camera& cam = cc.camera;
+  const double cz = cam.centre().z();
+  for (int r = 0; r < f->height; ++r) {
+    for (int col = 0; col < f->width; ++col) {
+      float& d = f->depth[static_cast<size_t>(r) * f->width + col];
+      if (!(d > 0)) continue;
+      const double rz = cam.ray(col, cam.v_of_row(r)).z();
+      const double z = std::abs(rz) > 1e-12 ? (d - cz) / rz : -1.0;
+      d = z > 0 ? static_cast<float>(z) : 0.0f;
+    }
+  }
+}
+
+// The pixels of `view` whose true surface point (from `truth`'s camera-z depth) one of
+// the capture cameras `use` says measured at this frame (`frames`: their images, depth
+// as camera z): it projects within a pixel of a depth of that camera within 2 % of its
+// own. What a render from those cameras can be asked to cover.
+std::vector<uint8_t> seen_by(const Capture& capture, const std::vector<FrameImages>& frames,
+                             const std::vector<bool>& use, const Camera& view,
+                             const FrameImages& truth) {
   const int w = truth.width, h = truth.height;
-  seen->assign(static_cast<size_t>(w) * h, 0);
+  std::vector<uint8_t> seen(static_cast<size_t>(w) * h, 0);
   const Eigen::Vector3d c = view.centre();
-  for (size_t k = 0; k < used.cameras.size(); ++k) {
-    const Camera& cam = used.cameras[k].camera;
-    FrameImages other;
-    HV_RETURN_IF_ERROR(load_camera_frame(used, static_cast<int>(k), frame, &other));
+  for (size_t k = 0; k < capture.cameras.size(); ++k) {
+    if (!use[k]) continue;
+    const Camera& cam = capture.cameras[k].camera;
+    const std::vector<float>& depth = frames[k].depth;
     for (int r = 0; r < h; ++r) {
       for (int col = 0; col < w; ++col) {
         const size_t i = static_cast<size_t>(r) * w + col;
-        if ((*seen)[i] || !(truth.depth[i] > 0)) continue;
+        if (seen[i] || !(truth.depth[i] > 0)) continue;
         const Eigen::Vector3d x = truth.depth[i] * view.ray(col, view.v_of_row(r)) + c;
         double u, v, z;
         if (!cam.project(x, &u, &v, &z)) continue;
         const int pu = static_cast<int>(std::lround(u)),
                   pr = static_cast<int>(std::lround(cam.row_of_v(v)));
-        for (int dr = -1; dr <= 1 && !(*seen)[i]; ++dr) {
-          for (int dc = -1; dc <= 1 && !(*seen)[i]; ++dc) {
+        for (int dr = -1; dr <= 1 && !seen[i]; ++dr) {
+          for (int dc = -1; dc <= 1 && !seen[i]; ++dc) {
             const int rr = pr + dr, cc = pu + dc;
             if (rr < 0 || rr >= cam.height || cc < 0 || cc >= cam.width) continue;
-            const float d = other.depth[static_cast<size_t>(rr) * cam.width + cc];
-            (*seen)[i] = d > 0 && std::abs(d - z) <= 0.02 * z;
+            const float d = depth[static_cast<size_t>(rr) * cam.width + cc];
+            seen[i] = d > 0 && std::abs(d - z) <= 0.02 * z;
           }
         }
       }
     }
   }
-  return Status::ok();
+  return seen;
 }
 
 // Per-object figures of a render against a view's truth (ids, colour, depth).
@@ -124,7 +142,7 @@ std::vector<ObjectQuality> score_objects(const FrameImages& truth, const Image& 
         mine[i] = compared[i];
         q.compared_px += compared[i];
         // Inside the silhouette (no other true id among the 8 neighbours), a covered pixel
-        // showing another object's id is that object seen through this one.
+        // showing another object's surface farther than the truth sees through this one.
         bool rim = false;
         for (int dr = -1; dr <= 1 && !rim; ++dr)
           for (int dc = -1; dc <= 1 && !rim; ++dc) {
@@ -147,11 +165,11 @@ std::vector<ObjectQuality> score_objects(const FrameImages& truth, const Image& 
 }
 
 // Renders `samples` into `view` and scores the render and the forward warp against
-// `truth` (the figures of QualityRow up to psnr_covered, and the objects); `img` keeps
-// the render.
-Status score_view(const std::vector<SliceSample>& samples, const Capture& used, int frame,
-                  const Camera& view, const FrameImages& truth, const QualityOptions& o, Image* out,
-                  QualityRow* row_out) {
+// `truth` (depth as camera z; the figures of QualityRow up to psnr_covered, and the
+// objects, `seen` the pixels a camera measured); `img` keeps the render.
+Status score_view(const std::vector<SliceSample>& samples, const Capture& used, const Camera& view,
+                  const FrameImages& truth, const std::vector<uint8_t>& seen,
+                  const QualityOptions& o, Image* out, QualityRow* row_out) {
   QualityRow& row = *row_out;
   Image& img = *out;
   const size_t n = truth.depth.size();
@@ -188,8 +206,6 @@ Status score_view(const std::vector<SliceSample>& samples, const Capture& used, 
   row.ssim = masked_ssim(rgb, truth.rgb, compared, view.width, view.height);
   row.warp_ssim = masked_ssim(warp.rgb, truth.rgb, compared, view.width, view.height);
   row.psnr_covered = psnr_rgb8(rgb, truth.rgb, covered);
-  std::vector<uint8_t> seen;
-  HV_RETURN_IF_ERROR(seen_by(used, frame, view, truth, &seen));
   size_t seen_px = 0, seen_covered = 0;
   for (size_t i = 0; i < n; ++i) {
     seen_px += seen[i];
@@ -222,6 +238,13 @@ Status leave_one_out(const Capture& capture, const QualityOptions& o, const std:
         "frame " + std::to_string(frame) + " is outside the capture's " +
         std::to_string(capture.first_frame) + ".." + std::to_string(capture.last_frame));
   }
+  // Every camera's images at the frame, read once: the truth of its own row, and what
+  // the cameras measured for the other rows' coverage.
+  std::vector<FrameImages> frames(capture.cameras.size());
+  for (size_t c = 0; c < capture.cameras.size(); ++c) {
+    HV_RETURN_IF_ERROR(load_camera_frame(capture, static_cast<int>(c), frame, &frames[c]));
+    to_camera_z(capture.cameras[c], &frames[c]);
+  }
   Capture all_used;
   std::vector<SliceSample> all_samples;
   HV_RETURN_IF_ERROR(ingest_and_slice(capture, std::vector<bool>(capture.cameras.size(), true),
@@ -230,8 +253,7 @@ Status leave_one_out(const Capture& capture, const QualityOptions& o, const std:
     const Camera& view = capture.cameras[held].camera;
     QualityRow row;
     row.camera = view.name;
-    FrameImages truth;
-    HV_RETURN_IF_ERROR(load_camera_frame(capture, static_cast<int>(held), frame, &truth));
+    FrameImages truth = frames[held];
     const size_t n = truth.depth.size();
 
     std::vector<bool> others(capture.cameras.size(), true), own(capture.cameras.size(), false);
@@ -242,7 +264,8 @@ Status leave_one_out(const Capture& capture, const QualityOptions& o, const std:
     HV_RETURN_IF_ERROR(
         ingest_and_slice(capture, others, frame, o, scratch + "/others", &used, &samples));
     Image img;
-    HV_RETURN_IF_ERROR(score_view(samples, used, frame, view, truth, o, &img, &row));
+    HV_RETURN_IF_ERROR(score_view(samples, used, view, truth,
+                                  seen_by(capture, frames, others, view, truth), o, &img, &row));
     // The camera from its own samples and from every camera's, over the valid pixels
     // both renders cover: what blending in the other cameras costs at an input view.
     // Against the image as ingest read it (with the camera's colour balance, if any).
@@ -270,9 +293,12 @@ Status leave_one_out(const Capture& capture, const QualityOptions& o, const std:
       row.truth_view = true;
       FrameImages truth;
       HV_RETURN_IF_ERROR(load_camera_frame(tv, static_cast<int>(v), frame, &truth));
+      to_camera_z(tv.cameras[v], &truth);
+      const std::vector<bool> every(capture.cameras.size(), true);
       Image img;
-      HV_RETURN_IF_ERROR(
-          score_view(all_samples, all_used, frame, tv.cameras[v].camera, truth, o, &img, &row));
+      HV_RETURN_IF_ERROR(score_view(all_samples, all_used, tv.cameras[v].camera, truth,
+                                    seen_by(capture, frames, every, tv.cameras[v].camera, truth), o,
+                                    &img, &row));
       rows->push_back(row);
     }
   }

@@ -66,6 +66,20 @@ const settle = async () => {
                                    document.getElementById('view').naturalWidth > 0 && ui.lastView, { timeout: 20000 });
 };
 
+// Clicks an edit's button, checks its preview writes nothing, shoots it, then applies it
+// and waits for the new version to be shown.
+const previewThenApply = async (button, what, name) => {
+  const before = await page.evaluate(() => ui.state.version);
+  await page.click(button);
+  await page.waitForFunction(() => !document.getElementById('edit-confirm').hidden, { timeout: 20000 });
+  await settle();
+  check(await page.evaluate((v) => ui.state.version === v, before), `the ${what} is shown before anything is written`);
+  await shot(name);
+  await page.click('#edit-apply');
+  await page.waitForFunction((v) => ui.state.version > v, { timeout: 60000 }, before);
+  await settle();
+};
+
 try {
   await page.goto(url);
   await settle();
@@ -222,15 +236,7 @@ try {
 
   // Clone, then undo it.
   await page.$eval('#edit-translate', (e) => { e.value = '1.2, 0, 0'; });
-  const before = await page.evaluate(() => ui.state.version);
-  await page.click('#edit-clone');
-  await page.waitForFunction(() => !document.getElementById('edit-confirm').hidden, { timeout: 20000 });
-  await settle();
-  check(await page.evaluate((v) => ui.state.version === v, before), 'the clone is shown before anything is written');
-  await shot('7a-clone-preview');
-  await page.click('#edit-apply');
-  await page.waitForFunction((v) => ui.state.version > v, { timeout: 60000 }, before);
-  await settle();
+  await previewThenApply('#edit-clone', 'clone', '7a-clone-preview');
   check(await page.evaluate(() => ui.state.selections.some((s) => s.name === 'object-clone')), 'the clone is a selection');
   await shot('7-cloned');
   await page.click('#undo');
@@ -243,16 +249,8 @@ try {
     await page.click('#edit-copy');  // the clipboard is written; the store's version stays
     await page.waitForFunction(() => /copy: done|copy failed/.test(document.getElementById('message').textContent), { timeout: 60000 });
     check(/copy: done/.test(await page.$eval('#message', (e) => e.textContent)), 'Copy writes the clipboard');
-    const v1 = await page.evaluate(() => ui.state.version);
     await page.$eval('#edit-translate', (e) => { e.value = '1.2, 0, 0'; });
-    await page.click('#edit-paste');
-    await page.waitForFunction(() => !document.getElementById('edit-confirm').hidden, { timeout: 20000 });
-    await settle();
-    check(await page.evaluate((v) => ui.state.version === v, v1), 'the paste is shown before anything is written');
-    await shot('7b-paste-preview');
-    await page.click('#edit-apply');
-    await page.waitForFunction((v) => ui.state.version > v, { timeout: 60000 }, v1);
-    await settle();
+    await previewThenApply('#edit-paste', 'paste', '7b-paste-preview');
     check(await page.evaluate(() => ui.state.selections.some((s) => s.name === 'pasted' && s.samples > 0)), 'copy and paste make the selection "pasted"');
     check(await page.$eval('#edit-confirm', (e) => getComputedStyle(e).display === 'none'), 'after Apply the Apply / Discard row is gone from the page');
     await page.select('#selection', 'pasted');  // the pasted copy overlaid, beside the figure

@@ -84,7 +84,7 @@ TEST(NovelView, TruthViewsAreSolidCoveredAndSharp) {
     ++views;
     truth_mean += r.psnr;
     // The foreground (table, ball, figure) seen through at under 0.1 % of its pixels
-    // beyond a one-pixel rim (6 px of 41,000 in all five views today).
+    // beyond a one-pixel rim (6 px of 39,232 in all five views today).
     EXPECT_LE(see_through * 1000, foreground_px) << r.camera;
     EXPECT_GE(r.coverage_seen, 0.994) << r.camera;
     EXPECT_GE(r.psnr, 31.0) << r.camera;
